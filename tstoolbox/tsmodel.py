@@ -1,0 +1,329 @@
+"""The Takagi–Sugeno vertex model  x' = Σ_i h_i(z) (A_i x + B_i u)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ._validation import as_finite_array, as_positive_scalar, check_shape
+from .errors import InvalidInputError
+from .premise import Premise, sector_weights
+
+__all__ = ["DiscretizationInfo", "TSModel", "vertex_bits"]
+
+
+def vertex_bits(p: int) -> np.ndarray:
+    """Bit table of the vertex ordering: row i gives, for each premise, 0 (lower) or 1 (upper).
+
+    Vertex ``i`` (0-based) is ``i`` written in binary with premise 1 as the most significant bit,
+    so for two premises the rows are ``[0,0], [0,1], [1,0], [1,1]`` (the paper's h_1 … h_4).
+
+    >>> vertex_bits(2).tolist()
+    [[0, 0], [0, 1], [1, 0], [1, 1]]
+    """
+    idx = np.arange(2**p)
+    return ((idx[:, None] >> np.arange(p)[::-1]) & 1).astype(np.intp)
+
+
+@dataclass(frozen=True)
+class DiscretizationInfo:
+    """How a discrete TS model was obtained from a continuous one.
+
+    Attributes
+    ----------
+    method : {"zoh", "euler"}
+    Ts : float
+        Sample time in seconds.
+    exact : bool
+        Whether Σ h_i (A_d,i, B_d,i) equals the discretization of the blended model
+        Σ h_i (A_i, B_i) at every premise point tested (to ``tol``). Per-vertex ZOH is in general
+        *not* exact; Euler always is (it is affine in the matrices).
+    max_deviation : float
+        Largest relative deviation found between the two.
+    tol : float
+        Relative tolerance used for ``exact``.
+    n_points : int
+        Number of premise points tested (0 when decided structurally).
+    input_matrix_varies : bool
+        Whether the discrete B_d,i differ between vertices (they may even when the continuous
+        B_i are all equal, because B_d = ∫ exp(A s) ds B).
+    """
+
+    method: str
+    Ts: float
+    exact: bool
+    max_deviation: float
+    tol: float
+    n_points: int
+    input_matrix_varies: bool
+
+    def __repr__(self) -> str:
+        return (
+            f"DiscretizationInfo(method={self.method!r}, Ts={self.Ts:g}, exact={self.exact}, "
+            f"max_deviation={self.max_deviation:.2e}, input_matrix_varies={self.input_matrix_varies})"
+        )
+
+
+def _readonly(a: np.ndarray | None) -> np.ndarray | None:
+    if a is None:
+        return None
+    a = np.array(a, dtype=float, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class TSModel:
+    """A Takagi–Sugeno model with ``r`` vertices.
+
+    Continuous time (``dt is None``): ``x' = Σ_i h_i(z) (A_i x + B_i u)``;
+    discrete time: ``x[k+1] = Σ_i h_i(z[k]) (A_i x[k] + B_i u[k])``; output ``y = Σ_i h_i C_i x``.
+
+    Vertex ordering: with ``p`` premises, ``r = 2**p`` and vertex ``i`` (0-based) corresponds to
+    the binary digits of ``i``, premise 1 being the most significant bit, digit 0 meaning the
+    premise's lower bound. ``h_i(z) = Π_j w_j^{b_ij}(z_j)`` with ``w_j^0 = (hi_j − z_j)/(hi_j − lo_j)``
+    and ``w_j^1 = 1 − w_j^0``. For two premises: h_1 = w_1^0 w_2^0, h_2 = w_1^0 w_2^1,
+    h_3 = w_1^1 w_2^0, h_4 = w_1^1 w_2^1.
+
+    Parameters
+    ----------
+    A : array (r, n, n)
+    B : array (r, n, m)
+    C : array (r, q, n) or (q, n), optional
+        A single (q, n) matrix is shared by all vertices.
+    dt : float or None
+        Sample time; ``None`` for continuous time.
+    premises : sequence of Premise, optional
+        Needed for :meth:`memberships`; ``r`` must then equal ``2**len(premises)``.
+    state_names, input_names, output_names : sequence of str, optional
+    discretization : DiscretizationInfo, optional
+        Set by :func:`tstoolbox.discretize`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import Premise, TSModel
+    >>> A = np.array([[[0.0, 1.0], [-1.0, 0.0]], [[0.0, 1.0], [1.0, 0.0]]])
+    >>> B = np.array([[[0.0], [1.0]]] * 2)
+    >>> model = TSModel(A, B, premises=[Premise("z", bounds=(-1, 1))])
+    >>> model.memberships(0.0)
+    array([0.5, 0.5])
+    >>> model.blend(0.0)[0]
+    array([[0., 1.],
+           [0., 0.]])
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray | None = None
+    dt: float | None = None
+    premises: tuple[Premise, ...] | None = None
+    state_names: tuple[str, ...] | None = None
+    input_names: tuple[str, ...] | None = None
+    output_names: tuple[str, ...] | None = None
+    discretization: DiscretizationInfo | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        A = as_finite_array(self.A, "A", ndim=3)
+        r, n, n2 = A.shape
+        if n != n2 or n == 0 or r == 0:
+            raise InvalidInputError(
+                f"A must have shape (r, n, n) with square vertex matrices; received shape {A.shape}."
+            )
+        B = as_finite_array(self.B, "B", ndim=3)
+        if B.shape[0] != r or B.shape[1] != n or B.shape[2] == 0:
+            raise InvalidInputError(
+                f"B must have shape (r, n, m) = ({r}, {n}, m) to match A; received shape {B.shape}."
+            )
+        C = self.C
+        if C is not None:
+            C = as_finite_array(C, "C", ndim=(2, 3))
+            if C.ndim == 2:
+                C = np.broadcast_to(C, (r, *C.shape))
+            check_shape(C, (r, None, n), "C")
+        dt = self.dt
+        if dt is not None:
+            dt = as_positive_scalar(dt, "dt")
+        premises = self.premises
+        if premises is not None:
+            premises = tuple(premises)
+            for j, p in enumerate(premises):
+                if not isinstance(p, Premise):
+                    raise InvalidInputError(
+                        f"premises[{j}] must be a tstoolbox.Premise; received {type(p).__name__}."
+                    )
+            if 2 ** len(premises) != r:
+                raise InvalidInputError(
+                    f"{len(premises)} premises give 2**{len(premises)} = {2 ** len(premises)} "
+                    f"vertices, but A has r = {r} vertex matrices."
+                )
+            names = [p.name for p in premises]
+            if len(set(names)) != len(names):
+                raise InvalidInputError(f"premise names must be unique; received {names}.")
+        object.__setattr__(self, "A", _readonly(A))
+        object.__setattr__(self, "B", _readonly(B))
+        object.__setattr__(self, "C", _readonly(C))
+        object.__setattr__(self, "dt", dt)
+        object.__setattr__(self, "premises", premises)
+        m = B.shape[2]
+        q = None if C is None else C.shape[1]
+        for attr, size, what in (
+            ("state_names", n, "n"),
+            ("input_names", m, "m"),
+            ("output_names", q, "q"),
+        ):
+            names = getattr(self, attr)
+            if names is None:
+                continue
+            names = tuple(str(s) for s in names)
+            if size is None or len(names) != size:
+                raise InvalidInputError(
+                    f"{attr} must have {what} = {size} entries; received {len(names)}."
+                )
+            object.__setattr__(self, attr, names)
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_vertices(self) -> int:
+        """Number of vertices r."""
+        return int(self.A.shape[0])
+
+    @property
+    def n_states(self) -> int:
+        """State dimension n."""
+        return int(self.A.shape[1])
+
+    @property
+    def n_inputs(self) -> int:
+        """Input dimension m."""
+        return int(self.B.shape[2])
+
+    @property
+    def n_premises(self) -> int:
+        """Number of premises p (0 when the model has none)."""
+        return 0 if self.premises is None else len(self.premises)
+
+    @property
+    def is_discrete(self) -> bool:
+        """True for a discrete-time model (``dt`` set)."""
+        return self.dt is not None
+
+    @property
+    def common_B(self) -> bool:
+        """True when all B_i are equal (to 1e-12 relative), so PDC needs only diagonal terms."""
+        scale = max(1.0, float(np.abs(self.B).max()))
+        return bool(np.all(np.abs(self.B - self.B[0]) <= 1e-12 * scale))
+
+    def __repr__(self) -> str:
+        kind = "continuous" if self.dt is None else f"discrete, dt={self.dt:g}"
+        prem = "" if not self.premises else ", premises=" + str([p.name for p in self.premises])
+        return (
+            f"TSModel(r={self.n_vertices}, n={self.n_states}, m={self.n_inputs}, {kind}"
+            f"{prem}{', common B' if self.common_B else ''})"
+        )
+
+    # ------------------------------------------------------------ constructors
+    @classmethod
+    def from_vertices(
+        cls,
+        A: Any,
+        B: Any,
+        C: Any = None,
+        dt: float | None = None,
+        *,
+        premises: Sequence[Premise] | None = None,
+        state_names: Sequence[str] | None = None,
+        input_names: Sequence[str] | None = None,
+    ) -> TSModel:
+        """Build a model from vertex matrices you already have.
+
+        ``A`` may be a sequence of (n, n) matrices, ``B`` a sequence of (n, m) matrices or one
+        (n, m) matrix shared by every vertex. No premises are needed for LMI design.
+
+        >>> import numpy as np
+        >>> m = TSModel.from_vertices([np.eye(2), 2 * np.eye(2)], np.ones((2, 1)), dt=0.1)
+        >>> m
+        TSModel(r=2, n=2, m=1, discrete, dt=0.1, common B)
+        """
+        A = as_finite_array(A, "A", ndim=(2, 3))
+        if A.ndim == 2:
+            A = A[None]
+        B = as_finite_array(B, "B", ndim=(1, 2, 3))
+        if B.ndim == 1:
+            B = B[:, None]
+        if B.ndim == 2:
+            if B.shape[0] != A.shape[1]:
+                raise InvalidInputError(
+                    f"B must have shape (n, m) = ({A.shape[1]}, m) or (r, n, m); received {B.shape}."
+                )
+            B = np.broadcast_to(B, (A.shape[0], *B.shape))
+        return cls(
+            A,
+            B,
+            C,
+            dt,
+            premises=None if premises is None else tuple(premises),
+            state_names=None if state_names is None else tuple(state_names),
+            input_names=None if input_names is None else tuple(input_names),
+        )
+
+    def replace(self, **changes: Any) -> TSModel:
+        """Return a copy with some fields replaced (like :func:`dataclasses.replace`)."""
+        import dataclasses
+
+        return dataclasses.replace(self, **changes)
+
+    # ------------------------------------------------------------ memberships
+    def _premise_array(self, z: Any) -> np.ndarray:
+        if self.premises is None:
+            raise InvalidInputError(
+                "this TSModel has no premises, so memberships are undefined; build it with "
+                "sector_nonlinearity() or pass premises=[Premise(...), ...] to from_vertices()."
+            )
+        p = len(self.premises)
+        z = as_finite_array(z, "z")
+        if z.ndim == 0 and p == 1:
+            z = z[None]
+        if z.ndim == 0 or z.shape[-1] != p:
+            raise InvalidInputError(
+                f"z must have shape (p,) or (N, p) with p = {p} premises "
+                f"{[q.name for q in self.premises]}; received shape {z.shape}."
+            )
+        return z
+
+    def memberships(self, z: Any, *, tol: float = 1e-9) -> np.ndarray:
+        """Membership values ``h(z)``: shape (p,) → (r,), (N, p) → (N, r).
+
+        Non-negative and summing to one inside the bounds; values further than ``tol`` (relative
+        to each premise's width) outside the bounds raise :class:`~tstoolbox.OutOfBoundsError`.
+        """
+        z = self._premise_array(z)
+        w = sector_weights(z, self.premises, tol=tol)  # (..., p, 2)
+        bits = vertex_bits(len(self.premises))  # (r, p)
+        p_idx = np.arange(bits.shape[1])
+        # h[..., i] = prod_j w[..., j, bits[i, j]]
+        return np.prod(w[..., p_idx, bits], axis=-1)
+
+    def blend(self, z: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Blended matrices ``A(z) = Σ h_i A_i``, ``B(z) = Σ h_i B_i`` (vectorized over N)."""
+        return self.blend_weights(self.memberships(z))
+
+    def blend_weights(self, h: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Blend with given weights ``h`` of shape (r,) or (N, r)."""
+        h = as_finite_array(h, "h")
+        if h.shape[-1] != self.n_vertices:
+            raise InvalidInputError(
+                f"h must have shape (r,) or (N, r) with r = {self.n_vertices}; received {h.shape}."
+            )
+        return np.tensordot(h, self.A, axes=(-1, 0)), np.tensordot(h, self.B, axes=(-1, 0))
+
+    def premise_values(self, x: Any, e: Any = None) -> np.ndarray:
+        """Evaluate every premise's ``func`` at state ``x`` and exogenous signals ``e``: (..., p)."""
+        if self.premises is None:
+            raise InvalidInputError("this TSModel has no premises to evaluate.")
+        x = np.asarray(x, dtype=float)
+        cols = [np.broadcast_to(p.evaluate(x, e), x.shape[:-1]) for p in self.premises]
+        return np.stack(cols, axis=-1)
