@@ -11,7 +11,9 @@ from .errors import InvalidInputError
 __all__ = ["as_finite_array", "as_positive_scalar", "check_shape"]
 
 
-def as_finite_array(value: Any, name: str, *, ndim: int | tuple[int, ...] | None = None) -> np.ndarray:
+def as_finite_array(
+    value: Any, name: str, *, ndim: int | tuple[int, ...] | None = None
+) -> np.ndarray:
     """Return ``value`` as a float array, raising a clear error for non-numeric or non-finite data."""
     try:
         arr = np.asarray(value, dtype=float)

@@ -110,7 +110,12 @@ def discretize(
     bscale = max(1.0, float(np.abs(Bd).max()))
     varies = bool(np.any(np.abs(Bd - Bd[0]) > 1e-12 * bscale))
     info = DiscretizationInfo(
-        method=method, Ts=Ts, exact=bool(exact), max_deviation=dev, tol=rtol, n_points=npts,
+        method=method,
+        Ts=Ts,
+        exact=bool(exact),
+        max_deviation=dev,
+        tol=rtol,
+        n_points=npts,
         input_matrix_varies=varies,
     )
     return model.replace(A=Ad, B=Bd, dt=Ts, discretization=info)

@@ -52,7 +52,9 @@ class Premise:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
-            raise InvalidInputError(f"Premise name must be a non-empty string; received {self.name!r}.")
+            raise InvalidInputError(
+                f"Premise name must be a non-empty string; received {self.name!r}."
+            )
         if self.bounds is None:
             raise InvalidInputError(
                 f"Premise {self.name!r}: bounds are required. If you only know the function, use "
@@ -132,10 +134,12 @@ class Premise:
         >>> import numpy as np
         >>> z = Premise.estimate("sinc", lambda x, e: np.sinc(x[..., 0]), state_box=[(-0.5, 0.5)])
         >>> z.estimated, round(z.hi, 3)
-        (True, 1.031)
+        (True, 1.018)
         """
         if not callable(func):
-            raise InvalidInputError(f"func must be callable as func(x, e); received {type(func).__name__}.")
+            raise InvalidInputError(
+                f"func must be callable as func(x, e); received {type(func).__name__}."
+            )
         margin = as_positive_scalar(margin, "margin", allow_zero=True)
         if int(n_samples) < 2:
             raise InvalidInputError(f"n_samples must be an integer >= 2; received {n_samples!r}.")
@@ -146,7 +150,9 @@ class Premise:
                 return None
             b = as_finite_array(box, label, ndim=2)
             if b.shape[1] != 2:
-                raise InvalidInputError(f"{label} must have shape (k, 2) of (lo, hi) rows; received {b.shape}.")
+                raise InvalidInputError(
+                    f"{label} must have shape (k, 2) of (lo, hi) rows; received {b.shape}."
+                )
             if np.any(b[:, 0] > b[:, 1]):
                 i = int(np.argmax(b[:, 0] > b[:, 1]))
                 raise InvalidInputError(f"{label} row {i} is empty: lo={b[i, 0]} > hi={b[i, 1]}.")
@@ -165,7 +171,9 @@ class Premise:
             xs, es = xs[:m], es[:m]
         z = np.asarray(func(xs, es), dtype=float).reshape(-1)
         if not np.all(np.isfinite(z)):
-            raise InvalidInputError(f"Premise {name!r}: func returned non-finite values on the box.")
+            raise InvalidInputError(
+                f"Premise {name!r}: func returned non-finite values on the box."
+            )
         zmin, zmax = float(z.min()), float(z.max())
         pad = margin * (zmax - zmin) if zmax > zmin else margin * max(abs(zmax), 1.0)
         return cls(

@@ -81,15 +81,21 @@ class QuasiLPV:
         z0 = self.center
         A0 = self._call("A", z0)
         if A0.ndim != 2 or A0.shape[0] != A0.shape[1]:
-            raise InvalidInputError(f"A(z) must return a square (n, n) array; received shape {A0.shape}.")
+            raise InvalidInputError(
+                f"A(z) must return a square (n, n) array; received shape {A0.shape}."
+            )
         n = A0.shape[0]
         B0 = self._call("B", z0)
         if B0.ndim != 2 or B0.shape[0] != n:
-            raise InvalidInputError(f"B(z) must return an (n, m) = ({n}, m) array; received shape {B0.shape}.")
+            raise InvalidInputError(
+                f"B(z) must return an (n, m) = ({n}, m) array; received shape {B0.shape}."
+            )
         if self.C is not None:
             C0 = self._call("C", z0)
             if C0.ndim != 2 or C0.shape[1] != n:
-                raise InvalidInputError(f"C(z) must return a (q, n) = (q, {n}) array; received {C0.shape}.")
+                raise InvalidInputError(
+                    f"C(z) must return a (q, n) = (q, {n}) array; received {C0.shape}."
+                )
         object.__setattr__(self, "n_states", int(n))
         object.__setattr__(self, "n_inputs", int(B0.shape[1]))
         for attr, size in (("state_names", n), ("input_names", B0.shape[1])):
@@ -97,7 +103,9 @@ class QuasiLPV:
             if names is not None:
                 names = tuple(str(s) for s in names)
                 if len(names) != size:
-                    raise InvalidInputError(f"{attr} must have {size} entries; received {len(names)}.")
+                    raise InvalidInputError(
+                        f"{attr} must have {size} entries; received {len(names)}."
+                    )
                 object.__setattr__(self, attr, names)
 
     def __repr__(self) -> str:

@@ -66,7 +66,9 @@ def sector_nonlinearity(
     for k in which:
         shapes = {v.shape for v in verts[k]}
         if len(shapes) != 1:
-            raise InvalidInputError(f"{k}(z) returns different shapes at the box corners: {shapes}.")
+            raise InvalidInputError(
+                f"{k}(z) returns different shapes at the box corners: {shapes}."
+            )
 
     rng = np.random.default_rng(seed)
     ts = TSModel(
