@@ -1,0 +1,113 @@
+"""The documentation site: strict MkDocs build, runnable code on the guide pages, API coverage.
+
+The strict build fails on broken links and anchors, on nav entries to missing pages, on snippet
+files or sections that do not exist (``pymdownx.snippets`` with ``check_paths``) and on
+mkdocstrings references that do not resolve; this test additionally fails on any WARNING or ERROR
+line in the build log.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+
+# Guide pages whose ```python blocks must run as written, top to bottom, in one namespace per page.
+# (Blocks that include example scripts through `--8<--` are run by tests/test_examples.py.)
+GUIDE_PAGES = ["index.md", "install.md", "modelling.md", "design.md", "lqr-then-verify.md", "theory.md"]
+
+FENCE = re.compile(r"^(?P<indent>[ \t]*)```python[^\n]*\n(?P<body>.*?)^(?P=indent)```", re.M | re.S)
+
+
+def _python_blocks(text: str) -> list[str]:
+    blocks = []
+    for m in FENCE.finditer(text):
+        indent = m.group("indent")
+        body = "".join(
+            line[len(indent) :] if line.startswith(indent) else line
+            for line in m.group("body").splitlines(keepends=True)
+        )
+        if "--8<--" not in body:
+            blocks.append(body)
+    return blocks
+
+
+def test_mkdocs_build_strict(tmp_path: Path) -> None:
+    pytest.importorskip("mkdocs", reason="mkdocs is part of the test extra: pip install -e '.[test]'")
+    env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
+    proc = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    log = proc.stdout + proc.stderr
+    problems = [ln for ln in log.splitlines() if re.match(r"^\s*(WARNING|ERROR)\b", ln)]
+    assert proc.returncode == 0 and not problems, "mkdocs build --strict failed:\n" + log
+    # The build really produced the pages, including the generated API reference.
+    api = (tmp_path / "site" / "api" / "modelling" / "index.html").read_text(encoding="utf-8")
+    assert 'id="tstoolbox.sector_nonlinearity"' in api
+    assert (tmp_path / "site" / "modelling" / "index.html").is_file()
+
+
+@pytest.mark.parametrize("page", GUIDE_PAGES)
+def test_guide_code_runs(page: str) -> None:
+    path = DOCS / page
+    if not path.exists():
+        pytest.skip(f"docs/{page} not written yet")
+    blocks = _python_blocks(path.read_text(encoding="utf-8"))
+    namespace: dict[str, object] = {"__name__": f"docs_{Path(page).stem}"}
+    for i, block in enumerate(blocks):
+        code = compile(block, f"docs/{page} [python block {i + 1}]", "exec")
+        exec(code, namespace)
+
+
+def _documented_names() -> set[str]:
+    names = set()
+    for md in (DOCS / "api").glob("*.md"):
+        for m in re.finditer(r"^:::\s+([\w.]+)", md.read_text(encoding="utf-8"), re.M):
+            names.add(m.group(1).split(".")[-1])
+            if m.group(1).count(".") == 1:  # a whole module: its __all__ is documented
+                import importlib
+
+                try:
+                    mod = importlib.import_module(m.group(1))
+                except ImportError:
+                    continue
+                names.update(getattr(mod, "__all__", []))
+    return names
+
+
+def test_api_reference_covers_public_names() -> None:
+    import tstoolbox
+
+    documented = _documented_names()
+    missing = sorted(set(tstoolbox.__all__) - documented - {"__version__"})
+    assert not missing, f"public names without an entry in docs/api/*.md: {missing}"
+
+
+def test_snippet_sections_exist() -> None:
+    """Every `--8<-- "file:section"` in the docs names a section that exists in that file."""
+    ref = re.compile(r'--8<--\s+"(?P<file>[^":]+)(?::(?P<section>[a-z][-_0-9a-z]*))?"')
+    seen = 0
+    for md in DOCS.rglob("*.md"):
+        for m in ref.finditer(md.read_text(encoding="utf-8")):
+            target = ROOT / m.group("file")
+            assert target.is_file(), f"{md.relative_to(ROOT)} includes missing {m.group('file')}"
+            if m.group("section"):
+                src = target.read_text(encoding="utf-8")
+                sec = m.group("section")
+                assert f"[start:{sec}]" in src and f"[end:{sec}]" in src, (
+                    f"{md.relative_to(ROOT)}: section {sec!r} not in {m.group('file')}"
+                )
+            seen += 1
+    assert seen > 0
