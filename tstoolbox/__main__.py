@@ -1,16 +1,119 @@
-"""``python -m tstoolbox``: where to start."""
+"""``python -m tstoolbox``: where to start, what is installed, and a small verified demo.
+
+Commands
+--------
+``python -m tstoolbox`` / ``--help``
+    Where to start: the guide pages, the examples, the case study.
+``python -m tstoolbox info``
+    Version, Python, numpy/cvxpy/picos/control versions and the LMI solvers cvxpy can use.
+``python -m tstoolbox demo``
+    A small design, checked: the exact TS model of x1' = x2, x2' = sin(x1) + u on |x1| <= 1 rad,
+    a PDC design with decay rate 0.5, its certificate, and the closed-loop eigenvalues at random
+    premise points checked against the decay rate. Exits with status 1 if anything fails.
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from importlib import metadata
 
 __all__ = ["main"]
 
+START_HERE = """\
+Where to start (pages under docs/, or browse them with `mkdocs serve`):
+  1. Your first TS model  docs/modelling.md        nonlinear model -> exact TS model -> discretize
+  2. Designing a PDC      docs/design.md           regions, relaxations, decay rate, input bounds,
+                                                   reading a certificate, infeasible/inaccurate
+  3. LQR then verify      docs/lqr-then-verify.md  per-vertex dlqr, then a common-Lyapunov check
+  4. Theory               docs/theory.md           every LMI as an equation, next to its function
+  5. Case study           docs/pendubot/           the pendubot, from model to firmware
+  6. Microcontroller      docs/embedded.md         C99 header for the PDC law
+
+  Browse the docs:  pip install -e '.[test]' && mkdocs serve   (open http://127.0.0.1:8000)
+  Examples:         python examples/cart_pendulum_model.py   (each examples/*.py checks itself)
+  Try it now:       python -m tstoolbox demo
+
+Conventions: vertex i = i in binary (premise 1 = most significant bit, 0 = lower bound);
+PDC law u = sum_j h_j(z) K_j x (a K from control.dlqr enters as -K); model.dt None = continuous.
+"""
+
+
+def _version(dist: str) -> str:
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def _info() -> int:
+    import tstoolbox
+
+    print(f"tstoolbox {tstoolbox.__version__} (Python {sys.version.split()[0]})")
+    for dist in ("numpy", "scipy", "cvxpy", "picos", "control", "clarabel", "scs", "cvxopt"):
+        print(f"  {dist:<9} {_version(dist)}")
+    try:
+        import cvxpy
+
+        print("  cvxpy solvers:", ", ".join(sorted(cvxpy.installed_solvers())))
+    except ImportError:  # pragma: no cover - cvxpy is a dependency
+        print("  cvxpy solvers: cvxpy not importable")
+    return 0
+
+
+def _demo() -> int:
+    import numpy as np
+
+    import tstoolbox as ts
+
+    missing = [n for n in ("pdc_synthesis", "HalfPlane") if not hasattr(ts, n)]
+    if missing:
+        print(f"demo needs the LMI design functions {missing}, which this build does not have.")
+        return 1
+    print("Plant: x1' = x2, x2' = sin(x1) + u on |x1| <= 1 rad")
+    print("Premise z = sin(x1)/x1 in [sin(1), 1]  ->  x2' = z x1 + u (exact)")
+    z = ts.Premise(
+        "sin_x1_over_x1", bounds=(np.sin(1.0), 1.0), func=lambda x, e: np.sinc(x[..., 0] / np.pi)
+    )
+    lpv = ts.QuasiLPV(A=lambda z: [[0.0, 1.0], [z[0], 0.0]], B=[[0.0], [1.0]], premises=[z])
+    model = ts.sector_nonlinearity(lpv)
+    print(model)
+    alpha = 0.5
+    design = ts.pdc_synthesis(model, region=ts.HalfPlane(alpha))
+    print(design)
+    ok = design.status == "feasible"
+    # Independent check: closed-loop eigenvalues of sum_i h_i (A_i + B_i K_i) at random premises
+    # (common B here, so the closed loop is exactly this blend) must have real part < -alpha.
+    rng = np.random.default_rng(0)
+    h = model.memberships(rng.uniform(z.lo, z.hi, size=(200, 1)))
+    Acl = np.einsum("nr,rij->nij", h, model.A + model.B @ np.asarray(design.K))
+    worst = float(np.linalg.eigvals(Acl).real.max())
+    print(f"largest real part of the closed-loop eigenvalues at 200 random premise points: {worst:.3f}")
+    ok = ok and worst < -alpha
+    print("demo:", "verified" if ok else "FAILED")
+    return 0 if ok else 1
+
 
 def main(argv: list[str] | None = None) -> int:
-    """Print where to start, or run the small demo."""
-    parser = argparse.ArgumentParser(prog="tstoolbox", description=__doc__)
-    parser.parse_args(argv)
+    """Entry point of ``python -m tstoolbox`` (and the ``tstoolbox`` command)."""
+    import tstoolbox
+
+    parser = argparse.ArgumentParser(
+        prog="python -m tstoolbox",
+        description=f"tstoolbox {tstoolbox.__version__}: Takagi-Sugeno convex modelling and "
+        "PDC/LMI control design.",
+        epilog=START_HERE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="{info,demo}")
+    sub.add_parser("info", help="versions and installed LMI solvers")
+    sub.add_parser("demo", help="a small PDC design with a checked certificate")
+    args = parser.parse_args(argv)
+    if args.command == "info":
+        return _info()
+    if args.command == "demo":
+        return _demo()
+    parser.print_help()
     return 0
 
 
