@@ -1,0 +1,49 @@
+"""The pendubot case study: an inverted pendulum on a two-wheeled self-balancing car.
+
+Reproduces González-Cárdenas et al., *Math. Comput. Appl.* 29(5):83, 2024 with tstoolbox.
+Where things live:
+
+- :mod:`pendubot.parameters` — Table 2 (:class:`Parameters`);
+- :mod:`pendubot.mass_matrix` — the 2×2 mass matrix and σ1…σ6 (:func:`sigmas`);
+- :mod:`pendubot.kinematics` — differential-drive kinematics (4), σ7…σ10;
+- :mod:`pendubot.plant` — the full nonlinear plant used by every simulation;
+- :mod:`pendubot.model` — the quasi-LPV model (12) (:func:`linear_model`) and its TS forms;
+- :mod:`pendubot.design` — the paper's LQR-then-verify design (:func:`paper_design`);
+- :mod:`pendubot.paper` — the numbers printed in the paper, for comparison;
+- :mod:`pendubot.simulate` — closed-loop simulations (TS model, nonlinear plant, Figure 4 scheme);
+- :mod:`pendubot.trajectory` — the lemniscate of Appendix A (:func:`lemniscate`);
+- :mod:`pendubot.tracking` — 60 s lemniscate tracking on the nonlinear plant;
+- :mod:`pendubot.figures`, :mod:`pendubot.cli` — figures and the ``pendubot`` command.
+
+Conventions: angles θ1 (cart pitch) and θ2 (absolute pendulum angle) are measured from the
+upright, positive leaning towards +x of the body; θ3 (heading) is counter-clockwise with
+θ3' = (r/w)(ω_R − ω_L); inputs are wheel accelerations α_R, α_L [rad/s²], positive forward;
+gains act as u = Σ_j h_j(ρ) K_j x.
+"""
+
+from __future__ import annotations
+
+from .kinematics import kinematic_matrix, kinematic_sigmas, point_velocity, wheel_speeds_for
+from .mass_matrix import mass_matrix, sigmas, upright_mass_matrix
+from .model import INPUT_NAMES, STATE_NAMES, discrete_ts_model, linear_model, ts_model
+from .parameters import Parameters
+from .plant import PLANT_STATE_NAMES, plant_rhs, rk4_hold
+
+__all__ = [
+    "INPUT_NAMES",
+    "PLANT_STATE_NAMES",
+    "STATE_NAMES",
+    "Parameters",
+    "discrete_ts_model",
+    "kinematic_matrix",
+    "kinematic_sigmas",
+    "linear_model",
+    "mass_matrix",
+    "plant_rhs",
+    "point_velocity",
+    "rk4_hold",
+    "sigmas",
+    "ts_model",
+    "upright_mass_matrix",
+    "wheel_speeds_for",
+]

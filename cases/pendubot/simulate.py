@@ -1,0 +1,298 @@
+"""Closed-loop simulations, vectorized over many initial conditions.
+
+Two plants:
+
+- :func:`simulate_ts` — the discrete TS model itself, ``x[k+1] = Σ h_i(ρ[k]) (G_i x + H_i u)``
+  with every vertex's own ``H_i`` (after ZOH they differ), θ3 propagated exactly from the
+  wheel speeds;
+- :func:`simulate_plant` — the full nonlinear plant (:mod:`pendubot.plant`), integrated between
+  samples by fixed-step RK4, with the controller running every ``Ts``.
+
+and two actuation schemes for the nonlinear plant:
+
+- ``scheme="acceleration"``: the PDC's wheel accelerations are applied through a zero-order
+  hold (the design assumption);
+- ``scheme="velocity"``: the Figure 4 scheme of the experiment. The acceleration command is
+  turned into a speed reference ``ω_ref[k] = ω[k] + Ts α[k]`` (measured speed plus
+  increment) for an inner speed loop, modelled as a **first-order lag**
+  ``ω' = (ω_ref − ω)/τ`` (time constant ``tau``, default 2 ms — "virtually negligible dynamics"
+  in the paper's words; the manufacturer's PI loop is not documented).
+
+Input noise: seeded Gaussian noise of standard deviation ``noise_std`` [rad/s²] is added to
+each wheel-acceleration command (drawn once, so the TS and plant runs see the same sequence).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from tstoolbox import TSModel
+from tstoolbox._validation import as_finite_array, as_positive_scalar
+from tstoolbox.errors import InvalidInputError
+
+from .controller import PDC
+from .mass_matrix import _check_params
+from .parameters import Parameters
+from .plant import PLANT_STATE_NAMES, rk4_hold
+
+__all__ = ["Simulation", "initial_state", "simulate_plant", "simulate_ts"]
+
+Law = Callable[[int, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True, eq=False)
+class Simulation:
+    """A closed-loop run over ``N`` initial conditions.
+
+    Attributes
+    ----------
+    t : array (K+1,)
+        Sample times [s].
+    states : array (N, K+1, 9)
+        Plant states at the samples, layout ``[x, y, θ1, θ2, ω_R, ω_L, ω1, ω2, θ3]``.
+    u : array (N, K, 2)
+        Wheel-acceleration commands of the controller [rad/s²] (before noise).
+    noise : array (N, K, 2)
+        The input noise added to ``u``.
+    plant : str
+        ``"ts"`` or ``"nonlinear"``.
+    scheme : str
+        ``"acceleration"`` or ``"velocity"`` (Figure 4).
+    """
+
+    t: np.ndarray
+    states: np.ndarray
+    u: np.ndarray
+    noise: np.ndarray
+    plant: str
+    scheme: str
+
+    def __repr__(self) -> str:
+        N, K1, _ = self.states.shape
+        return (
+            f"Simulation(plant={self.plant!r}, scheme={self.scheme!r}, N={N}, samples={K1}, "
+            f"T={self.t[-1]:g} s, peak|theta1|={np.rad2deg(self.peak('theta1').max()):.2f} deg, "
+            f"peak|theta2|={np.rad2deg(self.peak('theta2').max()):.2f} deg)"
+        )
+
+    def signal(self, name: str) -> np.ndarray:
+        """One state over time, shape (N, K+1); ``name`` from :data:`PLANT_STATE_NAMES`."""
+        if name not in PLANT_STATE_NAMES:
+            raise InvalidInputError(f"name must be one of {PLANT_STATE_NAMES}; received {name!r}.")
+        return self.states[..., PLANT_STATE_NAMES.index(name)]
+
+    def peak(self, name: str) -> np.ndarray:
+        """Largest absolute value of one state per run, shape (N,)."""
+        return np.abs(self.signal(name)).max(axis=1)
+
+    def within(self, limit_deg: float = 10.0) -> np.ndarray:
+        """Per run: did |θ1| and |θ2| stay within ``limit_deg`` degrees the whole time? (N,)."""
+        lim = np.deg2rad(limit_deg)
+        return (self.peak("theta1") <= lim) & (self.peak("theta2") <= lim)
+
+
+def initial_state(
+    theta1: Any = 0.15, theta2: Any = 0.15, theta3: Any = np.pi / 4, **others: Any
+) -> np.ndarray:
+    """Plant initial states (..., 9) — defaults: the Figure 3 scenario (θ1 = θ2 = 0.15 rad,
+    θ3 = π/4, everything else zero). Other states by name, e.g. ``x=0.1``.
+
+    >>> initial_state().round(4).tolist()
+    [0.0, 0.0, 0.15, 0.15, 0.0, 0.0, 0.0, 0.0, 0.7854]
+    >>> initial_state(theta1=[0.1, 0.2]).shape
+    (2, 9)
+    """
+    vals = {"theta1": theta1, "theta2": theta2, "theta3": theta3, **others}
+    bad = set(vals) - set(PLANT_STATE_NAMES)
+    if bad:
+        raise InvalidInputError(f"unknown state names {sorted(bad)}; use {PLANT_STATE_NAMES}.")
+    arrs = {k: as_finite_array(v, k) for k, v in vals.items()}
+    shape = np.broadcast_shapes(*(a.shape for a in arrs.values()))
+    out = np.zeros((*shape, 9))
+    for k, a in arrs.items():
+        out[..., PLANT_STATE_NAMES.index(k)] = a
+    return out
+
+
+def _prepare(x0: Any, T: float, Ts: float, noise_std: float, seed: int):
+    s0 = as_finite_array(x0, "x0")
+    if s0.ndim == 1:
+        s0 = s0[None]
+    if s0.ndim != 2 or s0.shape[1] != 9:
+        raise InvalidInputError(
+            f"x0 must have shape (9,) or (N, 9) in the plant layout {PLANT_STATE_NAMES} "
+            f"(see initial_state()); received {np.shape(x0)}."
+        )
+    T = as_positive_scalar(T, "T")
+    Ts = as_positive_scalar(Ts, "Ts")
+    n_steps = round(T / Ts)
+    if n_steps < 1 or abs(n_steps * Ts - T) > 1e-9 * max(1.0, T):
+        raise InvalidInputError(f"T = {T} must be a positive multiple of Ts = {Ts}.")
+    noise_std = as_positive_scalar(noise_std, "noise_std", allow_zero=True)
+    rng = np.random.default_rng(seed)
+    noise = noise_std * rng.standard_normal((s0.shape[0], n_steps, 2))
+    return s0, n_steps, Ts, noise
+
+
+def simulate_ts(
+    model: TSModel,
+    controller: PDC,
+    x0: Any,
+    *,
+    T: float = 5.0,
+    noise_std: float = 0.0,
+    seed: int = 0,
+    params: Parameters | None = None,
+) -> Simulation:
+    """Closed loop on the discrete TS model (vectorized over initial conditions).
+
+    Parameters
+    ----------
+    model : TSModel
+        Discrete TS model (``model.dt`` is the sample time), e.g. ``paper_design().model``.
+    controller : PDC
+    x0 : array (9,) or (N, 9)
+        Initial states in the plant layout (θ3 last), e.g. from :func:`initial_state`.
+    T : float
+        Duration [s], a multiple of ``model.dt``.
+    noise_std : float
+        Standard deviation of the Gaussian input noise [rad/s²].
+    seed : int
+        Seed of the noise.
+    params : Parameters, optional
+        For θ3' = (r/w)(ω_R − ω_L).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pendubot import discrete_ts_model
+    >>> m = discrete_ts_model()
+    >>> sim = simulate_ts(m, PDC(np.zeros((4, 2, 8)), m), initial_state(0.0, 0.0), T=0.1)
+    >>> sim.states.shape, float(np.abs(sim.states[..., :8]).max())
+    ((1, 11, 9), 0.0)
+    """
+    p = _check_params(params)
+    if not isinstance(model, TSModel) or not model.is_discrete:
+        raise InvalidInputError("model must be a discrete tstoolbox.TSModel (dt set).")
+    s0, n_steps, Ts, noise = _prepare(x0, T, model.dt, noise_std, seed)
+    N = s0.shape[0]
+    states = np.empty((N, n_steps + 1, 9))
+    u_log = np.empty((N, n_steps, 2))
+    states[:, 0] = s0
+    x, th = s0[:, :8].copy(), s0[:, 8].copy()
+    k_r = p.r / p.w
+    for k in range(n_steps):
+        u = controller(x, th)
+        ua = u + noise[:, k]
+        h = controller.memberships(th)  # (N, r)
+        x_next = np.einsum("nr,rij,nj->ni", h, model.A, x) + np.einsum("nr,rij,nj->ni", h, model.B, ua)
+        th = th + k_r * (Ts * (x[:, 4] - x[:, 5]) + 0.5 * Ts**2 * (ua[:, 0] - ua[:, 1]))
+        x = x_next
+        u_log[:, k] = u
+        states[:, k + 1, :8], states[:, k + 1, 8] = x, th
+    return Simulation(np.arange(n_steps + 1) * Ts, states, u_log, noise, "ts", "acceleration")
+
+
+def run_plant(
+    law: Law,
+    x0: Any,
+    *,
+    T: float,
+    Ts: float = 0.01,
+    noise_std: float = 0.0,
+    seed: int = 0,
+    params: Parameters | None = None,
+    scheme: str = "acceleration",
+    tau: float = 0.002,
+    n_sub: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Simulation:
+    """Sampled-data loop on the nonlinear plant with a general control law ``law(k, state)``.
+
+    ``state`` is the (N, 9) plant state at sample ``k`` (what the controller measures); the law
+    returns (N, 2) wheel-acceleration commands. See :func:`simulate_plant` for the rest.
+    """
+    p = _check_params(params)
+    if scheme not in ("acceleration", "velocity"):
+        raise InvalidInputError(f"scheme must be 'acceleration' or 'velocity'; received {scheme!r}.")
+    s0, n_steps, Ts, noise = _prepare(x0, T, Ts, noise_std, seed)
+    tau = as_positive_scalar(tau, "tau")
+    if n_sub is None:
+        # RK4 resolves the fast pitch modes at 1 ms; the inner lag needs h <= tau / 2.
+        n_sub = max(10, int(np.ceil(2 * Ts / tau))) if scheme == "velocity" else 10
+    N = s0.shape[0]
+    states = np.empty((N, n_steps + 1, 9))
+    u_log = np.empty((N, n_steps, 2))
+    states[:, 0] = s0
+    s = s0.copy()
+    every = max(1, n_steps // 20)
+    for k in range(n_steps):
+        u = np.asarray(law(k, s), dtype=float)
+        ua = u + noise[:, k]
+        if scheme == "acceleration":
+            s = rk4_hold(s, ua, Ts, p, n_sub=n_sub)
+        else:
+            w_ref = s[:, 4:6] + Ts * ua
+            s = rk4_hold(s, lambda st, w_ref=w_ref: (w_ref - st[..., 4:6]) / tau, Ts, p, n_sub=n_sub)
+        u_log[:, k] = u
+        states[:, k + 1] = s
+        if progress is not None and (k % every == 0 or k == n_steps - 1):
+            progress(k + 1, n_steps)
+    return Simulation(np.arange(n_steps + 1) * Ts, states, u_log, noise, "nonlinear", scheme)
+
+
+def simulate_plant(
+    controller: PDC,
+    x0: Any,
+    *,
+    T: float = 5.0,
+    Ts: float = 0.01,
+    noise_std: float = 0.0,
+    seed: int = 0,
+    params: Parameters | None = None,
+    scheme: str = "acceleration",
+    tau: float = 0.002,
+    n_sub: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Simulation:
+    """PDC regulation on the full nonlinear plant (vectorized over initial conditions).
+
+    The controller samples the state every ``Ts`` and computes ``u = Σ h_j(ρ(θ3)) K_j x``
+    (θ3 from odometry, which for this slip-free plant equals the integrated heading).
+
+    Parameters
+    ----------
+    controller : PDC
+    x0 : array (9,) or (N, 9)
+        Initial plant states (see :func:`initial_state`).
+    T, Ts : float
+        Duration and controller sample time [s].
+    noise_std, seed : float, int
+        Gaussian input noise [rad/s²] and its seed.
+    params : Parameters, optional
+    scheme : {"acceleration", "velocity"}
+        ZOH on the accelerations, or the Figure 4 velocity-command scheme with a first-order
+        inner speed loop of time constant ``tau`` [s].
+    n_sub : int, optional
+        RK4 sub-steps per sample (default 10, i.e. 1 ms; more for a fast inner loop).
+    progress : callable(k, n), optional
+        Called now and then with the number of samples done.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pendubot import discrete_ts_model
+    >>> pdc = PDC(np.zeros((4, 2, 8)), discrete_ts_model())
+    >>> sim = simulate_plant(pdc, initial_state(0.01, 0.0), T=0.2)   # no control: it falls
+    >>> bool(sim.peak("theta1")[0] > 0.05)
+    True
+    """
+    return run_plant(
+        lambda k, s: controller(s[:, :8], s[:, 8]),
+        x0, T=T, Ts=Ts, noise_std=noise_std, seed=seed, params=params, scheme=scheme,
+        tau=tau, n_sub=n_sub, progress=progress,
+    )
