@@ -1,0 +1,224 @@
+"""feasibility_map: grid sweeps through executors, the result object, the plot, and error paths."""
+
+from __future__ import annotations
+
+import functools
+import pickle
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from dataclasses import dataclass
+
+import matplotlib
+import numpy as np
+import pytest
+
+matplotlib.use("Agg")
+
+import tstoolbox as ts  # noqa: E402
+from tstoolbox import InvalidInputError, TSModel  # noqa: E402
+from tstoolbox.sweep import FeasibilityMap, feasibility_map, plot_feasibility_map  # noqa: E402
+
+
+# --------------------------------------------------------------------------- picklable helpers
+@dataclass(frozen=True)
+class _Verdict:
+    status: str
+    solver_time: float | None = None
+
+
+def scalar_plant(a: float, b: float = 1.0) -> TSModel:
+    """x' = h1 (a x + b u) + h2 ((a - 1) x + b u): two vertices, one state."""
+    return TSModel.from_vertices([[[a]], [[a - 1.0]]], [[b]])
+
+
+def open_loop_stable(model: TSModel) -> _Verdict:
+    """Exact for one state: a common Lyapunov function exists iff every vertex is stable."""
+    eig = np.linalg.eigvals(model.A).real
+    return _Verdict("feasible" if np.all(eig < 0) else "infeasible", 0.0)
+
+
+def failing_method(model: TSModel) -> _Verdict:
+    if model.A[0, 0, 0] > 0:
+        raise ts.SolverError("the solver crashed (deliberately, for the test)")
+    return _Verdict("feasible")
+
+
+def bad_status_method(model: TSModel) -> _Verdict:
+    return _Verdict("optimal")
+
+
+def not_a_model(a: float) -> str:
+    return "not a model"
+
+
+# --------------------------------------------------------------------------- machinery
+GRID_1D = {"a": np.linspace(-2.0, 2.0, 9)}
+
+
+def test_serial_map_matches_exact_answer_and_shapes() -> None:
+    fmap = feasibility_map(
+        scalar_plant, GRID_1D, {"open loop": open_loop_stable}, executor="serial", progress=False
+    )
+    assert isinstance(fmap, FeasibilityMap)
+    assert fmap.shape == (9,) and fmap.status.shape == (1, 9)
+    assert fmap.methods == ("open loop",)
+    # vertices a and a - 1: stable iff a < 0
+    np.testing.assert_array_equal(fmap.feasible_mask("open loop"), GRID_1D["a"] < 0)
+    assert fmap.counts() == {"open loop": 4}
+    assert fmap.solver_time.shape == fmap.total_time.shape == (1, 9)
+    assert np.all(fmap.total_time >= 0) and np.all(fmap.model_time >= 0)
+    assert fmap.point((3,)) == {"a": -0.5}
+    assert not fmap.status.flags.writeable
+    assert "open loop 4/9" in repr(fmap)
+
+
+@pytest.mark.parametrize(
+    "executor",
+    ["pool", "threads"],
+)
+def test_executors_give_identical_results(executor: str) -> None:
+    grid = {"a": np.linspace(-1.5, 1.5, 7), "b": [0.5, 1.0, 2.0]}
+    methods = [open_loop_stable, functools.partial(failing_method)]
+    serial = feasibility_map(
+        scalar_plant, grid, methods, executor="serial", progress=False, on_error="record"
+    )
+    if executor == "pool":
+        with ProcessPoolExecutor(max_workers=2) as pool:
+            other = feasibility_map(
+                scalar_plant, grid, methods, executor=pool, progress=False, on_error="record",
+                chunksize=4,
+            )
+        assert other.executor.startswith("ProcessPoolExecutor")
+    else:
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            other = feasibility_map(
+                scalar_plant, grid, methods, executor=pool, progress=False, on_error="record"
+            )
+    np.testing.assert_array_equal(serial.status, other.status)
+    assert serial.errors == other.errors and len(serial.errors) == 3 * 3  # a > 0: 3 values × 3 b
+    assert serial.status.shape == (2, 7, 3)
+
+
+def test_default_process_pool_and_progress_text(capsys: pytest.CaptureFixture[str]) -> None:
+    fmap = feasibility_map(scalar_plant, GRID_1D, open_loop_stable, max_workers=2)
+    err = capsys.readouterr().err
+    assert "9/9 points" in err
+    assert fmap.executor == "ProcessPoolExecutor(2)"
+    np.testing.assert_array_equal(fmap.feasible[0], GRID_1D["a"] < 0)
+
+
+def test_errors_raise_with_context_or_are_recorded() -> None:
+    with pytest.raises(ts.SolverError, match="deliberately") as info:
+        feasibility_map(scalar_plant, GRID_1D, failing_method, executor="serial", progress=False)
+    assert any("failing_method" in note and "a=" in note for note in info.value.__notes__)
+    fmap = feasibility_map(
+        scalar_plant, GRID_1D, failing_method, executor="serial", progress=False,
+        on_error="record",
+    )
+    assert fmap.counts("error") == {"failing_method": 4}
+    assert all(e.point["a"] > 0 and "SolverError" in e.message for e in fmap.errors)
+    assert "4 errors" in repr(fmap)
+
+
+def test_bad_method_results_and_models_are_reported() -> None:
+    with pytest.raises(InvalidInputError, match=r"\.status is one of"):
+        feasibility_map(scalar_plant, GRID_1D, bad_status_method, executor="serial", progress=False)
+    with pytest.raises(InvalidInputError, match="must return a tstoolbox.TSModel"):
+        feasibility_map(not_a_model, GRID_1D, open_loop_stable, executor="serial", progress=False)
+
+
+# --------------------------------------------------------------------------- argument errors
+@pytest.mark.parametrize(
+    ("grid", "match"),
+    [
+        ([1.0, 2.0], "grid must be a mapping"),
+        ({}, "at least one parameter"),
+        ({"a": []}, "non-empty 1-D"),
+        ({"a": [[1.0, 2.0]]}, "non-empty 1-D"),
+        ({"a": [0.0, np.nan]}, "finite"),
+        ({"a": ["x", "y"]}, "1-D array of numbers"),
+        ({"not valid": [1.0]}, "identifiers"),
+    ],
+)
+def test_bad_grid(grid: object, match: str) -> None:
+    with pytest.raises(InvalidInputError, match=match):
+        feasibility_map(scalar_plant, grid, open_loop_stable, executor="serial", progress=False)
+
+
+def test_bad_arguments() -> None:
+    kw = {"executor": "serial", "progress": False}
+    with pytest.raises(InvalidInputError, match="make_model must be a callable"):
+        feasibility_map("plant", GRID_1D, open_loop_stable, **kw)
+    with pytest.raises(InvalidInputError, match="at least one method"):
+        feasibility_map(scalar_plant, GRID_1D, [], **kw)
+    with pytest.raises(InvalidInputError, match=r"methods\[0\] must be"):
+        feasibility_map(scalar_plant, GRID_1D, [42], **kw)
+    with pytest.raises(InvalidInputError, match="labels must be unique"):
+        feasibility_map(scalar_plant, GRID_1D, [open_loop_stable, open_loop_stable], **kw)
+    with pytest.raises(InvalidInputError, match="on_error"):
+        feasibility_map(scalar_plant, GRID_1D, open_loop_stable, on_error="ignore", **kw)
+    with pytest.raises(InvalidInputError, match="chunksize"):
+        feasibility_map(scalar_plant, GRID_1D, open_loop_stable, chunksize=0, **kw)
+    with pytest.raises(InvalidInputError, match="executor must be"):
+        feasibility_map(scalar_plant, GRID_1D, open_loop_stable, executor="threads")
+    with pytest.raises(InvalidInputError, match="submit"):
+        feasibility_map(scalar_plant, GRID_1D, open_loop_stable, executor=object())
+    with pytest.raises(InvalidInputError, match="max_workers"):
+        feasibility_map(
+            scalar_plant, GRID_1D, open_loop_stable, executor="serial", max_workers=2
+        )
+    with pytest.raises(InvalidInputError, match="no method is given by name"):
+        feasibility_map(scalar_plant, GRID_1D, open_loop_stable, solver="clarabel", **kw)
+
+
+def test_non_picklable_callables_are_refused_before_submitting() -> None:
+    local = lambda a: scalar_plant(a)  # noqa: E731
+    with pytest.raises(InvalidInputError, match=r"make_model cannot be pickled.*functools\.partial"):
+        feasibility_map(local, GRID_1D, open_loop_stable, progress=False)
+
+    def nested(model: TSModel) -> _Verdict:
+        return open_loop_stable(model)
+
+    with pytest.raises(InvalidInputError, match="method 'nested' cannot be pickled"):
+        feasibility_map(scalar_plant, GRID_1D, nested, progress=False)
+    # the same callables work where nothing is pickled
+    fmap = feasibility_map(local, GRID_1D, nested, executor="serial", progress=False)
+    assert fmap.counts() == {"nested": 4}
+    # and a partial of a top-level function is fine for the pool
+    pickle.dumps(functools.partial(scalar_plant, b=2.0))
+
+
+# --------------------------------------------------------------------------- plot
+def test_plot_2d_and_1d(tmp_path) -> None:
+    import matplotlib.pyplot as plt
+
+    grid = {"a": np.linspace(-1.5, 1.5, 7), "b": [0.5, 1.0, 2.0]}
+    fmap = feasibility_map(
+        scalar_plant, grid, [open_loop_stable, failing_method], executor="serial",
+        progress=False, on_error="record",
+    )
+    ax = fmap.plot()
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("a", "b")
+    labels = ax.get_legend_handles_labels()[1]
+    assert "open_loop_stable (9/21 feasible)" in labels
+    assert "failing_method (12/21 feasible)" in labels  # a <= 0
+    assert "failing_method: error (9)" in labels
+    # one scatter per drawn set: feasible points of each method and the error points
+    offsets = [c.get_offsets() for c in ax.collections]
+    assert len(offsets[0]) == 9 and len(offsets[1]) == 12
+    ax.figure.savefig(tmp_path / "map.png")
+    plt.close(ax.figure)
+
+    one = feasibility_map(scalar_plant, GRID_1D, open_loop_stable, executor="serial", progress=False)
+    ax1 = plot_feasibility_map(one)
+    assert ax1.get_xlabel() == "a"
+    plt.close(ax1.figure)
+
+    three = feasibility_map(
+        scalar_plant, {"a": [0.0], "b": [1.0]}, open_loop_stable, executor="serial",
+        progress=False,
+    )
+    assert three.shape == (1, 1)
+    with pytest.raises(InvalidInputError, match="method must be one of"):
+        three.plot(methods=["nope"])
+    with pytest.raises(InvalidInputError, match="FeasibilityMap"):
+        plot_feasibility_map("not a map")
