@@ -16,27 +16,48 @@ from .errors import (
     TSToolboxError,
     UnstabilizableError,
 )
+from .lmi import (
+    Certificate,
+    LMICheck,
+    LQRVerifyResult,
+    lqr_then_verify,
+    quadratic_stability,
+    verify_pdc,
+)
 from .premise import Premise
 from .quasilpv import QuasiLPV
+from .regions import ConicSector, Disk, HalfPlane, Intersection, Region, VerticalStrip
 from .sector import sector_nonlinearity
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Certificate",
+    "ConicSector",
     "DiscretizationInfo",
+    "Disk",
+    "HalfPlane",
+    "Intersection",
     "InvalidInputError",
+    "LMICheck",
+    "LQRVerifyResult",
     "NotMultiAffineError",
     "OutOfBoundsError",
     "Premise",
     "QuasiLPV",
+    "Region",
     "SolverError",
     "TSModel",
     "TSToolboxError",
     "UnstabilizableError",
+    "VerticalStrip",
     "__version__",
     "discretize",
+    "lqr_then_verify",
+    "quadratic_stability",
     "sector_nonlinearity",
+    "verify_pdc",
     "vertex_bits",
     "zoh",
 ]

@@ -1,0 +1,208 @@
+"""Analysis: quadratic (D-)stability of a TS model and verification of given PDC gains.
+
+Both search one common ``X ≻ 0`` (``P = X⁻¹``, ``V(x) = xᵀ P x``) for the region LMI
+``L ⊗ X + M ⊗ (G X) + Mᵀ ⊗ (G X)ᵀ ≺ 0`` at finitely many matrices ``G``; see
+:mod:`tstoolbox.regions` for ``(L, M)``. For the unit disk this reads
+``[[−X, G X], [X Gᵀ, −X]] ≺ 0`` ⇔ ``G X Gᵀ ≺ X`` ⇔ ``Gᵀ P G ≺ P``; for the left half-plane
+``G X + X Gᵀ ≺ 0`` ⇔ ``Gᵀ P + P G ≺ 0``. Strictness is enforced by the margin rule of
+:mod:`tstoolbox.lmi.certificate`; the solve maximizes the margin ``t`` with the normalization
+``X ⪯ I`` (without loss of generality: the conditions are homogeneous in ``X``).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from ..regions import Region, as_region
+from ..tsmodel import TSModel
+from ._common import SolveOptions, check_gains, check_model, solve_and_certify
+from .certificate import Certificate
+from .conditions import add_combination_lmis
+from .program import LMIProgram
+from .relaxations import Combination, NoRelaxation, Polya, TanakaWang, Tuan, get_relaxation
+
+__all__ = ["pdc_conditions", "quadratic_stability", "verify_pdc"]
+
+
+def _base_program(n: int) -> tuple[LMIProgram, Any]:
+    prog = LMIProgram(t_cap=1.0)
+    X = prog.symmetric("X", n)
+    prog.add("X > 0", -X, "strict", "X ≻ 0")
+    prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
+    return prog, X
+
+
+def quadratic_stability(model: TSModel, region: Region | None = None, **opts: Any) -> Certificate:
+    """Quadratic D-stability of the open loop ``Σ h_i A_i``: one ``X ≻ 0`` for all vertices.
+
+    Conditions (Chilali & Gahinet 1996; for a polytope the LMI is affine in ``A``)::
+
+        X ≻ 0,   L ⊗ X + M ⊗ (A_i X) + Mᵀ ⊗ (A_i X)ᵀ ≺ 0,   i = 1 … r
+
+    (for the default regions: ``A_i X A_iᵀ ≺ X`` in discrete time, ``A_i X + X A_iᵀ ≺ 0`` in
+    continuous time). Feasible ⇒ every ``Σ h_i A_i`` (also time-varying ``h``) has its
+    eigenvalues in ``region`` and ``V = xᵀ X⁻¹ x`` is a common Lyapunov function.
+
+    Parameters
+    ----------
+    model : TSModel
+    region : Region, optional
+        Default: ``Disk(0, 1)`` for discrete models, ``HalfPlane(0)`` for continuous ones.
+    **opts
+        ``backend`` ("auto", "native", "cvxpy", "picos"), ``solver`` ("auto", "clarabel",
+        "scs", "cvxopt"), ``margin`` (required relative margin, default 1e-7), ``verbose``,
+        ``solver_settings`` (dict passed to the solver).
+
+    Returns
+    -------
+    Certificate
+        ``conditions == "vertex"``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, quadratic_stability, Disk
+    >>> m = TSModel.from_vertices([[[0.5, 0.2], [0.0, 0.4]], [[0.6, 0.0], [0.1, 0.3]]],
+    ...                           np.zeros((2, 1)), dt=0.1)
+    >>> quadratic_stability(m).status
+    'feasible'
+    >>> quadratic_stability(m, Disk(0, 0.5)).status
+    'infeasible'
+    """
+    t0 = time.perf_counter()
+    model = check_model(model)
+    so, _ = SolveOptions.parse(opts)
+    region = as_region(region, model.is_discrete)
+    prog, X = _base_program(model.n_states)
+    r = model.n_vertices
+    combos = [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)]
+    dropped = add_combination_lmis(prog, region, X, combos, model.A, model.B, K=None)
+    desc = (
+        f"Common X ≻ 0 with the region LMI L⊗X + M⊗(A_i X) + Mᵀ⊗(A_i X)ᵀ ≺ 0 at the {r} vertices"
+        f"{f' ({dropped} duplicate vertices dropped)' if dropped else ''}; the LMI is affine in A, "
+        "so it holds for every convex combination Σ h_i A_i."
+    )
+    return solve_and_certify(
+        prog, so, t_start=t0, problem="quadratic_stability", conditions="vertex",
+        description=desc, region=region,
+    )
+
+
+_COND_NAMES = {
+    NoRelaxation: "all-terms",
+    TanakaWang: "pairwise",
+    Tuan: "tuan",
+    Polya: "polya",
+}
+
+
+def verify_pdc(model: TSModel, K: Any, region: Region | None = None, **opts: Any) -> Certificate:
+    """Verify given PDC gains: a common ``X ≻ 0`` for ``Σ_i Σ_j h_i h_j (A_i + B_i K_j)``.
+
+    With ``G_ij = A_i + B_i K_j`` and ``Υ(G) = L ⊗ X + M ⊗ (G X) + Mᵀ ⊗ (G X)ᵀ`` (affine in
+    ``G``), the region LMI of the closed loop is exactly
+    ``Υ(Σ_ij h_i h_j G_ij) = Σ_i h_i² Υ(G_ii) + Σ_{i<j} 2 h_i h_j Υ((G_ij + G_ji)/2)``
+    (``Σ_i h_i² + Σ_{i<j} 2 h_i h_j = 1`` carries the ``L ⊗ X`` term). Conditions used:
+
+    * all ``B_i`` equal (``model.common_B``) → ``conditions == "diagonal"``:
+      ``Υ(A_i + B K_i) ≺ 0`` for ``i = 1 … r``. Sufficient *and* exact for a common X: the closed
+      loop is then ``Σ_i h_i (A_i + B K_i)``, a convex combination of these r matrices.
+    * otherwise (default ``relaxation="tanaka-wang"``) → ``conditions == "pairwise"``:
+      ``Υ(G_ii) ≺ 0`` and ``Υ(G_ij) + Υ(G_ji) ≺ 0`` (i.e. ``Υ((G_ij + G_ji)/2) ≺ 0``) for
+      ``i < j``. Sufficient by the identity above (``h_i h_j ≥ 0``, ``Σ h_i² > 0``), and weaker
+      than asking all r² terms ``Υ(G_ij) ≺ 0``. Pairs with ``(B_i − B_j)(K_i − K_j) = 0`` are
+      implied by the diagonal ones (then ``G_ij + G_ji = G_ii + G_jj``) and dropped.
+      In discrete time ``Υ(G) ≺ 0`` for the unit disk is ``[[−X, G X], [X Gᵀ, −X]] ≺ 0``
+      ⇔ ``Gᵀ P G ≺ P`` with ``P = X⁻¹``. The Schur (region) form matters: ``Gᵀ P G − P`` is
+      *not* affine in ``G``, so symmetrised sums of it would not be sufficient; ``Υ`` is.
+    * ``relaxation="tuan"``, ``"polya"`` or ``"none"`` (all r² terms) may be passed instead.
+
+    Feasible ⇒ for every (also time-varying) membership the closed-loop eigenvalues lie in
+    ``region`` and ``V = xᵀ P x`` is a common quadratic Lyapunov function (for the unit disk /
+    left half-plane).
+
+    Parameters
+    ----------
+    model : TSModel
+    K : array (r, m, n)
+        Vertex gains, ``u = Σ_j h_j K_j x`` (a ``control.dlqr`` gain enters as ``−K``).
+    region : Region, optional
+        Default: the stability region of the model's time domain.
+    **opts
+        ``relaxation`` (for distinct B_i), ``backend``, ``solver``, ``margin``, ``verbose``,
+        ``solver_settings`` — see :func:`quadratic_stability`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, verify_pdc
+    >>> A = np.array([[[1.1, 0.1], [0.0, 0.9]], [[1.0, 0.2], [0.1, 0.8]]])
+    >>> B = np.array([[[0.0], [1.0]], [[0.0], [1.2]]])
+    >>> m = TSModel.from_vertices(A, B, dt=0.05)
+    >>> K = np.array([[[-3.0, -0.8]], [[-2.5, -0.6]]])
+    >>> cert = verify_pdc(m, K)
+    >>> cert.status, cert.conditions, len(cert.lmis)
+    ('feasible', 'pairwise', 5)
+    """
+    t0 = time.perf_counter()
+    model = check_model(model)
+    so, extra = SolveOptions.parse(opts, ("relaxation",))
+    K = check_gains(model, K)
+    region = as_region(region, model.is_discrete)
+    relax = get_relaxation(extra.get("relaxation", "tanaka-wang"))
+    A, B = model.A, model.B
+    prog, X = _base_program(model.n_states)
+    conditions, combos, why, n_implied = pdc_conditions(model, K, relax)
+    dropped = add_combination_lmis(prog, region, X, combos, A, B, K=K)
+    desc = (
+        f"Common X ≻ 0 with Υ(G) = L⊗X + M⊗(G X) + Mᵀ⊗(G X)ᵀ ≺ 0 for region {region!r}: {why}"
+        f"{f'; {n_implied} implied pair(s) skipped' if n_implied else ''}"
+        f"{f'; {dropped} duplicate condition(s) dropped' if dropped else ''}."
+    )
+    return solve_and_certify(
+        prog, so, t_start=t0, problem="verify_pdc", conditions=conditions,
+        description=desc, region=region, K=np.array(K),
+        extra={"relaxation": relax.name if not model.common_B else "diagonal",
+               "n_implied_pairs": n_implied, "n_duplicates": dropped},
+    )
+
+
+def pdc_conditions(
+    model: TSModel, K: np.ndarray, relax: Any
+) -> tuple[str, list[Combination], str, int]:
+    """Which combinations verify_pdc uses: ``(conditions, combos, why, n_implied_pairs)``."""
+    r = model.n_vertices
+    B = model.B
+    if model.common_B:
+        combos = [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)]
+        why = (
+            "all B_i are equal, so the closed loop is Σ_i h_i (A_i + B K_i) and the r diagonal "
+            "conditions Υ(A_i + B K_i) ≺ 0 suffice"
+        )
+        return "diagonal", combos, why, 0
+    scale = max(1.0, float(np.abs(B).max()) * float(np.abs(K).max()))
+    DB = B[:, None] - B[None, :]  # (r, r, n, m)
+    DK = K[:, None] - K[None, :]  # (r, r, m, n)
+    prod = np.abs(np.einsum("ijnm,ijmk->ijnk", DB, DK)).max(axis=(2, 3))
+    implied_mat = prod <= 1e-12 * scale
+
+    def implied(i: int, j: int) -> bool:
+        return bool(implied_mat[i, j])
+
+    combos = relax.combinations(r, implied)
+    n_implied = int(np.triu(implied_mat, 1).sum()) if relax.name in ("tanaka-wang", "tuan") else 0
+    conditions = _COND_NAMES.get(type(relax), relax.name)
+    why = {
+        "pairwise": "the B_i differ, so the Tanaka–Wang conditions Υ(G_ii) ≺ 0 and "
+        "Υ(G_ij) + Υ(G_ji) ≺ 0 (i < j), G_ij = A_i + B_i K_j, are used; they suffice because "
+        "Υ is affine in G and Υ(ΣΣ h_i h_j G_ij) = Σ h_i² Υ(G_ii) + Σ_{i<j} h_i h_j (Υ(G_ij) + "
+        "Υ(G_ji))",
+        "tuan": "the B_i differ; Tuan et al. (2001) conditions Υ(G_ii) ≺ 0 and "
+        "(2/(r−1)) Υ(G_ii) + Υ(G_ij) + Υ(G_ji) ≺ 0 (i ≠ j) are used",
+        "all-terms": "the B_i differ; all r² terms Υ(A_i + B_i K_j) ≺ 0 are required",
+        "polya": f"the B_i differ; Pólya conditions of {relax!r} are used",
+    }.get(conditions, f"relaxation {relax!r}")
+    return conditions, combos, why, n_implied

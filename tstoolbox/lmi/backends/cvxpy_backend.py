@@ -1,0 +1,72 @@
+"""cvxpy back end (Clarabel, SCS, CVXOPT through cvxpy).
+
+The LMIs are passed to cvxpy *vectorized*: one decision vector ``y`` and, per LMI, a single
+sparse-matrix product ``reshape(b_k − A_k y, (s, s)) ⪰ 0`` — a handful of atoms per LMI instead of
+one per matrix block, which keeps cvxpy's canonicalization time low.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ...errors import SolverError
+from ..program import LMIProgram
+from .base import Backend, SolveResult
+
+__all__ = ["CvxpyBackend"]
+
+
+class CvxpyBackend(Backend):
+    """cvxpy with ``solver`` in {"clarabel", "scs", "cvxopt"}."""
+
+    name = "cvxpy"
+    solvers = ("clarabel", "scs", "cvxopt")
+
+    def available(self, solver: str) -> bool:
+        import cvxpy as cp
+
+        return solver in self.solvers and solver.upper() in cp.installed_solvers()
+
+    def solve(self, program: LMIProgram, solver: str, *, verbose: bool = False,
+              settings: dict | None = None) -> SolveResult:
+        import cvxpy as cp
+
+        if not self.available(solver):
+            raise SolverError(
+                f"cvxpy cannot use solver {solver!r} here; installed: {cp.installed_solvers()}."
+            )
+        t0 = time.perf_counter()
+        sf = program.standard_form(full=True)
+        y = cp.Variable(sf.n)
+        A = sf.A_full.tocsr()
+        cons = [y[sf.t_index] <= sf.t_cap]
+        r0 = 0
+        for s in sf.sizes:
+            blk = A[r0 : r0 + s * s]
+            expr = cp.reshape(sf.b_full[r0 : r0 + s * s] - blk @ y, (s, s), order="F")
+            cons.append(expr >> 0)
+            r0 += s * s
+        prob = cp.Problem(cp.Maximize(y[sf.t_index]), cons)
+        opts = dict(settings or {})
+        try:
+            prob.solve(solver=solver.upper(), verbose=verbose, **opts)
+        except cp.error.SolverError as exc:
+            total = time.perf_counter() - t0
+            return SolveResult("error", None, f"cvxpy/{solver}", total, 0.0, str(exc))
+        total = time.perf_counter() - t0
+        stats = prob.solver_stats
+        solve_time = stats.solve_time if stats is not None and stats.solve_time else None
+        if solve_time is None:
+            solve_time = float(getattr(prob, "_solve_time", total))
+        raw = str(prob.status)
+        status = {
+            cp.OPTIMAL: "optimal",
+            cp.OPTIMAL_INACCURATE: "inaccurate",
+            cp.INFEASIBLE: "infeasible",
+            cp.INFEASIBLE_INACCURATE: "inaccurate",
+        }.get(prob.status, "error")
+        yv = None if y.value is None else np.asarray(y.value, dtype=float).ravel()
+        return SolveResult(status, yv, f"cvxpy/{solver}", float(solve_time),
+                           total - float(solve_time), raw)

@@ -1,0 +1,112 @@
+"""Direct-to-solver back end: the standard form goes straight to Clarabel or CVXOPT.
+
+No modelling layer: the LMIs are assembled once, vectorized, into the solver's own sparse
+format (:meth:`~tstoolbox.lmi.program.LMIProgram.standard_form`). This is the fastest path
+(see ``docs/performance.md``) and what ``backend="auto"`` picks.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from ...errors import SolverError
+from ..program import LMIProgram
+from .base import Backend, SolveResult
+
+__all__ = ["NativeBackend"]
+
+_CLARABEL = {
+    "Solved": "optimal",
+    "AlmostSolved": "inaccurate",
+    "PrimalInfeasible": "infeasible",
+    "AlmostPrimalInfeasible": "inaccurate",
+    "DualInfeasible": "error",
+    "AlmostDualInfeasible": "error",
+    "MaxIterations": "inaccurate",
+    "MaxTime": "inaccurate",
+    "NumericalError": "inaccurate",
+    "InsufficientProgress": "inaccurate",
+}
+
+
+class NativeBackend(Backend):
+    """Clarabel (PSD-triangle cones) or CVXOPT (``solvers.sdp``) called directly."""
+
+    name = "native"
+    solvers = ("clarabel", "cvxopt")
+
+    def solve(self, program: LMIProgram, solver: str, *, verbose: bool = False,
+              settings: dict | None = None) -> SolveResult:
+        settings = dict(settings or {})
+        if solver == "clarabel":
+            return self._clarabel(program, verbose, settings)
+        if solver == "cvxopt":
+            return self._cvxopt(program, verbose, settings)
+        raise SolverError(f"native back end has no solver {solver!r}; use one of {self.solvers}.")
+
+    def _clarabel(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
+        import clarabel
+
+        t0 = time.perf_counter()
+        sf = program.standard_form()
+        N = sf.n
+        # t <= t_cap as a nonnegative-cone row: t_cap - t >= 0
+        cap_row = sp.csc_matrix(([1.0], ([0], [sf.t_index])), shape=(1, N))
+        A = sp.vstack([cap_row, sf.A], format="csc")
+        b = np.concatenate([[sf.t_cap], sf.b])
+        q = np.zeros(N)
+        q[sf.t_index] = -1.0
+        P = sp.csc_matrix((N, N))
+        cones = [clarabel.NonnegativeConeT(1)] + [clarabel.PSDTriangleConeT(s) for s in sf.sizes]
+        st = clarabel.DefaultSettings()
+        st.verbose = verbose
+        for k, v in settings.items():
+            setattr(st, k, v)
+        build = time.perf_counter() - t0
+        try:
+            sol = clarabel.DefaultSolver(P, q, A, b, cones, st).solve()
+        except Exception as exc:  # pragma: no cover - solver crash
+            raise SolverError(f"Clarabel failed: {exc}") from exc
+        raw = str(sol.status)
+        status = _CLARABEL.get(raw, "error")
+        y = np.asarray(sol.x, dtype=float) if status != "infeasible" else None
+        if y is not None and not np.all(np.isfinite(y)):
+            y = None
+        return SolveResult(status, y, "native/clarabel", float(sol.solve_time), build, raw)
+
+    def _cvxopt(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
+        import cvxopt
+        from cvxopt import solvers
+
+        t0 = time.perf_counter()
+        sf = program.standard_form(full=True)
+        N = sf.n
+        c = np.zeros(N)
+        c[sf.t_index] = -1.0
+        Gl = cvxopt.spmatrix([1.0], [0], [sf.t_index], (1, N))
+        hl = cvxopt.matrix([sf.t_cap])
+        Afull = sf.A_full.tocsr()
+        Gs, hs = [], []
+        r0 = 0
+        for s in sf.sizes:
+            blk = Afull[r0 : r0 + s * s].tocoo()
+            Gs.append(cvxopt.spmatrix(blk.data, blk.row, blk.col, (s * s, N)))
+            hs.append(cvxopt.matrix(sf.b_full[r0 : r0 + s * s].reshape(s, s, order="F")))
+            r0 += s * s
+        opts = {"show_progress": verbose, **settings}
+        build = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        try:
+            sol = solvers.sdp(cvxopt.matrix(c), Gl=Gl, hl=hl, Gs=Gs, hs=hs, options=opts)
+        except (ValueError, ArithmeticError) as exc:
+            return SolveResult("error", None, "native/cvxopt", time.perf_counter() - t1, build,
+                               f"cvxopt raised {exc}")
+        solve = time.perf_counter() - t1
+        raw = str(sol["status"])
+        status = {"optimal": "optimal", "primal infeasible": "infeasible"}.get(raw, "inaccurate")
+        x = sol["x"]
+        y = None if x is None or status == "infeasible" else np.array(x, dtype=float).ravel()
+        return SolveResult(status, y, "native/cvxopt", solve, build, raw)

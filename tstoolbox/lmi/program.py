@@ -1,0 +1,332 @@
+"""A thin, vectorized LMI modelling layer in numpy (internal).
+
+Decision variables are stacked in one vector ``y``; every matrix expression is *affine* in ``y``
+and stored as a constant plus, per variable it depends on, a dense coefficient array
+(``(p, q, size_of_variable)``). Block LMIs are written naturally (``bmat``, ``kron``, ``@``,
+``.T``) and each LMI ``F(y) ⪯ 0`` is then handed to a back end in solver standard form in one
+sparse matrix. Building here costs numpy operations on small arrays, not a modelling layer's
+per-atom overhead, which is why the problem build is a small fraction of the solve.
+
+The program always has one extra scalar variable ``t`` (the margin): the solve maximizes ``t``
+subject to ``F_k(y) + t I ⪯ 0`` for every *strict* LMI, ``G_k(y) ⪯ 0`` for every non-strict and
+normalization LMI, and ``t ≤ t_cap``.
+
+>>> import numpy as np
+>>> prog = LMIProgram()
+>>> X = prog.symmetric("X", 2)
+>>> A = np.array([[0.5, 1.0], [0.0, 0.3]])
+>>> F = A @ X @ A.T - X
+>>> prog.add("Lyapunov", F, kind="strict")
+>>> prog.lmis[0].size, prog.n_vars
+(2, 3)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ["Aff", "LMIProgram", "StandardForm", "Variable", "bmat", "kron"]
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A matrix decision variable: ``kind`` "sym" (n×n symmetric) or "full" (p×q)."""
+
+    name: str
+    kind: str
+    shape: tuple[int, int]
+    offset: int
+    size: int
+
+    def basis(self) -> np.ndarray:
+        """Basis matrices, shape (p, q, size): value = basis @ y[offset:offset+size]."""
+        p, q = self.shape
+        if self.kind == "full":
+            return np.eye(p * q).reshape(p, q, p * q)
+        n = p
+        i, j = np.tril_indices(n)
+        E = np.zeros((n, n, self.size))
+        k = np.arange(self.size)
+        E[i, j, k] = 1.0
+        E[j, i, k] = 1.0
+        return E
+
+    def value(self, y: np.ndarray) -> np.ndarray:
+        """The matrix value of this variable for the stacked vector ``y``."""
+        v = y[self.offset : self.offset + self.size]
+        p, q = self.shape
+        if self.kind == "full":
+            return v.reshape(p, q).copy()
+        out = np.zeros((p, p))
+        i, j = np.tril_indices(p)
+        out[i, j] = v
+        out[j, i] = v
+        return out
+
+
+class Aff:
+    """Affine matrix expression ``const + Σ_v coef_v · y_v`` (shape (p, q))."""
+
+    __slots__ = ("const", "terms")
+    __array_priority__ = 100.0
+
+    def __init__(self, const: np.ndarray, terms: dict[Variable, np.ndarray] | None = None):
+        self.const = np.asarray(const, dtype=float)
+        self.terms = terms if terms is not None else {}
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.const.shape  # type: ignore[return-value]
+
+    @staticmethod
+    def lift(x: Any) -> Aff:
+        if isinstance(x, Aff):
+            return x
+        return Aff(np.atleast_2d(np.asarray(x, dtype=float)))
+
+    def _combine(self, other: Any, sign: float) -> Aff:
+        other = Aff.lift(other)
+        terms = dict(self.terms)
+        for v, c in other.terms.items():
+            terms[v] = terms[v] + sign * c if v in terms else sign * c
+        return Aff(self.const + sign * other.const, terms)
+
+    def __add__(self, other: Any) -> Aff:
+        return self._combine(other, 1.0)
+
+    __radd__ = __add__
+
+    def __sub__(self, other: Any) -> Aff:
+        return self._combine(other, -1.0)
+
+    def __rsub__(self, other: Any) -> Aff:
+        return (-self)._combine(other, 1.0)
+
+    def __neg__(self) -> Aff:
+        return self * -1.0
+
+    def __mul__(self, a: float) -> Aff:
+        a = float(a)
+        return Aff(self.const * a, {v: c * a for v, c in self.terms.items()})
+
+    __rmul__ = __mul__
+
+    def __matmul__(self, other: Any) -> Aff:
+        if isinstance(other, Aff):
+            raise TypeError("product of two affine expressions is not affine")
+        B = np.atleast_2d(np.asarray(other, dtype=float))
+        return Aff(self.const @ B, {v: np.einsum("ijv,jk->ikv", c, B) for v, c in self.terms.items()})
+
+    def __rmatmul__(self, other: Any) -> Aff:
+        A = np.atleast_2d(np.asarray(other, dtype=float))
+        return Aff(A @ self.const, {v: np.einsum("ij,jkv->ikv", A, c) for v, c in self.terms.items()})
+
+    @property
+    def T(self) -> Aff:
+        return Aff(self.const.T, {v: c.transpose(1, 0, 2) for v, c in self.terms.items()})
+
+    def value(self, y: np.ndarray) -> np.ndarray:
+        out = self.const.copy()
+        for v, c in self.terms.items():
+            out += c @ y[v.offset : v.offset + v.size]
+        return out
+
+    def abs_value(self, y: np.ndarray) -> np.ndarray:
+        """``|const| + Σ |coef| |y|``: entrywise size of the terms (for scale-aware margins)."""
+        out = np.abs(self.const)
+        for v, c in self.terms.items():
+            out = out + np.abs(c) @ np.abs(y[v.offset : v.offset + v.size])
+        return out
+
+
+def kron(K: Any, F: Aff) -> Aff:
+    """``K ⊗ F`` for a constant ``K`` and an affine ``F``."""
+    K = np.atleast_2d(np.asarray(K, dtype=float))
+    F = Aff.lift(F)
+    a, b = K.shape
+    p, q = F.shape
+    const = np.kron(K, F.const)
+    terms = {
+        v: np.einsum("ab,ijv->aibjv", K, c).reshape(a * p, b * q, c.shape[2])
+        for v, c in F.terms.items()
+    }
+    return Aff(const, terms)
+
+
+def bmat(blocks: Sequence[Sequence[Any]]) -> Aff:
+    """Block matrix of affine expressions / constants; ``None`` or ``0`` means a zero block."""
+    nr, nc = len(blocks), len(blocks[0])
+    rows = [None] * nr
+    cols = [None] * nc
+    lifted = [[None if (b is None or (np.isscalar(b) and b == 0)) else Aff.lift(b) for b in row]
+              for row in blocks]
+    for i in range(nr):
+        for j in range(nc):
+            b = lifted[i][j]
+            if b is not None:
+                rows[i], cols[j] = b.shape[0], b.shape[1]
+    if any(r is None for r in rows) or any(c is None for c in cols):
+        raise ValueError("every block row and column needs at least one sized block")
+    ro = np.concatenate([[0], np.cumsum(rows)])
+    co = np.concatenate([[0], np.cumsum(cols)])
+    const = np.zeros((ro[-1], co[-1]))
+    terms: dict[Variable, np.ndarray] = {}
+    for i in range(nr):
+        for j in range(nc):
+            b = lifted[i][j]
+            if b is None:
+                continue
+            const[ro[i] : ro[i + 1], co[j] : co[j + 1]] = b.const
+            for v, c in b.terms.items():
+                if v not in terms:
+                    terms[v] = np.zeros((ro[-1], co[-1], v.size))
+                terms[v][ro[i] : ro[i + 1], co[j] : co[j + 1]] += c
+    return Aff(const, terms)
+
+
+@dataclass
+class LMI:
+    """One constraint ``F(y) ⪯ 0`` with a name, a kind and its affine expression."""
+
+    name: str
+    expr: Aff
+    kind: str  # "strict", "nonstrict", "normalization"
+    formula: str = ""
+
+    @property
+    def size(self) -> int:
+        return self.expr.shape[0]
+
+
+@dataclass
+class StandardForm:
+    """Solver data: maximize ``t`` s.t. ``svec(−F_k0) − A_k y ∈ PSD`` and ``t ≤ t_cap``.
+
+    ``A`` stacks, for every LMI, the rows of the scaled lower triangle (row-major, off-diagonal
+    entries times √2 — Clarabel's/SCS's convention) of ``F_k(y) − F_k(0) (+ t I if strict)``;
+    ``b = −svec(F_k(0))``; ``sizes`` the block sizes; the last variable is ``t``.
+    ``A_full``/``b_full`` are the same with full column-major ``vec`` rows (cvxpy, picos, cvxopt).
+    """
+
+    A: sp.csc_matrix
+    b: np.ndarray
+    sizes: list[int]
+    n: int
+    t_index: int
+    t_cap: float
+    A_full: sp.csc_matrix | None = None
+    b_full: np.ndarray | None = None
+
+
+class LMIProgram:
+    """Variables, LMIs and their standard form. Internal to :mod:`tstoolbox.lmi`."""
+
+    def __init__(self, t_cap: float = 1.0) -> None:
+        self.variables: list[Variable] = []
+        self.lmis: list[LMI] = []
+        self.n_vars = 0
+        self.t_cap = float(t_cap)
+        self._sf: dict[bool, StandardForm] = {}
+
+    def _new(self, name: str, kind: str, shape: tuple[int, int], size: int) -> Variable:
+        v = Variable(name, kind, shape, self.n_vars, size)
+        self.variables.append(v)
+        self.n_vars += size
+        self._sf.clear()
+        return v
+
+    def symmetric(self, name: str, n: int) -> Aff:
+        """A new symmetric n×n decision matrix, as an affine expression."""
+        v = self._new(name, "sym", (n, n), n * (n + 1) // 2)
+        return Aff(np.zeros((n, n)), {v: v.basis()})
+
+    def full(self, name: str, p: int, q: int) -> Aff:
+        """A new p×q decision matrix, as an affine expression."""
+        v = self._new(name, "full", (p, q), p * q)
+        return Aff(np.zeros((p, q)), {v: v.basis()})
+
+    def add(self, name: str, expr: Aff, kind: str = "strict", formula: str = "") -> None:
+        """Add ``expr ⪯ 0`` (``kind`` "strict": ``≺ 0`` with the margin)."""
+        expr = Aff.lift(expr)
+        if expr.shape[0] != expr.shape[1]:
+            raise ValueError(f"LMI {name!r} is not square: {expr.shape}")
+        # symmetrize exactly (the expressions are symmetric by construction up to rounding)
+        expr = Aff(
+            0.5 * (expr.const + expr.const.T),
+            {v: 0.5 * (c + c.transpose(1, 0, 2)) for v, c in expr.terms.items()},
+        )
+        self.lmis.append(LMI(name, expr, kind, formula))
+        self._sf.clear()
+
+    def values(self, y: np.ndarray) -> dict[str, np.ndarray]:
+        """Matrix values of every variable for the stacked vector ``y``."""
+        return {v.name: v.value(y) for v in self.variables}
+
+    def standard_form(self, full: bool = False) -> StandardForm:
+        """Assemble the sparse solver data (one pass over the LMIs, vectorized per LMI; cached)."""
+        if full in self._sf:
+            return self._sf[full]
+        if not full and True in self._sf:
+            return self._sf[True]
+        N = self.n_vars + 1
+        t_idx = self.n_vars
+        rows, cols, vals, bs, sizes = [], [], [], [], []
+        frows, fcols, fvals, fbs = [], [], [], []
+        r0 = 0
+        f0 = 0
+        tri_cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+        for lmi in self.lmis:
+            s = lmi.size
+            if s not in tri_cache:
+                # Clarabel: upper triangle column-major == lower triangle row-major (i >= j)
+                i, j = np.tril_indices(s)
+                scale = np.where(i == j, 1.0, np.sqrt(2.0))
+                diag_rows = np.flatnonzero(i == j)
+                tri_cache[s] = (i, j, scale, diag_rows)
+            i, j, scale, diag_rows = tri_cache[s]
+            ntri = i.size
+            e = lmi.expr
+            bs.append(-e.const[i, j] * scale)
+            for v, c in e.terms.items():
+                blk = c[i, j, :] * scale[:, None]  # (ntri, size)
+                rr, cc = np.nonzero(blk)
+                rows.append(rr + r0)
+                cols.append(cc + v.offset)
+                vals.append(blk[rr, cc])
+            if lmi.kind == "strict":
+                rows.append(diag_rows + r0)
+                cols.append(np.full(diag_rows.size, t_idx))
+                vals.append(np.ones(diag_rows.size))
+            if full:
+                fbs.append(-e.const.reshape(-1, order="F"))
+                for v, c in e.terms.items():
+                    blk = c.reshape(s * s, -1, order="F")
+                    rr, cc = np.nonzero(blk)
+                    frows.append(rr + f0)
+                    fcols.append(cc + v.offset)
+                    fvals.append(blk[rr, cc])
+                if lmi.kind == "strict":
+                    d = np.arange(s) * (s + 1)
+                    frows.append(d + f0)
+                    fcols.append(np.full(s, t_idx))
+                    fvals.append(np.ones(s))
+                f0 += s * s
+            sizes.append(s)
+            r0 += ntri
+        A = sp.csc_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(r0, N)
+        )
+        sf = StandardForm(A, np.concatenate(bs), sizes, N, t_idx, self.t_cap)
+        if full:
+            sf.A_full = sp.csc_matrix(
+                (np.concatenate(fvals), (np.concatenate(frows), np.concatenate(fcols))),
+                shape=(f0, N),
+            )
+            sf.b_full = np.concatenate(fbs)
+        self._sf[full] = sf
+        return sf

@@ -1,0 +1,211 @@
+"""Relaxations: sufficient LMI conditions for ``Σ_i Σ_j h_i h_j Υ_ij ≺ 0`` for all memberships.
+
+With the PDC law ``u = Σ_j h_j K_j x`` the closed loop is ``Σ_i Σ_j h_i h_j (A_i + B_i K_j)``
+and, because the region LMI (:func:`tstoolbox.lmi.conditions.region_lmi`) is affine in the
+closed-loop matrix for fixed ``X``, the region LMI of the blended closed loop equals
+``Σ_i Σ_j h_i h_j Υ_ij`` with
+
+    Υ_ij = L ⊗ X + M ⊗ (A_i X + B_i M_j) + Mᵀ ⊗ (A_i X + B_i M_j)ᵀ,   M_j = K_j X
+
+(``Σ_ij h_i h_j = 1`` carries the ``L ⊗ X`` term). Each relaxation lists weighted combinations
+``Σ w_ij Υ_ij ≺ 0``; every combination becomes one LMI per region part.
+
+* ``"none"`` — ``Υ_ij ≺ 0`` for all ``i, j`` (r² LMIs; Wang, Tanaka & Griffin, IEEE TFS 4(1), 1996).
+* ``"tanaka-wang"`` — ``Υ_ii ≺ 0``, ``Υ_ij + Υ_ji ≺ 0`` for ``i < j`` (Tanaka, Ikeda & Wang,
+  IEEE TFS 6(2), 1998; r(r+1)/2 LMIs). Sufficient: the sum is
+  ``Σ_i h_i² Υ_ii + Σ_{i<j} h_i h_j (Υ_ij + Υ_ji)`` with ``h_i h_j ≥ 0``, ``Σ h_i² > 0``.
+* ``"tuan"`` — ``Υ_ii ≺ 0``, ``(2/(r−1)) Υ_ii + Υ_ij + Υ_ji ≺ 0`` for ``i ≠ j`` (Tuan, Apkarian,
+  Narikiyo & Yamamoto, IEEE TFS 9(2), 2001, Thm. 2.2; r² LMIs). Sufficient: for any vector ζ,
+  with ``a_i = −ζᵀΥ_iiζ > 0`` the two ordered conditions give
+  ``ζᵀ(Υ_ij + Υ_ji)ζ < (2/(r−1)) min(a_i, a_j) ≤ (2/(r−1)) √(a_i a_j)``; with ``b_i = h_i √a_i``,
+  ``ζᵀ(ΣΣ h_i h_j Υ_ij)ζ < −Σ b_i² + (1/(r−1))((Σ b_i)² − Σ b_i²) ≤ 0`` by Cauchy–Schwarz.
+* ``"polya"`` — Pólya relaxation of degree ``d`` (Sala & Ariño, Fuzzy Sets Syst. 158(24),
+  2007): multiply by ``(Σ_k h_k)^d = 1`` and ask every coefficient of the homogeneous polynomial
+  of degree ``d + 2`` to be ``≺ 0``: for each multi-index ``α`` with ``|α| = d + 2``,
+  ``Σ_{i,j : α − e_i − e_j ≥ 0} d! / (α − e_i − e_j)! · Υ_ij ≺ 0``. Degree 0 is Tanaka–Wang;
+  the conditions become necessary as ``d → ∞``.
+
+**Reductions (never solve what is implied).** ``Υ_ij + Υ_ji = Υ_ii + Υ_jj`` whenever
+``(B_i − B_j)(K_i − K_j) = 0`` — always when ``B_i = B_j`` — so such pairs are implied by the
+diagonal conditions and dropped ("tanaka-wang", "tuan"). With a common ``B`` all pairs drop and
+the conditions are the r diagonal ones (the closed loop is then ``Σ h_i (A_i + B K_i)``).
+Identical LMIs are removed once built.
+
+>>> [c.label for c in get_relaxation("tanaka-wang").combinations(2)]
+['(1,1)', '(2,2)', '(1,2)+(2,1)']
+>>> len(get_relaxation("tuan").combinations(3))
+9
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from ..errors import InvalidInputError
+
+__all__ = [
+    "Combination",
+    "NoRelaxation",
+    "Polya",
+    "Relaxation",
+    "TanakaWang",
+    "Tuan",
+    "get_relaxation",
+]
+
+Implied = Callable[[int, int], bool]
+
+
+def _never(i: int, j: int) -> bool:
+    return False
+
+
+@dataclass(frozen=True)
+class Combination:
+    """One LMI ``Σ w Υ_ij ≺ 0``: ``weights`` holds ``(i, j, w)`` with 0-based ``i, j``."""
+
+    label: str
+    weights: tuple[tuple[int, int, float], ...]
+
+    @property
+    def total(self) -> float:
+        return float(sum(w for _, _, w in self.weights))
+
+    @property
+    def formula(self) -> str:
+        parts = []
+        for i, j, w in self.weights:
+            coef = "" if w == 1 else f"{w:g}·"
+            parts.append(f"{coef}Υ_{i + 1},{j + 1}")
+        return " + ".join(parts) + " ≺ 0"
+
+
+def _diag(r: int) -> list[Combination]:
+    return [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)]
+
+
+class Relaxation(ABC):
+    """Abstract relaxation: a list of weighted combinations of the Υ_ij."""
+
+    name: str = ""
+    reference: str = ""
+
+    @abstractmethod
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        """The combinations for ``r`` vertices; ``implied(i, j)`` flags redundant pairs."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
+
+class NoRelaxation(Relaxation):
+    """``Υ_ij ≺ 0`` for every ``i, j`` (the unrelaxed PDC conditions)."""
+
+    name = "none"
+    reference = "Wang, Tanaka & Griffin, IEEE Trans. Fuzzy Syst. 4(1):14-23, 1996"
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        out = _diag(r)
+        for i, j in itertools.permutations(range(r), 2):
+            out.append(Combination(f"({i + 1},{j + 1})", ((i, j, 1.0),)))
+        return out
+
+
+class TanakaWang(Relaxation):
+    """``Υ_ii ≺ 0`` and ``Υ_ij + Υ_ji ≺ 0`` for ``i < j``."""
+
+    name = "tanaka-wang"
+    reference = "Tanaka, Ikeda & Wang, IEEE Trans. Fuzzy Syst. 6(2):250-265, 1998"
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        out = _diag(r)
+        for i, j in itertools.combinations(range(r), 2):
+            if not implied(i, j):
+                out.append(
+                    Combination(f"({i + 1},{j + 1})+({j + 1},{i + 1})", ((i, j, 1.0), (j, i, 1.0)))
+                )
+        return out
+
+
+class Tuan(Relaxation):
+    """``Υ_ii ≺ 0`` and ``(2/(r−1)) Υ_ii + Υ_ij + Υ_ji ≺ 0`` for ``i ≠ j``."""
+
+    name = "tuan"
+    reference = (
+        "Tuan, Apkarian, Narikiyo & Yamamoto, IEEE Trans. Fuzzy Syst. 9(2):324-332, 2001, Thm 2.2"
+    )
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        out = _diag(r)
+        if r < 2:
+            return out
+        w = 2.0 / (r - 1)
+        for i, j in itertools.permutations(range(r), 2):
+            if not implied(min(i, j), max(i, j)):
+                out.append(
+                    Combination(
+                        f"{w:g}·({i + 1},{i + 1})+({i + 1},{j + 1})+({j + 1},{i + 1})",
+                        ((i, i, w), (i, j, 1.0), (j, i, 1.0)),
+                    )
+                )
+        return out
+
+
+class Polya(Relaxation):
+    """Pólya relaxation of degree ``degree`` (0 = Tanaka–Wang)."""
+
+    name = "polya"
+    reference = "Sala & Ariño, Fuzzy Sets and Systems 158(24):2671-2686, 2007"
+
+    def __init__(self, degree: int = 1) -> None:
+        if not isinstance(degree, int) or isinstance(degree, bool) or degree < 0:
+            raise InvalidInputError(f"Polya degree must be an int >= 0; received {degree!r}.")
+        self.degree = degree
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        d = self.degree
+        out = []
+        for alpha in itertools.combinations_with_replacement(range(r), d + 2):
+            a = [0] * r
+            for k in alpha:
+                a[k] += 1
+            weights = []
+            for i in range(r):
+                for j in range(r):
+                    rest = list(a)
+                    rest[i] -= 1
+                    rest[j] -= 1
+                    if min(rest) < 0:
+                        continue
+                    w = math.factorial(d) / math.prod(math.factorial(x) for x in rest)
+                    weights.append((i, j, float(w)))
+            label = "α=" + "".join(str(x) for x in a)
+            out.append(Combination(label, tuple(weights)))
+        return out
+
+    def __repr__(self) -> str:
+        return f"Polya(degree={self.degree})"
+
+
+_NAMES: dict[str, type[Relaxation]] = {
+    "none": NoRelaxation,
+    "tanaka-wang": TanakaWang,
+    "tuan": Tuan,
+    "polya": Polya,
+}
+
+
+def get_relaxation(relaxation: str | Relaxation) -> Relaxation:
+    """Resolve a relaxation name (``"none"``, ``"tanaka-wang"``, ``"tuan"``, ``"polya"``)."""
+    if isinstance(relaxation, Relaxation):
+        return relaxation
+    if isinstance(relaxation, str) and relaxation.lower() in _NAMES:
+        return _NAMES[relaxation.lower()]()
+    raise InvalidInputError(
+        f"relaxation must be one of {sorted(_NAMES)} or a Relaxation instance; "
+        f"received {relaxation!r}."
+    )

@@ -1,0 +1,305 @@
+"""LMI regions of the complex plane (D-stability, Chilali & Gahinet 1996).
+
+A region is ``D = {s ∈ C : f_D(s) = L + M s + Mᵀ s̄ ≺ 0}`` with a real symmetric ``L`` and a real
+``M`` (its *characteristic matrices*). Chilali & Gahinet (IEEE TAC 41(3), 1996, Thm. 2.2): all
+eigenvalues of ``A`` lie in ``D`` iff there is ``X ≻ 0`` with
+
+    M_D(A, X) = L ⊗ X + M ⊗ (A X) + Mᵀ ⊗ (A X)ᵀ ≺ 0.
+
+The LMI is affine in ``A`` for fixed ``X``, so one ``X`` that works at every vertex of a polytope
+works on its convex hull (quadratic D-stability). It is built once, generically, from ``(L, M)``
+(see :func:`tstoolbox.lmi.conditions.region_lmi`); an intersection ``D1 & D2`` has the
+block-diagonal matrices ``(diag(L1, L2), diag(M1, M2))`` and is handled part by part.
+
+=======================  =================================  ============================
+region                   set                                 (L, M)
+=======================  =================================  ============================
+``Disk(c, ρ)``           ``|s − c| < ρ``                     ``[[−ρ, −c], [−c, −ρ]]``, ``[[0, 1], [0, 0]]``
+``HalfPlane(α)``         ``Re s < −α``                       ``[[2α]]``, ``[[1]]``
+``ConicSector(θ)``       ``|Im s| < tan θ · (−Re s)``        ``[[0, 0], [0, 0]]``, ``[[sin θ, cos θ], [−cos θ, sin θ]]``
+``VerticalStrip(a, b)``  ``a < Re s < b``                    ``[[2a, 0], [0, −2b]]``, ``[[−1, 0], [0, 1]]``
+=======================  =================================  ============================
+
+Disks serve discrete time (the unit disk, a disk of radius ``1 + Δr``, or a smaller one);
+half-planes, sectors and strips serve continuous time.
+
+>>> import numpy as np
+>>> from tstoolbox import Disk, HalfPlane
+>>> D = Disk(0.0, 0.9) & HalfPlane(-0.5)       # |z| < 0.9 and Re z < 0.5
+>>> D.contains(np.array([0.3 + 0.2j, 0.3 - 0.2j]))
+True
+>>> D.contains(np.array([0.6]))
+False
+>>> Disk(0.0, 0.9).characteristic_matrices()[0]
+array([[-0.9, -0. ],
+       [-0. , -0.9]])
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from typing import Any
+
+import numpy as np
+
+from ._validation import as_positive_scalar
+from .errors import InvalidInputError
+
+__all__ = ["ConicSector", "Disk", "HalfPlane", "Intersection", "Region", "VerticalStrip"]
+
+
+def _real(value: Any, name: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(
+            f"{name} must be a real number; received {value!r} ({type(value).__name__})."
+        ) from None
+    if not math.isfinite(x):
+        raise InvalidInputError(f"{name} must be finite; received {value!r}.")
+    return x
+
+
+class Region(ABC):
+    """Abstract LMI region ``{s : L + M s + Mᵀ s̄ ≺ 0}``; combine regions with ``&``.
+
+    Subclasses give :meth:`characteristic_matrices` and the factor ``_eig_per_distance`` relating
+    the largest eigenvalue of ``f_D(s)`` to the signed Euclidean distance of ``s`` to the boundary
+    (so that :meth:`distance` and :meth:`contains` are computed generically from ``(L, M)``).
+    """
+
+    _eig_per_distance: float = 1.0
+
+    @abstractmethod
+    def characteristic_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``(L, M)`` with ``L`` symmetric, both real and of the same square size."""
+
+    @property
+    def parts(self) -> tuple[Region, ...]:
+        """The primitive regions whose intersection this is (``(self,)`` for a primitive one)."""
+        return (self,)
+
+    def __and__(self, other: Region) -> Intersection:
+        if not isinstance(other, Region):
+            return NotImplemented
+        return Intersection(*self.parts, *other.parts)
+
+    def characteristic_function(self, s: Any) -> np.ndarray:
+        """``f_D(s) = L + M s + Mᵀ s̄`` for an array of points: shape (..., k, k), Hermitian."""
+        L, M = self.characteristic_matrices()
+        s = np.asarray(s, dtype=complex)[..., None, None]
+        return L + M * s + M.T * np.conj(s)
+
+    def distance(self, s: Any) -> np.ndarray:
+        """Signed distance-like margin of each point: negative inside, positive outside.
+
+        For disks, half-planes and strips it is the exact signed Euclidean distance to the
+        boundary; for a sector it is the signed distance to the nearer edge line. For an
+        intersection it is the largest over the parts.
+        """
+        vals = [
+            np.linalg.eigvalsh(p.characteristic_function(s))[..., -1] / p._eig_per_distance
+            for p in self.parts
+        ]
+        return np.max(np.stack(vals), axis=0)
+
+    def contains(self, eigs: Any, tol: float = 0.0) -> bool:
+        """True when every point of ``eigs`` has :meth:`distance` ``< tol``.
+
+        ``tol = 0`` asks for strict membership; ``tol > 0`` accepts points up to ``tol`` outside
+        (e.g. rounding), ``tol < 0`` demands a margin ``|tol|`` inside.
+        """
+        eigs = np.asarray(eigs)
+        if eigs.size == 0:
+            return True
+        if not np.all(np.isfinite(eigs)):
+            raise InvalidInputError("eigs must be finite numbers; received NaN or inf.")
+        return bool(np.all(self.distance(eigs.ravel()) < float(tol)))
+
+    def within_stability_region(self, discrete: bool) -> bool:
+        """Whether this region is provably inside the open unit disk / open left half-plane."""
+        return any(p._within_stability(discrete) for p in self.parts)
+
+    def _within_stability(self, discrete: bool) -> bool:
+        return False
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Region) and repr(self) == repr(other)
+
+    def __hash__(self) -> int:
+        return hash(repr(self))
+
+
+class Disk(Region):
+    """Open disk ``|s − center| < radius`` (real center); discrete-time pole placement.
+
+    ``Disk()`` is the unit disk (discrete-time stability); ``Disk(0, 1 + Δr)`` the slightly
+    larger disk used by :func:`tstoolbox.lqr_then_verify`.
+
+    LMI (``X ≻ 0``): ``[[−ρ X, A X − c X], [(A X − c X)ᵀ, −ρ X]] ≺ 0``  ⇔
+    ``(A − cI) X (A − cI)ᵀ ≺ ρ² X``.
+
+    >>> Disk(0.5, 0.25).contains([0.6 + 0.1j])
+    True
+    """
+
+    _eig_per_distance = 1.0
+
+    def __init__(self, center: float = 0.0, radius: float = 1.0) -> None:
+        if isinstance(center, complex) and center.imag != 0:
+            raise InvalidInputError(
+                f"center must be real (LMI regions are symmetric about the real axis); "
+                f"received {center!r}."
+            )
+        self.center = _real(center, "center")
+        self.radius = as_positive_scalar(radius, "radius")
+
+    def characteristic_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        c, r = self.center, self.radius
+        return np.array([[-r, -c], [-c, -r]]), np.array([[0.0, 1.0], [0.0, 0.0]])
+
+    def _within_stability(self, discrete: bool) -> bool:
+        if discrete:
+            return abs(self.center) + self.radius <= 1.0
+        return self.center + self.radius <= 0.0
+
+    def __repr__(self) -> str:
+        return f"Disk(center={self.center:g}, radius={self.radius:g})"
+
+
+class HalfPlane(Region):
+    """Open half-plane ``Re s < −alpha`` (``alpha > 0``: decay rate α in continuous time).
+
+    LMI: ``A X + X Aᵀ + 2 α X ≺ 0``.
+
+    >>> HalfPlane(1.0).contains([-1.5, -2.0 + 3j])
+    True
+    """
+
+    _eig_per_distance = 2.0
+
+    def __init__(self, alpha: float = 0.0) -> None:
+        self.alpha = _real(alpha, "alpha")
+
+    def characteristic_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([[2.0 * self.alpha]]), np.array([[1.0]])
+
+    def _within_stability(self, discrete: bool) -> bool:
+        return (not discrete) and self.alpha >= 0.0
+
+    def __repr__(self) -> str:
+        return f"HalfPlane(alpha={self.alpha:g})"
+
+
+class ConicSector(Region):
+    """Open sector ``|Im s| < tan(theta) · (−Re s)`` around the negative real axis.
+
+    ``theta`` in radians, ``0 < theta < π/2``; poles inside have damping ratio ``> cos(theta)``.
+
+    LMI: ``[[sin θ (A X + X Aᵀ), cos θ (A X − X Aᵀ)], [cos θ (X Aᵀ − A X), sin θ (A X + X Aᵀ)]] ≺ 0``.
+
+    >>> import math
+    >>> ConicSector(math.pi / 4).contains([-1 + 0.5j, -1 - 0.5j])
+    True
+    """
+
+    _eig_per_distance = 2.0
+
+    def __init__(self, theta: float) -> None:
+        theta = _real(theta, "theta")
+        if not 0.0 < theta < math.pi / 2:
+            raise InvalidInputError(
+                f"theta must be an angle in radians with 0 < theta < pi/2; received {theta!r}."
+            )
+        self.theta = theta
+
+    def characteristic_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        s, c = math.sin(self.theta), math.cos(self.theta)
+        return np.zeros((2, 2)), np.array([[s, c], [-c, s]])
+
+    def _within_stability(self, discrete: bool) -> bool:
+        return not discrete
+
+    def __repr__(self) -> str:
+        return f"ConicSector(theta={self.theta:g})"
+
+
+class VerticalStrip(Region):
+    """Open vertical strip ``lo < Re s < hi``.
+
+    LMI: ``diag(2 lo X − A X − X Aᵀ, A X + X Aᵀ − 2 hi X) ≺ 0``.
+
+    >>> VerticalStrip(-3.0, -1.0).contains([-2.0 + 10j])
+    True
+    """
+
+    _eig_per_distance = 2.0
+
+    def __init__(self, lo: float, hi: float) -> None:
+        lo, hi = _real(lo, "lo"), _real(hi, "hi")
+        if not lo < hi:
+            raise InvalidInputError(f"VerticalStrip needs lo < hi; received lo={lo}, hi={hi}.")
+        self.lo, self.hi = lo, hi
+
+    def characteristic_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.diag([2.0 * self.lo, -2.0 * self.hi]), np.diag([-1.0, 1.0])
+
+    def _within_stability(self, discrete: bool) -> bool:
+        return (not discrete) and self.hi <= 0.0
+
+    def __repr__(self) -> str:
+        return f"VerticalStrip(lo={self.lo:g}, hi={self.hi:g})"
+
+
+class Intersection(Region):
+    """Intersection of regions (``D1 & D2``): ``L = diag(L1, L2)``, ``M = diag(M1, M2)``.
+
+    >>> (HalfPlane(1.0) & VerticalStrip(-5.0, 0.0)).contains([-2.0])
+    True
+    """
+
+    def __init__(self, *regions: Region) -> None:
+        flat: list[Region] = []
+        for k, reg in enumerate(regions):
+            if not isinstance(reg, Region):
+                raise InvalidInputError(
+                    f"Intersection arguments must be tstoolbox Regions; argument {k} is "
+                    f"{type(reg).__name__}."
+                )
+            for p in reg.parts:
+                if p not in flat:
+                    flat.append(p)
+        if not flat:
+            raise InvalidInputError("Intersection needs at least one region.")
+        self._parts = tuple(flat)
+
+    @property
+    def parts(self) -> tuple[Region, ...]:
+        return self._parts
+
+    def characteristic_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        from scipy.linalg import block_diag
+
+        mats = [p.characteristic_matrices() for p in self._parts]
+        return block_diag(*[m[0] for m in mats]), block_diag(*[m[1] for m in mats])
+
+    def __repr__(self) -> str:
+        return " & ".join(repr(p) for p in self._parts)
+
+
+def default_region(discrete: bool) -> Region:
+    """The stability region of the time domain: unit disk (discrete) or ``Re s < 0``."""
+    return Disk(0.0, 1.0) if discrete else HalfPlane(0.0)
+
+
+def as_region(region: Any, discrete: bool) -> Region:
+    """Validate a ``region`` argument (``None`` → the stability region)."""
+    if region is None:
+        return default_region(discrete)
+    if not isinstance(region, Region):
+        raise InvalidInputError(
+            f"region must be a tstoolbox.Region (Disk, HalfPlane, ConicSector, VerticalStrip or "
+            f"an intersection with &) or None; received {type(region).__name__}."
+        )
+    return region
