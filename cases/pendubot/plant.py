@@ -60,21 +60,53 @@ def plant_rhs(state: Any, alpha: Any, params: Parameters | None = None) -> np.nd
         raise InvalidInputError(f"alpha must have shape (..., 2) = [alpha_R, alpha_L]; received {a.shape}.")
     lead = np.broadcast_shapes(s.shape[:-1], a.shape[:-1])
     s, a = np.broadcast_to(s, (*lead, 9)), np.broadcast_to(a, (*lead, 2))
-    t1, t2 = s[..., 2], s[..., 3]
-    wR, wL, w1, w2, t3 = s[..., 4], s[..., 5], s[..., 6], s[..., 7], s[..., 8]
-    c1 = p.m1 * p.l1 + p.m2 * p.L1
-    c2 = p.m2 * p.l2
-    m12 = p.m2 * p.L1 * p.l2
-    acc = p.r / 2 * (a[..., 0] + a[..., 1])  # axle acceleration s''
-    sd = np.sin(t1 - t2)
-    f1 = c1 * (p.g * np.sin(t1) - acc * np.cos(t1)) - m12 * sd * w2**2
-    f2 = c2 * (p.g * np.sin(t2) - acc * np.cos(t2)) + m12 * sd * w1**2
-    M = mass_matrix(t1, t2, p)
-    det = M[..., 0, 0] * M[..., 1, 1] - M[..., 0, 1] ** 2
-    dw1 = (M[..., 1, 1] * f1 - M[..., 0, 1] * f2) / det
-    dw2 = (M[..., 0, 0] * f2 - M[..., 0, 1] * f1) / det
-    xd, yd, td = point_velocity(t3, wR, wL, p)
-    return np.stack([xd, yd, w1, w2, a[..., 0], a[..., 1], dw1, dw2, td], axis=-1)
+    return _rhs(s, a, _constants(p))
+
+
+def _constants(p: Parameters) -> tuple[float, ...]:
+    """Constants of the equations of motion (see :mod:`pendubot.mass_matrix`)."""
+    M0 = mass_matrix(0.0, 0.0, p)
+    return (
+        p.m1 * p.l1 + p.m2 * p.L1,  # c1
+        p.m2 * p.l2,  # c2
+        float(M0[0, 0]),  # m11
+        float(M0[1, 1]),  # m22
+        float(M0[0, 1]),  # m12 at θ1 = θ2 (times cos(θ1 − θ2) in general)
+        p.g,
+        p.r / 2,
+        p.r / p.w,
+        p.P,
+    )
+
+
+def _rhs(s: np.ndarray, a: np.ndarray, k: tuple[float, ...]) -> np.ndarray:
+    """Unchecked right-hand side (few numpy calls: it is the inner loop of every simulation)."""
+    c1, c2, m11, m22, m12, g, half_r, r_w, P = k
+    t1, t2, t3 = s[..., 2], s[..., 3], s[..., 8]
+    w1, w2 = s[..., 6], s[..., 7]
+    aR, aL = a[..., 0], a[..., 1]
+    acc = half_r * (aR + aL)  # axle acceleration s''
+    d = t1 - t2
+    cd, sd = np.cos(d), np.sin(d)
+    f1 = c1 * (g * np.sin(t1) - acc * np.cos(t1)) - m12 * sd * w2 * w2
+    f2 = c2 * (g * np.sin(t2) - acc * np.cos(t2)) + m12 * sd * w1 * w1
+    mc = m12 * cd
+    inv_det = 1.0 / (m11 * m22 - mc * mc)
+    wR, wL = s[..., 4], s[..., 5]
+    v = half_r * (wR + wL)
+    om = r_w * (wR - wL)
+    c3, s3 = np.cos(t3), np.sin(t3)
+    out = np.empty(s.shape)
+    out[..., 0] = v * c3 - P * om * s3
+    out[..., 1] = v * s3 + P * om * c3
+    out[..., 2] = w1
+    out[..., 3] = w2
+    out[..., 4] = aR
+    out[..., 5] = aL
+    out[..., 6] = (m22 * f1 - mc * f2) * inv_det
+    out[..., 7] = (m11 * f2 - mc * f1) * inv_det
+    out[..., 8] = om
+    return out
 
 
 def rk4_hold(
@@ -97,13 +129,23 @@ def rk4_hold(
     np.float64(0.01)
     """
     p = _check_params(params)
-    h = Ts / n_sub
-    f = alpha if callable(alpha) else (lambda _s: alpha)
     s = np.asarray(state, dtype=float)
+    if s.shape[-1:] != (9,):
+        raise InvalidInputError(f"state must have shape (..., 9); received {s.shape}.")
+    if callable(alpha):
+        f = alpha
+    else:
+        held = np.broadcast_to(np.asarray(alpha, dtype=float), (*s.shape[:-1], 2))
+        f = lambda _s: held  # noqa: E731
+    k = _constants(p)
+    h = Ts / n_sub
     for _ in range(n_sub):
-        k1 = plant_rhs(s, f(s), p)
-        k2 = plant_rhs(s + 0.5 * h * k1, f(s + 0.5 * h * k1), p)
-        k3 = plant_rhs(s + 0.5 * h * k2, f(s + 0.5 * h * k2), p)
-        k4 = plant_rhs(s + h * k3, f(s + h * k3), p)
+        k1 = _rhs(s, f(s), k)
+        s1 = s + (0.5 * h) * k1
+        k2 = _rhs(s1, f(s1), k)
+        s2 = s + (0.5 * h) * k2
+        k3 = _rhs(s2, f(s2), k)
+        s3 = s + h * k3
+        k4 = _rhs(s3, f(s3), k)
         s = s + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
     return s

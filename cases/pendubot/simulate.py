@@ -222,8 +222,9 @@ def run_plant(
     s0, n_steps, Ts, noise = _prepare(x0, T, Ts, noise_std, seed)
     tau = as_positive_scalar(tau, "tau")
     if n_sub is None:
-        # RK4 resolves the fast pitch modes at 1 ms; the inner lag needs h <= tau / 2.
-        n_sub = max(10, int(np.ceil(2 * Ts / tau))) if scheme == "velocity" else 10
+        # RK4 at 2 ms is accurate to ~1e-6 here (the open-loop modes are ~12 rad/s); the
+        # inner lag needs h <= tau / 2.
+        n_sub = max(5, int(np.ceil(2 * Ts / tau))) if scheme == "velocity" else 5
     N = s0.shape[0]
     states = np.empty((N, n_steps + 1, 9))
     u_log = np.empty((N, n_steps, 2))
@@ -278,7 +279,7 @@ def simulate_plant(
         ZOH on the accelerations, or the Figure 4 velocity-command scheme with a first-order
         inner speed loop of time constant ``tau`` [s].
     n_sub : int, optional
-        RK4 sub-steps per sample (default 10, i.e. 1 ms; more for a fast inner loop).
+        RK4 sub-steps per sample (default 5, i.e. 2 ms; at least 2 Ts / tau for the inner loop).
     progress : callable(k, n), optional
         Called now and then with the number of samples done.
 

@@ -1,0 +1,153 @@
+"""Lemniscate tracking (Figures 5–7) with the PDC on the full nonlinear plant.
+
+How the PDC tracks (the paper's Figure 4 leaves this implicit; our choice):
+
+- the PDC acts on the **error state**
+  ``e = [x − x_ref, y − y_ref, θ1, θ2, ω_R − ω_R,ref, ω_L − ω_L,ref, ω1, ω2]``, where
+  ``(x_ref, y_ref)`` is where the displaced point is when the axle centre runs on the path
+  (the Appendix A path plus ``P (cos θ_path, sin θ_path)``, at most P = 1 mm from the paper's
+  x_r, y_r) and the wheel-speed references are the corrected inverse kinematics of
+  :func:`pendubot.lemniscate`; the pitch references are zero (the path accelerations are below
+  0.05 m/s², i.e. an equilibrium lean under 0.3°);
+- ``u = Σ h_j(ρ(θ3)) K_j e`` (+ the reference wheel accelerations when ``feedforward=True``);
+- θ3 for the memberships comes from odometry, ``θ3 = θ3(0) + (r/w)(θ_R − θ_L)``, which for
+  the slip-free plant is the integrated heading state;
+- the robot starts at rest on the path start with the path heading π/4 and upright.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from tstoolbox._validation import as_positive_scalar
+
+from .controller import PDC
+from .mass_matrix import _check_params
+from .parameters import Parameters
+from .simulate import Simulation, initial_state, run_plant
+from .trajectory import Lemniscate, lemniscate
+
+__all__ = ["TrackingResult", "TrackingStats", "track_lemniscate"]
+
+
+@dataclass(frozen=True)
+class TrackingStats:
+    """Tracking-error statistics of one run (SI units: m and rad)."""
+
+    rms_ex: float
+    rms_ey: float
+    max_ex: float
+    max_ey: float
+    peak_theta1: float
+    peak_theta2: float
+    rms_theta1: float
+    rms_theta2: float
+
+    def __repr__(self) -> str:
+        return (
+            f"TrackingStats(RMS e_x={1e3 * self.rms_ex:.1f} mm, RMS e_y={1e3 * self.rms_ey:.1f} mm, "
+            f"max|e_x|={1e3 * self.max_ex:.1f} mm, max|e_y|={1e3 * self.max_ey:.1f} mm, "
+            f"peak|theta1|={np.rad2deg(self.peak_theta1):.2f} deg, "
+            f"peak|theta2|={np.rad2deg(self.peak_theta2):.2f} deg)"
+        )
+
+    def as_dict(self) -> dict[str, float]:
+        """Plain dictionary (for JSON)."""
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True, eq=False)
+class TrackingResult:
+    """A lemniscate tracking run: the simulation, the reference at the samples, the errors."""
+
+    sim: Simulation
+    ref: Lemniscate
+    x_ref: np.ndarray
+    y_ref: np.ndarray
+    error_x: np.ndarray
+    error_y: np.ndarray
+    stats: TrackingStats
+    feedforward: bool
+
+    def __repr__(self) -> str:
+        return f"TrackingResult(T={self.sim.t[-1]:g} s, scheme={self.sim.scheme!r}, {self.stats!r})"
+
+
+def track_lemniscate(
+    controller: PDC,
+    params: Parameters | None = None,
+    *,
+    T: float = 60.0,
+    Ts: float = 0.01,
+    scheme: str = "velocity",
+    tau: float = 0.002,
+    noise_std: float = 0.0,
+    seed: int = 0,
+    feedforward: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> TrackingResult:
+    """Track the Appendix A lemniscate for ``T`` seconds on the nonlinear plant.
+
+    Parameters
+    ----------
+    controller : PDC
+        The vertex gains (e.g. ``PDC(paper_design().K, paper_design().model)``).
+    params : Parameters, optional
+    T, Ts : float
+        Duration (60 s = one figure-eight) and sample time [s].
+    scheme : {"velocity", "acceleration"}
+        Figure 4 velocity-command scheme with a first-order inner speed loop (time constant
+        ``tau``), as in the experiment, or ideal ZOH on the accelerations.
+    noise_std, seed : float, int
+        Gaussian input noise [rad/s²] and its seed.
+    feedforward : bool
+        Add the reference wheel accelerations to the PDC output (the paper does not).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pendubot import discrete_ts_model
+    >>> pdc = PDC(np.zeros((4, 2, 8)), discrete_ts_model())
+    >>> res = track_lemniscate(pdc, T=0.05)        # no feedback: the pendulum starts falling
+    >>> res.error_x.shape
+    (6,)
+    """
+    p = _check_params(params)
+    T = as_positive_scalar(T, "T")
+    n = round(T / Ts)
+    t = np.arange(n + 1) * Ts
+    ref = lemniscate(t, p)
+    x_ref = ref.x + p.P * np.cos(ref.heading)
+    y_ref = ref.y + p.P * np.sin(ref.heading)
+    r_states = np.zeros((n + 1, 8))
+    r_states[:, 0], r_states[:, 1] = x_ref, y_ref
+    r_states[:, 4], r_states[:, 5] = ref.wheel_R, ref.wheel_L
+    alpha_ref = np.stack([ref.alpha_R, ref.alpha_L], axis=-1)
+
+    def law(k: int, s: np.ndarray) -> np.ndarray:
+        e = s[:, :8] - r_states[k]
+        u = controller(e, s[:, 8])
+        return u + alpha_ref[k] if feedforward else u
+
+    x0 = initial_state(0.0, 0.0, ref.heading[0], x=x_ref[0], y=y_ref[0])
+    sim = run_plant(
+        law, x0, T=T, Ts=Ts, noise_std=noise_std, seed=seed, params=p, scheme=scheme, tau=tau,
+        progress=progress,
+    )
+    ex = sim.states[0, :, 0] - x_ref
+    ey = sim.states[0, :, 1] - y_ref
+    th1, th2 = sim.states[0, :, 2], sim.states[0, :, 3]
+    stats = TrackingStats(
+        rms_ex=float(np.sqrt(np.mean(ex**2))),
+        rms_ey=float(np.sqrt(np.mean(ey**2))),
+        max_ex=float(np.abs(ex).max()),
+        max_ey=float(np.abs(ey).max()),
+        peak_theta1=float(np.abs(th1).max()),
+        peak_theta2=float(np.abs(th2).max()),
+        rms_theta1=float(np.sqrt(np.mean(th1**2))),
+        rms_theta2=float(np.sqrt(np.mean(th2**2))),
+    )
+    return TrackingResult(sim, ref, x_ref, y_ref, ex, ey, stats, bool(feedforward))
