@@ -19,7 +19,6 @@ import numpy as np
 
 from tstoolbox.errors import InvalidInputError
 
-from .kinematics import point_velocity
 from .mass_matrix import _check_params, mass_matrix
 from .parameters import Parameters
 
