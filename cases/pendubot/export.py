@@ -1,0 +1,100 @@
+"""The pendubot's PDC gain header for the STM32F103 firmware (``pendubot export-header``).
+
+:func:`write_header` runs the paper's design (:func:`pendubot.paper_design`) and writes
+``pdc_pendubot.h`` with :func:`tstoolbox.export_c_header`: the 4 vertex gains (2 × 8), the
+memberships of ρ = [cos θ3, sin θ3] ∈ [−1, 1]² and ``pdc_control(x, z, u)``. The committed copy
+lives in ``cases/pendubot/firmware/`` next to ``control_step.c``, the example 10 ms step (θ3 from
+odometry, the Figure 4 integration of the acceleration command into wheel-speed references);
+a test regenerates it and fails when the committed file is stale.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import tstoolbox
+
+__all__ = ["FIRMWARE_DIR", "HEADER_NAME", "PREFIX", "write_header"]
+
+#: File name of the generated header.
+HEADER_NAME = "pdc_pendubot.h"
+#: C prefix of the generated names (``PDC_NX``, ``pdc_control``, ...).
+PREFIX = "pdc"
+#: Where the committed header and the example control step live.
+FIRMWARE_DIR = Path(__file__).resolve().parent / "firmware"
+
+
+def _paper_design() -> Any:
+    import pendubot
+
+    fn = getattr(pendubot, "paper_design", None)
+    if fn is None:  # pragma: no cover - depends on the design module being present
+        from pendubot.design import paper_design as fn
+    return fn(pendubot.Parameters())
+
+
+def write_header(out_dir: str | os.PathLike[str], *, design: Any = None) -> Path:
+    """Write ``pdc_pendubot.h`` for the paper's design into ``out_dir``; return its path.
+
+    Parameters
+    ----------
+    out_dir : str or path-like
+        Directory to write into (created if missing).
+    design : object, optional
+        A design result with ``.model`` (the discrete TS model, Ts = 0.01 s) and ``.K``
+        (4, 2, 8) (and optionally ``.certificate`` and ``.min_radius``, recorded in the header
+        comment). Default: ``pendubot.paper_design(pendubot.Parameters())``.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_dir / "pdc_pendubot.h"``.
+
+    Examples
+    --------
+    >>> import tempfile, types
+    >>> import numpy as np
+    >>> from pendubot import discrete_ts_model
+    >>> toy = types.SimpleNamespace(model=discrete_ts_model(), K=-np.ones((4, 2, 8)),
+    ...                             method="toy gains")
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = write_header(d, design=toy)
+    ...     text = path.read_text()
+    >>> path.name, "#define PDC_NX 8" in text, "Design method:      toy gains" in text
+    ('pdc_pendubot.h', True, True)
+    """
+    paper = design is None
+    if paper:
+        design = _paper_design()
+    try:
+        out = Path(out_dir)
+    except TypeError:
+        raise tstoolbox.InvalidInputError(
+            f"out_dir must be a str or os.PathLike; received {type(out_dir).__name__}."
+        ) from None
+    info = design if getattr(design, "method", None) is not None else _DesignInfo(design, paper)
+    return tstoolbox.export_c_header(
+        design.model, design.K, out / HEADER_NAME, PREFIX, design_info=info
+    )
+
+
+class _DesignInfo:
+    """The design's own fields, plus a description of the method for the header comment."""
+
+    def __init__(self, design: Any, paper: bool) -> None:
+        self.certificate = getattr(design, "certificate", None)
+        self.radius = getattr(design, "radius", None)
+        self.min_radius = getattr(design, "min_radius", None)
+        delta_r = getattr(design, "delta_r", None)
+        disc = "" if delta_r is None else f" with radius 1 + {delta_r:g}"
+        self.method = (
+            (
+                "pendubot.paper_design(Parameters()): discrete LQR at each vertex with the "
+                "paper's Q = diag(50, 50, 70, 150, 40, 40, 150, 150), R = diag(0.005, 0.005), "
+                f"then the LMI disc-region certificate (14){disc}"
+            )
+            if paper
+            else None
+        )

@@ -1,0 +1,40 @@
+"""The committed pendubot header is what `pendubot export-header` writes today."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from cg_cases import COMMITTED_HEADER, paper_design_function
+
+REGENERATE = (
+    "python -c \"from pendubot.export import write_header; "
+    "write_header('cases/pendubot/firmware')\"  (or: pendubot export-header)"
+)
+
+
+def test_committed_header_is_current(tmp_path: Path) -> None:
+    if paper_design_function() is None:
+        pytest.skip("pendubot.paper_design is not available yet, so the committed header "
+                    "cannot be regenerated and compared")
+    from pendubot.export import write_header
+
+    assert COMMITTED_HEADER.is_file(), f"{COMMITTED_HEADER} is missing; run {REGENERATE}"
+    fresh = write_header(tmp_path)
+    assert fresh == tmp_path / "pdc_pendubot.h"
+    if fresh.read_bytes() != COMMITTED_HEADER.read_bytes():
+        import difflib
+
+        diff = "".join(list(difflib.unified_diff(
+            COMMITTED_HEADER.read_text().splitlines(keepends=True),
+            fresh.read_text().splitlines(keepends=True), "committed", "regenerated"))[:60])
+        pytest.fail(f"{COMMITTED_HEADER.name} is stale; regenerate with {REGENERATE} and "
+                    f"commit it.\n{diff}")
+
+
+def test_committed_header_records_the_design() -> None:
+    text = COMMITTED_HEADER.read_text()
+    assert "#define PDC_NX 8" in text and "#define PDC_NU 2" in text
+    assert "#define PDC_NZ 2" in text and "#define PDC_NR 4" in text
+    assert "#define PDC_TS 1e-02f" in text
+    assert "z[0] cos_theta3 in [-1, 1]" in text and "z[1] sin_theta3 in [-1, 1]" in text

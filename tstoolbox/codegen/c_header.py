@@ -1,0 +1,550 @@
+"""C99 header export of a TS/PDC controller  u = Σ_i h_i(z) K_i x  for embedded targets."""
+
+from __future__ import annotations
+
+import os
+import re
+import textwrap
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._validation import as_finite_array
+from ..errors import InvalidInputError
+from ..tsmodel import TSModel
+from .monomial import FLOAT32_UNIT_ROUNDOFF, MonomialGains, monomial_gains
+
+__all__ = ["C_KEYWORDS", "export_c_header", "render_c_header"]
+
+#: Reserved words of C99 (plus C11 keywords and common macros), rejected as prefixes.
+C_KEYWORDS = frozenset(
+    """auto break case char const continue default do double else enum extern float for goto if
+    inline int long register restrict return short signed sizeof static struct switch typedef union
+    unsigned void volatile while _Bool _Complex _Imaginary _Alignas _Alignof _Atomic _Generic
+    _Noreturn _Static_assert _Thread_local bool true false NULL""".split()
+)
+
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+# --------------------------------------------------------------------------- validation
+def _check_prefix(prefix: Any) -> str:
+    if not isinstance(prefix, str) or not _IDENT.match(prefix):
+        raise InvalidInputError(
+            f"prefix must be a valid C identifier (letters, digits, '_', not starting with a "
+            f"digit), e.g. 'pdc' or 'balance'; received {prefix!r}."
+        )
+    if prefix in C_KEYWORDS:
+        raise InvalidInputError(f"prefix must not be a C keyword; received {prefix!r}.")
+    if prefix.startswith("__") or (len(prefix) > 1 and prefix[0] == "_" and prefix[1].isupper()):
+        raise InvalidInputError(
+            f"prefix {prefix!r} is a reserved C identifier (leading '__' or '_' + capital); "
+            "choose e.g. 'pdc'."
+        )
+    return prefix
+
+
+def _check_inputs(model: Any, K: Any) -> np.ndarray:
+    if not isinstance(model, TSModel):
+        raise InvalidInputError(
+            f"model must be a tstoolbox.TSModel; received {type(model).__name__}. Build one "
+            "with sector_nonlinearity(quasi_lpv) (then discretize(model, Ts))."
+        )
+    if not model.premises:
+        raise InvalidInputError(
+            "model has no premises, so the memberships h_i(z) cannot be generated; build it with "
+            "sector_nonlinearity() or pass premises=[Premise(...), ...] to TSModel.from_vertices()."
+        )
+    K = as_finite_array(K, "K", ndim=3)
+    want = (model.n_vertices, model.n_inputs, model.n_states)
+    if K.shape != want:
+        raise InvalidInputError(
+            f"K must have shape (r, m, n) = {want} for this model (u = sum_i h_i(z) K_i x); "
+            f"received shape {K.shape}."
+        )
+    big = np.abs(K) > _FLOAT32_MAX
+    if np.any(big):
+        idx = tuple(int(i) for i in np.argwhere(big)[0])
+        raise InvalidInputError(
+            f"K must be representable in float32 (|K| <= {_FLOAT32_MAX:.4g}); received "
+            f"{K[idx]!r} at index {idx}."
+        )
+    return K
+
+
+# --------------------------------------------------------------------------- formatting
+def _f32(value: float) -> str:
+    """Shortest decimal that rounds back to the same float32, as a C float literal."""
+    v = np.float32(value)
+    if v == 0:
+        return "-0.0f" if np.signbit(v) else "0.0f"
+    s = np.format_float_scientific(v, unique=True, trim="-", exp_digits=2)
+    return s + "f"
+
+
+def _comment_text(value: Any) -> str:
+    """Make free text safe inside a C block comment (ASCII, no '*/', single line)."""
+    text = str(value).replace("\r", " ").replace("\n", " ").replace("*/", "* /")
+    return text.encode("ascii", "backslashreplace").decode("ascii")
+
+
+def _fmt_number(value: Any, digits: int = 4) -> str:
+    if isinstance(value, bool | np.bool_):
+        return str(bool(value))
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return _comment_text(value)
+    return f"{v:.{digits}g}"
+
+
+def _lookup(obj: Any, *names: str) -> Any:
+    if obj is None:
+        return None
+    for name in names:
+        if isinstance(obj, Mapping):
+            if name in obj and obj[name] is not None:
+                return obj[name]
+        else:
+            val = getattr(obj, name, None)
+            if val is not None and not callable(val):
+                return val
+    return None
+
+
+def _provenance(design_info: Any) -> list[tuple[str, str]]:
+    """Duck-typed summary of a design result, a certificate, or a mapping."""
+    cert = _lookup(design_info, "certificate")
+    method = _lookup(design_info, "method", "design_method")
+    status = _lookup(cert, "status") if cert is not None else None
+    if status is None:
+        status = _lookup(design_info, "status")
+    margin = _lookup(cert, "margin") if cert is not None else None
+    if margin is None:
+        margin = _lookup(design_info, "margin")
+    radius = _lookup(design_info, "radius")
+    if radius is None and cert is not None:
+        radius = _lookup(cert, "radius")
+    min_radius = _lookup(design_info, "min_radius")
+    if min_radius is None and cert is not None:
+        min_radius = _lookup(cert, "min_radius")
+    if radius is None and min_radius is not None:
+        radius_txt = f"smallest certified {_fmt_number(min_radius, 7)}"
+    elif radius is not None:
+        radius_txt = _fmt_number(radius, 7) + (
+            "" if min_radius is None else f" (smallest certified {_fmt_number(min_radius, 7)})"
+        )
+    else:
+        radius_txt = None
+    status_txt = None if status is None else _comment_text(getattr(status, "name", status))
+    return [
+        ("design method", "not recorded" if method is None else _comment_text(method)),
+        ("certificate status", "not recorded" if status_txt is None else status_txt),
+        ("certificate margin", "not recorded" if margin is None else _fmt_number(margin)),
+        ("radius", "not recorded" if radius_txt is None else radius_txt),
+    ]
+
+
+# --------------------------------------------------------------------------- code generation
+def _subset_name(members: list[int]) -> str:
+    return "t" + "_".join(str(j + 1) for j in members)
+
+
+def _fast_law(law: MonomialGains, prefix: str, PREFIX: str) -> tuple[list[str], int, int]:
+    """Straight-line C for u = Σ_S t_S C_S x with zeros dropped and products shared.
+
+    Returns the lines, the number of float multiplies and of float adds/subtracts.
+    """
+    p, m, n = law.n_premises, law.n_inputs, law.n_states
+    sub = law.subsets
+    # Fold 1/ρ_S into the coefficients: t_S C_S = (Π (z_j - c_j)) (C_S / Π ρ_j).
+    scale = np.prod(np.where(sub == 1, law.half_width[None, :], 1.0), axis=1)
+    coef = (law.coefficients / scale[:, None, None]).astype(np.float32)
+    nz = coef != 0
+    def members_of(s: int) -> list[int]:
+        return [j for j in range(p) if (s >> (p - 1 - j)) & 1]
+
+    # constant term first, then by degree and premise order: t1, t2, ..., t1_2, ...
+    used_s = sorted(
+        (s for s in range(2**p) if np.any(nz[s])), key=lambda s: (len(members_of(s)), members_of(s))
+    )
+    used_premises = sorted({j for s in used_s for j in range(p) if sub[s, j]})
+    lines: list[str] = []
+    muls = adds = 0
+
+    # premise offsets  d_j = z_j - c_j
+    names = law.premise_names
+    for j in used_premises:
+        c = np.float32(law.center[j])
+        lo = law.center[j] - law.half_width[j]
+        hi = law.center[j] + law.half_width[j]
+        rhs = f"z[{j}]" if c == 0 else f"z[{j}] - {_f32(c)}"
+        adds += c != 0
+        lines.append(
+            f"    const float t{j + 1} = {rhs};  /* {_comment_text(names[j])} in "
+            f"[{lo:.9g}, {hi:.9g}] */"
+        )
+    # monomials of degree >= 2, built from lower-degree ones
+    made: set[int] = {1 << (p - 1 - j) for j in used_premises} | {0}
+
+    def ensure(s: int) -> None:
+        nonlocal muls
+        if s in made:
+            return
+        members = members_of(s)
+        last = members[-1]
+        rest = s & ~(1 << (p - 1 - last))
+        ensure(rest)
+        rest_members = members[:-1]
+        lines.append(
+            f"    const float {_subset_name(members)} = {_subset_name(rest_members)} * t{last + 1};"
+        )
+        muls += 1
+        made.add(s)
+
+    for s in used_s:
+        ensure(s)
+
+    # shared products (same monomial, state and |coefficient|) across outputs
+    count: dict[tuple[int, int, float], int] = {}
+    for s in used_s:
+        for i in range(m):
+            for j in range(n):
+                if nz[s, i, j]:
+                    key = (s, j, float(abs(coef[s, i, j])))
+                    count[key] = count.get(key, 0) + 1
+    shared: dict[tuple[int, int, float], str] = {}
+    for key in sorted(k for k, c in count.items() if c > 1):
+        s, j, mag = key
+        name = f"p{len(shared)}"
+        shared[key] = name
+        if mag == 1.0:
+            lines.append(f"    const float {name} = x[{j}];")
+        else:
+            lines.append(f"    const float {name} = {_f32(mag)} * x[{j}];")
+            muls += 1
+
+    def term(s: int, i: int, j: int) -> tuple[bool, str]:
+        nonlocal muls
+        c = coef[s, i, j]
+        mag = float(abs(c))
+        key = (s, j, mag)
+        if key in shared:
+            text = shared[key]
+        elif mag == 1.0:
+            text = f"x[{j}]"
+        else:
+            text = f"{_f32(mag)} * x[{j}]"
+            muls += 1
+        return bool(c < 0), text
+
+    def join(terms: list[tuple[bool, str]]) -> str:
+        nonlocal adds
+        out = ""
+        for k, (neg, text) in enumerate(terms):
+            if k == 0:
+                out = f"-{text}" if neg else text
+            else:
+                out += f" {'-' if neg else '+'} {text}"
+                adds += 1
+        return out
+
+    for i in range(m):
+        pieces: list[str] = []
+        for s in used_s:
+            terms = [term(s, i, j) for j in range(n) if nz[s, i, j]]
+            if not terms:
+                continue
+            body = join(terms)
+            if s == 0:
+                pieces.append(body)
+            else:
+                members = members_of(s)
+                pieces.append(f"{_subset_name(members)} * ({body})")
+                muls += 1
+        if not pieces:
+            lines.append(f"    u[{i}] = 0.0f;")
+            continue
+        adds += len(pieces) - 1
+        lines.append(f"    u[{i}] = " + ("\n           + ".join(pieces)) + ";")
+    # silence unused-parameter warnings for degenerate laws
+    pre: list[str] = []
+    if not used_premises:
+        pre.append("    (void)z;")
+    if not np.any(nz):
+        pre.append("    (void)x;")
+    return pre + lines, muls, adds
+
+
+def _float_array(values: np.ndarray, indent: str, per_line: int = 4) -> str:
+    """Nested C initializer for a float array."""
+    if values.ndim == 1:
+        items = [_f32(v) for v in values]
+        rows = [", ".join(items[k : k + per_line]) for k in range(0, len(items), per_line)]
+        if len(rows) == 1:
+            return "{" + rows[0] + "}"
+        inner = (",\n" + indent + " ").join(rows)
+        return "{" + inner + "}"
+    parts = [_float_array(v, indent + " ", per_line) for v in values]
+    return "{" + (",\n" + indent + " ").join(parts) + "}"
+
+
+def render_c_header(
+    model: TSModel,
+    K: Any,
+    prefix: str = "pdc",
+    *,
+    design_info: Any = None,
+    drop_tol: float = FLOAT32_UNIT_ROUNDOFF / 2,
+) -> str:
+    """Text of a self-contained C99 header implementing the PDC law ``u = Σ_i h_i(z) K_i x``.
+
+    See :func:`export_c_header` for the parameters and the contents of the header.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import Premise, TSModel, render_c_header
+    >>> model = TSModel.from_vertices([[[1.0]], [[2.0]]], [[1.0]], dt=0.01,
+    ...                               premises=[Premise("z", (-1.0, 1.0))])
+    >>> text = render_c_header(model, [[[-0.5]], [[-1.5]]], prefix="demo")
+    >>> "static inline void demo_control(const float *x, const float *z, float *u)" in text
+    True
+    >>> body = text[text.index("    const float t1"):]
+    >>> print(body[:body.index("\\n}")])  # K(z) = -1 - 0.5 z
+        const float t1 = z[0];  /* z in [-1, 1] */
+        u[0] = -x[0]
+               + t1 * (-5e-01f * x[0]);
+    """
+    prefix = _check_prefix(prefix)
+    K = _check_inputs(model, K)
+    from .. import __version__
+
+    P = prefix.upper()
+    r, m, n = K.shape
+    premises = model.premises
+    p = len(premises)
+    exact = monomial_gains(K, premises)
+    law = exact.pruned(drop_tol, vertex_gains=K)
+    body, muls, adds = _fast_law(law, prefix, P)
+    lo = np.array([q.lo for q in premises])
+    hi = np.array([q.hi for q in premises])
+
+    def names(given: tuple[str, ...] | None, count: int, sym: str) -> list[str]:
+        return [
+            f"{sym}[{k}] {_comment_text(given[k])}" if given else f"{sym}[{k}]" for k in range(count)
+        ]
+
+    ts_line = (
+        "continuous-time design (no sample time)"
+        if model.dt is None
+        else f"Ts = {model.dt:.9g} s"
+        + (
+            f" ({model.discretization.method} discretization)"
+            if model.discretization is not None
+            else ""
+        )
+    )
+    guard = f"{P}_TSTOOLBOX_PDC_H"
+    out: list[str] = []
+    w = out.append
+    w("/*")
+    w(f" * {prefix}: Takagi-Sugeno PDC controller generated by tstoolbox {__version__}")
+    w(" * (tstoolbox.export_c_header). Do not edit: regenerate it from the design.")
+    w(" *")
+    w(f" *   u = sum_i h_i(z) K_i x      ({prefix}_control, same sign convention as the design)")
+    w(f" *   x: {P}_NX = {n} states (or state errors x - x_ref), u: {P}_NU = {m} inputs,")
+    w(f" *   z: {P}_NZ = {p} premise values, {P}_NR = {r} vertices.")
+    w(" *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = 1 - w_j^0,  h_i = prod_j w_j^(b_ij),")
+    w(" *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).")
+    w(" *")
+    w(f" * Sample time:        {ts_line}")
+    def para(text: str, first: str = " * ", rest: str | None = None) -> None:
+        rest = first if rest is None else rest
+        out.extend(
+            textwrap.wrap(text, width=96, initial_indent=first, subsequent_indent=rest,
+                          break_on_hyphens=False, break_long_words=False)
+        )
+
+    for key, val in _provenance(design_info):
+        label = (key[0].upper() + key[1:]) + ":"
+        para(val, f" * {label:<19} ", " *" + " " * 21)
+    w(" *")
+    w(" * Premises (z must stay inside the bounds; not checked here):")
+    for j, q in enumerate(premises):
+        w(f" *   z[{j}] {_comment_text(q.name)} in [{q.lo:.9g}, {q.hi:.9g}]")
+    para("States: " + ", ".join(names(model.state_names, n, "x")), " * ", " *         ")
+    para("Inputs: " + ", ".join(names(model.input_names, m, "u")), " * ", " *         ")
+    w(" *")
+    para(
+        f"{prefix}_control evaluates the exact rewrite sum_S t_S C_S x of the law, with "
+        "t_j = (z_j - c_j) / rho_j (c_j, rho_j: centre and half-width of sector j) and the "
+        "monomials t_S = prod_{j in S} t_j, as straight-line code. It keeps "
+        f"{law.n_terms} of the {law.coefficients.size} coefficients C_S: exact zeros are "
+        f"dropped, and so are the smallest coefficients of a gain entry while their sum stays "
+        f"<= {law.drop_tol:.3g} * min_i |K_i| (entrywise), which changes K(z) by less than "
+        "rounding the vertex gains to float does. Products with the same coefficient are "
+        f"shared between inputs. Cost per call: {muls} float multiplies and {adds} float "
+        f"adds. {prefix}_control_reference is the plain vertex form (memberships, then the "
+        "blend), for checks."
+    )
+    w(" * C99, float only, no dynamic memory, no mutable global state.")
+    w(" */")
+    w(f"#ifndef {guard}")
+    w(f"#define {guard}")
+    w("")
+    w(f"#define {P}_NX {n}")
+    w(f"#define {P}_NU {m}")
+    w(f"#define {P}_NZ {p}")
+    w(f"#define {P}_NR {r}")
+    if model.dt is not None:
+        w(f"#define {P}_TS {_f32(model.dt)}  /* sample time [s] */")
+    w("")
+    w("/* Sector bounds of the premises. */")
+    w(f"static const float {prefix}_z_lo[{P}_NZ] = {_float_array(lo, '    ')};")
+    w(f"static const float {prefix}_z_hi[{P}_NZ] = {_float_array(hi, '    ')};")
+    w("/* 1 / (hi - lo) */")
+    w(f"static const float {prefix}_z_inv_width[{P}_NZ] = {_float_array(1.0 / (hi - lo), '    ')};")
+    w("")
+    w(f"/* Vertex gains K_i, {prefix}_K[i][k][j] = K_i[k, j]. */")
+    w(f"static const float {prefix}_K[{P}_NR][{P}_NU][{P}_NX] =")
+    w("    " + _float_array(K, "    ") + ";")
+    w("")
+    w(f"/* Memberships h[0..{P}_NR-1] of the premise values z (sector nonlinearity form). */")
+    w(f"static inline void {prefix}_memberships(const float *z, float *h)")
+    w("{")
+    w(f"    float w0[{P}_NZ];")
+    w("    int i, j;")
+    w(f"    for (j = 0; j < {P}_NZ; ++j) {{")
+    w(f"        w0[j] = ({prefix}_z_hi[j] - z[j]) * {prefix}_z_inv_width[j];")
+    w("    }")
+    w(f"    for (i = 0; i < {P}_NR; ++i) {{")
+    w("        float hi = 1.0f;")
+    w(f"        for (j = 0; j < {P}_NZ; ++j) {{")
+    w(f"            hi *= ((i >> ({P}_NZ - 1 - j)) & 1) ? 1.0f - w0[j] : w0[j];")
+    w("        }")
+    w("        h[i] = hi;")
+    w("    }")
+    w("}")
+    w("")
+    w("/* Reference PDC law in vertex form: u = sum_i h_i(z) K_i x (plain loops). */")
+    w(f"static inline void {prefix}_control_reference(const float *x, const float *z, float *u)")
+    w("{")
+    w(f"    float h[{P}_NR];")
+    w("    int i, k, j;")
+    w(f"    {prefix}_memberships(z, h);")
+    w(f"    for (k = 0; k < {P}_NU; ++k) {{")
+    w("        float acc = 0.0f;")
+    w(f"        for (j = 0; j < {P}_NX; ++j) {{")
+    w("            float g = 0.0f;")
+    w(f"            for (i = 0; i < {P}_NR; ++i) {{")
+    w(f"                g += h[i] * {prefix}_K[i][k][j];")
+    w("            }")
+    w("            acc += g * x[j];")
+    w("        }")
+    w("        u[k] = acc;")
+    w("    }")
+    w("}")
+    w("")
+    w("/* PDC law u = sum_i h_i(z) K_i x, exact monomial form (see the comment at the top).")
+    w(f" * x: {P}_NX floats, z: {P}_NZ premise values, u: {P}_NU floats (output). */")
+    w(f"static inline void {prefix}_control(const float *x, const float *z, float *u)")
+    w("{")
+    out.extend(body)
+    w("}")
+    w("")
+    w(f"#endif /* {guard} */")
+    return "\n".join(out) + "\n"
+
+
+def export_c_header(
+    model: TSModel,
+    K: Any,
+    path: str | os.PathLike[str],
+    prefix: str = "pdc",
+    *,
+    design_info: Any = None,
+    drop_tol: float = FLOAT32_UNIT_ROUNDOFF / 2,
+) -> Path:
+    """Write a self-contained C99 header implementing the PDC law ``u = Σ_i h_i(z) K_i x``.
+
+    The header defines (for ``prefix="pdc"``; other prefixes rename everything, macros in
+    upper case):
+
+    * ``PDC_NX``, ``PDC_NU``, ``PDC_NZ``, ``PDC_NR`` (states, inputs, premises, vertices) and
+      ``PDC_TS`` (sample time, discrete models only);
+    * ``static const float`` arrays ``pdc_z_lo``, ``pdc_z_hi``, ``pdc_z_inv_width`` (sector
+      bounds) and ``pdc_K[NR][NU][NX]`` (the vertex gains);
+    * ``pdc_memberships(z, h)``: the sector memberships ``h_i(z)``;
+    * ``pdc_control(x, z, u)``: the law, evaluated in the exact monomial form
+      ``Σ_S t_S C_S x`` (:mod:`tstoolbox.codegen.monomial`) as straight-line code with zero
+      coefficients dropped and products shared between inputs — on a soft-float target the
+      cost is the number of float multiplies and adds, which the header comment states;
+    * ``pdc_control_reference(x, z, u)``: the same law in plain vertex form, for checks.
+
+    Only ``float`` arithmetic, no dynamic memory, no mutable global state, no includes. A
+    comment records the toolbox version, the sample time and, from ``design_info``, the design
+    method, certificate status and margin and the radius. The output depends only on the
+    inputs (no timestamps), so the same design writes the same bytes.
+
+    Parameters
+    ----------
+    model : TSModel
+        The TS model the gains were designed for (its premises give the sector bounds).
+    K : array (r, m, n)
+        Vertex gains with ``u = Σ_i h_i(z) K_i x`` (a ``control.dlqr`` gain enters as ``-K``).
+    path : str or path-like
+        File to write; parent directories are created.
+    prefix : str
+        C identifier prefixed to every name (default ``"pdc"``).
+    design_info : object or mapping, optional
+        Read duck-typed for ``method``/``design_method``, ``certificate`` (with ``status`` and
+        ``margin``), ``status``, ``margin``, ``radius`` (the certified disc radius) and
+        ``min_radius`` (the smallest certifiable one); missing fields are recorded as
+        "not recorded". A design result, a certificate, or a ``dict`` all work.
+    drop_tol : float
+        Pruning tolerance of :meth:`~tstoolbox.codegen.MonomialGains.pruned` (default
+        ``2**-25``, half the float32 unit roundoff; 0 drops exact zeros only).
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    InvalidInputError
+        For a prefix that is not a valid (non-reserved) C identifier, non-finite or
+        non-float32-representable gains, a shape mismatch between ``K`` and ``model``, or a
+        model without premises.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import numpy as np
+    >>> from tstoolbox import Premise, TSModel, export_c_header
+    >>> model = TSModel.from_vertices([[[1.0]], [[2.0]]], [[1.0]], dt=0.01,
+    ...                               premises=[Premise("z", (-1.0, 1.0))])
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     path = export_c_header(model, [[[-0.5]], [[-1.5]]], pathlib.Path(d) / "pdc.h",
+    ...                            design_info={"method": "pole placement"})
+    ...     text = path.read_text()
+    >>> "#define PDC_NR 2" in text and "Design method:      pole placement" in text
+    True
+    """
+    text = render_c_header(model, K, prefix, design_info=design_info, drop_tol=drop_tol)
+    try:
+        target = Path(path)
+    except TypeError:
+        raise InvalidInputError(
+            f"path must be a str or os.PathLike; received {type(path).__name__}."
+        ) from None
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with open(target, "w", encoding="ascii", newline="\n") as fh:
+        fh.write(text)
+    return target

@@ -1,0 +1,285 @@
+"""Exact rewrite of a PDC law  Σ_i h_i(z) K_i  in the monomial basis of the (normalised) premises.
+
+The sector memberships are multilinear in the premises, so the blended gain is a multilinear
+polynomial. With the normalised premises ``t_j = (z_j − c_j) / ρ_j`` (``c_j`` the centre and
+``ρ_j`` the half-width of the sector ``[lo_j, hi_j]``, so ``t_j ∈ [−1, 1]`` inside the bounds) the
+weights are ``w_j^0 = (1 − t_j)/2``, ``w_j^1 = (1 + t_j)/2`` and
+
+    Σ_i h_i(z) K_i = Σ_S t_S C_S,    t_S = Π_{j∈S} t_j,    C_S = 2^-p Σ_i (Π_{j∈S} σ_ij) K_i,
+
+with ``σ_ij = +1`` when vertex ``i`` takes the upper bound of premise ``j`` and ``−1`` otherwise
+(a Walsh–Hadamard / inclusion–exclusion transform of the vertex gains). The identity is exact;
+for bounds ``[−1, 1]`` the ``t_j`` *are* the premises, i.e. this is the plain monomial basis in
+``z``. The normalised basis is used rather than raw powers of ``z`` because it is well
+conditioned: ``|t_S| <= 1`` and ``|C_S| <= max_i |K_i|`` entrywise, whereas the raw-``z``
+coefficients can cancel catastrophically when a sector is far from zero (e.g. ``[100, 101]``).
+
+Subset ``S`` is indexed like the vertices: index ``s`` written in binary with premise 1 as the
+most significant bit, bit 1 meaning ``j ∈ S`` (``s = 0`` is the constant term).
+
+Coefficients that are exactly zero, or negligible against float32 rounding, are dropped by
+:meth:`MonomialGains.pruned`; see there for the rigorous bound.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._validation import as_finite_array, as_positive_scalar
+from ..errors import InvalidInputError
+from ..premise import Premise
+from ..tsmodel import vertex_bits
+
+__all__ = ["FLOAT32_UNIT_ROUNDOFF", "MonomialGains", "hadamard_matrix", "monomial_gains"]
+
+#: Unit roundoff of IEEE single precision, ``u = 2**-24`` (half the spacing of floats at 1).
+FLOAT32_UNIT_ROUNDOFF: float = 2.0**-24
+
+
+def hadamard_matrix(p: int) -> np.ndarray:
+    """The (2**p, 2**p) transform ``C = H @ K`` from vertex gains to normalised-monomial gains.
+
+    ``H[s, i] = 2**-p Π_{j∈S(s)} σ_ij``; its inverse is ``2**p H.T``.
+
+    >>> hadamard_matrix(1).tolist()
+    [[0.5, 0.5], [-0.5, 0.5]]
+    """
+    bits = vertex_bits(p)  # (r, p): row i = vertex bits = subset membership of index i
+    sigma = 2 * bits - 1  # (r, p): +1 upper bound, -1 lower bound
+    signs = np.where(bits[:, None, :] == 1, sigma[None, :, :], 1)  # (s, i, p)
+    return np.prod(signs, axis=-1) / float(2**p)
+
+
+@dataclass(frozen=True, eq=False)
+class MonomialGains:
+    """A PDC gain ``K(z) = Σ_S t_S(z) C_S`` in the normalised monomial basis.
+
+    Attributes
+    ----------
+    coefficients : array (2**p, m, n)
+        ``C_S``; index ``s`` encodes the subset ``S`` like the vertex index (premise 1 = MSB).
+        Entries removed by :meth:`pruned` are exactly ``0.0``.
+    center, half_width : array (p,)
+        ``c_j = (lo_j + hi_j)/2`` and ``ρ_j = (hi_j − lo_j)/2``; ``t_j = (z_j − c_j)/ρ_j``.
+    premise_names : tuple of str
+    dropped_bound : array (m, n)
+        Upper bound on ``|K(z)_ij − Σ_S t_S C_S,ij|`` over the premise box caused by pruning
+        (the sum of the absolute values of the dropped coefficients); zeros when nothing was
+        dropped.
+    drop_tol : float
+        Relative tolerance :meth:`pruned` used (0 for exact zeros only).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> K = np.array([[[1.0, 2.0]], [[3.0, 2.0]]])  # r = 2 vertices, m = 1, n = 2
+    >>> g = monomial_gains(K, [(0.0, 4.0)])
+    >>> g.coefficients[:, 0, :].tolist()  # K(z) = [2 + t, 2], t = (z - 2) / 2
+    [[2.0, 2.0], [1.0, 0.0]]
+    >>> g.gain([1.0]).tolist()
+    [[1.5, 2.0]]
+    >>> g.pruned().n_terms
+    3
+    """
+
+    coefficients: np.ndarray
+    center: np.ndarray
+    half_width: np.ndarray
+    premise_names: tuple[str, ...] = ()
+    dropped_bound: np.ndarray | None = field(default=None, repr=False)
+    drop_tol: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("coefficients", "center", "half_width", "dropped_bound"):
+            val = getattr(self, name)
+            if val is None:
+                continue
+            arr = np.array(val, dtype=float, copy=True)
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        if self.dropped_bound is None:
+            z = np.zeros(self.coefficients.shape[1:])
+            z.setflags(write=False)
+            object.__setattr__(self, "dropped_bound", z)
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_premises(self) -> int:
+        """Number of premises p."""
+        return int(self.center.shape[0])
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of inputs m."""
+        return int(self.coefficients.shape[1])
+
+    @property
+    def n_states(self) -> int:
+        """Number of states n."""
+        return int(self.coefficients.shape[2])
+
+    @property
+    def n_terms(self) -> int:
+        """Number of non-zero coefficients (each costs one multiply-add per call)."""
+        return int(np.count_nonzero(self.coefficients))
+
+    @property
+    def subsets(self) -> np.ndarray:
+        """Membership table (2**p, p): row ``s`` has 1 where premise ``j`` is in ``S``."""
+        return vertex_bits(self.n_premises)
+
+    def __repr__(self) -> str:
+        return (
+            f"MonomialGains(p={self.n_premises}, m={self.n_inputs}, n={self.n_states}, "
+            f"terms={self.n_terms}/{self.coefficients.size}, drop_tol={self.drop_tol:g}, "
+            f"max_dropped={float(np.max(self.dropped_bound, initial=0.0)):.3g})"
+        )
+
+    # ------------------------------------------------------------ evaluation
+    def normalised(self, z: Any) -> np.ndarray:
+        """``t = (z − c)/ρ`` for premise values ``z`` of shape (p,) or (N, p)."""
+        z = as_finite_array(z, "z")
+        if z.ndim == 0 or z.shape[-1] != self.n_premises:
+            raise InvalidInputError(
+                f"z must have shape (p,) or (N, p) with p = {self.n_premises}; "
+                f"received shape {z.shape}."
+            )
+        return (z - self.center) / self.half_width
+
+    def monomials(self, z: Any) -> np.ndarray:
+        """Monomial values ``t_S(z)``, shape (..., 2**p)."""
+        t = self.normalised(z)
+        sub = self.subsets  # (s, p)
+        return np.prod(np.where(sub == 1, t[..., None, :], 1.0), axis=-1)
+
+    def gain(self, z: Any) -> np.ndarray:
+        """Blended gain ``K(z)``, shape (m, n) or (N, m, n)."""
+        return np.tensordot(self.monomials(z), self.coefficients, axes=(-1, 0))
+
+    def control(self, x: Any, z: Any) -> np.ndarray:
+        """``u = K(z) x`` for ``x`` (n,) or (N, n) and ``z`` (p,) or (N, p)."""
+        x = as_finite_array(x, "x")
+        if x.ndim == 0 or x.shape[-1] != self.n_states:
+            raise InvalidInputError(
+                f"x must have shape (n,) or (N, n) with n = {self.n_states}; received {x.shape}."
+            )
+        return np.einsum("...ij,...j->...i", self.gain(z), x)
+
+    # --------------------------------------------------------------- pruning
+    def pruned(self, drop_tol: float = FLOAT32_UNIT_ROUNDOFF / 2, *, vertex_gains: Any = None) -> MonomialGains:
+        """Drop exactly-zero and negligible coefficients.
+
+        For every gain entry ``(i, j)`` the smallest coefficients ``C_S,ij`` are dropped while
+        their absolute sum stays ``<= drop_tol * min_v |K_v,ij|`` (``K_v`` the vertex gains).
+        Since ``|t_S| <= 1`` in the box and a convex combination is never smaller than its
+        smallest term, the dropped part changes the blended gain by at most
+
+            ``|ΔK(z)_ij| <= drop_tol * Σ_v h_v(z) |K_v,ij|``   for every ``z`` in the bounds.
+
+        The default ``drop_tol = 2**-25`` is half the float32 unit roundoff: the change is below
+        the error of merely *storing* the vertex gains in float32 (``2**-24 Σ_v h_v |K_v,ij|``),
+        so no float32 implementation of the law could tell the difference. Entries where a
+        vertex gain is exactly zero keep all their non-zero coefficients. ``drop_tol=0`` drops
+        exact zeros only.
+
+        Parameters
+        ----------
+        drop_tol : float
+            Relative tolerance, >= 0.
+        vertex_gains : array (r, m, n), optional
+            The vertex gains; recomputed from the coefficients when omitted.
+        """
+        tol = as_positive_scalar(drop_tol, "drop_tol", allow_zero=True)
+        C = np.array(self.coefficients)
+        if vertex_gains is None:
+            r = C.shape[0]
+            Kv = float(r) * np.tensordot(hadamard_matrix(self.n_premises).T, C, axes=(1, 0))
+        else:
+            Kv = as_finite_array(vertex_gains, "vertex_gains", ndim=3)
+            if Kv.shape != C.shape:
+                raise InvalidInputError(
+                    f"vertex_gains must have shape {C.shape}; received {Kv.shape}."
+                )
+        budget = tol * np.min(np.abs(Kv), axis=0)  # (m, n)
+        mag = np.abs(C)
+        order = np.argsort(mag, axis=0, kind="stable")  # smallest first, per entry
+        sorted_mag = np.take_along_axis(mag, order, axis=0)
+        cum = np.cumsum(sorted_mag, axis=0)
+        drop_sorted = (sorted_mag == 0.0) | (cum <= budget[None])
+        drop = np.zeros_like(drop_sorted)
+        np.put_along_axis(drop, order, drop_sorted, axis=0)
+        dropped_bound = np.where(drop, mag, 0.0).sum(axis=0) + self.dropped_bound
+        C[drop] = 0.0
+        return MonomialGains(
+            coefficients=C,
+            center=self.center,
+            half_width=self.half_width,
+            premise_names=self.premise_names,
+            dropped_bound=dropped_bound,
+            drop_tol=tol,
+        )
+
+
+def monomial_gains(K: Any, bounds: Sequence[Premise] | Sequence[tuple[float, float]]) -> MonomialGains:
+    """Rewrite vertex gains ``K`` (r, m, n) of a PDC law in the normalised monomial basis.
+
+    Parameters
+    ----------
+    K : array (r, m, n)
+        Vertex gains, ``u = Σ_i h_i(z) K_i x``; ``r = 2**p``.
+    bounds : sequence of Premise or of (lo, hi)
+        The ``p`` premise sectors, in the model's premise order.
+
+    Returns
+    -------
+    MonomialGains
+        Exact (no pruning); call :meth:`MonomialGains.pruned` to drop zeros.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.codegen import monomial_gains
+    >>> rng = np.random.default_rng(0)
+    >>> K = rng.normal(size=(4, 2, 3))
+    >>> g = monomial_gains(K, [(-1.0, 1.0), (0.5, 2.0)])
+    >>> from tstoolbox import Premise, TSModel
+    >>> prem = [Premise("a", (-1.0, 1.0)), Premise("b", (0.5, 2.0))]
+    >>> h = TSModel(np.zeros((4, 3, 3)), np.zeros((4, 3, 2)), premises=prem).memberships([0.3, 1.1])
+    >>> bool(np.allclose(g.gain([0.3, 1.1]), np.tensordot(h, K, axes=1), rtol=1e-13, atol=0))
+    True
+    """
+    K = as_finite_array(K, "K", ndim=3)
+    names: list[str] = []
+    lo_hi: list[tuple[float, float]] = []
+    for j, b in enumerate(bounds):
+        if isinstance(b, Premise):
+            names.append(b.name)
+            lo_hi.append((b.lo, b.hi))
+        else:
+            try:
+                lo, hi = (float(v) for v in b)
+            except (TypeError, ValueError):
+                raise InvalidInputError(
+                    f"bounds[{j}] must be a Premise or a pair (lo, hi); received {b!r}."
+                ) from None
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+                raise InvalidInputError(
+                    f"bounds[{j}] must be finite with lo < hi; received ({lo}, {hi})."
+                )
+            names.append(f"z{j + 1}")
+            lo_hi.append((lo, hi))
+    p = len(lo_hi)
+    if K.shape[0] != 2**p:
+        raise InvalidInputError(
+            f"K must have shape (r, m, n) with r = 2**p = {2**p} for p = {p} premises; "
+            f"received shape {K.shape}."
+        )
+    arr = np.array(lo_hi, dtype=float).reshape(p, 2)
+    center = 0.5 * (arr[:, 0] + arr[:, 1])
+    half = 0.5 * (arr[:, 1] - arr[:, 0])
+    C = np.tensordot(hadamard_matrix(p), K, axes=(1, 0))
+    return MonomialGains(C, center, half, tuple(names))
