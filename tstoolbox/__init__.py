@@ -7,6 +7,7 @@ sampled-data design. Run ``python -m tstoolbox --help`` for where to go next.
 
 from __future__ import annotations
 
+from .codegen import export_c_header, render_c_header
 from .discretize import discretize, zoh
 from .errors import (
     InvalidInputError,
@@ -54,8 +55,10 @@ __all__ = [
     "VerticalStrip",
     "__version__",
     "discretize",
+    "export_c_header",
     "lqr_then_verify",
     "quadratic_stability",
+    "render_c_header",
     "sector_nonlinearity",
     "verify_pdc",
     "vertex_bits",
