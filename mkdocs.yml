@@ -72,5 +72,10 @@ nav:
   - Installation: install.md
   - User guide:
       - Your first TS model: modelling.md
+      - LQR then verify: lqr-then-verify.md
   - API reference:
       - Modelling: api/modelling.md
+      - LMI regions: api/regions.md
+      - Analysis and LQR-then-verify: api/analysis.md
+      - Feasibility sweeps: api/sweeps.md
+      - Feasibility sweeps: api/sweeps.md

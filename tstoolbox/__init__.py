@@ -29,6 +29,7 @@ from .premise import Premise
 from .quasilpv import QuasiLPV
 from .regions import ConicSector, Disk, HalfPlane, Intersection, Region, VerticalStrip
 from .sector import sector_nonlinearity
+from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
 
 __version__ = "0.1.0"
@@ -38,6 +39,7 @@ __all__ = [
     "ConicSector",
     "DiscretizationInfo",
     "Disk",
+    "FeasibilityMap",
     "HalfPlane",
     "Intersection",
     "InvalidInputError",
@@ -56,7 +58,9 @@ __all__ = [
     "__version__",
     "discretize",
     "export_c_header",
+    "feasibility_map",
     "lqr_then_verify",
+    "plot_feasibility_map",
     "quadratic_stability",
     "render_c_header",
     "sector_nonlinearity",
