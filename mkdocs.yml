@@ -78,4 +78,3 @@ nav:
       - LMI regions: api/regions.md
       - Analysis and LQR-then-verify: api/analysis.md
       - Feasibility sweeps: api/sweeps.md
-      - Feasibility sweeps: api/sweeps.md
