@@ -23,26 +23,51 @@ gains act as u = Σ_j h_j(ρ) K_j x.
 
 from __future__ import annotations
 
+from .controller import PDC
+from .design import PAPER_DELTA_R, PAPER_Q, PAPER_R, PAPER_TS, PaperDesign, paper_design
 from .kinematics import kinematic_matrix, kinematic_sigmas, point_velocity, wheel_speeds_for
 from .mass_matrix import mass_matrix, sigmas, upright_mass_matrix
 from .model import INPUT_NAMES, STATE_NAMES, discrete_ts_model, linear_model, ts_model
+from .paper import PAPER_K_MAGNITUDE, PAPER_S_MAGNITUDE, compare_gains
 from .parameters import Parameters
 from .plant import PLANT_STATE_NAMES, plant_rhs, rk4_hold
+from .simulate import Simulation, initial_state, simulate_plant, simulate_ts
+from .tracking import TrackingResult, TrackingStats, track_lemniscate
+from .trajectory import Lemniscate, lemniscate
 
 __all__ = [
     "INPUT_NAMES",
+    "PAPER_DELTA_R",
+    "PAPER_K_MAGNITUDE",
+    "PAPER_Q",
+    "PAPER_R",
+    "PAPER_S_MAGNITUDE",
+    "PAPER_TS",
+    "PDC",
     "PLANT_STATE_NAMES",
     "STATE_NAMES",
+    "Lemniscate",
+    "PaperDesign",
     "Parameters",
+    "Simulation",
+    "TrackingResult",
+    "TrackingStats",
+    "compare_gains",
     "discrete_ts_model",
+    "initial_state",
     "kinematic_matrix",
     "kinematic_sigmas",
+    "lemniscate",
     "linear_model",
     "mass_matrix",
+    "paper_design",
     "plant_rhs",
     "point_velocity",
     "rk4_hold",
     "sigmas",
+    "simulate_plant",
+    "simulate_ts",
+    "track_lemniscate",
     "ts_model",
     "upright_mass_matrix",
     "wheel_speeds_for",
