@@ -73,8 +73,11 @@ nav:
   - User guide:
       - Your first TS model: modelling.md
       - LQR then verify: lqr-then-verify.md
+      - Gain headers for embedded targets: embedded.md
   - API reference:
       - Modelling: api/modelling.md
       - LMI regions: api/regions.md
       - Analysis and LQR-then-verify: api/analysis.md
       - Feasibility sweeps: api/sweeps.md
+      - Code generation: api/codegen.md
+  - Performance: performance.md

@@ -168,12 +168,18 @@ class Cost:
     reference_image_growth_bytes: int
 
 
-def measure(header: Path, prefix: str, vectors: Path, work: Path, n_calls: int = 64) -> Cost:
-    """Instructions per call (difference against an empty call) and code sizes."""
+def measure(
+    header: Path, prefix: str, vectors: Path, work: Path, n_calls: int = 64,
+    flags: Sequence[str] = (),
+) -> Cost:
+    """Instructions per call (difference against an empty call) and code sizes.
+
+    ``flags`` are appended to :data:`ARM_CFLAGS` (e.g. ``["-Os"]``; the last ``-O`` wins).
+    """
     counts = {}
     for variant in ("EMPTY", "FAST", "REFERENCE"):
         elf = build_target(BENCH, header, vectors, prefix, work / f"bench_{variant}.elf",
-                           [f"-DN_CALLS={n_calls}", f"-DBENCH_{variant}"])
+                           [f"-DN_CALLS={n_calls}", f"-DBENCH_{variant}", *flags])
         counts[variant] = count_instructions(elf, work / f"trace_{variant}.log")
     sizes = {}
     for variant, fn in (("FAST", "control"), ("REFERENCE", "control_reference")):
@@ -185,7 +191,7 @@ def measure(header: Path, prefix: str, vectors: Path, work: Path, n_calls: int =
             encoding="ascii",
         )
         obj = work / f"size_{variant}.o"
-        _run(["arm-none-eabi-gcc", *ARM_CFLAGS, "-include", header, "-c", src, "-o", obj])
+        _run(["arm-none-eabi-gcc", *ARM_CFLAGS, *flags, "-include", header, "-c", src, "-o", obj])
         out = _run(["arm-none-eabi-size", obj]).splitlines()[1].split()
         sizes[variant] = int(out[0]) + int(out[1])  # text (code + literals + const data) + data
     # whole-image growth over the empty benchmark: the law plus the libgcc soft-float routines
@@ -203,7 +209,20 @@ def measure(header: Path, prefix: str, vectors: Path, work: Path, n_calls: int =
     )
 
 
+def measure_step(firmware: Path, vectors: Path, work: Path, n_calls: int = 32) -> float:
+    """Instructions per call of the example control step (odometry, sinf/cosf, law, Figure 4)."""
+    counts = {}
+    for variant in ("EMPTY", "STEP"):
+        elf = work / f"step_bench_{variant}.elf"
+        _run(["arm-none-eabi-gcc", *ARM_CFLAGS, "-I", firmware, "-include", vectors,
+              f"-DN_CALLS={n_calls}", f"-DBENCH_{variant}", CDIR / "step_driver.c",
+              firmware / "control_step.c", *ARM_LDFLAGS, "-lm", "-o", elf])
+        counts[variant] = count_instructions(elf, work / f"step_trace_{variant}.log")
+    return (counts["STEP"] - counts["EMPTY"]) / n_calls
+
+
 def _main(argv: Sequence[str]) -> None:  # pragma: no cover - documentation helper
+    """Print the Cortex-M3 cost of a header (and of control_step.c next to it, if present)."""
     import tempfile
 
     header, prefix = Path(argv[0]).resolve(), argv[1]
@@ -211,14 +230,30 @@ def _main(argv: Sequence[str]) -> None:  # pragma: no cover - documentation help
     nx = int(re.search(rf"#define {prefix.upper()}_NX (\d+)", text).group(1))
     nz = int(re.search(rf"#define {prefix.upper()}_NZ (\d+)", text).group(1))
     rng = np.random.default_rng(0)
-    theta = rng.uniform(-np.pi, np.pi, 16)
-    x = rng.normal(size=(16, nx))
-    z = np.stack([np.cos(theta), np.sin(theta)], 1) if nz == 2 else rng.uniform(-1, 1, (16, nz))
+    n = 16
+    theta = rng.uniform(-np.pi, np.pi, n)
+    x = rng.normal(size=(n, nx))
+    z = np.stack([np.cos(theta), np.sin(theta)], 1) if nz == 2 else rng.uniform(-1, 1, (n, nz))
     with tempfile.TemporaryDirectory() as d:
         work = Path(d)
         write_vectors(work / "vectors.h", x, z)
-        cost = measure(header, prefix, work / "vectors.h", work)
-    print(cost)
+        for flags in ([], ["-Os"]):
+            cost = measure(header, prefix, work / "vectors.h", work, flags=flags)
+            print(" ".join(flags) or "-O2", cost)
+        if (header.parent / "control_step.c").is_file():
+            def lit(v: float) -> str:
+                return np.format_float_scientific(np.float32(v), unique=True, trim="-") + "f"
+
+            def arr(name: str, a: np.ndarray) -> str:
+                rows = ",".join("{" + ",".join(lit(v) for v in row) + "}" for row in a)
+                return f"static const float {name}[{a.shape[0]}][{a.shape[1]}] = {{{rows}}};\n"
+
+            wheels = rng.uniform(-60, 60, (n, 2))
+            (work / "step_vectors.h").write_text(
+                f"#define N_STEPS {n}\n" + arr("step_x", x) + arr("step_xref", 0 * x)
+                + arr("step_wheels", wheels))
+            step = measure_step(header.parent, work / "step_vectors.h", work)
+            print(f"control step (odometry + cosf + sinf + law + integration): {step:.1f}")
 
 
 if __name__ == "__main__":  # pragma: no cover

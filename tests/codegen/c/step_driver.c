@@ -11,13 +11,6 @@
 
 #include "control_step.h"
 
-static unsigned long bits(float f)
-{
-    uint32_t w;
-    memcpy(&w, &f, sizeof w);
-    return (unsigned long)w;
-}
-
 #ifdef N_CALLS
 volatile float bench_out[7];
 
@@ -39,6 +32,13 @@ int main(void)
     return 0;
 }
 #else
+static unsigned long bits(float f)
+{
+    uint32_t w;
+    memcpy(&w, &f, sizeof w);
+    return (unsigned long)w;
+}
+
 int main(void)
 {
     pendubot_step_result r;
