@@ -1,0 +1,320 @@
+"""The ``pendubot`` command: the whole case study from the shell.
+
+::
+
+    pendubot all --out pendubot-results      # everything, well under a minute
+    pendubot design --out DIR                # gains, verification, comparison with the paper
+    pendubot simulate --out DIR              # Figure 3 scenario, Monte-Carlo, inner-loop sweep
+    pendubot track --out DIR                 # 60 s lemniscate on the nonlinear plant
+    pendubot figures --out DIR               # all PNG figures
+    pendubot export-header --out DIR         # C header with the PDC gains (firmware)
+
+Every command writes JSON / markdown / PNG files into ``--out`` and prints a summary table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["main"]
+
+LIMIT_DEG = 10.0
+
+
+def _log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _progress(label: str):
+    state = {"last": -1}
+
+    def cb(k: int, n: int) -> None:
+        pct = int(100 * k / n)
+        if pct // 10 != state["last"] // 10 or k == n:
+            state["last"] = pct
+            end = "\n" if k == n else ""
+            print(f"\r    {label}: {pct:3d} %", end=end, file=sys.stderr, flush=True)
+
+    return cb
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return str(obj)
+    return obj
+
+
+def _write_json(path: Path, data: dict[str, Any]) -> Path:
+    path.write_text(json.dumps(_jsonable(data), indent=2) + "\n")
+    return path
+
+
+class CaseStudy:
+    """Lazily computed results shared by the subcommands (each is computed once)."""
+
+    def __init__(self, out: Path, *, quick: bool = False, noise_std: float = 10.0, seed: int = 0,
+                 n_mc: int = 1000, track_T: float = 60.0, tau: float = 0.002) -> None:
+        from .parameters import Parameters
+
+        self.out = out
+        self.quick = quick
+        self.params = Parameters()
+        self.noise_std = noise_std
+        self.seed = seed
+        self.n_mc = 60 if quick else n_mc
+        self.track_T = 5.0 if quick else track_T
+        self.sim_T = 3.0 if quick else 5.0
+        self.tau = tau
+        self.rows: list[tuple[str, str, str]] = []
+        self.files: list[Path] = []
+
+    # ------------------------------------------------------------------ results
+    @cached_property
+    def design(self):
+        from .design import paper_design
+
+        _log("  design: TS model, ZOH 10 ms, LQR at 4 vertices, verification + radius bisection ...")
+        return paper_design(self.params)
+
+    @cached_property
+    def pdc(self):
+        from .controller import PDC
+
+        return PDC(self.design.K, self.design.model)
+
+    @cached_property
+    def figure3(self) -> dict[str, Any]:
+        from .simulate import initial_state, simulate_plant, simulate_ts
+
+        _log("  simulate: Figure 3 scenario on the TS model and on the nonlinear plant ...")
+        x0 = initial_state()
+        kw = {"T": self.sim_T, "noise_std": self.noise_std, "seed": self.seed}
+        return {
+            "TS model": simulate_ts(self.design.model, self.pdc, x0, params=self.params, **kw),
+            "nonlinear, ZOH accel.": simulate_plant(self.pdc, x0, params=self.params, **kw),
+            f"nonlinear, Fig. 4 (τ={1e3 * self.tau:g} ms)": simulate_plant(
+                self.pdc, x0, params=self.params, scheme="velocity", tau=self.tau, **kw
+            ),
+        }
+
+    @cached_property
+    def montecarlo(self):
+        from .simulate import initial_state, simulate_plant
+
+        rng = np.random.default_rng(self.seed + 1)
+        n = self.n_mc
+        _log(f"  simulate: Monte-Carlo over {n} initial conditions (vectorized) ...")
+        x0 = initial_state(
+            theta1=rng.uniform(-0.15, 0.15, n), theta2=rng.uniform(-0.15, 0.15, n),
+            theta3=rng.uniform(-np.pi, np.pi, n), x=rng.uniform(-0.1, 0.1, n), y=rng.uniform(-0.1, 0.1, n),
+        )
+        return simulate_plant(self.pdc, x0, T=self.sim_T, noise_std=self.noise_std, seed=self.seed, params=self.params)
+
+    @cached_property
+    def inner_sweep(self) -> tuple[np.ndarray, np.ndarray]:
+        from .simulate import initial_state, simulate_plant
+
+        taus = np.array([1, 2, 5, 10, 15, 20, 25, 30, 40]) * 1e-3
+        if self.quick:
+            taus = taus[[1, 3, 7]]
+        _log(f"  simulate: inner speed-loop sweep, tau = {np.round(1e3 * taus, 1).tolist()} ms ...")
+        peaks = []
+        for tau in taus:
+            sim = simulate_plant(self.pdc, initial_state(), T=min(self.sim_T, 3.0), scheme="velocity", tau=tau,
+                                 params=self.params)
+            pk = np.rad2deg(sim.peak("theta1")[0])
+            peaks.append(pk if np.isfinite(pk) else np.inf)
+        return taus, np.array(peaks)
+
+    @cached_property
+    def tracking(self):
+        from .tracking import track_lemniscate
+
+        _log(f"  track: lemniscate, {self.track_T:g} s on the nonlinear plant (Figure 4 scheme) ...")
+        return track_lemniscate(
+            self.pdc, self.params, T=self.track_T, scheme="velocity", tau=self.tau,
+            noise_std=self.noise_std, seed=self.seed, progress=_progress("tracking"),
+        )
+
+    # ----------------------------------------------------------------- commands
+    def cmd_design(self) -> None:
+        from .mass_matrix import sigmas
+        from .paper import PAPER_K_MAGNITUDE, compare_gains
+
+        d = self.design
+        cmp = compare_gains(d.K)
+        self.files.append(_write_json(self.out / "design.json", {
+            "sigmas": sigmas(self.params), "Ts": d.Ts, "Q_diag": np.diag(d.Q), "R_diag": np.diag(d.R),
+            "delta_r": d.delta_r, "K": d.K, "K_convention": "u = sum_j h_j(rho) K_j x, rho = [cos th3, sin th3]",
+            "vertex_order": "h1..h4 = (cos,sin) at (-1,-1), (-1,+1), (+1,-1), (+1,+1)",
+            "status": d.status, "radius": d.radius, "min_radius": d.min_radius,
+            "asymptotically_stable": d.asymptotically_stable, "X": d.X,
+            "numpy_recheck": d.lmi_check.__dict__, "vertex_spectral_radius": d.vertex_spectral_radius,
+            "box_spectral_radius": d.box_spectral_radius, "circle_spectral_radius": d.circle_spectral_radius,
+            "ctrb_rank_origin": d.ctrb_rank_origin, "ctrb_rank_circle": d.ctrb_rank_circle,
+            "paper_K_magnitude": PAPER_K_MAGNITUDE, "ratio_to_paper": cmp.ratio,
+        }))
+        md = self.out / "comparison.md"
+        md.write_text(
+            "# Gains: ours (signed, u = Σ h_j K_j x) and the paper's magnitude in parentheses\n\n"
+            + cmp.markdown() + "\n\n" + d.summary() + "\n"
+        )
+        self.files.append(md)
+        print(d.summary())
+        r = cmp.ratio[0, 0]
+        self.rows += [
+            ("verification at 1+Δr (pairwise)", f"{d.status}, re-check {'ok' if d.lmi_check.holds else 'FAILS'}", "feasible (diagonal, common H)"),
+            ("smallest certified radius", f"{d.min_radius:.6f}", "not reported (1.0005 used)"),
+            ("asymptotic stability proved", str(d.asymptotically_stable), "claimed"),
+            ("|K1| θ1, θ2, ω1, ω2 gains", f"{abs(d.K[0, 0, 2]):.0f}, {abs(d.K[0, 0, 3]):.0f}, {abs(d.K[0, 0, 6]):.0f}, {abs(d.K[0, 0, 7]):.0f}",
+             "7902, 17945, 201, 3760"),
+            ("|K1| x, y, ω_R, ω_L gains", f"{abs(d.K[0, 0, 0]):.1f}, {abs(d.K[0, 0, 1]):.1f}, {abs(d.K[0, 0, 4]):.1f}, {abs(d.K[0, 0, 5]):.1f}",
+             "5, 60, 55, 3"),
+            ("ratio |ours|/|paper| (K1 row 1)", ", ".join(f"{v:.2f}" for v in r), "1"),
+        ]
+
+    def cmd_simulate(self) -> None:
+        f3 = self.figure3
+        mc = self.montecarlo
+        taus, peaks = self.inner_sweep
+        stable = taus[np.isfinite(peaks) & (peaks < 90)]
+        data = {
+            "noise_std_rad_s2": self.noise_std, "seed": self.seed,
+            "figure3": {k: {"peak_theta1_deg": float(np.rad2deg(s.peak("theta1")[0])),
+                            "peak_theta2_deg": float(np.rad2deg(s.peak("theta2")[0])),
+                            "final_state": s.states[0, -1], "peak_u": float(np.abs(s.u).max())} for k, s in f3.items()},
+            "montecarlo": {"n": int(mc.states.shape[0]), "T": float(mc.t[-1]),
+                           "fraction_within_10deg": float(mc.within(LIMIT_DEG).mean()),
+                           "fraction_theta2_within_10deg": float((np.rad2deg(mc.peak("theta2")) <= LIMIT_DEG).mean()),
+                           "fraction_settled_below_0.5deg": float((np.abs(np.rad2deg(mc.states[:, -1, 2:4])).max(axis=1) < 0.5).mean()),
+                           "max_peak_theta1_deg": float(np.rad2deg(mc.peak("theta1")).max())},
+            "inner_loop_sweep": {"tau_s": taus, "peak_theta1_deg": peaks},
+        }
+        self.files.append(_write_json(self.out / "simulate.json", data))
+        for k, s in f3.items():
+            self.rows.append((f"Fig. 3 peak |θ1|, |θ2| [deg] — {k}",
+                              f"{np.rad2deg(s.peak('theta1')[0]):.1f}, {np.rad2deg(s.peak('theta2')[0]):.1f}", "within ±10"))
+        m = data["montecarlo"]
+        self.rows += [
+            (f"Monte-Carlo ({m['n']} ICs, |θ1,2(0)| ≤ 8.6°): within ±10°", f"{m['fraction_within_10deg']:.0%} (θ2 alone {m['fraction_theta2_within_10deg']:.0%})", "—"),
+            ("Monte-Carlo: settled (< 0.5°) at the end", f"{m['fraction_settled_below_0.5deg']:.0%}", "—"),
+            ("inner speed loop: largest stable τ tested", f"{1e3 * stable.max():g} ms" if stable.size else "none", "'negligible'"),
+        ]
+
+    def cmd_track(self) -> None:
+        tr = self.tracking
+        st = tr.stats
+        self.files.append(_write_json(self.out / "tracking.json", {
+            "T": float(tr.sim.t[-1]), "scheme": tr.sim.scheme, "tau": self.tau, "noise_std": self.noise_std,
+            "feedforward": tr.feedforward, "stats_SI": st.as_dict(),
+        }))
+        self.rows += [
+            ("tracking RMS e_x, e_y [mm]", f"{1e3 * st.rms_ex:.1f}, {1e3 * st.rms_ey:.1f}", "not given (Fig. 7)"),
+            ("tracking max |e_x|, |e_y| [mm]", f"{1e3 * st.max_ex:.1f}, {1e3 * st.max_ey:.1f}", "not given (Fig. 7)"),
+            ("tracking peak |θ1|, |θ2| [deg]", f"{np.rad2deg(st.peak_theta1):.2f}, {np.rad2deg(st.peak_theta2):.2f}", "within ±10 (Fig. 6)"),
+        ]
+
+    def cmd_figures(self) -> None:
+        from . import figures as F
+
+        _log("  figures: writing PNGs ...")
+        img = self.out / "img"
+        taus, peaks = self.inner_sweep
+        self.files += [
+            F.fig_transient(self.figure3, img / "fig3_transient.png"),
+            F.fig_tracking_xy(self.tracking, img / "fig5_tracking_xy.png"),
+            F.fig_angles(self.tracking, img / "fig6_angles.png"),
+            F.fig_errors(self.tracking, img / "fig7_errors.png"),
+            F.fig_velocities(self.params, img / "figA1_velocities.png"),
+            F.fig_poles(self.design, img / "poles.png"),
+            F.fig_montecarlo(self.montecarlo, img / "montecarlo.png"),
+            F.fig_inner_loop(taus, peaks, img / "inner_loop.png"),
+        ]
+
+    def cmd_export_header(self) -> None:
+        try:
+            from . import export
+        except ImportError:
+            print("export-header: not available yet (pendubot.export is not installed).")
+            return
+        path = export.write_header(self.out, design=self.design)
+        self.files.append(Path(path))
+        self.rows.append(("C header (firmware)", str(path), "—"))
+
+    def summary(self, elapsed: float) -> str:
+        w0 = max([len(r[0]) for r in self.rows] + [8])
+        w1 = max([len(r[1]) for r in self.rows] + [4])
+        lines = [f"{'quantity':<{w0}}  {'ours':<{w1}}  paper", "-" * (w0 + w1 + 30)]
+        lines += [f"{a:<{w0}}  {b:<{w1}}  {c}" for a, b, c in self.rows]
+        lines.append(f"{len(self.files)} files in {self.out}/ ; {elapsed:.1f} s")
+        return "\n".join(lines)
+
+
+def _parser() -> argparse.ArgumentParser:
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--out", default="pendubot-results", help="output folder (created) [pendubot-results]")
+    common.add_argument("--noise-std", type=float, default=10.0, help="input noise std [rad/s²] (10)")
+    common.add_argument("--seed", type=int, default=0, help="seed of every random draw (0)")
+    common.add_argument("--tau", type=float, default=0.002, help="inner speed-loop time constant [s] (0.002)")
+    common.add_argument("--quick", action="store_true", help="short runs (smoke tests)")
+    ap = argparse.ArgumentParser(
+        prog="pendubot",
+        description="Pendubot case study (González-Cárdenas et al. 2024) reproduced with tstoolbox.",
+    )
+    sub = ap.add_subparsers(dest="command", required=True)
+    sub.add_parser("design", parents=[common], help="LQR per vertex + verification; comparison with the paper")
+    sp = sub.add_parser("simulate", parents=[common], help="Figure 3 scenario, Monte-Carlo, inner-loop sweep")
+    sp.add_argument("--n-mc", type=int, default=1000, help="Monte-Carlo initial conditions (1000)")
+    tp = sub.add_parser("track", parents=[common], help="lemniscate tracking on the nonlinear plant")
+    tp.add_argument("--duration", type=float, default=60.0, help="seconds (60)")
+    sub.add_parser("figures", parents=[common], help="all PNG figures (computes what they need)")
+    sub.add_parser("export-header", parents=[common], help="C header with the PDC gains")
+    al = sub.add_parser("all", parents=[common], help="everything, end to end")
+    al.add_argument("--n-mc", type=int, default=1000)
+    al.add_argument("--duration", type=float, default=60.0)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``pendubot`` console script."""
+    args = _parser().parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cs = CaseStudy(out, quick=args.quick, noise_std=args.noise_std, seed=args.seed,
+                   n_mc=getattr(args, "n_mc", 1000), track_T=getattr(args, "duration", 60.0), tau=args.tau)
+    steps = {
+        "design": ["design"],
+        "simulate": ["simulate"],
+        "track": ["track"],
+        "figures": ["figures"],
+        "export-header": ["export_header"],
+        "all": ["design", "simulate", "track", "figures", "export_header"],
+    }[args.command]
+    t0 = time.perf_counter()
+    for i, step in enumerate(steps, 1):
+        _log(f"[{i}/{len(steps)}] {step.replace('_', '-')}")
+        getattr(cs, f"cmd_{step}")()
+    print()
+    print(cs.summary(time.perf_counter() - t0))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

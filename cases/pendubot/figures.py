@@ -1,0 +1,226 @@
+"""Figures of the case study (matplotlib, PNG): analogues of the paper's Figures 3, 5, 6, 7, A1,
+a pole map of the closed-loop vertices against the verification disk, a Monte-Carlo map and an
+inner-speed-loop sweep. Every function takes computed results and a path, and returns the path.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from .design import PaperDesign
+from .paper import paper_omega_path
+from .parameters import Parameters
+from .simulate import Simulation
+from .tracking import TrackingResult
+from .trajectory import lemniscate
+
+__all__ = [
+    "fig_angles",
+    "fig_errors",
+    "fig_inner_loop",
+    "fig_montecarlo",
+    "fig_poles",
+    "fig_tracking_xy",
+    "fig_transient",
+    "fig_velocities",
+]
+
+PathLike = str | os.PathLike[str]
+
+
+def _save(fig: plt.Figure, path: PathLike) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def fig_transient(sims: Mapping[str, Simulation], path: PathLike, *, limit_deg: float = 10.0) -> Path:
+    """Figure 3 analogue: θ1, θ2, x, y and the commands for several runs of the same scenario."""
+    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    styles = ["-", "--", ":", "-."]
+    for (label, sim), ls in zip(sims.items(), styles, strict=False):
+        t = sim.t
+        axes[0].plot(t, np.rad2deg(sim.signal("theta1")[0]), ls, label=label)
+        axes[1].plot(t, np.rad2deg(sim.signal("theta2")[0]), ls, label=label)
+        axes[2].plot(t, 1e3 * sim.signal("x")[0], ls, label=f"x, {label}")
+        axes[2].plot(t, 1e3 * sim.signal("y")[0], ls, label=f"y, {label}", alpha=0.6)
+        axes[3].plot(t[:-1], sim.u[0, :, 0] + sim.noise[0, :, 0], ls, label=f"α_R, {label}", lw=0.8)
+    for ax, name in zip(axes[:2], ("θ1 (cart pitch)", "θ2 (pendulum)"), strict=True):
+        ax.axhspan(-limit_deg, limit_deg, color="0.92", zorder=0, label=f"±{limit_deg:g}° (small-angle range)")
+        ax.set_ylabel(f"{name} [deg]")
+        ax.legend(fontsize=8, loc="upper right")
+        ax.grid(alpha=0.3)
+    axes[2].set_ylabel("position [mm]")
+    axes[2].legend(fontsize=7, ncol=2, loc="lower right")
+    axes[2].grid(alpha=0.3)
+    axes[3].set_ylabel("α_R applied [rad/s²]")
+    axes[3].set_yscale("symlog", linthresh=10)
+    axes[3].legend(fontsize=8)
+    axes[3].grid(alpha=0.3)
+    axes[3].set_xlabel("time [s]")
+    first = next(iter(sims.values()))
+    s0 = first.states[0, 0]
+    fig.suptitle(
+        f"Figure 3 scenario: θ1 = {s0[2]:.2f} rad, θ2 = {s0[3]:.2f} rad, θ3 = {s0[8]:.3f} rad, "
+        f"input noise σ = {np.std(first.noise):.3g} rad/s²",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_tracking_xy(track: TrackingResult, path: PathLike) -> Path:
+    """Figure 5 analogue: the reference lemniscate and the displaced point's path."""
+    fig, ax = plt.subplots(figsize=(8, 5))
+    ax.plot(track.x_ref, track.y_ref, "k--", lw=1.2, label="reference (Appendix A)")
+    s = track.sim.states[0]
+    ax.plot(s[:, 0], s[:, 1], "C0", lw=1.2, label=f"robot, nonlinear plant ({track.sim.scheme} scheme)")
+    ax.plot(s[0, 0], s[0, 1], "ko", ms=5, label="start (t = 0, heading π/4)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    st = track.stats
+    ax.set_title(
+        f"Lemniscate tracking, {track.sim.t[-1]:g} s: RMS error (e_x, e_y) = "
+        f"({1e3 * st.rms_ex:.0f}, {1e3 * st.rms_ey:.0f}) mm",
+        fontsize=10,
+    )
+    ax.legend(fontsize=8, loc="upper left")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def fig_angles(track: TrackingResult, path: PathLike, *, limit_deg: float = 10.0) -> Path:
+    """Figure 6 analogue: θ1 and θ2 during the tracking run."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    t = track.sim.t
+    for ax, name, label in zip(axes, ("theta1", "theta2"), ("θ1 (cart pitch)", "θ2 (pendulum)"), strict=True):
+        ax.plot(t, np.rad2deg(track.sim.signal(name)[0]), lw=0.8, label=label)
+        ax.axhline(limit_deg, color="r", ls=":", lw=1, label=f"±{limit_deg:g}°")
+        ax.axhline(-limit_deg, color="r", ls=":", lw=1)
+        ax.set_ylabel(f"{label} [deg]")
+        ax.legend(fontsize=8, loc="upper right")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle("Pitch angles during lemniscate tracking (nonlinear plant)", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_errors(track: TrackingResult, path: PathLike) -> Path:
+    """Figure 7 analogue: tracking errors e_x, e_y."""
+    fig, ax = plt.subplots(figsize=(8, 3.8))
+    t = track.sim.t
+    ax.plot(t, 1e3 * track.error_x, lw=0.9, label=f"e_x (RMS {1e3 * track.stats.rms_ex:.0f} mm)")
+    ax.plot(t, 1e3 * track.error_y, lw=0.9, label=f"e_y (RMS {1e3 * track.stats.rms_ey:.0f} mm)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("tracking error [mm]")
+    ax.set_title("Tracking error of the displaced point, x − x_ref and y − y_ref", fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def fig_velocities(params: Parameters, path: PathLike, *, T: float = 60.0) -> Path:
+    """Figure A1 analogue: v_path and ω_path, ours against the extracted formula."""
+    t = np.linspace(0.0, T, 1201)
+    ref = lemniscate(t, params)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    axes[0].plot(t, ref.v, label="v_path = |(v_x, v_y)|")
+    axes[0].set_ylabel("v_path [m/s]")
+    axes[1].plot(t, ref.omega, lw=2, label="ω_path = dθ_path/dt (derived; used here)")
+    axes[1].plot(t, paper_omega_path(t, omega_power=1), "--", label="Appendix A as extracted, with Ω¹ (= −ω_path)")
+    axes[1].plot(t, paper_omega_path(t, omega_power=3), ":", label="Appendix A as extracted, with Ω³ (off by Ω²)")
+    axes[1].set_ylabel("ω_path [rad/s]")
+    axes[2].plot(t, ref.wheel_R, label="ω_R,ref = (2v + wω)/(2r)")
+    axes[2].plot(t, ref.wheel_L, label="ω_L,ref = (2v − wω)/(2r)")
+    axes[2].set_ylabel("wheel speed [rad/s]")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.legend(fontsize=8, loc="best")
+        ax.grid(alpha=0.3)
+    fig.suptitle("Lemniscate reference (Table A1): speed, turn rate, wheel speeds", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_poles(design: PaperDesign, path: PathLike) -> Path:
+    """Closed-loop eigenvalues at the vertices, on the physical circle and at ρ = (0, 0),
+    against the verification disk |z| = 1 + Δr (with a zoom on z = 1)."""
+    th = np.linspace(-np.pi, np.pi, 181)
+    ev_c = np.linalg.eigvals(design.closed_loop(theta3=th)).ravel()
+    ev_v = np.linalg.eigvals(design.model.A + design.model.B @ design.K).ravel()
+    ev_0 = np.linalg.eigvals(design.closed_loop(rho=np.array([0.0, 0.0])))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.2))
+    phi = np.linspace(0, 2 * np.pi, 400)
+    for ax, zoom in zip(axes, (False, True), strict=True):
+        ax.plot(np.cos(phi), np.sin(phi), "k-", lw=0.8, label="unit circle")
+        ax.plot(design.radius * np.cos(phi), design.radius * np.sin(phi), "r--", lw=0.8,
+                label=f"verification disk, radius 1 + Δr = {design.radius:g}")
+        ax.plot(ev_c.real, ev_c.imag, ".", color="C0", ms=2, alpha=0.5, label="frozen loops on the circle ρ = (cos θ3, sin θ3)")
+        ax.plot(ev_v.real, ev_v.imag, "x", color="C1", ms=7, label="vertices G_i + H_i K_i")
+        ax.plot(ev_0.real, ev_0.imag, "+", color="C3", ms=10, mew=2, label="ρ = (0, 0): eigenvalue 1 (x, y)")
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        ax.set_xlabel("Re z")
+        ax.set_ylabel("Im z")
+        if zoom:
+            ax.set_xlim(0.996, 1.001)
+            ax.set_ylim(-0.0025, 0.0025)
+            ax.set_title("zoom on z = 1 (the slow x, y modes)", fontsize=10)
+        else:
+            ax.set_xlim(-1.1, 1.1)
+            ax.set_ylim(-1.1, 1.1)
+            ax.set_title(f"closed-loop poles (Ts = {design.Ts * 1e3:g} ms)", fontsize=10)
+            ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def fig_montecarlo(sim: Simulation, path: PathLike, *, limit_deg: float = 10.0) -> Path:
+    """Monte-Carlo over initial pitch angles: peak |θ1| and |θ2| on the nonlinear plant."""
+    s0 = sim.states[:, 0]
+    p1, p2 = np.rad2deg(sim.peak("theta1")), np.rad2deg(sim.peak("theta2"))
+    peak = np.maximum(p1, p2)
+    fig, ax = plt.subplots(figsize=(6.5, 5.2))
+    sc = ax.scatter(np.rad2deg(s0[:, 2]), np.rad2deg(s0[:, 3]), c=peak, cmap="viridis", s=12, vmin=0,
+                    vmax=max(2 * limit_deg, float(np.percentile(peak, 99))))
+    bad = peak > limit_deg
+    ax.scatter(np.rad2deg(s0[bad, 2]), np.rad2deg(s0[bad, 3]), facecolors="none", edgecolors="r", s=30, lw=0.6,
+               label=f"peak > {limit_deg:g}° ({bad.mean():.0%} of {len(peak)})")
+    fig.colorbar(sc, ax=ax, label="peak max(|θ1|, |θ2|) over the run [deg]")
+    ax.set_xlabel("initial θ1 [deg]")
+    ax.set_ylabel("initial θ2 [deg]")
+    ax.set_title(f"Monte-Carlo, nonlinear plant, {sim.t[-1]:g} s, random θ3, x, y", fontsize=10)
+    ax.legend(fontsize=8, loc="upper left")
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def fig_inner_loop(taus: Sequence[float], peaks: Sequence[float], path: PathLike, *, limit_deg: float = 10.0) -> Path:
+    """Peak |θ1| in the Figure 3 scenario against the inner speed-loop time constant τ."""
+    taus = np.asarray(taus, float)
+    peaks = np.asarray(peaks, float)
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    ok = np.isfinite(peaks) & (peaks < 90)
+    ax.semilogy(1e3 * taus[ok], peaks[ok], "o-", label="peak |θ1| (stable runs)")
+    if np.any(~ok):
+        ax.axvspan(1e3 * taus[~ok].min(), 1e3 * taus.max() * 1.05, color="r", alpha=0.1,
+                   label="diverges (pendulum falls)")
+    ax.axhline(limit_deg, color="k", ls=":", label=f"{limit_deg:g}°")
+    ax.set_xlabel("inner speed-loop time constant τ [ms]")
+    ax.set_ylabel("peak |θ1| [deg]")
+    ax.set_title("Figure 4 velocity-command scheme: how fast must the speed loop be?", fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    return _save(fig, path)
