@@ -72,12 +72,14 @@ nav:
   - Installation: install.md
   - User guide:
       - Your first TS model: modelling.md
+      - Designing a PDC controller: design.md
       - LQR then verify: lqr-then-verify.md
       - Gain headers for embedded targets: embedded.md
+  - Theory: theory.md
+  - Performance: performance.md
   - API reference:
       - Modelling: api/modelling.md
       - LMI regions: api/regions.md
       - Analysis and LQR-then-verify: api/analysis.md
       - Feasibility sweeps: api/sweeps.md
       - Code generation: api/codegen.md
-  - Performance: performance.md
