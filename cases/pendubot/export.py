@@ -14,6 +14,8 @@ import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import tstoolbox
 
 __all__ = ["FIRMWARE_DIR", "HEADER_NAME", "PREFIX", "write_header"]
@@ -65,8 +67,7 @@ def write_header(out_dir: str | os.PathLike[str], *, design: Any = None) -> Path
     >>> path.name, "#define PDC_NX 8" in text, "Design method:      toy gains" in text
     ('pdc_pendubot.h', True, True)
     """
-    paper = design is None
-    if paper:
+    if design is None:
         design = _paper_design()
     try:
         out = Path(out_dir)
@@ -74,27 +75,44 @@ def write_header(out_dir: str | os.PathLike[str], *, design: Any = None) -> Path
         raise tstoolbox.InvalidInputError(
             f"out_dir must be a str or os.PathLike; received {type(out_dir).__name__}."
         ) from None
-    info = design if getattr(design, "method", None) is not None else _DesignInfo(design, paper)
+    info = design if getattr(design, "method", None) is not None else _DesignInfo(design)
     return tstoolbox.export_c_header(
         design.model, design.K, out / HEADER_NAME, PREFIX, design_info=info
     )
 
 
-class _DesignInfo:
-    """The design's own fields, plus a description of the method for the header comment."""
+def _diag(a: Any) -> str:
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 2 and np.array_equal(a, np.diag(np.diag(a))):
+        return "diag(" + ", ".join(f"{v:g}" for v in np.diag(a)) + ")"
+    return "(full matrix)"
 
-    def __init__(self, design: Any, paper: bool) -> None:
+
+class _DesignInfo:
+    """A design result's fields for the header comment, with its method spelled out.
+
+    Everything is read from the result itself, so ``write_header(d)`` and
+    ``write_header(d, design=paper_design(Parameters()))`` (what ``pendubot export-header``
+    does) write the same bytes.
+    """
+
+    def __init__(self, design: Any) -> None:
         self.certificate = getattr(design, "certificate", None)
         self.radius = getattr(design, "radius", None)
         self.min_radius = getattr(design, "min_radius", None)
-        delta_r = getattr(design, "delta_r", None)
-        disc = "" if delta_r is None else f" with radius 1 + {delta_r:g}"
-        self.method = (
-            (
-                "pendubot.paper_design(Parameters()): discrete LQR at each vertex with the "
-                "paper's Q = diag(50, 50, 70, 150, 40, 40, 150, 150), R = diag(0.005, 0.005), "
-                f"then the LMI disc-region certificate (14){disc}"
-            )
-            if paper
-            else None
+        Q, R = getattr(design, "Q", None), getattr(design, "R", None)
+        if Q is None or R is None:
+            self.method = None
+            return
+        conditions = getattr(self.certificate, "conditions", None)
+        method = (
+            f"discrete LQR at each vertex with Q = {_diag(Q)}, R = {_diag(R)}, then the LMI "
+            "disc-region test (14)"
         )
+        if self.radius is not None:
+            method += f" on the disc of radius {self.radius:g}"
+        if conditions is not None:
+            method += f" ({conditions} conditions)"
+        if getattr(design, "asymptotically_stable", None) is False:
+            method += "; a certified radius >= 1 bounds the growth, it does not prove asymptotic stability"
+        self.method = method

@@ -41,7 +41,7 @@ def generic_design() -> Design:
     rng = np.random.default_rng(20261212)
     premises = [
         Premise("alpha", (-2.0, 3.0)),
-        Premise("beta", (0.5, 4.0)),
+        Premise("beta", (0.3, 4.1)),  # centre 2.2 is not a float32
         Premise("gamma", (-1.0, 1.0)),
     ]
     r, m, n = 8, 3, 5

@@ -105,6 +105,8 @@ def test_reproducible_bytes(small, tmp_path: Path) -> None:
     b = export_c_header(model, K.copy(), tmp_path / "b.h")
     assert a.read_bytes() == b.read_bytes() == render_c_header(model, K).encode("ascii")
     assert a == tmp_path / "a" / "x.h"
+    with pytest.raises(InvalidInputError, match="path must name a file"):
+        export_c_header(model, K, tmp_path)
 
 
 def test_exact_zero_structure_shows_in_the_code() -> None:

@@ -13,7 +13,7 @@ REGENERATE = (
 )
 
 
-def test_committed_header_is_current(tmp_path: Path) -> None:
+def test_committed_header_is_current(tmp_path: Path, pendubot_design) -> None:
     if paper_design_function() is None:
         pytest.skip("pendubot.paper_design is not available yet, so the committed header "
                     "cannot be regenerated and compared")
@@ -22,6 +22,10 @@ def test_committed_header_is_current(tmp_path: Path) -> None:
     assert COMMITTED_HEADER.is_file(), f"{COMMITTED_HEADER} is missing; run {REGENERATE}"
     fresh = write_header(tmp_path)
     assert fresh == tmp_path / "pdc_pendubot.h"
+    # `pendubot export-header` passes the design it already computed: same bytes
+    assert pendubot_design.name == "pendubot"
+    again = write_header(tmp_path / "cli", design=pendubot_design.design_info)
+    assert again.read_bytes() == fresh.read_bytes()
     if fresh.read_bytes() != COMMITTED_HEADER.read_bytes():
         import difflib
 

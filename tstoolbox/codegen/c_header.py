@@ -155,7 +155,7 @@ def _subset_name(members: list[int]) -> str:
     return "t" + "_".join(str(j + 1) for j in members)
 
 
-def _fast_law(law: MonomialGains, prefix: str, PREFIX: str) -> tuple[list[str], int, int]:
+def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
     """Straight-line C for u = Σ_S t_S C_S x with zeros dropped and products shared.
 
     Returns the lines, the number of float multiplies and of float adds/subtracts.
@@ -331,7 +331,7 @@ def render_c_header(
     p = len(premises)
     exact = monomial_gains(K, premises)
     law = exact.pruned(drop_tol, vertex_gains=K)
-    body, muls, adds = _fast_law(law, prefix, P)
+    body, muls, adds = _fast_law(law)
     lo = np.array([q.lo for q in premises])
     hi = np.array([q.hi for q in premises])
 
@@ -544,6 +544,11 @@ def export_c_header(
         raise InvalidInputError(
             f"path must be a str or os.PathLike; received {type(path).__name__}."
         ) from None
+    if target.is_dir():
+        raise InvalidInputError(
+            f"path must name a file (e.g. {str(target / (prefix + '.h'))!r}); received the "
+            f"directory {str(target)!r}."
+        )
     target.parent.mkdir(parents=True, exist_ok=True)
     with open(target, "w", encoding="ascii", newline="\n") as fh:
         fh.write(text)

@@ -9,12 +9,13 @@
  *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).
  *
  * Sample time:        Ts = 0.01 s (zoh discretization)
- * Design method:      pendubot.paper_design(Parameters()): discrete LQR at each vertex with the
- *                     paper's Q = diag(50, 50, 70, 150, 40, 40, 150, 150), R = diag(0.005,
- *                     0.005), then the LMI disc-region certificate (14) with radius 1 + 0.0005
+ * Design method:      discrete LQR at each vertex with Q = diag(50, 50, 70, 150, 40, 40, 150,
+ *                     150), R = diag(0.005, 0.005), then the LMI disc-region test (14) on the
+ *                     disc of radius 1.0005 (pairwise conditions); a certified radius >= 1
+ *                     bounds the growth, it does not prove asymptotic stability
  * Certificate status: feasible
- * Certificate margin: 1.254e-06
- * Radius:             1.0005 (smallest certified 1.000375)
+ * Certificate margin: 6.607e-07
+ * Radius:             1.0005 (smallest certified 1.000437)
  *
  * Premises (z must stay inside the bounds; not checked here):
  *   z[0] cos_theta3 in [-1, 1]
