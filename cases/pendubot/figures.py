@@ -52,16 +52,16 @@ def fig_transient(sims: Mapping[str, Simulation], path: PathLike, *, limit_deg: 
         t = sim.t
         axes[0].plot(t, np.rad2deg(sim.signal("theta1")[0]), ls, label=label)
         axes[1].plot(t, np.rad2deg(sim.signal("theta2")[0]), ls, label=label)
-        axes[2].plot(t, 1e3 * sim.signal("x")[0], ls, label=f"x, {label}")
-        axes[2].plot(t, 1e3 * sim.signal("y")[0], ls, label=f"y, {label}", alpha=0.6)
+        axes[2].plot(t, 1e3 * sim.signal("x")[0], ls, label=label)
         axes[3].plot(t[:-1], sim.u[0, :, 0] + sim.noise[0, :, 0], ls, label=f"α_R, {label}", lw=0.8)
     for ax, name in zip(axes[:2], ("θ1 (cart pitch)", "θ2 (pendulum)"), strict=True):
         ax.axhspan(-limit_deg, limit_deg, color="0.92", zorder=0, label=f"±{limit_deg:g}° (small-angle range)")
         ax.set_ylabel(f"{name} [deg]")
         ax.legend(fontsize=8, loc="upper right")
         ax.grid(alpha=0.3)
-    axes[2].set_ylabel("position [mm]")
-    axes[2].legend(fontsize=7, ncol=2, loc="lower right")
+    dxy = max(float(np.abs(s.signal("x") - s.signal("y")).max()) for s in sims.values())
+    axes[2].set_ylabel(f"x [mm] (|y − x| ≤ {1e3 * dxy:.1f} mm)")
+    axes[2].legend(fontsize=8, loc="lower right")
     axes[2].grid(alpha=0.3)
     axes[3].set_ylabel("α_R applied [rad/s²]")
     axes[3].set_yscale("symlog", linthresh=10)
@@ -72,7 +72,7 @@ def fig_transient(sims: Mapping[str, Simulation], path: PathLike, *, limit_deg: 
     s0 = first.states[0, 0]
     fig.suptitle(
         f"Figure 3 scenario: θ1 = {s0[2]:.2f} rad, θ2 = {s0[3]:.2f} rad, θ3 = {s0[8]:.3f} rad, "
-        f"input noise σ = {np.std(first.noise):.3g} rad/s²",
+        f"Gaussian input noise σ = {first.noise_std:g} rad/s² (seeded)",
         fontsize=10,
     )
     fig.tight_layout()
@@ -135,7 +135,7 @@ def fig_velocities(params: Parameters, path: PathLike, *, T: float = 60.0) -> Pa
     """Figure A1 analogue: v_path and ω_path, ours against the extracted formula."""
     t = np.linspace(0.0, T, 1201)
     ref = lemniscate(t, params)
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    fig, axes = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
     axes[0].plot(t, ref.v, label="v_path = |(v_x, v_y)|")
     axes[0].set_ylabel("v_path [m/s]")
     axes[1].plot(t, ref.omega, lw=2, label="ω_path = dθ_path/dt (derived; used here)")
@@ -147,7 +147,7 @@ def fig_velocities(params: Parameters, path: PathLike, *, T: float = 60.0) -> Pa
     axes[2].set_ylabel("wheel speed [rad/s]")
     axes[2].set_xlabel("time [s]")
     for ax in axes:
-        ax.legend(fontsize=8, loc="best")
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         ax.grid(alpha=0.3)
     fig.suptitle("Lemniscate reference (Table A1): speed, turn rate, wheel speeds", fontsize=10)
     fig.tight_layout()
@@ -156,33 +156,47 @@ def fig_velocities(params: Parameters, path: PathLike, *, T: float = 60.0) -> Pa
 
 def fig_poles(design: PaperDesign, path: PathLike) -> Path:
     """Closed-loop eigenvalues at the vertices, on the physical circle and at ρ = (0, 0),
-    against the verification disk |z| = 1 + Δr (with a zoom on z = 1)."""
+    against the verification disk |z| = 1 + Δr; right: the moduli of the two slow modes."""
     th = np.linspace(-np.pi, np.pi, 181)
-    ev_c = np.linalg.eigvals(design.closed_loop(theta3=th)).ravel()
+    ev_c = np.linalg.eigvals(design.closed_loop(theta3=th))
     ev_v = np.linalg.eigvals(design.model.A + design.model.B @ design.K).ravel()
     ev_0 = np.linalg.eigvals(design.closed_loop(rho=np.array([0.0, 0.0])))
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5.2))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.2), gridspec_kw={"width_ratios": [1, 1.15]})
     phi = np.linspace(0, 2 * np.pi, 400)
-    for ax, zoom in zip(axes, (False, True), strict=True):
-        ax.plot(np.cos(phi), np.sin(phi), "k-", lw=0.8, label="unit circle")
-        ax.plot(design.radius * np.cos(phi), design.radius * np.sin(phi), "r--", lw=0.8,
-                label=f"verification disk, radius 1 + Δr = {design.radius:g}")
-        ax.plot(ev_c.real, ev_c.imag, ".", color="C0", ms=2, alpha=0.5, label="frozen loops on the circle ρ = (cos θ3, sin θ3)")
-        ax.plot(ev_v.real, ev_v.imag, "x", color="C1", ms=7, label="vertices G_i + H_i K_i")
-        ax.plot(ev_0.real, ev_0.imag, "+", color="C3", ms=10, mew=2, label="ρ = (0, 0): eigenvalue 1 (x, y)")
-        ax.set_aspect("equal")
-        ax.grid(alpha=0.3)
-        ax.set_xlabel("Re z")
-        ax.set_ylabel("Im z")
-        if zoom:
-            ax.set_xlim(0.996, 1.001)
-            ax.set_ylim(-0.0025, 0.0025)
-            ax.set_title("zoom on z = 1 (the slow x, y modes)", fontsize=10)
-        else:
-            ax.set_xlim(-1.1, 1.1)
-            ax.set_ylim(-1.1, 1.1)
-            ax.set_title(f"closed-loop poles (Ts = {design.Ts * 1e3:g} ms)", fontsize=10)
-            ax.legend(fontsize=7, loc="lower left")
+    ax = axes[0]
+    ax.plot(np.cos(phi), np.sin(phi), "k-", lw=0.8, label="unit circle")
+    ax.plot(design.radius * np.cos(phi), design.radius * np.sin(phi), "r--", lw=0.8,
+            label=f"verification disk |z| = 1 + Δr = {design.radius:g}")
+    ax.plot(ev_c.real.ravel(), ev_c.imag.ravel(), ".", color="C0", ms=3, alpha=0.5,
+            label="frozen PDC loops on the circle ρ = (cos θ3, sin θ3)")
+    ax.plot(ev_v.real, ev_v.imag, "x", color="C1", ms=8, label="vertex loops G_i + H_i K_i")
+    ax.plot(ev_0.real, ev_0.imag, "s", mfc="none", color="C3", ms=6, label="ρ = (0, 0) (contains z = 1 twice)")
+    ax.set_aspect("equal")
+    ax.set_xlim(-1.1, 1.1)
+    ax.set_ylim(-1.1, 1.1)
+    ax.set_xlabel("Re z")
+    ax.set_ylabel("Im z")
+    ax.grid(alpha=0.3)
+    ax.set_title(f"closed-loop poles (Ts = {design.Ts * 1e3:g} ms)", fontsize=10)
+    ax.legend(fontsize=7, loc="lower left")
+    ax = axes[1]
+    mod = np.sort(np.abs(ev_c), axis=-1)[:, ::-1]
+    ax.plot(th, mod[:, 0], "C0-", label="slowest mode on the circle (lateral)")
+    ax.plot(th, mod[:, 1], "C2-", label="second mode on the circle (longitudinal)")
+    vmod = np.sort(np.abs(np.linalg.eigvals(design.model.A + design.model.B @ design.K)), axis=-1)[:, ::-1]
+    corners = np.arctan2([-1, 1, -1, 1], [-1, -1, 1, 1])
+    ax.plot(corners, vmod[:, 0], "x", color="C1", ms=8, label="vertex loops (at the corner's angle)")
+    ax.plot(corners, vmod[:, 1], "x", color="C1", ms=8)
+    ax.axhline(1.0, color="k", lw=0.8, label="|z| = 1 (ρ = (0, 0) sits here)")
+    ax.axhline(design.radius, color="r", ls="--", lw=0.8, label="1 + Δr")
+    ax.set_ylim(0.9995, 1.0007)
+    ax.ticklabel_format(axis="y", useOffset=False)
+    ax.set_xlabel("heading θ3 [rad]")
+    ax.set_ylabel("|z| of the two slowest closed-loop modes")
+    tc = -design.Ts / np.log(mod[:, :2].max(axis=0))
+    ax.set_title(f"the x, y modes on the circle: time constants ≈ {tc[1]:.0f} s and ≈ {tc[0]:.0f} s", fontsize=10)
+    ax.legend(fontsize=7, loc="center right")
+    ax.grid(alpha=0.3)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -201,7 +215,11 @@ def fig_montecarlo(sim: Simulation, path: PathLike, *, limit_deg: float = 10.0) 
     fig.colorbar(sc, ax=ax, label="peak max(|θ1|, |θ2|) over the run [deg]")
     ax.set_xlabel("initial θ1 [deg]")
     ax.set_ylabel("initial θ2 [deg]")
-    ax.set_title(f"Monte-Carlo, nonlinear plant, {sim.t[-1]:g} s, random θ3, x, y", fontsize=10)
+    ax.set_title(
+        f"Monte-Carlo, nonlinear plant, {sim.t[-1]:g} s; θ3 ~ U(−π, π), x, y ~ U(±0.1 m), "
+        f"noise σ = {sim.noise_std:g} rad/s²",
+        fontsize=9,
+    )
     ax.legend(fontsize=8, loc="upper left")
     ax.grid(alpha=0.3)
     return _save(fig, path)
@@ -213,7 +231,7 @@ def fig_inner_loop(taus: Sequence[float], peaks: Sequence[float], path: PathLike
     peaks = np.asarray(peaks, float)
     fig, ax = plt.subplots(figsize=(6.5, 4))
     ok = np.isfinite(peaks) & (peaks < 90)
-    ax.semilogy(1e3 * taus[ok], peaks[ok], "o-", label="peak |θ1| (stable runs)")
+    ax.plot(1e3 * taus[ok], peaks[ok], "o-", label="peak |θ1| (stable runs)")
     if np.any(~ok):
         ax.axvspan(1e3 * taus[~ok].min(), 1e3 * taus.max() * 1.05, color="r", alpha=0.1,
                    label="diverges (pendulum falls)")
@@ -222,5 +240,6 @@ def fig_inner_loop(taus: Sequence[float], peaks: Sequence[float], path: PathLike
     ax.set_ylabel("peak |θ1| [deg]")
     ax.set_title("Figure 4 velocity-command scheme: how fast must the speed loop be?", fontsize=10)
     ax.legend(fontsize=8)
-    ax.grid(alpha=0.3, which="both")
+    ax.set_ylim(0, max(25.0, float(peaks[ok].max()) * 1.1) if np.any(ok) else 25.0)
+    ax.grid(alpha=0.3)
     return _save(fig, path)

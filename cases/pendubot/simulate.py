@@ -62,6 +62,8 @@ class Simulation:
         ``"ts"`` or ``"nonlinear"``.
     scheme : str
         ``"acceleration"`` or ``"velocity"`` (Figure 4).
+    noise_std : float
+        Nominal standard deviation of the input noise [rad/s²].
     """
 
     t: np.ndarray
@@ -70,6 +72,7 @@ class Simulation:
     noise: np.ndarray
     plant: str
     scheme: str
+    noise_std: float = 0.0
 
     def __repr__(self) -> str:
         N, K1, _ = self.states.shape
@@ -135,7 +138,7 @@ def _prepare(x0: Any, T: float, Ts: float, noise_std: float, seed: int):
     noise_std = as_positive_scalar(noise_std, "noise_std", allow_zero=True)
     rng = np.random.default_rng(seed)
     noise = noise_std * rng.standard_normal((s0.shape[0], n_steps, 2))
-    return s0, n_steps, Ts, noise
+    return s0, n_steps, Ts, noise, noise_std
 
 
 def simulate_ts(
@@ -178,7 +181,7 @@ def simulate_ts(
     p = _check_params(params)
     if not isinstance(model, TSModel) or not model.is_discrete:
         raise InvalidInputError("model must be a discrete tstoolbox.TSModel (dt set).")
-    s0, n_steps, Ts, noise = _prepare(x0, T, model.dt, noise_std, seed)
+    s0, n_steps, Ts, noise, noise_std = _prepare(x0, T, model.dt, noise_std, seed)
     N = s0.shape[0]
     states = np.empty((N, n_steps + 1, 9))
     u_log = np.empty((N, n_steps, 2))
@@ -194,7 +197,7 @@ def simulate_ts(
         x = x_next
         u_log[:, k] = u
         states[:, k + 1, :8], states[:, k + 1, 8] = x, th
-    return Simulation(np.arange(n_steps + 1) * Ts, states, u_log, noise, "ts", "acceleration")
+    return Simulation(np.arange(n_steps + 1) * Ts, states, u_log, noise, "ts", "acceleration", noise_std)
 
 
 def run_plant(
@@ -219,7 +222,7 @@ def run_plant(
     p = _check_params(params)
     if scheme not in ("acceleration", "velocity"):
         raise InvalidInputError(f"scheme must be 'acceleration' or 'velocity'; received {scheme!r}.")
-    s0, n_steps, Ts, noise = _prepare(x0, T, Ts, noise_std, seed)
+    s0, n_steps, Ts, noise, noise_std = _prepare(x0, T, Ts, noise_std, seed)
     tau = as_positive_scalar(tau, "tau")
     if n_sub is None:
         # RK4 at 2 ms is accurate to ~1e-6 here (the open-loop modes are ~12 rad/s); the
@@ -243,7 +246,7 @@ def run_plant(
         states[:, k + 1] = s
         if progress is not None and (k % every == 0 or k == n_steps - 1):
             progress(k + 1, n_steps)
-    return Simulation(np.arange(n_steps + 1) * Ts, states, u_log, noise, "nonlinear", scheme)
+    return Simulation(np.arange(n_steps + 1) * Ts, states, u_log, noise, "nonlinear", scheme, noise_std)
 
 
 def simulate_plant(
