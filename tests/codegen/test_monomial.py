@@ -8,7 +8,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tstoolbox import InvalidInputError, Premise, TSModel, vertex_bits
-from tstoolbox.codegen import FLOAT32_UNIT_ROUNDOFF, hadamard_matrix, monomial_gains
+from tstoolbox.codegen import (
+    FLOAT32_UNIT_ROUNDOFF,
+    hadamard_matrix,
+    monomial_gains,
+    transform_matrix,
+)
 
 
 def _model(bounds: list[tuple[float, float]], m: int, n: int) -> TSModel:
@@ -46,6 +51,25 @@ def test_rewrite_equals_vertex_blend(p: int, seed: int, lo: float, width: float)
     assert np.all(np.abs(g.coefficients) <= np.abs(K).max(axis=0) * (1 + 1e-12))
 
 
+@pytest.mark.parametrize("frac", [0.5, 0.1, 0.93])
+def test_any_centre_is_exact(frac: float) -> None:
+    rng = np.random.default_rng(7)
+    bounds = [(100.0, 100.5), (-4.47, -3.97), (-1.0, 2.0)]
+    lo, hi = np.array(bounds).T
+    c = lo + frac * (hi - lo)
+    K = rng.normal(size=(8, 2, 3))
+    g = monomial_gains(K, bounds, center=c)
+    assert np.allclose(g.center, c) and np.allclose(g.half_width, np.maximum(hi - c, c - lo))
+    z = np.vstack([rng.uniform(lo, hi, (100, 3)), np.where(vertex_bits(3) == 1, hi, lo)])
+    assert np.all(np.abs(g.normalised(z)) <= 1 + 1e-12)
+    want = np.tensordot(_model(bounds, 2, 3).memberships(z), K, axes=(1, 0))
+    np.testing.assert_allclose(g.gain(z), want, rtol=0, atol=1e-11)
+    if frac == 0.5:
+        np.testing.assert_allclose(transform_matrix(lo, hi, c), hadamard_matrix(3), atol=1e-12)
+    with pytest.raises(InvalidInputError, match="center"):
+        monomial_gains(K, bounds, center=hi)
+
+
 def test_known_coefficients() -> None:
     # K(z) on [0, 4]: K_lo = 1, K_hi = 3 -> K = 2 + t, t = (z - 2) / 2
     g = monomial_gains(np.array([[[1.0]], [[3.0]]]), [(0.0, 4.0)])
@@ -65,7 +89,7 @@ def test_pruning_drops_exact_structure_and_bounds_the_change() -> None:
     K[:, :, 4] = K[0, :, 4] * (1 + 1e-12 * rng.normal(size=(4, 2)))  # equal up to solver noise
     K[:, 1, 0] = 0.0
     exact = monomial_gains(K, [(-1, 1), (0, 2)])
-    pruned = exact.pruned(vertex_gains=K)
+    pruned = exact.pruned()
     C = pruned.coefficients
     assert np.all(C[1:, :, 2] == 0) and np.all(C[1:, :, 4] == 0) and np.all(C[:, 1, 0] == 0)
     assert np.all(C[0, :, 2] != 0) and np.all(C[0, :, 4] != 0)
@@ -80,7 +104,7 @@ def test_pruning_drops_exact_structure_and_bounds_the_change() -> None:
     assert np.all(delta <= pruned.dropped_bound + 1e-13 * np.abs(K).max())
     assert np.all(delta <= tol * np.tensordot(h, np.abs(K), axes=(1, 0)) + 1e-13 * np.abs(K).max())
     # drop_tol = 0 keeps every non-zero coefficient (only the exact zeros go)
-    kept = exact.pruned(0.0, vertex_gains=K)
+    kept = exact.pruned(0.0)
     assert kept.n_terms == np.count_nonzero(exact.coefficients)
     assert np.all(kept.dropped_bound == 0)
 

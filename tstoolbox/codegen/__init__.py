@@ -11,7 +11,13 @@ See ``docs/embedded.md``.
 from __future__ import annotations
 
 from .c_header import C_KEYWORDS, export_c_header, render_c_header
-from .monomial import FLOAT32_UNIT_ROUNDOFF, MonomialGains, hadamard_matrix, monomial_gains
+from .monomial import (
+    FLOAT32_UNIT_ROUNDOFF,
+    MonomialGains,
+    hadamard_matrix,
+    monomial_gains,
+    transform_matrix,
+)
 
 __all__ = [
     "C_KEYWORDS",
@@ -21,4 +27,5 @@ __all__ = [
     "hadamard_matrix",
     "monomial_gains",
     "render_c_header",
+    "transform_matrix",
 ]

@@ -181,14 +181,9 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
     names = law.premise_names
     for j in used_premises:
         c = np.float32(law.center[j])
-        lo = law.center[j] - law.half_width[j]
-        hi = law.center[j] + law.half_width[j]
         rhs = f"z[{j}]" if c == 0 else f"z[{j}] - {_f32(c)}"
         adds += c != 0
-        lines.append(
-            f"    const float t{j + 1} = {rhs};  /* {_comment_text(names[j])} in "
-            f"[{lo:.9g}, {hi:.9g}] */"
-        )
+        lines.append(f"    const float t{j + 1} = {rhs};  /* {_comment_text(names[j])} */")
     # monomials of degree >= 2, built from lower-degree ones
     made: set[int] = {1 << (p - 1 - j) for j in used_premises} | {0}
 
@@ -317,7 +312,7 @@ def render_c_header(
     True
     >>> body = text[text.index("    const float t1"):]
     >>> print(body[:body.index("\\n}")])  # K(z) = -1 - 0.5 z
-        const float t1 = z[0];  /* z in [-1, 1] */
+        const float t1 = z[0];  /* z */
         u[0] = -x[0]
                + t1 * (-5e-01f * x[0]);
     """
@@ -329,8 +324,11 @@ def render_c_header(
     r, m, n = K.shape
     premises = model.premises
     p = len(premises)
-    exact = monomial_gains(K, premises)
-    law = exact.pruned(drop_tol, vertex_gains=K)
+    # expand about the float32 nearest the midpoint: z - c then needs no rounded constant
+    mid32 = (0.5 * (np.array([q.lo for q in premises]) + np.array([q.hi for q in premises])))
+    mid32 = mid32.astype(np.float32).astype(float)
+    exact = monomial_gains(K, premises, center=mid32)
+    law = exact.pruned(drop_tol)
     body, muls, adds = _fast_law(law)
     lo = np.array([q.lo for q in premises])
     hi = np.array([q.hi for q in premises])
@@ -383,8 +381,9 @@ def render_c_header(
     w(" *")
     para(
         f"{prefix}_control evaluates the exact rewrite sum_S t_S C_S x of the law, with "
-        "t_j = (z_j - c_j) / rho_j (c_j, rho_j: centre and half-width of sector j) and the "
-        "monomials t_S = prod_{j in S} t_j, as straight-line code. It keeps "
+        "t_j = (z_j - c_j) / rho_j (c_j: the float nearest to the midpoint of sector j, "
+        "rho_j = max(hi_j - c_j, c_j - lo_j), so |t_j| <= 1 inside the bounds; 1/rho_S is folded "
+        "into C_S) and the monomials t_S = prod_{j in S} t_j, as straight-line code. It keeps "
         f"{law.n_terms} of the {law.coefficients.size} coefficients C_S: exact zeros are "
         f"dropped, and so are the smallest coefficients of a gain entry while their sum stays "
         f"<= {law.drop_tol:.3g} * min_i |K_i| (entrywise), which changes K(z) by less than "

@@ -14,6 +14,11 @@ for bounds ``[−1, 1]`` the ``t_j`` *are* the premises, i.e. this is the plain 
 conditioned: ``|t_S| <= 1`` and ``|C_S| <= max_i |K_i|`` entrywise, whereas the raw-``z``
 coefficients can cancel catastrophically when a sector is far from zero (e.g. ``[100, 101]``).
 
+Any centre ``c_j`` inside the sector may be used, with ``ρ_j = max(hi_j − c_j, c_j − lo_j)`` so
+that ``|t_j| <= 1`` still holds; the weights are then affine in ``t_j`` with other constants
+(:func:`transform_matrix`). Generated C code uses the float32 value nearest to the midpoint, so
+that ``z_j − c_j`` involves no rounded constant.
+
 Subset ``S`` is indexed like the vertices: index ``s`` written in binary with premise 1 as the
 most significant bit, bit 1 meaning ``j ∈ S`` (``s = 0`` is the constant term).
 
@@ -34,14 +39,20 @@ from ..errors import InvalidInputError
 from ..premise import Premise
 from ..tsmodel import vertex_bits
 
-__all__ = ["FLOAT32_UNIT_ROUNDOFF", "MonomialGains", "hadamard_matrix", "monomial_gains"]
+__all__ = [
+    "FLOAT32_UNIT_ROUNDOFF",
+    "MonomialGains",
+    "hadamard_matrix",
+    "monomial_gains",
+    "transform_matrix",
+]
 
 #: Unit roundoff of IEEE single precision, ``u = 2**-24`` (half the spacing of floats at 1).
 FLOAT32_UNIT_ROUNDOFF: float = 2.0**-24
 
 
 def hadamard_matrix(p: int) -> np.ndarray:
-    """The (2**p, 2**p) transform ``C = H @ K`` from vertex gains to normalised-monomial gains.
+    """The (2**p, 2**p) transform ``C = H @ K`` for centred sectors (``c_j`` the midpoints).
 
     ``H[s, i] = 2**-p Π_{j∈S(s)} σ_ij``; its inverse is ``2**p H.T``.
 
@@ -54,6 +65,29 @@ def hadamard_matrix(p: int) -> np.ndarray:
     return np.prod(signs, axis=-1) / float(2**p)
 
 
+def transform_matrix(lo: Any, hi: Any, center: Any) -> np.ndarray:
+    """The transform ``C = M @ K`` from vertex gains to the monomials of ``t = (z − c)/ρ``.
+
+    With ``ρ_j = max(hi_j − c_j, c_j − lo_j)``, ``w_j^1 = a_j + b_j t_j`` where
+    ``a_j = (c_j − lo_j)/(hi_j − lo_j)`` and ``b_j = ρ_j/(hi_j − lo_j)``, and ``w_j^0 = 1 − w_j^1``.
+    Premise ``j`` contributes the 2×2 block ``[[1 − a_j, a_j], [−b_j, b_j]]`` (rows: degree 0/1
+    in ``t_j``, columns: vertex bit 0/1), and ``M`` is their Kronecker product, premise 1 first
+    (most significant), like the vertex order. For midpoint centres ``M = hadamard_matrix(p)``.
+
+    >>> import numpy as np
+    >>> bool(np.allclose(transform_matrix([-1, 0], [1, 4], [0, 2]), hadamard_matrix(2)))
+    True
+    """
+    lo, hi, c = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (lo, hi, center))
+    rho = np.maximum(hi - c, c - lo)
+    a = (c - lo) / (hi - lo)
+    b = rho / (hi - lo)
+    M = np.ones((1, 1))
+    for j in range(lo.shape[0]):
+        M = np.kron(M, np.array([[1.0 - a[j], a[j]], [-b[j], b[j]]]))
+    return M
+
+
 @dataclass(frozen=True, eq=False)
 class MonomialGains:
     """A PDC gain ``K(z) = Σ_S t_S(z) C_S`` in the normalised monomial basis.
@@ -64,7 +98,11 @@ class MonomialGains:
         ``C_S``; index ``s`` encodes the subset ``S`` like the vertex index (premise 1 = MSB).
         Entries removed by :meth:`pruned` are exactly ``0.0``.
     center, half_width : array (p,)
-        ``c_j = (lo_j + hi_j)/2`` and ``ρ_j = (hi_j − lo_j)/2``; ``t_j = (z_j − c_j)/ρ_j``.
+        ``c_j`` (the midpoint unless chosen otherwise) and ``ρ_j = max(hi_j − c_j, c_j − lo_j)``;
+        ``t_j = (z_j − c_j)/ρ_j``.
+    vertex_gains : array (2**p, m, n)
+        The vertex gains ``K_i`` the coefficients were computed from (pruning is relative to
+        them).
     premise_names : tuple of str
     dropped_bound : array (m, n)
         Upper bound on ``|K(z)_ij − Σ_S t_S C_S,ij|`` over the premise box caused by pruning
@@ -89,12 +127,13 @@ class MonomialGains:
     coefficients: np.ndarray
     center: np.ndarray
     half_width: np.ndarray
+    vertex_gains: np.ndarray
     premise_names: tuple[str, ...] = ()
     dropped_bound: np.ndarray | None = field(default=None, repr=False)
     drop_tol: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("coefficients", "center", "half_width", "dropped_bound"):
+        for name in ("coefficients", "center", "half_width", "vertex_gains", "dropped_bound"):
             val = getattr(self, name)
             if val is None:
                 continue
@@ -170,7 +209,7 @@ class MonomialGains:
         return np.einsum("...ij,...j->...i", self.gain(z), x)
 
     # --------------------------------------------------------------- pruning
-    def pruned(self, drop_tol: float = FLOAT32_UNIT_ROUNDOFF / 2, *, vertex_gains: Any = None) -> MonomialGains:
+    def pruned(self, drop_tol: float = FLOAT32_UNIT_ROUNDOFF / 2) -> MonomialGains:
         """Drop exactly-zero and negligible coefficients.
 
         For every gain entry ``(i, j)`` the smallest coefficients ``C_S,ij`` are dropped while
@@ -190,20 +229,10 @@ class MonomialGains:
         ----------
         drop_tol : float
             Relative tolerance, >= 0.
-        vertex_gains : array (r, m, n), optional
-            The vertex gains; recomputed from the coefficients when omitted.
         """
         tol = as_positive_scalar(drop_tol, "drop_tol", allow_zero=True)
         C = np.array(self.coefficients)
-        if vertex_gains is None:
-            r = C.shape[0]
-            Kv = float(r) * np.tensordot(hadamard_matrix(self.n_premises).T, C, axes=(1, 0))
-        else:
-            Kv = as_finite_array(vertex_gains, "vertex_gains", ndim=3)
-            if Kv.shape != C.shape:
-                raise InvalidInputError(
-                    f"vertex_gains must have shape {C.shape}; received {Kv.shape}."
-                )
+        Kv = self.vertex_gains
         budget = tol * np.min(np.abs(Kv), axis=0)  # (m, n)
         mag = np.abs(C)
         order = np.argsort(mag, axis=0, kind="stable")  # smallest first, per entry
@@ -218,13 +247,19 @@ class MonomialGains:
             coefficients=C,
             center=self.center,
             half_width=self.half_width,
+            vertex_gains=self.vertex_gains,
             premise_names=self.premise_names,
             dropped_bound=dropped_bound,
             drop_tol=tol,
         )
 
 
-def monomial_gains(K: Any, bounds: Sequence[Premise] | Sequence[tuple[float, float]]) -> MonomialGains:
+def monomial_gains(
+    K: Any,
+    bounds: Sequence[Premise] | Sequence[tuple[float, float]],
+    *,
+    center: Any = None,
+) -> MonomialGains:
     """Rewrite vertex gains ``K`` (r, m, n) of a PDC law in the normalised monomial basis.
 
     Parameters
@@ -233,6 +268,8 @@ def monomial_gains(K: Any, bounds: Sequence[Premise] | Sequence[tuple[float, flo
         Vertex gains, ``u = Σ_i h_i(z) K_i x``; ``r = 2**p``.
     bounds : sequence of Premise or of (lo, hi)
         The ``p`` premise sectors, in the model's premise order.
+    center : array (p,), optional
+        Expansion point ``c_j`` of each premise, inside its sector (default: the midpoints).
 
     Returns
     -------
@@ -279,7 +316,16 @@ def monomial_gains(K: Any, bounds: Sequence[Premise] | Sequence[tuple[float, flo
             f"received shape {K.shape}."
         )
     arr = np.array(lo_hi, dtype=float).reshape(p, 2)
-    center = 0.5 * (arr[:, 0] + arr[:, 1])
-    half = 0.5 * (arr[:, 1] - arr[:, 0])
-    C = np.tensordot(hadamard_matrix(p), K, axes=(1, 0))
-    return MonomialGains(C, center, half, tuple(names))
+    lo, hi = arr[:, 0], arr[:, 1]
+    if center is None:
+        c = 0.5 * (lo + hi)
+    else:
+        c = as_finite_array(center, "center", ndim=1)
+        if c.shape != (p,) or np.any(c <= lo) or np.any(c >= hi):
+            raise InvalidInputError(
+                f"center must have shape ({p},) with lo < c < hi for every premise; "
+                f"received {c.tolist()} for bounds {arr.tolist()}."
+            )
+    half = np.maximum(hi - c, c - lo)
+    C = np.tensordot(transform_matrix(lo, hi, c), K, axes=(1, 0))
+    return MonomialGains(C, c, half, K, tuple(names))

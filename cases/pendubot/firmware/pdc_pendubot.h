@@ -14,7 +14,7 @@
  *                     disc of radius 1.0005 (pairwise conditions); a certified radius >= 1
  *                     bounds the growth, it does not prove asymptotic stability
  * Certificate status: feasible
- * Certificate margin: 6.607e-07
+ * Certificate margin: 6.627e-07
  * Radius:             1.0005 (smallest certified 1.000437)
  *
  * Premises (z must stay inside the bounds; not checked here):
@@ -25,13 +25,14 @@
  * Inputs: u[0] alpha_R, u[1] alpha_L
  *
  * pdc_control evaluates the exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) /
- * rho_j (c_j, rho_j: centre and half-width of sector j) and the monomials t_S = prod_{j in S}
- * t_j, as straight-line code. It keeps 20 of the 64 coefficients C_S: exact zeros are dropped,
- * and so are the smallest coefficients of a gain entry while their sum stays <= 2.98e-08 *
- * min_i |K_i| (entrywise), which changes K(z) by less than rounding the vertex gains to float
- * does. Products with the same coefficient are shared between inputs. Cost per call: 16 float
- * multiplies and 18 float adds. pdc_control_reference is the plain vertex form (memberships,
- * then the blend), for checks.
+ * rho_j (c_j: the float nearest to the midpoint of sector j, rho_j = max(hi_j - c_j, c_j -
+ * lo_j), so |t_j| <= 1 inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S =
+ * prod_{j in S} t_j, as straight-line code. It keeps 20 of the 64 coefficients C_S: exact zeros
+ * are dropped, and so are the smallest coefficients of a gain entry while their sum stays <=
+ * 2.98e-08 * min_i |K_i| (entrywise), which changes K(z) by less than rounding the vertex gains
+ * to float does. Products with the same coefficient are shared between inputs. Cost per call:
+ * 16 float multiplies and 18 float adds. pdc_control_reference is the plain vertex form
+ * (memberships, then the blend), for checks.
  * C99, float only, no dynamic memory, no mutable global state.
  */
 #ifndef PDC_TSTOOLBOX_PDC_H
@@ -108,8 +109,8 @@ static inline void pdc_control_reference(const float *x, const float *z, float *
  * x: PDC_NX floats, z: PDC_NZ premise values, u: PDC_NU floats (output). */
 static inline void pdc_control(const float *x, const float *z, float *u)
 {
-    const float t1 = z[0];  /* cos_theta3 in [-1, 1] */
-    const float t2 = z[1];  /* sin_theta3 in [-1, 1] */
+    const float t1 = z[0];  /* cos_theta3 */
+    const float t2 = z[1];  /* sin_theta3 */
     const float p0 = 4.2519683e+03f * x[2];
     const float p1 = 1.1208867e+04f * x[3];
     const float p2 = 1.7154388e+02f * x[6];
