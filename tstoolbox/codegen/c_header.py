@@ -166,6 +166,7 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
     scale = np.prod(np.where(sub == 1, law.half_width[None, :], 1.0), axis=1)
     coef = (law.coefficients / scale[:, None, None]).astype(np.float32)
     nz = coef != 0
+
     def members_of(s: int) -> list[int]:
         return [j for j in range(p) if (s >> (p - 1 - j)) & 1]
 
@@ -224,6 +225,8 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
             lines.append(f"    const float {name} = {_f32(mag)} * x[{j}];")
             muls += 1
 
+    rank = {name: k for k, name in enumerate(shared.values())}
+
     def term(s: int, i: int, j: int) -> tuple[bool, str]:
         nonlocal muls
         c = coef[s, i, j]
@@ -249,13 +252,42 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
                 adds += 1
         return out
 
+    # The signed terms of every output and monomial, shared products first (in a fixed order)
+    # so that outputs can share a common leading partial sum; negating a sum is exact.
+    bodies: dict[tuple[int, int], str] = {}
+    n_sums = 0
+    for s in used_s:
+        rows = []
+        for i in range(m):
+            ts = [term(s, i, j) for j in range(n) if nz[s, i, j]]
+            ts.sort(key=lambda t: rank.get(t[1], len(rank)))  # stable: columns keep their order
+            rows.append(ts)
+        live = [i for i in range(m) if rows[i]]
+        if len(live) >= 2:
+            ref = rows[live[0]]
+            flips = {i: rows[i][0][0] != ref[0][0] for i in live}
+            L = min(len(rows[i]) for i in live)
+            for i in live:
+                k = 0
+                while (k < L and rows[i][k][1] == ref[k][1]
+                       and (rows[i][k][0] != ref[k][0]) == flips[i]):
+                    k += 1
+                L = k
+            if L >= 2:
+                name = f"s{n_sums}"
+                n_sums += 1
+                lines.append(f"    const float {name} = {join(ref[:L])};")
+                for i in live:
+                    rows[i] = [(flips[i], name), *rows[i][L:]]
+        for i in live:
+            bodies[(s, i)] = join(rows[i])
+
     for i in range(m):
         pieces: list[str] = []
         for s in used_s:
-            terms = [term(s, i, j) for j in range(n) if nz[s, i, j]]
-            if not terms:
+            if (s, i) not in bodies:
                 continue
-            body = join(terms)
+            body = bodies[(s, i)]
             if s == 0:
                 pieces.append(body)
             else:
@@ -387,9 +419,9 @@ def render_c_header(
         f"{law.n_terms} of the {law.coefficients.size} coefficients C_S: exact zeros are "
         f"dropped, and so are the smallest coefficients of a gain entry while their sum stays "
         f"<= {law.drop_tol:.3g} * min_i |K_i| (entrywise), which changes K(z) by less than "
-        "rounding the vertex gains to float does. Products with the same coefficient are "
-        f"shared between inputs. Cost per call: {muls} float multiplies and {adds} float "
-        f"adds. {prefix}_control_reference is the plain vertex form (memberships, then the "
+        "rounding the vertex gains to float does. Products with the same coefficient, and "
+        "common leading partial sums, are shared between inputs. Cost per call: "
+        f"{muls} float multiplies and {adds} float adds. {prefix}_control_reference is the plain vertex form (memberships, then the "
         "blend), for checks."
     )
     w(" * C99, float only, no dynamic memory, no mutable global state.")

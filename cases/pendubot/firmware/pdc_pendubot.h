@@ -14,7 +14,7 @@
  *                     disc of radius 1.0005 (pairwise conditions); a certified radius >= 1
  *                     bounds the growth, it does not prove asymptotic stability
  * Certificate status: feasible
- * Certificate margin: 6.627e-07
+ * Certificate margin: 6.721e-07
  * Radius:             1.0005 (smallest certified 1.000437)
  *
  * Premises (z must stay inside the bounds; not checked here):
@@ -30,9 +30,9 @@
  * prod_{j in S} t_j, as straight-line code. It keeps 20 of the 64 coefficients C_S: exact zeros
  * are dropped, and so are the smallest coefficients of a gain entry while their sum stays <=
  * 2.98e-08 * min_i |K_i| (entrywise), which changes K(z) by less than rounding the vertex gains
- * to float does. Products with the same coefficient are shared between inputs. Cost per call:
- * 16 float multiplies and 18 float adds. pdc_control_reference is the plain vertex form
- * (memberships, then the blend), for checks.
+ * to float does. Products with the same coefficient, and common leading partial sums, are
+ * shared between inputs. Cost per call: 16 float multiplies and 15 float adds.
+ * pdc_control_reference is the plain vertex form (memberships, then the blend), for checks.
  * C99, float only, no dynamic memory, no mutable global state.
  */
 #ifndef PDC_TSTOOLBOX_PDC_H
@@ -119,10 +119,11 @@ static inline void pdc_control(const float *x, const float *z, float *u)
     const float p5 = 2.5897148e+01f * x[1];
     const float p6 = 2.5897148e+01f * x[0];
     const float p7 = 3.2411507e+01f * x[1];
-    u[0] = p0 - p1 - 5.261258e+01f * x[4] + 5.3673096e+00f * x[5] - p2 - p3
+    const float s0 = p0 - p1 - p2 - p3;
+    u[0] = s0 - 5.261258e+01f * x[4] + 5.3673096e+00f * x[5]
            + t1 * (-p6 - p7)
            + t2 * (p4 - p5);
-    u[1] = p0 - p1 + 5.3673096e+00f * x[4] - 5.261258e+01f * x[5] - p2 - p3
+    u[1] = s0 + 5.3673096e+00f * x[4] - 5.261258e+01f * x[5]
            + t1 * (-p6 + p7)
            + t2 * (-p4 - p5);
 }
