@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -88,8 +89,7 @@ def solve_and_certify(
     n_rows = sum(lmi.size * (lmi.size + 1) // 2 for lmi in prog.lmis)
     be, solver = resolve(so.backend, so.solver, n_rows=n_rows)
     res = be.solve(prog, solver, verbose=so.verbose, settings=so.solver_settings)
-    res = type(res)(res.status, res.y, res.solver, res.solver_time, res.build_time + t_build,
-                    res.raw_status)
+    res = dataclasses.replace(res, build_time=res.build_time + t_build)
     return make_certificate(
         prog=prog,
         result=res,

@@ -32,6 +32,7 @@ def _base_program(n: int) -> tuple[LMIProgram, Any]:
     X = prog.symmetric("X", n)
     prog.add("X > 0", -X, "strict", "X ≻ 0")
     prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
+    prog.initial["X"] = 0.5 * np.eye(n)
     return prog, X
 
 

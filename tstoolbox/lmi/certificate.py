@@ -13,10 +13,13 @@ The default ``required_margin`` is ``1e-7``: seven orders of magnitude above dou
 rounding. The *achieved* margin is ``min_k (−λ_max(F_k) / scale_k)`` over the strict LMIs.
 
 **Verdicts.** ``"feasible"``: every LMI satisfied by the rule above (whatever the solver
-said). ``"infeasible"``: the solver proves it — it reports primal infeasibility, or it converged
-(status optimal) with optimal margin ``t* < −1e-6 · scale`` in ``max t s.t. F_k + tI ⪯ 0``: then no
-decision matrices satisfy the strict LMIs (the optimum of a convex problem is global).
-``"inaccurate"``: neither is supported by the numbers.
+said). ``"infeasible"``: the solver's dual matrices, projected onto the dual equality
+constraints and checked in numpy, form a Farkas certificate (:class:`DualCheck`): no decision
+matrices satisfy the strict LMIs. (The solver's bare claim is used only when it returns no
+duals at all, and the message says so.) ``"inaccurate"``: neither is supported by the numbers.
+Note that for the homogeneous conditions (stability, D-stability) the maximal margin ``t*`` is
+never negative — ``X = 0`` gives ``t = 0`` — so "the optimum is below zero" is not a usable
+infeasibility test; the dual certificate is.
 """
 
 from __future__ import annotations
@@ -31,10 +34,9 @@ import numpy as np
 from .backends.base import SolveResult
 from .program import LMIProgram
 
-__all__ = ["Certificate", "LMICheck", "check_program"]
+__all__ = ["Certificate", "DualCheck", "LMICheck", "check_program", "dual_check"]
 
 DEFAULT_MARGIN = 1e-7
-INFEASIBLE_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,95 @@ class LMICheck:
             f"LMICheck({self.name!r}, {self.kind}, size={self.size}, max_eig={self.max_eig:.3e}, "
             f"scale={self.scale:.3g}, {ok})"
         )
+
+
+@dataclass(frozen=True)
+class DualCheck:
+    """Farkas check of an infeasibility claim, from the solver's dual matrices ``Z_k``.
+
+    The strict system ``F_k(y) ≺ 0`` (with the non-strict ``G_j(y) ⪯ 0``) has no solution if
+    there are ``Z_k ⪰ 0`` (not all zero on the strict LMIs) and ``W_j ⪰ 0`` with
+    ``Σ_k ⟨Z_k, F_kp⟩ + Σ_j ⟨W_j, G_jp⟩ = 0`` for every variable ``p`` and
+    ``Σ_k ⟨Z_k, F_k0⟩ + Σ_j ⟨W_j, G_j0⟩ ≥ 0``: for a solution ``y`` the same sum would be
+    ``Σ ⟨Z_k, F_k(y)⟩ + Σ ⟨W_j, G_j(y)⟩ < 0``. The solver's duals are projected onto the
+    equality constraints exactly (least squares), normalized to ``Σ_strict tr Z_k = 1`` and
+    checked: ``min_eig ≥ −tol`` and ``value ≥ −tol · scale`` (``tol = 1e-8``).
+    """
+
+    passed: bool
+    min_eig: float
+    value: float
+    residual: float
+    tol: float
+
+    def __repr__(self) -> str:
+        return (
+            f"DualCheck(passed={self.passed}, min_eig={self.min_eig:.2e}, value={self.value:.2e}, "
+            f"residual_before_projection={self.residual:.2e})"
+        )
+
+
+def _unpack(vec: np.ndarray, offsets: np.ndarray, sizes: np.ndarray):
+    """svec blocks → list of (idx, full matrices) grouped by size."""
+    out = []
+    for s in np.unique(sizes):
+        idx = np.flatnonzero(sizes == s)
+        i, j = np.tril_indices(s)
+        unscale = np.where(i == j, 1.0, 1.0 / np.sqrt(2.0))
+        rows = offsets[idx][:, None] + np.arange(i.size)[None, :]
+        F = np.zeros((idx.size, s, s))
+        F[:, i, j] = vec[rows] * unscale
+        F[:, j, i] = vec[rows] * unscale
+        out.append((idx, F))
+    return out
+
+
+def svec_blocks(mats: Any, sizes: list[int]) -> np.ndarray:
+    """Full symmetric matrices → the scaled lower-triangle vector used by the standard form."""
+    parts = []
+    for Z, s in zip(mats, sizes, strict=True):
+        Z = np.asarray(Z, dtype=float).reshape(s, s)
+        Z = 0.5 * (Z + Z.T)
+        i, j = np.tril_indices(s)
+        parts.append(Z[i, j] * np.where(i == j, 1.0, np.sqrt(2.0)))
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def dual_check(prog: LMIProgram, duals: Any, tol: float = 1e-8) -> DualCheck | None:
+    """Check the solver's duals as a Farkas certificate (see :class:`DualCheck`)."""
+    if duals is None or any(d is None for d in duals):
+        return None
+    sf = prog.standard_form()
+    try:
+        z = svec_blocks(duals, sf.sizes)
+    except (ValueError, TypeError):
+        return None
+    if not np.all(np.isfinite(z)):
+        return None
+    Ay = sf.A[:, : sf.t_index]
+    r = Ay.T @ z
+    zn = max(float(np.linalg.norm(z)), 1e-300)
+    residual = float(np.linalg.norm(r)) / zn
+    if Ay.shape[1]:
+        G = (Ay.T @ Ay).toarray()
+        coef = np.linalg.lstsq(G, r, rcond=None)[0]
+        z = z - Ay @ coef
+    offsets = np.concatenate([[0], np.cumsum([q * (q + 1) // 2 for q in sf.sizes])])
+    sizes = np.asarray(sf.sizes)
+    strict = np.array([lmi.kind == "strict" for lmi in prog.lmis])
+    tr = 0.0
+    mins = np.empty(len(sizes))
+    for idx, Z in _unpack(z, offsets, sizes):
+        mins[idx] = np.linalg.eigvalsh(Z)[:, 0]
+        tr += float(np.trace(Z[strict[idx]], axis1=1, axis2=2).sum())
+    if tr <= 0:
+        return DualCheck(False, float(mins.min()) if mins.size else 0.0, float("nan"), residual,
+                         tol)
+    value = float(z @ (-sf.b)) / tr
+    min_eig = float(mins.min()) / tr
+    scale = max(float(np.abs(sf.b).max()) if sf.b.size else 1.0, 1.0)
+    passed = bool(min_eig >= -tol and value >= -tol * scale)
+    return DualCheck(passed, min_eig, value, residual, tol)
 
 
 @dataclass(frozen=True, repr=False)
@@ -131,6 +222,7 @@ class Certificate:
     t: float
     lmis: tuple[LMICheck, ...]
     message: str = ""
+    dual: DualCheck | None = None
     extra: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
 
     @property
@@ -232,41 +324,47 @@ def make_certificate(
 ) -> Certificate:
     """Turn a back end's raw result into a checked :class:`Certificate`."""
     t_check = time.perf_counter()
+    dchk = None
     if result.y is None:
         checks: tuple[LMICheck, ...] = ()
         margin = float("nan")
         variables: dict[str, np.ndarray] = {}
-        status = "infeasible" if result.status == "infeasible" else "inaccurate"
-        msg = (
-            "The solver reports the constraints primal infeasible."
-            if status == "infeasible"
-            else f"The solver returned no values (status {result.raw_status!r})."
-        )
+        dchk = dual_check(prog, result.duals)
+        if dchk is not None and dchk.passed:
+            status = "infeasible"
+            msg = f"Infeasible: the solver's duals are a checked Farkas certificate ({dchk!r})."
+        elif result.status == "infeasible" and dchk is None:
+            status = "infeasible"
+            msg = "The solver reports primal infeasibility (no dual certificate to check)."
+        else:
+            status = "inaccurate"
+            msg = f"The solver returned no values (status {result.raw_status!r})."
     else:
         checks, margin = check_program(prog, result.y, required_margin)
         variables = prog.values(result.y)
         ok = all(c.satisfied for c in checks)
-        strict_scales = [c.scale for c in checks if c.kind == "strict"]
-        typical = float(np.median(strict_scales)) if strict_scales else 1.0
         if ok:
             status = "feasible"
             msg = "Every LMI rebuilt from the returned values satisfies the margin rule."
-        elif result.status == "optimal" and result.t < -INFEASIBLE_TOL * typical:
-            status = "infeasible"
-            msg = (
-                f"The solver converged with optimal margin t* = {result.t:.3e} < 0 in "
-                "max t s.t. F_k + tI ⪯ 0: no decision matrices satisfy the strict LMIs."
-            )
-        elif result.status == "infeasible":
-            status = "infeasible"
-            msg = "The solver reports the constraints primal infeasible."
         else:
-            status = "inaccurate"
-            bad = [c for c in checks if not c.satisfied]
-            msg = (
-                f"{len(bad)} LMI(s) fail the margin rule and the solver's optimum "
-                f"(t* = {result.t:.3e}, status {result.raw_status!r}) proves nothing either way."
-            )
+            dchk = dual_check(prog, result.duals)
+            if dchk is not None and dchk.passed:
+                status = "infeasible"
+                msg = (
+                    "Infeasible: the solver's dual matrices, projected and checked in numpy, are a "
+                    f"Farkas certificate ({dchk!r})."
+                )
+            elif result.status == "infeasible" and dchk is None:
+                status = "infeasible"
+                msg = "The solver reports primal infeasibility (no dual certificate to check)."
+            else:
+                status = "inaccurate"
+                bad = [c for c in checks if not c.satisfied]
+                msg = (
+                    f"{len(bad)} LMI(s) fail the margin rule and no valid Farkas certificate was "
+                    f"found (solver status {result.raw_status!r}, t = {result.t:.3e}"
+                    f"{'' if dchk is None else ', ' + repr(dchk)})."
+                )
     if message:
         msg = f"{msg} {message}"
     X = variables.get("X")
@@ -303,5 +401,6 @@ def make_certificate(
         t=result.t,
         lmis=checks,
         message=msg,
+        dual=dchk,
         extra=MappingProxyType(dict(extra or {})),
     )

@@ -232,6 +232,7 @@ class LMIProgram:
         self.n_vars = 0
         self.t_cap = float(t_cap)
         self._sf: dict[bool, StandardForm] = {}
+        self.initial: dict[str, np.ndarray] = {}
 
     def _new(self, name: str, kind: str, shape: tuple[int, int], size: int) -> Variable:
         v = Variable(name, kind, shape, self.n_vars, size)
@@ -262,6 +263,19 @@ class LMIProgram:
         )
         self.lmis.append(LMI(name, expr, kind, formula))
         self._sf.clear()
+
+    def initial_vector(self) -> np.ndarray:
+        """Stacked start point from ``self.initial`` (name → matrix); other variables 0."""
+        y = np.zeros(self.n_vars)
+        for v in self.variables:
+            if v.name in self.initial:
+                M = np.asarray(self.initial[v.name], dtype=float)
+                if v.kind == "sym":
+                    i, j = np.tril_indices(v.shape[0])
+                    y[v.offset : v.offset + v.size] = M[i, j]
+                else:
+                    y[v.offset : v.offset + v.size] = M.ravel()
+        return y
 
     def values(self, y: np.ndarray) -> dict[str, np.ndarray]:
         """Matrix values of every variable for the stacked vector ``y``."""

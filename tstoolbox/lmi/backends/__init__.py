@@ -3,7 +3,7 @@
 ========  ==============================  ===========================================
 name      solvers                         notes
 ========  ==============================  ===========================================
-native    clarabel, cvxopt                direct to the solver, no modelling layer
+native    ipm, clarabel, cvxopt           built-in block IPM, or direct to the solver
 cvxpy     clarabel, scs, cvxopt           vectorized cvxpy problem
 picos     cvxopt                          vectorized picos problem
 ========  ==============================  ===========================================
@@ -13,7 +13,7 @@ picos     cvxopt                          vectorized picos problem
 >>> from tstoolbox.lmi.backends import resolve
 >>> b, s = resolve("auto", "auto", n_rows=2000)
 >>> b.name, s
-('native', 'clarabel')
+('native', 'ipm')
 """
 
 from __future__ import annotations
@@ -38,12 +38,14 @@ def resolve(backend: str | Backend = "auto", solver: str = "auto", *,
             n_rows: int = 0) -> tuple[Backend, str]:
     """Pick the back end and solver.
 
-    ``auto`` rules, from measurements (``docs/performance.md``, section "LMI back ends"): the
-    native Clarabel path is the fastest at every measured shape (n = 2…12, r = 2…32), because it
-    skips the modelling layer's build; cvxopt is chosen when ``solver="cvxopt"``; with a named
-    ``backend`` and ``solver="auto"`` the back end's first solver is used (Clarabel for
-    cvxpy, CVXOPT for picos). ``n_rows`` (the number of scalar LMI rows) is accepted so that the
-    rule can depend on problem size.
+    ``auto`` rules, from measurements (``docs/performance.md``, section "LMI engine"): the
+    built-in block interior-point method (``native``/``ipm``) is the fastest on TS-shaped
+    problems — many small LMIs over few variables — e.g. 136 LMIs of size 16 over 37 variables:
+    ipm ≈ 0.4 s, Clarabel ≈ 7 s, CVXOPT ≈ 4 s (30–40 iterations at 0.13–0.2 s each for the two
+    general solvers). A named ``solver`` with ``backend="auto"`` runs natively when it can
+    (``scs`` only through cvxpy); with a named ``backend`` and ``solver="auto"`` the back end's
+    first solver is used (Clarabel for cvxpy, CVXOPT for picos). ``n_rows`` (scalar LMI rows)
+    is accepted so the rule can depend on size.
     """
     if isinstance(backend, Backend):
         be = backend
@@ -53,13 +55,13 @@ def resolve(backend: str | Backend = "auto", solver: str = "auto", *,
                 f"backend must be 'auto' or one of {sorted(BACKENDS)}; received {backend!r}."
             )
         if backend == "auto":
-            if solver in ("auto", "clarabel", "cvxopt"):
+            if solver in ("auto", "ipm", "clarabel", "cvxopt"):
                 be = BACKENDS["native"]
             elif solver == "scs":
                 be = BACKENDS["cvxpy"]
             else:
                 raise InvalidInputError(
-                    f"solver must be 'auto', 'clarabel', 'scs' or 'cvxopt'; received {solver!r}."
+                    f"solver must be 'auto', 'ipm', 'clarabel', 'scs' or 'cvxopt'; received {solver!r}."
                 )
         else:
             be = BACKENDS[backend]

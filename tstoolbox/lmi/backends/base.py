@@ -39,6 +39,11 @@ class SolveResult:
         Time spent turning the program into this back end's input (seconds).
     raw_status : str
         The solver's status string, unmapped.
+    duals : tuple of arrays or None
+        Dual matrices ``Z_k ⪰ 0`` of the LMIs ``−F_k − tI ⪰ 0`` (same order as the program's
+        LMIs), used for the Farkas check of infeasibility verdicts.
+    iterations : int
+        Solver iterations (−1 when unknown).
     """
 
     status: str
@@ -47,6 +52,8 @@ class SolveResult:
     solver_time: float
     build_time: float
     raw_status: str = ""
+    duals: tuple | None = None
+    iterations: int = -1
 
     @property
     def t(self) -> float:

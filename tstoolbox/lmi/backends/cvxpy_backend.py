@@ -68,5 +68,8 @@ class CvxpyBackend(Backend):
             cp.INFEASIBLE_INACCURATE: "inaccurate",
         }.get(prob.status, "error")
         yv = None if y.value is None else np.asarray(y.value, dtype=float).ravel()
+        dv = [c.dual_value for c in cons[1:]]
+        duals = None if any(d is None for d in dv) else tuple(np.asarray(d, float) for d in dv)
         return SolveResult(status, yv, f"cvxpy/{solver}", float(solve_time),
-                           total - float(solve_time), raw)
+                           total - float(solve_time), raw, duals,
+                           int(getattr(stats, "num_iters", -1) or -1))

@@ -1,8 +1,9 @@
-"""Direct-to-solver back end: the standard form goes straight to Clarabel or CVXOPT.
+"""Direct back end: no modelling layer between the LMIs and the solver.
 
-No modelling layer: the LMIs are assembled once, vectorized, into the solver's own sparse
-format (:meth:`~tstoolbox.lmi.program.LMIProgram.standard_form`). This is the fastest path
-(see ``docs/performance.md``) and what ``backend="auto"`` picks.
+* ``solver="ipm"`` — the built-in block-structured primal-dual interior-point method
+  (:mod:`tstoolbox.lmi.backends.ipm`), fastest on TS-shaped problems; ``backend="auto"``.
+* ``solver="clarabel"`` / ``"cvxopt"`` — the LMIs assembled once, vectorized, in the solver's own
+  sparse format (:meth:`~tstoolbox.lmi.program.LMIProgram.standard_form`).
 """
 
 from __future__ import annotations
@@ -32,20 +33,47 @@ _CLARABEL = {
 }
 
 
+def _unsvec_all(z: np.ndarray, sizes: list[int]) -> tuple[np.ndarray, ...] | None:
+    """Clarabel's scaled upper-triangle (column-major) blocks → full symmetric matrices."""
+    if z.size != sum(s * (s + 1) // 2 for s in sizes) or not np.all(np.isfinite(z)):
+        return None
+    out = []
+    r0 = 0
+    for s in sizes:
+        i, j = np.tril_indices(s)
+        v = z[r0 : r0 + i.size] * np.where(i == j, 1.0, 1.0 / np.sqrt(2.0))
+        Z = np.zeros((s, s))
+        Z[i, j] = v
+        Z[j, i] = v
+        out.append(Z)
+        r0 += i.size
+    return tuple(out)
+
+
 class NativeBackend(Backend):
-    """Clarabel (PSD-triangle cones) or CVXOPT (``solvers.sdp``) called directly."""
+    """The built-in interior-point solver (``ipm``), Clarabel or CVXOPT, called directly."""
 
     name = "native"
-    solvers = ("clarabel", "cvxopt")
+    solvers = ("ipm", "clarabel", "cvxopt")
 
     def solve(self, program: LMIProgram, solver: str, *, verbose: bool = False,
               settings: dict | None = None) -> SolveResult:
         settings = dict(settings or {})
+        if solver == "ipm":
+            return self._ipm(program, verbose, settings)
         if solver == "clarabel":
             return self._clarabel(program, verbose, settings)
         if solver == "cvxopt":
             return self._cvxopt(program, verbose, settings)
         raise SolverError(f"native back end has no solver {solver!r}; use one of {self.solvers}.")
+
+    def _ipm(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
+        from .ipm import ipm_solve
+
+        out = ipm_solve(program, y0=program.initial_vector(), verbose=verbose, **settings)
+        return SolveResult(out["status"], out["y"], "native/ipm", out["time"], out["build"],
+                           f"{out['status']} ({out['iterations']} iterations)",
+                           tuple(out["duals"]), out["iterations"])
 
     def _clarabel(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
         import clarabel
@@ -75,7 +103,9 @@ class NativeBackend(Backend):
         y = np.asarray(sol.x, dtype=float) if status != "infeasible" else None
         if y is not None and not np.all(np.isfinite(y)):
             y = None
-        return SolveResult(status, y, "native/clarabel", float(sol.solve_time), build, raw)
+        duals = _unsvec_all(np.asarray(sol.z, dtype=float)[1:], sf.sizes)
+        return SolveResult(status, y, "native/clarabel", float(sol.solve_time), build, raw,
+                           duals, int(sol.iterations))
 
     def _cvxopt(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
         import cvxopt
@@ -109,4 +139,9 @@ class NativeBackend(Backend):
         status = {"optimal": "optimal", "primal infeasible": "infeasible"}.get(raw, "inaccurate")
         x = sol["x"]
         y = None if x is None or status == "infeasible" else np.array(x, dtype=float).ravel()
-        return SolveResult(status, y, "native/cvxopt", solve, build, raw)
+        zs = sol.get("zs")
+        duals = None
+        if zs is not None and all(z is not None for z in zs):
+            duals = tuple(np.array(z, dtype=float) for z in zs)
+        return SolveResult(status, y, "native/cvxopt", solve, build, raw, duals,
+                           int(sol.get("iterations", -1) or -1))

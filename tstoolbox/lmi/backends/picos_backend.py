@@ -38,11 +38,12 @@ class PicosBackend(Backend):
         y = picos.RealVariable("y", sf.n)
         A = sf.A_full.tocsr()
         P.add_constraint(y[sf.t_index] <= sf.t_cap)
+        lmis = []
         r0 = 0
         for s in sf.sizes:
             blk = A[r0 : r0 + s * s]
             expr = picos.Constant(sf.b_full[r0 : r0 + s * s]) - picos.Constant(blk) * y
-            P.add_constraint(expr.reshaped((s, s)).hermitianized >> 0)
+            lmis.append(P.add_constraint(expr.reshaped((s, s)).hermitianized >> 0))
             r0 += s * s
         P.set_objective("max", y[sf.t_index])
         P.options.solver = solver
@@ -68,4 +69,11 @@ class PicosBackend(Backend):
         else:
             status = "error"
         yv = None if y.value is None else np.asarray(y.value, dtype=float).ravel()
-        return SolveResult(status, yv, f"picos/{solver}", solve_time, total - solve_time, raw)
+        try:
+            dv = [c.dual for c in lmis]
+            duals = None if any(d is None for d in dv) else tuple(
+                np.asarray(d, dtype=float) for d in dv)
+        except Exception:  # picos raises when duals were not retrieved
+            duals = None
+        return SolveResult(status, yv, f"picos/{solver}", solve_time, total - solve_time, raw,
+                           duals)
