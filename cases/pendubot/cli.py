@@ -101,6 +101,8 @@ class CaseStudy:
 
     @cached_property
     def figure3(self) -> dict[str, Any]:
+        from .controller import PDC
+        from .paper import paper_gains_signed
         from .simulate import initial_state, simulate_plant, simulate_ts
 
         _log("  simulate: Figure 3 scenario on the TS model and on the nonlinear plant ...")
@@ -111,6 +113,9 @@ class CaseStudy:
             "nonlinear, ZOH accel.": simulate_plant(self.pdc, x0, params=self.params, **kw),
             f"nonlinear, Fig. 4 (τ={1e3 * self.tau:g} ms)": simulate_plant(
                 self.pdc, x0, params=self.params, scheme="velocity", tau=self.tau, **kw
+            ),
+            "paper's |K| (our signs), nonlinear": simulate_plant(
+                PDC(paper_gains_signed(self.design.K), self.design.model), x0, params=self.params, **kw
             ),
         }
 

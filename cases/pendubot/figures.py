@@ -46,14 +46,19 @@ def _save(fig: plt.Figure, path: PathLike) -> Path:
 
 def fig_transient(sims: Mapping[str, Simulation], path: PathLike, *, limit_deg: float = 10.0) -> Path:
     """Figure 3 analogue: θ1, θ2, x, y and the commands for several runs of the same scenario."""
-    fig, axes = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    fig = plt.figure(figsize=(8, 10.5))
+    gs = fig.add_gridspec(4, 1, height_ratios=[1, 1, 1, 1.1], hspace=0.35)
+    axes = [fig.add_subplot(gs[0])]
+    axes += [fig.add_subplot(gs[i], sharex=axes[0]) for i in (1, 2)]
+    axes.append(fig.add_subplot(gs[3]))  # own time axis: the first half second
     styles = ["-", "--", ":", "-."]
     for (label, sim), ls in zip(sims.items(), styles, strict=False):
         t = sim.t
         axes[0].plot(t, np.rad2deg(sim.signal("theta1")[0]), ls, label=label)
         axes[1].plot(t, np.rad2deg(sim.signal("theta2")[0]), ls, label=label)
         axes[2].plot(t, 1e3 * sim.signal("x")[0], ls, label=label)
-        axes[3].plot(t[:-1], sim.u[0, :, 0] + sim.noise[0, :, 0], ls, label=f"α_R, {label}", lw=0.8)
+        k = t[:-1] <= 0.5
+        axes[3].step(t[:-1][k], (sim.u[0, :, 0] + sim.noise[0, :, 0])[k], ls, where="post", label=label, lw=1)
     for ax, name in zip(axes[:2], ("θ1 (cart pitch)", "θ2 (pendulum)"), strict=True):
         ax.axhspan(-limit_deg, limit_deg, color="0.92", zorder=0, label=f"±{limit_deg:g}° (small-angle range)")
         ax.set_ylabel(f"{name} [deg]")
@@ -61,21 +66,21 @@ def fig_transient(sims: Mapping[str, Simulation], path: PathLike, *, limit_deg: 
         ax.grid(alpha=0.3)
     dxy = max(float(np.abs(s.signal("x") - s.signal("y")).max()) for s in sims.values())
     axes[2].set_ylabel(f"x [mm] (|y − x| ≤ {1e3 * dxy:.1f} mm)")
-    axes[2].legend(fontsize=8, loc="lower right")
+    axes[2].legend(fontsize=8, loc="center right")
     axes[2].grid(alpha=0.3)
+    axes[2].set_xlabel("time [s]")
     axes[3].set_ylabel("α_R applied [rad/s²]")
-    axes[3].set_yscale("symlog", linthresh=10)
-    axes[3].legend(fontsize=8)
+    axes[3].set_xlabel("time [s] (first 0.5 s; the command is held for each 10 ms sample)")
+    axes[3].legend(fontsize=8, loc="lower right")
     axes[3].grid(alpha=0.3)
-    axes[3].set_xlabel("time [s]")
     first = next(iter(sims.values()))
     s0 = first.states[0, 0]
     fig.suptitle(
         f"Figure 3 scenario: θ1 = {s0[2]:.2f} rad, θ2 = {s0[3]:.2f} rad, θ3 = {s0[8]:.3f} rad, "
         f"Gaussian input noise σ = {first.noise_std:g} rad/s² (seeded)",
         fontsize=10,
+        y=0.91,
     )
-    fig.tight_layout()
     return _save(fig, path)
 
 

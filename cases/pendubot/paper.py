@@ -18,6 +18,7 @@ __all__ = [
     "PAPER_S_MAGNITUDE",
     "GainComparison",
     "compare_gains",
+    "paper_gains_signed",
     "paper_omega_path",
 ]
 
@@ -103,6 +104,21 @@ def compare_gains(K: Any) -> GainComparison:
     for a, b in ((0, 1), (4, 5)):
         ok &= bool(np.all((np.abs(K[..., a]) > np.abs(K[..., b])) == (PAPER_K_MAGNITUDE[..., a] > PAPER_K_MAGNITUDE[..., b])))
     return GainComparison(K, PAPER_K_MAGNITUDE, ratio, ok)
+
+
+def paper_gains_signed(K: Any) -> np.ndarray:
+    """The paper's |K| with the signs of ``K`` (ours): the only way to run the printed gains.
+
+    >>> import numpy as np
+    >>> paper_gains_signed(-np.ones((4, 2, 8)))[0, 0, :4].tolist()
+    [-5.0, -60.0, -7902.0, -17945.0]
+    """
+    K = np.asarray(K, dtype=float)
+    if K.shape != PAPER_K_MAGNITUDE.shape:
+        from tstoolbox.errors import InvalidInputError
+
+        raise InvalidInputError(f"K must have shape (4, 2, 8); received {K.shape}.")
+    return np.sign(K) * PAPER_K_MAGNITUDE
 
 
 def paper_omega_path(
