@@ -75,6 +75,10 @@ nav:
       - Designing a PDC controller: design.md
       - LQR then verify: lqr-then-verify.md
       - Gain headers for embedded targets: embedded.md
+  - Pendubot case study:
+      - Overview: pendubot/index.md
+      - Comparison with the paper: pendubot/comparison.md
+      - Errata: pendubot/errata.md
   - Theory: theory.md
   - Performance: performance.md
   - API reference:
