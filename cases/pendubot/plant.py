@@ -119,8 +119,9 @@ def rk4_hold(
     """Advance the plant by one sample ``Ts`` with fixed-step RK4 (``n_sub`` sub-steps).
 
     ``alpha`` is either the held wheel acceleration (zero-order hold, shape (..., 2)) or a
-    function ``alpha(state) -> (..., 2)`` evaluated at every RK stage (used for an inner speed
-    loop). Vectorized over the leading axes of ``state``.
+    function ``alpha(state, t) -> (..., 2)`` of the state and the time ``t`` since the start
+    of the sample, evaluated at every RK stage (used for an inner speed loop). Vectorized over
+    the leading axes of ``state``.
 
     >>> import numpy as np
     >>> s1 = rk4_hold(np.zeros((5, 9)), np.ones((5, 2)), 0.01)
@@ -135,16 +136,17 @@ def rk4_hold(
         f = alpha
     else:
         held = np.broadcast_to(np.asarray(alpha, dtype=float), (*s.shape[:-1], 2))
-        f = lambda _s: held  # noqa: E731
+        f = lambda _s, _t: held  # noqa: E731
     k = _constants(p)
     h = Ts / n_sub
-    for _ in range(n_sub):
-        k1 = _rhs(s, f(s), k)
+    for i in range(n_sub):
+        t0 = i * h
+        k1 = _rhs(s, f(s, t0), k)
         s1 = s + (0.5 * h) * k1
-        k2 = _rhs(s1, f(s1), k)
+        k2 = _rhs(s1, f(s1, t0 + 0.5 * h), k)
         s2 = s + (0.5 * h) * k2
-        k3 = _rhs(s2, f(s2), k)
+        k3 = _rhs(s2, f(s2, t0 + 0.5 * h), k)
         s3 = s + h * k3
-        k4 = _rhs(s3, f(s3), k)
+        k4 = _rhs(s3, f(s3, t0 + h), k)
         s = s + (h / 6) * (k1 + 2 * k2 + 2 * k3 + k4)
     return s

@@ -226,7 +226,7 @@ def run_plant(
     tau = as_positive_scalar(tau, "tau")
     if n_sub is None:
         # RK4 at 2 ms is accurate to ~1e-6 here (the open-loop modes are ~12 rad/s); the
-        # inner lag needs h <= tau / 2.
+        # exponential forcing of the inner lag wants h <= tau / 2 (wheel speeds to ~1e-5).
         n_sub = max(5, int(np.ceil(2 * Ts / tau))) if scheme == "velocity" else 5
     N = s0.shape[0]
     states = np.empty((N, n_steps + 1, 9))
@@ -240,8 +240,11 @@ def run_plant(
         if scheme == "acceleration":
             s = rk4_hold(s, ua, Ts, p, n_sub=n_sub)
         else:
-            w_ref = s[:, 4:6] + Ts * ua
-            s = rk4_hold(s, lambda st, w_ref=w_ref: (w_ref - st[..., 4:6]) / tau, Ts, p, n_sub=n_sub)
+            # The lag is linear, so within the sample the wheel acceleration is known exactly:
+            # ω(t) = ω_ref + (ω[k] − ω_ref) e^{−t/τ}, α(t) = (ω_ref − ω[k]) e^{−t/τ} / τ, with
+            # ω_ref − ω[k] = Ts α[k]. RK4 then only has to integrate a smooth forcing.
+            jump = Ts * ua / tau
+            s = rk4_hold(s, lambda _st, t, jump=jump: jump * np.exp(-t / tau), Ts, p, n_sub=n_sub)
         u_log[:, k] = u
         states[:, k + 1] = s
         if progress is not None and (k % every == 0 or k == n_steps - 1):
