@@ -13,9 +13,9 @@ import pytest
 
 matplotlib.use("Agg")
 
-import tstoolbox as ts  # noqa: E402
-from tstoolbox import InvalidInputError, TSModel  # noqa: E402
-from tstoolbox.sweep import FeasibilityMap, feasibility_map, plot_feasibility_map  # noqa: E402
+import tstoolbox as ts
+from tstoolbox import InvalidInputError, TSModel
+from tstoolbox.sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
 
 
 # --------------------------------------------------------------------------- picklable helpers
@@ -122,7 +122,7 @@ def test_errors_raise_with_context_or_are_recorded() -> None:
 def test_bad_method_results_and_models_are_reported() -> None:
     with pytest.raises(InvalidInputError, match=r"\.status is one of"):
         feasibility_map(scalar_plant, GRID_1D, bad_status_method, executor="serial", progress=False)
-    with pytest.raises(InvalidInputError, match="must return a tstoolbox.TSModel"):
+    with pytest.raises(InvalidInputError, match=r"must return a tstoolbox\.TSModel"):
         feasibility_map(not_a_model, GRID_1D, open_loop_stable, executor="serial", progress=False)
 
 
@@ -222,3 +222,68 @@ def test_plot_2d_and_1d(tmp_path) -> None:
         three.plot(methods=["nope"])
     with pytest.raises(InvalidInputError, match="FeasibilityMap"):
         plot_feasibility_map("not a map")
+
+
+# --------------------------------------------------------------------------- with the LMI engine
+def three_rule(a: float, b: float) -> TSModel:
+    """Continuous three-rule example with an (a, b) family of the third vertex."""
+    A = [[[1.59, -7.29], [0.01, 0.0]], [[0.02, -4.64], [0.35, 0.21]], [[-a, -4.33], [0.0, 0.05]]]
+    B = [[[1.0], [0.0]], [[8.0], [0.0]], [[-b + 6.0], [-1.0]]]
+    return TSModel.from_vertices(A, B)
+
+
+THREE_RULE_GRID = {"a": np.linspace(-2.0, 4.0, 7), "b": np.linspace(-200.0, 100.0, 7)}
+
+
+@pytest.fixture(scope="module")
+def relaxation_maps() -> tuple[FeasibilityMap, FeasibilityMap]:
+    methods = ["none", "tanaka-wang", "tuan"]
+    serial = feasibility_map(three_rule, THREE_RULE_GRID, methods, executor="serial", progress=False)
+    pooled = feasibility_map(three_rule, THREE_RULE_GRID, methods, max_workers=2, progress=False)
+    return serial, pooled
+
+
+def test_relaxation_maps_serial_equals_pool(relaxation_maps) -> None:
+    serial, pooled = relaxation_maps
+    np.testing.assert_array_equal(serial.status, pooled.status)
+    assert serial.methods == ("none", "tanaka-wang", "tuan")
+    assert set(np.unique(serial.status)) <= {"feasible", "infeasible", "inaccurate"}
+    # the solver's own time is read from the design's certificate and is part of the total
+    assert np.all(np.isfinite(serial.solver_time))
+    assert np.all(serial.solver_time <= serial.total_time)
+
+
+def test_relaxations_are_nested_on_the_map(relaxation_maps) -> None:
+    """none ⊆ Tanaka–Wang ⊆ Tuan as sets of LMI-feasible models (each implies the next).
+
+    So wherever the weaker method has a verified certificate, the stronger one can never be
+    *proven* infeasible (its "inaccurate" is a numerical non-verdict, not a contradiction);
+    and the relaxations really gain points on this grid.
+    """
+    fmap, _ = relaxation_maps
+    none, tw, tuan = (fmap.status[k] for k in range(3))
+    assert not np.any((none == "feasible") & (tw == "infeasible"))
+    assert not np.any((tw == "feasible") & (tuan == "infeasible"))
+    assert np.sum((tw == "feasible") & (none == "infeasible")) >= 1
+    assert np.sum((tuan == "feasible") & (tw == "infeasible")) >= 1
+    counts = fmap.counts()
+    assert counts["none"] < counts["tanaka-wang"] < counts["tuan"]
+    # a feasible verdict is a checked design: closed-loop vertex poles in the left half-plane
+    i, j = np.argwhere(tuan == "feasible")[0]
+    design = ts.pdc_synthesis(three_rule(**fmap.point((i, j))), relaxation="tuan")
+    assert design.status == "feasible"
+    assert np.all(design.closed_loop_poles.real < 0)
+
+
+def test_named_methods_options_and_relaxation_objects() -> None:
+    from tstoolbox.lmi import Polya
+
+    grid = {"a": [-1.0], "b": [0.0]}
+    fmap = feasibility_map(
+        three_rule, grid, {"TW": "tanaka-wang", "Pólya d=1": Polya(1)},
+        executor="serial", progress=False, solver="clarabel",
+    )
+    assert fmap.methods == ("TW", "Pólya d=1")
+    assert fmap.counts() == {"TW": 1, "Pólya d=1": 1}
+    with pytest.raises(InvalidInputError, match="not a known relaxation"):
+        feasibility_map(three_rule, grid, ["tanaka-wong"], executor="serial", progress=False)

@@ -352,6 +352,15 @@ def _check_picklable(obj: Any, what: str) -> None:
 
 
 # ----------------------------------------------------------------------------- worker side
+def _solver_time(res: Any) -> float:
+    """``res.solver_time``, else ``res.certificate.solver_time`` (a PDCDesign), else NaN."""
+    for obj in (res, getattr(res, "certificate", None)):
+        st = getattr(obj, "solver_time", None)
+        if st is not None:
+            return float(st)
+    return math.nan
+
+
 def _evaluate_chunk(
     make_model: Callable[..., Any],
     labels: tuple[str, ...],
@@ -403,8 +412,7 @@ def _evaluate_chunk(
                         f"{list(RESULT_STATUSES)}; at {where} it returned {type(res).__name__} "
                         f"with status {status!r}."
                     )
-                st = getattr(res, "solver_time", None)
-                solver_time = math.nan if st is None else float(st)
+                solver_time = _solver_time(res)
             except Exception as exc:
                 if not record_errors:
                     exc.add_note(f"raised by method {label!r} at {where} in feasibility_map")
