@@ -243,7 +243,7 @@ def fig_inner_loop(taus: Sequence[float], peaks: Sequence[float], path: PathLike
     ax.axhline(limit_deg, color="k", ls=":", label=f"{limit_deg:g}°")
     ax.set_xlabel("inner speed-loop time constant τ [ms]")
     ax.set_ylabel("peak |θ1| [deg]")
-    ax.set_title("Figure 4 velocity-command scheme: how fast must the speed loop be?", fontsize=10)
+    ax.set_title("Figure 4 velocity-command scheme, Figure 3 scenario (3 s):\nhow fast must the speed loop be?", fontsize=10)
     ax.legend(fontsize=8)
     ax.set_ylim(0, max(25.0, float(peaks[ok].max()) * 1.1) if np.any(ok) else 25.0)
     ax.grid(alpha=0.3)
