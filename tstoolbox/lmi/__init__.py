@@ -10,6 +10,7 @@ from .backends import Backend
 from .certificate import Certificate, LMICheck
 from .lqr import LQRVerifyResult, lqr_then_verify
 from .relaxations import NoRelaxation, Polya, Relaxation, TanakaWang, Tuan
+from .synthesis import PDCDesign, pdc_synthesis
 
 __all__ = [
     "Backend",
@@ -17,11 +18,13 @@ __all__ = [
     "LMICheck",
     "LQRVerifyResult",
     "NoRelaxation",
+    "PDCDesign",
     "Polya",
     "Relaxation",
     "TanakaWang",
     "Tuan",
     "lqr_then_verify",
+    "pdc_synthesis",
     "quadratic_stability",
     "verify_pdc",
 ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 from dataclasses import dataclass
@@ -16,7 +17,21 @@ from .backends import resolve
 from .certificate import DEFAULT_MARGIN, Certificate, make_certificate
 from .program import LMIProgram
 
-__all__ = ["SolveOptions", "check_gains", "check_model", "solve_and_certify"]
+__all__ = ["SolveOptions", "blas_single_thread", "check_gains", "check_model", "solve_and_certify"]
+
+
+def blas_single_thread() -> Any:
+    """Context limiting BLAS to one thread (via threadpoolctl, when installed).
+
+    The LMI problems here are many *small* dense blocks; multithreaded OpenBLAS on such
+    matrices spends its time synchronizing — measured 10× slower on 2 cores (136-LMI synthesis:
+    12 s with 2 threads, 1.1 s with 1). Without threadpoolctl this is a no-op.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - optional dependency
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 @dataclass(frozen=True)
@@ -88,8 +103,15 @@ def solve_and_certify(
     t_build = time.perf_counter() - t_start
     n_rows = sum(lmi.size * (lmi.size + 1) // 2 for lmi in prog.lmis)
     be, solver = resolve(so.backend, so.solver, n_rows=n_rows)
-    res = be.solve(prog, solver, verbose=so.verbose, settings=so.solver_settings)
-    res = dataclasses.replace(res, build_time=res.build_time + t_build)
+    with blas_single_thread():
+        res = be.solve(prog, solver, verbose=so.verbose, settings=so.solver_settings)
+        res = dataclasses.replace(res, build_time=res.build_time + t_build)
+        return _certify(prog, res, so, t_start, problem, conditions, description, region, K,
+                        extract_K, message, extra)
+
+
+def _certify(prog, res, so, t_start, problem, conditions, description, region, K, extract_K,
+             message, extra):
     return make_certificate(
         prog=prog,
         result=res,
