@@ -26,6 +26,10 @@ BENCH = CDIR / "bench.c"
 
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 HOST_CFLAGS = [*STRICT, "-O2"]
+# warnings embedded projects often add; the generated headers must stay clean under them too
+EXTRA_WARNINGS = ["-Wdouble-promotion", "-Wconversion", "-Wsign-conversion", "-Wshadow",
+                  "-Wfloat-equal", "-Wcast-qual", "-Wstrict-prototypes", "-Wmissing-prototypes",
+                  "-Wundef"]
 ARM_CPU = ["-mcpu=cortex-m3", "-mthumb", "-mfloat-abi=soft"]
 ARM_CFLAGS = [*ARM_CPU, *STRICT, "-O2", "-ffunction-sections", "-fdata-sections"]
 ARM_LDFLAGS = [

@@ -55,7 +55,8 @@ def test_target_bitwise_equals_host(key: str, host_outputs, target_outputs) -> N
 
 
 def test_headers_coexist_and_degenerate_laws_compile(cases, host_outputs, tmp_path) -> None:
-    """Two prefixes in one translation unit; laws without z- or x-dependence stay warning-free."""
+    """Two prefixes in one translation unit; laws without z- or x-dependence stay warning-free,
+    also under -Wdouble-promotion -Wconversion -Wshadow and friends."""
     import cbuild
 
     from tstoolbox import Premise, TSModel, export_c_header
@@ -71,6 +72,11 @@ def test_headers_coexist_and_degenerate_laws_compile(cases, host_outputs, tmp_pa
         "    pdc_control(x, z, u);\n    ctl3_control(x, z, u);\n"
         "    k_const_control(x, z, u);\n    k_zero_control(x, z, u);\n}\n"
     )
-    cbuild._run(["gcc", *cbuild.HOST_CFLAGS, "-c",
+    cbuild._run(["gcc", *cbuild.HOST_CFLAGS, *cbuild.EXTRA_WARNINGS, "-c",
                  "-include", cases["pendubot"].header, "-include", cases["generic"].header,
                  "-include", const, "-include", zero, src, "-o", tmp_path / "tu.o"])
+    if not cbuild.missing_tools("g++"):  # firmware written in C++ can include it as well
+        cbuild._run(["g++", "-x", "c++", "-std=c++11", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                     "-c", "-include", cases["pendubot"].header, "-include",
+                     cases["generic"].header, "-include", const, "-include", zero, src,
+                     "-o", tmp_path / "tu_cxx.o"])
