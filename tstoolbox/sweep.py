@@ -666,7 +666,7 @@ def feasibility_map(
 
 
 # ----------------------------------------------------------------------------- plotting
-_MARKERS = ("o", "x", "+", "s", "^", "D", "v", "*")
+_MARKERS = ("o", "s", "D", "^", "v", "p", "h", "8")
 
 
 def plot_feasibility_map(
@@ -681,8 +681,9 @@ def plot_feasibility_map(
 
     A 2-D grid gives the classic picture (first parameter on the x axis, second on y); a 1-D grid
     puts one row per method. Markers shrink from the first method to the last so nested feasible
-    sets stay visible; points where a method was ``"inaccurate"`` get a small hollow marker of
-    its colour, and ``"error"`` points a black dot. The legend gives each method's count.
+    sets stay visible as concentric hollow markers; points where a method was ``"inaccurate"``
+    get a "?" of its colour, and ``"error"`` points a black dot. The legend (outside, right) gives
+    each method's count.
 
     Parameters
     ----------
@@ -728,7 +729,7 @@ def plot_feasibility_map(
     chosen = list(fmap.methods) if methods is None else list(methods)
     idx = [fmap._method_index(m) for m in chosen]
     if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 4.8) if ndim == 2 else (6.4, 1.2 + 0.5 * len(idx)))
+        _, ax = plt.subplots(figsize=(8.4, 4.8) if ndim == 2 else (8.4, 1.4 + 0.5 * len(idx)))
     colors = plt.rcParams["axes.prop_cycle"].by_key().get("color", ["C0", "C1", "C2", "C3"])
     n_pts = fmap.n_points
     base = 90.0 if n_pts <= 400 else 40.0
@@ -741,16 +742,16 @@ def plot_feasibility_map(
             Y = np.full(X.shape, float(rank))
         marker = _MARKERS[rank % len(_MARKERS)]
         color = colors[rank % len(colors)]
-        size = base * 0.72**rank
+        size = base * 1.6 * 0.6**rank
         feas = st == "feasible"
         ax.scatter(
             X[feas],
             Y[feas],
             s=size,
             marker=marker,
-            color=color,
-            linewidths=1.5 if marker in ("x", "+") else 0.5,
-            alpha=0.85,
+            facecolors="none",
+            edgecolors=color,
+            linewidths=1.6,
             label=f"{fmap.methods[k]} ({int(feas.sum())}/{n_pts} feasible)",
             zorder=2 + rank,
         )
@@ -760,11 +761,10 @@ def plot_feasibility_map(
                 ax.scatter(
                     X[inacc],
                     Y[inacc],
-                    s=size * 0.5,
-                    marker="o",
-                    facecolors="none",
-                    edgecolors=color,
-                    linewidths=1.0,
+                    s=40,
+                    marker="$?$",
+                    color=color,
+                    linewidths=0.5,
                     label=f"{fmap.methods[k]}: inaccurate ({int(inacc.sum())})",
                     zorder=2 + rank,
                 )
@@ -789,6 +789,6 @@ def plot_feasibility_map(
         ax.set_yticks(range(len(idx)), [fmap.methods[k] for k in idx])
         ax.set_ylim(-0.6, len(idx) - 0.4)
     ax.set_title(title if title is not None else f"Feasibility over {n_pts} grid points")
-    ax.legend(loc="best", fontsize="small", framealpha=0.9)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False)
     ax.grid(True, alpha=0.3)
     return ax
