@@ -141,9 +141,18 @@ def parse_harness(text: str, m: int) -> HarnessOutput:
     return HarnessOutput(int(head.group(1)), f[:, :m], f[:, m:])
 
 
+def _one_insn_per_tb() -> list[str]:
+    """QEMU option for one guest instruction per translation block (renamed in QEMU 8.1)."""
+    out = subprocess.run(["qemu-system-arm", "--version"], capture_output=True, text=True).stdout
+    m = re.search(r"version (\d+)\.(\d+)", out)
+    if m and (int(m.group(1)), int(m.group(2))) >= (8, 1):
+        return ["-accel", "tcg,one-insn-per-tb=on"]
+    return ["-singlestep"]
+
+
 def count_instructions(elf: Path, log: Path) -> int:
     """Instructions executed by ``elf`` under QEMU: one TB per instruction, every TB logged."""
-    run_qemu(elf, ["-singlestep", "-d", "exec,nochain", "-D", str(log)])
+    run_qemu(elf, [*_one_insn_per_tb(), "-d", "exec,nochain", "-D", str(log)])
     with open(log, "rb") as fh:
         n = sum(1 for line in fh if line.startswith(b"Trace "))
     log.unlink()
@@ -152,7 +161,7 @@ def count_instructions(elf: Path, log: Path) -> int:
 
 def one_instruction_per_block(elf: Path, log: Path) -> bool:
     """Check that -singlestep really translates one guest instruction per block."""
-    run_qemu(elf, ["-singlestep", "-d", "in_asm,nochain", "-D", str(log)])
+    run_qemu(elf, [*_one_insn_per_tb(), "-d", "in_asm,nochain", "-D", str(log)])
     text = log.read_text(errors="replace")
     log.unlink()
     blocks = text.count("\nIN:") + text.startswith("IN:")
