@@ -88,7 +88,7 @@ def test_provenance_duck_typed(small) -> None:
     text = render_c_header(model, K, design_info=result)
     assert re.search(r"Design method: +LQR then LMI", text)
     assert re.search(r"Certificate status: +FEASIBLE", text)
-    assert re.search(r"Certificate margin: +0\.001235", text)
+    assert re.search(r"Certificate margin: +0\.00123\n", text)
     assert re.search(r"Radius: +smallest certified 0\.9987", text)
     both = types.SimpleNamespace(certificate=cert, radius=1.0005, min_radius=1.000375)
     assert re.search(r"Radius: +1\.0005 \(smallest certified 1\.000\d*\)",

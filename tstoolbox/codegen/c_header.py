@@ -145,7 +145,7 @@ def _provenance(design_info: Any) -> list[tuple[str, str]]:
     return [
         ("design method", "not recorded" if method is None else _comment_text(method)),
         ("certificate status", "not recorded" if status_txt is None else status_txt),
-        ("certificate margin", "not recorded" if margin is None else _fmt_number(margin)),
+        ("certificate margin", "not recorded" if margin is None else _fmt_number(margin, 3)),
         ("radius", "not recorded" if radius_txt is None else radius_txt),
     ]
 

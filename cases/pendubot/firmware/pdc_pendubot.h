@@ -14,7 +14,7 @@
  *                     disc of radius 1.0005 (pairwise conditions); a certified radius >= 1
  *                     bounds the growth, it does not prove asymptotic stability
  * Certificate status: feasible
- * Certificate margin: 6.721e-07
+ * Certificate margin: 6.57e-07
  * Radius:             1.0005 (smallest certified 1.000437)
  *
  * Premises (z must stay inside the bounds; not checked here):
