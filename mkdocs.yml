@@ -84,6 +84,7 @@ nav:
   - API reference:
       - Modelling: api/modelling.md
       - LMI regions: api/regions.md
+      - PDC synthesis: api/design.md
       - Analysis and LQR-then-verify: api/analysis.md
       - Feasibility sweeps: api/sweeps.md
       - Code generation: api/codegen.md

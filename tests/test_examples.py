@@ -42,3 +42,43 @@ def test_example_runs_and_checks_itself(script: Path, tmp_path: Path) -> None:
     assert proc.returncode == 0, (
         f"{script.name} exited with {proc.returncode}\n--- stdout\n{proc.stdout}\n--- stderr\n{proc.stderr}"
     )
+
+
+def _run_module(*args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), env_path()]))
+    return subprocess.run(
+        [sys.executable, "-m", "tstoolbox", *args],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+def env_path() -> str:
+    return os.environ.get("PYTHONPATH", "")
+
+
+def test_cli_help_points_to_existing_pages() -> None:
+    import re
+
+    proc = _run_module("--help")
+    assert proc.returncode == 0, proc.stderr
+    assert "docs/modelling.md" in proc.stdout and "python -m tstoolbox demo" in proc.stdout
+    pages = re.findall(r"docs/[\w./-]+", proc.stdout)
+    assert len(pages) >= 5
+    for page in pages:
+        assert (ROOT / page).exists(), f"--help points to {page}, which does not exist"
+
+
+def test_cli_demo_is_verified() -> None:
+    proc = _run_module("demo")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "demo: verified" in proc.stdout and "FEASIBLE" in proc.stdout
+
+
+def test_cli_info() -> None:
+    proc = _run_module("info")
+    assert proc.returncode == 0, proc.stderr
+    assert "tstoolbox" in proc.stdout and "cvxpy" in proc.stdout

@@ -80,16 +80,23 @@ def _demo() -> int:
     print(model)
     alpha = 0.5
     design = ts.pdc_synthesis(model, region=ts.HalfPlane(alpha))
-    print(design)
+    print(design.certificate.summary())
     ok = design.status == "feasible"
+    if not ok:
+        print("demo: FAILED (the design is not feasible)")
+        return 1
     # Independent check: closed-loop eigenvalues of sum_i h_i (A_i + B_i K_i) at random premises
     # (common B here, so the closed loop is exactly this blend) must have real part < -alpha.
     rng = np.random.default_rng(0)
     h = model.memberships(rng.uniform(z.lo, z.hi, size=(200, 1)))
     Acl = np.einsum("nr,rij->nij", h, model.A + model.B @ np.asarray(design.K))
     worst = float(np.linalg.eigvals(Acl).real.max())
-    print(f"largest real part of the closed-loop eigenvalues at 200 random premise points: {worst:.3f}")
-    ok = ok and worst < -alpha
+    P = np.asarray(design.P)
+    lyap = float(np.linalg.eigvalsh(Acl.transpose(0, 2, 1) @ P + P @ Acl + 2 * alpha * P).max())
+    print("gains K_i (u = sum_j h_j K_j x):", np.asarray(design.K)[:, 0, :].round(3).tolist())
+    print(f"independent check at 200 random premise points: largest Re(eig) = {worst:.3f} "
+          f"(< -{alpha}), largest eig of Acl'P + P Acl + 2*alpha*P = {lyap:.3g} (< 0)")
+    ok = worst < -alpha and lyap < 0
     print("demo:", "verified" if ok else "FAILED")
     return 0 if ok else 1
 

@@ -1,0 +1,107 @@
+"""Inverted pendulum on a cart: PDC design on the exact TS model, checked on the nonlinear plant.
+
+Uses the exact four-vertex model of examples/cart_pendulum_model.py (valid on |x1| <= 88°,
+|x2| <= 3 rad/s; the input matrix differs between vertices, so the pairwise conditions are
+needed). Three designs:
+
+1. Continuous time, decay rate 0.5 and gains limited to ‖K_i‖ <= 5000 (``max_gain``): without the
+   limit, the margin-maximizing solve returns gains of ~1e5 N/rad. Checks: the frozen closed loop
+   at random premise points has all poles left of −0.5 and satisfies the Lyapunov decrease
+   V' <= −2·0.5·V; a simulation of the *nonlinear* plant started on the largest Lyapunov level
+   set inside the validity box stays in the box and decays at least as fast as the certificate
+   says.
+2. Discrete time (ZOH, 20 ms), stability disk: feasible by synthesis ...
+3. ... while the per-vertex LQR gains (Q = diag(1, 0.1), R = 1e-3) cannot be certified: the
+   smallest radius with a common Lyapunov matrix is about 1.72 > 1 (``lqr_then_verify``).
+
+Run: ``python examples/cart_pendulum_pdc.py``; docs/design.md walks through it.
+"""
+
+from __future__ import annotations
+
+# --8<-- [start:design]
+import numpy as np
+from cart_pendulum_model import X1_MAX, X2_MAX, dmodel, model, plant  # the model page's script
+from scipy.integrate import solve_ivp
+
+import tstoolbox as ts
+
+alpha = 0.5
+design = ts.pdc_synthesis(model, region=ts.HalfPlane(alpha), max_gain=5000.0)
+print(design)
+print(design.summary())
+K, P = np.asarray(design.K), np.asarray(design.P)
+print("gains K_i = [k_angle, k_rate] (N/rad, N·s/rad):")
+print(K[:, 0, :].round(1))
+# --8<-- [end:design]
+
+
+def check_design() -> None:
+    cert = design.certificate
+    assert design.status == "feasible" and cert.feasible
+    assert cert.conditions == "pairwise"  # B_i differ between vertices
+    assert design.gain_norms.max() <= 5000.0 * (1 + 1e-6)
+    rng = np.random.default_rng(0)
+    lo = np.array([p.lo for p in model.premises])
+    hi = np.array([p.hi for p in model.premises])
+    h = model.memberships(rng.uniform(lo, hi, size=(2000, 2)))
+    Ah, Bh = model.blend_weights(h)
+    Acl = Ah + Bh @ np.einsum("nr,rij->nij", h, K)
+    assert np.linalg.eigvals(Acl).real.max() < -alpha
+    lyap = np.linalg.eigvalsh(Acl.transpose(0, 2, 1) @ P + P @ Acl + 2 * alpha * P)[:, -1]
+    assert lyap.max() < 0
+
+
+def pdc_force(x: np.ndarray) -> float:
+    """u = Σ_j h_j(z(x)) K_j x with the premises evaluated on the state."""
+    h = model.memberships(model.premise_values(x))
+    return float(np.tensordot(h, K, axes=1)[0] @ x)
+
+
+# --8<-- [start:simulate]
+# Largest level set {xᵀPx <= c} inside the validity box |x1| <= 88°, |x2| <= 3 rad/s:
+# c = min_i b_i² / (P⁻¹)_ii. Started inside it, the state stays in the box (V decreases), so the
+# exact TS model, and with it the certificate, holds along the whole trajectory.
+Pinv = np.linalg.inv(P)
+c_max = min(X1_MAX**2 / Pinv[0, 0], X2_MAX**2 / Pinv[1, 1])
+x0 = np.array([1.0, 0.0]) * np.sqrt(c_max / P[0, 0]) * 0.999  # largest certified angle, x2 = 0
+sol = solve_ivp(
+    lambda t, x: plant(x, pdc_force(x)), (0.0, 10.0), x0, rtol=1e-9, atol=1e-12, dense_output=True
+)
+t = np.linspace(0.0, 10.0, 1001)
+x = sol.sol(t).T
+V = np.einsum("ti,ij,tj->t", x, P, x)
+u = np.array([pdc_force(xi) for xi in x])
+print(f"certified initial angle (x2 = 0): up to {np.rad2deg(x0[0]):.1f}°")
+print(f"max |x2| = {np.abs(x[:, 1]).max():.2f} rad/s, peak force {np.abs(u).max():.0f} N")
+print(f"V(10 s)/V(0) = {V[-1] / V[0]:.2e} <= e^(-2·α·10) = {np.exp(-20 * alpha):.2e}")
+# --8<-- [end:simulate]
+
+
+def check_simulation() -> None:
+    assert sol.success
+    assert np.abs(x[:, 0]).max() <= X1_MAX and np.abs(x[:, 1]).max() <= X2_MAX
+    assert np.all(V <= V[0] * np.exp(-2 * alpha * t) * (1 + 1e-6) + 1e-12)
+    assert np.abs(x[-1]).max() < 1e-2 * np.abs(x0).max()
+
+
+# --8<-- [start:discrete]
+ddesign = ts.pdc_synthesis(dmodel)  # ZOH model at 20 ms, unit disk
+print(ddesign)
+lqr = ts.lqr_then_verify(dmodel, Q=np.diag([1.0, 0.1]), R=np.array([[1e-3]]))
+print(lqr)
+# --8<-- [end:discrete]
+
+
+def check_discrete() -> None:
+    assert ddesign.status == "feasible"
+    assert np.abs(ddesign.closed_loop_poles).max() < 1.0
+    assert not lqr.asymptotically_stable and lqr.min_radius > 1.0
+    assert np.abs(lqr.vertex_poles).max() < 1.0  # each vertex loop alone is stable
+
+
+if __name__ == "__main__":
+    check_design()
+    check_simulation()
+    check_discrete()
+    print("cart_pendulum_pdc: all checks passed")
