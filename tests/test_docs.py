@@ -111,3 +111,36 @@ def test_snippet_sections_exist() -> None:
                 )
             seen += 1
     assert seen > 0
+
+
+def test_pages_named_in_the_code_exist() -> None:
+    """Error messages and docstrings point users to docs/<page>.md; those pages must exist."""
+    pat = re.compile(r"docs/[A-Za-z0-9_/-]+(?:\.md)?")
+    named: dict[str, str] = {}
+    for folder in ("tstoolbox", "cases"):
+        for py in (ROOT / folder).rglob("*.py"):
+            for m in pat.finditer(py.read_text(encoding="utf-8")):
+                named.setdefault(m.group(0).rstrip("/"), str(py.relative_to(ROOT)))
+    assert "docs/modelling.md" in named  # NotMultiAffineError points there
+    for page, where in sorted(named.items()):
+        assert (ROOT / page).exists(), f"{where} points to {page}, which does not exist"
+    text = (DOCS / "modelling.md").read_text(encoding="utf-8")
+    assert "## When the model is not multi-affine" in text  # named in tstoolbox/errors.py
+
+
+def test_public_functions_have_runnable_examples() -> None:
+    """First-hour standard: every public function (and every class a user constructs) shows a
+    ``>>>`` example in its docstring (pytest --doctest-modules runs them)."""
+    import inspect
+
+    import tstoolbox
+
+    constructed = {"Premise", "QuasiLPV", "TSModel", "Disk", "HalfPlane", "ConicSector",
+                   "VerticalStrip", "Intersection"}
+    missing = []
+    for name in tstoolbox.__all__:
+        obj = getattr(tstoolbox, name)
+        if inspect.isfunction(obj) or name in constructed:
+            if ">>>" not in (inspect.getdoc(obj) or ""):
+                missing.append(name)
+    assert not missing, f"public names without a runnable example in the docstring: {missing}"
