@@ -51,7 +51,7 @@ def test_rewrite_equals_vertex_blend(p: int, seed: int, lo: float, width: float)
     assert np.all(np.abs(g.coefficients) <= np.abs(K).max(axis=0) * (1 + 1e-12))
 
 
-@pytest.mark.parametrize("frac", [0.5, 0.1, 0.93])
+@pytest.mark.parametrize("frac", [0.5, 0.1, 0.93, 1.0, -0.2])
 def test_any_centre_is_exact(frac: float) -> None:
     rng = np.random.default_rng(7)
     bounds = [(100.0, 100.5), (-4.47, -3.97), (-1.0, 2.0)]
@@ -59,7 +59,8 @@ def test_any_centre_is_exact(frac: float) -> None:
     c = lo + frac * (hi - lo)
     K = rng.normal(size=(8, 2, 3))
     g = monomial_gains(K, bounds, center=c)
-    assert np.allclose(g.center, c) and np.allclose(g.half_width, np.maximum(hi - c, c - lo))
+    rho = np.maximum(np.abs(hi - c), np.abs(c - lo))
+    assert np.allclose(g.center, c) and np.allclose(g.half_width, rho)
     z = np.vstack([rng.uniform(lo, hi, (100, 3)), np.where(vertex_bits(3) == 1, hi, lo)])
     assert np.all(np.abs(g.normalised(z)) <= 1 + 1e-12)
     want = np.tensordot(_model(bounds, 2, 3).memberships(z), K, axes=(1, 0))
@@ -67,7 +68,7 @@ def test_any_centre_is_exact(frac: float) -> None:
     if frac == 0.5:
         np.testing.assert_allclose(transform_matrix(lo, hi, c), hadamard_matrix(3), atol=1e-12)
     with pytest.raises(InvalidInputError, match="center"):
-        monomial_gains(K, bounds, center=hi)
+        monomial_gains(K, bounds, center=hi[:2])
 
 
 def test_known_coefficients() -> None:

@@ -356,14 +356,13 @@ def render_c_header(
     r, m, n = K.shape
     premises = model.premises
     p = len(premises)
-    # expand about the float32 nearest the midpoint: z - c then needs no rounded constant
-    mid32 = (0.5 * (np.array([q.lo for q in premises]) + np.array([q.hi for q in premises])))
-    mid32 = mid32.astype(np.float32).astype(float)
-    exact = monomial_gains(K, premises, center=mid32)
-    law = exact.pruned(drop_tol)
-    body, muls, adds = _fast_law(law)
     lo = np.array([q.lo for q in premises])
     hi = np.array([q.hi for q in premises])
+    # expand about the float32 nearest the midpoint, so that z - c needs no rounded constant
+    center = (0.5 * (lo + hi)).astype(np.float32).astype(float)
+    exact = monomial_gains(K, premises, center=center)
+    law = exact.pruned(drop_tol)
+    body, muls, adds = _fast_law(law)
 
     def names(given: tuple[str, ...] | None, count: int, sym: str) -> list[str]:
         return [
@@ -414,8 +413,8 @@ def render_c_header(
     para(
         f"{prefix}_control evaluates the exact rewrite sum_S t_S C_S x of the law, with "
         "t_j = (z_j - c_j) / rho_j (c_j: the float nearest to the midpoint of sector j, "
-        "rho_j = max(hi_j - c_j, c_j - lo_j), so |t_j| <= 1 inside the bounds; 1/rho_S is folded "
-        "into C_S) and the monomials t_S = prod_{j in S} t_j, as straight-line code. It keeps "
+        "rho_j = max(|hi_j - c_j|, |c_j - lo_j|), so |t_j| <= 1 inside the bounds; 1/rho_S is "
+        "folded into C_S) and the monomials t_S = prod_{j in S} t_j, as straight-line code. It keeps "
         f"{law.n_terms} of the {law.coefficients.size} coefficients C_S: exact zeros are "
         f"dropped, and so are the smallest coefficients of a gain entry while their sum stays "
         f"<= {law.drop_tol:.3g} * min_i |K_i| (entrywise), which changes K(z) by less than "

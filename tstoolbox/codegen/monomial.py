@@ -14,8 +14,8 @@ for bounds ``[−1, 1]`` the ``t_j`` *are* the premises, i.e. this is the plain 
 conditioned: ``|t_S| <= 1`` and ``|C_S| <= max_i |K_i|`` entrywise, whereas the raw-``z``
 coefficients can cancel catastrophically when a sector is far from zero (e.g. ``[100, 101]``).
 
-Any centre ``c_j`` inside the sector may be used, with ``ρ_j = max(hi_j − c_j, c_j − lo_j)`` so
-that ``|t_j| <= 1`` still holds; the weights are then affine in ``t_j`` with other constants
+Any centre ``c_j`` may be used, with ``ρ_j = max(|hi_j − c_j|, |c_j − lo_j|)`` so that
+``|t_j| <= 1`` still holds in the sector; the weights are then affine in ``t_j`` with other constants
 (:func:`transform_matrix`). Generated C code uses the float32 value nearest to the midpoint, so
 that ``z_j − c_j`` involves no rounded constant.
 
@@ -68,7 +68,7 @@ def hadamard_matrix(p: int) -> np.ndarray:
 def transform_matrix(lo: Any, hi: Any, center: Any) -> np.ndarray:
     """The transform ``C = M @ K`` from vertex gains to the monomials of ``t = (z − c)/ρ``.
 
-    With ``ρ_j = max(hi_j − c_j, c_j − lo_j)``, ``w_j^1 = a_j + b_j t_j`` where
+    With ``ρ_j = max(|hi_j − c_j|, |c_j − lo_j|)``, ``w_j^1 = a_j + b_j t_j`` where
     ``a_j = (c_j − lo_j)/(hi_j − lo_j)`` and ``b_j = ρ_j/(hi_j − lo_j)``, and ``w_j^0 = 1 − w_j^1``.
     Premise ``j`` contributes the 2×2 block ``[[1 − a_j, a_j], [−b_j, b_j]]`` (rows: degree 0/1
     in ``t_j``, columns: vertex bit 0/1), and ``M`` is their Kronecker product, premise 1 first
@@ -79,7 +79,7 @@ def transform_matrix(lo: Any, hi: Any, center: Any) -> np.ndarray:
     True
     """
     lo, hi, c = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (lo, hi, center))
-    rho = np.maximum(hi - c, c - lo)
+    rho = np.maximum(np.abs(hi - c), np.abs(c - lo))
     a = (c - lo) / (hi - lo)
     b = rho / (hi - lo)
     M = np.ones((1, 1))
@@ -98,7 +98,7 @@ class MonomialGains:
         ``C_S``; index ``s`` encodes the subset ``S`` like the vertex index (premise 1 = MSB).
         Entries removed by :meth:`pruned` are exactly ``0.0``.
     center, half_width : array (p,)
-        ``c_j`` (the midpoint unless chosen otherwise) and ``ρ_j = max(hi_j − c_j, c_j − lo_j)``;
+        ``c_j`` (the midpoint unless chosen otherwise) and ``ρ_j = max(|hi_j − c_j|, |c_j − lo_j|)``;
         ``t_j = (z_j − c_j)/ρ_j``.
     vertex_gains : array (2**p, m, n)
         The vertex gains ``K_i`` the coefficients were computed from (pruning is relative to
@@ -269,7 +269,8 @@ def monomial_gains(
     bounds : sequence of Premise or of (lo, hi)
         The ``p`` premise sectors, in the model's premise order.
     center : array (p,), optional
-        Expansion point ``c_j`` of each premise, inside its sector (default: the midpoints).
+        Expansion point ``c_j`` of each premise (default: the midpoints). Any point works, the
+        midpoint is the best conditioned; ``ρ_j = max(|hi_j − c_j|, |c_j − lo_j|)``.
 
     Returns
     -------
@@ -321,11 +322,8 @@ def monomial_gains(
         c = 0.5 * (lo + hi)
     else:
         c = as_finite_array(center, "center", ndim=1)
-        if c.shape != (p,) or np.any(c <= lo) or np.any(c >= hi):
-            raise InvalidInputError(
-                f"center must have shape ({p},) with lo < c < hi for every premise; "
-                f"received {c.tolist()} for bounds {arr.tolist()}."
-            )
-    half = np.maximum(hi - c, c - lo)
+        if c.shape != (p,):
+            raise InvalidInputError(f"center must have shape ({p},); received {c.shape}.")
+    half = np.maximum(np.abs(hi - c), np.abs(c - lo))
     C = np.tensordot(transform_matrix(lo, hi, c), K, axes=(1, 0))
     return MonomialGains(C, c, half, K, tuple(names))

@@ -25,8 +25,8 @@
  * Inputs: u[0] alpha_R, u[1] alpha_L
  *
  * pdc_control evaluates the exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) /
- * rho_j (c_j: the float nearest to the midpoint of sector j, rho_j = max(hi_j - c_j, c_j -
- * lo_j), so |t_j| <= 1 inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S =
+ * rho_j (c_j: the float nearest to the midpoint of sector j, rho_j = max(|hi_j - c_j|, |c_j -
+ * lo_j|), so |t_j| <= 1 inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S =
  * prod_{j in S} t_j, as straight-line code. It keeps 20 of the 64 coefficients C_S: exact zeros
  * are dropped, and so are the smallest coefficients of a gain entry while their sum stays <=
  * 2.98e-08 * min_i |K_i| (entrywise), which changes K(z) by less than rounding the vertex gains
