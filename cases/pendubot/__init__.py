@@ -24,7 +24,16 @@ gains act as u = Σ_j h_j(ρ) K_j x.
 from __future__ import annotations
 
 from .controller import PDC
-from .design import PAPER_DELTA_R, PAPER_Q, PAPER_R, PAPER_TS, PaperDesign, paper_design
+from .design import (
+    PAPER_DELTA_R,
+    PAPER_Q,
+    PAPER_R,
+    PAPER_TS,
+    BodyFrameDesign,
+    PaperDesign,
+    body_frame_design,
+    paper_design,
+)
 from .kinematics import kinematic_matrix, kinematic_sigmas, point_velocity, wheel_speeds_for
 from .mass_matrix import mass_matrix, sigmas, upright_mass_matrix
 from .model import INPUT_NAMES, STATE_NAMES, discrete_ts_model, linear_model, ts_model
@@ -46,12 +55,14 @@ __all__ = [
     "PDC",
     "PLANT_STATE_NAMES",
     "STATE_NAMES",
+    "BodyFrameDesign",
     "Lemniscate",
     "PaperDesign",
     "Parameters",
     "Simulation",
     "TrackingResult",
     "TrackingStats",
+    "body_frame_design",
     "compare_gains",
     "discrete_ts_model",
     "initial_state",

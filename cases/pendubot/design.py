@@ -43,8 +43,10 @@ __all__ = [
     "PAPER_Q",
     "PAPER_R",
     "PAPER_TS",
+    "BodyFrameDesign",
     "LMICheck",
     "PaperDesign",
+    "body_frame_design",
     "closed_loop_matrix",
     "paper_design",
 ]
@@ -285,3 +287,74 @@ def paper_design(
         box_spectral_radius=box_sr, circle_spectral_radius=circ_sr, ctrb_rank_origin=rank0,
         ctrb_rank_circle=rank_c, lqr=res,
     )
+
+
+@dataclass(frozen=True, eq=False)
+class BodyFrameDesign:
+    """An alternative to the paper's design that *does* prove (local) asymptotic stability.
+
+    Attributes
+    ----------
+    K0 : array (2, 8)
+        LQR gain of the heading-free model (x, y replaced by the body-frame position error).
+    K : array (4, 2, 8)
+        The same law as PDC vertex gains: ``Σ h_j(ρ) K_j = K0 · blockdiag(R(θ3)ᵀ, I)`` exactly
+        for every ρ in the box, hence on the circle.
+    model : TSModel
+        The discrete TS model the gains are used with (as in :func:`paper_design`).
+    spectral_radius : float
+        Of the closed loop of the heading-free model (< 1).
+    P : array (8, 8)
+        Its Riccati / Lyapunov matrix (``G0ᵀ P G0 − P ≺ 0``).
+    """
+
+    K0: np.ndarray
+    K: np.ndarray
+    model: TSModel
+    spectral_radius: float
+    P: np.ndarray = field(repr=False)
+
+    def __repr__(self) -> str:
+        return f"BodyFrameDesign(spectral_radius={self.spectral_radius:.7f})"
+
+
+def body_frame_design(
+    params: Parameters | None = None, *, Ts: float = PAPER_TS, Q: Any = PAPER_Q, R: Any = PAPER_R
+) -> BodyFrameDesign:
+    """Design in the body frame: no premise, an LTI model, a genuine stability proof.
+
+    On the physical circle the kinematic matrix factors as ``J(θ3) = R(θ3) J0`` with the
+    rotation ``R(θ3)`` and ``J0 = J(1, 0)``. In the body-frame position error
+    ``e_b = R(θ3)ᵀ [x, y]`` the model (12) becomes ``e_b' = J0 [ω_R, ω_L] − θ3' S e_b``
+    (``S = [[0, −1], [1, 0]]``): linear time-invariant up to a term quadratic in the state
+    (θ3' is proportional to ω_R − ω_L). LQR on the ZOH of this LTI model gives ``K0`` and a
+    strictly Schur closed loop, so the origin is *locally asymptotically stable* by Lyapunov's
+    indirect method — the obstruction of the paper's design is the box polytope, not the plant.
+    The law ``u = K0 blockdiag(R(θ3)ᵀ, I) x`` is affine in (cos θ3, sin θ3), so it *is* a PDC
+    with vertex gains ``K_j = K0 blockdiag(R_jᵀ, I)``, ``R_j = [[c_j, −s_j], [s_j, c_j]]`` at the
+    box corners (c_j, s_j) = (±1, ±1), usable with :class:`pendubot.PDC` and the firmware as is.
+
+    Examples
+    --------
+    >>> bf = body_frame_design()
+    >>> bool(bf.spectral_radius < 1.0), bf.K.shape
+    (True, (4, 2, 8))
+    """
+    from tstoolbox import zoh
+
+    from .model import linear_model
+
+    p = _check_params(params)
+    model = discrete_ts_model(p, Ts)
+    A0, B0 = linear_model(p).evaluate(np.array([1.0, 0.0]))
+    Ad, Bd = zoh(A0, B0, Ts)
+    K, P, E = control.dlqr(Ad, Bd, np.asarray(Q, float), np.asarray(R, float))
+    K0 = -np.asarray(K)
+    corners = np.where(tstoolbox.vertex_bits(2) == 1, 1.0, -1.0)
+    Kv = np.repeat(K0[None], 4, axis=0)
+    for j, (c, s) in enumerate(corners):
+        Rt = np.array([[c, s], [-s, c]])  # R(θ3)ᵀ with cos → c, sin → s
+        Kv[j, :, :2] = K0[:, :2] @ Rt
+    for a in (K0, Kv, P):
+        a.setflags(write=False)
+    return BodyFrameDesign(K0=K0, K=Kv, model=model, spectral_radius=float(np.abs(E).max()), P=np.asarray(P))

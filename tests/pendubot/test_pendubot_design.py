@@ -65,3 +65,22 @@ def test_comparison_with_paper_sign_free(design: pendubot.PaperDesign) -> None:
 def test_pdc_rejects_bad_gains(design: pendubot.PaperDesign) -> None:
     with pytest.raises(tstoolbox.TSToolboxError, match=r"\(4, 2, 8\)"):
         pendubot.PDC(np.zeros((4, 8, 2)), design.model)
+
+
+def test_body_frame_design_is_heading_invariant_and_schur() -> None:
+    bf = pendubot.body_frame_design()
+    th = np.linspace(-np.pi, np.pi, 37)
+    pdc = pendubot.PDC(bf.K, bf.model)
+    Kb = pdc.gain(th)
+    c, s = np.cos(th), np.sin(th)
+    Rt = np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)  # R(θ3)ᵀ
+    np.testing.assert_allclose(Kb[:, :, :2], bf.K0[None, :, :2] @ Rt, atol=1e-9)
+    np.testing.assert_allclose(Kb[:, :, 2:], np.broadcast_to(bf.K0[:, 2:], Kb[:, :, 2:].shape), atol=1e-9)
+    # The frozen loops on the circle are similar to one LTI loop: same spectrum, radius < 1.
+    ev = np.sort(np.abs(np.linalg.eigvals(pendubot.design.closed_loop_matrix(bf.model, bf.K, theta3=th))), axis=-1)
+    np.testing.assert_allclose(ev, np.broadcast_to(ev[0], ev.shape), atol=1e-9)
+    assert ev.max() == pytest.approx(bf.spectral_radius) and bf.spectral_radius < 1.0
+    # Lyapunov decrease of the LTI loop in body coordinates (θ3 = 0).
+    G0 = pendubot.design.closed_loop_matrix(bf.model, bf.K, theta3=np.array(0.0))
+    D = G0.T @ bf.P @ G0 - bf.P
+    assert np.linalg.eigvalsh(0.5 * (D + D.T)).max() < 0
