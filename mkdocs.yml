@@ -79,6 +79,7 @@ nav:
       - Overview: pendubot/index.md
       - Comparison with the paper: pendubot/comparison.md
       - Errata: pendubot/errata.md
+      - API: pendubot/api.md
   - Theory: theory.md
   - Performance: performance.md
   - API reference:
