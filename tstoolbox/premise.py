@@ -203,7 +203,8 @@ def sector_weights(z: np.ndarray, premises: Sequence[Premise], *, tol: float = 1
         raise OutOfBoundsError(
             f"premise {premises[j].name!r} = {val!r} is outside its sector bounds "
             f"[{lo[j]}, {hi[j]}] (at index {tuple(int(i) for i in flat)}); the TS model is exact only "
-            "inside the bounds. Widen the bounds when building the model."
+            "inside the bounds. Widen the bounds when building the model (docs/modelling.md, "
+            "section 'Premises and their bounds')."
         )
     w0 = (hi - z) / width
     return np.stack([w0, 1.0 - w0], axis=-1)

@@ -367,6 +367,8 @@ def make_certificate(
                 )
     if message:
         msg = f"{msg} {message}"
+    if status != "feasible":
+        msg = f"{msg} What to do: docs/design.md, section 'When it is infeasible or inaccurate'."
     X = variables.get("X")
     P = None
     if X is not None and status == "feasible":
