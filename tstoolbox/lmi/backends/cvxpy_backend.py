@@ -50,6 +50,10 @@ class CvxpyBackend(Backend):
             r0 += s * s
         prob = cp.Problem(cp.Maximize(y[sf.t_index]), cons)
         opts = dict(settings or {})
+        if solver == "scs":  # SCS's defaults (1e-4) are too loose for checked certificates
+            opts.setdefault("eps_abs", 1e-7)
+            opts.setdefault("eps_rel", 1e-7)
+            opts.setdefault("max_iters", 200_000)
         try:
             prob.solve(solver=solver.upper(), verbose=verbose, **opts)
         except cp.error.SolverError as exc:

@@ -18,7 +18,8 @@ Mehrotra's predictor-corrector (Helmberg–Rendl–Vanderbei–Wolkowicz 1996; K
 1997; as in SDPT3, Toh–Todd–Tütüncü 1999). The start ``y0`` is strictly feasible (``t`` very
 negative), so the ``y``-iterates stay feasible and any of them can be checked.
 
-Stopping (a *feasibility* solver, like LMI Lab's ``feasp``): as soon as the margin ``t`` of a
+Stopping (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
+maximal margin instead): as soon as the margin ``t`` of a
 feasible ``y`` exceeds ``target`` (default ``1e-3 ×`` the median LMI scale — comfortably
 checkable) or half the dual bound ``⟨C, X⟩ ≥ t*`` (so ``t ≥ t*/2``), or a nearly primal-feasible ``X`` has ``⟨C, X⟩ < 0`` (weak duality: ``t* < 0``),
 or the duality gap is below ``gap_tol ×`` scale. Verdicts are *not* taken from here: the
@@ -134,6 +135,7 @@ def ipm_solve(
     feas_tol: float = 1e-8,
     infeasible_tol: float = 1e-9,
     max_iter: int = 100,
+    early_stop: bool = True,
     verbose: bool = False,
 ) -> dict:
     """Solve the margin problem of ``prog``; return a dict with y, status, iterations, duals."""
@@ -169,7 +171,7 @@ def ipm_solve(
         pinf = float(np.linalg.norm(rp))
         if verbose:
             print(f"  ipm {it:3d}: t={t:+.6e} pobj={pobj:+.6e} mu={mu:.2e} pinf={pinf:.2e}")
-        if t >= target or (t > 0 and pinf <= 1e-6 and t >= 0.5 * pobj):
+        if early_stop and (t >= target or (t > 0 and pinf <= 1e-6 and t >= 0.5 * pobj)):
             status = "optimal"  # comfortable or near-maximal margin: stop (feasibility solver)
             break
         if pinf <= feas_tol and pobj <= infeasible_tol * sbar:
