@@ -13,6 +13,9 @@ needed). Three designs:
 2. Discrete time (ZOH, 20 ms), stability disk: feasible by synthesis ...
 3. ... while the per-vertex LQR gains (Q = diag(1, 0.1), R = 1e-3) cannot be certified: the
    smallest radius with a common Lyapunov matrix is about 1.72 > 1 (``lqr_then_verify``).
+4. The classic design on Tanaka & Wang's *two-rule* model, blended with the membership that
+   reproduces a21(x1) exactly: it balances the nonlinear plant from up to 88° in simulation, but
+   its certificate is a statement about the two-rule approximation, not about the plant.
 
 Run: ``python examples/cart_pendulum_pdc.py``; docs/design.md walks through it.
 """
@@ -21,7 +24,17 @@ from __future__ import annotations
 
 # --8<-- [start:design]
 import numpy as np
-from cart_pendulum_model import X1_MAX, X2_MAX, dmodel, model, plant  # the model page's script
+from cart_pendulum_model import (  # the model page's script
+    X1_MAX,
+    X2_MAX,
+    den,
+    dmodel,
+    g,
+    model,
+    plant,
+    sinc,
+    two_rule,
+)
 from scipy.integrate import solve_ivp
 
 import tstoolbox as ts
@@ -100,8 +113,38 @@ def check_discrete() -> None:
     assert np.abs(lqr.vertex_poles).max() < 1.0  # each vertex loop alone is stable
 
 
+# --8<-- [start:tworule]
+classic = ts.pdc_synthesis(two_rule, region=ts.HalfPlane(alpha), max_gain=5000.0)
+print(classic)
+a21_1, a21_2 = two_rule.A[0, 1, 0], two_rule.A[1, 1, 0]
+
+
+def classic_force(x: np.ndarray) -> float:
+    h1 = (g * sinc(x[0]) / den(x[0]) - a21_2) / (a21_1 - a21_2)  # in [0, 1] for |x1| <= 88°
+    return float(((h1 * classic.K[0] + (1 - h1) * classic.K[1]) @ x)[0])
+
+
+for deg in (30.0, 60.0, 88.0):
+    run = solve_ivp(
+        lambda t, x: plant(x, classic_force(x)),
+        (0.0, 10.0),
+        [np.deg2rad(deg), 0.0],
+        rtol=1e-8,
+        atol=1e-10,
+        max_step=0.01,
+    )
+    peak = max(abs(classic_force(xk)) for xk in run.y.T)
+    print(
+        f"two-rule PDC from {deg:4.0f}°: |x(10 s)| = {np.abs(run.y[:, -1]).max():.1e}, "
+        f"peak force {peak:.0f} N"
+    )
+    assert run.success and np.abs(run.y[:, -1]).max() < 1e-6
+# --8<-- [end:tworule]
+
+
 if __name__ == "__main__":
     check_design()
     check_simulation()
     check_discrete()
+    assert classic.status == "feasible" and classic.certificate.conditions == "pairwise"
     print("cart_pendulum_pdc: all checks passed")
