@@ -46,6 +46,14 @@ print(design.summary())
 K, P = np.asarray(design.K), np.asarray(design.P)
 print("gains K_i = [k_angle, k_rate] (N/rad, N·s/rad):")
 print(K[:, 0, :].round(1))
+
+
+def pdc_force(x: np.ndarray) -> float:
+    """u = Σ_j h_j(z(x)) K_j x with the premises evaluated on the state."""
+    h = model.memberships(model.premise_values(x))
+    return float(np.tensordot(h, K, axes=1)[0] @ x)
+
+
 # --8<-- [end:design]
 
 
@@ -63,12 +71,6 @@ def check_design() -> None:
     assert np.linalg.eigvals(Acl).real.max() < -alpha
     lyap = np.linalg.eigvalsh(Acl.transpose(0, 2, 1) @ P + P @ Acl + 2 * alpha * P)[:, -1]
     assert lyap.max() < 0
-
-
-def pdc_force(x: np.ndarray) -> float:
-    """u = Σ_j h_j(z(x)) K_j x with the premises evaluated on the state."""
-    h = model.memberships(model.premise_values(x))
-    return float(np.tensordot(h, K, axes=1)[0] @ x)
 
 
 # --8<-- [start:simulate]

@@ -19,10 +19,10 @@ Run: ``python examples/decay_rate_disk.py``; docs/design.md walks through it.
 
 from __future__ import annotations
 
+# --8<-- [start:model]
 import numpy as np
 from scipy.integrate import solve_ivp
 
-# --8<-- [start:model]
 import tstoolbox as ts
 
 X1 = np.deg2rad(60.0)
@@ -41,15 +41,15 @@ def plant(t, x, K):
     return [x[1], np.sin(x[0]) - 0.2 * x[1] + np.cos(x[0]) * u[0]]
 
 
-# --8<-- [end:model]
-
-
 def frozen_closed_loops(m: ts.TSModel, K: np.ndarray, n: int = 2000, seed: int = 0) -> np.ndarray:
     """Σ_ij h_i h_j (A_i + B_i K_j) = A(h) + B(h) K(h) at n random premise points."""
     rng = np.random.default_rng(seed)
     h = m.memberships(rng.uniform([z1.lo, z2.lo], [z1.hi, z2.hi], size=(n, 2)))
     Ah, Bh = m.blend_weights(h)
     return Ah + Bh @ np.einsum("nr,rij->nij", h, K)
+
+
+# --8<-- [end:model]
 
 
 # --8<-- [start:decay]

@@ -20,9 +20,9 @@ Run: ``python examples/lqr_then_verify.py``; docs/lqr-then-verify.md explains th
 
 from __future__ import annotations
 
+# --8<-- [start:caseA]
 import numpy as np
 
-# --8<-- [start:caseA]
 import tstoolbox as ts
 
 X1 = np.deg2rad(60.0)

@@ -21,7 +21,14 @@ DOCS = ROOT / "docs"
 
 # Guide pages whose ```python blocks must run as written, top to bottom, in one namespace per page.
 # (Blocks that include example scripts through `--8<--` are run by tests/test_examples.py.)
-GUIDE_PAGES = ["index.md", "install.md", "modelling.md", "design.md", "lqr-then-verify.md", "theory.md"]
+GUIDE_PAGES = [
+    "index.md",
+    "install.md",
+    "modelling.md",
+    "design.md",
+    "lqr-then-verify.md",
+    "theory.md",
+]
 
 FENCE = re.compile(r"^(?P<indent>[ \t]*)```python[^\n]*\n(?P<body>.*?)^(?P=indent)```", re.M | re.S)
 
@@ -40,7 +47,9 @@ def _python_blocks(text: str) -> list[str]:
 
 
 def test_mkdocs_build_strict(tmp_path: Path) -> None:
-    pytest.importorskip("mkdocs", reason="mkdocs is part of the test extra: pip install -e '.[test]'")
+    pytest.importorskip(
+        "mkdocs", reason="mkdocs is part of the test extra: pip install -e '.[test]'"
+    )
     env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
     proc = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
@@ -97,7 +106,7 @@ def test_api_reference_covers_public_names() -> None:
 
 def test_snippet_sections_exist() -> None:
     """Every `--8<-- "file:section"` in the docs names a section that exists in that file."""
-    ref = re.compile(r'--8<--\s+"(?P<file>[^":]+)(?::(?P<section>[a-z][-_0-9a-z]*))?"')
+    ref = re.compile(r'--8<--\s+"(?P<file>[^":]+)(?::(?P<section>[a-z][-_0-9a-z]*))?"', re.I)
     seen = 0
     for md in DOCS.rglob("*.md"):
         for m in ref.finditer(md.read_text(encoding="utf-8")):
@@ -135,8 +144,16 @@ def test_public_functions_have_runnable_examples() -> None:
 
     import tstoolbox
 
-    constructed = {"Premise", "QuasiLPV", "TSModel", "Disk", "HalfPlane", "ConicSector",
-                   "VerticalStrip", "Intersection"}
+    constructed = {
+        "Premise",
+        "QuasiLPV",
+        "TSModel",
+        "Disk",
+        "HalfPlane",
+        "ConicSector",
+        "VerticalStrip",
+        "Intersection",
+    }
     missing = []
     for name in tstoolbox.__all__:
         obj = getattr(tstoolbox, name)
@@ -144,3 +161,47 @@ def test_public_functions_have_runnable_examples() -> None:
             if ">>>" not in (inspect.getdoc(obj) or ""):
                 missing.append(name)
     assert not missing, f"public names without a runnable example in the docstring: {missing}"
+
+
+SNIPPET = re.compile(
+    r'--8<--\s+"(?P<file>examples/[^":]+\.py):(?P<section>[a-z][-_0-9a-z]*)"', re.IGNORECASE
+)
+
+
+def _snippet_programs() -> list[tuple[str, str, list[str]]]:
+    """(page, example file, sections in the order the page shows them)."""
+    out = []
+    for page in GUIDE_PAGES:
+        path = DOCS / page
+        if not path.exists():
+            continue
+        order: dict[str, list[str]] = {}
+        for m in SNIPPET.finditer(path.read_text(encoding="utf-8")):
+            order.setdefault(m.group("file"), []).append(m.group("section"))
+        out.extend((page, f, secs) for f, secs in order.items())
+    return out
+
+
+@pytest.mark.parametrize(
+    ("page", "example", "sections"),
+    _snippet_programs(),
+    ids=[f"{p}:{Path(f).name}" for p, f, _ in _snippet_programs()],
+)
+def test_copy_pasted_guide_code_runs(
+    page: str, example: str, sections: list[str], monkeypatch
+) -> None:
+    """A reader who copies the code blocks of a page, in order, into one file gets a program
+    that runs: the included sections of each example are self-contained."""
+    import contextlib
+    import io
+
+    src = (ROOT / example).read_text(encoding="utf-8")
+    parts = []
+    for sec in sections:
+        body = src.split(f"# --8<-- [start:{sec}]", 1)[1].split(f"# --8<-- [end:{sec}]", 1)[0]
+        parts.append(body)
+    monkeypatch.syspath_prepend(str(ROOT / "examples"))
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    code = compile("\n".join(parts), f"{page} <- {example} {sections}", "exec")
+    with contextlib.redirect_stdout(io.StringIO()):
+        exec(code, {"__name__": "guide_copy"})
