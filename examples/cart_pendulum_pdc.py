@@ -100,6 +100,25 @@ def check_simulation() -> None:
     assert np.abs(x[-1]).max() < 1e-2 * np.abs(x0).max()
 
 
+# --8<-- [start:beyond]
+# Beyond the certified set (a simulation result, not a certificate):
+for deg in (45.0, 80.0):
+    run = solve_ivp(
+        lambda t, x: plant(x, pdc_force(x)),
+        (0.0, 10.0),
+        [np.deg2rad(deg), 0.0],
+        rtol=1e-8,
+        atol=1e-10,
+        max_step=0.01,
+    )
+    print(
+        f"exact-model PDC from {deg:.0f}°: |x(10 s)| = {np.abs(run.y[:, -1]).max():.1e}, "
+        f"max |x2| = {np.abs(run.y[1]).max():.2f} rad/s"
+    )
+    assert run.success and np.abs(run.y[:, -1]).max() < 1e-6
+# --8<-- [end:beyond]
+
+
 # --8<-- [start:discrete]
 ddesign = ts.pdc_synthesis(dmodel)  # ZOH model at 20 ms, unit disk
 print(ddesign)
