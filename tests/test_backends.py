@@ -48,6 +48,8 @@ def test_same_verdict_on_every_backend(backend, solver):
 def test_auto_picks_native_ipm_and_names_are_checked():
     be, s = resolve("auto", "auto")
     assert (be.name, s) == ("native", "ipm")
+    assert resolve("auto", "auto", n_rows=50, max_block=4)[1] == "clarabel"  # tiny: measured
+    assert resolve("auto", "auto", n_rows=5000, max_block=16)[1] == "ipm"
     assert resolve("auto", "scs")[0].name == "cvxpy"
     assert resolve("picos", "auto")[1] == "cvxopt"
     assert isinstance(BACKENDS["cvxpy"], Backend)

@@ -124,11 +124,15 @@ class Region(ABC):
     def _within_stability(self, discrete: bool) -> bool:
         return False
 
+    def _key(self) -> tuple:
+        L, M = self.characteristic_matrices()
+        return (type(self).__name__, L.tobytes(), M.tobytes())
+
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, Region) and repr(self) == repr(other)
+        return isinstance(other, Region) and self._key() == other._key()
 
     def __hash__(self) -> int:
-        return hash(repr(self))
+        return hash(self._key())
 
 
 class Disk(Region):
@@ -277,6 +281,9 @@ class Intersection(Region):
     @property
     def parts(self) -> tuple[Region, ...]:
         return self._parts
+
+    def _key(self) -> tuple:
+        return ("Intersection", *sorted(p._key() for p in self._parts))
 
     def characteristic_matrices(self) -> tuple[np.ndarray, np.ndarray]:
         from scipy.linalg import block_diag

@@ -102,7 +102,8 @@ def solve_and_certify(
 ) -> Certificate:
     t_build = time.perf_counter() - t_start
     n_rows = sum(lmi.size * (lmi.size + 1) // 2 for lmi in prog.lmis)
-    be, solver = resolve(so.backend, so.solver, n_rows=n_rows)
+    max_block = max((lmi.size for lmi in prog.lmis), default=0)
+    be, solver = resolve(so.backend, so.solver, n_rows=n_rows, max_block=max_block)
     with blas_single_thread():
         res = be.solve(prog, solver, verbose=so.verbose, settings=so.solver_settings)
         res = dataclasses.replace(res, build_time=res.build_time + t_build)

@@ -35,7 +35,7 @@ BACKENDS: dict[str, Backend] = {
 
 
 def resolve(backend: str | Backend = "auto", solver: str = "auto", *,
-            n_rows: int = 0) -> tuple[Backend, str]:
+            n_rows: int = 0, max_block: int = 0) -> tuple[Backend, str]:
     """Pick the back end and solver.
 
     ``auto`` rules, from measurements (``docs/performance.md``, section "LMI engine"): the
@@ -44,8 +44,9 @@ def resolve(backend: str | Backend = "auto", solver: str = "auto", *,
     ipm ≈ 0.4 s, Clarabel ≈ 7 s, CVXOPT ≈ 4 s (30–40 iterations at 0.13–0.2 s each for the two
     general solvers). A named ``solver`` with ``backend="auto"`` runs natively when it can
     (``scs`` only through cvxpy); with a named ``backend`` and ``solver="auto"`` the back end's
-    first solver is used (Clarabel for cvxpy, CVXOPT for picos). ``n_rows`` (scalar LMI rows)
-    is accepted so the rule can depend on size.
+    first solver is used (Clarabel for cvxpy, CVXOPT for picos). Only for the tiniest problems
+    (blocks of size ≤ 4, i.e. n ≤ 2, and at most 200 scalar LMI rows) is native Clarabel
+    measurably faster (by 1–2 ms: 4.0 vs 6.4 ms for n = 2, r = 2), and ``auto`` picks it there.
     """
     if isinstance(backend, Backend):
         be = backend
@@ -55,6 +56,8 @@ def resolve(backend: str | Backend = "auto", solver: str = "auto", *,
                 f"backend must be 'auto' or one of {sorted(BACKENDS)}; received {backend!r}."
             )
         if backend == "auto":
+            if solver == "auto" and 0 < max_block <= 4 and 0 < n_rows <= 200:
+                return BACKENDS["native"], "clarabel"
             if solver in ("auto", "ipm", "clarabel", "cvxopt"):
                 be = BACKENDS["native"]
             elif solver == "scs":
