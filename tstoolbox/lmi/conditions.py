@@ -21,12 +21,33 @@ __all__ = ["add_combination_lmis", "region_lmi"]
 
 
 def region_lmi(L: np.ndarray, M: np.ndarray, X: Aff, AX: Aff, weight: float = 1.0) -> Aff:
-    """``weight · L ⊗ X + M ⊗ AX + Mᵀ ⊗ AXᵀ`` (the Chilali–Gahinet region LMI, ``≺ 0``)."""
+    """``weight · L ⊗ X + M ⊗ AX + Mᵀ ⊗ AXᵀ`` (the Chilali–Gahinet region LMI, ``≺ 0``).
+
+    The reference formula; :func:`add_combination_lmis` builds the same arrays for many
+    combinations at once.
+
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.program import LMIProgram
+    >>> from tstoolbox import Disk
+    >>> prog = LMIProgram(); X = prog.symmetric("X", 1)
+    >>> L, M = Disk(0, 0.5).characteristic_matrices()
+    >>> F = region_lmi(L, M, X, 0.4 * X)          # A = 0.4: [[−0.5 X, 0.4 X], [0.4 X, −0.5 X]]
+    >>> F.value(np.array([1.0]))
+    array([[-0.5,  0.4],
+           [ 0.4, -0.5]])
+    """
     return kron(weight * L, X) + kron(M, AX) + kron(M.T, AX.T)
 
 
 def _key(*arrays: np.ndarray) -> bytes:
     return b"".join(np.round(np.asarray(a, float), 12).tobytes() for a in arrays)
+
+
+def _single_var(expr: Aff):
+    if len(expr.terms) != 1 or np.any(expr.const):
+        raise ValueError("expected a plain decision variable")
+    (v, basis), = expr.terms.items()
+    return v, basis
 
 
 def add_combination_lmis(
@@ -43,43 +64,60 @@ def add_combination_lmis(
     """Add one strict LMI per (combination, region part); return how many duplicates were dropped.
 
     Give ``K`` (r, m, n) for analysis with fixed gains (``S = Σ w (A_i + B_i K_j) X``) or ``Ms``
-    (list of r affine m×n expressions) for synthesis (``S = Σ w (A_i X + B_i M_j)``); with
-    neither, ``S = Σ w A_i X`` (open loop, diagonal combinations).
+    (list of r m×n decision matrices) for synthesis (``S = Σ w (A_i X + B_i M_j)``); with
+    neither, ``S = Σ w A_i X`` (open loop). The coefficient arrays of all combinations are
+    built at once (batched einsum), not LMI by LMI.
     """
     seen: set[bytes] = set()
     dropped = 0
-    parts = [(p, *p.characteristic_matrices()) for p in region.parts]
+    keep: list[tuple[Combination, float, np.ndarray, dict[int, np.ndarray]]] = []
     for combo in combos:
         W = combo.total
-        if Ms is None:
-            G = np.zeros_like(A[0])
-            for i, j, w in combo.weights:
-                G = G + w * (A[i] if K is None else A[i] + B[i] @ K[j])
-            key = _key([W], G)
-            if key in seen:
-                dropped += 1
-                continue
-            seen.add(key)
-            S = G @ X
-        else:
-            Aw = np.zeros_like(A[0])
-            Bj: dict[int, np.ndarray] = {}
-            for i, j, w in combo.weights:
+        Aw = np.zeros_like(A[0])
+        Bj: dict[int, np.ndarray] = {}
+        for i, j, w in combo.weights:
+            if Ms is None:
+                Aw = Aw + w * (A[i] if K is None else A[i] + B[i] @ K[j])
+            else:
                 Aw = Aw + w * A[i]
                 Bj[j] = Bj.get(j, 0.0) + w * B[i]
-            key = _key([W], Aw, *[np.concatenate([[j], Bj[j].ravel()]) for j in sorted(Bj)])
-            if key in seen:
-                dropped += 1
-                continue
-            seen.add(key)
-            S = Aw @ X
-            for j in sorted(Bj):
-                S = S + Bj[j] @ Ms[j]
-        for part, L, Mc in parts:
+        key = _key([W], Aw, *[np.concatenate([[j], Bj[j].ravel()]) for j in sorted(Bj)])
+        if key in seen:
+            dropped += 1
+            continue
+        seen.add(key)
+        keep.append((combo, W, Aw, Bj))
+    if not keep:
+        return dropped
+    n = A.shape[1]
+    xv, EX = _single_var(X)  # EX: (n, n, nX)
+    Ws = np.array([k[1] for k in keep])
+    AE = np.einsum("cab,bdp->cadp", np.stack([k[2] for k in keep]), EX)  # A_w E_p
+    mvars = [_single_var(Mj) for Mj in Ms] if Ms is not None else []
+    pairs = [(c, j) for c, k in enumerate(keep) for j in sorted(k[3])]
+    if pairs:
+        FM = mvars[0][1]  # (m, n, mn), the same basis for every M_j
+        BF = np.einsum("pab,bdq->padq", np.stack([keep[c][3][j] for c, j in pairs]), FM)
+    for part, L, Mc in ((p, *p.characteristic_matrices()) for p in region.parts):
+        q = L.shape[0]
+        sz = q * n
+        KL = np.einsum("ij,adp->iajdp", L, EX).reshape(sz, sz, -1)
+        KM = np.einsum("ij,cadp->ciajdp", Mc, AE).reshape(len(keep), sz, sz, -1)
+        coefX = Ws[:, None, None, None] * KL[None] + KM + KM.transpose(0, 2, 1, 3)
+        coefM = None
+        if pairs:
+            KB = np.einsum("ij,padq->piajdq", Mc, BF).reshape(len(pairs), sz, sz, -1)
+            coefM = KB + KB.transpose(0, 2, 1, 3)
+        terms_of: list[dict] = [{xv: coefX[c]} for c in range(len(keep))]
+        for pidx, (c, j) in enumerate(pairs):
+            terms_of[c][mvars[j][0]] = coefM[pidx]
+        zero = np.zeros((sz, sz))
+        for c, (combo, _, _, _) in enumerate(keep):
             prog.add(
                 f"region {part!r} {combo.label}",
-                region_lmi(L, Mc, X, S, W),
+                Aff(zero, terms_of[c]),
                 "strict",
                 f"{combo.formula}  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(G_ij X)ᵀ for {part!r}",
+                symmetric=True,
             )
     return dropped

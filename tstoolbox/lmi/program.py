@@ -251,16 +251,20 @@ class LMIProgram:
         v = self._new(name, "full", (p, q), p * q)
         return Aff(np.zeros((p, q)), {v: v.basis()})
 
-    def add(self, name: str, expr: Aff, kind: str = "strict", formula: str = "") -> None:
-        """Add ``expr ⪯ 0`` (``kind`` "strict": ``≺ 0`` with the margin)."""
+    def add(self, name: str, expr: Aff, kind: str = "strict", formula: str = "",
+            symmetric: bool = False) -> None:
+        """Add ``expr ⪯ 0`` (``kind`` "strict": ``≺ 0`` with the margin).
+
+        The expression is symmetrized exactly unless ``symmetric=True`` says it already is.
+        """
         expr = Aff.lift(expr)
         if expr.shape[0] != expr.shape[1]:
             raise ValueError(f"LMI {name!r} is not square: {expr.shape}")
-        # symmetrize exactly (the expressions are symmetric by construction up to rounding)
-        expr = Aff(
-            0.5 * (expr.const + expr.const.T),
-            {v: 0.5 * (c + c.transpose(1, 0, 2)) for v, c in expr.terms.items()},
-        )
+        if not symmetric:
+            expr = Aff(
+                0.5 * (expr.const + expr.const.T),
+                {v: 0.5 * (c + c.transpose(1, 0, 2)) for v, c in expr.terms.items()},
+            )
         self.lmis.append(LMI(name, expr, kind, formula))
         self._sf.clear()
 
