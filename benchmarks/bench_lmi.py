@@ -125,8 +125,11 @@ def _cert_max_eig(cert: object) -> float:
     return float(max(strict)) if strict else math.nan
 
 
-def best_toolbox(model: ts.TSModel, repeat: int, **kw: object) -> ToolboxRun:
-    runs = [run_toolbox(model, **kw) for _ in range(repeat)]
+def best_toolbox(model: ts.TSModel, repeat: int, budget: float = 10.0, **kw: object) -> ToolboxRun:
+    """Best of ``repeat`` runs, stopping early once ``budget`` seconds have been spent."""
+    runs = [run_toolbox(model, **kw)]
+    while len(runs) < repeat and sum(r.total for r in runs) < budget:
+        runs.append(run_toolbox(model, **kw))
     return min(runs, key=lambda r: r.total)
 
 
@@ -176,15 +179,20 @@ def run_naive(model: ts.TSModel, solver: str = "CLARABEL", time_limit: float = 6
         opts["time_limit"] = float(time_limit)
     elif solver == "SCS":
         opts["time_limit_secs"] = float(time_limit)
+    t_call = time.perf_counter()
     try:
         prob.solve(solver=solver, **opts)
         status = str(prob.status)
     except cp.error.SolverError as exc:
         status = f"error: {exc}"
     total = time.perf_counter() - t0
+    call = time.perf_counter() - t_call
     stats = prob.solver_stats
-    solver_time = float(stats.solve_time) if stats is not None and stats.solve_time else math.nan
-    compile_time = float(prob.compilation_time or math.nan)
+    compile_time = float(prob.compilation_time or 0.0)
+    if stats is not None and stats.solve_time:
+        solver_time = float(stats.solve_time)
+    else:  # cvxpy reports no solve time for CVXOPT: the solve call minus the compilation
+        solver_time = call - compile_time
     verified, worst = False, math.nan
     if X.value is not None and all(v.value is not None for v in M):
         Xv = X.value
@@ -245,7 +253,7 @@ def fmt(x: float, digits: int = 3) -> str:
 
 def grid_table(rows: list[dict[str, object]]) -> str:
     head = (
-        "| n | r | LMIs | toolbox verdict | toolbox total [s] | solver's own [s] | build + check "
+        "| n | r | region LMIs | toolbox verdict | toolbox total [s] | solver's own [s] | build + check "
         "[s] | overhead (total−solver)/solver | naive verdict | naive build [s] | naive solver's "
         "own [s] | naive total [s] | naive/toolbox total |\n"
         "|---:|---:|---:|---|---:|---:|---:|---:|---|---:|---:|---:|---:|\n"
