@@ -106,8 +106,11 @@ def run_toolbox(model: ts.TSModel, **kw: object) -> ToolboxRun:
     design = ts.pdc_synthesis(model, region=ts.Disk(0.0, RADIUS), relaxation="tanaka-wang", **kw)
     wall = time.perf_counter() - t0
     cert = design.certificate
+    status = cert.status
+    if status == "feasible" and independent_max_eig(model, design) >= 0:
+        status = "WRONG: certificate fails the independent check"
     return ToolboxRun(
-        status=cert.status,
+        status=status,
         total=wall,
         reported_total=float(cert.total_time),
         solver_time=float(cert.solver_time),
@@ -117,6 +120,35 @@ def run_toolbox(model: ts.TSModel, **kw: object) -> ToolboxRun:
         max_eig=float(_cert_max_eig(cert)),
         n_lmis=sum(1 for c in cert.lmis if c.kind == "strict"),
     )
+
+
+def tanaka_wang_blocks(model: ts.TSModel, X: np.ndarray, M: np.ndarray) -> list[np.ndarray]:
+    """The pairwise disk LMIs Υ_ii and Υ_ij + Υ_ji (i < j) in numpy, written out directly."""
+    A, B = model.A, model.B
+    r = A.shape[0]
+    out = []
+    for i in range(r):
+        for j in range(i, r):
+            G = A[i] @ X + B[i] @ M[j] + A[j] @ X + B[j] @ M[i]
+            w = 2.0
+            if i == j:
+                G, w = G / 2, 1.0
+            out.append(np.block([[-w * RADIUS * X, G], [G.T, -w * RADIUS * X]]))
+    return out
+
+
+def independent_max_eig(model: ts.TSModel, design: object) -> float:
+    """Largest eigenvalue of the design's LMIs rebuilt here from X and M_j = K_j X, and of −X.
+
+    Independent of the toolbox's own certificate check; also requires every vertex closed loop
+    A_i + B_i K_i to have its poles in the disk.
+    """
+    X, K = np.asarray(design.X), np.asarray(design.K)
+    M = K @ X
+    worst = max(float(np.linalg.eigvalsh(F).max()) for F in tanaka_wang_blocks(model, X, M))
+    worst = max(worst, float(np.linalg.eigvalsh(-X).max()))
+    poles = np.abs(np.linalg.eigvals(model.A + model.B @ K)).max()
+    return worst if poles < RADIUS else max(worst, poles - RADIUS)
 
 
 def _cert_max_eig(cert: object) -> float:
@@ -159,7 +191,6 @@ def run_naive(model: ts.TSModel, solver: str = "CLARABEL", time_limit: float = 6
     X = cp.Variable((n, n), symmetric=True)
     M = [cp.Variable((m, n)) for _ in range(r)]
     cons = [X >> np.eye(n)]
-    blocks = []
     for i in range(r):
         for j in range(i, r):
             # Υ_ij + Υ_ji for the disk |z| < ρ: [[-2ρX, G], [Gᵀ, -2ρX]] ≺ 0, G = G_ij + G_ji
@@ -170,7 +201,6 @@ def run_naive(model: ts.TSModel, solver: str = "CLARABEL", time_limit: float = 6
             else:
                 w = 2.0
             blk = cp.bmat([[-w * RADIUS * X, G], [G.T, -w * RADIUS * X]])
-            blocks.append((i, j, w))
             cons.append(blk << -NAIVE_EPS * np.eye(2 * n))
     prob = cp.Problem(cp.Minimize(0), cons)
     expr_time = time.perf_counter() - t0
@@ -195,15 +225,10 @@ def run_naive(model: ts.TSModel, solver: str = "CLARABEL", time_limit: float = 6
         solver_time = call - compile_time
     verified, worst = False, math.nan
     if X.value is not None and all(v.value is not None for v in M):
-        Xv = X.value
-        worst = -math.inf
-        for i, j, w in blocks:
-            G = A[i] @ Xv + B[i] @ M[j].value + A[j] @ Xv + B[j] @ M[i].value
-            if i == j:
-                G = G / 2
-            F = np.block([[-w * RADIUS * Xv, G], [G.T, -w * RADIUS * Xv]])
-            worst = max(worst, float(np.linalg.eigvalsh(0.5 * (F + F.T)).max()))
-        worst = max(worst, float(np.linalg.eigvalsh(np.eye(n) - Xv).max()))
+        Xv = 0.5 * (X.value + X.value.T)
+        Mv = np.stack([v.value for v in M])
+        worst = max(float(np.linalg.eigvalsh(F).max()) for F in tanaka_wang_blocks(model, Xv, Mv))
+        worst = max(worst, float(np.linalg.eigvalsh(-Xv).max()))
         verified = worst < 0
     timed_out = total >= time_limit or "limit" in status.lower()
     return NaiveRun(status, verified, worst, expr_time, compile_time, solver_time, total, timed_out)
