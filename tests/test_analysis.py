@@ -188,3 +188,32 @@ def test_error_paths():
     with pytest.raises(InvalidInputError, match="margin"):
         quadratic_stability(m, margin=-1e-3)
     assert isinstance(ts.TSToolboxError, type)
+
+
+def test_badly_scaled_states_are_rescaled_and_mapped_back():
+    # the same system in units that differ by 10⁴: x̂ = S x
+    rng = np.random.default_rng(8)
+    A0 = np.eye(3) + 0.05 * (rng.normal(size=(3, 3)) + 0.05 * rng.normal(size=(2, 3, 3)))
+    B0 = 0.05 * (rng.normal(size=(3, 1)) + 0.05 * rng.normal(size=(2, 3, 1)))
+    K0 = np.stack([-control.dlqr(A0[i], B0[i], np.eye(3), np.eye(1))[0] for i in range(2)])
+    S = np.diag([1e-2, 1.0, 1e2])
+    Si = np.linalg.inv(S)
+    A, B, K = S @ A0 @ Si, S @ B0, K0 @ Si
+    model = TSModel.from_vertices(A, B, dt=0.1)
+    c = verify_pdc(model, K, Disk(0, 0.999))
+    ref = verify_pdc(TSModel.from_vertices(A0, B0, dt=0.1), K0, Disk(0, 0.999))
+    assert c.status == ref.status == "feasible"
+    assert "scaled states" in c.description
+    # X and P are in the ORIGINAL coordinates: the Lyapunov inequalities hold there
+    P = np.asarray(c.P)
+    G = A[:, None] + B[:, None] @ K[None]
+    for i in range(2):
+        for j in range(2):
+            Gs = 0.5 * (G[i, j] + G[j, i])
+            assert np.linalg.eigvalsh(Gs.T @ P @ Gs - 0.999**2 * P).max() < 0
+    unscaled = verify_pdc(model, K, Disk(0, 0.999), scaling=None)
+    assert "scaled states" not in unscaled.description
+    with pytest.raises(InvalidInputError, match="scaling"):
+        verify_pdc(model, K, scaling="magic")
+    with pytest.raises(InvalidInputError, match="scaling"):
+        verify_pdc(model, K, scaling=np.ones(2))

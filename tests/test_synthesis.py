@@ -154,3 +154,17 @@ def test_error_paths():
         pdc_synthesis(model, max_gain=0)
     with pytest.raises(InvalidInputError, match="unknown option"):
         pdc_synthesis(model, radius=0.9)
+
+
+def test_badly_scaled_synthesis_maps_gains_back():
+    rng = np.random.default_rng(9)
+    A0 = np.eye(3) + 0.1 * (rng.normal(size=(3, 3)) + 0.05 * rng.normal(size=(2, 3, 3)))
+    B0 = 0.1 * (rng.normal(size=(3, 1)) + 0.05 * rng.normal(size=(2, 3, 1)))
+    S = np.diag([1e-2, 1.0, 1e2])
+    model = TSModel.from_vertices(S @ A0 @ np.linalg.inv(S), S @ B0, dt=0.1)
+    d = pdc_synthesis(model, Disk(0, 0.98))
+    assert d.status == "feasible" and "scaled states" in d.certificate.description
+    h = np.random.default_rng(0).dirichlet(np.ones(2), size=300)
+    assert np.abs(np.linalg.eigvals(_closed_loop(model, d.K, h))).max() < 0.98
+    X, M1 = d.certificate.variables["X"], d.certificate.variables["M1"]
+    np.testing.assert_allclose(d.K[0] @ X, M1, rtol=1e-8, atol=1e-12)

@@ -17,7 +17,15 @@ from .backends import resolve
 from .certificate import DEFAULT_MARGIN, Certificate, make_certificate
 from .program import LMIProgram
 
-__all__ = ["SolveOptions", "blas_single_thread", "check_gains", "check_model", "solve_and_certify"]
+__all__ = [
+    "SolveOptions",
+    "blas_single_thread",
+    "check_gains",
+    "check_model",
+    "solve_and_certify",
+    "solve_with_rescaling",
+    "state_scaling",
+]
 
 
 def blas_single_thread() -> Any:
@@ -65,6 +73,89 @@ class SolveOptions:
         return so, extra
 
 
+def state_scaling(model: TSModel, G: np.ndarray | None, option: Any) -> np.ndarray | None:
+    """Diagonal state scaling ``T = diag(t)`` for well-conditioned LMIs (``None``: none).
+
+    ``option="auto"``: ``t_k = sqrt(X_kk)`` from a Lyapunov matrix of one representative
+    matrix — ``G`` (a closed-loop vertex, for analysis) made stable by a shift, or, for synthesis
+    (``G is None``), the inverse Riccati solution of LQR at vertex 1 with ``Q = I, R = I``.
+    The LMIs in ``x̃ = T⁻¹ x`` are congruent to the original ones (``X = T X̃ T``), so the
+    verdict is the same; only the numbers are better scaled. An (n,) array gives ``t``
+    directly; ``None``/``False`` turns scaling off.
+    """
+    n = model.n_states
+    if option is None or option is False:
+        return None
+    if isinstance(option, str):
+        if option != "auto":
+            raise InvalidInputError(f"scaling must be 'auto', None or an (n,) array; got {option!r}.")
+        import scipy.linalg as sla
+
+        try:
+            if G is None:
+                import control
+
+                A0, B0 = model.A[0], model.B[0]
+                if model.is_discrete:
+                    _, S, _ = control.dlqr(A0, B0, np.eye(n), np.eye(model.n_inputs))
+                else:
+                    _, S, _ = control.lqr(A0, B0, np.eye(n), np.eye(model.n_inputs))
+                Xs = np.linalg.inv(np.asarray(S))
+            elif model.is_discrete:
+                rho = float(np.abs(np.linalg.eigvals(G)).max())
+                Gs = G / (1.01 * rho) if rho >= 1.0 else G
+                Xs = sla.solve_discrete_lyapunov(Gs, np.eye(n))
+            else:
+                shift = float(np.linalg.eigvals(G).real.max())
+                Gs = G - (shift + 0.01 * max(1.0, abs(shift))) * np.eye(n) if shift >= 0 else G
+                Xs = sla.solve_continuous_lyapunov(Gs, -np.eye(n))
+            d = np.diag(Xs)
+            if not np.all(np.isfinite(d)) or np.any(d <= 0):
+                return None
+            t = np.sqrt(d)
+        except Exception:  # any failure: no scaling (the problem is still solved)
+            return None
+    else:
+        t = as_finite_array(option, "scaling")
+        if t.shape != (n,) or np.any(t <= 0):
+            raise InvalidInputError(
+                f"scaling must be an ({n},) array of positive numbers; received {t.shape}."
+            )
+    t = t / np.exp(np.mean(np.log(t)))  # geometric mean 1
+    if np.max(t) / np.min(t) < 3.0:
+        return None  # already well scaled
+    return t
+
+
+def solve_with_rescaling(solve: Any, option: Any, margin: float) -> Any:
+    """Run ``solve(scaling)``; with ``scaling="auto"``, retry once in the scaling of its own X.
+
+    A Lyapunov matrix is the best diagonal scaling of its own problem: when the first answer
+    is not comfortably feasible (``"inaccurate"``, or margin below 100× the required one) and
+    its ``X`` is available, the problem is solved again with ``t = sqrt(diag(X))`` and the
+    better certificate is kept (feasible first, then the larger margin). ``solve`` returns a
+    :class:`Certificate` or an object with ``.certificate``.
+    """
+    first = solve(option)
+    if not (isinstance(option, str) and option == "auto"):
+        return first
+    c = getattr(first, "certificate", first)
+    if c.status == "infeasible" or (c.status == "feasible" and c.margin >= 100 * margin):
+        return first
+    X = c.X
+    if X is None:
+        return first
+    d = np.diag(np.asarray(X))
+    if not np.all(np.isfinite(d)) or np.any(d <= 0) or d.max() / d.min() < 9.0:
+        return first  # nothing to gain: X is already balanced
+    second = solve(np.sqrt(d))
+    c2 = getattr(second, "certificate", second)
+    better = (c2.status == "feasible" and c.status != "feasible") or (
+        c2.status == c.status and c2.margin > c.margin
+    )
+    return second if better else first
+
+
 def check_model(model: Any, name: str = "model") -> TSModel:
     if not isinstance(model, TSModel):
         raise InvalidInputError(
@@ -99,6 +190,7 @@ def solve_and_certify(
     extract_K: Any = None,
     message: str = "",
     extra: dict | None = None,
+    transform: Any = None,
 ) -> Certificate:
     t_build = time.perf_counter() - t_start
     n_rows = sum(lmi.size * (lmi.size + 1) // 2 for lmi in prog.lmis)
@@ -108,11 +200,11 @@ def solve_and_certify(
         res = be.solve(prog, solver, verbose=so.verbose, settings=so.solver_settings)
         res = dataclasses.replace(res, build_time=res.build_time + t_build)
         return _certify(prog, res, so, t_start, problem, conditions, description, region, K,
-                        extract_K, message, extra)
+                        extract_K, message, extra, transform)
 
 
 def _certify(prog, res, so, t_start, problem, conditions, description, region, K, extract_K,
-             message, extra):
+             message, extra, transform):
     return make_certificate(
         prog=prog,
         result=res,
@@ -126,4 +218,5 @@ def _certify(prog, res, so, t_start, problem, conditions, description, region, K
         extract_K=extract_K,
         message=message,
         extra=extra,
+        transform=transform,
     )

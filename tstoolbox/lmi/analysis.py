@@ -18,7 +18,14 @@ import numpy as np
 
 from ..regions import Region, as_region
 from ..tsmodel import TSModel
-from ._common import SolveOptions, check_gains, check_model, solve_and_certify
+from ._common import (
+    SolveOptions,
+    check_gains,
+    check_model,
+    solve_and_certify,
+    solve_with_rescaling,
+    state_scaling,
+)
 from .certificate import Certificate
 from .conditions import add_combination_lmis
 from .program import LMIProgram
@@ -55,12 +62,15 @@ def quadratic_stability(model: TSModel, region: Region | None = None, **opts: An
     **opts
         ``backend`` ("auto", "native", "cvxpy", "picos"), ``solver`` ("auto", "clarabel",
         "scs", "cvxopt"), ``margin`` (required relative margin, default 1e-7), ``verbose``,
-        ``solver_settings`` (dict passed to the solver).
+        ``solver_settings`` (dict passed to the solver), ``scaling`` ("auto" (default): a
+        diagonal state scaling from a Lyapunov matrix of one vertex, applied when the states'
+        scales differ by more than 3×; None: off; or an (n,) array; see
+        :func:`tstoolbox.lmi._common.state_scaling`).
 
     Returns
     -------
     Certificate
-        ``conditions == "vertex"``.
+        ``conditions == "vertex"``. ``X``/``P`` are in the original coordinates.
 
     Examples
     --------
@@ -75,21 +85,49 @@ def quadratic_stability(model: TSModel, region: Region | None = None, **opts: An
     """
     t0 = time.perf_counter()
     model = check_model(model)
-    so, _ = SolveOptions.parse(opts)
+    so, extra = SolveOptions.parse(opts, ("scaling",))
     region = as_region(region, model.is_discrete)
-    prog, X = _base_program(model.n_states)
     r = model.n_vertices
     combos = [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)]
-    dropped = add_combination_lmis(prog, region, X, combos, model.A, model.B, K=None)
-    desc = (
-        f"Common X ≻ 0 with the region LMI L⊗X + M⊗(A_i X) + Mᵀ⊗(A_i X)ᵀ ≺ 0 at the {r} vertices"
-        f"{f' ({dropped} duplicate vertices dropped)' if dropped else ''}; the LMI is affine in A, "
-        "so it holds for every convex combination Σ h_i A_i."
+
+    def solve(scaling: Any) -> Certificate:
+        prog, X = _base_program(model.n_states)
+        A, B, _, transform, note = _scaled(model, model.A[0], None, scaling)
+        dropped = add_combination_lmis(prog, region, X, combos, A, B, K=None)
+        desc = (
+            f"Common X ≻ 0 with the region LMI L⊗X + M⊗(A_i X) + Mᵀ⊗(A_i X)ᵀ ≺ 0 at the {r} "
+            f"vertices{f' ({dropped} duplicate vertices dropped)' if dropped else ''}; the LMI "
+            f"is affine in A, so it holds for every convex combination Σ h_i A_i{note}."
+        )
+        return solve_and_certify(
+            prog, so, t_start=t0, problem="quadratic_stability", conditions="vertex",
+            description=desc, region=region, transform=transform,
+        )
+
+    return solve_with_rescaling(solve, extra.get("scaling", "auto"), so.margin)
+
+
+def _scaled(model: TSModel, G: np.ndarray | None, K: np.ndarray | None, option: Any):
+    """Scaled (A, B, K), the map back for the decision matrices, and a note for the text."""
+    t = state_scaling(model, G, option)
+    if t is None:
+        return model.A, model.B, K, None, ""
+    T, Ti = np.diag(t), np.diag(1.0 / t)
+
+    def transform(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        out = dict(values)
+        out["X"] = T @ values["X"] @ T
+        for name, v in values.items():
+            if name.startswith("M") and name[1:].isdigit():
+                out[name] = v @ T
+        return out
+
+    Ks = None if K is None else K @ T
+    note = (
+        f" (solved in scaled states x̃ = T⁻¹x, T = diag(t), t ∈ [{t.min():.3g}, {t.max():.3g}]; "
+        "the LMIs are congruent to the original ones; X = T X̃ T)"
     )
-    return solve_and_certify(
-        prog, so, t_start=t0, problem="quadratic_stability", conditions="vertex",
-        description=desc, region=region,
-    )
+    return Ti @ model.A @ T, Ti @ model.B, Ks, transform, note
 
 
 _COND_NAMES = {
@@ -133,8 +171,8 @@ def verify_pdc(model: TSModel, K: Any, region: Region | None = None, **opts: Any
     region : Region, optional
         Default: the stability region of the model's time domain.
     **opts
-        ``relaxation`` (for distinct B_i), ``backend``, ``solver``, ``margin``, ``verbose``,
-        ``solver_settings`` — see :func:`quadratic_stability`.
+        ``relaxation`` (for distinct B_i), ``scaling``, ``backend``, ``solver``, ``margin``,
+        ``verbose``, ``solver_settings`` — see :func:`quadratic_stability`.
 
     Examples
     --------
@@ -150,25 +188,30 @@ def verify_pdc(model: TSModel, K: Any, region: Region | None = None, **opts: Any
     """
     t0 = time.perf_counter()
     model = check_model(model)
-    so, extra = SolveOptions.parse(opts, ("relaxation",))
+    so, extra = SolveOptions.parse(opts, ("relaxation", "scaling"))
     K = check_gains(model, K)
     region = as_region(region, model.is_discrete)
     relax = get_relaxation(extra.get("relaxation", "tanaka-wang"))
     A, B = model.A, model.B
-    prog, X = _base_program(model.n_states)
     conditions, combos, why, n_implied = pdc_conditions(model, K, relax)
-    dropped = add_combination_lmis(prog, region, X, combos, A, B, K=K)
-    desc = (
-        f"Common X ≻ 0 with Υ(G) = L⊗X + M⊗(G X) + Mᵀ⊗(G X)ᵀ ≺ 0 for region {region!r}: {why}"
-        f"{f'; {n_implied} implied pair(s) skipped' if n_implied else ''}"
-        f"{f'; {dropped} duplicate condition(s) dropped' if dropped else ''}."
-    )
-    return solve_and_certify(
-        prog, so, t_start=t0, problem="verify_pdc", conditions=conditions,
-        description=desc, region=region, K=np.array(K),
-        extra={"relaxation": relax.name if not model.common_B else "diagonal",
-               "n_implied_pairs": n_implied, "n_duplicates": dropped},
-    )
+
+    def solve(scaling: Any) -> Certificate:
+        prog, X = _base_program(model.n_states)
+        As, Bs, Ks, transform, note = _scaled(model, A[0] + B[0] @ K[0], K, scaling)
+        dropped = add_combination_lmis(prog, region, X, combos, As, Bs, K=Ks)
+        desc = (
+            f"Common X ≻ 0 with Υ(G) = L⊗X + M⊗(G X) + Mᵀ⊗(G X)ᵀ ≺ 0 for region {region!r}: "
+            f"{why}{f'; {n_implied} implied pair(s) skipped' if n_implied else ''}"
+            f"{f'; {dropped} duplicate condition(s) dropped' if dropped else ''}{note}."
+        )
+        return solve_and_certify(
+            prog, so, t_start=t0, problem="verify_pdc", conditions=conditions,
+            description=desc, region=region, K=np.array(K), transform=transform,
+            extra={"relaxation": relax.name if not model.common_B else "diagonal",
+                   "n_implied_pairs": n_implied, "n_duplicates": dropped},
+        )
+
+    return solve_with_rescaling(solve, extra.get("scaling", "auto"), so.margin)
 
 
 def pdc_conditions(

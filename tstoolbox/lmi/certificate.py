@@ -321,8 +321,13 @@ def make_certificate(
     extract_K: Any = None,
     message: str = "",
     extra: dict | None = None,
+    transform: Any = None,
 ) -> Certificate:
-    """Turn a back end's raw result into a checked :class:`Certificate`."""
+    """Turn a back end's raw result into a checked :class:`Certificate`.
+
+    ``transform`` maps the decision matrices of a state-scaled problem back to the original
+    coordinates (``X = T X̃ T``, ``M_j = M̃_j T``); the checks are those of the solved problem.
+    """
     t_check = time.perf_counter()
     dchk = None
     if result.y is None:
@@ -369,6 +374,8 @@ def make_certificate(
         msg = f"{msg} {message}"
     if status != "feasible":
         msg = f"{msg} What to do: docs/design.md, section 'When it is infeasible or inaccurate'."
+    if transform is not None and variables:
+        variables = transform(variables)
     X = variables.get("X")
     P = None
     if X is not None and status == "feasible":

@@ -43,7 +43,13 @@ from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import Disk, HalfPlane, Region, as_region, default_region
 from ..tsmodel import TSModel
-from ._common import SolveOptions, check_model, solve_and_certify
+from ._common import (
+    SolveOptions,
+    check_model,
+    solve_and_certify,
+    solve_with_rescaling,
+    state_scaling,
+)
 from .certificate import Certificate
 from .conditions import add_combination_lmis
 from .program import LMIProgram, bmat
@@ -169,7 +175,8 @@ def pdc_synthesis(
     model = check_model(model)
     so, extra = SolveOptions.parse(
         opts,
-        ("decay_rate", "x0", "input_bound", "output_bound", "max_gain", "m_bound", "x_bound"),
+        ("decay_rate", "x0", "input_bound", "output_bound", "max_gain", "m_bound", "x_bound",
+         "scaling"),
     )
     relax = get_relaxation(relaxation)
     region = as_region(region, model.is_discrete)
@@ -193,11 +200,6 @@ def pdc_synthesis(
     if max_gain is not None:
         max_gain = as_positive_scalar(max_gain, "max_gain")
 
-    prog = LMIProgram(t_cap=1.0)
-    X = prog.symmetric("X", n)
-    Ms = [prog.full(f"M{j + 1}", m, n) for j in range(r)]
-    prog.add("X > 0", -X, "strict", "X ≻ 0")
-
     eqB = np.all(np.abs(B[:, None] - B[None, :]) <= 1e-12 * max(1.0, np.abs(B).max()),
                  axis=(2, 3))
     if model.common_B:
@@ -206,74 +208,102 @@ def pdc_synthesis(
     else:
         combos = relax.combinations(r, lambda i, j: bool(eqB[i, j]))
         conditions = _COND.get(type(relax), relax.name)
-    dropped = add_combination_lmis(prog, region, X, combos, A, B, Ms=Ms)
-    notes = []
-    homogeneous = not bounds and extra.get("x0") is None
-    if bounds or extra.get("x0") is not None:
-        notes.append(_x0_lmi(prog, X, extra.get("x0"), n))
-        if not region.within_stability_region(model.is_discrete):
-            stab = default_region(model.is_discrete)
-            add_combination_lmis(prog, stab, X, combos, A, B, Ms=Ms)
-            notes.append(f"stability LMIs on {stab!r} added for invariance")
-    if extra.get("input_bound") is not None:
-        mu = as_positive_scalar(extra["input_bound"], "input_bound")
-        for j, Mj in enumerate(Ms):
-            F = -bmat([[X, Mj.T], [Mj, mu**2 * np.eye(m)]])
-            prog.add(f"input bound M{j + 1}", F, "nonstrict", "[[X, M_iᵀ], [M_i, μ² I]] ⪰ 0")
-        notes.append(f"‖u‖ ≤ {mu:g}")
-    if extra.get("output_bound") is not None:
-        lam = as_positive_scalar(extra["output_bound"], "output_bound")
-        for i in range(r):
-            C = model.C[i]
-            F = -bmat([[X, X @ C.T], [C @ X, lam**2 * np.eye(C.shape[0])]])
-            prog.add(f"output bound C{i + 1}", F, "nonstrict", "[[X, X C_iᵀ], [C_i X, λ² I]] ⪰ 0")
-        notes.append(f"‖y‖ ≤ {lam:g}")
-    a_scale = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
-    b_scale = max(float(np.linalg.norm(B, 2, axis=(1, 2)).max()), 1e-300)
-    x_bound = as_positive_scalar(extra.get("x_bound", 1e4), "x_bound")
-    if max_gain is not None:
-        prog.add("normalization X >= I", np.eye(n) - X, "nonstrict", "X ⪰ I")
-        prog.add("X bound", X - x_bound * np.eye(n), "normalization", "X ⪯ x_bound I")
-        for j, Mj in enumerate(Ms):
-            F = -bmat([[max_gain * np.eye(m), Mj], [Mj.T, max_gain * np.eye(n)]])
-            prog.add(f"gain bound M{j + 1}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
-        prog.initial["X"] = 2.0 * np.eye(n)
-        notes.append(f"‖K_i‖ ≤ {max_gain:g} via X ⪰ I, ‖M_i‖ ≤ k̄")
-    else:
-        if homogeneous:
-            prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
-            prog.initial["X"] = 0.5 * np.eye(n)
+    scaling_opt = extra.get("scaling", "auto")
+    if bounds or extra.get("x0") is not None or max_gain is not None:
+        scaling_opt = None  # the bounds are stated in the original coordinates
+
+    def solve(scaling: Any) -> Certificate:
+        prog = LMIProgram(t_cap=1.0)
+        X = prog.symmetric("X", n)
+        Ms = [prog.full(f"M{j + 1}", m, n) for j in range(r)]
+        prog.add("X > 0", -X, "strict", "X ≻ 0")
+
+        t = state_scaling(model, None, scaling)
+        As, Bs, transform, snote = A, B, None, ""
+        if t is not None:
+            T, Ti = np.diag(t), np.diag(1.0 / t)
+            As, Bs = Ti @ A @ T, Ti @ B
+
+            def transform(values: dict[str, np.ndarray], T=T) -> dict[str, np.ndarray]:
+                out = dict(values)
+                out["X"] = T @ values["X"] @ T
+                for j in range(r):
+                    out[f"M{j + 1}"] = values[f"M{j + 1}"] @ T
+                return out
+
+            snote = (f"; solved in scaled states x̃ = T⁻¹x, t ∈ [{t.min():.3g}, {t.max():.3g}] "
+                     "(congruent LMIs; X = T X̃ T, M_j = M̃_j T)")
+        dropped = add_combination_lmis(prog, region, X, combos, As, Bs, Ms=Ms)
+        notes = []
+        homogeneous = not bounds and extra.get("x0") is None
+        if bounds or extra.get("x0") is not None:
+            notes.append(_x0_lmi(prog, X, extra.get("x0"), n))
+            if not region.within_stability_region(model.is_discrete):
+                stab = default_region(model.is_discrete)
+                add_combination_lmis(prog, stab, X, combos, As, Bs, Ms=Ms)
+                notes.append(f"stability LMIs on {stab!r} added for invariance")
+        if extra.get("input_bound") is not None:
+            mu = as_positive_scalar(extra["input_bound"], "input_bound")
+            for j, Mj in enumerate(Ms):
+                F = -bmat([[X, Mj.T], [Mj, mu**2 * np.eye(m)]])
+                prog.add(f"input bound M{j + 1}", F, "nonstrict", "[[X, M_iᵀ], [M_i, μ² I]] ⪰ 0")
+            notes.append(f"‖u‖ ≤ {mu:g}")
+        if extra.get("output_bound") is not None:
+            lam = as_positive_scalar(extra["output_bound"], "output_bound")
+            for i in range(r):
+                C = model.C[i]
+                F = -bmat([[X, X @ C.T], [C @ X, lam**2 * np.eye(C.shape[0])]])
+                prog.add(f"output bound C{i + 1}", F, "nonstrict", "[[X, X C_iᵀ], [C_i X, λ² I]] ⪰ 0")
+            notes.append(f"‖y‖ ≤ {lam:g}")
+        a_scale = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
+        b_scale = max(float(np.linalg.norm(B, 2, axis=(1, 2)).max()), 1e-300)
+        x_bound = as_positive_scalar(extra.get("x_bound", 1e4), "x_bound")
+        if max_gain is not None:
+            prog.add("normalization X >= I", np.eye(n) - X, "nonstrict", "X ⪰ I")
+            prog.add("X bound", X - x_bound * np.eye(n), "normalization", "X ⪯ x_bound I")
+            for j, Mj in enumerate(Ms):
+                F = -bmat([[max_gain * np.eye(m), Mj], [Mj.T, max_gain * np.eye(n)]])
+                prog.add(f"gain bound M{j + 1}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
+            prog.initial["X"] = 2.0 * np.eye(n)
+            notes.append(f"‖K_i‖ ≤ {max_gain:g} via X ⪰ I, ‖M_i‖ ≤ k̄")
         else:
-            xs = x_bound * max(1.0, _x0_scale(extra.get("x0"), n))
-            prog.add("X bound", X - xs * np.eye(n), "normalization", "X ⪯ x_bound I")
-            prog.initial["X"] = 2.0 * _x0_scale(extra.get("x0"), n) * np.eye(n) + np.eye(n)
-        m_bound = extra.get("m_bound")
-        m_bound = 1e3 * max(1.0, a_scale / b_scale) if m_bound is None else as_positive_scalar(
-            m_bound, "m_bound")
-        Mst = bmat([[Mj] for Mj in Ms])
-        F = -bmat([[m_bound * np.eye(r * m), Mst], [Mst.T, m_bound * np.eye(n)]])
-        prog.add("M bound", F, "nonstrict", "‖[M_1; …; M_r]‖₂ ≤ m_bound")
-    source = (
-        relax.reference
-        if conditions != "diagonal"
-        else "common B: closed loop Σ h_i (A_i + B K_i)"
-    )
-    desc = (
-        f"PDC synthesis on {region!r} with {conditions} conditions ({source}): "
-        f"X ≻ 0, Σ w_ij Υ_ij ≺ 0, Υ_ij = L⊗X + M⊗(A_i X + B_i M_j) + Mᵀ⊗(·)ᵀ, K_i = M_i X⁻¹"
-        f"{'; ' + '; '.join(notes) if notes else ''}"
-        f"{f'; {dropped} duplicate LMIs dropped' if dropped else ''}."
-    )
+            if homogeneous:
+                prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
+                prog.initial["X"] = 0.5 * np.eye(n)
+            else:
+                xs = x_bound * max(1.0, _x0_scale(extra.get("x0"), n))
+                prog.add("X bound", X - xs * np.eye(n), "normalization", "X ⪯ x_bound I")
+                prog.initial["X"] = 2.0 * _x0_scale(extra.get("x0"), n) * np.eye(n) + np.eye(n)
+            m_bound = extra.get("m_bound")
+            m_bound = 1e3 * max(1.0, a_scale / b_scale) if m_bound is None else as_positive_scalar(
+                m_bound, "m_bound")
+            Mst = bmat([[Mj] for Mj in Ms])
+            F = -bmat([[m_bound * np.eye(r * m), Mst], [Mst.T, m_bound * np.eye(n)]])
+            prog.add("M bound", F, "nonstrict", "‖[M_1; …; M_r]‖₂ ≤ m_bound")
+        source = (
+            relax.reference
+            if conditions != "diagonal"
+            else "common B: closed loop Σ h_i (A_i + B K_i)"
+        )
+        desc = (
+            f"PDC synthesis on {region!r} with {conditions} conditions ({source}): "
+            f"X ≻ 0, Σ w_ij Υ_ij ≺ 0, Υ_ij = L⊗X + M⊗(A_i X + B_i M_j) + Mᵀ⊗(·)ᵀ, K_i = M_i X⁻¹"
+            f"{'; ' + '; '.join(notes) if notes else ''}"
+            f"{f'; {dropped} duplicate LMIs dropped' if dropped else ''}{snote}."
+        )
 
-    def extract(values: dict[str, np.ndarray]) -> np.ndarray:
-        Xv = values["X"]
-        return np.stack([np.linalg.solve(Xv.T, values[f"M{j + 1}"].T).T for j in range(r)])
+        def extract(values: dict[str, np.ndarray]) -> np.ndarray:
+            Xv = values["X"]
+            return np.stack([np.linalg.solve(Xv.T, values[f"M{j + 1}"].T).T for j in range(r)])
 
-    cert = solve_and_certify(
-        prog, so, t_start=t0, problem="pdc_synthesis", conditions=conditions,
-        description=desc, region=region, extract_K=extract,
-        extra={"relaxation": relax.name, "n_duplicates": dropped},
-    )
+        cert = solve_and_certify(
+            prog, so, t_start=t0, problem="pdc_synthesis", conditions=conditions,
+            description=desc, region=region, extract_K=extract, transform=transform,
+            extra={"relaxation": relax.name, "n_duplicates": dropped},
+        )
+        return cert
+
+    cert = solve_with_rescaling(solve, scaling_opt, so.margin)
     feasible = cert.status == "feasible"
     K = np.asarray(cert.K) if (feasible and cert.K is not None) else None
     poles = norms = None

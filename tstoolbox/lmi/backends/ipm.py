@@ -21,7 +21,8 @@ negative), so the ``y``-iterates stay feasible and any of them can be checked.
 Stopping (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
 maximal margin instead): as soon as the margin ``t`` of a
 feasible ``y`` exceeds ``target`` (default ``1e-3 ×`` the median LMI scale — comfortably
-checkable) or half the dual bound ``⟨C, X⟩ ≥ t*`` (so ``t ≥ t*/2``), or a nearly primal-feasible ``X`` has ``⟨C, X⟩ < 0`` (weak duality: ``t* < 0``),
+checkable) or half the dual bound ``⟨C, X⟩ ≥ t*`` (so ``t ≥ t*/2``; for marginal problems,
+``t < 1e-4 ×`` scale, 98 % of it), or a nearly primal-feasible ``X`` has ``⟨C, X⟩ < 0`` (weak duality: ``t* < 0``),
 or the duality gap is below ``gap_tol ×`` scale. Verdicts are *not* taken from here: the
 certificate rebuilds every LMI, and checks ``X`` as a Farkas certificate for infeasibility.
 """
@@ -171,7 +172,8 @@ def ipm_solve(
         pinf = float(np.linalg.norm(rp))
         if verbose:
             print(f"  ipm {it:3d}: t={t:+.6e} pobj={pobj:+.6e} mu={mu:.2e} pinf={pinf:.2e}")
-        if early_stop and (t >= target or (t > 0 and pinf <= 1e-6 and t >= 0.5 * pobj)):
+        near = t >= (0.5 if t >= 1e-4 * sbar else 0.98) * pobj  # marginal: get close to t*
+        if early_stop and (t >= target or (t > 0 and pinf <= 1e-6 and near)):
             status = "optimal"  # comfortable or near-maximal margin: stop (feasibility solver)
             break
         if pinf <= feas_tol and pobj <= infeasible_tol * sbar:
