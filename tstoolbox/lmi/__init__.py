@@ -1,13 +1,24 @@
 """LMI analysis and design for TS models: regions, PDC verification and synthesis, LQR-then-verify.
 
 Everything returns a checked :class:`Certificate` (see :mod:`tstoolbox.lmi.certificate`).
+
+>>> import numpy as np
+>>> import tstoolbox as ts
+>>> A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
+>>> B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
+>>> model = ts.TSModel.from_vertices(A, B, dt=0.1)
+>>> design = ts.pdc_synthesis(model, ts.Disk(0, 0.9))          # gains K_i = M_i X⁻¹
+>>> design.status, design.certificate.conditions
+('feasible', 'pairwise')
+>>> ts.verify_pdc(model, design.K, ts.Disk(0, 0.9)).status      # independent re-check
+'feasible'
 """
 
 from __future__ import annotations
 
 from .analysis import quadratic_stability, verify_pdc
 from .backends import Backend
-from .certificate import Certificate, LMICheck
+from .certificate import Certificate, DualCheck, LMICheck
 from .lqr import LQRVerifyResult, lqr_then_verify
 from .relaxations import NoRelaxation, Polya, Relaxation, TanakaWang, Tuan
 from .synthesis import PDCDesign, pdc_synthesis
@@ -15,6 +26,7 @@ from .synthesis import PDCDesign, pdc_synthesis
 __all__ = [
     "Backend",
     "Certificate",
+    "DualCheck",
     "LMICheck",
     "LQRVerifyResult",
     "NoRelaxation",

@@ -153,7 +153,20 @@ def solve_with_rescaling(solve: Any, option: Any, margin: float) -> Any:
     better = (c2.status == "feasible" and c.status != "feasible") or (
         c2.status == c.status and c2.margin > c.margin
     )
-    return second if better else first
+    keep, other = (c2, c) if better else (c, c2)
+    # both solves count: the solver time is the sum, the total runs from the first start
+    merged = dataclasses.replace(
+        keep,
+        solver_time=keep.solver_time + other.solver_time,
+        build_time=keep.build_time + other.build_time,
+        total_time=max(keep.total_time, other.total_time),
+        message=f"{keep.message} (Re-solved once in the scaling of the first answer's X: "
+        f"{c.status} with margin {c.margin:.2e} → {c2.status} with margin {c2.margin:.2e}.)",
+    )
+    result = second if better else first
+    if result is keep:
+        return merged
+    return dataclasses.replace(result, certificate=merged)
 
 
 def check_model(model: Any, name: str = "model") -> TSModel:

@@ -25,7 +25,7 @@ Performance options (Tanaka & Wang 2001, §3.5; invariance of ``E = {x : xᵀ X�
   (``‖K_i‖ ≤ ‖M_i‖ ‖X⁻¹‖ ≤ k̄``); conservative but keeps gains implementable.
 
 Well-posedness. Without performance bounds the conditions are homogeneous in ``(X, M)``, so
-``X ⪯ I`` is imposed without loss of generality; ``‖[M_1; …; M_r]‖₂ ≤ m_bound`` keeps the
+``X ⪯ I`` is imposed without loss of generality; ``‖M_j‖₂ ≤ m_bound`` (each j) keeps the
 decision variables bounded (default ``1e3 · max(1, ‖A‖/‖B‖)``; it is reported as a checked
 non-strict LMI). With ``max_gain`` the normalization is ``I ⪯ X ⪯ x_bound I`` instead.
 """
@@ -277,9 +277,11 @@ def pdc_synthesis(
             m_bound = extra.get("m_bound")
             m_bound = 1e3 * max(1.0, a_scale / b_scale) if m_bound is None else as_positive_scalar(
                 m_bound, "m_bound")
-            Mst = bmat([[Mj] for Mj in Ms])
-            F = -bmat([[m_bound * np.eye(r * m), Mst], [Mst.T, m_bound * np.eye(n)]])
-            prog.add("M bound", F, "nonstrict", "‖[M_1; …; M_r]‖₂ ≤ m_bound")
+            # one small LMI per vertex (a stacked one would couple all r·m·n gain variables
+            # in one block: k² s² ≈ 31 GFlop per IPM iteration at n = 12, r = 32)
+            for j, Mj in enumerate(Ms):
+                F = -bmat([[m_bound * np.eye(m), Mj], [Mj.T, m_bound * np.eye(n)]])
+                prog.add(f"M bound M{j + 1}", F, "nonstrict", "‖M_j‖₂ ≤ m_bound")
         source = (
             relax.reference
             if conditions != "diagonal"

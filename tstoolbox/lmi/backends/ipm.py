@@ -66,11 +66,11 @@ def _groups(prog: LMIProgram) -> tuple[list[_Group], int]:
         idx = np.concatenate([np.arange(v.offset, v.offset + v.size) for v in vs] + [[t_idx]])
         coef = np.concatenate([e.terms[v] for v in vs] + [np.eye(s)[:, :, None]], axis=2)
         # S = −F − tI = −F0 − Σ y_p coef_p − t I  →  C = −F0, A_p = coef_p
-        buckets.setdefault((s, idx.size), []).append((k, -e.const, np.moveaxis(coef, 2, 0), idx))
+        buckets.setdefault((s, idx.size), []).append((k, -e.const, coef, idx))
     groups = [
         _Group(
             np.stack([it[1] for it in items]),
-            np.stack([it[2] for it in items]),
+            np.ascontiguousarray(np.stack([it[2] for it in items]).transpose(0, 3, 1, 2)),
             np.stack([it[3] for it in items]).astype(np.intp),
             np.array([it[0] for it in items]),
             N,
