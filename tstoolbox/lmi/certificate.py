@@ -91,7 +91,10 @@ class DualCheck:
     ``Σ_k ⟨Z_k, F_k0⟩ + Σ_j ⟨W_j, G_j0⟩ ≥ 0``: for a solution ``y`` the same sum would be
     ``Σ ⟨Z_k, F_k(y)⟩ + Σ ⟨W_j, G_j(y)⟩ < 0``. The solver's duals are projected onto the
     equality constraints exactly (least squares), normalized to ``Σ_strict tr Z_k = 1`` and
-    checked: ``min_eig ≥ −tol`` and ``value ≥ −tol · scale`` (``tol = 1e-8``).
+    checked: ``min_eig ≥ −tol`` and ``value ≥ −tol · scale`` (``tol = 1e-8``). With these
+    tolerances the proof reads: no decision matrices satisfy the strict LMIs with a relative
+    margin above about ``tol`` (for a solution with margin ``t*`` the normalized value would be
+    ``≤ −t*``) — an order of magnitude below the margin a "feasible" verdict demands.
     """
 
     passed: bool
