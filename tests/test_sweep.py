@@ -50,6 +50,12 @@ def not_a_model(a: float) -> str:
     return "not a model"
 
 
+def integer_plant(k: int) -> TSModel:
+    if not isinstance(k, int):
+        raise TypeError(f"k must arrive as an int, got {type(k).__name__}")
+    return scalar_plant(-1.0 + k)
+
+
 # --------------------------------------------------------------------------- machinery
 GRID_1D = {"a": np.linspace(-2.0, 2.0, 9)}
 
@@ -104,6 +110,14 @@ def test_default_process_pool_and_progress_text(capsys: pytest.CaptureFixture[st
     assert "9/9 points" in err
     assert fmap.executor == "ProcessPoolExecutor(2)"
     np.testing.assert_array_equal(fmap.feasible[0], GRID_1D["a"] < 0)
+
+
+def test_integer_axes_stay_integer() -> None:
+    fmap = feasibility_map(
+        integer_plant, {"k": np.arange(3)}, open_loop_stable, executor="serial", progress=False
+    )
+    assert fmap.axes[0].dtype.kind == "i" and fmap.point((2,)) == {"k": 2}
+    np.testing.assert_array_equal(fmap.feasible[0], [True, False, False])  # a = -1 + k < 0
 
 
 def test_errors_raise_with_context_or_are_recorded() -> None:

@@ -93,7 +93,7 @@ class FeasibilityMap:
     names : tuple of str
         Grid parameter names, in axis order (the keyword arguments given to ``make_model``).
     axes : tuple of ndarray
-        The 1-D grid values along each axis.
+        The 1-D grid values along each axis (integer axes stay integer, others are float).
     methods : tuple of str
         Method labels, in the order given.
     status : ndarray of str, shape (n_methods, *shape)
@@ -179,7 +179,7 @@ class FeasibilityMap:
                 f"index must have {len(self.axes)} entries within the grid shape {self.shape}; "
                 f"received {index}."
             )
-        return {k: float(a[i]) for k, a, i in zip(self.names, self.axes, index, strict=True)}
+        return {k: a[i].item() for k, a, i in zip(self.names, self.axes, index, strict=True)}
 
     def __repr__(self) -> str:
         axes = ", ".join(
@@ -226,7 +226,9 @@ def _check_grid(grid: Any) -> tuple[tuple[str, ...], tuple[np.ndarray, ...]]:
                 f"keyword arguments); received {name!r}."
             )
         try:
-            arr = np.asarray(values, dtype=float)
+            raw = np.asarray(values)
+            # integer axes stay integer (e.g. a Pólya degree); everything else becomes float
+            arr = raw.astype(np.int64) if raw.dtype.kind in "iu" else np.asarray(values, float)
         except (TypeError, ValueError):
             raise InvalidInputError(
                 f"grid[{name!r}] must be a 1-D array of numbers; received {values!r}."
@@ -575,7 +577,7 @@ def feasibility_map(
     shape = tuple(len(a) for a in axes)
     n_points = math.prod(shape)
     points = [
-        (flat, tuple(float(a[i]) for a, i in zip(axes, np.unravel_index(flat, shape), strict=True)))
+        (flat, tuple(a[i].item() for a, i in zip(axes, np.unravel_index(flat, shape), strict=True)))
         for flat in range(n_points)
     ]
     chunks = [points[k : k + chunksize] for k in range(0, n_points, chunksize)]
@@ -610,7 +612,7 @@ def feasibility_map(
             total_time[:, flat] = tot_t
             model_time[flat] = m_t
             idx = tuple(int(i) for i in np.unravel_index(flat, shape))
-            pt = {k: float(a[i]) for k, a, i in zip(names, axes, idx, strict=True)}
+            pt = {k: a[i].item() for k, a, i in zip(names, axes, idx, strict=True)}
             errors.extend(PointError(m, pt, idx, msg) for m, msg in errs)
 
     bar = _Progress(n_points, progress)
