@@ -56,6 +56,27 @@ def integer_plant(k: int) -> TSModel:
     return scalar_plant(-1.0 + k)
 
 
+class _LazyResult:
+    """A future-like object that is not a concurrent.futures.Future (computed on .result())."""
+
+    def __init__(self, fn, args):
+        self.fn, self.args = fn, args
+
+    def result(self):
+        return self.fn(*self.args)
+
+
+class MinimalExecutor:
+    """Only ``submit``: the smallest executor feasibility_map accepts."""
+
+    def __init__(self):
+        self.submitted = 0
+
+    def submit(self, fn, *args):
+        self.submitted += 1
+        return _LazyResult(fn, args)
+
+
 # --------------------------------------------------------------------------- machinery
 GRID_1D = {"a": np.linspace(-2.0, 2.0, 9)}
 
@@ -79,7 +100,7 @@ def test_serial_map_matches_exact_answer_and_shapes() -> None:
 
 @pytest.mark.parametrize(
     "executor",
-    ["pool", "threads"],
+    ["pool", "threads", "minimal"],
 )
 def test_executors_give_identical_results(executor: str) -> None:
     grid = {"a": np.linspace(-1.5, 1.5, 7), "b": [0.5, 1.0, 2.0]}
@@ -94,11 +115,18 @@ def test_executors_give_identical_results(executor: str) -> None:
                 chunksize=4,
             )
         assert other.executor.startswith("ProcessPoolExecutor")
-    else:
+    elif executor == "threads":
         with ThreadPoolExecutor(max_workers=2) as pool:
             other = feasibility_map(
                 scalar_plant, grid, methods, executor=pool, progress=False, on_error="record"
             )
+    else:
+        minimal = MinimalExecutor()
+        other = feasibility_map(
+            scalar_plant, grid, methods, executor=minimal, progress=False, on_error="record",
+            chunksize=5,
+        )
+        assert minimal.submitted == 5 and other.executor == "MinimalExecutor"  # ceil(21 / 5)
     np.testing.assert_array_equal(serial.status, other.status)
     assert serial.errors == other.errors and len(serial.errors) == 3 * 3  # a > 0: 3 values × 3 b
     assert serial.status.shape == (2, 7, 3)

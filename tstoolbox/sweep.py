@@ -644,7 +644,9 @@ def feasibility_map(
                     bar.update(futures[fut])
             except BaseException:
                 for fut in futures:
-                    fut.cancel()
+                    cancel = getattr(fut, "cancel", None)
+                    if callable(cancel):
+                        cancel()
                 raise
             finally:
                 if own:
