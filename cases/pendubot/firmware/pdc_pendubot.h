@@ -14,8 +14,8 @@
  *                     disc of radius 1.0005 (pairwise conditions); a certified radius >= 1
  *                     bounds the growth, it does not prove asymptotic stability
  * Certificate status: feasible
- * Certificate margin: 6.57e-07
- * Radius:             1.0005 (smallest certified 1.000437)
+ * Certificate margin: 1.33e-05
+ * Radius:             1.0005 (smallest certified 1.000375)
  *
  * Premises (z must stay inside the bounds; not checked here):
  *   z[0] cos_theta3 in [-1, 1]
