@@ -22,6 +22,7 @@ __all__ = [
     "blas_single_thread",
     "check_gains",
     "check_model",
+    "scale_back",
     "solve_and_certify",
     "solve_with_rescaling",
     "state_scaling",
@@ -127,6 +128,19 @@ def state_scaling(model: TSModel, G: np.ndarray | None, option: Any) -> np.ndarr
     return t
 
 
+def scale_back(values: dict[str, np.ndarray], t: np.ndarray) -> dict[str, np.ndarray]:
+    """Decision matrices of the problem in ``x̃ = T⁻¹ x`` (``T = diag(t)``) → original ones.
+
+    ``X = T X̃ T`` and ``M_j = M̃_j T`` (names ``"M1"``, ``"M2"``, …); other entries unchanged.
+    """
+    out = dict(values)
+    out["X"] = t[:, None] * values["X"] * t[None, :]
+    for name, v in values.items():
+        if name.startswith("M") and name[1:].isdigit():
+            out[name] = v * t[None, :]
+    return out
+
+
 def solve_with_rescaling(solve: Any, option: Any, margin: float) -> Any:
     """Run ``solve(scaling)``; with ``scaling="auto"``, retry once in the scaling of its own X.
 
@@ -204,6 +218,7 @@ def solve_and_certify(
     message: str = "",
     extra: dict | None = None,
     transform: Any = None,
+    original: Any = None,
 ) -> Certificate:
     t_build = time.perf_counter() - t_start
     n_rows = sum(lmi.size * (lmi.size + 1) // 2 for lmi in prog.lmis)
@@ -213,11 +228,11 @@ def solve_and_certify(
         res = be.solve(prog, solver, verbose=so.verbose, settings=so.solver_settings)
         res = dataclasses.replace(res, build_time=res.build_time + t_build)
         return _certify(prog, res, so, t_start, problem, conditions, description, region, K,
-                        extract_K, message, extra, transform)
+                        extract_K, message, extra, transform, original)
 
 
 def _certify(prog, res, so, t_start, problem, conditions, description, region, K, extract_K,
-             message, extra, transform):
+             message, extra, transform, original):
     return make_certificate(
         prog=prog,
         result=res,
@@ -232,4 +247,5 @@ def _certify(prog, res, so, t_start, problem, conditions, description, region, K
         message=message,
         extra=extra,
         transform=transform,
+        original=original,
     )

@@ -22,6 +22,7 @@ from ._common import (
     SolveOptions,
     check_gains,
     check_model,
+    scale_back,
     solve_and_certify,
     solve_with_rescaling,
     state_scaling,
@@ -94,6 +95,9 @@ def quadratic_stability(model: TSModel, region: Region | None = None, **opts: An
         prog, X = _base_program(model.n_states)
         A, B, _, transform, note = _scaled(model, model.A[0], None, scaling)
         dropped = add_combination_lmis(prog, region, X, combos, A, B, K=None)
+        if "prog" not in original:  # the same LMIs from the original model, built once
+            original["prog"] = prog if transform is None else _original_program(
+                model, region, combos, None)
         desc = (
             f"Common X ≻ 0 with the region LMI L⊗X + M⊗(A_i X) + Mᵀ⊗(A_i X)ᵀ ≺ 0 at the {r} "
             f"vertices{f' ({dropped} duplicate vertices dropped)' if dropped else ''}; the LMI "
@@ -102,9 +106,23 @@ def quadratic_stability(model: TSModel, region: Region | None = None, **opts: An
         return solve_and_certify(
             prog, so, t_start=t0, problem="quadratic_stability", conditions="vertex",
             description=desc, region=region, transform=transform,
+            original=(original["prog"], _x_only),
         )
 
+    original: dict[str, Any] = {}
     return solve_with_rescaling(solve, extra.get("scaling", "auto"), so.margin)
+
+
+def _x_only(values: dict[str, np.ndarray], K: Any) -> dict[str, np.ndarray]:
+    return {"X": values["X"]}
+
+
+def _original_program(model: TSModel, region: Region, combos: list[Combination],
+                      K: np.ndarray | None) -> LMIProgram:
+    """The analysis LMIs built from the original model (and gains), for the final check."""
+    prog, X = _base_program(model.n_states)
+    add_combination_lmis(prog, region, X, combos, model.A, model.B, K=K)
+    return prog
 
 
 def _scaled(model: TSModel, G: np.ndarray | None, K: np.ndarray | None, option: Any):
@@ -115,12 +133,7 @@ def _scaled(model: TSModel, G: np.ndarray | None, K: np.ndarray | None, option: 
     T, Ti = np.diag(t), np.diag(1.0 / t)
 
     def transform(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        out = dict(values)
-        out["X"] = T @ values["X"] @ T
-        for name, v in values.items():
-            if name.startswith("M") and name[1:].isdigit():
-                out[name] = v @ T
-        return out
+        return scale_back(values, t)
 
     Ks = None if K is None else K @ T
     note = (
@@ -199,6 +212,9 @@ def verify_pdc(model: TSModel, K: Any, region: Region | None = None, **opts: Any
         prog, X = _base_program(model.n_states)
         As, Bs, Ks, transform, note = _scaled(model, A[0] + B[0] @ K[0], K, scaling)
         dropped = add_combination_lmis(prog, region, X, combos, As, Bs, K=Ks)
+        if "prog" not in original:
+            original["prog"] = prog if transform is None else _original_program(
+                model, region, combos, K)
         desc = (
             f"Common X ≻ 0 with Υ(G) = L⊗X + M⊗(G X) + Mᵀ⊗(G X)ᵀ ≺ 0 for region {region!r}: "
             f"{why}{f'; {n_implied} implied pair(s) skipped' if n_implied else ''}"
@@ -209,8 +225,10 @@ def verify_pdc(model: TSModel, K: Any, region: Region | None = None, **opts: Any
             description=desc, region=region, K=np.array(K), transform=transform,
             extra={"relaxation": relax.name if not model.common_B else "diagonal",
                    "n_implied_pairs": n_implied, "n_duplicates": dropped},
+            original=(original["prog"], _x_only),
         )
 
+    original: dict[str, Any] = {}
     return solve_with_rescaling(solve, extra.get("scaling", "auto"), so.margin)
 
 

@@ -203,7 +203,15 @@ class Certificate:
     t : float
         The solver's optimal value of the margin variable (absolute units of the normalization).
     lmis : tuple of LMICheck
+        The checks of the problem as solved (in scaled states when a state scaling was used).
     message : str
+    original_margin : float
+        Achieved relative margin of the *independent final check*: every LMI rebuilt from the
+        original model matrices and what the user receives (``X``, ``K``; for synthesis
+        ``M_j = K_j X``), Jacobi-equilibrated (``D⁻¹ F D⁻¹``, see :func:`check_program`).
+        "feasible" requires both checks to pass; ``nan`` when there were no values.
+    original_lmis : tuple of LMICheck
+        The checks of that final check.
     """
 
     status: str
@@ -227,6 +235,8 @@ class Certificate:
     message: str = ""
     dual: DualCheck | None = None
     extra: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    original_margin: float = float("nan")
+    original_lmis: tuple[LMICheck, ...] = ()
 
     @property
     def feasible(self) -> bool:
@@ -255,6 +265,11 @@ class Certificate:
             f"solver {self.solver} [{self.solver_status}] {self.solver_time * 1e3:.1f} ms, "
             f"total {self.total_time * 1e3:.1f} ms",
         ]
+        if self.original_lmis:
+            lines.append(
+                f"final check in the original coordinates (from the returned X, K): margin "
+                f"{self.original_margin:.3e}"
+            )
         if w is not None:
             lines.append(f"worst LMI: {w!r}")
         if self.message:
@@ -271,9 +286,18 @@ class Certificate:
 
 
 def check_program(
-    prog: LMIProgram, y: np.ndarray, required_margin: float
+    prog: LMIProgram, y: np.ndarray, required_margin: float, equilibrate: bool = False
 ) -> tuple[tuple[LMICheck, ...], float]:
-    """Rebuild every LMI of ``prog`` at ``y``; return the checks and the achieved margin."""
+    """Rebuild every LMI of ``prog`` at ``y``; return the checks and the achieved margin.
+
+    ``equilibrate=True`` checks ``D⁻¹ F D⁻¹`` instead of ``F``, with ``D = diag(√s_a)`` from the
+    diagonal ``s_a`` of the term-size matrix ``|F_0| + Σ_k |F_k| |y_k|`` of the same LMI (Jacobi
+    equilibration, recomputed from the numbers checked). A positive diagonal congruence does not
+    change the sign of ``F`` — ``F ≺ 0 ⇔ D⁻¹ F D⁻¹ ≺ 0`` exactly — and maps the term-size matrix
+    the same way, so the margin rule stays sound (it still bounds the rounding of forming F);
+    it only stops badly scaled states (entries of X spanning many decades) from hiding the
+    margin. This is how a check in the original coordinates of a state-scaled solve is made.
+    """
     sf = prog.standard_form()
     y0 = np.array(y, dtype=float, copy=True)
     y0[sf.t_index] = 0.0
@@ -294,6 +318,12 @@ def check_program(
         F[:, j, i] = vals[rows] * unscale
         Fa[:, i, j] = absv[rows] * unscale
         Fa[:, j, i] = absv[rows] * unscale
+        if equilibrate:
+            dg = np.sqrt(np.diagonal(Fa, axis1=1, axis2=2))
+            dg = np.where(dg > 0, dg, 1.0)
+            Dinv = 1.0 / dg
+            F = F * Dinv[:, :, None] * Dinv[:, None, :]
+            Fa = Fa * Dinv[:, :, None] * Dinv[:, None, :]
         max_eig[idx] = np.linalg.eigvalsh(F)[:, -1]
         scale[idx] = np.linalg.eigvalsh(Fa)[:, -1]
     checks = []
@@ -325,11 +355,17 @@ def make_certificate(
     message: str = "",
     extra: dict | None = None,
     transform: Any = None,
+    original: Any = None,
 ) -> Certificate:
     """Turn a back end's raw result into a checked :class:`Certificate`.
 
     ``transform`` maps the decision matrices of a state-scaled problem back to the original
-    coordinates (``X = T X̃ T``, ``M_j = M̃_j T``); the checks are those of the solved problem.
+    coordinates (``X = T X̃ T``, ``M_j = M̃_j T``); ``lmis`` are the checks of the solved
+    problem. ``original = (program, to_values)`` gives the *same* LMIs built from the original
+    model matrices and a function ``to_values(variables, K) -> {name: matrix}`` that derives
+    that program's decision values from what the user receives (the back-transformed
+    variables and the gains). That final check is independent of the scaled one: a wrong
+    back-transform (or gain extraction) fails it and turns "feasible" into "inaccurate".
     """
     t_check = time.perf_counter()
     dchk = None
@@ -386,6 +422,31 @@ def make_certificate(
         P = 0.5 * (P + P.T)
     if extract_K is not None and variables:
         K = extract_K(variables)
+    original_checks: tuple[LMICheck, ...] = ()
+    original_margin = float("nan")
+    if original is not None and variables:
+        oprog, to_values = original
+        try:
+            y_orig = oprog.vector(to_values(variables, K))
+            ok_y = bool(np.all(np.isfinite(y_orig)))
+        except (np.linalg.LinAlgError, KeyError, ValueError):
+            ok_y = False
+        if ok_y:
+            original_checks, original_margin = check_program(
+                oprog, y_orig, required_margin, equilibrate=True)
+        if status == "feasible" and not (ok_y and all(c.satisfied for c in original_checks)):
+            status = "inaccurate"
+            bad = [c for c in original_checks if not c.satisfied]
+            msg = (
+                "The solved problem passes the margin rule, but the final check in the original "
+                "coordinates (LMIs rebuilt from the model, the returned X and K) fails"
+                + (f": {len(bad)} LMI(s), worst {max(bad, key=lambda c: c.violation / c.scale)!r}"
+                   if bad else " (no finite values)")
+                + " — the mapping back from the solved problem is wrong or too inaccurate."
+                " What to do: docs/design.md, section 'When it is infeasible or inaccurate'."
+                + (f" {message}" if message else "")
+            )
+            P = None
     for arr in (X, P, K):
         if arr is not None:
             arr.setflags(write=False)
@@ -415,4 +476,6 @@ def make_certificate(
         message=msg,
         dual=dchk,
         extra=MappingProxyType(dict(extra or {})),
+        original_margin=original_margin,
+        original_lmis=original_checks,
     )

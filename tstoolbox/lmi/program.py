@@ -281,6 +281,22 @@ class LMIProgram:
                     y[v.offset : v.offset + v.size] = M.ravel()
         return y
 
+    def vector(self, values: dict[str, np.ndarray]) -> np.ndarray:
+        """Stacked vector ``y`` (``t = 0``) from matrix values by name (inverse of :meth:`values`).
+
+        Symmetric variables take the lower triangle of the symmetrized matrix; every variable
+        must be given.
+        """
+        y = np.zeros(self.n_vars + 1)
+        for v in self.variables:
+            M = np.asarray(values[v.name], dtype=float).reshape(v.shape)
+            if v.kind == "sym":
+                i, j = np.tril_indices(v.shape[0])
+                y[v.offset : v.offset + v.size] = (0.5 * (M + M.T))[i, j]
+            else:
+                y[v.offset : v.offset + v.size] = M.ravel()
+        return y
+
     def values(self, y: np.ndarray) -> dict[str, np.ndarray]:
         """Matrix values of every variable for the stacked vector ``y``."""
         return {v.name: v.value(y) for v in self.variables}

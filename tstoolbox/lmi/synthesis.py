@@ -46,6 +46,7 @@ from ..tsmodel import TSModel
 from ._common import (
     SolveOptions,
     check_model,
+    scale_back,
     solve_and_certify,
     solve_with_rescaling,
     state_scaling,
@@ -212,27 +213,11 @@ def pdc_synthesis(
     if bounds or extra.get("x0") is not None or max_gain is not None:
         scaling_opt = None  # the bounds are stated in the original coordinates
 
-    def solve(scaling: Any) -> Certificate:
+    def build(As: np.ndarray, Bs: np.ndarray) -> tuple[LMIProgram, int, list[str]]:
         prog = LMIProgram(t_cap=1.0)
         X = prog.symmetric("X", n)
         Ms = [prog.full(f"M{j + 1}", m, n) for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
-
-        t = state_scaling(model, None, scaling)
-        As, Bs, transform, snote = A, B, None, ""
-        if t is not None:
-            T, Ti = np.diag(t), np.diag(1.0 / t)
-            As, Bs = Ti @ A @ T, Ti @ B
-
-            def transform(values: dict[str, np.ndarray], T=T) -> dict[str, np.ndarray]:
-                out = dict(values)
-                out["X"] = T @ values["X"] @ T
-                for j in range(r):
-                    out[f"M{j + 1}"] = values[f"M{j + 1}"] @ T
-                return out
-
-            snote = (f"; solved in scaled states x̃ = T⁻¹x, t ∈ [{t.min():.3g}, {t.max():.3g}] "
-                     "(congruent LMIs; X = T X̃ T, M_j = M̃_j T)")
         dropped = add_combination_lmis(prog, region, X, combos, As, Bs, Ms=Ms)
         notes = []
         homogeneous = not bounds and extra.get("x0") is None
@@ -282,6 +267,24 @@ def pdc_synthesis(
             for j, Mj in enumerate(Ms):
                 F = -bmat([[m_bound * np.eye(m), Mj], [Mj.T, m_bound * np.eye(n)]])
                 prog.add(f"M bound M{j + 1}", F, "nonstrict", "‖M_j‖₂ ≤ m_bound")
+        return prog, dropped, notes
+
+    original: dict[str, Any] = {}
+
+    def solve(scaling: Any) -> Certificate:
+        t = state_scaling(model, None, scaling)
+        As, Bs, transform, snote = A, B, None, ""
+        if t is not None:
+            As, Bs = A * t[None, None, :] / t[None, :, None], B / t[None, :, None]
+
+            def transform(values: dict[str, np.ndarray], t=t) -> dict[str, np.ndarray]:
+                return scale_back(values, t)
+
+            snote = (f"; solved in scaled states x̃ = T⁻¹x, t ∈ [{t.min():.3g}, {t.max():.3g}] "
+                     "(congruent LMIs; X = T X̃ T, M_j = M̃_j T)")
+        prog, dropped, notes = build(As, Bs)
+        if "prog" not in original:  # the same LMIs in the original coordinates, built once
+            original["prog"] = prog if t is None else build(A, B)[0]
         source = (
             relax.reference
             if conditions != "diagonal"
@@ -302,8 +305,14 @@ def pdc_synthesis(
             prog, so, t_start=t0, problem="pdc_synthesis", conditions=conditions,
             description=desc, region=region, extract_K=extract, transform=transform,
             extra={"relaxation": relax.name, "n_duplicates": dropped},
+            original=(original["prog"], _user_values),
         )
         return cert
+
+    def _user_values(values: dict[str, np.ndarray], K: np.ndarray) -> dict[str, np.ndarray]:
+        # what the user receives: X and K; M_j = K_j X (not the solver's M_j)
+        Xv = values["X"]
+        return {"X": Xv, **{f"M{j + 1}": K[j] @ Xv for j in range(r)}}
 
     cert = solve_with_rescaling(solve, scaling_opt, so.margin)
     feasible = cert.status == "feasible"
