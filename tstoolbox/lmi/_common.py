@@ -22,6 +22,7 @@ __all__ = [
     "blas_single_thread",
     "check_gains",
     "check_model",
+    "reject_unknown",
     "scale_back",
     "solve_and_certify",
     "solve_with_rescaling",
@@ -67,11 +68,37 @@ class SolveOptions:
         extra = {k: opts[k] for k in allowed_extra if k in opts}
         so = cls(**base)
         as_positive_scalar(so.margin, "margin")
+        resolve(so.backend, so.solver, n_rows=1000, max_block=8)  # names checked before any build
         if so.solver_settings is not None and not isinstance(so.solver_settings, dict):
             raise InvalidInputError(
                 f"solver_settings must be a dict; received {type(so.solver_settings).__name__}."
             )
         return so, extra
+
+
+def reject_unknown(func: Any, unknown: dict[str, Any]) -> None:
+    """Raise at once for options ``func`` does not take, naming them and listing the valid ones.
+
+    The valid names are read from ``func``'s signature (its keyword parameters), so the list
+    cannot drift from what :func:`help` shows; close matches are suggested.
+    """
+    if not unknown:
+        return
+    import difflib
+    import inspect
+
+    valid = [
+        p.name for p in inspect.signature(func).parameters.values()
+        if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD) and p.name != "model"
+    ]
+    hints = []
+    for name in sorted(unknown):
+        close = difflib.get_close_matches(name, valid, n=1)
+        hints.append(f"{name!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+    raise InvalidInputError(
+        f"{func.__name__}() got unknown option(s) {', '.join(hints)}; valid options: "
+        f"{', '.join(valid)}."
+    )
 
 
 def state_scaling(model: TSModel, G: np.ndarray | None, option: Any) -> np.ndarray | None:

@@ -22,12 +22,13 @@ from ._common import (
     SolveOptions,
     check_gains,
     check_model,
+    reject_unknown,
     scale_back,
     solve_and_certify,
     solve_with_rescaling,
     state_scaling,
 )
-from .certificate import Certificate
+from .certificate import DEFAULT_MARGIN, Certificate
 from .conditions import add_combination_lmis
 from .program import LMIProgram
 from .relaxations import Combination, NoRelaxation, Polya, TanakaWang, Tuan, get_relaxation
@@ -44,7 +45,18 @@ def _base_program(n: int) -> tuple[LMIProgram, Any]:
     return prog, X
 
 
-def quadratic_stability(model: TSModel, region: Region | None = None, **opts: Any) -> Certificate:
+def quadratic_stability(
+    model: TSModel,
+    region: Region | None = None,
+    *,
+    scaling: Any = "auto",
+    backend: Any = "auto",
+    solver: str = "auto",
+    margin: float = DEFAULT_MARGIN,
+    verbose: bool = False,
+    solver_settings: dict | None = None,
+    **unknown: Any,
+) -> Certificate:
     """Quadratic D-stability of the open loop ``Σ h_i A_i``: one ``X ≻ 0`` for all vertices.
 
     Conditions (Chilali & Gahinet 1996; for a polytope the LMI is affine in ``A``)::
@@ -60,13 +72,20 @@ def quadratic_stability(model: TSModel, region: Region | None = None, **opts: An
     model : TSModel
     region : Region, optional
         Default: ``Disk(0, 1)`` for discrete models, ``HalfPlane(0)`` for continuous ones.
-    **opts
-        ``backend`` ("auto", "native", "cvxpy", "picos"), ``solver`` ("auto", "clarabel",
-        "scs", "cvxopt"), ``margin`` (required relative margin, default 1e-7), ``verbose``,
-        ``solver_settings`` (dict passed to the solver), ``scaling`` ("auto" (default): a
-        diagonal state scaling from a Lyapunov matrix of one vertex, applied when the states'
-        scales differ by more than 3×; None: off; or an (n,) array; see
-        :func:`tstoolbox.lmi._common.state_scaling`).
+    scaling : "auto", None or array (n,)
+        ``"auto"`` (default): a diagonal state scaling from a Lyapunov matrix of one vertex,
+        applied when the states' scales differ by more than 3×; None: off; or the scales
+        ``t`` directly (see :func:`tstoolbox.lmi._common.state_scaling`).
+    backend : {"auto", "native", "cvxpy", "picos"}
+    solver : {"auto", "ipm", "clarabel", "scs", "cvxopt"}
+    margin : float
+        Required relative margin of the strict LMIs (default 1e-7).
+    verbose : bool
+    solver_settings : dict, optional
+        Passed to the solver.
+    **unknown
+        Rejected: any other keyword raises :class:`~tstoolbox.errors.InvalidInputError` naming
+        it and listing the valid options.
 
     Returns
     -------
@@ -85,8 +104,11 @@ def quadratic_stability(model: TSModel, region: Region | None = None, **opts: An
     'infeasible'
     """
     t0 = time.perf_counter()
+    reject_unknown(quadratic_stability, unknown)
     model = check_model(model)
-    so, extra = SolveOptions.parse(opts, ("scaling",))
+    so, extra = SolveOptions.parse(
+        dict(scaling=scaling, backend=backend, solver=solver, margin=margin, verbose=verbose,
+             solver_settings=solver_settings), ("scaling",))
     region = as_region(region, model.is_discrete)
     r = model.n_vertices
     combos = [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)]
@@ -151,7 +173,20 @@ _COND_NAMES = {
 }
 
 
-def verify_pdc(model: TSModel, K: Any, region: Region | None = None, **opts: Any) -> Certificate:
+def verify_pdc(
+    model: TSModel,
+    K: Any,
+    region: Region | None = None,
+    *,
+    relaxation: Any = "tanaka-wang",
+    scaling: Any = "auto",
+    backend: Any = "auto",
+    solver: str = "auto",
+    margin: float = DEFAULT_MARGIN,
+    verbose: bool = False,
+    solver_settings: dict | None = None,
+    **unknown: Any,
+) -> Certificate:
     """Verify given PDC gains: a common ``X ≻ 0`` for ``Σ_i Σ_j h_i h_j (A_i + B_i K_j)``.
 
     With ``G_ij = A_i + B_i K_j`` and ``Υ(G) = L ⊗ X + M ⊗ (G X) + Mᵀ ⊗ (G X)ᵀ`` (affine in
@@ -183,9 +218,12 @@ def verify_pdc(model: TSModel, K: Any, region: Region | None = None, **opts: Any
         Vertex gains, ``u = Σ_j h_j K_j x`` (a ``control.dlqr`` gain enters as ``−K``).
     region : Region, optional
         Default: the stability region of the model's time domain.
-    **opts
-        ``relaxation`` (for distinct B_i), ``scaling``, ``backend``, ``solver``, ``margin``,
-        ``verbose``, ``solver_settings`` — see :func:`quadratic_stability`.
+    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+        For distinct B_i (ignored with a common B).
+    scaling, backend, solver, margin, verbose, solver_settings
+        See :func:`quadratic_stability`.
+    **unknown
+        Rejected with an error naming the option and listing the valid ones.
 
     Examples
     --------
@@ -200,8 +238,12 @@ def verify_pdc(model: TSModel, K: Any, region: Region | None = None, **opts: Any
     ('feasible', 'pairwise', 5)
     """
     t0 = time.perf_counter()
+    reject_unknown(verify_pdc, unknown)
     model = check_model(model)
-    so, extra = SolveOptions.parse(opts, ("relaxation", "scaling"))
+    so, extra = SolveOptions.parse(
+        dict(relaxation=relaxation, scaling=scaling, backend=backend, solver=solver,
+             margin=margin, verbose=verbose, solver_settings=solver_settings),
+        ("relaxation", "scaling"))
     K = check_gains(model, K)
     region = as_region(region, model.is_discrete)
     relax = get_relaxation(extra.get("relaxation", "tanaka-wang"))

@@ -27,7 +27,7 @@ from .._validation import as_finite_array
 from ..errors import InvalidInputError, UnstabilizableError
 from ..regions import Disk
 from ..tsmodel import TSModel
-from ._common import check_model
+from ._common import SolveOptions, check_model, reject_unknown
 from .analysis import pdc_conditions, verify_pdc
 from .certificate import DEFAULT_MARGIN, Certificate
 from .relaxations import get_relaxation
@@ -194,7 +194,14 @@ def lqr_then_verify(
     *,
     radius_tol: float = 1e-4,
     max_solves: int = 40,
-    **opts: Any,
+    relaxation: Any = "tanaka-wang",
+    scaling: Any = "auto",
+    backend: Any = "auto",
+    solver: str = "auto",
+    margin: float = DEFAULT_MARGIN,
+    verbose: bool = False,
+    solver_settings: dict | None = None,
+    **unknown: Any,
 ) -> LQRVerifyResult:
     """Discrete LQR at each vertex, then :func:`verify_pdc` on ``Disk(0, 1 + delta_r)``.
 
@@ -218,8 +225,10 @@ def lqr_then_verify(
         Width of the final ``min_radius`` bracket.
     max_solves : int
         Cap on bisection solves.
-    **opts
-        Passed to :func:`verify_pdc` (``relaxation``, ``backend``, ``solver``, ``margin``, …).
+    relaxation, scaling, backend, solver, margin, verbose, solver_settings
+        Passed to :func:`verify_pdc` (see there and :func:`quadratic_stability`).
+    **unknown
+        Rejected with an error naming the option and listing the valid ones.
 
     Raises
     ------
@@ -240,6 +249,11 @@ def lqr_then_verify(
     ('feasible', True, True)
     """
     t0 = time.perf_counter()
+    reject_unknown(lqr_then_verify, unknown)
+    opts = dict(relaxation=relaxation, scaling=scaling, backend=backend, solver=solver,
+                margin=margin, verbose=verbose, solver_settings=solver_settings)
+    SolveOptions.parse(opts, ("relaxation", "scaling"))  # bad values fail before any dlqr
+    get_relaxation(relaxation)
     model = check_model(model)
     if not model.is_discrete:
         raise InvalidInputError(

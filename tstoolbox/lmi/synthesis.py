@@ -46,12 +46,13 @@ from ..tsmodel import TSModel
 from ._common import (
     SolveOptions,
     check_model,
+    reject_unknown,
     scale_back,
     solve_and_certify,
     solve_with_rescaling,
     state_scaling,
 )
-from .certificate import Certificate
+from .certificate import DEFAULT_MARGIN, Certificate
 from .conditions import add_combination_lmis
 from .program import LMIProgram, bmat
 from .relaxations import Combination, NoRelaxation, Polya, TanakaWang, Tuan, get_relaxation
@@ -133,7 +134,21 @@ def pdc_synthesis(
     model: TSModel,
     region: Region | None = None,
     relaxation: Any = "tanaka-wang",
-    **opts: Any,
+    *,
+    decay_rate: float | None = None,
+    x0: Any = None,
+    input_bound: float | None = None,
+    output_bound: float | None = None,
+    max_gain: float | None = None,
+    m_bound: float | None = None,
+    x_bound: float = 1e4,
+    scaling: Any = "auto",
+    backend: Any = "auto",
+    solver: str = "auto",
+    margin: float = DEFAULT_MARGIN,
+    verbose: bool = False,
+    solver_settings: dict | None = None,
+    **unknown: Any,
 ) -> PDCDesign:
     """Design PDC gains ``K_i = M_i X⁻¹`` placing the closed loop in ``region``.
 
@@ -152,11 +167,23 @@ def pdc_synthesis(
     region : Region, optional
         Pole region (default: the stability region).
     relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
-    **opts
-        ``decay_rate`` (continuous: ``Re s < −α``; discrete: ``|z| < exp(−α dt)``),
-        ``x0``, ``input_bound``, ``output_bound``, ``max_gain``, ``m_bound``, ``x_bound``,
-        and the solver options ``backend``, ``solver``, ``margin``, ``verbose``,
-        ``solver_settings`` (see :func:`tstoolbox.quadratic_stability`).
+    decay_rate : float, optional
+        ``α > 0``: continuous ``Re s < −α``, discrete ``|z| < exp(−α dt)``; intersected with
+        ``region`` (the redundant part of the intersection is dropped).
+    x0 : float, array (n,) or array (n, n), optional
+        Initial states: ball radius, one point, or an SPD ellipsoid matrix (module docstring).
+    input_bound, output_bound : float, optional
+        ``‖u(t)‖₂ ≤ μ`` / ``‖y(t)‖₂ ≤ λ`` for trajectories from ``x0`` (need ``x0``).
+    max_gain : float, optional
+        ``‖K_i‖₂ ≤ k̄``.
+    m_bound : float, optional
+        Bound on ``‖M_j‖₂`` (well-posedness; default ``1e3 · max(1, ‖A‖/‖B‖)``).
+    x_bound : float
+        Upper bound on ``X`` when the problem is not homogeneous (default 1e4).
+    scaling, backend, solver, margin, verbose, solver_settings
+        See :func:`tstoolbox.quadratic_stability`.
+    **unknown
+        Rejected with an error naming the option and listing the valid ones.
 
     Returns
     -------
@@ -173,7 +200,12 @@ def pdc_synthesis(
     ('feasible', (2, 1, 2), True)
     """
     t0 = time.perf_counter()
+    reject_unknown(pdc_synthesis, unknown)
     model = check_model(model)
+    opts = dict(decay_rate=decay_rate, x0=x0, input_bound=input_bound, output_bound=output_bound,
+                max_gain=max_gain, m_bound=m_bound, x_bound=x_bound, scaling=scaling,
+                backend=backend, solver=solver, margin=margin, verbose=verbose,
+                solver_settings=solver_settings)
     so, extra = SolveOptions.parse(
         opts,
         ("decay_rate", "x0", "input_bound", "output_bound", "max_gain", "m_bound", "x_bound",
