@@ -93,3 +93,40 @@ def test_bad_parameters():
         Disk() & 3
     with pytest.raises(InvalidInputError, match="finite"):
         Disk().contains([np.nan])
+
+
+def test_nested_parts_are_simplified_away():
+    assert HalfPlane(0.0) & HalfPlane(0.5) == HalfPlane(0.5)
+    assert HalfPlane(0.5) & HalfPlane(0.0) == HalfPlane(0.5)
+    assert Disk(0, 1) & Disk(0, 0.9) == Disk(0, 0.9)
+    assert Disk(0, 1) & Disk(0.2, 0.5) == Disk(0.2, 0.5)  # nested, different centres
+    assert VerticalStrip(-5, 0) & VerticalStrip(-3, -1) == VerticalStrip(-3, -1)
+    assert HalfPlane(0.1) & VerticalStrip(-3, -1) == VerticalStrip(-3, -1)
+    assert ConicSector(0.5) & ConicSector(0.3) == ConicSector(0.3)
+    assert HalfPlane(0.0) & HalfPlane(-0.0) == HalfPlane(0.0)  # ±0 keys differ; one kept
+    # not nested: both stay, and the simplified region is the same set
+    D = Disk(0, 0.5) & Disk(0.3, 0.5) & HalfPlane(-1.0)
+    assert isinstance(D, Intersection) and len(D.parts) == 2
+    full = np.max(np.stack([Disk(0, 0.5).distance(PTS), Disk(0.3, 0.5).distance(PTS),
+                            HalfPlane(-1.0).distance(PTS)]), axis=0) < 0
+    np.testing.assert_array_equal(D.distance(PTS) < 0, full)
+    assert Disk(0, 0.5).includes(Disk(0.3, 0.5)) is False
+
+
+def test_decay_rate_adds_no_redundant_region_lmis():
+    from tstoolbox import TSModel, pdc_synthesis
+
+    A = np.array([[[0.0, 1.0], [1.0, -0.5]], [[0.0, 1.0], [2.0, -0.2]]])
+    B = np.array([[[0.0], [1.0]], [[0.0], [1.3]]])
+    m = TSModel.from_vertices(A, B)
+    plain = pdc_synthesis(m)
+    d = pdc_synthesis(m, decay_rate=0.5)
+    assert d.status == "feasible" and d.region == HalfPlane(0.5)
+    assert len(d.certificate.lmis) == len(plain.certificate.lmis)
+    assert np.linalg.eigvals(m.A + m.B @ d.K).real.max() < -0.5
+    md = TSModel.from_vertices(np.eye(2) + 0.1 * A, 0.1 * B, dt=0.1)
+    dd = pdc_synthesis(md, decay_rate=0.5)
+    assert dd.region == Disk(0, np.exp(-0.05))
+    assert len(dd.certificate.lmis) == len(pdc_synthesis(md).certificate.lmis)
+    # a given stricter region absorbs the decay-rate region, a weaker one does not
+    assert pdc_synthesis(m, HalfPlane(1.0), decay_rate=0.5).region == HalfPlane(1.0)

@@ -64,7 +64,9 @@ def test_common_B_uses_diagonal_and_decay_rate():
     model = TSModel.from_vertices(A, rng.normal(size=(3, 1)))
     d = pdc_synthesis(model, decay_rate=1.0)
     assert d.status == "feasible" and d.relaxation == "diagonal"
-    assert sum(c.name.startswith("region") for c in d.certificate.lmis) == 2 * 3  # two parts
+    # HalfPlane(0) & HalfPlane(1) simplifies to HalfPlane(1): one region part, 3 diagonal LMIs
+    assert d.region == HalfPlane(1.0)
+    assert sum(c.name.startswith("region") for c in d.certificate.lmis) == 3
     h = rng.dirichlet(np.ones(3), size=300)
     Acl = np.einsum("ki,iab->kab", h, model.A + model.B @ d.K)
     assert np.linalg.eigvals(Acl).real.max() < -1.0

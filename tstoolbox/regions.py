@@ -80,10 +80,29 @@ class Region(ABC):
         """The primitive regions whose intersection this is (``(self,)`` for a primitive one)."""
         return (self,)
 
-    def __and__(self, other: Region) -> Intersection:
+    def __and__(self, other: Region) -> Region:
+        """Intersection, simplified: a part containing another part is redundant and dropped
+        (see :meth:`Intersection.__init__`); when one part remains, that part is returned.
+
+        >>> HalfPlane(0.0) & HalfPlane(0.5)
+        HalfPlane(alpha=0.5)
+        """
         if not isinstance(other, Region):
             return NotImplemented
-        return Intersection(*self.parts, *other.parts)
+        inter = Intersection(*self.parts, *other.parts)
+        return inter.parts[0] if len(inter.parts) == 1 else inter
+
+    def includes(self, other: Region) -> bool:
+        """Whether this primitive region provably contains the primitive region ``other``.
+
+        Decided in closed form for nested regions: disks (``|c₁ − c₂| + r₂ ≤ r₁``), half-planes
+        (``α₂ ≥ α₁``), sectors (``θ₂ ≤ θ₁``), strips (``[lo₂, hi₂] ⊆ [lo₁, hi₁]``) and a disk in
+        a half-plane or strip. ``False`` means "not shown", not "not contained".
+
+        >>> Disk(0, 1).includes(Disk(0.2, 0.5)), HalfPlane(0.5).includes(HalfPlane(0.0))
+        (True, False)
+        """
+        return False
 
     def characteristic_function(self, s: Any) -> np.ndarray:
         """``f_D(s) = L + M s + Mᵀ s̄`` for an array of points: shape (..., k, k), Hermitian."""
@@ -168,6 +187,10 @@ class Disk(Region):
             return abs(self.center) + self.radius <= 1.0
         return self.center + self.radius <= 0.0
 
+    def includes(self, other: Region) -> bool:
+        return isinstance(other, Disk) and (
+            abs(other.center - self.center) + other.radius <= self.radius)
+
     def __repr__(self) -> str:
         return f"Disk(center={self.center:g}, radius={self.radius:g})"
 
@@ -191,6 +214,15 @@ class HalfPlane(Region):
 
     def _within_stability(self, discrete: bool) -> bool:
         return (not discrete) and self.alpha >= 0.0
+
+    def includes(self, other: Region) -> bool:
+        if isinstance(other, HalfPlane):
+            return other.alpha >= self.alpha
+        if isinstance(other, VerticalStrip):
+            return other.hi <= -self.alpha
+        if isinstance(other, Disk):
+            return other.center + other.radius <= -self.alpha
+        return False
 
     def __repr__(self) -> str:
         return f"HalfPlane(alpha={self.alpha:g})"
@@ -225,6 +257,9 @@ class ConicSector(Region):
     def _within_stability(self, discrete: bool) -> bool:
         return not discrete
 
+    def includes(self, other: Region) -> bool:
+        return isinstance(other, ConicSector) and other.theta <= self.theta
+
     def __repr__(self) -> str:
         return f"ConicSector(theta={self.theta:g})"
 
@@ -252,12 +287,22 @@ class VerticalStrip(Region):
     def _within_stability(self, discrete: bool) -> bool:
         return (not discrete) and self.hi <= 0.0
 
+    def includes(self, other: Region) -> bool:
+        if isinstance(other, VerticalStrip):
+            return self.lo <= other.lo and other.hi <= self.hi
+        if isinstance(other, Disk):
+            return self.lo <= other.center - other.radius and other.center + other.radius <= self.hi
+        return False
+
     def __repr__(self) -> str:
         return f"VerticalStrip(lo={self.lo:g}, hi={self.hi:g})"
 
 
 class Intersection(Region):
     """Intersection of regions (``D1 & D2``): ``L = diag(L1, L2)``, ``M = diag(M1, M2)``.
+
+    Duplicate parts and parts that include another part (:meth:`Region.includes`, e.g. the
+    weaker of two nested half-planes) are dropped, so no redundant LMI is built.
 
     >>> (HalfPlane(1.0) & VerticalStrip(-5.0, 0.0)).contains([-2.0])
     True
@@ -276,7 +321,13 @@ class Intersection(Region):
                     flat.append(p)
         if not flat:
             raise InvalidInputError("Intersection needs at least one region.")
-        self._parts = tuple(flat)
+        # a part that includes another one is redundant (its LMIs are implied): drop it
+        keep: list[Region] = []
+        for p in flat:
+            if any(p.includes(q) for q in keep):
+                continue
+            keep = [q for q in keep if not q.includes(p)] + [p]
+        self._parts = tuple(keep)
 
     @property
     def parts(self) -> tuple[Region, ...]:
