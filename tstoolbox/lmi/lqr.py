@@ -69,6 +69,11 @@ class LQRVerifyResult:
         True only when ``min_radius < 1`` (a certified common quadratic Lyapunov function).
     n_solves : int
         LMI solves used by the bisection.
+    total_time : float
+        End-to-end seconds of :func:`lqr_then_verify` (dlqr, verification and bisection);
+        ``certificate.total_time`` is the verification alone.
+    X, P, variables, solver, solver_time, margin
+        Read-only, from ``certificate`` (the verification on ``Disk(0, radius)``).
     """
 
     K: np.ndarray
@@ -85,6 +90,37 @@ class LQRVerifyResult:
     asymptotically_stable: bool
     n_solves: int
     bracket_note: str = ""
+    total_time: float = float("nan")
+
+    @property
+    def X(self) -> np.ndarray | None:
+        """Common ``X`` on ``Disk(0, radius)`` (``certificate.X``)."""
+        return self.certificate.X
+
+    @property
+    def P(self) -> np.ndarray | None:
+        """``P = X⁻¹`` (``certificate.P``; None unless feasible)."""
+        return self.certificate.P
+
+    @property
+    def variables(self) -> Any:
+        """The decision matrices of the verification, by name (``certificate.variables``)."""
+        return self.certificate.variables
+
+    @property
+    def solver(self) -> str:
+        """The solver of the verification solve (``certificate.solver``)."""
+        return self.certificate.solver
+
+    @property
+    def solver_time(self) -> float:
+        """The solver's own time of the verification solve, seconds."""
+        return self.certificate.solver_time
+
+    @property
+    def margin(self) -> float:
+        """Achieved relative margin of the verification (``certificate.margin``)."""
+        return self.certificate.margin
 
     def summary(self) -> str:
         """Plain-language verdict."""
@@ -360,12 +396,11 @@ def lqr_then_verify(
                  "min_radius_lower is not proved.")
     min_radius = float(hi) if np.isfinite(hi) else float("nan")
     stable = bool(np.isfinite(hi) and hi < 1.0)
-    del t0
     for a in (K, Kd, S, poles):
         a.setflags(write=False)
     return LQRVerifyResult(
         K=K, K_dlqr=Kd, S=S, vertex_poles=poles, certificate=cert, status=cert.status,
         radius=radius, min_radius=min_radius, min_radius_lower=float(lo), radius_tol=radius_tol,
         min_radius_certificate=best, asymptotically_stable=stable, n_solves=n_solves,
-        bracket_note=note.strip(),
+        bracket_note=note.strip(), total_time=time.perf_counter() - t0,
     )

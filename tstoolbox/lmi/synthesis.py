@@ -80,6 +80,9 @@ class PDCDesign:
         Eigenvalues of ``A_i + B_i K_i``.
     gain_norms : array (r,) or None
         ``‖K_i‖₂``.
+    variables, solver, solver_time, total_time, margin
+        Read-only, from the certificate (decision matrices by name, solver name, the solver's
+        own and the end-to-end time in seconds, achieved relative margin).
     """
 
     K: np.ndarray | None
@@ -92,7 +95,42 @@ class PDCDesign:
     closed_loop_poles: np.ndarray | None
     gain_norms: np.ndarray | None
 
+    @property
+    def variables(self) -> Any:
+        """Every decision matrix by name (``"X"``, ``"M1"`` …), from the certificate."""
+        return self.certificate.variables
+
+    @property
+    def solver(self) -> str:
+        """The solver that ran (``certificate.solver``)."""
+        return self.certificate.solver
+
+    @property
+    def solver_time(self) -> float:
+        """The solver's own time, seconds (``certificate.solver_time``)."""
+        return self.certificate.solver_time
+
+    @property
+    def total_time(self) -> float:
+        """End-to-end time, seconds (``certificate.total_time``)."""
+        return self.certificate.total_time
+
+    @property
+    def margin(self) -> float:
+        """Achieved relative margin of the strict LMIs (``certificate.margin``)."""
+        return self.certificate.margin
+
     def summary(self) -> str:
+        """Human-readable lines: the certificate's summary and the largest gain norm.
+
+        >>> import numpy as np
+        >>> from tstoolbox import TSModel, pdc_synthesis
+        >>> A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
+        >>> B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
+        >>> print(pdc_synthesis(TSModel.from_vertices(A, B, dt=0.1)).summary())  # doctest: +ELLIPSIS
+        pdc_synthesis: FEASIBLE (pairwise conditions, ... LMIs, region Disk(center=0, radius=1))
+        ...
+        """
         lines = [self.certificate.summary()]
         if self.K is not None and self.gain_norms is not None:
             lines.append(f"gain norms ‖K_i‖: max {self.gain_norms.max():.4g}")
