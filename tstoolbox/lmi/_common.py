@@ -251,11 +251,54 @@ def solve_and_certify(
     n_rows = sum(lmi.size * (lmi.size + 1) // 2 for lmi in prog.lmis)
     max_block = max((lmi.size for lmi in prog.lmis), default=0)
     be, solver = resolve(so.backend, so.solver, n_rows=n_rows, max_block=max_block)
+    args = (so, t_start, problem, conditions, description, region, K, extract_K, message, extra,
+            transform, original)
     with blas_single_thread():
         res = be.solve(prog, solver, verbose=so.verbose, settings=so.solver_settings)
         res = dataclasses.replace(res, build_time=res.build_time + t_build)
-        return _certify(prog, res, so, t_start, problem, conditions, description, region, K,
-                        extract_K, message, extra, transform, original)
+        cert = _certify(prog, res, *args)
+        weights = _relative_weights(cert)
+        if weights is None:
+            return cert
+        # "inaccurate" only because some strict LMIs are negative definite but short of the
+        # *relative* margin: the solve maximized the absolute margin t (F_k + t I ⪯ 0), which
+        # is free to grow the terms of an LMI faster than its margin. Re-solve once maximizing
+        # the relative margin (F_k + t (s_k / max s) I ⪯ 0, s_k the scales at this answer).
+        prog.set_margin_weights(weights)
+        try:
+            res2 = be.solve(prog, solver, verbose=so.verbose, settings=so.solver_settings)
+        finally:
+            prog.set_margin_weights(np.ones(len(prog.lmis)))
+        cert2 = _certify(prog, res2, *args)
+        better = (cert2.status == "feasible") or (
+            cert2.status == "inaccurate" and cert2.margin > cert.margin)
+        keep = cert2 if better else cert
+        return dataclasses.replace(
+            keep,
+            solver_time=cert.solver_time + cert2.solver_time,
+            build_time=cert.build_time + cert2.build_time,
+            total_time=time.perf_counter() - t_start,
+            message=f"{keep.message} (Re-solved once maximizing the relative margin after an "
+            f"'inaccurate' answer with margin {cert.margin:.2e}: now {cert2.status} with margin "
+            f"{cert2.margin:.2e}; solver times summed.)",
+        )
+
+
+def _relative_weights(cert: Certificate) -> np.ndarray | None:
+    """Per-LMI margin weights for the relative-margin re-solve, or None when it cannot help.
+
+    Only for an "inaccurate" verdict whose failing LMIs are all strict and negative definite
+    (``λ_max < 0``): the answer is a solution, just not by the required relative margin.
+    """
+    if cert.status != "inaccurate" or not cert.lmis:
+        return None
+    bad = [c for c in cert.lmis if not c.satisfied]
+    if not bad:  # the final check in the original coordinates failed: not a margin problem
+        return None
+    if any(c.kind != "strict" or not c.max_eig < 0 for c in bad):
+        return None
+    sc = np.array([c.scale for c in cert.lmis])
+    return np.clip(sc / sc.max(), 1e-6, 1.0)
 
 
 def _certify(prog, res, so, t_start, problem, conditions, description, region, K, extract_K,

@@ -197,6 +197,7 @@ class LMI:
     expr: Aff
     kind: str  # "strict", "nonstrict", "normalization"
     formula: str = ""
+    t_weight: float = 1.0  # strict: F + t_weight · t I ⪯ 0 (see LMIProgram.set_margin_weights)
 
     @property
     def size(self) -> int:
@@ -268,6 +269,21 @@ class LMIProgram:
         self.lmis.append(LMI(name, expr, kind, formula))
         self._sf.clear()
 
+    def set_margin_weights(self, weights: Any) -> None:
+        """Weight the margin per strict LMI: ``F_k + w_k t I ⪯ 0`` (default ``w_k = 1``).
+
+        With ``w_k`` proportional to the size (scale) of LMI ``k``, maximizing ``t`` maximizes
+        the smallest *relative* margin — the quantity the certificate's margin rule checks —
+        instead of the absolute one. ``weights`` has one positive entry per LMI (entries of
+        non-strict LMIs are ignored).
+        """
+        w = np.asarray(weights, dtype=float)
+        if w.shape != (len(self.lmis),) or not np.all(np.isfinite(w)) or np.any(w <= 0):
+            raise ValueError("need one positive finite weight per LMI")
+        for lmi, wk in zip(self.lmis, w, strict=True):
+            lmi.t_weight = float(wk) if lmi.kind == "strict" else 1.0
+        self._sf.clear()
+
     def initial_vector(self) -> np.ndarray:
         """Stacked start point from ``self.initial`` (name → matrix); other variables 0."""
         y = np.zeros(self.n_vars)
@@ -335,7 +351,7 @@ class LMIProgram:
             if lmi.kind == "strict":
                 rows.append(diag_rows + r0)
                 cols.append(np.full(diag_rows.size, t_idx))
-                vals.append(np.ones(diag_rows.size))
+                vals.append(np.full(diag_rows.size, lmi.t_weight))
             if full:
                 fbs.append(-e.const.reshape(-1, order="F"))
                 for v, c in e.terms.items():
@@ -348,7 +364,7 @@ class LMIProgram:
                     d = np.arange(s) * (s + 1)
                     frows.append(d + f0)
                     fcols.append(np.full(s, t_idx))
-                    fvals.append(np.ones(s))
+                    fvals.append(np.full(s, lmi.t_weight))
                 f0 += s * s
             sizes.append(s)
             r0 += ntri

@@ -64,7 +64,8 @@ def _groups(prog: LMIProgram) -> tuple[list[_Group], int]:
         s = lmi.size
         vs = sorted(e.terms, key=lambda v: v.offset)
         idx = np.concatenate([np.arange(v.offset, v.offset + v.size) for v in vs] + [[t_idx]])
-        coef = np.concatenate([e.terms[v] for v in vs] + [np.eye(s)[:, :, None]], axis=2)
+        tw = lmi.t_weight if lmi.kind == "strict" else 1.0
+        coef = np.concatenate([e.terms[v] for v in vs] + [tw * np.eye(s)[:, :, None]], axis=2)
         # S = −F − tI = −F0 − Σ y_p coef_p − t I  →  C = −F0, A_p = coef_p
         buckets.setdefault((s, idx.size), []).append((k, -e.const, coef, idx))
     groups = [
@@ -152,7 +153,10 @@ def ipm_solve(
     lam_min = min(float(np.linalg.eigvalsh(S)[:, 0].min()) for S in S0)
     scales = np.concatenate([np.abs(S).sum(axis=2).max(axis=1) for S in S0])
     sbar = max(float(np.median(scales)) if scales.size else 1.0, 1e-12)
-    y[t_idx] = min(lam_min - max(0.5 * abs(lam_min), 0.1 * sbar, 1e-3), cap - 1.0)
+    t_init = lam_min - max(0.5 * abs(lam_min), 0.1 * sbar, 1e-3)
+    if t_init < 0:  # S_k = S0_k − w_k t I ⪰ 0 needs t ≤ λ_min(S0_k) / w_k for every block
+        t_init /= min([lmi.t_weight for lmi in prog.lmis if lmi.kind == "strict"] + [1.0])
+    y[t_idx] = min(t_init, cap - 1.0)
     if target is None:
         target = 1e-3 * sbar
     target = min(target, 0.5 * cap)
