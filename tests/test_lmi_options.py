@@ -68,7 +68,7 @@ def test_bad_backend_or_solver_fails_before_building(bad, monkeypatch):
         raise AssertionError("built a program before checking the options")
 
     monkeypatch.setattr(syn, "add_combination_lmis", boom)
-    with pytest.raises(InvalidInputError, match="backend|solver"):
+    with pytest.raises(InvalidInputError, match=r"backend|solver"):
         pdc_synthesis(MODEL, **bad)
 
 

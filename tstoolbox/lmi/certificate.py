@@ -17,6 +17,15 @@ said). ``"infeasible"``: the solver's dual matrices, projected onto the dual equ
 constraints and checked in numpy, form a Farkas certificate (:class:`DualCheck`): no decision
 matrices satisfy the strict LMIs. (The solver's bare claim is used only when it returns no
 duals at all, and the message says so.) ``"inaccurate"``: neither is supported by the numbers.
+
+**The final check in the original coordinates.** A solve may run in rescaled states
+(``x̃ = T⁻¹ x``; then ``X = T X̃ T``, ``M_j = M̃_j T``). "feasible" additionally requires every
+LMI rebuilt from the *original* model matrices and what the user receives (``X``, ``K``; for
+synthesis ``M_j = K_j X``) to pass the same margin rule after a Jacobi congruence ``D⁻¹ F D⁻¹``
+(sign-exact, see :func:`check_program`); its margin is ``Certificate.original_margin``. A wrong
+back-transform therefore gives "inaccurate", never "feasible". When the only failures are
+strict LMIs that are negative definite but short of the *relative* margin, the problem is
+solved once more maximizing the relative margin (:meth:`LMIProgram.set_margin_weights`).
 Note that for the homogeneous conditions (stability, D-stability) the maximal margin ``t*`` is
 never negative — ``X = 0`` gives ``t = 0`` — so "the optimum is below zero" is not a usable
 infeasibility test; the dual certificate is.
