@@ -43,7 +43,7 @@ import numpy as np
 from .backends.base import SolveResult
 from .program import LMIProgram
 
-__all__ = ["Certificate", "DualCheck", "LMICheck", "check_program", "dual_check"]
+__all__ = ["Certificate", "CertificateFields", "DualCheck", "LMICheck", "check_program", "dual_check"]
 
 DEFAULT_MARGIN = 1e-7
 
@@ -293,6 +293,32 @@ class Certificate:
             f"solver_time={self.solver_time:.3g}, total_time={self.total_time:.3g})"
         )
 
+
+
+class CertificateFields:
+    """Mixin for results that carry a ``certificate``: its headline numbers as read-only properties."""
+
+    certificate: Certificate
+
+    @property
+    def variables(self) -> Any:
+        """The decision matrices by name (``"X"``, ``"M1"`` …), from ``certificate.variables``."""
+        return self.certificate.variables
+
+    @property
+    def solver(self) -> str:
+        """The solver that ran (``certificate.solver``)."""
+        return self.certificate.solver
+
+    @property
+    def solver_time(self) -> float:
+        """The solver's own time, seconds (``certificate.solver_time``)."""
+        return self.certificate.solver_time
+
+    @property
+    def margin(self) -> float:
+        """Achieved relative margin of the strict LMIs (``certificate.margin``)."""
+        return self.certificate.margin
 
 def check_program(
     prog: LMIProgram, y: np.ndarray, required_margin: float, equilibrate: bool = False

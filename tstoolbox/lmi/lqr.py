@@ -29,14 +29,14 @@ from ..regions import Disk
 from ..tsmodel import TSModel
 from ._common import SolveOptions, check_model, reject_unknown
 from .analysis import pdc_conditions, verify_pdc
-from .certificate import DEFAULT_MARGIN, Certificate
+from .certificate import DEFAULT_MARGIN, Certificate, CertificateFields
 from .relaxations import get_relaxation
 
 __all__ = ["LQRVerifyResult", "lqr_then_verify"]
 
 
 @dataclass(frozen=True, repr=False)
-class LQRVerifyResult:
+class LQRVerifyResult(CertificateFields):
     """Result of :func:`lqr_then_verify`.
 
     Attributes
@@ -101,26 +101,6 @@ class LQRVerifyResult:
     def P(self) -> np.ndarray | None:
         """``P = X⁻¹`` (``certificate.P``; None unless feasible)."""
         return self.certificate.P
-
-    @property
-    def variables(self) -> Any:
-        """The decision matrices of the verification, by name (``certificate.variables``)."""
-        return self.certificate.variables
-
-    @property
-    def solver(self) -> str:
-        """The solver of the verification solve (``certificate.solver``)."""
-        return self.certificate.solver
-
-    @property
-    def solver_time(self) -> float:
-        """The solver's own time of the verification solve, seconds."""
-        return self.certificate.solver_time
-
-    @property
-    def margin(self) -> float:
-        """Achieved relative margin of the verification (``certificate.margin``)."""
-        return self.certificate.margin
 
     def summary(self) -> str:
         """Plain-language verdict."""

@@ -52,7 +52,7 @@ from ._common import (
     solve_with_rescaling,
     state_scaling,
 )
-from .certificate import DEFAULT_MARGIN, Certificate
+from .certificate import DEFAULT_MARGIN, Certificate, CertificateFields
 from .conditions import add_combination_lmis
 from .program import LMIProgram, bmat
 from .relaxations import Combination, NoRelaxation, Polya, TanakaWang, Tuan, get_relaxation
@@ -61,7 +61,7 @@ __all__ = ["PDCDesign", "pdc_synthesis"]
 
 
 @dataclass(frozen=True, repr=False)
-class PDCDesign:
+class PDCDesign(CertificateFields):
     """Result of :func:`pdc_synthesis`.
 
     Attributes
@@ -96,29 +96,9 @@ class PDCDesign:
     gain_norms: np.ndarray | None
 
     @property
-    def variables(self) -> Any:
-        """Every decision matrix by name (``"X"``, ``"M1"`` …), from the certificate."""
-        return self.certificate.variables
-
-    @property
-    def solver(self) -> str:
-        """The solver that ran (``certificate.solver``)."""
-        return self.certificate.solver
-
-    @property
-    def solver_time(self) -> float:
-        """The solver's own time, seconds (``certificate.solver_time``)."""
-        return self.certificate.solver_time
-
-    @property
     def total_time(self) -> float:
         """End-to-end time, seconds (``certificate.total_time``)."""
         return self.certificate.total_time
-
-    @property
-    def margin(self) -> float:
-        """Achieved relative margin of the strict LMIs (``certificate.margin``)."""
-        return self.certificate.margin
 
     def summary(self) -> str:
         """Human-readable lines: the certificate's summary and the largest gain norm.
