@@ -5,6 +5,11 @@ from __future__ import annotations
 import pendubot
 import pytest
 
+# With --doctest-modules pytest would import this file a second time, as a plain module named
+# "conftest" that clashes with tests/codegen/conftest.py when both folders are collected in one
+# run. Conftest loading itself is not affected.
+collect_ignore = ["conftest.py"]
+
 
 @pytest.fixture(scope="session")
 def design() -> pendubot.PaperDesign:
