@@ -8,7 +8,7 @@ import numpy as np
 
 from .errors import InvalidInputError
 
-__all__ = ["as_finite_array", "as_positive_scalar", "check_shape"]
+__all__ = ["as_finite_array", "as_finite_scalar", "as_positive_scalar", "check_shape"]
 
 
 def as_finite_array(
@@ -48,14 +48,26 @@ def check_shape(arr: np.ndarray, expected: tuple[int | None, ...], name: str) ->
         raise InvalidInputError(f"{name} must have shape {shown}; received shape {arr.shape}.")
 
 
-def as_positive_scalar(value: Any, name: str, *, allow_zero: bool = False) -> float:
-    """Return ``value`` as a finite float > 0 (or >= 0), else raise naming ``name``."""
+def _as_float(value: Any, name: str) -> float:
     try:
-        x = float(value)
+        return float(value)
     except (TypeError, ValueError):
         raise InvalidInputError(
             f"{name} must be a real number; received {value!r} ({type(value).__name__})."
         ) from None
+
+
+def as_finite_scalar(value: Any, name: str) -> float:
+    """Return ``value`` as a finite float (any sign), else raise naming ``name``."""
+    x = _as_float(value, name)
+    if not np.isfinite(x):
+        raise InvalidInputError(f"{name} must be finite; received {value!r}.")
+    return x
+
+
+def as_positive_scalar(value: Any, name: str, *, allow_zero: bool = False) -> float:
+    """Return ``value`` as a finite float > 0 (or >= 0), else raise naming ``name``."""
+    x = _as_float(value, name)
     if not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
         want = ">= 0" if allow_zero else "> 0"
         raise InvalidInputError(f"{name} must be a finite number {want}; received {value!r}.")

@@ -43,22 +43,10 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_positive_scalar
+from ._validation import as_finite_scalar, as_positive_scalar
 from .errors import InvalidInputError
 
 __all__ = ["ConicSector", "Disk", "HalfPlane", "Intersection", "Region", "VerticalStrip"]
-
-
-def _real(value: Any, name: str) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InvalidInputError(
-            f"{name} must be a real number; received {value!r} ({type(value).__name__})."
-        ) from None
-    if not math.isfinite(x):
-        raise InvalidInputError(f"{name} must be finite; received {value!r}.")
-    return x
 
 
 class Region(ABC):
@@ -175,7 +163,7 @@ class Disk(Region):
                 f"center must be real (LMI regions are symmetric about the real axis); "
                 f"received {center!r}."
             )
-        self.center = _real(center, "center")
+        self.center = as_finite_scalar(center, "center")
         self.radius = as_positive_scalar(radius, "radius")
 
     def characteristic_matrices(self) -> tuple[np.ndarray, np.ndarray]:
@@ -207,7 +195,7 @@ class HalfPlane(Region):
     _eig_per_distance = 2.0
 
     def __init__(self, alpha: float = 0.0) -> None:
-        self.alpha = _real(alpha, "alpha")
+        self.alpha = as_finite_scalar(alpha, "alpha")
 
     def characteristic_matrices(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array([[2.0 * self.alpha]]), np.array([[1.0]])
@@ -243,7 +231,7 @@ class ConicSector(Region):
     _eig_per_distance = 2.0
 
     def __init__(self, theta: float) -> None:
-        theta = _real(theta, "theta")
+        theta = as_finite_scalar(theta, "theta")
         if not 0.0 < theta < math.pi / 2:
             raise InvalidInputError(
                 f"theta must be an angle in radians with 0 < theta < pi/2; received {theta!r}."
@@ -276,7 +264,7 @@ class VerticalStrip(Region):
     _eig_per_distance = 2.0
 
     def __init__(self, lo: float, hi: float) -> None:
-        lo, hi = _real(lo, "lo"), _real(hi, "hi")
+        lo, hi = as_finite_scalar(lo, "lo"), as_finite_scalar(hi, "hi")
         if not lo < hi:
             raise InvalidInputError(f"VerticalStrip needs lo < hi; received lo={lo}, hi={hi}.")
         self.lo, self.hi = lo, hi

@@ -294,7 +294,6 @@ class Certificate:
         )
 
 
-
 class CertificateFields:
     """Mixin for results that carry a ``certificate``: its headline numbers as read-only properties."""
 
@@ -319,6 +318,7 @@ class CertificateFields:
     def margin(self) -> float:
         """Achieved relative margin of the strict LMIs (``certificate.margin``)."""
         return self.certificate.margin
+
 
 def check_program(
     prog: LMIProgram, y: np.ndarray, required_margin: float, equilibrate: bool = False
