@@ -8,6 +8,7 @@ strict: true
 
 theme:
   name: material
+  font: false  # the system's fonts: the theme's default web fonts would come from a third-party server
   features:
     - navigation.sections
     - navigation.top
@@ -63,10 +64,12 @@ markdown_extensions:
       base_path: [.]
       check_paths: true
 
+# MathJax is served by the site itself (vendored by tools/vendor_mathjax.py, Apache-2.0 licence
+# beside it), never from a CDN: the site renders with no network (tests/test_docs_browser.py).
 extra_javascript:
   - javascripts/mathjax.js
   - javascripts/open-source.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
+  - javascripts/vendor/mathjax-3.2.2/tex-chtml-full.js
 
 nav:
   - Home: index.md

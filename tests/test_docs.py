@@ -12,6 +12,7 @@ import os
 import re
 import subprocess
 import sys
+from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
@@ -66,6 +67,68 @@ def test_mkdocs_build_strict(tmp_path: Path) -> None:
     api = (tmp_path / "site" / "api" / "modelling" / "index.html").read_text(encoding="utf-8")
     assert 'id="tstoolbox.sector_nonlinearity"' in api
     assert (tmp_path / "site" / "modelling" / "index.html").is_file()
+    # The site is self-contained: no page loads a script, style sheet, font or image from
+    # another server (tests/test_docs_browser.py checks the same in a browser, with no network).
+    pages = sorted((tmp_path / "site").rglob("*.html"))
+    external = [
+        f"{page.relative_to(tmp_path / 'site')}: <{tag} {attr}={url}>"
+        for page in pages
+        for tag, attr, url in _loaded_urls(page.read_text(encoding="utf-8"))
+        if re.match(r"^(?:[a-z][a-z0-9+.-]*:|//)", url, re.I) and not url.startswith("data:")
+    ]
+    assert len(pages) > 10 and not external, "\n".join(external)
+
+
+_LOADS = {"script": "src", "img": "src", "iframe": "src", "source": "src", "embed": "src"}
+_LINK_RELS = {"stylesheet", "preload", "modulepreload", "icon", "prefetch", "preconnect"}
+
+
+class _LoadedUrls(HTMLParser):
+    """(tag, attribute, URL) of everything a browser fetches to render a page."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.urls: list[tuple[str, str, str]] = []
+
+    def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+        a = {k: v or "" for k, v in attrs}
+        if tag in _LOADS and a.get(_LOADS[tag]):
+            self.urls.append((tag, _LOADS[tag], a[_LOADS[tag]]))
+        elif tag == "link" and _LINK_RELS & set(a.get("rel", "").split()):
+            self.urls.append((tag, "href", a.get("href", "")))
+
+
+def _loaded_urls(html: str) -> list[tuple[str, str, str]]:
+    parser = _LoadedUrls()
+    parser.feed(html)
+    return parser.urls
+
+
+MATHJAX = DOCS / "javascripts" / "vendor" / "mathjax-3.2.2"
+
+
+def test_vendored_mathjax_is_intact_and_licensed() -> None:
+    """The site's MathJax is the pinned npm release, unmodified, with its licence beside it
+    (``python tools/vendor_mathjax.py`` re-creates the folder); mkdocs.yml loads it from there."""
+    import hashlib
+
+    listed = {}
+    for line in (MATHJAX / "SHA256SUMS").read_text(encoding="utf-8").splitlines():
+        digest, name = line.split(maxsplit=1)
+        listed[name] = digest
+    present = {
+        p.relative_to(MATHJAX).as_posix()
+        for p in MATHJAX.rglob("*")
+        if p.is_file() and p.name not in ("SHA256SUMS", "SOURCE.txt")
+    }
+    assert present == set(listed), (present ^ set(listed))
+    for name, digest in listed.items():
+        assert hashlib.sha256((MATHJAX / name).read_bytes()).hexdigest() == digest, name
+    assert "Apache License" in (MATHJAX / "LICENSE").read_text(encoding="utf-8")
+    assert "output/chtml/fonts/woff-v2/MathJax_Main-Regular.woff" in listed
+    config = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
+    assert f"javascripts/vendor/{MATHJAX.name}/tex-chtml-full.js" in config
+    assert "://" not in config.split("extra_javascript:", 1)[1].split("\nnav:", 1)[0]
 
 
 @pytest.mark.parametrize("page", GUIDE_PAGES)
