@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import os
-import re
-import textwrap
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -14,39 +11,17 @@ import numpy as np
 from .._validation import as_finite_array
 from ..errors import InvalidInputError
 from ..tsmodel import TSModel
+from ._ctext import C_KEYWORDS, check_prefix, comment_text, f32, float_array, wrap_comment
 from .monomial import FLOAT32_UNIT_ROUNDOFF, MonomialGains, monomial_gains
+from .premises_c import premise_functions
+from .provenance import design_provenance
 
 __all__ = ["C_KEYWORDS", "export_c_header", "render_c_header"]
 
-#: Reserved words of C99 (plus C11 keywords and common macros), rejected as prefixes.
-C_KEYWORDS = frozenset(
-    """auto break case char const continue default do double else enum extern float for goto if
-    inline int long register restrict return short signed sizeof static struct switch typedef union
-    unsigned void volatile while _Bool _Complex _Imaginary _Alignas _Alignof _Atomic _Generic
-    _Noreturn _Static_assert _Thread_local bool true false NULL""".split()
-)
-
-_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 # --------------------------------------------------------------------------- validation
-def _check_prefix(prefix: Any) -> str:
-    if not isinstance(prefix, str) or not _IDENT.match(prefix):
-        raise InvalidInputError(
-            f"prefix must be a valid C identifier (letters, digits, '_', not starting with a "
-            f"digit), e.g. 'pdc' or 'balance'; received {prefix!r}."
-        )
-    if prefix in C_KEYWORDS:
-        raise InvalidInputError(f"prefix must not be a C keyword; received {prefix!r}.")
-    if prefix.startswith("__") or (len(prefix) > 1 and prefix[0] == "_" and prefix[1].isupper()):
-        raise InvalidInputError(
-            f"prefix {prefix!r} is a reserved C identifier (leading '__' or '_' + capital); "
-            "choose e.g. 'pdc'."
-        )
-    return prefix
-
-
 def _check_inputs(model: Any, K: Any) -> np.ndarray:
     if not isinstance(model, TSModel):
         raise InvalidInputError(
@@ -73,81 +48,6 @@ def _check_inputs(model: Any, K: Any) -> np.ndarray:
             f"{K[idx]!r} at index {idx}."
         )
     return K
-
-
-# --------------------------------------------------------------------------- formatting
-def _f32(value: float) -> str:
-    """Shortest decimal that rounds back to the same float32, as a C float literal."""
-    v = np.float32(value)
-    if v == 0:
-        return "-0.0f" if np.signbit(v) else "0.0f"
-    s = np.format_float_scientific(v, unique=True, trim="-", exp_digits=2)
-    return s + "f"
-
-
-def _comment_text(value: Any) -> str:
-    """Make free text safe inside a C block comment (ASCII, no '*/', single line)."""
-    text = str(value).replace("\r", " ").replace("\n", " ").replace("*/", "* /")
-    return text.encode("ascii", "backslashreplace").decode("ascii")
-
-
-def _fmt_number(value: Any, digits: int = 4) -> str:
-    if isinstance(value, bool | np.bool_):
-        return str(bool(value))
-    if isinstance(value, int | np.integer):
-        return str(int(value))
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return _comment_text(value)
-    return f"{v:.{digits}g}"
-
-
-def _lookup(obj: Any, *names: str) -> Any:
-    if obj is None:
-        return None
-    for name in names:
-        if isinstance(obj, Mapping):
-            if name in obj and obj[name] is not None:
-                return obj[name]
-        else:
-            val = getattr(obj, name, None)
-            if val is not None and not callable(val):
-                return val
-    return None
-
-
-def _provenance(design_info: Any) -> list[tuple[str, str]]:
-    """Duck-typed summary of a design result, a certificate, or a mapping."""
-    cert = _lookup(design_info, "certificate")
-    method = _lookup(design_info, "method", "design_method")
-    status = _lookup(cert, "status") if cert is not None else None
-    if status is None:
-        status = _lookup(design_info, "status")
-    margin = _lookup(cert, "margin") if cert is not None else None
-    if margin is None:
-        margin = _lookup(design_info, "margin")
-    radius = _lookup(design_info, "radius")
-    if radius is None and cert is not None:
-        radius = _lookup(cert, "radius")
-    min_radius = _lookup(design_info, "min_radius")
-    if min_radius is None and cert is not None:
-        min_radius = _lookup(cert, "min_radius")
-    if radius is None and min_radius is not None:
-        radius_txt = f"smallest certified {_fmt_number(min_radius, 7)}"
-    elif radius is not None:
-        radius_txt = _fmt_number(radius, 7) + (
-            "" if min_radius is None else f" (smallest certified {_fmt_number(min_radius, 7)})"
-        )
-    else:
-        radius_txt = None
-    status_txt = None if status is None else _comment_text(getattr(status, "name", status))
-    return [
-        ("design method", "not recorded" if method is None else _comment_text(method)),
-        ("certificate status", "not recorded" if status_txt is None else status_txt),
-        ("certificate margin", "not recorded" if margin is None else _fmt_number(margin, 3)),
-        ("radius", "not recorded" if radius_txt is None else radius_txt),
-    ]
 
 
 # --------------------------------------------------------------------------- code generation
@@ -182,9 +82,9 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
     names = law.premise_names
     for j in used_premises:
         c = np.float32(law.center[j])
-        rhs = f"z[{j}]" if c == 0 else f"z[{j}] - {_f32(c)}"
+        rhs = f"z[{j}]" if c == 0 else f"z[{j}] - {f32(c)}"
         adds += c != 0
-        lines.append(f"    const float t{j + 1} = {rhs};  /* {_comment_text(names[j])} */")
+        lines.append(f"    const float t{j + 1} = {rhs};  /* {comment_text(names[j])} */")
     # monomials of degree >= 2, built from lower-degree ones
     made: set[int] = {1 << (p - 1 - j) for j in used_premises} | {0}
 
@@ -222,7 +122,7 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
         if mag == 1.0:
             lines.append(f"    const float {name} = x[{j}];")
         else:
-            lines.append(f"    const float {name} = {_f32(mag)} * x[{j}];")
+            lines.append(f"    const float {name} = {f32(mag)} * x[{j}];")
             muls += 1
 
     rank = {name: k for k, name in enumerate(shared.values())}
@@ -237,7 +137,7 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
         elif mag == 1.0:
             text = f"x[{j}]"
         else:
-            text = f"{_f32(mag)} * x[{j}]"
+            text = f"{f32(mag)} * x[{j}]"
             muls += 1
         return bool(c < 0), text
 
@@ -308,19 +208,6 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
     return pre + lines, muls, adds
 
 
-def _float_array(values: np.ndarray, indent: str, per_line: int = 4) -> str:
-    """Nested C initializer for a float array."""
-    if values.ndim == 1:
-        items = [_f32(v) for v in values]
-        rows = [", ".join(items[k : k + per_line]) for k in range(0, len(items), per_line)]
-        if len(rows) == 1:
-            return "{" + rows[0] + "}"
-        inner = (",\n" + indent + " ").join(rows)
-        return "{" + inner + "}"
-    parts = [_float_array(v, indent + " ", per_line) for v in values]
-    return "{" + (",\n" + indent + " ").join(parts) + "}"
-
-
 def render_c_header(
     model: TSModel,
     K: Any,
@@ -348,7 +235,7 @@ def render_c_header(
         u[0] = -x[0]
                + t1 * (-5e-01f * x[0]);
     """
-    prefix = _check_prefix(prefix)
+    prefix = check_prefix(prefix)
     K = _check_inputs(model, K)
     from .. import __version__
 
@@ -363,10 +250,11 @@ def render_c_header(
     exact = monomial_gains(K, premises, center=center)
     law = exact.pruned(drop_tol)
     body, muls, adds = _fast_law(law)
+    symbolic = premise_functions(model, prefix)
 
     def names(given: tuple[str, ...] | None, count: int, sym: str) -> list[str]:
         return [
-            f"{sym}[{k}] {_comment_text(given[k])}" if given else f"{sym}[{k}]" for k in range(count)
+            f"{sym}[{k}] {comment_text(given[k])}" if given else f"{sym}[{k}]" for k in range(count)
         ]
 
     ts_line = (
@@ -394,19 +282,15 @@ def render_c_header(
     w(" *")
     w(f" * Sample time:        {ts_line}")
     def para(text: str, first: str = " * ", rest: str | None = None) -> None:
-        rest = first if rest is None else rest
-        out.extend(
-            textwrap.wrap(text, width=96, initial_indent=first, subsequent_indent=rest,
-                          break_on_hyphens=False, break_long_words=False)
-        )
+        out.extend(wrap_comment(text, first, rest))
 
-    for key, val in _provenance(design_info):
+    for key, val in design_provenance(design_info):
         label = (key[0].upper() + key[1:]) + ":"
         para(val, f" * {label:<19} ", " *" + " " * 21)
     w(" *")
-    w(" * Premises (z must stay inside the bounds; not checked here):")
+    w(f" * Premises (z must stay inside the bounds: {prefix}_premises_in_bounds(z) checks it):")
     for j, q in enumerate(premises):
-        w(f" *   z[{j}] {_comment_text(q.name)} in [{q.lo:.9g}, {q.hi:.9g}]")
+        w(f" *   z[{j}] {comment_text(q.name)} in [{q.lo:.9g}, {q.hi:.9g}]")
     para("States: " + ", ".join(names(model.state_names, n, "x")), " * ", " *         ")
     para("Inputs: " + ", ".join(names(model.input_names, m, "u")), " * ", " *         ")
     w(" *")
@@ -423,27 +307,46 @@ def render_c_header(
         f"{muls} float multiplies and {adds} float adds. {prefix}_control_reference is the plain vertex form (memberships, then the "
         "blend), for checks."
     )
+    if symbolic is not None:
+        w(" *")
+        out.extend(symbolic.comment)
     w(" * C99, float only, no dynamic memory, no mutable global state.")
     w(" */")
     w(f"#ifndef {guard}")
     w(f"#define {guard}")
     w("")
+    if symbolic is not None and symbolic.needs_math:
+        w("#include <math.h>  /* the premise functions use sinf, cosf, ... */")
+        w("")
     w(f"#define {P}_NX {n}")
     w(f"#define {P}_NU {m}")
     w(f"#define {P}_NZ {p}")
     w(f"#define {P}_NR {r}")
     if model.dt is not None:
-        w(f"#define {P}_TS {_f32(model.dt)}  /* sample time [s] */")
+        w(f"#define {P}_TS {f32(model.dt)}  /* sample time [s] */")
     w("")
     w("/* Sector bounds of the premises. */")
-    w(f"static const float {prefix}_z_lo[{P}_NZ] = {_float_array(lo, '    ')};")
-    w(f"static const float {prefix}_z_hi[{P}_NZ] = {_float_array(hi, '    ')};")
+    w(f"static const float {prefix}_z_lo[{P}_NZ] = {float_array(lo, '    ')};")
+    w(f"static const float {prefix}_z_hi[{P}_NZ] = {float_array(hi, '    ')};")
     w("/* 1 / (hi - lo) */")
-    w(f"static const float {prefix}_z_inv_width[{P}_NZ] = {_float_array(1.0 / (hi - lo), '    ')};")
+    w(f"static const float {prefix}_z_inv_width[{P}_NZ] = {float_array(1.0 / (hi - lo), '    ')};")
     w("")
     w(f"/* Vertex gains K_i, {prefix}_K[i][k][j] = K_i[k, j]. */")
     w(f"static const float {prefix}_K[{P}_NR][{P}_NU][{P}_NX] =")
-    w("    " + _float_array(K, "    ") + ";")
+    w("    " + float_array(K, "    ") + ";")
+    w("")
+    w("/* 1 when every premise value lies in its sector bounds (the TS model, hence the design's")
+    w(" * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */")
+    w(f"static inline int {prefix}_premises_in_bounds(const float *z)")
+    w("{")
+    w("    int j;")
+    w(f"    for (j = 0; j < {P}_NZ; ++j) {{")
+    w(f"        if (!(z[j] >= {prefix}_z_lo[j] && z[j] <= {prefix}_z_hi[j])) {{")
+    w("            return 0;")
+    w("        }")
+    w("    }")
+    w("    return 1;")
+    w("}")
     w("")
     w(f"/* Memberships h[0..{P}_NR-1] of the premise values z (sector nonlinearity form). */")
     w(f"static inline void {prefix}_memberships(const float *z, float *h)")
@@ -488,6 +391,9 @@ def render_c_header(
     out.extend(body)
     w("}")
     w("")
+    if symbolic is not None:
+        out.extend(symbolic.code)
+        w("")
     w(f"#endif /* {guard} */")
     return "\n".join(out) + "\n"
 

@@ -14,10 +14,15 @@
  *                     disc of radius 1.0005 (pairwise conditions); a certified radius >= 1
  *                     bounds the growth, it does not prove asymptotic stability
  * Certificate status: feasible
- * Certificate margin: 1.33e-05
+ * Certificate margin: 1.33e-05 (relative; required 1.0e-07); final check in the original
+ *                     coordinates 1.25e-05
+ * Region:             Disk(center=0, radius=1.0005)
+ * Relaxation:         tanaka-wang
+ * Bounds:             none
  * Radius:             1.0005 (smallest certified 1.000375)
+ * Solver:             native/ipm
  *
- * Premises (z must stay inside the bounds; not checked here):
+ * Premises (z must stay inside the bounds: pdc_premises_in_bounds(z) checks it):
  *   z[0] cos_theta3 in [-1, 1]
  *   z[1] sin_theta3 in [-1, 1]
  * States: x[0] x, x[1] y, x[2] theta1, x[3] theta2, x[4] omega_R, x[5] omega_L, x[6] omega1,
@@ -68,6 +73,19 @@ static const float pdc_K[PDC_NR][PDC_NU][PDC_NX] =
        -5.261258e+01f, 5.3673096e+00f, -1.7154388e+02f, -1.7414812e+03f},
       {-5.8308655e+01f, 6.5143604e+00f, 4.2519683e+03f, -1.1208867e+04f,
        5.3673096e+00f, -5.261258e+01f, -1.7154388e+02f, -1.7414812e+03f}}};
+
+/* 1 when every premise value lies in its sector bounds (the TS model, hence the design's
+ * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */
+static inline int pdc_premises_in_bounds(const float *z)
+{
+    int j;
+    for (j = 0; j < PDC_NZ; ++j) {
+        if (!(z[j] >= pdc_z_lo[j] && z[j] <= pdc_z_hi[j])) {
+            return 0;
+        }
+    }
+    return 1;
+}
 
 /* Memberships h[0..PDC_NR-1] of the premise values z (sector nonlinearity form). */
 static inline void pdc_memberships(const float *z, float *h)

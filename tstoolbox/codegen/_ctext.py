@@ -1,0 +1,129 @@
+"""Shared pieces of every generated C file: identifiers, float literals, comments, initializers.
+
+Each header generator (the PDC law in ``c_header.py``, premise functions in ``premises_c.py``,
+and any later law) builds its text from these helpers, so that all headers follow the same rules:
+C99, ``float`` literals that round-trip to the stored float32, ASCII comments that cannot close
+early, and prefixes that are valid, non-reserved C identifiers.
+"""
+
+from __future__ import annotations
+
+import re
+import textwrap
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidInputError
+
+__all__ = [
+    "C_KEYWORDS",
+    "check_prefix",
+    "comment_text",
+    "f32",
+    "float_array",
+    "fmt_number",
+    "wrap_comment",
+]
+
+#: Reserved words of C99 (plus C11 keywords and common macros), rejected as prefixes.
+C_KEYWORDS = frozenset(
+    """auto break case char const continue default do double else enum extern float for goto if
+    inline int long register restrict return short signed sizeof static struct switch typedef union
+    unsigned void volatile while _Bool _Complex _Imaginary _Alignas _Alignof _Atomic _Generic
+    _Noreturn _Static_assert _Thread_local bool true false NULL""".split()
+)
+
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+
+def check_prefix(prefix: Any) -> str:
+    """Return ``prefix`` if it is a valid, non-reserved C identifier; raise otherwise.
+
+    >>> check_prefix("pdc")
+    'pdc'
+    """
+    if not isinstance(prefix, str) or not _IDENT.match(prefix):
+        raise InvalidInputError(
+            f"prefix must be a valid C identifier (letters, digits, '_', not starting with a "
+            f"digit), e.g. 'pdc' or 'balance'; received {prefix!r}."
+        )
+    if prefix in C_KEYWORDS:
+        raise InvalidInputError(f"prefix must not be a C keyword; received {prefix!r}.")
+    if prefix.startswith("__") or (len(prefix) > 1 and prefix[0] == "_" and prefix[1].isupper()):
+        raise InvalidInputError(
+            f"prefix {prefix!r} is a reserved C identifier (leading '__' or '_' + capital); "
+            "choose e.g. 'pdc'."
+        )
+    return prefix
+
+
+def f32(value: float) -> str:
+    """Shortest decimal that rounds back to the same float32, as a C float literal.
+
+    >>> f32(0.1), f32(-2.0), f32(0.0)
+    ('1e-01f', '-2e+00f', '0.0f')
+    """
+    v = np.float32(value)
+    if v == 0:
+        return "-0.0f" if np.signbit(v) else "0.0f"
+    s = np.format_float_scientific(v, unique=True, trim="-", exp_digits=2)
+    return s + "f"
+
+
+def comment_text(value: Any) -> str:
+    """Make free text safe inside a C block comment (ASCII, no ``*/``, single line).
+
+    >>> comment_text("a */ b\\n c")
+    'a * / b  c'
+    """
+    text = str(value).replace("\r", " ").replace("\n", " ").replace("*/", "* /")
+    return text.encode("ascii", "backslashreplace").decode("ascii")
+
+
+def fmt_number(value: Any, digits: int = 4) -> str:
+    """A number for a comment: ints as ints, floats with ``digits`` significant digits.
+
+    >>> fmt_number(3), fmt_number(0.123456), fmt_number(True)
+    ('3', '0.1235', 'True')
+    """
+    if isinstance(value, bool | np.bool_):
+        return str(bool(value))
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return comment_text(value)
+    return f"{v:.{digits}g}"
+
+
+def float_array(values: np.ndarray, indent: str, per_line: int = 4) -> str:
+    """Nested C initializer for a float array.
+
+    >>> float_array(np.array([[1.0, 2.0], [3.0, 4.0]]), "")
+    '{{1e+00f, 2e+00f},\\n {3e+00f, 4e+00f}}'
+    """
+    values = np.asarray(values)
+    if values.ndim == 1:
+        items = [f32(v) for v in values]
+        rows = [", ".join(items[k : k + per_line]) for k in range(0, len(items), per_line)]
+        if len(rows) == 1:
+            return "{" + rows[0] + "}"
+        inner = (",\n" + indent + " ").join(rows)
+        return "{" + inner + "}"
+    parts = [float_array(v, indent + " ", per_line) for v in values]
+    return "{" + (",\n" + indent + " ").join(parts) + "}"
+
+
+def wrap_comment(text: str, first: str = " * ", rest: str | None = None) -> list[str]:
+    """Lines of a block-comment paragraph wrapped at 96 columns (``text`` made comment-safe).
+
+    >>> wrap_comment("short text")
+    [' * short text']
+    """
+    rest = first if rest is None else rest
+    return textwrap.wrap(
+        comment_text(text), width=96, initial_indent=first, subsequent_indent=rest,
+        break_on_hyphens=False, break_long_words=False,
+    )

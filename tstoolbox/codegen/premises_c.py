@@ -1,0 +1,191 @@
+"""C functions computing the premises of a model built from sympy, and the state-feedback chain.
+
+For a model whose premises carry their symbolic expression (the premises of
+[from_sympy][tstoolbox.from_sympy]), the header also gets
+
+* ``<prefix>_premises(const float *x, float *z)`` — ``z = z(x)``, the premise functions printed
+  with sympy's C99 code printer in ``float`` (``sinf``, ``cosf``, ``F`` literals), common
+  subexpressions computed once, integer powers as products, ``sinc`` as a guarded helper (no
+  0/0); with exogenous signals the signature is ``(const float *x, const float *e, float *z)``;
+* ``<prefix>_control_state(const float *x, float *u)`` — premises, then the PDC law.
+
+No dynamic memory; ``<math.h>`` is included only when a premise needs a math function.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import sympy as sp
+from sympy.codegen.ast import float32, real
+from sympy.printing.c import C99CodePrinter
+
+from ._ctext import comment_text, wrap_comment
+
+__all__ = ["PremiseFunctions", "premise_functions"]
+
+
+class _FloatPrinter(C99CodePrinter):
+    """C99 printer for float code: powers as products, sinc via a prefixed helper, pi as a literal."""
+
+    def __init__(self, sinc_name: str) -> None:
+        super().__init__(settings={"type_aliases": {real: float32}})
+        self._sinc_name = sinc_name
+        self.used_sinc = False
+
+    def _print_Pow(self, expr: sp.Pow) -> str:
+        base, ex = expr.args
+        if ex.is_Integer and 1 <= abs(int(ex)) <= 4:
+            k = abs(int(ex))
+            b = self.parenthesize(base, 100)  # products of anything but a plain name: parentheses
+            prod = "*".join([b] * k)
+            if int(ex) > 0:
+                return prod if k == 1 else f"({prod})"
+            return f"1.0F/({prod})"
+        return super()._print_Pow(expr)
+
+    def _print_sinc(self, expr: Any) -> str:
+        self.used_sinc = True
+        return f"{self._sinc_name}({self._print(expr.args[0])})"
+
+    def _print_Pi(self, expr: Any) -> str:
+        return self._print(sp.Float(math.pi, 17))
+
+    def _print_Exp1(self, expr: Any) -> str:
+        return self._print(sp.Float(math.e, 17))
+
+
+@dataclass(frozen=True)
+class PremiseFunctions:
+    """Header pieces for the premises: comment lines, code lines, and whether math.h is needed."""
+
+    comment: tuple[str, ...]
+    code: tuple[str, ...]
+    needs_math: bool
+    n_exogenous: int
+
+
+def _symbolic(premises: Sequence[Any]) -> bool:
+    return bool(premises) and all(
+        getattr(p, "expr", None) is not None and getattr(p, "states", None) is not None
+        for p in premises
+    )
+
+
+def premise_functions(model: Any, prefix: str) -> PremiseFunctions | None:
+    """C code for ``<prefix>_premises`` and ``<prefix>_control_state``; ``None`` without sympy premises.
+
+    Examples
+    --------
+    >>> import types
+    >>> import sympy as sp
+    >>> x1, x2 = sp.symbols("x1 x2")
+    >>> z = types.SimpleNamespace(name="sinc(x1)", expr=sp.sinc(x1), states=(x1, x2))
+    >>> pf = premise_functions(types.SimpleNamespace(premises=(z,)), "demo")
+    >>> print("\\n".join(pf.code[6:12]))
+    /* Premise values z = z(x) of the model from sympy (float; x as for demo_control). */
+    static inline void demo_premises(const float *x, float *z)
+    {
+        const float x1 = x[0];
+        z[0] = demo_sincf(x1);  /* sinc(x1) */
+    }
+    """
+    premises = getattr(model, "premises", None)
+    if not premises or not _symbolic(premises):
+        return None
+    states = tuple(premises[0].states)
+    exo = tuple(getattr(premises[0], "exogenous", ()) or ())
+    for q in premises:
+        if tuple(q.states) != states or tuple(getattr(q, "exogenous", ()) or ()) != exo:
+            return None  # premises of different models mixed by hand: no shared x layout
+    P = prefix.upper()
+    sinc_name = f"{prefix}_sincf"
+    printer = _FloatPrinter(sinc_name)
+    exprs = [sp.sympify(q.expr) for q in premises]
+    used = set().union(*(e.free_symbols for e in exprs))
+    # C names for the state and exogenous symbols: x[k] / e[k] copied to const locals named
+    # after the symbol when that is a valid identifier, else s<k>
+    local: dict[sp.Symbol, str] = {}
+    taken: set[str] = set()
+    lines_in: list[str] = []
+    for arr, syms in (("x", states), ("e", exo)):
+        for k, s in enumerate(syms):
+            if s not in used:
+                continue
+            name = s.name if (s.name.isidentifier() and s.name.isascii()
+                              and s.name not in {"x", "e", "z", "u"}) else f"{arr}{k}_"
+            while name in taken:
+                name += "_"
+            taken.add(name)
+            local[s] = name
+            lines_in.append(f"    const float {name} = {arr}[{k}];")
+    renamed = [e.xreplace({s: sp.Symbol(n) for s, n in local.items()}) for e in exprs]
+    # common subexpressions once (temporaries c0, c1, ... not clashing with the inputs)
+    gen = (sp.Symbol(f"c{k}_") for k in range(10**6))
+    repl, reduced = sp.cse(renamed, symbols=gen, optimizations="basic")
+    body: list[str] = list(lines_in)
+    for sym, sub in repl:
+        body.append(f"    const float {sym} = {printer.doprint(sub)};")
+    for j, (e, q) in enumerate(zip(reduced, premises, strict=True)):
+        body.append(f"    z[{j}] = {printer.doprint(e)};  /* {comment_text(q.name)} */")
+    needs_math = any(
+        token in line for line in body for token in ("sinf(", "cosf(", "tanf(", "expf(", "logf(",
+                                                     "sqrtf(", "powf(", "atanf(", "asinf(",
+                                                     "acosf(", "tanhf(", "sinhf(", "coshf(",
+                                                     "fabsf(")
+    ) or printer.used_sinc
+    code: list[str] = []
+    w = code.append
+    if printer.used_sinc:
+        w("/* sinc(t) = sin(t)/t, continued by 1 at t = 0 (|error| of the series < 1e-17 there). */")
+        w(f"static inline float {sinc_name}(float t)")
+        w("{")
+        w("    return (t > -1e-4F && t < 1e-4F) ? 1.0F - t*t/6.0F : sinf(t)/t;")
+        w("}")
+        w("")
+    e_arg = "const float *e, " if exo else ""
+    e_call = "e, " if exo else ""
+    w(f"/* Premise values z = z(x{', e' if exo else ''}) of the model from sympy "
+      f"(float; x as for {prefix}_control). */")
+    w(f"static inline void {prefix}_premises(const float *x, {e_arg}float *z)")
+    w("{")
+    if not any(s in local for s in states):
+        w("    (void)x;")
+    if exo and not any(s in local for s in exo):
+        w("    (void)e;")
+    code.extend(body)
+    w("}")
+    w("")
+    w(f"/* State feedback: z = {prefix}_premises(x{', e' if exo else ''}), then "
+      f"u = {prefix}_control(x, z). */")
+    w(f"static inline void {prefix}_control_state(const float *x, {e_arg}float *u)")
+    w("{")
+    w(f"    float z[{P}_NZ];")
+    w(f"    {prefix}_premises(x, {e_call}z);")
+    w(f"    {prefix}_control(x, z, u);")
+    w("}")
+
+    comment: list[str] = []
+    state_list = ", ".join(f"x[{k}] = {s}" for k, s in enumerate(states))
+    comment.extend(wrap_comment(
+        f"Premise functions ({prefix}_premises, {prefix}_control_state): the model was built "
+        f"from sympy equations with states {state_list}"
+        + (", exogenous signals " + ", ".join(f"e[{k}] = {s}" for k, s in enumerate(exo))
+           if exo else "")
+        + ". The premise bounds above are proven enclosures over the state box:"))
+    box = getattr(premises[0], "box", None)
+    if box:
+        for s in (*states, *exo):
+            if s in box:
+                a, b = box[s]
+                comment.append(f" *   {comment_text(s)} in [{a:.9g}, {b:.9g}]")
+    comment.extend(wrap_comment(
+        f"{prefix}_control_state is valid only while the state stays in that box; "
+        f"{prefix}_premises_in_bounds(z) is the check on the premise values."))
+    if exo:
+        code.insert(0, f"#define {P}_NE {len(exo)}")
+        code.insert(1, "")
+    return PremiseFunctions(tuple(comment), tuple(code), needs_math, len(exo))

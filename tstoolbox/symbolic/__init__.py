@@ -1,0 +1,1 @@
+"""Symbolic front end (work in progress)."""
