@@ -32,6 +32,7 @@ from .quasilpv import QuasiLPV
 from .regions import ConicSector, Disk, HalfPlane, Intersection, Region, VerticalStrip
 from .sector import sector_nonlinearity
 from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
+from .symbolic import SymbolicTSModel, from_sympy
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
 
 __version__ = "0.1.0"
@@ -54,6 +55,7 @@ __all__ = [
     "QuasiLPV",
     "Region",
     "SolverError",
+    "SymbolicTSModel",
     "TSModel",
     "TSToolboxError",
     "UnstabilizableError",
@@ -62,6 +64,7 @@ __all__ = [
     "discretize",
     "export_c_header",
     "feasibility_map",
+    "from_sympy",
     "lqr_then_verify",
     "pdc_synthesis",
     "plot_feasibility_map",

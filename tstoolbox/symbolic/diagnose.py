@@ -1,0 +1,239 @@
+"""Why a TS design fails: unstabilizable or infeasible vertices, and the premise to blame.
+
+A TS model can make every PDC design infeasible although the plant is easy to control, because
+of how it was written: a premise whose range is too wide (or changes sign) puts vertices into
+the model that no common Lyapunov function can handle. [diagnose][tstoolbox.symbolic.diagnose]
+checks, independently of each other:
+
+1. every vertex ``(A_i, B_i)`` for stabilizability (PBH test: ``[A_i - λ I, B_i]`` at each
+   eigenvalue outside the stability region, smallest singular value relative to
+   ``‖[A_i, B_i]‖``), and for feasibility of the design conditions on that vertex alone;
+2. the joint design;
+3. for each premise, the joint design with that premise frozen at the centre of its bounds (the
+   model is affine in each premise, so the frozen model's vertices are the mid-points of the
+   vertex pairs that differ in that premise): if freezing premise ``j`` makes an infeasible
+   design feasible, the range of premise ``j`` is what made it infeasible;
+4. for a model from sympy, the joint design of every alternative factorization.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..tsmodel import TSModel, vertex_bits
+
+__all__ = ["Diagnosis", "VertexCheck", "diagnose"]
+
+PBH_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class VertexCheck:
+    """One vertex: stabilizable?, design feasible on it alone?, its premise corner.
+
+    ``uncontrollable`` lists the eigenvalues outside the stability region whose PBH matrix is
+    rank deficient (relative singular value below ``1e-9``).
+    """
+
+    vertex: int
+    stabilizable: bool
+    uncontrollable: tuple[complex, ...]
+    alone: str
+    corner: tuple[tuple[str, str, float], ...]
+
+    def __repr__(self) -> str:
+        return (f"VertexCheck(vertex={self.vertex}, stabilizable={self.stabilizable}, "
+                f"alone={self.alone!r})")
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """Result of [diagnose][tstoolbox.symbolic.diagnose].
+
+    Attributes
+    ----------
+    status : str
+        Status of the joint design (``pdc_synthesis`` with the given options).
+    vertices : tuple of VertexCheck
+    frozen : tuple of (premise name, status)
+        The joint design with each premise frozen at its centre.
+    alternatives : tuple of (premises, n_rules, status)
+        For a model from sympy: every alternative factorization and its joint design status.
+    culprits : tuple of str
+        Premises to blame (freezing them, or moving them off their bound for a failing vertex,
+        makes the problem feasible).
+    message : str
+        What happened and what to do, in words.
+    """
+
+    status: str
+    vertices: tuple[VertexCheck, ...]
+    frozen: tuple[tuple[str, str], ...]
+    alternatives: tuple[tuple[tuple[str, ...], int, str], ...]
+    culprits: tuple[str, ...]
+    message: str
+
+    def __repr__(self) -> str:
+        bad = [v.vertex for v in self.vertices if not v.stabilizable or v.alone != "feasible"]
+        return (f"Diagnosis(status={self.status!r}, failing_vertices={bad}, "
+                f"culprits={list(self.culprits)})")
+
+    def __str__(self) -> str:
+        return self.message
+
+
+def _unstable(lam: np.ndarray, discrete: bool) -> np.ndarray:
+    if discrete:
+        return np.abs(lam) >= 1.0 - 1e-12
+    return lam.real >= -1e-12 * max(1.0, float(np.abs(lam).max(initial=0.0)))
+
+
+def _pbh(A: np.ndarray, B: np.ndarray, discrete: bool) -> tuple[complex, ...]:
+    n = A.shape[0]
+    lam = np.linalg.eigvals(A)
+    scale = max(float(np.linalg.norm(np.hstack([A, B]), 2)), 1e-300)
+    bad = []
+    for mu in lam[_unstable(lam, discrete)]:
+        M = np.hstack([A - mu * np.eye(n), B.astype(complex)])
+        s = np.linalg.svd(M, compute_uv=False)
+        if s[-1] <= PBH_RTOL * scale:
+            bad.append(complex(mu))
+    return tuple(bad)
+
+
+def _status(model: TSModel, region: Any, options: dict[str, Any]) -> str:
+    from ..lmi import pdc_synthesis
+
+    return str(pdc_synthesis(model, region, **options).status)
+
+
+def _freeze(model: TSModel, j: int) -> TSModel:
+    """The model with premise j fixed at its centre (mid-points of the vertex pairs)."""
+    p = model.n_premises
+    bits = vertex_bits(p)
+    keep = [k for k in range(p) if k != j]
+    lo_idx = np.flatnonzero(bits[:, j] == 0)
+    hi_idx = np.flatnonzero(bits[:, j] == 1)  # same order of the other bits
+    A = 0.5 * (model.A[lo_idx] + model.A[hi_idx])
+    B = 0.5 * (model.B[lo_idx] + model.B[hi_idx])
+    prem = [model.premises[k] for k in keep] if model.premises else None
+    return TSModel(A, B, dt=model.dt, premises=prem or None)
+
+
+def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
+             **options: Any) -> Diagnosis:
+    """Explain an infeasible (or fragile) PDC design of ``model``.
+
+    Parameters
+    ----------
+    model : TSModel
+        With premises (a model from [from_sympy][tstoolbox.from_sympy] also gets its
+        alternative factorizations tried).
+    region : Region, optional
+        As for `pdc_synthesis`.
+    alternatives : bool
+        Try the alternative factorizations of a model from sympy (one joint design each).
+    **options
+        Passed to every `pdc_synthesis` call (``relaxation=``, ``decay_rate=``, ...).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import Premise, TSModel
+    >>> A = np.array([[[0.0, 1.0], [1.0, 0.0]], [[1.0, 0.0], [0.0, 1.0]]])
+    >>> B = np.array([[[0.0], [1.0]], [[0.0], [1.0]]])  # vertex 1: x1' = x1 uncontrollable
+    >>> d = diagnose(TSModel(A, B, premises=[Premise("z", (0.0, 1.0))]))
+    >>> d.status, d.vertices[1].stabilizable, d.culprits
+    ('infeasible', False, ('z',))
+    """
+    if not isinstance(model, TSModel):
+        raise InvalidInputError(f"model must be a tstoolbox.TSModel; received {type(model).__name__}.")
+    if not model.premises:
+        raise InvalidInputError("model has no premises: diagnose needs the premise structure.")
+    discrete = model.is_discrete
+    p = model.n_premises
+    bits = vertex_bits(p)
+    status = _status(model, region, options)
+    checks = []
+    for i in range(model.n_vertices):
+        unc = _pbh(model.A[i], model.B[i], discrete)
+        single = TSModel.from_vertices([model.A[i]], [model.B[i]], dt=model.dt)
+        alone = "skipped (unstabilizable)" if unc else _status(single, region, options)
+        corner = tuple(
+            (q.name, "upper" if bits[i, j] else "lower", q.hi if bits[i, j] else q.lo)
+            for j, q in enumerate(model.premises)
+        )
+        checks.append(VertexCheck(i, not unc, unc, alone, corner))
+
+    culprits: list[str] = []
+    # a failing vertex: which premise, moved to its centre, repairs it?
+    for c in checks:
+        if c.stabilizable and c.alone == "feasible":
+            continue
+        for j, q in enumerate(model.premises):
+            other = c.vertex ^ (1 << (p - 1 - j))
+            A = 0.5 * (model.A[c.vertex] + model.A[other])
+            B = 0.5 * (model.B[c.vertex] + model.B[other])
+            fixed = not _pbh(A, B, discrete) and (
+                c.stabilizable is False
+                or _status(TSModel.from_vertices([A], [B], dt=model.dt), region, options)
+                == "feasible")
+            if fixed and q.name not in culprits:
+                culprits.append(q.name)
+    frozen: list[tuple[str, str]] = []
+    if status != "feasible" and p >= 1:
+        for j, q in enumerate(model.premises):
+            st = _status(_freeze(model, j), region, options)
+            frozen.append((q.name, st))
+            if st == "feasible" and q.name not in culprits:
+                culprits.append(q.name)
+
+    alts: list[tuple[tuple[str, ...], int, str]] = []
+    info = getattr(model, "symbolic", None)
+    if alternatives and info is not None and status != "feasible" and len(info.alternatives) > 1:
+        from .model import from_sympy
+
+        for alt in info.alternatives:
+            if alt == info.factorization:
+                continue
+            m2 = from_sympy(info.rhs, info.states, info.inputs, dict(info.box),
+                            outputs=info.outputs, exogenous=info.exogenous or None,
+                            premises=list(alt.premise_exprs))
+            if model.is_discrete:
+                from ..discretize import discretize
+
+                method = model.discretization.method if model.discretization else "zoh"
+                m2 = discretize(m2, model.dt, method=method)
+            alts.append((alt.premises, alt.n_rules, _status(m2, region, options)))
+
+    lines = [f"pdc_synthesis: {status}."]
+    bad_v = [c for c in checks if not c.stabilizable]
+    inf_v = [c for c in checks if c.stabilizable and c.alone != "feasible"]
+    for c in bad_v:
+        where = ", ".join(f"{n} at its {side} bound {v:.4g}" for n, side, v in c.corner)
+        modes = ", ".join(f"{complex(mu):.4g}" for mu in c.uncontrollable)
+        lines.append(f"vertex {c.vertex} is unstabilizable (uncontrollable mode(s) {modes}) — "
+                     f"its corner: {where}.")
+    for c in inf_v:
+        where = ", ".join(f"{n} at its {side} bound {v:.4g}" for n, side, v in c.corner)
+        lines.append(f"vertex {c.vertex} alone is {c.alone} — its corner: {where}.")
+    if not bad_v and not inf_v:
+        lines.append("every vertex is stabilizable and feasible on its own.")
+    for name, st in frozen:
+        lines.append(f"with premise {name} frozen at the centre of its bounds: {st}.")
+    if culprits:
+        sign = []
+        for q in model.premises:
+            if q.name in culprits and q.lo < 0 < q.hi:
+                sign.append(q.name)
+        lines.append("premise(s) to blame: " + ", ".join(culprits) + (
+            f" (changes sign on the box: {', '.join(sign)})" if sign else "")
+            + ". Shrink the box in the states they depend on, or factorize differently.")
+    for prem, rules, st in alts:
+        lines.append(f"alternative factorization ({rules} rules, premises {list(prem)}): {st}.")
+    return Diagnosis(status, tuple(checks), tuple(frozen), tuple(alts), tuple(culprits),
+                     "\n".join(lines))

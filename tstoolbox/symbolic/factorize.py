@@ -1,0 +1,287 @@
+"""Factorizations  f(x, u) = A(x) x + B(x) u  of sympy right-hand sides, and their premises.
+
+The drift ``f(x, 0)`` of each equation is put over a common denominator and its numerator
+expanded into monomial terms. A term can go into column ``j`` of ``A`` when it is ``x_j`` times
+something bounded: it has a factor ``x_j**k`` (``k >= 1``), or a factor ``sin(c x_j)`` written as
+``c sinc(c x_j) x_j``. A term with several such states can go into any of their columns: that is
+the (real) non-uniqueness of the factorization, and each choice may need a different number of
+premises. The input part is ``B(x) = ∂f/∂u`` after checking that ``f`` is affine in ``u``.
+
+The non-constant entries of ``A(x)``, ``B(x)`` (and ``C(x)``) become premises, except those that
+are affine (more generally multi-affine) combinations of premises already chosen: ``-cos(x)/d``
+and ``cos(x)/d`` share one premise, ``x2 + 3`` is not a new premise when ``x2`` is one. The test is
+numerical (least squares on seeded sample points of the box, relative residual below 1e-9); the
+model is then checked against the right-hand side at random points, so a false match cannot
+survive.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from ..errors import InvalidInputError
+
+__all__ = ["Factorization", "TermChoice", "drift_terms", "split_inputs"]
+
+SPAN_RTOL = 1e-9
+
+
+class NotFactorizableError(InvalidInputError):
+    """A right-hand side cannot be written as A(x) x + B(x) u (the message names the term)."""
+
+
+def sincify(expr: sp.Expr) -> sp.Expr:
+    """Rewrite ``sin(a)/a`` (and ``sin(a)*a**-k``) as ``sinc(a)*a**(1-k)``: no 0/0 at ``a = 0``.
+
+    >>> x = sp.Symbol("x")
+    >>> sincify(sp.sin(x) / x + sp.sin(2 * x) / (2 * x))
+    sinc(x) + sinc(2*x)
+    """
+
+    def fix(e: sp.Expr) -> sp.Expr:
+        if not e.is_Mul:
+            return e
+        args = list(e.args)
+        for k, a in enumerate(args):
+            if isinstance(a, sp.sin):
+                arg = a.args[0]
+                c, core = arg.as_coeff_Mul()
+                for m, b in enumerate(args):
+                    if m == k or not b.is_Pow or b.exp >= 0 or not b.exp.is_Integer:
+                        continue
+                    if b.base == arg or b.base == core:
+                        scale = 1 if b.base == arg else c
+                        new = list(args)
+                        new[k] = scale * sp.sinc(arg)
+                        new[m] = b.base ** (b.exp + 1)
+                        return fix(sp.Mul(*new))
+        return e
+
+    return expr.replace(lambda e: e.is_Mul, fix)
+
+
+def _nonlinear_input_term(f: sp.Expr, inputs: Sequence[sp.Symbol]) -> sp.Expr | None:
+    """The first additive term of ``f`` that is not affine in the inputs, if any."""
+    for t in sp.Add.make_args(sp.expand(f)):
+        for a in inputs:
+            for b in inputs:
+                if sp.simplify(sp.diff(t, a, b)) != 0:
+                    return t
+    return None
+
+
+def split_inputs(
+    rhs: Sequence[sp.Expr], inputs: Sequence[sp.Symbol]
+) -> tuple[list[sp.Expr], sp.Matrix]:
+    """``f(x, u) = f(x, 0) + B(x) u``: return the drifts and ``B``; refuse terms not affine in u.
+
+    >>> x, u = sp.symbols("x u")
+    >>> split_inputs([sp.cos(x) * u - x], [u])
+    ([-x], Matrix([[cos(x)]]))
+    """
+    zero = {a: 0 for a in inputs}
+    drifts, rows = [], []
+    for i, f in enumerate(rhs):
+        Bi = [sp.diff(f, a) for a in inputs]
+        for k, b in enumerate(Bi):
+            if any(b.has(a) for a in inputs):
+                # confirm (sympy may leave u in a derivative that simplifies away)
+                if any(sp.simplify(sp.diff(b, a)) != 0 for a in inputs):
+                    term = _nonlinear_input_term(f, inputs) or b
+                    raise NotFactorizableError(
+                        f"rhs[{i}] is not affine in the inputs: its term {term} is nonlinear in "
+                        f"{', '.join(str(a) for a in inputs if term.has(a))}. A TS model needs "
+                        "x' = A(x) x + B(x) u; introduce an input transformation (e.g. v = u**2 "
+                        "as the new input) or a state for the actuator."
+                    )
+                Bi[k] = sp.simplify(b)
+        rows.append([sp.sympify(b).subs(zero) for b in Bi])
+        drifts.append(sp.sympify(f).subs(zero))
+    return drifts, sp.Matrix(rows)
+
+
+@dataclass(frozen=True)
+class TermChoice:
+    """One additive term of a drift numerator and the columns it can go into.
+
+    ``options[k] = (j, q)``: the term equals ``q * x_j`` (``q`` bounded where the term is).
+    """
+
+    row: int
+    term: sp.Expr
+    options: tuple[tuple[int, sp.Expr], ...]
+
+
+def _divisions(t: sp.Expr, states: Sequence[sp.Symbol]) -> list[tuple[int, sp.Expr]]:
+    """Ways of writing the monomial term ``t`` as ``q * x_j`` (``x_j**k`` or ``sin(c x_j)**k``).
+
+    >>> x1, x2 = sp.symbols("x1 x2")
+    >>> _divisions(x2**2 * sp.sin(x1), [x1, x2])
+    [(0, x2**2*sinc(x1)), (1, x2*sin(x1))]
+    """
+    out: list[tuple[int, sp.Expr]] = []
+    factors = list(sp.Mul.make_args(t))
+    for j, s in enumerate(states):
+        for k, f in enumerate(factors):
+            base, ex = (f.base, f.exp) if f.is_Pow else (f, sp.Integer(1))
+            if not (ex.is_Integer and ex >= 1):
+                continue
+            rest = sp.Mul(*(factors[:k] + factors[k + 1:]))
+            if base == s:
+                out.append((j, rest * s ** (ex - 1)))
+                break
+            if isinstance(base, sp.sin):
+                c, core = base.args[0].as_coeff_Mul()
+                if core == s and c != 0:
+                    out.append((j, rest * c * sp.sinc(base.args[0]) * base ** (ex - 1)))
+                    break
+    return out
+
+
+def drift_terms(
+    drifts: Sequence[sp.Expr], states: Sequence[sp.Symbol], point_check: Any
+) -> tuple[list[sp.Expr], list[TermChoice]]:
+    """Denominators of the drifts and their numerator terms with the column options.
+
+    ``point_check(expr)`` returns True when ``expr`` vanishes at ``x = 0`` (numerically, for
+    every sampled exogenous value).
+    """
+    dens: list[sp.Expr] = []
+    choices: list[TermChoice] = []
+    for i, f in enumerate(drifts):
+        f = sincify(sp.sympify(f))
+        if f == 0:
+            dens.append(sp.Integer(1))
+            continue
+        num, den = sp.fraction(sp.together(f))
+        num = sp.expand(num)
+        dens.append(den)
+        leftovers = []
+        for t in sp.Add.make_args(num):
+            opts = _divisions(t, states)
+            if opts:
+                choices.append(TermChoice(i, t, tuple(opts)))
+            else:
+                leftovers.append(t)
+        if leftovers:
+            rest = sp.Add(*leftovers)
+            if not point_check(rest / den):
+                raise NotFactorizableError(
+                    f"rhs[{i}] does not vanish at x = 0: its term {sp.simplify(rest / den)} is "
+                    "not zero there, so the model has no equilibrium at the origin and cannot "
+                    "be written x' = A(x) x + B(x) u. Shift the state to an equilibrium "
+                    "(x = x_eq + dx, u = u_eq + du) first."
+                )
+            raise NotFactorizableError(
+                f"rhs[{i}]: the term {sp.simplify(rest / den)} vanishes at x = 0 but has no "
+                "factor x_j or sin(c x_j), so it cannot be split into A(x) x automatically. "
+                "Rewrite it (e.g. 1 - cos(x) = 2 sin(x/2)**2) or choose the premises yourself "
+                "with premises=[...]."
+            )
+    return dens, choices
+
+
+@dataclass(frozen=True)
+class Factorization:
+    """One factorization ``f = A(x) x + B(x) u`` and the premises it needs.
+
+    Attributes
+    ----------
+    assignment : tuple of (term, state)
+        For every term that could go into more than one column, the column chosen (as text).
+    premises : tuple of str
+        The premise expressions.
+    n_premises : int
+    n_rules : int
+        ``2**n_premises``.
+    sign_changing : tuple of str
+        Premises whose sampled range has both signs strictly inside (such a premise puts the
+        same coupling with opposite signs into different vertices).
+    """
+
+    assignment: tuple[tuple[str, str], ...]
+    premises: tuple[str, ...]
+    n_premises: int
+    n_rules: int
+    sign_changing: tuple[str, ...]
+    choice: tuple[int, ...] = field(repr=False, compare=False, default=())
+    premise_exprs: tuple[Any, ...] = field(repr=False, compare=False, default=())
+
+    def __repr__(self) -> str:
+        where = ", ".join(f"{t} -> column {s}" for t, s in self.assignment) or "unique"
+        return (f"Factorization({self.n_rules} rules, premises={list(self.premises)}, "
+                f"{where})")
+
+
+def monomial_matrix(Z: np.ndarray) -> np.ndarray:
+    """Columns ``1, z_S = Π_{j∈S} z_j`` for every subset S (multi-affine basis), shape (N, 2**p)."""
+    N, p = Z.shape
+    cols = [np.ones(N)]
+    for size in range(1, p + 1):
+        for S in itertools.combinations(range(p), size):
+            cols.append(np.prod(Z[:, list(S)], axis=1))
+    return np.stack(cols, axis=1)
+
+
+def monomial_subsets(p: int) -> list[tuple[int, ...]]:
+    """The subsets in the column order of [monomial_matrix][tstoolbox.symbolic.factorize.monomial_matrix]."""
+    out: list[tuple[int, ...]] = [()]
+    for size in range(1, p + 1):
+        out.extend(itertools.combinations(range(p), size))
+    return out
+
+
+def in_span(v: np.ndarray, Z: np.ndarray) -> tuple[bool, np.ndarray]:
+    """Whether ``v`` is a multi-affine function of the premise samples ``Z``; coefficients."""
+    M = monomial_matrix(Z)
+    coef, *_ = np.linalg.lstsq(M, v, rcond=None)
+    res = v - M @ coef
+    scale = max(float(np.abs(v).max()), 1e-300)
+    return bool(np.abs(res).max() <= SPAN_RTOL * scale), coef
+
+
+def is_constant(v: np.ndarray) -> bool:
+    scale = max(float(np.abs(v).max()), 1e-300)
+    return bool(np.ptp(v) <= SPAN_RTOL * scale)
+
+
+def choose_premises(
+    values: Sequence[np.ndarray], order: Sequence[int]
+) -> list[int]:
+    """Greedy premise choice: entry indices (in ``order``) that are not in the span of earlier ones."""
+    chosen: list[int] = []
+    for k in order:
+        v = values[k]
+        if is_constant(v):
+            continue
+        Z = np.stack([values[c] for c in chosen], axis=1) if chosen else np.zeros((v.size, 0))
+        ok, _ = in_span(v, Z)
+        if not ok:
+            chosen.append(k)
+    return chosen
+
+
+def sign_changes(v: np.ndarray) -> bool:
+    lo, hi = float(v.min()), float(v.max())
+    scale = max(abs(lo), abs(hi), 1e-300)
+    return lo < -1e-9 * scale and hi > 1e-9 * scale
+
+
+def enumerate_choices(choices: Sequence[TermChoice], limit: int, seed: int) -> list[tuple[int, ...]]:
+    """Column choices to try: all of them up to ``limit``, else a seeded sample plus the extremes."""
+    sizes = [len(c.options) for c in choices]
+    total = math.prod(sizes) if sizes else 1
+    if total <= limit:
+        return list(itertools.product(*[range(s) for s in sizes]))
+    rng = np.random.default_rng(seed)
+    picks = {tuple(0 for _ in sizes), tuple(s - 1 for s in sizes)}
+    while len(picks) < limit:
+        picks.add(tuple(int(rng.integers(s)) for s in sizes))
+    return sorted(picks)

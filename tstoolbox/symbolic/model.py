@@ -1,0 +1,723 @@
+"""``from_sympy``: from sympy equations to an exact sector-nonlinearity TS model with proven bounds."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from ..errors import InvalidInputError, TSToolboxError
+from ..premise import Premise
+from ..quasilpv import QuasiLPV
+from ..sector import sector_nonlinearity
+from ..tsmodel import TSModel
+from .factorize import (
+    Factorization,
+    NotFactorizableError,
+    choose_premises,
+    drift_terms,
+    enumerate_choices,
+    in_span,
+    is_constant,
+    monomial_subsets,
+    sign_changes,
+    sincify,
+    split_inputs,
+)
+from .interval import METHOD, RangeBound, UnboundedTermError, enclose
+
+__all__ = ["SymbolicInfo", "SymbolicPremise", "SymbolicTSModel", "from_sympy"]
+
+_N_SAMPLES = 256  # sample points of the premise-sharing test
+_MAX_CHOICES = 256  # factorizations compared
+
+
+class _SympyFunc:
+    """Picklable ``func(x, e)`` of a premise: the expression lambdified on first use."""
+
+    def __init__(self, expr: sp.Expr, states: Sequence[sp.Symbol], exo: Sequence[sp.Symbol]):
+        self.expr, self.states, self.exo = expr, tuple(states), tuple(exo)
+        self._f: Any = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"expr": self.expr, "states": self.states, "exo": self.exo}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(state["expr"], state["states"], state["exo"])  # type: ignore[misc]
+
+    def __call__(self, x: Any, e: Any = None) -> np.ndarray:
+        if self._f is None:
+            self._f = sp.lambdify([*self.states, *self.exo], self.expr, modules="numpy")
+        x = np.asarray(x, dtype=float)
+        args = [x[..., k] for k in range(len(self.states))]
+        if self.exo:
+            if e is None:
+                raise InvalidInputError(
+                    f"premise {self.expr} depends on the exogenous signals "
+                    f"{', '.join(map(str, self.exo))}: pass e (shape (..., {len(self.exo)}))."
+                )
+            e = np.asarray(e, dtype=float)
+            args += [e[..., k] for k in range(len(self.exo))]
+        with np.errstate(all="ignore"):
+            out = np.asarray(self._f(*args), dtype=float)
+        return np.broadcast_to(out, x.shape[:-1]).copy()
+
+
+@dataclass(frozen=True)
+class SymbolicPremise(Premise):
+    """A premise with its sympy expression, its proven bounds and a sampled estimate.
+
+    ``bounds`` are the proven enclosure ``range.lo, range.hi`` over the box (see
+    [enclose][tstoolbox.symbolic.interval.enclose]); ``range`` also holds the sampled range.
+    ``states``/``exogenous`` fix the order of ``x`` and ``e`` in ``func(x, e)`` and in the
+    generated C function.
+    """
+
+    expr: Any = field(default=None, compare=False)
+    states: tuple[Any, ...] = field(default=(), compare=False)
+    exogenous: tuple[Any, ...] = field(default=(), compare=False)
+    range: RangeBound | None = field(default=None, compare=False, repr=False)
+    box: Any = field(default=None, compare=False, repr=False)
+
+
+@dataclass(frozen=True, eq=False)
+class SymbolicInfo:
+    """How a model was obtained from sympy equations.
+
+    Attributes
+    ----------
+    rhs, outputs : lists of sympy expressions
+        The equations as given (``outputs`` None without outputs).
+    states, inputs, exogenous : tuples of sympy symbols
+    box : mapping symbol -> (lo, hi)
+        Where the model is exact (the state box; the guarantee of any design holds only there).
+    A, B, C : sympy matrices
+        ``f(x, u) = A(x) x + B(x) u`` (and ``y = C(x) x``) as factorized.
+    premises : tuple of SymbolicPremise
+    factorization : Factorization
+        The one used.
+    alternatives : tuple of Factorization
+        Every distinct factorization found, fewest rules first (the one used among them).
+    reconstruction_error : float
+        Largest ``|f_TS - f| / (|A(x)||x| + |B(x)||u|)`` over ``n_checks`` random points of the
+        box (and random inputs).
+    n_checks : int
+    bound_method : str
+    """
+
+    rhs: tuple[Any, ...]
+    outputs: tuple[Any, ...] | None
+    states: tuple[Any, ...]
+    inputs: tuple[Any, ...]
+    exogenous: tuple[Any, ...]
+    box: Mapping[Any, tuple[float, float]]
+    A: Any
+    B: Any
+    C: Any
+    premises: tuple[SymbolicPremise, ...]
+    factorization: Factorization
+    alternatives: tuple[Factorization, ...]
+    reconstruction_error: float
+    n_checks: int
+    bound_method: str = METHOD
+
+    def __repr__(self) -> str:
+        return (f"SymbolicInfo(premises={[p.name for p in self.premises]}, "
+                f"rules={2 ** len(self.premises)}, alternatives={len(self.alternatives)}, "
+                f"reconstruction_error={self.reconstruction_error:.1e})")
+
+    def report(self) -> str:
+        """A readable account: premises with proven and sampled bounds, alternatives, exactness."""
+        p = len(self.premises)
+        lines = [f"TS model from sympy: {p} premise(s), {2**p} rules, "
+                 f"{len(self.states)} states, {len(self.inputs)} input(s)."]
+        lines.append("State box: " + ", ".join(
+            f"{s} in [{self.box[s][0]:.6g}, {self.box[s][1]:.6g}]" for s in
+            (*self.states, *self.exogenous) if s in self.box))
+        lines.append("Premises (proven bounds | sampled range | gap):")
+        for j, q in enumerate(self.premises):
+            r = q.range
+            assert r is not None
+            lines.append(f"  z{j} = {q.name}: [{r.lo:.6g}, {r.hi:.6g}] | "
+                         f"[{r.sampled_lo:.6g}, {r.sampled_hi:.6g}] | {r.gap:.1e}")
+        lines.append(f"Bounds: {self.bound_method}.")
+        if len(self.alternatives) > 1:
+            lines.append(f"{len(self.alternatives)} factorizations found (used: the first):")
+            for alt in self.alternatives[:8]:
+                mark = "*" if alt == self.factorization else " "
+                flag = (f"; sign-changing: {', '.join(alt.sign_changing)}"
+                        if alt.sign_changing else "")
+                where = "; ".join(f"{t} -> column {s}" for t, s in alt.assignment)
+                lines.append(f" {mark} {alt.n_rules} rules: premises {list(alt.premises)}"
+                             f"{flag}   [{where}]")
+            if len(self.alternatives) > 8:
+                lines.append(f"   ... and {len(self.alternatives) - 8} more")
+        lines.append(f"Exact: max relative reconstruction error {self.reconstruction_error:.1e} "
+                     f"at {self.n_checks} random points of the box.")
+        return "\n".join(lines)
+
+
+@dataclass(frozen=True, eq=False, repr=False)
+class SymbolicTSModel(TSModel):
+    """A continuous [TSModel][tstoolbox.TSModel] built by [from_sympy][tstoolbox.from_sympy].
+
+    Everything a TSModel does, plus ``symbolic`` (a
+    [SymbolicInfo][tstoolbox.symbolic.SymbolicInfo]: equations, box, factorization, alternatives,
+    proven bounds), [report][tstoolbox.symbolic.SymbolicTSModel.report] and
+    [diagnose][tstoolbox.symbolic.SymbolicTSModel.diagnose]. ``discretize`` keeps all of it.
+    """
+
+    symbolic: SymbolicInfo | None = field(default=None, compare=False)
+
+    def report(self) -> str:
+        """The factorization report (see ``SymbolicInfo.report``)."""
+        if self.symbolic is None:
+            return repr(self)
+        return self.symbolic.report()
+
+    def diagnose(self, region: Any = None, **options: Any) -> Any:
+        """Which vertices are unstabilizable or infeasible alone, and which premise caused it.
+
+        See [diagnose][tstoolbox.symbolic.diagnose].
+        """
+        from .diagnose import diagnose
+
+        return diagnose(self, region, **options)
+
+
+# ----------------------------------------------------------------------------- validation
+def _symbols(value: Any, name: str) -> tuple[sp.Symbol, ...]:
+    if value is None:
+        return ()
+    if isinstance(value, sp.Symbol):
+        value = [value]
+    try:
+        items = list(value)
+    except TypeError:
+        raise InvalidInputError(
+            f"{name} must be a sequence of sympy Symbols; received {type(value).__name__}."
+        ) from None
+    for k, s in enumerate(items):
+        if not isinstance(s, sp.Symbol):
+            raise InvalidInputError(
+                f"{name}[{k}] must be a sympy Symbol (e.g. sympy.symbols('x1 x2')); received "
+                f"{s!r} ({type(s).__name__})."
+            )
+    if len(set(items)) != len(items):
+        raise InvalidInputError(f"{name} contains a symbol twice: {items}.")
+    return tuple(items)
+
+
+def _exprs(value: Any, name: str) -> list[sp.Expr]:
+    if isinstance(value, sp.MatrixBase):
+        value = list(value)
+    try:
+        items = list(value)
+    except TypeError:
+        raise InvalidInputError(
+            f"{name} must be a list of sympy expressions (one per state); received "
+            f"{type(value).__name__}."
+        ) from None
+    out = []
+    for k, e in enumerate(items):
+        try:
+            ex = sp.sympify(e)
+        except (sp.SympifyError, TypeError):
+            raise InvalidInputError(f"{name}[{k}] is not a sympy expression: {e!r}.") from None
+        if not isinstance(ex, sp.Expr):
+            raise InvalidInputError(f"{name}[{k}] is not a scalar expression: {ex!r}.")
+        if ex.has(sp.I) or ex.has(sp.nan) or ex.has(sp.zoo) or ex.has(sp.oo):
+            raise InvalidInputError(f"{name}[{k}] = {ex} is not a finite real expression.")
+        out.append(ex)
+    return out
+
+
+def _box(box: Any, needed: Sequence[sp.Symbol], inputs: Sequence[sp.Symbol]) -> dict:
+    if not isinstance(box, Mapping):
+        raise InvalidInputError(
+            "box must map every state (and exogenous symbol) to (lo, hi), e.g. "
+            f"{{x1: (-1, 1)}}; received {type(box).__name__}."
+        )
+    by_name = {s.name: s for s in needed}
+    out: dict[sp.Symbol, tuple[float, float]] = {}
+    for key, val in box.items():
+        sym = key if isinstance(key, sp.Symbol) else by_name.get(str(key))
+        if sym in inputs or (isinstance(key, str) and key in {u.name for u in inputs}):
+            raise InvalidInputError(
+                f"box bounds the input {key}: inputs enter affinely and need no bounds; remove "
+                "it (to limit the input, use pdc_synthesis(..., input_bound=...))."
+            )
+        if sym is None or sym not in needed:
+            raise InvalidInputError(
+                f"box key {key!r} is neither a state nor an exogenous symbol "
+                f"({', '.join(s.name for s in needed)})."
+            )
+        try:
+            lo, hi = (float(v) for v in val)
+        except (TypeError, ValueError):
+            raise InvalidInputError(
+                f"box[{sym}] must be a pair (lo, hi) of numbers; received {val!r}."
+            ) from None
+        if np.isnan(lo) or np.isnan(hi) or not lo < hi:
+            raise InvalidInputError(
+                f"box[{sym}] must satisfy lo < hi; received ({lo}, {hi})."
+            )
+        out[sym] = (lo, hi)
+    missing = [s for s in needed if s not in out]
+    if missing:
+        raise InvalidInputError(
+            f"box does not bound {', '.join(map(str, missing))}: every state and exogenous "
+            "symbol needs (lo, hi) bounds where the model must hold (use (-oo, oo) for a state "
+            "that no premise depends on)."
+        )
+    return out
+
+
+# ----------------------------------------------------------------------------- the front end
+def _sampler(box: Mapping[sp.Symbol, tuple[float, float]], symbols: Sequence[sp.Symbol],
+             n: int, seed: int) -> np.ndarray:
+    """Seeded sample points (n, len(symbols)); unbounded sides sampled in a unit-scale range."""
+    rng = np.random.default_rng(seed)
+    cols = []
+    for s in symbols:
+        lo, hi = box[s]
+        cols.append(rng.uniform(*_finite_box((lo, hi)), n))
+    return np.stack(cols, axis=1) if cols else np.zeros((n, 0))
+
+
+def _lambdify(exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol], pts: np.ndarray) -> np.ndarray:
+    """Values of the expressions at the points, (len(exprs), N)."""
+    f = sp.lambdify(list(symbols), list(exprs), modules="numpy")
+    with np.errstate(all="ignore"):
+        vals = f(*pts.T)
+    return np.stack([np.broadcast_to(np.asarray(v, dtype=float), pts.shape[:1]) for v in vals])
+
+
+def _premise_name(expr: sp.Expr) -> str:
+    return sp.sstr(sp.N(expr, 4))
+
+
+def _normalize(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """``expr = c * z + d`` with ``d`` the constant part, ``c`` a positive-leading number."""
+    expr = sp.sympify(expr)
+    d = sp.Add(*[t for t in sp.Add.make_args(sp.expand(expr)) if not t.free_symbols]) \
+        if expr.is_Add else sp.Integer(0)
+    core = sp.factor_terms(sp.together(expr - d))
+    c, z = core.as_coeff_Mul()
+    if c == 0:
+        c, z = sp.Integer(1), core
+    return c, z, d
+
+
+def from_sympy(
+    rhs: Sequence[Any],
+    states: Sequence[sp.Symbol],
+    inputs: Sequence[sp.Symbol],
+    box: Mapping[Any, tuple[float, float]],
+    *,
+    outputs: Sequence[Any] | None = None,
+    exogenous: Sequence[sp.Symbol] | None = None,
+    premises: Any = "auto",
+    rtol: float = 1e-3,
+    n_checks: int = 2000,
+    seed: int = 0,
+) -> SymbolicTSModel:
+    """Exact continuous TS model of ``x' = f(x, u)`` given as sympy expressions, with proven bounds.
+
+    ``f`` is factorized as ``A(x) x + B(x) u`` (see `tstoolbox.symbolic.factorize`): drift terms
+    with a factor ``x_j`` or ``sin(c x_j)`` go into column ``j`` (``sin(c x) = c sinc(c x) x``, no
+    0/0 at ``x = 0``), ``B = ∂f/∂u``. The non-constant entries of ``A``, ``B`` (and ``C``) are the
+    premises, except entries that are (multi-)affine in premises already taken (repeated or
+    affinely related entries share one premise; constants are not premises). When a term can go
+    into several columns, every factorization is compared and the one with the fewest rules is
+    used, ties broken by the fewest premises that change sign on the box; all of them are listed
+    in ``model.symbolic.alternatives`` with their rule counts (``print(model.report())``).
+
+    Each premise's bounds are a proven enclosure of its range over the box — interval arithmetic
+    (``mpmath.iv``, outward rounding, monotone pieces of sinc/atan/tanh/...) refined by branch and
+    bound until within ``rtol`` of the width of a sampled estimate, which is reported next to it.
+    The TS model (``sector_nonlinearity`` of the quasi-LPV model) is then checked against ``f`` at
+    ``n_checks`` random points of the box.
+
+    Parameters
+    ----------
+    rhs : sequence of sympy expressions
+        ``x_i' = rhs[i]``, in the states, inputs and exogenous symbols only (substitute numeric
+        parameter values first).
+    states, inputs : sequences of sympy Symbols
+    box : mapping symbol -> (lo, hi)
+        Bounds of every state and exogenous symbol where the model must hold (``(-oo, oo)`` for
+        a state no premise depends on). Keys may also be the symbols' names.
+    outputs : sequence of sympy expressions, optional
+        ``y = C(x) x``, factorized like the drift.
+    exogenous : sequence of sympy Symbols, optional
+        Measured signals the premises may depend on (not states, not inputs).
+    premises : "auto" or sequence of sympy expressions
+        Choose the premises yourself: the factorization used is one whose entries are all
+        multi-affine in them (refused, naming the entry, if there is none).
+    rtol : float
+        Tightness target of the proven bounds (relative to the premise's range).
+    n_checks : int
+        Random points of the reconstruction check.
+    seed : int
+        Seed of every sample (deterministic).
+
+    Returns
+    -------
+    SymbolicTSModel
+        A continuous TSModel with ``2**p`` vertices whose premises carry their expressions (for
+        simulation and for the C premise functions of `export_c_header`).
+
+    Raises
+    ------
+    InvalidInputError
+        Naming the term: not affine in ``u``; not vanishing at ``x = 0``; not factorizable;
+        unbounded on the box (``1/x1`` with 0 in the box); symbols that are neither states,
+        inputs nor exogenous; states or exogenous symbols missing from the box; a premise that
+        depends on a state the box leaves unbounded.
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> import tstoolbox as ts
+    >>> x1, x2, u = sp.symbols("x1 x2 u")
+    >>> model = ts.from_sympy([x2, -sp.sin(x1) - x2 + (1 + x1**2) * u], [x1, x2], [u],
+    ...                       {x1: (-1, 1), x2: (-2, 2)})
+    >>> model
+    TSModel(r=4, n=2, m=1, continuous, premises=['sinc(x1)', 'x1**2'])
+    >>> [round(b, 4) for b in model.premises[0].bounds]  # sin(1)/1 and 1: proven, tight
+    [0.8415, 1.0]
+    """
+    states_t = _symbols(states, "states")
+    inputs_t = _symbols(inputs, "inputs")
+    exo_t = _symbols(exogenous, "exogenous")
+    if not states_t:
+        raise InvalidInputError("states must contain at least one sympy Symbol.")
+    if not inputs_t:
+        raise InvalidInputError(
+            "inputs must contain at least one sympy Symbol (a model without inputs has nothing "
+            "to design: use quadratic_stability on a TSModel)."
+        )
+    overlap = set(states_t) & set(inputs_t) | set(states_t) & set(exo_t) | set(inputs_t) & set(exo_t)
+    if overlap:
+        raise InvalidInputError(
+            f"{', '.join(map(str, overlap))} appear(s) in more than one of states, inputs, "
+            "exogenous."
+        )
+    f = _exprs(rhs, "rhs")
+    if len(f) != len(states_t):
+        raise InvalidInputError(
+            f"rhs must have one expression per state: {len(states_t)} states, received "
+            f"{len(f)} expressions."
+        )
+    outs = _exprs(outputs, "outputs") if outputs is not None else None
+    known = set(states_t) | set(inputs_t) | set(exo_t)
+    for name, exprs in (("rhs", f), ("outputs", outs or [])):
+        for k, e in enumerate(exprs):
+            extra = sorted(map(str, e.free_symbols - known))
+            if extra:
+                raise InvalidInputError(
+                    f"{name}[{k}] contains {', '.join(extra)}, which are neither states, inputs "
+                    "nor exogenous symbols: substitute their values first "
+                    f"(e.g. rhs = [e.subs({{{extra[0]}: 9.81}}) for e in rhs]) or declare them "
+                    "as exogenous."
+                )
+    if outs is not None:
+        for k, e in enumerate(outs):
+            if any(e.has(a) for a in inputs_t):
+                raise InvalidInputError(
+                    f"outputs[{k}] = {e} depends on the inputs; y = C(x) x has no feedthrough."
+                )
+    bx = _box(box, (*states_t, *exo_t), inputs_t)
+    bx_ro = MappingProxyType(dict(bx))
+    vars_t = (*states_t, *exo_t)
+    rng_seed = int(seed)
+
+    # --- split off B(x) and factorize the drifts (and outputs)
+    drifts, B = split_inputs(f, inputs_t)
+    pts = _sampler(bx, vars_t, _N_SAMPLES, rng_seed)
+    zero_pts = pts.copy()
+    zero_pts[:, : len(states_t)] = 0.0
+
+    def vanishes_at_zero(expr: sp.Expr) -> bool:
+        v = _lambdify([expr], vars_t, zero_pts)[0]
+        scale = 1.0 + float(np.abs(_lambdify([expr], vars_t, pts)[0]).max())
+        return bool(np.all(np.abs(v) <= 1e-12 * scale))
+
+    for i, g in enumerate(drifts):
+        if not vanishes_at_zero(g):
+            raise NotFactorizableError(
+                f"rhs[{i}] = {g} (with u = 0) does not vanish at x = 0, so the origin is not an "
+                "equilibrium and the model cannot be written x' = A(x) x + B(x) u. Shift the "
+                "state to an equilibrium (x = x_eq + dx, u = u_eq + du) first."
+            )
+    n, m = len(states_t), len(inputs_t)
+    rows = list(drifts) + (list(outs) if outs is not None else [])
+    dens, choices = drift_terms(rows, states_t, vanishes_at_zero)
+    nrows = len(rows)
+
+    # numeric values of every term quotient and of B: premise tests per choice without sympy
+    term_vals = _lambdify([c.options[k][1] / dens[c.row] for c in choices
+                           for k in range(len(c.options))], vars_t, pts) if choices else None
+    offsets = np.cumsum([0] + [len(c.options) for c in choices])
+    B_exprs = [B[i, k] for i in range(n) for k in range(m)]
+    B_vals = _lambdify(B_exprs, vars_t, pts) if B_exprs else np.zeros((0, pts.shape[0]))
+    cost = [sp.count_ops(c.term) for c in choices]
+
+    def entry_values(choice: Sequence[int]) -> tuple[list[np.ndarray], list[tuple[str, int, int]]]:
+        vals: dict[tuple[int, int], np.ndarray] = {}
+        for c, (tc, k) in enumerate(zip(choices, choice, strict=True)):
+            j = tc.options[k][0]
+            v = term_vals[offsets[c] + k] if term_vals is not None else 0.0
+            vals[(tc.row, j)] = vals.get((tc.row, j), 0.0) + v
+        out, where = [], []
+        for (i, j), v in sorted(vals.items()):
+            out.append(np.asarray(v))
+            where.append(("A" if i < n else "C", i if i < n else i - n, j))
+        for i in range(n):
+            for k in range(m):
+                out.append(B_vals[i * m + k])
+                where.append(("B", i, k))
+        return out, where
+
+    def complexity_order(where: Sequence[tuple[str, int, int]], choice: Sequence[int]) -> list[int]:
+        w: dict[tuple[int, int], int] = {}
+        for c, (tc, k) in enumerate(zip(choices, choice, strict=True)):
+            key = (tc.row, tc.options[k][0])
+            w[key] = w.get(key, 0) + int(cost[c])
+        ranks = []
+        for idx, (kind, i, j) in enumerate(where):
+            if kind == "B":
+                ranks.append((int(sp.count_ops(B[i, j])), idx))
+            else:
+                ranks.append((w[(i if kind == "A" else i + n, j)], idx))
+        return [idx for _, idx in sorted(ranks)]
+
+    user_premises = None
+    if not (isinstance(premises, str) and premises == "auto"):
+        if isinstance(premises, str):
+            raise InvalidInputError(
+                f"premises must be 'auto' or a sequence of sympy expressions; received {premises!r}."
+            )
+        if isinstance(premises, Mapping):
+            premises = list(premises.values())
+        user_premises = [sincify(e) for e in _exprs(premises, "premises")]
+        for k, e in enumerate(user_premises):
+            extra = sorted(map(str, e.free_symbols - set(vars_t)))
+            if extra:
+                raise InvalidInputError(
+                    f"premises[{k}] = {e} depends on {', '.join(extra)}: premises may depend on "
+                    "the states and exogenous symbols only."
+                )
+            if not e.free_symbols:
+                raise InvalidInputError(f"premises[{k}] = {e} is a constant; constants are not premises.")
+        user_vals = _lambdify(user_premises, vars_t, pts)
+
+    # --- compare the factorizations
+    candidates = enumerate_choices(choices, _MAX_CHOICES, rng_seed)
+    results = []
+    for choice in candidates:
+        vals, where = entry_values(choice)
+        if user_premises is not None:
+            Z = user_vals.T
+            ok = all(is_constant(v) or in_span(v, Z)[0] for v in vals)
+            if not ok:
+                continue
+            chosen = list(range(len(user_premises)))
+            sc = sum(sign_changes(v) for v in user_vals)
+        else:
+            order = complexity_order(where, choice)
+            chosen = choose_premises(vals, order)
+            sc = sum(sign_changes(vals[k]) for k in chosen)
+        results.append((len(chosen), sc, tuple(choice), chosen, where))
+    if not results:
+        vals, where = entry_values(candidates[0])
+        Z = user_vals.T
+        bad = [w for v, w in zip(vals, where, strict=True) if not (is_constant(v) or in_span(v, Z)[0])]
+        kind, i, j = bad[0]
+        raise InvalidInputError(
+            f"premises: entry {kind}[{i}, {j}] of every factorization tried is not a multi-affine "
+            f"function of the given premises {[str(e) for e in user_premises or []]}; add that "
+            "term (or a function it is affine in) to premises, or use premises='auto'."
+        )
+    results.sort(key=lambda r: (r[0], r[1], r[2]))
+
+    # --- symbolic matrices of a choice
+    def matrices(choice: Sequence[int]) -> tuple[sp.Matrix, sp.Matrix | None]:
+        M = sp.zeros(nrows, n)
+        for tc, k in zip(choices, choice, strict=True):
+            j, q = tc.options[k]
+            M[tc.row, j] += q
+        for i in range(nrows):
+            for j in range(n):
+                if M[i, j] != 0:
+                    M[i, j] = sp.factor_terms(sp.together(M[i, j] / dens[i]))
+        A = M[:n, :]
+        C = M[n:, :] if outs is not None else None
+        return A, C
+
+    def entry_exprs(A: sp.Matrix, C: sp.Matrix | None, where: Sequence[tuple[str, int, int]]):
+        src = {"A": A, "B": B, "C": C}
+        return [src[k][i, j] for k, i, j in where]
+
+    def describe(r: tuple) -> Factorization:
+        _, _, choice, chosen, where = r
+        A, C = matrices(choice)
+        if user_premises is not None:
+            zex = list(user_premises)
+            vals = user_vals
+        else:
+            ex = entry_exprs(A, C, where)
+            zex = [_normalize(ex[k])[1] for k in chosen]
+            vals = np.stack([entry_values(choice)[0][k] for k in chosen]) if chosen else []
+        prem = [_premise_name(z) for z in zex]
+        signs = tuple(prem[k] for k in range(len(prem)) if sign_changes(vals[k]))
+        assignment = tuple(
+            (sp.sstr(sp.N(tc.term / dens[tc.row], 4)), str(states_t[tc.options[k][0]]))
+            for tc, k in zip(choices, choice, strict=True) if len(tc.options) > 1
+        )
+        return Factorization(assignment, tuple(prem), len(prem), 2 ** len(prem), signs, choice,
+                             tuple(zex))
+
+    # distinct premise sets, fewest rules first (at most 16 described)
+    alternatives: list[Factorization] = []
+    seen: set[tuple[str, ...]] = set()
+    for r in results:
+        if len(alternatives) >= 16:
+            break
+        alt = describe(r)
+        sig = tuple(sorted(alt.premises))
+        if sig not in seen:
+            seen.add(sig)
+            alternatives.append(alt)
+    best = results[0]
+    _, _, choice, chosen, where = best
+    A_sym, C_sym = matrices(choice)
+    entries = entry_exprs(A_sym, C_sym, where)
+
+    # --- premises: expressions, proven bounds
+    if user_premises is not None:
+        z_exprs = list(user_premises)
+    else:
+        z_exprs = [_normalize(entries[k])[1] for k in chosen]
+    if not z_exprs:
+        raise InvalidInputError(
+            "the model is linear on the box (no entry of A(x), B(x) varies): it needs no premises; "
+            "use TSModel.from_vertices([A], [B]) with "
+            f"A = {np.array(A_sym.tolist(), dtype=float).tolist()}."
+        )
+    prem_objs: list[SymbolicPremise] = []
+    names: set[str] = set()
+    for j, z in enumerate(z_exprs):
+        unb = [s for s in z.free_symbols if not all(np.isfinite(bx[s]))]
+        if unb:
+            raise UnboundedTermError(
+                f"premise {z} depends on {', '.join(map(str, unb))}, which the box leaves "
+                "unbounded: give finite bounds for it (the premise bounds come from the box)."
+            )
+        try:
+            rb = enclose(z, bx, rtol=rtol, seed=rng_seed + j)
+        except UnboundedTermError as exc:
+            raise UnboundedTermError(f"premise z{j} = {z}: {exc}") from None
+        if not rb.hi > rb.lo:
+            raise InvalidInputError(f"premise {z} is constant on the box; this is a bug.")
+        name = _premise_name(z)
+        while name in names:
+            name += "'"
+        names.add(name)
+        prem_objs.append(SymbolicPremise(
+            name, (rb.lo, rb.hi), func=_SympyFunc(z, states_t, exo_t), estimated=False,
+            note=f"proven: {METHOD}; sampled range [{rb.sampled_lo:.6g}, {rb.sampled_hi:.6g}]",
+            expr=z, states=states_t, exogenous=exo_t, range=rb, box=bx_ro,
+        ))
+
+    # --- coefficients of every entry in the monomials of the premises (exact where possible)
+    p = len(z_exprs)
+    subsets = monomial_subsets(p)
+    Zs = _lambdify(z_exprs, vars_t, pts).T
+    ent_vals = entry_values(choice)[0]
+    coefs: list[np.ndarray] = []
+    for k, v in enumerate(ent_vals):
+        if is_constant(v):
+            c = np.zeros(len(subsets))
+            c[0] = float(np.mean(v))
+        else:
+            ok, c = in_span(v, Zs)
+            if not ok:  # cannot happen for the chosen factorization
+                raise TSToolboxError(f"entry {where[k]} left the premise span; this is a bug.")
+            if user_premises is None and k in chosen:
+                cc, _, d = _normalize(entries[k])
+                c = np.zeros(len(subsets))
+                c[0] = float(d)
+                c[1 + chosen.index(k)] = float(cc)
+        coefs.append(c)
+
+    nq = len(outs) if outs is not None else 0
+    tensors = {"A": np.zeros((len(subsets), n, n)), "B": np.zeros((len(subsets), n, m)),
+               "C": np.zeros((len(subsets), nq, n))}
+    for (kind, i, j), c in zip(where, coefs, strict=True):
+        tensors[kind][:, i, j] = c
+
+    def mat(kind: str):
+        T = tensors[kind]
+
+        def fn(z: np.ndarray) -> np.ndarray:
+            w = np.array([np.prod(z[list(S)]) if S else 1.0 for S in subsets])
+            return np.tensordot(w, T, axes=(0, 0))
+
+        return fn
+
+    lpv = QuasiLPV(mat("A"), mat("B"), prem_objs, C=mat("C") if outs is not None else None,
+                   state_names=[str(s) for s in states_t], input_names=[str(a) for a in inputs_t])
+    ts = sector_nonlinearity(lpv, seed=rng_seed)
+
+    # --- independent exactness check: TS model vs the right-hand side at random points
+    rng = np.random.default_rng(rng_seed + 7)
+    X = _sampler({s: _finite_box(bx[s]) for s in vars_t}, vars_t, n_checks, rng_seed + 11)
+    U = rng.normal(size=(n_checks, m)) * 10.0
+    fvals = _lambdify(f, (*vars_t, *inputs_t), np.hstack([X, U])).T
+    xs, es = X[:, :n], X[:, n:]
+    z = np.stack([q.evaluate(xs, es if exo_t else None) for q in prem_objs], axis=-1)
+    Az, Bz = ts.blend(z)
+    ts_f = np.einsum("nij,nj->ni", Az, xs) + np.einsum("nik,nk->ni", Bz, U)
+    scale = np.einsum("nij,nj->ni", np.abs(Az), np.abs(xs)) + np.einsum(
+        "nik,nk->ni", np.abs(Bz), np.abs(U)) + 1e-300
+    err = float(np.max(np.abs(ts_f - fvals) / scale))
+    if not err <= 1e-9:
+        raise TSToolboxError(
+            f"the TS model differs from the equations by {err:.2e} (relative) at a random point "
+            "of the box; this is a bug in from_sympy, please report it with the equations."
+        )
+    if outs is not None:
+        ovals = _lambdify(outs, vars_t, X).T
+        Cz = np.tensordot(ts.memberships(z), ts.C, axes=(1, 0))
+        oerr = np.abs(np.einsum("nij,nj->ni", Cz, xs) - ovals) / (
+            np.einsum("nij,nj->ni", np.abs(Cz), np.abs(xs)) + 1e-300)
+        if not float(oerr.max()) <= 1e-9:
+            raise TSToolboxError(f"outputs: reconstruction error {float(oerr.max()):.2e}; a bug.")
+
+    used = describe(best)
+    info = SymbolicInfo(
+        rhs=tuple(f), outputs=tuple(outs) if outs is not None else None, states=states_t, inputs=inputs_t, exogenous=exo_t, box=bx_ro, A=A_sym, B=B, C=C_sym,
+        premises=tuple(prem_objs), factorization=used,
+        alternatives=tuple(alternatives) if alternatives else (used,),
+        reconstruction_error=err, n_checks=int(n_checks),
+    )
+    return SymbolicTSModel(
+        ts.A, ts.B, ts.C, premises=ts.premises, state_names=ts.state_names,
+        input_names=ts.input_names, symbolic=info,
+    )
+
+
+def _finite_box(b: tuple[float, float]) -> tuple[float, float]:
+    """A finite sampling range inside ``b`` (unbounded sides: 10 units from the other side or 0)."""
+    lo, hi = b
+    if not np.isfinite(lo):
+        lo = (hi if np.isfinite(hi) else 0.0) - 10.0
+    if not np.isfinite(hi):
+        hi = max(lo, 0.0) + 10.0
+    return lo, hi
