@@ -96,7 +96,7 @@ def _iv_sinc(x: Any) -> Any:
         # an extremum: enclose sinc over [t - d, t + d] (0 not inside) so that rounding of the
         # root itself cannot lose the extreme value
         t = float(t)
-        d = 1e-9 * abs(t)
+        d = 1e-12 * abs(t)  # the Newton root is accurate to ~1e-15 relative
         x_ = iv.mpf([max(a, t - d), min(b, t + d)])
         pts.append(iv.sin(x_) / x_)
     lo = min(_lo(p) for p in pts)

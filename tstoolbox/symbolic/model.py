@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -34,6 +33,25 @@ __all__ = ["SymbolicInfo", "SymbolicPremise", "SymbolicTSModel", "from_sympy"]
 
 _N_SAMPLES = 256  # sample points of the premise-sharing test
 _MAX_CHOICES = 256  # factorizations compared
+
+
+class _Box(Mapping):
+    """Read-only, picklable mapping symbol -> (lo, hi)."""
+
+    def __init__(self, items: Mapping[Any, tuple[float, float]]) -> None:
+        self._d = dict(items)
+
+    def __getitem__(self, key: Any) -> tuple[float, float]:
+        return self._d[key]
+
+    def __iter__(self) -> Any:
+        return iter(self._d)
+
+    def __len__(self) -> int:
+        return len(self._d)
+
+    def __repr__(self) -> str:
+        return "{" + ", ".join(f"{k}: ({a:g}, {b:g})" for k, (a, b) in self._d.items()) + "}"
 
 
 class _SympyFunc:
@@ -433,7 +451,7 @@ def from_sympy(
                     f"outputs[{k}] = {e} depends on the inputs; y = C(x) x has no feedthrough."
                 )
     bx = _box(box, (*states_t, *exo_t), inputs_t)
-    bx_ro = MappingProxyType(dict(bx))
+    bx_ro = _Box(bx)
     vars_t = (*states_t, *exo_t)
     rng_seed = int(seed)
 
