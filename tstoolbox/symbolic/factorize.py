@@ -231,7 +231,7 @@ def monomial_matrix(Z: np.ndarray) -> np.ndarray:
 
 
 def monomial_subsets(p: int) -> list[tuple[int, ...]]:
-    """The subsets in the column order of [monomial_matrix][tstoolbox.symbolic.factorize.monomial_matrix]."""
+    """The subsets in the column order of `monomial_matrix`."""
     out: list[tuple[int, ...]] = [()]
     for size in range(1, p + 1):
         out.extend(itertools.combinations(range(p), size))
