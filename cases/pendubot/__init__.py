@@ -9,6 +9,8 @@ Where things live:
 - :mod:`pendubot.plant` — the full nonlinear plant used by every simulation;
 - :mod:`pendubot.model` — the quasi-LPV model (12) (:func:`linear_model`) and its TS forms;
 - :mod:`pendubot.design` — the paper's LQR-then-verify design (:func:`paper_design`);
+- :mod:`pendubot.certified` — beyond the paper: a certified PDC in body-frame look-ahead
+  coordinates with the heading rate as premise (:func:`certified_design`);
 - :mod:`pendubot.paper` — the numbers printed in the paper, for comparison;
 - :mod:`pendubot.simulate` — closed-loop simulations (TS model, nonlinear plant, Figure 4 scheme);
 - :mod:`pendubot.trajectory` — the lemniscate of Appendix A (:func:`lemniscate`);
@@ -23,6 +25,14 @@ gains act as u = Σ_j h_j(ρ) K_j x.
 
 from __future__ import annotations
 
+from .certified import (
+    ACTUATOR_LIMITS,
+    ActuatorLimits,
+    CertifiedController,
+    CertifiedDesign,
+    certified_design,
+    certified_lpv,
+)
 from .controller import PDC
 from .design import (
     PAPER_DELTA_R,
@@ -45,6 +55,7 @@ from .tracking import TrackingResult, TrackingStats, track_lemniscate
 from .trajectory import Lemniscate, lemniscate
 
 __all__ = [
+    "ACTUATOR_LIMITS",
     "INPUT_NAMES",
     "PAPER_DELTA_R",
     "PAPER_K_MAGNITUDE",
@@ -55,7 +66,10 @@ __all__ = [
     "PDC",
     "PLANT_STATE_NAMES",
     "STATE_NAMES",
+    "ActuatorLimits",
     "BodyFrameDesign",
+    "CertifiedController",
+    "CertifiedDesign",
     "Lemniscate",
     "PaperDesign",
     "Parameters",
@@ -63,6 +77,8 @@ __all__ = [
     "TrackingResult",
     "TrackingStats",
     "body_frame_design",
+    "certified_design",
+    "certified_lpv",
     "compare_gains",
     "discrete_ts_model",
     "initial_state",

@@ -298,8 +298,13 @@ def simulate_plant(
     >>> bool(sim.peak("theta1")[0] > 0.05)
     True
     """
+    s0 = as_finite_array(x0, "x0")
+    law = controller
+    if hasattr(controller, "for_regulation"):
+        # a reference-aware controller parks at the pose (0, 0, initial heading)
+        law = controller.for_regulation(s0.reshape(-1, s0.shape[-1])[:, -1] if s0.shape[-1:] == (9,) else 0.0)
     return run_plant(
-        lambda k, s: controller(s[:, :8], s[:, 8]),
+        lambda k, s: law(s[:, :8], s[:, 8]),
         x0, T=T, Ts=Ts, noise_std=noise_std, seed=seed, params=params, scheme=scheme,
         tau=tau, n_sub=n_sub, progress=progress,
     )

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tstoolbox._validation import as_positive_scalar
+from tstoolbox.errors import InvalidInputError
 
 from .controller import PDC
 from .mass_matrix import _check_params
@@ -71,6 +72,7 @@ class TrackingResult:
     error_y: np.ndarray
     stats: TrackingStats
     feedforward: bool
+    start: str = "rest"
 
     def __repr__(self) -> str:
         return f"TrackingResult(T={self.sim.t[-1]:g} s, scheme={self.sim.scheme!r}, {self.stats!r})"
@@ -87,6 +89,7 @@ def track_lemniscate(
     noise_std: float = 0.0,
     seed: int = 0,
     feedforward: bool = False,
+    start: str = "rest",
     progress: Callable[[int, int], None] | None = None,
 ) -> TrackingResult:
     """Track the Appendix A lemniscate for ``T`` seconds on the nonlinear plant.
@@ -104,7 +107,13 @@ def track_lemniscate(
     noise_std, seed : float, int
         Gaussian input noise [rad/s²] and its seed.
     feedforward : bool
-        Add the reference wheel accelerations to the PDC output (the paper does not).
+        Add the reference wheel accelerations to the PDC output (the paper does not). A
+        reference-aware controller ([CertifiedController][pendubot.CertifiedController]) always
+        gets its exact feed-forward (the derivative of its wheel reference at the actual heading).
+    start : {"rest", "moving"}
+        ``"rest"``: the robot starts at rest at the start of the path (the reference moves at
+        0.15 m/s from t = 0: a start transient); ``"moving"``: it starts on the trajectory with
+        the reference's wheel speeds (upright), i.e. already moving with the reference.
 
     Examples
     --------
@@ -127,12 +136,24 @@ def track_lemniscate(
     r_states[:, 4], r_states[:, 5] = ref.wheel_R, ref.wheel_L
     alpha_ref = np.stack([ref.alpha_R, ref.alpha_L], axis=-1)
 
+    if start not in ("rest", "moving"):
+        raise InvalidInputError(f"start must be 'rest' or 'moving'; received {start!r}.")
+    wheel_ref = r_states[:, 4:6]
+    aware = hasattr(controller, "feedforward")
+    k_rw = p.r / p.w
+
     def law(k: int, s: np.ndarray) -> np.ndarray:
         e = s[:, :8] - r_states[k]
+        if aware:
+            th = s[:, 8]
+            zeta = k_rw * (s[:, 4] - s[:, 5])
+            ff = controller.feedforward(th, zeta, ref.heading[k], ref.omega[k], wheel_ref[k], alpha_ref[k])
+            return ff + controller(e, th, ref.heading[k], wheel_ref[k])
         u = controller(e, s[:, 8])
         return u + alpha_ref[k] if feedforward else u
 
-    x0 = initial_state(0.0, 0.0, ref.heading[0], x=x_ref[0], y=y_ref[0])
+    moving = {"omega_R": wheel_ref[0, 0], "omega_L": wheel_ref[0, 1]} if start == "moving" else {}
+    x0 = initial_state(0.0, 0.0, ref.heading[0], x=x_ref[0], y=y_ref[0], **moving)
     sim = run_plant(
         law, x0, T=T, Ts=Ts, noise_std=noise_std, seed=seed, params=p, scheme=scheme, tau=tau,
         progress=progress,
@@ -150,4 +171,4 @@ def track_lemniscate(
         rms_theta1=float(np.sqrt(np.mean(th1**2))),
         rms_theta2=float(np.sqrt(np.mean(th2**2))),
     )
-    return TrackingResult(sim, ref, x_ref, y_ref, ex, ey, stats, bool(feedforward))
+    return TrackingResult(sim, ref, x_ref, y_ref, ex, ey, stats, bool(feedforward or aware), start)

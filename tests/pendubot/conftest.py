@@ -19,3 +19,8 @@ def design() -> pendubot.PaperDesign:
 @pytest.fixture(scope="session")
 def pdc(design: pendubot.PaperDesign) -> pendubot.PDC:
     return pendubot.PDC(design.K, design.model)
+
+
+@pytest.fixture(scope="session")
+def certified() -> pendubot.CertifiedDesign:
+    return pendubot.certified_design()

@@ -6,6 +6,7 @@ import control
 import numpy as np
 import pendubot
 import pytest
+import scipy.linalg
 from pendubot import PAPER_Q, PAPER_R, compare_gains, linear_model
 
 import tstoolbox
@@ -17,8 +18,18 @@ def test_gains_are_negated_vertex_dlqr_in_paper_order(design: pendubot.PaperDesi
     corners = [(-1, -1), (-1, 1), (1, -1), (1, 1)]  # h1…h4: premise 1 (cos) is the major bit
     for i, z in enumerate(corners):
         Ad, Bd = tstoolbox.zoh(*lpv.evaluate(np.array(z, float)), 0.01)
+        # LQR optimality, checked without a Riccati solver: evaluate the policy (Lyapunov
+        # equation), then the greedy gain for that cost must be the gain itself.
+        Kd = design.K[i]
+        G = Ad + Bd @ Kd
+        P = scipy.linalg.solve_discrete_lyapunov(G.T, PAPER_Q + Kd.T @ PAPER_R @ Kd)
+        K_greedy = -np.linalg.solve(PAPER_R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
+        np.testing.assert_allclose(K_greedy, Kd, rtol=1e-6, atol=1e-6 * np.abs(Kd).max())
+        # control.dlqr in the unscaled coordinates agrees to its own accuracy only: its x, y
+        # gains (~6 against pitch gains ~1e4) move by 0.3 % between Riccati back ends (slycot
+        # or scipy); the scaled computation of paper_design passes the optimality test above.
         K, _, _ = control.dlqr(Ad, Bd, PAPER_Q, PAPER_R)
-        np.testing.assert_allclose(design.K[i], -K, rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(Kd, -K, rtol=1e-2, atol=1e-6 * np.abs(Kd).max())
 
 
 def test_certificate_and_independent_recheck(design: pendubot.PaperDesign) -> None:
