@@ -83,6 +83,7 @@ nav:
       - Overview: pendubot/index.md
       - Comparison with the paper: pendubot/comparison.md
       - Errata: pendubot/errata.md
+      - Beyond the paper: pendubot/beyond.md
       - API: pendubot/api.md
   - Theory: theory.md
   - Performance: performance.md

@@ -173,12 +173,12 @@ class DomainOfAttraction:
 class CertifiedController:
     """The certified PDC ``u = α_ff + Σ_j h_j(ζ) K_j z`` in design coordinates z.
 
-    Call it like [PDC][pendubot.PDC]: ``controller(x, theta3)`` with ``x`` the paper's eight
+    Call it like [PDC][pendubot.controller.PDC]: ``controller(x, theta3)`` with ``x`` the paper's eight
     states as an error to the reference (``[x − x_ref, y − y_ref, θ1, θ2, ω_R − ω_R,ref,
     ω_L − ω_L,ref, ω1, ω2]``) and the measured heading θ3. Optional keywords give the reference
     heading ``theta3_ref`` (default: θ3 itself, i.e. "stay at the current heading" — then the
     look-ahead offset cancels and the lateral lever is the paper's P) and the reference wheel
-    speeds ``wheel_ref`` (default 0). [simulate_plant][pendubot.simulate_plant] passes the
+    speeds ``wheel_ref`` (default 0). [simulate_plant][pendubot.simulate.simulate_plant] passes the
     initial heading as ``theta3_ref`` (park where you stand); tracking passes the path's.
 
     Examples
@@ -269,7 +269,7 @@ class CertifiedController:
 
     def memberships(self, heading_rate: Any) -> np.ndarray:
         """``h(ζ)``, shape (..., 2); raises OutOfBoundsError outside |ζ| ≤ Ω (use
-        [in_validity_region][pendubot.CertifiedController.in_validity_region] to test first)."""
+        [in_validity_region][pendubot.certified.CertifiedController.in_validity_region] to test first)."""
         return self.model.memberships(np.asarray(heading_rate, float)[..., None])
 
     def in_validity_region(self, heading_rate: Any) -> np.ndarray:
@@ -298,7 +298,7 @@ class CertifiedController:
 
 @dataclass(frozen=True, eq=False)
 class CertifiedDesign:
-    """Result of [certified_design][pendubot.certified_design].
+    """Result of [certified_design][pendubot.certified.certified_design].
 
     Attributes
     ----------

@@ -108,7 +108,7 @@ def track_lemniscate(
         Gaussian input noise [rad/s²] and its seed.
     feedforward : bool
         Add the reference wheel accelerations to the PDC output (the paper does not). A
-        reference-aware controller ([CertifiedController][pendubot.CertifiedController]) always
+        reference-aware controller ([CertifiedController][pendubot.certified.CertifiedController]) always
         gets its exact feed-forward (the derivative of its wheel reference at the actual heading).
     start : {"rest", "moving"}
         ``"rest"``: the robot starts at rest at the start of the path (the reference moves at
