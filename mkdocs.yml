@@ -79,6 +79,8 @@ nav:
       - Designing a PDC controller: design.md
       - LQR then verify: lqr-then-verify.md
       - Gain headers for embedded targets: embedded.md
+      - The closed loop: closed-loop.md
+      - Adding a case study: cases.md
   - Pendubot case study:
       - Overview: pendubot/index.md
       - Comparison with the paper: pendubot/comparison.md
@@ -93,4 +95,5 @@ nav:
       - PDC synthesis: api/design.md
       - Analysis and LQR-then-verify: api/analysis.md
       - Feasibility sweeps: api/sweeps.md
+      - Closed loop and simulation: api/simulation.md
       - Code generation: api/codegen.md

@@ -8,6 +8,7 @@ sampled-data design. Run ``python -m tstoolbox --help`` for where to go next.
 from __future__ import annotations
 
 from .codegen import export_c_header, render_c_header
+from .controller import PDCController
 from .discretize import discretize, zoh
 from .errors import (
     InvalidInputError,
@@ -27,10 +28,12 @@ from .lmi import (
     quadratic_stability,
     verify_pdc,
 )
+from .plotting import plot_memberships, plot_trajectories
 from .premise import Premise
 from .quasilpv import QuasiLPV
 from .regions import ConicSector, Disk, HalfPlane, Intersection, Region, VerticalStrip
 from .sector import sector_nonlinearity
+from .simulate import SimulationResult, simulate
 from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
 from .symbolic import SymbolicTSModel, from_sympy
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
@@ -50,10 +53,12 @@ __all__ = [
     "LQRVerifyResult",
     "NotMultiAffineError",
     "OutOfBoundsError",
+    "PDCController",
     "PDCDesign",
     "Premise",
     "QuasiLPV",
     "Region",
+    "SimulationResult",
     "SolverError",
     "SymbolicTSModel",
     "TSModel",
@@ -68,9 +73,12 @@ __all__ = [
     "lqr_then_verify",
     "pdc_synthesis",
     "plot_feasibility_map",
+    "plot_memberships",
+    "plot_trajectories",
     "quadratic_stability",
     "render_c_header",
     "sector_nonlinearity",
+    "simulate",
     "verify_pdc",
     "vertex_bits",
     "zoh",

@@ -276,6 +276,132 @@ class TSModel:
 
         return dataclasses.replace(self, **changes)
 
+    # ------------------------------------------------------- python-control
+    def to_control(self) -> list[Any]:
+        """The vertex systems as a list of ``control.StateSpace``, one per vertex (0-based order).
+
+        Each has ``(A_i, B_i, C_i, 0)`` and the model's time base (``dt``, or ``0`` for
+        continuous time); without a ``C`` the outputs are the states (``C = I``). Signal names
+        come from ``state_names``/``input_names``/``output_names`` when set; systems are named
+        ``vertex_0``, ``vertex_1``, ... Memberships do not carry over: python-control sees the
+        vertices, not the blend (for the closed loop use [PDCController][tstoolbox.PDCController]
+        and its ``to_iosys``).
+
+        >>> import numpy as np
+        >>> m = TSModel.from_vertices([np.eye(2), 2 * np.eye(2)], np.ones((2, 1)), dt=0.1)
+        >>> systems = m.to_control()
+        >>> len(systems), systems[1].dt, systems[1].A.tolist()
+        (2, 0.1, [[2.0, 0.0], [0.0, 2.0]])
+        """
+        import control
+
+        n, m = self.n_states, self.n_inputs
+        if self.C is None:
+            C = np.broadcast_to(np.eye(n), (self.n_vertices, n, n))
+            outputs = self.state_names
+        else:
+            C, outputs = self.C, self.output_names
+        kw: dict[str, Any] = {}
+        if self.state_names is not None:
+            kw["states"] = list(self.state_names)
+        if self.input_names is not None:
+            kw["inputs"] = list(self.input_names)
+        if outputs is not None:
+            kw["outputs"] = list(outputs)
+        dt = 0 if self.dt is None else self.dt
+        return [
+            control.ss(
+                self.A[i], self.B[i], C[i], np.zeros((C.shape[1], m)), dt, name=f"vertex_{i}", **kw
+            )
+            for i in range(self.n_vertices)
+        ]
+
+    @classmethod
+    def from_control(
+        cls, systems: Sequence[Any], premises: Sequence[Premise] | None = None
+    ) -> TSModel:
+        """Build a model from python-control state-space systems, one per vertex.
+
+        All systems must share sizes and time base (``dt = 0`` continuous, ``dt > 0`` discrete;
+        an unspecified discrete time base ``dt=True`` is refused) and have ``D = 0`` (a TS model
+        has no feedthrough). ``C`` is kept unless every vertex's ``C`` is the identity. Signal
+        names are taken from the first system when they are not python-control's defaults.
+
+        Parameters
+        ----------
+        systems : sequence of control.StateSpace
+            Vertex systems in the model's vertex order (0-based).
+        premises : sequence of Premise, optional
+            With ``p`` premises, ``len(systems)`` must be ``2**p``.
+
+        Examples
+        --------
+        >>> import control
+        >>> from tstoolbox import Premise, TSModel
+        >>> s0 = control.ss([[0.0, 1.0], [-1.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], 0)
+        >>> s1 = control.ss([[0.0, 1.0], [1.0, 0.0]], [[0.0], [1.0]], [[1.0, 0.0]], 0)
+        >>> TSModel.from_control([s0, s1], premises=[Premise("z", (-1.0, 1.0))])
+        TSModel(r=2, n=2, m=1, continuous, premises=['z'], common B)
+        """
+        import control
+
+        systems = list(systems) if not isinstance(systems, control.StateSpace) else [systems]
+        if not systems:
+            raise InvalidInputError("systems must contain at least one control.StateSpace.")
+        for i, s in enumerate(systems):
+            if not isinstance(s, control.StateSpace):
+                raise InvalidInputError(
+                    f"systems[{i}] must be a control.StateSpace (convert a transfer function with "
+                    f"control.ss(sys)); received {type(s).__name__}."
+                )
+        dts: list[float] = []
+        for i, s in enumerate(systems):
+            d = 0 if s.dt is None else s.dt  # python-control: None = time base left open
+            if d is True or isinstance(d, bool) or not (d == 0 or d > 0):
+                raise InvalidInputError(
+                    f"systems[{i}] has dt = {s.dt!r}; a TS model needs dt = 0 (continuous) or a "
+                    "sample time dt > 0. Give it explicitly: control.ss(A, B, C, D, Ts)."
+                )
+            dts.append(float(d))
+            if dts[i] != dts[0]:
+                raise InvalidInputError(
+                    f"all systems must share one time base; systems[0] has dt = {dts[0]:g}, "
+                    f"systems[{i}] has dt = {dts[i]:g}."
+                )
+        dt0 = dts[0]
+        shapes = [(s.nstates, s.ninputs, s.noutputs) for s in systems]
+        if len(set(shapes)) != 1:
+            raise InvalidInputError(
+                "all systems must have the same numbers of states, inputs and outputs; received "
+                f"(n, m, q) = {shapes}."
+            )
+        A, B, C = (np.stack([np.asarray(getattr(s, k), dtype=float) for s in systems]) for k in "ABC")
+        for i, s in enumerate(systems):
+            D = np.asarray(s.D, dtype=float)
+            if D.size and np.abs(D).max() > 0:
+                raise InvalidInputError(
+                    f"systems[{i}] has a nonzero feedthrough D (max |D| = {np.abs(D).max():.3g}); a "
+                    "TSModel has y = C x only. Move the feedthrough into the plant description."
+                )
+        n = A.shape[1]
+        identity = C.shape[1] == n and bool(np.all(C == np.eye(n)))
+        s0 = systems[0]
+
+        def names(labels: list[str], prefix: str) -> tuple[str, ...] | None:
+            default = [f"{prefix}[{k}]" for k in range(len(labels))]
+            return None if list(labels) == default else tuple(labels)
+
+        return cls(
+            A,
+            B,
+            None if identity else C,
+            None if dt0 == 0 else float(dt0),
+            premises=None if premises is None else tuple(premises),
+            state_names=names(s0.state_labels, "x"),
+            input_names=names(s0.input_labels, "u"),
+            output_names=None if identity else names(s0.output_labels, "y"),
+        )
+
     # ------------------------------------------------------------ memberships
     def _premise_array(self, z: Any) -> np.ndarray:
         if self.premises is None:
