@@ -94,6 +94,7 @@ nav:
       - LMI regions: api/regions.md
       - PDC synthesis: api/design.md
       - Analysis and LQR-then-verify: api/analysis.md
+      - H∞, observers, decay, domains: api/catalog.md
       - Feasibility sweeps: api/sweeps.md
       - Closed loop and simulation: api/simulation.md
       - Code generation: api/codegen.md

@@ -101,6 +101,9 @@ class TSModel:
     state_names, input_names, output_names : sequence of str, optional
     discretization : DiscretizationInfo, optional
         Set by :func:`tstoolbox.discretize`.
+    validity : ValidityRegion or array (n, 2), optional
+        The state region where the premises stay in their bounds (a box of ``(lo, hi)`` rows
+        or a [ValidityRegion][tstoolbox.ValidityRegion]); certificates say they hold there.
 
     Examples
     --------
@@ -125,6 +128,7 @@ class TSModel:
     input_names: tuple[str, ...] | None = None
     output_names: tuple[str, ...] | None = None
     discretization: DiscretizationInfo | None = field(default=None)
+    validity: Any = None
 
     def __post_init__(self) -> None:
         A = as_finite_array(self.A, "A", ndim=3)
@@ -168,6 +172,9 @@ class TSModel:
         object.__setattr__(self, "C", _readonly(C))
         object.__setattr__(self, "dt", dt)
         object.__setattr__(self, "premises", premises)
+        from .validity import as_validity
+
+        object.__setattr__(self, "validity", as_validity(self.validity, n))
         m = B.shape[2]
         q = None if C is None else C.shape[1]
         for attr, size, what in (
@@ -237,6 +244,7 @@ class TSModel:
         premises: Sequence[Premise] | None = None,
         state_names: Sequence[str] | None = None,
         input_names: Sequence[str] | None = None,
+        validity: Any = None,
     ) -> TSModel:
         """Build a model from vertex matrices you already have.
 
@@ -268,6 +276,7 @@ class TSModel:
             premises=None if premises is None else tuple(premises),
             state_names=None if state_names is None else tuple(state_names),
             input_names=None if input_names is None else tuple(input_names),
+            validity=validity,
         )
 
     def replace(self, **changes: Any) -> TSModel:

@@ -18,24 +18,50 @@ from __future__ import annotations
 
 from .analysis import quadratic_stability, verify_pdc
 from .backends import Backend
+from .bisect import BisectionResult, bisect_certified
 from .certificate import Certificate, DualCheck, LMICheck
+from .decay import DecayRateResult, max_decay_rate, min_disk_radius
+from .domain import DomainDesign, DomainOfAttraction, domain_of_attraction, domain_synthesis
+from .hinf import HinfResult, hinf_analysis, hinf_synthesis
 from .lqr import LQRVerifyResult, lqr_then_verify
+from .observer import (
+    ObserverDesign,
+    OutputFeedbackDesign,
+    observer_synthesis,
+    output_feedback_synthesis,
+)
 from .relaxations import NoRelaxation, Polya, Relaxation, TanakaWang, Tuan
 from .synthesis import PDCDesign, pdc_synthesis
 
 __all__ = [
     "Backend",
+    "BisectionResult",
     "Certificate",
+    "DecayRateResult",
+    "DomainDesign",
+    "DomainOfAttraction",
     "DualCheck",
+    "HinfResult",
     "LMICheck",
     "LQRVerifyResult",
     "NoRelaxation",
+    "ObserverDesign",
+    "OutputFeedbackDesign",
     "PDCDesign",
     "Polya",
     "Relaxation",
     "TanakaWang",
     "Tuan",
+    "bisect_certified",
+    "domain_of_attraction",
+    "domain_synthesis",
+    "hinf_analysis",
+    "hinf_synthesis",
     "lqr_then_verify",
+    "max_decay_rate",
+    "min_disk_radius",
+    "observer_synthesis",
+    "output_feedback_synthesis",
     "pdc_synthesis",
     "quadratic_stability",
     "verify_pdc",

@@ -1,0 +1,167 @@
+"""Shared plumbing of the catalog theorems (H∞, observers, decay, domains). Internal.
+
+* [add_relaxed][tstoolbox.lmi._combine.add_relaxed]: one LMI ``Σ w_ij Υ_ij ≺ 0`` per relaxation
+  combination, for any ``Υ_ij`` given as a function of ``(i, j)`` returning an affine
+  expression — the same weighted combinations as
+  [add_combination_lmis][tstoolbox.lmi.conditions.add_combination_lmis] uses for regions, but for
+  blocks that are not region LMIs (the bounded real lemma, observer error dynamics).
+* [combos_for][tstoolbox.lmi._combine.combos_for]: the combinations, with the pairs that are
+  implied by the diagonal ones dropped (``Υ_ij + Υ_ji = Υ_ii + Υ_jj`` whenever the
+  cross-indexed data agree).
+* [recheck][tstoolbox.lmi._combine.recheck]: a certificate's LMIs rebuilt at a tightened scalar
+  (γ, α, ρ) from the *same* decision matrices, checked with the margin rule.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..tsmodel import TSModel
+from .certificate import Certificate, check_program
+from .program import Aff, LMIProgram
+from .relaxations import Combination, Relaxation
+
+__all__ = [
+    "add_relaxed",
+    "as_vertex_stack",
+    "bracket_status",
+    "combos_for",
+    "recheck",
+    "validity_note",
+]
+
+
+def as_vertex_stack(value: Any, name: str, r: int, rows: int | None, cols: int | None,
+                    *, default_zero: tuple[int, int] | None = None) -> np.ndarray:
+    """``value`` as an (r, rows, cols) stack: a 2-D matrix is shared by every vertex.
+
+    ``rows``/``cols`` None means any size. ``None`` gives zeros of ``default_zero`` when set.
+    """
+    from .._validation import as_finite_array
+
+    if value is None:
+        if default_zero is None:
+            raise InvalidInputError(f"{name} is required.")
+        return np.zeros((r, *default_zero))
+    a = as_finite_array(value, name, ndim=(2, 3))
+    if a.ndim == 2:
+        a = np.broadcast_to(a, (r, *a.shape))
+    if a.shape[0] != r or (rows is not None and a.shape[1] != rows) or (
+            cols is not None and a.shape[2] != cols):
+        dims = ["*" if w is None else str(w) for w in (rows, cols)]
+        raise InvalidInputError(
+            f"{name} must have shape ({dims[0]}, {dims[1]}) (common to all vertices) or "
+            f"({r}, {dims[0]}, {dims[1]}) (one per vertex); received shape {np.shape(value)}."
+        )
+    return np.array(a, dtype=float)
+
+
+def _equal(a: np.ndarray) -> np.ndarray:
+    """(r, r) bool: stacks a_i and a_j equal to 1e-12 relative."""
+    scale = max(1.0, float(np.abs(a).max()) if a.size else 1.0)
+    d = np.abs(a[:, None] - a[None, :])
+    return np.all(d.reshape(*d.shape[:2], -1) <= 1e-12 * scale, axis=2)
+
+
+def combos_for(relax: Relaxation, r: int, cross: Sequence[np.ndarray]) -> tuple[
+        list[Combination], str]:
+    """Combinations of ``relax`` for ``r`` vertices and the conditions' name.
+
+    ``cross`` are the vertex stacks that multiply the *second* index's decision matrix in
+    ``Υ_ij`` (``B_i`` and ``Dzu_i`` for ``M_j``): when they are all equal at ``i`` and ``j``,
+    ``Υ_ij + Υ_ji = Υ_ii + Υ_jj`` and the pair is implied. When they are equal at every vertex
+    the double sum is a single sum and only the r diagonal conditions remain ("diagonal").
+    """
+    from .analysis import _COND_NAMES
+
+    eq = np.ones((r, r), dtype=bool)
+    for c in cross:
+        eq &= _equal(np.asarray(c))
+    if bool(eq.all()):
+        return [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)], "diagonal"
+    combos = relax.combinations(r, lambda i, j: bool(eq[i, j]))
+    return combos, _COND_NAMES.get(type(relax), relax.name)
+
+
+def add_relaxed(
+    prog: LMIProgram,
+    name: str,
+    combos: Sequence[Combination],
+    upsilon: Callable[[int, int], Aff],
+    formula: str,
+) -> None:
+    """Add ``Σ_(i,j,w) w · Υ_ij ≺ 0`` (strict) for every combination.
+
+    ``Υ_ij`` must be affine in the closed-loop data of the pair ``(i, j)`` and *contain* its
+    constant blocks (e.g. ``−γ I``): summing with the weights gives ``(Σ w) · const``, which is
+    what ``Σ_ij h_i h_j = 1`` gives in the blended inequality.
+    """
+    cache: dict[tuple[int, int], Aff] = {}
+    for c in combos:
+        F: Aff | None = None
+        for i, j, w in c.weights:
+            if (i, j) not in cache:
+                cache[(i, j)] = upsilon(i, j)
+            term = cache[(i, j)] * w
+            F = term if F is None else F + term
+        assert F is not None
+        prog.add(f"{name} {c.label}", F, "strict", f"{c.formula}  with {formula}")
+
+
+def recheck(cert: Certificate, prog: LMIProgram, values: dict[str, np.ndarray],
+            margin: float, description: str, original: bool = True) -> Certificate | None:
+    """The certificate with its LMIs rebuilt in ``prog`` (the problem at a tightened scalar)
+    from ``values`` (the same decision matrices), or None when they fail the margin rule.
+
+    Both checks are redone: the plain one and (``original=True``, when the certificate had
+    one) the Jacobi-equilibrated one of the final check (see
+    [check_program][tstoolbox.lmi.certificate.check_program]).
+    """
+    try:
+        y = prog.vector(values)
+    except (KeyError, ValueError):
+        return None
+    checks, m = check_program(prog, y, margin)
+    if not all(c.satisfied for c in checks):
+        return None
+    if not original:
+        return dataclasses.replace(cert, lmis=checks, margin=m, description=description)
+    ochecks, om = check_program(prog, y, margin, equilibrate=True)
+    if not all(c.satisfied for c in ochecks):
+        return None
+    return dataclasses.replace(cert, lmis=checks, margin=m, original_lmis=ochecks,
+                               original_margin=om, description=description)
+
+
+def validity_note(model: TSModel) -> str:
+    """Where a certificate on ``model`` holds, in words."""
+    v = getattr(model, "validity", None)
+    if v is not None:
+        return (f"The certificate holds while the state stays in the model's validity region "
+                f"{v!r} (where the premises are in their bounds and the TS model is exact).")
+    if model.premises:
+        names = ", ".join(f"{p.name} ∈ [{p.lo:g}, {p.hi:g}]" for p in model.premises)
+        return (f"The certificate holds while the premises stay in their bounds ({names}); the "
+                "model has no validity region (TSModel(validity=...)), so the corresponding "
+                "state region is not known here.")
+    return ("The certificate holds for every membership function (the model has no premises "
+            "and no validity region: it is a polytopic model without a state region).")
+
+
+def bracket_status(cert: Certificate) -> str:
+    """The verdict as a bisection may use it: "infeasible" only with a Farkas certificate whose
+    value is non-negative.
+
+    [dual_check][tstoolbox.lmi.certificate.dual_check] accepts a value down to
+    ``−tol · max|b|``; a negative value proves only "no solution with a margin above
+    |value|" (and ``max|b|`` grows with the constants of the normalization), so such a step
+    must not move the *proved* end of a bracket: it counts as inaccurate.
+    """
+    if cert.status == "infeasible" and (cert.dual is None or not cert.dual.value >= 0.0):
+        return "inaccurate"
+    return cert.status

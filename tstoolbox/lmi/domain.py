@@ -1,0 +1,422 @@
+"""Where the guarantee holds: certified domains of attraction inside the validity region.
+
+A certificate ``V(x) = xᵀ P x`` decreasing along the TS closed loop (every membership) speaks
+about the *nonlinear* plant only where the TS model is exact — inside the model's validity
+region ``𝒱 = {x : H x ≤ b}`` ([ValidityRegion][tstoolbox.ValidityRegion]). A level set
+``Ω_c = {x : xᵀ P x ≤ c}`` inside ``𝒱`` is then invariant for the plant (V decreases on it, so
+no trajectory starting in ``Ω_c`` reaches its boundary) and every trajectory from ``Ω_c`` tends
+to 0: ``Ω_c`` is a certified estimate of the domain of attraction (Tanaka & Wang 2001, §3.5;
+Khalil, *Nonlinear Systems*, §8.2). The largest such level is
+``c* = min_k b_k² / (h_kᵀ P⁻¹ h_k)`` (the ellipsoid touches the face ``k``).
+
+**Enlarging it by synthesis** (ellipsoid in a polytope, Boyd et al. 1994, §5.2.2 and §7.2.3):
+with ``X = P⁻¹`` the ellipsoid ``{xᵀ X⁻¹ x ≤ 1}`` lies in ``𝒱`` iff ``h_kᵀ X h_k ≤ b_k²`` (linear
+in X); maximize ``s`` subject to ``X ⪰ s R`` (R the shape, e.g. the box half-widths squared),
+those face LMIs, the PDC stability conditions ``Σ w Υ_ij ≺ 0`` with ``M_j = K_j X`` and,
+optionally, ``‖u‖ ≤ μ`` on the ellipsoid (``[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0``). ``s`` is found by
+certified bisection; each feasible X certifies ``s = λ_min(R^{-1/2} X R^{-1/2})`` exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._validation import as_finite_array, as_positive_scalar
+from ..errors import InvalidInputError
+from ..regions import Region, as_region
+from ..tsmodel import TSModel
+from ..validity import ValidityRegion, as_validity
+from ._combine import bracket_status, combos_for, recheck
+from ._common import SolveOptions, check_model, reject_unknown, solve_and_certify
+from .bisect import BisectionResult, bisect_certified
+from .certificate import DEFAULT_MARGIN, Certificate, CertificateFields
+from .conditions import add_combination_lmis
+from .program import LMIProgram, bmat
+from .relaxations import get_relaxation
+
+__all__ = ["DomainDesign", "DomainOfAttraction", "domain_of_attraction", "domain_synthesis",
+           "ellipsoid_in_polytope_lmis"]
+
+
+@dataclass(frozen=True, repr=False)
+class DomainOfAttraction:
+    """The certified level set ``{x : xᵀ P x ≤ level}`` inside a validity region.
+
+    Attributes
+    ----------
+    P : array (n, n)
+    level : float
+        The largest ``c`` with the level set inside ``validity`` (it touches face ``face``).
+    validity : ValidityRegion
+    face : int
+        Index of the half-space (row of ``validity.H``) the level set touches.
+    source : str
+        Which certificate gives the decrease of V (problem and region).
+    """
+
+    P: np.ndarray
+    level: float
+    validity: ValidityRegion
+    face: int
+    source: str
+
+    def contains(self, x: Any) -> Any:
+        """``xᵀ P x ≤ level`` for x of shape (n,) (bool) or (N, n) (bool array)."""
+        x = as_finite_array(x, "x")
+        v = np.einsum("...i,ij,...j->...", x, self.P, x)
+        ok = v <= self.level
+        return bool(ok) if np.ndim(ok) == 0 else ok
+
+    @property
+    def semi_axes(self) -> np.ndarray:
+        """Semi-axis lengths of the ellipsoid (ascending)."""
+        return np.sqrt(self.level / np.linalg.eigvalsh(self.P))[::-1]
+
+    def extent(self) -> np.ndarray:
+        """Largest ``|x_i|`` on the level set, per state: ``√(level · (P⁻¹)_ii)``."""
+        return np.sqrt(self.level * np.diag(np.linalg.inv(self.P)))
+
+    def summary(self) -> str:
+        """Where the certificate holds, in words."""
+        ext = ", ".join(f"|x{i}| ≤ {e:.4g}" for i, e in enumerate(self.extent()))
+        return (f"domain of attraction: {{x : xᵀPx ≤ {self.level:.6g}}} inside {self.validity!r} "
+                f"(touches face {self.face}); reaches {ext}. Every trajectory of the plant "
+                f"starting in it stays in it and tends to 0 ({self.source}).")
+
+    def __repr__(self) -> str:
+        return (f"DomainOfAttraction(level={self.level:.6g}, extent={self.extent().round(4)}, "
+                f"validity={self.validity!r})")
+
+
+def _design_parts(design: Any) -> tuple[np.ndarray, Certificate, str]:
+    cert = design if isinstance(design, Certificate) else getattr(design, "certificate", None)
+    if not isinstance(cert, Certificate):
+        raise InvalidInputError(
+            "design must be a result with a certificate (PDCDesign, HinfResult, DecayRateResult, "
+            f"LQRVerifyResult, DomainDesign) or a Certificate; received {type(design).__name__}.")
+    if getattr(design, "status", cert.status) != "feasible":
+        raise InvalidInputError(
+            f"design is {getattr(design, 'status', cert.status)!r}: only a feasible certificate "
+            "gives a Lyapunov function.")
+    P = getattr(design, "P", None)
+    if P is None:
+        P = cert.P
+    if P is None:
+        raise InvalidInputError("design has no Lyapunov matrix P.")
+    return np.asarray(P, dtype=float), cert, cert.problem
+
+
+def _decreasing(cert: Certificate, design: Any) -> bool:
+    """Whether the certificate makes V strictly decreasing (region inside the stability region)."""
+    if cert.problem in ("hinf_analysis", "hinf_synthesis"):
+        return True  # the bounded real lemma contains the Lyapunov inequality (w = 0)
+    region = getattr(design, "region", None) or cert.region
+    if region is None:
+        return False
+    discrete = isinstance(region, Region) and any(
+        type(p).__name__ == "Disk" for p in region.parts) and not any(
+        type(p).__name__ in ("HalfPlane", "ConicSector", "VerticalStrip") for p in region.parts)
+    return bool(region.within_stability_region(discrete))
+
+
+def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None = None
+                         ) -> DomainOfAttraction:
+    """The largest certified level set ``{x : xᵀ P x ≤ c}`` inside the validity region.
+
+    ``c = min_k b_k² / (h_kᵀ P⁻¹ h_k)`` (module docstring) for the Lyapunov matrix ``P`` of a
+    feasible design whose region lies inside the stability region (so V decreases for every
+    membership). Inside the validity region the TS model is the plant, so the level set is
+    invariant for the plant and attracted to 0.
+
+    Parameters
+    ----------
+    design : PDCDesign, HinfResult, DecayRateResult, LQRVerifyResult, DomainDesign or Certificate
+    box : ValidityRegion or array (n, 2), optional
+        Where the model is valid (default: ``model.validity``).
+    model : TSModel, optional
+        Supplies ``validity`` when ``box`` is not given.
+
+    Returns
+    -------
+    DomainOfAttraction
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, pdc_synthesis, domain_of_attraction
+    >>> A = [[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]]
+    >>> m = TSModel.from_vertices(A, [[0.0], [1.0]], validity=[(-1.0, 1.0), (-2.0, 2.0)])
+    >>> doa = domain_of_attraction(pdc_synthesis(m, max_gain=20.0), model=m)
+    >>> bool(doa.contains(np.zeros(2))), bool(np.all(doa.extent() <= [1.0, 2.0]))
+    (True, True)
+    """
+    P, cert, problem = _design_parts(design)
+    n = P.shape[0]
+    if box is None:
+        if model is None or model.validity is None:
+            raise InvalidInputError(
+                "domain_of_attraction needs the validity region: pass box=[(lo, hi), ...] or a "
+                "ValidityRegion, or model=... built with TSModel(..., validity=...).")
+        v = model.validity
+    else:
+        v = as_validity(box, n)
+    assert v is not None
+    if not _decreasing(cert, design):
+        raise InvalidInputError(
+            f"the certificate's region {cert.region!r} is not inside the stability region: V is "
+            "not certified to decrease, so no level set is invariant (a disk of radius >= 1 "
+            "certifies no stability).")
+    level = v.max_level(P)
+    return DomainOfAttraction(P=P, level=level, validity=v, face=v.active(P),
+                              source=f"{problem} on {cert.region!r}")
+
+
+def ellipsoid_in_polytope_lmis(prog: LMIProgram, X: Any, validity: ValidityRegion,
+                               level: float = 1.0) -> None:
+    """Add ``h_kᵀ X h_k ≤ b_k² / level`` (``{xᵀ X⁻¹ x ≤ level} ⊂ {H x ≤ b}``), non-strict.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import ValidityRegion
+    >>> prog = LMIProgram(); X = prog.symmetric("X", 2)
+    >>> ellipsoid_in_polytope_lmis(prog, X, ValidityRegion.box([(-1, 1), (-2, 2)]))
+    >>> len(prog.lmis), prog.lmis[0].expr.value(np.array([1.0, 0.0, 4.0]))  # X = diag(1, 4)
+    (4, array([[0.]]))
+    """
+    for k, (h, b) in enumerate(zip(validity.H, validity.b, strict=True)):
+        F = h[None, :] @ X @ h[:, None] - (b**2 / level) * np.ones((1, 1))
+        prog.add(f"ellipsoid in face {k}", F, "nonstrict", "h_kᵀ X h_k ≤ b_k²")
+
+
+@dataclass(frozen=True, repr=False)
+class DomainDesign(CertificateFields):
+    """Result of [domain_synthesis][tstoolbox.domain_synthesis].
+
+    Attributes
+    ----------
+    K : array (r, m, n) or None
+    X, P : arrays or None
+        ``P = X⁻¹``; the certified domain is ``{x : xᵀ P x ≤ 1}``, inside the validity region.
+    domain : DomainOfAttraction or None
+        The largest level set of this P inside the validity region (level ≥ 1).
+    scale : float
+        Certified ``s`` with ``X ⪰ s R``.
+    status : str
+    certificate : Certificate
+    bracket : BisectionResult
+    region : Region
+    """
+
+    K: np.ndarray | None
+    X: np.ndarray | None
+    P: np.ndarray | None
+    domain: DomainOfAttraction | None
+    scale: float
+    status: str
+    certificate: Certificate
+    bracket: BisectionResult
+    region: Region
+    total_time: float
+
+    def summary(self) -> str:
+        """Verdict, size of the certified domain, where it holds."""
+        head = f"domain_synthesis: {self.status.upper()}, X ⪰ {self.scale:.6g}·R"
+        lines = [head, self.bracket.describe("s")]
+        if self.domain is not None:
+            lines.append(self.domain.summary())
+        lines.append(self.certificate.summary())
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"DomainDesign(status={self.status!r}, scale={self.scale:.6g}, "
+                f"domain={self.domain!r})")
+
+
+def domain_synthesis(
+    model: TSModel,
+    box: Any = None,
+    region: Region | None = None,
+    relaxation: Any = "tanaka-wang",
+    *,
+    shape: Any = None,
+    input_bound: float | None = None,
+    m_bound: float | None = None,
+    rtol: float = 1e-3,
+    max_solves: int = 30,
+    backend: Any = "auto",
+    solver: str = "auto",
+    margin: float = DEFAULT_MARGIN,
+    verbose: bool = False,
+    solver_settings: dict | None = None,
+    **unknown: Any,
+) -> DomainDesign:
+    """PDC gains that maximize the certified domain of attraction inside the validity region.
+
+    Maximize ``s`` subject to ``X ⪰ s R``, ``h_kᵀ X h_k ≤ b_k²`` (the ellipsoid
+    ``{xᵀ X⁻¹ x ≤ 1}`` inside ``{H x ≤ b}``), the PDC region conditions ``Σ w Υ_ij ≺ 0`` with
+    ``M_j = K_j X`` (module docstring) and optionally ``[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0``
+    (``‖u‖ ≤ μ`` on the ellipsoid). Certified bisection on ``s``.
+
+    Parameters
+    ----------
+    model : TSModel
+    box : ValidityRegion or array (n, 2), optional
+        Default: ``model.validity``.
+    region : Region, optional
+        Pole region (default: the stability region; it must lie inside it).
+    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+    shape : array (n, n), optional
+        SPD ``R`` (default: for a box, ``diag(min(|lo_i|, hi_i)²)`` over the bounded states,
+        else I scaled to the region).
+    input_bound : float, optional
+        ``‖u(t)‖₂ ≤ μ`` for trajectories in the domain.
+    m_bound : float, optional
+        ``‖M_j‖₂ ≤ m_bound`` (default ``1e3 · max(1, ‖A‖/‖B‖) · max(b²/‖h‖²)``).
+    rtol, max_solves
+        Bisection tolerance and budget.
+    backend, solver, margin, verbose, solver_settings
+        See [quadratic_stability][tstoolbox.quadratic_stability].
+
+    Returns
+    -------
+    DomainDesign
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, domain_synthesis
+    >>> A = [[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]]
+    >>> m = TSModel.from_vertices(A, [[0.0], [1.0]], validity=[(-1.0, 1.0), (-2.0, 2.0)])
+    >>> d = domain_synthesis(m, input_bound=10.0, rtol=1e-2)
+    >>> d.status, bool(d.domain.level >= 1.0), bool(np.all(d.domain.extent() <= [1.0, 2.0]))
+    ('feasible', True, True)
+    """
+    t0 = time.perf_counter()
+    reject_unknown(domain_synthesis, unknown)
+    model = check_model(model)
+    so, _ = SolveOptions.parse(dict(backend=backend, solver=solver, margin=margin,
+                                    verbose=verbose, solver_settings=solver_settings))
+    n, m, r = model.n_states, model.n_inputs, model.n_vertices
+    if box is None:
+        if model.validity is None:
+            raise InvalidInputError("domain_synthesis needs the validity region: pass box=... or "
+                                    "build the model with validity=...")
+        v = model.validity
+    else:
+        v = as_validity(box, n)
+    assert v is not None
+    reg = as_region(region, model.is_discrete)
+    if not reg.within_stability_region(model.is_discrete):
+        raise InvalidInputError(f"region {reg!r} must lie inside the stability region (V must "
+                                "decrease for the level set to be invariant).")
+    if shape is None:
+        if v._box is not None:
+            half = np.minimum(-v._box[:, 0], v._box[:, 1])
+            fin = np.isfinite(half)
+            d = np.where(fin, half, np.nan)
+            d = np.where(fin, d, np.nanmin(d) if fin.any() else 1.0)
+            R = np.diag(d**2)
+        else:
+            R = v.scale() ** 2 * np.eye(n)
+    else:
+        R = as_finite_array(shape, "shape", ndim=2)
+        if R.shape != (n, n) or not np.allclose(R, R.T) or np.linalg.eigvalsh(R)[0] <= 0:
+            raise InvalidInputError(f"shape must be an ({n}, {n}) symmetric positive definite "
+                                    "matrix.")
+    mu = None if input_bound is None else as_positive_scalar(input_bound, "input_bound")
+    relax = get_relaxation(relaxation)
+    combos, cond = combos_for(relax, r, [model.B])
+    a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
+    bnorm = max(float(np.linalg.norm(model.B, 2, axis=(1, 2)).max()), 1e-300)
+    x_scale = float(np.max(v.b**2 / np.sum(v.H**2, axis=1)))
+    mb = (1e3 * max(1.0, a / bnorm) * x_scale if m_bound is None
+          else as_positive_scalar(m_bound, "m_bound"))
+    rtol = as_positive_scalar(rtol, "rtol")
+    if not isinstance(max_solves, int) or isinstance(max_solves, bool) or max_solves < 1:
+        raise InvalidInputError(f"max_solves must be an int >= 1; received {max_solves!r}.")
+
+    def build(prog: LMIProgram, s: float) -> None:
+        X = prog.symmetric("X", n)
+        Ms = [prog.full(f"M{j + 1}", m, n) for j in range(r)]
+        prog.add("X > 0", -X, "strict", "X ≻ 0")
+        add_combination_lmis(prog, reg, X, combos, model.A, model.B, Ms=Ms)
+        ellipsoid_in_polytope_lmis(prog, X, v)
+        prog.add("X >= s R", s * R - X, "nonstrict", "X ⪰ s R")
+        if not v.bounded:
+            prog.add("X bound", X - 1e3 * x_scale * np.eye(n), "normalization",
+                     "X ⪯ x_bound I")
+        if mu is not None:
+            for j, Mj in enumerate(Ms):
+                prog.add(f"input bound M{j + 1}", -bmat([[X, Mj.T], [Mj, mu**2 * np.eye(m)]]),
+                         "nonstrict", "[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0")
+        for j, Mj in enumerate(Ms):
+            prog.add(f"M bound M{j + 1}", -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * np.eye(n)]]),
+                     "nonstrict", "‖M_j‖₂ ≤ m_bound")
+        prog.initial["X"] = 0.5 * s * R
+
+    def gains(values: dict[str, np.ndarray]) -> np.ndarray:
+        Xv = values["X"]
+        return np.stack([np.linalg.solve(Xv.T, values[f"M{j + 1}"].T).T for j in range(r)])
+
+    def user_values(values: dict[str, np.ndarray], K: np.ndarray) -> dict[str, np.ndarray]:
+        return {"X": values["X"], **{f"M{j + 1}": K[j] @ values["X"] for j in range(r)}}
+
+    checked: dict[float, Certificate] = {}
+
+    def solve(s: float) -> tuple[str, Certificate]:
+        prog = LMIProgram(t_cap=1.0)
+        build(prog, s)
+        desc = (f"domain_synthesis at s = {s:.6g}: X ⪰ s R, ellipsoid {{xᵀX⁻¹x ≤ 1}} inside "
+                f"{v!r} (h_kᵀ X h_k ≤ b_k²), PDC conditions on {reg!r} ({cond}), K_j = M_j X⁻¹"
+                f"{'' if mu is None else f', ‖u‖ ≤ {mu:g} on the ellipsoid'}.")
+        cert = solve_and_certify(prog, so, t_start=t0, problem="domain_synthesis",
+                                 conditions=cond, description=desc, region=reg,
+                                 extract_K=gains, original=(prog, user_values))
+        return bracket_status(cert), cert
+
+    def tighten(cert: Certificate, s: float) -> float | None:
+        X = np.asarray(cert.X)
+        w, V = np.linalg.eigh(R)
+        Rih = (V / np.sqrt(w)) @ V.T
+        exact = float(np.linalg.eigvalsh(Rih @ X @ Rih)[0])
+        for e in (1e-7, 1e-5, 1e-3):
+            c = exact * (1 - e)
+            if c <= s:
+                return None
+            prog = LMIProgram()
+            build(prog, c)
+            c2 = recheck(cert, prog, user_values(dict(cert.variables), np.asarray(cert.K)),
+                         so.margin, cert.description.replace(f"s = {s:.6g}", f"s = {c:.6g}"))
+            if c2 is not None:
+                checked[c] = c2
+                return c
+        return None
+
+    # X ⪰ s R and h_kᵀ X h_k ≤ b_k² need s ≤ min_k b_k² / h_kᵀ R h_k (necessary)
+    s_max = float(np.min(v.b**2 / np.einsum("ki,ij,kj->k", v.H, R, v.H)))
+    res = bisect_certified(solve, lower=-math.inf, upper=s_max, sense="max", rtol=rtol,
+                           max_solves=max_solves, tighten=tighten, start=0.5 * s_max,
+                           factor=2.0, upper_reason="X ⪰ sR must fit the faces")
+    if res.found:
+        cert = checked.get(res.value, res.payload)
+        X = np.asarray(cert.X)
+        P = np.linalg.inv(X)
+        P = 0.5 * (P + P.T)
+        doa = DomainOfAttraction(P=P, level=v.max_level(P), validity=v, face=v.active(P),
+                                 source=f"domain_synthesis on {reg!r}")
+        K = np.asarray(cert.K)
+        status = "feasible"
+    else:
+        cert = solve(res.steps[-1].value if res.steps else 0.5 * s_max)[1]
+        X = P = K = None  # type: ignore[assignment]
+        doa = None
+        status = cert.status
+    return DomainDesign(K=K, X=X, P=P, domain=doa, scale=res.value, status=status,
+                        certificate=cert, bracket=res, region=reg,
+                        total_time=time.perf_counter() - t0)

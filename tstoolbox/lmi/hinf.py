@@ -1,0 +1,711 @@
+"""H∞ performance (L2 gain) of TS closed loops: analysis of given PDC gains and PDC synthesis.
+
+The plant (continuous ``x' = …`` or discrete ``x⁺ = …``), with a disturbance ``w`` and a
+performance output ``z``::
+
+    x' = Σ_i h_i (A_i x + B_i u + Bw_i w),     z = Σ_i h_i (Cz_i x + Dzu_i u + Dzw_i w),
+
+under the PDC law ``u = Σ_j h_j K_j x``. The closed loop is ``ΣΣ h_i h_j`` of the vertex
+systems ``(A_i + B_i K_j, Bw_i, Cz_i + Dzu_i K_j, Dzw_i)`` (``Σ_j h_j = 1`` puts ``Bw_i`` and
+``Dzw_i`` into the double sum).
+
+**Bounded real lemma** (Boyd, El Ghaoui, Feron & Balakrishnan 1994, §6.3.2 / §7.5; for TS
+models Tanaka & Wang 2001, ch. 8 and Chen, Tseng & Uang, IEEE TFS 8(3), 2000). With
+``P = X⁻¹`` and the storage function ``V = xᵀ P x``, the dissipation inequality
+``V' + zᵀz/γ − γ wᵀw < 0`` (discrete: ``V(x⁺) − V(x) + …``) for all ``(x, w) ≠ 0`` gives,
+integrated (summed) from ``x(0) = 0``, ``‖z‖₂ ≤ γ ‖w‖₂``. By Schur complements and the
+congruence ``diag(X, I, I)`` it is, for a closed loop ``(G, Bw, Cc, D)``,
+
+continuous::
+
+    Υ = [[G X + X Gᵀ,  Bw,    X Ccᵀ],
+         [Bwᵀ,         −γ I,  Dᵀ   ],
+         [Cc X,        D,     −γ I ]] ≺ 0
+
+discrete (Schur of ``[G Bw; Cc D]ᵀ diag(P, I/γ) [G Bw; Cc D] ≺ diag(P, γ I)``)::
+
+    Υ = [[−X,    0,     X Gᵀ,  X Ccᵀ],
+         [0,     −γ I,  Bwᵀ,   Dᵀ   ],
+         [G X,   Bw,    −X,    0    ],
+         [Cc X,  D,     0,     −γ I ]] ≺ 0
+
+``Υ`` is **affine in the closed-loop data** ``(G X, Bw, Cc X, D)`` for fixed ``X``; with
+``M_j = K_j X`` the pair ``(i, j)`` has ``G X = A_i X + B_i M_j`` and
+``Cc X = Cz_i X + Dzu_i M_j``, so ``Υ(blended) = ΣΣ h_i h_j Υ_ij`` (the ``−γ I`` and ``−X``
+blocks are carried by ``ΣΣ h_i h_j = 1``) and every relaxation of
+[tstoolbox.lmi.relaxations][] applies to the ``Υ_ij`` exactly as it does to the region LMIs.
+A pole region may be added on the same ``X`` (multi-objective, Chilali & Gahinet 1996 §4).
+
+**Minimizing γ.** For fixed γ the conditions are a checked feasibility problem, monotone in γ
+(a larger γ only adds ``−(γ' − γ) I`` to the diagonal). γ is found by certified bisection
+([bisect_certified][tstoolbox.lmi.bisect.bisect_certified]); after every feasible solve the exact
+γ its ``(X, M)`` certifies is computed by a Schur complement (``γ ≥ λ_max(F_bb − F_ba F_aa⁻¹
+F_ab) / W`` on the γ-blocks ``b``) and re-checked with the margin rule, so ``.gamma`` is
+always a checked certificate. The lower end of the bracket is the largest H∞ norm of the
+frozen closed loops at the vertices (and pair mid-points) — necessary, because the
+certificate covers every constant membership — raised by Farkas-certified infeasible solves.
+Well-posedness: the constant blocks (``Bw``, ``D``, ``−γ I``) are multiplied by a scalar
+variable ``τ > 0`` — ``Ῡ(X, M, τ) = τ Υ(X/τ, M/τ)``, the same condition, but homogeneous —
+so ``X ⪯ I`` normalizes without loss of generality (the returned ``X`` is ``X/τ``) and an
+"infeasible" step proves that *no* X exists; synthesis adds ``‖M_j‖ ≤ m_bound`` as
+[pdc_synthesis][tstoolbox.pdc_synthesis] does. (With a fixed bound ``X ⪯ x̄ I`` instead, the
+margin-maximizing solve inflates X towards x̄ and the relative margin collapses near the
+optimal γ.) A Farkas certificate whose value is negative proves only "no solution with a
+margin above |value|"; such a step counts as inaccurate and does not move the proved end.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._validation import as_positive_scalar
+from ..errors import InvalidInputError
+from ..regions import Region, as_region
+from ..tsmodel import TSModel
+from ._combine import (
+    add_relaxed,
+    as_vertex_stack,
+    bracket_status,
+    combos_for,
+    recheck,
+    validity_note,
+)
+from ._common import SolveOptions, check_gains, check_model, reject_unknown, solve_and_certify
+from .bisect import BisectionResult, bisect_certified
+from .certificate import DEFAULT_MARGIN, Certificate, CertificateFields
+from .conditions import add_combination_lmis
+from .program import Aff, LMIProgram, bmat, kron
+from .relaxations import Combination, get_relaxation
+
+__all__ = ["HinfResult", "bounded_real_lmi", "frozen_hinf_norms", "hinf_analysis",
+           "hinf_norm", "hinf_synthesis"]
+
+
+# ----------------------------------------------------------------------------- the theorem
+def bounded_real_lmi(GX: Any, Bw: np.ndarray, CX: Any, D: np.ndarray, X: Any, gamma: float,
+                     discrete: bool, tau: Any = None) -> Aff:
+    """The bounded-real-lemma block ``Υ`` (``≺ 0`` ⇒ ``‖z‖₂ < γ ‖w‖₂`` from ``x(0) = 0``).
+
+    ``GX`` = closed-loop ``G X`` (``A_i X + B_i M_j``), ``CX`` = ``Cc X``
+    (``Cz_i X + Dzu_i M_j``); affine in them, so weighted sums of ``Υ_ij`` are the relaxations'
+    combinations. Continuous: ``[[GX + GXᵀ, Bw, CXᵀ], [Bwᵀ, −γI, Dᵀ], [CX, D, −γI]]``;
+    discrete: ``[[−X, 0, GXᵀ, CXᵀ], [0, −γI, Bwᵀ, Dᵀ], [GX, Bw, −X, 0], [CX, D, 0, −γI]]``.
+
+    With ``tau`` (a 1×1 decision variable ``τ > 0``) the constant blocks are multiplied by
+    ``τ``: ``Ῡ(X, M, τ) = τ Υ(X/τ, M/τ)`` — the same condition (a positive multiple), but
+    *homogeneous* in ``(X, M, τ)``, so ``X ⪯ I`` normalizes without loss of generality and an
+    infeasibility certificate covers every X (no bound on X is needed).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.program import LMIProgram
+    >>> prog = LMIProgram(); X = prog.symmetric("X", 1)
+    >>> F = bounded_real_lmi(-1.0 * X, np.ones((1, 1)), 1.0 * X, np.zeros((1, 1)), X, 1.0, False)
+    >>> F.value(np.array([1.0]))     # G = −1, Bw = Cc = 1: ‖1/(s+1)‖∞ = 1, X = 1 at γ = 1
+    array([[-2.,  1.,  1.],
+           [ 1., -1.,  0.],
+           [ 1.,  0., -1.]])
+    """
+    nw, nz = Bw.shape[1], D.shape[0]
+    if tau is None:
+        Bw_, D_, gw, gz = Bw, D, -gamma * np.eye(nw), -gamma * np.eye(nz)
+    else:
+        Bw_, D_ = kron(Bw, tau), kron(D, tau)
+        gw, gz = kron(-gamma * np.eye(nw), tau), kron(-gamma * np.eye(nz), tau)
+    if discrete:
+        return bmat([[-X, None, GX.T, CX.T],
+                     [None, gw, Bw_.T, D_.T],
+                     [GX, Bw_, -X, None],
+                     [CX, D_, None, gz]])
+    return bmat([[GX + GX.T, Bw_, CX.T],
+                 [Bw_.T, gw, D_.T],
+                 [CX, D_, gz]])
+
+
+# ----------------------------------------------------------------------------- data
+@dataclass(frozen=True)
+class _Data:
+    model: TSModel
+    Bw: np.ndarray   # (r, n, nw)   role "B"
+    Cz: np.ndarray   # (r, nz, n)   role "C"
+    Dzu: np.ndarray  # (r, nz, m)   role None
+    Dzw: np.ndarray  # (r, nz, nw)  role None
+
+
+def _data(model: TSModel, Bw: Any, Cz: Any, Dzu: Any, Dzw: Any) -> _Data:
+    r, n, m = model.n_vertices, model.n_states, model.n_inputs
+    Bw_ = as_vertex_stack(Bw, "Bw", r, n, None)
+    Cz_ = as_vertex_stack(Cz, "Cz", r, None, n)
+    nw, nz = Bw_.shape[2], Cz_.shape[1]
+    if nw == 0 or nz == 0:
+        raise InvalidInputError(f"Bw needs >= 1 column and Cz >= 1 row; received nw={nw}, nz={nz}.")
+    Dzu_ = as_vertex_stack(Dzu, "Dzu", r, nz, m, default_zero=(nz, m))
+    Dzw_ = as_vertex_stack(Dzw, "Dzw", r, nz, nw, default_zero=(nz, nw))
+    return _Data(model, Bw_, Cz_, Dzu_, Dzw_)
+
+
+def hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
+              dt: float | None = None) -> float:
+    """H∞ norm of one stable LTI system (continuous, or discrete with sample time ``dt``).
+
+    python-control's ``control.norm(sys, p="inf")`` (Hamiltonian bisection to 1e-6 relative;
+    without slycot it needs a square D, so zero inputs/outputs are appended — they do not
+    change the norm). Where it cannot run (a discrete pole at z = 0 without slycot) a dense
+    frequency sweep is used instead, which can only *under*estimate the norm.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> round(hinf_norm(np.array([[-1.0]]), np.ones((1, 2)), np.ones((1, 1)), np.zeros((1, 2))), 4)
+    1.4142
+    """
+    import control
+
+    nw, nz = B.shape[1], C.shape[0]
+    k = max(nw, nz)
+    Bp = np.hstack([B, np.zeros((B.shape[0], k - nw))])
+    Cp = np.vstack([C, np.zeros((k - nz, C.shape[1]))])
+    Dp = np.zeros((k, k))
+    Dp[:nz, :nw] = D
+    try:
+        sys = control.ss(A, Bp, Cp, Dp, dt if dt is not None else 0)
+        val = float(control.norm(sys, p="inf", print_warning=False))
+        if np.isfinite(val):
+            return val
+    except Exception:  # python-control refuses some discrete systems without slycot
+        pass
+    return _sweep_norm(A, B, C, D, dt)
+
+
+def _sweep_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
+                dt: float | None, n: int = 2000) -> float:
+    """max σ_max(G(jω)) over a dense grid (a lower bound of the H∞ norm)."""
+    nA = A.shape[0]
+    if dt is not None:
+        s = np.exp(1j * np.linspace(0.0, np.pi, n))
+    else:
+        ev = np.abs(np.linalg.eigvals(A))
+        lo, hi = max(ev.min(), 1e-300) / 1e3, max(ev.max(), 1e-300) * 1e3
+        s = 1j * np.concatenate([[0.0], np.logspace(np.log10(lo), np.log10(hi), n)])
+    G = C[None] @ np.linalg.solve(s[:, None, None] * np.eye(nA) - A[None], B[None]) + D[None]
+    return float(np.linalg.svd(G, compute_uv=False)[:, 0].max())
+
+
+def frozen_hinf_norms(model: TSModel, K: Any, *, Bw: Any, Cz: Any, Dzu: Any = None,
+                      Dzw: Any = None, midpoints: bool = True) -> np.ndarray:
+    """H∞ norms of the frozen closed loops (``h`` constant): at each vertex (and pair mid-point).
+
+    Computed by [hinf_norm][tstoolbox.lmi.hinf.hinf_norm]; ``inf`` for an unstable frozen loop.
+    Every certified L2-gain bound of the TS closed loop is at least the largest of these (a
+    constant membership is one admissible trajectory).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel
+    >>> m = TSModel.from_vertices([[[-1.0]], [[-2.0]]], [[1.0]])
+    >>> frozen_hinf_norms(m, np.zeros((2, 1, 1)), Bw=[[1.0]], Cz=[[1.0]], midpoints=False).round(3)
+    array([1. , 0.5])
+    """
+    d = _data(check_model(model), Bw, Cz, Dzu, Dzw)
+    K = check_gains(model, K)
+    r = model.n_vertices
+    pts: list[np.ndarray] = [np.eye(r)[i] for i in range(r)]
+    if midpoints:
+        pts += [0.5 * (np.eye(r)[i] + np.eye(r)[j]) for i in range(r) for j in range(i + 1, r)]
+    out = np.empty(len(pts))
+    for k, h in enumerate(pts):
+        A = np.einsum("i,j,ijab->ab", h, h, model.A[:, None] + model.B[:, None] @ K[None])
+        C = np.einsum("i,j,ijab->ab", h, h, d.Cz[:, None] + d.Dzu[:, None] @ K[None])
+        Bw_, D = np.tensordot(h, d.Bw, 1), np.tensordot(h, d.Dzw, 1)
+        ev = np.linalg.eigvals(A)
+        unstable = np.abs(ev).max() >= 1.0 if model.is_discrete else ev.real.max() >= 0.0
+        out[k] = np.inf if unstable else hinf_norm(A, Bw_, C, D, model.dt)
+    return out
+
+
+# ----------------------------------------------------------------------------- the problem
+class _HinfProblem:
+    """Variables and conditions (pipeline-ready: ``build(prog, d, gamma)``, ``read_back``)."""
+
+    def __init__(self, d: _Data, K: np.ndarray | None, combos: list[Combination],
+                 conditions: str, region: Region | None, m_bound: float | None) -> None:
+        self.d, self.K, self.combos, self.conditions = d, K, combos, conditions
+        self.region, self.m_bound = region, m_bound
+        self.name = "hinf_analysis" if K is not None else "hinf_synthesis"
+
+    def build(self, prog: LMIProgram, gamma: float) -> None:
+        d, model = self.d, self.d.model
+        n, m, r = model.n_states, model.n_inputs, model.n_vertices
+        A, B = model.A, model.B
+        X = prog.symmetric("X", n)
+        tau = prog.symmetric("tau", 1)
+        Ms = None if self.K is not None else [prog.full(f"M{j + 1}", m, n) for j in range(r)]
+        prog.add("X > 0", -X, "strict", "X ≻ 0")
+        prog.add("tau > 0", -tau, "strict", "τ ≻ 0")
+        K = self.K
+
+        def ups(i: int, j: int) -> Aff:
+            if K is not None:
+                GX = (A[i] + B[i] @ K[j]) @ X
+                CX = (d.Cz[i] + d.Dzu[i] @ K[j]) @ X
+            else:
+                assert Ms is not None
+                GX = A[i] @ X + B[i] @ Ms[j]
+                CX = d.Cz[i] @ X + d.Dzu[i] @ Ms[j]
+            return bounded_real_lmi(GX, d.Bw[i], CX, d.Dzw[i], X, gamma, model.is_discrete,
+                                    tau=tau)
+
+        add_relaxed(prog, "hinf", self.combos, ups,
+                    "Υ_ij = τ·(bounded real lemma of (A_i + B_i K_j, Bw_i, Cz_i + Dzu_i K_j, "
+                    "Dzw_i) at X/τ)")
+        if self.region is not None:
+            add_combination_lmis(prog, self.region, X, self.combos, A, B, K=K, Ms=Ms)
+        # homogeneous in (X, M, τ): X ⪯ I without loss of generality
+        prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
+        prog.initial["X"] = 0.5 * np.eye(n)
+        prog.initial["tau"] = np.eye(1)
+        if Ms is not None:
+            assert self.m_bound is not None
+            mb = self.m_bound
+            for j, Mj in enumerate(Ms):
+                F = -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * np.eye(n)]])
+                prog.add(f"M bound M{j + 1}", F, "nonstrict", "‖M_j‖₂ ≤ m_bound")
+
+    def read_back(self, values: dict[str, np.ndarray]) -> np.ndarray | None:
+        if self.K is not None:
+            return self.K
+        X = values["X"]
+        r = self.d.model.n_vertices
+        return np.stack([np.linalg.solve(X.T, values[f"M{j + 1}"].T).T for j in range(r)])
+
+    def check_values(self, values: dict[str, np.ndarray], K: np.ndarray) -> dict[str, np.ndarray]:
+        out = {"X": values["X"], "tau": values["tau"]}
+        if self.K is None:
+            for j in range(K.shape[0]):
+                out[f"M{j + 1}"] = K[j] @ values["X"]
+        return out
+
+
+def _gamma_of(problem: _HinfProblem, values: dict[str, np.ndarray]) -> float:
+    """Smallest γ for which the H∞ LMIs hold at these decision matrices (Schur complement)."""
+    p0, p1 = LMIProgram(), LMIProgram()
+    problem.build(p0, 0.0)
+    problem.build(p1, 1.0)
+    y = p0.vector(values)
+    best = 0.0
+    for l0, l1 in zip(p0.lmis, p1.lmis, strict=True):
+        if not l0.name.startswith("hinf"):
+            continue
+        F0, F1 = l0.expr.value(y), l1.expr.value(y)
+        E = F0 - F1  # W · diag(selector of the γ-blocks)
+        dg = np.diag(E)
+        b = dg > 0.5 * dg.max()
+        a = ~b
+        W = float(dg[b].mean())
+        Faa, Fab, Fbb = F0[np.ix_(a, a)], F0[np.ix_(a, b)], F0[np.ix_(b, b)]
+        if np.linalg.eigvalsh(Faa)[-1] >= 0:
+            return np.inf
+        S = Fbb - Fab.T @ np.linalg.solve(Faa, Fab)
+        best = max(best, float(np.linalg.eigvalsh(0.5 * (S + S.T))[-1]) / W)
+    return best
+
+
+# ----------------------------------------------------------------------------- result
+@dataclass(frozen=True, repr=False)
+class HinfResult(CertificateFields):
+    """Result of [hinf_analysis][tstoolbox.hinf_analysis] / [hinf_synthesis][tstoolbox.hinf_synthesis].
+
+    Attributes
+    ----------
+    gamma : float
+        Certified L2-gain bound: ``‖z‖₂ ≤ γ ‖w‖₂`` from ``x(0) = 0`` for every (also
+        time-varying) membership; ``nan`` when none was certified.
+    gamma_lower : float
+        Lower end of the bracket (see ``lower_proved``).
+    lower_proved : bool
+        True when no γ below ``gamma_lower`` can be certified by these conditions (necessary
+        frozen-vertex bound and Farkas certificates); False when an inaccurate solve moved it.
+    status : str
+        "feasible" when ``gamma`` is certified, else the last solve's verdict.
+    certificate : Certificate
+        Of the certifying γ (its LMIs re-checked at ``gamma``), or of the last solve.
+    K : array (r, m, n) or None
+        The gains (given, or ``K_j = M_j X⁻¹``).
+    X, P : arrays or None
+        ``P = X⁻¹``: ``V = xᵀ P x`` is the storage function.
+    frozen_norms : array
+        H∞ norms of the frozen closed loops at the vertices and pair mid-points.
+    conditions : str
+        "diagonal", "pairwise", "tuan", "polya" or "all-terms".
+    region : Region or None
+        Pole region imposed on the same X, if any.
+    bracket : BisectionResult or None
+        The γ search (None when γ was given).
+    where : str
+        Where the certificate holds (the model's validity region).
+    """
+
+    gamma: float
+    gamma_lower: float
+    lower_proved: bool
+    status: str
+    certificate: Certificate
+    K: np.ndarray | None
+    X: np.ndarray | None
+    P: np.ndarray | None
+    frozen_norms: np.ndarray
+    conditions: str
+    region: Region | None
+    bracket: BisectionResult | None
+    where: str
+    problem: str
+    total_time: float
+
+    def summary(self) -> str:
+        """Verdict, γ with its bracket, the frozen-vertex norms and where it holds.
+
+        >>> import numpy as np
+        >>> from tstoolbox import TSModel, hinf_analysis
+        >>> m = TSModel.from_vertices([[[-1.0]], [[-2.0]]], [[1.0]])
+        >>> print(hinf_analysis(m, np.zeros((2, 1, 1)), Bw=[[1.0]], Cz=[[1.0]]).summary())
+        ... # doctest: +ELLIPSIS
+        hinf_analysis: FEASIBLE, γ = 1.00... (L2 gain ‖z‖₂ ≤ γ‖w‖₂ from x(0) = 0, ...
+        ...
+        """
+        lines = [f"{self.problem}: {self.status.upper()}, γ = {self.gamma:.6g} (L2 gain "
+                 f"‖z‖₂ ≤ γ‖w‖₂ from x(0) = 0, every membership; {self.conditions} conditions"
+                 f"{'' if self.region is None else f', region {self.region!r}'})"]
+        if self.bracket is not None:
+            lines.append(self.bracket.describe("γ"))
+        if np.all(np.isnan(self.frozen_norms)):
+            pass
+        elif np.all(np.isfinite(self.frozen_norms)):
+            lines.append(f"frozen closed loops: largest H∞ norm {self.frozen_norms.max():.6g} "
+                         f"(a lower bound of any certified γ)")
+        else:
+            lines.append("some frozen closed loop is unstable: no finite γ exists")
+        lines.append(self.where)
+        lines.append(self.certificate.summary())
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"HinfResult(problem={self.problem!r}, status={self.status!r}, "
+                f"gamma={self.gamma:.6g}, gamma_lower={self.gamma_lower:.6g}, "
+                f"conditions={self.conditions!r})")
+
+
+# ----------------------------------------------------------------------------- front ends
+def _run(problem: _HinfProblem, so: SolveOptions, t0: float, gamma: float | None,
+         gamma_rtol: float, max_solves: int, lower: float, lower_reason: str,
+         start: float) -> tuple[float, Certificate, BisectionResult | None]:
+    model = problem.d.model
+    checked: dict[float, Certificate] = {}
+    last: list[Certificate] = []
+
+    def solve(g: float) -> tuple[str, Certificate]:
+        prog = LMIProgram(t_cap=1.0)
+        problem.build(prog, g)
+        K0 = problem.K
+        desc = (f"{problem.name} at γ = {g:.6g}: X ≻ 0 and the bounded real lemma Σ w Υ_ij ≺ 0 "
+                f"({problem.conditions} conditions, {len(problem.combos)} combinations) for the "
+                f"{'discrete' if model.is_discrete else 'continuous'} TS closed loop; Υ is affine "
+                "in the closed-loop data, so the blended inequality holds for every membership.")
+        cert = solve_and_certify(
+            prog, so, t_start=t0, problem=problem.name, conditions=problem.conditions,
+            description=desc, region=problem.region, K=None if K0 is None else np.array(K0),
+            extract_K=None if K0 is not None else (lambda v: problem.read_back(v)),
+            extra={"gamma": g},
+            # synthesis: the final check rebuilds M_j = K_j X from the returned gains; for
+            # analysis (no change of variables, no scaling) it would be the same program again
+            original=None if K0 is not None else (
+                prog, lambda v, K: problem.check_values(v, K)),
+        )
+        last[:] = [cert]
+        return bracket_status(cert), cert
+
+    def tighten(cert: Certificate, g: float) -> float | None:
+        values = dict(cert.variables)
+        gc = _gamma_of(problem, values)
+        if not np.isfinite(gc) or gc >= g:
+            return None
+        for eps in (1e-6, 1e-4, 1e-2):
+            gt = gc * (1 + eps) + 1e-300
+            if gt >= g:
+                return None
+            prog = LMIProgram()
+            problem.build(prog, gt)
+            c2 = recheck(cert, prog, problem.check_values(values, np.asarray(cert.K)),
+                         so.margin, cert.description.replace(f"γ = {g:.6g}", f"γ = {gt:.6g}")
+                         + f" (γ tightened from {g:.6g}: the exact γ these X, M certify, "
+                           "re-checked with the margin rule)",
+                         original=bool(cert.original_lmis))
+            if c2 is not None:
+                checked[gt] = c2
+                return gt
+        return None
+
+    if gamma is not None:
+        status, cert = solve(gamma)
+        if status == "feasible":
+            return gamma, cert, None
+        return float("nan"), cert, None
+    res = bisect_certified(solve, lower=lower, upper=np.inf, sense="min", rtol=gamma_rtol,
+                           max_solves=max_solves, tighten=tighten, start=start,
+                           lower_reason=lower_reason)
+    if res.found:
+        cert = checked.get(res.value, res.payload)
+        return res.value, cert, res
+    return float("nan"), last[0], res
+
+
+def _common(model: Any, Bw: Any, Cz: Any, Dzu: Any, Dzw: Any, region: Any, relaxation: Any,
+            opts: dict[str, Any]) -> tuple[_Data, SolveOptions, dict[str, Any], Region | None]:
+    model = check_model(model)
+    so, extra = SolveOptions.parse(opts, ("gamma", "gamma_rtol", "max_solves", "m_bound"))
+    d = _data(model, Bw, Cz, Dzu, Dzw)
+    get_relaxation(relaxation)
+    reg = None if region is None else as_region(region, model.is_discrete)
+    if extra.get("gamma") is not None:
+        extra["gamma"] = as_positive_scalar(extra["gamma"], "gamma")
+    extra["gamma_rtol"] = as_positive_scalar(extra.get("gamma_rtol", 1e-3), "gamma_rtol")
+    ms = extra.get("max_solves", 30)
+    if not isinstance(ms, int) or isinstance(ms, bool) or ms < 1:
+        raise InvalidInputError(f"max_solves must be an int >= 1; received {ms!r}.")
+    return d, so, extra, reg
+
+
+def _start(d: _Data, lower: float) -> float:
+    if np.isfinite(lower) and lower > 0:
+        return 1.5 * lower
+    A = np.linalg.norm(d.model.A, 2, axis=(1, 2)).max()
+    bw = np.linalg.norm(d.Bw, 2, axis=(1, 2)).max()
+    cz = np.linalg.norm(d.Cz, 2, axis=(1, 2)).max()
+    dz = np.linalg.norm(d.Dzw, 2, axis=(1, 2)).max()
+    s = bw * cz / max(A, 1e-300) + dz
+    return float(s) if s > 0 else 1.0
+
+
+def _finish(problem: _HinfProblem, gamma: float, cert: Certificate, res: BisectionResult | None,
+            lower: float, frozen: np.ndarray, t0: float) -> HinfResult:
+    feasible = np.isfinite(gamma)
+    K = None if cert.K is None else np.asarray(cert.K)
+    X = None
+    P = None
+    if feasible and cert.X is not None:
+        X = np.asarray(cert.X) / float(np.asarray(cert.variables["tau"]).ravel()[0])
+        X.setflags(write=False)
+        P = np.linalg.inv(X)
+        P = 0.5 * (P + P.T)
+        P.setflags(write=False)
+    g_lower = res.lower if res is not None else lower
+    proved = res.other_proved if res is not None else True
+    return HinfResult(
+        gamma=float(gamma), gamma_lower=float(g_lower), lower_proved=bool(proved),
+        status="feasible" if feasible else cert.status, certificate=cert,
+        K=K if (feasible or problem.K is not None) else None, X=X, P=P,
+        frozen_norms=frozen, conditions=problem.conditions, region=problem.region, bracket=res,
+        where=validity_note(problem.d.model), problem=problem.name,
+        total_time=time.perf_counter() - t0,
+    )
+
+
+def hinf_analysis(
+    model: TSModel,
+    K: Any,
+    *,
+    Bw: Any,
+    Cz: Any,
+    Dzu: Any = None,
+    Dzw: Any = None,
+    region: Region | None = None,
+    relaxation: Any = "tanaka-wang",
+    gamma: float | None = None,
+    gamma_rtol: float = 1e-3,
+    max_solves: int = 30,
+    backend: Any = "auto",
+    solver: str = "auto",
+    margin: float = DEFAULT_MARGIN,
+    verbose: bool = False,
+    solver_settings: dict | None = None,
+    **unknown: Any,
+) -> HinfResult:
+    """Certified L2 gain of the PDC closed loop with given gains (bounded real lemma).
+
+    Conditions (module docstring): a common ``X ≻ 0`` with ``Σ w Υ_ij ≺ 0`` for every
+    combination of the relaxation, ``Υ_ij`` the bounded real lemma of the vertex pair
+    ``(A_i + B_i K_j, Bw_i, Cz_i + Dzu_i K_j, Dzw_i)``. The smallest γ is found by certified
+    bisection (``gamma_rtol``); the lower end of the bracket starts at the largest frozen-loop
+    H∞ norm. For one vertex the result is the H∞ norm of the closed loop (to ``gamma_rtol``).
+
+    Parameters
+    ----------
+    model : TSModel
+        Continuous or discrete.
+    K : array (r, m, n)
+        PDC gains, ``u = Σ_j h_j K_j x``.
+    Bw : array (n, nw) or (r, n, nw)
+        Disturbance input matrix (common or per vertex).
+    Cz : array (nz, n) or (r, nz, n)
+        Performance output matrix.
+    Dzu, Dzw : arrays (nz, m) / (nz, nw), common or per vertex, optional
+        Feedthroughs (default zero).
+    region : Region, optional
+        A pole region imposed with the same X.
+    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+        Used when the B_i or Dzu_i differ (else the r diagonal conditions are exact).
+    gamma : float, optional
+        Check this γ only (no bisection).
+    gamma_rtol : float
+        Relative width of the final bracket.
+    max_solves : int
+    backend, solver, margin, verbose, solver_settings
+        See [quadratic_stability][tstoolbox.quadratic_stability].
+
+    Returns
+    -------
+    HinfResult
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, hinf_analysis
+    >>> m = TSModel.from_vertices([[[0.0, 1.0], [-2.0, -1.0]]], [[0.0], [1.0]])
+    >>> res = hinf_analysis(m, np.zeros((1, 1, 2)), Bw=[[0.0], [1.0]], Cz=[[1.0, 0.0]])
+    >>> res.status, round(res.gamma, 3)        # ‖1/(s² + s + 2)‖∞ = 2/√7 = 0.7559
+    ('feasible', 0.756)
+    """
+    t0 = time.perf_counter()
+    reject_unknown(hinf_analysis, unknown)
+    opts = dict(gamma=gamma, gamma_rtol=gamma_rtol, max_solves=max_solves,
+                backend=backend, solver=solver, margin=margin, verbose=verbose,
+                solver_settings=solver_settings)
+    d, so, extra, reg = _common(model, Bw, Cz, Dzu, Dzw, region, relaxation, opts)
+    Kc = check_gains(d.model, K)
+    r = d.model.n_vertices
+    B = d.model.B
+    # (B_i − B_j)(K_i − K_j) = 0 and (Dzu_i − Dzu_j)(K_i − K_j) = 0 ⇒ pair implied
+    combos, cond = _analysis_combos(get_relaxation(relaxation), r, B, d.Dzu, Kc)
+    problem = _HinfProblem(d, Kc, combos, cond, reg, None)
+    frozen = frozen_hinf_norms(d.model, Kc, Bw=d.Bw, Cz=d.Cz, Dzu=d.Dzu, Dzw=d.Dzw)
+    lower = float(frozen.max()) * (1 - 1e-5)  # control.norm is accurate to 1e-6 relative
+    reason = "largest H∞ norm of the frozen closed loops (vertices and pair mid-points)"
+    if not np.isfinite(lower):
+        lower, reason = 0.0, "trivial (a frozen closed loop is unstable: expect no certificate)"
+    g, cert, res = _run(problem, so, t0, extra.get("gamma"), extra["gamma_rtol"],
+                        extra.get("max_solves", 30), lower, reason, _start(d, lower))
+    return _finish(problem, g, cert, res, lower, frozen, t0)
+
+
+def _analysis_combos(relax: Any, r: int, B: np.ndarray, Dzu: np.ndarray, K: np.ndarray) -> tuple[
+        list[Combination], str]:
+    """Pairs with ``(B_i − B_j)(K_i − K_j) = 0`` and ``(Dzu_i − Dzu_j)(K_i − K_j) = 0`` dropped."""
+    from .analysis import _COND_NAMES
+
+    def prod(S: np.ndarray) -> np.ndarray:
+        DS, DK = S[:, None] - S[None, :], K[:, None] - K[None, :]
+        scale = max(1.0, float(np.abs(S).max()) * float(np.abs(K).max()))
+        return np.abs(np.einsum("ijnm,ijmk->ijnk", DS, DK)).max(axis=(2, 3)) <= 1e-12 * scale
+
+    imp = prod(B) & prod(Dzu)
+    if _all_equal(B) and _all_equal(Dzu):
+        return [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)], "diagonal"
+    return relax.combinations(r, lambda i, j: bool(imp[i, j])), _COND_NAMES.get(
+        type(relax), relax.name)
+
+
+def _all_equal(S: np.ndarray) -> bool:
+    scale = max(1.0, float(np.abs(S).max()) if S.size else 1.0)
+    return bool(np.all(np.abs(S - S[0]) <= 1e-12 * scale))
+
+
+def hinf_synthesis(
+    model: TSModel,
+    *,
+    Bw: Any,
+    Cz: Any,
+    Dzu: Any = None,
+    Dzw: Any = None,
+    region: Region | None = None,
+    relaxation: Any = "tanaka-wang",
+    gamma: float | None = None,
+    gamma_rtol: float = 1e-3,
+    max_solves: int = 30,
+    m_bound: float | None = None,
+    backend: Any = "auto",
+    solver: str = "auto",
+    margin: float = DEFAULT_MARGIN,
+    verbose: bool = False,
+    solver_settings: dict | None = None,
+    **unknown: Any,
+) -> HinfResult:
+    """PDC gains ``K_j = M_j X⁻¹`` minimizing the certified L2 gain γ (bounded real lemma).
+
+    Conditions: ``X ≻ 0`` and ``Σ w Υ_ij ≺ 0`` per relaxation combination with ``Υ_ij`` the
+    bounded real lemma block of ``(A_i X + B_i M_j, Bw_i, Cz_i X + Dzu_i M_j, Dzw_i)`` (module
+    docstring), plus the region LMIs on the same X when ``region`` is given. Pairs with
+    ``B_i = B_j`` and ``Dzu_i = Dzu_j`` are implied and dropped; with common B and Dzu only the
+    r diagonal conditions remain. γ by certified bisection; the lower end of the bracket starts
+    at ``max_i ‖Dzw_i‖`` (no stabilizing gain does better at a frozen vertex).
+
+    Parameters
+    ----------
+    model : TSModel
+    Bw, Cz, Dzu, Dzw
+        As in [hinf_analysis][tstoolbox.hinf_analysis].
+    region : Region, optional
+        Pole region on the same X (e.g. ``HalfPlane(α)`` for a decay rate).
+    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+    gamma : float, optional
+        Design for this γ only (no bisection).
+    gamma_rtol, max_solves
+        As in [hinf_analysis][tstoolbox.hinf_analysis].
+    m_bound : float, optional
+        ``‖M_j‖₂ ≤ m_bound`` with ``X ⪯ I`` (well-posedness; default ``1e3 · max(1, ‖A‖/‖B‖)``,
+        as in [pdc_synthesis][tstoolbox.pdc_synthesis]).
+    backend, solver, margin, verbose, solver_settings
+        See [quadratic_stability][tstoolbox.quadratic_stability].
+
+    Returns
+    -------
+    HinfResult
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, hinf_synthesis
+    >>> A = [[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]]
+    >>> m = TSModel.from_vertices(A, [[0.0], [1.0]])
+    >>> des = hinf_synthesis(m, Bw=[[0.0], [1.0]], Cz=[[1.0, 0.0], [0.0, 0.0]],
+    ...                      Dzu=[[0.0], [0.1]], gamma_rtol=1e-2)
+    >>> des.status, des.K.shape, bool(des.gamma >= des.frozen_norms.max())
+    ('feasible', (2, 1, 2), True)
+    """
+    t0 = time.perf_counter()
+    reject_unknown(hinf_synthesis, unknown)
+    opts = dict(gamma=gamma, gamma_rtol=gamma_rtol, max_solves=max_solves,
+                m_bound=m_bound, backend=backend, solver=solver, margin=margin, verbose=verbose,
+                solver_settings=solver_settings)
+    d, so, extra, reg = _common(model, Bw, Cz, Dzu, Dzw, region, relaxation, opts)
+    model = d.model
+    combos, cond = combos_for(get_relaxation(relaxation), model.n_vertices, [model.B, d.Dzu])
+    a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
+    b = max(float(np.linalg.norm(model.B, 2, axis=(1, 2)).max()), 1e-300)
+    mb = extra.get("m_bound")
+    mb = 1e3 * max(1.0, a / b) if mb is None else as_positive_scalar(mb, "m_bound")
+    problem = _HinfProblem(d, None, combos, cond, reg, mb)
+    lower = float(np.linalg.norm(d.Dzw, 2, axis=(1, 2)).max())
+    reason = "max_i ‖Dzw_i‖ (the frozen loop's norm at infinite frequency)"
+    g, cert, res = _run(problem, so, t0, extra.get("gamma"), extra["gamma_rtol"],
+                        extra.get("max_solves", 30), lower, reason, _start(d, lower))
+    if np.isfinite(g) and cert.K is not None:
+        frozen = frozen_hinf_norms(model, np.asarray(cert.K), Bw=d.Bw, Cz=d.Cz, Dzu=d.Dzu,
+                                   Dzw=d.Dzw)
+    else:
+        frozen = np.full(1, np.nan)
+    return _finish(problem, g, cert, res, lower, frozen, t0)

@@ -1,0 +1,444 @@
+"""PDC observers with measured premises, and observer-based output feedback.
+
+**Observer** (Tanaka & Wang 2001, ch. 4; Tanaka, Ikeda & Wang, IEEE TFS 6(2), 1998). For
+``x' = Σ h_i (A_i x + B_i u)``, ``y = Σ h_i C_i x`` (C common or per vertex) and premises that
+are *measured* (functions of ``y`` or of external signals, so the observer can use the same
+``h_i``)::
+
+    x̂' = Σ_i h_i (A_i x̂ + B_i u + L_i (y − ŷ)),      ŷ = Σ_i h_i C_i x̂ .
+
+The error ``e = x − x̂`` obeys ``e' = Σ_i Σ_j h_i h_j (A_i − L_i C_j) e`` — ``u`` cancels, and
+the structure is the PDC double sum with the roles of gain and input swapped. Its eigenvalues
+are those of the transpose, so the region LMI (Chilali & Gahinet 1996) is written for
+``Gᵀ`` with ``P ≻ 0`` (``V = eᵀ P e``) and the change of variables ``N_i = P L_i``::
+
+    Υ_ij = L ⊗ P + M ⊗ (A_iᵀ P − C_jᵀ N_iᵀ) + Mᵀ ⊗ (A_iᵀ P − C_jᵀ N_iᵀ)ᵀ ≺ 0
+
+affine in ``(P, N)``; every relaxation applies to the ``Υ_ij`` (pairs with ``C_i = C_j`` are
+implied; a common C leaves the r diagonal conditions). ``HalfPlane(α)``:
+``(A_i − L_i C_j)ᵀ P + P (A_i − L_i C_j) + 2αP``, so ``V' ≤ −2αV`` and
+``‖e(t)‖ ≤ √κ(P) e^{−αt} ‖e(0)‖`` for every (also switching) membership; ``Disk(0, ρ)``:
+``Gᵀ P G ≺ ρ² P``, ``‖e_k‖ ≤ √κ(P) ρ^k ‖e_0‖``. Gains ``L_i = P⁻¹ N_i``.
+
+**Output feedback** (separation for measured premises: Ma, Sun & He, IEEE TFS 6(1):41–51,
+1998; Tanaka & Wang 2001, §4.3). ``u = Σ_j h_j K_j x̂``: with state ``(x, e)`` the joint loop is
+``ΣΣ h_i h_j [[A_i + B_i K_j, −B_i K_j], [0, A_i − L_i C_j]]`` — block triangular, so a
+stabilizing PDC ``K`` and a stable observer ``L``, designed separately, give a stable joint loop
+(``V = xᵀP₁x + β eᵀP₂e`` with β large). The toolbox does not rely on the argument alone: it
+*verifies* the joint loop with a common quadratic Lyapunov function,
+[verify_pdc][tstoolbox.verify_pdc] on the augmented model ``Ã_i = diag(A_i, A_i)``,
+``B̃_i = [[B_i, 0], [0, −L_i]]``, ``K̃_j = [[K_j, −K_j], [0, C_j]]`` (so that
+``Ã_i + B̃_i K̃_j`` is exactly the joint matrix), and that certificate is the result's.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .._validation import as_positive_scalar
+from ..errors import InvalidInputError
+from ..regions import Disk, HalfPlane, Region, as_region, default_region
+from ..tsmodel import TSModel
+from ._combine import add_relaxed, as_vertex_stack, combos_for, validity_note
+from ._common import SolveOptions, check_model, reject_unknown, solve_and_certify
+from .analysis import verify_pdc
+from .certificate import DEFAULT_MARGIN, Certificate, CertificateFields
+from .conditions import region_lmi
+from .program import Aff, LMIProgram, bmat
+from .relaxations import get_relaxation
+from .synthesis import PDCDesign, pdc_synthesis
+
+__all__ = [
+    "ObserverDesign",
+    "OutputFeedbackDesign",
+    "augmented_model",
+    "observer_region_lmi",
+    "observer_synthesis",
+    "output_feedback_synthesis",
+]
+
+
+def observer_region_lmi(L: np.ndarray, M: np.ndarray, P: Aff, A: np.ndarray, C: np.ndarray,
+                        N: Aff) -> Aff:
+    """``Υ = L ⊗ P + M ⊗ (Aᵀ P − Cᵀ Nᵀ) + Mᵀ ⊗ (·)ᵀ``: region LMI of ``(A − L C)ᵀ``, ``N = P L``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.program import LMIProgram
+    >>> from tstoolbox import HalfPlane
+    >>> prog = LMIProgram(); P = prog.symmetric("P", 1); N = prog.full("N", 1, 1)
+    >>> Lr, Mr = HalfPlane(0.0).characteristic_matrices()
+    >>> F = observer_region_lmi(Lr, Mr, P, np.array([[1.0]]), np.array([[1.0]]), N)
+    >>> F.value(np.array([1.0, 3.0]))    # A − L C = 1 − 3 = −2 with P = 1: 2 · (−2)
+    array([[-4.]])
+    """
+    GtP = A.T @ P - C.T @ N.T
+    return region_lmi(L, M, P, GtP)
+
+
+@dataclass(frozen=True, repr=False)
+class ObserverDesign(CertificateFields):
+    """Result of [observer_synthesis][tstoolbox.observer_synthesis].
+
+    Attributes
+    ----------
+    L : array (r, n, p) or None
+        Observer gains ``L_i = P⁻¹ N_i``.
+    P : array (n, n) or None
+        ``V = eᵀ P e`` decreases along the error dynamics.
+    status : str
+    certificate : Certificate
+    region : Region
+        Where the eigenvalues of every frozen ``Σ h_i h_j (A_i − L_i C_j)`` lie.
+    decay_rate : float
+        Certified rate: ``‖e(t)‖ ≤ √κ(P) e^{−α t} ‖e(0)‖`` (discrete ``ρ^k`` with
+        ``ρ = e^{−α dt}``) for every membership; 0 for the plain stability region.
+    conditions : str
+    C : array (r, p, n)
+    where : str
+    """
+
+    L: np.ndarray | None
+    P: np.ndarray | None
+    status: str
+    certificate: Certificate
+    region: Region
+    decay_rate: float
+    conditions: str
+    C: np.ndarray
+    where: str
+
+    @property
+    def condition_number(self) -> float:
+        """``κ(P)``: the transient factor is ``√κ(P)``."""
+        if self.P is None:
+            return float("nan")
+        ev = np.linalg.eigvalsh(self.P)
+        return float(ev[-1] / ev[0])
+
+    def summary(self) -> str:
+        """Verdict, certified error decay and where it holds.
+
+        >>> import numpy as np
+        >>> from tstoolbox import TSModel, observer_synthesis
+        >>> m = TSModel.from_vertices([[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]],
+        ...                           [[0.0], [1.0]])
+        >>> print(observer_synthesis(m, [[1.0, 0.0]], decay_rate=1.0).summary())
+        ... # doctest: +ELLIPSIS
+        observer_synthesis: FEASIBLE, ‖e(t)‖ ≤ ... e^(−1 t) ‖e(0)‖ for every membership ...
+        ...
+        """
+        if self.status == "feasible":
+            k = math.sqrt(self.condition_number)
+            head = (f"observer_synthesis: FEASIBLE, ‖e(t)‖ ≤ {k:.3g} e^(−{self.decay_rate:g} t) "
+                    f"‖e(0)‖ for every membership (region {self.region!r}, {self.conditions} "
+                    "conditions; premises must be measured)")
+        else:
+            head = f"observer_synthesis: {self.status.upper()} (region {self.region!r})"
+        return "\n".join([head, self.where, self.certificate.summary()])
+
+    def __repr__(self) -> str:
+        return (f"ObserverDesign(status={self.status!r}, region={self.region!r}, "
+                f"decay_rate={self.decay_rate:g}, conditions={self.conditions!r})")
+
+
+def _rate(region: Region, model: TSModel) -> float:
+    """The decay rate a region certifies (largest over its parts), 0 if none is known."""
+    best = 0.0
+    for part in region.parts:
+        if isinstance(part, HalfPlane) and not model.is_discrete:
+            best = max(best, part.alpha)
+        if isinstance(part, Disk) and model.is_discrete and part.center == 0 and part.radius < 1:
+            assert model.dt is not None
+            best = max(best, -math.log(part.radius) / model.dt)
+    return best
+
+
+def _region(model: TSModel, region: Any, decay_rate: Any) -> Region:
+    reg = as_region(region, model.is_discrete)
+    if decay_rate is not None:
+        a = as_positive_scalar(decay_rate, "decay_rate")
+        reg = reg & (Disk(0.0, math.exp(-a * model.dt)) if model.dt is not None
+                     else HalfPlane(a))
+    return reg
+
+
+def observer_synthesis(
+    model: TSModel,
+    C: Any = None,
+    region: Region | None = None,
+    relaxation: Any = "tanaka-wang",
+    *,
+    decay_rate: float | None = None,
+    n_bound: float | None = None,
+    backend: Any = "auto",
+    solver: str = "auto",
+    margin: float = DEFAULT_MARGIN,
+    verbose: bool = False,
+    solver_settings: dict | None = None,
+    **unknown: Any,
+) -> ObserverDesign:
+    """PDC observer gains ``L_i`` placing the error dynamics in ``region`` (measured premises).
+
+    Conditions (module docstring): ``P ≻ 0`` and, per relaxation combination and region part,
+    ``Σ w Υ_ij ≺ 0`` with ``Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ``, ``L_i = P⁻¹N_i``.
+    Continuous, ``HalfPlane(α)``: ``A_iᵀP + PA_i − C_jᵀN_iᵀ − N_iC_j + 2αP ≺ 0``; discrete, unit
+    disk: ``[[−P, A_iᵀP − C_jᵀN_iᵀ], [(·)ᵀ, −P]] ≺ 0``. Homogeneous, so ``P ⪯ I`` WLOG;
+    ``‖N_i‖ ≤ n_bound`` keeps the gains bounded.
+
+    Parameters
+    ----------
+    model : TSModel
+    C : array (p, n) or (r, p, n), optional
+        Measured output ``y = Σ h_i C_i x`` (default: ``model.C``).
+    region : Region, optional
+        Default: the stability region.
+    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+        Used when the C_i differ.
+    decay_rate : float, optional
+        ``α``: continuous ``HalfPlane(α)``, discrete ``Disk(0, e^{−α dt})``, intersected with
+        ``region``.
+    n_bound : float, optional
+        ``‖N_i‖₂ ≤ n_bound`` (default ``1e3 · max(1, ‖A‖/‖C‖)``).
+    backend, solver, margin, verbose, solver_settings
+        See [quadratic_stability][tstoolbox.quadratic_stability].
+
+    Returns
+    -------
+    ObserverDesign
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, observer_synthesis
+    >>> A = [[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]]
+    >>> obs = observer_synthesis(TSModel.from_vertices(A, [[0.0], [1.0]]), [[1.0, 0.0]],
+    ...                          decay_rate=1.0)
+    >>> obs.status, obs.L.shape, obs.conditions
+    ('feasible', (2, 2, 1), 'diagonal')
+    """
+    t0 = time.perf_counter()
+    reject_unknown(observer_synthesis, unknown)
+    model = check_model(model)
+    so, extra = SolveOptions.parse(
+        dict(n_bound=n_bound, backend=backend, solver=solver, margin=margin, verbose=verbose,
+             solver_settings=solver_settings), ("n_bound",))
+    n, r = model.n_states, model.n_vertices
+    if C is None:
+        if model.C is None:
+            raise InvalidInputError("observer_synthesis needs C (the measured output y = C x): "
+                                    "pass C=... or build the model with C.")
+        C = model.C
+    Cs = as_vertex_stack(C, "C", r, None, n)
+    p = Cs.shape[1]
+    if p == 0:
+        raise InvalidInputError("C must have at least one row (one measured output).")
+    reg = _region(model, region, decay_rate)
+    relax = get_relaxation(relaxation)
+    combos, cond = combos_for(relax, r, [Cs])
+    A = model.A
+    a = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
+    c = max(float(np.linalg.norm(Cs, 2, axis=(1, 2)).max()), 1e-300)
+    nb = extra.get("n_bound")
+    nb = 1e3 * max(1.0, a / c) if nb is None else as_positive_scalar(nb, "n_bound")
+
+    prog = LMIProgram(t_cap=1.0)
+    P = prog.symmetric("P", n)
+    Ns = [prog.full(f"N{i + 1}", n, p) for i in range(r)]
+    prog.add("P > 0", -P, "strict", "P ≻ 0")
+    for part in reg.parts:
+        Lr, Mr = part.characteristic_matrices()
+
+        def ups(i: int, j: int, Lr: np.ndarray = Lr, Mr: np.ndarray = Mr) -> Aff:
+            return observer_region_lmi(Lr, Mr, P, A[i], Cs[j], Ns[i])
+
+        add_relaxed(prog, f"observer {part!r}", combos, ups,
+                    "Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ")
+    prog.add("normalization P <= I", P - np.eye(n), "normalization", "P ⪯ I")
+    prog.initial["P"] = 0.5 * np.eye(n)
+    for i, Ni in enumerate(Ns):
+        F = -bmat([[nb * np.eye(n), Ni], [Ni.T, nb * np.eye(p)]])
+        prog.add(f"N bound N{i + 1}", F, "nonstrict", "‖N_i‖₂ ≤ n_bound")
+
+    def gains(values: dict[str, np.ndarray]) -> np.ndarray:
+        return np.stack([np.linalg.solve(values["P"], values[f"N{i + 1}"]) for i in range(r)])
+
+    def to_values(values: dict[str, np.ndarray], _K: Any) -> dict[str, np.ndarray]:
+        Lg = gains(values)  # rebuild N_i = P L_i from what the user receives
+        out = {"P": values["P"]}
+        out.update({f"N{i + 1}": values["P"] @ Lg[i] for i in range(r)})
+        return out
+
+    desc = (f"Common P ≻ 0 with the region LMI of the transposed error dynamics "
+            f"(A_i − L_i C_j)ᵀ, N_i = P L_i, for region {reg!r} ({cond} conditions, "
+            f"{len(combos)} combinations per region part); affine in (P, N), so it holds for "
+            "every membership of the measured premises.")
+    cert = solve_and_certify(prog, so, t_start=t0, problem="observer_synthesis",
+                             conditions=cond, description=desc, region=reg,
+                             original=(prog, to_values))
+    feasible = cert.status == "feasible"
+    Lg = gains(dict(cert.variables)) if feasible else None
+    Pv = np.asarray(cert.variables["P"]) if feasible else None
+    for arr in (Lg, Pv):
+        if arr is not None:
+            arr.setflags(write=False)
+    return ObserverDesign(L=Lg, P=Pv, status=cert.status, certificate=cert, region=reg,
+                          decay_rate=_rate(reg, model), conditions=cond, C=Cs,
+                          where=validity_note(model))
+
+
+def augmented_model(model: TSModel, K: np.ndarray, L: np.ndarray, C: np.ndarray) -> tuple[
+        TSModel, np.ndarray]:
+    """Joint closed loop of the observer-based PDC as a TS model with PDC gains, state ``(x, e)``.
+
+    ``Ã_i = diag(A_i, A_i)``, ``B̃_i = [[B_i, 0], [0, −L_i]]``, ``K̃_j = [[K_j, −K_j], [0, C_j]]``:
+    ``Ã_i + B̃_i K̃_j = [[A_i + B_i K_j, −B_i K_j], [0, A_i − L_i C_j]]``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel
+    >>> m = TSModel.from_vertices([[[1.0]]], [[1.0]])
+    >>> Ma, Ka = augmented_model(m, np.array([[[-3.0]]]), np.array([[[2.0]]]), np.ones((1, 1, 1)))
+    >>> (Ma.A[0] + Ma.B[0] @ Ka[0]).tolist()      # [[A + BK, −BK], [0, A − LC]]
+    [[-2.0, 3.0], [0.0, -1.0]]
+    """
+    r, n, m = model.n_vertices, model.n_states, model.n_inputs
+    p = C.shape[1]
+    Z = np.zeros
+    At = np.stack([np.block([[model.A[i], Z((n, n))], [Z((n, n)), model.A[i]]])
+                   for i in range(r)])
+    Bt = np.stack([np.block([[model.B[i], Z((n, p))], [Z((n, m)), -L[i]]]) for i in range(r)])
+    Kt = np.stack([np.block([[K[j], -K[j]], [Z((p, n)), C[j]]]) for j in range(r)])
+    return TSModel(At, Bt, dt=model.dt), Kt
+
+
+@dataclass(frozen=True, repr=False)
+class OutputFeedbackDesign(CertificateFields):
+    """Result of [output_feedback_synthesis][tstoolbox.output_feedback_synthesis].
+
+    Attributes
+    ----------
+    K : array (r, m, n) or None
+        Controller gains (``u = Σ_j h_j K_j x̂``).
+    L : array (r, n, p) or None
+        Observer gains.
+    status : str
+        The joint certificate's verdict ("feasible" only when both designs and the joint loop
+        are certified).
+    certificate : Certificate
+        [verify_pdc][tstoolbox.verify_pdc] of the joint loop in ``(x, e)`` (``X`` is 2n × 2n).
+    controller : PDCDesign
+    observer : ObserverDesign
+    joint_region : Region
+    where : str
+    """
+
+    K: np.ndarray | None
+    L: np.ndarray | None
+    status: str
+    certificate: Certificate
+    controller: PDCDesign
+    observer: ObserverDesign
+    joint_region: Region
+    where: str
+
+    def summary(self) -> str:
+        """The three verdicts (controller, observer, joint loop) and where they hold."""
+        return "\n".join([
+            f"output_feedback_synthesis: {self.status.upper()} — joint loop (x, e) certified "
+            f"on {self.joint_region!r} by one quadratic Lyapunov function "
+            f"(controller {self.controller.status}, observer {self.observer.status}; separation "
+            "for measured premises, Ma, Sun & He 1998)",
+            self.where,
+            self.certificate.summary(),
+        ])
+
+    def __repr__(self) -> str:
+        return (f"OutputFeedbackDesign(status={self.status!r}, controller="
+                f"{self.controller.status!r}, observer={self.observer.status!r}, "
+                f"joint_region={self.joint_region!r})")
+
+
+def output_feedback_synthesis(
+    model: TSModel,
+    C: Any = None,
+    *,
+    controller: dict[str, Any] | None = None,
+    observer: dict[str, Any] | None = None,
+    joint_region: Region | None = None,
+    backend: Any = "auto",
+    solver: str = "auto",
+    margin: float = DEFAULT_MARGIN,
+    verbose: bool = False,
+    solver_settings: dict | None = None,
+    **unknown: Any,
+) -> OutputFeedbackDesign:
+    """Observer-based PDC: ``K`` by [pdc_synthesis][tstoolbox.pdc_synthesis], ``L`` by
+    [observer_synthesis][tstoolbox.observer_synthesis], then the joint loop verified.
+
+    Two-step separation design for measured premises (Ma, Sun & He 1998; Tanaka & Wang 2001,
+    §4.3): the joint loop ``ΣΣ h_i h_j [[A_i + B_i K_j, −B_i K_j], [0, A_i − L_i C_j]]`` is block
+    triangular, so it is stable when both steps are. The result's certificate is
+    [verify_pdc][tstoolbox.verify_pdc] of that joint loop (a common quadratic Lyapunov
+    function in ``(x, e)``, module docstring), not the argument.
+
+    Parameters
+    ----------
+    model : TSModel
+    C : array (p, n) or (r, p, n), optional
+        Measured output (default ``model.C``).
+    controller, observer : dict, optional
+        Options passed to [pdc_synthesis][tstoolbox.pdc_synthesis] and
+        [observer_synthesis][tstoolbox.observer_synthesis] (e.g. ``{"decay_rate": 1.0}``).
+    joint_region : Region, optional
+        Region verified for the joint loop (default: the stability region).
+    backend, solver, margin, verbose, solver_settings
+        Used by all three steps (unless a step's dict overrides them).
+
+    Returns
+    -------
+    OutputFeedbackDesign
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, output_feedback_synthesis
+    >>> A = [[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]]
+    >>> m = TSModel.from_vertices(A, [[[0.0], [1.0]], [[0.0], [0.8]]])
+    >>> d = output_feedback_synthesis(m, [[1.0, 0.0]], controller={"decay_rate": 0.5},
+    ...                               observer={"decay_rate": 2.0})
+    >>> d.status, d.K.shape, d.L.shape, d.certificate.X.shape
+    ('feasible', (2, 1, 2), (2, 2, 1), (4, 4))
+    """
+    reject_unknown(output_feedback_synthesis, unknown)
+    model = check_model(model)
+    common = dict(backend=backend, solver=solver, margin=margin, verbose=verbose,
+                  solver_settings=solver_settings)
+    SolveOptions.parse(common)
+    for name, opts in (("controller", controller), ("observer", observer)):
+        if opts is not None and not isinstance(opts, dict):
+            raise InvalidInputError(f"{name} must be a dict of options; received "
+                                    f"{type(opts).__name__}.")
+    ctrl = pdc_synthesis(model, **{**common, **(controller or {})})
+    obs = observer_synthesis(model, C, **{**common, **(observer or {})})
+    jreg = as_region(joint_region, model.is_discrete) if joint_region is not None else (
+        default_region(model.is_discrete))
+    if ctrl.status == "feasible" and obs.status == "feasible":
+        assert ctrl.K is not None and obs.L is not None
+        aug, Kt = augmented_model(model, np.asarray(ctrl.K), np.asarray(obs.L), obs.C)
+        cert = verify_pdc(aug, Kt, jreg, **common)
+        status = cert.status
+    else:
+        cert = ctrl.certificate if ctrl.status != "feasible" else obs.certificate
+        status = cert.status
+    ok = status == "feasible"
+    return OutputFeedbackDesign(
+        K=ctrl.K if ok else None, L=obs.L if ok else None, status=status, certificate=cert,
+        controller=ctrl, observer=obs, joint_region=jreg, where=validity_note(model))
