@@ -129,3 +129,14 @@ def test_bad_input() -> None:
         ts.output_feedback_synthesis(model, [[1.0, 0.0]], controller=1.0)
     with pytest.raises(InvalidInputError, match="decay_rat"):
         ts.observer_synthesis(model, [[1.0, 0.0]], decay_rat=1.0)
+
+
+def test_max_gain_bounds_the_observer_gains() -> None:
+    model = ts.TSModel.from_vertices(A2, B2)
+    free = ts.observer_synthesis(model, C2, decay_rate=1.0)
+    capped = ts.observer_synthesis(model, C2, decay_rate=1.0, max_gain=30.0)
+    assert capped.status == "feasible"
+    assert np.linalg.norm(capped.L, 2, axis=(1, 2)).max() <= 30.0 * (1 + 1e-6)
+    assert np.linalg.norm(free.L, 2, axis=(1, 2)).max() > 30.0
+    for h in np.random.default_rng(0).dirichlet(np.ones(2), size=30):
+        assert np.linalg.eigvals(_error_matrix(model, capped.L, capped.C, h)).real.max() < -1.0

@@ -191,6 +191,12 @@ class TSModel:
                     f"{attr} must have {what} = {size} entries; received {len(names)}."
                 )
             object.__setattr__(self, attr, names)
+        v = self.validity
+        if v is not None and v.names is None and self.state_names is not None:
+            from .validity import ValidityRegion
+
+            object.__setattr__(self, "validity", ValidityRegion(
+                v.H, v.b, names=self.state_names, _box=v._box))
 
     # ------------------------------------------------------------------ sizes
     @property

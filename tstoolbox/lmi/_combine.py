@@ -155,13 +155,16 @@ def validity_note(model: TSModel) -> str:
 
 def bracket_status(cert: Certificate) -> str:
     """The verdict as a bisection may use it: "infeasible" only with a Farkas certificate whose
-    value is non-negative.
+    value is at least ``−tol`` (``tol`` = the dual check's, 1e-8, with ``Σ tr Z_k = 1``).
 
     [dual_check][tstoolbox.lmi.certificate.dual_check] accepts a value down to
-    ``−tol · max|b|``; a negative value proves only "no solution with a margin above
-    |value|" (and ``max|b|`` grows with the constants of the normalization), so such a step
-    must not move the *proved* end of a bracket: it counts as inaccurate.
+    ``−tol · max|b|``; a value of ``−v`` proves only "no solution with a margin above v", and
+    ``max|b|`` grows with the constants of a normalization (``X ⪯ 10⁴ I`` made it 10⁴: an
+    H∞ step at a *feasible* γ was then reported infeasible with value −6e-5). Such a step must
+    not move the *proved* end of a bracket: it counts as inaccurate. (Homogeneous problems give
+    values of about ±1e-10 at infeasible points, rounding around the exact 0.)
     """
-    if cert.status == "infeasible" and (cert.dual is None or not cert.dual.value >= 0.0):
+    if cert.status == "infeasible" and (
+            cert.dual is None or not cert.dual.value >= -cert.dual.tol):
         return "inaccurate"
     return cert.status

@@ -40,7 +40,7 @@ from .program import LMIProgram, bmat
 from .relaxations import get_relaxation
 
 __all__ = ["DomainDesign", "DomainOfAttraction", "domain_of_attraction", "domain_synthesis",
-           "ellipsoid_in_polytope_lmis"]
+           "ellipsoid_in_polytope_lmis", "x0_validity_guard"]
 
 
 @dataclass(frozen=True, repr=False)
@@ -420,3 +420,59 @@ def domain_synthesis(
     return DomainDesign(K=K, X=X, P=P, domain=doa, scale=res.value, status=status,
                         certificate=cert, bracket=res, region=reg,
                         total_time=time.perf_counter() - t0)
+
+
+def x0_validity_guard(model: TSModel, x0: Any, bounds: bool) -> bool:
+    """Refuse an ``x0`` set that leaves the validity region; warn when it is unknown.
+
+    Used by [pdc_synthesis][tstoolbox.pdc_synthesis] for ``x0`` / ``input_bound`` /
+    ``output_bound``: those bounds hold on the invariant ellipsoid ``{xᵀ X⁻¹ x ≤ 1}`` of the TS
+    closed loop, which says something about the plant only inside the validity region. Returns
+    True when the model has a validity region (the caller then adds
+    [ellipsoid_in_polytope_lmis][tstoolbox.lmi.domain.ellipsoid_in_polytope_lmis], keeping the
+    ellipsoid inside it).
+
+    Raises
+    ------
+    InvalidInputError
+        The ball / point / ellipsoid of initial states is not inside ``model.validity``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel
+    >>> m = TSModel.from_vertices([np.eye(2)], np.ones((2, 1)), validity=[(-1, 1), (-1, 1)])
+    >>> x0_validity_guard(m, 0.5, True)
+    True
+    """
+    import warnings
+
+    v = model.validity
+    if x0 is None:
+        return False
+    if v is None:
+        if bounds:
+            warnings.warn(
+                "input_bound/output_bound hold on the invariant ellipsoid of the TS closed loop; "
+                "the model has no validity region (TSModel(..., validity=...)), so nothing "
+                "checks that this ellipsoid stays where the TS model equals the plant.",
+                UserWarning, stacklevel=3)
+        return False
+    if np.isscalar(x0):
+        phi = float(x0)
+        inside = phi <= v.scale()
+        what = f"the ball ‖x0‖ ≤ {phi:g}"
+    else:
+        x0 = np.asarray(x0, dtype=float)
+        if x0.ndim == 1:
+            inside = bool(v.contains(x0))
+            what = f"the initial state {np.round(x0, 6).tolist()}"
+        else:
+            inside = v.ellipsoid_inside(x0)
+            what = "the ellipsoid of initial states"
+    if not inside:
+        raise InvalidInputError(
+            f"x0: {what} is not inside the model's validity region {v!r}; the TS model (and any "
+            "bound designed on it) says nothing about the plant there. Shrink x0 or enlarge the "
+            "validity region (rebuild the model on a larger box).")
+    return True

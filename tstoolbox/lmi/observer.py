@@ -176,7 +176,9 @@ def observer_synthesis(
     relaxation: Any = "tanaka-wang",
     *,
     decay_rate: float | None = None,
+    max_gain: float | None = None,
     n_bound: float | None = None,
+    p_bound: float = 1e4,
     backend: Any = "auto",
     solver: str = "auto",
     margin: float = DEFAULT_MARGIN,
@@ -204,8 +206,14 @@ def observer_synthesis(
     decay_rate : float, optional
         ``α``: continuous ``HalfPlane(α)``, discrete ``Disk(0, e^{−α dt})``, intersected with
         ``region``.
+    max_gain : float, optional
+        ``‖L_i‖₂ ≤ ℓ̄`` through ``P ⪰ I`` and ``‖N_i‖₂ ≤ ℓ̄`` (``‖L_i‖ ≤ ‖P⁻¹‖ ‖N_i‖``);
+        conservative but keeps the gains implementable (the margin-maximizing solve otherwise
+        returns the largest gains ``n_bound`` allows).
     n_bound : float, optional
-        ``‖N_i‖₂ ≤ n_bound`` (default ``1e3 · max(1, ‖A‖/‖C‖)``).
+        ``‖N_i‖₂ ≤ n_bound`` with ``P ⪯ I`` (default ``1e3 · max(1, ‖A‖/‖C‖)``).
+    p_bound : float
+        With ``max_gain``: ``I ⪯ P ⪯ p_bound I``.
     backend, solver, margin, verbose, solver_settings
         See [quadratic_stability][tstoolbox.quadratic_stability].
 
@@ -227,8 +235,9 @@ def observer_synthesis(
     reject_unknown(observer_synthesis, unknown)
     model = check_model(model)
     so, extra = SolveOptions.parse(
-        dict(n_bound=n_bound, backend=backend, solver=solver, margin=margin, verbose=verbose,
-             solver_settings=solver_settings), ("n_bound",))
+        dict(n_bound=n_bound, max_gain=max_gain, p_bound=p_bound, backend=backend, solver=solver,
+             margin=margin, verbose=verbose, solver_settings=solver_settings),
+        ("n_bound", "max_gain", "p_bound"))
     n, r = model.n_states, model.n_vertices
     if C is None:
         if model.C is None:
@@ -247,6 +256,9 @@ def observer_synthesis(
     c = max(float(np.linalg.norm(Cs, 2, axis=(1, 2)).max()), 1e-300)
     nb = extra.get("n_bound")
     nb = 1e3 * max(1.0, a / c) if nb is None else as_positive_scalar(nb, "n_bound")
+    lbar = None if extra.get("max_gain") is None else as_positive_scalar(extra["max_gain"],
+                                                                         "max_gain")
+    pb = as_positive_scalar(extra.get("p_bound", 1e4), "p_bound")
 
     prog = LMIProgram(t_cap=1.0)
     P = prog.symmetric("P", n)
@@ -260,11 +272,18 @@ def observer_synthesis(
 
         add_relaxed(prog, f"observer {part!r}", combos, ups,
                     "Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ")
-    prog.add("normalization P <= I", P - np.eye(n), "normalization", "P ⪯ I")
-    prog.initial["P"] = 0.5 * np.eye(n)
+    if lbar is None:
+        prog.add("normalization P <= I", P - np.eye(n), "normalization", "P ⪯ I")
+        prog.initial["P"] = 0.5 * np.eye(n)
+    else:  # ‖L_i‖ ≤ ‖P⁻¹‖ ‖N_i‖ ≤ ℓ̄
+        prog.add("normalization P >= I", np.eye(n) - P, "nonstrict", "P ⪰ I")
+        prog.add("P bound", P - pb * np.eye(n), "normalization", "P ⪯ p_bound I")
+        prog.initial["P"] = 2.0 * np.eye(n)
+        nb = lbar
     for i, Ni in enumerate(Ns):
         F = -bmat([[nb * np.eye(n), Ni], [Ni.T, nb * np.eye(p)]])
-        prog.add(f"N bound N{i + 1}", F, "nonstrict", "‖N_i‖₂ ≤ n_bound")
+        prog.add(f"N bound N{i + 1}", F, "nonstrict",
+                 "‖N_i‖₂ ≤ n_bound" if lbar is None else "‖N_i‖₂ ≤ ℓ̄ (with P ⪰ I: ‖L_i‖ ≤ ℓ̄)")
 
     def gains(values: dict[str, np.ndarray]) -> np.ndarray:
         return np.stack([np.linalg.solve(values["P"], values[f"N{i + 1}"]) for i in range(r)])
