@@ -3,6 +3,9 @@
 site_name: tstoolbox
 site_description: Takagi–Sugeno convex modelling and PDC/LMI control design in Python
 site_url: ""
+# The built site works opened straight from disk (file://, no server, no network) as well as
+# served: page links end in .html, and the offline plugin ships the search index as a script.
+use_directory_urls: false
 docs_dir: docs
 strict: true
 
@@ -31,6 +34,7 @@ validation:
 
 plugins:
   - search
+  - offline
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -64,8 +68,14 @@ markdown_extensions:
       base_path: [.]
       check_paths: true
 
-# MathJax is served by the site itself (vendored by tools/vendor_mathjax.py, Apache-2.0 licence
+# MathJax is served by the site itself (vendored by tools/vendor_js.py, Apache-2.0 licence
 # beside it), never from a CDN: the site renders with no network (tests/test_docs_browser.py).
+extra:
+  # The offline plugin's web-worker shim for file:// pages (search), vendored too, so that the
+  # plugin does not add its CDN copy.
+  polyfills:
+    - javascripts/vendor/iframe-worker-1.0.4/shim.js
+
 extra_javascript:
   - javascripts/mathjax.js
   - javascripts/open-source.js

@@ -64,9 +64,11 @@ def test_mkdocs_build_strict(tmp_path: Path) -> None:
     problems = [ln for ln in log.splitlines() if re.match(r"^\s*(WARNING|ERROR)\b", ln)]
     assert proc.returncode == 0 and not problems, "mkdocs build --strict failed:\n" + log
     # The build really produced the pages, including the generated API reference.
-    api = (tmp_path / "site" / "api" / "modelling" / "index.html").read_text(encoding="utf-8")
+    # (Page links end in .html, so that the site also works opened from disk.)
+    api = (tmp_path / "site" / "api" / "modelling.html").read_text(encoding="utf-8")
     assert 'id="tstoolbox.sector_nonlinearity"' in api
-    assert (tmp_path / "site" / "modelling" / "index.html").is_file()
+    assert (tmp_path / "site" / "modelling.html").is_file()
+    assert (tmp_path / "site" / "search" / "search_index.js").is_file()  # search from file://
     # The site is self-contained: no page loads a script, style sheet, font or image from
     # another server (tests/test_docs_browser.py checks the same in a browser, with no network).
     pages = sorted((tmp_path / "site").rglob("*.html"))
@@ -104,31 +106,44 @@ def _loaded_urls(html: str) -> list[tuple[str, str, str]]:
     return parser.urls
 
 
-MATHJAX = DOCS / "javascripts" / "vendor" / "mathjax-3.2.2"
+VENDOR = DOCS / "javascripts" / "vendor"
 
 
-def test_vendored_mathjax_is_intact_and_licensed() -> None:
-    """The site's MathJax is the pinned npm release, unmodified, with its licence beside it
-    (``python tools/vendor_mathjax.py`` re-creates the folder); mkdocs.yml loads it from there."""
+@pytest.mark.parametrize(
+    ("package", "licence", "loaded"),
+    [
+        ("mathjax-3.2.2", "Apache License", "extra_javascript:"),
+        ("iframe-worker-1.0.4", "Permission is hereby granted, free of charge", "polyfills:"),
+    ],
+)
+def test_vendored_javascript_is_intact_and_licensed(
+    package: str, licence: str, loaded: str
+) -> None:
+    """The site's third-party JavaScript is the pinned npm release, unmodified, with its licence
+    beside it (``python tools/vendor_js.py`` re-creates the folders); mkdocs.yml loads it from
+    there and nothing from another server."""
     import hashlib
 
+    folder = VENDOR / package
     listed = {}
-    for line in (MATHJAX / "SHA256SUMS").read_text(encoding="utf-8").splitlines():
+    for line in (folder / "SHA256SUMS").read_text(encoding="utf-8").splitlines():
         digest, name = line.split(maxsplit=1)
         listed[name] = digest
     present = {
-        p.relative_to(MATHJAX).as_posix()
-        for p in MATHJAX.rglob("*")
+        p.relative_to(folder).as_posix()
+        for p in folder.rglob("*")
         if p.is_file() and p.name not in ("SHA256SUMS", "SOURCE.txt")
     }
-    assert present == set(listed), (present ^ set(listed))
+    assert present == set(listed), present ^ set(listed)
     for name, digest in listed.items():
-        assert hashlib.sha256((MATHJAX / name).read_bytes()).hexdigest() == digest, name
-    assert "Apache License" in (MATHJAX / "LICENSE").read_text(encoding="utf-8")
-    assert "output/chtml/fonts/woff-v2/MathJax_Main-Regular.woff" in listed
+        assert hashlib.sha256((folder / name).read_bytes()).hexdigest() == digest, name
+    assert licence in (folder / "LICENSE").read_text(encoding="utf-8")
     config = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
-    assert f"javascripts/vendor/{MATHJAX.name}/tex-chtml-full.js" in config
-    assert "://" not in config.split("extra_javascript:", 1)[1].split("\nnav:", 1)[0]
+    section = config.split(loaded, 1)[1].split("\n\n", 1)[0]
+    assert f"javascripts/vendor/{package}/" in section
+    assert "://" not in section
+    if package.startswith("mathjax"):
+        assert "output/chtml/fonts/woff-v2/MathJax_Main-Regular.woff" in listed
 
 
 @pytest.mark.parametrize("page", GUIDE_PAGES)

@@ -1,13 +1,14 @@
 """The documentation site in a real browser, with no network.
 
-Builds the site, serves it on 127.0.0.1 (a plain static server, as for a copied ``site/``
-folder, and ``mkdocs serve``), opens every built page in headless Chromium and asserts from the
-DOM, after MathJax has finished:
+Builds the site and opens every built page in headless Chromium three ways: served on
+127.0.0.1 by a plain static server (a copied ``site/`` folder behind any web server), straight
+from disk (``file://``: a copied ``site/`` folder opened in a browser) and, for the theory page,
+from ``mkdocs serve``. It asserts from the DOM, after MathJax has finished:
 
 - every formula is typeset (each ``.arithmatex`` element holds MathJax output, and MathJax
   reported no TeX error), and no raw ``\\(``, ``\\[`` or ``$$`` is left in the page text outside
   code;
-- every image loaded (``naturalWidth > 0``);
+- every image loaded (``naturalWidth > 0``); the search box finds pages;
 - no console error, uncaught exception, failed request or HTTP error, and no request to any
   address other than the local server (the browser's proxy points at a closed loopback port and
   every host name resolves to nothing, so nothing could leave the machine anyway).
@@ -303,13 +304,11 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _pages(site: Path) -> list[str]:
-    """Every page of the built site, as a URL path (new docs pages are covered automatically)."""
+    """Every page of the built site, relative to it (new docs pages are covered automatically)."""
     return sorted(
-        "/"
-        + str(p.parent.relative_to(site)).replace(os.sep, "/").strip(".")
-        + ("/" if p.parent != site else "")
-        for p in site.rglob("index.html")
-        if "search" not in p.relative_to(site).parts[:1]
+        p.relative_to(site).as_posix()
+        for p in site.rglob("*.html")
+        if p.relative_to(site).parts[0] not in ("search", "404.html", "javascripts", "assets")
     )
 
 
@@ -331,25 +330,58 @@ def served(site: Path) -> Iterator[str]:
         server.server_close()
 
 
-def test_every_page_renders_offline(browser: DevTools, site: Path, served: str) -> None:
+# Types a query into the theme's search box and waits for results: the search index and its
+# web worker (an iframe shim in a page opened from disk) load without a network.
+SEARCH = r"""
+(async () => {
+  const box = document.querySelector("input.md-search__input");
+  box.focus();
+  box.value = "tstoolbox";
+  box.dispatchEvent(new Event("input", {bubbles: true}));
+  box.dispatchEvent(new KeyboardEvent("keyup", {bubbles: true}));
+  for (let i = 0; i < 100; i++) {
+    const n = document.querySelectorAll(".md-search-result__item").length;
+    if (n > 0) { return n; }
+    await new Promise((ok) => setTimeout(ok, 100));
+  }
+  return 0;
+})()
+"""
+
+
+@pytest.mark.parametrize("how", ["served", "opened from disk"])
+def test_every_page_renders_offline(
+    browser: DevTools, site: Path, how: str, request: pytest.FixtureRequest
+) -> None:
+    """Every page, served on loopback (like `python -m http.server` in a copied site/) and
+    opened straight from disk (file://, what a reader does with a copied site/ folder)."""
+    base = request.getfixturevalue("served") if how == "served" else site.as_uri()
     pages = _pages(site)
-    assert "/" in pages and "/theory/" in pages, pages
+    assert "index.html" in pages and "theory.html" in pages, pages
     tab = Tab(browser)
     problems: list[str] = []
     typeset: dict[str, int] = {}
     images = 0
     for page in pages:
-        report, events = tab.open(served + page)
-        problems += _problems(page, served, report, events)
+        report, events = tab.open(f"{base}/{page}")
+        problems += _problems(page, base, report, events)
         typeset[page] = report["formulas"] - len(report["untypeset"])
         images += len(report["images"])
         if report["formulas"] and not report["mathjax"]:
             problems.append(f"{page}: has formulas but MathJax did not load")
     assert not problems, "\n".join(problems)
     # The pages that are mostly maths really were typeset (not vacuously free of raw TeX).
-    for page in ("/theory/", "/design/", "/modelling/"):
+    for page in ("theory.html", "design.html", "modelling.html"):
         assert typeset.get(page, 0) >= 20, (page, typeset.get(page))
     assert images > 0, "no page has an image: the image check tested nothing"
+    start = len(browser.events)
+    found = browser.call(
+        "Runtime.evaluate", tab.session, expression=SEARCH, awaitPromise=True, returnByValue=True
+    )
+    events = [e for e in browser.events[start:] if e.get("sessionId") == tab.session]
+    no_report = {"untypeset": [], "texErrors": 0, "text": "", "images": []}
+    assert found["result"]["value"] > 0, "the search box found nothing"
+    assert not _problems("search", base, no_report, events)
 
 
 def _free_port() -> int:
@@ -376,14 +408,14 @@ def test_mkdocs_serve_renders_math_offline(browser: DevTools) -> None:
         deadline = time.monotonic() + 120
         while True:
             try:
-                urllib.request.urlopen(origin + "/theory/", timeout=2).close()
+                urllib.request.urlopen(origin + "/theory.html", timeout=2).close()
                 break
             except OSError:
                 if proc.poll() is not None or time.monotonic() > deadline:
                     raise AssertionError("mkdocs serve did not start") from None
                 time.sleep(0.5)
-        report, events = Tab(browser).open(origin + "/theory/")
-        problems = _problems("/theory/ (mkdocs serve)", origin, report, events)
+        report, events = Tab(browser).open(origin + "/theory.html")
+        problems = _problems("theory.html (mkdocs serve)", origin, report, events)
         assert not problems, "\n".join(problems)
         assert report["formulas"] >= 20 and not report["untypeset"]
     finally:
