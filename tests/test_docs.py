@@ -8,6 +8,7 @@ line in the build log.
 
 from __future__ import annotations
 
+import itertools
 import os
 import re
 import subprocess
@@ -283,3 +284,28 @@ def test_copy_pasted_guide_code_runs(
     code = compile("\n".join(parts), f"{page} <- {example} {sections}", "exec")
     with contextlib.redirect_stdout(io.StringIO()):
         exec(code, {"__name__": "guide_copy"})
+
+
+def test_shown_output_says_which_program_produced_it() -> None:
+    """A ```text block of output on a guide page follows the code that printed it; when that code
+    is a section of an example script (included with --8<--), the page names the script in its
+    text, so a reader can run it (the include line itself does not show in the site)."""
+    fence = re.compile(r"^```(?P<lang>\w*)[^\n]*\n(?P<body>.*?)^```[ \t]*$", re.M | re.S)
+    checked = 0
+    for md in sorted(DOCS.rglob("*.md")):
+        text = md.read_text(encoding="utf-8")
+        blocks = list(fence.finditer(text))
+        prose = fence.sub("", text)
+        for prev, block in itertools.pairwise(blocks):
+            gap = text[prev.end() : block.start()].strip()
+            if block["lang"] != "text" or prev["lang"] not in ("python", "bash", "console"):
+                continue
+            if len(gap) > 40:  # not the output of the block above
+                continue
+            checked += 1
+            for script in re.findall(r'--8<--\s+"([^":]+)', prev["body"]):
+                assert script in prose, (
+                    f"{md.relative_to(ROOT)}: the output after the code from {script} does not "
+                    f"say where it comes from: name `{script}` in the page"
+                )
+    assert checked > 10

@@ -391,14 +391,15 @@ def _free_port() -> int:
 
 
 def test_mkdocs_serve_renders_math_offline(browser: DevTools) -> None:
-    """The live preview (`mkdocs serve`) serves the vendored MathJax too."""
+    """The live preview (`mkdocs serve`, live reload on, as users run it) serves the vendored
+    MathJax too."""
     pytest.importorskip(
         "mkdocs", reason="mkdocs is part of the test extra: pip install -e '.[test]'"
     )
     port = _free_port()
     origin = f"http://127.0.0.1:{port}"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "mkdocs", "serve", "--no-livereload", "-a", f"127.0.0.1:{port}"],
+        [sys.executable, "-m", "mkdocs", "serve", "-a", f"127.0.0.1:{port}"],
         cwd=ROOT,
         env=dict(os.environ, NO_MKDOCS_2_WARNING="1"),
         stdout=subprocess.DEVNULL,
