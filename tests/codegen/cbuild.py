@@ -104,12 +104,16 @@ def build_host(header: Path, vectors: Path, prefix: str, out: Path) -> Path:
 
 
 def build_target(
-    source: Path, header: Path, vectors: Path, prefix: str, out: Path, extra: Sequence[str] = ()
+    source: Path, header: Path, vectors: Path, prefix: str, out: Path, extra: Sequence[str] = (),
+    libs: Sequence[str] = (),
 ) -> Path:
-    """Cross-compile ``source`` (+ startup, linker script, newlib semihosting) for the M3."""
+    """Cross-compile ``source`` (+ startup, linker script, newlib semihosting) for the M3.
+
+    ``libs`` (e.g. ``["-lm"]``) go after the objects, where the linker needs them.
+    """
     _run(
         ["arm-none-eabi-gcc", *ARM_CFLAGS, "-include", header, "-include", vectors,
-         *_defines(prefix), *extra, source, *ARM_LDFLAGS, "-o", out]
+         *_defines(prefix), *extra, source, *ARM_LDFLAGS, *libs, "-o", out]
     )
     return out
 

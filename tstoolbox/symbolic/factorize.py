@@ -30,7 +30,7 @@ from ..errors import InvalidInputError
 
 __all__ = ["Factorization", "TermChoice", "drift_terms", "split_inputs"]
 
-SPAN_RTOL = 1e-9
+SPAN_RTOL = 1e-10
 
 
 class NotFactorizableError(InvalidInputError):
@@ -220,27 +220,47 @@ class Factorization:
                 f"{where})")
 
 
-def monomial_matrix(Z: np.ndarray) -> np.ndarray:
-    """Columns ``1, z_S = Π_{j∈S} z_j`` for every subset S (multi-affine basis), shape (N, 2**p)."""
-    N, p = Z.shape
-    cols = [np.ones(N)]
-    for size in range(1, p + 1):
-        for S in itertools.combinations(range(p), size):
-            cols.append(np.prod(Z[:, list(S)], axis=1))
-    return np.stack(cols, axis=1)
+# Entries are shared when they are *affine* in premises already taken. Products of premises are
+# not looked for: with smooth premises on a small box, a least-squares fit in many products can
+# match an unrelated entry to 1e-10 and wrongly drop a premise (the exactness check would then
+# refuse the model); an affine relation is what the sector model needs anyway.
+MAX_DEGREE = 1
 
 
-def monomial_subsets(p: int) -> list[tuple[int, ...]]:
-    """The subsets in the column order of `monomial_matrix`."""
+def monomial_subsets(p: int, max_degree: int = MAX_DEGREE) -> list[tuple[int, ...]]:
+    """Subsets S (``|S| <= max_degree``) of the monomials ``z_S``, constant first.
+
+    >>> monomial_subsets(3, max_degree=2)
+    [(), (0,), (1,), (2,), (0, 1), (0, 2), (1, 2)]
+    """
     out: list[tuple[int, ...]] = [()]
-    for size in range(1, p + 1):
+    for size in range(1, min(p, max_degree) + 1):
         out.extend(itertools.combinations(range(p), size))
     return out
 
 
+def monomial_matrix(Z: np.ndarray) -> np.ndarray:
+    """Columns ``1, z_S = Π_{j∈S} z_j`` for the subsets of `monomial_subsets`, shape (N, k)."""
+    N, p = Z.shape
+    if p == 0:
+        return np.ones((N, 1))
+    cols = [np.prod(Z[:, list(S)], axis=1) if S else np.ones(N) for S in monomial_subsets(p)]
+    return np.stack(cols, axis=1)
+
+
 def in_span(v: np.ndarray, Z: np.ndarray) -> tuple[bool, np.ndarray]:
-    """Whether ``v`` is a multi-affine function of the premise samples ``Z``; coefficients."""
+    """Whether ``v`` is a multi-affine function of the premise samples ``Z``; coefficients.
+
+    Sound only with many more samples than monomials (least squares would fit anything
+    otherwise): refused below 4 samples per monomial.
+    """
     M = monomial_matrix(Z)
+    if M.shape[0] < 4 * M.shape[1]:
+        raise InvalidInputError(
+            f"{Z.shape[1]} premises need at least {4 * M.shape[1]} sample points for the "
+            f"premise-sharing test; {M.shape[0]} were drawn. A model with this many premises "
+            "has too many rules for an LMI design anyway: choose fewer premises with premises=."
+        )
     coef, *_ = np.linalg.lstsq(M, v, rcond=None)
     res = v - M @ coef
     scale = max(float(np.abs(v).max()), 1e-300)

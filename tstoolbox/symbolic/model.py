@@ -31,7 +31,7 @@ from .interval import METHOD, RangeBound, UnboundedTermError, enclose
 
 __all__ = ["SymbolicInfo", "SymbolicPremise", "SymbolicTSModel", "from_sympy"]
 
-_N_SAMPLES = 256  # sample points of the premise-sharing test
+_N_SAMPLES = 1024  # sample points of the premise-sharing test (>= 4 per monomial, p <= 21)
 _MAX_CHOICES = 256  # factorizations compared
 
 
@@ -656,22 +656,30 @@ def from_sympy(
     # --- coefficients of every entry in the monomials of the premises (exact where possible)
     p = len(z_exprs)
     subsets = monomial_subsets(p)
-    Zs = _lambdify(z_exprs, vars_t, pts).T
     ent_vals = entry_values(choice)[0]
+    if user_premises is not None:
+        Zs = user_vals.T
+    else:  # the very values the premises were chosen with: (v - d) / c
+        Zs = np.stack([(ent_vals[k] - float(_normalize(entries[k])[2]))
+                       / float(_normalize(entries[k])[0]) for k in chosen], axis=1)
     coefs: list[np.ndarray] = []
     for k, v in enumerate(ent_vals):
-        if is_constant(v):
+        if user_premises is None and k in chosen:
+            cc, _, d = _normalize(entries[k])
+            c = np.zeros(len(subsets))
+            c[0] = float(d)
+            c[1 + chosen.index(k)] = float(cc)
+        elif is_constant(v):
             c = np.zeros(len(subsets))
             c[0] = float(np.mean(v))
         else:
             ok, c = in_span(v, Zs)
-            if not ok:  # cannot happen for the chosen factorization
-                raise TSToolboxError(f"entry {where[k]} left the premise span; this is a bug.")
-            if user_premises is None and k in chosen:
-                cc, _, d = _normalize(entries[k])
-                c = np.zeros(len(subsets))
-                c[0] = float(d)
-                c[1 + chosen.index(k)] = float(cc)
+            if not ok:  # the selection said it was: the two can disagree only by rounding
+                raise TSToolboxError(
+                    f"entry {where[k]} is not affine in the premises to 1e-10 after all "
+                    "(rounding at the threshold of the sharing test); please report the "
+                    "equations."
+                )
         coefs.append(c)
 
     nq = len(outs) if outs is not None else 0
