@@ -105,7 +105,7 @@ def test_refusals_name_the_term() -> None:
     box = {x1: (-1, 1), x2: (-1, 1)}
     with pytest.raises(InvalidInputError, match=r"u\*\*2"):
         from_sympy([x2, -x1 + u**2], [x1, x2], [u], box)
-    with pytest.raises(InvalidInputError, match=r"1/x1|x2/x1"):
+    with pytest.raises(InvalidInputError, match=r"premise z0 = 1/x1: .*not finite.* x1 = 0"):
         from_sympy([x2 / x1, -x1 + u], [x1, x2], [u], box)
     with pytest.raises(InvalidInputError, match="does not bound x2"):
         from_sympy([x2, -x1 + u], [x1, x2], [u], {x1: (-1, 1)})

@@ -33,6 +33,12 @@ def _check_inputs(model: Any, K: Any) -> np.ndarray:
             "model has no premises, so the memberships h_i(z) cannot be generated; build it with "
             "sector_nonlinearity() or pass premises=[Premise(...), ...] to TSModel.from_vertices()."
         )
+    if K is None:
+        raise InvalidInputError(
+            "K is None: the design returned no gains (an infeasible or inaccurate design has "
+            "none); check design.status and design.certificate.summary(), or diagnose the model "
+            "with tstoolbox.symbolic.diagnose(model)."
+        )
     K = as_finite_array(K, "K", ndim=3)
     want = (model.n_vertices, model.n_inputs, model.n_states)
     if K.shape != want:

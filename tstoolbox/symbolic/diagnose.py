@@ -62,7 +62,8 @@ class Diagnosis:
     frozen : tuple of (premise name, status)
         The joint design with each premise frozen at its centre.
     alternatives : tuple of (premises, n_rules, status)
-        For a model from sympy: every alternative factorization and its joint design status.
+        For a model from sympy: the alternative factorizations tried (fewest rules first, up to
+        the first feasible one) and their joint design status.
     culprits : tuple of str
         Premises to blame (freezing them, or moving them off their bound for a failing vertex,
         makes the problem feasible).
@@ -194,21 +195,34 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
 
     alts: list[tuple[tuple[str, ...], int, str]] = []
     info = getattr(model, "symbolic", None)
-    if alternatives and info is not None and status != "feasible" and len(info.alternatives) > 1:
+    if alternatives and info is not None and status != "feasible":
         from .model import from_sympy
 
-        for alt in info.alternatives:
-            if alt == info.factorization:
-                continue
+        def rebuild(premises: Any) -> TSModel:
             m2 = from_sympy(info.rhs, info.states, info.inputs, dict(info.box),
                             outputs=info.outputs, exogenous=info.exogenous or None,
-                            premises=list(alt.premise_exprs))
+                            premises=premises)
             if model.is_discrete:
                 from ..discretize import discretize
 
                 method = model.discretization.method if model.discretization else "zoh"
                 m2 = discretize(m2, model.dt, method=method)
-            alts.append((alt.premises, alt.n_rules, _status(m2, region, options)))
+            return m2
+
+        candidates = list(info.alternatives)
+        if info.premises_given:  # the user's premises: try what the automatic choice finds
+            auto = rebuild("auto")
+            assert auto.symbolic is not None
+            candidates = list(auto.symbolic.alternatives)
+        for alt in candidates:
+            if not info.premises_given and alt == info.factorization:
+                continue
+            if tuple(alt.premises) == tuple(q.name for q in model.premises):
+                continue
+            st = _status(rebuild(list(alt.premise_exprs)), region, options)
+            alts.append((alt.premises, alt.n_rules, st))
+            if st == "feasible":
+                break  # the fewest-rules feasible one is the actionable answer
 
     lines = [f"pdc_synthesis: {status}."]
     bad_v = [c for c in checks if not c.stabilizable]

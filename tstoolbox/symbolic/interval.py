@@ -340,8 +340,9 @@ class RangeBound:
         arithmetic, ``mpmath.iv``, over the leaves of a branch-and-bound subdivision).
     sampled_lo, sampled_hi : float
         Smallest and largest value at the sample points (random points and corners of the box,
-        plus the sub-box centres visited): values the function takes (up to float64
-        rounding), so the true range contains ``[sampled_lo, sampled_hi]``.
+        plus the sub-box centres visited): values the function takes, so the true range
+        contains ``[sampled_lo, sampled_hi]``. They are float64 evaluations, which can overshoot
+        a proven bound by a rounding error; they are reported clamped to ``[lo, hi]``.
     gap : float
         ``((sampled_lo - lo) + (hi - sampled_hi)) / (sampled_hi - sampled_lo)``: how much wider
         than the true range the proven bounds can be, relative to it.
@@ -523,6 +524,7 @@ def enclose(
 
     lo_b = side(1.0)
     hi_b = side(-1.0)
+    s_lo, s_hi = min(max(s_lo, lo_b), hi_b), max(min(s_hi, hi_b), lo_b)  # float64 overshoot
     width = max(s_hi - s_lo, 1e-300)
     gap = ((s_lo - lo_b) + (hi_b - s_hi)) / width if s_hi > s_lo else 0.0
     return RangeBound(lo_b, hi_b, s_lo, s_hi, float(gap), n_boxes, METHOD)

@@ -125,6 +125,9 @@ class SymbolicInfo:
         box (and random inputs).
     n_checks : int
     bound_method : str
+    premises_given : bool
+        True when the premises were given with ``premises=`` (the alternatives are then only the
+        factorizations compatible with them).
     """
 
     rhs: tuple[Any, ...]
@@ -142,6 +145,7 @@ class SymbolicInfo:
     reconstruction_error: float
     n_checks: int
     bound_method: str = METHOD
+    premises_given: bool = False
 
     def __repr__(self) -> str:
         return (f"SymbolicInfo(premises={[p.name for p in self.premises]}, "
@@ -319,15 +323,29 @@ def _premise_name(expr: sp.Expr) -> str:
     return sp.sstr(sp.N(expr, 4))
 
 
-def _normalize(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
-    """``expr = c * z + d`` with ``d`` the constant part, ``c`` a positive-leading number."""
+def _normalize(expr: sp.Expr, at: Mapping[Any, float] | None = None
+               ) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """``expr = c * z + d``: ``d`` the constant part, ``c`` a number, ``z`` positive at ``at``.
+
+    >>> x = sp.Symbol("x")
+    >>> _normalize(3 - 2 * sp.cos(x) / (0.1 * sp.cos(x)**2 - 2), {x: 0.0})
+    (2, cos(x)/(2 - 0.1*cos(x)**2), 3)
+    """
     expr = sp.sympify(expr)
     d = sp.Add(*[t for t in sp.Add.make_args(sp.expand(expr)) if not t.free_symbols]) \
         if expr.is_Add else sp.Integer(0)
     core = sp.factor_terms(sp.together(expr - d))
+    num, den = sp.fraction(core)
+    const = sp.expand(den).as_coeff_Add()[0]
+    if const.is_number and const < 0:  # 1/(0.1 cos² - 0.67) -> -1/(0.67 - 0.1 cos²)
+        core = sp.factor_terms(-num) / sp.expand(-den)
     c, z = core.as_coeff_Mul()
     if c == 0:
         c, z = sp.Integer(1), core
+    if at is not None:  # orient z to be positive at the reference point (the box centre)
+        val = complex(sp.N(z.subs(at)))
+        if val.real < 0:
+            c, z = -c, sp.factor_terms(-z)
     return c, z, d
 
 
@@ -454,6 +472,7 @@ def from_sympy(
     bx_ro = _Box(bx)
     vars_t = (*states_t, *exo_t)
     rng_seed = int(seed)
+    centre = {s: 0.5 * sum(_finite_box(bx[s])) for s in vars_t}
 
     # --- split off B(x) and factorize the drifts (and outputs)
     drifts, B = split_inputs(f, inputs_t)
@@ -462,8 +481,12 @@ def from_sympy(
     zero_pts[:, : len(states_t)] = 0.0
 
     def vanishes_at_zero(expr: sp.Expr) -> bool:
+        """True when expr is 0 at x = 0 (or undefined there: 1/x1 is refused later, by name)."""
         v = _lambdify([expr], vars_t, zero_pts)[0]
-        scale = 1.0 + float(np.abs(_lambdify([expr], vars_t, pts)[0]).max())
+        if not np.all(np.isfinite(v)):
+            return True
+        vals = _lambdify([expr], vars_t, pts)[0]
+        scale = 1.0 + float(np.abs(vals[np.isfinite(vals)]).max(initial=0.0))
         return bool(np.all(np.abs(v) <= 1e-12 * scale))
 
     for i, g in enumerate(drifts):
@@ -590,7 +613,7 @@ def from_sympy(
             vals = user_vals
         else:
             ex = entry_exprs(A, C, where)
-            zex = [_normalize(ex[k])[1] for k in chosen]
+            zex = [_normalize(ex[k], centre)[1] for k in chosen]
             vals = np.stack([entry_values(choice)[0][k] for k in chosen]) if chosen else []
         prem = [_premise_name(z) for z in zex]
         signs = tuple(prem[k] for k in range(len(prem)) if sign_changes(vals[k]))
@@ -621,7 +644,7 @@ def from_sympy(
     if user_premises is not None:
         z_exprs = list(user_premises)
     else:
-        z_exprs = [_normalize(entries[k])[1] for k in chosen]
+        z_exprs = [_normalize(entries[k], centre)[1] for k in chosen]
     if not z_exprs:
         raise InvalidInputError(
             "the model is linear on the box (no entry of A(x), B(x) varies): it needs no premises; "
@@ -660,12 +683,12 @@ def from_sympy(
     if user_premises is not None:
         Zs = user_vals.T
     else:  # the very values the premises were chosen with: (v - d) / c
-        Zs = np.stack([(ent_vals[k] - float(_normalize(entries[k])[2]))
-                       / float(_normalize(entries[k])[0]) for k in chosen], axis=1)
+        Zs = np.stack([(ent_vals[k] - float(_normalize(entries[k], centre)[2]))
+                       / float(_normalize(entries[k], centre)[0]) for k in chosen], axis=1)
     coefs: list[np.ndarray] = []
     for k, v in enumerate(ent_vals):
         if user_premises is None and k in chosen:
-            cc, _, d = _normalize(entries[k])
+            cc, _, d = _normalize(entries[k], centre)
             c = np.zeros(len(subsets))
             c[0] = float(d)
             c[1 + chosen.index(k)] = float(cc)
@@ -732,6 +755,7 @@ def from_sympy(
         premises=tuple(prem_objs), factorization=used,
         alternatives=tuple(alternatives) if alternatives else (used,),
         reconstruction_error=err, n_checks=int(n_checks),
+        premises_given=user_premises is not None,
     )
     return SymbolicTSModel(
         ts.A, ts.B, ts.C, premises=ts.premises, state_names=ts.state_names,
