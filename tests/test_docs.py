@@ -30,6 +30,7 @@ GUIDE_PAGES = [
     "design.md",
     "lqr-then-verify.md",
     "theory.md",
+    "closed-loop.md",
 ]
 
 FENCE = re.compile(r"^(?P<indent>[ \t]*)```python[^\n]*\n(?P<body>.*?)^(?P=indent)```", re.M | re.S)

@@ -73,7 +73,8 @@ class SimulationResult:
     dt : float or None
         Sample time of the controller (None: continuous-time feedback).
     plant : str
-        ``"nonlinear"``, ``"ts"`` (continuous TS model) or ``"ts-discrete"``.
+        ``"nonlinear"`` (continuous ``f``), ``"discrete"`` (a map ``f``), ``"ts"`` (continuous
+        TS model) or ``"ts-discrete"``.
     method : str
         ``"rk4"``, ``"solve_ivp"`` or ``"discrete"``.
     n_sub : int
@@ -276,6 +277,7 @@ def simulate(
     output_dt: float | None = None,
     n_sub: int | None = None,
     method: str = "rk4",
+    discrete: bool = False,
     actuator: Actuator | None = None,
     on_exit: str = "stop",
     rtol: float = 1e-8,
@@ -288,7 +290,8 @@ def simulate(
     ----------
     plant : callable or TSModel
         ``f(x, u) -> x'`` for a nonlinear continuous-time plant, vectorized over the leading
-        axis (``x`` of shape (N, n), ``u`` of shape (N, m), result (N, n)); or a TSModel,
+        axis (``x`` of shape (N, n), ``u`` of shape (N, m), result (N, n)), or a discrete map
+        ``f(x[k], u[k]) -> x[k+1]`` with ``discrete=True``; or a TSModel,
         continuous (``x' = Σ h_i (A_i x + B_i u)``) or discrete, whose premises are computed
         from the state by each premise's ``func``.
     controller : PDCController or callable
@@ -315,6 +318,9 @@ def simulate(
     method : {"rk4", "solve_ivp"}
         Fixed-step vectorized RK4 (fast for batches), or ``scipy.integrate.solve_ivp`` (RK45,
         ``rtol``, ``atol``) on the whole batch at once, restarted at every step.
+    discrete : bool
+        The callable ``plant`` is a discrete map ``f(x[k], u[k]) -> x[k+1]`` at the sample time
+        (a TSModel says this itself through its ``dt``).
     actuator : callable, optional
         ``actuator(u, s, x) -> applied input``: what the plant receives at time ``s`` after the
         sample, given the held command ``u`` (N, m) and the plant state ``x`` (an inner loop or
@@ -347,11 +353,18 @@ def simulate(
     True
     """
     # ---- plant
+    if not isinstance(discrete, bool):
+        raise InvalidInputError(f"discrete must be True or False; received {discrete!r}.")
     if isinstance(plant, TSModel):
+        if discrete and not plant.is_discrete:
+            raise InvalidInputError(
+                "discrete=True, but the TS plant is continuous (dt is None); a TSModel says "
+                "itself whether it is discrete: discretize it, or leave discrete unset."
+            )
         kind = "ts-discrete" if plant.is_discrete else "ts"
         rhs = _ts_step(plant)
     elif callable(plant):
-        kind, rhs = "nonlinear", plant
+        kind, rhs = ("discrete" if discrete else "nonlinear"), plant
     else:
         raise InvalidInputError(
             "plant must be a callable f(x, u) -> dx/dt (vectorized over the first axis) or a "
@@ -423,7 +436,13 @@ def simulate(
             "controller on the discrete model (same dt)."
         )
     sampled = Ts is not None
-    if actuator is not None and (not sampled or kind == "ts-discrete"):
+    is_map = kind in ("ts-discrete", "discrete")
+    if is_map and not sampled:
+        raise InvalidInputError(
+            "a discrete plant needs a sample time: give dt, or a controller designed on a "
+            "discrete model."
+        )
+    if actuator is not None and (not sampled or is_map):
         raise InvalidInputError(
             "actuator applies to sampled loops with a continuous plant only (it shapes the input "
             "between samples)."
@@ -442,7 +461,7 @@ def simulate(
     else:
         step = float(T) / 1000 if output_dt is None else as_positive_scalar(output_dt, "output_dt")
         K = _interval(T, step, "output_dt")
-    if kind == "ts-discrete":
+    if is_map:
         n_sub_ = 1
     elif n_sub is None:
         n_sub_ = 10 if method == "rk4" else 1
@@ -495,16 +514,14 @@ def simulate(
         raise InvalidInputError(
             f"the controller returns m = {m} inputs but the TS plant has m = {plant.n_inputs}."
         )
-    if not (isinstance(plant, TSModel) and plant.is_discrete):
-        ua = u0 if actuator is None else np.asarray(actuator(u0, 0.0, X0), dtype=float)
-        d0 = np.asarray(rhs(X0, ua), dtype=float)
-        if d0.shape != X0.shape:
-            raise InvalidInputError(
-                f"plant f(x, u) must return dx/dt of shape (N, n) = {X0.shape} for x of shape "
-                f"{X0.shape} and u of shape {ua.shape}; received shape {d0.shape}. Write f with "
-                "x[:, i] / x[..., i] indexing so it works on a batch of states."
-            )
-    discrete = isinstance(plant, TSModel) and plant.is_discrete
+    ua = u0 if actuator is None else np.asarray(actuator(u0, 0.0, X0), dtype=float)
+    d0 = np.asarray(rhs(X0, ua), dtype=float)
+    if d0.shape != X0.shape:
+        raise InvalidInputError(
+            f"plant f(x, u) must return {'x[k+1]' if is_map else 'dx/dt'} of shape (N, n) = "
+            f"{X0.shape} for x of shape {X0.shape} and u of shape {ua.shape}; received shape "
+            f"{d0.shape}. Write f with x[:, i] / x[..., i] indexing so it works on a batch of states."
+        )
 
     # ---- run
     t_rec = np.arange(K + 1) * step
@@ -552,8 +569,8 @@ def simulate(
             us[active, k] = u_k[active]
             for j in range(n_sub_):
                 t0 = tk + j * h_sub
-                if discrete:
-                    x_new = rhs(x, u_k)
+                if is_map:
+                    x_new = np.asarray(rhs(x, u_k), dtype=float)
                 elif method == "rk4":
                     x_new = _rk4_step(rhs, x, t0, h_sub, inp)
                 else:
@@ -597,7 +614,7 @@ def simulate(
         diverged=diverged,
         dt=Ts,
         plant=kind,
-        method="discrete" if discrete else method,
+        method="discrete" if is_map else method,
         n_sub=n_sub_,
         on_exit=on_exit,
     )
