@@ -12,7 +12,9 @@ sampled at 10 ms with a zero-order hold, 5 s per run. Compared, in one process:
 
 Accuracy is the largest state difference from a reference run (RK4 with 40 steps per sample).
 
-Run: ``python benchmarks/bench_simulate.py`` (about a minute; ``--quick``: a few seconds).
+Times are CPU seconds of this process (``time.process_time``) with one BLAS thread.
+
+Run: ``python benchmarks/bench_simulate.py`` (a few minutes; ``--quick``: under a minute).
 """
 
 from __future__ import annotations
@@ -35,11 +37,13 @@ import tstoolbox as ts  # noqa: E402
 
 
 def best_of(fn, repeat: int) -> tuple[float, object]:
+    """Best CPU time (process_time, one BLAS thread) of ``repeat`` runs: on a machine shared
+    with other jobs it varies far less than the wall clock."""
     best, out = np.inf, None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return best, out
 
 
@@ -83,7 +87,7 @@ def main() -> None:
         return _rhs(s, u, consts)
 
     rng = np.random.default_rng(0)
-    print(f"pendubot plant, PDC at 10 ms (ZOH), T = {T:g} s; best of {repeat}; times in s")
+    print(f"pendubot plant, PDC at 10 ms (ZOH), T = {T:g} s; best of {repeat}; CPU seconds")
     print(f"{'N':>5} {'rk4 n_sub=5':>12} {'err':>8} {'rk4 lean f':>11} {'solve_ivp':>10} {'err':>8} "
           f"{'ivp per run':>12} {'pendubot rk4':>13}")
     for N in sizes:
@@ -110,4 +114,7 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        main()

@@ -111,13 +111,13 @@ pdc = ts.PDCController(dmodel, design)  # u = Σ h_j(z) K_j x, sampled every 20 
 rng = np.random.default_rng(1)
 v = rng.normal(size=(200, 4))
 x0 = (v / np.linalg.norm(v, axis=1, keepdims=True)) @ np.sqrt(S0)  # on the boundary of S0
-res = ts.simulate(plant, pdc, x0, T=10.0)  # ZOH at 20 ms, RK4 between samples
+res = ts.simulate(plant, pdc, x0, T=8.0)  # ZOH at 20 ms, RK4 between samples
 print(res)
 V = np.einsum("nki,ij,nkj->nk", res.x, P, res.x)
 print(f"nonlinear plant: max V = {V.max():.3f} (E is V <= 1), max |u| = {np.abs(res.u).max():.2f}, "
-      f"max |x(10 s)| = {np.abs(res.x[:, -1]).max():.1e}")
+      f"max |x(8 s)| = {np.abs(res.x[:, -1]).max():.1e}")
 # On the discrete TS model the certificate applies: V(k+1) <= ρ² V(k), ρ = e^(−α dt).
-res_ts = ts.simulate(dmodel, pdc, x0, T=10.0)
+res_ts = ts.simulate(dmodel, pdc, x0, T=8.0)
 V_ts = np.einsum("nki,ij,nkj->nk", res_ts.x, P, res_ts.x)
 rho2 = np.exp(-ALPHA * 0.02) ** 2
 print(f"TS model: largest V(k+1)/V(k) = {(V_ts[:, 1:] / V_ts[:, :-1]).max():.5f} <= ρ² = {rho2:.5f}")
@@ -141,10 +141,10 @@ def check_simulation() -> None:
 # beam, which the model does not know about) with its premises inside. With on_exit="continue"
 # the runs that leave go on under the membership formula extended beyond the box.
 x_far = np.array([[0.4, 1.5, 0.0, 0.0], [0.5, 2.0, 0.0, 0.0], [1.0, 3.0, 0.0, 0.0]])
-far = ts.simulate(plant, pdc, x_far, T=10.0, on_exit="continue")
+far = ts.simulate(plant, pdc, x_far, T=8.0, on_exit="continue")
 print(far)
 for i in range(len(x_far)):
-    fate = "diverged" if far.diverged[i] else f"|x(10 s)| = {np.abs(far.x[i, -1]).max():.1e}"
+    fate = "diverged" if far.diverged[i] else f"|x(8 s)| = {np.abs(far.x[i, -1]).max():.1e}"
     where = f"left the premise box at t = {far.exit_time[i]:.3f} s" if far.left_box[i] else "stayed in the box"
     print(f"  run {i}: {where}; {fate}")
 # --8<-- [end:beyond]

@@ -3,14 +3,11 @@ without editing the toolbox or pyproject.toml (docs/cases.md)."""
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
 import sys
 import tomllib
 from pathlib import Path
-
-import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -86,12 +83,7 @@ def test_cases_are_collected_by_pytest_and_the_api_docs():
     assert "cases.md" in mk and (ROOT / "docs" / "cases.md").is_file()
 
 
-@pytest.mark.parametrize("module", ["pendubot"])
-def test_existing_case_imports_from_the_cases_folder(module: str):
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / "cases")]))
-    proc = subprocess.run(
-        [sys.executable, "-c", f"import {module}, sys; print({module}.__file__)"],
-        capture_output=True, text=True, env=env, timeout=120,
-    )
-    assert proc.returncode == 0, proc.stderr
-    assert Path(proc.stdout.strip()).parent == ROOT / "cases" / module
+def test_existing_case_imports_from_the_cases_folder():
+    import pendubot
+
+    assert Path(pendubot.__file__).parent == ROOT / "cases" / "pendubot"

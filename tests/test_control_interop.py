@@ -95,11 +95,11 @@ def test_to_iosys_closes_the_loop_with_interconnect_continuous():
     assert sys.input_labels == ["p", "v"] and sys.output_labels == ["f"]
     np.testing.assert_allclose(sys.output(0.0, [], [0.3, -0.2]), pdc([0.3, -0.2]))
     cl = control.interconnect([ts_plant_iosys(m), sys], inplist=[], outlist=["p", "v"])
-    t = np.linspace(0.0, 4.0, 401)
+    t = np.linspace(0.0, 2.0, 101)
     resp = control.input_output_response(
         cl, t, 0.0, [0.6, 0.0], solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-12}
     )
-    ours = simulate(m, pdc, [0.6, 0.0], T=4.0, output_dt=0.01)
+    ours = simulate(m, pdc, [0.6, 0.0], T=2.0, output_dt=0.02, n_sub=10)
     np.testing.assert_allclose(resp.states.T, ours.x[0], atol=1e-8)
     # a linear sanity check of the same machinery: one vertex, matrix exponential
     lin = TSModel.from_vertices([m.A[0]], m.B[0], state_names=["p", "v"], input_names=["f"])

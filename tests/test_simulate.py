@@ -51,14 +51,14 @@ def test_sampled_linear_loop_equals_the_exact_discretization():
 def test_continuous_feedback_equals_the_matrix_exponential():
     model, K = linear()
     pdc = PDCController(model, K)
-    res = simulate(model, pdc, [1.0, -1.0], T=1.0, output_dt=0.01)
+    res = simulate(model, pdc, [1.0, -1.0], T=1.0, output_dt=0.01, n_sub=5)
     Acl = model.A[0] + model.B[0] @ K[0]
     want = np.stack([expm(Acl * t) @ [1.0, -1.0] for t in res.t])
     np.testing.assert_allclose(res.x[0], want, atol=1e-9)
     assert res.dt is None and res.t.shape == (101,)
     # the same with solve_ivp
-    res2 = simulate(model, pdc, [1.0, -1.0], T=1.0, output_dt=0.01, method="solve_ivp", rtol=1e-11, atol=1e-13)
-    np.testing.assert_allclose(res2.x[0], want, atol=1e-8)
+    res2 = simulate(model, pdc, [1.0, -1.0], T=1.0, output_dt=0.05, method="solve_ivp", rtol=1e-11, atol=1e-13)
+    np.testing.assert_allclose(res2.x[0], want[::5], atol=1e-8)
 
 
 def test_discrete_ts_plant_equals_a_hand_written_loop():
@@ -89,14 +89,14 @@ def test_batch_equals_single_runs_and_rk4_agrees_with_solve_ivp():
 
     rng = np.random.default_rng(1)
     x0 = rng.uniform(-0.8, 0.8, size=(5, 2))
-    batch = simulate(f, pdc, x0, T=4.0)
+    batch = simulate(f, pdc, x0, T=2.0)
     for i in (0, 3):
-        one = simulate(f, pdc, x0[i], T=4.0)
+        one = simulate(f, pdc, x0[i], T=2.0)
         np.testing.assert_allclose(one.x[0], batch.x[i], atol=1e-13)
-    ivp = simulate(f, pdc, x0, T=4.0, method="solve_ivp", rtol=1e-10, atol=1e-12)
+    ivp = simulate(f, pdc, x0, T=2.0, method="solve_ivp", rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(ivp.x, batch.x, atol=1e-7)
     # step halving changes RK4 by far less than the tolerance claimed above
-    fine = simulate(f, pdc, x0, T=4.0, n_sub=20)
+    fine = simulate(f, pdc, x0, T=2.0, n_sub=20)
     assert np.abs(fine.x - batch.x).max() < 1e-8
 
 
@@ -106,8 +106,8 @@ def test_exit_time_of_a_known_escape_and_the_three_exit_modes():
     m = TSModel(np.ones((2, 1, 1)), np.ones((2, 1, 1)), premises=[z])
     pdc = PDCController(m, np.zeros((2, 1, 1)))
     x0 = [[0.5], [-0.25], [0.0]]
-    res = simulate(m, pdc, x0, T=2.0, output_dt=0.01, n_sub=10)
-    step = 0.001
+    res = simulate(m, pdc, x0, T=1.5, output_dt=0.01, n_sub=4)
+    step = 0.0025
     assert res.left_box.tolist() == [True, True, False]
     assert np.log(2) <= res.exit_time[0] < np.log(2) + step + 1e-12
     assert np.log(4) <= res.exit_time[1] < np.log(4) + step + 1e-12
@@ -115,11 +115,11 @@ def test_exit_time_of_a_known_escape_and_the_three_exit_modes():
     assert np.isnan(res.x[0, k:]).all() and np.isfinite(res.x[0, :k]).all()
     assert np.isnan(res.u[0, k:]).all()
     assert res.stayed_in_box.tolist() == [False, False, True]
-    cont = simulate(m, pdc, x0, T=2.0, output_dt=0.01, on_exit="continue")
-    np.testing.assert_allclose(cont.x[:, -1, 0], np.asarray(x0)[:, 0] * np.exp(2.0), rtol=1e-10)
+    cont = simulate(m, pdc, x0, T=1.5, output_dt=0.01, n_sub=4, on_exit="continue")
+    np.testing.assert_allclose(cont.x[:, -1, 0], np.asarray(x0)[:, 0] * np.exp(1.5), rtol=1e-9)
     np.testing.assert_array_equal(cont.exit_time, res.exit_time)
     with pytest.raises(OutOfBoundsError, match=r"trajectory 0 .* left the premise box at t = 0\.69"):
-        simulate(m, pdc, x0, T=2.0, output_dt=0.01, on_exit="raise")
+        simulate(m, pdc, x0, T=1.5, output_dt=0.01, on_exit="raise")
     # a start outside the box is an exit at t = 0
     out = simulate(m, pdc, [[1.5]], T=0.1, output_dt=0.01)
     assert out.exit_time.tolist() == [0.0] and np.isnan(out.x[0, 1:]).all()

@@ -21,12 +21,12 @@ def setup():
 
 
 def test_the_law_is_the_pendubots(setup):
-    design, pdc, old, x0 = setup
+    _design, pdc, old, x0 = setup
     np.testing.assert_allclose(pdc(x0), old(x0[:, :8], x0[:, 8]), atol=1e-12)
 
 
 def test_plant_runs_match_both_actuation_schemes(setup):
-    design, pdc, old, x0 = setup
+    _design, pdc, old, x0 = setup
     p = pendubot.Parameters()
     f = lambda s, u: pendubot.plant_rhs(s, u, p)  # noqa: E731
     new = ts.simulate(f, pdc, x0, T=0.5, n_sub=5)
