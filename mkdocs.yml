@@ -91,6 +91,7 @@ nav:
       - Gain headers for embedded targets: embedded.md
       - The closed loop: closed-loop.md
       - Adding a case study: cases.md
+      - Adding a theorem: adding-a-theorem.md
   - Pendubot case study:
       - Overview: pendubot/index.md
       - Comparison with the paper: pendubot/comparison.md
@@ -107,4 +108,5 @@ nav:
       - H∞, observers, decay, domains: api/catalog.md
       - Feasibility sweeps: api/sweeps.md
       - Closed loop and simulation: api/simulation.md
+      - Options and the pipeline: api/pipeline.md
       - Code generation: api/codegen.md

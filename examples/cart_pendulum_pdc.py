@@ -60,7 +60,7 @@ def pdc_force(x: np.ndarray) -> float:
 def check_design() -> None:
     cert = design.certificate
     assert design.status == "feasible" and cert.feasible
-    assert cert.conditions == "pairwise"  # B_i differ between vertices
+    assert cert.conditions == "tanaka-wang"  # B_i differ between vertices
     assert design.gain_norms.max() <= 5000.0 * (1 + 1e-6)
     rng = np.random.default_rng(0)
     lo = np.array([p.lo for p in model.premises])
@@ -167,5 +167,5 @@ if __name__ == "__main__":
     check_design()
     check_simulation()
     check_discrete()
-    assert classic.status == "feasible" and classic.certificate.conditions == "pairwise"
+    assert classic.status == "feasible" and classic.certificate.conditions == "tanaka-wang"
     print("cart_pendulum_pdc: all checks passed")

@@ -32,9 +32,9 @@ def pitch_gains(s: dict[str, float], p: Parameters, method: str) -> np.ndarray:
     B[4, 0] = B[5, 1] = 1.0
     B[6], B[7] = s["sigma3"], s["sigma6"]
     if method == "zoh":
-        K = control.dlqr(*zoh(A, B, 0.01), PAPER_Q, PAPER_R)[0]
+        K = control.dlqr(*zoh(A, B, 0.01), PAPER_Q, PAPER_R, method="scipy")[0]
     elif method == "euler":
-        K = control.dlqr(np.eye(8) + 0.01 * A, 0.01 * B, PAPER_Q, PAPER_R)[0]
+        K = control.dlqr(np.eye(8) + 0.01 * A, 0.01 * B, PAPER_Q, PAPER_R, method="scipy")[0]
     else:
         K = control.lqr(A, B, PAPER_Q, PAPER_R)[0]
     return np.abs(K[0, [2, 3, 6, 7]])

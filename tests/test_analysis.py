@@ -103,13 +103,13 @@ def test_verify_pdc_condition_selection():
     m = _pdc_model(0)
     # a common gain makes every pair implied: (B_i − B_j)(K_i − K_j) = 0
     c = verify_pdc(m, K)
-    assert c.conditions == "pairwise" and c.extra["n_implied_pairs"] == 3
+    assert c.conditions == "tanaka-wang" and c.extra["n_implied_pairs"] == 3
     assert sum(lmi.name.startswith("region") for lmi in c.lmis) == 3
     K = np.stack([-control.dlqr(m.A[i], m.B[i], np.eye(2), np.eye(1))[0] for i in range(3)])
     c = verify_pdc(m, K)
-    assert c.conditions == "pairwise"
+    assert c.conditions == "tanaka-wang"
     assert sum(lmi.name.startswith("region") for lmi in c.lmis) == 3 + 3
-    # B1 = B2 ≠ B3: pair (1,2) is implied by the diagonal conditions and skipped
+    # B0 = B1 ≠ B2: pair (0,1) is implied by the diagonal conditions and skipped
     B = m.B.copy()
     B[1] = B[0]
     c = verify_pdc(TSModel.from_vertices(m.A, B, dt=0.1), K)
@@ -117,7 +117,7 @@ def test_verify_pdc_condition_selection():
     assert sum(lmi.name.startswith("region") for lmi in c.lmis) == 3 + 2
     # all r² terms when asked
     c = verify_pdc(m, K, relaxation="none")
-    assert c.conditions == "all-terms"
+    assert c.conditions == "none"
     assert sum(lmi.name.startswith("region") for lmi in c.lmis) == 9
 
 

@@ -79,13 +79,12 @@ def test_ipm_reaches_the_same_optimal_margin_as_clarabel():
 def test_tampered_values_fail_the_check():
     model, K = _model()
     c = verify_pdc(model, K, Disk(0, 1.0))
-    from tstoolbox.lmi.analysis import _base_program, pdc_conditions
-    from tstoolbox.lmi.conditions import add_combination_lmis
-    from tstoolbox.lmi.relaxations import TanakaWang
+    from tstoolbox.lmi.program import LMIProgram
+    from tstoolbox.lmi.verify import VerifyPDC
 
-    prog, X = _base_program(2)
-    add_combination_lmis(prog, Disk(0, 1.0), X, pdc_conditions(model, K, TanakaWang())[1],
-                         model.A, model.B, K=K)
+    problem = VerifyPDC(model, K, Disk(0, 1.0))
+    prog = LMIProgram()
+    problem.build(prog, problem.data())
     res = BACKENDS["native"].solve(prog, "ipm")
     checks, margin = check_program(prog, res.y, 1e-7)
     assert margin == pytest.approx(c.margin, rel=0.5) and all(x.satisfied for x in checks)

@@ -1,4 +1,4 @@
-"""Options of the LMI front ends are explicit keyword-only parameters, checked up front."""
+"""Options of the LMI front ends: one SolveOptions object plus keyword shorthands, checked up front."""
 
 import inspect
 import time
@@ -9,6 +9,7 @@ import pytest
 from tstoolbox import (
     Disk,
     InvalidInputError,
+    SolveOptions,
     TSModel,
     lqr_then_verify,
     pdc_synthesis,
@@ -30,12 +31,25 @@ CALLS = {
 
 
 @pytest.mark.parametrize("name", sorted(CALLS))
-def test_options_are_keyword_only_in_the_signature(name):
+def test_options_object_and_shorthands_in_the_signature(name):
     func, _ = CALLS[name]
     params = inspect.signature(func).parameters
-    for opt in ("backend", "solver", "margin", "verbose", "solver_settings", "scaling"):
-        assert params[opt].kind is inspect.Parameter.KEYWORD_ONLY, opt
-    assert "margin" in (func.__doc__ or "")
+    assert params["options"].kind is inspect.Parameter.KEYWORD_ONLY
+    assert any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+    assert "SolveOptions" in (func.__doc__ or "")
+
+
+@pytest.mark.parametrize("name", sorted(CALLS))
+def test_options_object_and_shorthand_reach_the_solver(name):
+    func, args = CALLS[name]
+    res = func(*args, options=SolveOptions(solver="clarabel"))
+    assert res.certificate.solver == "native/clarabel" if hasattr(res, "certificate") else \
+        res.solver == "native/clarabel"
+    res = func(*args, options=SolveOptions(solver="clarabel"), solver="ipm")  # shorthand wins
+    solver = res.certificate.solver if hasattr(res, "certificate") else res.solver
+    assert solver == "native/ipm"
+    with pytest.raises(InvalidInputError, match=r"options must be a tstoolbox\.SolveOptions"):
+        func(*args, options={"solver": "ipm"})
 
 
 @pytest.mark.parametrize("name", sorted(CALLS))
@@ -68,6 +82,7 @@ def test_bad_backend_or_solver_fails_before_building(bad, monkeypatch):
         raise AssertionError("built a program before checking the options")
 
     monkeypatch.setattr(syn, "add_combination_lmis", boom)
+    monkeypatch.setattr(syn.PDCSynthesis, "build", boom)
     with pytest.raises(InvalidInputError, match=r"backend|solver"):
         pdc_synthesis(MODEL, **bad)
 

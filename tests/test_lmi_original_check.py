@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-import tstoolbox.lmi.analysis as analysis_mod
-import tstoolbox.lmi.synthesis as synthesis_mod
 from tstoolbox import Disk, HalfPlane, TSModel, pdc_synthesis, quadratic_stability, verify_pdc
-from tstoolbox.lmi._common import scale_back
+from tstoolbox.lmi.scaling import StateScaling
+
+_right_invert = StateScaling.invert
 
 
 def _badly_scaled(seed: int, r: int = 2, n: int = 3, dt: float | None = 0.1) -> TSModel:
@@ -18,14 +18,14 @@ def _badly_scaled(seed: int, r: int = 2, n: int = 3, dt: float | None = 0.1) -> 
     return TSModel.from_vertices(S @ A0 @ np.linalg.inv(S), S @ B0, dt=dt)
 
 
-def _wrong_back_transform(values, t):
-    out = scale_back(values, t)
+def _wrong_back_transform(self, values, prog):
+    out = _right_invert(self, values, prog)
     out["X"] = values["X"]  # forgot X = T X̃ T
     return out
 
 
-def _wrong_gain_transform(values, t):
-    out = scale_back(values, t)
+def _wrong_gain_transform(self, values, prog):
+    out = _right_invert(self, values, prog)
     for name in out:
         if name.startswith("M"):
             out[name] = values[name]  # forgot M_j = M̃_j T
@@ -47,7 +47,7 @@ def test_final_check_recorded_and_consistent():
 def test_wrong_back_transform_in_synthesis_is_caught(monkeypatch, wrong):
     model = _badly_scaled(9)
     assert pdc_synthesis(model, Disk(0, 0.98)).status == "feasible"
-    monkeypatch.setattr(synthesis_mod, "scale_back", wrong)
+    monkeypatch.setattr(StateScaling, "invert", wrong)
     d = pdc_synthesis(model, Disk(0, 0.98))
     assert "scaled states" in d.certificate.description
     assert d.status == "inaccurate" and d.K is None
@@ -62,7 +62,7 @@ def test_wrong_back_transform_in_analysis_is_caught(monkeypatch):
     assert verify_pdc(model, K, Disk(0, 0.99)).status == "feasible"
     assert quadratic_stability(TSModel.from_vertices(model.A + model.B @ K, model.B,
                                                      dt=0.1)).status == "feasible"
-    monkeypatch.setattr(analysis_mod, "scale_back", _wrong_back_transform)
+    monkeypatch.setattr(StateScaling, "invert", _wrong_back_transform)
     c = verify_pdc(model, K, Disk(0, 0.99))
     assert "scaled states" in c.description and c.status == "inaccurate" and c.P is None
     q = quadratic_stability(TSModel.from_vertices(model.A + model.B @ K, model.B, dt=0.1))

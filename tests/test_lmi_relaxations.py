@@ -46,7 +46,7 @@ def test_counts_and_reductions():
     tw = sorted(tuple(sorted(c.weights)) for c in TanakaWang().combinations(r))
     p0 = sorted(tuple(sorted(c.weights)) for c in Polya(0).combinations(r))
     assert tw == p0
-    assert "Υ_1,2" in TanakaWang().combinations(2)[2].formula
+    assert "Υ_0,1" in TanakaWang().combinations(2)[2].formula  # 0-based, like the arrays
     assert get_relaxation("TUAN").name == "tuan"
     with pytest.raises(InvalidInputError, match="degree"):
         Polya(-1)

@@ -20,8 +20,8 @@ def test_pdc_design_headline_numbers_delegate_to_the_certificate():
     assert d.solver_time == c.solver_time > 0
     assert d.total_time == c.total_time >= d.solver_time
     assert d.margin == c.margin >= c.required_margin
-    assert set(d.variables) == {"X", "M1", "M2"}
-    np.testing.assert_allclose(d.variables["M1"], d.K[0] @ d.X, rtol=1e-9, atol=1e-12)
+    assert set(d.variables) == {"X", "M0", "M1"}
+    np.testing.assert_allclose(d.variables["M0"], d.K[0] @ d.X, rtol=1e-9, atol=1e-12)
     with pytest.raises(AttributeError):
         d.margin = 1.0
     assert d.summary.__doc__ and "summary" in d.summary.__doc__

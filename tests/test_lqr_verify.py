@@ -25,7 +25,7 @@ def test_gains_are_minus_dlqr_and_certificate_checked():
         np.testing.assert_allclose(res.K[i], -Kd, rtol=1e-10, atol=1e-12)
     assert res.radius == pytest.approx(1.0005)
     assert res.certificate.region == ts.Disk(0.0, 1.0005)
-    assert res.certificate.conditions == "pairwise"  # random B_i differ
+    assert res.certificate.conditions == "tanaka-wang"  # random B_i differ
     assert res.status == res.certificate.status
 
 
@@ -93,8 +93,8 @@ def test_errors():
         lqr_then_verify(model, np.full((3, 3), np.nan), np.eye(1))
     with pytest.raises(InvalidInputError, match="delta_r"):
         lqr_then_verify(model, np.eye(3), np.eye(1), delta_r=-2.0)
-    # vertex 2 has an uncontrollable unstable mode (x1 is decoupled from u and grows)
+    # vertex 1 (0-based) has an uncontrollable unstable mode (x1 is decoupled from u and grows)
     A = np.array([[[0.9, 0.0], [0.1, 0.8]], [[1.2, 0.0], [0.0, 0.8]]])
     B = np.array([[[1.0], [1.0]], [[0.0], [1.0]]])
-    with pytest.raises(UnstabilizableError, match="vertex 2"):
+    with pytest.raises(UnstabilizableError, match="vertex 1 is"):
         lqr_then_verify(TSModel.from_vertices(A, B, dt=0.1), np.eye(2), np.eye(1))

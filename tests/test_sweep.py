@@ -135,7 +135,8 @@ def test_executors_give_identical_results(executor: str) -> None:
 def test_default_process_pool_and_progress_text(capsys: pytest.CaptureFixture[str]) -> None:
     fmap = feasibility_map(scalar_plant, GRID_1D, open_loop_stable, max_workers=2)
     err = capsys.readouterr().err
-    assert "9/9 points" in err
+    assert "9/9" in err
+    assert "\r" not in err and err.count("\n") >= 1  # captured stderr is no terminal: plain lines
     assert fmap.executor == "ProcessPoolExecutor(2)"
     np.testing.assert_array_equal(fmap.feasible[0], GRID_1D["a"] < 0)
 

@@ -38,7 +38,7 @@ def test_randomized_discrete_closed_loop_in_disk(seed):
     region = Disk(0.0, 0.97)
     d = pdc_synthesis(model, region)
     assert d.status == "feasible", d.certificate.summary()
-    assert d.certificate.conditions == "pairwise"
+    assert d.certificate.conditions == "tanaka-wang"
     h = np.random.default_rng(100 + seed).dirichlet(np.ones(4), size=300)
     ev = np.linalg.eigvals(_closed_loop(model, d.K, h))
     assert region.contains(ev)
@@ -63,7 +63,7 @@ def test_common_B_uses_diagonal_and_decay_rate():
     A = rng.normal(size=(3, 3)) + 0.1 * rng.normal(size=(3, 3, 3))
     model = TSModel.from_vertices(A, rng.normal(size=(3, 1)))
     d = pdc_synthesis(model, decay_rate=1.0)
-    assert d.status == "feasible" and d.relaxation == "diagonal"
+    assert d.status == "feasible" and d.conditions == "diagonal" and d.relaxation == "tanaka-wang"
     # HalfPlane(0) & HalfPlane(1) simplifies to HalfPlane(1): one region part, 3 diagonal LMIs
     assert d.region == HalfPlane(1.0)
     assert sum(c.name.startswith("region") for c in d.certificate.lmis) == 3
@@ -131,8 +131,8 @@ def test_gain_limit_and_output_bound():
 def test_design_result_api():
     d = pdc_synthesis(_random_model(0, dt=0.1), Disk(0, 0.97))
     assert d.K.shape == (4, 1, 3) and d.closed_loop_poles.shape == (4, 3)
-    X, M1 = d.certificate.variables["X"], d.certificate.variables["M1"]
-    np.testing.assert_allclose(d.K[0] @ X, M1, rtol=1e-9, atol=1e-12)  # K_i = M_i X⁻¹
+    X, M0 = d.certificate.variables["X"], d.certificate.variables["M0"]
+    np.testing.assert_allclose(d.K[0] @ X, M0, rtol=1e-9, atol=1e-12)  # K_i = M_i X⁻¹
     assert "PDCDesign(" in repr(d) and "gain norms" in d.summary()
     infeasible = pdc_synthesis(_random_model(0, dt=0.1), Disk(0, 0.05), relaxation="none")
     assert infeasible.status == "infeasible" and infeasible.K is None
@@ -168,5 +168,5 @@ def test_badly_scaled_synthesis_maps_gains_back():
     assert d.status == "feasible" and "scaled states" in d.certificate.description
     h = np.random.default_rng(0).dirichlet(np.ones(2), size=300)
     assert np.abs(np.linalg.eigvals(_closed_loop(model, d.K, h))).max() < 0.98
-    X, M1 = d.certificate.variables["X"], d.certificate.variables["M1"]
-    np.testing.assert_allclose(d.K[0] @ X, M1, rtol=1e-8, atol=1e-12)
+    X, M0 = d.certificate.variables["X"], d.certificate.variables["M0"]
+    np.testing.assert_allclose(d.K[0] @ X, M0, rtol=1e-8, atol=1e-12)

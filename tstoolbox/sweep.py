@@ -303,16 +303,17 @@ def _resolve_methods(
     fns: list[Callable[[TSModel], Any]] = []
     synth = _synthesis_function() if uses_names else None
     if synth is not None and options:
+        from .lmi.options import merge_options
+
         params = inspect.signature(synth).parameters
-        if not any(p.kind is p.VAR_KEYWORD for p in params.values()):
-            unknown = sorted(set(options) - set(params) - {"model", "relaxation"})
-            bad = sorted(set(options) & {"model", "relaxation"})
-            if unknown or bad:
-                raise InvalidInputError(
-                    f"options {unknown + bad} are not accepted here: options are keyword "
-                    f"arguments of pdc_synthesis ({[p for p in params if p not in ('model', 'relaxation')]}); "
-                    "'model' and 'relaxation' are set by the sweep."
-                )
+        bad = sorted(set(options) & {"model", "relaxation"})
+        if bad:
+            raise InvalidInputError(
+                f"options {bad} are not accepted here: 'model' and 'relaxation' are set by the "
+                "sweep.")
+        # everything that is neither a pdc_synthesis parameter nor a SolveOptions field is
+        # refused here, before any point runs (with a close-match suggestion)
+        merge_options(synth, None, {k: v for k, v in options.items() if k not in params})
     for k, (label, m) in enumerate(items):
         if isinstance(m, str):
             _check_relaxation(m, k)
@@ -429,50 +430,42 @@ def _evaluate_chunk(
 
 
 # ----------------------------------------------------------------------------- progress
+class _LogLines:
+    """File wrapper for tqdm when stderr is not a terminal: one line per update, no ``\\r``."""
+
+    def __init__(self, stream: Any) -> None:
+        self.stream = stream
+
+    def write(self, text: str) -> None:
+        text = text.replace("\r", "").strip()
+        if text:
+            self.stream.write(text + "\n")
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
 class _Progress:
-    """tqdm when installed, else a throttled one-line text bar on stderr."""
+    """A tqdm bar on stderr; in a log file (stderr not a terminal) one line every few seconds."""
 
     def __init__(self, total: int, enabled: bool, desc: str = "feasibility_map") -> None:
-        self.total, self.done, self.enabled, self.desc = total, 0, enabled, desc
-        self.t0 = self.last = time.perf_counter()
-        self._bar = None
+        self.enabled = enabled
+        self._bar: Any = None
         if enabled:
-            try:
-                from tqdm.auto import tqdm
-            except ImportError:
-                tqdm = None
-            if tqdm is not None:
-                self._bar = tqdm(total=total, desc=desc, unit="pt", file=sys.stderr)
+            from tqdm import tqdm
+
+            tty = bool(getattr(sys.stderr, "isatty", lambda: False)())
+            self._bar = tqdm(total=total, desc=desc, unit="pt",
+                             file=sys.stderr if tty else _LogLines(sys.stderr),
+                             mininterval=0.1 if tty else 5.0, ascii=not tty)
 
     def update(self, k: int) -> None:
-        self.done += k
-        if not self.enabled:
-            return
         if self._bar is not None:
             self._bar.update(k)
-            return
-        now = time.perf_counter()
-        if now - self.last < 0.5 and self.done < self.total:
-            return
-        self.last = now
-        elapsed = now - self.t0
-        eta = elapsed / self.done * (self.total - self.done) if self.done else math.nan
-        width = 24
-        fill = round(width * self.done / self.total)
-        sys.stderr.write(
-            f"\r{self.desc}: [{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} points"
-            f"  {elapsed:.1f} s elapsed, ~{eta:.0f} s left "
-        )
-        sys.stderr.flush()
 
     def close(self) -> None:
-        if not self.enabled:
-            return
         if self._bar is not None:
             self._bar.close()
-        else:
-            sys.stderr.write("\n")
-            sys.stderr.flush()
 
 
 # ----------------------------------------------------------------------------- the sweep
@@ -514,7 +507,7 @@ def feasibility_map(
         other ``concurrent.futures``-style executor is used as given and left running (e.g. a
         ``ThreadPoolExecutor`` or ``dask.distributed.Client(...).get_executor()``).
     progress : bool
-        Show a progress bar on stderr (tqdm when it is installed, plain text otherwise).
+        Show a progress bar on stderr (tqdm; in a log file, one plain line every 5 s).
     max_workers : int, optional
         Processes of the default pool (default: ``os.cpu_count()``); only with ``executor=None``.
     chunksize : int

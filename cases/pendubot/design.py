@@ -252,7 +252,7 @@ def paper_design(
     Q = np.asarray(Q, dtype=float)
     R = np.asarray(R, dtype=float)
     # Scaling from the Riccati solution at vertex 1 (see the module docstring).
-    _, P1, _ = control.dlqr(model.A[0], model.B[0], Q, R)
+    _, P1, _ = control.dlqr(model.A[0], model.B[0], Q, R, method="scipy")
     t = np.sqrt(np.diag(np.linalg.inv(P1)))
     T, Ti = np.diag(t), np.diag(1.0 / t)
     scaled = model.replace(A=Ti @ model.A @ T, B=Ti @ model.B, discretization=model.discretization)
@@ -348,7 +348,7 @@ def body_frame_design(
     model = discrete_ts_model(p, Ts)
     A0, B0 = linear_model(p).evaluate(np.array([1.0, 0.0]))
     Ad, Bd = zoh(A0, B0, Ts)
-    K, P, E = control.dlqr(Ad, Bd, np.asarray(Q, float), np.asarray(R, float))
+    K, P, E = control.dlqr(Ad, Bd, np.asarray(Q, float), np.asarray(R, float), method="scipy")
     K0 = -np.asarray(K)
     corners = np.where(tstoolbox.vertex_bits(2) == 1, 1.0, -1.0)
     Kv = np.repeat(K0[None], 4, axis=0)

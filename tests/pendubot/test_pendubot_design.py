@@ -25,17 +25,17 @@ def test_gains_are_negated_vertex_dlqr_in_paper_order(design: pendubot.PaperDesi
         P = scipy.linalg.solve_discrete_lyapunov(G.T, PAPER_Q + Kd.T @ PAPER_R @ Kd)
         K_greedy = -np.linalg.solve(PAPER_R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
         np.testing.assert_allclose(K_greedy, Kd, rtol=1e-6, atol=1e-6 * np.abs(Kd).max())
-        # control.dlqr in the unscaled coordinates agrees to its own accuracy only: its x, y
-        # gains (~6 against pitch gains ~1e4) move by 0.3 % between Riccati back ends (slycot
-        # or scipy); the scaled computation of paper_design passes the optimality test above.
-        K, _, _ = control.dlqr(Ad, Bd, PAPER_Q, PAPER_R)
-        np.testing.assert_allclose(Kd, -K, rtol=1e-2, atol=1e-6 * np.abs(Kd).max())
+        # control.dlqr in the unscaled coordinates with scipy's balanced Riccati solver agrees
+        # to 1e-6 (slycot's, which python-control picks when installed, is 0.3 % off on the x, y
+        # gains; tstoolbox pins method="scipy")
+        K, _, _ = control.dlqr(Ad, Bd, PAPER_Q, PAPER_R, method="scipy")
+        np.testing.assert_allclose(Kd, -K, rtol=1e-6, atol=1e-6)
 
 
 def test_certificate_and_independent_recheck(design: pendubot.PaperDesign) -> None:
     assert design.status == "feasible"
     assert design.radius == pytest.approx(1.0005)
-    assert design.certificate.conditions == "pairwise"  # H_i differ after ZOH
+    assert design.certificate.conditions == "tanaka-wang"  # H_i differ after ZOH
     assert design.lmi_check.holds and design.lmi_check.n_conditions == 4 + 6
     # Our own Lyapunov test with P = X⁻¹: Gᵀ P G ≼ ρ² P for every diagonal and pair term.
     P = np.linalg.inv(design.X)

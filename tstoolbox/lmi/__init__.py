@@ -9,14 +9,13 @@ Everything returns a checked :class:`Certificate` (see :mod:`tstoolbox.lmi.certi
 >>> model = ts.TSModel.from_vertices(A, B, dt=0.1)
 >>> design = ts.pdc_synthesis(model, ts.Disk(0, 0.9))          # gains K_i = M_i X⁻¹
 >>> design.status, design.certificate.conditions
-('feasible', 'pairwise')
+('feasible', 'tanaka-wang')
 >>> ts.verify_pdc(model, design.K, ts.Disk(0, 0.9)).status      # independent re-check
 'feasible'
 """
 
 from __future__ import annotations
 
-from .analysis import quadratic_stability, verify_pdc
 from .backends import Backend
 from .bisect import BisectionResult, bisect_certified
 from .certificate import Certificate, DualCheck, LMICheck
@@ -30,8 +29,13 @@ from .observer import (
     observer_synthesis,
     output_feedback_synthesis,
 )
-from .relaxations import NoRelaxation, Polya, Relaxation, TanakaWang, Tuan
+from .options import SolveOptions
+from .pipeline import Solution, solve_problem
+from .problem import Problem, StateData
+from .relaxations import NoRelaxation, Polya, Relaxation, TanakaWang, Tuan, register_relaxation
+from .stability import quadratic_stability
 from .synthesis import PDCDesign, pdc_synthesis
+from .verify import verify_pdc
 
 __all__ = [
     "Backend",
@@ -49,7 +53,11 @@ __all__ = [
     "OutputFeedbackDesign",
     "PDCDesign",
     "Polya",
+    "Problem",
     "Relaxation",
+    "Solution",
+    "SolveOptions",
+    "StateData",
     "TanakaWang",
     "Tuan",
     "bisect_certified",
@@ -64,5 +72,7 @@ __all__ = [
     "output_feedback_synthesis",
     "pdc_synthesis",
     "quadratic_stability",
+    "register_relaxation",
+    "solve_problem",
     "verify_pdc",
 ]

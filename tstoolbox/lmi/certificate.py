@@ -33,7 +33,6 @@ infeasibility test; the dual certificate is.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -41,11 +40,21 @@ from typing import Any
 import numpy as np
 
 from .backends.base import SolveResult
+from .options import DEFAULT_MARGIN
 from .program import LMIProgram
 
-__all__ = ["Certificate", "CertificateFields", "DualCheck", "LMICheck", "check_program", "dual_check"]
+__all__ = [
+    "DEFAULT_MARGIN",
+    "Certificate",
+    "CertificateFields",
+    "DualCheck",
+    "LMICheck",
+    "Verdict",
+    "check_program",
+    "dual_check",
+    "verdict",
+]
 
-DEFAULT_MARGIN = 1e-7
 
 
 @dataclass(frozen=True)
@@ -192,8 +201,9 @@ class Certificate:
     problem : str
         ``"quadratic_stability"``, ``"verify_pdc"`` or ``"pdc_synthesis"``.
     conditions : str
-        Which conditions were used: ``"vertex"`` (open-loop vertices), ``"diagonal"``,
-        ``"pairwise"`` (Tanaka–Wang i<j sums), ``"tuan"``, ``"polya"``, ``"all-terms"``.
+        Which conditions were used: ``"vertex"`` (open-loop vertices), ``"diagonal"`` (all
+        pairs implied, e.g. a common B), or the relaxation's name (``"tanaka-wang"``,
+        ``"tuan"``, ``"polya"``, ``"none"``, or a user relaxation's).
     description : str
         A plain sentence saying what was checked and why it suffices.
     region : Region
@@ -375,39 +385,32 @@ def check_program(
     return tuple(checks), margin
 
 
-def make_certificate(
-    *,
-    prog: LMIProgram,
-    result: SolveResult,
-    required_margin: float,
-    problem: str,
-    conditions: str,
-    description: str,
-    region: Any,
-    K: np.ndarray | None,
-    t_start: float,
-    extract_K: Any = None,
-    message: str = "",
-    extra: dict | None = None,
-    transform: Any = None,
-    original: Any = None,
-) -> Certificate:
-    """Turn a back end's raw result into a checked :class:`Certificate`.
+@dataclass(frozen=True)
+class Verdict:
+    """The status of one solve, from the numbers alone (see the module docstring's rules).
 
-    ``transform`` maps the decision matrices of a state-scaled problem back to the original
-    coordinates (``X = T X̃ T``, ``M_j = M̃_j T``); ``lmis`` are the checks of the solved
-    problem. ``original = (program, to_values)`` gives the *same* LMIs built from the original
-    model matrices and a function ``to_values(variables, K) -> {name: matrix}`` that derives
-    that program's decision values from what the user receives (the back-transformed
-    variables and the gains). That final check is independent of the scaled one: a wrong
-    back-transform (or gain extraction) fails it and turns "feasible" into "inaccurate".
+    ``checks``/``margin`` are the margin-rule checks of the program as solved (empty/nan when
+    the solver returned no values); ``dual`` the Farkas check when one was made.
     """
-    t_check = time.perf_counter()
+
+    status: str
+    checks: tuple[LMICheck, ...]
+    margin: float
+    dual: DualCheck | None
+    message: str
+
+
+def verdict(prog: LMIProgram, result: SolveResult, required_margin: float) -> Verdict:
+    """Judge a back end's raw result: ``"feasible"``, ``"infeasible"`` or ``"inaccurate"``.
+
+    "feasible" needs every LMI rebuilt at the returned values to pass the margin rule;
+    "infeasible" a checked Farkas certificate (or, only when the solver returns no duals at
+    all, the solver's own infeasibility claim, and the message says so); else "inaccurate".
+    """
     dchk = None
     if result.y is None:
         checks: tuple[LMICheck, ...] = ()
         margin = float("nan")
-        variables: dict[str, np.ndarray] = {}
         dchk = dual_check(prog, result.duals)
         if dchk is not None and dchk.passed:
             status = "infeasible"
@@ -418,99 +421,27 @@ def make_certificate(
         else:
             status = "inaccurate"
             msg = f"The solver returned no values (status {result.raw_status!r})."
+        return Verdict(status, checks, margin, dchk, msg)
+    checks, margin = check_program(prog, result.y, required_margin)
+    if all(c.satisfied for c in checks):
+        return Verdict("feasible", checks, margin, None,
+                       "Every LMI rebuilt from the returned values satisfies the margin rule.")
+    dchk = dual_check(prog, result.duals)
+    if dchk is not None and dchk.passed:
+        status = "infeasible"
+        msg = (
+            "Infeasible: the solver's dual matrices, projected and checked in numpy, are a "
+            f"Farkas certificate ({dchk!r})."
+        )
+    elif result.status == "infeasible" and dchk is None:
+        status = "infeasible"
+        msg = "The solver reports primal infeasibility (no dual certificate to check)."
     else:
-        checks, margin = check_program(prog, result.y, required_margin)
-        variables = prog.values(result.y)
-        ok = all(c.satisfied for c in checks)
-        if ok:
-            status = "feasible"
-            msg = "Every LMI rebuilt from the returned values satisfies the margin rule."
-        else:
-            dchk = dual_check(prog, result.duals)
-            if dchk is not None and dchk.passed:
-                status = "infeasible"
-                msg = (
-                    "Infeasible: the solver's dual matrices, projected and checked in numpy, are a "
-                    f"Farkas certificate ({dchk!r})."
-                )
-            elif result.status == "infeasible" and dchk is None:
-                status = "infeasible"
-                msg = "The solver reports primal infeasibility (no dual certificate to check)."
-            else:
-                status = "inaccurate"
-                bad = [c for c in checks if not c.satisfied]
-                msg = (
-                    f"{len(bad)} LMI(s) fail the margin rule and no valid Farkas certificate was "
-                    f"found (solver status {result.raw_status!r}, t = {result.t:.3e}"
-                    f"{'' if dchk is None else ', ' + repr(dchk)})."
-                )
-    if message:
-        msg = f"{msg} {message}"
-    if status != "feasible":
-        msg = f"{msg} What to do: docs/design.md, section 'When it is infeasible or inaccurate'."
-    if transform is not None and variables:
-        variables = transform(variables)
-    X = variables.get("X")
-    P = None
-    if X is not None and status == "feasible":
-        P = np.linalg.inv(X)
-        P = 0.5 * (P + P.T)
-    if extract_K is not None and variables:
-        K = extract_K(variables)
-    original_checks: tuple[LMICheck, ...] = ()
-    original_margin = float("nan")
-    if original is not None and variables:
-        oprog, to_values = original
-        try:
-            y_orig = oprog.vector(to_values(variables, K))
-            ok_y = bool(np.all(np.isfinite(y_orig)))
-        except (np.linalg.LinAlgError, KeyError, ValueError):
-            ok_y = False
-        if ok_y:
-            original_checks, original_margin = check_program(
-                oprog, y_orig, required_margin, equilibrate=True)
-        if status == "feasible" and not (ok_y and all(c.satisfied for c in original_checks)):
-            status = "inaccurate"
-            bad = [c for c in original_checks if not c.satisfied]
-            msg = (
-                "The solved problem passes the margin rule, but the final check in the original "
-                "coordinates (LMIs rebuilt from the model, the returned X and K) fails"
-                + (f": {len(bad)} LMI(s), worst {max(bad, key=lambda c: c.violation / c.scale)!r}"
-                   if bad else " (no finite values)")
-                + " — the mapping back from the solved problem is wrong or too inaccurate."
-                " What to do: docs/design.md, section 'When it is infeasible or inaccurate'."
-                + (f" {message}" if message else "")
-            )
-            P = None
-    for arr in (X, P, K):
-        if arr is not None:
-            arr.setflags(write=False)
-    for v in variables.values():
-        v.setflags(write=False)
-    total = time.perf_counter() - t_start
-    del t_check
-    return Certificate(
-        status=status,
-        problem=problem,
-        conditions=conditions,
-        description=description,
-        region=region,
-        X=X,
-        P=P,
-        K=K,
-        variables=MappingProxyType(variables),
-        solver=result.solver,
-        solver_status=result.raw_status,
-        solver_time=result.solver_time,
-        build_time=result.build_time,
-        total_time=total,
-        margin=margin,
-        required_margin=required_margin,
-        t=result.t,
-        lmis=checks,
-        message=msg,
-        dual=dchk,
-        extra=MappingProxyType(dict(extra or {})),
-        original_margin=original_margin,
-        original_lmis=original_checks,
-    )
+        status = "inaccurate"
+        bad = [c for c in checks if not c.satisfied]
+        msg = (
+            f"{len(bad)} LMI(s) fail the margin rule and no valid Farkas certificate was "
+            f"found (solver status {result.raw_status!r}, t = {result.t:.3e}"
+            f"{'' if dchk is None else ', ' + repr(dchk)})."
+        )
+    return Verdict(status, checks, margin, dchk, msg)

@@ -2,6 +2,9 @@
 
 1. At each vertex ``(A_i, B_i)`` of a *discrete* TS model: ``K_dlqr,i = control.dlqr(A_i, B_i, Q, R)``
    (made for ``u = −K x``), so the PDC gains are ``K_i = −K_dlqr,i`` (``u = Σ_j h_j K_j x``).
+   The Riccati equation is solved with ``method="scipy"`` (``scipy.linalg.solve_discrete_are``,
+   balanced): python-control would otherwise switch to slycot whenever it is installed, and
+   slycot's solver was measured 0.35 % off on the pendubot's badly scaled vertices.
 2. :func:`tstoolbox.verify_pdc` on ``Disk(0, 1 + delta_r)``.
 3. ``min_radius``: the smallest ``ρ`` for which the same conditions admit a common ``X`` on
    ``Disk(0, ρ)`` (a generalized eigenvalue problem, solved by bisection to ``radius_tol``).
@@ -27,10 +30,11 @@ from .._validation import as_finite_array
 from ..errors import InvalidInputError, UnstabilizableError
 from ..regions import Disk
 from ..tsmodel import TSModel
-from ._common import SolveOptions, check_model, reject_unknown
-from .analysis import pdc_conditions, verify_pdc
-from .certificate import DEFAULT_MARGIN, Certificate, CertificateFields
+from .certificate import Certificate, CertificateFields
+from .options import SolveOptions, merge_options
 from .relaxations import get_relaxation
+from .stability import check_model
+from .verify import pdc_conditions, verify_pdc
 
 __all__ = ["LQRVerifyResult", "lqr_then_verify"]
 
@@ -211,13 +215,8 @@ def lqr_then_verify(
     radius_tol: float = 1e-4,
     max_solves: int = 40,
     relaxation: Any = "tanaka-wang",
-    scaling: Any = "auto",
-    backend: Any = "auto",
-    solver: str = "auto",
-    margin: float = DEFAULT_MARGIN,
-    verbose: bool = False,
-    solver_settings: dict | None = None,
-    **unknown: Any,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
 ) -> LQRVerifyResult:
     """Discrete LQR at each vertex, then :func:`verify_pdc` on ``Disk(0, 1 + delta_r)``.
 
@@ -241,10 +240,11 @@ def lqr_then_verify(
         Width of the final ``min_radius`` bracket.
     max_solves : int
         Cap on bisection solves.
-    relaxation, scaling, backend, solver, margin, verbose, solver_settings
-        Passed to :func:`verify_pdc` (see there and :func:`quadratic_stability`).
-    **unknown
-        Rejected with an error naming the option and listing the valid ones.
+    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+        Passed to [verify_pdc][tstoolbox.verify_pdc].
+    options : SolveOptions, optional
+    **solve_options
+        Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
 
     Raises
     ------
@@ -265,11 +265,8 @@ def lqr_then_verify(
     ('feasible', True, True)
     """
     t0 = time.perf_counter()
-    reject_unknown(lqr_then_verify, unknown)
-    opts = dict(relaxation=relaxation, scaling=scaling, backend=backend, solver=solver,
-                margin=margin, verbose=verbose, solver_settings=solver_settings)
-    SolveOptions.parse(opts, ("relaxation", "scaling"))  # bad values fail before any dlqr
-    get_relaxation(relaxation)
+    so = merge_options(lqr_then_verify, options, solve_options)  # checked before any dlqr
+    relax = get_relaxation(relaxation)
     model = check_model(model)
     if not model.is_discrete:
         raise InvalidInputError(
@@ -302,15 +299,15 @@ def lqr_then_verify(
         ok, lam = _stabilizable(model.A[i], model.B[i])
         if not ok:
             raise UnstabilizableError(
-                f"vertex {i + 1} (index {i}) is not stabilizable: its mode λ = {lam:.6g} "
-                f"(|λ| = {abs(lam):.6g} ≥ 1) is uncontrollable from B_{i + 1}; no dlqr gain exists."
+                f"vertex {i} is not stabilizable: its mode λ = {lam:.6g} "
+                f"(|λ| = {abs(lam):.6g} ≥ 1) is uncontrollable from B_{i}; no dlqr gain exists."
             )
         try:
-            Ki, Si, _ = control.dlqr(model.A[i], model.B[i], Q, R)
+            Ki, Si, _ = control.dlqr(model.A[i], model.B[i], Q, R, method="scipy")
         except Exception as exc:  # control raises LinAlgError / ControlArgument
             raise UnstabilizableError(
-                f"control.dlqr failed at vertex {i + 1} (index {i}): {exc} — check that "
-                f"(A_{i + 1}, B_{i + 1}) is stabilizable and (Q^½, A_{i + 1}) detectable."
+                f"control.dlqr failed at vertex {i}: {exc} — check that "
+                f"(A_{i}, B_{i}) is stabilizable and (Q^½, A_{i}) detectable."
             ) from exc
         Kd[i], S[i] = np.asarray(Ki), np.asarray(Si)
     K = -Kd
@@ -318,10 +315,9 @@ def lqr_then_verify(
     poles = np.linalg.eigvals(G)
 
     radius = 1.0 + delta_r
-    cert = verify_pdc(model, K, Disk(0.0, radius), **opts)
+    cert = verify_pdc(model, K, Disk(0.0, radius), relaxation=relax, options=so)
 
     # ---- min_radius by bisection ---------------------------------------------------------
-    relax = get_relaxation(opts.get("relaxation", "tanaka-wang"))
     _, combos, _, _ = pdc_conditions(model, K, relax)
     mats = []
     for c in combos:
@@ -329,7 +325,7 @@ def lqr_then_verify(
         for i, j, w in c.weights:
             Sm = Sm + w * (model.A[i] + model.B[i] @ K[j])
         mats.append((Sm, c.total))
-    margin = float(opts.get("margin", DEFAULT_MARGIN))
+    margin = so.margin
     # necessary lower bound: closed loop at vertices and pair mid-points (h_i = h_j = 1/2)
     Gall = model.A[:, None] + model.B[:, None] @ K[None, :]  # (r, r, n, n): A_i + B_i K_j
     mid = (Gall.diagonal(axis1=0, axis2=1).transpose(2, 0, 1)[:, None]
@@ -360,7 +356,7 @@ def lqr_then_verify(
         lo = radius
     while hi - lo > radius_tol and n_solves < max_solves:
         rho = 0.5 * (lo + hi)
-        c = verify_pdc(model, K, Disk(0.0, rho), **opts)
+        c = verify_pdc(model, K, Disk(0.0, rho), relaxation=relax, options=so)
         n_solves += 1
         if c.status == "feasible":
             hi = _tighten(c, rho)

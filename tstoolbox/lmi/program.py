@@ -30,18 +30,42 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["Aff", "LMIProgram", "StandardForm", "Variable", "bmat", "kron"]
+__all__ = ["Aff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat", "kron"]
+
+
+#: How a decision matrix maps back from a state-scaled problem (``x = T x̃``, ``T = diag(t)``):
+#: ``value = left · scaled_value · right`` with each side ``"T"``, ``"Tinv"`` or ``None`` (identity).
+#: Examples: ``X = T X̃ T`` is ``("T", "T")``; ``P = T⁻¹ P̃ T⁻¹`` is ``("Tinv", "Tinv")``;
+#: ``M = K X = M̃ T`` is ``(None, "T")``; ``N = P L = T⁻¹ Ñ`` is ``("Tinv", None)``.
+ScaleLaw = tuple[str | None, str | None]
+_SCALE_SIDES = (None, "T", "Tinv")
+
+
+def _check_law(scale: Any, name: str) -> ScaleLaw:
+    if scale is None:
+        return (None, None)
+    if (not isinstance(scale, tuple) or len(scale) != 2
+            or any(s not in _SCALE_SIDES for s in scale)):
+        raise ValueError(
+            f"variable {name!r}: scale must be a pair (left, right) with entries in "
+            f"{_SCALE_SIDES}; received {scale!r}."
+        )
+    return scale
 
 
 @dataclass(frozen=True)
 class Variable:
-    """A matrix decision variable: ``kind`` "sym" (n×n symmetric) or "full" (p×q)."""
+    """A matrix decision variable: ``kind`` "sym" (n×n symmetric) or "full" (p×q).
+
+    ``scale`` is its law under a state scaling (see [ScaleLaw][tstoolbox.lmi.program.ScaleLaw]).
+    """
 
     name: str
     kind: str
     shape: tuple[int, int]
     offset: int
     size: int
+    scale: ScaleLaw = (None, None)
 
     def basis(self) -> np.ndarray:
         """Basis matrices, shape (p, q, size): value = basis @ y[offset:offset+size]."""
@@ -136,12 +160,6 @@ class Aff:
             out += c @ y[v.offset : v.offset + v.size]
         return out
 
-    def abs_value(self, y: np.ndarray) -> np.ndarray:
-        """``|const| + Σ |coef| |y|``: entrywise size of the terms (for scale-aware margins)."""
-        out = np.abs(self.const)
-        for v, c in self.terms.items():
-            out = out + np.abs(c) @ np.abs(y[v.offset : v.offset + v.size])
-        return out
 
 
 def kron(K: Any, F: Aff) -> Aff:
@@ -235,22 +253,36 @@ class LMIProgram:
         self._sf: dict[bool, StandardForm] = {}
         self.initial: dict[str, np.ndarray] = {}
 
-    def _new(self, name: str, kind: str, shape: tuple[int, int], size: int) -> Variable:
-        v = Variable(name, kind, shape, self.n_vars, size)
+    def _new(self, name: str, kind: str, shape: tuple[int, int], size: int,
+             scale: Any = None) -> Variable:
+        if any(v.name == name for v in self.variables):
+            raise ValueError(f"a decision variable named {name!r} exists already")
+        v = Variable(name, kind, shape, self.n_vars, size, _check_law(scale, name))
         self.variables.append(v)
         self.n_vars += size
         self._sf.clear()
         return v
 
-    def symmetric(self, name: str, n: int) -> Aff:
-        """A new symmetric n×n decision matrix, as an affine expression."""
-        v = self._new(name, "sym", (n, n), n * (n + 1) // 2)
+    def symmetric(self, name: str, n: int, scale: ScaleLaw | None = None) -> Aff:
+        """A new symmetric n×n decision matrix, as an affine expression.
+
+        ``scale``: how it maps back from state-scaled coordinates, e.g. ``("T", "T")`` for
+        ``X = T X̃ T`` (default ``None``: unchanged, e.g. a scalar γ²).
+        """
+        v = self._new(name, "sym", (n, n), n * (n + 1) // 2, scale)
         return Aff(np.zeros((n, n)), {v: v.basis()})
 
-    def full(self, name: str, p: int, q: int) -> Aff:
-        """A new p×q decision matrix, as an affine expression."""
-        v = self._new(name, "full", (p, q), p * q)
+    def full(self, name: str, p: int, q: int, scale: ScaleLaw | None = None) -> Aff:
+        """A new p×q decision matrix, as an affine expression (``scale`` as in `symmetric`)."""
+        v = self._new(name, "full", (p, q), p * q, scale)
         return Aff(np.zeros((p, q)), {v: v.basis()})
+
+    def variable(self, name: str) -> Variable:
+        """The declared variable called ``name``."""
+        for v in self.variables:
+            if v.name == name:
+                return v
+        raise KeyError(name)
 
     def add(self, name: str, expr: Aff, kind: str = "strict", formula: str = "",
             symmetric: bool = False) -> None:

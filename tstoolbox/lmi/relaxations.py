@@ -32,7 +32,7 @@ the conditions are the r diagonal ones (the closed loop is then ``Σ h_i (A_i + 
 Identical LMIs are removed once built.
 
 >>> [c.label for c in get_relaxation("tanaka-wang").combinations(2)]
-['(1,1)', '(2,2)', '(1,2)+(2,1)']
+['(0,0)', '(1,1)', '(0,1)+(1,0)']
 >>> len(get_relaxation("tuan").combinations(3))
 9
 """
@@ -48,13 +48,16 @@ from dataclasses import dataclass
 from ..errors import InvalidInputError
 
 __all__ = [
+    "RELAXATIONS",
     "Combination",
     "NoRelaxation",
     "Polya",
     "Relaxation",
     "TanakaWang",
     "Tuan",
+    "diagonal",
     "get_relaxation",
+    "register_relaxation",
 ]
 
 Implied = Callable[[int, int], bool]
@@ -80,23 +83,52 @@ class Combination:
         parts = []
         for i, j, w in self.weights:
             coef = "" if w == 1 else f"{w:g}·"
-            parts.append(f"{coef}Υ_{i + 1},{j + 1}")
+            parts.append(f"{coef}Υ_{i},{j}")
         return " + ".join(parts) + " ≺ 0"
 
 
-def _diag(r: int) -> list[Combination]:
-    return [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)]
+def diagonal(r: int) -> list[Combination]:
+    """The r diagonal conditions ``Υ_ii ≺ 0`` (all a common-B closed loop needs)."""
+    return [Combination(f"({i},{i})", ((i, i, 1.0),)) for i in range(r)]
+
+
+_diag = diagonal
 
 
 class Relaxation(ABC):
-    """Abstract relaxation: a list of weighted combinations of the Υ_ij."""
+    """Abstract relaxation: a list of weighted combinations of the Υ_ij.
+
+    A subclass sets ``name`` (the one name used everywhere: the ``relaxation=`` argument,
+    ``Certificate.conditions``, sweep labels), ``reference`` and ``description`` (a sentence
+    saying why its conditions suffice), and implements `combinations`. ``drops_implied_pairs``
+    says whether `combinations` honours ``implied(i, j)`` (pairs whose two cross terms are
+    implied by the diagonal ones). A user subclass works in every front end.
+
+    Examples
+    --------
+    >>> from tstoolbox.lmi.relaxations import Relaxation, Combination, diagonal
+    >>> class DiagonalOnly(Relaxation):   # sufficient only when every pair is implied
+    ...     name = "diagonal-only"
+    ...     description = "Υ_ii ≺ 0 only"
+    ...     def combinations(self, r, implied=lambda i, j: False):
+    ...         return diagonal(r)
+    >>> DiagonalOnly().label, len(DiagonalOnly().combinations(3))
+    ('diagonal-only', 3)
+    """
 
     name: str = ""
     reference: str = ""
+    description: str = ""
+    drops_implied_pairs: bool = False
 
     @abstractmethod
     def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
         """The combinations for ``r`` vertices; ``implied(i, j)`` flags redundant pairs."""
+
+    @property
+    def label(self) -> str:
+        """Short label for tables and sweeps (the name, with parameters if any)."""
+        return self.name
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
@@ -107,11 +139,12 @@ class NoRelaxation(Relaxation):
 
     name = "none"
     reference = "Wang, Tanaka & Griffin, IEEE Trans. Fuzzy Syst. 4(1):14-23, 1996"
+    description = "all r² terms Υ_ij ≺ 0 are required (unrelaxed)"
 
     def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
         out = _diag(r)
         for i, j in itertools.permutations(range(r), 2):
-            out.append(Combination(f"({i + 1},{j + 1})", ((i, j, 1.0),)))
+            out.append(Combination(f"({i},{j})", ((i, j, 1.0),)))
         return out
 
 
@@ -120,13 +153,18 @@ class TanakaWang(Relaxation):
 
     name = "tanaka-wang"
     reference = "Tanaka, Ikeda & Wang, IEEE Trans. Fuzzy Syst. 6(2):250-265, 1998"
+    description = (
+        "Υ_ii ≺ 0 and Υ_ij + Υ_ji ≺ 0 (i < j); sufficient because Σ_ij h_i h_j Υ_ij = "
+        "Σ_i h_i² Υ_ii + Σ_{i<j} h_i h_j (Υ_ij + Υ_ji) with h_i h_j ≥ 0"
+    )
+    drops_implied_pairs = True
 
     def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
         out = _diag(r)
         for i, j in itertools.combinations(range(r), 2):
             if not implied(i, j):
                 out.append(
-                    Combination(f"({i + 1},{j + 1})+({j + 1},{i + 1})", ((i, j, 1.0), (j, i, 1.0)))
+                    Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)))
                 )
         return out
 
@@ -138,6 +176,8 @@ class Tuan(Relaxation):
     reference = (
         "Tuan, Apkarian, Narikiyo & Yamamoto, IEEE Trans. Fuzzy Syst. 9(2):324-332, 2001, Thm 2.2"
     )
+    description = "Υ_ii ≺ 0 and (2/(r−1)) Υ_ii + Υ_ij + Υ_ji ≺ 0 (i ≠ j), Tuan et al. (2001)"
+    drops_implied_pairs = True
 
     def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
         out = _diag(r)
@@ -148,7 +188,7 @@ class Tuan(Relaxation):
             if not implied(min(i, j), max(i, j)):
                 out.append(
                     Combination(
-                        f"{w:g}·({i + 1},{i + 1})+({i + 1},{j + 1})+({j + 1},{i + 1})",
+                        f"{w:g}·({i},{i})+({i},{j})+({j},{i})",
                         ((i, i, w), (i, j, 1.0), (j, i, 1.0)),
                     )
                 )
@@ -165,6 +205,14 @@ class Polya(Relaxation):
         if not isinstance(degree, int) or isinstance(degree, bool) or degree < 0:
             raise InvalidInputError(f"Polya degree must be an int >= 0; received {degree!r}.")
         self.degree = degree
+        self.description = (
+            f"Pólya conditions of degree {degree}: every coefficient of "
+            f"(Σ h_k)^{degree} Σ_ij h_i h_j Υ_ij is ≺ 0")
+
+    @property
+    def label(self) -> str:
+        """``"polya(d)"``."""
+        return f"polya({self.degree})"
 
     def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
         d = self.degree
@@ -191,21 +239,35 @@ class Polya(Relaxation):
         return f"Polya(degree={self.degree})"
 
 
-_NAMES: dict[str, type[Relaxation]] = {
+#: The relaxations known by name (`register_relaxation` adds one).
+RELAXATIONS: dict[str, type[Relaxation]] = {
     "none": NoRelaxation,
     "tanaka-wang": TanakaWang,
     "tuan": Tuan,
     "polya": Polya,
 }
+_NAMES = RELAXATIONS
+
+
+def register_relaxation(cls: type[Relaxation]) -> type[Relaxation]:
+    """Make ``cls`` (a Relaxation subclass with a ``name``) available by name everywhere.
+
+    Usable as a class decorator; a Relaxation *instance* can always be passed directly.
+    """
+    if not (isinstance(cls, type) and issubclass(cls, Relaxation)) or not cls.name:
+        raise InvalidInputError(
+            f"register_relaxation needs a Relaxation subclass with a name; received {cls!r}.")
+    RELAXATIONS[cls.name.lower()] = cls
+    return cls
 
 
 def get_relaxation(relaxation: str | Relaxation) -> Relaxation:
-    """Resolve a relaxation name (``"none"``, ``"tanaka-wang"``, ``"tuan"``, ``"polya"``)."""
+    """Resolve a relaxation name (``"none"``, ``"tanaka-wang"``, ``"tuan"``, ``"polya"``, …)."""
     if isinstance(relaxation, Relaxation):
         return relaxation
-    if isinstance(relaxation, str) and relaxation.lower() in _NAMES:
-        return _NAMES[relaxation.lower()]()
+    if isinstance(relaxation, str) and relaxation.lower() in RELAXATIONS:
+        return RELAXATIONS[relaxation.lower()]()
     raise InvalidInputError(
-        f"relaxation must be one of {sorted(_NAMES)} or a Relaxation instance; "
+        f"relaxation must be one of {sorted(RELAXATIONS)} or a Relaxation instance; "
         f"received {relaxation!r}."
     )

@@ -11,7 +11,7 @@
  * Sample time:        Ts = 0.01 s (zoh discretization)
  * Design method:      discrete LQR at each vertex with Q = diag(50, 50, 70, 150, 40, 40, 150,
  *                     150), R = diag(0.005, 0.005), then the LMI disc-region test (14) on the
- *                     disc of radius 1.0005 (pairwise conditions); a certified radius >= 1
+ *                     disc of radius 1.0005 (tanaka-wang conditions); a certified radius >= 1
  *                     bounds the growth, it does not prove asymptotic stability
  * Certificate status: feasible
  * Certificate margin: 1.33e-05 (relative; required 1.0e-07); final check in the original

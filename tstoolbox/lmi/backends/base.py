@@ -75,5 +75,18 @@ class Backend(ABC):
         """Whether ``solver`` can be used with this back end here."""
         return solver in self.solvers
 
+    def check_settings(self, solver: str, settings: dict) -> None:
+        """Raise ``InvalidInputError`` for settings ``solver`` would not accept (before any solve).
+
+        The default accepts any string keys; back ends that can know their solver's options
+        override this.
+        """
+        from ...errors import InvalidInputError
+
+        bad = [k for k in settings if not isinstance(k, str)]
+        if bad:
+            raise InvalidInputError(
+                f"solver_settings keys must be option names (str); received {bad!r}.")
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}(solvers={self.solvers})"

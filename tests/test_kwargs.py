@@ -1,0 +1,73 @@
+"""Every public function that takes ``**kwargs`` refuses unknown keywords (python-control's
+``kwargs_test`` pattern): a misspelt option must never be silently ignored.
+
+A public callable with a ``**`` parameter must have sample arguments in ``SAMPLES`` below; the
+first test fails for one that has none, so a new front end cannot skip this check.
+"""
+
+from __future__ import annotations
+
+import inspect
+
+import numpy as np
+import pytest
+
+import tstoolbox
+from tstoolbox import InvalidInputError
+
+A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
+B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
+MODEL = tstoolbox.TSModel.from_vertices(A, B, dt=0.1)
+K = np.array([[[-3.0, -2.0]], [[-3.0, -2.0]]])
+
+def _plant(a: float) -> tstoolbox.TSModel:
+    return tstoolbox.TSModel.from_vertices(A * a, B, dt=0.1)
+
+
+#: name -> positional sample arguments of a valid call
+SAMPLES: dict[str, tuple] = {
+    "pdc_synthesis": (MODEL,),
+    "verify_pdc": (MODEL, K),
+    "quadratic_stability": (MODEL,),
+    "lqr_then_verify": (MODEL, np.eye(2), np.eye(1)),
+    "feasibility_map": (_plant, {"a": [1.0]}, ["tanaka-wang"]),
+}
+
+
+def _public_callables() -> list[tuple[str, object]]:
+    out = []
+    for name in tstoolbox.__all__:
+        obj = getattr(tstoolbox, name)
+        if inspect.isfunction(obj):
+            out.append((name, obj))
+    return out
+
+
+def _takes_var_keyword(func: object) -> bool:
+    try:
+        params = inspect.signature(func).parameters.values()  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return False
+    return any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params)
+
+
+def test_every_kwargs_function_has_a_sample_call():
+    missing = [n for n, f in _public_callables() if _takes_var_keyword(f) and n not in SAMPLES]
+    assert not missing, (
+        f"public functions with **kwargs and no sample call in tests/test_kwargs.py: {missing}")
+
+
+@pytest.mark.parametrize("name", sorted(SAMPLES))
+def test_unknown_keyword_is_refused_with_a_suggestion(name):
+    func = getattr(tstoolbox, name)
+    with pytest.raises(InvalidInputError) as err:
+        func(*SAMPLES[name], solvr="ipm")
+    msg = str(err.value)
+    assert "'solvr'" in msg and "did you mean 'solver'" in msg and "valid options" in msg
+
+
+@pytest.mark.parametrize("name", [n for n, f in _public_callables() if not _takes_var_keyword(f)])
+def test_functions_without_kwargs_refuse_unknown_keywords_by_signature(name):
+    func = getattr(tstoolbox, name)
+    params = inspect.signature(func).parameters
+    assert "bogus_option_xyz" not in params

@@ -1,0 +1,328 @@
+"""The one pipeline every LMI result goes through.
+
+``solve_problem(problem, options)``:
+
+1. **scale** — choose a diagonal state scaling ([choose_scaling][tstoolbox.lmi.scaling.choose_scaling])
+   and apply it to the problem's data;
+2. **build** — ``problem.build(prog, scaled_data)``;
+3. **solve** — the back end and solver from ``options`` ([resolve][tstoolbox.lmi.backends.resolve]),
+   BLAS pinned to one thread;
+4. **judge** — every LMI rebuilt in numpy at the returned values, the margin rule, the Farkas
+   check of infeasibility claims ([verdict][tstoolbox.lmi.certificate.verdict]);
+5. **re-solve once for relative margin** when the only failures are strict LMIs that are
+   negative definite but short of the *relative* margin;
+6. **invert** the scaling by each variable's declared law, **read back** the user's results
+   and run the **final check in the original coordinates**: the problem rebuilt from the
+   original data at the values rebuilt from what the user receives
+   (``problem.check_values``), Jacobi-equilibrated; failing it turns "feasible" into
+   "inaccurate";
+7. with ``scaling="auto"``, when the answer is marginal, **retry once** in the scaling of the
+   answer's own Lyapunov matrix and keep the better certificate.
+
+No front end handles scaling, certificates or timing itself.
+
+Examples
+--------
+>>> import numpy as np
+>>> import tstoolbox as ts
+>>> from tstoolbox.lmi.pipeline import solve_problem
+>>> from tstoolbox.lmi.stability import QuadraticStability
+>>> m = ts.TSModel.from_vertices([[[0.5, 0.2], [0.0, 0.4]]], np.zeros((2, 1)), dt=0.1)
+>>> sol = solve_problem(QuadraticStability(m, None), ts.SolveOptions())
+>>> sol.certificate.status, sorted(sol.values)
+('feasible', ['X'])
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .backends import resolve
+from .certificate import Certificate, LMICheck, check_program, verdict
+from .options import SolveOptions
+from .problem import Problem, StateData
+from .program import LMIProgram
+from .scaling import (
+    StateScaling,
+    choose_scaling,
+    lyapunov_hint,
+    riccati_hint,
+    scaling_from_values,
+)
+
+__all__ = ["Solution", "blas_single_thread", "solve_problem"]
+
+#: An answer is "comfortable" (no re-solve in its own scaling) at this multiple of the margin.
+COMFORTABLE = 100.0
+#: The re-solve for relative margin floors the per-LMI weights here (relative to the largest).
+MIN_WEIGHT = 1e-6
+WHAT_TO_DO = "What to do: docs/design.md, section 'When it is infeasible or inaccurate'."
+
+
+@dataclass(frozen=True, repr=False)
+class Solution:
+    """A checked answer: the certificate, the decision matrices and the read-back results.
+
+    Attributes
+    ----------
+    certificate : Certificate
+    values : mapping
+        Decision matrices by name, in the original coordinates (read-only arrays).
+    outputs : mapping
+        What ``problem.read_back`` returned (gains, γ, …).
+    """
+
+    certificate: Certificate
+    values: Mapping[str, np.ndarray]
+    outputs: Mapping[str, Any]
+
+    @property
+    def status(self) -> str:
+        """``certificate.status``."""
+        return self.certificate.status
+
+    def __repr__(self) -> str:
+        return (f"Solution(status={self.status!r}, problem={self.certificate.problem!r}, "
+                f"values={sorted(self.values)}, outputs={sorted(self.outputs)})")
+
+
+def blas_single_thread() -> Any:
+    """Context limiting BLAS to one thread (via threadpoolctl, when installed).
+
+    The LMI problems here are many *small* dense blocks; multithreaded OpenBLAS on such
+    matrices spends its time synchronizing — measured 10× slower on 2 cores (136-LMI synthesis:
+    12 s with 2 threads, 1.1 s with 1). Without threadpoolctl this is a no-op.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - optional dependency
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def _hint(problem: Problem, d: StateData) -> np.ndarray | None:
+    try:
+        h = problem.scaling_hint(d)
+        if h is None:
+            if np.any(d.B):
+                h = riccati_hint(d.A[0], d.B[0], d.is_discrete)
+            else:
+                h = lyapunov_hint(d.A[0], d.is_discrete)
+        return None if h is None else np.asarray(h, dtype=float)
+    except (np.linalg.LinAlgError, ValueError, ArithmeticError):
+        return None  # no scaling; the problem is still solved
+
+
+class _Run:
+    """One call of `solve_problem`: the original program is built once and shared."""
+
+    def __init__(self, problem: Problem, options: SolveOptions, t_start: float) -> None:
+        self.problem = problem
+        self.options = options
+        self.t_start = t_start
+        self.d0 = problem.data()
+        self._original: LMIProgram | None = None
+
+    def original_program(self) -> LMIProgram:
+        if self._original is None:
+            prog = LMIProgram(t_cap=1.0)
+            self.problem.build(prog, self.d0)
+            self._original = prog
+        return self._original
+
+    # ------------------------------------------------------------------ one scaling
+    def attempt(self, scaling: StateScaling | None) -> Solution:
+        t0 = time.perf_counter()
+        d = self.d0 if scaling is None else scaling.apply(self.d0)
+        prog = LMIProgram(t_cap=1.0)
+        self.problem.build(prog, d)
+        if scaling is None:
+            self._original = prog
+        build = time.perf_counter() - t0
+        n_rows = sum(lmi.size * (lmi.size + 1) // 2 for lmi in prog.lmis)
+        max_block = max((lmi.size for lmi in prog.lmis), default=0)
+        o = self.options
+        be, solver = resolve(o.backend, o.solver, n_rows=n_rows, max_block=max_block)
+        settings = None if o.solver_settings is None else dict(o.solver_settings)
+        with blas_single_thread():
+            res = be.solve(prog, solver, verbose=o.verbose, settings=settings)
+            res = dataclasses.replace(res, build_time=res.build_time + build)
+            sol = self.certify(prog, res, scaling)
+            weights = _relative_weights(sol.certificate)
+            if weights is None:
+                return sol
+            prog.set_margin_weights(weights)
+            try:
+                res2 = be.solve(prog, solver, verbose=o.verbose, settings=settings)
+            finally:
+                prog.set_margin_weights(np.ones(len(prog.lmis)))
+            sol2 = self.certify(prog, res2, scaling)
+        c1, c2 = sol.certificate, sol2.certificate
+        better = c2.status == "feasible" or (c2.status == "inaccurate" and c2.margin > c1.margin)
+        keep = sol2 if better else sol
+        return _merge_times(
+            keep, sol2 if keep is sol else sol, self.t_start,
+            f"(Re-solved once maximizing the relative margin after an 'inaccurate' answer with "
+            f"margin {c1.margin:.2e}: now {c2.status} with margin {c2.margin:.2e}; solver "
+            "times summed.)")
+
+    # ------------------------------------------------------------------ the certificate
+    def certify(self, prog: LMIProgram, res: Any, scaling: StateScaling | None) -> Solution:
+        o, problem = self.options, self.problem
+        v = verdict(prog, res, o.margin)
+        status, msg = v.status, v.message
+        values: dict[str, np.ndarray] = {} if res.y is None else prog.values(res.y)
+        if values and scaling is not None:
+            values = scaling.invert(values, prog)
+        outputs: dict[str, Any] = {}
+        if values:
+            try:
+                outputs = dict(problem.read_back(values, self.d0))
+            except np.linalg.LinAlgError:
+                outputs = {}
+        original_checks: tuple[LMICheck, ...] = ()
+        original_margin = float("nan")
+        if values:
+            oprog = self.original_program()
+            try:
+                y0 = oprog.vector(problem.check_values(values, outputs))
+                ok_y = bool(np.all(np.isfinite(y0)))
+            except (np.linalg.LinAlgError, KeyError, ValueError):
+                ok_y = False
+            if ok_y:
+                original_checks, original_margin = check_program(
+                    oprog, y0, o.margin, equilibrate=True)
+            if status == "feasible" and not (ok_y and all(c.satisfied for c in original_checks)):
+                status = "inaccurate"
+                bad = [c for c in original_checks if not c.satisfied]
+                msg = (
+                    "The solved problem passes the margin rule, but the final check in the "
+                    "original coordinates (LMIs rebuilt from the model and what you receive) fails"
+                    + (f": {len(bad)} LMI(s), worst "
+                       f"{max(bad, key=lambda c: c.violation / c.scale)!r}" if bad
+                       else " (no finite values)")
+                    + " — the mapping back from the solved problem is wrong or too inaccurate."
+                )
+        notes = problem.notes()
+        if status != "feasible":
+            msg = f"{msg} {WHAT_TO_DO}"
+        X, P = problem.lyapunov(values) if values else (None, None)
+        if status != "feasible":
+            P = None
+        K = outputs.get("K")
+        K = None if K is None else np.array(K, dtype=float)
+        for arr in (X, P, K, *values.values()):
+            if isinstance(arr, np.ndarray):
+                arr.setflags(write=False)
+        description = problem.description()
+        if notes:
+            description = f"{description}; {'; '.join(notes)}"
+        if scaling is not None:
+            description = f"{description}; {scaling.describe()}"
+        cert = Certificate(
+            status=status,
+            problem=problem.name,
+            conditions=problem.conditions,
+            description=description + ("" if description.endswith(".") else "."),
+            region=problem.region,
+            X=X,
+            P=P,
+            K=K,
+            variables=MappingProxyType(values),
+            solver=res.solver,
+            solver_status=res.raw_status,
+            solver_time=res.solver_time,
+            build_time=res.build_time,
+            total_time=time.perf_counter() - self.t_start,
+            margin=v.margin,
+            required_margin=o.margin,
+            t=res.t,
+            lmis=v.checks,
+            message=msg,
+            dual=v.dual,
+            extra=MappingProxyType(dict(problem.extra())),
+            original_margin=original_margin,
+            original_lmis=original_checks,
+        )
+        return Solution(cert, MappingProxyType(values), MappingProxyType(outputs))
+
+
+def _relative_weights(cert: Certificate) -> np.ndarray | None:
+    """Per-LMI margin weights for the relative-margin re-solve, or None when it cannot help.
+
+    Only for an "inaccurate" verdict whose failing LMIs are all strict and negative definite
+    (``λ_max < 0``): the answer is a solution, just not by the required relative margin.
+    """
+    if cert.status != "inaccurate" or not cert.lmis:
+        return None
+    bad = [c for c in cert.lmis if not c.satisfied]
+    if not bad:  # the final check in the original coordinates failed: not a margin problem
+        return None
+    if any(c.kind != "strict" or not c.max_eig < 0 for c in bad):
+        return None
+    sc = np.array([c.scale for c in cert.lmis])
+    return np.clip(sc / sc.max(), MIN_WEIGHT, 1.0)
+
+
+def _merge_times(keep: Solution, other: Solution, t_start: float, note: str) -> Solution:
+    k, o = keep.certificate, other.certificate
+    cert = dataclasses.replace(
+        k,
+        solver_time=k.solver_time + o.solver_time,
+        build_time=k.build_time + o.build_time,
+        total_time=time.perf_counter() - t_start,
+        message=f"{k.message} {note}",
+    )
+    return dataclasses.replace(keep, certificate=cert)
+
+
+def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
+                  t_start: float | None = None) -> Solution:
+    """Scale, build, solve, check and read back one LMI problem (see the module docstring).
+
+    Parameters
+    ----------
+    problem : Problem
+        The theorem instance (validated inputs).
+    options : SolveOptions, optional
+    t_start : float, optional
+        ``time.perf_counter()`` at the start of the front end (for ``total_time``).
+
+    Returns
+    -------
+    Solution
+    """
+    t0 = time.perf_counter() if t_start is None else t_start
+    o = options if options is not None else SolveOptions()
+    if not problem.scalable and o.scaling is not None and o.scaling is not False:
+        o = o.replace(scaling=None)
+    run = _Run(problem, o, t0)
+    hint = _hint(problem, run.d0) if isinstance(o.scaling, str) else None
+    first = run.attempt(choose_scaling(o.scaling, run.d0, hint))
+    if not (isinstance(o.scaling, str) and o.scaling == "auto"):
+        return first
+    c = first.certificate
+    if c.status == "infeasible" or (c.status == "feasible" and c.margin >= COMFORTABLE * o.margin):
+        return first
+    if not first.values:
+        return first
+    sc2 = scaling_from_values(first.values, run.original_program())
+    if sc2 is None:
+        return first
+    second = run.attempt(sc2)
+    c2 = second.certificate
+    better = (c2.status == "feasible" and c.status != "feasible") or (
+        c2.status == c.status and c2.margin > c.margin)
+    keep, other = (second, first) if better else (first, second)
+    return _merge_times(
+        keep, other, t0,
+        f"(Re-solved once in the scaling of the first answer's Lyapunov matrix: {c.status} with "
+        f"margin {c.margin:.2e} → {c2.status} with margin {c2.margin:.2e}.)")

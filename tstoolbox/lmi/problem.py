@@ -1,0 +1,256 @@
+"""The problem layer: one LMI theorem = one [Problem][tstoolbox.lmi.problem.Problem] subclass.
+
+A theorem module declares
+
+* its **data** — a [StateData][tstoolbox.lmi.problem.StateData]: the model's vertex matrices
+  plus any extra arrays (``Bw``, ``Cz``, given gains ``K`` …), each with the *role* that says how
+  it transforms under a state scaling ``x = T x̃``;
+* its **variables and conditions** — ``build(prog, d)`` declares decision matrices with their
+  scaling law and adds the LMIs, written with the blocks of the theorem;
+* its **read-back** — ``read_back(values, d)`` turns the decision matrices (original
+  coordinates) into what the user receives (gains, γ, …).
+
+The shared pipeline ([solve_problem][tstoolbox.lmi.pipeline.solve_problem]) does the rest:
+scaling, solving, the numpy certificate, the Farkas check, the relative-margin re-solve, the
+final check in the original coordinates and the timing. ``build`` is called on the *scaled* data
+to solve and on the *original* data for the final check, so it must use only ``d``.
+
+Roles of data arrays (``T = diag(t)``; per-vertex arrays have a leading axis):
+
+========  =====================  ===========================================
+role      scaled value           typical arrays
+========  =====================  ===========================================
+``"A"``   ``T⁻¹ A T``            ``A_i``, closed-loop ``A_i + B_i K_j``
+``"B"``   ``T⁻¹ B``              ``B_i``, ``Bw_i``, an observer gain ``L_i``
+``"C"``   ``C T``                ``C_i``, ``Cz_i``, a state-feedback gain ``K_j``
+``None``  unchanged              ``Dzu``, ``Dzw``, scalars
+========  =====================  ===========================================
+
+Examples
+--------
+>>> import numpy as np
+>>> from tstoolbox import TSModel
+>>> from tstoolbox.lmi.problem import StateData
+>>> m = TSModel.from_vertices([[[0.0, 1.0], [-2.0, -1.0]]], [[[0.0], [1.0]]])
+>>> d = StateData(m, Cz=(np.array([[1.0, 0.0]]), "C"))
+>>> ds = d.scaled(np.array([2.0, 0.5]))
+>>> ds.A[0]
+array([[ 0.  ,  0.25],
+       [-8.  , -1.  ]])
+>>> ds["Cz"]
+array([[2., 0.]])
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ..tsmodel import TSModel
+from .program import LMIProgram
+
+__all__ = ["ROLES", "Problem", "StateData"]
+
+ROLES = ("A", "B", "C", None)
+
+
+def _scale(arr: np.ndarray, role: str | None, t: np.ndarray) -> np.ndarray:
+    if role is None:
+        return arr
+    if role == "A":
+        return arr * t[None, :] / t[:, None] if arr.ndim == 2 else \
+            arr * t[..., None, :] / t[..., :, None]
+    if role == "B":
+        return arr / t[:, None]
+    if role == "C":
+        return arr * t
+    raise ValueError(f"unknown data role {role!r}; use one of {ROLES}")
+
+
+class StateData:
+    """A problem's numbers, in original or state-scaled coordinates.
+
+    Parameters
+    ----------
+    model : TSModel
+        Supplies ``A`` (role "A"), ``B`` (role "B") and ``C`` (role "C", may be None), ``dt``.
+    **arrays : (array, role) pairs
+        Extra data with their role (see the module docstring).
+
+    Attributes
+    ----------
+    model : TSModel
+        The original model (metadata: premises, dt, validity); its arrays are *not* scaled.
+    A, B, C : arrays
+        The vertex matrices in this data's coordinates.
+    t : array (n,) or None
+        The scaling (``None``: original coordinates).
+    """
+
+    __slots__ = ("A", "B", "C", "_arrays", "_roles", "model", "t")
+
+    def __init__(self, model: TSModel, **arrays: tuple[Any, str | None]) -> None:
+        self.model = model
+        self.A = np.asarray(model.A)
+        self.B = np.asarray(model.B)
+        self.C = None if model.C is None else np.asarray(model.C)
+        self.t: np.ndarray | None = None
+        self._arrays: dict[str, np.ndarray | None] = {}
+        self._roles: dict[str, str | None] = {}
+        for name, (arr, role) in arrays.items():
+            if role not in ROLES:
+                raise ValueError(f"data {name!r}: unknown role {role!r}; use one of {ROLES}")
+            self._arrays[name] = None if arr is None else np.asarray(arr, dtype=float)
+            self._roles[name] = role
+
+    # ------------------------------------------------------------------ access
+    def __getitem__(self, name: str) -> Any:
+        return self._arrays[name]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._arrays
+
+    def get(self, name: str, default: Any = None) -> Any:
+        """``self[name]`` or ``default``."""
+        return self._arrays.get(name, default)
+
+    @property
+    def is_discrete(self) -> bool:
+        """Whether the model is discrete (``dt`` set)."""
+        return bool(self.model.is_discrete)
+
+    @property
+    def n(self) -> int:
+        """Number of states."""
+        return int(self.A.shape[-1])
+
+    @property
+    def m(self) -> int:
+        """Number of inputs."""
+        return int(self.B.shape[-1])
+
+    @property
+    def r(self) -> int:
+        """Number of vertices."""
+        return int(self.A.shape[0])
+
+    # ------------------------------------------------------------------ the reduction
+    def scaled(self, t: np.ndarray | None) -> StateData:
+        """The same data in ``x̃ = T⁻¹ x`` with ``T = diag(t)`` (``t=None``: a copy)."""
+        out = StateData.__new__(StateData)
+        out.model = self.model
+        out._roles = dict(self._roles)
+        if t is None:
+            out.A, out.B, out.C, out.t = self.A, self.B, self.C, self.t
+            out._arrays = dict(self._arrays)
+            return out
+        t = np.asarray(t, dtype=float)
+        base = np.ones_like(t) if self.t is None else self.t
+        out.t = base * t
+        out.A = _scale(self.A, "A", t)
+        out.B = _scale(self.B, "B", t)
+        out.C = None if self.C is None else _scale(self.C, "C", t)
+        out._arrays = {k: (None if v is None else _scale(v, self._roles[k], t))
+                       for k, v in self._arrays.items()}
+        return out
+
+    def __repr__(self) -> str:
+        extra = ", ".join(f"{k}[{r}]" for k, r in self._roles.items())
+        sc = "original coordinates" if self.t is None else "scaled"
+        return (f"StateData(n={self.n}, m={self.m}, r={self.r}, "
+                f"{'discrete' if self.is_discrete else 'continuous'}, {sc}"
+                f"{', ' + extra if extra else ''})")
+
+
+class Problem(ABC):
+    """One LMI theorem: its data, decision variables, conditions and read-back.
+
+    Subclasses set ``name`` (class attribute; it becomes ``Certificate.problem``) and, in
+    ``__init__``, validate their inputs and set ``self.conditions`` (a label of the condition
+    set, e.g. the relaxation's name), ``self.region`` and the data returned by `data`.
+
+    Examples
+    --------
+    A minimal theorem — quadratic stability of the open-loop vertices, continuous time
+    (``A_i X + X A_iᵀ ≺ 0``):
+
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel
+    >>> from tstoolbox.lmi.problem import Problem, StateData
+    >>> from tstoolbox.lmi.pipeline import solve_problem
+    >>> from tstoolbox.lmi.options import SolveOptions
+    >>> class Lyapunov(Problem):
+    ...     name = "lyapunov_demo"
+    ...     def __init__(self, model):
+    ...         self._data = StateData(model)
+    ...         self.conditions, self.region = "vertex", None
+    ...     def data(self):
+    ...         return self._data
+    ...     def build(self, prog, d):
+    ...         X = prog.symmetric("X", d.n, scale=("T", "T"))
+    ...         prog.add("X > 0", -X, "strict")
+    ...         prog.add("X <= I", X - np.eye(d.n), "normalization")
+    ...         for i in range(d.r):
+    ...             prog.add(f"vertex {i}", d.A[i] @ X + X @ d.A[i].T, "strict")
+    >>> m = TSModel.from_vertices([[[-1.0, 2.0], [0.0, -3.0]]], np.zeros((2, 1)))
+    >>> solve_problem(Lyapunov(m), SolveOptions()).certificate.status
+    'feasible'
+    """
+
+    name: ClassVar[str] = ""
+    conditions: str = ""
+    region: Any = None
+    #: False when the conditions are stated in the original coordinates in a way a diagonal
+    #: scaling would change (e.g. a ball ‖x0‖ ≤ φ): the pipeline then solves unscaled.
+    scalable: bool = True
+
+    @abstractmethod
+    def data(self) -> StateData:
+        """The problem's data in original coordinates."""
+
+    @abstractmethod
+    def build(self, prog: LMIProgram, d: StateData) -> None:
+        """Declare the decision variables (with their scaling laws) and add the LMIs."""
+
+    def read_back(self, values: Mapping[str, np.ndarray], d: StateData) -> dict[str, Any]:
+        """What the user receives, from the decision matrices in original coordinates."""
+        return {}
+
+    def check_values(self, values: Mapping[str, np.ndarray],
+                     outputs: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        """Decision values rebuilt from what the user receives, for the final check.
+
+        Default: the values themselves. PDC synthesis returns ``M_j = K_j X`` from the gains
+        the user gets, so an error in the gain extraction cannot pass the final check.
+        """
+        return dict(values)
+
+    def description(self) -> str:
+        """A plain sentence: what is checked and why it suffices."""
+        return self.__doc__.strip().splitlines()[0] if self.__doc__ else self.name
+
+    def scaling_hint(self, d: StateData) -> np.ndarray | None:
+        """A Lyapunov-like n×n SPD matrix whose diagonal suggests the state scaling, or None."""
+        return None
+
+    def lyapunov(self, values: Mapping[str, np.ndarray]) -> tuple[Any, Any]:
+        """``(X, P)`` for the certificate's fields (default: ``values["X"]`` and its inverse)."""
+        X = values.get("X")
+        if X is None:
+            return None, None
+        try:
+            P = np.linalg.inv(X)
+        except np.linalg.LinAlgError:
+            return X, None
+        return X, 0.5 * (P + P.T)
+
+    def extra(self) -> dict[str, Any]:
+        """Extra facts for ``Certificate.extra``."""
+        return {}
+
+    def notes(self) -> list[str]:
+        """Notes collected while building (added to the description)."""
+        return []

@@ -1,0 +1,171 @@
+"""Verification of given PDC gains: a common ``X ≻ 0`` for ``Σ_i Σ_j h_i h_j (A_i + B_i K_j)``.
+
+With ``G_ij = A_i + B_i K_j`` and ``Υ(G) = L ⊗ X + M ⊗ (G X) + Mᵀ ⊗ (G X)ᵀ`` (affine in ``G``),
+the region LMI of the closed loop is exactly
+``Υ(Σ_ij h_i h_j G_ij) = Σ_i h_i² Υ(G_ii) + Σ_{i<j} 2 h_i h_j Υ((G_ij + G_ji)/2)``
+(``Σ_i h_i² + Σ_{i<j} 2 h_i h_j = 1`` carries the ``L ⊗ X`` term). A relaxation
+([relaxations][tstoolbox.lmi.relaxations]) turns this into finitely many LMIs; when every
+``B_i`` is equal the closed loop is ``Σ_i h_i (A_i + B K_i)`` and the r diagonal conditions are
+exact for a common X (``conditions == "diagonal"``). In discrete time, ``Υ(G) ≺ 0`` for the unit
+disk is ``[[−X, G X], [X Gᵀ, −X]] ≺ 0`` ⇔ ``Gᵀ P G ≺ P``: the Schur (region) form matters,
+because ``Gᵀ P G − P`` is *not* affine in ``G``.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from .._validation import as_finite_array
+from ..errors import InvalidInputError
+from ..regions import Region, as_region
+from ..tsmodel import TSModel
+from .certificate import Certificate
+from .conditions import add_combination_lmis
+from .options import SolveOptions, merge_options
+from .pipeline import solve_problem
+from .problem import Problem, StateData
+from .program import LMIProgram
+from .relaxations import Combination, Relaxation, diagonal, get_relaxation
+from .scaling import lyapunov_hint
+from .stability import check_model, lyapunov_variable
+
+__all__ = ["VerifyPDC", "check_gains", "pdc_conditions", "verify_pdc"]
+
+
+def check_gains(model: TSModel, K: Any) -> np.ndarray:
+    """``K`` as an (r, m, n) float array, or a clear error."""
+    K = as_finite_array(K, "K")
+    r, m, n = model.n_vertices, model.n_inputs, model.n_states
+    if K.shape != (r, m, n):
+        raise InvalidInputError(
+            f"K must have shape (r, m, n) = ({r}, {m}, {n}) (one m×n gain per vertex, "
+            f"u = Σ_j h_j K_j x); received shape {K.shape}. For one common gain use "
+            f"np.broadcast_to(K, ({r}, {m}, {n}))."
+        )
+    return K
+
+
+def pdc_conditions(
+    model: TSModel, K: np.ndarray, relax: Relaxation
+) -> tuple[str, list[Combination], str, int]:
+    """Which combinations verify_pdc uses: ``(conditions, combos, why, n_implied_pairs)``."""
+    r = model.n_vertices
+    B = model.B
+    if model.common_B:
+        why = (
+            "all B_i are equal, so the closed loop is Σ_i h_i (A_i + B K_i) and the r diagonal "
+            "conditions Υ(A_i + B K_i) ≺ 0 suffice"
+        )
+        return "diagonal", diagonal(r), why, 0
+    scale = max(1.0, float(np.abs(B).max()) * float(np.abs(K).max()))
+    DB = B[:, None] - B[None, :]  # (r, r, n, m)
+    DK = K[:, None] - K[None, :]  # (r, r, m, n)
+    prod = np.abs(np.einsum("ijnm,ijmk->ijnk", DB, DK)).max(axis=(2, 3))
+    implied_mat = prod <= 1e-12 * scale
+
+    def implied(i: int, j: int) -> bool:
+        return bool(implied_mat[i, j])
+
+    combos = relax.combinations(r, implied)
+    n_implied = int(np.triu(implied_mat, 1).sum()) if relax.drops_implied_pairs else 0
+    why = (f"the B_i differ, so the {relax.label} conditions with G_ij = A_i + B_i K_j are used: "
+           f"{relax.description}")
+    return relax.name, combos, why, n_implied
+
+
+class VerifyPDC(Problem):
+    """Common ``X ≻ 0`` with ``Υ(G) ≺ 0`` for the relaxation's combinations of ``G_ij``."""
+
+    name = "verify_pdc"
+
+    def __init__(self, model: TSModel, K: Any, region: Region | None,
+                 relaxation: Any = "tanaka-wang") -> None:
+        self.model = check_model(model)
+        self.K = check_gains(self.model, K)
+        self.region = as_region(region, self.model.is_discrete)
+        self.relaxation = get_relaxation(relaxation)
+        self.conditions, self.combos, self._why, self.n_implied = pdc_conditions(
+            self.model, self.K, self.relaxation)
+        self._data = StateData(self.model, K=(self.K, "C"))
+        self._dropped = 0
+
+    def data(self) -> StateData:
+        return self._data
+
+    def build(self, prog: LMIProgram, d: StateData) -> None:
+        X = lyapunov_variable(prog, d.n)
+        self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B,
+                                             K=d["K"])
+
+    def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
+        return {"K": np.array(self.K)}
+
+    def description(self) -> str:
+        imp = f"; {self.n_implied} implied pair(s) skipped" if self.n_implied else ""
+        dup = f"; {self._dropped} duplicate condition(s) dropped" if self._dropped else ""
+        return (f"Common X ≻ 0 with Υ(G) = L⊗X + M⊗(G X) + Mᵀ⊗(G X)ᵀ ≺ 0 for region "
+                f"{self.region!r}: {self._why}{imp}{dup}")
+
+    def extra(self) -> dict[str, Any]:
+        return {"relaxation": self.relaxation.name, "n_implied_pairs": self.n_implied,
+                "n_duplicates": self._dropped}
+
+    def scaling_hint(self, d: StateData) -> np.ndarray | None:
+        return lyapunov_hint(d.A[0] + d.B[0] @ d["K"][0], d.is_discrete)
+
+
+def verify_pdc(
+    model: TSModel,
+    K: Any,
+    region: Region | None = None,
+    *,
+    relaxation: Any = "tanaka-wang",
+    options: SolveOptions | None = None,
+    **solve_options: Any,
+) -> Certificate:
+    """Verify given PDC gains: a common ``X ≻ 0`` for ``Σ_i Σ_j h_i h_j (A_i + B_i K_j)``.
+
+    Conditions (see the module docstring):
+
+    * all ``B_i`` equal (``model.common_B``) → ``conditions == "diagonal"``:
+      ``Υ(A_i + B K_i) ≺ 0`` for every vertex — exact for a common X;
+    * otherwise the relaxation's conditions (default ``"tanaka-wang"``: ``Υ(G_ii) ≺ 0`` and
+      ``Υ(G_ij) + Υ(G_ji) ≺ 0`` for ``i < j``), with pairs whose cross terms are implied
+      (``(B_i − B_j)(K_i − K_j) = 0``) dropped; ``conditions`` is the relaxation's name.
+
+    Feasible ⇒ for every (also time-varying) membership the closed-loop eigenvalues lie in
+    ``region`` and ``V = xᵀ P x`` is a common quadratic Lyapunov function (for the unit disk /
+    left half-plane).
+
+    Parameters
+    ----------
+    model : TSModel
+    K : array (r, m, n)
+        Vertex gains, ``u = Σ_j h_j K_j x`` (a ``control.dlqr`` gain enters as ``−K``).
+    region : Region, optional
+        Default: the stability region of the model's time domain.
+    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+        For distinct B_i (ignored with a common B).
+    options : SolveOptions, optional
+    **solve_options
+        Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, verify_pdc
+    >>> A = np.array([[[1.1, 0.1], [0.0, 0.9]], [[1.0, 0.2], [0.1, 0.8]]])
+    >>> B = np.array([[[0.0], [1.0]], [[0.0], [1.2]]])
+    >>> m = TSModel.from_vertices(A, B, dt=0.05)
+    >>> K = np.array([[[-3.0, -0.8]], [[-2.5, -0.6]]])
+    >>> cert = verify_pdc(m, K)
+    >>> cert.status, cert.conditions, len(cert.lmis)
+    ('feasible', 'tanaka-wang', 5)
+    """
+    t0 = time.perf_counter()
+    opts = merge_options(verify_pdc, options, solve_options)
+    problem = VerifyPDC(model, K, region, relaxation)
+    return solve_problem(problem, opts, t_start=t0).certificate
