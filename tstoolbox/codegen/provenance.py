@@ -110,7 +110,7 @@ def design_provenance(design_info: Any) -> list[tuple[str, str]]:
     >>> B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
     >>> lines = dict(design_provenance(pdc_synthesis(TSModel.from_vertices(A, B, dt=0.1))))
     >>> lines["design method"], lines["region"], lines["relaxation"]
-    ('pdc_synthesis (pairwise conditions)', 'Disk(center=0, radius=1)', 'tanaka-wang')
+    ('pdc_synthesis (tanaka-wang conditions)', 'Disk(center=0, radius=1)', 'tanaka-wang')
     >>> dict(design_provenance({"method": "pole placement"}))["certificate status"]
     'not recorded'
     """
