@@ -147,7 +147,7 @@ def test_synthesis_frozen_norms_and_switching_gain_below_gamma(discrete: bool) -
     Cz = np.array([[1.0, 0.0], [0.0, 0.0]])
     Dzu = np.array([[0.0], [0.5]])
     des = ts.hinf_synthesis(model, Bw=Bw, Cz=Cz, Dzu=Dzu, gamma_rtol=1e-2)
-    assert des.status == "feasible" and des.conditions == "pairwise"
+    assert des.status == "feasible" and des.conditions == "tanaka-wang"
     g = des.gamma
     K = np.asarray(des.K)
     # frozen closed loops at random memberships (own frequency sweep): all below γ
@@ -174,7 +174,7 @@ def test_relaxations_and_region() -> None:
     kw = dict(Bw=[[0.0], [1.0]], Cz=[[1.0, 0.0], [0.0, 0.0]], Dzu=[[0.0], [0.5]], gamma_rtol=1e-2)
     g_none = ts.hinf_synthesis(model, relaxation="none", **kw)
     g_tw = ts.hinf_synthesis(model, **kw)
-    assert g_none.conditions == "all-terms" and len(g_none.certificate.lmis) > len(
+    assert g_none.conditions == "none" and len(g_none.certificate.lmis) > len(
         g_tw.certificate.lmis)
     assert g_tw.gamma <= g_none.gamma * (1 + 2e-2)  # the relaxation is no more conservative
     d = ts.hinf_synthesis(model, region=ts.HalfPlane(1.0), **kw)

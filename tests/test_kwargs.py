@@ -24,13 +24,24 @@ def _plant(a: float) -> tstoolbox.TSModel:
     return tstoolbox.TSModel.from_vertices(A * a, B, dt=0.1)
 
 
-#: name -> positional sample arguments of a valid call
-SAMPLES: dict[str, tuple] = {
-    "pdc_synthesis": (MODEL,),
-    "verify_pdc": (MODEL, K),
-    "quadratic_stability": (MODEL,),
-    "lqr_then_verify": (MODEL, np.eye(2), np.eye(1)),
-    "feasibility_map": (_plant, {"a": [1.0]}, ["tanaka-wang"]),
+BW = np.array([[0.0], [1.0]])
+CZ = np.array([[1.0, 0.0]])
+C = np.array([[1.0, 0.0]])
+
+#: name -> (positional, keyword) sample arguments of a valid call
+SAMPLES: dict[str, tuple[tuple, dict]] = {
+    "pdc_synthesis": ((MODEL,), {}),
+    "verify_pdc": ((MODEL, K), {}),
+    "quadratic_stability": ((MODEL,), {}),
+    "lqr_then_verify": ((MODEL, np.eye(2), np.eye(1)), {}),
+    "feasibility_map": ((_plant, {"a": [1.0]}, ["tanaka-wang"]), {}),
+    "hinf_analysis": ((MODEL, K), {"Bw": BW, "Cz": CZ}),
+    "hinf_synthesis": ((MODEL,), {"Bw": BW, "Cz": CZ}),
+    "max_decay_rate": ((MODEL, K), {}),
+    "min_disk_radius": ((MODEL, K), {}),
+    "observer_synthesis": ((MODEL, C), {}),
+    "output_feedback_synthesis": ((MODEL, C), {}),
+    "domain_synthesis": ((MODEL,), {}),
 }
 
 
@@ -61,7 +72,8 @@ def test_every_kwargs_function_has_a_sample_call():
 def test_unknown_keyword_is_refused_with_a_suggestion(name):
     func = getattr(tstoolbox, name)
     with pytest.raises(InvalidInputError) as err:
-        func(*SAMPLES[name], solvr="ipm")
+        args, kwargs = SAMPLES[name]
+        func(*args, **kwargs, solvr="ipm")
     msg = str(err.value)
     assert "'solvr'" in msg and "did you mean 'solver'" in msg and "valid options" in msg
 
