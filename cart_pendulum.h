@@ -9,7 +9,7 @@
  *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).
  *
  * Sample time:        Ts = 0.02 s (zoh discretization)
- * Design method:      pdc_synthesis (pairwise conditions)
+ * Design method:      pdc_synthesis (tanaka-wang conditions)
  * Certificate status: feasible
  * Certificate margin: 0.000198 (relative; required 1.0e-07); final check in the original
  *                     coordinates 0.000251

@@ -100,7 +100,7 @@ def sweep(Acl: np.ndarray, C: np.ndarray) -> float:
 
 if __name__ == "__main__":
     assert hinf.status == "feasible" and hinf.certificate.feasible
-    assert hinf.conditions == "pairwise"  # the input matrix differs between vertices
+    assert hinf.conditions == "tanaka-wang"  # the input matrix differs between vertices
     g_ = hinf.gamma
     assert hinf.frozen_norms.max() <= g_
     rng = np.random.default_rng(0)
