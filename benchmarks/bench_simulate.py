@@ -113,8 +113,62 @@ def main() -> None:
               f"{t_old:13.3f}", flush=True)
 
 
+def step_size_table(repeat: int) -> None:
+    """CPU time and error against a fine reference for step choices, on two more plants:
+    the ball and beam of examples/ball_and_beam_closed_loop.py (20 ms, slow dynamics) and the
+    pendubot's Figure 4 velocity scheme (an inner lag of τ = 2 ms inside 10 ms samples)."""
+    import contextlib
+    import io
+    import runpy
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        ex = runpy.run_path(str(ROOT / "examples" / "ball_and_beam_closed_loop.py"), run_name="bench")
+    plant, pdc, x0 = ex["plant"], ex["pdc"], ex["x0"]
+    ref = ts.simulate(plant, pdc, x0, T=8.0, n_sub=40).x
+    print("\nball and beam, N = 200, T = 8 s, dt = 20 ms; CPU seconds, max error vs RK4 n_sub=40")
+    for label, kw in [
+        ("rk4 n_sub=10 (default)", {}),
+        ("rk4 n_sub=2", {"n_sub": 2}),
+        ("solve_ivp rtol=1e-8", {"method": "solve_ivp", "rtol": 1e-8, "atol": 1e-10}),
+    ]:
+        t, r = best_of(partial(ts.simulate, plant, pdc, x0, T=8.0, **kw), repeat)
+        print(f"  {label:24s} {t:6.2f}  {np.abs(r.x - ref).max():.1e}")  # type: ignore[union-attr]
+
+    design, params = pendubot.paper_design(), pendubot.Parameters()
+    from pendubot.plant import _constants, _rhs
+
+    consts = _constants(params)
+    P = ts.PDCController(
+        design.model, design.K, state_index=range(8), n_measured=9,
+        premise_fn=lambda y: np.stack([np.cos(y[..., 8]), np.sin(y[..., 8])], axis=-1),
+    )
+    rng = np.random.default_rng(0)
+    X0 = pendubot.initial_state(
+        theta1=rng.uniform(-0.15, 0.15, 100), theta2=rng.uniform(-0.15, 0.15, 100),
+        theta3=rng.uniform(-3, 3, 100),
+    )
+    Ts, tau = 0.01, 0.002
+
+    def f(s, u):
+        return _rhs(s, u, consts)
+
+    def lag(u, s, x):
+        return (Ts * u / tau) * np.exp(-s / tau)
+
+    ref = ts.simulate(f, P, X0, T=2.0, n_sub=80, actuator=lag).x
+    print("pendubot, Figure 4 velocity scheme (τ = 2 ms), N = 100, T = 2 s; vs RK4 n_sub=80")
+    for label, kw in [
+        ("rk4 n_sub=10", {"n_sub": 10}),
+        ("rk4 n_sub=20", {"n_sub": 20}),
+        ("solve_ivp rtol=1e-8", {"method": "solve_ivp", "rtol": 1e-8, "atol": 1e-10}),
+    ]:
+        t, r = best_of(partial(ts.simulate, f, P, X0, T=2.0, actuator=lag, **kw), repeat)
+        print(f"  {label:24s} {t:6.2f}  {np.abs(r.x - ref).max():.1e}")  # type: ignore[union-attr]
+
+
 if __name__ == "__main__":
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):
         main()
+        step_size_table(1 if "--quick" in sys.argv else 2)

@@ -229,3 +229,20 @@ def test_result_is_frozen_with_a_readable_repr():
     r = repr(res)
     assert r.startswith("SimulationResult(plant='ts', N=1, T=1, sampled at dt=0.05")
     assert "0/1 left the premise box" in r and "max|hdot|=" in r
+
+
+def test_solve_ivp_batch_is_not_dragged_down_by_a_run_that_leaves_and_diverges():
+    # x' = x³ (finite-time blow-up from 2 at t = 1/8) next to well-behaved runs; premise z = x.
+    z = Premise("x", (-3.0, 3.0), func=lambda x, e: x[..., 0])
+    m = TSModel(np.zeros((2, 1, 1)), np.ones((2, 1, 1)), premises=[z])
+    pdc = PDCController(m, np.zeros((2, 1, 1)))
+    f = lambda x, u: x**3 + u  # noqa: E731
+    x0 = [[2.0], [0.1], [-0.2]]
+    for on_exit in ("stop", "continue"):
+        ivp = simulate(f, pdc, x0, T=1.0, dt=0.05, method="solve_ivp", rtol=1e-10, atol=1e-12, on_exit=on_exit)
+        assert ivp.left_box.tolist() == [True, False, False]
+        # the others follow x(t) = x0 / sqrt(1 - 2 x0² t)
+        x0v = np.array([0.1, -0.2])
+        want = x0v / np.sqrt(1 - 2 * x0v**2 * ivp.t[:, None])
+        np.testing.assert_allclose(ivp.x[1:, :, 0], want.T, rtol=1e-8)
+    assert ivp.diverged.tolist() == [True, False, False]  # "continue": it blew up

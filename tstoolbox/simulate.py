@@ -235,24 +235,43 @@ def _rk4_step(
 def _ivp_step(
     f: Callable[[np.ndarray, np.ndarray], np.ndarray],
     x: np.ndarray,
+    active: np.ndarray,
     t: float,
     h: float,
     inp: InputFn,
     rtol: float,
     atol: float,
 ) -> np.ndarray:
+    """One solve_ivp call on the active runs only (stacked as one ODE), so that stopped or
+    diverging runs neither shrink the common step nor make the call fail for the others.
+    The input function still sees every run (the law's contract); the plant sees the active
+    ones."""
     from scipy.integrate import solve_ivp
 
-    shape = x.shape
+    idx = np.flatnonzero(active)
+    if idx.size == 0:
+        return x
+    sub = (idx.size, x.shape[1])
+    full = x.copy()
 
     def fun(tt: float, flat: np.ndarray) -> np.ndarray:
-        xs = flat.reshape(shape)
-        return np.asarray(f(xs, inp(tt, xs)), dtype=float).reshape(-1)
+        xs = flat.reshape(sub)
+        full[idx] = xs
+        u = np.asarray(inp(tt, full), dtype=float)[idx]
+        return np.asarray(f(xs, u), dtype=float).reshape(-1)
 
-    sol = solve_ivp(fun, (t, t + h), x.reshape(-1), rtol=rtol, atol=atol)
-    if sol.status < 0:
-        return np.full(shape, np.nan)
-    return sol.y[:, -1].reshape(shape)
+    sol = solve_ivp(fun, (t, t + h), x[idx].reshape(-1), rtol=rtol, atol=atol)
+    out = x.copy()
+    if sol.status >= 0:
+        out[idx] = sol.y[:, -1].reshape(sub)
+    elif idx.size == 1:
+        out[idx] = np.nan  # this run's integration failed (it is flagged as diverged)
+    else:  # one run (blowing up) failed the whole batch: redo the runs one by one
+        for i in idx:
+            one = np.zeros_like(active)
+            one[i] = True
+            out[i] = _ivp_step(f, x, one, t, h, inp, rtol, atol)[i]
+    return out
 
 
 def _interval(T: Any, step: float, what: str) -> int:
@@ -316,8 +335,11 @@ def simulate(
         of ``dt / n_sub``, and the resolution of the premise-box check and of ``hdot_max``.
         Halve the step to check the accuracy.
     method : {"rk4", "solve_ivp"}
-        Fixed-step vectorized RK4 (fast for batches), or ``scipy.integrate.solve_ivp`` (RK45,
-        ``rtol``, ``atol``) on the whole batch at once, restarted at every step.
+        Fixed-step RK4 vectorized over the batch (each run independent of the others; cost
+        and check resolution fixed by ``n_sub``), or ``scipy.integrate.solve_ivp`` (RK45,
+        ``rtol``, ``atol``: accuracy controlled) on the active runs stacked as one ODE,
+        restarted at every step; a run that makes the call fail is redone alone. Which is
+        faster depends on the plant: see docs/performance.md, "Closed-loop simulation".
     discrete : bool
         The callable ``plant`` is a discrete map ``f(x[k], u[k]) -> x[k+1]`` at the sample time
         (a TSModel says this itself through its ``dt``).
@@ -574,7 +596,7 @@ def simulate(
                 elif method == "rk4":
                     x_new = _rk4_step(rhs, x, t0, h_sub, inp)
                 else:
-                    x_new = _ivp_step(rhs, x, t0, h_sub, inp, rtol, atol)
+                    x_new = _ivp_step(rhs, x, active, t0, h_sub, inp, rtol, atol)
                 bad = active & ~_finite_rows(x_new)
                 if bad.any():
                     diverged |= bad
