@@ -119,10 +119,17 @@ def step_size_table(repeat: int) -> None:
     pendubot's Figure 4 velocity scheme (an inner lag of τ = 2 ms inside 10 ms samples)."""
     import contextlib
     import io
+    import os
     import runpy
+    import tempfile
 
-    with contextlib.redirect_stdout(io.StringIO()):
-        ex = runpy.run_path(str(ROOT / "examples" / "ball_and_beam_closed_loop.py"), run_name="bench")
+    here = os.getcwd()
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):
+        os.chdir(tmp)  # the example saves its figures in the working directory
+        try:
+            ex = runpy.run_path(str(ROOT / "examples" / "ball_and_beam_closed_loop.py"), run_name="bench")
+        finally:
+            os.chdir(here)
     plant, pdc, x0 = ex["plant"], ex["pdc"], ex["x0"]
     ref = ts.simulate(plant, pdc, x0, T=8.0, n_sub=40).x
     print("\nball and beam, N = 200, T = 8 s, dt = 20 ms; CPU seconds, max error vs RK4 n_sub=40")
