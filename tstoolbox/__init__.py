@@ -48,7 +48,15 @@ from .lmi import (
 from .plotting import plot_memberships, plot_trajectories
 from .premise import Premise
 from .quasilpv import QuasiLPV
-from .regions import ConicSector, Disk, HalfPlane, Intersection, Region, VerticalStrip
+from .regions import (
+    ConicSector,
+    Disk,
+    HalfPlane,
+    Intersection,
+    LMIRegion,
+    Region,
+    VerticalStrip,
+)
 from .sector import sector_nonlinearity
 from .simulate import SimulationResult, simulate
 from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
@@ -73,6 +81,7 @@ __all__ = [
     "Intersection",
     "InvalidInputError",
     "LMICheck",
+    "LMIRegion",
     "LQRVerifyResult",
     "NotMultiAffineError",
     "ObserverDesign",

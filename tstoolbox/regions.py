@@ -46,7 +46,8 @@ import numpy as np
 from ._validation import as_finite_scalar, as_positive_scalar
 from .errors import InvalidInputError
 
-__all__ = ["ConicSector", "Disk", "HalfPlane", "Intersection", "Region", "VerticalStrip"]
+__all__ = [
+    "ConicSector", "Disk", "HalfPlane", "Intersection", "LMIRegion", "Region", "VerticalStrip"]
 
 
 class Region(ABC):
@@ -332,6 +333,68 @@ class Intersection(Region):
 
     def __repr__(self) -> str:
         return " & ".join(repr(p) for p in self._parts)
+
+
+class LMIRegion(Region):
+    """A general Chilali–Gahinet LMI region ``{s : L + M s + Mᵀ s̄ ≺ 0}`` from its matrices.
+
+    Any convex region symmetric about the real axis that an LMI describes: ellipses, parabolas,
+    their intersections (Chilali & Gahinet, IEEE TAC 41(3), 1996). ``L`` must be real symmetric,
+    ``M`` real and of the same size. Whether it lies in the stability region is not decided in
+    closed form (so designs that need invariance add the stability LMIs), and
+    [distance][tstoolbox.Region.distance] is the largest eigenvalue of ``f_D(s)`` — its sign is
+    exact, its size is not a Euclidean distance.
+
+    Parameters
+    ----------
+    L, M : array (k, k)
+    name : str, optional
+        Shown in ``repr``.
+
+    Examples
+    --------
+    The disk of radius 2 about −3, given by its matrices (the same LMIs as ``Disk(-3, 2)``):
+
+    >>> import numpy as np
+    >>> from tstoolbox import LMIRegion, Disk
+    >>> D = LMIRegion([[-2.0, 3.0], [3.0, -2.0]], [[0.0, 1.0], [0.0, 0.0]], name="disk")
+    >>> D.contains([-3.0, -1.5 + 1.0j]), D.contains([0.0])
+    (True, False)
+    >>> [np.allclose(a, b) for a, b in zip(D.characteristic_matrices(),
+    ...                                    Disk(-3, 2).characteristic_matrices())]
+    [True, True]
+    """
+
+    def __init__(self, L: Any, M: Any, name: str = "") -> None:
+        L = np.asarray(L)
+        M = np.asarray(M)
+        for nm, a in (("L", L), ("M", M)):
+            if np.iscomplexobj(a):
+                raise InvalidInputError(f"{nm} must be real; received a complex array.")
+            if a.ndim != 2 or a.shape[0] != a.shape[1] or a.size == 0:
+                raise InvalidInputError(
+                    f"{nm} must be a square (k, k) array; received shape {a.shape}.")
+            if not np.all(np.isfinite(a.astype(float))):
+                raise InvalidInputError(f"{nm} must contain only finite numbers.")
+        L = L.astype(float)
+        M = M.astype(float)
+        if L.shape != M.shape:
+            raise InvalidInputError(
+                f"L and M must have the same shape; received {L.shape} and {M.shape}.")
+        if not np.allclose(L, L.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(L).max()))):
+            raise InvalidInputError("L must be symmetric; received an asymmetric matrix.")
+        self._L = 0.5 * (L + L.T)
+        self._M = M
+        self.name = str(name)
+        for a in (self._L, self._M):
+            a.setflags(write=False)
+
+    def characteristic_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._L, self._M
+
+    def __repr__(self) -> str:
+        k = self._L.shape[0]
+        return f"LMIRegion({self.name!r}, k={k})" if self.name else f"LMIRegion(k={k})"
 
 
 def default_region(discrete: bool) -> Region:

@@ -30,6 +30,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from .svec import tril
+
 __all__ = ["Aff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat", "kron"]
 
 
@@ -361,16 +363,11 @@ class LMIProgram:
         frows, fcols, fvals, fbs = [], [], [], []
         r0 = 0
         f0 = 0
-        tri_cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         for lmi in self.lmis:
             s = lmi.size
-            if s not in tri_cache:
-                # Clarabel: upper triangle column-major == lower triangle row-major (i >= j)
-                i, j = np.tril_indices(s)
-                scale = np.where(i == j, 1.0, np.sqrt(2.0))
-                diag_rows = np.flatnonzero(i == j)
-                tri_cache[s] = (i, j, scale, diag_rows)
-            i, j, scale, diag_rows = tri_cache[s]
+            # the toolbox's one svec convention (tstoolbox.lmi.svec)
+            i, j, scale = tril(s)
+            diag_rows = np.flatnonzero(i == j)
             ntri = i.size
             e = lmi.expr
             bs.append(-e.const[i, j] * scale)

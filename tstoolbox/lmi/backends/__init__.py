@@ -25,49 +25,77 @@ from .native import NativeBackend
 from .picos_backend import PicosBackend
 
 __all__ = ["BACKENDS", "Backend", "CvxpyBackend", "NativeBackend", "PicosBackend", "SolveResult",
-           "resolve"]
+           "register_backend", "resolve", "solver_names"]
 
-BACKENDS: dict[str, Backend] = {
-    "native": NativeBackend(),
-    "cvxpy": CvxpyBackend(),
-    "picos": PicosBackend(),
-}
+#: The registered back ends by name, in order of preference: for a named solver with
+#: ``backend="auto"`` the first back end offering it is used.
+BACKENDS: dict[str, Backend] = {}
+
+#: ``backend="auto", solver="auto"``: the default pair, and the pair for the tiniest problems
+#: (blocks of size ≤ 4 and at most 200 scalar LMI rows), where native Clarabel was measured
+#: 1–2 ms faster (4.0 vs 6.4 ms for n = 2, r = 2); see ``docs/performance.md``.
+AUTO_DEFAULT = ("native", "ipm")
+AUTO_TINY = ("native", "clarabel")
+TINY_MAX_BLOCK = 4
+TINY_MAX_ROWS = 200
+
+
+def register_backend(backend: Backend) -> Backend:
+    """Make ``backend`` (a [Backend][tstoolbox.lmi.backends.base.Backend] with a ``name`` and
+    ``solvers``) available by name to every front end; registered last = lowest preference."""
+    if not isinstance(backend, Backend) or not backend.name or not backend.solvers:
+        raise InvalidInputError(
+            f"register_backend needs a Backend instance with a name and solvers; received "
+            f"{backend!r}.")
+    BACKENDS[backend.name] = backend
+    return backend
+
+
+for _be in (NativeBackend(), CvxpyBackend(), PicosBackend()):
+    register_backend(_be)
+
+
+def solver_names() -> list[str]:
+    """Every solver name some registered back end offers (in preference order)."""
+    out: list[str] = []
+    for be in BACKENDS.values():
+        out += [s for s in be.solvers if s not in out]
+    return out
 
 
 def resolve(backend: str | Backend = "auto", solver: str = "auto", *,
             n_rows: int = 0, max_block: int = 0) -> tuple[Backend, str]:
-    """Pick the back end and solver.
+    """Pick the back end and solver, from the registry (`BACKENDS`).
 
     ``auto`` rules, from measurements (``docs/performance.md``, section "LMI engine"): the
     built-in block interior-point method (``native``/``ipm``) is the fastest on TS-shaped
-    problems — many small LMIs over few variables — e.g. 136 LMIs of size 16 over 37 variables:
-    ipm ≈ 0.4 s, Clarabel ≈ 7 s, CVXOPT ≈ 4 s (30–40 iterations at 0.13–0.2 s each for the two
-    general solvers). A named ``solver`` with ``backend="auto"`` runs natively when it can
-    (``scs`` only through cvxpy); with a named ``backend`` and ``solver="auto"`` the back end's
-    first solver is used (Clarabel for cvxpy, CVXOPT for picos). Only for the tiniest problems
-    (blocks of size ≤ 4, i.e. n ≤ 2, and at most 200 scalar LMI rows) is native Clarabel
-    measurably faster (by 1–2 ms: 4.0 vs 6.4 ms for n = 2, r = 2), and ``auto`` picks it there.
+    problems — many small LMIs over few variables. A named ``solver`` with ``backend="auto"``
+    runs on the first registered back end that offers it (natively when it can; ``scs`` and any
+    other cvxpy solver through cvxpy); with a named ``backend`` and ``solver="auto"`` the back
+    end's first solver is used (Clarabel for cvxpy, CVXOPT for picos). Only for the tiniest
+    problems is native Clarabel measurably faster, and ``auto`` picks it there (`AUTO_TINY`).
     """
     if isinstance(backend, Backend):
         be = backend
-    else:
-        if not isinstance(backend, str) or (backend != "auto" and backend not in BACKENDS):
+    elif not isinstance(backend, str) or (backend != "auto" and backend not in BACKENDS):
+        raise InvalidInputError(
+            f"backend must be 'auto' or one of {sorted(BACKENDS)}; received {backend!r}."
+        )
+    elif backend == "auto":
+        if not isinstance(solver, str):
+            raise InvalidInputError(f"solver must be a string; received {solver!r}.")
+        if solver == "auto":
+            tiny = 0 < max_block <= TINY_MAX_BLOCK and 0 < n_rows <= TINY_MAX_ROWS
+            name, solver = AUTO_TINY if tiny else AUTO_DEFAULT
+            return BACKENDS[name], solver
+        offering = [b for b in BACKENDS.values() if solver in b.solvers]
+        if not offering:
             raise InvalidInputError(
-                f"backend must be 'auto' or one of {sorted(BACKENDS)}; received {backend!r}."
+                f"solver must be 'auto' or one of {solver_names()}; received {solver!r}."
             )
-        if backend == "auto":
-            if solver == "auto" and 0 < max_block <= 4 and 0 < n_rows <= 200:
-                return BACKENDS["native"], "clarabel"
-            if solver in ("auto", "ipm", "clarabel", "cvxopt"):
-                be = BACKENDS["native"]
-            elif solver == "scs":
-                be = BACKENDS["cvxpy"]
-            else:
-                raise InvalidInputError(
-                    f"solver must be 'auto', 'ipm', 'clarabel', 'scs' or 'cvxopt'; received {solver!r}."
-                )
-        else:
-            be = BACKENDS[backend]
+        be = offering[0]
+    else:
+        be = BACKENDS[backend]
     if solver == "auto":
         solver = be.solvers[0]
     if not isinstance(solver, str) or solver not in be.solvers:

@@ -15,6 +15,7 @@ import scipy.sparse as sp
 
 from ...errors import SolverError
 from ..program import LMIProgram
+from ..svec import svec_len, unsvec_blocks
 from .base import Backend, SolveResult
 
 __all__ = ["NativeBackend"]
@@ -35,19 +36,9 @@ _CLARABEL = {
 
 def _unsvec_all(z: np.ndarray, sizes: list[int]) -> tuple[np.ndarray, ...] | None:
     """Clarabel's scaled upper-triangle (column-major) blocks → full symmetric matrices."""
-    if z.size != sum(s * (s + 1) // 2 for s in sizes) or not np.all(np.isfinite(z)):
+    if z.size != sum(svec_len(s) for s in sizes) or not np.all(np.isfinite(z)):
         return None
-    out = []
-    r0 = 0
-    for s in sizes:
-        i, j = np.tril_indices(s)
-        v = z[r0 : r0 + i.size] * np.where(i == j, 1.0, 1.0 / np.sqrt(2.0))
-        Z = np.zeros((s, s))
-        Z[i, j] = v
-        Z[j, i] = v
-        out.append(Z)
-        r0 += i.size
-    return tuple(out)
+    return tuple(unsvec_blocks(z, sizes))
 
 
 class NativeBackend(Backend):
@@ -58,14 +49,11 @@ class NativeBackend(Backend):
 
     def solve(self, program: LMIProgram, solver: str, *, verbose: bool = False,
               settings: dict | None = None) -> SolveResult:
-        settings = dict(settings or {})
-        if solver == "ipm":
-            return self._ipm(program, verbose, settings)
-        if solver == "clarabel":
-            return self._clarabel(program, verbose, settings)
-        if solver == "cvxopt":
-            return self._cvxopt(program, verbose, settings)
-        raise SolverError(f"native back end has no solver {solver!r}; use one of {self.solvers}.")
+        method = {"ipm": self._ipm, "clarabel": self._clarabel, "cvxopt": self._cvxopt}.get(solver)
+        if method is None:
+            raise SolverError(
+                f"native back end has no solver {solver!r}; use one of {self.solvers}.")
+        return method(program, verbose, dict(settings or {}))
 
     def _ipm(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
         from .ipm import ipm_solve
