@@ -52,12 +52,10 @@ def _info() -> int:
     print(f"tstoolbox {tstoolbox.__version__} (Python {sys.version.split()[0]})")
     for dist in ("numpy", "scipy", "cvxpy", "picos", "control", "clarabel", "scs", "cvxopt"):
         print(f"  {dist:<9} {_version(dist)}")
-    try:
-        import cvxpy
+    from .lmi.backends import BACKENDS
 
-        print("  cvxpy solvers:", ", ".join(sorted(cvxpy.installed_solvers())))
-    except ImportError:  # pragma: no cover - cvxpy is a dependency
-        print("  cvxpy solvers: cvxpy not importable")
+    for be in BACKENDS.values():
+        print(f"  back end {be.name:<8} solvers: {', '.join(be.solvers)}")
     return 0
 
 

@@ -254,11 +254,8 @@ class CaseStudy:
         ]
 
     def cmd_export_header(self) -> None:
-        try:
-            from . import export
-        except ImportError:
-            print("export-header: not available yet (pendubot.export is not installed).")
-            return
+        from . import export
+
         path = export.write_header(self.out, design=self.design)
         self.files.append(Path(path))
         self.rows.append(("C header (firmware)", str(path), "—"))
