@@ -383,8 +383,8 @@ def make_certificate(
     for arr in (X, P, K):
         if arr is not None:
             arr.setflags(write=False)
-    for v in variables.values():
-        v.setflags(write=False)
+    for val in variables.values():
+        val.setflags(write=False)
     total = time.perf_counter() - t_start
     return Certificate(
         status=status,

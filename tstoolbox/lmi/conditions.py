@@ -81,7 +81,7 @@ def add_combination_lmis(
             else:
                 Aw = Aw + w * A[i]
                 Bj[j] = Bj.get(j, 0.0) + w * B[i]
-        key = _key([W], Aw, *[np.concatenate([[j], Bj[j].ravel()]) for j in sorted(Bj)])
+        key = _key(np.array([W]), Aw, *[np.concatenate([[j], Bj[j].ravel()]) for j in sorted(Bj)])
         if key in seen:
             dropped += 1
             continue
@@ -104,7 +104,7 @@ def add_combination_lmis(
         KL = np.einsum("ij,adp->iajdp", L, EX).reshape(sz, sz, -1)
         KM = np.einsum("ij,cadp->ciajdp", Mc, AE).reshape(len(keep), sz, sz, -1)
         coefX = Ws[:, None, None, None] * KL[None] + KM + KM.transpose(0, 2, 1, 3)
-        coefM = None
+        coefM = np.zeros((0,))
         if pairs:
             KB = np.einsum("ij,padq->piajdq", Mc, BF).reshape(len(pairs), sz, sz, -1)
             coefM = KB + KB.transpose(0, 2, 1, 3)

@@ -298,6 +298,7 @@ def lqr_then_verify(
     for i in range(r):
         ok, lam = _stabilizable(model.A[i], model.B[i])
         if not ok:
+            assert lam is not None
             raise UnstabilizableError(
                 f"vertex {i} is not stabilizable: its mode λ = {lam:.6g} "
                 f"(|λ| = {abs(lam):.6g} ≥ 1) is uncontrollable from B_{i}; no dlqr gain exists."
@@ -356,13 +357,13 @@ def lqr_then_verify(
         lo = radius
     while hi - lo > radius_tol and n_solves < max_solves:
         rho = 0.5 * (lo + hi)
-        c = verify_pdc(model, K, Disk(0.0, rho), relaxation=relax, options=so)
+        cr = verify_pdc(model, K, Disk(0.0, rho), relaxation=relax, options=so)
         n_solves += 1
-        if c.status == "feasible":
-            hi = _tighten(c, rho)
-            best = c
+        if cr.status == "feasible":
+            hi = _tighten(cr, rho)
+            best = cr
         else:
-            if c.status == "inaccurate":
+            if cr.status == "inaccurate":
                 unreliable = True
             lo = rho
     if hi - lo > radius_tol:

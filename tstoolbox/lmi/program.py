@@ -24,7 +24,7 @@ normalization LMI, and ``t ≤ t_cap``.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -181,8 +181,8 @@ def kron(K: Any, F: Aff) -> Aff:
 def bmat(blocks: Sequence[Sequence[Any]]) -> Aff:
     """Block matrix of affine expressions / constants; ``None`` or ``0`` means a zero block."""
     nr, nc = len(blocks), len(blocks[0])
-    rows = [None] * nr
-    cols = [None] * nc
+    rows: list[int | None] = [None] * nr
+    cols: list[int | None] = [None] * nc
     lifted = [[None if (b is None or (np.isscalar(b) and b == 0)) else Aff.lift(b) for b in row]
               for row in blocks]
     for i in range(nr):
@@ -192,8 +192,8 @@ def bmat(blocks: Sequence[Sequence[Any]]) -> Aff:
                 rows[i], cols[j] = b.shape[0], b.shape[1]
     if any(r is None for r in rows) or any(c is None for c in cols):
         raise ValueError("every block row and column needs at least one sized block")
-    ro = np.concatenate([[0], np.cumsum(rows)])
-    co = np.concatenate([[0], np.cumsum(cols)])
+    ro = np.concatenate([[0], np.cumsum([int(r) for r in rows if r is not None])])
+    co = np.concatenate([[0], np.cumsum([int(c) for c in cols if c is not None])])
     const = np.zeros((ro[-1], co[-1]))
     terms: dict[Variable, np.ndarray] = {}
     for i in range(nr):
@@ -240,8 +240,8 @@ class StandardForm:
     n: int
     t_index: int
     t_cap: float
-    A_full: sp.csc_matrix | None = None
-    b_full: np.ndarray | None = None
+    A_full: sp.csc_matrix = field(default_factory=lambda: sp.csc_matrix((0, 0)))
+    b_full: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 class LMIProgram:

@@ -175,7 +175,7 @@ def _check_x0(x0: Any, n: int) -> Any:
 def _x0_scale(x0: Any) -> float:
     if x0 is None:
         return 1.0
-    if np.isscalar(x0):
+    if isinstance(x0, int | float):
         return float(x0) ** 2
     if x0.ndim == 1:
         return float(x0 @ x0)
@@ -198,7 +198,7 @@ class PDCSynthesis(Problem):
         if decay_rate is not None:
             alpha = as_positive_scalar(decay_rate, "decay_rate")
             if model.is_discrete:
-                region = region & Disk(0.0, math.exp(-alpha * model.dt))
+                region = region & Disk(0.0, math.exp(-alpha * float(model.dt or 0.0)))
             else:
                 region = region & HalfPlane(alpha)
         self.region = region
