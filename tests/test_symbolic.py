@@ -162,3 +162,21 @@ def test_diagnose_names_unstabilizable_vertices_and_the_premise() -> None:
     mu = v.uncontrollable[0]
     M = np.hstack([model.A[v.vertex] - mu * np.eye(4), model.B[v.vertex]])
     assert np.linalg.svd(M, compute_uv=False)[-1] < 1e-9 * np.linalg.norm(M, 2)
+
+
+def test_outputs_and_premises_as_a_mapping() -> None:
+    box = {x1: (-1, 1), x2: (-1, 1)}
+    rhs = [x2, -sp.sin(x1) + sp.cos(x1) * u]
+    model = from_sympy(rhs, [x1, x2], [u], box, outputs=[x1 * sp.cos(x1), x2])
+    assert model.C is not None and model.C.shape == (model.n_vertices, 2, 2)
+    X = np.random.default_rng(3).uniform(-1, 1, (500, 2))
+    h = model.memberships(model.premise_values(X))
+    Y = np.einsum("nv,vij,nj->ni", h, model.C, X)
+    np.testing.assert_allclose(Y, np.stack([X[:, 0] * np.cos(X[:, 0]), X[:, 1]], 1), atol=1e-12)
+    with pytest.raises(InvalidInputError, match="feedthrough"):
+        from_sympy(rhs, [x1, x2], [u], box, outputs=[x1 + u])
+    # premises given as {name: expr}: the factorization adapts (sinc vs cos are both needed)
+    m2 = from_sympy(rhs, [x1, x2], [u], box,
+                    premises={"s": sp.sin(x1) / x1, "c": sp.cos(x1)})
+    assert [q.name for q in m2.premises] == ["sinc(x1)", "cos(x1)"]
+    assert _check_exact(m2, rhs, [x1, x2], [u], box) < 1e-12

@@ -121,3 +121,40 @@ def test_cortex_m3_premises_and_control_state_match_python(tora) -> None:
                               libs=["-lm"])
     _, zc, uc = _parse(cbuild.run_qemu(elf), model.n_premises, model.n_inputs)
     _check(model, design, x, zc, uc)
+
+
+def test_exogenous_premises_in_c_on_the_host(tmp_path: Path) -> None:
+    """Premises of the state and of a measured signal e: <prefix>_premises(x, e, z)."""
+    if cbuild.missing_tools("gcc"):
+        pytest.skip("no host C compiler")
+    x1, x2, u, e1 = sp.symbols("x1 x2 u e1")
+    box = {x1: (-1.0, 1.0), x2: (-2.0, 2.0), e1: (0.5, 2.0)}
+    model = ts.from_sympy([x2, -e1 * sp.sin(x1) - x2 + u], [x1, x2], [u], box, exogenous=[e1])
+    K = -np.ones((model.n_vertices, 1, 2))
+    header = ts.export_c_header(model, K, tmp_path / "exo.h", "exo")
+    text = header.read_text()
+    assert "static inline void exo_premises(const float *x, const float *e, float *z)" in text
+    assert "#define EXO_NE 1" in text
+    assert [q.name for q in model.premises] == ["e1*sinc(x1)"]
+    rng = np.random.default_rng(4)
+    X = rng.uniform([-1, -2], [1, 2], (50, 2)).astype(np.float32)
+    E = rng.uniform(0.5, 2.0, (50, 1)).astype(np.float32)
+    rows = ",".join(f"{{{float(a)!r}, {float(b)!r}, {float(c)!r}}}"
+                    for (a, b), (c,) in zip(X, E, strict=True))
+    src = tmp_path / "exo.c"
+    src.write_text(
+        "#include <stdio.h>\n"
+        f"static const float v[50][3] = {{{rows}}};\n"
+        "int main(void)\n{\n    int k;\n    float z[EXO_NZ], uu[1];\n"
+        "    for (k = 0; k < 50; ++k) {\n"
+        "        exo_premises(v[k], &v[k][2], z);\n"
+        "        exo_control_state(v[k], &v[k][2], uu);\n"
+        "        printf(\"%.9g %.9g\\n\", (double)z[0], (double)uu[0]);\n"
+        "    }\n    return 0;\n}\n")
+    exe = tmp_path / "exo"
+    cbuild._run(["gcc", *cbuild.STRICT, "-include", header, src, "-lm", "-o", exe])
+    out = np.array([[float(w) for w in ln.split()] for ln in cbuild._run([exe]).splitlines()])
+    Xd, Ed = X.astype(float), E.astype(float)
+    z = model.premise_values(Xd, Ed)
+    np.testing.assert_allclose(out[:, :1], z, rtol=2e-6)
+    np.testing.assert_allclose(out[:, 1], -Xd.sum(axis=1), rtol=1e-6, atol=1e-6)

@@ -88,7 +88,7 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
     names = law.premise_names
     for j in used_premises:
         c = np.float32(law.center[j])
-        rhs = f"z[{j}]" if c == 0 else f"z[{j}] - {f32(c)}"
+        rhs = f"z[{j}]" if c == 0 else f"z[{j}] - {f32(float(c))}"
         adds += c != 0
         lines.append(f"    const float t{j + 1} = {rhs};  /* {comment_text(names[j])} */")
     # monomials of degree >= 2, built from lower-degree ones
@@ -248,6 +248,7 @@ def render_c_header(
     P = prefix.upper()
     r, m, n = K.shape
     premises = model.premises
+    assert premises is not None  # checked by _check_inputs
     p = len(premises)
     lo = np.array([q.lo for q in premises])
     hi = np.array([q.hi for q in premises])

@@ -175,7 +175,7 @@ class MonomialGains:
         return (
             f"MonomialGains(p={self.n_premises}, m={self.n_inputs}, n={self.n_states}, "
             f"terms={self.n_terms}/{self.coefficients.size}, drop_tol={self.drop_tol:g}, "
-            f"max_dropped={float(np.max(self.dropped_bound, initial=0.0)):.3g})"
+            f"max_dropped={float(np.max(np.asarray(self.dropped_bound), initial=0.0)):.3g})"
         )
 
     # ------------------------------------------------------------ evaluation
@@ -298,18 +298,19 @@ def monomial_gains(
             names.append(b.name)
             lo_hi.append((b.lo, b.hi))
         else:
+            pair: Any = b
             try:
-                lo, hi = (float(v) for v in b)
+                b_lo, b_hi = (float(v) for v in pair)
             except (TypeError, ValueError):
                 raise InvalidInputError(
                     f"bounds[{j}] must be a Premise or a pair (lo, hi); received {b!r}."
                 ) from None
-            if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            if not (np.isfinite(b_lo) and np.isfinite(b_hi) and b_lo < b_hi):
                 raise InvalidInputError(
-                    f"bounds[{j}] must be finite with lo < hi; received ({lo}, {hi})."
+                    f"bounds[{j}] must be finite with lo < hi; received ({b_lo}, {b_hi})."
                 )
             names.append(f"z{j + 1}")
-            lo_hi.append((lo, hi))
+            lo_hi.append((b_lo, b_hi))
     p = len(lo_hi)
     if K.shape[0] != 2**p:
         raise InvalidInputError(

@@ -122,7 +122,7 @@ def _freeze(model: TSModel, j: int) -> TSModel:
     A = 0.5 * (model.A[lo_idx] + model.A[hi_idx])
     B = 0.5 * (model.B[lo_idx] + model.B[hi_idx])
     prem = [model.premises[k] for k in keep] if model.premises else None
-    return TSModel(A, B, dt=model.dt, premises=prem or None)
+    return TSModel(A, B, dt=model.dt, premises=tuple(prem) if prem else None)
 
 
 def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
@@ -199,10 +199,10 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
         from .model import from_sympy
 
         def rebuild(premises: Any) -> TSModel:
-            m2 = from_sympy(info.rhs, info.states, info.inputs, dict(info.box),
-                            outputs=info.outputs, exogenous=info.exogenous or None,
-                            premises=premises)
-            if model.is_discrete:
+            m2: TSModel = from_sympy(info.rhs, info.states, info.inputs, dict(info.box),
+                                     outputs=info.outputs, exogenous=info.exogenous or None,
+                                     premises=premises)
+            if model.dt is not None:
                 from ..discretize import discretize
 
                 method = model.discretization.method if model.discretization else "zoh"
@@ -211,9 +211,8 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
 
         candidates = list(info.alternatives)
         if info.premises_given:  # the user's premises: try what the automatic choice finds
-            auto = rebuild("auto")
-            assert auto.symbolic is not None
-            candidates = list(auto.symbolic.alternatives)
+            auto_info = getattr(rebuild("auto"), "symbolic", None)
+            candidates = list(auto_info.alternatives) if auto_info is not None else []
         for alt in candidates:
             if not info.premises_given and alt == info.factorization:
                 continue

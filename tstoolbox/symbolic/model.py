@@ -511,10 +511,11 @@ def from_sympy(
 
     def entry_values(choice: Sequence[int]) -> tuple[list[np.ndarray], list[tuple[str, int, int]]]:
         vals: dict[tuple[int, int], np.ndarray] = {}
+        zero = np.zeros(pts.shape[0])
         for c, (tc, k) in enumerate(zip(choices, choice, strict=True)):
             j = tc.options[k][0]
-            v = term_vals[offsets[c] + k] if term_vals is not None else 0.0
-            vals[(tc.row, j)] = vals.get((tc.row, j), 0.0) + v
+            v = term_vals[offsets[c] + k] if term_vals is not None else zero
+            vals[(tc.row, j)] = vals.get((tc.row, j), zero) + v
         out, where = [], []
         for (i, j), v in sorted(vals.items()):
             out.append(np.asarray(v))
@@ -614,7 +615,8 @@ def from_sympy(
         else:
             ex = entry_exprs(A, C, where)
             zex = [_normalize(ex[k], centre)[1] for k in chosen]
-            vals = np.stack([entry_values(choice)[0][k] for k in chosen]) if chosen else []
+            vals = (np.stack([entry_values(choice)[0][k] for k in chosen]) if chosen
+                    else np.zeros((0, pts.shape[0])))
         prem = [_premise_name(z) for z in zex]
         signs = tuple(prem[k] for k in range(len(prem)) if sign_changes(vals[k]))
         assignment = tuple(
@@ -743,6 +745,7 @@ def from_sympy(
         )
     if outs is not None:
         ovals = _lambdify(outs, vars_t, X).T
+        assert ts.C is not None
         Cz = np.tensordot(ts.memberships(z), ts.C, axes=(1, 0))
         oerr = np.abs(np.einsum("nij,nj->ni", Cz, xs) - ovals) / (
             np.einsum("nij,nj->ni", np.abs(Cz), np.abs(xs)) + 1e-300)
