@@ -1,9 +1,14 @@
 """Code generation for embedded targets: C99 headers of TS/PDC controllers.
 
-:func:`export_c_header` writes a self-contained header (``static const float`` gains, the sector
-memberships and a ``static inline`` PDC law); :func:`monomial_gains` is the exact rewrite of
-``Σ_i h_i(z) K_i`` in the monomial basis that makes the generated law cheap on an FPU-less MCU.
-See ``docs/embedded.md``.
+`export_c_header` writes a self-contained header (``static const float`` gains, the sector
+memberships and a ``static inline`` PDC law, plus the premise functions for a model from sympy);
+`monomial_gains` is the exact rewrite of ``Σ_i h_i(z) K_i`` in the monomial basis that makes the
+generated law cheap on an FPU-less MCU. See ``docs/embedded.md``.
+
+Layout, for adding another law: ``_ctext.py`` (identifiers, float literals, comments, shared by
+every generated file), ``provenance.py`` (what a header records about the design, duck-typed
+over every result type), ``premises_c.py`` (premise functions of a model from sympy),
+``c_header.py`` (the PDC law). A new law gets its own module built from the first three.
 
 >>> from tstoolbox.codegen import export_c_header, monomial_gains
 """
@@ -18,14 +23,19 @@ from .monomial import (
     monomial_gains,
     transform_matrix,
 )
+from .premises_c import PremiseFunctions, premise_functions
+from .provenance import design_provenance
 
 __all__ = [
     "C_KEYWORDS",
     "FLOAT32_UNIT_ROUNDOFF",
     "MonomialGains",
+    "PremiseFunctions",
+    "design_provenance",
     "export_c_header",
     "hadamard_matrix",
     "monomial_gains",
+    "premise_functions",
     "render_c_header",
     "transform_matrix",
 ]
