@@ -49,6 +49,9 @@ def test_enclosure_contains_the_range_and_is_tight(expr, box) -> None:
 def test_sinc_is_enclosed_without_division_by_zero() -> None:
     r = enclose(sp.sinc(x), {x: (-1e-30, 1e-30)})
     assert r.lo <= 1.0 <= r.hi and r.hi - r.lo < 1e-12
+    r = enclose(sp.sinc(x), {x: (2000.0, 2010.0)})  # beyond the tabulated extrema
+    v = np.sinc(np.linspace(2000.0, 2010.0, 100001) / np.pi)
+    assert r.lo <= v.min() and v.max() <= r.hi
     r = enclose(sp.sinc(x), {x: (-10.0, 10.0)})
     assert r.hi == 1.0 and abs(r.lo - (-0.21723362821122166)) < 1e-11
 

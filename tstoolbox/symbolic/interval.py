@@ -91,6 +91,9 @@ def _iv_sinc(x: Any) -> Any:
     if a <= 0.0 <= b:
         pts.append(iv.mpf(1))
     crit = _sinc_critical()
+    far = float(crit[-1])
+    if b > far or a < -far:  # beyond the tabulated extrema |sinc(t)| <= 1/|t| < 1/far
+        pts.append(iv.mpf([-1.0 / far, 1.0 / far]))
     ts = np.concatenate([crit, -crit])
     for t in ts[(ts >= a) & (ts <= b)]:
         # an extremum: enclose sinc over [t - d, t + d] (0 not inside) so that rounding of the

@@ -49,7 +49,7 @@
 #define PDC_NR 4
 #define PDC_TS 1e-02f  /* sample time [s] */
 
-/* Sector bounds of the premises. */
+/* Sector bounds of the premises (rounded outward to float). */
 static const float pdc_z_lo[PDC_NZ] = {-1e+00f, -1e+00f};
 static const float pdc_z_hi[PDC_NZ] = {1e+00f, 1e+00f};
 /* 1 / (hi - lo) */
