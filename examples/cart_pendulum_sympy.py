@@ -41,7 +41,7 @@ print(model.report())
 dmodel = ts.discretize(model, Ts=0.02)  # keeps the premises and their expressions
 design = ts.pdc_synthesis(dmodel, decay_rate=0.5)  # |z| <= exp(-0.5 Ts)
 print(design)
-header = ts.export_c_header(dmodel, design.K, Path("cart_pendulum.h"), "cart",
+header = ts.export_c_header(dmodel, design.K, Path("out") / "cart_pendulum.h", "cart",
                             design_info=design)
 text = header.read_text()
 print(text[text.index("/* Premise values"):text.index("#endif")])
