@@ -90,6 +90,12 @@ def test_state_index_and_premise_fn_like_the_pendubot():
         PDCController(m, K, state_index=range(8), n_measured=5)
     with pytest.raises(InvalidInputError, match="premise_fn"):
         PDCController(m, K, premise_fn=lambda y: y[..., :1], state_index=range(8), n_measured=9)(y)
+    # premises that read an exogenous signal e cannot come from the state: a clear error
+    exo = [Premise(q.name, q.bounds, func=lambda x, e: np.cos(np.asarray(e)[..., 0])) for q in prem]
+    m_exo = m.replace(premises=tuple(exo))
+    with pytest.raises(InvalidInputError, match="exogenous signals"):
+        PDCController(m_exo, K)(y[:, :8])
+    np.testing.assert_allclose(PDCController(m_exo, K)(y[:, :8], z=z), want, atol=1e-12)
 
 
 def test_validation_names_the_argument():

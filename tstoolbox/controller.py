@@ -287,7 +287,15 @@ class PDCController:
                 "state: give Premise(..., func=lambda x, e: ...), PDCController(..., "
                 "premise_fn=...), or pass z explicitly."
             )
-        return self.model.premise_values(self._states(y))
+        try:
+            return self.model.premise_values(self._states(y))
+        except Exception as exc:
+            raise InvalidInputError(
+                f"the premises' func(x, None) raised {type(exc).__name__}: {exc} for states of "
+                f"shape {self._states(y).shape}. A premise that needs exogenous signals (func(x, "
+                "e) with e set) cannot be computed from the state alone: give PDCController(..., "
+                "premise_fn=lambda y: ...) on the measured vector, or pass z explicitly."
+            ) from exc
 
     def _explicit_premises(self, z: Any, lead: tuple[int, ...]) -> np.ndarray:
         p = self.model.n_premises
