@@ -90,6 +90,7 @@ nav:
       - LQR then verify: lqr-then-verify.md
       - Gain headers for embedded targets: embedded.md
       - The closed loop: closed-loop.md
+      - Disturbances, observers, domains: catalog.md
       - Adding a case study: cases.md
       - Adding a theorem: adding-a-theorem.md
   - Pendubot case study:

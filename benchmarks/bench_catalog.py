@@ -94,7 +94,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
-    grid = [(2, 2), (4, 4)] if args.quick else [(2, 2), (4, 4), (6, 8), (8, 8)]
+    grid = [(2, 2), (4, 4)] if args.quick else [(2, 2), (4, 4), (6, 8), (8, 4)]
     print("| problem | n | r | solves | time [s] | per solve [ms] | result | baseline |")
     print("|---|---:|---:|---:|---:|---:|---|---|")
     ts.pdc_synthesis(random_model(2, 2, 0))  # warm-up (imports, first-solve start-up)
@@ -115,8 +115,8 @@ def main() -> None:
                            gamma_rtol=1e-3)
             row("hinf_analysis (designed K)", n, r, ana.bracket.n_solves, t,
                 f"γ = {ana.gamma:.4g} ({ana.status})")
-        obs, t = timed(ts.observer_synthesis, model, np.eye(n)[:1], decay_rate=0.5)
-        row("observer_synthesis", n, r, 1, t, obs.status)
+        obs, t = timed(ts.observer_synthesis, model, np.eye(n)[: max(1, n // 2)], decay_rate=0.5)
+        row(f"observer_synthesis (p = {max(1, n // 2)})", n, r, 1, t, obs.status)
         dec, t = timed(ts.max_decay_rate, model, synthesis={"max_gain": 100.0}, rtol=1e-3)
         row("max_decay_rate (synthesis, ‖K‖ ≤ 100)", n, r, dec.bracket.n_solves, t,
             f"α = {dec.decay_rate:.4g}")

@@ -31,6 +31,7 @@ GUIDE_PAGES = [
     "lqr-then-verify.md",
     "theory.md",
     "closed-loop.md",
+    "catalog.md",
 ]
 
 FENCE = re.compile(r"^(?P<indent>[ \t]*)```python[^\n]*\n(?P<body>.*?)^(?P=indent)```", re.M | re.S)

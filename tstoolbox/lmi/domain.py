@@ -83,7 +83,8 @@ class DomainOfAttraction:
 
     def summary(self) -> str:
         """Where the certificate holds, in words."""
-        ext = ", ".join(f"|x{i}| ≤ {e:.4g}" for i, e in enumerate(self.extent()))
+        names = self.validity.names or tuple(f"x{i}" for i in range(self.P.shape[0]))
+        ext = ", ".join(f"|{nm}| ≤ {e:.4g}" for nm, e in zip(names, self.extent(), strict=True))
         return (f"domain of attraction: {{x : xᵀPx ≤ {self.level:.6g}}} inside {self.validity!r} "
                 f"(touches face {self.face}); reaches {ext}. Every trajectory of the plant "
                 f"starting in it stays in it and tends to 0 ({self.source}).")
