@@ -114,6 +114,16 @@ def main() -> None:
             ana, t = timed(ts.hinf_analysis, model, np.asarray(res.K), Bw=Bw, Cz=Cz, Dzu=Dzu,
                            gamma_rtol=1e-3)
             row("hinf_analysis (designed K)", n, r, ana.bracket.n_solves, t,
+                f"γ = {ana.gamma:.4g} ({ana.status}; ‖K‖ = "
+                f"{np.linalg.norm(res.K, 2, axis=(1, 2)).max():.3g})")
+        cap, t = timed(ts.hinf_synthesis, model, Bw=Bw, Cz=Cz, Dzu=Dzu, gamma_rtol=1e-3,
+                       max_gain=200.0)
+        row("hinf_synthesis (‖K‖ ≤ 200)", n, r, cap.bracket.n_solves, t,
+            f"γ = {cap.gamma:.4g} ({cap.status})")
+        if cap.K is not None:
+            ana, t = timed(ts.hinf_analysis, model, np.asarray(cap.K), Bw=Bw, Cz=Cz, Dzu=Dzu,
+                           gamma_rtol=1e-3)
+            row("hinf_analysis (those K)", n, r, ana.bracket.n_solves, t,
                 f"γ = {ana.gamma:.4g} ({ana.status})")
         obs, t = timed(ts.observer_synthesis, model, np.eye(n)[: max(1, n // 2)], decay_rate=0.5)
         row(f"observer_synthesis (p = {max(1, n // 2)})", n, r, 1, t, obs.status)

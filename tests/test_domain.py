@@ -94,3 +94,28 @@ def test_domain_synthesis_enlarges_the_domain_and_respects_the_input_bound() -> 
     for h in np.random.default_rng(0).dirichlet(np.ones(2), size=20):
         u = pts @ np.tensordot(h, K, 1)[0]
         assert np.abs(u).max() <= mu * (1 + 1e-6)
+
+
+def test_x0_and_input_bound_respect_the_validity_region() -> None:
+    """The issue's TORA symptom: with x0 and an input bound, the invariant ellipsoid reached far
+    outside the region where the TS model holds. Now an x0 set outside the validity region is
+    refused, the ellipsoid is kept inside it, and without a validity region a warning says the
+    bound is unchecked against it."""
+    model = ts.TSModel.from_vertices(A2, B2, validity=BOX)
+    with pytest.raises(InvalidInputError, match="not inside the model's validity region"):
+        ts.pdc_synthesis(model, x0=1.0, input_bound=50.0)  # the ball reaches |x1| = 1 > 0.8
+    with pytest.raises(InvalidInputError, match="not inside"):
+        ts.pdc_synthesis(model, x0=np.array([0.9, 0.0]), input_bound=50.0)
+    des = ts.pdc_synthesis(model, x0=0.3, input_bound=50.0)
+    assert des.status == "feasible"
+    assert "kept inside the validity region" in des.certificate.description
+    X = np.asarray(des.X)
+    ext = np.sqrt(np.diag(X))  # largest |x_i| on {xᵀ X⁻¹ x <= 1}
+    assert ext[0] <= 0.5 * (1 + 1e-6) and ext[1] <= 2.0 * (1 + 1e-6)
+    pts = _boundary(np.linalg.inv(X), 1.0)
+    assert np.all(pts @ model.validity.H.T <= model.validity.b * (1 + 1e-6))
+    K = np.asarray(des.K)
+    for h in np.random.default_rng(0).dirichlet(np.ones(2), size=10):
+        assert np.abs(pts @ np.tensordot(h, K, 1)[0]).max() <= 50.0 * (1 + 1e-6)
+    with pytest.warns(UserWarning, match="no validity region"):
+        ts.pdc_synthesis(ts.TSModel.from_vertices(A2, B2), x0=0.3, input_bound=50.0)

@@ -209,3 +209,17 @@ def test_bad_input_is_refused_early() -> None:
         ts.hinf_synthesis(model, Bw=[[0.0], [1.0]], Cz=[[1.0, 0.0]], gama=1.0)
     with pytest.raises(InvalidInputError, match="K must have shape"):
         ts.hinf_analysis(model, np.zeros((1, 1, 2)), Bw=[[0.0], [1.0]], Cz=[[1.0, 0.0]])
+
+
+def test_max_gain_keeps_the_design_analysable() -> None:
+    model, _ = _two_rule(False)
+    kw = dict(Bw=[[0.0], [1.0]], Cz=[[1.0, 0.0], [0.0, 0.0]], Dzu=[[0.0], [0.05]],
+              gamma_rtol=1e-2)
+    free = ts.hinf_synthesis(model, **kw)
+    capped = ts.hinf_synthesis(model, max_gain=20.0, **kw)
+    assert capped.status == "feasible"
+    assert np.linalg.norm(capped.K, 2, axis=(1, 2)).max() <= 20.0 * (1 + 1e-6)
+    assert np.linalg.norm(free.K, 2, axis=(1, 2)).max() > 20.0
+    assert capped.gamma >= free.gamma * (1 - 1e-2)  # a bound on the gains costs attenuation
+    ana = ts.hinf_analysis(model, capped.K, **kw)
+    assert ana.status == "feasible" and ana.gamma <= capped.gamma * (1 + 1.1e-2)

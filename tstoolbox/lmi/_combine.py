@@ -77,15 +77,13 @@ def combos_for(relax: Relaxation, r: int, cross: Sequence[np.ndarray]) -> tuple[
     ``Υ_ij + Υ_ji = Υ_ii + Υ_jj`` and the pair is implied. When they are equal at every vertex
     the double sum is a single sum and only the r diagonal conditions remain ("diagonal").
     """
-    from .analysis import _COND_NAMES
-
     eq = np.ones((r, r), dtype=bool)
     for c in cross:
         eq &= _equal(np.asarray(c))
     if bool(eq.all()):
         return [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)], "diagonal"
     combos = relax.combinations(r, lambda i, j: bool(eq[i, j]))
-    return combos, _COND_NAMES.get(type(relax), relax.name)
+    return combos, relax.name
 
 
 def add_relaxed(

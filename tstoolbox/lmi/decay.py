@@ -38,14 +38,15 @@ from ..errors import InvalidInputError
 from ..regions import Disk, HalfPlane, Region, as_region
 from ..tsmodel import TSModel
 from ._combine import bracket_status, validity_note
-from ._common import SolveOptions, check_gains, check_model, reject_unknown
-from .analysis import pdc_conditions, verify_pdc
 from .bisect import BisectionResult, bisect_certified
-from .certificate import DEFAULT_MARGIN, Certificate, CertificateFields, LMICheck, check_program
+from .certificate import Certificate, CertificateFields, LMICheck, check_program
 from .conditions import add_combination_lmis
+from .options import SolveOptions, merge_options
 from .program import LMIProgram
 from .relaxations import get_relaxation
+from .stability import check_model
 from .synthesis import PDCDesign, pdc_synthesis
+from .verify import check_gains, pdc_conditions, verify_pdc
 
 __all__ = ["DecayRateResult", "certified_decay_rate", "certified_radius", "max_decay_rate",
            "min_disk_radius"]
@@ -185,9 +186,9 @@ def _recheck_region(model: TSModel, K: np.ndarray, X: np.ndarray, region: Region
 
 
 def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None, relax: Any,
-            opts: dict[str, Any], synth: dict[str, Any], rtol: float, max_solves: int,
+            opts: SolveOptions, synth: dict[str, Any], rtol: float, max_solves: int,
             center: float, t0: float, problem: str) -> DecayRateResult:
-    margin = float(opts.get("margin", DEFAULT_MARGIN))
+    margin = float(opts.margin)
 
     def region_at(v: float) -> Region:
         part: Region = HalfPlane(v) if kind == "halfplane" else Disk(center, v)
@@ -204,9 +205,9 @@ def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None
     def solve(v: float) -> tuple[str, Any]:
         reg = region_at(v)
         if K is not None:
-            cert = verify_pdc(model, K, reg, relaxation=relax, **opts)
+            cert = verify_pdc(model, K, reg, relaxation=relax, options=opts)
             return bracket_status(cert), cert
-        des = pdc_synthesis(model, reg, relax, **opts, **synth)
+        des = pdc_synthesis(model, reg, relax, options=opts, **synth)
         return bracket_status(des.certificate), des
 
     def tighten(payload: Any, v: float) -> float | None:
@@ -277,7 +278,8 @@ def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None
         alpha, rho = res.value, float("nan")
     else:
         rho = res.value
-        alpha = (-math.log(rho) / model.dt if (model.is_discrete and center == 0 and rho > 0)
+        dt = model.dt
+        alpha = (-math.log(rho) / dt if (dt is not None and center == 0 and rho > 0)
                  else float("nan"))
     return DecayRateResult(
         decay_rate=float(alpha), radius=float(rho), lower=res.lower, upper=res.upper,
@@ -288,10 +290,9 @@ def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None
 
 
 def _prepare(func: Any, model: Any, K: Any, region: Any, relaxation: Any, rtol: Any,
-             max_solves: Any, synthesis: Any, opts: dict[str, Any]) -> tuple[
+             max_solves: Any, synthesis: Any) -> tuple[
         TSModel, np.ndarray | None, Region | None, Any, float, int, dict[str, Any]]:
     model = check_model(model)
-    SolveOptions.parse(opts, ("scaling",))
     get_relaxation(relaxation)
     Kc = None if K is None else check_gains(model, K)
     base = None if region is None else as_region(region, model.is_discrete)
@@ -319,13 +320,8 @@ def max_decay_rate(
     rtol: float = 1e-3,
     max_solves: int = 30,
     synthesis: dict[str, Any] | None = None,
-    scaling: Any = "auto",
-    backend: Any = "auto",
-    solver: str = "auto",
-    margin: float = DEFAULT_MARGIN,
-    verbose: bool = False,
-    solver_settings: dict | None = None,
-    **unknown: Any,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
 ) -> DecayRateResult:
     """The largest certified decay rate α: of the PDC loop with gains ``K``, or of any PDC design.
 
@@ -349,8 +345,10 @@ def max_decay_rate(
     synthesis : dict, optional
         [pdc_synthesis][tstoolbox.pdc_synthesis] options (``max_gain``, ``x0``,
         ``input_bound`` …) — the answer is the best α a design can certify under them.
-    scaling, backend, solver, margin, verbose, solver_settings
-        See [quadratic_stability][tstoolbox.quadratic_stability].
+    options : SolveOptions, optional
+    **solve_options
+        Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields, used by every solve;
+        anything else is refused.
 
     Returns
     -------
@@ -366,11 +364,9 @@ def max_decay_rate(
     ('feasible', 1.0)
     """
     t0 = time.perf_counter()
-    reject_unknown(max_decay_rate, unknown)
-    opts = dict(scaling=scaling, backend=backend, solver=solver, margin=margin, verbose=verbose,
-                solver_settings=solver_settings)
+    opts = merge_options(max_decay_rate, options, solve_options)
     model, Kc, base, relax, rtol, ms, synth = _prepare(
-        max_decay_rate, model, K, region, relaxation, rtol, max_solves, synthesis, opts)
+        max_decay_rate, model, K, region, relaxation, rtol, max_solves, synthesis)
     if model.is_discrete:
         return _search(model, Kc, "disk", base, relax, opts, synth, rtol, ms, 0.0, t0,
                        "max_decay_rate")
@@ -388,13 +384,8 @@ def min_disk_radius(
     rtol: float = 1e-4,
     max_solves: int = 30,
     synthesis: dict[str, Any] | None = None,
-    scaling: Any = "auto",
-    backend: Any = "auto",
-    solver: str = "auto",
-    margin: float = DEFAULT_MARGIN,
-    verbose: bool = False,
-    solver_settings: dict | None = None,
-    **unknown: Any,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
 ) -> DecayRateResult:
     """The smallest certified radius ρ of ``Disk(center, ρ)`` (gains ``K`` or a PDC design).
 
@@ -409,8 +400,7 @@ def min_disk_radius(
     K : array (r, m, n), optional
     center : float
         Center of the disk (real).
-    region, relaxation, rtol, max_solves, synthesis, scaling, backend, solver, margin,
-    verbose, solver_settings
+    region, relaxation, rtol, max_solves, synthesis, options, **solve_options
         As in [max_decay_rate][tstoolbox.max_decay_rate].
 
     Returns
@@ -427,11 +417,9 @@ def min_disk_radius(
     ('feasible', 0.5)
     """
     t0 = time.perf_counter()
-    reject_unknown(min_disk_radius, unknown)
-    opts = dict(scaling=scaling, backend=backend, solver=solver, margin=margin, verbose=verbose,
-                solver_settings=solver_settings)
+    opts = merge_options(min_disk_radius, options, solve_options)
     model, Kc, base, relax, rtol, ms, synth = _prepare(
-        min_disk_radius, model, K, region, relaxation, rtol, max_solves, synthesis, opts)
+        min_disk_radius, model, K, region, relaxation, rtol, max_solves, synthesis)
     try:
         c = float(center)
     except (TypeError, ValueError):

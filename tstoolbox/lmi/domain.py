@@ -32,14 +32,17 @@ from ..regions import Region, as_region
 from ..tsmodel import TSModel
 from ..validity import ValidityRegion, as_validity
 from ._combine import bracket_status, combos_for, recheck
-from ._common import SolveOptions, check_model, reject_unknown, solve_and_certify
 from .bisect import BisectionResult, bisect_certified
-from .certificate import DEFAULT_MARGIN, Certificate, CertificateFields
+from .certificate import Certificate, CertificateFields
 from .conditions import add_combination_lmis
+from .options import SolveOptions, merge_options
+from .pipeline import solve_problem
+from .problem import Problem, StateData
 from .program import LMIProgram, bmat
-from .relaxations import get_relaxation
+from .relaxations import Combination, get_relaxation
+from .stability import check_model
 
-__all__ = ["DomainDesign", "DomainOfAttraction", "domain_of_attraction", "domain_synthesis",
+__all__ = ["DomainDesign", "DomainOfAttraction", "DomainProblem", "domain_of_attraction", "domain_synthesis",
            "ellipsoid_in_polytope_lmis", "x0_validity_guard"]
 
 
@@ -239,6 +242,69 @@ class DomainDesign(CertificateFields):
                 f"domain={self.domain!r})")
 
 
+class DomainProblem(Problem):
+    """PDC conditions with the ellipsoid ``{xᵀ X⁻¹ x ≤ 1}`` inside the validity region and
+    ``X ⪰ s R`` (for one ``s``)."""
+
+    name = "domain_synthesis"
+    #: the face LMIs h_kᵀ X h_k ≤ b_k² and X ⪰ s R are stated in the original coordinates
+    scalable = False
+
+    def __init__(self, model: TSModel, validity: ValidityRegion, region: Region,
+                 combos: list[Combination], conditions: str, R: np.ndarray, mu: float | None,
+                 m_bound: float, s: float) -> None:
+        self.model, self.validity, self.region = model, validity, region
+        self.combos, self.conditions, self.R = combos, conditions, R
+        self.mu, self.m_bound, self.s = mu, m_bound, float(s)
+        self._data = StateData(model)
+
+    def at(self, s: float) -> DomainProblem:
+        """The same problem for another ``s``."""
+        return DomainProblem(self.model, self.validity, self.region, self.combos,
+                             self.conditions, self.R, self.mu, self.m_bound, s)
+
+    def data(self) -> StateData:
+        return self._data
+
+    def build(self, prog: LMIProgram, d: StateData) -> None:
+        n, m, r = d.n, d.m, d.r
+        v, s, R, mu, mb = self.validity, self.s, self.R, self.mu, self.m_bound
+        X = prog.symmetric("X", n, scale=("T", "T"))
+        Ms = [prog.full(f"M{j + 1}", m, n, scale=(None, "T")) for j in range(r)]
+        prog.add("X > 0", -X, "strict", "X ≻ 0")
+        add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms)
+        ellipsoid_in_polytope_lmis(prog, X, v)
+        prog.add("X >= s R", s * R - X, "nonstrict", "X ⪰ s R")
+        x_scale = float(np.max(v.b**2 / np.sum(v.H**2, axis=1)))
+        if not v.bounded:
+            prog.add("X bound", X - 1e3 * x_scale * np.eye(n), "normalization",
+                     "X ⪯ x_bound I")
+        if mu is not None:
+            for j, Mj in enumerate(Ms):
+                prog.add(f"input bound M{j + 1}", -bmat([[X, Mj.T], [Mj, mu**2 * np.eye(m)]]),
+                         "nonstrict", "[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0")
+        for j, Mj in enumerate(Ms):
+            prog.add(f"M bound M{j + 1}", -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * np.eye(n)]]),
+                     "nonstrict", "‖M_j‖₂ ≤ m_bound")
+        prog.initial["X"] = 0.5 * max(s, 0.0) * R
+
+    def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
+        X = values["X"]
+        return {"K": np.stack([np.linalg.solve(X.T, values[f"M{j + 1}"].T).T
+                               for j in range(d.r)])}
+
+    def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
+        K = np.asarray(outputs["K"])
+        return {"X": values["X"], **{f"M{j + 1}": K[j] @ values["X"] for j in range(K.shape[0])}}
+
+    def description(self) -> str:
+        mu = self.mu
+        return (f"domain_synthesis at s = {self.s:.6g}: X ⪰ s R, ellipsoid {{xᵀX⁻¹x ≤ 1}} inside "
+                f"{self.validity!r} (h_kᵀ X h_k ≤ b_k²), PDC conditions on {self.region!r} "
+                f"({self.conditions}), K_j = M_j X⁻¹"
+                f"{'' if mu is None else f', ‖u‖ ≤ {mu:g} on the ellipsoid'}")
+
+
 def domain_synthesis(
     model: TSModel,
     box: Any = None,
@@ -250,12 +316,8 @@ def domain_synthesis(
     m_bound: float | None = None,
     rtol: float = 1e-3,
     max_solves: int = 30,
-    backend: Any = "auto",
-    solver: str = "auto",
-    margin: float = DEFAULT_MARGIN,
-    verbose: bool = False,
-    solver_settings: dict | None = None,
-    **unknown: Any,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
 ) -> DomainDesign:
     """PDC gains that maximize the certified domain of attraction inside the validity region.
 
@@ -281,8 +343,10 @@ def domain_synthesis(
         ``‖M_j‖₂ ≤ m_bound`` (default ``1e3 · max(1, ‖A‖/‖B‖) · max(b²/‖h‖²)``).
     rtol, max_solves
         Bisection tolerance and budget.
-    backend, solver, margin, verbose, solver_settings
-        See [quadratic_stability][tstoolbox.quadratic_stability].
+    options : SolveOptions, optional
+    **solve_options
+        Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
+        (The face LMIs are stated in the original coordinates: no state scaling is used.)
 
     Returns
     -------
@@ -299,11 +363,9 @@ def domain_synthesis(
     ('feasible', True, True)
     """
     t0 = time.perf_counter()
-    reject_unknown(domain_synthesis, unknown)
+    opts = merge_options(domain_synthesis, options, solve_options)
     model = check_model(model)
-    so, _ = SolveOptions.parse(dict(backend=backend, solver=solver, margin=margin,
-                                    verbose=verbose, solver_settings=solver_settings))
-    n, m, r = model.n_states, model.n_inputs, model.n_vertices
+    n, r = model.n_states, model.n_vertices
     if box is None:
         if model.validity is None:
             raise InvalidInputError("domain_synthesis needs the validity region: pass box=... or "
@@ -342,43 +404,11 @@ def domain_synthesis(
     if not isinstance(max_solves, int) or isinstance(max_solves, bool) or max_solves < 1:
         raise InvalidInputError(f"max_solves must be an int >= 1; received {max_solves!r}.")
 
-    def build(prog: LMIProgram, s: float) -> None:
-        X = prog.symmetric("X", n)
-        Ms = [prog.full(f"M{j + 1}", m, n) for j in range(r)]
-        prog.add("X > 0", -X, "strict", "X ≻ 0")
-        add_combination_lmis(prog, reg, X, combos, model.A, model.B, Ms=Ms)
-        ellipsoid_in_polytope_lmis(prog, X, v)
-        prog.add("X >= s R", s * R - X, "nonstrict", "X ⪰ s R")
-        if not v.bounded:
-            prog.add("X bound", X - 1e3 * x_scale * np.eye(n), "normalization",
-                     "X ⪯ x_bound I")
-        if mu is not None:
-            for j, Mj in enumerate(Ms):
-                prog.add(f"input bound M{j + 1}", -bmat([[X, Mj.T], [Mj, mu**2 * np.eye(m)]]),
-                         "nonstrict", "[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0")
-        for j, Mj in enumerate(Ms):
-            prog.add(f"M bound M{j + 1}", -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * np.eye(n)]]),
-                     "nonstrict", "‖M_j‖₂ ≤ m_bound")
-        prog.initial["X"] = 0.5 * s * R
-
-    def gains(values: dict[str, np.ndarray]) -> np.ndarray:
-        Xv = values["X"]
-        return np.stack([np.linalg.solve(Xv.T, values[f"M{j + 1}"].T).T for j in range(r)])
-
-    def user_values(values: dict[str, np.ndarray], K: np.ndarray) -> dict[str, np.ndarray]:
-        return {"X": values["X"], **{f"M{j + 1}": K[j] @ values["X"] for j in range(r)}}
-
+    base = DomainProblem(model, v, reg, combos, cond, R, mu, mb, 0.0)
     checked: dict[float, Certificate] = {}
 
     def solve(s: float) -> tuple[str, Certificate]:
-        prog = LMIProgram(t_cap=1.0)
-        build(prog, s)
-        desc = (f"domain_synthesis at s = {s:.6g}: X ⪰ s R, ellipsoid {{xᵀX⁻¹x ≤ 1}} inside "
-                f"{v!r} (h_kᵀ X h_k ≤ b_k²), PDC conditions on {reg!r} ({cond}), K_j = M_j X⁻¹"
-                f"{'' if mu is None else f', ‖u‖ ≤ {mu:g} on the ellipsoid'}.")
-        cert = solve_and_certify(prog, so, t_start=t0, problem="domain_synthesis",
-                                 conditions=cond, description=desc, region=reg,
-                                 extract_K=gains, original=(prog, user_values))
+        cert = solve_problem(base.at(s), opts, t_start=t0).certificate
         return bracket_status(cert), cert
 
     def tighten(cert: Certificate, s: float) -> float | None:
@@ -390,10 +420,11 @@ def domain_synthesis(
             c = exact * (1 - e)
             if c <= s:
                 return None
+            pc = base.at(c)
             prog = LMIProgram()
-            build(prog, c)
-            c2 = recheck(cert, prog, user_values(dict(cert.variables), np.asarray(cert.K)),
-                         so.margin, cert.description.replace(f"s = {s:.6g}", f"s = {c:.6g}"))
+            pc.build(prog, pc.data())
+            c2 = recheck(cert, prog, pc.check_values(dict(cert.variables), {"K": cert.K}),
+                         opts.margin, pc.description())
             if c2 is not None:
                 checked[c] = c2
                 return c
@@ -457,10 +488,10 @@ def x0_validity_guard(model: TSModel, x0: Any, bounds: bool) -> bool:
                 "input_bound/output_bound hold on the invariant ellipsoid of the TS closed loop; "
                 "the model has no validity region (TSModel(..., validity=...)), so nothing "
                 "checks that this ellipsoid stays where the TS model equals the plant.",
-                UserWarning, stacklevel=3)
+                UserWarning, stacklevel=4)
         return False
     if np.isscalar(x0):
-        phi = float(x0)
+        phi = float(np.asarray(x0, dtype=float))
         inside = phi <= v.scale()
         what = f"the ball ‖x0‖ ≤ {phi:g}"
     else:

@@ -56,8 +56,10 @@ margin above |value|"; such a step counts as inaccurate and does not move the pr
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -74,14 +76,19 @@ from ._combine import (
     recheck,
     validity_note,
 )
-from ._common import SolveOptions, check_gains, check_model, reject_unknown, solve_and_certify
 from .bisect import BisectionResult, bisect_certified
-from .certificate import DEFAULT_MARGIN, Certificate, CertificateFields
+from .certificate import Certificate, CertificateFields
 from .conditions import add_combination_lmis
+from .options import SolveOptions, merge_options
+from .pipeline import solve_problem
+from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat, kron
 from .relaxations import Combination, get_relaxation
+from .scaling import lyapunov_hint
+from .stability import check_model
+from .verify import check_gains
 
-__all__ = ["HinfResult", "bounded_real_lmi", "frozen_hinf_norms", "hinf_analysis",
+__all__ = ["HinfAnalysisProblem", "HinfProblem", "HinfResult", "bounded_real_lmi", "frozen_hinf_norms", "hinf_analysis",
            "hinf_norm", "hinf_synthesis"]
 
 
@@ -112,6 +119,10 @@ def bounded_real_lmi(GX: Any, Bw: np.ndarray, CX: Any, D: np.ndarray, X: Any, ga
            [ 1.,  0., -1.]])
     """
     nw, nz = Bw.shape[1], D.shape[0]
+    Bw_: Any
+    D_: Any
+    gw: Any
+    gz: Any
     if tau is None:
         Bw_, D_, gw, gz = Bw, D, -gamma * np.eye(nw), -gamma * np.eye(nz)
     else:
@@ -230,73 +241,130 @@ def frozen_hinf_norms(model: TSModel, K: Any, *, Bw: Any, Cz: Any, Dzu: Any = No
 
 
 # ----------------------------------------------------------------------------- the problem
-class _HinfProblem:
-    """Variables and conditions (pipeline-ready: ``build(prog, d, gamma)``, ``read_back``)."""
+class HinfProblem(Problem):
+    """Common ``X ≻ 0`` and the bounded real lemma ``Σ w Υ_ij ≺ 0`` at a fixed γ (τ-form).
+
+    Synthesis (``K is None``: ``M_j = K_j X`` are decision matrices); the subclass
+    [HinfAnalysisProblem][tstoolbox.lmi.hinf.HinfAnalysisProblem] has given gains.
+    """
+
+    name = "hinf_synthesis"
 
     def __init__(self, d: _Data, K: np.ndarray | None, combos: list[Combination],
-                 conditions: str, region: Region | None, m_bound: float | None) -> None:
+                 conditions: str, region: Region | None, m_bound: float | None,
+                 gamma: float, max_gain: float | None = None, x_bound: float = 1e4) -> None:
         self.d, self.K, self.combos, self.conditions = d, K, combos, conditions
-        self.region, self.m_bound = region, m_bound
-        self.name = "hinf_analysis" if K is not None else "hinf_synthesis"
+        self.region, self.m_bound, self.gamma = region, m_bound, float(gamma)
+        self.max_gain, self.x_bound = max_gain, x_bound
+        arrays: dict[str, tuple[Any, str | None]] = {
+            "Bw": (d.Bw, "B"), "Cz": (d.Cz, "C"), "Dzu": (d.Dzu, None), "Dzw": (d.Dzw, None)}
+        if K is not None:
+            arrays["K"] = (K, "C")
+        self._data = StateData(d.model, **arrays)
 
-    def build(self, prog: LMIProgram, gamma: float) -> None:
-        d, model = self.d, self.d.model
-        n, m, r = model.n_states, model.n_inputs, model.n_vertices
-        A, B = model.A, model.B
-        X = prog.symmetric("X", n)
+    def at(self, gamma: float) -> HinfProblem:
+        """The same problem at another γ."""
+        return type(self)(self.d, self.K, self.combos, self.conditions, self.region,
+                          self.m_bound, gamma, self.max_gain, self.x_bound)
+
+    def data(self) -> StateData:
+        return self._data
+
+    def build(self, prog: LMIProgram, d: StateData) -> None:
+        n, m, r = d.n, d.m, d.r
+        A, B = d.A, d.B
+        Bw, Cz, Dzu, Dzw = d["Bw"], d["Cz"], d["Dzu"], d["Dzw"]
+        X = prog.symmetric("X", n, scale=("T", "T"))
         tau = prog.symmetric("tau", 1)
-        Ms = None if self.K is not None else [prog.full(f"M{j + 1}", m, n) for j in range(r)]
+        K = d.get("K")
+        Ms = None if K is not None else [
+            prog.full(f"M{j + 1}", m, n, scale=(None, "T")) for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         prog.add("tau > 0", -tau, "strict", "τ ≻ 0")
-        K = self.K
+        discrete = d.is_discrete
+        gamma = self.gamma
 
         def ups(i: int, j: int) -> Aff:
             if K is not None:
                 GX = (A[i] + B[i] @ K[j]) @ X
-                CX = (d.Cz[i] + d.Dzu[i] @ K[j]) @ X
+                CX = (Cz[i] + Dzu[i] @ K[j]) @ X
             else:
                 assert Ms is not None
                 GX = A[i] @ X + B[i] @ Ms[j]
-                CX = d.Cz[i] @ X + d.Dzu[i] @ Ms[j]
-            return bounded_real_lmi(GX, d.Bw[i], CX, d.Dzw[i], X, gamma, model.is_discrete,
-                                    tau=tau)
+                CX = Cz[i] @ X + Dzu[i] @ Ms[j]
+            return bounded_real_lmi(GX, Bw[i], CX, Dzw[i], X, gamma, discrete, tau=tau)
 
         add_relaxed(prog, "hinf", self.combos, ups,
                     "Υ_ij = τ·(bounded real lemma of (A_i + B_i K_j, Bw_i, Cz_i + Dzu_i K_j, "
                     "Dzw_i) at X/τ)")
         if self.region is not None:
             add_combination_lmis(prog, self.region, X, self.combos, A, B, K=K, Ms=Ms)
-        # homogeneous in (X, M, τ): X ⪯ I without loss of generality
-        prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
-        prog.initial["X"] = 0.5 * np.eye(n)
         prog.initial["tau"] = np.eye(1)
+        if self.max_gain is None:
+            # homogeneous in (X, M, τ): X ⪯ I without loss of generality
+            prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
+            prog.initial["X"] = 0.5 * np.eye(n)
+        else:
+            # X ⪰ I (still WLOG, by homogeneity) and ‖M_j‖ ≤ k̄ give ‖K_j‖ ≤ ‖M_j‖‖X⁻¹‖ ≤ k̄
+            prog.add("normalization X >= I", np.eye(n) - X, "nonstrict", "X ⪰ I")
+            prog.add("X bound", X - self.x_bound * np.eye(n), "normalization", "X ⪯ x_bound I")
+            prog.initial["X"] = 2.0 * np.eye(n)
         if Ms is not None:
             assert self.m_bound is not None
-            mb = self.m_bound
+            mb = self.m_bound if self.max_gain is None else self.max_gain
             for j, Mj in enumerate(Ms):
                 F = -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * np.eye(n)]])
                 prog.add(f"M bound M{j + 1}", F, "nonstrict", "‖M_j‖₂ ≤ m_bound")
 
-    def read_back(self, values: dict[str, np.ndarray]) -> np.ndarray | None:
+    def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         if self.K is not None:
-            return self.K
+            return {"K": np.array(self.K)}
         X = values["X"]
-        r = self.d.model.n_vertices
-        return np.stack([np.linalg.solve(X.T, values[f"M{j + 1}"].T).T for j in range(r)])
+        return {"K": np.stack([np.linalg.solve(X.T, values[f"M{j + 1}"].T).T
+                               for j in range(d.r)])}
 
-    def check_values(self, values: dict[str, np.ndarray], K: np.ndarray) -> dict[str, np.ndarray]:
+    def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
         out = {"X": values["X"], "tau": values["tau"]}
         if self.K is None:
+            K = outputs["K"]
             for j in range(K.shape[0]):
                 out[f"M{j + 1}"] = K[j] @ values["X"]
         return out
 
+    def description(self) -> str:
+        return (f"{self.name} at γ = {self.gamma:.6g}: X ≻ 0 and the bounded real lemma "
+                f"Σ w Υ_ij ≺ 0 ({self.conditions} conditions, {len(self.combos)} combinations) "
+                f"for the {'discrete' if self.d.model.is_discrete else 'continuous'} TS closed "
+                "loop; Υ is affine in the closed-loop data, so the blended inequality holds for "
+                "every membership")
 
-def _gamma_of(problem: _HinfProblem, values: dict[str, np.ndarray]) -> float:
+    def extra(self) -> dict[str, Any]:
+        return {"gamma": self.gamma}
+
+    @property
+    def scalable(self) -> bool:  # type: ignore[override]
+        """``‖K_j‖ ≤ k̄`` via ``X ⪰ I`` is stated in the original coordinates."""
+        return self.max_gain is None
+
+    def scaling_hint(self, d: StateData) -> np.ndarray | None:
+        K = d.get("K")
+        if K is None:
+            return None
+        return lyapunov_hint(d.A[0] + d.B[0] @ K[0], d.is_discrete)
+
+
+class HinfAnalysisProblem(HinfProblem):
+    """The bounded real lemma of the PDC loop with given gains ``K`` (role "C")."""
+
+    name = "hinf_analysis"
+
+
+def _gamma_of(problem: HinfProblem, values: dict[str, np.ndarray]) -> float:
     """Smallest γ for which the H∞ LMIs hold at these decision matrices (Schur complement)."""
     p0, p1 = LMIProgram(), LMIProgram()
-    problem.build(p0, 0.0)
-    problem.build(p1, 1.0)
+    d = problem.data()
+    problem.at(0.0).build(p0, d)
+    problem.at(1.0).build(p1, d)
     y = p0.vector(values)
     best = 0.0
     for l0, l1 in zip(p0.lmis, p1.lmis, strict=True):
@@ -401,52 +469,35 @@ class HinfResult(CertificateFields):
 
 
 # ----------------------------------------------------------------------------- front ends
-def _run(problem: _HinfProblem, so: SolveOptions, t0: float, gamma: float | None,
+def _run(problem: HinfProblem, opts: SolveOptions, t0: float, gamma: float | None,
          gamma_rtol: float, max_solves: int, lower: float, lower_reason: str,
          start: float) -> tuple[float, Certificate, BisectionResult | None]:
-    model = problem.d.model
     checked: dict[float, Certificate] = {}
     last: list[Certificate] = []
 
     def solve(g: float) -> tuple[str, Certificate]:
-        prog = LMIProgram(t_cap=1.0)
-        problem.build(prog, g)
-        K0 = problem.K
-        desc = (f"{problem.name} at γ = {g:.6g}: X ≻ 0 and the bounded real lemma Σ w Υ_ij ≺ 0 "
-                f"({problem.conditions} conditions, {len(problem.combos)} combinations) for the "
-                f"{'discrete' if model.is_discrete else 'continuous'} TS closed loop; Υ is affine "
-                "in the closed-loop data, so the blended inequality holds for every membership.")
-        cert = solve_and_certify(
-            prog, so, t_start=t0, problem=problem.name, conditions=problem.conditions,
-            description=desc, region=problem.region, K=None if K0 is None else np.array(K0),
-            extract_K=None if K0 is not None else (lambda v: problem.read_back(v)),
-            extra={"gamma": g},
-            # synthesis: the final check rebuilds M_j = K_j X from the returned gains; for
-            # analysis (no change of variables, no scaling) it would be the same program again
-            original=None if K0 is not None else (
-                prog, lambda v, K: problem.check_values(v, K)),
-        )
-        last[:] = [cert]
-        return bracket_status(cert), cert
+        sol = solve_problem(problem.at(g), opts, t_start=t0)
+        last[:] = [sol.certificate]
+        return bracket_status(sol.certificate), sol.certificate
 
     def tighten(cert: Certificate, g: float) -> float | None:
         values = dict(cert.variables)
         gc = _gamma_of(problem, values)
         if not np.isfinite(gc) or gc >= g:
             return None
+        K = None if cert.K is None else np.asarray(cert.K)
         for eps in (1e-6, 1e-4, 1e-2):
             gt = gc * (1 + eps) + 1e-300
             if gt >= g:
                 return None
+            pg = problem.at(gt)
             prog = LMIProgram()
-            problem.build(prog, gt)
-            c2 = recheck(cert, prog, problem.check_values(values, np.asarray(cert.K)),
-                         so.margin, cert.description.replace(f"γ = {g:.6g}", f"γ = {gt:.6g}")
-                         + f" (γ tightened from {g:.6g}: the exact γ these X, M certify, "
-                           "re-checked with the margin rule)",
-                         original=bool(cert.original_lmis))
+            pg.build(prog, pg.data())
+            c2 = recheck(cert, prog, pg.check_values(values, {"K": K}), opts.margin,
+                         pg.description() + f" (γ tightened from {g:.6g}: the exact γ these "
+                         "X, M certify, re-checked with the margin rule)")
             if c2 is not None:
-                checked[gt] = c2
+                checked[gt] = dataclasses.replace(c2, extra=MappingProxyType({"gamma": gt}))
                 return gt
         return None
 
@@ -464,20 +515,20 @@ def _run(problem: _HinfProblem, so: SolveOptions, t0: float, gamma: float | None
     return float("nan"), last[0], res
 
 
-def _common(model: Any, Bw: Any, Cz: Any, Dzu: Any, Dzw: Any, region: Any, relaxation: Any,
-            opts: dict[str, Any]) -> tuple[_Data, SolveOptions, dict[str, Any], Region | None]:
+def _common(func: Any, model: Any, Bw: Any, Cz: Any, Dzu: Any, Dzw: Any, region: Any,
+            relaxation: Any, gamma: Any, gamma_rtol: Any, max_solves: Any, options: Any,
+            solve_options: dict[str, Any]) -> tuple[_Data, SolveOptions, Region | None,
+                                                    float | None, float, int]:
+    opts = merge_options(func, options, solve_options)
     model = check_model(model)
-    so, extra = SolveOptions.parse(opts, ("gamma", "gamma_rtol", "max_solves", "m_bound"))
     d = _data(model, Bw, Cz, Dzu, Dzw)
     get_relaxation(relaxation)
     reg = None if region is None else as_region(region, model.is_discrete)
-    if extra.get("gamma") is not None:
-        extra["gamma"] = as_positive_scalar(extra["gamma"], "gamma")
-    extra["gamma_rtol"] = as_positive_scalar(extra.get("gamma_rtol", 1e-3), "gamma_rtol")
-    ms = extra.get("max_solves", 30)
-    if not isinstance(ms, int) or isinstance(ms, bool) or ms < 1:
-        raise InvalidInputError(f"max_solves must be an int >= 1; received {ms!r}.")
-    return d, so, extra, reg
+    g = None if gamma is None else as_positive_scalar(gamma, "gamma")
+    rt = as_positive_scalar(gamma_rtol, "gamma_rtol")
+    if not isinstance(max_solves, int) or isinstance(max_solves, bool) or max_solves < 1:
+        raise InvalidInputError(f"max_solves must be an int >= 1; received {max_solves!r}.")
+    return d, opts, reg, g, rt, max_solves
 
 
 def _start(d: _Data, lower: float) -> float:
@@ -491,7 +542,7 @@ def _start(d: _Data, lower: float) -> float:
     return float(s) if s > 0 else 1.0
 
 
-def _finish(problem: _HinfProblem, gamma: float, cert: Certificate, res: BisectionResult | None,
+def _finish(problem: HinfProblem, gamma: float, cert: Certificate, res: BisectionResult | None,
             lower: float, frozen: np.ndarray, t0: float) -> HinfResult:
     feasible = np.isfinite(gamma)
     K = None if cert.K is None else np.asarray(cert.K)
@@ -528,12 +579,8 @@ def hinf_analysis(
     gamma: float | None = None,
     gamma_rtol: float = 1e-3,
     max_solves: int = 30,
-    backend: Any = "auto",
-    solver: str = "auto",
-    margin: float = DEFAULT_MARGIN,
-    verbose: bool = False,
-    solver_settings: dict | None = None,
-    **unknown: Any,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
 ) -> HinfResult:
     """Certified L2 gain of the PDC closed loop with given gains (bounded real lemma).
 
@@ -564,8 +611,10 @@ def hinf_analysis(
     gamma_rtol : float
         Relative width of the final bracket.
     max_solves : int
-    backend, solver, margin, verbose, solver_settings
-        See [quadratic_stability][tstoolbox.quadratic_stability].
+    options : SolveOptions, optional
+    **solve_options
+        Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields (``solver=``, ``margin=``,
+        ``scaling=`` …); anything else is refused.
 
     Returns
     -------
@@ -581,32 +630,27 @@ def hinf_analysis(
     ('feasible', 0.756)
     """
     t0 = time.perf_counter()
-    reject_unknown(hinf_analysis, unknown)
-    opts = dict(gamma=gamma, gamma_rtol=gamma_rtol, max_solves=max_solves,
-                backend=backend, solver=solver, margin=margin, verbose=verbose,
-                solver_settings=solver_settings)
-    d, so, extra, reg = _common(model, Bw, Cz, Dzu, Dzw, region, relaxation, opts)
+    d, opts, reg, g0, rt, ms = _common(hinf_analysis, model, Bw, Cz, Dzu, Dzw, region,
+                                       relaxation, gamma, gamma_rtol, max_solves, options,
+                                       solve_options)
     Kc = check_gains(d.model, K)
     r = d.model.n_vertices
     B = d.model.B
     # (B_i − B_j)(K_i − K_j) = 0 and (Dzu_i − Dzu_j)(K_i − K_j) = 0 ⇒ pair implied
     combos, cond = _analysis_combos(get_relaxation(relaxation), r, B, d.Dzu, Kc)
-    problem = _HinfProblem(d, Kc, combos, cond, reg, None)
+    problem = HinfAnalysisProblem(d, Kc, combos, cond, reg, None, 1.0)
     frozen = frozen_hinf_norms(d.model, Kc, Bw=d.Bw, Cz=d.Cz, Dzu=d.Dzu, Dzw=d.Dzw)
     lower = float(frozen.max()) * (1 - 1e-5)  # control.norm is accurate to 1e-6 relative
     reason = "largest H∞ norm of the frozen closed loops (vertices and pair mid-points)"
     if not np.isfinite(lower):
         lower, reason = 0.0, "trivial (a frozen closed loop is unstable: expect no certificate)"
-    g, cert, res = _run(problem, so, t0, extra.get("gamma"), extra["gamma_rtol"],
-                        extra.get("max_solves", 30), lower, reason, _start(d, lower))
+    g, cert, res = _run(problem, opts, t0, g0, rt, ms, lower, reason, _start(d, lower))
     return _finish(problem, g, cert, res, lower, frozen, t0)
 
 
 def _analysis_combos(relax: Any, r: int, B: np.ndarray, Dzu: np.ndarray, K: np.ndarray) -> tuple[
         list[Combination], str]:
     """Pairs with ``(B_i − B_j)(K_i − K_j) = 0`` and ``(Dzu_i − Dzu_j)(K_i − K_j) = 0`` dropped."""
-    from .analysis import _COND_NAMES
-
     def prod(S: np.ndarray) -> np.ndarray:
         DS, DK = S[:, None] - S[None, :], K[:, None] - K[None, :]
         scale = max(1.0, float(np.abs(S).max()) * float(np.abs(K).max()))
@@ -615,8 +659,7 @@ def _analysis_combos(relax: Any, r: int, B: np.ndarray, Dzu: np.ndarray, K: np.n
     imp = prod(B) & prod(Dzu)
     if _all_equal(B) and _all_equal(Dzu):
         return [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)], "diagonal"
-    return relax.combinations(r, lambda i, j: bool(imp[i, j])), _COND_NAMES.get(
-        type(relax), relax.name)
+    return relax.combinations(r, lambda i, j: bool(imp[i, j])), relax.name
 
 
 def _all_equal(S: np.ndarray) -> bool:
@@ -636,13 +679,10 @@ def hinf_synthesis(
     gamma: float | None = None,
     gamma_rtol: float = 1e-3,
     max_solves: int = 30,
+    max_gain: float | None = None,
     m_bound: float | None = None,
-    backend: Any = "auto",
-    solver: str = "auto",
-    margin: float = DEFAULT_MARGIN,
-    verbose: bool = False,
-    solver_settings: dict | None = None,
-    **unknown: Any,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
 ) -> HinfResult:
     """PDC gains ``K_j = M_j X⁻¹`` minimizing the certified L2 gain γ (bounded real lemma).
 
@@ -665,11 +705,18 @@ def hinf_synthesis(
         Design for this γ only (no bisection).
     gamma_rtol, max_solves
         As in [hinf_analysis][tstoolbox.hinf_analysis].
+    max_gain : float, optional
+        ``‖K_j‖₂ ≤ k̄`` through ``X ⪰ I`` and ``‖M_j‖₂ ≤ k̄`` (conservative, like
+        [pdc_synthesis][tstoolbox.pdc_synthesis]'s). Without it the optimal γ is often approached
+        with very large gains, whose closed loops are then hard to *analyse* with the required
+        relative margin (the terms of ``(A_i + B_i K_j) X`` cancel).
     m_bound : float, optional
         ``‖M_j‖₂ ≤ m_bound`` with ``X ⪯ I`` (well-posedness; default ``1e3 · max(1, ‖A‖/‖B‖)``,
         as in [pdc_synthesis][tstoolbox.pdc_synthesis]).
-    backend, solver, margin, verbose, solver_settings
-        See [quadratic_stability][tstoolbox.quadratic_stability].
+    options : SolveOptions, optional
+    **solve_options
+        Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields (``solver=``, ``margin=``,
+        ``scaling=`` …); anything else is refused.
 
     Returns
     -------
@@ -687,22 +734,19 @@ def hinf_synthesis(
     ('feasible', (2, 1, 2), True)
     """
     t0 = time.perf_counter()
-    reject_unknown(hinf_synthesis, unknown)
-    opts = dict(gamma=gamma, gamma_rtol=gamma_rtol, max_solves=max_solves,
-                m_bound=m_bound, backend=backend, solver=solver, margin=margin, verbose=verbose,
-                solver_settings=solver_settings)
-    d, so, extra, reg = _common(model, Bw, Cz, Dzu, Dzw, region, relaxation, opts)
+    d, opts, reg, g0, rt, ms = _common(hinf_synthesis, model, Bw, Cz, Dzu, Dzw, region,
+                                       relaxation, gamma, gamma_rtol, max_solves, options,
+                                       solve_options)
     model = d.model
     combos, cond = combos_for(get_relaxation(relaxation), model.n_vertices, [model.B, d.Dzu])
     a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
     b = max(float(np.linalg.norm(model.B, 2, axis=(1, 2)).max()), 1e-300)
-    mb = extra.get("m_bound")
-    mb = 1e3 * max(1.0, a / b) if mb is None else as_positive_scalar(mb, "m_bound")
-    problem = _HinfProblem(d, None, combos, cond, reg, mb)
+    mb = 1e3 * max(1.0, a / b) if m_bound is None else as_positive_scalar(m_bound, "m_bound")
+    kb = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
+    problem = HinfProblem(d, None, combos, cond, reg, mb, 1.0, kb)
     lower = float(np.linalg.norm(d.Dzw, 2, axis=(1, 2)).max())
     reason = "max_i ‖Dzw_i‖ (the frozen loop's norm at infinite frequency)"
-    g, cert, res = _run(problem, so, t0, extra.get("gamma"), extra["gamma_rtol"],
-                        extra.get("max_solves", 30), lower, reason, _start(d, lower))
+    g, cert, res = _run(problem, opts, t0, g0, rt, ms, lower, reason, _start(d, lower))
     if np.isfinite(g) and cert.K is not None:
         frozen = frozen_hinf_norms(model, np.asarray(cert.K), Bw=d.Bw, Cz=d.Cz, Dzu=d.Dzu,
                                    Dzw=d.Dzw)

@@ -45,16 +45,20 @@ from ..errors import InvalidInputError
 from ..regions import Disk, HalfPlane, Region, as_region, default_region
 from ..tsmodel import TSModel
 from ._combine import add_relaxed, as_vertex_stack, combos_for, validity_note
-from ._common import SolveOptions, check_model, reject_unknown, solve_and_certify
-from .analysis import verify_pdc
-from .certificate import DEFAULT_MARGIN, Certificate, CertificateFields
+from .certificate import Certificate, CertificateFields
 from .conditions import region_lmi
+from .options import SolveOptions, merge_options
+from .pipeline import solve_problem
+from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat
 from .relaxations import get_relaxation
+from .stability import check_model
 from .synthesis import PDCDesign, pdc_synthesis
+from .verify import verify_pdc
 
 __all__ = [
     "ObserverDesign",
+    "ObserverProblem",
     "OutputFeedbackDesign",
     "augmented_model",
     "observer_region_lmi",
@@ -179,12 +183,8 @@ def observer_synthesis(
     max_gain: float | None = None,
     n_bound: float | None = None,
     p_bound: float = 1e4,
-    backend: Any = "auto",
-    solver: str = "auto",
-    margin: float = DEFAULT_MARGIN,
-    verbose: bool = False,
-    solver_settings: dict | None = None,
-    **unknown: Any,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
 ) -> ObserverDesign:
     """PDC observer gains ``L_i`` placing the error dynamics in ``region`` (measured premises).
 
@@ -214,8 +214,9 @@ def observer_synthesis(
         ``‖N_i‖₂ ≤ n_bound`` with ``P ⪯ I`` (default ``1e3 · max(1, ‖A‖/‖C‖)``).
     p_bound : float
         With ``max_gain``: ``I ⪯ P ⪯ p_bound I``.
-    backend, solver, margin, verbose, solver_settings
-        See [quadratic_stability][tstoolbox.quadratic_stability].
+    options : SolveOptions, optional
+    **solve_options
+        Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
 
     Returns
     -------
@@ -232,84 +233,112 @@ def observer_synthesis(
     ('feasible', (2, 2, 1), 'diagonal')
     """
     t0 = time.perf_counter()
-    reject_unknown(observer_synthesis, unknown)
-    model = check_model(model)
-    so, extra = SolveOptions.parse(
-        dict(n_bound=n_bound, max_gain=max_gain, p_bound=p_bound, backend=backend, solver=solver,
-             margin=margin, verbose=verbose, solver_settings=solver_settings),
-        ("n_bound", "max_gain", "p_bound"))
-    n, r = model.n_states, model.n_vertices
-    if C is None:
-        if model.C is None:
-            raise InvalidInputError("observer_synthesis needs C (the measured output y = C x): "
-                                    "pass C=... or build the model with C.")
-        C = model.C
-    Cs = as_vertex_stack(C, "C", r, None, n)
-    p = Cs.shape[1]
-    if p == 0:
-        raise InvalidInputError("C must have at least one row (one measured output).")
-    reg = _region(model, region, decay_rate)
-    relax = get_relaxation(relaxation)
-    combos, cond = combos_for(relax, r, [Cs])
-    A = model.A
-    a = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
-    c = max(float(np.linalg.norm(Cs, 2, axis=(1, 2)).max()), 1e-300)
-    nb = extra.get("n_bound")
-    nb = 1e3 * max(1.0, a / c) if nb is None else as_positive_scalar(nb, "n_bound")
-    lbar = None if extra.get("max_gain") is None else as_positive_scalar(extra["max_gain"],
-                                                                         "max_gain")
-    pb = as_positive_scalar(extra.get("p_bound", 1e4), "p_bound")
-
-    prog = LMIProgram(t_cap=1.0)
-    P = prog.symmetric("P", n)
-    Ns = [prog.full(f"N{i + 1}", n, p) for i in range(r)]
-    prog.add("P > 0", -P, "strict", "P ≻ 0")
-    for part in reg.parts:
-        Lr, Mr = part.characteristic_matrices()
-
-        def ups(i: int, j: int, Lr: np.ndarray = Lr, Mr: np.ndarray = Mr) -> Aff:
-            return observer_region_lmi(Lr, Mr, P, A[i], Cs[j], Ns[i])
-
-        add_relaxed(prog, f"observer {part!r}", combos, ups,
-                    "Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ")
-    if lbar is None:
-        prog.add("normalization P <= I", P - np.eye(n), "normalization", "P ⪯ I")
-        prog.initial["P"] = 0.5 * np.eye(n)
-    else:  # ‖L_i‖ ≤ ‖P⁻¹‖ ‖N_i‖ ≤ ℓ̄
-        prog.add("normalization P >= I", np.eye(n) - P, "nonstrict", "P ⪰ I")
-        prog.add("P bound", P - pb * np.eye(n), "normalization", "P ⪯ p_bound I")
-        prog.initial["P"] = 2.0 * np.eye(n)
-        nb = lbar
-    for i, Ni in enumerate(Ns):
-        F = -bmat([[nb * np.eye(n), Ni], [Ni.T, nb * np.eye(p)]])
-        prog.add(f"N bound N{i + 1}", F, "nonstrict",
-                 "‖N_i‖₂ ≤ n_bound" if lbar is None else "‖N_i‖₂ ≤ ℓ̄ (with P ⪰ I: ‖L_i‖ ≤ ℓ̄)")
-
-    def gains(values: dict[str, np.ndarray]) -> np.ndarray:
-        return np.stack([np.linalg.solve(values["P"], values[f"N{i + 1}"]) for i in range(r)])
-
-    def to_values(values: dict[str, np.ndarray], _K: Any) -> dict[str, np.ndarray]:
-        Lg = gains(values)  # rebuild N_i = P L_i from what the user receives
-        out = {"P": values["P"]}
-        out.update({f"N{i + 1}": values["P"] @ Lg[i] for i in range(r)})
-        return out
-
-    desc = (f"Common P ≻ 0 with the region LMI of the transposed error dynamics "
-            f"(A_i − L_i C_j)ᵀ, N_i = P L_i, for region {reg!r} ({cond} conditions, "
-            f"{len(combos)} combinations per region part); affine in (P, N), so it holds for "
-            "every membership of the measured premises.")
-    cert = solve_and_certify(prog, so, t_start=t0, problem="observer_synthesis",
-                             conditions=cond, description=desc, region=reg,
-                             original=(prog, to_values))
+    opts = merge_options(observer_synthesis, options, solve_options)
+    problem = ObserverProblem(check_model(model), C, region, relaxation, decay_rate=decay_rate,
+                              max_gain=max_gain, n_bound=n_bound, p_bound=p_bound)
+    sol = solve_problem(problem, opts, t_start=t0)
+    cert = sol.certificate
     feasible = cert.status == "feasible"
-    Lg = gains(dict(cert.variables)) if feasible else None
-    Pv = np.asarray(cert.variables["P"]) if feasible else None
+    Lg = np.asarray(sol.outputs["L"]) if feasible else None
+    Pv = np.asarray(sol.values["P"]) if feasible else None
     for arr in (Lg, Pv):
         if arr is not None:
             arr.setflags(write=False)
-    return ObserverDesign(L=Lg, P=Pv, status=cert.status, certificate=cert, region=reg,
-                          decay_rate=_rate(reg, model), conditions=cond, C=Cs,
-                          where=validity_note(model))
+    return ObserverDesign(L=Lg, P=Pv, status=cert.status, certificate=cert,
+                          region=problem.region, decay_rate=_rate(problem.region, problem.model),
+                          conditions=problem.conditions, C=problem.Cs,
+                          where=validity_note(problem.model))
+
+
+class ObserverProblem(Problem):
+    """Common ``P ≻ 0`` with the region LMI of the transposed error dynamics, ``N_i = P L_i``."""
+
+    name = "observer_synthesis"
+
+    def __init__(self, model: TSModel, C: Any, region: Any, relaxation: Any, *,
+                 decay_rate: Any = None, max_gain: Any = None, n_bound: Any = None,
+                 p_bound: Any = 1e4) -> None:
+        self.model = model
+        n, r = model.n_states, model.n_vertices
+        if C is None:
+            if model.C is None:
+                raise InvalidInputError("observer_synthesis needs C (the measured output y = C x)"
+                                        ": pass C=... or build the model with C.")
+            C = model.C
+        self.Cs = as_vertex_stack(C, "C", r, None, n)
+        if self.Cs.shape[1] == 0:
+            raise InvalidInputError("C must have at least one row (one measured output).")
+        self.region = _region(model, region, decay_rate)
+        self.relaxation = get_relaxation(relaxation)
+        self.combos, self.conditions = combos_for(self.relaxation, r, [self.Cs])
+        a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
+        c = max(float(np.linalg.norm(self.Cs, 2, axis=(1, 2)).max()), 1e-300)
+        self.n_bound = (1e3 * max(1.0, a / c) if n_bound is None
+                        else as_positive_scalar(n_bound, "n_bound"))
+        self.max_gain = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
+        self.p_bound = as_positive_scalar(p_bound, "p_bound")
+        # P ⪰ I and ‖N_i‖ ≤ ℓ̄ are stated in the original coordinates
+        self.scalable = self.max_gain is None
+        self._data = StateData(model, Cs=(self.Cs, "C"))
+
+    def data(self) -> StateData:
+        return self._data
+
+    def build(self, prog: LMIProgram, d: StateData) -> None:
+        n, r = d.n, d.r
+        A, Cs = d.A, d["Cs"]
+        p = Cs.shape[1]
+        P = prog.symmetric("P", n, scale=("Tinv", "Tinv"))
+        Ns = [prog.full(f"N{i + 1}", n, p, scale=("Tinv", None)) for i in range(r)]
+        prog.add("P > 0", -P, "strict", "P ≻ 0")
+        for part in self.region.parts:
+            Lr, Mr = part.characteristic_matrices()
+
+            def ups(i: int, j: int, Lr: np.ndarray = Lr, Mr: np.ndarray = Mr) -> Aff:
+                return observer_region_lmi(Lr, Mr, P, A[i], Cs[j], Ns[i])
+
+            add_relaxed(prog, f"observer {part!r}", self.combos, ups,
+                        "Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ")
+        nb = self.n_bound
+        if self.max_gain is None:
+            prog.add("normalization P <= I", P - np.eye(n), "normalization", "P ⪯ I")
+            prog.initial["P"] = 0.5 * np.eye(n)
+        else:  # ‖L_i‖ ≤ ‖P⁻¹‖ ‖N_i‖ ≤ ℓ̄
+            prog.add("normalization P >= I", np.eye(n) - P, "nonstrict", "P ⪰ I")
+            prog.add("P bound", P - self.p_bound * np.eye(n), "normalization", "P ⪯ p_bound I")
+            prog.initial["P"] = 2.0 * np.eye(n)
+            nb = self.max_gain
+        for i, Ni in enumerate(Ns):
+            F = -bmat([[nb * np.eye(n), Ni], [Ni.T, nb * np.eye(p)]])
+            prog.add(f"N bound N{i + 1}", F, "nonstrict",
+                     "‖N_i‖₂ ≤ n_bound" if self.max_gain is None
+                     else "‖N_i‖₂ ≤ ℓ̄ (with P ⪰ I: ‖L_i‖ ≤ ℓ̄)")
+
+    def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
+        return {"L": np.stack([np.linalg.solve(values["P"], values[f"N{i + 1}"])
+                               for i in range(d.r)])}
+
+    def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
+        Lg = outputs["L"]  # rebuild N_i = P L_i from what the user receives
+        out = {"P": values["P"]}
+        out.update({f"N{i + 1}": values["P"] @ Lg[i] for i in range(Lg.shape[0])})
+        return out
+
+    def lyapunov(self, values: Any) -> tuple[Any, Any]:
+        P = values.get("P")
+        if P is None:
+            return None, None
+        try:
+            X = np.linalg.inv(P)
+        except np.linalg.LinAlgError:
+            return None, P
+        return 0.5 * (X + X.T), P
+
+    def description(self) -> str:
+        return (f"Common P ≻ 0 with the region LMI of the transposed error dynamics "
+                f"(A_i − L_i C_j)ᵀ, N_i = P L_i, for region {self.region!r} ({self.conditions} "
+                f"conditions, {len(self.combos)} combinations per region part); affine in "
+                "(P, N), so it holds for every membership of the measured premises")
 
 
 def augmented_model(model: TSModel, K: np.ndarray, L: np.ndarray, C: np.ndarray) -> tuple[
@@ -392,12 +421,8 @@ def output_feedback_synthesis(
     controller: dict[str, Any] | None = None,
     observer: dict[str, Any] | None = None,
     joint_region: Region | None = None,
-    backend: Any = "auto",
-    solver: str = "auto",
-    margin: float = DEFAULT_MARGIN,
-    verbose: bool = False,
-    solver_settings: dict | None = None,
-    **unknown: Any,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
 ) -> OutputFeedbackDesign:
     """Observer-based PDC: ``K`` by [pdc_synthesis][tstoolbox.pdc_synthesis], ``L`` by
     [observer_synthesis][tstoolbox.observer_synthesis], then the joint loop verified.
@@ -418,8 +443,10 @@ def output_feedback_synthesis(
         [observer_synthesis][tstoolbox.observer_synthesis] (e.g. ``{"decay_rate": 1.0}``).
     joint_region : Region, optional
         Region verified for the joint loop (default: the stability region).
-    backend, solver, margin, verbose, solver_settings
-        Used by all three steps (unless a step's dict overrides them).
+    options : SolveOptions, optional
+    **solve_options
+        [SolveOptions][tstoolbox.SolveOptions] shorthands, used by all three steps (a step's
+        dict may override them); anything else is refused.
 
     Returns
     -------
@@ -436,15 +463,13 @@ def output_feedback_synthesis(
     >>> d.status, d.K.shape, d.L.shape, d.certificate.X.shape
     ('feasible', (2, 1, 2), (2, 2, 1), (4, 4))
     """
-    reject_unknown(output_feedback_synthesis, unknown)
+    opts = merge_options(output_feedback_synthesis, options, solve_options)
     model = check_model(model)
-    common = dict(backend=backend, solver=solver, margin=margin, verbose=verbose,
-                  solver_settings=solver_settings)
-    SolveOptions.parse(common)
-    for name, opts in (("controller", controller), ("observer", observer)):
-        if opts is not None and not isinstance(opts, dict):
+    common: dict[str, Any] = {"options": opts}
+    for name, step in (("controller", controller), ("observer", observer)):
+        if step is not None and not isinstance(step, dict):
             raise InvalidInputError(f"{name} must be a dict of options; received "
-                                    f"{type(opts).__name__}.")
+                                    f"{type(step).__name__}.")
     ctrl = pdc_synthesis(model, **{**common, **(controller or {})})
     obs = observer_synthesis(model, C, **{**common, **(observer or {})})
     jreg = as_region(joint_region, model.is_discrete) if joint_region is not None else (
@@ -452,7 +477,7 @@ def output_feedback_synthesis(
     if ctrl.status == "feasible" and obs.status == "feasible":
         assert ctrl.K is not None and obs.L is not None
         aug, Kt = augmented_model(model, np.asarray(ctrl.K), np.asarray(obs.L), obs.C)
-        cert = verify_pdc(aug, Kt, jreg, **common)
+        cert = verify_pdc(aug, Kt, jreg, options=opts)
         status = cert.status
     else:
         cert = ctrl.certificate if ctrl.status != "feasible" else obs.certificate

@@ -45,6 +45,7 @@ from ..regions import Disk, HalfPlane, Region, as_region, default_region
 from ..tsmodel import TSModel
 from .certificate import Certificate, CertificateFields
 from .conditions import add_combination_lmis
+from .domain import ellipsoid_in_polytope_lmis, x0_validity_guard
 from .options import SolveOptions, merge_options
 from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
@@ -216,6 +217,9 @@ class PDCSynthesis(Problem):
             )
         if self.output_bound is not None and model.C is None:
             raise InvalidInputError("output_bound needs an output matrix: build the model with C.")
+        # where the guarantee holds (issue 11): an x0 set outside the model's validity region is
+        # refused, and the invariant ellipsoid {xᵀX⁻¹x ≤ 1} is kept inside that region
+        self.keep_in_validity = x0_validity_guard(model, self.x0, self.bounds)
         self.max_gain = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
         self.x_bound = as_positive_scalar(x_bound, "x_bound")
         A, B = model.A, model.B
@@ -249,6 +253,10 @@ class PDCSynthesis(Problem):
         self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms)
         if self.x0 is not None:
             notes.append(_x0_lmi(prog, X, self.x0, n))
+            if self.keep_in_validity:
+                ellipsoid_in_polytope_lmis(prog, X, self.model.validity)
+                notes.append("invariant ellipsoid kept inside the validity region "
+                             f"{self.model.validity!r} (h_kᵀ X h_k ≤ b_k²)")
             if not self.region.within_stability_region(d.is_discrete):
                 stab = default_region(d.is_discrete)
                 add_combination_lmis(prog, stab, X, self.combos, d.A, d.B, Ms=Ms)
