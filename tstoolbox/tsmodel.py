@@ -182,15 +182,15 @@ class TSModel:
             ("input_names", m, "m"),
             ("output_names", q, "q"),
         ):
-            names = getattr(self, attr)
-            if names is None:
+            given = getattr(self, attr)
+            if given is None:
                 continue
-            names = tuple(str(s) for s in names)
-            if size is None or len(names) != size:
+            labels = tuple(str(s) for s in given)
+            if size is None or len(labels) != size:
                 raise InvalidInputError(
-                    f"{attr} must have {what} = {size} entries; received {len(names)}."
+                    f"{attr} must have {what} = {size} entries; received {len(labels)}."
                 )
-            object.__setattr__(self, attr, names)
+            object.__setattr__(self, attr, labels)
         v = self.validity
         if v is not None and v.names is None and self.state_names is not None:
             from .validity import ValidityRegion
@@ -441,9 +441,10 @@ class TSModel:
         Non-negative and summing to one inside the bounds; values further than ``tol`` (relative
         to each premise's width) outside the bounds raise :class:`~tstoolbox.OutOfBoundsError`.
         """
-        z = self._premise_array(z)
-        w = sector_weights(z, self.premises, tol=tol)  # (..., p, 2)
-        bits = vertex_bits(len(self.premises))  # (r, p)
+        z = self._premise_array(z)  # raises when the model has no premises
+        premises = self.premises or ()
+        w = sector_weights(z, premises, tol=tol)  # (..., p, 2)
+        bits = vertex_bits(len(premises))  # (r, p)
         p_idx = np.arange(bits.shape[1])
         # h[..., i] = prod_j w[..., j, bits[i, j]]
         return np.prod(w[..., p_idx, bits], axis=-1)
