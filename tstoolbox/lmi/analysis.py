@@ -6,13 +6,8 @@ The theorems live in their own modules: [stability][tstoolbox.lmi.stability] and
 
 from __future__ import annotations
 
-from .relaxations import RELAXATIONS
 from .stability import QuadraticStability, quadratic_stability
 from .verify import VerifyPDC, pdc_conditions, verify_pdc
-
-#: LEGACY: relaxation class -> the name ``Certificate.conditions`` uses (now the relaxation's
-#: own ``name``); kept for modules not yet ported to the problem layer.
-_COND_NAMES = {cls: cls.name for cls in RELAXATIONS.values()}
 
 __all__ = ["QuadraticStability", "VerifyPDC", "pdc_conditions", "quadratic_stability",
            "verify_pdc"]
