@@ -291,6 +291,8 @@ class Certificate:
             )
         if w is not None:
             lines.append(f"worst LMI: {w!r}")
+        if self.extra.get("where"):
+            lines.append(str(self.extra["where"]))
         if self.message:
             lines.append(self.message)
         return "\n".join(lines)

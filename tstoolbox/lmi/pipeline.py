@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from ._combine import validity_note
 from .backends import resolve
 from .certificate import Certificate, LMICheck, check_program, verdict
 from .options import SolveOptions
@@ -248,7 +249,7 @@ class _Run:
             lmis=v.checks,
             message=msg,
             dual=v.dual,
-            extra=MappingProxyType(dict(problem.extra())),
+            extra=MappingProxyType({"where": validity_note(self.d0.model), **problem.extra()}),
             original_margin=original_margin,
             original_lmis=original_checks,
         )
