@@ -70,9 +70,9 @@ def test_ipm_reaches_the_same_optimal_margin_as_clarabel():
     prog.initial["X"] = 0.5 * np.eye(2)
     t_ipm = BACKENDS["native"].solve(prog, "ipm", settings={"early_stop": False}).t
     t_cla = BACKENDS["native"].solve(prog, "clarabel").t
-    # the built-in IPM puts the margin on every LMI (X ⪯ (1 − t) I): scaling the Clarabel
-    # optimum by 1 / (1 + t) maps one onto the other
-    assert t_ipm == pytest.approx(t_cla / (1 + t_cla), rel=1e-5)
+    # the margin only on the strict LMIs (X ⪯ I stays X ⪯ I), like every other back end: the
+    # same optimum (before issue 16 the IPM solved X ⪯ (1 − t) I, i.e. t_cla / (1 + t_cla))
+    assert t_ipm == pytest.approx(t_cla, rel=1e-5)
     assert 0 < t_ipm < 1
 
 

@@ -50,6 +50,29 @@ def _single_var(expr: Aff):
     return v, basis
 
 
+def _kron_factors(L, Mc, Ws, Aws, xv, pairs, mvars, Bs) -> list[dict]:
+    """Kronecker factors of the region LMIs for the built-in IPM (see `LMI.factors`).
+
+    The LMI is ``H + Hᵀ`` with ``H = ½W L⊗X + M⊗(S)``; column block β of ``H`` is
+    ``U_β X`` (``U_β = ½W L[:, β] ⊗ I + M[:, β] ⊗ A_w``) plus ``Σ_j (M[:, β] ⊗ B_j) M_j``.
+    """
+    q, n = L.shape[0], Aws[0].shape[0]
+    eye = np.eye(n)
+    V = np.einsum("ab,ij->baij", np.eye(q), eye).reshape(q, q * n, n)  # V_β = e_β ⊗ I
+    Aw = np.stack(Aws)  # (C, n, n)
+    # U[c, β] = ½ W_c L[:, β] ⊗ I + M[:, β] ⊗ A_w   (rows: block α, then i)
+    UX = (np.einsum("c,ab,ij->cbaij", 0.5 * np.asarray(Ws), L, eye)
+          + np.einsum("ab,cij->cbaij", Mc, Aw)).reshape(len(Aws), q, q * n, n)
+    out: list[dict] = [{xv: (UX[c], V)} for c in range(len(Aws))]
+    cols = [b for b in range(q) if np.any(Mc[:, b])]
+    if pairs and cols:
+        Bst = np.stack(Bs)  # (P, n, m)
+        UM = np.einsum("ab,pij->pbaij", Mc[:, cols], Bst).reshape(len(Bs), len(cols), q * n, -1)
+        for pidx, (c, j) in enumerate(pairs):
+            out[c][mvars[j][0]] = (UM[pidx], V[cols])
+    return out
+
+
 def add_combination_lmis(
     prog: LMIProgram,
     region: Region,
@@ -111,6 +134,8 @@ def add_combination_lmis(
         terms_of: list[dict] = [{xv: coefX[c]} for c in range(len(keep))]
         for pidx, (c, j) in enumerate(pairs):
             terms_of[c][mvars[j][0]] = coefM[pidx]
+        factors_of = _kron_factors(L, Mc, Ws, [k[2] for k in keep], xv, pairs, mvars,
+                                   [keep[c][3][j] for c, j in pairs])
         zero = np.zeros((sz, sz))
         for c, (combo, _, _, _) in enumerate(keep):
             prog.add(
@@ -119,5 +144,6 @@ def add_combination_lmis(
                 "strict",
                 f"{combo.formula}  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(G_ij X)ᵀ for {part!r}",
                 symmetric=True,
+                factors=factors_of[c],
             )
     return dropped

@@ -218,6 +218,10 @@ class LMI:
     kind: str  # "strict", "nonstrict", "normalization"
     formula: str = ""
     t_weight: float = 1.0  # strict: F + t_weight · t I ⪯ 0 (see LMIProgram.set_margin_weights)
+    # Optional Kronecker structure for the built-in IPM: {variable: (U, V)}, U (T, s, p) and
+    # V (T, s, q), such that the coefficient of every basis matrix E of the variable is
+    # H(E) + H(E)ᵀ with H(E) = Σ_t U_t E V_tᵀ. Checked against the dense coefficients.
+    factors: dict | None = None
 
     @property
     def size(self) -> int:
@@ -287,10 +291,12 @@ class LMIProgram:
         raise KeyError(name)
 
     def add(self, name: str, expr: Aff, kind: str = "strict", formula: str = "",
-            symmetric: bool = False) -> None:
+            symmetric: bool = False, factors: dict | None = None) -> None:
         """Add ``expr ⪯ 0`` (``kind`` "strict": ``≺ 0`` with the margin).
 
         The expression is symmetrized exactly unless ``symmetric=True`` says it already is.
+        ``factors`` optionally describes the (symmetrized) coefficients as Kronecker terms
+        (see `LMI.factors`); the built-in IPM uses them for its Schur complement.
         """
         expr = Aff.lift(expr)
         if expr.shape[0] != expr.shape[1]:
@@ -300,7 +306,7 @@ class LMIProgram:
                 0.5 * (expr.const + expr.const.T),
                 {v: 0.5 * (c + c.transpose(1, 0, 2)) for v, c in expr.terms.items()},
             )
-        self.lmis.append(LMI(name, expr, kind, formula))
+        self.lmis.append(LMI(name, expr, kind, formula, factors=factors))
         self._sf.clear()
 
     def set_margin_weights(self, weights: Any) -> None:

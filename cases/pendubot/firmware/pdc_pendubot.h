@@ -14,12 +14,12 @@
  *                     disc of radius 1.0005 (tanaka-wang conditions); a certified radius >= 1
  *                     bounds the growth, it does not prove asymptotic stability
  * Certificate status: feasible
- * Certificate margin: 1.33e-05 (relative; required 1.0e-07); final check in the original
- *                     coordinates 1.25e-05
+ * Certificate margin: 1.34e-05 (relative; required 1.0e-07); final check in the original
+ *                     coordinates 1.33e-05
  * Region:             Disk(center=0, radius=1.0005)
  * Relaxation:         tanaka-wang
  * Bounds:             none
- * Radius:             1.0005 (smallest certified 1.000375)
+ * Radius:             1.0005 (smallest certified 1.00039)
  * Solver:             native/ipm
  *
  * Premises (z must stay inside the bounds: pdc_premises_in_bounds(z) checks it):

@@ -1,4 +1,4 @@
-"""cvxpy back end (Clarabel, SCS, CVXOPT through cvxpy).
+"""cvxpy back end (Clarabel, SCS, CVXOPT — and any other SDP solver cvxpy has installed).
 
 The LMIs are passed to cvxpy *vectorized*: one decision vector ``y`` and, per LMI, a single
 sparse-matrix product ``reshape(b_k − A_k y, (s, s)) ⪰ 0`` — a handful of atoms per LMI instead of
@@ -15,19 +15,62 @@ from ...errors import SolverError
 from ..program import LMIProgram
 from .base import Backend, SolveResult
 
-__all__ = ["CvxpyBackend"]
+__all__ = ["CvxpyBackend", "sdp_solvers"]
+
+
+_BASE_SOLVERS = ("clarabel", "scs", "cvxopt")  # installed with tstoolbox; "auto" = the first
+
+
+def sdp_solvers() -> tuple[str, ...]:
+    """Lower-case names of the solvers cvxpy has installed here that accept PSD constraints.
+
+    Read from cvxpy itself (``cp.installed_solvers()`` and each solver's supported
+    constraints), so COPT, MOSEK or SDPA become usable by name as soon as they are installed.
+    """
+    import cvxpy as cp
+    from cvxpy.reductions.solvers.defines import SOLVER_MAP_CONIC
+
+    out = []
+    for name in cp.installed_solvers():
+        cls = SOLVER_MAP_CONIC.get(name)
+        cons = {c.__name__ for c in getattr(cls, "SUPPORTED_CONSTRAINTS", ())}
+        if cons & {"PSD", "SvecPSD"}:
+            out.append(name.lower())
+    return tuple(out)
+
+
+class _SolverNames(tuple):
+    """The bundled solver names, plus — looked up only when asked — cvxpy's other SDP solvers.
+
+    ``"auto"`` is the first entry; membership tests and listing consult `sdp_solvers` lazily,
+    so importing cvxpy stays off the path of designs that do not use this back end.
+    """
+
+    def _all(self) -> tuple[str, ...]:
+        return tuple(self) + tuple(s for s in sdp_solvers() if s not in tuple(self))
+
+    def __contains__(self, name: object) -> bool:
+        return tuple.__contains__(self, name) or (isinstance(name, str) and name in self._all())
+
+    def __repr__(self) -> str:
+        return repr(self._all())
+
+    __str__ = __repr__
 
 
 class CvxpyBackend(Backend):
-    """cvxpy with ``solver`` in {"clarabel", "scs", "cvxopt"}."""
+    """cvxpy with Clarabel, SCS, CVXOPT, or any other SDP solver cvxpy has installed.
+
+    ``solver`` is a lower-case cvxpy solver name: "clarabel", "scs", "cvxopt" (installed with
+    tstoolbox) or e.g. "copt", "mosek", "sdpa" when cvxpy can use them (see `sdp_solvers`).
+    Their answers pass the same certificate as every other back end's.
+    """
 
     name = "cvxpy"
-    solvers = ("clarabel", "scs", "cvxopt")
+    solvers: tuple[str, ...] = _SolverNames(_BASE_SOLVERS)
 
     def available(self, solver: str) -> bool:
-        import cvxpy as cp
-
-        return solver in self.solvers and solver.upper() in cp.installed_solvers()
+        return isinstance(solver, str) and solver in sdp_solvers()
 
     def solve(self, program: LMIProgram, solver: str, *, verbose: bool = False,
               settings: dict | None = None) -> SolveResult:
@@ -35,7 +78,8 @@ class CvxpyBackend(Backend):
 
         if not self.available(solver):
             raise SolverError(
-                f"cvxpy cannot use solver {solver!r} here; installed: {cp.installed_solvers()}."
+                f"cvxpy cannot use solver {solver!r} here; its SDP solvers installed here: "
+                f"{sdp_solvers()}."
             )
         t0 = time.perf_counter()
         sf = program.standard_form(full=True)

@@ -1,112 +1,538 @@
-"""A vectorized primal-dual interior-point solver for block-diagonal LMI problems (internal).
+"""A structure-exploiting primal-dual interior-point solver for block-diagonal LMIs (internal).
 
-Why it exists: TS conditions are hundreds of small LMIs sharing a few dozen to a few hundred
-decision variables. General conic solvers handle this shape poorly — measured on the 136-LMI
-pairwise case (n = 8, r = 16) Clarabel and CVXOPT need 0.13–0.2 s per iteration and 30–40
-iterations. Here each LMI keeps its *own* variables and the Schur complement is formed with
-batched numpy products, so an iteration costs milliseconds.
+Why it exists: TS conditions are hundreds to thousands of small LMIs sharing a few dozen to a
+few hundred decision variables. General conic solvers handle this shape poorly (measured on the
+136-LMI pairwise case, n = 8, r = 16: Clarabel and CVXOPT need 0.13–0.2 s per iteration and
+30–40 iterations). Here every LMI keeps its own dual block and the Schur complement is formed
+with batched numpy products.
 
-Problem, in SDP "dual" form with ``S_k = C_k − Σ_p y_p A_kp`` (``C_k = −F_k(0)``,
-``A_kp`` the coefficient of variable ``p`` in ``F_k``, plus ``t I``; one extra 1×1 block
-``t_cap − t ≥ 0``)::
+**Problem**, in SDP "dual" form with ``S_k = C_k − Σ_p y_p A_kp − w_k t I`` (``C_k = −F_k(0)``,
+``A_kp`` the coefficient of variable ``p`` in ``F_k``; ``w_k`` the margin weight of a *strict*
+LMI, ``0`` for the non-strict and normalization ones) and one 1×1 block ``t_cap − t ≥ 0``::
 
     maximize t   s.t.   S_k(y) ⪰ 0,          and its dual   minimize Σ_k ⟨C_k, X_k⟩
                                                               s.t. Σ_k ⟨A_kp, X_k⟩ = b_p, X_k ⪰ 0,
 
-``b = e_t``. Infeasible-primal / feasible-dual path following with the HKM direction and
-Mehrotra's predictor-corrector (Helmberg–Rendl–Vanderbei–Wolkowicz 1996; Kojima–Shindoh–Hara
-1997; as in SDPT3, Toh–Todd–Tütüncü 1999). The start ``y0`` is strictly feasible (``t`` very
-negative), so the ``y``-iterates stay feasible and any of them can be checked.
+``b = e_t`` — the same problem every other back end solves (margin only on the strict LMIs).
+Infeasible-primal / feasible-dual path following with the HKM direction and Mehrotra's
+predictor-corrector (Helmberg–Rendl–Vanderbei–Wolkowicz 1996; Kojima–Shindoh–Hara 1997; as in
+SDPT3, Toh–Todd–Tütüncü 1999). The ``y``-iterates stay strictly feasible, so any of them can be
+checked. A start with ``S_k ≻ 0`` needs ``t`` very negative for the strict LMIs and an interior
+point of the non-strict ones: when the start point is not one, **phase 1** first maximizes a
+slack ``τ`` on the non-strict LMIs alone (``S_k − τ I ⪰ 0``, ``t`` free) until ``τ > 0``;
+phase 2 then solves the problem above from there, without ``τ``.
 
-Stopping (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
-maximal margin instead): as soon as the margin ``t`` of a
-feasible ``y`` exceeds ``target`` (default ``1e-3 ×`` the median LMI scale — comfortably
-checkable) or half the dual bound ``⟨C, X⟩ ≥ t*`` (so ``t ≥ t*/2``; for marginal problems,
-``t < 1e-4 ×`` scale, 98 % of it), or a nearly primal-feasible ``X`` has ``⟨C, X⟩ < 0`` (weak duality: ``t* < 0``),
-or the duality gap is below ``gap_tol ×`` scale. Verdicts are *not* taken from here: the
+**Structure.** An LMI whose coefficients come with Kronecker factors (`LMI.factors`: for each
+variable ``A_p = H(E_p) + H(E_p)ᵀ``, ``H(E) = Σ_t U_t E V_tᵀ``; the region LMIs
+``L ⊗ X + M ⊗ (A X) + Mᵀ ⊗ (A X)ᵀ`` and ``M ⊗ (B M_j)`` supply them) never has its dense
+coefficients touched inside the solver: with ``W = X_k`` and ``R = Z_k⁻¹``,
+
+    tr(A_a W A_b R) = tr(H_a W H_b R) + tr(H_a R H_b W) + tr(H_a W H_bᵀ R) + tr(H_a R H_bᵀ W),
+
+and each term is an entry of a Kronecker product of small Gram matrices (``V_tᵀ W U_u`` …), so
+the Schur block of two variables is one matrix product over all LMIs that share them —
+``O(n⁴)`` per LMI for an n×n ``X`` instead of ``O(k² s²)``. The factors are checked against the
+dense coefficients at set-up (a random probe); an LMI that fails, or has none, takes the dense
+path (``U_p = R_Xᵀ A_p L_Z⁻ᵀ``, ``M_pq = ⟨U_p, U_q⟩``).
+
+**Stopping** (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
+optimality tolerance instead): as soon as the margin ``t`` of a feasible ``y`` exceeds
+``target`` (default ``TARGET_REL ×`` the median LMI scale) or a fraction of the dual bound
+``⟨C, X⟩ ≥ t*``, or a nearly primal-feasible ``X`` has ``⟨C, X⟩ < 0`` (``t* < 0``), or the
+duality gap is below ``gap_tol ×`` scale. Also stops at ``time_limit`` seconds (status
+"inaccurate"). Before the solve the memory it needs is estimated and compared with
+``max_memory`` (default: the available memory): a problem that will not fit raises
+`SolverError` before anything large is allocated. Verdicts are *not* taken from here: the
 certificate rebuilds every LMI, and checks ``X`` as a Farkas certificate for infeasibility.
 """
 
 from __future__ import annotations
 
+import math
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
+from ...errors import SolverError
 from ..program import LMIProgram
 
-__all__ = ["ipm_solve"]
+__all__ = ["IPMResult", "available_memory", "estimate_memory", "ipm_solve"]
+
+# ---- named constants (relative ones multiply the median LMI scale ``sbar``)
+TARGET_REL = 1e-3  # comfortable margin: stop once t >= TARGET_REL * sbar
+MARGINAL_REL = 1e-4  # below this margin a problem is "marginal": get close to t*
+NEAR_FRACTION = 0.5  # comfortable: stop at t >= NEAR_FRACTION * dual bound
+NEAR_FRACTION_MARGINAL = 0.98  # marginal: stop at t >= 98 % of the dual bound
+NEAR_PINF = 1e-6  # primal residual below which the dual bound is trusted for that stop
+START_SHIFT_REL = 0.1  # the start margin lies this far (× sbar) below the largest feasible one
+START_SHIFT_ABS = 1e-3
+PHASE1_TARGET_REL = 1e-3  # phase 1 stops once τ >= this × the non-strict scale
+PHASE1_CAP_REL = 1.0  # τ <= this × the non-strict scale (keeps phase 1 bounded)
+INTERIOR_REL = 1e-9  # a start point is interior for the non-strict LMIs if λ_min > this × scale
+STEP_FRACTION = 0.95  # fraction of the step to the boundary
+BACKTRACK = 0.7  # step shrink factor when rounding defeats the fraction-to-boundary rule
+MAX_BACKTRACK = 30
+SCHUR_REGULARIZATION = 1e-14  # added to the unit diagonal of the equilibrated Schur matrix
+PROBE_TOL = 1e-10  # relative mismatch allowed between the Kronecker factors and the dense data
+KRON_MIN_VARS = 3  # variables of an LMI below which the dense path is as cheap
+SHARED_PAIR_FRACTION = 4  # a variable pair shared by >= K / this LMIs: one product over them
+MEMORY_FRACTION = 0.8  # default max_memory: this fraction of the available memory
 
 
-class _Group:
-    __slots__ = ("A", "A2", "Ais", "C", "flat", "ids", "idx", "k", "s")
+@dataclass(frozen=True)
+class IPMResult:
+    """What `ipm_solve` returns.
 
-    def __init__(self, C, A, idx, ids, N):
-        self.C = C  # (K, s, s)        S = C − Σ_p y_p A_p
-        self.A = A  # (K, k, s, s)
-        self.idx = idx  # (K, k) global indices
-        self.ids = ids  # (K,) LMI numbers (−1 for the cap block)
-        self.s = C.shape[1]
-        self.k = A.shape[1]
-        K = A.shape[0]
-        self.A2 = A.reshape(K, self.k, self.s * self.s)  # for A(X) and A*(y)
-        self.Ais = np.ascontiguousarray(A.transpose(0, 2, 1, 3)).reshape(K, self.s, -1)
-        self.flat = (idx[:, :, None] * N + idx[:, None, :]).ravel()
+    status : {"optimal", "infeasible", "inaccurate"}
+        ``"optimal"``: a stopping rule was met (see the module docstring, and ``reason``);
+        ``"infeasible"``: phase 1 proved that the non-strict LMIs have no interior point
+        (``τ* < 0`` by the dual bound); ``"inaccurate"``: iteration or time limit, or a
+        numerical breakdown — ``y`` is then the last (feasible) iterate.
+    reason : str
+        Which rule stopped the solve, in words.
+    y : array
+        Stacked decision vector with the margin ``t`` last.
+    iterations, phase1_iterations : int
+        Newton steps in total, and of them in phase 1.
+    solve_time, build_time : float
+        Seconds in the iterations, and in setting up (grouping, factor checks).
+    duals : tuple
+        ``X_k ⪰ 0`` per LMI of the program (the dual matrices).
+    structured_lmis : int
+        LMIs whose Schur blocks came from their Kronecker factors (the rest: dense).
+    memory_estimate : int
+        Bytes the solve was estimated to need.
+    """
 
+    status: str
+    reason: str
+    y: np.ndarray = field(repr=False)
+    iterations: int
+    phase1_iterations: int
+    solve_time: float
+    build_time: float
+    duals: tuple = field(repr=False)
+    structured_lmis: int = 0
+    memory_estimate: int = 0
 
-def _groups(prog: LMIProgram) -> tuple[list[_Group], int]:
-    N = prog.n_vars + 1
-    t_idx = prog.n_vars
-    buckets: dict[tuple, list] = {}
-    for k, lmi in enumerate(prog.lmis):
-        e = lmi.expr
-        s = lmi.size
-        vs = sorted(e.terms, key=lambda v: v.offset)
-        idx = np.concatenate([np.arange(v.offset, v.offset + v.size) for v in vs] + [[t_idx]])
-        tw = lmi.t_weight if lmi.kind == "strict" else 1.0
-        coef = np.concatenate([e.terms[v] for v in vs] + [tw * np.eye(s)[:, :, None]], axis=2)
-        # S = −F − tI = −F0 − Σ y_p coef_p − t I  →  C = −F0, A_p = coef_p
-        buckets.setdefault((s, idx.size), []).append((k, -e.const, coef, idx))
-    groups = [
-        _Group(
-            np.stack([it[1] for it in items]),
-            np.ascontiguousarray(np.stack([it[2] for it in items]).transpose(0, 3, 1, 2)),
-            np.stack([it[3] for it in items]).astype(np.intp),
-            np.array([it[0] for it in items]),
-            N,
-        )
-        for items in buckets.values()
-    ]
-    # cap block: t_cap − t ≥ 0  (C = t_cap, A_t = 1)
-    groups.append(
-        _Group(
-            np.array([[[prog.t_cap]]]),
-            np.ones((1, 1, 1, 1)),
-            np.array([[t_idx]], dtype=np.intp),
-            np.array([-1]),
-            N,
-        )
-    )
-    return groups, N
-
-
-def _Aadj(g: _Group, y: np.ndarray) -> np.ndarray:
-    """Σ_p y_p A_kp for each block of the group: (K, s, s)."""
-    return (y[g.idx][:, None, :] @ g.A2).reshape(g.C.shape)
-
-
-def _Aop(groups: list[_Group], Xs: list[np.ndarray], N: int) -> np.ndarray:
-    """A(X)_p = Σ_k ⟨A_kp, X_k⟩."""
-    out = np.zeros(N)
-    for g, X in zip(groups, Xs, strict=True):
-        v = (g.A2 @ X.reshape(X.shape[0], -1, 1))[:, :, 0]
-        out += np.bincount(g.idx.ravel(), weights=v.ravel(), minlength=N)
-    return out
+    @property
+    def t(self) -> float:
+        """The margin variable of the returned point."""
+        return float(self.y[-1])
 
 
 def _sym(M: np.ndarray) -> np.ndarray:
     return 0.5 * (M + np.swapaxes(M, -1, -2))
+
+
+# ------------------------------------------------------------------------------- groups
+class _Group:
+    """LMIs of one shape: ``S_k = C_k − A_k(y) − (wt_k t + wu_k τ) I``."""
+
+    C: np.ndarray
+    ids: np.ndarray
+    wt: np.ndarray
+    wu: np.ndarray
+    s: int
+    K: int
+
+    def _scalars(self, C, ids, wt, wu):
+        self.C = C
+        self.ids = ids
+        self.K, self.s = C.shape[0], C.shape[1]
+        self.wt = wt
+        self.wu = wu
+
+    def adj_vars(self, y: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def op_vars(self, X: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+        raise NotImplementedError
+
+    def schur_vars(self, W, R, Lzi, Rx, M) -> None:  # pragma: no cover
+        raise NotImplementedError
+
+    def adj(self, y: np.ndarray, t_idx: int, use_tau: bool) -> np.ndarray:
+        """``Σ_p y_p A_kp + (wt t + wu τ) I`` for each block: (K, s, s)."""
+        out = self.adj_vars(y)
+        sc = self.wt * y[t_idx] + (self.wu * y[t_idx + 1] if use_tau else 0.0)
+        if np.any(sc):
+            out = out + sc[:, None, None] * np.eye(self.s)
+        return out
+
+    def op(self, X: np.ndarray, out: np.ndarray, t_idx: int, use_tau: bool) -> None:
+        """``out_p += Σ_k ⟨A_kp, X_k⟩`` (scalars included)."""
+        self.op_vars(X, out)
+        tr = np.trace(X, axis1=1, axis2=2)
+        out[t_idx] += float(self.wt @ tr)
+        if use_tau:
+            out[t_idx + 1] += float(self.wu @ tr)
+
+
+class _Dense(_Group):
+    """Dense coefficients ``A (K, k, s, s)`` with global indices ``idx (K, k)``."""
+
+    def __init__(self, C, A, idx, ids, wt, wu, N):
+        self._scalars(C, ids, wt, wu)
+        self.k = A.shape[1]
+        self.A2 = A.reshape(self.K, self.k, self.s * self.s)
+        self.Ais = (np.ascontiguousarray(A.transpose(0, 2, 1, 3)).reshape(
+            self.K, self.s, self.k * self.s) if self.k else None)
+        self.idx = idx
+        self.flat = (idx[:, :, None] * N + idx[:, None, :]).ravel()
+
+    def adj_vars(self, y):
+        if self.k == 0:
+            return np.zeros_like(self.C)
+        return (y[self.idx][:, None, :] @ self.A2).reshape(self.C.shape)
+
+    def op_vars(self, X, out):
+        if self.k == 0:
+            return
+        v = (self.A2 @ X.reshape(self.K, -1, 1))[:, :, 0]
+        out += np.bincount(self.idx.ravel(), weights=v.ravel(), minlength=out.size)
+
+    def schur_vars(self, W, R, Lzi, Rx, M):
+        if self.k == 0:
+            return
+        K, s, k = self.K, self.s, self.k
+        # U_p = Rxᵀ A_p Lz⁻ᵀ  →  ⟨U_p, U_q⟩ = tr(A_p X A_q Z⁻¹)
+        T1 = (np.swapaxes(Rx, 1, 2) @ self.Ais).reshape(K, s * k, s)
+        U = (T1 @ np.swapaxes(Lzi, 1, 2)).reshape(K, s, k, s)
+        Uf = np.ascontiguousarray(U.transpose(0, 2, 1, 3)).reshape(K, k, s * s)
+        M += np.bincount(self.flat, weights=(Uf @ np.swapaxes(Uf, 1, 2)).ravel(),
+                         minlength=M.size)
+
+    def nbytes(self) -> int:
+        return 8 * self.K * (5 * self.k * self.s * self.s + 2 * self.k * self.k)
+
+
+class _Slot:
+    """One variable position of a structured group: factors, basis and global offsets."""
+
+    __slots__ = (
+        "J",
+        "T",
+        "U",
+        "V",
+        "ia",
+        "ib",
+        "off",
+        "p",
+        "pcols",
+        "q",
+        "qcols",
+        "size",
+        "sym",
+        "var",
+    )
+
+    def __init__(self, U, V, J, off, var, pcols, qcols, sym):
+        self.U, self.V, self.J, self.off, self.var, self.sym = U, V, J, off, var, sym
+        self.T, self.p, self.q = U.shape[1], U.shape[3], V.shape[3]
+        self.size = J.shape[1]
+        self.pcols, self.qcols = pcols, qcols  # column ranges in the stacked F = [Û, V̂]
+        if sym:  # column a of J: vec(E_ij + E_ji) (i ≠ j) or vec(E_ii)
+            i, j = np.tril_indices(self.p)
+            self.ia, self.ib = i * self.p + j, np.where(i != j, j * self.p + i, -1)
+
+    def reduce_rows(self, A: np.ndarray, axis: int) -> np.ndarray:
+        """``Jᵀ A`` along ``axis`` (sums the (i, j) and (j, i) entries; identity if full)."""
+        if not self.sym:
+            return A
+        A = np.moveaxis(A, axis, -1)
+        out = A[..., self.ia] + np.where(self.ib >= 0, A[..., self.ib], 0.0)
+        return np.moveaxis(out, -1, axis)
+
+
+class _Kron(_Group):
+    """LMIs with Kronecker factors: ``A_p = H(E_p) + H(E_p)ᵀ``, ``H(E) = Σ_t U_t E V_tᵀ``."""
+
+    def __init__(self, C, slots_data, ids, wt, wu, N):
+        self._scalars(C, ids, wt, wu)
+        self.slots: list[_Slot] = []
+        K, s = self.K, self.s
+        ptot = sum(U.shape[1] * U.shape[3] for U, *_ in slots_data)
+        pc, qc = 0, ptot
+        for U, V, J, off, var, sym in slots_data:
+            T, p, q = U.shape[1], U.shape[3], V.shape[3]
+            sl = _Slot(U, V, J, off, var, slice(pc, pc + T * p), slice(qc, qc + T * q), sym)
+            pc += T * p
+            qc += T * q
+            self.slots.append(sl)
+        # stacked factors F = [Û, V̂] (K, s, Σ T p + Σ T q); columns ordered (slot, t, i)
+        self.F = np.ascontiguousarray(np.concatenate(
+            [sl.U.transpose(0, 2, 1, 3).reshape(K, s, -1) for sl in self.slots]
+            + [sl.V.transpose(0, 2, 1, 3).reshape(K, s, -1) for sl in self.slots], axis=2))
+        self.Ft = np.ascontiguousarray(np.swapaxes(self.F, 1, 2))
+        self.Vt = np.ascontiguousarray(self.Ft[:, ptot:, :])  # V̂ᵀ (K, Σ T q, s)
+        self.ptot = ptot
+        # V̂ made of unit columns, the same for every LMI (block selectors e_β ⊗ I, as in the
+        # region LMIs): then V̂ᵀ W Û and V̂ᵀ W V̂ are row/column selections, not products
+        Vh = self.F[:, :, ptot:]
+        sel = np.argmax(np.abs(Vh[0]), axis=0)
+        unit = np.zeros_like(Vh[0])
+        unit[sel, np.arange(sel.size)] = 1.0
+        self.sel = sel if np.array_equal(Vh, np.broadcast_to(unit, Vh.shape)) else None
+        self.Uf = np.ascontiguousarray(self.F[:, :, :ptot])
+        self.Uft = np.ascontiguousarray(self.Ft[:, :ptot, :])
+        self.Ut = [np.ascontiguousarray(np.swapaxes(sl.U, 2, 3)) for sl in self.slots]
+        self.idx = [sl.off[:, None] + np.arange(sl.size)[None, :] for sl in self.slots]
+        self._flat: dict = {}
+        # slot pairs (a <= b): the LMIs grouped by the pair of global variables they couple
+        self.pairs = []
+        for a in range(len(self.slots)):
+            for b in range(a, len(self.slots)):
+                key = self.slots[a].var * (N + 1) + self.slots[b].var
+                uniq, inv = np.unique(key, return_inverse=True)
+                shared = uniq.size * SHARED_PAIR_FRACTION <= K
+                if shared:
+                    groups = [np.flatnonzero(inv == u) for u in range(uniq.size)]
+                    groups = [slice(None) if g.size == K else g for g in groups]
+                    self.pairs.append((a, b, True, groups, None, None, np.array(
+                        [np.flatnonzero(inv == u)[0] for u in range(uniq.size)])))
+                elif uniq.size == K:  # every LMI its own pair: no sums needed
+                    self.pairs.append((a, b, False, None, None, None, np.arange(K)))
+                else:
+                    order = np.argsort(inv, kind="stable")
+                    starts = np.flatnonzero(np.r_[True, np.diff(inv[order]) != 0])
+                    self.pairs.append((a, b, False, None, order, starts, order[starts]))
+
+    def adj_vars(self, y):
+        K = self.K
+        parts = []
+        for sl, ix in zip(self.slots, self.idx, strict=True):
+            yv = y[ix]
+            if sl.sym:
+                Y = np.zeros((K, sl.p * sl.p))
+                Y[:, sl.ia] = yv
+                Y[:, sl.ib[sl.ib >= 0]] = yv[:, sl.ib >= 0]
+            else:
+                Y = yv
+            UY = sl.U @ Y.reshape(K, 1, sl.p, sl.q)  # (K, T, s, q)
+            parts.append(UY.transpose(0, 2, 1, 3).reshape(K, self.s, -1))
+        H = np.concatenate(parts, axis=2) @ self.Vt if len(parts) > 1 else parts[0] @ self.Vt
+        return H + np.swapaxes(H, 1, 2)
+
+    def op_vars(self, X, out):
+        XV = X @ self.F[:, :, self.slots[0].qcols.start:]  # (K, s, Σ T q)
+        q0 = self.slots[0].qcols.start
+        for sl, Ut, ix in zip(self.slots, self.Ut, self.idx, strict=True):
+            XVs = XV[:, :, sl.qcols.start - q0: sl.qcols.stop - q0].reshape(
+                self.K, self.s, sl.T, sl.q).transpose(0, 2, 1, 3)
+            G = (Ut @ XVs).sum(axis=1)  # Σ_t U_tᵀ X V_t: (K, p, q)
+            g = 2.0 * sl.reduce_rows(G.reshape(self.K, -1), 1)
+            out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
+
+    def schur_vars(self, W, R, Lzi, Rx, M):
+        K = self.K
+        GW, GR = self._gram(W), self._gram(R)  # [Û V̂]ᵀ W [Û V̂], [Û V̂]ᵀ R [Û V̂]
+        for a, b, shared, groups, order, starts, rep in self.pairs:
+            s1, s2 = self.slots[a], self.slots[b]
+            T1, T2, p1, q1, p2, q2 = s1.T, s2.T, s1.p, s1.q, s2.p, s2.q
+
+            def blk(G, rows, cols, T_r, d_r, T_c, d_c):
+                return G[:, rows, cols].reshape(K, T_r, d_r, T_c, d_c)
+
+            # A/B: Σ_tu X[t,u]_{jk} Y[u,t]_{li},  (X, Y) = (V_tᵀWU_u, V_uᵀRU_t), (V_tᵀRU_u, V_uᵀWU_t)
+            xa = np.stack([blk(GW, s1.qcols, s2.pcols, T1, q1, T2, p2),
+                           blk(GR, s1.qcols, s2.pcols, T1, q1, T2, p2)], axis=1)
+            ya = np.stack([blk(GR, s2.qcols, s1.pcols, T2, q2, T1, p1),
+                           blk(GW, s2.qcols, s1.pcols, T2, q2, T1, p1)], axis=1)
+            # C/D: Σ_tu X[t,u]_{jl} Y[u,t]_{ki},  (V_tᵀWV_u, U_uᵀRU_t), (V_tᵀRV_u, U_uᵀWU_t)
+            xc = np.stack([blk(GW, s1.qcols, s2.qcols, T1, q1, T2, q2),
+                           blk(GR, s1.qcols, s2.qcols, T1, q1, T2, q2)], axis=1)
+            yc = np.stack([blk(GR, s2.pcols, s1.pcols, T2, p2, T1, p1),
+                           blk(GW, s2.pcols, s1.pcols, T2, p2, T1, p1)], axis=1)
+            c = 2 * T1 * T2
+            if shared:  # one product over all LMIs coupling the same two variables
+                xa = xa.transpose(0, 1, 2, 4, 3, 5).reshape(K, c, q1 * p2)
+                ya = ya.transpose(0, 1, 4, 2, 3, 5).reshape(K, c, q2 * p1)
+                xc = xc.transpose(0, 1, 2, 4, 3, 5).reshape(K, c, q1 * q2)
+                yc = yc.transpose(0, 1, 4, 2, 3, 5).reshape(K, c, p2 * p1)
+                blocks = []
+                for g in groups:
+                    o1 = xa[g].reshape(-1, q1 * p2).T @ ya[g].reshape(-1, q2 * p1)
+                    o2 = xc[g].reshape(-1, q1 * q2).T @ yc[g].reshape(-1, p2 * p1)
+                    mt = (o1.reshape(q1, p2, q2, p1).transpose(3, 0, 1, 2)
+                          + o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1))
+                    mt = mt.reshape(p1 * q1, p2 * q2)
+                    blocks.append(s2.reduce_rows(s1.reduce_rows(mt, 0), 1))
+                B = np.stack(blocks)
+            else:  # LMI by LMI, then summed per variable pair
+                xa = np.ascontiguousarray(xa.transpose(0, 3, 5, 1, 2, 4)).reshape(K, q1 * p2, c)
+                ya = ya.transpose(0, 1, 4, 2, 3, 5).reshape(K, c, q2 * p1)
+                xc = np.ascontiguousarray(xc.transpose(0, 3, 5, 1, 2, 4)).reshape(K, q1 * q2, c)
+                yc = yc.transpose(0, 1, 4, 2, 3, 5).reshape(K, c, p2 * p1)
+                o1 = xa @ ya  # (K, q1 p2, q2 p1)
+                o2 = xc @ yc  # (K, q1 q2, p2 p1)
+                mt = (o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3)
+                      + o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2))
+                B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
+                if order is not None:
+                    B = np.add.reduceat(B[order], starts, axis=0)
+            flat, flat_t = self._targets(a, b, rep, math.isqrt(M.size))
+            M[flat] += B.ravel()  # distinct variable pairs: no repeated targets
+            if flat_t is not None:
+                M[flat_t] += B.ravel()
+
+    def _gram(self, W: np.ndarray) -> np.ndarray:
+        if self.sel is None:
+            return self.Ft @ (W @ self.F)
+        WU = W @ self.Uf  # (K, s, P)
+        G = np.empty((self.K, self.F.shape[2], self.F.shape[2]))
+        p, sel = self.ptot, self.sel
+        G[:, :p, :p] = self.Uft @ WU
+        G[:, p:, :p] = WU[:, sel, :]
+        G[:, :p, p:] = np.swapaxes(G[:, p:, :p], 1, 2)
+        G[:, p:, p:] = W[:, sel][:, :, sel]
+        return G
+
+    def _targets(self, a: int, b: int, rep: np.ndarray, N: int):
+        """Flat indices in the Schur matrix of the (a, b) blocks (and of their transposes)."""
+        key = (a, b)
+        if key not in self._flat:
+            s1, s2 = self.slots[a], self.slots[b]
+            r = s1.off[rep][:, None] + np.arange(s1.size)[None, :]
+            c = s2.off[rep][:, None] + np.arange(s2.size)[None, :]
+            flat = (r[:, :, None] * N + c[:, None, :]).ravel()
+            flat_t = (c[:, None, :] * N + r[:, :, None]).ravel() if a != b else None
+            self._flat[key] = (flat, flat_t)
+        return self._flat[key]
+
+    def nbytes(self) -> int:
+        K, s = self.K, self.s
+        P = self.F.shape[2]
+        per_pair = 0
+        for a, b, shared, *_ in self.pairs:
+            s1, s2 = self.slots[a], self.slots[b]
+            T = 2 * s1.T * s2.T
+            per_pair = max(per_pair, 3 * T * (s1.q * s2.p + s2.q * s1.p + s1.q * s2.q
+                                              + s1.p * s2.p)
+                           + (0 if shared else 4 * s1.p * s1.q * s2.p * s2.q))
+        return 8 * K * (4 * s * P + 4 * P * P + per_pair)
+
+
+# ------------------------------------------------------------------------------- set-up
+def _factor_slots(lmi, vs):
+    """Validated factors for ``lmi`` over its sorted variables ``vs``, or None (dense path)."""
+    f = lmi.factors
+    if not f or set(f) != set(vs) or len(vs) < 1:
+        return None
+    out = []
+    for v in vs:
+        U, V = (np.asarray(a, dtype=float) for a in f[v])
+        p, q = v.shape
+        s = lmi.size
+        if U.ndim != 3 or V.ndim != 3 or U.shape != (U.shape[0], s, p) or V.shape != (
+                U.shape[0], s, q) or U.shape[0] < 1:
+            return None
+        out.append((U, V))
+    return out
+
+
+def _probe_ok(lmi, vs, facs, rng, bases) -> bool:
+    """A random symmetric/full value per variable: factors and dense data must agree."""
+    dense = np.zeros((lmi.size, lmi.size))
+    fact = np.zeros_like(dense)
+    scale = 0.0
+    for v, (U, V) in zip(vs, facs, strict=True):
+        c = lmi.expr.terms[v]
+        yv = rng.standard_normal(v.size)
+        dense += c @ yv
+        scale += float(np.abs(c).sum(axis=2).max()) * float(np.abs(yv).max())
+        if v not in bases:
+            bases[v] = v.basis()
+        Y = bases[v] @ yv
+        H = np.einsum("tap,pq,tbq->ab", U, Y, V)
+        fact += H + H.T
+    return bool(np.abs(dense - fact).max() <= PROBE_TOL * max(scale, 1e-300))
+
+
+def _build(prog: LMIProgram, structure: str, phase: int):
+    """Group the LMIs by shape; ``phase`` 1 puts ``τ`` on the non-strict ones."""
+    nv = prog.n_vars
+    N = nv + 2  # y, t, τ
+    rng = np.random.default_rng(0)
+    bases: dict = {}
+    dense_b: dict[tuple, list] = {}
+    kron_b: dict[tuple, list] = {}
+    for k, lmi in enumerate(prog.lmis):
+        e = lmi.expr
+        s = lmi.size
+        vs = sorted(e.terms, key=lambda v: v.offset)
+        strict = lmi.kind == "strict"
+        wt = lmi.t_weight if strict else 0.0
+        wu = 0.0 if strict else 1.0
+        facs = None
+        if structure == "auto" and len(vs) >= 1 and sum(v.size for v in vs) >= KRON_MIN_VARS:
+            facs = _factor_slots(lmi, vs)
+            if facs is not None and not _probe_ok(lmi, vs, facs, rng, bases):
+                facs = None
+        if facs is not None:
+            key = (s, tuple((v.kind, v.shape, f[0].shape[0]) for v, f in zip(vs, facs,
+                                                                          strict=True)))
+            kron_b.setdefault(key, []).append((k, -e.const, vs, facs, wt, wu))
+        else:
+            idx = np.array([i for v in vs for i in range(v.offset, v.offset + v.size)],
+                           dtype=np.intp)
+            coef = (np.concatenate([e.terms[v] for v in vs], axis=2) if vs
+                    else np.zeros((s, s, 0)))
+            dense_b.setdefault((s, idx.size), []).append((k, -e.const, coef, idx, wt, wu))
+    groups: list[_Group] = []
+    for items in dense_b.values():
+        groups.append(_Dense(
+            np.stack([it[1] for it in items]),
+            np.ascontiguousarray(np.stack([it[2] for it in items]).transpose(0, 3, 1, 2)),
+            np.stack([it[3] for it in items]).reshape(len(items), len(items[0][3])).astype(
+                np.intp),
+            np.array([it[0] for it in items]),
+            np.array([it[4] for it in items]), np.array([it[5] for it in items]), N))
+    n_struct = 0
+    for items in kron_b.values():
+        n_struct += len(items)
+        nslots = len(items[0][2])
+        slots = []
+        for a in range(nslots):
+            v0 = items[0][2][a]
+            J = (bases[v0] if v0 in bases else v0.basis()).reshape(v0.shape[0] * v0.shape[1], v0.size)
+            U = np.stack([it[3][a][0] for it in items])
+            V = np.stack([it[3][a][1] for it in items])
+            off = np.array([it[2][a].offset for it in items], dtype=np.intp)
+            var = np.array([it[2][a].offset for it in items], dtype=np.int64)
+            slots.append((U, V, J, off, var, v0.kind == "sym"))
+        groups.append(_Kron(np.stack([it[1] for it in items]), slots,
+                            np.array([it[0] for it in items]),
+                            np.array([it[4] for it in items]),
+                            np.array([it[5] for it in items]), N))
+    return groups, N, n_struct
+
+
+def _cap(value: float, which: int, N: int) -> _Dense:
+    """The 1×1 block ``value − (t or τ) ≥ 0`` (``which`` 0: t, 1: τ)."""
+    return _Dense(np.array([[[value]]]), np.zeros((1, 0, 1, 1)), np.zeros((1, 0), np.intp),
+                  np.array([-1]), np.array([1.0 - which]), np.array([float(which)]), N)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available now (``MemAvailable`` of /proc/meminfo), or None."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def estimate_memory(groups: list[_Group], N: int) -> int:
+    """Bytes the iterations need: per-block matrices, Schur work arrays, the Schur matrix."""
+    blocks = sum(16 * 8 * g.K * g.s * g.s for g in groups)  # X, Z, Z⁻¹, factors, steps …
+    work = max((g.nbytes() for g in groups), default=0)
+    return int(blocks + work + 4 * 8 * N * N)
 
 
 def _max_step(Lis: list[np.ndarray], dXs: list[np.ndarray]) -> float:
@@ -128,6 +554,144 @@ def _chol_ok(Ss: list[np.ndarray]) -> bool:
     return True
 
 
+# ------------------------------------------------------------------------------- the solver
+def _pdip(groups, N, y, obj, use_tau, target, sbar, *, gap_tol, feas_tol, infeasible_tol,
+          max_iter, early_stop, deadline, verbose, label):
+    """Path following from the strictly feasible ``y``; returns (status, reason, y, Xs, it)."""
+    t_idx = N - 2
+    b = np.zeros(N)
+    b[obj] = 1.0
+    nu = float(sum(g.s * g.K for g in groups))
+    Zs = [g.C - g.adj(y, t_idx, use_tau) for g in groups]
+    xi = 1.0 / nu
+    Xs = [np.broadcast_to(xi * np.eye(g.s), g.C.shape).copy() for g in groups]
+
+    def Aop(blocks):
+        out = np.zeros(N)
+        for g, X in zip(groups, blocks, strict=True):
+            g.op(X, out, t_idx, use_tau)
+        return out
+
+    status, reason = "inaccurate", f"iteration limit ({max_iter})"
+    it = 0
+    pobj = float("nan")
+    for it in range(1, max_iter + 1):
+        mu = sum(float(np.einsum("kij,kij->", X, Z)) for X, Z in zip(Xs, Zs, strict=True)) / nu
+        rp = b - Aop(Xs)
+        if not use_tau:
+            rp[t_idx + 1] = 0.0
+        pobj = sum(float(np.einsum("kij,kij->", g.C, X)) for g, X in zip(groups, Xs, strict=True))
+        t = float(y[obj])
+        pinf = float(np.linalg.norm(rp))
+        if verbose:
+            print(f"  ipm {label} {it:3d}: obj={t:+.6e} pobj={pobj:+.6e} mu={mu:.2e} "
+                  f"pinf={pinf:.2e}")
+        # marginal: the margin is small against the largest strict LMI (its slack's size)
+        zmax = max((float((np.abs(Z[g.wt > 0]).sum(axis=2).max(axis=1) / g.wt[g.wt > 0]).max())
+                    for g, Z in zip(groups, Zs, strict=True) if g.ids[0] >= 0 and np.any(g.wt)),
+                   default=sbar)
+        marginal = t < MARGINAL_REL * max(sbar, zmax)
+        frac = NEAR_FRACTION_MARGINAL if marginal else NEAR_FRACTION
+        if early_stop and t >= target and not marginal:
+            status, reason = "optimal", f"margin {t:.3g} above the target {target:.3g}"
+            break
+        if early_stop and t > 0 and pinf <= NEAR_PINF and t >= frac * pobj:
+            status, reason = "optimal", f"margin {t:.3g} within {frac:g} of the dual bound"
+            break
+        if pinf <= feas_tol and pobj <= infeasible_tol * sbar:
+            status, reason = "optimal", f"dual bound {pobj:.3g} <= 0: no positive margin"
+            break
+        if pinf <= feas_tol and mu * nu <= gap_tol * sbar:
+            status, reason = "optimal", f"duality gap {mu * nu:.3g} below the tolerance"
+            break
+        if deadline is not None and time.perf_counter() > deadline:
+            status, reason = "inaccurate", "time limit reached"
+            break
+        try:
+            M = np.zeros(N * N)
+            Zinv, Lzis, Lxis = [], [], []
+            row_t = np.zeros(N)
+            row_u = np.zeros(N)
+            for g, X, Z in zip(groups, Xs, Zs, strict=True):
+                Lzi = np.linalg.inv(np.linalg.cholesky(Z))
+                Zi = np.swapaxes(Lzi, 1, 2) @ Lzi
+                Zinv.append(Zi)
+                Rx = np.linalg.cholesky(X)
+                Lzis.append(Lzi)
+                Lxis.append(np.linalg.inv(Rx))
+                g.schur_vars(X, Zi, Lzi, Rx, M)
+                WR = _sym(X @ Zi)
+                if np.any(g.wt):
+                    g.op(g.wt[:, None, None] * WR, row_t, t_idx, use_tau)
+                if use_tau and np.any(g.wu):
+                    g.op(g.wu[:, None, None] * WR, row_u, t_idx, use_tau)
+            M = M.reshape(N, N)
+            M[t_idx, :] += row_t
+            M[: t_idx, t_idx] += row_t[: t_idx]
+            if use_tau:
+                M[t_idx + 1, :] += row_u
+                M[: t_idx, t_idx + 1] += row_u[: t_idx]
+            else:
+                M[t_idx + 1, :] = 0.0
+                M[:, t_idx + 1] = 0.0
+                M[t_idx + 1, t_idx + 1] = 1.0
+            d = np.sqrt(np.maximum(np.diagonal(M), 1e-300))
+            try:
+                Ms = M / d[:, None] / d[None, :]
+                Ms[np.diag_indices(N)] += SCHUR_REGULARIZATION
+                cf = cho_factor(Ms, overwrite_a=True, check_finite=False)
+            except (LinAlgError, ValueError):
+                status, reason = "inaccurate", "Schur complement not positive definite"
+                break
+            del M
+
+            def solve(rhs_blocks, cf=cf, d=d, Zinv=Zinv, Xs=Xs):
+                # M dy = b − A(rhs_k Z_k⁻¹)   (dual feasible: R_d = 0)
+                rz = [_sym(Rb @ Zi) for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
+                h = b - Aop(rz)
+                if not use_tau:
+                    h[t_idx + 1] = 0.0
+                dy = cho_solve(cf, h / d, check_finite=False) / d
+                dZ = [-g.adj(dy, t_idx, use_tau) for g in groups]
+                dX = [_sym(Rb @ Zi - X @ dz @ Zi) - X for Rb, Zi, X, dz in
+                      zip(rhs_blocks, Zinv, Xs, dZ, strict=True)]
+                return dy, dX, dZ
+
+            # predictor (σ = 0): X Z + dX Z + X dZ = 0
+            zero = [np.zeros_like(X) for X in Xs]
+            dy, dX, dZ = solve(zero)
+            ap = min(1.0, STEP_FRACTION * _max_step(Lxis, dX))
+            ad = min(1.0, STEP_FRACTION * _max_step(Lzis, dZ))
+            mu_aff = sum(float(np.einsum("kij,kij->", X + ap * a, Z + ad * c))
+                         for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
+            sigma = min(1.0, (mu_aff / mu) ** 3)
+            # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
+            rhs = [sigma * mu * np.eye(X.shape[1]) - a @ c for X, a, c in
+                   zip(Xs, dX, dZ, strict=True)]
+            dy, dX, dZ = solve(rhs)
+            ap = min(1.0, STEP_FRACTION * _max_step(Lxis, dX))
+            ad = min(1.0, STEP_FRACTION * _max_step(Lzis, dZ))
+            for _ in range(MAX_BACKTRACK):  # rounding can defeat the fraction-to-boundary rule
+                Xn = [X + ap * a for X, a in zip(Xs, dX, strict=True)]
+                if _chol_ok(Xn):
+                    break
+                ap *= BACKTRACK
+            for _ in range(MAX_BACKTRACK):
+                yn = y + ad * dy
+                Zn = [g.C - g.adj(yn, t_idx, use_tau) for g in groups]  # exact slack of yn
+                if _chol_ok(Zn):
+                    break
+                ad *= BACKTRACK
+            else:
+                status, reason = "inaccurate", "no feasible dual step (numerical breakdown)"
+                break
+            Xs, y, Zs = Xn, yn, Zn
+        except (np.linalg.LinAlgError, LinAlgError, ValueError, FloatingPointError):
+            status, reason = "inaccurate", "numerical breakdown (last feasible iterate kept)"
+            break
+    return status, reason, y, Xs, it, pobj
+
+
 def ipm_solve(
     prog: LMIProgram,
     *,
@@ -138,130 +702,141 @@ def ipm_solve(
     infeasible_tol: float = 1e-9,
     max_iter: int = 100,
     early_stop: bool = True,
+    time_limit: float | None = None,
+    max_memory: float | None = None,
+    structure: str = "auto",
     verbose: bool = False,
-) -> dict:
-    """Solve the margin problem of ``prog``; return a dict with y, status, iterations, duals."""
+) -> IPMResult:
+    """Solve the margin problem of ``prog`` (see the module docstring).
+
+    Parameters
+    ----------
+    prog : LMIProgram
+    y0 : array, optional
+        Start values of the stacked variables (``prog.initial_vector()``); zeros by default.
+    target : float, optional
+        Stop once the margin exceeds it (default ``TARGET_REL ×`` the median LMI scale).
+    gap_tol, feas_tol, infeasible_tol : float
+        Relative duality gap, primal residual and dual-bound tolerances.
+    max_iter : int
+        Newton steps (phases 1 and 2 together).
+    early_stop : bool
+        ``False``: ignore ``target`` and the dual-bound fraction, run to ``gap_tol``.
+    time_limit : float, optional
+        Seconds; the solve stops with status "inaccurate" after the first iteration past it.
+    max_memory : float, optional
+        Bytes the solve may use (default ``MEMORY_FRACTION ×`` the available memory).
+    structure : {"auto", "dense"}
+        ``"dense"`` ignores the Kronecker factors (for tests and comparisons).
+    verbose : bool
+        Print one line per iteration.
+
+    Returns
+    -------
+    IPMResult
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.program import LMIProgram
+    >>> prog = LMIProgram()
+    >>> X = prog.symmetric("X", 2)
+    >>> A = np.array([[0.5, 1.0], [0.0, 0.3]])
+    >>> prog.add("Lyapunov", A @ X @ A.T - X, kind="strict")
+    >>> prog.add("X <= I", X - np.eye(2), kind="normalization")
+    >>> res = ipm_solve(prog)
+    >>> res.status, res.t > 0
+    ('optimal', True)
+    """
     t_start = time.perf_counter()
-    groups, N = _groups(prog)
-    t_idx = N - 1
+    if structure not in ("auto", "dense"):
+        raise SolverError(f"ipm setting structure must be 'auto' or 'dense'; received {structure!r}.")
+    if time_limit is not None and not (float(time_limit) > 0):
+        raise SolverError(f"ipm setting time_limit must be a positive number of seconds; "
+                          f"received {time_limit!r}.")
+    groups, N, n_struct = _build(prog, structure, 1)
+    t_idx = N - 2
     cap = prog.t_cap
-    nu = float(sum(g.s * g.C.shape[0] for g in groups))
     y = np.zeros(N)
     if y0 is not None:
-        y[:-1] = y0
-    S0 = [g.C - _Aadj(g, y) for g in groups[:-1]]
-    lam_min = min(float(np.linalg.eigvalsh(S)[:, 0].min()) for S in S0)
-    scales = np.concatenate([np.abs(S).sum(axis=2).max(axis=1) for S in S0])
-    sbar = max(float(np.median(scales)) if scales.size else 1.0, 1e-12)
-    t_init = lam_min - max(0.5 * abs(lam_min), 0.1 * sbar, 1e-3)
-    if t_init < 0:  # S_k = S0_k − w_k t I ⪰ 0 needs t ≤ λ_min(S0_k) / w_k for every block
-        t_init /= min([lmi.t_weight for lmi in prog.lmis if lmi.kind == "strict"] + [1.0])
+        y[: prog.n_vars] = np.asarray(y0, dtype=float)[: prog.n_vars]
+    S0 = [g.C - g.adj(y, t_idx, False) for g in groups]
+    lam = [np.linalg.eigvalsh(S)[:, 0] for S in S0]
+    scales = [np.abs(S).sum(axis=2).max(axis=1) for S in S0]
+    strict = [g.wt > 0 for g in groups]
+    sc_all = np.concatenate(scales) if scales else np.ones(1)
+    sbar = max(float(np.median(sc_all)) if sc_all.size else 1.0, 1e-12)
+    lam_s = [lm[m] / g.wt[m] for lm, m, g in zip(lam, strict, groups, strict=True)]
+    lam_s = np.concatenate(lam_s) if lam_s else np.zeros(0)
+    lam_n = np.concatenate([lm[~m] for lm, m in zip(lam, strict, strict=True)] or [np.zeros(0)])
+    sc_n = np.concatenate([sc[~m] for sc, m in zip(scales, strict, strict=True)] or [np.zeros(0)])
+    sbar_n = max(float(np.median(sc_n)) if sc_n.size else sbar, 1e-12)
+    lmin = float(lam_s.min()) if lam_s.size else 0.0
+    t_init = lmin - max(0.5 * abs(lmin), START_SHIFT_REL * sbar, START_SHIFT_ABS)
     y[t_idx] = min(t_init, cap - 1.0)
+    need_phase1 = bool(lam_n.size and np.any(lam_n <= INTERIOR_REL * sc_n))
     if target is None:
-        target = 1e-3 * sbar
+        target = TARGET_REL * sbar
     target = min(target, 0.5 * cap)
-    b = np.zeros(N)
-    b[t_idx] = 1.0
-    Zs = [g.C - _Aadj(g, y) for g in groups]
-    xi = 1.0 / nu
-    Xs = [np.broadcast_to(xi * np.eye(g.s), g.C.shape).copy() for g in groups]
+    mem = estimate_memory(groups, N)
+    limit = max_memory
+    if limit is None:
+        avail = available_memory()
+        limit = None if avail is None else MEMORY_FRACTION * avail
+    if limit is not None and mem > limit:
+        raise SolverError(
+            f"the built-in IPM needs about {mem / 2**30:.2f} GiB for this problem "
+            f"({len(prog.lmis)} LMIs, {prog.n_vars} variables, Schur matrix {N}×{N}) but only "
+            f"{limit / 2**30:.2f} GiB may be used (solver_settings max_memory, default "
+            f"{MEMORY_FRACTION:g} × the available memory). Use fewer vertices or a relaxation "
+            "with fewer LMIs, give the structured (Kronecker) path a chance by building the "
+            "LMIs with tstoolbox's condition builders, or raise max_memory."
+        )
+    deadline = None if time_limit is None else t_start + float(time_limit)
     build_time = time.perf_counter() - t_start
-    status = "inaccurate"
-    it = 0
-    for it in range(1, max_iter + 1):
-        mu = sum(float(np.einsum("kij,kij->", X, Z)) for X, Z in zip(Xs, Zs, strict=True)) / nu
-        rp = b - _Aop(groups, Xs, N)
-        pobj = sum(float(np.einsum("kij,kij->", g.C, X)) for g, X in zip(groups, Xs, strict=True))
-        t = float(y[t_idx])
-        pinf = float(np.linalg.norm(rp))
-        if verbose:
-            print(f"  ipm {it:3d}: t={t:+.6e} pobj={pobj:+.6e} mu={mu:.2e} pinf={pinf:.2e}")
-        near = t >= (0.5 if t >= 1e-4 * sbar else 0.98) * pobj  # marginal: get close to t*
-        if early_stop and (t >= target or (t > 0 and pinf <= 1e-6 and near)):
-            status = "optimal"  # comfortable or near-maximal margin: stop (feasibility solver)
-            break
-        if pinf <= feas_tol and pobj <= infeasible_tol * sbar:
-            status = "optimal"  # t* <= pobj ~ 0: X is (nearly) a Farkas certificate
-            break
-        if pinf <= feas_tol and mu * nu <= gap_tol * sbar:
-            status = "optimal"
-            break
-        try:
-            # ---- Schur complement M_pq = Σ_k tr(A_kp X_k A_kq Z_k⁻¹)  (HKM)
-            M = np.zeros(N * N)
-            Zinv, Lzis, Lxis = [], [], []
-            for g, X, Z in zip(groups, Xs, Zs, strict=True):
-                K, s_, k_ = X.shape[0], g.s, g.k
-                Lzi = np.linalg.inv(np.linalg.cholesky(Z))
-                Zinv.append(np.swapaxes(Lzi, 1, 2) @ Lzi)
-                Rx = np.linalg.cholesky(X)
-                Lzis.append(Lzi)
-                Lxis.append(np.linalg.inv(Rx))
-                # U_p = Rxᵀ A_p Lz⁻ᵀ  →  ⟨U_p, U_q⟩ = tr(A_p X A_q Z⁻¹)
-                T1 = (np.swapaxes(Rx, 1, 2) @ g.Ais).reshape(K, s_ * k_, s_)
-                U = (T1 @ np.swapaxes(Lzi, 1, 2)).reshape(K, s_, k_, s_)
-                Uf = np.ascontiguousarray(U.transpose(0, 2, 1, 3)).reshape(K, k_, s_ * s_)
-                M += np.bincount(g.flat, weights=(Uf @ np.swapaxes(Uf, 1, 2)).ravel(),
-                                 minlength=N * N)
-            M = M.reshape(N, N)
-            d = np.sqrt(np.maximum(np.diagonal(M), 1e-300))
-            try:
-                cf = cho_factor(M / d[:, None] / d[None, :] + 1e-14 * np.eye(N))
-            except (LinAlgError, ValueError):
-                status = "inaccurate"
-                break
+    kw = dict(gap_tol=gap_tol, feas_tol=feas_tol, infeasible_tol=infeasible_tol,
+              early_stop=True, deadline=deadline, verbose=verbose)
+    it1 = 0
+    if need_phase1:
+        lmin_n = float(lam_n.min())
+        y[t_idx + 1] = lmin_n - max(0.5 * abs(lmin_n), START_SHIFT_REL * sbar_n, START_SHIFT_ABS)
+        g1 = [*groups, _cap(cap, 0, N), _cap(PHASE1_CAP_REL * sbar_n, 1, N)]
+        status, reason, y, Xs1, it1, pobj = _pdip(
+            g1, N, y, t_idx + 1, True, PHASE1_TARGET_REL * sbar_n, sbar_n, max_iter=max_iter,
+            label="phase 1", **kw)
+        if y[t_idx + 1] <= 0:
+            if status == "optimal" and pobj < 0:
+                status, reason = "infeasible", (
+                    f"phase 1: the non-strict LMIs have no interior point (dual bound {pobj:.3g})")
+            elif status == "optimal":
+                status, reason = "inaccurate", "phase 1: the non-strict LMIs have no interior point"
+            return _result(prog, groups, status, reason, y, Xs1[: len(groups)], it1, it1,
+                           t_start, build_time, n_struct, mem)
+        # τ > 0: the non-strict blocks are interior without it; drop τ
+        y[t_idx] = min(y[t_idx], cap - 1.0)
+    g2 = [*groups, _cap(cap, 0, N)]
+    kw["early_stop"] = early_stop
+    status, reason, y, Xs, it2, _ = _pdip(
+        g2, N, y, t_idx, False, target, sbar, max_iter=max(max_iter - it1, 1), label="", **kw)
+    return _result(prog, groups, status, reason, y, Xs[: len(groups)], it1 + it2, it1, t_start,
+                   build_time, n_struct, mem)
 
-            def solve(rhs_blocks, cf=cf, d=d, Zinv=Zinv, Xs=Xs):
-                # M dy = b − A(rhs_k Z_k⁻¹)   (dual feasible: R_d = 0)
-                rz = [_sym(R @ Zi) for R, Zi in zip(rhs_blocks, Zinv, strict=True)]
-                h = b - _Aop(groups, rz, N)
-                dy = cho_solve(cf, h / d) / d
-                dZ = [-_Aadj(g, dy) for g in groups]
-                dX = [_sym(R @ Zi - X @ dz @ Zi) - X for R, Zi, X, dz in
-                      zip(rhs_blocks, Zinv, Xs, dZ, strict=True)]
-                return dy, dX, dZ
 
-            # predictor (σ = 0): X Z + dX Z + X dZ = 0
-            zero = [np.zeros_like(X) for X in Xs]
-            dy, dX, dZ = solve(zero)
-            ap = min(1.0, 0.95 * _max_step(Lxis, dX))
-            ad = min(1.0, 0.95 * _max_step(Lzis, dZ))
-            mu_aff = sum(float(np.einsum("kij,kij->", X + ap * a, Z + ad * c))
-                         for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
-            sigma = min(1.0, (mu_aff / mu) ** 3)
-            # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
-            rhs = [sigma * mu * np.eye(X.shape[1]) - a @ c for X, a, c in zip(Xs, dX, dZ, strict=True)]
-            dy, dX, dZ = solve(rhs)
-            ap = min(1.0, 0.95 * _max_step(Lxis, dX))
-            ad = min(1.0, 0.95 * _max_step(Lzis, dZ))
-            for _ in range(30):  # rounding can defeat the 0.95 rule near the boundary
-                Xn = [X + ap * a for X, a in zip(Xs, dX, strict=True)]
-                if _chol_ok(Xn):
-                    break
-                ap *= 0.7
-            for _ in range(30):
-                yn = y + ad * dy
-                Zn = [g.C - _Aadj(g, yn) for g in groups]  # exact slack of the new y
-                if _chol_ok(Zn):
-                    break
-                ad *= 0.7
-            else:
-                status = "inaccurate"
-                break
-            Xs, y, Zs = Xn, yn, Zn
-        except (np.linalg.LinAlgError, LinAlgError, ValueError):
-            status = "inaccurate"  # numerical breakdown: keep the last (feasible) iterate
-            break
-    duals = [None] * len(prog.lmis)
+def _result(prog, groups, status, reason, y, Xs, it, it1, t_start, build_time, n_struct, mem):
+    duals: list = [None] * len(prog.lmis)
     for g, X in zip(groups, Xs, strict=True):
         for kk, lid in enumerate(g.ids):
             if lid >= 0:
                 duals[lid] = X[kk]
-    return {
-        "status": status,
-        "y": y,
-        "iterations": it,
-        "time": time.perf_counter() - t_start - build_time,
-        "build": build_time,
-        "duals": duals,
-    }
+    return IPMResult(
+        status=status,
+        reason=reason,
+        y=np.asarray(y[: prog.n_vars + 1], dtype=float),
+        iterations=it,
+        phase1_iterations=it1,
+        solve_time=time.perf_counter() - t_start - build_time,
+        build_time=build_time,
+        duals=tuple(duals),
+        structured_lmis=n_struct,
+        memory_estimate=mem,
+    )

@@ -58,10 +58,16 @@ class NativeBackend(Backend):
     def _ipm(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
         from .ipm import ipm_solve
 
-        out = ipm_solve(program, y0=program.initial_vector(), verbose=verbose, **settings)
-        return SolveResult(out["status"], out["y"], "native/ipm", out["time"], out["build"],
-                           f"{out['status']} ({out['iterations']} iterations)",
-                           tuple(out["duals"]), out["iterations"])
+        try:
+            out = ipm_solve(program, y0=program.initial_vector(), verbose=verbose, **settings)
+        except TypeError as exc:  # an unknown setting
+            raise SolverError(f"native/ipm: {exc}; see tstoolbox.lmi.backends.ipm.ipm_solve "
+                              "for its settings.") from exc
+        return SolveResult(out.status, out.y, "native/ipm", out.solve_time, out.build_time,
+                           f"{out.status}: {out.reason} ({out.iterations} iterations, "
+                           f"{out.phase1_iterations} in phase 1; {out.structured_lmis} of "
+                           f"{len(program.lmis)} LMIs structured)",
+                           out.duals, out.iterations)
 
     def _clarabel(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
         import clarabel
