@@ -70,7 +70,7 @@ START_SHIFT_REL = 0.1  # the start margin lies this far (× sbar) below the larg
 START_SHIFT_ABS = 1e-3
 PHASE1_TARGET_REL = 1e-3  # phase 1 stops once τ >= this × the non-strict scale
 PHASE1_CAP_REL = 1.0  # τ <= this × the non-strict scale (keeps phase 1 bounded)
-INTERIOR_REL = 1e-9  # a start point is interior for the non-strict LMIs if λ_min > this × scale
+INTERIOR_REL = 1e-14  # the start is interior for the non-strict LMIs if λ_min > this × scale
 STEP_FRACTION = 0.95  # fraction of the step to the boundary
 BACKTRACK = 0.7  # step shrink factor when rounding defeats the fraction-to-boundary rule
 MAX_BACKTRACK = 30
@@ -555,7 +555,7 @@ def _chol_ok(Ss: list[np.ndarray]) -> bool:
 
 
 # ------------------------------------------------------------------------------- the solver
-def _pdip(groups, N, y, obj, use_tau, target, sbar, *, gap_tol, feas_tol, infeasible_tol,
+def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, infeasible_tol,
           max_iter, early_stop, deadline, verbose, label):
     """Path following from the strictly feasible ``y``; returns (status, reason, y, Xs, it)."""
     t_idx = N - 2
@@ -598,7 +598,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, *, gap_tol, feas_tol, infeas
         if early_stop and t > 0 and pinf <= NEAR_PINF and t >= frac * pobj:
             status, reason = "optimal", f"margin {t:.3g} within {frac:g} of the dual bound"
             break
-        if pinf <= feas_tol and pobj <= infeasible_tol * sbar:
+        if pinf <= feas_tol and pobj <= infeasible_tol * smin:  # smallest LMI scale: strictest
             status, reason = "optimal", f"dual bound {pobj:.3g} <= 0: no positive margin"
             break
         if pinf <= feas_tol and mu * nu <= gap_tol * sbar:
@@ -772,6 +772,8 @@ def ipm_solve(
     sc_n = np.concatenate([sc[~m] for sc, m in zip(scales, strict, strict=True)] or [np.zeros(0)])
     sbar_n = max(float(np.median(sc_n)) if sc_n.size else sbar, 1e-12)
     lmin = float(lam_s.min()) if lam_s.size else 0.0
+    sc_s = np.concatenate([sc[m] for sc, m in zip(scales, strict, strict=True)] or [np.zeros(0)])
+    smin = max(min(float(sc_s.min()) if sc_s.size else sbar, sbar), 1e-300)
     t_init = lmin - max(0.5 * abs(lmin), START_SHIFT_REL * sbar, START_SHIFT_ABS)
     y[t_idx] = min(t_init, cap - 1.0)
     need_phase1 = bool(lam_n.size and np.any(lam_n <= INTERIOR_REL * sc_n))
@@ -802,7 +804,8 @@ def ipm_solve(
         y[t_idx + 1] = lmin_n - max(0.5 * abs(lmin_n), START_SHIFT_REL * sbar_n, START_SHIFT_ABS)
         g1 = [*groups, _cap(cap, 0, N), _cap(PHASE1_CAP_REL * sbar_n, 1, N)]
         status, reason, y, Xs1, it1, pobj = _pdip(
-            g1, N, y, t_idx + 1, True, PHASE1_TARGET_REL * sbar_n, sbar_n, max_iter=max_iter,
+            g1, N, y, t_idx + 1, True, PHASE1_TARGET_REL * sbar_n, sbar_n,
+            max(float(sc_n.min()), 1e-300), max_iter=max_iter,
             label="phase 1", **kw)
         if y[t_idx + 1] <= 0:
             if status == "optimal" and pobj < 0:
@@ -817,7 +820,8 @@ def ipm_solve(
     g2 = [*groups, _cap(cap, 0, N)]
     kw["early_stop"] = early_stop
     status, reason, y, Xs, it2, _ = _pdip(
-        g2, N, y, t_idx, False, target, sbar, max_iter=max(max_iter - it1, 1), label="", **kw)
+        g2, N, y, t_idx, False, target, sbar, smin, max_iter=max(max_iter - it1, 1), label="",
+        **kw)
     return _result(prog, groups, status, reason, y, Xs[: len(groups)], it1 + it2, it1, t_start,
                    build_time, n_struct, mem)
 
