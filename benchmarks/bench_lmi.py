@@ -4,6 +4,7 @@ Run from the repository root::
 
     python benchmarks/bench_lmi.py --quick                       # a few minutes
     python benchmarks/bench_lmi.py --write-doc docs/performance.md   # full grid, into the docs
+    python benchmarks/bench_lmi.py --targets --write-doc docs/performance.md   # issue-16 targets
 
 What is measured, for each (n, r) on a seeded random discrete-time TS model with distinct B_i
 (so the pairwise Tanaka–Wang conditions are all needed: r(r+1)/2 region LMIs), disk region
@@ -209,6 +210,9 @@ def run_naive(model: ts.TSModel, solver: str = "CLARABEL", time_limit: float = 6
         opts["time_limit"] = float(time_limit)
     elif solver == "SCS":
         opts["time_limit_secs"] = float(time_limit)
+    elif solver == "COPT":
+        opts["TimeLimit"] = float(time_limit)
+        opts["Logging"] = 0
     t_call = time.perf_counter()
     try:
         prob.solve(solver=solver, **opts)
@@ -343,6 +347,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-naive", action="store_true", help="skip the naive cvxpy runs")
     ap.add_argument("--no-case", action="store_true", help="skip the 136-LMI case")
     ap.add_argument("--profile", action="store_true", help="cProfile the 136-LMI case")
+    ap.add_argument("--targets", action="store_true",
+                    help="measure the issue-16 targets (COPT, scaling, memory, n=16 r=64, first "
+                         "call, fair comparison) instead of the grid")
+    ap.add_argument("--no-large", action="store_true", help="--targets: skip n = 16, r = 64")
+    ap.add_argument("--child", nargs=3, metavar=("KIND", "N", "R"), help=argparse.SUPPRESS)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, help="also write the raw results here")
     ap.add_argument(
@@ -351,6 +360,10 @@ def main(argv: list[str] | None = None) -> int:
         help="replace the generated block of the 'LMI solve' section of this file",
     )
     args = ap.parse_args(argv)
+    if args.child:
+        return _child(args.child[0], int(args.child[1]), int(args.child[2]), args.seed)
+    if args.targets:
+        return run_targets(args, argv)
 
     ns = tuple(args.n) if args.n else (QUICK_N if args.quick else FULL_N)
     rs = tuple(args.r) if args.r else (QUICK_R if args.quick else FULL_R)
@@ -505,6 +518,282 @@ def main(argv: list[str] | None = None) -> int:
         write_doc(args.write_doc, block)
         print(f"wrote the generated block of the 'LMI solve' section of {args.write_doc}")
     return 0
+
+
+# --------------------------------------------------------------------------- issue-16 targets
+TARGETS_BEGIN = "<!-- bench_lmi_targets:begin -->"
+TARGETS_END = "<!-- bench_lmi_targets:end -->"
+
+
+def _child(kind: str, n: int, r: int, seed: int) -> int:
+    """Run one measurement in this (fresh) process and print it as one JSON line.
+
+    ``first``: the toolbox's first and second (warm) design call; ``naive-first``: the naive
+    cvxpy + Clarabel formulation, first call; ``solve``: one toolbox design with the process's
+    peak memory (``ru_maxrss``) before and after.
+    """
+    import resource
+
+    def rss() -> float:
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0
+
+    model = random_model(n, r, seed)
+    out: dict[str, object] = {"kind": kind, "n": n, "r": r}
+    if kind == "first":
+        a = run_toolbox(model)
+        b = run_toolbox(model)
+        out.update(first=a.total, warm=b.total, status=a.status, solver=a.solver)
+    elif kind == "naive-first":
+        nv = run_naive(model, solver="CLARABEL", time_limit=600.0)
+        out.update(first=nv.total, status="verified" if nv.verified else nv.status)
+    elif kind == "solve":
+        before = rss()
+        a = run_toolbox(model)
+        out.update(status=a.status, total=a.total, solver_time=a.solver_time, margin=a.margin,
+                   max_eig=a.max_eig, solver=a.solver, rss_before=before, rss_peak=rss(),
+                   lmis=a.n_lmis)
+    else:  # pragma: no cover
+        raise SystemExit(f"unknown child kind {kind!r}")
+    print(json.dumps(out))
+    return 0
+
+
+def _run_child(kind: str, n: int, r: int, seed: int, timeout: float = 3600.0) -> dict:
+    import subprocess
+
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--child", kind, str(n), str(r),
+           "--seed", str(seed)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    if proc.returncode != 0 or not lines:
+        return {"kind": kind, "n": n, "r": r, "error": (proc.stderr or proc.stdout)[-2000:]}
+    return json.loads(lines[-1])
+
+
+def _capture_program(model: ts.TSModel):
+    """The LMIProgram the toolbox solves for ``model`` (default options), via the back end."""
+    from tstoolbox.lmi.backends import native
+
+    captured: dict[str, object] = {}
+    real = native.NativeBackend.solve
+
+    def spy(self, prog, solver, **kw):
+        captured.setdefault("prog", prog)
+        return real(self, prog, solver, **kw)
+
+    native.NativeBackend.solve = spy
+    try:
+        ts.pdc_synthesis(model, region=ts.Disk(0.0, RADIUS), relaxation="tanaka-wang")
+    finally:
+        native.NativeBackend.solve = real
+    return captured["prog"]
+
+
+def fair_table(model: ts.TSModel, combos: list[tuple[str, str]], repeat: int) -> list[dict]:
+    """Every back end on the *same* program under the same two stopping rules.
+
+    * feasibility: ``max t s.t. … t ≤ m`` with ``m = TARGET_REL ×`` the median LMI scale at the
+      start point (the IPM's own default target) — a certified point with the required margin
+      is all that is asked; every solver runs to its default tolerance on this capped problem
+      (the IPM stops by its target rule, ``t ≥ m/2``);
+    * optimality: the toolbox's program as built (``t ≤ 1``), every solver to its optimality
+      tolerance (the IPM with ``early_stop=False``).
+
+    Each answer is judged by the certificate's margin rule (`check_program`); times are the
+    solver's own (``solver_time``) and the back end's total (standard form + solve).
+    """
+    from tstoolbox.lmi.backends import BACKENDS
+    from tstoolbox.lmi.backends.ipm import TARGET_REL
+    from tstoolbox.lmi.certificate import DEFAULT_MARGIN, check_program
+
+    prog = _capture_program(model)
+    y0 = np.concatenate([prog.initial_vector(), [0.0]])
+    checks0, _ = check_program(prog, y0, DEFAULT_MARGIN)
+    m_req = TARGET_REL * float(np.median([c.scale for c in checks0]))
+    cap0 = prog.t_cap
+    rows = []
+    for rule, cap in (("feasibility", m_req), ("optimality", cap0)):
+        for backend, solver in combos:
+            be = BACKENDS[backend]
+            if not be.available(solver):
+                continue
+            settings: dict[str, object] = {}
+            if solver == "ipm" and rule == "optimality":
+                settings["early_stop"] = False
+            best = None
+            for _ in range(repeat if solver == "ipm" else 1):
+                prog.t_cap = cap
+                prog._sf.clear()
+                t0 = time.perf_counter()
+                try:
+                    with _single_thread():
+                        res = be.solve(prog, solver, settings=settings)
+                except ts.TSToolboxError as exc:
+                    print(f"fair {rule} {backend}/{solver}: {exc}", flush=True)
+                    res = None
+                    break
+                wall = time.perf_counter() - t0
+                if best is None or wall < best[0]:
+                    best = (wall, res)
+            prog.t_cap = cap0
+            prog._sf.clear()
+            if res is None or best is None:
+                continue
+            wall, res = best
+            ok = False
+            margin = math.nan
+            if res.y is not None and np.all(np.isfinite(res.y)):
+                checks, margin = check_program(prog, res.y, DEFAULT_MARGIN)
+                ok = all(c.satisfied for c in checks)
+            rows.append({"rule": rule, "cap": cap, "solver": f"{backend}/{solver}",
+                         "status": res.status, "certified": ok, "margin": float(margin),
+                         "t": res.t, "solver_time": res.solver_time, "total": wall,
+                         "iterations": res.iterations})
+            print(f"fair {rule:11s} {backend}/{solver:8s} {res.status:10s} certified={ok} "
+                  f"t={res.t:.3e} solver {res.solver_time:7.3f} s total {wall:7.3f} s "
+                  f"({res.iterations} it)", flush=True)
+    return rows
+
+
+def _single_thread():
+    from tstoolbox.lmi._common import blas_single_thread
+
+    return blas_single_thread()
+
+
+def run_targets(args: argparse.Namespace, argv: list[str] | None) -> int:
+    """The issue-16 targets, measured in this one run (ratios from the same process)."""
+    command = "python benchmarks/bench_lmi.py " + " ".join(
+        shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+    info = machine_info()
+    try:
+        import coptpy
+
+        info["coptpy"] = coptpy.__version__ if hasattr(coptpy, "__version__") else "installed"
+    except ImportError:
+        info["coptpy"] = None
+    load0 = os.getloadavg()
+    started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    print(f"# {command}\n# {info['cpu']}, {info['cores']} cores, load {load0}", flush=True)
+    best_toolbox(random_model(2, 2, args.seed), 1)  # warm-up
+    has_copt = "COPT" in cp.installed_solvers()
+    if has_copt:
+        run_naive(random_model(2, 2, args.seed), solver="COPT")
+    res: dict[str, object] = {"command": command, "started": started, "machine": info}
+    pairs = []
+    for n, r in ((8, 16), (12, 32)):
+        model = random_model(n, r, args.seed)
+        tb = best_toolbox(model, args.repeat, budget=30.0)
+        row: dict[str, object] = {"n": n, "r": r, "lmis": n_lmis(r), "toolbox": asdict(tb)}
+        line = f"n={n} r={r}: toolbox {tb.status} total {tb.total:.3f} s solver {tb.solver_time:.3f} s"
+        if has_copt:
+            nv = run_naive(model, solver="COPT", time_limit=600.0)
+            row["copt"] = asdict(nv)
+            line += (f" | naive+COPT {'verified' if nv.verified else nv.status}: build "
+                     f"{nv.build:.3f} s, COPT solver {nv.solver_time:.3f} s")
+        print(line, flush=True)
+        pairs.append(row)
+    res["pairs"] = pairs
+    res["fair"] = fair_table(
+        random_model(8, 16, args.seed),
+        [("native", "ipm"), ("native", "clarabel"), ("cvxpy", "clarabel"), ("cvxpy", "copt"),
+         ("native", "cvxopt"), ("cvxpy", "cvxopt"), ("picos", "cvxopt")], args.repeat)
+    print("fresh processes …", flush=True)
+    res["memory_12_32"] = _run_child("solve", 12, 32, args.seed)
+    print(res["memory_12_32"], flush=True)
+    res["first_2_2"] = _run_child("first", 2, 2, args.seed)
+    res["first_8_16"] = _run_child("first", 8, 16, args.seed)
+    print(res["first_2_2"], res["first_8_16"], flush=True)
+    res["naive_first_8_16"] = _run_child("naive-first", 8, 16, args.seed)
+    print(res["naive_first_8_16"], flush=True)
+    if not args.no_large:
+        res["large_16_64"] = _run_child("solve", 16, 64, args.seed)
+        print(res["large_16_64"], flush=True)
+    res["load_end"] = os.getloadavg()
+    res["load_start"] = load0
+    if args.json:
+        args.json.write_text(json.dumps(res, indent=2, default=str))
+    block = render_targets(res)
+    print(block)
+    if args.write_doc:
+        text = args.write_doc.read_text(encoding="utf-8")
+        if TARGETS_BEGIN in text and TARGETS_END in text:
+            pat = re.compile(re.escape(TARGETS_BEGIN) + ".*?" + re.escape(TARGETS_END), re.S)
+            text = pat.sub(lambda _: block, text, count=1)
+        else:
+            text = text.rstrip() + "\n\n" + block + "\n"
+        args.write_doc.write_text(text, encoding="utf-8")
+        print(f"wrote the targets block of {args.write_doc}")
+    return 0
+
+
+def _met(ok: bool) -> str:
+    return "**met**" if ok else "**not met**"
+
+
+def render_targets(res: dict) -> str:
+    m = res["machine"]
+    L = [TARGETS_BEGIN,
+         f"Generated by `{res['command']}` on {res['started']}: {m['cpu']}, {m['cores']} cores, "
+         f"Python {m['python']}, numpy {m['numpy']}, cvxpy {m['cvxpy']}, Clarabel "
+         f"{m['clarabel']}, coptpy {m.get('coptpy') or 'not installed'}. Load average "
+         f"{tuple(round(x, 2) for x in res['load_start'])} at the start, "
+         f"{tuple(round(x, 2) for x in res['load_end'])} at the end (a shared 2-core machine: "
+         "absolute times are noisy, the same-run ratios less so).", ""]
+    p = {(row["n"], row["r"]): row for row in res["pairs"]}
+    a, b = p[(8, 16)], p[(12, 32)]
+    ta, tb = a["toolbox"]["total"], b["toolbox"]["total"]
+    L += ["| target | measured | verdict |", "|---|---|---|"]
+    for row in (a, b):
+        if "copt" in row:
+            c = row["copt"]
+            ratio = row["toolbox"]["total"] / c["solver_time"]
+            L.append(
+                f"| n = {row['n']}, r = {row['r']}: toolbox end to end ≤ COPT's solver time alone "
+                f"(naive cvxpy formulation) | {row['toolbox']['total']:.3g} s vs {c['solver_time']:.3g} s"
+                f" (COPT {'verified' if c['verified'] else c['status']}; its cvxpy build another "
+                f"{c['expr_time'] + c['compile_time']:.3g} s): ratio {ratio:.2f} | {_met(ratio <= 1)} |")
+    L.append(f"| t(n = 12, r = 32) / t(n = 8, r = 16) ≤ 8 (end to end) | {tb:.3g} s / {ta:.3g} s = "
+             f"{tb / ta:.1f} | {_met(tb / ta <= 8)} |")
+    mem = res.get("memory_12_32", {})
+    if "rss_peak" in mem:
+        gb = mem["rss_peak"] / 1e9
+        L.append(f"| peak memory ≤ 1 GB at n = 12, r = 32 (fresh process, whole-process peak RSS, "
+                 f"Python + numpy + cvxpy imports included) | {gb:.2f} GB ({mem['status']}, "
+                 f"{mem['total']:.3g} s) | {_met(gb <= 1.0)} |")
+    lg = res.get("large_16_64")
+    if lg is not None:
+        if "status" in lg:
+            L.append(f"| n = 16, r = 64 ({n_lmis(64)} region LMIs) solved and certified | "
+                     f"{lg['status']}, margin {lg['margin']:.2g}, {lg['total']:.3g} s end to end "
+                     f"(solver {lg['solver_time']:.3g} s), peak RSS {lg['rss_peak'] / 1e9:.2f} GB "
+                     f"| {_met(lg['status'] == 'feasible')} |")
+        else:
+            L.append(f"| n = 16, r = 64 solved and certified | failed: "
+                     f"`{lg.get('error', '')[-200:]!s}` | **not met** |")
+    for key, label in (("first_2_2", "n = 2, r = 2"), ("first_8_16", "n = 8, r = 16")):
+        f = res.get(key, {})
+        if "first" in f:
+            q = f["first"] / f["warm"]
+            L.append(f"| first call in a fresh process ≤ 20× the warm call ({label}) | "
+                     f"{f['first']:.3g} s vs {f['warm']:.3g} s: {q:.1f}× | {_met(q <= 20)} |")
+    nf, f8 = res.get("naive_first_8_16", {}), res.get("first_8_16", {})
+    if "first" in nf and "first" in f8:
+        q = nf["first"] / f8["first"]
+        L.append(f"| 136-LMI case ≥ 30× faster than naive cvxpy + Clarabel, first calls (each in a "
+                 f"fresh process) | {nf['first']:.3g} s vs {f8['first']:.3g} s: {q:.0f}× | "
+                 f"{_met(q >= 30)} |")
+    L += ["", "**Fair comparison on the 136-LMI case** (n = 8, r = 16; the toolbox's own program, "
+          "every back end under the same rule; 'certified' = the returned point passes the "
+          "certificate's margin rule):", "",
+          "| rule | solver | status | certified | margin (relative) | solver's own [s] | "
+          "back end total [s] | iterations |", "|---|---|---|---|---:|---:|---:|---:|"]
+    for row in res["fair"]:
+        L.append(f"| {row['rule']} (t ≤ {row['cap']:.3g}) | {row['solver']} | {row['status']} | "
+                 f"{'yes' if row['certified'] else 'no'} | {row['margin']:.2g} | "
+                 f"{row['solver_time']:.3g} | {row['total']:.3g} | {row['iterations']} |")
+    L.append(TARGETS_END)
+    return "\n".join(L)
 
 
 def render_block(res: dict[str, object]) -> str:

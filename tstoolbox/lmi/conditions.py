@@ -115,21 +115,21 @@ def add_combination_lmis(
     n = A.shape[1]
     xv, EX = _single_var(X)  # EX: (n, n, nX)
     Ws = np.array([k[1] for k in keep])
-    AE = np.einsum("cab,bdp->cadp", np.stack([k[2] for k in keep]), EX)  # A_w E_p
+    AE = np.einsum("cab,bdp->cadp", np.stack([k[2] for k in keep]), EX, optimize=True)  # A_w E_p
     mvars = [_single_var(Mj) for Mj in Ms] if Ms is not None else []
     pairs = [(c, j) for c, k in enumerate(keep) for j in sorted(k[3])]
     if pairs:
         FM = mvars[0][1]  # (m, n, mn), the same basis for every M_j
-        BF = np.einsum("pab,bdq->padq", np.stack([keep[c][3][j] for c, j in pairs]), FM)
+        BF = np.einsum("pab,bdq->padq", np.stack([keep[c][3][j] for c, j in pairs]), FM, optimize=True)
     for part, L, Mc in ((p, *p.characteristic_matrices()) for p in region.parts):
         q = L.shape[0]
         sz = q * n
-        KL = np.einsum("ij,adp->iajdp", L, EX).reshape(sz, sz, -1)
-        KM = np.einsum("ij,cadp->ciajdp", Mc, AE).reshape(len(keep), sz, sz, -1)
+        KL = np.einsum("ij,adp->iajdp", L, EX, optimize=True).reshape(sz, sz, -1)
+        KM = np.einsum("ij,cadp->ciajdp", Mc, AE, optimize=True).reshape(len(keep), sz, sz, -1)
         coefX = Ws[:, None, None, None] * KL[None] + KM + KM.transpose(0, 2, 1, 3)
         coefM = np.zeros((0,))
         if pairs:
-            KB = np.einsum("ij,padq->piajdq", Mc, BF).reshape(len(pairs), sz, sz, -1)
+            KB = np.einsum("ij,padq->piajdq", Mc, BF, optimize=True).reshape(len(pairs), sz, sz, -1)
             coefM = KB + KB.transpose(0, 2, 1, 3)
         terms_of: list[dict] = [{xv: coefX[c]} for c in range(len(keep))]
         for pidx, (c, j) in enumerate(pairs):

@@ -433,55 +433,77 @@ def _factor_slots(lmi, vs):
     return out
 
 
-def _probe_ok(lmi, vs, facs, rng, bases) -> bool:
-    """A random symmetric/full value per variable: factors and dense data must agree."""
-    dense = np.zeros((lmi.size, lmi.size))
-    fact = np.zeros_like(dense)
-    scale = 0.0
-    for v, (U, V) in zip(vs, facs, strict=True):
-        c = lmi.expr.terms[v]
-        yv = rng.standard_normal(v.size)
-        dense += c @ yv
-        scale += float(np.abs(c).sum(axis=2).max()) * float(np.abs(yv).max())
-        if v not in bases:
-            bases[v] = v.basis()
-        Y = bases[v] @ yv
-        H = np.einsum("tap,pq,tbq->ab", U, Y, V)
-        fact += H + H.T
-    return bool(np.abs(dense - fact).max() <= PROBE_TOL * max(scale, 1e-300))
+def _dense_item(k, lmi, vs, wt, wu):
+    idx = np.array([i for v in vs for i in range(v.offset, v.offset + v.size)], dtype=np.intp)
+    coef = (np.concatenate([lmi.expr.terms[v] for v in vs], axis=2) if vs
+            else np.zeros((lmi.size, lmi.size, 0)))
+    return (lmi.size, idx.size), (k, -lmi.expr.const, coef, idx, wt, wu)
 
 
-def _build(prog: LMIProgram, structure: str, phase: int):
-    """Group the LMIs by shape; ``phase`` 1 puts ``τ`` on the non-strict ones."""
-    nv = prog.n_vars
-    N = nv + 2  # y, t, τ
-    rng = np.random.default_rng(0)
-    bases: dict = {}
+def _kron_group(items, N) -> _Kron:
+    slots = []
+    for a in range(len(items[0][2])):
+        v0 = items[0][2][a]
+        J = v0.basis().reshape(v0.shape[0] * v0.shape[1], v0.size)
+        U = np.stack([it[3][a][0] for it in items])
+        V = np.stack([it[3][a][1] for it in items])
+        off = np.array([it[2][a].offset for it in items], dtype=np.intp)
+        slots.append((U, V, J, off, off.astype(np.int64), v0.kind == "sym"))
+    return _Kron(np.stack([it[1] for it in items]), slots, np.array([it[0] for it in items]),
+                 np.array([it[4] for it in items]), np.array([it[5] for it in items]), N)
+
+
+def _probe(g: _Kron, prog: LMIProgram, y: np.ndarray) -> np.ndarray:
+    """Per LMI of the group: do the factors reproduce the dense coefficients at a random y?"""
+    fact = g.adj_vars(y)
+    ok = np.empty(g.K, dtype=bool)
+    for kk, lid in enumerate(g.ids):
+        dense = np.zeros((g.s, g.s))
+        scale = 0.0
+        for v, c in prog.lmis[lid].expr.terms.items():
+            yv = y[v.offset: v.offset + v.size]
+            dense += c @ yv
+            scale += float(np.abs(c).sum(axis=2).max()) * float(np.abs(yv).max())
+        ok[kk] = np.abs(dense - fact[kk]).max() <= PROBE_TOL * max(scale, 1e-300)
+    return ok
+
+
+def _build(prog: LMIProgram, structure: str):
+    """Group the LMIs by shape: Kronecker groups where factors exist and check out, else dense."""
+    N = prog.n_vars + 2  # y, t, τ
     dense_b: dict[tuple, list] = {}
     kron_b: dict[tuple, list] = {}
     for k, lmi in enumerate(prog.lmis):
-        e = lmi.expr
-        s = lmi.size
-        vs = sorted(e.terms, key=lambda v: v.offset)
+        vs = sorted(lmi.expr.terms, key=lambda v: v.offset)
         strict = lmi.kind == "strict"
         wt = lmi.t_weight if strict else 0.0
         wu = 0.0 if strict else 1.0
         facs = None
-        if structure == "auto" and len(vs) >= 1 and sum(v.size for v in vs) >= KRON_MIN_VARS:
+        if structure == "auto" and sum(v.size for v in vs) >= KRON_MIN_VARS:
             facs = _factor_slots(lmi, vs)
-            if facs is not None and not _probe_ok(lmi, vs, facs, rng, bases):
-                facs = None
         if facs is not None:
-            key = (s, tuple((v.kind, v.shape, f[0].shape[0]) for v, f in zip(vs, facs,
-                                                                          strict=True)))
-            kron_b.setdefault(key, []).append((k, -e.const, vs, facs, wt, wu))
+            key = (lmi.size, tuple((v.kind, v.shape, f[0].shape[0]) for v, f in zip(vs, facs,
+                                                                                 strict=True)))
+            kron_b.setdefault(key, []).append((k, -lmi.expr.const, vs, facs, wt, wu))
         else:
-            idx = np.array([i for v in vs for i in range(v.offset, v.offset + v.size)],
-                           dtype=np.intp)
-            coef = (np.concatenate([e.terms[v] for v in vs], axis=2) if vs
-                    else np.zeros((s, s, 0)))
-            dense_b.setdefault((s, idx.size), []).append((k, -e.const, coef, idx, wt, wu))
+            key, item = _dense_item(k, lmi, vs, wt, wu)
+            dense_b.setdefault(key, []).append(item)
     groups: list[_Group] = []
+    n_struct = 0
+    y = np.random.default_rng(0).standard_normal(N)
+    for items in kron_b.values():
+        g = _kron_group(items, N)
+        ok = _probe(g, prog, y)
+        if not ok.all():  # wrong factors: those LMIs take the dense path
+            for it in (it for it, good in zip(items, ok, strict=True) if not good):
+                key, item = _dense_item(it[0], prog.lmis[it[0]], it[2], it[4], it[5])
+                dense_b.setdefault(key, []).append(item)
+            items = [it for it, good in zip(items, ok, strict=True) if good]
+            if not items:
+                continue
+            g = _kron_group(items, N)
+        groups.append(g)
+        n_struct += len(items)
     for items in dense_b.values():
         groups.append(_Dense(
             np.stack([it[1] for it in items]),
@@ -490,23 +512,6 @@ def _build(prog: LMIProgram, structure: str, phase: int):
                 np.intp),
             np.array([it[0] for it in items]),
             np.array([it[4] for it in items]), np.array([it[5] for it in items]), N))
-    n_struct = 0
-    for items in kron_b.values():
-        n_struct += len(items)
-        nslots = len(items[0][2])
-        slots = []
-        for a in range(nslots):
-            v0 = items[0][2][a]
-            J = (bases[v0] if v0 in bases else v0.basis()).reshape(v0.shape[0] * v0.shape[1], v0.size)
-            U = np.stack([it[3][a][0] for it in items])
-            V = np.stack([it[3][a][1] for it in items])
-            off = np.array([it[2][a].offset for it in items], dtype=np.intp)
-            var = np.array([it[2][a].offset for it in items], dtype=np.int64)
-            slots.append((U, V, J, off, var, v0.kind == "sym"))
-        groups.append(_Kron(np.stack([it[1] for it in items]), slots,
-                            np.array([it[0] for it in items]),
-                            np.array([it[4] for it in items]),
-                            np.array([it[5] for it in items]), N))
     return groups, N, n_struct
 
 
@@ -754,7 +759,7 @@ def ipm_solve(
     if time_limit is not None and not (float(time_limit) > 0):
         raise SolverError(f"ipm setting time_limit must be a positive number of seconds; "
                           f"received {time_limit!r}.")
-    groups, N, n_struct = _build(prog, structure, 1)
+    groups, N, n_struct = _build(prog, structure)
     t_idx = N - 2
     cap = prog.t_cap
     y = np.zeros(N)
