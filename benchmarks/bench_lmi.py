@@ -547,6 +547,15 @@ def _child(kind: str, n: int, r: int, seed: int) -> int:
         nv = run_naive(model, solver="CLARABEL", time_limit=600.0)
         out.update(first=nv.total, status="verified" if nv.verified else nv.status)
     elif kind == "solve":
+        # a shared machine: cap this process's address space (a MemoryError here rather than
+        # the kernel's OOM killer picking someone else's process)
+        from tstoolbox.lmi.backends.ipm import available_memory
+
+        avail = available_memory()
+        if avail is not None:
+            cap = int(min(16e9, 0.8 * avail))
+            resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+            out["address_space_cap"] = cap
         before = rss()
         a = run_toolbox(model)
         out.update(status=a.status, total=a.total, solver_time=a.solver_time, margin=a.margin,

@@ -577,6 +577,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
             g.op(X, out, t_idx, use_tau)
         return out
 
+    weighted = any(np.any((g.wt > 0) & (g.wt != 1.0)) for g in groups if g.ids[0] >= 0)
     status, reason = "inaccurate", f"iteration limit ({max_iter})"
     it = 0
     pobj = float("nan")
@@ -591,11 +592,16 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
         if verbose:
             print(f"  ipm {label} {it:3d}: obj={t:+.6e} pobj={pobj:+.6e} mu={mu:.2e} "
                   f"pinf={pinf:.2e}")
-        # marginal: the margin is small against the largest strict LMI (its slack's size)
-        zmax = max((float((np.abs(Z[g.wt > 0]).sum(axis=2).max(axis=1) / g.wt[g.wt > 0]).max())
-                    for g, Z in zip(groups, Zs, strict=True) if g.ids[0] >= 0 and np.any(g.wt)),
-                   default=sbar)
-        marginal = t < MARGINAL_REL * max(sbar, zmax)
+        # marginal: a small margin against the median LMI scale — or, in a relative-margin
+        # re-solve (non-uniform weights: the first answer fell short of the relative margin),
+        # against the largest strict LMI (its slack's size), so that it runs close to t*
+        marginal = t < MARGINAL_REL * sbar
+        if weighted and not marginal:
+            zmax = max((float((np.abs(Z[g.wt > 0]).sum(axis=2).max(axis=1)
+                               / g.wt[g.wt > 0]).max())
+                        for g, Z in zip(groups, Zs, strict=True)
+                        if g.ids[0] >= 0 and np.any(g.wt)), default=sbar)
+            marginal = t < MARGINAL_REL * zmax
         frac = NEAR_FRACTION_MARGINAL if marginal else NEAR_FRACTION
         if early_stop and t >= target and not marginal:
             status, reason = "optimal", f"margin {t:.3g} above the target {target:.3g}"
