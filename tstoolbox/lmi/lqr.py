@@ -30,6 +30,8 @@ from .._validation import as_finite_array
 from ..errors import InvalidInputError, UnstabilizableError
 from ..regions import Disk
 from ..tsmodel import TSModel
+from ._combine import bracket_status
+from .bisect import bisect_certified
 from .certificate import Certificate, CertificateFields
 from .options import SolveOptions, merge_options
 from .relaxations import get_relaxation
@@ -351,26 +353,30 @@ def lqr_then_verify(
     eye_r = _radius_of(np.eye(n), mats) * (1.0 + 10 * margin) + 1e-15
     if eye_r < hi and _check_disk(np.eye(n), mats, eye_r, margin):
         hi = eye_r
-    n_solves = 0
-    unreliable = False
     if cert.status == "infeasible" and radius > lo:
         lo = radius
-    while hi - lo > radius_tol and n_solves < max_solves:
-        rho = 0.5 * (lo + hi)
-        cr = verify_pdc(model, K, Disk(0.0, rho), relaxation=relax, options=so)
-        n_solves += 1
-        if cr.status == "feasible":
-            hi = _tighten(cr, rho)
-            best = cr
-        else:
-            if cr.status == "inaccurate":
-                unreliable = True
-            lo = rho
+
+    def solve(rho: float) -> tuple[str, Certificate]:
+        c = verify_pdc(model, K, Disk(0.0, rho), relaxation=relax, options=so)
+        return bracket_status(c), c
+
+    def tighten(c: Certificate, rho: float) -> float | None:
+        t = _tighten(c, rho)
+        return t if t < rho else None
+
+    n_solves = 0
+    if hi - lo > radius_tol and max_solves > 0:
+        res = bisect_certified(solve, lower=lo, upper=hi, sense="min", rtol=0.0,
+                               atol=radius_tol, max_solves=max_solves, tighten=tighten)
+        n_solves = res.n_solves
+        lo, hi = res.lower, min(hi, res.upper)
+        if res.payload is not None:
+            best = res.payload
+        if res.inaccurate_steps:
+            note += (" Some bisection solves were 'inaccurate' and were treated as infeasible, "
+                     "so min_radius_lower is not proved.")
     if hi - lo > radius_tol:
-        note = f"Bracket not closed to {radius_tol:g} within max_solves={max_solves}."
-    if unreliable:
-        note += (" Some bisection solves were 'inaccurate' and were treated as infeasible, so "
-                 "min_radius_lower is not proved.")
+        note = f"Bracket not closed to {radius_tol:g} within max_solves={max_solves}. {note}"
     min_radius = float(hi) if np.isfinite(hi) else float("nan")
     stable = bool(np.isfinite(hi) and hi < 1.0)
     for a in (K, Kd, S, poles):
