@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from .errors import InvalidInputError, NotMultiAffineError
@@ -75,9 +77,9 @@ def sector_nonlinearity(
         verts["A"],
         verts["B"],
         verts.get("C"),
-        premises=model.premises,
-        state_names=model.state_names,
-        input_names=model.input_names,
+        premises=tuple(model.premises),
+        state_names=None if model.state_names is None else tuple(model.state_names),
+        input_names=None if model.input_names is None else tuple(model.input_names),
     )
     # 1) affinity along each premise axis: f(t) must equal the chord through lo and hi.
     base = rng.uniform(lo, hi, size=(n_checks, p))
@@ -85,7 +87,7 @@ def sector_nonlinearity(
     for k in which:
         scale = max(1.0, float(np.abs(verts[k]).max()))
         for j in range(p):
-            worst = (0.0, None, None)
+            worst: tuple[float, Any, Any] = (0.0, None, None)
             for b, t in zip(base, ts_samples, strict=True):
                 zl, zh, zt = b.copy(), b.copy(), b.copy()
                 zl[j], zh[j] = lo[j], hi[j]
@@ -97,7 +99,7 @@ def sector_nonlinearity(
             if worst[0] > rtol * scale:
                 (i1, i2), zt = worst[1], worst[2]
                 raise NotMultiAffineError(
-                    f"{k}(z) is not affine in premise {model.premises[j].name!r} (premise {j + 1}): "
+                    f"{k}(z) is not affine in premise {model.premises[j].name!r} (premise {j}): "
                     f"entry {k}[{i1}, {i2}] deviates by {worst[0]:.3g} from the chord at z = "
                     f"{np.round(zt, 6).tolist()}. An exact sector TS model needs every entry affine in "
                     "each premise separately; introduce the nonlinear term (e.g. a product or power of "

@@ -316,12 +316,14 @@ def _resolve_methods(
         merge_options(synth, None, {k: v for k, v in options.items() if k not in params})
     for k, (label, m) in enumerate(items):
         if isinstance(m, str):
+            assert synth is not None
             _check_relaxation(m, k)
             fn = functools.partial(synth, relaxation=m, **options)
             default_label = m
         elif isinstance(m, relaxation_cls):
+            assert synth is not None
             fn = functools.partial(synth, relaxation=m, **options)
-            default_label = repr(m) if m.name == "polya" else m.name
+            default_label = str(getattr(m, "label", getattr(m, "name", repr(m))))
         elif callable(m):
             fn = m
             default_label = _label(m)
@@ -373,7 +375,8 @@ def _evaluate_chunk(
     record_errors: bool,
 ) -> list[tuple[int, list[str], list[float], list[float], float, list[tuple[str | None, str]]]]:
     """Evaluate every method at each point of one chunk (runs in the worker)."""
-    out = []
+    out: list[tuple[int, list[str], list[float], list[float], float,
+                    list[tuple[str | None, str]]]] = []
     for flat, values in points:
         kwargs = dict(zip(names, values, strict=True))
         where = ", ".join(f"{k}={v:g}" for k, v in kwargs.items())
@@ -403,7 +406,9 @@ def _evaluate_chunk(
             )
             continue
         model_time = time.perf_counter() - t0
-        statuses, solver_times, total_times = [], [], []
+        statuses: list[str] = []
+        solver_times: list[float] = []
+        total_times: list[float] = []
         for label, fn in zip(labels, fns, strict=True):
             t1 = time.perf_counter()
             try:

@@ -107,7 +107,8 @@ class Aff:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.const.shape  # type: ignore[return-value]
+        p, q = self.const.shape
+        return int(p), int(q)
 
     @staticmethod
     def lift(x: Any) -> Aff:

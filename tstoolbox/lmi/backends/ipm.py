@@ -145,6 +145,10 @@ class _Group:
         self.wt = wt
         self.wu = wu
 
+    def nbytes(self) -> int:  # pragma: no cover - abstract
+        """Bytes of work arrays one Schur-complement build of this group needs."""
+        raise NotImplementedError
+
     def adj_vars(self, y: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
@@ -777,8 +781,8 @@ def ipm_solve(
     strict = [g.wt > 0 for g in groups]
     sc_all = np.concatenate(scales) if scales else np.ones(1)
     sbar = max(float(np.median(sc_all)) if sc_all.size else 1.0, 1e-12)
-    lam_s = [lm[m] / g.wt[m] for lm, m, g in zip(lam, strict, groups, strict=True)]
-    lam_s = np.concatenate(lam_s) if lam_s else np.zeros(0)
+    lam_parts = [lm[m] / g.wt[m] for lm, m, g in zip(lam, strict, groups, strict=True)]
+    lam_s = np.concatenate(lam_parts) if lam_parts else np.zeros(0)
     lam_n = np.concatenate([lm[~m] for lm, m in zip(lam, strict, strict=True)] or [np.zeros(0)])
     sc_n = np.concatenate([sc[~m] for sc, m in zip(scales, strict, strict=True)] or [np.zeros(0)])
     sbar_n = max(float(np.median(sc_n)) if sc_n.size else sbar, 1e-12)
