@@ -15,6 +15,7 @@ Where things live:
 - :mod:`pendubot.simulate` — closed-loop simulations (TS model, nonlinear plant, Figure 4 scheme);
 - :mod:`pendubot.trajectory` — the lemniscate of Appendix A (:func:`lemniscate`);
 - :mod:`pendubot.tracking` — 60 s lemniscate tracking on the nonlinear plant;
+- :mod:`pendubot.robust` — Monte Carlo over random robots (:func:`monte_carlo`);
 - :mod:`pendubot.figures`, :mod:`pendubot.cli` — figures and the ``pendubot`` command.
 
 Conventions: angles θ1 (cart pitch) and θ2 (absolute pendulum angle) are measured from the
@@ -50,7 +51,8 @@ from .model import INPUT_NAMES, STATE_NAMES, discrete_ts_model, linear_model, ts
 from .paper import PAPER_K_MAGNITUDE, PAPER_S_MAGNITUDE, compare_gains
 from .parameters import Parameters
 from .plant import PLANT_STATE_NAMES, plant_rhs, rk4_hold
-from .simulate import Simulation, initial_state, simulate_plant, simulate_ts
+from .robust import MonteCarloResult, monte_carlo
+from .simulate import Realism, Simulation, initial_state, simulate_plant, simulate_ts
 from .tracking import TrackingResult, TrackingStats, track_lemniscate
 from .trajectory import Lemniscate, lemniscate
 
@@ -71,8 +73,10 @@ __all__ = [
     "CertifiedController",
     "CertifiedDesign",
     "Lemniscate",
+    "MonteCarloResult",
     "PaperDesign",
     "Parameters",
+    "Realism",
     "Simulation",
     "TrackingResult",
     "TrackingStats",
@@ -87,6 +91,7 @@ __all__ = [
     "lemniscate",
     "linear_model",
     "mass_matrix",
+    "monte_carlo",
     "paper_design",
     "plant_rhs",
     "point_velocity",

@@ -154,7 +154,7 @@ def certified_lpv(
 @dataclass(frozen=True)
 class DomainOfAttraction:
     """The largest level set ``{z : zᵀ P z ≤ level}`` of the certified V inside the validity
-    region (|ζ| ≤ Ω and the small-angle box |θ1|, |θ2| ≤ ``angle_limit``).
+    region |ζ| ≤ Ω (and optionally the small-angle box |θ1|, |θ2| ≤ ``angle_limit``).
 
     ``semi_axes`` are the largest values each design state reaches on it (``sqrt(level·X_ii)``),
     ``binding`` names the constraint that fixes ``level``. Inside it every trajectory of the
@@ -388,22 +388,23 @@ class CertifiedDesign:
         ])
 
 
-def _domain(P: np.ndarray, X: np.ndarray, p: Parameters, Om: float, angle_limit: float,
+def _domain(P: np.ndarray, X: np.ndarray, p: Parameters, Om: float, angle_limit: float | None,
             z_fig3: np.ndarray) -> DomainOfAttraction:
-    # max of (c·z) over {zᵀPz ≤ L} is sqrt(L cᵀXc): the level set fits a slab |c·z| ≤ b when
-    # L ≤ b² / (cᵀXc).
+    # max of (c·z) over {zᵀPz ≤ L} is sqrt(L cᵀXc): the level set fits in a slab |c·z| ≤ b
+    # when L ≤ b² / (cᵀXc). The TS model is exact where |ζ| ≤ Ω; in regulation ζ is the
+    # (r/w)(ε_R − ε_L) direction of z. ``angle_limit`` optionally adds the small-angle box.
     k = p.r / p.w
-    slabs = {
-        "|heading rate| <= Omega (in regulation)": (np.array([0, 0, 0, 0, k, -k, 0, 0.0]), Om),
-        "|theta1| <= angle limit": (np.eye(8)[2], angle_limit),
-        "|theta2| <= angle limit": (np.eye(8)[3], angle_limit),
-    }
+    slabs = {"|heading rate| <= Omega": (np.array([0, 0, 0, 0, k, -k, 0, 0.0]), Om)}
+    if angle_limit is not None:
+        slabs["|theta1| <= angle limit"] = (np.eye(8)[2], angle_limit)
+        slabs["|theta2| <= angle limit"] = (np.eye(8)[3], angle_limit)
     levels = {name: b**2 / float(c @ X @ c) for name, (c, b) in slabs.items()}
     binding = min(levels, key=levels.__getitem__)
     L = levels[binding]
     axes = np.sqrt(L * np.diag(X))
     return DomainOfAttraction(
-        level=float(L), semi_axes=axes, binding=binding, angle_limit=float(angle_limit),
+        level=float(L), semi_axes=axes, binding=binding,
+        angle_limit=float("nan") if angle_limit is None else float(angle_limit),
         figure3_ratio=float(z_fig3 @ P @ z_fig3 / L),
     )
 
@@ -434,7 +435,7 @@ def certified_design(
     radius: float = 0.996,
     input_bound: float | None = None,
     x0: Any = None,
-    angle_limit: float = np.deg2rad(10.0),
+    angle_limit: float | None = None,
 ) -> CertifiedDesign:
     """PDC design with a certificate of exponential stability (radius < 1) for the pendubot.
 
@@ -456,8 +457,9 @@ def certified_design(
     x0 : array (8, 8), optional
         SPD ellipsoid of initial design states; default
         [default_x0][pendubot.certified.default_x0] (contains the Figure 3 state).
-    angle_limit : float
-        Small-angle limit of the validity region [rad] (10°), used for the domain of attraction.
+    angle_limit : float, optional
+        Also keep the domain of attraction inside |θ1|, |θ2| ≤ ``angle_limit`` [rad] (the
+        pitch rows are the paper's small-angle model; default: only the premise bound).
 
     Examples
     --------
@@ -491,7 +493,7 @@ def certified_design(
     P = 0.5 * (P + P.T)
     check = _lmi_check(model, K, X, radius)
     z3 = np.array([0, 0, 0.15, 0.15, 0, 0, 0, 0.0])
-    dom = _domain(P, X, p, float(heading_rate_max), float(angle_limit), z3)
+    dom = _domain(P, X, p, float(heading_rate_max), angle_limit, z3)
     for a in (K, X, P):
         a.setflags(write=False)
     ctrl = CertifiedController(K=K, model=model, params=p, lookahead=float(lookahead))

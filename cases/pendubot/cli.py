@@ -2,10 +2,11 @@
 
 ::
 
-    pendubot all --out pendubot-results      # everything, well under a minute
+    pendubot all --out pendubot-results      # everything, both designs (a few minutes at most)
     pendubot design --out DIR                # gains, verification, comparison with the paper
     pendubot simulate --out DIR              # Figure 3 scenario, Monte-Carlo, inner-loop sweep
     pendubot track --out DIR                 # 60 s lemniscate on the nonlinear plant
+    pendubot beyond --out DIR                # the certified design next to the paper's
     pendubot figures --out DIR               # all PNG figures
     pendubot export-header --out DIR         # C header with the PDC gains (firmware)
 
@@ -35,14 +36,22 @@ def _log(msg: str) -> None:
 
 
 def _progress(label: str):
+    """Progress of a long run: an updating line on a terminal, a few plain lines in a log."""
     state = {"last": -1}
+    tty = sys.stderr.isatty()
+    step = 10 if tty else 25
 
     def cb(k: int, n: int) -> None:
         pct = int(100 * k / n)
-        if pct // 10 != state["last"] // 10 or k == n:
+        if pct // step != state["last"] // step or k == n:
+            if state["last"] == pct:
+                return
             state["last"] = pct
-            end = "\n" if k == n else ""
-            print(f"\r    {label}: {pct:3d} %", end=end, file=sys.stderr, flush=True)
+            if tty:
+                end = "\n" if k == n else ""
+                print(f"\r    {label}: {pct:3d} %", end=end, file=sys.stderr, flush=True)
+            else:
+                print(f"    {label}: {pct:3d} %", file=sys.stderr, flush=True)
 
     return cb
 
@@ -81,8 +90,12 @@ class CaseStudy:
         self.n_mc = 60 if quick else n_mc
         self.track_T = 5.0 if quick else track_T
         self.sim_T = 3.0 if quick else 5.0
+        self.beyond_T = 1.0 if quick else 5.0  # Figure 3 scenario of the side-by-side table
         self.tau = tau
+        self.which = "both"
+        self.steps: list[str] = []
         self.rows: list[tuple[str, str, str]] = []
+        self.side: list[tuple[str, str, str]] = []
         self.files: list[Path] = []
 
     # ------------------------------------------------------------------ results
@@ -98,6 +111,61 @@ class CaseStudy:
         from .controller import PDC
 
         return PDC(self.design.K, self.design.model)
+
+    @cached_property
+    def certified(self):
+        from .certified import certified_design
+
+        _log("  design: certified PDC (body-frame look-ahead model, heading-rate premise, LMI) ...")
+        return certified_design(self.params)
+
+    def _designs(self) -> dict[str, Any]:
+        return {"paper's design": self.pdc, "certified design": self.certified.controller}
+
+    @cached_property
+    def beyond_figure3(self) -> dict[str, Any]:
+        from .simulate import initial_state, simulate_plant
+
+        _log("  beyond: Figure 3 scenario, both designs, Figure 4 scheme ...")
+        kw = {"T": self.beyond_T, "noise_std": self.noise_std, "seed": self.seed, "scheme": "velocity",
+              "tau": self.tau}
+        return {k: simulate_plant(c, initial_state(), params=self.params, **kw) for k, c in self._designs().items()}
+
+    @cached_property
+    def beyond_tracking(self) -> dict[str, Any]:
+        from .tracking import track_many
+
+        keys = [(k, noise) for k in self._designs() for noise in (0.0, self.noise_std)]
+        _log(f"  beyond: lemniscate, {self.track_T:g} s, both designs, start on the trajectory, noise 0 and "
+             f"{self.noise_std:g} rad/s² (4 runs integrated together) ...")
+        res = track_many([(self._designs()[k], noise) for k, noise in keys], self.params, T=self.track_T,
+                         scheme="velocity", tau=self.tau, seed=self.seed, start="moving",
+                         progress=_progress("tracking, both designs"))
+        return dict(zip(keys, res, strict=True))
+
+    @cached_property
+    def beyond_montecarlo(self) -> dict[str, Any]:
+        from .robust import monte_carlo
+
+        out = {}
+        for k, c in self._designs().items():
+            _log(f"  beyond: Monte Carlo, {k}, {self.n_mc} random robots (±15 %), tilts, noise ...")
+            out[k] = monte_carlo(c, n=self.n_mc, spread=0.15, seed=self.seed, noise_std=self.noise_std,
+                                 tau=self.tau, label=k, T=self.beyond_T)
+        return out
+
+    @cached_property
+    def beyond_realism(self) -> dict[str, Any]:
+        from .simulate import Realism, initial_state, simulate_plant
+
+        cases = {"realistic (sat. 1000 rad/s², 40 rad/s; sensor noise; 1-sample delay)": Realism(),
+                 "realistic, saturation 400 rad/s²": Realism(alpha_max=400.0),
+                 "realistic, 2-sample delay": Realism(delay=2)}
+        _log("  beyond: realistic plant (saturation, sensor noise, computation delay), both designs ...")
+        kw = {"T": self.beyond_T, "noise_std": self.noise_std, "seed": self.seed, "scheme": "velocity",
+              "tau": self.tau}
+        return {(name, k): simulate_plant(c, initial_state(), params=self.params, realism=R, **kw)
+                for name, R in cases.items() for k, c in self._designs().items()}
 
     @cached_property
     def figure3(self) -> dict[str, Any]:
@@ -236,6 +304,68 @@ class CaseStudy:
             ("tracking peak |θ1|, |θ2| [deg]", f"{np.rad2deg(st.peak_theta1):.2f}, {np.rad2deg(st.peak_theta2):.2f}", "within ±10 (Fig. 6)"),
         ]
 
+    def cmd_beyond(self) -> None:
+        d, c = self.design, self.certified
+        print(c.summary())
+        f3 = self.beyond_figure3
+        tr = self.beyond_tracking
+        mc = self.beyond_montecarlo
+        real = self.beyond_realism
+        names = list(self._designs())
+
+        def pos5(sim: Any) -> str:
+            return f"{1e3 * float(np.hypot(sim.states[0, -1, 0], sim.states[0, -1, 1])):.1f}"
+
+        def realistic(sim: Any) -> str:
+            fin = float(np.rad2deg(np.abs(sim.states[0, -1, 2:4]).max()))
+            if not np.isfinite(fin) or fin > 30:
+                return "falls"
+            return f"{pos5(sim)} mm, final |θ| {fin:.2f}°"
+
+        from .firmware_cost import recorded_cost
+
+        cost = recorded_cost()
+        rows = [
+            ("certificate", f"LQR-then-verify: {d.status} at {d.radius:g} (growth bound only)",
+             f"pdc_synthesis: {c.status}, numpy re-check {'holds' if c.lmi_check.holds else 'FAILS'}"),
+            ("certified radius (10 ms)", f"{d.min_radius:.6f} (>= 1)", f"{c.radius:g}"),
+            ("guaranteed time constant", "none", f"{c.time_constant:.2f} s"),
+            ("validity region", "ρ = (cos θ3, sin θ3) in [-1, 1]² (always)", f"|θ3'| <= {c.heading_rate_max:g} rad/s"),
+            ("certified input bound", "none", f"||u|| <= {c.input_bound:g} rad/s² (x0 ellipsoid)"),
+            (f"Fig. 3, position at {self.beyond_T:g} s [mm]", *(pos5(f3[k]) for k in names)),
+            ("Fig. 3, peak |θ1|, |θ2| [deg]", *(f"{np.rad2deg(f3[k].peak('theta1')[0]):.1f}, {np.rad2deg(f3[k].peak('theta2')[0]):.1f}" for k in names)),
+            ("Fig. 3, peak |α| [rad/s²]", *(f"{np.abs(f3[k].u).max():.0f}" for k in names)),
+        ]
+        for noise in (0.0, self.noise_std):
+            rows.append((f"lemniscate RMS e_x, e_y [mm] (noise {noise:g})",
+                         *(f"{1e3 * tr[(k, noise)].stats.rms_ex:.1f}, {1e3 * tr[(k, noise)].stats.rms_ey:.1f}" for k in names)))
+            rows.append((f"lemniscate max |e_x|, |e_y| [mm] (noise {noise:g})",
+                         *(f"{1e3 * tr[(k, noise)].stats.max_ex:.1f}, {1e3 * tr[(k, noise)].stats.max_ey:.1f}" for k in names)))
+        rows += [
+            (f"Monte Carlo success ({self.n_mc} robots, ±15 %)", *(f"{100 * mc[k].success_rate:.1f} %" for k in names)),
+            ("Monte Carlo final position error, median / 99 % [mm]",
+             *(f"{1e3 * mc[k].percentiles((50, 99))['final_position_error'][0]:.1f} / "
+               f"{1e3 * mc[k].percentiles((50, 99))['final_position_error'][1]:.1f}" for k in names)),
+        ]
+        for (name, k), sim in real.items():
+            if k == names[0]:
+                rows.append((f"Fig. 3, {name}", realistic(sim), realistic(real[(name, names[1])])))
+        rows.append(("instructions per control step (Cortex-M3, QEMU)",
+                     str(cost.get("paper", "not measured")), str(cost.get("certified", "not measured"))))
+        self.side = rows
+        self.files.append(_write_json(self.out / "beyond.json", {
+            "certified": {"status": c.status, "radius": c.radius, "time_constant_s": c.time_constant,
+                          "lookahead_m": c.lookahead, "heading_rate_max": c.heading_rate_max,
+                          "input_bound": c.input_bound, "K": c.K, "P": c.P,
+                          "numpy_recheck": c.lmi_check.__dict__,
+                          "domain_of_attraction": {"level": c.domain.level, "binding": c.domain.binding,
+                                                   "semi_axes": c.domain.semi_axes}},
+            "table": [{"quantity": a, "paper_design": b, "certified_design": e} for a, b, e in rows],
+            "tracking": {f"{k}, noise {n:g}": v.stats.as_dict() for (k, n), v in tr.items()},
+            "montecarlo": {k: {"n": v.n, "success_rate": v.success_rate,
+                               "percentiles_50_90_99": v.percentiles()} for k, v in mc.items()},
+        }))
+
     def cmd_figures(self) -> None:
         from . import figures as F
 
@@ -252,45 +382,92 @@ class CaseStudy:
             F.fig_montecarlo(self.montecarlo, img / "montecarlo.png"),
             F.fig_inner_loop(taus, peaks, img / "inner_loop.png"),
         ]
+        self.files += [  # beyond the paper: both designs
+            F.fig_beyond_figure3(self.beyond_figure3, img / "beyond_fig3.png"),
+            F.fig_beyond_tracking(self.beyond_tracking, img / "beyond_tracking.png"),
+            F.fig_beyond_montecarlo(self.beyond_montecarlo, img / "beyond_montecarlo.png"),
+            F.fig_beyond_realism(self.beyond_realism, img / "beyond_realistic.png"),
+        ]
 
     def cmd_export_header(self) -> None:
         from . import export
 
-        path = export.write_header(self.out, design=self.design)
-        self.files.append(Path(path))
-        self.rows.append(("C header (firmware)", str(path), "—"))
+        if self.which in ("paper", "both"):
+            path = export.write_header(self.out, design=self.design)
+            self.files.append(Path(path))
+            self.rows.append(("C header (firmware), paper's design", str(path), "—"))
+        if self.which in ("certified", "both"):
+            paths = export.write_certified_header(self.out, design=self.certified)
+            self.files += paths
+            self.rows.append(("C headers (firmware), certified design", ", ".join(str(q) for q in paths), "—"))
 
     def summary(self, elapsed: float) -> str:
         w0 = max([len(r[0]) for r in self.rows] + [8])
         w1 = max([len(r[1]) for r in self.rows] + [4])
         lines = [f"{'quantity':<{w0}}  {'ours':<{w1}}  paper", "-" * (w0 + w1 + 30)]
         lines += [f"{a:<{w0}}  {b:<{w1}}  {c}" for a, b, c in self.rows]
+        if self.side:
+            v0 = max(len(r[0]) for r in self.side)
+            v1 = max(len(r[1]) for r in self.side)
+            lines += ["", "Beyond the paper: the two designs side by side (nonlinear plant, Figure 4 scheme, "
+                      f"τ = {1e3 * self.tau:g} ms)",
+                      f"{'quantity':<{v0}}  {'paper design (LQR-then-verify)':<{v1}}  certified design",
+                      "-" * (v0 + v1 + 40)]
+            lines += [f"{a:<{v0}}  {b:<{v1}}  {c}" for a, b, c in self.side]
         lines.append(f"{len(self.files)} files in {self.out}/ ; {elapsed:.1f} s")
         return "\n".join(lines)
 
 
+def _add(p: argparse.ArgumentParser, *names: str) -> None:
+    """Add the named options (each with its help text) to one subcommand."""
+    spec: dict[str, tuple[tuple[str, ...], dict[str, Any]]] = {
+        "out": (("--out",), {"default": "pendubot-results", "metavar": "DIR",
+                             "help": "output folder, created if missing (default: pendubot-results)"}),
+        "noise": (("--noise-std",), {"type": float, "default": 10.0, "metavar": "SIGMA",
+                                     "help": "std of the Gaussian input noise on each wheel [rad/s²] (default: 10)"}),
+        "seed": (("--seed",), {"type": int, "default": 0,
+                               "help": "seed of every random draw (default: 0)"}),
+        "tau": (("--tau",), {"type": float, "default": 0.002, "metavar": "SECONDS",
+                             "help": "time constant of the motors' inner speed loop [s] (default: 0.002)"}),
+        "quick": (("--quick",), {"action": "store_true",
+                                 "help": "short runs with fewer samples (smoke tests; numbers not comparable)"}),
+        "n_mc": (("--n-mc",), {"type": int, "default": 1000, "metavar": "N",
+                               "help": "Monte Carlo runs (default: 1000)"}),
+        "duration": (("--duration",), {"type": float, "default": 60.0, "metavar": "SECONDS",
+                                       "help": "lemniscate tracking time [s] (default: 60, one figure-eight)"}),
+        "which": (("--design",), {"choices": ("paper", "certified", "both"), "default": "both", "dest": "which",
+                                  "help": "which design's header to write (default: both)"}),
+    }
+    for n in names:
+        flags, kw = spec[n]
+        p.add_argument(*flags, **kw)
+
+
 def _parser() -> argparse.ArgumentParser:
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--out", default="pendubot-results", help="output folder (created) [pendubot-results]")
-    common.add_argument("--noise-std", type=float, default=10.0, help="input noise std [rad/s²] (10)")
-    common.add_argument("--seed", type=int, default=0, help="seed of every random draw (0)")
-    common.add_argument("--tau", type=float, default=0.002, help="inner speed-loop time constant [s] (0.002)")
-    common.add_argument("--quick", action="store_true", help="short runs (smoke tests)")
     ap = argparse.ArgumentParser(
         prog="pendubot",
-        description="Pendubot case study (González-Cárdenas et al. 2024) reproduced with tstoolbox.",
+        description="Pendubot case study (González-Cárdenas et al. 2024) reproduced with tstoolbox: "
+        "an inverted pendulum on a self-balancing two-wheeled car (not Spong's two-link Pendubot).",
     )
-    sub = ap.add_subparsers(dest="command", required=True)
-    sub.add_parser("design", parents=[common], help="LQR per vertex + verification; comparison with the paper")
-    sp = sub.add_parser("simulate", parents=[common], help="Figure 3 scenario, Monte-Carlo, inner-loop sweep")
-    sp.add_argument("--n-mc", type=int, default=1000, help="Monte-Carlo initial conditions (1000)")
-    tp = sub.add_parser("track", parents=[common], help="lemniscate tracking on the nonlinear plant")
-    tp.add_argument("--duration", type=float, default=60.0, help="seconds (60)")
-    sub.add_parser("figures", parents=[common], help="all PNG figures (computes what they need)")
-    sub.add_parser("export-header", parents=[common], help="C header with the PDC gains")
-    al = sub.add_parser("all", parents=[common], help="everything, end to end")
-    al.add_argument("--n-mc", type=int, default=1000)
-    al.add_argument("--duration", type=float, default=60.0)
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sims = ("out", "noise", "seed", "tau", "quick")
+    _add(sub.add_parser("design", help="the paper's design: LQR per vertex + verification; comparison "
+                        "with the paper", description="The paper's design and its verification."), "out")
+    _add(sub.add_parser("simulate", help="Figure 3 scenario, Monte Carlo over initial angles, inner-loop sweep",
+                        description="Closed-loop simulations of the paper's design."), *sims, "n_mc")
+    _add(sub.add_parser("track", help="lemniscate tracking on the nonlinear plant (paper's design)",
+                        description="Lemniscate tracking with the paper's design."), *sims, "duration")
+    _add(sub.add_parser("beyond", help="the certified design next to the paper's: certificate, Figure 3, "
+                        "tracking, Monte Carlo over robots, realistic plant",
+                        description="Beyond the paper: the certified design, side by side."),
+         *sims, "n_mc", "duration")
+    _add(sub.add_parser("figures", help="all PNG figures (computes what they need)",
+                        description="All PNG figures."), *sims, "n_mc", "duration")
+    _add(sub.add_parser("export-header", help="C headers with the gains for the STM32 firmware",
+                        description="Write the firmware C headers."), "out", "which")
+    _add(sub.add_parser("all", help="everything, end to end (both designs)",
+                        description="The whole case study: both designs, simulations, tracking, "
+                        "Monte Carlo, figures and headers."), *sims, "n_mc", "duration")
     return ap
 
 
@@ -299,16 +476,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    cs = CaseStudy(out, quick=args.quick, noise_std=args.noise_std, seed=args.seed,
-                   n_mc=getattr(args, "n_mc", 1000), track_T=getattr(args, "duration", 60.0), tau=args.tau)
+    cs = CaseStudy(out, quick=getattr(args, "quick", False), noise_std=getattr(args, "noise_std", 10.0),
+                   seed=getattr(args, "seed", 0), n_mc=getattr(args, "n_mc", 1000),
+                   track_T=getattr(args, "duration", 60.0), tau=getattr(args, "tau", 0.002))
+    cs.which = getattr(args, "which", "both")
     steps = {
         "design": ["design"],
         "simulate": ["simulate"],
         "track": ["track"],
+        "beyond": ["beyond"],
         "figures": ["figures"],
         "export-header": ["export_header"],
-        "all": ["design", "simulate", "track", "figures", "export_header"],
+        "all": ["design", "simulate", "track", "beyond", "figures", "export_header"],
     }[args.command]
+    cs.steps = steps
     t0 = time.perf_counter()
     for i, step in enumerate(steps, 1):
         _log(f"[{i}/{len(steps)}] {step.replace('_', '-')}")

@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -24,6 +25,10 @@ from .trajectory import lemniscate
 
 __all__ = [
     "fig_angles",
+    "fig_beyond_figure3",
+    "fig_beyond_montecarlo",
+    "fig_beyond_realism",
+    "fig_beyond_tracking",
     "fig_errors",
     "fig_inner_loop",
     "fig_montecarlo",
@@ -247,4 +252,96 @@ def fig_inner_loop(taus: Sequence[float], peaks: Sequence[float], path: PathLike
     ax.legend(fontsize=8)
     ax.set_ylim(0, max(25.0, float(peaks[ok].max()) * 1.1) if np.any(ok) else 25.0)
     ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+# ----------------------------------------------------------------------- beyond the paper
+def fig_beyond_figure3(sims: Mapping[str, Simulation], path: PathLike) -> Path:
+    """Figure 3 scenario for both designs: distance from the origin, θ1, θ2, heading change."""
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8.5), sharex=True)
+    for (label, sim), ls in zip(sims.items(), ["-", "--"], strict=False):
+        t = sim.t
+        d = 1e3 * np.hypot(sim.signal("x")[0], sim.signal("y")[0])
+        axes[0].semilogy(t, np.maximum(d, 1e-2), ls, label=label)
+        axes[1].plot(t, np.rad2deg(sim.signal("theta1")[0]), ls, label=f"θ1, {label}")
+        axes[1].plot(t, np.rad2deg(sim.signal("theta2")[0]), ls, lw=1, label=f"θ2, {label}")
+        axes[2].plot(t, np.rad2deg(sim.signal("theta3")[0] - sim.signal("theta3")[0, 0]), ls, label=label)
+    axes[0].axhline(10.0, color="k", lw=0.8, ls=":", label="10 mm")
+    axes[0].set_ylabel("distance of (x, y) from\nthe origin [mm] (log)")
+    axes[1].set_ylabel("angle [deg]")
+    axes[2].set_ylabel("heading change [deg]")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    first = next(iter(sims.values()))
+    fig.suptitle(f"Figure 3 scenario, nonlinear plant, Figure 4 scheme, input noise σ = {first.noise_std:g} rad/s²",
+                 fontsize=10)
+    return _save(fig, path)
+
+
+def fig_beyond_tracking(tracks: Mapping[tuple[str, float], TrackingResult], path: PathLike) -> Path:
+    """Lemniscate tracking errors of both designs (start on the trajectory)."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
+    styles = ["-", "--", "-.", ":"]
+    for ((label, noise), tr), ls in zip(tracks.items(), styles, strict=False):
+        lab = f"{label}, noise {noise:g}"
+        axes[0].plot(tr.sim.t, 1e3 * tr.error_x, ls, lw=1, label=lab)
+        axes[1].plot(tr.sim.t, 1e3 * tr.error_y, ls, lw=1, label=lab)
+    for ax, n in zip(axes, ("e_x", "e_y"), strict=True):
+        ax.set_ylabel(f"{n} [mm]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    axes[1].set_xlabel("time [s] (robot starts on the trajectory with the reference's wheel speeds)")
+    fig.suptitle("Lemniscate tracking on the nonlinear plant (Figure 4 scheme)", fontsize=10)
+    return _save(fig, path)
+
+
+def fig_beyond_montecarlo(results: Mapping[str, Any], path: PathLike) -> Path:
+    """Monte Carlo over random robots: final position error and peak θ1, per design."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for (label, mc), color in zip(results.items(), ["C0", "C1"], strict=False):
+        ok = mc.success
+        e = 1e3 * mc.final_position_error[ok]
+        bins = np.logspace(-1, 3, 41)
+        axes[0].hist(np.clip(e, 0.1, 1e3), bins=bins, alpha=0.6, color=color,
+                     label=f"{label}: success {100 * mc.success_rate:.1f} %")
+        axes[1].hist(np.rad2deg(mc.peak_theta1[ok]), bins=40, alpha=0.6, color=color, label=label)
+    axes[0].set_xscale("log")
+    axes[0].set_xlabel("distance of (x, y) from the origin at the end [mm] (successful runs)")
+    axes[1].set_xlabel("peak |θ1| [deg] (successful runs)")
+    for ax in axes:
+        ax.set_ylabel("runs")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.18))
+    mc0 = next(iter(results.values()))
+    fig.suptitle(f"Monte Carlo: {mc0.n} robots, parameters ±{100 * mc0.spread:g} %, tilts ±{np.rad2deg(mc0.tilt):.1f}°, "
+                 f"noise σ = {mc0.noise_std:g} rad/s², {mc0.T:g} s", fontsize=10)
+    return _save(fig, path)
+
+
+def fig_beyond_realism(sims: Mapping[tuple[str, str], Simulation], path: PathLike) -> Path:
+    """Figure 3 scenario on the realistic plant variants: θ1 and the distance from the origin."""
+    cases = list(dict.fromkeys(k[0] for k in sims))
+    fig, axes = plt.subplots(len(cases), 2, figsize=(11, 3.0 * len(cases)), squeeze=False,
+                             gridspec_kw={"hspace": 0.45})
+    for row, case in enumerate(cases):
+        for (c, label), sim in sims.items():
+            if c != case:
+                continue
+            ls = "-" if "paper" in label else "--"
+            th = np.rad2deg(sim.signal("theta1")[0])
+            th = np.where(np.abs(th) > 60, np.nan, th)
+            axes[row, 0].plot(sim.t, th, ls, lw=1, label=label)
+            d = 1e3 * np.hypot(sim.signal("x")[0], sim.signal("y")[0])
+            axes[row, 1].semilogy(sim.t, np.clip(d, 1e-2, 1e4), ls, lw=1, label=label)
+        axes[row, 0].set_ylabel("θ1 [deg]\n(|θ1| > 60°: fallen)")
+        axes[row, 1].set_ylabel("distance [mm]")
+        axes[row, 0].set_title(case, fontsize=9, loc="left")
+        for ax in axes[row]:
+            ax.grid(alpha=0.3)
+            ax.set_xlim(0, max(s.t[-1] for s in sims.values()))
+        axes[row, 1].legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
     return _save(fig, path)

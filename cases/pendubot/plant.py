@@ -12,7 +12,7 @@ Inputs: ``[α_R, α_L]``, wheel angular accelerations [rad/s²]. Sign convention
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -22,7 +22,7 @@ from tstoolbox.errors import InvalidInputError
 from .mass_matrix import _check_params, mass_matrix
 from .parameters import Parameters
 
-__all__ = ["PLANT_STATE_NAMES", "plant_rhs", "rk4_hold"]
+__all__ = ["PLANT_STATE_NAMES", "plant_constants", "plant_rhs", "rk4_hold"]
 
 PLANT_STATE_NAMES = ("x", "y", "theta1", "theta2", "omega_R", "omega_L", "omega1", "omega2", "theta3")
 
@@ -60,6 +60,18 @@ def plant_rhs(state: Any, alpha: Any, params: Parameters | None = None) -> np.nd
     lead = np.broadcast_shapes(s.shape[:-1], a.shape[:-1])
     s, a = np.broadcast_to(s, (*lead, 9)), np.broadcast_to(a, (*lead, 2))
     return _rhs(s, a, _constants(p))
+
+
+def plant_constants(params: Sequence[Parameters]) -> tuple[np.ndarray, ...]:
+    """The constants of the equations of motion for several robots, as arrays (one per run).
+
+    >>> from pendubot import Parameters
+    >>> k = plant_constants([Parameters(), Parameters(m1=1.0)])
+    >>> len(k), k[0].shape
+    (9, (2,))
+    """
+    rows = [_constants(_check_params(p)) for p in params]
+    return tuple(np.array(col, dtype=float) for col in zip(*rows, strict=True))
 
 
 def _constants(p: Parameters) -> tuple[float, ...]:
@@ -115,13 +127,15 @@ def rk4_hold(
     params: Parameters | None = None,
     *,
     n_sub: int = 10,
+    constants: tuple[Any, ...] | None = None,
 ) -> np.ndarray:
     """Advance the plant by one sample ``Ts`` with fixed-step RK4 (``n_sub`` sub-steps).
 
     ``alpha`` is either the held wheel acceleration (zero-order hold, shape (..., 2)) or a
     function ``alpha(state, t) -> (..., 2)`` of the state and the time ``t`` since the start
     of the sample, evaluated at every RK stage (used for an inner speed loop). Vectorized over
-    the leading axes of ``state``.
+    the leading axes of ``state``. ``constants`` (from [plant_constants][pendubot.plant.plant_constants])
+    replaces ``params``; its entries may be arrays over the runs (one robot per run).
 
     >>> import numpy as np
     >>> s1 = rk4_hold(np.zeros((5, 9)), np.ones((5, 2)), 0.01)
@@ -137,7 +151,7 @@ def rk4_hold(
     else:
         held = np.broadcast_to(np.asarray(alpha, dtype=float), (*s.shape[:-1], 2))
         f = lambda _s, _t: held  # noqa: E731
-    k = _constants(p)
+    k = _constants(p) if constants is None else constants
     h = Ts / n_sub
     for i in range(n_sub):
         t0 = i * h

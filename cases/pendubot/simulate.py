@@ -39,9 +39,56 @@ from .mass_matrix import _check_params
 from .parameters import Parameters
 from .plant import PLANT_STATE_NAMES, rk4_hold
 
-__all__ = ["Simulation", "initial_state", "simulate_plant", "simulate_ts"]
+__all__ = ["Realism", "Simulation", "initial_state", "simulate_plant", "simulate_ts"]
 
 Law = Callable[[int, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class Realism:
+    """The realistic-plant option: what the ideal sampled loop leaves out.
+
+    Attributes
+    ----------
+    alpha_max, omega_max : float or None
+        Actuator saturation: applied wheel accelerations are clipped to ±alpha_max [rad/s²]
+        and the speed references (Figure 4 scheme; the speeds themselves in the acceleration
+        scheme) to ±omega_max [rad/s]. Defaults: the assumed
+        [ACTUATOR_LIMITS][pendubot.certified.ACTUATOR_LIMITS] (1000 rad/s², 40 rad/s).
+    angle_noise : (float, float)
+        Standard deviations of the θ1 (IMU) and θ2 (potentiometer) measurements [rad]
+        (0.3° and 0.1°); the rates ω1, ω2 get ``rate_noise`` [rad/s] (0.02).
+    delay : int
+        Computation delay in samples: the command computed from the sample at k is applied
+        from k + delay (1: one full sample, the usual "compute, then write at the next tick").
+
+    Not modelled (the paper gives no motor data and its model prescribes the wheel
+    accelerations): the torque level — wheel mass and inertia, motor torque limits, and the
+    motors' reaction torque on the cart body; see ``docs/pendubot/beyond.md``.
+
+    Examples
+    --------
+    >>> Realism().delay, Realism(delay=0).delay
+    (1, 0)
+    """
+
+    alpha_max: float | None = 1000.0
+    omega_max: float | None = 40.0
+    angle_noise: tuple[float, float] = (float(np.deg2rad(0.3)), float(np.deg2rad(0.1)))
+    rate_noise: float = 0.02
+    delay: int = 1
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.delay, int) or isinstance(self.delay, bool) or self.delay < 0:
+            raise InvalidInputError(f"Realism.delay must be an integer >= 0 (samples); received {self.delay!r}.")
+        for name in ("alpha_max", "omega_max"):
+            v = getattr(self, name)
+            if v is not None:
+                as_positive_scalar(v, f"Realism.{name}")
+        if len(self.angle_noise) != 2:
+            raise InvalidInputError(f"Realism.angle_noise must be (sigma_theta1, sigma_theta2); received {self.angle_noise!r}.")
+        for v in (*self.angle_noise, self.rate_noise):
+            as_positive_scalar(v, "Realism noise level", allow_zero=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -213,16 +260,26 @@ def run_plant(
     tau: float = 0.002,
     n_sub: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    constants: tuple[Any, ...] | None = None,
+    noise: np.ndarray | None = None,
+    realism: Realism | None = None,
 ) -> Simulation:
     """Sampled-data loop on the nonlinear plant with a general control law ``law(k, state)``.
 
     ``state`` is the (N, 9) plant state at sample ``k`` (what the controller measures); the law
-    returns (N, 2) wheel-acceleration commands. See :func:`simulate_plant` for the rest.
+    returns (N, 2) wheel-acceleration commands. ``constants`` (per-run plant constants, see
+    `pendubot.plant.plant_constants`) overrides ``params`` for the plant; ``noise`` (N, K, 2)
+    replaces the drawn input noise; ``realism`` adds saturation, sensor noise and delay
+    ([Realism][pendubot.simulate.Realism]). See :func:`simulate_plant` for the rest.
     """
     p = _check_params(params)
     if scheme not in ("acceleration", "velocity"):
         raise InvalidInputError(f"scheme must be 'acceleration' or 'velocity'; received {scheme!r}.")
-    s0, n_steps, Ts, noise, noise_std = _prepare(x0, T, Ts, noise_std, seed)
+    s0, n_steps, Ts, drawn, noise_std = _prepare(x0, T, Ts, noise_std, seed)
+    if noise is None:
+        noise = drawn
+    elif np.shape(noise) != drawn.shape:
+        raise InvalidInputError(f"noise must have shape {drawn.shape}; received {np.shape(noise)}.")
     tau = as_positive_scalar(tau, "tau")
     if n_sub is None:
         # RK4 at 2 ms is accurate to ~1e-6 here (the open-loop modes are ~12 rad/s); the
@@ -234,17 +291,36 @@ def run_plant(
     states[:, 0] = s0
     s = s0.copy()
     every = max(1, n_steps // 20)
+    R = realism
+    if R is not None:
+        meas_rng = np.random.default_rng([seed, 7])
+        sig = np.zeros(9)
+        sig[2], sig[3] = R.angle_noise
+        sig[6] = sig[7] = R.rate_noise
+        pending = [np.zeros((N, 2))] * R.delay
     for k in range(n_steps):
-        u = np.asarray(law(k, s), dtype=float)
-        ua = u + noise[:, k]
+        if R is None:
+            u = np.asarray(law(k, s), dtype=float)
+            ua = u + noise[:, k]
+        else:
+            meas = s + sig * meas_rng.standard_normal(s.shape)
+            u = np.asarray(law(k, meas), dtype=float)
+            pending.append(u)
+            ua = pending.pop(0) + noise[:, k]
+            if R.alpha_max is not None:
+                ua = np.clip(ua, -R.alpha_max, R.alpha_max)
+            if R.omega_max is not None:
+                w = s[:, 4:6]
+                ua = (np.clip(w + Ts * ua, -R.omega_max, R.omega_max) - w) / Ts
         if scheme == "acceleration":
-            s = rk4_hold(s, ua, Ts, p, n_sub=n_sub)
+            s = rk4_hold(s, ua, Ts, p, n_sub=n_sub, constants=constants)
         else:
             # The lag is linear, so within the sample the wheel acceleration is known exactly:
             # ω(t) = ω_ref + (ω[k] − ω_ref) e^{−t/τ}, α(t) = (ω_ref − ω[k]) e^{−t/τ} / τ, with
             # ω_ref − ω[k] = Ts α[k]. RK4 then only has to integrate a smooth forcing.
             jump = Ts * ua / tau
-            s = rk4_hold(s, lambda _st, t, jump=jump: jump * np.exp(-t / tau), Ts, p, n_sub=n_sub)
+            s = rk4_hold(s, lambda _st, t, jump=jump: jump * np.exp(-t / tau), Ts, p, n_sub=n_sub,
+                         constants=constants)
         u_log[:, k] = u
         states[:, k + 1] = s
         if progress is not None and (k % every == 0 or k == n_steps - 1):
@@ -265,6 +341,7 @@ def simulate_plant(
     tau: float = 0.002,
     n_sub: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    realism: Realism | None = None,
 ) -> Simulation:
     """PDC regulation on the full nonlinear plant (vectorized over initial conditions).
 
@@ -288,6 +365,12 @@ def simulate_plant(
         RK4 sub-steps per sample (default 5, i.e. 2 ms; at least 2 Ts / tau for the inner loop).
     progress : callable(k, n), optional
         Called now and then with the number of samples done.
+    realism : Realism, optional
+        The realistic-plant option (saturation, sensor noise, computation delay).
+
+    A reference-aware controller (one with ``for_regulation``, e.g.
+    [CertifiedController][pendubot.certified.CertifiedController]) regulates to the pose
+    (0, 0, initial heading).
 
     Examples
     --------
@@ -306,5 +389,5 @@ def simulate_plant(
     return run_plant(
         lambda k, s: law(s[:, :8], s[:, 8]),
         x0, T=T, Ts=Ts, noise_std=noise_std, seed=seed, params=params, scheme=scheme,
-        tau=tau, n_sub=n_sub, progress=progress,
+        tau=tau, n_sub=n_sub, progress=progress, realism=realism,
     )

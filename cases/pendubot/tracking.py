@@ -17,8 +17,10 @@ How the PDC tracks (the paper's Figure 4 leaves this implicit; our choice):
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import dataclasses
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -28,10 +30,10 @@ from tstoolbox.errors import InvalidInputError
 from .controller import PDC
 from .mass_matrix import _check_params
 from .parameters import Parameters
-from .simulate import Simulation, initial_state, run_plant
+from .simulate import Realism, Simulation, initial_state, run_plant
 from .trajectory import Lemniscate, lemniscate
 
-__all__ = ["TrackingResult", "TrackingStats", "track_lemniscate"]
+__all__ = ["TrackingResult", "TrackingStats", "track_lemniscate", "track_many"]
 
 
 @dataclass(frozen=True)
@@ -91,6 +93,7 @@ def track_lemniscate(
     feedforward: bool = False,
     start: str = "rest",
     progress: Callable[[int, int], None] | None = None,
+    realism: Realism | None = None,
 ) -> TrackingResult:
     """Track the Appendix A lemniscate for ``T`` seconds on the nonlinear plant.
 
@@ -114,6 +117,8 @@ def track_lemniscate(
         ``"rest"``: the robot starts at rest at the start of the path (the reference moves at
         0.15 m/s from t = 0: a start transient); ``"moving"``: it starts on the trajectory with
         the reference's wheel speeds (upright), i.e. already moving with the reference.
+    realism : Realism, optional
+        The realistic-plant option (saturation, sensor noise, computation delay).
 
     Examples
     --------
@@ -124,8 +129,41 @@ def track_lemniscate(
     >>> res.error_x.shape
     (6,)
     """
+    return track_many([(controller, noise_std)], params, T=T, Ts=Ts, scheme=scheme, tau=tau, seed=seed,
+                      feedforward=feedforward, start=start, progress=progress, realism=realism)[0]
+
+
+def track_many(
+    runs: Sequence[tuple[Any, float]],
+    params: Parameters | None = None,
+    *,
+    T: float = 60.0,
+    Ts: float = 0.01,
+    scheme: str = "velocity",
+    tau: float = 0.002,
+    seed: int = 0,
+    feedforward: bool = False,
+    start: str = "rest",
+    progress: Callable[[int, int], None] | None = None,
+    realism: Realism | None = None,
+) -> list[TrackingResult]:
+    """Several [track_lemniscate][pendubot.tracking.track_lemniscate] runs integrated together.
+
+    ``runs`` is a list of ``(controller, noise_std)``; run i gets row i of one seeded normal
+    stream times its ``noise_std`` (so run 0 sees exactly the noise of a single run with the
+    same seed). One simulation for all runs: the cost is about that of one run.
+
+    >>> import numpy as np
+    >>> from pendubot import PDC, discrete_ts_model
+    >>> pdc = PDC(np.zeros((4, 2, 8)), discrete_ts_model())
+    >>> [r.sim.noise_std for r in track_many([(pdc, 0.0), (pdc, 5.0)], T=0.05)]
+    [0.0, 5.0]
+    """
     p = _check_params(params)
     T = as_positive_scalar(T, "T")
+    if not runs:
+        raise InvalidInputError("runs must name at least one (controller, noise_std) pair.")
+    stds = np.array([as_positive_scalar(sd, "noise_std", allow_zero=True) for _, sd in runs])
     n = round(T / Ts)
     t = np.arange(n + 1) * Ts
     ref = lemniscate(t, p)
@@ -139,12 +177,15 @@ def track_lemniscate(
     if start not in ("rest", "moving"):
         raise InvalidInputError(f"start must be 'rest' or 'moving'; received {start!r}.")
     wheel_ref = r_states[:, 4:6]
-    aware = hasattr(controller, "feedforward")
     k_rw = p.r / p.w
+    groups: dict[int, tuple[Any, list[int]]] = {}
+    for i, (c, _) in enumerate(runs):
+        groups.setdefault(id(c), (c, []))[1].append(i)
+    N = len(runs)
 
-    def law(k: int, s: np.ndarray) -> np.ndarray:
+    def one(controller: Any, k: int, s: np.ndarray) -> np.ndarray:
         e = s[:, :8] - r_states[k]
-        if aware:
+        if hasattr(controller, "feedforward"):
             th = s[:, 8]
             zeta = k_rw * (s[:, 4] - s[:, 5])
             ff = controller.feedforward(th, zeta, ref.heading[k], ref.omega[k], wheel_ref[k], alpha_ref[k])
@@ -152,23 +193,36 @@ def track_lemniscate(
         u = controller(e, s[:, 8])
         return u + alpha_ref[k] if feedforward else u
 
+    def law(k: int, s: np.ndarray) -> np.ndarray:
+        u = np.empty((N, 2))
+        for c, rows in groups.values():
+            u[rows] = one(c, k, s[rows])
+        return u
+
     moving = {"omega_R": wheel_ref[0, 0], "omega_L": wheel_ref[0, 1]} if start == "moving" else {}
-    x0 = initial_state(0.0, 0.0, ref.heading[0], x=x_ref[0], y=y_ref[0], **moving)
-    sim = run_plant(
-        law, x0, T=T, Ts=Ts, noise_std=noise_std, seed=seed, params=p, scheme=scheme, tau=tau,
-        progress=progress,
+    x0 = np.repeat(initial_state(0.0, 0.0, ref.heading[0], x=x_ref[0], y=y_ref[0], **moving)[None], N, axis=0)
+    noise = stds[:, None, None] * np.random.default_rng(seed).standard_normal((N, n, 2))
+    sim_all = run_plant(
+        law, x0, T=T, Ts=Ts, seed=seed, params=p, scheme=scheme, tau=tau, noise=noise,
+        progress=progress, realism=realism,
     )
-    ex = sim.states[0, :, 0] - x_ref
-    ey = sim.states[0, :, 1] - y_ref
-    th1, th2 = sim.states[0, :, 2], sim.states[0, :, 3]
-    stats = TrackingStats(
-        rms_ex=float(np.sqrt(np.mean(ex**2))),
-        rms_ey=float(np.sqrt(np.mean(ey**2))),
-        max_ex=float(np.abs(ex).max()),
-        max_ey=float(np.abs(ey).max()),
-        peak_theta1=float(np.abs(th1).max()),
-        peak_theta2=float(np.abs(th2).max()),
-        rms_theta1=float(np.sqrt(np.mean(th1**2))),
-        rms_theta2=float(np.sqrt(np.mean(th2**2))),
-    )
-    return TrackingResult(sim, ref, x_ref, y_ref, ex, ey, stats, bool(feedforward or aware), start)
+    out = []
+    for i, (c, _) in enumerate(runs):
+        sim = dataclasses.replace(sim_all, states=sim_all.states[i:i + 1], u=sim_all.u[i:i + 1],
+                                  noise=sim_all.noise[i:i + 1], noise_std=float(stds[i]))
+        ex = sim.states[0, :, 0] - x_ref
+        ey = sim.states[0, :, 1] - y_ref
+        th1, th2 = sim.states[0, :, 2], sim.states[0, :, 3]
+        stats = TrackingStats(
+            rms_ex=float(np.sqrt(np.mean(ex**2))),
+            rms_ey=float(np.sqrt(np.mean(ey**2))),
+            max_ex=float(np.abs(ex).max()),
+            max_ey=float(np.abs(ey).max()),
+            peak_theta1=float(np.abs(th1).max()),
+            peak_theta2=float(np.abs(th2).max()),
+            rms_theta1=float(np.sqrt(np.mean(th1**2))),
+            rms_theta2=float(np.sqrt(np.mean(th2**2))),
+        )
+        aware = hasattr(c, "feedforward")
+        out.append(TrackingResult(sim, ref, x_ref, y_ref, ex, ey, stats, bool(feedforward or aware), start))
+    return out

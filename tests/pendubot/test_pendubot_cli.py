@@ -28,7 +28,16 @@ def test_all_quick(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert pngs == sorted([
         "fig3_transient.png", "fig5_tracking_xy.png", "fig6_angles.png", "fig7_errors.png",
         "figA1_velocities.png", "inner_loop.png", "montecarlo.png", "poles.png",
+        "beyond_fig3.png", "beyond_tracking.png", "beyond_montecarlo.png", "beyond_realistic.png",
     ])
+    # both designs, side by side
+    assert "Beyond the paper: the two designs side by side" in text
+    for row in ("certified radius (10 ms)", "Fig. 3, position at 1 s [mm]", "lemniscate RMS e_x, e_y [mm]",
+                "Monte Carlo success", "instructions per control step"):
+        assert row in text, row
+    beyond = json.loads((out / "beyond.json").read_text())
+    assert beyond["certified"]["status"] == "feasible" and beyond["certified"]["radius"] < 1
+    assert {p.name for p in out.glob("*.h")} == {"pdc_pendubot.h", "cert_pendubot.h", "cert_pendubot_geometry.h"}
     assert all((out / "img" / p).stat().st_size > 10_000 for p in pngs)
     assert "| K1 | alpha_R |" in (out / "comparison.md").read_text()
 
@@ -38,8 +47,38 @@ def test_console_script_help() -> None:
     cmd = [exe] if exe else [sys.executable, "-m", "pendubot.cli"]
     res = subprocess.run([*cmd, "--help"], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0
-    for sub in ("design", "simulate", "track", "figures", "export-header", "all"):
+    for sub in ("design", "simulate", "track", "beyond", "figures", "export-header", "all"):
         assert sub in res.stdout
+
+
+def _options(sub: str) -> dict[str, str]:
+    """Option -> help text of one subcommand, read from the parser."""
+    from pendubot.cli import _parser
+
+    ap = _parser()
+    action = next(a for a in ap._actions if a.dest == "command")
+    sp = action.choices[sub]
+    return {a.option_strings[-1]: a.help or "" for a in sp._actions if a.option_strings and a.dest != "help"}
+
+
+def test_every_option_has_help_and_only_applicable_ones_are_listed() -> None:
+    for sub in ("all", "export-header", "design", "simulate", "track", "beyond", "figures"):
+        opts = _options(sub)
+        assert all(len(h) > 10 for h in opts.values()), (sub, opts)
+    assert set(_options("export-header")) == {"--out", "--design"}
+    assert set(_options("design")) == {"--out"}
+    assert set(_options("all")) == {"--out", "--noise-std", "--seed", "--tau", "--quick", "--n-mc", "--duration"}
+
+
+def test_progress_is_plain_lines_in_a_log(capsys: pytest.CaptureFixture[str]) -> None:
+    from pendubot.cli import _progress
+
+    cb = _progress("run")
+    for k in range(1, 101):
+        cb(k, 100)
+    err = capsys.readouterr().err  # captured: not a terminal
+    assert "\r" not in err
+    assert err.splitlines() == ["    run:   1 %", "    run:  25 %", "    run:  50 %", "    run:  75 %", "    run: 100 %"]
 
 
 def test_unknown_subcommand_is_an_error() -> None:
