@@ -347,6 +347,9 @@ def simulate_plant(
 
     The controller samples the state every ``Ts`` and computes ``u = Σ h_j(ρ(θ3)) K_j x``
     (θ3 from odometry, which for this slip-free plant equals the integrated heading).
+    A reference-aware controller (one with ``for_regulation``, e.g.
+    [CertifiedController][pendubot.certified.CertifiedController]) regulates to the pose
+    (0, 0, initial heading).
 
     Parameters
     ----------
@@ -367,10 +370,6 @@ def simulate_plant(
         Called now and then with the number of samples done.
     realism : Realism, optional
         The realistic-plant option (saturation, sensor noise, computation delay).
-
-    A reference-aware controller (one with ``for_regulation``, e.g.
-    [CertifiedController][pendubot.certified.CertifiedController]) regulates to the pose
-    (0, 0, initial heading).
 
     Examples
     --------
