@@ -52,6 +52,7 @@ Lyapunov function and a disk pole region (Tanaka & Wang 2001, Thm. 10.x; Chilali
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -197,13 +198,15 @@ class CertifiedController:
     def __repr__(self) -> str:
         return (
             f"CertifiedController(r={self.K.shape[0]}, lookahead={self.lookahead:g} m, "
-            f"|heading rate| <= {self.model.premises[0].hi:g} rad/s)"
+            f"|heading rate| <= {self.heading_rate_max:g} rad/s)"
         )
 
     @property
     def heading_rate_max(self) -> float:
         """Ω, the premise bound [rad/s]."""
-        return float(self.model.premises[0].hi)
+        premises = self.model.premises
+        assert premises is not None  # built by certified_lpv
+        return float(premises[0].hi)
 
     def _Jd(self) -> np.ndarray:
         return _lookahead_matrix(self.params, self.lookahead)
@@ -477,7 +480,14 @@ def certified_design(
         x0 = default_x0()
     lpv = certified_lpv(p, lookahead=lookahead, heading_rate_max=heading_rate_max)
     model = tstoolbox.discretize(tstoolbox.sector_nonlinearity(lpv), Ts, method="zoh")
-    res = tstoolbox.pdc_synthesis(model, Disk(0.0, radius), x0=x0, input_bound=mu)
+    with warnings.catch_warnings():
+        # pdc_synthesis warns that, without a validity region on the model, nothing keeps the
+        # invariant ellipsoid of the input bound inside |ζ| ≤ Ω. That is so here (keeping it
+        # inside is infeasible with the Figure 3 state in x0): the result states it instead —
+        # `domain.figure3_ratio` > 1 — and the docs say that the input bound is a bound for the
+        # TS closed loop, checked on the plant by simulation.
+        warnings.filterwarnings("ignore", message="input_bound/output_bound hold on the invariant ellipsoid")
+        res = tstoolbox.pdc_synthesis(model, Disk(0.0, radius), x0=x0, input_bound=mu)
     if res.K is None or res.status != "feasible":
         raise tstoolbox.SolverError(
             f"certified_design: pdc_synthesis returned {res.status!r} for radius {radius}, "

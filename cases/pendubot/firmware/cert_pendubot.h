@@ -58,7 +58,7 @@
 #define CERT_NR 2
 #define CERT_TS 1e-02f  /* sample time [s] */
 
-/* Sector bounds of the premises. */
+/* Sector bounds of the premises (rounded outward to float). */
 static const float cert_z_lo[CERT_NZ] = {-1e+00f};
 static const float cert_z_hi[CERT_NZ] = {1e+00f};
 /* 1 / (hi - lo) */
