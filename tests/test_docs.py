@@ -82,6 +82,28 @@ def test_mkdocs_build_strict(tmp_path: Path) -> None:
         if re.match(r"^(?:[a-z][a-z0-9+.-]*:|//)", url, re.I) and not url.startswith("data:")
     ]
     assert len(pages) > 10 and not external, "\n".join(external)
+    # No Sphinx markup in the rendered text (outside code): the browser test checks the same
+    # in the DOM; this runs where Chromium is not installed.
+    leftovers = [
+        f"{page.relative_to(tmp_path / 'site')}: {m.group(0)!r} in ...{' '.join(text[max(0, m.start() - 50) : m.end() + 30].split())}..."
+        for page in pages
+        for text in [_prose_text(page.read_text(encoding="utf-8"))]
+        for m in RENDERED_MARKUP.finditer(text)
+    ]
+    assert not leftovers, "Sphinx markup printed raw:\n" + "\n".join(leftovers)
+
+
+RENDERED_MARKUP = re.compile(
+    r":(?:py:)?(?:func|class|mod|meth|attr|data|exc|obj|const|ref|term):|(?<=\S)::(?=\s|$)"
+)
+
+
+def _prose_text(html: str) -> str:
+    """A page's text without code, scripts and styles."""
+    import html as html_lib
+
+    html = re.sub(r"<(pre|code|script|style)\b.*?</\1>", " ", html, flags=re.S | re.I)
+    return html_lib.unescape(re.sub(r"<[^>]+>", " ", html))
 
 
 _LOADS = {"script": "src", "img": "src", "iframe": "src", "source": "src", "embed": "src"}
@@ -311,3 +333,65 @@ def test_shown_output_says_which_program_produced_it() -> None:
                     f"say where it comes from: name `{script}` in the page"
                 )
     assert checked > 10
+
+
+# Sphinx markup that mkdocstrings prints as it is (the site is Markdown): reST roles, "::"
+# literal markers, directives, simple-table borders, and doctests outside a numpydoc "Examples"
+# section (rendered as nested block quotes). tools/rest_to_markdown.py rewrites all of them.
+REST_ROLE = re.compile(r":(?:py:)?(?:func|class|mod|meth|attr|data|exc|obj|const|ref|term):`")
+REST_MARKUP = {
+    "a reST role (write [name][tstoolbox.name] or `name`)": REST_ROLE,
+    "a '::' literal marker (end the line with ':'; the indented block is code)": re.compile(
+        r"^(?![ \t]*(?:>>>|\.\.\.)).*::[ \t]*$", re.M
+    ),
+    "a reST directive (for '.. math::' write $$ ... $$)": re.compile(
+        r"^[ \t]*\.\. [a-z-]+::", re.M
+    ),
+    "a reST table border (write a Markdown table)": re.compile(
+        r"^[ \t]*={2,}(?: +={2,})+[ \t]*$", re.M
+    ),
+}
+EXAMPLES_SECTION = re.compile(r"^[ \t]*Examples[ \t]*\n[ \t]*-{3,}[ \t]*$", re.M)
+
+
+def _docstrings(path: Path) -> list[tuple[int, str]]:
+    """(line, text) of every docstring in a file: module, class, function and attribute
+    docstrings, i.e. every bare string statement (mkdocstrings renders them all)."""
+    import ast
+
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    return [
+        (node.lineno, node.value.value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Expr)
+        and isinstance(node.value, ast.Constant)
+        and isinstance(node.value.value, str)
+    ]
+
+
+def test_no_rest_markup_in_docstrings_or_pages() -> None:
+    problems = []
+    n_docstrings = 0
+    for folder in ("tstoolbox", "cases"):
+        for py in sorted((ROOT / folder).rglob("*.py")):
+            for line, doc in _docstrings(py):
+                n_docstrings += 1
+                where = f"{py.relative_to(ROOT)}:{line}"
+                for what, pat in REST_MARKUP.items():
+                    if m := pat.search(doc):
+                        problems.append(f"{where}: {what}: {m.group(0).strip()!r}")
+                first = re.search(r"^[ \t]*>>>", doc, re.M)
+                examples = EXAMPLES_SECTION.search(doc)
+                if first and (examples is None or examples.start() > first.start()):
+                    problems.append(
+                        f"{where}: a doctest outside a numpydoc 'Examples' section "
+                        "(it renders as nested block quotes, not code)"
+                    )
+    for md in sorted(DOCS.rglob("*.md")):
+        text = re.sub(
+            r"^([ \t]*)```.*?^\1```", "", md.read_text(encoding="utf-8"), flags=re.M | re.S
+        )
+        for m in REST_ROLE.finditer(text):
+            problems.append(f"{md.relative_to(ROOT)}: a reST role: {m.group(0)!r}")
+    assert n_docstrings > 100
+    assert not problems, "Sphinx markup that the site prints raw:\n" + "\n".join(problems)

@@ -8,6 +8,8 @@ from ``mkdocs serve``. It asserts from the DOM, after MathJax has finished:
 - every formula is typeset (each ``.arithmatex`` element holds MathJax output, and MathJax
   reported no TeX error), and no raw ``\\(``, ``\\[`` or ``$$`` is left in the page text outside
   code;
+- no Sphinx markup shows: no reST role (``:func:`` ...), no ``::`` literal marker, no doctest
+  rendered as prose (nested block quotes) instead of code;
 - every image loaded (``naturalWidth > 0``); the search box finds pages;
 - no console error, uncaught exception, failed request or HTTP error, and no request to any
   address other than the local server (the browser's proxy points at a closed loopback port and
@@ -27,6 +29,7 @@ import http.server
 import json
 import os
 import queue
+import re
 import shutil
 import socket
 import subprocess
@@ -41,6 +44,11 @@ from typing import Any
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+
+# What a docstring written for Sphinx leaves in the page text once code spans are set aside: a
+# reST role (":func:" before the code span that held its target), a "::" literal marker.
+ROLE = re.compile(r":(?:py:)?(?:func|class|mod|meth|attr|data|exc|obj|ref|const|term):")
+LITERAL_MARKER = re.compile(r"\S::(?=\s|$)")
 
 
 # Runs in the page once it has loaded: waits for MathJax's start-up typesetting, the web fonts
@@ -65,6 +73,9 @@ PROBE = r"""
     untypeset: math.filter((e) => !e.querySelector("mjx-container"))
                    .map((e) => e.textContent.slice(0, 80)),
     texErrors: document.querySelectorAll("mjx-merror").length,
+    // ">>> code" outside a code block is Markdown for three nested block quotes
+    doctestProse: Array.from(document.querySelectorAll("blockquote blockquote blockquote"))
+                       .map((e) => e.textContent.slice(0, 80)),
     text: copy.textContent,
     images: imgs.map((img) => ({src: img.currentSrc || img.src, w: img.naturalWidth})),
   };
@@ -255,6 +266,16 @@ def _problems(
         if raw in report["text"]:
             i = report["text"].index(raw)
             out.append(f"raw TeX {raw!r} in the page text: ...{_around(report['text'], i)!r}")
+    for what, pat in (("reST role", ROLE), ("'::' literal marker", LITERAL_MARKER)):
+        for m in pat.finditer(report["text"]):
+            out.append(f"{what} in the page text: ...{_around(report['text'], m.start())!r}")
+    if ">>>" in report["text"]:
+        i = report["text"].index(">>>")
+        out.append(f"a doctest rendered as prose, not code: ...{_around(report['text'], i)!r}")
+    for quote in report["doctestProse"]:
+        out.append(
+            f"a doctest rendered as nested block quotes, not code: {' '.join(quote.split())!r}"
+        )
     for img in report["images"]:
         if img["w"] <= 0:
             out.append(f"image did not load: {img['src']}")
