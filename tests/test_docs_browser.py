@@ -400,7 +400,7 @@ def test_every_page_renders_offline(
         "Runtime.evaluate", tab.session, expression=SEARCH, awaitPromise=True, returnByValue=True
     )
     events = [e for e in browser.events[start:] if e.get("sessionId") == tab.session]
-    no_report = {"untypeset": [], "texErrors": 0, "text": "", "images": []}
+    no_report = {"untypeset": [], "texErrors": 0, "text": "", "images": [], "doctestProse": []}
     assert found["result"]["value"] > 0, "the search box found nothing"
     assert not _problems("search", base, no_report, events)
 

@@ -59,8 +59,9 @@ class Report:
     manual: list[str] = field(default_factory=list)
 
 
-def site_identifiers() -> set[str]:
-    """Every identifier of the documentation site's inventory (a fresh strict build)."""
+def site_identifiers() -> dict[str, str]:
+    """Every identifier of the documentation site's inventory (a fresh strict build), with the
+    address of the entry it links to."""
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run(
             [sys.executable, "-m", "mkdocs", "build", "-q", "--site-dir", tmp],
@@ -70,7 +71,29 @@ def site_identifiers() -> set[str]:
         )
         raw = (Path(tmp) / "objects.inv").read_bytes()
     body = zlib.decompress(raw.split(b"\n", 4)[4]).decode()
-    return {line.split(" ", 1)[0] for line in body.splitlines() if line.strip()}
+    known = {}
+    for line in body.splitlines():
+        if line.strip():
+            name, _domain, _priority, uri = line.split(" ", 4)[:4]
+            known[name] = uri.replace("$", name) if uri.endswith("$") else uri
+    return known
+
+
+def preferred(ident: str, known: dict[str, str]) -> str:
+    """Of the identifiers that link to the same entry as ``ident`` (an object documented under
+    its public name and re-exported elsewhere), the public one with the shortest path, preferring
+    the module that defines it."""
+    same = [n for n, uri in known.items() if uri == known[ident]]
+    return min(
+        same,
+        key=lambda n: (
+            any(p.startswith("_") for p in n.split(".")),
+            n.count("."),
+            not known[n].endswith("#" + n),  # then where it is defined, not a re-import
+            len(n),
+            n,
+        ),
+    )
 
 
 def _module_name(path: Path) -> str:
@@ -84,7 +107,7 @@ def _module_name(path: Path) -> str:
 
 
 def resolve(
-    target: str, module: str, cls: str | None, known: set[str], role: str = "func"
+    target: str, module: str, cls: str | None, known: dict[str, str], role: str = "func"
 ) -> str | None:
     """The site identifier a Sphinx role's target refers to, or None."""
     target = target.removesuffix("()")
@@ -111,7 +134,7 @@ def resolve(
 
 
 def convert_roles(
-    text: str, module: str, cls: str | None, known: set[str], where: str, report: Report
+    text: str, module: str, cls: str | None, known: dict[str, str], where: str, report: Report
 ) -> str:
     def sub(m: re.Match[str]) -> str:
         body = m.group("body").strip()
@@ -125,6 +148,8 @@ def convert_roles(
         )
         shown = shown.removesuffix("()")
         ident = None if nolink else resolve(target, module, cls, known, m.group("role"))
+        if ident is not None:
+            ident = preferred(ident, known)
         if ident is None:
             report.unresolved.append(f"{where}: {m.group(0)} -> `{shown}` (not in the site)")
             return f"`{shown}`"
@@ -225,7 +250,7 @@ def _item(line: str) -> bool:
     return line.lstrip().startswith(("- ", "* "))
 
 
-def reflow(text: str, first_col: int) -> str:
+def reflow(text: str, first_col: int, body_indent: int) -> str:
     """Re-wrap the prose lines that the rewrite made longer than ``LIMIT``, pushing the overflow
     into the next line of the same paragraph (or a new line)."""
     lines = text.split("\n")
@@ -245,7 +270,10 @@ def reflow(text: str, first_col: int) -> str:
                 ind = (
                     indent
                     if i
-                    else min((len(x) - len(x.lstrip()) for x in lines[1:] if x.strip()), default=0)
+                    else min(
+                        (len(x) - len(x.lstrip()) for x in lines[1:] if x.strip()),
+                        default=body_indent,
+                    )
                 )
                 if _item(line):
                     ind = indent + 2
@@ -339,7 +367,7 @@ def _docstrings(tree: ast.Module, module: str) -> list[tuple[ast.Constant, str |
     return found
 
 
-def convert_python(path: Path, known: set[str], report: Report) -> str:
+def convert_python(path: Path, known: dict[str, str], report: Report) -> str:
     src = path.read_text(encoding="utf-8")
     module = _module_name(path)
     lines = src.splitlines(keepends=True)
@@ -368,7 +396,7 @@ def convert_python(path: Path, known: set[str], report: Report) -> str:
         new = add_examples_header(new, where, report)
         if new != text:
             first = len(lines[node.lineno - 1].encode()[: node.col_offset].decode())
-            new = reflow(new, first + len(m.group("pre")))
+            new = reflow(new, first + len(m.group("pre")), first)
         if new != text:
             edits.append((a, b, m.group("pre") + new + m.group("q")))
     for a, b, rep in reversed(edits):
@@ -378,7 +406,7 @@ def convert_python(path: Path, known: set[str], report: Report) -> str:
     return src
 
 
-def convert_markdown(path: Path, known: set[str], report: Report) -> str:
+def convert_markdown(path: Path, known: dict[str, str], report: Report) -> str:
     src = path.read_text(encoding="utf-8")
     out, in_fence = [], False
     for line in src.split("\n"):
