@@ -210,7 +210,10 @@ class Tab:
         b = self.browser
         start = len(b.events)
         b.call("Page.navigate", self.session, url=url)
-        b.wait_event("Page.loadEventFired", self.session, start)
+        try:
+            b.wait_event("Page.loadEventFired", self.session, start)
+        except queue.Empty:
+            raise AssertionError(f"{url}: the page did not finish loading in 30 s") from None
         res = b.call(
             "Runtime.evaluate",
             self.session,
