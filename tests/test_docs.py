@@ -273,7 +273,7 @@ SNIPPET = re.compile(
 
 def _snippet_programs() -> list[tuple[str, str, list[str]]]:
     """(page, example file, sections in the order the page shows them)."""
-    out = []
+    out: list[tuple[str, str, list[str]]] = []
     for page in GUIDE_PAGES:
         path = DOCS / page
         if not path.exists():

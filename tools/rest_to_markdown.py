@@ -115,7 +115,8 @@ def resolve(
         tail = target
         hits = sorted((k for k in known if k.endswith(tail)), key=lambda k: (len(k), k))
         near = [k for k in hits if k.startswith(module + ".")]
-        return (near or hits or [None])[0]
+        best = near or hits
+        return best[0] if best else None
     scopes = []
     if cls:
         scopes.append(f"{module}.{cls}")
