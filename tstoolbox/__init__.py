@@ -1,8 +1,9 @@
 """tstoolbox: Takagi–Sugeno convex modelling and PDC/LMI control design.
 
-Start with :class:`Premise` and :class:`QuasiLPV` to describe a nonlinear model with bounded
-premises, :func:`sector_nonlinearity` to get its exact TS model, and :func:`discretize` for a
-sampled-data design. Run ``python -m tstoolbox --help`` for where to go next.
+Start with [`Premise`][tstoolbox.Premise] and [`QuasiLPV`][tstoolbox.QuasiLPV] to describe a
+nonlinear model with bounded premises, [`sector_nonlinearity`][tstoolbox.sector_nonlinearity] to get
+its exact TS model, and [`discretize`][tstoolbox.discretize.discretize] for a sampled-data design.
+Run ``python -m tstoolbox --help`` for where to go next.
 """
 
 from __future__ import annotations

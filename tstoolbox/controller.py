@@ -250,6 +250,8 @@ class PDCController:
 
         Uses ``premise_fn`` if given, else each premise's ``func(x, None)`` on the states.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> from tstoolbox import PDCController, Premise, TSModel
         >>> z = Premise("x1", (-2.0, 2.0), func=lambda x, e: x[..., 0])
@@ -315,6 +317,8 @@ class PDCController:
         """Memberships ``h(z)`` at measured vectors ``y`` (premises from ``y`` unless ``z`` is
         given): shape ``(..., r)``. Raises OutOfBoundsError outside the premise box.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> from tstoolbox import PDCController, Premise, TSModel
         >>> m = TSModel(np.zeros((2, 1, 1)), np.ones((2, 1, 1)), premises=[Premise("z", (0, 1))])
@@ -339,6 +343,8 @@ class PDCController:
     def gain(self, y: Any, z: Any = None) -> np.ndarray:
         """Blended gain ``K(z) = Σ_j h_j(z) K_j``, shape ``(..., m, n)``.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> from tstoolbox import PDCController, Premise, TSModel
         >>> m = TSModel(np.zeros((2, 1, 1)), np.ones((2, 1, 1)), premises=[Premise("z", (0, 1))])
@@ -362,6 +368,8 @@ class PDCController:
         (memberships may be negative there): a well-defined nonlinear feedback, but without the
         design's guarantee. Use it to study what happens outside; the default refuses.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> from tstoolbox import PDCController, Premise, TSModel
         >>> z = Premise("x1", (-1.0, 1.0), func=lambda x, e: x[..., 0])
@@ -402,6 +410,8 @@ class PDCController:
     def in_bounds(self, z: Any) -> np.ndarray:
         """Whether premise values ``z`` (shape ``(..., p)``) lie in the box (to ``tol``): ``(...)``.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> from tstoolbox import PDCController, Premise, TSModel
         >>> m = TSModel(np.zeros((2, 1, 1)), np.ones((2, 1, 1)), premises=[Premise("z", (0, 1))])

@@ -19,6 +19,8 @@ def zoh(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray
     blocks are ``A_d = exp(A Ts)`` and ``B_d = ∫_0^Ts exp(A s) ds B``. Works on arrays of shape
     (..., n, n) and (..., n, m).
 
+    Examples
+    --------
     >>> import numpy as np
     >>> Ad, Bd = zoh(np.array([[0.0]]), np.array([[1.0]]), 0.1)
     >>> float(Ad[0, 0]), round(float(Bd[0, 0]), 12)
@@ -50,9 +52,9 @@ def discretize(
 
     The discrete TS model ``Σ h_i (A_d,i, B_d,i)`` is in general **not** the ZOH of the blended
     model ``Σ h_i (A_i, B_i)``: the exponential is not affine. The returned model's
-    ``discretization`` (a :class:`~tstoolbox.DiscretizationInfo`) says whether it is exact here,
-    decided by comparing both at ``n_checks`` seeded premise points (memberships of random
-    premise values when the model has premises; random convex weights otherwise) to ``rtol``.
+    ``discretization`` (a [`DiscretizationInfo`][tstoolbox.DiscretizationInfo]) says whether it is
+    exact here, decided by comparing both at ``n_checks`` seeded premise points (memberships of
+    random premise values when the model has premises; random convex weights otherwise) to ``rtol``.
     Note that the B_d,i may differ between vertices even when all continuous B_i are equal;
     ``input_matrix_varies`` reports it (PDC analysis then needs the pairwise conditions).
 

@@ -1,11 +1,12 @@
 """Exceptions raised by tstoolbox.
 
-Every error derives from :class:`TSToolboxError`, so ``except tstoolbox.TSToolboxError`` catches
-them all. Messages name the argument, what was expected and what was received, and where a fix
-needs explanation they point to the documentation page (``docs/...``) that gives it.
+Every error derives from [`TSToolboxError`][tstoolbox.TSToolboxError], so
+``except tstoolbox.TSToolboxError`` catches them all. Messages name the argument, what was expected
+and what was received, and where a fix needs explanation they point to the documentation page
+(``docs/...``) that gives it.
 
-Example
--------
+Examples
+--------
 >>> import tstoolbox
 >>> try:
 ...     tstoolbox.Premise("z", bounds=(1.0, 1.0))

@@ -30,8 +30,9 @@ class Premise:
         exogenous signals ``e`` (shape ``(..., k)`` or ``None``); it must broadcast over leading
         axes. Used by simulations and code generation; LMI design never calls it.
     estimated : bool
-        ``True`` when the bounds came from sampling (:meth:`estimate`) rather than from analysis.
-        Sampling cannot prove a bound; such a model is exact only where the samples are right.
+        ``True`` when the bounds came from sampling ([`estimate`][tstoolbox.Premise.estimate])
+        rather than from analysis. Sampling cannot prove a bound; such a model is exact only where
+        the samples are right.
     note : str
         Free text describing where the bounds came from.
 

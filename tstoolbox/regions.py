@@ -8,21 +8,22 @@ eigenvalues of ``A`` lie in ``D`` iff there is ``X ≻ 0`` with
 
 The LMI is affine in ``A`` for fixed ``X``, so one ``X`` that works at every vertex of a polytope
 works on its convex hull (quadratic D-stability). It is built once, generically, from ``(L, M)``
-(see :func:`tstoolbox.lmi.conditions.region_lmi`); an intersection ``D1 & D2`` has the
-block-diagonal matrices ``(diag(L1, L2), diag(M1, M2))`` and is handled part by part.
+(see [`tstoolbox.lmi.conditions.region_lmi`][tstoolbox.lmi.conditions.region_lmi]); an intersection
+``D1 & D2`` has the block-diagonal matrices ``(diag(L1, L2), diag(M1, M2))`` and is handled part by
+part.
 
-=======================  =================================  ============================
-region                   set                                 (L, M)
-=======================  =================================  ============================
-``Disk(c, ρ)``           ``|s − c| < ρ``                     ``[[−ρ, −c], [−c, −ρ]]``, ``[[0, 1], [0, 0]]``
-``HalfPlane(α)``         ``Re s < −α``                       ``[[2α]]``, ``[[1]]``
-``ConicSector(θ)``       ``|Im s| < tan θ · (−Re s)``        ``[[0, 0], [0, 0]]``, ``[[sin θ, cos θ], [−cos θ, sin θ]]``
-``VerticalStrip(a, b)``  ``a < Re s < b``                    ``[[2a, 0], [0, −2b]]``, ``[[−1, 0], [0, 1]]``
-=======================  =================================  ============================
+| region | set | (L, M) |
+| --- | --- | --- |
+| ``Disk(c, ρ)`` | ``|s − c| < ρ`` | ``[[−ρ, −c], [−c, −ρ]]``, ``[[0, 1], [0, 0]]`` |
+| ``HalfPlane(α)`` | ``Re s < −α`` | ``[[2α]]``, ``[[1]]`` |
+| ``ConicSector(θ)`` | ``|Im s| < tan θ · (−Re s)`` | ``[[0, 0], [0, 0]]``, ``[[sin θ, cos θ], [−cos θ, sin θ]]`` |
+| ``VerticalStrip(a, b)`` | ``a < Re s < b`` | ``[[2a, 0], [0, −2b]]``, ``[[−1, 0], [0, 1]]`` |
 
 Disks serve discrete time (the unit disk, a disk of radius ``1 + Δr``, or a smaller one);
 half-planes, sectors and strips serve continuous time.
 
+Examples
+--------
 >>> import numpy as np
 >>> from tstoolbox import Disk, HalfPlane
 >>> D = Disk(0.0, 0.9) & HalfPlane(-0.5)       # |z| < 0.9 and Re z < 0.5
@@ -53,9 +54,10 @@ __all__ = [
 class Region(ABC):
     """Abstract LMI region ``{s : L + M s + Mᵀ s̄ ≺ 0}``; combine regions with ``&``.
 
-    Subclasses give :meth:`characteristic_matrices` and the factor ``_eig_per_distance`` relating
-    the largest eigenvalue of ``f_D(s)`` to the signed Euclidean distance of ``s`` to the boundary
-    (so that :meth:`distance` and :meth:`contains` are computed generically from ``(L, M)``).
+    Subclasses give [`characteristic_matrices`][tstoolbox.Region.characteristic_matrices] and the
+    factor ``_eig_per_distance`` relating the largest eigenvalue of ``f_D(s)`` to the signed
+    Euclidean distance of ``s`` to the boundary (so that [`distance`][tstoolbox.Region.distance] and
+    [`contains`][tstoolbox.Region.contains] are computed generically from ``(L, M)``).
     """
 
     _eig_per_distance: float = 1.0
@@ -71,8 +73,10 @@ class Region(ABC):
 
     def __and__(self, other: Region) -> Region:
         """Intersection, simplified: a part containing another part is redundant and dropped
-        (see :meth:`Intersection.__init__`); when one part remains, that part is returned.
+        (see `Intersection.__init__`); when one part remains, that part is returned.
 
+        Examples
+        --------
         >>> HalfPlane(0.0) & HalfPlane(0.5)
         HalfPlane(alpha=0.5)
         """
@@ -88,6 +92,8 @@ class Region(ABC):
         (``α₂ ≥ α₁``), sectors (``θ₂ ≤ θ₁``), strips (``[lo₂, hi₂] ⊆ [lo₁, hi₁]``) and a disk in
         a half-plane or strip. ``False`` means "not shown", not "not contained".
 
+        Examples
+        --------
         >>> Disk(0, 1).includes(Disk(0.2, 0.5)), HalfPlane(0.5).includes(HalfPlane(0.0))
         (True, False)
         """
@@ -113,7 +119,7 @@ class Region(ABC):
         return np.max(np.stack(vals), axis=0)
 
     def contains(self, eigs: Any, tol: float = 0.0) -> bool:
-        """True when every point of ``eigs`` has :meth:`distance` ``< tol``.
+        """True when every point of ``eigs`` has [`distance`][tstoolbox.Region.distance] ``< tol``.
 
         ``tol = 0`` asks for strict membership; ``tol > 0`` accepts points up to ``tol`` outside
         (e.g. rounding), ``tol < 0`` demands a margin ``|tol|`` inside.
@@ -147,11 +153,13 @@ class Disk(Region):
     """Open disk ``|s − center| < radius`` (real center); discrete-time pole placement.
 
     ``Disk()`` is the unit disk (discrete-time stability); ``Disk(0, 1 + Δr)`` the slightly
-    larger disk used by :func:`tstoolbox.lqr_then_verify`.
+    larger disk used by [`tstoolbox.lqr_then_verify`][tstoolbox.lqr_then_verify].
 
     LMI (``X ≻ 0``): ``[[−ρ X, A X − c X], [(A X − c X)ᵀ, −ρ X]] ≺ 0``  ⇔
     ``(A − cI) X (A − cI)ᵀ ≺ ρ² X``.
 
+    Examples
+    --------
     >>> Disk(0.5, 0.25).contains([0.6 + 0.1j])
     True
     """
@@ -189,6 +197,8 @@ class HalfPlane(Region):
 
     LMI: ``A X + X Aᵀ + 2 α X ≺ 0``.
 
+    Examples
+    --------
     >>> HalfPlane(1.0).contains([-1.5, -2.0 + 3j])
     True
     """
@@ -224,6 +234,8 @@ class ConicSector(Region):
 
     LMI: ``[[sin θ (A X + X Aᵀ), cos θ (A X − X Aᵀ)], [cos θ (X Aᵀ − A X), sin θ (A X + X Aᵀ)]] ≺ 0``.
 
+    Examples
+    --------
     >>> import math
     >>> ConicSector(math.pi / 4).contains([-1 + 0.5j, -1 - 0.5j])
     True
@@ -258,6 +270,8 @@ class VerticalStrip(Region):
 
     LMI: ``diag(2 lo X − A X − X Aᵀ, A X + X Aᵀ − 2 hi X) ≺ 0``.
 
+    Examples
+    --------
     >>> VerticalStrip(-3.0, -1.0).contains([-2.0 + 10j])
     True
     """
@@ -290,9 +304,12 @@ class VerticalStrip(Region):
 class Intersection(Region):
     """Intersection of regions (``D1 & D2``): ``L = diag(L1, L2)``, ``M = diag(M1, M2)``.
 
-    Duplicate parts and parts that include another part (:meth:`Region.includes`, e.g. the
-    weaker of two nested half-planes) are dropped, so no redundant LMI is built.
+    Duplicate parts and parts that include another part
+    ([`Region.includes`][tstoolbox.Region.includes], e.g. the weaker of two nested half-planes) are
+    dropped, so no redundant LMI is built.
 
+    Examples
+    --------
     >>> (HalfPlane(1.0) & VerticalStrip(-5.0, 0.0)).contains([-2.0])
     True
     """

@@ -27,8 +27,8 @@ def sector_nonlinearity(
     The representation ``A(z) = Σ h_i(z) A_i`` is exact if and only if ``A`` (and ``B``, ``C``)
     are affine in each premise separately (multi-affine). This is checked: along each premise
     axis at ``n_checks`` seeded random base points, and for the full reconstruction at random
-    points. A violation raises :class:`~tstoolbox.NotMultiAffineError` naming the premise and the
-    matrix entry, so that the term can be introduced as another premise.
+    points. A violation raises [`NotMultiAffineError`][tstoolbox.NotMultiAffineError] naming the
+    premise and the matrix entry, so that the term can be introduced as another premise.
 
     Parameters
     ----------

@@ -1,23 +1,23 @@
 """Feasibility sweeps: which design method is feasible where, over a grid of model parameters.
 
 The picture every paper on TS relaxations draws — a grid of two model parameters, one marker per
-method at each point where that method's LMIs are feasible — is one call here::
+method at each point where that method's LMIs are feasible — is one call here:
 
     fmap = feasibility_map(make_model, {"a": np.linspace(0, 10, 21), "b": np.linspace(0, 1000, 21)},
                            ["tanaka-wang", "tuan"])
     fmap.plot()
 
 Grid points run in parallel through any ``concurrent.futures``-style executor (anything with a
-``submit(fn, *args)`` method returning a future): a :class:`~concurrent.futures.ProcessPoolExecutor`
-by default, a :class:`~concurrent.futures.ThreadPoolExecutor`, or a ``dask.distributed`` client's
+``submit(fn, *args)`` method returning a future): a `ProcessPoolExecutor`
+by default, a `ThreadPoolExecutor`, or a ``dask.distributed`` client's
 ``client.get_executor()`` to spread a large grid over a cluster. ``executor="serial"`` runs
 everything in the calling process (no pickling; handy for debugging).
 
 Picklability. A process pool sends ``make_model`` and every method to the workers with
-:mod:`pickle`, which stores functions *by name*: they must be defined at the top level of an
+`pickle`, which stores functions *by name*: they must be defined at the top level of an
 importable module (or of your script, under ``if __name__ == "__main__":`` when the pool uses the
 "spawn" or "forkserver" start method). Lambdas and functions defined inside other functions
-cannot be pickled; bind extra parameters with :func:`functools.partial` instead. This is checked
+cannot be pickled; bind extra parameters with `functools.partial` instead. This is checked
 before anything is submitted, and the error says which argument failed. (dask serializes with
 cloudpickle, which also accepts lambdas, so no check is made for executors other than the
 default process pool.)
@@ -86,7 +86,8 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class FeasibilityMap:
-    """Result of :func:`feasibility_map`: one verdict per method and grid point.
+    """Result of [`feasibility_map`][tstoolbox.feasibility_map]: one verdict per method and grid
+    point.
 
     Attributes
     ----------
@@ -99,7 +100,7 @@ class FeasibilityMap:
     status : ndarray of str, shape (n_methods, *shape)
         ``"feasible"``, ``"infeasible"``, ``"inaccurate"`` (the method's own verdict: feasible
         only when its certificate was verified) or ``"error"`` (the evaluation raised and
-        ``on_error="record"`` was used; see :attr:`errors`).
+        ``on_error="record"`` was used; see [`errors`][tstoolbox.errors]).
     solver_time : ndarray of float, shape (n_methods, *shape)
         The solver's own time reported by each result (``result.solver_time``), NaN if absent.
     total_time : ndarray of float, shape (n_methods, *shape)
@@ -205,7 +206,8 @@ class FeasibilityMap:
         )
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
-        """Plot the map with matplotlib; see :func:`plot_feasibility_map`. Returns the Axes."""
+        """Plot the map with matplotlib; see
+        [`plot_feasibility_map`][tstoolbox.plot_feasibility_map]. Returns the Axes."""
         return plot_feasibility_map(self, ax=ax, **kwargs)
 
 
@@ -496,7 +498,7 @@ def feasibility_map(
     ----------
     make_model : callable
         ``make_model(**{name: value}) -> TSModel``. Must be picklable for a process pool (a
-        top-level function, or a :func:`functools.partial` of one).
+        top-level function, or a `functools.partial` of one).
     grid : mapping
         ``{name: 1-D array of values}``; axis order is the mapping's order.
     methods : str, callable, sequence of those, or mapping {label: method}
@@ -505,9 +507,9 @@ def feasibility_map(
         ``method(model)`` and must return a result with ``.status`` in
         {"feasible", "infeasible", "inaccurate"} (and optionally ``.solver_time``), such as
         ``functools.partial(pdc_synthesis, relaxation="polya", ...)`` or
-        :func:`tstoolbox.quadratic_stability`.
+        [`tstoolbox.quadratic_stability`][tstoolbox.quadratic_stability].
     executor : None, "serial", or an object with ``submit(fn, *args)``
-        ``None`` (default) runs a :class:`~concurrent.futures.ProcessPoolExecutor` with
+        ``None`` (default) runs a `ProcessPoolExecutor` with
         ``max_workers`` processes, shut down afterwards; ``"serial"`` runs in this process. Any
         other ``concurrent.futures``-style executor is used as given and left running (e.g. a
         ``ThreadPoolExecutor`` or ``dask.distributed.Client(...).get_executor()``).
@@ -520,7 +522,7 @@ def feasibility_map(
     on_error : {"raise", "record"}
         ``"raise"`` (default) re-raises the first exception from ``make_model`` or a method, with
         a note naming the grid point and method; ``"record"`` marks that entry ``"error"`` and
-        keeps the message in :attr:`FeasibilityMap.errors`.
+        keeps the message in `FeasibilityMap.errors`.
     **options
         Keyword arguments of ``pdc_synthesis`` (``region=...``, ``solver=...``) for the methods
         given by name.
@@ -679,7 +681,8 @@ def plot_feasibility_map(
     show_inaccurate: bool = True,
     title: str | None = None,
 ) -> Any:
-    """Plot a :class:`FeasibilityMap`: one marker and colour per method at its feasible points.
+    """Plot a [`FeasibilityMap`][tstoolbox.FeasibilityMap]: one marker and colour per method at its
+    feasible points.
 
     A 2-D grid gives the classic picture (first parameter on the x axis, second on y); a 1-D grid
     puts one row per method. Markers shrink from the first method to the last so nested feasible

@@ -21,6 +21,8 @@ def vertex_bits(p: int) -> np.ndarray:
     Vertex ``i`` (0-based) is ``i`` written in binary with premise 1 as the most significant bit,
     so for two premises the rows are ``[0,0], [0,1], [1,0], [1,1]`` (the paper's h_1 … h_4).
 
+    Examples
+    --------
     >>> vertex_bits(2).tolist()
     [[0, 0], [0, 1], [1, 0], [1, 1]]
     """
@@ -97,10 +99,11 @@ class TSModel:
     dt : float or None
         Sample time; ``None`` for continuous time.
     premises : sequence of Premise, optional
-        Needed for :meth:`memberships`; ``r`` must then equal ``2**len(premises)``.
+        Needed for [`memberships`][tstoolbox.TSModel.memberships]; ``r`` must then equal
+        ``2**len(premises)``.
     state_names, input_names, output_names : sequence of str, optional
     discretization : DiscretizationInfo, optional
-        Set by :func:`tstoolbox.discretize`.
+        Set by [`tstoolbox.discretize`][tstoolbox.discretize.discretize].
     validity : ValidityRegion or array (n, 2), optional
         The state region where the premises stay in their bounds (a box of ``(lo, hi)`` rows
         or a [ValidityRegion][tstoolbox.ValidityRegion]); certificates say they hold there.
@@ -257,6 +260,8 @@ class TSModel:
         ``A`` may be a sequence of (n, n) matrices, ``B`` a sequence of (n, m) matrices or one
         (n, m) matrix shared by every vertex. No premises are needed for LMI design.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> m = TSModel.from_vertices([np.eye(2), 2 * np.eye(2)], np.ones((2, 1)), dt=0.1)
         >>> m
@@ -286,7 +291,7 @@ class TSModel:
         )
 
     def replace(self, **changes: Any) -> TSModel:
-        """Return a copy with some fields replaced (like :func:`dataclasses.replace`)."""
+        """Return a copy with some fields replaced (like `dataclasses.replace`)."""
         import dataclasses
 
         return dataclasses.replace(self, **changes)
@@ -302,6 +307,8 @@ class TSModel:
         vertices, not the blend (for the closed loop use [PDCController][tstoolbox.PDCController]
         and its ``to_iosys``).
 
+        Examples
+        --------
         >>> import numpy as np
         >>> m = TSModel.from_vertices([np.eye(2), 2 * np.eye(2)], np.ones((2, 1)), dt=0.1)
         >>> systems = m.to_control()
@@ -439,7 +446,8 @@ class TSModel:
         """Membership values ``h(z)``: shape (p,) → (r,), (N, p) → (N, r).
 
         Non-negative and summing to one inside the bounds; values further than ``tol`` (relative
-        to each premise's width) outside the bounds raise :class:`~tstoolbox.OutOfBoundsError`.
+        to each premise's width) outside the bounds raise
+        [`OutOfBoundsError`][tstoolbox.OutOfBoundsError].
         """
         z = self._premise_array(z)  # raises when the model has no premises
         premises = self.premises or ()

@@ -80,6 +80,8 @@ class ValidityRegion:
 
         ``bounds`` is an (n, 2) array of ``(lo, hi)`` rows with ``lo < 0 < hi``.
 
+        Examples
+        --------
         >>> ValidityRegion.box([(-1, 1), (-np.inf, 2.0)]).H.shape
         (3, 2)
         """

@@ -3,20 +3,21 @@
 Reproduces González-Cárdenas et al., *Math. Comput. Appl.* 29(5):83, 2024 with tstoolbox.
 Where things live:
 
-- :mod:`pendubot.parameters` — Table 2 (:class:`Parameters`);
-- :mod:`pendubot.mass_matrix` — the 2×2 mass matrix and σ1…σ6 (:func:`sigmas`);
-- :mod:`pendubot.kinematics` — differential-drive kinematics (4), σ7…σ10;
-- :mod:`pendubot.plant` — the full nonlinear plant used by every simulation;
-- :mod:`pendubot.model` — the quasi-LPV model (12) (:func:`linear_model`) and its TS forms;
-- :mod:`pendubot.design` — the paper's LQR-then-verify design (:func:`paper_design`);
-- :mod:`pendubot.certified` — beyond the paper: a certified PDC in body-frame look-ahead
-  coordinates with the heading rate as premise (:func:`certified_design`);
-- :mod:`pendubot.paper` — the numbers printed in the paper, for comparison;
-- :mod:`pendubot.simulate` — closed-loop simulations (TS model, nonlinear plant, Figure 4 scheme);
-- :mod:`pendubot.trajectory` — the lemniscate of Appendix A (:func:`lemniscate`);
-- :mod:`pendubot.tracking` — 60 s lemniscate tracking on the nonlinear plant;
-- :mod:`pendubot.robust` — Monte Carlo over random robots (:func:`monte_carlo`);
-- :mod:`pendubot.figures`, :mod:`pendubot.cli` — figures and the ``pendubot`` command.
+- `pendubot.parameters` — Table 2 ([`Parameters`][pendubot.Parameters]);
+- `pendubot.mass_matrix` — the 2×2 mass matrix and σ1…σ6 ([`sigmas`][pendubot.sigmas]);
+- `pendubot.kinematics` — differential-drive kinematics (4), σ7…σ10;
+- `pendubot.plant` — the full nonlinear plant used by every simulation;
+- `pendubot.model` — the quasi-LPV model (12) ([`linear_model`][pendubot.linear_model]) and its TS
+  forms;
+- `pendubot.design` — the paper's LQR-then-verify design ([`paper_design`][pendubot.paper_design]);
+- `pendubot.certified` — beyond the paper: a certified PDC in body-frame look-ahead
+  coordinates with the heading rate as premise ([`certified_design`][pendubot.certified_design]);
+- `pendubot.paper` — the numbers printed in the paper, for comparison;
+- `pendubot.simulate` — closed-loop simulations (TS model, nonlinear plant, Figure 4 scheme);
+- `pendubot.trajectory` — the lemniscate of Appendix A ([`lemniscate`][pendubot.lemniscate]);
+- `pendubot.tracking` — 60 s lemniscate tracking on the nonlinear plant;
+- `pendubot.robust` — Monte Carlo over random robots (`monte_carlo`);
+- `pendubot.figures`, `pendubot.cli` — figures and the ``pendubot`` command.
 
 Conventions: angles θ1 (cart pitch) and θ2 (absolute pendulum angle) are measured from the
 upright, positive leaning towards +x of the body; θ3 (heading) is counter-clockwise with

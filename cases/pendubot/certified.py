@@ -10,9 +10,9 @@ Coordinates (derived here; checked numerically in the tests)
 -------------------------------------------------------------
 Let ``u(θ) = (cos θ, sin θ)`` and ``R(θ)`` the rotation by θ. The point a distance ``d`` ahead
 of the axle moves with ``ṗ_d = R(θ3) J_d ω``, ``J_d = [[r/2, r/2], [r d/w, −r d/w]]``
-(:func:`pendubot.kinematic_matrix` at heading 0 with P = d). For a reference robot with pose
-``(p_ref, θ_ref)`` and wheel speeds ``ω_ref`` (the paper's point p is P ahead of the axle), the
-look-ahead point's error in the robot's body frame and the wheel-speed error are
+([`pendubot.kinematic_matrix`][pendubot.kinematic_matrix] at heading 0 with P = d). For a reference
+robot with pose ``(p_ref, θ_ref)`` and wheel speeds ``ω_ref`` (the paper's point p is P ahead of the
+axle), the look-ahead point's error in the robot's body frame and the wheel-speed error are
 
     e = R(θ3)ᵀ [(p − p_ref) + (d − P)(u(θ3) − u(θ_ref))],
     ε = ω − ω*,   ω* = J_d⁻¹ R(θ_ref − θ3) J_d ω_ref     (inverse kinematics at the *actual* heading).
@@ -420,6 +420,8 @@ def default_x0() -> np.ndarray:
     errors of 5 mm, independent tilts of 0.6°, wheel-speed errors of 0.2 rad/s and pitch rates of
     0.1 rad/s around it. (A box of independent ±0.15 rad tilts would need ‖u‖ > 3000 rad/s².)
 
+    Examples
+    --------
     >>> S = default_x0()
     >>> z3 = np.array([0, 0, 0.15, 0.15, 0, 0, 0, 0.0])
     >>> bool(z3 @ np.linalg.solve(S, z3) < 1)

@@ -1,7 +1,5 @@
 """The ``pendubot`` command: the whole case study from the shell.
 
-::
-
     pendubot all --out pendubot-results      # everything, both designs (a few minutes at most)
     pendubot design --out DIR                # gains, verification, comparison with the paper
     pendubot simulate --out DIR              # Figure 3 scenario, Monte-Carlo, inner-loop sweep

@@ -20,7 +20,7 @@ class PDC:
     Parameters
     ----------
     K : array (4, 2, 8)
-        Vertex gains in the paper's vertex order (h1 … h4 of :func:`pendubot.ts_model`), for
+        Vertex gains in the paper's vertex order (h1 … h4 of `pendubot.ts_model`), for
         ``u = +Σ h_j K_j x`` (a gain from ``control.dlqr``, made for u = −Kx, enters as −K).
     model : TSModel
         Supplies the memberships (premises cos θ3, sin θ3 on [−1, 1]).

@@ -1,7 +1,7 @@
 """The paper's design, reproduced: TS model → ZOH (10 ms) → LQR per vertex → stability test.
 
-``paper_design()`` runs :func:`tstoolbox.lqr_then_verify` on the discrete TS model with the
-paper's Q, R and Δr = 0.0005 and adds the facts needed to read the result honestly:
+``paper_design()`` runs [`tstoolbox.lqr_then_verify`][tstoolbox.lqr_then_verify] on the discrete TS
+model with the paper's Q, R and Δr = 0.0005 and adds the facts needed to read the result honestly:
 
 - the box [−1, 1]² of ρ = (cos θ3, sin θ3) contains ρ = (0, 0), where the x, y rows of the
   model vanish: x and y are then uncontrollable integrators (eigenvalue exactly 1 of every
@@ -12,7 +12,8 @@ paper's Q, R and Δr = 0.0005 and adds the facts needed to read the result hones
   mode (the lateral motion, which only the 1 mm offset P of the displaced point controls) has
   modulus 1 − 2·10⁻⁶ per step;
 - after ZOH the discrete input matrices H_i differ between vertices (the paper assumes one H),
-  so the pairwise (Tanaka–Wang) conditions are used, as :func:`tstoolbox.verify_pdc` decides.
+  so the pairwise (Tanaka–Wang) conditions are used, as
+  [`tstoolbox.verify_pdc`][tstoolbox.verify_pdc] decides.
 
 Numerical conditioning: the states span six orders of magnitude in the LMI (x, y in m with
 gains ~6, pitch angles with gains ~10⁴), which leaves the LMI margins near the solver's
@@ -20,7 +21,7 @@ accuracy. We therefore verify in scaled coordinates ``x = T x̃`` with
 ``T = diag(sqrt(diag(P_1⁻¹)))`` (P_1 the LQR Riccati solution at vertex 1). Eigenvalues,
 LQR gains (``K = K̃ T⁻¹`` with ``Q̃ = Tᵀ Q T``) and LMI feasibility are invariant under this
 similarity; the certificate is mapped back (``X = T X̃ Tᵀ``) and re-checked in numpy in the
-original coordinates (:attr:`PaperDesign.lmi_check`).
+original coordinates (`PaperDesign.lmi_check`).
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ class LMICheck:
 
 @dataclass(frozen=True, eq=False)
 class PaperDesign:
-    """Result of :func:`paper_design` (read-only arrays).
+    """Result of [`paper_design`][pendubot.paper_design] (read-only arrays).
 
     Attributes
     ----------
@@ -179,6 +180,8 @@ def closed_loop_matrix(
 ) -> np.ndarray:
     """``Σ_i Σ_j h_i h_j (A_i + B_i K_j)`` at headings ``theta3`` or premise points ``rho``.
 
+    Examples
+    --------
     >>> import numpy as np
     >>> from pendubot import discrete_ts_model
     >>> m = discrete_ts_model()
@@ -301,7 +304,8 @@ class BodyFrameDesign:
         The same law as PDC vertex gains: ``Σ h_j(ρ) K_j = K0 · blockdiag(R(θ3)ᵀ, I)`` exactly
         for every ρ in the box, hence on the circle.
     model : TSModel
-        The discrete TS model the gains are used with (as in :func:`paper_design`).
+        The discrete TS model the gains are used with (as in
+        [`paper_design`][pendubot.paper_design]).
     spectral_radius : float
         Of the closed loop of the heading-free model (< 1).
     P : array (8, 8)
@@ -332,7 +336,8 @@ def body_frame_design(
     indirect method — the obstruction of the paper's design is the box polytope, not the plant.
     The law ``u = K0 blockdiag(R(θ3)ᵀ, I) x`` is affine in (cos θ3, sin θ3), so it *is* a PDC
     with vertex gains ``K_j = K0 blockdiag(R_jᵀ, I)``, ``R_j = [[c_j, −s_j], [s_j, c_j]]`` at the
-    box corners (c_j, s_j) = (±1, ±1), usable with :class:`pendubot.PDC` and the firmware as is.
+    box corners (c_j, s_j) = (±1, ±1), usable with [`pendubot.PDC`][pendubot.PDC] and the firmware
+    as is.
 
     Examples
     --------

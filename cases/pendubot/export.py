@@ -1,11 +1,11 @@
 """The pendubot's PDC gain header for the STM32F103 firmware (``pendubot export-header``).
 
-:func:`write_header` runs the paper's design (:func:`pendubot.paper_design`) and writes
-``pdc_pendubot.h`` with :func:`tstoolbox.export_c_header`: the 4 vertex gains (2 × 8), the
-memberships of ρ = [cos θ3, sin θ3] ∈ [−1, 1]² and ``pdc_control(x, z, u)``. The committed copy
-lives in ``cases/pendubot/firmware/`` next to ``control_step.c``, the example 10 ms step (θ3 from
-odometry, the Figure 4 integration of the acceleration command into wheel-speed references);
-a test regenerates it and fails when the committed file is stale.
+`write_header` runs the paper's design ([`pendubot.paper_design`][pendubot.paper_design]) and writes
+``pdc_pendubot.h`` with [`tstoolbox.export_c_header`][tstoolbox.export_c_header]: the 4 vertex gains
+(2 × 8), the memberships of ρ = [cos θ3, sin θ3] ∈ [−1, 1]² and ``pdc_control(x, z, u)``. The
+committed copy lives in ``cases/pendubot/firmware/`` next to ``control_step.c``, the example 10 ms
+step (θ3 from odometry, the Figure 4 integration of the acceleration command into wheel-speed
+references); a test regenerates it and fails when the committed file is stale.
 """
 
 from __future__ import annotations

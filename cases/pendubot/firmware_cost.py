@@ -19,6 +19,8 @@ COST_FILE = Path(__file__).resolve().parent / "firmware" / "cost.json"
 def recorded_cost() -> dict[str, int]:
     """``{"paper": n, "certified": n}`` instructions per step ({} if not recorded).
 
+    Examples
+    --------
     >>> sorted(recorded_cost())
     ['certified', 'paper']
     """

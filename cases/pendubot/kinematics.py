@@ -6,17 +6,21 @@ Conventions
 θ3, measured from the +x axis, counter-clockwise positive. ω_R, ω_L are the wheel angular
 speeds [rad/s], positive when the wheel rolls the car forward. Then
 
-.. math::
+$$
+v = \\tfrac r2 (ω_R + ω_L), \\qquad θ_3' = \\tfrac r w (ω_R - ω_L),
+$$
 
-    v = \\tfrac r2 (ω_R + ω_L), \\qquad θ_3' = \\tfrac r w (ω_R - ω_L),
+$$
+x' = v \\cos θ_3 - P θ_3' \\sin θ_3
+   = (\\tfrac r2 \\cos θ_3 - \\tfrac{rP}{w} \\sin θ_3) ω_R
+   + (\\tfrac r2 \\cos θ_3 + \\tfrac{rP}{w} \\sin θ_3) ω_L,
+$$
 
-    x' = v \\cos θ_3 - P θ_3' \\sin θ_3
-       = (\\tfrac r2 \\cos θ_3 - \\tfrac{rP}{w} \\sin θ_3) ω_R
-       + (\\tfrac r2 \\cos θ_3 + \\tfrac{rP}{w} \\sin θ_3) ω_L,
-
-    y' = v \\sin θ_3 + P θ_3' \\cos θ_3
-       = (\\tfrac r2 \\sin θ_3 + \\tfrac{rP}{w} \\cos θ_3) ω_R
-       + (\\tfrac r2 \\sin θ_3 - \\tfrac{rP}{w} \\cos θ_3) ω_L.
+$$
+y' = v \\sin θ_3 + P θ_3' \\cos θ_3
+   = (\\tfrac r2 \\sin θ_3 + \\tfrac{rP}{w} \\cos θ_3) ω_R
+   + (\\tfrac r2 \\sin θ_3 - \\tfrac{rP}{w} \\cos θ_3) ω_L.
+$$
 
 In the notation of (12), with σ7 = 2 P r sin θ3, σ8 = 2 P r cos θ3, σ9 = r w sin θ3 and
 σ10 = r w cos θ3, the x row is ``[(σ10 − σ7), (σ10 + σ7)] / (2w)`` and the y row is
@@ -38,6 +42,8 @@ __all__ = ["kinematic_matrix", "kinematic_sigmas", "point_velocity", "wheel_spee
 def kinematic_sigmas(theta3: Any, params: Parameters | None = None) -> dict[str, np.ndarray]:
     """σ7 … σ10 of (12) at heading ``theta3`` [rad] (vectorized), keys ``"sigma7"`` … ``"sigma10"``.
 
+    Examples
+    --------
     >>> s = kinematic_sigmas(0.0)
     >>> float(s["sigma8"]), float(s["sigma7"])
     (6.7e-05, 0.0)
@@ -59,6 +65,8 @@ def kinematic_matrix(cos_t: Any, sin_t: Any, params: Parameters | None = None) -
     premises in [−1, 1]); vectorized, shape ``(..., 2, 2)``. Its determinant is
     ``−2 (r/2)(rP/w)(cos² + sin²)``: invertible on the physical unit circle, singular at ρ = 0.
 
+    Examples
+    --------
     >>> J = kinematic_matrix(1.0, 0.0)
     >>> J.round(6).tolist()
     [[0.01675, 0.01675], [0.000188, -0.000188]]
@@ -79,6 +87,8 @@ def point_velocity(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Velocities ``(x', y', θ3')`` of the displaced point for wheel speeds [rad/s].
 
+    Examples
+    --------
     >>> xd, yd, td = point_velocity(0.0, 1.0, 1.0)
     >>> float(xd), float(yd), float(td)
     (0.0335, 0.0, 0.0)
@@ -101,6 +111,8 @@ def wheel_speeds_for(
     θ3' = (r/w)(ω_R − ω_L). (The paper's Appendix A prints R and L the other way round; see
     ``docs/pendubot/errata.md``.)
 
+    Examples
+    --------
     >>> wR, wL = wheel_speeds_for(0.0, 1.0)
     >>> float(wR) > 0 > float(wL)
     True

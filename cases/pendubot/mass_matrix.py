@@ -8,22 +8,22 @@ towards the direction of travel (+x of the body). The wheels are prescribed thro
 accelerations α_R, α_L (the motors have speed loops), so the axle moves by
 ``s'' = (r/2)(α_R + α_L)``. The Euler–Lagrange equations (6)–(7) are
 
-.. math::
-
-    M(q) q'' = g\\,[c_1 \\sin θ_1,\\; c_2 \\sin θ_2]
-              - \\tfrac r2 (α_R+α_L)\\,[c_1 \\cos θ_1,\\; c_2 \\cos θ_2]
-              + m_2 L_1 l_2 \\sin(θ_1-θ_2)\\,[-ω_2^2,\\; ω_1^2]
+$$
+M(q) q'' = g\\,[c_1 \\sin θ_1,\\; c_2 \\sin θ_2]
+          - \\tfrac r2 (α_R+α_L)\\,[c_1 \\cos θ_1,\\; c_2 \\cos θ_2]
+          + m_2 L_1 l_2 \\sin(θ_1-θ_2)\\,[-ω_2^2,\\; ω_1^2]
+$$
 
 with ``c1 = m1 l1 + m2 L1``, ``c2 = m2 l2`` and the mass matrix
 
-.. math::
-
-    M(q) = \\begin{bmatrix} m_1 l_1^2 + m_2 L_1^2 + I_1 & m_2 L_1 l_2 \\cos(θ_1-θ_2) \\\\
-                            m_2 L_1 l_2 \\cos(θ_1-θ_2) & m_2 l_2^2 + I_2 \\end{bmatrix}.
+$$
+M(q) = \\begin{bmatrix} m_1 l_1^2 + m_2 L_1^2 + I_1 & m_2 L_1 l_2 \\cos(θ_1-θ_2) \\\\
+                        m_2 L_1 l_2 \\cos(θ_1-θ_2) & m_2 l_2^2 + I_2 \\end{bmatrix}.
+$$
 
 Near upright (cos → 1, sin θ → θ, ω² → 0) this is (9)–(10), and ``M0⁻¹`` gives (11):
 ``ω1' = σ1 θ1 + σ2 θ2 + σ3 (α_R + α_L)``, ``ω2' = σ4 θ1 + σ5 θ2 + σ6 (α_R + α_L)`` with
-(``Δ = det M0``)::
+(``Δ = det M0``):
 
     σ1 =  g c1 M22 / Δ          σ2 = -g c2 M12 / Δ          σ3 = -(r/2)(c1 M22 - c2 M12) / Δ
     σ4 = -g c1 M12 / Δ          σ5 =  g c2 M11 / Δ          σ6 = -(r/2)(c2 M11 - c1 M12) / Δ
@@ -58,6 +58,8 @@ def _check_params(params: Any) -> Parameters:
 def upright_mass_matrix(params: Parameters | None = None) -> np.ndarray:
     """The constant mass matrix ``M0`` of (9)–(10) (θ1 = θ2), shape (2, 2) [kg·m²].
 
+    Examples
+    --------
     >>> M0 = upright_mass_matrix()
     >>> M0.round(6).tolist()
     [[0.00635, 0.002457], [0.002457, 0.00507]]
@@ -99,7 +101,7 @@ def sigmas(params: Parameters | None = None) -> dict[str, float]:
 
     Units: σ1, σ2, σ4, σ5 in 1/s² (per rad of angle); σ3, σ6 dimensionless (rad/s² of pitch per
     rad/s² of *each* wheel's acceleration). Keys are strings ``"sigma1"`` … ``"sigma6"``.
-    The kinematic σ7…σ10 depend on θ3; see :func:`pendubot.kinematic_sigmas`.
+    The kinematic σ7…σ10 depend on θ3; see `pendubot.kinematic_sigmas`.
 
     Examples
     --------

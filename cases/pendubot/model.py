@@ -25,7 +25,8 @@ INPUT_NAMES = ("alpha_R", "alpha_L")
 
 
 def linear_model(params: Parameters | None = None) -> QuasiLPV:
-    """The model (12) as a :class:`tstoolbox.QuasiLPV` in ρ = [cos θ3, sin θ3] ∈ [−1, 1]².
+    """The model (12) as a [`tstoolbox.QuasiLPV`][tstoolbox.QuasiLPV] in ρ = [cos θ3, sin θ3] ∈
+    [−1, 1]².
 
     The premises' ``func(x, e)`` read θ3 from the exogenous signal ``e[..., 0]`` (θ3 is not a
     state of (12); it comes from odometry, θ3 = (r/w)(θ_R − θ_L)).
@@ -70,10 +71,13 @@ def linear_model(params: Parameters | None = None) -> QuasiLPV:
 
 
 def ts_model(params: Parameters | None = None) -> TSModel:
-    """Continuous TS model of (12) by :func:`tstoolbox.sector_nonlinearity` (4 vertices).
+    """Continuous TS model of (12) by
+    [`tstoolbox.sector_nonlinearity`][tstoolbox.sector_nonlinearity] (4 vertices).
 
     Vertex order (the paper's h1…h4): (cos, sin) = (−1, −1), (−1, +1), (+1, −1), (+1, +1).
 
+    Examples
+    --------
     >>> ts_model().A[3, 0, 4:6].round(6).tolist()    # vertex 4: cos = sin = 1
     [0.016562, 0.016938]
     """
@@ -81,12 +85,14 @@ def ts_model(params: Parameters | None = None) -> TSModel:
 
 
 def discrete_ts_model(params: Parameters | None = None, Ts: float = 0.01) -> TSModel:
-    """ZOH discretization of :func:`ts_model`, vertex by vertex, at ``Ts`` [s] (default 10 ms).
+    """ZOH discretization of `ts_model`, vertex by vertex, at ``Ts`` [s] (default 10 ms).
 
     For this model per-vertex ZOH is *exact* (the ρ-dependent block is nilpotent and does not
     couple into the pitch block, so exp(A(ρ) Ts) is affine in ρ), but the discrete input
     matrices H_i differ between vertices: their x, y rows are (Ts²/2) J(ρ_i).
 
+    Examples
+    --------
     >>> d = discrete_ts_model()
     >>> d.discretization.exact, d.discretization.input_matrix_varies
     (True, True)

@@ -91,8 +91,10 @@ class GainComparison:
 
 
 def compare_gains(K: Any) -> GainComparison:
-    """Compare gains ``K`` (4, 2, 8) with :data:`PAPER_K_MAGNITUDE`.
+    """Compare gains ``K`` (4, 2, 8) with `PAPER_K_MAGNITUDE`.
 
+    Examples
+    --------
     >>> import numpy as np
     >>> c = compare_gains(-PAPER_K_MAGNITUDE)
     >>> c.pattern_match, float(c.ratio.max())
@@ -109,6 +111,8 @@ def compare_gains(K: Any) -> GainComparison:
 def paper_gains_signed(K: Any) -> np.ndarray:
     """The paper's |K| with the signs of ``K`` (ours): the only way to run the printed gains.
 
+    Examples
+    --------
     >>> import numpy as np
     >>> paper_gains_signed(-np.ones((4, 2, 8)))[0, 0, :4].tolist()
     [-5.0, -60.0, -7902.0, -17945.0]
@@ -129,8 +133,10 @@ def paper_omega_path(
 
     ``4 Θx Θy Ω³ (3 sin Ωt − 2 sin³ Ωt) / (Θx² cos 2Ωt + Θx² + 8 Θy² cos² 2Ωt)`` reads as
     printed with ``omega_power=3``; ``omega_power=1`` is the reading with the right units
-    (it equals −dθ_path/dt; see :func:`pendubot.lemniscate`).
+    (it equals −dθ_path/dt; see [`pendubot.lemniscate`][pendubot.lemniscate]).
 
+    Examples
+    --------
     >>> import numpy as np
     >>> from pendubot import lemniscate
     >>> t = np.linspace(0, 60, 7)

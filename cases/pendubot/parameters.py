@@ -1,7 +1,7 @@
 """Physical parameters of the prototype (the paper's Table 2).
 
-Everything else in the case study is computed from a :class:`Parameters` instance, so a
-different robot is one ``Parameters(m1=..., L1=...)`` away.
+Everything else in the case study is computed from a [`Parameters`][pendubot.Parameters] instance,
+so a different robot is one ``Parameters(m1=..., L1=...)`` away.
 """
 
 from __future__ import annotations
@@ -114,6 +114,8 @@ class Parameters:
         """Copy with some fields changed; derived defaults (l1, l2, I1, I2) are recomputed
         unless given explicitly.
 
+        Examples
+        --------
         >>> Parameters().replace(L1=0.2).l1
         0.1
         """

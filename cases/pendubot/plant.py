@@ -6,8 +6,8 @@ This is the "real robot" of every simulation; the TS model is only used for desi
 State layout (9 entries, last axis): ``[x, y, θ1, θ2, ω_R, ω_L, ω1, ω2, θ3]`` — the eight
 states of the linear model (12) in the paper's order, then the heading θ3. Units: m, rad, rad/s.
 Inputs: ``[α_R, α_L]``, wheel angular accelerations [rad/s²]. Sign conventions are those of
-:mod:`pendubot.mass_matrix` (angles from the upright, positive leaning forward) and
-:mod:`pendubot.kinematics` (θ3 counter-clockwise, θ3' = (r/w)(ω_R − ω_L)).
+`pendubot.mass_matrix` (angles from the upright, positive leaning forward) and
+`pendubot.kinematics` (θ3 counter-clockwise, θ3' = (r/w)(ω_R − ω_L)).
 """
 
 from __future__ import annotations
@@ -65,6 +65,8 @@ def plant_rhs(state: Any, alpha: Any, params: Parameters | None = None) -> np.nd
 def plant_constants(params: Sequence[Parameters]) -> tuple[np.ndarray, ...]:
     """The constants of the equations of motion for several robots, as arrays (one per run).
 
+    Examples
+    --------
     >>> from pendubot import Parameters
     >>> k = plant_constants([Parameters(), Parameters(m1=1.0)])
     >>> len(k), k[0].shape
@@ -75,7 +77,7 @@ def plant_constants(params: Sequence[Parameters]) -> tuple[np.ndarray, ...]:
 
 
 def _constants(p: Parameters) -> tuple[float, ...]:
-    """Constants of the equations of motion (see :mod:`pendubot.mass_matrix`)."""
+    """Constants of the equations of motion (see `pendubot.mass_matrix`)."""
     M0 = mass_matrix(0.0, 0.0, p)
     return (
         p.m1 * p.l1 + p.m2 * p.L1,  # c1
@@ -134,9 +136,12 @@ def rk4_hold(
     ``alpha`` is either the held wheel acceleration (zero-order hold, shape (..., 2)) or a
     function ``alpha(state, t) -> (..., 2)`` of the state and the time ``t`` since the start
     of the sample, evaluated at every RK stage (used for an inner speed loop). Vectorized over
-    the leading axes of ``state``. ``constants`` (from [plant_constants][pendubot.plant.plant_constants])
-    replaces ``params``; its entries may be arrays over the runs (one robot per run).
+    the leading axes of ``state``. ``constants`` (from
+    [plant_constants][pendubot.plant.plant_constants]) replaces ``params``; its entries may be
+    arrays over the runs (one robot per run).
 
+    Examples
+    --------
     >>> import numpy as np
     >>> s1 = rk4_hold(np.zeros((5, 9)), np.ones((5, 2)), 0.01)
     >>> s1[0, 4].round(12)                     # ω_R after 10 ms of 1 rad/s²

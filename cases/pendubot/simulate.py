@@ -2,11 +2,11 @@
 
 Two plants:
 
-- :func:`simulate_ts` — the discrete TS model itself, ``x[k+1] = Σ h_i(ρ[k]) (G_i x + H_i u)``
-  with every vertex's own ``H_i`` (after ZOH they differ), θ3 propagated exactly from the
-  wheel speeds;
-- :func:`simulate_plant` — the full nonlinear plant (:mod:`pendubot.plant`), integrated between
-  samples by fixed-step RK4, with the controller running every ``Ts``.
+- [`simulate_ts`][pendubot.simulate_ts] — the discrete TS model itself,
+  ``x[k+1] = Σ h_i(ρ[k]) (G_i x + H_i u)`` with every vertex's own ``H_i`` (after ZOH they differ),
+  θ3 propagated exactly from the wheel speeds;
+- [`simulate_plant`][pendubot.simulate_plant] — the full nonlinear plant (`pendubot.plant`),
+  integrated between samples by fixed-step RK4, with the controller running every ``Ts``.
 
 and two actuation schemes for the nonlinear plant:
 
@@ -130,7 +130,7 @@ class Simulation:
         )
 
     def signal(self, name: str) -> np.ndarray:
-        """One state over time, shape (N, K+1); ``name`` from :data:`PLANT_STATE_NAMES`."""
+        """One state over time, shape (N, K+1); ``name`` from `PLANT_STATE_NAMES`."""
         if name not in PLANT_STATE_NAMES:
             raise InvalidInputError(f"name must be one of {PLANT_STATE_NAMES}; received {name!r}.")
         return self.states[..., PLANT_STATE_NAMES.index(name)]
@@ -151,6 +151,8 @@ def initial_state(
     """Plant initial states (..., 9) — defaults: the Figure 3 scenario (θ1 = θ2 = 0.15 rad,
     θ3 = π/4, everything else zero). Other states by name, e.g. ``x=0.1``.
 
+    Examples
+    --------
     >>> initial_state().round(4).tolist()
     [0.0, 0.0, 0.15, 0.15, 0.0, 0.0, 0.0, 0.0, 0.7854]
     >>> initial_state(theta1=[0.1, 0.2]).shape
@@ -206,7 +208,7 @@ def simulate_ts(
         Discrete TS model (``model.dt`` is the sample time), e.g. ``paper_design().model``.
     controller : PDC
     x0 : array (9,) or (N, 9)
-        Initial states in the plant layout (θ3 last), e.g. from :func:`initial_state`.
+        Initial states in the plant layout (θ3 last), e.g. from `initial_state`.
     T : float
         Duration [s], a multiple of ``model.dt``.
     noise_std : float
@@ -270,7 +272,8 @@ def run_plant(
     returns (N, 2) wheel-acceleration commands. ``constants`` (per-run plant constants, see
     `pendubot.plant.plant_constants`) overrides ``params`` for the plant; ``noise`` (N, K, 2)
     replaces the drawn input noise; ``realism`` adds saturation, sensor noise and delay
-    ([Realism][pendubot.simulate.Realism]). See :func:`simulate_plant` for the rest.
+    ([Realism][pendubot.simulate.Realism]). See [`simulate_plant`][pendubot.simulate_plant] for the
+    rest.
     """
     p = _check_params(params)
     if scheme not in ("acceleration", "velocity"):
@@ -355,7 +358,7 @@ def simulate_plant(
     ----------
     controller : PDC
     x0 : array (9,) or (N, 9)
-        Initial plant states (see :func:`initial_state`).
+        Initial plant states (see `initial_state`).
     T, Ts : float
         Duration and controller sample time [s].
     noise_std, seed : float, int

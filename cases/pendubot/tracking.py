@@ -7,8 +7,8 @@ How the PDC tracks (the paper's Figure 4 leaves this implicit; our choice):
   ``(x_ref, y_ref)`` is where the displaced point is when the axle centre runs on the path
   (the Appendix A path plus ``P (cos θ_path, sin θ_path)``, at most P = 1 mm from the paper's
   x_r, y_r) and the wheel-speed references are the corrected inverse kinematics of
-  :func:`pendubot.lemniscate`; the pitch references are zero (the path accelerations are below
-  0.05 m/s², i.e. an equilibrium lean under 0.3°);
+  [`pendubot.lemniscate`][pendubot.lemniscate]; the pitch references are zero (the path
+  accelerations are below 0.05 m/s², i.e. an equilibrium lean under 0.3°);
 - ``u = Σ h_j(ρ(θ3)) K_j e`` (+ the reference wheel accelerations when ``feedforward=True``);
 - θ3 for the memberships comes from odometry, ``θ3 = θ3(0) + (r/w)(θ_R − θ_L)``, which for
   the slip-free plant is the integrated heading state;
@@ -153,6 +153,8 @@ def track_many(
     stream times its ``noise_std`` (so run 0 sees exactly the noise of a single run with the
     same seed). One simulation for all runs: the cost is about that of one run.
 
+    Examples
+    --------
     >>> import numpy as np
     >>> from pendubot import PDC, discrete_ts_model
     >>> pdc = PDC(np.zeros((4, 2, 8)), discrete_ts_model())

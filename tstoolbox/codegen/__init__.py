@@ -10,6 +10,8 @@ every generated file), ``provenance.py`` (what a header records about the design
 over every result type), ``premises_c.py`` (premise functions of a model from sympy),
 ``c_header.py`` (the PDC law). A new law gets its own module built from the first three.
 
+Examples
+--------
 >>> from tstoolbox.codegen import export_c_header, monomial_gains
 """
 

@@ -40,6 +40,8 @@ _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 def check_prefix(prefix: Any) -> str:
     """Return ``prefix`` if it is a valid, non-reserved C identifier; raise otherwise.
 
+    Examples
+    --------
     >>> check_prefix("pdc")
     'pdc'
     """
@@ -61,6 +63,8 @@ def check_prefix(prefix: Any) -> str:
 def f32(value: float) -> str:
     """Shortest decimal that rounds back to the same float32, as a C float literal.
 
+    Examples
+    --------
     >>> f32(0.1), f32(-2.0), f32(0.0)
     ('1e-01f', '-2e+00f', '0.0f')
     """
@@ -74,6 +78,8 @@ def f32(value: float) -> str:
 def comment_text(value: Any) -> str:
     """Make free text safe inside a C block comment (ASCII, no ``*/``, single line).
 
+    Examples
+    --------
     >>> comment_text("a */ b\\n c")
     'a * / b  c'
     """
@@ -84,6 +90,8 @@ def comment_text(value: Any) -> str:
 def fmt_number(value: Any, digits: int = 4) -> str:
     """A number for a comment: ints as ints, floats with ``digits`` significant digits.
 
+    Examples
+    --------
     >>> fmt_number(3), fmt_number(0.123456), fmt_number(True)
     ('3', '0.1235', 'True')
     """
@@ -101,6 +109,8 @@ def fmt_number(value: Any, digits: int = 4) -> str:
 def float_array(values: np.ndarray, indent: str, per_line: int = 4) -> str:
     """Nested C initializer for a float array.
 
+    Examples
+    --------
     >>> float_array(np.array([[1.0, 2.0], [3.0, 4.0]]), "")
     '{{1e+00f, 2e+00f},\\n {3e+00f, 4e+00f}}'
     """
@@ -119,6 +129,8 @@ def float_array(values: np.ndarray, indent: str, per_line: int = 4) -> str:
 def wrap_comment(text: str, first: str = " * ", rest: str | None = None) -> list[str]:
     """Lines of a block-comment paragraph wrapped at 96 columns (``text`` made comment-safe).
 
+    Examples
+    --------
     >>> wrap_comment("short text")
     [' * short text']
     """

@@ -224,7 +224,8 @@ def render_c_header(
 ) -> str:
     """Text of a self-contained C99 header implementing the PDC law ``u = Σ_i h_i(z) K_i x``.
 
-    See :func:`export_c_header` for the parameters and the contents of the header.
+    See [`export_c_header`][tstoolbox.export_c_header] for the parameters and the contents of the
+    header.
 
     Examples
     --------
@@ -430,7 +431,7 @@ def export_c_header(
       bounds) and ``pdc_K[NR][NU][NX]`` (the vertex gains);
     * ``pdc_memberships(z, h)``: the sector memberships ``h_i(z)``;
     * ``pdc_control(x, z, u)``: the law, evaluated in the exact monomial form
-      ``Σ_S t_S C_S x`` (:mod:`tstoolbox.codegen.monomial`) as straight-line code with zero
+      ``Σ_S t_S C_S x`` (`tstoolbox.codegen.monomial`) as straight-line code with zero
       coefficients dropped and products shared between inputs — on a soft-float target the
       cost is the number of float multiplies and adds, which the header comment states;
     * ``pdc_control_reference(x, z, u)``: the same law in plain vertex form, for checks.
@@ -456,7 +457,7 @@ def export_c_header(
         ``min_radius`` (the smallest certifiable one); missing fields are recorded as
         "not recorded". A design result, a certificate, or a ``dict`` all work.
     drop_tol : float
-        Pruning tolerance of :meth:`~tstoolbox.codegen.MonomialGains.pruned` (default
+        Pruning tolerance of [`pruned`][tstoolbox.codegen.MonomialGains.pruned] (default
         ``2**-25``, half the float32 unit roundoff; 0 drops exact zeros only).
 
     Returns

@@ -16,14 +16,14 @@ coefficients can cancel catastrophically when a sector is far from zero (e.g. ``
 
 Any centre ``c_j`` may be used, with ``ρ_j = max(|hi_j − c_j|, |c_j − lo_j|)`` so that
 ``|t_j| <= 1`` still holds in the sector; the weights are then affine in ``t_j`` with other constants
-(:func:`transform_matrix`). Generated C code uses the float32 value nearest to the midpoint, so
-that ``z_j − c_j`` involves no rounded constant.
+([`transform_matrix`][tstoolbox.codegen.transform_matrix]). Generated C code uses the float32 value
+nearest to the midpoint, so that ``z_j − c_j`` involves no rounded constant.
 
 Subset ``S`` is indexed like the vertices: index ``s`` written in binary with premise 1 as the
 most significant bit, bit 1 meaning ``j ∈ S`` (``s = 0`` is the constant term).
 
 Coefficients that are exactly zero, or negligible against float32 rounding, are dropped by
-:meth:`MonomialGains.pruned`; see there for the rigorous bound.
+[`MonomialGains.pruned`][tstoolbox.codegen.MonomialGains.pruned]; see there for the rigorous bound.
 """
 
 from __future__ import annotations
@@ -56,6 +56,8 @@ def hadamard_matrix(p: int) -> np.ndarray:
 
     ``H[s, i] = 2**-p Π_{j∈S(s)} σ_ij``; its inverse is ``2**p H.T``.
 
+    Examples
+    --------
     >>> hadamard_matrix(1).tolist()
     [[0.5, 0.5], [-0.5, 0.5]]
     """
@@ -74,6 +76,8 @@ def transform_matrix(lo: Any, hi: Any, center: Any) -> np.ndarray:
     in ``t_j``, columns: vertex bit 0/1), and ``M`` is their Kronecker product, premise 1 first
     (most significant), like the vertex order. For midpoint centres ``M = hadamard_matrix(p)``.
 
+    Examples
+    --------
     >>> import numpy as np
     >>> bool(np.allclose(transform_matrix([-1, 0], [1, 4], [0, 2]), hadamard_matrix(2)))
     True
@@ -96,7 +100,7 @@ class MonomialGains:
     ----------
     coefficients : array (2**p, m, n)
         ``C_S``; index ``s`` encodes the subset ``S`` like the vertex index (premise 1 = MSB).
-        Entries removed by :meth:`pruned` are exactly ``0.0``.
+        Entries removed by [`pruned`][tstoolbox.codegen.MonomialGains.pruned] are exactly ``0.0``.
     center, half_width : array (p,)
         ``c_j`` (the midpoint unless chosen otherwise) and ``ρ_j = max(|hi_j − c_j|, |c_j − lo_j|)``;
         ``t_j = (z_j − c_j)/ρ_j``.
@@ -109,7 +113,8 @@ class MonomialGains:
         (the sum of the absolute values of the dropped coefficients); zeros when nothing was
         dropped.
     drop_tol : float
-        Relative tolerance :meth:`pruned` used (0 for exact zeros only).
+        Relative tolerance [`pruned`][tstoolbox.codegen.MonomialGains.pruned] used (0 for exact
+        zeros only).
 
     Examples
     --------
@@ -275,7 +280,8 @@ def monomial_gains(
     Returns
     -------
     MonomialGains
-        Exact (no pruning); call :meth:`MonomialGains.pruned` to drop zeros.
+        Exact (no pruning); call [`MonomialGains.pruned`][tstoolbox.codegen.MonomialGains.pruned] to
+        drop zeros.
 
     Examples
     --------

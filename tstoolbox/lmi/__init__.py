@@ -1,7 +1,10 @@
 """LMI analysis and design for TS models: regions, PDC verification and synthesis, LQR-then-verify.
 
-Everything returns a checked :class:`Certificate` (see :mod:`tstoolbox.lmi.certificate`).
+Everything returns a checked [`Certificate`][tstoolbox.Certificate] (see
+[`tstoolbox.lmi.certificate`][tstoolbox.lmi.certificate]).
 
+Examples
+--------
 >>> import numpy as np
 >>> import tstoolbox as ts
 >>> A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])

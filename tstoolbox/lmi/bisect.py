@@ -22,6 +22,8 @@ The midpoint is geometric when both ends have the same sign and differ by more t
 certified end is not known at the start the search first expands from ``start`` by ``factor``
 until a certificate is found (or ``max_solves`` runs out).
 
+Examples
+--------
 >>> res = bisect_certified(lambda v: ("feasible" if v >= 2.0 else "infeasible", None),
 ...                        lower=0.0, upper=10.0, sense="min", rtol=1e-3)
 >>> round(res.value, 2), res.other_proved, res.inaccurate_steps

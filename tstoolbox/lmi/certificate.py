@@ -14,18 +14,19 @@ rounding. The *achieved* margin is ``min_k (−λ_max(F_k) / scale_k)`` over the
 
 **Verdicts.** ``"feasible"``: every LMI satisfied by the rule above (whatever the solver
 said). ``"infeasible"``: the solver's dual matrices, projected onto the dual equality
-constraints and checked in numpy, form a Farkas certificate (:class:`DualCheck`): no decision
-matrices satisfy the strict LMIs. (The solver's bare claim is used only when it returns no
-duals at all, and the message says so.) ``"inaccurate"``: neither is supported by the numbers.
+constraints and checked in numpy, form a Farkas certificate
+([`DualCheck`][tstoolbox.lmi.DualCheck]): no decision matrices satisfy the strict LMIs. (The
+solver's bare claim is used only when it returns no duals at all, and the message says so.)
+``"inaccurate"``: neither is supported by the numbers.
 
 **The final check in the original coordinates.** A solve may run in rescaled states
 (``x̃ = T⁻¹ x``; then ``X = T X̃ T``, ``M_j = M̃_j T``). "feasible" additionally requires every
 LMI rebuilt from the *original* model matrices and what the user receives (``X``, ``K``; for
 synthesis ``M_j = K_j X``) to pass the same margin rule after a Jacobi congruence ``D⁻¹ F D⁻¹``
-(sign-exact, see :func:`check_program`); its margin is ``Certificate.original_margin``. A wrong
+(sign-exact, see `check_program`); its margin is ``Certificate.original_margin``. A wrong
 back-transform therefore gives "inaccurate", never "feasible". When the only failures are
 strict LMIs that are negative definite but short of the *relative* margin, the problem is
-solved once more maximizing the relative margin (:meth:`LMIProgram.set_margin_weights`).
+solved once more maximizing the relative margin (`LMIProgram.set_margin_weights`).
 Note that for the homogeneous conditions (stability, D-stability) the maximal margin ``t*`` is
 never negative — ``X = 0`` gives ``t = 0`` — so "the optimum is below zero" is not a usable
 infeasibility test; the dual certificate is.
@@ -155,7 +156,8 @@ def svec_blocks(mats: Any, sizes: list[int]) -> np.ndarray:
 
 
 def dual_check(prog: LMIProgram, duals: Any, tol: float = 1e-8) -> DualCheck | None:
-    """Check the solver's duals as a Farkas certificate (see :class:`DualCheck`)."""
+    """Check the solver's duals as a Farkas certificate (see
+    [`DualCheck`][tstoolbox.lmi.DualCheck])."""
     if duals is None or any(d is None for d in duals):
         return None
     sf = prog.standard_form()
@@ -227,7 +229,7 @@ class Certificate:
     original_margin : float
         Achieved relative margin of the *independent final check*: every LMI rebuilt from the
         original model matrices and what the user receives (``X``, ``K``; for synthesis
-        ``M_j = K_j X``), Jacobi-equilibrated (``D⁻¹ F D⁻¹``, see :func:`check_program`).
+        ``M_j = K_j X``), Jacobi-equilibrated (``D⁻¹ F D⁻¹``, see `check_program`).
         "feasible" requires both checks to pass; ``nan`` when there were no values.
     original_lmis : tuple of LMICheck
         The checks of that final check.

@@ -1,10 +1,10 @@
 """The generic region LMI and the PDC condition builders (internal).
 
-Region LMI (Chilali & Gahinet 1996), built once from the characteristic matrices ``(L, M)``::
+Region LMI (Chilali & Gahinet 1996), built once from the characteristic matrices ``(L, M)``:
 
     M_D(A, X) = L ⊗ X + M ⊗ (A X) + Mᵀ ⊗ (A X)ᵀ ≺ 0,    X ≻ 0.
 
-For a weighted combination ``Σ w_ij Υ_ij`` (see :mod:`tstoolbox.lmi.relaxations`) the LMI is
+For a weighted combination ``Σ w_ij Υ_ij`` (see `tstoolbox.lmi.relaxations`) the LMI is
 ``(Σ w_ij) L ⊗ X + M ⊗ S + Mᵀ ⊗ Sᵀ ≺ 0`` with ``S = Σ w_ij (A_i X + B_i M_j)``
 (synthesis, ``M_j = K_j X``) or ``S = Σ w_ij (A_i + B_i K_j) X`` (analysis with given gains).
 """
@@ -23,9 +23,11 @@ __all__ = ["add_combination_lmis", "region_lmi"]
 def region_lmi(L: np.ndarray, M: np.ndarray, X: Aff, AX: Aff, weight: float = 1.0) -> Aff:
     """``weight · L ⊗ X + M ⊗ AX + Mᵀ ⊗ AXᵀ`` (the Chilali–Gahinet region LMI, ``≺ 0``).
 
-    The reference formula; :func:`add_combination_lmis` builds the same arrays for many
-    combinations at once.
+    The reference formula; [`add_combination_lmis`][tstoolbox.lmi.conditions.add_combination_lmis]
+    builds the same arrays for many combinations at once.
 
+    Examples
+    --------
     >>> import numpy as np
     >>> from tstoolbox.lmi.program import LMIProgram
     >>> from tstoolbox import Disk

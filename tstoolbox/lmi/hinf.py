@@ -1,7 +1,7 @@
 """H∞ performance (L2 gain) of TS closed loops: analysis of given PDC gains and PDC synthesis.
 
 The plant (continuous ``x' = …`` or discrete ``x⁺ = …``), with a disturbance ``w`` and a
-performance output ``z``::
+performance output ``z``:
 
     x' = Σ_i h_i (A_i x + B_i u + Bw_i w),     z = Σ_i h_i (Cz_i x + Dzu_i u + Dzw_i w),
 
@@ -16,13 +16,13 @@ models Tanaka & Wang 2001, ch. 8 and Chen, Tseng & Uang, IEEE TFS 8(3), 2000). W
 integrated (summed) from ``x(0) = 0``, ``‖z‖₂ ≤ γ ‖w‖₂``. By Schur complements and the
 congruence ``diag(X, I, I)`` it is, for a closed loop ``(G, Bw, Cc, D)``,
 
-continuous::
+continuous:
 
     Υ = [[G X + X Gᵀ,  Bw,    X Ccᵀ],
          [Bwᵀ,         −γ I,  Dᵀ   ],
          [Cc X,        D,     −γ I ]] ≺ 0
 
-discrete (Schur of ``[G Bw; Cc D]ᵀ diag(P, I/γ) [G Bw; Cc D] ≺ diag(P, γ I)``)::
+discrete (Schur of ``[G Bw; Cc D]ᵀ diag(P, I/γ) [G Bw; Cc D] ≺ diag(P, γ I)``):
 
     Υ = [[−X,    0,     X Gᵀ,  X Ccᵀ],
          [0,     −γ I,  Bwᵀ,   Dᵀ   ],
@@ -438,6 +438,8 @@ class HinfResult(CertificateFields):
     def summary(self) -> str:
         """Verdict, γ with its bracket, the frozen-vertex norms and where it holds.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> from tstoolbox import TSModel, hinf_analysis
         >>> m = TSModel.from_vertices([[[-1.0]], [[-2.0]]], [[1.0]])

@@ -5,7 +5,7 @@
    The Riccati equation is solved with ``method="scipy"`` (``scipy.linalg.solve_discrete_are``,
    balanced): python-control would otherwise switch to slycot whenever it is installed, and
    slycot's solver was measured 0.35 % off on the pendubot's badly scaled vertices.
-2. :func:`tstoolbox.verify_pdc` on ``Disk(0, 1 + delta_r)``.
+2. [`tstoolbox.verify_pdc`][tstoolbox.verify_pdc] on ``Disk(0, 1 + delta_r)``.
 3. ``min_radius``: the smallest ``ρ`` for which the same conditions admit a common ``X`` on
    ``Disk(0, ρ)`` (a generalized eigenvalue problem, solved by bisection to ``radius_tol``).
    Every feasible step tightens the upper end to the radius its ``X`` actually certifies,
@@ -43,7 +43,7 @@ __all__ = ["LQRVerifyResult", "lqr_then_verify"]
 
 @dataclass(frozen=True, repr=False)
 class LQRVerifyResult(CertificateFields):
-    """Result of :func:`lqr_then_verify`.
+    """Result of [`lqr_then_verify`][tstoolbox.lqr_then_verify].
 
     Attributes
     ----------
@@ -56,7 +56,7 @@ class LQRVerifyResult(CertificateFields):
     vertex_poles : array (r, n)
         Eigenvalues of ``A_i + B_i K_i`` (each LQR loop alone).
     certificate : Certificate
-        :func:`verify_pdc` on ``Disk(0, radius)``.
+        [`verify_pdc`][tstoolbox.verify_pdc] on ``Disk(0, radius)``.
     status : str
         ``certificate.status``.
     radius : float
@@ -76,8 +76,8 @@ class LQRVerifyResult(CertificateFields):
     n_solves : int
         LMI solves used by the bisection.
     total_time : float
-        End-to-end seconds of :func:`lqr_then_verify` (dlqr, verification and bisection);
-        ``certificate.total_time`` is the verification alone.
+        End-to-end seconds of [`lqr_then_verify`][tstoolbox.lqr_then_verify] (dlqr, verification and
+        bisection); ``certificate.total_time`` is the verification alone.
     X, P, variables, solver, solver_time, margin
         Read-only, from ``certificate`` (the verification on ``Disk(0, radius)``).
     """
@@ -220,18 +220,20 @@ def lqr_then_verify(
     options: SolveOptions | None = None,
     **solve_options: Any,
 ) -> LQRVerifyResult:
-    """Discrete LQR at each vertex, then :func:`verify_pdc` on ``Disk(0, 1 + delta_r)``.
+    """Discrete LQR at each vertex, then [`verify_pdc`][tstoolbox.verify_pdc] on
+    ``Disk(0, 1 + delta_r)``.
 
-    Conditions: those of :func:`verify_pdc` with ``K_i = −K_dlqr,i`` — diagonal when all B_i
-    are equal, else Tanaka–Wang pairwise on ``Υ(G) = [[−ρ X, G X], [(G X)ᵀ, −ρ X]] ≺ 0``.
-    ``min_radius`` is the smallest such ρ, to ``radius_tol`` (bisection, see the module
-    docstring). A radius ``≥ 1`` certifies **no** asymptotic stability; ``asymptotically_stable``
-    is True only for a certified radius below 1.
+    Conditions: those of [`verify_pdc`][tstoolbox.verify_pdc] with ``K_i = −K_dlqr,i`` — diagonal
+    when all B_i are equal, else Tanaka–Wang pairwise on
+    ``Υ(G) = [[−ρ X, G X], [(G X)ᵀ, −ρ X]] ≺ 0``. ``min_radius`` is the smallest such ρ, to
+    ``radius_tol`` (bisection, see the module docstring). A radius ``≥ 1`` certifies **no**
+    asymptotic stability; ``asymptotically_stable`` is True only for a certified radius below 1.
 
     Parameters
     ----------
     model : TSModel
-        A **discrete** model (``model.dt`` set); see :func:`tstoolbox.discretize`.
+        A **discrete** model (``model.dt`` set); see
+        [`tstoolbox.discretize`][tstoolbox.discretize.discretize].
     Q : array (n, n)
         State weight, symmetric positive semidefinite.
     R : array (m, m)

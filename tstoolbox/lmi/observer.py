@@ -3,14 +3,14 @@
 **Observer** (Tanaka & Wang 2001, ch. 4; Tanaka, Ikeda & Wang, IEEE TFS 6(2), 1998). For
 ``x' = Σ h_i (A_i x + B_i u)``, ``y = Σ h_i C_i x`` (C common or per vertex) and premises that
 are *measured* (functions of ``y`` or of external signals, so the observer can use the same
-``h_i``)::
+``h_i``):
 
     x̂' = Σ_i h_i (A_i x̂ + B_i u + L_i (y − ŷ)),      ŷ = Σ_i h_i C_i x̂ .
 
 The error ``e = x − x̂`` obeys ``e' = Σ_i Σ_j h_i h_j (A_i − L_i C_j) e`` — ``u`` cancels, and
 the structure is the PDC double sum with the roles of gain and input swapped. Its eigenvalues
 are those of the transpose, so the region LMI (Chilali & Gahinet 1996) is written for
-``Gᵀ`` with ``P ≻ 0`` (``V = eᵀ P e``) and the change of variables ``N_i = P L_i``::
+``Gᵀ`` with ``P ≻ 0`` (``V = eᵀ P e``) and the change of variables ``N_i = P L_i``:
 
     Υ_ij = L ⊗ P + M ⊗ (A_iᵀ P − C_jᵀ N_iᵀ) + Mᵀ ⊗ (A_iᵀ P − C_jᵀ N_iᵀ)ᵀ ≺ 0
 
@@ -129,6 +129,8 @@ class ObserverDesign(CertificateFields):
     def summary(self) -> str:
         """Verdict, certified error decay and where it holds.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> from tstoolbox import TSModel, observer_synthesis
         >>> m = TSModel.from_vertices([[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]],

@@ -17,14 +17,12 @@ to solve and on the *original* data for the final check, so it must use only ``d
 
 Roles of data arrays (``T = diag(t)``; per-vertex arrays have a leading axis):
 
-========  =====================  ===========================================
-role      scaled value           typical arrays
-========  =====================  ===========================================
-``"A"``   ``T⁻¹ A T``            ``A_i``, closed-loop ``A_i + B_i K_j``
-``"B"``   ``T⁻¹ B``              ``B_i``, ``Bw_i``, an observer gain ``L_i``
-``"C"``   ``C T``                ``C_i``, ``Cz_i``, a state-feedback gain ``K_j``
-``None``  unchanged              ``Dzu``, ``Dzw``, scalars
-========  =====================  ===========================================
+| role | scaled value | typical arrays |
+| --- | --- | --- |
+| ``"A"`` | ``T⁻¹ A T`` | ``A_i``, closed-loop ``A_i + B_i K_j`` |
+| ``"B"`` | ``T⁻¹ B`` | ``B_i``, ``Bw_i``, an observer gain ``L_i`` |
+| ``"C"`` | ``C T`` | ``C_i``, ``Cz_i``, a state-feedback gain ``K_j`` |
+| ``None`` | unchanged | ``Dzu``, ``Dzw``, scalars |
 
 Examples
 --------

@@ -11,6 +11,8 @@ The program always has one extra scalar variable ``t`` (the margin): the solve m
 subject to ``F_k(y) + t I ⪯ 0`` for every *strict* LMI, ``G_k(y) ⪯ 0`` for every non-strict and
 normalization LMI, and ``t ≤ t_cap``.
 
+Examples
+--------
 >>> import numpy as np
 >>> prog = LMIProgram()
 >>> X = prog.symmetric("X", 2)
@@ -250,7 +252,7 @@ class StandardForm:
 
 
 class LMIProgram:
-    """Variables, LMIs and their standard form. Internal to :mod:`tstoolbox.lmi`."""
+    """Variables, LMIs and their standard form. Internal to `tstoolbox.lmi`."""
 
     def __init__(self, t_cap: float = 1.0) -> None:
         self.variables: list[Variable] = []
@@ -339,7 +341,7 @@ class LMIProgram:
         return y
 
     def vector(self, values: dict[str, np.ndarray]) -> np.ndarray:
-        """Stacked vector ``y`` (``t = 0``) from matrix values by name (inverse of :meth:`values`).
+        """Stacked vector ``y`` (``t = 0``) from matrix values by name (inverse of `values`).
 
         Symmetric variables take the lower triangle of the symmetrized matrix; every variable
         must be given.

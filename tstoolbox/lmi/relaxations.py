@@ -1,7 +1,8 @@
 """Relaxations: sufficient LMI conditions for ``Σ_i Σ_j h_i h_j Υ_ij ≺ 0`` for all memberships.
 
 With the PDC law ``u = Σ_j h_j K_j x`` the closed loop is ``Σ_i Σ_j h_i h_j (A_i + B_i K_j)``
-and, because the region LMI (:func:`tstoolbox.lmi.conditions.region_lmi`) is affine in the
+and, because the region LMI
+([`tstoolbox.lmi.conditions.region_lmi`][tstoolbox.lmi.conditions.region_lmi]) is affine in the
 closed-loop matrix for fixed ``X``, the region LMI of the blended closed loop equals
 ``Σ_i Σ_j h_i h_j Υ_ij`` with
 
@@ -31,6 +32,8 @@ diagonal conditions and dropped ("tanaka-wang", "tuan"). With a common ``B`` all
 the conditions are the r diagonal ones (the closed loop is then ``Σ h_i (A_i + B K_i)``).
 Identical LMIs are removed once built.
 
+Examples
+--------
 >>> [c.label for c in get_relaxation("tanaka-wang").combinations(2)]
 ['(0,0)', '(1,1)', '(0,1)+(1,0)']
 >>> len(get_relaxation("tuan").combinations(3))

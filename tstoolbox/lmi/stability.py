@@ -1,7 +1,7 @@
 """Quadratic (D-)stability of the open loop ``Σ h_i A_i`` (Chilali & Gahinet 1996).
 
 Conditions — one common ``X ≻ 0`` (``P = X⁻¹``, ``V(x) = xᵀ P x``) with the region LMI at every
-vertex::
+vertex:
 
     X ≻ 0,   L ⊗ X + M ⊗ (A_i X) + Mᵀ ⊗ (A_i X)ᵀ ≺ 0,   i = 0 … r−1
 
@@ -93,7 +93,7 @@ def quadratic_stability(
 ) -> Certificate:
     """Quadratic D-stability of the open loop ``Σ h_i A_i``: one ``X ≻ 0`` for all vertices.
 
-    Conditions (Chilali & Gahinet 1996; for a polytope the LMI is affine in ``A``)::
+    Conditions (Chilali & Gahinet 1996; for a polytope the LMI is affine in ``A``):
 
         X ≻ 0,   L ⊗ X + M ⊗ (A_i X) + Mᵀ ⊗ (A_i X)ᵀ ≺ 0,   i = 0 … r−1
 

@@ -5,7 +5,7 @@ closed loop becomes ``Σ_i Σ_j h_i h_j Υ_ij ≺ 0`` with
 
     Υ_ij = L ⊗ X + M ⊗ (A_i X + B_i M_j) + Mᵀ ⊗ (A_i X + B_i M_j)ᵀ,
 
-linear in the decision matrices; a relaxation (:mod:`tstoolbox.lmi.relaxations`) turns this into
+linear in the decision matrices; a relaxation (`tstoolbox.lmi.relaxations`) turns this into
 finitely many LMIs. Discrete time, unit disk: ``Υ_ij = [[−X, A_i X + B_i M_j], [(·)ᵀ, −X]]``
 (Tanaka–Wang discrete design, the Schur complement of ``G_ij X G_ijᵀ ≺ X``); continuous time,
 ``Re s < −α``: ``Υ_ij = A_i X + X A_iᵀ + B_i M_j + M_jᵀ B_iᵀ + 2αX`` (Tanaka & Wang, *Fuzzy
@@ -345,7 +345,7 @@ def pdc_synthesis(
 ) -> PDCDesign:
     """Design PDC gains ``K_i = M_i X⁻¹`` placing the closed loop in ``region``.
 
-    Conditions (one LMI per relaxation combination and region part; see the module docstring)::
+    Conditions (one LMI per relaxation combination and region part; see the module docstring):
 
         X ≻ 0,   Σ w_ij Υ_ij ≺ 0,   Υ_ij = L⊗X + M⊗(A_i X + B_i M_j) + Mᵀ⊗(A_i X + B_i M_j)ᵀ
 

@@ -6,6 +6,8 @@ returns a [SymbolicTSModel][tstoolbox.symbolic.SymbolicTSModel];
 [diagnose][tstoolbox.symbolic.diagnose] says which vertices make a design impossible and which
 premise is to blame. See docs/modelling.md.
 
+Examples
+--------
 >>> from tstoolbox.symbolic import from_sympy, enclose
 """
 

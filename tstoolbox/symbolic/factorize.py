@@ -40,6 +40,8 @@ class NotFactorizableError(InvalidInputError):
 def sincify(expr: sp.Expr) -> sp.Expr:
     """Rewrite ``sin(a)/a`` (and ``sin(a)*a**-k``) as ``sinc(a)*a**(1-k)``: no 0/0 at ``a = 0``.
 
+    Examples
+    --------
     >>> x = sp.Symbol("x")
     >>> sincify(sp.sin(x) / x + sp.sin(2 * x) / (2 * x))
     sinc(x) + sinc(2*x)
@@ -82,6 +84,8 @@ def split_inputs(
 ) -> tuple[list[sp.Expr], sp.Matrix]:
     """``f(x, u) = f(x, 0) + B(x) u``: return the drifts and ``B``; refuse terms not affine in u.
 
+    Examples
+    --------
     >>> x, u = sp.symbols("x u")
     >>> split_inputs([sp.cos(x) * u - x], [u])
     ([-x], Matrix([[cos(x)]]))
@@ -122,6 +126,8 @@ class TermChoice:
 def _divisions(t: sp.Expr, states: Sequence[sp.Symbol]) -> list[tuple[int, sp.Expr]]:
     """Ways of writing the monomial term ``t`` as ``q * x_j`` (``x_j**k`` or ``sin(c x_j)**k``).
 
+    Examples
+    --------
     >>> x1, x2 = sp.symbols("x1 x2")
     >>> _divisions(x2**2 * sp.sin(x1), [x1, x2])
     [(0, x2**2*sinc(x1)), (1, x2*sin(x1))]
@@ -230,6 +236,8 @@ MAX_DEGREE = 1
 def monomial_subsets(p: int, max_degree: int = MAX_DEGREE) -> list[tuple[int, ...]]:
     """Subsets S (``|S| <= max_degree``) of the monomials ``z_S``, constant first.
 
+    Examples
+    --------
     >>> monomial_subsets(3, max_degree=2)
     [(), (0,), (1,), (2,), (0, 1), (0, 2), (1, 2)]
     """

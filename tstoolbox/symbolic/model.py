@@ -327,6 +327,8 @@ def _normalize(expr: sp.Expr, at: Mapping[Any, float] | None = None
                ) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
     """``expr = c * z + d``: ``d`` the constant part, ``c`` a number, ``z`` positive at ``at``.
 
+    Examples
+    --------
     >>> x = sp.Symbol("x")
     >>> _normalize(3 - 2 * sp.cos(x) / (0.1 * sp.cos(x)**2 - 2), {x: 0.0})
     (2, cos(x)/(2 - 0.1*cos(x)**2), 3)

@@ -1,15 +1,15 @@
-"""LMI back ends behind one interface (:class:`Backend`).
+"""LMI back ends behind one interface (`Backend`).
 
-========  ==============================  ===========================================
-name      solvers                         notes
-========  ==============================  ===========================================
-native    ipm, clarabel, cvxopt           built-in block IPM, or direct to the solver
-cvxpy     clarabel, scs, cvxopt           vectorized cvxpy problem
-picos     cvxopt                          vectorized picos problem
-========  ==============================  ===========================================
+| name | solvers | notes |
+| --- | --- | --- |
+| native | ipm, clarabel, cvxopt | built-in block IPM, or direct to the solver |
+| cvxpy | clarabel, scs, cvxopt | vectorized cvxpy problem |
+| picos | cvxopt | vectorized picos problem |
 
-``backend="auto", solver="auto"`` resolves with :func:`resolve`.
+``backend="auto", solver="auto"`` resolves with `resolve`.
 
+Examples
+--------
 >>> from tstoolbox.lmi.backends import resolve
 >>> b, s = resolve("auto", "auto", n_rows=2000)
 >>> b.name, s

@@ -1,11 +1,12 @@
 """The back-end interface: one abstract class, one result type.
 
-Every back end receives the same :class:`~tstoolbox.lmi.program.LMIProgram` and solves
+Every back end receives the same `LMIProgram` and solves
 
     maximize t   s.t.   F_k(y) + t I ⪯ 0  (strict LMIs),   G_k(y) ⪯ 0  (the others),   t ≤ t_cap,
 
 returning the stacked decision vector. Verdicts are never taken from the solver: the
-certificate (:mod:`tstoolbox.lmi.certificate`) rebuilds every LMI from the returned numbers.
+certificate ([`tstoolbox.lmi.certificate`][tstoolbox.lmi.certificate]) rebuilds every LMI from the
+returned numbers.
 """
 
 from __future__ import annotations
@@ -69,7 +70,7 @@ class Backend(ABC):
     @abstractmethod
     def solve(self, program: LMIProgram, solver: str, *, verbose: bool = False,
               settings: dict | None = None) -> SolveResult:
-        """Solve ``program`` with ``solver`` (one of :attr:`solvers`)."""
+        """Solve ``program`` with ``solver`` (one of `solvers`)."""
 
     def available(self, solver: str) -> bool:
         """Whether ``solver`` can be used with this back end here."""

@@ -8,7 +8,7 @@ with batched numpy products.
 
 **Problem**, in SDP "dual" form with ``S_k = C_k − Σ_p y_p A_kp − w_k t I`` (``C_k = −F_k(0)``,
 ``A_kp`` the coefficient of variable ``p`` in ``F_k``; ``w_k`` the margin weight of a *strict*
-LMI, ``0`` for the non-strict and normalization ones) and one 1×1 block ``t_cap − t ≥ 0``::
+LMI, ``0`` for the non-strict and normalization ones) and one 1×1 block ``t_cap − t ≥ 0``:
 
     maximize t   s.t.   S_k(y) ⪰ 0,          and its dual   minimize Σ_k ⟨C_k, X_k⟩
                                                               s.t. Σ_k ⟨A_kp, X_k⟩ = b_p, X_k ⪰ 0,

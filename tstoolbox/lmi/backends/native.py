@@ -1,9 +1,9 @@
 """Direct back end: no modelling layer between the LMIs and the solver.
 
 * ``solver="ipm"`` — the built-in block-structured primal-dual interior-point method
-  (:mod:`tstoolbox.lmi.backends.ipm`), fastest on TS-shaped problems; ``backend="auto"``.
+  (`tstoolbox.lmi.backends.ipm`), fastest on TS-shaped problems; ``backend="auto"``.
 * ``solver="clarabel"`` / ``"cvxopt"`` — the LMIs assembled once, vectorized, in the solver's own
-  sparse format (:meth:`~tstoolbox.lmi.program.LMIProgram.standard_form`).
+  sparse format (`standard_form`).
 """
 
 from __future__ import annotations
