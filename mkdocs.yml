@@ -88,6 +88,7 @@ nav:
       - Your first TS model: modelling.md
       - Designing a PDC controller: design.md
       - LQR then verify: lqr-then-verify.md
+      - Verdicts and what they prove: verdicts.md
       - Gain headers for embedded targets: embedded.md
       - The closed loop: closed-loop.md
       - Disturbances, observers, domains: catalog.md

@@ -67,7 +67,9 @@ def test_domain_touches_the_box_and_never_leaves_it() -> None:
 def test_unstable_certificate_is_refused() -> None:
     dt = 0.05
     model = ts.TSModel.from_vertices(np.stack([sla.expm(a * dt) for a in A2]), dt * B2, dt=dt)
-    wide = ts.pdc_synthesis(model, ts.Disk(0.0, 1.2))
+    # synthesis now designs for Disk(0, 1.2) ∩ unit disk (issue 9); a certificate on the wide
+    # disk comes from verifying the gains there
+    wide = ts.verify_pdc(model, ts.pdc_synthesis(model).K, ts.Disk(0.0, 1.2))
     assert wide.status == "feasible"
     with pytest.raises(InvalidInputError, match="not inside the stability region"):
         ts.domain_of_attraction(wide, BOX)

@@ -1,12 +1,12 @@
-"""``python -m tstoolbox``: where to start, what is installed, and a small verified demo.
+"""``tstoolbox`` (or ``python -m tstoolbox``): where to start, what is installed, and a small verified demo.
 
 Commands
 --------
-``python -m tstoolbox`` / ``--help``
+``tstoolbox`` / ``tstoolbox --help`` (the same as ``python -m tstoolbox …``)
     Where to start: the guide pages, the examples, the case study.
-``python -m tstoolbox info``
+``tstoolbox info``
     Version, Python, numpy/cvxpy/picos/control versions and the LMI solvers cvxpy can use.
-``python -m tstoolbox demo``
+``tstoolbox demo``
     A small design, checked: the exact TS model of x1' = x2, x2' = sin(x1) + u on |x1| <= 1 rad,
     a PDC design with decay rate 0.5, its certificate, and the closed-loop eigenvalues at random
     premise points checked against the decay rate. Exits with status 1 if anything fails.
@@ -32,7 +32,7 @@ Where to start (pages under docs/, or browse them with `mkdocs serve`):
 
   Browse the docs:  pip install -e '.[test]' && mkdocs serve   (open http://127.0.0.1:8000)
   Examples:         python examples/cart_pendulum_model.py   (each examples/*.py checks itself)
-  Try it now:       python -m tstoolbox demo
+  Try it now:       tstoolbox demo   (or: python -m tstoolbox demo)
 
 Conventions: vertex i = i in binary (premise 1 = most significant bit, 0 = lower bound);
 PDC law u = sum_j h_j(z) K_j x (a K from control.dlqr enters as -K); model.dt None = continuous.
@@ -99,12 +99,21 @@ def _demo() -> int:
     return 0 if ok else 1
 
 
+def _prog() -> str:
+    """The command as the user typed it: ``tstoolbox`` (the installed script) unless run as
+    ``python -m tstoolbox``."""
+    import os
+
+    arg0 = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else ""
+    return "python -m tstoolbox" if arg0 in ("__main__.py", "-m") else "tstoolbox"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``python -m tstoolbox`` (and the ``tstoolbox`` command)."""
     import tstoolbox
 
     parser = argparse.ArgumentParser(
-        prog="python -m tstoolbox",
+        prog=_prog(),
         description=f"tstoolbox {tstoolbox.__version__}: Takagi-Sugeno convex modelling and "
         "PDC/LMI control design.",
         epilog=START_HERE,

@@ -36,6 +36,25 @@ def zoh(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray
     return E[..., :n, :n], E[..., :n, n:]
 
 
+def _check_sample_time(model: TSModel, Ts: float, Ad: np.ndarray, Bd: np.ndarray) -> None:
+    """Refuse a sample time whose discrete matrices are not finite or too large for the LMIs,
+    naming ``Ts`` — not the matrices it produced."""
+    from ._validation import MAX_ABS
+
+    if np.all(np.isfinite(Ad)) and np.all(np.isfinite(Bd)) and max(
+            float(np.abs(Ad).max()), float(np.abs(Bd).max())) <= MAX_ABS:
+        return
+    ev = np.linalg.eigvals(model.A)
+    growth = float(ev.real.max())
+    fastest = max(float(np.abs(ev).max()), 1e-300)
+    raise InvalidInputError(
+        f"Ts = {Ts:g} s is too long for this model: the discrete matrices overflow (exp(A_i Ts) "
+        f"with the fastest growing mode Re λ = {growth:.4g} 1/s grows by exp({growth * Ts:.4g}) in "
+        f"one sample; entries must stay below {MAX_ABS:.0e}). Choose a shorter sample time, "
+        f"typically Ts ≲ {0.1 / fastest:.3g} s (a tenth of the fastest time constant)."
+    )
+
+
 def discretize(
     model: TSModel,
     Ts: float,
@@ -91,9 +110,12 @@ def discretize(
     if method == "euler":
         Ad = np.eye(n) + Ts * model.A
         Bd = Ts * model.B
+        _check_sample_time(model, Ts, Ad, Bd)
         exact, dev, npts = True, 0.0, 0
     else:
-        Ad, Bd = zoh(model.A, model.B, Ts)
+        with np.errstate(over="ignore", invalid="ignore"):
+            Ad, Bd = zoh(model.A, model.B, Ts)
+        _check_sample_time(model, Ts, Ad, Bd)
         rng = np.random.default_rng(seed)
         if model.premises is not None:
             lo = np.array([p.lo for p in model.premises])
@@ -109,7 +131,7 @@ def discretize(
         dev = float(max(np.abs(Ad_ts - Ad_true).max(), np.abs(Bd_ts - Bd_true).max()) / scale)
         exact = dev <= rtol
         npts = n_checks
-    bscale = max(1.0, float(np.abs(Bd).max()))
+    bscale = float(np.abs(Bd).max())  # relative to B_d's own size (no floor of 1)
     varies = bool(np.any(np.abs(Bd - Bd[0]) > 1e-12 * bscale))
     info = DiscretizationInfo(
         method=method,

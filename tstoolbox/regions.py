@@ -48,7 +48,8 @@ from ._validation import as_finite_scalar, as_positive_scalar
 from .errors import InvalidInputError
 
 __all__ = [
-    "ConicSector", "Disk", "HalfPlane", "Intersection", "LMIRegion", "Region", "VerticalStrip"]
+    "ConicSector", "Disk", "HalfPlane", "Intersection", "LMIRegion", "Region", "VerticalStrip",
+    "as_region", "decay_region", "default_region", "stabilizing_region"]
 
 
 class Region(ABC):
@@ -419,8 +420,24 @@ def default_region(discrete: bool) -> Region:
     return Disk(0.0, 1.0) if discrete else HalfPlane(0.0)
 
 
-def as_region(region: Any, discrete: bool) -> Region:
-    """Validate a ``region`` argument (``None`` → the stability region)."""
+def as_region(region: Any, discrete: bool, *, closed_loop: bool = False) -> Region:
+    """Validate a ``region`` argument for a model of the given time domain (``None`` → its
+    stability region).
+
+    Refused, because they cannot be what is meant: a ``HalfPlane``, ``ConicSector`` or
+    ``VerticalStrip`` on a discrete model (they describe the s-plane; discrete poles are
+    ``z = e^{s dt}``), and — for a closed loop (``closed_loop=True``: synthesis, verification of
+    gains), whose point is stability — a region with a ``Disk`` part that reaches into
+    ``Re s ≥ 0`` on a continuous model (the unit disk is the *discrete* stability region).
+    Plain D-stability analysis (`quadratic_stability`) may ask about any disk.
+
+    >>> as_region(None, discrete=True)
+    Disk(center=0, radius=1)
+    >>> as_region(HalfPlane(0.5), discrete=True)
+    Traceback (most recent call last):
+    ...
+    tstoolbox.errors.InvalidInputError: region HalfPlane(alpha=0.5) is a continuous-time (s-plane) region, but the model is discrete (dt set; its poles are z = exp(s dt)). Use Disk(c, rho) regions; for a decay rate alpha use decay_rate=alpha (|z| < exp(-alpha dt)).
+    """
     if region is None:
         return default_region(discrete)
     if not isinstance(region, Region):
@@ -428,4 +445,69 @@ def as_region(region: Any, discrete: bool) -> Region:
             f"region must be a tstoolbox.Region (Disk, HalfPlane, ConicSector, VerticalStrip or "
             f"an intersection with &) or None; received {type(region).__name__}."
         )
+    if discrete:
+        for p in region.parts:
+            if isinstance(p, HalfPlane | ConicSector | VerticalStrip):
+                raise InvalidInputError(
+                    f"region {p!r} is a continuous-time (s-plane) region, but the model is "
+                    "discrete (dt set; its poles are z = exp(s dt)). Use Disk(c, rho) regions; "
+                    "for a decay rate alpha use decay_rate=alpha (|z| < exp(-alpha dt))."
+                )
+    elif closed_loop and any(isinstance(p, Disk) for p in region.parts) and not (
+            region.within_stability_region(False)):
+        raise InvalidInputError(
+            f"region {region!r} on a continuous model reaches into Re s >= 0, so it certifies no "
+            "stability: a disk centred at 0 is the discrete-time stability region. For a "
+            "continuous model use HalfPlane(alpha) (or decay_rate=alpha), keep the disk in the "
+            "left half-plane (Disk(c, rho) with c + rho <= 0), or intersect it: "
+            "Disk(c, rho) & HalfPlane(0). If the model is meant to be discrete, build it with "
+            "dt=<sample time>."
+        )
     return region
+
+
+def stabilizing_region(region: Region, discrete: bool) -> tuple[Region, str]:
+    """For synthesis: ``region`` intersected with the stability region when it is not inside it.
+
+    Returns the region to design for and a note for the result ("" when nothing changed): a
+    controller whose poles may leave the stability region is never what a synthesis is for.
+
+    >>> stabilizing_region(Disk(0.0, 1.2), discrete=True)[0]
+    Disk(center=0, radius=1)
+    >>> stabilizing_region(VerticalStrip(-3.0, 1.0), discrete=False)[0]
+    VerticalStrip(lo=-3, hi=1) & HalfPlane(alpha=0)
+    """
+    if region.within_stability_region(discrete):
+        return region, ""
+    stab = default_region(discrete)
+    out = region & stab
+    return out, (
+        f"The requested region {region!r} is not inside the stability region {stab!r}; the "
+        f"design is for their intersection {out!r}."
+    )
+
+
+def decay_region(alpha: float, dt: float | None) -> Region:
+    """The region of decay rate ``alpha``: ``Re s < −α`` (continuous) or ``|z| < e^{−α dt}``.
+
+    >>> decay_region(0.5, None)
+    HalfPlane(alpha=0.5)
+    >>> decay_region(1e6, 0.1)
+    Traceback (most recent call last):
+    ...
+    tstoolbox.errors.InvalidInputError: decay_rate = 1e+06 with dt = 0.1 asks for every pole inside |z| < exp(-decay_rate * dt) = exp(-100000), which is below 1e-12 (the smallest pole radius that can be checked in double precision): that is a deadbeat demand. Use decay_rate <= 276.3 (27.63 / dt) or give the pole radius directly with region=Disk(0, rho).
+    """
+    alpha = as_positive_scalar(alpha, "decay_rate")
+    if dt is None:
+        return HalfPlane(alpha)
+    rho_min = 1e-12
+    if alpha * dt > -math.log(rho_min):
+        lim = -math.log(rho_min)
+        raise InvalidInputError(
+            f"decay_rate = {alpha:g} with dt = {dt:g} asks for every pole inside "
+            f"|z| < exp(-decay_rate * dt) = exp(-{alpha * dt:g}), which is below {rho_min:g} (the "
+            "smallest pole radius that can be checked in double precision): that is a deadbeat "
+            f"demand. Use decay_rate <= {lim / dt:.4g} ({lim:.4g} / dt) or give the pole radius "
+            "directly with region=Disk(0, rho)."
+        )
+    return Disk(0.0, math.exp(-alpha * dt))

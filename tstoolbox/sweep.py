@@ -476,6 +476,81 @@ class _Progress:
 
 
 # ----------------------------------------------------------------------------- the sweep
+def _worker_lost(exc: BaseException) -> bool:
+    """Whether ``exc`` says the worker process died, rather than that the code raised."""
+    from concurrent.futures import BrokenExecutor
+
+    return isinstance(exc, BrokenExecutor) or type(exc).__name__ in ("KilledWorker",
+                                                                     "WorkerLostError")
+
+
+def _rerun_lost(
+    task: Callable[[Any], tuple],
+    points: list[tuple[int, tuple[float, ...]]],
+    max_workers: int | None,
+    store: Callable[[list[Any]], None],
+    bar: Any,
+) -> list[tuple[tuple[int, tuple[float, ...]], str]]:
+    """Rerun points whose worker died, each once, in fresh process pools; return those that die.
+
+    At most ``max_workers`` points are in flight. When the pool breaks, the points in flight are
+    the suspects: a single one is the culprit; several are run again one at a time (each alone
+    in a pool), so that an innocent point that shared the broken pool is not reported.
+    """
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    width = max_workers or _cpu_count()
+    queue = list(points)
+    solo: list[tuple[int, tuple[float, ...]]] = []
+    died: list[tuple[tuple[int, tuple[float, ...]], str]] = []
+    while queue or solo:
+        alone = not queue
+        pool = ProcessPoolExecutor(max_workers=1 if alone else width)
+        in_flight: dict[Any, tuple[int, tuple[float, ...]]] = {}
+        broken: list[tuple[tuple[int, tuple[float, ...]], str]] = []
+        try:
+            source = solo if alone else queue
+            while (source or in_flight) and not broken:
+                while source and len(in_flight) < (1 if alone else width):
+                    pt = source.pop(0)
+                    fn, *args = task(pt)
+                    in_flight[pool.submit(fn, *args)] = pt
+                done, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    pt = in_flight.pop(fut)
+                    try:
+                        store(fut.result())
+                        bar.update(1)
+                    except Exception as exc:
+                        if not _worker_lost(exc):
+                            raise
+                        broken.append((pt, f"{type(exc).__name__}: {exc}"))
+            for fut, pt in in_flight.items():  # the pool broke: what else was running
+                try:
+                    store(fut.result())
+                    bar.update(1)
+                except Exception as exc:
+                    if not _worker_lost(exc):
+                        raise
+                    broken.append((pt, f"{type(exc).__name__}: {exc}"))
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        if len(broken) == 1 or alone:
+            died.extend(
+                (pt, f"the worker process died while evaluating this point, also when it was "
+                     f"rerun {'alone ' if alone else ''}in a fresh process pool ({why})")
+                for pt, why in broken)
+        else:
+            solo.extend(pt for pt, _ in broken)
+    return sorted(died)
+
+
+def _cpu_count() -> int:
+    import os
+
+    return os.cpu_count() or 1
+
+
 def feasibility_map(
     make_model: Callable[..., TSModel],
     grid: Mapping[str, Any],
@@ -522,7 +597,10 @@ def feasibility_map(
     on_error : {"raise", "record"}
         ``"raise"`` (default) re-raises the first exception from ``make_model`` or a method, with
         a note naming the grid point and method; ``"record"`` marks that entry ``"error"`` and
-        keeps the message in `FeasibilityMap.errors`.
+        keeps the message in `FeasibilityMap.errors`. A worker *process* that dies (killed,
+        out of memory, a crash in native code) raises nothing to re-raise: with either setting
+        the points it was running are rerun once in a fresh pool, and those that kill it again
+        become ``"error"`` entries with the cause; every completed point is kept.
     **options
         Keyword arguments of ``pdc_synthesis`` (``region=...``, ``solver=...``) for the methods
         given by name.
@@ -628,20 +706,32 @@ def feasibility_map(
             pool = ProcessPoolExecutor(max_workers=max_workers) if own else executor
             workers = getattr(pool, "_max_workers", None)
             desc = type(pool).__name__ + (f"({workers})" if workers else "")
-            futures: dict[Any, int] = {}
+            futures: dict[Any, list[tuple[int, tuple[float, ...]]]] = {}
+            lost: list[tuple[int, tuple[float, ...]]] = []
+            cause = ""
             try:
                 for chunk in chunks:
                     fut = pool.submit(
                         _evaluate_chunk, make_model, labels, fns, names, chunk, record
                     )
-                    futures[fut] = len(chunk)
+                    futures[fut] = chunk
                 if all(isinstance(f, Future) for f in futures):
                     done_iter: Iterable[Any] = as_completed(futures)
                 else:  # a future type that as_completed does not know: collect in order
                     done_iter = iter(futures)
                 for fut in done_iter:
-                    store(fut.result())
-                    bar.update(futures[fut])
+                    try:
+                        rows = fut.result()
+                    except Exception as exc:
+                        if not _worker_lost(exc):
+                            raise
+                        # the process died (killed, out of memory, a crash in native code):
+                        # keep everything else, rerun these points below
+                        lost.extend(futures[fut])
+                        cause = cause or f"{type(exc).__name__}: {exc}"
+                        continue
+                    store(rows)
+                    bar.update(len(futures[fut]))
             except BaseException:
                 for fut in futures:
                     cancel = getattr(fut, "cancel", None)
@@ -651,6 +741,20 @@ def feasibility_map(
             finally:
                 if own:
                     pool.shutdown(wait=True, cancel_futures=True)
+            if lost:
+                lost.sort()
+                if own:  # rerun once in a fresh pool; points that kill it again are isolated
+                    died = _rerun_lost(
+                        lambda pt: (_evaluate_chunk, make_model, labels, fns, names, [pt], record),
+                        lost, max_workers, store, bar,
+                    )
+                else:  # not our executor: we cannot replace it
+                    died = [(pt, f"the worker running this point died ({cause}); the executor "
+                             "was given by the caller, so the point was not rerun") for pt in lost]
+                for (flat, _), why in died:
+                    store([(flat, ["error"] * n_m, [math.nan] * n_m, [math.nan] * n_m, math.nan,
+                            [(label, why) for label in labels])])
+                    bar.update(1)
     finally:
         bar.close()
     wall = time.perf_counter() - t0

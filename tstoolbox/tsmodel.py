@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_array, as_positive_scalar, check_shape
+from ._validation import MAX_ABS, as_finite_array, as_positive_scalar, check_shape
 from .errors import InvalidInputError
 from .premise import Premise, sector_weights
 
@@ -134,20 +134,20 @@ class TSModel:
     validity: Any = None
 
     def __post_init__(self) -> None:
-        A = as_finite_array(self.A, "A", ndim=3)
+        A = as_finite_array(self.A, "A", ndim=3, max_abs=MAX_ABS)
         r, n, n2 = A.shape
         if n != n2 or n == 0 or r == 0:
             raise InvalidInputError(
                 f"A must have shape (r, n, n) with square vertex matrices; received shape {A.shape}."
             )
-        B = as_finite_array(self.B, "B", ndim=3)
+        B = as_finite_array(self.B, "B", ndim=3, max_abs=MAX_ABS)
         if B.shape[0] != r or B.shape[1] != n or B.shape[2] == 0:
             raise InvalidInputError(
                 f"B must have shape (r, n, m) = ({r}, {n}, m) to match A; received shape {B.shape}."
             )
         C = self.C
         if C is not None:
-            C = as_finite_array(C, "C", ndim=(2, 3))
+            C = as_finite_array(C, "C", ndim=(2, 3), max_abs=MAX_ABS)
             if C.ndim == 2:
                 C = np.broadcast_to(C, (r, *C.shape))
             check_shape(C, (r, None, n), "C")
@@ -229,8 +229,16 @@ class TSModel:
 
     @property
     def common_B(self) -> bool:
-        """True when all B_i are equal (to 1e-12 relative), so PDC needs only diagonal terms."""
-        scale = max(1.0, float(np.abs(self.B).max()))
+        """True when all B_i are equal to within ``1e-12 × max |B|`` (relative to B's own size).
+
+        Informative (e.g. in the repr): the LMI front ends drop the PDC cross terms only when the
+        ``B_i`` are *identical*, because only then is the omission proved harmless.
+
+        >>> import numpy as np
+        >>> TSModel.from_vertices([np.eye(2)] * 2, [[[0.0], [1e-13]], [[0.0], [-1e-13]]]).common_B
+        False
+        """
+        scale = float(np.abs(self.B).max())
         return bool(np.all(np.abs(self.B - self.B[0]) <= 1e-12 * scale))
 
     def __repr__(self) -> str:
@@ -267,10 +275,10 @@ class TSModel:
         >>> m
         TSModel(r=2, n=2, m=1, discrete, dt=0.1, common B)
         """
-        A = as_finite_array(A, "A", ndim=(2, 3))
+        A = as_finite_array(A, "A", ndim=(2, 3), max_abs=MAX_ABS)
         if A.ndim == 2:
             A = A[None]
-        B = as_finite_array(B, "B", ndim=(1, 2, 3))
+        B = as_finite_array(B, "B", ndim=(1, 2, 3), max_abs=MAX_ABS)
         if B.ndim == 1:
             B = B[:, None]
         if B.ndim == 2:

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_finite_array
+from .._validation import as_finite_array, output_path
 from ..errors import InvalidInputError
 from ..tsmodel import TSModel
 from ._ctext import C_KEYWORDS, check_prefix, comment_text, f32, float_array, wrap_comment
@@ -498,7 +498,7 @@ def export_c_header(
             f"path must name a file (e.g. {str(target / (prefix + '.h'))!r}); received the "
             f"directory {str(target)!r}."
         )
-    target.parent.mkdir(parents=True, exist_ok=True)
+    output_path(target, "path")  # the directory is created, or a clear error says why not
     with open(target, "w", encoding="ascii", newline="\n") as fh:
         fh.write(text)
     return target

@@ -62,10 +62,9 @@ def as_vertex_stack(value: Any, name: str, r: int, rows: int | None, cols: int |
 
 
 def _equal(a: np.ndarray) -> np.ndarray:
-    """(r, r) bool: stacks a_i and a_j equal to 1e-12 relative."""
-    scale = max(1.0, float(np.abs(a).max()) if a.size else 1.0)
-    d = np.abs(a[:, None] - a[None, :])
-    return np.all(d.reshape(*d.shape[:2], -1) <= 1e-12 * scale, axis=2)
+    """(r, r) bool: stacks a_i and a_j identical (only then is a dropped pair proved implied)."""
+    d = a[:, None] == a[None, :]
+    return np.all(d.reshape(*d.shape[:2], -1), axis=2)
 
 
 def combos_for(relax: Relaxation, r: int, cross: Sequence[np.ndarray]) -> tuple[
@@ -81,7 +80,7 @@ def combos_for(relax: Relaxation, r: int, cross: Sequence[np.ndarray]) -> tuple[
     for c in cross:
         eq &= _equal(np.asarray(c))
     if bool(eq.all()):
-        return [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)], "diagonal"
+        return [Combination(f"({i},{i})", ((i, i, 1.0),)) for i in range(r)], "diagonal"
     combos = relax.combinations(r, lambda i, j: bool(eq[i, j]))
     return combos, relax.name
 

@@ -34,11 +34,13 @@ infeasibility test; the dual certificate is.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+from scipy.sparse import diags as sp_diags
 
 from .backends.base import SolveResult
 from .options import DEFAULT_MARGIN
@@ -53,6 +55,8 @@ __all__ = [
     "Verdict",
     "check_program",
     "dual_check",
+    "reference_point",
+    "solver_advice",
     "verdict",
 ]
 
@@ -104,28 +108,65 @@ class LMICheck:
 class DualCheck:
     """Farkas check of an infeasibility claim, from the solver's dual matrices ``Z_k``.
 
-    The strict system ``F_k(y) ≺ 0`` (with the non-strict ``G_j(y) ⪯ 0``) has no solution if
-    there are ``Z_k ⪰ 0`` (not all zero on the strict LMIs) and ``W_j ⪰ 0`` with
+    **The lemma.** The system ``F_k(y) ≺ 0`` (strict LMIs) with ``G_j(y) ⪯ 0`` (the others) has
+    no solution if there are ``Z_k ⪰ 0`` (not all zero on the strict LMIs) and ``W_j ⪰ 0`` with
     ``Σ_k ⟨Z_k, F_kp⟩ + Σ_j ⟨W_j, G_jp⟩ = 0`` for every variable ``p`` and
-    ``Σ_k ⟨Z_k, F_k0⟩ + Σ_j ⟨W_j, G_j0⟩ ≥ 0``: for a solution ``y`` the same sum would be
-    ``Σ ⟨Z_k, F_k(y)⟩ + Σ ⟨W_j, G_j(y)⟩ < 0``. The solver's duals are projected onto the
-    equality constraints exactly (least squares), normalized to ``Σ_strict tr Z_k = 1`` and
-    checked: ``min_eig ≥ −tol`` and ``value ≥ −tol · scale`` (``tol = 1e-8``). With these
-    tolerances the proof reads: no decision matrices satisfy the strict LMIs with a relative
-    margin above about ``tol`` (for a solution with margin ``t*`` the normalized value would be
-    ``≤ −t*``) — an order of magnitude below the margin a "feasible" verdict demands.
+    ``v = Σ_k ⟨Z_k, F_k0⟩ + Σ_j ⟨W_j, G_j0⟩ ≥ 0``: for a solution ``y`` the same sum would be
+    ``Σ ⟨Z_k, F_k(y)⟩ + Σ ⟨W_j, G_j(y)⟩ < 0``.
+
+    **What is checked, scale-free.** The solver's duals are projected onto the equality
+    constraints (column-equilibrated least squares, refined once) and then replaced by their
+    positive semidefinite parts ``Z_k⁺`` — so the matrices judged are PSD *exactly*, whatever
+    the size of the LMI they belong to (an absolute eigenvalue tolerance is not: on an LMI
+    with entries ``10¹¹`` a dual eigenvalue of ``−10⁻⁹`` fakes a positive value of ``100``).
+    What the clipping costs is measured per variable, relative to the terms that cancel:
+    ``residual = max_p |Σ_k ⟨Z_k⁺, F_kp⟩| / Σ_k ⟨|Z_k⁺|, |F_kp|⟩``. For any ``y`` that makes every
+    strict LMI negative with relative margin ``δ`` (``F_k(y) ⪯ −δ s_k I``, ``s_k`` the term size
+    of the margin rule) and the others ``⪯ 0``, the identity above gives
+
+        δ · S_strict ≤ max(−v, 0) + Σ_p |y_p| |r_p|,     S = Σ_k s_k tr Z_k⁺,
+
+    (``r_p`` the equality residual of variable ``p``; ``Σ_p |y_p| |r_p| ≤ residual · S_all``), so
+    ``margin_bound = (max(−v, 0) + Σ_p |y_p| |r_p|) / S_strict`` bounds the relative margin of
+    any solution at the scale where the term sizes ``s_k`` and magnitudes ``|y_p|`` are taken.
+    That scale is the *reference point* ``y_ref``: the solver's returned point and the
+    program's start point, grown homogeneously until the normalization (``X ⪯ I``) becomes
+    active — for the homogeneous conditions every solution can be brought to that scale. Each ratio compares a quantity with the size of the same LMIs' own terms, so
+    scaling the data, the variables or the time by ``10^{±10}`` leaves it unchanged.
+
+    ``passed`` iff ``margin_bound ≤ tol`` (default ``1e-8``, ten times below the relative
+    margin a "feasible" verdict demands): no solution with a relative margin above ``tol``.
+
+    Attributes
+    ----------
+    passed : bool
+    margin_bound : float
+        Proven bound on the relative margin of any solution (``inf``: no bound).
+    residual : float
+        Relative equality residual of the PSD parts (see above).
+    value : float
+        ``v / S_strict``: the dual value relative to the size of the strict LMIs' terms.
+    min_eig : float
+        Most negative eigenvalue of a projected dual block relative to its largest one
+        (what the clipping removed; informative only).
+    residual_before_projection : float
+        The solver's own equality residual, relative (informative only).
+    tol : float
     """
 
     passed: bool
-    min_eig: float
-    value: float
+    margin_bound: float
     residual: float
+    value: float
+    min_eig: float
+    residual_before_projection: float
     tol: float
 
     def __repr__(self) -> str:
         return (
-            f"DualCheck(passed={self.passed}, min_eig={self.min_eig:.2e}, value={self.value:.2e}, "
-            f"residual_before_projection={self.residual:.2e})"
+            f"DualCheck(passed={self.passed}, margin_bound={self.margin_bound:.2e} "
+            f"(tol {self.tol:.0e}), residual={self.residual:.2e}, value={self.value:.2e}, "
+            f"min_eig={self.min_eig:.2e})"
         )
 
 
@@ -155,9 +196,107 @@ def svec_blocks(mats: Any, sizes: list[int]) -> np.ndarray:
     return np.concatenate(parts) if parts else np.zeros(0)
 
 
-def dual_check(prog: LMIProgram, duals: Any, tol: float = 1e-8) -> DualCheck | None:
-    """Check the solver's duals as a Farkas certificate (see
-    [`DualCheck`][tstoolbox.lmi.DualCheck])."""
+DUAL_TOL = 1e-8
+
+
+def _block_scales(sf: Any, y: np.ndarray) -> np.ndarray:
+    """Term size ``s_k = λ_max(|F_k0| + Σ_p |F_kp| |y_p|)`` of every LMI at ``y`` (t ignored)."""
+    y0 = np.abs(np.array(y, dtype=float, copy=True))
+    y0[sf.t_index] = 0.0
+    absv = abs(sf.A) @ y0 + np.abs(sf.b)
+    offsets = np.concatenate([[0], np.cumsum([q * (q + 1) // 2 for q in sf.sizes])])
+    sizes = np.asarray(sf.sizes)
+    out = np.zeros(len(sizes))
+    for idx, Fa in _unpack(absv, offsets, sizes):
+        out[idx] = np.linalg.eigvalsh(Fa)[:, -1]
+    return out
+
+
+def _grow(prog: LMIProgram, y0: np.ndarray) -> np.ndarray:
+    """``c · y0`` for the largest ``c ≥ 1`` keeping every bounding LMI ``⪯ 0`` (see below)."""
+    import scipy.linalg as sla
+
+    c = np.inf
+    for lmi in prog.lmis:
+        if lmi.kind != "normalization":  # X ⪯ I sets the scale; bounds such as ‖M‖ ≤ m_bound
+            continue                     # are loose by design and would inflate it
+        G0 = lmi.expr.const
+        G1 = lmi.expr.value(y0) - G0
+        try:
+            L = np.linalg.cholesky(-G0)
+        except np.linalg.LinAlgError:
+            continue  # no definite constant part: this LMI does not bound the scale
+        Li = sla.solve_triangular(L, np.eye(L.shape[0]), lower=True)
+        lam = float(np.linalg.eigvalsh(Li @ G1 @ Li.T)[-1])
+        if lam > 0:
+            c = min(c, 1.0 / lam)
+    return c * y0 if np.isfinite(c) and c > 1.0 else y0
+
+
+def reference_point(prog: LMIProgram, y: np.ndarray | None = None) -> tuple[np.ndarray,
+                                                                           np.ndarray]:
+    """Magnitudes ``(lo, hi)`` that give the dual check its scale (see `DualCheck`).
+
+    ``lo`` — for the term sizes ``s_k`` that normalize the bound: the program's start point
+    (``X = ½ I``) grown homogeneously by the largest factor ``c ≥ 1`` that keeps every
+    *normalization* LMI (``X ⪯ I``) ``⪯ 0``; only the variables of the normalization keep
+    their value, the others (``M_j``, a homogenizing ``τ``) count zero there, which only
+    lowers ``s_k`` (the bound gets more demanding, never less). Only when the program has no
+    start point is the solver's answer used instead.
+
+    ``hi`` — for the residual term ``Σ_p |y_p| |r_p|``: the entrywise larger magnitude of that
+    point and of the solver's answer grown the same way (``t`` set to 0 in both).
+    """
+    n = prog.n_vars + 1
+    start = np.zeros(n)
+    start[: prog.n_vars] = prog.initial_vector()
+    ans = None
+    if y is not None and np.asarray(y).shape == (n,) and np.all(np.isfinite(y)):
+        ans = np.array(y, dtype=float, copy=True)
+        ans[prog.n_vars] = 0.0
+        if not np.any(ans):
+            ans = None
+    cands = ([_grow(prog, start)] if np.any(start) else []) + (
+        [_grow(prog, ans)] if ans is not None else [])
+    if not cands:
+        ones = np.ones(n)
+        ones[prog.n_vars] = 0.0
+        return ones, ones  # last resort
+    lo = np.abs(cands[0])
+    hi = np.max(np.abs(np.stack(cands)), axis=0)
+    # only the variables the normalization bounds (X in X ⪯ I) have a known scale; the others
+    # (M_j = K_j X, a homogenizing τ, …) count zero in the term sizes: that only lowers them
+    normed = np.zeros(n, dtype=bool)
+    for lmi in prog.lmis:
+        if lmi.kind == "normalization":
+            for v in lmi.expr.terms:
+                normed[v.offset : v.offset + v.size] = True
+    if normed.any() and np.any(start):
+        lo = np.where(normed, lo, 0.0)
+    lo[prog.n_vars] = hi[prog.n_vars] = 0.0
+    return lo, hi
+
+
+def dual_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
+               y: np.ndarray | None = None) -> DualCheck | None:
+    """Check the solver's duals as a Farkas certificate (the rules: `DualCheck`).
+
+    ``y`` is the solver's primal answer (it only sets the scale of the check, see
+    `reference_point`). Returns None when there
+    are no usable duals.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.program import LMIProgram
+    >>> prog = LMIProgram(); X = prog.symmetric("X", 1)
+    >>> prog.add("X > 0", -X); prog.add("unstable", 2.0 * X)       # X ≻ 0 and 2X ≺ 0
+    >>> prog.add("normalization", X - np.eye(1), "normalization")
+    >>> prog.initial["X"] = 0.5 * np.eye(1)
+    >>> d = dual_check(prog, [np.eye(1), 0.5 * np.eye(1), np.zeros((1, 1))])
+    >>> d.passed, d.margin_bound == 0.0
+    (True, True)
+    """
     if duals is None or any(d is None for d in duals):
         return None
     sf = prog.standard_form()
@@ -165,32 +304,99 @@ def dual_check(prog: LMIProgram, duals: Any, tol: float = 1e-8) -> DualCheck | N
         z = svec_blocks(duals, sf.sizes)
     except (ValueError, TypeError):
         return None
-    if not np.all(np.isfinite(z)):
+    if z.size != sf.A.shape[0] or not np.all(np.isfinite(z)) or not np.any(z):
         return None
-    Ay = sf.A[:, : sf.t_index]
-    r = Ay.T @ z
-    zn = max(float(np.linalg.norm(z)), 1e-300)
-    residual = float(np.linalg.norm(r)) / zn
-    if Ay.shape[1]:
-        G = (Ay.T @ Ay).toarray()
-        coef = np.linalg.lstsq(G, r, rcond=None)[0]
-        z = z - Ay @ coef
+    Ay = sf.A[:, : sf.t_index].tocsc()
+    absAy = abs(Ay)
+    r0 = float(np.linalg.norm(Ay.T @ z)) / max(float(np.linalg.norm(absAy.T @ np.abs(z))),
+                                               1e-300)
     offsets = np.concatenate([[0], np.cumsum([q * (q + 1) // 2 for q in sf.sizes])])
     sizes = np.asarray(sf.sizes)
     strict = np.array([lmi.kind == "strict" for lmi in prog.lmis])
-    tr = 0.0
-    mins = np.empty(len(sizes))
+    y_lo, y_ref = reference_point(prog, y)
+    s_ref = _block_scales(sf, y_lo)
+    try:
+        project = _nullspace_projector(Ay)
+        best: DualCheck | None = None
+        for it in range(_REPAIR_ROUNDS):
+            z = project(z)
+            zplus, trace, mins = _psd_part(z, offsets, sizes)
+            chk = _farkas_bound(Ay, absAy, sf.b, zplus, trace, strict, s_ref, y_ref,
+                                float(mins.min()) if it == 0 and mins.size else None, r0, tol)
+            if best is None:
+                best = chk
+            elif chk.margin_bound < best.margin_bound:
+                best = dataclasses.replace(chk, min_eig=best.min_eig)
+            if best.passed or chk.residual == 0.0:
+                break
+            z = zplus  # alternate: back onto the equality constraints, clip again
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError):
+        return None
+    return best
+
+
+_REPAIR_ROUNDS = 8
+
+
+def _nullspace_projector(Ay: Any) -> Any:
+    """``z ↦ z − Ay (AyᵀAy)⁺ Ayᵀ z`` with column equilibration (one refinement step)."""
+    if not Ay.shape[1]:
+        return lambda z: z
+    cn = np.sqrt(np.asarray(Ay.multiply(Ay).sum(axis=0)).ravel())
+    keep = cn > 0
+    As = (Ay[:, keep] @ sp_diags(1.0 / cn[keep])).tocsc()
+    G = (As.T @ As).toarray()
+    w, V = np.linalg.eigh(G)
+    good = w > w.max() * 1e-14 * G.shape[0]
+    Vg, wg = V[:, good], w[good]
+
+    def project(z: np.ndarray) -> np.ndarray:
+        for _ in range(2):
+            z = z - As @ (Vg @ ((Vg.T @ (As.T @ z)) / wg))
+        return z
+
+    return project
+
+
+def _psd_part(z: np.ndarray, offsets: np.ndarray, sizes: np.ndarray):
+    """Per-block PSD parts (svec), their traces, and each block's λ_min / max |λ|."""
+    mins = np.zeros(len(sizes))
+    trace = np.zeros(len(sizes))
+    zplus = np.zeros_like(z)
     for idx, Z in _unpack(z, offsets, sizes):
-        mins[idx] = np.linalg.eigvalsh(Z)[:, 0]
-        tr += float(np.trace(Z[strict[idx]], axis1=1, axis2=2).sum())
-    if tr <= 0:
-        return DualCheck(False, float(mins.min()) if mins.size else 0.0, float("nan"), residual,
-                         tol)
-    value = float(z @ (-sf.b)) / tr
-    min_eig = float(mins.min()) / tr
-    scale = max(float(np.abs(sf.b).max()) if sf.b.size else 1.0, 1.0)
-    passed = bool(min_eig >= -tol and value >= -tol * scale)
-    return DualCheck(passed, min_eig, value, residual, tol)
+        w, V = np.linalg.eigh(Z)
+        top = np.maximum(np.abs(w).max(axis=1), 1e-300)
+        mins[idx] = w[:, 0] / top
+        Zp = (V * np.maximum(w, 0.0)[:, None, :]) @ np.swapaxes(V, 1, 2)
+        trace[idx] = np.trace(Zp, axis1=1, axis2=2)
+        i, j = np.tril_indices(Z.shape[1])
+        rows = offsets[idx][:, None] + np.arange(i.size)[None, :]
+        zplus[rows] = Zp[:, i, j] * np.where(i == j, 1.0, np.sqrt(2.0))
+    return zplus, trace, mins
+
+
+def _farkas_bound(Ay, absAy, b, zplus, trace, strict, s_ref, y_ref, min_eig, r0,
+                  tol) -> DualCheck:
+    """The `DualCheck` numbers of one exactly-PSD candidate ``zplus``."""
+    res = Ay.T @ zplus
+    terms = absAy.T @ np.abs(zplus)
+    pos = terms > 0
+    ratio = np.zeros_like(res)
+    ratio[pos] = np.abs(res[pos]) / terms[pos]
+    ratio[~pos & (res != 0)] = np.inf
+    residual = float(ratio.max()) if ratio.size else 0.0
+    S_all = float(s_ref @ trace)
+    S_strict = float(s_ref[strict] @ trace[strict])
+    v = float(zplus @ (-b))
+    me = float("nan") if min_eig is None else min_eig
+    if not (S_strict > 0 and np.isfinite(S_all)):
+        return DualCheck(False, float("inf"), residual, float("nan"), me, r0, tol)
+    # Σ_p |y_p| |r_p| at the reference magnitudes (≤ residual · S_all, and much tighter when
+    # the residual sits on variables whose terms are tiny)
+    rho = float(np.abs(res) @ y_ref[: res.size]) if np.all(np.isfinite(res)) else np.inf
+    bound = (max(-v, 0.0) + rho) / S_strict
+    bound = float(bound) if np.isfinite(bound) else float("inf")
+    return DualCheck(bool(bound <= tol), bound, residual, v / S_strict, min_eig, r0, tol)
 
 
 @dataclass(frozen=True, repr=False)
@@ -389,6 +595,28 @@ def check_program(
     return tuple(checks), margin
 
 
+_ADVICE = {
+    "native/ipm": 'solver="clarabel" or solver="cvxopt"',
+    "native/clarabel": 'solver="ipm" (the built-in interior-point method) or solver="cvxopt"',
+    "native/cvxopt": 'solver="ipm" or solver="clarabel"',
+    "cvxpy/clarabel": 'solver="ipm" or solver="cvxopt"',
+    "cvxpy/scs": 'solver="ipm" or solver="clarabel" (SCS is a first-order method: its duals '
+                 "are rarely accurate enough to prove infeasibility)",
+    "cvxpy/cvxopt": 'solver="ipm" or solver="clarabel"',
+    "picos/cvxopt": 'solver="ipm" or solver="clarabel"',
+}
+
+
+def solver_advice(solver: str) -> str:
+    """One sentence naming the solvers to try after an "inaccurate" answer from ``solver``.
+
+    >>> solver_advice("native/clarabel")
+    'Try solver="ipm" (the built-in interior-point method) or solver="cvxopt" (docs/verdicts.md).'
+    """
+    alt = _ADVICE.get(solver, 'solver="ipm" or solver="clarabel"')
+    return f"Try {alt} (docs/verdicts.md)."
+
+
 @dataclass(frozen=True)
 class Verdict:
     """The status of one solve, from the numbers alone (see the module docstring's rules).
@@ -415,37 +643,37 @@ def verdict(prog: LMIProgram, result: SolveResult, required_margin: float) -> Ve
     if result.y is None:
         checks: tuple[LMICheck, ...] = ()
         margin = float("nan")
-        dchk = dual_check(prog, result.duals)
+        dchk = dual_check(prog, result.duals, y=None)
         if dchk is not None and dchk.passed:
             status = "infeasible"
             msg = f"Infeasible: the solver's duals are a checked Farkas certificate ({dchk!r})."
-        elif result.status == "infeasible" and dchk is None:
-            status = "infeasible"
-            msg = "The solver reports primal infeasibility (no dual certificate to check)."
         else:
             status = "inaccurate"
-            msg = f"The solver returned no values (status {result.raw_status!r})."
+            msg = (
+                f"The solver returned no values (status {result.raw_status!r}) and "
+                + ("no dual matrices to check" if dchk is None else
+                   f"its dual matrices are no Farkas certificate under the relative checks "
+                   f"({dchk!r})")
+                + f". {solver_advice(result.solver)}"
+            )
         return Verdict(status, checks, margin, dchk, msg)
     checks, margin = check_program(prog, result.y, required_margin)
     if all(c.satisfied for c in checks):
         return Verdict("feasible", checks, margin, None,
                        "Every LMI rebuilt from the returned values satisfies the margin rule.")
-    dchk = dual_check(prog, result.duals)
+    dchk = dual_check(prog, result.duals, y=result.y)
     if dchk is not None and dchk.passed:
         status = "infeasible"
         msg = (
             "Infeasible: the solver's dual matrices, projected and checked in numpy, are a "
             f"Farkas certificate ({dchk!r})."
         )
-    elif result.status == "infeasible" and dchk is None:
-        status = "infeasible"
-        msg = "The solver reports primal infeasibility (no dual certificate to check)."
     else:
         status = "inaccurate"
         bad = [c for c in checks if not c.satisfied]
         msg = (
             f"{len(bad)} LMI(s) fail the margin rule and no valid Farkas certificate was "
             f"found (solver status {result.raw_status!r}, t = {result.t:.3e}"
-            f"{'' if dchk is None else ', ' + repr(dchk)})."
+            f"{'' if dchk is None else ', ' + repr(dchk)}). {solver_advice(result.solver)}"
         )
     return Verdict(status, checks, margin, dchk, msg)

@@ -42,7 +42,16 @@ def region_lmi(L: np.ndarray, M: np.ndarray, X: Aff, AX: Aff, weight: float = 1.
 
 
 def _key(*arrays: np.ndarray) -> bytes:
-    return b"".join(np.round(np.asarray(a, float), 12).tobytes() for a in arrays)
+    """Duplicate key: each array to 12 significant digits *relative to its own largest entry*
+    (an absolute rounding made every combination of tiny matrices, e.g. B ~ 1e-13, "equal")."""
+    parts = []
+    for a in arrays:
+        a = np.asarray(a, float)
+        s = float(np.abs(a).max()) if a.size else 0.0
+        parts.append(f"{s:.12e}{a.shape}".encode())
+        if s > 0.0:
+            parts.append(np.round(a / s, 12).tobytes())
+    return b"".join(parts)
 
 
 def _single_var(expr: Aff):
@@ -106,7 +115,7 @@ def add_combination_lmis(
             else:
                 Aw = Aw + w * A[i]
                 Bj[j] = Bj.get(j, 0.0) + w * B[i]
-        key = _key(np.array([W]), Aw, *[np.concatenate([[j], Bj[j].ravel()]) for j in sorted(Bj)])
+        key = _key(np.array([W]), Aw, *[x for j in sorted(Bj) for x in (np.array([j]), Bj[j])])
         if key in seen:
             dropped += 1
             continue

@@ -660,7 +660,7 @@ def _analysis_combos(relax: Any, r: int, B: np.ndarray, Dzu: np.ndarray, K: np.n
 
     imp = prod(B) & prod(Dzu)
     if _all_equal(B) and _all_equal(Dzu):
-        return [Combination(f"({i + 1},{i + 1})", ((i, i, 1.0),)) for i in range(r)], "diagonal"
+        return [Combination(f"({i},{i})", ((i, i, 1.0),)) for i in range(r)], "diagonal"
     return relax.combinations(r, lambda i, j: bool(imp[i, j])), relax.name
 
 

@@ -47,7 +47,7 @@ import numpy as np
 
 from ._combine import validity_note
 from .backends import resolve
-from .certificate import Certificate, LMICheck, check_program, verdict
+from .certificate import Certificate, LMICheck, check_program, solver_advice, verdict
 from .options import SolveOptions
 from .problem import Problem, StateData
 from .program import LMIProgram
@@ -65,7 +65,7 @@ __all__ = ["Solution", "blas_single_thread", "solve_problem"]
 COMFORTABLE = 100.0
 #: The re-solve for relative margin floors the per-LMI weights here (relative to the largest).
 MIN_WEIGHT = 1e-6
-WHAT_TO_DO = "What to do: docs/design.md, section 'When it is infeasible or inaccurate'."
+WHAT_TO_DO = "What to do: docs/verdicts.md."
 
 
 @dataclass(frozen=True, repr=False)
@@ -153,6 +153,8 @@ class _Run:
         o = self.options
         be, solver = resolve(o.backend, o.solver, n_rows=n_rows, max_block=max_block)
         settings = None if o.solver_settings is None else dict(o.solver_settings)
+        if settings:  # against the solver "auto" picked here, before the solve
+            be.check_settings(solver, settings)
         with blas_single_thread():
             res = be.solve(prog, solver, verbose=o.verbose, settings=settings)
             res = dataclasses.replace(res, build_time=res.build_time + build)
@@ -210,9 +212,13 @@ class _Run:
                     + (f": {len(bad)} LMI(s), worst "
                        f"{max(bad, key=lambda c: c.violation / c.scale)!r}" if bad
                        else " (no finite values)")
-                    + " — the mapping back from the solved problem is wrong or too inaccurate."
+                    + " — the mapping back from the solved problem is wrong or too inaccurate. "
+                    + solver_advice(res.solver)
                 )
         notes = problem.notes()
+        region_note = getattr(problem, "region_note", "")
+        if region_note:
+            msg = f"{msg} {region_note}"
         if status != "feasible":
             msg = f"{msg} {WHAT_TO_DO}"
         X, P = problem.lyapunov(values) if values else (None, None)
@@ -271,6 +277,33 @@ def _relative_weights(cert: Certificate) -> np.ndarray | None:
         return None
     sc = np.array([c.scale for c in cert.lmis])
     return np.clip(sc / sc.max(), MIN_WEIGHT, 1.0)
+
+
+def _relative_weights(cert: Certificate) -> np.ndarray | None:
+    """Per-LMI margin weights for the relative-margin re-solve, or None when it cannot help.
+
+    Only for an "inaccurate" verdict whose failing LMIs are all strict and negative definite
+    (``λ_max < 0``): the answer is a solution, just not by the required relative margin.
+    """
+    if cert.status != "inaccurate" or not cert.lmis:
+        return None
+    bad = [c for c in cert.lmis if not c.satisfied]
+    if not bad:  # the final check in the original coordinates failed: not a margin problem
+        return None
+    if any(c.kind != "strict" or not c.max_eig < 0 for c in bad):
+        return None
+    sc = np.array([c.scale for c in cert.lmis])
+    return np.clip(sc / sc.max(), MIN_WEIGHT, 1.0)
+
+
+def block_weights(prog: LMIProgram) -> np.ndarray:
+    """Per-LMI margin weights ``σ_k / max_strict σ`` from the size of each LMI's entries."""
+    from .backends.base import equilibrate
+
+    sig = equilibrate(prog.standard_form()).sigma
+    strict = np.array([lmi.kind == "strict" for lmi in prog.lmis])
+    top = float(sig[strict].max()) if strict.any() else 1.0
+    return np.clip(sig / top, 1e-12, 1.0)
 
 
 def _merge_times(keep: Solution, other: Solution, t_start: float, note: str) -> Solution:

@@ -32,7 +32,6 @@ non-strict LMI). With ``max_gain`` the normalization is ``I ⪯ X ⪯ x_bound I`
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -41,7 +40,7 @@ import numpy as np
 
 from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
-from ..regions import Disk, HalfPlane, Region, as_region, default_region
+from ..regions import Region, as_region, decay_region, default_region, stabilizing_region
 from ..tsmodel import TSModel
 from .certificate import Certificate, CertificateFields
 from .conditions import add_combination_lmis
@@ -52,6 +51,7 @@ from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat
 from .relaxations import Combination, diagonal, get_relaxation
 from .stability import check_model
+from .verify import identical_B
 
 __all__ = ["PDCDesign", "PDCSynthesis", "pdc_synthesis"]
 
@@ -195,13 +195,12 @@ class PDCSynthesis(Problem):
                  m_bound: float | None = None, x_bound: float = 1e4) -> None:
         self.model = model = check_model(model)
         self.relaxation = get_relaxation(relaxation)
-        region = as_region(region, model.is_discrete)
+        region = as_region(region, model.is_discrete, closed_loop=True)
         if decay_rate is not None:
-            alpha = as_positive_scalar(decay_rate, "decay_rate")
-            if model.is_discrete:
-                region = region & Disk(0.0, math.exp(-alpha * float(model.dt or 0.0)))
-            else:
-                region = region & HalfPlane(alpha)
+            region = region & decay_region(decay_rate, model.dt)
+        # a controller is meant to stabilize: a region reaching outside the stability region is
+        # intersected with it, and the certificate's message says so (issue 9)
+        region, self.region_note = stabilizing_region(region, model.is_discrete)
         self.region = region
         n, r = model.n_states, model.n_vertices
         self.x0 = _check_x0(x0, n)
@@ -227,9 +226,8 @@ class PDCSynthesis(Problem):
         b_scale = max(float(np.linalg.norm(B, 2, axis=(1, 2)).max()), 1e-300)
         self.m_bound = (1e3 * max(1.0, a_scale / b_scale) if m_bound is None
                         else as_positive_scalar(m_bound, "m_bound"))
-        eqB = np.all(np.abs(B[:, None] - B[None, :]) <= 1e-12 * max(1.0, np.abs(B).max()),
-                     axis=(2, 3))
-        if model.common_B:
+        eqB = np.all(B[:, None] == B[None, :], axis=(2, 3))  # only identical B_i drop a pair
+        if identical_B(model):
             self.combos: list[Combination] = diagonal(r)
             self.conditions = "diagonal"
         else:

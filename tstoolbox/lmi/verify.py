@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_finite_array
+from .._validation import MAX_ABS, as_finite_array
 from ..errors import InvalidInputError
 from ..regions import Region, as_region
 from ..tsmodel import TSModel
@@ -32,12 +32,12 @@ from .relaxations import Combination, Relaxation, diagonal, get_relaxation
 from .scaling import lyapunov_hint
 from .stability import check_model, lyapunov_variable
 
-__all__ = ["VerifyPDC", "check_gains", "pdc_conditions", "verify_pdc"]
+__all__ = ["VerifyPDC", "check_gains", "identical_B", "pdc_conditions", "verify_pdc"]
 
 
 def check_gains(model: TSModel, K: Any) -> np.ndarray:
     """``K`` as an (r, m, n) float array, or a clear error."""
-    K = as_finite_array(K, "K")
+    K = as_finite_array(K, "K", max_abs=MAX_ABS)
     r, m, n = model.n_vertices, model.n_inputs, model.n_states
     if K.shape != (r, m, n):
         raise InvalidInputError(
@@ -48,23 +48,38 @@ def check_gains(model: TSModel, K: Any) -> np.ndarray:
     return K
 
 
+def identical_B(model: TSModel) -> bool:
+    """True when every ``B_i`` equals ``B_0`` exactly: only then are the PDC cross terms dropped.
+
+    (``model.common_B`` allows a relative ``1e-12``; a nonzero difference times large gains can
+    still matter, so the LMI conditions use this exact test.)
+
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel
+    >>> identical_B(TSModel.from_vertices([np.eye(2)] * 2, np.ones((2, 1))))
+    True
+    """
+    return bool(np.all(model.B == model.B[0]))
+
+
 def pdc_conditions(
     model: TSModel, K: np.ndarray, relax: Relaxation
 ) -> tuple[str, list[Combination], str, int]:
     """Which combinations verify_pdc uses: ``(conditions, combos, why, n_implied_pairs)``."""
     r = model.n_vertices
     B = model.B
-    if model.common_B:
+    if identical_B(model):
         why = (
             "all B_i are equal, so the closed loop is Σ_i h_i (A_i + B K_i) and the r diagonal "
             "conditions Υ(A_i + B K_i) ≺ 0 suffice"
         )
         return "diagonal", diagonal(r), why, 0
-    scale = max(1.0, float(np.abs(B).max()) * float(np.abs(K).max()))
     DB = B[:, None] - B[None, :]  # (r, r, n, m)
     DK = K[:, None] - K[None, :]  # (r, r, m, n)
-    prod = np.abs(np.einsum("ijnm,ijmk->ijnk", DB, DK)).max(axis=(2, 3))
-    implied_mat = prod <= 1e-12 * scale
+    # G_ij + G_ji = G_ii + G_jj − (B_i − B_j)(K_i − K_j): a pair is implied by the diagonal
+    # conditions — its omission proved harmless — only when that product is exactly zero (a
+    # tolerance here once dropped the pairs of B = ±1e-13, K = ±2e13: issue 9)
+    implied_mat = np.all(np.einsum("ijnm,ijmk->ijnk", DB, DK) == 0.0, axis=(2, 3))
 
     def implied(i: int, j: int) -> bool:
         return bool(implied_mat[i, j])
@@ -85,7 +100,7 @@ class VerifyPDC(Problem):
                  relaxation: Any = "tanaka-wang") -> None:
         self.model = check_model(model)
         self.K = check_gains(self.model, K)
-        self.region = as_region(region, self.model.is_discrete)
+        self.region = as_region(region, self.model.is_discrete, closed_loop=True)
         self.relaxation = get_relaxation(relaxation)
         self.conditions, self.combos, self._why, self.n_implied = pdc_conditions(
             self.model, self.K, self.relaxation)

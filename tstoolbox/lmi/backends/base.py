@@ -15,10 +15,11 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
 
-from ..program import LMIProgram
+from ..program import LMIProgram, StandardForm
 
-__all__ = ["Backend", "SolveResult"]
+__all__ = ["Backend", "Equilibrated", "SolveResult", "equilibrate"]
 
 
 @dataclass(frozen=True)
@@ -79,15 +80,81 @@ class Backend(ABC):
     def check_settings(self, solver: str, settings: dict) -> None:
         """Raise ``InvalidInputError`` for settings ``solver`` would not accept (before any solve).
 
-        The default accepts any string keys; back ends that can know their solver's options
-        override this.
+        Checked against what the solver accepts (`tstoolbox.lmi.backends.settings`: the IPM's
+        keyword parameters, ``clarabel.DefaultSettings`` fields, CVXOPT/SCS options, picos
+        option names); back ends for other solvers may override this.
         """
-        from ...errors import InvalidInputError
+        from .settings import validate_settings
 
-        bad = [k for k in settings if not isinstance(k, str)]
-        if bad:
-            raise InvalidInputError(
-                f"solver_settings keys must be option names (str); received {bad!r}.")
+        validate_settings(self.name, solver, settings)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(solvers={self.solvers})"
+
+
+@dataclass(frozen=True)
+class Equilibrated:
+    """Standard-form data with every LMI block divided by the size of its own entries.
+
+    ``(F_k + w_k t I) / σ_k ⪯ 0`` is the same constraint as ``F_k + w_k t I ⪯ 0`` (a positive
+    scalar congruence), so ``y`` and ``t`` keep their meaning; only the numbers handed to the
+    solver are of comparable size in every block. ``σ_k`` is the geometric mean of the
+    magnitudes of block ``k``'s nonzero entries (constant and coefficients of the decision
+    variables, not of ``t``). Solvers' own
+    equilibration is bounded (Clarabel limits its scaling factors to ``[1e-4, 1e4]``), so
+    without this a block with entries ``10¹¹`` next to one with entries ``10⁻¹⁰`` — a gain
+    bound beside a time-scaled Lyapunov LMI — defeats them. Duals of the scaled blocks are
+    ``σ_k Z_k``: `unscale_duals`
+    maps them back. The margin ``t`` keeps its absolute meaning (its column is scaled with the rows).
+    """
+
+    A: sp.csc_matrix
+    b: np.ndarray
+    sigma: np.ndarray
+    A_full: sp.csc_matrix | None = None
+    b_full: np.ndarray | None = None
+
+    def unscale_duals(self, duals: tuple | None) -> tuple | None:
+        """Dual matrices of the scaled blocks → those of the program's own LMIs."""
+        if duals is None:
+            return None
+        return tuple(None if Z is None else np.asarray(Z, dtype=float) / s
+                     for Z, s in zip(duals, self.sigma, strict=True))
+
+
+def equilibrate(sf: StandardForm) -> Equilibrated:
+    """Per-LMI scalar equilibration of ``sf`` (see `Equilibrated`).
+
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.program import LMIProgram
+    >>> prog = LMIProgram(); X = prog.symmetric("X", 1)
+    >>> prog.add("big", 1e11 * X); prog.add("small", -1e-10 * X)
+    >>> np.log10(equilibrate(prog.standard_form()).sigma).round(6).tolist()
+    [11.0, -10.0]
+    """
+    rows_per = np.array([s * (s + 1) // 2 for s in sf.sizes], dtype=np.intp)
+    # σ_k: geometric mean of the magnitudes of the block's nonzero entries (constant and
+    # coefficients): the block's typical size. (Its largest entry would do for blocks of one
+    # size, but a block that mixes sizes — Bw·τ ~ 1e6 next to A X ~ 1 in a bounded-real LMI —
+    # would then push its small terms out of the solver's reach.)
+    Ay = sf.A[:, : sf.t_index].tocoo()
+    blk = np.repeat(np.arange(len(sf.sizes)), rows_per)
+    logs = np.zeros(len(sf.sizes))
+    cnt = np.zeros(len(sf.sizes))
+    nzA = Ay.data != 0
+    np.add.at(logs, blk[Ay.row[nzA]], np.log(np.abs(Ay.data[nzA])))
+    np.add.at(cnt, blk[Ay.row[nzA]], 1.0)
+    nzb = sf.b != 0
+    np.add.at(logs, blk[nzb], np.log(np.abs(sf.b[nzb])))
+    np.add.at(cnt, blk[nzb], 1.0)
+    sig = np.where(cnt > 0, np.exp(logs / np.maximum(cnt, 1.0)), 1.0)
+    sig = np.where((sig > 0) & np.isfinite(sig), sig, 1.0)
+    rs = np.repeat(1.0 / sig, rows_per)
+    A = (sp.diags(rs) @ sf.A).tocsc()
+    b = sf.b * rs
+    A_full = b_full = None
+    if sf.A_full is not None and sf.b_full is not None and sf.A_full.shape[0] > 0:
+        rf = np.repeat(1.0 / sig, np.asarray(sf.sizes, dtype=np.intp) ** 2)
+        A_full = (sp.diags(rf) @ sf.A_full).tocsc()
+        b_full = sf.b_full * rf
+    return Equilibrated(A, b, sig, A_full, b_full)

@@ -13,7 +13,8 @@ import numpy as np
 
 from ...errors import SolverError
 from ..program import LMIProgram
-from .base import Backend, SolveResult
+from .base import Backend, SolveResult, equilibrate
+from .settings import require
 
 __all__ = ["CvxpyBackend", "sdp_solvers"]
 
@@ -74,7 +75,7 @@ class CvxpyBackend(Backend):
 
     def solve(self, program: LMIProgram, solver: str, *, verbose: bool = False,
               settings: dict | None = None) -> SolveResult:
-        import cvxpy as cp
+        cp = require("cvxpy", f"cvxpy/{solver}")
 
         if not self.available(solver):
             raise SolverError(
@@ -83,13 +84,14 @@ class CvxpyBackend(Backend):
             )
         t0 = time.perf_counter()
         sf = program.standard_form(full=True)
+        eq = equilibrate(sf)  # every LMI block scaled to entries of size 1 (same constraints)
         y = cp.Variable(sf.n)
-        A = sf.A_full.tocsr()
+        A = eq.A_full.tocsr()
         cons = [y[sf.t_index] <= sf.t_cap]
         r0 = 0
         for s in sf.sizes:
             blk = A[r0 : r0 + s * s]
-            expr = cp.reshape(sf.b_full[r0 : r0 + s * s] - blk @ y, (s, s), order="F")
+            expr = cp.reshape(eq.b_full[r0 : r0 + s * s] - blk @ y, (s, s), order="F")
             cons.append(expr >> 0)
             r0 += s * s
         prob = cp.Problem(cp.Maximize(y[sf.t_index]), cons)
@@ -117,7 +119,8 @@ class CvxpyBackend(Backend):
         }.get(prob.status, "error")
         yv = None if y.value is None else np.asarray(y.value, dtype=float).ravel()
         dv = [c.dual_value for c in cons[1:]]
-        duals = None if any(d is None for d in dv) else tuple(np.asarray(d, float) for d in dv)
+        duals = None if any(d is None for d in dv) else eq.unscale_duals(
+            tuple(np.asarray(d, float) for d in dv))
         return SolveResult(status, yv, f"cvxpy/{solver}", float(solve_time),
                            total - float(solve_time), raw, duals,
                            int(getattr(stats, "num_iters", -1) or -1))

@@ -16,7 +16,8 @@ import scipy.sparse as sp
 from ...errors import SolverError
 from ..program import LMIProgram
 from ..svec import svec_len, unsvec_blocks
-from .base import Backend, SolveResult
+from .base import Backend, SolveResult, equilibrate
+from .settings import require
 
 __all__ = ["NativeBackend"]
 
@@ -70,15 +71,16 @@ class NativeBackend(Backend):
                            out.duals, out.iterations)
 
     def _clarabel(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
-        import clarabel
+        clarabel = require("clarabel", "clarabel")
 
         t0 = time.perf_counter()
         sf = program.standard_form()
+        eq = equilibrate(sf)  # every LMI block scaled to entries of size 1 (same constraints)
         N = sf.n
         # t <= t_cap as a nonnegative-cone row: t_cap - t >= 0
         cap_row = sp.csc_matrix(([1.0], ([0], [sf.t_index])), shape=(1, N))
-        A = sp.vstack([cap_row, sf.A], format="csc")
-        b = np.concatenate([[sf.t_cap], sf.b])
+        A = sp.vstack([cap_row, eq.A], format="csc")
+        b = np.concatenate([[sf.t_cap], eq.b])
         q = np.zeros(N)
         q[sf.t_index] = -1.0
         P = sp.csc_matrix((N, N))
@@ -97,28 +99,29 @@ class NativeBackend(Backend):
         y = np.asarray(sol.x, dtype=float) if status != "infeasible" else None
         if y is not None and not np.all(np.isfinite(y)):
             y = None
-        duals = _unsvec_all(np.asarray(sol.z, dtype=float)[1:], sf.sizes)
+        duals = eq.unscale_duals(_unsvec_all(np.asarray(sol.z, dtype=float)[1:], sf.sizes))
         return SolveResult(status, y, "native/clarabel", float(sol.solve_time), build, raw,
                            duals, int(sol.iterations))
 
     def _cvxopt(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
-        import cvxopt
-        from cvxopt import solvers
+        cvxopt = require("cvxopt", "cvxopt")
+        solvers = require("cvxopt.solvers", "cvxopt")
 
         t0 = time.perf_counter()
         sf = program.standard_form(full=True)
+        eq = equilibrate(sf)  # every LMI block scaled to entries of size 1 (same constraints)
         N = sf.n
         c = np.zeros(N)
         c[sf.t_index] = -1.0
         Gl = cvxopt.spmatrix([1.0], [0], [sf.t_index], (1, N))
         hl = cvxopt.matrix([sf.t_cap])
-        Afull = sf.A_full.tocsr()
+        Afull = eq.A_full.tocsr()
         Gs, hs = [], []
         r0 = 0
         for s in sf.sizes:
             blk = Afull[r0 : r0 + s * s].tocoo()
             Gs.append(cvxopt.spmatrix(blk.data, blk.row, blk.col, (s * s, N)))
-            hs.append(cvxopt.matrix(sf.b_full[r0 : r0 + s * s].reshape(s, s, order="F")))
+            hs.append(cvxopt.matrix(eq.b_full[r0 : r0 + s * s].reshape(s, s, order="F")))
             r0 += s * s
         opts = {"show_progress": verbose, **settings}
         build = time.perf_counter() - t0
@@ -136,6 +139,6 @@ class NativeBackend(Backend):
         zs = sol.get("zs")
         duals = None
         if zs is not None and all(z is not None for z in zs):
-            duals = tuple(np.array(z, dtype=float) for z in zs)
+            duals = eq.unscale_duals(tuple(np.array(z, dtype=float) for z in zs))
         return SolveResult(status, y, "native/cvxopt", solve, build, raw, duals,
                            int(sol.get("iterations", -1) or -1))

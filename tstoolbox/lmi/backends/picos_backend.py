@@ -8,7 +8,8 @@ import numpy as np
 
 from ...errors import SolverError
 from ..program import LMIProgram
-from .base import Backend, SolveResult
+from .base import Backend, SolveResult, equilibrate
+from .settings import require
 
 __all__ = ["PicosBackend"]
 
@@ -20,13 +21,16 @@ class PicosBackend(Backend):
     solvers = ("cvxopt",)
 
     def available(self, solver: str) -> bool:
-        import picos
+        try:
+            picos = require("picos", f"picos/{solver}")
+        except SolverError:
+            return False
 
         return solver in self.solvers and solver in picos.available_solvers()
 
     def solve(self, program: LMIProgram, solver: str, *, verbose: bool = False,
               settings: dict | None = None) -> SolveResult:
-        import picos
+        picos = require("picos", f"picos/{solver}")
 
         if not self.available(solver):
             raise SolverError(
@@ -34,15 +38,16 @@ class PicosBackend(Backend):
             )
         t0 = time.perf_counter()
         sf = program.standard_form(full=True)
+        eq = equilibrate(sf)  # every LMI block scaled to entries of size 1 (same constraints)
         P = picos.Problem()
         y = picos.RealVariable("y", sf.n)
-        A = sf.A_full.tocsr()
+        A = eq.A_full.tocsr()
         P.add_constraint(y[sf.t_index] <= sf.t_cap)
         lmis = []
         r0 = 0
         for s in sf.sizes:
             blk = A[r0 : r0 + s * s]
-            expr = picos.Constant(sf.b_full[r0 : r0 + s * s]) - picos.Constant(blk) * y
+            expr = picos.Constant(eq.b_full[r0 : r0 + s * s]) - picos.Constant(blk) * y
             lmis.append(P.add_constraint(expr.reshaped((s, s)).hermitianized >> 0))
             r0 += s * s
         P.set_objective("max", y[sf.t_index])
@@ -71,8 +76,8 @@ class PicosBackend(Backend):
         yv = None if y.value is None else np.asarray(y.value, dtype=float).ravel()
         try:
             dv = [c.dual for c in lmis]
-            duals = None if any(d is None for d in dv) else tuple(
-                np.asarray(d, dtype=float) for d in dv)
+            duals = None if any(d is None for d in dv) else eq.unscale_duals(tuple(
+                np.asarray(d, dtype=float) for d in dv))
         except Exception:  # picos raises when duals were not retrieved
             duals = None
         return SolveResult(status, yv, f"picos/{solver}", solve_time, total - solve_time, raw,
