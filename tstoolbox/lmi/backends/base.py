@@ -100,7 +100,7 @@ class Equilibrated:
     scalar congruence), so ``y`` and ``t`` keep their meaning; only the numbers handed to the
     solver are of comparable size in every block. ``σ_k`` is the geometric mean of the
     magnitudes of block ``k``'s nonzero entries (constant and coefficients of the decision
-    variables, not of ``t``). Solvers' own
+    variables, not of ``t``), applied only when it lies outside ``[1e-3, 1e3]``. Solvers' own
     equilibration is bounded (Clarabel limits its scaling factors to ``[1e-4, 1e4]``), so
     without this a block with entries ``10¹¹`` next to one with entries ``10⁻¹⁰`` — a gain
     bound beside a time-scaled Lyapunov LMI — defeats them. Duals of the scaled blocks are
@@ -149,6 +149,9 @@ def equilibrate(sf: StandardForm) -> Equilibrated:
     np.add.at(cnt, blk[nzb], 1.0)
     sig = np.where(cnt > 0, np.exp(logs / np.maximum(cnt, 1.0)), 1.0)
     sig = np.where((sig > 0) & np.isfinite(sig), sig, 1.0)
+    # only blocks outside the range the solvers' own equilibration handles are rescaled, so
+    # ordinary problems reach the solver exactly as built
+    sig = np.where((sig >= 1e-3) & (sig <= 1e3), 1.0, sig)
     rs = np.repeat(1.0 / sig, rows_per)
     A = (sp.diags(rs) @ sf.A).tocsc()
     b = sf.b * rs
