@@ -279,33 +279,6 @@ def _relative_weights(cert: Certificate) -> np.ndarray | None:
     return np.clip(sc / sc.max(), MIN_WEIGHT, 1.0)
 
 
-def _relative_weights(cert: Certificate) -> np.ndarray | None:
-    """Per-LMI margin weights for the relative-margin re-solve, or None when it cannot help.
-
-    Only for an "inaccurate" verdict whose failing LMIs are all strict and negative definite
-    (``λ_max < 0``): the answer is a solution, just not by the required relative margin.
-    """
-    if cert.status != "inaccurate" or not cert.lmis:
-        return None
-    bad = [c for c in cert.lmis if not c.satisfied]
-    if not bad:  # the final check in the original coordinates failed: not a margin problem
-        return None
-    if any(c.kind != "strict" or not c.max_eig < 0 for c in bad):
-        return None
-    sc = np.array([c.scale for c in cert.lmis])
-    return np.clip(sc / sc.max(), MIN_WEIGHT, 1.0)
-
-
-def block_weights(prog: LMIProgram) -> np.ndarray:
-    """Per-LMI margin weights ``σ_k / max_strict σ`` from the size of each LMI's entries."""
-    from .backends.base import equilibrate
-
-    sig = equilibrate(prog.standard_form()).sigma
-    strict = np.array([lmi.kind == "strict" for lmi in prog.lmis])
-    top = float(sig[strict].max()) if strict.any() else 1.0
-    return np.clip(sig / top, 1e-12, 1.0)
-
-
 def _merge_times(keep: Solution, other: Solution, t_start: float, note: str) -> Solution:
     k, o = keep.certificate, other.certificate
     cert = dataclasses.replace(

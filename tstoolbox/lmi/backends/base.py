@@ -12,7 +12,7 @@ returned numbers.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -111,8 +111,8 @@ class Equilibrated:
     A: sp.csc_matrix
     b: np.ndarray
     sigma: np.ndarray
-    A_full: sp.csc_matrix | None = None
-    b_full: np.ndarray | None = None
+    A_full: sp.csc_matrix = field(default_factory=lambda: sp.csc_matrix((0, 0)))
+    b_full: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def unscale_duals(self, duals: tuple | None) -> tuple | None:
         """Dual matrices of the scaled blocks → those of the program's own LMIs."""
@@ -155,8 +155,8 @@ def equilibrate(sf: StandardForm) -> Equilibrated:
     rs = np.repeat(1.0 / sig, rows_per)
     A = (sp.diags(rs) @ sf.A).tocsc()
     b = sf.b * rs
-    A_full = b_full = None
-    if sf.A_full is not None and sf.b_full is not None and sf.A_full.shape[0] > 0:
+    A_full, b_full = sf.A_full, sf.b_full
+    if sf.A_full.shape[0] > 0:
         rf = np.repeat(1.0 / sig, np.asarray(sf.sizes, dtype=np.intp) ** 2)
         A_full = (sp.diags(rf) @ sf.A_full).tocsc()
         b_full = sf.b_full * rf
