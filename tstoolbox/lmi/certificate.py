@@ -134,8 +134,9 @@ class DualCheck:
     active — for the homogeneous conditions every solution can be brought to that scale. Each ratio compares a quantity with the size of the same LMIs' own terms, so
     scaling the data, the variables or the time by ``10^{±10}`` leaves it unchanged.
 
-    ``passed`` iff ``margin_bound ≤ tol`` (default ``1e-8``, ten times below the relative
-    margin a "feasible" verdict demands): no solution with a relative margin above ``tol``.
+    ``passed`` iff ``margin_bound ≤ tol`` (default ``1e-7``, the relative margin a "feasible"
+    verdict demands): no solution with a relative margin above ``tol`` — none that would pass
+    as "feasible", so the two verdicts exclude each other.
 
     Attributes
     ----------
@@ -196,7 +197,7 @@ def svec_blocks(mats: Any, sizes: list[int]) -> np.ndarray:
     return np.concatenate(parts) if parts else np.zeros(0)
 
 
-DUAL_TOL = 1e-8
+DUAL_TOL = 1e-7  # = the default required margin: no solution that would pass as 'feasible'
 
 
 def _block_scales(sf: Any, y: np.ndarray) -> np.ndarray:

@@ -14,10 +14,10 @@ wrong type used to surface as a raw ``TypeError``/``AttributeError`` from deep i
 
 >>> validate_settings("native", "ipm", {"max_iter": 50})
 {'max_iter': 50}
->>> validate_settings("native", "ipm", {"maxiter": 5})
+>>> validate_settings("native", "ipm", {"maxiter": 5})  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-tstoolbox.errors.InvalidInputError: solver_settings: 'maxiter' is not a setting of the ipm solver (did you mean 'max_iter'?); valid keys: early_stop, feas_tol, gap_tol, infeasible_tol, max_iter, target.
+tstoolbox.errors.InvalidInputError: solver_settings: 'maxiter' is not a setting of the ipm solver (did you mean 'max_iter'?); valid keys: ...
 """
 
 from __future__ import annotations
