@@ -55,6 +55,8 @@ def as_finite_array(
     Complex input is refused unless its imaginary part is exactly zero. ``max_abs`` (e.g.
     ``MAX_ABS`` for model matrices and gains) refuses entries larger in magnitude.
 
+    Examples
+    --------
     >>> as_finite_array([1, 2], "x").tolist()
     [1.0, 2.0]
     >>> as_finite_array([1 + 2j], "x")
@@ -91,6 +93,8 @@ def as_finite_array(
 def output_path(path: Any, name: str = "path") -> Path:
     """A file path to write: its parent directory is created, or a clear error says why not.
 
+    Examples
+    --------
     >>> import tempfile, pathlib
     >>> with tempfile.TemporaryDirectory() as d:
     ...     p = output_path(pathlib.Path(d) / "sub" / "out.h")

@@ -431,6 +431,8 @@ def as_region(region: Any, discrete: bool, *, closed_loop: bool = False) -> Regi
     ``Re s ≥ 0`` on a continuous model (the unit disk is the *discrete* stability region).
     Plain D-stability analysis (`quadratic_stability`) may ask about any disk.
 
+    Examples
+    --------
     >>> as_region(None, discrete=True)
     Disk(center=0, radius=1)
     >>> as_region(HalfPlane(0.5), discrete=True)
@@ -472,6 +474,8 @@ def stabilizing_region(region: Region, discrete: bool) -> tuple[Region, str]:
     Returns the region to design for and a note for the result ("" when nothing changed): a
     controller whose poles may leave the stability region is never what a synthesis is for.
 
+    Examples
+    --------
     >>> stabilizing_region(Disk(0.0, 1.2), discrete=True)[0]
     Disk(center=0, radius=1)
     >>> stabilizing_region(VerticalStrip(-3.0, 1.0), discrete=False)[0]
@@ -490,6 +494,8 @@ def stabilizing_region(region: Region, discrete: bool) -> tuple[Region, str]:
 def decay_region(alpha: float, dt: float | None) -> Region:
     """The region of decay rate ``alpha``: ``Re s < −α`` (continuous) or ``|z| < e^{−α dt}``.
 
+    Examples
+    --------
     >>> decay_region(0.5, None)
     HalfPlane(alpha=0.5)
     >>> decay_region(1e6, 0.1)

@@ -234,6 +234,8 @@ class TSModel:
         Informative (e.g. in the repr): the LMI front ends drop the PDC cross terms only when the
         ``B_i`` are *identical*, because only then is the omission proved harmless.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> TSModel.from_vertices([np.eye(2)] * 2, [[[0.0], [1e-13]], [[0.0], [-1e-13]]]).common_B
         False

@@ -611,6 +611,8 @@ _ADVICE = {
 def solver_advice(solver: str) -> str:
     """One sentence naming the solvers to try after an "inaccurate" answer from ``solver``.
 
+    Examples
+    --------
     >>> solver_advice("native/clarabel")
     'Try solver="ipm" (the built-in interior-point method) or solver="cvxopt" (docs/verdicts.md).'
     """

@@ -54,6 +54,8 @@ def identical_B(model: TSModel) -> bool:
     (``model.common_B`` allows a relative ``1e-12``; a nonzero difference times large gains can
     still matter, so the LMI conditions use this exact test.)
 
+    Examples
+    --------
     >>> import numpy as np
     >>> from tstoolbox import TSModel
     >>> identical_B(TSModel.from_vertices([np.eye(2)] * 2, np.ones((2, 1))))

@@ -125,6 +125,8 @@ class Equilibrated:
 def equilibrate(sf: StandardForm) -> Equilibrated:
     """Per-LMI scalar equilibration of ``sf`` (see `Equilibrated`).
 
+    Examples
+    --------
     >>> import numpy as np
     >>> from tstoolbox.lmi.program import LMIProgram
     >>> prog = LMIProgram(); X = prog.symmetric("X", 1)

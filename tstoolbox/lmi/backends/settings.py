@@ -12,6 +12,8 @@ wrong type used to surface as a raw ``TypeError``/``AttributeError`` from deep i
 * ``scs`` (through cvxpy): the documented SCS 3 settings;
 * picos: its own option names (``picos.Options``) are also accepted for ``backend="picos"``.
 
+Examples
+--------
 >>> validate_settings("native", "ipm", {"max_iter": 50})
 {'max_iter': 50}
 >>> validate_settings("native", "ipm", {"maxiter": 5})  # doctest: +ELLIPSIS
@@ -81,6 +83,8 @@ def _clarabel_types() -> dict[str, type]:
 def solver_keys(backend: str, solver: str) -> dict[str, type]:
     """The settings ``solver`` accepts through ``backend``, with their types.
 
+    Examples
+    --------
     >>> sorted(solver_keys("native", "cvxopt"))[:3]
     ['abstol', 'feastol', 'maxiters']
     """
