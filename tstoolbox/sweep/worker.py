@@ -1,0 +1,91 @@
+"""Feasibility maps: what runs in a worker (one chunk of grid points)."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+from ..errors import InvalidInputError
+from ..tsmodel import TSModel
+from .result import RESULT_STATUSES
+
+__all__: list[str] = []
+
+# ----------------------------------------------------------------------------- worker side
+def _solver_time(res: Any) -> float:
+    """``res.solver_time``, else ``res.certificate.solver_time`` (a PDCDesign), else NaN."""
+    for obj in (res, getattr(res, "certificate", None)):
+        st = getattr(obj, "solver_time", None)
+        if st is not None:
+            return float(st)
+    return math.nan
+
+
+def _evaluate_chunk(
+    make_model: Callable[..., Any],
+    labels: tuple[str, ...],
+    fns: tuple[Callable[[TSModel], Any], ...],
+    names: tuple[str, ...],
+    points: list[tuple[int, tuple[float, ...]]],
+    record_errors: bool,
+) -> list[tuple[int, list[str], list[float], list[float], float, list[tuple[str | None, str]]]]:
+    """Evaluate every method at each point of one chunk (runs in the worker)."""
+    out: list[tuple[int, list[str], list[float], list[float], float,
+                    list[tuple[str | None, str]]]] = []
+    for flat, values in points:
+        kwargs = dict(zip(names, values, strict=True))
+        where = ", ".join(f"{k}={v:g}" for k, v in kwargs.items())
+        errs: list[tuple[str | None, str]] = []
+        t0 = time.perf_counter()
+        try:
+            model = make_model(**kwargs)
+            if not isinstance(model, TSModel):
+                raise InvalidInputError(
+                    f"make_model must return a tstoolbox.TSModel; at {where} it returned "
+                    f"{type(model).__name__}."
+                )
+        except Exception as exc:
+            if not record_errors:
+                exc.add_note(f"raised by make_model({where}) in feasibility_map")
+                raise
+            n = len(fns)
+            out.append(
+                (
+                    flat,
+                    ["error"] * n,
+                    [math.nan] * n,
+                    [math.nan] * n,
+                    time.perf_counter() - t0,
+                    [(None, f"{type(exc).__name__}: {exc}")],
+                )
+            )
+            continue
+        model_time = time.perf_counter() - t0
+        statuses: list[str] = []
+        solver_times: list[float] = []
+        total_times: list[float] = []
+        for label, fn in zip(labels, fns, strict=True):
+            t1 = time.perf_counter()
+            try:
+                res = fn(model)
+                status = getattr(res, "status", None)
+                if status not in RESULT_STATUSES:
+                    raise InvalidInputError(
+                        f"method {label!r} must return a result whose .status is one of "
+                        f"{list(RESULT_STATUSES)}; at {where} it returned {type(res).__name__} "
+                        f"with status {status!r}."
+                    )
+                solver_time = _solver_time(res)
+            except Exception as exc:
+                if not record_errors:
+                    exc.add_note(f"raised by method {label!r} at {where} in feasibility_map")
+                    raise
+                status, solver_time = "error", math.nan
+                errs.append((label, f"{type(exc).__name__}: {exc}"))
+            statuses.append(status)
+            solver_times.append(solver_time)
+            total_times.append(time.perf_counter() - t1)
+        out.append((flat, statuses, solver_times, total_times, model_time, errs))
+    return out
