@@ -13,8 +13,8 @@
  *                     body-frame look-ahead model (d = 0.05 m), premise heading rate in [-1, 1]
  *                     rad/s, Disk(0, 0.996), ||u|| <= 1000 rad/s^2 from the x0 ellipsoid
  * Certificate status: feasible
- * Certificate margin: 1.05e-07 (relative; required 1.0e-07); final check in the original
- *                     coordinates 9.12e-07
+ * Certificate margin: 1.1e-07 (relative; required 1.0e-07); final check in the original
+ *                     coordinates 1.03e-06
  * Region:             Disk(center=0, radius=0.996)
  * Relaxation:         tanaka-wang
  * Bounds:             input_bound = 1000; x0 = [[2.500e-05 0.000e+00 0.000e+00 0.000e+00
@@ -45,7 +45,7 @@
  * are dropped, and so are the smallest coefficients of a gain entry while their sum stays <=
  * 2.98e-08 * min_i |K_i| (entrywise), which changes K(z) by less than rounding the vertex gains
  * to float does. Products with the same coefficient, and common leading partial sums, are
- * shared between inputs. Cost per call: 27 float multiplies and 29 float adds.
+ * shared between inputs. Cost per call: 26 float multiplies and 28 float adds.
  * cert_control_reference is the plain vertex form (memberships, then the blend), for checks.
  * C99, float only, no dynamic memory, no mutable global state.
  */
@@ -66,14 +66,14 @@ static const float cert_z_inv_width[CERT_NZ] = {5e-01f};
 
 /* Vertex gains K_i, cert_K[i][k][j] = K_i[k, j]. */
 static const float cert_K[CERT_NR][CERT_NU][CERT_NX] =
-    {{{-4.1369073e+02f, -2.5865862e+03f, 1.5640581e+03f, -3.6754883e+03f,
-       -3.176128e+01f, 1.427665e+01f, -4.127147e+01f, -5.681002e+02f},
-      {-2.9976132e+02f, 2.6831794e+03f, 1.5734137e+03f, -3.6852878e+03f,
-       1.4964407e+01f, -3.242681e+01f, -4.0878338e+01f, -5.696073e+02f}},
-     {{-2.997613e+02f, -2.6831794e+03f, 1.5734137e+03f, -3.6852876e+03f,
-       -3.242681e+01f, 1.4964407e+01f, -4.0878338e+01f, -5.6960724e+02f},
-      {-4.1369077e+02f, 2.5865862e+03f, 1.5640581e+03f, -3.6754883e+03f,
-       1.427665e+01f, -3.176128e+01f, -4.127147e+01f, -5.681003e+02f}}};
+    {{{-4.8160843e+02f, -2.801798e+03f, 1.7152538e+03f, -4.227565e+03f,
+       -3.533049e+01f, 1.4469275e+01f, -5.5174713e+01f, -6.546727e+02f},
+      {-3.792931e+02f, 2.8612686e+03f, 1.7419277e+03f, -4.331679e+03f,
+       1.4470787e+01f, -3.6040154e+01f, -5.804404e+01f, -6.7098645e+02f}},
+     {{-3.7929312e+02f, -2.8612686e+03f, 1.7419277e+03f, -4.331679e+03f,
+       -3.6040157e+01f, 1.4470788e+01f, -5.8044044e+01f, -6.7098645e+02f},
+      {-4.8160843e+02f, 2.801798e+03f, 1.7152538e+03f, -4.227565e+03f,
+       1.4469276e+01f, -3.5330494e+01f, -5.517471e+01f, -6.546727e+02f}}};
 
 /* 1 when every premise value lies in its sector bounds (the TS model, hence the design's
  * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */
@@ -129,18 +129,19 @@ static inline void cert_control_reference(const float *x, const float *z, float 
 static inline void cert_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* heading_rate */
-    const float p0 = 2.6348828e+03f * x[1];
-    const float p1 = 1.568736e+03f * x[2];
-    const float p2 = 3.680388e+03f * x[3];
-    const float p3 = 4.1074905e+01f * x[6];
-    const float p4 = 5.6885376e+02f * x[7];
-    const float p5 = 5.696473e+01f * x[0];
-    const float p6 = 4.6778045e+00f * x[2];
-    const float s0 = p5 + p6;
-    u[0] = -p0 + p1 - p2 - p3 - p4 - 3.56726e+02f * x[0] - 3.2094044e+01f * x[4] + 1.4620529e+01f * x[5]
-           + t1 * (s0 - 4.8296608e+01f * x[1] - 4.899712e+00f * x[3] - 3.327653e-01f * x[4] + 3.4387863e-01f * x[5] + 1.9656524e-01f * x[6] - 7.535068e-01f * x[7]);
-    u[1] = p0 + p1 - p2 - p3 - p4 - 3.5672604e+02f * x[0] + 1.4620528e+01f * x[4] - 3.2094044e+01f * x[5]
-           + t1 * (-s0 - 4.8296577e+01f * x[1] + 4.899713e+00f * x[3] - 3.4387833e-01f * x[4] + 3.3276504e-01f * x[5] - 1.9656526e-01f * x[6] + 7.535071e-01f * x[7]);
+    const float p0 = 4.3045078e+02f * x[0];
+    const float p1 = 2.8315334e+03f * x[1];
+    const float p2 = 1.7285908e+03f * x[2];
+    const float p3 = 4.279622e+03f * x[3];
+    const float p4 = 6.628296e+02f * x[7];
+    const float p5 = 5.1157665e+01f * x[0];
+    const float p6 = 1.3336995e+01f * x[2];
+    const float p7 = 5.205716e+01f * x[3];
+    const float s0 = p5 + p6 - p7;
+    u[0] = -p0 - p1 + p2 - p3 - p4 - 3.568532e+01f * x[4] + 1.4470032e+01f * x[5] - 5.660938e+01f * x[6]
+           + t1 * (s0 - 2.9735258e+01f * x[1] - 3.5483214e-01f * x[4] + 7.559935e-04f * x[5] - 1.4346669e+00f * x[6] - 8.156856e+00f * x[7]);
+    u[1] = -p0 + p1 + p2 - p3 - p4 + 1.4470032e+01f * x[4] - 3.568532e+01f * x[5] - 5.6609375e+01f * x[6]
+           + t1 * (-s0 - 2.9735184e+01f * x[1] - 7.5528614e-04f * x[4] + 3.5483146e-01f * x[5] + 1.434667e+00f * x[6] + 8.156857e+00f * x[7]);
 }
 
 #endif /* CERT_TSTOOLBOX_PDC_H */
