@@ -2,7 +2,7 @@
 
 The numbers in ``firmware/cost.json`` are measured under QEMU (one instruction per translation
 block, every block counted; the benchmark's count minus that of an empty step) by
-``tests/pendubot/test_pendubot_firmware.py``, which fails when they are stale by more than 10 %.
+``tests/case_pendubot/test_pendubot_firmware.py``, which fails when they are stale by more than 10 %.
 """
 
 from __future__ import annotations

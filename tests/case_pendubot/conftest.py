@@ -1,4 +1,7 @@
 """Shared, once-per-session pendubot results (the design takes a few seconds)."""
+# This folder is named case_pendubot, not pendubot: pytest puts tests/ on sys.path (tests/_soundness.py
+# and the other top-level modules are imported from there), and a tests/pendubot folder would then be
+# found as a namespace package "pendubot" before the installed case package (tests/test_import_layout.py).
 
 from __future__ import annotations
 
