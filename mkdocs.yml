@@ -106,6 +106,7 @@ nav:
       - Modelling: api/modelling.md
       - LMI regions: api/regions.md
       - PDC synthesis: api/design.md
+      - Non-quadratic design: api/nonquadratic.md
       - Analysis and LQR-then-verify: api/analysis.md
       - H∞, observers, decay, domains: api/catalog.md
       - Feasibility sweeps: api/sweeps.md

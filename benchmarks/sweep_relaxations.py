@@ -7,8 +7,9 @@ The family (continuous time, three vertices, one input; the third vertex carries
     A_3 = [[−a, −4.33], [0, 0.05]],   B_3 = [6 − b, −1]ᵀ,
 
 the other two vertices fixed. Every grid point runs ``pdc_synthesis`` with each relaxation
-(unrelaxed, Tanaka–Wang, Tuan, Pólya of degree 1) in a process pool; a marker means a verified
-certificate. Nesting none ⊆ Tanaka–Wang ⊆ {Tuan, Pólya} is visible on the map.
+(unrelaxed, Tanaka–Wang, Tuan, Pólya of degree 1, Liu–Zhang) in a process pool; a marker means a
+verified certificate. Nesting none ⊆ Tanaka–Wang ⊆ {Tuan, Pólya} and Tuan ⊆ Liu–Zhang is visible on
+the map.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
         "Tanaka–Wang": "tanaka-wang",
         "Tuan": "tuan",
         "Pólya d=1": ts.lmi.Polya(1),
+        "Liu–Zhang": "liu-zhang",
     }
     fmap = ts.feasibility_map(three_rule, grid, methods, max_workers=args.workers)
     print(fmap)

@@ -25,6 +25,7 @@ from .monomial import (
     monomial_gains,
     transform_matrix,
 )
+from .nonpdc import nonpdc_operation_count, render_nonpdc_header
 from .premises_c import PremiseFunctions, premise_functions
 from .provenance import design_provenance
 
@@ -37,7 +38,9 @@ __all__ = [
     "export_c_header",
     "hadamard_matrix",
     "monomial_gains",
+    "nonpdc_operation_count",
     "premise_functions",
     "render_c_header",
+    "render_nonpdc_header",
     "transform_matrix",
 ]

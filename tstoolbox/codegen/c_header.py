@@ -242,6 +242,12 @@ def render_c_header(
         u[0] = -x[0]
                + t1 * (-5e-01f * x[0]);
     """
+    from ..lmi.nonquadratic import NonQuadraticDesign
+
+    if isinstance(K, NonQuadraticDesign):  # u = F(h) G(h)⁻¹ x: tstoolbox/codegen/nonpdc.py
+        from .nonpdc import render_nonpdc_header
+
+        return render_nonpdc_header(model, K, prefix, design_info=design_info)
     prefix = check_prefix(prefix)
     K = _check_inputs(model, K)
     from .. import __version__
@@ -445,8 +451,11 @@ def export_c_header(
     ----------
     model : TSModel
         The TS model the gains were designed for (its premises give the sector bounds).
-    K : array (r, m, n)
-        Vertex gains with ``u = Σ_i h_i(z) K_i x`` (a ``control.dlqr`` gain enters as ``-K``).
+    K : array (r, m, n) or NonQuadraticDesign
+        Vertex gains with ``u = Σ_i h_i(z) K_i x`` (a ``control.dlqr`` gain enters as ``-K``),
+        or a [NonQuadraticDesign][tstoolbox.NonQuadraticDesign]: the header then implements
+        ``u = F(h) G(h)⁻¹ x`` (``int <prefix>_control(x, z, u)``; see
+        `tstoolbox.codegen.nonpdc`).
     path : str or path-like
         File to write; parent directories are created.
     prefix : str

@@ -24,8 +24,10 @@ from .bisect import BisectionResult, bisect_certified
 from .certificate import Certificate, DualCheck, LMICheck
 from .decay import DecayRateResult, max_decay_rate, min_disk_radius
 from .domain import DomainDesign, DomainOfAttraction, domain_of_attraction, domain_synthesis
+from .fuzzy_lyapunov import FuzzyLyapunovDesign, FuzzyLyapunovSynthesis, fuzzy_lyapunov_synthesis
 from .hinf import HinfResult, hinf_analysis, hinf_synthesis
 from .lqr import LQRVerifyResult, lqr_then_verify
+from .nonquadratic import NonQuadraticDesign, NonQuadraticSynthesis, nonquadratic_synthesis
 from .observer import (
     ObserverDesign,
     OutputFeedbackDesign,
@@ -35,7 +37,15 @@ from .observer import (
 from .options import SolveOptions
 from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
-from .relaxations import NoRelaxation, Polya, Relaxation, TanakaWang, Tuan, register_relaxation
+from .relaxations import (
+    LiuZhang,
+    NoRelaxation,
+    Polya,
+    Relaxation,
+    TanakaWang,
+    Tuan,
+    register_relaxation,
+)
 from .stability import quadratic_stability
 from .synthesis import PDCDesign, pdc_synthesis
 from .verify import verify_pdc
@@ -48,10 +58,15 @@ __all__ = [
     "DomainDesign",
     "DomainOfAttraction",
     "DualCheck",
+    "FuzzyLyapunovDesign",
+    "FuzzyLyapunovSynthesis",
     "HinfResult",
     "LMICheck",
     "LQRVerifyResult",
+    "LiuZhang",
     "NoRelaxation",
+    "NonQuadraticDesign",
+    "NonQuadraticSynthesis",
     "ObserverDesign",
     "OutputFeedbackDesign",
     "PDCDesign",
@@ -66,11 +81,13 @@ __all__ = [
     "bisect_certified",
     "domain_of_attraction",
     "domain_synthesis",
+    "fuzzy_lyapunov_synthesis",
     "hinf_analysis",
     "hinf_synthesis",
     "lqr_then_verify",
     "max_decay_rate",
     "min_disk_radius",
+    "nonquadratic_synthesis",
     "observer_synthesis",
     "output_feedback_synthesis",
     "pdc_synthesis",

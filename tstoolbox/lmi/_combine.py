@@ -99,6 +99,8 @@ def add_relaxed(
     what ``Σ_ij h_i h_j = 1`` gives in the blended inequality.
     """
     cache: dict[tuple[int, int], Aff] = {}
+    owner = combos[0].owner if combos else None  # a relaxation with its own LMIs (Liu–Zhang)
+    built = []
     for c in combos:
         F: Aff | None = None
         for i, j, w in c.weights:
@@ -107,7 +109,12 @@ def add_relaxed(
             term = cache[(i, j)] * w
             F = term if F is None else F + term
         assert F is not None
-        prog.add(f"{name} {c.label}", F, "strict", f"{c.formula}  with {formula}")
+        if owner is None:
+            prog.add(f"{name} {c.label}", F, "strict", f"{c.formula}  with {formula}")
+        else:
+            built.append((c, F))
+    if owner is not None:
+        owner.add_lmis(prog, built, tag=name, formula=f"  with {formula}")
 
 
 def recheck(cert: Certificate, prog: LMIProgram, values: dict[str, np.ndarray],

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..regions import Region
 from .program import Aff, LMIProgram, kron
-from .relaxations import Combination
+from .relaxations import Combination, Relaxation
 
 __all__ = ["add_combination_lmis", "region_lmi"]
 
@@ -94,14 +94,20 @@ def add_combination_lmis(
     *,
     K: np.ndarray | None = None,
     Ms: list[Aff] | None = None,
+    relaxation: Relaxation | None = None,
 ) -> int:
     """Add one strict LMI per (combination, region part); return how many duplicates were dropped.
 
     Give ``K`` (r, m, n) for analysis with fixed gains (``S = Σ w (A_i + B_i K_j) X``) or ``Ms``
     (list of r m×n decision matrices) for synthesis (``S = Σ w (A_i X + B_i M_j)``); with
     neither, ``S = Σ w A_i X`` (open loop). The coefficient arrays of all combinations are
-    built at once (batched einsum), not LMI by LMI.
+    built at once (batched einsum), not LMI by LMI. With ``relaxation`` the built matrices of
+    each region part are handed to ``relaxation.add_lmis`` (which may declare its own slack
+    variables, e.g. Liu–Zhang); duplicates are then kept unless ``relaxation.dedup``.
     """
+    if relaxation is None and combos and combos[0].owner is not None:
+        relaxation = combos[0].owner  # a relaxation with its own variables (Liu–Zhang)
+    dedup = relaxation is None or relaxation.dedup
     seen: set[bytes] = set()
     dropped = 0
     keep: list[tuple[Combination, float, np.ndarray, dict[int, np.ndarray]]] = []
@@ -116,7 +122,7 @@ def add_combination_lmis(
                 Aw = Aw + w * A[i]
                 Bj[j] = Bj.get(j, 0.0) + w * B[i]
         key = _key(np.array([W]), Aw, *[x for j in sorted(Bj) for x in (np.array([j]), Bj[j])])
-        if key in seen:
+        if dedup and key in seen:
             dropped += 1
             continue
         seen.add(key)
@@ -148,10 +154,15 @@ def add_combination_lmis(
         factors_of = _kron_factors(L, Mc, Ws, [k[2] for k in keep], xv, pairs, mvars,
                                    [keep[c][3][j] for c, j in pairs])
         zero = np.zeros((sz, sz))
-        for c, (combo, _, _, _) in enumerate(keep):
+        built = [(combo, Aff(zero, terms_of[c])) for c, (combo, _, _, _) in enumerate(keep)]
+        if relaxation is not None:
+            relaxation.add_lmis(prog, built, tag=f"region {part!r}",
+                                formula=f"  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(·)ᵀ for {part!r}")
+            continue
+        for combo, F in built:
             prog.add(
                 f"region {part!r} {combo.label}",
-                Aff(zero, terms_of[c]),
+                F,
                 "strict",
                 f"{combo.formula}  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(G_ij X)ᵀ for {part!r}",
                 symmetric=True,

@@ -43,7 +43,7 @@ from .certificate import Certificate, CertificateFields, LMICheck, check_program
 from .conditions import add_combination_lmis
 from .options import SolveOptions, merge_options
 from .program import LMIProgram
-from .relaxations import get_relaxation
+from .relaxations import Combination, get_relaxation
 from .stability import check_model
 from .synthesis import PDCDesign, pdc_synthesis
 from .verify import check_gains, pdc_conditions, verify_pdc
@@ -54,6 +54,9 @@ __all__ = ["DecayRateResult", "certified_decay_rate", "certified_radius", "max_d
 
 def _combo_matrices(model: TSModel, K: np.ndarray, relax: Any) -> tuple[list, list]:
     _, combos, _, _ = pdc_conditions(model, K, get_relaxation(relax))
+    # the plain weighted sums only: a relaxation's own slack variables (Liu–Zhang) are not
+    # re-checked at a fixed X; its combinations then give Tanaka–Wang-type sums (sufficient)
+    combos = [Combination(c.label, c.weights) for c in combos]
     S, W = [], []
     for c in combos:
         Sm = np.zeros((model.n_states, model.n_states))
@@ -273,7 +276,9 @@ def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None
     checks = tightened.get(res.value)
     if checks is None:
         Kp, X = gains_x(payload)  # type: ignore[misc]
-        checks, _ = _recheck_region(model, Kp, X, region_at(res.value), relax, margin)
+        checks, ok = _recheck_region(model, Kp, X, region_at(res.value), relax, margin)
+        if not ok:  # e.g. Liu–Zhang: its slack LMIs, checked in the certificate itself
+            checks = cert.lmis
     if kind == "halfplane":
         alpha, rho = res.value, float("nan")
     else:

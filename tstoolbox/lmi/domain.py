@@ -295,7 +295,8 @@ class DomainProblem(Problem):
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
         K = np.asarray(outputs["K"])
-        return {"X": values["X"], **{f"M{j + 1}": K[j] @ values["X"] for j in range(K.shape[0])}}
+        return {**values, "X": values["X"],  # (+ a relaxation's slack matrices, as received)
+                **{f"M{j + 1}": K[j] @ values["X"] for j in range(K.shape[0])}}
 
     def description(self) -> str:
         mu = self.mu

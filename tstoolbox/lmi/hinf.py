@@ -324,7 +324,7 @@ class HinfProblem(Problem):
                                for j in range(d.r)])}
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
-        out = {"X": values["X"], "tau": values["tau"]}
+        out = {**values, "X": values["X"], "tau": values["tau"]}  # (+ a relaxation's slack)
         if self.K is None:
             K = outputs["K"]
             for j in range(K.shape[0]):
@@ -373,6 +373,8 @@ def _gamma_of(problem: HinfProblem, values: dict[str, np.ndarray]) -> float:
         F0, F1 = l0.expr.value(y), l1.expr.value(y)
         E = F0 - F1  # W · diag(selector of the γ-blocks)
         dg = np.diag(E)
+        if not np.any(dg > 0):  # no γ in it (a relaxation's own LMI, e.g. Liu–Zhang's 𝕏 ≺ 0);
+            continue            # unchanged by γ, and the tightened answer is re-checked whole
         b = dg > 0.5 * dg.max()
         a = ~b
         W = float(dg[b].mean())

@@ -322,7 +322,7 @@ class ObserverProblem(Problem):
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
         Lg = outputs["L"]  # rebuild N_i = P L_i from what the user receives
-        out = {"P": values["P"]}
+        out = {**values, "P": values["P"]}  # (+ a relaxation's slack matrices, as received)
         out.update({f"N{i + 1}": values["P"] @ Lg[i] for i in range(Lg.shape[0])})
         return out
 

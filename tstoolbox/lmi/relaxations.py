@@ -25,6 +25,12 @@ closed-loop matrix for fixed ``X``, the region LMI of the blended closed loop eq
   of degree ``d + 2`` to be ``≺ 0``: for each multi-index ``α`` with ``|α| = d + 2``,
   ``Σ_{i,j : α − e_i − e_j ≥ 0} d! / (α − e_i − e_j)! · Υ_ij ≺ 0``. Degree 0 is Tanaka–Wang;
   the conditions become necessary as ``d → ∞``.
+* ``"liu-zhang"`` — slack matrices ``X_ij`` (Liu & Zhang, IEEE TFS 11(6):830-839, 2003):
+  ``Υ_ii ≺ X_ii``, ``Υ_ij + Υ_ji ⪯ X_ij + X_ijᵀ`` for ``i < j`` and the block matrix
+  ``𝕏 = [X_ij]`` (``X_ji = X_ijᵀ``) ``≺ 0``. Sufficient: for ``ζ ≠ 0``,
+  ``ζᵀ(ΣΣ h_i h_j Υ_ij)ζ = Σ_i h_i² ζᵀΥ_iiζ + Σ_{i<j} h_i h_j ζᵀ(Υ_ij + Υ_ji)ζ
+  < (h ⊗ ζ)ᵀ 𝕏 (h ⊗ ζ) < 0``. Not a weighted combination of the Υ_ij: it declares its own
+  variables and LMIs through [Relaxation.add_lmis][tstoolbox.lmi.Relaxation.add_lmis].
 
 **Reductions (never solve what is implied).** ``Υ_ij + Υ_ji = Υ_ii + Υ_jj`` whenever
 ``(B_i − B_j)(K_i − K_j) = 0`` — always when ``B_i = B_j`` — so such pairs are implied by the
@@ -46,13 +52,15 @@ import itertools
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from ..errors import InvalidInputError
 
 __all__ = [
     "RELAXATIONS",
     "Combination",
+    "LiuZhang",
     "NoRelaxation",
     "Polya",
     "Relaxation",
@@ -62,6 +70,9 @@ __all__ = [
     "get_relaxation",
     "register_relaxation",
 ]
+
+if TYPE_CHECKING:
+    from .program import Aff, LMIProgram
 
 Implied = Callable[[int, int], bool]
 
@@ -76,6 +87,9 @@ class Combination:
 
     label: str
     weights: tuple[tuple[int, int, float], ...]
+    #: set by a relaxation that adds its own variables and LMIs (Liu–Zhang): a builder that
+    #: receives only the combinations hands the built matrices to ``owner.add_lmis``
+    owner: Relaxation | None = field(default=None, compare=False, repr=False)
 
     @property
     def total(self) -> float:
@@ -132,6 +146,23 @@ class Relaxation(ABC):
     def label(self) -> str:
         """Short label for tables and sweeps (the name, with parameters if any)."""
         return self.name
+
+    #: may a builder drop combinations whose LMIs are identical? (not when each one is tied to
+    #: slack variables of its own)
+    dedup: bool = True
+
+    def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
+                 formula: str = "") -> None:
+        """Add the LMIs for one family ``Σ_ij h_i h_j Υ_ij ≺ 0`` (one region part, one k …).
+
+        A builder computes ``Σ w_ij Υ_ij`` for every combination and hands the list here;
+        ``tag`` makes LMI and variable names unique within ``prog``. Default: one strict LMI
+        ``Σ w_ij Υ_ij ≺ 0`` per combination. A relaxation with its own decision variables
+        ([LiuZhang][tstoolbox.lmi.LiuZhang]) overrides this and sets ``dedup = False``.
+        """
+        for combo, F in terms:
+            prog.add(f"{tag} {combo.label}", F, "strict", f"{combo.formula}{formula}",
+                     symmetric=True)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
@@ -242,12 +273,80 @@ class Polya(Relaxation):
         return f"Polya(degree={self.degree})"
 
 
+class LiuZhang(Relaxation):
+    """Liu–Zhang slack-matrix relaxation: ``Υ_ii ≺ X_ii``, ``Υ_ij + Υ_ji ⪯ X_ij + X_ijᵀ``, ``𝕏 ≺ 0``.
+
+    For ``r`` vertices and blocks of size ``s`` it declares ``X_ii`` (symmetric) and ``X_ij``,
+    ``i < j`` (full), all ``s × s``, and adds ``r(r+1)/2`` LMIs of size ``s`` plus one of size
+    ``r s``. Pairs are never dropped as implied (the slack ``X_ij`` must still be bounded by
+    ``Υ_ij + Υ_ji``). All its LMIs are strict here (the paper's non-strict pair conditions
+    with a strict ``𝕏 ≺ 0`` are implied by the strict ones; strictness only costs the margin).
+    Each ``X_ij`` transforms like its Υ block under a state scaling, ``X = (I ⊗ T) X̃ (I ⊗ T)``:
+    declared with the law ``("T", "T")``, which the scaling applies blockwise.
+
+    Contains Tanaka–Wang (``X_ii = Υ_ii / 2``, ``X_ij = 0``); it is *not* a superset of Tuan in
+    general (docs/theory.md), though it is on the classic three-rule map.
+
+    Examples
+    --------
+    >>> [c.label for c in LiuZhang().combinations(3)]
+    ['(0,0)', '(1,1)', '(2,2)', '(0,1)+(1,0)', '(0,2)+(2,0)', '(1,2)+(2,1)']
+    """
+
+    name = "liu-zhang"
+    reference = "Liu & Zhang, IEEE Trans. Fuzzy Syst. 11(6):830-839, 2003"
+    description = ("Liu–Zhang conditions Υ_ii ≺ X_ii, Υ_ij + Υ_ji ⪯ X_ij + X_ijᵀ (i < j) and "
+                   "[X_ij] ≺ 0 with slack matrices X_ij")
+    dedup = False
+    prefix = "LZ"
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        out = [Combination(c.label, c.weights, owner=self) for c in diagonal(r)]
+        for i, j in itertools.combinations(range(r), 2):
+            out.append(Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)),
+                                   owner=self))
+        return out
+
+    def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
+                 formula: str = "") -> None:
+        from .program import bmat
+
+        if not terms:
+            return
+        s = terms[0][1].shape[0]
+        r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
+        Xs: dict[tuple[int, int], Any] = {}
+        for i in range(r):
+            Xs[i, i] = prog.symmetric(f"{self.prefix}[{tag}] X{i},{i}", s, scale=("T", "T"))
+        for i, j in itertools.combinations(range(r), 2):
+            Xs[i, j] = prog.full(f"{self.prefix}[{tag}] X{i},{j}", s, s, scale=("T", "T"))
+            Xs[j, i] = Xs[i, j].T
+        seen = set()
+        for combo, F in terms:
+            ij = sorted({(i, j) for i, j, _ in combo.weights})
+            i, j = ij[0]
+            if len(ij) == 1 and i == j:
+                prog.add(f"{tag} LZ {combo.label}", F - Xs[i, i], "strict",
+                         f"Υ_{i},{i} − X_{i},{i} ≺ 0{formula}")
+            elif len(ij) == 2 and ij == [(i, j), (j, i)]:
+                prog.add(f"{tag} LZ {combo.label}", F - Xs[i, j] - Xs[j, i], "strict",
+                         f"Υ_{i},{j} + Υ_{j},{i} − X_{i},{j} − X_{i},{j}ᵀ ≺ 0{formula}")
+            else:  # pragma: no cover - combinations() never produces this
+                raise ValueError(f"LiuZhang cannot use combination {combo.label}")
+            seen.add((i, j))
+        if len(seen) != r * (r + 1) // 2:
+            raise ValueError("LiuZhang.add_lmis needs every (i, i) and (i, j), i < j, combination")
+        big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])
+        prog.add(f"{tag} LZ 𝕏", big, "strict", "𝕏 = [X_ij] ≺ 0 (X_ji = X_ijᵀ)")
+
+
 #: The relaxations known by name (`register_relaxation` adds one).
 RELAXATIONS: dict[str, type[Relaxation]] = {
     "none": NoRelaxation,
     "tanaka-wang": TanakaWang,
     "tuan": Tuan,
     "polya": Polya,
+    "liu-zhang": LiuZhang,
 }
 _NAMES = RELAXATIONS
 

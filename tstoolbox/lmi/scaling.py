@@ -61,10 +61,12 @@ class StateScaling:
                 continue
             val = np.asarray(values[v.name], dtype=float)
             left, right = v.scale
+            # a block variable of size q·n (e.g. a relaxation's slack over a q-row region
+            # LMI) maps back blockwise: (I_q ⊗ T) X̃ (I_q ⊗ T)
             if left is not None:
-                val = side[left][:, None] * val
+                val = np.tile(side[left], val.shape[0] // t.size)[:, None] * val
             if right is not None:
-                val = val * side[right][None, :]
+                val = val * np.tile(side[right], val.shape[1] // t.size)[None, :]
             out[v.name] = val
         return out
 

@@ -308,7 +308,8 @@ class PDCSynthesis(Problem):
         # what the user receives: X and K; M_j = K_j X (not the solver's M_j)
         Xv = values["X"]
         K = outputs["K"]
-        return {"X": Xv, **{f"M{j}": K[j] @ Xv for j in range(K.shape[0])}}
+        # (a relaxation's own slack matrices, e.g. Liu–Zhang's, pass as received)
+        return {**values, "X": Xv, **{f"M{j}": K[j] @ Xv for j in range(K.shape[0])}}
 
     def notes(self) -> list[str]:
         dup = [f"{self._dropped} duplicate LMIs dropped"] if self._dropped else []
