@@ -42,6 +42,9 @@ SAMPLES: dict[str, tuple[tuple, dict]] = {
     "observer_synthesis": ((MODEL, C), {}),
     "output_feedback_synthesis": ((MODEL, C), {}),
     "domain_synthesis": ((MODEL,), {}),
+    "nonquadratic_synthesis": ((MODEL,), {}),
+    "fuzzy_lyapunov_synthesis": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B), 1.0),
+                                 {}),
 }
 
 
