@@ -87,13 +87,12 @@ def test_liu_zhang_lmis_structure():
 
 
 def test_liu_zhang_in_the_catalog_front_ends():
-    """hinf_synthesis runs Liu–Zhang with its own slack variables (via Combination.owner)."""
-    from tstoolbox import hinf_synthesis
+    """max_decay_rate runs Liu–Zhang (region LMIs); hinf_synthesis refuses it by name (its slack
+    blocks would need the scaling law of the bounded-real-lemma blocks)."""
+    from tstoolbox import InvalidInputError, hinf_synthesis, max_decay_rate
 
     model = three_rule(1.0, -50.0)
-    h = hinf_synthesis(model, Bw=np.eye(2), Cz=np.eye(2), relaxation="liu-zhang", gamma=200.0)
-    assert h.status == "feasible", h.certificate.summary()
-    assert h.conditions == "liu-zhang"
-    assert any(k.startswith("LZ[") for k in h.certificate.variables)
-    tw = hinf_synthesis(model, Bw=np.eye(2), Cz=np.eye(2), relaxation="tanaka-wang", gamma=200.0)
-    assert tw.status == "feasible"  # Liu–Zhang contains Tanaka–Wang (X_ii = Υ_ii/2, X_ij = 0)
+    d = max_decay_rate(model, relaxation="liu-zhang", rtol=0.05)
+    assert d.status == "feasible" and d.decay_rate > 0
+    with pytest.raises(InvalidInputError, match="liu-zhang"):
+        hinf_synthesis(model, Bw=np.eye(2), Cz=np.eye(2), relaxation="liu-zhang", gamma=200.0)

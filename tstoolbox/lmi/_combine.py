@@ -100,6 +100,16 @@ def add_relaxed(
     """
     cache: dict[tuple[int, int], Aff] = {}
     owner = combos[0].owner if combos else None  # a relaxation with its own LMIs (Liu–Zhang)
+    if owner is not None:
+        # its slack blocks must map back from a state-scaled solve like these Υ_ij do; for the
+        # region LMIs that is (I_q ⊗ T)·(I_q ⊗ T), declared blockwise, but these blocks (the
+        # bounded real lemma, the observer's P-form) transform differently, and the scaling
+        # laws cannot say so yet: refuse rather than certify nothing
+        raise InvalidInputError(
+            f"relaxation={owner.name!r} is not available in this front end yet (its slack "
+            "variables need the scaling law of these LMI blocks); use 'tanaka-wang', 'tuan' or "
+            "'polya' here, or 'liu-zhang' with pdc_synthesis, verify_pdc, the decay/domain "
+            "designs and the non-quadratic designs.")
     built = []
     for c in combos:
         F: Aff | None = None

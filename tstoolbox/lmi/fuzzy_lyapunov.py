@@ -40,7 +40,6 @@ from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import HalfPlane, Region, as_region
 from ..tsmodel import TSModel
-from ._common import check_model
 from ._membership_law import MembershipLaw
 from .certificate import Certificate, CertificateFields
 from .options import SolveOptions, merge_options
@@ -48,6 +47,7 @@ from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat
 from .relaxations import Combination, get_relaxation
+from .stability import check_model
 
 __all__ = ["FuzzyLyapunovDesign", "FuzzyLyapunovSynthesis", "fuzzy_lyapunov_synthesis"]
 

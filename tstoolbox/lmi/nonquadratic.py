@@ -52,7 +52,6 @@ from .._validation import as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import Disk, Region, as_region
 from ..tsmodel import TSModel
-from ._common import check_model
 from ._membership_law import MembershipLaw
 from .certificate import Certificate, CertificateFields
 from .options import SolveOptions, merge_options
@@ -60,6 +59,7 @@ from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat
 from .relaxations import Combination, get_relaxation
+from .stability import check_model
 
 __all__ = ["NonQuadraticDesign", "NonQuadraticSynthesis", "nonquadratic_synthesis"]
 
