@@ -110,7 +110,7 @@ def add_relaxed(
             "variables need the scaling law of these LMI blocks); use 'tanaka-wang', 'tuan' or "
             "'polya' here, or 'liu-zhang' with pdc_synthesis, verify_pdc, the decay/domain "
             "designs and the non-quadratic designs.")
-    built = []
+    built: list[tuple[Combination, Aff]] = []
     for c in combos:
         F: Aff | None = None
         for i, j, w in c.weights:
