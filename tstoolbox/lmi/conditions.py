@@ -159,7 +159,7 @@ def add_combination_lmis(
             relaxation.add_lmis(prog, built, tag=f"region {part!r}",
                                 formula=f"  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(·)ᵀ for {part!r}")
             continue
-        for combo, F in built:
+        for c, (combo, F) in enumerate(built):
             prog.add(
                 f"region {part!r} {combo.label}",
                 F,
