@@ -65,6 +65,8 @@ def nonpdc_operation_count(n: int, m: int, r: int, p: int) -> dict[str, int]:
 
     Worst case of the pivot search (every comparison made; row swaps are moves, not counted).
 
+    Examples
+    --------
     >>> nonpdc_operation_count(8, 2, 4, 2)
     {'mul': 534, 'add': 462, 'div': 36, 'cmp': 36}
     """

@@ -229,6 +229,8 @@ class FuzzyLyapunovDesign(MembershipLaw, CertificateFields):
         ``control(x, h)`` (also ``design(x, h)``) is ``u = K(h) x`` and ``lyapunov(x, h)`` is
         ``V(x) = xᵀ X(h)⁻¹ x``, vectorized the same way.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> from tstoolbox import TSModel, fuzzy_lyapunov_synthesis
         >>> A = np.array([[[0.0, 1.0], [1.0, -1.0]], [[0.0, 1.0], [2.0, -1.0]]])
@@ -264,7 +266,7 @@ def fuzzy_lyapunov_synthesis(
     """Non-PDC law ``u = M(h) X(h)⁻¹ x`` with ``V = xᵀ X(h)⁻¹ x`` for ``|ḣ_k| ≤ φ_k``.
 
     Conditions (derived in the module docstring; Tanaka, Hori & Wang 2003 with the slack ``Y`` of
-    Mozelli, Palhares & Avellar 2009)::
+    Mozelli, Palhares & Avellar 2009):
 
         X_k ≻ 0,  X_k + Y ⪰ 0,  Σ w_ij (Υ_ij + Φ) ≺ 0,   Φ = Σ_k φ_k (X_k + Y),
         Υ_ij = A_i X_j + X_j A_iᵀ + B_i M_j + M_jᵀ B_iᵀ + 2α X_j.

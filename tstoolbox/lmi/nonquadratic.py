@@ -250,6 +250,8 @@ class NonQuadraticDesign(MembershipLaw, CertificateFields):
         ``control(x, h)`` (also ``design(x, h)``) is ``u = K(h) x`` and ``lyapunov(x, h)`` is
         ``V(x) = xᵀ P(h)⁻¹ x``, vectorized the same way.
 
+        Examples
+        --------
         >>> import numpy as np
         >>> from tstoolbox import TSModel, nonquadratic_synthesis
         >>> A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
