@@ -65,6 +65,7 @@ __all__ = ["Solution", "blas_single_thread", "solve_problem"]
 COMFORTABLE = 100.0
 #: The re-solve for relative margin floors the per-LMI weights here (relative to the largest).
 MIN_WEIGHT = 1e-6
+_RANK = {"feasible": 2, "infeasible": 1, "inaccurate": 0}
 WHAT_TO_DO = "What to do: docs/verdicts.md."
 
 
@@ -326,7 +327,9 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
         return first
     second = run.attempt(sc2)
     c2 = second.certificate
-    better = (c2.status == "feasible" and c.status != "feasible") or (
+    # a verdict backed by numbers beats "inaccurate": the scaled LMIs are congruent to the
+    # original ones, so a checked Farkas certificate in either scaling proves infeasibility
+    better = _RANK[c2.status] > _RANK[c.status] or (
         c2.status == c.status and c2.margin > c.margin)
     keep, other = (second, first) if better else (first, second)
     return _merge_times(
