@@ -23,6 +23,7 @@ __all__ = [
     "f32",
     "float_array",
     "fmt_number",
+    "membership_functions",
     "wrap_comment",
 ]
 
@@ -139,3 +140,48 @@ def wrap_comment(text: str, first: str = " * ", rest: str | None = None) -> list
         comment_text(text), width=96, initial_indent=first, subsequent_indent=rest,
         break_on_hyphens=False, break_long_words=False,
     )
+
+
+def membership_functions(prefix: str, P: str) -> list[str]:
+    """C lines of ``<prefix>_premises_in_bounds`` and ``<prefix>_memberships``.
+
+    Shared by every law's header: they read the tables ``<prefix>_z_lo``, ``<prefix>_z_hi`` and
+    ``<prefix>_z_inv_width`` and the sizes ``<P>_NZ``, ``<P>_NR`` the header defines.
+
+    Examples
+    --------
+    >>> lines = membership_functions("pdc", "PDC")
+    >>> lines[2], lines[-1]
+    ('static inline int pdc_premises_in_bounds(const float *z)', '}')
+    """
+    return [
+        "/* 1 when every premise value lies in its sector bounds (the TS model, hence the design's",
+        " * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */",
+        f"static inline int {prefix}_premises_in_bounds(const float *z)",
+        "{",
+        "    int j;",
+        f"    for (j = 0; j < {P}_NZ; ++j) {{",
+        f"        if (!(z[j] >= {prefix}_z_lo[j] && z[j] <= {prefix}_z_hi[j])) {{",
+        "            return 0;",
+        "        }",
+        "    }",
+        "    return 1;",
+        "}",
+        "",
+        f"/* Memberships h[0..{P}_NR-1] of the premise values z (sector nonlinearity form). */",
+        f"static inline void {prefix}_memberships(const float *z, float *h)",
+        "{",
+        f"    float w0[{P}_NZ];",
+        "    int i, j;",
+        f"    for (j = 0; j < {P}_NZ; ++j) {{",
+        f"        w0[j] = ({prefix}_z_hi[j] - z[j]) * {prefix}_z_inv_width[j];",
+        "    }",
+        f"    for (i = 0; i < {P}_NR; ++i) {{",
+        "        float hi = 1.0f;",
+        f"        for (j = 0; j < {P}_NZ; ++j) {{",
+        f"            hi *= ((i >> ({P}_NZ - 1 - j)) & 1) ? 1.0f - w0[j] : w0[j];",
+        "        }",
+        "        h[i] = hi;",
+        "    }",
+        "}",
+    ]

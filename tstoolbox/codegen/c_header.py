@@ -11,7 +11,15 @@ import numpy as np
 from .._validation import as_finite_array, output_path
 from ..errors import InvalidInputError
 from ..tsmodel import TSModel
-from ._ctext import C_KEYWORDS, check_prefix, comment_text, f32, float_array, wrap_comment
+from ._ctext import (
+    C_KEYWORDS,
+    check_prefix,
+    comment_text,
+    f32,
+    float_array,
+    membership_functions,
+    wrap_comment,
+)
 from .monomial import FLOAT32_UNIT_ROUNDOFF, MonomialGains, monomial_gains
 from .premises_c import premise_functions
 from .provenance import design_provenance
@@ -354,35 +362,8 @@ def render_c_header(
     w(f"static const float {prefix}_K[{P}_NR][{P}_NU][{P}_NX] =")
     w("    " + float_array(K, "    ") + ";")
     w("")
-    w("/* 1 when every premise value lies in its sector bounds (the TS model, hence the design's")
-    w(" * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */")
-    w(f"static inline int {prefix}_premises_in_bounds(const float *z)")
-    w("{")
-    w("    int j;")
-    w(f"    for (j = 0; j < {P}_NZ; ++j) {{")
-    w(f"        if (!(z[j] >= {prefix}_z_lo[j] && z[j] <= {prefix}_z_hi[j])) {{")
-    w("            return 0;")
-    w("        }")
-    w("    }")
-    w("    return 1;")
-    w("}")
-    w("")
-    w(f"/* Memberships h[0..{P}_NR-1] of the premise values z (sector nonlinearity form). */")
-    w(f"static inline void {prefix}_memberships(const float *z, float *h)")
-    w("{")
-    w(f"    float w0[{P}_NZ];")
-    w("    int i, j;")
-    w(f"    for (j = 0; j < {P}_NZ; ++j) {{")
-    w(f"        w0[j] = ({prefix}_z_hi[j] - z[j]) * {prefix}_z_inv_width[j];")
-    w("    }")
-    w(f"    for (i = 0; i < {P}_NR; ++i) {{")
-    w("        float hi = 1.0f;")
-    w(f"        for (j = 0; j < {P}_NZ; ++j) {{")
-    w(f"            hi *= ((i >> ({P}_NZ - 1 - j)) & 1) ? 1.0f - w0[j] : w0[j];")
-    w("        }")
-    w("        h[i] = hi;")
-    w("    }")
-    w("}")
+    for line in membership_functions(prefix, P):
+        w(line)
     w("")
     w("/* Reference PDC law in vertex form: u = sum_i h_i(z) K_i x (plain loops). */")
     w(f"static inline void {prefix}_control_reference(const float *x, const float *z, float *u)")

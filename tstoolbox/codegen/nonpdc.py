@@ -24,7 +24,14 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..tsmodel import TSModel
-from ._ctext import check_prefix, comment_text, f32, float_array, wrap_comment
+from ._ctext import (
+    check_prefix,
+    comment_text,
+    f32,
+    float_array,
+    membership_functions,
+    wrap_comment,
+)
 from .c_header import _FLOAT32_MAX
 from .premises_c import premise_functions
 from .provenance import design_provenance
@@ -189,35 +196,8 @@ def render_nonpdc_header(model: TSModel, design: Any, prefix: str = "nq", *,
     w(f"static const float {prefix}_G[{P}_NR][{P}_NX][{P}_NX] =")
     w("    " + float_array(G, "    ") + ";")
     w("")
-    w("/* 1 when every premise value lies in its sector bounds (the TS model, hence the design's")
-    w(" * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */")
-    w(f"static inline int {prefix}_premises_in_bounds(const float *z)")
-    w("{")
-    w("    int j;")
-    w(f"    for (j = 0; j < {P}_NZ; ++j) {{")
-    w(f"        if (!(z[j] >= {prefix}_z_lo[j] && z[j] <= {prefix}_z_hi[j])) {{")
-    w("            return 0;")
-    w("        }")
-    w("    }")
-    w("    return 1;")
-    w("}")
-    w("")
-    w(f"/* Memberships h[0..{P}_NR-1] of the premise values z (sector nonlinearity form). */")
-    w(f"static inline void {prefix}_memberships(const float *z, float *h)")
-    w("{")
-    w(f"    float w0[{P}_NZ];")
-    w("    int i, j;")
-    w(f"    for (j = 0; j < {P}_NZ; ++j) {{")
-    w(f"        w0[j] = ({prefix}_z_hi[j] - z[j]) * {prefix}_z_inv_width[j];")
-    w("    }")
-    w(f"    for (i = 0; i < {P}_NR; ++i) {{")
-    w("        float hi = 1.0f;")
-    w(f"        for (j = 0; j < {P}_NZ; ++j) {{")
-    w(f"            hi *= ((i >> ({P}_NZ - 1 - j)) & 1) ? 1.0f - w0[j] : w0[j];")
-    w("        }")
-    w("        h[i] = hi;")
-    w("    }")
-    w("}")
+    for line in membership_functions(prefix, P):
+        w(line)
     w("")
     w("/* G(h) = sum_i h_i G_i into M. */")
     w(f"static inline void {prefix}_blend_G(const float *h, float M[{P}_NX][{P}_NX])")
