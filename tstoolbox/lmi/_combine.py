@@ -24,7 +24,7 @@ from ..errors import InvalidInputError
 from ..tsmodel import TSModel
 from .certificate import Certificate, check_program
 from .program import Aff, LMIProgram
-from .relaxations import Combination, Relaxation
+from .relaxations import Combination, Relaxation, diagonal
 
 __all__ = [
     "add_relaxed",
@@ -80,7 +80,7 @@ def combos_for(relax: Relaxation, r: int, cross: Sequence[np.ndarray]) -> tuple[
     for c in cross:
         eq &= _equal(np.asarray(c))
     if bool(eq.all()):
-        return [Combination(f"({i},{i})", ((i, i, 1.0),)) for i in range(r)], "diagonal"
+        return diagonal(r), "diagonal"
     combos = relax.combinations(r, lambda i, j: bool(eq[i, j]))
     return combos, relax.name
 

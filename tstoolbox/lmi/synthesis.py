@@ -42,6 +42,7 @@ from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import Region, as_region, decay_region, default_region, stabilizing_region
 from ..tsmodel import TSModel
+from ._combine import combos_for
 from .certificate import Certificate, CertificateFields
 from .conditions import add_combination_lmis
 from .domain import ellipsoid_in_polytope_lmis, x0_validity_guard
@@ -49,9 +50,8 @@ from .options import SolveOptions, merge_options
 from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat
-from .relaxations import Combination, diagonal, get_relaxation
+from .relaxations import Combination, get_relaxation
 from .stability import check_model
-from .verify import identical_B
 
 __all__ = ["PDCDesign", "PDCSynthesis", "pdc_synthesis"]
 
@@ -226,13 +226,9 @@ class PDCSynthesis(Problem):
         b_scale = max(float(np.linalg.norm(B, 2, axis=(1, 2)).max()), 1e-300)
         self.m_bound = (1e3 * max(1.0, a_scale / b_scale) if m_bound is None
                         else as_positive_scalar(m_bound, "m_bound"))
-        eqB = np.all(B[:, None] == B[None, :], axis=(2, 3))  # only identical B_i drop a pair
-        if identical_B(model):
-            self.combos: list[Combination] = diagonal(r)
-            self.conditions = "diagonal"
-        else:
-            self.combos = self.relaxation.combinations(r, lambda i, j: bool(eqB[i, j]))
-            self.conditions = self.relaxation.name
+        # only identical B_i drop a pair; all identical: the r diagonal conditions ("diagonal")
+        self.combos: list[Combination]
+        self.combos, self.conditions = combos_for(self.relaxation, r, [B])
         # the bounds are stated in the original coordinates: no state scaling
         self.scalable = not (self.bounds or self.x0 is not None or self.max_gain is not None)
         self._data = StateData(model)
