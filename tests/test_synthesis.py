@@ -170,3 +170,47 @@ def test_badly_scaled_synthesis_maps_gains_back():
     assert np.abs(np.linalg.eigvals(_closed_loop(model, d.K, h))).max() < 0.98
     X, M0 = d.certificate.variables["X"], d.certificate.variables["M0"]
     np.testing.assert_allclose(d.K[0] @ X, M0, rtol=1e-8, atol=1e-12)
+
+
+
+@pytest.mark.parametrize("x0_kind", ["ball", "point", "ellipsoid"])
+def test_bounded_synthesis_is_scaled_by_congruence(x0_kind):
+    """With x0, input/output bounds and a validity region the problem is solved in scaled states
+    (x = T x̃): every solved LMI is congruent to the original one — each LMI's inertia and the
+    face values h_kᵀ X h_k are the same at corresponding values — so the verdict is the same."""
+    from tstoolbox.lmi.program import LMIProgram
+    from tstoolbox.lmi.synthesis import PDCSynthesis
+
+    base = _random_model(7, r=2, n=3, dt=0.1)
+    model = TSModel.from_vertices(base.A, base.B, C=np.array([[1.0, 0.0, 0.0]]), dt=0.1,
+                                  validity=[(-1.0, 1.0)] * 3)
+    x0 = {"ball": 0.3, "point": np.array([0.3, -0.2, 0.1]),
+          "ellipsoid": np.diag([0.3, 0.2, 0.1]) ** 2 + 0.01}[x0_kind]
+    kw = {"x0": x0, "input_bound": 50.0, "output_bound": 2.0}
+    prob = PDCSynthesis(model, Disk(0, 0.99), **kw)
+    assert prob.scalable
+    s = np.array([20.0, 1.0, 0.05])  # forced: the solve runs in x̃ = diag(s)⁻¹ x
+    d = pdc_synthesis(model, Disk(0, 0.99), scaling=s, **kw)
+    assert d.status == "feasible", d.certificate.summary()
+    assert "solved in scaled states" in d.certificate.description
+    assert d.certificate.original_margin >= d.certificate.required_margin
+    assert pdc_synthesis(model, Disk(0, 0.99), scaling=None, **kw).status == "feasible"
+    d0 = prob.data()
+    p0, p1 = LMIProgram(), LMIProgram()
+    prob.build(p0, d0)
+    prob.build(p1, d0.scaled(s))
+    X = d.X
+    vals0 = {"X": X, **{f"M{j}": d.K[j] @ X for j in range(2)}}
+    vals1 = {"X": X / np.outer(s, s), **{f"M{j}": d.K[j] @ X / s for j in range(2)}}
+    y0, y1 = p0.vector(vals0), p1.vector(vals1)
+    assert [lmi.name for lmi in p0.lmis] == [lmi.name for lmi in p1.lmis]
+    n_faces = 0
+    for a, b in zip(p0.lmis, p1.lmis, strict=True):
+        ea = np.linalg.eigvalsh(a.expr.value(y0))
+        eb = np.linalg.eigvalsh(b.expr.value(y1))
+        ta, tb = 1e-9 * np.abs(ea).max(), 1e-9 * np.abs(eb).max()
+        assert (np.sum(ea > ta), np.sum(ea < -ta)) == (np.sum(eb > tb), np.sum(eb < -tb)), a.name
+        if a.name.startswith("ellipsoid in face"):  # h_kᵀ X h_k = (T h_k)ᵀ X̃ (T h_k)
+            np.testing.assert_allclose(ea, eb, rtol=1e-10)
+            n_faces += 1
+    assert n_faces == 6

@@ -181,8 +181,11 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
 
 
 def ellipsoid_in_polytope_lmis(prog: LMIProgram, X: Any, validity: ValidityRegion,
-                               level: float = 1.0) -> None:
+                               level: float = 1.0, H: np.ndarray | None = None) -> None:
     """Add ``h_kᵀ X h_k ≤ b_k² / level`` (``{xᵀ X⁻¹ x ≤ level} ⊂ {H x ≤ b}``), non-strict.
+
+    ``H`` replaces ``validity.H`` — the normals in state-scaled coordinates (``H T``, data role
+    ``"C"``), when ``X`` is the scaled ``X̃ = T⁻¹ X T⁻¹``: ``h_kᵀ X h_k = (T h_k)ᵀ X̃ (T h_k)``.
 
     Examples
     --------
@@ -193,7 +196,8 @@ def ellipsoid_in_polytope_lmis(prog: LMIProgram, X: Any, validity: ValidityRegio
     >>> len(prog.lmis), prog.lmis[0].expr.value(np.array([1.0, 0.0, 4.0]))  # X = diag(1, 4)
     (4, array([[0.]]))
     """
-    for k, (h, b) in enumerate(zip(validity.H, validity.b, strict=True)):
+    normals = validity.H if H is None else np.asarray(H, dtype=float)
+    for k, (h, b) in enumerate(zip(normals, validity.b, strict=True)):
         F = h[None, :] @ X @ h[:, None] - (b**2 / level) * np.ones((1, 1))
         prog.add(f"ellipsoid in face {k}", F, "nonstrict", "h_kᵀ X h_k ≤ b_k²")
 

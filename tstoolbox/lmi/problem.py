@@ -21,8 +21,13 @@ Roles of data arrays (``T = diag(t)``; per-vertex arrays have a leading axis):
 | --- | --- | --- |
 | ``"A"`` | ``T⁻¹ A T`` | ``A_i``, closed-loop ``A_i + B_i K_j`` |
 | ``"B"`` | ``T⁻¹ B`` | ``B_i``, ``Bw_i``, an observer gain ``L_i`` |
-| ``"C"`` | ``C T`` | ``C_i``, ``Cz_i``, a state-feedback gain ``K_j`` |
+| ``"C"`` | ``C T`` | ``C_i``, ``Cz_i``, a state-feedback gain ``K_j``, half-space normals ``H`` |
+| ``"X"`` | ``T⁻¹ S T⁻¹`` | matrices compared with ``X``: an ellipsoid ``S`` of initial states (``X ⪰ S``), the ``I`` of ``X ⪯ x̄ I`` |
 | ``None`` | unchanged | ``Dzu``, ``Dzw``, scalars |
+
+(A role-``"X"`` matrix ``S`` stands where ``X = T X̃ T`` stands, so ``X ⪰ S ⇔ X̃ ⪰ T⁻¹ S T⁻¹``: the
+scaled LMI is congruent to the original one. A point ``x0`` in ``[[1, x0ᵀ], [x0, X]] ⪰ 0`` is
+a column with role ``"B"``.)
 
 Examples
 --------
@@ -37,6 +42,9 @@ array([[ 0.  ,  0.25],
        [-8.  , -1.  ]])
 >>> ds["Cz"]
 array([[2., 0.]])
+>>> StateData(m, S=(np.eye(2), "X")).scaled(np.array([2.0, 0.5]))["S"]
+array([[0.25, 0.  ],
+       [0.  , 4.  ]])
 """
 
 from __future__ import annotations
@@ -52,7 +60,7 @@ from .program import LMIProgram
 
 __all__ = ["ROLES", "Problem", "StateData"]
 
-ROLES = ("A", "B", "C", None)
+ROLES = ("A", "B", "C", "X", None)
 
 
 def _scale(arr: np.ndarray, role: str | None, t: np.ndarray) -> np.ndarray:
@@ -65,6 +73,8 @@ def _scale(arr: np.ndarray, role: str | None, t: np.ndarray) -> np.ndarray:
         return arr / t[:, None]
     if role == "C":
         return arr * t
+    if role == "X":
+        return arr / t[..., :, None] / t[..., None, :]
     raise ValueError(f"unknown data role {role!r}; use one of {ROLES}")
 
 

@@ -28,6 +28,14 @@ Well-posedness. Without performance bounds the conditions are homogeneous in ``(
 ``X ⪯ I`` is imposed without loss of generality; ``‖M_j‖₂ ≤ m_bound`` (each j) keeps the
 decision variables bounded (default ``1e3 · max(1, ‖A‖/‖B‖)``; it is reported as a checked
 non-strict LMI). With ``max_gain`` the normalization is ``I ⪯ X ⪯ x_bound I`` instead.
+
+State scaling. Every condition is written with data that carry their scaling role
+([StateData][tstoolbox.lmi.problem.StateData]): the x0 set ``S`` and the ``I`` of ``X ⪯ x̄ I``,
+``X ⪰ I`` and of ``‖M_j‖ ≤ m̄`` (``[[m̄ I, M_j], [M_jᵀ, m̄ I]] ⪰ 0``) have role ``"X"``
+(``T⁻¹ S T⁻¹``), a point x0 role ``"B"``, the validity normals role ``"C"`` (``H T``). In scaled
+states ``x = T x̃`` each LMI is then congruent to the original one, so problems with x0 and
+bounds are solved scaled too (only the homogeneous normalization ``X ⪯ I`` is stated in the
+solved coordinates, without loss of generality).
 """
 
 from __future__ import annotations
@@ -144,17 +152,31 @@ class PDCDesign(CertificateFields):
                    closed_loop_poles=poles, gain_norms=norms)
 
 
-def _x0_lmi(prog: LMIProgram, X: Any, x0: Any, n: int) -> str:
+def _x0_lmi(prog: LMIProgram, X: Any, x0: Any, d: StateData) -> str:
+    # stated with the data in d's coordinates, so that a state scaling is a congruence:
+    # X ⪰ S ⇔ X̃ ⪰ T⁻¹ S T⁻¹ (role "X"), [[1, x0ᵀ], [x0, X]] ⪰ 0 ⇔ the same with T⁻¹ x0 (role "B")
     if np.isscalar(x0):
-        phi = as_positive_scalar(x0, "x0")
-        prog.add("x0 ball", phi**2 * np.eye(n) - X, "nonstrict", "X ⪰ φ² I  (‖x0‖ ≤ φ)")
+        phi = float(np.asarray(x0))
+        prog.add("x0 ball", d["x0 set"] - X, "nonstrict", "X ⪰ φ² I  (‖x0‖ ≤ φ)")
         return f"‖x0‖ ≤ {phi:g}"
-    if x0.shape == (n,):
-        F = -bmat([[np.ones((1, 1)), x0[None, :]], [x0[:, None], X]])
+    if x0.ndim == 1:
+        xc = d["x0 point"]
+        F = -bmat([[np.ones((1, 1)), xc.T], [xc, X]])
         prog.add("x0 point", F, "nonstrict", "[[1, x0ᵀ], [x0, X]] ⪰ 0")
         return "x0 given"
-    prog.add("x0 ellipsoid", x0 - X, "nonstrict", "X ⪰ S  (x0ᵀ S⁻¹ x0 ≤ 1)")
+    prog.add("x0 ellipsoid", d["x0 set"] - X, "nonstrict", "X ⪰ S  (x0ᵀ S⁻¹ x0 ≤ 1)")
     return "x0 in ellipsoid"
+
+
+def _x0_data(x0: Any, n: int) -> dict[str, tuple[Any, str | None]]:
+    """The x0 set as problem data with its scaling role (see `_x0_lmi`)."""
+    if x0 is None:
+        return {}
+    if np.isscalar(x0):
+        return {"x0 set": (float(np.asarray(x0)) ** 2 * np.eye(n), "X")}
+    if x0.ndim == 1:
+        return {"x0 point": (x0[:, None], "B")}
+    return {"x0 set": (x0, "X")}
 
 
 def _check_x0(x0: Any, n: int) -> Any:
@@ -229,9 +251,17 @@ class PDCSynthesis(Problem):
         # only identical B_i drop a pair; all identical: the r diagonal conditions ("diagonal")
         self.combos: list[Combination]
         self.combos, self.conditions = combos_for(self.relaxation, r, [B])
-        # the bounds are stated in the original coordinates: no state scaling
-        self.scalable = not (self.bounds or self.x0 is not None or self.max_gain is not None)
-        self._data = StateData(model)
+        # Every condition is stated with data that transform by their role (StateData), so a
+        # state scaling x = T x̃ turns each LMI into a congruent one (same verdict): X ⪰ S into
+        # X̃ ⪰ T⁻¹ S T⁻¹, the validity faces h_kᵀ X h_k into (T h_k)ᵀ X̃ (T h_k), ‖M_j‖ ≤ m̄ into
+        # [[m̄ I, M̃_j], [M̃_jᵀ, m̄ T⁻²]] ⪰ 0 (M_j = M̃_j T) and X ⪯ x̄ I into X̃ ⪯ x̄ T⁻².
+        # Only the homogeneous normalization (X ⪯ I, ‖M̃_j‖ ≤ m̄, no x0, no max_gain) is stated
+        # in the solved coordinates: without loss of generality there.
+        self.homogeneous = self.x0 is None and self.max_gain is None
+        validity = model.validity if self.keep_in_validity else None
+        self._data = StateData(
+            model, **_x0_data(self.x0, n), **{"I_X": (np.eye(n), "X")},
+            **({} if validity is None else {"H": (validity.H, "C")}))
         self._notes: list[str] = []
         self._dropped = 0
 
@@ -246,9 +276,9 @@ class PDCSynthesis(Problem):
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms)
         if self.x0 is not None:
-            notes.append(_x0_lmi(prog, X, self.x0, n))
+            notes.append(_x0_lmi(prog, X, self.x0, d))
             if self.keep_in_validity:
-                ellipsoid_in_polytope_lmis(prog, X, self.model.validity)
+                ellipsoid_in_polytope_lmis(prog, X, self.model.validity, H=d["H"])
                 notes.append("invariant ellipsoid kept inside the validity region "
                              f"{self.model.validity!r} (h_kᵀ X h_k ≤ b_k²)")
             if not self.region.within_stability_region(d.is_discrete):
@@ -270,28 +300,31 @@ class PDCSynthesis(Problem):
                 F = -bmat([[X, X @ Ci.T], [Ci @ X, lam**2 * np.eye(Ci.shape[0])]])
                 prog.add(f"output bound C{i}", F, "nonstrict", "[[X, X C_iᵀ], [C_i X, λ² I]] ⪰ 0")
             notes.append(f"‖y‖ ≤ {lam:g}")
+        I_X = d["I_X"]  # I in d's coordinates: T⁻² when scaled (role "X")
         if self.max_gain is not None:
             kb = self.max_gain
-            prog.add("normalization X >= I", np.eye(n) - X, "nonstrict", "X ⪰ I")
-            prog.add("X bound", X - self.x_bound * np.eye(n), "normalization", "X ⪯ x_bound I")
+            prog.add("normalization X >= I", I_X - X, "nonstrict", "X ⪰ I")
+            prog.add("X bound", X - self.x_bound * I_X, "normalization", "X ⪯ x_bound I")
             for j, Mj in enumerate(Ms):
-                F = -bmat([[kb * np.eye(m), Mj], [Mj.T, kb * np.eye(n)]])
+                F = -bmat([[kb * np.eye(m), Mj], [Mj.T, kb * I_X]])
                 prog.add(f"gain bound M{j}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
-            prog.initial["X"] = 2.0 * np.eye(n)
+            prog.initial["X"] = 2.0 * I_X
             notes.append(f"‖K_i‖ ≤ {kb:g} via X ⪰ I, ‖M_i‖ ≤ k̄")
         else:
-            if self.x0 is None:  # homogeneous: X ⪯ I without loss of generality
+            if self.homogeneous:  # X ⪯ I without loss of generality
                 prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
                 prog.initial["X"] = 0.5 * np.eye(n)
+                I_M = np.eye(n)
             else:
                 xs = self.x_bound * max(1.0, _x0_scale(self.x0))
-                prog.add("X bound", X - xs * np.eye(n), "normalization", "X ⪯ x_bound I")
-                prog.initial["X"] = 2.0 * _x0_scale(self.x0) * np.eye(n) + np.eye(n)
+                prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound I")
+                prog.initial["X"] = (2.0 * _x0_scale(self.x0) + 1.0) * I_X
+                I_M = I_X
             # one small LMI per vertex (a stacked one would couple all r·m·n gain variables
             # in one block: k² s² ≈ 31 GFlop per IPM iteration at n = 12, r = 32)
             mb = self.m_bound
             for j, Mj in enumerate(Ms):
-                F = -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * np.eye(n)]])
+                F = -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * I_M]])
                 prog.add(f"M bound M{j}", F, "nonstrict", "‖M_j‖₂ ≤ m_bound")
         self._notes = notes
 

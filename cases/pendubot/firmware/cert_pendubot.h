@@ -13,8 +13,8 @@
  *                     body-frame look-ahead model (d = 0.05 m), premise heading rate in [-1, 1]
  *                     rad/s, Disk(0, 0.996), ||u|| <= 1000 rad/s^2 from the x0 ellipsoid
  * Certificate status: feasible
- * Certificate margin: 1.1e-07 (relative; required 1.0e-07); final check in the original
- *                     coordinates 1.03e-06
+ * Certificate margin: 1.08e-06 (relative; required 1.0e-07); final check in the original
+ *                     coordinates 1.08e-06
  * Region:             Disk(center=0, radius=0.996)
  * Relaxation:         tanaka-wang
  * Bounds:             input_bound = 1000; x0 = [[2.500e-05 0.000e+00 0.000e+00 0.000e+00
@@ -45,7 +45,7 @@
  * are dropped, and so are the smallest coefficients of a gain entry while their sum stays <=
  * 2.98e-08 * min_i |K_i| (entrywise), which changes K(z) by less than rounding the vertex gains
  * to float does. Products with the same coefficient, and common leading partial sums, are
- * shared between inputs. Cost per call: 26 float multiplies and 28 float adds.
+ * shared between inputs. Cost per call: 24 float multiplies and 27 float adds.
  * cert_control_reference is the plain vertex form (memberships, then the blend), for checks.
  * C99, float only, no dynamic memory, no mutable global state.
  */
@@ -66,14 +66,14 @@ static const float cert_z_inv_width[CERT_NZ] = {5e-01f};
 
 /* Vertex gains K_i, cert_K[i][k][j] = K_i[k, j]. */
 static const float cert_K[CERT_NR][CERT_NU][CERT_NX] =
-    {{{-4.8160843e+02f, -2.801798e+03f, 1.7152538e+03f, -4.227565e+03f,
-       -3.533049e+01f, 1.4469275e+01f, -5.5174713e+01f, -6.546727e+02f},
-      {-3.792931e+02f, 2.8612686e+03f, 1.7419277e+03f, -4.331679e+03f,
-       1.4470787e+01f, -3.6040154e+01f, -5.804404e+01f, -6.7098645e+02f}},
-     {{-3.7929312e+02f, -2.8612686e+03f, 1.7419277e+03f, -4.331679e+03f,
-       -3.6040157e+01f, 1.4470788e+01f, -5.8044044e+01f, -6.7098645e+02f},
-      {-4.8160843e+02f, 2.801798e+03f, 1.7152538e+03f, -4.227565e+03f,
-       1.4469276e+01f, -3.5330494e+01f, -5.517471e+01f, -6.546727e+02f}}};
+    {{{-4.410038e+02f, -1.4531395e+03f, 1.7295844e+03f, -4.1581523e+03f,
+       -2.2914177e+01f, 2.9051156e+00f, -5.032286e+01f, -6.4331146e+02f},
+      {-3.263755e+02f, 1.4660939e+03f, 1.7664436e+03f, -4.183202e+03f,
+       2.8993654e+00f, -2.2774578e+01f, -4.815862e+01f, -6.468249e+02f}},
+     {{-3.263755e+02f, -1.4660939e+03f, 1.7664436e+03f, -4.183202e+03f,
+       -2.2774578e+01f, 2.8993654e+00f, -4.815862e+01f, -6.468249e+02f},
+      {-4.410038e+02f, 1.4531395e+03f, 1.7295844e+03f, -4.1581523e+03f,
+       2.9051156e+00f, -2.2914177e+01f, -5.032286e+01f, -6.4331146e+02f}}};
 
 /* 1 when every premise value lies in its sector bounds (the TS model, hence the design's
  * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */
@@ -129,19 +129,21 @@ static inline void cert_control_reference(const float *x, const float *z, float 
 static inline void cert_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* heading_rate */
-    const float p0 = 4.3045078e+02f * x[0];
-    const float p1 = 2.8315334e+03f * x[1];
-    const float p2 = 1.7285908e+03f * x[2];
-    const float p3 = 4.279622e+03f * x[3];
-    const float p4 = 6.628296e+02f * x[7];
-    const float p5 = 5.1157665e+01f * x[0];
-    const float p6 = 1.3336995e+01f * x[2];
-    const float p7 = 5.205716e+01f * x[3];
-    const float s0 = p5 + p6 - p7;
-    u[0] = -p0 - p1 + p2 - p3 - p4 - 3.568532e+01f * x[4] + 1.4470032e+01f * x[5] - 5.660938e+01f * x[6]
-           + t1 * (s0 - 2.9735258e+01f * x[1] - 3.5483214e-01f * x[4] + 7.559935e-04f * x[5] - 1.4346669e+00f * x[6] - 8.156856e+00f * x[7]);
-    u[1] = -p0 + p1 + p2 - p3 - p4 + 1.4470032e+01f * x[4] - 3.568532e+01f * x[5] - 5.6609375e+01f * x[6]
-           + t1 * (-s0 - 2.9735184e+01f * x[1] - 7.5528614e-04f * x[4] + 3.5483146e-01f * x[5] + 1.434667e+00f * x[6] + 8.156857e+00f * x[7]);
+    const float p0 = 3.8368964e+02f * x[0];
+    const float p1 = 1.4596167e+03f * x[1];
+    const float p2 = 1.748014e+03f * x[2];
+    const float p3 = 4.1706772e+03f * x[3];
+    const float p4 = 4.9240738e+01f * x[6];
+    const float p5 = 6.450682e+02f * x[7];
+    const float p6 = 5.7314156e+01f * x[0];
+    const float p7 = 1.8429615e+01f * x[2];
+    const float p8 = 1.2524777e+01f * x[3];
+    const float p9 = 1.7567176e+00f * x[7];
+    const float s0 = p6 + p7 - p8 - p9;
+    u[0] = -p0 - p1 + p2 - p3 - p4 - p5 - 2.2844378e+01f * x[4] + 2.9022405e+00f * x[5]
+           + t1 * (s0 - 6.4771676e+00f * x[1] + 6.9799446e-02f * x[4] - 2.8750512e-03f * x[5] + 1.0821209e+00f * x[6]);
+    u[1] = -p0 + p1 + p2 - p3 - p4 - p5 + 2.9022405e+00f * x[4] - 2.2844378e+01f * x[5]
+           + t1 * (-s0 - 6.477167e+00f * x[1] + 2.8750515e-03f * x[4] - 6.9799446e-02f * x[5] - 1.0821208e+00f * x[6]);
 }
 
 #endif /* CERT_TSTOOLBOX_PDC_H */
