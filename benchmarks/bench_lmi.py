@@ -41,6 +41,7 @@ import platform
 import pstats
 import re
 import shlex
+import statistics
 import sys
 import time
 from dataclasses import asdict, dataclass
@@ -351,6 +352,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="measure the issue-16 targets (COPT, scaling, memory, n=16 r=64, first "
                          "call, fair comparison) instead of the grid")
     ap.add_argument("--no-large", action="store_true", help="--targets: skip n = 16, r = 64")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="--targets: measure the COPT/scaling pairs this many times in the run "
+                         "(the table reports the medians; a shared machine is noisy)")
+    ap.add_argument("--no-fair", action="store_true", help="--targets: skip the fair comparison")
     ap.add_argument("--child", nargs=3, metavar=("KIND", "N", "R"), help=argparse.SUPPRESS)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, help="also write the raw results here")
@@ -689,21 +694,26 @@ def run_targets(args: argparse.Namespace, argv: list[str] | None) -> int:
     if has_copt:
         run_naive(random_model(2, 2, args.seed), solver="COPT")
     res: dict[str, object] = {"command": command, "started": started, "machine": info}
-    pairs = []
-    for n, r in ((8, 16), (12, 32)):
-        model = random_model(n, r, args.seed)
-        tb = best_toolbox(model, args.repeat, budget=30.0)
-        row: dict[str, object] = {"n": n, "r": r, "lmis": n_lmis(r), "toolbox": asdict(tb)}
-        line = f"n={n} r={r}: toolbox {tb.status} total {tb.total:.3f} s solver {tb.solver_time:.3f} s"
-        if has_copt:
-            nv = run_naive(model, solver="COPT", time_limit=600.0)
-            row["copt"] = asdict(nv)
-            line += (f" | naive+COPT {'verified' if nv.verified else nv.status}: build "
-                     f"{nv.build:.3f} s, COPT solver {nv.solver_time:.3f} s")
-        print(line, flush=True)
-        pairs.append(row)
-    res["pairs"] = pairs
-    res["fair"] = fair_table(
+    rounds = []
+    for rnd in range(max(1, args.rounds)):
+        pairs = []
+        for n, r in ((8, 16), (12, 32)):
+            model = random_model(n, r, args.seed)
+            tb = best_toolbox(model, args.repeat, budget=30.0)
+            row: dict[str, object] = {"n": n, "r": r, "lmis": n_lmis(r), "toolbox": asdict(tb)}
+            line = (f"round {rnd + 1}: n={n} r={r}: toolbox {tb.status} total {tb.total:.3f} s "
+                    f"solver {tb.solver_time:.3f} s")
+            if has_copt:
+                nv = run_naive(model, solver="COPT", time_limit=600.0)
+                row["copt"] = asdict(nv)
+                line += (f" | naive+COPT {'verified' if nv.verified else nv.status}: build "
+                         f"{nv.build:.3f} s, COPT solver {nv.solver_time:.3f} s")
+            print(line, flush=True)
+            pairs.append(row)
+        rounds.append(pairs)
+    res["rounds"] = rounds
+    res["pairs"] = rounds[0]
+    res["fair"] = [] if args.no_fair else fair_table(
         random_model(8, 16, args.seed),
         [("native", "ipm"), ("native", "clarabel"), ("cvxpy", "clarabel"), ("cvxpy", "copt"),
          ("native", "cvxopt"), ("cvxpy", "cvxopt"), ("picos", "cvxopt")], args.repeat)
@@ -749,21 +759,37 @@ def render_targets(res: dict) -> str:
          f"{tuple(round(x, 2) for x in res['load_start'])} at the start, "
          f"{tuple(round(x, 2) for x in res['load_end'])} at the end (a shared 2-core machine: "
          "absolute times are noisy, the same-run ratios less so).", ""]
-    p = {(row["n"], row["r"]): row for row in res["pairs"]}
-    a, b = p[(8, 16)], p[(12, 32)]
-    ta, tb = a["toolbox"]["total"], b["toolbox"]["total"]
+    rounds = res.get("rounds") or [res["pairs"]]
+    nr = len(rounds)
+    med = statistics.median
+
+    def col(n: int, r: int, f) -> list[float]:
+        return [f(next(row for row in rd if (row["n"], row["r"]) == (n, r))) for rd in rounds]
+
+    def rng(xs: list[float], d: int = 2) -> str:
+        return "" if nr == 1 else f" (median of {nr} rounds; range {min(xs):.{d}f}–{max(xs):.{d}f})"
+
     L += ["| target | measured | verdict |", "|---|---|---|"]
-    for row in (a, b):
+    for n, r in ((8, 16), (12, 32)):
+        row = next(row for row in rounds[0] if (row["n"], row["r"]) == (n, r))
         if "copt" in row:
             c = row["copt"]
-            ratio = row["toolbox"]["total"] / c["solver_time"]
+            tt = col(n, r, lambda x: x["toolbox"]["total"])
+            tc = col(n, r, lambda x: x["copt"]["solver_time"])
+            ratios = col(n, r, lambda x: x["toolbox"]["total"] / x["copt"]["solver_time"])
+            ratio = med(ratios)
             L.append(
-                f"| n = {row['n']}, r = {row['r']}: toolbox end to end ≤ COPT's solver time alone "
-                f"(naive cvxpy formulation) | {row['toolbox']['total']:.3g} s vs {c['solver_time']:.3g} s"
+                f"| n = {n}, r = {r}: toolbox end to end ≤ COPT's solver time alone "
+                f"(naive cvxpy formulation) | {med(tt):.3g} s vs {med(tc):.3g} s"
                 f" (COPT {'verified' if c['verified'] else c['status']}; its cvxpy build another "
-                f"{c['expr_time'] + c['compile_time']:.3g} s): ratio {ratio:.2f} | {_met(ratio <= 1)} |")
-    L.append(f"| t(n = 12, r = 32) / t(n = 8, r = 16) ≤ 8 (end to end) | {tb:.3g} s / {ta:.3g} s = "
-             f"{tb / ta:.1f} | {_met(tb / ta <= 8)} |")
+                f"{c['expr_time'] + c['compile_time']:.3g} s): ratio {ratio:.2f}{rng(ratios)} | "
+                f"{_met(ratio <= 1)} |")
+    ta = med(col(8, 16, lambda x: x["toolbox"]["total"]))
+    tb = med(col(12, 32, lambda x: x["toolbox"]["total"]))
+    q = [b["toolbox"]["total"] / a["toolbox"]["total"] for a, b in
+         zip(col(8, 16, lambda x: x), col(12, 32, lambda x: x), strict=True)]
+    L.append(f"| t(n = 12, r = 32) / t(n = 8, r = 16) ≤ 8 (end to end) | {tb:.3g} s / {ta:.3g} s; "
+             f"ratio {med(q):.1f}{rng(q, 1)} | {_met(med(q) <= 8)} |")
     mem = res.get("memory_12_32", {})
     if "rss_peak" in mem:
         gb = mem["rss_peak"] / 1e9
@@ -794,6 +820,9 @@ def render_targets(res: dict) -> str:
         L.append(f"| 136-LMI case ≥ 30× faster than naive cvxpy + Clarabel, first calls (each in a "
                  f"fresh process) | {nf['first']:.3g} s vs {f8['first']:.3g} s: {q:.0f}× | "
                  f"{_met(q >= 30)} |")
+    if not res["fair"]:
+        L.append(TARGETS_END)
+        return "\n".join(L)
     L += ["", "**Fair comparison on the 136-LMI case** (n = 8, r = 16; the toolbox's own program, "
           "every back end under the same rule; 'certified' = the returned point passes the "
           "certificate's margin rule):", "",

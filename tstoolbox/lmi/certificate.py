@@ -44,7 +44,7 @@ from scipy.sparse import diags as sp_diags
 
 from .backends.base import SolveResult
 from .options import DEFAULT_MARGIN
-from .program import LMIProgram
+from .program import KronAff, LMIProgram, kron_coefficients
 
 __all__ = [
     "DEFAULT_MARGIN",
@@ -270,7 +270,7 @@ def reference_point(prog: LMIProgram, y: np.ndarray | None = None) -> tuple[np.n
     normed = np.zeros(n, dtype=bool)
     for lmi in prog.lmis:
         if lmi.kind == "normalization":
-            for v in lmi.expr.terms:
+            for v in lmi.expr.variables():
                 normed[v.offset : v.offset + v.size] = True
     if normed.any() and np.any(start):
         lo = np.where(normed, lo, 0.0)
@@ -541,6 +541,143 @@ class CertificateFields:
         return self.certificate.margin
 
 
+#: Entries of dense coefficients built at a time for the term sizes of factored LMIs.
+CHUNK_ENTRIES = 1 << 22
+
+
+def _unit_selectors(V: np.ndarray) -> np.ndarray | None:
+    """``sel (K, T, q)`` when every ``V_t`` of every LMI is made of distinct unit columns
+    (``V_t[:, j] = e_sel[t, j]``, block selectors such as ``e_β ⊗ I``), else None."""
+    K, T, _, q = V.shape
+    sel = np.argmax(np.abs(V), axis=2)  # (K, T, q)
+    unit = np.zeros_like(V)
+    kk, tt, jj = np.meshgrid(np.arange(K), np.arange(T), np.arange(q), indexing="ij")
+    unit[kk, tt, sel, jj] = 1.0
+    if not np.array_equal(V, unit):
+        return None
+    flat = np.sort(sel.reshape(K, -1), axis=1)
+    if flat.shape[1] > 1 and not np.all(np.diff(flat, axis=1) > 0):
+        return None
+    return sel
+
+
+def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -> np.ndarray:
+    """``Σ_k |A_k| |y_k|`` of one factored variable with unit-column ``V`` — exactly, without
+    the dense coefficients ``A_k = H_k + H_kᵀ`` (``H_k = Σ_t U_t E_k V_tᵀ``).
+
+    Column ``sel[t, j]`` of ``H_k`` is ``U_t E_k[:, j]``, a column of ``U_t`` or zero, so
+    ``Σ_k |y_k| |H_k| = P`` with column ``sel[t, b]`` of ``P`` equal to ``|U_t| |Y|[:, b]``
+    (``|Y|`` the matrix of ``|y_k|``). ``|H_k + H_kᵀ| = |H_k| + |H_k|ᵀ`` except on the rows and
+    columns ``C_k`` that ``H_k`` occupies, where ``|y_k| (|H_k| + |H_k|ᵀ − |H_k + H_kᵀ|)`` is
+    subtracted again (a few ``2T × 2T`` blocks per basis matrix).
+    """
+    K, T, s, p = U.shape
+    q = sel.shape[2]
+    if var.kind == "sym":
+        i, j = np.tril_indices(p)
+        Ya = np.zeros((K, p, p))
+        Ya[:, i, j] = ya
+        Ya[:, j, i] = ya
+    else:
+        Ya = ya.reshape(K, p, q)
+    Q = np.abs(U) @ Ya[:, None]  # (K, T, s, q)
+    Pt = np.zeros((K, s, s))  # Pᵀ: row sel[t, b] is column b of |U_t| |Y|
+    kk = np.arange(K)[:, None]
+    Pt[kk, sel.reshape(K, -1)] = np.swapaxes(Q, 2, 3).reshape(K, T * q, s)
+    out = Pt + np.swapaxes(Pt, 1, 2)
+    # basis matrices by their column sources: column sel[t, jc] of H_k is U_t[:, iu]
+    t_ = np.arange(T)
+    fams = []
+    if var.kind == "sym":
+        d = np.flatnonzero(i == j)
+        o = np.flatnonzero(i != j)
+        fams.append((d, np.repeat(i[d, None], T, 1), np.repeat(i[d, None], T, 1),
+                     np.tile(t_, (d.size, 1))))
+        fams.append((o, np.concatenate([np.repeat(j[o, None], T, 1),
+                                        np.repeat(i[o, None], T, 1)], 1),
+                     np.concatenate([np.repeat(i[o, None], T, 1),
+                                     np.repeat(j[o, None], T, 1)], 1),
+                     np.tile(np.concatenate([t_, t_]), (o.size, 1))))
+    else:
+        e = np.arange(p * q)
+        fams.append((e, np.repeat((e % q)[:, None], T, 1), np.repeat((e // q)[:, None], T, 1),
+                     np.tile(t_, (e.size, 1))))
+    corr = np.zeros(K * s * s)
+    for eidx, jc, iu, tt in fams:
+        if eidx.size == 0 or T * (2 if jc.shape[1] > T else 1) < 2:
+            continue  # one column per basis matrix: |h + h| = |h| + |h|, nothing to correct
+        c = sel[:, tt, jc]  # (K, E, m): the rows/columns H_k occupies
+        Hs = U[np.arange(K)[:, None, None, None], tt[None, :, None, :],
+               c[:, :, :, None], iu[None, :, None, :]]  # H_k[c_a, c_b] (K, E, m, m)
+        Ht = np.swapaxes(Hs, 2, 3)
+        D = np.abs(Hs) + np.abs(Ht) - np.abs(Hs + Ht)
+        flat = (np.arange(K)[:, None, None, None] * (s * s) + c[:, :, :, None] * s
+                + c[:, :, None, :])
+        corr += np.bincount(flat.ravel(), weights=(ya[:, eidx, None, None] * D).ravel(),
+                            minlength=K * s * s)
+    return out - corr.reshape(K, s, s)
+
+
+def _rebuilt(prog: LMIProgram, y: np.ndarray):
+    """``(ids, F, |F|-terms)`` batches: every LMI's matrix ``F(y)`` and term-size matrix
+    ``|F_0| + Σ_p |F_p| |y_p|`` (the margin rule's ``scale``), rebuilt in numpy from the
+    program's own expressions.
+
+    Factored LMIs (`KronAff`) of one shape are evaluated together from their factors: ``F``
+    without any dense coefficient array, the term sizes from dense coefficients built a chunk
+    of LMIs at a time (the same numbers as from the full arrays, in bounded memory). Other
+    LMIs one by one from their coefficient arrays.
+    """
+    ya = np.abs(y)
+    fact: dict[tuple, list[int]] = {}
+    plain: dict[int, list[int]] = {}
+    for k, lmi in enumerate(prog.lmis):
+        e = lmi.expr
+        if isinstance(e, KronAff) and e.factors:
+            key = (lmi.size, tuple((v.kind, v.shape, U.shape, V.shape)
+                                   for v, (U, V) in e.factors.items()))
+            fact.setdefault(key, []).append(k)
+        else:
+            plain.setdefault(lmi.size, []).append(k)
+    for s, ids in plain.items():
+        F = np.empty((len(ids), s, s))
+        Fa = np.empty((len(ids), s, s))
+        for r, k in enumerate(ids):
+            e = prog.lmis[k].expr
+            F[r] = e.value(y)
+            Fa[r] = np.abs(e.const)
+            for v, c in e.terms.items():
+                Fa[r] += np.abs(c) @ ya[v.offset : v.offset + v.size]
+        yield np.asarray(ids), F, Fa
+    vals: dict[Any, np.ndarray] = {}  # matrix value of each variable, computed once
+    for (s, _), ids in fact.items():
+        exprs: list[Any] = [prog.lmis[k].expr for k in ids]
+        F = np.stack([e.const for e in exprs])
+        Fa = np.abs(F)
+        for a in range(len(exprs[0].factors)):
+            vs = [list(e.factors)[a] for e in exprs]
+            U = np.stack([e.factors[v][0] for e, v in zip(exprs, vs, strict=True)])
+            V = np.stack([e.factors[v][1] for e, v in zip(exprs, vs, strict=True)])
+            for v in vs:
+                if v not in vals:
+                    vals[v] = v.value(y)
+            Y = np.stack([vals[v] for v in vs])
+            H = np.einsum("ktai,kij,ktbj->kab", U, Y, V, optimize=True)
+            F += H + np.swapaxes(H, 1, 2)
+            v0 = vs[0]
+            yv = np.stack([ya[v.offset : v.offset + v.size] for v in vs])
+            sel = _unit_selectors(V)
+            if sel is not None:
+                Fa += _unit_term_sizes(U, sel, v0, yv)
+                continue
+            step = max(1, CHUNK_ENTRIES // max(s * s * v0.shape[0] * v0.shape[1], 1))
+            for c0 in range(0, len(ids), step):
+                coef = np.abs(kron_coefficients(U[c0 : c0 + step], V[c0 : c0 + step], v0))
+                Fa[c0 : c0 + step] += (coef.reshape(-1, s * s, v0.size)
+                                       @ yv[c0 : c0 + step, :, None]).reshape(-1, s, s)
+        yield np.asarray(ids), F, Fa
+
+
 def check_program(
     prog: LMIProgram, y: np.ndarray, required_margin: float, equilibrate: bool = False
 ) -> tuple[tuple[LMICheck, ...], float]:
@@ -554,26 +691,18 @@ def check_program(
     it only stops badly scaled states (entries of X spanning many decades) from hiding the
     margin. This is how a check in the original coordinates of a state-scaled solve is made.
     """
-    sf = prog.standard_form()
     y0 = np.array(y, dtype=float, copy=True)
-    y0[sf.t_index] = 0.0
-    vals = sf.A @ y0 - sf.b  # svec(F(y)), scaled
-    absv = abs(sf.A) @ np.abs(y0) + np.abs(sf.b)
-    offsets = np.concatenate([[0], np.cumsum([s * (s + 1) // 2 for s in sf.sizes])])
-    max_eig = np.empty(len(sf.sizes))
-    scale = np.empty(len(sf.sizes))
-    sizes = np.asarray(sf.sizes)
-    for s in np.unique(sizes):
-        idx = np.flatnonzero(sizes == s)
-        i, j = np.tril_indices(s)
-        unscale = np.where(i == j, 1.0, 1.0 / np.sqrt(2.0))
-        rows = offsets[idx][:, None] + np.arange(i.size)[None, :]
-        F = np.zeros((idx.size, s, s))
-        Fa = np.zeros((idx.size, s, s))
-        F[:, i, j] = vals[rows] * unscale
-        F[:, j, i] = vals[rows] * unscale
-        Fa[:, i, j] = absv[rows] * unscale
-        Fa[:, j, i] = absv[rows] * unscale
+    y0[prog.n_vars:] = 0.0  # the margin variable t is not part of F
+    n_lmi = len(prog.lmis)
+    max_eig = np.empty(n_lmi)
+    scale = np.empty(n_lmi)
+    by_size: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
+    for ids, F, Fa in _rebuilt(prog, y0):
+        by_size.setdefault(F.shape[1], []).append((ids, F, Fa))
+    for parts in by_size.values():  # one batched eigvalsh per LMI size
+        idx = np.concatenate([p[0] for p in parts])
+        F = np.concatenate([p[1] for p in parts])
+        Fa = np.concatenate([p[2] for p in parts])
         if equilibrate:
             dg = np.sqrt(np.diagonal(Fa, axis1=1, axis2=2))
             dg = np.where(dg > 0, dg, 1.0)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..regions import Region
-from .program import Aff, LMIProgram, kron
+from .program import Aff, KronAff, LMIProgram, kron
 from .relaxations import Combination, Relaxation
 
 __all__ = ["add_combination_lmis", "region_lmi"]
@@ -100,8 +100,9 @@ def add_combination_lmis(
 
     Give ``K`` (r, m, n) for analysis with fixed gains (``S = Σ w (A_i + B_i K_j) X``) or ``Ms``
     (list of r m×n decision matrices) for synthesis (``S = Σ w (A_i X + B_i M_j)``); with
-    neither, ``S = Σ w A_i X`` (open loop). The coefficient arrays of all combinations are
-    built at once (batched einsum), not LMI by LMI. With ``relaxation`` the built matrices of
+    neither, ``S = Σ w A_i X`` (open loop). Each LMI is kept in factored form
+    ([KronAff][tstoolbox.lmi.program.KronAff]: ``H + Hᵀ`` with ``H = ½W L⊗X + M⊗S``, the
+    factors of all combinations built at once), never as dense coefficient arrays. With ``relaxation`` the built matrices of
     each region part are handed to ``relaxation.add_lmis`` (which may declare its own slack
     variables, e.g. Liu–Zhang); duplicates are then kept unless ``relaxation.dedup``.
     """
@@ -129,43 +130,27 @@ def add_combination_lmis(
         keep.append((combo, W, Aw, Bj))
     if not keep:
         return dropped
-    n = A.shape[1]
-    xv, EX = _single_var(X)  # EX: (n, n, nX)
-    Ws = np.array([k[1] for k in keep])
-    AE = np.einsum("cab,bdp->cadp", np.stack([k[2] for k in keep]), EX, optimize=True)  # A_w E_p
+    xv, _ = _single_var(X)
     mvars = [_single_var(Mj) for Mj in Ms] if Ms is not None else []
     pairs = [(c, j) for c, k in enumerate(keep) for j in sorted(k[3])]
-    if pairs:
-        FM = mvars[0][1]  # (m, n, mn), the same basis for every M_j
-        BF = np.einsum("pab,bdq->padq", np.stack([keep[c][3][j] for c, j in pairs]), FM, optimize=True)
     for part, L, Mc in ((p, *p.characteristic_matrices()) for p in region.parts):
-        q = L.shape[0]
-        sz = q * n
-        KL = np.einsum("ij,adp->iajdp", L, EX, optimize=True).reshape(sz, sz, -1)
-        KM = np.einsum("ij,cadp->ciajdp", Mc, AE, optimize=True).reshape(len(keep), sz, sz, -1)
-        coefX = Ws[:, None, None, None] * KL[None] + KM + KM.transpose(0, 2, 1, 3)
-        coefM = np.zeros((0,))
-        if pairs:
-            KB = np.einsum("ij,padq->piajdq", Mc, BF, optimize=True).reshape(len(pairs), sz, sz, -1)
-            coefM = KB + KB.transpose(0, 2, 1, 3)
-        terms_of: list[dict] = [{xv: coefX[c]} for c in range(len(keep))]
-        for pidx, (c, j) in enumerate(pairs):
-            terms_of[c][mvars[j][0]] = coefM[pidx]
-        factors_of = _kron_factors(L, Mc, Ws, [k[2] for k in keep], xv, pairs, mvars,
-                                   [keep[c][3][j] for c, j in pairs])
-        zero = np.zeros((sz, sz))
-        built = [(combo, Aff(zero, terms_of[c])) for c, (combo, _, _, _) in enumerate(keep)]
+        # factored LMIs (KronAff): no dense (size² × #variables) coefficient arrays are built
+        # here; back ends other than the built-in IPM build them on demand, LMI by LMI
+        factors_of = _kron_factors(L, Mc, [k[1] for k in keep], [k[2] for k in keep], xv,
+                                   pairs, mvars, [keep[c][3][j] for c, j in pairs])
+        zero = np.zeros((L.shape[0] * A.shape[1],) * 2)
+        built: list[tuple[Combination, Aff]] = [
+            (combo, KronAff(zero, factors_of[c])) for c, (combo, _, _, _) in enumerate(keep)]
         if relaxation is not None:
             relaxation.add_lmis(prog, built, tag=f"region {part!r}",
                                 formula=f"  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(·)ᵀ for {part!r}")
             continue
-        for c, (combo, F) in enumerate(built):
+        for combo, F in built:
             prog.add(
                 f"region {part!r} {combo.label}",
                 F,
                 "strict",
                 f"{combo.formula}  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(G_ij X)ᵀ for {part!r}",
                 symmetric=True,
-                factors=factors_of[c],
             )
     return dropped

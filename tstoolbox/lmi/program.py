@@ -34,7 +34,8 @@ import scipy.sparse as sp
 
 from .svec import tril
 
-__all__ = ["Aff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat", "kron"]
+__all__ = ["Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat",
+           "kron", "kron_coefficients"]
 
 
 #: How a decision matrix maps back from a state-scaled problem (``x = T x̃``, ``T = diag(t)``):
@@ -165,6 +166,89 @@ class Aff:
             out += c @ y[v.offset : v.offset + v.size]
         return out
 
+    def variables(self) -> tuple[Variable, ...]:
+        """The decision variables this expression depends on (without building coefficients)."""
+        return tuple(self.terms)
+
+
+def kron_coefficients(U: np.ndarray, V: np.ndarray, var: Variable) -> np.ndarray:
+    """Dense coefficients ``H(E_k) + H(E_k)ᵀ``, ``H(E) = Σ_t U_t E V_tᵀ``, of a factored term.
+
+    ``U`` (..., T, s, p), ``V`` (..., T, s, q), ``var`` the p×q variable whose basis matrices
+    ``E_k`` are meant; returns (..., s, s, var.size) (leading dimensions batch several LMIs).
+    The products ``Σ_t U_t[:, i] V_t[:, j]ᵀ`` of the unit basis are formed once (one batched
+    matrix product) and combined by index for a symmetric variable — not multiplied by the
+    (sparse) basis.
+    """
+    *lead, T, s, p = U.shape
+    q = V.shape[-1]
+    Ut = np.swapaxes(U, -1, -2).reshape(*lead, T, p * s)  # rows t, columns (i, a)
+    Vt = np.swapaxes(V, -1, -2).reshape(*lead, T, q * s)
+    G = (np.swapaxes(Ut, -1, -2) @ Vt).reshape(*lead, p, s, q, s)  # G[i, a, j, b]
+    G = np.moveaxis(G, (-4, -2), (-2, -1))  # (..., a, b, i, j): H(e_i e_jᵀ)[a, b]
+    if var.kind == "full":
+        H = G.reshape(*lead, s, s, p * q)
+    else:
+        i, j = np.tril_indices(p)
+        H = G[..., i, j]
+        off = i != j
+        H[..., off] += G[..., j[off], i[off]]
+    return H + np.swapaxes(H, -3, -2)
+
+
+class KronAff(Aff):
+    """A symmetric affine expression kept in factored form (no dense coefficient arrays).
+
+    ``F(y) = const + Σ_v (H_v(Y_v) + H_v(Y_v)ᵀ)``, ``H_v(Y) = Σ_t U_t Y V_tᵀ``, with ``factors``
+    ``{variable: (U (T, s, p), V (T, s, q))}`` and ``Y_v`` the matrix value of variable ``v``.
+    The region LMIs ``L ⊗ X + M ⊗ (A X + B M_j) + (·)ᵀ`` have this form with a handful of small
+    factors, while their dense coefficients (``s × s × #variables`` per LMI) dominated the
+    memory of large problems. ``value`` evaluates from the factors; ``terms`` builds the dense
+    coefficients *on demand* and does not keep them (back ends other than the built-in IPM,
+    arithmetic with other expressions), so a program of these holds only the factors.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> prog = LMIProgram(); X = prog.symmetric("X", 1)
+    >>> v = prog.variable("X")
+    >>> U, V = np.array([[[1.0], [0.0]]]), np.array([[[0.0], [1.0]]])   # H(X) = [[0, X], [0, 0]]
+    >>> F = KronAff(np.zeros((2, 2)), {v: (U, V)})
+    >>> F.value(np.array([3.0]))
+    array([[0., 3.],
+           [3., 0.]])
+    >>> bool(np.array_equal(F.terms[v][:, :, 0], Aff(F.const, F.terms).value(np.ones(1))))
+    True
+    """
+
+    __slots__ = ("factors",)
+
+    def __init__(self, const: np.ndarray,
+                 factors: dict[Variable, tuple[np.ndarray, np.ndarray]]) -> None:
+        self.const = np.asarray(const, dtype=float)
+        self.factors = factors
+
+    @property
+    def terms(self) -> dict[Variable, np.ndarray]:  # type: ignore[override]
+        """Dense coefficient arrays ``(s, s, size)`` per variable, built now (not cached)."""
+        return {v: kron_coefficients(U, V, v) for v, (U, V) in self.factors.items()}
+
+    def value(self, y: np.ndarray) -> np.ndarray:
+        out = self.const.copy()
+        for v, (U, V) in self.factors.items():
+            H = np.einsum("tai,ij,tbj->ab", U, v.value(y), V, optimize=True)
+            out += H + H.T
+        return out
+
+    def __mul__(self, a: float) -> Aff:
+        a = float(a)
+        return KronAff(self.const * a, {v: (a * U, V) for v, (U, V) in self.factors.items()})
+
+    __rmul__ = __mul__
+
+    def variables(self) -> tuple[Variable, ...]:
+        return tuple(self.factors)
+
 
 
 def kron(K: Any, F: Aff) -> Aff:
@@ -229,6 +313,15 @@ class LMI:
     @property
     def size(self) -> int:
         return self.expr.shape[0]
+
+    @property
+    def structured(self) -> bool:
+        """True when the expression itself is factored (`KronAff`) and ``factors`` are its own."""
+        e = self.expr
+        return (isinstance(e, KronAff) and self.factors is not None
+                and set(self.factors) == set(e.factors)
+                and all(self.factors[v][0] is U and self.factors[v][1] is V
+                        for v, (U, V) in e.factors.items()))
 
 
 @dataclass
@@ -304,7 +397,12 @@ class LMIProgram:
         expr = Aff.lift(expr)
         if expr.shape[0] != expr.shape[1]:
             raise ValueError(f"LMI {name!r} is not square: {expr.shape}")
-        if not symmetric:
+        if isinstance(expr, KronAff):  # symmetric by construction but for the constant
+            if not symmetric:
+                expr = KronAff(0.5 * (expr.const + expr.const.T), expr.factors)
+            if factors is None:
+                factors = dict(expr.factors)
+        elif not symmetric:
             expr = Aff(
                 0.5 * (expr.const + expr.const.T),
                 {v: 0.5 * (c + c.transpose(1, 0, 2)) for v, c in expr.terms.items()},
@@ -379,8 +477,9 @@ class LMIProgram:
             diag_rows = np.flatnonzero(i == j)
             ntri = i.size
             e = lmi.expr
+            terms = e.terms  # built on demand for a factored expression: once per LMI
             bs.append(-e.const[i, j] * scale)
-            for v, c in e.terms.items():
+            for v, c in terms.items():
                 blk = c[i, j, :] * scale[:, None]  # (ntri, size)
                 rr, cc = np.nonzero(blk)
                 rows.append(rr + r0)
@@ -392,7 +491,7 @@ class LMIProgram:
                 vals.append(np.full(diag_rows.size, lmi.t_weight))
             if full:
                 fbs.append(-e.const.reshape(-1, order="F"))
-                for v, c in e.terms.items():
+                for v, c in terms.items():
                     blk = c.reshape(s * s, -1, order="F")
                     rr, cc = np.nonzero(blk)
                     frows.append(rr + f0)

@@ -439,7 +439,8 @@ def _factor_slots(lmi, vs):
 
 def _dense_item(k, lmi, vs, wt, wu):
     idx = np.array([i for v in vs for i in range(v.offset, v.offset + v.size)], dtype=np.intp)
-    coef = (np.concatenate([lmi.expr.terms[v] for v in vs], axis=2) if vs
+    terms = lmi.expr.terms if vs else {}
+    coef = (np.concatenate([terms[v] for v in vs], axis=2) if vs
             else np.zeros((lmi.size, lmi.size, 0)))
     return (lmi.size, idx.size), (k, -lmi.expr.const, coef, idx, wt, wu)
 
@@ -459,9 +460,13 @@ def _kron_group(items, N) -> _Kron:
 
 def _probe(g: _Kron, prog: LMIProgram, y: np.ndarray) -> np.ndarray:
     """Per LMI of the group: do the factors reproduce the dense coefficients at a random y?"""
+    ok = np.ones(g.K, dtype=bool)
+    todo = [kk for kk, lid in enumerate(g.ids) if not prog.lmis[lid].structured]
+    if not todo:  # factored expressions (KronAff) whose factors are their definition
+        return ok
     fact = g.adj_vars(y)
-    ok = np.empty(g.K, dtype=bool)
-    for kk, lid in enumerate(g.ids):
+    for kk in todo:
+        lid = g.ids[kk]
         dense = np.zeros((g.s, g.s))
         scale = 0.0
         for v, c in prog.lmis[lid].expr.terms.items():
@@ -478,7 +483,7 @@ def _build(prog: LMIProgram, structure: str):
     dense_b: dict[tuple, list] = {}
     kron_b: dict[tuple, list] = {}
     for k, lmi in enumerate(prog.lmis):
-        vs = sorted(lmi.expr.terms, key=lambda v: v.offset)
+        vs = sorted(lmi.expr.variables(), key=lambda v: v.offset)
         strict = lmi.kind == "strict"
         wt = lmi.t_weight if strict else 0.0
         wu = 0.0 if strict else 1.0
