@@ -16,6 +16,7 @@ from pendubot.firmware_cost import COST_FILE
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "codegen"))
 import cbuild
+from header_equiv import assert_header_current
 
 HERE = Path(__file__).resolve().parent
 FW = export.FIRMWARE_DIR
@@ -23,11 +24,11 @@ U = 2.0**-24
 
 
 def test_committed_headers_are_current(certified: pendubot.CertifiedDesign, tmp_path: Path) -> None:
-    for path in export.write_certified_header(tmp_path, design=certified):
-        committed = FW / path.name
-        assert committed.read_text() == path.read_text(), (
-            f"{committed} is stale: run `pendubot export-header --design certified --out "
-            f"cases/pendubot/firmware`")
+    # same text, tables within solver noise, same compiled law (tests/codegen/header_equiv.py)
+    for path in export.write_certified_header(tmp_path / "fresh", design=certified):
+        assert_header_current(FW / path.name, path,
+                              "pendubot export-header --design certified --out cases/pendubot/firmware",
+                              tmp_path)
 
 
 def _vectors(path: Path, seed: int = 5) -> dict[str, np.ndarray]:

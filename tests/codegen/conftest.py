@@ -25,7 +25,7 @@ from tstoolbox import Premise, TSModel
 # With --doctest-modules pytest would import this file (and the helpers, which hold no doctests)
 # a second time, as a plain module named "conftest" that clashes with any other rootless
 # conftest.py (tests/case_pendubot/conftest.py). Conftest loading itself is not affected.
-collect_ignore = ["conftest.py", "cbuild.py", "cg_cases.py"]
+collect_ignore = ["conftest.py", "cbuild.py", "cg_cases.py", "header_equiv.py"]
 
 
 @pytest.fixture(scope="session")

@@ -1,4 +1,5 @@
-"""The committed pendubot header is what `pendubot export-header` writes today."""
+"""The committed pendubot header is what `pendubot export-header` writes today (up to solver noise:
+tests/codegen/header_equiv.py)."""
 
 from __future__ import annotations
 
@@ -6,11 +7,9 @@ from pathlib import Path
 
 import pytest
 from cg_cases import COMMITTED_HEADER, paper_design_function
+from header_equiv import assert_header_current
 
-REGENERATE = (
-    "python -c \"from pendubot.export import write_header; "
-    "write_header('cases/pendubot/firmware')\"  (or: pendubot export-header)"
-)
+REGENERATE = "pendubot export-header --design paper --out cases/pendubot/firmware"
 
 
 def test_committed_header_is_current(tmp_path: Path, pendubot_design) -> None:
@@ -26,14 +25,8 @@ def test_committed_header_is_current(tmp_path: Path, pendubot_design) -> None:
     assert pendubot_design.name == "pendubot"
     again = write_header(tmp_path / "cli", design=pendubot_design.design_info)
     assert again.read_bytes() == fresh.read_bytes()
-    if fresh.read_bytes() != COMMITTED_HEADER.read_bytes():
-        import difflib
-
-        diff = "".join(list(difflib.unified_diff(
-            COMMITTED_HEADER.read_text().splitlines(keepends=True),
-            fresh.read_text().splitlines(keepends=True), "committed", "regenerated"))[:60])
-        pytest.fail(f"{COMMITTED_HEADER.name} is stale; regenerate with {REGENERATE} and "
-                    f"commit it.\n{diff}")
+    # the committed copy: same text, tables within solver noise, same compiled law
+    assert_header_current(COMMITTED_HEADER, fresh, REGENERATE, tmp_path)
 
 
 def test_committed_header_records_the_design() -> None:
