@@ -5,6 +5,7 @@ and its recorded instruction count is right."""
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -29,6 +30,21 @@ def test_committed_headers_are_current(certified: pendubot.CertifiedDesign, tmp_
         assert_header_current(FW / path.name, path,
                               "pendubot export-header --design certified --out cases/pendubot/firmware",
                               tmp_path)
+
+
+def test_a_stale_certified_header_is_caught(certified: pendubot.CertifiedDesign, tmp_path: Path) -> None:
+    import tstoolbox
+
+    regen = "pendubot export-header --design certified --out cases/pendubot/firmware"
+    moved = tstoolbox.export_c_header(certified.model, certified.K * (1 + 1e-4), tmp_path / "c.h",
+                                      export.CERT_PREFIX, design_info=certified)
+    with pytest.raises(AssertionError, match=re.escape(f"Regenerate it with `{regen}`")):
+        assert_header_current(FW / export.CERT_HEADER_NAME, moved, regen, tmp_path)
+    geo = (FW / export.CERT_GEOMETRY_NAME).read_text()
+    changed = tmp_path / export.CERT_GEOMETRY_NAME
+    changed.write_text(geo.replace("CERT_LOOKAHEAD 0.05f", "CERT_LOOKAHEAD 0.06f"))
+    with pytest.raises(AssertionError, match=r"0\.05f \(line \d+\) is 0\.06f"):
+        assert_header_current(FW / export.CERT_GEOMETRY_NAME, changed, regen, tmp_path)
 
 
 def _vectors(path: Path, seed: int = 5) -> dict[str, np.ndarray]:

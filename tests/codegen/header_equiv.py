@@ -10,7 +10,10 @@ what matters instead, in three parts:
     the membership and reference functions) must be equal token for token. Only the body of the
     fast law, whose sharing/factoring of products follows exact float32 equalities and therefore
     legitimately flips with solver noise, and the numbers that describe that factoring in the
-    comment (``Cost per call: ...``, ``It keeps N of the ...``) are left out of this part.
+    comment (``Cost per call: ...``, ``It keeps N of the ...``) are left out of this part. (With
+    gains moved by 1e-7 relative noise, the certified design's fast law took 8 different
+    factorings in 40 trials, 30 to 34 multiplies; the paper's exactly mirror-symmetric gains,
+    whose monomial form has many exact zeros, took 24, 48 to 61 multiplies instead of 16.)
 (b) numbers: every numeric literal in the code outside that body (the gain and bound tables, the
     defines) must agree within ``RTOL`` relative to itself plus ``FLOOR`` relative to the largest
     magnitude of its table; integers exactly. Numbers printed in comments (margins, bounds,
@@ -30,10 +33,11 @@ Tolerances
 (numpy 2.4.6, scipy 1.17.1, cvxpy 1.9.4, clarabel 0.11.1) differ from the committed ones by at
 most 1.7e-7 relative, entrywise (the paper's LQR gains: 6.1e-8, i.e. float32 printing of values
 equal to ~1e-12; the certified LMI design: 1.7e-7); cross-platform solver/LAPACK noise is of
-that order, so 1e-5 leaves a factor ~60. A real design change moves gains by far more: a change
-of the design's weights, parameters or region by a fraction of a percent changes them by 1e-4 to
-1e-2, and ``tests/codegen/test_header_equiv.py`` shows that even a uniform 1e-4 relative
-perturbation of the gains is reported.
+that order, so 1e-5 leaves a factor ~60. A real design change moves gains by far more: a 0.1 %
+change of one physical parameter (m1, L1 or r) or of R moves the paper's per-vertex LQR gains by
+4e-4 to 4e-3 at the most affected entry (median 1.4e-4 to 6.6e-4), 40 to 400 times RTOL, and
+``tests/codegen/test_header_equiv.py`` shows that even a uniform or a random-sign 1e-4 relative
+perturbation of the gains, or 1e-3 of the smallest gain alone, is reported.
 ``FLOOR = 1e-7`` of a table's largest magnitude, for entries that are (nearly) zero: an LMI
 solution is accurate relative to its own size (interior-point tolerances ~1e-8, amplified by the
 inversion K = Y X^-1), so a structural zero comes out as noise of up to ~1e-7 of the table's
