@@ -169,3 +169,24 @@ def test_synthesis_program_keeps_no_dense_coefficients() -> None:
         dense = 8 * lmi.size**2 * sum(v.size for v in lmi.expr.variables())
         # the factors may be views of one array shared by all combinations: count them whole
         assert held < dense
+
+
+def test_batched_duplicate_keys_equal_the_reference_key() -> None:
+    from tstoolbox.lmi.conditions import _key, _key_parts
+
+    rng = np.random.default_rng(4)
+    arrs = rng.standard_normal((6, 3, 2)) * np.array([1e-13, 1.0, 1e8, 0.0, 3.0, -2.0])[:, None,
+                                                                                        None]
+    assert _key_parts(arrs) == [_key(a) for a in arrs]
+    A, B = _model(3, 1, 3, 7)
+    B[:] = B[0]  # a common B: the pairs duplicate the diagonal combinations' data
+    prog = LMIProgram()
+    X = prog.symmetric("X", 3)
+    Ms = [prog.full(f"M{j}", 1, 3) for j in range(3)]
+    A[:] = A[0]
+    dropped = add_combination_lmis(prog, ts.Disk(0, 0.9), X, diagonal(3), A, B, Ms=Ms)
+    assert dropped == 0  # each diagonal combination has its own M_j
+    K = np.zeros((3, 1, 3))
+    prog2 = LMIProgram()
+    X2 = prog2.symmetric("X", 3)
+    assert add_combination_lmis(prog2, ts.Disk(0, 0.9), X2, diagonal(3), A, B, K=K) == 2

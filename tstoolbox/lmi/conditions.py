@@ -43,7 +43,10 @@ def region_lmi(L: np.ndarray, M: np.ndarray, X: Aff, AX: Aff, weight: float = 1.
 
 def _key(*arrays: np.ndarray) -> bytes:
     """Duplicate key: each array to 12 significant digits *relative to its own largest entry*
-    (an absolute rounding made every combination of tiny matrices, e.g. B ~ 1e-13, "equal")."""
+    (an absolute rounding made every combination of tiny matrices, e.g. B ~ 1e-13, "equal").
+
+    The reference definition; `add_combination_lmis` computes the same bytes in batches
+    (`_key_parts`)."""
     parts = []
     for a in arrays:
         a = np.asarray(a, float)
@@ -52,6 +55,17 @@ def _key(*arrays: np.ndarray) -> bytes:
         if s > 0.0:
             parts.append(np.round(a / s, 12).tobytes())
     return b"".join(parts)
+
+
+def _key_parts(stack: np.ndarray) -> list[bytes]:
+    """`_key`'s bytes for each array of a stack (the same numbers, rounded in one batch)."""
+    a = np.asarray(stack, float)
+    flat = a.reshape(a.shape[0], -1)
+    sc = np.abs(flat).max(axis=1) if flat.shape[1] else np.zeros(a.shape[0])
+    R = np.round(flat / np.where(sc > 0, sc, 1.0)[:, None], 12)
+    shape = a.shape[1:]
+    return [f"{sk:.12e}{shape}".encode() + (R[c].tobytes() if sk > 0.0 else b"")
+            for c, sk in enumerate(sc.tolist())]
 
 
 def _single_var(expr: Aff):
@@ -112,6 +126,7 @@ def add_combination_lmis(
     seen: set[bytes] = set()
     dropped = 0
     keep: list[tuple[Combination, float, np.ndarray, dict[int, np.ndarray]]] = []
+    built_all = []
     for combo in combos:
         W = combo.total
         Aw = np.zeros_like(A[0])
@@ -122,12 +137,23 @@ def add_combination_lmis(
             else:
                 Aw = Aw + w * A[i]
                 Bj[j] = Bj.get(j, 0.0) + w * B[i]
-        key = _key(np.array([W]), Aw, *[x for j in sorted(Bj) for x in (np.array([j]), Bj[j])])
+        built_all.append((combo, W, Aw, Bj))
+    # the duplicate keys of `_key`, rounded in batches: (W, A_w, then (j, B_j) by j)
+    kw = _key_parts(np.array([[c[1]] for c in built_all])) if built_all else []
+    ka = _key_parts(np.stack([c[2] for c in built_all])) if built_all else []
+    bl = [(j, c[3][j]) for c in built_all for j in sorted(c[3])]
+    kj = _key_parts(np.array([[float(j)] for j, _ in bl])) if bl else []
+    kb = _key_parts(np.stack([b for _, b in bl])) if bl else []
+    pos = 0
+    for c, item in enumerate(built_all):
+        nb = len(item[3])
+        key = kw[c] + ka[c] + b"".join(kj[pos + t] + kb[pos + t] for t in range(nb))
+        pos += nb
         if dedup and key in seen:
             dropped += 1
             continue
         seen.add(key)
-        keep.append((combo, W, Aw, Bj))
+        keep.append(item)
     if not keep:
         return dropped
     xv, _ = _single_var(X)

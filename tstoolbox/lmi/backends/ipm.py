@@ -705,6 +705,8 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
             else:
                 status, reason = "inaccurate", "no feasible dual step (numerical breakdown)"
                 break
+            if verbose:
+                print(f"      steps: predictor sigma={sigma:.2e}  ap={ap:.3f} ad={ad:.3f}")
             Xs, y, Zs = Xn, yn, Zn
         except (np.linalg.LinAlgError, LinAlgError, ValueError, FloatingPointError):
             status, reason = "inaccurate", "numerical breakdown (last feasible iterate kept)"
