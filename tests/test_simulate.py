@@ -180,7 +180,7 @@ def test_callable_controller_with_time_and_its_sampling():
         return -x * 0 + np.sin(t)  # open-loop input sin(t), sampled at 0.25 s
 
     res = simulate(lambda x, u: u, law, [0.0], T=1.0, dt=0.25)
-    assert calls[1:] == [0.0, 0.25, 0.5, 0.75]  # first call is the shape probe
+    assert calls == [0.0, 0.25, 0.5, 0.75]  # once per sample, in order (the shape probe is sample 0)
     want = np.cumsum([0.0] + [0.25 * np.sin(t) for t in (0.0, 0.25, 0.5, 0.75)])
     np.testing.assert_allclose(res.x[0, :, 0], want, atol=1e-12)
 

@@ -318,7 +318,8 @@ def simulate(
         entries its ``state_index`` names); a discrete one is sampled at its model's ``dt``.
         Any other law is called as ``law(t, x) -> u`` with ``x`` of shape (N, n) (every run,
         including stopped ones, whose rows are frozen and ignored) and is sampled at ``dt`` if
-        given, else evaluated in continuous time.
+        given, else evaluated in continuous time. A sampled law is called exactly once per
+        sample, in order, so it may keep state (a computation delay, measurement noise).
     x0 : array (n,) or (N, n)
         Initial plant states.
     T : float
@@ -586,7 +587,9 @@ def simulate(
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(K):
             tk = float(t_rec[k])
-            u_k = law(tk, x)
+            # the trial call was the first sample: a law is called once per sample (so a law
+            # with memory, e.g. a delay line or a noise source, sees each sample once)
+            u_k = u0 if k == 0 else law(tk, x)
             inp: InputFn = _held(u_k, tk, actuator) if sampled else law
             us[active, k] = u_k[active]
             for j in range(n_sub_):

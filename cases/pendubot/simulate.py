@@ -30,14 +30,14 @@ from typing import Any
 
 import numpy as np
 
-from tstoolbox import TSModel
+from tstoolbox import TSModel, simulate
 from tstoolbox._validation import as_finite_array, as_positive_scalar
 from tstoolbox.errors import InvalidInputError
 
-from .controller import PDC
+from .controller import PDC, heading_premises
 from .mass_matrix import _check_params
 from .parameters import Parameters
-from .plant import PLANT_STATE_NAMES, rk4_hold
+from .plant import PLANT_STATE_NAMES, _constants, _rhs
 
 __all__ = ["Realism", "Simulation", "initial_state", "simulate_plant", "simulate_ts"]
 
@@ -190,6 +190,49 @@ def _prepare(x0: Any, T: float, Ts: float, noise_std: float, seed: int):
     return s0, n_steps, Ts, noise, noise_std
 
 
+def _loop_law(
+    law: Law,
+    n_runs: int,
+    n_steps: int,
+    Ts: float,
+    noise: np.ndarray,
+    seed: int,
+    realism: Realism | None,
+) -> tuple[Callable[[float, np.ndarray], np.ndarray], np.ndarray]:
+    """The sampled law handed to `tstoolbox.simulate`: ``law(k, state)`` plus the input noise
+    and, with ``realism``, sensor noise, the computation delay and the actuator saturation.
+    Returns it with the log of the controller's commands (before noise), filled as it runs."""
+    u_log = np.empty((n_runs, n_steps, 2))
+    R = realism
+    if R is not None:
+        meas_rng = np.random.default_rng([seed, 7])
+        sig = np.zeros(9)
+        sig[2], sig[3] = R.angle_noise
+        sig[6] = sig[7] = R.rate_noise
+        pending = [np.zeros((n_runs, 2))] * R.delay
+
+    def sampled(t: float, s: np.ndarray) -> np.ndarray:
+        k = round(t / Ts)  # tstoolbox.simulate calls a sampled law once per sample
+        if k >= n_steps:
+            return np.zeros((n_runs, 2))
+        if R is None:
+            u = np.asarray(law(k, s), dtype=float)
+            ua = u + noise[:, k]
+        else:
+            u = np.asarray(law(k, s + sig * meas_rng.standard_normal(s.shape)), dtype=float)
+            pending.append(u)
+            ua = pending.pop(0) + noise[:, k]
+            if R.alpha_max is not None:
+                ua = np.clip(ua, -R.alpha_max, R.alpha_max)
+            if R.omega_max is not None:
+                w = s[:, 4:6]
+                ua = (np.clip(w + Ts * ua, -R.omega_max, R.omega_max) - w) / Ts
+        u_log[:, k] = u
+        return ua
+
+    return sampled, u_log
+
+
 def simulate_ts(
     model: TSModel,
     controller: PDC,
@@ -202,11 +245,16 @@ def simulate_ts(
 ) -> Simulation:
     """Closed loop on the discrete TS model (vectorized over initial conditions).
 
+    Run by [tstoolbox.simulate][tstoolbox.simulate] with the TS model as a discrete map
+    (every vertex's own ``H_i``, memberships at ρ(θ3)) and θ3 propagated from the wheel
+    speeds.
+
     Parameters
     ----------
     model : TSModel
         Discrete TS model (``model.dt`` is the sample time), e.g. ``paper_design().model``.
     controller : PDC
+        Or any law ``controller(x, theta3)`` on the eight states and the heading.
     x0 : array (9,) or (N, 9)
         Initial states in the plant layout (θ3 last), e.g. from `initial_state`.
     T : float
@@ -231,22 +279,18 @@ def simulate_ts(
     if not isinstance(model, TSModel) or not model.is_discrete:
         raise InvalidInputError("model must be a discrete tstoolbox.TSModel (dt set).")
     s0, n_steps, Ts, noise, noise_std = _prepare(x0, T, model.dt, noise_std, seed)
-    N = s0.shape[0]
-    states = np.empty((N, n_steps + 1, 9))
-    u_log = np.empty((N, n_steps, 2))
-    states[:, 0] = s0
-    x, th = s0[:, :8].copy(), s0[:, 8].copy()
     k_r = p.r / p.w
-    for k in range(n_steps):
-        u = controller(x, th)
-        ua = u + noise[:, k]
-        h = controller.memberships(th)  # (N, r)
-        x_next = np.einsum("nr,rij,nj->ni", h, model.A, x) + np.einsum("nr,rij,nj->ni", h, model.B, ua)
-        th = th + k_r * (Ts * (x[:, 4] - x[:, 5]) + 0.5 * Ts**2 * (ua[:, 0] - ua[:, 1]))
-        x = x_next
-        u_log[:, k] = u
-        states[:, k + 1, :8], states[:, k + 1, 8] = x, th
-    return Simulation(np.arange(n_steps + 1) * Ts, states, u_log, noise, "ts", "acceleration", noise_std)
+
+    def step(s: np.ndarray, u: np.ndarray) -> np.ndarray:
+        h = model.memberships(heading_premises(s), tol=np.inf)
+        x = np.einsum("nr,rij,nj->ni", h, model.A, s[:, :8]) + np.einsum("nr,rij,nj->ni", h, model.B, u)
+        th = s[:, 8] + k_r * (Ts * (s[:, 4] - s[:, 5]) + 0.5 * Ts**2 * (u[:, 0] - u[:, 1]))
+        return np.column_stack([x, th])
+
+    law, u_log = _loop_law(lambda k, s: controller(s[:, :8], s[:, 8]), s0.shape[0], n_steps, Ts,
+                           noise, seed, None)
+    res = simulate(step, law, s0, n_steps * Ts, dt=Ts, discrete=True)
+    return Simulation(res.t, res.x, u_log, noise, "ts", "acceleration", noise_std)
 
 
 def run_plant(
@@ -272,8 +316,10 @@ def run_plant(
     returns (N, 2) wheel-acceleration commands. ``constants`` (per-run plant constants, see
     `pendubot.plant.plant_constants`) overrides ``params`` for the plant; ``noise`` (N, K, 2)
     replaces the drawn input noise; ``realism`` adds saturation, sensor noise and delay
-    ([Realism][pendubot.simulate.Realism]). See [`simulate_plant`][pendubot.simulate_plant] for the
-    rest.
+    ([Realism][pendubot.simulate.Realism]). The loop is run by
+    [tstoolbox.simulate][tstoolbox.simulate] (fixed-step RK4, zero-order hold; the Figure 4
+    inner speed loop as its ``actuator``); a run whose state becomes non-finite is NaN from
+    there on. See [`simulate_plant`][pendubot.simulate_plant] for the rest.
     """
     p = _check_params(params)
     if scheme not in ("acceleration", "velocity"):
@@ -288,47 +334,29 @@ def run_plant(
         # RK4 at 2 ms is accurate to ~1e-6 here (the open-loop modes are ~12 rad/s); the
         # exponential forcing of the inner lag wants h <= tau / 2 (wheel speeds to ~1e-5).
         n_sub = max(5, int(np.ceil(2 * Ts / tau))) if scheme == "velocity" else 5
-    N = s0.shape[0]
-    states = np.empty((N, n_steps + 1, 9))
-    u_log = np.empty((N, n_steps, 2))
-    states[:, 0] = s0
-    s = s0.copy()
+    k_plant = _constants(p) if constants is None else constants
+
+    def f(s: np.ndarray, a: np.ndarray) -> np.ndarray:
+        return _rhs(s, a, k_plant)
+
+    actuator = None
+    if scheme == "velocity":
+        # The lag is linear, so within the sample the wheel acceleration is known exactly:
+        # ω(t) = ω_ref + (ω[k] − ω_ref) e^{−t/τ}, α(t) = (ω_ref − ω[k]) e^{−t/τ} / τ, with
+        # ω_ref − ω[k] = Ts α[k]. RK4 then only has to integrate a smooth forcing.
+        def actuator(ua: np.ndarray, t: float, _s: np.ndarray) -> np.ndarray:
+            return (Ts * ua / tau) * np.exp(-t / tau)
+
+    sampled, u_log = _loop_law(law, s0.shape[0], n_steps, Ts, noise, seed, realism)
     every = max(1, n_steps // 20)
-    R = realism
-    if R is not None:
-        meas_rng = np.random.default_rng([seed, 7])
-        sig = np.zeros(9)
-        sig[2], sig[3] = R.angle_noise
-        sig[6] = sig[7] = R.rate_noise
-        pending = [np.zeros((N, 2))] * R.delay
-    for k in range(n_steps):
-        if R is None:
-            u = np.asarray(law(k, s), dtype=float)
-            ua = u + noise[:, k]
-        else:
-            meas = s + sig * meas_rng.standard_normal(s.shape)
-            u = np.asarray(law(k, meas), dtype=float)
-            pending.append(u)
-            ua = pending.pop(0) + noise[:, k]
-            if R.alpha_max is not None:
-                ua = np.clip(ua, -R.alpha_max, R.alpha_max)
-            if R.omega_max is not None:
-                w = s[:, 4:6]
-                ua = (np.clip(w + Ts * ua, -R.omega_max, R.omega_max) - w) / Ts
-        if scheme == "acceleration":
-            s = rk4_hold(s, ua, Ts, p, n_sub=n_sub, constants=constants)
-        else:
-            # The lag is linear, so within the sample the wheel acceleration is known exactly:
-            # ω(t) = ω_ref + (ω[k] − ω_ref) e^{−t/τ}, α(t) = (ω_ref − ω[k]) e^{−t/τ} / τ, with
-            # ω_ref − ω[k] = Ts α[k]. RK4 then only has to integrate a smooth forcing.
-            jump = Ts * ua / tau
-            s = rk4_hold(s, lambda _st, t, jump=jump: jump * np.exp(-t / tau), Ts, p, n_sub=n_sub,
-                         constants=constants)
-        u_log[:, k] = u
-        states[:, k + 1] = s
-        if progress is not None and (k % every == 0 or k == n_steps - 1):
-            progress(k + 1, n_steps)
-    return Simulation(np.arange(n_steps + 1) * Ts, states, u_log, noise, "nonlinear", scheme, noise_std)
+    report = None
+    if progress is not None:
+        def report(k: int, n: int) -> None:
+            if (k - 1) % every == 0 or k == n:
+                progress(k, n)
+    res = simulate(f, sampled, s0, n_steps * Ts, dt=Ts, n_sub=int(n_sub), actuator=actuator,
+                   progress=report)
+    return Simulation(res.t, res.x, u_log, noise, "nonlinear", scheme, noise_std)
 
 
 def simulate_plant(

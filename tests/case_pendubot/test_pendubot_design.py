@@ -82,7 +82,7 @@ def test_body_frame_design_is_heading_invariant_and_schur() -> None:
     bf = pendubot.body_frame_design()
     th = np.linspace(-np.pi, np.pi, 37)
     pdc = pendubot.PDC(bf.K, bf.model)
-    Kb = pdc.gain(th)
+    Kb = pdc.gain_at(th)
     c, s = np.cos(th), np.sin(th)
     Rt = np.stack([np.stack([c, s], -1), np.stack([-s, c], -1)], -2)  # R(θ3)ᵀ
     np.testing.assert_allclose(Kb[:, :, :2], bf.K0[None, :, :2] @ Rt, atol=1e-9)
