@@ -168,13 +168,52 @@ def feasibility_map(
     >>> fmap.status.tolist()
     [['feasible', 'infeasible'], ['feasible', 'feasible']]
     """
+    names, axes = _check_grid(grid)
+    labels, fns = _resolve_methods(methods, options)
+    _check_run_options(make_model, on_error, progress, chunksize, max_workers, executor)
+    if executor is None or isinstance(executor, ProcessPoolExecutor):
+        _check_picklable(make_model, "make_model")
+        for label, fn in zip(labels, fns, strict=True):
+            _check_picklable(fn, f"method {label!r}")
+
+    shape = tuple(len(a) for a in axes)
+    n_points = math.prod(shape)
+    points = [
+        (flat, tuple(a[i].item() for a, i in zip(axes, np.unravel_index(flat, shape), strict=True)))
+        for flat in range(n_points)
+    ]
+    chunks = [points[k : k + chunksize] for k in range(0, n_points, chunksize)]
+    record = on_error == "record"
+
+    def task(chunk: list[tuple[int, tuple[float, ...]]]) -> tuple[Any, ...]:
+        return (_evaluate_chunk, make_model, labels, fns, names, chunk, record)
+
+    table = _Table(names, axes, labels)
+    bar = _Progress(n_points, progress)
+    t0 = time.perf_counter()
+    try:
+        if isinstance(executor, str):  # "serial"
+            desc = "serial"
+            for chunk in chunks:
+                fn, *args = task(chunk)
+                table.store(fn(*args))
+                bar.update(len(chunk))
+        else:
+            desc = _run_on_executor(executor, max_workers, chunks, task, table, bar)
+    finally:
+        bar.close()
+    return table.result(wall_time=time.perf_counter() - t0, executor=desc)
+
+
+def _check_run_options(
+    make_model: Any, on_error: Any, progress: Any, chunksize: Any, max_workers: Any, executor: Any
+) -> None:
+    """Refuse bad arguments of `feasibility_map` before anything runs."""
     if not callable(make_model):
         raise InvalidInputError(
             f"make_model must be a callable make_model(**point) -> TSModel; received "
             f"{type(make_model).__name__}."
         )
-    names, axes = _check_grid(grid)
-    labels, fns = _resolve_methods(methods, options)
     if on_error not in ("raise", "record"):
         raise InvalidInputError(f"on_error must be 'raise' or 'record'; received {on_error!r}.")
     if not isinstance(progress, bool):
@@ -195,123 +234,120 @@ def feasibility_map(
             raise InvalidInputError(
                 f"max_workers must be an integer >= 1; received {max_workers!r}."
             )
-
-    shape = tuple(len(a) for a in axes)
-    n_points = math.prod(shape)
-    points = [
-        (flat, tuple(a[i].item() for a, i in zip(axes, np.unravel_index(flat, shape), strict=True)))
-        for flat in range(n_points)
-    ]
-    chunks = [points[k : k + chunksize] for k in range(0, n_points, chunksize)]
-    record = on_error == "record"
-
-    serial = isinstance(executor, str) and executor == "serial"
-    if isinstance(executor, str) and not serial:
+    if isinstance(executor, str) and executor != "serial":
         raise InvalidInputError(
             f"executor must be None, 'serial' or an object with a submit() method; received {executor!r}."
         )
-    if not serial and executor is not None and not callable(getattr(executor, "submit", None)):
+    if executor is not None and not isinstance(executor, str) and not callable(
+        getattr(executor, "submit", None)
+    ):
         raise InvalidInputError(
             "executor must be None, 'serial' or a concurrent.futures-style object with a "
             f"submit(fn, *args) method; received {type(executor).__name__}."
         )
-    if executor is None or isinstance(executor, ProcessPoolExecutor):
-        _check_picklable(make_model, "make_model")
-        for label, fn in zip(labels, fns, strict=True):
-            _check_picklable(fn, f"method {label!r}")
 
-    n_m = len(labels)
-    status = np.full((n_m, n_points), "", dtype=_STATUS_DTYPE)
-    solver_time = np.full((n_m, n_points), math.nan)
-    total_time = np.full((n_m, n_points), math.nan)
-    model_time = np.full(n_points, math.nan)
-    errors: list[PointError] = []
 
-    def store(rows: list[Any]) -> None:
+class _Table:
+    """The map's arrays, filled point by point as chunk results arrive (in any order)."""
+
+    def __init__(self, names: tuple[str, ...], axes: tuple[np.ndarray, ...], labels: tuple[str, ...]) -> None:
+        self.names, self.axes, self.labels = names, axes, labels
+        self.shape = tuple(len(a) for a in axes)
+        n_m, n_points = len(labels), math.prod(self.shape)
+        self.status = np.full((n_m, n_points), "", dtype=_STATUS_DTYPE)
+        self.solver_time = np.full((n_m, n_points), math.nan)
+        self.total_time = np.full((n_m, n_points), math.nan)
+        self.model_time = np.full(n_points, math.nan)
+        self.errors: list[PointError] = []
+
+    def store(self, rows: list[Any]) -> None:
         for flat, sts, sts_t, tot_t, m_t, errs in rows:
-            status[:, flat] = sts
-            solver_time[:, flat] = sts_t
-            total_time[:, flat] = tot_t
-            model_time[flat] = m_t
-            idx = tuple(int(i) for i in np.unravel_index(flat, shape))
-            pt = {k: a[i].item() for k, a, i in zip(names, axes, idx, strict=True)}
-            errors.extend(PointError(m, pt, idx, msg) for m, msg in errs)
+            self.status[:, flat] = sts
+            self.solver_time[:, flat] = sts_t
+            self.total_time[:, flat] = tot_t
+            self.model_time[flat] = m_t
+            idx = tuple(int(i) for i in np.unravel_index(flat, self.shape))
+            pt = {k: a[i].item() for k, a, i in zip(self.names, self.axes, idx, strict=True)}
+            self.errors.extend(PointError(m, pt, idx, msg) for m, msg in errs)
 
-    bar = _Progress(n_points, progress)
-    t0 = time.perf_counter()
+    def store_error(self, flat: int, why: str) -> None:
+        """Mark every method at one point ``"error"`` with the cause."""
+        n_m = len(self.labels)
+        self.store([(flat, ["error"] * n_m, [math.nan] * n_m, [math.nan] * n_m, math.nan,
+                     [(label, why) for label in self.labels])])
+
+    def result(self, *, wall_time: float, executor: str) -> FeasibilityMap:
+        n_m, shape = len(self.labels), self.shape
+        return FeasibilityMap(
+            names=self.names,
+            axes=self.axes,
+            methods=self.labels,
+            status=_readonly(self.status.reshape(n_m, *shape)),
+            solver_time=_readonly(self.solver_time.reshape(n_m, *shape)),
+            total_time=_readonly(self.total_time.reshape(n_m, *shape)),
+            model_time=_readonly(self.model_time.reshape(shape)),
+            wall_time=wall_time,
+            executor=executor,
+            errors=tuple(sorted(self.errors, key=lambda e: (e.index, e.method or ""))),
+        )
+
+
+def _run_on_executor(
+    executor: Any,
+    max_workers: int | None,
+    chunks: list[list[tuple[int, tuple[float, ...]]]],
+    task: Callable[[Any], tuple[Any, ...]],
+    table: _Table,
+    bar: Any,
+) -> str:
+    """Submit every chunk to ``executor`` (our own process pool when None) and store the results
+    as they complete; points whose worker process died are rerun once in fresh pools (ours
+    only) and become "error" entries if they kill it again. Returns the executor's description."""
+    own = executor is None
+    pool = ProcessPoolExecutor(max_workers=max_workers) if own else executor
+    workers = getattr(pool, "_max_workers", None)
+    desc = type(pool).__name__ + (f"({workers})" if workers else "")
+    futures: dict[Any, list[tuple[int, tuple[float, ...]]]] = {}
+    lost: list[tuple[int, tuple[float, ...]]] = []
+    cause = ""
     try:
-        if serial:
-            desc = "serial"
-            for chunk in chunks:
-                store(_evaluate_chunk(make_model, labels, fns, names, chunk, record))
-                bar.update(len(chunk))
-        else:
-            own = executor is None
-            pool = ProcessPoolExecutor(max_workers=max_workers) if own else executor
-            workers = getattr(pool, "_max_workers", None)
-            desc = type(pool).__name__ + (f"({workers})" if workers else "")
-            futures: dict[Any, list[tuple[int, tuple[float, ...]]]] = {}
-            lost: list[tuple[int, tuple[float, ...]]] = []
-            cause = ""
+        for chunk in chunks:
+            fn, *args = task(chunk)
+            futures[pool.submit(fn, *args)] = chunk
+        if all(isinstance(f, Future) for f in futures):
+            done_iter: Iterable[Any] = as_completed(futures)
+        else:  # a future type that as_completed does not know: collect in order
+            done_iter = iter(futures)
+        for fut in done_iter:
             try:
-                for chunk in chunks:
-                    fut = pool.submit(
-                        _evaluate_chunk, make_model, labels, fns, names, chunk, record
-                    )
-                    futures[fut] = chunk
-                if all(isinstance(f, Future) for f in futures):
-                    done_iter: Iterable[Any] = as_completed(futures)
-                else:  # a future type that as_completed does not know: collect in order
-                    done_iter = iter(futures)
-                for fut in done_iter:
-                    try:
-                        rows = fut.result()
-                    except Exception as exc:
-                        if not _worker_lost(exc):
-                            raise
-                        # the process died (killed, out of memory, a crash in native code):
-                        # keep everything else, rerun these points below
-                        lost.extend(futures[fut])
-                        cause = cause or f"{type(exc).__name__}: {exc}"
-                        continue
-                    store(rows)
-                    bar.update(len(futures[fut]))
-            except BaseException:
-                for fut in futures:
-                    cancel = getattr(fut, "cancel", None)
-                    if callable(cancel):
-                        cancel()
-                raise
-            finally:
-                if own:
-                    pool.shutdown(wait=True, cancel_futures=True)
-            if lost:
-                lost.sort()
-                if own:  # rerun once in a fresh pool; points that kill it again are isolated
-                    died = _rerun_lost(
-                        lambda pt: (_evaluate_chunk, make_model, labels, fns, names, [pt], record),
-                        lost, max_workers, store, bar,
-                    )
-                else:  # not our executor: we cannot replace it
-                    died = [(pt, f"the worker running this point died ({cause}); the executor "
-                             "was given by the caller, so the point was not rerun") for pt in lost]
-                for (flat, _), why in died:
-                    store([(flat, ["error"] * n_m, [math.nan] * n_m, [math.nan] * n_m, math.nan,
-                            [(label, why) for label in labels])])
-                    bar.update(1)
+                rows = fut.result()
+            except Exception as exc:
+                if not _worker_lost(exc):
+                    raise
+                # the process died (killed, out of memory, a crash in native code):
+                # keep everything else, rerun these points below
+                lost.extend(futures[fut])
+                cause = cause or f"{type(exc).__name__}: {exc}"
+                continue
+            table.store(rows)
+            bar.update(len(futures[fut]))
+    except BaseException:
+        for fut in futures:
+            cancel = getattr(fut, "cancel", None)
+            if callable(cancel):
+                cancel()
+        raise
     finally:
-        bar.close()
-    wall = time.perf_counter() - t0
-
-    return FeasibilityMap(
-        names=names,
-        axes=axes,
-        methods=labels,
-        status=_readonly(status.reshape(n_m, *shape)),
-        solver_time=_readonly(solver_time.reshape(n_m, *shape)),
-        total_time=_readonly(total_time.reshape(n_m, *shape)),
-        model_time=_readonly(model_time.reshape(shape)),
-        wall_time=wall,
-        executor=desc,
-        errors=tuple(sorted(errors, key=lambda e: (e.index, e.method or ""))),
-    )
+        if own:
+            pool.shutdown(wait=True, cancel_futures=True)
+    if lost:
+        lost.sort()
+        if own:  # rerun once in a fresh pool; points that kill it again are isolated
+            died = _rerun_lost(lambda pt: task([pt]), lost, max_workers, table.store, bar)
+        else:  # not our executor: we cannot replace it
+            died = [(pt, f"the worker running this point died ({cause}); the executor "
+                     "was given by the caller, so the point was not rerun") for pt in lost]
+        for (flat, _), why in died:
+            table.store_error(flat, why)
+            bar.update(1)
+    return desc
