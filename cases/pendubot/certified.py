@@ -317,7 +317,7 @@ class CertifiedDesign:
         Certified disk radius: ``V(z[k+1]) ≤ radius² V(z[k])`` on the validity region.
     certificate : tstoolbox Certificate
     controller : CertifiedController
-    lmi_check : pendubot.design.LMICheck
+    lmi_check : pendubot.design.RadiusRecheck
         Our numpy re-check (``max ‖X^{-1/2} G X^{1/2}‖₂ < radius`` over all conditions).
     input_bound : float
         Certified ``‖u_fb‖₂`` bound for initial states in the ``x0`` ellipsoid.

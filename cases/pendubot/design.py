@@ -45,7 +45,7 @@ __all__ = [
     "PAPER_R",
     "PAPER_TS",
     "BodyFrameDesign",
-    "LMICheck",
+    "RadiusRecheck",
     "PaperDesign",
     "body_frame_design",
     "closed_loop_matrix",
@@ -61,8 +61,12 @@ for _a in (PAPER_Q, PAPER_R):
 
 
 @dataclass(frozen=True)
-class LMICheck:
+class RadiusRecheck:
     """Independent numpy re-check of the verification LMIs in the original coordinates.
+
+    (Named so as not to be confused with the toolbox's per-LMI
+    [tstoolbox.LMICheck][tstoolbox.LMICheck], which every certificate carries; this one
+    re-derives the disk condition through a norm, without the certificate's code.)
 
     Each condition ``Υ(G) = [[−ρX, GX], [(GX)ᵀ, −ρX]] ≺ 0`` (for ``G = G_ii`` and
     ``G = (G_ij + G_ji)/2``, ``G_ij = A_i + B_i K_j``) is, by a Schur complement and the
@@ -97,7 +101,7 @@ class PaperDesign:
         The Lyapunov-type matrix (the paper's S) in original coordinates: ``X = T X̃ Tᵀ``.
     scaling : array (8,)
         Diagonal of ``T``.
-    lmi_check : LMICheck
+    lmi_check : RadiusRecheck
         Our numpy re-check of the LMIs with ``X``.
     radius, min_radius : float
         ``1 + delta_r`` and the smallest radius certified by bisection.
@@ -127,7 +131,7 @@ class PaperDesign:
     certificate: Any = field(repr=False)
     X: np.ndarray = field(repr=False)
     scaling: np.ndarray = field(repr=False)
-    lmi_check: LMICheck = field(repr=False)
+    lmi_check: RadiusRecheck = field(repr=False)
     radius: float = 0.0
     min_radius: float = 0.0
     status: str = ""
@@ -199,7 +203,7 @@ def closed_loop_matrix(
     return A + B @ Kb
 
 
-def _lmi_check(model: TSModel, K: np.ndarray, X: np.ndarray, radius: float) -> LMICheck:
+def _lmi_check(model: TSModel, K: np.ndarray, X: np.ndarray, radius: float) -> RadiusRecheck:
     r = model.n_vertices
     G = model.A[:, None] + model.B[:, None] @ K[None, :]  # G[i, j] = A_i + B_i K_j
     mats = np.stack(
@@ -208,12 +212,12 @@ def _lmi_check(model: TSModel, K: np.ndarray, X: np.ndarray, radius: float) -> L
     )
     ev, V = np.linalg.eigh(0.5 * (X + X.T))
     if not np.all(np.isfinite(ev)) or ev.min() <= 0:
-        return LMICheck(float(radius), len(mats), np.inf, -np.inf, float(ev.min()), np.inf, False)
+        return RadiusRecheck(float(radius), len(mats), np.inf, -np.inf, float(ev.min()), np.inf, False)
     Xh = (V * np.sqrt(ev)) @ V.T
     Xmh = (V / np.sqrt(ev)) @ V.T
     gains = np.linalg.norm(Xmh @ mats @ Xh, ord=2, axis=(-2, -1))
     g = float(gains.max())
-    return LMICheck(
+    return RadiusRecheck(
         radius=float(radius), n_conditions=len(mats), max_gain=g, margin=float(radius - g),
         x_min_eig=float(ev.min()), x_cond=float(ev.max() / ev.min()), holds=bool(g < radius),
     )
