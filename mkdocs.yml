@@ -102,6 +102,7 @@ nav:
       - API: pendubot/api.md
   - Theory: theory.md
   - Performance: performance.md
+  - API changes: changes.md
   - API reference:
       - Modelling: api/modelling.md
       - LMI regions: api/regions.md

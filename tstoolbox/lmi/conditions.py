@@ -115,7 +115,7 @@ def add_combination_lmis(
     Give ``K`` (r, m, n) for analysis with fixed gains (``S = Σ w (A_i + B_i K_j) X``) or ``Ms``
     (list of r m×n decision matrices) for synthesis (``S = Σ w (A_i X + B_i M_j)``); with
     neither, ``S = Σ w A_i X`` (open loop). Each LMI is kept in factored form
-    ([KronAff][tstoolbox.lmi.program.KronAff]: ``H + Hᵀ`` with ``H = ½W L⊗X + M⊗S``, the
+    (`tstoolbox.lmi.program.KronAff`: ``H + Hᵀ`` with ``H = ½W L⊗X + M⊗S``, the
     factors of all combinations built at once), never as dense coefficient arrays. With ``relaxation`` the built matrices of
     each region part are handed to ``relaxation.add_lmis`` (which may declare its own slack
     variables, e.g. Liu–Zhang); duplicates are then kept unless ``relaxation.dedup``.
