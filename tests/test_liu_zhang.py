@@ -88,12 +88,12 @@ def test_liu_zhang_lmis_structure():
 
 
 def test_liu_zhang_in_the_catalog_front_ends():
-    """max_decay_rate runs Liu–Zhang (region LMIs); hinf_synthesis refuses it by name (its slack
-    blocks would need the scaling law of the bounded-real-lemma blocks)."""
-    from tstoolbox import InvalidInputError, hinf_synthesis, max_decay_rate
+    """max_decay_rate (region LMIs) and hinf_synthesis (bounded-real-lemma blocks, slack law
+    diag(T, I, I); more in tests/test_liu_zhang_catalog.py) run Liu–Zhang."""
+    from tstoolbox import hinf_synthesis, max_decay_rate
 
     model = three_rule(1.0, -50.0)
     d = max_decay_rate(model, relaxation="liu-zhang", rtol=0.05)
     assert d.status == "feasible" and d.decay_rate > 0
-    with pytest.raises(InvalidInputError, match="liu-zhang"):
-        hinf_synthesis(model, Bw=np.eye(2), Cz=np.eye(2), relaxation="liu-zhang", gamma=200.0)
+    h = hinf_synthesis(model, Bw=np.eye(2), Cz=np.eye(2), relaxation="liu-zhang", gamma=200.0)
+    assert h.status == "feasible" and h.conditions == "liu-zhang", h.summary()

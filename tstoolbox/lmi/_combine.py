@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..tsmodel import TSModel
 from .certificate import Certificate, check_program
-from .program import Aff, LMIProgram
+from .program import Aff, LMIProgram, ScaleLaw
 from .relaxations import Combination, Relaxation, diagonal
 
 __all__ = [
@@ -91,25 +91,26 @@ def add_relaxed(
     combos: Sequence[Combination],
     upsilon: Callable[[int, int], Aff],
     formula: str,
+    scale: ScaleLaw | None = None,
 ) -> None:
     """Add ``Σ_(i,j,w) w · Υ_ij ≺ 0`` (strict) for every combination.
 
     ``Υ_ij`` must be affine in the closed-loop data of the pair ``(i, j)`` and *contain* its
     constant blocks (e.g. ``−γ I``): summing with the weights gives ``(Σ w) · const``, which is
     what ``Σ_ij h_i h_j = 1`` gives in the blended inequality.
+
+    ``scale`` is the law of the ``Υ_ij`` blocks under the state scaling
+    (``Υ = left · Υ̃ · right``, ``tstoolbox.lmi.program.ScaleLaw``); a relaxation with
+    slack variables of its own (Liu–Zhang) declares them with it, and is refused without it
+    (its slack would not map back from a scaled solve).
     """
     cache: dict[tuple[int, int], Aff] = {}
     owner = combos[0].owner if combos else None  # a relaxation with its own LMIs (Liu–Zhang)
-    if owner is not None:
-        # its slack blocks must map back from a state-scaled solve like these Υ_ij do; for the
-        # region LMIs that is (I_q ⊗ T)·(I_q ⊗ T), declared blockwise, but these blocks (the
-        # bounded real lemma, the observer's P-form) transform differently, and the scaling
-        # laws cannot say so yet: refuse rather than certify nothing
+    if owner is not None and scale is None:
         raise InvalidInputError(
-            f"relaxation={owner.name!r} is not available in this front end yet (its slack "
-            "variables need the scaling law of these LMI blocks); use 'tanaka-wang', 'tuan' or "
-            "'polya' here, or 'liu-zhang' with pdc_synthesis, verify_pdc, the decay/domain "
-            "designs and the non-quadratic designs.")
+            f"relaxation={owner.name!r} is not available in this front end (its slack "
+            "variables need the scaling law of these LMI blocks, which the front end does not "
+            "declare); use 'tanaka-wang', 'tuan' or 'polya' here.")
     built: list[tuple[Combination, Aff]] = []
     for c in combos:
         F: Aff | None = None
@@ -124,7 +125,8 @@ def add_relaxed(
         else:
             built.append((c, F))
     if owner is not None:
-        owner.add_lmis(prog, built, tag=name, formula=f"  with {formula}")
+        assert scale is not None
+        owner.add_lmis(prog, built, tag=name, formula=f"  with {formula}", scale=scale)
 
 
 def recheck(cert: Certificate, prog: LMIProgram, values: dict[str, np.ndarray],

@@ -343,7 +343,7 @@ def max_decay_rate(
         are [pdc_synthesis][tstoolbox.pdc_synthesis] with the options in ``synthesis``.
     region : Region, optional
         Further pole constraints kept at every step (e.g. a sector).
-    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
     rtol : float
         Relative width of the final bracket.
     max_solves : int

@@ -338,7 +338,7 @@ def domain_synthesis(
         Default: ``model.validity``.
     region : Region, optional
         Pole region (default: the stability region; it must lie inside it).
-    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
     shape : array (n, n), optional
         SPD ``R`` (default: for a box, ``diag(min(|lo_i|, hi_i)²)`` over the bounded states,
         else I scaled to the region).

@@ -36,6 +36,20 @@ blocks are carried by ``ΣΣ h_i h_j = 1``) and every relaxation of
 [tstoolbox.lmi.relaxations][] applies to the ``Υ_ij`` exactly as it does to the region LMIs.
 A pole region may be added on the same ``X`` (multi-objective, Chilali & Gahinet 1996 §4).
 
+**Liu–Zhang** (``relaxation="liu-zhang"``; Liu & Zhang, IEEE TFS 11(6):830–839, 2003, the
+slack-matrix relaxation of the double sum, which they also use for H∞ design). With the
+``Υ_ij`` above (size ``s = n + nw + nz``, discrete ``2n + nw + nz``): slack ``X_ii = X_iiᵀ``,
+``X_ij`` (``i < j``, ``X_ji := X_ijᵀ``), all ``s × s``, with ``Υ_ii ≺ X_ii``,
+``Υ_ij + Υ_ji ≺ X_ij + X_ijᵀ`` and ``𝕏 = [X_ij] ≺ 0``. For ``ζ ≠ 0`` and any memberships,
+``ζᵀ(ΣΣ h_i h_j Υ_ij)ζ = Σ_i h_i² ζᵀΥ_iiζ + Σ_{i<j} h_i h_j ζᵀ(Υ_ij + Υ_ji)ζ
+≤ (h ⊗ ζ)ᵀ 𝕏 (h ⊗ ζ) < 0``, so the blended bounded real lemma holds. The conditions stay
+homogeneous in ``(X, M, τ, X_ij)``. Under the state scaling ``x = T x̃`` the blocks transform
+as ``Υ_ij = D Υ̃_ij D`` with ``D = diag(T, I_nw, I_nz)`` (discrete ``diag(T, I_nw, T, I_nz)``):
+``G X = T (G̃ X̃) T``, ``Bw = T B̃w``, ``Cc X = (C̃c X̃) T``; the slack blocks are declared with
+that block-diagonal law (``X_ij = D X̃_ij D``, ``𝕏 = (I_r ⊗ D) 𝕏̃ (I_r ⊗ D)``), so a scaled solve
+maps back to a solution of the original conditions (checked by the final check in the original
+coordinates).
+
 **Minimizing γ.** For fixed γ the conditions are a checked feasibility problem, monotone in γ
 (a larger γ only adds ``−(γ' − γ) I`` to the diagonal). γ is found by certified bisection
 ([bisect_certified][tstoolbox.lmi.bisect.bisect_certified]); after every feasible solve the exact
@@ -294,9 +308,13 @@ class HinfProblem(Problem):
                 CX = Cz[i] @ X + Dzu[i] @ Ms[j]
             return bounded_real_lmi(GX, Bw[i], CX, Dzw[i], X, gamma, discrete, tau=tau)
 
+        # in scaled states Υ̃_ij = D⁻¹ Υ_ij D⁻¹ with D = diag(T, I_nw, I_nz) (continuous) or
+        # diag(T, I_nw, T, I_nz) (discrete): the law of a relaxation's slack blocks
+        nw, nz = Bw.shape[2], Cz.shape[1]
+        side = ("T", nw, "T", nz) if discrete else ("T", nw, nz)
         add_relaxed(prog, "hinf", self.combos, ups,
                     "Υ_ij = τ·(bounded real lemma of (A_i + B_i K_j, Bw_i, Cz_i + Dzu_i K_j, "
-                    "Dzw_i) at X/τ)")
+                    "Dzw_i) at X/τ)", scale=(side, side))
         if self.region is not None:
             add_combination_lmis(prog, self.region, X, self.combos, A, B, K=K, Ms=Ms)
         prog.initial["tau"] = np.eye(1)
@@ -608,7 +626,7 @@ def hinf_analysis(
         Feedthroughs (default zero).
     region : Region, optional
         A pole region imposed with the same X.
-    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
         Used when the B_i or Dzu_i differ (else the r diagonal conditions are exact).
     gamma : float, optional
         Check this γ only (no bisection).
@@ -704,7 +722,7 @@ def hinf_synthesis(
         As in [hinf_analysis][tstoolbox.hinf_analysis].
     region : Region, optional
         Pole region on the same X (e.g. ``HalfPlane(α)`` for a decay rate).
-    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
     gamma : float, optional
         Design for this γ only (no bisection).
     gamma_rtol, max_solves

@@ -244,7 +244,7 @@ def lqr_then_verify(
         Width of the final ``min_radius`` bracket.
     max_solves : int
         Cap on bisection solves.
-    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
         Passed to [verify_pdc][tstoolbox.verify_pdc].
     options : SolveOptions, optional
     **solve_options

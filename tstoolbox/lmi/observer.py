@@ -19,6 +19,11 @@ implied; a common C leaves the r diagonal conditions). ``HalfPlane(α)``:
 ``(A_i − L_i C_j)ᵀ P + P (A_i − L_i C_j) + 2αP``, so ``V' ≤ −2αV`` and
 ``‖e(t)‖ ≤ √κ(P) e^{−αt} ‖e(0)‖`` for every (also switching) membership; ``Disk(0, ρ)``:
 ``Gᵀ P G ≺ ρ² P``, ``‖e_k‖ ≤ √κ(P) ρ^k ‖e_0‖``. Gains ``L_i = P⁻¹ N_i``.
+With ``relaxation="liu-zhang"`` (Liu & Zhang, IEEE TFS 11(6), 2003) the double sum of the
+``Υ_ij`` gets slack matrices per region part: ``Υ_ii ≺ X_ii``, ``Υ_ij + Υ_ji ≺ X_ij + X_ijᵀ``,
+``[X_ij] ≺ 0`` (sufficient by the argument in [tstoolbox.lmi.relaxations][]). In scaled states
+(``P̃ = T P T``, ``Ñ = T N``) ``Υ̃_ij = (I_q ⊗ T) Υ_ij (I_q ⊗ T)``, so the slack blocks map back
+with the law of ``P``, ``("Tinv", "Tinv")`` applied blockwise.
 
 **Output feedback** (separation for measured premises: Ma, Sun & He, IEEE TFS 6(1):41–51,
 1998; Tanaka & Wang 2001, §4.3). ``u = Σ_j h_j K_j x̂``: with state ``(x, e)`` the joint loop is
@@ -203,7 +208,7 @@ def observer_synthesis(
         Measured output ``y = Σ h_i C_i x`` (default: ``model.C``).
     region : Region, optional
         Default: the stability region.
-    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
         Used when the C_i differ.
     decay_rate : float, optional
         ``α``: continuous ``HalfPlane(α)``, discrete ``Disk(0, e^{−α dt})``, intersected with
@@ -299,8 +304,10 @@ class ObserverProblem(Problem):
             def ups(i: int, j: int, Lr: np.ndarray = Lr, Mr: np.ndarray = Mr) -> Aff:
                 return observer_region_lmi(Lr, Mr, P, A[i], Cs[j], Ns[i])
 
+            # Υ̃_ij = (I_q ⊗ T) Υ_ij (I_q ⊗ T) in scaled states (P̃ = T P T, Ñ = T N): a
+            # relaxation's slack blocks map back with the law of P
             add_relaxed(prog, f"observer {part!r}", self.combos, ups,
-                        "Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ")
+                        "Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ", scale=("Tinv", "Tinv"))
         nb = self.n_bound
         if self.max_gain is None:
             prog.add("normalization P <= I", P - np.eye(n), "normalization", "P ⪯ I")

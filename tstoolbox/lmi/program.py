@@ -35,27 +35,72 @@ import scipy.sparse as sp
 from .svec import tril
 
 __all__ = ["Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat",
-           "kron", "kron_coefficients"]
+           "kron", "kron_coefficients", "side_diagonal"]
 
 
 #: How a decision matrix maps back from a state-scaled problem (``x = T x̃``, ``T = diag(t)``):
 #: ``value = left · scaled_value · right`` with each side ``"T"``, ``"Tinv"`` or ``None`` (identity).
 #: Examples: ``X = T X̃ T`` is ``("T", "T")``; ``P = T⁻¹ P̃ T⁻¹`` is ``("Tinv", "Tinv")``;
 #: ``M = K X = M̃ T`` is ``(None, "T")``; ``N = P L = T⁻¹ Ñ`` is ``("Tinv", None)``.
-ScaleLaw = tuple[str | None, str | None]
+#: A side of size ``q·n`` applies ``I_q ⊗ T`` (a relaxation's slack block over a ``q``-row region
+#: LMI). A side may also be a **block-diagonal law**, a tuple of blocks each ``"T"``/``"Tinv"``
+#: (an n×n block) or an int ``k ≥ 1`` (``I_k``): the slack block of a bounded-real-lemma LMI
+#: ``Υ = diag(T, I_nw, I_nz) Υ̃ diag(T, I_nw, I_nz)`` is declared with
+#: ``(("T", nw, nz), ("T", nw, nz))`` (see [side_diagonal][tstoolbox.lmi.program.side_diagonal]).
+ScaleLaw = tuple[Any, Any]
 _SCALE_SIDES = (None, "T", "Tinv")
+
+
+def _check_side(s: Any) -> bool:
+    if s in _SCALE_SIDES:
+        return True
+    if not isinstance(s, tuple) or not s:
+        return False
+    return all(b in ("T", "Tinv") or (isinstance(b, int) and not isinstance(b, bool) and b >= 1)
+               for b in s)
 
 
 def _check_law(scale: Any, name: str) -> ScaleLaw:
     if scale is None:
         return (None, None)
-    if (not isinstance(scale, tuple) or len(scale) != 2
-            or any(s not in _SCALE_SIDES for s in scale)):
+    if not isinstance(scale, tuple) or len(scale) != 2 or not all(_check_side(s) for s in scale):
         raise ValueError(
-            f"variable {name!r}: scale must be a pair (left, right) with entries in "
-            f"{_SCALE_SIDES}; received {scale!r}."
+            f"variable {name!r}: scale must be a pair (left, right), each side one of "
+            f"{_SCALE_SIDES} or a tuple of blocks 'T' / 'Tinv' / int k >= 1 (identity I_k); "
+            f"received {scale!r}."
         )
     return scale
+
+
+def side_diagonal(side: Any, t: np.ndarray, size: int) -> np.ndarray | None:
+    """The diagonal of one side of a scale law for a dimension ``size`` (None: identity).
+
+    ``"T"``/``"Tinv"`` give ``t``/``1/t`` repeated ``size / n`` times (``I_q ⊗ T``); a tuple of
+    blocks gives their concatenation (``"T"`` → ``t``, ``"Tinv"`` → ``1/t``, ``k`` → ``k`` ones),
+    which must have exactly ``size`` entries.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> side_diagonal(("T", 1, "T", 2), np.array([2.0, 0.5]), 7)
+    array([2. , 0.5, 1. , 2. , 0.5, 1. , 1. ])
+    >>> side_diagonal("Tinv", np.array([2.0, 0.5]), 4)
+    array([0.5, 2. , 0.5, 2. ])
+    """
+    if side is None:
+        return None
+    n = t.size
+    if isinstance(side, str):
+        if size % n:
+            raise ValueError(f"scale side {side!r} needs a size that is a multiple of n = {n}; "
+                             f"received {size}.")
+        return np.tile(t if side == "T" else 1.0 / t, size // n)
+    parts = [t if b == "T" else 1.0 / t if b == "Tinv" else np.ones(int(b)) for b in side]
+    out = np.concatenate(parts)
+    if out.size != size:
+        raise ValueError(f"block scale law {side!r} has {out.size} rows for n = {n}; the "
+                         f"variable has {size}.")
+    return out
 
 
 @dataclass(frozen=True)

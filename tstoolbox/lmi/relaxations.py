@@ -72,7 +72,7 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
-    from .program import Aff, LMIProgram
+    from .program import Aff, LMIProgram, ScaleLaw
 
 Implied = Callable[[int, int], bool]
 
@@ -152,13 +152,18 @@ class Relaxation(ABC):
     dedup: bool = True
 
     def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
-                 formula: str = "") -> None:
+                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
         """Add the LMIs for one family ``Σ_ij h_i h_j Υ_ij ≺ 0`` (one region part, one k …).
 
         A builder computes ``Σ w_ij Υ_ij`` for every combination and hands the list here;
-        ``tag`` makes LMI and variable names unique within ``prog``. Default: one strict LMI
-        ``Σ w_ij Υ_ij ≺ 0`` per combination. A relaxation with its own decision variables
-        ([LiuZhang][tstoolbox.lmi.LiuZhang]) overrides this and sets ``dedup = False``.
+        ``tag`` makes LMI and variable names unique within ``prog``. ``scale`` is the law by
+        which a matrix of the blocks' shape maps back from a state-scaled solve
+        (``Υ = left · Υ̃ · right``, ``tstoolbox.lmi.program.ScaleLaw``): ``("T", "T")``
+        (blockwise ``I_q ⊗ T``) for the region LMIs of ``X``, ``("Tinv", "Tinv")`` for the
+        observer's ``P``-form, a block-diagonal law for the bounded real lemma. Default: one
+        strict LMI ``Σ w_ij Υ_ij ≺ 0`` per combination (``scale`` unused). A relaxation with its
+        own decision variables ([LiuZhang][tstoolbox.lmi.LiuZhang]) overrides this, declares
+        them with ``scale`` and sets ``dedup = False``.
         """
         for combo, F in terms:
             prog.add(f"{tag} {combo.label}", F, "strict", f"{combo.formula}{formula}",
@@ -281,8 +286,12 @@ class LiuZhang(Relaxation):
     ``r s``. Pairs are never dropped as implied (the slack ``X_ij`` must still be bounded by
     ``Υ_ij + Υ_ji``). All its LMIs are strict here (the paper's non-strict pair conditions
     with a strict ``𝕏 ≺ 0`` are implied by the strict ones; strictness only costs the margin).
-    Each ``X_ij`` transforms like its Υ block under a state scaling, ``X = (I ⊗ T) X̃ (I ⊗ T)``:
-    declared with the law ``("T", "T")``, which the scaling applies blockwise.
+    Each ``X_ij`` transforms like its Υ block under a state scaling (``Υ = D Υ̃ D`` gives
+    ``X_ij = D X̃_ij D`` and ``𝕏 = (I_r ⊗ D) 𝕏̃ (I_r ⊗ D)``, the same conditions): declared with
+    the builder's ``scale`` law — ``("T", "T")`` (``D = I_q ⊗ T``) for region LMIs,
+    ``("Tinv", "Tinv")`` for the observer, ``diag(T, I, I)`` / ``diag(T, I, T, I)`` for the
+    bounded real lemma (Liu & Zhang 2003 use the same slack matrices for their H∞ designs;
+    here the ``Υ_ij`` are the bounded-real-lemma blocks of [tstoolbox.lmi.hinf][]).
 
     Contains Tanaka–Wang (``X_ii = Υ_ii / 2``, ``X_ij = 0``); it is *not* a superset of Tuan in
     general (docs/theory.md), though it is on the classic three-rule map.
@@ -308,7 +317,7 @@ class LiuZhang(Relaxation):
         return out
 
     def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
-                 formula: str = "") -> None:
+                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
         from .program import bmat
 
         if not terms:
@@ -317,9 +326,9 @@ class LiuZhang(Relaxation):
         r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
         Xs: dict[tuple[int, int], Any] = {}
         for i in range(r):
-            Xs[i, i] = prog.symmetric(f"{self.prefix}[{tag}] X{i},{i}", s, scale=("T", "T"))
+            Xs[i, i] = prog.symmetric(f"{self.prefix}[{tag}] X{i},{i}", s, scale=scale)
         for i, j in itertools.combinations(range(r), 2):
-            Xs[i, j] = prog.full(f"{self.prefix}[{tag}] X{i},{j}", s, s, scale=("T", "T"))
+            Xs[i, j] = prog.full(f"{self.prefix}[{tag}] X{i},{j}", s, s, scale=scale)
             Xs[j, i] = Xs[i, j].T
         seen = set()
         for combo, F in terms:

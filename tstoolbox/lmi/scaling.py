@@ -31,7 +31,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .problem import StateData
-from .program import LMIProgram
+from .program import LMIProgram, side_diagonal
 
 __all__ = ["StateScaling", "choose_scaling", "lyapunov_hint", "riccati_hint", "scaling_from_values"]
 
@@ -54,19 +54,20 @@ class StateScaling:
     def invert(self, values: Mapping[str, np.ndarray], prog: LMIProgram) -> dict[str, np.ndarray]:
         """Decision matrices of the scaled problem → original coordinates, by declared law."""
         t = self.t
-        side = {"T": t, "Tinv": 1.0 / t}
         out = dict(values)
         for v in prog.variables:
             if v.name not in values:
                 continue
             val = np.asarray(values[v.name], dtype=float)
             left, right = v.scale
-            # a block variable of size q·n (e.g. a relaxation's slack over a q-row region
-            # LMI) maps back blockwise: (I_q ⊗ T) X̃ (I_q ⊗ T)
-            if left is not None:
-                val = np.tile(side[left], val.shape[0] // t.size)[:, None] * val
-            if right is not None:
-                val = val * np.tile(side[right], val.shape[1] // t.size)[None, :]
+            # a block variable (a relaxation's slack over a q-row region LMI, or over a
+            # bounded-real-lemma block) maps back blockwise by its declared law
+            dl = side_diagonal(left, t, val.shape[0])
+            dr = side_diagonal(right, t, val.shape[1])
+            if dl is not None:
+                val = dl[:, None] * val
+            if dr is not None:
+                val = val * dr[None, :]
             out[v.name] = val
         return out
 

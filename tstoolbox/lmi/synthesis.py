@@ -387,7 +387,7 @@ def pdc_synthesis(
         Continuous or discrete.
     region : Region, optional
         Pole region (default: the stability region).
-    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
     decay_rate : float, optional
         ``α > 0``: continuous ``Re s < −α``, discrete ``|z| < exp(−α dt)``; intersected with
         ``region`` (the redundant part of the intersection is dropped).

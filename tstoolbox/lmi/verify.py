@@ -164,7 +164,7 @@ def verify_pdc(
         Vertex gains, ``u = Σ_j h_j K_j x`` (a ``control.dlqr`` gain enters as ``−K``).
     region : Region, optional
         Default: the stability region of the model's time domain.
-    relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
+    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
         For distinct B_i (ignored with a common B).
     options : SolveOptions, optional
     **solve_options
