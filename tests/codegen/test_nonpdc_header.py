@@ -160,3 +160,65 @@ def test_header_text_and_errors(nq_cases, tmp_path: Path) -> None:
         tstoolbox.export_c_header(case["model"], nq_cases["hard"]["design"], tmp_path / "x.h")
     with pytest.raises(InvalidInputError, match="prefix"):
         tstoolbox.export_c_header(case["model"], case["design"], tmp_path / "y.h", prefix="1x")
+
+
+def _neighbours(b: float) -> tuple[np.float32, np.float32]:
+    """The two float32 values around the exact bound b (equal when b is representable)."""
+    f = np.float32(b)
+    if float(f) == b:
+        return f, f
+    lo, hi = (np.nextafter(f, np.float32(-np.inf)), f) if float(f) > b else (
+        f, np.nextafter(f, np.float32(np.inf)))
+    return lo, hi
+
+
+def test_premise_exactly_on_its_bound_is_accepted_on_the_host(nq_cases, tmp_path: Path) -> None:
+    """Bounds 0.3 and 4.1 are not float32 numbers: a value exactly on the bound reaches C as
+    either neighbouring float32, and both must pass ``nq3_premises_in_bounds`` (the tables are
+    rounded outward, as in the PDC header: before the shared emitter the non-PDC header stored
+    the nearest float and rejected 0.29999998f and 4.1000004f); two floats further out fail."""
+    if cbuild.missing_tools("gcc"):
+        pytest.skip("no host C compiler: gcc not found on PATH")
+    case = nq_cases["three"]
+    model = case["model"]
+    lo = [q.lo for q in model.premises]
+    hi = [q.hi for q in model.premises]
+    mid = [0.5 * (a + b) for a, b in zip(lo, hi, strict=True)]
+    zs, want = [], []
+    for j in range(len(lo)):
+        for b, out_dir in ((lo[j], -np.inf), (hi[j], np.inf)):
+            for v in _neighbours(b):
+                z = list(mid)
+                z[j] = float(v)
+                zs.append(z)
+                want.append("1")
+            far = _neighbours(b)[0 if out_dir < 0 else 1]
+            for _ in range(2):
+                far = np.nextafter(far, np.float32(out_dir))
+            z = list(mid)
+            z[j] = float(far)
+            zs.append(z)
+            want.append("0")
+    rows = ",\n".join("    {" + ", ".join(f"{np.float32(v).item()!r}f" for v in z) + "}"
+                      for z in zs)
+    src = tmp_path / "bounds.c"
+    src.write_text(
+        f'#include <stdio.h>\n#include "{case["header"]}"\n'
+        f"static const float zs[{len(zs)}][NQ3_NZ] = {{\n{rows}\n}};\n"
+        "int main(void)\n{\n    int k;\n"
+        f"    for (k = 0; k < {len(zs)}; ++k) {{\n"
+        '        printf("%d", nq3_premises_in_bounds(zs[k]));\n    }\n    return 0;\n}\n',
+        encoding="ascii")
+    exe = tmp_path / "bounds"
+    cbuild._run(["gcc", *cbuild.STRICT, str(src), "-o", str(exe)])
+    assert cbuild._run([exe]) == "".join(want)
+
+
+def test_bound_tables_are_the_pdc_headers(nq_cases) -> None:
+    """One emitter (``_ctext.premise_bound_tables``): the same lines in both headers."""
+    case = nq_cases["three"]
+    model = case["model"]
+    pdc = tstoolbox.codegen.render_c_header(model, np.zeros((4, 2, 3)), prefix="nq3")
+    nonpdc = Path(case["header"]).read_text()
+    tables = [ln for ln in pdc.splitlines() if ln.startswith("static const float nq3_z_")]
+    assert len(tables) == 3 and all(ln in nonpdc.splitlines() for ln in tables)

@@ -24,6 +24,7 @@ __all__ = [
     "float_array",
     "fmt_number",
     "membership_functions",
+    "premise_bound_tables",
     "wrap_comment",
 ]
 
@@ -140,6 +141,36 @@ def wrap_comment(text: str, first: str = " * ", rest: str | None = None) -> list
         comment_text(text), width=96, initial_indent=first, subsequent_indent=rest,
         break_on_hyphens=False, break_long_words=False,
     )
+
+
+def premise_bound_tables(prefix: str, P: str, lo: Any, hi: Any) -> list[str]:
+    """C lines of the tables ``<prefix>_z_lo``, ``<prefix>_z_hi``, ``<prefix>_z_inv_width``.
+
+    Shared by every law's header (they are what
+    [membership_functions][tstoolbox.codegen._ctext.membership_functions] reads). The bounds are
+    rounded **outward** to float32 (``lo`` down, ``hi`` up, when not exactly representable), so a
+    premise exactly on its proven bound passes ``<prefix>_premises_in_bounds``; ``inv_width``
+    is ``1 / (hi − lo)`` of the exact bounds.
+
+    Examples
+    --------
+    >>> premise_bound_tables("pdc", "PDC", [-0.1], [0.1])[1]
+    'static const float pdc_z_lo[PDC_NZ] = {-1.0000001e-01f};'
+    """
+    lo = np.asarray(lo, dtype=float)
+    hi = np.asarray(hi, dtype=float)
+    lo32 = lo.astype(np.float32)
+    lo32 = np.where(lo32.astype(float) > lo, np.nextafter(lo32, np.float32(-np.inf)), lo32)
+    hi32 = hi.astype(np.float32)
+    hi32 = np.where(hi32.astype(float) < hi, np.nextafter(hi32, np.float32(np.inf)), hi32)
+    return [
+        "/* Sector bounds of the premises (rounded outward to float). */",
+        f"static const float {prefix}_z_lo[{P}_NZ] = {float_array(lo32, '    ')};",
+        f"static const float {prefix}_z_hi[{P}_NZ] = {float_array(hi32, '    ')};",
+        "/* 1 / (hi - lo) */",
+        f"static const float {prefix}_z_inv_width[{P}_NZ] = "
+        f"{float_array(1.0 / (hi - lo), '    ')};",
+    ]
 
 
 def membership_functions(prefix: str, P: str) -> list[str]:

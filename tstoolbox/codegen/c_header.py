@@ -18,6 +18,7 @@ from ._ctext import (
     f32,
     float_array,
     membership_functions,
+    premise_bound_tables,
     wrap_comment,
 )
 from .monomial import FLOAT32_UNIT_ROUNDOFF, MonomialGains, monomial_gains
@@ -347,16 +348,8 @@ def render_c_header(
     if model.dt is not None:
         w(f"#define {P}_TS {f32(model.dt)}  /* sample time [s] */")
     w("")
-    w("/* Sector bounds of the premises (rounded outward to float). */")
     # rounded outward to float32: a premise on its (proven) bound passes the bounds check
-    lo32 = lo.astype(np.float32)
-    lo32 = np.where(lo32.astype(float) > lo, np.nextafter(lo32, np.float32(-np.inf)), lo32)
-    hi32 = hi.astype(np.float32)
-    hi32 = np.where(hi32.astype(float) < hi, np.nextafter(hi32, np.float32(np.inf)), hi32)
-    w(f"static const float {prefix}_z_lo[{P}_NZ] = {float_array(lo32, '    ')};")
-    w(f"static const float {prefix}_z_hi[{P}_NZ] = {float_array(hi32, '    ')};")
-    w("/* 1 / (hi - lo) */")
-    w(f"static const float {prefix}_z_inv_width[{P}_NZ] = {float_array(1.0 / (hi - lo), '    ')};")
+    out.extend(premise_bound_tables(prefix, P, lo, hi))
     w("")
     w(f"/* Vertex gains K_i, {prefix}_K[i][k][j] = K_i[k, j]. */")
     w(f"static const float {prefix}_K[{P}_NR][{P}_NU][{P}_NX] =")

@@ -30,6 +30,7 @@ from ._ctext import (
     f32,
     float_array,
     membership_functions,
+    premise_bound_tables,
     wrap_comment,
 )
 from .c_header import _FLOAT32_MAX
@@ -184,11 +185,8 @@ def render_nonpdc_header(model: TSModel, design: Any, prefix: str = "nq", *,
     if model.dt is not None:
         w(f"#define {P}_TS {f32(model.dt)}  /* sample time [s] */")
     w("")
-    w("/* Sector bounds of the premises. */")
-    w(f"static const float {prefix}_z_lo[{P}_NZ] = {float_array(lo, '    ')};")
-    w(f"static const float {prefix}_z_hi[{P}_NZ] = {float_array(hi, '    ')};")
-    w("/* 1 / (hi - lo) */")
-    w(f"static const float {prefix}_z_inv_width[{P}_NZ] = {float_array(1.0 / (hi - lo), '    ')};")
+    # rounded outward to float32 (shared with the PDC header): a premise on its bound passes
+    out.extend(premise_bound_tables(prefix, P, lo, hi))
     w("")
     w(f"/* Vertex matrices, {prefix}_F[i][k][j] = F_i[k, j], {prefix}_G[i][a][b] = G_i[a, b]. */")
     w(f"static const float {prefix}_F[{P}_NR][{P}_NU][{P}_NX] =")

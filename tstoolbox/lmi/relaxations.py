@@ -291,7 +291,7 @@ class LiuZhang(Relaxation):
     the builder's ``scale`` law — ``("T", "T")`` (``D = I_q ⊗ T``) for region LMIs,
     ``("Tinv", "Tinv")`` for the observer, ``diag(T, I, I)`` / ``diag(T, I, T, I)`` for the
     bounded real lemma (Liu & Zhang 2003 use the same slack matrices for their H∞ designs;
-    here the ``Υ_ij`` are the bounded-real-lemma blocks of [tstoolbox.lmi.hinf][]).
+    here the ``Υ_ij`` are the bounded-real-lemma blocks of ``tstoolbox.lmi.hinf``).
 
     Contains Tanaka–Wang (``X_ii = Υ_ii / 2``, ``X_ij = 0``); it is *not* a superset of Tuan in
     general (docs/theory.md), though it is on the classic three-rule map.
