@@ -180,3 +180,23 @@ def test_outputs_and_premises_as_a_mapping() -> None:
                     premises={"s": sp.sin(x1) / x1, "c": sp.cos(x1)})
     assert [q.name for q in m2.premises] == ["sinc(x1)", "cos(x1)"]
     assert _check_exact(m2, rhs, [x1, x2], [u], box) < 1e-12
+
+
+def test_the_state_box_is_the_validity_region() -> None:
+    """from_sympy proves the premise bounds over the state box, so the box is where the TS model
+    is exact: it becomes the model's validity region (certificates then say so, and invariant
+    sets of bounded designs are kept inside it). Not with exogenous signals (the state box does
+    not bound them) nor when the box does not contain x = 0 strictly inside."""
+    x1, x2, u, e1 = sp.symbols("x1 x2 u e1")
+    rhs = [x2, -x1 + 1.5 * (1 - x1**2) * x2 + u]
+    model = from_sympy([x2, -5 * sp.sin(x1) + u], [x1, x2], [u], {x1: (-2, 2), x2: (-3, sp.oo)})
+    v = model.validity
+    assert v is not None and v.contains(np.array([[1.9, 50.0], [0.0, -2.9]])).all()
+    assert not v.contains(np.array([[2.1, 0.0], [0.0, -3.1]])).any()
+    assert "validity region" in ts.pdc_synthesis(model).certificate.extra["where"]
+    assert ts.discretize(model, 0.01).validity is not None
+    with_e = from_sympy([x2, -x1 + e1 * x1 * x2 + u], [x1, x2], [u], {x1: (-2, 2), x2: (-3, 3), e1: (0, 1)},
+                        exogenous=[e1])
+    assert with_e.validity is None
+    off = from_sympy(rhs, [x1, x2], [u], {x1: (0.5, 2), x2: (-3, 3)})
+    assert off.validity is None

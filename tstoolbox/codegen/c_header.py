@@ -257,6 +257,16 @@ def render_c_header(
         from .nonpdc import render_nonpdc_header
 
         return render_nonpdc_header(model, K, prefix, design_info=design_info)
+    if not isinstance(K, np.ndarray) and hasattr(K, "K"):  # a design result: its gains
+        design = K
+        K = design.K
+        if K is None:
+            raise InvalidInputError(
+                f"K: the design {type(design).__name__} has no gains (status "
+                f"{getattr(design, 'status', '?')!r}); only a design with gains can be exported."
+            )
+        if design_info is None:
+            design_info = design
     prefix = check_prefix(prefix)
     K = _check_inputs(model, K)
     from .. import __version__
@@ -425,8 +435,10 @@ def export_c_header(
     ----------
     model : TSModel
         The TS model the gains were designed for (its premises give the sector bounds).
-    K : array (r, m, n) or NonQuadraticDesign
-        Vertex gains with ``u = Σ_i h_i(z) K_i x`` (a ``control.dlqr`` gain enters as ``-K``),
+    K : array (r, m, n), a design result, or NonQuadraticDesign
+        Vertex gains with ``u = Σ_i h_i(z) K_i x`` (a ``control.dlqr`` gain enters as ``-K``);
+        a design result with a ``K`` attribute (e.g. a [PDCDesign][tstoolbox.PDCDesign]),
+        whose gains are used and which is the ``design_info`` unless one is given;
         or a [NonQuadraticDesign][tstoolbox.NonQuadraticDesign]: the header then implements
         ``u = F(h) G(h)⁻¹ x`` (``int <prefix>_control(x, z, u)``; see
         `tstoolbox.codegen.nonpdc`).

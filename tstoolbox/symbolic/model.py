@@ -764,8 +764,21 @@ def from_sympy(
     )
     return SymbolicTSModel(
         ts.A, ts.B, ts.C, premises=ts.premises, state_names=ts.state_names,
-        input_names=ts.input_names, symbolic=info,
+        input_names=ts.input_names, symbolic=info, validity=_validity(bx, states_t, exo_t),
     )
+
+
+def _validity(bx: Mapping[Any, tuple[float, float]], states: Sequence[Any], exo: Sequence[Any]) -> Any:
+    """The state box as the model's validity region: the TS model is exact there (the premise
+    bounds are proven over it). Not set when premises also depend on exogenous signals (the
+    state box alone would not keep them in bounds) or when the box does not contain the
+    equilibrium x = 0 strictly inside (a ValidityRegion needs it)."""
+    from ..validity import ValidityRegion
+
+    rows = [bx[s] for s in states]
+    if exo or not all(lo < 0 < hi for lo, hi in rows):
+        return None
+    return ValidityRegion.box(rows, names=[str(s) for s in states])
 
 
 def _finite_box(b: tuple[float, float]) -> tuple[float, float]:
