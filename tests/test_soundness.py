@@ -62,18 +62,8 @@ def test_issue_example_never_infeasible_under_scaling(sa: float, sb: float) -> N
             assert "Try solver=" in d.certificate.message
 
 
-@pytest.mark.parametrize(("sa", "sb"), [
-    (1.0, 1.0), (1.0, 1e-8), (1e10, 1e10), (1.0, 1e10),
-    pytest.param(1e-10, 1e-10, marks=pytest.mark.xfail(
-        strict=True, reason="known gap: time scaling by 1e-10 makes the default Clarabel solve "
-        "'inaccurate' (never 'infeasible'); the margin is absolute, so the 1e-10 region LMIs "
-        "get a margin 1e10 times smaller than X > 0 (a per-LMI relative margin fixed it but "
-        "changed other designs' gains; not landed)")),
-    pytest.param(1.0, 1e-10, marks=pytest.mark.xfail(
-        strict=True, reason="known gap: with B x 1e10 the default Clarabel solve of the "
-        "pipeline's scaled problem is 'inaccurate' (never 'infeasible'); input scaling of the "
-        "decision variables M_j is not done yet")),
-])
+@pytest.mark.parametrize(("sa", "sb"), [(1.0, 1.0), (1.0, 1e-8), (1e10, 1e10), (1.0, 1e10),
+                                        (1e-10, 1e-10), (1.0, 1e-10)])
 def test_default_solver_verdict_does_not_change_under_scaling(sa: float, sb: float) -> None:
     model = TSModel.from_vertices(A_ISSUE * sa, B_ISSUE * sb)
     d = pdc_synthesis(model)

@@ -109,6 +109,7 @@ def add_combination_lmis(
     K: np.ndarray | None = None,
     Ms: list[Aff] | None = None,
     relaxation: Relaxation | None = None,
+    region_scale: float = 1.0,
 ) -> int:
     """Add one strict LMI per (combination, region part); return how many duplicates were dropped.
 
@@ -119,6 +120,8 @@ def add_combination_lmis(
     factors of all combinations built at once), never as dense coefficient arrays. With ``relaxation`` the built matrices of
     each region part are handed to ``relaxation.add_lmis`` (which may declare its own slack
     variables, e.g. Liu–Zhang); duplicates are then kept unless ``relaxation.dedup``.
+    ``region_scale`` (a time-scaled problem's ``d.region_scale``, ``c``) builds the LMIs of the
+    region ``{c s : s ∈ region}`` (``L → c L``); the labels keep the region's own name.
     """
     if relaxation is None and combos and combos[0].owner is not None:
         relaxation = combos[0].owner  # a relaxation with its own variables (Liu–Zhang)
@@ -160,6 +163,8 @@ def add_combination_lmis(
     mvars = [_single_var(Mj) for Mj in Ms] if Ms is not None else []
     pairs = [(c, j) for c, k in enumerate(keep) for j in sorted(k[3])]
     for part, L, Mc in ((p, *p.characteristic_matrices()) for p in region.parts):
+        if region_scale != 1.0:
+            L = region_scale * L
         # factored LMIs (KronAff): no dense (size² × #variables) coefficient arrays are built
         # here; back ends other than the built-in IPM build them on demand, LMI by LMI
         factors_of = _kron_factors(L, Mc, [k[1] for k in keep], [k[2] for k in keep], xv,

@@ -2,8 +2,10 @@
 
 ``solve_problem(problem, options)``:
 
-1. **scale** — choose a diagonal state scaling ([choose_scaling][tstoolbox.lmi.scaling.choose_scaling])
-   and apply it to the problem's data;
+1. **scale** — for problems that declare the laws, choose input and time units (powers of ten
+   from the data norms, [choose_unit_scaling][tstoolbox.lmi.scaling.choose_unit_scaling]),
+   then a diagonal state scaling ([choose_scaling][tstoolbox.lmi.scaling.choose_scaling]) on
+   those data, and apply them to the problem's data;
 2. **build** — ``problem.build(prog, scaled_data)``;
 3. **solve** — the back end and solver from ``options`` ([resolve][tstoolbox.lmi.backends.resolve]),
    BLAS pinned to one thread;
@@ -54,6 +56,7 @@ from .program import LMIProgram
 from .scaling import (
     StateScaling,
     choose_scaling,
+    choose_unit_scaling,
     lyapunov_hint,
     riccati_hint,
     scaling_from_values,
@@ -310,11 +313,21 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
     """
     t0 = time.perf_counter() if t_start is None else t_start
     o = options if options is not None else SolveOptions()
+    run = _Run(problem, o, t0)
+    # input and time units first (canonical powers of ten from the data norms), then the
+    # state scaling chosen on those data; scaling=None/False solves the problem as built
+    base = None
+    if o.scaling is not None and o.scaling is not False:
+        base = choose_unit_scaling(run.d0, inputs=problem.input_scalable,
+                                   time=problem.time_scalable)
     if not problem.scalable and o.scaling is not None and o.scaling is not False:
         o = o.replace(scaling=None)
-    run = _Run(problem, o, t0)
-    hint = _hint(problem, run.d0) if isinstance(o.scaling, str) else None
-    first = run.attempt(choose_scaling(o.scaling, run.d0, hint))
+        run.options = o
+    d1 = run.d0 if base is None else base.apply(run.d0)
+    hint = _hint(problem, d1) if isinstance(o.scaling, str) else None
+    state = choose_scaling(o.scaling, d1, hint)
+    scaling = state if base is None else base.with_state(state)
+    first = run.attempt(scaling)
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
         return first
     c = first.certificate
@@ -325,6 +338,8 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
     sc2 = scaling_from_values(first.values, run.original_program())
     if sc2 is None:
         return first
+    if base is not None:
+        sc2 = base.with_state(sc2)
     second = run.attempt(sc2)
     c2 = second.certificate
     # a verdict backed by numbers beats "inaccurate": the scaled LMIs are congruent to the

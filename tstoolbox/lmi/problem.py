@@ -4,7 +4,8 @@ A theorem module declares
 
 * its **data** — a [StateData][tstoolbox.lmi.problem.StateData]: the model's vertex matrices
   plus any extra arrays (``Bw``, ``Cz``, given gains ``K`` …), each with the *role* that says how
-  it transforms under a state scaling ``x = T x̃``;
+  it transforms under the reductions ``x = T x̃`` (states), ``u = S ũ`` (inputs) and, for
+  continuous models, the time scaling ``A, B → c A, c B``;
 * its **variables and conditions** — ``build(prog, d)`` declares decision matrices with their
   scaling law and adds the LMIs, written with the blocks of the theorem;
 * its **read-back** — ``read_back(values, d)`` turns the decision matrices (original
@@ -15,19 +16,27 @@ scaling, solving, the numpy certificate, the Farkas check, the relative-margin r
 final check in the original coordinates and the timing. ``build`` is called on the *scaled* data
 to solve and on the *original* data for the final check, so it must use only ``d``.
 
-Roles of data arrays (``T = diag(t)``; per-vertex arrays have a leading axis):
+Roles of data arrays (``T = diag(t)``, ``S = diag(s)``, ``c`` the time scale; per-vertex arrays
+have a leading axis):
 
 | role | scaled value | typical arrays |
 | --- | --- | --- |
-| ``"A"`` | ``T⁻¹ A T`` | ``A_i``, closed-loop ``A_i + B_i K_j`` |
-| ``"B"`` | ``T⁻¹ B`` | ``B_i``, ``Bw_i``, an observer gain ``L_i`` |
-| ``"C"`` | ``C T`` | ``C_i``, ``Cz_i``, a state-feedback gain ``K_j``, half-space normals ``H`` |
+| ``"A"`` | ``c T⁻¹ A T`` | ``A_i``, closed-loop ``A_i + B_i K_j`` |
+| ``"Bu"`` | ``c T⁻¹ B S`` | the control-input matrices ``B_i`` (the model's ``B`` has it) |
+| ``"B"`` | ``T⁻¹ B`` | ``Bw_i``, an observer gain ``L_i``, a point ``x0`` (a column) |
+| ``"K"`` | ``S⁻¹ K T`` | a state-feedback gain ``K_j`` |
+| ``"C"`` | ``C T`` | ``C_i``, ``Cz_i``, half-space normals ``H`` |
 | ``"X"`` | ``T⁻¹ S T⁻¹`` | matrices compared with ``X``: an ellipsoid ``S`` of initial states (``X ⪰ S``), the ``I`` of ``X ⪯ x̄ I`` |
 | ``None`` | unchanged | ``Dzu``, ``Dzw``, scalars |
 
 (A role-``"X"`` matrix ``S`` stands where ``X = T X̃ T`` stands, so ``X ⪰ S ⇔ X̃ ⪰ T⁻¹ S T⁻¹``: the
 scaled LMI is congruent to the original one. A point ``x0`` in ``[[1, x0ᵀ], [x0, X]] ⪰ 0`` is
 a column with role ``"B"``.)
+
+The input scaling ``S`` and the time scale ``c`` are used only for problems that declare they
+support them (``Problem.input_scalable``, ``Problem.time_scalable``); otherwise ``S = I``,
+``c = 1`` and the roles ``"Bu"``/``"K"`` act like ``"B"``/``"C"``. Role ``"B"`` is not
+time-scaled: a time-scalable problem has no role-``"B"`` rate (a ``Bw`` would need ``c``).
 
 Examples
 --------
@@ -60,19 +69,30 @@ from .program import LMIProgram
 
 __all__ = ["ROLES", "Problem", "StateData"]
 
-ROLES = ("A", "B", "C", "X", None)
+ROLES = ("A", "B", "Bu", "C", "K", "X", None)
 
 
-def _scale(arr: np.ndarray, role: str | None, t: np.ndarray) -> np.ndarray:
+def _scale(arr: np.ndarray, role: str | None, t: np.ndarray, s: np.ndarray | None = None,
+           c: float = 1.0) -> np.ndarray:
+    """``arr`` in scaled coordinates by its role (``t`` states, ``s`` inputs, ``c`` time)."""
     if role is None:
         return arr
     if role == "A":
-        return arr * t[None, :] / t[:, None] if arr.ndim == 2 else \
+        out = arr * t[None, :] / t[:, None] if arr.ndim == 2 else \
             arr * t[..., None, :] / t[..., :, None]
+        return out * c if c != 1.0 else out
     if role == "B":
         return arr / t[:, None]
+    if role == "Bu":
+        out = arr / t[:, None]
+        if s is not None:
+            out = out * s
+        return out * c if c != 1.0 else out
     if role == "C":
         return arr * t
+    if role == "K":
+        out = arr * t
+        return out / s[:, None] if s is not None else out
     if role == "X":
         return arr / t[..., :, None] / t[..., None, :]
     raise ValueError(f"unknown data role {role!r}; use one of {ROLES}")
@@ -84,7 +104,7 @@ class StateData:
     Parameters
     ----------
     model : TSModel
-        Supplies ``A`` (role "A"), ``B`` (role "B") and ``C`` (role "C", may be None), ``dt``.
+        Supplies ``A`` (role "A"), ``B`` (role "Bu") and ``C`` (role "C", may be None), ``dt``.
     **arrays : (array, role) pairs
         Extra data with their role (see the module docstring).
 
@@ -95,10 +115,15 @@ class StateData:
     A, B, C : arrays
         The vertex matrices in this data's coordinates.
     t : array (n,) or None
-        The scaling (``None``: original coordinates).
+        The state scaling (``None``: original coordinates).
+    s : array (m,) or None
+        The input scaling ``u = S ũ`` (``None``: none).
+    c : float
+        The time scale (continuous models: ``A, B → c A, c B`` and every region ``s → c s``;
+        1 for none). A time-scalable problem builds its region LMIs with `region_scale`.
     """
 
-    __slots__ = ("A", "B", "C", "_arrays", "_roles", "model", "t")
+    __slots__ = ("A", "B", "C", "_arrays", "_roles", "c", "model", "s", "t")
 
     def __init__(self, model: TSModel, **arrays: tuple[Any, str | None]) -> None:
         self.model = model
@@ -106,6 +131,8 @@ class StateData:
         self.B = np.asarray(model.B)
         self.C = None if model.C is None else np.asarray(model.C)
         self.t: np.ndarray | None = None
+        self.s: np.ndarray | None = None
+        self.c: float = 1.0
         self._arrays: dict[str, np.ndarray | None] = {}
         self._roles: dict[str, str | None] = {}
         for name, (arr, role) in arrays.items():
@@ -145,23 +172,40 @@ class StateData:
         """Number of vertices."""
         return int(self.A.shape[0])
 
+    @property
+    def region_scale(self) -> float:
+        """The factor of the regions' ``L`` in these coordinates (the time scale ``c``)."""
+        return self.c
+
+    @property
+    def input_scale(self) -> np.ndarray:
+        """The input scaling ``s`` (ones when there is none)."""
+        return np.ones(self.m) if self.s is None else self.s
+
     # ------------------------------------------------------------------ the reduction
-    def scaled(self, t: np.ndarray | None) -> StateData:
-        """The same data in ``x̃ = T⁻¹ x`` with ``T = diag(t)`` (``t=None``: a copy)."""
+    def scaled(self, t: np.ndarray | None, s: np.ndarray | None = None,
+               c: float = 1.0) -> StateData:
+        """The same data in ``x̃ = T⁻¹ x`` (``T = diag(t)``), ``ũ = S⁻¹ u`` (``S = diag(s)``) and
+        time scale ``c``; ``t=None`` with ``s=None``, ``c=1``: a copy."""
         out = StateData.__new__(StateData)
         out.model = self.model
         out._roles = dict(self._roles)
-        if t is None:
+        if t is None and s is None and c == 1.0:
             out.A, out.B, out.C, out.t = self.A, self.B, self.C, self.t
+            out.s, out.c = self.s, self.c
             out._arrays = dict(self._arrays)
             return out
-        t = np.asarray(t, dtype=float)
+        t = np.ones(self.n) if t is None else np.asarray(t, dtype=float)
+        sv = None if s is None else np.asarray(s, dtype=float)
+        c = float(c)
         base = np.ones_like(t) if self.t is None else self.t
         out.t = base * t
-        out.A = _scale(self.A, "A", t)
-        out.B = _scale(self.B, "B", t)
+        out.s = sv if self.s is None else (self.s if sv is None else self.s * sv)
+        out.c = self.c * c
+        out.A = _scale(self.A, "A", t, sv, c)
+        out.B = _scale(self.B, "Bu", t, sv, c)
         out.C = None if self.C is None else _scale(self.C, "C", t)
-        out._arrays = {k: (None if v is None else _scale(v, self._roles[k], t))
+        out._arrays = {k: (None if v is None else _scale(v, self._roles[k], t, sv, c))
                        for k, v in self._arrays.items()}
         return out
 
@@ -212,8 +256,16 @@ class Problem(ABC):
     conditions: str = ""
     region: Any = None
     #: False when the conditions are stated in the original coordinates in a way a diagonal
-    #: scaling would change (e.g. a ball ‖x0‖ ≤ φ): the pipeline then solves unscaled.
+    #: state scaling would change (e.g. a ball ‖x0‖ ≤ φ): the pipeline then solves unscaled.
     scalable: bool = True
+    #: True when the theorem is written for an input scaling ``u = S ũ``: every input-side
+    #: array has role "Bu" or "K", every input-side variable the law ``"S"`` (e.g. ``M_j = S M̃_j T``)
+    #: and any bound on such a variable is stated for its original value (``d.input_scale``).
+    input_scalable: bool = False
+    #: True when the theorem is invariant under the time scaling of a continuous model
+    #: (``A, B → c A, c B``, regions built with ``d.region_scale``): every LMI is then ``c``
+    #: times itself or unchanged at the *same* decision values (no variable changes).
+    time_scalable: bool = False
 
     @abstractmethod
     def data(self) -> StateData:

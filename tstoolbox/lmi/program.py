@@ -38,17 +38,19 @@ __all__ = ["Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable
            "kron", "kron_coefficients", "side_diagonal"]
 
 
-#: How a decision matrix maps back from a state-scaled problem (``x = T x̃``, ``T = diag(t)``):
-#: ``value = left · scaled_value · right`` with each side ``"T"``, ``"Tinv"`` or ``None`` (identity).
+#: How a decision matrix maps back from a scaled problem (states ``x = T x̃``, ``T = diag(t)``;
+#: inputs ``u = S ũ``, ``S = diag(s)``): ``value = left · scaled_value · right`` with each side
+#: ``"T"``, ``"Tinv"``, ``"S"``, ``"Sinv"`` or ``None`` (identity).
 #: Examples: ``X = T X̃ T`` is ``("T", "T")``; ``P = T⁻¹ P̃ T⁻¹`` is ``("Tinv", "Tinv")``;
-#: ``M = K X = M̃ T`` is ``(None, "T")``; ``N = P L = T⁻¹ Ñ`` is ``("Tinv", None)``.
+#: ``M = K X = S M̃ T`` is ``("S", "T")``; ``N = P L = T⁻¹ Ñ`` is ``("Tinv", None)``
+#: (``"S"`` is the identity unless the problem is ``input_scalable``).
 #: A side of size ``q·n`` applies ``I_q ⊗ T`` (a relaxation's slack block over a ``q``-row region
 #: LMI). A side may also be a **block-diagonal law**, a tuple of blocks each ``"T"``/``"Tinv"``
 #: (an n×n block) or an int ``k ≥ 1`` (``I_k``): the slack block of a bounded-real-lemma LMI
 #: ``Υ = diag(T, I_nw, I_nz) Υ̃ diag(T, I_nw, I_nz)`` is declared with
 #: ``(("T", nw, nz), ("T", nw, nz))`` (see [side_diagonal][tstoolbox.lmi.program.side_diagonal]).
 ScaleLaw = tuple[Any, Any]
-_SCALE_SIDES = (None, "T", "Tinv")
+_SCALE_SIDES = (None, "T", "Tinv", "S", "Sinv")
 
 
 def _check_side(s: Any) -> bool:
@@ -72,12 +74,15 @@ def _check_law(scale: Any, name: str) -> ScaleLaw:
     return scale
 
 
-def side_diagonal(side: Any, t: np.ndarray, size: int) -> np.ndarray | None:
+def side_diagonal(side: Any, t: np.ndarray | None, size: int,
+                  s: np.ndarray | None = None) -> np.ndarray | None:
     """The diagonal of one side of a scale law for a dimension ``size`` (None: identity).
 
     ``"T"``/``"Tinv"`` give ``t``/``1/t`` repeated ``size / n`` times (``I_q ⊗ T``); a tuple of
     blocks gives their concatenation (``"T"`` → ``t``, ``"Tinv"`` → ``1/t``, ``k`` → ``k`` ones),
-    which must have exactly ``size`` entries.
+    which must have exactly ``size`` entries. ``"S"``/``"Sinv"`` give the input scaling ``s``/
+    ``1/s`` the same way. ``t=None`` (no state scaling) or ``s=None`` (no input scaling) make the
+    sides of that kind the identity.
 
     Examples
     --------
@@ -88,6 +93,15 @@ def side_diagonal(side: Any, t: np.ndarray, size: int) -> np.ndarray | None:
     array([0.5, 2. , 0.5, 2. ])
     """
     if side is None:
+        return None
+    if side in ("S", "Sinv"):
+        if s is None:
+            return None
+        if size % s.size:
+            raise ValueError(f"scale side {side!r} needs a size that is a multiple of m = "
+                             f"{s.size}; received {size}.")
+        return np.tile(s if side == "S" else 1.0 / s, size // s.size)
+    if t is None:
         return None
     n = t.size
     if isinstance(side, str):

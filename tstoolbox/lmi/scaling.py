@@ -1,10 +1,25 @@
-"""State scaling as a reduction: ``apply`` to the data, ``invert`` on the decision matrices.
+"""Scalings as reductions: ``apply`` to the data, ``invert`` on the decision matrices.
 
-The LMIs of a problem in scaled states ``x̃ = T⁻¹ x`` (``T = diag(t)``) are congruent to the
-original ones, so the verdict is the same; only the numbers are better conditioned — which
-matters for plants whose states span decades (the pendubot's span six). The data transform by
-their role ([StateData][tstoolbox.lmi.problem.StateData]); each decision matrix maps back by the
-law it was declared with (``value = left · scaled · right``, see
+Three diagonal changes of units, each leaving the verdict unchanged:
+
+* **states** ``x = T x̃`` (``T = diag(t)``): the LMIs of the scaled problem are congruent to the
+  original ones; chosen from a Lyapunov-like hint matrix (`choose_scaling`) — which matters for
+  plants whose states span decades (the pendubot's span six);
+* **inputs** ``u = S ũ`` (``S = diag(s)``): ``B → B S``, ``K → S⁻¹ K``, ``M_j = K_j X → S⁻¹ M_j``;
+  the LMIs are the same matrices at the mapped decision values;
+* **time** (continuous models) ``A, B → c A, c B`` with every region ``s → c s``
+  (``L → c L``): each region LMI becomes ``c`` times itself at the *same* decision values.
+
+Input and time scales are powers of ten chosen from the data norms (`choose_unit_scaling`):
+``c = 10^(−k)`` with ``k = round(log10 max_i ‖A_i‖₂)`` and, per input column ``l``,
+``s_l = 10^(−k_l)`` with ``k_l = round(log10(max_i ‖B_i e_l‖₂ / max_i ‖A_i‖₂))``, each used only
+when ``|k| ≥ DECADES``. Rounding ``log10`` makes the choice *canonical*: data rescaled by any
+power of ten (``B × 10¹⁰``, ``A, B × 10⁻¹⁰``) are mapped to the very numbers of the unscaled
+problem, so the solver sees the same problem and gives the same verdict. They apply only to
+problems that declare the laws (``Problem.input_scalable``, ``Problem.time_scalable``).
+
+The data transform by their role ([StateData][tstoolbox.lmi.problem.StateData]); each decision
+matrix maps back by the law it was declared with (``value = left · scaled · right``, see
 [ScaleLaw][tstoolbox.lmi.program.ScaleLaw]), so no front end handles the transform itself.
 
 Examples
@@ -13,12 +28,12 @@ Examples
 >>> from tstoolbox.lmi.program import LMIProgram
 >>> from tstoolbox.lmi.scaling import StateScaling
 >>> prog = LMIProgram()
->>> _ = prog.symmetric("X", 2, scale=("T", "T")); _ = prog.full("M0", 1, 2, scale=(None, "T"))
->>> sc = StateScaling(np.array([2.0, 0.5]))
+>>> _ = prog.symmetric("X", 2, scale=("T", "T")); _ = prog.full("M0", 1, 2, scale=("S", "T"))
+>>> sc = StateScaling(np.array([2.0, 0.5]), s=np.array([10.0]))
 >>> out = sc.invert({"X": np.eye(2), "M0": np.ones((1, 2))}, prog)
 >>> out["X"], out["M0"]
 (array([[4.  , 0.  ],
-       [0.  , 0.25]]), array([[2. , 0.5]]))
+       [0.  , 0.25]]), array([[20.,  5.]]))
 """
 
 from __future__ import annotations
@@ -33,27 +48,41 @@ import scipy.linalg as sla
 from .problem import StateData
 from .program import LMIProgram, side_diagonal
 
-__all__ = ["StateScaling", "choose_scaling", "lyapunov_hint", "riccati_hint", "scaling_from_values"]
+__all__ = ["DECADES", "StateScaling", "choose_scaling", "choose_unit_scaling", "lyapunov_hint",
+           "riccati_hint", "scaling_from_values"]
 
 #: A scaling is applied only when the states' scales differ by more than this factor.
 MIN_SPREAD = 3.0
 #: The re-solve in the scaling of the answer's own Lyapunov matrix needs at least this spread.
 RESOLVE_SPREAD = 9.0
+#: Input and time scales are applied only when the data are this many decades (rounded) off
+#: unit size: ordinary problems reach the solver exactly as built.
+DECADES = 3
 
 
 @dataclass(frozen=True)
 class StateScaling:
-    """``x = T x̃`` with ``T = diag(t)``; ``t`` normalized to geometric mean 1."""
+    """``x = T x̃`` with ``T = diag(t)`` (``t`` normalized to geometric mean 1, or None), and
+    optionally ``u = S ũ`` with ``S = diag(s)`` and the time scale ``c`` (see the module
+    docstring)."""
 
-    t: np.ndarray
+    t: np.ndarray | None
+    s: np.ndarray | None = None
+    c: float = 1.0
 
     def apply(self, d: StateData) -> StateData:
         """The data in scaled coordinates."""
-        return d.scaled(self.t)
+        return d.scaled(self.t, self.s, self.c)
+
+    def with_state(self, other: StateScaling | None) -> StateScaling | None:
+        """This input/time scaling with the state scaling of ``other`` (None: this one)."""
+        if other is None:
+            return self
+        return StateScaling(other.t, self.s, self.c)
 
     def invert(self, values: Mapping[str, np.ndarray], prog: LMIProgram) -> dict[str, np.ndarray]:
         """Decision matrices of the scaled problem → original coordinates, by declared law."""
-        t = self.t
+        t, sv = self.t, self.s
         out = dict(values)
         for v in prog.variables:
             if v.name not in values:
@@ -62,8 +91,8 @@ class StateScaling:
             left, right = v.scale
             # a block variable (a relaxation's slack over a q-row region LMI, or over a
             # bounded-real-lemma block) maps back blockwise by its declared law
-            dl = side_diagonal(left, t, val.shape[0])
-            dr = side_diagonal(right, t, val.shape[1])
+            dl = side_diagonal(left, t, val.shape[0], sv)
+            dr = side_diagonal(right, t, val.shape[1], sv)
             if dl is not None:
                 val = dl[:, None] * val
             if dr is not None:
@@ -73,9 +102,65 @@ class StateScaling:
 
     def describe(self) -> str:
         """A note for the certificate's description."""
-        return (f"solved in scaled states x̃ = T⁻¹x, T = diag(t), t ∈ [{self.t.min():.3g}, "
+        parts = []
+        if self.t is not None:
+            parts.append(
+                f"solved in scaled states x̃ = T⁻¹x, T = diag(t), t ∈ [{self.t.min():.3g}, "
                 f"{self.t.max():.3g}] (congruent LMIs; decision matrices mapped back by their "
                 "declared laws, e.g. X = T X̃ T)")
+        if self.s is not None:
+            parts.append(
+                f"inputs scaled u = S ũ, S = diag(s), s ∈ [{self.s.min():.3g}, "
+                f"{self.s.max():.3g}] (B → B S, M_j = S M̃_j)")
+        if self.c != 1.0:
+            parts.append(f"time scaled by c = {self.c:.3g} (A, B → c A, c B, regions s → c s)")
+        return "; ".join(parts)
+
+
+def _decades(x: np.ndarray) -> np.ndarray:
+    """``round(log10 x)`` where ``x > 0`` and finite, 0 elsewhere; 0 also below `DECADES`."""
+    x = np.asarray(x, dtype=float)
+    ok = (x > 0) & np.isfinite(x)
+    k = np.zeros(x.shape, dtype=int)
+    k[ok] = np.round(np.log10(x[ok])).astype(int)
+    return np.where(np.abs(k) >= DECADES, k, 0)
+
+
+def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScaling | None:
+    """The input and time scaling (no state part) bringing ``d`` to unit size, or None.
+
+    ``c = 10^(−k)``, ``k = round(log10 max_i ‖A_i‖₂)`` (continuous models, ``time``) and
+    ``s_l = 10^(−k_l)``, ``k_l = round(log10(max_i ‖B_i e_l‖₂ / max_i ‖A_i‖₂))`` (``inputs``);
+    each only when ``|k| ≥ DECADES``. Powers of ten, so that data rescaled by a power of ten
+    map to the numbers of the unscaled problem.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel
+    >>> from tstoolbox.lmi.problem import StateData
+    >>> A = np.array([[[0.0, 1.0], [2.0, -1.0]]]) * 1e-10
+    >>> m = TSModel.from_vertices(A, np.array([[[0.0], [1.0]]]) * 1e-20)
+    >>> sc = choose_unit_scaling(StateData(m), inputs=True, time=True)
+    >>> float(sc.c), sc.s.tolist()
+    (10000000000.0, [10000000000.0])
+    """
+    A = np.asarray(d.A, dtype=float)
+    a = float(np.linalg.norm(A, 2, axis=(1, 2)).max()) if A.size else 0.0
+    if not (a > 0 and np.isfinite(a)):
+        return None
+    c = 1.0
+    if time and not d.is_discrete:
+        c = float(10.0 ** -int(_decades(np.array(a))))
+    s = None
+    if inputs and d.m > 0:
+        b = np.linalg.norm(np.asarray(d.B, dtype=float), axis=1).max(axis=0)  # (m,)
+        k = _decades(b / a)
+        if np.any(k):
+            s = 10.0 ** (-k.astype(float))
+    if c == 1.0 and s is None:
+        return None
+    return StateScaling(None, s, c)
 
 
 def lyapunov_hint(G: np.ndarray, discrete: bool) -> np.ndarray:
@@ -111,7 +196,7 @@ def _from_diag(dg: np.ndarray, spread: float) -> StateScaling | None:
 
 
 def choose_scaling(option: Any, d: StateData, hint: np.ndarray | None) -> StateScaling | None:
-    """The scaling to solve in: from ``option`` (``"auto"``, None/False, or ``t``) and a hint.
+    """The state scaling to solve in: from ``option`` (``"auto"``, None/False, or ``t``) and a hint.
 
     ``"auto"`` uses ``t_k = sqrt(X_kk)`` of the hint matrix (a Lyapunov-like ``X``), and no
     scaling when the spread is below `MIN_SPREAD` or the hint failed; an array gives ``t``.

@@ -61,6 +61,7 @@ class QuadraticStability(Problem):
         self.model = check_model(model)
         self.region = as_region(region, self.model.is_discrete)
         self.conditions = "vertex"
+        self.time_scalable = True  # c times the same LMIs at the same X
         self._data = StateData(self.model)
         self._dropped = 0
 
@@ -69,7 +70,8 @@ class QuadraticStability(Problem):
 
     def build(self, prog: LMIProgram, d: StateData) -> None:
         X = lyapunov_variable(prog, d.n)
-        self._dropped = add_combination_lmis(prog, self.region, X, diagonal(d.r), d.A, d.B)
+        self._dropped = add_combination_lmis(prog, self.region, X, diagonal(d.r), d.A, d.B,
+                                             region_scale=d.region_scale)
 
     def description(self) -> str:
         r = self.model.n_vertices

@@ -59,6 +59,7 @@ from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat
 from .relaxations import Combination, get_relaxation
+from .scaling import choose_unit_scaling
 from .stability import check_model
 
 __all__ = ["PDCDesign", "PDCSynthesis", "pdc_synthesis"]
@@ -195,6 +196,15 @@ def _check_x0(x0: Any, n: int) -> Any:
     )
 
 
+def _norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
+    """``[[b I, G M̃], [(G M̃)ᵀ, b R]] ⪰ 0`` (``G = diag(s)``; ``R = I``: ``‖G M̃‖₂ ≤ b``) in the
+    congruent, balanced form ``[[μ b G⁻², M̃], [M̃ᵀ, (b/μ) R]]`` (congruence by
+    ``diag(√μ G⁻¹, I/√μ)``, ``μ`` the geometric mean of ``s``); with ``G = I`` exactly the
+    plain form."""
+    mu = float(np.exp(np.mean(np.log(s)))) if s.size else 1.0
+    return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
+
+
 def _x0_scale(x0: Any) -> float:
     if x0 is None:
         return 1.0
@@ -243,11 +253,20 @@ class PDCSynthesis(Problem):
         self.keep_in_validity = x0_validity_guard(model, self.x0, self.bounds)
         self.max_gain = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
         self.x_bound = as_positive_scalar(x_bound, "x_bound")
+        # the default bound is stated in the model's canonical input units u = S₀ ũ (powers
+        # of ten, `choose_unit_scaling`; S₀ = I for data of ordinary size): ‖S₀⁻¹ M_j‖₂ ≤
+        # 1e3 · max(1, ‖A‖/‖B S₀‖), so B × 10^k with M_j × 10^−k is the same constraint
         A, B = model.A, model.B
+        unit = choose_unit_scaling(StateData(model), inputs=True, time=False)
+        s0 = np.ones(model.n_inputs) if unit is None or unit.s is None else unit.s
         a_scale = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
-        b_scale = max(float(np.linalg.norm(B, 2, axis=(1, 2)).max()), 1e-300)
-        self.m_bound = (1e3 * max(1.0, a_scale / b_scale) if m_bound is None
-                        else as_positive_scalar(m_bound, "m_bound"))
+        b_scale = max(float(np.linalg.norm(B * s0, 2, axis=(1, 2)).max()), 1e-300)
+        if m_bound is None:
+            self.m_bound = 1e3 * max(1.0, a_scale / b_scale)
+            self.m_weight = 1.0 / s0
+        else:
+            self.m_bound = as_positive_scalar(m_bound, "m_bound")
+            self.m_weight = np.ones(model.n_inputs)
         # only identical B_i drop a pair; all identical: the r diagonal conditions ("diagonal")
         self.combos: list[Combination]
         self.combos, self.conditions = combos_for(self.relaxation, r, [B])
@@ -262,6 +281,11 @@ class PDCSynthesis(Problem):
         self._data = StateData(
             model, **_x0_data(self.x0, n), **{"I_X": (np.eye(n), "X")},
             **({} if validity is None else {"H": (validity.H, "C")}))
+        # input units: every bound on M_j is stated for the original M_j = S M̃_j (exactly);
+        # time units: the LMIs are c times themselves at the same (X, M_j) — unless the
+        # relaxation declares slack matrices (Liu–Zhang), which would scale with c
+        self.input_scalable = True
+        self.time_scalable = not any(c.owner is not None for c in self.combos)
         self._notes: list[str] = []
         self._dropped = 0
 
@@ -272,9 +296,12 @@ class PDCSynthesis(Problem):
         n, m, r = d.n, d.m, d.r
         notes: list[str] = []
         X = prog.symmetric("X", n, scale=("T", "T"))
-        Ms: list[Aff] = [prog.full(f"M{j}", m, n, scale=(None, "T")) for j in range(r)]
+        Ms: list[Aff] = [prog.full(f"M{j}", m, n, scale=("S", "T")) for j in range(r)]
+        sinv2 = 1.0 / d.input_scale**2  # S⁻²: bounds on M_j = S M̃_j (congruence by S⁻¹)
+        rs = d.region_scale
         prog.add("X > 0", -X, "strict", "X ≻ 0")
-        self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms)
+        self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms,
+                                             region_scale=rs)
         if self.x0 is not None:
             notes.append(_x0_lmi(prog, X, self.x0, d))
             if self.keep_in_validity:
@@ -283,12 +310,13 @@ class PDCSynthesis(Problem):
                              f"{self.model.validity!r} (h_kᵀ X h_k ≤ b_k²)")
             if not self.region.within_stability_region(d.is_discrete):
                 stab = default_region(d.is_discrete)
-                add_combination_lmis(prog, stab, X, self.combos, d.A, d.B, Ms=Ms)
+                add_combination_lmis(prog, stab, X, self.combos, d.A, d.B, Ms=Ms,
+                                     region_scale=rs)
                 notes.append(f"stability LMIs on {stab!r} added for invariance")
         if self.input_bound is not None:
             mu = self.input_bound
             for j, Mj in enumerate(Ms):
-                F = -bmat([[X, Mj.T], [Mj, mu**2 * np.eye(m)]])
+                F = -bmat([[X, Mj.T], [Mj, mu**2 * np.diag(sinv2)]])
                 prog.add(f"input bound M{j}", F, "nonstrict", "[[X, M_iᵀ], [M_i, μ² I]] ⪰ 0")
             notes.append(f"‖u‖ ≤ {mu:g}")
         if self.output_bound is not None:
@@ -306,7 +334,7 @@ class PDCSynthesis(Problem):
             prog.add("normalization X >= I", I_X - X, "nonstrict", "X ⪰ I")
             prog.add("X bound", X - self.x_bound * I_X, "normalization", "X ⪯ x_bound I")
             for j, Mj in enumerate(Ms):
-                F = -bmat([[kb * np.eye(m), Mj], [Mj.T, kb * I_X]])
+                F = -_norm_bound(Mj, kb, d.input_scale, I_X)
                 prog.add(f"gain bound M{j}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
             prog.initial["X"] = 2.0 * I_X
             notes.append(f"‖K_i‖ ≤ {kb:g} via X ⪰ I, ‖M_i‖ ≤ k̄")
@@ -324,8 +352,10 @@ class PDCSynthesis(Problem):
             # in one block: k² s² ≈ 31 GFlop per IPM iteration at n = 12, r = 32)
             mb = self.m_bound
             for j, Mj in enumerate(Ms):
-                F = -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * I_M]])
-                prog.add(f"M bound M{j}", F, "nonstrict", "‖M_j‖₂ ≤ m_bound")
+                F = -_norm_bound(Mj, mb, self.m_weight * d.input_scale, I_M)
+                prog.add(f"M bound M{j}", F, "nonstrict",
+                         "‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
+                         else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
         self._notes = notes
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:

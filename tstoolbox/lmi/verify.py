@@ -106,8 +106,12 @@ class VerifyPDC(Problem):
         self.relaxation = get_relaxation(relaxation)
         self.conditions, self.combos, self._why, self.n_implied = pdc_conditions(
             self.model, self.K, self.relaxation)
-        self._data = StateData(self.model, K=(self.K, "C"))
+        self._data = StateData(self.model, K=(self.K, "K"))
         self._dropped = 0
+        # input units (B → B S, K → S⁻¹ K: the closed loop is unchanged) and time units (the
+        # LMIs are c times themselves at the same X) — unless the relaxation has slacks
+        self.input_scalable = True
+        self.time_scalable = not any(c.owner is not None for c in self.combos)
 
     def data(self) -> StateData:
         return self._data
@@ -115,7 +119,7 @@ class VerifyPDC(Problem):
     def build(self, prog: LMIProgram, d: StateData) -> None:
         X = lyapunov_variable(prog, d.n)
         self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B,
-                                             K=d["K"])
+                                             K=d["K"], region_scale=d.region_scale)
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         return {"K": np.array(self.K)}
