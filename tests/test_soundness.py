@@ -47,19 +47,24 @@ def closed_loop_ok(model: TSModel, K: np.ndarray, P: np.ndarray, n_samples: int 
 
 
 # the symmetries of the problem: time scaling (A, B → cA, cB) and input scaling (B → cB)
-@pytest.mark.parametrize(("sa", "sb"), [(1.0, 1.0), (1.0, 1e-8), (1e-10, 1e-10), (1e10, 1e10),
+@pytest.mark.parametrize(("sa", "sb"), [(1.0, 1e-8), (1e-10, 1e-10), (1e10, 1e10),
                                         (1.0, 1e-10), (1.0, 1e10)])
-def test_issue_example_never_infeasible_under_scaling(sa: float, sb: float) -> None:
-    # a feasible problem (the unscaled one is feasible with every solver) stays so, or at worst
-    # "inaccurate" — never "infeasible"; the default solver's verdict does not change
+def test_issue_example_stays_feasible_under_scaling_with_every_solver(sa: float, sb: float) -> None:
+    # a feasible problem (the unscaled one is feasible with every solver) stays so with every
+    # back end: the input and time units are reductions (powers of ten from the data norms),
+    # so every solver sees the numbers of the unscaled problem
     model = TSModel.from_vertices(A_ISSUE * sa, B_ISSUE * sb)
     for backend, solver in COMBOS:
         d = pdc_synthesis(model, backend=backend, solver=solver)
-        assert d.status != "infeasible", (backend, solver, d.certificate.summary())
-        if d.status == "feasible":
-            assert closed_loop_ok(model, d.K, d.P), (backend, solver)
-        else:
-            assert "Try solver=" in d.certificate.message
+        assert d.status == "feasible", (backend, solver, d.certificate.summary())
+        assert closed_loop_ok(model, d.K, d.P), (backend, solver)
+
+
+def test_issue_example_is_feasible_with_every_solver() -> None:
+    model = TSModel.from_vertices(A_ISSUE, B_ISSUE)
+    for backend, solver in COMBOS:
+        d = pdc_synthesis(model, backend=backend, solver=solver)
+        assert d.status == "feasible", (backend, solver, d.certificate.summary())
 
 
 @pytest.mark.parametrize(("sa", "sb"), [(1.0, 1.0), (1.0, 1e-8), (1e10, 1e10), (1.0, 1e10),

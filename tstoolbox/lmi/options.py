@@ -58,7 +58,10 @@ class SolveOptions:
     scaling : "auto", None/False or array (n,)
         Diagonal state scaling ``x = T x̃`` used for the solve (``"auto"``: from a Lyapunov
         or Riccati matrix of one vertex, retried in the scaling of the answer's own Lyapunov
-        matrix when marginal). The certificate is checked again in the original coordinates.
+        matrix when marginal). With ``"auto"`` or an array, theorems that declare them also
+        solve in canonical input and time units (powers of ten from the data norms, see
+        docs/verdicts.md, "Units"); None/False solves the problem exactly as stated. The
+        certificate is checked again in the original coordinates.
     verbose : bool
         Solver output.
     solver_settings : dict, optional

@@ -26,8 +26,16 @@ Performance options (Tanaka & Wang 2001, §3.5; invariance of ``E = {x : xᵀ X�
 
 Well-posedness. Without performance bounds the conditions are homogeneous in ``(X, M)``, so
 ``X ⪯ I`` is imposed without loss of generality; ``‖M_j‖₂ ≤ m_bound`` (each j) keeps the
-decision variables bounded (default ``1e3 · max(1, ‖A‖/‖B‖)``; it is reported as a checked
-non-strict LMI). With ``max_gain`` the normalization is ``I ⪯ X ⪯ x_bound I`` instead.
+decision variables bounded (default ``1e3 · max(1, ‖A‖/‖B‖)``, stated in the model's canonical
+input units ``S₀`` — ``‖S₀⁻¹ M_j‖₂ ≤ 1e3 · max(1, ‖A‖/‖B S₀‖)``, ``S₀ = I`` for data of ordinary
+size, see docs/verdicts.md "Units" — so that it does not depend on the units of ``u``; it is
+reported as a checked non-strict LMI). With ``max_gain`` the normalization is
+``I ⪯ X ⪯ x_bound I`` instead.
+
+Units. The problem declares input units (``u = S ũ``: ``M_j = S M̃_j T``, every bound imposed
+on the original ``M_j``) and, except with slack-matrix relaxations, time units (continuous:
+``A, B → c A, c B``, regions ``L → c L``, the same ``X``, ``M_j``), so the pipeline solves it in
+canonical units.
 
 State scaling. Every condition is written with data that carry their scaling role
 ([StateData][tstoolbox.lmi.problem.StateData]): the x0 set ``S`` and the ``I`` of ``X ⪯ x̄ I``,
@@ -428,7 +436,8 @@ def pdc_synthesis(
     max_gain : float, optional
         ``‖K_i‖₂ ≤ k̄``.
     m_bound : float, optional
-        Bound on ``‖M_j‖₂`` (well-posedness; default ``1e3 · max(1, ‖A‖/‖B‖)``).
+        Bound on ``‖M_j‖₂`` (well-posedness; default ``1e3 · max(1, ‖A‖/‖B‖)`` in the model's
+        canonical input units, see the module docstring).
     x_bound : float
         Upper bound on ``X`` when the problem is not homogeneous (default 1e4).
     options : SolveOptions, optional

@@ -1,0 +1,142 @@
+"""Verdicts do not depend on units (issue 9): the 1e±10 family on A, B, K and the time scale.
+
+The symmetries of the PDC problems, continuous (c) and discrete (d):
+
+* input units ``u = c ũ`` (c, d): ``B → B/c``, given gains ``K → c K``;
+* time units (c): ``A, B → c A, c B`` with the region ``Re s < −α → Re s < −c α``;
+* ``A`` alone (c): ``A → c A`` is time units by ``c`` followed by input units by ``1/c``
+  (given gains ``K → c K``, region ``α → c α``).
+
+Each variant must get the verdict of the unscaled problem with the default solver — feasible
+ones inside the boundary, infeasible ones outside — and every "feasible" answer must pass an
+independent numpy check of the blended closed loop (not the certificate code).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tstoolbox import Disk, HalfPlane, TSModel, pdc_synthesis, quadratic_stability, verify_pdc
+from tstoolbox.lmi.problem import StateData
+from tstoolbox.lmi.scaling import choose_unit_scaling
+
+A_C = np.array([[[0.0, 1.0], [2.0, -1.0]], [[0.0, 1.0], [-1.0, -1.0]]])
+B_C = np.array([[[0.0], [1.0]], [[0.0], [0.5]]])
+A_D, B_D, DT = np.eye(2) + 0.1 * A_C, 0.1 * B_C, 0.1
+FACTORS = (1e-10, 1e10)
+
+
+def loop_ok(model: TSModel, K: np.ndarray, P: np.ndarray, alpha: float = 0.0,
+            radius: float = 1.0, n_samples: int = 100) -> bool:
+    """``V = xᵀPx`` certifies the region for A(h) = Σ h_i h_j (A_i + B_i K_j), sampled h."""
+    r = model.n_vertices
+    H = np.vstack([np.eye(r), np.random.default_rng(0).dirichlet(np.ones(r), size=n_samples)])
+    G = model.A[:, None] + np.einsum("inm,jmk->ijnk", model.B, K)
+    Acl = np.einsum("si,sj,ijnk->snk", H, H, G)
+    P = 0.5 * (P + P.T)
+    if np.linalg.eigvalsh(P)[0] <= 0:
+        return False
+    At = np.swapaxes(Acl, 1, 2)
+    L = (At @ P @ Acl - radius**2 * P if model.is_discrete
+         else At @ P + P @ Acl + 2.0 * alpha * P)
+    return bool(np.all(np.linalg.eigvalsh(0.5 * (L + np.swapaxes(L, 1, 2)))[:, -1] < 0))
+
+
+def _variants(discrete: bool, alpha: float):
+    """(label, A factor, B factor, K factor, region) of the family for one region parameter."""
+    out = [(f"B/{c:g}", 1.0, 1.0 / c, c, alpha) for c in FACTORS]
+    if not discrete:
+        out += [(f"time×{c:g}", c, c, 1.0, c * alpha) for c in FACTORS]
+        out += [(f"A×{c:g}", c, 1.0, c, c * alpha) for c in FACTORS]
+    return out
+
+
+def _region(discrete: bool, p: float):
+    return Disk(0.0, p) if discrete else HalfPlane(p)
+
+
+# region parameter inside (feasible) and outside (infeasible) the feasibility boundary
+SYNTH = [(False, 0.5, "feasible"), (False, 1e4, "infeasible"),
+         (True, 0.9, "feasible"), (True, 0.1, "infeasible")]
+
+
+@pytest.mark.parametrize(("discrete", "p", "expected"), SYNTH)
+def test_synthesis_verdict_does_not_depend_on_units(discrete: bool, p: float,
+                                                    expected: str) -> None:
+    A, B, dt = (A_D, B_D, DT) if discrete else (A_C, B_C, None)
+    ref = pdc_synthesis(TSModel.from_vertices(A, B, dt=dt), _region(discrete, p))
+    assert ref.status == expected, ref.certificate.summary()
+    for label, fa, fb, fk, pp in _variants(discrete, p):
+        model = TSModel.from_vertices(A * fa, B * fb, dt=dt)
+        d = pdc_synthesis(model, _region(discrete, p if discrete else pp))
+        assert d.status == expected, (label, d.certificate.summary())
+        if expected == "feasible":
+            assert loop_ok(model, d.K, d.P, *((0.0, p) if discrete else (pp,))), label
+            if not discrete:  # unit-size reference data: the solver saw the same numbers
+                np.testing.assert_allclose(d.K, fk * ref.K, rtol=1e-8, err_msg=label)
+
+
+VERIFY = [(False, 0.5, "feasible"), (False, 2.0, "infeasible"),
+          (True, 0.95, "feasible"), (True, 0.5, "infeasible")]
+
+
+@pytest.mark.parametrize(("discrete", "p", "expected"), VERIFY)
+def test_verify_verdict_does_not_depend_on_units(discrete: bool, p: float, expected: str) -> None:
+    A, B, dt = (A_D, B_D, DT) if discrete else (A_C, B_C, None)
+    model = TSModel.from_vertices(A, B, dt=dt)
+    K = pdc_synthesis(model, Disk(0.0, 0.9) if discrete else HalfPlane(0.5)).K
+    assert verify_pdc(model, K, _region(discrete, p)).status == expected
+    for label, fa, fb, fk, pp in _variants(discrete, p):
+        scaled = TSModel.from_vertices(A * fa, B * fb, dt=dt)
+        c = verify_pdc(scaled, K * fk, _region(discrete, p if discrete else pp))
+        assert c.status == expected, (label, c.summary())
+        if expected == "feasible":
+            assert loop_ok(scaled, K * fk, c.P, *((0.0, p) if discrete else (pp,))), label
+
+
+@pytest.mark.parametrize(("p", "expected"), [(0.5, "feasible"), (1.0, "infeasible")])
+def test_open_loop_stability_verdict_does_not_depend_on_time_units(p: float,
+                                                                   expected: str) -> None:
+    K = pdc_synthesis(TSModel.from_vertices(A_C, B_C), HalfPlane(0.5)).K
+    Acl = A_C + B_C @ K  # vertex closed loops A_i + B_i K_i
+    assert quadratic_stability(TSModel.from_vertices(Acl, B_C), HalfPlane(p)).status == expected
+    for c in FACTORS:
+        cert = quadratic_stability(TSModel.from_vertices(Acl * c, B_C * c), HalfPlane(p * c))
+        assert cert.status == expected, (c, cert.summary())
+        if expected == "feasible":
+            assert loop_ok(TSModel.from_vertices(Acl * c, B_C * c), np.zeros((2, 1, 2)),
+                           cert.P, p * c)
+
+
+def test_inputs_in_different_units() -> None:
+    # two inputs, one in units 1e10 times too large, the other 1e10 times too small: the
+    # input scaling is per input (S = diag(s)), and gains map back row by row
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(3, 3)) + 0.3 * rng.normal(size=(2, 3, 3))
+    B = rng.normal(size=(3, 2)) + 0.3 * rng.normal(size=(2, 3, 2))
+    u = np.array([1e10, 1e-10])
+    ref = pdc_synthesis(TSModel.from_vertices(A, B), HalfPlane(0.2))
+    model = TSModel.from_vertices(A, B * u)
+    sc = choose_unit_scaling(StateData(model), inputs=True, time=True)
+    assert sc is not None and sc.c == 1.0
+    np.testing.assert_allclose(sc.s, 1.0 / u)
+    d = pdc_synthesis(model, HalfPlane(0.2))
+    assert ref.status == d.status == "feasible", d.certificate.summary()
+    assert "inputs scaled" in d.certificate.description
+    assert loop_ok(model, d.K, d.P, 0.2)
+    np.testing.assert_allclose(d.K, ref.K / u[None, :, None], rtol=1e-8)
+    c = verify_pdc(model, d.K, HalfPlane(0.2))
+    assert c.status == "feasible" and loop_ok(model, d.K, c.P, 0.2)
+
+
+def test_ordinary_data_are_solved_as_built() -> None:
+    # data within DECADES of unit size get no input/time scaling (the solver sees what the
+    # theorem module built), and scaling=None turns every reduction off
+    assert choose_unit_scaling(StateData(TSModel.from_vertices(A_C, B_C)),
+                               inputs=True, time=True) is None
+    d = pdc_synthesis(TSModel.from_vertices(A_C * 1e-10, B_C * 1e-10))
+    assert "time scaled by c = 1e+10" in d.certificate.description
+    plain = pdc_synthesis(TSModel.from_vertices(A_C * 1e-10, B_C * 1e-10), scaling=None)
+    assert "time scaled" not in plain.certificate.description
+    assert plain.status != "infeasible"  # unscaled, the verdict may be "inaccurate", never wrong
