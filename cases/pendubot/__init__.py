@@ -17,6 +17,8 @@ Where things live:
 - `pendubot.trajectory` — the lemniscate of Appendix A ([`lemniscate`][pendubot.lemniscate]);
 - `pendubot.tracking` — 60 s lemniscate tracking on the nonlinear plant;
 - `pendubot.robust` — Monte Carlo over random robots (`monte_carlo`);
+- `pendubot.torque` — the torque-level plant (wheels, DC motors, PI speed loops, the motors'
+  reaction torque; assumed data) and the designs' margins on it (`torque_margins`);
 - `pendubot.figures`, `pendubot.cli` — figures and the ``pendubot`` command.
 
 Conventions: angles θ1 (cart pitch) and θ2 (absolute pendulum angle) are measured from the
@@ -54,6 +56,7 @@ from .parameters import Parameters
 from .plant import PLANT_STATE_NAMES, plant_rhs, rk4_hold
 from .robust import MonteCarloResult, monte_carlo
 from .simulate import Realism, Simulation, initial_state, simulate_plant, simulate_ts
+from .torque import TorqueMargins, TorquePlant, simulate_torque_plant, torque_margins
 from .tracking import TrackingResult, TrackingStats, track_lemniscate
 from .trajectory import Lemniscate, lemniscate
 
@@ -79,6 +82,8 @@ __all__ = [
     "Parameters",
     "Realism",
     "Simulation",
+    "TorqueMargins",
+    "TorquePlant",
     "TrackingResult",
     "TrackingStats",
     "body_frame_design",
@@ -99,7 +104,9 @@ __all__ = [
     "rk4_hold",
     "sigmas",
     "simulate_plant",
+    "simulate_torque_plant",
     "simulate_ts",
+    "torque_margins",
     "track_lemniscate",
     "ts_model",
     "upright_mass_matrix",

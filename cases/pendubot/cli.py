@@ -166,6 +166,16 @@ class CaseStudy:
                 for name, R in cases.items() for k, c in self._designs().items()}
 
     @cached_property
+    def beyond_torque(self) -> dict[tuple[bool, str], Any]:
+        from .torque import torque_margins
+
+        _log("  beyond: torque-level plant (wheels, DC motors, PI speed loops; assumed data), margins of "
+             "both designs, without and with the motors' reaction torque ...")
+        return {(reaction, k): torque_margins(c, label=k, reaction=reaction, T=self.beyond_T,
+                                              params=self.params, seed=self.seed)
+                for reaction in (False, True) for k, c in self._designs().items()}
+
+    @cached_property
     def figure3(self) -> dict[str, Any]:
         from .controller import PDC
         from .paper import paper_gains_signed
@@ -348,6 +358,31 @@ class CaseStudy:
         for (name, k), sim in real.items():
             if k == names[0]:
                 rows.append((f"Fig. 3, {name}", realistic(sim), realistic(real[(name, names[1])])))
+        tq = self.beyond_torque
+
+        def nominal(m: Any) -> str:
+            head = "balances" if m.nominal_success else "FAILS"
+            return (f"{head}: {1e3 * m.nominal_position:.1f} mm, last-second |θ| "
+                    f"{np.rad2deg(m.nominal_final_angle):.2f}°, peak τ {m.nominal_peak_torque:.2f} N·m")
+
+        def margins(m: Any) -> str:
+            lim = m.limits
+
+            def show(name: str, fmt: str) -> str:
+                v = lim.get(name)
+                return "fails at every level" if v is None else fmt.format(v)
+
+            return "; ".join([show("delay", "delay <= {:g} samples"),
+                              show("sensor_noise", "noise <= x{:g}"),
+                              show("stall_torque", "stall torque >= {:g} N·m"),
+                              show("tau_loop", "speed loop <= {:g} s")])
+
+        for reaction, what in ((False, "without the reaction torque (the paper's assumption)"),
+                               (True, "with the motors' reaction torque (physics)")):
+            rows.append((f"torque plant {what}: Fig. 3, 1-sample delay, noise x1",
+                         *(nominal(tq[(reaction, k)]) for k in names)))
+            rows.append((f"torque plant {what}: margins (each alone, the others nominal)",
+                         *(margins(tq[(reaction, k)]) for k in names)))
         rows.append(("instructions per control step (Cortex-M3, QEMU)",
                      str(cost.get("paper", "not measured")), str(cost.get("certified", "not measured"))))
         self.side = rows
@@ -360,6 +395,10 @@ class CaseStudy:
                                                    "semi_axes": c.domain.semi_axes}},
             "table": [{"quantity": a, "paper_design": b, "certified_design": e} for a, b, e in rows],
             "tracking": {f"{k}, noise {n:g}": v.stats.as_dict() for (k, n), v in tr.items()},
+            "torque_plant": {f"{k}, reaction {r}": {
+                "nominal_success": m.nominal_success, "nominal_position_m": m.nominal_position,
+                "nominal_last_second_angle_rad": m.nominal_final_angle, "limits": m.limits,
+                "success": {n: v.tolist() for n, v in m.success.items()}} for (r, k), m in tq.items()},
             "montecarlo": {k: {"n": v.n, "success_rate": v.success_rate,
                                "percentiles_50_90_99": v.percentiles()} for k, v in mc.items()},
         }))
