@@ -121,3 +121,39 @@ def test_x0_and_input_bound_respect_the_validity_region() -> None:
         assert np.abs(pts @ np.tensordot(h, K, 1)[0]).max() <= 50.0 * (1 + 1e-6)
     with pytest.warns(UserWarning, match="no validity region"):
         ts.pdc_synthesis(ts.TSModel.from_vertices(A2, B2), x0=0.3, input_bound=50.0)
+
+
+def test_domain_problem_is_solved_in_scaled_states_by_congruence() -> None:
+    """DomainProblem states X ⪰ sR, the faces and its bounds with role-carrying data: in scaled
+    states (X = T X̃ T, M_j = M̃_j T) every LMI keeps its inertia and the face values are equal."""
+    from tstoolbox.lmi._combine import combos_for
+    from tstoolbox.lmi.domain import DomainProblem
+    from tstoolbox.lmi.program import LMIProgram
+    from tstoolbox.lmi.relaxations import get_relaxation
+
+    model = ts.TSModel.from_vertices(A2, B2, validity=BOX)
+    big = ts.domain_synthesis(model, input_bound=15.0, rtol=1e-2)
+    assert big.status == "feasible"
+    combos, cond = combos_for(get_relaxation("tanaka-wang"), 2, [model.B])
+    R = np.diag([0.5**2, 2.0**2])
+    prob = DomainProblem(model, model.validity, big.region, combos, cond, R, 15.0, 1e3,
+                         0.5 * big.scale)
+    assert prob.scalable
+    t = np.array([4.0, 0.25])
+    p0, p1 = LMIProgram(), LMIProgram()
+    prob.build(p0, prob.data())
+    prob.build(p1, prob.data().scaled(t))
+    X, K = np.asarray(big.X), np.asarray(big.K)
+    v0 = {"X": X, **{f"M{j + 1}": K[j] @ X for j in range(2)}}
+    v1 = {"X": X / np.outer(t, t), **{f"M{j + 1}": K[j] @ X / t for j in range(2)}}
+    y0, y1 = p0.vector(v0), p1.vector(v1)
+    faces = 0
+    for a, b in zip(p0.lmis, p1.lmis, strict=True):
+        assert a.name == b.name
+        ea, eb = np.linalg.eigvalsh(a.expr.value(y0)), np.linalg.eigvalsh(b.expr.value(y1))
+        ta, tb = 1e-9 * np.abs(ea).max(), 1e-9 * np.abs(eb).max()
+        assert (np.sum(ea > ta), np.sum(ea < -ta)) == (np.sum(eb > tb), np.sum(eb < -tb)), a.name
+        if a.name.startswith("ellipsoid in face"):
+            np.testing.assert_allclose(ea, eb, rtol=1e-10)
+            faces += 1
+    assert faces == 4

@@ -251,8 +251,9 @@ class DomainProblem(Problem):
     ``X ⪰ s R`` (for one ``s``)."""
 
     name = "domain_synthesis"
-    #: the face LMIs h_kᵀ X h_k ≤ b_k² and X ⪰ s R are stated in the original coordinates
-    scalable = False
+    # Every condition is stated with role-carrying data (StateData), so a state scaling is a
+    # congruence: R and the I of X ⪯ x̄ I and ‖M_j‖ ≤ m̄ transform as T⁻¹ R T⁻¹ (role "X"), the
+    # face normals as H T (role "C").
 
     def __init__(self, model: TSModel, validity: ValidityRegion, region: Region,
                  combos: list[Combination], conditions: str, R: np.ndarray, mu: float | None,
@@ -260,7 +261,8 @@ class DomainProblem(Problem):
         self.model, self.validity, self.region = model, validity, region
         self.combos, self.conditions, self.R = combos, conditions, R
         self.mu, self.m_bound, self.s = mu, m_bound, float(s)
-        self._data = StateData(model)
+        n = model.n_states
+        self._data = StateData(model, R=(R, "X"), I_X=(np.eye(n), "X"), H=(validity.H, "C"))
 
     def at(self, s: float) -> DomainProblem:
         """The same problem for another ``s``."""
@@ -272,23 +274,24 @@ class DomainProblem(Problem):
 
     def build(self, prog: LMIProgram, d: StateData) -> None:
         n, m, r = d.n, d.m, d.r
-        v, s, R, mu, mb = self.validity, self.s, self.R, self.mu, self.m_bound
+        v, s, mu, mb = self.validity, self.s, self.mu, self.m_bound
+        R, I_X = d["R"], d["I_X"]
         X = prog.symmetric("X", n, scale=("T", "T"))
         Ms = [prog.full(f"M{j + 1}", m, n, scale=(None, "T")) for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms)
-        ellipsoid_in_polytope_lmis(prog, X, v)
+        ellipsoid_in_polytope_lmis(prog, X, v, H=d["H"])
         prog.add("X >= s R", s * R - X, "nonstrict", "X ⪰ s R")
         x_scale = float(np.max(v.b**2 / np.sum(v.H**2, axis=1)))
         if not v.bounded:
-            prog.add("X bound", X - 1e3 * x_scale * np.eye(n), "normalization",
+            prog.add("X bound", X - 1e3 * x_scale * I_X, "normalization",
                      "X ⪯ x_bound I")
         if mu is not None:
             for j, Mj in enumerate(Ms):
                 prog.add(f"input bound M{j + 1}", -bmat([[X, Mj.T], [Mj, mu**2 * np.eye(m)]]),
                          "nonstrict", "[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0")
         for j, Mj in enumerate(Ms):
-            prog.add(f"M bound M{j + 1}", -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * np.eye(n)]]),
+            prog.add(f"M bound M{j + 1}", -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * I_X]]),
                      "nonstrict", "‖M_j‖₂ ≤ m_bound")
         prog.initial["X"] = 0.5 * max(s, 0.0) * R
 
@@ -351,7 +354,8 @@ def domain_synthesis(
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
-        (The face LMIs are stated in the original coordinates: no state scaling is used.)
+        (Solved in scaled states by default: every LMI is stated with role-carrying data, so the
+        scaled LMIs are congruent to the original ones.)
 
     Returns
     -------
