@@ -1,0 +1,59 @@
+"""Experiment: can a certified domain of attraction of the pendubot contain the Figure 3 state?
+
+For the certified design's TS model (body-frame look-ahead coordinates, premise ζ = θ3' with
+|ζ| ≤ Ω = 1 rad/s, ZOH 10 ms) `tstoolbox.domain_synthesis` maximizes ``s`` with ``X ⪰ s R``,
+the invariant ellipsoid ``{zᵀ X⁻¹ z ≤ 1}`` inside the validity slab ``|(r/w)(ε_R − ε_L)| ≤ Ω``
+(ζ in regulation), the PDC conditions on ``Disk(0, radius)`` and optionally ``‖u‖ ≤ μ`` on the
+ellipsoid. ``R = z₃ z₃ᵀ + diag(1e-3 (×4), 1e-2 (×4))²`` points along the Figure 3 state
+``z₃`` (θ1 = θ2 = 0.15 rad): ``s ≥ 1`` means the Figure 3 state is certified (``V(z₃) ≤ 1``).
+
+Run: ``python benchmarks/pendubot_domain.py`` (about 30 s per radius; results in
+``docs/pendubot/beyond.md``, "The certificate").
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path[:0] = [str(ROOT), str(ROOT / "cases")]
+
+import pendubot  # noqa: E402
+
+import tstoolbox  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--radii", type=float, nargs="+", default=[0.996, 0.999, 0.9995, 0.9999])
+    ap.add_argument("--input-bound", type=float, default=1000.0)
+    args = ap.parse_args(argv)
+    warnings.simplefilter("ignore")
+    p = pendubot.Parameters()
+    model = pendubot.certified_design(p).model
+    k = p.r / p.w
+    H = np.zeros((2, 8))
+    H[0, 4], H[0, 5] = k, -k
+    H[1] = -H[0]
+    box = tstoolbox.ValidityRegion(H, [1.0, 1.0])
+    z3 = np.array([0, 0, 0.15, 0.15, 0, 0, 0, 0.0])
+    R = np.outer(z3, z3) + np.diag([1e-3] * 4 + [1e-2] * 4) ** 2
+    print(f"{'radius':>8} {'time const':>10} {'status':>11} {'s':>8} {'V(z3)':>8} {'time':>6}")
+    for radius in args.radii:
+        t0 = time.perf_counter()
+        d = tstoolbox.domain_synthesis(model, box, tstoolbox.Disk(0.0, radius), shape=R,
+                                       input_bound=args.input_bound, rtol=1e-2)
+        v = float(z3 @ d.P @ z3) if d.P is not None else float("nan")
+        print(f"{radius:8.4f} {-0.01 / np.log(radius):9.1f}s {d.status:>11} {d.scale:8.3g} "
+              f"{v:8.3g} {time.perf_counter() - t0:5.0f}s", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
