@@ -140,3 +140,16 @@ def test_ordinary_data_are_solved_as_built() -> None:
     plain = pdc_synthesis(TSModel.from_vertices(A_C * 1e-10, B_C * 1e-10), scaling=None)
     assert "time scaled" not in plain.certificate.description
     assert plain.status != "infeasible"  # unscaled, the verdict may be "inaccurate", never wrong
+
+
+def test_a_solver_crash_on_badly_scaled_data_is_an_inaccurate_verdict() -> None:
+    # solved as stated (scaling=None), B × 1e10 made CVXOPT under picos raise a bare
+    # ZeroDivisionError; that is a failed solve ("inaccurate", with advice), not a crash
+    pytest.importorskip("picos")
+    d = pdc_synthesis(TSModel.from_vertices(A_C, B_C * 1e10), HalfPlane(0.5), backend="picos",
+                      solver="cvxopt", scaling=None)
+    assert d.status == "inaccurate" and "Try solver=" in d.certificate.message
+    # with the unit reductions the same problem is the unscaled one: feasible
+    d = pdc_synthesis(TSModel.from_vertices(A_C, B_C * 1e10), HalfPlane(0.5), backend="picos",
+                      solver="cvxopt")
+    assert d.status == "feasible"

@@ -102,9 +102,10 @@ class CvxpyBackend(Backend):
             opts.setdefault("max_iters", 200_000)
         try:
             prob.solve(solver=solver.upper(), verbose=verbose, **opts)
-        except cp.error.SolverError as exc:
+        except (cp.error.SolverError, ArithmeticError) as exc:  # (a solver's bare arithmetic)
             total = time.perf_counter() - t0
-            return SolveResult("error", None, f"cvxpy/{solver}", total, 0.0, str(exc))
+            return SolveResult("error", None, f"cvxpy/{solver}", total, 0.0,
+                               f"{type(exc).__name__}: {exc}")
         total = time.perf_counter() - t0
         stats = prob.solver_stats
         solve_time = stats.solve_time if stats is not None and stats.solve_time else None

@@ -57,9 +57,12 @@ class PicosBackend(Backend):
             P.options[k] = v
         try:
             sol = P.solve(primals=None)
-        except picos.SolutionFailure as exc:
+        except (picos.SolutionFailure, ArithmeticError, ValueError) as exc:
+            # CVXOPT under picos can fail with a bare ZeroDivisionError (its scaling update on
+            # a badly scaled problem): an "error" status, i.e. an "inaccurate" verdict
             total = time.perf_counter() - t0
-            return SolveResult("error", None, f"picos/{solver}", total, 0.0, str(exc))
+            return SolveResult("error", None, f"picos/{solver}", total, 0.0,
+                               f"{type(exc).__name__}: {exc}")
         total = time.perf_counter() - t0
         solve_time = float(getattr(sol, "searchTime", None) or total)
         raw = f"{sol.claimedStatus}/{sol.primalStatus}"
