@@ -19,7 +19,12 @@
    (``problem.check_values``), Jacobi-equilibrated; failing it turns "feasible" into
    "inaccurate";
 7. with ``scaling="auto"``, when the answer is marginal, **retry once** in the scaling of the
-   answer's own Lyapunov matrix and keep the better certificate.
+   answer's own Lyapunov matrix and keep the better certificate;
+8. with ``solver="auto"``, an answer still "inaccurate" gets **one second opinion** from
+   another solver (`SECOND_OPINION`: CVXOPT, whose dual matrices were the most accurate
+   Farkas certificates in our measurements; the built-in IPM when CVXOPT gave the first
+   answer), and the better-ranked verdict is kept (feasible > infeasible > inaccurate; both
+   are judged by the same rules, so either verdict is proven). A solver you name is used alone.
 
 No front end handles scaling, certificates or timing itself.
 
@@ -47,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import TSToolboxError
 from ._combine import validity_note
 from .backends import resolve
 from .certificate import Certificate, LMICheck, check_program, solver_advice, verdict
@@ -69,6 +75,9 @@ COMFORTABLE = 100.0
 #: The re-solve for relative margin floors the per-LMI weights here (relative to the largest).
 MIN_WEIGHT = 1e-6
 _RANK = {"feasible": 2, "infeasible": 1, "inaccurate": 0}
+#: Solvers asked for a second opinion on an "inaccurate" answer (``solver="auto"`` only), in
+#: order of preference; the first that is installed and did not give the first answer is used.
+SECOND_OPINION = ("cvxopt", "ipm")
 WHAT_TO_DO = "What to do: docs/verdicts.md."
 
 
@@ -314,6 +323,45 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
     t0 = time.perf_counter() if t_start is None else t_start
     o = options if options is not None else SolveOptions()
     run = _Run(problem, o, t0)
+    sol, scaling = _solve_scaled(run, problem, o, t0)
+    return _second_opinion(run, sol, scaling, t0)
+
+
+def _second_opinion(run: _Run, sol: Solution, scaling: StateScaling | None, t0: float) -> Solution:
+    """Step 8 of the module docstring: one other solver on an "inaccurate" automatic answer."""
+    o, c = run.options, sol.certificate
+    if c.status != "inaccurate" or o.solver != "auto":
+        return sol
+    used = c.solver.rsplit("/", 1)[-1]
+    for name in SECOND_OPINION:
+        if name == used:
+            continue
+        try:
+            o2 = o.replace(solver=name)
+        except TSToolboxError:  # not installed, or not offered by this back end
+            continue
+        run.options = o2
+        try:
+            other = run.attempt(scaling)
+        except TSToolboxError:
+            return sol
+        finally:
+            run.options = o
+        c2 = other.certificate
+        better = _RANK[c2.status] > _RANK[c.status] or (
+            c2.status == c.status and c2.margin > c.margin)
+        keep, drop = (other, sol) if better else (sol, other)
+        return _merge_times(
+            keep, drop, t0,
+            f"(Second opinion after an 'inaccurate' answer from {c.solver}: {c2.solver} says "
+            f"{c2.status} with margin {c2.margin:.2e}; the better-ranked verdict is kept, solver "
+            "times summed.)")
+    return sol
+
+
+def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
+                  t0: float) -> tuple[Solution, StateScaling | None]:
+    """Steps 1–7: the scaled solve and, when marginal, the retry in the answer's scaling."""
     # input and time units first (canonical powers of ten from the data norms), then the
     # state scaling chosen on those data; scaling=None/False solves the problem as built
     base = None
@@ -329,15 +377,15 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
     scaling = state if base is None else base.with_state(state)
     first = run.attempt(scaling)
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
-        return first
+        return first, scaling
     c = first.certificate
     if c.status == "infeasible" or (c.status == "feasible" and c.margin >= COMFORTABLE * o.margin):
-        return first
+        return first, scaling
     if not first.values:
-        return first
+        return first, scaling
     sc2 = scaling_from_values(first.values, run.original_program())
     if sc2 is None:
-        return first
+        return first, scaling
     if base is not None:
         sc2 = base.with_state(sc2)
     second = run.attempt(sc2)
@@ -350,4 +398,5 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
     return _merge_times(
         keep, other, t0,
         f"(Re-solved once in the scaling of the first answer's Lyapunov matrix: {c.status} with "
-        f"margin {c.margin:.2e} → {c2.status} with margin {c2.margin:.2e}.)")
+        f"margin {c.margin:.2e} → {c2.status} with margin {c2.margin:.2e}.)"), (
+        sc2 if keep is second else scaling)

@@ -1,0 +1,44 @@
+"""The pipeline's second opinion (tstoolbox/lmi/pipeline.py, step 8): with solver="auto", an
+answer that is still "inaccurate" is solved once more by another solver and the better-ranked
+verdict is kept; a solver the user names is used alone.
+
+The example is a marginal one: the Liu–Zhang conditions on a 2-rule plant whose input matrix
+changes sign, where the best margin is t* = 0 (homogeneous conditions) so that "infeasible"
+needs a dual certificate bounding every solution's relative margin below 1e-7. Clarabel's duals
+do not reach that bound (margin bound ~6e-5), CVXOPT's do."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tstoolbox import Premise, SolveOptions, TSModel, pdc_synthesis
+from tstoolbox.lmi.pipeline import SECOND_OPINION
+
+A = np.array([[[-0.44, -1.17], [1.74, -0.5]], [[0.33, -0.26], [1.58, 1.32]]])
+B = np.array([[[0.0], [0.63]], [[0.0], [-2.2]]])
+
+
+@pytest.fixture(scope="module")
+def model() -> TSModel:
+    return TSModel.from_vertices(A, B, premises=[Premise("x1", (-1.0, 1.0), func=lambda x, e: x[..., 0])])
+
+
+def test_an_inaccurate_automatic_answer_gets_a_second_opinion(model: TSModel) -> None:
+    alone = pdc_synthesis(model, relaxation="liu-zhang", solver="clarabel")
+    assert alone.status == "inaccurate" and "Second opinion" not in alone.certificate.message
+    auto = pdc_synthesis(model, relaxation="liu-zhang")
+    c = auto.certificate
+    assert auto.status == "infeasible", c.summary()
+    assert c.dual is not None and c.dual.passed and c.dual.margin_bound <= c.required_margin
+    assert "Second opinion after an 'inaccurate' answer" in c.message
+    assert c.solver.endswith(SECOND_OPINION[0])
+    # the Farkas bound is independent of who found it: re-judged here from the stored dual
+    assert c.dual.residual < 1e-10
+
+
+def test_a_confident_answer_is_not_asked_again(model: TSModel) -> None:
+    d = pdc_synthesis(model, relaxation="tanaka-wang")
+    assert d.status == "infeasible" and "Second opinion" not in d.certificate.message
+    opts = SolveOptions(solver="clarabel")
+    assert "Second opinion" not in pdc_synthesis(model, relaxation="liu-zhang", options=opts).certificate.message
