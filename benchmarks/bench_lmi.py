@@ -356,6 +356,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="--targets: measure the COPT/scaling pairs this many times in the run "
                          "(the table reports the medians; a shared machine is noisy)")
     ap.add_argument("--no-fair", action="store_true", help="--targets: skip the fair comparison")
+    ap.add_argument("--large-json", type=Path,
+                    help="--targets: take the n = 16, r = 64 row from this file (the output of "
+                         "`bench_lmi.py --child solve 16 64`, run separately) instead of running it")
     ap.add_argument("--child", nargs=3, metavar=("KIND", "N", "R"), help=argparse.SUPPRESS)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, help="also write the raw results here")
@@ -540,6 +543,15 @@ def _child(kind: str, n: int, r: int, seed: int) -> int:
     import resource
 
     def rss() -> float:
+        # VmHWM: this process's own peak. ru_maxrss is not: Linux carries the parent's peak
+        # over fork + exec, so a child of a large benchmark process reported the parent's
+        try:
+            with open("/proc/self/status", encoding="ascii") as fh:
+                for line in fh:
+                    if line.startswith("VmHWM:"):
+                        return float(line.split()[1]) * 1024.0
+        except OSError:
+            pass
         return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0
 
     model = random_model(n, r, seed)
@@ -670,7 +682,7 @@ def fair_table(model: ts.TSModel, combos: list[tuple[str, str]], repeat: int) ->
 
 
 def _single_thread():
-    from tstoolbox.lmi._common import blas_single_thread
+    from tstoolbox.lmi.pipeline import blas_single_thread
 
     return blas_single_thread()
 
@@ -713,6 +725,8 @@ def run_targets(args: argparse.Namespace, argv: list[str] | None) -> int:
         rounds.append(pairs)
     res["rounds"] = rounds
     res["pairs"] = rounds[0]
+    if args.json:  # keep the expensive part should a later step fail
+        args.json.write_text(json.dumps(res, indent=2, default=str))
     res["fair"] = [] if args.no_fair else fair_table(
         random_model(8, 16, args.seed),
         [("native", "ipm"), ("native", "clarabel"), ("cvxpy", "clarabel"), ("cvxpy", "copt"),
@@ -725,7 +739,13 @@ def run_targets(args: argparse.Namespace, argv: list[str] | None) -> int:
     print(res["first_2_2"], res["first_8_16"], flush=True)
     res["naive_first_8_16"] = _run_child("naive-first", 8, 16, args.seed)
     print(res["naive_first_8_16"], flush=True)
-    if not args.no_large:
+    if args.large_json is not None:
+        lines = [ln for ln in args.large_json.read_text().splitlines() if ln.startswith("{")]
+        res["large_16_64"] = (json.loads(lines[-1]) if lines else
+                              {"error": f"no result in {args.large_json}"})
+        res["large_16_64"]["separate"] = True
+        print(res["large_16_64"], flush=True)
+    elif not args.no_large:
         res["large_16_64"] = _run_child("solve", 16, 64, args.seed)
         print(res["large_16_64"], flush=True)
     res["load_end"] = os.getloadavg()
@@ -781,15 +801,17 @@ def render_targets(res: dict) -> str:
             L.append(
                 f"| n = {n}, r = {r}: toolbox end to end ≤ COPT's solver time alone "
                 f"(naive cvxpy formulation) | {med(tt):.3g} s vs {med(tc):.3g} s"
+                f"{'' if nr == 1 else ' (medians)'}"
                 f" (COPT {'verified' if c['verified'] else c['status']}; its cvxpy build another "
-                f"{c['expr_time'] + c['compile_time']:.3g} s): ratio {ratio:.2f}{rng(ratios)} | "
+                f"{c['expr_time'] + c['compile_time']:.3g} s in round 1): per-round ratio "
+                f"{ratio:.2f}{rng(ratios)} | "
                 f"{_met(ratio <= 1)} |")
     ta = med(col(8, 16, lambda x: x["toolbox"]["total"]))
     tb = med(col(12, 32, lambda x: x["toolbox"]["total"]))
     q = [b["toolbox"]["total"] / a["toolbox"]["total"] for a, b in
          zip(col(8, 16, lambda x: x), col(12, 32, lambda x: x), strict=True)]
-    L.append(f"| t(n = 12, r = 32) / t(n = 8, r = 16) ≤ 8 (end to end) | {tb:.3g} s / {ta:.3g} s; "
-             f"ratio {med(q):.1f}{rng(q, 1)} | {_met(med(q) <= 8)} |")
+    L.append(f"| t(n = 12, r = 32) / t(n = 8, r = 16) ≤ 8 (end to end) | {tb:.3g} s / {ta:.3g} s "
+             f"(medians); per-round ratio {med(q):.1f}{rng(q, 1)} | {_met(med(q) <= 8)} |")
     mem = res.get("memory_12_32", {})
     if "rss_peak" in mem:
         gb = mem["rss_peak"] / 1e9
@@ -801,7 +823,9 @@ def render_targets(res: dict) -> str:
     lg = res.get("large_16_64")
     if lg is not None:
         if "status" in lg:
-            L.append(f"| n = 16, r = 64 ({n_lmis(64)} region LMIs) solved and certified | "
+            sep = (" (a separate fresh process: `python benchmarks/bench_lmi.py --child solve 16 "
+                   "64`)" if lg.get("separate") else "")
+            L.append(f"| n = 16, r = 64 ({n_lmis(64)} region LMIs) solved and certified{sep} | "
                      f"{lg['status']}, margin {lg['margin']:.2g}, {lg['total']:.3g} s end to end "
                      f"(solver {lg['solver_time']:.3g} s), peak RSS {lg['rss_peak'] / 1e9:.2f} GB "
                      f"| {_met(lg['status'] == 'feasible')} |")

@@ -2,7 +2,8 @@
 
 Decision variables are stacked in one vector ``y``; every matrix expression is *affine* in ``y``
 and stored as a constant plus, per variable it depends on, a dense coefficient array
-(``(p, q, size_of_variable)``). Block LMIs are written naturally (``bmat``, ``kron``, ``@``,
+(``(p, q, size_of_variable)``) — or, for the region LMIs, in factored form (`KronAff`: a few
+small Kronecker factors per variable; the dense arrays are built only on demand). Block LMIs are written naturally (``bmat``, ``kron``, ``@``,
 ``.T``) and each LMI ``F(y) ⪯ 0`` is then handed to a back end in solver standard form in one
 sparse matrix. Building here costs numpy operations on small arrays, not a modelling layer's
 per-atom overhead, which is why the problem build is a small fraction of the solve.
