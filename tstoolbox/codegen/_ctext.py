@@ -154,8 +154,8 @@ def premise_bound_tables(prefix: str, P: str, lo: Any, hi: Any) -> list[str]:
 
     Examples
     --------
-    >>> premise_bound_tables("pdc", "PDC", [-0.1], [0.1])[1]
-    'static const float pdc_z_lo[PDC_NZ] = {-1.0000001e-01f};'
+    >>> premise_bound_tables("pdc", "PDC", [-0.7], [0.1])[1:3]  # float32(0.7) < 0.7: widened
+    ['static const float pdc_z_lo[PDC_NZ] = {-7.0000005e-01f};', 'static const float pdc_z_hi[PDC_NZ] = {1e-01f};']
     """
     lo = np.asarray(lo, dtype=float)
     hi = np.asarray(hi, dtype=float)
