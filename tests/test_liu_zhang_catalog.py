@@ -165,6 +165,35 @@ def test_observer_liu_zhang_error_decays_under_switching() -> None:
             assert e @ P @ e <= V0 * np.exp(-2 * alpha * tk) * (1 + 1e-9)
 
 
+def test_discrete_observer_and_output_feedback_with_liu_zhang() -> None:
+    """Discrete observer (Disk region: 2n-blocks, slack law I_2 ⊗ T⁻¹) in scaled states: the
+    error contracts by ρ per step under switching memberships; the output-feedback front end
+    takes Liu–Zhang for both steps."""
+    A2 = np.array([[[0.0, 1.0], [1.0, -0.3]], [[0.0, 1.0], [4.0, 0.2]]])
+    B2 = np.array([[[0.0], [1.0]], [[0.0], [0.7]]])
+    C = np.array([[[1.0, 0.0]], [[1.0, 0.3]]]) @ S
+    dt = 0.05
+    model = ts.TSModel.from_vertices(np.stack([Si @ (np.eye(2) + dt * a) @ S for a in A2]),
+                                     Si @ (dt * B2), dt=dt)
+    obs = ts.observer_synthesis(model, C, relaxation="liu-zhang", decay_rate=1.0)
+    assert obs.status == "feasible" and "scaled states" in obs.certificate.description
+    rho = np.exp(-1.0 * dt)
+    L, kappa = np.asarray(obs.L), obs.condition_number
+    rng = np.random.default_rng(3)
+    h = rng.dirichlet(np.ones(2) * 0.2, size=300)
+    G = (np.einsum("ki,iab->kab", h, model.A)
+         - np.einsum("ki,iab->kab", h, L) @ np.einsum("ki,iab->kab", h, C))
+    e = np.array([1.0, 1.0 / 30.0])
+    e0 = np.linalg.norm(e)
+    for k in range(len(h)):
+        e = G[k] @ e
+        assert np.linalg.norm(e) <= np.sqrt(kappa) * rho ** (k + 1) * e0 * (1 + 1e-9)
+    of = ts.output_feedback_synthesis(model, C, controller={"relaxation": "liu-zhang"},
+                                      observer={"relaxation": "liu-zhang", "decay_rate": 1.0})
+    assert of.status == "feasible", of.summary()
+    assert of.observer.conditions == "liu-zhang" and of.controller.conditions == "liu-zhang"
+
+
 def test_block_scale_law() -> None:
     t = np.array([2.0, 0.5])
     assert np.array_equal(side_diagonal(("T", 2, "Tinv"), t, 6), [2.0, 0.5, 1.0, 1.0, 0.5, 2.0])
