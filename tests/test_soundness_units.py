@@ -119,8 +119,8 @@ def test_inputs_in_different_units() -> None:
     ref = pdc_synthesis(TSModel.from_vertices(A, B), HalfPlane(0.2))
     model = TSModel.from_vertices(A, B * u)
     sc = choose_unit_scaling(StateData(model), inputs=True, time=True)
-    assert sc is not None and sc.c == 1.0
-    np.testing.assert_allclose(sc.s, 1.0 / u)
+    assert sc is not None and sc.time == 1.0
+    np.testing.assert_allclose(sc.inputs, 1.0 / u)
     d = pdc_synthesis(model, HalfPlane(0.2))
     assert ref.status == d.status == "feasible", d.certificate.summary()
     assert "inputs scaled" in d.certificate.description

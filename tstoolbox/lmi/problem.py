@@ -123,16 +123,16 @@ class StateData:
         1 for none). A time-scalable problem builds its region LMIs with `region_scale`.
     """
 
-    __slots__ = ("A", "B", "C", "_arrays", "_roles", "c", "model", "s", "t")
+    __slots__ = ("A", "B", "C", "_arrays", "_input_diag", "_roles", "_state_diag", "_time_factor", "model")
 
     def __init__(self, model: TSModel, **arrays: tuple[Any, str | None]) -> None:
         self.model = model
         self.A = np.asarray(model.A)
         self.B = np.asarray(model.B)
         self.C = None if model.C is None else np.asarray(model.C)
-        self.t: np.ndarray | None = None
-        self.s: np.ndarray | None = None
-        self.c: float = 1.0
+        self._state_diag: np.ndarray | None = None
+        self._input_diag: np.ndarray | None = None
+        self._time_factor: float = 1.0
         self._arrays: dict[str, np.ndarray | None] = {}
         self._roles: dict[str, str | None] = {}
         for name, (arr, role) in arrays.items():
@@ -175,12 +175,12 @@ class StateData:
     @property
     def region_scale(self) -> float:
         """The factor of the regions' ``L`` in these coordinates (the time scale ``c``)."""
-        return self.c
+        return self._time_factor
 
     @property
     def input_scale(self) -> np.ndarray:
         """The input scaling ``s`` (ones when there is none)."""
-        return np.ones(self.m) if self.s is None else self.s
+        return np.ones(self.m) if self._input_diag is None else self._input_diag
 
     # ------------------------------------------------------------------ the reduction
     def scaled(self, t: np.ndarray | None, s: np.ndarray | None = None,
@@ -191,17 +191,17 @@ class StateData:
         out.model = self.model
         out._roles = dict(self._roles)
         if t is None and s is None and c == 1.0:
-            out.A, out.B, out.C, out.t = self.A, self.B, self.C, self.t
-            out.s, out.c = self.s, self.c
+            out.A, out.B, out.C, out._state_diag = self.A, self.B, self.C, self._state_diag
+            out._input_diag, out._time_factor = self._input_diag, self._time_factor
             out._arrays = dict(self._arrays)
             return out
         t = np.ones(self.n) if t is None else np.asarray(t, dtype=float)
         sv = None if s is None else np.asarray(s, dtype=float)
         c = float(c)
-        base = np.ones_like(t) if self.t is None else self.t
-        out.t = base * t
-        out.s = sv if self.s is None else (self.s if sv is None else self.s * sv)
-        out.c = self.c * c
+        base = np.ones_like(t) if self._state_diag is None else self._state_diag
+        out._state_diag = base * t
+        out._input_diag = sv if self._input_diag is None else (self._input_diag if sv is None else self._input_diag * sv)
+        out._time_factor = self._time_factor * c
         out.A = _scale(self.A, "A", t, sv, c)
         out.B = _scale(self.B, "Bu", t, sv, c)
         out.C = None if self.C is None else _scale(self.C, "C", t)
@@ -211,7 +211,7 @@ class StateData:
 
     def __repr__(self) -> str:
         extra = ", ".join(f"{k}[{r}]" for k, r in self._roles.items())
-        sc = "original coordinates" if self.t is None else "scaled"
+        sc = "original coordinates" if self._state_diag is None else "scaled"
         return (f"StateData(n={self.n}, m={self.m}, r={self.r}, "
                 f"{'discrete' if self.is_discrete else 'continuous'}, {sc}"
                 f"{', ' + extra if extra else ''})")

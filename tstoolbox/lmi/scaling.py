@@ -29,7 +29,7 @@ Examples
 >>> from tstoolbox.lmi.scaling import StateScaling
 >>> prog = LMIProgram()
 >>> _ = prog.symmetric("X", 2, scale=("T", "T")); _ = prog.full("M0", 1, 2, scale=("S", "T"))
->>> sc = StateScaling(np.array([2.0, 0.5]), s=np.array([10.0]))
+>>> sc = StateScaling(np.array([2.0, 0.5]), inputs=np.array([10.0]))
 >>> out = sc.invert({"X": np.eye(2), "M0": np.ones((1, 2))}, prog)
 >>> out["X"], out["M0"]
 (array([[4.  , 0.  ],
@@ -66,23 +66,23 @@ class StateScaling:
     optionally ``u = S ũ`` with ``S = diag(s)`` and the time scale ``c`` (see the module
     docstring)."""
 
-    t: np.ndarray | None
-    s: np.ndarray | None = None
-    c: float = 1.0
+    state: np.ndarray | None
+    inputs: np.ndarray | None = None
+    time: float = 1.0
 
     def apply(self, d: StateData) -> StateData:
         """The data in scaled coordinates."""
-        return d.scaled(self.t, self.s, self.c)
+        return d.scaled(self.state, self.inputs, self.time)
 
     def with_state(self, other: StateScaling | None) -> StateScaling | None:
         """This input/time scaling with the state scaling of ``other`` (None: this one)."""
         if other is None:
             return self
-        return StateScaling(other.t, self.s, self.c)
+        return StateScaling(other.state, self.inputs, self.time)
 
     def invert(self, values: Mapping[str, np.ndarray], prog: LMIProgram) -> dict[str, np.ndarray]:
         """Decision matrices of the scaled problem → original coordinates, by declared law."""
-        t, sv = self.t, self.s
+        t, sv = self.state, self.inputs
         out = dict(values)
         for v in prog.variables:
             if v.name not in values:
@@ -103,17 +103,17 @@ class StateScaling:
     def describe(self) -> str:
         """A note for the certificate's description."""
         parts = []
-        if self.t is not None:
+        if self.state is not None:
             parts.append(
-                f"solved in scaled states x̃ = T⁻¹x, T = diag(t), t ∈ [{self.t.min():.3g}, "
-                f"{self.t.max():.3g}] (congruent LMIs; decision matrices mapped back by their "
+                f"solved in scaled states x̃ = T⁻¹x, T = diag(t), t ∈ [{self.state.min():.3g}, "
+                f"{self.state.max():.3g}] (congruent LMIs; decision matrices mapped back by their "
                 "declared laws, e.g. X = T X̃ T)")
-        if self.s is not None:
+        if self.inputs is not None:
             parts.append(
-                f"inputs scaled u = S ũ, S = diag(s), s ∈ [{self.s.min():.3g}, "
-                f"{self.s.max():.3g}] (B → B S, M_j = S M̃_j)")
-        if self.c != 1.0:
-            parts.append(f"time scaled by c = {self.c:.3g} (A, B → c A, c B, regions s → c s)")
+                f"inputs scaled u = S ũ, S = diag(s), s ∈ [{self.inputs.min():.3g}, "
+                f"{self.inputs.max():.3g}] (B → B S, M_j = S M̃_j)")
+        if self.time != 1.0:
+            parts.append(f"time scaled by c = {self.time:.3g} (A, B → c A, c B, regions s → c s)")
         return "; ".join(parts)
 
 
@@ -142,7 +142,7 @@ def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScali
     >>> A = np.array([[[0.0, 1.0], [2.0, -1.0]]]) * 1e-10
     >>> m = TSModel.from_vertices(A, np.array([[[0.0], [1.0]]]) * 1e-20)
     >>> sc = choose_unit_scaling(StateData(m), inputs=True, time=True)
-    >>> float(sc.c), sc.s.tolist()
+    >>> float(sc.time), sc.inputs.tolist()
     (10000000000.0, [10000000000.0])
     """
     A = np.asarray(d.A, dtype=float)

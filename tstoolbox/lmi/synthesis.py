@@ -266,7 +266,7 @@ class PDCSynthesis(Problem):
         # 1e3 · max(1, ‖A‖/‖B S₀‖), so B × 10^k with M_j × 10^−k is the same constraint
         A, B = model.A, model.B
         unit = choose_unit_scaling(StateData(model), inputs=True, time=False)
-        s0 = np.ones(model.n_inputs) if unit is None or unit.s is None else unit.s
+        s0 = np.ones(model.n_inputs) if unit is None or unit.inputs is None else unit.inputs
         a_scale = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
         b_scale = max(float(np.linalg.norm(B * s0, 2, axis=(1, 2)).max()), 1e-300)
         if m_bound is None:
