@@ -171,9 +171,22 @@ class CaseStudy:
 
         _log("  beyond: torque-level plant (wheels, DC motors, PI speed loops; assumed data), margins of "
              "both designs, without and with the motors' reaction torque ...")
+        sweeps = {"delay": (0.0, 1.0)} if self.quick else None  # --quick: a smoke run
         return {(reaction, k): torque_margins(c, label=k, reaction=reaction, T=self.beyond_T,
-                                              params=self.params, seed=self.seed)
+                                              params=self.params, seed=self.seed, sweeps=sweeps)
                 for reaction in (False, True) for k, c in self._designs().items()}
+
+    @cached_property
+    def beyond_torque_runs(self) -> dict[tuple[str, str], Any]:
+        from .simulate import initial_state
+        from .torque import SENSOR_NOISE, TorquePlant, simulate_torque_plant
+
+        cases = {"torque plant, no reaction torque (the paper's assumption); 1-sample delay, noise x1": False,
+                 "torque plant with the motors' reaction torque; 1-sample delay, noise x1": True}
+        return {(name, k): simulate_torque_plant(c, initial_state(), T=self.beyond_T, params=self.params,
+                                                 plant=TorquePlant(reaction=r), delay=1.0,
+                                                 sensor_noise=SENSOR_NOISE, seed=self.seed)
+                for name, r in cases.items() for k, c in self._designs().items()}
 
     @cached_property
     def figure3(self) -> dict[str, Any]:
@@ -424,6 +437,7 @@ class CaseStudy:
             F.fig_beyond_tracking(self.beyond_tracking, img / "beyond_tracking.png"),
             F.fig_beyond_montecarlo(self.beyond_montecarlo, img / "beyond_montecarlo.png"),
             F.fig_beyond_realism(self.beyond_realism, img / "beyond_realistic.png"),
+            F.fig_beyond_realism(self.beyond_torque_runs, img / "beyond_torque.png"),
         ]
 
     def cmd_export_header(self) -> None:

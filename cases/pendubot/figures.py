@@ -320,8 +320,12 @@ def fig_beyond_montecarlo(results: Mapping[str, Any], path: PathLike) -> Path:
     return _save(fig, path)
 
 
-def fig_beyond_realism(sims: Mapping[tuple[str, str], Simulation], path: PathLike) -> Path:
-    """Figure 3 scenario on the realistic plant variants: θ1 and the distance from the origin."""
+def fig_beyond_realism(sims: Mapping[tuple[str, str], Any], path: PathLike) -> Path:
+    """Figure 3 scenario on the realistic plant variants: θ1 and the distance from the origin.
+
+    ``sims`` maps (case, design label) to a `Simulation` or a
+    [TorqueSimulation][pendubot.torque.TorqueSimulation] (anything with ``t`` and ``signal``).
+    """
     cases = list(dict.fromkeys(k[0] for k in sims))
     fig, axes = plt.subplots(len(cases), 2, figsize=(11, 3.0 * len(cases)), squeeze=False,
                              gridspec_kw={"hspace": 0.45})

@@ -29,11 +29,13 @@ def test_all_quick(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
         "fig3_transient.png", "fig5_tracking_xy.png", "fig6_angles.png", "fig7_errors.png",
         "figA1_velocities.png", "inner_loop.png", "montecarlo.png", "poles.png",
         "beyond_fig3.png", "beyond_tracking.png", "beyond_montecarlo.png", "beyond_realistic.png",
+        "beyond_torque.png",
     ])
     # both designs, side by side
     assert "Beyond the paper: the two designs side by side" in text
     for row in ("certified radius (10 ms)", "Fig. 3, position at 1 s [mm]", "lemniscate RMS e_x, e_y [mm]",
-                "Monte Carlo success", "instructions per control step"):
+                "Monte Carlo success", "instructions per control step",
+                "torque plant with the motors' reaction torque (physics): margins"):
         assert row in text, row
     beyond = json.loads((out / "beyond.json").read_text())
     assert beyond["certified"]["status"] == "feasible" and beyond["certified"]["radius"] < 1
