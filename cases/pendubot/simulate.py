@@ -62,9 +62,10 @@ class Realism:
         Computation delay in samples: the command computed from the sample at k is applied
         from k + delay (1: one full sample, the usual "compute, then write at the next tick").
 
-    Not modelled (the paper gives no motor data and its model prescribes the wheel
-    accelerations): the torque level — wheel mass and inertia, motor torque limits, and the
-    motors' reaction torque on the cart body; see ``docs/pendubot/beyond.md``.
+    This option stays at the acceleration level of the paper's model. The torque level —
+    wheel mass and inertia, a DC motor's torque-speed limit, PI speed loops and the motors'
+    reaction torque on the body, with assumed data (the paper gives no motor data) — is
+    [pendubot.torque][pendubot.torque]; see ``docs/pendubot/beyond.md``.
 
     Examples
     --------
@@ -91,8 +92,25 @@ class Realism:
             as_positive_scalar(v, "Realism noise level", allow_zero=True)
 
 
+class StateSignals:
+    """``signal``/``peak`` by state name for a run whose ``states`` (N, K+1, 9) are in the
+    plant layout `PLANT_STATE_NAMES` (shared by the acceleration- and torque-level runs)."""
+
+    states: np.ndarray
+
+    def signal(self, name: str) -> np.ndarray:
+        """One state over time, shape (N, K+1); ``name`` from `PLANT_STATE_NAMES`."""
+        if name not in PLANT_STATE_NAMES:
+            raise InvalidInputError(f"name must be one of {PLANT_STATE_NAMES}; received {name!r}.")
+        return self.states[..., PLANT_STATE_NAMES.index(name)]
+
+    def peak(self, name: str) -> np.ndarray:
+        """Largest absolute value of one state per run, shape (N,)."""
+        return np.abs(self.signal(name)).max(axis=1)
+
+
 @dataclass(frozen=True, eq=False)
-class Simulation:
+class Simulation(StateSignals):
     """A closed-loop run over ``N`` initial conditions.
 
     Attributes
@@ -128,16 +146,6 @@ class Simulation:
             f"T={self.t[-1]:g} s, peak|theta1|={np.rad2deg(self.peak('theta1').max()):.2f} deg, "
             f"peak|theta2|={np.rad2deg(self.peak('theta2').max()):.2f} deg)"
         )
-
-    def signal(self, name: str) -> np.ndarray:
-        """One state over time, shape (N, K+1); ``name`` from `PLANT_STATE_NAMES`."""
-        if name not in PLANT_STATE_NAMES:
-            raise InvalidInputError(f"name must be one of {PLANT_STATE_NAMES}; received {name!r}.")
-        return self.states[..., PLANT_STATE_NAMES.index(name)]
-
-    def peak(self, name: str) -> np.ndarray:
-        """Largest absolute value of one state per run, shape (N,)."""
-        return np.abs(self.signal(name)).max(axis=1)
 
     def within(self, limit_deg: float = 10.0) -> np.ndarray:
         """Per run: did |θ1| and |θ2| stay within ``limit_deg`` degrees the whole time? (N,)."""

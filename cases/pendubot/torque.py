@@ -82,7 +82,7 @@ from tstoolbox.errors import InvalidInputError
 
 from .mass_matrix import _check_params, mass_matrix
 from .parameters import Parameters
-from .plant import PLANT_STATE_NAMES
+from .simulate import StateSignals
 
 __all__ = [
     "ASSUMED",
@@ -388,7 +388,7 @@ def ideal_torque(state: np.ndarray, alpha: np.ndarray, k: dict[str, Any]) -> np.
 
 
 @dataclass(frozen=True, eq=False)
-class TorqueSimulation:
+class TorqueSimulation(StateSignals):
     """A closed-loop run on the torque-level plant over ``N`` runs.
 
     Attributes
@@ -417,15 +417,6 @@ class TorqueSimulation:
         return (f"TorqueSimulation(N={N}, samples={K1}, loop={self.plant.loop!r}, "
                 f"reaction={self.plant.reaction}, peak|tau|={self.peak_tau.max():.3g} N·m)")
 
-    def signal(self, name: str) -> np.ndarray:
-        """One state over time, (N, K+1)."""
-        if name not in PLANT_STATE_NAMES:
-            raise InvalidInputError(f"name must be one of {PLANT_STATE_NAMES}; received {name!r}.")
-        return self.states[..., PLANT_STATE_NAMES.index(name)]
-
-    def peak(self, name: str) -> np.ndarray:
-        """Largest |state| per run, (N,)."""
-        return np.abs(self.signal(name)).max(axis=1)
 
 
 def _per_run(v: Any, N: int) -> np.ndarray:
