@@ -231,6 +231,21 @@ def _torque_map(k: dict[str, Any]) -> np.ndarray:
     return np.array([[1.0, 0.0], [0.0, 1.0], [-kap, -kap], [0.0, 0.0]])
 
 
+def _solve_pitch(m_ss: Any, m_s1: Any, m_s2: Any, m11: Any, m12: Any, m22: Any,
+                 b1: Any, b2: Any, b3: Any) -> tuple[Any, Any, Any]:
+    """``(φ_s'', θ1'', θ2'')`` from the symmetric 3×3 system
+    ``[[m_ss, m_s1, m_s2], [m_s1, m11, m12], [m_s2, m12, m22]] q'' = b`` by its adjugate."""
+    c00 = m11 * m22 - m12 * m12
+    c01 = m_s2 * m12 - m_s1 * m22
+    c02 = m_s1 * m12 - m_s2 * m11
+    c11 = m_ss * m22 - m_s2 * m_s2
+    c12 = m_s1 * m_s2 - m_ss * m12
+    c22 = m_ss * m11 - m_s1 * m_s1
+    inv_det = 1.0 / (m_ss * c00 + m_s1 * c01 + m_s2 * c02)
+    return ((c00 * b1 + c01 * b2 + c02 * b3) * inv_det, (c01 * b1 + c11 * b2 + c12 * b3) * inv_det,
+            (c02 * b1 + c12 * b2 + c22 * b3) * inv_det)
+
+
 def _accelerations(s: np.ndarray, tau: np.ndarray, k: dict[str, Any]) -> np.ndarray:
     """Solve ``M q'' = f`` in closed form (the inner loop of every simulation).
 
@@ -251,17 +266,7 @@ def _accelerations(s: np.ndarray, tau: np.ndarray, k: dict[str, Any]) -> np.ndar
     m_s2 = 2 * a * k["c2"] * np.cos(t2)
     m11, m22 = k["M11"], k["M22"]
     m12 = k["m12"] * np.cos(t1 - t2)
-    # adjugate of [[m_ss, m_s1, m_s2], [m_s1, m11, m12], [m_s2, m12, m22]]
-    c00 = m11 * m22 - m12 * m12
-    c01 = m_s2 * m12 - m_s1 * m22
-    c02 = m_s1 * m12 - m_s2 * m11
-    c11 = m_ss * m22 - m_s2 * m_s2
-    c12 = m_s1 * m_s2 - m_ss * m12
-    c22 = m_ss * m11 - m_s1 * m_s1
-    inv_det = 1.0 / (m_ss * c00 + m_s1 * c01 + m_s2 * c02)
-    acc_s = (c00 * b1 + c01 * b2 + c02 * b3) * inv_det
-    acc_1 = (c01 * b1 + c11 * b2 + c12 * b3) * inv_det
-    acc_2 = (c02 * b1 + c12 * b2 + c22 * b3) * inv_det
+    acc_s, acc_1, acc_2 = _solve_pitch(m_ss, m_s1, m_s2, m11, m12, m22, b1, b2, b3)
     acc_d = (tR - tL) / (2 * (k["I_a"] + 2 * k["J"]))
     return np.stack([acc_s + acc_d, acc_s - acc_d, acc_1, acc_2], axis=-1)
 
@@ -301,15 +306,7 @@ def _rhs(s: np.ndarray, tau: np.ndarray, k: dict[str, Any]) -> np.ndarray:
     m_ss = 4 * a * a * k["m_t"] + 2 * k["I_a"]
     m_s1, m_s2 = 2 * ac1 * c1_, 2 * ac2 * c2_
     m11, m22 = k["M11"], k["M22"]
-    mc = m12 * cd
-    c00 = m11 * m22 - mc * mc
-    c01 = m_s2 * mc - m_s1 * m22
-    c02 = m_s1 * mc - m_s2 * m11
-    c11 = m_ss * m22 - m_s2 * m_s2
-    c12 = m_s1 * m_s2 - m_ss * mc
-    c22 = m_ss * m11 - m_s1 * m_s1
-    inv_det = 1.0 / (m_ss * c00 + m_s1 * c01 + m_s2 * c02)
-    acc_s = (c00 * b1 + c01 * b2 + c02 * b3) * inv_det
+    acc_s, acc_1, acc_2 = _solve_pitch(m_ss, m_s1, m_s2, m11, m12 * cd, m22, b1, b2, b3)
     acc_d = (tR - tL) / (2 * (k["I_a"] + 2 * k["J"]))
     wR, wL, t3 = s[..., 4], s[..., 5], s[..., 8]
     v = a * (wR + wL)
@@ -323,8 +320,8 @@ def _rhs(s: np.ndarray, tau: np.ndarray, k: dict[str, Any]) -> np.ndarray:
     out[..., 3] = w2
     out[..., 4] = acc_s + acc_d
     out[..., 5] = acc_s - acc_d
-    out[..., 6] = (c01 * b1 + c11 * b2 + c12 * b3) * inv_det
-    out[..., 7] = (c02 * b1 + c12 * b2 + c22 * b3) * inv_det
+    out[..., 6] = acc_1
+    out[..., 7] = acc_2
     out[..., 8] = om
     return out
 

@@ -327,6 +327,18 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
     return _second_opinion(run, sol, scaling, t0)
 
 
+def _ranked(first: Solution, second: Solution) -> tuple[Solution, Solution]:
+    """(kept, dropped): the better-ranked verdict (feasible > infeasible > inaccurate), at equal
+    rank the larger achieved margin, ties to ``first``. A verdict backed by numbers beats
+    "inaccurate"; a checked "infeasible" holds in the coordinates of its own solve only (the
+    relative margin is not congruence-invariant, docs/verdicts.md "Known gaps"), so a
+    "feasible" from another attempt wins over it."""
+    c1, c2 = first.certificate, second.certificate
+    better = _RANK[c2.status] > _RANK[c1.status] or (
+        c2.status == c1.status and c2.margin > c1.margin)
+    return (second, first) if better else (first, second)
+
+
 def _second_opinion(run: _Run, sol: Solution, scaling: StateScaling | None, t0: float) -> Solution:
     """Step 8 of the module docstring: one other solver on an "inaccurate" automatic answer."""
     o, c = run.options, sol.certificate
@@ -348,9 +360,7 @@ def _second_opinion(run: _Run, sol: Solution, scaling: StateScaling | None, t0: 
         finally:
             run.options = o
         c2 = other.certificate
-        better = _RANK[c2.status] > _RANK[c.status] or (
-            c2.status == c.status and c2.margin > c.margin)
-        keep, drop = (other, sol) if better else (sol, other)
+        keep, drop = _ranked(sol, other)
         return _merge_times(
             keep, drop, t0,
             f"(Second opinion after an 'inaccurate' answer from {c.solver}: {c2.solver} says "
@@ -390,11 +400,7 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
         sc2 = base.with_state(sc2)
     second = run.attempt(sc2)
     c2 = second.certificate
-    # a verdict backed by numbers beats "inaccurate": the scaled LMIs are congruent to the
-    # original ones, so a checked Farkas certificate in either scaling proves infeasibility
-    better = _RANK[c2.status] > _RANK[c.status] or (
-        c2.status == c.status and c2.margin > c.margin)
-    keep, other = (second, first) if better else (first, second)
+    keep, other = _ranked(first, second)
     return _merge_times(
         keep, other, t0,
         f"(Re-solved once in the scaling of the first answer's Lyapunov matrix: {c.status} with "
