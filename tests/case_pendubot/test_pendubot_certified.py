@@ -124,3 +124,24 @@ def test_tracking_first_quarter_meets_the_targets(certified: pendubot.CertifiedD
     st = tr.stats
     assert st.rms_ex < 0.006 and st.rms_ey < 0.006
     assert max(st.max_ex, st.max_ey) < 0.015
+
+
+def test_an_infeasible_first_answer_is_retried_in_its_own_scaling(certified: pendubot.CertifiedDesign) -> None:
+    """A checked 'infeasible' holds in the coordinates of its solve only (docs/verdicts.md, Known
+    gaps): the certified problem is feasible at x_bound = 1e4 (λmax(X) ≈ 9997), so it is at 1e5
+    too; before the pipeline retried a first 'infeasible' in its own scaling, 3e3 and 1e5 came
+    back 'infeasible' with a checked Farkas certificate. Both answers are re-checked here."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="input_bound/output_bound hold")
+        for xb in (3e3, 1e5):
+            d = tstoolbox.pdc_synthesis(certified.model, tstoolbox.Disk(0.0, certified.radius),
+                                        x0=certified.x0, input_bound=certified.input_bound, x_bound=xb)
+            assert d.status == "feasible", (xb, d.certificate.message)
+            X = np.asarray(d.certificate.X)
+            assert np.linalg.eigvalsh(X).max() <= xb * (1 + 1e-9)
+            G = certified.model.A + certified.model.B @ d.K  # vertex loops (2 vertices, common premise)
+            Xh = np.linalg.cholesky(X)
+            gains = np.linalg.norm(np.linalg.solve(Xh, G @ Xh), 2, axis=(1, 2))
+            assert gains.max() < certified.radius, gains

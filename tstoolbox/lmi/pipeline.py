@@ -18,8 +18,10 @@
    original data at the values rebuilt from what the user receives
    (``problem.check_values``), Jacobi-equilibrated; failing it turns "feasible" into
    "inaccurate";
-7. with ``scaling="auto"``, when the answer is marginal, **retry once** in the scaling of the
-   answer's own Lyapunov matrix and keep the better certificate;
+7. with ``scaling="auto"``, when the answer is not comfortably feasible — marginal,
+   "inaccurate", or a checked "infeasible" (which holds only in the coordinates of its own
+   solve: docs/verdicts.md, "Known gaps") — **retry once** in the scaling of the answer's own
+   Lyapunov matrix and keep the better-ranked certificate;
 8. with ``solver="auto"``, an answer still "inaccurate" gets **one second opinion** from
    another solver (`SECOND_OPINION`: CVXOPT, whose dual matrices were the most accurate
    Farkas certificates in our measurements; the built-in IPM when CVXOPT gave the first
@@ -389,7 +391,7 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
         return first, scaling
     c = first.certificate
-    if c.status == "infeasible" or (c.status == "feasible" and c.margin >= COMFORTABLE * o.margin):
+    if c.status == "feasible" and c.margin >= COMFORTABLE * o.margin:
         return first, scaling
     if not first.values:
         return first, scaling
