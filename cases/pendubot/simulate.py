@@ -220,9 +220,7 @@ def _loop_law(
         pending = [np.zeros((n_runs, 2))] * R.delay
 
     def sampled(t: float, s: np.ndarray) -> np.ndarray:
-        k = round(t / Ts)  # tstoolbox.simulate calls a sampled law once per sample
-        if k >= n_steps:
-            return np.zeros((n_runs, 2))
+        k = round(t / Ts)  # tstoolbox.simulate calls a sampled law once per sample, k < n_steps
         if R is None:
             u = np.asarray(law(k, s), dtype=float)
             ua = u + noise[:, k]

@@ -114,13 +114,14 @@ class StateData:
         The original model (metadata: premises, dt, validity); its arrays are *not* scaled.
     A, B, C : arrays
         The vertex matrices in this data's coordinates.
-    t : array (n,) or None
-        The state scaling (``None``: original coordinates).
-    s : array (m,) or None
-        The input scaling ``u = S ũ`` (``None``: none).
-    c : float
-        The time scale (continuous models: ``A, B → c A, c B`` and every region ``s → c s``;
-        1 for none). A time-scalable problem builds its region LMIs with `region_scale`.
+    input_scale : array (m,)
+        The input scaling ``s`` of ``u = S ũ`` (ones when there is none).
+    region_scale : float
+        The time scale ``c`` (continuous models: ``A, B → c A, c B`` and every region
+        ``s → c s``; 1 for none). A time-scalable problem builds its region LMIs with it.
+
+    The state scaling ``t`` these data are in is kept privately; ``repr`` says whether the
+    data are scaled.
     """
 
     __slots__ = ("A", "B", "C", "_arrays", "_input_diag", "_roles", "_state_diag", "_time_factor", "model")
