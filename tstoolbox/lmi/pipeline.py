@@ -155,7 +155,9 @@ class _Run:
         return self._original
 
     # ------------------------------------------------------------------ one scaling
-    def attempt(self, scaling: StateScaling | None) -> Solution:
+    def attempt(self, scaling: StateScaling | None, options: SolveOptions | None = None) -> Solution:
+        """One solve in ``scaling``; ``options`` overrides the run's (a second opinion's solver;
+        the margin rule stays the run's)."""
         t0 = time.perf_counter()
         d = self.d0 if scaling is None else scaling.apply(self.d0)
         prog = LMIProgram(t_cap=1.0)
@@ -165,7 +167,7 @@ class _Run:
         build = time.perf_counter() - t0
         n_rows = sum(lmi.size * (lmi.size + 1) // 2 for lmi in prog.lmis)
         max_block = max((lmi.size for lmi in prog.lmis), default=0)
-        o = self.options
+        o = self.options if options is None else options
         be, solver = resolve(o.backend, o.solver, n_rows=n_rows, max_block=max_block)
         settings = None if o.solver_settings is None else dict(o.solver_settings)
         if settings:  # against the solver "auto" picked here, before the solve
@@ -354,13 +356,10 @@ def _second_opinion(run: _Run, sol: Solution, scaling: StateScaling | None, t0: 
             o2 = o.replace(solver=name)
         except TSToolboxError:  # not installed, or not offered by this back end
             continue
-        run.options = o2
         try:
-            other = run.attempt(scaling)
+            other = run.attempt(scaling, o2)
         except TSToolboxError:
             return sol
-        finally:
-            run.options = o
         c2 = other.certificate
         keep, drop = _ranked(sol, other)
         return _merge_times(
