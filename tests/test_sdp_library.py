@@ -348,7 +348,7 @@ def test_ipm_schur_breakdown_is_inaccurate(monkeypatch: pytest.MonkeyPatch) -> N
 
 
 def test_ipm_no_feasible_step_is_inaccurate(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(ipm_mod, "_chol_ok", lambda blocks: False)
+    monkeypatch.setattr(ipm_mod, "_chol_all", lambda blocks: None)
     prog = lyapunov_scaled_identity()
     res = ipm_mod.ipm_solve(prog, y0=prog.initial_vector(), early_stop=False)
     assert res.status == "inaccurate" and "no feasible dual step" in res.reason

@@ -54,6 +54,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve
+from scipy.linalg.lapack import dpotrf as _potrf
+from scipy.linalg.lapack import dtrtri as _trtri
 
 from ...errors import SolverError
 from ..program import LMIProgram
@@ -79,6 +81,10 @@ PROBE_TOL = 1e-10  # relative mismatch allowed between the Kronecker factors and
 KRON_MIN_VARS = 3  # variables of an LMI below which the dense path is as cheap
 SHARED_PAIR_FRACTION = 4  # a variable pair shared by >= K / this LMIs: one product over them
 MEMORY_FRACTION = 0.8  # default max_memory: this fraction of the available memory
+STEP_EXACT_BLOCKS = 8  # step length: blocks whose λ is computed exactly once the tests pruned
+STEP_REL_TOL = 1e-3  # … or once the bracket of the largest λ is this tight (ties)
+STEP_GROW = 4.0  # bracket growth factor of the step-length tests
+MAX_STEP_TESTS = 60  # doubling tests before falling back to eigenvalues
 
 
 @dataclass(frozen=True)
@@ -549,23 +555,81 @@ def estimate_memory(groups: list[_Group], N: int) -> int:
     return int(blocks + work + 4 * 8 * N * N)
 
 
-def _max_step(Lis: list[np.ndarray], dXs: list[np.ndarray]) -> float:
-    """Largest α ≤ ∞ with X + α dX ⪰ 0 for every block (``Lis``: inverse Cholesky factors)."""
-    amax = np.inf
-    for Li, dX in zip(Lis, dXs, strict=True):
-        ev = np.linalg.eigvalsh(-_sym(Li @ dX @ np.swapaxes(Li, 1, 2)))[:, -1].max()
-        if ev > 0:
-            amax = min(amax, 1.0 / ev)
-    return amax
+def _tri_inv(L: np.ndarray) -> np.ndarray:
+    """Inverses of a stack of lower-triangular matrices (K, s, s): LAPACK ``trtri`` per block.
+
+    A quarter of the cost of ``np.linalg.inv`` (an LU solve against the identity) at s = 24.
+    """
+    out = np.empty_like(L)
+    for k in range(L.shape[0]):
+        # L[k]ᵀ is Fortran-ordered: trtri of the upper triangle, no copy in
+        inv, info = _trtri(L[k].T, lower=0)
+        if info != 0:
+            raise np.linalg.LinAlgError("singular triangular factor")
+        out[k] = inv.T
+    return out
 
 
-def _chol_ok(Ss: list[np.ndarray]) -> bool:
+def _pd_mask(S: np.ndarray) -> np.ndarray:
+    """Per block of the stack ``S`` (K, s, s; overwritten): is it positive definite (Cholesky)?"""
+    ok = np.empty(S.shape[0], dtype=bool)
+    for k in range(S.shape[0]):
+        ok[k] = _potrf(S[k].T, lower=0, overwrite_a=1, clean=0)[1] == 0
+    return ok
+
+
+def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float) -> float:
+    """``min(1, frac · α*)``, ``α* = sup{α : S_k + α dS_k ⪰ 0 for every block}``.
+
+    ``Ls`` are the Cholesky factors of ``Ss`` (``Lis`` their inverses, or None: computed where
+    needed). With ``λ_k = λ_max(−L_k⁻¹ dS_k L_k⁻ᵀ)``, ``α* = 1 / max_k λ_k`` and, for ``c > 0``,
+    ``S_k + dS_k / c ≻ 0  ⟺  λ_k < c`` — a Cholesky test, ~10× cheaper than an eigenvalue
+    decomposition. Only blocks with ``λ_k ≥ frac`` matter (below it the step is 1) and only
+    those at or above the largest ``λ`` found so far; the blocks that fail the test at that
+    threshold are bracketed by more tests (doubling, then bisection on the shrinking set of
+    blocks still failing) until at most ``STEP_EXACT_BLOCKS`` remain, whose ``λ_k`` is then
+    computed exactly (``eigvalsh``) — or the bracket is within ``STEP_REL_TOL`` (ties), when
+    its upper end is used (a step at most that fraction shorter than the exact rule).
+    """
+    lam = 0.0  # max_k λ_k over the blocks done so far (exact, or its upper bracket end)
+    order = sorted(range(len(Ss)), key=lambda i: Ss[i].shape[0] * Ss[i].shape[1] ** 3)
+    for i in order:  # small groups first: their λ prunes the large ones
+        S, dS = Ss[i], dSs[i]
+        lo = max(frac, lam)
+        cand = np.flatnonzero(~_pd_mask(S + dS * (1.0 / lo)))  # λ_k ≥ lo
+        if cand.size == 0:
+            continue
+        hi = STEP_GROW * lo
+        for _ in range(MAX_STEP_TESTS):  # bracket: every candidate's λ_k < hi
+            bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / hi))]
+            if bad.size == 0:
+                break
+            lo, cand, hi = hi, bad, hi * STEP_GROW
+        else:
+            hi = math.inf
+        while (cand.size > STEP_EXACT_BLOCKS and math.isfinite(hi)
+               and hi > lo * (1.0 + STEP_REL_TOL)):
+            mid = math.sqrt(lo * hi)
+            bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / mid))]
+            if bad.size:
+                lo, cand = mid, bad
+            else:
+                hi = mid
+        if cand.size <= STEP_EXACT_BLOCKS or hi == math.inf:
+            Li = Lis[i][cand] if Lis is not None else _tri_inv(Ls[i][cand])
+            ev = np.linalg.eigvalsh(-_sym(Li @ dS[cand] @ np.swapaxes(Li, 1, 2)))[:, -1]
+            lam = max(lam, float(ev.max()))
+        else:  # ties: the bracket's upper end
+            lam = max(lam, hi)
+    return 1.0 if lam <= 0 else min(1.0, frac / lam)
+
+
+def _chol_all(Ss: list[np.ndarray]) -> list[np.ndarray] | None:
+    """Cholesky factors of every block, or None if one is not positive definite."""
     try:
-        for S in Ss:
-            np.linalg.cholesky(S)
+        return [np.linalg.cholesky(S) for S in Ss]
     except np.linalg.LinAlgError:
-        return False
-    return True
+        return None
 
 
 # ------------------------------------------------------------------------------- the solver
@@ -587,6 +651,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
         return out
 
     weighted = any(np.any((g.wt > 0) & (g.wt != 1.0)) for g in groups if g.ids[0] >= 0)
+    Rxs = Lzs = None  # Cholesky factors of Xs and Zs (None: not computed yet)
     status, reason = "inaccurate", f"iteration limit ({max_iter})"
     it = 0
     pobj = float("nan")
@@ -628,17 +693,19 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
             status, reason = "inaccurate", "time limit reached"
             break
         try:
+            if Rxs is None:  # factors of the current iterate (kept from the step tests)
+                Rxs = [np.linalg.cholesky(X) for X in Xs]
+            if Lzs is None:
+                Lzs = [np.linalg.cholesky(Z) for Z in Zs]
             M = np.zeros(N * N)
-            Zinv, Lzis, Lxis = [], [], []
+            Zinv, Lzis = [], []
             row_t = np.zeros(N)
             row_u = np.zeros(N)
-            for g, X, Z in zip(groups, Xs, Zs, strict=True):
-                Lzi = np.linalg.inv(np.linalg.cholesky(Z))
+            for g, X, Lz, Rx in zip(groups, Xs, Lzs, Rxs, strict=True):
+                Lzi = _tri_inv(Lz)
                 Zi = np.swapaxes(Lzi, 1, 2) @ Lzi
                 Zinv.append(Zi)
-                Rx = np.linalg.cholesky(X)
                 Lzis.append(Lzi)
-                Lxis.append(np.linalg.inv(Rx))
                 g.schur_vars(X, Zi, Lzi, Rx, M)
                 WR = _sym(X @ Zi)
                 if np.any(g.wt):
@@ -680,8 +747,8 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
             # predictor (σ = 0): X Z + dX Z + X dZ = 0
             zero = [np.zeros_like(X) for X in Xs]
             dy, dX, dZ = solve(zero)
-            ap = min(1.0, STEP_FRACTION * _max_step(Lxis, dX))
-            ad = min(1.0, STEP_FRACTION * _max_step(Lzis, dZ))
+            ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION)
+            ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION)
             mu_aff = sum(float(np.einsum("kij,kij->", X + ap * a, Z + ad * c))
                          for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
             sigma = min(1.0, (mu_aff / mu) ** 3)
@@ -689,17 +756,20 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
             rhs = [sigma * mu * np.eye(X.shape[1]) - a @ c for X, a, c in
                    zip(Xs, dX, dZ, strict=True)]
             dy, dX, dZ = solve(rhs)
-            ap = min(1.0, STEP_FRACTION * _max_step(Lxis, dX))
-            ad = min(1.0, STEP_FRACTION * _max_step(Lzis, dZ))
+            ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION)
+            ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION)
+            Rxn = None
             for _ in range(MAX_BACKTRACK):  # rounding can defeat the fraction-to-boundary rule
                 Xn = [X + ap * a for X, a in zip(Xs, dX, strict=True)]
-                if _chol_ok(Xn):
+                Rxn = _chol_all(Xn)
+                if Rxn is not None:
                     break
                 ap *= BACKTRACK
             for _ in range(MAX_BACKTRACK):
                 yn = y + ad * dy
                 Zn = [g.C - g.adj(yn, t_idx, use_tau) for g in groups]  # exact slack of yn
-                if _chol_ok(Zn):
+                Lzn = _chol_all(Zn)
+                if Lzn is not None:
                     break
                 ad *= BACKTRACK
             else:
@@ -707,7 +777,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 break
             if verbose:
                 print(f"      steps: predictor sigma={sigma:.2e}  ap={ap:.3f} ad={ad:.3f}")
-            Xs, y, Zs = Xn, yn, Zn
+            Xs, y, Zs, Rxs, Lzs = Xn, yn, Zn, Rxn, Lzn
         except (np.linalg.LinAlgError, LinAlgError, ValueError, FloatingPointError):
             status, reason = "inaccurate", "numerical breakdown (last feasible iterate kept)"
             break
