@@ -3,7 +3,8 @@
 The step length (`_step_length`: Cholesky tests that prune the blocks, eigenvalues only for
 the few left) is held to the textbook fraction-to-boundary rule ``min(1, f / max_k λ_max(−L_k⁻¹
 dS_k L_k⁻ᵀ))`` computed with ``eigvalsh`` on every block; the triangular inverse to
-``np.linalg.inv``; the per-block definiteness mask to ``eigvalsh``.
+``np.linalg.inv``; the per-block definiteness mask to ``eigvalsh``; the Schur complement
+formed from the Kronecker factors (every Gram-block layout) to the dense path, entry by entry.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 from tstoolbox.lmi.backends import ipm as ipm_mod
+from tstoolbox.lmi.program import KronAff, LMIProgram
 
 
 def _spd(rng: np.random.Generator, K: int, s: int, cond: float = 1e3) -> np.ndarray:
@@ -84,3 +86,73 @@ def test_tri_inv_and_pd_mask() -> None:
     np.testing.assert_array_equal(ipm_mod._pd_mask(T.copy()), expected)
     with pytest.raises(np.linalg.LinAlgError):
         ipm_mod._tri_inv(np.zeros((2, 3, 3)))
+
+
+def _kron_program(kind: str) -> LMIProgram:
+    """Factored LMIs over X (4×4 symmetric) and M_0..M_3 (2×4), pairs (i, j), i ≤ j.
+
+    ``kind``: "region" (block selectors e_β ⊗ I in contiguous runs, as the region LMIs),
+    "permuted" (distinct unit columns, the same for every LMI, rows not in one run) or
+    "general" (dense random V).
+    Every LMI has X (T = 2) and M_i (T = 1); the off-diagonal ones also M_j: variable pairs
+    shared by many LMIs (X–X), by some (X–M_i) and by one LMI each (M_i–M_j).
+    """
+    rng = np.random.default_rng({"region": 0, "permuted": 1, "general": 2}[kind])
+    prog = LMIProgram()
+    prog.symmetric("X", 4)
+    Ms = [prog.full(f"M{i}", 2, 4) for i in range(4)]
+    del Ms
+    vX = prog.variable("X")
+    vM = [prog.variable(f"M{i}") for i in range(4)]
+    s = 8
+
+    def V_of(T: int, q: int, first: int) -> np.ndarray:
+        V = np.zeros((T, s, q))
+        if kind == "region":
+            for t in range(T):
+                V[t, (first + t) * q + np.arange(q), np.arange(q)] = 1.0
+        elif kind == "permuted":
+            # the same for every LMI (else not a shared selector), rows not in one run
+            perm = np.roll(np.arange(s)[::-1], first)[: T * q].reshape(T, q)
+            for t in range(T):
+                V[t, perm[t], np.arange(q)] = 1.0
+        else:
+            V = rng.standard_normal((T, s, q))
+        return V
+
+    for i in range(4):
+        for j in range(i, 4):
+            factors = {vX: (rng.standard_normal((2, s, 4)), V_of(2, 4, 0)),
+                       vM[i]: (rng.standard_normal((1, s, 2)), V_of(1, 4, 1))}
+            if j > i:
+                factors[vM[j]] = (rng.standard_normal((1, s, 2)), V_of(1, 4, 1))
+            C = rng.standard_normal((s, s))
+            prog.add(f"L{i}{j}", KronAff(-(C @ C.T) - s * np.eye(s), factors), "strict")
+    return prog
+
+
+def _schur(prog: LMIProgram, structure: str, W: list, Z: list) -> np.ndarray:
+    groups, N, n_struct = ipm_mod._build(prog, structure)
+    assert (n_struct == len(prog.lmis)) == (structure == "auto")
+    M = np.zeros(N * N)
+    for g in groups:
+        Wg = np.stack([W[i] for i in g.ids])
+        Lz = np.linalg.cholesky(np.stack([Z[i] for i in g.ids]))
+        Lzi = ipm_mod._tri_inv(Lz)
+        g.schur_vars(Wg, np.swapaxes(Lzi, 1, 2) @ Lzi, Lzi, np.linalg.cholesky(Wg), M)
+    return M.reshape(N, N)
+
+
+@pytest.mark.parametrize("kind", ["region", "permuted", "general"])
+def test_structured_schur_complement_matches_the_dense_one(kind: str) -> None:
+    prog = _kron_program(kind)
+    groups, _, _ = ipm_mod._build(prog, "auto")
+    kron = [g for g in groups if isinstance(g, ipm_mod._Kron)]
+    assert kron and all((g.rows is not None) == (kind == "region") for g in kron)
+    assert all((g.sel is not None) == (kind != "general") for g in kron)
+    rng = np.random.default_rng(5)
+    W = list(_spd(rng, len(prog.lmis), 8, cond=1e2))
+    Z = list(_spd(rng, len(prog.lmis), 8, cond=1e2))
+    Ms, Md = _schur(prog, "auto", W, Z), _schur(prog, "dense", W, Z)
+    assert np.abs(Md).max() > 0
+    np.testing.assert_allclose(Ms, Md, rtol=0, atol=1e-12 * np.abs(Md).max())

@@ -286,6 +286,18 @@ class _Kron(_Group):
         unit = np.zeros_like(Vh[0])
         unit[sel, np.arange(sel.size)] = 1.0
         self.sel = sel if np.array_equal(Vh, np.broadcast_to(unit, Vh.shape)) else None
+        # … and each slot's V̂ columns one contiguous run of rows (e_β ⊗ I, β = t + const):
+        # then every Gram block is a view of W Û, Ûᵀ W Û or W itself, never assembled
+        self.rows: list[slice] | None = None
+        if self.sel is not None:
+            rows = []
+            for sl in self.slots:
+                r = sel[sl.qcols.start - ptot: sl.qcols.stop - ptot]
+                if not np.array_equal(r, np.arange(r[0], r[0] + r.size)):
+                    break
+                rows.append(slice(int(r[0]), int(r[0]) + r.size))
+            else:
+                self.rows = rows
         self.Uf = np.ascontiguousarray(self.F[:, :, :ptot])
         self.Uft = np.ascontiguousarray(self.Ft[:, :ptot, :])
         self.Ut = [np.ascontiguousarray(np.swapaxes(sl.U, 2, 3)) for sl in self.slots]
@@ -336,35 +348,62 @@ class _Kron(_Group):
             g = 2.0 * sl.reduce_rows(G.reshape(self.K, -1), 1)
             out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
 
+    def _pieces(self, W: np.ndarray) -> tuple:
+        """What the Gram blocks of ``W`` are views of: ``(W Û, Ûᵀ W Û, W)``, or ``(G,)``."""
+        if self.rows is None:
+            return (self._gram(W),)
+        WU = W @ self.Uf  # (K, s, P)
+        return WU, self.Uft @ WU, W
+
+    def _blk(self, P: tuple, kr: str, a: int, kc: str, b: int) -> np.ndarray:
+        """Gram block ``F_rᵀ W F_c`` (rows: slot ``a``'s Û (``kr`` "p") or V̂ ("q") columns;
+        columns: slot ``b``'s), as a view ``(K, T_a, d_a, T_b, d_b)``."""
+        sa, sb = self.slots[a], self.slots[b]
+        da, db = (sa.p if kr == "p" else sa.q), (sb.p if kc == "p" else sb.q)
+        if self.rows is None:
+            G = P[0]
+            X = G[:, sa.pcols if kr == "p" else sa.qcols, sb.pcols if kc == "p" else sb.qcols]
+        elif kr == "q" and kc == "p":
+            X = P[0][:, self.rows[a], sb.pcols]
+        elif kr == "q":
+            X = P[2][:, self.rows[a], self.rows[b]]
+        else:  # kr == kc == "p" (Ûᵀ W V̂ is never needed)
+            X = P[1][:, sa.pcols, sb.pcols]
+        return X.reshape(self.K, sa.T, da, sb.T, db)
+
     def schur_vars(self, W, R, Lzi, Rx, M):
         K = self.K
-        GW, GR = self._gram(W), self._gram(R)  # [Û V̂]ᵀ W [Û V̂], [Û V̂]ᵀ R [Û V̂]
+        PW, PR = self._pieces(W), self._pieces(R)
         for a, b, shared, groups, order, starts, rep in self.pairs:
             s1, s2 = self.slots[a], self.slots[b]
             T1, T2, p1, q1, p2, q2 = s1.T, s2.T, s1.p, s1.q, s2.p, s2.q
-
-            def blk(G, rows, cols, T_r, d_r, T_c, d_c):
-                return G[:, rows, cols].reshape(K, T_r, d_r, T_c, d_c)
-
+            diag = a == b
             # A/B: Σ_tu X[t,u]_{jk} Y[u,t]_{li},  (X, Y) = (V_tᵀWU_u, V_uᵀRU_t), (V_tᵀRU_u, V_uᵀWU_t)
-            xa = np.stack([blk(GW, s1.qcols, s2.pcols, T1, q1, T2, p2),
-                           blk(GR, s1.qcols, s2.pcols, T1, q1, T2, p2)], axis=1)
-            ya = np.stack([blk(GR, s2.qcols, s1.pcols, T2, q2, T1, p1),
-                           blk(GW, s2.qcols, s1.pcols, T2, q2, T1, p1)], axis=1)
+            # — for a == b the second pair gives the transpose of the first's sum (t ↔ u)
             # C/D: Σ_tu X[t,u]_{jl} Y[u,t]_{ki},  (V_tᵀWV_u, U_uᵀRU_t), (V_tᵀRV_u, U_uᵀWU_t)
-            xc = np.stack([blk(GW, s1.qcols, s2.qcols, T1, q1, T2, q2),
-                           blk(GR, s1.qcols, s2.qcols, T1, q1, T2, q2)], axis=1)
-            yc = np.stack([blk(GR, s2.pcols, s1.pcols, T2, p2, T1, p1),
-                           blk(GW, s2.pcols, s1.pcols, T2, p2, T1, p1)], axis=1)
-            c = 2 * T1 * T2
+            # each built once, in the (K, c, ·) layout of the products below (c: half, t, u)
+            ha = 1 if diag else 2
+            xa = np.empty((K, ha, T1, T2, q1, p2))
+            ya = np.empty((K, ha, T1, T2, q2, p1))
+            xc = np.empty((K, 2, T1, T2, q1, q2))
+            yc = np.empty((K, 2, T1, T2, p2, p1))
+            for h, (P1, P2) in enumerate(((PW, PR), (PR, PW))):
+                if h < ha:
+                    xa[:, h] = self._blk(P1, "q", a, "p", b).transpose(0, 1, 3, 2, 4)
+                    ya[:, h] = self._blk(P2, "q", b, "p", a).transpose(0, 3, 1, 2, 4)
+                xc[:, h] = self._blk(P1, "q", a, "q", b).transpose(0, 1, 3, 2, 4)
+                yc[:, h] = self._blk(P2, "p", b, "p", a).transpose(0, 3, 1, 2, 4)
+            ca, cc = ha * T1 * T2, 2 * T1 * T2
+            xa = xa.reshape(K, ca, q1 * p2)
+            ya = ya.reshape(K, ca, q2 * p1)
+            xc = xc.reshape(K, cc, q1 * q2)
+            yc = yc.reshape(K, cc, p2 * p1)
             if shared:  # one product over all LMIs coupling the same two variables
-                xa = xa.transpose(0, 1, 2, 4, 3, 5).reshape(K, c, q1 * p2)
-                ya = ya.transpose(0, 1, 4, 2, 3, 5).reshape(K, c, q2 * p1)
-                xc = xc.transpose(0, 1, 2, 4, 3, 5).reshape(K, c, q1 * q2)
-                yc = yc.transpose(0, 1, 4, 2, 3, 5).reshape(K, c, p2 * p1)
                 blocks = []
                 for g in groups:
                     o1 = xa[g].reshape(-1, q1 * p2).T @ ya[g].reshape(-1, q2 * p1)
+                    if diag:
+                        o1 = o1 + o1.T
                     o2 = xc[g].reshape(-1, q1 * q2).T @ yc[g].reshape(-1, p2 * p1)
                     mt = (o1.reshape(q1, p2, q2, p1).transpose(3, 0, 1, 2)
                           + o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1))
@@ -372,12 +411,10 @@ class _Kron(_Group):
                     blocks.append(s2.reduce_rows(s1.reduce_rows(mt, 0), 1))
                 B = np.stack(blocks)
             else:  # LMI by LMI, then summed per variable pair
-                xa = np.ascontiguousarray(xa.transpose(0, 3, 5, 1, 2, 4)).reshape(K, q1 * p2, c)
-                ya = ya.transpose(0, 1, 4, 2, 3, 5).reshape(K, c, q2 * p1)
-                xc = np.ascontiguousarray(xc.transpose(0, 3, 5, 1, 2, 4)).reshape(K, q1 * q2, c)
-                yc = yc.transpose(0, 1, 4, 2, 3, 5).reshape(K, c, p2 * p1)
-                o1 = xa @ ya  # (K, q1 p2, q2 p1)
-                o2 = xc @ yc  # (K, q1 q2, p2 p1)
+                o1 = np.swapaxes(xa, 1, 2) @ ya  # (K, q1 p2, q2 p1)
+                if diag:
+                    o1 = o1 + np.swapaxes(o1, 1, 2)
+                o2 = np.swapaxes(xc, 1, 2) @ yc  # (K, q1 q2, p2 p1)
                 mt = (o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3)
                       + o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2))
                 B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
