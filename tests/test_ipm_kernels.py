@@ -156,3 +156,24 @@ def test_structured_schur_complement_matches_the_dense_one(kind: str) -> None:
     Ms, Md = _schur(prog, "auto", W, Z), _schur(prog, "dense", W, Z)
     assert np.abs(Md).max() > 0
     np.testing.assert_allclose(Ms, Md, rtol=0, atol=1e-12 * np.abs(Md).max())
+
+
+@pytest.mark.parametrize("kind", ["region", "permuted", "general"])
+def test_structured_operator_and_adjoint_match_the_dense_ones(kind: str) -> None:
+    prog = _kron_program(kind)
+    rng = np.random.default_rng(6)
+    X = list(_sym(rng, len(prog.lmis), 8))
+    y = rng.standard_normal(prog.n_vars + 2)
+    out = {}
+    for structure in ("auto", "dense"):
+        groups, N, _ = ipm_mod._build(prog, structure)
+        op = np.zeros(N)
+        adj = [np.zeros((8, 8))] * len(prog.lmis)
+        for g in groups:
+            g.op_vars(np.stack([X[i] for i in g.ids]), op)
+            for i, A in zip(g.ids, g.adj_vars(y), strict=True):
+                adj[i] = A
+        out[structure] = (op, np.stack(adj))
+    (op_s, adj_s), (op_d, adj_d) = out["auto"], out["dense"]
+    np.testing.assert_allclose(op_s, op_d, rtol=0, atol=1e-12 * np.abs(op_d).max())
+    np.testing.assert_allclose(adj_s, adj_d, rtol=0, atol=1e-12 * np.abs(adj_d).max())

@@ -191,7 +191,9 @@ class _Dense(_Group):
         self.Ais = (np.ascontiguousarray(A.transpose(0, 2, 1, 3)).reshape(
             self.K, self.s, self.k * self.s) if self.k else None)
         self.idx = idx
-        self.flat = (idx[:, :, None] * N + idx[:, None, :]).ravel()
+        flat = (idx[:, :, None] * N + idx[:, None, :]).ravel()
+        # the distinct Schur entries this group touches, and where each term goes among them
+        self.uflat, self.inv = np.unique(flat, return_inverse=True)
 
     def adj_vars(self, y):
         if self.k == 0:
@@ -212,8 +214,8 @@ class _Dense(_Group):
         T1 = (np.swapaxes(Rx, 1, 2) @ self.Ais).reshape(K, s * k, s)
         U = (T1 @ np.swapaxes(Lzi, 1, 2)).reshape(K, s, k, s)
         Uf = np.ascontiguousarray(U.transpose(0, 2, 1, 3)).reshape(K, k, s * s)
-        M += np.bincount(self.flat, weights=(Uf @ np.swapaxes(Uf, 1, 2)).ravel(),
-                         minlength=M.size)
+        M[self.uflat] += np.bincount(self.inv, weights=(Uf @ np.swapaxes(Uf, 1, 2)).ravel(),
+                                     minlength=self.uflat.size)
 
     def nbytes(self) -> int:
         return 8 * self.K * (5 * self.k * self.s * self.s + 2 * self.k * self.k)
@@ -335,15 +337,21 @@ class _Kron(_Group):
                 Y = yv
             UY = sl.U @ Y.reshape(K, 1, sl.p, sl.q)  # (K, T, s, q)
             parts.append(UY.transpose(0, 2, 1, 3).reshape(K, self.s, -1))
-        H = np.concatenate(parts, axis=2) @ self.Vt if len(parts) > 1 else parts[0] @ self.Vt
+        if self.rows is not None:  # H[:, :, rows] += Σ_t U_t Y (V_t: a run of columns)
+            H = np.zeros((K, self.s, self.s))
+            for part, rows in zip(parts, self.rows, strict=True):
+                H[:, :, rows] += part
+        else:
+            H = np.concatenate(parts, axis=2) @ self.Vt if len(parts) > 1 else parts[0] @ self.Vt
         return H + np.swapaxes(H, 1, 2)
 
     def op_vars(self, X, out):
-        XV = X @ self.F[:, :, self.slots[0].qcols.start:]  # (K, s, Σ T q)
         q0 = self.slots[0].qcols.start
-        for sl, Ut, ix in zip(self.slots, self.Ut, self.idx, strict=True):
-            XVs = XV[:, :, sl.qcols.start - q0: sl.qcols.stop - q0].reshape(
-                self.K, self.s, sl.T, sl.q).transpose(0, 2, 1, 3)
+        XV = None if self.rows is not None else X @ self.F[:, :, q0:]  # (K, s, Σ T q)
+        for a, (sl, Ut, ix) in enumerate(zip(self.slots, self.Ut, self.idx, strict=True)):
+            XVa = (X[:, :, self.rows[a]] if XV is None  # X V_t: a run of columns of X
+                   else XV[:, :, sl.qcols.start - q0: sl.qcols.stop - q0])
+            XVs = XVa.reshape(self.K, self.s, sl.T, sl.q).transpose(0, 2, 1, 3)
             G = (Ut @ XVs).sum(axis=1)  # Σ_t U_tᵀ X V_t: (K, p, q)
             g = 2.0 * sl.reduce_rows(G.reshape(self.K, -1), 1)
             out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
