@@ -312,11 +312,13 @@ class _Kron(_Group):
                 key = self.slots[a].var * (N + 1) + self.slots[b].var
                 uniq, inv = np.unique(key, return_inverse=True)
                 shared = uniq.size * SHARED_PAIR_FRACTION <= K
-                if shared:
-                    groups = [np.flatnonzero(inv == u) for u in range(uniq.size)]
-                    groups = [slice(None) if g.size == K else g for g in groups]
-                    self.pairs.append((a, b, True, groups, None, None, np.array(
-                        [np.flatnonzero(inv == u)[0] for u in range(uniq.size)])))
+                if shared:  # LMIs sorted by variable pair (perm): each pair one slice
+                    order = np.argsort(inv, kind="stable")
+                    starts = np.flatnonzero(np.r_[True, np.diff(inv[order]) != 0])
+                    bounds = [slice(int(b0), int(b1)) for b0, b1 in
+                              zip(starts, [*starts[1:], K], strict=True)]
+                    perm = None if np.array_equal(order, np.arange(K)) else order
+                    self.pairs.append((a, b, True, bounds, perm, None, order[starts]))
                 elif uniq.size == K:  # every LMI its own pair: no sums needed
                     self.pairs.append((a, b, False, None, None, None, np.arange(K)))
                 else:
@@ -395,29 +397,36 @@ class _Kron(_Group):
             ya = np.empty((K, ha, T1, T2, q2, p1))
             xc = np.empty((K, 2, T1, T2, q1, q2))
             yc = np.empty((K, 2, T1, T2, p2, p1))
+            perm = order if shared else None  # shared pairs: LMIs in the order of their slices
+
+            def put(dst, src, perm=perm):
+                if perm is None:
+                    dst[...] = src
+                else:
+                    np.take(src, perm, axis=0, out=dst, mode="clip")
+
             for h, (P1, P2) in enumerate(((PW, PR), (PR, PW))):
                 if h < ha:
-                    xa[:, h] = self._blk(P1, "q", a, "p", b).transpose(0, 1, 3, 2, 4)
-                    ya[:, h] = self._blk(P2, "q", b, "p", a).transpose(0, 3, 1, 2, 4)
-                xc[:, h] = self._blk(P1, "q", a, "q", b).transpose(0, 1, 3, 2, 4)
-                yc[:, h] = self._blk(P2, "p", b, "p", a).transpose(0, 3, 1, 2, 4)
+                    put(xa[:, h], self._blk(P1, "q", a, "p", b).transpose(0, 1, 3, 2, 4))
+                    put(ya[:, h], self._blk(P2, "q", b, "p", a).transpose(0, 3, 1, 2, 4))
+                put(xc[:, h], self._blk(P1, "q", a, "q", b).transpose(0, 1, 3, 2, 4))
+                put(yc[:, h], self._blk(P2, "p", b, "p", a).transpose(0, 3, 1, 2, 4))
             ca, cc = ha * T1 * T2, 2 * T1 * T2
             xa = xa.reshape(K, ca, q1 * p2)
             ya = ya.reshape(K, ca, q2 * p1)
             xc = xc.reshape(K, cc, q1 * q2)
             yc = yc.reshape(K, cc, p2 * p1)
             if shared:  # one product over all LMIs coupling the same two variables
-                blocks = []
-                for g in groups:
+                mts = np.empty((len(groups), p1, q1, p2, q2))
+                for mt, g in zip(mts, groups, strict=True):
                     o1 = xa[g].reshape(-1, q1 * p2).T @ ya[g].reshape(-1, q2 * p1)
                     if diag:
                         o1 = o1 + o1.T
                     o2 = xc[g].reshape(-1, q1 * q2).T @ yc[g].reshape(-1, p2 * p1)
-                    mt = (o1.reshape(q1, p2, q2, p1).transpose(3, 0, 1, 2)
-                          + o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1))
-                    mt = mt.reshape(p1 * q1, p2 * q2)
-                    blocks.append(s2.reduce_rows(s1.reduce_rows(mt, 0), 1))
-                B = np.stack(blocks)
+                    np.add(o1.reshape(q1, p2, q2, p1).transpose(3, 0, 1, 2),
+                           o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1), out=mt)
+                B = s2.reduce_rows(s1.reduce_rows(
+                    mts.reshape(len(groups), p1 * q1, p2 * q2), 1), 2)
             else:  # LMI by LMI, then summed per variable pair
                 o1 = np.swapaxes(xa, 1, 2) @ ya  # (K, q1 p2, q2 p1)
                 if diag:
