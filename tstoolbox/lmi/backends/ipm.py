@@ -778,29 +778,35 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 M[t_idx + 1, t_idx + 1] = 1.0
             d = np.sqrt(np.maximum(np.diagonal(M), 1e-300))
             try:
-                Ms = M / d[:, None] / d[None, :]
-                Ms[np.diag_indices(N)] += SCHUR_REGULARIZATION
-                cf = cho_factor(Ms, overwrite_a=True, check_finite=False)
+                M /= d[:, None]  # equilibrated in place (no N × N temporaries)
+                M /= d[None, :]
+                M[np.diag_indices(N)] += SCHUR_REGULARIZATION
+                cf = cho_factor(M, overwrite_a=True, check_finite=False)
             except (LinAlgError, ValueError):
                 status, reason = "inaccurate", "Schur complement not positive definite"
                 break
             del M
 
             def solve(rhs_blocks, cf=cf, d=d, Zinv=Zinv, Xs=Xs):
-                # M dy = b − A(rhs_k Z_k⁻¹)   (dual feasible: R_d = 0)
-                rz = [_sym(Rb @ Zi) for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
-                h = b - Aop(rz)
+                # M dy = b − A(rhs_k Z_k⁻¹)   (dual feasible: R_d = 0); rhs None: zero
+                if rhs_blocks is None:
+                    h = b.copy()
+                else:
+                    rz = [_sym(Rb @ Zi) for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
+                    h = b - Aop(rz)
                 if not use_tau:
                     h[t_idx + 1] = 0.0
                 dy = cho_solve(cf, h / d, check_finite=False) / d
                 dZ = [-g.adj(dy, t_idx, use_tau) for g in groups]
-                dX = [_sym(Rb @ Zi - X @ dz @ Zi) - X for Rb, Zi, X, dz in
-                      zip(rhs_blocks, Zinv, Xs, dZ, strict=True)]
+                if rhs_blocks is None:
+                    dX = [-_sym(X @ dz @ Zi) - X for Zi, X, dz in zip(Zinv, Xs, dZ, strict=True)]
+                else:
+                    dX = [_sym(Rb @ Zi - X @ dz @ Zi) - X for Rb, Zi, X, dz in
+                          zip(rhs_blocks, Zinv, Xs, dZ, strict=True)]
                 return dy, dX, dZ
 
             # predictor (σ = 0): X Z + dX Z + X dZ = 0
-            zero = [np.zeros_like(X) for X in Xs]
-            dy, dX, dZ = solve(zero)
+            dy, dX, dZ = solve(None)
             ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION)
             ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION)
             mu_aff = sum(float(np.einsum("kij,kij->", X + ap * a, Z + ad * c))
