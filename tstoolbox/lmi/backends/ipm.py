@@ -781,7 +781,8 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 M /= d[:, None]  # equilibrated in place (no N × N temporaries)
                 M /= d[None, :]
                 M[np.diag_indices(N)] += SCHUR_REGULARIZATION
-                cf = cho_factor(M, overwrite_a=True, check_finite=False)
+                # Mᵀ: Fortran-ordered, so LAPACK factors it in place (no N × N copy)
+                cf = cho_factor(M.T, overwrite_a=True, check_finite=False)
             except (LinAlgError, ValueError):
                 status, reason = "inaccurate", "Schur complement not positive definite"
                 break
