@@ -2,10 +2,11 @@
 answer that is still "inaccurate" is solved once more by another solver and the better-ranked
 verdict is kept; a solver the user names is used alone.
 
-The example is a marginal one: the Liu–Zhang conditions on a 2-rule plant whose input matrix
-changes sign, where the best margin is t* = 0 (homogeneous conditions) so that "infeasible"
-needs a dual certificate bounding every solution's relative margin below 1e-7. Clarabel's duals
-do not reach that bound (margin bound ~6e-5), CVXOPT's do."""
+The example is a marginal one: Tanaka–Wang conditions on a 2-rule plant whose input matrix
+changes sign (a seeded random plant, rounded to 6 digits), where the best margin is t* = 0
+(homogeneous conditions), so that "infeasible" needs a dual certificate bounding every
+solution's relative margin below 1e-7. Clarabel's duals do not reach that bound (2.6e-7),
+CVXOPT's do (1.8e-8)."""
 
 from __future__ import annotations
 
@@ -24,17 +25,25 @@ def model() -> TSModel:
     return TSModel.from_vertices(A, B, premises=[Premise("x1", (-1.0, 1.0), func=lambda x, e: x[..., 0])])
 
 
-def test_an_inaccurate_automatic_answer_gets_a_second_opinion(model: TSModel) -> None:
-    alone = pdc_synthesis(model, relaxation="liu-zhang", solver="clarabel")
+A2 = np.array([[[1.192244, -1.266096], [-0.493515, -0.892566]],
+               [[-0.531942, -0.69261], [-0.120541, -0.017247]]])
+B2 = np.array([[[0.0], [-0.040985]], [[0.0], [0.555524]]])
+
+
+def test_an_inaccurate_automatic_answer_gets_a_second_opinion() -> None:
+    model = TSModel.from_vertices(
+        A2, B2, premises=[Premise("x1", (-1.0, 1.0), func=lambda x, e: x[..., 0])])
+    alone = pdc_synthesis(model, relaxation="tanaka-wang", solver="clarabel")
     assert alone.status == "inaccurate" and "Second opinion" not in alone.certificate.message
-    auto = pdc_synthesis(model, relaxation="liu-zhang")
+    assert alone.certificate.dual is not None and not alone.certificate.dual.passed
+    auto = pdc_synthesis(model, relaxation="tanaka-wang")
     c = auto.certificate
     assert auto.status == "infeasible", c.summary()
     assert c.dual is not None and c.dual.passed and c.dual.margin_bound <= c.required_margin
     assert "Second opinion after an 'inaccurate' answer" in c.message
     assert c.solver.endswith(SECOND_OPINION[0])
-    # the Farkas bound is independent of who found it: re-judged here from the stored dual
-    assert c.dual.residual < 1e-10
+    # the bound holds whatever the scaling (a backward-error certificate, not the fallback)
+    assert c.dual.coordinate_free and c.dual.residual <= c.dual.margin_bound
 
 
 def test_a_confident_answer_is_not_asked_again(model: TSModel) -> None:

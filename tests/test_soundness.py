@@ -99,9 +99,20 @@ def test_inaccurate_message_names_a_solver_to_try() -> None:
         prog.initial["X"] = 0.5 * np.eye(1)
         d = dual_check(prog, [c * np.eye(1), np.eye(1), np.zeros((1, 1))])
         assert d is not None and d.passed and d.margin_bound <= 1e-12, (c, d)
-        # the same duals with the normalization's dual not zero prove nothing
+        # duals leaning on the normalization: it is not part of the system judged, so its dual
+        # is dropped and the rest projected back onto the equality constraints — here that
+        # leaves a genuine certificate of the strict LMIs (the problem *is* infeasible)
         d = dual_check(prog, [1.5 * c * np.eye(1), np.eye(1), 0.5 * c * np.eye(1)])
-        assert d is not None and not d.passed, (c, d)
+        assert d is not None and d.passed and d.margin_bound <= 1e-12, (c, d)
+        # ... but on a feasible problem (X ≻ 0 and −cX ≺ 0) duals that cancel only against the
+        # normalization's (−Z₁ − cZ₂ + W = 0, value −tr W < 0) prove nothing
+        prog = LMIProgram()
+        X = prog.symmetric("X", 1)
+        prog.add("X > 0", -X)
+        prog.add("stable", -c * X)
+        prog.add("normalization", X - np.eye(1), "normalization")
+        d = dual_check(prog, [0.5 * np.eye(1), 0.5 / c * np.eye(1), np.eye(1)])
+        assert d is None or not d.passed, (c, d)
 
 
 def test_tiny_B_pairs_are_not_dropped() -> None:

@@ -170,17 +170,17 @@ def validity_note(model: TSModel) -> str:
 
 
 def bracket_status(cert: Certificate) -> str:
-    """The verdict as a bisection may use it: "infeasible" only with a Farkas certificate whose
-    value is at least ``−tol`` (``tol`` = the dual check's, 1e-8, with ``Σ tr Z_k = 1``).
+    """The verdict as a bisection may use it: "infeasible" only with a checked Farkas
+    certificate whose bound holds whatever the scaling (`DualCheck.coordinate_free`), or,
+    for the reference-scale fallback, whose value is at least ``−tol``.
 
-    [dual_check][tstoolbox.lmi.certificate.dual_check] accepts a value down to
-    ``−tol · max|b|``; a value of ``−v`` proves only "no solution with a margin above v", and
-    ``max|b|`` grows with the constants of a normalization (``X ⪯ 10⁴ I`` made it 10⁴: an
-    H∞ step at a *feasible* γ was then reported infeasible with value −6e-5). Such a step must
-    not move the *proved* end of a bracket: it counts as inaccurate. (Homogeneous problems give
-    values of about ±1e-10 at infeasible points, rounding around the exact 0.)
+    The fallback's value ``−v`` proves only "no solution with a margin above v" at the
+    reference scale, which grows with the constants of a normalization (``X ⪯ 10⁴ I`` made an
+    H∞ step at a *feasible* γ look infeasible with value −6e-5). Such a step must not move the
+    *proved* end of a bracket: it counts as inaccurate.
     """
+    d = cert.dual
     if cert.status == "infeasible" and (
-            cert.dual is None or not cert.dual.value >= -cert.dual.tol):
+            d is None or (not d.coordinate_free and not d.value >= -d.tol)):
         return "inaccurate"
     return cert.status

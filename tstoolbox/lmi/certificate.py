@@ -108,35 +108,59 @@ class LMICheck:
 class DualCheck:
     """Farkas check of an infeasibility claim, from the solver's dual matrices ``Z_k``.
 
-    **The lemma.** The system ``F_k(y) ≺ 0`` (strict LMIs) with ``G_j(y) ⪯ 0`` (the others) has
-    no solution if there are ``Z_k ⪰ 0`` (not all zero on the strict LMIs) and ``W_j ⪰ 0`` with
-    ``Σ_k ⟨Z_k, F_kp⟩ + Σ_j ⟨W_j, G_jp⟩ = 0`` for every variable ``p`` and
-    ``v = Σ_k ⟨Z_k, F_k0⟩ + Σ_j ⟨W_j, G_j0⟩ ≥ 0``: for a solution ``y`` the same sum would be
-    ``Σ ⟨Z_k, F_k(y)⟩ + Σ ⟨W_j, G_j(y)⟩ < 0``.
+    **The lemma.** The system ``F_k(y) ≺ 0`` (strict LMIs) with ``G_j(y) ⪯ 0`` (the non-strict
+    ones) has no solution if there are ``Z_k ⪰ 0`` (not all zero on the strict LMIs) and
+    ``W_j ⪰ 0`` with ``Σ_k ⟨Z_k, F_kp⟩ + Σ_j ⟨W_j, G_jp⟩ = 0`` for every variable ``p`` and
+    ``c₀ = Σ_k ⟨Z_k, F_k0⟩ + Σ_j ⟨W_j, G_j0⟩ ≥ 0``: for a solution ``y`` the same sum would be
+    ``Σ ⟨Z_k, F_k(y)⟩ + Σ ⟨W_j, G_j(y)⟩ < 0``. Normalization LMIs (``X ⪯ I``) are not part of
+    the system judged — "feasible" does not require them either — so their duals are dropped.
 
-    **What is checked, scale-free.** The solver's duals are projected onto the equality
-    constraints (column-equilibrated least squares, refined once) and then replaced by their
-    positive semidefinite parts ``Z_k⁺`` — so the matrices judged are PSD *exactly*, whatever
-    the size of the LMI they belong to (an absolute eigenvalue tolerance is not: on an LMI
-    with entries ``10¹¹`` a dual eigenvalue of ``−10⁻⁹`` fakes a positive value of ``100``).
-    What the clipping costs is measured per variable, relative to the terms that cancel:
-    ``residual = max_p |Σ_k ⟨Z_k⁺, F_kp⟩| / Σ_k ⟨|Z_k⁺|, |F_kp|⟩``. For any ``y`` that makes every
-    strict LMI negative with relative margin ``δ`` (``F_k(y) ⪯ −δ s_k I``, ``s_k`` the term size
-    of the margin rule) and the others ``⪯ 0``, the identity above gives
+    **What is checked: a bound free of units and coordinates.** The solver's duals are
+    projected onto the equality constraints (column-equilibrated least squares) and replaced
+    by their positive semidefinite parts ``Z⁺`` (alternating a few times), so the matrices
+    judged are PSD *exactly*. Let ``r_p = Σ_k ⟨Z_k⁺, F_kp⟩ + Σ_j ⟨W_j⁺, G_jp⟩`` be what is left
+    of the equality constraints and ``T_p = Σ_k ⟨|Z_k⁺|, |F_kp|⟩`` (``p = 0``: the constants)
+    the size of the strict LMIs' terms the certificate is made of. For a point ``y`` that
+    passes the margin rule with relative margin ``δ`` — ``F_k(y) ⪯ −δ s_k(y) I`` with
+    ``s_k(y) = λ_max(|F_k0| + Σ_p |F_kp| |y_p|)``, and ``G_j(y) ⪯ 0`` —
 
-        δ · S_strict ≤ max(−v, 0) + Σ_p |y_p| |r_p|,     S = Σ_k s_k tr Z_k⁺,
+        c₀ + Σ_p y_p r_p = Σ_k ⟨Z_k⁺, F_k(y)⟩ + Σ_j ⟨W_j⁺, G_j(y)⟩ ≤ −δ Σ_k s_k(y) tr Z_k⁺
+                         ≤ −δ (T_0 + Σ_p |y_p| T_p)
 
-    (``r_p`` the equality residual of variable ``p``; ``Σ_p |y_p| |r_p| ≤ residual · S_all``), so
-    ``margin_bound = (max(−v, 0) + Σ_p |y_p| |r_p|) / S_strict`` bounds the relative margin of
-    any solution at the scale where the term sizes ``s_k`` and magnitudes ``|y_p|`` are taken.
-    That scale is the *reference point* ``y_ref``: the solver's returned point and the
-    program's start point, grown homogeneously until the normalization (``X ⪯ I``) becomes
-    active — for the homogeneous conditions every solution can be brought to that scale. Each ratio compares a quantity with the size of the same LMIs' own terms, so
-    scaling the data, the variables or the time by ``10^{±10}`` leaves it unchanged.
+    (``⟨|Z|, M⟩ ≤ λ_max(M) tr Z`` for ``Z ⪰ 0`` and ``M ≥ 0`` entrywise, since
+    ``|Z_ab| ≤ √(Z_aa Z_bb)``), hence
 
-    ``passed`` iff ``margin_bound ≤ tol`` (default ``1e-7``, the relative margin a "feasible"
-    verdict demands): no solution with a relative margin above ``tol`` — none that would pass
-    as "feasible", so the two verdicts exclude each other.
+        δ ≤ ε* = max( max(−c₀, 0) / T_0,  max_p |r_p| / T_p ) = ``margin_bound``
+
+    for *every* ``y``: **no solution has a relative margin above** ``margin_bound``. (Where
+    ``T_0 = 0`` — homogeneous strict LMIs — the constant part needs ``c₀ ≥ 0``.)
+
+    That statement does not depend on the coordinates: a positive diagonal congruence of an
+    LMI (``C F C``, with ``Z ↦ C⁻¹ Z C⁻¹``: ``|C⁻¹ZC⁻¹| = C⁻¹|Z|C⁻¹``), a rescaled variable
+    or a rescaled LMI leave every ratio unchanged — and so do the state, input and time units
+    of a scaled solve. The "infeasible" of a solve in scaled coordinates is therefore the same
+    statement in the original coordinates, and it excludes a "feasible" there (which needs a
+    margin of at least ``required_margin``) whenever ``tol ≤ required_margin``.
+
+    Two such certificates are tried: the duals of all strict and non-strict LMIs, then the
+    strict LMIs' alone (a certificate of a subsystem is one of the whole system; for
+    homogeneous conditions the bounds' duals only add rounding), each also with the tiny
+    eigenvalues set to zero (`_FLOORS`), so that a variable the certificate does not touch
+    has neither terms nor residual.
+
+    **The fallback: the reference scale.** Some exact certificates lie on the boundary of
+    the PSD cone (an unstable mode: ``Z`` of rank one), and the solver's approximation of them
+    leaves, on the variables it should not touch, residuals as large as their terms. Only
+    when no certificate above passes, the bound is taken at a *reference point* ``y_ref``
+    (`reference_point`: the solver's answer and the program's start point, grown until the
+    normalization ``X ⪯ I`` is active — for homogeneous conditions every solution can be
+    brought to that scale): ``(max(−c₀, 0) + Σ_p |y_ref,p| |r_p|) / Σ_k s_k(y_ref) tr Z_k⁺``
+    with all duals kept. That bound holds in the coordinates of the program checked only;
+    ``support = "reference scale"`` says so, and the pipeline then re-solves once in the
+    scaling of the answer's own iterate (docs/verdicts.md).
+
+    ``passed`` iff the strict part is not zero and ``margin_bound ≤ tol`` (default ``1e-7``, the
+    relative margin a "feasible" verdict demands).
 
     Attributes
     ----------
@@ -144,15 +168,21 @@ class DualCheck:
     margin_bound : float
         Proven bound on the relative margin of any solution (``inf``: no bound).
     residual : float
-        Relative equality residual of the PSD parts (see above).
+        ``max_p |r_p| / T_p`` (for the reference scale: relative to all the terms).
     value : float
-        ``v / S_strict``: the dual value relative to the size of the strict LMIs' terms.
+        ``c₀ / T_0``, the dual value relative to the strict LMIs' constant terms (``nan`` when
+        they are zero: homogeneous conditions; for the reference scale: relative to
+        ``Σ_k s_k tr Z_k⁺``).
     min_eig : float
         Most negative eigenvalue of a projected dual block relative to its largest one
         (what the clipping removed; informative only).
     residual_before_projection : float
         The solver's own equality residual, relative (informative only).
     tol : float
+    support : str
+        ``"strict+nonstrict"`` or ``"strict"`` (whose duals make the certificate; the bound
+        holds in every diagonal scaling) or ``"reference scale"`` (the fallback: it holds in
+        the coordinates of the program checked).
     """
 
     passed: bool
@@ -162,12 +192,18 @@ class DualCheck:
     min_eig: float
     residual_before_projection: float
     tol: float
+    support: str = "strict+nonstrict"
+
+    @property
+    def coordinate_free(self) -> bool:
+        """True when the bound holds in every diagonal scaling of states, inputs and time."""
+        return self.support != "reference scale"
 
     def __repr__(self) -> str:
         return (
             f"DualCheck(passed={self.passed}, margin_bound={self.margin_bound:.2e} "
             f"(tol {self.tol:.0e}), residual={self.residual:.2e}, value={self.value:.2e}, "
-            f"min_eig={self.min_eig:.2e})"
+            f"min_eig={self.min_eig:.2e}, support={self.support!r})"
         )
 
 
@@ -198,6 +234,73 @@ def svec_blocks(mats: Any, sizes: list[int]) -> np.ndarray:
 
 
 DUAL_TOL = 1e-7  # = the default required margin: no solution that would pass as 'feasible'
+_REPAIR_ROUNDS = 8
+#: Relative eigenvalue floors of the candidates `_check_support` tries (0: plain PSD part).
+_FLOORS = (0.0, 1e-12, 1e-9, 1e-6)
+#: The certificates tried, in order: the duals of which LMI kinds are kept.
+_SUPPORTS = (("strict+nonstrict", ("strict", "nonstrict")), ("strict", ("strict",)))
+
+
+def dual_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
+               y: np.ndarray | None = None) -> DualCheck | None:
+    """Check the solver's duals as a Farkas certificate (the rules: `DualCheck`).
+
+    The backward-error certificates (coordinate-free) are tried first; only when none passes
+    is the bound at the reference scale tried (`reference_point`; ``y``, the solver's primal
+    answer, only sets that scale), which holds in the coordinates of this program only.
+    Returns None when there are no usable duals.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.program import LMIProgram
+    >>> prog = LMIProgram(); X = prog.symmetric("X", 1)
+    >>> prog.add("X > 0", -X); prog.add("unstable", 2.0 * X)       # X ≻ 0 and 2X ≺ 0
+    >>> prog.add("normalization", X - np.eye(1), "normalization")
+    >>> d = dual_check(prog, [np.eye(1), 0.5 * np.eye(1), np.zeros((1, 1))])
+    >>> d.passed, d.margin_bound == 0.0
+    (True, True)
+    """
+    if duals is None or any(d is None for d in duals):
+        return None
+    sf = prog.standard_form()
+    try:
+        z0 = svec_blocks(duals, sf.sizes)
+    except (ValueError, TypeError):
+        return None
+    if z0.size != sf.A.shape[0] or not np.all(np.isfinite(z0)) or not np.any(z0):
+        return None
+    Ay = sf.A[:, : sf.t_index].tocsc()
+    absAy = abs(Ay)
+    r0 = float(np.linalg.norm(Ay.T @ z0)) / max(float(np.linalg.norm(absAy.T @ np.abs(z0))),
+                                                1e-300)
+    sizes = np.asarray(sf.sizes)
+    offsets = np.concatenate([[0], np.cumsum(sizes * (sizes + 1) // 2)]).astype(int)
+    kinds = np.array([lmi.kind for lmi in prog.lmis])
+    strict = kinds == "strict"
+    block_of_row = np.repeat(np.arange(len(sizes)), np.diff(offsets))
+    best: DualCheck | None = None
+    tried: set[tuple[int, ...]] = set()
+    for label, keep_kinds in _SUPPORTS:
+        keep = np.isin(kinds, keep_kinds)
+        key = tuple(np.flatnonzero(keep))
+        if key in tried or not keep[strict].any():
+            continue
+        tried.add(key)
+        rows = keep[block_of_row]
+        try:
+            chk = _check_support(Ay, absAy, sf.b, z0, rows, strict[block_of_row], offsets,
+                                 sizes, keep, strict, r0, tol, label)
+        except (np.linalg.LinAlgError, ValueError, FloatingPointError):
+            continue
+        if chk is not None and (best is None or chk.margin_bound < best.margin_bound):
+            best = chk
+        if best is not None and best.passed:
+            return best
+    ref = _reference_check(prog, duals, tol, y)
+    if ref is not None and (ref.passed or best is None):
+        return ref
+    return best
 
 
 def _block_scales(sf: Any, y: np.ndarray) -> np.ndarray:
@@ -278,26 +381,11 @@ def reference_point(prog: LMIProgram, y: np.ndarray | None = None) -> tuple[np.n
     return lo, hi
 
 
-def dual_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
-               y: np.ndarray | None = None) -> DualCheck | None:
-    """Check the solver's duals as a Farkas certificate (the rules: `DualCheck`).
-
-    ``y`` is the solver's primal answer (it only sets the scale of the check, see
-    `reference_point`). Returns None when there
-    are no usable duals.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from tstoolbox.lmi.program import LMIProgram
-    >>> prog = LMIProgram(); X = prog.symmetric("X", 1)
-    >>> prog.add("X > 0", -X); prog.add("unstable", 2.0 * X)       # X ≻ 0 and 2X ≺ 0
-    >>> prog.add("normalization", X - np.eye(1), "normalization")
-    >>> prog.initial["X"] = 0.5 * np.eye(1)
-    >>> d = dual_check(prog, [np.eye(1), 0.5 * np.eye(1), np.zeros((1, 1))])
-    >>> d.passed, d.margin_bound == 0.0
-    (True, True)
-    """
+def _reference_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
+                     y: np.ndarray | None = None) -> DualCheck | None:
+    """The bound at the reference scale (`DualCheck`, "The fallback"): ``margin_bound =
+    (max(−c₀, 0) + Σ_p |y_p| |r_p|) / Σ_k s_k tr Z_k⁺`` with the term sizes ``s_k`` and
+    magnitudes ``|y_p|`` of `reference_point`, all duals (normalization included) kept."""
     if duals is None or any(d is None for d in duals):
         return None
     sf = prog.standard_form()
@@ -336,46 +424,6 @@ def dual_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
     return best
 
 
-_REPAIR_ROUNDS = 8
-
-
-def _nullspace_projector(Ay: Any) -> Any:
-    """``z ↦ z − Ay (AyᵀAy)⁺ Ayᵀ z`` with column equilibration (one refinement step)."""
-    if not Ay.shape[1]:
-        return lambda z: z
-    cn = np.sqrt(np.asarray(Ay.multiply(Ay).sum(axis=0)).ravel())
-    keep = cn > 0
-    As = (Ay[:, keep] @ sp_diags(1.0 / cn[keep])).tocsc()
-    G = (As.T @ As).toarray()
-    w, V = np.linalg.eigh(G)
-    good = w > w.max() * 1e-14 * G.shape[0]
-    Vg, wg = V[:, good], w[good]
-
-    def project(z: np.ndarray) -> np.ndarray:
-        for _ in range(2):
-            z = z - As @ (Vg @ ((Vg.T @ (As.T @ z)) / wg))
-        return z
-
-    return project
-
-
-def _psd_part(z: np.ndarray, offsets: np.ndarray, sizes: np.ndarray):
-    """Per-block PSD parts (svec), their traces, and each block's λ_min / max |λ|."""
-    mins = np.zeros(len(sizes))
-    trace = np.zeros(len(sizes))
-    zplus = np.zeros_like(z)
-    for idx, Z in _unpack(z, offsets, sizes):
-        w, V = np.linalg.eigh(Z)
-        top = np.maximum(np.abs(w).max(axis=1), 1e-300)
-        mins[idx] = w[:, 0] / top
-        Zp = (V * np.maximum(w, 0.0)[:, None, :]) @ np.swapaxes(V, 1, 2)
-        trace[idx] = np.trace(Zp, axis1=1, axis2=2)
-        i, j = np.tril_indices(Z.shape[1])
-        rows = offsets[idx][:, None] + np.arange(i.size)[None, :]
-        zplus[rows] = Zp[:, i, j] * np.where(i == j, 1.0, np.sqrt(2.0))
-    return zplus, trace, mins
-
-
 def _farkas_bound(Ay, absAy, b, zplus, trace, strict, s_ref, y_ref, min_eig, r0,
                   tol) -> DualCheck:
     """The `DualCheck` numbers of one exactly-PSD candidate ``zplus``."""
@@ -391,13 +439,132 @@ def _farkas_bound(Ay, absAy, b, zplus, trace, strict, s_ref, y_ref, min_eig, r0,
     v = float(zplus @ (-b))
     me = float("nan") if min_eig is None else min_eig
     if not (S_strict > 0 and np.isfinite(S_all)):
-        return DualCheck(False, float("inf"), residual, float("nan"), me, r0, tol)
+        return DualCheck(False, float("inf"), residual, float("nan"), me, r0, tol,
+                         "reference scale")
     # Σ_p |y_p| |r_p| at the reference magnitudes (≤ residual · S_all, and much tighter when
     # the residual sits on variables whose terms are tiny)
     rho = float(np.abs(res) @ y_ref[: res.size]) if np.all(np.isfinite(res)) else np.inf
     bound = (max(-v, 0.0) + rho) / S_strict
     bound = float(bound) if np.isfinite(bound) else float("inf")
-    return DualCheck(bool(bound <= tol), bound, residual, v / S_strict, min_eig, r0, tol)
+    return DualCheck(bool(bound <= tol), bound, residual, v / S_strict, min_eig, r0, tol,
+                     "reference scale")
+
+
+def _check_support(Ay, absAy, b, z0, rows, strict_rows, offsets, sizes, keep, strict, r0,
+                   tol, label) -> DualCheck | None:
+    """Project–clip–judge the duals of the blocks ``keep`` (the others set to zero).
+
+    Each candidate alternates the projection onto the equality constraints with the PSD part,
+    the eigenvalues below ``floor · λ_max`` (largest over all blocks, in the solver's own
+    dual scale) set to zero (`_FLOORS`): a variable the certificate does not touch then has
+    no terms *and* no residual, instead of a residual of rounding relative to terms of
+    rounding. The best candidate is returned (any passing one is a proof).
+    """
+    z_in = np.where(rows, z0, 0.0)
+    if not np.any(z_in[rows]):
+        return None
+    project = _nullspace_projector(Ay, rows)
+    best: DualCheck | None = None
+    min_eig = None
+    for floor in _FLOORS:
+        z = z_in
+        for _ in range(_REPAIR_ROUNDS):
+            z = project(z)
+            zplus, trace, mins = _psd_part(z, offsets, sizes, floor)
+            if min_eig is None:
+                min_eig = float(mins[keep].min()) if keep.any() else float("nan")
+            chk = _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig,
+                                  r0, tol, label)
+            if best is None or chk.margin_bound < best.margin_bound:
+                best = chk
+            if best.passed:
+                return best
+            if chk.residual == 0.0 or not np.any(zplus):
+                break
+            z = zplus  # alternate: back onto the equality constraints, clip again
+    return best
+
+
+def _nullspace_projector(Ay: Any, rows: np.ndarray | None = None) -> Any:
+    """``z ↦ z − A (AᵀA)⁺ Aᵀ z`` on the rows ``rows`` of ``Ay`` (the others stay zero), with
+    column equilibration and one refinement step."""
+    A = Ay if rows is None else Ay[np.flatnonzero(rows), :]
+    if not A.shape[1]:
+        return lambda z: z
+    cn = np.sqrt(np.asarray(A.multiply(A).sum(axis=0)).ravel())
+    keep = cn > 0
+    As = (A[:, keep] @ sp_diags(1.0 / cn[keep])).tocsc()
+    G = (As.T @ As).toarray()
+    w, V = np.linalg.eigh(G)
+    good = w > (w.max() if w.size else 0.0) * 1e-14 * max(G.shape[0], 1)
+    Vg, wg = V[:, good], w[good]
+    idx = None if rows is None else np.flatnonzero(rows)
+
+    def project(z: np.ndarray) -> np.ndarray:
+        zs = z if idx is None else z[idx]
+        for _ in range(2):
+            zs = zs - As @ (Vg @ ((Vg.T @ (As.T @ zs)) / wg))
+        if idx is None:
+            return zs
+        out = np.zeros_like(z)
+        out[idx] = zs
+        return out
+
+    return project
+
+
+def _psd_part(z: np.ndarray, offsets: np.ndarray, sizes: np.ndarray, floor: float = 0.0):
+    """Per-block PSD parts (svec), their traces, and each block's λ_min / max |λ|.
+
+    Eigenvalues below ``floor`` times the largest eigenvalue of any block are set to zero."""
+    mins = np.zeros(len(sizes))
+    trace = np.zeros(len(sizes))
+    zplus = np.zeros_like(z)
+    parts = []
+    top_all = 0.0
+    for idx, Z in _unpack(z, offsets, sizes):
+        w, V = np.linalg.eigh(Z)
+        parts.append((idx, w, V))
+        top_all = max(top_all, float(w[:, -1].max(initial=0.0)))
+    cut = floor * top_all
+    for idx, w, V in parts:
+        top = np.maximum(np.abs(w).max(axis=1), 1e-300)
+        mins[idx] = w[:, 0] / top
+        wp = np.where(w > cut, w, 0.0) if cut > 0 else np.maximum(w, 0.0)
+        Zp = (V * wp[:, None, :]) @ np.swapaxes(V, 1, 2)
+        trace[idx] = np.trace(Zp, axis1=1, axis2=2)
+        s = V.shape[1]
+        i, j = np.tril_indices(s)
+        rows = offsets[idx][:, None] + np.arange(i.size)[None, :]
+        zplus[rows] = Zp[:, i, j] * np.where(i == j, 1.0, np.sqrt(2.0))
+    return zplus, trace, mins
+
+
+def _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig, r0, tol,
+                    label) -> DualCheck:
+    """The `DualCheck` numbers of one exactly-PSD candidate ``zplus``: ``ε* = max_p ε_p``."""
+    me = float("nan") if min_eig is None else min_eig
+    zs = np.where(strict_rows, np.abs(zplus), 0.0)
+    res = Ay.T @ zplus                 # Σ_k ⟨Z_k, F_kp⟩ + Σ_j ⟨W_j, G_jp⟩ per variable
+    terms = absAy.T @ zs               # Σ_k ⟨|Z_k|, |F_kp|⟩ over the strict LMIs
+    pos = terms > 0
+    ratio = np.zeros_like(res)
+    ratio[pos] = np.abs(res[pos]) / terms[pos]
+    ratio[~pos & (res != 0)] = np.inf
+    residual = float(ratio.max()) if ratio.size else 0.0
+    c0 = float(zplus @ (-b))           # Σ_k ⟨Z_k, F_k0⟩
+    t0 = float(zs @ np.abs(b))
+    if t0 > 0:
+        value = c0 / t0
+        e0 = max(-value, 0.0)
+    else:
+        value = float("nan")
+        e0 = 0.0 if c0 >= 0 else float("inf")
+    if not (trace[strict].max(initial=0.0) > 0):  # nothing on the strict LMIs: no certificate
+        return DualCheck(False, float("inf"), residual, value, me, r0, tol, label)
+    bound = max(residual, e0)
+    bound = float(bound) if np.isfinite(bound) else float("inf")
+    return DualCheck(bool(bound <= tol), bound, residual, value, me, r0, tol, label)
 
 
 @dataclass(frozen=True, repr=False)

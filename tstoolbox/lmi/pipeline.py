@@ -19,9 +19,10 @@
    (``problem.check_values``), Jacobi-equilibrated; failing it turns "feasible" into
    "inaccurate";
 7. with ``scaling="auto"``, when the answer is not comfortably feasible — marginal,
-   "inaccurate", or a checked "infeasible" (which holds only in the coordinates of its own
-   solve: docs/verdicts.md, "Known gaps") — **retry once** in the scaling of the answer's own
-   Lyapunov matrix and keep the better-ranked certificate;
+   "inaccurate", or an "infeasible" whose Farkas bound holds only in the coordinates of its
+   own solve (the reference-scale fallback of `DualCheck`; a coordinate-free bound is not
+   retried) — **retry once** in the scaling of the answer's own Lyapunov matrix and keep the
+   better-ranked certificate;
 8. with ``solver="auto"``, an answer still "inaccurate" gets **one second opinion** from
    another solver (`SECOND_OPINION`: CVXOPT, whose dual matrices were the most accurate
    Farkas certificates in our measurements; the built-in IPM when CVXOPT gave the first
@@ -334,9 +335,9 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
 def _ranked(first: Solution, second: Solution) -> tuple[Solution, Solution]:
     """(kept, dropped): the better-ranked verdict (feasible > infeasible > inaccurate), at equal
     rank the larger achieved margin, ties to ``first``. A verdict backed by numbers beats
-    "inaccurate"; a checked "infeasible" holds in the coordinates of its own solve only (the
-    relative margin is not congruence-invariant, docs/verdicts.md "Known gaps"), so a
-    "feasible" from another attempt wins over it."""
+    "inaccurate". (A "feasible" from another attempt beats a reference-scale "infeasible",
+    which holds in the coordinates of its own solve only; a coordinate-free "infeasible"
+    and a "feasible" cannot both pass the same margin rule.)"""
     c1, c2 = first.certificate, second.certificate
     better = _RANK[c2.status] > _RANK[c1.status] or (
         c2.status == c1.status and c2.margin > c1.margin)
@@ -392,6 +393,8 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
     c = first.certificate
     if c.status == "feasible" and c.margin >= COMFORTABLE * o.margin:
         return first, scaling
+    if c.status == "infeasible" and c.dual is not None and c.dual.coordinate_free:
+        return first, scaling  # its bound holds in every scaling: nothing to retry
     if not first.values:
         return first, scaling
     sc2 = scaling_from_values(first.values, run.original_program())
