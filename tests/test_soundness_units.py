@@ -56,15 +56,20 @@ def _region(discrete: bool, p: float):
     return Disk(0.0, p) if discrete else HalfPlane(p)
 
 
+# B_C with the second vertex's sign flipped: the blend B(h) vanishes at h = 2/3, where
+# A(h) = [[0, 1], [0, −1]] has the eigenvalue 0, so no decay rate α > 0 is reachable (the
+# continuous model with B_C itself reaches every decay rate: high gain, see below)
+B_C_FLIP = B_C * np.array([1.0, -1.0])[:, None, None]
+
 # region parameter inside (feasible) and outside (infeasible) the feasibility boundary
-SYNTH = [(False, 0.5, "feasible"), (False, 1e4, "infeasible"),
-         (True, 0.9, "feasible"), (True, 0.1, "infeasible")]
+SYNTH = [(False, 0.5, "feasible", B_C), (False, 0.5, "infeasible", B_C_FLIP),
+         (True, 0.9, "feasible", B_D), (True, 0.1, "infeasible", B_D)]
 
 
-@pytest.mark.parametrize(("discrete", "p", "expected"), SYNTH)
+@pytest.mark.parametrize(("discrete", "p", "expected", "B"), SYNTH)
 def test_synthesis_verdict_does_not_depend_on_units(discrete: bool, p: float,
-                                                    expected: str) -> None:
-    A, B, dt = (A_D, B_D, DT) if discrete else (A_C, B_C, None)
+                                                    expected: str, B: np.ndarray) -> None:
+    A, dt = (A_D, DT) if discrete else (A_C, None)
     ref = pdc_synthesis(TSModel.from_vertices(A, B, dt=dt), _region(discrete, p))
     assert ref.status == expected, ref.certificate.summary()
     for label, fa, fb, fk, pp in _variants(discrete, p):
@@ -75,6 +80,29 @@ def test_synthesis_verdict_does_not_depend_on_units(discrete: bool, p: float,
             assert loop_ok(model, d.K, d.P, *((0.0, p) if discrete else (pp,))), label
             if not discrete:  # unit-size reference data: the solver saw the same numbers
                 np.testing.assert_allclose(d.K, fk * ref.K, rtol=1e-8, err_msg=label)
+
+
+def test_a_high_gain_design_is_never_called_infeasible() -> None:
+    """Decay rate 10⁴ for the continuous model: feasible, but only with gains ~10⁹ and an X
+    spanning nine decades. Before the coordinate-free Farkas bound (docs/verdicts.md) the
+    default solver called it "infeasible" with a "checked" certificate — the bound was taken
+    at a reference point in the coordinates of one solve. Feasibility is shown here without
+    the synthesis: gains from pole placement on the mean plant, K_j = K₀/β_j, certified by
+    verify_pdc (any X it returns gives M_j = K_j X, scaled down to meet ‖M_j‖ ≤ m_bound)."""
+    import scipy.signal
+
+    model = TSModel.from_vertices(A_C, B_C)
+    alpha = 1e4
+    K0 = -scipy.signal.place_poles(A_C.mean(axis=0), np.array([[0.0], [1.0]]),
+                                   [-4 * alpha, -4.8 * alpha]).gain_matrix
+    K = np.stack([K0 / 1.0, K0 / 0.5])  # β = (1, 0.5): B_i = β_i [0; 1]
+    c = verify_pdc(model, K, HalfPlane(alpha))
+    assert c.status == "feasible", c.summary()
+    assert loop_ok(model, K, c.P, alpha)
+    d = pdc_synthesis(model, HalfPlane(alpha))
+    assert d.status != "infeasible", d.certificate.summary()
+    if d.status == "feasible":
+        assert loop_ok(model, d.K, d.P, alpha)
 
 
 VERIFY = [(False, 0.5, "feasible"), (False, 2.0, "infeasible"),

@@ -126,11 +126,13 @@ def test_tracking_first_quarter_meets_the_targets(certified: pendubot.CertifiedD
     assert max(st.max_ex, st.max_ey) < 0.015
 
 
-def test_an_infeasible_first_answer_is_retried_in_its_own_scaling(certified: pendubot.CertifiedDesign) -> None:
-    """A checked 'infeasible' holds in the coordinates of its solve only (docs/verdicts.md, Known
-    gaps): the certified problem is feasible at x_bound = 1e4 (λmax(X) ≈ 9997), so it is at 1e5
-    too; before the pipeline retried a first 'infeasible' in its own scaling, 3e3 and 1e5 came
-    back 'infeasible' with a checked Farkas certificate. Both answers are re-checked here."""
+def test_a_marginal_problem_is_never_called_infeasible(certified: pendubot.CertifiedDesign) -> None:
+    """The certified problem is feasible at x_bound = 1e4 (λmax(X) ≈ 9997), so it is at 1e5
+    too, and at 3e3 a solution with margin 4.7e-7 exists. Solved without state scaling, the
+    first answers there are short of the margin; the old Farkas check, taken at a reference
+    scale in the coordinates of the solve, called them "infeasible" (docs/verdicts.md). Now
+    they are "inaccurate" without scaling and "feasible" with the default scaling (the
+    retry in the answer's own scaling). Both answers are re-checked here."""
     import warnings
 
     with warnings.catch_warnings():
@@ -145,3 +147,7 @@ def test_an_infeasible_first_answer_is_retried_in_its_own_scaling(certified: pen
             Xh = np.linalg.cholesky(X)
             gains = np.linalg.norm(np.linalg.solve(Xh, G @ Xh), 2, axis=(1, 2))
             assert gains.max() < certified.radius, gains
+            raw = tstoolbox.pdc_synthesis(certified.model, tstoolbox.Disk(0.0, certified.radius),
+                                          x0=certified.x0, input_bound=certified.input_bound,
+                                          x_bound=xb, scaling=None)
+            assert raw.status != "infeasible", (xb, raw.certificate.message)

@@ -170,17 +170,9 @@ def validity_note(model: TSModel) -> str:
 
 
 def bracket_status(cert: Certificate) -> str:
-    """The verdict as a bisection may use it: "infeasible" only with a checked Farkas
-    certificate whose bound holds whatever the scaling (`DualCheck.coordinate_free`), or,
-    for the reference-scale fallback, whose value is at least ``−tol``.
-
-    The fallback's value ``−v`` proves only "no solution with a margin above v" at the
-    reference scale, which grows with the constants of a normalization (``X ⪯ 10⁴ I`` made an
-    H∞ step at a *feasible* γ look infeasible with value −6e-5). Such a step must not move the
-    *proved* end of a bracket: it counts as inaccurate.
-    """
-    d = cert.dual
-    if cert.status == "infeasible" and (
-            d is None or (not d.coordinate_free and not d.value >= -d.tol)):
+    """The verdict as a bisection may use it: "infeasible" only with a passed Farkas check
+    (`DualCheck`), whose bound holds for every point and every scaling — so a step never moves
+    the *proved* end of a bracket on a solver's bare word."""
+    if cert.status == "infeasible" and (cert.dual is None or not cert.dual.passed):
         return "inaccurate"
     return cert.status

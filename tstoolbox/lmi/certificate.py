@@ -34,7 +34,6 @@ infeasibility test; the dual certificate is.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -55,7 +54,6 @@ __all__ = [
     "Verdict",
     "check_program",
     "dual_check",
-    "reference_point",
     "solver_advice",
     "verdict",
 ]
@@ -133,7 +131,13 @@ class DualCheck:
         δ ≤ ε* = max( max(−c₀, 0) / T_0,  max_p |r_p| / T_p ) = ``margin_bound``
 
     for *every* ``y``: **no solution has a relative margin above** ``margin_bound``. (Where
-    ``T_0 = 0`` — homogeneous strict LMIs — the constant part needs ``c₀ ≥ 0``.)
+    ``T_0 = 0`` — homogeneous strict LMIs — the constant part needs ``c₀ ≥ 0``.) For a
+    symmetric variable the conditions keep positive semidefinite (an LMI ``C − V ⪯ 0`` with
+    ``C ⪰ 0``, such as ``X ≻ 0``), ``|V_ab| ≤ (V_aa + V_bb)/2`` lets the residuals of its
+    off-diagonal entries be charged to its diagonal ones instead (their terms dropped from
+    ``T``); the smaller of the two bounds is reported. That matters when the certificate
+    barely touches an off-diagonal entry: its terms are then of rounding size, and so is
+    its residual.
 
     That statement does not depend on the coordinates: a positive diagonal congruence of an
     LMI (``C F C``, with ``Z ↦ C⁻¹ Z C⁻¹``: ``|C⁻¹ZC⁻¹| = C⁻¹|Z|C⁻¹``), a rescaled variable
@@ -148,16 +152,13 @@ class DualCheck:
     eigenvalues set to zero (`_FLOORS`), so that a variable the certificate does not touch
     has neither terms nor residual.
 
-    **The fallback: the reference scale.** Some exact certificates lie on the boundary of
-    the PSD cone (an unstable mode: ``Z`` of rank one), and the solver's approximation of them
-    leaves, on the variables it should not touch, residuals as large as their terms. Only
-    when no certificate above passes, the bound is taken at a *reference point* ``y_ref``
-    (`reference_point`: the solver's answer and the program's start point, grown until the
-    normalization ``X ⪯ I`` is active — for homogeneous conditions every solution can be
-    brought to that scale): ``(max(−c₀, 0) + Σ_p |y_ref,p| |r_p|) / Σ_k s_k(y_ref) tr Z_k⁺``
-    with all duals kept. That bound holds in the coordinates of the program checked only;
-    ``support = "reference scale"`` says so, and the pipeline then re-solves once in the
-    scaling of the answer's own iterate (docs/verdicts.md).
+    **No reference scale.** Until this rule, a certificate that failed these ratios could
+    still pass with the residuals weighted by the magnitudes of a *reference point* (the start
+    point grown to the normalization ``X ⪯ I``). That bound held at one scale, in the
+    coordinates of one solve, and it called feasible problems infeasible: a PDC design for
+    decay rate 10⁴ that `verify_pdc` certifies with pole-placement gains, and the certified
+    pendubot design at ``x_bound = 3e3`` solved without state scaling. Duals that are no
+    certificate under the ratios above now give "inaccurate", never "infeasible".
 
     ``passed`` iff the strict part is not zero and ``margin_bound ≤ tol`` (default ``1e-7``, the
     relative margin a "feasible" verdict demands).
@@ -168,11 +169,10 @@ class DualCheck:
     margin_bound : float
         Proven bound on the relative margin of any solution (``inf``: no bound).
     residual : float
-        ``max_p |r_p| / T_p`` (for the reference scale: relative to all the terms).
+        ``max_p |r_p| / T_p``.
     value : float
         ``c₀ / T_0``, the dual value relative to the strict LMIs' constant terms (``nan`` when
-        they are zero: homogeneous conditions; for the reference scale: relative to
-        ``Σ_k s_k tr Z_k⁺``).
+        they are zero: homogeneous conditions).
     min_eig : float
         Most negative eigenvalue of a projected dual block relative to its largest one
         (what the clipping removed; informative only).
@@ -180,9 +180,7 @@ class DualCheck:
         The solver's own equality residual, relative (informative only).
     tol : float
     support : str
-        ``"strict+nonstrict"`` or ``"strict"`` (whose duals make the certificate; the bound
-        holds in every diagonal scaling) or ``"reference scale"`` (the fallback: it holds in
-        the coordinates of the program checked).
+        ``"strict+nonstrict"`` or ``"strict"``: whose duals make the certificate.
     """
 
     passed: bool
@@ -193,11 +191,6 @@ class DualCheck:
     residual_before_projection: float
     tol: float
     support: str = "strict+nonstrict"
-
-    @property
-    def coordinate_free(self) -> bool:
-        """True when the bound holds in every diagonal scaling of states, inputs and time."""
-        return self.support != "reference scale"
 
     def __repr__(self) -> str:
         return (
@@ -237,6 +230,8 @@ DUAL_TOL = 1e-7  # = the default required margin: no solution that would pass as
 _REPAIR_ROUNDS = 8
 #: Relative eigenvalue floors of the candidates `_check_support` tries (0: plain PSD part).
 _FLOORS = (0.0, 1e-12, 1e-9, 1e-6)
+#: Pivots of the equilibrated Gram matrix below this (times its order) count as dependent.
+_RANK_TOL = 1e-14
 #: The certificates tried, in order: the duals of which LMI kinds are kept.
 _SUPPORTS = (("strict+nonstrict", ("strict", "nonstrict")), ("strict", ("strict",)))
 
@@ -245,10 +240,8 @@ def dual_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
                y: np.ndarray | None = None) -> DualCheck | None:
     """Check the solver's duals as a Farkas certificate (the rules: `DualCheck`).
 
-    The backward-error certificates (coordinate-free) are tried first; only when none passes
-    is the bound at the reference scale tried (`reference_point`; ``y``, the solver's primal
-    answer, only sets that scale), which holds in the coordinates of this program only.
-    Returns None when there are no usable duals.
+    ``y`` (the solver's primal answer) is not used: the bound holds for every point. Returns
+    None when there are no usable duals.
 
     Examples
     --------
@@ -279,231 +272,150 @@ def dual_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
     kinds = np.array([lmi.kind for lmi in prog.lmis])
     strict = kinds == "strict"
     block_of_row = np.repeat(np.arange(len(sizes)), np.diff(offsets))
+    psd_vars = _psd_variables(prog)
     best: DualCheck | None = None
     tried: set[tuple[int, ...]] = set()
     for label, keep_kinds in _SUPPORTS:
         keep = np.isin(kinds, keep_kinds)
-        key = tuple(np.flatnonzero(keep))
+        key = tuple(int(i) for i in np.flatnonzero(keep))
         if key in tried or not keep[strict].any():
             continue
         tried.add(key)
         rows = keep[block_of_row]
         try:
             chk = _check_support(Ay, absAy, sf.b, z0, rows, strict[block_of_row], offsets,
-                                 sizes, keep, strict, r0, tol, label)
+                                 sizes, keep, strict, r0, tol, label, psd_vars)
         except (np.linalg.LinAlgError, ValueError, FloatingPointError):
             continue
         if chk is not None and (best is None or chk.margin_bound < best.margin_bound):
             best = chk
         if best is not None and best.passed:
             return best
-    ref = _reference_check(prog, duals, tol, y)
-    if ref is not None and (ref.passed or best is None):
-        return ref
     return best
 
 
-def _block_scales(sf: Any, y: np.ndarray) -> np.ndarray:
-    """Term size ``s_k = λ_max(|F_k0| + Σ_p |F_kp| |y_p|)`` of every LMI at ``y`` (t ignored)."""
-    y0 = np.abs(np.array(y, dtype=float, copy=True))
-    y0[sf.t_index] = 0.0
-    absv = abs(sf.A) @ y0 + np.abs(sf.b)
-    offsets = np.concatenate([[0], np.cumsum([q * (q + 1) // 2 for q in sf.sizes])])
-    sizes = np.asarray(sf.sizes)
-    out = np.zeros(len(sizes))
-    for idx, Fa in _unpack(absv, offsets, sizes):
-        out[idx] = np.linalg.eigvalsh(Fa)[:, -1]
+def _psd_variables(prog: LMIProgram) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """``[(diag, off, pairs)]`` for every symmetric variable ``V`` that the conditions keep
+    positive semidefinite: a strict or non-strict LMI that reads ``C − V ⪯ 0`` with
+    ``C ⪰ 0`` (``X ≻ 0``, ``X ⪰ I``). ``diag``/``off`` are the positions of its diagonal and
+    off-diagonal entries in ``y``, ``pairs`` (len(off), 2) the positions of the two diagonal
+    entries of each off-diagonal one: ``|V_ab| ≤ (V_aa + V_bb) / 2`` for any solution."""
+    rng = np.random.default_rng(0)
+    out = []
+    seen: set[int] = set()
+    for lmi in prog.lmis:
+        if lmi.kind not in ("strict", "nonstrict"):
+            continue
+        vs = lmi.expr.variables()
+        if len(vs) != 1:
+            continue
+        v = vs[0]
+        if v.kind != "sym" or v.shape[0] != lmi.size or v.offset in seen:
+            continue
+        C = np.asarray(lmi.expr.const, dtype=float)
+        y = np.zeros(prog.n_vars + 1)
+        y[v.offset : v.offset + v.size] = rng.standard_normal(v.size)
+        G = lmi.expr.value(y) - C
+        if not np.allclose(G, -v.value(y), rtol=1e-12, atol=0.0):
+            continue
+        if np.linalg.eigvalsh(0.5 * (C + C.T))[0] < 0:
+            continue
+        seen.add(v.offset)
+        n = v.shape[0]
+        i, j = np.tril_indices(n)
+        pos = v.offset + np.arange(v.size)
+        dpos = np.empty(n, dtype=int)
+        dpos[i[i == j]] = pos[i == j]
+        o = i != j
+        out.append((dpos, pos[o], np.stack([dpos[i[o]], dpos[j[o]]], axis=1)))
     return out
 
 
-def _grow(prog: LMIProgram, y0: np.ndarray) -> np.ndarray:
-    """``c · y0`` for the largest ``c ≥ 1`` keeping every bounding LMI ``⪯ 0`` (see below)."""
-    import scipy.linalg as sla
-
-    c = np.inf
-    for lmi in prog.lmis:
-        if lmi.kind != "normalization":  # X ⪯ I sets the scale; bounds such as ‖M‖ ≤ m_bound
-            continue                     # are loose by design and would inflate it
-        G0 = lmi.expr.const
-        G1 = lmi.expr.value(y0) - G0
-        try:
-            L = np.linalg.cholesky(-G0)
-        except np.linalg.LinAlgError:
-            continue  # no definite constant part: this LMI does not bound the scale
-        Li = sla.solve_triangular(L, np.eye(L.shape[0]), lower=True)
-        lam = float(np.linalg.eigvalsh(Li @ G1 @ Li.T)[-1])
-        if lam > 0:
-            c = min(c, 1.0 / lam)
-    return c * y0 if np.isfinite(c) and c > 1.0 else y0
-
-
-def reference_point(prog: LMIProgram, y: np.ndarray | None = None) -> tuple[np.ndarray,
-                                                                           np.ndarray]:
-    """Magnitudes ``(lo, hi)`` that give the dual check its scale (see `DualCheck`).
-
-    ``lo`` — for the term sizes ``s_k`` that normalize the bound: the program's start point
-    (``X = ½ I``) grown homogeneously by the largest factor ``c ≥ 1`` that keeps every
-    *normalization* LMI (``X ⪯ I``) ``⪯ 0``; only the variables of the normalization keep
-    their value, the others (``M_j``, a homogenizing ``τ``) count zero there, which only
-    lowers ``s_k`` (the bound gets more demanding, never less). Only when the program has no
-    start point is the solver's answer used instead.
-
-    ``hi`` — for the residual term ``Σ_p |y_p| |r_p|``: the entrywise larger magnitude of that
-    point and of the solver's answer grown the same way (``t`` set to 0 in both).
-    """
-    n = prog.n_vars + 1
-    start = np.zeros(n)
-    start[: prog.n_vars] = prog.initial_vector()
-    ans = None
-    if y is not None and np.asarray(y).shape == (n,) and np.all(np.isfinite(y)):
-        ans = np.array(y, dtype=float, copy=True)
-        ans[prog.n_vars] = 0.0
-        if not np.any(ans):
-            ans = None
-    cands = ([_grow(prog, start)] if np.any(start) else []) + (
-        [_grow(prog, ans)] if ans is not None else [])
-    if not cands:
-        ones = np.ones(n)
-        ones[prog.n_vars] = 0.0
-        return ones, ones  # last resort
-    lo = np.abs(cands[0])
-    hi = np.max(np.abs(np.stack(cands)), axis=0)
-    # only the variables the normalization bounds (X in X ⪯ I) have a known scale; the others
-    # (M_j = K_j X, a homogenizing τ, …) count zero in the term sizes: that only lowers them
-    normed = np.zeros(n, dtype=bool)
-    for lmi in prog.lmis:
-        if lmi.kind == "normalization":
-            for v in lmi.expr.variables():
-                normed[v.offset : v.offset + v.size] = True
-    if normed.any() and np.any(start):
-        lo = np.where(normed, lo, 0.0)
-    lo[prog.n_vars] = hi[prog.n_vars] = 0.0
-    return lo, hi
-
-
-def _reference_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
-                     y: np.ndarray | None = None) -> DualCheck | None:
-    """The bound at the reference scale (`DualCheck`, "The fallback"): ``margin_bound =
-    (max(−c₀, 0) + Σ_p |y_p| |r_p|) / Σ_k s_k tr Z_k⁺`` with the term sizes ``s_k`` and
-    magnitudes ``|y_p|`` of `reference_point`, all duals (normalization included) kept."""
-    if duals is None or any(d is None for d in duals):
-        return None
-    sf = prog.standard_form()
-    try:
-        z = svec_blocks(duals, sf.sizes)
-    except (ValueError, TypeError):
-        return None
-    if z.size != sf.A.shape[0] or not np.all(np.isfinite(z)) or not np.any(z):
-        return None
-    Ay = sf.A[:, : sf.t_index].tocsc()
-    absAy = abs(Ay)
-    r0 = float(np.linalg.norm(Ay.T @ z)) / max(float(np.linalg.norm(absAy.T @ np.abs(z))),
-                                               1e-300)
-    offsets = np.concatenate([[0], np.cumsum([q * (q + 1) // 2 for q in sf.sizes])])
-    sizes = np.asarray(sf.sizes)
-    strict = np.array([lmi.kind == "strict" for lmi in prog.lmis])
-    y_lo, y_ref = reference_point(prog, y)
-    s_ref = _block_scales(sf, y_lo)
-    try:
-        project = _nullspace_projector(Ay)
-        best: DualCheck | None = None
-        for it in range(_REPAIR_ROUNDS):
-            z = project(z)
-            zplus, trace, mins = _psd_part(z, offsets, sizes)
-            chk = _farkas_bound(Ay, absAy, sf.b, zplus, trace, strict, s_ref, y_ref,
-                                float(mins.min()) if it == 0 and mins.size else None, r0, tol)
-            if best is None:
-                best = chk
-            elif chk.margin_bound < best.margin_bound:
-                best = dataclasses.replace(chk, min_eig=best.min_eig)
-            if best.passed or chk.residual == 0.0:
-                break
-            z = zplus  # alternate: back onto the equality constraints, clip again
-    except (np.linalg.LinAlgError, ValueError, FloatingPointError):
-        return None
-    return best
-
-
-def _farkas_bound(Ay, absAy, b, zplus, trace, strict, s_ref, y_ref, min_eig, r0,
-                  tol) -> DualCheck:
-    """The `DualCheck` numbers of one exactly-PSD candidate ``zplus``."""
-    res = Ay.T @ zplus
-    terms = absAy.T @ np.abs(zplus)
-    pos = terms > 0
-    ratio = np.zeros_like(res)
-    ratio[pos] = np.abs(res[pos]) / terms[pos]
-    ratio[~pos & (res != 0)] = np.inf
-    residual = float(ratio.max()) if ratio.size else 0.0
-    S_all = float(s_ref @ trace)
-    S_strict = float(s_ref[strict] @ trace[strict])
-    v = float(zplus @ (-b))
-    me = float("nan") if min_eig is None else min_eig
-    if not (S_strict > 0 and np.isfinite(S_all)):
-        return DualCheck(False, float("inf"), residual, float("nan"), me, r0, tol,
-                         "reference scale")
-    # Σ_p |y_p| |r_p| at the reference magnitudes (≤ residual · S_all, and much tighter when
-    # the residual sits on variables whose terms are tiny)
-    rho = float(np.abs(res) @ y_ref[: res.size]) if np.all(np.isfinite(res)) else np.inf
-    bound = (max(-v, 0.0) + rho) / S_strict
-    bound = float(bound) if np.isfinite(bound) else float("inf")
-    return DualCheck(bool(bound <= tol), bound, residual, v / S_strict, min_eig, r0, tol,
-                     "reference scale")
-
-
 def _check_support(Ay, absAy, b, z0, rows, strict_rows, offsets, sizes, keep, strict, r0,
-                   tol, label) -> DualCheck | None:
+                   tol, label, psd_vars=()) -> DualCheck | None:
     """Project–clip–judge the duals of the blocks ``keep`` (the others set to zero).
 
-    Each candidate alternates the projection onto the equality constraints with the PSD part,
-    the eigenvalues below ``floor · λ_max`` (largest over all blocks, in the solver's own
-    dual scale) set to zero (`_FLOORS`): a variable the certificate does not touch then has
-    no terms *and* no residual, instead of a residual of rounding relative to terms of
-    rounding. The best candidate is returned (any passing one is a proof).
+    Candidates alternate the projection onto the equality constraints with the PSD part. One
+    keeps every eigenvalue ≥ 0; the others (`_FLOORS`) set to zero the eigenvalues below
+    ``floor · λ_max`` (largest over all blocks, in the solver's own dual scale) and the rows
+    and columns left with a diagonal below that, and then project within the entries still
+    alive (the face of the cone the certificate lies on): a variable the certificate does not
+    touch then has neither terms nor residual, instead of a residual of rounding relative to
+    terms of rounding. All candidates share the first projection and eigendecomposition;
+    further rounds go to the most promising first. Any passing candidate is a proof.
     """
     z_in = np.where(rows, z0, 0.0)
     if not np.any(z_in[rows]):
         return None
     project = _nullspace_projector(Ay, rows)
-    best: DualCheck | None = None
-    min_eig = None
+    z1 = project(z_in)
+    parts = _eig_blocks(z1, offsets, sizes)
+    mins = np.zeros(len(sizes))
+    for idx, w, _ in parts:
+        mins[idx] = w[:, 0] / np.maximum(np.abs(w).max(axis=1), 1e-300)
+    min_eig = float(mins[keep].min()) if keep.any() else float("nan")
+
+    def judge(zplus: np.ndarray, trace: np.ndarray) -> DualCheck:
+        return _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig, r0,
+                               tol, label, psd_vars)
+
+    first = []
     for floor in _FLOORS:
-        z = z_in
-        for _ in range(_REPAIR_ROUNDS):
-            z = project(z)
-            zplus, trace, mins = _psd_part(z, offsets, sizes, floor)
-            if min_eig is None:
-                min_eig = float(mins[keep].min()) if keep.any() else float("nan")
-            chk = _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig,
-                                  r0, tol, label)
-            if best is None or chk.margin_bound < best.margin_bound:
+        zplus, trace, live = _psd_from(parts, z1, offsets, floor)
+        chk = judge(zplus, trace)
+        if chk.passed:
+            return chk
+        first.append((chk.margin_bound, floor, zplus, live, chk))
+    first.sort(key=lambda c: c[0])
+    best = first[0][4]
+    for _, floor, zplus, live, chk in first:
+        if chk.residual == 0.0 or not np.any(zplus):
+            continue
+        proj = _nullspace_projector(Ay, rows & live) if floor > 0 else project
+        for _ in range(_REPAIR_ROUNDS - 1):
+            z = proj(zplus)  # alternate: back onto the equality constraints, clip again
+            zplus, trace, _live = _psd_from(_eig_blocks(z, offsets, sizes), z, offsets, floor)
+            chk = judge(zplus, trace)
+            if chk.margin_bound < best.margin_bound:
                 best = chk
             if best.passed:
                 return best
             if chk.residual == 0.0 or not np.any(zplus):
                 break
-            z = zplus  # alternate: back onto the equality constraints, clip again
     return best
 
 
 def _nullspace_projector(Ay: Any, rows: np.ndarray | None = None) -> Any:
     """``z ↦ z − A (AᵀA)⁺ Aᵀ z`` on the rows ``rows`` of ``Ay`` (the others stay zero), with
-    column equilibration and one refinement step."""
+    column equilibration and one refinement step.
+
+    The range of ``A`` comes from a pivoted Cholesky factor of the equilibrated Gram matrix
+    (LAPACK ``pstrf``, rank-revealing: dependent columns are left out), a third of the work
+    of the eigendecomposition it replaces."""
+    from scipy.linalg import lapack, solve_triangular
+
     A = Ay if rows is None else Ay[np.flatnonzero(rows), :]
     if not A.shape[1]:
         return lambda z: z
     cn = np.sqrt(np.asarray(A.multiply(A).sum(axis=0)).ravel())
     keep = cn > 0
+    if not keep.any():
+        return lambda z: z
     As = (A[:, keep] @ sp_diags(1.0 / cn[keep])).tocsc()
     G = (As.T @ As).toarray()
-    w, V = np.linalg.eigh(G)
-    good = w > (w.max() if w.size else 0.0) * 1e-14 * max(G.shape[0], 1)
-    Vg, wg = V[:, good], w[good]
+    L, piv, rank, info = lapack.dpstrf(G, lower=1, tol=_RANK_TOL * G.shape[0])
+    if info < 0:
+        raise np.linalg.LinAlgError(f"pstrf failed (info {info})")
+    order = piv[:rank] - 1
+    Lr = np.tril(L[:rank, :rank])
+    Ar = As[:, order].tocsc()
     idx = None if rows is None else np.flatnonzero(rows)
 
     def project(z: np.ndarray) -> np.ndarray:
         zs = z if idx is None else z[idx]
         for _ in range(2):
-            zs = zs - As @ (Vg @ ((Vg.T @ (As.T @ zs)) / wg))
+            c = solve_triangular(Lr, Ar.T @ zs, lower=True)
+            zs = zs - Ar @ solve_triangular(Lr, c, lower=True, trans="T")
         if idx is None:
             return zs
         out = np.zeros_like(z)
@@ -513,35 +425,59 @@ def _nullspace_projector(Ay: Any, rows: np.ndarray | None = None) -> Any:
     return project
 
 
-def _psd_part(z: np.ndarray, offsets: np.ndarray, sizes: np.ndarray, floor: float = 0.0):
-    """Per-block PSD parts (svec), their traces, and each block's λ_min / max |λ|.
-
-    Eigenvalues below ``floor`` times the largest eigenvalue of any block are set to zero."""
-    mins = np.zeros(len(sizes))
-    trace = np.zeros(len(sizes))
-    zplus = np.zeros_like(z)
-    parts = []
-    top_all = 0.0
+def _eig_blocks(z: np.ndarray, offsets: np.ndarray, sizes: np.ndarray):
+    """``[(idx, w, V)]``: the eigendecomposition of every svec block, batched by size."""
+    out = []
     for idx, Z in _unpack(z, offsets, sizes):
         w, V = np.linalg.eigh(Z)
-        parts.append((idx, w, V))
-        top_all = max(top_all, float(w[:, -1].max(initial=0.0)))
+        out.append((idx, w, V))
+    return out
+
+
+def _psd_from(parts, z: np.ndarray, offsets: np.ndarray, floor: float = 0.0):
+    """Per-block PSD parts (svec) from `_eig_blocks`, their traces, and the svec entries still
+    alive.
+
+    Eigenvalues below ``floor`` times the largest eigenvalue of any block are set to zero, and
+    so are the rows and columns whose diagonal then lies below that cut (an exact certificate
+    supported on some coordinates only — an unstable mode along a state axis — is approached
+    by the solver with entries of rounding size elsewhere; they would leave residuals as large
+    as their terms on the variables the certificate does not touch). Zeroing a row and
+    column of a PSD matrix leaves it PSD (a principal part, padded)."""
+    trace = np.zeros(len(offsets) - 1)
+    zplus = np.zeros_like(z)
+    live_rows = np.ones(z.shape, dtype=bool)
+    top_all = max((float(w[:, -1].max(initial=0.0)) for _, w, _ in parts), default=0.0)
     cut = floor * top_all
     for idx, w, V in parts:
-        top = np.maximum(np.abs(w).max(axis=1), 1e-300)
-        mins[idx] = w[:, 0] / top
         wp = np.where(w > cut, w, 0.0) if cut > 0 else np.maximum(w, 0.0)
         Zp = (V * wp[:, None, :]) @ np.swapaxes(V, 1, 2)
-        trace[idx] = np.trace(Zp, axis1=1, axis2=2)
         s = V.shape[1]
+        if cut > 0:
+            live = np.diagonal(Zp, axis1=1, axis2=2) > cut
+            Zp = Zp * live[:, :, None] * live[:, None, :]
+        else:
+            live = np.ones((idx.size, s), dtype=bool)
+        trace[idx] = np.trace(Zp, axis1=1, axis2=2)
         i, j = np.tril_indices(s)
         rows = offsets[idx][:, None] + np.arange(i.size)[None, :]
         zplus[rows] = Zp[:, i, j] * np.where(i == j, 1.0, np.sqrt(2.0))
+        live_rows[rows] = live[:, i] & live[:, j]
+    return zplus, trace, live_rows
+
+
+def _psd_part(z: np.ndarray, offsets: np.ndarray, sizes: np.ndarray):
+    """Per-block PSD parts (svec), their traces, and each block's λ_min / max |λ|."""
+    parts = _eig_blocks(z, offsets, sizes)
+    zplus, trace, _ = _psd_from(parts, z, offsets)
+    mins = np.zeros(len(sizes))
+    for idx, w, _ in parts:
+        mins[idx] = w[:, 0] / np.maximum(np.abs(w).max(axis=1), 1e-300)
     return zplus, trace, mins
 
 
 def _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig, r0, tol,
-                    label) -> DualCheck:
+                    label, psd_vars=()) -> DualCheck:
     """The `DualCheck` numbers of one exactly-PSD candidate ``zplus``: ``ε* = max_p ε_p``."""
     me = float("nan") if min_eig is None else min_eig
     zs = np.where(strict_rows, np.abs(zplus), 0.0)
@@ -552,6 +488,19 @@ def _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig, r0
     ratio[pos] = np.abs(res[pos]) / terms[pos]
     ratio[~pos & (res != 0)] = np.inf
     residual = float(ratio.max()) if ratio.size else 0.0
+    if psd_vars and residual > 0:  # |V_ab| ≤ (V_aa + V_bb)/2: fold off-diagonal residuals
+        rf = np.abs(res)            # into the diagonal ones, drop the off-diagonal terms
+        tf = terms.copy()
+        for _dpos, off, pairs in psd_vars:
+            np.add.at(rf, pairs[:, 0], 0.5 * rf[off])
+            np.add.at(rf, pairs[:, 1], 0.5 * rf[off])
+            rf[off] = 0.0
+            tf[off] = 0.0
+        pos_f = tf > 0
+        ratio_f = np.zeros_like(rf)
+        ratio_f[pos_f] = rf[pos_f] / tf[pos_f]
+        ratio_f[~pos_f & (rf != 0)] = np.inf
+        residual = min(residual, float(ratio_f.max()))
     c0 = float(zplus @ (-b))           # Σ_k ⟨Z_k, F_k0⟩
     t0 = float(zs @ np.abs(b))
     if t0 > 0:

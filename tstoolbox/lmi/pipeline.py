@@ -18,11 +18,10 @@
    original data at the values rebuilt from what the user receives
    (``problem.check_values``), Jacobi-equilibrated; failing it turns "feasible" into
    "inaccurate";
-7. with ``scaling="auto"``, when the answer is not comfortably feasible — marginal,
-   "inaccurate", or an "infeasible" whose Farkas bound holds only in the coordinates of its
-   own solve (the reference-scale fallback of `DualCheck`; a coordinate-free bound is not
-   retried) — **retry once** in the scaling of the answer's own Lyapunov matrix and keep the
-   better-ranked certificate;
+7. with ``scaling="auto"``, when the answer is marginal or "inaccurate", **retry once** in
+   the scaling of the answer's own Lyapunov matrix and keep the better-ranked certificate
+   (an "infeasible" is not retried: its Farkas bound holds in every scaling, see
+   `DualCheck`);
 8. with ``solver="auto"``, an answer still "inaccurate" gets **one second opinion** from
    another solver (`SECOND_OPINION`: CVXOPT, whose dual matrices were the most accurate
    Farkas certificates in our measurements; the built-in IPM when CVXOPT gave the first
@@ -335,9 +334,8 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
 def _ranked(first: Solution, second: Solution) -> tuple[Solution, Solution]:
     """(kept, dropped): the better-ranked verdict (feasible > infeasible > inaccurate), at equal
     rank the larger achieved margin, ties to ``first``. A verdict backed by numbers beats
-    "inaccurate". (A "feasible" from another attempt beats a reference-scale "infeasible",
-    which holds in the coordinates of its own solve only; a coordinate-free "infeasible"
-    and a "feasible" cannot both pass the same margin rule.)"""
+    "inaccurate". (A checked "infeasible" and a "feasible" exclude each other — the Farkas
+    bound holds in every scaling — so they never compete.)"""
     c1, c2 = first.certificate, second.certificate
     better = _RANK[c2.status] > _RANK[c1.status] or (
         c2.status == c1.status and c2.margin > c1.margin)
@@ -393,8 +391,8 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
     c = first.certificate
     if c.status == "feasible" and c.margin >= COMFORTABLE * o.margin:
         return first, scaling
-    if c.status == "infeasible" and c.dual is not None and c.dual.coordinate_free:
-        return first, scaling  # its bound holds in every scaling: nothing to retry
+    if c.status == "infeasible":
+        return first, scaling  # its Farkas bound holds in every scaling: nothing to retry
     if not first.values:
         return first, scaling
     sc2 = scaling_from_values(first.values, run.original_program())
