@@ -42,8 +42,8 @@ def test_an_inaccurate_automatic_answer_gets_a_second_opinion() -> None:
     assert c.dual is not None and c.dual.passed and c.dual.margin_bound <= c.required_margin
     assert "Second opinion after an 'inaccurate' answer" in c.message
     assert c.solver.endswith(SECOND_OPINION[0])
-    # the bound holds whatever the scaling (a backward-error certificate, not the fallback)
-    assert c.dual.coordinate_free and c.dual.residual <= c.dual.margin_bound
+    # the bound is made of the residuals (homogeneous conditions: no constant part)
+    assert c.dual.residual <= c.dual.margin_bound and np.isnan(c.dual.value)
 
 
 def test_a_confident_answer_is_not_asked_again(model: TSModel) -> None:
