@@ -77,7 +77,7 @@ def _max_rate(A: np.ndarray) -> float:
 
 @pytest.mark.parametrize("case", list(range(4)))
 def test_no_point_beats_the_bound(case: int) -> None:
-    n, r, A = list(_cases())[case]
+    A = list(_cases())[case][2]
     a_star = _max_rate(A)
     assert a_star > 0
     checked = 0
@@ -99,14 +99,13 @@ def test_no_point_beats_the_bound(case: int) -> None:
 
 
 def test_the_bound_does_not_depend_on_units() -> None:
-    n, r, A = list(_cases())[1]
+    A = list(_cases())[1][2]
     alpha = 1.05 * _max_rate(A)  # infeasible: the duals are a certificate
     prog = decay_program(A, alpha)
     res = BACKENDS["native"].solve(prog, "clarabel")
     d0 = dual_check(prog, res.duals)
     assert d0 is not None and d0.passed, d0
     T = np.array([1e-3, 1.0, 1e4])
-    Ti = 1.0 / T
     for lmi_scale in (1e-8, 1.0, 1e8):
         scaled = decay_program(A, alpha, T=T, lmi_scale=lmi_scale)
         # X = T X̃ T, so the LMIs are congruences diag(1/T) · F · diag(1/T); the duals map as
@@ -116,4 +115,3 @@ def test_the_bound_does_not_depend_on_units() -> None:
         d = dual_check(scaled, duals)
         assert d is not None and d.passed, (lmi_scale, d)
         assert d.margin_bound <= 1e-9, (lmi_scale, d, d0)  # far below the 1e-7 it needs
-    del Ti
