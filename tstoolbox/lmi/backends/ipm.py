@@ -35,6 +35,13 @@ the Schur block of two variables is one matrix product over all LMIs that share 
 dense coefficients at set-up (a random probe); an LMI that fails, or has none, takes the dense
 path (``U_p = R_Xᵀ A_p L_Z⁻ᵀ``, ``M_pq = ⟨U_p, U_q⟩``).
 
+**Per-block kernels.** The step to the boundary, ``sup{α : X_k + α dX_k ⪰ 0}``, is found by
+Cholesky tests (``X_k + dX_k / c ≻ 0  ⟺  λ_max(−L_k⁻¹ dX_k L_k⁻ᵀ) < c``) that prune the blocks
+against the largest ``λ`` found so far; eigenvalues are computed only for the few blocks left
+(`_step_length`). Triangular inverses come from LAPACK ``trtri``, the step tests' Cholesky
+factors are the next iterate's, and the Gram blocks of the region LMIs are views of
+``W Û``, ``Ûᵀ W Û`` and ``W`` (their ``V̂`` are runs of unit columns), never assembled.
+
 **Stopping** (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
 optimality tolerance instead): as soon as the margin ``t`` of a feasible ``y`` exceeds
 ``target`` (default ``TARGET_REL ×`` the median LMI scale) or a fraction of the dual bound
