@@ -97,6 +97,7 @@ class ToolboxRun:
     margin: float
     max_eig: float
     n_lmis: int  # LMIs checked (strict ones)
+    cpu: float = float("nan")  # CPU time of the call (process_time: not the time others took)
 
     @property
     def overhead(self) -> float:
@@ -104,9 +105,9 @@ class ToolboxRun:
 
 
 def run_toolbox(model: ts.TSModel, **kw: object) -> ToolboxRun:
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     design = ts.pdc_synthesis(model, region=ts.Disk(0.0, RADIUS), relaxation="tanaka-wang", **kw)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     cert = design.certificate
     status = cert.status
     if status == "feasible" and independent_max_eig(model, design) >= 0:
@@ -121,6 +122,7 @@ def run_toolbox(model: ts.TSModel, **kw: object) -> ToolboxRun:
         margin=float(cert.margin),
         max_eig=float(_cert_max_eig(cert)),
         n_lmis=sum(1 for c in cert.lmis if c.kind == "strict"),
+        cpu=cpu,
     )
 
 
@@ -810,8 +812,13 @@ def render_targets(res: dict) -> str:
     tb = med(col(12, 32, lambda x: x["toolbox"]["total"]))
     q = [b["toolbox"]["total"] / a["toolbox"]["total"] for a, b in
          zip(col(8, 16, lambda x: x), col(12, 32, lambda x: x), strict=True)]
+    qc = [b["toolbox"].get("cpu", math.nan) / a["toolbox"].get("cpu", math.nan) for a, b in
+          zip(col(8, 16, lambda x: x), col(12, 32, lambda x: x), strict=True)]
+    cpu = ("" if any(math.isnan(x) for x in qc) else
+           f"; the same calls' CPU times (not counting the time the other processes on the "
+           f"machine took): ratio {med(qc):.1f}{rng(qc, 1)}")
     L.append(f"| t(n = 12, r = 32) / t(n = 8, r = 16) ≤ 8 (end to end) | {tb:.3g} s / {ta:.3g} s "
-             f"(medians); per-round ratio {med(q):.1f}{rng(q, 1)} | {_met(med(q) <= 8)} |")
+             f"(medians); per-round ratio {med(q):.1f}{rng(q, 1)}{cpu} | {_met(med(q) <= 8)} |")
     mem = res.get("memory_12_32", {})
     if "rss_peak" in mem:
         gb = mem["rss_peak"] / 1e9
