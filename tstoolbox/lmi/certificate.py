@@ -914,7 +914,8 @@ def verdict(prog: LMIProgram, result: SolveResult, required_margin: float) -> Ve
         status = "infeasible"
         msg = (
             "Infeasible: the solver's dual matrices, projected and checked in numpy, are a "
-            f"Farkas certificate ({dchk!r})."
+            "Farkas certificate — no decision matrices satisfy these LMIs with a relative "
+            f"margin above {dchk.margin_bound:.1e}, in any units ({dchk!r})."
         )
     else:
         status = "inaccurate"
