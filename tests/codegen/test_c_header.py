@@ -108,6 +108,10 @@ def test_a_design_result_is_exported_with_its_gains_and_provenance(small) -> Non
     assert re.search(r"Design method: +hand-tuned", render_c_header(model, design, design_info=other))
     with pytest.raises(InvalidInputError, match=r"no gains \(status 'infeasible'\)"):
         render_c_header(model, types.SimpleNamespace(K=None, status="infeasible"))
+    # the design where the model goes: the message gives the argument order
+    with pytest.raises(InvalidInputError, match=r"received SimpleNamespace \(a design result "
+                       r"goes second: export_c_header\(model, design, path\)\)"):
+        render_c_header(design, model)
 
 
 def test_reproducible_bytes(small, tmp_path: Path) -> None:

@@ -33,9 +33,11 @@ _FLOAT32_MAX = float(np.finfo(np.float32).max)
 # --------------------------------------------------------------------------- validation
 def _check_inputs(model: Any, K: Any) -> np.ndarray:
     if not isinstance(model, TSModel):
+        order = (" (a design result goes second: export_c_header(model, design, path))"
+                 if hasattr(model, "K") else "")
         raise InvalidInputError(
-            f"model must be a tstoolbox.TSModel; received {type(model).__name__}. Build one "
-            "with sector_nonlinearity(quasi_lpv) (then discretize(model, Ts))."
+            f"model must be a tstoolbox.TSModel; received {type(model).__name__}{order}. Build "
+            "one with sector_nonlinearity(quasi_lpv) (then discretize(model, Ts))."
         )
     if not model.premises:
         raise InvalidInputError(
