@@ -23,17 +23,67 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..tsmodel import TSModel
 from .certificate import Certificate, check_program
-from .program import Aff, LMIProgram, ScaleLaw
+from .program import Aff, LMIProgram, ScaleLaw, bmat
 from .relaxations import Combination, Relaxation, diagonal
 
 __all__ = [
     "add_relaxed",
     "as_vertex_stack",
     "bracket_status",
+    "canonical_inputs",
     "combos_for",
+    "norm_bound",
     "recheck",
     "validity_note",
 ]
+
+
+def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
+    """``[[b I, G M̃], [(G M̃)ᵀ, b R]] ⪰ 0`` (``G = diag(s)``; ``R = I``: ``‖G M̃‖₂ ≤ b``) in the
+    congruent, balanced form ``[[μ b G⁻², M̃], [M̃ᵀ, (b/μ) R]]`` (congruence by
+    ``diag(√μ G⁻¹, I/√μ)``, ``μ`` the geometric mean of ``s``); with ``G = I`` exactly the
+    plain form. With ``s`` the input scaling of the solve (``M = S M̃``) it bounds the original
+    ``M``; ``R`` a role-``"X"`` matrix (``R = I`` in the original states: ``T⁻²``) keeps it
+    congruent under a state scaling.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.program import LMIProgram
+    >>> prog = LMIProgram(); M = prog.full("M", 1, 1)
+    >>> norm_bound(M, 2.0, np.array([10.0]), np.eye(1)).value(np.array([0.1]))
+    array([[0.2, 0.1],
+           [0.1, 0.2]])
+    """
+    mu = float(np.exp(np.mean(np.log(s)))) if s.size else 1.0
+    return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
+
+
+def canonical_inputs(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Canonical input units ``s₀`` (powers of ten) of vertex data ``A`` (r, n, n), ``B``
+    (r, n, m): ``s₀_l = 10^(−k_l)``, ``k_l = round(log10(max_i ‖B_i e_l‖ / max_i ‖A_i‖₂))``.
+
+    Unlike the units of a solve ([choose_unit_scaling][tstoolbox.lmi.scaling.choose_unit_scaling],
+    which leaves data within `DECADES` of unit size alone) there is no threshold, so ``B × 10^k``
+    gives exactly ``s₀ × 10^−k`` for every ``k``: a default bound stated on ``S₀⁻¹ M`` is the
+    same constraint in every input unit (``M × 10^−k``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> canonical_inputs(np.eye(2)[None], np.array([[[1e10, 1.0], [0.0, 20.0]]])).tolist()
+    [1e-10, 0.1]
+    """
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    m = B.shape[-1]
+    a = float(np.linalg.norm(A, 2, axis=(1, 2)).max()) if A.size else 0.0
+    b = np.linalg.norm(B, axis=1).max(axis=0) if m else np.zeros(0)
+    if m == 0 or not (a > 0 and np.isfinite(a)):
+        return np.ones(m)
+    ok = (b > 0) & np.isfinite(b)
+    k = np.zeros(m)
+    k[ok] = np.round(np.log10(b[ok] / a))
+    return 10.0 ** -k
 
 
 def as_vertex_stack(value: Any, name: str, r: int, rows: int | None, cols: int | None,

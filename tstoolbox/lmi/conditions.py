@@ -11,6 +11,8 @@ For a weighted combination ``Σ w_ij Υ_ij`` (see `tstoolbox.lmi.relaxations`) t
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ..regions import Region
@@ -110,6 +112,7 @@ def add_combination_lmis(
     Ms: list[Aff] | None = None,
     relaxation: Relaxation | None = None,
     region_scale: float = 1.0,
+    slack_scale: Any = ("T", "T"),
 ) -> int:
     """Add one strict LMI per (combination, region part); return how many duplicates were dropped.
 
@@ -122,6 +125,10 @@ def add_combination_lmis(
     variables, e.g. Liu–Zhang); duplicates are then kept unless ``relaxation.dedup``.
     ``region_scale`` (a time-scaled problem's ``d.region_scale``, ``c``) builds the LMIs of the
     region ``{c s : s ∈ region}`` (``L → c L``); the labels keep the region's own name.
+    ``slack_scale`` is the law of a relaxation's slack blocks (default ``("T", "T")``,
+    ``I_q ⊗ T``); in a time-scaled solve the region LMIs are ``c`` times themselves at the same
+    ``X``, ``M_j``, so the slack maps back as ``("T", "T", -1)`` (see
+    [ScaleLaw][tstoolbox.lmi.program.ScaleLaw]).
     """
     if relaxation is None and combos and combos[0].owner is not None:
         relaxation = combos[0].owner  # a relaxation with its own variables (Liu–Zhang)
@@ -174,7 +181,8 @@ def add_combination_lmis(
             (combo, KronAff(zero, factors_of[c])) for c, (combo, _, _, _) in enumerate(keep)]
         if relaxation is not None:
             relaxation.add_lmis(prog, built, tag=f"region {part!r}",
-                                formula=f"  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(·)ᵀ for {part!r}")
+                                formula=f"  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(·)ᵀ for {part!r}",
+                                scale=slack_scale)
             continue
         for combo, F in built:
             prog.add(

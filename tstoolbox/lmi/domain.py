@@ -31,7 +31,7 @@ from ..errors import InvalidInputError
 from ..regions import Region, as_region
 from ..tsmodel import TSModel
 from ..validity import ValidityRegion, as_validity
-from ._combine import bracket_status, combos_for, recheck
+from ._combine import bracket_status, canonical_inputs, combos_for, norm_bound, recheck
 from .bisect import BisectionResult, bisect_certified
 from .certificate import Certificate, CertificateFields
 from .conditions import add_combination_lmis
@@ -43,7 +43,7 @@ from .relaxations import Combination, get_relaxation
 from .stability import check_model
 
 __all__ = ["DomainDesign", "DomainOfAttraction", "DomainProblem", "domain_of_attraction", "domain_synthesis",
-           "ellipsoid_in_polytope_lmis", "x0_validity_guard"]
+           "ellipsoid_in_polytope_lmis", "shape_units", "x0_validity_guard"]
 
 
 @dataclass(frozen=True, repr=False)
@@ -246,28 +246,86 @@ class DomainDesign(CertificateFields):
                 f"domain={self.domain!r})")
 
 
+def shape_units(model: TSModel, validity: ValidityRegion, R: np.ndarray) -> tuple[
+        float, np.ndarray, float]:
+    """``(x_z, s₀, m̄)``: the size of the validity region, the canonical input units and the
+    default bound on ``‖S₀⁻¹ M_j R^{-1/2}‖₂``, all computed in the shape coordinates
+    ``z = R^{-1/2} x`` — so that none depends on the units of the states, the inputs or time.
+
+    ``x_z = max_k b_k² / (h_kᵀ R h_k)`` (the largest face distance in units of the shape;
+    ``X ⪯ 10³ x_z R`` bounds ``X`` when the validity region is unbounded),
+    ``A_z = R^{-1/2} A_i R^{1/2}``,
+    ``B_z = R^{-1/2} B_i``, ``s₀`` the canonical input units of ``(A_z, B_z)``
+    ([canonical_inputs][tstoolbox.lmi._combine.canonical_inputs]) and
+    ``m̄ = 10³ · max(1, ‖A_z‖ / ‖B_z S₀‖) · x_z``. A change of state units ``x → D x``
+    (``A → D A D⁻¹``, ``B → D B``, ``R → D R D``, ``H → H D⁻¹``) changes ``A_z``, ``B_z`` only by
+    an orthogonal congruence; ``B × 10^k`` changes ``s₀`` by ``10^−k``; time units change
+    ``A_z``, ``B_z`` by the same factor.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, ValidityRegion
+    >>> m = TSModel.from_vertices([[[0.0, 1.0], [1.0, 0.0]]], [[0.0], [1.0]])
+    >>> x_z, s0, mb = shape_units(m, ValidityRegion.box([(-1, 1), (-2, 2)]), np.diag([1.0, 4.0]))
+    >>> x_z, s0.tolist(), mb       # ‖A_z‖ = 2, ‖B_z‖ = 0.5: u in units of 10
+    (1.0, [10.0], 1000.0)
+    """
+    w, V = np.linalg.eigh(R)
+    Rh, Rih = (V * np.sqrt(w)) @ V.T, (V / np.sqrt(w)) @ V.T
+    Az = Rih @ np.asarray(model.A, dtype=float) @ Rh
+    Bz = Rih @ np.asarray(model.B, dtype=float)
+    H, b = validity.H, validity.b
+    x_z = float(np.max(b**2 / np.einsum("ki,ij,kj->k", H, R, H)))
+    s0 = canonical_inputs(Az, Bz)
+    a = float(np.linalg.norm(Az, 2, axis=(1, 2)).max())
+    bz = max(float(np.linalg.norm(Bz * s0, 2, axis=(1, 2)).max()), 1e-300)
+    return x_z, s0, 1e3 * max(1.0, a / bz) * x_z
+
+
 class DomainProblem(Problem):
     """PDC conditions with the ellipsoid ``{xᵀ X⁻¹ x ≤ 1}`` inside the validity region and
-    ``X ⪰ s R`` (for one ``s``)."""
+    ``X ⪰ s R`` (for one ``s``).
+
+    Units. Every condition is stated with role-carrying data (StateData), so a state scaling
+    is a congruence: ``R`` transforms as ``T⁻¹ R T⁻¹`` (role "X"), the face normals as ``H T``
+    (role "C"). The well-posedness bounds are stated in the shape of the domain, so that they
+    do not depend on the units of the states either: ``‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ m̄``
+    (``[[m̄ S₀², M_j], [M_jᵀ, m̄ R]] ⪰ 0``) and, for an unbounded validity region,
+    ``X ⪯ 10³ x_z R`` (see [shape_units][tstoolbox.lmi.domain.shape_units]). (Until
+    issue 9 they were ``‖M_j‖₂ ≤ m̄`` and ``X ⪯ x̄ I`` with ``m̄`` from ``‖A‖/‖B‖`` and the
+    largest half-width: states rescaled by ``diag(1e-3, 1e2)`` made ``m̄ ≈ 1.6e11`` and the
+    bound's LMI span 17 decades in the solved coordinates, and the solver returned faces
+    violated by 121 — "inaccurate" at ``s = 0.75`` where the unscaled problem certifies 0.99.)
+    Input units ``u = S ũ``: ``M_j = S M̃_j T`` (law ``("S", "T")``), the bounds imposed on the
+    original ``M_j`` (congruence by ``S⁻¹``); time units (continuous): the region LMIs are
+    ``c`` times themselves at the same ``X``, ``M_j``, every other LMI unchanged (a
+    Liu–Zhang slack maps back as ``("T", "T", -1)``). So the problem declares
+    ``input_scalable`` and ``time_scalable``.
+    """
 
     name = "domain_synthesis"
-    # Every condition is stated with role-carrying data (StateData), so a state scaling is a
-    # congruence: R and the I of X ⪯ x̄ I and ‖M_j‖ ≤ m̄ transform as T⁻¹ R T⁻¹ (role "X"), the
-    # face normals as H T (role "C").
+    input_scalable = True
+    time_scalable = True
 
     def __init__(self, model: TSModel, validity: ValidityRegion, region: Region,
                  combos: list[Combination], conditions: str, R: np.ndarray, mu: float | None,
-                 m_bound: float, s: float) -> None:
+                 m_bound: float, s: float, m_weight: np.ndarray | None = None,
+                 x_z: float | None = None) -> None:
         self.model, self.validity, self.region = model, validity, region
         self.combos, self.conditions, self.R = combos, conditions, R
         self.mu, self.m_bound, self.s = mu, m_bound, float(s)
-        n = model.n_states
-        self._data = StateData(model, R=(R, "X"), I_X=(np.eye(n), "X"), H=(validity.H, "C"))
+        self.m_weight = np.ones(model.n_inputs) if m_weight is None else np.asarray(m_weight)
+        self.x_z = (float(np.max(validity.b**2 / np.einsum("ki,ij,kj->k", validity.H, R,
+                                                           validity.H)))
+                    if x_z is None else float(x_z))
+        self._data = StateData(model, R=(R, "X"), H=(validity.H, "C"))
 
     def at(self, s: float) -> DomainProblem:
         """The same problem for another ``s``."""
         return DomainProblem(self.model, self.validity, self.region, self.combos,
-                             self.conditions, self.R, self.mu, self.m_bound, s)
+                             self.conditions, self.R, self.mu, self.m_bound, s, self.m_weight,
+                             self.x_z)
 
     def data(self) -> StateData:
         return self._data
@@ -275,24 +333,29 @@ class DomainProblem(Problem):
     def build(self, prog: LMIProgram, d: StateData) -> None:
         n, m, r = d.n, d.m, d.r
         v, s, mu, mb = self.validity, self.s, self.mu, self.m_bound
-        R, I_X = d["R"], d["I_X"]
+        R = d["R"]
         X = prog.symmetric("X", n, scale=("T", "T"))
-        Ms = [prog.full(f"M{j + 1}", m, n, scale=(None, "T")) for j in range(r)]
+        Ms = [prog.full(f"M{j + 1}", m, n, scale=("S", "T")) for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
-        add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms)
+        add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms,
+                             region_scale=d.region_scale, slack_scale=("T", "T", -1))
         ellipsoid_in_polytope_lmis(prog, X, v, H=d["H"])
         prog.add("X >= s R", s * R - X, "nonstrict", "X ⪰ s R")
-        x_scale = float(np.max(v.b**2 / np.sum(v.H**2, axis=1)))
         if not v.bounded:
-            prog.add("X bound", X - 1e3 * x_scale * I_X, "normalization",
-                     "X ⪯ x_bound I")
+            prog.add("X bound", X - 1e3 * self.x_z * R, "normalization", "X ⪯ 10³ x_z R")
         if mu is not None:
+            # on the original M_j = S M̃_j, balanced: congruence by diag(I, S/μ) of
+            # [[X, M_jᵀ], [M_j, μ² I]] — not [[X̃, M̃ᵀ], [M̃, μ² S⁻²]], whose constant block
+            # μ² S⁻² can be 1e-14 next to X̃ ~ 1 (B ~ 1e-8 in canonical units), below what a
+            # margin relative to the LMI's size resolves
+            G = np.diag(d.input_scale / mu)
             for j, Mj in enumerate(Ms):
-                prog.add(f"input bound M{j + 1}", -bmat([[X, Mj.T], [Mj, mu**2 * np.eye(m)]]),
+                prog.add(f"input bound M{j + 1}",
+                         -bmat([[X, Mj.T @ G], [G @ Mj, np.eye(m)]]),
                          "nonstrict", "[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0")
         for j, Mj in enumerate(Ms):
-            prog.add(f"M bound M{j + 1}", -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * I_X]]),
-                     "nonstrict", "‖M_j‖₂ ≤ m_bound")
+            prog.add(f"M bound M{j + 1}", -norm_bound(Mj, mb, self.m_weight * d.input_scale, R),
+                     "nonstrict", "‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ m_bound")
         prog.initial["X"] = 0.5 * max(s, 0.0) * R
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
@@ -348,7 +411,10 @@ def domain_synthesis(
     input_bound : float, optional
         ``‖u(t)‖₂ ≤ μ`` for trajectories in the domain.
     m_bound : float, optional
-        ``‖M_j‖₂ ≤ m_bound`` (default ``1e3 · max(1, ‖A‖/‖B‖) · max(b²/‖h‖²)``).
+        ``‖M_j R^{-1/2}‖₂ ≤ m_bound`` (default: ``‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ 1e3 · max(1, ‖A_z‖/
+        ‖B_z S₀‖) · x_z`` in the shape coordinates ``z = R^{-1/2} x`` and canonical input units
+        ``S₀``, see [shape_units][tstoolbox.lmi.domain.shape_units]: it does not depend on the
+        units of states, inputs or time).
     rtol, max_solves
         Bisection tolerance and budget.
     options : SolveOptions, optional
@@ -404,16 +470,16 @@ def domain_synthesis(
     mu = None if input_bound is None else as_positive_scalar(input_bound, "input_bound")
     relax = get_relaxation(relaxation)
     combos, cond = combos_for(relax, r, [model.B])
-    a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
-    bnorm = max(float(np.linalg.norm(model.B, 2, axis=(1, 2)).max()), 1e-300)
-    x_scale = float(np.max(v.b**2 / np.sum(v.H**2, axis=1)))
-    mb = (1e3 * max(1.0, a / bnorm) * x_scale if m_bound is None
-          else as_positive_scalar(m_bound, "m_bound"))
+    x_z, s0, mb0 = shape_units(model, v, R)
+    if m_bound is None:
+        mb, m_weight = mb0, 1.0 / s0
+    else:
+        mb, m_weight = as_positive_scalar(m_bound, "m_bound"), np.ones(model.n_inputs)
     rtol = as_positive_scalar(rtol, "rtol")
     if not isinstance(max_solves, int) or isinstance(max_solves, bool) or max_solves < 1:
         raise InvalidInputError(f"max_solves must be an int >= 1; received {max_solves!r}.")
 
-    base = DomainProblem(model, v, reg, combos, cond, R, mu, mb, 0.0)
+    base = DomainProblem(model, v, reg, combos, cond, R, mu, mb, 0.0, m_weight, x_z)
     checked: dict[float, Certificate] = {}
 
     def solve(s: float) -> tuple[str, Certificate]:

@@ -23,7 +23,9 @@ have a leading axis):
 | --- | --- | --- |
 | ``"A"`` | ``c T⁻¹ A T`` | ``A_i``, closed-loop ``A_i + B_i K_j`` |
 | ``"Bu"`` | ``c T⁻¹ B S`` | the control-input matrices ``B_i`` (the model's ``B`` has it) |
-| ``"B"`` | ``T⁻¹ B`` | ``Bw_i``, an observer gain ``L_i``, a point ``x0`` (a column) |
+| ``"B"`` | ``T⁻¹ B`` | ``Bw_i`` (not time-scalable), an observer gain ``L_i``, a point ``x0`` (a column) |
+| ``"Bw"`` | ``c T⁻¹ B`` | a disturbance input ``Bw_i`` of a time-scalable problem (a rate, like ``B``) |
+| ``"Du"`` | ``D S`` | an input feedthrough ``Dzu_i`` (``z = … + Dzu u``) |
 | ``"K"`` | ``S⁻¹ K T`` | a state-feedback gain ``K_j`` |
 | ``"C"`` | ``C T`` | ``C_i``, ``Cz_i``, half-space normals ``H`` |
 | ``"X"`` | ``T⁻¹ S T⁻¹`` | matrices compared with ``X``: an ellipsoid ``S`` of initial states (``X ⪰ S``), the ``I`` of ``X ⪯ x̄ I`` |
@@ -35,8 +37,9 @@ a column with role ``"B"``.)
 
 The input scaling ``S`` and the time scale ``c`` are used only for problems that declare they
 support them (``Problem.input_scalable``, ``Problem.time_scalable``); otherwise ``S = I``,
-``c = 1`` and the roles ``"Bu"``/``"K"`` act like ``"B"``/``"C"``. Role ``"B"`` is not
-time-scaled: a time-scalable problem has no role-``"B"`` rate (a ``Bw`` would need ``c``).
+``c = 1`` and the roles ``"Bu"``/``"K"``/``"Bw"``/``"Du"`` act like ``"B"``/``"C"``/``"B"``/``None``.
+Role ``"B"`` is not time-scaled: a time-scalable problem states a rate such as ``Bw`` with role
+``"Bw"``.
 
 Examples
 --------
@@ -69,7 +72,7 @@ from .program import LMIProgram
 
 __all__ = ["ROLES", "Problem", "StateData"]
 
-ROLES = ("A", "B", "Bu", "C", "K", "X", None)
+ROLES = ("A", "B", "Bu", "Bw", "C", "Du", "K", "X", None)
 
 
 def _scale(arr: np.ndarray, role: str | None, t: np.ndarray, s: np.ndarray | None = None,
@@ -88,6 +91,11 @@ def _scale(arr: np.ndarray, role: str | None, t: np.ndarray, s: np.ndarray | Non
         if s is not None:
             out = out * s
         return out * c if c != 1.0 else out
+    if role == "Bw":
+        out = arr / t[..., :, None]
+        return out * c if c != 1.0 else out
+    if role == "Du":
+        return arr * s if s is not None else arr
     if role == "C":
         return arr * t
     if role == "K":
@@ -264,8 +272,10 @@ class Problem(ABC):
     #: and any bound on such a variable is stated for its original value (``d.input_scale``).
     input_scalable: bool = False
     #: True when the theorem is invariant under the time scaling of a continuous model
-    #: (``A, B → c A, c B``, regions built with ``d.region_scale``): every LMI is then ``c``
-    #: times itself or unchanged at the *same* decision values (no variable changes).
+    #: (``A, B → c A, c B``, rates such as ``Bw`` with role ``"Bw"``, regions and rate bounds
+    #: built with ``d.region_scale``): every LMI is then a positive multiple of a congruent
+    #: copy of itself at decision values related by the declared laws' powers of ``c`` (for
+    #: most theorems: ``c`` times itself at the *same* values).
     time_scalable: bool = False
 
     @abstractmethod

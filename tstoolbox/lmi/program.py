@@ -36,12 +36,12 @@ import scipy.sparse as sp
 from .svec import tril
 
 __all__ = ["Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat",
-           "kron", "kron_coefficients", "side_diagonal"]
+           "kron", "kron_coefficients", "law_power", "side_diagonal"]
 
 
 #: How a decision matrix maps back from a scaled problem (states ``x = T x̃``, ``T = diag(t)``;
-#: inputs ``u = S ũ``, ``S = diag(s)``): ``value = left · scaled_value · right`` with each side
-#: ``"T"``, ``"Tinv"``, ``"S"``, ``"Sinv"`` or ``None`` (identity).
+#: inputs ``u = S ũ``, ``S = diag(s)``; time ``A, B → c A, c B``): ``value = left · scaled_value ·
+#: right`` with each side ``"T"``, ``"Tinv"``, ``"S"``, ``"Sinv"`` or ``None`` (identity).
 #: Examples: ``X = T X̃ T`` is ``("T", "T")``; ``P = T⁻¹ P̃ T⁻¹`` is ``("Tinv", "Tinv")``;
 #: ``M = K X = S M̃ T`` is ``("S", "T")``; ``N = P L = T⁻¹ Ñ`` is ``("Tinv", None)``
 #: (``"S"`` is the identity unless the problem is ``input_scalable``).
@@ -50,8 +50,23 @@ __all__ = ["Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable
 #: (an n×n block) or an int ``k ≥ 1`` (``I_k``): the slack block of a bounded-real-lemma LMI
 #: ``Υ = diag(T, I_nw, I_nz) Υ̃ diag(T, I_nw, I_nz)`` is declared with
 #: ``(("T", nw, nz), ("T", nw, nz))`` (see [side_diagonal][tstoolbox.lmi.program.side_diagonal]).
-ScaleLaw = tuple[Any, Any]
+#: **Time units** (problems that are ``time_scalable``): a block may be a pair ``(block, p)``,
+#: the block times ``c^p`` (``(nw, 1)`` is ``c I_nw``), and the law may have a third entry, an
+#: int ``p``: ``value = c^p · left · scaled · right`` — e.g. a slack matrix of region LMIs that
+#: become ``c`` times themselves is ``("T", "T", -1)``, the τ of the bounded real lemma
+#: ``(None, None, 1)``. Powers of ``c`` (a power of ten) keep the inversion exact.
+ScaleLaw = tuple[Any, ...]
 _SCALE_SIDES = (None, "T", "Tinv", "S", "Sinv")
+
+
+def _check_block(b: Any) -> bool:
+    if b in ("T", "Tinv"):
+        return True
+    if isinstance(b, int) and not isinstance(b, bool):
+        return b >= 1
+    return (isinstance(b, tuple) and len(b) == 2 and _check_block(b[0])
+            and not isinstance(b[0], tuple) and isinstance(b[1], int)
+            and not isinstance(b[1], bool))
 
 
 def _check_side(s: Any) -> bool:
@@ -59,31 +74,39 @@ def _check_side(s: Any) -> bool:
         return True
     if not isinstance(s, tuple) or not s:
         return False
-    return all(b in ("T", "Tinv") or (isinstance(b, int) and not isinstance(b, bool) and b >= 1)
-               for b in s)
+    return all(_check_block(b) for b in s)
 
 
 def _check_law(scale: Any, name: str) -> ScaleLaw:
     if scale is None:
         return (None, None)
-    if not isinstance(scale, tuple) or len(scale) != 2 or not all(_check_side(s) for s in scale):
+    ok = (isinstance(scale, tuple) and len(scale) in (2, 3)
+          and all(_check_side(s) for s in scale[:2])
+          and (len(scale) == 2 or (isinstance(scale[2], int) and not isinstance(scale[2], bool))))
+    if not ok:
         raise ValueError(
-            f"variable {name!r}: scale must be a pair (left, right), each side one of "
-            f"{_SCALE_SIDES} or a tuple of blocks 'T' / 'Tinv' / int k >= 1 (identity I_k); "
-            f"received {scale!r}."
+            f"variable {name!r}: scale must be a pair (left, right) or a triple (left, right, p), "
+            f"each side one of {_SCALE_SIDES} or a tuple of blocks 'T' / 'Tinv' / int k >= 1 "
+            f"(identity I_k) / (block, p) (times c^p), p an int (the power of the time scale "
+            f"c); received {scale!r}."
         )
     return scale
 
 
+def law_power(scale: ScaleLaw) -> int:
+    """The overall power ``p`` of the time scale ``c`` in a law (0 for a pair)."""
+    return int(scale[2]) if len(scale) == 3 else 0
+
+
 def side_diagonal(side: Any, t: np.ndarray | None, size: int,
-                  s: np.ndarray | None = None) -> np.ndarray | None:
+                  s: np.ndarray | None = None, c: float = 1.0) -> np.ndarray | None:
     """The diagonal of one side of a scale law for a dimension ``size`` (None: identity).
 
     ``"T"``/``"Tinv"`` give ``t``/``1/t`` repeated ``size / n`` times (``I_q ⊗ T``); a tuple of
-    blocks gives their concatenation (``"T"`` → ``t``, ``"Tinv"`` → ``1/t``, ``k`` → ``k`` ones),
-    which must have exactly ``size`` entries. ``"S"``/``"Sinv"`` give the input scaling ``s``/
-    ``1/s`` the same way. ``t=None`` (no state scaling) or ``s=None`` (no input scaling) make the
-    sides of that kind the identity.
+    blocks gives their concatenation (``"T"`` → ``t``, ``"Tinv"`` → ``1/t``, ``k`` → ``k`` ones,
+    ``(block, p)`` → that block times ``c^p``), which must have exactly ``size`` entries.
+    ``"S"``/``"Sinv"`` give the input scaling ``s``/``1/s`` the same way. ``t=None`` (no state
+    scaling) or ``s=None`` (no input scaling) make the sides of that kind the identity.
 
     Examples
     --------
@@ -92,6 +115,8 @@ def side_diagonal(side: Any, t: np.ndarray | None, size: int,
     array([2. , 0.5, 1. , 2. , 0.5, 1. , 1. ])
     >>> side_diagonal("Tinv", np.array([2.0, 0.5]), 4)
     array([0.5, 2. , 0.5, 2. ])
+    >>> side_diagonal((("T", -1), (1, 1)), None, 3, c=10.0)
+    array([ 0.1,  0.1, 10. ])
     """
     if side is None:
         return None
@@ -102,18 +127,31 @@ def side_diagonal(side: Any, t: np.ndarray | None, size: int,
             raise ValueError(f"scale side {side!r} needs a size that is a multiple of m = "
                              f"{s.size}; received {size}.")
         return np.tile(s if side == "S" else 1.0 / s, size // s.size)
-    if t is None:
-        return None
-    n = t.size
     if isinstance(side, str):
+        if t is None:
+            return None
+        n = t.size
         if size % n:
             raise ValueError(f"scale side {side!r} needs a size that is a multiple of n = {n}; "
                              f"received {size}.")
         return np.tile(t if side == "T" else 1.0 / t, size // n)
-    parts = [t if b == "T" else 1.0 / t if b == "Tinv" else np.ones(int(b)) for b in side]
+    blocks = [b if isinstance(b, tuple) else (b, 0) for b in side]
+    timed = c != 1.0 and any(p for _, p in blocks)
+    if t is None and not timed:
+        return None
+    if t is None:  # no state scaling: an n×n block is I_n, n from the size
+        n_t = sum(1 for b, _ in blocks if isinstance(b, str))
+        rest = size - sum(int(b) for b, _ in blocks if not isinstance(b, str))
+        if n_t == 0 or rest % n_t:
+            n = 0
+        else:
+            n = rest // n_t
+        t = np.ones(n)
+    parts = [(t if b == "T" else 1.0 / t if b == "Tinv" else np.ones(int(b))) * (c ** p if p else 1.0)
+             for b, p in blocks]
     out = np.concatenate(parts)
     if out.size != size:
-        raise ValueError(f"block scale law {side!r} has {out.size} rows for n = {n}; the "
+        raise ValueError(f"block scale law {side!r} has {out.size} rows for n = {t.size}; the "
                          f"variable has {size}.")
     return out
 

@@ -46,7 +46,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .problem import StateData
-from .program import LMIProgram, side_diagonal
+from .program import LMIProgram, law_power, side_diagonal
 
 __all__ = ["DECADES", "StateScaling", "choose_scaling", "choose_unit_scaling", "lyapunov_hint",
            "riccati_hint", "scaling_from_values"]
@@ -82,21 +82,25 @@ class StateScaling:
 
     def invert(self, values: Mapping[str, np.ndarray], prog: LMIProgram) -> dict[str, np.ndarray]:
         """Decision matrices of the scaled problem → original coordinates, by declared law."""
-        t, sv = self.state, self.inputs
+        t, sv, c = self.state, self.inputs, float(self.time)
         out = dict(values)
         for v in prog.variables:
             if v.name not in values:
                 continue
             val = np.asarray(values[v.name], dtype=float)
-            left, right = v.scale
+            left, right = v.scale[:2]
             # a block variable (a relaxation's slack over a q-row region LMI, or over a
-            # bounded-real-lemma block) maps back blockwise by its declared law
-            dl = side_diagonal(left, t, val.shape[0], sv)
-            dr = side_diagonal(right, t, val.shape[1], sv)
+            # bounded-real-lemma block) maps back blockwise by its declared law; time units
+            # by the law's powers of c (blocks (block, p), overall p)
+            dl = side_diagonal(left, t, val.shape[0], sv, c)
+            dr = side_diagonal(right, t, val.shape[1], sv, c)
             if dl is not None:
                 val = dl[:, None] * val
             if dr is not None:
                 val = val * dr[None, :]
+            p = law_power(v.scale)
+            if p and c != 1.0:
+                val = val * c**p
             out[v.name] = val
         return out
 

@@ -58,7 +58,7 @@ from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import Region, as_region, decay_region, default_region, stabilizing_region
 from ..tsmodel import TSModel
-from ._combine import combos_for
+from ._combine import combos_for, norm_bound
 from .certificate import Certificate, CertificateFields
 from .conditions import add_combination_lmis
 from .domain import ellipsoid_in_polytope_lmis, x0_validity_guard
@@ -204,15 +204,6 @@ def _check_x0(x0: Any, n: int) -> Any:
     )
 
 
-def _norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
-    """``[[b I, G M̃], [(G M̃)ᵀ, b R]] ⪰ 0`` (``G = diag(s)``; ``R = I``: ``‖G M̃‖₂ ≤ b``) in the
-    congruent, balanced form ``[[μ b G⁻², M̃], [M̃ᵀ, (b/μ) R]]`` (congruence by
-    ``diag(√μ G⁻¹, I/√μ)``, ``μ`` the geometric mean of ``s``); with ``G = I`` exactly the
-    plain form."""
-    mu = float(np.exp(np.mean(np.log(s)))) if s.size else 1.0
-    return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
-
-
 def _x0_scale(x0: Any) -> float:
     if x0 is None:
         return 1.0
@@ -342,7 +333,7 @@ class PDCSynthesis(Problem):
             prog.add("normalization X >= I", I_X - X, "nonstrict", "X ⪰ I")
             prog.add("X bound", X - self.x_bound * I_X, "normalization", "X ⪯ x_bound I")
             for j, Mj in enumerate(Ms):
-                F = -_norm_bound(Mj, kb, d.input_scale, I_X)
+                F = -norm_bound(Mj, kb, d.input_scale, I_X)
                 prog.add(f"gain bound M{j}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
             prog.initial["X"] = 2.0 * I_X
             notes.append(f"‖K_i‖ ≤ {kb:g} via X ⪰ I, ‖M_i‖ ≤ k̄")
@@ -360,7 +351,7 @@ class PDCSynthesis(Problem):
             # in one block: k² s² ≈ 31 GFlop per IPM iteration at n = 12, r = 32)
             mb = self.m_bound
             for j, Mj in enumerate(Ms):
-                F = -_norm_bound(Mj, mb, self.m_weight * d.input_scale, I_M)
+                F = -norm_bound(Mj, mb, self.m_weight * d.input_scale, I_M)
                 prog.add(f"M bound M{j}", F, "nonstrict",
                          "‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
                          else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
