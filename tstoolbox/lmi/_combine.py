@@ -20,11 +20,14 @@ from typing import Any
 
 import numpy as np
 
+from .._validation import as_positive_scalar
 from ..errors import InvalidInputError
 from ..tsmodel import TSModel
 from .certificate import Certificate, check_program
+from .problem import StateData
 from .program import Aff, LMIProgram, ScaleLaw, bmat
 from .relaxations import Combination, Relaxation, diagonal
+from .scaling import choose_unit_scaling
 
 __all__ = [
     "add_relaxed",
@@ -32,8 +35,10 @@ __all__ = [
     "bracket_status",
     "canonical_inputs",
     "combos_for",
+    "default_bound",
     "norm_bound",
     "recheck",
+    "solved_program",
     "validity_note",
 ]
 
@@ -57,6 +62,24 @@ def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
     """
     mu = float(np.exp(np.mean(np.log(s)))) if s.size else 1.0
     return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
+
+
+def default_bound(model: TSModel, bound: Any, name: str) -> tuple[float, np.ndarray]:
+    """``(b̄, w)``: the bound on ``‖diag(w) M‖₂`` of an input-side decision matrix ``M``.
+
+    Given (``bound`` not None): ``b̄ = bound`` on ``‖M‖₂`` (``w = 1``). Default: in the model's
+    canonical input units ``S₀`` ([choose_unit_scaling][tstoolbox.lmi.scaling.choose_unit_scaling],
+    ``S₀ = I`` for data of ordinary size), ``‖S₀⁻¹ M‖₂ ≤ 10³ · max(1, ‖A‖/‖B S₀‖)`` — the rule of
+    [pdc_synthesis][tstoolbox.pdc_synthesis], so that ``B × 10^k`` (``M × 10^−k``) gives the same
+    bound; ``‖A‖/‖B‖`` does not change with time units.
+    """
+    if bound is not None:
+        return as_positive_scalar(bound, name), np.ones(model.n_inputs)
+    unit = choose_unit_scaling(StateData(model), inputs=True, time=False)
+    s0 = np.ones(model.n_inputs) if unit is None or unit.inputs is None else unit.inputs
+    a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
+    b = max(float(np.linalg.norm(model.B * s0, 2, axis=(1, 2)).max()), 1e-300)
+    return 1e3 * max(1.0, a / b), 1.0 / s0
 
 
 def canonical_inputs(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -180,19 +203,26 @@ def add_relaxed(
 
 
 def recheck(cert: Certificate, prog: LMIProgram, values: dict[str, np.ndarray],
-            margin: float, description: str, original: bool = True) -> Certificate | None:
+            margin: float, description: str, original: bool = True,
+            solved: tuple[LMIProgram, dict[str, np.ndarray]] | None = None) -> Certificate | None:
     """The certificate with its LMIs rebuilt in ``prog`` (the problem at a tightened scalar)
     from ``values`` (the same decision matrices), or None when they fail the margin rule.
 
     Both checks are redone: the plain one and (``original=True``, when the certificate had
     one) the Jacobi-equilibrated one of the final check (see
-    [check_program][tstoolbox.lmi.certificate.check_program]).
+    [check_program][tstoolbox.lmi.certificate.check_program]). ``solved`` — the tightened
+    problem built in the coordinates of the certificate's solve and the values mapped there
+    (`solved_program`) — makes the plain check the one of the solve, as for the certificate's
+    own ``lmis``: in original coordinates the relative margin of a badly scaled problem (a
+    time-scaled bounded real lemma is ``c E⁻¹ Υ̃ E⁻¹``, ``E = diag(c I, I, I)``) is not the
+    solve's, and a tightening that holds would be refused.
     """
     try:
         y = prog.vector(values)
+        ps, ys = (prog, y) if solved is None else (solved[0], solved[0].vector(solved[1]))
     except (KeyError, ValueError):
         return None
-    checks, m = check_program(prog, y, margin)
+    checks, m = check_program(ps, ys, margin)
     if not all(c.satisfied for c in checks):
         return None
     if not original:
@@ -202,6 +232,17 @@ def recheck(cert: Certificate, prog: LMIProgram, values: dict[str, np.ndarray],
         return None
     return dataclasses.replace(cert, lmis=checks, margin=m, original_lmis=ochecks,
                                original_margin=om, description=description)
+
+
+def solved_program(problem: Any, scaling: Any, values: dict[str, np.ndarray]) -> tuple[
+        LMIProgram, dict[str, np.ndarray]] | None:
+    """``problem`` built in the coordinates of ``scaling`` (a pipeline ``Solution.scaling``)
+    and ``values`` (original coordinates) mapped there; None for an unscaled solve."""
+    if scaling is None:
+        return None
+    prog = LMIProgram(t_cap=1.0)
+    problem.build(prog, scaling.apply(problem.data()))
+    return prog, scaling.forward(values, prog)
 
 
 def validity_note(model: TSModel) -> str:

@@ -128,7 +128,7 @@ def add_combination_lmis(
     ``slack_scale`` is the law of a relaxation's slack blocks (default ``("T", "T")``,
     ``I_q ⊗ T``); in a time-scaled solve the region LMIs are ``c`` times themselves at the same
     ``X``, ``M_j``, so the slack maps back as ``("T", "T", -1)`` (see
-    [ScaleLaw][tstoolbox.lmi.program.ScaleLaw]).
+    ``tstoolbox.lmi.program.ScaleLaw``).
     """
     if relaxation is None and combos and combos[0].owner is not None:
         relaxation = combos[0].owner  # a relaxation with its own variables (Liu–Zhang)

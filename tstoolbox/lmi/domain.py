@@ -31,7 +31,14 @@ from ..errors import InvalidInputError
 from ..regions import Region, as_region
 from ..tsmodel import TSModel
 from ..validity import ValidityRegion, as_validity
-from ._combine import bracket_status, canonical_inputs, combos_for, norm_bound, recheck
+from ._combine import (
+    bracket_status,
+    canonical_inputs,
+    combos_for,
+    norm_bound,
+    recheck,
+    solved_program,
+)
 from .bisect import BisectionResult, bisect_certified
 from .certificate import Certificate, CertificateFields
 from .conditions import add_combination_lmis
@@ -256,7 +263,7 @@ def shape_units(model: TSModel, validity: ValidityRegion, R: np.ndarray) -> tupl
     ``X ⪯ 10³ x_z R`` bounds ``X`` when the validity region is unbounded),
     ``A_z = R^{-1/2} A_i R^{1/2}``,
     ``B_z = R^{-1/2} B_i``, ``s₀`` the canonical input units of ``(A_z, B_z)``
-    ([canonical_inputs][tstoolbox.lmi._combine.canonical_inputs]) and
+    (``tstoolbox.lmi._combine.canonical_inputs``) and
     ``m̄ = 10³ · max(1, ‖A_z‖ / ‖B_z S₀‖) · x_z``. A change of state units ``x → D x``
     (``A → D A D⁻¹``, ``B → D B``, ``R → D R D``, ``H → H D⁻¹``) changes ``A_z``, ``B_z`` only by
     an orthogonal congruence; ``B × 10^k`` changes ``s₀`` by ``10^−k``; time units change
@@ -292,7 +299,7 @@ class DomainProblem(Problem):
     (role "C"). The well-posedness bounds are stated in the shape of the domain, so that they
     do not depend on the units of the states either: ``‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ m̄``
     (``[[m̄ S₀², M_j], [M_jᵀ, m̄ R]] ⪰ 0``) and, for an unbounded validity region,
-    ``X ⪯ 10³ x_z R`` (see [shape_units][tstoolbox.lmi.domain.shape_units]). (Until
+    ``X ⪯ 10³ x_z R`` (see ``tstoolbox.lmi.domain.shape_units``). (Until
     issue 9 they were ``‖M_j‖₂ ≤ m̄`` and ``X ⪯ x̄ I`` with ``m̄`` from ``‖A‖/‖B‖`` and the
     largest half-width: states rescaled by ``diag(1e-3, 1e2)`` made ``m̄ ≈ 1.6e11`` and the
     bound's LMI span 17 decades in the solved coordinates, and the solver returned faces
@@ -413,7 +420,7 @@ def domain_synthesis(
     m_bound : float, optional
         ``‖M_j R^{-1/2}‖₂ ≤ m_bound`` (default: ``‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ 1e3 · max(1, ‖A_z‖/
         ‖B_z S₀‖) · x_z`` in the shape coordinates ``z = R^{-1/2} x`` and canonical input units
-        ``S₀``, see [shape_units][tstoolbox.lmi.domain.shape_units]: it does not depend on the
+        ``S₀``, see ``tstoolbox.lmi.domain.shape_units``: it does not depend on the
         units of states, inputs or time).
     rtol, max_solves
         Bisection tolerance and budget.
@@ -482,9 +489,12 @@ def domain_synthesis(
     base = DomainProblem(model, v, reg, combos, cond, R, mu, mb, 0.0, m_weight, x_z)
     checked: dict[float, Certificate] = {}
 
+    scalings: dict[float, Any] = {}  # the coordinates each s was solved in
+
     def solve(s: float) -> tuple[str, Certificate]:
-        cert = solve_problem(base.at(s), opts, t_start=t0).certificate
-        return bracket_status(cert), cert
+        sol = solve_problem(base.at(s), opts, t_start=t0)
+        scalings[s] = sol.scaling
+        return bracket_status(sol.certificate), sol.certificate
 
     def tighten(cert: Certificate, s: float) -> float | None:
         X = np.asarray(cert.X)
@@ -498,8 +508,9 @@ def domain_synthesis(
             pc = base.at(c)
             prog = LMIProgram()
             pc.build(prog, pc.data())
-            c2 = recheck(cert, prog, pc.check_values(dict(cert.variables), {"K": cert.K}),
-                         opts.margin, pc.description())
+            cv = pc.check_values(dict(cert.variables), {"K": cert.K})
+            c2 = recheck(cert, prog, cv, opts.margin, pc.description(),
+                         solved=solved_program(pc, scalings.get(s), cv))
             if c2 is not None:
                 checked[c] = c2
                 return c

@@ -45,6 +45,7 @@ from .certificate import Certificate, CertificateFields
 from .options import SolveOptions, merge_options
 from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
+from ._combine import default_bound, norm_bound
 from .program import Aff, LMIProgram, bmat
 from .relaxations import Combination, get_relaxation
 from .stability import check_model
@@ -56,11 +57,22 @@ class FuzzyLyapunovSynthesis(Problem):
     """The theorem: variables ``X_k, M_k, Y`` and the LMIs of the module docstring.
 
     A pipeline problem: ``X_k`` and ``Y`` carry the law of ``X`` (``("T", "T")``), ``M_k`` that
-    of ``M`` (``(None, "T")``); the data carry ``Bn = B / max_i ‖B_i‖`` (role "B") and the
-    solved ``M̃ = max‖B‖ · M``.
+    of ``M = K X`` (``("S", "T")``).
+
+    Units (issue 9). Input units ``u = S ũ``: ``B → B S``, ``M_k = S M̃_k T``, every ``Υ_ij``
+    the same matrix; the bound on ``M_k`` is imposed on the original ``M_k`` (default in the
+    model's canonical input units ``S₀``, as in [pdc_synthesis][tstoolbox.pdc_synthesis]):
+    ``input_scalable``. Time units (``A, B → c A, c B``): the decay rate and the membership-rate
+    bounds are rates, ``α → c α``, ``φ_k → c φ_k`` (built with ``d.region_scale``); then at the
+    same ``X_k``, ``M_k``, ``Y`` every ``Υ_ij + Φ`` is ``c`` times itself and ``X_k ≻ 0``,
+    ``X_k + Y ≻ 0`` are unchanged (a Liu–Zhang slack maps back as ``("T", "T", −1)``):
+    ``time_scalable``. (Until issue 9 the data carried ``B / max_i ‖B_i‖``, which made one
+    input's units irrelevant but not those of several inputs, nor time.)
     """
 
     name = "fuzzy_lyapunov_synthesis"
+    input_scalable = True
+    time_scalable = True
 
     def __init__(self, model: TSModel, hdot_bound: Any, region: Region | None = None,
                  relaxation: Any = "tanaka-wang", *, decay_rate: float | None = None,
@@ -95,26 +107,24 @@ class FuzzyLyapunovSynthesis(Problem):
             raise InvalidInputError(f"the decay rate must be >= 0; received {self.alpha:g}.")
         self.region = region
         A, B = model.A, model.B
-        a_scale = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
-        self.b_scale = float(np.linalg.norm(B, 2, axis=(1, 2)).max())
-        if not self.b_scale > 0:
+        if not float(np.linalg.norm(B, 2, axis=(1, 2)).max()) > 0:
             raise InvalidInputError("model.B is zero at every vertex: there is nothing to design.")
-        self.m_bound = (1e3 * max(1.0, a_scale / self.b_scale) if m_bound is None
-                        else as_positive_scalar(m_bound, "m_bound"))
+        self.m_bound, self.m_weight = default_bound(model, m_bound, "m_bound")
         self.y_bound = as_positive_scalar(y_bound, "y_bound")
         self.combos: list[Combination] = self.relaxation.combinations(r)
         self.conditions = self.relaxation.name
-        self._data = StateData(model, Bn=(B / self.b_scale, "B"))
+        self._data = StateData(model)
 
     def data(self) -> StateData:
         return self._data
 
     def build(self, prog: LMIProgram, d: StateData) -> None:
         """Declare ``X_k``, ``M_k``, ``Y`` and add every LMI for the data ``d``."""
-        A, B = d.A, d["Bn"]
+        A, B = d.A, d.B
         r, n, m = A.shape[0], A.shape[1], B.shape[2]
+        rs = d.region_scale  # time units: α, φ_k → c α, c φ_k (rates)
         X = [prog.symmetric(f"X{k}", n, scale=("T", "T")) for k in range(r)]
-        M = [prog.full(f"M{k}", m, n, scale=(None, "T")) for k in range(r)]
+        M = [prog.full(f"M{k}", m, n, scale=("S", "T")) for k in range(r)]
         Y = prog.symmetric("Y", n, scale=("T", "T"))
         I = np.eye(n)
         Phi: Aff = Aff(np.zeros((n, n)))
@@ -123,37 +133,37 @@ class FuzzyLyapunovSynthesis(Problem):
             # strict (X_k + Y ≻ 0): at the boundary a non-strict check is at the mercy of the
             # rounding of the state scaling; the strict one costs only the margin
             prog.add(f"X{k} + Y > 0", -(X[k] + Y), "strict", f"X_{k} + Y ≻ 0")
-            Phi = Phi + float(self.phi[k]) * (X[k] + Y)
+            Phi = Phi + float(self.phi[k]) * rs * (X[k] + Y)
         terms = []
         for combo in self.combos:
             S: Aff = Aff(np.zeros((n, n)))
             for i, j, w in combo.weights:
-                S = S + w * (A[i] @ X[j] + B[i] @ M[j] + self.alpha * X[j])
+                S = S + w * (A[i] @ X[j] + B[i] @ M[j] + self.alpha * rs * X[j])
             terms.append((combo, S + S.T + combo.total * Phi))
         self.relaxation.add_lmis(
             prog, terms, tag=f"HalfPlane({self.alpha:g})",
             formula="  with Υ_ij = A_iX_j + X_jA_iᵀ + B_iM_j + M_jᵀB_iᵀ + 2αX_j + Φ, "
-            "Φ = Σ φ_k (X_k + Y)")
-        mb = self.m_bound * self.b_scale
+            "Φ = Σ φ_k (X_k + Y)", scale=("T", "T", -1))
+        w = self.m_weight * d.input_scale  # on the original M_k = S M̃_k
         for k in range(r):
             prog.add(f"normalization X{k} <= I", X[k] - I, "normalization", f"X_{k} ⪯ I")
-            prog.add(f"M bound M{k}", -bmat([[mb * np.eye(m), M[k]], [M[k].T, mb * I]]),
+            prog.add(f"M bound M{k}", -norm_bound(M[k], self.m_bound, w, I),
                      "normalization", "‖M_k‖₂ ≤ m_bound")
             prog.initial[f"X{k}"] = 0.5 * I
         prog.add("Y bound", -bmat([[self.y_bound * I, Y], [Y, self.y_bound * I]]),
                  "normalization", "‖Y‖₂ ≤ y_bound")
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
-        """``{"X": (r, n, n), "M": (r, m, n), "Y": (n, n)}`` (``M = M̃ / max‖B_i‖``)."""
+        """``{"X": (r, n, n), "M": (r, m, n), "Y": (n, n)}``."""
         r = d.r
         return {"X": np.stack([values[f"X{k}"] for k in range(r)]),
-                "M": np.stack([values[f"M{k}"] for k in range(r)]) / self.b_scale,
+                "M": np.stack([values[f"M{k}"] for k in range(r)]),
                 "Y": np.asarray(values["Y"])}
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
-        out = dict(values)
+        out = dict(values)  # from what the user receives (slack matrices as received)
         for k, Mk in enumerate(outputs["M"]):
-            out[f"M{k}"] = self.b_scale * Mk
+            out[f"M{k}"] = np.asarray(Mk)
         return out
 
     def lyapunov(self, values: Any) -> tuple[Any, Any]:
@@ -285,7 +295,8 @@ def fuzzy_lyapunov_synthesis(
     decay_rate : float, optional
         Same as ``region=HalfPlane(decay_rate)``.
     m_bound, y_bound : float, optional
-        Bounds on ``‖M_k‖₂`` (default ``1e3 · max(1, ‖A‖/‖B‖)``) and ``‖Y‖₂``, with
+        Bounds on ``‖M_k‖₂`` (default ``1e3 · max(1, ‖A‖/‖B‖)`` in the model's canonical input
+        units, as in [pdc_synthesis][tstoolbox.pdc_synthesis]) and ``‖Y‖₂``, with
         ``X_k ⪯ I`` (the conditions are homogeneous; these only bound the cone).
     options : SolveOptions, optional
     **solve_options

@@ -87,7 +87,9 @@ from ._combine import (
     as_vertex_stack,
     bracket_status,
     combos_for,
+    norm_bound,
     recheck,
+    solved_program,
     validity_note,
 )
 from .bisect import BisectionResult, bisect_certified
@@ -98,7 +100,7 @@ from .pipeline import solve_problem
 from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat, kron
 from .relaxations import Combination, get_relaxation
-from .scaling import lyapunov_hint
+from .scaling import choose_unit_scaling, lyapunov_hint
 from .stability import check_model
 from .verify import check_gains
 
@@ -260,26 +262,45 @@ class HinfProblem(Problem):
 
     Synthesis (``K is None``: ``M_j = K_j X`` are decision matrices); the subclass
     [HinfAnalysisProblem][tstoolbox.lmi.hinf.HinfAnalysisProblem] has given gains.
+
+    Units (issue 9). **Inputs** ``u = S ũ``: ``B → B S``, ``Dzu → Dzu S`` (role ``"Du"``),
+    given gains ``K → S⁻¹ K`` (role ``"K"``), ``M_j = S M̃_j T``: every ``Υ_ij`` is the same
+    matrix at the mapped values; the bound on ``M_j`` is imposed on the original ``M_j``
+    (congruence by ``S⁻¹``), the default in canonical input units ``S₀`` as in
+    [pdc_synthesis][tstoolbox.pdc_synthesis]. **Time** (continuous, ``A, B, Bw → c A, c B,
+    c Bw``, ``Bw`` role ``"Bw"``; ``Cz``, ``Dzu``, ``Dzw`` and γ unchanged — the L2 gain of
+    ``G(s/c)`` is that of ``G``): at the same ``X``, ``M_j`` and ``τ̃ = τ / c`` the scaled
+    block is ``Υ̃ = c⁻¹ E Υ E`` with ``E = diag(c I_n, I_nw, I_nz)`` — a congruence, so the
+    law of ``τ`` is ``τ = c τ̃`` (``(None, None, 1)``) and a Liu–Zhang slack block maps back as
+    ``X_ij = c E⁻¹ X̃_ij E⁻¹ = diag(T/c, I, I) X̃_ij diag(T, c I, c I)``; the region LMIs are
+    ``c`` times themselves at the same ``X``, ``M_j`` (slack ``("T", "T", -1)``), ``X ≻ 0`` and
+    ``X ⪯ I`` unchanged. Both laws are exact, so the problem declares ``input_scalable`` and
+    ``time_scalable`` (discrete models have no time unit).
     """
 
     name = "hinf_synthesis"
+    input_scalable = True
+    time_scalable = True
 
     def __init__(self, d: _Data, K: np.ndarray | None, combos: list[Combination],
                  conditions: str, region: Region | None, m_bound: float | None,
-                 gamma: float, max_gain: float | None = None, x_bound: float = 1e4) -> None:
+                 gamma: float, max_gain: float | None = None, x_bound: float = 1e4,
+                 m_weight: np.ndarray | None = None) -> None:
         self.d, self.K, self.combos, self.conditions = d, K, combos, conditions
         self.region, self.m_bound, self.gamma = region, m_bound, float(gamma)
         self.max_gain, self.x_bound = max_gain, x_bound
+        self.m_weight = (np.ones(d.model.n_inputs) if m_weight is None
+                         else np.asarray(m_weight, dtype=float))
         arrays: dict[str, tuple[Any, str | None]] = {
-            "Bw": (d.Bw, "B"), "Cz": (d.Cz, "C"), "Dzu": (d.Dzu, None), "Dzw": (d.Dzw, None)}
+            "Bw": (d.Bw, "Bw"), "Cz": (d.Cz, "C"), "Dzu": (d.Dzu, "Du"), "Dzw": (d.Dzw, None)}
         if K is not None:
-            arrays["K"] = (K, "C")
+            arrays["K"] = (K, "K")
         self._data = StateData(d.model, **arrays)
 
     def at(self, gamma: float) -> HinfProblem:
         """The same problem at another γ."""
         return type(self)(self.d, self.K, self.combos, self.conditions, self.region,
-                          self.m_bound, gamma, self.max_gain, self.x_bound)
+                          self.m_bound, gamma, self.max_gain, self.x_bound, self.m_weight)
 
     def data(self) -> StateData:
         return self._data
@@ -289,10 +310,10 @@ class HinfProblem(Problem):
         A, B = d.A, d.B
         Bw, Cz, Dzu, Dzw = d["Bw"], d["Cz"], d["Dzu"], d["Dzw"]
         X = prog.symmetric("X", n, scale=("T", "T"))
-        tau = prog.symmetric("tau", 1)
+        tau = prog.symmetric("tau", 1, scale=(None, None, 1))  # τ = c τ̃ (time units)
         K = d.get("K")
         Ms = None if K is not None else [
-            prog.full(f"M{j + 1}", m, n, scale=(None, "T")) for j in range(r)]
+            prog.full(f"M{j + 1}", m, n, scale=("S", "T")) for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         prog.add("tau > 0", -tau, "strict", "τ ≻ 0")
         discrete = d.is_discrete
@@ -309,14 +330,21 @@ class HinfProblem(Problem):
             return bounded_real_lmi(GX, Bw[i], CX, Dzw[i], X, gamma, discrete, tau=tau)
 
         # in scaled states Υ̃_ij = D⁻¹ Υ_ij D⁻¹ with D = diag(T, I_nw, I_nz) (continuous) or
-        # diag(T, I_nw, T, I_nz) (discrete): the law of a relaxation's slack blocks
+        # diag(T, I_nw, T, I_nz) (discrete): the law of a relaxation's slack blocks; time
+        # units (continuous) add Υ = c E⁻¹ Υ̃ E⁻¹, E = diag(c I_n, I, I) (class docstring)
         nw, nz = Bw.shape[2], Cz.shape[1]
-        side = ("T", nw, "T", nz) if discrete else ("T", nw, nz)
+        law: tuple[Any, ...]
+        if discrete:
+            side = ("T", nw, "T", nz)
+            law = (side, side)
+        else:
+            law = ((("T", -1), nw, nz), ("T", (nw, 1), (nz, 1)))
         add_relaxed(prog, "hinf", self.combos, ups,
                     "Υ_ij = τ·(bounded real lemma of (A_i + B_i K_j, Bw_i, Cz_i + Dzu_i K_j, "
-                    "Dzw_i) at X/τ)", scale=(side, side))
+                    "Dzw_i) at X/τ)", scale=law)
         if self.region is not None:
-            add_combination_lmis(prog, self.region, X, self.combos, A, B, K=K, Ms=Ms)
+            add_combination_lmis(prog, self.region, X, self.combos, A, B, K=K, Ms=Ms,
+                                 region_scale=d.region_scale, slack_scale=("T", "T", -1))
         prog.initial["tau"] = np.eye(1)
         if self.max_gain is None:
             # homogeneous in (X, M, τ): X ⪯ I without loss of generality
@@ -329,9 +357,14 @@ class HinfProblem(Problem):
             prog.initial["X"] = 2.0 * np.eye(n)
         if Ms is not None:
             assert self.m_bound is not None
-            mb = self.m_bound if self.max_gain is None else self.max_gain
+            # on the original M_j = S M̃_j (the default m_bound in canonical input units S₀:
+            # ‖S₀⁻¹ M_j‖ ≤ m̄); the state side in the solved coordinates, as X ⪯ I
+            if self.max_gain is None:
+                mb, w = self.m_bound, self.m_weight * d.input_scale
+            else:
+                mb, w = self.max_gain, d.input_scale
             for j, Mj in enumerate(Ms):
-                F = -bmat([[mb * np.eye(m), Mj], [Mj.T, mb * np.eye(n)]])
+                F = -norm_bound(Mj, mb, w, np.eye(n))
                 prog.add(f"M bound M{j + 1}", F, "nonstrict", "‖M_j‖₂ ≤ m_bound")
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
@@ -496,10 +529,12 @@ def _run(problem: HinfProblem, opts: SolveOptions, t0: float, gamma: float | Non
          start: float) -> tuple[float, Certificate, BisectionResult | None]:
     checked: dict[float, Certificate] = {}
     last: list[Certificate] = []
+    scalings: dict[float, Any] = {}  # the coordinates each γ was solved in
 
     def solve(g: float) -> tuple[str, Certificate]:
         sol = solve_problem(problem.at(g), opts, t_start=t0)
         last[:] = [sol.certificate]
+        scalings[g] = sol.scaling
         return bracket_status(sol.certificate), sol.certificate
 
     def tighten(cert: Certificate, g: float) -> float | None:
@@ -515,9 +550,13 @@ def _run(problem: HinfProblem, opts: SolveOptions, t0: float, gamma: float | Non
             pg = problem.at(gt)
             prog = LMIProgram()
             pg.build(prog, pg.data())
-            c2 = recheck(cert, prog, pg.check_values(values, {"K": K}), opts.margin,
+            cv = pg.check_values(values, {"K": K})
+            # the margin rule in the coordinates of the solve (as the certificate's own
+            # checks), the equilibrated final check in the original ones
+            c2 = recheck(cert, prog, cv, opts.margin,
                          pg.description() + f" (γ tightened from {g:.6g}: the exact γ these "
-                         "X, M certify, re-checked with the margin rule)")
+                         "X, M certify, re-checked with the margin rule)",
+                         solved=solved_program(pg, scalings.get(g), cv))
             if c2 is not None:
                 checked[gt] = dataclasses.replace(c2, extra=MappingProxyType({"gamma": gt}))
                 return gt
@@ -733,8 +772,8 @@ def hinf_synthesis(
         with very large gains, whose closed loops are then hard to *analyse* with the required
         relative margin (the terms of ``(A_i + B_i K_j) X`` cancel).
     m_bound : float, optional
-        ``‖M_j‖₂ ≤ m_bound`` with ``X ⪯ I`` (well-posedness; default ``1e3 · max(1, ‖A‖/‖B‖)``,
-        as in [pdc_synthesis][tstoolbox.pdc_synthesis]).
+        ``‖M_j‖₂ ≤ m_bound`` with ``X ⪯ I`` (well-posedness; default ``1e3 · max(1, ‖A‖/‖B‖)``
+        in the model's canonical input units, as in [pdc_synthesis][tstoolbox.pdc_synthesis]).
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields (``solver=``, ``margin=``,
@@ -761,11 +800,18 @@ def hinf_synthesis(
                                        solve_options)
     model = d.model
     combos, cond = combos_for(get_relaxation(relaxation), model.n_vertices, [model.B, d.Dzu])
+    # the default bound in the model's canonical input units S₀ (as pdc_synthesis):
+    # ‖S₀⁻¹ M_j‖₂ ≤ 1e3 · max(1, ‖A‖/‖B S₀‖), so that B × 10^k (M_j × 10^−k) is the same bound
+    unit = choose_unit_scaling(StateData(model), inputs=True, time=False)
+    s0 = np.ones(model.n_inputs) if unit is None or unit.inputs is None else unit.inputs
     a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
-    b = max(float(np.linalg.norm(model.B, 2, axis=(1, 2)).max()), 1e-300)
-    mb = 1e3 * max(1.0, a / b) if m_bound is None else as_positive_scalar(m_bound, "m_bound")
+    b = max(float(np.linalg.norm(model.B * s0, 2, axis=(1, 2)).max()), 1e-300)
+    if m_bound is None:
+        mb, mw = 1e3 * max(1.0, a / b), 1.0 / s0
+    else:
+        mb, mw = as_positive_scalar(m_bound, "m_bound"), np.ones(model.n_inputs)
     kb = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
-    problem = HinfProblem(d, None, combos, cond, reg, mb, 1.0, kb)
+    problem = HinfProblem(d, None, combos, cond, reg, mb, 1.0, kb, m_weight=mw)
     lower = float(np.linalg.norm(d.Dzw, 2, axis=(1, 2)).max())
     reason = "max_i ‖Dzw_i‖ (the frozen loop's norm at infinite frequency)"
     g, cert, res = _run(problem, opts, t0, g0, rt, ms, lower, reason, _start(d, lower))

@@ -57,6 +57,7 @@ from .certificate import Certificate, CertificateFields
 from .options import SolveOptions, merge_options
 from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
+from ._combine import default_bound, norm_bound
 from .program import Aff, LMIProgram, bmat
 from .relaxations import Combination, get_relaxation
 from .stability import check_model
@@ -77,13 +78,19 @@ class NonQuadraticSynthesis(Problem):
     """The theorem: variables ``P_k, G_k, F_k`` and the LMIs ``Σ w Υ_ijk ≺ 0`` (module docstring).
 
     A pipeline problem: `build` declares ``P_k``, ``G_k`` with the law of ``X``
-    (``("T", "T")``) and ``F_k`` with the law of ``M`` (``(None, "T")``) and adds the LMIs
-    from the data only; `read_back` returns ``F``, ``G``, ``P``. The data carry
-    ``Bn = B / max_i ‖B_i‖`` (role "B"; the solved ``F̃ = max‖B‖ · F``, so ``Bn F̃ = B F``):
-    the verdict does not depend on the units of ``u``.
+    (``("T", "T")``) and ``F_k`` with the law of ``M`` (``("S", "T")``) and adds the LMIs
+    from the data only; `read_back` returns ``F``, ``G``, ``P``.
+
+    Units (issue 9). Input units ``u = S ũ``: ``B → B S``, ``F_k = S F̃_k T``, every
+    ``Υ_ijk`` the same matrix; the bound ``‖F_k‖ ≤ f_bound`` is imposed on the original
+    ``F_k`` (default in the model's canonical input units ``S₀``, as in
+    [pdc_synthesis][tstoolbox.pdc_synthesis]): ``input_scalable``. Discrete models have no
+    time unit. (Until issue 9 the data carried ``B / max_i ‖B_i‖``, which made one input's
+    units irrelevant but not those of several inputs in different units.)
     """
 
     name = "nonquadratic_synthesis"
+    input_scalable = True
 
     def __init__(self, model: TSModel, region: Region | None = None,
                  relaxation: Any = "tanaka-wang", *, decay_rate: float | None = None,
@@ -105,28 +112,24 @@ class NonQuadraticSynthesis(Problem):
             region = region & Disk(0.0, 1.0)
         self.region = region
         self.disks = _disks(region)
-        A, B = model.A, model.B
-        a_scale = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
-        self.b_scale = float(np.linalg.norm(B, 2, axis=(1, 2)).max())
-        if not self.b_scale > 0:
+        if not float(np.linalg.norm(model.B, 2, axis=(1, 2)).max()) > 0:
             raise InvalidInputError("model.B is zero at every vertex: there is nothing to design.")
-        self.f_bound = (1e3 * max(1.0, a_scale / self.b_scale) if f_bound is None
-                        else as_positive_scalar(f_bound, "f_bound"))
+        self.f_bound, self.f_weight = default_bound(model, f_bound, "f_bound")
         self.g_bound = as_positive_scalar(g_bound, "g_bound")
         self.combos: list[Combination] = self.relaxation.combinations(model.n_vertices)
         self.conditions = self.relaxation.name
-        self._data = StateData(model, Bn=(B / self.b_scale, "B"))
+        self._data = StateData(model)
 
     def data(self) -> StateData:
         return self._data
 
     def build(self, prog: LMIProgram, d: StateData) -> None:
         """Declare ``P_k``, ``G_k``, ``F_k`` and add every LMI for the data ``d``."""
-        A, B = d.A, d["Bn"]
+        A, B = d.A, d.B
         r, n, m = A.shape[0], A.shape[1], B.shape[2]
         P = [prog.symmetric(f"P{k}", n, scale=("T", "T")) for k in range(r)]
         G = [prog.full(f"G{k}", n, n, scale=("T", "T")) for k in range(r)]
-        F = [prog.full(f"F{k}", m, n, scale=(None, "T")) for k in range(r)]
+        F = [prog.full(f"F{k}", m, n, scale=("S", "T")) for k in range(r)]
         I = np.eye(n)
         for k in range(r):
             prog.add(f"P{k} > 0", -P[k], "strict", f"P_{k} ≻ 0")
@@ -151,29 +154,29 @@ class NonQuadraticSynthesis(Problem):
         # homogeneous conditions: normalize, and bound G and F (well-posedness only: these bound
         # the cone of solutions and are no part of the theorem, so they are "normalization"
         # LMIs, which the certificate does not judge)
-        fb = self.f_bound * self.b_scale
+        w = self.f_weight * d.input_scale  # on the original F_k = S F̃_k
         for k in range(r):
             prog.add(f"normalization P{k} <= I", P[k] - I, "normalization", f"P_{k} ⪯ I")
             prog.add(f"G bound G{k}", -bmat([[self.g_bound * I, G[k]], [G[k].T, self.g_bound * I]]),
                      "normalization", "‖G_k‖₂ ≤ g_bound")
-            prog.add(f"F bound F{k}", -bmat([[fb * np.eye(m), F[k]], [F[k].T, fb * I]]),
-                     "normalization", "‖F_k‖₂ ≤ f_bound (in units of B / max‖B_i‖)")
+            prog.add(f"F bound F{k}", -norm_bound(F[k], self.f_bound, w, I),
+                     "normalization", "‖F_k‖₂ ≤ f_bound")
             prog.initial[f"P{k}"] = 0.5 * I
             prog.initial[f"G{k}"] = 0.5 * I
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
-        """``{"P": (r, n, n), "G": (r, n, n), "F": (r, m, n)}`` (``F = F̃ / max‖B_i‖``)."""
+        """``{"P": (r, n, n), "G": (r, n, n), "F": (r, m, n)}``."""
         r = d.r
         P = np.stack([values[f"P{k}"] for k in range(r)])
         G = np.stack([values[f"G{k}"] for k in range(r)])
-        F = np.stack([values[f"F{k}"] for k in range(r)]) / self.b_scale
+        F = np.stack([values[f"F{k}"] for k in range(r)])
         return {"P": P, "G": G, "F": F}
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
-        # from what the user receives: F̃_k = max‖B‖ · F_k (slack matrices as received)
+        # from what the user receives (slack matrices as received)
         out = dict(values)
         for k, Fk in enumerate(outputs["F"]):
-            out[f"F{k}"] = self.b_scale * Fk
+            out[f"F{k}"] = np.asarray(Fk)
         return out
 
     def lyapunov(self, values: Any) -> tuple[Any, Any]:
@@ -306,7 +309,8 @@ def nonquadratic_synthesis(
     decay_rate : float, optional
         ``α > 0``: intersect ``region`` with ``Disk(0, exp(−α dt))``.
     f_bound, g_bound : float, optional
-        Bounds on ``‖F_k‖₂`` (default ``1e3 · max(1, ‖A‖/‖B‖)``) and ``‖G_k‖₂`` (1e3), with
+        Bounds on ``‖F_k‖₂`` (default ``1e3 · max(1, ‖A‖/‖B‖)`` in the model's canonical input
+        units) and ``‖G_k‖₂`` (1e3), with
         ``P_k ⪯ I``: the conditions are homogeneous, these keep the variables bounded.
     options : SolveOptions, optional
     **solve_options

@@ -57,6 +57,7 @@ from .pipeline import solve_problem
 from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat
 from .relaxations import get_relaxation
+from .scaling import choose_unit_scaling
 from .stability import check_model
 from .synthesis import PDCDesign, pdc_synthesis
 from .verify import verify_pdc
@@ -218,7 +219,8 @@ def observer_synthesis(
         conservative but keeps the gains implementable (the margin-maximizing solve otherwise
         returns the largest gains ``n_bound`` allows).
     n_bound : float, optional
-        ``‖N_i‖₂ ≤ n_bound`` with ``P ⪯ I`` (default ``1e3 · max(1, ‖A‖/‖C‖)``).
+        ``‖N_i‖₂ ≤ n_bound`` with ``P ⪯ I`` (default ``1e3 · max(1, ‖A‖/‖C‖)`` in the model's
+        canonical time units, see `ObserverProblem`).
     p_bound : float
         With ``max_gain``: ``I ⪯ P ⪯ p_bound I``.
     options : SolveOptions, optional
@@ -258,9 +260,22 @@ def observer_synthesis(
 
 
 class ObserverProblem(Problem):
-    """Common ``P ≻ 0`` with the region LMI of the transposed error dynamics, ``N_i = P L_i``."""
+    """Common ``P ≻ 0`` with the region LMI of the transposed error dynamics, ``N_i = P L_i``.
+
+    Units (issue 9). The conditions do not contain ``B`` (``u`` cancels in the error
+    dynamics), so input units change nothing: ``input_scalable``. Time units (continuous,
+    ``A → c A``, regions ``L → c L``): the observer gain is a rate, ``L_i → c L_i``, so at the
+    same ``P`` and ``Ñ_i = c N_i`` every region LMI is ``c`` times itself — the law of ``N_i``
+    is ``(Tinv, None, −1)`` (``N = T⁻¹ Ñ / c``), a Liu–Zhang slack ``("Tinv", "Tinv", −1)``,
+    and the bound ``‖N_i‖ ≤ n̄`` is imposed on the original ``N_i`` (``‖Ñ_i‖ ≤ c n̄``) with
+    the default ``n̄`` stated in the model's canonical time units ``c₀``
+    (``n̄ = 10³ max(1, c₀‖A‖/‖C‖) / c₀``, ``c₀ = 1`` for data of ordinary size):
+    ``time_scalable``.
+    """
 
     name = "observer_synthesis"
+    input_scalable = True
+    time_scalable = True
 
     def __init__(self, model: TSModel, C: Any, region: Any, relaxation: Any, *,
                  decay_rate: Any = None, max_gain: Any = None, n_bound: Any = None,
@@ -280,7 +295,11 @@ class ObserverProblem(Problem):
         self.combos, self.conditions = combos_for(self.relaxation, r, [self.Cs])
         a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
         c = max(float(np.linalg.norm(self.Cs, 2, axis=(1, 2)).max()), 1e-300)
-        self.n_bound = (1e3 * max(1.0, a / c) if n_bound is None
+        # the default in canonical time units c₀ (N = P L is a rate): A × 10^k, L × 10^k give
+        # the same bound on N × 10^k
+        unit = choose_unit_scaling(StateData(model), inputs=False, time=True)
+        c0 = 1.0 if unit is None else float(unit.time)
+        self.n_bound = (1e3 * max(1.0, c0 * a / c) / c0 if n_bound is None
                         else as_positive_scalar(n_bound, "n_bound"))
         self.max_gain = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
         self.p_bound = as_positive_scalar(p_bound, "p_bound")
@@ -296,10 +315,13 @@ class ObserverProblem(Problem):
         A, Cs = d.A, d["Cs"]
         p = Cs.shape[1]
         P = prog.symmetric("P", n, scale=("Tinv", "Tinv"))
-        Ns = [prog.full(f"N{i + 1}", n, p, scale=("Tinv", None)) for i in range(r)]
+        # N = P L is a rate: Ñ = c N in time units c (class docstring)
+        Ns = [prog.full(f"N{i + 1}", n, p, scale=("Tinv", None, -1)) for i in range(r)]
         prog.add("P > 0", -P, "strict", "P ≻ 0")
+        rs = d.region_scale
         for part in self.region.parts:
             Lr, Mr = part.characteristic_matrices()
+            Lr = rs * Lr
 
             def ups(i: int, j: int, Lr: np.ndarray = Lr, Mr: np.ndarray = Mr) -> Aff:
                 return observer_region_lmi(Lr, Mr, P, A[i], Cs[j], Ns[i])
@@ -307,7 +329,8 @@ class ObserverProblem(Problem):
             # Υ̃_ij = (I_q ⊗ T) Υ_ij (I_q ⊗ T) in scaled states (P̃ = T P T, Ñ = T N): a
             # relaxation's slack blocks map back with the law of P
             add_relaxed(prog, f"observer {part!r}", self.combos, ups,
-                        "Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ", scale=("Tinv", "Tinv"))
+                        "Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ",
+                        scale=("Tinv", "Tinv", -1))
         nb = self.n_bound
         if self.max_gain is None:
             prog.add("normalization P <= I", P - np.eye(n), "normalization", "P ⪯ I")
@@ -317,6 +340,7 @@ class ObserverProblem(Problem):
             prog.add("P bound", P - self.p_bound * np.eye(n), "normalization", "P ⪯ p_bound I")
             prog.initial["P"] = 2.0 * np.eye(n)
             nb = self.max_gain
+        nb = nb * rs  # on the original N_i = Ñ_i / c
         for i, Ni in enumerate(Ns):
             F = -bmat([[nb * np.eye(n), Ni], [Ni.T, nb * np.eye(p)]])
             prog.add(f"N bound N{i + 1}", F, "nonstrict",

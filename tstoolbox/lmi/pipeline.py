@@ -94,11 +94,16 @@ class Solution:
         Decision matrices by name, in the original coordinates (read-only arrays).
     outputs : mapping
         What ``problem.read_back`` returned (gains, γ, …).
+    scaling : StateScaling or None
+        The states/inputs/time reduction of the solve whose answer this is.
     """
 
     certificate: Certificate
     values: Mapping[str, np.ndarray]
     outputs: Mapping[str, Any]
+    #: The reduction the kept answer was solved in (None: as built); its LMIs
+    #: (``certificate.lmis``) were judged in those coordinates.
+    scaling: StateScaling | None = None
 
     @property
     def status(self) -> str:
@@ -276,7 +281,7 @@ class _Run:
             original_margin=original_margin,
             original_lmis=original_checks,
         )
-        return Solution(cert, MappingProxyType(values), MappingProxyType(outputs))
+        return Solution(cert, MappingProxyType(values), MappingProxyType(outputs), scaling)
 
 
 def _relative_weights(cert: Certificate) -> np.ndarray | None:
@@ -369,6 +374,36 @@ def _second_opinion(run: _Run, sol: Solution, scaling: StateScaling | None, t0: 
     return sol
 
 
+def _with_units(run: _Run, problem: Problem, o: SolveOptions, base: StateScaling | None,
+                state: StateScaling | None) -> StateScaling | None:
+    """``base`` (units from the data) with the state scaling ``state``, and the units chosen
+    once more on the state-scaled data.
+
+    The first units come from norms in the user's state coordinates, which are not invariant
+    under a change of state units: with states in units 10³ and 10⁻³ ``‖A‖ ≈ 10⁶`` comes from
+    one off-diagonal entry, time units 10⁻⁶ follow, and after the state scaling every entry is
+    of size 10⁻⁶. The second choice (same rule: powers of ten, only beyond `DECADES`) brings
+    those data to unit size; for data already of unit size it is the identity, so a problem
+    and its copies rescaled by powers of ten still map to the same numbers.
+    """
+    scaling = state if base is None else base.with_state(state)
+    if state is None or o.scaling is None or o.scaling is False:
+        return scaling
+    if not (problem.input_scalable or problem.time_scalable):
+        return scaling
+    d2 = scaling.apply(run.d0) if scaling is not None else run.d0
+    more = choose_unit_scaling(d2, inputs=problem.input_scalable, time=problem.time_scalable)
+    if more is None:
+        return scaling
+    s0 = None if scaling is None else scaling.inputs
+    inputs = more.inputs if s0 is None else (s0 if more.inputs is None else s0 * more.inputs)
+    if inputs is not None and np.all(inputs == 1.0):
+        inputs = None
+    time0 = 1.0 if scaling is None else scaling.time
+    return StateScaling(None if scaling is None else scaling.state, inputs,
+                        time0 * more.time)
+
+
 def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
                   t0: float) -> tuple[Solution, StateScaling | None]:
     """Steps 1–7: the scaled solve and, when marginal, the retry in the answer's scaling."""
@@ -384,7 +419,7 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
     d1 = run.d0 if base is None else base.apply(run.d0)
     hint = _hint(problem, d1) if isinstance(o.scaling, str) else None
     state = choose_scaling(o.scaling, d1, hint)
-    scaling = state if base is None else base.with_state(state)
+    scaling = _with_units(run, problem, o, base, state)
     first = run.attempt(scaling)
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
         return first, scaling
@@ -398,8 +433,7 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
     sc2 = scaling_from_values(first.values, run.original_program())
     if sc2 is None:
         return first, scaling
-    if base is not None:
-        sc2 = base.with_state(sc2)
+    sc2 = _with_units(run, problem, o, base, sc2)
     second = run.attempt(sc2)
     c2 = second.certificate
     keep, other = _ranked(first, second)

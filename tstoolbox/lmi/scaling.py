@@ -104,6 +104,28 @@ class StateScaling:
             out[v.name] = val
         return out
 
+    def forward(self, values: Mapping[str, np.ndarray], prog: LMIProgram) -> dict[str, np.ndarray]:
+        """Decision matrices in original coordinates → those of the scaled problem ``prog``
+        (the inverse of `invert`, by the same declared laws)."""
+        t, sv, c = self.state, self.inputs, float(self.time)
+        out = dict(values)
+        for v in prog.variables:
+            if v.name not in values:
+                continue
+            val = np.asarray(values[v.name], dtype=float)
+            left, right = v.scale[:2]
+            dl = side_diagonal(left, t, val.shape[0], sv, c)
+            dr = side_diagonal(right, t, val.shape[1], sv, c)
+            if dl is not None:
+                val = val / dl[:, None]
+            if dr is not None:
+                val = val / dr[None, :]
+            p = law_power(v.scale)
+            if p and c != 1.0:
+                val = val / c**p
+            out[v.name] = val
+        return out
+
     def describe(self) -> str:
         """A note for the certificate's description."""
         parts = []
