@@ -40,12 +40,12 @@ from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import HalfPlane, Region, as_region
 from ..tsmodel import TSModel
+from ._combine import default_bound, norm_bound
 from ._membership_law import MembershipLaw
 from .certificate import Certificate, CertificateFields
 from .options import SolveOptions, merge_options
 from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
-from ._combine import default_bound, norm_bound
 from .program import Aff, LMIProgram, bmat
 from .relaxations import Combination, get_relaxation
 from .stability import check_model
@@ -106,8 +106,7 @@ class FuzzyLyapunovSynthesis(Problem):
         if self.alpha < 0:
             raise InvalidInputError(f"the decay rate must be >= 0; received {self.alpha:g}.")
         self.region = region
-        A, B = model.A, model.B
-        if not float(np.linalg.norm(B, 2, axis=(1, 2)).max()) > 0:
+        if not float(np.linalg.norm(model.B, 2, axis=(1, 2)).max()) > 0:
             raise InvalidInputError("model.B is zero at every vertex: there is nothing to design.")
         self.m_bound, self.m_weight = default_bound(model, m_bound, "m_bound")
         self.y_bound = as_positive_scalar(y_bound, "y_bound")

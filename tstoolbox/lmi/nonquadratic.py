@@ -52,12 +52,12 @@ from .._validation import as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import Disk, Region, as_region
 from ..tsmodel import TSModel
+from ._combine import default_bound, norm_bound
 from ._membership_law import MembershipLaw
 from .certificate import Certificate, CertificateFields
 from .options import SolveOptions, merge_options
 from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
-from ._combine import default_bound, norm_bound
 from .program import Aff, LMIProgram, bmat
 from .relaxations import Combination, get_relaxation
 from .stability import check_model
