@@ -193,6 +193,14 @@ def hinf_norm(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray,
     """
     import control
 
+    if dt is None:
+        # time units: ‖C (sI − cA)⁻¹ cB + D‖∞ = ‖C (sI − A)⁻¹ B + D‖∞ (s → c s), so the norm is
+        # computed for A, B brought to unit size by a power of ten — python-control's
+        # Hamiltonian bisection returned 3e-30 for a loop with A × 1e10 (issue 9)
+        a = float(np.linalg.norm(A, 2)) if A.size else 0.0
+        if a > 0 and np.isfinite(a):
+            c = 10.0 ** -round(np.log10(a))
+            A, B = A * c, B * c
     nw, nz = B.shape[1], C.shape[0]
     k = max(nw, nz)
     Bp = np.hstack([B, np.zeros((B.shape[0], k - nw))])

@@ -263,7 +263,9 @@ class ObserverProblem(Problem):
     """Common ``P ≻ 0`` with the region LMI of the transposed error dynamics, ``N_i = P L_i``.
 
     Units (issue 9). The conditions do not contain ``B`` (``u`` cancels in the error
-    dynamics), so input units change nothing: ``input_scalable``. Time units (continuous,
+    dynamics) and the state-scaling hint is the filter's (`scaling_hint`), so input units
+    change nothing and none are applied (``input_scalable`` stays False: the flag would only
+    rescale an unused ``B``). Time units (continuous,
     ``A → c A``, regions ``L → c L``): the observer gain is a rate, ``L_i → c L_i``, so at the
     same ``P`` and ``Ñ_i = c N_i`` every region LMI is ``c`` times itself — the law of ``N_i``
     is ``(Tinv, None, −1)`` (``N = T⁻¹ Ñ / c``), a Liu–Zhang slack ``("Tinv", "Tinv", −1)``,
@@ -274,7 +276,6 @@ class ObserverProblem(Problem):
     """
 
     name = "observer_synthesis"
-    input_scalable = True
     time_scalable = True
 
     def __init__(self, model: TSModel, C: Any, region: Any, relaxation: Any, *,
@@ -356,6 +357,23 @@ class ObserverProblem(Problem):
         out = {**values, "P": values["P"]}  # (+ a relaxation's slack matrices, as received)
         out.update({f"N{i + 1}": values["P"] @ Lg[i] for i in range(Lg.shape[0])})
         return out
+
+    def scaling_hint(self, d: StateData) -> np.ndarray | None:
+        """The error covariance of the Kalman–Bucy filter of the first vertex (unit noise
+        intensities): ``X`` of ``A X + X Aᵀ − X Cᵀ C X + I = 0`` (discrete: the dual DARE with
+        the sampled weights ``Q = dt I``, ``R = I / dt``), whose inverse is a Lyapunov matrix
+        ``P`` of the error — the observer's own hint. (The pipeline's default, the LQR Riccati
+        solution of ``(A, B)``, depends on the size of ``B``, which the conditions do not
+        contain: with ``B`` in other units it gave another state scaling.)"""
+        import scipy.linalg as sla
+
+        A0, C0 = d.A[0], d["Cs"][0]
+        n, p = A0.shape[0], C0.shape[0]
+        if d.is_discrete:
+            dt = float(d.model.dt or 1.0)
+            return np.asarray(sla.solve_discrete_are(A0.T, C0.T, dt * np.eye(n),
+                                                     np.eye(p) / dt))
+        return np.asarray(sla.solve_continuous_are(A0.T, C0.T, np.eye(n), np.eye(p)))
 
     def lyapunov(self, values: Any) -> tuple[Any, Any]:
         P = values.get("P")

@@ -152,13 +152,26 @@ def _decades(x: np.ndarray) -> np.ndarray:
     return np.where(np.abs(k) >= DECADES, k, 0)
 
 
+def _balancing(A: np.ndarray) -> np.ndarray:
+    """The diagonal ``D`` (powers of 2) balancing ``Σ_i |A_i|`` (LAPACK gebal, no
+    permutation); ones when balancing fails. Scaling ``A`` by a scalar gives the same ``D``."""
+    try:
+        _, (sc, _) = sla.matrix_balance(np.abs(A).sum(axis=0), permute=False, separate=True)
+    except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - defensive
+        return np.ones(A.shape[-1])
+    sc = np.asarray(sc, dtype=float)
+    return sc if np.all(np.isfinite(sc)) and np.all(sc > 0) else np.ones(A.shape[-1])
+
+
 def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScaling | None:
     """The input and time scaling (no state part) bringing ``d`` to unit size, or None.
 
     ``c = 10^(−k)``, ``k = round(log10 max_i ‖A_i‖₂)`` (continuous models, ``time``) and
     ``s_l = 10^(−k_l)``, ``k_l = round(log10(max_i ‖B_i e_l‖₂ / max_i ‖A_i‖₂))`` (``inputs``);
     each only when ``|k| ≥ DECADES``. Powers of ten, so that data rescaled by a power of ten
-    map to the numbers of the unscaled problem.
+    map to the numbers of the unscaled problem. The norms are those of the diagonally
+    balanced data ``D⁻¹ A_i D``, ``D⁻¹ B_i`` (``D`` balances ``Σ_i |A_i|``, powers of 2), so
+    that they do not depend on the units of the states (``D = I`` for balanced data).
 
     Examples
     --------
@@ -172,7 +185,15 @@ def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScali
     (10000000000.0, [10000000000.0])
     """
     A = np.asarray(d.A, dtype=float)
-    a = float(np.linalg.norm(A, 2, axis=(1, 2)).max()) if A.size else 0.0
+    if not (A.size and np.all(np.isfinite(A))):
+        return None
+    # the norms of the diagonally balanced data (D⁻¹ A_i D, D⁻¹ B_i; LAPACK gebal on Σ|A_i|,
+    # powers of 2), so that the choice does not depend on the units of the states: with
+    # states in units 10⁴ and 10⁻³, ‖A‖ ≈ 10⁷ comes from one entry, and units chosen from it
+    # left the scaled problem at 10⁻⁶ (time) or spoilt the state-scaling hint (inputs)
+    bal = _balancing(A)
+    Ab = A / bal[None, :, None] * bal[None, None, :]
+    a = float(np.linalg.norm(Ab, 2, axis=(1, 2)).max())
     if not (a > 0 and np.isfinite(a)):
         return None
     c = 1.0
@@ -180,7 +201,8 @@ def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScali
         c = float(10.0 ** -int(_decades(np.array(a))))
     s = None
     if inputs and d.m > 0:
-        b = np.linalg.norm(np.asarray(d.B, dtype=float), axis=1).max(axis=0)  # (m,)
+        Bb = np.asarray(d.B, dtype=float) / bal[None, :, None]
+        b = np.linalg.norm(Bb, axis=1).max(axis=0)  # (m,)
         k = _decades(b / a)
         if np.any(k):
             s = 10.0 ** (-k.astype(float))
