@@ -320,3 +320,31 @@ def test_nonquadratic_does_not_depend_on_input_units(relaxation: str) -> None:
         assert _nq_decrease(m, d, np.exp(-0.5 * 0.1)), label
         if label in OUTSIDE:
             assert run(fb, 100.0).status == far.status, label
+
+
+# ----------------------------------------------------------------------------- PDC, Liu–Zhang
+def test_liu_zhang_pdc_design_and_verification_in_time_units() -> None:
+    """pdc_synthesis / verify_pdc with Liu–Zhang slack matrices now take time units too (the
+    slack of region LMIs that are c times themselves maps back as ("T", "T", -1)). The optimal
+    margin t of the solve agrees to 1e-6 (measured 1.4e-8); the gains do not — measured 2.6 %:
+    with the slack matrices the margin-maximizing set is flat in K — so the loops are checked
+    on their own."""
+    ref = ts.pdc_synthesis(ts.TSModel.from_vertices(A_C, B_C), ts.HalfPlane(0.5),
+                           relaxation="liu-zhang")
+    assert ref.status == "feasible", ref.summary()
+    rng = np.random.default_rng(5)
+    H = np.vstack([np.eye(2), rng.dirichlet(np.ones(2), size=30)])
+    for f in FACTORS:
+        model = ts.TSModel.from_vertices(A_C * f, B_C * f)
+        d = ts.pdc_synthesis(model, ts.HalfPlane(0.5 * f), relaxation="liu-zhang")
+        assert d.status == "feasible" and "time scaled" in d.certificate.description, f
+        assert _close(d.certificate.t, ref.certificate.t), (f, d.certificate.t)
+        G = model.A[:, None] + np.einsum("inm,jmk->ijnk", model.B, d.K)
+        Acl = np.einsum("si,sj,ijnk->snk", H, H, G)
+        P = np.asarray(d.P)
+        L = np.swapaxes(Acl, 1, 2) @ P + P @ Acl + 2 * 0.5 * f * P
+        assert np.all(np.linalg.eigvalsh(L)[:, -1] < 0), f
+        c = ts.verify_pdc(model, d.K, ts.HalfPlane(0.5 * f), relaxation="liu-zhang")
+        assert c.status == "feasible", (f, c.summary())
+        far = ts.verify_pdc(model, d.K, ts.HalfPlane(50.0 * f), relaxation="liu-zhang")
+        assert far.status == "infeasible", (f, far.summary())

@@ -5,7 +5,8 @@
 1. **scale** — for problems that declare the laws, choose input and time units (powers of ten
    from the data norms, [choose_unit_scaling][tstoolbox.lmi.scaling.choose_unit_scaling]),
    then a diagonal state scaling ([choose_scaling][tstoolbox.lmi.scaling.choose_scaling]) on
-   those data, and apply them to the problem's data;
+   those data, then the units once more on the state-scaled data (`_with_units`), and apply
+   them to the problem's data;
 2. **build** — ``problem.build(prog, scaled_data)``;
 3. **solve** — the back end and solver from ``options`` ([resolve][tstoolbox.lmi.backends.resolve]),
    BLAS pinned to one thread;

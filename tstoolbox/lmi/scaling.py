@@ -13,10 +13,13 @@ Three diagonal changes of units, each leaving the verdict unchanged:
 Input and time scales are powers of ten chosen from the data norms (`choose_unit_scaling`):
 ``c = 10^(−k)`` with ``k = round(log10 max_i ‖A_i‖₂)`` and, per input column ``l``,
 ``s_l = 10^(−k_l)`` with ``k_l = round(log10(max_i ‖B_i e_l‖₂ / max_i ‖A_i‖₂))``, each used only
-when ``|k| ≥ DECADES``. Rounding ``log10`` makes the choice *canonical*: data rescaled by any
-power of ten (``B × 10¹⁰``, ``A, B × 10⁻¹⁰``) are mapped to the very numbers of the unscaled
-problem, so the solver sees the same problem and gives the same verdict. They apply only to
-problems that declare the laws (``Problem.input_scalable``, ``Problem.time_scalable``).
+when ``|k| ≥ DECADES``, the norms taken on the diagonally balanced data (``D⁻¹ A_i D``, so that
+the units of the states do not set them). Rounding ``log10`` makes the choice *canonical*: data
+rescaled by any power of ten (``B × 10¹⁰``, ``A, B × 10⁻¹⁰``) are mapped to the very numbers of
+the unscaled problem, so the solver sees the same problem and gives the same verdict. They apply
+only to problems that declare the laws (``Problem.input_scalable``, ``Problem.time_scalable``);
+a decision matrix whose value changes with the time unit declares powers of ``c`` in its law
+(``τ = c τ̃``: ``(None, None, 1)``, see ``tstoolbox.lmi.program.ScaleLaw``).
 
 The data transform by their role ([StateData][tstoolbox.lmi.problem.StateData]); each decision
 matrix maps back by the law it was declared with (``value = left · scaled · right``, see

@@ -33,9 +33,9 @@ reported as a checked non-strict LMI). With ``max_gain`` the normalization is
 ``I ⪯ X ⪯ x_bound I`` instead.
 
 Units. The problem declares input units (``u = S ũ``: ``M_j = S M̃_j T``, every bound imposed
-on the original ``M_j``) and, except with slack-matrix relaxations, time units (continuous:
-``A, B → c A, c B``, regions ``L → c L``, the same ``X``, ``M_j``), so the pipeline solves it in
-canonical units.
+on the original ``M_j``) and time units (continuous: ``A, B → c A, c B``, regions ``L → c L``,
+the same ``X``, ``M_j``; a slack-matrix relaxation's slack is ``c`` times as large in the solve,
+law ``("T", "T", -1)``), so the pipeline solves it in canonical units.
 
 State scaling. Every condition is written with data that carry their scaling role
 ([StateData][tstoolbox.lmi.problem.StateData]): the x0 set ``S`` and the ``I`` of ``X ⪯ x̄ I``,
@@ -281,10 +281,10 @@ class PDCSynthesis(Problem):
             model, **_x0_data(self.x0, n), **{"I_X": (np.eye(n), "X")},
             **({} if validity is None else {"H": (validity.H, "C")}))
         # input units: every bound on M_j is stated for the original M_j = S M̃_j (exactly);
-        # time units: the LMIs are c times themselves at the same (X, M_j) — unless the
-        # relaxation declares slack matrices (Liu–Zhang), which would scale with c
+        # time units: the LMIs are c times themselves at the same (X, M_j), a relaxation's
+        # slack matrices (Liu–Zhang) map back as ("T", "T", -1)
         self.input_scalable = True
-        self.time_scalable = not any(c.owner is not None for c in self.combos)
+        self.time_scalable = True
         self._notes: list[str] = []
         self._dropped = 0
 
@@ -300,7 +300,7 @@ class PDCSynthesis(Problem):
         rs = d.region_scale
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms,
-                                             region_scale=rs)
+                                             region_scale=rs, slack_scale=("T", "T", -1))
         if self.x0 is not None:
             notes.append(_x0_lmi(prog, X, self.x0, d))
             if self.keep_in_validity:
@@ -310,7 +310,7 @@ class PDCSynthesis(Problem):
             if not self.region.within_stability_region(d.is_discrete):
                 stab = default_region(d.is_discrete)
                 add_combination_lmis(prog, stab, X, self.combos, d.A, d.B, Ms=Ms,
-                                     region_scale=rs)
+                                     region_scale=rs, slack_scale=("T", "T", -1))
                 notes.append(f"stability LMIs on {stab!r} added for invariance")
         if self.input_bound is not None:
             mu = self.input_bound

@@ -109,9 +109,9 @@ class VerifyPDC(Problem):
         self._data = StateData(self.model, K=(self.K, "K"))
         self._dropped = 0
         # input units (B → B S, K → S⁻¹ K: the closed loop is unchanged) and time units (the
-        # LMIs are c times themselves at the same X) — unless the relaxation has slacks
+        # LMIs are c times themselves at the same X; a relaxation's slack ("T", "T", -1))
         self.input_scalable = True
-        self.time_scalable = not any(c.owner is not None for c in self.combos)
+        self.time_scalable = True
 
     def data(self) -> StateData:
         return self._data
@@ -119,7 +119,8 @@ class VerifyPDC(Problem):
     def build(self, prog: LMIProgram, d: StateData) -> None:
         X = lyapunov_variable(prog, d.n)
         self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B,
-                                             K=d["K"], region_scale=d.region_scale)
+                                             K=d["K"], region_scale=d.region_scale,
+                                             slack_scale=("T", "T", -1))
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         return {"K": np.array(self.K)}
