@@ -5,8 +5,7 @@
 1. **scale** — for problems that declare the laws, choose input and time units (powers of ten
    from the data norms, [choose_unit_scaling][tstoolbox.lmi.scaling.choose_unit_scaling]),
    then a diagonal state scaling ([choose_scaling][tstoolbox.lmi.scaling.choose_scaling]) on
-   those data, then the units once more on the state-scaled data (`_with_units`), and apply
-   them to the problem's data;
+   those data, and apply them to the problem's data;
 2. **build** — ``problem.build(prog, scaled_data)``;
 3. **solve** — the back end and solver from ``options`` ([resolve][tstoolbox.lmi.backends.resolve]),
    BLAS pinned to one thread;
@@ -375,36 +374,6 @@ def _second_opinion(run: _Run, sol: Solution, scaling: StateScaling | None, t0: 
     return sol
 
 
-def _with_units(run: _Run, problem: Problem, o: SolveOptions, base: StateScaling | None,
-                state: StateScaling | None) -> StateScaling | None:
-    """``base`` (units from the data) with the state scaling ``state``, and the units chosen
-    once more on the state-scaled data.
-
-    The first units come from norms in the user's state coordinates, which are not invariant
-    under a change of state units: with states in units 10³ and 10⁻³ ``‖A‖ ≈ 10⁶`` comes from
-    one off-diagonal entry, time units 10⁻⁶ follow, and after the state scaling every entry is
-    of size 10⁻⁶. The second choice (same rule: powers of ten, only beyond `DECADES`) brings
-    those data to unit size; for data already of unit size it is the identity, so a problem
-    and its copies rescaled by powers of ten still map to the same numbers.
-    """
-    scaling = state if base is None else base.with_state(state)
-    if state is None or o.scaling is None or o.scaling is False:
-        return scaling
-    if not (problem.input_scalable or problem.time_scalable):
-        return scaling
-    d2 = scaling.apply(run.d0) if scaling is not None else run.d0
-    more = choose_unit_scaling(d2, inputs=problem.input_scalable, time=problem.time_scalable)
-    if more is None:
-        return scaling
-    s0 = None if scaling is None else scaling.inputs
-    inputs = more.inputs if s0 is None else (s0 if more.inputs is None else s0 * more.inputs)
-    if inputs is not None and np.all(inputs == 1.0):
-        inputs = None
-    time0 = 1.0 if scaling is None else scaling.time
-    return StateScaling(None if scaling is None else scaling.state, inputs,
-                        time0 * more.time)
-
-
 def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
                   t0: float) -> tuple[Solution, StateScaling | None]:
     """Steps 1–7: the scaled solve and, when marginal, the retry in the answer's scaling."""
@@ -420,7 +389,7 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
     d1 = run.d0 if base is None else base.apply(run.d0)
     hint = _hint(problem, d1) if isinstance(o.scaling, str) else None
     state = choose_scaling(o.scaling, d1, hint)
-    scaling = _with_units(run, problem, o, base, state)
+    scaling = state if base is None else base.with_state(state)
     first = run.attempt(scaling)
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
         return first, scaling
@@ -434,7 +403,8 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
     sc2 = scaling_from_values(first.values, run.original_program())
     if sc2 is None:
         return first, scaling
-    sc2 = _with_units(run, problem, o, base, sc2)
+    if base is not None:
+        sc2 = base.with_state(sc2)
     second = run.attempt(sc2)
     c2 = second.certificate
     keep, other = _ranked(first, second)
