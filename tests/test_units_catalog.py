@@ -304,12 +304,15 @@ def _nq_decrease(model: ts.TSModel, d: ts.NonQuadraticDesign, rho: float) -> boo
 def test_nonquadratic_does_not_depend_on_input_units(relaxation: str) -> None:
     Ad, Bd = np.eye(2) + 0.1 * A_C, 0.5 * B_C
 
-    def run(fb: float, alpha: float) -> ts.NonQuadraticDesign:
-        return ts.nonquadratic_synthesis(ts.TSModel.from_vertices(Ad, Bd * fb, dt=0.1),
+    def run(fb: float, alpha: float, A: np.ndarray = Ad) -> ts.NonQuadraticDesign:
+        return ts.nonquadratic_synthesis(ts.TSModel.from_vertices(A, Bd * fb, dt=0.1),
                                          decay_rate=alpha, relaxation=relaxation)
     ref = run(1.0, 0.5)
     assert ref.status == "feasible", ref.certificate.summary()
-    far = run(1.0, 100.0)
+    # x1⁺ = 1.2 x1 at both vertices, and u does not reach x1: no law stabilizes it
+    A_unc = Ad.copy()
+    A_unc[:, 0] = [1.2, 0.0]
+    far = run(1.0, 0.5, A_unc)
     assert far.status == "infeasible", far.certificate.summary()
     for label, _, fb, _, kf in _variants(discrete=True):
         d = run(fb, 0.5)
@@ -319,7 +322,7 @@ def test_nonquadratic_does_not_depend_on_input_units(relaxation: str) -> None:
         m = ts.TSModel.from_vertices(Ad, Bd * fb, dt=0.1)
         assert _nq_decrease(m, d, np.exp(-0.5 * 0.1)), label
         if label in OUTSIDE:
-            assert run(fb, 100.0).status == far.status, label
+            assert run(fb, 0.5, A_unc).status == far.status, label
 
 
 # ----------------------------------------------------------------------------- PDC, Liu–Zhang
