@@ -85,6 +85,17 @@ class StateScaling:
 
     def invert(self, values: Mapping[str, np.ndarray], prog: LMIProgram) -> dict[str, np.ndarray]:
         """Decision matrices of the scaled problem → original coordinates, by declared law."""
+        return self._map(values, prog, 1.0)
+
+    def forward(self, values: Mapping[str, np.ndarray], prog: LMIProgram) -> dict[str, np.ndarray]:
+        """Decision matrices in original coordinates → those of the scaled problem ``prog``
+        (the inverse of `invert`, by the same declared laws)."""
+        return self._map(values, prog, -1.0)
+
+    def _map(self, values: Mapping[str, np.ndarray], prog: LMIProgram,
+             power: float) -> dict[str, np.ndarray]:
+        """Each variable times its law's left and right diagonals and time factor, raised to
+        ``power`` (+1: back to the original coordinates, −1: into the scaled ones)."""
         t, sv, c = self.state, self.inputs, float(self.time)
         out = dict(values)
         for v in prog.variables:
@@ -93,39 +104,17 @@ class StateScaling:
             val = np.asarray(values[v.name], dtype=float)
             left, right = v.scale[:2]
             # a block variable (a relaxation's slack over a q-row region LMI, or over a
-            # bounded-real-lemma block) maps back blockwise by its declared law; time units
-            # by the law's powers of c (blocks (block, p), overall p)
+            # bounded-real-lemma block) maps blockwise by its declared law; time units by the
+            # law's powers of c (blocks (block, p), overall p)
             dl = side_diagonal(left, t, val.shape[0], sv, c)
             dr = side_diagonal(right, t, val.shape[1], sv, c)
             if dl is not None:
-                val = dl[:, None] * val
+                val = dl[:, None] ** power * val
             if dr is not None:
-                val = val * dr[None, :]
+                val = val * dr[None, :] ** power
             p = law_power(v.scale)
             if p and c != 1.0:
-                val = val * c**p
-            out[v.name] = val
-        return out
-
-    def forward(self, values: Mapping[str, np.ndarray], prog: LMIProgram) -> dict[str, np.ndarray]:
-        """Decision matrices in original coordinates → those of the scaled problem ``prog``
-        (the inverse of `invert`, by the same declared laws)."""
-        t, sv, c = self.state, self.inputs, float(self.time)
-        out = dict(values)
-        for v in prog.variables:
-            if v.name not in values:
-                continue
-            val = np.asarray(values[v.name], dtype=float)
-            left, right = v.scale[:2]
-            dl = side_diagonal(left, t, val.shape[0], sv, c)
-            dr = side_diagonal(right, t, val.shape[1], sv, c)
-            if dl is not None:
-                val = val / dl[:, None]
-            if dr is not None:
-                val = val / dr[None, :]
-            p = law_power(v.scale)
-            if p and c != 1.0:
-                val = val / c**p
+                val = val * c ** (p * power)
             out[v.name] = val
         return out
 
