@@ -294,12 +294,12 @@ def dual_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
     return best
 
 
-def _psd_variables(prog: LMIProgram) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """``[(diag, off, pairs)]`` for every symmetric variable ``V`` that the conditions keep
+def _psd_variables(prog: LMIProgram) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``[(off, pairs)]`` for every symmetric variable ``V`` that the conditions keep
     positive semidefinite: a strict or non-strict LMI that reads ``C − V ⪯ 0`` with
-    ``C ⪰ 0`` (``X ≻ 0``, ``X ⪰ I``). ``diag``/``off`` are the positions of its diagonal and
-    off-diagonal entries in ``y``, ``pairs`` (len(off), 2) the positions of the two diagonal
-    entries of each off-diagonal one: ``|V_ab| ≤ (V_aa + V_bb) / 2`` for any solution."""
+    ``C ⪰ 0`` (``X ≻ 0``, ``X ⪰ I``). ``off`` are the positions of its off-diagonal entries
+    in ``y``, ``pairs`` (len(off), 2) the positions of the two diagonal entries of each:
+    ``|V_ab| ≤ (V_aa + V_bb) / 2`` for any solution."""
     rng = np.random.default_rng(0)
     out = []
     seen: set[int] = set()
@@ -327,7 +327,7 @@ def _psd_variables(prog: LMIProgram) -> list[tuple[np.ndarray, np.ndarray, np.nd
         dpos = np.empty(n, dtype=int)
         dpos[i[i == j]] = pos[i == j]
         o = i != j
-        out.append((dpos, pos[o], np.stack([dpos[i[o]], dpos[j[o]]], axis=1)))
+        out.append((pos[o], np.stack([dpos[i[o]], dpos[j[o]]], axis=1)))
     return out
 
 
@@ -466,41 +466,31 @@ def _psd_from(parts, z: np.ndarray, offsets: np.ndarray, floor: float = 0.0):
     return zplus, trace, live_rows
 
 
-def _psd_part(z: np.ndarray, offsets: np.ndarray, sizes: np.ndarray):
-    """Per-block PSD parts (svec), their traces, and each block's λ_min / max |λ|."""
-    parts = _eig_blocks(z, offsets, sizes)
-    zplus, trace, _ = _psd_from(parts, z, offsets)
-    mins = np.zeros(len(sizes))
-    for idx, w, _ in parts:
-        mins[idx] = w[:, 0] / np.maximum(np.abs(w).max(axis=1), 1e-300)
-    return zplus, trace, mins
+def _max_ratio(num: np.ndarray, den: np.ndarray) -> float:
+    """``max_p num_p / den_p`` (``0/0 = 0``, ``x/0 = inf``; 0 for no entries)."""
+    pos = den > 0
+    ratio = np.zeros_like(num)
+    ratio[pos] = num[pos] / den[pos]
+    ratio[~pos & (num != 0)] = np.inf
+    return float(ratio.max()) if ratio.size else 0.0
 
 
 def _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig, r0, tol,
                     label, psd_vars=()) -> DualCheck:
     """The `DualCheck` numbers of one exactly-PSD candidate ``zplus``: ``ε* = max_p ε_p``."""
-    me = float("nan") if min_eig is None else min_eig
     zs = np.where(strict_rows, np.abs(zplus), 0.0)
     res = Ay.T @ zplus                 # Σ_k ⟨Z_k, F_kp⟩ + Σ_j ⟨W_j, G_jp⟩ per variable
     terms = absAy.T @ zs               # Σ_k ⟨|Z_k|, |F_kp|⟩ over the strict LMIs
-    pos = terms > 0
-    ratio = np.zeros_like(res)
-    ratio[pos] = np.abs(res[pos]) / terms[pos]
-    ratio[~pos & (res != 0)] = np.inf
-    residual = float(ratio.max()) if ratio.size else 0.0
+    residual = _max_ratio(np.abs(res), terms)
     if psd_vars and residual > 0:  # |V_ab| ≤ (V_aa + V_bb)/2: fold off-diagonal residuals
         rf = np.abs(res)            # into the diagonal ones, drop the off-diagonal terms
         tf = terms.copy()
-        for _dpos, off, pairs in psd_vars:
+        for off, pairs in psd_vars:
             np.add.at(rf, pairs[:, 0], 0.5 * rf[off])
             np.add.at(rf, pairs[:, 1], 0.5 * rf[off])
             rf[off] = 0.0
             tf[off] = 0.0
-        pos_f = tf > 0
-        ratio_f = np.zeros_like(rf)
-        ratio_f[pos_f] = rf[pos_f] / tf[pos_f]
-        ratio_f[~pos_f & (rf != 0)] = np.inf
-        residual = min(residual, float(ratio_f.max()))
+        residual = min(residual, _max_ratio(rf, tf))
     c0 = float(zplus @ (-b))           # Σ_k ⟨Z_k, F_k0⟩
     t0 = float(zs @ np.abs(b))
     if t0 > 0:
@@ -510,10 +500,10 @@ def _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig, r0
         value = float("nan")
         e0 = 0.0 if c0 >= 0 else float("inf")
     if not (trace[strict].max(initial=0.0) > 0):  # nothing on the strict LMIs: no certificate
-        return DualCheck(False, float("inf"), residual, value, me, r0, tol, label)
+        return DualCheck(False, float("inf"), residual, value, min_eig, r0, tol, label)
     bound = max(residual, e0)
     bound = float(bound) if np.isfinite(bound) else float("inf")
-    return DualCheck(bool(bound <= tol), bound, residual, value, me, r0, tol, label)
+    return DualCheck(bool(bound <= tol), bound, residual, value, min_eig, r0, tol, label)
 
 
 @dataclass(frozen=True, repr=False)
@@ -891,7 +881,7 @@ def verdict(prog: LMIProgram, result: SolveResult, required_margin: float) -> Ve
     if result.y is None:
         checks: tuple[LMICheck, ...] = ()
         margin = float("nan")
-        dchk = dual_check(prog, result.duals, y=None)
+        dchk = dual_check(prog, result.duals)
         if dchk is not None and dchk.passed:
             status = "infeasible"
             msg = f"Infeasible: the solver's duals are a checked Farkas certificate ({dchk!r})."
@@ -909,7 +899,7 @@ def verdict(prog: LMIProgram, result: SolveResult, required_margin: float) -> Ve
     if all(c.satisfied for c in checks):
         return Verdict("feasible", checks, margin, None,
                        "Every LMI rebuilt from the returned values satisfies the margin rule.")
-    dchk = dual_check(prog, result.duals, y=result.y)
+    dchk = dual_check(prog, result.duals)
     if dchk is not None and dchk.passed:
         status = "infeasible"
         msg = (
