@@ -17,7 +17,8 @@ This script
 3. builds Tanaka & Wang's classic *two-rule* model and measures how far it is from the plant
    (it is an approximation; the exact model needs four rules because A and B depend on x1
    through two different functions);
-4. discretizes the exact model (ZOH, 20 ms) and reports whether per-vertex ZOH is exact.
+4. discretizes the exact model (ZOH, 20 ms, premises frozen over each sample) and measures its
+   one-step error against the sampled plant.
 
 Run it: ``python examples/cart_pendulum_model.py``. The doc page docs/modelling.md shows it
 section by section.
@@ -174,6 +175,10 @@ def two_rule_error(n: int = 4001) -> tuple[float, float]:
 dmodel = ts.discretize(model, Ts=0.02)  # zero-order hold per vertex
 print(dmodel)
 print(dmodel.discretization)
+box = [(-X1_MAX, X1_MAX), (-X2_MAX, X2_MAX)]  # where the model holds
+step = ts.sampling_error(model.replace(validity=box), 0.02)  # against the sampled plant
+print(f"one-step error against the sampled plant: {step.max_relative:.2%} "
+      f"({step.n_points} states, u = 0)")
 # --8<-- [end:discretize]
 
 
@@ -203,4 +208,14 @@ if __name__ == "__main__":
 
     sysd = control.c2d(control.ss(model.A[2], model.B[2], np.eye(2), 0), 0.02, method="zoh")
     assert np.allclose(sysd.A, dmodel.A[2]) and np.allclose(sysd.B, dmodel.B[2])
+    # The one-step error, re-measured at its worst state with plant() and scipy's integrator.
+    from scipy.integrate import solve_ivp
+
+    x0 = step.worst_state
+    xp = solve_ivp(lambda t, x: plant(x, 0.0), (0.0, 0.02), x0, rtol=1e-12, atol=1e-14).y[:, -1]
+    h0 = model.memberships(model.premise_values(x0))
+    xhat = np.tensordot(h0, dmodel.A, 1) @ x0
+    D = 1.0 / np.array([X1_MAX, X2_MAX])  # sampled states reach nearly the box: its scale
+    ref = np.linalg.norm(D * (xhat - xp)) / np.linalg.norm(D * xp)
+    assert abs(ref - step.max_relative) < 0.05 * ref, (ref, step.max_relative)
     print("cart_pendulum_model: all checks passed")

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from .codegen import export_c_header, render_c_header
 from .controller import PDCController
-from .discretize import discretize, zoh
+from .discretize import SamplingError, discretize, sampling_error, zoh
 from .errors import (
     InvalidInputError,
     NotMultiAffineError,
@@ -99,6 +99,7 @@ __all__ = [
     "Premise",
     "QuasiLPV",
     "Region",
+    "SamplingError",
     "SimulationResult",
     "SolveOptions",
     "SolverError",
@@ -131,6 +132,7 @@ __all__ = [
     "plot_trajectories",
     "quadratic_stability",
     "render_c_header",
+    "sampling_error",
     "sector_nonlinearity",
     "simulate",
     "verify_pdc",

@@ -34,38 +34,75 @@ def vertex_bits(p: int) -> np.ndarray:
 class DiscretizationInfo:
     """How a discrete TS model was obtained from a continuous one.
 
+    Two different errors are reported, and neither is zero in general:
+
+    * ``max_deviation`` (``matches_frozen_blend``): the discrete TS model against the
+      discretization of the blended model *with the memberships frozen* at their value at the
+      start of the sample — a property of the vertex matrices alone;
+    * ``one_step_error``: the discrete TS model against the sampled plant, whose premises move
+      during the sample (the continuous TS model with every premise evaluated along the
+      trajectory, input held) — what the discrete model is used for. Per-vertex ZOH freezes the
+      premises over each sample, so this error is not zero even where ``matches_frozen_blend``
+      is ``True``.
+
     Attributes
     ----------
     method : {"zoh", "euler"}
     Ts : float
         Sample time in seconds.
-    exact : bool
+    matches_frozen_blend : bool
         Whether Σ h_i (A_d,i, B_d,i) equals the discretization of the blended model
-        Σ h_i (A_i, B_i) at every premise point tested (to ``tol``). Per-vertex ZOH is in general
-        *not* exact; Euler always is (it is affine in the matrices).
+        Σ h_i (A_i, B_i), memberships frozen over the sample, at every premise point tested (to
+        ``tol``). Per-vertex ZOH is in general *not* such a match; Euler always is (it is affine
+        in the matrices). It says nothing about the premises moving during the sample (see
+        ``one_step_error``).
     max_deviation : float
         Largest relative deviation found between the two.
     tol : float
-        Relative tolerance used for ``exact``.
+        Relative tolerance used for ``matches_frozen_blend``.
     n_points : int
         Number of premise points tested (0 when decided structurally).
     input_matrix_varies : bool
         Whether the discrete B_d,i differ between vertices (they may even when the continuous
         B_i are all equal, because B_d = ∫ exp(A s) ds B).
+    one_step_error : float or None
+        Largest relative one-step error of the discrete model against the sampled plant, from
+        [`sampling_error`][tstoolbox.discretize.sampling_error] (states sampled in the validity
+        region, ``u = 0``); ``None`` when it could not be estimated (``one_step_note`` says why).
+    one_step_note : str
+        How ``one_step_error`` was obtained, or why it is missing.
     """
 
     method: str
     Ts: float
-    exact: bool
+    matches_frozen_blend: bool
     max_deviation: float
     tol: float
     n_points: int
     input_matrix_varies: bool
+    one_step_error: float | None = None
+    one_step_note: str = ""
+
+    @property
+    def exact(self) -> bool:
+        """Deprecated name of ``matches_frozen_blend`` (it never meant "exact for the plant")."""
+        import warnings
+
+        warnings.warn(
+            "DiscretizationInfo.exact is deprecated: it is `matches_frozen_blend` (the vertex "
+            "discretization equals the discretization of the blended model with the memberships "
+            "frozen over the sample), not exactness against the sampled plant, whose premises "
+            "move during the sample; that error is `one_step_error`.",
+            DeprecationWarning, stacklevel=2)
+        return self.matches_frozen_blend
 
     def __repr__(self) -> str:
+        step = ("n/a" if self.one_step_error is None else f"{self.one_step_error:.3g}")
         return (
-            f"DiscretizationInfo(method={self.method!r}, Ts={self.Ts:g}, exact={self.exact}, "
-            f"max_deviation={self.max_deviation:.2e}, input_matrix_varies={self.input_matrix_varies})"
+            f"DiscretizationInfo(method={self.method!r}, Ts={self.Ts:g}, "
+            f"matches_frozen_blend={self.matches_frozen_blend}, "
+            f"max_deviation={self.max_deviation:.2e}, input_matrix_varies={self.input_matrix_varies}, "
+            f"one_step_error={step})"
         )
 
 

@@ -87,14 +87,18 @@ def ts_model(params: Parameters | None = None) -> TSModel:
 def discrete_ts_model(params: Parameters | None = None, Ts: float = 0.01) -> TSModel:
     """ZOH discretization of `ts_model`, vertex by vertex, at ``Ts`` [s] (default 10 ms).
 
-    For this model per-vertex ZOH is *exact* (the ρ-dependent block is nilpotent and does not
-    couple into the pitch block, so exp(A(ρ) Ts) is affine in ρ), but the discrete input
-    matrices H_i differ between vertices: their x, y rows are (Ts²/2) J(ρ_i).
+    For this model per-vertex ZOH equals the ZOH of the blended model with the premises frozen
+    over the sample (``matches_frozen_blend``: the ρ-dependent block is nilpotent and does not
+    couple into the pitch block, so exp(A(ρ) Ts) is affine in ρ). It is not exact for the sampled
+    robot: θ3 turns during a sample and the discrete model holds ρ = (cos θ3, sin θ3) at its
+    value at the sample's start; the premises read θ3 from an exogenous signal, so
+    ``one_step_error`` cannot be estimated from the states. The discrete input matrices H_i
+    differ between vertices: their x, y rows are (Ts²/2) J(ρ_i).
 
     Examples
     --------
     >>> d = discrete_ts_model()
-    >>> d.discretization.exact, d.discretization.input_matrix_varies
+    >>> d.discretization.matches_frozen_blend, d.discretization.input_matrix_varies
     (True, True)
     """
     return tstoolbox.discretize(ts_model(params), Ts, method="zoh")

@@ -158,7 +158,7 @@ def test_ts_model_vertices_and_discretization() -> None:
     for i, z in enumerate(corners):
         np.testing.assert_allclose(ts.A[i], lpv.evaluate(z)[0])
     d = discrete_ts_model(p, 0.01)
-    assert d.dt == 0.01 and d.discretization.exact and d.discretization.input_matrix_varies
+    assert d.dt == 0.01 and d.discretization.matches_frozen_blend and d.discretization.input_matrix_varies
     # Discrete H_i: x, y rows are (Ts²/2) J(ρ_i) (the wheel-speed rows are Ts I).
     for i, z in enumerate(corners):
         np.testing.assert_allclose(d.B[i, :2], 0.5 * 0.01**2 * kinematic_matrix(*z, p), rtol=1e-12, atol=1e-18)
