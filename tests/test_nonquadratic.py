@@ -7,6 +7,8 @@ switching simulations run the law under adversarial membership sequences.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -132,6 +134,25 @@ def test_contains_quadratic_pdc_on_a_map():
             assert nq == "feasible", trial
         nq_only += q == "infeasible" and nq == "feasible"
     assert nq_only >= 1
+
+
+def test_unrelaxed_with_a_common_B_pdc_is_not_contained():
+    """docs/theory.md: containment holds for the relaxations, not for relaxation="none" with a
+    common B. PDC then uses only the r diagonal conditions (the cross terms cancel: exact for a
+    common X), while the non-quadratic design imposes every Υ_ijk ≺ 0 — here the cross loop
+    A_1 + B K_2 = 3 is unstable, so no P_j = G_j = X solution exists, and nothing else either."""
+    model = TSModel.from_vertices([[[1.5]], [[-1.5]]], [[[1.0]], [[1.0]]], dt=1.0)
+    q = pdc_synthesis(model, relaxation="none")
+    assert q.status == "feasible" and q.certificate.conditions == "diagonal"
+    nq = nonquadratic_synthesis(model, relaxation="none")
+    assert nq.status == "infeasible" and nq.certificate.dual.passed, nq.certificate.summary()
+    # with the relaxations whose pair conditions the diagonal ones imply, it is contained
+    for relax in ("tanaka-wang", "tuan", "liu-zhang"):
+        assert nonquadratic_synthesis(model, relaxation=relax).status == "feasible", relax
+    # and the theory page says so where it states the containment (it once claimed it always)
+    theory = (Path(__file__).resolve().parents[1] / "docs" / "theory.md").read_text("utf-8")
+    claim = theory[theory.index("Quadratic PDC is the special case"):][:1200]
+    assert 'relaxation="none"' in claim and "[[[1.5]], [[-1.5]]]" in claim
 
 
 def test_decay_rate_is_certified_by_sampling_and_simulation():

@@ -28,7 +28,11 @@ Liu–Zhang with slack matrices of its own for each ``k``). Unlike the PDC case,
 implied when ``B_i = B_j``: ``A_i G_j`` couples both indices.
 
 Quadratic PDC is the special case ``P_j = G_j = X``, ``F_j = K_j X`` (the (1,1) block becomes
-``−X``): whatever the PDC design finds with a relaxation, this one finds with the same one.
+``−X``) of the *same* conditions. The PDC design drops implied pairs (all of them with a common
+B: its r diagonal conditions are exact), this one cannot; so it finds whatever the PDC design
+finds with Tanaka–Wang, Tuan, Pólya or Liu–Zhang (whose pair conditions the diagonal ones then
+imply), but not with ``relaxation="none"``: ``a = ±1.5``, ``b = 1`` (``dt = 1``) is PDC-feasible
+and infeasible here with a checked Farkas certificate (the cross loop ``a_1 + b k_2 = 3``).
 
 Disk regions and decay. For a disk ``|z − c| < ρ`` replace ``S`` by ``S − c G`` and scale the
 blocks, ``Υ_ijk = [[ρ (P_j − G_j − G_jᵀ), S_ijᵀ], [S_ij, −ρ P_k]]`` with
@@ -296,7 +300,8 @@ def nonquadratic_synthesis(
         Υ_ijk = [[ρ(P_j − G_j − G_jᵀ), (·)ᵀ], [(A_i − cI) G_j + B_i F_j, −ρ P_k]],
 
     relaxed over ``(i, j)`` for each ``k`` by ``relaxation``. Contains quadratic PDC
-    (``P_j = G_j = X``) with the same relaxation.
+    (``P_j = G_j = X``) with the same relaxation, except ``relaxation="none"`` with implied pairs
+    (a common B), which PDC drops and this design cannot (see the module docstring).
 
     Parameters
     ----------
