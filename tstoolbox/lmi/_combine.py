@@ -38,6 +38,7 @@ __all__ = [
     "default_bound",
     "norm_bound",
     "recheck",
+    "region_note",
     "solved_program",
     "validity_note",
 ]
@@ -258,6 +259,49 @@ def validity_note(model: TSModel) -> str:
                 "state region is not known here.")
     return ("The certificate holds for every membership function (the model has no premises "
             "and no validity region: it is a polytopic model without a state region).")
+
+
+def region_note(region: Any, discrete: bool) -> str:
+    """What a feasible region certificate does *not* say, in words ("" when nothing to add).
+
+    A region LMI with a common matrix places the eigenvalues of every *frozen* loop (constant
+    memberships); a time-varying membership has no eigenvalues. Only a region inside the
+    stability region of the model's time domain certifies stability, and only the decay part of
+    a region (``HalfPlane(α ≥ 0)`` in continuous time, ``Disk(0, ρ ≤ 1)`` in discrete time) is a
+    rate along every trajectory; the rest of its shape (sector, strip, disk off the origin)
+    concerns the frozen loops. docs/verdicts.md, "What a certificate does not say".
+
+    Examples
+    --------
+    >>> from tstoolbox import ConicSector, Disk, HalfPlane
+    >>> region_note(HalfPlane(1.0), False)
+    ''
+    >>> print(region_note(HalfPlane(1.0) & ConicSector(0.5), False))  # doctest: +ELLIPSIS
+    ConicSector(theta=0.5) places the eigenvalues of every frozen loop (constant memberships); ...
+    >>> print(region_note(Disk(-0.3, 0.5), False))  # doctest: +ELLIPSIS
+    Disk(center=-0.3, radius=0.5) is not inside the stability region ... no stability is certified.
+    """
+    from ..regions import Disk, HalfPlane, Region
+
+    if not isinstance(region, Region):
+        return ""
+    kind = "discrete" if discrete else "continuous"
+    if not region.within_stability_region(discrete):
+        return (f"{region!r} is not inside the stability region of this {kind}-time model: the "
+                "certificate places the eigenvalues of every frozen loop (constant memberships) "
+                "in it, and no stability is certified.")
+
+    def decay_part(p: Region) -> bool:
+        if discrete:
+            return isinstance(p, Disk) and p.center == 0.0 and p.radius <= 1.0
+        return isinstance(p, HalfPlane) and p.alpha >= 0.0
+
+    shape = [p for p in region.parts if not decay_part(p)]
+    if not shape:
+        return ""
+    return (f"{' & '.join(repr(p) for p in shape)} places the eigenvalues of every frozen loop "
+            "(constant memberships); a time-varying membership has no eigenvalues, and for it "
+            "the certificate is the region LMI with the common matrix (docs/verdicts.md).")
 
 
 def bracket_status(cert: Certificate) -> str:

@@ -12,9 +12,13 @@ certifies is computed exactly and re-checked with the margin rule; the search ov
 generalized eigenvalue problem, solved by certified bisection
 ([bisect_certified][tstoolbox.lmi.bisect.bisect_certified]) over feasibility solves.
 
-**Disk** ``Disk(0, ρ)`` (discrete time, or any model): ``‖X^{-1/2} S_k X^{1/2}‖₂ < ρ W_k``
-(the same bound ``lqr_then_verify`` uses), ``‖x_k‖ ≤ √κ(X) ρ^k ‖x_0‖``; for a discrete model the
-decay rate is ``α = −ln(ρ)/dt``.
+**Disk** ``Disk(0, ρ)`` (discrete time only: on a continuous model a disk about 0 reaches into
+``Re s ≥ 0`` and certifies no stability, so it is refused there):
+``‖X^{-1/2} S_k X^{1/2}‖₂ < ρ W_k`` (the same bound ``lqr_then_verify`` uses), hence
+``V(x_{k+1}) < ρ² V(x_k)`` for every membership sequence and ``‖x_k‖ ≤ √κ(X) ρ^k ‖x_0‖`` while the
+premises stay in their bounds; the decay rate is ``α = −ln(ρ)/dt``. A disk off the origin,
+``Disk(c, ρ)``, places the eigenvalues of every *frozen* closed loop; for time-varying
+memberships it gives ``‖x_{k+1}‖_P ≤ (|c| + ρ) ‖x_k‖_P`` only.
 
 With gains ``K`` the solves are [verify_pdc][tstoolbox.verify_pdc]; without, they are
 [pdc_synthesis][tstoolbox.pdc_synthesis] with the given options (a bound on the gains, x0 with
@@ -121,8 +125,9 @@ class DecayRateResult(CertificateFields):
     Attributes
     ----------
     decay_rate : float
-        Certified α: ``‖x(t)‖ ≤ √κ(X) e^{−αt} ‖x(0)‖`` for every membership (discrete:
-        ``α = −ln ρ / dt``); ``nan`` when none was certified (or for a continuous disk).
+        Certified α: ``‖x(t)‖ ≤ √κ(X) e^{−αt} ‖x(0)‖`` for every membership signal while the
+        premises stay in their bounds (discrete: ``α = −ln ρ / dt``, from a disk about 0);
+        ``nan`` when none was certified (or for a disk off the origin).
     radius : float
         Certified disk radius ρ (disk problems; ``nan`` for half-planes).
     lower, upper : float
@@ -394,8 +399,10 @@ def min_disk_radius(
 ) -> DecayRateResult:
     """The smallest certified radius ρ of ``Disk(center, ρ)`` (gains ``K`` or a PDC design).
 
-    A common X on ``Disk(0, ρ)`` gives ``‖x_k‖ ≤ √κ(X) ρ^k ‖x_0‖`` for every membership; only
-    ``ρ < 1`` certifies asymptotic stability. Certified bisection with the exact radius each
+    A common X on ``Disk(0, ρ)`` (a discrete model) gives ``‖x_k‖ ≤ √κ(X) ρ^k ‖x_0‖`` for every
+    membership sequence while the premises stay in bounds; only ``ρ < 1`` certifies asymptotic
+    stability. On ``Disk(c, ρ)``, ``c ≠ 0``, the eigenvalues of every frozen closed loop lie in
+    the disk, and time-varying memberships only get ``‖x_{k+1}‖_P ≤ (|c| + ρ) ‖x_k‖_P``. Certified bisection with the exact radius each
     feasible X certifies (``‖X^{-1/2}(S_k − cW_k I)X^{1/2}‖₂ / W_k``); the lower end starts at
     the spectral radius of the frozen closed loops (with K).
 

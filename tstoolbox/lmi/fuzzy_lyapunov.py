@@ -20,7 +20,12 @@ Because ``Σ_k ḣ_k = 0``, ``Σ_k ḣ_k X_k = Σ_k ḣ_k (X_k + Y)`` for any sy
 
 relaxed over ``(i, j)`` by any relaxation, with ``X_k ≻ 0`` and ``X_k + Y ⪰ 0``; ``α ≥ 0`` gives
 ``V̇ ≤ −2α V``. ``Y = 0`` is the Tanaka–Hori–Wang-type bound; ``X_k = X``, ``Y = −X`` (so
-``Φ = 0``) is quadratic PDC, so this design contains the quadratic one for every ``φ``.
+``Φ = 0``) is quadratic PDC, so the *feasible set* contains the quadratic one for every ``φ``.
+The verdict does not: the margin rule is relative to the size of the terms of each LMI, and
+``Φ``'s terms grow with ``φ``, so the achievable relative margin shrinks like ``1/φ``. On a
+two-rule plant where PDC is feasible (margin 3.3e-3) it is 1.2e-5 at ``φ = 1e4``, 1.2e-6 at
+``1e5`` and 5e-8 at ``1e6`` — below the required 1e-7: "inaccurate" from there on (also at
+``φ = 1e7``). Only for ``φ`` small enough does this design certify whatever PDC certifies.
 
 The guarantee holds only along trajectories on which ``|ḣ_k(t)| ≤ φ_k`` and the premises stay in
 their bounds: the result states it (``design.assumption``), and

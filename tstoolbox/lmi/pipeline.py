@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import TSToolboxError
-from ._combine import validity_note
+from ._combine import region_note, validity_note
 from .backends import resolve
 from .certificate import Certificate, LMICheck, check_program, solver_advice, verdict
 from .options import SolveOptions
@@ -277,11 +277,20 @@ class _Run:
             lmis=v.checks,
             message=msg,
             dual=v.dual,
-            extra=MappingProxyType({"where": validity_note(self.d0.model), **problem.extra()}),
+            extra=MappingProxyType({"where": _where(self.d0.model, problem, status),
+                                    **problem.extra()}),
             original_margin=original_margin,
             original_lmis=original_checks,
         )
         return Solution(cert, MappingProxyType(values), MappingProxyType(outputs), scaling)
+
+
+def _where(model: Any, problem: Any, status: str) -> str:
+    """Where the certificate holds; for a feasible one also what its region does not say."""
+    where = validity_note(model)
+    note = region_note(getattr(problem, "region", None), model.is_discrete) if (
+        status == "feasible") else ""
+    return f"{note} {where}" if note else where
 
 
 def _relative_weights(cert: Certificate) -> np.ndarray | None:

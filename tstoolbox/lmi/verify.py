@@ -158,9 +158,14 @@ def verify_pdc(
       ``Υ(G_ij) + Υ(G_ji) ≺ 0`` for ``i < j``), with pairs whose cross terms are implied
       (``(B_i − B_j)(K_i − K_j) = 0``) dropped; ``conditions`` is the relaxation's name.
 
-    Feasible ⇒ for every (also time-varying) membership the closed-loop eigenvalues lie in
-    ``region`` and ``V = xᵀ P x`` is a common quadratic Lyapunov function (for the unit disk /
-    left half-plane).
+    Feasible ⇒ one ``X ≻ 0`` satisfies the region LMI of the blended closed loop
+    ``Σ_ij h_i h_j G_ij`` for every membership in the premise bounds. Hence every *frozen* closed
+    loop (constant ``h``) has its eigenvalues in ``region`` (Chilali & Gahinet 1996); a
+    time-varying ``h`` has no eigenvalues. For time-varying memberships the certificate proves a
+    Lyapunov decrease of ``V = xᵀ P x`` (``P = X⁻¹``) only when ``region`` lies inside the
+    stability region of the model's time domain (the default; ``HalfPlane(α ≥ 0)``:
+    ``V̇ ≤ −2αV``; ``Disk(c, ρ)`` with ``|c| + ρ ≤ 1`` in discrete time:
+    ``V(x⁺) ≤ (|c| + ρ)² V(x)``), and only while the premises stay in their bounds.
 
     Parameters
     ----------
