@@ -202,6 +202,11 @@ def observer_synthesis(
     disk: ``[[−P, A_iᵀP − C_jᵀN_iᵀ], [(·)ᵀ, −P]] ≺ 0``. Homogeneous, so ``P ⪯ I`` WLOG;
     ``‖N_i‖ ≤ n_bound`` keeps the gains bounded.
 
+    Feasible ⇒ every *frozen* error loop has its eigenvalues in ``region``; for time-varying
+    memberships ``V = eᵀ P e`` decreases at the decay rate of the region's stability part
+    (``HalfPlane(α ≥ 0)``, ``Disk(0, ρ ≤ 1)``), and only while the premises are *measured* (the
+    observer uses the plant's memberships) and stay in their bounds.
+
     Parameters
     ----------
     model : TSModel

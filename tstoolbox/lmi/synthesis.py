@@ -410,6 +410,12 @@ def pdc_synthesis(
     ``[[−2X, (A_i X + B_i M_j + A_j X + B_j M_i)], [(·)ᵀ, −2X]] ≺ 0`` for ``i < j``. Pairs with
     ``B_i = B_j`` are implied and dropped; with a common B only the r diagonal LMIs remain.
 
+    Feasible ⇒ every *frozen* closed loop (constant memberships in the premise bounds) has its
+    eigenvalues in ``region`` (intersected with the stability region), and ``V = xᵀ X⁻¹ x``
+    decreases at the region's decay rate for every membership signal, also time-varying, while
+    the premises stay in their bounds; the rest of the region's shape (sector, disk) concerns the
+    frozen loops only (docs/verdicts.md, "What a certificate does not say").
+
     Parameters
     ----------
     model : TSModel
