@@ -200,7 +200,8 @@ class SamplingError:
         ``max_k ‖D (x̂⁺_k − x⁺_k)‖₂ / ‖D x⁺_k‖₂`` over the states tested, with ``x⁺_k`` the
         sampled plant after one sample from ``x_k`` (input held), ``x̂⁺_k`` the discrete TS
         model's prediction and ``D`` the diagonal scaling that makes the largest ``|x_j|`` of the
-        tested states 1 (so the figure does not depend on the units of the states).
+        tested states 1 (so the figure does not depend on the units of the states; ``D_jj = 1``
+        for a coordinate that is 0 in every tested state).
     relative : ndarray (N,)
         The relative error at each state tested (``nan`` for excluded ones).
     worst_state, worst_input : ndarray
@@ -410,11 +411,13 @@ def sampling_error(
     rate = float(max(np.linalg.norm(model.A, 2, axis=(1, 2)).max(), 1e-300)) * Ts
     steps = int(min(max(16, np.ceil(4 * rate)), 1 << 16))
     x_fine, left = rk4(steps)
+    gap = np.inf
     for _ in range(8):
         x_coarse, steps = x_fine, 2 * steps
         x_fine, left = rk4(steps)
         inside = ~left  # a state whose premises left their bounds is dropped anyway
-        if not np.any(inside) or np.max(np.abs(x_fine - x_coarse)[inside] / scale) <= 1e-9:
+        gap = float(np.max(np.abs(x_fine - x_coarse)[inside] / scale)) if np.any(inside) else 0.0
+        if gap <= 1e-9:
             break
     hat = np.einsum("kr,rnj,kj->kn", h0, Ad, x0) + np.einsum("kr,rnm,km->kn", h0, Bd, u)
     num = np.linalg.norm((hat - x_fine) / scale, axis=1)
@@ -434,7 +437,9 @@ def sampling_error(
             f"along the trajectory, RK4 with {steps} steps), {where}, "
             f"{'u = 0' if inputs is None else 'given inputs'}"
             + (f"; {N - used} state(s) dropped (a premise left its bounds during the sample)"
-               if used < N else ""))
+               if used < N else "")
+            + (f"; integration NOT converged (step halving changed the state by {gap:.1e} of "
+               "its scale)" if gap > 1e-9 else ""))
     return SamplingError(max_relative=float(rel[k]), relative=rel, worst_state=x0[k].copy(),
                          worst_input=u[k].copy(), n_points=used, n_excluded=N - used,
                          method=method, Ts=Ts, note=note)
