@@ -375,7 +375,44 @@ def simulate(
     >>> bool(np.abs(res.x[0, -1]).max() < 1e-3)          # the other one stopped at its exit
     True
     """
-    # ---- plant
+    kind, rhs = _plant_rhs(plant, discrete)
+    if method not in _METHODS:
+        raise InvalidInputError(f"method must be one of {list(_METHODS)}; received {method!r}.")
+    if on_exit not in _ON_EXIT:
+        raise InvalidInputError(f"on_exit must be one of {list(_ON_EXIT)}; received {on_exit!r}.")
+    rtol = as_positive_scalar(rtol, "rtol")
+    atol = as_positive_scalar(atol, "atol")
+    X0 = _initial_states(x0, plant)
+    pdc, law, pdc_premises = _controller_law(controller, X0)
+    clock = _clock(plant, kind, pdc, dt, T, output_dt, n_sub, method, actuator)
+    box = _tracked_box(pdc, pdc_premises, plant)
+    u0 = _trial_call(plant, law, rhs, X0, actuator, clock.is_map)
+    loop = _Loop(box, X0, u0.shape[1], clock, on_exit)
+    loop.run(rhs, law, u0, method, actuator, rtol, atol, progress)
+    return SimulationResult(
+        t=loop.t_rec,
+        x=loop.xs,
+        u=loop.us,
+        premises=loop.zs,
+        premise_names=box.names,
+        bounds=box.bounds,
+        left_box=~np.isnan(loop.exit_time),
+        exit_time=loop.exit_time,
+        hdot_max=loop.hmax,
+        diverged=loop.diverged,
+        dt=clock.Ts,
+        plant=kind,
+        method="discrete" if clock.is_map else method,
+        n_sub=clock.n_sub,
+        on_exit=on_exit,
+    )
+
+
+# --------------------------------------------------------------------------- set-up stages
+def _plant_rhs(
+    plant: Any, discrete: Any
+) -> tuple[str, Callable[[np.ndarray, np.ndarray], Any]]:
+    """The plant's kind and its right-hand side (or update map) ``rhs(x, u)``."""
     if not isinstance(discrete, bool):
         raise InvalidInputError(f"discrete must be True or False; received {discrete!r}.")
     if isinstance(plant, TSModel):
@@ -384,23 +421,17 @@ def simulate(
                 "discrete=True, but the TS plant is continuous (dt is None); a TSModel says "
                 "itself whether it is discrete: discretize it, or leave discrete unset."
             )
-        kind = "ts-discrete" if plant.is_discrete else "ts"
-        rhs = _ts_step(plant)
-    elif callable(plant):
-        kind, rhs = ("discrete" if discrete else "nonlinear"), plant
-    else:
-        raise InvalidInputError(
-            "plant must be a callable f(x, u) -> dx/dt (vectorized over the first axis) or a "
-            f"tstoolbox.TSModel; received {type(plant).__name__}."
-        )
-    if method not in _METHODS:
-        raise InvalidInputError(f"method must be one of {list(_METHODS)}; received {method!r}.")
-    if on_exit not in _ON_EXIT:
-        raise InvalidInputError(f"on_exit must be one of {list(_ON_EXIT)}; received {on_exit!r}.")
-    rtol = as_positive_scalar(rtol, "rtol")
-    atol = as_positive_scalar(atol, "atol")
+        return ("ts-discrete" if plant.is_discrete else "ts"), _ts_step(plant)
+    if callable(plant):
+        return ("discrete" if discrete else "nonlinear"), plant
+    raise InvalidInputError(
+        "plant must be a callable f(x, u) -> dx/dt (vectorized over the first axis) or a "
+        f"tstoolbox.TSModel; received {type(plant).__name__}."
+    )
 
-    # ---- initial states
+
+def _initial_states(x0: Any, plant: Any) -> np.ndarray:
+    """``x0`` as a batch (N, n), checked against the plant."""
     X0 = as_finite_array(x0, "x0", ndim=(1, 2))
     if X0.ndim == 1:
         X0 = X0[None]
@@ -412,8 +443,14 @@ def simulate(
             f"x0 must have shape ({plant.n_states},) or (N, {plant.n_states}) for this TS plant; "
             f"received {np.shape(x0)}."
         )
+    return X0
 
-    # ---- controller and sample time
+
+def _controller_law(
+    controller: Any, X0: np.ndarray
+) -> tuple[PDCController | None, Law, Callable[[np.ndarray], np.ndarray] | None]:
+    """The PDC controller (or None), the law ``law(t, y) -> u`` and the PDC premise kernel."""
+    n = X0.shape[1]
     if isinstance(controller, PDCController):
         pdc = controller
         if pdc.n_measured != n:
@@ -422,24 +459,57 @@ def simulate(
                 f"{n} (x0 shape {X0.shape}); give the PDCController state_index/n_measured to "
                 "pick its states out of the plant state."
             )
-        ctrl_dt = pdc.dt
         pdc_premises, pdc_law = pdc._kernels()
 
         def law(t: float, y: np.ndarray) -> np.ndarray:
             return _safe(pdc_law, y)
 
-    elif callable(controller):
-        pdc, ctrl_dt = None, None
+        return pdc, law, pdc_premises
+    if callable(controller):
         user_law = controller
 
-        def law(t: float, y: np.ndarray) -> np.ndarray:
+        def user(t: float, y: np.ndarray) -> np.ndarray:
             return np.asarray(user_law(t, y), dtype=float)
 
-    else:
-        raise InvalidInputError(
-            "controller must be a tstoolbox.PDCController or a callable law(t, x) -> u; "
-            f"received {type(controller).__name__}."
-        )
+        return None, user, None
+    raise InvalidInputError(
+        "controller must be a tstoolbox.PDCController or a callable law(t, x) -> u; "
+        f"received {type(controller).__name__}."
+    )
+
+
+@dataclass(frozen=True)
+class _Clock:
+    """Sample time (None: continuous feedback), record step, record count, integration steps."""
+
+    Ts: float | None
+    is_map: bool
+    step: float
+    K: int
+    n_sub: int
+
+    @property
+    def sampled(self) -> bool:
+        return self.Ts is not None
+
+    @property
+    def h_sub(self) -> float:
+        return self.step / self.n_sub
+
+
+def _clock(
+    plant: Any,
+    kind: str,
+    pdc: PDCController | None,
+    dt: Any,
+    T: Any,
+    output_dt: Any,
+    n_sub: Any,
+    method: str,
+    actuator: Any,
+) -> _Clock:
+    """The sample time (from ``dt``, the controller's and the plant's), record grid and sub-steps."""
+    ctrl_dt = pdc.dt if pdc is not None else None
     if dt is not None:
         dt = as_positive_scalar(dt, "dt")
     plant_dt = plant.dt if isinstance(plant, TSModel) else None
@@ -492,15 +562,23 @@ def simulate(
         if not isinstance(n_sub, int | np.integer) or int(n_sub) < 1:
             raise InvalidInputError(f"n_sub must be an integer >= 1; received {n_sub!r}.")
         n_sub_ = int(n_sub)
-    h_sub = step / n_sub_
+    return _Clock(Ts, is_map, step, K, n_sub_)
 
-    # ---- the tracked premise box
+
+def _tracked_box(
+    pdc: PDCController | None,
+    pdc_premises: Callable[[np.ndarray], np.ndarray] | None,
+    plant: Any,
+) -> _Box:
+    """The premise box to track: the controller's premises, then the plant's if they differ."""
     parts: list[tuple[Callable[[np.ndarray], np.ndarray], np.ndarray, tuple[str, ...]]] = []
     memb: Callable[[np.ndarray], np.ndarray] | None = None
     tol = 1e-9
     if pdc is not None and pdc.model.n_premises:
+        assert pdc_premises is not None
+        kernel = pdc_premises
         p_ctrl = pdc.model.n_premises
-        parts.append((lambda x: _safe(pdc_premises, x), pdc.bounds, pdc.premise_names))
+        parts.append((lambda x: _safe(kernel, x), pdc.bounds, pdc.premise_names))
         tol = pdc.tol
         ctrl_kernel = _membership_kernel(pdc.model)
 
@@ -521,10 +599,19 @@ def simulate(
             parts.append((lambda x: _safe(pm.premise_values, x), bnds, names))
             if memb is None:
                 memb = _membership_kernel(pm)
+    return _Box(parts, memb, tol)
 
-    box = _Box(parts, memb, tol)
 
-    # ---- trial call: shapes of u and f(x, u)
+def _trial_call(
+    plant: Any,
+    law: Law,
+    rhs: Callable[[np.ndarray, np.ndarray], Any],
+    X0: np.ndarray,
+    actuator: Actuator | None,
+    is_map: bool,
+) -> np.ndarray:
+    """The first sample ``u0 = law(0, X0)``, with the shapes of ``u`` and ``f(x, u)`` checked."""
+    N = X0.shape[0]
     with np.errstate(all="ignore"):
         u0 = law(0.0, X0)
     if u0.ndim != 2 or u0.shape[0] != N:
@@ -545,102 +632,113 @@ def simulate(
             f"{X0.shape} for x of shape {X0.shape} and u of shape {ua.shape}; received shape "
             f"{d0.shape}. Write f with x[:, i] / x[..., i] indexing so it works on a batch of states."
         )
+    return u0
 
-    # ---- run
-    t_rec = np.arange(K + 1) * step
-    xs = np.full((N, K + 1, n), np.nan)
-    us = np.full((N, K, m), np.nan)
-    zs = np.full((N, K + 1, box.p), np.nan) if box.p else None
-    exit_time = np.full(N, np.nan)
-    diverged = np.zeros(N, dtype=bool)
-    active = np.ones(N, dtype=bool)
-    hmax: np.ndarray | None = None
 
-    x = X0.copy()
-    z = box.premises(x) if box.p else np.zeros((N, 0))
-    inside = box.inside(z)
-    h_prev = box.memberships_of(z) if box.memberships_of is not None else None
-    if h_prev is not None:
-        hmax = np.zeros(h_prev.shape[1])
-    xs[:, 0] = x
-    if zs is not None:
-        zs[:, 0] = z
+# --------------------------------------------------------------------------- the loop
+class _Loop:
+    """The records of a run and the per-trajectory state (active, exits, divergence, |ḣ|)."""
 
-    def flag(t: float, z: np.ndarray, inside: np.ndarray) -> None:
-        new = active & ~inside & np.isnan(exit_time)
+    def __init__(self, box: _Box, X0: np.ndarray, m: int, clock: _Clock, on_exit: str) -> None:
+        N, n = X0.shape
+        K = clock.K
+        self.box, self.X0, self.clock, self.on_exit = box, X0, clock, on_exit
+        self.t_rec = np.arange(K + 1) * clock.step
+        self.xs = np.full((N, K + 1, n), np.nan)
+        self.us = np.full((N, K, m), np.nan)
+        self.zs = np.full((N, K + 1, box.p), np.nan) if box.p else None
+        self.exit_time = np.full(N, np.nan)
+        self.diverged = np.zeros(N, dtype=bool)
+        self.active = np.ones(N, dtype=bool)
+        self.hmax: np.ndarray | None = None
+
+    def flag(self, t: float, z: np.ndarray, inside: np.ndarray) -> None:
+        """Record the first exit time of the active runs now outside (or raise)."""
+        box, exit_time = self.box, self.exit_time
+        new = self.active & ~inside & np.isnan(exit_time)
         if new.any():
-            if on_exit == "raise":
+            if self.on_exit == "raise":
                 i = int(np.flatnonzero(new)[0])
                 j = int(np.flatnonzero((z[i] < box.lo) | (z[i] > box.hi))[0])
                 raise OutOfBoundsError(
-                    f"trajectory {i} (x0 = {X0[i].tolist()}) left the premise box at t = {t:.6g}: "
+                    f"trajectory {i} (x0 = {self.X0[i].tolist()}) left the premise box at t = {t:.6g}: "
                     f"{box.names[j]!r} = {z[i, j]:.6g} is outside [{box.bounds[j, 0]:g}, "
                     f"{box.bounds[j, 1]:g}]. Pass on_exit='stop' or 'continue' to record exits "
                     "instead of raising."
                 )
             exit_time[new] = t
 
-    flag(0.0, z, inside)
-    if on_exit == "stop":
-        active &= inside
+    def run(
+        self,
+        rhs: Callable[[np.ndarray, np.ndarray], Any],
+        law: Law,
+        u0: np.ndarray,
+        method: str,
+        actuator: Actuator | None,
+        rtol: float,
+        atol: float,
+        progress: Callable[[int, int], None] | None,
+    ) -> None:
+        """Integrate every record interval, tracking the box, divergence and membership rates."""
+        box, clock, active = self.box, self.clock, self.active
+        K, n_sub_, h_sub, is_map = clock.K, clock.n_sub, clock.h_sub, clock.is_map
+        x = self.X0.copy()
+        z = box.premises(x) if box.p else np.zeros((x.shape[0], 0))
+        inside = box.inside(z)
+        h_prev = box.memberships_of(z) if box.memberships_of is not None else None
+        if h_prev is not None:
+            self.hmax = np.zeros(h_prev.shape[1])
+        self.xs[:, 0] = x
+        if self.zs is not None:
+            self.zs[:, 0] = z
+        self.flag(0.0, z, inside)
+        if self.on_exit == "stop":
+            active &= inside
 
-    with np.errstate(over="ignore", invalid="ignore"):
-        for k in range(K):
-            tk = float(t_rec[k])
-            # the trial call was the first sample: a law is called once per sample (so a law
-            # with memory, e.g. a delay line or a noise source, sees each sample once)
-            u_k = u0 if k == 0 else law(tk, x)
-            inp: InputFn = _held(u_k, tk, actuator) if sampled else law
-            us[active, k] = u_k[active]
-            for j in range(n_sub_):
-                t0 = tk + j * h_sub
-                if is_map:
-                    x_new = np.asarray(rhs(x, u_k), dtype=float)
-                elif method == "rk4":
-                    x_new = _rk4_step(rhs, x, t0, h_sub, inp)
-                else:
-                    x_new = _ivp_step(rhs, x, active, t0, h_sub, inp, rtol, atol)
-                bad = active & ~_finite_rows(x_new)
-                if bad.any():
-                    diverged |= bad
-                    active &= ~bad
-                x = np.where(active[:, None], x_new, x)
-                t1 = t0 + h_sub
-                if box.p:
-                    z_new = box.premises(x)
-                    inside_new = box.inside(z_new)
-                    flag(t1, z_new, inside_new)
-                    if box.memberships_of is not None and hmax is not None and h_prev is not None:
-                        h_new = box.memberships_of(z_new)
-                        ok = active & inside & inside_new
-                        if ok.any():
-                            rate = np.abs(h_new[ok] - h_prev[ok]) / h_sub
-                            hmax = np.maximum(hmax, rate.max(axis=0))
-                        h_prev = h_new
-                    z, inside = z_new, inside_new
-                    if on_exit == "stop":
-                        active &= inside
-            xs[active, k + 1] = x[active]
-            if zs is not None:
-                zs[active, k + 1] = z[active]
-            if progress is not None:
-                progress(k + 1, K)
+        with np.errstate(over="ignore", invalid="ignore"):
+            for k in range(K):
+                tk = float(self.t_rec[k])
+                # the trial call was the first sample: a law is called once per sample (so a law
+                # with memory, e.g. a delay line or a noise source, sees each sample once)
+                u_k = u0 if k == 0 else law(tk, x)
+                inp: InputFn = _held(u_k, tk, actuator) if clock.sampled else law
+                self.us[active, k] = u_k[active]
+                for j in range(n_sub_):
+                    t0 = tk + j * h_sub
+                    if is_map:
+                        x_new = np.asarray(rhs(x, u_k), dtype=float)
+                    elif method == "rk4":
+                        x_new = _rk4_step(rhs, x, t0, h_sub, inp)
+                    else:
+                        x_new = _ivp_step(rhs, x, active, t0, h_sub, inp, rtol, atol)
+                    bad = active & ~_finite_rows(x_new)
+                    if bad.any():
+                        self.diverged |= bad
+                        active &= ~bad
+                    x = np.where(active[:, None], x_new, x)
+                    if box.p:
+                        z, inside, h_prev = self._track(t0 + h_sub, x, inside, h_prev)
+                self.xs[active, k + 1] = x[active]
+                if self.zs is not None:
+                    self.zs[active, k + 1] = z[active]
+                if progress is not None:
+                    progress(k + 1, K)
 
-    return SimulationResult(
-        t=t_rec,
-        x=xs,
-        u=us,
-        premises=zs,
-        premise_names=box.names,
-        bounds=box.bounds,
-        left_box=~np.isnan(exit_time),
-        exit_time=exit_time,
-        hdot_max=hmax,
-        diverged=diverged,
-        dt=Ts,
-        plant=kind,
-        method="discrete" if is_map else method,
-        n_sub=n_sub_,
-        on_exit=on_exit,
-    )
-
+    def _track(
+        self, t1: float, x: np.ndarray, inside: np.ndarray, h_prev: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """After one integration step: premises, exits, membership rates; stop runs that left."""
+        box, active = self.box, self.active
+        z_new = box.premises(x)
+        inside_new = box.inside(z_new)
+        self.flag(t1, z_new, inside_new)
+        if box.memberships_of is not None and self.hmax is not None and h_prev is not None:
+            h_new = box.memberships_of(z_new)
+            ok = active & inside & inside_new
+            if ok.any():
+                rate = np.abs(h_new[ok] - h_prev[ok]) / self.clock.h_sub
+                self.hmax = np.maximum(self.hmax, rate.max(axis=0))
+            h_prev = h_new
+        if self.on_exit == "stop":
+            active &= inside_new
+        return z_new, inside_new, h_prev
