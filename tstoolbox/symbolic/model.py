@@ -430,6 +430,60 @@ def from_sympy(
     >>> [round(b, 4) for b in model.premises[0].bounds]  # sin(1)/1 and 1: proven, tight
     [0.8415, 1.0]
     """
+    states_t, inputs_t, exo_t, f, outs = _equations(rhs, states, inputs, exogenous, outputs)
+    bx = _box(box, (*states_t, *exo_t), inputs_t)
+    rng_seed = int(seed)
+    # --- factorize: split off B(x), the candidate factorizations, their premise tests
+    fz = _Factorizer(f, outs, states_t, inputs_t, exo_t, bx, rng_seed, premises)
+    results = fz.ranked()
+    alternatives = fz.alternatives(results)
+    best = results[0]
+    _, _, choice, chosen, where = best
+    A_sym, C_sym = fz.matrices(choice)
+    entries = fz.entry_exprs(A_sym, C_sym, where)
+    # --- premises: expressions, then proven bounds
+    if fz.user_premises is not None:
+        z_exprs = list(fz.user_premises)
+    else:
+        z_exprs = [_normalize(entries[k], fz.centre)[1] for k in chosen]
+    if not z_exprs:
+        raise InvalidInputError(
+            "the model is linear on the box (no entry of A(x), B(x) varies): it needs no premises; "
+            "use TSModel.from_vertices([A], [B]) with "
+            f"A = {np.array(A_sym.tolist(), dtype=float).tolist()}."
+        )
+    bx_ro = _Box(bx)
+    prem_objs = _bounded_premises(z_exprs, bx, bx_ro, states_t, exo_t, rtol, rng_seed)
+    # --- model: coefficients in the premise monomials, the TS model, the exactness check
+    tensors = fz.tensors(choice, chosen, where, entries, len(z_exprs))
+    A_z, B_z, C_z = _monomial_matrices(tensors, len(z_exprs), outs is not None)
+    lpv = QuasiLPV(A_z, B_z, prem_objs, C=C_z, state_names=[str(s) for s in states_t],
+                   input_names=[str(a) for a in inputs_t])
+    ts = sector_nonlinearity(lpv, seed=rng_seed)
+    err = _exactness_error(ts, prem_objs, f, outs, fz.vars_t, inputs_t, exo_t, bx, n_checks,
+                           rng_seed)
+    used = fz.describe(best)
+    info = SymbolicInfo(
+        rhs=tuple(f), outputs=tuple(outs) if outs is not None else None, states=states_t,
+        inputs=inputs_t, exogenous=exo_t, box=bx_ro, A=A_sym, B=fz.B, C=C_sym,
+        premises=tuple(prem_objs), factorization=used,
+        alternatives=tuple(alternatives) if alternatives else (used,),
+        reconstruction_error=err, n_checks=int(n_checks),
+        premises_given=fz.user_premises is not None,
+    )
+    return SymbolicTSModel(
+        ts.A, ts.B, ts.C, premises=ts.premises, state_names=ts.state_names,
+        input_names=ts.input_names, symbolic=info, validity=_validity(bx, states_t, exo_t),
+    )
+
+
+# ----------------------------------------------------------------------------- the stages
+def _equations(
+    rhs: Any, states: Any, inputs: Any, exogenous: Any, outputs: Any
+) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...], tuple[sp.Symbol, ...], list[sp.Expr],
+           list[sp.Expr] | None]:
+    """The symbols and equations, checked: disjoint symbol sets, one rhs per state, no unknown
+    symbols, no output feedthrough."""
     states_t = _symbols(states, "states")
     inputs_t = _symbols(inputs, "inputs")
     exo_t = _symbols(exogenous, "exogenous")
@@ -470,79 +524,58 @@ def from_sympy(
                 raise InvalidInputError(
                     f"outputs[{k}] = {e} depends on the inputs; y = C(x) x has no feedthrough."
                 )
-    bx = _box(box, (*states_t, *exo_t), inputs_t)
-    bx_ro = _Box(bx)
-    vars_t = (*states_t, *exo_t)
-    rng_seed = int(seed)
-    centre = {s: 0.5 * sum(_finite_box(bx[s])) for s in vars_t}
+    return states_t, inputs_t, exo_t, f, outs
 
-    # --- split off B(x) and factorize the drifts (and outputs)
-    drifts, B = split_inputs(f, inputs_t)
-    pts = _sampler(bx, vars_t, _N_SAMPLES, rng_seed)
-    zero_pts = pts.copy()
-    zero_pts[:, : len(states_t)] = 0.0
 
-    def vanishes_at_zero(expr: sp.Expr) -> bool:
+class _Factorizer:
+    """The factorize stage: ``f = A(x) x + B(x) u`` (and ``y = C(x) x``), every candidate
+    assignment of the drift terms to columns, and their entries' values at seeded sample
+    points (so that premise tests per candidate need no sympy)."""
+
+    def __init__(self, f: list[sp.Expr], outs: list[sp.Expr] | None,
+                 states_t: tuple[sp.Symbol, ...], inputs_t: tuple[sp.Symbol, ...],
+                 exo_t: tuple[sp.Symbol, ...], bx: dict, rng_seed: int, premises: Any) -> None:
+        self.outs, self.states_t, self.rng_seed = outs, states_t, rng_seed
+        self.vars_t = vars_t = (*states_t, *exo_t)
+        self.centre = {s: 0.5 * sum(_finite_box(bx[s])) for s in vars_t}
+        drifts, self.B = split_inputs(f, inputs_t)
+        self.pts = pts = _sampler(bx, vars_t, _N_SAMPLES, rng_seed)
+        self.zero_pts = pts.copy()
+        self.zero_pts[:, : len(states_t)] = 0.0
+        for i, g in enumerate(drifts):
+            if not self.vanishes_at_zero(g):
+                raise NotFactorizableError(
+                    f"rhs[{i}] = {g} (with u = 0) does not vanish at x = 0, so the origin is not "
+                    "an equilibrium and the model cannot be written x' = A(x) x + B(x) u. Shift "
+                    "the state to an equilibrium (x = x_eq + dx, u = u_eq + du) first."
+                )
+        self.n, self.m = n, m = len(states_t), len(inputs_t)
+        rows = list(drifts) + (list(outs) if outs is not None else [])
+        self.dens, choices = drift_terms(rows, states_t, self.vanishes_at_zero)
+        self.choices = choices
+        self.nrows = len(rows)
+        # numeric values of every term quotient and of B: premise tests per choice without sympy
+        self.term_vals = _lambdify([c.options[k][1] / self.dens[c.row] for c in choices
+                                    for k in range(len(c.options))], vars_t, pts) if choices else None
+        self.offsets = np.cumsum([0] + [len(c.options) for c in choices])
+        B_exprs = [self.B[i, k] for i in range(n) for k in range(m)]
+        self.B_vals = _lambdify(B_exprs, vars_t, pts) if B_exprs else np.zeros((0, pts.shape[0]))
+        self.cost = [sp.count_ops(c.term) for c in choices]
+        self.user_premises, self.user_vals = self._user_premises(premises)
+
+    def vanishes_at_zero(self, expr: sp.Expr) -> bool:
         """True when expr is 0 at x = 0 (or undefined there: 1/x1 is refused later, by name)."""
-        v = _lambdify([expr], vars_t, zero_pts)[0]
+        v = _lambdify([expr], self.vars_t, self.zero_pts)[0]
         if not np.all(np.isfinite(v)):
             return True
-        vals = _lambdify([expr], vars_t, pts)[0]
+        vals = _lambdify([expr], self.vars_t, self.pts)[0]
         scale = 1.0 + float(np.abs(vals[np.isfinite(vals)]).max(initial=0.0))
         return bool(np.all(np.abs(v) <= 1e-12 * scale))
 
-    for i, g in enumerate(drifts):
-        if not vanishes_at_zero(g):
-            raise NotFactorizableError(
-                f"rhs[{i}] = {g} (with u = 0) does not vanish at x = 0, so the origin is not an "
-                "equilibrium and the model cannot be written x' = A(x) x + B(x) u. Shift the "
-                "state to an equilibrium (x = x_eq + dx, u = u_eq + du) first."
-            )
-    n, m = len(states_t), len(inputs_t)
-    rows = list(drifts) + (list(outs) if outs is not None else [])
-    dens, choices = drift_terms(rows, states_t, vanishes_at_zero)
-    nrows = len(rows)
-
-    # numeric values of every term quotient and of B: premise tests per choice without sympy
-    term_vals = _lambdify([c.options[k][1] / dens[c.row] for c in choices
-                           for k in range(len(c.options))], vars_t, pts) if choices else None
-    offsets = np.cumsum([0] + [len(c.options) for c in choices])
-    B_exprs = [B[i, k] for i in range(n) for k in range(m)]
-    B_vals = _lambdify(B_exprs, vars_t, pts) if B_exprs else np.zeros((0, pts.shape[0]))
-    cost = [sp.count_ops(c.term) for c in choices]
-
-    def entry_values(choice: Sequence[int]) -> tuple[list[np.ndarray], list[tuple[str, int, int]]]:
-        vals: dict[tuple[int, int], np.ndarray] = {}
-        zero = np.zeros(pts.shape[0])
-        for c, (tc, k) in enumerate(zip(choices, choice, strict=True)):
-            j = tc.options[k][0]
-            v = term_vals[offsets[c] + k] if term_vals is not None else zero
-            vals[(tc.row, j)] = vals.get((tc.row, j), zero) + v
-        out, where = [], []
-        for (i, j), v in sorted(vals.items()):
-            out.append(np.asarray(v))
-            where.append(("A" if i < n else "C", i if i < n else i - n, j))
-        for i in range(n):
-            for k in range(m):
-                out.append(B_vals[i * m + k])
-                where.append(("B", i, k))
-        return out, where
-
-    def complexity_order(where: Sequence[tuple[str, int, int]], choice: Sequence[int]) -> list[int]:
-        w: dict[tuple[int, int], int] = {}
-        for c, (tc, k) in enumerate(zip(choices, choice, strict=True)):
-            key = (tc.row, tc.options[k][0])
-            w[key] = w.get(key, 0) + int(cost[c])
-        ranks = []
-        for idx, (kind, i, j) in enumerate(where):
-            if kind == "B":
-                ranks.append((int(sp.count_ops(B[i, j])), idx))
-            else:
-                ranks.append((w[(i if kind == "A" else i + n, j)], idx))
-        return [idx for _, idx in sorted(ranks)]
-
-    user_premises = None
-    if not (isinstance(premises, str) and premises == "auto"):
+    def _user_premises(self, premises: Any) -> tuple[list[sp.Expr] | None, Any]:
+        """The premises given with ``premises=`` (checked) and their sampled values, or None."""
+        if isinstance(premises, str) and premises == "auto":
+            return None, None
         if isinstance(premises, str):
             raise InvalidInputError(
                 f"premises must be 'auto' or a sequence of sympy expressions; received {premises!r}."
@@ -551,7 +584,7 @@ def from_sympy(
             premises = list(premises.values())
         user_premises = [sincify(e) for e in _exprs(premises, "premises")]
         for k, e in enumerate(user_premises):
-            extra = sorted(map(str, e.free_symbols - set(vars_t)))
+            extra = sorted(map(str, e.free_symbols - set(self.vars_t)))
             if extra:
                 raise InvalidInputError(
                     f"premises[{k}] = {e} depends on {', '.join(extra)}: premises may depend on "
@@ -559,102 +592,176 @@ def from_sympy(
                 )
             if not e.free_symbols:
                 raise InvalidInputError(f"premises[{k}] = {e} is a constant; constants are not premises.")
-        user_vals = _lambdify(user_premises, vars_t, pts)
+        return user_premises, _lambdify(user_premises, self.vars_t, self.pts)
 
-    # --- compare the factorizations
-    candidates = enumerate_choices(choices, _MAX_CHOICES, rng_seed)
-    results = []
-    for choice in candidates:
-        vals, where = entry_values(choice)
-        if user_premises is not None:
+    def entry_values(self, choice: Sequence[int]
+                     ) -> tuple[list[np.ndarray], list[tuple[str, int, int]]]:
+        """Sampled values of the non-zero entries of A (and C) and of every entry of B."""
+        n, m, pts = self.n, self.m, self.pts
+        vals: dict[tuple[int, int], np.ndarray] = {}
+        zero = np.zeros(pts.shape[0])
+        for c, (tc, k) in enumerate(zip(self.choices, choice, strict=True)):
+            j = tc.options[k][0]
+            v = self.term_vals[self.offsets[c] + k] if self.term_vals is not None else zero
+            vals[(tc.row, j)] = vals.get((tc.row, j), zero) + v
+        out, where = [], []
+        for (i, j), v in sorted(vals.items()):
+            out.append(np.asarray(v))
+            where.append(("A" if i < n else "C", i if i < n else i - n, j))
+        for i in range(n):
+            for k in range(m):
+                out.append(self.B_vals[i * m + k])
+                where.append(("B", i, k))
+        return out, where
+
+    def complexity_order(self, where: Sequence[tuple[str, int, int]],
+                         choice: Sequence[int]) -> list[int]:
+        """Entry indices, simplest expression first (the order premises are taken in)."""
+        w: dict[tuple[int, int], int] = {}
+        for c, (tc, k) in enumerate(zip(self.choices, choice, strict=True)):
+            key = (tc.row, tc.options[k][0])
+            w[key] = w.get(key, 0) + int(self.cost[c])
+        ranks = []
+        for idx, (kind, i, j) in enumerate(where):
+            if kind == "B":
+                ranks.append((int(sp.count_ops(self.B[i, j])), idx))
+            else:
+                ranks.append((w[(i if kind == "A" else i + self.n, j)], idx))
+        return [idx for _, idx in sorted(ranks)]
+
+    def ranked(self) -> list[tuple]:
+        """Every candidate factorization (compatible with the given premises), fewest rules
+        first, then fewest sign-changing premises."""
+        user_premises, user_vals = self.user_premises, self.user_vals
+        candidates = enumerate_choices(self.choices, _MAX_CHOICES, self.rng_seed)
+        results = []
+        for choice in candidates:
+            vals, where = self.entry_values(choice)
+            if user_premises is not None:
+                Z = user_vals.T
+                ok = all(is_constant(v) or in_span(v, Z)[0] for v in vals)
+                if not ok:
+                    continue
+                chosen = list(range(len(user_premises)))
+                sc = sum(sign_changes(v) for v in user_vals)
+            else:
+                order = self.complexity_order(where, choice)
+                chosen = choose_premises(vals, order)
+                sc = sum(sign_changes(vals[k]) for k in chosen)
+            results.append((len(chosen), sc, tuple(choice), chosen, where))
+        if not results:
+            vals, where = self.entry_values(candidates[0])
             Z = user_vals.T
-            ok = all(is_constant(v) or in_span(v, Z)[0] for v in vals)
-            if not ok:
-                continue
-            chosen = list(range(len(user_premises)))
-            sc = sum(sign_changes(v) for v in user_vals)
-        else:
-            order = complexity_order(where, choice)
-            chosen = choose_premises(vals, order)
-            sc = sum(sign_changes(vals[k]) for k in chosen)
-        results.append((len(chosen), sc, tuple(choice), chosen, where))
-    if not results:
-        vals, where = entry_values(candidates[0])
-        Z = user_vals.T
-        bad = [w for v, w in zip(vals, where, strict=True) if not (is_constant(v) or in_span(v, Z)[0])]
-        kind, i, j = bad[0]
-        raise InvalidInputError(
-            f"premises: entry {kind}[{i}, {j}] of every factorization tried is not a multi-affine "
-            f"function of the given premises {[str(e) for e in user_premises or []]}; add that "
-            "term (or a function it is affine in) to premises, or use premises='auto'."
-        )
-    results.sort(key=lambda r: (r[0], r[1], r[2]))
+            bad = [w for v, w in zip(vals, where, strict=True)
+                   if not (is_constant(v) or in_span(v, Z)[0])]
+            kind, i, j = bad[0]
+            raise InvalidInputError(
+                f"premises: entry {kind}[{i}, {j}] of every factorization tried is not a "
+                f"multi-affine function of the given premises "
+                f"{[str(e) for e in user_premises or []]}; add that term (or a function it is "
+                "affine in) to premises, or use premises='auto'."
+            )
+        results.sort(key=lambda r: (r[0], r[1], r[2]))
+        return results
 
-    # --- symbolic matrices of a choice
-    def matrices(choice: Sequence[int]) -> tuple[sp.Matrix, sp.Matrix | None]:
-        M = sp.zeros(nrows, n)
-        for tc, k in zip(choices, choice, strict=True):
+    def matrices(self, choice: Sequence[int]) -> tuple[sp.Matrix, sp.Matrix | None]:
+        """The symbolic ``A(x)`` (and ``C(x)``) of a choice."""
+        n = self.n
+        M = sp.zeros(self.nrows, n)
+        for tc, k in zip(self.choices, choice, strict=True):
             j, q = tc.options[k]
             M[tc.row, j] += q
-        for i in range(nrows):
+        for i in range(self.nrows):
             for j in range(n):
                 if M[i, j] != 0:
-                    M[i, j] = sp.factor_terms(sp.together(M[i, j] / dens[i]))
+                    M[i, j] = sp.factor_terms(sp.together(M[i, j] / self.dens[i]))
         A = M[:n, :]
-        C = M[n:, :] if outs is not None else None
+        C = M[n:, :] if self.outs is not None else None
         return A, C
 
-    def entry_exprs(A: sp.Matrix, C: sp.Matrix | None, where: Sequence[tuple[str, int, int]]):
-        src = {"A": A, "B": B, "C": C}
+    def entry_exprs(self, A: sp.Matrix, C: sp.Matrix | None,
+                    where: Sequence[tuple[str, int, int]]) -> list[Any]:
+        src = {"A": A, "B": self.B, "C": C}
         return [src[k][i, j] for k, i, j in where]
 
-    def describe(r: tuple) -> Factorization:
+    def describe(self, r: tuple) -> Factorization:
+        """The Factorization record of a ranked candidate."""
         _, _, choice, chosen, where = r
-        A, C = matrices(choice)
-        if user_premises is not None:
-            zex = list(user_premises)
-            vals = user_vals
+        A, C = self.matrices(choice)
+        if self.user_premises is not None:
+            zex = list(self.user_premises)
+            vals = self.user_vals
         else:
-            ex = entry_exprs(A, C, where)
-            zex = [_normalize(ex[k], centre)[1] for k in chosen]
-            vals = (np.stack([entry_values(choice)[0][k] for k in chosen]) if chosen
-                    else np.zeros((0, pts.shape[0])))
+            ex = self.entry_exprs(A, C, where)
+            zex = [_normalize(ex[k], self.centre)[1] for k in chosen]
+            vals = (np.stack([self.entry_values(choice)[0][k] for k in chosen]) if chosen
+                    else np.zeros((0, self.pts.shape[0])))
         prem = [_premise_name(z) for z in zex]
         signs = tuple(prem[k] for k in range(len(prem)) if sign_changes(vals[k]))
         assignment = tuple(
-            (sp.sstr(sp.N(tc.term / dens[tc.row], 4)), str(states_t[tc.options[k][0]]))
-            for tc, k in zip(choices, choice, strict=True) if len(tc.options) > 1
+            (sp.sstr(sp.N(tc.term / self.dens[tc.row], 4)), str(self.states_t[tc.options[k][0]]))
+            for tc, k in zip(self.choices, choice, strict=True) if len(tc.options) > 1
         )
         return Factorization(assignment, tuple(prem), len(prem), 2 ** len(prem), signs, choice,
                              tuple(zex))
 
-    # distinct premise sets, fewest rules first (at most 16 described)
-    alternatives: list[Factorization] = []
-    seen: set[tuple[str, ...]] = set()
-    for r in results:
-        if len(alternatives) >= 16:
-            break
-        alt = describe(r)
-        sig = tuple(sorted(alt.premises))
-        if sig not in seen:
-            seen.add(sig)
-            alternatives.append(alt)
-    best = results[0]
-    _, _, choice, chosen, where = best
-    A_sym, C_sym = matrices(choice)
-    entries = entry_exprs(A_sym, C_sym, where)
+    def alternatives(self, results: list[tuple]) -> list[Factorization]:
+        """Distinct premise sets, fewest rules first (at most 16 described)."""
+        alternatives: list[Factorization] = []
+        seen: set[tuple[str, ...]] = set()
+        for r in results:
+            if len(alternatives) >= 16:
+                break
+            alt = self.describe(r)
+            sig = tuple(sorted(alt.premises))
+            if sig not in seen:
+                seen.add(sig)
+                alternatives.append(alt)
+        return alternatives
 
-    # --- premises: expressions, proven bounds
-    if user_premises is not None:
-        z_exprs = list(user_premises)
-    else:
-        z_exprs = [_normalize(entries[k], centre)[1] for k in chosen]
-    if not z_exprs:
-        raise InvalidInputError(
-            "the model is linear on the box (no entry of A(x), B(x) varies): it needs no premises; "
-            "use TSModel.from_vertices([A], [B]) with "
-            f"A = {np.array(A_sym.tolist(), dtype=float).tolist()}."
-        )
+    def tensors(self, choice: Sequence[int], chosen: list[int],
+                where: Sequence[tuple[str, int, int]], entries: list[Any],
+                p: int) -> dict[str, np.ndarray]:
+        """Coefficients of every entry in the monomials of the premises (exact where possible)."""
+        n, m, outs, centre = self.n, self.m, self.outs, self.centre
+        subsets = monomial_subsets(p)
+        ent_vals = self.entry_values(choice)[0]
+        if self.user_premises is not None:
+            Zs = self.user_vals.T
+        else:  # the very values the premises were chosen with: (v - d) / c
+            Zs = np.stack([(ent_vals[k] - float(_normalize(entries[k], centre)[2]))
+                           / float(_normalize(entries[k], centre)[0]) for k in chosen], axis=1)
+        coefs: list[np.ndarray] = []
+        for k, v in enumerate(ent_vals):
+            if self.user_premises is None and k in chosen:
+                cc, _, d = _normalize(entries[k], centre)
+                c = np.zeros(len(subsets))
+                c[0] = float(d)
+                c[1 + chosen.index(k)] = float(cc)
+            elif is_constant(v):
+                c = np.zeros(len(subsets))
+                c[0] = float(np.mean(v))
+            else:
+                ok, c = in_span(v, Zs)
+                if not ok:  # the selection said it was: the two can disagree only by rounding
+                    raise TSToolboxError(
+                        f"entry {where[k]} is not affine in the premises to 1e-10 after all "
+                        "(rounding at the threshold of the sharing test); please report the "
+                        "equations."
+                    )
+            coefs.append(c)
+        nq = len(outs) if outs is not None else 0
+        tensors = {"A": np.zeros((len(subsets), n, n)), "B": np.zeros((len(subsets), n, m)),
+                   "C": np.zeros((len(subsets), nq, n))}
+        for (kind, i, j), c in zip(where, coefs, strict=True):
+            tensors[kind][:, i, j] = c
+        return tensors
+
+
+def _bounded_premises(z_exprs: list[sp.Expr], bx: dict, bx_ro: _Box, states_t: tuple[sp.Symbol, ...],
+                      exo_t: tuple[sp.Symbol, ...], rtol: float, rng_seed: int
+                      ) -> list[SymbolicPremise]:
+    """The bounds stage: each premise with its proven enclosure over the box."""
     prem_objs: list[SymbolicPremise] = []
     names: set[str] = set()
     for j, z in enumerate(z_exprs):
@@ -679,43 +786,14 @@ def from_sympy(
             note=f"proven: {METHOD}; sampled range [{rb.sampled_lo:.6g}, {rb.sampled_hi:.6g}]",
             expr=z, states=states_t, exogenous=exo_t, range=rb, box=bx_ro,
         ))
+    return prem_objs
 
-    # --- coefficients of every entry in the monomials of the premises (exact where possible)
-    p = len(z_exprs)
+
+def _monomial_matrices(tensors: dict[str, np.ndarray], p: int, with_c: bool) -> tuple[Any, ...]:
+    """``A(z)``, ``B(z)`` (and ``C(z)`` or None): the tensors contracted with the monomials."""
     subsets = monomial_subsets(p)
-    ent_vals = entry_values(choice)[0]
-    if user_premises is not None:
-        Zs = user_vals.T
-    else:  # the very values the premises were chosen with: (v - d) / c
-        Zs = np.stack([(ent_vals[k] - float(_normalize(entries[k], centre)[2]))
-                       / float(_normalize(entries[k], centre)[0]) for k in chosen], axis=1)
-    coefs: list[np.ndarray] = []
-    for k, v in enumerate(ent_vals):
-        if user_premises is None and k in chosen:
-            cc, _, d = _normalize(entries[k], centre)
-            c = np.zeros(len(subsets))
-            c[0] = float(d)
-            c[1 + chosen.index(k)] = float(cc)
-        elif is_constant(v):
-            c = np.zeros(len(subsets))
-            c[0] = float(np.mean(v))
-        else:
-            ok, c = in_span(v, Zs)
-            if not ok:  # the selection said it was: the two can disagree only by rounding
-                raise TSToolboxError(
-                    f"entry {where[k]} is not affine in the premises to 1e-10 after all "
-                    "(rounding at the threshold of the sharing test); please report the "
-                    "equations."
-                )
-        coefs.append(c)
 
-    nq = len(outs) if outs is not None else 0
-    tensors = {"A": np.zeros((len(subsets), n, n)), "B": np.zeros((len(subsets), n, m)),
-               "C": np.zeros((len(subsets), nq, n))}
-    for (kind, i, j), c in zip(where, coefs, strict=True):
-        tensors[kind][:, i, j] = c
-
-    def mat(kind: str):
+    def mat(kind: str) -> Any:
         T = tensors[kind]
 
         def fn(z: np.ndarray) -> np.ndarray:
@@ -724,11 +802,15 @@ def from_sympy(
 
         return fn
 
-    lpv = QuasiLPV(mat("A"), mat("B"), prem_objs, C=mat("C") if outs is not None else None,
-                   state_names=[str(s) for s in states_t], input_names=[str(a) for a in inputs_t])
-    ts = sector_nonlinearity(lpv, seed=rng_seed)
+    return mat("A"), mat("B"), mat("C") if with_c else None
 
-    # --- independent exactness check: TS model vs the right-hand side at random points
+
+def _exactness_error(ts: TSModel, prem_objs: list[SymbolicPremise], f: list[sp.Expr],
+                     outs: list[sp.Expr] | None, vars_t: tuple[sp.Symbol, ...],
+                     inputs_t: tuple[sp.Symbol, ...], exo_t: tuple[sp.Symbol, ...], bx: dict,
+                     n_checks: int, rng_seed: int) -> float:
+    """Independent exactness check: TS model vs the right-hand side at random points."""
+    n, m = ts.n_states, len(inputs_t)
     rng = np.random.default_rng(rng_seed + 7)
     X = _sampler({s: _finite_box(bx[s]) for s in vars_t}, vars_t, n_checks, rng_seed + 11)
     U = rng.normal(size=(n_checks, m)) * 10.0
@@ -753,20 +835,7 @@ def from_sympy(
             np.einsum("nij,nj->ni", np.abs(Cz), np.abs(xs)) + 1e-300)
         if not float(oerr.max()) <= 1e-9:
             raise TSToolboxError(f"outputs: reconstruction error {float(oerr.max()):.2e}; a bug.")
-
-    used = describe(best)
-    info = SymbolicInfo(
-        rhs=tuple(f), outputs=tuple(outs) if outs is not None else None, states=states_t, inputs=inputs_t, exogenous=exo_t, box=bx_ro, A=A_sym, B=B, C=C_sym,
-        premises=tuple(prem_objs), factorization=used,
-        alternatives=tuple(alternatives) if alternatives else (used,),
-        reconstruction_error=err, n_checks=int(n_checks),
-        premises_given=user_premises is not None,
-    )
-    return SymbolicTSModel(
-        ts.A, ts.B, ts.C, premises=ts.premises, state_names=ts.state_names,
-        input_names=ts.input_names, symbolic=info, validity=_validity(bx, states_t, exo_t),
-    )
-
+    return err
 
 def _validity(bx: Mapping[Any, tuple[float, float]], states: Sequence[Any], exo: Sequence[Any]) -> Any:
     """The state box as the model's validity region: the TS model is exact there (the premise
