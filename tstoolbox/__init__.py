@@ -6,8 +6,11 @@ its exact TS model, and [`discretize`][tstoolbox.discretize.discretize] for a sa
 Run ``python -m tstoolbox --help`` for where to go next.
 """
 
+# ruff: noqa: F401  (every import is a re-export: __all__ is built from them below)
 from __future__ import annotations
 
+from ._exports import public_names as _public_names
+from ._version import __version__
 from .codegen import export_c_header, render_c_header
 from .controller import PDCController
 from .discretize import discretize, zoh
@@ -69,71 +72,4 @@ from .symbolic import SymbolicTSModel, from_sympy
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
 from .validity import ValidityRegion
 
-__version__ = "0.1.0"
-
-__all__ = [
-    "BisectionResult",
-    "Certificate",
-    "ConicSector",
-    "DecayRateResult",
-    "DiscretizationInfo",
-    "Disk",
-    "DomainDesign",
-    "DomainOfAttraction",
-    "FeasibilityMap",
-    "FuzzyLyapunovDesign",
-    "HalfPlane",
-    "HinfResult",
-    "Intersection",
-    "InvalidInputError",
-    "LMICheck",
-    "LMIRegion",
-    "LQRVerifyResult",
-    "NonQuadraticDesign",
-    "NotMultiAffineError",
-    "ObserverDesign",
-    "OutOfBoundsError",
-    "OutputFeedbackDesign",
-    "PDCController",
-    "PDCDesign",
-    "Premise",
-    "QuasiLPV",
-    "Region",
-    "SimulationResult",
-    "SolveOptions",
-    "SolverError",
-    "SymbolicTSModel",
-    "TSModel",
-    "TSToolboxError",
-    "UnstabilizableError",
-    "ValidityRegion",
-    "VerticalStrip",
-    "__version__",
-    "bisect_certified",
-    "discretize",
-    "domain_of_attraction",
-    "domain_synthesis",
-    "export_c_header",
-    "feasibility_map",
-    "from_sympy",
-    "fuzzy_lyapunov_synthesis",
-    "hinf_analysis",
-    "hinf_synthesis",
-    "lqr_then_verify",
-    "max_decay_rate",
-    "min_disk_radius",
-    "nonquadratic_synthesis",
-    "observer_synthesis",
-    "output_feedback_synthesis",
-    "pdc_synthesis",
-    "plot_feasibility_map",
-    "plot_memberships",
-    "plot_trajectories",
-    "quadratic_stability",
-    "render_c_header",
-    "sector_nonlinearity",
-    "simulate",
-    "verify_pdc",
-    "vertex_bits",
-    "zoh",
-]
+__all__ = _public_names(globals(), __name__, extra=("__version__",))

@@ -17,8 +17,10 @@ Examples
 'feasible'
 """
 
+# ruff: noqa: F401  (every import is a re-export: __all__ is built from them below)
 from __future__ import annotations
 
+from .._exports import public_names as _public_names
 from .backends import Backend
 from .bisect import BisectionResult, bisect_certified
 from .certificate import Certificate, DualCheck, LMICheck
@@ -50,49 +52,4 @@ from .stability import quadratic_stability
 from .synthesis import PDCDesign, pdc_synthesis
 from .verify import verify_pdc
 
-__all__ = [
-    "Backend",
-    "BisectionResult",
-    "Certificate",
-    "DecayRateResult",
-    "DomainDesign",
-    "DomainOfAttraction",
-    "DualCheck",
-    "FuzzyLyapunovDesign",
-    "FuzzyLyapunovSynthesis",
-    "HinfResult",
-    "LMICheck",
-    "LQRVerifyResult",
-    "LiuZhang",
-    "NoRelaxation",
-    "NonQuadraticDesign",
-    "NonQuadraticSynthesis",
-    "ObserverDesign",
-    "OutputFeedbackDesign",
-    "PDCDesign",
-    "Polya",
-    "Problem",
-    "Relaxation",
-    "Solution",
-    "SolveOptions",
-    "StateData",
-    "TanakaWang",
-    "Tuan",
-    "bisect_certified",
-    "domain_of_attraction",
-    "domain_synthesis",
-    "fuzzy_lyapunov_synthesis",
-    "hinf_analysis",
-    "hinf_synthesis",
-    "lqr_then_verify",
-    "max_decay_rate",
-    "min_disk_radius",
-    "nonquadratic_synthesis",
-    "observer_synthesis",
-    "output_feedback_synthesis",
-    "pdc_synthesis",
-    "quadratic_stability",
-    "register_relaxation",
-    "solve_problem",
-    "verify_pdc",
-]
+__all__ = _public_names(globals(), __name__)

@@ -11,6 +11,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..lmi import pdc_synthesis
+from ..lmi.options import merge_options
+from ..lmi.relaxations import Relaxation, get_relaxation
 from ..tsmodel import TSModel
 from .result import _readonly
 
@@ -61,21 +64,7 @@ def _label(fn: Callable[..., Any]) -> str:
     return getattr(fn, "__name__", type(fn).__name__)
 
 
-def _synthesis_function() -> Callable[..., Any]:
-    from .. import lmi  # the LMI engine, imported when first needed
-
-    return lmi.pdc_synthesis
-
-
-def _relaxation_class() -> type:
-    from ..lmi.relaxations import Relaxation
-
-    return Relaxation
-
-
 def _check_relaxation(name: str, k: int) -> None:
-    from ..lmi.relaxations import get_relaxation
-
     try:
         get_relaxation(name)
     except InvalidInputError as exc:
@@ -97,9 +86,7 @@ def _resolve_methods(
         items = [(None, m) for m in methods]
     if not items:
         raise InvalidInputError("methods must contain at least one method; received none.")
-    # Relaxation instances are not callable; the LMI engine is imported only when one may be given
-    relaxation_cls = (_relaxation_class(),) if any(not callable(m) for _, m in items) else ()
-    uses_names = any(isinstance(m, (str, *relaxation_cls)) for _, m in items)
+    uses_names = any(isinstance(m, str | Relaxation) for _, m in items)
     if options and not uses_names:
         raise InvalidInputError(
             f"options {sorted(options)} are passed to pdc_synthesis for methods given by "
@@ -108,10 +95,8 @@ def _resolve_methods(
         )
     labels: list[str] = []
     fns: list[Callable[[TSModel], Any]] = []
-    synth = _synthesis_function() if uses_names else None
+    synth = pdc_synthesis if uses_names else None
     if synth is not None and options:
-        from ..lmi.options import merge_options
-
         params = inspect.signature(synth).parameters
         bad = sorted(set(options) & {"model", "relaxation"})
         if bad:
@@ -127,7 +112,7 @@ def _resolve_methods(
             _check_relaxation(m, k)
             fn = functools.partial(synth, relaxation=m, **options)
             default_label = m
-        elif isinstance(m, relaxation_cls):
+        elif isinstance(m, Relaxation):
             assert synth is not None
             fn = functools.partial(synth, relaxation=m, **options)
             default_label = str(getattr(m, "label", getattr(m, "name", repr(m))))

@@ -23,7 +23,9 @@ from typing import Any
 
 import numpy as np
 
+from ..discretize import discretize
 from ..errors import InvalidInputError
+from ..lmi import pdc_synthesis
 from ..tsmodel import TSModel, vertex_bits
 
 __all__ = ["Diagnosis", "VertexCheck", "diagnose"]
@@ -107,8 +109,6 @@ def _pbh(A: np.ndarray, B: np.ndarray, discrete: bool) -> tuple[complex, ...]:
 
 
 def _status(model: TSModel, region: Any, options: dict[str, Any]) -> str:
-    from ..lmi import pdc_synthesis
-
     return str(pdc_synthesis(model, region, **options).status)
 
 
@@ -196,15 +196,9 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
     alts: list[tuple[tuple[str, ...], int, str]] = []
     info = getattr(model, "symbolic", None)
     if alternatives and info is not None and status != "feasible":
-        from .model import from_sympy
-
         def rebuild(premises: Any) -> TSModel:
-            m2: TSModel = from_sympy(info.rhs, info.states, info.inputs, dict(info.box),
-                                     outputs=info.outputs, exogenous=info.exogenous or None,
-                                     premises=premises)
+            m2: TSModel = info.rebuild(premises)
             if model.dt is not None:
-                from ..discretize import discretize
-
                 method = model.discretization.method if model.discretization else "zoh"
                 m2 = discretize(m2, model.dt, method=method)
             return m2

@@ -14,6 +14,8 @@ from ..premise import Premise
 from ..quasilpv import QuasiLPV
 from ..sector import sector_nonlinearity
 from ..tsmodel import TSModel
+from ..validity import ValidityRegion
+from .diagnose import diagnose
 from .factorize import (
     Factorization,
     NotFactorizableError,
@@ -152,6 +154,13 @@ class SymbolicInfo:
                 f"rules={2 ** len(self.premises)}, alternatives={len(self.alternatives)}, "
                 f"reconstruction_error={self.reconstruction_error:.1e})")
 
+    def rebuild(self, premises: Any = "auto") -> SymbolicTSModel:
+        """The continuous model of the same equations, box and signals with other ``premises``
+        (``"auto"`` or expressions; see [from_sympy][tstoolbox.from_sympy])."""
+        return from_sympy(self.rhs, self.states, self.inputs, dict(self.box),
+                          outputs=self.outputs, exogenous=self.exogenous or None,
+                          premises=premises)
+
     def report(self) -> str:
         """A readable account: premises with proven and sampled bounds, alternatives, exactness."""
         p = len(self.premises)
@@ -206,8 +215,6 @@ class SymbolicTSModel(TSModel):
 
         See [diagnose][tstoolbox.symbolic.diagnose].
         """
-        from .diagnose import diagnose
-
         return diagnose(self, region, **options)
 
 
@@ -842,8 +849,6 @@ def _validity(bx: Mapping[Any, tuple[float, float]], states: Sequence[Any], exo:
     bounds are proven over it). Not set when premises also depend on exogenous signals (the
     state box alone would not keep them in bounds) or when the box does not contain the
     equilibrium x = 0 strictly inside (a ValidityRegion needs it)."""
-    from ..validity import ValidityRegion
-
     rows = [bx[s] for s in states]
     if exo or not all(lo < 0 < hi for lo, hi in rows):
         return None
