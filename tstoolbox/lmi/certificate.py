@@ -612,6 +612,19 @@ class Certificate:
             lines.append(self.message)
         return "\n".join(lines)
 
+    # Pickling: the read-only mappings (MappingProxyType, which pickle refuses) travel as plain
+    # dicts and are wrapped again on loading, so every result that carries a certificate pickles.
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        for name in ("variables", "extra"):
+            state[name] = dict(state[name])
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for name in ("variables", "extra"):
+            state[name] = MappingProxyType(dict(state[name]))
+        self.__dict__.update(state)
+
     def __repr__(self) -> str:
         return (
             f"Certificate(status={self.status!r}, problem={self.problem!r}, "
