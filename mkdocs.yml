@@ -92,6 +92,7 @@ nav:
       - Gain headers for embedded targets: embedded.md
       - The closed loop: closed-loop.md
       - Disturbances, observers, domains: catalog.md
+      - Saving and loading results: saving.md
       - Adding a case study: cases.md
       - Adding a theorem: adding-a-theorem.md
   - Pendubot case study:
@@ -114,3 +115,4 @@ nav:
       - Closed loop and simulation: api/simulation.md
       - Options and the pipeline: api/pipeline.md
       - Code generation: api/codegen.md
+      - Saving results: api/saving.md

@@ -65,6 +65,7 @@ from .regions import (
     Region,
     VerticalStrip,
 )
+from .saving import load, save
 from .sector import sector_nonlinearity
 from .simulate import SimulationResult, simulate
 from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
