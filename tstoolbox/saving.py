@@ -115,13 +115,13 @@ def _decode(tree: Any, arrays: Any) -> Any:
     if "__items__" in tree:
         return {_key(_decode(k, arrays)): _decode(v, arrays) for k, v in tree["__items__"]}
     if "__object__" in tree:
-        obj = object.__new__(_class(tree["__object__"], dataclass=False))
+        plain: Any = object.__new__(_class(tree["__object__"], dataclass=False))
         for name, value in tree["state"].items():
-            object.__setattr__(obj, name, _decode(value, arrays))
-        return obj
+            object.__setattr__(plain, name, _decode(value, arrays))
+        return plain
     if "__class__" in tree:
         cls = _class(tree["__class__"])
-        obj = object.__new__(cls)  # the saved state as it was: no re-validation, no re-solve
+        obj: Any = object.__new__(cls)  # the saved state as it was: no re-validation, no re-solve
         for name, value in tree["fields"].items():
             object.__setattr__(obj, name, _decode(value, arrays))
         return obj

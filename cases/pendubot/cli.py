@@ -93,7 +93,7 @@ class CaseStudy:
         self.which = "both"
         self.steps: list[str] = []
         self.rows: list[tuple[str, str, str]] = []
-        self.side: list[tuple[str, str, str]] = []
+        self.side: list[tuple[str, ...]] = []  # a label, then one cell per design
         self.files: list[Path] = []
 
     # ------------------------------------------------------------------ results
@@ -125,12 +125,12 @@ class CaseStudy:
         from .simulate import initial_state, simulate_plant
 
         _log("  beyond: Figure 3 scenario, both designs, Figure 4 scheme ...")
-        kw = {"T": self.beyond_T, "noise_std": self.noise_std, "seed": self.seed, "scheme": "velocity",
+        kw: dict[str, Any] = {"T": self.beyond_T, "noise_std": self.noise_std, "seed": self.seed, "scheme": "velocity",
               "tau": self.tau}
         return {k: simulate_plant(c, initial_state(), params=self.params, **kw) for k, c in self._designs().items()}
 
     @cached_property
-    def beyond_tracking(self) -> dict[str, Any]:
+    def beyond_tracking(self) -> dict[tuple[str, float], Any]:
         from .tracking import track_many
 
         keys = [(k, noise) for k in self._designs() for noise in (0.0, self.noise_std)]
@@ -153,14 +153,14 @@ class CaseStudy:
         return out
 
     @cached_property
-    def beyond_realism(self) -> dict[str, Any]:
+    def beyond_realism(self) -> dict[tuple[str, str], Any]:
         from .simulate import Realism, initial_state, simulate_plant
 
         cases = {"realistic (sat. 1000 rad/s², 40 rad/s; sensor noise; 1-sample delay)": Realism(),
                  "realistic, saturation 400 rad/s²": Realism(alpha_max=400.0),
                  "realistic, 2-sample delay": Realism(delay=2)}
         _log("  beyond: realistic plant (saturation, sensor noise, computation delay), both designs ...")
-        kw = {"T": self.beyond_T, "noise_std": self.noise_std, "seed": self.seed, "scheme": "velocity",
+        kw: dict[str, Any] = {"T": self.beyond_T, "noise_std": self.noise_std, "seed": self.seed, "scheme": "velocity",
               "tau": self.tau}
         return {(name, k): simulate_plant(c, initial_state(), params=self.params, realism=R, **kw)
                 for name, R in cases.items() for k, c in self._designs().items()}
@@ -171,7 +171,7 @@ class CaseStudy:
 
         _log("  beyond: torque-level plant (wheels, DC motors, PI speed loops; assumed data), margins of "
              "both designs, without and with the motors' reaction torque ...")
-        sweeps = {"delay": (0.0, 1.0)} if self.quick else None  # --quick: a smoke run
+        sweeps: dict[str, tuple[float, ...]] | None = {"delay": (0.0, 1.0)} if self.quick else None  # --quick: a smoke run
         return {(reaction, k): torque_margins(c, label=k, reaction=reaction, T=self.beyond_T,
                                               params=self.params, seed=self.seed, sweeps=sweeps)
                 for reaction in (False, True) for k, c in self._designs().items()}
@@ -196,7 +196,7 @@ class CaseStudy:
 
         _log("  simulate: Figure 3 scenario on the TS model and on the nonlinear plant ...")
         x0 = initial_state()
-        kw = {"T": self.sim_T, "noise_std": self.noise_std, "seed": self.seed}
+        kw: dict[str, Any] = {"T": self.sim_T, "noise_std": self.noise_std, "seed": self.seed}
         return {
             "TS model": simulate_ts(self.design.model, self.pdc, x0, params=self.params, **kw),
             "nonlinear, ZOH accel.": simulate_plant(self.pdc, x0, params=self.params, **kw),
@@ -289,7 +289,7 @@ class CaseStudy:
         mc = self.montecarlo
         taus, peaks = self.inner_sweep
         stable = taus[np.isfinite(peaks) & (peaks < 90)]
-        data = {
+        data: dict[str, Any] = {
             "noise_std_rad_s2": self.noise_std, "seed": self.seed,
             "figure3": {k: {"peak_theta1_deg": float(np.rad2deg(s.peak("theta1")[0])),
                             "peak_theta2_deg": float(np.rad2deg(s.peak("theta2")[0])),

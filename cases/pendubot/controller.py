@@ -84,7 +84,7 @@ class PDC(PDCController):
         lead = np.broadcast_shapes(x.shape[:-1], th.shape)
         return np.concatenate([np.broadcast_to(x, (*lead, 8)), np.broadcast_to(th, lead)[..., None]], axis=-1)
 
-    def __call__(self, x: Any, theta3: Any = None) -> np.ndarray:  # type: ignore[override]
+    def __call__(self, x: Any, theta3: Any = None) -> np.ndarray:
         """Control ``u`` (..., 2) for states ``x`` (..., 8) at headings ``theta3`` (...), or for
         plant vectors ``x`` (..., 9) when ``theta3`` is omitted."""
         return super().__call__(self._plant_vector(x, theta3))

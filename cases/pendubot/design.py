@@ -136,7 +136,7 @@ class PaperDesign:
     min_radius: float = 0.0
     status: str = ""
     asymptotically_stable: bool = False
-    vertex_spectral_radius: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+    vertex_spectral_radius: np.ndarray | None = field(default=None, repr=False)
     box_spectral_radius: float = 0.0
     circle_spectral_radius: float = 0.0
     ctrb_rank_origin: int = 0
@@ -170,7 +170,7 @@ class PaperDesign:
                 f"Smallest certified radius: {self.min_radius:.6f} (>= 1: growth bound only, "
                 "NOT asymptotic stability).",
                 f"Spectral radius of the frozen closed loop: vertices "
-                f"{np.array2string(self.vertex_spectral_radius, precision=7)}, max over the box "
+                f"{np.array2string(np.asarray(self.vertex_spectral_radius), precision=7)}, max over the box "
                 f"{self.box_spectral_radius:.7f} (=1 at rho=(0,0)), max over the circle "
                 f"{self.circle_spectral_radius:.7f}.",
                 f"ctrb rank at rho=(0,0): {self.ctrb_rank_origin}/8 (x, y uncontrollable); "

@@ -44,9 +44,11 @@ FIRMWARE_DIR = Path(__file__).resolve().parent / "firmware"
 def _paper_design() -> Any:
     import pendubot
 
-    fn = getattr(pendubot, "paper_design", None)
+    fn: Any = getattr(pendubot, "paper_design", None)
     if fn is None:  # pragma: no cover - depends on the design module being present
-        from pendubot.design import paper_design as fn
+        from pendubot.design import paper_design
+
+        fn = paper_design
     return fn(pendubot.Parameters())
 
 

@@ -235,22 +235,22 @@ def fig_montecarlo(sim: Simulation, path: PathLike, *, limit_deg: float = 10.0) 
     return _save(fig, path)
 
 
-def fig_inner_loop(taus: Sequence[float], peaks: Sequence[float], path: PathLike, *, limit_deg: float = 10.0) -> Path:
+def fig_inner_loop(taus: Sequence[float] | np.ndarray, peaks: Sequence[float] | np.ndarray, path: PathLike, *, limit_deg: float = 10.0) -> Path:
     """Peak |θ1| in the Figure 3 scenario against the inner speed-loop time constant τ."""
-    taus = np.asarray(taus, float)
-    peaks = np.asarray(peaks, float)
+    tau = np.asarray(taus, float)
+    peak = np.asarray(peaks, float)
     fig, ax = plt.subplots(figsize=(6.5, 4))
-    ok = np.isfinite(peaks) & (peaks < 90)
-    ax.plot(1e3 * taus[ok], peaks[ok], "o-", label="peak |θ1| (stable runs)")
+    ok = np.isfinite(peak) & (peak < 90)
+    ax.plot(1e3 * tau[ok], peak[ok], "o-", label="peak |θ1| (stable runs)")
     if np.any(~ok):
-        ax.axvspan(1e3 * taus[~ok].min(), 1e3 * taus.max() * 1.05, color="r", alpha=0.1,
+        ax.axvspan(1e3 * tau[~ok].min(), 1e3 * tau.max() * 1.05, color="r", alpha=0.1,
                    label="diverges (pendulum falls)")
     ax.axhline(limit_deg, color="k", ls=":", label=f"{limit_deg:g}°")
     ax.set_xlabel("inner speed-loop time constant τ [ms]")
     ax.set_ylabel("peak |θ1| [deg]")
     ax.set_title("Figure 4 velocity-command scheme, Figure 3 scenario (3 s):\nhow fast must the speed loop be?", fontsize=10)
     ax.legend(fontsize=8)
-    ax.set_ylim(0, max(25.0, float(peaks[ok].max()) * 1.1) if np.any(ok) else 25.0)
+    ax.set_ylim(0, max(25.0, float(peak[ok].max()) * 1.1) if np.any(ok) else 25.0)
     ax.grid(alpha=0.3)
     return _save(fig, path)
 

@@ -124,7 +124,7 @@ def _rhs(s: np.ndarray, a: np.ndarray, k: tuple[float, ...]) -> np.ndarray:
 
 def rk4_hold(
     state: np.ndarray,
-    alpha: np.ndarray | Callable[[np.ndarray], np.ndarray],
+    alpha: np.ndarray | Callable[[np.ndarray, float], np.ndarray],
     Ts: float,
     params: Parameters | None = None,
     *,
@@ -151,11 +151,15 @@ def rk4_hold(
     s = np.asarray(state, dtype=float)
     if s.shape[-1:] != (9,):
         raise InvalidInputError(f"state must have shape (..., 9); received {s.shape}.")
+    f: Callable[[np.ndarray, float], np.ndarray]
     if callable(alpha):
         f = alpha
     else:
         held = np.broadcast_to(np.asarray(alpha, dtype=float), (*s.shape[:-1], 2))
-        f = lambda _s, _t: held  # noqa: E731
+
+        def f(_s: np.ndarray, _t: float) -> np.ndarray:
+            return held
+
     k = _constants(p) if constants is None else constants
     h = Ts / n_sub
     for i in range(n_sub):

@@ -284,6 +284,7 @@ def simulate_ts(
     p = _check_params(params)
     if not isinstance(model, TSModel) or not model.is_discrete:
         raise InvalidInputError("model must be a discrete tstoolbox.TSModel (dt set).")
+    assert model.dt is not None  # is_discrete
     s0, n_steps, Ts, noise, noise_std = _prepare(x0, T, model.dt, noise_std, seed)
     k_r = p.r / p.w
 

@@ -524,7 +524,7 @@ def run_torque_plant(
             return ideal_torque(st, alpha, k), np.zeros_like(xi_)
         e = wref - measured_speed(st)
         raw = kp_ * e + ki_ * xi_
-        if lim_lo is None:
+        if lim_lo is None or lim_hi is None:  # both set or neither
             return raw, e
         lo, hi = lim_lo, lim_hi
         if slope is not None:  # DC motor line: τ_s (±1 − ω_m/ω_0), ω_m the encoder speed
