@@ -20,8 +20,6 @@ from .premises_c import premise_functions
 
 __all__ = ["C_KEYWORDS", "export_c_header", "render_c_header"]
 
-_FLOAT32_MAX = FLOAT32_MAX  # kept for the code that imported it from here
-
 
 # --------------------------------------------------------------------------- validation
 def _check_inputs(model: Any, K: Any) -> np.ndarray:
@@ -50,11 +48,11 @@ def _check_inputs(model: Any, K: Any) -> np.ndarray:
             f"K must have shape (r, m, n) = {want} for this model (u = sum_i h_i(z) K_i x); "
             f"received shape {K.shape}."
         )
-    big = np.abs(K) > _FLOAT32_MAX
+    big = np.abs(K) > FLOAT32_MAX
     if np.any(big):
         idx = tuple(int(i) for i in np.argwhere(big)[0])
         raise InvalidInputError(
-            f"K must be representable in float32 (|K| <= {_FLOAT32_MAX:.4g}); received "
+            f"K must be representable in float32 (|K| <= {FLOAT32_MAX:.4g}); received "
             f"{K[idx]!r} at index {idx}."
         )
     return K
