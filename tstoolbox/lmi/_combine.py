@@ -5,9 +5,11 @@
   expression — the same weighted combinations as
   [add_combination_lmis][tstoolbox.lmi.conditions.add_combination_lmis] uses for regions, but for
   blocks that are not region LMIs (the bounded real lemma, observer error dynamics).
-* [combos_for][tstoolbox.lmi._combine.combos_for]: the combinations, with the pairs that are
-  implied by the diagonal ones dropped (``Υ_ij + Υ_ji = Υ_ii + Υ_jj`` whenever the
-  cross-indexed data agree).
+* [implied_pairs][tstoolbox.lmi._combine.implied_pairs]: the one exact rule deciding which pairs
+  are implied by the diagonal ones (``Υ_ij + Υ_ji = Υ_ii + Υ_jj``), used by every front end
+  (synthesis, analysis, H∞, observers, domains, decay, LQR-then-verify).
+* [combos_for][tstoolbox.lmi._combine.combos_for]: the combinations, with those pairs offered
+  to the relaxation as implied.
 * [recheck][tstoolbox.lmi._combine.recheck]: a certificate's LMIs rebuilt at a tightened scalar
   (γ, α, ρ) from the *same* decision matrices, checked with the margin rule.
 """
@@ -31,11 +33,13 @@ from .scaling import choose_unit_scaling
 
 __all__ = [
     "add_relaxed",
+    "all_identical",
     "as_vertex_stack",
     "bracket_status",
     "canonical_inputs",
     "combos_for",
     "default_bound",
+    "implied_pairs",
     "norm_bound",
     "recheck",
     "solved_program",
@@ -134,26 +138,107 @@ def as_vertex_stack(value: Any, name: str, r: int, rows: int | None, cols: int |
     return np.array(a, dtype=float)
 
 
-def _equal(a: np.ndarray) -> np.ndarray:
-    """(r, r) bool: stacks a_i and a_j identical (only then is a dropped pair proved implied)."""
-    d = a[:, None] == a[None, :]
+def _identical(S: np.ndarray) -> np.ndarray:
+    """(r, r) bool: ``S_i == S_j`` entry by entry (exact float equality)."""
+    d = S[:, None] == S[None, :]
     return np.all(d.reshape(*d.shape[:2], -1), axis=2)
 
 
-def combos_for(relax: Relaxation, r: int, cross: Sequence[np.ndarray]) -> tuple[
-        list[Combination], str]:
+def _product_zero(S: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """(r, r) bool: ``(S_i − S_j)(K_i − K_j) = 0`` *exactly* (real arithmetic on the floats).
+
+    Decided without any tolerance: an entry with no index ``m`` where both ``S_i − S_j`` and
+    ``K_i − K_j`` are nonzero is zero; an entry whose float value exceeds a rigorous bound on
+    its rounding error (``2(m + 3) eps Σ|·||·|`` plus an underflow allowance) is nonzero;
+    every other entry (possible cancellation, underflow, overflow) is computed with
+    ``fractions.Fraction`` from the float data — exact.
+    """
+    from fractions import Fraction
+
+    r, m = S.shape[0], S.shape[2]
+    nzS = S[:, None] != S[None, :]  # (r, r, p, m): the exact nonzero pattern of S_i − S_j
+    nzK = K[:, None] != K[None, :]  # (r, r, m, n)
+    live = np.einsum("ijpm,ijmn->ijpn", nzS.astype(np.int64), nzK.astype(np.int64)) > 0
+    with np.errstate(all="ignore"):
+        DS, DK = S[:, None] - S[None, :], K[:, None] - K[None, :]
+        val = np.einsum("ijpm,ijmn->ijpn", DS, DK)
+        mag = np.einsum("ijpm,ijmn->ijpn", np.abs(DS), np.abs(DK))
+        sure = np.abs(val) > 2.0 * (m + 3) * np.finfo(float).eps * mag + 1e-300
+    zero = ~live
+    for i, j, p, n in zip(*np.nonzero(live & ~sure), strict=True):
+        exact = sum((Fraction(S[i, p, k]) - Fraction(S[j, p, k]))
+                    * (Fraction(K[i, k, n]) - Fraction(K[j, k, n])) for k in range(m))
+        zero[i, j, p, n] = exact == 0
+    return np.all(zero.reshape(r, r, -1), axis=2)
+
+
+def implied_pairs(cross: Sequence[np.ndarray], K: np.ndarray | None = None) -> np.ndarray:
+    """(r, r) bool: the pairs ``(i, j)`` whose condition is implied by the diagonal ones.
+
+    The one rule of every front end (issue 30): ``Υ_ij`` is affine in the closed-loop data of
+    the pair, and the data indexed by both ``i`` and ``j`` are products ``S_i N_j`` of a vertex
+    stack ``S`` in ``cross`` (``B`` for ``G_ij = A_i + B_i K_j``; ``B`` *and* ``Dzu`` for the
+    bounded real lemma's ``Cz_i + Dzu_i K_j``; ``C`` for an observer's ``N_i C_j``, …) and the
+    second index's matrix ``N_j``. Then
+
+        Υ_ij + Υ_ji − Υ_ii − Υ_jj = terms in (S_i − S_j)(N_j − N_i), one per stack,
+
+    so the pair is implied — ``Υ_ij + Υ_ji = Υ_ii + Υ_jj``, its omission provably harmless —
+    exactly when each of these products vanishes:
+
+    * ``K`` None (``N_j`` a decision matrix, synthesis): iff ``S_i = S_j`` for *every* stack;
+    * ``K`` given (fixed gains, analysis): iff ``(S_i − S_j)(K_i − K_j) = 0`` for every stack.
+
+    Both are decided **exactly** on the floats (no tolerance, relative or absolute: a
+    tolerance once dropped the pairs of ``B = ±1e-13``, ``K = ∓2e13`` and gave a false H∞
+    certificate, issue 30; differences of ``1e-13`` relative can matter against gains of
+    ``1e13``). The diagonal is always True.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> B = np.array([[[1.0]], [[1.0]], [[1.0 + 2**-52]]])
+    >>> implied_pairs([B]).astype(int).tolist()
+    [[1, 1, 0], [1, 1, 0], [0, 0, 1]]
+    >>> K = np.array([[[3.0]], [[5.0]], [[3.0]]])
+    >>> implied_pairs([B], K).astype(int).tolist()        # K_0 = K_2: (B_0 − B_2)·0 = 0
+    [[1, 1, 1], [1, 1, 0], [1, 0, 1]]
+    """
+    stacks = [np.asarray(c, dtype=float) for c in cross]
+    if not stacks:
+        raise ValueError("implied_pairs needs at least one cross-data stack")
+    r = stacks[0].shape[0]
+    eq = np.ones((r, r), dtype=bool)
+    for S in stacks:  # every stack: H∞'s Dzu as well as B
+        if S.shape[0] != r:
+            raise ValueError(f"cross-data stacks must all have {r} vertices; got {S.shape}")
+        if K is None:
+            eq &= _identical(S)
+        else:
+            eq &= _product_zero(S, np.asarray(K, dtype=float))
+    return eq
+
+
+def all_identical(cross: Sequence[np.ndarray]) -> bool:
+    """True when every stack in ``cross`` is the same at every vertex (exactly): the double
+    sum is then a single sum and the r diagonal conditions are the whole condition."""
+    return bool(implied_pairs(cross).all())
+
+
+def combos_for(relax: Relaxation, r: int, cross: Sequence[np.ndarray],
+               K: np.ndarray | None = None) -> tuple[list[Combination], str]:
     """Combinations of ``relax`` for ``r`` vertices and the conditions' name.
 
-    ``cross`` are the vertex stacks that multiply the *second* index's decision matrix in
-    ``Υ_ij`` (``B_i`` and ``Dzu_i`` for ``M_j``): when they are all equal at ``i`` and ``j``,
-    ``Υ_ij + Υ_ji = Υ_ii + Υ_jj`` and the pair is implied. When they are equal at every vertex
-    the double sum is a single sum and only the r diagonal conditions remain ("diagonal").
+    ``cross`` are the vertex stacks that multiply the *second* index's matrix in ``Υ_ij``
+    (``B_i`` and ``Dzu_i`` for ``M_j``); ``K`` the fixed gains of an analysis (None in a
+    synthesis). The pairs of [implied_pairs][tstoolbox.lmi._combine.implied_pairs] are
+    offered to ``relax`` as implied. When the stacks are identical at every vertex the double
+    sum is a single sum and only the r diagonal conditions remain ("diagonal").
     """
-    eq = np.ones((r, r), dtype=bool)
-    for c in cross:
-        eq &= _equal(np.asarray(c))
-    if bool(eq.all()):
+    stacks = [np.asarray(c, dtype=float) for c in cross]
+    if all_identical(stacks):
         return diagonal(r), "diagonal"
+    eq = implied_pairs(stacks, K)
     combos = relax.combinations(r, lambda i, j: bool(eq[i, j]))
     return combos, relax.name
 

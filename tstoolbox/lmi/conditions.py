@@ -44,30 +44,27 @@ def region_lmi(L: np.ndarray, M: np.ndarray, X: Aff, AX: Aff, weight: float = 1.
 
 
 def _key(*arrays: np.ndarray) -> bytes:
-    """Duplicate key: each array to 12 significant digits *relative to its own largest entry*
-    (an absolute rounding made every combination of tiny matrices, e.g. B ~ 1e-13, "equal").
+    """Duplicate key: the exact float bytes of each array (with its shape; ``−0.0`` as ``0.0``).
+
+    Only *identical* conditions are dropped as duplicates (issue 30): a key rounded to 12
+    significant digits relative to each array's largest entry made ``diag(−1e13, −1, −1)`` and
+    the unstable ``diag(−1e13, [[−1, 3], [3, −1]])`` "equal", and quadratic_stability certified
+    a model with an eigenvalue +2.
 
     The reference definition; `add_combination_lmis` computes the same bytes in batches
     (`_key_parts`)."""
     parts = []
     for a in arrays:
-        a = np.asarray(a, float)
-        s = float(np.abs(a).max()) if a.size else 0.0
-        parts.append(f"{s:.12e}{a.shape}".encode())
-        if s > 0.0:
-            parts.append(np.round(a / s, 12).tobytes())
+        a = np.asarray(a, float) + 0.0
+        parts.append(f"{a.shape}".encode() + a.tobytes())
     return b"".join(parts)
 
 
 def _key_parts(stack: np.ndarray) -> list[bytes]:
-    """`_key`'s bytes for each array of a stack (the same numbers, rounded in one batch)."""
-    a = np.asarray(stack, float)
-    flat = a.reshape(a.shape[0], -1)
-    sc = np.abs(flat).max(axis=1) if flat.shape[1] else np.zeros(a.shape[0])
-    R = np.round(flat / np.where(sc > 0, sc, 1.0)[:, None], 12)
-    shape = a.shape[1:]
-    return [f"{sk:.12e}{shape}".encode() + (R[c].tobytes() if sk > 0.0 else b"")
-            for c, sk in enumerate(sc.tolist())]
+    """`_key`'s bytes for each array of a stack."""
+    a = np.asarray(stack, float) + 0.0
+    shape = f"{a.shape[1:]}".encode()
+    return [shape + a[c].tobytes() for c in range(a.shape[0])]
 
 
 def _single_var(expr: Aff):

@@ -703,10 +703,10 @@ def hinf_analysis(
                                        relaxation, gamma, gamma_rtol, max_solves, options,
                                        solve_options)
     Kc = check_gains(d.model, K)
-    r = d.model.n_vertices
-    B = d.model.B
-    # (B_i − B_j)(K_i − K_j) = 0 and (Dzu_i − Dzu_j)(K_i − K_j) = 0 ⇒ pair implied
-    combos, cond = _analysis_combos(get_relaxation(relaxation), r, B, d.Dzu, Kc)
+    # the one exact rule (issue 30): a pair is implied iff (B_i − B_j)(K_i − K_j) = 0 and
+    # (Dzu_i − Dzu_j)(K_i − K_j) = 0 exactly
+    combos, cond = combos_for(get_relaxation(relaxation), d.model.n_vertices,
+                              [d.model.B, d.Dzu], Kc)
     problem = HinfAnalysisProblem(d, Kc, combos, cond, reg, None, 1.0)
     frozen = frozen_hinf_norms(d.model, Kc, Bw=d.Bw, Cz=d.Cz, Dzu=d.Dzu, Dzw=d.Dzw)
     lower = float(frozen.max()) * (1 - 1e-5)  # control.norm is accurate to 1e-6 relative
@@ -715,25 +715,6 @@ def hinf_analysis(
         lower, reason = 0.0, "trivial (a frozen closed loop is unstable: expect no certificate)"
     g, cert, res = _run(problem, opts, t0, g0, rt, ms, lower, reason, _start(d, lower))
     return _finish(problem, g, cert, res, lower, frozen, t0)
-
-
-def _analysis_combos(relax: Any, r: int, B: np.ndarray, Dzu: np.ndarray, K: np.ndarray) -> tuple[
-        list[Combination], str]:
-    """Pairs with ``(B_i − B_j)(K_i − K_j) = 0`` and ``(Dzu_i − Dzu_j)(K_i − K_j) = 0`` dropped."""
-    def prod(S: np.ndarray) -> np.ndarray:
-        DS, DK = S[:, None] - S[None, :], K[:, None] - K[None, :]
-        scale = max(1.0, float(np.abs(S).max()) * float(np.abs(K).max()))
-        return np.abs(np.einsum("ijnm,ijmk->ijnk", DS, DK)).max(axis=(2, 3)) <= 1e-12 * scale
-
-    imp = prod(B) & prod(Dzu)
-    if _all_equal(B) and _all_equal(Dzu):
-        return [Combination(f"({i},{i})", ((i, i, 1.0),)) for i in range(r)], "diagonal"
-    return relax.combinations(r, lambda i, j: bool(imp[i, j])), relax.name
-
-
-def _all_equal(S: np.ndarray) -> bool:
-    scale = max(1.0, float(np.abs(S).max()) if S.size else 1.0)
-    return bool(np.all(np.abs(S - S[0]) <= 1e-12 * scale))
 
 
 def hinf_synthesis(

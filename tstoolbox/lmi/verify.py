@@ -22,13 +22,14 @@ from .._validation import MAX_ABS, as_finite_array
 from ..errors import InvalidInputError
 from ..regions import Region, as_region
 from ..tsmodel import TSModel
+from ._combine import all_identical, combos_for, implied_pairs
 from .certificate import Certificate
 from .conditions import add_combination_lmis
 from .options import SolveOptions, merge_options
 from .pipeline import solve_problem
 from .problem import Problem, StateData
 from .program import LMIProgram
-from .relaxations import Combination, Relaxation, diagonal, get_relaxation
+from .relaxations import Combination, Relaxation, get_relaxation
 from .scaling import lyapunov_hint
 from .stability import check_model, lyapunov_variable
 
@@ -52,7 +53,8 @@ def identical_B(model: TSModel) -> bool:
     """True when every ``B_i`` equals ``B_0`` exactly: only then are the PDC cross terms dropped.
 
     (``model.common_B`` allows a relative ``1e-12``; a nonzero difference times large gains can
-    still matter, so the LMI conditions use this exact test.)
+    still matter, so the LMI conditions use this exact test — the rule of
+    [all_identical][tstoolbox.lmi._combine.all_identical].)
 
     Examples
     --------
@@ -61,36 +63,32 @@ def identical_B(model: TSModel) -> bool:
     >>> identical_B(TSModel.from_vertices([np.eye(2)] * 2, np.ones((2, 1))))
     True
     """
-    return bool(np.all(model.B == model.B[0]))
+    return all_identical([model.B])
 
 
 def pdc_conditions(
     model: TSModel, K: np.ndarray, relax: Relaxation
 ) -> tuple[str, list[Combination], str, int]:
-    """Which combinations verify_pdc uses: ``(conditions, combos, why, n_implied_pairs)``."""
+    """Which combinations verify_pdc uses: ``(conditions, combos, why, n_implied_pairs)``.
+
+    ``G_ij + G_ji = G_ii + G_jj − (B_i − B_j)(K_i − K_j)``: a pair is implied by the diagonal
+    conditions — its omission proved harmless — only when that product is exactly zero, the
+    one rule of every front end ([implied_pairs][tstoolbox.lmi._combine.implied_pairs]; a
+    tolerance here once dropped the pairs of ``B = ±1e-13``, ``K = ±2e13``: issues 9 and 30).
+    """
     r = model.n_vertices
-    B = model.B
-    if identical_B(model):
+    combos, cond = combos_for(relax, r, [model.B], K)
+    if cond == "diagonal":
         why = (
             "all B_i are equal, so the closed loop is Σ_i h_i (A_i + B K_i) and the r diagonal "
             "conditions Υ(A_i + B K_i) ≺ 0 suffice"
         )
-        return "diagonal", diagonal(r), why, 0
-    DB = B[:, None] - B[None, :]  # (r, r, n, m)
-    DK = K[:, None] - K[None, :]  # (r, r, m, n)
-    # G_ij + G_ji = G_ii + G_jj − (B_i − B_j)(K_i − K_j): a pair is implied by the diagonal
-    # conditions — its omission proved harmless — only when that product is exactly zero (a
-    # tolerance here once dropped the pairs of B = ±1e-13, K = ±2e13: issue 9)
-    implied_mat = np.all(np.einsum("ijnm,ijmk->ijnk", DB, DK) == 0.0, axis=(2, 3))
-
-    def implied(i: int, j: int) -> bool:
-        return bool(implied_mat[i, j])
-
-    combos = relax.combinations(r, implied)
+        return "diagonal", combos, why, 0
+    implied_mat = implied_pairs([model.B], K)
     n_implied = int(np.triu(implied_mat, 1).sum()) if relax.drops_implied_pairs else 0
     why = (f"the B_i differ, so the {relax.label} conditions with G_ij = A_i + B_i K_j are used: "
            f"{relax.description}")
-    return relax.name, combos, why, n_implied
+    return cond, combos, why, n_implied
 
 
 class VerifyPDC(Problem):
