@@ -130,6 +130,12 @@ def test_rule_is_exact_where_float_rounding_cancels() -> None:
     K2 = np.array([[[1.0], [-1.0]], [[0.0], [0.0]]])
     S2 = np.array([[[1.0, 1.0]], [[0.0, 0.0]]])
     assert implied_pairs([S2], K2)[0, 1]
+    # a near cancellation is not: (1, 1)·(1, −(1 − 1e-6))ᵀ = 1e-6, the terms are 1 (a rule that
+    # calls a product "zero" when it is small against its terms, to any tolerance, fails here)
+    for eps in (1e-6, 1e-13, 2**-52):
+        K3 = np.array([[[1.0], [-(1.0 - eps)]], [[0.0], [0.0]]])
+        assert not implied_pairs([S2], K3)[0, 1]
+        assert not exact_implied([S2], K3)[0, 1]
 
 
 @pytest.mark.parametrize("seed", range(6))
