@@ -330,8 +330,22 @@ def solved_program(problem: Any, scaling: Any, values: dict[str, np.ndarray]) ->
     return prog, scaling.forward(values, prog)
 
 
-def validity_note(model: TSModel) -> str:
-    """Where a certificate on ``model`` holds, in words."""
+def validity_note(model: TSModel, relaxation: Any = None) -> str:
+    """Where a certificate on ``model`` holds, in words.
+
+    ``relaxation`` (a Relaxation, or the combinations a problem was built from) adds what its
+    conditions assume about the memberships (e.g. the firing structure of
+    [TanakaIkedaWang][tstoolbox.lmi.relaxations.TanakaIkedaWang]).
+    """
+    owner = relaxation
+    if isinstance(relaxation, (list, tuple)):
+        owner = relaxation[0].owner if relaxation and relaxation[0].owner is not None else None
+    extra = owner.assumption(model.n_vertices) if isinstance(owner, Relaxation) else None
+    base = _validity_note(model)
+    return base if extra is None else f"{base} {extra}"
+
+
+def _validity_note(model: TSModel) -> str:
     v = getattr(model, "validity", None)
     if v is not None:
         return (f"The certificate holds while the state stays in the model's validity region "

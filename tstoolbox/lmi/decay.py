@@ -270,7 +270,7 @@ def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None
             decay_rate=float("nan"), radius=float("nan"), lower=res.lower, upper=res.upper,
             other_proved=res.other_proved, status=cert.status, certificate=cert, checks=(),
             K=None, X=None, P=None, design=None, bracket=res, problem=problem,
-            where=validity_note(model), total_time=time.perf_counter() - t0)
+            where=validity_note(model, get_relaxation(relax)), total_time=time.perf_counter() - t0)
     cert = payload if isinstance(payload, Certificate) else payload.certificate
     design = None if isinstance(payload, Certificate) else payload
     checks = tightened.get(res.value)
@@ -290,7 +290,7 @@ def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None
         decay_rate=float(alpha), radius=float(rho), lower=res.lower, upper=res.upper,
         other_proved=res.other_proved, status="feasible", certificate=cert, checks=checks,
         K=None if cert.K is None else np.asarray(cert.K), X=cert.X, P=cert.P, design=design,
-        bracket=res, problem=problem, where=validity_note(model),
+        bracket=res, problem=problem, where=validity_note(model, get_relaxation(relax)),
         total_time=time.perf_counter() - t0)
 
 

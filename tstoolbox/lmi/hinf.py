@@ -630,7 +630,7 @@ def _finish(problem: HinfProblem, gamma: float, cert: Certificate, res: Bisectio
         status="feasible" if feasible else cert.status, certificate=cert,
         K=K if (feasible or problem.K is not None) else None, X=X, P=P,
         frozen_norms=frozen, conditions=problem.conditions, region=problem.region, bracket=res,
-        where=validity_note(problem.d.model), problem=problem.name,
+        where=validity_note(problem.d.model, problem.combos), problem=problem.name,
         total_time=time.perf_counter() - t0,
     )
 

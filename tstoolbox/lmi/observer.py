@@ -256,7 +256,7 @@ def observer_synthesis(
     return ObserverDesign(L=Lg, P=Pv, status=cert.status, certificate=cert,
                           region=problem.region, decay_rate=_rate(problem.region, problem.model),
                           conditions=problem.conditions, C=problem.Cs,
-                          where=validity_note(problem.model))
+                          where=validity_note(problem.model, problem.combos))
 
 
 class ObserverProblem(Problem):

@@ -277,7 +277,9 @@ class _Run:
             lmis=v.checks,
             message=msg,
             dual=v.dual,
-            extra=MappingProxyType({"where": validity_note(self.d0.model), **problem.extra()}),
+            extra=MappingProxyType({"where": validity_note(self.d0.model,
+                                                           getattr(problem, "combos", None)),
+                                     **problem.extra()}),
             original_margin=original_margin,
             original_lmis=original_checks,
         )

@@ -12,9 +12,17 @@ closed-loop matrix for fixed ``X``, the region LMI of the blended closed loop eq
 ``Σ w_ij Υ_ij ≺ 0``; every combination becomes one LMI per region part.
 
 * ``"none"`` — ``Υ_ij ≺ 0`` for all ``i, j`` (r² LMIs; Wang, Tanaka & Griffin, IEEE TFS 4(1), 1996).
-* ``"tanaka-wang"`` — ``Υ_ii ≺ 0``, ``Υ_ij + Υ_ji ≺ 0`` for ``i < j`` (Tanaka, Ikeda & Wang,
-  IEEE TFS 6(2), 1998; r(r+1)/2 LMIs). Sufficient: the sum is
-  ``Σ_i h_i² Υ_ii + Σ_{i<j} h_i h_j (Υ_ij + Υ_ji)`` with ``h_i h_j ≥ 0``, ``Σ h_i² > 0``.
+* ``"tanaka-wang"`` — the pairwise conditions ``Υ_ii ≺ 0``, ``Υ_ij + Υ_ji ≺ 0`` for *every*
+  ``i < j`` (r(r+1)/2 LMIs; the PDC pair condition of Wang, Tanaka & Griffin, IEEE TFS 4(1),
+  1996 and Tanaka & Wang 2001, ch. 2 — the ``Q = 0``, all-pairs special case of the relaxed
+  theorem of Tanaka, Ikeda & Wang 1998, not that theorem itself; valid for any memberships).
+  Sufficient: the sum is ``Σ_i h_i² Υ_ii + Σ_{i<j} h_i h_j (Υ_ij + Υ_ji)`` with
+  ``h_i h_j ≥ 0``, ``Σ h_i² > 0``.
+* ``"tanaka-ikeda-wang"`` — the relaxed theorem of Tanaka, Ikeda & Wang (IEEE TFS 6(2):250-265,
+  1998; Tanaka & Wang 2001, ch. 2, "relaxed stability conditions"): when at most ``s`` of the
+  ``h_i`` are nonzero at any time, a common slack ``Y ⪰ 0`` (the paper's ``Q``; of the Υ blocks'
+  size) with ``Υ_ii + (s−1) Y ≺ 0`` and ``Υ_ij + Υ_ji ⪯ 2Y`` only for the pairs that fire
+  together. Sufficient (see [TanakaIkedaWang][tstoolbox.lmi.relaxations.TanakaIkedaWang]).
 * ``"tuan"`` — ``Υ_ii ≺ 0``, ``(2/(r−1)) Υ_ii + Υ_ij + Υ_ji ≺ 0`` for ``i ≠ j`` (Tuan, Apkarian,
   Narikiyo & Yamamoto, IEEE TFS 9(2), 2001, Thm. 2.2; r² LMIs). Sufficient: for any vector ζ,
   with ``a_i = −ζᵀΥ_iiζ > 0`` the two ordered conditions give
@@ -33,8 +41,9 @@ closed-loop matrix for fixed ``X``, the region LMI of the blended closed loop eq
   variables and LMIs through [Relaxation.add_lmis][tstoolbox.lmi.Relaxation.add_lmis].
 
 **Reductions (never solve what is implied).** ``Υ_ij + Υ_ji = Υ_ii + Υ_jj`` whenever
-``(B_i − B_j)(K_i − K_j) = 0`` — always when ``B_i = B_j`` — so such pairs are implied by the
-diagonal conditions and dropped ("tanaka-wang", "tuan"). With a common ``B`` all pairs drop and
+``(B_i − B_j)(K_i − K_j) = 0`` *exactly* — always when ``B_i = B_j`` — so such pairs are
+implied by the diagonal conditions and dropped ("tanaka-wang", "tuan", "tanaka-ikeda-wang"; the
+one rule of every front end is ``tstoolbox.lmi._combine.implied_pairs``). With a common ``B`` all pairs drop and
 the conditions are the r diagonal ones (the closed loop is then ``Σ h_i (A_i + B K_i)``).
 Identical LMIs are removed once built.
 
@@ -64,6 +73,7 @@ __all__ = [
     "NoRelaxation",
     "Polya",
     "Relaxation",
+    "TanakaIkedaWang",
     "TanakaWang",
     "Tuan",
     "diagonal",
@@ -169,6 +179,11 @@ class Relaxation(ABC):
             prog.add(f"{tag} {combo.label}", F, "strict", f"{combo.formula}{formula}",
                      symmetric=True)
 
+    def assumption(self, r: int | None = None) -> str | None:
+        """What the conditions assume about the memberships beyond ``h_i ≥ 0``, ``Σ h_i = 1``
+        (a sentence for the certificate's "where it holds"), or None (nothing: the default)."""
+        return None
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}()"
 
@@ -188,10 +203,20 @@ class NoRelaxation(Relaxation):
 
 
 class TanakaWang(Relaxation):
-    """``Υ_ii ≺ 0`` and ``Υ_ij + Υ_ji ≺ 0`` for ``i < j``."""
+    """The pairwise conditions: ``Υ_ii ≺ 0`` and ``Υ_ij + Υ_ji ≺ 0`` for every ``i < j``.
+
+    What it is (issue 30): the PDC pair condition of Wang, Tanaka & Griffin (1996), as in
+    Tanaka & Wang (2001), ch. 2 — every pair imposed, no slack. It is the ``Q = 0`` special case
+    of the *relaxed* theorem of Tanaka, Ikeda & Wang (1998) with every pair firing together; the
+    relaxed theorem itself, with its ``(s − 1) Q`` slack and only the pairs that fire together,
+    is [TanakaIkedaWang][tstoolbox.lmi.relaxations.TanakaIkedaWang] (``"tanaka-ikeda-wang"``). The name
+    ``"tanaka-wang"`` is kept (it is the default everywhere and in every certificate).
+    """
 
     name = "tanaka-wang"
-    reference = "Tanaka, Ikeda & Wang, IEEE Trans. Fuzzy Syst. 6(2):250-265, 1998"
+    reference = ("Wang, Tanaka & Griffin, IEEE Trans. Fuzzy Syst. 4(1):14-23, 1996; Tanaka & "
+                 "Wang, Fuzzy Control Systems Design and Analysis, Wiley 2001, ch. 2 (the Q = 0, "
+                 "all-pairs case of Tanaka, Ikeda & Wang 1998)")
     description = (
         "Υ_ii ≺ 0 and Υ_ij + Υ_ji ≺ 0 (i < j); sufficient because Σ_ij h_i h_j Υ_ij = "
         "Σ_i h_i² Υ_ii + Σ_{i<j} h_i h_j (Υ_ij + Υ_ji) with h_i h_j ≥ 0"
@@ -206,6 +231,227 @@ class TanakaWang(Relaxation):
                     Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)))
                 )
         return out
+
+
+def _max_clique(r: int, edges: frozenset[tuple[int, int]]) -> int:
+    """Size of the largest clique of the graph on ``0 … r−1`` (Bron–Kerbosch with pivoting)."""
+    nb = {v: set() for v in range(r)}
+    for i, j in edges:
+        nb[i].add(j)
+        nb[j].add(i)
+    best = 1 if r else 0
+
+    def expand(size: int, P: set[int], X: set[int]) -> None:
+        nonlocal best
+        if not P and not X:
+            best = max(best, size)
+            return
+        if size + len(P) <= best:
+            return
+        u = max(P | X, key=lambda v: len(nb[v] & P))
+        for v in list(P - nb[u]):
+            expand(size + 1, P & nb[v], X & nb[v])
+            P = P - {v}
+            X = X | {v}
+
+    expand(0, set(range(r)), set())
+    return best
+
+
+class TanakaIkedaWang(Relaxation):
+    """The relaxed theorem of Tanaka, Ikeda & Wang (1998): ``(s − 1) Y`` slack, firing pairs only.
+
+    Theorem (Tanaka, Ikeda & Wang, IEEE TFS 6(2):250-265, 1998; Tanaka & Wang 2001, ch. 2,
+    "relaxed stability conditions", there with ``G_ij`` and ``P``, ``Q``). Suppose that at
+    every time at most ``s`` of the memberships ``h_i`` are nonzero, and let ``E`` be the pairs
+    ``i < j`` that can be nonzero together (``h_i h_j ≢ 0``). If a common ``Y ⪰ 0`` (the size of
+    the ``Υ`` blocks) satisfies
+
+        Υ_ii + (s − 1) Y ≺ 0  (every i),        Υ_ij + Υ_ji − 2Y ⪯ 0  ((i, j) ∈ E),
+
+    then ``Σ_i Σ_j h_i h_j Υ_ij ≺ 0`` for every such membership. Proof: pairs outside ``E``
+    have ``h_i h_j = 0``, so with ``k ≤ s`` nonzero memberships
+
+        Σ_ij h_i h_j Υ_ij = Σ_i h_i² Υ_ii + Σ_{(i,j) ∈ E} h_i h_j (Υ_ij + Υ_ji)
+                          ≺ −[(s − 1) Σ_i h_i² − 2 Σ_{i<j} h_i h_j] Y ⪯ 0,
+
+    because ``(k − 1) Σ h_i² − 2 Σ_{i<j} h_i h_j = Σ_{i<j} (h_i − h_j)² ≥ 0`` over the ``k``
+    nonzero ones and ``(s − 1) ≥ (k − 1)``; the first step is strict since ``Σ h_i² > 0``. For
+    the continuous Lyapunov region, ``Υ_ij = G_ij X + X G_ijᵀ`` and the congruence by
+    ``P = X⁻¹`` gives the paper's conditions with ``Q = P Y P`` (``G_ii^T P + P G_ii + (s−1) Q ≺
+    0``, ``((G_ij + G_ji)/2)^T P + P (·) ⪯ Q``); for the other front ends (regions, bounded
+    real lemma, observers, fuzzy Lyapunov) the same proof holds for their ``Υ_ij``.
+
+    All LMIs are declared strict (``Y ≻ 0``, the pair conditions ``≺ 2Y``): the same feasible
+    set's interior — from a solution of the paper's conditions, ``Y + εI`` solves the strict
+    ones for small ``ε`` — so nothing is lost but the margin. A pair implied by the diagonal
+    (``Υ_ij + Υ_ji = Υ_ii + Υ_jj``, see ``tstoolbox.lmi._combine.implied_pairs``) is dropped:
+    ``Υ_ii + Υ_jj ≺ −2(s−1) Y ⪯ 2Y``. With ``s = 1`` (one rule at a time) only ``Υ_ii ≺ 0``
+    remain.
+
+    Parameters
+    ----------
+    fire_together : iterable of (i, j), optional
+        The pairs of rules (0-based) that can be active at the same time; default: every pair
+        (any memberships — the only structure a TS model of this toolbox implies: its sector
+        premises make every ``h_i`` positive inside the premise bounds, so ``s = r``).
+    s : int, optional
+        The largest number of rules active at the same time. Default: the largest clique of
+        the ``fire_together`` graph (rules active together pairwise fire together, so this is
+        an upper bound on the true ``s`` and sound); ``r`` without ``fire_together``. A given
+        ``s`` must be ``≥ 1``, at most that clique size and at most ``r``, and ``≥ 2`` when a
+        pair fires together.
+
+    Examples
+    --------
+    Three triangular rules on a line (rule 1 overlaps rules 0 and 2, which never overlap):
+
+    >>> tiw = TanakaIkedaWang(fire_together=[(0, 1), (1, 2)])
+    >>> tiw.label, [c.label for c in tiw.combinations(3)]
+    ('tanaka-ikeda-wang(s=2)', ['(0,0)', '(1,1)', '(2,2)', '(0,1)+(1,0)', '(1,2)+(2,1)'])
+    """
+
+    name = "tanaka-ikeda-wang"
+    reference = ("Tanaka, Ikeda & Wang, IEEE Trans. Fuzzy Syst. 6(2):250-265, 1998; Tanaka & "
+                 "Wang 2001, ch. 2 (relaxed stability conditions)")
+    drops_implied_pairs = True
+    prefix = "TIW"
+
+    def __init__(self, fire_together: Any = None, s: int | None = None) -> None:
+        if fire_together is None:
+            self.fire_together: frozenset[tuple[int, int]] | None = None
+        else:
+            pairs = set()
+            try:
+                items = list(fire_together)
+            except TypeError as exc:
+                raise InvalidInputError(
+                    "fire_together must be an iterable of index pairs (i, j); received "
+                    f"{fire_together!r}.") from exc
+            for p in items:
+                ok = (isinstance(p, (tuple, list)) and len(p) == 2
+                      and all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                              for v in p) and p[0] != p[1])
+                if not ok:
+                    raise InvalidInputError(
+                        "fire_together must hold pairs (i, j) of distinct 0-based rule indices "
+                        f"(ints >= 0); received the entry {p!r}.")
+                pairs.add((min(p), max(p)))
+            self.fire_together = frozenset(pairs)
+        if s is not None and (not isinstance(s, int) or isinstance(s, bool) or s < 1):
+            raise InvalidInputError(
+                f"s (the largest number of rules active together) must be an int >= 1; "
+                f"received {s!r}.")
+        self.s = s
+        #: (r, s) of the rules the combinations were built for (set by `combinations`)
+        self.resolved: tuple[int, int] | None = None
+        self.description = (
+            "Tanaka–Ikeda–Wang relaxed conditions Υ_ii + (s−1)Y ≺ 0 and Υ_ij + Υ_ji ⪯ 2Y for "
+            "the pairs that fire together, with a common slack Y ⪰ 0 (at most s rules active "
+            "at a time)")
+
+    def structure(self, r: int) -> tuple[int, list[tuple[int, int]]]:
+        """``(s, pairs)`` for ``r`` rules, validated: the pairs ``i < j`` that fire together."""
+        if self.fire_together is None:
+            pairs = list(itertools.combinations(range(r), 2))
+        else:
+            bad = [p for p in self.fire_together if p[1] >= r]
+            if bad:
+                raise InvalidInputError(
+                    f"fire_together names rule {bad[0][1]}, but the model has r = {r} rules "
+                    f"(indices 0 … {r - 1}); received {sorted(self.fire_together)}.")
+            pairs = sorted(self.fire_together)
+        clique = _max_clique(r, frozenset(pairs))
+        if self.s is None:
+            return clique, pairs
+        if self.s > r:
+            raise InvalidInputError(
+                f"s = {self.s} exceeds the number of rules r = {r}.")
+        if self.s > clique:
+            raise InvalidInputError(
+                f"s = {self.s}, but at most {clique} rules can be active together under "
+                f"fire_together (its largest set of pairwise overlapping rules); give s <= "
+                f"{clique} or more pairs.")
+        if pairs and self.s < 2:
+            raise InvalidInputError(
+                f"s = {self.s} says one rule at a time, but fire_together lists pairs that are "
+                f"active together ({pairs[:3]}…); give s >= 2 or fire_together=[].")
+        return self.s, pairs
+
+    def assumption(self, r: int | None = None) -> str | None:
+        """The firing structure the certificate assumes, or None when it assumes nothing
+        (``s = r`` and every pair: any memberships)."""
+        if r is None:
+            if self.resolved is None:
+                return None
+            r = self.resolved[0]
+        s, pairs = self.structure(r)
+        if s >= r and len(pairs) == r * (r - 1) // 2:
+            return None
+        return (f"The {self.name} conditions assume that at most s = {s} memberships are "
+                f"nonzero at any time and that only the pairs {pairs} are nonzero together "
+                "(given to TanakaIkedaWang; not checked against the model): the certificate "
+                "says nothing about memberships outside that structure.")
+
+    def s_for(self, r: int) -> int:
+        """The ``s`` used for ``r`` rules."""
+        return self.structure(r)[0]
+
+    @property
+    def label(self) -> str:
+        """``"tanaka-ikeda-wang(s=…)"`` (``s`` when known without ``r``)."""
+        if self.s is not None:
+            return f"{self.name}(s={self.s})"
+        if self.fire_together is not None:
+            r = 1 + max((j for _, j in self.fire_together), default=0)
+            return f"{self.name}(s={_max_clique(r, self.fire_together)})"
+        return f"{self.name}(s=r)"
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        s, pairs = self.structure(r)
+        # the combinations carry (r, s): a builder may drop duplicate combinations, so the
+        # number of rules cannot be read back from the terms handed to add_lmis
+        owner = TanakaIkedaWang(self.fire_together, self.s)
+        owner.resolved = (r, s)
+        out = [Combination(c.label, c.weights, owner=owner) for c in diagonal(r)]
+        for i, j in pairs:
+            if not implied(i, j):
+                out.append(Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)),
+                                       owner=owner))
+        return out
+
+    def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
+                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
+        if not terms:
+            return
+        size = terms[0][1].shape[0]
+        owner = terms[0][0].owner
+        resolved = getattr(owner, "resolved", None)
+        if not isinstance(owner, TanakaIkedaWang) or resolved is None:
+            raise ValueError("TanakaIkedaWang.add_lmis needs the combinations of its "
+                             "combinations(r)")
+        _, s = resolved
+        Y = prog.symmetric(f"{self.prefix}[{tag}] Y", size, scale=scale)
+        prog.add(f"{tag} TIW Y > 0", -Y, "strict", "Y ≻ 0 (the slack Q of Tanaka, Ikeda & Wang)")
+        for combo, F in terms:
+            ij = sorted({(i, j) for i, j, _ in combo.weights})
+            if len(ij) == 1 and ij[0][0] == ij[0][1]:
+                i = ij[0][0]
+                if s > 1:
+                    prog.add(f"{tag} TIW {combo.label}", F + (s - 1) * Y, "strict",
+                             f"Υ_{i},{i} + {s - 1}·Y ≺ 0{formula}")
+                else:
+                    prog.add(f"{tag} TIW {combo.label}", F, "strict", f"Υ_{i},{i} ≺ 0{formula}")
+            elif len(ij) == 2 and ij[0] == (ij[1][1], ij[1][0]):
+                i, j = ij[0]
+                prog.add(f"{tag} TIW {combo.label}", F - 2.0 * Y, "strict",
+                         f"Υ_{i},{j} + Υ_{j},{i} − 2Y ≺ 0{formula}")
+            else:  # pragma: no cover - combinations() never produces this
+                raise ValueError(f"TanakaIkedaWang cannot use combination {combo.label}")
+
+    def __repr__(self) -> str:
+        ft = None if self.fire_together is None else sorted(self.fire_together)
+        return f"TanakaIkedaWang(fire_together={ft!r}, s={self.s!r})"
 
 
 class Tuan(Relaxation):
@@ -353,6 +599,7 @@ class LiuZhang(Relaxation):
 RELAXATIONS: dict[str, type[Relaxation]] = {
     "none": NoRelaxation,
     "tanaka-wang": TanakaWang,
+    "tanaka-ikeda-wang": TanakaIkedaWang,
     "tuan": Tuan,
     "polya": Polya,
     "liu-zhang": LiuZhang,
@@ -373,7 +620,9 @@ def register_relaxation(cls: type[Relaxation]) -> type[Relaxation]:
 
 
 def get_relaxation(relaxation: str | Relaxation) -> Relaxation:
-    """Resolve a relaxation name (``"none"``, ``"tanaka-wang"``, ``"tuan"``, ``"polya"``, …)."""
+    """Resolve a relaxation name (``"none"``, ``"tanaka-wang"``, ``"tanaka-ikeda-wang"``,
+    ``"tuan"``, ``"polya"``, …); by name, ``"tanaka-ikeda-wang"`` assumes any memberships
+    (``s = r``): give ``TanakaIkedaWang(fire_together=…, s=…)`` for a sparser firing structure."""
     if isinstance(relaxation, Relaxation):
         return relaxation
     if isinstance(relaxation, str) and relaxation.lower() in RELAXATIONS:
