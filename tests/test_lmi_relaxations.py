@@ -227,3 +227,37 @@ def test_tanaka_ikeda_wang_in_other_front_ends():
     for h in _structured_memberships(np.random.default_rng(5), 3, [(0, 1), (1, 2)], 500):
         Ah = np.einsum("i,j,ijab->ab", h, h, G)
         assert np.linalg.eigvalsh(Ah.T @ P + P @ Ah).max() < 0
+
+
+@pytest.mark.parametrize("fire_together, s", [([(0, 1), (1, 2)], None), (None, None),
+                                              (None, 2)])
+def test_tanaka_ikeda_wang_lmis_are_the_theorem(fire_together, s):
+    # the LMIs add_lmis builds, evaluated at a known slack Y, are exactly the theorem's:
+    # −Y, Υ_ii + (s−1) Y and Υ_ij + Υ_ji − 2Y (a wrong weight of Y changes these values)
+    from tstoolbox.lmi import TanakaIkedaWang
+    from tstoolbox.lmi.program import Aff, LMIProgram
+
+    rng = np.random.default_rng(11)
+    r, size = 3, 2
+    tiw = TanakaIkedaWang(fire_together, s)
+    s_used = tiw.s_for(r)
+    U = rng.normal(size=(r, r, size, size))
+    U = U + np.swapaxes(U, 2, 3)
+    combos = tiw.combinations(r)
+    terms = [(c, Aff(sum(w * U[i, j] for i, j, w in c.weights))) for c in combos]
+    prog = LMIProgram()
+    tiw.add_lmis(prog, terms, tag="t")
+    (yname,) = [v.name for v in prog.variables]
+    Z = rng.normal(size=(size, size))
+    Yv = Z @ Z.T + np.eye(size)
+    y = prog.vector({yname: Yv})
+    got = {lmi.name: lmi.expr.value(y) for lmi in prog.lmis}
+    assert np.allclose(got["t TIW Y > 0"], -Yv, rtol=0, atol=1e-14)
+    for c in combos:
+        F = sum(w * U[i, j] for i, j, w in c.weights)
+        if len(c.weights) == 1:
+            want = F + (s_used - 1) * Yv
+        else:
+            want = F - 2.0 * Yv
+        assert np.allclose(got[f"t TIW {c.label}"], want, rtol=0, atol=1e-13), c.label
+    assert len(prog.lmis) == 1 + len(combos)
