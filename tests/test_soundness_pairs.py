@@ -359,3 +359,29 @@ def test_duplicate_conditions_are_dropped_only_when_identical() -> None:
     # exact duplicates are still dropped (identical vertices)
     m2 = TSModel.from_vertices(np.array([A1, A1]), np.array([[[1.0], [0.0], [0.0]]] * 2))
     assert verify_pdc(m2, np.zeros((2, 1, 3))).extra["n_duplicates"] == 1
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_pdc_synthesis_edge_models_feasible_checked(seed: int) -> None:
+    # B_i = b (1 + δ_i), δ ∈ {0, ±1e-13}, b of size 1e±13: the pairs with δ_i ≠ δ_j must be
+    # kept, and the designed loop (with its own large gains) must hold at sampled memberships
+    rng = np.random.default_rng(200 + seed)
+    r, n = int(rng.integers(2, 4)), 2
+    s = 10.0 ** rng.choice([-13, 13])
+    b = np.array([[0.0], [s]])
+    deltas = rng.choice([0.0, 1e-13, -1e-13], size=r)
+    B = np.stack([b * (1 + dl) for dl in deltas])
+    A = np.stack([np.array([[0.0, 1.0], [1.0 + i, rng.uniform(-1, 1)]]) for i in range(r)])
+    des = pdc_synthesis(TSModel.from_vertices(A, B))
+    want = expected_pairs(exact_implied([B], None))
+    if all(B[i].tobytes() == B[0].tobytes() for i in range(r)):
+        assert des.certificate.conditions == "diagonal"
+    else:
+        assert pair_labels(des.certificate) == want
+    assert des.status == "feasible", des.certificate.summary()
+    K, X = np.asarray(des.K), np.asarray(des.certificate.X)
+    G = exact_closed_loops(A, B, K)
+    for h in _memberships(rng, r, 200):
+        Ah = _blend(G, h)
+        L = Ah @ X + X @ Ah.T
+        assert np.linalg.eigvalsh(0.5 * (L + L.T)).max() < 0, (seed, h)
