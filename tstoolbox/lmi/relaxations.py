@@ -235,7 +235,7 @@ class TanakaWang(Relaxation):
 
 def _max_clique(r: int, edges: frozenset[tuple[int, int]]) -> int:
     """Size of the largest clique of the graph on ``0 … r−1`` (Bron–Kerbosch with pivoting)."""
-    nb = {v: set() for v in range(r)}
+    nb: dict[int, set[int]] = {v: set() for v in range(r)}
     for i, j in edges:
         nb[i].add(j)
         nb[j].add(i)

@@ -150,11 +150,13 @@ def verify_pdc(
 
     Conditions (see the module docstring):
 
-    * all ``B_i`` equal (``model.common_B``) → ``conditions == "diagonal"``:
-      ``Υ(A_i + B K_i) ≺ 0`` for every vertex — exact for a common X;
+    * all ``B_i`` identical (exactly, `identical_B`; not ``model.common_B``'s relative
+      ``1e-12``) → ``conditions == "diagonal"``: ``Υ(A_i + B K_i) ≺ 0`` for every vertex —
+      exact for a common X;
     * otherwise the relaxation's conditions (default ``"tanaka-wang"``: ``Υ(G_ii) ≺ 0`` and
       ``Υ(G_ij) + Υ(G_ji) ≺ 0`` for ``i < j``), with pairs whose cross terms are implied
-      (``(B_i − B_j)(K_i − K_j) = 0``) dropped; ``conditions`` is the relaxation's name.
+      (``(B_i − B_j)(K_i − K_j) = 0`` exactly, the rule of every front end) dropped;
+      ``conditions`` is the relaxation's name.
 
     Feasible ⇒ for every (also time-varying) membership the closed-loop eigenvalues lie in
     ``region`` and ``V = xᵀ P x`` is a common quadratic Lyapunov function (for the unit disk /
@@ -167,7 +169,7 @@ def verify_pdc(
         Vertex gains, ``u = Σ_j h_j K_j x`` (a ``control.dlqr`` gain enters as ``−K``).
     region : Region, optional
         Default: the stability region of the model's time domain.
-    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
+    relaxation : {"tanaka-wang", "tanaka-ikeda-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
         For distinct B_i (ignored with a common B).
     options : SolveOptions, optional
     **solve_options
