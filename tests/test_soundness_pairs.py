@@ -366,7 +366,7 @@ def test_pdc_synthesis_edge_models_feasible_checked(seed: int) -> None:
     # B_i = b (1 + δ_i), δ ∈ {0, ±1e-13}, b of size 1e±13: the pairs with δ_i ≠ δ_j must be
     # kept, and the designed loop (with its own large gains) must hold at sampled memberships
     rng = np.random.default_rng(200 + seed)
-    r, n = int(rng.integers(2, 4)), 2
+    r = int(rng.integers(2, 4))
     s = 10.0 ** rng.choice([-13, 13])
     b = np.array([[0.0], [s]])
     deltas = rng.choice([0.0, 1e-13, -1e-13], size=r)
