@@ -44,6 +44,7 @@ from .relaxations import (
     NoRelaxation,
     Polya,
     Relaxation,
+    TanakaIkedaWang,
     TanakaWang,
     Tuan,
     register_relaxation,

@@ -287,7 +287,7 @@ class _Run:
 
 def _where(model: Any, problem: Any, status: str) -> str:
     """Where the certificate holds; for a feasible one also what its region does not say."""
-    where = validity_note(model)
+    where = validity_note(model, getattr(problem, "combos", None))
     note = region_note(getattr(problem, "region", None), model.is_discrete) if (
         status == "feasible") else ""
     return f"{note} {where}" if note else where
