@@ -346,6 +346,38 @@ def sampling_error(
         raise InvalidInputError(
             f"every premise needs a func(x, e) to evaluate it along the trajectory; "
             f"{missing} have none.")
+    x0, u, given = _sampling_points(model, states, inputs, n_samples, seed)
+    N = x0.shape[0]
+    h0, x_fine, left, steps, gap, scale = _integrate_plant(model, Ts, x0, u, given)
+    hat = np.einsum("kr,rnj,kj->kn", h0, Ad, x0) + np.einsum("kr,rnm,km->kn", h0, Bd, u)
+    num = np.linalg.norm((hat - x_fine) / scale, axis=1)
+    den = np.linalg.norm(x_fine / scale, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(den > 0, num / den, np.where(num > 0, np.inf, 0.0))
+    rel = np.where(left, np.nan, rel)
+    used = int(np.sum(~left))
+    if used == 0:
+        raise InvalidInputError(
+            f"every tested state has a premise leaving its bounds within Ts = {Ts:g} s; the "
+            "one-step error against the plant is not defined there. Use a shorter Ts or states "
+            "further inside the validity region.")
+    k = int(np.nanargmax(rel))
+    where = "given states" if given else f"{N} seeded states of the validity region"
+    note = (f"{method} vertex discretization against the sampled plant (premises evaluated "
+            f"along the trajectory, RK4 with {steps} steps), {where}, "
+            f"{'u = 0' if inputs is None else 'given inputs'}"
+            + (f"; {N - used} state(s) dropped (a premise left its bounds during the sample)"
+               if used < N else "")
+            + (f"; integration NOT converged (step halving changed the state by {gap:.1e} of "
+               "its scale)" if gap > 1e-9 else ""))
+    return SamplingError(max_relative=float(rel[k]), relative=rel, worst_state=x0[k].copy(),
+                         worst_input=u[k].copy(), n_points=used, n_excluded=N - used,
+                         method=method, Ts=Ts, note=note)
+
+
+def _sampling_points(model: TSModel, states: Any, inputs: Any, n_samples: Any,
+                     seed: int) -> tuple[np.ndarray, np.ndarray, bool]:
+    """`sampling_error`'s start states (given or seeded in the validity region) and inputs."""
     rng = np.random.default_rng(seed)
     nx, nu = model.n_states, model.n_inputs
     if states is None:
@@ -370,6 +402,18 @@ def sampling_error(
             raise InvalidInputError(
                 f"inputs must have shape (m,) = ({nu},) or (N, m) = ({N}, {nu}); received "
                 f"{np.shape(inputs)}.")
+    return x0, u, given
+
+
+def _integrate_plant(model: TSModel, Ts: float, x0: np.ndarray, u: np.ndarray, given: bool,
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float, np.ndarray]:
+    """The sampled plant over one sample from ``x0`` with ``u`` held (RK4, step halving).
+
+    Returns the memberships at ``x0``, the end states, which runs left the premise bounds,
+    the number of RK4 steps, the last step-halving change (relative to the state scale) and
+    that scale.
+    """
+    premises = model.premises
     lo = np.array([p.lo for p in premises])
     hi = np.array([p.hi for p in premises])
     width = hi - lo
@@ -419,30 +463,7 @@ def sampling_error(
         gap = float(np.max(np.abs(x_fine - x_coarse)[inside] / scale)) if np.any(inside) else 0.0
         if gap <= 1e-9:
             break
-    hat = np.einsum("kr,rnj,kj->kn", h0, Ad, x0) + np.einsum("kr,rnm,km->kn", h0, Bd, u)
-    num = np.linalg.norm((hat - x_fine) / scale, axis=1)
-    den = np.linalg.norm(x_fine / scale, axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        rel = np.where(den > 0, num / den, np.where(num > 0, np.inf, 0.0))
-    rel = np.where(left, np.nan, rel)
-    used = int(np.sum(~left))
-    if used == 0:
-        raise InvalidInputError(
-            f"every tested state has a premise leaving its bounds within Ts = {Ts:g} s; the "
-            "one-step error against the plant is not defined there. Use a shorter Ts or states "
-            "further inside the validity region.")
-    k = int(np.nanargmax(rel))
-    where = "given states" if given else f"{N} seeded states of the validity region"
-    note = (f"{method} vertex discretization against the sampled plant (premises evaluated "
-            f"along the trajectory, RK4 with {steps} steps), {where}, "
-            f"{'u = 0' if inputs is None else 'given inputs'}"
-            + (f"; {N - used} state(s) dropped (a premise left its bounds during the sample)"
-               if used < N else "")
-            + (f"; integration NOT converged (step halving changed the state by {gap:.1e} of "
-               "its scale)" if gap > 1e-9 else ""))
-    return SamplingError(max_relative=float(rel[k]), relative=rel, worst_state=x0[k].copy(),
-                         worst_input=u[k].copy(), n_points=used, n_excluded=N - used,
-                         method=method, Ts=Ts, note=note)
+    return h0, x_fine, left, steps, gap, scale
 
 
 def _automatic_sampling_error(model: TSModel, Ts: float, method: str, n: int,
