@@ -414,6 +414,7 @@ def _integrate_plant(model: TSModel, Ts: float, x0: np.ndarray, u: np.ndarray, g
     that scale.
     """
     premises = model.premises
+    assert premises is not None  # checked by sampling_error
     lo = np.array([p.lo for p in premises])
     hi = np.array([p.hi for p in premises])
     width = hi - lo
