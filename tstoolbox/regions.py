@@ -49,7 +49,8 @@ from .errors import InvalidInputError
 
 __all__ = [
     "ConicSector", "Disk", "HalfPlane", "Intersection", "LMIRegion", "Region", "VerticalStrip",
-    "as_region", "decay_region", "default_region", "stabilizing_region"]
+    "as_region", "decay_rate_of", "decay_region", "default_region", "stability_note",
+    "stabilizing_region"]
 
 
 class Region(ABC):
@@ -468,11 +469,46 @@ def as_region(region: Any, discrete: bool, *, closed_loop: bool = False) -> Regi
     return region
 
 
+def stability_note(region: Region, discrete: bool) -> str:
+    """The one rule for what a certificate on ``region`` says about stability: ``""`` when
+    ``region`` is provably inside the stability region of the time domain (``discrete`` is the
+    model's, ``model.dt is not None``), else the sentence every analysis states.
+
+    Inside (``Region.within_stability_region``): a common ``X`` with the region LMI makes
+    ``V = xᵀ X⁻¹ x`` a common Lyapunov function — e.g. ``Disk(c, ρ)`` with ``c + ρ ≤ 0`` gives
+    ``A X + X Aᵀ ≺ 2(c + ρ) X`` (continuous), with ``|c| + ρ ≤ 1`` gives
+    ``‖X^{-1/2} A X^{1/2}‖ < |c| + ρ`` (discrete), for every convex combination ``A`` of the
+    vertices. Outside, the certificate places the eigenvalues of every *frozen* combination in
+    ``region`` and proves no stability.
+
+    Examples
+    --------
+    >>> stability_note(HalfPlane(0.5), discrete=False)
+    ''
+    >>> stability_note(Disk(-0.3, 0.5), discrete=False)[:60]
+    'The region Disk(center=-0.3, radius=0.5) is not inside the s'
+    """
+    if region.within_stability_region(discrete):
+        return ""
+    stab = default_region(discrete)
+    kind = "discrete" if discrete else "continuous"
+    return (
+        f"The region {region!r} is not inside the stability region {stab!r} of this {kind}-time "
+        "model: the certificate places the eigenvalues of every frozen membership in it, but "
+        "proves no stability (V = xᵀPx is not shown to decrease, so it is no Lyapunov function "
+        "and no domain of attraction follows)."
+    )
+
+
 def stabilizing_region(region: Region, discrete: bool) -> tuple[Region, str]:
-    """For synthesis: ``region`` intersected with the stability region when it is not inside it.
+    """For every design whose claim is convergence (PDC, observer, output feedback, domain,
+    non-quadratic and fuzzy-Lyapunov synthesis): ``region`` intersected with the stability
+    region of the model's time domain when it is not provably inside it
+    ([stability_note][tstoolbox.regions.stability_note] is the test).
 
     Returns the region to design for and a note for the result ("" when nothing changed): a
-    controller whose poles may leave the stability region is never what a synthesis is for.
+    controller (observer) whose poles may leave the stability region is never what a synthesis
+    is for.
 
     Examples
     --------
@@ -481,7 +517,7 @@ def stabilizing_region(region: Region, discrete: bool) -> tuple[Region, str]:
     >>> stabilizing_region(VerticalStrip(-3.0, 1.0), discrete=False)[0]
     VerticalStrip(lo=-3, hi=1) & HalfPlane(alpha=0)
     """
-    if region.within_stability_region(discrete):
+    if not stability_note(region, discrete):
         return region, ""
     stab = default_region(discrete)
     out = region & stab
@@ -491,8 +527,55 @@ def stabilizing_region(region: Region, discrete: bool) -> tuple[Region, str]:
     )
 
 
+def decay_rate_of(region: Region, dt: float | None) -> float:
+    """The decay rate ``α`` a common quadratic Lyapunov certificate on ``region`` proves:
+    ``V(t) ≤ e^{−2αt} V(0)``, so ``‖x(t)‖ ≤ √κ(P) e^{−αt} ‖x(0)‖`` (discrete: ``t = k dt``,
+    ``ρ^k`` with ``ρ = e^{−α dt}``). The inverse of [decay_region][tstoolbox.regions.decay_region];
+    the largest over the parts, 0 when none proves a rate (a sector, a region outside the
+    stability region, an ``LMIRegion``).
+
+    Per part (derived from the region LMI at ``X``, ``Ã = X^{-1/2} A X^{1/2}``): continuous
+    ``HalfPlane(α)`` → ``α``; ``VerticalStrip(lo, hi)`` → ``−hi``; ``Disk(c, ρ)`` →
+    ``−(c + ρ)`` (``‖Ã − cI‖ < ρ`` gives ``Ã + Ãᵀ ≺ 2(c + ρ) I``); discrete ``Disk(c, ρ)`` →
+    ``−ln(|c| + ρ) / dt`` (``‖Ã‖ < |c| + ρ``).
+
+    Examples
+    --------
+    >>> decay_rate_of(HalfPlane(0.5) & ConicSector(0.7), None)
+    0.5
+    >>> round(decay_rate_of(decay_region(2.0, 0.1), 0.1), 12)
+    2.0
+    >>> decay_rate_of(VerticalStrip(0.5, 2.0), None)
+    0.0
+    """
+    best = 0.0
+    for p in region.parts:
+        if dt is None:
+            if isinstance(p, HalfPlane):
+                a = p.alpha
+            elif isinstance(p, VerticalStrip):
+                a = -p.hi
+            elif isinstance(p, Disk):
+                a = -(p.center + p.radius)
+            else:
+                continue
+        else:
+            if not isinstance(p, Disk):
+                continue
+            rho = abs(p.center) + p.radius
+            if not rho < 1.0:
+                continue
+            a = -math.log(rho) / float(dt)
+        best = max(best, float(a))
+    return best
+
+
 def decay_region(alpha: float, dt: float | None) -> Region:
     """The region of decay rate ``alpha``: ``Re s < −α`` (continuous) or ``|z| < e^{−α dt}``.
+
+    The one decay-rate rule of the toolbox (every ``decay_rate=`` argument goes through it):
+    ``alpha = 0`` is the stability region itself; a discrete demand below the pole radius
+    ``1e-12`` (``α dt > 27.6``, deadbeat) is refused.
 
     Examples
     --------
@@ -503,7 +586,7 @@ def decay_region(alpha: float, dt: float | None) -> Region:
     ...
     tstoolbox.errors.InvalidInputError: decay_rate = 1e+06 with dt = 0.1 asks for every pole inside |z| < exp(-decay_rate * dt) = exp(-100000), which is below 1e-12 (the smallest pole radius that can be checked in double precision): that is a deadbeat demand. Use decay_rate <= 276.3 (27.63 / dt) or give the pole radius directly with region=Disk(0, rho).
     """
-    alpha = as_positive_scalar(alpha, "decay_rate")
+    alpha = as_positive_scalar(alpha, "decay_rate", allow_zero=True)
     if dt is None:
         return HalfPlane(alpha)
     rho_min = 1e-12

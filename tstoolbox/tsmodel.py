@@ -178,6 +178,11 @@ class TSModel:
         from .validity import as_validity
 
         object.__setattr__(self, "validity", as_validity(self.validity, n))
+        if self.validity is not None and premises:
+            # a validity region where a premise leaves its bounds is refused (issue 30)
+            from .validity import check_premise_bounds
+
+            check_premise_bounds(self.validity, premises)
         m = B.shape[2]
         q = None if C is None else C.shape[1]
         for attr, size, what in (

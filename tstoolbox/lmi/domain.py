@@ -28,9 +28,9 @@ import numpy as np
 
 from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
-from ..regions import Region, as_region
+from ..regions import Region, as_region, default_region, stability_note, stabilizing_region
 from ..tsmodel import TSModel
-from ..validity import ValidityRegion, as_validity
+from ..validity import ValidityRegion, as_validity, check_premise_bounds
 from ._combine import (
     bracket_status,
     canonical_inputs,
@@ -104,6 +104,34 @@ class DomainOfAttraction:
                 f"validity={self.validity!r})")
 
 
+#: problems whose ``P`` is a common Lyapunov matrix of the *plant's* loop, and that loop
+_PLANT_LOOPS = {
+    "quadratic_stability": "the open loop, u = 0",
+    "verify_pdc": "the PDC loop u = Σ h_j K_j x with the verified gains",
+    "pdc_synthesis": "the PDC loop u = Σ h_j K_j x with the designed gains",
+    "domain_synthesis": "the PDC loop u = Σ h_j K_j x with the designed gains",
+    "hinf_analysis": "the PDC loop u = Σ h_j K_j x with w = 0",
+    "hinf_synthesis": "the PDC loop u = Σ h_j K_j x with w = 0",
+}
+#: problems with a feasible P that is *not* the plant's quadratic Lyapunov matrix, and why
+_NOT_PLANT = {
+    "observer_synthesis": (
+        "its P is the Lyapunov matrix of the estimation error e = x − x̂ (V = eᵀPe), not of the "
+        "plant: it says nothing about where the plant's state converges"),
+    "nonquadratic_synthesis": (
+        "its Lyapunov function V = xᵀP(h)⁻¹x depends on the memberships: a level set of one "
+        "matrix is not invariant"),
+    "fuzzy_lyapunov_synthesis": (
+        "its Lyapunov function V = xᵀX(h)⁻¹x depends on the memberships: a level set of one "
+        "matrix is not invariant"),
+}
+_WHAT_WORKS = (
+    "A domain of attraction needs a common quadratic Lyapunov matrix of the plant's loop: "
+    "pass a feasible PDCDesign (pdc_synthesis), DomainDesign (domain_synthesis), HinfResult, "
+    "DecayRateResult or LQRVerifyResult, or the Certificate of quadratic_stability / verify_pdc "
+    "on a region inside the stability region.")
+
+
 def _design_parts(design: Any) -> tuple[np.ndarray, Certificate, str]:
     cert = design if isinstance(design, Certificate) else getattr(design, "certificate", None)
     if not isinstance(cert, Certificate):
@@ -114,25 +142,69 @@ def _design_parts(design: Any) -> tuple[np.ndarray, Certificate, str]:
         raise InvalidInputError(
             f"design is {getattr(design, 'status', cert.status)!r}: only a feasible certificate "
             "gives a Lyapunov function.")
+    if type(design).__name__ == "OutputFeedbackDesign":
+        raise InvalidInputError(
+            "design is an OutputFeedbackDesign: its certificate's P is the joint (x, e) Lyapunov "
+            "matrix of the observer-based loop (2n × 2n), and its controller's P is for u = K x, "
+            f"not for u = K x̂: neither gives a level set of the plant's states. {_WHAT_WORKS}")
+    problem = cert.problem
+    if problem in _NOT_PLANT:
+        raise InvalidInputError(
+            f"design comes from {problem}: {_NOT_PLANT[problem]}. {_WHAT_WORKS}")
+    if problem not in _PLANT_LOOPS:
+        raise InvalidInputError(
+            f"design comes from {problem!r}, whose P is not known to be a Lyapunov matrix of the "
+            f"plant's loop. {_WHAT_WORKS}")
     P = getattr(design, "P", None)
     if P is None:
         P = cert.P
     if P is None:
         raise InvalidInputError("design has no Lyapunov matrix P.")
-    return np.asarray(P, dtype=float), cert, cert.problem
+    return np.asarray(P, dtype=float), cert, problem
 
 
-def _decreasing(cert: Certificate, design: Any) -> bool:
-    """Whether the certificate makes V strictly decreasing (region inside the stability region)."""
+def _time_domain(cert: Certificate, model: TSModel | None) -> bool | None:
+    """Whether the certified model is discrete: from ``model.dt`` when given (checked against
+    the time domain the certificate records), else from the certificate; None if unknown."""
+    missing = object()
+    dt_cert = cert.extra.get("dt", missing)
+    if model is not None:
+        if dt_cert is not missing and (dt_cert is None) != (model.dt is None):
+            kind = "continuous" if dt_cert is None else f"discrete (dt = {dt_cert:g})"
+            raise InvalidInputError(
+                f"model is {'continuous' if model.dt is None else 'discrete'}, but the design's "
+                f"certificate is for a {kind} model: pass the model the design was made for.")
+        return model.is_discrete
+    if dt_cert is missing:
+        return None
+    return dt_cert is not None
+
+
+def _check_decreasing(cert: Certificate, design: Any, model: TSModel | None) -> None:
+    """Refuse unless the certificate makes V strictly decreasing along the plant's loop: its
+    region inside the stability region of the model's time domain (decided by ``dt``, the
+    shared rule [stability_note][tstoolbox.regions.stability_note])."""
     if cert.problem in ("hinf_analysis", "hinf_synthesis"):
-        return True  # the bounded real lemma contains the Lyapunov inequality (w = 0)
+        return  # the bounded real lemma contains the Lyapunov inequality (w = 0)
     region = getattr(design, "region", None) or cert.region
-    if region is None:
-        return False
-    discrete = isinstance(region, Region) and any(
-        type(p).__name__ == "Disk" for p in region.parts) and not any(
-        type(p).__name__ in ("HalfPlane", "ConicSector", "VerticalStrip") for p in region.parts)
-    return bool(region.within_stability_region(discrete))
+    if not isinstance(region, Region):
+        raise InvalidInputError("the design's certificate has no region: V is not certified to "
+                                "decrease.")
+    discrete = _time_domain(cert, model)
+    if discrete is None:
+        raise InvalidInputError(
+            "the certificate does not record the time domain of its model (continuous or "
+            "discrete), which decides whether its region is a stability region: pass model=.")
+    note = stability_note(region, discrete)
+    if note:
+        hint = ""
+        mrc = getattr(design, "min_radius_certificate", None)
+        if isinstance(mrc, Certificate) and getattr(design, "asymptotically_stable", False):
+            hint = " Use the result's min_radius_certificate (radius < 1) instead."
+        raise InvalidInputError(
+            f"{note} V is not certified to decrease, so no level set is invariant.{hint} Design "
+            f"or verify on a region inside {default_region(discrete)!r} (pdc_synthesis "
+            "intersects with it).")
 
 
 def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None = None
@@ -140,17 +212,24 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
     """The largest certified level set ``{x : xᵀ P x ≤ c}`` inside the validity region.
 
     ``c = min_k b_k² / (h_kᵀ P⁻¹ h_k)`` (module docstring) for the Lyapunov matrix ``P`` of a
-    feasible design whose region lies inside the stability region (so V decreases for every
-    membership). Inside the validity region the TS model is the plant, so the level set is
-    invariant for the plant and attracted to 0.
+    feasible design whose ``P`` is a common quadratic Lyapunov matrix of the *plant's* loop
+    (not an observer's error, not a membership-dependent V) and whose region lies inside the
+    stability region of the model's time domain — decided by ``model.dt`` (the certificate
+    records it), not by the region's shape. Then V decreases for every membership; inside the
+    validity region the TS model is the plant, so the level set is invariant for the plant and
+    attracted to 0.
 
     Parameters
     ----------
     design : PDCDesign, HinfResult, DecayRateResult, LQRVerifyResult, DomainDesign or Certificate
+        Refused: an ``ObserverDesign`` (its P is the error's), an ``OutputFeedbackDesign``,
+        non-quadratic and fuzzy-Lyapunov designs, and certificates on a region outside the
+        stability region.
     box : ValidityRegion or array (n, 2), optional
-        Where the model is valid (default: ``model.validity``).
+        Where the model is valid (default: ``model.validity``). With ``model`` given, a box is
+        checked against the model's premise bounds like ``TSModel(validity=...)``.
     model : TSModel, optional
-        Supplies ``validity`` when ``box`` is not given.
+        The model the design was made for: supplies ``validity`` and its time domain.
 
     Returns
     -------
@@ -168,6 +247,12 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
     """
     P, cert, problem = _design_parts(design)
     n = P.shape[0]
+    if model is not None:
+        model = check_model(model)
+        if model.n_states != n:
+            raise InvalidInputError(
+                f"the design's P is {n} × {n}, but model has n = {model.n_states} states: pass "
+                "the model the design was made for.")
     if box is None:
         if model is None or model.validity is None:
             raise InvalidInputError(
@@ -176,15 +261,14 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
         v = model.validity
     else:
         v = as_validity(box, n)
+        if model is not None and model.premises:
+            check_premise_bounds(v, model.premises, "box")
     assert v is not None
-    if not _decreasing(cert, design):
-        raise InvalidInputError(
-            f"the certificate's region {cert.region!r} is not inside the stability region: V is "
-            "not certified to decrease, so no level set is invariant (a disk of radius >= 1 "
-            "certifies no stability).")
+    _check_decreasing(cert, design, model)
     level = v.max_level(P)
+    region = getattr(design, "region", None) or cert.region
     return DomainOfAttraction(P=P, level=level, validity=v, face=v.active(P),
-                              source=f"{problem} on {cert.region!r}")
+                              source=f"{problem} on {region!r}: {_PLANT_LOOPS[problem]}")
 
 
 def ellipsoid_in_polytope_lmis(prog: LMIProgram, X: Any, validity: ValidityRegion,
@@ -318,8 +402,9 @@ class DomainProblem(Problem):
     def __init__(self, model: TSModel, validity: ValidityRegion, region: Region,
                  combos: list[Combination], conditions: str, R: np.ndarray, mu: float | None,
                  m_bound: float, s: float, m_weight: np.ndarray | None = None,
-                 x_z: float | None = None) -> None:
+                 x_z: float | None = None, region_note: str = "") -> None:
         self.model, self.validity, self.region = model, validity, region
+        self.region_note = region_note
         self.combos, self.conditions, self.R = combos, conditions, R
         self.mu, self.m_bound, self.s = mu, m_bound, float(s)
         self.m_weight = np.ones(model.n_inputs) if m_weight is None else np.asarray(m_weight)
@@ -332,7 +417,7 @@ class DomainProblem(Problem):
         """The same problem for another ``s``."""
         return DomainProblem(self.model, self.validity, self.region, self.combos,
                              self.conditions, self.R, self.mu, self.m_bound, s, self.m_weight,
-                             self.x_z)
+                             self.x_z, self.region_note)
 
     def data(self) -> StateData:
         return self._data
@@ -410,7 +495,8 @@ def domain_synthesis(
     box : ValidityRegion or array (n, 2), optional
         Default: ``model.validity``.
     region : Region, optional
-        Pole region (default: the stability region; it must lie inside it).
+        Pole region (default: the stability region; a region not inside it is intersected with
+        it, as in pdc_synthesis).
     relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
     shape : array (n, n), optional
         SPD ``R`` (default: for a box, ``diag(min(|lo_i|, hi_i)²)`` over the bounded states,
@@ -456,10 +542,9 @@ def domain_synthesis(
     else:
         v = as_validity(box, n)
     assert v is not None
-    reg = as_region(region, model.is_discrete)
-    if not reg.within_stability_region(model.is_discrete):
-        raise InvalidInputError(f"region {reg!r} must lie inside the stability region (V must "
-                                "decrease for the level set to be invariant).")
+    # V must decrease for the level set to be invariant: the shared rule of every design
+    reg, region_note = stabilizing_region(as_region(region, model.is_discrete, closed_loop=True),
+                                          model.is_discrete)
     if shape is None:
         if v._box is not None:
             half = np.minimum(-v._box[:, 0], v._box[:, 1])
@@ -486,7 +571,8 @@ def domain_synthesis(
     if not isinstance(max_solves, int) or isinstance(max_solves, bool) or max_solves < 1:
         raise InvalidInputError(f"max_solves must be an int >= 1; received {max_solves!r}.")
 
-    base = DomainProblem(model, v, reg, combos, cond, R, mu, mb, 0.0, m_weight, x_z)
+    base = DomainProblem(model, v, reg, combos, cond, R, mu, mb, 0.0, m_weight, x_z,
+                         region_note=region_note)
     checked: dict[float, Certificate] = {}
 
     scalings: dict[float, Any] = {}  # the coordinates each s was solved in
@@ -527,7 +613,8 @@ def domain_synthesis(
         P = np.linalg.inv(X)
         P = 0.5 * (P + P.T)
         doa = DomainOfAttraction(P=P, level=v.max_level(P), validity=v, face=v.active(P),
-                                 source=f"domain_synthesis on {reg!r}")
+                                 source=f"domain_synthesis on {reg!r}: "
+                                        f"{_PLANT_LOOPS['domain_synthesis']}")
         K = np.asarray(cert.K)
         status = "feasible"
     else:

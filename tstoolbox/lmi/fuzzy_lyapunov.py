@@ -38,7 +38,7 @@ import numpy as np
 
 from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
-from ..regions import HalfPlane, Region, as_region
+from ..regions import HalfPlane, Region, as_region, decay_region, stabilizing_region
 from ..tsmodel import TSModel
 from ._combine import default_bound, norm_bound
 from ._membership_law import MembershipLaw
@@ -96,15 +96,15 @@ class FuzzyLyapunovSynthesis(Problem):
         self.phi = phi
         region = as_region(region, False)
         if decay_rate is not None:
-            region = region & HalfPlane(float(decay_rate))
+            region = region & decay_region(decay_rate, None)
         parts = region.parts
         if not all(isinstance(p, HalfPlane) for p in parts):
             raise InvalidInputError(
                 "region must be a HalfPlane (decay rate) for fuzzy_lyapunov_synthesis; received "
                 f"{region!r}.")
-        self.alpha = max(float(p.alpha) for p in parts if isinstance(p, HalfPlane))
-        if self.alpha < 0:
-            raise InvalidInputError(f"the decay rate must be >= 0; received {self.alpha:g}.")
+        # the shared rule: a half-plane reaching into Re s >= 0 is intersected with Re s < 0
+        region, self.region_note = stabilizing_region(region, False)
+        self.alpha = max(float(p.alpha) for p in region.parts if isinstance(p, HalfPlane))
         self.region = region
         if not float(np.linalg.norm(model.B, 2, axis=(1, 2)).max()) > 0:
             raise InvalidInputError("model.B is zero at every vertex: there is nothing to design.")

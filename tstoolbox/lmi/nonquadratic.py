@@ -41,7 +41,6 @@ sequence, so ``‖x_t‖ ≤ √κ ρᵗ ‖x_0‖`` with ``κ = max_k λ_max(P_
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -50,7 +49,7 @@ import numpy as np
 
 from .._validation import as_positive_scalar
 from ..errors import InvalidInputError
-from ..regions import Disk, Region, as_region
+from ..regions import Disk, Region, as_region, decay_region, stabilizing_region
 from ..tsmodel import TSModel
 from ._combine import default_bound, norm_bound
 from ._membership_law import MembershipLaw
@@ -105,11 +104,9 @@ class NonQuadraticSynthesis(Problem):
         self.relaxation = get_relaxation(relaxation)
         region = as_region(region, True)
         if decay_rate is not None:
-            alpha = as_positive_scalar(decay_rate, "decay_rate")
-            region = region & Disk(0.0, math.exp(-alpha * float(model.dt or 0.0)))
+            region = region & decay_region(decay_rate, model.dt)
         _disks(region)
-        if not region.within_stability_region(True):
-            region = region & Disk(0.0, 1.0)
+        region, self.region_note = stabilizing_region(region, True)
         self.region = region
         self.disks = _disks(region)
         if not float(np.linalg.norm(model.B, 2, axis=(1, 2)).max()) > 0:

@@ -47,7 +47,13 @@ import numpy as np
 
 from .._validation import as_positive_scalar
 from ..errors import InvalidInputError
-from ..regions import Disk, HalfPlane, Region, as_region, default_region
+from ..regions import (
+    Region,
+    as_region,
+    decay_rate_of,
+    decay_region,
+    stabilizing_region,
+)
 from ..tsmodel import TSModel
 from ._combine import add_relaxed, as_vertex_stack, combos_for, validity_note
 from .certificate import Certificate, CertificateFields
@@ -160,25 +166,15 @@ class ObserverDesign(CertificateFields):
                 f"decay_rate={self.decay_rate:g}, conditions={self.conditions!r})")
 
 
-def _rate(region: Region, model: TSModel) -> float:
-    """The decay rate a region certifies (largest over its parts), 0 if none is known."""
-    best = 0.0
-    for part in region.parts:
-        if isinstance(part, HalfPlane) and not model.is_discrete:
-            best = max(best, part.alpha)
-        if isinstance(part, Disk) and model.is_discrete and part.center == 0 and part.radius < 1:
-            assert model.dt is not None
-            best = max(best, -math.log(part.radius) / model.dt)
-    return best
-
-
-def _region(model: TSModel, region: Any, decay_rate: Any) -> Region:
-    reg = as_region(region, model.is_discrete)
+def _region(model: TSModel, region: Any, decay_rate: Any) -> tuple[Region, str]:
+    """The error's region: ``region`` (& the decay rate's), intersected with the stability
+    region of the model's time domain (the same rules as pdc_synthesis:
+    [decay_region][tstoolbox.regions.decay_region], [stabilizing_region][tstoolbox.regions.stabilizing_region]):
+    an observer whose error may grow is never what the design is for (issue 30)."""
+    reg = as_region(region, model.is_discrete, closed_loop=True)
     if decay_rate is not None:
-        a = as_positive_scalar(decay_rate, "decay_rate")
-        reg = reg & (Disk(0.0, math.exp(-a * model.dt)) if model.dt is not None
-                     else HalfPlane(a))
-    return reg
+        reg = reg & decay_region(decay_rate, model.dt)
+    return stabilizing_region(reg, model.is_discrete)
 
 
 def observer_synthesis(
@@ -208,7 +204,9 @@ def observer_synthesis(
     C : array (p, n) or (r, p, n), optional
         Measured output ``y = Σ h_i C_i x`` (default: ``model.C``).
     region : Region, optional
-        Default: the stability region.
+        Default: the stability region. A region not provably inside the stability region of
+        the model's time domain is intersected with it (the certificate's message says so), as
+        in [pdc_synthesis][tstoolbox.pdc_synthesis]: the claimed error bound needs it.
     relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
         Used when the C_i differ.
     decay_rate : float, optional
@@ -254,7 +252,8 @@ def observer_synthesis(
         if arr is not None:
             arr.setflags(write=False)
     return ObserverDesign(L=Lg, P=Pv, status=cert.status, certificate=cert,
-                          region=problem.region, decay_rate=_rate(problem.region, problem.model),
+                          region=problem.region,
+                          decay_rate=decay_rate_of(problem.region, problem.model.dt),
                           conditions=problem.conditions, C=problem.Cs,
                           where=validity_note(problem.model))
 
@@ -291,7 +290,7 @@ class ObserverProblem(Problem):
         self.Cs = as_vertex_stack(C, "C", r, None, n)
         if self.Cs.shape[1] == 0:
             raise InvalidInputError("C must have at least one row (one measured output).")
-        self.region = _region(model, region, decay_rate)
+        self.region, self.region_note = _region(model, region, decay_rate)
         self.relaxation = get_relaxation(relaxation)
         self.combos, self.conditions = combos_for(self.relaxation, r, [self.Cs])
         a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
@@ -493,7 +492,8 @@ def output_feedback_synthesis(
         Options passed to [pdc_synthesis][tstoolbox.pdc_synthesis] and
         [observer_synthesis][tstoolbox.observer_synthesis] (e.g. ``{"decay_rate": 1.0}``).
     joint_region : Region, optional
-        Region verified for the joint loop (default: the stability region).
+        Region verified for the joint loop (default: the stability region; a region not inside
+        it is intersected with it).
     options : SolveOptions, optional
     **solve_options
         [SolveOptions][tstoolbox.SolveOptions] shorthands, used by all three steps (a step's
@@ -523,8 +523,8 @@ def output_feedback_synthesis(
                                     f"{type(step).__name__}.")
     ctrl = pdc_synthesis(model, **{**common, **(controller or {})})
     obs = observer_synthesis(model, C, **{**common, **(observer or {})})
-    jreg = as_region(joint_region, model.is_discrete) if joint_region is not None else (
-        default_region(model.is_discrete))
+    jreg, _ = stabilizing_region(as_region(joint_region, model.is_discrete, closed_loop=True),
+                                 model.is_discrete)
     if ctrl.status == "feasible" and obs.status == "feasible":
         assert ctrl.K is not None and obs.L is not None
         aug, Kt = augmented_model(model, np.asarray(ctrl.K), np.asarray(obs.L), obs.C)

@@ -277,7 +277,9 @@ class _Run:
             lmis=v.checks,
             message=msg,
             dual=v.dual,
-            extra=MappingProxyType({"where": validity_note(self.d0.model), **problem.extra()}),
+            # "dt": the time domain of the model certified (a domain of attraction needs it)
+            extra=MappingProxyType({"where": validity_note(self.d0.model),
+                                    "dt": self.d0.model.dt, **problem.extra()}),
             original_margin=original_margin,
             original_lmis=original_checks,
         )

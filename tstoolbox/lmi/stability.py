@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..regions import Region, as_region
+from ..regions import Region, as_region, stability_note
 from ..tsmodel import TSModel
 from .certificate import Certificate
 from .conditions import add_combination_lmis
@@ -60,6 +60,9 @@ class QuadraticStability(Problem):
     def __init__(self, model: TSModel, region: Region | None) -> None:
         self.model = check_model(model)
         self.region = as_region(region, self.model.is_discrete)
+        # D-stability of any region may be asked; whether it is a stability certificate is
+        # stated by the shared rule (issue 30)
+        self.region_note = stability_note(self.region, self.model.is_discrete)
         self.conditions = "vertex"
         self.time_scalable = True  # c times the same LMIs at the same X
         self._data = StateData(self.model)
@@ -99,8 +102,12 @@ def quadratic_stability(
 
         X ≻ 0,   L ⊗ X + M ⊗ (A_i X) + Mᵀ ⊗ (A_i X)ᵀ ≺ 0,   i = 0 … r−1
 
-    Feasible ⇒ every ``Σ h_i A_i`` (also time-varying ``h``) has its eigenvalues in ``region``
-    and ``V = xᵀ X⁻¹ x`` is a common Lyapunov function.
+    Feasible ⇒ the eigenvalues of every frozen ``Σ h_i A_i`` lie in ``region``. Only when
+    ``region`` is inside the stability region of the model's time domain (decided by
+    ``model.dt``; [stability_note][tstoolbox.regions.stability_note]) is ``V = xᵀ X⁻¹ x`` a
+    common Lyapunov function, for every (also time-varying) membership; otherwise the
+    certificate proves no stability, and its message says so (e.g. ``Disk(-0.3, 0.5)`` on a
+    continuous model reaches ``Re s = 0.2``).
 
     Parameters
     ----------

@@ -20,7 +20,7 @@ import numpy as np
 
 from .._validation import MAX_ABS, as_finite_array
 from ..errors import InvalidInputError
-from ..regions import Region, as_region
+from ..regions import Region, as_region, stability_note
 from ..tsmodel import TSModel
 from .certificate import Certificate
 from .conditions import add_combination_lmis
@@ -103,6 +103,8 @@ class VerifyPDC(Problem):
         self.model = check_model(model)
         self.K = check_gains(self.model, K)
         self.region = as_region(region, self.model.is_discrete, closed_loop=True)
+        # e.g. Disk(0, 1 + Δr) of lqr_then_verify: a growth bound, no stability (issue 30)
+        self.region_note = stability_note(self.region, self.model.is_discrete)
         self.relaxation = get_relaxation(relaxation)
         self.conditions, self.combos, self._why, self.n_implied = pdc_conditions(
             self.model, self.K, self.relaxation)
