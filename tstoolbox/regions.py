@@ -517,7 +517,7 @@ def stabilizing_region(region: Region, discrete: bool) -> tuple[Region, str]:
     >>> stabilizing_region(VerticalStrip(-3.0, 1.0), discrete=False)[0]
     VerticalStrip(lo=-3, hi=1) & HalfPlane(alpha=0)
     """
-    if not stability_note(region, discrete):
+    if region.within_stability_region(discrete):
         return region, ""
     stab = default_region(discrete)
     out = region & stab
