@@ -16,7 +16,7 @@ LMI (linear in X) ``h_kᵀ X h_k ≤ b_k²`` (Boyd et al. 1994, §5.2.2).
 
 **Checked against the premises** (issue 30). A validity region larger than the set where the
 premises stay in their bounds would make every domain of attraction in it a false claim, so
-[check_premise_bounds][tstoolbox.validity.check_premise_bounds] runs whenever a model with
+``tstoolbox.validity.check_premise_bounds`` runs whenever a model with
 premises gets a validity region (``TSModel(..., validity=...)``, ``replace``): a region on which
 a premise leaves its bounds is refused, naming the premise, a point and the fix.
 """

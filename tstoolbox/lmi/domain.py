@@ -183,7 +183,7 @@ def _time_domain(cert: Certificate, model: TSModel | None) -> bool | None:
 def _check_decreasing(cert: Certificate, design: Any, model: TSModel | None) -> None:
     """Refuse unless the certificate makes V strictly decreasing along the plant's loop: its
     region inside the stability region of the model's time domain (decided by ``dt``, the
-    shared rule [stability_note][tstoolbox.regions.stability_note])."""
+    shared rule ``tstoolbox.regions.stability_note``)."""
     if cert.problem in ("hinf_analysis", "hinf_synthesis"):
         return  # the bounded real lemma contains the Lyapunov inequality (w = 0)
     region = getattr(design, "region", None) or cert.region

@@ -169,7 +169,7 @@ class ObserverDesign(CertificateFields):
 def _region(model: TSModel, region: Any, decay_rate: Any) -> tuple[Region, str]:
     """The error's region: ``region`` (& the decay rate's), intersected with the stability
     region of the model's time domain (the same rules as pdc_synthesis:
-    [decay_region][tstoolbox.regions.decay_region], [stabilizing_region][tstoolbox.regions.stabilizing_region]):
+    ``tstoolbox.regions.decay_region``, ``tstoolbox.regions.stabilizing_region``):
     an observer whose error may grow is never what the design is for (issue 30)."""
     reg = as_region(region, model.is_discrete, closed_loop=True)
     if decay_rate is not None:

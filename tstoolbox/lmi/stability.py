@@ -104,7 +104,7 @@ def quadratic_stability(
 
     Feasible ⇒ the eigenvalues of every frozen ``Σ h_i A_i`` lie in ``region``. Only when
     ``region`` is inside the stability region of the model's time domain (decided by
-    ``model.dt``; [stability_note][tstoolbox.regions.stability_note]) is ``V = xᵀ X⁻¹ x`` a
+    ``model.dt``; ``tstoolbox.regions.stability_note``) is ``V = xᵀ X⁻¹ x`` a
     common Lyapunov function, for every (also time-varying) membership; otherwise the
     certificate proves no stability, and its message says so (e.g. ``Disk(-0.3, 0.5)`` on a
     continuous model reaches ``Re s = 0.2``).
