@@ -48,7 +48,8 @@ def _switching_error(model, L, C, P, alpha, rng, steps=400):
     kappa = w[-1] / w[0]
     e = rng.normal(size=model.n_states)
     e0 = np.linalg.norm(e)
-    dt = model.dt if model.is_discrete else 0.01
+    # continuous: steps of 0.05 / ‖A‖ (any time unit)
+    dt = model.dt if model.is_discrete else 0.05 / float(np.abs(model.A).max())
     for k in range(steps):
         h = rng.dirichlet(np.full(r, 0.3))
         G = sum(h[i] * h[j] * (model.A[i] - L[i] @ C[j]) for i in range(r) for j in range(r))
@@ -301,8 +302,7 @@ def test_property_every_feasible_claim_is_inside_the_stability_region(seed: int)
                 Q = G.T @ P + P @ G + 2 * a * P
             scale = np.abs(P).max() * max(1.0, float(np.linalg.norm(G, 2)))
             assert np.linalg.eigvalsh(Q)[-1] <= 1e-8 * scale
-        if c == 1.0:
-            _switching_error(m, L, C, P, a, rng, steps=150)
+        _switching_error(m, L, C, P, a, rng, steps=150)
 
 
 @pytest.mark.parametrize("seed", range(12))
