@@ -277,8 +277,9 @@ class _Run:
             lmis=v.checks,
             message=msg,
             dual=v.dual,
+            # "dt": the time domain of the model certified (a domain of attraction needs it)
             extra=MappingProxyType({"where": _where(self.d0.model, problem, status),
-                                    **problem.extra()}),
+                                    "dt": self.d0.model.dt, **problem.extra()}),
             original_margin=original_margin,
             original_lmis=original_checks,
         )
