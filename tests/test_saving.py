@@ -28,6 +28,10 @@ def test_save_load_round_trip(name: str, tmp_path: Path) -> None:
         header = json.loads(str(f["__header__"]))
     assert header["format"] == "tstoolbox-result" and header["version"] == 1
     assert header["class"].endswith(":" + type(result).__qualname__)
+    if name != "domain_of_attraction":  # every other result also saves itself
+        again = ts.load(result.save(tmp_path / f"{name}-method"))
+        assert repr(again) == repr(result)
+        _assert_same(result, again, name)
 
 
 def test_refusals(tmp_path: Path) -> None:

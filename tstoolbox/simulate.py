@@ -19,8 +19,10 @@ box (fuzzy Lyapunov conditions need bounds on them).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -28,6 +30,7 @@ import numpy as np
 from ._validation import as_finite_array, as_positive_scalar
 from .controller import PDCController, _blend_apply, _membership_kernel
 from .errors import InvalidInputError, OutOfBoundsError
+from .saving import save as save_result
 from .tsmodel import TSModel
 
 __all__ = ["SimulationResult", "simulate"]
@@ -107,6 +110,11 @@ class SimulationResult:
     def stayed_in_box(self) -> np.ndarray:
         """Per trajectory: stayed in the premise box and finite the whole time, shape (N,)."""
         return ~self.left_box & ~self.diverged
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write this result to one ``.npz`` file (see [tstoolbox.save][tstoolbox.save]; read
+        it back with [tstoolbox.load][tstoolbox.load])."""
+        return save_result(self, path)
 
     def __repr__(self) -> str:
         kind = "continuous feedback" if self.dt is None else f"sampled at dt={self.dt:g}"

@@ -34,13 +34,16 @@ infeasibility test; the dual certificate is.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 from scipy.sparse import diags as sp_diags
 
+from ..saving import save as save_result
 from .backends.base import SolveResult
 from .options import DEFAULT_MARGIN
 from .program import KronAff, LMIProgram, kron_coefficients
@@ -625,6 +628,11 @@ class Certificate:
             state[name] = MappingProxyType(dict(state[name]))
         self.__dict__.update(state)
 
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write this result to one ``.npz`` file (see [tstoolbox.save][tstoolbox.save]; read
+        it back with [tstoolbox.load][tstoolbox.load])."""
+        return save_result(self, path)
+
     def __repr__(self) -> str:
         return (
             f"Certificate(status={self.status!r}, problem={self.problem!r}, "
@@ -638,6 +646,11 @@ class CertificateFields:
     """Mixin for results that carry a ``certificate``: its headline numbers as read-only properties."""
 
     certificate: Certificate
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write this result to one ``.npz`` file (see [tstoolbox.save][tstoolbox.save]; read
+        it back with [tstoolbox.load][tstoolbox.load])."""
+        return save_result(self, path)
 
     @property
     def variables(self) -> Any:

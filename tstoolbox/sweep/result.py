@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..saving import save as save_result
 
 __all__ = ["RESULT_STATUSES", "STATUSES", "FeasibilityMap", "PointError"]
 
@@ -174,6 +177,11 @@ class FeasibilityMap:
             f"FeasibilityMap({axes}; feasible: {', '.join(parts)}; "
             f"{self.wall_time:.3g} s on {self.executor})"
         )
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write this result to one ``.npz`` file (see [tstoolbox.save][tstoolbox.save]; read
+        it back with [tstoolbox.load][tstoolbox.load])."""
+        return save_result(self, path)
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
         """Plot the map with matplotlib; see
