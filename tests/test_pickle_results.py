@@ -1,6 +1,6 @@
 """Every front end's result pickles: ``pickle.loads(pickle.dumps(r))`` has the same repr, summary
-and arrays (issue 21: "none can be pickled (cannot pickle 'mappingproxy')" — the read-only
-mappings of Certificate)."""
+and arrays, read-only where they were (issue 21: "none can be pickled (cannot pickle
+'mappingproxy')" — the read-only mappings of Certificate; tstoolbox/_pickling.py)."""
 
 from __future__ import annotations
 
@@ -94,6 +94,7 @@ def _assert_same(a: Any, b: Any, where: str, depth: int = 0) -> None:
         return
     if isinstance(a, np.ndarray):
         assert a.dtype == b.dtype and a.shape == b.shape, where
+        assert a.flags.writeable == b.flags.writeable, f"{where}: read-only flag"
         if a.dtype.kind in "fc":
             assert np.array_equal(a, b, equal_nan=True), where
         else:

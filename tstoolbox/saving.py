@@ -5,11 +5,11 @@ The file is a NumPy ``.npz`` archive (no pickle inside, ``allow_pickle=False`` o
 - ``__header__``: a JSON document ``{"format": "tstoolbox-result", "version": 1,
   "tstoolbox": <version>, "class": "<module>:<qualname>", "data": <tree>}``;
 - ``a0``, ``a1``, …: every array of the result (the certificate's ``X``, ``P``, ``K``, its
-  variables, the gains, …), stored as themselves (bit-exact).
+  variables, the gains, …), stored as themselves (bit-exact); read-only arrays load read-only.
 
 The tree mirrors the result: a dataclass is ``{"__class__": "<module>:<qualname>", "fields":
 {...}}`` (only classes of ``tstoolbox`` are written and read back), an array ``{"__array__":
-"a3"}``, a tuple ``{"__tuple__": [...]}``, a read-only mapping ``{"__mappingproxy__": ...}``, a
+"a3", "writeable": false}``, a tuple ``{"__tuple__": [...]}``, a read-only mapping ``{"__mappingproxy__": ...}``, a
 mapping ``{"__items__": [[key, value], ...]}``, another tstoolbox object (a region, a validity
 region) ``{"__object__": "<module>:<qualname>", "state": {...}}``, a non-finite or complex number ``{"__float__":
 "nan"}`` / ``{"__complex__": [re, im]}``. See docs/saving.md.
@@ -53,7 +53,7 @@ def _encode(obj: Any, arrays: dict[str, np.ndarray], where: str) -> Any:
             raise InvalidInputError(f"save: {where} is an object array, which has no file format.")
         key = f"a{len(arrays)}"
         arrays[key] = obj
-        return {"__array__": key}
+        return {"__array__": key, "writeable": bool(obj.flags.writeable)}
     if isinstance(obj, tuple):
         return {"__tuple__": [_encode(v, arrays, f"{where}[{k}]") for k, v in enumerate(obj)]}
     if isinstance(obj, list):
@@ -102,7 +102,9 @@ def _decode(tree: Any, arrays: Any) -> Any:
     if not isinstance(tree, dict):
         return tree
     if "__array__" in tree:
-        return np.array(arrays[tree["__array__"]])
+        out = np.array(arrays[tree["__array__"]])
+        out.setflags(write=bool(tree.get("writeable", True)))
+        return out
     if "__float__" in tree:
         return float(tree["__float__"])
     if "__complex__" in tree:

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from ._pickling import ResultPickling
 from ._validation import as_finite_array, as_positive_scalar
 from .controller import PDCController, _blend_apply, _membership_kernel
 from .errors import InvalidInputError, OutOfBoundsError
@@ -44,7 +45,7 @@ _METHODS = ("rk4", "solve_ivp")
 
 
 @dataclass(frozen=True, eq=False)
-class SimulationResult:
+class SimulationResult(ResultPickling):
     """A closed-loop run over ``N`` initial states (arrays are always batched).
 
     Attributes

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 from scipy.sparse import diags as sp_diags
 
+from .._pickling import ResultPickling
 from ..saving import save as save_result
 from .backends.base import SolveResult
 from .options import DEFAULT_MARGIN
@@ -510,7 +511,7 @@ def _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig, r0
 
 
 @dataclass(frozen=True, repr=False)
-class Certificate:
+class Certificate(ResultPickling):
     """A verdict with the numbers that support it (see the module docstring for the rules).
 
     Attributes
@@ -615,19 +616,6 @@ class Certificate:
             lines.append(self.message)
         return "\n".join(lines)
 
-    # Pickling: the read-only mappings (MappingProxyType, which pickle refuses) travel as plain
-    # dicts and are wrapped again on loading, so every result that carries a certificate pickles.
-    def __getstate__(self) -> dict[str, Any]:
-        state = dict(self.__dict__)
-        for name in ("variables", "extra"):
-            state[name] = dict(state[name])
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        for name in ("variables", "extra"):
-            state[name] = MappingProxyType(dict(state[name]))
-        self.__dict__.update(state)
-
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write this result to one ``.npz`` file (see [tstoolbox.save][tstoolbox.save]; read
         it back with [tstoolbox.load][tstoolbox.load])."""
@@ -642,7 +630,7 @@ class Certificate:
         )
 
 
-class CertificateFields:
+class CertificateFields(ResultPickling):
     """Mixin for results that carry a ``certificate``: its headline numbers as read-only properties."""
 
     certificate: Certificate

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from .._pickling import ResultPickling
 from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import Region, as_region
@@ -54,7 +55,7 @@ __all__ = ["DomainDesign", "DomainOfAttraction", "DomainProblem", "domain_of_att
 
 
 @dataclass(frozen=True, repr=False)
-class DomainOfAttraction:
+class DomainOfAttraction(ResultPickling):
     """The certified level set ``{x : xᵀ P x ≤ level}`` inside a validity region.
 
     Attributes

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from .._pickling import ResultPickling
 from ..errors import InvalidInputError
 from ..saving import save as save_result
 
@@ -58,7 +59,7 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class FeasibilityMap:
+class FeasibilityMap(ResultPickling):
     """Result of [`feasibility_map`][tstoolbox.feasibility_map]: one verdict per method and grid
     point.
 
