@@ -50,7 +50,7 @@ def _simulation() -> Any:
     model = ts.TSModel(np.asarray(A2), np.array([[[0.0], [1.0]]] * 2),
                        premises=[ts.Premise("x1", (-1.0, 1.0), func=_x1)])
     return ts.simulate(model, lambda t, x: -3.0 * x[:, :1] - 2.0 * x[:, 1:], [[0.5, 0.0]],
-                       T=1.0, on_exit="continue")
+                       T=1.0, output_dt=0.01, on_exit="continue")
 
 
 FRONT_ENDS: dict[str, Callable[[], Any]] = {
