@@ -1,6 +1,6 @@
 """Every front end's result pickles: ``pickle.loads(pickle.dumps(r))`` has the same repr, summary
-and arrays (issue 21: "none can be pickled (cannot pickle 'mappingproxy')" — the read-only
-mappings of Certificate)."""
+and arrays, read-only where they were (issue 21: "none can be pickled (cannot pickle
+'mappingproxy')" — the read-only mappings of Certificate; tstoolbox/_pickling.py)."""
 
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ def _simulation() -> Any:
     model = ts.TSModel(np.asarray(A2), np.array([[[0.0], [1.0]]] * 2),
                        premises=[ts.Premise("x1", (-1.0, 1.0), func=_x1)])
     return ts.simulate(model, lambda t, x: -3.0 * x[:, :1] - 2.0 * x[:, 1:], [[0.5, 0.0]],
-                       T=1.0, on_exit="continue")
+                       T=1.0, output_dt=0.01, on_exit="continue")
 
 
 FRONT_ENDS: dict[str, Callable[[], Any]] = {
@@ -94,6 +94,7 @@ def _assert_same(a: Any, b: Any, where: str, depth: int = 0) -> None:
         return
     if isinstance(a, np.ndarray):
         assert a.dtype == b.dtype and a.shape == b.shape, where
+        assert a.flags.writeable == b.flags.writeable, f"{where}: read-only flag"
         if a.dtype.kind in "fc":
             assert np.array_equal(a, b, equal_nan=True), where
         else:

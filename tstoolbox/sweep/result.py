@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .._pickling import ResultPickling
 from ..errors import InvalidInputError
+from ..saving import save as save_result
 
 __all__ = ["RESULT_STATUSES", "STATUSES", "FeasibilityMap", "PointError"]
 
@@ -55,7 +59,7 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class FeasibilityMap:
+class FeasibilityMap(ResultPickling):
     """Result of [`feasibility_map`][tstoolbox.feasibility_map]: one verdict per method and grid
     point.
 
@@ -174,6 +178,11 @@ class FeasibilityMap:
             f"FeasibilityMap({axes}; feasible: {', '.join(parts)}; "
             f"{self.wall_time:.3g} s on {self.executor})"
         )
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write this result to one ``.npz`` file (see [tstoolbox.save][tstoolbox.save]; read
+        it back with [tstoolbox.load][tstoolbox.load])."""
+        return save_result(self, path)
 
     def plot(self, ax: Any = None, **kwargs: Any) -> Any:
         """Plot the map with matplotlib; see
