@@ -363,8 +363,8 @@ def check_premise_bounds(validity: ValidityRegion, premises: Sequence[Any],
     bbox = _bounding_box(validity)
     for p in todo:
         why = ""
-        if getattr(p, "expr", None) is not None and getattr(p, "states", ()):
-            if getattr(p, "exogenous", ()):
+        if getattr(p, "expr", None) is not None and getattr(p, "states", None):
+            if getattr(p, "exogenous", None):
                 cache.append(p)
                 continue
             ok, why = _proven(p, validity, bbox)

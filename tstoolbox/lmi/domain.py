@@ -262,6 +262,7 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
         v = model.validity
     else:
         v = as_validity(box, n)
+        assert v is not None  # as_validity returns None only for box=None
         if model is not None and model.premises:
             check_premise_bounds(v, model.premises, "box")
     assert v is not None
