@@ -36,6 +36,8 @@ __all__ = [
     "canonical_inputs",
     "combos_for",
     "default_bound",
+    "default_bound_value",
+    "infeasible_reason",
     "norm_bound",
     "recheck",
     "solved_program",
@@ -64,22 +66,64 @@ def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
     return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
 
 
-def default_bound(model: TSModel, bound: Any, name: str) -> tuple[float, np.ndarray]:
+#: The default bound on a gain-side decision matrix is this many times its natural size.
+BOUND_FACTOR = 1e3
+
+
+def default_bound_value(A: np.ndarray, G: np.ndarray, *, unit: float = 1.0,
+                        x_scale: float = 1.0) -> float:
+    """The one default well-posedness bound of the toolbox: ``10³ · max(unit, ‖A‖/‖G‖) · x̄``.
+
+    ``A`` (r, n, n) are the vertex matrices, ``G`` the vertex stacks multiplying the bounded
+    decision matrix (``B S₀`` for ``M_j = K_j X`` in canonical input units ``S₀``; ``Cᵀ`` for an
+    observer's ``N_i = P L_i``), ``‖·‖`` the largest spectral norm over the vertices.
+    ``‖A‖/‖G‖`` is the size of a gain that moves the poles by ``‖A‖``, ``unit`` the canonical
+    unit of a gain (1 in canonical input units; ``1/c₀`` for a rate in canonical time units
+    ``c₀``) and ``x_scale`` the size of the Lyapunov-type matrix the gain multiplies — 1 under
+    the normalization ``X ⪯ I`` of a homogeneous problem, the bound ``x̄`` of ``X ⪯ x̄ I``
+    otherwise (``x̄ ∝ |x0|²`` for an x0 set) — so that ``K = M X⁻¹`` has the same room in every
+    case, and the bound scales as ``X`` does when the problem does (``x0 → c x0``:
+    ``X, M → c² X, c² M``).
+
+    The bound is no part of any theorem: the front ends add it as a ``"normalization"`` LMI
+    (reported, not required by "feasible", and its dual is never part of a Farkas proof — see
+    ``tstoolbox.lmi.certificate.DualCheck``). A bound the *user* gives is part of the problem
+    as stated: a checked non-strict LMI, and an "infeasible" that uses it names it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> default_bound_value(np.array([[[2.0]]]), np.array([[[0.5]]]), x_scale=10.0)
+    40000.0
+    """
+    a = float(np.linalg.norm(A, 2, axis=(1, 2)).max()) if np.size(A) else 0.0
+    g = max(float(np.linalg.norm(G, 2, axis=(1, 2)).max()) if np.size(G) else 0.0, 1e-300)
+    ratio = a / g
+    value = BOUND_FACTOR * max(float(unit), ratio) * float(x_scale)
+    if not (np.isfinite(value) and value > 0):
+        raise InvalidInputError(
+            f"no default bound on the gain-side decision matrices: the data give "
+            f"‖A‖ = {a:g}, ‖G‖ = {g:g}, unit = {unit!r}, x_scale = {x_scale!r} (expected finite, "
+            "positive); pass the bound explicitly.")
+    return value
+
+
+def default_bound(model: TSModel, bound: Any, name: str,
+                  x_scale: float = 1.0) -> tuple[float, np.ndarray]:
     """``(b̄, w)``: the bound on ``‖diag(w) M‖₂`` of an input-side decision matrix ``M``.
 
     Given (``bound`` not None): ``b̄ = bound`` on ``‖M‖₂`` (``w = 1``). Default: in the model's
     canonical input units ``S₀`` ([choose_unit_scaling][tstoolbox.lmi.scaling.choose_unit_scaling],
-    ``S₀ = I`` for data of ordinary size), ``‖S₀⁻¹ M‖₂ ≤ 10³ · max(1, ‖A‖/‖B S₀‖)`` — the rule of
-    [pdc_synthesis][tstoolbox.pdc_synthesis], so that ``B × 10^k`` (``M × 10^−k``) gives the same
-    bound; ``‖A‖/‖B‖`` does not change with time units.
+    ``S₀ = I`` for data of ordinary size), ``‖S₀⁻¹ M‖₂ ≤ 10³ · max(1, ‖A‖/‖B S₀‖) · x_scale``
+    (`default_bound_value`), so that ``B × 10^k`` (``M × 10^−k``) gives the same bound;
+    ``‖A‖/‖B‖`` does not change with time units. ``x_scale``: the bound of ``X`` the gain
+    multiplies (1 under ``X ⪯ I``).
     """
     if bound is not None:
         return as_positive_scalar(bound, name), np.ones(model.n_inputs)
     unit = choose_unit_scaling(StateData(model), inputs=True, time=False)
     s0 = np.ones(model.n_inputs) if unit is None or unit.inputs is None else unit.inputs
-    a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
-    b = max(float(np.linalg.norm(model.B * s0, 2, axis=(1, 2)).max()), 1e-300)
-    return 1e3 * max(1.0, a / b), 1.0 / s0
+    return default_bound_value(model.A, model.B * s0, x_scale=x_scale), 1.0 / s0
 
 
 def canonical_inputs(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -267,3 +311,13 @@ def bracket_status(cert: Certificate) -> str:
     if cert.status == "infeasible" and (cert.dual is None or not cert.dual.passed):
         return "inaccurate"
     return cert.status
+
+
+def infeasible_reason(problem: Any) -> str:
+    """Why the end of a bracket moved by "infeasible" steps holds, naming the bounds the user
+    gave (``problem.user_bounds``: a given ``m_bound``, ``max_gain``) — those proofs may rest on
+    them. Default bounds are never named: they are "normalization" LMIs, whose duals no Farkas
+    proof uses, so the end holds for the problem without them."""
+    names = list(dict.fromkeys((getattr(problem, "user_bounds", None) or {}).values()))
+    base = "checked Farkas certificates (infeasible solves)"
+    return base if not names else f"{base}, within {'; '.join(names)}"

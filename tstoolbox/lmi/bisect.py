@@ -108,8 +108,13 @@ class BisectionResult:
             return (f"no certified {name} found in {self.n_solves} solves "
                     f"(bracket [{self.lower:.6g}, {self.upper:.6g}]). {self.note}").strip()
         side = "upper" if self.sense == "min" else "lower"
-        proof = ("proved: " + self.other_reason) if self.other_proved else (
-            f"NOT proved ({self.inaccurate_steps} inaccurate solve(s) moved it)")
+        other = self.lower if self.sense == "min" else self.upper
+        if math.isinf(other):
+            proof = "not found (no solve beyond the certified value failed)"
+        elif self.other_proved:
+            proof = "proved: " + self.other_reason
+        else:
+            proof = f"NOT proved ({self.inaccurate_steps} inaccurate solve(s) moved it)"
         return (
             f"certified {name} {self.value:.6g} (the {side} end of the bracket "
             f"[{self.lower:.6g}, {self.upper:.6g}]; other end {proof}; {self.n_solves} solves"
@@ -148,6 +153,7 @@ def bisect_certified(
     max_expand: int = 12,
     lower_reason: str = "",
     upper_reason: str = "",
+    infeasible_reason: str = "checked Farkas certificates (infeasible solves)",
 ) -> BisectionResult:
     """Bisect a monotone, certified feasibility question over one scalar.
 
@@ -181,6 +187,12 @@ def bisect_certified(
         At most this many expansion steps (``factor^max_expand`` beyond ``start``).
     lower_reason, upper_reason : str
         Why the initial ends hold (reported).
+    infeasible_reason : str
+        Why an end moved by "infeasible" steps holds (reported): by default checked Farkas
+        certificates; a front end whose proofs use bounds the user gave (``m_bound``,
+        ``max_gain``) names them here. ``solve`` must return "infeasible" only for a checked
+        certificate (`tstoolbox.lmi._combine.bracket_status`): a solver's bare claim moves the
+        end as "inaccurate", unproved.
 
     Returns
     -------
@@ -235,7 +247,7 @@ def bisect_certified(
             if u > ulo:
                 ulo = u
                 if status == "infeasible":
-                    reason_other = "checked Farkas certificates (infeasible solves)"
+                    reason_other = infeasible_reason
                 else:
                     proved = False
             if status == "inaccurate":
@@ -273,8 +285,11 @@ def bisect_certified(
             top = uhi
             run(top - d * factor**k)
             k += 1
-    # 3. bisection
-    while certified and len(steps) < max_solves and not width_ok():
+    if certified and math.isinf(ulo):
+        note = (note + f" Every value tried up to {s * uhi:.6g} was certified: no end of the "
+                "bracket beyond it was found (the scalar may be unbounded).").strip()
+    # 3. bisection (only between two finite ends)
+    while certified and math.isfinite(ulo) and len(steps) < max_solves and not width_ok():
         run(_mid(ulo, uhi))
     converged = certified and width_ok()
     if certified and not converged:

@@ -8,7 +8,9 @@ i.e. the largest eigenvalue is negative by a margin *relative to the size of the
 up the LMI* (``|·|`` entrywise; ``scale ≥ ‖F(y)‖₂`` and bounds the rounding error of forming F,
 so the verdict does not change when the decision matrices are rescaled). Non-strict LMIs
 (performance bounds) must satisfy ``λ_max ≤ +required_margin · scale``; normalization LMIs
-(``X ⪯ I``, without loss of generality for homogeneous conditions) are reported, not required.
+(``X ⪯ I``, without loss of generality for homogeneous conditions, and every *default* bound on
+the decision variables — ``‖M_j‖ ≤ m̄``, ``X ⪯ x̄ I`` — that is only there to keep the solve
+bounded) are reported, not required.
 The default ``required_margin`` is ``1e-7``: seven orders of magnitude above double-precision
 rounding. The *achieved* margin is ``min_k (−λ_max(F_k) / scale_k)`` over the strict LMIs.
 
@@ -16,8 +18,12 @@ rounding. The *achieved* margin is ``min_k (−λ_max(F_k) / scale_k)`` over the
 said). ``"infeasible"``: the solver's dual matrices, projected onto the dual equality
 constraints and checked in numpy, form a Farkas certificate
 ([`DualCheck`][tstoolbox.lmi.DualCheck]): no decision matrices satisfy the strict LMIs. (The
-solver's bare claim is used only when it returns no duals at all, and the message says so.)
-``"inaccurate"``: neither is supported by the numbers.
+solver's bare claim is never used: without usable duals the verdict is "inaccurate".)
+Normalization LMIs are no part of that system either — their duals are dropped — so the proof
+holds for the conditions *without* the default bounds, homogeneous or not (an x0 set, input
+bounds). A bound you give (``m_bound``, ``max_gain``) is a non-strict LMI of the problem; an
+"infeasible" whose certificate uses its dual names it (`DualCheck.used`, "infeasible within
+‖M_j‖₂ ≤ …"). ``"inaccurate"``: neither is supported by the numbers.
 
 **The final check in the original coordinates.** A solve may run in rescaled states
 (``x̃ = T⁻¹ x``; then ``X = T X̃ T``, ``M_j = M̃_j T``). "feasible" additionally requires every
@@ -110,8 +116,15 @@ class DualCheck:
     ones) has no solution if there are ``Z_k ⪰ 0`` (not all zero on the strict LMIs) and
     ``W_j ⪰ 0`` with ``Σ_k ⟨Z_k, F_kp⟩ + Σ_j ⟨W_j, G_jp⟩ = 0`` for every variable ``p`` and
     ``c₀ = Σ_k ⟨Z_k, F_k0⟩ + Σ_j ⟨W_j, G_j0⟩ ≥ 0``: for a solution ``y`` the same sum would be
-    ``Σ ⟨Z_k, F_k(y)⟩ + Σ ⟨W_j, G_j(y)⟩ < 0``. Normalization LMIs (``X ⪯ I``) are not part of
-    the system judged — "feasible" does not require them either — so their duals are dropped.
+    ``Σ ⟨Z_k, F_k(y)⟩ + Σ ⟨W_j, G_j(y)⟩ < 0``. Normalization LMIs (``X ⪯ I``, and the default
+    bounds ``‖M_j‖ ≤ m̄``, ``X ⪯ x̄ I`` that only keep a solve bounded) are not part of the
+    system judged — "feasible" does not require them either — so their duals are dropped: a
+    passing certificate proves the conditions infeasible *without* them. That matters for
+    inhomogeneous conditions (an x0 set ``X ⪰ φ² I``, input bounds): there a bound's dual,
+    with its constant ``−m̄``, could pay for the constant of ``X ⪰ φ² I`` and "prove" a
+    feasible problem infeasible (issue 30: ``‖M_j‖ ≤ m̄`` against ``X ⪰ 10⁴``). For
+    homogeneous conditions nothing changes (there ``c₀ ≥ 0`` leaves no room for a bound's
+    dual anyway).
 
     **What is checked: a bound free of units and coordinates.** The solver's duals are
     projected onto the equality constraints (column-equilibrated least squares) and replaced
@@ -181,6 +194,10 @@ class DualCheck:
     tol : float
     support : str
         ``"strict+nonstrict"`` or ``"strict"``: whose duals make the certificate.
+    used : tuple of int
+        Indices (in ``prog.lmis``) of the non-strict LMIs whose duals are part of the
+        certificate (nonzero trace): the proof covers the conditions *with* these constraints
+        (a user's ``m_bound``, say), which an "infeasible" verdict then names.
     """
 
     passed: bool
@@ -191,6 +208,7 @@ class DualCheck:
     residual_before_projection: float
     tol: float
     support: str = "strict+nonstrict"
+    used: tuple[int, ...] = ()
 
     def __repr__(self) -> str:
         return (
@@ -503,7 +521,8 @@ def _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig, r0
         return DualCheck(False, float("inf"), residual, value, min_eig, r0, tol, label)
     bound = max(residual, e0)
     bound = float(bound) if np.isfinite(bound) else float("inf")
-    return DualCheck(bool(bound <= tol), bound, residual, value, min_eig, r0, tol, label)
+    used = tuple(int(k) for k in np.flatnonzero(~strict & (trace > 0)))
+    return DualCheck(bool(bound <= tol), bound, residual, value, min_eig, r0, tol, label, used)
 
 
 @dataclass(frozen=True, repr=False)
@@ -591,8 +610,10 @@ class Certificate:
     def summary(self) -> str:
         """A few human-readable lines."""
         w = self.worst()
+        within = self.extra.get("within")
+        head = self.status.upper() + (f" within {'; '.join(within)}" if within else "")
         lines = [
-            f"{self.problem}: {self.status.upper()} ({self.conditions} conditions, "
+            f"{self.problem}: {head} ({self.conditions} conditions, "
             f"{len(self.lmis)} LMIs, region {self.region!r})",
             self.description,
             f"achieved margin {self.margin:.3e} (required {self.required_margin:.1e}, relative); "

@@ -37,7 +37,7 @@ from .._validation import as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import Disk, HalfPlane, Region, as_region
 from ..tsmodel import TSModel
-from ._combine import bracket_status, validity_note
+from ._combine import bracket_status, infeasible_reason, validity_note
 from .bisect import BisectionResult, bisect_certified
 from .certificate import Certificate, CertificateFields, LMICheck, check_program
 from .conditions import add_combination_lmis
@@ -45,7 +45,7 @@ from .options import SolveOptions, merge_options
 from .program import LMIProgram
 from .relaxations import Combination, get_relaxation
 from .stability import check_model
-from .synthesis import PDCDesign, pdc_synthesis
+from .synthesis import PDCDesign, pdc_synthesis, user_bounds
 from .verify import check_gains, pdc_conditions, verify_pdc
 
 __all__ = ["DecayRateResult", "certified_decay_rate", "certified_radius", "max_decay_rate",
@@ -188,6 +188,13 @@ def _recheck_region(model: TSModel, K: np.ndarray, X: np.ndarray, region: Region
     return c1, ok
 
 
+class _BoundNames:
+    """The ``user_bounds`` of the syntheses with the options ``synth`` (a bracket's reason)."""
+
+    def __init__(self, r: int, synth: dict[str, Any]) -> None:
+        self.user_bounds = user_bounds(r, synth.get("max_gain"), synth.get("m_bound"))
+
+
 def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None, relax: Any,
             opts: SolveOptions, synth: dict[str, Any], rtol: float, max_solves: int,
             center: float, t0: float, problem: str) -> DecayRateResult:
@@ -250,17 +257,22 @@ def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None
             nec = float(np.abs(ev - center).max())
             reason = "spectral radius (about the center) of the frozen closed loops"
     a_scale = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max()) or 1.0
+    # an end proved by "infeasible" syntheses holds without the default bounds (they are
+    # normalizations, never in a Farkas proof); bounds given in `synthesis` are named
+    proof = infeasible_reason(_BoundNames(model.n_vertices, synth) if K is None else None)
     if kind == "halfplane":
         start = nec - 0.5 * max(abs(nec), 1e-3 * a_scale) if math.isfinite(nec) else 0.0
         res = bisect_certified(solve, lower=-math.inf, upper=nec, sense="max", rtol=rtol,
                                atol=1e-9 * a_scale, max_solves=max_solves, tighten=tighten,
-                               start=start, scale=a_scale, upper_reason=reason)
+                               start=start, scale=a_scale, upper_reason=reason,
+                               infeasible_reason=proof)
     else:
         start = max(nec * 1.05, 1e-3 * a_scale) if K is not None else max(
             a_scale * 0.5, 1e-300)
         res = bisect_certified(solve, lower=nec, upper=math.inf, sense="min", rtol=rtol,
                                atol=1e-12 * a_scale, max_solves=max_solves, tighten=tighten,
-                               start=start, scale=a_scale, lower_reason=reason)
+                               start=start, scale=a_scale, lower_reason=reason,
+                               infeasible_reason=proof)
     payload = res.payload
     if payload is None:
         last = res.steps[-1] if res.steps else None

@@ -35,6 +35,8 @@ from ._combine import (
     bracket_status,
     canonical_inputs,
     combos_for,
+    default_bound_value,
+    infeasible_reason,
     norm_bound,
     recheck,
     solved_program,
@@ -285,9 +287,7 @@ def shape_units(model: TSModel, validity: ValidityRegion, R: np.ndarray) -> tupl
     H, b = validity.H, validity.b
     x_z = float(np.max(b**2 / np.einsum("ki,ij,kj->k", H, R, H)))
     s0 = canonical_inputs(Az, Bz)
-    a = float(np.linalg.norm(Az, 2, axis=(1, 2)).max())
-    bz = max(float(np.linalg.norm(Bz * s0, 2, axis=(1, 2)).max()), 1e-300)
-    return x_z, s0, 1e3 * max(1.0, a / bz) * x_z
+    return x_z, s0, default_bound_value(Az, Bz * s0, x_scale=x_z)
 
 
 class DomainProblem(Problem):
@@ -318,10 +318,16 @@ class DomainProblem(Problem):
     def __init__(self, model: TSModel, validity: ValidityRegion, region: Region,
                  combos: list[Combination], conditions: str, R: np.ndarray, mu: float | None,
                  m_bound: float, s: float, m_weight: np.ndarray | None = None,
-                 x_z: float | None = None) -> None:
+                 x_z: float | None = None, m_given: bool = False) -> None:
         self.model, self.validity, self.region = model, validity, region
         self.combos, self.conditions, self.R = combos, conditions, R
         self.mu, self.m_bound, self.s = mu, m_bound, float(s)
+        # the default m̄ is a normalization (never in a Farkas proof: an upper end of the
+        # bracket of s holds without it); a given m_bound is part of the problem, named by an
+        # "infeasible" that uses it
+        self.m_given = bool(m_given)
+        self.user_bounds = ({f"M bound M{j + 1}": f"‖M_j R^(-1/2)‖₂ ≤ {m_bound:g} (m_bound)"
+                             for j in range(model.n_vertices)} if self.m_given else {})
         self.m_weight = np.ones(model.n_inputs) if m_weight is None else np.asarray(m_weight)
         self.x_z = (float(np.max(validity.b**2 / np.einsum("ki,ij,kj->k", validity.H, R,
                                                            validity.H)))
@@ -332,7 +338,7 @@ class DomainProblem(Problem):
         """The same problem for another ``s``."""
         return DomainProblem(self.model, self.validity, self.region, self.combos,
                              self.conditions, self.R, self.mu, self.m_bound, s, self.m_weight,
-                             self.x_z)
+                             self.x_z, self.m_given)
 
     def data(self) -> StateData:
         return self._data
@@ -362,7 +368,8 @@ class DomainProblem(Problem):
                          "nonstrict", "[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0")
         for j, Mj in enumerate(Ms):
             prog.add(f"M bound M{j + 1}", -norm_bound(Mj, mb, self.m_weight * d.input_scale, R),
-                     "nonstrict", "‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ m_bound")
+                     "nonstrict" if self.m_given else "normalization",
+                     "‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ m_bound")
         prog.initial["X"] = 0.5 * max(s, 0.0) * R
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
@@ -486,7 +493,8 @@ def domain_synthesis(
     if not isinstance(max_solves, int) or isinstance(max_solves, bool) or max_solves < 1:
         raise InvalidInputError(f"max_solves must be an int >= 1; received {max_solves!r}.")
 
-    base = DomainProblem(model, v, reg, combos, cond, R, mu, mb, 0.0, m_weight, x_z)
+    base = DomainProblem(model, v, reg, combos, cond, R, mu, mb, 0.0, m_weight, x_z,
+                         m_given=m_bound is not None)
     checked: dict[float, Certificate] = {}
 
     scalings: dict[float, Any] = {}  # the coordinates each s was solved in
@@ -520,7 +528,8 @@ def domain_synthesis(
     s_max = float(np.min(v.b**2 / np.einsum("ki,ij,kj->k", v.H, R, v.H)))
     res = bisect_certified(solve, lower=-math.inf, upper=s_max, sense="max", rtol=rtol,
                            max_solves=max_solves, tighten=tighten, start=0.5 * s_max,
-                           factor=2.0, upper_reason="X ⪰ sR must fit the faces")
+                           factor=2.0, upper_reason="X ⪰ sR must fit the faces",
+                           infeasible_reason=infeasible_reason(base))
     if res.found:
         cert = checked.get(res.value, res.payload)
         X = np.asarray(cert.X)

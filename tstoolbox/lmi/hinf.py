@@ -87,6 +87,8 @@ from ._combine import (
     as_vertex_stack,
     bracket_status,
     combos_for,
+    default_bound,
+    infeasible_reason,
     norm_bound,
     recheck,
     solved_program,
@@ -100,7 +102,7 @@ from .pipeline import solve_problem
 from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat, kron
 from .relaxations import Combination, get_relaxation
-from .scaling import choose_unit_scaling, lyapunov_hint
+from .scaling import lyapunov_hint
 from .stability import check_model
 from .verify import check_gains
 
@@ -293,10 +295,22 @@ class HinfProblem(Problem):
     def __init__(self, d: _Data, K: np.ndarray | None, combos: list[Combination],
                  conditions: str, region: Region | None, m_bound: float | None,
                  gamma: float, max_gain: float | None = None, x_bound: float = 1e4,
-                 m_weight: np.ndarray | None = None) -> None:
+                 m_weight: np.ndarray | None = None, m_given: bool = False) -> None:
         self.d, self.K, self.combos, self.conditions = d, K, combos, conditions
         self.region, self.m_bound, self.gamma = region, m_bound, float(gamma)
         self.max_gain, self.x_bound = max_gain, x_bound
+        # the default m_bound is a normalization (homogeneous conditions: without loss of
+        # generality, never in a Farkas proof); a given m_bound or max_gain is part of the
+        # problem, checked, and named by an "infeasible" whose proof uses it
+        self.m_given = bool(m_given)
+        self.user_bounds: dict[str, str] = {}
+        if K is None and max_gain is not None:
+            gb = f"‖K_j‖₂ ≤ {max_gain:g} through X ⪰ I and ‖M_j‖₂ ≤ {max_gain:g} (max_gain)"
+            self.user_bounds["normalization X >= I"] = gb
+            self.user_bounds.update({f"M bound M{j + 1}": gb for j in range(d.model.n_vertices)})
+        elif K is None and self.m_given:
+            self.user_bounds.update({f"M bound M{j + 1}": f"‖M_j‖₂ ≤ {m_bound:g} (m_bound)"
+                                     for j in range(d.model.n_vertices)})
         self.m_weight = (np.ones(d.model.n_inputs) if m_weight is None
                          else np.asarray(m_weight, dtype=float))
         arrays: dict[str, tuple[Any, str | None]] = {
@@ -308,7 +322,8 @@ class HinfProblem(Problem):
     def at(self, gamma: float) -> HinfProblem:
         """The same problem at another γ."""
         return type(self)(self.d, self.K, self.combos, self.conditions, self.region,
-                          self.m_bound, gamma, self.max_gain, self.x_bound, self.m_weight)
+                          self.m_bound, gamma, self.max_gain, self.x_bound, self.m_weight,
+                          self.m_given)
 
     def data(self) -> StateData:
         return self._data
@@ -369,11 +384,12 @@ class HinfProblem(Problem):
             # ‖S₀⁻¹ M_j‖ ≤ m̄); the state side in the solved coordinates, as X ⪯ I
             if self.max_gain is None:
                 mb, w = self.m_bound, self.m_weight * d.input_scale
+                kind = "nonstrict" if self.m_given else "normalization"
             else:
-                mb, w = self.max_gain, d.input_scale
+                mb, w, kind = self.max_gain, d.input_scale, "nonstrict"
             for j, Mj in enumerate(Ms):
                 F = -norm_bound(Mj, mb, w, np.eye(n))
-                prog.add(f"M bound M{j + 1}", F, "nonstrict", "‖M_j‖₂ ≤ m_bound")
+                prog.add(f"M bound M{j + 1}", F, kind, "‖M_j‖₂ ≤ m_bound")
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         if self.K is not None:
@@ -577,7 +593,8 @@ def _run(problem: HinfProblem, opts: SolveOptions, t0: float, gamma: float | Non
         return float("nan"), cert, None
     res = bisect_certified(solve, lower=lower, upper=np.inf, sense="min", rtol=gamma_rtol,
                            max_solves=max_solves, tighten=tighten, start=start,
-                           lower_reason=lower_reason)
+                           lower_reason=lower_reason,
+                           infeasible_reason=infeasible_reason(problem))
     if res.found:
         cert = checked.get(res.value, res.payload)
         return res.value, cert, res
@@ -808,18 +825,12 @@ def hinf_synthesis(
                                        solve_options)
     model = d.model
     combos, cond = combos_for(get_relaxation(relaxation), model.n_vertices, [model.B, d.Dzu])
-    # the default bound in the model's canonical input units S₀ (as pdc_synthesis):
-    # ‖S₀⁻¹ M_j‖₂ ≤ 1e3 · max(1, ‖A‖/‖B S₀‖), so that B × 10^k (M_j × 10^−k) is the same bound
-    unit = choose_unit_scaling(StateData(model), inputs=True, time=False)
-    s0 = np.ones(model.n_inputs) if unit is None or unit.inputs is None else unit.inputs
-    a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
-    b = max(float(np.linalg.norm(model.B * s0, 2, axis=(1, 2)).max()), 1e-300)
-    if m_bound is None:
-        mb, mw = 1e3 * max(1.0, a / b), 1.0 / s0
-    else:
-        mb, mw = as_positive_scalar(m_bound, "m_bound"), np.ones(model.n_inputs)
+    # the default bound in the model's canonical input units S₀ (`default_bound`, as
+    # pdc_synthesis): ‖S₀⁻¹ M_j‖₂ ≤ 1e3 · max(1, ‖A‖/‖B S₀‖) under X ⪯ I
+    mb, mw = default_bound(model, m_bound, "m_bound")
     kb = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
-    problem = HinfProblem(d, None, combos, cond, reg, mb, 1.0, kb, m_weight=mw)
+    problem = HinfProblem(d, None, combos, cond, reg, mb, 1.0, kb, m_weight=mw,
+                          m_given=m_bound is not None)
     lower = float(np.linalg.norm(d.Dzw, 2, axis=(1, 2)).max())
     reason = "max_i ‖Dzw_i‖ (the frozen loop's norm at infinite frequency)"
     g, cert, res = _run(problem, opts, t0, g0, rt, ms, lower, reason, _start(d, lower))

@@ -49,7 +49,7 @@ from .._validation import as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import Disk, HalfPlane, Region, as_region, default_region
 from ..tsmodel import TSModel
-from ._combine import add_relaxed, as_vertex_stack, combos_for, validity_note
+from ._combine import add_relaxed, as_vertex_stack, combos_for, default_bound_value, validity_note
 from .certificate import Certificate, CertificateFields
 from .conditions import region_lmi
 from .options import SolveOptions, merge_options
@@ -294,15 +294,24 @@ class ObserverProblem(Problem):
         self.region = _region(model, region, decay_rate)
         self.relaxation = get_relaxation(relaxation)
         self.combos, self.conditions = combos_for(self.relaxation, r, [self.Cs])
-        a = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max())
-        c = max(float(np.linalg.norm(self.Cs, 2, axis=(1, 2)).max()), 1e-300)
-        # the default in canonical time units c₀ (N = P L is a rate): A × 10^k, L × 10^k give
-        # the same bound on N × 10^k
+        # the default (`default_bound_value`, with Cᵀ on the gain side) in canonical time units
+        # c₀ (N = P L is a rate, unit 1/c₀): A × 10^k, L × 10^k give the same bound on
+        # N × 10^k; a normalization under P ⪯ I (homogeneous: never in a Farkas proof)
         unit = choose_unit_scaling(StateData(model), inputs=False, time=True)
         c0 = 1.0 if unit is None else float(unit.time)
-        self.n_bound = (1e3 * max(1.0, c0 * a / c) / c0 if n_bound is None
+        self.n_given = n_bound is not None
+        self.n_bound = (default_bound_value(model.A, self.Cs, unit=1.0 / c0) if n_bound is None
                         else as_positive_scalar(n_bound, "n_bound"))
         self.max_gain = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
+        self.user_bounds: dict[str, str] = {}
+        if self.max_gain is not None:
+            lb = (f"‖L_i‖₂ ≤ {self.max_gain:g} through P ⪰ I and ‖N_i‖₂ ≤ {self.max_gain:g} "
+                  "(max_gain)")
+            self.user_bounds["normalization P >= I"] = lb
+            self.user_bounds.update({f"N bound N{i + 1}": lb for i in range(r)})
+        elif self.n_given:
+            self.user_bounds.update({f"N bound N{i + 1}": f"‖N_i‖₂ ≤ {self.n_bound:g} (n_bound)"
+                                     for i in range(r)})
         self.p_bound = as_positive_scalar(p_bound, "p_bound")
         # P ⪰ I and ‖N_i‖ ≤ ℓ̄ are stated in the original coordinates
         self.scalable = self.max_gain is None
@@ -344,7 +353,9 @@ class ObserverProblem(Problem):
         nb = nb * rs  # on the original N_i = Ñ_i / c
         for i, Ni in enumerate(Ns):
             F = -bmat([[nb * np.eye(n), Ni], [Ni.T, nb * np.eye(p)]])
-            prog.add(f"N bound N{i + 1}", F, "nonstrict",
+            prog.add(f"N bound N{i + 1}", F,
+                     "nonstrict" if (self.n_given or self.max_gain is not None)
+                     else "normalization",
                      "‖N_i‖₂ ≤ n_bound" if self.max_gain is None
                      else "‖N_i‖₂ ≤ ℓ̄ (with P ⪰ I: ‖L_i‖ ≤ ℓ̄)")
 

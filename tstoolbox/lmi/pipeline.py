@@ -237,6 +237,11 @@ class _Run:
                     + " — the mapping back from the solved problem is wrong or too inaccurate. "
                     + solver_advice(res.solver)
                 )
+        within = _bounds_used(problem, prog, v.dual) if status == "infeasible" else ()
+        if within:
+            msg = (f"Infeasible within {'; '.join(within)}: the Farkas proof uses these bounds "
+                   "you asked for, so it covers the conditions with them and says nothing "
+                   f"about decision matrices outside them. {msg}")
         notes = problem.notes()
         region_note = getattr(problem, "region_note", "")
         if region_note:
@@ -277,11 +282,31 @@ class _Run:
             lmis=v.checks,
             message=msg,
             dual=v.dual,
-            extra=MappingProxyType({"where": validity_note(self.d0.model), **problem.extra()}),
+            extra=MappingProxyType({"where": validity_note(self.d0.model), **problem.extra(),
+                                    **({"within": within} if within else {})}),
             original_margin=original_margin,
             original_lmis=original_checks,
         )
         return Solution(cert, MappingProxyType(values), MappingProxyType(outputs), scaling)
+
+
+def _bounds_used(problem: Problem, prog: LMIProgram, dual: Any) -> tuple[str, ...]:
+    """The user-given bounds an "infeasible" proof rests on, in words (issue 30).
+
+    ``problem.user_bounds`` (optional) maps LMI names to the bound they state (a given
+    ``m_bound``, ``max_gain``); the certificate's `DualCheck.used` lists the non-strict LMIs
+    whose duals it uses. Default bounds are "normalization" LMIs and never appear here: their
+    duals are no part of any Farkas proof.
+    """
+    names: dict[str, str] = getattr(problem, "user_bounds", None) or {}
+    if dual is None or not names:
+        return ()
+    out: list[str] = []
+    for k in dual.used:
+        text = names.get(prog.lmis[k].name)
+        if text is not None and text not in out:
+            out.append(text)
+    return tuple(out)
 
 
 def _relative_weights(cert: Certificate) -> np.ndarray | None:

@@ -58,7 +58,7 @@ from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
 from ..regions import Region, as_region, decay_region, default_region, stabilizing_region
 from ..tsmodel import TSModel
-from ._combine import combos_for, norm_bound
+from ._combine import combos_for, default_bound, norm_bound
 from .certificate import Certificate, CertificateFields
 from .conditions import add_combination_lmis
 from .domain import ellipsoid_in_polytope_lmis, x0_validity_guard
@@ -67,7 +67,6 @@ from .pipeline import Solution, solve_problem
 from .problem import Problem, StateData
 from .program import Aff, LMIProgram, bmat
 from .relaxations import Combination, get_relaxation
-from .scaling import choose_unit_scaling
 from .stability import check_model
 
 __all__ = ["PDCDesign", "PDCSynthesis", "pdc_synthesis"]
@@ -214,6 +213,20 @@ def _x0_scale(x0: Any) -> float:
     return float(np.linalg.eigvalsh(x0)[-1])
 
 
+def user_bounds(r: int, max_gain: Any, m_bound: Any) -> dict[str, str]:
+    """The bounds a user gave to [pdc_synthesis][tstoolbox.pdc_synthesis], by the name of the
+    LMIs that state them (``max_gain``: ``X ⪰ I`` and ``‖M_i‖₂ ≤ k̄``; else a given
+    ``m_bound``). An "infeasible" whose Farkas proof uses one names it; the default
+    ``m_bound`` is a normalization and never appears."""
+    if max_gain is not None:
+        kb = float(max_gain)
+        gb = f"‖K_i‖₂ ≤ {kb:g} through X ⪰ I and ‖M_i‖₂ ≤ {kb:g} (max_gain)"
+        return {"normalization X >= I": gb, **{f"gain bound M{j}": gb for j in range(r)}}
+    if m_bound is not None:
+        return {f"M bound M{j}": f"‖M_j‖₂ ≤ {float(m_bound):g} (m_bound)" for j in range(r)}
+    return {}
+
+
 class PDCSynthesis(Problem):
     """PDC synthesis ``K_i = M_i X⁻¹`` (Tanaka & Wang 2001, Thm 3.2 and §3.4–3.5)."""
 
@@ -252,20 +265,21 @@ class PDCSynthesis(Problem):
         self.keep_in_validity = x0_validity_guard(model, self.x0, self.bounds)
         self.max_gain = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
         self.x_bound = as_positive_scalar(x_bound, "x_bound")
-        # the default bound is stated in the model's canonical input units u = S₀ ũ (powers
-        # of ten, `choose_unit_scaling`; S₀ = I for data of ordinary size): ‖S₀⁻¹ M_j‖₂ ≤
-        # 1e3 · max(1, ‖A‖/‖B S₀‖), so B × 10^k with M_j × 10^−k is the same constraint
-        A, B = model.A, model.B
-        unit = choose_unit_scaling(StateData(model), inputs=True, time=False)
-        s0 = np.ones(model.n_inputs) if unit is None or unit.inputs is None else unit.inputs
-        a_scale = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
-        b_scale = max(float(np.linalg.norm(B * s0, 2, axis=(1, 2)).max()), 1e-300)
-        if m_bound is None:
-            self.m_bound = 1e3 * max(1.0, a_scale / b_scale)
-            self.m_weight = 1.0 / s0
-        else:
-            self.m_bound = as_positive_scalar(m_bound, "m_bound")
-            self.m_weight = np.ones(model.n_inputs)
+        # the default bound (`default_bound`) is stated in the model's canonical input units
+        # u = S₀ ũ (powers of ten, `choose_unit_scaling`; S₀ = I for data of ordinary size):
+        # ‖S₀⁻¹ M_j‖₂ ≤ 1e3 · max(1, ‖A‖/‖B S₀‖) · x̄, so B × 10^k with M_j × 10^−k is the
+        # same constraint; x̄ = 1 under X ⪯ I (homogeneous), else the bound of X ⪯ x̄ I
+        # (x̄ = x_bound · s_x, in the units of X ~ |x0|²: x0 → c x0 scales both by c²). The
+        # default is a "normalization" LMI (never part of a Farkas proof); a given m_bound is
+        # part of the problem (checked, and named by an "infeasible" that uses it).
+        self.homogeneous = self.x0 is None and self.max_gain is None
+        self.x_scale = self.x_bound * _x0_scale(self.x0) if self.x0 is not None else 1.0
+        self.m_given = m_bound is not None
+        self.m_bound, self.m_weight = default_bound(
+            model, m_bound, "m_bound",
+            x_scale=self.x_scale if (self.max_gain is None and not self.homogeneous) else 1.0)
+        self.user_bounds = user_bounds(r, self.max_gain, m_bound)
+        B = model.B
         # only identical B_i drop a pair; all identical: the r diagonal conditions ("diagonal")
         self.combos: list[Combination]
         self.combos, self.conditions = combos_for(self.relaxation, r, [B])
@@ -275,7 +289,6 @@ class PDCSynthesis(Problem):
         # [[m̄ I, M̃_j], [M̃_jᵀ, m̄ T⁻²]] ⪰ 0 (M_j = M̃_j T) and X ⪯ x̄ I into X̃ ⪯ x̄ T⁻².
         # Only the homogeneous normalization (X ⪯ I, ‖M̃_j‖ ≤ m̄, no x0, no max_gain) is stated
         # in the solved coordinates: without loss of generality there.
-        self.homogeneous = self.x0 is None and self.max_gain is None
         validity = model.validity if self.keep_in_validity else None
         self._data = StateData(
             model, **_x0_data(self.x0, n), **{"I_X": (np.eye(n), "X")},
@@ -331,7 +344,9 @@ class PDCSynthesis(Problem):
         if self.max_gain is not None:
             kb = self.max_gain
             prog.add("normalization X >= I", I_X - X, "nonstrict", "X ⪰ I")
-            prog.add("X bound", X - self.x_bound * I_X, "normalization", "X ⪯ x_bound I")
+            # (a normalization: above the x0 set, whose size the gain bound does not fix)
+            xg = self.x_bound * max(1.0, _x0_scale(self.x0))
+            prog.add("X bound", X - xg * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
             for j, Mj in enumerate(Ms):
                 F = -norm_bound(Mj, kb, d.input_scale, I_X)
                 prog.add(f"gain bound M{j}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
@@ -343,16 +358,18 @@ class PDCSynthesis(Problem):
                 prog.initial["X"] = 0.5 * np.eye(n)
                 I_M = np.eye(n)
             else:
-                xs = self.x_bound * max(1.0, _x0_scale(self.x0))
-                prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound I")
-                prog.initial["X"] = (2.0 * _x0_scale(self.x0) + 1.0) * I_X
+                xs = self.x_scale  # x_bound · s_x: in the units of X ~ |x0|²
+                prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound s_x I")
+                prog.initial["X"] = 2.0 * _x0_scale(self.x0) * I_X
                 I_M = I_X
             # one small LMI per vertex (a stacked one would couple all r·m·n gain variables
-            # in one block: k² s² ≈ 31 GFlop per IPM iteration at n = 12, r = 32)
+            # in one block: k² s² ≈ 31 GFlop per IPM iteration at n = 12, r = 32); the
+            # default is a normalization (no part of the theorem, never in a Farkas proof)
             mb = self.m_bound
+            kind = "nonstrict" if self.m_given else "normalization"
             for j, Mj in enumerate(Ms):
                 F = -norm_bound(Mj, mb, self.m_weight * d.input_scale, I_M)
-                prog.add(f"M bound M{j}", F, "nonstrict",
+                prog.add(f"M bound M{j}", F, kind,
                          "‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
                          else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
         self._notes = notes
