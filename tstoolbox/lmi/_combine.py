@@ -48,8 +48,8 @@ __all__ = [
 def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
     """``[[b I, G M̃], [(G M̃)ᵀ, b R]] ⪰ 0`` (``G = diag(s)``; ``R = I``: ``‖G M̃‖₂ ≤ b``) in the
     congruent, balanced form ``[[μ b G⁻², M̃], [M̃ᵀ, (b/μ) R]]`` (congruence by
-    ``diag(√μ G⁻¹, I/√μ)``, ``μ`` the geometric mean of ``s``); with ``G = I`` exactly the
-    plain form. With ``s`` the input scaling of the solve (``M = S M̃``) it bounds the original
+    ``diag(√μ G⁻¹, I/√μ)``, ``μ`` the geometric mean of ``s`` times the square root of that of
+    ``diag R``); with ``G = I``, ``R = I`` exactly the plain form. With ``s`` the input scaling of the solve (``M = S M̃``) it bounds the original
     ``M``; ``R`` a role-``"X"`` matrix (``R = I`` in the original states: ``T⁻²``) keeps it
     congruent under a state scaling.
 
@@ -63,6 +63,11 @@ def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
            [0.1, 0.2]])
     """
     mu = float(np.exp(np.mean(np.log(s)))) if s.size else 1.0
+    # balance the state side as well: with R = T⁻² (x = T x̃, T of any magnitude — an x0 set
+    # of size 10⁶ is solved in states of that size) the plain form spans the decades of T²
+    dg = np.diag(np.asarray(R, dtype=float))
+    if dg.size and np.all(dg > 0) and np.all(np.isfinite(dg)):
+        mu *= float(np.exp(0.5 * np.mean(np.log(dg))))
     return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
 
 

@@ -355,7 +355,7 @@ def lqr_then_verify(
     eye_r = _radius_of(np.eye(n), mats) * (1.0 + 10 * margin) + 1e-15
     if eye_r < hi and _check_disk(np.eye(n), mats, eye_r, margin):
         hi = eye_r
-    if cert.status == "infeasible" and radius > lo:
+    if bracket_status(cert) == "infeasible" and radius > lo:
         lo = radius
 
     def solve(rho: float) -> tuple[str, Certificate]:

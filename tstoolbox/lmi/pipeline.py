@@ -5,7 +5,8 @@
 1. **scale** — for problems that declare the laws, choose input and time units (powers of ten
    from the data norms, [choose_unit_scaling][tstoolbox.lmi.scaling.choose_unit_scaling]),
    then a diagonal state scaling ([choose_scaling][tstoolbox.lmi.scaling.choose_scaling]) on
-   those data, and apply them to the problem's data;
+   those data — times the size of the states the problem speaks of (``problem.state_size``:
+   ``|x0|`` for an x0 set, so that ``X̃ ~ 1``) — and apply them to the problem's data;
 2. **build** — ``problem.build(prog, scaled_data)``;
 3. **solve** — the back end and solver from ``options`` ([resolve][tstoolbox.lmi.backends.resolve]),
    BLAS pinned to one thread;
@@ -399,6 +400,20 @@ def _second_opinion(run: _Run, sol: Solution, scaling: StateScaling | None, t0: 
     return sol
 
 
+def _sized(state: StateScaling | None, problem: Problem, n: int) -> StateScaling | None:
+    """``state`` times the size of the states the problem speaks of (``problem.state_size``,
+    e.g. ``|x0|`` for an x0 set: ``X ~ |x0|²``), so that the solve sees ``X̃ ~ 1`` whatever the
+    units of x0 (issue 30: an x0 ball of radius 10⁶ put ``X ⪰ 10¹² I`` next to LMIs of unit
+    size, and the solver failed). The scaling is a congruence of every LMI like any other
+    state scaling (``x = T x̃``, here ``T = |x0| · diag(t)``); None/1: unchanged."""
+    size = float(getattr(problem, "state_size", 1.0) or 1.0)
+    if size == 1.0 or not (np.isfinite(size) and size > 0):
+        return state
+    t = np.ones(n) if state is None or state.state is None else np.asarray(state.state)
+    base = StateScaling(None) if state is None else state
+    return dataclasses.replace(base, state=t * size)
+
+
 def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
                   t0: float) -> tuple[Solution, StateScaling | None]:
     """Steps 1–7: the scaled solve and, when marginal, the retry in the answer's scaling."""
@@ -414,6 +429,8 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
     d1 = run.d0 if base is None else base.apply(run.d0)
     hint = _hint(problem, d1) if isinstance(o.scaling, str) else None
     state = choose_scaling(o.scaling, d1, hint)
+    if isinstance(o.scaling, str):
+        state = _sized(state, problem, run.d0.n)
     scaling = state if base is None else base.with_state(state)
     first = run.attempt(scaling)
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
@@ -425,7 +442,8 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
         return first, scaling  # its Farkas bound holds in every scaling: nothing to retry
     if not first.values:
         return first, scaling
-    sc2 = scaling_from_values(first.values, run.original_program())
+    sc2 = _sized(scaling_from_values(first.values, run.original_program()), problem,
+                 run.d0.n)
     if sc2 is None:
         return first, scaling
     if base is not None:

@@ -279,6 +279,10 @@ class PDCSynthesis(Problem):
             model, m_bound, "m_bound",
             x_scale=self.x_scale if (self.max_gain is None and not self.homogeneous) else 1.0)
         self.user_bounds = user_bounds(r, self.max_gain, m_bound)
+        # the size of the states the conditions speak of (X ~ |x0|²): the pipeline solves in
+        # states of that size, so that X̃ ~ 1 for any units of x0 (a congruence of every LMI)
+        s_x = _x0_scale(self.x0) if self.x0 is not None else 1.0
+        self.state_size = float(np.sqrt(s_x if self.max_gain is None else max(1.0, s_x)))
         B = model.B
         # only identical B_i drop a pair; all identical: the r diagonal conditions ("diagonal")
         self.combos: list[Combination]
