@@ -107,12 +107,14 @@ def test_default_bounds_are_normalizations_everywhere() -> None:
 
 
 def test_default_bound_is_stated_in_the_units_of_x0() -> None:
-    """x0 → c x0 scales X and M by c²: the default bounds do the same (ratio constant)."""
+    """x0 → c x0 scales X and M by c²: the default bounds do the same (for |x0| ≥ 1; below,
+    X ⪯ x_bound I stays, wider than 10⁴|x0|²), and m̄ is always stated in units of x̄."""
     ref = PDCSynthesis(REPRO, x0=1.0)
-    for c in (1e-6, 1e-2, 1e3, 1e6):
+    for c in (1e-6, 1e-2, 1.0, 1e3, 1e6):
         p = PDCSynthesis(REPRO, x0=c)
-        assert p.x_scale == pytest.approx(ref.x_scale * c**2, rel=1e-12)
-        assert p.m_bound == pytest.approx(ref.m_bound * c**2, rel=1e-12)
+        assert p.x_scale == pytest.approx(ref.x_scale * max(1.0, c) ** 2, rel=1e-12)
+        assert p.m_bound / p.x_scale == pytest.approx(ref.m_bound / ref.x_scale, rel=1e-12)
+        assert p.state_size == pytest.approx(c, rel=1e-12)  # solved in states of size |x0|
     h = PDCSynthesis(REPRO)  # homogeneous: X ⪯ I, m̄ = 10³ max(1, ‖A‖/‖B‖)
     assert h.x_scale == 1.0 and h.m_bound == pytest.approx(1e3 * 1.5 / 1.2)
 
@@ -170,6 +172,21 @@ def test_a_bare_infeasible_claim_proves_nothing(duals: str) -> None:
                           gamma_rtol=1e-2)
     assert all(s.status != "infeasible" for s in hb.bracket.steps), hb.summary()
     assert not hb.bracket.inaccurate_steps or not hb.lower_proved, hb.summary()
+
+
+def test_bracket_status_needs_a_passed_dual_check() -> None:
+    """A certificate that says "infeasible" without a passed DualCheck (a bare claim, however
+    it got there) is "inaccurate" to a bisection; with the passed check it stays a proof."""
+    import dataclasses
+
+    from tstoolbox.lmi._combine import bracket_status
+
+    c = verify_pdc(REPRO, np.full((2, 1, 1), -5.0), HalfPlane(100.0))
+    assert c.status == "infeasible" and c.dual is not None and c.dual.passed, c.summary()
+    assert bracket_status(c) == "infeasible"
+    assert bracket_status(dataclasses.replace(c, dual=None)) == "inaccurate"
+    failed = dataclasses.replace(c.dual, passed=False)
+    assert bracket_status(dataclasses.replace(c, dual=failed)) == "inaccurate"
 
 
 # ------------------------------------------------------------------ property tests

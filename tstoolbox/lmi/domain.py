@@ -314,6 +314,9 @@ class DomainProblem(Problem):
     name = "domain_synthesis"
     input_scalable = True
     time_scalable = True
+    #: X ⪰ s R and the faces are inhomogeneous: an "inaccurate" answer on a default bound is
+    #: re-solved once with the bounds widened (`tstoolbox.lmi.pipeline`)
+    homogeneous = False
 
     def __init__(self, model: TSModel, validity: ValidityRegion, region: Region,
                  combos: list[Combination], conditions: str, R: np.ndarray, mu: float | None,
@@ -425,7 +428,9 @@ def domain_synthesis(
     input_bound : float, optional
         ``‖u(t)‖₂ ≤ μ`` for trajectories in the domain.
     m_bound : float, optional
-        ``‖M_j R^{-1/2}‖₂ ≤ m_bound`` (default: ``‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ 1e3 · max(1, ‖A_z‖/
+        ``‖M_j R^{-1/2}‖₂ ≤ m_bound``, part of the problem (checked; an "infeasible" step that
+        uses it, and the bracket end it moves, names it). Default: a normalization, never in a
+        Farkas proof, so an upper end of the bracket of s holds without it: ``‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ 1e3 · max(1, ‖A_z‖/
         ‖B_z S₀‖) · x_z`` in the shape coordinates ``z = R^{-1/2} x`` and canonical input units
         ``S₀``, see ``tstoolbox.lmi.domain.shape_units``: it does not depend on the
         units of states, inputs or time).

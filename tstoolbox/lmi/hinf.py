@@ -62,7 +62,8 @@ Well-posedness: the constant blocks (``Bw``, ``D``, ``−γ I``) are multiplied 
 variable ``τ > 0`` — ``Ῡ(X, M, τ) = τ Υ(X/τ, M/τ)``, the same condition, but homogeneous —
 so ``X ⪯ I`` normalizes without loss of generality (the returned ``X`` is ``X/τ``) and an
 "infeasible" step proves that *no* X exists; synthesis adds ``‖M_j‖ ≤ m_bound`` as
-[pdc_synthesis][tstoolbox.pdc_synthesis] does. (With a fixed bound ``X ⪯ x̄ I`` instead, the
+[pdc_synthesis][tstoolbox.pdc_synthesis] does (the default a normalization, never in a Farkas
+proof; a given ``m_bound`` or ``max_gain`` is named by the "infeasible" steps that use it). (With a fixed bound ``X ⪯ x̄ I`` instead, the
 margin-maximizing solve inflates X towards x̄ and the relative margin collapses near the
 optimal γ.) A Farkas certificate whose value is negative proves only "no solution with a
 margin above |value|"; such a step counts as inaccurate and does not move the proved end.
@@ -797,8 +798,11 @@ def hinf_synthesis(
         with very large gains, whose closed loops are then hard to *analyse* with the required
         relative margin (the terms of ``(A_i + B_i K_j) X`` cancel).
     m_bound : float, optional
-        ``‖M_j‖₂ ≤ m_bound`` with ``X ⪯ I`` (well-posedness; default ``1e3 · max(1, ‖A‖/‖B‖)``
-        in the model's canonical input units, as in [pdc_synthesis][tstoolbox.pdc_synthesis]).
+        ``‖M_j‖₂ ≤ m_bound`` with ``X ⪯ I``, part of the problem (checked, named by an
+        "infeasible" that uses it). Default: a normalization ``1e3 · max(1, ‖A‖/‖B‖)`` in the
+        model's canonical input units (`tstoolbox.lmi._combine.default_bound`, as in
+        [pdc_synthesis][tstoolbox.pdc_synthesis]); the conditions are homogeneous, so it
+        bounds nothing but the solve.
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields (``solver=``, ``margin=``,

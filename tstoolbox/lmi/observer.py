@@ -219,8 +219,10 @@ def observer_synthesis(
         conservative but keeps the gains implementable (the margin-maximizing solve otherwise
         returns the largest gains ``n_bound`` allows).
     n_bound : float, optional
-        ``‖N_i‖₂ ≤ n_bound`` with ``P ⪯ I`` (default ``1e3 · max(1, ‖A‖/‖C‖)`` in the model's
-        canonical time units, see `ObserverProblem`).
+        ``‖N_i‖₂ ≤ n_bound`` with ``P ⪯ I``, part of the problem (checked, named by an
+        "infeasible" that uses it). Default: a normalization (never in a Farkas proof)
+        ``1e3 · max(1, ‖A‖/‖C‖)`` in the model's canonical time units
+        (`tstoolbox.lmi._combine.default_bound_value`, see `ObserverProblem`).
     p_bound : float
         With ``max_gain``: ``I ⪯ P ⪯ p_bound I``.
     options : SolveOptions, optional

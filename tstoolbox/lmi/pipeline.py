@@ -61,7 +61,7 @@ from .backends import resolve
 from .certificate import Certificate, LMICheck, check_program, solver_advice, verdict
 from .options import SolveOptions
 from .problem import Problem, StateData
-from .program import LMIProgram
+from .program import Aff, KronAff, LMIProgram
 from .scaling import (
     StateScaling,
     choose_scaling,
@@ -81,6 +81,9 @@ _RANK = {"feasible": 2, "infeasible": 1, "inaccurate": 0}
 #: Solvers asked for a second opinion on an "inaccurate" answer (``solver="auto"`` only), in
 #: order of preference; the first that is installed and did not give the first answer is used.
 SECOND_OPINION = ("cvxopt", "ipm")
+#: Factor on the normalizations (default bounds) of an inhomogeneous problem for the one
+#: re-solve after an "inaccurate" answer that touches one of them.
+WIDEN = 1e3
 WHAT_TO_DO = "What to do: docs/verdicts.md."
 
 
@@ -163,12 +166,34 @@ class _Run:
     # ------------------------------------------------------------------ one scaling
     def attempt(self, scaling: StateScaling | None, options: SolveOptions | None = None) -> Solution:
         """One solve in ``scaling``; ``options`` overrides the run's (a second opinion's solver;
-        the margin rule stays the run's)."""
+        the margin rule stays the run's). An "inaccurate" answer of an inhomogeneous problem
+        that touches one of its normalizations (default bounds) is solved once more with
+        them widened `WIDEN`-fold (`_widen`); the better-ranked answer is kept."""
+        sol = self.attempt_once(scaling, options)
+        c = sol.certificate
+        if (c.status != "inaccurate" or getattr(self.problem, "homogeneous", True)
+                or not _touches_normalization(c)):
+            return sol
+        wide = self.attempt_once(scaling, options, widen=WIDEN)
+        keep, drop = _ranked(sol, wide)
+        return _merge_times(
+            keep, drop, self.t_start,
+            f"(Re-solved once with the default bounds widened {WIDEN:g}-fold after an "
+            f"'inaccurate' answer that touched one: now {wide.certificate.status} with margin "
+            f"{wide.certificate.margin:.2e}; the better-ranked verdict is kept, solver times "
+            "summed.)")
+
+    def attempt_once(self, scaling: StateScaling | None, options: SolveOptions | None = None,
+                     widen: float = 1.0) -> Solution:
+        """`attempt` without the widened re-solve (``widen``: the factor on the
+        normalizations)."""
         t0 = time.perf_counter()
         d = self.d0 if scaling is None else scaling.apply(self.d0)
         prog = LMIProgram(t_cap=1.0)
         self.problem.build(prog, d)
-        if scaling is None:
+        if widen != 1.0:
+            _widen(prog, widen)
+        elif scaling is None:
             self._original = prog
         build = time.perf_counter() - t0
         n_rows = sum(lmi.size * (lmi.size + 1) // 2 for lmi in prog.lmis)
@@ -308,6 +333,28 @@ def _bounds_used(problem: Problem, prog: LMIProgram, dual: Any) -> tuple[str, ..
         if text is not None and text not in out:
             out.append(text)
     return tuple(out)
+
+
+def _touches_normalization(cert: Certificate) -> bool:
+    """Whether the answer lies on a normalization (``λ_max ≥ −10⁻³ · scale``): a default bound
+    that may be what stands between it and a solution."""
+    return any(c.kind == "normalization" and c.relative >= -1e-3 for c in cert.lmis)
+
+
+def _widen(prog: LMIProgram, factor: float) -> None:
+    """Multiply the constant of every normalization LMI with a negative semidefinite constant
+    by ``factor ≥ 1`` (``X ⪯ x̄ I → X ⪯ f x̄ I``, ``‖M‖ ≤ m̄ → ‖M‖ ≤ f m̄``): the feasible set of
+    the solve grows; nothing that is judged changes (normalizations are neither required by
+    "feasible" nor part of a Farkas proof)."""
+    for lmi in prog.lmis:
+        if lmi.kind != "normalization":
+            continue
+        e = lmi.expr
+        c = np.asarray(e.const, dtype=float)
+        if c.size and np.linalg.eigvalsh(0.5 * (c + c.T))[-1] <= 0:
+            lmi.expr = (KronAff(factor * c, e.factors) if isinstance(e, KronAff)
+                        else Aff(factor * c, e.terms))
+    prog._sf.clear()
 
 
 def _relative_weights(cert: Certificate) -> np.ndarray | None:

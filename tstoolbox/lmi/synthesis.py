@@ -25,12 +25,20 @@ Performance options (Tanaka & Wang 2001, §3.5; invariance of ``E = {x : xᵀ X�
   (``‖K_i‖ ≤ ‖M_i‖ ‖X⁻¹‖ ≤ k̄``); conservative but keeps gains implementable.
 
 Well-posedness. Without performance bounds the conditions are homogeneous in ``(X, M)``, so
-``X ⪯ I`` is imposed without loss of generality; ``‖M_j‖₂ ≤ m_bound`` (each j) keeps the
-decision variables bounded (default ``1e3 · max(1, ‖A‖/‖B‖)``, stated in the model's canonical
-input units ``S₀`` — ``‖S₀⁻¹ M_j‖₂ ≤ 1e3 · max(1, ‖A‖/‖B S₀‖)``, ``S₀ = I`` for data of ordinary
-size, see docs/verdicts.md "Units" — so that it does not depend on the units of ``u``; it is
-reported as a checked non-strict LMI). With ``max_gain`` the normalization is
-``I ⪯ X ⪯ x_bound I`` instead.
+``X ⪯ I`` is imposed without loss of generality; ``‖M_j‖₂ ≤ m̄`` (one LMI per j) keeps the
+decision variables bounded. The default ``m̄ = 1e3 · max(1, ‖A‖/‖B‖) · x̄``
+(`tstoolbox.lmi._combine.default_bound`) is stated in the model's canonical input units
+``S₀`` — ``‖S₀⁻¹ M_j‖₂ ≤ m̄`` with ``‖B S₀‖``, ``S₀ = I`` for data of ordinary size, see
+docs/verdicts.md "Units" — so that it does not depend on the units of ``u``, and in the units
+of the bound ``x̄`` of ``X``: ``x̄ = 1`` under ``X ⪯ I``; with an x0 set of size ``s_x``
+(``φ²``, ``‖x0‖²``, ``λ_max(S)``) ``X ⪯ x̄ I`` with ``x̄ = x_bound · max(1, s_x)``. Both are
+*normalization* LMIs: reported, not required by "feasible", and never part of a Farkas proof,
+so an "infeasible" holds for the conditions without them — homogeneous or not (issue 30). The
+problem is solved in states of size ``√s_x`` (``state_size``: ``X̃ ~ 1``). A ``m_bound`` you
+give is part of the problem (a checked non-strict LMI; an "infeasible" that uses it is
+"infeasible within ‖M_j‖₂ ≤ …"). With ``max_gain`` the normalization is
+``I ⪯ X ⪯ x_bound · max(1, s_x) I`` instead, and ``X ⪰ I``, ``‖M_i‖₂ ≤ k̄`` are part of the
+problem (named the same way).
 
 Units. The problem declares input units (``u = S ũ``: ``M_j = S M̃_j T``, every bound imposed
 on the original ``M_j``) and time units (continuous: ``A, B → c A, c B``, regions ``L → c L``,
@@ -269,11 +277,14 @@ class PDCSynthesis(Problem):
         # u = S₀ ũ (powers of ten, `choose_unit_scaling`; S₀ = I for data of ordinary size):
         # ‖S₀⁻¹ M_j‖₂ ≤ 1e3 · max(1, ‖A‖/‖B S₀‖) · x̄, so B × 10^k with M_j × 10^−k is the
         # same constraint; x̄ = 1 under X ⪯ I (homogeneous), else the bound of X ⪯ x̄ I
-        # (x̄ = x_bound · s_x, in the units of X ~ |x0|²: x0 → c x0 scales both by c²). The
+        # (x̄ = x_bound · max(1, s_x): in the units of X ~ |x0|², so x0 → c x0 scales both by
+        # c², and never below x_bound — an X bound of 10⁴ s_x is too tight for the pendubot's
+        # flat x0 ellipsoid, s_x = 0.046, whose invariant ellipsoid needs X ~ 10³). The
         # default is a "normalization" LMI (never part of a Farkas proof); a given m_bound is
         # part of the problem (checked, and named by an "infeasible" that uses it).
         self.homogeneous = self.x0 is None and self.max_gain is None
-        self.x_scale = self.x_bound * _x0_scale(self.x0) if self.x0 is not None else 1.0
+        self.x_scale = (self.x_bound * max(1.0, _x0_scale(self.x0)) if self.x0 is not None
+                        else 1.0)
         self.m_given = m_bound is not None
         self.m_bound, self.m_weight = default_bound(
             model, m_bound, "m_bound",
@@ -362,8 +373,8 @@ class PDCSynthesis(Problem):
                 prog.initial["X"] = 0.5 * np.eye(n)
                 I_M = np.eye(n)
             else:
-                xs = self.x_scale  # x_bound · s_x: in the units of X ~ |x0|²
-                prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound s_x I")
+                xs = self.x_scale  # x_bound · max(1, s_x): in the units of X ~ |x0|²
+                prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
                 prog.initial["X"] = 2.0 * _x0_scale(self.x0) * I_X
                 I_M = I_X
             # one small LMI per vertex (a stacked one would couple all r·m·n gain variables
@@ -448,10 +459,13 @@ def pdc_synthesis(
     max_gain : float, optional
         ``‖K_i‖₂ ≤ k̄``.
     m_bound : float, optional
-        Bound on ``‖M_j‖₂`` (well-posedness; default ``1e3 · max(1, ‖A‖/‖B‖)`` in the model's
-        canonical input units, see the module docstring).
+        Bound on each ``‖M_j‖₂``, part of the problem: a checked LMI, named by an
+        "infeasible" whose proof uses it. Default: a normalization (never in a proof),
+        ``1e3 · max(1, ‖A‖/‖B‖) · x̄`` in the model's canonical input units and the units of
+        the bound ``x̄`` of ``X`` (module docstring).
     x_bound : float
-        Upper bound on ``X`` when the problem is not homogeneous (default 1e4).
+        With x0 (or ``max_gain``): ``X ⪯ x_bound · max(1, s_x) I``, ``s_x`` the size of the x0
+        set (``φ²``, ``‖x0‖²``, ``λ_max(S)``); a normalization (default 1e4).
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields (``backend``, ``solver``,
