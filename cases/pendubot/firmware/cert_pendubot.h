@@ -13,8 +13,8 @@
  *                     body-frame look-ahead model (d = 0.05 m), premise heading rate in [-1, 1]
  *                     rad/s, Disk(0, 0.996), ||u|| <= 1000 rad/s^2 from the x0 ellipsoid
  * Certificate status: feasible
- * Certificate margin: 1.08e-06 (relative; required 1.0e-07); final check in the original
- *                     coordinates 1.08e-06
+ * Certificate margin: 1.09e-06 (relative; required 1.0e-07); final check in the original
+ *                     coordinates 1.1e-06
  * Region:             Disk(center=0, radius=0.996)
  * Relaxation:         tanaka-wang
  * Bounds:             input_bound = 1000; x0 = [[2.500e-05 0.000e+00 0.000e+00 0.000e+00
@@ -27,8 +27,7 @@
  *                     0.000e+00 0.000e+00 0.000e+00 4.000e-02 0.000e+00   0.000e+00]
  *                     [0.000e+00 0.000e+00 0.000e+00 0.000e+00 0.000e+00 0.000e+00 1.000e-02
  *                     0.000e+00]  [0.000e+00 0.000e+00 0.000e+00 0.000e+00 0.000e+00 0.000e+00
- *                     0.000e+00   1.000e-02]]; constraints: x0 ellipsoid, input bound (x2), M
- *                     bound (x2)
+ *                     0.000e+00   1.000e-02]]; constraints: x0 ellipsoid, input bound (x2)
  * Radius:             0.996
  * Solver:             native/ipm
  *
@@ -66,14 +65,14 @@ static const float cert_z_inv_width[CERT_NZ] = {5e-01f};
 
 /* Vertex gains K_i, cert_K[i][k][j] = K_i[k, j]. */
 static const float cert_K[CERT_NR][CERT_NU][CERT_NX] =
-    {{{-4.410038e+02f, -1.4531395e+03f, 1.7295844e+03f, -4.1581523e+03f,
-       -2.2914177e+01f, 2.9051156e+00f, -5.032286e+01f, -6.4331146e+02f},
-      {-3.263755e+02f, 1.4660939e+03f, 1.7664436e+03f, -4.183202e+03f,
-       2.8993654e+00f, -2.2774578e+01f, -4.815862e+01f, -6.468249e+02f}},
-     {{-3.263755e+02f, -1.4660939e+03f, 1.7664436e+03f, -4.183202e+03f,
-       -2.2774578e+01f, 2.8993654e+00f, -4.815862e+01f, -6.468249e+02f},
-      {-4.410038e+02f, 1.4531395e+03f, 1.7295844e+03f, -4.1581523e+03f,
-       2.9051156e+00f, -2.2914177e+01f, -5.032286e+01f, -6.4331146e+02f}}};
+    {{{-4.6415842e+02f, -4.3786953e+03f, 1.7650437e+03f, -4.2476e+03f,
+       -4.5823185e+01f, 2.5310728e+01f, -5.1552513e+01f, -6.571665e+02f},
+      {-3.415903e+02f, 4.433014e+03f, 1.7915736e+03f, -4.2736133e+03f,
+       2.563208e+01f, -4.610978e+01f, -5.0409718e+01f, -6.6098444e+02f}},
+     {{-3.415903e+02f, -4.433014e+03f, 1.7915736e+03f, -4.2736133e+03f,
+       -4.610978e+01f, 2.563208e+01f, -5.0409718e+01f, -6.6098444e+02f},
+      {-4.6415842e+02f, 4.3786953e+03f, 1.7650437e+03f, -4.2476e+03f,
+       2.5310728e+01f, -4.5823185e+01f, -5.155251e+01f, -6.571665e+02f}}};
 
 /* 1 when every premise value lies in its sector bounds (the TS model, hence the design's
  * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */
@@ -129,21 +128,21 @@ static inline void cert_control_reference(const float *x, const float *z, float 
 static inline void cert_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* heading_rate */
-    const float p0 = 3.8368964e+02f * x[0];
-    const float p1 = 1.4596167e+03f * x[1];
-    const float p2 = 1.748014e+03f * x[2];
-    const float p3 = 4.1706772e+03f * x[3];
-    const float p4 = 4.9240738e+01f * x[6];
-    const float p5 = 6.450682e+02f * x[7];
-    const float p6 = 5.7314156e+01f * x[0];
-    const float p7 = 1.8429615e+01f * x[2];
-    const float p8 = 1.2524777e+01f * x[3];
-    const float p9 = 1.7567176e+00f * x[7];
+    const float p0 = 4.0287436e+02f * x[0];
+    const float p1 = 4.405855e+03f * x[1];
+    const float p2 = 1.7783087e+03f * x[2];
+    const float p3 = 4.260607e+03f * x[3];
+    const float p4 = 5.0981113e+01f * x[6];
+    const float p5 = 6.590755e+02f * x[7];
+    const float p6 = 6.128406e+01f * x[0];
+    const float p7 = 1.3264967e+01f * x[2];
+    const float p8 = 1.300661e+01f * x[3];
+    const float p9 = 1.9089772e+00f * x[7];
     const float s0 = p6 + p7 - p8 - p9;
-    u[0] = -p0 - p1 + p2 - p3 - p4 - p5 - 2.2844378e+01f * x[4] + 2.9022405e+00f * x[5]
-           + t1 * (s0 - 6.4771676e+00f * x[1] + 6.9799446e-02f * x[4] - 2.8750512e-03f * x[5] + 1.0821209e+00f * x[6]);
-    u[1] = -p0 + p1 + p2 - p3 - p4 - p5 + 2.9022405e+00f * x[4] - 2.2844378e+01f * x[5]
-           + t1 * (-s0 - 6.477167e+00f * x[1] + 2.8750515e-03f * x[4] - 6.9799446e-02f * x[5] - 1.0821208e+00f * x[6]);
+    u[0] = -p0 - p1 + p2 - p3 - p4 - p5 - 4.5966484e+01f * x[4] + 2.5471403e+01f * x[5]
+           + t1 * (s0 - 2.7159397e+01f * x[1] - 1.4329638e-01f * x[4] + 1.606763e-01f * x[5] + 5.713961e-01f * x[6]);
+    u[1] = -p0 + p1 + p2 - p3 - p4 - p5 + 2.5471403e+01f * x[4] - 4.5966484e+01f * x[5]
+           + t1 * (-s0 - 2.7159395e+01f * x[1] - 1.606763e-01f * x[4] + 1.4329636e-01f * x[5] - 5.713962e-01f * x[6]);
 }
 
 #endif /* CERT_TSTOOLBOX_PDC_H */
