@@ -52,6 +52,31 @@ def test_x0_ball_design_is_not_refused_by_the_default_bound() -> None:
     assert kinds["M bound M0"] == kinds["M bound M1"] == "normalization"
 
 
+def test_a_normalization_dual_is_no_part_of_a_proof() -> None:
+    """The repro as a bare program: ẋ = x + u with X ⪰ 10⁴ (x0 = 100) and the normalization
+    |M| ≤ 10³. The solver's duals "prove" infeasibility only through the normalization (its
+    constant −10³ pays for the 10⁴ of the x0 LMI); the conditions without it are feasible
+    (X = 10⁴, M = −2·10⁴), so the verdict must not be "infeasible"."""
+    from tstoolbox.lmi.program import LMIProgram, bmat
+
+    prog = LMIProgram()
+    X = prog.symmetric("X", 1)
+    M = prog.full("M", 1, 1)
+    prog.add("X > 0", -X, "strict")
+    prog.add("region", 2.0 * (X + M), "strict")
+    prog.add("x0 ball", 1e4 * np.eye(1) - X, "nonstrict")
+    prog.add("M bound", -bmat([[1e3 * np.eye(1), M], [M.T, 1e3 * np.eye(1)]]), "normalization")
+    prog.add("X bound", X - 1e8 * np.eye(1), "normalization")
+    res = BACKENDS["native"].solve(prog, "clarabel")
+    v = verdict(prog, res, 1e-7)
+    assert v.status == "inaccurate", v.message
+    from tstoolbox.lmi.certificate import check_program
+
+    checks, _ = check_program(prog, prog.vector({"X": [[1e4]], "M": [[-2e4]]}), 1e-7)
+    assert all(c.satisfied for c in checks)  # the point (normalizations are not judged)
+    assert [c.kind for c in checks if c.max_eig > 0] == ["normalization"]  # |M| > 10³
+
+
 def test_decay_rate_with_x0_proves_no_false_upper_end() -> None:
     """On main: α ≤ 11.57 "proved" by Farkas certificates while K = −51.5 certifies 50
     (X = 100 = 10² meets ‖x0‖ ≤ 10; the LMIs are homogeneous in X otherwise)."""
@@ -117,6 +142,30 @@ def test_default_bound_is_stated_in_the_units_of_x0() -> None:
         assert p.state_size == pytest.approx(c, rel=1e-12)  # solved in states of size |x0|
     h = PDCSynthesis(REPRO)  # homogeneous: X ⪯ I, m̄ = 10³ max(1, ‖A‖/‖B‖)
     assert h.x_scale == 1.0 and h.m_bound == pytest.approx(1e3 * 1.5 / 1.2)
+
+
+def test_a_bound_truncated_solve_is_widened_never_infeasible(monkeypatch) -> None:
+    """An uncontrollable non-normal block needs an X of condition number ≳ 25; with x0 = 1 and
+    x_bound = 1.01 the normalization I ⪯ X ⪯ 1.01 I excludes every solution. That is never
+    "infeasible" (normalizations are no part of a proof): without the widened re-solve it is
+    "inaccurate", with it (default) "feasible"."""
+    import tstoolbox.lmi.pipeline as pipeline
+
+    A1 = np.array([[-1.0, 10.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
+    A2 = A1.copy()
+    A2[0, 1] = 12.0
+    B = np.array([[0.0], [0.0], [1.0]])
+    m = TSModel.from_vertices([A1, A2], [B, 1.5 * B])
+    d = pdc_synthesis(m, x0=1.0, x_bound=1.01)
+    assert d.status == "feasible" and "widened 1000-fold" in d.certificate.message
+    X = np.asarray(d.X)
+    assert np.linalg.eigvalsh(X)[0] >= 1.0 - 1e-9 and np.linalg.cond(X) > 25.0
+    G = m.A[:, None] + m.B[:, None] @ d.K[None]
+    L = G @ X + X @ np.swapaxes(G, -1, -2)
+    assert np.all(np.linalg.eigvalsh(L + np.swapaxes(L, 0, 1))[..., -1] < 0)
+    monkeypatch.setattr(pipeline, "WIDEN", 1.0)
+    narrow = pdc_synthesis(m, x0=1.0, x_bound=1.01)
+    assert narrow.status == "inaccurate", narrow.certificate.summary()
 
 
 # ------------------------------------------------------------------ a bare solver "infeasible"
