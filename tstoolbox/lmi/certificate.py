@@ -895,8 +895,9 @@ def verdict(prog: LMIProgram, result: SolveResult, required_margin: float) -> Ve
     """Judge a back end's raw result: ``"feasible"``, ``"infeasible"`` or ``"inaccurate"``.
 
     "feasible" needs every LMI rebuilt at the returned values to pass the margin rule;
-    "infeasible" a checked Farkas certificate (or, only when the solver returns no duals at
-    all, the solver's own infeasibility claim, and the message says so); else "inaccurate".
+    "infeasible" a checked Farkas certificate (`dual_check`; the duals of normalization LMIs
+    are no part of it). A solver's own infeasibility claim without usable duals is never
+    taken: "inaccurate".
     """
     dchk = None
     if result.y is None:
