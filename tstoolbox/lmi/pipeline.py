@@ -5,7 +5,8 @@
 1. **scale** — for problems that declare the laws, choose input and time units (powers of ten
    from the data norms, [choose_unit_scaling][tstoolbox.lmi.scaling.choose_unit_scaling]),
    then a diagonal state scaling ([choose_scaling][tstoolbox.lmi.scaling.choose_scaling]) on
-   those data, and apply them to the problem's data;
+   those data — times the size of the states the problem speaks of (``problem.state_size``:
+   ``|x0|`` for an x0 set, so that ``X̃ ~ 1``) — and apply them to the problem's data;
 2. **build** — ``problem.build(prog, scaled_data)``;
 3. **solve** — the back end and solver from ``options`` ([resolve][tstoolbox.lmi.backends.resolve]),
    BLAS pinned to one thread;
@@ -60,7 +61,7 @@ from .backends import resolve
 from .certificate import Certificate, LMICheck, check_program, solver_advice, verdict
 from .options import SolveOptions
 from .problem import Problem, StateData
-from .program import LMIProgram
+from .program import Aff, KronAff, LMIProgram
 from .scaling import (
     StateScaling,
     choose_scaling,
@@ -80,6 +81,9 @@ _RANK = {"feasible": 2, "infeasible": 1, "inaccurate": 0}
 #: Solvers asked for a second opinion on an "inaccurate" answer (``solver="auto"`` only), in
 #: order of preference; the first that is installed and did not give the first answer is used.
 SECOND_OPINION = ("cvxopt", "ipm")
+#: Factor on the normalizations (default bounds) of an inhomogeneous problem for the one
+#: re-solve after an "inaccurate" answer that touches one of them.
+WIDEN = 1e3
 WHAT_TO_DO = "What to do: docs/verdicts.md."
 
 
@@ -162,12 +166,34 @@ class _Run:
     # ------------------------------------------------------------------ one scaling
     def attempt(self, scaling: StateScaling | None, options: SolveOptions | None = None) -> Solution:
         """One solve in ``scaling``; ``options`` overrides the run's (a second opinion's solver;
-        the margin rule stays the run's)."""
+        the margin rule stays the run's). An "inaccurate" answer of an inhomogeneous problem
+        that touches one of its normalizations (default bounds) is solved once more with
+        them widened `WIDEN`-fold (`_widen`); the better-ranked answer is kept."""
+        sol = self.attempt_once(scaling, options)
+        c = sol.certificate
+        if (c.status != "inaccurate" or getattr(self.problem, "homogeneous", True)
+                or not _touches_normalization(c)):
+            return sol
+        wide = self.attempt_once(scaling, options, widen=WIDEN)
+        keep, drop = _ranked(sol, wide)
+        return _merge_times(
+            keep, drop, self.t_start,
+            f"(Re-solved once with the default bounds widened {WIDEN:g}-fold after an "
+            f"'inaccurate' answer that touched one: now {wide.certificate.status} with margin "
+            f"{wide.certificate.margin:.2e}; the better-ranked verdict is kept, solver times "
+            "summed.)")
+
+    def attempt_once(self, scaling: StateScaling | None, options: SolveOptions | None = None,
+                     widen: float = 1.0) -> Solution:
+        """`attempt` without the widened re-solve (``widen``: the factor on the
+        normalizations)."""
         t0 = time.perf_counter()
         d = self.d0 if scaling is None else scaling.apply(self.d0)
         prog = LMIProgram(t_cap=1.0)
         self.problem.build(prog, d)
-        if scaling is None:
+        if widen != 1.0:
+            _widen(prog, widen)
+        elif scaling is None:
             self._original = prog
         build = time.perf_counter() - t0
         n_rows = sum(lmi.size * (lmi.size + 1) // 2 for lmi in prog.lmis)
@@ -237,6 +263,11 @@ class _Run:
                     + " — the mapping back from the solved problem is wrong or too inaccurate. "
                     + solver_advice(res.solver)
                 )
+        within = _bounds_used(problem, prog, v.dual) if status == "infeasible" else ()
+        if within:
+            msg = (f"Infeasible within {'; '.join(within)}: the Farkas proof uses these bounds "
+                   "you asked for, so it covers the conditions with them and says nothing "
+                   f"about decision matrices outside them. {msg}")
         notes = problem.notes()
         region_note = getattr(problem, "region_note", "")
         if region_note:
@@ -279,7 +310,8 @@ class _Run:
             dual=v.dual,
             # "dt": the time domain of the model certified (a domain of attraction needs it)
             extra=MappingProxyType({"where": _where(self.d0.model, problem, status),
-                                    "dt": self.d0.model.dt, **problem.extra()}),
+                                    "dt": self.d0.model.dt, **problem.extra(),
+                                    **({"within": within} if within else {})}),
             original_margin=original_margin,
             original_lmis=original_checks,
         )
@@ -292,6 +324,47 @@ def _where(model: Any, problem: Any, status: str) -> str:
     note = region_note(getattr(problem, "region", None), model.is_discrete) if (
         status == "feasible") else ""
     return f"{note} {where}" if note else where
+
+
+def _bounds_used(problem: Problem, prog: LMIProgram, dual: Any) -> tuple[str, ...]:
+    """The user-given bounds an "infeasible" proof rests on, in words (issue 30).
+
+    ``problem.user_bounds`` (optional) maps LMI names to the bound they state (a given
+    ``m_bound``, ``max_gain``); the certificate's `DualCheck.used` lists the non-strict LMIs
+    whose duals it uses. Default bounds are "normalization" LMIs and never appear here: their
+    duals are no part of any Farkas proof.
+    """
+    names: dict[str, str] = getattr(problem, "user_bounds", None) or {}
+    if dual is None or not names:
+        return ()
+    out: list[str] = []
+    for k in dual.used:
+        text = names.get(prog.lmis[k].name)
+        if text is not None and text not in out:
+            out.append(text)
+    return tuple(out)
+
+
+def _touches_normalization(cert: Certificate) -> bool:
+    """Whether the answer lies on a normalization (``λ_max ≥ −10⁻³ · scale``): a default bound
+    that may be what stands between it and a solution."""
+    return any(c.kind == "normalization" and c.relative >= -1e-3 for c in cert.lmis)
+
+
+def _widen(prog: LMIProgram, factor: float) -> None:
+    """Multiply the constant of every normalization LMI with a negative semidefinite constant
+    by ``factor ≥ 1`` (``X ⪯ x̄ I → X ⪯ f x̄ I``, ``‖M‖ ≤ m̄ → ‖M‖ ≤ f m̄``): the feasible set of
+    the solve grows; nothing that is judged changes (normalizations are neither required by
+    "feasible" nor part of a Farkas proof)."""
+    for lmi in prog.lmis:
+        if lmi.kind != "normalization":
+            continue
+        e = lmi.expr
+        c = np.asarray(e.const, dtype=float)
+        if c.size and np.linalg.eigvalsh(0.5 * (c + c.T))[-1] <= 0:
+            lmi.expr = (KronAff(factor * c, e.factors) if isinstance(e, KronAff)
+                        else Aff(factor * c, e.terms))
+    prog._sf.clear()
 
 
 def _relative_weights(cert: Certificate) -> np.ndarray | None:
@@ -384,6 +457,20 @@ def _second_opinion(run: _Run, sol: Solution, scaling: StateScaling | None, t0: 
     return sol
 
 
+def _sized(state: StateScaling | None, problem: Problem, n: int) -> StateScaling | None:
+    """``state`` times the size of the states the problem speaks of (``problem.state_size``,
+    e.g. ``|x0|`` for an x0 set: ``X ~ |x0|²``), so that the solve sees ``X̃ ~ 1`` whatever the
+    units of x0 (issue 30: an x0 ball of radius 10⁶ put ``X ⪰ 10¹² I`` next to LMIs of unit
+    size, and the solver failed). The scaling is a congruence of every LMI like any other
+    state scaling (``x = T x̃``, here ``T = |x0| · diag(t)``); None/1: unchanged."""
+    size = float(getattr(problem, "state_size", 1.0) or 1.0)
+    if size == 1.0 or not (np.isfinite(size) and size > 0):
+        return state
+    t = np.ones(n) if state is None or state.state is None else np.asarray(state.state)
+    base = StateScaling(None) if state is None else state
+    return dataclasses.replace(base, state=t * size)
+
+
 def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
                   t0: float) -> tuple[Solution, StateScaling | None]:
     """Steps 1–7: the scaled solve and, when marginal, the retry in the answer's scaling."""
@@ -399,6 +486,8 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
     d1 = run.d0 if base is None else base.apply(run.d0)
     hint = _hint(problem, d1) if isinstance(o.scaling, str) else None
     state = choose_scaling(o.scaling, d1, hint)
+    if isinstance(o.scaling, str):
+        state = _sized(state, problem, run.d0.n)
     scaling = state if base is None else base.with_state(state)
     first = run.attempt(scaling)
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
@@ -410,7 +499,8 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
         return first, scaling  # its Farkas bound holds in every scaling: nothing to retry
     if not first.values:
         return first, scaling
-    sc2 = scaling_from_values(first.values, run.original_program())
+    sc2 = _sized(scaling_from_values(first.values, run.original_program()), problem,
+                 run.d0.n)
     if sc2 is None:
         return first, scaling
     if base is not None:
