@@ -69,7 +69,7 @@ from .saving import load, save
 from .sector import sector_nonlinearity
 from .simulate import SimulationResult, simulate
 from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
-from .symbolic import SymbolicTSModel, from_sympy
+from .symbolic import Diagnosis, SymbolicTSModel, diagnose, from_sympy
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
 from .validity import ValidityRegion
 

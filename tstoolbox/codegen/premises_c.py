@@ -5,8 +5,8 @@ For a model whose premises carry their symbolic expression (the premises of
 
 * ``<prefix>_premises(const float *x, float *z)`` — ``z = z(x)``, the premise functions printed
   with sympy's C99 code printer in ``float`` (``sinf``, ``cosf``, ``F`` literals), common
-  subexpressions computed once, integer powers as products, ``sinc`` as a guarded helper (no
-  0/0); with exogenous signals the signature is ``(const float *x, const float *e, float *z)``;
+  subexpressions computed once, integer powers as products, ``sinc``, ``tanhc``, ``atanc`` and
+  ``exprel`` (`tstoolbox.symbolic.functions`) as guarded helpers (no 0/0); with exogenous signals the signature is ``(const float *x, const float *e, float *z)``;
 * ``<prefix>_control_state(const float *x, float *u)`` — premises, then the PDC law.
 
 No dynamic memory; ``<math.h>`` is included only when a premise needs a math function.
@@ -34,7 +34,22 @@ class _FloatPrinter(C99CodePrinter):
     def __init__(self, sinc_name: str) -> None:
         super().__init__(settings={"type_aliases": {real: float32}})
         self._sinc_name = sinc_name
+        self._prefix = sinc_name[: -len("_sincf")]
         self.used_sinc = False
+        self.used_quotients: set[str] = set()
+
+    def _quotient(self, name: str, expr: Any) -> str:
+        self.used_quotients.add(name)
+        return f"{self._prefix}_{name}f({self._print(expr.args[0])})"
+
+    def _print_tanhc(self, expr: Any) -> str:
+        return self._quotient("tanhc", expr)
+
+    def _print_atanc(self, expr: Any) -> str:
+        return self._quotient("atanc", expr)
+
+    def _print_exprel(self, expr: Any) -> str:
+        return self._quotient("exprel", expr)
 
     def _print_Pow(self, expr: sp.Pow) -> str:
         base, ex = expr.args
@@ -56,6 +71,14 @@ class _FloatPrinter(C99CodePrinter):
 
     def _print_Exp1(self, expr: Any) -> str:
         return self._print(sp.Float(math.e, 17))
+
+
+# g(t)/t helpers (tstoolbox.symbolic.functions): comment, series near 0, direct form
+_QUOTIENT_C: dict[str, tuple[str, str, str]] = {
+    "tanhc": ("tanhc(t) = tanh(t)/t", "1.0F - t*t/3.0F", "tanhf(t)/t"),
+    "atanc": ("atanc(t) = atan(t)/t", "1.0F - t*t/3.0F", "atanf(t)/t"),
+    "exprel": ("exprel(t) = (exp(t) - 1)/t", "1.0F + t*(0.5F + t/6.0F)", "expm1f(t)/t"),
+}
 
 
 @dataclass(frozen=True)
@@ -136,7 +159,7 @@ def premise_functions(model: Any, prefix: str) -> PremiseFunctions | None:
                                                      "sqrtf(", "powf(", "atanf(", "asinf(",
                                                      "acosf(", "tanhf(", "sinhf(", "coshf(",
                                                      "fabsf(")
-    ) or printer.used_sinc
+    ) or printer.used_sinc or bool(printer.used_quotients)
     code: list[str] = []
     w = code.append
     if printer.used_sinc:
@@ -146,6 +169,14 @@ def premise_functions(model: Any, prefix: str) -> PremiseFunctions | None:
         w("    return (t > -1e-4F && t < 1e-4F) ? 1.0F - t*t/6.0F : sinf(t)/t;")
         w("}")
         w("")
+    for name, (what, series, direct) in _QUOTIENT_C.items():
+        if name in printer.used_quotients:
+            w(f"/* {what}, continued by 1 at t = 0 (series below |t| = 1e-4: error < 1e-16). */")
+            w(f"static inline float {prefix}_{name}f(float t)")
+            w("{")
+            w(f"    return (t > -1e-4F && t < 1e-4F) ? {series} : {direct};")
+            w("}")
+            w("")
     e_arg = "const float *e, " if exo else ""
     e_call = "e, " if exo else ""
     w(f"/* Premise values z = z(x{', e' if exo else ''}) of the model from sympy "

@@ -3,7 +3,9 @@
 The drift ``f(x, 0)`` of each equation is put over a common denominator and its numerator
 expanded into monomial terms. A term can go into column ``j`` of ``A`` when it is ``x_j`` times
 something bounded: it has a factor ``x_j**k`` (``k >= 1``), or a factor ``sin(c x_j)`` written as
-``c sinc(c x_j) x_j``. A term with several such states can go into any of their columns: that is
+``c sinc(c x_j) x_j``. A term without such a factor that is a nonlinearity ``g(v)`` of a linear
+form ``v = Σ c_j x_j`` (``sin``, ``tanh``, ``atan``, ``exp(v) - 1``) is written ``φ(v) v`` with
+``φ = sinc, tanhc, atanc, exprel`` and ``v`` distributed over its states (`split_linear_forms`). A term with several such states can go into any of their columns: that is
 the (real) non-uniqueness of the factorization, and each choice may need a different number of
 premises. The input part is ``B(x) = ∂f/∂u`` after checking that ``f`` is affine in ``u``.
 
@@ -27,8 +29,10 @@ import numpy as np
 import sympy as sp
 
 from ..errors import InvalidInputError
+from .functions import QUOTIENTS, atanc, exprel, tanhc
 
-__all__ = ["Factorization", "TermChoice", "drift_terms", "split_inputs"]
+__all__ = ["Factorization", "TermChoice", "drift_terms", "linear_form", "split_linear_forms",
+           "split_inputs"]
 
 SPAN_RTOL = 1e-10
 
@@ -47,26 +51,85 @@ def sincify(expr: sp.Expr) -> sp.Expr:
     sinc(x) + sinc(2*x)
     """
 
+    def quotient(a: sp.Expr) -> tuple[Any, sp.Expr] | None:
+        """(φ, v) when the factor ``a`` is g(v) with g(v) = φ(v) v (sin, tanh, atan, exp - 1)."""
+        if isinstance(a, sp.sin | sp.tanh | sp.atan):
+            return QUOTIENTS[a.func], a.args[0]
+        if a.is_Add and len(a.args) == 2 and sp.Integer(-1) in a.args:
+            other = a.args[1] if a.args[0] == -1 else a.args[0]
+            if isinstance(other, sp.exp):
+                return exprel, other.args[0]
+        return None
+
     def fix(e: sp.Expr) -> sp.Expr:
         if not e.is_Mul:
             return e
         args = list(e.args)
         for k, a in enumerate(args):
-            if isinstance(a, sp.sin):
-                arg = a.args[0]
-                c, core = arg.as_coeff_Mul()
-                for m, b in enumerate(args):
-                    if m == k or not b.is_Pow or b.exp >= 0 or not b.exp.is_Integer:
-                        continue
-                    if b.base == arg or b.base == core:
-                        scale = 1 if b.base == arg else c
-                        new = list(args)
-                        new[k] = scale * sp.sinc(arg)
-                        new[m] = b.base ** (b.exp + 1)
-                        return fix(sp.Mul(*new))
+            q = quotient(a)
+            if q is None:
+                continue
+            phi, arg = q
+            c, core = arg.as_coeff_Mul()
+            for m, b in enumerate(args):
+                if m == k or not b.is_Pow or b.exp >= 0 or not b.exp.is_Integer:
+                    continue
+                if b.base == arg or b.base == core:
+                    scale = 1 if b.base == arg else c
+                    new = list(args)
+                    new[k] = scale * phi(arg)
+                    new[m] = b.base ** (b.exp + 1)
+                    return fix(sp.Mul(*new))
         return e
 
     return expr.replace(lambda e: e.is_Mul, fix)
+
+
+def linear_form(v: sp.Expr, states: Sequence[sp.Symbol]) -> bool:
+    """True when ``v = Σ_j c_j x_j`` with numeric ``c_j`` (not all 0) and no constant term.
+
+    Examples
+    --------
+    >>> x1, x2 = sp.symbols("x1 x2")
+    >>> linear_form(x2 + x1 / 2, [x1, x2]), linear_form(x1 + 1, [x1, x2]), linear_form(x1**2, [x1])
+    (True, False, False)
+    """
+    v = sp.sympify(v)
+    if not v.free_symbols or not v.free_symbols <= set(states):
+        return False
+    if any(not sp.diff(v, s).is_number for s in states):
+        return False
+    return bool(v.subs({s: 0 for s in states}) == 0)
+
+
+def split_linear_forms(expr: sp.Expr, states: Sequence[sp.Symbol]) -> sp.Expr:
+    """Write every ``g(v)`` of a linear form ``v`` of the states as ``φ(v) v`` and expand.
+
+    ``sin(v) = sinc(v) v``, ``tanh(v) = tanhc(v) v``, ``atan(v) = atanc(v) v`` and
+    ``exp(v) = 1 + exprel(v) v`` (`tstoolbox.symbolic.functions`); expanding ``v`` then gives
+    terms with a factor ``x_j`` each (the sector factorization of a nonlinearity of a linear
+    combination of states). Identities, so the result equals ``expr``.
+
+    Examples
+    --------
+    >>> x1, x2 = sp.symbols("x1 x2")
+    >>> split_linear_forms(sp.sin(x2 + x1 / 2), [x1, x2])
+    x1*sinc(x1/2 + x2)/2 + x2*sinc(x1/2 + x2)
+    >>> split_linear_forms(sp.exp(2 * x1) - 1, [x1])
+    2*x1*exprel(2*x1)
+    """
+    repl: dict[sp.Expr, sp.Expr] = {}
+    for a in sp.sympify(expr).atoms(sp.Function):
+        if not a.args:
+            continue
+        v = a.args[0]
+        if a.func in QUOTIENTS and linear_form(v, states):
+            repl[a] = QUOTIENTS[a.func](v) * v
+        elif a.func == sp.exp and linear_form(v, states):
+            repl[a] = 1 + exprel(v) * v
+    if not repl:
+        return expr
+    return sp.expand(sp.sympify(expr).xreplace(repl), power_exp=False)
 
 
 def _nonlinear_input_term(f: sp.Expr, inputs: Sequence[sp.Symbol]) -> sp.Expr | None:
@@ -167,7 +230,7 @@ def drift_terms(
             dens.append(sp.Integer(1))
             continue
         num, den = sp.fraction(sp.together(f))
-        num = sp.expand(num)
+        num = sp.expand(num, power_exp=False)
         dens.append(den)
         leftovers = []
         for t in sp.Add.make_args(num):
@@ -185,12 +248,24 @@ def drift_terms(
                     "be written x' = A(x) x + B(x) u. Shift the state to an equilibrium "
                     "(x = x_eq + dx, u = u_eq + du) first."
                 )
-            raise NotFactorizableError(
-                f"rhs[{i}]: the term {sp.simplify(rest / den)} vanishes at x = 0 but has no "
-                "factor x_j or sin(c x_j), so it cannot be split into A(x) x automatically. "
-                "Rewrite it (e.g. 1 - cos(x) = 2 sin(x/2)**2) or choose the premises yourself "
-                "with premises=[...]."
-            )
+            # nonlinearities of linear forms: g(v) = φ(v) v, v distributed over the states
+            still = []
+            for t in sp.Add.make_args(split_linear_forms(rest, states)):
+                opts = _divisions(t, states)
+                if opts:
+                    choices.append(TermChoice(i, t, tuple(opts)))
+                else:
+                    still.append(t)
+            if still:
+                rest = sp.Add(*still)
+                raise NotFactorizableError(
+                    f"rhs[{i}]: the term {sp.simplify(rest / den)} vanishes at x = 0 but has no "
+                    "factor x_j, nor the form g(v) with g in sin, tanh, atan, exp(.) - 1 and v a "
+                    "linear combination of the states, so it cannot be split into A(x) x. "
+                    "Rewrite the equation so that it has one (e.g. 1 - cos(x) = 2*sin(x/2)**2); "
+                    "premises= cannot help, it chooses among "
+                    "factorizations and there is none."
+                )
     return dens, choices
 
 

@@ -9,8 +9,10 @@ enclosed from their monotone pieces:
 * ``sinc(t) = sin(t)/t`` (continued by 1 at 0): even, with its extrema at 0 and at the roots of
   ``tan t = t``; the range over ``[a, b]`` is the hull of the values at the endpoints and at the
   critical points inside, each evaluated as a small interval (no 0/0 anywhere);
-* ``atan``, ``asin``, ``tanh``, ``sinh`` (increasing), ``acos`` (decreasing), ``cosh`` and ``Abs``
-  (decreasing then increasing at 0): endpoint values, evaluated as point intervals.
+* ``atan``, ``asin``, ``tanh``, ``sinh``, ``exprel`` (increasing), ``acos`` (decreasing),
+  ``cosh`` and ``Abs`` (decreasing then increasing at 0), ``tanhc``, ``atanc`` (even, decreasing
+  in ``|t|``): endpoint values, evaluated as point intervals (``tanhc``, ``atanc``, ``exprel``
+  near 0 from Taylor bounds with a proven remainder, see `tstoolbox.symbolic.functions`).
 
 Plain interval evaluation over-estimates the range when a variable occurs several times (the
 dependency effect: ``cos t / (1 - 0.1 cos² t)``). [enclose][tstoolbox.symbolic.interval.enclose]
@@ -35,6 +37,7 @@ import sympy as sp
 from mpmath import iv
 
 from ..errors import InvalidInputError
+from .functions import atanc, exprel, tanhc
 
 __all__ = ["RangeBound", "UnboundedTermError", "enclose", "interval_function"]
 
@@ -174,7 +177,63 @@ def _check_sqrt(x: Any) -> Any:
     return iv.sqrt(x)
 
 
+# below this |t| the quotients g(t)/t are enclosed from their Taylor bounds (remainder <= t⁴/5,
+# i.e. <= 2e-13); above it, as the quotient of point intervals (relative loss <= 1e-16/|t|).
+_SERIES_BELOW = 1e-3
+
+
+def _series_point(x: Any, c4: Any) -> Any:
+    """``[1 - t²/3, 1 - t²/3 + c4 t⁴]`` at a point interval ``x`` (t = x)."""
+    t2 = x * x
+    base = 1 - t2 / 3
+    return iv.mpf([_lo(base), _hi(base + c4 * t2 * t2)])
+
+
+def _tanhc_point(x: Any) -> Any:
+    """tanh(t)/t at a point. For all real t: t - t³/3 <= tanh t <= t - t³/3 + 2t⁵/15 (t >= 0;
+    both differences have derivatives of one sign, from |tanh t| <= |t| and
+    tanh² t >= (t - t³/3)²), so tanh(t)/t lies in [1 - t²/3, 1 - t²/3 + 2t⁴/15]; used for
+    small |t|, where the quotient of interval values would lose digits."""
+    if abs(_lo(x)) <= _SERIES_BELOW and abs(_hi(x)) <= _SERIES_BELOW:
+        return _series_point(x, iv.mpf(2) / 15)
+    return _tanh_point(x) / x
+
+
+def _atanc_point(x: Any) -> Any:
+    """atan(t)/t at a point. For t >= 0: t - t³/3 <= atan t <= t - t³/3 + t⁵/5 (derivatives
+    t⁴/(1+t²) >= 0 and -t⁶/(1+t²) <= 0), so atan(t)/t lies in [1 - t²/3, 1 - t²/3 + t⁴/5]."""
+    if abs(_lo(x)) <= _SERIES_BELOW and abs(_hi(x)) <= _SERIES_BELOW:
+        return _series_point(x, iv.mpf(1) / 5)
+    return _atan_point(x) / x
+
+
+def _exprel_point(x: Any) -> Any:
+    """(exp(t) - 1)/t = ∫_0^1 exp(s t) ds at a point. For small |t|, Taylor with Lagrange
+    remainder under the integral: 1 + t/2 + t²/6 + (t³/24) e^θ with θ in [-|t|, |t|]."""
+    a = max(abs(_lo(x)), abs(_hi(x)))
+    if a <= _SERIES_BELOW:
+        return 1 + x / 2 + x * x / 6 + x * x * x / 24 * iv.exp(iv.mpf([-a, a]))
+    return (iv.exp(x) - 1) / x
+
+
+def _even_decreasing(point: Callable[[Any], Any]) -> Callable[[Any], Any]:
+    """Even, decreasing in |t| from 1 at t = 0 (tanhc, atanc): endpoints, and 1 if 0 is inside."""
+
+    def f(x: Any) -> Any:
+        a, b = _lo(x), _hi(x)
+        fa, fb = point(iv.mpf(a)), point(iv.mpf(b))
+        lo = min(_lo(fa), _lo(fb))
+        if a <= 0.0 <= b:
+            return iv.mpf([lo, 1])
+        return iv.mpf([lo, max(_hi(fa), _hi(fb))])
+
+    return f
+
+
 _UNARY: dict[Any, Callable[[Any], Any]] = {
+    tanhc: _even_decreasing(_tanhc_point),
+    atanc: _even_decreasing(_atanc_point),
+    exprel: _monotone(_exprel_point, True),
     sp.sin: iv.sin,
     sp.cos: iv.cos,
     sp.tan: iv.tan,

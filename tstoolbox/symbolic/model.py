@@ -662,11 +662,14 @@ class _Factorizer:
             bad = [w for v, w in zip(vals, where, strict=True)
                    if not (is_constant(v) or in_span(v, Z)[0])]
             kind, i, j = bad[0]
+            A0, C0 = self.matrices(candidates[0])
+            entry = {"A": A0, "B": self.B, "C": C0}[kind][i, j]
+            _, core, _ = _normalize(entry, self.centre)
             raise InvalidInputError(
-                f"premises: entry {kind}[{i}, {j}] of every factorization tried is not a "
-                f"multi-affine function of the given premises "
-                f"{[str(e) for e in user_premises or []]}; add that term (or a function it is "
-                "affine in) to premises, or use premises='auto'."
+                f"premises: entry {kind}[{i}, {j}] = {sp.sstr(entry)} of every factorization "
+                f"tried is not a multi-affine function of the given premises "
+                f"{[str(e) for e in user_premises or []]}; add {sp.sstr(core)} (or a function "
+                "it is affine in) to premises, or use premises='auto'."
             )
         results.sort(key=lambda r: (r[0], r[1], r[2]))
         return results
@@ -830,6 +833,20 @@ def _exactness_error(ts: TSModel, prem_objs: list[SymbolicPremise], f: list[sp.E
         "nik,nk->ni", np.abs(Bz), np.abs(U)) + 1e-300
     err = float(np.max(np.abs(ts_f - fvals) / scale))
     if not err <= 1e-9:
+        spread = _widest_spread(prem_objs, z)
+        if spread is not None:
+            j, orders = spread
+            q = prem_objs[j]
+            deps = ", ".join(sorted(str(s) for s in q.expr.free_symbols))
+            raise InvalidInputError(
+                f"the TS model differs from the equations by {err:.2e} (relative) at a random "
+                f"point of the box, because premise z{j} = {q.name} ranges over "
+                f"[{q.lo:.3g}, {q.hi:.3g}], {orders:.0f} orders of magnitude: the sector blend "
+                f"w0*lo + w1*hi reproduces it only to about 1e-16 * {max(abs(q.lo), abs(q.hi)):.2g} "
+                "(absolute), more than 1e-9 of its smallest values. Shrink the box in "
+                f"{deps} until its range spans at most about {_MAX_SPREAD_ORDERS} orders of "
+                "magnitude (the model cannot be exact to 1e-9 otherwise)."
+            )
         raise TSToolboxError(
             f"the TS model differs from the equations by {err:.2e} (relative) at a random point "
             "of the box; this is a bug in from_sympy, please report it with the equations."
@@ -843,6 +860,23 @@ def _exactness_error(ts: TSModel, prem_objs: list[SymbolicPremise], f: list[sp.E
         if not float(oerr.max()) <= 1e-9:
             raise TSToolboxError(f"outputs: reconstruction error {float(oerr.max()):.2e}; a bug.")
     return err
+
+_MAX_SPREAD_ORDERS = 6  # float64 blend of a premise: 1e-16 * 10**6 relative = 1e-10 < 1e-9
+
+
+def _widest_spread(prem_objs: Sequence[SymbolicPremise], z: np.ndarray
+                   ) -> tuple[int, float] | None:
+    """The premise whose range spans the most orders of magnitude, ``max(|lo|, |hi|)`` over its
+    smallest ``|z|`` at the check points, when that exceeds ``_MAX_SPREAD_ORDERS``; else None."""
+    best: tuple[int, float] | None = None
+    for j, q in enumerate(prem_objs):
+        big = max(abs(q.lo), abs(q.hi))
+        small = max(float(np.min(np.abs(z[:, j]))), 1e-300)
+        orders = float(np.log10(big / small)) if big > 0 else 0.0
+        if orders > _MAX_SPREAD_ORDERS and (best is None or orders > best[1]):
+            best = (j, orders)
+    return best
+
 
 def _validity(bx: Mapping[Any, tuple[float, float]], states: Sequence[Any], exo: Sequence[Any]) -> Any:
     """The state box as the model's validity region: the TS model is exact there (the premise
