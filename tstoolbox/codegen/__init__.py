@@ -17,12 +17,15 @@ Examples
 
 from __future__ import annotations
 
-from .c_header import C_KEYWORDS, export_c_header, render_c_header
+from ._ctext import MIN_FLOAT32_STEPS
+from .c_header import C_KEYWORDS, FAST_RTOL, export_c_header, render_c_header
 from .monomial import (
     FLOAT32_UNIT_ROUNDOFF,
     MonomialGains,
+    fast_law_error_bound,
     hadamard_matrix,
     monomial_gains,
+    reference_law_error_bound,
     transform_matrix,
 )
 from .nonpdc import nonpdc_operation_count, render_nonpdc_header
@@ -31,15 +34,19 @@ from .provenance import design_provenance
 
 __all__ = [
     "C_KEYWORDS",
+    "FAST_RTOL",
     "FLOAT32_UNIT_ROUNDOFF",
+    "MIN_FLOAT32_STEPS",
     "MonomialGains",
     "PremiseFunctions",
     "design_provenance",
     "export_c_header",
+    "fast_law_error_bound",
     "hadamard_matrix",
     "monomial_gains",
     "nonpdc_operation_count",
     "premise_functions",
+    "reference_law_error_bound",
     "render_c_header",
     "render_nonpdc_header",
     "transform_matrix",

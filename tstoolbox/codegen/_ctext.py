@@ -21,6 +21,9 @@ __all__ = [
     "check_prefix",
     "comment_text",
     "f32",
+    "MIN_FLOAT32_STEPS",
+    "float32_sectors",
+    "float32_steps",
     "float_array",
     "fmt_number",
     "membership_functions",
@@ -143,33 +146,98 @@ def wrap_comment(text: str, first: str = " * ", rest: str | None = None) -> list
     )
 
 
-def premise_bound_tables(prefix: str, P: str, lo: Any, hi: Any) -> list[str]:
-    """C lines of the tables ``<prefix>_z_lo``, ``<prefix>_z_hi``, ``<prefix>_z_inv_width``.
+#: Fewest float32 steps a premise's sector may span in a header: a premise value computed in
+#: float with an error of k units in the last place moves the memberships by about k / steps,
+#: so 2**12 steps keep that below 2.5e-4 per unit (a few float32 steps, as in (1, 1 + 1e-9),
+#: would give memberships like (6.1, -5.1)).
+MIN_FLOAT32_STEPS: int = 2**12
 
-    Shared by every law's header (they are what
-    [membership_functions][tstoolbox.codegen._ctext.membership_functions] reads). The bounds are
-    rounded **outward** to float32 (``lo`` down, ``hi`` up, when not exactly representable), so a
-    premise exactly on its proven bound passes ``<prefix>_premises_in_bounds``; ``inv_width``
-    is ``1 / (hi − lo)`` of the exact bounds.
+
+def float32_sectors(lo: Any, hi: Any, names: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """The sector bounds as the header stores them: float32, rounded **outward**.
+
+    Every table of a header (bounds, ``1 / (hi − lo)``, the monomial law's centres and
+    half-widths) is derived from these float32 values, so the C memberships and laws are
+    consistent with each other. A sector narrower than ``MIN_FLOAT32_STEPS`` float32 steps (of
+    the larger bound's magnitude) is refused, naming the premise.
 
     Examples
     --------
-    >>> premise_bound_tables("pdc", "PDC", [-0.7], [0.1])[1:3]  # float32(0.7) < 0.7: widened
-    ['static const float pdc_z_lo[PDC_NZ] = {-7.0000005e-01f};', 'static const float pdc_z_hi[PDC_NZ] = {1e-01f};']
+    >>> lo32, hi32 = float32_sectors([-0.7], [0.1])  # float32(0.7) < 0.7: widened
+    >>> float(lo32[0]) < -0.7, float(hi32[0]) >= 0.1
+    (True, True)
     """
     lo = np.asarray(lo, dtype=float)
     hi = np.asarray(hi, dtype=float)
-    lo32 = lo.astype(np.float32)
+    big = np.abs(np.concatenate([lo, hi])) > float(np.finfo(np.float32).max)
+    if np.any(big):
+        j = int(np.argmax(big)) % max(lo.size, 1)
+        name = names[j] if names is not None else f"z[{j}]"
+        raise InvalidInputError(
+            f"premise {name!r}: bounds ({lo[j]:.6g}, {hi[j]:.6g}) are beyond float32 "
+            f"(|bound| <= {float(np.finfo(np.float32).max):.4g}); rescale the premise."
+        )
+    with np.errstate(over="ignore"):
+        lo32 = lo.astype(np.float32)
+        hi32 = hi.astype(np.float32)
     lo32 = np.where(lo32.astype(float) > lo, np.nextafter(lo32, np.float32(-np.inf)), lo32)
-    hi32 = hi.astype(np.float32)
     hi32 = np.where(hi32.astype(float) < hi, np.nextafter(hi32, np.float32(np.inf)), hi32)
+    steps = float32_steps(lo32, hi32)
+    for j in np.flatnonzero(steps < MIN_FLOAT32_STEPS):
+        name = names[j] if names is not None else f"z[{j}]"
+        raise InvalidInputError(
+            f"premise {name!r}: its sector [{lo[j]:.9g}, {hi[j]:.9g}] spans only "
+            f"{int(steps[j])} float32 steps (fewer than {MIN_FLOAT32_STEPS}); float premise "
+            "values cannot resolve it, and the C memberships would be off by up to about "
+            f"{1.0 / max(steps[j], 1.0):.2g} per unit of rounding (memberships outside [0, 1]). "
+            f"Widen the premise's bounds to at least {MIN_FLOAT32_STEPS} steps (a wider sector "
+            "keeps the TS model exact, only more conservative: Premise(name, (lo, hi)) with "
+            "the wider bounds, or a larger box in the states it depends on for a model from "
+            "sympy), or rescale the premise (e.g. z' = (z - c) / width), then redesign."
+        )
+    return lo32.astype(float), hi32.astype(float)
+
+
+def float32_steps(lo32: Any, hi32: Any) -> np.ndarray:
+    """Width of each sector in float32 steps of its larger bound: ``(hi − lo) / ulp(max |b|)``.
+
+    Examples
+    --------
+    >>> float32_steps([1.0], [2.0]).tolist()  # ulp(2) = 2**-22
+    [4194304.0]
+    """
+    lo32 = np.asarray(lo32, dtype=np.float32)
+    hi32 = np.asarray(hi32, dtype=np.float32)
+    mag = np.maximum(np.abs(lo32), np.abs(hi32))
+    ulp = np.spacing(mag).astype(float)
+    return (hi32.astype(float) - lo32.astype(float)) / ulp
+
+
+def premise_bound_tables(prefix: str, P: str, lo32: Any, hi32: Any) -> list[str]:
+    """C lines of the tables ``<prefix>_z_lo``, ``<prefix>_z_hi``, ``<prefix>_z_inv_width``.
+
+    Shared by every law's header (they are what
+    [membership_functions][tstoolbox.codegen._ctext.membership_functions] reads). ``lo32``,
+    ``hi32`` are the float32 bounds of [float32_sectors][tstoolbox.codegen._ctext.float32_sectors]
+    (rounded outward, so a premise exactly on its proven bound passes
+    ``<prefix>_premises_in_bounds``); ``inv_width`` is ``1 / (hi − lo)`` **of those float32
+    bounds** (the memberships of the C code sum to 1 and are 0/1 at the stored bounds).
+
+    Examples
+    --------
+    >>> premise_bound_tables("pdc", "PDC", *float32_sectors([-0.7], [0.1]))[1:3]
+    ['static const float pdc_z_lo[PDC_NZ] = {-7.0000005e-01f};', 'static const float pdc_z_hi[PDC_NZ] = {1e-01f};']
+    """
+    lo32 = np.asarray(lo32, dtype=np.float32)
+    hi32 = np.asarray(hi32, dtype=np.float32)
+    width = hi32.astype(float) - lo32.astype(float)  # exact in float64
     return [
         "/* Sector bounds of the premises (rounded outward to float). */",
         f"static const float {prefix}_z_lo[{P}_NZ] = {float_array(lo32, '    ')};",
         f"static const float {prefix}_z_hi[{P}_NZ] = {float_array(hi32, '    ')};",
-        "/* 1 / (hi - lo) */",
+        "/* 1 / (hi - lo) of the float bounds above */",
         f"static const float {prefix}_z_inv_width[{P}_NZ] = "
-        f"{float_array(1.0 / (hi - lo), '    ')};",
+        f"{float_array(1.0 / width, '    ')};",
     ]
 
 

@@ -17,7 +17,15 @@ import numpy as np
 
 from .._version import __version__
 from ..tsmodel import TSModel
-from ._ctext import comment_text, f32, premise_bound_tables, wrap_comment
+from ._ctext import (
+    MIN_FLOAT32_STEPS,
+    comment_text,
+    f32,
+    float32_sectors,
+    float32_steps,
+    premise_bound_tables,
+    wrap_comment,
+)
 from .premises_c import PremiseFunctions
 from .provenance import design_provenance
 
@@ -97,9 +105,21 @@ def header_prologue(
         label = (key[0].upper() + key[1:]) + ":"
         para(val, f" * {label:<19} ", " *" + " " * 21)
     w(" *")
+    lo = np.array([q.lo for q in premises])
+    hi = np.array([q.hi for q in premises])
+    lo32, hi32 = float32_sectors(lo, hi, [q.name for q in premises])
+    steps = float32_steps(lo32, hi32)
     w(f" * Premises (z must stay inside the bounds: {prefix}_premises_in_bounds(z) checks it):")
     for j, q in enumerate(premises):
-        w(f" *   z[{j}] {comment_text(q.name)} in [{q.lo:.9g}, {q.hi:.9g}]")
+        expr = getattr(q, "expr", None)
+        what = comment_text(q.name) + (f" = {comment_text(expr)}"
+                                       if expr is not None and str(expr) != q.name else "")
+        w(f" *   z[{j}] {what} in [{q.lo:.9g}, {q.hi:.9g}]")
+    shift = float(np.max((np.abs(lo32 - lo) + np.abs(hi32 - hi)) / (hi - lo)))
+    para(f"Every table below (bounds, 1/(hi - lo), the law's centres and half-widths) comes from "
+         f"the float bounds (the bounds above rounded outward; memberships differ from those of "
+         f"the exact bounds by at most {shift:.2g}); the narrowest sector spans "
+         f"{float(np.min(steps)):.3g} float steps (at least {MIN_FLOAT32_STEPS} are required).")
     para("States: " + ", ".join(_names(model.state_names, n, "x")), " * ", " *         ")
     para("Inputs: " + ", ".join(_names(model.input_names, m, "u")), " * ", " *         ")
     w(" *")
@@ -123,6 +143,5 @@ def header_prologue(
         w(f"#define {P}_TS {f32(model.dt)}  /* sample time [s] */")
     w("")
     # rounded outward to float32: a premise on its (proven) bound passes the bounds check
-    out.extend(premise_bound_tables(prefix, P, np.array([q.lo for q in premises]),
-                                    np.array([q.hi for q in premises])))
+    out.extend(premise_bound_tables(prefix, P, lo32, hi32))
     return out

@@ -8,17 +8,36 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_finite_array, output_path
+from .._validation import as_finite_array, as_positive_scalar, output_path
 from ..errors import InvalidInputError
 from ..lmi.nonquadratic import NonQuadraticDesign
 from ..tsmodel import TSModel
-from ._ctext import C_KEYWORDS, check_prefix, comment_text, f32, float_array, membership_functions
+from ..premise import Premise
+from ._ctext import (
+    C_KEYWORDS,
+    check_prefix,
+    comment_text,
+    f32,
+    float32_sectors,
+    float_array,
+    membership_functions,
+)
 from ._prologue import FLOAT32_MAX, header_prologue
-from .monomial import FLOAT32_UNIT_ROUNDOFF, MonomialGains, monomial_gains
+from .monomial import (
+    FLOAT32_UNIT_ROUNDOFF,
+    MonomialGains,
+    fast_law_error_bound,
+    monomial_gains,
+    reference_law_error_bound,
+)
 from .nonpdc import render_nonpdc_header
 from .premises_c import premise_functions
 
-__all__ = ["C_KEYWORDS", "export_c_header", "render_c_header"]
+__all__ = ["C_KEYWORDS", "FAST_RTOL", "export_c_header", "render_c_header"]
+
+#: Largest worst-case relative rounding error (fast_law_error_bound) accepted for the monomial
+#: form of <prefix>_control; above it <prefix>_control is the vertex form.
+FAST_RTOL: float = 1e-4
 
 
 # --------------------------------------------------------------------------- validation
@@ -212,6 +231,19 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
     return pre + lines, muls, adds
 
 
+def _accuracy_text(prefix: str, e_fast: float, e_ref: float, tol: float, use_fast: bool) -> str:
+    """The header's paragraph on the worst-case float rounding error of the two forms."""
+    scale = "sum_i h_i(z) max_j |K_i[k][j]| * sum_j |x_j|"
+    text = (f"Accuracy (float rounding, worst case over the premise box, relative to {scale}): "
+            f"vertex form {prefix}_control_reference <= {e_ref:.2g}; monomial form "
+            f"<= {e_fast:.2g} (it sums coefficients of the size of the largest vertex gain to "
+            "obtain each vertex's gain).")
+    if use_fast:
+        return text + f" The monomial form is used (its bound is within {tol:.2g})."
+    return text + (f" That exceeds {tol:.2g} (fast_rtol), so {prefix}_control is the vertex "
+                   "form.")
+
+
 def render_c_header(
     model: TSModel,
     K: Any,
@@ -219,6 +251,7 @@ def render_c_header(
     *,
     design_info: Any = None,
     drop_tol: float = FLOAT32_UNIT_ROUNDOFF / 2,
+    fast_rtol: float = FAST_RTOL,
 ) -> str:
     """Text of a self-contained C99 header implementing the PDC law ``u = Σ_i h_i(z) K_i x``.
 
@@ -259,13 +292,23 @@ def render_c_header(
     premises = model.premises
     assert premises is not None  # checked by _check_inputs
     p = len(premises)
-    lo = np.array([q.lo for q in premises])
-    hi = np.array([q.hi for q in premises])
+    fast_rtol = as_positive_scalar(fast_rtol, "fast_rtol")
+    # every table from the same float32 values: the outward-rounded bounds and the stored gains
+    lo32, hi32 = float32_sectors([q.lo for q in premises], [q.hi for q in premises],
+                                 [q.name for q in premises])
+    K32 = K.astype(np.float32).astype(float)
+    sectors = [Premise(q.name, (a, b)) for q, a, b in zip(premises, lo32, hi32, strict=True)]
     # expand about the float32 nearest the midpoint, so that z - c needs no rounded constant
-    center = (0.5 * (lo + hi)).astype(np.float32).astype(float)
-    exact = monomial_gains(K, premises, center=center)
+    center = (0.5 * (lo32 + hi32)).astype(np.float32).astype(float)
+    exact = monomial_gains(K32, sectors, center=center)
     law = exact.pruned(drop_tol)
+    # pruning changes K(z) by <= drop_tol * sum_i h_i |K_i| entrywise (MonomialGains.pruned)
+    e_fast = fast_law_error_bound(law) + (law.drop_tol if np.any(law.dropped_bound) else 0.0)
+    e_ref = reference_law_error_bound(p, n)
+    use_fast = e_fast <= fast_rtol
     body, muls, adds = _fast_law(law)
+    if not use_fast:
+        body = [f"    {prefix}_control_reference(x, z, u);"]
     symbolic = premise_functions(model, prefix)
     guard = f"{P}_TSTOOLBOX_PDC_H"
     out = header_prologue(
@@ -274,7 +317,7 @@ def render_c_header(
         law=[f"u = sum_i h_i(z) K_i x      ({prefix}_control, same sign convention as the design)",
              f"x: {P}_NX = {n} states (or state errors x - x_ref), u: {P}_NU = {m} inputs,",
              f"z: {P}_NZ = {p} premise values, {P}_NR = {r} vertices."],
-        description=(
+        description=(_accuracy_text(prefix, e_fast, e_ref, fast_rtol, use_fast) + " " + (
             f"{prefix}_control evaluates the exact rewrite sum_S t_S C_S x of the law, with "
             "t_j = (z_j - c_j) / rho_j (c_j: the float nearest to the midpoint of sector j, "
             "rho_j = max(|hi_j - c_j|, |c_j - lo_j|), so |t_j| <= 1 inside the bounds; 1/rho_S "
@@ -286,7 +329,10 @@ def render_c_header(
             "coefficient, and common leading partial sums, are shared between inputs. Cost per "
             f"call: {muls} float multiplies and {adds} float adds. {prefix}_control_reference "
             "is the plain vertex form (memberships, then the blend), for checks."
-        ),
+            if use_fast else
+            f"{prefix}_control calls {prefix}_control_reference, the plain vertex form "
+            "(memberships, then the blend)."
+        )),
     )
     w = out.append
     w("")
@@ -316,7 +362,9 @@ def render_c_header(
     w("    }")
     w("}")
     w("")
-    w("/* PDC law u = sum_i h_i(z) K_i x, exact monomial form (see the comment at the top).")
+    w("/* PDC law u = sum_i h_i(z) K_i x, "
+      + ("exact monomial form" if use_fast else "vertex form (the monomial form would be too "
+         "inaccurate)") + " (see the comment at the top).")
     w(f" * x: {P}_NX floats, z: {P}_NZ premise values, u: {P}_NU floats (output). */")
     w(f"static inline void {prefix}_control(const float *x, const float *z, float *u)")
     w("{")
@@ -338,6 +386,7 @@ def export_c_header(
     *,
     design_info: Any = None,
     drop_tol: float = FLOAT32_UNIT_ROUNDOFF / 2,
+    fast_rtol: float = FAST_RTOL,
 ) -> Path:
     """Write a self-contained C99 header implementing the PDC law ``u = Σ_i h_i(z) K_i x``.
 
@@ -383,6 +432,11 @@ def export_c_header(
     drop_tol : float
         Pruning tolerance of [`pruned`][tstoolbox.codegen.MonomialGains.pruned] (default
         ``2**-25``, half the float32 unit roundoff; 0 drops exact zeros only).
+    fast_rtol : float
+        Largest accepted worst-case rounding error of the monomial form of ``<prefix>_control``
+        ([fast_law_error_bound][tstoolbox.codegen.fast_law_error_bound], relative to the
+        gains applied; default ``1e-4``). Above it (vertex gains of very different sizes)
+        ``<prefix>_control`` is the vertex form. Both bounds are written in the header.
 
     Returns
     -------
@@ -393,8 +447,9 @@ def export_c_header(
     ------
     InvalidInputError
         For a prefix that is not a valid (non-reserved) C identifier, non-finite or
-        non-float32-representable gains, a shape mismatch between ``K`` and ``model``, or a
-        model without premises.
+        non-float32-representable gains, a shape mismatch between ``K`` and ``model``, a
+        model without premises, or a premise sector narrower than ``MIN_FLOAT32_STEPS``
+        (4096) float32 steps (the message says how to widen it).
 
     Examples
     --------
@@ -410,7 +465,8 @@ def export_c_header(
     >>> "#define PDC_NR 2" in text and "Design method:      pole placement" in text
     True
     """
-    text = render_c_header(model, K, prefix, design_info=design_info, drop_tol=drop_tol)
+    text = render_c_header(model, K, prefix, design_info=design_info, drop_tol=drop_tol,
+                           fast_rtol=fast_rtol)
     try:
         target = Path(path)
     except TypeError:

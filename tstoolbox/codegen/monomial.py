@@ -42,6 +42,8 @@ from ..tsmodel import vertex_bits
 __all__ = [
     "FLOAT32_UNIT_ROUNDOFF",
     "MonomialGains",
+    "fast_law_error_bound",
+    "reference_law_error_bound",
     "hadamard_matrix",
     "monomial_gains",
     "transform_matrix",
@@ -136,9 +138,11 @@ class MonomialGains:
     premise_names: tuple[str, ...] = ()
     dropped_bound: np.ndarray | None = field(default=None, repr=False)
     drop_tol: float = 0.0
+    t_ends: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        for name in ("coefficients", "center", "half_width", "vertex_gains", "dropped_bound"):
+        for name in ("coefficients", "center", "half_width", "vertex_gains", "dropped_bound",
+                     "t_ends"):
             val = getattr(self, name)
             if val is None:
                 continue
@@ -256,6 +260,7 @@ class MonomialGains:
             premise_names=self.premise_names,
             dropped_bound=dropped_bound,
             drop_tol=tol,
+            t_ends=self.t_ends,
         )
 
 
@@ -333,4 +338,74 @@ def monomial_gains(
             raise InvalidInputError(f"center must have shape ({p},); received {c.shape}.")
     half = np.maximum(np.abs(hi - c), np.abs(c - lo))
     C = np.tensordot(transform_matrix(lo, hi, c), K, axes=(1, 0))
-    return MonomialGains(C, c, half, K, tuple(names))
+    t_ends = np.stack([(lo - c) / half, (hi - c) / half], axis=1)
+    return MonomialGains(C, c, half, K, tuple(names), t_ends=t_ends)
+
+
+def _gamma(k: int) -> float:
+    """``γ_k = k u / (1 − k u)`` (Higham, *Accuracy and Stability of Numerical Algorithms*,
+    2nd ed., SIAM 2002, Lemma 3.1), ``u = 2**-24``."""
+    ku = k * FLOAT32_UNIT_ROUNDOFF
+    return ku / (1.0 - ku) if ku < 1 else float("inf")
+
+
+def fast_law_error_bound(law: MonomialGains) -> float:
+    """Worst-case float32 rounding error of the monomial law, relative to the gains applied.
+
+    The C code computes ``u_k = Σ_S t_S (Σ_j C'_S,kj x_j)`` with ``t_S = Π_{j∈S} (z_j − c_j)``
+    and float32 coefficients ``C'_S = C_S / ρ_S``. Each term passes through at most
+    ``N = 2p + n + 2**p + 1`` roundings (coefficient storage, ``|S|`` subtractions and
+    ``|S| − 1`` products of ``t_S``, two products, the sums over ``j`` and ``S``), so (Higham,
+    Lemma 3.1 and §3.1) ``|Δu_k| <= γ_N Σ_S |t_S| Σ_j |C_S,kj| |x_j|``. Relative to the scale
+    of the gains applied, ``Σ_i h_i(z) max_j |K_i,kj| · Σ_j |x_j|``, the error is at most
+
+        ``E = γ_N max_z max_k [max_j Σ_S |t_S(z)| |C_S,kj|] / [Σ_i h_i(z) max_j |K_i,kj|]``.
+
+    The numerator is convex and the denominator affine in each ``t_j`` separately, so the
+    ratio is quasi-convex in each coordinate and its maximum over the premise box is at a
+    vertex, where ``h`` is a unit vector: ``E`` is computed exactly over the ``2**p`` vertices
+    (``inf`` when a row of some vertex gain is 0 while the law's coefficients are not). At a
+    vertex the fast law sums coefficients of the size of the *largest* vertex gain to produce
+    this vertex's gain: ``E`` grows with their ratio (gains 10⁷ apart: ``E`` > 1).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> K = np.array([[[1.0]], [[1.0]]])  # one gain: no cancellation
+    >>> fast_law_error_bound(monomial_gains(K, [(0.0, 1.0)])) < 1e-6
+    True
+    >>> K = np.array([[[1.0]], [[1e7]]])
+    >>> fast_law_error_bound(monomial_gains(K, [(0.0, 1.0)])) > 1
+    True
+    """
+    p, m, n = law.n_premises, law.n_inputs, law.n_states
+    C = np.abs(law.coefficients)  # (s, m, n)
+    Kv = np.abs(law.vertex_gains)  # (r, m, n)
+    bits = vertex_bits(p)  # (r, p) vertex bits; (s, p) subset membership
+    # t_j at the vertices, from the sector ends the law was built with
+    t_ends = np.asarray(law.t_ends) if getattr(law, "t_ends", None) is not None else np.stack(
+        [-np.ones(p), np.ones(p)], axis=1)
+    t_v = np.where(bits == 1, t_ends[None, :, 1], t_ends[None, :, 0])  # (r, p)
+    mono = np.prod(np.where(bits[None, :, :] == 1, np.abs(t_v)[:, None, :], 1.0), axis=-1)
+    num = np.einsum("vs,skj->vkj", mono, C).max(axis=-1)  # (r, m)
+    den = Kv.max(axis=-1)  # (r, m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(num == 0, 0.0, num / den)
+    N = 2 * p + n + 2**p + 1
+    return float(_gamma(N) * np.max(ratio, initial=0.0))
+
+
+def reference_law_error_bound(p: int, n: int) -> float:
+    """Worst-case float32 rounding error of the vertex-form (reference) law, same scale.
+
+    ``w_j^0 = (hi − z) · inv`` (two roundings plus the stored ``inv``), ``1 − w``, products of
+    ``p`` weights, ``g = Σ_i h_i K_i`` (``2**p`` terms) and ``Σ_j g_j x_j``: at most
+    ``N = p + 4 + 2**p + n`` roundings per term, and the terms are nonnegative multiples of
+    ``|K_i,kj| |x_j|`` with ``Σ_i h_i = 1``: ``E = γ_N`` (memberships rounded at most ``γ``).
+
+    Examples
+    --------
+    >>> reference_law_error_bound(1, 1) < 1e-6
+    True
+    """
+    return _gamma(p + 4 + 2**p + n)
