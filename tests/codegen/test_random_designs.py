@@ -15,6 +15,7 @@ import pytest
 from cg_cases import Design, exact_law, make_case
 
 from tstoolbox import Premise, TSModel, export_c_header, vertex_bits
+from tstoolbox.codegen._ctext import float32_sectors
 
 N_DESIGNS = 10
 
@@ -61,11 +62,25 @@ def test_random_designs_on_host(tmp_path: Path) -> None:
         tiny = scale == 0  # rows that are identically zero must come out exactly zero
         assert np.all(out.fast[tiny] == 0) and np.all(out.reference[tiny] == 0), d.name
         s = np.where(tiny, 1.0, scale)
-        # pdc_control expands about a float32 centre, so z - c carries no rounded constant
-        err = np.abs(out.fast - u) / s
-        assert err.max() <= 1e-6, f"{d.name} fast: {err.max():.3g}"
-        # the vertex form uses the float32 bounds: for a sector far from zero (e.g. [100, 100.5])
+        # both forms implement the law on the header's float32 sectors and gains (every table
+        # from the same float32 values): against that law, both to float rounding; pdc_control
+        # expands about a float32 centre, so z - c carries no rounded constant
+        u32 = _float32_law(d, case.x, case.z)
+        for form, got in (("fast", out.fast), ("reference", out.reference)):
+            err = np.abs(got - u32) / s
+            assert err.max() <= 1e-6, f"{d.name} {form} vs the float32-sector law: {err.max():.3g}"
+        # against the law on the exact bounds: for a sector far from zero (e.g. [100, 100.5])
         # their rounding, u |hi|, is amplified by |hi| / width relative to the weights
         amp = max(1.0, float(np.max(np.maximum(np.abs(lo), np.abs(hi)) / (0.5 * (hi - lo)))))
-        err = np.abs(out.reference - u) / s
-        assert err.max() <= 1e-6 * amp, f"{d.name} reference: {err.max():.3g} (amp {amp:.3g})"
+        for form, got in (("fast", out.fast), ("reference", out.reference)):
+            err = np.abs(got - u) / s
+            assert err.max() <= 1e-6 * amp, f"{d.name} {form}: {err.max():.3g} (amp {amp:.3g})"
+
+
+def _float32_law(d: Design, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """The PDC law in float64 on the float32 sectors and gains the header stores."""
+    lo32, hi32 = float32_sectors([q.lo for q in d.model.premises], [q.hi for q in d.model.premises])
+    prem = [Premise(q.name, (a, b)) for q, a, b in zip(d.model.premises, lo32, hi32, strict=True)]
+    r, n, m = d.model.n_vertices, d.model.n_states, d.model.n_inputs
+    h = TSModel(np.zeros((r, n, n)), np.zeros((r, n, m)), premises=prem).memberships(z, tol=1e-6)
+    return np.einsum("nv,vkj,nj->nk", h, d.K.astype(np.float32).astype(float), x)

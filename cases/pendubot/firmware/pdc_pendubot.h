@@ -25,19 +25,27 @@
  * Premises (z must stay inside the bounds: pdc_premises_in_bounds(z) checks it):
  *   z[0] cos_theta3 in [-1, 1]
  *   z[1] sin_theta3 in [-1, 1]
+ * Every table below (bounds, 1/(hi - lo), the law's centres and half-widths) comes from the
+ * float bounds (the bounds above rounded outward; memberships differ from those of the exact
+ * bounds by at most 0); the narrowest sector spans 1.68e+07 float steps (at least 4096 are
+ * required).
  * States: x[0] x, x[1] y, x[2] theta1, x[3] theta2, x[4] omega_R, x[5] omega_L, x[6] omega1,
  *         x[7] omega2
  * Inputs: u[0] alpha_R, u[1] alpha_L
  *
- * pdc_control evaluates the exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) /
- * rho_j (c_j: the float nearest to the midpoint of sector j, rho_j = max(|hi_j - c_j|, |c_j -
- * lo_j|), so |t_j| <= 1 inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S =
- * prod_{j in S} t_j, as straight-line code. It keeps 20 of the 64 coefficients C_S: exact zeros
- * are dropped, and so are the smallest coefficients of a gain entry while their sum stays <=
- * 2.98e-08 * min_i |K_i| (entrywise), which changes K(z) by less than rounding the vertex gains
- * to float does. Products with the same coefficient, and common leading partial sums, are
- * shared between inputs. Cost per call: 16 float multiplies and 15 float adds.
- * pdc_control_reference is the plain vertex form (memberships, then the blend), for checks.
+ * Accuracy (float rounding, worst case over the premise box, relative to sum_i h_i(z) max_j
+ * |K_i[k][j]| * sum_j |x_j|): vertex form pdc_control_reference <= 1.1e-06; monomial form <=
+ * 1e-06 (it sums coefficients of the size of the largest vertex gain to obtain each vertex's
+ * gain). The monomial form is used (its bound is within 0.0001). pdc_control evaluates the
+ * exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) / rho_j (c_j: the float
+ * nearest to the midpoint of sector j, rho_j = max(|hi_j - c_j|, |c_j - lo_j|), so |t_j| <= 1
+ * inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S = prod_{j in S} t_j, as
+ * straight-line code. It keeps 22 of the 64 coefficients C_S: exact zeros are dropped, and so
+ * are the smallest coefficients of a gain entry while their sum stays <= 2.98e-08 * min_i |K_i|
+ * (entrywise), which changes K(z) by less than rounding the vertex gains to float does.
+ * Products with the same coefficient, and common leading partial sums, are shared between
+ * inputs. Cost per call: 21 float multiplies and 17 float adds. pdc_control_reference is the
+ * plain vertex form (memberships, then the blend), for checks.
  * C99, float only, no dynamic memory, no mutable global state.
  */
 #ifndef PDC_TSTOOLBOX_PDC_H
@@ -52,22 +60,22 @@
 /* Sector bounds of the premises (rounded outward to float). */
 static const float pdc_z_lo[PDC_NZ] = {-1e+00f, -1e+00f};
 static const float pdc_z_hi[PDC_NZ] = {1e+00f, 1e+00f};
-/* 1 / (hi - lo) */
+/* 1 / (hi - lo) of the float bounds above */
 static const float pdc_z_inv_width[PDC_NZ] = {5e-01f, 5e-01f};
 
 /* Vertex gains K_i, pdc_K[i][k][j] = K_i[k, j]. */
 static const float pdc_K[PDC_NR][PDC_NU][PDC_NX] =
-    {{{-6.5143604e+00f, 5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
+    {{{-6.51436e+00f, 5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
        -5.261258e+01f, 5.3673096e+00f, -1.7154388e+02f, -1.7414812e+03f},
-      {5.8308655e+01f, -6.5143604e+00f, 4.2519683e+03f, -1.1208867e+04f,
+      {5.8308655e+01f, -6.51436e+00f, 4.2519683e+03f, -1.1208867e+04f,
        5.3673096e+00f, -5.261258e+01f, -1.7154388e+02f, -1.7414812e+03f}},
-     {{5.8308655e+01f, 6.5143604e+00f, 4.2519683e+03f, -1.1208867e+04f,
+     {{5.8308655e+01f, 6.51436e+00f, 4.2519683e+03f, -1.1208867e+04f,
        -5.261258e+01f, 5.3673096e+00f, -1.7154388e+02f, -1.7414812e+03f},
-      {-6.5143604e+00f, -5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
+      {-6.51436e+00f, -5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
        5.3673096e+00f, -5.261258e+01f, -1.7154388e+02f, -1.7414812e+03f}},
-     {{-5.8308655e+01f, -6.5143604e+00f, 4.2519683e+03f, -1.1208867e+04f,
+     {{-5.8308655e+01f, -6.51436e+00f, 4.2519683e+03f, -1.1208867e+04f,
        -5.261258e+01f, 5.3673096e+00f, -1.7154388e+02f, -1.7414812e+03f},
-      {6.5143604e+00f, 5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
+      {6.51436e+00f, 5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
        5.3673096e+00f, -5.261258e+01f, -1.7154388e+02f, -1.7414812e+03f}},
      {{6.5143604e+00f, -5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
        -5.261258e+01f, 5.3673096e+00f, -1.7154388e+02f, -1.7414812e+03f},
@@ -129,6 +137,7 @@ static inline void pdc_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* cos_theta3 */
     const float t2 = z[1];  /* sin_theta3 */
+    const float t1_2 = t1 * t2;
     const float p0 = 4.2519683e+03f * x[2];
     const float p1 = 1.1208867e+04f * x[3];
     const float p2 = 1.7154388e+02f * x[6];
@@ -140,10 +149,12 @@ static inline void pdc_control(const float *x, const float *z, float *u)
     const float s0 = p0 - p1 - p2 - p3;
     u[0] = s0 - 5.261258e+01f * x[4] + 5.3673096e+00f * x[5]
            + t1 * (-p6 - p7)
-           + t2 * (p4 - p5);
+           + t2 * (p4 - p5)
+           + t1_2 * (1.1920929e-07f * x[0]);
     u[1] = s0 + 5.3673096e+00f * x[4] - 5.261258e+01f * x[5]
            + t1 * (-p6 + p7)
-           + t2 * (-p4 - p5);
+           + t2 * (-p4 - p5)
+           + t1_2 * (1.1920929e-07f * x[1]);
 }
 
 #endif /* PDC_TSTOOLBOX_PDC_H */
