@@ -398,14 +398,18 @@ def fast_law_error_bound(law: MonomialGains) -> float:
 def reference_law_error_bound(p: int, n: int) -> float:
     """Worst-case float32 rounding error of the vertex-form (reference) law, same scale.
 
-    ``w_j^0 = (hi − z) · inv`` (two roundings plus the stored ``inv``), ``1 − w``, products of
-    ``p`` weights, ``g = Σ_i h_i K_i`` (``2**p`` terms) and ``Σ_j g_j x_j``: at most
-    ``N = p + 4 + 2**p + n`` roundings per term, and the terms are nonnegative multiples of
-    ``|K_i,kj| |x_j|`` with ``Σ_i h_i = 1``: ``E = γ_N`` (memberships rounded at most ``γ``).
+    The header computes both weights from their own bound, ``w_j^0 = (hi − z) · inv`` and
+    ``w_j^1 = (z − lo) · inv`` (a subtraction, a product and the stored ``inv``: relative error
+    ``γ_3`` each; ``1 − w_j^0`` would have an *absolute* error ``u``, which a tiny membership
+    next to a vertex cannot afford when the other vertex's gain is much larger), the memberships
+    as products of ``p`` weights, ``g = Σ_i h_i K_i`` (``2**p`` terms) and ``Σ_j g_j x_j``.
+    Every term is a product with at most ``N = 4p + 2**p + n`` roundings, all relative
+    (Higham, Lemma 3.1), so ``|Δu_k| <= γ_N Σ_j Σ_i h_i |K_i,kj| |x_j|``: ``E = γ_N`` on the
+    scale of [fast_law_error_bound][tstoolbox.codegen.fast_law_error_bound], whatever the gains.
 
     Examples
     --------
     >>> reference_law_error_bound(1, 1) < 1e-6
     True
     """
-    return _gamma(p + 4 + 2**p + n)
+    return _gamma(4 * p + 2**p + n)

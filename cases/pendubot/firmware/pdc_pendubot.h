@@ -5,7 +5,8 @@
  *   u = sum_i h_i(z) K_i x      (pdc_control, same sign convention as the design)
  *   x: PDC_NX = 8 states (or state errors x - x_ref), u: PDC_NU = 2 inputs,
  *   z: PDC_NZ = 2 premise values, PDC_NR = 4 vertices.
- *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = 1 - w_j^0,  h_i = prod_j w_j^(b_ij),
+ *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = (z_j - lo_j) / (hi_j - lo_j),
+ *   h_i = prod_j w_j^(b_ij),
  *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).
  *
  * Sample time:        Ts = 0.01 s (zoh discretization)
@@ -34,7 +35,7 @@
  * Inputs: u[0] alpha_R, u[1] alpha_L
  *
  * Accuracy (float rounding, worst case over the premise box, relative to sum_i h_i(z) max_j
- * |K_i[k][j]| * sum_j |x_j|): vertex form pdc_control_reference <= 1.1e-06; monomial form <=
+ * |K_i[k][j]| * sum_j |x_j|): vertex form pdc_control_reference <= 1.2e-06; monomial form <=
  * 1e-06 (it sums coefficients of the size of the largest vertex gain to obtain each vertex's
  * gain). The monomial form is used (its bound is within 0.0001). pdc_control evaluates the
  * exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) / rho_j (c_j: the float
@@ -95,18 +96,21 @@ static inline int pdc_premises_in_bounds(const float *z)
     return 1;
 }
 
-/* Memberships h[0..PDC_NR-1] of the premise values z (sector nonlinearity form). */
+/* Memberships h[0..PDC_NR-1] of the premise values z (sector nonlinearity form).
+ * Both weights from their own distance to a bound (not w1 = 1 - w0): each h_i is then
+ * accurate relative to itself, also next to a vertex where it is tiny. */
 static inline void pdc_memberships(const float *z, float *h)
 {
-    float w0[PDC_NZ];
+    float w0[PDC_NZ], w1[PDC_NZ];
     int i, j;
     for (j = 0; j < PDC_NZ; ++j) {
         w0[j] = (pdc_z_hi[j] - z[j]) * pdc_z_inv_width[j];
+        w1[j] = (z[j] - pdc_z_lo[j]) * pdc_z_inv_width[j];
     }
     for (i = 0; i < PDC_NR; ++i) {
         float hi = 1.0f;
         for (j = 0; j < PDC_NZ; ++j) {
-            hi *= ((i >> (PDC_NZ - 1 - j)) & 1) ? 1.0f - w0[j] : w0[j];
+            hi *= ((i >> (PDC_NZ - 1 - j)) & 1) ? w1[j] : w0[j];
         }
         h[i] = hi;
     }
