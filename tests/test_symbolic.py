@@ -86,7 +86,8 @@ def test_shared_premises_constants_and_alternatives() -> None:
     # repeated entries: the same premise twice, and a constant entry, give one premise
     m3 = from_sympy([x2 * sp.cos(x1) + 3 * x1, -2 * x2 * sp.cos(x1) + (1 + sp.cos(x1)) * u],
                     [x1, x2], [u], {x1: (-1, 1), x2: (-1, 1)})
-    assert [q.name for q in m3.premises] == ["cos(x1)"]
+    assert [q.name for q in m3.premises] == ["cos_x1"]  # readable identifier ...
+    assert [q.expr for q in m3.premises] == [sp.cos(x1)]  # ... with the expression beside it
 
 
 def test_premises_override_reproduces_the_tora_trap() -> None:
@@ -130,7 +131,7 @@ def test_refusals_name_the_term() -> None:
 def test_unbounded_state_is_fine_where_no_premise_needs_it_and_exogenous_premises() -> None:
     box = {x1: (-1, 1), x2: (-np.inf, np.inf), e1: (0.5, 2.0)}
     model = from_sympy([x2, -sp.sin(x1) - e1 * x2 + u], [x1, x2], [u], box, exogenous=[e1])
-    assert sorted(q.name for q in model.premises) == ["e1", "sinc(x1)"]
+    assert sorted(q.name for q in model.premises) == ["e1", "sinc_x1"]
     e = np.array([[1.5]])
     z = model.premise_values(np.array([[0.3, 7.0]]), e)
     np.testing.assert_allclose(z[0], sorted([np.sin(0.3) / 0.3, 1.5], key=lambda v: v != z[0][0]))
@@ -155,7 +156,8 @@ def test_diagnose_names_unstabilizable_vertices_and_the_premise() -> None:
     assert d.status != "feasible"
     bad = [v for v in d.vertices if not v.stabilizable]
     assert bad and all(abs(abs(mu.imag) - 1.0) < 0.05 for v in bad for mu in v.uncontrollable)
-    assert any(name.startswith("cos(x3)") for name in d.culprits)
+    blamed = {q.name: q.expr for q in model.premises if q.name in d.culprits}
+    assert any(str(e).startswith("cos(x3)") for e in blamed.values()), blamed
     assert "unstabilizable" in str(d)
     # independent check of one flagged vertex: PBH rank at the uncontrollable mode
     v = bad[0]
@@ -175,10 +177,12 @@ def test_outputs_and_premises_as_a_mapping() -> None:
     np.testing.assert_allclose(Y, np.stack([X[:, 0] * np.cos(X[:, 0]), X[:, 1]], 1), atol=1e-12)
     with pytest.raises(InvalidInputError, match="feedthrough"):
         from_sympy(rhs, [x1, x2], [u], box, outputs=[x1 + u])
-    # premises given as {name: expr}: the factorization adapts (sinc vs cos are both needed)
+    # premises given as {name: expr}: the factorization adapts (sinc vs cos are both needed),
+    # the names are the user's and the expressions are kept
     m2 = from_sympy(rhs, [x1, x2], [u], box,
                     premises={"s": sp.sin(x1) / x1, "c": sp.cos(x1)})
-    assert [q.name for q in m2.premises] == ["sinc(x1)", "cos(x1)"]
+    assert [q.name for q in m2.premises] == ["s", "c"]
+    assert [q.expr for q in m2.premises] == [sp.sinc(x1), sp.cos(x1)]
     assert _check_exact(m2, rhs, [x1, x2], [u], box) < 1e-12
 
 

@@ -83,7 +83,7 @@ def test_refused_user_premises_name_the_entry_and_the_advice_works() -> None:
 
 def test_a_premise_spanning_too_many_orders_is_named_and_shrinking_the_box_works() -> None:
     rhs = [x2, sp.exp(20 * x1) * x1 - x2 + u]
-    with pytest.raises(InvalidInputError, match=r"premise z0 = exp\(20\*x1\) ranges over .*"
+    with pytest.raises(InvalidInputError, match=r"premise z0 exp_x1 = exp\(20\*x1\) ranges over .*"
                        r"17 orders of magnitude.*Shrink the box in x1 until its range spans at "
                        r"most about 6 orders"):
         from_sympy(rhs, [x1, x2], [u], BOX)

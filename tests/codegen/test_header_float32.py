@@ -55,7 +55,7 @@ def test_a_narrow_premise_from_sympy_is_refused_and_a_larger_box_works(tmp_path)
     rhs = [x2, -sp.sin(x1) - x2 + u]
     tiny = ts.from_sympy(rhs, [x1, x2], [u], {x1: (-1e-3, 1e-3), x2: (-1, 1)})
     K = -np.ones((2, 1, 2))
-    with pytest.raises(InvalidInputError, match=r"premise 'sinc\(x1\)'.*spans only \d+ float32 "
+    with pytest.raises(InvalidInputError, match=r"premise 'sinc_x1'.*spans only \d+ float32 "
                        r"steps.*a larger box in the states it depends on"):
         export_c_header(tiny, K, tmp_path / "tiny.h", "hf")
     model = ts.from_sympy(rhs, [x1, x2], [u], {x1: (-0.1, 0.1), x2: (-1, 1)})

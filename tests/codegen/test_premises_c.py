@@ -135,7 +135,8 @@ def test_exogenous_premises_in_c_on_the_host(tmp_path: Path) -> None:
     text = header.read_text()
     assert "static inline void exo_premises(const float *x, const float *e, float *z)" in text
     assert "#define EXO_NE 1" in text
-    assert [q.name for q in model.premises] == ["e1*sinc(x1)"]
+    assert [q.name for q in model.premises] == ["e1_sinc_x1"]
+    assert "z[0] = e1*exo_sincf(x1);  /* e1_sinc_x1 = e1*sinc(x1) */" in text
     rng = np.random.default_rng(4)
     X = rng.uniform([-1, -2], [1, 2], (50, 2)).astype(np.float32)
     E = rng.uniform(0.5, 2.0, (50, 1)).astype(np.float32)

@@ -10,6 +10,7 @@ its paragraph and the guard differ.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from typing import Any
 
@@ -31,6 +32,8 @@ from .provenance import design_provenance
 
 __all__ = ["FLOAT32_MAX", "header_prologue", "sample_time_line"]
 
+_C_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 """Largest finite float32: every exported coefficient must be representable."""
 
@@ -47,6 +50,23 @@ def sample_time_line(model: TSModel) -> str:
 def _names(given: tuple[str, ...] | None, count: int, sym: str) -> list[str]:
     return [f"{sym}[{k}] {comment_text(given[k])}" if given else f"{sym}[{k}]"
             for k in range(count)]
+
+
+def _premise_index_macros(P: str, names: Sequence[str]) -> list[str]:
+    """``#define <P>_Z_<NAME> j`` for premise names that are C identifiers (unique in upper
+    case, not clashing with the header's own macros); others get none.
+
+    Examples
+    --------
+    >>> _premise_index_macros("PDC", ["sinc_x1", "x-2", "NX"])
+    ['#define PDC_Z_SINC_X1 0', '#define PDC_Z_NX 2']
+    """
+    upper = [n.upper() if isinstance(n, str) and _C_IDENT.match(n) else None for n in names]
+    out = []
+    for j, u in enumerate(upper):
+        if u is not None and upper.count(u) == 1:
+            out.append(f"#define {P}_Z_{u} {j}")
+    return out
 
 
 def header_prologue(
@@ -142,6 +162,10 @@ def header_prologue(
     w(f"#define {P}_NR {r}")
     if model.dt is not None:
         w(f"#define {P}_TS {f32(model.dt)}  /* sample time [s] */")
+    idx = _premise_index_macros(P, [q.name for q in premises])
+    if idx:
+        w("/* index of each premise in z[] */")
+        out.extend(idx)
     w("")
     # rounded outward to float32: a premise on its (proven) bound passes the bounds check
     out.extend(premise_bound_tables(prefix, P, lo32, hi32))

@@ -153,7 +153,9 @@ def premise_functions(model: Any, prefix: str) -> PremiseFunctions | None:
     for sym, sub in repl:
         body.append(f"    const float {sym} = {printer.doprint(sub)};")
     for j, (e, q) in enumerate(zip(reduced, premises, strict=True)):
-        body.append(f"    z[{j}] = {printer.doprint(e)};  /* {comment_text(q.name)} */")
+        text = sp.sstr(sp.N(sp.sympify(q.expr), 4))
+        what = q.name if text == q.name else f"{q.name} = {text}"
+        body.append(f"    z[{j}] = {printer.doprint(e)};  /* {comment_text(what)} */")
     needs_math = any(
         token in line for line in body for token in ("sinf(", "cosf(", "tanf(", "expf(", "logf(",
                                                      "sqrtf(", "powf(", "atanf(", "asinf(",

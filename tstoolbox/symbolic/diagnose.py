@@ -27,6 +27,7 @@ from ..discretize import discretize
 from ..errors import InvalidInputError
 from ..lmi import pdc_synthesis
 from ..tsmodel import TSModel, vertex_bits
+from .naming import expression_text
 
 __all__ = ["Diagnosis", "VertexCheck", "diagnose"]
 
@@ -210,7 +211,7 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
         for alt in candidates:
             if not info.premises_given and alt == info.factorization:
                 continue
-            if tuple(alt.premises) == tuple(q.name for q in model.premises):
+            if tuple(alt.premises) == tuple(expression_text(q.expr) for q in info.premises):
                 continue
             st = _status(rebuild(list(alt.premise_exprs)), region, options)
             alts.append((alt.premises, alt.n_rules, st))

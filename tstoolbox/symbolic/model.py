@@ -30,6 +30,7 @@ from .factorize import (
     split_inputs,
 )
 from .interval import METHOD, RangeBound, UnboundedTermError, enclose
+from .naming import expression_text, premise_identifier, unique_names
 
 __all__ = ["SymbolicInfo", "SymbolicPremise", "SymbolicTSModel", "from_sympy"]
 
@@ -90,6 +91,9 @@ class _SympyFunc:
 @dataclass(frozen=True)
 class SymbolicPremise(Premise):
     """A premise with its sympy expression, its proven bounds and a sampled estimate.
+
+    ``name`` is a short identifier (`tstoolbox.symbolic.naming`, or the user's key with
+    ``premises={name: expr}``); ``expr`` is the expression it stands for.
 
     ``bounds`` are the proven enclosure ``range.lo, range.hi`` over the box (see
     [enclose][tstoolbox.symbolic.interval.enclose]); ``range`` also holds the sampled range.
@@ -173,7 +177,8 @@ class SymbolicInfo:
         for j, q in enumerate(self.premises):
             r = q.range
             assert r is not None
-            lines.append(f"  z{j} = {q.name}: [{r.lo:.6g}, {r.hi:.6g}] | "
+            lines.append(f"  z{j} {q.name} = {expression_text(q.expr)}: "
+                         f"[{r.lo:.6g}, {r.hi:.6g}] | "
                          f"[{r.sampled_lo:.6g}, {r.sampled_hi:.6g}] | {r.gap:.1e}")
         lines.append(f"Bounds: {self.bound_method}.")
         if len(self.alternatives) > 1:
@@ -327,7 +332,8 @@ def _lambdify(exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol], pts: np.nd
 
 
 def _premise_name(expr: sp.Expr) -> str:
-    return sp.sstr(sp.N(expr, 4))
+    """The expression's text (as in ``Factorization.premises``); names: `naming`."""
+    return expression_text(expr)
 
 
 def _normalize(expr: sp.Expr, at: Mapping[Any, float] | None = None
@@ -375,7 +381,9 @@ def from_sympy(
 
     ``f`` is factorized as ``A(x) x + B(x) u`` (see `tstoolbox.symbolic.factorize`): drift terms
     with a factor ``x_j`` or ``sin(c x_j)`` go into column ``j`` (``sin(c x) = c sinc(c x) x``, no
-    0/0 at ``x = 0``), ``B = ∂f/∂u``. The non-constant entries of ``A``, ``B`` (and ``C``) are the
+    0/0 at ``x = 0``); ``sin``, ``tanh``, ``atan`` and ``exp(·) − 1`` of a linear form ``v`` of
+    the states are written ``φ(v) v`` and ``v`` is distributed over its states
+    (`tstoolbox.symbolic.functions`); ``B = ∂f/∂u``. The non-constant entries of ``A``, ``B`` (and ``C``) are the
     premises, except entries that are (multi-)affine in premises already taken (repeated or
     affinely related entries share one premise; constants are not premises). When a term can go
     into several columns, every factorization is compared and the one with the fewest rules is
@@ -401,9 +409,14 @@ def from_sympy(
         ``y = C(x) x``, factorized like the drift.
     exogenous : sequence of sympy Symbols, optional
         Measured signals the premises may depend on (not states, not inputs).
-    premises : "auto" or sequence of sympy expressions
+    premises : "auto", sequence of sympy expressions, or mapping name -> expression
         Choose the premises yourself: the factorization used is one whose entries are all
-        multi-affine in them (refused, naming the entry, if there is none).
+        multi-affine in them (refused, naming the entry and the premise to add, if there is
+        none). Quotients ``sin(v)/v``, ``tanh(v)/v``, ``atan(v)/v``, ``(exp(v) - 1)/v`` are read
+        as ``sinc``, ``tanhc``, ``atanc``, ``exprel`` (no 0/0). With a mapping, its keys (valid
+        identifiers) name the premises; otherwise the names are short identifiers built from
+        the expressions (`tstoolbox.symbolic.naming`: ``sinc_x1``, ``x1sq``, ``f_cos_x1``),
+        stable for a given expression, with the expression kept in ``premise.expr``.
     rtol : float
         Tightness target of the proven bounds (relative to the premise's range).
     n_checks : int
@@ -433,7 +446,9 @@ def from_sympy(
     >>> model = ts.from_sympy([x2, -sp.sin(x1) - x2 + (1 + x1**2) * u], [x1, x2], [u],
     ...                       {x1: (-1, 1), x2: (-2, 2)})
     >>> model
-    TSModel(r=4, n=2, m=1, continuous, premises=['sinc(x1)', 'x1**2'])
+    TSModel(r=4, n=2, m=1, continuous, premises=['sinc_x1', 'x1sq'])
+    >>> [str(q.expr) for q in model.premises]  # the expressions beside the names
+    ['sinc(x1)', 'x1**2']
     >>> [round(b, 4) for b in model.premises[0].bounds]  # sin(1)/1 and 1: proven, tight
     [0.8415, 1.0]
     """
@@ -460,7 +475,9 @@ def from_sympy(
             f"A = {np.array(A_sym.tolist(), dtype=float).tolist()}."
         )
     bx_ro = _Box(bx)
-    prem_objs = _bounded_premises(z_exprs, bx, bx_ro, states_t, exo_t, rtol, rng_seed)
+    names = (fz.user_names if fz.user_names is not None
+             else unique_names([premise_identifier(z) for z in z_exprs]))
+    prem_objs = _bounded_premises(z_exprs, names, bx, bx_ro, states_t, exo_t, rtol, rng_seed)
     # --- model: coefficients in the premise monomials, the TS model, the exactness check
     tensors = fz.tensors(choice, chosen, where, entries, len(z_exprs))
     A_z, B_z, C_z = _monomial_matrices(tensors, len(z_exprs), outs is not None)
@@ -568,6 +585,7 @@ class _Factorizer:
         B_exprs = [self.B[i, k] for i in range(n) for k in range(m)]
         self.B_vals = _lambdify(B_exprs, vars_t, pts) if B_exprs else np.zeros((0, pts.shape[0]))
         self.cost = [sp.count_ops(c.term) for c in choices]
+        self.user_names: list[str] | None = None
         self.user_premises, self.user_vals = self._user_premises(premises)
 
     def vanishes_at_zero(self, expr: sp.Expr) -> bool:
@@ -587,7 +605,17 @@ class _Factorizer:
             raise InvalidInputError(
                 f"premises must be 'auto' or a sequence of sympy expressions; received {premises!r}."
             )
+        self.user_names = None
         if isinstance(premises, Mapping):
+            names = list(premises.keys())
+            for k, nm in enumerate(names):
+                if not (isinstance(nm, str) and nm.isidentifier() and nm.isascii()):
+                    raise InvalidInputError(
+                        f"premises: key {k} ({nm!r}) must be a name that is a valid identifier "
+                        "(letters, digits, '_', not starting with a digit; it names the premise "
+                        "in summaries, plots and C code), e.g. {'s': sp.sin(x1)/x1}."
+                    )
+            self.user_names = names
             premises = list(premises.values())
         user_premises = [sincify(e) for e in _exprs(premises, "premises")]
         for k, e in enumerate(user_premises):
@@ -768,13 +796,13 @@ class _Factorizer:
         return tensors
 
 
-def _bounded_premises(z_exprs: list[sp.Expr], bx: dict, bx_ro: _Box, states_t: tuple[sp.Symbol, ...],
+def _bounded_premises(z_exprs: list[sp.Expr], names: list[str], bx: dict, bx_ro: _Box,
+                      states_t: tuple[sp.Symbol, ...],
                       exo_t: tuple[sp.Symbol, ...], rtol: float, rng_seed: int
                       ) -> list[SymbolicPremise]:
     """The bounds stage: each premise with its proven enclosure over the box."""
     prem_objs: list[SymbolicPremise] = []
-    names: set[str] = set()
-    for j, z in enumerate(z_exprs):
+    for j, (z, name) in enumerate(zip(z_exprs, names, strict=True)):
         unb = [s for s in z.free_symbols if not all(np.isfinite(bx[s]))]
         if unb:
             raise UnboundedTermError(
@@ -784,16 +812,13 @@ def _bounded_premises(z_exprs: list[sp.Expr], bx: dict, bx_ro: _Box, states_t: t
         try:
             rb = enclose(z, bx, rtol=rtol, seed=rng_seed + j)
         except UnboundedTermError as exc:
-            raise UnboundedTermError(f"premise z{j} = {z}: {exc}") from None
+            raise UnboundedTermError(f"premise z{j} = {z}: {exc}") from None  # (by expression)
         if not rb.hi > rb.lo:
             raise InvalidInputError(f"premise {z} is constant on the box; this is a bug.")
-        name = _premise_name(z)
-        while name in names:
-            name += "'"
-        names.add(name)
         prem_objs.append(SymbolicPremise(
             name, (rb.lo, rb.hi), func=_SympyFunc(z, states_t, exo_t), estimated=False,
-            note=f"proven: {METHOD}; sampled range [{rb.sampled_lo:.6g}, {rb.sampled_hi:.6g}]",
+            note=f"{name} = {expression_text(z)}; proven: {METHOD}; sampled range "
+                 f"[{rb.sampled_lo:.6g}, {rb.sampled_hi:.6g}]",
             expr=z, states=states_t, exogenous=exo_t, range=rb, box=bx_ro,
         ))
     return prem_objs
@@ -840,7 +865,7 @@ def _exactness_error(ts: TSModel, prem_objs: list[SymbolicPremise], f: list[sp.E
             deps = ", ".join(sorted(str(s) for s in q.expr.free_symbols))
             raise InvalidInputError(
                 f"the TS model differs from the equations by {err:.2e} (relative) at a random "
-                f"point of the box, because premise z{j} = {q.name} ranges over "
+                f"point of the box, because premise z{j} {q.name} = {sp.sstr(q.expr)} ranges over "
                 f"[{q.lo:.3g}, {q.hi:.3g}], {orders:.0f} orders of magnitude: the sector blend "
                 f"w0*lo + w1*hi reproduces it only to about 1e-16 * {max(abs(q.lo), abs(q.hi)):.2g} "
                 "(absolute), more than 1e-9 of its smallest values. Shrink the box in "

@@ -57,6 +57,9 @@
 #define PDC_NZ 2
 #define PDC_NR 4
 #define PDC_TS 1e-02f  /* sample time [s] */
+/* index of each premise in z[] */
+#define PDC_Z_COS_THETA3 0
+#define PDC_Z_SIN_THETA3 1
 
 /* Sector bounds of the premises (rounded outward to float). */
 static const float pdc_z_lo[PDC_NZ] = {-1e+00f, -1e+00f};
