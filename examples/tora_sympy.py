@@ -97,4 +97,5 @@ if __name__ == "__main__":
     assert diagnosis.alternatives[0][2] == "feasible"  # the automatic factorization
     assert wide_diagnosis.status != "feasible"
     assert any(not v.stabilizable for v in wide_diagnosis.vertices)
-    assert any(c.startswith("cos(x3)") for c in wide_diagnosis.culprits)
+    blamed = [q.expr for q in wide.premises if q.name in wide_diagnosis.culprits]
+    assert any(str(e).startswith("cos(x3)") for e in blamed)

@@ -172,3 +172,37 @@ def test_diagnose_is_exported() -> None:
     model = from_sympy([x2, sp.sin(V) - x2 + u], [x1, x2], [u], BOX)
     d = ts.diagnose(model, alternatives=False)
     assert isinstance(d, ts.Diagnosis) and d.status == "feasible"
+
+
+def test_premise_names_are_short_stable_identifiers_with_the_expression_beside() -> None:
+    import keyword
+    import pickle
+
+    g = sp.Rational(49, 5)
+    den = sp.Rational(2, 3) - sp.cos(x1) ** 2 / 10
+    rhs = [x2, (g * sp.sin(x1) - x2**2 * sp.sin(x1) * sp.cos(x1) / 10 - sp.cos(x1) * u / 10) / den]
+    box = {x1: (-1.5, 1.5), x2: (-3.0, 3.0)}
+    model = from_sympy(rhs, [x1, x2], [u], box)
+    names = [q.name for q in model.premises]
+    assert all(n.isidentifier() and not keyword.iskeyword(n) and len(n) <= 32 for n in names)
+    assert len(set(names)) == len(names) and "(" not in "".join(names)
+    assert names == [q.name for q in from_sympy(rhs, [x1, x2], [u], box).premises]  # stable
+    assert [q.name for q in pickle.loads(pickle.dumps(model)).premises] == names
+    report = model.report()
+    for q in model.premises:
+        assert f"{q.name} = " in report and q.expr is not None
+    # the same names in the C header: index macros and "name = expression" comments
+    text = ts.render_c_header(model, -np.ones((model.n_vertices, 1, 2)), "cp")
+    for j, q in enumerate(model.premises):
+        assert f"#define CP_Z_{q.name.upper()} {j}" in text
+        assert f"z[{j}] {q.name} = " in text
+    assert names[0] == "cos_x1_d", names  # cos(x1)/(2/3 - cos(x1)**2/10)
+
+
+def test_user_premise_names_are_honoured_and_bad_ones_refused_with_working_advice() -> None:
+    rhs = [x2, sp.sin(V) - x2 + u]
+    with pytest.raises(InvalidInputError, match=r"key 0 \('s\(v\)'\) must be a name that is a "
+                       r"valid identifier.*e\.g\. \{'s': sp\.sin\(x1\)/x1\}"):
+        from_sympy(rhs, [x1, x2], [u], BOX, premises={"s(v)": sp.sin(V) / V})
+    model = from_sympy(rhs, [x1, x2], [u], BOX, premises={"s": sp.sin(V) / V})
+    assert [q.name for q in model.premises] == ["s"] and model.premises[0].expr == sp.sinc(V)

@@ -90,6 +90,15 @@ class Diagnosis:
         return self.message
 
 
+def _label(q: Any) -> str:
+    """``name (= expression)`` for a premise with an expression other than its name."""
+    expr = getattr(q, "expr", None)
+    if expr is None:
+        return str(q.name)
+    text = expression_text(expr)
+    return str(q.name) if text == q.name else f"{q.name} (= {text})"
+
+
 def _unstable(lam: np.ndarray, discrete: bool) -> np.ndarray:
     if discrete:
         return np.abs(lam) >= 1.0 - 1e-12
@@ -218,6 +227,7 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
             if st == "feasible":
                 break  # the fewest-rules feasible one is the actionable answer
 
+    label = {q.name: _label(q) for q in model.premises}
     lines = [f"pdc_synthesis: {status}."]
     bad_v = [c for c in checks if not c.stabilizable]
     inf_v = [c for c in checks if c.stabilizable and c.alone != "feasible"]
@@ -232,13 +242,14 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
     if not bad_v and not inf_v:
         lines.append("every vertex is stabilizable and feasible on its own.")
     for name, st in frozen:
-        lines.append(f"with premise {name} frozen at the centre of its bounds: {st}.")
+        lines.append(f"with premise {label.get(name, name)} frozen at the centre of its bounds: "
+                     f"{st}.")
     if culprits:
         sign = []
         for q in model.premises:
             if q.name in culprits and q.lo < 0 < q.hi:
                 sign.append(q.name)
-        lines.append("premise(s) to blame: " + ", ".join(culprits) + (
+        lines.append("premise(s) to blame: " + ", ".join(label.get(c, c) for c in culprits) + (
             f" (changes sign on the box: {', '.join(sign)})" if sign else "")
             + ". Shrink the box in the states they depend on, or factorize differently.")
     for prem, rules, st in alts:

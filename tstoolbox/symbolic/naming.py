@@ -5,8 +5,10 @@ The name says what a premise is made of; the expression itself is kept beside it
 
 * a symbol, a power, a function of one linear form, or a product of those is named exactly:
   ``x2``, ``x1sq``, ``sinc_x1``, ``sinc_x1_x2`` (``sinc(x1/2 + x2)``), ``x4_sin_x3``;
-* anything else (sums, quotients) is ``f_`` followed by what it is a function of:
-  ``cos(x1)/(0.67 - 0.1 cos(x1)**2)`` is ``f_cos_x1``;
+* divided by a non-constant denominator, ``_d`` is appended (``inv_d`` for ``1/d``):
+  ``cos(x1)/(0.67 - 0.1 cos(x1)**2)`` is ``cos_x1_d``;
+* a numerator that is not such a product (a sum) is ``f_`` followed by what it is a function
+  of: ``(9.8 - x2**2 cos(x1)) sinc(x1)`` is ``f_x2_cos_x1_sinc_x1``;
 * at most ``MAX_LENGTH`` characters (whole tokens kept), repeated names get ``_2``, ``_3``, ...
   in premise order. The same expression always gets the same name.
 
@@ -16,7 +18,7 @@ Examples
 >>> x1, x2 = sp.symbols("x1 x2")
 >>> [premise_identifier(e) for e in (sp.sinc(x1), x1**2, sp.sinc(x1 / 2 + x2),
 ...                                  sp.cos(x1) / (2 - sp.cos(x1) ** 2), x2 * sp.sin(x1))]
-['sinc_x1', 'x1sq', 'sinc_x1_x2', 'f_cos_x1', 'x2_sin_x1']
+['sinc_x1', 'x1sq', 'sinc_x1_x2', 'cos_x1_d', 'x2_sin_x1']
 """
 
 from __future__ import annotations
@@ -110,17 +112,21 @@ def premise_identifier(expr: Any) -> str:
     --------
     >>> x3, x4 = sp.symbols("x3 x4")
     >>> premise_identifier(x4**2 * sp.sinc(x3) / (25 - sp.cos(x3) ** 2))
+    'x4sq_sinc_x3_d'
+    >>> premise_identifier((sp.Rational(49, 5) - x4**2 * sp.cos(x3)) * sp.sinc(x3))
     'f_cos_x3_sinc_x3_x4'
     """
     e = sp.sympify(expr)
     _, core = e.as_coeff_Mul()
     num, den = sp.fraction(sp.together(core))
-    if not den.free_symbols:
-        factors = sp.Mul.make_args(num)
-        toks = [_factor(f) for f in factors if f.free_symbols]
-        if toks and all(t is not None for t in toks):
-            return _clip([t for t in toks if t is not None])
-    return _clip(_tokens(e), "f_")
+    suffix = ["d"] if den.free_symbols else []
+    factors = [f for f in sp.Mul.make_args(num) if f.free_symbols]
+    toks = [_factor(f) for f in factors]
+    if not factors and suffix:
+        return _clip(["inv", *suffix])
+    if toks and all(t is not None for t in toks):
+        return _clip([*(t for t in toks if t is not None), *suffix])
+    return _clip([*_tokens(num), *suffix], "f_")
 
 
 def unique_names(names: Sequence[str]) -> list[str]:
@@ -128,8 +134,8 @@ def unique_names(names: Sequence[str]) -> list[str]:
 
     Examples
     --------
-    >>> unique_names(["f_cos_x1", "sinc_x1", "f_cos_x1"])
-    ['f_cos_x1', 'sinc_x1', 'f_cos_x1_2']
+    >>> unique_names(["cos_x1_d", "sinc_x1", "cos_x1_d"])
+    ['cos_x1_d', 'sinc_x1', 'cos_x1_d_2']
     """
     out: list[str] = []
     for n in names:
