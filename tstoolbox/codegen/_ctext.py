@@ -18,10 +18,10 @@ from ..errors import InvalidInputError
 
 __all__ = [
     "C_KEYWORDS",
+    "MIN_FLOAT32_STEPS",
     "check_prefix",
     "comment_text",
     "f32",
-    "MIN_FLOAT32_STEPS",
     "float32_sectors",
     "float32_steps",
     "float_array",
@@ -183,7 +183,9 @@ def float32_sectors(lo: Any, hi: Any, names: Any = None) -> tuple[np.ndarray, np
     lo32 = np.where(lo32.astype(float) > lo, np.nextafter(lo32, np.float32(-np.inf)), lo32)
     hi32 = np.where(hi32.astype(float) < hi, np.nextafter(hi32, np.float32(np.inf)), hi32)
     steps = float32_steps(lo32, hi32)
-    for j in np.flatnonzero(steps < MIN_FLOAT32_STEPS):
+    narrow = np.flatnonzero(steps < MIN_FLOAT32_STEPS)
+    if narrow.size:
+        j = int(narrow[0])
         name = names[j] if names is not None else f"z[{j}]"
         raise InvalidInputError(
             f"premise {name!r}: its sector [{lo[j]:.9g}, {hi[j]:.9g}] spans only "

@@ -43,9 +43,9 @@ __all__ = [
     "FLOAT32_UNIT_ROUNDOFF",
     "MonomialGains",
     "fast_law_error_bound",
-    "reference_law_error_bound",
     "hadamard_matrix",
     "monomial_gains",
+    "reference_law_error_bound",
     "transform_matrix",
 ]
 
@@ -117,6 +117,10 @@ class MonomialGains:
     drop_tol : float
         Relative tolerance [`pruned`][tstoolbox.codegen.MonomialGains.pruned] used (0 for exact
         zeros only).
+    t_ends : array (p, 2), optional
+        ``t_j`` at the lower and upper sector bounds (``(lo_j − c_j)/ρ_j``, ``(hi_j − c_j)/ρ_j``),
+        read by [fast_law_error_bound][tstoolbox.codegen.fast_law_error_bound] (``[−1, 1]``
+        when not given).
 
     Examples
     --------
@@ -378,7 +382,7 @@ def fast_law_error_bound(law: MonomialGains) -> float:
     >>> fast_law_error_bound(monomial_gains(K, [(0.0, 1.0)])) > 1
     True
     """
-    p, m, n = law.n_premises, law.n_inputs, law.n_states
+    p, n = law.n_premises, law.n_states
     C = np.abs(law.coefficients)  # (s, m, n)
     Kv = np.abs(law.vertex_gains)  # (r, m, n)
     bits = vertex_bits(p)  # (r, p) vertex bits; (s, p) subset membership

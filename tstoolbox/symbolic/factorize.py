@@ -29,10 +29,16 @@ import numpy as np
 import sympy as sp
 
 from ..errors import InvalidInputError
-from .functions import QUOTIENTS, atanc, exprel, tanhc
+from .functions import QUOTIENTS, exprel
 
-__all__ = ["Factorization", "TermChoice", "drift_terms", "linear_form", "split_linear_forms",
-           "split_inputs"]
+__all__ = [
+    "Factorization",
+    "TermChoice",
+    "drift_terms",
+    "linear_form",
+    "split_inputs",
+    "split_linear_forms",
+]
 
 SPAN_RTOL = 1e-10
 

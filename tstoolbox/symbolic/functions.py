@@ -87,7 +87,7 @@ class _Quotient(sp.Function):
         return self.args[0].is_real
 
 
-class tanhc(_Quotient):  # noqa: N801 (a mathematical function, named like sympy's sinc)
+class tanhc(_Quotient):
     """``tanh(v)/v``, 1 at ``v = 0``."""
 
     _g = sp.tanh
@@ -97,7 +97,7 @@ class tanhc(_Quotient):  # noqa: N801 (a mathematical function, named like sympy
         return True if self.args[0].is_real else None
 
 
-class atanc(_Quotient):  # noqa: N801
+class atanc(_Quotient):
     """``atan(v)/v``, 1 at ``v = 0``."""
 
     _g = sp.atan
@@ -107,7 +107,7 @@ class atanc(_Quotient):  # noqa: N801
         return True if self.args[0].is_real else None
 
 
-class exprel(_Quotient):  # noqa: N801
+class exprel(_Quotient):
     """``(exp(v) - 1)/v``, 1 at ``v = 0``."""
 
     _g = staticmethod(lambda v: sp.exp(v) - 1)
