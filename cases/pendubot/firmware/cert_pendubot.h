@@ -5,7 +5,8 @@
  *   u = sum_i h_i(z) K_i x      (cert_control, same sign convention as the design)
  *   x: CERT_NX = 8 states (or state errors x - x_ref), u: CERT_NU = 2 inputs,
  *   z: CERT_NZ = 1 premise values, CERT_NR = 2 vertices.
- *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = 1 - w_j^0,  h_i = prod_j w_j^(b_ij),
+ *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = (z_j - lo_j) / (hi_j - lo_j),
+ *   h_i = prod_j w_j^(b_ij),
  *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).
  *
  * Sample time:        Ts = 0.01 s (zoh discretization)
@@ -34,19 +35,27 @@
  *
  * Premises (z must stay inside the bounds: cert_premises_in_bounds(z) checks it):
  *   z[0] heading_rate in [-1, 1]
+ * Every table below (bounds, 1/(hi - lo), the law's centres and half-widths) comes from the
+ * float bounds (the bounds above rounded outward; memberships differ from those of the exact
+ * bounds by at most 0); the narrowest sector spans 1.68e+07 float steps (at least 4096 are
+ * required).
  * States: x[0] e_f, x[1] e_l, x[2] theta1, x[3] theta2, x[4] eps_R, x[5] eps_L, x[6] omega1,
  *         x[7] omega2
  * Inputs: u[0] alpha_R, u[1] alpha_L
  *
- * cert_control evaluates the exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) /
- * rho_j (c_j: the float nearest to the midpoint of sector j, rho_j = max(|hi_j - c_j|, |c_j -
- * lo_j|), so |t_j| <= 1 inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S =
- * prod_{j in S} t_j, as straight-line code. It keeps 32 of the 32 coefficients C_S: exact zeros
- * are dropped, and so are the smallest coefficients of a gain entry while their sum stays <=
- * 2.98e-08 * min_i |K_i| (entrywise), which changes K(z) by less than rounding the vertex gains
- * to float does. Products with the same coefficient, and common leading partial sums, are
- * shared between inputs. Cost per call: 24 float multiplies and 27 float adds.
- * cert_control_reference is the plain vertex form (memberships, then the blend), for checks.
+ * Accuracy (float rounding, worst case over the premise box, relative to sum_i h_i(z) max_j
+ * |K_i[k][j]| * sum_j |x_j|): vertex form cert_control_reference <= 8.3e-07; monomial form <=
+ * 7.8e-07 (it sums coefficients of the size of the largest vertex gain to obtain each vertex's
+ * gain). The monomial form is used (its bound is within 0.0001). cert_control evaluates the
+ * exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) / rho_j (c_j: the float
+ * nearest to the midpoint of sector j, rho_j = max(|hi_j - c_j|, |c_j - lo_j|), so |t_j| <= 1
+ * inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S = prod_{j in S} t_j, as
+ * straight-line code. It keeps 32 of the 32 coefficients C_S: exact zeros are dropped, and so
+ * are the smallest coefficients of a gain entry while their sum stays <= 2.98e-08 * min_i |K_i|
+ * (entrywise), which changes K(z) by less than rounding the vertex gains to float does.
+ * Products with the same coefficient, and common leading partial sums, are shared between
+ * inputs. Cost per call: 22 float multiplies and 30 float adds. cert_control_reference is the
+ * plain vertex form (memberships, then the blend), for checks.
  * C99, float only, no dynamic memory, no mutable global state.
  */
 #ifndef CERT_TSTOOLBOX_PDC_H
@@ -57,23 +66,25 @@
 #define CERT_NZ 1
 #define CERT_NR 2
 #define CERT_TS 1e-02f  /* sample time [s] */
+/* index of each premise in z[] */
+#define CERT_Z_HEADING_RATE 0
 
 /* Sector bounds of the premises (rounded outward to float). */
 static const float cert_z_lo[CERT_NZ] = {-1e+00f};
 static const float cert_z_hi[CERT_NZ] = {1e+00f};
-/* 1 / (hi - lo) */
+/* 1 / (hi - lo) of the float bounds above */
 static const float cert_z_inv_width[CERT_NZ] = {5e-01f};
 
 /* Vertex gains K_i, cert_K[i][k][j] = K_i[k, j]. */
 static const float cert_K[CERT_NR][CERT_NU][CERT_NX] =
-    {{{-4.410038e+02f, -1.4531395e+03f, 1.7295844e+03f, -4.1581523e+03f,
-       -2.2914177e+01f, 2.9051156e+00f, -5.032286e+01f, -6.4331146e+02f},
-      {-3.263755e+02f, 1.4660939e+03f, 1.7664436e+03f, -4.183202e+03f,
-       2.8993654e+00f, -2.2774578e+01f, -4.815862e+01f, -6.468249e+02f}},
-     {{-3.263755e+02f, -1.4660939e+03f, 1.7664436e+03f, -4.183202e+03f,
-       -2.2774578e+01f, 2.8993654e+00f, -4.815862e+01f, -6.468249e+02f},
-      {-4.410038e+02f, 1.4531395e+03f, 1.7295844e+03f, -4.1581523e+03f,
-       2.9051156e+00f, -2.2914177e+01f, -5.032286e+01f, -6.4331146e+02f}}};
+    {{{-4.4100375e+02f, -1.4531382e+03f, 1.7295844e+03f, -4.1581523e+03f,
+       -2.2914167e+01f, 2.9051073e+00f, -5.0322853e+01f, -6.4331146e+02f},
+      {-3.263755e+02f, 1.4660925e+03f, 1.7664436e+03f, -4.183202e+03f,
+       2.899356e+00f, -2.277457e+01f, -4.8158623e+01f, -6.4682495e+02f}},
+     {{-3.263755e+02f, -1.4660925e+03f, 1.7664436e+03f, -4.183202e+03f,
+       -2.277457e+01f, 2.899356e+00f, -4.8158623e+01f, -6.4682495e+02f},
+      {-4.4100375e+02f, 1.4531382e+03f, 1.7295844e+03f, -4.1581523e+03f,
+       2.9051073e+00f, -2.2914167e+01f, -5.0322853e+01f, -6.4331146e+02f}}};
 
 /* 1 when every premise value lies in its sector bounds (the TS model, hence the design's
  * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */
@@ -88,18 +99,21 @@ static inline int cert_premises_in_bounds(const float *z)
     return 1;
 }
 
-/* Memberships h[0..CERT_NR-1] of the premise values z (sector nonlinearity form). */
+/* Memberships h[0..CERT_NR-1] of the premise values z (sector nonlinearity form).
+ * Both weights from their own distance to a bound (not w1 = 1 - w0): each h_i is then
+ * accurate relative to itself, also next to a vertex where it is tiny. */
 static inline void cert_memberships(const float *z, float *h)
 {
-    float w0[CERT_NZ];
+    float w0[CERT_NZ], w1[CERT_NZ];
     int i, j;
     for (j = 0; j < CERT_NZ; ++j) {
         w0[j] = (cert_z_hi[j] - z[j]) * cert_z_inv_width[j];
+        w1[j] = (z[j] - cert_z_lo[j]) * cert_z_inv_width[j];
     }
     for (i = 0; i < CERT_NR; ++i) {
         float hi = 1.0f;
         for (j = 0; j < CERT_NZ; ++j) {
-            hi *= ((i >> (CERT_NZ - 1 - j)) & 1) ? 1.0f - w0[j] : w0[j];
+            hi *= ((i >> (CERT_NZ - 1 - j)) & 1) ? w1[j] : w0[j];
         }
         h[i] = hi;
     }
@@ -130,20 +144,21 @@ static inline void cert_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* heading_rate */
     const float p0 = 3.8368964e+02f * x[0];
-    const float p1 = 1.4596167e+03f * x[1];
-    const float p2 = 1.748014e+03f * x[2];
+    const float p1 = 1.4596154e+03f * x[1];
+    const float p2 = 1.7480139e+03f * x[2];
     const float p3 = 4.1706772e+03f * x[3];
     const float p4 = 4.9240738e+01f * x[6];
-    const float p5 = 6.450682e+02f * x[7];
-    const float p6 = 5.7314156e+01f * x[0];
-    const float p7 = 1.8429615e+01f * x[2];
-    const float p8 = 1.2524777e+01f * x[3];
-    const float p9 = 1.7567176e+00f * x[7];
-    const float s0 = p6 + p7 - p8 - p9;
-    u[0] = -p0 - p1 + p2 - p3 - p4 - p5 - 2.2844378e+01f * x[4] + 2.9022405e+00f * x[5]
-           + t1 * (s0 - 6.4771676e+00f * x[1] + 6.9799446e-02f * x[4] - 2.8750512e-03f * x[5] + 1.0821209e+00f * x[6]);
-    u[1] = -p0 + p1 + p2 - p3 - p4 - p5 + 2.9022405e+00f * x[4] - 2.2844378e+01f * x[5]
-           + t1 * (-s0 - 6.477167e+00f * x[1] + 2.8750515e-03f * x[4] - 6.9799446e-02f * x[5] - 1.0821208e+00f * x[6]);
+    const float p5 = 6.4506824e+02f * x[7];
+    const float p6 = 5.7314133e+01f * x[0];
+    const float p7 = 6.477173e+00f * x[1];
+    const float p8 = 1.8429626e+01f * x[2];
+    const float p9 = 1.2524902e+01f * x[3];
+    const float p10 = 1.0821152e+00f * x[6];
+    const float p11 = 1.7567444e+00f * x[7];
+    u[0] = -p0 - p1 + p2 - p3 - p4 - p5 - 2.2844368e+01f * x[4] + 2.9022317e+00f * x[5]
+           + t1 * (p6 - p7 + p8 - p9 + p10 - p11 + 6.979847e-02f * x[4] - 2.8756857e-03f * x[5]);
+    u[1] = -p0 + p1 + p2 - p3 - p4 - p5 + 2.9022317e+00f * x[4] - 2.2844368e+01f * x[5]
+           + t1 * (-p6 - p7 - p8 + p9 - p10 + p11 + 2.8756857e-03f * x[4] - 6.979847e-02f * x[5]);
 }
 
 #endif /* CERT_TSTOOLBOX_PDC_H */
