@@ -143,3 +143,11 @@ def test_linear_form_premises_in_c_match_python(tmp_path) -> None:
     width = np.array([q.hi - q.lo for q in model.premises])
     assert np.max(np.abs(zc - z) / (np.abs(z) + width)) <= 2e-6
     np.testing.assert_allclose(uc[:, 0], x32.astype(float) @ K[0, 0], rtol=1e-5, atol=1e-6)
+
+
+def test_bounds_beyond_float32_are_refused_naming_the_premise(tmp_path) -> None:
+    K = np.array([[[1.0]], [[2.0]]])
+    with pytest.raises(InvalidInputError, match=r"premise 'q': bounds \(0, 1e\+39\) are beyond "
+                       r"float32 .*rescale the premise"):
+        export_c_header(_one_premise((0.0, 1e39), K), K, tmp_path / "big.h", "hf")
+    export_c_header(_one_premise((0.0, 1e30), K), K, tmp_path / "ok.h", "hf")  # rescaled: fine
