@@ -10,6 +10,7 @@ its paragraph and the guard differ.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from typing import Any
 
@@ -17,11 +18,21 @@ import numpy as np
 
 from .._version import __version__
 from ..tsmodel import TSModel
-from ._ctext import comment_text, f32, premise_bound_tables, wrap_comment
+from ._ctext import (
+    MIN_FLOAT32_STEPS,
+    comment_text,
+    f32,
+    float32_sectors,
+    float32_steps,
+    premise_bound_tables,
+    wrap_comment,
+)
 from .premises_c import PremiseFunctions
 from .provenance import design_provenance
 
 __all__ = ["FLOAT32_MAX", "header_prologue", "sample_time_line"]
+
+_C_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 """Largest finite float32: every exported coefficient must be representable."""
@@ -39,6 +50,23 @@ def sample_time_line(model: TSModel) -> str:
 def _names(given: tuple[str, ...] | None, count: int, sym: str) -> list[str]:
     return [f"{sym}[{k}] {comment_text(given[k])}" if given else f"{sym}[{k}]"
             for k in range(count)]
+
+
+def _premise_index_macros(P: str, names: Sequence[str]) -> list[str]:
+    """``#define <P>_Z_<NAME> j`` for premise names that are C identifiers (unique in upper
+    case, not clashing with the header's own macros); others get none.
+
+    Examples
+    --------
+    >>> _premise_index_macros("PDC", ["sinc_x1", "x-2", "NX"])
+    ['#define PDC_Z_SINC_X1 0', '#define PDC_Z_NX 2']
+    """
+    upper = [n.upper() if isinstance(n, str) and _C_IDENT.match(n) else None for n in names]
+    out = []
+    for j, u in enumerate(upper):
+        if u is not None and upper.count(u) == 1:
+            out.append(f"#define {P}_Z_{u} {j}")
+    return out
 
 
 def header_prologue(
@@ -89,7 +117,8 @@ def header_prologue(
     w(" * (tstoolbox.export_c_header). Do not edit: regenerate it from the design.")
     w(" *")
     out.extend(f" *   {line}" for line in law)
-    w(" *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = 1 - w_j^0,  h_i = prod_j w_j^(b_ij),")
+    w(" *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = (z_j - lo_j) / (hi_j - lo_j),")
+    w(" *   h_i = prod_j w_j^(b_ij),")
     w(" *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).")
     w(" *")
     w(f" * Sample time:        {sample_time_line(model)}")
@@ -97,9 +126,21 @@ def header_prologue(
         label = (key[0].upper() + key[1:]) + ":"
         para(val, f" * {label:<19} ", " *" + " " * 21)
     w(" *")
+    lo = np.array([q.lo for q in premises])
+    hi = np.array([q.hi for q in premises])
+    lo32, hi32 = float32_sectors(lo, hi, [q.name for q in premises])
+    steps = float32_steps(lo32, hi32)
     w(f" * Premises (z must stay inside the bounds: {prefix}_premises_in_bounds(z) checks it):")
     for j, q in enumerate(premises):
-        w(f" *   z[{j}] {comment_text(q.name)} in [{q.lo:.9g}, {q.hi:.9g}]")
+        expr = getattr(q, "expr", None)
+        what = comment_text(q.name) + (f" = {comment_text(expr)}"
+                                       if expr is not None and str(expr) != q.name else "")
+        w(f" *   z[{j}] {what} in [{q.lo:.9g}, {q.hi:.9g}]")
+    shift = float(np.max((np.abs(lo32 - lo) + np.abs(hi32 - hi)) / (hi - lo)))
+    para(f"Every table below (bounds, 1/(hi - lo), the law's centres and half-widths) comes from "
+         f"the float bounds (the bounds above rounded outward; memberships differ from those of "
+         f"the exact bounds by at most {shift:.2g}); the narrowest sector spans "
+         f"{float(np.min(steps)):.3g} float steps (at least {MIN_FLOAT32_STEPS} are required).")
     para("States: " + ", ".join(_names(model.state_names, n, "x")), " * ", " *         ")
     para("Inputs: " + ", ".join(_names(model.input_names, m, "u")), " * ", " *         ")
     w(" *")
@@ -121,8 +162,11 @@ def header_prologue(
     w(f"#define {P}_NR {r}")
     if model.dt is not None:
         w(f"#define {P}_TS {f32(model.dt)}  /* sample time [s] */")
+    idx = _premise_index_macros(P, [q.name for q in premises])
+    if idx:
+        w("/* index of each premise in z[] */")
+        out.extend(idx)
     w("")
     # rounded outward to float32: a premise on its (proven) bound passes the bounds check
-    out.extend(premise_bound_tables(prefix, P, np.array([q.lo for q in premises]),
-                                    np.array([q.hi for q in premises])))
+    out.extend(premise_bound_tables(prefix, P, lo32, hi32))
     return out

@@ -27,6 +27,7 @@ from ..discretize import discretize
 from ..errors import InvalidInputError
 from ..lmi import pdc_synthesis
 from ..tsmodel import TSModel, vertex_bits
+from .naming import expression_text
 
 __all__ = ["Diagnosis", "VertexCheck", "diagnose"]
 
@@ -87,6 +88,15 @@ class Diagnosis:
 
     def __str__(self) -> str:
         return self.message
+
+
+def _label(q: Any) -> str:
+    """``name (= expression)`` for a premise with an expression other than its name."""
+    expr = getattr(q, "expr", None)
+    if expr is None:
+        return str(q.name)
+    text = expression_text(expr)
+    return str(q.name) if text == q.name else f"{q.name} (= {text})"
 
 
 def _unstable(lam: np.ndarray, discrete: bool) -> np.ndarray:
@@ -210,13 +220,14 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
         for alt in candidates:
             if not info.premises_given and alt == info.factorization:
                 continue
-            if tuple(alt.premises) == tuple(q.name for q in model.premises):
+            if tuple(alt.premises) == tuple(expression_text(q.expr) for q in info.premises):
                 continue
             st = _status(rebuild(list(alt.premise_exprs)), region, options)
             alts.append((alt.premises, alt.n_rules, st))
             if st == "feasible":
                 break  # the fewest-rules feasible one is the actionable answer
 
+    label = {q.name: _label(q) for q in model.premises}
     lines = [f"pdc_synthesis: {status}."]
     bad_v = [c for c in checks if not c.stabilizable]
     inf_v = [c for c in checks if c.stabilizable and c.alone != "feasible"]
@@ -231,13 +242,14 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
     if not bad_v and not inf_v:
         lines.append("every vertex is stabilizable and feasible on its own.")
     for name, st in frozen:
-        lines.append(f"with premise {name} frozen at the centre of its bounds: {st}.")
+        lines.append(f"with premise {label.get(name, name)} frozen at the centre of its bounds: "
+                     f"{st}.")
     if culprits:
         sign = []
         for q in model.premises:
             if q.name in culprits and q.lo < 0 < q.hi:
                 sign.append(q.name)
-        lines.append("premise(s) to blame: " + ", ".join(culprits) + (
+        lines.append("premise(s) to blame: " + ", ".join(label.get(c, c) for c in culprits) + (
             f" (changes sign on the box: {', '.join(sign)})" if sign else "")
             + ". Shrink the box in the states they depend on, or factorize differently.")
     for prem, rules, st in alts:

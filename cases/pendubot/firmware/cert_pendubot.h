@@ -5,7 +5,8 @@
  *   u = sum_i h_i(z) K_i x      (cert_control, same sign convention as the design)
  *   x: CERT_NX = 8 states (or state errors x - x_ref), u: CERT_NU = 2 inputs,
  *   z: CERT_NZ = 1 premise values, CERT_NR = 2 vertices.
- *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = 1 - w_j^0,  h_i = prod_j w_j^(b_ij),
+ *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = (z_j - lo_j) / (hi_j - lo_j),
+ *   h_i = prod_j w_j^(b_ij),
  *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).
  *
  * Sample time:        Ts = 0.01 s (zoh discretization)
@@ -33,19 +34,27 @@
  *
  * Premises (z must stay inside the bounds: cert_premises_in_bounds(z) checks it):
  *   z[0] heading_rate in [-1, 1]
+ * Every table below (bounds, 1/(hi - lo), the law's centres and half-widths) comes from the
+ * float bounds (the bounds above rounded outward; memberships differ from those of the exact
+ * bounds by at most 0); the narrowest sector spans 1.68e+07 float steps (at least 4096 are
+ * required).
  * States: x[0] e_f, x[1] e_l, x[2] theta1, x[3] theta2, x[4] eps_R, x[5] eps_L, x[6] omega1,
  *         x[7] omega2
  * Inputs: u[0] alpha_R, u[1] alpha_L
  *
- * cert_control evaluates the exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) /
- * rho_j (c_j: the float nearest to the midpoint of sector j, rho_j = max(|hi_j - c_j|, |c_j -
- * lo_j|), so |t_j| <= 1 inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S =
- * prod_{j in S} t_j, as straight-line code. It keeps 32 of the 32 coefficients C_S: exact zeros
- * are dropped, and so are the smallest coefficients of a gain entry while their sum stays <=
- * 2.98e-08 * min_i |K_i| (entrywise), which changes K(z) by less than rounding the vertex gains
- * to float does. Products with the same coefficient, and common leading partial sums, are
- * shared between inputs. Cost per call: 24 float multiplies and 27 float adds.
- * cert_control_reference is the plain vertex form (memberships, then the blend), for checks.
+ * Accuracy (float rounding, worst case over the premise box, relative to sum_i h_i(z) max_j
+ * |K_i[k][j]| * sum_j |x_j|): vertex form cert_control_reference <= 8.3e-07; monomial form <=
+ * 7.8e-07 (it sums coefficients of the size of the largest vertex gain to obtain each vertex's
+ * gain). The monomial form is used (its bound is within 0.0001). cert_control evaluates the
+ * exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) / rho_j (c_j: the float
+ * nearest to the midpoint of sector j, rho_j = max(|hi_j - c_j|, |c_j - lo_j|), so |t_j| <= 1
+ * inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S = prod_{j in S} t_j, as
+ * straight-line code. It keeps 32 of the 32 coefficients C_S: exact zeros are dropped, and so
+ * are the smallest coefficients of a gain entry while their sum stays <= 2.98e-08 * min_i |K_i|
+ * (entrywise), which changes K(z) by less than rounding the vertex gains to float does.
+ * Products with the same coefficient, and common leading partial sums, are shared between
+ * inputs. Cost per call: 24 float multiplies and 30 float adds. cert_control_reference is the
+ * plain vertex form (memberships, then the blend), for checks.
  * C99, float only, no dynamic memory, no mutable global state.
  */
 #ifndef CERT_TSTOOLBOX_PDC_H
@@ -56,11 +65,13 @@
 #define CERT_NZ 1
 #define CERT_NR 2
 #define CERT_TS 1e-02f  /* sample time [s] */
+/* index of each premise in z[] */
+#define CERT_Z_HEADING_RATE 0
 
 /* Sector bounds of the premises (rounded outward to float). */
 static const float cert_z_lo[CERT_NZ] = {-1e+00f};
 static const float cert_z_hi[CERT_NZ] = {1e+00f};
-/* 1 / (hi - lo) */
+/* 1 / (hi - lo) of the float bounds above */
 static const float cert_z_inv_width[CERT_NZ] = {5e-01f};
 
 /* Vertex gains K_i, cert_K[i][k][j] = K_i[k, j]. */
@@ -87,18 +98,21 @@ static inline int cert_premises_in_bounds(const float *z)
     return 1;
 }
 
-/* Memberships h[0..CERT_NR-1] of the premise values z (sector nonlinearity form). */
+/* Memberships h[0..CERT_NR-1] of the premise values z (sector nonlinearity form).
+ * Both weights from their own distance to a bound (not w1 = 1 - w0): each h_i is then
+ * accurate relative to itself, also next to a vertex where it is tiny. */
 static inline void cert_memberships(const float *z, float *h)
 {
-    float w0[CERT_NZ];
+    float w0[CERT_NZ], w1[CERT_NZ];
     int i, j;
     for (j = 0; j < CERT_NZ; ++j) {
         w0[j] = (cert_z_hi[j] - z[j]) * cert_z_inv_width[j];
+        w1[j] = (z[j] - cert_z_lo[j]) * cert_z_inv_width[j];
     }
     for (i = 0; i < CERT_NR; ++i) {
         float hi = 1.0f;
         for (j = 0; j < CERT_NZ; ++j) {
-            hi *= ((i >> (CERT_NZ - 1 - j)) & 1) ? 1.0f - w0[j] : w0[j];
+            hi *= ((i >> (CERT_NZ - 1 - j)) & 1) ? w1[j] : w0[j];
         }
         h[i] = hi;
     }
@@ -129,20 +143,19 @@ static inline void cert_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* heading_rate */
     const float p0 = 4.0287436e+02f * x[0];
-    const float p1 = 4.405855e+03f * x[1];
-    const float p2 = 1.7783087e+03f * x[2];
-    const float p3 = 4.260607e+03f * x[3];
-    const float p4 = 5.0981113e+01f * x[6];
-    const float p5 = 6.590755e+02f * x[7];
-    const float p6 = 6.128406e+01f * x[0];
-    const float p7 = 1.3264967e+01f * x[2];
-    const float p8 = 1.300661e+01f * x[3];
-    const float p9 = 1.9089772e+00f * x[7];
-    const float s0 = p6 + p7 - p8 - p9;
-    u[0] = -p0 - p1 + p2 - p3 - p4 - p5 - 4.5966484e+01f * x[4] + 2.5471403e+01f * x[5]
-           + t1 * (s0 - 2.7159397e+01f * x[1] - 1.4329638e-01f * x[4] + 1.606763e-01f * x[5] + 5.713961e-01f * x[6]);
-    u[1] = -p0 + p1 + p2 - p3 - p4 - p5 + 2.5471403e+01f * x[4] - 4.5966484e+01f * x[5]
-           + t1 * (-s0 - 2.7159395e+01f * x[1] - 1.606763e-01f * x[4] + 1.4329636e-01f * x[5] - 5.713962e-01f * x[6]);
+    const float p1 = 4.4058545e+03f * x[1];
+    const float p2 = 1.7783086e+03f * x[2];
+    const float p3 = 4.2606064e+03f * x[3];
+    const float p4 = 6.5907544e+02f * x[7];
+    const float p5 = 6.1284058e+01f * x[0];
+    const float p6 = 2.7159424e+01f * x[1];
+    const float p7 = 1.3264954e+01f * x[2];
+    const float p8 = 1.3006592e+01f * x[3];
+    const float p9 = 1.9089661e+00f * x[7];
+    u[0] = -p0 - p1 + p2 - p3 - p4 - 4.5966484e+01f * x[4] + 2.5471405e+01f * x[5] - 5.0981117e+01f * x[6]
+           + t1 * (p5 - p6 + p7 - p8 - p9 - 1.432972e-01f * x[4] + 1.60676e-01f * x[5] + 5.713978e-01f * x[6]);
+    u[1] = -p0 + p1 + p2 - p3 - p4 + 2.5471405e+01f * x[4] - 4.5966484e+01f * x[5] - 5.0981113e+01f * x[6]
+           + t1 * (-p5 - p6 - p7 + p8 + p9 - 1.60676e-01f * x[4] + 1.432972e-01f * x[5] - 5.713959e-01f * x[6]);
 }
 
 #endif /* CERT_TSTOOLBOX_PDC_H */

@@ -5,7 +5,8 @@
  *   u = sum_i h_i(z) K_i x      (pdc_control, same sign convention as the design)
  *   x: PDC_NX = 8 states (or state errors x - x_ref), u: PDC_NU = 2 inputs,
  *   z: PDC_NZ = 2 premise values, PDC_NR = 4 vertices.
- *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = 1 - w_j^0,  h_i = prod_j w_j^(b_ij),
+ *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = (z_j - lo_j) / (hi_j - lo_j),
+ *   h_i = prod_j w_j^(b_ij),
  *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).
  *
  * Sample time:        Ts = 0.01 s (zoh discretization)
@@ -25,19 +26,27 @@
  * Premises (z must stay inside the bounds: pdc_premises_in_bounds(z) checks it):
  *   z[0] cos_theta3 in [-1, 1]
  *   z[1] sin_theta3 in [-1, 1]
+ * Every table below (bounds, 1/(hi - lo), the law's centres and half-widths) comes from the
+ * float bounds (the bounds above rounded outward; memberships differ from those of the exact
+ * bounds by at most 0); the narrowest sector spans 1.68e+07 float steps (at least 4096 are
+ * required).
  * States: x[0] x, x[1] y, x[2] theta1, x[3] theta2, x[4] omega_R, x[5] omega_L, x[6] omega1,
  *         x[7] omega2
  * Inputs: u[0] alpha_R, u[1] alpha_L
  *
- * pdc_control evaluates the exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) /
- * rho_j (c_j: the float nearest to the midpoint of sector j, rho_j = max(|hi_j - c_j|, |c_j -
- * lo_j|), so |t_j| <= 1 inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S =
- * prod_{j in S} t_j, as straight-line code. It keeps 20 of the 64 coefficients C_S: exact zeros
- * are dropped, and so are the smallest coefficients of a gain entry while their sum stays <=
- * 2.98e-08 * min_i |K_i| (entrywise), which changes K(z) by less than rounding the vertex gains
- * to float does. Products with the same coefficient, and common leading partial sums, are
- * shared between inputs. Cost per call: 16 float multiplies and 15 float adds.
- * pdc_control_reference is the plain vertex form (memberships, then the blend), for checks.
+ * Accuracy (float rounding, worst case over the premise box, relative to sum_i h_i(z) max_j
+ * |K_i[k][j]| * sum_j |x_j|): vertex form pdc_control_reference <= 1.2e-06; monomial form <=
+ * 1e-06 (it sums coefficients of the size of the largest vertex gain to obtain each vertex's
+ * gain). The monomial form is used (its bound is within 0.0001). pdc_control evaluates the
+ * exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) / rho_j (c_j: the float
+ * nearest to the midpoint of sector j, rho_j = max(|hi_j - c_j|, |c_j - lo_j|), so |t_j| <= 1
+ * inside the bounds; 1/rho_S is folded into C_S) and the monomials t_S = prod_{j in S} t_j, as
+ * straight-line code. It keeps 22 of the 64 coefficients C_S: exact zeros are dropped, and so
+ * are the smallest coefficients of a gain entry while their sum stays <= 2.98e-08 * min_i |K_i|
+ * (entrywise), which changes K(z) by less than rounding the vertex gains to float does.
+ * Products with the same coefficient, and common leading partial sums, are shared between
+ * inputs. Cost per call: 21 float multiplies and 17 float adds. pdc_control_reference is the
+ * plain vertex form (memberships, then the blend), for checks.
  * C99, float only, no dynamic memory, no mutable global state.
  */
 #ifndef PDC_TSTOOLBOX_PDC_H
@@ -48,26 +57,29 @@
 #define PDC_NZ 2
 #define PDC_NR 4
 #define PDC_TS 1e-02f  /* sample time [s] */
+/* index of each premise in z[] */
+#define PDC_Z_COS_THETA3 0
+#define PDC_Z_SIN_THETA3 1
 
 /* Sector bounds of the premises (rounded outward to float). */
 static const float pdc_z_lo[PDC_NZ] = {-1e+00f, -1e+00f};
 static const float pdc_z_hi[PDC_NZ] = {1e+00f, 1e+00f};
-/* 1 / (hi - lo) */
+/* 1 / (hi - lo) of the float bounds above */
 static const float pdc_z_inv_width[PDC_NZ] = {5e-01f, 5e-01f};
 
 /* Vertex gains K_i, pdc_K[i][k][j] = K_i[k, j]. */
 static const float pdc_K[PDC_NR][PDC_NU][PDC_NX] =
-    {{{-6.5143604e+00f, 5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
+    {{{-6.51436e+00f, 5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
        -5.261258e+01f, 5.3673096e+00f, -1.7154388e+02f, -1.7414812e+03f},
-      {5.8308655e+01f, -6.5143604e+00f, 4.2519683e+03f, -1.1208867e+04f,
+      {5.8308655e+01f, -6.51436e+00f, 4.2519683e+03f, -1.1208867e+04f,
        5.3673096e+00f, -5.261258e+01f, -1.7154388e+02f, -1.7414812e+03f}},
-     {{5.8308655e+01f, 6.5143604e+00f, 4.2519683e+03f, -1.1208867e+04f,
+     {{5.8308655e+01f, 6.51436e+00f, 4.2519683e+03f, -1.1208867e+04f,
        -5.261258e+01f, 5.3673096e+00f, -1.7154388e+02f, -1.7414812e+03f},
-      {-6.5143604e+00f, -5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
+      {-6.51436e+00f, -5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
        5.3673096e+00f, -5.261258e+01f, -1.7154388e+02f, -1.7414812e+03f}},
-     {{-5.8308655e+01f, -6.5143604e+00f, 4.2519683e+03f, -1.1208867e+04f,
+     {{-5.8308655e+01f, -6.51436e+00f, 4.2519683e+03f, -1.1208867e+04f,
        -5.261258e+01f, 5.3673096e+00f, -1.7154388e+02f, -1.7414812e+03f},
-      {6.5143604e+00f, 5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
+      {6.51436e+00f, 5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
        5.3673096e+00f, -5.261258e+01f, -1.7154388e+02f, -1.7414812e+03f}},
      {{6.5143604e+00f, -5.8308655e+01f, 4.2519683e+03f, -1.1208867e+04f,
        -5.261258e+01f, 5.3673096e+00f, -1.7154388e+02f, -1.7414812e+03f},
@@ -87,18 +99,21 @@ static inline int pdc_premises_in_bounds(const float *z)
     return 1;
 }
 
-/* Memberships h[0..PDC_NR-1] of the premise values z (sector nonlinearity form). */
+/* Memberships h[0..PDC_NR-1] of the premise values z (sector nonlinearity form).
+ * Both weights from their own distance to a bound (not w1 = 1 - w0): each h_i is then
+ * accurate relative to itself, also next to a vertex where it is tiny. */
 static inline void pdc_memberships(const float *z, float *h)
 {
-    float w0[PDC_NZ];
+    float w0[PDC_NZ], w1[PDC_NZ];
     int i, j;
     for (j = 0; j < PDC_NZ; ++j) {
         w0[j] = (pdc_z_hi[j] - z[j]) * pdc_z_inv_width[j];
+        w1[j] = (z[j] - pdc_z_lo[j]) * pdc_z_inv_width[j];
     }
     for (i = 0; i < PDC_NR; ++i) {
         float hi = 1.0f;
         for (j = 0; j < PDC_NZ; ++j) {
-            hi *= ((i >> (PDC_NZ - 1 - j)) & 1) ? 1.0f - w0[j] : w0[j];
+            hi *= ((i >> (PDC_NZ - 1 - j)) & 1) ? w1[j] : w0[j];
         }
         h[i] = hi;
     }
@@ -129,6 +144,7 @@ static inline void pdc_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* cos_theta3 */
     const float t2 = z[1];  /* sin_theta3 */
+    const float t1_2 = t1 * t2;
     const float p0 = 4.2519683e+03f * x[2];
     const float p1 = 1.1208867e+04f * x[3];
     const float p2 = 1.7154388e+02f * x[6];
@@ -140,10 +156,12 @@ static inline void pdc_control(const float *x, const float *z, float *u)
     const float s0 = p0 - p1 - p2 - p3;
     u[0] = s0 - 5.261258e+01f * x[4] + 5.3673096e+00f * x[5]
            + t1 * (-p6 - p7)
-           + t2 * (p4 - p5);
+           + t2 * (p4 - p5)
+           + t1_2 * (1.1920929e-07f * x[0]);
     u[1] = s0 + 5.3673096e+00f * x[4] - 5.261258e+01f * x[5]
            + t1 * (-p6 + p7)
-           + t2 * (-p4 - p5);
+           + t2 * (-p4 - p5)
+           + t1_2 * (1.1920929e-07f * x[1]);
 }
 
 #endif /* PDC_TSTOOLBOX_PDC_H */
