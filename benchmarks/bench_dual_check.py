@@ -1,4 +1,4 @@
-"""Cost of the Farkas check (`tstoolbox.lmi.certificate.dual_check`) on large infeasible problems.
+"""Cost of the Farkas check (`tstoolbox.lmi.engine.certificate.dual_check`) on large infeasible problems.
 
 Run from the repository root::
 
@@ -23,8 +23,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_lmi import random_model
 
 import tstoolbox as ts
-import tstoolbox.lmi.certificate as certificate
-from tstoolbox.lmi.pipeline import blas_single_thread
+import tstoolbox.lmi.engine.certificate as certificate
+from tstoolbox.lmi.engine.pipeline import blas_single_thread
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -632,7 +632,7 @@ def fair_table(model: ts.TSModel, combos: list[tuple[str, str]], repeat: int) ->
     """
     from tstoolbox.lmi.backends import BACKENDS
     from tstoolbox.lmi.backends.ipm import TARGET_REL
-    from tstoolbox.lmi.certificate import DEFAULT_MARGIN, check_program
+    from tstoolbox.lmi.engine.certificate import DEFAULT_MARGIN, check_program
 
     prog = _capture_program(model)
     y0 = np.concatenate([prog.initial_vector(), [0.0]])
@@ -684,7 +684,7 @@ def fair_table(model: ts.TSModel, combos: list[tuple[str, str]], repeat: int) ->
 
 
 def _single_thread():
-    from tstoolbox.lmi.pipeline import blas_single_thread
+    from tstoolbox.lmi.engine.pipeline import blas_single_thread
 
     return blas_single_thread()
 

@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 from test_soundness_units import A_C, A_D, B_C, B_D, DT, _region  # noqa: E402
 
-import tstoolbox.lmi.pipeline as pipeline  # noqa: E402
+import tstoolbox.lmi.engine.pipeline as pipeline  # noqa: E402
 from tstoolbox import TSModel, pdc_synthesis, verify_pdc  # noqa: E402
 from tstoolbox.lmi.backends import BACKENDS  # noqa: E402
 

@@ -6,8 +6,8 @@ import pytest
 
 from tstoolbox import Disk, InvalidInputError, TSModel, pdc_synthesis, verify_pdc
 from tstoolbox.lmi.backends import BACKENDS, Backend, resolve
-from tstoolbox.lmi.certificate import check_program, dual_check
-from tstoolbox.lmi.program import LMIProgram, bmat
+from tstoolbox.lmi.engine.certificate import check_program, dual_check
+from tstoolbox.lmi.engine.program import LMIProgram, bmat
 
 COMBOS = [
     ("native", "ipm"),
@@ -79,8 +79,8 @@ def test_ipm_reaches_the_same_optimal_margin_as_clarabel():
 def test_tampered_values_fail_the_check():
     model, K = _model()
     c = verify_pdc(model, K, Disk(0, 1.0))
-    from tstoolbox.lmi.program import LMIProgram
-    from tstoolbox.lmi.verify import VerifyPDC
+    from tstoolbox.lmi.engine.program import LMIProgram
+    from tstoolbox.lmi.problems.verify import VerifyPDC
 
     problem = VerifyPDC(model, K, Disk(0, 1.0))
     prog = LMIProgram()

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from tstoolbox.errors import InvalidInputError
-from tstoolbox.lmi.bisect import bisect_certified
+from tstoolbox.lmi.engine.bisect import bisect_certified
 
 
 def oracle(threshold: float, sense: str = "min", inaccurate: tuple[float, float] = (0.0, 0.0)):

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 import tstoolbox as ts
-from tstoolbox.lmi._combine import region_note
+from tstoolbox.lmi.engine.results import region_note
 
 CONT = ts.TSModel.from_vertices([[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]],
                                 [[0.0], [1.0]])

@@ -126,10 +126,10 @@ def test_x0_and_input_bound_respect_the_validity_region() -> None:
 def test_domain_problem_is_solved_in_scaled_states_by_congruence() -> None:
     """DomainProblem states X ⪰ sR, the faces and its bounds with role-carrying data: in scaled
     states (X = T X̃ T, M_j = M̃_j T) every LMI keeps its inertia and the face values are equal."""
-    from tstoolbox.lmi._combine import combos_for
-    from tstoolbox.lmi.domain import DomainProblem
-    from tstoolbox.lmi.program import LMIProgram
-    from tstoolbox.lmi.relaxations import get_relaxation
+    from tstoolbox.lmi.blocks.combine import combos_for
+    from tstoolbox.lmi.blocks.relaxations import get_relaxation
+    from tstoolbox.lmi.engine.program import LMIProgram
+    from tstoolbox.lmi.problems.domain import DomainProblem
 
     model = ts.TSModel.from_vertices(A2, B2, validity=BOX)
     big = ts.domain_synthesis(model, input_bound=15.0, rtol=1e-2)

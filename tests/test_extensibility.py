@@ -8,7 +8,8 @@ import pytest
 import tstoolbox as ts
 from tstoolbox.lmi.backends import BACKENDS, register_backend, resolve
 from tstoolbox.lmi.backends.base import Backend, SolveResult
-from tstoolbox.lmi.relaxations import Combination, Relaxation, get_relaxation, register_relaxation
+from tstoolbox.lmi.blocks.relaxations import get_relaxation, register_relaxation
+from tstoolbox.lmi.engine.relaxation import Combination, Relaxation
 
 A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
 B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
@@ -47,7 +48,7 @@ def test_register_relaxation_by_name():
         assert isinstance(get_relaxation("user-tw"), HalfTW)
         assert ts.pdc_synthesis(MODEL, relaxation="user-tw").certificate.conditions == "user-tw"
     finally:
-        from tstoolbox.lmi.relaxations import RELAXATIONS
+        from tstoolbox.lmi.blocks.relaxations import RELAXATIONS
 
         RELAXATIONS.pop("user-tw")
     with pytest.raises(ts.InvalidInputError, match="Relaxation subclass"):

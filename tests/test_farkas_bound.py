@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 from tstoolbox.lmi.backends import BACKENDS
-from tstoolbox.lmi.certificate import dual_check
-from tstoolbox.lmi.program import LMIProgram
+from tstoolbox.lmi.engine.certificate import dual_check
+from tstoolbox.lmi.engine.program import LMIProgram
 
 SOLVERS = [("native", "clarabel"), ("native", "cvxopt"), ("native", "ipm")]
 

@@ -13,14 +13,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 MAX_LINES = 150
 
-# Functions in modules other engineers edit this session (tstoolbox/lmi/): split in issue 21's
-# move. Each entry must still be over the limit (a stale entry fails the test below).
-ALLOWED = {
-    "tstoolbox/lmi/lqr.py::lqr_then_verify",
-    "tstoolbox/lmi/domain.py::domain_synthesis",
-    "tstoolbox/lmi/bisect.py::bisect_certified",
-    "tstoolbox/lmi/backends/ipm.py::_pdip",
-}
+# Functions allowed over the limit (each must still be over it: a stale entry fails below).
+# Empty since issue 21's floors move split the last four.
+ALLOWED: set[str] = set()
 
 
 def _long_functions() -> dict[str, int]:

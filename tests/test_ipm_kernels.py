@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from tstoolbox.lmi.backends import ipm as ipm_mod
-from tstoolbox.lmi.program import KronAff, LMIProgram
+from tstoolbox.lmi.engine.program import KronAff, LMIProgram
 
 
 def _spd(rng: np.random.Generator, K: int, s: int, cond: float = 1e3) -> np.ndarray:

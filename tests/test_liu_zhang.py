@@ -13,7 +13,7 @@ import pytest
 
 from tstoolbox import TSModel, feasibility_map, pdc_synthesis, verify_pdc
 from tstoolbox.lmi import LiuZhang, Relaxation, Tuan
-from tstoolbox.lmi.program import LMIProgram
+from tstoolbox.lmi.engine.program import LMIProgram
 
 
 def three_rule(a: float, b: float) -> TSModel:

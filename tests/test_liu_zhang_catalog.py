@@ -15,7 +15,7 @@ import pytest
 import scipy.linalg as sla
 
 import tstoolbox as ts
-from tstoolbox.lmi.program import side_diagonal
+from tstoolbox.lmi.engine.program import side_diagonal
 
 S = np.diag([1.0, 30.0])  # x = S x': the second state 30× smaller than the first
 Si = np.linalg.inv(S)
@@ -201,7 +201,7 @@ def test_block_scale_law() -> None:
         side_diagonal(("T", 1), t, 4)
     with pytest.raises(ValueError, match="multiple"):
         side_diagonal("T", t, 3)
-    from tstoolbox.lmi.program import LMIProgram
+    from tstoolbox.lmi.engine.program import LMIProgram
 
     with pytest.raises(ValueError, match="scale must be"):
         LMIProgram().symmetric("X", 3, scale=(("T", 0), ("T", 0)))

@@ -76,7 +76,7 @@ def test_synthesis_lists_its_own_options_and_rejects_before_solving():
 @pytest.mark.parametrize("bad", [dict(backend="mosek"), dict(solver="sedumi"),
                                  dict(backend="picos", solver="scs")])
 def test_bad_backend_or_solver_fails_before_building(bad, monkeypatch):
-    import tstoolbox.lmi.synthesis as syn
+    import tstoolbox.lmi.problems.pdc as syn
 
     def boom(*a, **k):
         raise AssertionError("built a program before checking the options")

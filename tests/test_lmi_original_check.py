@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from tstoolbox import Disk, HalfPlane, TSModel, pdc_synthesis, quadratic_stability, verify_pdc
-from tstoolbox.lmi.scaling import StateScaling
+from tstoolbox.lmi.engine.scaling import StateScaling
 
 _right_invert = StateScaling.invert
 

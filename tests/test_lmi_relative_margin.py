@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from tstoolbox import TSModel, pdc_synthesis
-from tstoolbox.lmi.certificate import DEFAULT_MARGIN
-from tstoolbox.lmi.program import LMIProgram
+from tstoolbox.lmi.engine.certificate import DEFAULT_MARGIN
+from tstoolbox.lmi.engine.program import LMIProgram
 
 
 def three_rule(a: float, b: float) -> TSModel:

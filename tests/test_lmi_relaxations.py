@@ -5,7 +5,7 @@ import pytest
 
 from tstoolbox import InvalidInputError
 from tstoolbox.lmi import NoRelaxation, Polya, TanakaWang, Tuan
-from tstoolbox.lmi.relaxations import get_relaxation
+from tstoolbox.lmi.blocks.relaxations import get_relaxation
 
 
 def _blend(U, h):
@@ -235,7 +235,7 @@ def test_tanaka_ikeda_wang_lmis_are_the_theorem(fire_together, s):
     # the LMIs add_lmis builds, evaluated at a known slack Y, are exactly the theorem's:
     # −Y, Υ_ii + (s−1) Y and Υ_ij + Υ_ji − 2Y (a wrong weight of Y changes these values)
     from tstoolbox.lmi import TanakaIkedaWang
-    from tstoolbox.lmi.program import Aff, LMIProgram
+    from tstoolbox.lmi.engine.program import Aff, LMIProgram
 
     rng = np.random.default_rng(11)
     r, size = 3, 2

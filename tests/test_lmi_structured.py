@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 import tstoolbox as ts
-from tstoolbox.lmi.certificate import _unit_selectors, _unit_term_sizes, check_program
-from tstoolbox.lmi.conditions import add_combination_lmis, region_lmi
-from tstoolbox.lmi.program import Aff, KronAff, LMIProgram, kron_coefficients
-from tstoolbox.lmi.relaxations import TanakaWang, diagonal
+from tstoolbox.lmi.blocks.conditions import add_combination_lmis, region_lmi
+from tstoolbox.lmi.blocks.relaxations import TanakaWang, diagonal
+from tstoolbox.lmi.engine.certificate import _unit_selectors, _unit_term_sizes, check_program
+from tstoolbox.lmi.engine.program import Aff, KronAff, LMIProgram, kron_coefficients
 
 REGIONS = [ts.Disk(0.1, 0.9), ts.HalfPlane(-0.2) & ts.ConicSector(0.7),
            ts.VerticalStrip(-3.0, -0.5)]
@@ -172,7 +172,7 @@ def test_synthesis_program_keeps_no_dense_coefficients() -> None:
 
 
 def test_batched_duplicate_keys_equal_the_reference_key() -> None:
-    from tstoolbox.lmi.conditions import _key, _key_parts
+    from tstoolbox.lmi.blocks.conditions import _key, _key_parts
 
     rng = np.random.default_rng(4)
     arrs = rng.standard_normal((6, 3, 2)) * np.array([1e-13, 1.0, 1e8, 0.0, 3.0, -2.0])[:, None,

@@ -34,8 +34,8 @@ import pytest
 from tstoolbox.errors import SolverError
 from tstoolbox.lmi.backends import BACKENDS
 from tstoolbox.lmi.backends import ipm as ipm_mod
-from tstoolbox.lmi.certificate import DEFAULT_MARGIN, check_program, dual_check
-from tstoolbox.lmi.program import LMIProgram, bmat
+from tstoolbox.lmi.engine.certificate import DEFAULT_MARGIN, check_program, dual_check
+from tstoolbox.lmi.engine.program import LMIProgram, bmat
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 

@@ -1,4 +1,4 @@
-"""The pipeline's second opinion (tstoolbox/lmi/pipeline.py, step 8): with solver="auto", an
+"""The pipeline's second opinion (tstoolbox/lmi/engine/pipeline.py, step 8): with solver="auto", an
 answer that is still "inaccurate" is solved once more by another solver and the better-ranked
 verdict is kept; a solver the user names is used alone.
 
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tstoolbox import Premise, SolveOptions, TSModel, pdc_synthesis
-from tstoolbox.lmi.pipeline import SECOND_OPINION
+from tstoolbox.lmi.engine.pipeline import SECOND_OPINION
 
 A = np.array([[[-0.44, -1.17], [1.74, -0.5]], [[0.33, -0.26], [1.58, 1.32]]])
 B = np.array([[[0.0], [0.63]], [[0.0], [-2.2]]])

@@ -13,8 +13,8 @@ import pytest
 
 from tstoolbox import TSModel, pdc_synthesis, verify_pdc
 from tstoolbox.lmi.backends import BACKENDS
-from tstoolbox.lmi.certificate import dual_check
-from tstoolbox.lmi.program import LMIProgram
+from tstoolbox.lmi.engine.certificate import dual_check
+from tstoolbox.lmi.engine.program import LMIProgram
 
 # (backend, solver) pairs of every back end that is installed here
 COMBOS = [(b, s) for b in ("native", "cvxpy", "picos") for s in BACKENDS[b].solvers

@@ -22,8 +22,8 @@ import tstoolbox as ts
 from tstoolbox import HalfPlane, SolveOptions, TSModel, max_decay_rate, pdc_synthesis, verify_pdc
 from tstoolbox.lmi.backends import BACKENDS
 from tstoolbox.lmi.backends.base import Backend, SolveResult
-from tstoolbox.lmi.certificate import verdict
-from tstoolbox.lmi.synthesis import PDCSynthesis
+from tstoolbox.lmi.engine.certificate import verdict
+from tstoolbox.lmi.problems.pdc import PDCSynthesis
 
 #: xdot = a x + b u, vertices (a, b) = (1, 1), (1.5, 1.2) (the issue's repro)
 REPRO = TSModel.from_vertices([[[1.0]], [[1.5]]], [[[1.0]], [[1.2]]])
@@ -57,7 +57,7 @@ def test_a_normalization_dual_is_no_part_of_a_proof() -> None:
     |M| ≤ 10³. The solver's duals "prove" infeasibility only through the normalization (its
     constant −10³ pays for the 10⁴ of the x0 LMI); the conditions without it are feasible
     (X = 10⁴, M = −2·10⁴), so the verdict must not be "infeasible"."""
-    from tstoolbox.lmi.program import LMIProgram, bmat
+    from tstoolbox.lmi.engine.program import LMIProgram, bmat
 
     prog = LMIProgram()
     X = prog.symmetric("X", 1)
@@ -70,7 +70,7 @@ def test_a_normalization_dual_is_no_part_of_a_proof() -> None:
     res = BACKENDS["native"].solve(prog, "clarabel")
     v = verdict(prog, res, 1e-7)
     assert v.status == "inaccurate", v.message
-    from tstoolbox.lmi.certificate import check_program
+    from tstoolbox.lmi.engine.certificate import check_program
 
     checks, _ = check_program(prog, prog.vector({"X": [[1e4]], "M": [[-2e4]]}), 1e-7)
     assert all(c.satisfied for c in checks)  # the point (normalizations are not judged)
@@ -149,7 +149,7 @@ def test_a_bound_truncated_solve_is_widened_never_infeasible(monkeypatch) -> Non
     x_bound = 1.01 the normalization I ⪯ X ⪯ 1.01 I excludes every solution. That is never
     "infeasible" (normalizations are no part of a proof): without the widened re-solve it is
     "inaccurate", with it (default) "feasible"."""
-    import tstoolbox.lmi.pipeline as pipeline
+    import tstoolbox.lmi.engine.pipeline as pipeline
 
     A1 = np.array([[-1.0, 10.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]])
     A2 = A1.copy()
@@ -197,7 +197,7 @@ def test_a_bare_infeasible_claim_proves_nothing(duals: str) -> None:
     opts = SolveOptions(backend=be, solver="clarabel")
     c = verify_pdc(REPRO, np.full((2, 1, 1), -5.0), HalfPlane(100.0), options=opts)
     assert c.status == "inaccurate" and (c.dual is None or not c.dual.passed), c.summary()
-    from tstoolbox.lmi.program import LMIProgram
+    from tstoolbox.lmi.engine.program import LMIProgram
 
     prog = LMIProgram()
     X = prog.symmetric("X", 1)
@@ -228,7 +228,7 @@ def test_bracket_status_needs_a_passed_dual_check() -> None:
     it got there) is "inaccurate" to a bisection; with the passed check it stays a proof."""
     import dataclasses
 
-    from tstoolbox.lmi._combine import bracket_status
+    from tstoolbox.lmi.engine.results import bracket_status
 
     c = verify_pdc(REPRO, np.full((2, 1, 1), -5.0), HalfPlane(100.0))
     assert c.status == "infeasible" and c.dual is not None and c.dual.passed, c.summary()

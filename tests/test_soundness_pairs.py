@@ -1,7 +1,7 @@
 """Soundness of the combination rules (issue 30, items 1 and 7): which pairs ``(i, j)`` are
 dropped as implied by the diagonal conditions.
 
-The rule (``tstoolbox.lmi._combine.implied_pairs``) is exact: a pair is implied only when every
+The rule (``tstoolbox.lmi.blocks.combine.implied_pairs``) is exact: a pair is implied only when every
 cross-data product ``(S_i − S_j)(K_i − K_j)`` is exactly zero (analysis) or every cross-data
 stack is identical (synthesis). The tests here
 
@@ -28,8 +28,8 @@ import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
 from tstoolbox import TSModel, hinf_analysis, hinf_synthesis, pdc_synthesis, verify_pdc
-from tstoolbox.lmi._combine import combos_for, implied_pairs
-from tstoolbox.lmi.relaxations import get_relaxation
+from tstoolbox.lmi.blocks.combine import combos_for, implied_pairs
+from tstoolbox.lmi.blocks.relaxations import get_relaxation
 
 
 # ---------------------------------------------------------------- independent exact reference

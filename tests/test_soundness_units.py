@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from tstoolbox import Disk, HalfPlane, TSModel, pdc_synthesis, quadratic_stability, verify_pdc
-from tstoolbox.lmi.problem import StateData
-from tstoolbox.lmi.scaling import choose_unit_scaling
+from tstoolbox.lmi.engine.problem import StateData
+from tstoolbox.lmi.engine.scaling import choose_unit_scaling
 
 A_C = np.array([[[0.0, 1.0], [2.0, -1.0]], [[0.0, 1.0], [-1.0, -1.0]]])
 B_C = np.array([[[0.0], [1.0]], [[0.0], [0.5]]])

@@ -178,8 +178,8 @@ def test_bounded_synthesis_is_scaled_by_congruence(x0_kind):
     """With x0, input/output bounds and a validity region the problem is solved in scaled states
     (x = T x̃): every solved LMI is congruent to the original one — each LMI's inertia and the
     face values h_kᵀ X h_k are the same at corresponding values — so the verdict is the same."""
-    from tstoolbox.lmi.program import LMIProgram
-    from tstoolbox.lmi.synthesis import PDCSynthesis
+    from tstoolbox.lmi.engine.program import LMIProgram
+    from tstoolbox.lmi.problems.pdc import PDCSynthesis
 
     base = _random_model(7, r=2, n=3, dt=0.1)
     model = TSModel.from_vertices(base.A, base.B, C=np.array([[1.0, 0.0, 0.0]]), dt=0.1,

@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 
 import tstoolbox as ts
-from tstoolbox.lmi.hinf import frozen_hinf_norms
+from tstoolbox.lmi.problems.hinf import frozen_hinf_norms
 
 RTOL = 1e-6
 #: the variants also solved outside the feasibility boundary (infeasible solves cost most: the

@@ -8,7 +8,7 @@ eigenvalues of ``A`` lie in ``D`` iff there is ``X ≻ 0`` with
 
 The LMI is affine in ``A`` for fixed ``X``, so one ``X`` that works at every vertex of a polytope
 works on its convex hull (quadratic D-stability). It is built once, generically, from ``(L, M)``
-(see [`tstoolbox.lmi.conditions.region_lmi`][tstoolbox.lmi.conditions.region_lmi]); an intersection
+(see [`tstoolbox.lmi.blocks.conditions.region_lmi`][tstoolbox.lmi.blocks.conditions.region_lmi]); an intersection
 ``D1 & D2`` has the block-diagonal matrices ``(diag(L1, L2), diag(M1, M2))`` and is handled part by
 part.
 

@@ -1,7 +1,7 @@
 """LMI analysis and design for TS models: regions, PDC verification and synthesis, LQR-then-verify.
 
 Everything returns a checked [`Certificate`][tstoolbox.Certificate] (see
-[`tstoolbox.lmi.certificate`][tstoolbox.lmi.certificate]).
+[`tstoolbox.lmi.engine.certificate`][tstoolbox.lmi.engine.certificate]).
 
 Examples
 --------
@@ -22,24 +22,7 @@ from __future__ import annotations
 
 from .._exports import public_names as _public_names
 from .backends import Backend
-from .bisect import BisectionResult, bisect_certified
-from .certificate import Certificate, DualCheck, LMICheck
-from .decay import DecayRateResult, max_decay_rate, min_disk_radius
-from .domain import DomainDesign, DomainOfAttraction, domain_of_attraction, domain_synthesis
-from .fuzzy_lyapunov import FuzzyLyapunovDesign, FuzzyLyapunovSynthesis, fuzzy_lyapunov_synthesis
-from .hinf import HinfResult, hinf_analysis, hinf_synthesis
-from .lqr import LQRVerifyResult, lqr_then_verify
-from .nonquadratic import NonQuadraticDesign, NonQuadraticSynthesis, nonquadratic_synthesis
-from .observer import (
-    ObserverDesign,
-    OutputFeedbackDesign,
-    observer_synthesis,
-    output_feedback_synthesis,
-)
-from .options import SolveOptions
-from .pipeline import Solution, solve_problem
-from .problem import Problem, StateData
-from .relaxations import (
+from .blocks.relaxations import (
     LiuZhang,
     NoRelaxation,
     Polya,
@@ -49,8 +32,30 @@ from .relaxations import (
     Tuan,
     register_relaxation,
 )
-from .stability import quadratic_stability
-from .synthesis import PDCDesign, pdc_synthesis
-from .verify import verify_pdc
+from .engine.bisect import BisectionResult, bisect_certified
+from .engine.certificate import Certificate, DualCheck, LMICheck
+from .engine.options import SolveOptions
+from .engine.pipeline import Solution, solve_problem
+from .engine.problem import Problem, StateData
+from .problems.decay import DecayRateResult, max_decay_rate, min_disk_radius
+from .problems.domain import (
+    DomainDesign,
+    DomainOfAttraction,
+    domain_of_attraction,
+    domain_synthesis,
+)
+from .problems.fuzzy_lyapunov import (
+    FuzzyLyapunovDesign,
+    FuzzyLyapunovSynthesis,
+    fuzzy_lyapunov_synthesis,
+)
+from .problems.hinf import HinfResult, hinf_analysis, hinf_synthesis
+from .problems.lqr_verify import LQRVerifyResult, lqr_then_verify
+from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticSynthesis, nonquadratic_synthesis
+from .problems.observer import ObserverDesign, observer_synthesis
+from .problems.output_feedback import OutputFeedbackDesign, output_feedback_synthesis
+from .problems.pdc import PDCDesign, pdc_synthesis
+from .problems.stability import quadratic_stability
+from .problems.verify import verify_pdc
 
 __all__ = _public_names(globals(), __name__)

@@ -1,142 +1,18 @@
-"""Quadratic (D-)stability of the open loop ``Σ h_i A_i`` (Chilali & Gahinet 1996).
+"""Deprecated import location (issue 21): moved to `tstoolbox.lmi.blocks.conditions`, `tstoolbox.lmi.engine.inputs`, `tstoolbox.lmi.problems.stability`.
 
-Conditions — one common ``X ≻ 0`` (``P = X⁻¹``, ``V(x) = xᵀ P x``) with the region LMI at every
-vertex:
-
-    X ≻ 0,   L ⊗ X + M ⊗ (A_i X) + Mᵀ ⊗ (A_i X)ᵀ ≺ 0,   i = 0 … r−1
-
-(unit disk: ``[[−X, A_i X], [X A_iᵀ, −X]] ≺ 0`` ⇔ ``A_i X A_iᵀ ≺ X``; left half-plane:
-``A_i X + X A_iᵀ ≺ 0``). The LMI is affine in ``A``, so it holds for every convex combination
-``Σ h_i A_i``, also time-varying. ``X ⪯ I`` normalizes (the conditions are homogeneous).
+Kept for one release; importing it raises a DeprecationWarning.
 """
 
 from __future__ import annotations
 
-import time
-from typing import Any
+import warnings
 
-import numpy as np
-
-from ..regions import Region, as_region, stability_note
-from ..tsmodel import TSModel
-from .certificate import Certificate
-from .conditions import add_combination_lmis
-from .options import SolveOptions, merge_options
-from .pipeline import solve_problem
-from .problem import Problem, StateData
-from .program import Aff, LMIProgram
-from .relaxations import diagonal
-from .scaling import lyapunov_hint
+from .blocks.conditions import lyapunov_variable
+from .engine.inputs import check_model
+from .problems.stability import QuadraticStability, quadratic_stability
 
 __all__ = ["QuadraticStability", "check_model", "lyapunov_variable", "quadratic_stability"]
 
-
-def check_model(model: Any, name: str = "model") -> TSModel:
-    """``model`` if it is a TSModel, else a clear error."""
-    from ..errors import InvalidInputError
-
-    if not isinstance(model, TSModel):
-        raise InvalidInputError(
-            f"{name} must be a tstoolbox.TSModel (e.g. TSModel.from_vertices(A, B, dt=...)); "
-            f"received {type(model).__name__}."
-        )
-    return model
-
-
-def lyapunov_variable(prog: LMIProgram, n: int) -> Aff:
-    """The common ``X ≻ 0`` with the normalization ``X ⪯ I`` (homogeneous conditions)."""
-    X = prog.symmetric("X", n, scale=("T", "T"))
-    prog.add("X > 0", -X, "strict", "X ≻ 0")
-    prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
-    prog.initial["X"] = 0.5 * np.eye(n)
-    return X
-
-
-class QuadraticStability(Problem):
-    """Common ``X ≻ 0`` with the region LMI at every open-loop vertex."""
-
-    name = "quadratic_stability"
-
-    def __init__(self, model: TSModel, region: Region | None) -> None:
-        self.model = check_model(model)
-        self.region = as_region(region, self.model.is_discrete)
-        # D-stability of any region may be asked; whether it is a stability certificate is
-        # stated by the shared rule (issue 30)
-        self.region_note = stability_note(self.region, self.model.is_discrete)
-        self.conditions = "vertex"
-        self.time_scalable = True  # c times the same LMIs at the same X
-        self._data = StateData(self.model)
-        self._dropped = 0
-
-    def data(self) -> StateData:
-        return self._data
-
-    def build(self, prog: LMIProgram, d: StateData) -> None:
-        X = lyapunov_variable(prog, d.n)
-        self._dropped = add_combination_lmis(prog, self.region, X, diagonal(d.r), d.A, d.B,
-                                             region_scale=d.region_scale)
-
-    def description(self) -> str:
-        r = self.model.n_vertices
-        dup = f" ({self._dropped} duplicate vertices dropped)" if self._dropped else ""
-        return (
-            f"Common X ≻ 0 with the region LMI L⊗X + M⊗(A_i X) + Mᵀ⊗(A_i X)ᵀ ≺ 0 at the {r} "
-            f"vertices{dup}; the LMI is affine in A, so it holds for every convex combination "
-            "Σ h_i A_i"
-        )
-
-    def scaling_hint(self, d: StateData) -> np.ndarray | None:
-        return lyapunov_hint(d.A[0], d.is_discrete)
-
-
-def quadratic_stability(
-    model: TSModel,
-    region: Region | None = None,
-    *,
-    options: SolveOptions | None = None,
-    **solve_options: Any,
-) -> Certificate:
-    """Quadratic D-stability of the open loop ``Σ h_i A_i``: one ``X ≻ 0`` for all vertices.
-
-    Conditions (Chilali & Gahinet 1996; for a polytope the LMI is affine in ``A``):
-
-        X ≻ 0,   L ⊗ X + M ⊗ (A_i X) + Mᵀ ⊗ (A_i X)ᵀ ≺ 0,   i = 0 … r−1
-
-    Feasible ⇒ the eigenvalues of every frozen ``Σ h_i A_i`` lie in ``region``. Only when
-    ``region`` is inside the stability region of the model's time domain (decided by
-    ``model.dt``; ``tstoolbox.regions.stability_note``) is ``V = xᵀ X⁻¹ x`` a
-    common Lyapunov function, for every (also time-varying) membership; otherwise the
-    certificate proves no stability, and its message says so (e.g. ``Disk(-0.3, 0.5)`` on a
-    continuous model reaches ``Re s = 0.2``).
-
-    Parameters
-    ----------
-    model : TSModel
-    region : Region, optional
-        Default: ``Disk(0, 1)`` for discrete models, ``HalfPlane(0)`` for continuous ones.
-    options : SolveOptions, optional
-        How to solve and check (back end, solver, margin, scaling, verbosity, settings).
-    **solve_options
-        Shorthands for the fields of [SolveOptions][tstoolbox.SolveOptions] (``backend``,
-        ``solver``, ``margin``, ``scaling``, ``verbose``, ``solver_settings``); they override
-        ``options``. Any other keyword raises ``InvalidInputError`` naming it.
-
-    Returns
-    -------
-    Certificate
-        ``conditions == "vertex"``. ``X``/``P`` are in the original coordinates.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from tstoolbox import TSModel, quadratic_stability, Disk
-    >>> m = TSModel.from_vertices([[[0.5, 0.2], [0.0, 0.4]], [[0.6, 0.0], [0.1, 0.3]]],
-    ...                           np.zeros((2, 1)), dt=0.1)
-    >>> quadratic_stability(m).status
-    'feasible'
-    >>> quadratic_stability(m, Disk(0, 0.5)).status
-    'infeasible'
-    """
-    t0 = time.perf_counter()
-    opts = merge_options(quadratic_stability, options, solve_options)
-    return solve_problem(QuadraticStability(model, region), opts, t_start=t0).certificate
+warnings.warn("tstoolbox.lmi.stability is deprecated: import from "
+              "tstoolbox.lmi.blocks.conditions, tstoolbox.lmi.engine.inputs, tstoolbox.lmi.problems.stability (moved in issue 21)",
+              DeprecationWarning, stacklevel=2)

@@ -5,7 +5,7 @@ Every back end receives the same `LMIProgram` and solves
     maximize t   s.t.   F_k(y) + t I ⪯ 0  (strict LMIs),   G_k(y) ⪯ 0  (the others),   t ≤ t_cap,
 
 returning the stacked decision vector. Verdicts are never taken from the solver: the
-certificate ([`tstoolbox.lmi.certificate`][tstoolbox.lmi.certificate]) rebuilds every LMI from the
+certificate ([`tstoolbox.lmi.engine.certificate`][tstoolbox.lmi.engine.certificate]) rebuilds every LMI from the
 returned numbers.
 """
 
@@ -17,7 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from ..program import LMIProgram, StandardForm
+from ..engine.program import LMIProgram, StandardForm
+from .settings import validate_settings
 
 __all__ = ["Backend", "Equilibrated", "SolveResult", "equilibrate"]
 
@@ -84,8 +85,6 @@ class Backend(ABC):
         keyword parameters, ``clarabel.DefaultSettings`` fields, CVXOPT/SCS options, picos
         option names); back ends for other solvers may override this.
         """
-        from .settings import validate_settings
-
         validate_settings(self.name, solver, settings)
 
     def __repr__(self) -> str:
@@ -128,7 +127,7 @@ def equilibrate(sf: StandardForm) -> Equilibrated:
     Examples
     --------
     >>> import numpy as np
-    >>> from tstoolbox.lmi.program import LMIProgram
+    >>> from tstoolbox.lmi.engine.program import LMIProgram
     >>> prog = LMIProgram(); X = prog.symmetric("X", 1)
     >>> prog.add("big", 1e11 * X); prog.add("small", -1e-10 * X)
     >>> np.log10(equilibrate(prog.standard_form()).sigma).round(6).tolist()

@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from ...errors import SolverError
-from ..program import LMIProgram
+from ..engine.program import LMIProgram
 from .base import Backend, SolveResult, equilibrate
 from .settings import require
 

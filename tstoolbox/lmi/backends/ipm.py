@@ -65,7 +65,7 @@ from scipy.linalg.lapack import dpotrf as _potrf
 from scipy.linalg.lapack import dtrtri as _trtri
 
 from ...errors import SolverError
-from ..program import LMIProgram
+from ..engine.program import LMIProgram
 
 __all__ = ["IPMResult", "available_memory", "estimate_memory", "ipm_solve"]
 
@@ -694,6 +694,38 @@ def _chol_all(Ss: list[np.ndarray]) -> list[np.ndarray] | None:
 
 
 # ------------------------------------------------------------------------------- the solver
+def _schur(groups, Xs, Lzs, Rxs, N, t_idx, use_tau):
+    """The Schur complement ``M`` (N × N) of `_pdip`'s Newton system at the iterate ``(Xs, Zs)``
+    (Cholesky factors ``Lzs`` of Z, ``Rxs`` of X), with the rows of ``t`` and ``u``; also the
+    ``Z⁻¹`` and inverse factors the search directions reuse."""
+    M = np.zeros(N * N)
+    Zinv, Lzis = [], []
+    row_t = np.zeros(N)
+    row_u = np.zeros(N)
+    for g, X, Lz, Rx in zip(groups, Xs, Lzs, Rxs, strict=True):
+        Lzi = _tri_inv(Lz)
+        Zi = np.swapaxes(Lzi, 1, 2) @ Lzi
+        Zinv.append(Zi)
+        Lzis.append(Lzi)
+        g.schur_vars(X, Zi, Lzi, Rx, M)
+        WR = _sym(X @ Zi)
+        if np.any(g.wt):
+            g.op(g.wt[:, None, None] * WR, row_t, t_idx, use_tau)
+        if use_tau and np.any(g.wu):
+            g.op(g.wu[:, None, None] * WR, row_u, t_idx, use_tau)
+    M = M.reshape(N, N)
+    M[t_idx, :] += row_t
+    M[: t_idx, t_idx] += row_t[: t_idx]
+    if use_tau:
+        M[t_idx + 1, :] += row_u
+        M[: t_idx, t_idx + 1] += row_u[: t_idx]
+    else:
+        M[t_idx + 1, :] = 0.0
+        M[:, t_idx + 1] = 0.0
+        M[t_idx + 1, t_idx + 1] = 1.0
+    return M, Zinv, Lzis
+
+
 def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, infeasible_tol,
           max_iter, early_stop, deadline, verbose, label):
     """Path following from the strictly feasible ``y``; returns (status, reason, y, Xs, it)."""
@@ -758,31 +790,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 Rxs = [np.linalg.cholesky(X) for X in Xs]
             if Lzs is None:
                 Lzs = [np.linalg.cholesky(Z) for Z in Zs]
-            M = np.zeros(N * N)
-            Zinv, Lzis = [], []
-            row_t = np.zeros(N)
-            row_u = np.zeros(N)
-            for g, X, Lz, Rx in zip(groups, Xs, Lzs, Rxs, strict=True):
-                Lzi = _tri_inv(Lz)
-                Zi = np.swapaxes(Lzi, 1, 2) @ Lzi
-                Zinv.append(Zi)
-                Lzis.append(Lzi)
-                g.schur_vars(X, Zi, Lzi, Rx, M)
-                WR = _sym(X @ Zi)
-                if np.any(g.wt):
-                    g.op(g.wt[:, None, None] * WR, row_t, t_idx, use_tau)
-                if use_tau and np.any(g.wu):
-                    g.op(g.wu[:, None, None] * WR, row_u, t_idx, use_tau)
-            M = M.reshape(N, N)
-            M[t_idx, :] += row_t
-            M[: t_idx, t_idx] += row_t[: t_idx]
-            if use_tau:
-                M[t_idx + 1, :] += row_u
-                M[: t_idx, t_idx + 1] += row_u[: t_idx]
-            else:
-                M[t_idx + 1, :] = 0.0
-                M[:, t_idx + 1] = 0.0
-                M[t_idx + 1, t_idx + 1] = 1.0
+            M, Zinv, Lzis = _schur(groups, Xs, Lzs, Rxs, N, t_idx, use_tau)
             d = np.sqrt(np.maximum(np.diagonal(M), 1e-300))
             try:
                 M /= d[:, None]  # equilibrated in place (no N × N temporaries)
@@ -898,7 +906,7 @@ def ipm_solve(
     Examples
     --------
     >>> import numpy as np
-    >>> from tstoolbox.lmi.program import LMIProgram
+    >>> from tstoolbox.lmi.engine.program import LMIProgram
     >>> prog = LMIProgram()
     >>> X = prog.symmetric("X", 2)
     >>> A = np.array([[0.5, 1.0], [0.0, 0.3]])

@@ -14,9 +14,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from ...errors import SolverError
-from ..program import LMIProgram
-from ..svec import svec_len, unsvec_blocks
+from ..engine.program import LMIProgram
+from ..engine.svec import svec_len, unsvec_blocks
 from .base import Backend, SolveResult, equilibrate
+from .ipm import ipm_solve
 from .settings import require
 
 __all__ = ["NativeBackend"]
@@ -57,8 +58,6 @@ class NativeBackend(Backend):
         return method(program, verbose, dict(settings or {}))
 
     def _ipm(self, program: LMIProgram, verbose: bool, settings: dict) -> SolveResult:
-        from .ipm import ipm_solve
-
         try:
             out = ipm_solve(program, y0=program.initial_vector(), verbose=verbose, **settings)
         except TypeError as exc:  # an unknown setting

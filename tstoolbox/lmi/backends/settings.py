@@ -25,11 +25,13 @@ tstoolbox.errors.InvalidInputError: solver_settings: 'maxiter' is not a setting 
 from __future__ import annotations
 
 import difflib
+import importlib
 import inspect
 import math
 from typing import Any
 
 from ...errors import InvalidInputError, SolverError
+from .ipm import ipm_solve
 
 __all__ = ["SOLVER_MODULES", "require", "solver_keys", "validate_settings"]
 
@@ -50,8 +52,6 @@ _SCS = {"max_iters": int, "eps_abs": float, "eps_rel": float, "eps_infeas": floa
 
 def require(module: str, solver: str) -> Any:
     """Import ``module`` for ``solver``, or raise SolverError saying how to install it."""
-    import importlib
-
     try:
         return importlib.import_module(module)
     except ImportError as exc:
@@ -63,8 +63,6 @@ def require(module: str, solver: str) -> Any:
 
 
 def _ipm_types() -> dict[str, type]:
-    from .ipm import ipm_solve
-
     out: dict[str, type] = {}
     for p in inspect.signature(ipm_solve).parameters.values():
         if p.kind != p.KEYWORD_ONLY or p.name in ("y0", "verbose"):

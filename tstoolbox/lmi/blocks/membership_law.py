@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import as_finite_array
-from ..errors import InvalidInputError
+from ..._validation import as_finite_array
+from ...errors import InvalidInputError
 
 __all__ = ["MembershipLaw"]
 

@@ -1,0 +1,145 @@
+"""Bounds on decision variables: the norm-bound LMI, the one default-bound rule and the
+names of the bounds a user gave (moved out of ``_combine`` and ``synthesis``, issue 21).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..._validation import as_positive_scalar
+from ...errors import InvalidInputError
+from ...tsmodel import TSModel
+from ..engine.problem import StateData
+from ..engine.program import Aff, bmat
+from ..engine.scaling import choose_unit_scaling
+
+__all__ = ["BOUND_FACTOR", "canonical_inputs", "default_bound", "default_bound_value", "norm_bound", "user_bounds"]
+
+
+def user_bounds(r: int, max_gain: Any, m_bound: Any) -> dict[str, str]:
+    """The bounds a user gave to [pdc_synthesis][tstoolbox.pdc_synthesis], by the name of the
+    LMIs that state them (``max_gain``: ``X ⪰ I`` and ``‖M_i‖₂ ≤ k̄``; else a given
+    ``m_bound``). An "infeasible" whose Farkas proof uses one names it; the default
+    ``m_bound`` is a normalization and never appears."""
+    if max_gain is not None:
+        kb = float(max_gain)
+        gb = f"‖K_i‖₂ ≤ {kb:g} through X ⪰ I and ‖M_i‖₂ ≤ {kb:g} (max_gain)"
+        return {"normalization X >= I": gb, **{f"gain bound M{j}": gb for j in range(r)}}
+    if m_bound is not None:
+        return {f"M bound M{j}": f"‖M_j‖₂ ≤ {float(m_bound):g} (m_bound)" for j in range(r)}
+    return {}
+
+
+def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
+    """``[[b I, G M̃], [(G M̃)ᵀ, b R]] ⪰ 0`` (``G = diag(s)``; ``R = I``: ``‖G M̃‖₂ ≤ b``) in the
+    congruent, balanced form ``[[μ b G⁻², M̃], [M̃ᵀ, (b/μ) R]]`` (congruence by
+    ``diag(√μ G⁻¹, I/√μ)``, ``μ`` the geometric mean of ``s`` times the square root of that of
+    ``diag R``); with ``G = I``, ``R = I`` exactly the plain form. With ``s`` the input scaling of the solve (``M = S M̃``) it bounds the original
+    ``M``; ``R`` a role-``"X"`` matrix (``R = I`` in the original states: ``T⁻²``) keeps it
+    congruent under a state scaling.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.engine.program import LMIProgram
+    >>> prog = LMIProgram(); M = prog.full("M", 1, 1)
+    >>> norm_bound(M, 2.0, np.array([10.0]), np.eye(1)).value(np.array([0.1]))
+    array([[0.2, 0.1],
+           [0.1, 0.2]])
+    """
+    mu = float(np.exp(np.mean(np.log(s)))) if s.size else 1.0
+    # balance the state side as well: with R = T⁻² (x = T x̃, T of any magnitude — an x0 set
+    # of size 10⁶ is solved in states of that size) the plain form spans the decades of T²
+    dg = np.diag(np.asarray(R, dtype=float))
+    if dg.size and np.all(dg > 0) and np.all(np.isfinite(dg)):
+        mu *= float(np.exp(0.5 * np.mean(np.log(dg))))
+    return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
+
+
+#: The default bound on a gain-side decision matrix is this many times its natural size.
+BOUND_FACTOR = 1e3
+
+
+def default_bound_value(A: np.ndarray, G: np.ndarray, *, unit: float = 1.0,
+                        x_scale: float = 1.0) -> float:
+    """The one default well-posedness bound of the toolbox: ``10³ · max(unit, ‖A‖/‖G‖) · x̄``.
+
+    ``A`` (r, n, n) are the vertex matrices, ``G`` the vertex stacks multiplying the bounded
+    decision matrix (``B S₀`` for ``M_j = K_j X`` in canonical input units ``S₀``; ``Cᵀ`` for an
+    observer's ``N_i = P L_i``), ``‖·‖`` the largest spectral norm over the vertices.
+    ``‖A‖/‖G‖`` is the size of a gain that moves the poles by ``‖A‖``, ``unit`` the canonical
+    unit of a gain (1 in canonical input units; ``1/c₀`` for a rate in canonical time units
+    ``c₀``) and ``x_scale`` the size of the Lyapunov-type matrix the gain multiplies — 1 under
+    the normalization ``X ⪯ I`` of a homogeneous problem, the bound ``x̄`` of ``X ⪯ x̄ I``
+    otherwise (``x̄ ∝ |x0|²`` for an x0 set) — so that ``K = M X⁻¹`` has the same room in every
+    case, and the bound scales as ``X`` does when the problem does (``x0 → c x0``:
+    ``X, M → c² X, c² M``).
+
+    The bound is no part of any theorem: the front ends add it as a ``"normalization"`` LMI
+    (reported, not required by "feasible", and its dual is never part of a Farkas proof — see
+    ``tstoolbox.lmi.engine.certificate.DualCheck``). A bound the *user* gives is part of the problem
+    as stated: a checked non-strict LMI, and an "infeasible" that uses it names it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> default_bound_value(np.array([[[2.0]]]), np.array([[[0.5]]]), x_scale=10.0)
+    40000.0
+    """
+    a = float(np.linalg.norm(A, 2, axis=(1, 2)).max()) if np.size(A) else 0.0
+    g = max(float(np.linalg.norm(G, 2, axis=(1, 2)).max()) if np.size(G) else 0.0, 1e-300)
+    ratio = a / g
+    value = BOUND_FACTOR * max(float(unit), ratio) * float(x_scale)
+    if not (np.isfinite(value) and value > 0):
+        raise InvalidInputError(
+            f"no default bound on the gain-side decision matrices: the data give "
+            f"‖A‖ = {a:g}, ‖G‖ = {g:g}, unit = {unit!r}, x_scale = {x_scale!r} (expected finite, "
+            "positive); pass the bound explicitly.")
+    return value
+
+
+def default_bound(model: TSModel, bound: Any, name: str,
+                  x_scale: float = 1.0) -> tuple[float, np.ndarray]:
+    """``(b̄, w)``: the bound on ``‖diag(w) M‖₂`` of an input-side decision matrix ``M``.
+
+    Given (``bound`` not None): ``b̄ = bound`` on ``‖M‖₂`` (``w = 1``). Default: in the model's
+    canonical input units ``S₀`` ([choose_unit_scaling][tstoolbox.lmi.engine.scaling.choose_unit_scaling],
+    ``S₀ = I`` for data of ordinary size), ``‖S₀⁻¹ M‖₂ ≤ 10³ · max(1, ‖A‖/‖B S₀‖) · x_scale``
+    (`default_bound_value`), so that ``B × 10^k`` (``M × 10^−k``) gives the same bound;
+    ``‖A‖/‖B‖`` does not change with time units. ``x_scale``: the bound of ``X`` the gain
+    multiplies (1 under ``X ⪯ I``).
+    """
+    if bound is not None:
+        return as_positive_scalar(bound, name), np.ones(model.n_inputs)
+    unit = choose_unit_scaling(StateData(model), inputs=True, time=False)
+    s0 = np.ones(model.n_inputs) if unit is None or unit.inputs is None else unit.inputs
+    return default_bound_value(model.A, model.B * s0, x_scale=x_scale), 1.0 / s0
+
+
+def canonical_inputs(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Canonical input units ``s₀`` (powers of ten) of vertex data ``A`` (r, n, n), ``B``
+    (r, n, m): ``s₀_l = 10^(−k_l)``, ``k_l = round(log10(max_i ‖B_i e_l‖ / max_i ‖A_i‖₂))``.
+
+    Unlike the units of a solve ([choose_unit_scaling][tstoolbox.lmi.engine.scaling.choose_unit_scaling],
+    which leaves data within `DECADES` of unit size alone) there is no threshold, so ``B × 10^k``
+    gives exactly ``s₀ × 10^−k`` for every ``k``: a default bound stated on ``S₀⁻¹ M`` is the
+    same constraint in every input unit (``M × 10^−k``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> canonical_inputs(np.eye(2)[None], np.array([[[1e10, 1.0], [0.0, 20.0]]])).tolist()
+    [1e-10, 0.1]
+    """
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    m = B.shape[-1]
+    a = float(np.linalg.norm(A, 2, axis=(1, 2)).max()) if A.size else 0.0
+    b = np.linalg.norm(B, axis=1).max(axis=0) if m else np.zeros(0)
+    if m == 0 or not (a > 0 and np.isfinite(a)):
+        return np.ones(m)
+    ok = (b > 0) & np.isfinite(b)
+    k = np.zeros(m)
+    k[ok] = np.round(np.log10(b[ok] / a))
+    return 10.0 ** -k

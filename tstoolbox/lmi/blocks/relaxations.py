@@ -1,0 +1,521 @@
+"""Relaxations: sufficient LMI conditions for ``Σ_i Σ_j h_i h_j Υ_ij ≺ 0`` for all memberships.
+
+With the PDC law ``u = Σ_j h_j K_j x`` the closed loop is ``Σ_i Σ_j h_i h_j (A_i + B_i K_j)``
+and, because the region LMI
+([`tstoolbox.lmi.blocks.conditions.region_lmi`][tstoolbox.lmi.blocks.conditions.region_lmi]) is affine in the
+closed-loop matrix for fixed ``X``, the region LMI of the blended closed loop equals
+``Σ_i Σ_j h_i h_j Υ_ij`` with
+
+    Υ_ij = L ⊗ X + M ⊗ (A_i X + B_i M_j) + Mᵀ ⊗ (A_i X + B_i M_j)ᵀ,   M_j = K_j X
+
+(``Σ_ij h_i h_j = 1`` carries the ``L ⊗ X`` term). Each relaxation lists weighted combinations
+``Σ w_ij Υ_ij ≺ 0``; every combination becomes one LMI per region part.
+
+* ``"none"`` — ``Υ_ij ≺ 0`` for all ``i, j`` (r² LMIs; Wang, Tanaka & Griffin, IEEE TFS 4(1), 1996).
+* ``"tanaka-wang"`` — the pairwise conditions ``Υ_ii ≺ 0``, ``Υ_ij + Υ_ji ≺ 0`` for *every*
+  ``i < j`` (r(r+1)/2 LMIs; the PDC pair condition of Wang, Tanaka & Griffin, IEEE TFS 4(1),
+  1996 and Tanaka & Wang 2001, ch. 2 — the ``Q = 0``, all-pairs special case of the relaxed
+  theorem of Tanaka, Ikeda & Wang 1998, not that theorem itself; valid for any memberships).
+  Sufficient: the sum is ``Σ_i h_i² Υ_ii + Σ_{i<j} h_i h_j (Υ_ij + Υ_ji)`` with
+  ``h_i h_j ≥ 0``, ``Σ h_i² > 0``.
+* ``"tanaka-ikeda-wang"`` — the relaxed theorem of Tanaka, Ikeda & Wang (IEEE TFS 6(2):250-265,
+  1998; Tanaka & Wang 2001, ch. 2, "relaxed stability conditions"): when at most ``s`` of the
+  ``h_i`` are nonzero at any time, a common slack ``Y ⪰ 0`` (the paper's ``Q``; of the Υ blocks'
+  size) with ``Υ_ii + (s−1) Y ≺ 0`` and ``Υ_ij + Υ_ji ⪯ 2Y`` only for the pairs that fire
+  together. Sufficient (see [TanakaIkedaWang][tstoolbox.lmi.blocks.relaxations.TanakaIkedaWang]).
+* ``"tuan"`` — ``Υ_ii ≺ 0``, ``(2/(r−1)) Υ_ii + Υ_ij + Υ_ji ≺ 0`` for ``i ≠ j`` (Tuan, Apkarian,
+  Narikiyo & Yamamoto, IEEE TFS 9(2), 2001, Thm. 2.2; r² LMIs). Sufficient: for any vector ζ,
+  with ``a_i = −ζᵀΥ_iiζ > 0`` the two ordered conditions give
+  ``ζᵀ(Υ_ij + Υ_ji)ζ < (2/(r−1)) min(a_i, a_j) ≤ (2/(r−1)) √(a_i a_j)``; with ``b_i = h_i √a_i``,
+  ``ζᵀ(ΣΣ h_i h_j Υ_ij)ζ < −Σ b_i² + (1/(r−1))((Σ b_i)² − Σ b_i²) ≤ 0`` by Cauchy–Schwarz.
+* ``"polya"`` — Pólya relaxation of degree ``d`` (Sala & Ariño, Fuzzy Sets Syst. 158(24),
+  2007): multiply by ``(Σ_k h_k)^d = 1`` and ask every coefficient of the homogeneous polynomial
+  of degree ``d + 2`` to be ``≺ 0``: for each multi-index ``α`` with ``|α| = d + 2``,
+  ``Σ_{i,j : α − e_i − e_j ≥ 0} d! / (α − e_i − e_j)! · Υ_ij ≺ 0``. Degree 0 is Tanaka–Wang;
+  the conditions become necessary as ``d → ∞``.
+* ``"liu-zhang"`` — slack matrices ``X_ij`` (Liu & Zhang, IEEE TFS 11(6):830-839, 2003):
+  ``Υ_ii ≺ X_ii``, ``Υ_ij + Υ_ji ⪯ X_ij + X_ijᵀ`` for ``i < j`` and the block matrix
+  ``𝕏 = [X_ij]`` (``X_ji = X_ijᵀ``) ``≺ 0``. Sufficient: for ``ζ ≠ 0``,
+  ``ζᵀ(ΣΣ h_i h_j Υ_ij)ζ = Σ_i h_i² ζᵀΥ_iiζ + Σ_{i<j} h_i h_j ζᵀ(Υ_ij + Υ_ji)ζ
+  < (h ⊗ ζ)ᵀ 𝕏 (h ⊗ ζ) < 0``. Not a weighted combination of the Υ_ij: it declares its own
+  variables and LMIs through [Relaxation.add_lmis][tstoolbox.lmi.Relaxation.add_lmis].
+
+**Reductions (never solve what is implied).** ``Υ_ij + Υ_ji = Υ_ii + Υ_jj`` whenever
+``(B_i − B_j)(K_i − K_j) = 0`` *exactly* — always when ``B_i = B_j`` — so such pairs are
+implied by the diagonal conditions and dropped ("tanaka-wang", "tuan", "tanaka-ikeda-wang"; the
+one rule of every front end is ``tstoolbox.lmi.blocks.combine.implied_pairs``). With a common ``B`` all pairs drop and
+the conditions are the r diagonal ones (the closed loop is then ``Σ h_i (A_i + B K_i)``).
+Identical LMIs are removed once built.
+
+Examples
+--------
+>>> [c.label for c in get_relaxation("tanaka-wang").combinations(2)]
+['(0,0)', '(1,1)', '(0,1)+(1,0)']
+>>> len(get_relaxation("tuan").combinations(3))
+9
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from typing import Any
+
+from ...errors import InvalidInputError
+
+__all__ = ["RELAXATIONS", "Combination", "LiuZhang", "NoRelaxation", "Polya", "Relaxation", "TanakaIkedaWang", "TanakaWang", "Tuan", "diagonal", "get_relaxation", "register_relaxation"]
+
+from ..engine.program import Aff, LMIProgram, ScaleLaw, bmat
+from ..engine.relaxation import Combination, Implied, Relaxation, never_implied
+
+_never = never_implied
+
+def diagonal(r: int) -> list[Combination]:
+    """The r diagonal conditions ``Υ_ii ≺ 0`` (all a common-B closed loop needs)."""
+    return [Combination(f"({i},{i})", ((i, i, 1.0),)) for i in range(r)]
+
+
+_diag = diagonal
+
+
+class NoRelaxation(Relaxation):
+    """``Υ_ij ≺ 0`` for every ``i, j`` (the unrelaxed PDC conditions)."""
+
+    name = "none"
+    reference = "Wang, Tanaka & Griffin, IEEE Trans. Fuzzy Syst. 4(1):14-23, 1996"
+    description = "all r² terms Υ_ij ≺ 0 are required (unrelaxed)"
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        out = _diag(r)
+        for i, j in itertools.permutations(range(r), 2):
+            out.append(Combination(f"({i},{j})", ((i, j, 1.0),)))
+        return out
+
+
+class TanakaWang(Relaxation):
+    """The pairwise conditions: ``Υ_ii ≺ 0`` and ``Υ_ij + Υ_ji ≺ 0`` for every ``i < j``.
+
+    What it is (issue 30): the PDC pair condition of Wang, Tanaka & Griffin (1996), as in
+    Tanaka & Wang (2001), ch. 2 — every pair imposed, no slack. It is the ``Q = 0`` special case
+    of the *relaxed* theorem of Tanaka, Ikeda & Wang (1998) with every pair firing together; the
+    relaxed theorem itself, with its ``(s − 1) Q`` slack and only the pairs that fire together,
+    is [TanakaIkedaWang][tstoolbox.lmi.blocks.relaxations.TanakaIkedaWang] (``"tanaka-ikeda-wang"``). The name
+    ``"tanaka-wang"`` is kept (it is the default everywhere and in every certificate).
+    """
+
+    name = "tanaka-wang"
+    reference = ("Wang, Tanaka & Griffin, IEEE Trans. Fuzzy Syst. 4(1):14-23, 1996; Tanaka & "
+                 "Wang, Fuzzy Control Systems Design and Analysis, Wiley 2001, ch. 2 (the Q = 0, "
+                 "all-pairs case of Tanaka, Ikeda & Wang 1998)")
+    description = (
+        "Υ_ii ≺ 0 and Υ_ij + Υ_ji ≺ 0 (i < j); sufficient because Σ_ij h_i h_j Υ_ij = "
+        "Σ_i h_i² Υ_ii + Σ_{i<j} h_i h_j (Υ_ij + Υ_ji) with h_i h_j ≥ 0"
+    )
+    drops_implied_pairs = True
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        out = _diag(r)
+        for i, j in itertools.combinations(range(r), 2):
+            if not implied(i, j):
+                out.append(
+                    Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)))
+                )
+        return out
+
+
+def _max_clique(r: int, edges: frozenset[tuple[int, int]]) -> int:
+    """Size of the largest clique of the graph on ``0 … r−1`` (Bron–Kerbosch with pivoting)."""
+    nb: dict[int, set[int]] = {v: set() for v in range(r)}
+    for i, j in edges:
+        nb[i].add(j)
+        nb[j].add(i)
+    best = 1 if r else 0
+
+    def expand(size: int, P: set[int], X: set[int]) -> None:
+        nonlocal best
+        if not P and not X:
+            best = max(best, size)
+            return
+        if size + len(P) <= best:
+            return
+        u = max(P | X, key=lambda v: len(nb[v] & P))
+        for v in list(P - nb[u]):
+            expand(size + 1, P & nb[v], X & nb[v])
+            P = P - {v}
+            X = X | {v}
+
+    expand(0, set(range(r)), set())
+    return best
+
+
+class TanakaIkedaWang(Relaxation):
+    """The relaxed theorem of Tanaka, Ikeda & Wang (1998): ``(s − 1) Y`` slack, firing pairs only.
+
+    Theorem (Tanaka, Ikeda & Wang, IEEE TFS 6(2):250-265, 1998; Tanaka & Wang 2001, ch. 2,
+    "relaxed stability conditions", there with ``G_ij`` and ``P``, ``Q``). Suppose that at
+    every time at most ``s`` of the memberships ``h_i`` are nonzero, and let ``E`` be the pairs
+    ``i < j`` that can be nonzero together (``h_i h_j ≢ 0``). If a common ``Y ⪰ 0`` (the size of
+    the ``Υ`` blocks) satisfies
+
+        Υ_ii + (s − 1) Y ≺ 0  (every i),        Υ_ij + Υ_ji − 2Y ⪯ 0  ((i, j) ∈ E),
+
+    then ``Σ_i Σ_j h_i h_j Υ_ij ≺ 0`` for every such membership. Proof: pairs outside ``E``
+    have ``h_i h_j = 0``, so with ``k ≤ s`` nonzero memberships
+
+        Σ_ij h_i h_j Υ_ij = Σ_i h_i² Υ_ii + Σ_{(i,j) ∈ E} h_i h_j (Υ_ij + Υ_ji)
+                          ≺ −[(s − 1) Σ_i h_i² − 2 Σ_{i<j} h_i h_j] Y ⪯ 0,
+
+    because ``(k − 1) Σ h_i² − 2 Σ_{i<j} h_i h_j = Σ_{i<j} (h_i − h_j)² ≥ 0`` over the ``k``
+    nonzero ones and ``(s − 1) ≥ (k − 1)``; the first step is strict since ``Σ h_i² > 0``. For
+    the continuous Lyapunov region, ``Υ_ij = G_ij X + X G_ijᵀ`` and the congruence by
+    ``P = X⁻¹`` gives the paper's conditions with ``Q = P Y P`` (``G_ii^T P + P G_ii + (s−1) Q ≺
+    0``, ``((G_ij + G_ji)/2)^T P + P (·) ⪯ Q``); for the other front ends (regions, bounded
+    real lemma, observers, fuzzy Lyapunov) the same proof holds for their ``Υ_ij``.
+
+    All LMIs are declared strict (``Y ≻ 0``, the pair conditions ``≺ 2Y``): the same feasible
+    set's interior — from a solution of the paper's conditions, ``Y + εI`` solves the strict
+    ones for small ``ε`` — so nothing is lost but the margin. A pair implied by the diagonal
+    (``Υ_ij + Υ_ji = Υ_ii + Υ_jj``, see ``tstoolbox.lmi.blocks.combine.implied_pairs``) is dropped:
+    ``Υ_ii + Υ_jj ≺ −2(s−1) Y ⪯ 2Y``. With ``s = 1`` (one rule at a time) only ``Υ_ii ≺ 0``
+    remain.
+
+    Parameters
+    ----------
+    fire_together : iterable of (i, j), optional
+        The pairs of rules (0-based) that can be active at the same time; default: every pair
+        (any memberships — the only structure a TS model of this toolbox implies: its sector
+        premises make every ``h_i`` positive inside the premise bounds, so ``s = r``).
+    s : int, optional
+        The largest number of rules active at the same time. Default: the largest clique of
+        the ``fire_together`` graph (rules active together pairwise fire together, so this is
+        an upper bound on the true ``s`` and sound); ``r`` without ``fire_together``. A given
+        ``s`` must be ``≥ 1``, at most that clique size and at most ``r``, and ``≥ 2`` when a
+        pair fires together.
+
+    Examples
+    --------
+    Three triangular rules on a line (rule 1 overlaps rules 0 and 2, which never overlap):
+
+    >>> tiw = TanakaIkedaWang(fire_together=[(0, 1), (1, 2)])
+    >>> tiw.label, [c.label for c in tiw.combinations(3)]
+    ('tanaka-ikeda-wang(s=2)', ['(0,0)', '(1,1)', '(2,2)', '(0,1)+(1,0)', '(1,2)+(2,1)'])
+    """
+
+    name = "tanaka-ikeda-wang"
+    reference = ("Tanaka, Ikeda & Wang, IEEE Trans. Fuzzy Syst. 6(2):250-265, 1998; Tanaka & "
+                 "Wang 2001, ch. 2 (relaxed stability conditions)")
+    drops_implied_pairs = True
+    prefix = "TIW"
+
+    def __init__(self, fire_together: Any = None, s: int | None = None) -> None:
+        if fire_together is None:
+            self.fire_together: frozenset[tuple[int, int]] | None = None
+        else:
+            pairs = set()
+            try:
+                items = list(fire_together)
+            except TypeError as exc:
+                raise InvalidInputError(
+                    "fire_together must be an iterable of index pairs (i, j); received "
+                    f"{fire_together!r}.") from exc
+            for p in items:
+                ok = (isinstance(p, (tuple, list)) and len(p) == 2
+                      and all(isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                              for v in p) and p[0] != p[1])
+                if not ok:
+                    raise InvalidInputError(
+                        "fire_together must hold pairs (i, j) of distinct 0-based rule indices "
+                        f"(ints >= 0); received the entry {p!r}.")
+                pairs.add((min(p), max(p)))
+            self.fire_together = frozenset(pairs)
+        if s is not None and (not isinstance(s, int) or isinstance(s, bool) or s < 1):
+            raise InvalidInputError(
+                f"s (the largest number of rules active together) must be an int >= 1; "
+                f"received {s!r}.")
+        self.s = s
+        #: (r, s) of the rules the combinations were built for (set by `combinations`)
+        self.resolved: tuple[int, int] | None = None
+        self.description = (
+            "Tanaka–Ikeda–Wang relaxed conditions Υ_ii + (s−1)Y ≺ 0 and Υ_ij + Υ_ji ⪯ 2Y for "
+            "the pairs that fire together, with a common slack Y ⪰ 0 (at most s rules active "
+            "at a time)")
+
+    def structure(self, r: int) -> tuple[int, list[tuple[int, int]]]:
+        """``(s, pairs)`` for ``r`` rules, validated: the pairs ``i < j`` that fire together."""
+        if self.fire_together is None:
+            pairs = list(itertools.combinations(range(r), 2))
+        else:
+            bad = [p for p in self.fire_together if p[1] >= r]
+            if bad:
+                raise InvalidInputError(
+                    f"fire_together names rule {bad[0][1]}, but the model has r = {r} rules "
+                    f"(indices 0 … {r - 1}); received {sorted(self.fire_together)}.")
+            pairs = sorted(self.fire_together)
+        clique = _max_clique(r, frozenset(pairs))
+        if self.s is None:
+            return clique, pairs
+        if self.s > r:
+            raise InvalidInputError(
+                f"s = {self.s} exceeds the number of rules r = {r}.")
+        if self.s > clique:
+            raise InvalidInputError(
+                f"s = {self.s}, but at most {clique} rules can be active together under "
+                f"fire_together (its largest set of pairwise overlapping rules); give s <= "
+                f"{clique} or more pairs.")
+        if pairs and self.s < 2:
+            raise InvalidInputError(
+                f"s = {self.s} says one rule at a time, but fire_together lists pairs that are "
+                f"active together ({pairs[:3]}…); give s >= 2 or fire_together=[].")
+        return self.s, pairs
+
+    def assumption(self, r: int | None = None) -> str | None:
+        """The firing structure the certificate assumes, or None when it assumes nothing
+        (``s = r`` and every pair: any memberships)."""
+        if r is None:
+            if self.resolved is None:
+                return None
+            r = self.resolved[0]
+        s, pairs = self.structure(r)
+        if s >= r and len(pairs) == r * (r - 1) // 2:
+            return None
+        return (f"The {self.name} conditions assume that at most s = {s} memberships are "
+                f"nonzero at any time and that only the pairs {pairs} are nonzero together "
+                "(given to TanakaIkedaWang; not checked against the model): the certificate "
+                "says nothing about memberships outside that structure.")
+
+    def s_for(self, r: int) -> int:
+        """The ``s`` used for ``r`` rules."""
+        return self.structure(r)[0]
+
+    @property
+    def label(self) -> str:
+        """``"tanaka-ikeda-wang(s=…)"`` (``s`` when known without ``r``)."""
+        if self.s is not None:
+            return f"{self.name}(s={self.s})"
+        if self.fire_together is not None:
+            r = 1 + max((j for _, j in self.fire_together), default=0)
+            return f"{self.name}(s={_max_clique(r, self.fire_together)})"
+        return f"{self.name}(s=r)"
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        s, pairs = self.structure(r)
+        # the combinations carry (r, s): a builder may drop duplicate combinations, so the
+        # number of rules cannot be read back from the terms handed to add_lmis
+        owner = TanakaIkedaWang(self.fire_together, self.s)
+        owner.resolved = (r, s)
+        out = [Combination(c.label, c.weights, owner=owner) for c in diagonal(r)]
+        for i, j in pairs:
+            if not implied(i, j):
+                out.append(Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)),
+                                       owner=owner))
+        return out
+
+    def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
+                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
+        if not terms:
+            return
+        size = terms[0][1].shape[0]
+        owner = terms[0][0].owner
+        resolved = getattr(owner, "resolved", None)
+        if not isinstance(owner, TanakaIkedaWang) or resolved is None:
+            raise ValueError("TanakaIkedaWang.add_lmis needs the combinations of its "
+                             "combinations(r)")
+        _, s = resolved
+        Y = prog.symmetric(f"{self.prefix}[{tag}] Y", size, scale=scale)
+        prog.add(f"{tag} TIW Y > 0", -Y, "strict", "Y ≻ 0 (the slack Q of Tanaka, Ikeda & Wang)")
+        for combo, F in terms:
+            ij = sorted({(i, j) for i, j, _ in combo.weights})
+            if len(ij) == 1 and ij[0][0] == ij[0][1]:
+                i = ij[0][0]
+                if s > 1:
+                    prog.add(f"{tag} TIW {combo.label}", F + (s - 1) * Y, "strict",
+                             f"Υ_{i},{i} + {s - 1}·Y ≺ 0{formula}")
+                else:
+                    prog.add(f"{tag} TIW {combo.label}", F, "strict", f"Υ_{i},{i} ≺ 0{formula}")
+            elif len(ij) == 2 and ij[0] == (ij[1][1], ij[1][0]):
+                i, j = ij[0]
+                prog.add(f"{tag} TIW {combo.label}", F - 2.0 * Y, "strict",
+                         f"Υ_{i},{j} + Υ_{j},{i} − 2Y ≺ 0{formula}")
+            else:  # pragma: no cover - combinations() never produces this
+                raise ValueError(f"TanakaIkedaWang cannot use combination {combo.label}")
+
+    def __repr__(self) -> str:
+        ft = None if self.fire_together is None else sorted(self.fire_together)
+        return f"TanakaIkedaWang(fire_together={ft!r}, s={self.s!r})"
+
+
+class Tuan(Relaxation):
+    """``Υ_ii ≺ 0`` and ``(2/(r−1)) Υ_ii + Υ_ij + Υ_ji ≺ 0`` for ``i ≠ j``."""
+
+    name = "tuan"
+    reference = (
+        "Tuan, Apkarian, Narikiyo & Yamamoto, IEEE Trans. Fuzzy Syst. 9(2):324-332, 2001, Thm 2.2"
+    )
+    description = "Υ_ii ≺ 0 and (2/(r−1)) Υ_ii + Υ_ij + Υ_ji ≺ 0 (i ≠ j), Tuan et al. (2001)"
+    drops_implied_pairs = True
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        out = _diag(r)
+        if r < 2:
+            return out
+        w = 2.0 / (r - 1)
+        for i, j in itertools.permutations(range(r), 2):
+            if not implied(min(i, j), max(i, j)):
+                out.append(
+                    Combination(
+                        f"{w:g}·({i},{i})+({i},{j})+({j},{i})",
+                        ((i, i, w), (i, j, 1.0), (j, i, 1.0)),
+                    )
+                )
+        return out
+
+
+class Polya(Relaxation):
+    """Pólya relaxation of degree ``degree`` (0 = Tanaka–Wang)."""
+
+    name = "polya"
+    reference = "Sala & Ariño, Fuzzy Sets and Systems 158(24):2671-2686, 2007"
+
+    def __init__(self, degree: int = 1) -> None:
+        if not isinstance(degree, int) or isinstance(degree, bool) or degree < 0:
+            raise InvalidInputError(f"Polya degree must be an int >= 0; received {degree!r}.")
+        self.degree = degree
+        self.description = (
+            f"Pólya conditions of degree {degree}: every coefficient of "
+            f"(Σ h_k)^{degree} Σ_ij h_i h_j Υ_ij is ≺ 0")
+
+    @property
+    def label(self) -> str:
+        """``"polya(d)"``."""
+        return f"polya({self.degree})"
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        d = self.degree
+        out = []
+        for alpha in itertools.combinations_with_replacement(range(r), d + 2):
+            a = [0] * r
+            for k in alpha:
+                a[k] += 1
+            weights = []
+            for i in range(r):
+                for j in range(r):
+                    rest = list(a)
+                    rest[i] -= 1
+                    rest[j] -= 1
+                    if min(rest) < 0:
+                        continue
+                    w = math.factorial(d) / math.prod(math.factorial(x) for x in rest)
+                    weights.append((i, j, float(w)))
+            label = "α=" + "".join(str(x) for x in a)
+            out.append(Combination(label, tuple(weights)))
+        return out
+
+    def __repr__(self) -> str:
+        return f"Polya(degree={self.degree})"
+
+
+class LiuZhang(Relaxation):
+    """Liu–Zhang slack-matrix relaxation: ``Υ_ii ≺ X_ii``, ``Υ_ij + Υ_ji ⪯ X_ij + X_ijᵀ``, ``𝕏 ≺ 0``.
+
+    For ``r`` vertices and blocks of size ``s`` it declares ``X_ii`` (symmetric) and ``X_ij``,
+    ``i < j`` (full), all ``s × s``, and adds ``r(r+1)/2`` LMIs of size ``s`` plus one of size
+    ``r s``. Pairs are never dropped as implied (the slack ``X_ij`` must still be bounded by
+    ``Υ_ij + Υ_ji``). All its LMIs are strict here (the paper's non-strict pair conditions
+    with a strict ``𝕏 ≺ 0`` are implied by the strict ones; strictness only costs the margin).
+    Each ``X_ij`` transforms like its Υ block under a state scaling (``Υ = D Υ̃ D`` gives
+    ``X_ij = D X̃_ij D`` and ``𝕏 = (I_r ⊗ D) 𝕏̃ (I_r ⊗ D)``, the same conditions): declared with
+    the builder's ``scale`` law — ``("T", "T")`` (``D = I_q ⊗ T``) for region LMIs,
+    ``("Tinv", "Tinv")`` for the observer, ``diag(T, I, I)`` / ``diag(T, I, T, I)`` for the
+    bounded real lemma (Liu & Zhang 2003 use the same slack matrices for their H∞ designs;
+    here the ``Υ_ij`` are the bounded-real-lemma blocks of ``tstoolbox.lmi.problems.hinf``).
+
+    Contains Tanaka–Wang (``X_ii = Υ_ii / 2``, ``X_ij = 0``); it is *not* a superset of Tuan in
+    general (docs/theory.md), though it is on the classic three-rule map.
+
+    Examples
+    --------
+    >>> [c.label for c in LiuZhang().combinations(3)]
+    ['(0,0)', '(1,1)', '(2,2)', '(0,1)+(1,0)', '(0,2)+(2,0)', '(1,2)+(2,1)']
+    """
+
+    name = "liu-zhang"
+    reference = "Liu & Zhang, IEEE Trans. Fuzzy Syst. 11(6):830-839, 2003"
+    description = ("Liu–Zhang conditions Υ_ii ≺ X_ii, Υ_ij + Υ_ji ⪯ X_ij + X_ijᵀ (i < j) and "
+                   "[X_ij] ≺ 0 with slack matrices X_ij")
+    dedup = False
+    prefix = "LZ"
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        out = [Combination(c.label, c.weights, owner=self) for c in diagonal(r)]
+        for i, j in itertools.combinations(range(r), 2):
+            out.append(Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)),
+                                   owner=self))
+        return out
+
+    def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
+                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
+        if not terms:
+            return
+        s = terms[0][1].shape[0]
+        r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
+        Xs: dict[tuple[int, int], Any] = {}
+        for i in range(r):
+            Xs[i, i] = prog.symmetric(f"{self.prefix}[{tag}] X{i},{i}", s, scale=scale)
+        for i, j in itertools.combinations(range(r), 2):
+            Xs[i, j] = prog.full(f"{self.prefix}[{tag}] X{i},{j}", s, s, scale=scale)
+            Xs[j, i] = Xs[i, j].T
+        seen = set()
+        for combo, F in terms:
+            ij = sorted({(i, j) for i, j, _ in combo.weights})
+            i, j = ij[0]
+            if len(ij) == 1 and i == j:
+                prog.add(f"{tag} LZ {combo.label}", F - Xs[i, i], "strict",
+                         f"Υ_{i},{i} − X_{i},{i} ≺ 0{formula}")
+            elif len(ij) == 2 and ij == [(i, j), (j, i)]:
+                prog.add(f"{tag} LZ {combo.label}", F - Xs[i, j] - Xs[j, i], "strict",
+                         f"Υ_{i},{j} + Υ_{j},{i} − X_{i},{j} − X_{i},{j}ᵀ ≺ 0{formula}")
+            else:  # pragma: no cover - combinations() never produces this
+                raise ValueError(f"LiuZhang cannot use combination {combo.label}")
+            seen.add((i, j))
+        if len(seen) != r * (r + 1) // 2:
+            raise ValueError("LiuZhang.add_lmis needs every (i, i) and (i, j), i < j, combination")
+        big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])
+        prog.add(f"{tag} LZ 𝕏", big, "strict", "𝕏 = [X_ij] ≺ 0 (X_ji = X_ijᵀ)")
+
+
+#: The relaxations known by name (`register_relaxation` adds one).
+RELAXATIONS: dict[str, type[Relaxation]] = {
+    "none": NoRelaxation,
+    "tanaka-wang": TanakaWang,
+    "tanaka-ikeda-wang": TanakaIkedaWang,
+    "tuan": Tuan,
+    "polya": Polya,
+    "liu-zhang": LiuZhang,
+}
+_NAMES = RELAXATIONS
+
+
+def register_relaxation(cls: type[Relaxation]) -> type[Relaxation]:
+    """Make ``cls`` (a Relaxation subclass with a ``name``) available by name everywhere.
+
+    Usable as a class decorator; a Relaxation *instance* can always be passed directly.
+    """
+    if not (isinstance(cls, type) and issubclass(cls, Relaxation)) or not cls.name:
+        raise InvalidInputError(
+            f"register_relaxation needs a Relaxation subclass with a name; received {cls!r}.")
+    RELAXATIONS[cls.name.lower()] = cls
+    return cls
+
+
+def get_relaxation(relaxation: str | Relaxation) -> Relaxation:
+    """Resolve a relaxation name (``"none"``, ``"tanaka-wang"``, ``"tanaka-ikeda-wang"``,
+    ``"tuan"``, ``"polya"``, …); by name, ``"tanaka-ikeda-wang"`` assumes any memberships
+    (``s = r``): give ``TanakaIkedaWang(fire_together=…, s=…)`` for a sparser firing structure."""
+    if isinstance(relaxation, Relaxation):
+        return relaxation
+    if isinstance(relaxation, str) and relaxation.lower() in RELAXATIONS:
+        return RELAXATIONS[relaxation.lower()]()
+    raise InvalidInputError(
+        f"relaxation must be one of {sorted(RELAXATIONS)} or a Relaxation instance; "
+        f"received {relaxation!r}."
+    )

@@ -1,0 +1,324 @@
+"""Certified bisection over one scalar of an LMI problem (γ, a decay rate, a disk radius).
+
+Many design questions ask for the best value of one scalar ``v`` for which an LMI problem is
+feasible: the smallest L2 gain γ, the smallest disk radius ρ, the largest decay rate α. For
+fixed ``v`` each is a feasibility problem whose verdict is *checked* (see
+[Certificate][tstoolbox.Certificate]), and feasibility is monotone in ``v``: for a minimized
+scalar, feasible at ``v`` ⇒ feasible at every ``v' > v`` (the same decision matrices work).
+[bisect_certified][tstoolbox.lmi.engine.bisect.bisect_certified] keeps a bracket ``[lower, upper]`` whose
+ends say *why* they hold:
+
+* the certified end (``upper`` when minimizing, ``lower`` when maximizing) is always a value at
+  which a checked certificate exists — a "feasible" verdict, or the exact value a feasible
+  answer's decision matrices certify (``tighten``), itself re-checked by the margin rule;
+* the other end is *proved* when it comes from a necessary bound given by the caller (e.g. the
+  H∞ norm of one frozen vertex) or from a checked Farkas certificate ("infeasible" verdict);
+  an "inaccurate" step also moves that end (the bisection must go on) but marks it
+  **unproved**, and the result says so (``other_proved`` is False, ``inaccurate_steps`` counts
+  them).
+
+The midpoint is geometric when both ends have the same sign and differ by more than a factor
+4 (a scalar known to a few decades is found in a few steps), arithmetic otherwise. When the
+certified end is not known at the start the search first expands from ``start`` by ``factor``
+until a certificate is found (or ``max_solves`` runs out).
+
+Examples
+--------
+>>> res = bisect_certified(lambda v: ("feasible" if v >= 2.0 else "infeasible", None),
+...                        lower=0.0, upper=10.0, sense="min", rtol=1e-3)
+>>> round(res.value, 2), res.other_proved, res.inaccurate_steps
+(2.0, True, 0)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from ...errors import InvalidInputError
+
+__all__ = ["BisectionResult", "BisectionStep", "bisect_certified"]
+
+STATUSES = ("feasible", "infeasible", "inaccurate")
+
+
+@dataclass(frozen=True)
+class BisectionStep:
+    """One feasibility solve of the bisection: the value tried, the verdict, what it gave."""
+
+    value: float
+    status: str
+    certified: float = float("nan")  # value certified by this step (after tightening)
+
+    def __repr__(self) -> str:
+        c = "" if math.isnan(self.certified) else f", certified={self.certified:.6g}"
+        return f"BisectionStep(value={self.value:.6g}, status={self.status!r}{c})"
+
+
+@dataclass(frozen=True, repr=False)
+class BisectionResult:
+    """Outcome of [bisect_certified][tstoolbox.lmi.engine.bisect.bisect_certified].
+
+    Attributes
+    ----------
+    value : float
+        The best *certified* value (``upper`` when minimizing, ``lower`` when maximizing);
+        ``nan`` when no step was feasible.
+    lower, upper : float
+        The final bracket.
+    sense : {"min", "max"}
+    other_proved : bool
+        Whether the uncertified end of the bracket is proved (by the caller's necessary bound
+        or by checked Farkas certificates). False when an "inaccurate" step moved it.
+    other_reason : str
+        Why the uncertified end holds.
+    payload : Any
+        What the solve returned with the certifying step (e.g. its design), or None.
+    steps : tuple of BisectionStep
+    n_solves : int
+    inaccurate_steps : int
+    converged : bool
+        True when the bracket met the tolerance.
+    note : str
+    """
+
+    value: float
+    lower: float
+    upper: float
+    sense: str
+    other_proved: bool
+    other_reason: str
+    payload: Any
+    steps: tuple[BisectionStep, ...]
+    n_solves: int
+    inaccurate_steps: int
+    converged: bool
+    note: str = ""
+
+    @property
+    def found(self) -> bool:
+        """True when some value is certified."""
+        return not math.isnan(self.value)
+
+    def describe(self, name: str = "value") -> str:
+        """One sentence: the certified value, the bracket and whether its other end is proved."""
+        if not self.found:
+            return (f"no certified {name} found in {self.n_solves} solves "
+                    f"(bracket [{self.lower:.6g}, {self.upper:.6g}]). {self.note}").strip()
+        side = "upper" if self.sense == "min" else "lower"
+        other = self.lower if self.sense == "min" else self.upper
+        if math.isinf(other):
+            proof = "not found (no solve beyond the certified value failed)"
+        elif self.other_proved:
+            proof = "proved: " + self.other_reason
+        else:
+            proof = f"NOT proved ({self.inaccurate_steps} inaccurate solve(s) moved it)"
+        return (
+            f"certified {name} {self.value:.6g} (the {side} end of the bracket "
+            f"[{self.lower:.6g}, {self.upper:.6g}]; other end {proof}; {self.n_solves} solves"
+            f"{'' if self.converged else ', tolerance NOT reached'}). {self.note}"
+        ).strip()
+
+    def __repr__(self) -> str:
+        return (
+            f"BisectionResult(value={self.value:.6g}, bracket=[{self.lower:.6g}, "
+            f"{self.upper:.6g}], sense={self.sense!r}, other_proved={self.other_proved}, "
+            f"n_solves={self.n_solves}, converged={self.converged})"
+        )
+
+
+def _mid(a: float, b: float) -> float:
+    if a > 0 and b > 0 and b / a > 4.0:
+        return math.sqrt(a * b)
+    if a < 0 and b < 0 and a / b > 4.0:
+        return -math.sqrt(a * b)
+    return 0.5 * (a + b)
+
+
+def _check_arguments(sense: str, factor: float, max_solves: int, rtol: float, atol: float,
+                     lower: float, upper: float) -> tuple[float, float]:
+    """The checks of `bisect_certified`'s arguments; the bracket as floats."""
+    if sense not in ("min", "max"):
+        raise InvalidInputError(f"sense must be 'min' or 'max'; received {sense!r}.")
+    if not (factor > 1.0):
+        raise InvalidInputError(f"factor must be > 1; received {factor!r}.")
+    if not isinstance(max_solves, int) or max_solves < 0:
+        raise InvalidInputError(f"max_solves must be an int >= 0; received {max_solves!r}.")
+    if not (rtol >= 0 and atol >= 0 and (rtol > 0 or atol > 0)):
+        raise InvalidInputError(f"need rtol >= 0, atol >= 0, not both 0; got {rtol!r}, {atol!r}.")
+    lo, hi = float(lower), float(upper)
+    if math.isnan(lo) or math.isnan(hi) or lo > hi:
+        raise InvalidInputError(f"need lower <= upper (no NaN); received [{lower}, {upper}].")
+    return lo, hi
+
+
+def _width_ok(ulo: float, uhi: float, rtol: float, atol: float) -> bool:
+    """Is the bracket ``[ulo, uhi]`` closed: finite and ``≤ atol + rtol · max(|ulo|, |uhi|)``?"""
+    if math.isinf(ulo) or math.isinf(uhi):
+        return False
+    return uhi - ulo <= atol + rtol * max(abs(ulo), abs(uhi))
+
+
+def _start_point(start: float | None, s: float, ulo: float, scale: float) -> float:
+    """First point ``u_0`` (in ``u = s·v``) of `bisect_certified`'s expansion."""
+    if start is not None:
+        u0 = s * float(start)
+    elif math.isfinite(ulo):
+        u0 = ulo + max(abs(ulo), scale)
+    else:
+        u0 = scale
+    return u0
+
+
+def bisect_certified(
+    solve: Callable[[float], tuple[str, Any]],
+    *,
+    lower: float,
+    upper: float,
+    sense: str = "min",
+    rtol: float = 1e-3,
+    atol: float = 0.0,
+    max_solves: int = 40,
+    tighten: Callable[[Any, float], float | None] | None = None,
+    start: float | None = None,
+    factor: float = 4.0,
+    scale: float = 1.0,
+    max_expand: int = 12,
+    lower_reason: str = "",
+    upper_reason: str = "",
+    infeasible_reason: str = "checked Farkas certificates (infeasible solves)",
+) -> BisectionResult:
+    """Bisect a monotone, certified feasibility question over one scalar.
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(v) -> (status, payload)`` with status "feasible", "infeasible" or "inaccurate"
+        (a [Certificate][tstoolbox.Certificate]'s verdict). Monotone: when minimizing,
+        feasible at ``v`` must imply feasible above ``v`` (mirrored when maximizing).
+    lower, upper : float
+        Initial bracket. The *uncertified* end (``lower`` when minimizing) must be a necessary
+        bound (a value below which no certificate exists; ``-inf`` allowed); the certified end
+        may be ``±inf`` (unknown: the search expands from ``start``), or a value at which the
+        caller holds a certificate.
+    sense : {"min", "max"}
+    rtol, atol : float
+        Stop when ``upper − lower ≤ atol + rtol · max(|lower|, |upper|)``.
+    max_solves : int
+    tighten : callable, optional
+        ``tighten(payload, v) -> w`` after a feasible step: a better value that the same
+        decision matrices certify (``w ≤ v`` when minimizing), already checked by the caller
+        with the margin rule; ``None`` to keep ``v``.
+    start : float, optional
+        First value tried when the certified end is infinite (default: from the other end).
+    factor : float
+        Expansion factor (> 1) of that search: ``v_k = v_0 + |v_0| (factor^k − 1)``
+        (geometric, so the search is scale-covariant).
+    scale : float
+        Step of the expansion when it starts at 0 (or from an infinite end).
+    max_expand : int
+        At most this many expansion steps (``factor^max_expand`` beyond ``start``).
+    lower_reason, upper_reason : str
+        Why the initial ends hold (reported).
+    infeasible_reason : str
+        Why an end moved by "infeasible" steps holds (reported): by default checked Farkas
+        certificates; a front end whose proofs use bounds the user gave (``m_bound``,
+        ``max_gain``) names them here. ``solve`` must return "infeasible" only for a checked
+        certificate (`tstoolbox.lmi.engine.results.bracket_status`): a solver's bare claim moves the
+        end as "inaccurate", unproved.
+
+    Returns
+    -------
+    BisectionResult
+
+    Examples
+    --------
+    >>> r = bisect_certified(lambda a: ("feasible" if a <= 0.7 else "infeasible", a),
+    ...                      lower=-1.0, upper=float("inf"), sense="max", rtol=1e-4, start=1.0)
+    >>> round(r.value, 3), r.found, r.converged
+    (0.7, True, True)
+    """
+    lo, hi = _check_arguments(sense, factor, max_solves, rtol, atol, lower, upper)
+    # Work as a minimization of s·v (s = −1 for "max"): "good" side is the upper end of u.
+    s = 1.0 if sense == "min" else -1.0
+    ulo, uhi = (lo, hi) if s > 0 else (-hi, -lo)  # u = s·v: certified end is uhi
+    reason_other = lower_reason if s > 0 else upper_reason
+    proved = True
+    steps: list[BisectionStep] = []
+    payload: Any = None
+    certified = not math.isinf(uhi)
+    n_inacc = 0
+    note = ""
+
+    def run(u: float) -> str:
+        nonlocal uhi, ulo, payload, proved, n_inacc, reason_other, certified
+        v = s * u
+        status, pl = solve(v)
+        if status not in STATUSES:
+            raise ValueError(f"solve() returned status {status!r}; expected one of {STATUSES}")
+        cert_u = float("nan")
+        if status == "feasible":
+            best = u
+            if tighten is not None:
+                w = tighten(pl, v)
+                if w is not None and math.isfinite(w) and s * w <= u:
+                    best = s * w
+            if best < uhi or not certified:
+                uhi, payload, certified = best, pl, True
+            cert_u = best
+        else:
+            if u > ulo:
+                ulo = u
+                if status == "infeasible":
+                    reason_other = infeasible_reason
+                else:
+                    proved = False
+            if status == "inaccurate":
+                n_inacc += 1
+        steps.append(BisectionStep(v, status, s * cert_u if not math.isnan(cert_u) else cert_u))
+        return status
+
+    def width_ok() -> bool:
+        return _width_ok(ulo, uhi, rtol, atol)
+
+    # 1. expansion until a certificate exists: u_k = u_0 + d (factor^k − 1), d = |u_0|
+    #    (geometric for u_0 > 0, crossing zero and then geometric for u_0 < 0: scale-covariant)
+    if not certified:
+        u0 = _start_point(start, s, ulo, scale)
+        d = max(abs(u0), scale if u0 == 0 else 0.0)
+        k = 0
+        while len(steps) < max_solves and k <= max_expand:
+            if run(u0 + d * (factor**k - 1.0)) == "feasible":
+                break
+            k += 1
+        if not certified:
+            note = "no feasible value found while expanding the search."
+    # 2. lower end unknown: expand downwards from the certified end the same way
+    if certified and math.isinf(ulo):
+        d = max(abs(uhi), scale if uhi == 0 else 0.0)
+        k = 0
+        while len(steps) < max_solves and math.isinf(ulo) and k <= max_expand:
+            top = uhi
+            run(top - d * factor**k)
+            k += 1
+    if certified and math.isinf(ulo):
+        note = (note + f" Every value tried up to {s * uhi:.6g} was certified: no end of the "
+                "bracket beyond it was found (the scalar may be unbounded).").strip()
+    # 3. bisection (only between two finite ends)
+    while certified and math.isfinite(ulo) and len(steps) < max_solves and not width_ok():
+        run(_mid(ulo, uhi))
+    converged = certified and width_ok()
+    if certified and not converged:
+        note = (note + f" Bracket not closed to rtol={rtol:g}, atol={atol:g} within "
+                f"max_solves={max_solves}.").strip()
+    lo_v, hi_v = (ulo, uhi) if s > 0 else (-uhi, -ulo)
+    value = (hi_v if s > 0 else lo_v) if certified else float("nan")
+    return BisectionResult(
+        value=float(value), lower=float(lo_v), upper=float(hi_v), sense=sense,
+        other_proved=bool(proved and not math.isinf(ulo)),
+        other_reason=reason_other or ("necessary bound" if proved else ""),
+        payload=payload, steps=tuple(steps), n_solves=len(steps), inaccurate_steps=n_inacc,
+        converged=bool(converged), note=note,
+    )

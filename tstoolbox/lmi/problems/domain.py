@@ -1,0 +1,624 @@
+"""Where the guarantee holds: certified domains of attraction inside the validity region.
+
+A certificate ``V(x) = xᵀ P x`` decreasing along the TS closed loop (every membership) speaks
+about the *nonlinear* plant only where the TS model is exact — inside the model's validity
+region ``𝒱 = {x : H x ≤ b}`` ([ValidityRegion][tstoolbox.ValidityRegion]). A level set
+``Ω_c = {x : xᵀ P x ≤ c}`` inside ``𝒱`` is then invariant for the plant (V decreases on it, so
+no trajectory starting in ``Ω_c`` reaches its boundary) and every trajectory from ``Ω_c`` tends
+to 0: ``Ω_c`` is a certified estimate of the domain of attraction (Tanaka & Wang 2001, §3.5;
+Khalil, *Nonlinear Systems*, §8.2). The largest such level is
+``c* = min_k b_k² / (h_kᵀ P⁻¹ h_k)`` (the ellipsoid touches the face ``k``).
+
+**Enlarging it by synthesis** (ellipsoid in a polytope, Boyd et al. 1994, §5.2.2 and §7.2.3):
+with ``X = P⁻¹`` the ellipsoid ``{xᵀ X⁻¹ x ≤ 1}`` lies in ``𝒱`` iff ``h_kᵀ X h_k ≤ b_k²`` (linear
+in X); maximize ``s`` subject to ``X ⪰ s R`` (R the shape, e.g. the box half-widths squared),
+those face LMIs, the PDC stability conditions ``Σ w Υ_ij ≺ 0`` with ``M_j = K_j X`` and,
+optionally, ``‖u‖ ≤ μ`` on the ellipsoid (``[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0``). ``s`` is found by
+certified bisection; each feasible X certifies ``s = λ_min(R^{-1/2} X R^{-1/2})`` exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..._pickling import ResultPickling
+from ..._validation import as_finite_array, as_positive_scalar
+from ...errors import InvalidInputError
+from ...regions import Region, as_region, default_region, stability_note, stabilizing_region
+from ...tsmodel import TSModel
+from ...validity import ValidityRegion, as_validity, check_premise_bounds
+from ..blocks.bounds import canonical_inputs, default_bound_value, norm_bound
+from ..blocks.combine import combos_for
+from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
+from ..blocks.relaxations import Combination, get_relaxation
+from ..engine.bisect import BisectionResult, bisect_certified
+from ..engine.certificate import Certificate, CertificateFields
+from ..engine.inputs import check_model
+from ..engine.options import SolveOptions, merge_options
+from ..engine.pipeline import solve_problem
+from ..engine.problem import Problem, StateData
+from ..engine.program import LMIProgram, bmat
+from ..engine.results import bracket_status, infeasible_reason, recheck, solved_program
+
+__all__ = ["DomainDesign", "DomainOfAttraction", "DomainProblem", "domain_of_attraction", "domain_synthesis", "shape_units"]
+
+
+@dataclass(frozen=True, repr=False)
+class DomainOfAttraction(ResultPickling):
+    """The certified level set ``{x : xᵀ P x ≤ level}`` inside a validity region.
+
+    Attributes
+    ----------
+    P : array (n, n)
+    level : float
+        The largest ``c`` with the level set inside ``validity`` (it touches face ``face``).
+    validity : ValidityRegion
+    face : int
+        Index of the half-space (row of ``validity.H``) the level set touches.
+    source : str
+        Which certificate gives the decrease of V (problem and region).
+    """
+
+    P: np.ndarray
+    level: float
+    validity: ValidityRegion
+    face: int
+    source: str
+
+    def contains(self, x: Any) -> Any:
+        """``xᵀ P x ≤ level`` for x of shape (n,) (bool) or (N, n) (bool array)."""
+        x = as_finite_array(x, "x")
+        v = np.einsum("...i,ij,...j->...", x, self.P, x)
+        ok = v <= self.level
+        return bool(ok) if np.ndim(ok) == 0 else ok
+
+    @property
+    def semi_axes(self) -> np.ndarray:
+        """Semi-axis lengths of the ellipsoid (ascending)."""
+        return np.sqrt(self.level / np.linalg.eigvalsh(self.P))[::-1]
+
+    def extent(self) -> np.ndarray:
+        """Largest ``|x_i|`` on the level set, per state: ``√(level · (P⁻¹)_ii)``."""
+        return np.sqrt(self.level * np.diag(np.linalg.inv(self.P)))
+
+    def summary(self) -> str:
+        """Where the certificate holds, in words."""
+        names = self.validity.names or tuple(f"x{i}" for i in range(self.P.shape[0]))
+        ext = ", ".join(f"|{nm}| ≤ {e:.4g}" for nm, e in zip(names, self.extent(), strict=True))
+        return (f"domain of attraction: {{x : xᵀPx ≤ {self.level:.6g}}} inside {self.validity!r} "
+                f"(touches face {self.face}); reaches {ext}. Every trajectory of the plant "
+                f"starting in it stays in it and tends to 0 ({self.source}).")
+
+    def __repr__(self) -> str:
+        return (f"DomainOfAttraction(level={self.level:.6g}, extent={self.extent().round(4)}, "
+                f"validity={self.validity!r})")
+
+
+#: problems whose ``P`` is a common Lyapunov matrix of the *plant's* loop, and that loop
+_PLANT_LOOPS = {
+    "quadratic_stability": "the open loop, u = 0",
+    "verify_pdc": "the PDC loop u = Σ h_j K_j x with the verified gains",
+    "pdc_synthesis": "the PDC loop u = Σ h_j K_j x with the designed gains",
+    "domain_synthesis": "the PDC loop u = Σ h_j K_j x with the designed gains",
+    "hinf_analysis": "the PDC loop u = Σ h_j K_j x with w = 0",
+    "hinf_synthesis": "the PDC loop u = Σ h_j K_j x with w = 0",
+}
+#: problems with a feasible P that is *not* the plant's quadratic Lyapunov matrix, and why
+_NOT_PLANT = {
+    "observer_synthesis": (
+        "its P is the Lyapunov matrix of the estimation error e = x − x̂ (V = eᵀPe), not of the "
+        "plant: it says nothing about where the plant's state converges"),
+    "nonquadratic_synthesis": (
+        "its Lyapunov function V = xᵀP(h)⁻¹x depends on the memberships: a level set of one "
+        "matrix is not invariant"),
+    "fuzzy_lyapunov_synthesis": (
+        "its Lyapunov function V = xᵀX(h)⁻¹x depends on the memberships: a level set of one "
+        "matrix is not invariant"),
+}
+_WHAT_WORKS = (
+    "A domain of attraction needs a common quadratic Lyapunov matrix of the plant's loop: "
+    "pass a feasible PDCDesign (pdc_synthesis), DomainDesign (domain_synthesis), HinfResult, "
+    "DecayRateResult or LQRVerifyResult, or the Certificate of quadratic_stability / verify_pdc "
+    "on a region inside the stability region.")
+
+
+def _design_parts(design: Any) -> tuple[np.ndarray, Certificate, str]:
+    cert = design if isinstance(design, Certificate) else getattr(design, "certificate", None)
+    if not isinstance(cert, Certificate):
+        raise InvalidInputError(
+            "design must be a result with a certificate (PDCDesign, HinfResult, DecayRateResult, "
+            f"LQRVerifyResult, DomainDesign) or a Certificate; received {type(design).__name__}.")
+    if getattr(design, "status", cert.status) != "feasible":
+        raise InvalidInputError(
+            f"design is {getattr(design, 'status', cert.status)!r}: only a feasible certificate "
+            "gives a Lyapunov function.")
+    if type(design).__name__ == "OutputFeedbackDesign":
+        raise InvalidInputError(
+            "design is an OutputFeedbackDesign: its certificate's P is the joint (x, e) Lyapunov "
+            "matrix of the observer-based loop (2n × 2n), and its controller's P is for u = K x, "
+            f"not for u = K x̂: neither gives a level set of the plant's states. {_WHAT_WORKS}")
+    problem = cert.problem
+    if problem in _NOT_PLANT:
+        raise InvalidInputError(
+            f"design comes from {problem}: {_NOT_PLANT[problem]}. {_WHAT_WORKS}")
+    if problem not in _PLANT_LOOPS:
+        raise InvalidInputError(
+            f"design comes from {problem!r}, whose P is not known to be a Lyapunov matrix of the "
+            f"plant's loop. {_WHAT_WORKS}")
+    P = getattr(design, "P", None)
+    if P is None:
+        P = cert.P
+    if P is None:
+        raise InvalidInputError("design has no Lyapunov matrix P.")
+    return np.asarray(P, dtype=float), cert, problem
+
+
+def _time_domain(cert: Certificate, model: TSModel | None) -> bool | None:
+    """Whether the certified model is discrete: from ``model.dt`` when given (checked against
+    the time domain the certificate records), else from the certificate; None if unknown."""
+    missing = object()
+    dt_cert = cert.extra.get("dt", missing)
+    if model is not None:
+        if dt_cert is not missing and (dt_cert is None) != (model.dt is None):
+            kind = "continuous" if dt_cert is None else f"discrete (dt = {dt_cert:g})"
+            raise InvalidInputError(
+                f"model is {'continuous' if model.dt is None else 'discrete'}, but the design's "
+                f"certificate is for a {kind} model: pass the model the design was made for.")
+        return model.is_discrete
+    if dt_cert is missing:
+        return None
+    return dt_cert is not None
+
+
+def _check_decreasing(cert: Certificate, design: Any, model: TSModel | None) -> None:
+    """Refuse unless the certificate makes V strictly decreasing along the plant's loop: its
+    region inside the stability region of the model's time domain (decided by ``dt``, the
+    shared rule ``tstoolbox.regions.stability_note``)."""
+    if cert.problem in ("hinf_analysis", "hinf_synthesis"):
+        return  # the bounded real lemma contains the Lyapunov inequality (w = 0)
+    region = getattr(design, "region", None) or cert.region
+    if not isinstance(region, Region):
+        raise InvalidInputError("the design's certificate has no region: V is not certified to "
+                                "decrease.")
+    discrete = _time_domain(cert, model)
+    if discrete is None:
+        raise InvalidInputError(
+            "the certificate does not record the time domain of its model (continuous or "
+            "discrete), which decides whether its region is a stability region: pass model=.")
+    note = stability_note(region, discrete)
+    if note:
+        hint = ""
+        mrc = getattr(design, "min_radius_certificate", None)
+        if isinstance(mrc, Certificate) and getattr(design, "asymptotically_stable", False):
+            hint = " Use the result's min_radius_certificate (radius < 1) instead."
+        raise InvalidInputError(
+            f"{note} V is not certified to decrease, so no level set is invariant.{hint} Design "
+            f"or verify on a region inside {default_region(discrete)!r} (pdc_synthesis "
+            "intersects with it).")
+
+
+def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None = None
+                         ) -> DomainOfAttraction:
+    """The largest certified level set ``{x : xᵀ P x ≤ c}`` inside the validity region.
+
+    ``c = min_k b_k² / (h_kᵀ P⁻¹ h_k)`` (module docstring) for the Lyapunov matrix ``P`` of a
+    feasible design whose ``P`` is a common quadratic Lyapunov matrix of the *plant's* loop
+    (not an observer's error, not a membership-dependent V) and whose region lies inside the
+    stability region of the model's time domain — decided by ``model.dt`` (the certificate
+    records it), not by the region's shape. Then V decreases for every membership; inside the
+    validity region the TS model is the plant, so the level set is invariant for the plant and
+    attracted to 0.
+
+    Parameters
+    ----------
+    design : PDCDesign, HinfResult, DecayRateResult, LQRVerifyResult, DomainDesign or Certificate
+        Refused: an ``ObserverDesign`` (its P is the error's), an ``OutputFeedbackDesign``,
+        non-quadratic and fuzzy-Lyapunov designs, and certificates on a region outside the
+        stability region.
+    box : ValidityRegion or array (n, 2), optional
+        Where the model is valid (default: ``model.validity``). With ``model`` given, a box is
+        checked against the model's premise bounds like ``TSModel(validity=...)``.
+    model : TSModel, optional
+        The model the design was made for: supplies ``validity`` and its time domain.
+
+    Returns
+    -------
+    DomainOfAttraction
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, pdc_synthesis, domain_of_attraction
+    >>> A = [[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]]
+    >>> m = TSModel.from_vertices(A, [[0.0], [1.0]], validity=[(-1.0, 1.0), (-2.0, 2.0)])
+    >>> doa = domain_of_attraction(pdc_synthesis(m, max_gain=20.0), model=m)
+    >>> bool(doa.contains(np.zeros(2))), bool(np.all(doa.extent() <= [1.0, 2.0]))
+    (True, True)
+    """
+    P, cert, problem = _design_parts(design)
+    n = P.shape[0]
+    if model is not None:
+        model = check_model(model)
+        if model.n_states != n:
+            raise InvalidInputError(
+                f"the design's P is {n} × {n}, but model has n = {model.n_states} states: pass "
+                "the model the design was made for.")
+    if box is None:
+        if model is None or model.validity is None:
+            raise InvalidInputError(
+                "domain_of_attraction needs the validity region: pass box=[(lo, hi), ...] or a "
+                "ValidityRegion, or model=... built with TSModel(..., validity=...).")
+        v = model.validity
+    else:
+        v = as_validity(box, n)
+        assert v is not None  # as_validity returns None only for box=None
+        if model is not None and model.premises:
+            check_premise_bounds(v, model.premises, "box")
+    assert v is not None
+    _check_decreasing(cert, design, model)
+    level = v.max_level(P)
+    region = getattr(design, "region", None) or cert.region
+    return DomainOfAttraction(P=P, level=level, validity=v, face=v.active(P),
+                              source=f"{problem} on {region!r}: {_PLANT_LOOPS[problem]}")
+
+
+
+
+@dataclass(frozen=True, repr=False)
+class DomainDesign(CertificateFields):
+    """Result of [domain_synthesis][tstoolbox.domain_synthesis].
+
+    Attributes
+    ----------
+    K : array (r, m, n) or None
+    X, P : arrays or None
+        ``P = X⁻¹``; the certified domain is ``{x : xᵀ P x ≤ 1}``, inside the validity region.
+    domain : DomainOfAttraction or None
+        The largest level set of this P inside the validity region (level ≥ 1).
+    scale : float
+        Certified ``s`` with ``X ⪰ s R``.
+    status : str
+    certificate : Certificate
+    bracket : BisectionResult
+    region : Region
+    """
+
+    K: np.ndarray | None
+    X: np.ndarray | None
+    P: np.ndarray | None
+    domain: DomainOfAttraction | None
+    scale: float
+    status: str
+    certificate: Certificate
+    bracket: BisectionResult
+    region: Region
+    total_time: float
+
+    def summary(self) -> str:
+        """Verdict, size of the certified domain, where it holds."""
+        head = f"domain_synthesis: {self.status.upper()}, X ⪰ {self.scale:.6g}·R"
+        lines = [head, self.bracket.describe("s")]
+        if self.domain is not None:
+            lines.append(self.domain.summary())
+        lines.append(self.certificate.summary())
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return (f"DomainDesign(status={self.status!r}, scale={self.scale:.6g}, "
+                f"domain={self.domain!r})")
+
+
+def shape_units(model: TSModel, validity: ValidityRegion, R: np.ndarray) -> tuple[
+        float, np.ndarray, float]:
+    """``(x_z, s₀, m̄)``: the size of the validity region, the canonical input units and the
+    default bound on ``‖S₀⁻¹ M_j R^{-1/2}‖₂``, all computed in the shape coordinates
+    ``z = R^{-1/2} x`` — so that none depends on the units of the states, the inputs or time.
+
+    ``x_z = max_k b_k² / (h_kᵀ R h_k)`` (the largest face distance in units of the shape;
+    ``X ⪯ 10³ x_z R`` bounds ``X`` when the validity region is unbounded),
+    ``A_z = R^{-1/2} A_i R^{1/2}``,
+    ``B_z = R^{-1/2} B_i``, ``s₀`` the canonical input units of ``(A_z, B_z)``
+    (``tstoolbox.lmi.blocks.bounds.canonical_inputs``) and
+    ``m̄ = 10³ · max(1, ‖A_z‖ / ‖B_z S₀‖) · x_z``. A change of state units ``x → D x``
+    (``A → D A D⁻¹``, ``B → D B``, ``R → D R D``, ``H → H D⁻¹``) changes ``A_z``, ``B_z`` only by
+    an orthogonal congruence; ``B × 10^k`` changes ``s₀`` by ``10^−k``; time units change
+    ``A_z``, ``B_z`` by the same factor.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, ValidityRegion
+    >>> m = TSModel.from_vertices([[[0.0, 1.0], [1.0, 0.0]]], [[0.0], [1.0]])
+    >>> x_z, s0, mb = shape_units(m, ValidityRegion.box([(-1, 1), (-2, 2)]), np.diag([1.0, 4.0]))
+    >>> x_z, s0.tolist(), mb       # ‖A_z‖ = 2, ‖B_z‖ = 0.5: u in units of 10
+    (1.0, [10.0], 1000.0)
+    """
+    w, V = np.linalg.eigh(R)
+    Rh, Rih = (V * np.sqrt(w)) @ V.T, (V / np.sqrt(w)) @ V.T
+    Az = Rih @ np.asarray(model.A, dtype=float) @ Rh
+    Bz = Rih @ np.asarray(model.B, dtype=float)
+    H, b = validity.H, validity.b
+    x_z = float(np.max(b**2 / np.einsum("ki,ij,kj->k", H, R, H)))
+    s0 = canonical_inputs(Az, Bz)
+    return x_z, s0, default_bound_value(Az, Bz * s0, x_scale=x_z)
+
+
+class DomainProblem(Problem):
+    """PDC conditions with the ellipsoid ``{xᵀ X⁻¹ x ≤ 1}`` inside the validity region and
+    ``X ⪰ s R`` (for one ``s``).
+
+    Units. Every condition is stated with role-carrying data (StateData), so a state scaling
+    is a congruence: ``R`` transforms as ``T⁻¹ R T⁻¹`` (role "X"), the face normals as ``H T``
+    (role "C"). The well-posedness bounds are stated in the shape of the domain, so that they
+    do not depend on the units of the states either: ``‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ m̄``
+    (``[[m̄ S₀², M_j], [M_jᵀ, m̄ R]] ⪰ 0``) and, for an unbounded validity region,
+    ``X ⪯ 10³ x_z R`` (see ``tstoolbox.lmi.problems.domain.shape_units``). (Until
+    issue 9 they were ``‖M_j‖₂ ≤ m̄`` and ``X ⪯ x̄ I`` with ``m̄`` from ``‖A‖/‖B‖`` and the
+    largest half-width: states rescaled by ``diag(1e-3, 1e2)`` made ``m̄ ≈ 1.6e11`` and the
+    bound's LMI span 17 decades in the solved coordinates, and the solver returned faces
+    violated by 121 — "inaccurate" at ``s = 0.75`` where the unscaled problem certifies 0.99.)
+    Input units ``u = S ũ``: ``M_j = S M̃_j T`` (law ``("S", "T")``), the bounds imposed on the
+    original ``M_j`` (congruence by ``S⁻¹``); time units (continuous): the region LMIs are
+    ``c`` times themselves at the same ``X``, ``M_j``, every other LMI unchanged (a
+    Liu–Zhang slack maps back as ``("T", "T", -1)``). So the problem declares
+    ``input_scalable`` and ``time_scalable``.
+    """
+
+    name = "domain_synthesis"
+    input_scalable = True
+    time_scalable = True
+    #: X ⪰ s R and the faces are inhomogeneous: an "inaccurate" answer on a default bound is
+    #: re-solved once with the bounds widened (`tstoolbox.lmi.engine.pipeline`)
+    homogeneous = False
+
+    def __init__(self, model: TSModel, validity: ValidityRegion, region: Region,
+                 combos: list[Combination], conditions: str, R: np.ndarray, mu: float | None,
+                 m_bound: float, s: float, m_weight: np.ndarray | None = None,
+                 x_z: float | None = None, m_given: bool = False,
+                 region_note: str = "") -> None:
+        self.model, self.validity, self.region = model, validity, region
+        self.region_note = region_note
+        self.combos, self.conditions, self.R = combos, conditions, R
+        self.mu, self.m_bound, self.s = mu, m_bound, float(s)
+        # the default m̄ is a normalization (never in a Farkas proof: an upper end of the
+        # bracket of s holds without it); a given m_bound is part of the problem, named by an
+        # "infeasible" that uses it
+        self.m_given = bool(m_given)
+        self.user_bounds = ({f"M bound M{j + 1}": f"‖M_j R^(-1/2)‖₂ ≤ {m_bound:g} (m_bound)"
+                             for j in range(model.n_vertices)} if self.m_given else {})
+        self.m_weight = np.ones(model.n_inputs) if m_weight is None else np.asarray(m_weight)
+        self.x_z = (float(np.max(validity.b**2 / np.einsum("ki,ij,kj->k", validity.H, R,
+                                                           validity.H)))
+                    if x_z is None else float(x_z))
+        self._data = StateData(model, R=(R, "X"), H=(validity.H, "C"))
+
+    def at(self, s: float) -> DomainProblem:
+        """The same problem for another ``s``."""
+        return DomainProblem(self.model, self.validity, self.region, self.combos,
+                             self.conditions, self.R, self.mu, self.m_bound, s, self.m_weight,
+                             self.x_z, self.m_given, self.region_note)
+
+    def data(self) -> StateData:
+        return self._data
+
+    def build(self, prog: LMIProgram, d: StateData) -> None:
+        n, m, r = d.n, d.m, d.r
+        v, s, mu, mb = self.validity, self.s, self.mu, self.m_bound
+        R = d["R"]
+        X = prog.symmetric("X", n, scale=("T", "T"))
+        Ms = [prog.full(f"M{j + 1}", m, n, scale=("S", "T")) for j in range(r)]
+        prog.add("X > 0", -X, "strict", "X ≻ 0")
+        add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms,
+                             region_scale=d.region_scale, slack_scale=("T", "T", -1))
+        ellipsoid_in_polytope_lmis(prog, X, v, H=d["H"])
+        prog.add("X >= s R", s * R - X, "nonstrict", "X ⪰ s R")
+        if not v.bounded:
+            prog.add("X bound", X - 1e3 * self.x_z * R, "normalization", "X ⪯ 10³ x_z R")
+        if mu is not None:
+            # on the original M_j = S M̃_j, balanced: congruence by diag(I, S/μ) of
+            # [[X, M_jᵀ], [M_j, μ² I]] — not [[X̃, M̃ᵀ], [M̃, μ² S⁻²]], whose constant block
+            # μ² S⁻² can be 1e-14 next to X̃ ~ 1 (B ~ 1e-8 in canonical units), below what a
+            # margin relative to the LMI's size resolves
+            G = np.diag(d.input_scale / mu)
+            for j, Mj in enumerate(Ms):
+                prog.add(f"input bound M{j + 1}",
+                         -bmat([[X, Mj.T @ G], [G @ Mj, np.eye(m)]]),
+                         "nonstrict", "[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0")
+        for j, Mj in enumerate(Ms):
+            prog.add(f"M bound M{j + 1}", -norm_bound(Mj, mb, self.m_weight * d.input_scale, R),
+                     "nonstrict" if self.m_given else "normalization",
+                     "‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ m_bound")
+        prog.initial["X"] = 0.5 * max(s, 0.0) * R
+
+    def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
+        X = values["X"]
+        return {"K": np.stack([np.linalg.solve(X.T, values[f"M{j + 1}"].T).T
+                               for j in range(d.r)])}
+
+    def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
+        K = np.asarray(outputs["K"])
+        return {**values, "X": values["X"],  # (+ a relaxation's slack matrices, as received)
+                **{f"M{j + 1}": K[j] @ values["X"] for j in range(K.shape[0])}}
+
+    def description(self) -> str:
+        mu = self.mu
+        return (f"domain_synthesis at s = {self.s:.6g}: X ⪰ s R, ellipsoid {{xᵀX⁻¹x ≤ 1}} inside "
+                f"{self.validity!r} (h_kᵀ X h_k ≤ b_k²), PDC conditions on {self.region!r} "
+                f"({self.conditions}), K_j = M_j X⁻¹"
+                f"{'' if mu is None else f', ‖u‖ ≤ {mu:g} on the ellipsoid'}")
+
+
+def _shape_matrix(v: ValidityRegion, shape: Any, n: int) -> np.ndarray:
+    """The shape ``R`` of `domain_synthesis` (``X ⪰ s R``): the given one, checked, or by default
+    the squared half-widths of the validity box (its scale for a general polytope)."""
+    if shape is None:
+        if v._box is not None:
+            half = np.minimum(-v._box[:, 0], v._box[:, 1])
+            fin = np.isfinite(half)
+            d = np.where(fin, half, np.nan)
+            d = np.where(fin, d, np.nanmin(d) if fin.any() else 1.0)
+            R = np.diag(d**2)
+        else:
+            R = v.scale() ** 2 * np.eye(n)
+    else:
+        R = as_finite_array(shape, "shape", ndim=2)
+        if R.shape != (n, n) or not np.allclose(R, R.T) or np.linalg.eigvalsh(R)[0] <= 0:
+            raise InvalidInputError(f"shape must be an ({n}, {n}) symmetric positive definite "
+                                    "matrix.")
+    return R
+
+
+def domain_synthesis(
+    model: TSModel,
+    box: Any = None,
+    region: Region | None = None,
+    relaxation: Any = "tanaka-wang",
+    *,
+    shape: Any = None,
+    input_bound: float | None = None,
+    m_bound: float | None = None,
+    rtol: float = 1e-3,
+    max_solves: int = 30,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
+) -> DomainDesign:
+    """PDC gains that maximize the certified domain of attraction inside the validity region.
+
+    Maximize ``s`` subject to ``X ⪰ s R``, ``h_kᵀ X h_k ≤ b_k²`` (the ellipsoid
+    ``{xᵀ X⁻¹ x ≤ 1}`` inside ``{H x ≤ b}``), the PDC region conditions ``Σ w Υ_ij ≺ 0`` with
+    ``M_j = K_j X`` (module docstring) and optionally ``[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0``
+    (``‖u‖ ≤ μ`` on the ellipsoid). Certified bisection on ``s``.
+
+    Parameters
+    ----------
+    model : TSModel
+    box : ValidityRegion or array (n, 2), optional
+        Default: ``model.validity``.
+    region : Region, optional
+        Pole region (default: the stability region; a region not inside it is intersected with
+        it, as in pdc_synthesis).
+    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
+    shape : array (n, n), optional
+        SPD ``R`` (default: for a box, ``diag(min(|lo_i|, hi_i)²)`` over the bounded states,
+        else I scaled to the region).
+    input_bound : float, optional
+        ``‖u(t)‖₂ ≤ μ`` for trajectories in the domain.
+    m_bound : float, optional
+        ``‖M_j R^{-1/2}‖₂ ≤ m_bound``, part of the problem (checked; an "infeasible" step that
+        uses it, and the bracket end it moves, names it). Default: a normalization, never in a
+        Farkas proof, so an upper end of the bracket of s holds without it: ``‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ 1e3 · max(1, ‖A_z‖/
+        ‖B_z S₀‖) · x_z`` in the shape coordinates ``z = R^{-1/2} x`` and canonical input units
+        ``S₀``, see ``tstoolbox.lmi.problems.domain.shape_units``: it does not depend on the
+        units of states, inputs or time).
+    rtol, max_solves
+        Bisection tolerance and budget.
+    options : SolveOptions, optional
+    **solve_options
+        Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
+        (Solved in scaled states by default: every LMI is stated with role-carrying data, so the
+        scaled LMIs are congruent to the original ones.)
+
+    Returns
+    -------
+    DomainDesign
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, domain_synthesis
+    >>> A = [[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]]
+    >>> m = TSModel.from_vertices(A, [[0.0], [1.0]], validity=[(-1.0, 1.0), (-2.0, 2.0)])
+    >>> d = domain_synthesis(m, input_bound=10.0, rtol=1e-2)
+    >>> d.status, bool(d.domain.level >= 1.0), bool(np.all(d.domain.extent() <= [1.0, 2.0]))
+    ('feasible', True, True)
+    """
+    t0 = time.perf_counter()
+    opts = merge_options(domain_synthesis, options, solve_options)
+    model = check_model(model)
+    n, r = model.n_states, model.n_vertices
+    if box is None:
+        if model.validity is None:
+            raise InvalidInputError("domain_synthesis needs the validity region: pass box=... or "
+                                    "build the model with validity=...")
+        v = model.validity
+    else:
+        v = as_validity(box, n)
+    assert v is not None
+    # V must decrease for the level set to be invariant: the shared rule of every design
+    reg, region_note = stabilizing_region(as_region(region, model.is_discrete, closed_loop=True),
+                                          model.is_discrete)
+    R = _shape_matrix(v, shape, n)
+    mu = None if input_bound is None else as_positive_scalar(input_bound, "input_bound")
+    relax = get_relaxation(relaxation)
+    combos, cond = combos_for(relax, r, [model.B])
+    x_z, s0, mb0 = shape_units(model, v, R)
+    if m_bound is None:
+        mb, m_weight = mb0, 1.0 / s0
+    else:
+        mb, m_weight = as_positive_scalar(m_bound, "m_bound"), np.ones(model.n_inputs)
+    rtol = as_positive_scalar(rtol, "rtol")
+    if not isinstance(max_solves, int) or isinstance(max_solves, bool) or max_solves < 1:
+        raise InvalidInputError(f"max_solves must be an int >= 1; received {max_solves!r}.")
+
+    base = DomainProblem(model, v, reg, combos, cond, R, mu, mb, 0.0, m_weight, x_z,
+                         m_given=m_bound is not None, region_note=region_note)
+    checked: dict[float, Certificate] = {}
+
+    scalings: dict[float, Any] = {}  # the coordinates each s was solved in
+
+    def solve(s: float) -> tuple[str, Certificate]:
+        sol = solve_problem(base.at(s), opts, t_start=t0)
+        scalings[s] = sol.scaling
+        return bracket_status(sol.certificate), sol.certificate
+
+    def tighten(cert: Certificate, s: float) -> float | None:
+        X = np.asarray(cert.X)
+        w, V = np.linalg.eigh(R)
+        Rih = (V / np.sqrt(w)) @ V.T
+        exact = float(np.linalg.eigvalsh(Rih @ X @ Rih)[0])
+        for e in (1e-7, 1e-5, 1e-3):
+            c = exact * (1 - e)
+            if c <= s:
+                return None
+            pc = base.at(c)
+            prog = LMIProgram()
+            pc.build(prog, pc.data())
+            cv = pc.check_values(dict(cert.variables), {"K": cert.K})
+            c2 = recheck(cert, prog, cv, opts.margin, pc.description(),
+                         solved=solved_program(pc, scalings.get(s), cv))
+            if c2 is not None:
+                checked[c] = c2
+                return c
+        return None
+
+    # X ⪰ s R and h_kᵀ X h_k ≤ b_k² need s ≤ min_k b_k² / h_kᵀ R h_k (necessary)
+    s_max = float(np.min(v.b**2 / np.einsum("ki,ij,kj->k", v.H, R, v.H)))
+    res = bisect_certified(solve, lower=-math.inf, upper=s_max, sense="max", rtol=rtol,
+                           max_solves=max_solves, tighten=tighten, start=0.5 * s_max,
+                           factor=2.0, upper_reason="X ⪰ sR must fit the faces",
+                           infeasible_reason=infeasible_reason(base))
+    if res.found:
+        cert = checked.get(res.value, res.payload)
+        X = np.asarray(cert.X)
+        P = np.linalg.inv(X)
+        P = 0.5 * (P + P.T)
+        doa = DomainOfAttraction(P=P, level=v.max_level(P), validity=v, face=v.active(P),
+                                 source=f"domain_synthesis on {reg!r}: "
+                                        f"{_PLANT_LOOPS['domain_synthesis']}")
+        K = np.asarray(cert.K)
+        status = "feasible"
+    else:
+        cert = solve(res.steps[-1].value if res.steps else 0.5 * s_max)[1]
+        X = P = K = None  # type: ignore[assignment]
+        doa = None
+        status = cert.status
+    return DomainDesign(K=K, X=X, P=P, domain=doa, scale=res.value, status=status,
+                        certificate=cert, bracket=res, region=reg,
+                        total_time=time.perf_counter() - t0)
+
+

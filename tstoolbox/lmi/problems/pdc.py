@@ -1,0 +1,487 @@
+"""PDC synthesis: vertex gains ``K_i = M_i X⁻¹`` from LMIs in ``(X, M_1 … M_r)``.
+
+With ``u = Σ_j h_j K_j x`` and the change of variables ``M_j = K_j X`` the region LMI of the
+closed loop becomes ``Σ_i Σ_j h_i h_j Υ_ij ≺ 0`` with
+
+    Υ_ij = L ⊗ X + M ⊗ (A_i X + B_i M_j) + Mᵀ ⊗ (A_i X + B_i M_j)ᵀ,
+
+linear in the decision matrices; a relaxation (`tstoolbox.lmi.blocks.relaxations`) turns this into
+finitely many LMIs. Discrete time, unit disk: ``Υ_ij = [[−X, A_i X + B_i M_j], [(·)ᵀ, −X]]``
+(Tanaka–Wang discrete design, the Schur complement of ``G_ij X G_ijᵀ ≺ X``); continuous time,
+``Re s < −α``: ``Υ_ij = A_i X + X A_iᵀ + B_i M_j + M_jᵀ B_iᵀ + 2αX`` (Tanaka & Wang, *Fuzzy
+Control Systems Design and Analysis*, Wiley 2001, Thm 3.2 and §3.4 for the decay rate).
+
+Performance options (Tanaka & Wang 2001, §3.5; invariance of ``E = {x : xᵀ X⁻¹ x ≤ 1}``):
+
+* ``x0``: the initial states. A float ``φ`` means the ball ``‖x0‖ ≤ φ`` (``X ⪰ φ² I``); an
+  (n,) vector one point (``[[1, x0ᵀ], [x0, X]] ⪰ 0``); an (n, n) SPD ``S`` the ellipsoid
+  ``{x0 : x0ᵀ S⁻¹ x0 ≤ 1}`` (``X ⪰ S``).
+* ``input_bound=μ``: ``‖u(t)‖₂ ≤ μ`` for all t ≥ 0: ``[[X, M_iᵀ], [M_i, μ² I]] ⪰ 0`` for all i
+  (``‖K_i x‖ ≤ μ`` on ``E`` ⇔ ``K_i X K_iᵀ ⪯ μ² I``; ``‖Σ h_i K_i x‖ ≤ max_i ‖K_i x‖``).
+* ``output_bound=λ``: ``‖y(t)‖₂ ≤ λ``: ``[[X, X C_iᵀ], [C_i X, λ² I]] ⪰ 0`` for all i.
+  Both need ``x0`` and the closed loop's stability LMIs (added automatically when ``region``
+  is not inside the stability region), so that ``E`` is invariant.
+* ``max_gain=k̄``: ``‖K_i‖₂ ≤ k̄`` through ``X ⪰ I`` and ``[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0``
+  (``‖K_i‖ ≤ ‖M_i‖ ‖X⁻¹‖ ≤ k̄``); conservative but keeps gains implementable.
+
+Well-posedness. Without performance bounds the conditions are homogeneous in ``(X, M)``, so
+``X ⪯ I`` is imposed without loss of generality; ``‖M_j‖₂ ≤ m̄`` (one LMI per j) keeps the
+decision variables bounded. The default ``m̄ = 1e3 · max(1, ‖A‖/‖B‖) · x̄``
+(`tstoolbox.lmi.blocks.bounds.default_bound`) is stated in the model's canonical input units
+``S₀`` — ``‖S₀⁻¹ M_j‖₂ ≤ m̄`` with ``‖B S₀‖``, ``S₀ = I`` for data of ordinary size, see
+docs/verdicts.md "Units" — so that it does not depend on the units of ``u``, and in the units
+of the bound ``x̄`` of ``X``: ``x̄ = 1`` under ``X ⪯ I``; with an x0 set of size ``s_x``
+(``φ²``, ``‖x0‖²``, ``λ_max(S)``) ``X ⪯ x̄ I`` with ``x̄ = x_bound · max(1, s_x)``. Both are
+*normalization* LMIs: reported, not required by "feasible", and never part of a Farkas proof,
+so an "infeasible" holds for the conditions without them — homogeneous or not (issue 30). The
+problem is solved in states of size ``√s_x`` (``state_size``: ``X̃ ~ 1``). A ``m_bound`` you
+give is part of the problem (a checked non-strict LMI; an "infeasible" that uses it is
+"infeasible within ‖M_j‖₂ ≤ …"). With ``max_gain`` the normalization is
+``I ⪯ X ⪯ x_bound · max(1, s_x) I`` instead, and ``X ⪰ I``, ``‖M_i‖₂ ≤ k̄`` are part of the
+problem (named the same way).
+
+Units. The problem declares input units (``u = S ũ``: ``M_j = S M̃_j T``, every bound imposed
+on the original ``M_j``) and time units (continuous: ``A, B → c A, c B``, regions ``L → c L``,
+the same ``X``, ``M_j``; a slack-matrix relaxation's slack is ``c`` times as large in the solve,
+law ``("T", "T", -1)``), so the pipeline solves it in canonical units.
+
+State scaling. Every condition is written with data that carry their scaling role
+([StateData][tstoolbox.lmi.engine.problem.StateData]): the x0 set ``S`` and the ``I`` of ``X ⪯ x̄ I``,
+``X ⪰ I`` and of ``‖M_j‖ ≤ m̄`` (``[[m̄ I, M_j], [M_jᵀ, m̄ I]] ⪰ 0``) have role ``"X"``
+(``T⁻¹ S T⁻¹``), a point x0 role ``"B"``, the validity normals role ``"C"`` (``H T``). In scaled
+states ``x = T x̃`` each LMI is then congruent to the original one, so problems with x0 and
+bounds are solved scaled too (only the homogeneous normalization ``X ⪯ I`` is stated in the
+solved coordinates, without loss of generality).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..._validation import as_finite_array, as_positive_scalar
+from ...errors import InvalidInputError
+from ...regions import Region, as_region, decay_region, default_region, stabilizing_region
+from ...tsmodel import TSModel
+from ..blocks.bounds import default_bound, norm_bound, user_bounds
+from ..blocks.combine import combos_for
+from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
+from ..blocks.relaxations import Combination, get_relaxation
+from ..engine.certificate import Certificate, CertificateFields
+from ..engine.inputs import check_model, x0_validity_guard
+from ..engine.options import SolveOptions, merge_options
+from ..engine.pipeline import Solution, solve_problem
+from ..engine.problem import Problem, StateData
+from ..engine.program import Aff, LMIProgram, bmat
+
+__all__ = ["PDCDesign", "PDCSynthesis", "pdc_synthesis"]
+
+
+@dataclass(frozen=True, repr=False)
+class PDCDesign(CertificateFields):
+    """Result of [pdc_synthesis][tstoolbox.pdc_synthesis].
+
+    Attributes
+    ----------
+    K : array (r, m, n) or None
+        Vertex gains ``K_i = M_i X⁻¹`` (``u = Σ_j h_j K_j x``); None unless feasible.
+    status : str
+        ``certificate.status``.
+    certificate : Certificate
+        The checked certificate (decision matrices ``X``, ``M0`` … ``M{r-1}``).
+    X, P : arrays or None
+        ``X`` and ``P = X⁻¹`` (``V(x) = xᵀ P x``).
+    region : Region
+    relaxation : str
+        The relaxation asked for (its name). ``certificate.conditions`` says which conditions
+        were used: the relaxation's, or ``"diagonal"`` when all ``B_i`` are equal.
+    closed_loop_poles : array (r, n) or None
+        Eigenvalues of ``A_i + B_i K_i``.
+    gain_norms : array (r,) or None
+        ``‖K_i‖₂``.
+    variables, solver, solver_time, total_time, margin
+        Read-only, from the certificate (decision matrices by name, solver name, the solver's
+        own and the end-to-end time in seconds, achieved relative margin).
+    """
+
+    K: np.ndarray | None
+    status: str
+    certificate: Certificate
+    X: np.ndarray | None
+    P: np.ndarray | None
+    region: Region
+    relaxation: str
+    closed_loop_poles: np.ndarray | None
+    gain_norms: np.ndarray | None
+
+    @property
+    def total_time(self) -> float:
+        """End-to-end time, seconds (``certificate.total_time``)."""
+        return self.certificate.total_time
+
+    @property
+    def conditions(self) -> str:
+        """The conditions used (``certificate.conditions``)."""
+        return self.certificate.conditions
+
+    def summary(self) -> str:
+        """Human-readable lines: the certificate's summary and the largest gain norm.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from tstoolbox import TSModel, pdc_synthesis
+        >>> A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
+        >>> B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
+        >>> print(pdc_synthesis(TSModel.from_vertices(A, B, dt=0.1)).summary())  # doctest: +ELLIPSIS
+        pdc_synthesis: FEASIBLE (tanaka-wang conditions, ... LMIs, region Disk(center=0, radius=1))
+        ...
+        """
+        lines = [self.certificate.summary()]
+        if self.K is not None and self.gain_norms is not None:
+            lines.append(f"gain norms ‖K_i‖: max {self.gain_norms.max():.4g}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        kn = "" if self.gain_norms is None else f", max_gain_norm={self.gain_norms.max():.4g}"
+        return (
+            f"PDCDesign(status={self.status!r}, relaxation={self.relaxation!r}, "
+            f"conditions={self.conditions!r}, region={self.region!r}, "
+            f"n_lmis={len(self.certificate.lmis)}{kn})"
+        )
+
+    @classmethod
+    def from_solution(cls, sol: Solution, problem: PDCSynthesis) -> PDCDesign:
+        """The design from a pipeline [Solution][tstoolbox.lmi.engine.pipeline.Solution]."""
+        cert = sol.certificate
+        K = cert.K if cert.status == "feasible" else None
+        poles = norms = None
+        if K is not None:
+            A, B = problem.model.A, problem.model.B
+            poles = np.linalg.eigvals(A + B @ K)
+            norms = np.linalg.norm(K, 2, axis=(1, 2))
+        return cls(K=K, status=cert.status, certificate=cert, X=cert.X, P=cert.P,
+                   region=problem.region, relaxation=problem.relaxation.name,
+                   closed_loop_poles=poles, gain_norms=norms)
+
+
+def _x0_lmi(prog: LMIProgram, X: Any, x0: Any, d: StateData) -> str:
+    # stated with the data in d's coordinates, so that a state scaling is a congruence:
+    # X ⪰ S ⇔ X̃ ⪰ T⁻¹ S T⁻¹ (role "X"), [[1, x0ᵀ], [x0, X]] ⪰ 0 ⇔ the same with T⁻¹ x0 (role "B")
+    if np.isscalar(x0):
+        phi = float(np.asarray(x0))
+        prog.add("x0 ball", d["x0 set"] - X, "nonstrict", "X ⪰ φ² I  (‖x0‖ ≤ φ)")
+        return f"‖x0‖ ≤ {phi:g}"
+    if x0.ndim == 1:
+        xc = d["x0 point"]
+        F = -bmat([[np.ones((1, 1)), xc.T], [xc, X]])
+        prog.add("x0 point", F, "nonstrict", "[[1, x0ᵀ], [x0, X]] ⪰ 0")
+        return "x0 given"
+    prog.add("x0 ellipsoid", d["x0 set"] - X, "nonstrict", "X ⪰ S  (x0ᵀ S⁻¹ x0 ≤ 1)")
+    return "x0 in ellipsoid"
+
+
+def _x0_data(x0: Any, n: int) -> dict[str, tuple[Any, str | None]]:
+    """The x0 set as problem data with its scaling role (see `_x0_lmi`)."""
+    if x0 is None:
+        return {}
+    if np.isscalar(x0):
+        return {"x0 set": (float(np.asarray(x0)) ** 2 * np.eye(n), "X")}
+    if x0.ndim == 1:
+        return {"x0 point": (x0[:, None], "B")}
+    return {"x0 set": (x0, "X")}
+
+
+def _check_x0(x0: Any, n: int) -> Any:
+    if x0 is None or np.isscalar(x0):
+        return None if x0 is None else as_positive_scalar(x0, "x0")
+    x0 = as_finite_array(x0, "x0")
+    if x0.shape == (n,):
+        return x0
+    if x0.shape == (n, n):
+        if not np.allclose(x0, x0.T) or np.linalg.eigvalsh(x0)[0] <= 0:
+            raise InvalidInputError("x0 as an (n, n) matrix must be symmetric positive definite.")
+        return x0
+    raise InvalidInputError(
+        f"x0 must be a float (ball radius), an ({n},) vector or an ({n}, {n}) SPD matrix; "
+        f"received shape {x0.shape}."
+    )
+
+
+def _x0_scale(x0: Any) -> float:
+    if x0 is None:
+        return 1.0
+    if isinstance(x0, int | float):
+        return float(x0) ** 2
+    if x0.ndim == 1:
+        return float(x0 @ x0)
+    return float(np.linalg.eigvalsh(x0)[-1])
+
+
+
+
+class PDCSynthesis(Problem):
+    """PDC synthesis ``K_i = M_i X⁻¹`` (Tanaka & Wang 2001, Thm 3.2 and §3.4–3.5)."""
+
+    name = "pdc_synthesis"
+
+    def __init__(self, model: TSModel, region: Region | None = None,
+                 relaxation: Any = "tanaka-wang", *, decay_rate: float | None = None,
+                 x0: Any = None, input_bound: float | None = None,
+                 output_bound: float | None = None, max_gain: float | None = None,
+                 m_bound: float | None = None, x_bound: float = 1e4) -> None:
+        self.model = model = check_model(model)
+        self.relaxation = get_relaxation(relaxation)
+        region = as_region(region, model.is_discrete, closed_loop=True)
+        if decay_rate is not None:
+            region = region & decay_region(decay_rate, model.dt)
+        # a controller is meant to stabilize: a region reaching outside the stability region is
+        # intersected with it, and the certificate's message says so (issue 9)
+        region, self.region_note = stabilizing_region(region, model.is_discrete)
+        self.region = region
+        n, r = model.n_states, model.n_vertices
+        self.x0 = _check_x0(x0, n)
+        self.input_bound = None if input_bound is None else as_positive_scalar(
+            input_bound, "input_bound")
+        self.output_bound = None if output_bound is None else as_positive_scalar(
+            output_bound, "output_bound")
+        self.bounds = self.input_bound is not None or self.output_bound is not None
+        if self.bounds and self.x0 is None:
+            raise InvalidInputError(
+                "input_bound/output_bound need x0 (a ball radius, a point or an ellipsoid of "
+                "initial states) — the bound holds for trajectories starting there."
+            )
+        if self.output_bound is not None and model.C is None:
+            raise InvalidInputError("output_bound needs an output matrix: build the model with C.")
+        # where the guarantee holds (issue 11): an x0 set outside the model's validity region is
+        # refused, and the invariant ellipsoid {xᵀX⁻¹x ≤ 1} is kept inside that region
+        self.keep_in_validity = x0_validity_guard(model, self.x0, self.bounds)
+        self.max_gain = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
+        self.x_bound = as_positive_scalar(x_bound, "x_bound")
+        # the default bound (`default_bound`) is stated in the model's canonical input units
+        # u = S₀ ũ (powers of ten, `choose_unit_scaling`; S₀ = I for data of ordinary size):
+        # ‖S₀⁻¹ M_j‖₂ ≤ 1e3 · max(1, ‖A‖/‖B S₀‖) · x̄, so B × 10^k with M_j × 10^−k is the
+        # same constraint; x̄ = 1 under X ⪯ I (homogeneous), else the bound of X ⪯ x̄ I
+        # (x̄ = x_bound · max(1, s_x): in the units of X ~ |x0|², so x0 → c x0 scales both by
+        # c², and never below x_bound — an X bound of 10⁴ s_x is too tight for the pendubot's
+        # flat x0 ellipsoid, s_x = 0.046, whose invariant ellipsoid needs X ~ 10³). The
+        # default is a "normalization" LMI (never part of a Farkas proof); a given m_bound is
+        # part of the problem (checked, and named by an "infeasible" that uses it).
+        self.homogeneous = self.x0 is None and self.max_gain is None
+        self.x_scale = (self.x_bound * max(1.0, _x0_scale(self.x0)) if self.x0 is not None
+                        else 1.0)
+        self.m_given = m_bound is not None
+        self.m_bound, self.m_weight = default_bound(
+            model, m_bound, "m_bound",
+            x_scale=self.x_scale if (self.max_gain is None and not self.homogeneous) else 1.0)
+        self.user_bounds = user_bounds(r, self.max_gain, m_bound)
+        # the size of the states the conditions speak of (X ~ |x0|²): the pipeline solves in
+        # states of that size, so that X̃ ~ 1 for any units of x0 (a congruence of every LMI)
+        s_x = _x0_scale(self.x0) if self.x0 is not None else 1.0
+        self.state_size = float(np.sqrt(s_x if self.max_gain is None else max(1.0, s_x)))
+        B = model.B
+        # only identical B_i drop a pair; all identical: the r diagonal conditions ("diagonal")
+        self.combos: list[Combination]
+        self.combos, self.conditions = combos_for(self.relaxation, r, [B])
+        # Every condition is stated with data that transform by their role (StateData), so a
+        # state scaling x = T x̃ turns each LMI into a congruent one (same verdict): X ⪰ S into
+        # X̃ ⪰ T⁻¹ S T⁻¹, the validity faces h_kᵀ X h_k into (T h_k)ᵀ X̃ (T h_k), ‖M_j‖ ≤ m̄ into
+        # [[m̄ I, M̃_j], [M̃_jᵀ, m̄ T⁻²]] ⪰ 0 (M_j = M̃_j T) and X ⪯ x̄ I into X̃ ⪯ x̄ T⁻².
+        # Only the homogeneous normalization (X ⪯ I, ‖M̃_j‖ ≤ m̄, no x0, no max_gain) is stated
+        # in the solved coordinates: without loss of generality there.
+        validity = model.validity if self.keep_in_validity else None
+        self._data = StateData(
+            model, **_x0_data(self.x0, n), **{"I_X": (np.eye(n), "X")},
+            **({} if validity is None else {"H": (validity.H, "C")}))
+        # input units: every bound on M_j is stated for the original M_j = S M̃_j (exactly);
+        # time units: the LMIs are c times themselves at the same (X, M_j), a relaxation's
+        # slack matrices (Liu–Zhang) map back as ("T", "T", -1)
+        self.input_scalable = True
+        self.time_scalable = True
+        self._notes: list[str] = []
+        self._dropped = 0
+
+    def data(self) -> StateData:
+        return self._data
+
+    def build(self, prog: LMIProgram, d: StateData) -> None:
+        n, m, r = d.n, d.m, d.r
+        notes: list[str] = []
+        X = prog.symmetric("X", n, scale=("T", "T"))
+        Ms: list[Aff] = [prog.full(f"M{j}", m, n, scale=("S", "T")) for j in range(r)]
+        sinv2 = 1.0 / d.input_scale**2  # S⁻²: bounds on M_j = S M̃_j (congruence by S⁻¹)
+        rs = d.region_scale
+        prog.add("X > 0", -X, "strict", "X ≻ 0")
+        self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms,
+                                             region_scale=rs, slack_scale=("T", "T", -1))
+        if self.x0 is not None:
+            notes.append(_x0_lmi(prog, X, self.x0, d))
+            if self.keep_in_validity:
+                ellipsoid_in_polytope_lmis(prog, X, self.model.validity, H=d["H"])
+                notes.append("invariant ellipsoid kept inside the validity region "
+                             f"{self.model.validity!r} (h_kᵀ X h_k ≤ b_k²)")
+            if not self.region.within_stability_region(d.is_discrete):
+                stab = default_region(d.is_discrete)
+                add_combination_lmis(prog, stab, X, self.combos, d.A, d.B, Ms=Ms,
+                                     region_scale=rs, slack_scale=("T", "T", -1))
+                notes.append(f"stability LMIs on {stab!r} added for invariance")
+        if self.input_bound is not None:
+            mu = self.input_bound
+            for j, Mj in enumerate(Ms):
+                F = -bmat([[X, Mj.T], [Mj, mu**2 * np.diag(sinv2)]])
+                prog.add(f"input bound M{j}", F, "nonstrict", "[[X, M_iᵀ], [M_i, μ² I]] ⪰ 0")
+            notes.append(f"‖u‖ ≤ {mu:g}")
+        if self.output_bound is not None:
+            lam = self.output_bound
+            C = d.C
+            assert C is not None
+            for i in range(r):
+                Ci = C[i]
+                F = -bmat([[X, X @ Ci.T], [Ci @ X, lam**2 * np.eye(Ci.shape[0])]])
+                prog.add(f"output bound C{i}", F, "nonstrict", "[[X, X C_iᵀ], [C_i X, λ² I]] ⪰ 0")
+            notes.append(f"‖y‖ ≤ {lam:g}")
+        I_X = d["I_X"]  # I in d's coordinates: T⁻² when scaled (role "X")
+        if self.max_gain is not None:
+            kb = self.max_gain
+            prog.add("normalization X >= I", I_X - X, "nonstrict", "X ⪰ I")
+            # (a normalization: above the x0 set, whose size the gain bound does not fix)
+            xg = self.x_bound * max(1.0, _x0_scale(self.x0))
+            prog.add("X bound", X - xg * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
+            for j, Mj in enumerate(Ms):
+                F = -norm_bound(Mj, kb, d.input_scale, I_X)
+                prog.add(f"gain bound M{j}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
+            prog.initial["X"] = 2.0 * I_X
+            notes.append(f"‖K_i‖ ≤ {kb:g} via X ⪰ I, ‖M_i‖ ≤ k̄")
+        else:
+            if self.homogeneous:  # X ⪯ I without loss of generality
+                prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
+                prog.initial["X"] = 0.5 * np.eye(n)
+                I_M = np.eye(n)
+            else:
+                xs = self.x_scale  # x_bound · max(1, s_x): in the units of X ~ |x0|²
+                prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
+                prog.initial["X"] = 2.0 * _x0_scale(self.x0) * I_X
+                I_M = I_X
+            # one small LMI per vertex (a stacked one would couple all r·m·n gain variables
+            # in one block: k² s² ≈ 31 GFlop per IPM iteration at n = 12, r = 32); the
+            # default is a normalization (no part of the theorem, never in a Farkas proof)
+            mb = self.m_bound
+            kind = "nonstrict" if self.m_given else "normalization"
+            for j, Mj in enumerate(Ms):
+                F = -norm_bound(Mj, mb, self.m_weight * d.input_scale, I_M)
+                prog.add(f"M bound M{j}", F, kind,
+                         "‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
+                         else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
+        self._notes = notes
+
+    def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
+        Xv = values["X"]
+        K = np.stack([np.linalg.solve(Xv.T, values[f"M{j}"].T).T for j in range(d.r)])
+        return {"K": K}
+
+    def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
+        # what the user receives: X and K; M_j = K_j X (not the solver's M_j)
+        Xv = values["X"]
+        K = outputs["K"]
+        # (a relaxation's own slack matrices, e.g. Liu–Zhang's, pass as received)
+        return {**values, "X": Xv, **{f"M{j}": K[j] @ Xv for j in range(K.shape[0])}}
+
+    def notes(self) -> list[str]:
+        dup = [f"{self._dropped} duplicate LMIs dropped"] if self._dropped else []
+        return self._notes + dup
+
+    def description(self) -> str:
+        source = (self.relaxation.reference if self.conditions != "diagonal"
+                  else "common B: closed loop Σ h_i (A_i + B K_i)")
+        return (
+            f"PDC synthesis on {self.region!r} with {self.conditions} conditions ({source}): "
+            "X ≻ 0, Σ w_ij Υ_ij ≺ 0, Υ_ij = L⊗X + M⊗(A_i X + B_i M_j) + Mᵀ⊗(·)ᵀ, K_i = M_i X⁻¹"
+        )
+
+    def extra(self) -> dict[str, Any]:
+        return {"relaxation": self.relaxation.name, "n_duplicates": self._dropped}
+
+
+def pdc_synthesis(
+    model: TSModel,
+    region: Region | None = None,
+    relaxation: Any = "tanaka-wang",
+    *,
+    decay_rate: float | None = None,
+    x0: Any = None,
+    input_bound: float | None = None,
+    output_bound: float | None = None,
+    max_gain: float | None = None,
+    m_bound: float | None = None,
+    x_bound: float = 1e4,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
+) -> PDCDesign:
+    """Design PDC gains ``K_i = M_i X⁻¹`` placing the closed loop in ``region``.
+
+    Conditions (one LMI per relaxation combination and region part; see the module docstring):
+
+        X ≻ 0,   Σ w_ij Υ_ij ≺ 0,   Υ_ij = L⊗X + M⊗(A_i X + B_i M_j) + Mᵀ⊗(A_i X + B_i M_j)ᵀ
+
+    e.g. discrete Tanaka–Wang on the unit disk: ``[[−X, A_i X + B_i M_i], [(·)ᵀ, −X]] ≺ 0`` and
+    ``[[−2X, (A_i X + B_i M_j + A_j X + B_j M_i)], [(·)ᵀ, −2X]] ≺ 0`` for ``i < j``. Pairs with
+    ``B_i = B_j`` are implied and dropped; with a common B only the r diagonal LMIs remain.
+
+    Feasible ⇒ every *frozen* closed loop (constant memberships in the premise bounds) has its
+    eigenvalues in ``region`` (intersected with the stability region), and ``V = xᵀ X⁻¹ x``
+    decreases at the region's decay rate for every membership signal, also time-varying, while
+    the premises stay in their bounds; the rest of the region's shape (sector, disk) concerns the
+    frozen loops only (docs/verdicts.md, "What a certificate does not say").
+
+    Parameters
+    ----------
+    model : TSModel
+        Continuous or discrete.
+    region : Region, optional
+        Pole region (default: the stability region).
+    relaxation : {"tanaka-wang", "tuan", "polya", "liu-zhang", "none"} or Relaxation
+    decay_rate : float, optional
+        ``α > 0``: continuous ``Re s < −α``, discrete ``|z| < exp(−α dt)``; intersected with
+        ``region`` (the redundant part of the intersection is dropped).
+    x0 : float, array (n,) or array (n, n), optional
+        Initial states: ball radius, one point, or an SPD ellipsoid matrix (module docstring).
+    input_bound, output_bound : float, optional
+        ``‖u(t)‖₂ ≤ μ`` / ``‖y(t)‖₂ ≤ λ`` for trajectories from ``x0`` (need ``x0``).
+    max_gain : float, optional
+        ``‖K_i‖₂ ≤ k̄``.
+    m_bound : float, optional
+        Bound on each ``‖M_j‖₂``, part of the problem: a checked LMI, named by an
+        "infeasible" whose proof uses it. Default: a normalization (never in a proof),
+        ``1e3 · max(1, ‖A‖/‖B‖) · x̄`` in the model's canonical input units and the units of
+        the bound ``x̄`` of ``X`` (module docstring).
+    x_bound : float
+        With x0 (or ``max_gain``): ``X ⪯ x_bound · max(1, s_x) I``, ``s_x`` the size of the x0
+        set (``φ²``, ``‖x0‖²``, ``λ_max(S)``); a normalization (default 1e4).
+    options : SolveOptions, optional
+    **solve_options
+        Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields (``backend``, ``solver``,
+        ``margin``, ``scaling``, ``verbose``, ``solver_settings``); anything else is refused.
+
+    Returns
+    -------
+    PDCDesign
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, pdc_synthesis, Disk
+    >>> A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
+    >>> B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
+    >>> d = pdc_synthesis(TSModel.from_vertices(A, B, dt=0.1), Disk(0, 0.9))
+    >>> d.status, d.K.shape, bool(np.abs(d.closed_loop_poles).max() < 0.9)
+    ('feasible', (2, 1, 2), True)
+    """
+    t0 = time.perf_counter()
+    opts = merge_options(pdc_synthesis, options, solve_options)
+    problem = PDCSynthesis(model, region, relaxation, decay_rate=decay_rate, x0=x0,
+                           input_bound=input_bound, output_bound=output_bound,
+                           max_gain=max_gain, m_bound=m_bound, x_bound=x_bound)
+    return PDCDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
