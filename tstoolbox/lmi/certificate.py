@@ -20,7 +20,10 @@ from .engine.certificate import (
     verdict,
 )
 
-__all__ = ["DEFAULT_MARGIN", "Certificate", "CertificateFields", "DualCheck", "LMICheck", "Verdict", "check_program", "dual_check", "solver_advice", "verdict"]
+__all__ = [
+    "DEFAULT_MARGIN", "Certificate", "CertificateFields", "DualCheck", "LMICheck",
+    "Verdict", "check_program", "dual_check", "solver_advice", "verdict"
+]
 
 warnings.warn("tstoolbox.lmi.certificate is deprecated: import from "
               "tstoolbox.lmi.engine.certificate (moved in issue 21)",

@@ -15,7 +15,10 @@ from .problems.decay import (
     min_disk_radius,
 )
 
-__all__ = ["DecayRateResult", "certified_decay_rate", "certified_radius", "max_decay_rate", "min_disk_radius"]
+__all__ = [
+    "DecayRateResult", "certified_decay_rate", "certified_radius", "max_decay_rate",
+    "min_disk_radius"
+]
 
 warnings.warn("tstoolbox.lmi.decay is deprecated: import from "
               "tstoolbox.lmi.problems.decay (moved in issue 21)",

@@ -18,7 +18,10 @@ from .problems.domain import (
     shape_units,
 )
 
-__all__ = ["DomainDesign", "DomainOfAttraction", "DomainProblem", "domain_of_attraction", "domain_synthesis", "ellipsoid_in_polytope_lmis", "shape_units", "x0_validity_guard"]
+__all__ = [
+    "DomainDesign", "DomainOfAttraction", "DomainProblem", "domain_of_attraction",
+    "domain_synthesis", "ellipsoid_in_polytope_lmis", "shape_units", "x0_validity_guard"
+]
 
 warnings.warn("tstoolbox.lmi.domain is deprecated: import from "
               "tstoolbox.lmi.blocks.conditions, tstoolbox.lmi.engine.inputs, tstoolbox.lmi.problems.domain (moved in issue 21)",

@@ -18,7 +18,10 @@ from .problems.hinf import (
     hinf_synthesis,
 )
 
-__all__ = ["HinfAnalysisProblem", "HinfProblem", "HinfResult", "bounded_real_lmi", "frozen_hinf_norms", "hinf_analysis", "hinf_norm", "hinf_synthesis"]
+__all__ = [
+    "HinfAnalysisProblem", "HinfProblem", "HinfResult", "bounded_real_lmi",
+    "frozen_hinf_norms", "hinf_analysis", "hinf_norm", "hinf_synthesis"
+]
 
 warnings.warn("tstoolbox.lmi.hinf is deprecated: import from "
               "tstoolbox.lmi.blocks.lemmas, tstoolbox.lmi.problems.hinf (moved in issue 21)",

@@ -19,7 +19,10 @@ from .problems.output_feedback import (
     output_feedback_synthesis,
 )
 
-__all__ = ["ObserverDesign", "ObserverProblem", "OutputFeedbackDesign", "augmented_model", "observer_region_lmi", "observer_synthesis", "output_feedback_synthesis"]
+__all__ = [
+    "ObserverDesign", "ObserverProblem", "OutputFeedbackDesign", "augmented_model",
+    "observer_region_lmi", "observer_synthesis", "output_feedback_synthesis"
+]
 
 warnings.warn("tstoolbox.lmi.observer is deprecated: import from "
               "tstoolbox.lmi.problems.observer, tstoolbox.lmi.problems.output_feedback (moved in issue 21)",

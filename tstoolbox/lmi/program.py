@@ -21,7 +21,10 @@ from .engine.program import (
     side_diagonal,
 )
 
-__all__ = ["Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat", "kron", "kron_coefficients", "law_power", "side_diagonal"]
+__all__ = [
+    "Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat", "kron",
+    "kron_coefficients", "law_power", "side_diagonal"
+]
 
 warnings.warn("tstoolbox.lmi.program is deprecated: import from "
               "tstoolbox.lmi.engine.program (moved in issue 21)",

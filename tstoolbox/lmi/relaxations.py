@@ -22,7 +22,11 @@ from .blocks.relaxations import (
     register_relaxation,
 )
 
-__all__ = ["RELAXATIONS", "Combination", "LiuZhang", "NoRelaxation", "Polya", "Relaxation", "TanakaIkedaWang", "TanakaWang", "Tuan", "diagonal", "get_relaxation", "register_relaxation"]
+__all__ = [
+    "RELAXATIONS", "Combination", "LiuZhang", "NoRelaxation", "Polya", "Relaxation",
+    "TanakaIkedaWang", "TanakaWang", "Tuan", "diagonal", "get_relaxation",
+    "register_relaxation"
+]
 
 warnings.warn("tstoolbox.lmi.relaxations is deprecated: import from "
               "tstoolbox.lmi.blocks.relaxations (moved in issue 21)",

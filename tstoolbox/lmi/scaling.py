@@ -17,7 +17,10 @@ from .engine.scaling import (
     scaling_from_values,
 )
 
-__all__ = ["DECADES", "StateScaling", "choose_scaling", "choose_unit_scaling", "lyapunov_hint", "riccati_hint", "scaling_from_values"]
+__all__ = [
+    "DECADES", "StateScaling", "choose_scaling", "choose_unit_scaling", "lyapunov_hint",
+    "riccati_hint", "scaling_from_values"
+]
 
 warnings.warn("tstoolbox.lmi.scaling is deprecated: import from "
               "tstoolbox.lmi.engine.scaling (moved in issue 21)",

@@ -15,7 +15,10 @@ from ..engine.problem import StateData
 from ..engine.program import Aff, bmat
 from ..engine.scaling import choose_unit_scaling
 
-__all__ = ["BOUND_FACTOR", "canonical_inputs", "default_bound", "default_bound_value", "norm_bound", "user_bounds"]
+__all__ = [
+    "BOUND_FACTOR", "canonical_inputs", "default_bound", "default_bound_value",
+    "norm_bound", "user_bounds"
+]
 
 
 def user_bounds(r: int, max_gain: Any, m_bound: Any) -> dict[str, str]:

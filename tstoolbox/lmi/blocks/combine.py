@@ -28,7 +28,10 @@ from ...tsmodel import TSModel
 from ..engine.program import Aff, LMIProgram, ScaleLaw
 from .relaxations import Combination, Relaxation, diagonal
 
-__all__ = ["add_relaxed", "all_identical", "as_vertex_stack", "combos_for", "identical_B", "implied_pairs", "pdc_conditions"]
+__all__ = [
+    "add_relaxed", "all_identical", "as_vertex_stack", "combos_for", "identical_B",
+    "implied_pairs", "pdc_conditions"
+]
 
 
 

@@ -62,13 +62,17 @@ import math
 from typing import Any
 
 from ...errors import InvalidInputError
-
-__all__ = ["RELAXATIONS", "Combination", "LiuZhang", "NoRelaxation", "Polya", "Relaxation", "TanakaIkedaWang", "TanakaWang", "Tuan", "diagonal", "get_relaxation", "register_relaxation"]
-
 from ..engine.program import Aff, LMIProgram, ScaleLaw, bmat
 from ..engine.relaxation import Combination, Implied, Relaxation, never_implied
 
-_never = never_implied
+__all__ = [
+    "RELAXATIONS", "Combination", "LiuZhang", "NoRelaxation", "Polya", "Relaxation",
+    "TanakaIkedaWang", "TanakaWang", "Tuan", "diagonal", "get_relaxation",
+    "register_relaxation"
+]
+
+_never = never_implied  # the default ``implied`` (Combination and Relaxation: engine.relaxation)
+
 
 def diagonal(r: int) -> list[Combination]:
     """The r diagonal conditions ``Υ_ii ≺ 0`` (all a common-B closed loop needs)."""

@@ -56,7 +56,10 @@ from ..backends.base import SolveResult
 from .options import DEFAULT_MARGIN
 from .program import KronAff, LMIProgram, kron_coefficients
 
-__all__ = ["DEFAULT_MARGIN", "Certificate", "CertificateFields", "DualCheck", "LMICheck", "Verdict", "check_program", "dual_check", "solver_advice", "verdict"]
+__all__ = [
+    "DEFAULT_MARGIN", "Certificate", "CertificateFields", "DualCheck", "LMICheck",
+    "Verdict", "check_program", "dual_check", "solver_advice", "verdict"
+]
 
 
 

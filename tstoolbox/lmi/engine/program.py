@@ -35,7 +35,10 @@ import scipy.sparse as sp
 
 from .svec import tril
 
-__all__ = ["Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat", "kron", "kron_coefficients", "law_power", "side_diagonal"]
+__all__ = [
+    "Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat", "kron",
+    "kron_coefficients", "law_power", "side_diagonal"
+]
 
 
 #: How a decision matrix maps back from a scaled problem (states ``x = T x̃``, ``T = diag(t)``;

@@ -16,7 +16,10 @@ from .certificate import Certificate, check_program
 from .program import LMIProgram
 from .relaxation import Relaxation
 
-__all__ = ["bracket_status", "infeasible_reason", "recheck", "region_note", "solved_program", "validity_note"]
+__all__ = [
+    "bracket_status", "infeasible_reason", "recheck", "region_note", "solved_program",
+    "validity_note"
+]
 
 
 def recheck(cert: Certificate, prog: LMIProgram, values: dict[str, np.ndarray],

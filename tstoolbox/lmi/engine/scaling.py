@@ -53,7 +53,10 @@ from ...errors import InvalidInputError
 from .problem import StateData
 from .program import LMIProgram, law_power, side_diagonal
 
-__all__ = ["DECADES", "StateScaling", "choose_scaling", "choose_unit_scaling", "lyapunov_hint", "riccati_hint", "scaling_from_values"]
+__all__ = [
+    "DECADES", "StateScaling", "choose_scaling", "choose_unit_scaling", "lyapunov_hint",
+    "riccati_hint", "scaling_from_values"
+]
 
 #: A scaling is applied only when the states' scales differ by more than this factor.
 MIN_SPREAD = 3.0

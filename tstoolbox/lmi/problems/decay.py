@@ -54,7 +54,10 @@ from ..engine.results import bracket_status, infeasible_reason, validity_note
 from .pdc import PDCDesign, pdc_synthesis
 from .verify import verify_pdc
 
-__all__ = ["DecayRateResult", "certified_decay_rate", "certified_radius", "max_decay_rate", "min_disk_radius"]
+__all__ = [
+    "DecayRateResult", "certified_decay_rate", "certified_radius", "max_decay_rate",
+    "min_disk_radius"
+]
 
 
 def _combo_matrices(model: TSModel, K: np.ndarray, relax: Any) -> tuple[list, list]:

@@ -45,7 +45,10 @@ from ..engine.problem import Problem, StateData
 from ..engine.program import LMIProgram, bmat
 from ..engine.results import bracket_status, infeasible_reason, recheck, solved_program
 
-__all__ = ["DomainDesign", "DomainOfAttraction", "DomainProblem", "domain_of_attraction", "domain_synthesis", "shape_units"]
+__all__ = [
+    "DomainDesign", "DomainOfAttraction", "DomainProblem", "domain_of_attraction",
+    "domain_synthesis", "shape_units"
+]
 
 
 @dataclass(frozen=True, repr=False)

@@ -104,7 +104,10 @@ from ..engine.results import (
 )
 from ..engine.scaling import lyapunov_hint
 
-__all__ = ["HinfAnalysisProblem", "HinfProblem", "HinfResult", "frozen_hinf_norms", "hinf_analysis", "hinf_norm", "hinf_synthesis"]
+__all__ = [
+    "HinfAnalysisProblem", "HinfProblem", "HinfResult", "frozen_hinf_norms",
+    "hinf_analysis", "hinf_norm", "hinf_synthesis"
+]
 
 
 # ----------------------------------------------------------------------------- the theorem
