@@ -91,7 +91,13 @@ def test_design_info_pdc_design(model) -> None:
     assert f["Certificate margin"].startswith(f"{design.certificate.margin:.3g} (relative")
     assert f["Region"] == repr(design.region)
     assert f["Relaxation"] == design.relaxation
-    assert "M bound (x2)" in f["Bounds"]
+    # the default M bound is a normalization of the solve, not a constraint of the design
+    # (issue 27: the header named the solver's internal bound as if the user had set it)
+    assert f["Bounds"] == "none"
+    bounded = pdc_synthesis(model, Disk(0.0, 0.95), relaxation="tuan", max_gain=50.0)
+    assert bounded.status == "feasible"
+    assert "gain bound (x2)" in _fields(render_c_header(model, bounded.K,
+                                                      design_info=bounded))["Bounds"]
     assert f["Solver"] == design.certificate.solver
     assert "not recorded" not in f["Design method"] + f["Region"] + f["Relaxation"]
 

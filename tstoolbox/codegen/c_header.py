@@ -10,7 +10,7 @@ import numpy as np
 
 from .._validation import as_finite_array, as_positive_scalar, output_path
 from ..errors import InvalidInputError
-from ..lmi.nonquadratic import NonQuadraticDesign
+from ..lmi.problems.nonquadratic import NonQuadraticDesign
 from ..premise import Premise
 from ..tsmodel import TSModel
 from ._ctext import (

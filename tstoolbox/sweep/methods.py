@@ -12,8 +12,8 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..lmi import pdc_synthesis
-from ..lmi.options import merge_options
-from ..lmi.relaxations import Relaxation, get_relaxation
+from ..lmi.blocks.relaxations import Relaxation, get_relaxation
+from ..lmi.engine.options import merge_options
 from ..tsmodel import TSModel
 from .result import _readonly
 
