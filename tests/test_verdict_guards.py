@@ -279,18 +279,33 @@ def test_backward_error_matches_the_documented_bound_with_psd_fold():
         A = rng.standard_normal((2, 2))
         e1, e2 = np.array([[1.0], [0.0]]), np.array([[0.0], [1.0]])
         YI = e1 @ Y @ e1.T + e2 @ Y @ e2.T
-        prog.add("strict2", A @ X + X @ A.T + YI - np.eye(2) * rng.uniform(0, 2), "strict")
-        prog.add("perf", Y + W * float(trial % 3 == 0) - rng.uniform(0, 3) * np.eye(1),
-                 "nonstrict")
+        if trial % 4 < 2:
+            prog.add("strict2", A @ X + X @ A.T + YI - np.eye(2) * rng.uniform(0, 2), "strict")
+            prog.add("perf", Y + W * float(trial % 3 == 0) - rng.uniform(0, 3) * np.eye(1),
+                     "nonstrict")
+        else:  # the strict terms do not touch X₁₂, a non-strict one does: only the fold
+            # charges its residual, to X₁₁ and X₂₂ (with their very different term sizes)
+            a = rng.uniform(0.1, 10.0, 2)
+            if trial % 4 == 2:  # the certificate barely touches X₁₁ (or X₂₂)
+                a[(trial // 4) % 2] = 1e-3
+            prog.add("strict2", a[0] * (e1.T @ X @ e1) + a[1] * (e2.T @ X @ e2) + Y
+                     - rng.uniform(0, 2) * np.eye(1), "strict")
+            prog.add("perf", Y + e1.T @ X @ e2 - rng.uniform(0, 3) * np.eye(1), "nonstrict")
         sf = prog.standard_form()
         Zs = []
         for lmi in prog.lmis:
             Q = rng.standard_normal((lmi.size, lmi.size))
             Z = Q @ Q.T
-            if lmi.size == 2 and trial % 2:
+            if lmi.size == 2 and trial % 4 == 2:
+                Z = np.diag(np.diag(Z))
+            elif lmi.size == 2 and trial % 2:
                 Z[1, 1] *= 1e-6  # barely touched diagonal entry: the fold matters there
                 Z[0, 1] = Z[1, 0] = 0.5 * math.sqrt(Z[0, 0] * Z[1, 1])
             Zs.append(Z)
+        if trial % 4 == 2:  # … so the fold of the X₁₂ residual decides the bound
+            small = np.ones(2)
+            small[(trial // 4) % 2] = 1e-3
+            Zs[0] = np.diag(small) * rng.uniform(0.5, 2.0)
         z = _svec(Zs, sf.sizes)
         Ay = sf.A[:, : sf.t_index].tocsc()
         kinds = np.array([lmi.kind for lmi in prog.lmis])
@@ -333,6 +348,17 @@ def test_bisection_value_is_certified_and_bracket_proved(lower):
     assert res.value >= 2.0 and res.value == res.upper
     assert res.lower <= 2.0 <= res.upper and res.upper - res.lower <= 1e-4 * 2.1
     assert all(s.status == "feasible" for s in res.steps if s.value >= 2.0)
+
+
+@pytest.mark.parametrize("threshold, lower, upper", [(0.02, 1e-4, 0.5), (2e3, 1.0, 1e6),
+                                                     (-0.02, -0.5, -1e-4)])
+def test_bisection_steps_stay_inside_the_bracket(threshold, lower, upper):
+    """Geometric midpoints for ends of one sign more than a factor 4 apart, each inside."""
+    res = bisect_certified(_monotone(threshold), lower=lower, upper=upper, sense="min",
+                           rtol=1e-3)
+    assert res.converged and res.other_proved and res.value >= threshold
+    assert all(lower < s.value < upper for s in res.steps)
+    assert res.n_solves <= 25
 
 
 def test_bisection_max_sense_mirrors():
@@ -412,29 +438,48 @@ def test_combos_for_drops_only_the_implied_pairs():
     assert labels == {"(0,0)", "(1,1)", "(2,2)", "(0,2)+(2,0)", "(1,2)+(2,1)"}
 
 
-def _pair_model():
+def _pair_model(b2: float = 1.0 + 1e-4):
     """ẋ = a_i x + b_i u with b = (1, 1 + 1e-4), K = (1, 0): both vertex loops are −1e-5,
-    the pair term (B_1 − B_2)(K_1 − K_2) = −1e-4, and at h = (½, ½) the loop is +1.5e-5."""
+    the pair term (B_1 − B_2)(K_1 − K_2) = −1e-4, and at h = (½, ½) the loop is +1.5e-5.
+    (``b2 = 1``: the same vertex loops with a common B, where the diagonal conditions are
+    exact — what dropping the pair would certify.)"""
     d = 1e-5
-    m = TSModel.from_vertices([[[-d - 1.0]], [[-d]]], [[[1.0]], [[1.0 + 1e-4]]])
+    m = TSModel.from_vertices([[[-d - 1.0]], [[-d]]], [[[1.0]], [[b2]]])
     K = np.array([[[1.0]], [[0.0]]])
     h = 0.5
     Ah = h * (m.A[0] + m.A[1]) + (h * (m.B[0] + m.B[1])) @ (h * (K[0] + K[1]))
-    assert Ah[0, 0] > 0  # the frozen loop at the mid membership is unstable
+    assert bool(Ah[0, 0] > 0) is (b2 != 1.0)  # the frozen loop at the mid membership
     return m, K
 
 
 def test_verify_pdc_keeps_a_pair_that_differs_by_a_small_relative_amount():
     m, K = _pair_model()
-    conditions, combos, _, n_implied = pdc_conditions(m, K, TanakaWang())
+    _, combos, _, n_implied = pdc_conditions(m, K, TanakaWang())
     assert n_implied == 0 and len(combos) == 3
     assert verify_pdc(m, K).status != "feasible"
+    assert verify_pdc(*_pair_model(1.0)).status == "feasible"  # the diagonal ones hold
 
 
 def test_hinf_analysis_keeps_a_pair_that_differs_by_a_small_relative_amount():
     m, K = _pair_model()
-    res = hinf_analysis(m, K, Bw=[[1.0]], Cz=[[1.0]], gamma=1e6)
+    res = hinf_analysis(m, K, Bw=[[1.0]], Cz=[[1e-5]], gamma=2.0)
     assert res.status != "feasible" and not np.isfinite(res.gamma)
+    # the diagonal conditions alone would certify γ = 2 (the vertex loops' norm is 1)
+    ok = hinf_analysis(*_pair_model(1.0), Bw=[[1.0]], Cz=[[1e-5]], gamma=2.0)
+    assert ok.status == "feasible" and ok.conditions == "diagonal"
+
+
+@pytest.mark.parametrize("s", [1e-13, 1e-6, 1.0, 1e6, 1e13])
+def test_implied_pairs_do_not_depend_on_input_units(s):
+    """``B × s``, ``K / s`` is the same closed loop: the pair that makes it unstable at
+    h = (½, ½) must be imposed at every s (issue 30, item 1: an absolute tolerance in
+    hinf_analysis dropped it at B ~ 1e-13). Fails until the shared exact rule is merged."""
+    m0, K0 = _pair_model()
+    m = TSModel.from_vertices(m0.A, m0.B * s)
+    K = K0 / s
+    assert verify_pdc(m, K).status != "feasible"
+    res = hinf_analysis(m, K, Bw=[[1.0]], Cz=[[1e-5]], gamma=2.0)
+    assert res.conditions != "diagonal" and res.status != "feasible"
 
 
 def test_hinf_analysis_pairs_follow_dzu_with_a_common_b():
@@ -463,11 +508,11 @@ def test_add_relaxed_builds_the_weighted_sums():
     r = 3
     U = {(i, j): rng.standard_normal((2, 2)) for i in range(r) for j in range(r)}
     U = {k: v + v.T for k, v in U.items()}
-    for relax in (Tuan(), Polya(2), TanakaWang()):
+    for relax in (Tuan(), Polya(2), TanakaWang(), NoRelaxation()):
         prog = LMIProgram()
         X = prog.symmetric("X", 2)
         combos = relax.combinations(r)
-        add_relaxed(prog, "T", combos, lambda i, j: X * 0.0 + U[(i, j)], "test")
+        add_relaxed(prog, "T", combos, lambda i, j, X=X: X * 0.0 + U[(i, j)], "test")
         assert len(prog.lmis) == len(combos)
         y = np.zeros(prog.n_vars + 1)
         for lmi, c in zip(prog.lmis, combos, strict=True):
@@ -538,27 +583,24 @@ def test_relaxation_combination_sets():
     assert all(math.isclose(w, 1.0) for c in tuan[3:] for i, j, w in c.weights if i == j)
     assert len(Tuan().combinations(2)) == 4
     assert [c.total for c in Tuan().combinations(2)] == [1.0, 1.0, 4.0, 4.0]
-    # Pólya(d) keeps Σ_ij h_i h_j Υ_ij (Σ h)^d: the weights of each α sum to (d+2)!/α! · …
-    for d in (0, 1, 2):
-        total = sum(c.total for c in Polya(d).combinations(3))
-        # Σ over α of the coefficient sums = value at Υ ≡ 1, h ≡ 1: 3^(d+2) / d!·d! … check
-        # against the polynomial identity: Σ_α coef_α(Υ≡1) · (#monomials weight) is r^(d+2)
-        mono = sum(math.factorial(d + 2) / math.prod(math.factorial(a) for a in c_alpha)
-                   for c_alpha in _alphas(3, d + 2))
-        assert mono == 3 ** (d + 2)
-        assert total > 0
 
 
-def _alphas(r, k):
-    import itertools
-
-    out = []
-    for alpha in itertools.combinations_with_replacement(range(r), k):
-        a = [0] * r
-        for x in alpha:
-            a[x] += 1
-        out.append(a)
-    return out
+@pytest.mark.parametrize("d", [0, 1, 2, 3])
+@pytest.mark.parametrize("r", [2, 3])
+def test_polya_combinations_are_the_coefficients_of_the_polynomial(d, r):
+    """``(Σ_k h_k)^d Σ_ij h_i h_j Υ_ij = Σ_α (Σ_(i,j,w) w Υ_ij) h^α`` for any h ≥ 0 (not
+    normalized) and Υ: the combinations of degree d are exactly its coefficients."""
+    rng = np.random.default_rng(10 * d + r)
+    combos = Polya(d).combinations(r)
+    alphas = [[int(ch) for ch in c.label[2:]] for c in combos]
+    assert len(combos) == math.comb(r + d + 1, d + 2) == len({tuple(a) for a in alphas})
+    for _ in range(20):
+        U = rng.standard_normal((r, r))
+        h = rng.uniform(0.0, 2.0, r)
+        lhs = h.sum() ** d * (h @ U @ h)
+        rhs = sum(sum(w * U[i, j] for i, j, w in c.weights) * np.prod(h ** np.array(a))
+                  for c, a in zip(combos, alphas, strict=True))
+        assert rhs == pytest.approx(lhs, rel=1e-10, abs=1e-12)
 
 
 # ----------------------------------------------------------------------------- re-checks
@@ -658,7 +700,8 @@ def test_region_membership_matches_the_set_definition():
     for reg in _regions(rng):
         z = _disk_points(rng, 600)
         inside = _member(reg, z)
-        got = np.array([reg.contains([p]) for p in z])
+        got = reg.distance(z) < 0  # what `contains` decides, vectorized …
+        assert [reg.contains([p]) for p in z[:25]] == list(got[:25])  # … checked on a few
         # away from the boundary (rounding), the LMI region is exactly the set
         far = np.abs(reg.distance(z)) > 1e-9
         np.testing.assert_array_equal(got[far], inside[far])
@@ -726,7 +769,8 @@ def test_intersection_is_the_intersection_on_sampled_points():
         z = _disk_points(rng, 300)
         want = _member(a, z) & _member(b, z)
         far = (np.abs(a.distance(z)) > 1e-9) & (np.abs(b.distance(z)) > 1e-9)
-        got = np.array([inter.contains([p]) for p in z[far]])
+        got = inter.distance(z[far]) < 0
+        assert [inter.contains([p]) for p in z[far][:10]] == list(got[:10])
         np.testing.assert_array_equal(got, want[far])
     nested = HalfPlane(0.0) & HalfPlane(0.5)
     assert nested == HalfPlane(0.5) and not nested.contains([-0.2])
@@ -739,7 +783,7 @@ def test_stabilizing_and_decay_regions_stay_in_the_stability_region():
         out, note = stabilizing_region(reg, discrete)
         assert note
         pts = _disk_points(rng, 4000)
-        ins = np.array([out.contains([p]) for p in pts])
+        ins = out.distance(pts) < 0
         stable = np.abs(pts) < 1 if discrete else pts.real < 0
         assert np.all(stable[ins])
     assert (VerticalStrip(-3.0, 1.0) & HalfPlane(0.0)).within_stability_region(False)

@@ -1,0 +1,661 @@
+#!/usr/bin/env python
+"""Mutation testing of the verdict-critical code (issue 30, item 7).
+
+A catalogue of hand-written single-point mutants (`MUTANTS`) over the modules that decide a
+verdict: the margin rule and the Farkas check (``tstoolbox/lmi/certificate.py``), the implied
+pairs and combination rules (``_combine.py``, ``relaxations.py``, ``conditions.py``,
+``verify.py``, ``hinf.py``), the re-checks (``pipeline.py``, ``_combine.recheck``), the
+bracket proofs (``bisect.py``, H∞'s bisection) and the regions (``tstoolbox/regions.py``).
+
+Each mutant replaces one exact source snippet (it must occur exactly once in its file) and
+names the tests that should notice. For every mutant the script
+
+1. applies it to a *temporary copy* of the tree (the working tree is never touched),
+2. runs its targeted tests there (``pytest -x``, with a timeout),
+3. records ``killed`` (a test failed or errored), ``survived`` (all passed), ``timeout`` or
+   ``stale`` (the snippet no longer occurs exactly once: the catalogue must be updated).
+
+Equivalent mutants (no input can tell them apart from the original) are in the catalogue with
+the reason and are not run; they are excluded from the score. The score is
+``killed / (total − equivalent)`` per module and per mutant class; ``timeout`` counts as
+killed (the mutant changed the behaviour) but is reported separately. ``stale`` mutants are
+errors: the exit status is 1 when any mutant is stale or survives.
+
+Usage::
+
+    python tools/mutation.py                     # run every mutant (a few minutes)
+    python tools/mutation.py --list              # the catalogue, without running
+    python tools/mutation.py --module regions    # only the mutants of tstoolbox/regions.py
+    python tools/mutation.py --id cert-farkas-constant-sign
+    python tools/mutation.py --json out.json --markdown   # results + the docs table
+
+``tests/test_mutation_catalogue.py`` checks, without running any mutant, that every snippet
+still occurs exactly once and that every targeted test exists (fast, in CI).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter, defaultdict
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+__all__ = ["MUTANTS", "Mutant", "apply_mutant", "main", "run_mutant", "snippet_count"]
+
+ROOT = Path(__file__).resolve().parents[1]
+GUARDS = "tests/test_verdict_guards.py"
+
+
+@dataclass(frozen=True)
+class Mutant:
+    """One single-point mutant: replace ``old`` (exactly once in ``file``) by ``new``.
+
+    ``tests`` are pytest node ids (``GUARDS`` test names may be given without the file);
+    ``equivalent`` is the reason the mutant cannot be killed (then it is not run).
+    """
+
+    id: str
+    file: str
+    old: str
+    new: str
+    cls: str
+    tests: tuple[str, ...]
+    note: str = ""
+    equivalent: str = ""
+
+    @property
+    def module(self) -> str:
+        """Short module name for the score tables (``certificate``, ``regions`` …)."""
+        return Path(self.file).stem
+
+    def node_ids(self) -> list[str]:
+        return [t if "::" in t or t.endswith(".py") else f"{GUARDS}::{t}" for t in self.tests]
+
+
+def _m(id: str, file: str, old: str, new: str, cls: str, *tests: str, note: str = "",
+       equivalent: str = "") -> Mutant:
+    return Mutant(id, file, old, new, cls, tuple(tests), note, equivalent)
+
+
+CERT = "tstoolbox/lmi/certificate.py"
+OPTS = "tstoolbox/lmi/options.py"
+PIPE = "tstoolbox/lmi/pipeline.py"
+COMB = "tstoolbox/lmi/_combine.py"
+HINF = "tstoolbox/lmi/hinf.py"
+BIS = "tstoolbox/lmi/bisect.py"
+REG = "tstoolbox/regions.py"
+REL = "tstoolbox/lmi/relaxations.py"
+COND = "tstoolbox/lmi/conditions.py"
+VER = "tstoolbox/lmi/verify.py"
+
+_MARGIN = ("test_margin_rule_is_relative_and_signed",
+           "test_nonstrict_lmi_must_hold_and_normalization_is_not_required",
+           "test_verdict_needs_every_lmi_including_the_nonstrict_ones")
+_FARKAS = ("test_exact_farkas_certificate_passes", "test_farkas_constant_part_bounds_the_margin",
+           "test_homogeneous_bound_with_a_nonstrict_constant_is_no_certificate",
+           "test_nonstrict_duals_alone_are_no_certificate",
+           "test_nonstrict_terms_are_not_counted_as_margin",
+           "test_backward_error_matches_the_documented_bound_with_psd_fold",
+           "test_strict_duals_alone_make_a_certificate",
+           "test_verdict_without_values_never_trusts_the_solver_word")
+_BISECT = ("test_bisection_value_is_certified_and_bracket_proved",
+           "test_bisection_steps_stay_inside_the_bracket",
+           "test_bisection_max_sense_mirrors",
+           "test_bisection_inaccurate_steps_unprove_the_other_end",
+           "test_bisection_unbounded_other_end_is_not_proved",
+           "test_bisection_tighten_only_to_better_values")
+_REGIONS = ("test_region_membership_matches_the_set_definition",
+            "test_region_includes_is_sound_on_sampled_points",
+            "test_within_stability_region_is_sound_on_sampled_points",
+            "test_intersection_is_the_intersection_on_sampled_points",
+            "test_stabilizing_and_decay_regions_stay_in_the_stability_region")
+_PAIRS = ("test_combos_for_implied_pairs_by_exact_equality",
+          "test_combos_for_compares_every_cross_stack",
+          "test_combos_for_drops_only_the_implied_pairs")
+_RELAX = ("test_relaxation_conditions_are_sufficient_on_sampled_memberships",
+          "test_polya_combinations_are_the_coefficients_of_the_polynomial",
+          "test_relaxation_combination_sets", "test_add_relaxed_builds_the_weighted_sums",
+          "test_region_lmis_of_verify_pdc_are_the_weighted_sums")
+_FINAL = ("test_final_check_catches_a_wrong_back_transform",
+          "test_final_check_refuses_non_finite_values",
+          "tests/test_lmi_original_check.py::test_wrong_back_transform_in_synthesis_is_caught")
+
+MUTANTS: list[Mutant] = [
+    # ------------------------------------------------------------------ margin rule
+    _m("cert-strict-margin-sign", CERT,
+       "            return self.max_eig + self.required",
+       "            return self.max_eig - self.required", "sign-flip", *_MARGIN),
+    _m("cert-nonstrict-ignored", CERT,
+       '        if self.kind == "nonstrict":\n            return self.max_eig - self.required',
+       '        if self.kind == "nonstrict":\n            return -np.inf',
+       "nonstrict-ignored", *_MARGIN),
+    _m("cert-satisfied-slack", CERT,
+       "        return bool(self.violation <= 0.0)",
+       "        return bool(self.violation <= 1e-3 * self.scale)", "constant", *_MARGIN),
+    _m("cert-margin-counts-nonstrict", CERT,
+       '        if lmi.kind == "strict":\n            rel.append(-max_eig[k] / sc)',
+       '        if lmi.kind != "normalization":\n            rel.append(-max_eig[k] / sc)',
+       "logic", *_MARGIN),
+    _m("cert-term-size-signed-y", CERT,
+       "                Fa[r] += np.abs(c) @ ya[v.offset : v.offset + v.size]",
+       "                Fa[r] += np.abs(c) @ y[v.offset : v.offset + v.size]", "sign-flip",
+       *_MARGIN),
+    _m("cert-term-size-signed-const", CERT,
+       "            Fa[r] = np.abs(e.const)", "            Fa[r] = e.const", "sign-flip",
+       *_MARGIN),
+    _m("cert-equilibrate-one-sided", CERT,
+       "            F = F * Dinv[:, :, None] * Dinv[:, None, :]",
+       "            F = F * Dinv[:, :, None]", "logic",
+       "test_equilibrated_check_is_a_sign_exact_congruence"),
+    _m("cert-margin-variable-kept", CERT,
+       "    y0[prog.n_vars:] = 0.0  # the margin variable t is not part of F",
+       "    pass  # the margin variable t is not part of F", "logic", *_MARGIN,
+       equivalent="F(y) and the term sizes read only the entries of the declared variables "
+                  "(offsets < n_vars): the margin variable t, last in y, is never read."),
+    _m("options-default-margin-x1e-3", OPTS,
+       "DEFAULT_MARGIN = 1e-7", "DEFAULT_MARGIN = 1e-10", "constant",
+       "test_default_margin_is_seven_orders_above_rounding"),
+    _m("cert-verdict-any-lmi", CERT,
+       "    if all(c.satisfied for c in checks):\n        return Verdict(\"feasible\"",
+       "    if any(c.satisfied for c in checks):\n        return Verdict(\"feasible\"",
+       "recheck-any", *_MARGIN),
+    # ------------------------------------------------------------------ Farkas check
+    _m("cert-dual-tol-x1000", CERT,
+       "DUAL_TOL = 1e-7  #", "DUAL_TOL = 1e-4  #", "constant", *_FARKAS,
+       "test_default_margin_is_seven_orders_above_rounding"),
+    _m("cert-farkas-constant-sign", CERT,
+       "        e0 = max(-value, 0.0)", "        e0 = max(value, 0.0)",
+       "farkas-constant-sign", *_FARKAS),
+    _m("cert-farkas-c0-sign", CERT,
+       "    c0 = float(zplus @ (-b))", "    c0 = float(zplus @ b)", "farkas-constant-sign",
+       *_FARKAS),
+    _m("cert-farkas-homogeneous-c0", CERT,
+       '        e0 = 0.0 if c0 >= 0 else float("inf")', "        e0 = 0.0",
+       "farkas-constant-sign", *_FARKAS),
+    _m("cert-farkas-residual-ignored", CERT,
+       "    bound = max(residual, e0)", "    bound = e0", "logic", *_FARKAS),
+    _m("cert-psd-fold-half", CERT,
+       "            np.add.at(rf, pairs[:, 1], 0.5 * rf[off])\n", "", "psd-fold", *_FARKAS),
+    _m("cert-psd-fold-keeps-off-terms", CERT,
+       "            tf[off] = 0.0", "            pass", "psd-fold", *_FARKAS,
+       equivalent="the folded residual of an off-diagonal entry is set to 0 on the line "
+                  "before, and 0/T = 0/0 = 0 in _max_ratio: its term size never matters."),
+    _m("cert-psd-fold-keeps-off-residual", CERT,
+       "            rf[off] = 0.0", "            pass", "psd-fold", *_FARKAS),
+    _m("cert-nonstrict-in-strict-terms", CERT,
+       "    zs = np.where(strict_rows, np.abs(zplus), 0.0)", "    zs = np.abs(zplus)",
+       "nonstrict-in-strict-terms", *_FARKAS),
+    _m("cert-ratio-no-terms-finite", CERT,
+       "    ratio[~pos & (num != 0)] = np.inf", "    ratio[~pos & (num != 0)] = 0.0",
+       "constant", *_FARKAS),
+    _m("cert-farkas-strict-support", CERT,
+       "    if not (trace[strict].max(initial=0.0) > 0):",
+       "    if not (trace.max(initial=0.0) > 0):", "nonstrict-in-strict-terms", *_FARKAS),
+    _m("cert-farkas-pass-x1000", CERT,
+       "    return DualCheck(bool(bound <= tol), bound,",
+       "    return DualCheck(bool(bound <= 1e3 * tol), bound,", "constant", *_FARKAS),
+    _m("cert-verdict-novalues-unchecked-dual", CERT,
+       "        if dchk is not None and dchk.passed:\n            status = \"infeasible\"\n"
+       "            msg = f\"Infeasible: the solver's duals",
+       "        if dchk is not None:\n            status = \"infeasible\"\n"
+       "            msg = f\"Infeasible: the solver's duals", "bare-infeasible", *_FARKAS),
+    _m("cert-verdict-novalues-bare-claim", CERT,
+       "        else:\n            status = \"inaccurate\"\n            msg = (\n"
+       "                f\"The solver returned no values",
+       "        else:\n            status = \"infeasible\" if result.status == \"infeasible\" "
+       "else \"inaccurate\"\n            msg = (\n                f\"The solver returned no values",
+       "bare-infeasible", *_FARKAS),
+    _m("cert-verdict-values-unchecked-dual", CERT,
+       "    if dchk is not None and dchk.passed:\n        status = \"infeasible\"\n        msg = (\n",
+       "    if dchk is not None:\n        status = \"infeasible\"\n        msg = (\n",
+       "bare-infeasible", *_FARKAS),
+    _m("cert-psd-vars-any-constant", CERT,
+       "        if np.linalg.eigvalsh(0.5 * (C + C.T))[0] < 0:\n            continue",
+       "        if False:\n            continue", "psd-fold",
+       "test_psd_fold_only_for_variables_kept_psd", *_FARKAS),
+    _m("cert-no-strict-only-support", CERT,
+       '_SUPPORTS = (("strict+nonstrict", ("strict", "nonstrict")), ("strict", ("strict",)))',
+       '_SUPPORTS = (("strict+nonstrict", ("strict", "nonstrict")),)', "logic", *_FARKAS),
+    # ------------------------------------------------------------------ final check (pipeline)
+    _m("pipe-final-check-any", PIPE,
+       "not (ok_y and all(c.satisfied for c in original_checks)):",
+       "not (ok_y and any(c.satisfied for c in original_checks)):", "recheck-any", *_FINAL),
+    _m("pipe-final-check-skipped", PIPE,
+       "            if status == \"feasible\" and not (ok_y and",
+       "            if False and status == \"feasible\" and not (ok_y and", "recheck-skip",
+       *_FINAL),
+    _m("pipe-final-check-nonfinite", PIPE,
+       "not (ok_y and all(c.satisfied for c in original_checks)):",
+       "not (all(c.satisfied for c in original_checks)):", "recheck-skip", *_FINAL),
+    _m("pipe-final-check-plain", PIPE,
+       "                    oprog, y0, o.margin, equilibrate=True)",
+       "                    oprog, y0, o.margin, equilibrate=False)", "logic",
+       "tests/test_lmi_original_check.py::test_final_check_recorded_and_consistent",
+       *_FINAL),
+    _m("pipe-lyapunov-of-unproved", PIPE,
+       "        if status != \"feasible\":\n            P = None",
+       "        if False:\n            P = None", "logic",
+       "test_not_feasible_certificate_carries_no_lyapunov_matrix", *_FINAL),
+    # ------------------------------------------------------------------ implied pairs
+    _m("comb-implied-approx", COMB,
+       "    d = a[:, None] == a[None, :]",
+       "    d = np.isclose(a[:, None], a[None, :], rtol=1e-3, atol=0.0)", "implied-approx",
+       *_PAIRS),
+    _m("comb-first-cross-only", COMB,
+       "    for c in cross:\n        eq &= _equal(np.asarray(c))",
+       "    for c in cross[:1]:\n        eq &= _equal(np.asarray(c))", "cross-first-only",
+       *_PAIRS),
+    _m("comb-diagonal-if-any", COMB,
+       "    if bool(eq.all()):", "    if bool(eq.any()):", "logic", *_PAIRS),
+    _m("comb-implied-index", COMB,
+       "lambda i, j: bool(eq[i, j])", "lambda i, j: bool(eq[i, i])", "off-by-one", *_PAIRS),
+    _m("comb-weights-ignored", COMB,
+       "            term = cache[(i, j)] * w", "            term = cache[(i, j)]",
+       "weights-ignored", *_RELAX),
+    _m("comb-upsilon-swapped", COMB,
+       "                cache[(i, j)] = upsilon(i, j)", "                cache[(i, j)] = upsilon(j, i)",
+       "off-by-one", *_RELAX),
+    _m("comb-last-term-only", COMB,
+       "            F = term if F is None else F + term", "            F = term", "logic",
+       *_RELAX),
+    _m("comb-recheck-any", COMB,
+       "    checks, m = check_program(ps, ys, margin)\n    if not all(c.satisfied for c in checks):",
+       "    checks, m = check_program(ps, ys, margin)\n    if not any(c.satisfied for c in checks):",
+       "recheck-any", "test_recheck_refuses_when_any_lmi_fails",
+       "test_recheck_also_judges_the_original_coordinates"),
+    _m("comb-recheck-original-skipped", COMB,
+       "    if not all(c.satisfied for c in ochecks):\n        return None",
+       "    if False:\n        return None", "recheck-skip",
+       "test_recheck_refuses_when_any_lmi_fails",
+       "test_recheck_also_judges_the_original_coordinates"),
+    _m("comb-recheck-original-any", COMB,
+       "    if not all(c.satisfied for c in ochecks):",
+       "    if not any(c.satisfied for c in ochecks):", "recheck-any",
+       "test_recheck_refuses_when_any_lmi_fails",
+       "test_recheck_also_judges_the_original_coordinates"),
+    _m("comb-solved-values-unmapped", COMB,
+       "    return prog, scaling.forward(values, prog)", "    return prog, dict(values)",
+       "logic", "test_solved_program_maps_the_values_into_the_solve_coordinates"),
+    _m("comb-bracket-bare-infeasible", COMB,
+       "(cert.dual is None or not cert.dual.passed)",
+       "(cert.dual is not None and not cert.dual.passed)", "bare-infeasible",
+       "test_bracket_status_needs_a_passed_farkas_check",
+       "test_hinf_bisection_does_not_trust_a_bare_infeasible"),
+    _m("comb-bracket-unchecked-dual", COMB,
+       "(cert.dual is None or not cert.dual.passed)", "(cert.dual is None)",
+       "bare-infeasible", "test_bracket_status_needs_a_passed_farkas_check"),
+    # ------------------------------------------------------------------ H∞
+    _m("hinf-implied-approx", HINF,
+       ".max(axis=(2, 3)) <= 1e-12 * scale", ".max(axis=(2, 3)) <= 1e-3 * scale",
+       "implied-approx", "test_hinf_analysis_keeps_a_pair_that_differs_by_a_small_relative_amount"),
+    _m("hinf-all-equal-approx", HINF,
+       "    return bool(np.all(np.abs(S - S[0]) <= 1e-12 * scale))",
+       "    return bool(np.all(np.abs(S - S[0]) <= 1e-3 * scale))", "implied-approx",
+       "test_hinf_analysis_keeps_a_pair_that_differs_by_a_small_relative_amount"),
+    _m("hinf-dzu-ignored-pairs", HINF,
+       "    imp = prod(B) & prod(Dzu)", "    imp = prod(B)", "cross-first-only",
+       "test_hinf_analysis_pairs_follow_dzu_with_a_common_b",
+       note="with B = 0 the diagonal shortcut (_all_equal) is not taken only if Dzu differs"),
+    _m("hinf-dzu-ignored-diagonal", HINF,
+       "    if _all_equal(B) and _all_equal(Dzu):", "    if _all_equal(B):",
+       "cross-first-only", "test_hinf_analysis_pairs_follow_dzu_with_a_common_b"),
+    _m("hinf-lower-above-frozen", HINF,
+       "    lower = float(frozen.max()) * (1 - 1e-5)", "    lower = float(frozen.max()) * (1 + 1e-5)",
+       "sign-flip", "test_hinf_lower_bracket_end_is_below_the_true_norm"),
+    _m("hinf-bisection-bare-status", HINF,
+       "        return bracket_status(sol.certificate), sol.certificate",
+       "        return sol.certificate.status, sol.certificate", "bare-infeasible",
+       "test_hinf_bisection_does_not_trust_a_bare_infeasible"),
+    # ------------------------------------------------------------------ bisection
+    _m("bisect-inaccurate-proves", BIS,
+       "                else:\n                    proved = False",
+       "                else:\n                    pass", "bare-infeasible", *_BISECT),
+    _m("bisect-keeps-worse-certificate", BIS,
+       "            if best < uhi or not certified:", "            if best > uhi or not certified:",
+       "comparison", *_BISECT),
+    _m("bisect-value-other-end", BIS,
+       "    value = (hi_v if s > 0 else lo_v) if certified else float(\"nan\")",
+       "    value = (lo_v if s > 0 else hi_v) if certified else float(\"nan\")", "logic",
+       *_BISECT),
+    _m("bisect-max-mirror", BIS,
+       "        lo_v, hi_v = -uhi, -ulo", "        lo_v, hi_v = -ulo, -uhi", "sign-flip",
+       *_BISECT),
+    _m("bisect-infinite-end-proved", BIS,
+       "        other_proved=bool(proved and not math.isinf(ulo)),",
+       "        other_proved=bool(proved),", "logic", *_BISECT),
+    _m("bisect-geometric-mid", BIS,
+       "    if a > 0 and b > 0 and b / a > 4.0:\n        return math.sqrt(a * b)",
+       "    if a > 0 and b > 0 and b / a > 4.0:\n        return a * b", "logic", *_BISECT),
+    _m("bisect-width-x1000", BIS,
+       "        return uhi - ulo <= atol + rtol * max(abs(ulo), abs(uhi))",
+       "        return uhi - ulo <= atol + 1e3 * rtol * max(abs(ulo), abs(uhi))", "constant",
+       *_BISECT),
+    # ------------------------------------------------------------------ regions
+    _m("reg-disk-within-unit-no-abs", REG,
+       "            return abs(self.center) + self.radius <= 1.0",
+       "            return self.center + self.radius <= 1.0", "disk-abs", *_REGIONS),
+    _m("reg-disk-within-lhp-sign", REG,
+       "        return self.center + self.radius <= 0.0",
+       "        return self.center - self.radius <= 0.0", "sign-flip", *_REGIONS),
+    _m("reg-disk-includes-no-abs", REG,
+       "            abs(other.center - self.center) + other.radius <= self.radius)",
+       "            other.center - self.center + other.radius <= self.radius)", "disk-abs",
+       *_REGIONS),
+    _m("reg-halfplane-within-any-domain", REG,
+       "        return (not discrete) and self.alpha >= 0.0", "        return self.alpha >= 0.0",
+       "logic", *_REGIONS),
+    _m("reg-halfplane-within-constant", REG,
+       "        return (not discrete) and self.alpha >= 0.0",
+       "        return (not discrete) and self.alpha >= -1.0", "constant", *_REGIONS),
+    _m("reg-halfplane-includes-halfplane", REG,
+       "            return other.alpha >= self.alpha", "            return other.alpha <= self.alpha",
+       "comparison", *_REGIONS),
+    _m("reg-halfplane-includes-strip", REG,
+       "            return other.hi <= -self.alpha", "            return other.lo <= -self.alpha",
+       "off-by-one", *_REGIONS),
+    _m("reg-halfplane-includes-disk", REG,
+       "            return other.center + other.radius <= -self.alpha",
+       "            return other.center - other.radius <= -self.alpha", "sign-flip", *_REGIONS),
+    _m("reg-sector-includes", REG,
+       "other.theta <= self.theta", "other.theta >= self.theta", "comparison", *_REGIONS),
+    _m("reg-strip-includes-or", REG,
+       "            return self.lo <= other.lo and other.hi <= self.hi",
+       "            return self.lo <= other.lo or other.hi <= self.hi", "strip-or", *_REGIONS),
+    _m("reg-strip-includes-disk-or", REG,
+       "self.lo <= other.center - other.radius and other.center + other.radius <= self.hi",
+       "self.lo <= other.center - other.radius or other.center + other.radius <= self.hi",
+       "strip-or", *_REGIONS),
+    _m("reg-strip-within-lo", REG,
+       "        return (not discrete) and self.hi <= 0.0", "        return (not discrete) and self.lo <= 0.0",
+       "off-by-one", *_REGIONS),
+    _m("reg-contains-closed", REG,
+       "        return bool(np.all(self.distance(eigs.ravel()) < float(tol)))",
+       "        return bool(np.all(self.distance(eigs.ravel()) <= float(tol)))", "comparison",
+       *_REGIONS),
+    _m("reg-distance-min-part", REG,
+       "        return np.max(np.stack(vals), axis=0)", "        return np.min(np.stack(vals), axis=0)",
+       "logic", *_REGIONS),
+    _m("reg-disk-matrices-sign", REG,
+       "        return np.array([[-r, -c], [-c, -r]]), np.array([[0.0, 1.0], [0.0, 0.0]])",
+       "        return np.array([[-r, c], [c, -r]]), np.array([[0.0, 1.0], [0.0, 0.0]])",
+       "sign-flip", *_REGIONS),
+    _m("reg-halfplane-matrices-factor", REG,
+       "        return np.array([[2.0 * self.alpha]]), np.array([[1.0]])",
+       "        return np.array([[self.alpha]]), np.array([[1.0]])", "constant", *_REGIONS),
+    _m("reg-strip-matrices-sign", REG,
+       "        return np.diag([2.0 * self.lo, -2.0 * self.hi]), np.diag([-1.0, 1.0])",
+       "        return np.diag([-2.0 * self.lo, -2.0 * self.hi]), np.diag([-1.0, 1.0])",
+       "sign-flip", *_REGIONS),
+    _m("reg-sector-matrices-swap", REG,
+       "        return np.zeros((2, 2)), np.array([[s, c], [-c, s]])",
+       "        return np.zeros((2, 2)), np.array([[c, s], [-s, c]])", "logic", *_REGIONS),
+    _m("reg-intersection-drops-inner", REG,
+       "            if any(p.includes(q) for q in keep):",
+       "            if any(q.includes(p) for q in keep):", "logic", *_REGIONS),
+    _m("reg-within-all-parts", REG,
+       "        return any(p._within_stability(discrete) for p in self.parts)",
+       "        return all(p._within_stability(discrete) for p in self.parts)", "logic",
+       *_REGIONS),
+    _m("reg-stabilizing-skipped", REG,
+       "    if region.within_stability_region(discrete):\n        return region, \"\"",
+       "    if True:\n        return region, \"\"", "recheck-skip", *_REGIONS),
+    _m("reg-decay-disk-sign", REG,
+       "    return Disk(0.0, math.exp(-alpha * dt))", "    return Disk(0.0, math.exp(alpha * dt))",
+       "sign-flip", *_REGIONS),
+    _m("reg-decay-halfplane-sign", REG,
+       "        return HalfPlane(alpha)", "        return HalfPlane(-alpha)", "sign-flip",
+       *_REGIONS),
+    # ------------------------------------------------------------------ relaxations
+    _m("relax-tw-implied-inverted", REL,
+       "            if not implied(i, j):", "            if implied(i, j):", "logic", *_RELAX),
+    _m("relax-tuan-weight-looser", REL,
+       "        w = 2.0 / (r - 1)", "        w = 4.0 / (r - 1)", "weights-ignored", *_RELAX),
+    _m("relax-tuan-weight-off-by-one", REL,
+       "        w = 2.0 / (r - 1)", "        w = 2.0 / r", "off-by-one", *_RELAX),
+    _m("relax-tuan-implied-order", REL,
+       "            if not implied(min(i, j), max(i, j)):", "            if not implied(i, j):",
+       "logic", *_RELAX),
+    _m("relax-polya-weights-ignored", REL,
+       "                    w = math.factorial(d) / math.prod(math.factorial(x) for x in rest)",
+       "                    w = 1.0", "weights-ignored", *_RELAX),
+    _m("relax-polya-multiindex-off-by-one", REL,
+       "                    if min(rest) < 0:", "                    if min(rest) < -1:",
+       "off-by-one", *_RELAX),
+    _m("relax-none-unordered-pairs", REL,
+       "        for i, j in itertools.permutations(range(r), 2):\n            out.append("
+       "Combination(f\"({i},{j})\", ((i, j, 1.0),)))",
+       "        for i, j in itertools.combinations(range(r), 2):\n            out.append("
+       "Combination(f\"({i},{j})\", ((i, j, 1.0),)))", "off-by-one", *_RELAX),
+    _m("relax-lz-diagonal-slack-sign", REL,
+       "F - Xs[i, i], \"strict\",", "F + Xs[i, i], \"strict\",", "sign-flip",
+       "test_liu_zhang_lmis_are_the_slack_conditions"),
+    _m("relax-lz-pair-slack-twice", REL,
+       "F - Xs[i, j] - Xs[j, i], \"strict\",", "F - Xs[i, j] - Xs[i, j], \"strict\",", "logic",
+       "test_liu_zhang_lmis_are_the_slack_conditions",
+       equivalent="LMIProgram.add symmetrizes the expression exactly, and "
+                  "sym(X_ij + X_ij) = sym(X_ij + X_ijᵀ) = X_ij + X_ijᵀ: the same LMI."),
+    _m("relax-lz-big-transposed", REL,
+       "        big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])",
+       "        big = bmat([[Xs[j, i] for j in range(r)] for i in range(r)])", "logic",
+       "test_liu_zhang_lmis_are_the_slack_conditions",
+       equivalent="𝕏 is symmetric by construction (X_ji = X_ijᵀ, X_ii symmetric), so the "
+                  "transposed block matrix is the same matrix."),
+    # ------------------------------------------------------------------ combination LMIs
+    _m("cond-total-weight-count", COND,
+       "        W = combo.total", "        W = float(len(combo.weights))", "weights-ignored",
+       "test_region_lmis_of_verify_pdc_are_the_weighted_sums"),
+    _m("cond-gain-index", COND,
+       "A[i] + B[i] @ K[j])", "A[i] + B[i] @ K[i])", "off-by-one",
+       "test_region_lmis_of_verify_pdc_are_the_weighted_sums"),
+    _m("cond-dedup-inverted", COND,
+       "        if dedup and key in seen:", "        if dedup and key not in seen:", "logic",
+       "test_region_lmis_of_verify_pdc_are_the_weighted_sums"),
+    # ------------------------------------------------------------------ verify_pdc pairs
+    _m("verify-implied-approx", VER,
+       'np.all(np.einsum("ijnm,ijmk->ijnk", DB, DK) == 0.0, axis=(2, 3))',
+       'np.all(np.abs(np.einsum("ijnm,ijmk->ijnk", DB, DK)) <= 1e-3, axis=(2, 3))',
+       "implied-approx",
+       "test_verify_pdc_keeps_a_pair_that_differs_by_a_small_relative_amount"),
+    _m("verify-identical-b-approx", VER,
+       "    return bool(np.all(model.B == model.B[0]))",
+       "    return bool(np.allclose(model.B, model.B[0], rtol=1e-3, atol=0.0))",
+       "implied-approx",
+       "test_verify_pdc_keeps_a_pair_that_differs_by_a_small_relative_amount"),
+]
+
+
+# ----------------------------------------------------------------------------- mechanics
+def snippet_count(m: Mutant, root: Path = ROOT) -> int:
+    """How often the mutant's snippet occurs in its file (1 when the catalogue is current)."""
+    path = root / m.file
+    if not path.is_file():
+        return 0
+    return path.read_text(encoding="utf-8").count(m.old)
+
+
+def apply_mutant(m: Mutant, root: Path) -> str:
+    """Write the mutant into ``root/m.file``; return the original text (to restore)."""
+    path = root / m.file
+    text = path.read_text(encoding="utf-8")
+    if text.count(m.old) != 1:
+        raise ValueError(f"mutant {m.id}: snippet occurs {text.count(m.old)} times in {m.file}")
+    path.write_text(text.replace(m.old, m.new, 1), encoding="utf-8")
+    return text
+
+
+def _copy_tree(dst: Path) -> None:
+    ignore = shutil.ignore_patterns(".git", "__pycache__", "*.pyc", ".pytest_cache", "site",
+                                    ".mypy_cache", ".ruff_cache", "*.egg-info")
+    for name in ("tstoolbox", "tests", "cases", "docs", "examples", "benchmarks", "tools"):
+        if (ROOT / name).exists():
+            shutil.copytree(ROOT / name, dst / name, ignore=ignore)
+    for name in ("pyproject.toml", "README.md", "mkdocs.yml"):
+        if (ROOT / name).exists():
+            shutil.copy2(ROOT / name, dst / name)
+
+
+@dataclass
+class Outcome:
+    id: str
+    module: str
+    cls: str
+    status: str  # killed / survived / timeout / stale / equivalent
+    seconds: float = 0.0
+    detail: str = ""
+    tests: list[str] = field(default_factory=list)
+
+
+def run_mutant(m: Mutant, root: Path, timeout: float) -> Outcome:
+    """Apply ``m`` in ``root`` (a copy of the tree), run its tests, restore the file."""
+    out = Outcome(m.id, m.module, m.cls, "", tests=m.node_ids())
+    if m.equivalent:
+        out.status, out.detail = "equivalent", m.equivalent
+        return out
+    n = snippet_count(m, root)
+    if n != 1:
+        out.status, out.detail = "stale", f"snippet occurs {n} times in {m.file}"
+        return out
+    original = apply_mutant(m, root)
+    t0 = time.perf_counter()
+    env = dict(os.environ, PYTHONPATH=f"{root}{os.pathsep}{root / 'cases'}",
+               PYTHONDONTWRITEBYTECODE="1", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+           "-o", "addopts=", "--no-header", *m.node_ids()]
+    try:
+        proc = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True,
+                              timeout=timeout)
+        if proc.returncode == 0:
+            out.status = "survived"
+        elif proc.returncode in (1, 3):  # tests failed / internal error (e.g. import fails)
+            out.status = "killed"
+            lines = [ln for ln in proc.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))]
+            out.detail = lines[0] if lines else proc.stdout.strip().splitlines()[-1:][0]
+        else:  # 2: interrupted/collection error, 4: usage error, 5: no tests collected
+            out.status = "error"
+            out.detail = (proc.stdout + proc.stderr).strip()[-400:]
+    except subprocess.TimeoutExpired:
+        out.status, out.detail = "timeout", f"> {timeout:g} s"
+    finally:
+        (root / m.file).write_text(original, encoding="utf-8")
+    out.seconds = time.perf_counter() - t0
+    return out
+
+
+# ----------------------------------------------------------------------------- reports
+def _score_rows(outcomes: list[Outcome], key: str) -> list[tuple[str, Counter]]:
+    groups: dict[str, Counter] = defaultdict(Counter)
+    for o in outcomes:
+        groups[getattr(o, key)][o.status] += 1
+    return sorted(groups.items())
+
+
+def score_table(outcomes: list[Outcome], key: str = "module") -> str:
+    """Markdown table: killed / survived / equivalent / total (and score) per ``key``."""
+    head = (f"| {key} | killed | survived | equivalent | other | total | score |\n"
+            "| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+    rows = [head]
+    tot: Counter = Counter()
+    for name, c in [*_score_rows(outcomes, key), ("**all**", None)]:  # type: ignore[list-item]
+        if c is None:
+            c = tot
+        else:
+            tot.update(c)
+        killed = c["killed"] + c["timeout"]
+        other = c["stale"] + c["error"]
+        total = sum(c.values())
+        judged = total - c["equivalent"]
+        score = f"{killed}/{judged}" + (f" ({100 * killed / judged:.0f} %)" if judged else "")
+        rows.append(f"| {name} | {killed} | {c['survived']} | {c['equivalent']} | {other} | "
+                    f"{total} | {score} |")
+    return "\n".join(rows)
+
+
+def equivalent_list() -> str:
+    return "\n".join(f"- `{m.id}` ({m.file}): {m.equivalent}" for m in MUTANTS if m.equivalent)
+
+
+def _select(args: argparse.Namespace) -> list[Mutant]:
+    sel = MUTANTS
+    if args.module:
+        sel = [m for m in sel if args.module in (m.module, m.file, Path(m.file).stem)]
+    if args.cls:
+        sel = [m for m in sel if m.cls == args.cls]
+    if args.id:
+        sel = [m for m in sel if m.id in args.id]
+    return sel
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--list", action="store_true", help="list the catalogue and exit")
+    p.add_argument("--module", help="only mutants of this module (e.g. regions, certificate)")
+    p.add_argument("--class", dest="cls", help="only mutants of this class (e.g. psd-fold)")
+    p.add_argument("--id", action="append", help="only this mutant (repeatable)")
+    p.add_argument("--timeout", type=float, default=300.0, help="seconds per mutant")
+    p.add_argument("--json", dest="json_out", help="write the outcomes to this JSON file")
+    p.add_argument("--markdown", action="store_true",
+                   help="print the score tables (per module, per class) as markdown")
+    p.add_argument("--in-place", action="store_true",
+                   help="mutate the working tree itself (restored in a finally) instead of a "
+                        "temporary copy")
+    args = p.parse_args(argv)
+    sel = _select(args)
+    if args.list:
+        for m in sel:
+            n = snippet_count(m)
+            flag = "" if n == 1 else f"  [STALE: {n} matches]"
+            eq = "  [equivalent]" if m.equivalent else ""
+            print(f"{m.id:40s} {m.module:12s} {m.cls:26s} {len(m.tests)} tests{eq}{flag}")
+        print(f"{len(sel)} mutants")
+        return 0
+    if not sel:
+        print("no mutant selected", file=sys.stderr)
+        return 2
+    t_all = time.perf_counter()
+    outcomes: list[Outcome] = []
+    tmp = None
+    try:
+        if args.in_place:
+            root = ROOT
+        else:
+            tmp = Path(tempfile.mkdtemp(prefix="tstoolbox-mutation-"))
+            _copy_tree(tmp)
+            root = tmp
+        for k, m in enumerate(sel, 1):
+            o = run_mutant(m, root, args.timeout)
+            outcomes.append(o)
+            print(f"[{k:3d}/{len(sel)}] {o.status:10s} {o.seconds:6.1f}s  {m.id}"
+                  + (f"  — {o.detail}" if o.status in ("survived", "stale", "error") else ""),
+                  flush=True)
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    wall = time.perf_counter() - t_all
+    counts = Counter(o.status for o in outcomes)
+    print(f"\n{len(outcomes)} mutants in {wall:.0f} s: " + ", ".join(
+        f"{k} {v}" for k, v in sorted(counts.items())))
+    survivors = [o.id for o in outcomes if o.status == "survived"]
+    if survivors:
+        print("SURVIVED: " + ", ".join(survivors))
+    if args.markdown:
+        print("\n" + score_table(outcomes, "module") + "\n\n" + score_table(outcomes, "cls"))
+        if any(o.status == "equivalent" for o in outcomes):
+            print("\nEquivalent mutants (not scored):\n" + equivalent_list())
+    if args.json_out:
+        Path(args.json_out).write_text(json.dumps(
+            {"wall_seconds": wall, "python": sys.version.split()[0],
+             "outcomes": [asdict(o) for o in outcomes]}, indent=1), encoding="utf-8")
+    bad = counts["survived"] + counts["stale"] + counts["error"]
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
