@@ -574,6 +574,7 @@ def test_relaxation_conditions_are_sufficient_on_sampled_memberships(relax, r):
 
 
 def test_relaxation_combination_sets():
+    """The combination sets and weights (Tuan: 2/(r − 1), i.e. 1 for r = 3 and 2 for r = 2)."""
     assert len(NoRelaxation().combinations(3)) == 9
     assert {c.label for c in TanakaWang().combinations(3, lambda i, j: (i, j) == (0, 1))} == {
         "(0,0)", "(1,1)", "(2,2)", "(0,2)+(2,0)", "(1,2)+(2,1)"}
@@ -893,3 +894,30 @@ def test_strict_duals_alone_make_a_certificate():
                          ("nonstrict", -5.0, {"x": 1.0})])
     d = dual_check(prog, [np.eye(1), np.eye(1), 1e3 * np.eye(1)])
     assert d is not None and d.passed
+
+
+def test_decay_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
+    """max_decay_rate with given gains: a bare "infeasible" (no passed Farkas check) may move
+    the upper end of the bracket, never prove it."""
+    import tstoolbox.lmi.decay as decay_mod
+    from tstoolbox import max_decay_rate
+
+    real = decay_mod.verify_pdc
+
+    def fake(model, K, region, **kw):
+        cert = real(model, K, region, **kw)
+        if region.alpha > 0.5:  # HalfPlane(α): a bare claim, here even false (α* = 1)
+            cert = dataclasses.replace(cert, status="infeasible", dual=None)
+        return cert
+
+    m = TSModel.from_vertices([[[-1.0]], [[-2.0]]], [[[1.0]], [[1.0]]])
+    K = np.zeros((2, 1, 1))
+    honest = max_decay_rate(m, K=K, rtol=1e-2)
+    assert honest.other_proved and honest.decay_rate == pytest.approx(1.0, rel=2e-2)
+    monkeypatch.setattr(decay_mod, "verify_pdc", fake)
+    # no tightening (it would jump to the exact rate of the first matrices): plain bisection
+    monkeypatch.setattr(decay_mod, "_recheck_region", lambda *a, **k: ((), False))
+    res = max_decay_rate(m, K=K, rtol=1e-2)
+    assert any(s.status == "inaccurate" for s in res.bracket.steps)
+    assert res.decay_rate <= 0.5 + 1e-9
+    assert not res.other_proved

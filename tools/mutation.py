@@ -313,6 +313,9 @@ MUTANTS: list[Mutant] = [
        "        return bracket_status(sol.certificate), sol.certificate",
        "        return sol.certificate.status, sol.certificate", "bare-infeasible",
        "test_hinf_bisection_does_not_trust_a_bare_infeasible"),
+    _m("decay-bisection-bare-status", "tstoolbox/lmi/decay.py",
+       "            return bracket_status(cert), cert", "            return cert.status, cert",
+       "bare-infeasible", "test_decay_bisection_does_not_trust_a_bare_infeasible"),
     # ------------------------------------------------------------------ bisection
     _m("bisect-inaccurate-proves", BIS,
        "                else:\n                    proved = False",
