@@ -515,6 +515,25 @@ class Outcome:
     tests: list[str] = field(default_factory=list)
 
 
+def _pytest(root: Path, nodes: list[str], timeout: float) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=f"{root}{os.pathsep}{root / 'cases'}",
+               PYTHONDONTWRITEBYTECODE="1", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+           "-o", "addopts=", "--no-header", *nodes]
+    return subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def baseline(mutants: list[Mutant], root: Path, timeout: float) -> tuple[bool, str]:
+    """Run the union of the targeted tests on the *unmutated* tree: they must all pass, or a
+    "killed" would prove nothing."""
+    nodes = sorted({n for m in mutants if not m.equivalent for n in m.node_ids()})
+    if not nodes:
+        return True, ""
+    proc = _pytest(root, nodes, timeout)
+    return proc.returncode == 0, proc.stdout.strip()[-2000:]
+
+
 def run_mutant(m: Mutant, root: Path, timeout: float) -> Outcome:
     """Apply ``m`` in ``root`` (a copy of the tree), run its tests, restore the file."""
     out = Outcome(m.id, m.module, m.cls, "", tests=m.node_ids())
@@ -527,20 +546,16 @@ def run_mutant(m: Mutant, root: Path, timeout: float) -> Outcome:
         return out
     original = apply_mutant(m, root)
     t0 = time.perf_counter()
-    env = dict(os.environ, PYTHONPATH=f"{root}{os.pathsep}{root / 'cases'}",
-               PYTHONDONTWRITEBYTECODE="1", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-           "-o", "addopts=", "--no-header", *m.node_ids()]
     try:
-        proc = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True,
-                              timeout=timeout)
+        proc = _pytest(root, m.node_ids(), timeout)
         if proc.returncode == 0:
             out.status = "survived"
-        elif proc.returncode in (1, 3):  # tests failed / internal error (e.g. import fails)
+        elif proc.returncode in (1, 2, 3):  # failed / collection error (the mutated module
+            # no longer imports) / internal error — the baseline passed, so the mutant did it
             out.status = "killed"
             lines = [ln for ln in proc.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))]
             out.detail = lines[0] if lines else proc.stdout.strip().splitlines()[-1:][0]
-        else:  # 2: interrupted/collection error, 4: usage error, 5: no tests collected
+        else:  # 4: usage error (a test id not found), 5: no tests collected
             out.status = "error"
             out.detail = (proc.stdout + proc.stderr).strip()[-400:]
     except subprocess.TimeoutExpired:
@@ -632,6 +647,13 @@ def main(argv: list[str] | None = None) -> int:
             tmp = Path(tempfile.mkdtemp(prefix="tstoolbox-mutation-"))
             _copy_tree(tmp)
             root = tmp
+        ok, log = baseline(sel, root, max(args.timeout, 600.0))
+        if not ok:
+            print("The targeted tests fail on the UNMUTATED tree — fix them first (no mutant "
+                  "was run):\n" + log, file=sys.stderr)
+            return 2
+        print(f"baseline: the targeted tests pass on the unmutated tree "
+              f"({time.perf_counter() - t_all:.0f} s)", flush=True)
         for k, m in enumerate(sel, 1):
             o = run_mutant(m, root, args.timeout)
             outcomes.append(o)
