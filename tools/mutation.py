@@ -36,6 +36,7 @@ still occurs exactly once and that every targeted test exists (fast, in CI).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import shutil
@@ -544,9 +545,11 @@ def run_mutant(m: Mutant, root: Path, timeout: float) -> Outcome:
     if n != 1:
         out.status, out.detail = "stale", f"snippet occurs {n} times in {m.file}"
         return out
-    original = apply_mutant(m, root)
+    path = root / m.file
+    original = path.read_text(encoding="utf-8")
     t0 = time.perf_counter()
     try:
+        apply_mutant(m, root)
         proc = _pytest(root, m.node_ids(), timeout)
         if proc.returncode == 0:
             out.status = "survived"
@@ -560,8 +563,8 @@ def run_mutant(m: Mutant, root: Path, timeout: float) -> Outcome:
             out.detail = (proc.stdout + proc.stderr).strip()[-400:]
     except subprocess.TimeoutExpired:
         out.status, out.detail = "timeout", f"> {timeout:g} s"
-    finally:
-        (root / m.file).write_text(original, encoding="utf-8")
+    finally:  # always restore (also on KeyboardInterrupt), never leave a mutated tree
+        path.write_text(original, encoding="utf-8")
     out.seconds = time.perf_counter() - t0
     return out
 
@@ -621,11 +624,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", dest="json_out", help="write the outcomes to this JSON file")
     p.add_argument("--markdown", action="store_true",
                    help="print the score tables (per module, per class) as markdown")
+    p.add_argument("--against", nargs="+", metavar="TEST",
+                   help="run every selected mutant against these tests (files or node ids) "
+                        "instead of its targeted ones, e.g. to see what the rest of the suite "
+                        "notices")
     p.add_argument("--in-place", action="store_true",
                    help="mutate the working tree itself (restored in a finally) instead of a "
                         "temporary copy")
     args = p.parse_args(argv)
     sel = _select(args)
+    if args.against:
+        sel = [dataclasses.replace(m, tests=tuple(args.against)) for m in sel]
     if args.list:
         for m in sel:
             n = snippet_count(m)
