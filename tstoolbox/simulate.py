@@ -29,6 +29,7 @@ from ._validation import as_finite_array, as_positive_scalar
 from .controller import PDCController, _blend_apply, _membership_kernel
 from .errors import InvalidInputError, OutOfBoundsError
 from .tsmodel import TSModel
+from .validity import ValidityRegion, as_validity
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -80,6 +81,24 @@ class SimulationResult:
     n_sub : int
         Integration steps per record interval.
     on_exit : str
+    validity : ValidityRegion or None
+        The model's validity region ``{x : H x ≤ b}`` the runs were checked against (the
+        plant's, else the controller's model's, or the ``validity`` argument); None: none known.
+    left_validity : array (N,) of bool
+        Whether the trajectory left the validity region (checked after every integration
+        step, with a relative tolerance of 1e-9 on ``b``). A run may leave it while its premises
+        stay in their box: the TS model is still exact there, but the certificates that hold
+        on the validity region (domains of attraction, the H∞ bound's region) do not.
+    validity_exit_time : array (N,)
+        First time found outside the validity region (NaN where it stayed). Resolution: one
+        integration step.
+    validity_exit_face : array (N,) of int
+        Row ``k`` of ``H x ≤ b`` most violated (relative to ``b_k``) at the exit; -1 where it
+        stayed.
+    validity_exit_state : array (N,) of int
+        The state component that face bounds (a face of a box bounds one component; index into
+        the validity region's states, the controller's model's); -1 where the run stayed or the
+        face is not along one axis.
     """
 
     t: np.ndarray
@@ -97,6 +116,18 @@ class SimulationResult:
     method: str
     n_sub: int
     on_exit: str
+    validity: ValidityRegion | None = None
+    left_validity: np.ndarray | None = None
+    validity_exit_time: np.ndarray | None = None
+    validity_exit_face: np.ndarray | None = None
+    validity_exit_state: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        N = int(self.x.shape[0])
+        for name, fill, dtype in (("left_validity", False, bool), ("validity_exit_time", np.nan, float),
+                                  ("validity_exit_face", -1, int), ("validity_exit_state", -1, int)):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.full(N, fill, dtype=dtype))
 
     @property
     def n_runs(self) -> int:
@@ -108,12 +139,74 @@ class SimulationResult:
         """Per trajectory: stayed in the premise box and finite the whole time, shape (N,)."""
         return ~self.left_box & ~self.diverged
 
+    @property
+    def stayed_valid(self) -> np.ndarray:
+        """Per trajectory: stayed in the validity region (if any), the premise box and finite."""
+        assert self.left_validity is not None
+        return self.stayed_in_box & ~self.left_validity
+
+    def _state_label(self, j: int) -> str:
+        v = self.validity
+        if v is not None and v.names is not None and 0 <= j < len(v.names):
+            return v.names[j]
+        return f"x{j}"
+
+    def _face_text(self, i: int) -> str:
+        """``x1 ≤ 1.5`` (or ``row k of H x ≤ b``) for the face run ``i`` left through."""
+        assert self.validity_exit_face is not None and self.validity_exit_state is not None
+        v, k, j = self.validity, int(self.validity_exit_face[i]), int(self.validity_exit_state[i])
+        if v is None or k < 0:
+            return ""
+        if j >= 0:
+            bound = v.b[k] / v.H[k, j]
+            op = "≤" if v.H[k, j] > 0 else "≥"
+            return f"{self._state_label(j)} {op} {bound:g}"
+        return f"half-space {k} of H x ≤ b"
+
+    def summary(self, max_runs: int = 10) -> str:
+        """Per-run exits from the validity region and the premise box, divergence, |ḣ|.
+
+        Parameters
+        ----------
+        max_runs : int
+            How many runs that left are listed one by one (the counts are always complete).
+
+        Returns
+        -------
+        str
+        """
+        assert self.left_validity is not None and self.validity_exit_time is not None
+        N = self.n_runs
+        lines = [repr(self)]
+        if self.validity is None:
+            lines.append("validity region: none known (give the model a validity region, or "
+                         "simulate(..., validity=...)); only the premise box was checked")
+        else:
+            lv = int(self.left_validity.sum())
+            lines.append(f"validity region {self.validity!r}: {lv}/{N} runs left it")
+            for i in np.flatnonzero(self.left_validity)[:max_runs]:
+                inbox = "" if self.left_box[i] else " (premises still in their box)"
+                lines.append(f"  run {i}: left at t={self.validity_exit_time[i]:.4g} through "
+                             f"{self._face_text(int(i))}{inbox}")
+            if lv > max_runs:
+                lines.append(f"  ... and {lv - max_runs} more")
+        lb = int(self.left_box.sum())
+        lines.append(f"premise box: {lb}/{N} runs left it")
+        for i in np.flatnonzero(self.left_box)[:max_runs]:
+            lines.append(f"  run {i}: left at t={self.exit_time[i]:.4g}")
+        if self.diverged.any():
+            lines.append(f"diverged: runs {np.flatnonzero(self.diverged).tolist()[:max_runs]}")
+        return "\n".join(lines)
+
     def __repr__(self) -> str:
         kind = "continuous feedback" if self.dt is None else f"sampled at dt={self.dt:g}"
         left = int(self.left_box.sum())
         out = f"{left}/{self.n_runs} left the premise box"
         if left:
             out += f" (first at t={np.nanmin(self.exit_time):.4g})"
+        if self.validity is not None and self.left_validity is not None:
+            lv = int(self.left_validity.sum())
+            out = f"{lv}/{self.n_runs} left the validity region, " + out
         div = f", {int(self.diverged.sum())} diverged" if self.diverged.any() else ""
         hd = ""
         if self.hdot_max is not None:
@@ -155,6 +248,27 @@ class _Box:
 
     def inside(self, z: np.ndarray) -> np.ndarray:
         return np.all((z >= self.lo) & (z <= self.hi), axis=-1)
+
+
+class _ValidityCheck:
+    """The validity region ``{x : H x ≤ b}`` checked on (a selection of) the plant state."""
+
+    def __init__(self, region: ValidityRegion, select: Callable[[np.ndarray], np.ndarray],
+                 tol: float = 1e-9) -> None:
+        self.region, self.select = region, select
+        self.H, self.b = region.H, region.b
+        self.lim = region.b * (1.0 + tol)  # relative to b: scale-invariant
+        nz = self.H != 0
+        one = nz.sum(axis=1) == 1
+        self.component = np.where(one, np.argmax(nz, axis=1), -1)
+
+    def check(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per run: outside (bool; False for non-finite rows) and the most violated face."""
+        with np.errstate(invalid="ignore"):
+            s = self.select(x) @ self.H.T
+            out = np.any(s > self.lim, axis=1)
+            face = np.argmax(np.nan_to_num((s - self.b) / self.b, nan=-np.inf), axis=1)
+        return out, face
 
 
 def _finite_rows(x: np.ndarray) -> np.ndarray:
@@ -302,6 +416,7 @@ def simulate(
     rtol: float = 1e-8,
     atol: float = 1e-10,
     progress: Callable[[int, int], None] | None = None,
+    validity: Any = None,
 ) -> SimulationResult:
     """Simulate the closed loop of ``plant`` and ``controller`` from one or many initial states.
 
@@ -356,6 +471,12 @@ def simulate(
         Tolerances of ``solve_ivp``.
     progress : callable(k, K), optional
         Called after every record interval.
+    validity : ValidityRegion or array (n, 2), optional
+        The region of the plant state the runs are checked against (a box of ``(lo, hi)``
+        rows, or a [ValidityRegion][tstoolbox.ValidityRegion]). Default: the TS plant's
+        ``validity``, else the PDC controller's model's (on the states it measures). Exits are
+        reported per run (``left_validity``, ``validity_exit_time``, the face and state
+        component); they do not stop a run (``on_exit`` is about the premise box).
 
     Returns
     -------
@@ -388,6 +509,7 @@ def simulate(
     box = _tracked_box(pdc, pdc_premises, plant)
     u0 = _trial_call(plant, law, rhs, X0, actuator, clock.is_map)
     loop = _Loop(box, X0, u0.shape[1], clock, on_exit)
+    loop.validity = _tracked_validity(validity, plant, pdc, X0.shape[1])
     loop.run(rhs, law, u0, method, actuator, rtol, atol, progress)
     return SimulationResult(
         t=loop.t_rec,
@@ -405,7 +527,43 @@ def simulate(
         method="discrete" if clock.is_map else method,
         n_sub=clock.n_sub,
         on_exit=on_exit,
+        **_validity_fields(loop),
     )
+
+
+def _validity_fields(loop: _Loop) -> dict[str, Any]:
+    """The validity entries of the result from the loop's records."""
+    vc = loop.validity
+    face = loop.v_face
+    state = np.where(face >= 0, vc.component[np.maximum(face, 0)], -1) if vc is not None else face
+    return {
+        "validity": None if vc is None else vc.region,
+        "left_validity": ~np.isnan(loop.v_exit_time),
+        "validity_exit_time": loop.v_exit_time,
+        "validity_exit_face": face,
+        "validity_exit_state": state,
+    }
+
+
+def _tracked_validity(
+    validity: Any, plant: Any, pdc: PDCController | None, n: int
+) -> _ValidityCheck | None:
+    """The validity region to check: the argument, the TS plant's, or the controller model's."""
+    if validity is not None:
+        if not isinstance(validity, ValidityRegion):
+            try:
+                validity = as_validity(validity, n)
+            except InvalidInputError as exc:
+                raise InvalidInputError(f"validity: {exc}") from None
+        if validity.n_states != n:
+            raise InvalidInputError(
+                f"validity must describe the plant's n = {n} states; it has {validity.n_states}.")
+        return _ValidityCheck(validity, lambda x: x)
+    if isinstance(plant, TSModel) and plant.validity is not None:
+        return _ValidityCheck(plant.validity, lambda x: x)
+    if pdc is not None and pdc.model.validity is not None:
+        return _ValidityCheck(pdc.model.validity, pdc._states)
+    return None
 
 
 # --------------------------------------------------------------------------- set-up stages
@@ -651,6 +809,20 @@ class _Loop:
         self.diverged = np.zeros(N, dtype=bool)
         self.active = np.ones(N, dtype=bool)
         self.hmax: np.ndarray | None = None
+        self.validity: _ValidityCheck | None = None
+        self.v_exit_time = np.full(N, np.nan)
+        self.v_face = np.full(N, -1, dtype=int)
+
+    def flag_validity(self, t: float, x: np.ndarray) -> None:
+        """Record the first exit from the validity region of the active runs (reported only: the
+        premise box, not the validity region, decides whether a run stops)."""
+        if self.validity is None:
+            return
+        out, face = self.validity.check(x)
+        new = self.active & out & np.isnan(self.v_exit_time)
+        if new.any():
+            self.v_exit_time[new] = t
+            self.v_face[new] = face[new]
 
     def flag(self, t: float, z: np.ndarray, inside: np.ndarray) -> None:
         """Record the first exit time of the active runs now outside (or raise)."""
@@ -692,6 +864,7 @@ class _Loop:
         if self.zs is not None:
             self.zs[:, 0] = z
         self.flag(0.0, z, inside)
+        self.flag_validity(0.0, x)
         if self.on_exit == "stop":
             active &= inside
 
@@ -716,6 +889,7 @@ class _Loop:
                         self.diverged |= bad
                         active &= ~bad
                     x = np.where(active[:, None], x_new, x)
+                    self.flag_validity(t0 + h_sub, x)
                     if box.p:
                         z, inside, h_prev = self._track(t0 + h_sub, x, inside, h_prev)
                 self.xs[active, k + 1] = x[active]
