@@ -27,7 +27,6 @@ from __future__ import annotations
 # --8<-- [start:model]
 import numpy as np
 from cart_pendulum_model import a, den, g, l, m, plant, sinc, z1, z2
-from scipy.integrate import solve_ivp
 
 import tstoolbox as ts
 
@@ -57,29 +56,24 @@ print(K[:, 0, :].round(1))
 # --8<-- [end:design]
 
 
-def force(x: np.ndarray, gains: np.ndarray) -> float:
-    """PDC law u = Σ_j h_j(z(x)) K_j x (premises evaluated on the state)."""
-    h = model.memberships(model.premise_values(x))
-    return float(np.tensordot(h, gains, axes=1)[0] @ x)
-
-
 # --8<-- [start:simulate]
-# a gust: 1.5 rad/s² for 0.4 s, from rest; the plant is the NONLINEAR cart-pendulum
+# a gust: 1.5 rad/s² for 0.4 s, from rest; the plant is the NONLINEAR cart-pendulum f(x, u, w)
 def gust(t: float) -> float:
     return 1.5 if 0.2 <= t < 0.6 else 0.0
 
 
-T = np.linspace(0.0, 6.0, 6001)
-sol = solve_ivp(lambda t, x: plant(x, force(x, K)) + Bw[:, 0] * gust(t), (0.0, 6.0),
-                [0.0, 0.0], t_eval=T, rtol=1e-10, atol=1e-12, max_step=0.005)
-x = sol.y.T
-u = np.array([force(xk, K) for xk in x])
-w = np.array([gust(t) for t in T])
-z_energy = np.trapezoid(x[:, 0] ** 2 + (rho * u) ** 2, T)
-w_energy = 0.4 * 1.5**2  # ∫ w² dt, exactly
-ratio = np.sqrt(z_energy / w_energy)
+def plant_w(x: np.ndarray, u: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """x' = f(x, u) + Bw w, vectorized over the runs (x (N, 2), u (N, 1), w (N, 1))."""
+    return plant(x, u[:, 0]) + w @ Bw.T
+
+
+run = ts.simulate(plant_w, ts.PDCController(model, hinf), [0.0, 0.0], T=6.0, disturbance=gust,
+                  output_dt=0.002, n_sub=2)
+x, u = run.x[0], run.u[0, :, 0]
+ratio = float(run.l2_gain(Cz, Dzu)[0])  # ‖z‖₂/‖w‖₂, z = Cz x + Dzu u
 print(f"nonlinear plant: ‖z‖₂/‖w‖₂ = {ratio:.4f} <= γ = {hinf.gamma:.4f}; "
-      f"max |x1| = {np.rad2deg(np.abs(x[:, 0]).max()):.2f}°, peak force {np.abs(u).max():.1f} N")
+      f"max |x1| = {np.rad2deg(np.abs(x[:, 0]).max()):.2f}°, peak force {np.abs(u).max():.1f} N; "
+      f"{int(run.left_validity.sum())}/1 left the validity box")
 # --8<-- [end:simulate]
 
 # --8<-- [start:compare]
@@ -108,8 +102,9 @@ if __name__ == "__main__":
         Kh = np.tensordot(h, K, 1)
         Acl = np.tensordot(h, model.A, 1) + np.tensordot(h, model.B, 1) @ Kh
         assert sweep(Acl, Cz + Dzu @ Kh) <= g_
-    assert sol.success
-    assert model.validity.contains(x).all(), "the gust drove the state out of the validity box"
+    assert not run.diverged.any() and not run.left_box.any()
+    assert not run.left_validity.any(), "the gust drove the state out of the validity box"
+    assert model.validity.contains(x).all()
     assert ratio <= g_, (ratio, g_)
     assert ratio >= 0.1 * g_  # the bound is not vacuous for this gust
     assert pdc_gain.status == "feasible" and pdc_gain.gamma > g_

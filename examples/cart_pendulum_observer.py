@@ -24,7 +24,6 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 from cart_pendulum_model import den, g, plant, sinc, two_rule
-from scipy.integrate import solve_ivp
 
 import tstoolbox as ts
 
@@ -49,23 +48,14 @@ print("observer gains L_i:", L[:, :, 0].round(2).tolist())
 of = ts.output_feedback_synthesis(two_rule, C, controller={"decay_rate": 0.5, "max_gain": 5000.0},
                                   observer={"decay_rate": 3.0, "max_gain": 200.0})
 print(of)
-K, Lf = np.asarray(of.K), np.asarray(of.L)
-
-
-def closed_loop(t: float, s: np.ndarray) -> np.ndarray:
-    """Nonlinear plant + observer x̂' = Σh_i(A_i x̂ + B_i u + L_i(y − C x̂)), u = Σh_j K_j x̂."""
-    x, xh = s[:2], s[2:]
-    h = memberships(x[0])  # measured premise: the angle
-    u = float(np.tensordot(h, K, 1)[0] @ xh)
-    Ah, Bh, Lh = (np.tensordot(h, M, 1) for M in (two_rule.A, two_rule.B, Lf))
-    dxh = Ah @ xh + Bh[:, 0] * u + Lh @ (C @ x - C @ xh)
-    return np.concatenate([plant(x, u), dxh])
-
-
-run = solve_ivp(closed_loop, (0.0, 10.0), [np.deg2rad(30.0), 0.0, 0.0, 0.0], rtol=1e-9,
-                atol=1e-11, max_step=0.005, dense_output=True)
-t = np.linspace(0.0, 10.0, 2001)
-s = run.sol(t).T
+# PDC on the estimate, memberships from the measured angle: the two-rule blend written as a premise
+# z = −a21(y) on [−a21[0], −a21[1]] (its lower bound is rule 1, the linearization)
+z_meas = ts.Premise("a21", (-a21[0], -a21[1]), func=lambda x, e: -g * sinc(x[..., 0]) / den(x[..., 0]))
+two_rule_z = two_rule.replace(premises=[z_meas])
+ctl = ts.ObserverController(of, two_rule_z, premise_fn=lambda y: -g * sinc(y) / den(y))
+run = ts.simulate(lambda x, u: plant(x, u[:, 0]), ctl, [np.deg2rad(30.0), 0.0], T=10.0,
+                  measurement=C, output_dt=0.005, n_sub=4)  # observer started at x̂ = 0
+t, s = run.t, np.hstack([run.x[0], run.xhat[0]])
 print(f"nonlinear plant from 30°, observer from 0: |x(10 s)| = {np.abs(s[-1, :2]).max():.1e}, "
       f"|x − x̂|(10 s) = {np.abs(s[-1, :2] - s[-1, 2:]).max():.1e}")
 # --8<-- [end:feedback]
@@ -102,6 +92,6 @@ if __name__ == "__main__":
     assert obs.conditions == "diagonal"  # C is common: the double sum is a single sum
     check_error_decay()
     assert of.status == "feasible" and of.certificate.X.shape == (4, 4)
-    assert run.success and np.abs(s[-1, :2]).max() < 1e-4
+    assert not run.diverged.any() and not run.left_box.any() and np.abs(s[-1, :2]).max() < 1e-4
     assert np.abs(s[:, 0]).max() <= np.deg2rad(88.0)  # h1 stayed in [0, 1]
     print("cart_pendulum_observer: all checks passed")

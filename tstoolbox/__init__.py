@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from ._exports import public_names as _public_names
 from ._version import __version__
+from .blocks import Delay, Saturation, SensorNoise
 from .codegen import export_c_header, render_c_header
 from .controller import PDCController
 from .discretize import SamplingError, discretize, sampling_error, zoh
@@ -53,6 +54,7 @@ from .lmi import (
     quadratic_stability,
     verify_pdc,
 )
+from .observer_controller import ObserverController
 from .plotting import plot_memberships, plot_trajectories
 from .premise import Premise
 from .quasilpv import QuasiLPV

@@ -11,6 +11,12 @@ A discrete controller (one designed on a discrete model, or any law with ``dt``)
 every ``dt`` and its output held (zero-order hold) while the continuous plant is integrated
 between samples; a continuous controller is evaluated wherever the integrator needs it.
 
+Around the plant, the loop a user runs: a disturbance ``w`` (``f(x, u, w)``, or a TS model's
+``Bw``), a reference, a measurement ``y = C x`` with sensor noise, an input delay and
+saturation ([tstoolbox.blocks][]), states propagated alongside a TS plant, and observer-based
+output feedback ([ObserverController][tstoolbox.ObserverController]). The result measures
+``‖z‖₂/‖w‖₂`` (``l2_gain``) and cost integrals (``cost``).
+
 Along every trajectory the premises are compared with their bounds: the result says which
 trajectories left the premise box (the region where the TS model, and so the design's
 guarantee, holds) and when, and reports the largest membership rates ``|ḣ_k|`` seen inside the
@@ -25,15 +31,18 @@ from typing import Any
 
 import numpy as np
 
+from . import _wiring
 from ._validation import as_finite_array, as_positive_scalar
 from .controller import PDCController, _blend_apply, _membership_kernel
 from .errors import InvalidInputError, OutOfBoundsError
+from .observer_controller import ObserverController
 from .tsmodel import TSModel
 from .validity import ValidityRegion, as_validity
 
 __all__ = ["SimulationResult", "simulate"]
 
 Law = Callable[[float, np.ndarray], Any]
+LawR = Callable[[float, np.ndarray, np.ndarray | None], np.ndarray]
 Actuator = Callable[[np.ndarray, float, np.ndarray], Any]
 InputFn = Callable[[float, np.ndarray], np.ndarray]
 
@@ -71,6 +80,19 @@ class SimulationResult:
         plant reports ``|h_k[j+1] − h_k[j]| / dt``.
     diverged : array (N,) of bool
         Trajectories whose state became non-finite (stopped there).
+    w : array (N, K+1, q) or None
+        The disturbance at the record times (``w_held``: sampled values held on each interval).
+    y : array (N, K, p) or None
+        What the controller measured at each sample (with the sensor noise); sampled loops.
+    xhat : array (N, K+1, n) or None
+        An [ObserverController][tstoolbox.ObserverController]'s estimate at the record times.
+    u_applied : array (N, K, m)
+        What the plant received at the start of each interval: the command after the delay
+        and the saturation (before an ``actuator``).
+    u_final : array (N, m) or None
+        The continuous law's value at ``T`` (for the integrals of ``cost``/``l2_gain``).
+    saturated : array (N,) of bool or None
+        Whether the saturation was active in the run (None: no saturation).
     dt : float or None
         Sample time of the controller (None: continuous-time feedback).
     plant : str
@@ -121,6 +143,104 @@ class SimulationResult:
     validity_exit_time: np.ndarray | None = None
     validity_exit_face: np.ndarray | None = None
     validity_exit_state: np.ndarray | None = None
+    w: np.ndarray | None = None
+    w_held: bool = False
+    y: np.ndarray | None = None
+    xhat: np.ndarray | None = None
+    u_applied: np.ndarray | None = None
+    u_final: np.ndarray | None = None
+    saturated: np.ndarray | None = None
+
+    def _integrand_ends(self, fn: Callable[[np.ndarray, np.ndarray, np.ndarray | None], np.ndarray]
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """``fn(x, u, w)`` at both ends of every record interval, (N, K) each, with the input
+        of the interval: held (sampled loop) or the value at each end (continuous loop)."""
+        u = self.u if self.u_applied is None else self.u_applied
+        x0, x1 = self.x[:, :-1], self.x[:, 1:]
+        if self.dt is None:
+            end = u[:, -1:] if self.u_final is None else self.u_final[:, None]
+            u1 = np.concatenate([u[:, 1:], end], axis=1)
+        else:
+            u1 = u
+        w0 = w1 = None
+        if self.w is not None:
+            w0 = self.w[:, :-1]
+            w1 = w0 if self.w_held else self.w[:, 1:]
+        return fn(x0, u, w0), fn(x1, u1, w1)
+
+    def _integral(self, fn: Callable[[np.ndarray, np.ndarray, np.ndarray | None], np.ndarray]
+                  ) -> np.ndarray:
+        a, b = self._integrand_ends(fn)
+        return np.sum(0.5 * (a + b) * np.diff(self.t), axis=1)
+
+    def cost(self, Q: Any, R: Any = None, S: Any = None) -> np.ndarray:
+        """Per run, ``∫₀^T (xᵀQx + uᵀRu + 2xᵀSu) dt`` (trapezoid rule on the record grid, with
+        the held input of a sampled loop; NaN for runs that stopped or diverged).
+
+        Parameters
+        ----------
+        Q : array (n, n)
+        R : array (m, m), optional
+        S : array (n, m), optional
+
+        Returns
+        -------
+        array (N,)
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from tstoolbox import TSModel, simulate
+        >>> m = TSModel.from_vertices([[[-1.0]]], [[1.0]])
+        >>> res = simulate(m, lambda t, x: 0 * x, [1.0], T=5.0)
+        >>> round(float(res.cost([[1.0]])[0]), 5)        # ∫ e^{-2t} dt = (1 − e^{-10}) / 2
+        0.49998
+        """
+        n, m = self.x.shape[2], self.u.shape[2]
+        Qm = _weight(Q, (n, n), "Q")
+        Rm = np.zeros((m, m)) if R is None else _weight(R, (m, m), "R")
+        Sm = np.zeros((n, m)) if S is None else _weight(S, (n, m), "S")
+
+        def q(x: np.ndarray, u: np.ndarray, w: np.ndarray | None) -> np.ndarray:
+            return (np.einsum("...i,ij,...j->...", x, Qm, x) + np.einsum("...i,ij,...j->...", u, Rm, u)
+                    + 2 * np.einsum("...i,ij,...j->...", x, Sm, u))
+
+        return self._integral(q)
+
+    def l2_gain(self, Cz: Any, Dzu: Any = None, Dzw: Any = None) -> np.ndarray:
+        """Per run, the measured ``‖z‖₂ / ‖w‖₂`` on ``[0, T]`` for ``z = Cz x + Dzu u + Dzw w``.
+
+        From rest (``x0 = 0``) this is a lower bound of the loop's L2 gain, so it must not
+        exceed a certified H∞ bound γ while the run stays where the certificate holds
+        (``left_validity``). Integrals by the trapezoid rule on the record grid (refine
+        ``output_dt`` to check); NaN for runs that stopped or diverged.
+
+        Returns
+        -------
+        array (N,)
+        """
+        if self.w is None:
+            raise InvalidInputError("l2_gain needs a run with a disturbance (simulate(..., disturbance=w)).")
+        n, m, q = self.x.shape[2], self.u.shape[2], self.w.shape[2]
+        Czm = as_finite_array(Cz, "Cz", ndim=2)
+        nz = Czm.shape[0]
+        Czm = _weight(Czm, (nz, n), "Cz")
+        Du = np.zeros((nz, m)) if Dzu is None else _weight(Dzu, (nz, m), "Dzu")
+        Dw = np.zeros((nz, q)) if Dzw is None else _weight(Dzw, (nz, q), "Dzw")
+
+        def zz(x: np.ndarray, u: np.ndarray, w: np.ndarray | None) -> np.ndarray:
+            assert w is not None
+            z = x @ Czm.T + u @ Du.T + w @ Dw.T
+            return np.sum(z * z, axis=-1)
+
+        def ww(x: np.ndarray, u: np.ndarray, w: np.ndarray | None) -> np.ndarray:
+            assert w is not None
+            return np.sum(w * w, axis=-1)
+
+        wn = self._integral(ww)
+        if np.any(wn <= 0):
+            raise InvalidInputError("l2_gain: the disturbance is zero on [0, T] in some run (‖w‖₂ = 0).")
+        return np.sqrt(self._integral(zz) / wn)
 
     def __post_init__(self) -> None:
         N = int(self.x.shape[0])
@@ -215,6 +335,13 @@ class SimulationResult:
             f"SimulationResult(plant={self.plant!r}, N={self.n_runs}, T={self.t[-1]:g}, {kind}, "
             f"method={self.method!r}, {out}{div}{hd})"
         )
+
+
+def _weight(M: Any, shape: tuple[int, int], name: str) -> np.ndarray:
+    W = as_finite_array(M, name, ndim=2)
+    if W.shape != shape:
+        raise InvalidInputError(f"{name} must have shape {shape}; received {W.shape}.")
+    return W
 
 
 # --------------------------------------------------------------------------- internals
@@ -322,32 +449,33 @@ def _require_premise_funcs(model: TSModel, what: str) -> None:
         )
 
 
-def _held(u_k: np.ndarray, tk: float, actuator: Actuator | None) -> InputFn:
-    """The plant input over one sample: the held command, or what the actuator makes of it."""
+def _held(u_k: np.ndarray, tk: float, actuator: Actuator | None, n: int) -> InputFn:
+    """The plant input over one sample: the held command, or what the actuator makes of it
+    (given the plant state, the first ``n`` entries of the loop state)."""
     if actuator is None:
         return lambda t, x: u_k
-    return lambda t, x: np.asarray(actuator(u_k, t - tk, x), dtype=float)
+    return lambda t, x: np.asarray(actuator(u_k, t - tk, x[:, :n]), dtype=float)
 
 
 def _rk4_step(
-    f: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    f: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
     x: np.ndarray,
     t: float,
     h: float,
     inp: InputFn,
 ) -> np.ndarray:
-    k1 = f(x, inp(t, x))
+    k1 = f(t, x, inp(t, x))
     x1 = x + (0.5 * h) * k1
-    k2 = f(x1, inp(t + 0.5 * h, x1))
+    k2 = f(t + 0.5 * h, x1, inp(t + 0.5 * h, x1))
     x2 = x + (0.5 * h) * k2
-    k3 = f(x2, inp(t + 0.5 * h, x2))
+    k3 = f(t + 0.5 * h, x2, inp(t + 0.5 * h, x2))
     x3 = x + h * k3
-    k4 = f(x3, inp(t + h, x3))
+    k4 = f(t + h, x3, inp(t + h, x3))
     return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 def _ivp_step(
-    f: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    f: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
     x: np.ndarray,
     active: np.ndarray,
     t: float,
@@ -372,7 +500,7 @@ def _ivp_step(
         xs = flat.reshape(sub)
         full[idx] = xs
         u = np.asarray(inp(tt, full), dtype=float)[idx]
-        return np.asarray(f(xs, u), dtype=float).reshape(-1)
+        return np.asarray(f(tt, xs, u), dtype=float).reshape(-1)
 
     sol = solve_ivp(fun, (t, t + h), x[idx].reshape(-1), rtol=rtol, atol=atol)
     out = x.copy()
@@ -402,7 +530,7 @@ def _interval(T: Any, step: float, what: str) -> int:
 # --------------------------------------------------------------------------- simulate
 def simulate(
     plant: Callable[[np.ndarray, np.ndarray], Any] | TSModel,
-    controller: PDCController | Law,
+    controller: PDCController | ObserverController | Law,
     x0: Any,
     T: float,
     *,
@@ -417,6 +545,15 @@ def simulate(
     atol: float = 1e-10,
     progress: Callable[[int, int], None] | None = None,
     validity: Any = None,
+    disturbance: Any = None,
+    Bw: Any = None,
+    reference: Any = None,
+    measurement: Any = None,
+    noise: Any = None,
+    seed: Any = 0,
+    delay: Any = None,
+    saturation: Any = None,
+    extra_states: Any = None,
 ) -> SimulationResult:
     """Simulate the closed loop of ``plant`` and ``controller`` from one or many initial states.
 
@@ -477,6 +614,28 @@ def simulate(
         ``validity``, else the PDC controller's model's (on the states it measures). Exits are
         reported per run (``left_validity``, ``validity_exit_time``, the face and state
         component); they do not stop a run (``on_exit`` is about the premise box).
+    disturbance : callable or array, optional
+        Exogenous input ``w``: ``w(t) -> (q,)`` or ``(N, q)``, or samples ``(K, q)`` /
+        ``(N, K, q)`` held on the record intervals. A callable plant is then called as
+        ``f(x, u, w)``; a TS plant adds ``Σ h_i Bw_i w`` (``Bw`` (n, q) or (r, n, q)).
+    reference : callable or array, optional
+        ``r(t)`` (or samples) subtracted from the measurement: a PDC controller's gains act on
+        ``y − r`` (memberships still from ``y``), a callable law is called as ``law(t, y − r)``.
+    measurement : array (p, n) or callable, optional
+        What the controller measures: ``y = C x`` or ``measurement(x)`` (default: the state).
+        An [ObserverController][tstoolbox.ObserverController] defaults to its design's ``C``.
+    noise, seed : float or array (p,) or SensorNoise; int
+        Gaussian sensor noise of that standard deviation on every sample of ``y`` (sampled
+        loops), from ``numpy.random.default_rng(seed)``.
+    delay : float or Delay, optional
+        Input delay in samples, whole or fractional ([tstoolbox.blocks.Delay][]; sampled loops;
+        a fractional delay needs ``fraction · n_sub`` whole).
+    saturation : float, (lo, hi) or Saturation, optional
+        Actuator limits on the applied input (after the delay; ``saturated`` says which runs hit
+        them).
+    extra_states : callable, optional
+        ``g(x, u) -> (N, n_extra)``: states propagated alongside a TS plant (``x0`` holds the
+        model's ``n`` states, then these); the controller sees them all (``state_index``).
 
     Returns
     -------
@@ -496,24 +655,62 @@ def simulate(
     >>> bool(np.abs(res.x[0, -1]).max() < 1e-3)          # the other one stopped at its exit
     True
     """
-    kind, rhs = _plant_rhs(plant, discrete)
+    return _simulate(
+        plant, controller, x0, T, dt=dt, output_dt=output_dt, n_sub=n_sub, method=method,
+        discrete=discrete, actuator=actuator, on_exit=on_exit, rtol=rtol, atol=atol,
+        progress=progress, validity=validity, disturbance=disturbance, Bw=Bw, reference=reference,
+        measurement=measurement, noise=noise, seed=seed, delay=delay, saturation=saturation,
+        extra_states=extra_states)
+
+
+def _simulate(plant: Any, controller: Any, x0: Any, T: Any, *, dt: Any, output_dt: Any,
+              n_sub: Any, method: str, discrete: Any, actuator: Any, on_exit: str, rtol: Any,
+              atol: Any, progress: Any, validity: Any, disturbance: Any, Bw: Any, reference: Any,
+              measurement: Any, noise: Any, seed: Any, delay: Any, saturation: Any,
+              extra_states: Any) -> SimulationResult:
+    """The stages of [simulate][tstoolbox.simulate]."""
     if method not in _METHODS:
         raise InvalidInputError(f"method must be one of {list(_METHODS)}; received {method!r}.")
     if on_exit not in _ON_EXIT:
         raise InvalidInputError(f"on_exit must be one of {list(_ON_EXIT)}; received {on_exit!r}.")
     rtol = as_positive_scalar(rtol, "rtol")
     atol = as_positive_scalar(atol, "atol")
-    X0 = _initial_states(x0, plant)
-    pdc, law, pdc_premises = _controller_law(controller, X0)
-    clock = _clock(plant, kind, pdc, dt, T, output_dt, n_sub, method, actuator)
-    box = _tracked_box(pdc, pdc_premises, plant)
-    u0 = _trial_call(plant, law, rhs, X0, actuator, clock.is_map)
-    loop = _Loop(box, X0, u0.shape[1], clock, on_exit)
-    loop.validity = _tracked_validity(validity, plant, pdc, X0.shape[1])
-    loop.run(rhs, law, u0, method, actuator, rtol, atol, progress)
+    kind, rhs = _plant_rhs(plant, discrete, disturbance is not None, Bw, extra_states)
+    X0 = _initial_states(x0, plant, extra_states)
+    N, n = X0.shape
+    observer = controller if isinstance(controller, ObserverController) else None
+    if observer is not None:
+        if reference is not None:
+            raise InvalidInputError("reference is not supported with an ObserverController.")
+        measurement = _wiring.observer_model_checks(observer, n, measurement, plant)
+    meas = _wiring.as_measurement(measurement, n)
+    p = n if meas is None else _probe_measurement(meas, X0)
+    if observer is None:
+        pdc, law, pdc_premises = _controller_law(controller, p, X0.shape)
+    else:
+        pdc, law, pdc_premises = None, None, None
+        if observer.n_outputs != p:
+            raise InvalidInputError(
+                f"the ObserverController's observer measures p = {observer.n_outputs} outputs; "
+                f"measurement gives {p}.")
+    clock = _clock(plant, kind, pdc or observer, dt, T, output_dt, n_sub, method, actuator)
+    wiring = _wire(rhs, N, n, disturbance, reference, noise, seed, delay, saturation, clock)
+    wiring.law, wiring.meas = law, meas
+    if observer is not None:
+        wiring.observer, wiring.obs_kernels = observer, observer._kernels()
+    box = _tracked_box(pdc, pdc_premises, plant, meas, observer, n)
+    S0 = wiring.initial(X0)
+    u0 = _trial_call(plant, wiring, S0, actuator, clock)
+    if wiring.sat is not None:
+        wiring.sat.check(u0.shape[1])
+    if wiring.delay is not None:
+        wiring.delay.reset(N, u0.shape[1])
+    loop = _Loop(box, S0, u0.shape[1], clock, on_exit, n)
+    loop.validity = _tracked_validity(validity, plant, pdc, n, meas, observer)
+    loop.run(wiring, u0, method, actuator, rtol, atol, progress)
     return SimulationResult(
         t=loop.t_rec,
-        x=loop.xs,
+        x=loop.xs[:, :, :n],
         u=loop.us,
         premises=loop.zs,
         premise_names=box.names,
@@ -528,7 +725,75 @@ def simulate(
         n_sub=clock.n_sub,
         on_exit=on_exit,
         **_validity_fields(loop),
+        **_signal_fields(loop, wiring, clock),
     )
+
+
+def _probe_measurement(meas: Callable[[np.ndarray], np.ndarray], X0: np.ndarray) -> int:
+    """The number of measured signals, with the shape of ``measurement(x)`` checked."""
+    y0 = meas(X0)
+    if y0.ndim != 2 or y0.shape[0] != X0.shape[0]:
+        raise InvalidInputError(
+            f"measurement must map x of shape {X0.shape} to y of shape (N, p) = ({X0.shape[0]}, p); "
+            f"received shape {y0.shape}.")
+    return int(y0.shape[1])
+
+
+def _wire(rhs: Callable[..., Any], N: int, n: int, disturbance: Any, reference: Any, noise: Any,
+          seed: Any, delay: Any, saturation: Any, clock: _Clock) -> _wiring.Wiring:
+    """The loop's signals, with what only a sampled loop can have refused otherwise."""
+    t_rec = np.arange(clock.K + 1) * clock.step
+    wiring = _wiring.Wiring(n, N, rhs, disturbance is not None)
+    if disturbance is not None:
+        wiring.w_of, wiring.w_held, _ = _wiring.as_signal(disturbance, "disturbance", N, t_rec)
+    if reference is not None:
+        wiring.ref, _, _ = _wiring.as_signal(reference, "reference", N, t_rec)
+    wiring.noise = _wiring.as_noise(noise, seed)
+    wiring.delay = _wiring.as_delay(delay)
+    wiring.sat = _wiring.as_saturation(saturation)
+    for what, v in (("noise", wiring.noise), ("delay", wiring.delay)):
+        if v is not None and not clock.sampled:
+            raise InvalidInputError(
+                f"{what} needs a sampled loop (a discrete controller or dt=): it acts once per "
+                "sample.")
+    d = wiring.delay
+    if d is not None and d.fraction:
+        if clock.is_map:
+            raise InvalidInputError(
+                f"a discrete plant takes whole-sample delays only; received {d.samples:g} samples.")
+        j = d.fraction * clock.n_sub
+        if abs(j - round(j)) > 1e-9 * clock.n_sub:
+            raise InvalidInputError(
+                f"a delay of {d.samples:g} samples switches the input at {d.fraction:g} of a "
+                f"sample: choose n_sub so that {d.fraction:g} · n_sub is a whole number "
+                f"(received n_sub = {clock.n_sub}).")
+    if wiring.noise is not None:
+        wiring.noise.reset()
+    return wiring
+
+
+def _signal_fields(loop: _Loop, wiring: _wiring.Wiring, clock: _Clock) -> dict[str, Any]:
+    """The records of the exogenous signals, measurements, applied input and estimate."""
+    N, K = loop.us.shape[0], clock.K
+    stopped = np.isnan(loop.us[:, :, :1])
+    out: dict[str, Any] = {"u_applied": loop.ua, "u_final": loop.u_end,
+                           "saturated": wiring.saturated if wiring.sat is not None else None}
+    if wiring.w_of is not None:
+        w = np.stack([np.array(wiring.w_of(t, min(k, K - 1)), dtype=float)
+                      for k, t in enumerate(loop.t_rec)], axis=1)
+        out["w"], out["w_held"] = w, wiring.w_held
+    if wiring.ys:
+        y = np.stack(wiring.ys[:K], axis=1)
+        out["y"] = np.where(stopped, np.nan, y)
+    if wiring.continuous_observer:
+        out["xhat"] = loop.xs[:, :, wiring.n:]
+    elif wiring.observer is not None and wiring.xhats:
+        assert wiring.xhat_disc is not None
+        xh = np.stack([*wiring.xhats[:K], wiring.xhat_disc], axis=1)
+        mask = np.isnan(loop.xs[:, :, :1])
+        out["xhat"] = np.where(mask, np.nan, xh)
+    del N
+    return out
 
 
 def _validity_fields(loop: _Loop) -> dict[str, Any]:
@@ -546,7 +811,9 @@ def _validity_fields(loop: _Loop) -> dict[str, Any]:
 
 
 def _tracked_validity(
-    validity: Any, plant: Any, pdc: PDCController | None, n: int
+    validity: Any, plant: Any, pdc: PDCController | None, n: int,
+    meas: Callable[[np.ndarray], np.ndarray] | None = None,
+    observer: ObserverController | None = None,
 ) -> _ValidityCheck | None:
     """The validity region to check: the argument, the TS plant's, or the controller model's."""
     if validity is not None:
@@ -560,26 +827,39 @@ def _tracked_validity(
                 f"validity must describe the plant's n = {n} states; it has {validity.n_states}.")
         return _ValidityCheck(validity, lambda x: x)
     if isinstance(plant, TSModel) and plant.validity is not None:
-        return _ValidityCheck(plant.validity, lambda x: x)
+        nts = plant.n_states
+        return _ValidityCheck(plant.validity, lambda x: x[:, :nts])
     if pdc is not None and pdc.model.validity is not None:
-        return _ValidityCheck(pdc.model.validity, pdc._states)
+        if meas is None:
+            return _ValidityCheck(pdc.model.validity, pdc._states)
+        mfn = meas
+        return _ValidityCheck(pdc.model.validity, lambda x: pdc._states(mfn(x)))
+    if observer is not None and observer.model.validity is not None and observer.n_states == n:
+        return _ValidityCheck(observer.model.validity, lambda x: x)
     return None
 
 
-# --------------------------------------------------------------------------- set-up stages
 def _plant_rhs(
-    plant: Any, discrete: Any
-) -> tuple[str, Callable[[np.ndarray, np.ndarray], Any]]:
-    """The plant's kind and its right-hand side (or update map) ``rhs(x, u)``."""
+    plant: Any, discrete: Any, has_w: bool, Bw: Any, extra_states: Any
+) -> tuple[str, Callable[..., Any]]:
+    """The plant's kind and its right-hand side (or update map) ``rhs(x, u)``, or
+    ``rhs(x, u, w)`` with a disturbance."""
     if not isinstance(discrete, bool):
         raise InvalidInputError(f"discrete must be True or False; received {discrete!r}.")
+    if Bw is not None and not isinstance(plant, TSModel):
+        raise InvalidInputError("Bw is for a TS plant; a callable plant takes w itself, f(x, u, w).")
+    if extra_states is not None and not (isinstance(plant, TSModel) and callable(extra_states)):
+        raise InvalidInputError(
+            "extra_states must be a callable g(x, u) -> (N, n_extra) and is for a TS plant (a "
+            "callable plant propagates any state itself).")
     if isinstance(plant, TSModel):
         if discrete and not plant.is_discrete:
             raise InvalidInputError(
                 "discrete=True, but the TS plant is continuous (dt is None); a TSModel says "
                 "itself whether it is discrete: discretize it, or leave discrete unset."
             )
-        return ("ts-discrete" if plant.is_discrete else "ts"), _ts_step(plant)
+        kind = "ts-discrete" if plant.is_discrete else "ts"
+        return kind, _ts_rhs(plant, has_w, Bw, extra_states)
     if callable(plant):
         return ("discrete" if discrete else "nonlinear"), plant
     raise InvalidInputError(
@@ -588,7 +868,42 @@ def _plant_rhs(
     )
 
 
-def _initial_states(x0: Any, plant: Any) -> np.ndarray:
+def _ts_rhs(model: TSModel, has_w: bool, Bw: Any, extra: Any) -> Callable[..., Any]:
+    """The TS plant's ``Σ h_i (A_i x + B_i u) [+ Σ h_i Bw_i w]`` on its first n states, and
+    ``extra(x, u)`` for the states propagated alongside."""
+    step = _ts_step(model)
+    n, r = model.n_states, model.n_vertices
+    if has_w and Bw is None:
+        raise InvalidInputError(
+            "a disturbance on a TS plant needs Bw (n, q) or (r, n, q): how w enters x' (or x[k+1]).")
+    bw_apply = None
+    if Bw is not None:
+        if not has_w:
+            raise InvalidInputError("Bw given without a disturbance (disturbance=w).")
+        B = as_finite_array(Bw, "Bw", ndim=(2, 3))
+        B = np.broadcast_to(B, (r, *B.shape)) if B.ndim == 2 else B
+        if B.shape[:2] != (r, n):
+            raise InvalidInputError(f"Bw must have shape (n, q) or (r, n, q) = ({r}, {n}, q); "
+                                    f"received {np.shape(Bw)}.")
+        bw_apply = _blend_apply(np.ascontiguousarray(B))
+        h_kernel = _membership_kernel(model)
+
+        def h_of(x: np.ndarray) -> np.ndarray:
+            return np.ones((x.shape[0], 1)) if model.premises is None else h_kernel(model.premise_values(x))
+
+    def rhs(x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
+        xs = x if extra is None else x[:, :n]
+        d = step(xs, u)
+        if w is not None and bw_apply is not None:
+            d = d + bw_apply(_safe(h_of, xs), np.asarray(w, dtype=float))
+        if extra is None:
+            return d
+        return np.hstack([d, np.asarray(extra(x, u), dtype=float).reshape(x.shape[0], -1)])
+
+    return rhs
+
+
+def _initial_states(x0: Any, plant: Any, extra: Any = None) -> np.ndarray:
     """``x0`` as a batch (N, n), checked against the plant."""
     X0 = as_finite_array(x0, "x0", ndim=(1, 2))
     if X0.ndim == 1:
@@ -596,43 +911,52 @@ def _initial_states(x0: Any, plant: Any) -> np.ndarray:
     N, n = X0.shape
     if N == 0 or n == 0:
         raise InvalidInputError(f"x0 must have shape (n,) or (N, n) with N, n >= 1; received {X0.shape}.")
-    if isinstance(plant, TSModel) and n != plant.n_states:
+    if isinstance(plant, TSModel) and (n != plant.n_states if extra is None else n <= plant.n_states):
+        want = f"{plant.n_states}" if extra is None else f"{plant.n_states} + n_extra"
         raise InvalidInputError(
-            f"x0 must have shape ({plant.n_states},) or (N, {plant.n_states}) for this TS plant; "
-            f"received {np.shape(x0)}."
+            f"x0 must have shape ({want},) or (N, {want}) for this TS plant"
+            f"{'' if extra is None else ' with extra_states'}; received {np.shape(x0)}."
         )
     return X0
 
 
 def _controller_law(
-    controller: Any, X0: np.ndarray
-) -> tuple[PDCController | None, Law, Callable[[np.ndarray], np.ndarray] | None]:
-    """The PDC controller (or None), the law ``law(t, y) -> u`` and the PDC premise kernel."""
-    n = X0.shape[1]
+    controller: Any, p: int, shape: tuple[int, ...]
+) -> tuple[PDCController | None, LawR, Callable[[np.ndarray], np.ndarray] | None]:
+    """The PDC controller (or None), the law ``law(t, y, r) -> u`` on the measured vector ``y``
+    (of ``p`` entries) and reference ``r`` (or None), and the PDC premise kernel."""
     if isinstance(controller, PDCController):
         pdc = controller
-        if pdc.n_measured != n:
+        if pdc.n_measured != p:
             raise InvalidInputError(
-                f"the controller measures {pdc.n_measured} signals but the plant state has n = "
-                f"{n} (x0 shape {X0.shape}); give the PDCController state_index/n_measured to "
-                "pick its states out of the plant state."
+                f"the controller measures {pdc.n_measured} signals but the measured vector has "
+                f"{p} (the plant state, x0 shape {shape}, or measurement=); give the "
+                "PDCController state_index/n_measured to pick its states out of the measurement."
             )
         pdc_premises, pdc_law = pdc._kernels()
+        h_kernel, apply = _membership_kernel(pdc.model), _blend_apply(pdc.K)
 
-        def law(t: float, y: np.ndarray) -> np.ndarray:
-            return _safe(pdc_law, y)
+        def tracking(y: np.ndarray, r: np.ndarray) -> np.ndarray:
+            # memberships from the measurement, gains on the tracking error
+            h = h_kernel(pdc_premises(y)) if pdc.model.n_premises else np.ones((y.shape[0], 1))
+            return apply(h, pdc._states(y - r))
+
+        def law(t: float, y: np.ndarray, r: np.ndarray | None) -> np.ndarray:
+            if r is None:
+                return _safe(pdc_law, y)
+            return _safe(lambda yy: tracking(yy, np.broadcast_to(r, yy.shape)), y)
 
         return pdc, law, pdc_premises
     if callable(controller):
         user_law = controller
 
-        def user(t: float, y: np.ndarray) -> np.ndarray:
-            return np.asarray(user_law(t, y), dtype=float)
+        def user(t: float, y: np.ndarray, r: np.ndarray | None) -> np.ndarray:
+            return np.asarray(user_law(t, y if r is None else y - r), dtype=float)
 
         return None, user, None
     raise InvalidInputError(
-        "controller must be a tstoolbox.PDCController or a callable law(t, x) -> u; "
-        f"received {type(controller).__name__}."
+        "controller must be a tstoolbox.PDCController, a tstoolbox.ObserverController or a "
+        f"callable law(t, x) -> u; received {type(controller).__name__}."
     )
 
 
@@ -727,8 +1051,13 @@ def _tracked_box(
     pdc: PDCController | None,
     pdc_premises: Callable[[np.ndarray], np.ndarray] | None,
     plant: Any,
+    meas: Callable[[np.ndarray], np.ndarray] | None = None,
+    observer: ObserverController | None = None,
+    n: int = 0,
 ) -> _Box:
-    """The premise box to track: the controller's premises, then the plant's if they differ."""
+    """The premise box to track on the plant state: the controller's premises (of the
+    noise-free measurement), then the plant's if they differ; for an observer-based loop the
+    model's premises of the true state."""
     parts: list[tuple[Callable[[np.ndarray], np.ndarray], np.ndarray, tuple[str, ...]]] = []
     memb: Callable[[np.ndarray], np.ndarray] | None = None
     tol = 1e-9
@@ -736,25 +1065,37 @@ def _tracked_box(
         assert pdc_premises is not None
         kernel = pdc_premises
         p_ctrl = pdc.model.n_premises
-        parts.append((lambda x: _safe(kernel, x), pdc.bounds, pdc.premise_names))
+        if meas is None:
+            parts.append((lambda x: _safe(kernel, x), pdc.bounds, pdc.premise_names))
+        else:
+            mfn = meas
+            parts.append((lambda x: _safe(kernel, _safe(mfn, x)), pdc.bounds, pdc.premise_names))
         tol = pdc.tol
         ctrl_kernel = _membership_kernel(pdc.model)
 
         def memb(z: np.ndarray) -> np.ndarray:
             return ctrl_kernel(z[:, :p_ctrl])
 
-    if isinstance(plant, TSModel) and plant.premises is not None:
+    tracked = plant if isinstance(plant, TSModel) else None
+    if tracked is None and observer is not None and observer.model.premises is not None:
+        om = observer.model
+        if om.n_states == n and all(q.func is not None for q in om.premises or ()):
+            tracked = om
+    if tracked is not None and tracked.premises is not None:
         same = (
             pdc is not None
             and pdc.premise_fn is None
             and pdc.state_index is None
-            and pdc.model.premises == plant.premises
+            and meas is None
+            and pdc.model.premises == tracked.premises
         )
         if not same:
-            pm: TSModel = plant
-            names = tuple(("plant." + q.name) if parts else q.name for q in pm.premises or ())
+            pm: TSModel = tracked
+            nts = pm.n_states
+            prefix = "plant." if parts else ""
+            names = tuple(prefix + q.name for q in pm.premises or ())
             bnds = np.array([[q.lo, q.hi] for q in pm.premises or ()])
-            parts.append((lambda x: _safe(pm.premise_values, x), bnds, names))
+            parts.append((lambda x: _safe(pm.premise_values, x[:, :nts]), bnds, names))
             if memb is None:
                 memb = _membership_kernel(pm)
     return _Box(parts, memb, tol)
@@ -762,16 +1103,17 @@ def _tracked_box(
 
 def _trial_call(
     plant: Any,
-    law: Law,
-    rhs: Callable[[np.ndarray, np.ndarray], Any],
-    X0: np.ndarray,
+    wiring: _wiring.Wiring,
+    S0: np.ndarray,
     actuator: Actuator | None,
-    is_map: bool,
+    clock: _Clock,
 ) -> np.ndarray:
-    """The first sample ``u0 = law(0, X0)``, with the shapes of ``u`` and ``f(x, u)`` checked."""
-    N = X0.shape[0]
+    """The first sample ``u0`` (the controller's first call), with the shapes of ``u`` and of
+    the plant's ``f(x, u[, w])`` checked."""
+    N = S0.shape[0]
+    X0 = S0[:, : wiring.n]
     with np.errstate(all="ignore"):
-        u0 = law(0.0, X0)
+        u0 = np.asarray(wiring.command(0.0, 0, S0, clock.sampled), dtype=float)
     if u0.ndim != 2 or u0.shape[0] != N:
         raise InvalidInputError(
             f"the controller must return u of shape (N, m) = ({N}, m) for x of shape {X0.shape}; "
@@ -783,10 +1125,19 @@ def _trial_call(
             f"the controller returns m = {m} inputs but the TS plant has m = {plant.n_inputs}."
         )
     ua = u0 if actuator is None else np.asarray(actuator(u0, 0.0, X0), dtype=float)
-    d0 = np.asarray(rhs(X0, ua), dtype=float)
+    if wiring.w_of is not None:
+        w0 = wiring.w_of(0.0, 0)
+        try:
+            d0 = np.asarray(wiring.rhs(X0, ua, w0), dtype=float)
+        except TypeError as exc:
+            raise InvalidInputError(
+                f"with a disturbance the plant is called as f(x, u, w) (w of shape {w0.shape}); "
+                f"calling it failed: {exc}") from None
+    else:
+        d0 = np.asarray(wiring.rhs(X0, ua), dtype=float)
     if d0.shape != X0.shape:
         raise InvalidInputError(
-            f"plant f(x, u) must return {'x[k+1]' if is_map else 'dx/dt'} of shape (N, n) = "
+            f"plant f(x, u) must return {'x[k+1]' if clock.is_map else 'dx/dt'} of shape (N, n) = "
             f"{X0.shape} for x of shape {X0.shape} and u of shape {ua.shape}; received shape "
             f"{d0.shape}. Write f with x[:, i] / x[..., i] indexing so it works on a batch of states."
         )
@@ -797,10 +1148,14 @@ def _trial_call(
 class _Loop:
     """The records of a run and the per-trajectory state (active, exits, divergence, |ḣ|)."""
 
-    def __init__(self, box: _Box, X0: np.ndarray, m: int, clock: _Clock, on_exit: str) -> None:
+    def __init__(self, box: _Box, X0: np.ndarray, m: int, clock: _Clock, on_exit: str,
+                 n_plant: int) -> None:
         N, n = X0.shape
         K = clock.K
         self.box, self.X0, self.clock, self.on_exit = box, X0, clock, on_exit
+        self.n = n_plant
+        self.ua = np.full((N, K, m), np.nan)
+        self.u_end: np.ndarray | None = None
         self.t_rec = np.arange(K + 1) * clock.step
         self.xs = np.full((N, K + 1, n), np.nan)
         self.us = np.full((N, K, m), np.nan)
@@ -842,8 +1197,7 @@ class _Loop:
 
     def run(
         self,
-        rhs: Callable[[np.ndarray, np.ndarray], Any],
-        law: Law,
+        wiring: _wiring.Wiring,
         u0: np.ndarray,
         method: str,
         actuator: Actuator | None,
@@ -852,10 +1206,12 @@ class _Loop:
         progress: Callable[[int, int], None] | None,
     ) -> None:
         """Integrate every record interval, tracking the box, divergence and membership rates."""
-        box, clock, active = self.box, self.clock, self.active
+        box, clock, active, n = self.box, self.clock, self.active, self.n
         K, n_sub_, h_sub, is_map = clock.K, clock.n_sub, clock.h_sub, clock.is_map
+        sampled = clock.sampled
+        switch = 0 if wiring.delay is None else round(wiring.delay.fraction * n_sub_)
         x = self.X0.copy()
-        z = box.premises(x) if box.p else np.zeros((x.shape[0], 0))
+        z = box.premises(x[:, :n]) if box.p else np.zeros((x.shape[0], 0))
         inside = box.inside(z)
         h_prev = box.memberships_of(z) if box.memberships_of is not None else None
         if h_prev is not None:
@@ -864,39 +1220,65 @@ class _Loop:
         if self.zs is not None:
             self.zs[:, 0] = z
         self.flag(0.0, z, inside)
-        self.flag_validity(0.0, x)
+        self.flag_validity(0.0, x[:, :n])
         if self.on_exit == "stop":
             active &= inside
+
+        def cont_input(t: float, xx: np.ndarray, k: int) -> np.ndarray:
+            u = wiring.command(t, k, xx, False)
+            if wiring.sat is not None:
+                wiring.saturated |= active & wiring.sat.active(u)
+                u = wiring.sat(u)
+            return u
 
         with np.errstate(over="ignore", invalid="ignore"):
             for k in range(K):
                 tk = float(self.t_rec[k])
                 # the trial call was the first sample: a law is called once per sample (so a law
                 # with memory, e.g. a delay line or a noise source, sees each sample once)
-                u_k = u0 if k == 0 else law(tk, x)
-                inp: InputFn = _held(u_k, tk, actuator) if clock.sampled else law
+                u_k = u0 if k == 0 else wiring.command(tk, k, x, sampled)
                 self.us[active, k] = u_k[active]
+                if sampled:
+                    before, after = wiring.applied(u_k)
+                    self.ua[active, k] = (before if switch else after)[active]
+                else:
+                    ua = u_k if wiring.sat is None else wiring.sat(u_k)
+                    self.ua[active, k] = ua[active]
+
+                def f(t: float, xx: np.ndarray, uu: np.ndarray, k: int = k) -> np.ndarray:
+                    return wiring.f(t, k, xx, uu)
+
+                def cont(t: float, xx: np.ndarray, k: int = k) -> np.ndarray:
+                    return cont_input(t, xx, k)
+
                 for j in range(n_sub_):
                     t0 = tk + j * h_sub
-                    if is_map:
-                        x_new = np.asarray(rhs(x, u_k), dtype=float)
-                    elif method == "rk4":
-                        x_new = _rk4_step(rhs, x, t0, h_sub, inp)
+                    if sampled:
+                        inp: InputFn = _held(before if j < switch else after, tk, actuator, n)
                     else:
-                        x_new = _ivp_step(rhs, x, active, t0, h_sub, inp, rtol, atol)
+                        inp = cont
+                    if is_map:
+                        x_new = f(tk, x, after)
+                    elif method == "rk4":
+                        x_new = _rk4_step(f, x, t0, h_sub, inp)
+                    else:
+                        x_new = _ivp_step(f, x, active, t0, h_sub, inp, rtol, atol)
                     bad = active & ~_finite_rows(x_new)
                     if bad.any():
                         self.diverged |= bad
                         active &= ~bad
                     x = np.where(active[:, None], x_new, x)
-                    self.flag_validity(t0 + h_sub, x)
+                    self.flag_validity(t0 + h_sub, x[:, :n])
                     if box.p:
-                        z, inside, h_prev = self._track(t0 + h_sub, x, inside, h_prev)
+                        z, inside, h_prev = self._track(t0 + h_sub, x[:, :n], inside, h_prev)
                 self.xs[active, k + 1] = x[active]
                 if self.zs is not None:
                     self.zs[active, k + 1] = z[active]
                 if progress is not None:
                     progress(k + 1, K)
+            if not sampled:
+                u_end = cont_input(float(self.t_rec[K]), x, K)
+                self.u_end = np.where(active[:, None], u_end, np.nan)
 
     def _track(
         self, t1: float, x: np.ndarray, inside: np.ndarray, h_prev: np.ndarray | None

@@ -1,0 +1,166 @@
+"""Observer-based PDC: ``u = Σ_j h_j K_j x̂`` with a PDC observer of the state.
+
+From an [OutputFeedbackDesign][tstoolbox.OutputFeedbackDesign] (gains ``K_j``, observer gains
+``L_i`` and output matrices ``C_i``; Tanaka & Wang 2001, §4.3; Ma, Sun & He 1998)::
+
+    x̂' = Σ_i h_i (A_i x̂ + B_i u + L_i (y − ŷ)),   ŷ = Σ_i h_i C_i x̂,   u = Σ_j h_j K_j x̂
+
+(continuous model), or the same right-hand side as the update ``x̂[k+1]`` of a discrete model.
+The memberships ``h`` come from the *measured* premises ``z = premise_fn(y)`` — the case the
+design's separation certificate covers — or, with ``premises="estimated"``, from the model's
+premise functions on the estimate ``x̂`` (a common practice the certificate does not cover).
+[tstoolbox.simulate][tstoolbox.simulate] runs it with ``measurement=C``: a continuous observer is
+integrated alongside the plant, a discrete one is updated once per sample.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ._validation import as_finite_array
+from .controller import _blend_apply, _gains, _membership_kernel
+from .errors import InvalidInputError
+from .tsmodel import TSModel
+
+__all__ = ["ObserverController"]
+
+_PREMISES = ("measured", "estimated")
+
+
+@dataclass(frozen=True, eq=False)
+class ObserverController:
+    """PDC on the estimate of a PDC observer (output feedback).
+
+    Parameters
+    ----------
+    design : OutputFeedbackDesign
+        A feasible [output_feedback_synthesis][tstoolbox.output_feedback_synthesis] result
+        (its ``K``, ``L`` and ``observer.C``); any object with those attributes works.
+    model : TSModel
+        The model the design was made for (continuous or discrete).
+    premises : {"measured", "estimated"}
+        Memberships from ``premise_fn(y)`` (measured premises; what the certificate covers) or
+        from the model's premise functions on the estimate.
+    premise_fn : callable, optional
+        ``premise_fn(y) -> z`` of shape (N, p) from measurements ``y`` of shape (N, q); needed
+        with measured premises unless the model has a single vertex.
+    xhat0 : array (n,), optional
+        Initial estimate (default zero).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, output_feedback_synthesis
+    >>> m = TSModel.from_vertices([[[0.0, 1.0], [1.0, 0.0]]], [[0.0], [1.0]])
+    >>> of = output_feedback_synthesis(m, [[1.0, 0.0]], controller={"decay_rate": 1.0},
+    ...                                observer={"decay_rate": 2.0})
+    >>> ctl = ObserverController(of, m)
+    >>> ctl.n_states, ctl.n_outputs, ctl.n_inputs
+    (2, 1, 1)
+    """
+
+    design: Any
+    model: TSModel
+    premises: str = "measured"
+    premise_fn: Callable[[np.ndarray], Any] | None = field(default=None, repr=False)
+    xhat0: Any = None
+    K: np.ndarray = field(init=False, repr=False)
+    L: np.ndarray = field(init=False, repr=False)
+    C: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        model = self.model
+        if not isinstance(model, TSModel):
+            raise InvalidInputError(f"model must be a tstoolbox.TSModel; received {type(model).__name__}.")
+        if self.premises not in _PREMISES:
+            raise InvalidInputError(f"premises must be one of {list(_PREMISES)}; received {self.premises!r}.")
+        d = self.design
+        if getattr(d, "L", None) is None or getattr(d, "K", None) is None:
+            raise InvalidInputError(
+                f"design: {type(d).__name__} has no gains K and L (status {getattr(d, 'status', '?')!r}); "
+                "give a feasible output_feedback_synthesis result.")
+        r, n = model.n_vertices, model.n_states
+        K = _gains(d, model)
+        L = as_finite_array(d.L, "design.L")
+        C = as_finite_array(getattr(getattr(d, "observer", None), "C", getattr(d, "C", None)), "design C")
+        if C.ndim == 2:
+            C = np.broadcast_to(C, (r, *C.shape))
+        if L.ndim != 3 or L.shape[:2] != (r, n) or C.shape != (r, L.shape[2], n):
+            raise InvalidInputError(
+                f"design L must be (r, n, p) = ({r}, {n}, p) and C (r, p, n) for this model; "
+                f"received L {L.shape}, C {C.shape}.")
+        x0 = np.zeros(n) if self.xhat0 is None else as_finite_array(self.xhat0, "xhat0", ndim=1)
+        if x0.shape != (n,):
+            raise InvalidInputError(f"xhat0 must have shape ({n},); received {x0.shape}.")
+        if self.premises == "measured" and self.premise_fn is None and r > 1:
+            raise InvalidInputError(
+                "premises='measured' needs premise_fn(y) -> z (the premises computed from the "
+                "measurement), or premises='estimated' to use the model's premise functions on x̂.")
+        if self.premises == "estimated" and r > 1:
+            missing = [p.name for p in model.premises or () if p.func is None]
+            if model.premises is None or missing:
+                raise InvalidInputError(
+                    "premises='estimated' needs every model premise to have a func; missing: "
+                    f"{missing or 'all (no premises)'}.")
+        object.__setattr__(self, "K", K)
+        object.__setattr__(self, "L", L)
+        object.__setattr__(self, "C", np.ascontiguousarray(C))
+        object.__setattr__(self, "xhat0", x0)
+
+    @property
+    def n_states(self) -> int:
+        """Dimension n of the estimate."""
+        return self.model.n_states
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of plant inputs m."""
+        return self.model.n_inputs
+
+    @property
+    def n_outputs(self) -> int:
+        """Number of measured outputs p."""
+        return int(self.C.shape[1])
+
+    @property
+    def dt(self) -> float | None:
+        """The model's sample time (None: continuous observer)."""
+        return self.model.dt
+
+    def _kernels(self) -> tuple[Callable[[np.ndarray, np.ndarray], np.ndarray],
+                                Callable[[np.ndarray, np.ndarray], np.ndarray],
+                                Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]]:
+        """Unchecked batch kernels: ``h(y, x̂)``, ``u(h, x̂)`` and the observer's
+        ``x̂'`` (or ``x̂[k+1]``) ``(h, x̂, u, y)``; memberships extended beyond the box."""
+        model = self.model
+        r = model.n_vertices
+        h_kernel = _membership_kernel(model)
+        fn = self.premise_fn
+        A_, B_, L_, C_, K_ = (_blend_apply(M) for M in (model.A, model.B, self.L, self.C, self.K))
+
+        def h_of(y: np.ndarray, xh: np.ndarray) -> np.ndarray:
+            if r == 1:
+                return np.ones((y.shape[0], 1))
+            if self.premises == "measured":
+                assert fn is not None
+                z = np.asarray(fn(y), dtype=float).reshape(y.shape[0], -1)
+            else:
+                z = model.premise_values(xh)
+            return h_kernel(z)
+
+        def u_of(h: np.ndarray, xh: np.ndarray) -> np.ndarray:
+            return K_(h, xh)
+
+        def obs(h: np.ndarray, xh: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+            return A_(h, xh) + B_(h, u) + L_(h, y - C_(h, xh))
+
+        return h_of, u_of, obs
+
+    def __repr__(self) -> str:
+        kind = "continuous" if self.dt is None else f"discrete dt={self.dt:g}"
+        return (f"ObserverController(r={self.model.n_vertices}, n={self.n_states}, "
+                f"p={self.n_outputs}, m={self.n_inputs}, {kind}, premises={self.premises!r})")
