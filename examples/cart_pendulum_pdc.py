@@ -35,7 +35,6 @@ from cart_pendulum_model import (  # the model page's script
     sinc,
     two_rule,
 )
-from scipy.integrate import solve_ivp
 
 import tstoolbox as ts
 
@@ -48,10 +47,12 @@ print("gains K_i = [k_angle, k_rate] (N/rad, N·s/rad):")
 print(K[:, 0, :].round(1))
 
 
-def pdc_force(x: np.ndarray) -> float:
-    """u = Σ_j h_j(z(x)) K_j x with the premises evaluated on the state."""
-    h = model.memberships(model.premise_values(x))
-    return float(np.tensordot(h, K, axes=1)[0] @ x)
+pdc = ts.PDCController(model, design)  # u = Σ_j h_j(z(x)) K_j x, premises from the state
+
+
+def f(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The nonlinear plant on a batch: x (N, 2), u (N, 1)."""
+    return plant(x, u[:, 0])
 
 
 # --8<-- [end:design]
@@ -80,13 +81,9 @@ def check_design() -> None:
 Pinv = np.linalg.inv(P)
 c_max = min(X1_MAX**2 / Pinv[0, 0], X2_MAX**2 / Pinv[1, 1])
 x0 = np.array([1.0, 0.0]) * np.sqrt(c_max / P[0, 0]) * 0.999  # largest certified angle, x2 = 0
-sol = solve_ivp(
-    lambda t, x: plant(x, pdc_force(x)), (0.0, 10.0), x0, rtol=1e-9, atol=1e-12, dense_output=True
-)
-t = np.linspace(0.0, 10.0, 1001)
-x = sol.sol(t).T
+sim = ts.simulate(f, pdc, x0, T=10.0, output_dt=0.01, method="solve_ivp", rtol=1e-9, atol=1e-12)
+t, x, u = sim.t, sim.x[0], sim.u[0, :, 0]
 V = np.einsum("ti,ij,tj->t", x, P, x)
-u = np.array([pdc_force(xi) for xi in x])
 print(f"certified initial angle (x2 = 0): up to {np.rad2deg(x0[0]):.1f}°")
 print(f"max |x2| = {np.abs(x[:, 1]).max():.2f} rad/s, peak force {np.abs(u).max():.0f} N")
 print(f"V(10 s)/V(0) = {V[-1] / V[0]:.2e} <= e^(-2·α·10) = {np.exp(-20 * alpha):.2e}")
@@ -94,7 +91,7 @@ print(f"V(10 s)/V(0) = {V[-1] / V[0]:.2e} <= e^(-2·α·10) = {np.exp(-20 * alph
 
 
 def check_simulation() -> None:
-    assert sol.success
+    assert not sim.diverged.any() and not sim.left_box.any() and not sim.left_validity.any()
     assert np.abs(x[:, 0]).max() <= X1_MAX and np.abs(x[:, 1]).max() <= X2_MAX
     assert np.all(V <= V[0] * np.exp(-2 * alpha * t) * (1 + 1e-6) + 1e-12)
     assert np.abs(x[-1]).max() < 1e-2 * np.abs(x0).max()
@@ -102,20 +99,17 @@ def check_simulation() -> None:
 
 # --8<-- [start:beyond]
 # Beyond the certified set (a simulation result, not a certificate):
-for deg in (45.0, 80.0):
-    run = solve_ivp(
-        lambda t, x: plant(x, pdc_force(x)),
-        (0.0, 10.0),
-        [np.deg2rad(deg), 0.0],
-        rtol=1e-8,
-        atol=1e-10,
-        max_step=0.01,
-    )
+far = ts.simulate(f, pdc, np.deg2rad([[45.0, 0.0], [80.0, 0.0]]), T=10.0, output_dt=0.01,
+                  method="solve_ivp", rtol=1e-8, atol=1e-10, on_exit="continue",
+                  validity=[(-X1_MAX, X1_MAX), (-X2_MAX, X2_MAX)])  # where the model was built
+for i, deg in enumerate((45.0, 80.0)):
     print(
-        f"exact-model PDC from {deg:.0f}°: |x(10 s)| = {np.abs(run.y[:, -1]).max():.1e}, "
-        f"max |x2| = {np.abs(run.y[1]).max():.2f} rad/s"
+        f"exact-model PDC from {deg:.0f}°: |x(10 s)| = {np.abs(far.x[i, -1]).max():.1e}, "
+        f"max |x2| = {np.abs(far.x[i, :, 1]).max():.2f} rad/s"
     )
-    assert run.success and np.abs(run.y[:, -1]).max() < 1e-6
+print(far.summary())  # the run from 80° leaves the validity box (|x2| > 3): no certificate there
+assert np.abs(far.x[:, -1]).max() < 1e-6 and not far.diverged.any()
+assert far.left_validity.tolist() == [False, True] and far.validity_exit_state[1] == 1
 # --8<-- [end:beyond]
 
 
@@ -140,26 +134,18 @@ print(classic)
 a21_1, a21_2 = two_rule.A[0, 1, 0], two_rule.A[1, 1, 0]
 
 
-def classic_force(x: np.ndarray) -> float:
-    h1 = (g * sinc(x[0]) / den(x[0]) - a21_2) / (a21_1 - a21_2)  # in [0, 1] for |x1| <= 88°
-    return float(((h1 * classic.K[0] + (1 - h1) * classic.K[1]) @ x)[0])
-
-
-for deg in (30.0, 60.0, 88.0):
-    run = solve_ivp(
-        lambda t, x: plant(x, classic_force(x)),
-        (0.0, 10.0),
-        [np.deg2rad(deg), 0.0],
-        rtol=1e-8,
-        atol=1e-10,
-        max_step=0.01,
-    )
-    peak = max(abs(classic_force(xk)) for xk in run.y.T)
+# h1 = (a21(x1) − a21_2)/(a21_1 − a21_2), in [0, 1] for |x1| <= 88°: the premise z = −a21(x1)
+# on [−a21_1, −a21_2] (its lower bound is rule 1) gives this blend to the toolbox's controller
+z_tw = ts.Premise("a21", (-a21_1, -a21_2), func=lambda x, e: -g * sinc(x[..., 0]) / den(x[..., 0]))
+classic_pdc = ts.PDCController(two_rule.replace(premises=[z_tw]), classic)
+runs = ts.simulate(f, classic_pdc, np.deg2rad([[30.0, 0.0], [60.0, 0.0], [88.0, 0.0]]), T=10.0,
+                   output_dt=0.01, method="solve_ivp", rtol=1e-8, atol=1e-10)
+for i, deg in enumerate((30.0, 60.0, 88.0)):
     print(
-        f"two-rule PDC from {deg:4.0f}°: |x(10 s)| = {np.abs(run.y[:, -1]).max():.1e}, "
-        f"peak force {peak:.0f} N"
+        f"two-rule PDC from {deg:4.0f}°: |x(10 s)| = {np.abs(runs.x[i, -1]).max():.1e}, "
+        f"peak force {np.abs(runs.u[i]).max():.0f} N"
     )
-    assert run.success and np.abs(run.y[:, -1]).max() < 1e-6
+assert not runs.left_box.any() and np.abs(runs.x[:, -1]).max() < 1e-6
 # --8<-- [end:tworule]
 
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 # --8<-- [start:model]
 import numpy as np
-from scipy.integrate import solve_ivp
 
 import tstoolbox as ts
 
@@ -34,11 +33,9 @@ lpv = ts.QuasiLPV(
 model = ts.sector_nonlinearity(lpv)
 
 
-def plant(t, x, K):
-    """Nonlinear plant under the PDC law u = Σ h_j(z(x)) K_j x (for solve_ivp)."""
-    h = model.memberships(model.premise_values(x))
-    u = np.tensordot(h, K, axes=1) @ x
-    return [x[1], np.sin(x[0]) - 0.2 * x[1] + np.cos(x[0]) * u[0]]
+def plant(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The nonlinear plant x' = f(x, u) on a batch (x (N, 2), u (N, 1))."""
+    return np.stack([x[:, 1], np.sin(x[:, 0]) - 0.2 * x[:, 1] + np.cos(x[:, 0]) * u[:, 0]], axis=1)
 
 
 def frozen_closed_loops(m: ts.TSModel, K: np.ndarray, n: int = 2000, seed: int = 0) -> np.ndarray:
@@ -76,9 +73,9 @@ def check_decay() -> None:
 c_max = X1**2 / np.linalg.inv(P)[0, 0]
 x0 = np.array([1.0, -1.0])
 x0 *= 0.999 * np.sqrt(c_max / (x0 @ P @ x0))  # on the boundary of that level set
-sol = solve_ivp(plant, (0.0, 6.0), x0, args=(K,), rtol=1e-9, atol=1e-12, dense_output=True)
-t = np.linspace(0.0, 6.0, 601)
-x = sol.sol(t).T
+sim = ts.simulate(plant, ts.PDCController(model, design), x0, T=6.0, output_dt=0.01,
+                  method="solve_ivp", rtol=1e-9, atol=1e-12)  # the PDC law u = Σ h_j(z(x)) K_j x
+t, x = sim.t, sim.x[0]
 V = np.einsum("ti,ij,tj->t", x, P, x)
 print(
     f"x0 = {np.rad2deg(x0[0]):.1f}°, {x0[1]:.2f} rad/s; max |x1| = {np.rad2deg(np.abs(x[:, 0]).max()):.1f}°"
@@ -88,7 +85,7 @@ print(f"V(6 s)/V(0) = {V[-1] / V[0]:.2e}  (bound e^(-2·α·6) = {np.exp(-12 * a
 
 
 def check_simulation() -> None:
-    assert sol.success
+    assert not sim.diverged.any() and not sim.left_box.any()
     assert np.abs(x[:, 0]).max() <= X1, "the trajectory left the region where the model is exact"
     assert np.all(V <= V[0] * np.exp(-2 * alpha * t) * (1 + 1e-6) + 1e-12)
 

@@ -29,7 +29,6 @@ from __future__ import annotations
 # --8<-- [start:model]
 import numpy as np
 import sympy as sp
-from scipy.integrate import solve_ivp
 
 import tstoolbox as ts
 
@@ -54,16 +53,18 @@ print(design)
 f = sp.lambdify([x1, x2, x3, x4, u], rhs, "numpy")
 
 
-def closed_loop(t, x):
-    z = model.premise_values(x[None])  # the premises of the state, proven bounds checked
-    h = model.memberships(z)[0]
-    uk = np.einsum("i,ikj,j->k", h, design.K, x)
-    return np.array(f(*x, uk[0]), dtype=float)
 
 
-sol = solve_ivp(closed_loop, (0.0, 60.0), [0.6, 0.0, 0.0, 0.0], max_step=0.05, rtol=1e-8)
-peak = np.abs(sol.y).max(axis=1)
-print(f"nonlinear plant under the PDC law: |x(60 s)| = {np.linalg.norm(sol.y[:, -1]):.2e}, "
+def plant(x: np.ndarray, uu: np.ndarray) -> np.ndarray:
+    """The nonlinear plant on a batch: x (N, 4), u (N, 1)."""
+    return np.stack(np.broadcast_arrays(*f(*x.T, uu[:, 0])), axis=1).astype(float)
+
+
+# the PDC law u = Σ h_j(z(x)) K_j x with the premises of the state (leaving their box is reported)
+sim = ts.simulate(plant, ts.PDCController(model, design), [0.6, 0.0, 0.0, 0.0], T=60.0,
+                  output_dt=0.05, method="solve_ivp", rtol=1e-8)
+peak = np.abs(sim.x[0]).max(axis=0)
+print(f"nonlinear plant under the PDC law: |x(60 s)| = {np.linalg.norm(sim.x[0, -1]):.2e}, "
       f"peaks {np.round(peak, 3).tolist()} (box half-widths [1, 1, 1, 2])")
 # --8<-- [end:design]
 
@@ -90,7 +91,7 @@ if __name__ == "__main__":
         assert q.lo <= q.range.sampled_lo and q.range.sampled_hi <= q.hi
         assert q.range.gap < 5e-3
     assert design.status == "feasible"
-    assert sol.success and np.linalg.norm(sol.y[:, -1]) < 0.05
+    assert not sim.left_box.any() and np.linalg.norm(sim.x[0, -1]) < 0.05
     assert np.all(peak <= np.array([1.0, 1.0, 1.0, 2.0])), "the state left the model's box"
     assert diagnosis.status != "feasible"
     assert diagnosis.culprits == (trap.premises[2].name,)  # x4 sin(x3)/D, the sign-changing one

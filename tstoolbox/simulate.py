@@ -269,7 +269,7 @@ class SimulationResult:
         v = self.validity
         if v is not None and v.names is not None and 0 <= j < len(v.names):
             return v.names[j]
-        return f"x{j}"
+        return f"x[{j}]"
 
     def _face_text(self, i: int) -> str:
         """``x1 ≤ 1.5`` (or ``row k of H x ≤ b``) for the face run ``i`` left through."""
