@@ -146,3 +146,69 @@ def _check_picklable(obj: Any, what: str) -> None:
             "or a function nested in another), bind extra parameters with functools.partial, make "
             "sure everything it captures can be pickled, or pass executor='serial'."
         ) from None
+
+
+def _keywords(fn: Callable[..., Any], skip_first: bool) -> tuple[set[str], bool]:
+    """The keyword parameters ``fn`` takes (without its first positional one when
+    ``skip_first``), and whether it takes ``**kwargs``."""
+    try:
+        params = list(inspect.signature(fn).parameters.values())
+    except (TypeError, ValueError):  # a builtin without a signature: assume nothing
+        return set(), False
+    var_kw = any(p.kind is p.VAR_KEYWORD for p in params)
+    named = [p for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    if skip_first and named and named[0].kind is named[0].POSITIONAL_OR_KEYWORD:
+        named = named[1:]
+    return {p.name for p in named}, var_kw
+
+
+def _method_takes(fn: Callable[..., Any], name: str) -> bool:
+    """Whether the method ``fn(model, ...)`` takes the keyword ``name``."""
+    inner = fn.func if isinstance(fn, functools.partial) else fn
+    if inner is pdc_synthesis:  # named relaxations: its parameters and the SolveOptions fields
+        if name in ("model", "relaxation"):
+            return False
+        if name in inspect.signature(pdc_synthesis).parameters:
+            return True
+        try:
+            merge_options(pdc_synthesis, None, {name: None})
+        except InvalidInputError:
+            return False
+        return True
+    kws, var_kw = _keywords(fn, skip_first=True)
+    return name in kws or var_kw
+
+
+def _split_axes(
+    make_model: Callable[..., Any],
+    names: tuple[str, ...],
+    labels: tuple[str, ...],
+    fns: tuple[Callable[..., Any], ...],
+) -> tuple[bool, ...]:
+    """Per grid axis: True when it goes to ``make_model``, False when it goes to every method
+    as a keyword; an axis neither takes is refused by name (before anything runs)."""
+    model_kws, model_var = _keywords(make_model, skip_first=False)
+    to_model: list[bool] = []
+    for name in names:
+        if name in model_kws:
+            to_model.append(True)
+            continue
+        takes = [_method_takes(fn, name) for fn in fns]
+        bound = [lab for lab, fn in zip(labels, fns, strict=True)
+                 if isinstance(fn, functools.partial) and name in fn.keywords]
+        if all(takes) and not bound:
+            to_model.append(False)
+            continue
+        if model_var:
+            to_model.append(True)  # make_model(**kwargs) takes it
+            continue
+        if bound:
+            raise InvalidInputError(
+                f"grid axis {name!r} is already fixed for method(s) {bound} (an option or a "
+                "functools.partial keyword); drop one of the two.")
+        refuse = [lab for lab, ok in zip(labels, takes, strict=True) if not ok]
+        raise InvalidInputError(
+            f"grid axis {name!r} is neither a parameter of make_model ({sorted(model_kws)}) nor "
+            f"a keyword of every method (not taken by {refuse}); rename the axis, or wrap the "
+            "method so that it takes it (e.g. def method(model, *, " + name + "): ...).")
+    return tuple(to_model)

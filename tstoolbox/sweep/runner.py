@@ -12,7 +12,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..tsmodel import TSModel
-from .methods import _check_grid, _check_picklable, _resolve_methods
+from .methods import _check_grid, _check_picklable, _resolve_methods, _split_axes
 from .progress import _Progress
 from .result import _STATUS_DTYPE, FeasibilityMap, PointError, _readonly
 from .worker import _evaluate_chunk
@@ -107,10 +107,14 @@ def feasibility_map(
     on_error: str = "raise",
     **options: Any,
 ) -> FeasibilityMap:
-    """Feasibility of several design methods over a grid of model parameters.
+    """Feasibility of several design methods over a grid of model and design parameters.
 
-    For every point of the Cartesian grid, ``make_model(**point)`` builds a TS model and every
-    method is run on it; the map records each method's verdict (feasible only with a verified
+    For every point of the Cartesian grid, ``make_model(**model_point)`` builds a TS model and
+    every method is run on it as ``method(model, **design_point)``: an axis that is a parameter
+    of ``make_model`` goes to the model, any other to the methods as a keyword
+    (``{"a": …, "decay_rate": …}`` → ``make_model(a=…)``, ``pdc_synthesis(model,
+    decay_rate=…)``), and an axis that neither takes is refused by name before anything runs
+    (a ``make_model(**kwargs)`` takes every axis no method takes). The map records each method's verdict (feasible only with a verified
     certificate), the solver's own time and the total time.
 
     Parameters
@@ -119,7 +123,8 @@ def feasibility_map(
         ``make_model(**{name: value}) -> TSModel``. Must be picklable for a process pool (a
         top-level function, or a `functools.partial` of one).
     grid : mapping
-        ``{name: 1-D array of values}``; axis order is the mapping's order.
+        ``{name: 1-D array of values}``; axis order is the mapping's order. Model parameters
+        and design parameters (``decay_rate``, ``max_gain``, ``input_bound`` …) may be mixed.
     methods : str, callable, sequence of those, or mapping {label: method}
         A string is a relaxation name, run as
         ``pdc_synthesis(model, relaxation=name, **options)``; a callable is run as
@@ -171,6 +176,7 @@ def feasibility_map(
     names, axes = _check_grid(grid)
     labels, fns = _resolve_methods(methods, options)
     _check_run_options(make_model, on_error, progress, chunksize, max_workers, executor)
+    to_model = _split_axes(make_model, names, labels, fns)
     if executor is None or isinstance(executor, ProcessPoolExecutor):
         _check_picklable(make_model, "make_model")
         for label, fn in zip(labels, fns, strict=True):
@@ -186,7 +192,7 @@ def feasibility_map(
     record = on_error == "record"
 
     def task(chunk: list[tuple[int, tuple[float, ...]]]) -> tuple[Any, ...]:
-        return (_evaluate_chunk, make_model, labels, fns, names, chunk, record)
+        return (_evaluate_chunk, make_model, labels, fns, names, chunk, record, to_model)
 
     table = _Table(names, axes, labels)
     bar = _Progress(n_points, progress)

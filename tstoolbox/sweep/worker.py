@@ -30,13 +30,19 @@ def _evaluate_chunk(
     names: tuple[str, ...],
     points: list[tuple[int, tuple[float, ...]]],
     record_errors: bool,
+    to_model: tuple[bool, ...] | None = None,
 ) -> list[tuple[int, list[str], list[float], list[float], float, list[tuple[str | None, str]]]]:
-    """Evaluate every method at each point of one chunk (runs in the worker)."""
+    """Evaluate every method at each point of one chunk (runs in the worker); the axes with
+    ``to_model[i]`` False are keywords of the methods."""
+    if to_model is None:
+        to_model = (True,) * len(names)
     out: list[tuple[int, list[str], list[float], list[float], float,
                     list[tuple[str | None, str]]]] = []
     for flat, values in points:
-        kwargs = dict(zip(names, values, strict=True))
-        where = ", ".join(f"{k}={v:g}" for k, v in kwargs.items())
+        point = dict(zip(names, values, strict=True))
+        where = ", ".join(f"{k}={v:g}" for k, v in point.items())
+        kwargs = {k: v for (k, v), mine in zip(point.items(), to_model, strict=True) if mine}
+        design_kw = {k: v for (k, v), mine in zip(point.items(), to_model, strict=True) if not mine}
         errs: list[tuple[str | None, str]] = []
         t0 = time.perf_counter()
         try:
@@ -69,7 +75,7 @@ def _evaluate_chunk(
         for label, fn in zip(labels, fns, strict=True):
             t1 = time.perf_counter()
             try:
-                res = fn(model)
+                res = fn(model, **design_kw)
                 status = getattr(res, "status", None)
                 if status not in RESULT_STATUSES:
                     raise InvalidInputError(
