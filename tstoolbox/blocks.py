@@ -1,9 +1,9 @@
 """Blocks between the controller and the plant of a sampled loop: delay, saturation, sensor noise.
 
 Each block is a small object [tstoolbox.simulate][tstoolbox.simulate] resets at the start of a
-run and steps once per sample, in order; the same objects can drive a hand-written loop::
-
-    controller → Delay → Saturation → (actuator) → plant → measurement (+ SensorNoise) → controller
+run and steps once per sample, in order; the same objects can drive a hand-written loop. The
+order is: controller → Delay → Saturation → (actuator) → plant → measurement (+ SensorNoise) →
+controller.
 
 - [Delay][tstoolbox.blocks.Delay]: a transport delay of ``d = n + f`` samples (``n`` integer,
   ``0 ≤ f < 1``) on the held command. The command computed at ``t_j`` acts from ``t_j + d·dt``,

@@ -1,9 +1,8 @@
 """Observer-based PDC: ``u = Σ_j h_j K_j x̂`` with a PDC observer of the state.
 
 From an [OutputFeedbackDesign][tstoolbox.OutputFeedbackDesign] (gains ``K_j``, observer gains
-``L_i`` and output matrices ``C_i``; Tanaka & Wang 2001, §4.3; Ma, Sun & He 1998)::
-
-    x̂' = Σ_i h_i (A_i x̂ + B_i u + L_i (y − ŷ)),   ŷ = Σ_i h_i C_i x̂,   u = Σ_j h_j K_j x̂
+``L_i`` and output matrices ``C_i``; Tanaka & Wang 2001, §4.3; Ma, Sun & He 1998):
+``x̂' = Σ_i h_i (A_i x̂ + B_i u + L_i (y − ŷ))``, ``ŷ = Σ_i h_i C_i x̂``, ``u = Σ_j h_j K_j x̂``
 
 (continuous model), or the same right-hand side as the update ``x̂[k+1]`` of a discrete model.
 The memberships ``h`` come from the *measured* premises ``z = premise_fn(y)`` — the case the

@@ -93,6 +93,9 @@ class SimulationResult:
         The continuous law's value at ``T`` (for the integrals of ``cost``/``l2_gain``).
     saturated : array (N,) of bool or None
         Whether the saturation was active in the run (None: no saturation).
+    state_names, input_names : tuple of str or None
+        From the TS plant, or the controller's model where its states are the plant's (entries
+        it does not name read ``x[j]``); None when no model names them.
     dt : float or None
         Sample time of the controller (None: continuous-time feedback).
     plant : str
@@ -150,6 +153,8 @@ class SimulationResult:
     u_applied: np.ndarray | None = None
     u_final: np.ndarray | None = None
     saturated: np.ndarray | None = None
+    state_names: tuple[str, ...] | None = None
+    input_names: tuple[str, ...] | None = None
 
     def _integrand_ends(self, fn: Callable[[np.ndarray, np.ndarray, np.ndarray | None], np.ndarray]
                         ) -> tuple[np.ndarray, np.ndarray]:
@@ -726,7 +731,31 @@ def _simulate(plant: Any, controller: Any, x0: Any, T: Any, *, dt: Any, output_d
         on_exit=on_exit,
         **_validity_fields(loop),
         **_signal_fields(loop, wiring, clock),
+        **_names(plant, pdc, observer, n, meas),
     )
+
+
+def _names(plant: Any, pdc: PDCController | None, observer: ObserverController | None, n: int,
+           meas: Any) -> dict[str, Any]:
+    """State and input names of the plant state from the models that name them."""
+    names: list[str | None] = [None] * n
+    inputs = None
+    models: list[tuple[TSModel, list[int]]] = []
+    if isinstance(plant, TSModel):
+        models.append((plant, list(range(plant.n_states))))
+    if pdc is not None and meas is None:
+        models.append((pdc.model, list(range(n)) if pdc.state_index is None else list(pdc.state_index)))
+    if observer is not None and observer.n_states == n:
+        models.append((observer.model, list(range(n))))
+    for model, where in models:
+        if model.state_names is not None and len(where) == model.n_states:
+            for j, nm in zip(where, model.state_names, strict=True):
+                names[j] = names[j] or nm
+        inputs = inputs or model.input_names
+    if all(nm is None for nm in names):
+        return {"state_names": None, "input_names": inputs}
+    return {"state_names": tuple(nm or f"x[{j}]" for j, nm in enumerate(names)),
+            "input_names": inputs}
 
 
 def _probe_measurement(meas: Callable[[np.ndarray], np.ndarray], X0: np.ndarray) -> int:
