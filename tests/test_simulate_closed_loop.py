@@ -177,3 +177,18 @@ def test_cost_integral_of_a_sampled_loop_uses_the_held_input():
     # ∫ u² = 1 exactly (held), ∫ x² = ∫ t² = 1/3 by trapezoid on 0, .5, 1: 0.375
     assert run.cost([[0.0]], [[1.0]])[0] == pytest.approx(1.0)
     assert run.cost([[1.0]])[0] == pytest.approx(0.375)
+
+
+def test_solve_ivp_with_a_disturbance_per_run_and_a_stopped_run():
+    # x' = u + w with w different per run (N, K, q samples); run 0 leaves the box and stops
+    z = ts.Premise("x", (-1.0, 1.0), func=lambda x, e: x[..., 0])
+    m = TSModel(np.zeros((2, 1, 1)), np.ones((2, 1, 1)), premises=[z])
+    pdc = PDCController(m, np.zeros((2, 1, 1)))
+    K = 20
+    w = np.stack([np.full((K, 1), 2.0), np.full((K, 1), 0.5), np.full((K, 1), -0.25)])
+    f = lambda x, u, w: u + w  # noqa: E731
+    for method in ("rk4", "solve_ivp"):
+        run = simulate(f, pdc, [[0.0], [0.0], [0.0]], T=1.0, output_dt=0.05, disturbance=w,
+                       method=method)
+        assert run.left_box.tolist() == [True, False, False]
+        np.testing.assert_allclose(run.x[1:, :, 0], np.array([[0.5], [-0.25]]) * run.t, atol=1e-9)

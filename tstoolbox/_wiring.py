@@ -160,12 +160,15 @@ class Wiring:
             before, after = self.sat(before), self.sat(after)
         return before, after
 
-    def f(self, t: float, k: int, s: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Right-hand side (or update) of the loop state under the plant input ``u``."""
+    def f(self, t: float, k: int, s: np.ndarray, u: np.ndarray,
+          rows: np.ndarray | None = None) -> np.ndarray:
+        """Right-hand side (or update) of the loop state under the plant input ``u``; ``rows``
+        says which runs ``s`` holds when not all (solve_ivp integrates the active ones)."""
         x = s[:, : self.n]
         if self.has_w:
             assert self.w_of is not None
-            dx = np.asarray(self.rhs(x, u, self.w_of(t, k)), dtype=float)
+            w = self.w_of(t, k)
+            dx = np.asarray(self.rhs(x, u, w if rows is None else w[rows]), dtype=float)
         else:
             dx = np.asarray(self.rhs(x, u), dtype=float)
         if not self.continuous_observer:

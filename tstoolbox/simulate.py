@@ -480,7 +480,7 @@ def _rk4_step(
 
 
 def _ivp_step(
-    f: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
+    f: Callable[[float, np.ndarray, np.ndarray, np.ndarray], np.ndarray],
     x: np.ndarray,
     active: np.ndarray,
     t: float,
@@ -505,7 +505,7 @@ def _ivp_step(
         xs = flat.reshape(sub)
         full[idx] = xs
         u = np.asarray(inp(tt, full), dtype=float)[idx]
-        return np.asarray(f(tt, xs, u), dtype=float).reshape(-1)
+        return np.asarray(f(tt, xs, u, idx), dtype=float).reshape(-1)
 
     sol = solve_ivp(fun, (t, t + h), x[idx].reshape(-1), rtol=rtol, atol=atol)
     out = x.copy()
@@ -1274,8 +1274,9 @@ class _Loop:
                     ua = u_k if wiring.sat is None else wiring.sat(u_k)
                     self.ua[active, k] = ua[active]
 
-                def f(t: float, xx: np.ndarray, uu: np.ndarray, k: int = k) -> np.ndarray:
-                    return wiring.f(t, k, xx, uu)
+                def f(t: float, xx: np.ndarray, uu: np.ndarray, rows: np.ndarray | None = None,
+                      k: int = k) -> np.ndarray:
+                    return wiring.f(t, k, xx, uu, rows)
 
                 def cont(t: float, xx: np.ndarray, k: int = k) -> np.ndarray:
                     return cont_input(t, xx, k)
