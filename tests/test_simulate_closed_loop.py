@@ -192,3 +192,31 @@ def test_solve_ivp_with_a_disturbance_per_run_and_a_stopped_run():
                        method=method)
         assert run.left_box.tolist() == [True, False, False]
         np.testing.assert_allclose(run.x[1:, :, 0], np.array([[0.5], [-0.25]]) * run.t, atol=1e-9)
+
+
+def test_observer_controller_with_estimated_premises_and_bad_requests():
+    model = pendulum_model()
+    C = np.array([[1.0, 0.0]])
+    of = ts.output_feedback_synthesis(model, C, controller={"decay_rate": 1.0, "max_gain": 1000.0},
+                                      observer={"decay_rate": 3.0, "max_gain": 1000.0})
+    est = ts.ObserverController(of, model, premises="estimated", xhat0=[0.1, 0.0])
+    f = lambda x, u: np.stack([x[:, 1], np.sin(x[:, 0]) + u[:, 0]], axis=1)  # noqa: E731
+    run = simulate(f, est, [0.5, 0.0], T=8.0, output_dt=0.01, n_sub=2)  # measurement: design C
+    assert run.xhat[0, 0].tolist() == [0.1, 0.0]
+    assert np.abs(run.x[0, -1]).max() < 1e-3
+    # the estimated-premise loop differs from the measured-premise one (memberships from x̂)
+    meas = ts.ObserverController(of, model, premise_fn=lambda y: np.sinc(y / np.pi), xhat0=[0.1, 0.0])
+    run_m = simulate(f, meas, [0.5, 0.0], T=8.0, output_dt=0.01, n_sub=2)
+    assert np.abs(run.x - run_m.x).max() > 1e-4
+    with pytest.raises(InvalidInputError, match="premise_fn"):
+        ts.ObserverController(of, model)
+    with pytest.raises(InvalidInputError, match="premises must be one of"):
+        ts.ObserverController(of, model, premises="guessed")
+    with pytest.raises(InvalidInputError, match="no gains K and L"):
+        ts.ObserverController(ts.pdc_synthesis(model), model)
+    with pytest.raises(InvalidInputError, match="xhat0"):
+        ts.ObserverController(of, model, premise_fn=np.cos, xhat0=[0.0])
+    with pytest.raises(InvalidInputError, match="reference"):
+        simulate(f, meas, [0.5, 0.0], T=1.0, reference=lambda t: 0.0)
+    with pytest.raises(InvalidInputError, match="measures p = 1"):
+        simulate(f, meas, [0.5, 0.0], T=1.0, measurement=np.eye(2))
