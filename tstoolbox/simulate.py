@@ -274,7 +274,18 @@ class SimulationResult:
         v = self.validity
         if v is not None and v.names is not None and 0 <= j < len(v.names):
             return v.names[j]
+        if self.state_names is not None and v is not None and v.n_states == len(self.state_names):
+            return self.state_names[j]
         return f"x[{j}]"
+
+    def _validity_text(self) -> str:
+        """The validity region's repr, its states labelled as in the exit lines."""
+        v = self.validity
+        assert v is not None
+        if v.names is not None:
+            return repr(v)
+        labels = [self._state_label(j) for j in range(v.n_states)]
+        return repr(ValidityRegion(v.H, v.b, names=labels, _box=v._box))
 
     def _face_text(self, i: int) -> str:
         """``x1 ≤ 1.5`` (or ``row k of H x ≤ b``) for the face run ``i`` left through."""
@@ -308,7 +319,7 @@ class SimulationResult:
                          "simulate(..., validity=...)); only the premise box was checked")
         else:
             lv = int(self.left_validity.sum())
-            lines.append(f"validity region {self.validity!r}: {lv}/{N} runs left it")
+            lines.append(f"validity region {self._validity_text()}: {lv}/{N} runs left it")
             for i in np.flatnonzero(self.left_validity)[:max_runs]:
                 inbox = "" if self.left_box[i] else " (premises still in their box)"
                 lines.append(f"  run {i}: left at t={self.validity_exit_time[i]:.4g} through "
@@ -570,9 +581,11 @@ def simulate(
         ``f(x[k], u[k]) -> x[k+1]`` with ``discrete=True``; or a TSModel,
         continuous (``x' = Σ h_i (A_i x + B_i u)``) or discrete, whose premises are computed
         from the state by each premise's ``func``.
-    controller : PDCController or callable
+    controller : PDCController, ObserverController or callable
         A [PDCController][tstoolbox.PDCController] measures the plant state (all of it, or the
-        entries its ``state_index`` names); a discrete one is sampled at its model's ``dt``.
+        entries its ``state_index`` names), or ``measurement``; a discrete one is sampled at its
+        model's ``dt``. An [ObserverController][tstoolbox.ObserverController] measures
+        ``measurement`` (default its design's ``C``) and estimates the state (``xhat``).
         Any other law is called as ``law(t, x) -> u`` with ``x`` of shape (N, n) (every run,
         including stopped ones, whose rows are frozen and ignored) and is sampled at ``dt`` if
         given, else evaluated in continuous time. A sampled law is called exactly once per
