@@ -816,7 +816,7 @@ def _wire(rhs: Callable[..., Any], N: int, n: int, disturbance: Any, reference: 
 
 def _signal_fields(loop: _Loop, wiring: _wiring.Wiring, clock: _Clock) -> dict[str, Any]:
     """The records of the exogenous signals, measurements, applied input and estimate."""
-    N, K = loop.us.shape[0], clock.K
+    K = clock.K
     stopped = np.isnan(loop.us[:, :, :1])
     out: dict[str, Any] = {"u_applied": loop.ua, "u_final": loop.u_end,
                            "saturated": wiring.saturated if wiring.sat is not None else None}
@@ -834,7 +834,6 @@ def _signal_fields(loop: _Loop, wiring: _wiring.Wiring, clock: _Clock) -> dict[s
         xh = np.stack([*wiring.xhats[:K], wiring.xhat_disc], axis=1)
         mask = np.isnan(loop.xs[:, :, :1])
         out["xhat"] = np.where(mask, np.nan, xh)
-    del N
     return out
 
 
@@ -1024,7 +1023,7 @@ class _Clock:
 def _clock(
     plant: Any,
     kind: str,
-    pdc: PDCController | None,
+    pdc: PDCController | ObserverController | None,
     dt: Any,
     T: Any,
     output_dt: Any,
