@@ -54,7 +54,7 @@ z_meas = ts.Premise("a21", (-a21[0], -a21[1]), func=lambda x, e: -g * sinc(x[...
 two_rule_z = two_rule.replace(premises=[z_meas])
 ctl = ts.ObserverController(of, two_rule_z, premise_fn=lambda y: -g * sinc(y) / den(y))
 run = ts.simulate(lambda x, u: plant(x, u[:, 0]), ctl, [np.deg2rad(30.0), 0.0], T=10.0,
-                  measurement=C, output_dt=0.005, n_sub=4)  # observer started at x̂ = 0
+                  measurement=C, output_dt=0.01, n_sub=4)  # observer started at x̂ = 0
 t, s = run.t, np.hstack([run.x[0], run.xhat[0]])
 print(f"nonlinear plant from 30°, observer from 0: |x(10 s)| = {np.abs(s[-1, :2]).max():.1e}, "
       f"|x − x̂|(10 s) = {np.abs(s[-1, :2] - s[-1, 2:]).max():.1e}")
