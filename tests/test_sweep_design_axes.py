@@ -73,3 +73,18 @@ def test_make_model_with_kwargs_takes_what_no_method_takes():
                            executor="serial", progress=False)
     assert seen == [{"a": -1.0, "extra": 7.0}]  # decay_rate went to pdc_synthesis
     assert fmap.status.shape == (1, 1, 1, 1)
+
+
+def test_map_plot_over_a_design_axis_keeps_its_legend_inside_the_figure(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    fmap = feasibility_map(scalar_plant, {"a": [-2.0, 0.5, 2.0], "decay_rate": [0.5, 3.0]},
+                           {"PDC with a long label, |K| <= 2": "tanaka-wang"}, executor="serial",
+                           progress=False, max_gain=2.0)
+    ax = ts.plot_feasibility_map(fmap)
+    fig = ax.figure
+    fig.savefig(tmp_path / "map.png")  # draws with the layout
+    box = ax.get_legend().get_window_extent()
+    assert ax.get_ylabel() == "decay_rate"
+    assert box.x0 >= 0 and box.x1 <= fig.bbox.x1 and box.y0 >= 0 and box.y1 <= fig.bbox.y1

@@ -77,7 +77,9 @@ def plot_feasibility_map(
     chosen = list(fmap.methods) if methods is None else list(methods)
     idx = [fmap._method_index(m) for m in chosen]
     if ax is None:
-        _, ax = plt.subplots(figsize=(8.4, 4.8) if ndim == 2 else (8.4, 1.4 + 0.5 * len(idx)))
+        # constrained layout makes room for the legend outside the axes (saved unclipped)
+        _, ax = plt.subplots(figsize=(8.4, 4.8) if ndim == 2 else (8.4, 1.4 + 0.5 * len(idx)),
+                             layout="constrained")
     colors = plt.rcParams["axes.prop_cycle"].by_key().get("color", ["C0", "C1", "C2", "C3"])
     n_pts = fmap.n_points
     base = 90.0 if n_pts <= 400 else 40.0
