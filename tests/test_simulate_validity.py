@@ -44,11 +44,11 @@ def test_validity_of_the_controller_model_on_a_nonlinear_plant_and_a_polytope():
     model, K = model_with_validity()
     pdc = PDCController(model, K)
     f = lambda x, u: np.stack([x[:, 1], np.sin(x[:, 0]) + u[:, 0]], axis=1)  # noqa: E731
-    res = simulate(f, pdc, [[0.3, 1.0], [0.1, 0.0]], T=3.0)  # the controller's model's region
+    res = simulate(f, pdc, [[0.3, 1.0], [0.1, 0.0]], T=3.0, output_dt=0.01)  # the controller's model's region
     assert res.validity is model.validity and res.left_validity.tolist() == [True, False]
     # a polytope given by hand: |x1 + x2| <= 0.5; its faces are not along one state
     poly = ValidityRegion([[1.0, 1.0], [-1.0, -1.0]], [0.5, 0.5])
-    res = simulate(f, pdc, [[0.3, 1.0], [0.1, 0.0]], T=3.0, validity=poly)
+    res = simulate(f, pdc, [[0.3, 1.0], [0.1, 0.0]], T=3.0, output_dt=0.01, validity=poly)
     assert res.left_validity.tolist() == [True, False] and res.validity_exit_time[0] == 0.0
     assert res.validity_exit_face[0] == 0 and res.validity_exit_state[0] == -1
     assert "half-space 0 of H x ≤ b" in res.summary()
@@ -57,7 +57,7 @@ def test_validity_of_the_controller_model_on_a_nonlinear_plant_and_a_polytope():
 def test_no_validity_is_said_and_a_wrong_one_refused():
     z = Premise("x1", (-1.0, 1.0), func=lambda x, e: x[..., 0])
     m = TSModel(np.zeros((2, 1, 1)), np.ones((2, 1, 1)), premises=[z])
-    res = simulate(m, PDCController(m, -np.ones((2, 1, 1))), [0.5], T=1.0)
+    res = simulate(m, PDCController(m, -np.ones((2, 1, 1))), [0.5], T=1.0, output_dt=0.01)
     assert res.validity is None and not res.left_validity.any()
     assert "validity region: none known" in res.summary()
     with pytest.raises(InvalidInputError, match="validity"):
