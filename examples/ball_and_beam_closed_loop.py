@@ -60,7 +60,9 @@ lpv = ts.QuasiLPV(
     A_of, [[0], [0], [0], [1]], [z0, z1],
     state_names=["r", "r_dot", "theta", "theta_dot"], input_names=["u"],
 )
-model = ts.sector_nonlinearity(lpv)  # exact on the premise box; 4 vertices
+# exact on the validity box (where the premises stay in their bounds); 4 vertices
+model = ts.sector_nonlinearity(lpv).replace(
+    validity=[(-R_MAX, R_MAX), (-np.inf, np.inf), (-TH_MAX, TH_MAX), (-W_MAX, W_MAX)])
 dmodel = ts.discretize(model, 0.02)  # ZOH, 20 ms
 print(model, dmodel.discretization, sep="\n")
 # --8<-- [end:model]

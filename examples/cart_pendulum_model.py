@@ -107,7 +107,9 @@ lpv = ts.QuasiLPV(
     state_names=["angle", "angular_velocity"],
     input_names=["force"],
 )
-model = ts.sector_nonlinearity(lpv)
+# the validity box: where the premises stay in their bounds (the model, and every certificate on
+# it, holds there)
+model = ts.sector_nonlinearity(lpv).replace(validity=[(-X1_MAX, X1_MAX), (-X2_MAX, X2_MAX)])
 print(model)
 for i, (Ai, Bi) in enumerate(zip(model.A, model.B, strict=True), start=1):
     print(f"vertex {i}: a21 = {Ai[1, 0]:7.3f}, b2 = {Bi[1, 0]:8.4f}")

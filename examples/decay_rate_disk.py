@@ -31,7 +31,7 @@ z2 = ts.Premise("cos_x1", (np.cos(X1), 1.0), func=lambda x, e: np.cos(x[..., 0])
 lpv = ts.QuasiLPV(
     A=lambda z: [[0.0, 1.0], [z[0], -0.2]], B=lambda z: [[0.0], [z[1]]], premises=[z1, z2]
 )
-model = ts.sector_nonlinearity(lpv)
+model = ts.sector_nonlinearity(lpv).replace(validity=[(-X1, X1), (-np.inf, np.inf)])  # |x1| <= 60°
 
 
 def plant(t, x, K):

@@ -31,7 +31,8 @@ z2 = ts.Premise("cos_x1", (np.cos(X1), 1.0), func=lambda x, e: np.cos(x[..., 0])
 lpv = ts.QuasiLPV(
     A=lambda z: [[0.0, 1.0], [z[0], -0.2]], B=lambda z: [[0.0], [z[1]]], premises=[z1, z2]
 )
-dmodel = ts.discretize(ts.sector_nonlinearity(lpv), Ts=0.05)
+model = ts.sector_nonlinearity(lpv).replace(validity=[(-X1, X1), (-np.inf, np.inf)])  # |x1| <= 60°
+dmodel = ts.discretize(model, Ts=0.05)
 
 res = ts.lqr_then_verify(dmodel, Q=np.diag([10.0, 1.0]), R=np.array([[1.0]]), delta_r=5e-4)
 print(res)

@@ -1,13 +1,14 @@
 """Where quadratic PDC fails and a fuzzy Lyapunov function with a non-PDC law succeeds.
 
 Plant (discrete time, dt = 1): x⁺ = A(z) x + B(z) u with the premise z = sin(x1) ∈ [−1, 1], so the
-two-vertex TS model below is exact for every state (no validity box to leave):
+two-vertex TS model below is exact for every state (so any box is a validity region; the one given
+contains every state of the checks below):
 
     A(z) = w0 A0 + w1 A1,  B(z) = w0 B0 + w1 B1,  w0 = (1 − z)/2,  w1 = (1 + z)/2.
 
 1. Every quadratic PDC design (common X, any relaxation: unrelaxed, Tanaka–Wang, Tuan, Pólya of
    degree 2, Liu–Zhang) is infeasible — each verdict is a checked Farkas certificate.
-2. The non-quadratic design (Guerra & Vermeiren 2004): u = F(h) G(h)⁻¹ x, V = xᵀ P(h)⁻¹ x.
+2. The non-quadratic design (Guerra & Vermeiren 2004): u = F(h) G(h)⁻¹ x, V = xᵀ X(h)⁻¹ x.
 3. Checked without the solver: V(x⁺) − V(x) < 0 for sampled (h, h⁺) — the next memberships
    arbitrary — and along simulations of the nonlinear plant and of adversarial switching.
 
@@ -24,7 +25,7 @@ import tstoolbox as ts
 A = np.array([[[0.42, 0.47], [1.24, -1.63]], [[1.57, 1.14], [0.52, 2.15]]])
 B = np.array([[[0.0], [0.06]], [[0.0], [0.25]]])
 z = ts.Premise("sin_x1", (-1.0, 1.0), func=lambda x, e: np.sin(x[..., 0]))
-model = ts.TSModel.from_vertices(A, B, dt=1.0, premises=[z])
+model = ts.TSModel.from_vertices(A, B, dt=1.0, premises=[z], validity=[(-100.0, 100.0)] * 2)
 # --8<-- [end:model]
 
 # --8<-- [start:quadratic]
@@ -48,9 +49,9 @@ for h in hs:
     Ah, Bh = model.blend_weights(h)
     Acl = Ah + Bh @ design.gain(h)
     for hp in hs:
-        Pn = np.tensordot(hp, design.P, axes=1)
-        Ph = np.tensordot(h, design.P, axes=1)
-        D = Acl.T @ np.linalg.solve(Pn, Acl) - design.rate**2 * np.linalg.inv(Ph)
+        Pn = np.tensordot(hp, design.X, axes=1)
+        Ph = np.tensordot(h, design.X, axes=1)
+        D = Acl.T @ np.linalg.solve(Pn, Acl) - design.radius**2 * np.linalg.inv(Ph)
         worst = max(worst, np.linalg.eigvalsh(D)[-1])
 print(f"max over {len(hs)}² sampled (h, h⁺) of λmax(A_clᵀ P(h⁺)⁻¹ A_cl − ρ² P(h)⁻¹): {worst:.3e}")
 assert worst < 0

@@ -60,14 +60,14 @@ def test_quadratic_fails_nonquadratic_succeeds():
         assert q.status == "infeasible", (relax, q.certificate.summary())
     d = nonquadratic_synthesis(model)
     assert d.status == "feasible", d.certificate.summary()
-    assert d.F.shape == (2, 1, 2) and d.G.shape == (2, 2, 2) and d.P.shape == (2, 2, 2)
+    assert d.F.shape == (2, 1, 2) and d.G.shape == (2, 2, 2) and d.X.shape == (2, 2, 2)
     assert d.certificate.original_margin > 0
     # independent: V(x⁺) < V(x) for sampled (h, h⁺) (all 66 × 66 pairs)
     hs = _samples(2, 64, seed=1)
-    worst = _decrease(model, d.F, d.G, d.P, hs, hs)
+    worst = _decrease(model, d.F, d.G, d.X, hs, hs)
     assert worst.max() < 0, worst.max()
     # P_k ≻ 0
-    assert np.all(np.linalg.eigvalsh(d.P) > 0)
+    assert np.all(np.linalg.eigvalsh(d.X) > 0)
 
 
 def test_switching_simulation_converges_and_V_decreases():
@@ -115,7 +115,7 @@ def test_relaxations_all_certify_and_decrease(relax):
     d = nonquadratic_synthesis(model, relaxation=relax)
     assert d.status == "feasible", d.certificate.summary()
     hs = _samples(3, 40, seed=2)
-    assert _decrease(model, d.F, d.G, d.P, hs, hs).max() < 0
+    assert _decrease(model, d.F, d.G, d.X, hs, hs).max() < 0
 
 
 def test_contains_quadratic_pdc_on_a_map():
@@ -160,11 +160,11 @@ def test_decay_rate_is_certified_by_sampling_and_simulation():
     d = nonquadratic_synthesis(model, decay_rate=0.05)
     assert d.status == "feasible", d.certificate.summary()
     rho = float(np.exp(-0.05))
-    assert d.rate == pytest.approx(rho)
+    assert d.radius == pytest.approx(rho)
     hs = _samples(2, 40, seed=3)
-    assert _decrease(model, d.F, d.G, d.P, hs, hs, rho=rho).max() < 0
+    assert _decrease(model, d.F, d.G, d.X, hs, hs, rho=rho).max() < 0
     # ‖x_t‖ ≤ √κ ρ^t ‖x_0‖ along a switching run
-    kappa = np.linalg.eigvalsh(d.P)[:, -1].max() / np.linalg.eigvalsh(d.P)[:, 0].min()
+    kappa = np.linalg.eigvalsh(d.X)[:, -1].max() / np.linalg.eigvalsh(d.X)[:, 0].min()
     rng = np.random.default_rng(0)
     x0 = x = np.array([1.0, -1.0])
     for t in range(1, 60):
@@ -187,7 +187,7 @@ def test_disk_off_center_places_frozen_eigenvalues():
     h = np.random.default_rng(1).dirichlet(np.ones(2), size=200)
     Acl = model.blend_weights(h)[0] + model.blend_weights(h)[1] @ d.gain(h)
     assert region.contains(np.linalg.eigvals(Acl))
-    assert d.rate is None or d.rate == 1.0
+    assert d.radius is None or d.radius == 1.0
 
 
 def test_scale_invariance_of_the_verdict():

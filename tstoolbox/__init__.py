@@ -9,12 +9,14 @@ Run ``python -m tstoolbox --help`` for where to go next.
 # ruff: noqa: F401  (every import is a re-export: __all__ is built from them below)
 from __future__ import annotations
 
+from ._exports import deprecated_names as _deprecated_names
 from ._exports import public_names as _public_names
 from ._version import __version__
 from .codegen import export_c_header, render_c_header
 from .controller import PDCController
 from .discretize import SamplingError, discretize, sampling_error, zoh
 from .errors import (
+    FragileDesignWarning,
     InvalidInputError,
     NotMultiAffineError,
     OutOfBoundsError,
@@ -25,13 +27,13 @@ from .errors import (
 from .lmi import (
     BisectionResult,
     Certificate,
-    DecayRateResult,
+    DecayRateDesign,
     DomainDesign,
     DomainOfAttraction,
     FuzzyLyapunovDesign,
-    HinfResult,
+    HinfDesign,
     LMICheck,
-    LQRVerifyResult,
+    LQRVerifyDesign,
     NonQuadraticDesign,
     ObserverDesign,
     OutputFeedbackDesign,
@@ -74,3 +76,5 @@ from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
 from .validity import ValidityRegion
 
 __all__ = _public_names(globals(), __name__, extra=("__version__",))
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = _deprecated_names(__name__, {"HinfResult": ("HinfDesign", HinfDesign), "DecayRateResult": ("DecayRateDesign", DecayRateDesign), "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign)})

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import warnings
+from collections.abc import Callable, Mapping
 
-__all__ = ["public_names"]
+__all__ = ["deprecated_names", "public_names"]
 
 
 def public_names(namespace: Mapping[str, object], package: str,
@@ -27,3 +28,30 @@ def public_names(namespace: Mapping[str, object], package: str,
         + [name for name, obj in namespace.items() if not name.startswith("_")
            and str(getattr(obj, "__module__", "")).startswith(package + ".")]
     )
+
+
+def deprecated_names(module: str, renamed: Mapping[str, tuple[str, object]]) -> Callable[[str], object]:
+    """A module-level ``__getattr__`` that serves old names for one release.
+
+    ``renamed`` maps an old name to ``(new name, object)``; reading the old name issues a
+    ``DeprecationWarning`` naming the new one and returns the same object.
+
+    Examples
+    --------
+    >>> import warnings
+    >>> get = deprecated_names("pkg", {"Old": ("New", int)})
+    >>> with warnings.catch_warnings(record=True) as w:
+    ...     warnings.simplefilter("always")
+    ...     get("Old") is int, str(w[0].message)
+    (True, 'pkg.Old is deprecated: use pkg.New (the old name goes in the next release).')
+    """
+
+    def __getattr__(name: str) -> object:
+        if name in renamed:
+            new, obj = renamed[name]
+            warnings.warn(f"{module}.{name} is deprecated: use {module}.{new} (the old name "
+                          "goes in the next release).", DeprecationWarning, stacklevel=2)
+            return obj
+        raise AttributeError(f"module {module!r} has no attribute {name!r}")
+
+    return __getattr__

@@ -18,6 +18,7 @@ InvalidInputError
 from __future__ import annotations
 
 __all__ = [
+    "FragileDesignWarning",
     "InvalidInputError",
     "NotMultiAffineError",
     "OutOfBoundsError",
@@ -53,3 +54,15 @@ class UnstabilizableError(TSToolboxError, ValueError):
 
 class SolverError(TSToolboxError, RuntimeError):
     """An LMI solver could not be run (not installed, crashed, or returned no values)."""
+
+
+class FragileDesignWarning(UserWarning):
+    """A result whose verdict is checked but that may be unusable: gains far larger than the
+    model's own scale, a certificate that holds by a hair, a nearly singular Lyapunov matrix, a
+    bracket end not proved, or no known state region where the certificate holds.
+
+    Issued once by the front end that made the result; the same messages are in the result's
+    ``warnings`` and under "Warnings" in its ``summary()``, each naming the option that addresses
+    it (``max_gain=``, a region, ``x_bound=``, a validity box). See docs/verdicts.md, "Fragile
+    results". Silence it with ``warnings.simplefilter("ignore", FragileDesignWarning)``.
+    """

@@ -31,13 +31,25 @@ import numpy as np
 from ._version import __version__
 from .errors import InvalidInputError
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "load", "save"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "decode_tree", "encode_tree", "load", "save"]
 
 FORMAT = "tstoolbox-result"
 FORMAT_VERSION = 1
 
 
-def _encode(obj: Any, arrays: dict[str, np.ndarray], where: str) -> Any:
+def encode_tree(obj: Any, arrays: dict[str, np.ndarray] | None, where: str) -> Any:
+    """The tree of ``obj`` (the ``data`` of the file format); its arrays are stored in
+    ``arrays`` under ``a0``, ``a1``, … or, with ``arrays=None``, kept in the tree as they are
+    (``Design.to_dict``). ``where`` names ``obj`` in the messages."""
+    return _encode(obj, arrays, where)
+
+
+def decode_tree(tree: Any, arrays: Any) -> Any:
+    """The object of a tree of `encode_tree` (``arrays=None``: the arrays are in the tree)."""
+    return _decode(tree, arrays)
+
+
+def _encode(obj: Any, arrays: dict[str, np.ndarray] | None, where: str) -> Any:
     if obj is None or isinstance(obj, bool | str):
         return obj
     if isinstance(obj, np.generic):
@@ -51,6 +63,8 @@ def _encode(obj: Any, arrays: dict[str, np.ndarray], where: str) -> Any:
     if isinstance(obj, np.ndarray):
         if obj.dtype.hasobject:
             raise InvalidInputError(f"save: {where} is an object array, which has no file format.")
+        if arrays is None:
+            return obj
         key = f"a{len(arrays)}"
         arrays[key] = obj
         return {"__array__": key, "writeable": bool(obj.flags.writeable)}
@@ -97,6 +111,8 @@ def _class(name: str, dataclass: bool = True) -> type:
 
 
 def _decode(tree: Any, arrays: Any) -> Any:
+    if isinstance(tree, np.ndarray):  # a tree of to_dict(): the array is in place
+        return tree
     if isinstance(tree, list):
         return [_decode(v, arrays) for v in tree]
     if not isinstance(tree, dict):
@@ -126,6 +142,12 @@ def _decode(tree: Any, arrays: Any) -> Any:
         obj: Any = object.__new__(cls)  # the saved state as it was: no re-validation, no re-solve
         for name, value in tree["fields"].items():
             object.__setattr__(obj, name, _decode(value, arrays))
+        for f in dataclasses.fields(cls):  # a field added since the file was written: its default
+            if f.name not in tree["fields"]:
+                if f.default is not dataclasses.MISSING:
+                    object.__setattr__(obj, f.name, f.default)
+                elif f.default_factory is not dataclasses.MISSING:
+                    object.__setattr__(obj, f.name, f.default_factory())
         return obj
     raise InvalidInputError(f"load: unknown node {sorted(tree)} in the file.")
 

@@ -117,7 +117,7 @@ class PaperDesign:
     ctrb_rank_origin, ctrb_rank_circle : int
         Rank of ``ctrb`` of the blended discrete model at ρ = (0, 0) and the smallest rank on
         the circle (8 = controllable).
-    lqr : tstoolbox LQRVerifyResult
+    lqr : tstoolbox LQRVerifyDesign
         The raw toolbox result (scaled coordinates).
     """
 

@@ -114,7 +114,7 @@ def render_nonpdc_header(model: TSModel, design: Any, prefix: str = "nq", *,
     if design_info is None:
         design_info = {"method": "nonquadratic_synthesis (Guerra & Vermeiren 2004), relaxation "
                        f"{design.relaxation}", "certificate": design.certificate,
-                       "radius": design.rate}
+                       "radius": design.radius}
     ops = nonpdc_operation_count(n, m, r, p)
     symbolic = premise_functions(model, prefix)
     guard = f"{P}_TSTOOLBOX_NONPDC_H"

@@ -1,7 +1,7 @@
 """What a generated header records about the design it came from.
 
 [design_provenance][tstoolbox.codegen.provenance.design_provenance] reads any result the toolbox
-returns — a `PDCDesign`, an `LQRVerifyResult`, a bare `Certificate`, any later result that carries
+returns — a `PDCDesign`, an `LQRVerifyDesign`, a bare `Certificate`, any later result that carries
 a ``certificate`` — or a plain mapping, by duck typing, and returns labelled lines for the header
 comment: method, certificate status and margins, region, relaxation, performance bounds and
 constraints, radius, solver. A field that the object does not know is written "not recorded",
@@ -21,7 +21,7 @@ __all__ = ["design_provenance"]
 # the toolbox's result types, by class name, and the function that returns them
 _KNOWN_RESULTS = {
     "PDCDesign": "pdc_synthesis",
-    "LQRVerifyResult": "lqr_then_verify: LQR gains at each vertex, verified with verify_pdc",
+    "LQRVerifyDesign": "lqr_then_verify: LQR gains at each vertex, verified with verify_pdc",
 }
 # performance options whose values a result or its certificate may record
 _BOUND_KEYS = ("decay_rate", "input_bound", "output_bound", "max_gain", "x0", "m_bound",
@@ -90,7 +90,7 @@ def design_provenance(design_info: Any) -> list[tuple[str, str]]:
     Parameters
     ----------
     design_info : object, mapping or None
-        A result with a ``certificate`` attribute (`PDCDesign`, `LQRVerifyResult`, ...), a
+        A result with a ``certificate`` attribute (`PDCDesign`, `LQRVerifyDesign`, ...), a
         `Certificate` itself, or a mapping with any of the keys ``method``, ``status``,
         ``margin``, ``region``, ``relaxation``, ``radius``, ``min_radius``, ``solver`` and the
         performance options (``decay_rate``, ``input_bound``, ...). Explicit attributes or keys

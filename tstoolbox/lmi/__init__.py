@@ -20,6 +20,7 @@ Examples
 # ruff: noqa: F401  (every import is a re-export: __all__ is built from them below)
 from __future__ import annotations
 
+from .._exports import deprecated_names as _deprecated_names
 from .._exports import public_names as _public_names
 from .backends import Backend
 from .blocks.relaxations import (
@@ -37,7 +38,7 @@ from .engine.certificate import Certificate, DualCheck, LMICheck
 from .engine.options import SolveOptions
 from .engine.pipeline import Solution, solve_problem
 from .engine.problem import Problem, StateData
-from .problems.decay import DecayRateResult, max_decay_rate, min_disk_radius
+from .problems.decay import DecayRateDesign, max_decay_rate, min_disk_radius
 from .problems.domain import (
     DomainDesign,
     DomainOfAttraction,
@@ -49,8 +50,8 @@ from .problems.fuzzy_lyapunov import (
     FuzzyLyapunovSynthesis,
     fuzzy_lyapunov_synthesis,
 )
-from .problems.hinf import HinfResult, hinf_analysis, hinf_synthesis
-from .problems.lqr_verify import LQRVerifyResult, lqr_then_verify
+from .problems.hinf import HinfDesign, hinf_analysis, hinf_synthesis
+from .problems.lqr_verify import LQRVerifyDesign, lqr_then_verify
 from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticSynthesis, nonquadratic_synthesis
 from .problems.observer import ObserverDesign, observer_synthesis
 from .problems.output_feedback import OutputFeedbackDesign, output_feedback_synthesis
@@ -59,3 +60,5 @@ from .problems.stability import quadratic_stability
 from .problems.verify import verify_pdc
 
 __all__ = _public_names(globals(), __name__)
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = _deprecated_names(__name__, {"HinfResult": ("HinfDesign", HinfDesign), "DecayRateResult": ("DecayRateDesign", DecayRateDesign), "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign)})

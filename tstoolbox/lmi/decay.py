@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import warnings
 
+from .._exports import deprecated_names
 from .problems.decay import (
-    DecayRateResult,
+    DecayRateDesign,
     certified_decay_rate,
     certified_radius,
     max_decay_rate,
@@ -16,10 +17,13 @@ from .problems.decay import (
 )
 
 __all__ = [
-    "DecayRateResult", "certified_decay_rate", "certified_radius", "max_decay_rate",
+    "DecayRateDesign", "certified_decay_rate", "certified_radius", "max_decay_rate",
     "min_disk_radius"
 ]
 
 warnings.warn("tstoolbox.lmi.decay is deprecated: import from "
               "tstoolbox.lmi.problems.decay (moved in issue 21)",
               DeprecationWarning, stacklevel=2)
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"DecayRateResult": ("DecayRateDesign", DecayRateDesign)})

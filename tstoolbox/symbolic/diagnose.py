@@ -26,6 +26,7 @@ import numpy as np
 from ..discretize import discretize
 from ..errors import InvalidInputError
 from ..lmi import pdc_synthesis
+from ..lmi.engine.design import quiet
 from ..tsmodel import TSModel, vertex_bits
 from .naming import expression_text
 
@@ -119,7 +120,8 @@ def _pbh(A: np.ndarray, B: np.ndarray, discrete: bool) -> tuple[complex, ...]:
 
 
 def _status(model: TSModel, region: Any, options: dict[str, Any]) -> str:
-    return str(pdc_synthesis(model, region, **options).status)
+    with quiet():  # probes: their fragility is not the user's design's
+        return str(pdc_synthesis(model, region, **options).status)
 
 
 def _freeze(model: TSModel, j: int) -> TSModel:

@@ -74,6 +74,12 @@ class MembershipLaw:
         """Same as ``control(x, h)``."""
         return self.control(x, h)
 
+    def lyapunov_matrix(self, h: Any) -> np.ndarray:
+        """The Lyapunov matrix ``P(h) = W(h)⁻¹`` of ``V(x) = xᵀ P(h) x`` at the memberships
+        ``h``: (n, n) for h (r,), (N, n, n) for h (N, r)."""
+        _, _, W = self._need()
+        return np.linalg.inv(np.tensordot(self._h(h), W, axes=(-1, 0)))
+
     def lyapunov(self, x: Any, h: Any) -> np.ndarray:
         """``V(x) = xᵀ W(h)⁻¹ x`` (vectorized like ``control``)."""
         _, _, W = self._need()

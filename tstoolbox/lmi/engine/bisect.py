@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...errors import InvalidInputError
+from .design import Design
 
 __all__ = ["BisectionResult", "BisectionStep", "bisect_certified"]
 
@@ -58,7 +59,7 @@ class BisectionStep:
 
 
 @dataclass(frozen=True, repr=False)
-class BisectionResult:
+class BisectionResult(Design):
     """Outcome of [bisect_certified][tstoolbox.lmi.engine.bisect.bisect_certified].
 
     Attributes
@@ -121,11 +122,14 @@ class BisectionResult:
             f"{'' if self.converged else ', tolerance NOT reached'}). {self.note}"
         ).strip()
 
-    def __repr__(self) -> str:
+    def _summary_lines(self) -> list[str]:
+        return [self.describe()]
+
+    def _repr_body(self) -> str:
         return (
-            f"BisectionResult(value={self.value:.6g}, bracket=[{self.lower:.6g}, "
+            f"value={self.value:.6g}, bracket=[{self.lower:.6g}, "
             f"{self.upper:.6g}], sense={self.sense!r}, other_proved={self.other_proved}, "
-            f"n_solves={self.n_solves}, converged={self.converged})"
+            f"n_solves={self.n_solves}, converged={self.converged}"
         )
 
 

@@ -40,9 +40,7 @@ infeasibility test; the dual certificate is.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
-from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
@@ -50,9 +48,8 @@ import numpy as np
 from scipy.linalg import lapack, solve_triangular
 from scipy.sparse import diags as sp_diags
 
-from ..._pickling import ResultPickling
-from ...saving import save as save_result
 from ..backends.base import SolveResult
+from .design import Design
 from .options import DEFAULT_MARGIN
 from .program import KronAff, LMIProgram, kron_coefficients
 
@@ -521,7 +518,7 @@ def _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig, r0
 
 
 @dataclass(frozen=True, repr=False)
-class Certificate(ResultPickling):
+class Certificate(Design):
     """A verdict with the numbers that support it (see the module docstring for the rules).
 
     Attributes
@@ -602,7 +599,7 @@ class Certificate(ResultPickling):
         """All LMIs that fail the margin rule."""
         return tuple(c for c in self.lmis if not c.satisfied)
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """A few human-readable lines."""
         w = self.worst()
         within = self.extra.get("within")
@@ -626,31 +623,22 @@ class Certificate(ResultPickling):
             lines.append(str(self.extra["where"]))
         if self.message:
             lines.append(self.message)
-        return "\n".join(lines)
+        return ["\n".join(lines)]
 
-    def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write this result to one ``.npz`` file (see [tstoolbox.save][tstoolbox.save]; read
-        it back with [tstoolbox.load][tstoolbox.load])."""
-        return save_result(self, path)
-
-    def __repr__(self) -> str:
+    def _repr_body(self) -> str:
         return (
-            f"Certificate(status={self.status!r}, problem={self.problem!r}, "
+            f"status={self.status!r}, problem={self.problem!r}, "
             f"conditions={self.conditions!r}, n_lmis={len(self.lmis)}, margin={self.margin:.3e}, "
             f"required_margin={self.required_margin:.1e}, solver={self.solver!r}, "
-            f"solver_time={self.solver_time:.3g}, total_time={self.total_time:.3g})"
+            f"solver_time={self.solver_time:.3g}, total_time={self.total_time:.3g}"
         )
 
 
-class CertificateFields(ResultPickling):
-    """Mixin for results that carry a ``certificate``: its headline numbers as read-only properties."""
+class CertificateFields(Design):
+    """Base of the designs that carry a ``certificate``: its headline numbers as read-only
+    properties (a [Design][tstoolbox.lmi.engine.design.Design])."""
 
     certificate: Certificate
-
-    def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write this result to one ``.npz`` file (see [tstoolbox.save][tstoolbox.save]; read
-        it back with [tstoolbox.load][tstoolbox.load])."""
-        return save_result(self, path)
 
     @property
     def variables(self) -> Any:

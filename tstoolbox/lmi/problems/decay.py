@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
 from ...regions import Disk, HalfPlane, Region, as_region
@@ -47,6 +48,7 @@ from ..blocks.conditions import add_combination_lmis
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.bisect import BisectionResult, bisect_certified
 from ..engine.certificate import Certificate, CertificateFields, LMICheck, check_program
+from ..engine.design import front_end
 from ..engine.inputs import check_gains, check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.program import LMIProgram
@@ -55,7 +57,7 @@ from .pdc import PDCDesign, pdc_synthesis
 from .verify import verify_pdc
 
 __all__ = [
-    "DecayRateResult", "certified_decay_rate", "certified_radius", "max_decay_rate",
+    "DecayRateDesign", "certified_decay_rate", "certified_radius", "max_decay_rate",
     "min_disk_radius"
 ]
 
@@ -123,7 +125,7 @@ def certified_radius(X: Any, mats: list[tuple[np.ndarray, float]], center: float
 
 
 @dataclass(frozen=True, repr=False)
-class DecayRateResult(CertificateFields):
+class DecayRateDesign(CertificateFields):
     """Result of [max_decay_rate][tstoolbox.max_decay_rate] / [min_disk_radius][tstoolbox.min_disk_radius].
 
     Attributes
@@ -167,19 +169,31 @@ class DecayRateResult(CertificateFields):
     where: str
     total_time: float
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """The certified value, its bracket and where it holds."""
         what = "ρ" if self.problem == "min_disk_radius" else "α"
         lines = [f"{self.problem}: {self.status.upper()}, certified decay rate α = "
                  f"{self.decay_rate:.6g}"
                  + ("" if math.isnan(self.radius) else f" (disk radius ρ = {self.radius:.6g})"),
                  self.bracket.describe(what), self.where, self.certificate.summary()]
-        return "\n".join(lines)
+        return lines
 
-    def __repr__(self) -> str:
-        return (f"DecayRateResult(problem={self.problem!r}, status={self.status!r}, "
+    def _repr_body(self) -> str:
+        return (f"problem={self.problem!r}, status={self.status!r}, "
                 f"decay_rate={self.decay_rate:.6g}, radius={self.radius:.6g}, "
-                f"bracket=[{self.lower:.6g}, {self.upper:.6g}])")
+                f"bracket=[{self.lower:.6g}, {self.upper:.6g}]")
+
+    def _margin_applies(self) -> bool:
+        return False  # the value is tightened until it just holds
+
+    def _unproved(self) -> list[str]:
+        other = self.upper if self.problem == "max_decay_rate" else self.lower
+        if self.other_proved or not self.bracket.found or math.isinf(other):
+            return []
+        end = "upper" if self.problem == "max_decay_rate" else "lower"
+        return [f"the {end} end {other:.6g} of the bracket is NOT proved (an \"inaccurate\" "
+                "solve moved it): a better value may be certifiable — bound the gains with "
+                "max_gain= (a bounded problem is one the solver settles)."]
 
 
 def _recheck_region(model: TSModel, K: np.ndarray, X: np.ndarray, region: Region, relax: Any,
@@ -206,7 +220,7 @@ class _BoundNames:
 
 def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None, relax: Any,
             opts: SolveOptions, synth: dict[str, Any], rtol: float, max_solves: int,
-            center: float, t0: float, problem: str) -> DecayRateResult:
+            center: float, t0: float, problem: str) -> DecayRateDesign:
     margin = float(opts.margin)
 
     def region_at(v: float) -> Region:
@@ -287,7 +301,7 @@ def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None
         last = res.steps[-1] if res.steps else None
         pl = solve(last.value)[1] if last is not None else solve(start)[1]
         cert = pl if isinstance(pl, Certificate) else pl.certificate
-        return DecayRateResult(
+        return DecayRateDesign(
             decay_rate=float("nan"), radius=float("nan"), lower=res.lower, upper=res.upper,
             other_proved=res.other_proved, status=cert.status, certificate=cert, checks=(),
             K=None, X=None, P=None, design=None, bracket=res, problem=problem,
@@ -307,7 +321,7 @@ def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None
         dt = model.dt
         alpha = (-math.log(rho) / dt if (dt is not None and center == 0 and rho > 0)
                  else float("nan"))
-    return DecayRateResult(
+    return DecayRateDesign(
         decay_rate=float(alpha), radius=float(rho), lower=res.lower, upper=res.upper,
         other_proved=res.other_proved, status="feasible", certificate=cert, checks=checks,
         K=None if cert.K is None else np.asarray(cert.K), X=cert.X, P=cert.P, design=design,
@@ -337,6 +351,7 @@ def _prepare(func: Any, model: Any, K: Any, region: Any, relaxation: Any, rtol: 
     return model, Kc, base, relaxation, rtol, max_solves, synth
 
 
+@front_end
 def max_decay_rate(
     model: TSModel,
     K: Any = None,
@@ -348,7 +363,7 @@ def max_decay_rate(
     synthesis: dict[str, Any] | None = None,
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> DecayRateResult:
+) -> DecayRateDesign:
     """The largest certified decay rate α: of the PDC loop with gains ``K``, or of any PDC design.
 
     Continuous models: the largest α with a common X on ``HalfPlane(α)`` (& ``region``);
@@ -378,7 +393,7 @@ def max_decay_rate(
 
     Returns
     -------
-    DecayRateResult
+    DecayRateDesign
 
     Examples
     --------
@@ -400,6 +415,7 @@ def max_decay_rate(
                    "max_decay_rate")
 
 
+@front_end
 def min_disk_radius(
     model: TSModel,
     K: Any = None,
@@ -412,7 +428,7 @@ def min_disk_radius(
     synthesis: dict[str, Any] | None = None,
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> DecayRateResult:
+) -> DecayRateDesign:
     """The smallest certified radius ρ of ``Disk(center, ρ)`` (gains ``K`` or a PDC design).
 
     A common X on ``Disk(0, ρ)`` (a discrete model) gives ``‖x_k‖ ≤ √κ(X) ρ^k ‖x_0‖`` for every
@@ -433,7 +449,7 @@ def min_disk_radius(
 
     Returns
     -------
-    DecayRateResult
+    DecayRateDesign
 
     Examples
     --------
@@ -456,3 +472,6 @@ def min_disk_radius(
         raise InvalidInputError(f"center must be finite; received {center!r}.")
     return _search(model, Kc, "disk", base, relax, opts, synth, rtol, ms, c, t0,
                    "min_disk_radius")
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"DecayRateResult": ("DecayRateDesign", DecayRateDesign)})

@@ -26,7 +26,6 @@ from typing import Any
 
 import numpy as np
 
-from ..._pickling import ResultPickling
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...regions import Region, as_region, default_region, stability_note, stabilizing_region
@@ -38,6 +37,7 @@ from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.bisect import BisectionResult, bisect_certified
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import Design, front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
@@ -52,7 +52,7 @@ __all__ = [
 
 
 @dataclass(frozen=True, repr=False)
-class DomainOfAttraction(ResultPickling):
+class DomainOfAttraction(Design):
     """The certified level set ``{x : xᵀ P x ≤ level}`` inside a validity region.
 
     Attributes
@@ -89,17 +89,22 @@ class DomainOfAttraction(ResultPickling):
         """Largest ``|x_i|`` on the level set, per state: ``√(level · (P⁻¹)_ii)``."""
         return np.sqrt(self.level * np.diag(np.linalg.inv(self.P)))
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """Where the certificate holds, in words."""
         names = self.validity.names or tuple(f"x{i}" for i in range(self.P.shape[0]))
         ext = ", ".join(f"|{nm}| ≤ {e:.4g}" for nm, e in zip(names, self.extent(), strict=True))
-        return (f"domain of attraction: {{x : xᵀPx ≤ {self.level:.6g}}} inside {self.validity!r} "
+        return [f"domain of attraction: {{x : xᵀPx ≤ {self.level:.6g}}} inside {self.validity!r} "
                 f"(touches face {self.face}); reaches {ext}. Every trajectory of the plant "
-                f"starting in it stays in it and tends to 0 ({self.source}).")
+                f"starting in it stays in it and tends to 0 ({self.source})."]
 
-    def __repr__(self) -> str:
-        return (f"DomainOfAttraction(level={self.level:.6g}, extent={self.extent().round(4)}, "
-                f"validity={self.validity!r})")
+    def _repr_body(self) -> str:
+        return (f"level={self.level:.6g}, extent={self.extent().round(4)}, "
+                f"validity={self.validity!r}")
+
+    @property
+    def status(self) -> str:
+        """Always "feasible": a domain of attraction is only made from a feasible certificate."""
+        return "feasible"
 
 
 #: problems whose ``P`` is a common Lyapunov matrix of the *plant's* loop, and that loop
@@ -125,8 +130,8 @@ _NOT_PLANT = {
 }
 _WHAT_WORKS = (
     "A domain of attraction needs a common quadratic Lyapunov matrix of the plant's loop: "
-    "pass a feasible PDCDesign (pdc_synthesis), DomainDesign (domain_synthesis), HinfResult, "
-    "DecayRateResult or LQRVerifyResult, or the Certificate of quadratic_stability / verify_pdc "
+    "pass a feasible PDCDesign (pdc_synthesis), DomainDesign (domain_synthesis), HinfDesign, "
+    "DecayRateDesign or LQRVerifyDesign, or the Certificate of quadratic_stability / verify_pdc "
     "on a region inside the stability region.")
 
 
@@ -134,8 +139,8 @@ def _design_parts(design: Any) -> tuple[np.ndarray, Certificate, str]:
     cert = design if isinstance(design, Certificate) else getattr(design, "certificate", None)
     if not isinstance(cert, Certificate):
         raise InvalidInputError(
-            "design must be a result with a certificate (PDCDesign, HinfResult, DecayRateResult, "
-            f"LQRVerifyResult, DomainDesign) or a Certificate; received {type(design).__name__}.")
+            "design must be a result with a certificate (PDCDesign, HinfDesign, DecayRateDesign, "
+            f"LQRVerifyDesign, DomainDesign) or a Certificate; received {type(design).__name__}.")
     if getattr(design, "status", cert.status) != "feasible":
         raise InvalidInputError(
             f"design is {getattr(design, 'status', cert.status)!r}: only a feasible certificate "
@@ -205,6 +210,7 @@ def _check_decreasing(cert: Certificate, design: Any, model: TSModel | None) -> 
             "intersects with it).")
 
 
+@front_end
 def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None = None
                          ) -> DomainOfAttraction:
     """The largest certified level set ``{x : xᵀ P x ≤ c}`` inside the validity region.
@@ -219,7 +225,7 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
 
     Parameters
     ----------
-    design : PDCDesign, HinfResult, DecayRateResult, LQRVerifyResult, DomainDesign or Certificate
+    design : PDCDesign, HinfDesign, DecayRateDesign, LQRVerifyDesign, DomainDesign or Certificate
         Refused: an ``ObserverDesign`` (its P is the error's), an ``OutputFeedbackDesign``,
         non-quadratic and fuzzy-Lyapunov designs, and certificates on a region outside the
         stability region.
@@ -302,18 +308,29 @@ class DomainDesign(CertificateFields):
     region: Region
     total_time: float
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """Verdict, size of the certified domain, where it holds."""
         head = f"domain_synthesis: {self.status.upper()}, X ⪰ {self.scale:.6g}·R"
         lines = [head, self.bracket.describe("s")]
         if self.domain is not None:
             lines.append(self.domain.summary())
         lines.append(self.certificate.summary())
-        return "\n".join(lines)
+        return lines
 
-    def __repr__(self) -> str:
-        return (f"DomainDesign(status={self.status!r}, scale={self.scale:.6g}, "
-                f"domain={self.domain!r})")
+    def _repr_body(self) -> str:
+        return (f"status={self.status!r}, scale={self.scale:.6g}, "
+                f"domain={self.domain!r}")
+
+    def _margin_applies(self) -> bool:
+        return False  # the size s is tightened until it just holds
+
+    def _unproved(self) -> list[str]:
+        b = self.bracket
+        if b.other_proved or not b.found or math.isinf(b.upper):
+            return []
+        return [f"the upper end s ≤ {b.upper:.6g} of the bracket is NOT proved (an "
+                "\"inaccurate\" solve moved it): a larger domain may be certifiable — bound the "
+                "gains with max_gain= or m_bound= (a bounded problem is one the solver settles)."]
 
 
 def shape_units(model: TSModel, validity: ValidityRegion, R: np.ndarray) -> tuple[
@@ -476,6 +493,7 @@ def _shape_matrix(v: ValidityRegion, shape: Any, n: int) -> np.ndarray:
     return R
 
 
+@front_end
 def domain_synthesis(
     model: TSModel,
     box: Any = None,

@@ -49,6 +49,7 @@ from ..blocks.bounds import default_bound, norm_bound
 from ..blocks.membership_law import MembershipLaw
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, solve_problem
@@ -255,16 +256,23 @@ class FuzzyLyapunovDesign(MembershipLaw, CertificateFields):
         """
         return MembershipLaw.gain(self, h)
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """The certificate's summary and the assumption."""
-        return f"{self.certificate.summary()}\nassumes: {self.assumption}"
+        return [self.certificate.summary(), f"assumes: {self.assumption}"]
 
-    def __repr__(self) -> str:
-        return (f"FuzzyLyapunovDesign(status={self.status!r}, relaxation={self.relaxation!r}, "
+    def _repr_body(self) -> str:
+        return (f"status={self.status!r}, relaxation={self.relaxation!r}, "
                 f"hdot_bound={np.round(self.hdot_bound, 6).tolist()}, "
-                f"decay_rate={self.decay_rate:g})")
+                f"decay_rate={self.decay_rate:g}")
+
+    def _gain_terms(self) -> list[tuple[str, np.ndarray, np.ndarray | None]]:
+        if self.M is None or self.X is None:
+            return []
+        return [("K", np.stack([np.linalg.solve(X.T, M.T).T for M, X in zip(self.M, self.X,
+                                                                         strict=True)]), None)]
 
 
+@front_end
 def fuzzy_lyapunov_synthesis(
     model: TSModel,
     hdot_bound: Any,

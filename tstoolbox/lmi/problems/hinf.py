@@ -72,6 +72,7 @@ margin above |value|"; such a step counts as inaccurate and does not move the pr
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -79,6 +80,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
 from ...regions import Region, as_region
@@ -90,6 +92,7 @@ from ..blocks.lemmas import bounded_real_lmi
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.bisect import BisectionResult, bisect_certified
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_gains, check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
@@ -105,8 +108,13 @@ from ..engine.results import (
 from ..engine.scaling import lyapunov_hint
 
 __all__ = [
-    "HinfAnalysisProblem", "HinfProblem", "HinfResult", "frozen_hinf_norms",
-    "hinf_analysis", "hinf_norm", "hinf_synthesis"
+    "HinfAnalysisProblem",
+    "HinfDesign",
+    "HinfProblem",
+    "frozen_hinf_norms",
+    "hinf_analysis",
+    "hinf_norm",
+    "hinf_synthesis"
 ]
 
 
@@ -420,7 +428,7 @@ def _gamma_of(problem: HinfProblem, values: dict[str, np.ndarray]) -> float:
 
 # ----------------------------------------------------------------------------- result
 @dataclass(frozen=True, repr=False)
-class HinfResult(CertificateFields):
+class HinfDesign(CertificateFields):
     """Result of [hinf_analysis][tstoolbox.hinf_analysis] / [hinf_synthesis][tstoolbox.hinf_synthesis].
 
     Attributes
@@ -469,7 +477,7 @@ class HinfResult(CertificateFields):
     problem: str
     total_time: float
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """Verdict, γ with its bracket, the frozen-vertex norms and where it holds.
 
         Examples
@@ -496,12 +504,22 @@ class HinfResult(CertificateFields):
             lines.append("some frozen closed loop is unstable: no finite γ exists")
         lines.append(self.where)
         lines.append(self.certificate.summary())
-        return "\n".join(lines)
+        return lines
 
-    def __repr__(self) -> str:
-        return (f"HinfResult(problem={self.problem!r}, status={self.status!r}, "
+    def _repr_body(self) -> str:
+        return (f"problem={self.problem!r}, status={self.status!r}, "
                 f"gamma={self.gamma:.6g}, gamma_lower={self.gamma_lower:.6g}, "
-                f"conditions={self.conditions!r})")
+                f"conditions={self.conditions!r}")
+
+    def _margin_applies(self) -> bool:
+        return self.bracket is None  # a bisected γ is tightened until it just holds
+
+    def _unproved(self) -> list[str]:
+        if self.bracket is None or self.lower_proved or not math.isfinite(self.gamma):
+            return []
+        return [f"the lower end γ ≥ {self.gamma_lower:.6g} of the bracket is NOT proved (an "
+                "\"inaccurate\" solve moved it): a smaller γ may be certifiable — bound the "
+                "gains with max_gain= (a bounded problem is one the solver settles)."]
 
 
 # ----------------------------------------------------------------------------- front ends
@@ -586,7 +604,7 @@ def _start(d: _Data, lower: float) -> float:
 
 
 def _finish(problem: HinfProblem, gamma: float, cert: Certificate, res: BisectionResult | None,
-            lower: float, frozen: np.ndarray, t0: float) -> HinfResult:
+            lower: float, frozen: np.ndarray, t0: float) -> HinfDesign:
     feasible = np.isfinite(gamma)
     K = None if cert.K is None else np.asarray(cert.K)
     X = None
@@ -599,7 +617,7 @@ def _finish(problem: HinfProblem, gamma: float, cert: Certificate, res: Bisectio
         P.setflags(write=False)
     g_lower = res.lower if res is not None else lower
     proved = res.other_proved if res is not None else True
-    return HinfResult(
+    return HinfDesign(
         gamma=float(gamma), gamma_lower=float(g_lower), lower_proved=bool(proved),
         status="feasible" if feasible else cert.status, certificate=cert,
         K=K if (feasible or problem.K is not None) else None, X=X, P=P,
@@ -609,6 +627,7 @@ def _finish(problem: HinfProblem, gamma: float, cert: Certificate, res: Bisectio
     )
 
 
+@front_end
 def hinf_analysis(
     model: TSModel,
     K: Any,
@@ -624,7 +643,7 @@ def hinf_analysis(
     max_solves: int = 30,
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> HinfResult:
+) -> HinfDesign:
     """Certified L2 gain of the PDC closed loop with given gains (bounded real lemma).
 
     Conditions (module docstring): a common ``X ≻ 0`` with ``Σ w Υ_ij ≺ 0`` for every
@@ -661,7 +680,7 @@ def hinf_analysis(
 
     Returns
     -------
-    HinfResult
+    HinfDesign
 
     Examples
     --------
@@ -691,6 +710,7 @@ def hinf_analysis(
     return _finish(problem, g, cert, res, lower, frozen, t0)
 
 
+@front_end
 def hinf_synthesis(
     model: TSModel,
     *,
@@ -707,7 +727,7 @@ def hinf_synthesis(
     m_bound: float | None = None,
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> HinfResult:
+) -> HinfDesign:
     """PDC gains ``K_j = M_j X⁻¹`` minimizing the certified L2 gain γ (bounded real lemma).
 
     Conditions: ``X ≻ 0`` and ``Σ w Υ_ij ≺ 0`` per relaxation combination with ``Υ_ij`` the
@@ -747,7 +767,7 @@ def hinf_synthesis(
 
     Returns
     -------
-    HinfResult
+    HinfDesign
 
     Examples
     --------
@@ -781,3 +801,6 @@ def hinf_synthesis(
     else:
         frozen = np.full(1, np.nan)
     return _finish(problem, g, cert, res, lower, frozen, t0)
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"HinfResult": ("HinfDesign", HinfDesign)})

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ..._validation import as_finite_array
 from ...errors import InvalidInputError, UnstabilizableError
 from ...regions import Disk
@@ -34,16 +35,17 @@ from ..blocks.combine import pdc_conditions
 from ..blocks.relaxations import get_relaxation
 from ..engine.bisect import bisect_certified
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.results import bracket_status
 from .verify import verify_pdc
 
-__all__ = ["LQRVerifyResult", "lqr_then_verify"]
+__all__ = ["LQRVerifyDesign", "lqr_then_verify"]
 
 
 @dataclass(frozen=True, repr=False)
-class LQRVerifyResult(CertificateFields):
+class LQRVerifyDesign(CertificateFields):
     """Result of [`lqr_then_verify`][tstoolbox.lqr_then_verify].
 
     Attributes
@@ -109,7 +111,7 @@ class LQRVerifyResult(CertificateFields):
         """``P = X⁻¹`` (``certificate.P``; None unless feasible)."""
         return self.certificate.P
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """Plain-language verdict."""
         r = self.K.shape[0]
         lines = [
@@ -136,13 +138,13 @@ class LQRVerifyResult(CertificateFields):
             )
         if self.bracket_note:
             lines.append(self.bracket_note)
-        return "\n".join(lines)
+        return lines
 
-    def __repr__(self) -> str:
+    def _repr_body(self) -> str:
         return (
-            f"LQRVerifyResult(status={self.status!r}, radius={self.radius:g}, "
+            f"status={self.status!r}, radius={self.radius:g}, "
             f"min_radius={self.min_radius:.6f}, asymptotically_stable={self.asymptotically_stable}"
-            f"{'' if self.asymptotically_stable else ' (radius >= 1 certifies NO asymptotic stability)'})"
+            f"{'' if self.asymptotically_stable else ' (radius >= 1 certifies NO asymptotic stability)'}"
         )
 
 
@@ -209,6 +211,7 @@ def _check_disk(X: np.ndarray, mats: list[tuple[np.ndarray, float]], rho: float,
     return bool(np.all(lam <= -margin * sc)) and np.linalg.eigvalsh(X)[0] > margin * np.abs(X).max()
 
 
+@front_end
 def lqr_then_verify(
     model: TSModel,
     Q: Any,
@@ -220,7 +223,7 @@ def lqr_then_verify(
     relaxation: Any = "tanaka-wang",
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> LQRVerifyResult:
+) -> LQRVerifyDesign:
     """Discrete LQR at each vertex, then [`verify_pdc`][tstoolbox.verify_pdc] on
     ``Disk(0, 1 + delta_r)``.
 
@@ -287,7 +290,7 @@ def lqr_then_verify(
     stable = bool(np.isfinite(hi) and hi < 1.0)
     for a in (K, Kd, S, poles):
         a.setflags(write=False)
-    return LQRVerifyResult(
+    return LQRVerifyDesign(
         K=K, K_dlqr=Kd, S=S, vertex_poles=poles, certificate=cert, status=cert.status,
         radius=radius, min_radius=min_radius, min_radius_lower=float(lo), radius_tol=radius_tol,
         min_radius_certificate=best, asymptotically_stable=stable, n_solves=n_solves,
@@ -412,3 +415,6 @@ def _min_radius(model: TSModel, K: np.ndarray, relax: Any, so: SolveOptions, cer
     if hi - lo > radius_tol:
         note = f"Bracket not closed to {radius_tol:g} within max_solves={max_solves}. {note}"
     return lo, hi, best, n_solves, note
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign)})

@@ -3,42 +3,42 @@
 For a discrete TS model ``x⁺ = A(h) x + B(h) u`` (``A(h) = Σ h_i A_i``) the law and the
 Lyapunov function depend on the memberships:
 
-    u = F(h) G(h)⁻¹ x,    V(x) = xᵀ P(h)⁻¹ x,    F(h) = Σ h_i F_i, G(h) = Σ h_i G_i, P(h) = Σ h_i P_i.
+    u = F(h) G(h)⁻¹ x,    V(x) = xᵀ X(h)⁻¹ x,    F(h) = Σ h_i F_i, G(h) = Σ h_i G_i, X(h) = Σ h_i X_i.
 
 Derivation (h⁺ = the memberships at the next sample, arbitrary). With ``v = G(h)⁻¹ x`` the closed
 loop is ``x⁺ = S(h) v``, ``S(h) = A(h) G(h) + B(h) F(h)``, so
 
-    V(x⁺) − V(x) = vᵀ (S ᵀ P(h⁺)⁻¹ S − Gᵀ P(h)⁻¹ G) v.
+    V(x⁺) − V(x) = vᵀ (S ᵀ X(h⁺)⁻¹ S − Gᵀ X(h)⁻¹ G) v.
 
-Because ``(G − P)ᵀ P⁻¹ (G − P) ⪰ 0``, ``Gᵀ P⁻¹ G ⪰ G + Gᵀ − P``; a Schur complement then gives
+Because ``(G − X)ᵀ X⁻¹ (G − X) ⪰ 0``, ``Gᵀ X⁻¹ G ⪰ G + Gᵀ − X``; a Schur complement then gives
 the sufficient condition, affine in the decision matrices,
 
-    [[P(h) − G(h) − G(h)ᵀ, S(h)ᵀ], [S(h), −P(h⁺)]] ≺ 0        (⇒ V(x⁺) < V(x), x ≠ 0).
+    [[X(h) − G(h) − G(h)ᵀ, S(h)ᵀ], [S(h), −X(h⁺)]] ≺ 0        (⇒ V(x⁺) < V(x), x ≠ 0).
 
-(It also makes ``G + Gᵀ ≻ P ≻ 0``, so ``G(h)`` is invertible and the law well defined.) Since
-``Σ h_i = 1``, ``P(h) = Σ_i Σ_j h_i h_j P_j`` and the matrix is the triple sum
+(It also makes ``G + Gᵀ ≻ X ≻ 0``, so ``G(h)`` is invertible and the law well defined.) Since
+``Σ h_i = 1``, ``X(h) = Σ_i Σ_j h_i h_j X_j`` and the matrix is the triple sum
 ``Σ_k h⁺_k Σ_i Σ_j h_i h_j Υ_ijk`` with
 
-    Υ_ijk = [[P_j − G_j − G_jᵀ, (A_i G_j + B_i F_j)ᵀ], [A_i G_j + B_i F_j, −P_k]].
+    Υ_ijk = [[X_j − G_j − G_jᵀ, (A_i G_j + B_i F_j)ᵀ], [A_i G_j + B_i F_j, −X_k]].
 
 It is affine in ``h⁺``, so it holds for every ``h⁺`` iff it holds at every vertex ``h⁺ = e_k``:
 one double sum per ``k``, without loss. Each double sum is then relaxed by any PDC relaxation
-(unrelaxed ``Υ_ijk ≺ 0``; Tanaka–Wang ``Υ_iik ≺ 0``, ``Υ_ijk + Υ_jik ≺ 0``; Tuan; Pólya;
+(unrelaxed ``Υ_ijk ≺ 0``; Tanaka–Wang ``Υ_iik ≺ 0``, ``Υ_ijk + Υ_jik ≺ 0``; Tuan; Xólya;
 Liu–Zhang with slack matrices of its own for each ``k``). Unlike the PDC case, no pair is
 implied when ``B_i = B_j``: ``A_i G_j`` couples both indices.
 
-Quadratic PDC is the special case ``P_j = G_j = X``, ``F_j = K_j X`` (the (1,1) block becomes
+Quadratic PDC is the special case ``X_j = G_j = X`` (one matrix ``X``), ``F_j = K_j X`` (the (1,1) block becomes
 ``−X``) of the *same* conditions. The PDC design drops implied pairs (all of them with a common
 B: its r diagonal conditions are exact), this one cannot; so it finds whatever the PDC design
-finds with Tanaka–Wang, Tuan, Pólya or Liu–Zhang (whose pair conditions the diagonal ones then
+finds with Tanaka–Wang, Tuan, Xólya or Liu–Zhang (whose pair conditions the diagonal ones then
 imply), but not with ``relaxation="none"``: ``a = ±1.5``, ``b = 1`` (``dt = 1``) is PDC-feasible
 and infeasible here with a checked Farkas certificate (the cross loop ``a_1 + b k_2 = 3``).
 
 Disk regions and decay. For a disk ``|z − c| < ρ`` replace ``S`` by ``S − c G`` and scale the
-blocks, ``Υ_ijk = [[ρ (P_j − G_j − G_jᵀ), S_ijᵀ], [S_ij, −ρ P_k]]`` with
-``S_ij = (A_i − cI) G_j + B_i F_j``, i.e. ``(A_cl − cI)ᵀ P(h⁺)⁻¹ (A_cl − cI) ≺ ρ² P(h)⁻¹``.
+blocks, ``Υ_ijk = [[ρ (X_j − G_j − G_jᵀ), S_ijᵀ], [S_ij, −ρ X_k]]`` with
+``S_ij = (A_i − cI) G_j + B_i F_j``, i.e. ``(A_cl − cI)ᵀ X(h⁺)⁻¹ (A_cl − cI) ≺ ρ² X(h)⁻¹``.
 For ``c = 0`` this is a certified decay ``V(x_{t+1}) < ρ² V(x_t)`` for every membership
-sequence, so ``‖x_t‖ ≤ √κ ρᵗ ‖x_0‖`` with ``κ = max_k λ_max(P_k) / min_k λ_min(P_k)``;
+sequence, so ``‖x_t‖ ≤ √κ ρᵗ ‖x_0‖`` with ``κ = max_k λ_max(X_k) / min_k λ_min(X_k)``;
 ``decay_rate=α`` means ``ρ = exp(−α dt)``. For ``c ≠ 0`` it places the eigenvalues of every
 *frozen* closed loop ``A_cl(h)`` in the disk (a time-varying ``h`` has no poles to place).
 """
@@ -46,6 +46,7 @@ sequence, so ``‖x_t‖ ≤ √κ ρᵗ ‖x_0‖`` with ``κ = max_k λ_max(P_
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -59,6 +60,7 @@ from ..blocks.bounds import default_bound, norm_bound
 from ..blocks.membership_law import MembershipLaw
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, solve_problem
@@ -78,11 +80,11 @@ def _disks(region: Region) -> tuple[Disk, ...]:
 
 
 class NonQuadraticSynthesis(Problem):
-    """The theorem: variables ``P_k, G_k, F_k`` and the LMIs ``Σ w Υ_ijk ≺ 0`` (module docstring).
+    """The theorem: variables ``X_k, G_k, F_k`` and the LMIs ``Σ w Υ_ijk ≺ 0`` (module docstring).
 
-    A pipeline problem: `build` declares ``P_k``, ``G_k`` with the law of ``X``
+    A pipeline problem: `build` declares ``X_k``, ``G_k`` with the law of ``X``
     (``("T", "T")``) and ``F_k`` with the law of ``M`` (``("S", "T")``) and adds the LMIs
-    from the data only; `read_back` returns ``F``, ``G``, ``P``.
+    from the data only; `read_back` returns ``F``, ``G``, ``X``.
 
     Units (issue 9). Input units ``u = S ũ``: ``B → B S``, ``F_k = S F̃_k T``, every
     ``Υ_ijk`` the same matrix; the bound ``‖F_k‖ ≤ f_bound`` is imposed on the original
@@ -125,15 +127,15 @@ class NonQuadraticSynthesis(Problem):
         return self._data
 
     def build(self, prog: LMIProgram, d: StateData) -> None:
-        """Declare ``P_k``, ``G_k``, ``F_k`` and add every LMI for the data ``d``."""
+        """Declare ``X_k``, ``G_k``, ``F_k`` and add every LMI for the data ``d``."""
         A, B = d.A, d.B
         r, n, m = A.shape[0], A.shape[1], B.shape[2]
-        P = [prog.symmetric(f"P{k}", n, scale=("T", "T")) for k in range(r)]
+        X = [prog.symmetric(f"X{k}", n, scale=("T", "T")) for k in range(r)]
         G = [prog.full(f"G{k}", n, n, scale=("T", "T")) for k in range(r)]
         F = [prog.full(f"F{k}", m, n, scale=("S", "T")) for k in range(r)]
         I = np.eye(n)
         for k in range(r):
-            prog.add(f"P{k} > 0", -P[k], "strict", f"P_{k} ≻ 0")
+            prog.add(f"X{k} > 0", -X[k], "strict", f"X_{k} ≻ 0")
         for disk in self.disks:
             c, rho = disk.center, disk.radius
             # k-independent parts of Σ w Υ_ijk: the (1,1) block and S = Σ w ((A_i − cI) G_j + B_i F_j)
@@ -142,36 +144,36 @@ class NonQuadraticSynthesis(Problem):
                 top: Aff = Aff(np.zeros((n, n)))
                 S: Aff = Aff(np.zeros((n, n)))
                 for i, j, w in combo.weights:
-                    top = top + w * (P[j] - G[j] - G[j].T)
+                    top = top + w * (X[j] - G[j] - G[j].T)
                     S = S + w * ((A[i] - c * I) @ G[j] + B[i] @ F[j])
                 parts.append((combo, combo.total, top, S))
             for k in range(r):
-                terms = [(combo, bmat([[rho * top, S.T], [S, (-rho * W) * P[k]]]))
+                terms = [(combo, bmat([[rho * top, S.T], [S, (-rho * W) * X[k]]]))
                          for combo, W, top, S in parts]
                 self.relaxation.add_lmis(
                     prog, terms, tag=f"{disk!r} k={k}",
-                    formula=f"  with Υ_ijk = [[ρ(P_j − G_j − G_jᵀ), (·)ᵀ], [(A_i − cI)G_j + "
-                    f"B_i F_j, −ρ P_{k}]], c = {c:g}, ρ = {rho:g}")
+                    formula=f"  with Υ_ijk = [[ρ(X_j − G_j − G_jᵀ), (·)ᵀ], [(A_i − cI)G_j + "
+                    f"B_i F_j, −ρ X_{k}]], c = {c:g}, ρ = {rho:g}")
         # homogeneous conditions: normalize, and bound G and F (well-posedness only: these bound
         # the cone of solutions and are no part of the theorem, so they are "normalization"
         # LMIs, which the certificate does not judge)
         w = self.f_weight * d.input_scale  # on the original F_k = S F̃_k
         for k in range(r):
-            prog.add(f"normalization P{k} <= I", P[k] - I, "normalization", f"P_{k} ⪯ I")
+            prog.add(f"normalization X{k} <= I", X[k] - I, "normalization", f"X_{k} ⪯ I")
             prog.add(f"G bound G{k}", -bmat([[self.g_bound * I, G[k]], [G[k].T, self.g_bound * I]]),
                      "normalization", "‖G_k‖₂ ≤ g_bound")
             prog.add(f"F bound F{k}", -norm_bound(F[k], self.f_bound, w, I),
                      "normalization", "‖F_k‖₂ ≤ f_bound")
-            prog.initial[f"P{k}"] = 0.5 * I
+            prog.initial[f"X{k}"] = 0.5 * I
             prog.initial[f"G{k}"] = 0.5 * I
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
-        """``{"P": (r, n, n), "G": (r, n, n), "F": (r, m, n)}``."""
+        """``{"X": (r, n, n), "G": (r, n, n), "F": (r, m, n)}``."""
         r = d.r
-        P = np.stack([values[f"P{k}"] for k in range(r)])
+        X = np.stack([values[f"X{k}"] for k in range(r)])
         G = np.stack([values[f"G{k}"] for k in range(r)])
         F = np.stack([values[f"F{k}"] for k in range(r)])
-        return {"P": P, "G": G, "F": F}
+        return {"X": X, "G": G, "F": F}
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
         # from what the user receives (slack matrices as received)
@@ -181,14 +183,14 @@ class NonQuadraticSynthesis(Problem):
         return out
 
     def lyapunov(self, values: Any) -> tuple[Any, Any]:
-        return None, None  # V = xᵀ P(h)⁻¹ x: no single X
+        return None, None  # V = xᵀ X(h)⁻¹ x: no single Lyapunov matrix
 
     def description(self) -> str:
         return (
-            f"Non-PDC law u = F(h)G(h)⁻¹x with V = xᵀP(h)⁻¹x (Guerra & Vermeiren, Automatica 40, "
+            f"Non-PDC law u = F(h)G(h)⁻¹x with V = xᵀX(h)⁻¹x (Guerra & Vermeiren, Automatica 40, "
             f"2004) on {self.region!r}: for each next-step vertex k, ΣΣ h_i h_j Υ_ijk ≺ 0 with "
             f"{self.conditions} conditions ({self.relaxation.reference}), "
-            "Υ_ijk = [[ρ(P_j − G_j − G_jᵀ), (·)ᵀ], [(A_i − cI)G_j + B_i F_j, −ρP_k]]; P_k ⪯ I "
+            "Υ_ijk = [[ρ(X_j − G_j − G_jᵀ), (·)ᵀ], [(A_i − cI)G_j + B_i F_j, −ρX_k]]; X_k ⪯ I "
             "(homogeneous), ‖G_k‖ ≤ g_bound, ‖F_k‖ ≤ f_bound. The guarantee holds while the "
             "premises stay inside their bounds"
         )
@@ -208,51 +210,53 @@ class NonQuadraticDesign(MembershipLaw, CertificateFields):
     F : array (r, m, n) or None
         ``F_i`` of ``u = F(h) G(h)⁻¹ x``; None unless feasible.
     G : array (r, n, n) or None
-    P : array (r, n, n) or None
-        ``V(x) = xᵀ P(h)⁻¹ x``.
+    X : array (r, n, n) or None
+        The vertex matrices of the *inverse* Lyapunov matrix: ``V(x) = xᵀ X(h)⁻¹ x``,
+        ``X(h) = Σ h_i X_i`` (the Lyapunov matrix is ``P(h) = X(h)⁻¹``, `lyapunov_matrix`).
+        Was ``P`` (deprecated alias, kept for one release with its old meaning).
     status : str
         ``certificate.status``.
     certificate : Certificate
         The checked certificate (decision matrices ``P0``…, ``G0``…, ``F0``…).
     region : Region
     relaxation : str
-    rate : float or None
+    radius : float or None
         For a region that is a disk about 0 (or contains one as a part): its radius ``ρ``,
         the certified decay ``V(x⁺) < ρ² V(x)`` for all membership sequences.
     """
 
     F: np.ndarray | None
     G: np.ndarray | None
-    P: np.ndarray | None
+    X: np.ndarray | None
     status: str
     certificate: Certificate
     region: Region
     relaxation: str
-    rate: float | None
+    radius: float | None
 
     @classmethod
     def from_solution(cls, sol: Solution, problem: NonQuadraticSynthesis) -> NonQuadraticDesign:
         """The design from a pipeline [Solution][tstoolbox.lmi.engine.pipeline.Solution]."""
         cert = sol.certificate
-        out: dict[str, np.ndarray | None] = {"F": None, "G": None, "P": None}
+        out: dict[str, np.ndarray | None] = {"F": None, "G": None, "X": None}
         if cert.status == "feasible":
             for k in out:
                 v = np.array(sol.outputs[k])
                 v.setflags(write=False)
                 out[k] = v
         rates = [d.radius for d in problem.disks if d.center == 0.0]
-        return cls(F=out["F"], G=out["G"], P=out["P"], status=cert.status, certificate=cert,
+        return cls(F=out["F"], G=out["G"], X=out["X"], status=cert.status, certificate=cert,
                    region=problem.region, relaxation=problem.relaxation.name,
-                   rate=min(rates) if rates else None)
+                   radius=min(rates) if rates else None)
 
     def _matrices(self) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray | None]:
-        return self.F, self.G, self.P
+        return self.F, self.G, self.X
 
     def gain(self, h: Any) -> np.ndarray:
         """The gain ``K(h) = F(h) G(h)⁻¹``: (m, n) for h (r,), (N, m, n) for h (N, r).
 
         ``control(x, h)`` (also ``design(x, h)``) is ``u = K(h) x`` and ``lyapunov(x, h)`` is
-        ``V(x) = xᵀ P(h)⁻¹ x``, vectorized the same way.
+        ``V(x) = xᵀ X(h)⁻¹ x``, vectorized the same way.
 
         Examples
         --------
@@ -266,17 +270,33 @@ class NonQuadraticDesign(MembershipLaw, CertificateFields):
         """
         return MembershipLaw.gain(self, h)
 
-    def summary(self) -> str:
-        """The certificate's summary (see ``Certificate.summary``)."""
-        return self.certificate.summary()
+    @property
+    def P(self) -> np.ndarray | None:
+        """Deprecated: the *inverse* Lyapunov matrices, now ``X`` (``V = xᵀ X(h)⁻¹ x``)."""
+        warnings.warn("NonQuadraticDesign.P is deprecated: it is the inverse Lyapunov matrix "
+                      "X(h) (V = xᵀ X(h)⁻¹ x), now named X; the Lyapunov matrix is "
+                      "lyapunov_matrix(h) = X(h)⁻¹.", DeprecationWarning, stacklevel=2)
+        return self.X
 
-    def __repr__(self) -> str:
-        return (
-            f"NonQuadraticDesign(status={self.status!r}, relaxation={self.relaxation!r}, "
-            f"region={self.region!r}, n_lmis={len(self.certificate.lmis)})"
-        )
+    @property
+    def rate(self) -> float | None:
+        """Deprecated: the disk radius ρ, now ``radius``."""
+        warnings.warn("NonQuadraticDesign.rate is deprecated: it is a disk radius, now named "
+                      "radius.", DeprecationWarning, stacklevel=2)
+        return self.radius
+
+    def _repr_body(self) -> str:
+        return (f"status={self.status!r}, relaxation={self.relaxation!r}, "
+                f"region={self.region!r}, n_lmis={len(self.certificate.lmis)}")
+
+    def _gain_terms(self) -> list[tuple[str, np.ndarray, np.ndarray | None]]:
+        if self.F is None or self.G is None:
+            return []
+        return [("K", np.stack([np.linalg.solve(G.T, F.T).T for F, G in zip(self.F, self.G,
+                                                                         strict=True)]), None)]
 
 
+@front_end
 def nonquadratic_synthesis(
     model: TSModel,
     region: Region | None = None,
@@ -288,16 +308,16 @@ def nonquadratic_synthesis(
     options: SolveOptions | None = None,
     **solve_options: Any,
 ) -> NonQuadraticDesign:
-    """Non-PDC law ``u = F(h) G(h)⁻¹ x`` with the fuzzy Lyapunov function ``xᵀ P(h)⁻¹ x``.
+    """Non-PDC law ``u = F(h) G(h)⁻¹ x`` with the fuzzy Lyapunov function ``xᵀ X(h)⁻¹ x``.
 
     Guerra & Vermeiren (Automatica 40(5):823-829, 2004), Theorem 2-type conditions, derived in
     the module docstring: for every next-step vertex ``k`` (the next memberships are arbitrary)
 
         Σ_i Σ_j h_i h_j Υ_ijk ≺ 0,
-        Υ_ijk = [[ρ(P_j − G_j − G_jᵀ), (·)ᵀ], [(A_i − cI) G_j + B_i F_j, −ρ P_k]],
+        Υ_ijk = [[ρ(X_j − G_j − G_jᵀ), (·)ᵀ], [(A_i − cI) G_j + B_i F_j, −ρ X_k]],
 
     relaxed over ``(i, j)`` for each ``k`` by ``relaxation``. Contains quadratic PDC
-    (``P_j = G_j = X``) with the same relaxation, except ``relaxation="none"`` with implied pairs
+    (``X_j = G_j = X``) with the same relaxation, except ``relaxation="none"`` with implied pairs
     (a common B), which PDC drops and this design cannot (see the module docstring).
 
     Parameters
@@ -313,7 +333,7 @@ def nonquadratic_synthesis(
     f_bound, g_bound : float, optional
         Bounds on ``‖F_k‖₂`` (default ``1e3 · max(1, ‖A‖/‖B‖)`` in the model's canonical input
         units) and ``‖G_k‖₂`` (1e3), with
-        ``P_k ⪯ I``: the conditions are homogeneous, these keep the variables bounded.
+        ``X_k ⪯ I``: the conditions are homogeneous, these keep the variables bounded.
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields (``backend``, ``solver``,
@@ -330,7 +350,7 @@ def nonquadratic_synthesis(
     >>> A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
     >>> B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
     >>> d = nonquadratic_synthesis(TSModel.from_vertices(A, B, dt=0.1), decay_rate=0.5)
-    >>> d.status, d.F.shape, d.G.shape, d.P.shape
+    >>> d.status, d.F.shape, d.G.shape, d.X.shape
     ('feasible', (2, 1, 2), (2, 2, 2), (2, 2, 2))
     >>> float(d.control([1.0, 0.0], [0.5, 0.5])[0]) < 0
     True

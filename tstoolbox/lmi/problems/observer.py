@@ -55,6 +55,7 @@ from ..blocks.combine import add_relaxed, as_vertex_stack, combos_for
 from ..blocks.conditions import region_lmi
 from ..blocks.relaxations import get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
@@ -125,7 +126,7 @@ class ObserverDesign(CertificateFields):
         ev = np.linalg.eigvalsh(self.P)
         return float(ev[-1] / ev[0])
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """Verdict, certified error decay and where it holds.
 
         Examples
@@ -146,11 +147,14 @@ class ObserverDesign(CertificateFields):
                     "conditions; premises must be measured)")
         else:
             head = f"observer_synthesis: {self.status.upper()} (region {self.region!r})"
-        return "\n".join([head, self.where, self.certificate.summary()])
+        return [head, self.where, self.certificate.summary()]
 
-    def __repr__(self) -> str:
-        return (f"ObserverDesign(status={self.status!r}, region={self.region!r}, "
-                f"decay_rate={self.decay_rate:g}, conditions={self.conditions!r})")
+    def _repr_body(self) -> str:
+        return (f"status={self.status!r}, region={self.region!r}, "
+                f"decay_rate={self.decay_rate:g}, conditions={self.conditions!r}")
+
+    def _gain_terms(self) -> list[tuple[str, np.ndarray, np.ndarray | None]]:
+        return [] if self.L is None else [("L", self.L, self.C)]
 
 
 def _region(model: TSModel, region: Any, decay_rate: Any) -> tuple[Region, str]:
@@ -164,6 +168,7 @@ def _region(model: TSModel, region: Any, decay_rate: Any) -> tuple[Region, str]:
     return stabilizing_region(reg, model.is_discrete)
 
 
+@front_end
 def observer_synthesis(
     model: TSModel,
     C: Any = None,

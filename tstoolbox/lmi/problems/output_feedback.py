@@ -14,6 +14,7 @@ from ...errors import InvalidInputError
 from ...regions import Region, as_region, stabilizing_region
 from ...tsmodel import TSModel
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.results import validity_note
@@ -80,23 +81,32 @@ class OutputFeedbackDesign(CertificateFields):
     joint_region: Region
     where: str
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """The three verdicts (controller, observer, joint loop) and where they hold."""
-        return "\n".join([
+        return [
             f"output_feedback_synthesis: {self.status.upper()} — joint loop (x, e) certified "
             f"on {self.joint_region!r} by one quadratic Lyapunov function "
             f"(controller {self.controller.status}, observer {self.observer.status}; separation "
             "for measured premises, Ma, Sun & He 1998)",
             self.where,
             self.certificate.summary(),
-        ])
+        ]
 
-    def __repr__(self) -> str:
-        return (f"OutputFeedbackDesign(status={self.status!r}, controller="
+    def _repr_body(self) -> str:
+        return (f"status={self.status!r}, controller="
                 f"{self.controller.status!r}, observer={self.observer.status!r}, "
-                f"joint_region={self.joint_region!r})")
+                f"joint_region={self.joint_region!r}")
+
+    def _gain_terms(self) -> list[tuple[str, np.ndarray, np.ndarray | None]]:
+        out: list[tuple[str, np.ndarray, np.ndarray | None]] = []
+        if self.K is not None:
+            out.append(("K", self.K, None))
+        if self.L is not None:
+            out.append(("L", self.L, self.observer.C))
+        return out
 
 
+@front_end
 def output_feedback_synthesis(
     model: TSModel,
     C: Any = None,

@@ -71,6 +71,7 @@ from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_model, x0_validity_guard
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, solve_problem
@@ -127,7 +128,7 @@ class PDCDesign(CertificateFields):
         """The conditions used (``certificate.conditions``)."""
         return self.certificate.conditions
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """Human-readable lines: the certificate's summary and the largest gain norm.
 
         Examples
@@ -143,14 +144,14 @@ class PDCDesign(CertificateFields):
         lines = [self.certificate.summary()]
         if self.K is not None and self.gain_norms is not None:
             lines.append(f"gain norms ‖K_i‖: max {self.gain_norms.max():.4g}")
-        return "\n".join(lines)
+        return lines
 
-    def __repr__(self) -> str:
+    def _repr_body(self) -> str:
         kn = "" if self.gain_norms is None else f", max_gain_norm={self.gain_norms.max():.4g}"
         return (
-            f"PDCDesign(status={self.status!r}, relaxation={self.relaxation!r}, "
+            f"status={self.status!r}, relaxation={self.relaxation!r}, "
             f"conditions={self.conditions!r}, region={self.region!r}, "
-            f"n_lmis={len(self.certificate.lmis)}{kn})"
+            f"n_lmis={len(self.certificate.lmis)}{kn}"
         )
 
     @classmethod
@@ -405,6 +406,7 @@ class PDCSynthesis(Problem):
         return {"relaxation": self.relaxation.name, "n_duplicates": self._dropped}
 
 
+@front_end
 def pdc_synthesis(
     model: TSModel,
     region: Region | None = None,

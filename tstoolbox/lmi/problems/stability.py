@@ -22,6 +22,7 @@ from ...tsmodel import TSModel
 from ..blocks.conditions import add_combination_lmis, lyapunov_variable
 from ..blocks.relaxations import diagonal
 from ..engine.certificate import Certificate
+from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
@@ -73,6 +74,7 @@ class QuadraticStability(Problem):
         return lyapunov_hint(d.A[0], d.is_discrete)
 
 
+@front_end
 def quadratic_stability(
     model: TSModel,
     region: Region | None = None,

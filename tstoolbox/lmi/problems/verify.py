@@ -24,6 +24,7 @@ from ..blocks.combine import pdc_conditions
 from ..blocks.conditions import add_combination_lmis, lyapunov_variable
 from ..blocks.relaxations import get_relaxation
 from ..engine.certificate import Certificate
+from ..engine.design import front_end
 from ..engine.inputs import check_gains, check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
@@ -88,6 +89,7 @@ class VerifyPDC(Problem):
         return lyapunov_hint(d.A[0] + d.B[0] @ d["K"][0], d.is_discrete)
 
 
+@front_end
 def verify_pdc(
     model: TSModel,
     K: Any,

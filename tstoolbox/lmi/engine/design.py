@@ -1,0 +1,356 @@
+"""One result type (issue 21 item 3): the [Design][tstoolbox.lmi.engine.design.Design] base of every
+front end's result, and the fragility checks that are part of its verdict (issue 27 item 1).
+
+Every result of a front end (a [PDCDesign][tstoolbox.PDCDesign], an
+[HinfDesign][tstoolbox.HinfDesign], a [Certificate][tstoolbox.Certificate] of
+[quadratic_stability][tstoolbox.quadratic_stability], …) is a frozen dataclass deriving from
+``Design``, and so has
+
+- ``summary()``: its own lines, then the fragility warnings under their own heading;
+- a readable ``repr`` (the class name and its headline fields);
+- ``to_dict()`` / ``from_dict()``: the fields as a tree of plain values and arrays (the tree of
+  the file format of docs/saving.md, with the arrays in place), and back;
+- ``save(path)`` (read back with [tstoolbox.load][tstoolbox.load]) and pickling;
+- ``warnings``: why the result, although certified, may be unusable — see
+  [fragility][tstoolbox.lmi.engine.design.fragility] and docs/verdicts.md, "Fragile results".
+  A front end issues them once, as a [FragileDesignWarning][tstoolbox.FragileDesignWarning].
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import dataclasses
+import functools
+import inspect
+import math
+import os
+import warnings as _warnings
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+
+from ..._pickling import ResultPickling
+from ...errors import FragileDesignWarning, InvalidInputError
+from ...saving import decode_tree, encode_tree
+from ...saving import save as save_result
+
+__all__ = [
+    "FRAGILE_CONDITION", "FRAGILE_GAIN", "FRAGILE_MARGIN", "Design", "fragility", "front_end",
+    "gain_scale", "quiet"
+]
+
+#: ``max_i ‖K_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` above this: the gains are large against the model's scale
+FRAGILE_GAIN = 1e4
+#: a relative certificate margin below this: the certificate holds by a hair
+FRAGILE_MARGIN = 1e-5
+#: ``κ(X)`` (= ``κ(P)``) above this: the Lyapunov matrix is nearly singular
+FRAGILE_CONDITION = 1e8
+
+_T = TypeVar("_T", bound=Callable[..., Any])
+_DEPTH: contextvars.ContextVar[int] = contextvars.ContextVar("tstoolbox_front_end_depth",
+                                                             default=0)
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, np.ndarray):
+        return f"array{value.shape}"
+    return repr(value)
+
+
+@dataclass(frozen=True, repr=False)
+class Design(ResultPickling):
+    """Base of every front end's result (a frozen dataclass).
+
+    Attributes
+    ----------
+    warnings : tuple of str
+        Why this result, although its verdict is checked, may be unusable (gains far larger
+        than the model's own scale, a certificate that holds by a hair, a nearly singular
+        Lyapunov matrix, a bracket end not proved, a certificate without a known state region);
+        each names the option that addresses it. Empty when nothing is fragile. Shown by
+        ``summary()`` under "Warnings" and issued once as
+        [FragileDesignWarning][tstoolbox.FragileDesignWarning] by the front end.
+    """
+
+    warnings: tuple[str, ...] = field(default=(), kw_only=True)
+
+    #: the fields shown by the default ``repr``
+    _repr_fields: ClassVar[tuple[str, ...]] = ("status",)
+
+    # ------------------------------------------------------------------ text
+    def _summary_lines(self) -> list[str]:
+        """The result's own lines of ``summary()`` (default: its certificate's)."""
+        cert = getattr(self, "certificate", None)
+        return [] if cert is None else [cert.summary()]
+
+    def summary(self) -> str:
+        """Human-readable lines: the verdict and its numbers, then the warnings, if any."""
+        lines = self._summary_lines()
+        if self.warnings:
+            lines.append("Warnings (fragile result; docs/verdicts.md, \"Fragile results\"):")
+            lines.extend(f"  - {w}" for w in self.warnings)
+        return "\n".join(lines)
+
+    def _repr_body(self) -> str:
+        return ", ".join(f"{k}={_fmt(getattr(self, k))}" for k in self._repr_fields)
+
+    def __repr__(self) -> str:
+        more = f", warnings={len(self.warnings)}" if self.warnings else ""
+        return f"{type(self).__name__}({self._repr_body()}{more})"
+
+    # ------------------------------------------------------------------ data
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as a tree of plain values: JSON types, numpy arrays (as they are) and the
+        tagged nodes of docs/saving.md for tuples, mappings and tstoolbox objects.
+
+        ``type(self).from_dict(d)`` gives the result back (equal arrays, ``repr``, ``summary()``).
+
+        Examples
+        --------
+        >>> import tstoolbox as ts
+        >>> d = ts.pdc_synthesis(ts.TSModel.from_vertices([[[1.0]], [[1.2]]], [[1.0]], dt=0.1))
+        >>> tree = d.to_dict()
+        >>> tree["status"], type(tree["K"]).__name__
+        ('feasible', 'ndarray')
+        >>> ts.PDCDesign.from_dict(tree).summary() == d.summary()
+        True
+        """
+        return {f.name: encode_tree(getattr(self, f.name), None, f"{type(self).__name__}.{f.name}")
+                for f in dataclasses.fields(self)}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Any:
+        """The result of ``to_dict()`` back (no re-validation, no re-solve).
+
+        Raises
+        ------
+        InvalidInputError
+            ``data`` is not a mapping, misses a field without a default, or has unknown keys.
+        """
+        if not isinstance(data, dict):
+            raise InvalidInputError(
+                f"data must be a dict (from {cls.__name__}.to_dict()); received "
+                f"{type(data).__name__}.")
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - set(fields))
+        if unknown:
+            raise InvalidInputError(f"data has keys that are no field of {cls.__name__}: {unknown}.")
+        obj: Any = object.__new__(cls)
+        for name, f in fields.items():
+            if name in data:
+                value = decode_tree(data[name], None)
+            elif f.default is not dataclasses.MISSING:
+                value = f.default
+            elif f.default_factory is not dataclasses.MISSING:
+                value = f.default_factory()
+            else:
+                raise InvalidInputError(f"data misses the field {name!r} of {cls.__name__}.")
+            object.__setattr__(obj, name, value)
+        return obj
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write this result to one ``.npz`` file (see [tstoolbox.save][tstoolbox.save]; read
+        it back with [tstoolbox.load][tstoolbox.load])."""
+        return save_result(self, path)
+
+    # ------------------------------------------------------------------ fragility hooks
+    def _gain_terms(self) -> list[tuple[str, np.ndarray, np.ndarray | None]]:
+        """``(name, vertex gains (r, a, b), C or None)``: the gains and the matrix they multiply
+        (``L_i C_i`` with the given ``C``; None: the model's ``B``, ``B_i K_i``)."""
+        K = getattr(self, "K", None)
+        return [("K", np.asarray(K), None)] if isinstance(K, np.ndarray) and K.ndim == 3 else []
+
+    def _lyapunov_terms(self) -> list[tuple[str, np.ndarray]]:
+        """``(name, matrix (n, n) or vertex matrices (r, n, n))`` whose condition numbers matter."""
+        for name in ("X", "P"):
+            v = getattr(self, name, None)
+            if isinstance(v, np.ndarray) and v.ndim in (2, 3):
+                return [(name, v)]
+        return []
+
+    def _unproved(self) -> list[str]:
+        """Warnings about bracket ends that are not proved (bisecting results)."""
+        return []
+
+    def _margin_applies(self) -> bool:
+        """Whether the certificate's margin measures robustness. False for a certificate
+        tightened to the end of an objective's bracket (γ, a decay rate, a domain size): its
+        margin is, by construction, about the required margin (the value is pushed until it
+        just holds), and says how close the value is to this X's limit, not how robust the
+        loop is."""
+        return True
+
+    def checked(self, model: Any = None) -> Any:
+        """This result with its ``warnings`` set by [fragility][tstoolbox.lmi.engine.design.fragility]."""
+        return dataclasses.replace(self, warnings=fragility(self, model))
+
+
+def _norms(M: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(M, 2, axis=(-2, -1))
+
+
+def gain_scale(gains: np.ndarray, A: np.ndarray, other: np.ndarray) -> float:
+    """``max_i ‖G_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` (``other = B``, state feedback ``B_i K_i``) or with
+    ``‖C_i‖₂`` (``other = C``, observer ``L_i C_i``): how far the feedback moves the loop
+    against the model's own scale (dimensionless; the same in every time unit and input unit).
+
+    ``nan`` when every ``A_i`` is zero (no own scale). Vertices are paired when the counts
+    agree, else the largest norms are used.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> gain_scale(np.array([[[10.0]]]), np.array([[[-2.0]]]), np.array([[[0.5]]]))
+    2.5
+    """
+    g, a, o = _norms(np.asarray(gains)), _norms(np.asarray(A)), _norms(np.asarray(other))
+    if not np.any(a > 0):
+        return float("nan")
+    if g.shape == a.shape == o.shape:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(a > 0, g * o / np.where(a > 0, a, 1.0), np.inf * (g * o > 0))
+        return float(np.nanmax(ratio))
+    return float(g.max() * o.max() / a.max())
+
+
+def _condition(M: np.ndarray) -> float:
+    M = np.asarray(M, dtype=float)
+    mats = M if M.ndim == 3 else M[None]
+    worst = 1.0
+    for S in mats:
+        ev = np.linalg.eigvalsh(0.5 * (S + S.T))
+        if ev[0] <= 0:
+            return float("inf")
+        worst = max(worst, float(ev[-1] / ev[0]))
+    return worst
+
+
+def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
+    """Why a result, although its verdict is checked, may be unusable (docs/verdicts.md,
+    "Fragile results"). Each message names the option that addresses it.
+
+    For a *feasible* result:
+
+    - gains large against the model's own scale: ``max_i ‖K_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` (observer
+      gains: ``‖L_i‖₂ ‖C_i‖₂ / ‖A_i‖₂``) above ``FRAGILE_GAIN`` = 10⁴ → ``max_gain=``;
+    - a relative certificate margin (the solve's or the final check's, the smaller) below
+      ``FRAGILE_MARGIN`` = 10⁻⁵ → ``max_gain=`` or a region with room (e.g. ``HalfPlane(α)``);
+    - ``κ(X)`` (= ``κ(P)``) above ``FRAGILE_CONDITION`` = 10⁸ → ``x_bound=`` or a region;
+    - premises but no validity region on ``model`` (where the certificate holds in the state
+      space is not known) → a validity box (``TSModel(validity=...)``).
+
+    For any result: a bracket end that is not proved (the result's own rule, e.g. an
+    "inaccurate" solve moved it).
+
+    Parameters
+    ----------
+    design : Design
+    model : TSModel or None
+        The model the result was made on (its ``A``, ``B`` give the scale of the gains, its
+        ``validity`` says where the certificate holds); None skips those two checks.
+
+    Returns
+    -------
+    tuple of str
+    """
+    out: list[str] = []
+    status = getattr(design, "status", None)
+    if status == "feasible":
+        if model is not None:
+            for name, G, C in design._gain_terms():
+                other = np.asarray(model.B if C is None else C)
+                if other.ndim != 3:
+                    continue
+                s = gain_scale(G, model.A, other)
+                if s > FRAGILE_GAIN:
+                    prod = f"‖{name}_i‖·‖{'B' if C is None else 'C'}_i‖"
+                    out.append(
+                        f"gains large against the model's own scale: max {prod}/‖A_i‖ = "
+                        f"{s:.3g} > {FRAGILE_GAIN:.0e} (largest ‖{name}_i‖₂ = "
+                        f"{_norms(G).max():.3g}); such a controller amplifies noise and model "
+                        "error by as much — bound the gains with max_gain=.")
+        cert = getattr(design, "certificate", design)
+        margins = [float(getattr(cert, k, float("nan"))) for k in ("margin", "original_margin")]
+        margins = [m for m in margins if math.isfinite(m)]
+        if margins and min(margins) < FRAGILE_MARGIN and design._margin_applies():
+            out.append(
+                f"the certificate holds by a hair: relative margin {min(margins):.3g} < "
+                f"{FRAGILE_MARGIN:.0e} (a perturbation of the model of that relative size may "
+                "void it) — bound the gains with max_gain= or ask for a region with room "
+                "(e.g. region=HalfPlane(alpha)).")
+        for name, M in design._lyapunov_terms():
+            kappa = _condition(M)
+            if kappa > FRAGILE_CONDITION:
+                out.append(
+                    f"the Lyapunov matrix is nearly singular: κ({name}) = {kappa:.3g} > "
+                    f"{FRAGILE_CONDITION:.0e} (its level sets are needles: the guarantee is "
+                    "empty in some directions) — bound X with x_bound= or ask for a region.")
+        if model is not None and getattr(model, "premises", None) and \
+                getattr(model, "validity", None) is None:
+            out.append(
+                "the validity region is not known: the model has premises but no validity "
+                "region, so where the certificate holds in the state space is not known — "
+                "give the model a validity box (TSModel(validity=[(lo, hi), ...]) or "
+                "model.replace(validity=...)).")
+    out.extend(design._unproved())
+    return tuple(out)
+
+
+def _model_of(bound: inspect.BoundArguments) -> Any:
+    model = bound.arguments.get("model")
+    if model is None:
+        for v in bound.arguments.values():
+            m = getattr(v, "model", None)
+            if m is not None and hasattr(m, "A"):
+                return m
+    return model
+
+
+@contextlib.contextmanager
+def quiet() -> Iterator[None]:
+    """Inside it, front ends set their results' ``warnings`` but issue no
+    [FragileDesignWarning][tstoolbox.FragileDesignWarning] (for tools that call front ends as
+    probes, such as [diagnose][tstoolbox.diagnose])."""
+    token = _DEPTH.set(_DEPTH.get() + 1)
+    try:
+        yield
+    finally:
+        _DEPTH.reset(token)
+
+
+def front_end(func: _T) -> _T:
+    """Decorator of a front end that returns a [Design][tstoolbox.lmi.engine.design.Design]: sets
+    its ``warnings`` (``fragility(result, model)``, ``model`` the call's ``model`` argument)
+    and issues them once as a [FragileDesignWarning][tstoolbox.FragileDesignWarning] — only at the
+    outermost front end (a front end that calls another issues only its own)."""
+    sig = inspect.signature(func)
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        token = _DEPTH.set(_DEPTH.get() + 1)
+        try:
+            out = func(*args, **kwargs)
+        finally:
+            _DEPTH.reset(token)
+        if not isinstance(out, Design):
+            return out
+        try:
+            bound = sig.bind(*args, **kwargs)
+        except TypeError:  # pragma: no cover - the call itself succeeded
+            model = None
+        else:
+            model = _model_of(bound)
+        out = out.checked(model)
+        if out.warnings and _DEPTH.get() == 0:
+            _warnings.warn(FragileDesignWarning(
+                f"{func.__name__}: the result is fragile:\n" + "\n".join(
+                    f"  - {w}" for w in out.warnings)), stacklevel=2)
+        return out
+
+    return wrapper  # type: ignore[return-value]
