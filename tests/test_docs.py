@@ -13,10 +13,13 @@ import os
 import re
 import subprocess
 import sys
+import warnings
 from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
+
+from tstoolbox import FragileDesignWarning
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -180,7 +183,11 @@ def test_guide_code_runs(page: str) -> None:
     namespace: dict[str, object] = {"__name__": f"docs_{Path(page).stem}"}
     for i, block in enumerate(blocks):
         code = compile(block, f"docs/{page} [python block {i + 1}]", "exec")
-        exec(code, namespace)
+        with warnings.catch_warnings():
+            # the guide's designs are not fragile (issue 27), unless a block shows one on purpose
+            if "FragileDesignWarning" not in block:
+                warnings.simplefilter("error", FragileDesignWarning)
+            exec(code, namespace)
 
 
 def _documented_names() -> set[str]:

@@ -42,6 +42,9 @@ def test_example_runs_and_checks_itself(script: Path, tmp_path: Path) -> None:
     assert proc.returncode == 0, (
         f"{script.name} exited with {proc.returncode}\n--- stdout\n{proc.stdout}\n--- stderr\n{proc.stderr}"
     )
+    # the docs' examples make no fragile design (issue 27: a fragile one is fixed with the
+    # option its warning names, not by a threshold)
+    assert "FragileDesignWarning" not in proc.stderr, proc.stderr
 
 
 def _run_module(*args: str) -> subprocess.CompletedProcess:

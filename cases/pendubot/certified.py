@@ -73,7 +73,7 @@ __all__ = [
     "ActuatorLimits",
     "CertifiedController",
     "CertifiedDesign",
-    "DomainOfAttraction",
+    "CertifiedDomain",
     "certified_design",
     "certified_lpv",
     "default_x0",
@@ -153,7 +153,7 @@ def certified_lpv(
 
 
 @dataclass(frozen=True)
-class DomainOfAttraction:
+class CertifiedDomain:
     """The largest level set ``{z : zᵀ P z ≤ level}`` of the certified V inside the validity
     region |ζ| ≤ Ω (and optionally the small-angle box |θ1|, |θ2| ≤ ``angle_limit``).
 
@@ -161,6 +161,10 @@ class DomainOfAttraction:
     ``binding`` names the constraint that fixes ``level``. Inside it every trajectory of the
     discrete TS model stays in it (V decreases) and converges at rate ``radius``; the Figure 3
     initial state's ``V/level`` is ``figure3_ratio`` (< 1: certified from there).
+
+    Was ``DomainOfAttraction``, which shadowed
+    [tstoolbox.DomainOfAttraction][tstoolbox.DomainOfAttraction]; the old name is kept for one
+    release with a DeprecationWarning.
     """
 
     level: float
@@ -323,7 +327,7 @@ class CertifiedDesign:
         Certified ``‖u_fb‖₂`` bound for initial states in the ``x0`` ellipsoid.
     x0 : array (8, 8)
         The initial-state ellipsoid ``{z : zᵀ x0⁻¹ z ≤ 1}``.
-    domain : DomainOfAttraction
+    domain : CertifiedDomain
     lookahead, heading_rate_max, Ts : float
     """
 
@@ -337,7 +341,7 @@ class CertifiedDesign:
     lmi_check: Any = field(repr=False)
     input_bound: float
     x0: np.ndarray = field(repr=False)
-    domain: DomainOfAttraction = field(repr=False)
+    domain: CertifiedDomain = field(repr=False)
     lookahead: float
     heading_rate_max: float
     Ts: float
@@ -392,7 +396,7 @@ class CertifiedDesign:
 
 
 def _domain(P: np.ndarray, X: np.ndarray, p: Parameters, Om: float, angle_limit: float | None,
-            z_fig3: np.ndarray) -> DomainOfAttraction:
+            z_fig3: np.ndarray) -> CertifiedDomain:
     # max of (c·z) over {zᵀPz ≤ L} is sqrt(L cᵀXc): the level set fits in a slab |c·z| ≤ b
     # when L ≤ b² / (cᵀXc). The TS model is exact where |ζ| ≤ Ω; in regulation ζ is the
     # (r/w)(ε_R − ε_L) direction of z. ``angle_limit`` optionally adds the small-angle box.
@@ -405,7 +409,7 @@ def _domain(P: np.ndarray, X: np.ndarray, p: Parameters, Om: float, angle_limit:
     binding = min(levels, key=levels.__getitem__)
     L = levels[binding]
     axes = np.sqrt(L * np.diag(X))
-    return DomainOfAttraction(
+    return CertifiedDomain(
         level=float(L), semi_axes=axes, binding=binding,
         angle_limit=float("nan") if angle_limit is None else float(angle_limit),
         figure3_ratio=float(z_fig3 @ P @ z_fig3 / L),
@@ -515,3 +519,14 @@ def certified_design(
         domain=dom, lookahead=float(lookahead), heading_rate_max=float(heading_rate_max),
         Ts=float(Ts), params=p, design=res,
     )
+
+
+def __getattr__(name: str) -> object:
+    """Old names kept for one release (issue 21: ``DomainOfAttraction`` shadowed
+    ``tstoolbox.DomainOfAttraction``)."""
+    if name == "DomainOfAttraction":
+        warnings.warn("pendubot.certified.DomainOfAttraction is deprecated: use "
+                      "pendubot.certified.CertifiedDomain (the old name goes in the next release).",
+                      DeprecationWarning, stacklevel=2)
+        return CertifiedDomain
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

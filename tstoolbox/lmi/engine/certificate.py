@@ -538,7 +538,7 @@ class Certificate(Design):
     K : array (r, m, n) or None
         The gains (given or designed), convention ``u = Σ_j h_j K_j x``.
     variables : mapping
-        Every decision matrix by name (``"X"``, ``"M1"``, …).
+        Every decision matrix by name (``"X"``, ``"M0"``, …).
     solver, solver_status : str
     solver_time, build_time, total_time : float
         The solver's own time, the problem-building time and the end-to-end time, seconds.
@@ -642,7 +642,7 @@ class CertificateFields(Design):
 
     @property
     def variables(self) -> Any:
-        """The decision matrices by name (``"X"``, ``"M1"`` …), from ``certificate.variables``."""
+        """The decision matrices by name (``"X"``, ``"M0"`` …), from ``certificate.variables``."""
         return self.certificate.variables
 
     @property

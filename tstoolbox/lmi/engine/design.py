@@ -292,7 +292,7 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
                     f"{FRAGILE_CONDITION:.0e} (its level sets are needles: the guarantee is "
                     "empty in some directions) — bound X with x_bound= or ask for a region.")
         if model is not None and getattr(model, "premises", None) and \
-                getattr(model, "validity", None) is None:
+                getattr(model, "validity", None) is None and _premises_follow_state(model):
             out.append(
                 "the validity region is not known: the model has premises but no validity "
                 "region, so where the certificate holds in the state space is not known — "
@@ -300,6 +300,24 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
                 "model.replace(validity=...)).")
     out.extend(design._unproved())
     return tuple(out)
+
+
+def _premises_follow_state(model: Any) -> bool:
+    """Whether some premise of ``model`` depends on the state (then where the model holds is a
+    set of states, its validity region). False only when every premise has a ``func`` whose
+    values at a few random states (the exogenous signals fixed at 0) are identical — premises
+    of exogenous signals only (a heading, a measured parameter): the model holds for every
+    state."""
+    rng = np.random.default_rng(0)
+    x = 0.3 * rng.standard_normal((5, model.n_states))
+    for e in (None, np.zeros((5, 8))):
+        try:
+            with np.errstate(all="ignore"):
+                z = np.asarray(model.premise_values(x, e), dtype=float)
+        except Exception:  # noqa: BLE001 - a func that needs other signals: try the next
+            continue
+        return not (np.all(np.isfinite(z)) and np.all(z == z[:1]))
+    return True
 
 
 def _model_of(bound: inspect.BoundArguments) -> Any:

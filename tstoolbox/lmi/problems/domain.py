@@ -409,7 +409,7 @@ class DomainProblem(Problem):
         # bracket of s holds without it); a given m_bound is part of the problem, named by an
         # "infeasible" that uses it
         self.m_given = bool(m_given)
-        self.user_bounds = ({f"M bound M{j + 1}": f"‖M_j R^(-1/2)‖₂ ≤ {m_bound:g} (m_bound)"
+        self.user_bounds = ({f"M bound M{j}": f"‖M_j R^(-1/2)‖₂ ≤ {m_bound:g} (m_bound)"
                              for j in range(model.n_vertices)} if self.m_given else {})
         self.m_weight = np.ones(model.n_inputs) if m_weight is None else np.asarray(m_weight)
         self.x_z = (float(np.max(validity.b**2 / np.einsum("ki,ij,kj->k", validity.H, R,
@@ -431,7 +431,7 @@ class DomainProblem(Problem):
         v, s, mu, mb = self.validity, self.s, self.mu, self.m_bound
         R = d["R"]
         X = prog.symmetric("X", n, scale=("T", "T"))
-        Ms = [prog.full(f"M{j + 1}", m, n, scale=("S", "T")) for j in range(r)]
+        Ms = [prog.full(f"M{j}", m, n, scale=("S", "T")) for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms,
                              region_scale=d.region_scale, slack_scale=("T", "T", -1))
@@ -446,24 +446,24 @@ class DomainProblem(Problem):
             # margin relative to the LMI's size resolves
             G = np.diag(d.input_scale / mu)
             for j, Mj in enumerate(Ms):
-                prog.add(f"input bound M{j + 1}",
+                prog.add(f"input bound M{j}",
                          -bmat([[X, Mj.T @ G], [G @ Mj, np.eye(m)]]),
                          "nonstrict", "[[X, M_jᵀ], [M_j, μ² I]] ⪰ 0")
         for j, Mj in enumerate(Ms):
-            prog.add(f"M bound M{j + 1}", -norm_bound(Mj, mb, self.m_weight * d.input_scale, R),
+            prog.add(f"M bound M{j}", -norm_bound(Mj, mb, self.m_weight * d.input_scale, R),
                      "nonstrict" if self.m_given else "normalization",
                      "‖S₀⁻¹ M_j R^{-1/2}‖₂ ≤ m_bound")
         prog.initial["X"] = 0.5 * max(s, 0.0) * R
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         X = values["X"]
-        return {"K": np.stack([np.linalg.solve(X.T, values[f"M{j + 1}"].T).T
+        return {"K": np.stack([np.linalg.solve(X.T, values[f"M{j}"].T).T
                                for j in range(d.r)])}
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
         K = np.asarray(outputs["K"])
         return {**values, "X": values["X"],  # (+ a relaxation's slack matrices, as received)
-                **{f"M{j + 1}": K[j] @ values["X"] for j in range(K.shape[0])}}
+                **{f"M{j}": K[j] @ values["X"] for j in range(K.shape[0])}}
 
     def description(self) -> str:
         mu = self.mu

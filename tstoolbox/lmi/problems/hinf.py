@@ -272,9 +272,9 @@ class HinfProblem(Problem):
         if K is None and max_gain is not None:
             gb = f"‖K_j‖₂ ≤ {max_gain:g} through X ⪰ I and ‖M_j‖₂ ≤ {max_gain:g} (max_gain)"
             self.user_bounds["normalization X >= I"] = gb
-            self.user_bounds.update({f"M bound M{j + 1}": gb for j in range(d.model.n_vertices)})
+            self.user_bounds.update({f"M bound M{j}": gb for j in range(d.model.n_vertices)})
         elif K is None and self.m_given:
-            self.user_bounds.update({f"M bound M{j + 1}": f"‖M_j‖₂ ≤ {m_bound:g} (m_bound)"
+            self.user_bounds.update({f"M bound M{j}": f"‖M_j‖₂ ≤ {m_bound:g} (m_bound)"
                                      for j in range(d.model.n_vertices)})
         self.m_weight = (np.ones(d.model.n_inputs) if m_weight is None
                          else np.asarray(m_weight, dtype=float))
@@ -301,7 +301,7 @@ class HinfProblem(Problem):
         tau = prog.symmetric("tau", 1, scale=(None, None, 1))  # τ = c τ̃ (time units)
         K = d.get("K")
         Ms = None if K is not None else [
-            prog.full(f"M{j + 1}", m, n, scale=("S", "T")) for j in range(r)]
+            prog.full(f"M{j}", m, n, scale=("S", "T")) for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         prog.add("tau > 0", -tau, "strict", "τ ≻ 0")
         discrete = d.is_discrete
@@ -354,13 +354,13 @@ class HinfProblem(Problem):
                 mb, w, kind = self.max_gain, d.input_scale, "nonstrict"
             for j, Mj in enumerate(Ms):
                 F = -norm_bound(Mj, mb, w, np.eye(n))
-                prog.add(f"M bound M{j + 1}", F, kind, "‖M_j‖₂ ≤ m_bound")
+                prog.add(f"M bound M{j}", F, kind, "‖M_j‖₂ ≤ m_bound")
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         if self.K is not None:
             return {"K": np.array(self.K)}
         X = values["X"]
-        return {"K": np.stack([np.linalg.solve(X.T, values[f"M{j + 1}"].T).T
+        return {"K": np.stack([np.linalg.solve(X.T, values[f"M{j}"].T).T
                                for j in range(d.r)])}
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
@@ -368,7 +368,7 @@ class HinfProblem(Problem):
         if self.K is None:
             K = outputs["K"]
             for j in range(K.shape[0]):
-                out[f"M{j + 1}"] = K[j] @ values["X"]
+                out[f"M{j}"] = K[j] @ values["X"]
         return out
 
     def description(self) -> str:

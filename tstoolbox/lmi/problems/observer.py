@@ -306,9 +306,9 @@ class ObserverProblem(Problem):
             lb = (f"‖L_i‖₂ ≤ {self.max_gain:g} through P ⪰ I and ‖N_i‖₂ ≤ {self.max_gain:g} "
                   "(max_gain)")
             self.user_bounds["normalization P >= I"] = lb
-            self.user_bounds.update({f"N bound N{i + 1}": lb for i in range(r)})
+            self.user_bounds.update({f"N bound N{i}": lb for i in range(r)})
         elif self.n_given:
-            self.user_bounds.update({f"N bound N{i + 1}": f"‖N_i‖₂ ≤ {self.n_bound:g} (n_bound)"
+            self.user_bounds.update({f"N bound N{i}": f"‖N_i‖₂ ≤ {self.n_bound:g} (n_bound)"
                                      for i in range(r)})
         self.p_bound = as_positive_scalar(p_bound, "p_bound")
         # P ⪰ I and ‖N_i‖ ≤ ℓ̄ are stated in the original coordinates
@@ -324,7 +324,7 @@ class ObserverProblem(Problem):
         p = Cs.shape[1]
         P = prog.symmetric("P", n, scale=("Tinv", "Tinv"))
         # N = P L is a rate: Ñ = c N in time units c (class docstring)
-        Ns = [prog.full(f"N{i + 1}", n, p, scale=("Tinv", None, -1)) for i in range(r)]
+        Ns = [prog.full(f"N{i}", n, p, scale=("Tinv", None, -1)) for i in range(r)]
         prog.add("P > 0", -P, "strict", "P ≻ 0")
         rs = d.region_scale
         for part in self.region.parts:
@@ -351,20 +351,20 @@ class ObserverProblem(Problem):
         nb = nb * rs  # on the original N_i = Ñ_i / c
         for i, Ni in enumerate(Ns):
             F = -bmat([[nb * np.eye(n), Ni], [Ni.T, nb * np.eye(p)]])
-            prog.add(f"N bound N{i + 1}", F,
+            prog.add(f"N bound N{i}", F,
                      "nonstrict" if (self.n_given or self.max_gain is not None)
                      else "normalization",
                      "‖N_i‖₂ ≤ n_bound" if self.max_gain is None
                      else "‖N_i‖₂ ≤ ℓ̄ (with P ⪰ I: ‖L_i‖ ≤ ℓ̄)")
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
-        return {"L": np.stack([np.linalg.solve(values["P"], values[f"N{i + 1}"])
+        return {"L": np.stack([np.linalg.solve(values["P"], values[f"N{i}"])
                                for i in range(d.r)])}
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
         Lg = outputs["L"]  # rebuild N_i = P L_i from what the user receives
         out = {**values, "P": values["P"]}  # (+ a relaxation's slack matrices, as received)
-        out.update({f"N{i + 1}": values["P"] @ Lg[i] for i in range(Lg.shape[0])})
+        out.update({f"N{i}": values["P"] @ Lg[i] for i in range(Lg.shape[0])})
         return out
 
     def scaling_hint(self, d: StateData) -> np.ndarray | None:
