@@ -80,9 +80,9 @@ def test_tampered_values_fail_the_check():
     model, K = _model()
     c = verify_pdc(model, K, Disk(0, 1.0))
     from tstoolbox.lmi.engine.program import LMIProgram
-    from tstoolbox.lmi.problems.verify import VerifyPDC
+    from tstoolbox.lmi.problems.verify import VerifyPDCProblem
 
-    problem = VerifyPDC(model, K, Disk(0, 1.0))
+    problem = VerifyPDCProblem(model, K, Disk(0, 1.0))
     prog = LMIProgram()
     problem.build(prog, problem.data())
     res = BACKENDS["native"].solve(prog, "ipm")

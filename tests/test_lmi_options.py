@@ -82,7 +82,7 @@ def test_bad_backend_or_solver_fails_before_building(bad, monkeypatch):
         raise AssertionError("built a program before checking the options")
 
     monkeypatch.setattr(syn, "add_combination_lmis", boom)
-    monkeypatch.setattr(syn.PDCSynthesis, "build", boom)
+    monkeypatch.setattr(syn.PDCProblem, "build", boom)
     with pytest.raises(InvalidInputError, match=r"backend|solver"):
         pdc_synthesis(MODEL, **bad)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import pickle
 from pathlib import Path
@@ -12,6 +13,7 @@ from test_pickle_results import FRONT_ENDS, _assert_same
 
 import tstoolbox as ts
 from tstoolbox.errors import InvalidInputError
+from tstoolbox.lmi.engine.design import Design
 
 
 @pytest.mark.parametrize("name", sorted(FRONT_ENDS))
@@ -28,10 +30,82 @@ def test_save_load_round_trip(name: str, tmp_path: Path) -> None:
         header = json.loads(str(f["__header__"]))
     assert header["format"] == "tstoolbox-result" and header["version"] == 1
     assert header["class"].endswith(":" + type(result).__qualname__)
-    if name != "domain_of_attraction":  # every other result also saves itself
+    if hasattr(result, "save"):  # every result also saves itself
         again = ts.load(result.save(tmp_path / f"{name}-method"))
         assert repr(again) == repr(result)
         _assert_same(result, again, name)
+
+
+DESIGNS = sorted(n for n in FRONT_ENDS if n not in ("feasibility_map", "simulate"))
+
+
+@pytest.mark.parametrize("name", DESIGNS)
+def test_every_front_end_returns_a_design(name: str) -> None:
+    """One result type (issue 21 item 3): a frozen dataclass deriving from Design."""
+    result = FRONT_ENDS[name]()
+    assert isinstance(result, Design) and dataclasses.is_dataclass(result)
+    assert isinstance(result.warnings, tuple)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        result.warnings = ("x",)  # type: ignore[misc]
+    assert repr(result).startswith(type(result).__name__ + "(")
+    assert type(result).summary is Design.summary  # the summary is the base's (own lines differ)
+
+
+@pytest.mark.parametrize("name", DESIGNS)
+def test_to_dict_from_dict_round_trip(name: str, tmp_path: Path) -> None:
+    result = FRONT_ENDS[name]()
+    tree = result.to_dict()
+    assert list(tree) == [f.name for f in dataclasses.fields(result)]
+    back = type(result).from_dict(tree)
+    assert type(back) is type(result) and repr(back) == repr(result)
+    assert back.summary() == result.summary()
+    _assert_same(result, back, name)
+    # the tree is the file format's with the arrays in place: only JSON types and arrays
+    arrays: list[np.ndarray] = []
+
+    def plain(node: object) -> object:
+        if isinstance(node, np.ndarray):
+            arrays.append(node)
+            return None
+        if isinstance(node, dict):
+            return {k: plain(v) for k, v in node.items()}
+        if isinstance(node, list):
+            return [plain(v) for v in node]
+        return node
+
+    json.dumps(plain(tree), allow_nan=False)
+    # saved and loaded, then to_dict again: the same tree
+    again = ts.load(result.save(tmp_path / name)).to_dict()
+    assert json.dumps(plain(again), allow_nan=False) == json.dumps(plain(tree), allow_nan=False)
+
+
+def test_from_dict_refusals() -> None:
+    d = FRONT_ENDS["pdc_synthesis"]()
+    with pytest.raises(InvalidInputError, match="must be a dict"):
+        ts.PDCDesign.from_dict([1])  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="no field of PDCDesign: \\['bogus'\\]"):
+        ts.PDCDesign.from_dict({**d.to_dict(), "bogus": 1})
+    tree = d.to_dict()
+    del tree["K"]
+    with pytest.raises(InvalidInputError, match="misses the field 'K'"):
+        ts.PDCDesign.from_dict(tree)
+    del tree["warnings"]  # a field with a default may be left out
+    tree["K"] = d.to_dict()["K"]
+    assert ts.PDCDesign.from_dict(tree).warnings == ()
+
+
+def test_a_file_without_a_newer_field_loads_with_its_default(tmp_path: Path) -> None:
+    """Files written before ``warnings`` existed load with ``warnings=()``."""
+    d = FRONT_ENDS["quadratic_stability"]()
+    path = d.save(tmp_path / "old")
+    with np.load(path, allow_pickle=False) as f:
+        entries = {k: f[k] for k in f.files}
+    header = json.loads(str(entries["__header__"]))
+    del header["data"]["fields"]["warnings"]
+    entries["__header__"] = np.array(json.dumps(header))
+    np.savez(tmp_path / "older.npz", **entries)
+    back = ts.load(tmp_path / "older.npz")
+    assert back.warnings == () and back.summary() == d.summary()
 
 
 def test_refusals(tmp_path: Path) -> None:

@@ -23,7 +23,7 @@ from tstoolbox import HalfPlane, SolveOptions, TSModel, max_decay_rate, pdc_synt
 from tstoolbox.lmi.backends import BACKENDS
 from tstoolbox.lmi.backends.base import Backend, SolveResult
 from tstoolbox.lmi.engine.certificate import verdict
-from tstoolbox.lmi.problems.pdc import PDCSynthesis
+from tstoolbox.lmi.problems.pdc import PDCProblem
 
 #: xdot = a x + b u, vertices (a, b) = (1, 1), (1.5, 1.2) (the issue's repro)
 REPRO = TSModel.from_vertices([[[1.0]], [[1.5]]], [[[1.0]], [[1.2]]])
@@ -134,13 +134,13 @@ def test_default_bounds_are_normalizations_everywhere() -> None:
 def test_default_bound_is_stated_in_the_units_of_x0() -> None:
     """x0 → c x0 scales X and M by c²: the default bounds do the same (for |x0| ≥ 1; below,
     X ⪯ x_bound I stays, wider than 10⁴|x0|²), and m̄ is always stated in units of x̄."""
-    ref = PDCSynthesis(REPRO, x0=1.0)
+    ref = PDCProblem(REPRO, x0=1.0)
     for c in (1e-6, 1e-2, 1.0, 1e3, 1e6):
-        p = PDCSynthesis(REPRO, x0=c)
+        p = PDCProblem(REPRO, x0=c)
         assert p.x_scale == pytest.approx(ref.x_scale * max(1.0, c) ** 2, rel=1e-12)
         assert p.m_bound / p.x_scale == pytest.approx(ref.m_bound / ref.x_scale, rel=1e-12)
         assert p.state_size == pytest.approx(c, rel=1e-12)  # solved in states of size |x0|
-    h = PDCSynthesis(REPRO)  # homogeneous: X ⪯ I, m̄ = 10³ max(1, ‖A‖/‖B‖)
+    h = PDCProblem(REPRO)  # homogeneous: X ⪯ I, m̄ = 10³ max(1, ‖A‖/‖B‖)
     assert h.x_scale == 1.0 and h.m_bound == pytest.approx(1e3 * 1.5 / 1.2)
 
 

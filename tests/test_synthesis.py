@@ -179,7 +179,7 @@ def test_bounded_synthesis_is_scaled_by_congruence(x0_kind):
     (x = T x̃): every solved LMI is congruent to the original one — each LMI's inertia and the
     face values h_kᵀ X h_k are the same at corresponding values — so the verdict is the same."""
     from tstoolbox.lmi.engine.program import LMIProgram
-    from tstoolbox.lmi.problems.pdc import PDCSynthesis
+    from tstoolbox.lmi.problems.pdc import PDCProblem
 
     base = _random_model(7, r=2, n=3, dt=0.1)
     model = TSModel.from_vertices(base.A, base.B, C=np.array([[1.0, 0.0, 0.0]]), dt=0.1,
@@ -187,7 +187,7 @@ def test_bounded_synthesis_is_scaled_by_congruence(x0_kind):
     x0 = {"ball": 0.3, "point": np.array([0.3, -0.2, 0.1]),
           "ellipsoid": np.diag([0.3, 0.2, 0.1]) ** 2 + 0.01}[x0_kind]
     kw = {"x0": x0, "input_bound": 50.0, "output_bound": 2.0}
-    prob = PDCSynthesis(model, Disk(0, 0.99), **kw)
+    prob = PDCProblem(model, Disk(0, 0.99), **kw)
     assert prob.scalable
     s = np.array([20.0, 1.0, 0.05])  # forced: the solve runs in x̃ = diag(s)⁻¹ x
     d = pdc_synthesis(model, Disk(0, 0.99), scaling=s, **kw)

@@ -47,12 +47,12 @@ from .problems.domain import (
 )
 from .problems.fuzzy_lyapunov import (
     FuzzyLyapunovDesign,
-    FuzzyLyapunovSynthesis,
+    FuzzyLyapunovProblem,
     fuzzy_lyapunov_synthesis,
 )
 from .problems.hinf import HinfDesign, hinf_analysis, hinf_synthesis
 from .problems.lqr_verify import LQRVerifyDesign, lqr_then_verify
-from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticSynthesis, nonquadratic_synthesis
+from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticProblem, nonquadratic_synthesis
 from .problems.observer import ObserverDesign, observer_synthesis
 from .problems.output_feedback import OutputFeedbackDesign, output_feedback_synthesis
 from .problems.pdc import PDCDesign, pdc_synthesis
@@ -61,4 +61,4 @@ from .problems.verify import verify_pdc
 
 __all__ = _public_names(globals(), __name__)
 #: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = _deprecated_names(__name__, {"HinfResult": ("HinfDesign", HinfDesign), "DecayRateResult": ("DecayRateDesign", DecayRateDesign), "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign)})
+__getattr__ = _deprecated_names(__name__, {"NonQuadraticSynthesis": ("NonQuadraticProblem", NonQuadraticProblem), "FuzzyLyapunovSynthesis": ("FuzzyLyapunovProblem", FuzzyLyapunovProblem), "HinfResult": ("HinfDesign", HinfDesign), "DecayRateResult": ("DecayRateDesign", DecayRateDesign), "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign)})

@@ -6,9 +6,13 @@ The theorems live in their own modules: [stability][tstoolbox.lmi.problems.stabi
 
 from __future__ import annotations
 
+from .._exports import deprecated_names
 from .blocks.combine import pdc_conditions
-from .problems.stability import QuadraticStability, quadratic_stability
-from .problems.verify import VerifyPDC, verify_pdc
+from .problems.stability import QuadraticStabilityProblem, quadratic_stability
+from .problems.verify import VerifyPDCProblem, verify_pdc
 
-__all__ = ["QuadraticStability", "VerifyPDC", "pdc_conditions", "quadratic_stability",
+__all__ = ["QuadraticStabilityProblem", "VerifyPDCProblem", "pdc_conditions", "quadratic_stability",
            "verify_pdc"]
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"QuadraticStability": ("QuadraticStabilityProblem", QuadraticStabilityProblem), "VerifyPDC": ("VerifyPDCProblem", VerifyPDCProblem)})

@@ -7,10 +7,14 @@ from __future__ import annotations
 
 import warnings
 
-from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticSynthesis, nonquadratic_synthesis
+from .._exports import deprecated_names
+from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticProblem, nonquadratic_synthesis
 
-__all__ = ["NonQuadraticDesign", "NonQuadraticSynthesis", "nonquadratic_synthesis"]
+__all__ = ["NonQuadraticDesign", "NonQuadraticProblem", "nonquadratic_synthesis"]
 
 warnings.warn("tstoolbox.lmi.nonquadratic is deprecated: import from "
               "tstoolbox.lmi.problems.nonquadratic (moved in issue 21)",
               DeprecationWarning, stacklevel=2)
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"NonQuadraticSynthesis": ("NonQuadraticProblem", NonQuadraticProblem)})

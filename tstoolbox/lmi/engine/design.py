@@ -90,7 +90,8 @@ class Design(ResultPickling):
         return [] if cert is None else [cert.summary()]
 
     def summary(self) -> str:
-        """Human-readable lines: the verdict and its numbers, then the warnings, if any."""
+        """Human-readable summary: the verdict and its numbers (the certificate's summary among
+        them), then the warnings under their own heading, if any."""
         lines = self._summary_lines()
         if self.warnings:
             lines.append("Warnings (fragile result; docs/verdicts.md, \"Fragile results\"):")
@@ -314,7 +315,7 @@ def _premises_follow_state(model: Any) -> bool:
         try:
             with np.errstate(all="ignore"):
                 z = np.asarray(model.premise_values(x, e), dtype=float)
-        except Exception:  # noqa: BLE001 - a func that needs other signals: try the next
+        except Exception:
             continue
         return not (np.all(np.isfinite(z)) and np.all(z == z[:1]))
     return True

@@ -36,9 +36,9 @@ Examples
 >>> import numpy as np
 >>> import tstoolbox as ts
 >>> from tstoolbox.lmi.engine.pipeline import solve_problem
->>> from tstoolbox.lmi.problems.stability import QuadraticStability
+>>> from tstoolbox.lmi.problems.stability import QuadraticStabilityProblem
 >>> m = ts.TSModel.from_vertices([[[0.5, 0.2], [0.0, 0.4]]], np.zeros((2, 1)), dt=0.1)
->>> sol = solve_problem(QuadraticStability(m, None), ts.SolveOptions())
+>>> sol = solve_problem(QuadraticStabilityProblem(m, None), ts.SolveOptions())
 >>> sol.certificate.status, sorted(sol.values)
 ('feasible', ['X'])
 """

@@ -192,8 +192,10 @@ class DecayRateDesign(CertificateFields):
             return []
         end = "upper" if self.problem == "max_decay_rate" else "lower"
         return [f"the {end} end {other:.6g} of the bracket is NOT proved (an \"inaccurate\" "
-                "solve moved it): a better value may be certifiable — bound the gains with "
-                "max_gain= (a bounded problem is one the solver settles)."]
+                "solve moved it): a better value may be certifiable — try another solver "
+                "(solver=)" + ("" if self.design is None else " or bound the gains "
+                               "(synthesis={'max_gain': ...}: a bounded problem is one the "
+                               "solver settles)") + "."]
 
 
 def _recheck_region(model: TSModel, K: np.ndarray, X: np.ndarray, region: Region, relax: Any,

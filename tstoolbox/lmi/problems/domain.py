@@ -330,7 +330,8 @@ class DomainDesign(CertificateFields):
             return []
         return [f"the upper end s ≤ {b.upper:.6g} of the bracket is NOT proved (an "
                 "\"inaccurate\" solve moved it): a larger domain may be certifiable — bound the "
-                "gains with max_gain= or m_bound= (a bounded problem is one the solver settles)."]
+                "gains with m_bound= (a bounded problem is one the solver settles) "
+                "or try another solver (solver=)."]
 
 
 def shape_units(model: TSModel, validity: ValidityRegion, R: np.ndarray) -> tuple[

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...regions import HalfPlane, Region, as_region, decay_region, stabilizing_region
@@ -56,10 +57,10 @@ from ..engine.pipeline import Solution, solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
 
-__all__ = ["FuzzyLyapunovDesign", "FuzzyLyapunovSynthesis", "fuzzy_lyapunov_synthesis"]
+__all__ = ["FuzzyLyapunovDesign", "FuzzyLyapunovProblem", "fuzzy_lyapunov_synthesis"]
 
 
-class FuzzyLyapunovSynthesis(Problem):
+class FuzzyLyapunovProblem(Problem):
     """The theorem: variables ``X_k, M_k, Y`` and the LMIs of the module docstring.
 
     A pipeline problem: ``X_k`` and ``Y`` carry the law of ``X`` (``("T", "T")``), ``M_k`` that
@@ -222,7 +223,7 @@ class FuzzyLyapunovDesign(MembershipLaw, CertificateFields):
     decay_rate: float
 
     @classmethod
-    def from_solution(cls, sol: Solution, problem: FuzzyLyapunovSynthesis) -> FuzzyLyapunovDesign:
+    def from_solution(cls, sol: Solution, problem: FuzzyLyapunovProblem) -> FuzzyLyapunovDesign:
         """The design from a pipeline [Solution][tstoolbox.lmi.engine.pipeline.Solution]."""
         cert = sol.certificate
         out: dict[str, np.ndarray | None] = {"X": None, "M": None, "Y": None}
@@ -333,6 +334,9 @@ def fuzzy_lyapunov_synthesis(
     """
     t0 = time.perf_counter()
     opts = merge_options(fuzzy_lyapunov_synthesis, options, solve_options)
-    problem = FuzzyLyapunovSynthesis(model, hdot_bound, region, relaxation,
+    problem = FuzzyLyapunovProblem(model, hdot_bound, region, relaxation,
                                      decay_rate=decay_rate, m_bound=m_bound, y_bound=y_bound)
     return FuzzyLyapunovDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"FuzzyLyapunovSynthesis": ("FuzzyLyapunovProblem", FuzzyLyapunovProblem)})

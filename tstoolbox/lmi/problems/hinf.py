@@ -519,7 +519,8 @@ class HinfDesign(CertificateFields):
             return []
         return [f"the lower end γ ≥ {self.gamma_lower:.6g} of the bracket is NOT proved (an "
                 "\"inaccurate\" solve moved it): a smaller γ may be certifiable — bound the "
-                "gains with max_gain= (a bounded problem is one the solver settles)."]
+                "gains with max_gain= (a bounded problem is one the solver settles) "
+                "or try another solver (solver=)."]
 
 
 # ----------------------------------------------------------------------------- front ends

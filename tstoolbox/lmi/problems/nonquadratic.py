@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
 from ...regions import Disk, Region, as_region, decay_region, stabilizing_region
@@ -67,7 +68,7 @@ from ..engine.pipeline import Solution, solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
 
-__all__ = ["NonQuadraticDesign", "NonQuadraticSynthesis", "nonquadratic_synthesis"]
+__all__ = ["NonQuadraticDesign", "NonQuadraticProblem", "nonquadratic_synthesis"]
 
 def _disks(region: Region) -> tuple[Disk, ...]:
     parts = region.parts
@@ -79,7 +80,7 @@ def _disks(region: Region) -> tuple[Disk, ...]:
     return tuple(p for p in parts if isinstance(p, Disk))
 
 
-class NonQuadraticSynthesis(Problem):
+class NonQuadraticProblem(Problem):
     """The theorem: variables ``X_k, G_k, F_k`` and the LMIs ``Σ w Υ_ijk ≺ 0`` (module docstring).
 
     A pipeline problem: `build` declares ``X_k``, ``G_k`` with the law of ``X``
@@ -235,7 +236,7 @@ class NonQuadraticDesign(MembershipLaw, CertificateFields):
     radius: float | None
 
     @classmethod
-    def from_solution(cls, sol: Solution, problem: NonQuadraticSynthesis) -> NonQuadraticDesign:
+    def from_solution(cls, sol: Solution, problem: NonQuadraticProblem) -> NonQuadraticDesign:
         """The design from a pipeline [Solution][tstoolbox.lmi.engine.pipeline.Solution]."""
         cert = sol.certificate
         out: dict[str, np.ndarray | None] = {"F": None, "G": None, "X": None}
@@ -357,6 +358,9 @@ def nonquadratic_synthesis(
     """
     t0 = time.perf_counter()
     opts = merge_options(nonquadratic_synthesis, options, solve_options)
-    problem = NonQuadraticSynthesis(model, region, relaxation, decay_rate=decay_rate,
+    problem = NonQuadraticProblem(model, region, relaxation, decay_rate=decay_rate,
                                     f_bound=f_bound, g_bound=g_bound)
     return NonQuadraticDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"NonQuadraticSynthesis": ("NonQuadraticProblem", NonQuadraticProblem)})

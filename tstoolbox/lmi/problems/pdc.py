@@ -62,6 +62,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...regions import Region, as_region, decay_region, default_region, stabilizing_region
@@ -78,7 +79,7 @@ from ..engine.pipeline import Solution, solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
 
-__all__ = ["PDCDesign", "PDCSynthesis", "pdc_synthesis"]
+__all__ = ["PDCDesign", "PDCProblem", "pdc_synthesis"]
 
 
 @dataclass(frozen=True, repr=False)
@@ -155,7 +156,7 @@ class PDCDesign(CertificateFields):
         )
 
     @classmethod
-    def from_solution(cls, sol: Solution, problem: PDCSynthesis) -> PDCDesign:
+    def from_solution(cls, sol: Solution, problem: PDCProblem) -> PDCDesign:
         """The design from a pipeline [Solution][tstoolbox.lmi.engine.pipeline.Solution]."""
         cert = sol.certificate
         K = cert.K if cert.status == "feasible" else None
@@ -224,7 +225,7 @@ def _x0_scale(x0: Any) -> float:
 
 
 
-class PDCSynthesis(Problem):
+class PDCProblem(Problem):
     """PDC synthesis ``K_i = M_i X⁻¹`` (Tanaka & Wang 2001, Thm 3.2 and §3.4–3.5)."""
 
     name = "pdc_synthesis"
@@ -483,7 +484,10 @@ def pdc_synthesis(
     """
     t0 = time.perf_counter()
     opts = merge_options(pdc_synthesis, options, solve_options)
-    problem = PDCSynthesis(model, region, relaxation, decay_rate=decay_rate, x0=x0,
+    problem = PDCProblem(model, region, relaxation, decay_rate=decay_rate, x0=x0,
                            input_bound=input_bound, output_bound=output_bound,
                            max_gain=max_gain, m_bound=m_bound, x_bound=x_bound)
     return PDCDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"PDCSynthesis": ("PDCProblem", PDCProblem)})

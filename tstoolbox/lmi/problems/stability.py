@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ...regions import Region, as_region, stability_note
 from ...tsmodel import TSModel
 from ..blocks.conditions import add_combination_lmis, lyapunov_variable
@@ -30,14 +31,14 @@ from ..engine.problem import Problem, StateData
 from ..engine.program import LMIProgram
 from ..engine.scaling import lyapunov_hint
 
-__all__ = ["QuadraticStability", "quadratic_stability"]
+__all__ = ["QuadraticStabilityProblem", "quadratic_stability"]
 
 
 
 
 
 
-class QuadraticStability(Problem):
+class QuadraticStabilityProblem(Problem):
     """Common ``X ≻ 0`` with the region LMI at every open-loop vertex."""
 
     name = "quadratic_stability"
@@ -125,4 +126,7 @@ def quadratic_stability(
     """
     t0 = time.perf_counter()
     opts = merge_options(quadratic_stability, options, solve_options)
-    return solve_problem(QuadraticStability(model, region), opts, t_start=t0).certificate
+    return solve_problem(QuadraticStabilityProblem(model, region), opts, t_start=t0).certificate
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"QuadraticStability": ("QuadraticStabilityProblem", QuadraticStabilityProblem)})

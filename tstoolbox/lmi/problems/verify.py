@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ...regions import Region, as_region, stability_note
 from ...tsmodel import TSModel
 from ..blocks.combine import pdc_conditions
@@ -32,7 +33,7 @@ from ..engine.problem import Problem, StateData
 from ..engine.program import LMIProgram
 from ..engine.scaling import lyapunov_hint
 
-__all__ = ["VerifyPDC", "verify_pdc"]
+__all__ = ["VerifyPDCProblem", "verify_pdc"]
 
 
 
@@ -41,7 +42,7 @@ __all__ = ["VerifyPDC", "verify_pdc"]
 
 
 
-class VerifyPDC(Problem):
+class VerifyPDCProblem(Problem):
     """Common ``X ≻ 0`` with ``Υ(G) ≺ 0`` for the relaxation's combinations of ``G_ij``."""
 
     name = "verify_pdc"
@@ -147,5 +148,8 @@ def verify_pdc(
     """
     t0 = time.perf_counter()
     opts = merge_options(verify_pdc, options, solve_options)
-    problem = VerifyPDC(model, K, region, relaxation)
+    problem = VerifyPDCProblem(model, K, region, relaxation)
     return solve_problem(problem, opts, t_start=t0).certificate
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"VerifyPDC": ("VerifyPDCProblem", VerifyPDCProblem)})
