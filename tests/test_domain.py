@@ -144,8 +144,8 @@ def test_domain_problem_is_solved_in_scaled_states_by_congruence() -> None:
     prob.build(p0, prob.data())
     prob.build(p1, prob.data().scaled(t))
     X, K = np.asarray(big.X), np.asarray(big.K)
-    v0 = {"X": X, **{f"M{j + 1}": K[j] @ X for j in range(2)}}
-    v1 = {"X": X / np.outer(t, t), **{f"M{j + 1}": K[j] @ X / t for j in range(2)}}
+    v0 = {"X": X, **{f"M{j}": K[j] @ X for j in range(2)}}
+    v1 = {"X": X / np.outer(t, t), **{f"M{j}": K[j] @ X / t for j in range(2)}}
     y0, y1 = p0.vector(v0), p1.vector(v1)
     faces = 0
     for a, b in zip(p0.lmis, p1.lmis, strict=True):
