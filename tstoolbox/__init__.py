@@ -77,4 +77,8 @@ from .validity import ValidityRegion
 
 __all__ = _public_names(globals(), __name__, extra=("__version__",))
 #: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = _deprecated_names(__name__, {"HinfResult": ("HinfDesign", HinfDesign), "DecayRateResult": ("DecayRateDesign", DecayRateDesign), "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign)})
+__getattr__ = _deprecated_names(__name__, {
+    "HinfResult": ("HinfDesign", HinfDesign),
+    "DecayRateResult": ("DecayRateDesign", DecayRateDesign),
+    "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign),
+})

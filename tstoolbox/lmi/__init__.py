@@ -61,4 +61,10 @@ from .problems.verify import verify_pdc
 
 __all__ = _public_names(globals(), __name__)
 #: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = _deprecated_names(__name__, {"NonQuadraticSynthesis": ("NonQuadraticProblem", NonQuadraticProblem), "FuzzyLyapunovSynthesis": ("FuzzyLyapunovProblem", FuzzyLyapunovProblem), "HinfResult": ("HinfDesign", HinfDesign), "DecayRateResult": ("DecayRateDesign", DecayRateDesign), "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign)})
+__getattr__ = _deprecated_names(__name__, {
+    "NonQuadraticSynthesis": ("NonQuadraticProblem", NonQuadraticProblem),
+    "FuzzyLyapunovSynthesis": ("FuzzyLyapunovProblem", FuzzyLyapunovProblem),
+    "HinfResult": ("HinfDesign", HinfDesign),
+    "DecayRateResult": ("DecayRateDesign", DecayRateDesign),
+    "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign),
+})

@@ -15,4 +15,7 @@ __all__ = ["QuadraticStabilityProblem", "VerifyPDCProblem", "pdc_conditions", "q
            "verify_pdc"]
 
 #: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = deprecated_names(__name__, {"QuadraticStability": ("QuadraticStabilityProblem", QuadraticStabilityProblem), "VerifyPDC": ("VerifyPDCProblem", VerifyPDCProblem)})
+__getattr__ = deprecated_names(__name__, {
+    "QuadraticStability": ("QuadraticStabilityProblem", QuadraticStabilityProblem),
+    "VerifyPDC": ("VerifyPDCProblem", VerifyPDCProblem),
+})

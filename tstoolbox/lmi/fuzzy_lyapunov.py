@@ -21,4 +21,6 @@ warnings.warn("tstoolbox.lmi.fuzzy_lyapunov is deprecated: import from "
               DeprecationWarning, stacklevel=2)
 
 #: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = deprecated_names(__name__, {"FuzzyLyapunovSynthesis": ("FuzzyLyapunovProblem", FuzzyLyapunovProblem)})
+__getattr__ = deprecated_names(__name__, {
+    "FuzzyLyapunovSynthesis": ("FuzzyLyapunovProblem", FuzzyLyapunovProblem),
+})

@@ -17,4 +17,6 @@ warnings.warn("tstoolbox.lmi.nonquadratic is deprecated: import from "
               DeprecationWarning, stacklevel=2)
 
 #: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = deprecated_names(__name__, {"NonQuadraticSynthesis": ("NonQuadraticProblem", NonQuadraticProblem)})
+__getattr__ = deprecated_names(__name__, {
+    "NonQuadraticSynthesis": ("NonQuadraticProblem", NonQuadraticProblem),
+})

@@ -19,4 +19,6 @@ warnings.warn("tstoolbox.lmi.stability is deprecated: import from "
               DeprecationWarning, stacklevel=2)
 
 #: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = deprecated_names(__name__, {"QuadraticStability": ("QuadraticStabilityProblem", QuadraticStabilityProblem)})
+__getattr__ = deprecated_names(__name__, {
+    "QuadraticStability": ("QuadraticStabilityProblem", QuadraticStabilityProblem),
+})

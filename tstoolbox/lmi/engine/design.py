@@ -141,7 +141,8 @@ class Design(ResultPickling):
         fields = {f.name: f for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - set(fields))
         if unknown:
-            raise InvalidInputError(f"data has keys that are no field of {cls.__name__}: {unknown}.")
+            raise InvalidInputError(
+                f"data has keys that are no field of {cls.__name__}: {unknown}.")
         obj: Any = object.__new__(cls)
         for name, f in fields.items():
             if name in data:
@@ -188,7 +189,8 @@ class Design(ResultPickling):
         return True
 
     def checked(self, model: Any = None) -> Any:
-        """This result with its ``warnings`` set by [fragility][tstoolbox.lmi.engine.design.fragility]."""
+        """This result with its ``warnings`` set by
+        [fragility][tstoolbox.lmi.engine.design.fragility]."""
         return dataclasses.replace(self, warnings=fragility(self, model))
 
 

@@ -339,4 +339,6 @@ def fuzzy_lyapunov_synthesis(
     return FuzzyLyapunovDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
 
 #: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = deprecated_names(__name__, {"FuzzyLyapunovSynthesis": ("FuzzyLyapunovProblem", FuzzyLyapunovProblem)})
+__getattr__ = deprecated_names(__name__, {
+    "FuzzyLyapunovSynthesis": ("FuzzyLyapunovProblem", FuzzyLyapunovProblem),
+})

@@ -363,4 +363,6 @@ def nonquadratic_synthesis(
     return NonQuadraticDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
 
 #: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = deprecated_names(__name__, {"NonQuadraticSynthesis": ("NonQuadraticProblem", NonQuadraticProblem)})
+__getattr__ = deprecated_names(__name__, {
+    "NonQuadraticSynthesis": ("NonQuadraticProblem", NonQuadraticProblem),
+})

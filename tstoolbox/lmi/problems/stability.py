@@ -129,4 +129,6 @@ def quadratic_stability(
     return solve_problem(QuadraticStabilityProblem(model, region), opts, t_start=t0).certificate
 
 #: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = deprecated_names(__name__, {"QuadraticStability": ("QuadraticStabilityProblem", QuadraticStabilityProblem)})
+__getattr__ = deprecated_names(__name__, {
+    "QuadraticStability": ("QuadraticStabilityProblem", QuadraticStabilityProblem),
+})
