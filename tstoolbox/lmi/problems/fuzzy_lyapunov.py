@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...regions import HalfPlane, Region, as_region, decay_region, stabilizing_region
@@ -49,16 +50,17 @@ from ..blocks.bounds import default_bound, norm_bound
 from ..blocks.membership_law import MembershipLaw
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
 
-__all__ = ["FuzzyLyapunovDesign", "FuzzyLyapunovSynthesis", "fuzzy_lyapunov_synthesis"]
+__all__ = ["FuzzyLyapunovDesign", "FuzzyLyapunovProblem", "fuzzy_lyapunov_synthesis"]
 
 
-class FuzzyLyapunovSynthesis(Problem):
+class FuzzyLyapunovProblem(Problem):
     """The theorem: variables ``X_k, M_k, Y`` and the LMIs of the module docstring.
 
     A pipeline problem: ``X_k`` and ``Y`` carry the law of ``X`` (``("T", "T")``), ``M_k`` that
@@ -221,7 +223,7 @@ class FuzzyLyapunovDesign(MembershipLaw, CertificateFields):
     decay_rate: float
 
     @classmethod
-    def from_solution(cls, sol: Solution, problem: FuzzyLyapunovSynthesis) -> FuzzyLyapunovDesign:
+    def from_solution(cls, sol: Solution, problem: FuzzyLyapunovProblem) -> FuzzyLyapunovDesign:
         """The design from a pipeline [Solution][tstoolbox.lmi.engine.pipeline.Solution]."""
         cert = sol.certificate
         out: dict[str, np.ndarray | None] = {"X": None, "M": None, "Y": None}
@@ -255,16 +257,23 @@ class FuzzyLyapunovDesign(MembershipLaw, CertificateFields):
         """
         return MembershipLaw.gain(self, h)
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """The certificate's summary and the assumption."""
-        return f"{self.certificate.summary()}\nassumes: {self.assumption}"
+        return [self.certificate.summary(), f"assumes: {self.assumption}"]
 
-    def __repr__(self) -> str:
-        return (f"FuzzyLyapunovDesign(status={self.status!r}, relaxation={self.relaxation!r}, "
+    def _repr_body(self) -> str:
+        return (f"status={self.status!r}, relaxation={self.relaxation!r}, "
                 f"hdot_bound={np.round(self.hdot_bound, 6).tolist()}, "
-                f"decay_rate={self.decay_rate:g})")
+                f"decay_rate={self.decay_rate:g}")
+
+    def _gain_terms(self) -> list[tuple[str, np.ndarray, np.ndarray | None]]:
+        if self.M is None or self.X is None:
+            return []
+        return [("K", np.stack([np.linalg.solve(X.T, M.T).T for M, X in zip(self.M, self.X,
+                                                                         strict=True)]), None)]
 
 
+@front_end
 def fuzzy_lyapunov_synthesis(
     model: TSModel,
     hdot_bound: Any,
@@ -325,6 +334,11 @@ def fuzzy_lyapunov_synthesis(
     """
     t0 = time.perf_counter()
     opts = merge_options(fuzzy_lyapunov_synthesis, options, solve_options)
-    problem = FuzzyLyapunovSynthesis(model, hdot_bound, region, relaxation,
+    problem = FuzzyLyapunovProblem(model, hdot_bound, region, relaxation,
                                      decay_rate=decay_rate, m_bound=m_bound, y_bound=y_bound)
     return FuzzyLyapunovDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {
+    "FuzzyLyapunovSynthesis": ("FuzzyLyapunovProblem", FuzzyLyapunovProblem),
+})

@@ -72,6 +72,7 @@ margin above |value|"; such a step counts as inaccurate and does not move the pr
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -79,6 +80,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
 from ...regions import Region, as_region
@@ -90,6 +92,7 @@ from ..blocks.lemmas import bounded_real_lmi
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.bisect import BisectionResult, bisect_certified
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_gains, check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
@@ -105,8 +108,13 @@ from ..engine.results import (
 from ..engine.scaling import lyapunov_hint
 
 __all__ = [
-    "HinfAnalysisProblem", "HinfProblem", "HinfResult", "frozen_hinf_norms",
-    "hinf_analysis", "hinf_norm", "hinf_synthesis"
+    "HinfAnalysisProblem",
+    "HinfDesign",
+    "HinfProblem",
+    "frozen_hinf_norms",
+    "hinf_analysis",
+    "hinf_norm",
+    "hinf_synthesis"
 ]
 
 
@@ -264,9 +272,9 @@ class HinfProblem(Problem):
         if K is None and max_gain is not None:
             gb = f"‖K_j‖₂ ≤ {max_gain:g} through X ⪰ I and ‖M_j‖₂ ≤ {max_gain:g} (max_gain)"
             self.user_bounds["normalization X >= I"] = gb
-            self.user_bounds.update({f"M bound M{j + 1}": gb for j in range(d.model.n_vertices)})
+            self.user_bounds.update({f"M bound M{j}": gb for j in range(d.model.n_vertices)})
         elif K is None and self.m_given:
-            self.user_bounds.update({f"M bound M{j + 1}": f"‖M_j‖₂ ≤ {m_bound:g} (m_bound)"
+            self.user_bounds.update({f"M bound M{j}": f"‖M_j‖₂ ≤ {m_bound:g} (m_bound)"
                                      for j in range(d.model.n_vertices)})
         self.m_weight = (np.ones(d.model.n_inputs) if m_weight is None
                          else np.asarray(m_weight, dtype=float))
@@ -293,7 +301,7 @@ class HinfProblem(Problem):
         tau = prog.symmetric("tau", 1, scale=(None, None, 1))  # τ = c τ̃ (time units)
         K = d.get("K")
         Ms = None if K is not None else [
-            prog.full(f"M{j + 1}", m, n, scale=("S", "T")) for j in range(r)]
+            prog.full(f"M{j}", m, n, scale=("S", "T")) for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         prog.add("tau > 0", -tau, "strict", "τ ≻ 0")
         discrete = d.is_discrete
@@ -346,13 +354,13 @@ class HinfProblem(Problem):
                 mb, w, kind = self.max_gain, d.input_scale, "nonstrict"
             for j, Mj in enumerate(Ms):
                 F = -norm_bound(Mj, mb, w, np.eye(n))
-                prog.add(f"M bound M{j + 1}", F, kind, "‖M_j‖₂ ≤ m_bound")
+                prog.add(f"M bound M{j}", F, kind, "‖M_j‖₂ ≤ m_bound")
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         if self.K is not None:
             return {"K": np.array(self.K)}
         X = values["X"]
-        return {"K": np.stack([np.linalg.solve(X.T, values[f"M{j + 1}"].T).T
+        return {"K": np.stack([np.linalg.solve(X.T, values[f"M{j}"].T).T
                                for j in range(d.r)])}
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
@@ -360,7 +368,7 @@ class HinfProblem(Problem):
         if self.K is None:
             K = outputs["K"]
             for j in range(K.shape[0]):
-                out[f"M{j + 1}"] = K[j] @ values["X"]
+                out[f"M{j}"] = K[j] @ values["X"]
         return out
 
     def description(self) -> str:
@@ -420,7 +428,7 @@ def _gamma_of(problem: HinfProblem, values: dict[str, np.ndarray]) -> float:
 
 # ----------------------------------------------------------------------------- result
 @dataclass(frozen=True, repr=False)
-class HinfResult(CertificateFields):
+class HinfDesign(CertificateFields):
     """Result of [hinf_analysis][tstoolbox.hinf_analysis] / [hinf_synthesis][tstoolbox.hinf_synthesis].
 
     Attributes
@@ -469,7 +477,7 @@ class HinfResult(CertificateFields):
     problem: str
     total_time: float
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """Verdict, γ with its bracket, the frozen-vertex norms and where it holds.
 
         Examples
@@ -496,12 +504,23 @@ class HinfResult(CertificateFields):
             lines.append("some frozen closed loop is unstable: no finite γ exists")
         lines.append(self.where)
         lines.append(self.certificate.summary())
-        return "\n".join(lines)
+        return lines
 
-    def __repr__(self) -> str:
-        return (f"HinfResult(problem={self.problem!r}, status={self.status!r}, "
+    def _repr_body(self) -> str:
+        return (f"problem={self.problem!r}, status={self.status!r}, "
                 f"gamma={self.gamma:.6g}, gamma_lower={self.gamma_lower:.6g}, "
-                f"conditions={self.conditions!r})")
+                f"conditions={self.conditions!r}")
+
+    def _margin_applies(self) -> bool:
+        return self.bracket is None  # a bisected γ is tightened until it just holds
+
+    def _unproved(self) -> list[str]:
+        if self.bracket is None or self.lower_proved or not math.isfinite(self.gamma):
+            return []
+        return [f"the lower end γ ≥ {self.gamma_lower:.6g} of the bracket is NOT proved (an "
+                "\"inaccurate\" solve moved it): a smaller γ may be certifiable — bound the "
+                "gains with max_gain= (a bounded problem is one the solver settles) "
+                "or try another solver (solver=)."]
 
 
 # ----------------------------------------------------------------------------- front ends
@@ -586,7 +605,7 @@ def _start(d: _Data, lower: float) -> float:
 
 
 def _finish(problem: HinfProblem, gamma: float, cert: Certificate, res: BisectionResult | None,
-            lower: float, frozen: np.ndarray, t0: float) -> HinfResult:
+            lower: float, frozen: np.ndarray, t0: float) -> HinfDesign:
     feasible = np.isfinite(gamma)
     K = None if cert.K is None else np.asarray(cert.K)
     X = None
@@ -599,7 +618,7 @@ def _finish(problem: HinfProblem, gamma: float, cert: Certificate, res: Bisectio
         P.setflags(write=False)
     g_lower = res.lower if res is not None else lower
     proved = res.other_proved if res is not None else True
-    return HinfResult(
+    return HinfDesign(
         gamma=float(gamma), gamma_lower=float(g_lower), lower_proved=bool(proved),
         status="feasible" if feasible else cert.status, certificate=cert,
         K=K if (feasible or problem.K is not None) else None, X=X, P=P,
@@ -609,6 +628,7 @@ def _finish(problem: HinfProblem, gamma: float, cert: Certificate, res: Bisectio
     )
 
 
+@front_end
 def hinf_analysis(
     model: TSModel,
     K: Any,
@@ -624,7 +644,7 @@ def hinf_analysis(
     max_solves: int = 30,
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> HinfResult:
+) -> HinfDesign:
     """Certified L2 gain of the PDC closed loop with given gains (bounded real lemma).
 
     Conditions (module docstring): a common ``X ≻ 0`` with ``Σ w Υ_ij ≺ 0`` for every
@@ -661,7 +681,7 @@ def hinf_analysis(
 
     Returns
     -------
-    HinfResult
+    HinfDesign
 
     Examples
     --------
@@ -691,6 +711,7 @@ def hinf_analysis(
     return _finish(problem, g, cert, res, lower, frozen, t0)
 
 
+@front_end
 def hinf_synthesis(
     model: TSModel,
     *,
@@ -707,7 +728,7 @@ def hinf_synthesis(
     m_bound: float | None = None,
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> HinfResult:
+) -> HinfDesign:
     """PDC gains ``K_j = M_j X⁻¹`` minimizing the certified L2 gain γ (bounded real lemma).
 
     Conditions: ``X ≻ 0`` and ``Σ w Υ_ij ≺ 0`` per relaxation combination with ``Υ_ij`` the
@@ -747,7 +768,7 @@ def hinf_synthesis(
 
     Returns
     -------
-    HinfResult
+    HinfDesign
 
     Examples
     --------
@@ -781,3 +802,6 @@ def hinf_synthesis(
     else:
         frozen = np.full(1, np.nan)
     return _finish(problem, g, cert, res, lower, frozen, t0)
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"HinfResult": ("HinfDesign", HinfDesign)})

@@ -62,6 +62,7 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...regions import Region, as_region, decay_region, default_region, stabilizing_region
@@ -71,13 +72,14 @@ from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_model, x0_validity_guard
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
 
-__all__ = ["PDCDesign", "PDCSynthesis", "pdc_synthesis"]
+__all__ = ["PDCDesign", "PDCProblem", "pdc_synthesis"]
 
 
 @dataclass(frozen=True, repr=False)
@@ -127,7 +129,7 @@ class PDCDesign(CertificateFields):
         """The conditions used (``certificate.conditions``)."""
         return self.certificate.conditions
 
-    def summary(self) -> str:
+    def _summary_lines(self) -> list[str]:
         """Human-readable lines: the certificate's summary and the largest gain norm.
 
         Examples
@@ -143,18 +145,18 @@ class PDCDesign(CertificateFields):
         lines = [self.certificate.summary()]
         if self.K is not None and self.gain_norms is not None:
             lines.append(f"gain norms ‖K_i‖: max {self.gain_norms.max():.4g}")
-        return "\n".join(lines)
+        return lines
 
-    def __repr__(self) -> str:
+    def _repr_body(self) -> str:
         kn = "" if self.gain_norms is None else f", max_gain_norm={self.gain_norms.max():.4g}"
         return (
-            f"PDCDesign(status={self.status!r}, relaxation={self.relaxation!r}, "
+            f"status={self.status!r}, relaxation={self.relaxation!r}, "
             f"conditions={self.conditions!r}, region={self.region!r}, "
-            f"n_lmis={len(self.certificate.lmis)}{kn})"
+            f"n_lmis={len(self.certificate.lmis)}{kn}"
         )
 
     @classmethod
-    def from_solution(cls, sol: Solution, problem: PDCSynthesis) -> PDCDesign:
+    def from_solution(cls, sol: Solution, problem: PDCProblem) -> PDCDesign:
         """The design from a pipeline [Solution][tstoolbox.lmi.engine.pipeline.Solution]."""
         cert = sol.certificate
         K = cert.K if cert.status == "feasible" else None
@@ -223,7 +225,7 @@ def _x0_scale(x0: Any) -> float:
 
 
 
-class PDCSynthesis(Problem):
+class PDCProblem(Problem):
     """PDC synthesis ``K_i = M_i X⁻¹`` (Tanaka & Wang 2001, Thm 3.2 and §3.4–3.5)."""
 
     name = "pdc_synthesis"
@@ -405,6 +407,7 @@ class PDCSynthesis(Problem):
         return {"relaxation": self.relaxation.name, "n_duplicates": self._dropped}
 
 
+@front_end
 def pdc_synthesis(
     model: TSModel,
     region: Region | None = None,
@@ -481,7 +484,10 @@ def pdc_synthesis(
     """
     t0 = time.perf_counter()
     opts = merge_options(pdc_synthesis, options, solve_options)
-    problem = PDCSynthesis(model, region, relaxation, decay_rate=decay_rate, x0=x0,
+    problem = PDCProblem(model, region, relaxation, decay_rate=decay_rate, x0=x0,
                            input_bound=input_bound, output_bound=output_bound,
                            max_gain=max_gain, m_bound=m_bound, x_bound=x_bound)
     return PDCDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"PDCSynthesis": ("PDCProblem", PDCProblem)})

@@ -18,12 +18,14 @@ from typing import Any
 
 import numpy as np
 
+from ..._exports import deprecated_names
 from ...regions import Region, as_region, stability_note
 from ...tsmodel import TSModel
 from ..blocks.combine import pdc_conditions
 from ..blocks.conditions import add_combination_lmis, lyapunov_variable
 from ..blocks.relaxations import get_relaxation
 from ..engine.certificate import Certificate
+from ..engine.design import front_end
 from ..engine.inputs import check_gains, check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
@@ -31,7 +33,7 @@ from ..engine.problem import Problem, StateData
 from ..engine.program import LMIProgram
 from ..engine.scaling import lyapunov_hint
 
-__all__ = ["VerifyPDC", "verify_pdc"]
+__all__ = ["VerifyPDCProblem", "verify_pdc"]
 
 
 
@@ -40,7 +42,7 @@ __all__ = ["VerifyPDC", "verify_pdc"]
 
 
 
-class VerifyPDC(Problem):
+class VerifyPDCProblem(Problem):
     """Common ``X ≻ 0`` with ``Υ(G) ≺ 0`` for the relaxation's combinations of ``G_ij``."""
 
     name = "verify_pdc"
@@ -88,6 +90,7 @@ class VerifyPDC(Problem):
         return lyapunov_hint(d.A[0] + d.B[0] @ d["K"][0], d.is_discrete)
 
 
+@front_end
 def verify_pdc(
     model: TSModel,
     K: Any,
@@ -145,5 +148,8 @@ def verify_pdc(
     """
     t0 = time.perf_counter()
     opts = merge_options(verify_pdc, options, solve_options)
-    problem = VerifyPDC(model, K, region, relaxation)
+    problem = VerifyPDCProblem(model, K, region, relaxation)
     return solve_problem(problem, opts, t_start=t0).certificate
+
+#: old names kept for one release (issue 21: one spelling per concept)
+__getattr__ = deprecated_names(__name__, {"VerifyPDC": ("VerifyPDCProblem", VerifyPDCProblem)})
