@@ -53,6 +53,7 @@ from ...tsmodel import TSModel
 from ..blocks.bounds import default_bound_value
 from ..blocks.combine import add_relaxed, as_vertex_stack, combos_for
 from ..blocks.conditions import region_lmi
+from ..blocks.premises import require_measured_premises
 from ..blocks.relaxations import get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.inputs import check_model
@@ -164,6 +165,15 @@ def _region(model: TSModel, region: Any, decay_rate: Any) -> tuple[Region, str]:
     return stabilizing_region(reg, model.is_discrete)
 
 
+def _stack_c(model: TSModel, C: Any) -> np.ndarray:
+    """``C`` (or ``model.C``) as the (r, p, n) stack, refused like ObserverProblem does."""
+    if C is None and model.C is None:
+        raise InvalidInputError("observer_synthesis needs C (the measured output y = C x)"
+                                ": pass C=... or build the model with C.")
+    return as_vertex_stack(model.C if C is None else C, "C", model.n_vertices, None,
+                           model.n_states)
+
+
 def observer_synthesis(
     model: TSModel,
     C: Any = None,
@@ -174,6 +184,7 @@ def observer_synthesis(
     max_gain: float | None = None,
     n_bound: float | None = None,
     p_bound: float = 1e4,
+    premises: str = "auto",
     options: SolveOptions | None = None,
     **solve_options: Any,
 ) -> ObserverDesign:
@@ -215,6 +226,14 @@ def observer_synthesis(
         (`tstoolbox.lmi.blocks.bounds.default_bound_value`, see `ObserverProblem`).
     p_bound : float
         With ``max_gain``: ``I ⪯ P ⪯ p_bound I``.
+    premises : {"auto", "measured"}
+        The theorem uses the plant's memberships in the observer, so it needs premises that
+        are functions of ``y = C x``. ``"auto"``: every premise is checked
+        (`tstoolbox.lmi.blocks.premises`: from its sympy expression, else numerically from its
+        ``func``) and one that depends on an unmeasured state is refused, naming it and the
+        state, as is one that cannot be checked (neither expression nor func).
+        ``"measured"``: the caller states that the premises that cannot be checked are
+        measured (those that can are still checked).
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
@@ -235,7 +254,9 @@ def observer_synthesis(
     """
     t0 = time.perf_counter()
     opts = merge_options(observer_synthesis, options, solve_options)
-    problem = ObserverProblem(check_model(model), C, region, relaxation, decay_rate=decay_rate,
+    model = check_model(model)
+    require_measured_premises(model, _stack_c(model, C), premises, "observer_synthesis")
+    problem = ObserverProblem(model, C, region, relaxation, decay_rate=decay_rate,
                               max_gain=max_gain, n_bound=n_bound, p_bound=p_bound)
     sol = solve_problem(problem, opts, t_start=t0)
     cert = sol.certificate

@@ -13,6 +13,8 @@ import numpy as np
 from ...errors import InvalidInputError
 from ...regions import Region, as_region, stabilizing_region
 from ...tsmodel import TSModel
+from ..blocks.combine import as_vertex_stack
+from ..blocks.premises import require_measured_premises
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
@@ -104,6 +106,7 @@ def output_feedback_synthesis(
     controller: dict[str, Any] | None = None,
     observer: dict[str, Any] | None = None,
     joint_region: Region | None = None,
+    premises: str = "auto",
     options: SolveOptions | None = None,
     **solve_options: Any,
 ) -> OutputFeedbackDesign:
@@ -127,6 +130,11 @@ def output_feedback_synthesis(
     joint_region : Region, optional
         Region verified for the joint loop (default: the stability region; a region not inside
         it is intersected with it).
+    premises : {"auto", "measured"}
+        The separation argument needs premises that are functions of ``y = C x``: a premise
+        that depends on an unmeasured state is refused, naming it and the state (as in
+        [observer_synthesis][tstoolbox.observer_synthesis], `tstoolbox.lmi.blocks.premises`);
+        ``"measured"`` accepts the premises that cannot be checked on the caller's word.
     options : SolveOptions, optional
     **solve_options
         [SolveOptions][tstoolbox.SolveOptions] shorthands, used by all three steps (a step's
@@ -154,8 +162,14 @@ def output_feedback_synthesis(
         if step is not None and not isinstance(step, dict):
             raise InvalidInputError(f"{name} must be a dict of options; received "
                                     f"{type(step).__name__}.")
+    if premises not in ("auto", "measured"):
+        raise InvalidInputError(f"premises must be 'auto' or 'measured'; received {premises!r}.")
+    Cs = as_vertex_stack(model.C if C is None else C, "C", model.n_vertices, None,
+                         model.n_states) if (C is not None or model.C is not None) else None
+    if Cs is not None:  # (no C: observer_synthesis refuses it by name)
+        require_measured_premises(model, Cs, premises, "output_feedback_synthesis")
     ctrl = pdc_synthesis(model, **{**common, **(controller or {})})
-    obs = observer_synthesis(model, C, **{**common, **(observer or {})})
+    obs = observer_synthesis(model, C, **{"premises": premises, **common, **(observer or {})})
     jreg, _ = stabilizing_region(as_region(joint_region, model.is_discrete, closed_loop=True),
                                  model.is_discrete)
     if ctrl.status == "feasible" and obs.status == "feasible":
