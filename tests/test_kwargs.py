@@ -11,6 +11,7 @@ import inspect
 
 import numpy as np
 import pytest
+import sympy as sp
 
 import tstoolbox
 from tstoolbox import InvalidInputError
@@ -40,6 +41,9 @@ SAMPLES: dict[str, tuple[tuple, dict]] = {
     "max_decay_rate": ((MODEL, K), {}),
     "min_disk_radius": ((MODEL, K), {}),
     "observer_synthesis": ((MODEL, C), {}),
+    "estimated_observer_synthesis": ((tstoolbox.from_sympy(
+        [sp.Symbol("x2"), -sp.sin(sp.Symbol("x1")) + sp.Symbol("u")], sp.symbols("x1 x2"),
+        [sp.Symbol("u")], {"x1": (-1, 1), "x2": (-1, 1)}), [[0.0, 1.0]]), {}),
     "output_feedback_synthesis": ((MODEL, C), {}),
     "domain_synthesis": ((MODEL,), {}),
     "nonquadratic_synthesis": ((MODEL,), {}),

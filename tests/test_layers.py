@@ -31,12 +31,14 @@ MODEL_LEVEL = {
     "tstoolbox._validation", "tstoolbox._pickling", "tstoolbox._exports", "tstoolbox.errors",
     "tstoolbox.saving", "tstoolbox.tsmodel", "tstoolbox.regions", "tstoolbox.validity",
     "tstoolbox.premise", "tstoolbox.sector", "tstoolbox.quasilpv", "tstoolbox.discretize",
+    "tstoolbox.symbolic.interval",   # proven enclosures (observer_estimated's Lipschitz bounds)
 }
 #: theorem → theorems whose public front end it calls (composition, not shared helpers)
 COMPOSED = {
     "decay": {"pdc", "verify"},             # synthesis mode designs with pdc_synthesis, re-verifies
     "lqr_verify": {"verify"},               # the LQR gains are verified with verify_pdc
     "output_feedback": {"observer", "pdc", "verify"},   # separation principle
+    "observer": {"observer_estimated"},     # premises="estimated" calls the other theorem
 }
 #: function-level imports allowed inside tstoolbox/lmi (heavy or optional external packages)
 LAZY = {"control", "cvxpy", "threadpoolctl"}

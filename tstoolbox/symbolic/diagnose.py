@@ -25,7 +25,7 @@ import numpy as np
 
 from ..discretize import discretize
 from ..errors import InvalidInputError
-from ..lmi import pdc_synthesis
+from ..lmi.problems.pdc import pdc_synthesis
 from ..tsmodel import TSModel, vertex_bits
 from .naming import expression_text
 

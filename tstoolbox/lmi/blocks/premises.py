@@ -40,7 +40,8 @@ from scipy.optimize import linprog
 from ...errors import InvalidInputError
 from ...tsmodel import TSModel
 
-__all__ = ["PremiseDependence", "require_measured_premises", "unmeasured_premises"]
+__all__ = ["PremiseDependence", "require_measured_premises", "unmeasured_premises",
+           "validity_box"]
 
 _TOL = 1e-9       # a change of the premise relative to its sector width
 _N_POINTS = 64
@@ -83,30 +84,46 @@ def _direction_text(v: np.ndarray, names: Sequence[str]) -> str:
     return " + ".join(f"{c:.3g}·{names[k]}" for k, c in enumerate(v) if abs(c) > 1e-8)
 
 
+def validity_box(model: TSModel) -> tuple[np.ndarray, np.ndarray] | None:
+    """The bounding box ``(lo, hi)`` of the model's validity region (LPs per axis), or None
+    when the model has none or it is unbounded.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, ValidityRegion
+    >>> m = TSModel.from_vertices([-np.eye(2)], np.zeros((2, 1)),
+    ...                           validity=ValidityRegion.box([(-1.0, 2.0), (-3.0, 3.0)]))
+    >>> [v.tolist() for v in validity_box(m)]
+    [[-1.0, -3.0], [2.0, 3.0]]
+    """
+    v = model.validity
+    if v is None:
+        return None
+    nx = model.n_states
+    lo, hi = np.empty(nx), np.empty(nx)
+    for i in range(nx):
+        for sgn, out in ((1.0, lo), (-1.0, hi)):
+            c = np.zeros(nx)
+            c[i] = sgn
+            res = linprog(c, A_ub=v.H, b_ub=v.b, bounds=[(None, None)] * nx, method="highs")
+            if res.status != 0:
+                return None
+            out[i] = res.fun * sgn
+    return lo, hi
+
+
 def _sample_states(model: TSModel, n: int, rng: np.random.Generator) -> tuple[np.ndarray, float,
                                                                             str]:
     """Seeded states of the validity region (rejection in its bounding box), its size, a note."""
     nx = model.n_states
-    v = model.validity
-    if v is not None:
-        lo, hi = np.empty(nx), np.empty(nx)
-        ok = True
-        for i in range(nx):
-            for sgn, out in ((1.0, lo), (-1.0, hi)):
-                c = np.zeros(nx)
-                c[i] = sgn
-                res = linprog(c, A_ub=v.H, b_ub=v.b, bounds=[(None, None)] * nx, method="highs")
-                if res.status != 0:
-                    ok = False
-                    break
-                out[i] = res.fun * sgn
-            if not ok:
-                break
-        if ok:
-            cand = rng.uniform(lo, hi, size=(20 * n, nx))
-            pts = cand[v.contains(cand)][:n]
-            if len(pts):
-                return pts, float(np.max(hi - lo)), "states sampled in the validity region"
+    vb = validity_box(model)
+    if vb is not None and model.validity is not None:
+        lo, hi = vb
+        cand = rng.uniform(lo, hi, size=(20 * n, nx))
+        pts = cand[model.validity.contains(cand)][:n]
+        if len(pts):
+            return pts, float(np.max(hi - lo)), "states sampled in the validity region"
     return (rng.standard_normal((n, nx)), 1.0,
             "no bounded validity region: states sampled from a unit normal cloud")
 
@@ -244,8 +261,8 @@ def require_measured_premises(model: TSModel, C: np.ndarray, premises: str, who:
     ``premises="measured"`` accepts those on the caller's word (the note says so).
     """
     if premises not in ("auto", "measured"):
-        raise InvalidInputError(f"premises must be 'auto' or 'measured'; received "
-                                f"{premises!r}.")
+        raise InvalidInputError(f"premises must be 'auto', 'measured' or 'estimated'; "
+                                f"received {premises!r}.")
     verdicts = unmeasured_premises(model, C)
     for d in verdicts:
         if d.measured is False:

@@ -63,6 +63,7 @@ from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
 from ..engine.results import validity_note
 from ..engine.scaling import choose_unit_scaling
+from .observer_estimated import EstimatedObserverDesign, estimated_observer_synthesis
 
 __all__ = ["ObserverDesign", "ObserverProblem", "observer_region_lmi", "observer_synthesis"]
 
@@ -187,7 +188,7 @@ def observer_synthesis(
     premises: str = "auto",
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> ObserverDesign:
+) -> ObserverDesign | EstimatedObserverDesign:
     """PDC observer gains ``L_i`` placing the error dynamics in ``region`` (measured premises).
 
     Conditions (module docstring): ``P ≻ 0`` and, per relaxation combination and region part,
@@ -226,14 +227,18 @@ def observer_synthesis(
         (`tstoolbox.lmi.blocks.bounds.default_bound_value`, see `ObserverProblem`).
     p_bound : float
         With ``max_gain``: ``I ⪯ P ⪯ p_bound I``.
-    premises : {"auto", "measured"}
+    premises : {"auto", "measured", "estimated"}
         The theorem uses the plant's memberships in the observer, so it needs premises that
         are functions of ``y = C x``. ``"auto"``: every premise is checked
         (`tstoolbox.lmi.blocks.premises`: from its sympy expression, else numerically from its
         ``func``) and one that depends on an unmeasured state is refused, naming it and the
         state, as is one that cannot be checked (neither expression nor func).
         ``"measured"``: the caller states that the premises that cannot be checked are
-        measured (those that can are still checked).
+        measured (those that can are still checked). ``"estimated"``: the observer with
+        estimated premises ``ẑ = z(clip(x̂))``,
+        [estimated_observer_synthesis][tstoolbox.estimated_observer_synthesis] (Lipschitz
+        approach, Ichalal et al. 2010, constants proven by interval arithmetic), for inputs
+        ``u = 0`` or equal ``B_i`` (call it directly for ``input_bound``).
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
@@ -254,6 +259,13 @@ def observer_synthesis(
     """
     t0 = time.perf_counter()
     opts = merge_options(observer_synthesis, options, solve_options)
+    if premises == "estimated":
+        if relaxation != "tanaka-wang" or max_gain is not None or p_bound != 1e4:
+            raise InvalidInputError("premises=\"estimated\" takes C, region (None), decay_rate, "
+                                    "n_bound and the solve options; received relaxation, "
+                                    "max_gain or p_bound, which the theorem does not use.")
+        return estimated_observer_synthesis(model, C, region, decay_rate=decay_rate,
+                                            n_bound=n_bound, options=opts)
     model = check_model(model)
     require_measured_premises(model, _stack_c(model, C), premises, "observer_synthesis")
     problem = ObserverProblem(model, C, region, relaxation, decay_rate=decay_rate,

@@ -162,14 +162,18 @@ def output_feedback_synthesis(
         if step is not None and not isinstance(step, dict):
             raise InvalidInputError(f"{name} must be a dict of options; received "
                                     f"{type(step).__name__}.")
-    if premises not in ("auto", "measured"):
-        raise InvalidInputError(f"premises must be 'auto' or 'measured'; received {premises!r}.")
+    if premises not in ("auto", "measured") or "premises" in (observer or {}):
+        raise InvalidInputError(
+            "premises must be 'auto' or 'measured' (an argument of output_feedback_synthesis, "
+            f"not of observer=); received {(observer or {}).get('premises', premises)!r}. "
+            "The separation theorem needs measured premises.")
     Cs = as_vertex_stack(model.C if C is None else C, "C", model.n_vertices, None,
                          model.n_states) if (C is not None or model.C is not None) else None
     if Cs is not None:  # (no C: observer_synthesis refuses it by name)
         require_measured_premises(model, Cs, premises, "output_feedback_synthesis")
     ctrl = pdc_synthesis(model, **{**common, **(controller or {})})
-    obs = observer_synthesis(model, C, **{"premises": premises, **common, **(observer or {})})
+    obs = observer_synthesis(model, C, premises=premises, **{**common, **(observer or {})})
+    assert isinstance(obs, ObserverDesign)
     jreg, _ = stabilizing_region(as_region(joint_region, model.is_discrete, closed_loop=True),
                                  model.is_discrete)
     if ctrl.status == "feasible" and obs.status == "feasible":
