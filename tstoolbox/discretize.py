@@ -19,7 +19,7 @@ from .errors import InvalidInputError
 from .premise import sector_weights
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
 
-__all__ = ["SamplingError", "discretize", "sampling_error", "zoh"]
+__all__ = ["SamplingError", "delay_split", "discretize", "sampling_error", "zoh"]
 
 
 def zoh(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
@@ -91,11 +91,134 @@ def _vertex_matrices(model: TSModel, Ts: float, method: str) -> tuple[np.ndarray
     return Ad, Bd
 
 
+def delay_split(Ts: float, input_delay: float) -> tuple[int, float]:
+    """``τ = ℓ Ts + τ'`` with ``ℓ`` an integer and ``0 ≤ τ' < Ts``; a ``τ/Ts`` within 10⁻⁹ of
+    an integer counts as that integer (``0.3 / 0.1`` is 3 samples, not 2 and a sliver).
+
+    Examples
+    --------
+    >>> delay_split(0.1, 0.3), delay_split(0.5, 1.25)
+    ((3, 0.0), (2, 0.25))
+    """
+    q = input_delay / Ts
+    k = round(q)
+    if abs(q - k) <= 1e-9 * max(1.0, q):
+        return int(k), 0.0
+    ell = int(np.floor(q))
+    return ell, float(input_delay - ell * Ts)
+
+
+def _delay_matrices(A: np.ndarray, B: np.ndarray, Ts: float, tau_f: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``Φ = e^{A Ts}``, ``Γ0 = ∫_0^{Ts−τ'} e^{As} ds B``, ``Γ1 = e^{A(Ts−τ')} ∫_0^{τ'} e^{As} ds B``
+    (stacks; module docstring of the delay in `discretize`)."""
+    E0, G0 = zoh(A, B, Ts - tau_f)
+    if tau_f == 0.0:
+        return E0, G0, np.zeros_like(G0)
+    E1, G1 = zoh(A, B, tau_f)
+    return E0 @ E1, G0, E0 @ G1
+
+
+def _augment(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, ell: int, frac: bool
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """The augmented vertex matrices of ``ξ_k = (x_k, u_{k−D}, …, u_{k−1})``."""
+    r, n, m = G0.shape
+    D = ell + (1 if frac else 0)
+    N = n + D * m
+    Aa = np.zeros((r, N, N))
+    Ba = np.zeros((r, N, m))
+    Aa[:, :n, :n] = Phi
+
+    def put(lag: int, G: np.ndarray) -> None:  # the term G u_{k−lag}
+        if lag == 0:
+            Ba[:, :n, :] += G
+        else:
+            slot = n + (D - lag) * m  # u_{k−D} first, u_{k−1} last
+            Aa[:, :n, slot:slot + m] += G
+
+    put(ell, G0)
+    if frac:
+        put(ell + 1, G1)
+    for k in range(D - 1):  # shift: u_{k−D+1+k} moves one slot towards the front
+        Aa[:, n + k * m:n + (k + 1) * m, n + (k + 1) * m:n + (k + 2) * m] = np.eye(m)
+    if D:
+        Ba[:, n + (D - 1) * m:, :] = np.eye(m)
+    return Aa, Ba
+
+
+def _delayed(model: TSModel, Ts: float, tau: float, n_checks: int, rtol: float,
+             seed: int) -> TSModel:
+    """``discretize(model, Ts, input_delay=tau)`` (see there)."""
+    from dataclasses import replace as dc_replace
+
+    ell, tau_f = delay_split(Ts, tau)
+    frac = tau_f > 0.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        Phi, G0, G1 = _delay_matrices(model.A, model.B, Ts, tau_f)
+    _check_sample_time(model, Ts, Phi, G0 + G1)
+    Aa, Ba = _augment(Phi, G0, G1, ell, frac)
+    n, m = model.n_states, model.n_inputs
+    D = ell + (1 if frac else 0)
+    # the frozen-blend check on (Φ, Γ0, Γ1)
+    rng = np.random.default_rng(seed)
+    if model.premises is not None:
+        lo = np.array([p.lo for p in model.premises])
+        hi = np.array([p.hi for p in model.premises])
+        h = model.memberships(rng.uniform(lo, hi, size=(n_checks, len(lo))))
+    else:
+        h = rng.dirichlet(np.ones(model.n_vertices), size=n_checks)
+    Ab, Bb = model.blend_weights(h)
+    true = _delay_matrices(Ab, Bb, Ts, tau_f)
+    scale = max(1.0, float(np.abs(Aa).max()), float(np.abs(Ba).max()))
+    dev = max(float(np.abs(np.tensordot(h, M, axes=(1, 0)) - T).max())
+              for M, T in zip((Phi, G0, G1), true, strict=True)) / scale
+    bscale = float(np.abs(Ba).max())
+    varies = bool(np.any(np.abs(Ba - Ba[0]) > 1e-12 * bscale) or np.any(
+        np.abs(Aa[:, :n, n:] - Aa[0, :n, n:]) > 1e-12 * max(bscale, float(np.abs(Aa).max()))))
+    info = DiscretizationInfo(
+        method="zoh", Ts=Ts, matches_frozen_blend=bool(dev <= rtol), max_deviation=dev, tol=rtol,
+        n_points=n_checks, input_matrix_varies=varies, one_step_error=None,
+        one_step_note=("not estimated for a delayed model (sampling_error is for the undelayed "
+                       "input); the delay itself is exact for each vertex (ZOH split)"),
+        input_delay=float(tau))
+    names = model.input_names or tuple(f"u{j + 1}" for j in range(m))
+    snames = (model.state_names or tuple(f"x{k + 1}" for k in range(n))) + tuple(
+        f"{nm}[k-{lag}]" for lag in range(D, 0, -1) for nm in names)
+    premises = model.premises
+    if premises is not None:
+        premises = tuple(dc_replace(p, func=None if p.func is None else _FirstStates(p.func, n))
+                         for p in premises)
+    validity = None
+    if model.validity is not None:
+        from .validity import ValidityRegion
+
+        v = model.validity
+        validity = ValidityRegion(np.hstack([v.H, np.zeros((v.H.shape[0], D * m))]), v.b,
+                                  names=snames)
+    C = None if model.C is None else np.concatenate(
+        [model.C, np.zeros((*model.C.shape[:-1], D * m))], axis=-1)
+    return TSModel(Aa, Ba, C, dt=Ts, premises=premises, state_names=snames,
+                   input_names=model.input_names, output_names=model.output_names,
+                   discretization=info, validity=validity)
+
+
+class _FirstStates:
+    """Picklable ``func(ξ, e) = func(ξ[..., :n], e)``: a premise of the plant's state ``x`` read
+    from the augmented state ``ξ = (x, past inputs)``."""
+
+    def __init__(self, func: Any, n: int) -> None:
+        self.func, self.n = func, int(n)
+
+    def __call__(self, x: Any, e: Any = None) -> Any:
+        return self.func(np.asarray(x, dtype=float)[..., :self.n], e)
+
+
 def discretize(
     model: TSModel,
     Ts: float,
     method: str = "zoh",
     *,
+    input_delay: float = 0.0,
     n_checks: int = 32,
     rtol: float = 1e-10,
     seed: int = 0,
@@ -134,6 +257,23 @@ def discretize(
     Ts : float
         Sample time in seconds, > 0.
     method : {"zoh", "euler"}
+    input_delay : float
+        Input delay ``τ ≥ 0`` in seconds (e.g. the computation delay, ``τ = Ts`` for one sample)
+        between the controller's ``u_k`` and the plant: ``x' = Σ h_i (A_i x + B_i u(t − τ))``
+        with ``u`` held (ZOH) over each sample. Exact augmented model (the ZOH split; e.g.
+        Åström & Wittenmark, *Computer-Controlled Systems*, §2.3): with ``τ = ℓ Ts + τ'``,
+        ``0 ≤ τ' < Ts`` (`delay_split`), the held input seen by the plant in
+        ``[k Ts, k Ts + τ')`` is ``u_{k−ℓ−1}`` and in ``[k Ts + τ', (k+1) Ts)`` it is
+        ``u_{k−ℓ}``, so the variation-of-constants formula over the sample gives, per vertex,
+        ``x_{k+1} = Φ_i x_k + Γ0_i u_{k−ℓ} + Γ1_i u_{k−ℓ−1}`` with ``Φ_i = e^{A_i Ts}``,
+        ``Γ0_i = ∫_0^{Ts−τ'} e^{A_i s} ds B_i`` and ``Γ1_i = e^{A_i (Ts−τ')} ∫_0^{τ'} e^{A_i s}
+        ds B_i`` (zero for an integer delay). The returned model's state is
+        ``ξ_k = (x_k, u_{k−D}, …, u_{k−1})`` (``D = ℓ + 1`` for a fractional delay, ``ℓ`` for an
+        integer one; oldest input first), its input ``u_k``: ``ξ_{k+1} = Σ h_i (Ā_i ξ_k + B̄_i
+        u_k)``, the past inputs shifted. A PDC ``u_k = Σ h_i K_i ξ_k`` on it includes the
+        delay (the controller keeps its last D inputs). The premises read ``x`` from the first
+        ``n`` states; the validity region constrains ``x`` only. The premises are frozen over
+        the sample as without delay. Only ``method="zoh"``.
     n_checks : int
         Premise points for ``max_deviation`` and states for ``one_step_error``.
     rtol : float
@@ -151,9 +291,18 @@ def discretize(
     ([[0.005], [0.1]], True)
     >>> d.discretization.one_step_error is None       # no premises: the plant is not known
     True
+    >>> dd = discretize(m, 0.1, input_delay=0.15)    # 1.5 samples: ξ = (x, u[k-2], u[k-1])
+    >>> dd.state_names, dd.discretization.input_delay
+    (('x1', 'x2', 'u1[k-2]', 'u1[k-1]'), 0.15)
     """
     model = _check_continuous(model)
     Ts = as_positive_scalar(Ts, "Ts")
+    tau = as_positive_scalar(input_delay, "input_delay", allow_zero=True)
+    if tau > 0.0:
+        if method != "zoh":
+            raise InvalidInputError(f"input_delay needs method='zoh' (the ZOH split is exact); "
+                                    f"received method={method!r}.")
+        return _delayed(model, Ts, tau, n_checks, rtol, seed)
     Ad, Bd = _vertex_matrices(model, Ts, method)
     if method == "euler":
         matches, dev, npts = True, 0.0, 0

@@ -71,6 +71,9 @@ class DiscretizationInfo:
         region, ``u = 0``); ``None`` when it could not be estimated (``one_step_note`` says why).
     one_step_note : str
         How ``one_step_error`` was obtained, or why it is missing.
+    input_delay : float
+        The input delay τ (seconds) the model includes: its state is ``(x_k, u_{k−D}, …,
+        u_{k−1})`` (``discretize(..., input_delay=τ)``); 0 for none.
     """
 
     method: str
@@ -82,6 +85,7 @@ class DiscretizationInfo:
     input_matrix_varies: bool
     one_step_error: float | None = None
     one_step_note: str = ""
+    input_delay: float = 0.0
 
     @property
     def exact(self) -> bool:
