@@ -135,3 +135,14 @@ def test_input_bound_enters_when_b_varies() -> None:
     d0 = ts.estimated_observer_synthesis(m, [[1.0, 0.0]], decay_rate=0.1)
     d1 = ts.estimated_observer_synthesis(m, [[1.0, 0.0]], decay_rate=0.1, input_bound=2.0)
     assert d1.mismatch[0] > d0.mismatch[0] and d1.input_bound == 2.0
+
+
+
+def test_validity_region_wider_than_the_proven_box_refused() -> None:
+    x1, x2, u = sp.symbols("x1 x2 u")
+    m = ts.from_sympy([x2, -sp.sin(x1) - x2 + u], [x1, x2], [u], {x1: (-1, 0.5), x2: (-1, 1)})
+    assert ts.estimated_observer_synthesis(m, [[0.0, 1.0]]).status == "feasible"
+    # sinc(x1) keeps its bounds on |x1| <= 1, but its Lipschitz constant is proven on [-1, 0.5]
+    wide = m.replace(validity=ts.ValidityRegion.box([(-1.0, 1.0), (-1.0, 1.0)]))
+    with pytest.raises(InvalidInputError, match="beyond the premises' box"):
+        ts.estimated_observer_synthesis(wide, [[0.0, 1.0]])

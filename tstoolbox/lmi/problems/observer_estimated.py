@@ -326,6 +326,15 @@ class EstimatedObserverProblem(Problem):
         self.xbar = np.maximum(np.abs(vb[0]), np.abs(vb[1]))
         # the premises' box must lie inside the validity box: x in the region ⇒ Π fixes x
         used = np.isfinite(self.lo)
+        # the mean value bound needs x (in the validity region) inside the box of the proven
+        # gradients: refuse a validity region wider than the premises' box
+        wider = used & ((vb[0] < self.lo) | (vb[1] > self.hi))
+        if np.any(wider):
+            k = int(np.flatnonzero(wider)[0])
+            raise InvalidInputError(
+                f"the validity region reaches [{vb[0][k]:g}, {vb[1][k]:g}] along state {k + 1}, "
+                f"beyond the premises' box [{self.lo[k]:g}, {self.hi[k]:g}] over which their "
+                "Lipschitz constants are proven; give the model a validity region inside it.")
         self.lo[used] = np.maximum(self.lo[used], vb[0][used])
         self.hi[used] = np.minimum(self.hi[used], vb[1][used])
         self.nbar, rows = _mismatch(model, self.xbar, self.input_bound)
