@@ -29,6 +29,9 @@ BW = np.array([[0.0], [1.0]])
 CZ = np.array([[1.0, 0.0]])
 C = np.array([[1.0, 0.0]])
 
+SYM = tstoolbox.from_sympy([sp.Symbol("x2"), -sp.sin(sp.Symbol("x1")) + sp.Symbol("u")],
+                           sp.symbols("x1 x2"), [sp.Symbol("u")], {"x1": (-1, 1), "x2": (-1, 1)})
+
 #: name -> (positional, keyword) sample arguments of a valid call
 SAMPLES: dict[str, tuple[tuple, dict]] = {
     "pdc_synthesis": ((MODEL,), {}),
@@ -41,9 +44,8 @@ SAMPLES: dict[str, tuple[tuple, dict]] = {
     "max_decay_rate": ((MODEL, K), {}),
     "min_disk_radius": ((MODEL, K), {}),
     "observer_synthesis": ((MODEL, C), {}),
-    "estimated_observer_synthesis": ((tstoolbox.from_sympy(
-        [sp.Symbol("x2"), -sp.sin(sp.Symbol("x1")) + sp.Symbol("u")], sp.symbols("x1 x2"),
-        [sp.Symbol("u")], {"x1": (-1, 1), "x2": (-1, 1)}), [[0.0, 1.0]]), {}),
+    "estimated_observer_synthesis": ((SYM, [[0.0, 1.0]]), {}),
+    "estimated_output_feedback_synthesis": ((SYM, [[0.0, 1.0]]), {}),
     "output_feedback_synthesis": ((MODEL, C), {}),
     "domain_synthesis": ((MODEL,), {}),
     "nonquadratic_synthesis": ((MODEL,), {}),

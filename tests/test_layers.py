@@ -37,8 +37,9 @@ MODEL_LEVEL = {
 COMPOSED = {
     "decay": {"pdc", "verify"},             # synthesis mode designs with pdc_synthesis, re-verifies
     "lqr_verify": {"verify"},               # the LQR gains are verified with verify_pdc
-    "output_feedback": {"observer", "pdc", "verify"},   # separation principle
+    "output_feedback": {"observer", "pdc", "verify", "observer_estimated"},  # separation
     "observer": {"observer_estimated"},     # premises="estimated" calls the other theorem
+    "observer_estimated": {"pdc"},          # its output feedback designs K with pdc_synthesis
 }
 #: function-level imports allowed inside tstoolbox/lmi (heavy or optional external packages)
 LAZY = {"control", "cvxpy", "threadpoolctl"}

@@ -146,3 +146,34 @@ def test_validity_region_wider_than_the_proven_box_refused() -> None:
     wide = m.replace(validity=ts.ValidityRegion.box([(-1.0, 1.0), (-1.0, 1.0)]))
     with pytest.raises(InvalidInputError, match="beyond the premises' box"):
         ts.estimated_observer_synthesis(wide, [[0.0, 1.0]])
+
+
+def test_truck_trailer_output_feedback_with_estimated_premises() -> None:
+    """The issue's case: observer-based output feedback, y = (x2, x3), x0 = [0, 1, 2], x̂0 = 0.
+    Refused under the measured-premise theorem (tests/test_unmeasured_premises.py); certified
+    with estimated premises, and the nonlinear plant (simulated here) converges, inside the
+    validity box (|x1| ≤ 3 here: the transient of the estimate drives x1 to about 2.5)."""
+    x1, x2, x3, u = sp.symbols("x1 x2 x3 u")
+    lo_w, hi_w = np.array([-3.0, -1.5, -10.0]), np.array([3.0, 1.5, 10.0])
+    truck = ts.from_sympy([-A_ * x1 + B_ * u, A_ * x1, C_ * sp.sin(x2 + D_ * x1)], [x1, x2, x3],
+                          [u], dict(zip((x1, x2, x3), zip(lo_w, hi_w, strict=True), strict=True)))
+    of = ts.output_feedback_synthesis(truck, Y, premises="estimated",
+                                      controller={"decay_rate": 0.2, "max_gain": 5.0},
+                                      observer={"decay_rate": 0.1, "n_bound": 1.0})
+    assert of.status == "feasible", of.summary()
+    K, L = np.asarray(of.K), np.asarray(of.L)
+
+    def rhs(t: float, s: np.ndarray) -> np.ndarray:
+        x, xh = s[:3], s[3:]
+        hh = _h(truck, np.clip(xh, lo_w, hi_w))             # controller and observer: ẑ
+        u = float(np.tensordot(hh, K, 1)[0] @ xh)
+        Ah, Bh, Lh = (np.tensordot(hh, M, 1) for M in (truck.A, truck.B, L))
+        return np.concatenate([plant(x, u), Ah @ xh + Bh[:, 0] * u + Lh @ (Y @ x - Y @ xh)])
+
+    sol = solve_ivp(rhs, (0.0, 40.0), [0.0, 1.0, 2.0, 0.0, 0.0, 0.0], method="LSODA",
+                    rtol=1e-9, atol=1e-12, dense_output=True)
+    s = sol.sol(np.linspace(0.0, 40.0, 4001)).T
+    assert sol.status == 0 and np.all((s[:, :3] >= lo_w) & (s[:, :3] <= hi_w))
+    assert np.abs(s[-1]).max() < 1e-3                        # x → 0 and x̂ → 0
+    with pytest.raises(InvalidInputError, match="joint_region"):
+        ts.output_feedback_synthesis(truck, Y, premises="estimated", joint_region=ts.HalfPlane(1))

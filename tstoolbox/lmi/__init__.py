@@ -53,7 +53,12 @@ from .problems.hinf import HinfResult, hinf_analysis, hinf_synthesis
 from .problems.lqr_verify import LQRVerifyResult, lqr_then_verify
 from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticSynthesis, nonquadratic_synthesis
 from .problems.observer import ObserverDesign, observer_synthesis
-from .problems.observer_estimated import EstimatedObserverDesign, estimated_observer_synthesis
+from .problems.observer_estimated import (
+    EstimatedObserverDesign,
+    EstimatedOutputFeedbackDesign,
+    estimated_observer_synthesis,
+    estimated_output_feedback_synthesis,
+)
 from .problems.output_feedback import OutputFeedbackDesign, output_feedback_synthesis
 from .problems.pdc import PDCDesign, pdc_synthesis
 from .problems.stability import quadratic_stability

@@ -79,9 +79,11 @@ from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat, kron
+from .pdc import pdc_synthesis
 
-__all__ = ["EstimatedObserverDesign", "EstimatedObserverProblem", "estimated_observer_synthesis",
-           "premise_lipschitz"]
+__all__ = ["EstimatedJointProblem", "EstimatedObserverDesign", "EstimatedObserverProblem",
+           "EstimatedOutputFeedbackDesign", "estimated_observer_synthesis",
+           "estimated_output_feedback_synthesis", "premise_lipschitz"]
 
 
 def _quotient_bounds(name: str, lo: float, hi: float) -> tuple[float, float] | None:
@@ -488,3 +490,189 @@ def estimated_observer_synthesis(
         lipschitz=problem.G, mismatch=problem.nbar, W=problem.W, box_lo=problem.lo,
         box_hi=problem.hi, input_bound=problem.input_bound, inputs=inputs, C=problem.Cc,
         where=where)
+
+
+# ----------------------------------------------------------------------------- output feedback
+class EstimatedJointProblem(Problem):
+    """The joint loop of the estimated-premise output feedback, given ``K_j`` and ``L_k``.
+
+    Plant ``x' = A(z) x + B u`` (the ``B_i`` equal), ``u = K(ẑ) x̂``, ``x̂ = x − e``, the error
+    as in the module docstring: ``x' = Σ_i Σ_j h_i(z) h_j(ẑ) ((A_i + B K_j) x − B K_j e)``,
+    ``e' = Σ_k h_k(ẑ) (A_k − L_k C) e + E ω_R`` with ``‖ω_R‖² ≤ eᵀWe``. ``z`` and ``ẑ`` differ, so
+    the weights ``h_i(z) h_j(ẑ) h_k(ẑ)`` are treated as independent: with
+    ``V = xᵀQ₁x + eᵀQ₂e`` and the S-procedure, for every ``(i, j, k)``
+
+        Ψ_ijk = [[He(Q₁(A_i + BK_j)) + 2αQ₁, −Q₁BK_j, 0],
+                 [(·)ᵀ, He(Q₂(A_k − L_kC)) + 2αQ₂ + εW, Q₂E],
+                 [0, (·)ᵀ, −εI]] ≺ 0
+
+    gives ``V' + 2αV < ε(‖ω_R‖² − eᵀWe) ≤ 0`` (while ``x`` stays in the validity region).
+    Homogeneous in ``(Q₁, Q₂, ε)``: ``Q₁, Q₂ ⪯ I`` normalizes without loss of generality.
+    Solved unscaled (the joint state is not the model's).
+    """
+
+    name = "estimated_output_feedback_synthesis"
+    scalable = False
+
+    def __init__(self, model: TSModel, K: np.ndarray, obs: EstimatedObserverProblem,
+                 L: np.ndarray, alpha: float) -> None:
+        self.model, self.K, self.L, self.obs, self.alpha = model, K, L, obs, alpha
+        self.region: Region = HalfPlane(alpha)
+        self.conditions = "all triples (i, j, k)"
+        self.user_bounds: dict[str, str] = {}
+        self._data = StateData(model)
+
+    def data(self) -> StateData:
+        return self._data
+
+    def build(self, prog: LMIProgram, d: StateData) -> None:
+        n, r = d.n, d.r
+        C, E, W = self.obs.Cc, self.obs.E, self.obs.W
+        q = E.shape[1]
+        Q1 = prog.symmetric("Q1", n)
+        Q2 = prog.symmetric("Q2", n)
+        eps = prog.symmetric("eps", 1)
+        prog.add("Q1 > 0", -Q1, "strict", "Q₁ ≻ 0")
+        prog.add("Q2 > 0", -Q2, "strict", "Q₂ ≻ 0")
+        B = d.B[0]
+        for i in range(r):
+            for j in range(r):
+                G = Q1 @ (d.A[i] + B @ self.K[j])
+                X12 = -(Q1 @ (B @ self.K[j]))
+                for k in range(r):
+                    H = Q2 @ (d.A[k] - self.L[k] @ C)
+                    e22 = H + H.T + 2.0 * self.alpha * Q2 + kron(W, eps)
+                    rows = [[G + G.T + 2.0 * self.alpha * Q1, X12] + ([None] if q else []),
+                            [X12.T, e22] + ([Q2 @ E] if q else [])]
+                    if q:
+                        rows.append([None, E.T @ Q2, kron(-np.eye(q), eps)])
+                    prog.add(f"joint ({i + 1},{j + 1},{k + 1})", bmat(rows), "strict",
+                             "Ψ_ijk ≺ 0 (z and ẑ independent)")
+        if q:
+            prog.add("eps > 0", -eps, "strict", "ε > 0")
+        prog.add("normalization Q1 <= I", Q1 - np.eye(n), "normalization", "Q₁ ⪯ I")
+        prog.add("normalization Q2 <= I", Q2 - np.eye(n), "normalization", "Q₂ ⪯ I")
+        prog.initial["Q1"] = 0.5 * np.eye(n)
+        prog.initial["Q2"] = 0.5 * np.eye(n)
+
+    def description(self) -> str:
+        return ("V = xᵀQ₁x + eᵀQ₂e, Ψ_ijk ≺ 0 for every (i, j, k): the controller's and the "
+                "observer's memberships h(ẑ) independent of the plant's h(z); ‖ω‖² ≤ eᵀWe from "
+                f"the proven Lipschitz constants (α = {self.alpha:g})")
+
+
+@dataclass(frozen=True, repr=False)
+class EstimatedOutputFeedbackDesign(CertificateFields):
+    """Result of [estimated_output_feedback_synthesis][tstoolbox.estimated_output_feedback_synthesis].
+
+    Attributes
+    ----------
+    K : array (r, m, n) or None
+        ``u = Σ_j h_j(ẑ) K_j x̂``.
+    L : array (r, n, p) or None
+    status : str
+        The joint certificate's verdict.
+    certificate : Certificate
+        Of the joint loop (`EstimatedJointProblem`).
+    controller : Any
+        The [PDCDesign][tstoolbox.PDCDesign] of the gains.
+    observer : EstimatedObserverDesign
+    where : str
+    """
+
+    K: np.ndarray | None
+    L: np.ndarray | None
+    status: str
+    certificate: Certificate
+    controller: Any
+    observer: EstimatedObserverDesign
+    where: str
+
+    def premise_state(self, xhat: Any) -> np.ndarray:
+        """``Π(x̂)``, where the controller and the observer evaluate the premises."""
+        return self.observer.premise_state(xhat)
+
+    def summary(self) -> str:
+        """The three verdicts and the hypotheses."""
+        return "\n".join([
+            f"estimated_output_feedback_synthesis: {self.status.upper()} — joint loop (x, e) "
+            f"with the premises estimated (controller {self.controller.status}, observer "
+            f"{self.observer.status})", self.where, self.certificate.summary()])
+
+    def __repr__(self) -> str:
+        return (f"EstimatedOutputFeedbackDesign(status={self.status!r}, controller="
+                f"{self.controller.status!r}, observer={self.observer.status!r})")
+
+
+def estimated_output_feedback_synthesis(
+    model: TSModel,
+    C: Any = None,
+    *,
+    controller: dict[str, Any] | None = None,
+    observer: dict[str, Any] | None = None,
+    decay_rate: float = 0.0,
+    options: SolveOptions | None = None,
+    **solve_options: Any,
+) -> EstimatedOutputFeedbackDesign:
+    """Observer-based PDC with estimated premises: ``u = Σ_j h_j(ẑ) K_j x̂``, ``ẑ = z(Π(x̂))``.
+
+    ``K`` by [pdc_synthesis][tstoolbox.pdc_synthesis] (default ``relaxation="none"``: the
+    controller's memberships are not the plant's), ``L`` by
+    [estimated_observer_synthesis][tstoolbox.estimated_observer_synthesis], then the joint loop
+    certified by `EstimatedJointProblem` (every triple ``(i, j, k)`` of plant, controller and
+    observer vertices; the mismatch bounded as in the module docstring). Needs equal ``B_i``
+    (the mismatch then does not depend on ``u``, which the loop does not bound a priori).
+    The certificate holds while the plant's state stays in the validity region.
+
+    Parameters
+    ----------
+    model : TSModel
+        As for estimated_observer_synthesis, with equal ``B_i``.
+    C : array (p, n), optional
+    controller, observer : dict, optional
+        Options of the two designs.
+    decay_rate : float
+        ``α ≥ 0`` of the joint certificate.
+    options : SolveOptions, optional
+    **solve_options
+        [SolveOptions][tstoolbox.SolveOptions] shorthands.
+
+    Returns
+    -------
+    EstimatedOutputFeedbackDesign
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> import tstoolbox as ts
+    >>> x1, x2, u = sp.symbols("x1 x2 u")
+    >>> m = ts.from_sympy([x2, sp.sin(x1) - x2 + u], [x1, x2], [u], {x1: (-1, 1), x2: (-1, 1)})
+    >>> d = ts.estimated_output_feedback_synthesis(m, [[0.0, 1.0]],
+    ...                                            observer={"decay_rate": 0.5})
+    >>> d.status, d.K.shape, d.L.shape
+    ('feasible', (2, 1, 2), (2, 2, 1))
+    """
+    t0 = time.perf_counter()
+    opts = merge_options(estimated_output_feedback_synthesis, options, solve_options)
+    model = check_model(model)
+    for name, step in (("controller", controller), ("observer", observer)):
+        if step is not None and not isinstance(step, dict):
+            raise InvalidInputError(f"{name} must be a dict of options; received "
+                                    f"{type(step).__name__}.")
+    if np.any(np.abs(model.B - model.B[0]) > 0):
+        raise InvalidInputError("premises=\"estimated\" output feedback needs equal B_i (the "
+                                "premise mismatch would depend on the unbounded input); the "
+                                "model's B varies with the vertex.")
+    alpha = as_positive_scalar(decay_rate, "decay_rate", allow_zero=True)
+    ctrl = pdc_synthesis(model, **{"relaxation": "none", "options": opts, **(controller or {})})
+    obs = estimated_observer_synthesis(model, C, **{"options": opts, **(observer or {})})
+    if ctrl.status == "feasible" and obs.status == "feasible":
+        oprob = EstimatedObserverProblem(model, C, decay_rate=(observer or {}).get("decay_rate"))
+        joint = EstimatedJointProblem(model, np.asarray(ctrl.K), oprob, np.asarray(obs.L), alpha)
+        cert = solve_problem(joint, opts, t_start=t0).certificate
+    else:
+        cert = ctrl.certificate if ctrl.status != "feasible" else obs.certificate
+    ok = cert.status == "feasible"
+    return EstimatedOutputFeedbackDesign(
+        K=ctrl.K if ok else None, L=obs.L if ok else None, status=cert.status, certificate=cert,
+        controller=ctrl, observer=obs, where=obs.where)

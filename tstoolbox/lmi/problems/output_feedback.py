@@ -20,6 +20,7 @@ from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.results import validity_note
 from .observer import ObserverDesign, observer_synthesis
+from .observer_estimated import EstimatedOutputFeedbackDesign, estimated_output_feedback_synthesis
 from .pdc import PDCDesign, pdc_synthesis
 from .verify import verify_pdc
 
@@ -109,7 +110,7 @@ def output_feedback_synthesis(
     premises: str = "auto",
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> OutputFeedbackDesign:
+) -> OutputFeedbackDesign | EstimatedOutputFeedbackDesign:
     """Observer-based PDC: ``K`` by [pdc_synthesis][tstoolbox.pdc_synthesis], ``L`` by
     [observer_synthesis][tstoolbox.observer_synthesis], then the joint loop verified.
 
@@ -130,11 +131,13 @@ def output_feedback_synthesis(
     joint_region : Region, optional
         Region verified for the joint loop (default: the stability region; a region not inside
         it is intersected with it).
-    premises : {"auto", "measured"}
+    premises : {"auto", "measured", "estimated"}
         The separation argument needs premises that are functions of ``y = C x``: a premise
         that depends on an unmeasured state is refused, naming it and the state (as in
         [observer_synthesis][tstoolbox.observer_synthesis], `tstoolbox.lmi.blocks.premises`);
-        ``"measured"`` accepts the premises that cannot be checked on the caller's word.
+        ``"measured"`` accepts the premises that cannot be checked on the caller's word;
+        ``"estimated"``: [estimated_output_feedback_synthesis][tstoolbox.estimated_output_feedback_synthesis]
+        (controller and observer on ``ẑ = z(clip(x̂))``, joint loop certified).
     options : SolveOptions, optional
     **solve_options
         [SolveOptions][tstoolbox.SolveOptions] shorthands, used by all three steps (a step's
@@ -162,11 +165,17 @@ def output_feedback_synthesis(
         if step is not None and not isinstance(step, dict):
             raise InvalidInputError(f"{name} must be a dict of options; received "
                                     f"{type(step).__name__}.")
+    if premises == "estimated" and "premises" not in (observer or {}):
+        if joint_region is not None:
+            raise InvalidInputError("joint_region: premises=\"estimated\" certifies the joint "
+                                    f"loop at a decay rate only; received {joint_region!r}.")
+        return estimated_output_feedback_synthesis(model, C, controller=controller,
+                                                   observer=observer, options=opts)
     if premises not in ("auto", "measured") or "premises" in (observer or {}):
         raise InvalidInputError(
-            "premises must be 'auto' or 'measured' (an argument of output_feedback_synthesis, "
-            f"not of observer=); received {(observer or {}).get('premises', premises)!r}. "
-            "The separation theorem needs measured premises.")
+            "premises must be 'auto', 'measured' or 'estimated' (an argument of "
+            "output_feedback_synthesis, not of observer=); received "
+            f"{(observer or {}).get('premises', premises)!r}.")
     Cs = as_vertex_stack(model.C if C is None else C, "C", model.n_vertices, None,
                          model.n_states) if (C is not None or model.C is not None) else None
     if Cs is not None:  # (no C: observer_synthesis refuses it by name)
