@@ -54,6 +54,12 @@ from .problems.hinf import HinfDesign, hinf_analysis, hinf_synthesis
 from .problems.lqr_verify import LQRVerifyDesign, lqr_then_verify
 from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticProblem, nonquadratic_synthesis
 from .problems.observer import ObserverDesign, observer_synthesis
+from .problems.observer_estimated import (
+    EstimatedObserverDesign,
+    EstimatedOutputFeedbackDesign,
+    estimated_observer_synthesis,
+    estimated_output_feedback_synthesis,
+)
 from .problems.output_feedback import OutputFeedbackDesign, output_feedback_synthesis
 from .problems.pdc import PDCDesign, pdc_synthesis
 from .problems.stability import quadratic_stability

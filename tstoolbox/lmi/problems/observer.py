@@ -53,6 +53,7 @@ from ...tsmodel import TSModel
 from ..blocks.bounds import default_bound_value
 from ..blocks.combine import add_relaxed, as_vertex_stack, combos_for
 from ..blocks.conditions import region_lmi
+from ..blocks.premises import require_measured_premises
 from ..blocks.relaxations import get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.design import front_end
@@ -63,6 +64,7 @@ from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
 from ..engine.results import validity_note
 from ..engine.scaling import choose_unit_scaling
+from .observer_estimated import EstimatedObserverDesign, estimated_observer_synthesis
 
 __all__ = ["ObserverDesign", "ObserverProblem", "observer_region_lmi", "observer_synthesis"]
 
@@ -168,6 +170,15 @@ def _region(model: TSModel, region: Any, decay_rate: Any) -> tuple[Region, str]:
     return stabilizing_region(reg, model.is_discrete)
 
 
+def _stack_c(model: TSModel, C: Any) -> np.ndarray:
+    """``C`` (or ``model.C``) as the (r, p, n) stack, refused like ObserverProblem does."""
+    if C is None and model.C is None:
+        raise InvalidInputError("observer_synthesis needs C (the measured output y = C x)"
+                                ": pass C=... or build the model with C.")
+    return as_vertex_stack(model.C if C is None else C, "C", model.n_vertices, None,
+                           model.n_states)
+
+
 @front_end
 def observer_synthesis(
     model: TSModel,
@@ -179,9 +190,10 @@ def observer_synthesis(
     max_gain: float | None = None,
     n_bound: float | None = None,
     p_bound: float = 1e4,
+    premises: str = "auto",
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> ObserverDesign:
+) -> ObserverDesign | EstimatedObserverDesign:
     """PDC observer gains ``L_i`` placing the error dynamics in ``region`` (measured premises).
 
     Conditions (module docstring): ``P ≻ 0`` and, per relaxation combination and region part,
@@ -220,6 +232,18 @@ def observer_synthesis(
         (`tstoolbox.lmi.blocks.bounds.default_bound_value`, see `ObserverProblem`).
     p_bound : float
         With ``max_gain``: ``I ⪯ P ⪯ p_bound I``.
+    premises : {"auto", "measured", "estimated"}
+        The theorem uses the plant's memberships in the observer, so it needs premises that
+        are functions of ``y = C x``. ``"auto"``: every premise is checked
+        (`tstoolbox.lmi.blocks.premises`: from its sympy expression, else numerically from its
+        ``func``) and one that depends on an unmeasured state is refused, naming it and the
+        state, as is one that cannot be checked (neither expression nor func).
+        ``"measured"``: the caller states that the premises that cannot be checked are
+        measured (those that can are still checked). ``"estimated"``: the observer with
+        estimated premises ``ẑ = z(clip(x̂))``,
+        [estimated_observer_synthesis][tstoolbox.estimated_observer_synthesis] (Lipschitz
+        approach, Ichalal et al. 2010, constants proven by interval arithmetic), for inputs
+        ``u = 0`` or equal ``B_i`` (call it directly for ``input_bound``).
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
@@ -240,7 +264,16 @@ def observer_synthesis(
     """
     t0 = time.perf_counter()
     opts = merge_options(observer_synthesis, options, solve_options)
-    problem = ObserverProblem(check_model(model), C, region, relaxation, decay_rate=decay_rate,
+    if premises == "estimated":
+        if relaxation != "tanaka-wang" or max_gain is not None or p_bound != 1e4:
+            raise InvalidInputError("premises=\"estimated\" takes C, region (None), decay_rate, "
+                                    "n_bound and the solve options; received relaxation, "
+                                    "max_gain or p_bound, which the theorem does not use.")
+        return estimated_observer_synthesis(model, C, region, decay_rate=decay_rate,
+                                            n_bound=n_bound, options=opts)
+    model = check_model(model)
+    require_measured_premises(model, _stack_c(model, C), premises, "observer_synthesis")
+    problem = ObserverProblem(model, C, region, relaxation, decay_rate=decay_rate,
                               max_gain=max_gain, n_bound=n_bound, p_bound=p_bound)
     sol = solve_problem(problem, opts, t_start=t0)
     cert = sol.certificate

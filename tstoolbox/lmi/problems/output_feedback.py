@@ -13,12 +13,15 @@ import numpy as np
 from ...errors import InvalidInputError
 from ...regions import Region, as_region, stabilizing_region
 from ...tsmodel import TSModel
+from ..blocks.combine import as_vertex_stack
+from ..blocks.premises import require_measured_premises
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.results import validity_note
 from .observer import ObserverDesign, observer_synthesis
+from .observer_estimated import EstimatedOutputFeedbackDesign, estimated_output_feedback_synthesis
 from .pdc import PDCDesign, pdc_synthesis
 from .verify import verify_pdc
 
@@ -114,9 +117,10 @@ def output_feedback_synthesis(
     controller: dict[str, Any] | None = None,
     observer: dict[str, Any] | None = None,
     joint_region: Region | None = None,
+    premises: str = "auto",
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> OutputFeedbackDesign:
+) -> OutputFeedbackDesign | EstimatedOutputFeedbackDesign:
     """Observer-based PDC: ``K`` by [pdc_synthesis][tstoolbox.pdc_synthesis], ``L`` by
     [observer_synthesis][tstoolbox.observer_synthesis], then the joint loop verified.
 
@@ -137,6 +141,13 @@ def output_feedback_synthesis(
     joint_region : Region, optional
         Region verified for the joint loop (default: the stability region; a region not inside
         it is intersected with it).
+    premises : {"auto", "measured", "estimated"}
+        The separation argument needs premises that are functions of ``y = C x``: a premise
+        that depends on an unmeasured state is refused, naming it and the state (as in
+        [observer_synthesis][tstoolbox.observer_synthesis], `tstoolbox.lmi.blocks.premises`);
+        ``"measured"`` accepts the premises that cannot be checked on the caller's word;
+        ``"estimated"``: [estimated_output_feedback_synthesis][tstoolbox.estimated_output_feedback_synthesis]
+        (controller and observer on ``ẑ = z(clip(x̂))``, joint loop certified).
     options : SolveOptions, optional
     **solve_options
         [SolveOptions][tstoolbox.SolveOptions] shorthands, used by all three steps (a step's
@@ -164,8 +175,24 @@ def output_feedback_synthesis(
         if step is not None and not isinstance(step, dict):
             raise InvalidInputError(f"{name} must be a dict of options; received "
                                     f"{type(step).__name__}.")
+    if premises == "estimated" and "premises" not in (observer or {}):
+        if joint_region is not None:
+            raise InvalidInputError("joint_region: premises=\"estimated\" certifies the joint "
+                                    f"loop at a decay rate only; received {joint_region!r}.")
+        return estimated_output_feedback_synthesis(model, C, controller=controller,
+                                                   observer=observer, options=opts)
+    if premises not in ("auto", "measured") or "premises" in (observer or {}):
+        raise InvalidInputError(
+            "premises must be 'auto', 'measured' or 'estimated' (an argument of "
+            "output_feedback_synthesis, not of observer=); received "
+            f"{(observer or {}).get('premises', premises)!r}.")
+    Cs = as_vertex_stack(model.C if C is None else C, "C", model.n_vertices, None,
+                         model.n_states) if (C is not None or model.C is not None) else None
+    if Cs is not None:  # (no C: observer_synthesis refuses it by name)
+        require_measured_premises(model, Cs, premises, "output_feedback_synthesis")
     ctrl = pdc_synthesis(model, **{**common, **(controller or {})})
-    obs = observer_synthesis(model, C, **{**common, **(observer or {})})
+    obs = observer_synthesis(model, C, premises=premises, **{**common, **(observer or {})})
+    assert isinstance(obs, ObserverDesign)
     jreg, _ = stabilizing_region(as_region(joint_region, model.is_discrete, closed_loop=True),
                                  model.is_discrete)
     if ctrl.status == "feasible" and obs.status == "feasible":
