@@ -74,6 +74,7 @@ from ..blocks.bounds import default_bound_value
 from ..blocks.combine import as_vertex_stack
 from ..blocks.premises import validity_box
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
@@ -411,6 +412,7 @@ class EstimatedObserverProblem(Problem):
                 "constants of the premises; Ichalal, Marx, Ragot & Maquin 2010), N_i = P L_i")
 
 
+@front_end
 def estimated_observer_synthesis(
     model: TSModel,
     C: Any = None,
@@ -604,6 +606,7 @@ class EstimatedOutputFeedbackDesign(CertificateFields):
                 f"{self.controller.status!r}, observer={self.observer.status!r})")
 
 
+@front_end
 def estimated_output_feedback_synthesis(
     model: TSModel,
     C: Any = None,
