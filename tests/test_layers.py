@@ -213,7 +213,7 @@ def test_imports_are_module_level() -> None:
     for module in MODULES:
         top = {line for _, _, line in _imports(module, top_only=True)}
         tree = ast.parse(MODULES[module].read_text(encoding="utf-8"))
-        checking = {n.lineno for node in tree.body if isinstance(node, ast.If)
+        checking = {getattr(n, "lineno", -1) for node in tree.body if isinstance(node, ast.If)
                     and _is_type_checking(node) for n in ast.walk(node)}
         for target, _, line in _imports(module, top_only=False):
             if line in top or line in checking or target.split(".")[0] in LAZY:

@@ -11,11 +11,20 @@ ends say *why* they hold:
 * the certified end (``upper`` when minimizing, ``lower`` when maximizing) is always a value at
   which a checked certificate exists — a "feasible" verdict, or the exact value a feasible
   answer's decision matrices certify (``tighten``), itself re-checked by the margin rule;
-* the other end is *proved* when it comes from a necessary bound given by the caller (e.g. the
-  H∞ norm of one frozen vertex) or from a checked Farkas certificate ("infeasible" verdict);
-  an "inaccurate" step also moves that end (the bisection must go on) but marks it
-  **unproved**, and the result says so (``other_proved`` is False, ``inaccurate_steps`` counts
-  them).
+* the other end is *proved* only by a proof about that very problem: a necessary bound
+  given by the caller (e.g. the H∞ norm of one frozen vertex) or a checked Farkas certificate
+  ("infeasible" verdict) of the problem at the value it was asked about. ``solve`` may return
+  a third item, the value its solved problem is really about (``about``): a step whose
+  problem was changed (a region intersected with the stability region, so ``HalfPlane(α < 0)``
+  was solved as ``HalfPlane(0)``) proves its end at ``about`` only, and nothing (``None``)
+  when the changed problem is no member of the family.
+
+One tightening rule (issue 27 item 7): the bracket the search works in has a *working* end
+that "inaccurate" and changed-problem steps move (the bisection must go on) and a *proved*
+end (``proved_bound``) that only proofs move — an inaccurate step never moves a proved end.
+``other_proved`` says whether the two agree; ``converged`` is True only when the certified
+value is within the tolerance of the *proved* end, so a bracket closed on an unproved end is
+not "converged" (the result says how far the proof reaches).
 
 The midpoint is geometric when both ends have the same sign and differ by more than a factor
 4 (a scalar known to a few decades is found in a few steps), arithmetic otherwise. When the
@@ -51,10 +60,12 @@ class BisectionStep:
     value: float
     status: str
     certified: float = float("nan")  # value certified by this step (after tightening)
+    about: float | None = None  # the value the solved problem is about, when not ``value``
 
     def __repr__(self) -> str:
         c = "" if math.isnan(self.certified) else f", certified={self.certified:.6g}"
-        return f"BisectionStep(value={self.value:.6g}, status={self.status!r}{c})"
+        a = "" if self.about is None else f", about={self.about:.6g}"
+        return f"BisectionStep(value={self.value:.6g}, status={self.status!r}{c}{a})"
 
 
 @dataclass(frozen=True, repr=False)
@@ -67,13 +78,18 @@ class BisectionResult:
         The best *certified* value (``upper`` when minimizing, ``lower`` when maximizing);
         ``nan`` when no step was feasible.
     lower, upper : float
-        The final bracket.
+        The final (working) bracket: where the search stopped.
     sense : {"min", "max"}
     other_proved : bool
         Whether the uncertified end of the bracket is proved (by the caller's necessary bound
-        or by checked Farkas certificates). False when an "inaccurate" step moved it.
+        or by checked Farkas certificates about the problem at that value). False when an
+        "inaccurate" or changed-problem step moved it at some point (then ``proved_bound`` is
+        what is proved, possibly re-established there by later Farkas certificates).
     other_reason : str
-        Why the uncertified end holds.
+        Why the proved bound holds.
+    proved_bound : float
+        The proved end: no value beyond it (below when minimizing, above when maximizing) is
+        certifiable; ``∓inf`` when nothing is proved. Only proofs move it.
     payload : Any
         What the solve returned with the certifying step (e.g. its design), or None.
     steps : tuple of BisectionStep
@@ -96,6 +112,8 @@ class BisectionResult:
     inaccurate_steps: int
     converged: bool
     note: str = ""
+    proved_bound: float = float("nan")
+    changed_steps: int = 0
 
     @property
     def found(self) -> bool:
@@ -105,8 +123,12 @@ class BisectionResult:
     def describe(self, name: str = "value") -> str:
         """One sentence: the certified value, the bracket and whether its other end is proved."""
         if not self.found:
+            pb = self.proved_bound
+            proof = ("" if math.isnan(pb) or math.isinf(pb) else
+                     f"; proved: no certificate {'below' if self.sense == 'min' else 'above'} "
+                     f"{pb:.6g} ({self.other_reason})")
             return (f"no certified {name} found in {self.n_solves} solves "
-                    f"(bracket [{self.lower:.6g}, {self.upper:.6g}]). {self.note}").strip()
+                    f"(bracket [{self.lower:.6g}, {self.upper:.6g}]{proof}). {self.note}").strip()
         side = "upper" if self.sense == "min" else "lower"
         other = self.lower if self.sense == "min" else self.upper
         if math.isinf(other):
@@ -114,7 +136,15 @@ class BisectionResult:
         elif self.other_proved:
             proof = "proved: " + self.other_reason
         else:
-            proof = f"NOT proved ({self.inaccurate_steps} inaccurate solve(s) moved it)"
+            why = []
+            if self.inaccurate_steps:
+                why.append(f"{self.inaccurate_steps} inaccurate solve(s)")
+            if self.changed_steps:
+                why.append(f"{self.changed_steps} solve(s) of a changed problem")
+            pb = self.proved_bound
+            proved = ("nothing beyond it is proved" if math.isinf(pb) or math.isnan(pb)
+                      else f"proved bound {pb:.6g}: {self.other_reason}")
+            proof = f"NOT proved ({' and '.join(why) or 'no proof'} moved it; {proved})"
         return (
             f"certified {name} {self.value:.6g} (the {side} end of the bracket "
             f"[{self.lower:.6g}, {self.upper:.6g}]; other end {proof}; {self.n_solves} solves"
@@ -173,7 +203,7 @@ def _start_point(start: float | None, s: float, ulo: float, scale: float) -> flo
 
 
 def bisect_certified(
-    solve: Callable[[float], tuple[str, Any]],
+    solve: Callable[[float], tuple[Any, ...]],
     *,
     lower: float,
     upper: float,
@@ -195,9 +225,13 @@ def bisect_certified(
     Parameters
     ----------
     solve : callable
-        ``solve(v) -> (status, payload)`` with status "feasible", "infeasible" or "inaccurate"
-        (a [Certificate][tstoolbox.Certificate]'s verdict). Monotone: when minimizing,
-        feasible at ``v`` must imply feasible above ``v`` (mirrored when maximizing).
+        ``solve(v) -> (status, payload)`` or ``(status, payload, about)`` with status
+        "feasible", "infeasible" or "inaccurate" (a [Certificate][tstoolbox.Certificate]'s
+        verdict). Monotone: when minimizing, feasible at ``v`` must imply feasible above ``v``
+        (mirrored when maximizing). ``about`` (default ``v``) is the value the problem solved
+        is really about, when ``solve`` had to change it (it must be on the harder side of
+        ``v``: its "feasible" certifies ``v`` too), or None when the changed problem is none
+        of the family: its "infeasible" then proves its end at ``about``, or nothing.
     lower, upper : float
         Initial bracket. The *uncertified* end (``lower`` when minimizing) must be a necessary
         bound (a value below which no certificate exists; ``-inf`` allowed); the certified end
@@ -245,19 +279,27 @@ def bisect_certified(
     s = 1.0 if sense == "min" else -1.0
     ulo, uhi = (lo, hi) if s > 0 else (-hi, -lo)  # u = s·v: certified end is uhi
     reason_other = lower_reason if s > 0 else upper_reason
-    proved = True
+    proved = True   # the working end ulo is the proved end uproved
+    uproved = ulo   # only proofs about the problem at that very value move it
     steps: list[BisectionStep] = []
     payload: Any = None
     certified = not math.isinf(uhi)
     n_inacc = 0
+    n_changed = 0
     note = ""
 
     def run(u: float) -> str:
-        nonlocal uhi, ulo, payload, proved, n_inacc, reason_other, certified
+        nonlocal uhi, ulo, payload, proved, n_inacc, n_changed, reason_other, certified, uproved
         v = s * u
-        status, pl = solve(v)
+        out = solve(v)
+        status, pl = out[0], out[1]
+        about = out[2] if len(out) > 2 else v
         if status not in STATUSES:
             raise ValueError(f"solve() returned status {status!r}; expected one of {STATUSES}")
+        exact = about is not None and float(about) == v
+        if about is not None and s * float(about) > u:
+            raise ValueError(f"solve({v:.6g}) says it solved the problem at {about!r}, on the "
+                             "easier side of the value asked: its verdict would not carry over")
         cert_u = float("nan")
         if status == "feasible":
             best = u
@@ -269,15 +311,21 @@ def bisect_certified(
                 uhi, payload, certified = best, pl, True
             cert_u = best
         else:
+            if status == "infeasible" and about is not None:
+                ua = s * float(about)  # the proof is about this value (and all beyond it)
+                if ua > uproved:
+                    uproved, reason_other = ua, infeasible_reason
             if u > ulo:
                 ulo = u
-                if status == "infeasible":
-                    reason_other = infeasible_reason
-                else:
-                    proved = False
+                # sticky: once an unproved step moved the working end, the result says so
+                # (``proved_bound`` keeps what later proofs re-established)
+                proved = proved and ulo == uproved
             if status == "inaccurate":
                 n_inacc += 1
-        steps.append(BisectionStep(v, status, s * cert_u if not math.isnan(cert_u) else cert_u))
+            elif not exact:
+                n_changed += 1
+        steps.append(BisectionStep(v, status, s * cert_u if not math.isnan(cert_u) else cert_u,
+                                   None if exact else (None if about is None else float(about))))
         return status
 
     def width_ok() -> bool:
@@ -309,8 +357,13 @@ def bisect_certified(
     # 3. bisection (only between two finite ends)
     while certified and math.isfinite(ulo) and len(steps) < max_solves and not width_ok():
         run(_mid(ulo, uhi))
-    converged = certified and width_ok()
-    if certified and not converged:
+    converged = certified and _width_ok(uproved, uhi, rtol, atol)
+    if certified and width_ok() and not converged:
+        pb = s * uproved
+        note = (note + f" The bracket closed only on an unproved end ({n_inacc} inaccurate, "
+                f"{n_changed} changed-problem solve(s)); the proof reaches "
+                f"{pb:.6g}: NOT converged.").strip()
+    elif certified and not converged:
         note = (note + f" Bracket not closed to rtol={rtol:g}, atol={atol:g} within "
                 f"max_solves={max_solves}.").strip()
     lo_v, hi_v = (ulo, uhi) if s > 0 else (-uhi, -ulo)
@@ -318,7 +371,8 @@ def bisect_certified(
     return BisectionResult(
         value=float(value), lower=float(lo_v), upper=float(hi_v), sense=sense,
         other_proved=bool(proved and not math.isinf(ulo)),
-        other_reason=reason_other or ("necessary bound" if proved else ""),
+        other_reason=reason_other or ("necessary bound" if math.isfinite(uproved) else ""),
         payload=payload, steps=tuple(steps), n_solves=len(steps), inaccurate_steps=n_inacc,
-        converged=bool(converged), note=note,
+        converged=bool(converged), note=note, proved_bound=float(s * uproved) + 0.0,
+        changed_steps=n_changed,
     )

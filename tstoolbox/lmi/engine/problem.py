@@ -63,12 +63,15 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from ...tsmodel import TSModel
 from .program import LMIProgram
+
+if TYPE_CHECKING:
+    from .optimize import Objective
 
 __all__ = ["ROLES", "Problem", "StateData"]
 
@@ -285,6 +288,17 @@ class Problem(ABC):
     @abstractmethod
     def build(self, prog: LMIProgram, d: StateData) -> None:
         """Declare the decision variables (with their scaling laws) and add the LMIs."""
+
+    def objective(self) -> Objective | None:
+        """The one scalar this theorem optimizes, or None (a feasibility problem).
+
+        Return an [Objective][tstoolbox.lmi.engine.optimize.Objective]: its name, "minimize"
+        or "maximize", ``at(v)`` (this problem re-parameterised at ``v``), the necessary bound
+        with its reason and ``certifies(values)`` (the exact value the decision matrices
+        certify). [optimize][tstoolbox.lmi.engine.optimize.optimize] does the rest: the
+        certified end carries a checked certificate, the other end a proof.
+        """
+        return None
 
     def read_back(self, values: Mapping[str, np.ndarray], d: StateData) -> dict[str, Any]:
         """What the user receives, from the decision matrices in original coordinates."""

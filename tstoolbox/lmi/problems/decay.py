@@ -9,8 +9,10 @@ membership, so ``‖x(t)‖ ≤ √κ(X) e^{−αt} ‖x(0)‖``. For fixed ``X`
 (``S_k = Σ w_ij G_ij``, ``W_k = Σ w_ij``) this holds iff
 ``α < −λ_max(X^{-1/2} (S_k X + X S_kᵀ) X^{-1/2}) / (2 W_k)``, so the α a feasible ``X``
 certifies is computed exactly and re-checked with the margin rule; the search over α is a
-generalized eigenvalue problem, solved by certified bisection
-([bisect_certified][tstoolbox.lmi.engine.bisect.bisect_certified]) over feasibility solves.
+generalized eigenvalue problem, solved by the engine's certified routine
+([optimize][tstoolbox.lmi.engine.optimize.optimize]) over feasibility solves. A synthesis step
+at ``α < 0`` is designed for ``HalfPlane(0)`` (a controller must stabilize): its Farkas proof
+is about ``α = 0`` and proves nothing about ``α`` (issue 27).
 
 **Disk** ``Disk(0, ρ)`` (discrete time only: on a continuous model a disk about 0 reaches into
 ``Re s ≥ 0`` and certifies no stability, so it is refused there):
@@ -45,14 +47,16 @@ from ..blocks.bounds import user_bounds
 from ..blocks.combine import pdc_conditions
 from ..blocks.conditions import add_combination_lmis
 from ..blocks.relaxations import Combination, get_relaxation
-from ..engine.bisect import BisectionResult, bisect_certified
+from ..engine.bisect import BisectionResult
 from ..engine.certificate import Certificate, CertificateFields, LMICheck, check_program
 from ..engine.inputs import check_gains, check_model
+from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
+from ..engine.problem import Problem
 from ..engine.program import LMIProgram
-from ..engine.results import bracket_status, infeasible_reason, validity_note
-from .pdc import PDCDesign, pdc_synthesis
-from .verify import verify_pdc
+from ..engine.results import infeasible_reason, validity_note
+from .pdc import PDCDesign, PDCSynthesis
+from .verify import VerifyPDC
 
 __all__ = [
     "DecayRateResult", "certified_decay_rate", "certified_radius", "max_decay_rate",
@@ -204,114 +208,99 @@ class _BoundNames:
         self.user_bounds = user_bounds(r, synth.get("max_gain"), synth.get("m_bound"))
 
 
+def _necessary(model: TSModel, K: np.ndarray | None, kind: str,
+               center: float) -> tuple[float, str]:
+    """The necessary end of the bracket: from the frozen closed loops (with K), else none."""
+    if K is None:
+        return (math.inf if kind == "halfplane" else 0.0), ""
+    r = model.n_vertices
+    G = model.A[:, None] + model.B[:, None] @ K[None]
+    diag = G[np.arange(r), np.arange(r)]
+    mids = 0.25 * (diag[:, None] + diag[None, :] + G + G.transpose(1, 0, 2, 3))
+    ev = np.concatenate([np.linalg.eigvals(diag).ravel(), np.linalg.eigvals(mids).ravel()])
+    if kind == "halfplane":
+        return float(-ev.real.max()), "minus the spectral abscissa of the frozen closed loops"
+    return (float(np.abs(ev - center).max()),
+            "spectral radius (about the center) of the frozen closed loops")
+
+
 def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None, relax: Any,
             opts: SolveOptions, synth: dict[str, Any], rtol: float, max_solves: int,
             center: float, t0: float, problem: str) -> DecayRateResult:
+    """α (or ρ) by the engine's certified routine over `verify_pdc` / `pdc_synthesis` problems."""
     margin = float(opts.margin)
+    discrete = model.is_discrete
 
     def region_at(v: float) -> Region:
         part: Region = HalfPlane(v) if kind == "halfplane" else Disk(center, v)
         return part if base is None else base & part
 
-    def gains_x(payload: Any) -> tuple[np.ndarray, np.ndarray] | None:
-        cert = payload if isinstance(payload, Certificate) else payload.certificate
-        if cert.X is None or cert.K is None:
-            return None
-        return np.asarray(cert.K), np.asarray(cert.X)
-
-    tightened: dict[float, tuple[LMICheck, ...]] = {}
-
-    def solve(v: float) -> tuple[str, Any]:
-        reg = region_at(v)
+    def at(v: float) -> Problem:
         if K is not None:
-            cert = verify_pdc(model, K, reg, relaxation=relax, options=opts)
-            return bracket_status(cert), cert
-        des = pdc_synthesis(model, reg, relax, options=opts, **synth)
-        return bracket_status(des.certificate), des
+            return VerifyPDC(model, K, region_at(v), relax)
+        return PDCSynthesis(model, region_at(v), relax, **synth)
 
-    def tighten(payload: Any, v: float) -> float | None:
-        gx = gains_x(payload)
-        if gx is None:
-            return None
-        Kp, X = gx
-        _, mats = _combo_matrices(model, Kp, relax)
+    def about(v: float) -> float | None:
+        # a synthesis designs for the region ∩ the stability region (`stabilizing_region`):
+        # at α < 0 (ρ > 1) it solves the problem at α = 0 (ρ = 1) — its Farkas proof is about
+        # that value, never about v (issue 27: the sign-changing-B model); a disk off the
+        # origin cut by the unit disk is no disk of the family: it proves nothing
+        if K is not None or region_at(v).within_stability_region(discrete):
+            return v
         if kind == "halfplane":
-            exact = certified_decay_rate(X, mats)
-            cands = [exact - e * max(abs(exact), 1e-300) for e in (1e-6, 1e-4, 1e-2)]
-            cands = [c for c in cands if c > v]
-        else:
-            exact = certified_radius(X, mats, center)
-            cands = [exact * (1 + e) for e in (1e-6, 1e-4, 1e-2)]
-            cands = [c for c in cands if c < v]
-        for c in cands:
-            checks, ok = _recheck_region(model, Kp, X, region_at(c), relax, margin)
-            if ok:
-                tightened[c] = checks
-                return c
-        return None
+            return 0.0
+        return 1.0 if center == 0.0 else None
 
-    # necessary bounds from the frozen closed loops (with K), else none
-    nec = math.inf if kind == "halfplane" else 0.0
-    reason = ""
-    if K is not None:
-        r = model.n_vertices
-        G = model.A[:, None] + model.B[:, None] @ K[None]
-        diag = G[np.arange(r), np.arange(r)]
-        mids = 0.25 * (diag[:, None] + diag[None, :] + G + G.transpose(1, 0, 2, 3))
-        ev = np.concatenate([np.linalg.eigvals(diag).ravel(), np.linalg.eigvals(mids).ravel()])
+    def certifies(values: Any, outputs: Any) -> float:
+        _, mats = _combo_matrices(model, np.asarray(outputs["K"]), relax)
         if kind == "halfplane":
-            nec = float(-ev.real.max())
-            reason = "minus the spectral abscissa of the frozen closed loops"
-        else:
-            nec = float(np.abs(ev - center).max())
-            reason = "spectral radius (about the center) of the frozen closed loops"
+            return certified_decay_rate(values["X"], mats)
+        return certified_radius(values["X"], mats, center)
+
+    nec, reason = _necessary(model, K, kind, center)
     a_scale = float(np.linalg.norm(model.A, 2, axis=(1, 2)).max()) or 1.0
     # an end proved by "infeasible" syntheses holds without the default bounds (they are
     # normalizations, never in a Farkas proof); bounds given in `synthesis` are named
     proof = infeasible_reason(_BoundNames(model.n_vertices, synth) if K is None else None)
     if kind == "halfplane":
         start = nec - 0.5 * max(abs(nec), 1e-3 * a_scale) if math.isfinite(nec) else 0.0
-        res = bisect_certified(solve, lower=-math.inf, upper=nec, sense="max", rtol=rtol,
-                               atol=1e-9 * a_scale, max_solves=max_solves, tighten=tighten,
-                               start=start, scale=a_scale, upper_reason=reason,
-                               infeasible_reason=proof)
+        objective = Objective("α", "maximize", at, bound=nec, bound_reason=reason,
+                              certifies=certifies, start=start, scale=a_scale,
+                              atol=1e-9 * a_scale, about=about, proof_reason=proof)
     else:
         start = max(nec * 1.05, 1e-3 * a_scale) if K is not None else max(
             a_scale * 0.5, 1e-300)
-        res = bisect_certified(solve, lower=nec, upper=math.inf, sense="min", rtol=rtol,
-                               atol=1e-12 * a_scale, max_solves=max_solves, tighten=tighten,
-                               start=start, scale=a_scale, lower_reason=reason,
-                               infeasible_reason=proof)
-    payload = res.payload
-    if payload is None:
-        last = res.steps[-1] if res.steps else None
-        pl = solve(last.value)[1] if last is not None else solve(start)[1]
-        cert = pl if isinstance(pl, Certificate) else pl.certificate
+        objective = Objective("ρ", "minimize", at, bound=nec, bound_reason=reason,
+                              certifies=certifies, start=start, scale=a_scale,
+                              atol=1e-12 * a_scale, about=about, proof_reason=proof)
+    opt = optimize(objective, opts, rtol=rtol, max_solves=max_solves, t_start=t0)
+    res = opt.bracket
+    assert res is not None
+    where = validity_note(model, get_relaxation(relax))
+    cert = opt.certificate
+    if not opt.found:
         return DecayRateResult(
             decay_rate=float("nan"), radius=float("nan"), lower=res.lower, upper=res.upper,
             other_proved=res.other_proved, status=cert.status, certificate=cert, checks=(),
             K=None, X=None, P=None, design=None, bracket=res, problem=problem,
-            where=validity_note(model, get_relaxation(relax)), total_time=time.perf_counter() - t0)
-    cert = payload if isinstance(payload, Certificate) else payload.certificate
-    design = None if isinstance(payload, Certificate) else payload
-    checks = tightened.get(res.value)
-    if checks is None:
-        Kp, X = gains_x(payload)  # type: ignore[misc]
-        checks, ok = _recheck_region(model, Kp, X, region_at(res.value), relax, margin)
-        if not ok:  # e.g. Liu–Zhang: its slack LMIs, checked in the certificate itself
-            checks = cert.lmis
+            where=where, total_time=time.perf_counter() - t0)
+    design = (None if K is not None
+              else PDCDesign.from_solution(opt.solution, opt.problem))
+    Kp, X = np.asarray(cert.K), np.asarray(cert.X)
+    checks, ok = _recheck_region(model, Kp, X, region_at(opt.value), relax, margin)
+    if not ok:  # e.g. Liu–Zhang: its slack LMIs, checked in the certificate itself
+        checks = cert.lmis
     if kind == "halfplane":
-        alpha, rho = res.value, float("nan")
+        alpha, rho = opt.value, float("nan")
     else:
-        rho = res.value
+        rho = opt.value
         dt = model.dt
         alpha = (-math.log(rho) / dt if (dt is not None and center == 0 and rho > 0)
                  else float("nan"))
     return DecayRateResult(
         decay_rate=float(alpha), radius=float(rho), lower=res.lower, upper=res.upper,
         other_proved=res.other_proved, status="feasible", certificate=cert, checks=checks,
-        K=None if cert.K is None else np.asarray(cert.K), X=cert.X, P=cert.P, design=design,
-        bracket=res, problem=problem, where=validity_note(model, get_relaxation(relax)),
+        K=Kp, X=cert.X, P=cert.P, design=design, bracket=res, problem=problem, where=where,
         total_time=time.perf_counter() - t0)
 
 

@@ -19,7 +19,6 @@ certified bisection; each feasible X certifies ``s = λ_min(R^{-1/2} X R^{-1/2})
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -36,14 +35,13 @@ from ..blocks.bounds import canonical_inputs, default_bound_value, norm_bound
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
 from ..blocks.relaxations import Combination, get_relaxation
-from ..engine.bisect import BisectionResult, bisect_certified
+from ..engine.bisect import BisectionResult
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.inputs import check_model
+from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
-from ..engine.pipeline import solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import LMIProgram, bmat
-from ..engine.results import bracket_status, infeasible_reason, recheck, solved_program
 
 __all__ = [
     "DomainDesign", "DomainOfAttraction", "DomainProblem", "domain_of_attraction",
@@ -448,6 +446,21 @@ class DomainProblem(Problem):
         return {**values, "X": values["X"],  # (+ a relaxation's slack matrices, as received)
                 **{f"M{j + 1}": K[j] @ values["X"] for j in range(K.shape[0])}}
 
+    def objective(self) -> Objective:
+        """Maximize ``s`` (``X ⪰ s R``): a feasible X certifies ``λ_min(R^{-1/2} X R^{-1/2})``
+        exactly; ``X ⪰ sR`` must fit the faces, ``s ≤ min_k b_k² / h_kᵀ R h_k`` (necessary)."""
+        v, R = self.validity, self.R
+        s_max = float(np.min(v.b**2 / np.einsum("ki,ij,kj->k", v.H, R, v.H)))
+        w, V = np.linalg.eigh(R)
+        Rih = (V / np.sqrt(w)) @ V.T
+
+        def certifies(values: Any, _out: Any) -> float:
+            return float(np.linalg.eigvalsh(Rih @ values["X"] @ Rih)[0])
+
+        return Objective("s", "maximize", self.at, bound=s_max,
+                         bound_reason="X ⪰ sR must fit the faces", certifies=certifies,
+                         start=0.5 * s_max, factor=2.0, steps=(1e-7, 1e-5, 1e-3))
+
     def description(self) -> str:
         mu = self.mu
         return (f"domain_synthesis at s = {self.s:.6g}: X ⪰ s R, ellipsoid {{xᵀX⁻¹x ≤ 1}} inside "
@@ -570,43 +583,11 @@ def domain_synthesis(
 
     base = DomainProblem(model, v, reg, combos, cond, R, mu, mb, 0.0, m_weight, x_z,
                          m_given=m_bound is not None, region_note=region_note)
-    checked: dict[float, Certificate] = {}
-
-    scalings: dict[float, Any] = {}  # the coordinates each s was solved in
-
-    def solve(s: float) -> tuple[str, Certificate]:
-        sol = solve_problem(base.at(s), opts, t_start=t0)
-        scalings[s] = sol.scaling
-        return bracket_status(sol.certificate), sol.certificate
-
-    def tighten(cert: Certificate, s: float) -> float | None:
-        X = np.asarray(cert.X)
-        w, V = np.linalg.eigh(R)
-        Rih = (V / np.sqrt(w)) @ V.T
-        exact = float(np.linalg.eigvalsh(Rih @ X @ Rih)[0])
-        for e in (1e-7, 1e-5, 1e-3):
-            c = exact * (1 - e)
-            if c <= s:
-                return None
-            pc = base.at(c)
-            prog = LMIProgram()
-            pc.build(prog, pc.data())
-            cv = pc.check_values(dict(cert.variables), {"K": cert.K})
-            c2 = recheck(cert, prog, cv, opts.margin, pc.description(),
-                         solved=solved_program(pc, scalings.get(s), cv))
-            if c2 is not None:
-                checked[c] = c2
-                return c
-        return None
-
-    # X ⪰ s R and h_kᵀ X h_k ≤ b_k² need s ≤ min_k b_k² / h_kᵀ R h_k (necessary)
-    s_max = float(np.min(v.b**2 / np.einsum("ki,ij,kj->k", v.H, R, v.H)))
-    res = bisect_certified(solve, lower=-math.inf, upper=s_max, sense="max", rtol=rtol,
-                           max_solves=max_solves, tighten=tighten, start=0.5 * s_max,
-                           factor=2.0, upper_reason="X ⪰ sR must fit the faces",
-                           infeasible_reason=infeasible_reason(base))
-    if res.found:
-        cert = checked.get(res.value, res.payload)
+    opt = optimize(base, opts, rtol=rtol, max_solves=max_solves, t_start=t0)
+    res = opt.bracket
+    assert res is not None
+    if opt.found:
+        cert = opt.certificate
         X = np.asarray(cert.X)
         P = np.linalg.inv(X)
         P = 0.5 * (P + P.T)
@@ -616,7 +597,7 @@ def domain_synthesis(
         K = np.asarray(cert.K)
         status = "feasible"
     else:
-        cert = solve(res.steps[-1].value if res.steps else 0.5 * s_max)[1]
+        cert = opt.certificate  # the last solve's
         X = P = K = None  # type: ignore[assignment]
         doa = None
         status = cert.status

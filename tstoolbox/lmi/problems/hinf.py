@@ -71,10 +71,8 @@ margin above |value|"; such a step counts as inaccurate and does not move the pr
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -88,20 +86,14 @@ from ..blocks.combine import add_relaxed, as_vertex_stack, combos_for
 from ..blocks.conditions import add_combination_lmis
 from ..blocks.lemmas import bounded_real_lmi
 from ..blocks.relaxations import Combination, get_relaxation
-from ..engine.bisect import BisectionResult, bisect_certified
+from ..engine.bisect import BisectionResult
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.inputs import check_gains, check_model
+from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
-from ..engine.pipeline import solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram
-from ..engine.results import (
-    bracket_status,
-    infeasible_reason,
-    recheck,
-    solved_program,
-    validity_note,
-)
+from ..engine.results import validity_note
 from ..engine.scaling import lyapunov_hint
 
 __all__ = [
@@ -275,12 +267,23 @@ class HinfProblem(Problem):
         if K is not None:
             arrays["K"] = (K, "K")
         self._data = StateData(d.model, **arrays)
+        # the necessary end of γ's bracket and the first γ tried (set by the front end)
+        self.gamma_bound: tuple[float, str, float | None] = (0.0, "γ > 0", None)
 
     def at(self, gamma: float) -> HinfProblem:
         """The same problem at another γ."""
-        return type(self)(self.d, self.K, self.combos, self.conditions, self.region,
-                          self.m_bound, gamma, self.max_gain, self.x_bound, self.m_weight,
-                          self.m_given)
+        out = type(self)(self.d, self.K, self.combos, self.conditions, self.region,
+                         self.m_bound, gamma, self.max_gain, self.x_bound, self.m_weight,
+                         self.m_given)
+        out.gamma_bound = self.gamma_bound
+        return out
+
+    def objective(self) -> Objective:
+        """Minimize γ: the exact γ of a feasible (X, M, τ) by a Schur complement
+        (`_gamma_of`); the bracket's proved end starts at ``gamma_bound`` (the frozen loops)."""
+        lower, reason, start = self.gamma_bound
+        return Objective("γ", "minimize", self.at, bound=lower, bound_reason=reason,
+                         certifies=lambda values, _out: _gamma_of(self, dict(values)), start=start)
 
     def data(self) -> StateData:
         return self._data
@@ -508,54 +511,11 @@ class HinfResult(CertificateFields):
 def _run(problem: HinfProblem, opts: SolveOptions, t0: float, gamma: float | None,
          gamma_rtol: float, max_solves: int, lower: float, lower_reason: str,
          start: float) -> tuple[float, Certificate, BisectionResult | None]:
-    checked: dict[float, Certificate] = {}
-    last: list[Certificate] = []
-    scalings: dict[float, Any] = {}  # the coordinates each γ was solved in
-
-    def solve(g: float) -> tuple[str, Certificate]:
-        sol = solve_problem(problem.at(g), opts, t_start=t0)
-        last[:] = [sol.certificate]
-        scalings[g] = sol.scaling
-        return bracket_status(sol.certificate), sol.certificate
-
-    def tighten(cert: Certificate, g: float) -> float | None:
-        values = dict(cert.variables)
-        gc = _gamma_of(problem, values)
-        if not np.isfinite(gc) or gc >= g:
-            return None
-        K = None if cert.K is None else np.asarray(cert.K)
-        for eps in (1e-6, 1e-4, 1e-2):
-            gt = gc * (1 + eps) + 1e-300
-            if gt >= g:
-                return None
-            pg = problem.at(gt)
-            prog = LMIProgram()
-            pg.build(prog, pg.data())
-            cv = pg.check_values(values, {"K": K})
-            # the margin rule in the coordinates of the solve (as the certificate's own
-            # checks), the equilibrated final check in the original ones
-            c2 = recheck(cert, prog, cv, opts.margin,
-                         pg.description() + f" (γ tightened from {g:.6g}: the exact γ these "
-                         "X, M certify, re-checked with the margin rule)",
-                         solved=solved_program(pg, scalings.get(g), cv))
-            if c2 is not None:
-                checked[gt] = dataclasses.replace(c2, extra=MappingProxyType({"gamma": gt}))
-                return gt
-        return None
-
-    if gamma is not None:
-        status, cert = solve(gamma)
-        if status == "feasible":
-            return gamma, cert, None
-        return float("nan"), cert, None
-    res = bisect_certified(solve, lower=lower, upper=np.inf, sense="min", rtol=gamma_rtol,
-                           max_solves=max_solves, tighten=tighten, start=start,
-                           lower_reason=lower_reason,
-                           infeasible_reason=infeasible_reason(problem))
-    if res.found:
-        cert = checked.get(res.value, res.payload)
-        return res.value, cert, res
-    return float("nan"), last[0], res
+    """γ by the engine's certified routine ([optimize][tstoolbox.lmi.engine.optimize.optimize])."""
+    problem.gamma_bound = (lower, lower_reason, start)
+    opt = optimize(problem, opts, rtol=gamma_rtol, max_solves=max_solves, value=gamma,
+                   t_start=t0)
+    return opt.value, opt.certificate, opt.bracket
 
 
 def _common(func: Any, model: Any, Bw: Any, Cz: Any, Dzu: Any, Dzw: Any, region: Any,

@@ -1,0 +1,308 @@
+"""One certified routine for a theorem's scalar objective (γ, a cost bound λ, a domain size s, α).
+
+A [Problem][tstoolbox.lmi.engine.problem.Problem] whose theorem has a scalar to optimize
+declares it in ``objective()``: an [Objective][tstoolbox.lmi.engine.optimize.Objective] that
+names the scalar, says whether it is minimized or maximized, how the problem is rebuilt at a
+value (``at``), the necessary bound that starts the proved end of the bracket, and the exact
+value a feasible answer's decision matrices certify (``certifies``). The engine then runs
+[optimize][tstoolbox.lmi.engine.optimize.optimize]:
+
+* every step is the whole pipeline ([solve_problem][tstoolbox.lmi.engine.pipeline.solve_problem])
+  on ``objective.at(v)``; its verdict enters the bisection only as
+  [bracket_status][tstoolbox.lmi.engine.results.bracket_status] gives it ("infeasible" only with
+  a passed Farkas check);
+* **the certified end** is the value of a checked certificate: after a feasible step the exact
+  value its decision matrices certify is moved by a small relative step to the easy side, the
+  problem is rebuilt there and the *same* decision matrices are re-checked with the margin
+  rule (in the solve's coordinates and, equilibrated, in the original ones) — the first
+  candidate that passes is the certified value and its certificate is the one returned;
+* **the proved end** starts at the objective's necessary bound (a stated necessary condition,
+  e.g. the frozen-vertex H∞ norm, ``X ⪰ sR`` fitting the faces) and moves only by checked
+  Farkas certificates of the problem *at that value* — an "inaccurate" step, or a step whose
+  problem had to be changed (``objective.about``), never moves it
+  ([bisect_certified][tstoolbox.lmi.engine.bisect.bisect_certified], issue 27 item 7);
+* ``converged`` only when the certified value is within the tolerance of the proved end.
+
+Monotonicity is the theorem's promise: a certificate at ``v`` must also be one at every easier
+value (for γ or λ: a larger value only adds a negative multiple of a fixed matrix to the
+conditions; for s or α: the reverse).
+
+Examples
+--------
+The smallest ``γ`` with ``A X + X Aᵀ + I ≺ 0`` and ``X ⪯ γ I`` — for ``A = −I`` the
+Lyapunov inequality needs ``X ≻ I/2``, so the optimum is ``γ = 1/2``:
+
+>>> import numpy as np
+>>> from tstoolbox import TSModel
+>>> from tstoolbox.lmi.engine.problem import Problem, StateData
+>>> from tstoolbox.lmi.engine.options import SolveOptions
+>>> class Demo(Problem):
+...     name = "demo"
+...     scalable = False  # X ⪯ γ I is stated in the original coordinates
+...     def __init__(self, model, g=1.0):
+...         self.model, self.g, self.conditions = model, g, "vertex"
+...         self._d = StateData(model)
+...     def data(self):
+...         return self._d
+...     def build(self, prog, d):
+...         X = prog.symmetric("X", d.n, scale=("T", "T"))
+...         prog.add("lyapunov", d.A[0] @ X + X @ d.A[0].T + np.eye(d.n), "strict")
+...         prog.add("X <= g I", X - self.g * np.eye(d.n), "nonstrict")
+...     def objective(self):
+...         return Objective("γ", "minimize", lambda g: Demo(self.model, g), bound=0.0,
+...                          bound_reason="γ ≥ λ_max(X) > 0",
+...                          certifies=lambda v, out: float(np.linalg.eigvalsh(v["X"])[-1]))
+>>> m = TSModel.from_vertices([[[-1.0, 0.0], [0.0, -1.0]]], np.zeros((2, 1)))
+>>> opt = optimize(Demo(m), SolveOptions(), rtol=1e-3)
+>>> opt.found, round(opt.value, 3), opt.certificate.status
+(True, 0.5, 'feasible')
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ...errors import InvalidInputError
+from .bisect import BisectionResult, bisect_certified
+from .certificate import Certificate
+from .options import SolveOptions
+from .pipeline import solve_problem
+from .program import LMIProgram
+from .results import bracket_status, infeasible_reason, recheck, solved_program
+
+if TYPE_CHECKING:
+    from .problem import Problem
+
+__all__ = ["Objective", "Optimum", "optimize"]
+
+SENSES = ("minimize", "maximize")
+
+
+@dataclass(frozen=True)
+class Objective:
+    """The one scalar a theorem optimizes, as declared by ``Problem.objective()``.
+
+    Parameters
+    ----------
+    name : str
+        The scalar's symbol in messages ("γ", "λ", "s", "α").
+    sense : {"minimize", "maximize"}
+    at : callable
+        ``at(v) -> Problem``: the same theorem re-parameterised at the value ``v``.
+    bound : float
+        The necessary end of the bracket (below which — above when maximizing — no certificate
+        exists): a stated necessary condition; ``-inf`` (``+inf`` when maximizing) for none.
+    bound_reason : str
+        Why ``bound`` holds (reported with the bracket).
+    certifies : callable, optional
+        ``certifies(values, outputs) -> float``: the exact value the decision matrices
+        ``values`` (original coordinates; ``outputs`` what the problem reads back from them,
+        e.g. the gains) certify — a Schur complement, a generalized eigenvalue; the engine
+        re-checks it. None: a feasible step certifies its own value only.
+    start : float, optional
+        First value tried when nothing is certified yet (default: from ``bound`` and ``scale``).
+    scale : float
+        The scalar's natural size (the first step of the search from 0 or from an infinite end).
+    factor : float
+        Expansion factor of the search for a first certificate.
+    atol : float
+        Absolute tolerance of the bracket (with the caller's ``rtol``).
+    steps : tuple of float
+        Relative steps from the exact certified value to the easy side, tried in order
+        (the first whose rebuilt problem passes the margin rule is the certified value).
+    about : callable, optional
+        ``about(v) -> float | None`` when ``at(v)`` must change the problem (e.g. a region
+        intersected with the stability region): the value the solved problem is about, or
+        None (no member of the family). Its "infeasible" proves its end there, or nothing.
+    proof_reason : str, optional
+        Why an end moved by "infeasible" steps holds (default: checked Farkas certificates,
+        naming the bounds the user gave, `tstoolbox.lmi.engine.results.infeasible_reason`).
+    """
+
+    name: str
+    sense: str
+    at: Callable[[float], Problem]
+    bound: float = math.nan
+    bound_reason: str = ""
+    certifies: Callable[[Mapping[str, np.ndarray], Mapping[str, Any]], float] | None = None
+    start: float | None = None
+    scale: float = 1.0
+    factor: float = 4.0
+    atol: float = 0.0
+    steps: tuple[float, ...] = (1e-6, 1e-4, 1e-2)
+    about: Callable[[float], float | None] | None = None
+    proof_reason: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.sense not in SENSES:
+            raise InvalidInputError(f"Objective.sense must be one of {SENSES}; received "
+                                    f"{self.sense!r}.")
+        if not callable(self.at):
+            raise InvalidInputError(f"Objective.at must be callable (v -> Problem); received "
+                                    f"{type(self.at).__name__}.")
+        if not (self.scale > 0 and math.isfinite(self.scale)):
+            raise InvalidInputError(f"Objective.scale must be a finite number > 0; received "
+                                    f"{self.scale!r}.")
+
+    @property
+    def necessary(self) -> float:
+        """``bound``, or the trivial one (``∓inf``) when none is stated."""
+        if math.isnan(self.bound):
+            return -math.inf if self.sense == "minimize" else math.inf
+        return float(self.bound)
+
+
+@dataclass(frozen=True, repr=False)
+class Optimum:
+    """Outcome of [optimize][tstoolbox.lmi.engine.optimize.optimize].
+
+    Attributes
+    ----------
+    value : float
+        The certified value (``nan`` when none).
+    certificate : Certificate
+        Checked at ``value`` (its LMIs rebuilt there), or the last solve's when nothing was
+        certified.
+    problem : Problem
+        The theorem at the step that gave ``certificate``'s decision matrices (the certifying
+        step, or the last one tried).
+    bracket : BisectionResult or None
+        The search (None when one value was checked, ``value=`` given).
+    solution : Solution
+        The pipeline's answer at that step (its certificate at the step's own value).
+    """
+
+    value: float
+    certificate: Certificate
+    problem: Any
+    bracket: BisectionResult | None
+    solution: Any = None
+
+    @property
+    def found(self) -> bool:
+        """True when a value is certified."""
+        return not math.isnan(self.value)
+
+    def __repr__(self) -> str:
+        return (f"Optimum(value={self.value:.6g}, status={self.certificate.status!r}, "
+                f"bracket={self.bracket!r})")
+
+
+def _tightened(problem_at: Callable[[float], Any], objective: Objective, cert: Certificate,
+               v: float, scaling: Any, margin: float) -> tuple[float, Certificate] | None:
+    """The exact value ``cert``'s decision matrices certify, re-checked; None when none is
+    strictly better than ``v`` (the one tightening rule)."""
+    if objective.certifies is None:
+        return None
+    values = dict(cert.variables)
+    pv = problem_at(v)
+    exact = float(objective.certifies(values, pv.read_back(values, pv.data())))
+    easy = 1.0 if objective.sense == "minimize" else -1.0  # the direction of easier values
+    if not math.isfinite(exact) or easy * (exact - v) >= 0:
+        return None
+    for eps in objective.steps:
+        c = exact + easy * eps * abs(exact) + easy * 1e-300
+        if easy * (c - v) >= 0:
+            return None
+        pc = problem_at(c)
+        prog = LMIProgram()
+        d = pc.data()
+        pc.build(prog, d)
+        cv = pc.check_values(values, pc.read_back(values, d))
+        c2 = recheck(cert, prog, cv, margin,
+                     pc.description() + f" ({objective.name} tightened from {v:.6g}: the exact "
+                     f"{objective.name} these decision matrices certify, re-checked with the "
+                     "margin rule)", solved=solved_program(pc, scaling, cv))
+        if c2 is not None:
+            extra = {**dict(c2.extra or {}), **pc.extra()}
+            return c, dataclasses.replace(c2, extra=MappingProxyType(extra))
+    return None
+
+
+def optimize(problem: Problem | Objective, options: SolveOptions, *, rtol: float,
+             max_solves: int = 30, value: float | None = None,
+             t_start: float | None = None) -> Optimum:
+    """Optimize the objective ``problem.objective()`` declares, with checked certificates.
+
+    Parameters
+    ----------
+    problem : Problem or Objective
+        A theorem with an objective (``problem.objective()`` not None), or an objective over
+        theorems of other modules (e.g. the decay rate of a PDC design).
+    options : SolveOptions
+        Used by every solve.
+    rtol : float
+        Relative width of the final bracket (with ``objective.atol``).
+    max_solves : int
+        Cap on solves.
+    value : float, optional
+        Check this value only (no search).
+    t_start : float, optional
+        ``time.perf_counter()`` at the front end's start (for the certificates' total time).
+
+    Returns
+    -------
+    Optimum
+        The certified value with its certificate and the bracket (module docstring).
+    """
+    if isinstance(problem, Objective):
+        objective = problem
+        proof = objective.proof_reason or infeasible_reason(None)
+    else:
+        obj = problem.objective()
+        if obj is None:
+            raise InvalidInputError(f"{type(problem).__name__} declares no objective "
+                                    "(Problem.objective() returned None).")
+        objective = obj
+        proof = objective.proof_reason or infeasible_reason(problem)
+    t0 = time.perf_counter() if t_start is None else t_start
+    at = objective.at
+    last: list[Any] = []
+    solved: dict[float, tuple[Any, Any]] = {}  # value -> (problem, solution)
+    checked: dict[float, Certificate] = {}
+
+    def solve(v: float) -> tuple[Any, ...]:
+        pv = at(v)
+        sol = solve_problem(pv, options, t_start=t0)
+        last[:] = [sol.certificate, pv, sol]
+        solved[v] = (pv, sol)
+        about = v if objective.about is None else objective.about(v)
+        return bracket_status(sol.certificate), sol.certificate, about
+
+    if value is not None:
+        status, cert, _ = solve(float(value))
+        ok = status == "feasible"
+        return Optimum(float(value) if ok else math.nan, cert, last[1], None, last[2])
+
+    def tighten(cert: Certificate, v: float) -> float | None:
+        out = _tightened(at, objective, cert, v, solved[v][1].scaling, float(options.margin))
+        if out is None:
+            return None
+        checked[out[0]] = out[1]
+        return out[0]
+
+    nec = objective.necessary
+    if objective.sense == "minimize":
+        lower, upper, sense = nec, math.inf, "min"
+    else:
+        lower, upper, sense = -math.inf, nec, "max"
+    res = bisect_certified(
+        solve, lower=lower, upper=upper, sense=sense, rtol=rtol, atol=objective.atol,
+        max_solves=max_solves, tighten=tighten, start=objective.start, factor=objective.factor,
+        scale=objective.scale, lower_reason=objective.bound_reason if sense == "min" else "",
+        upper_reason=objective.bound_reason if sense == "max" else "",
+        infeasible_reason=proof)
+    if res.found:
+        cert = checked.get(res.value, res.payload)
+        step_v = next(st.value for st in res.steps if st.certified == res.value)
+        pv, sol = solved[step_v]
+        return Optimum(res.value, cert, pv, res, sol)
+    return Optimum(math.nan, last[0], last[1], res, last[2])
