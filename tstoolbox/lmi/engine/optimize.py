@@ -107,6 +107,10 @@ class Objective:
         ``values`` (original coordinates; ``outputs`` what the problem reads back from them,
         e.g. the gains) certify — a Schur complement, a generalized eigenvalue; the engine
         re-checks it. None: a feasible step certifies its own value only.
+    certified : float
+        A value at which the caller already holds a certificate (the certified end starts
+        there; ``nan`` for none). When no step improves on it, the result's certificate is
+        None: the caller's own.
     start : float, optional
         First value tried when nothing is certified yet (default: from ``bound`` and ``scale``).
     scale : float
@@ -133,6 +137,7 @@ class Objective:
     bound: float = math.nan
     bound_reason: str = ""
     certifies: Callable[[Mapping[str, np.ndarray], Mapping[str, Any]], float] | None = None
+    certified: float = math.nan
     start: float | None = None
     scale: float = 1.0
     factor: float = 4.0
@@ -168,9 +173,9 @@ class Optimum:
     ----------
     value : float
         The certified value (``nan`` when none).
-    certificate : Certificate
+    certificate : Certificate or None
         Checked at ``value`` (its LMIs rebuilt there), or the last solve's when nothing was
-        certified.
+        certified; None when ``value`` is the objective's own ``certified`` value.
     problem : Problem
         The theorem at the step that gave ``certificate``'s decision matrices (the certifying
         step, or the last one tried).
@@ -181,7 +186,7 @@ class Optimum:
     """
 
     value: float
-    certificate: Certificate
+    certificate: Certificate | None
     problem: Any
     bracket: BisectionResult | None
     solution: Any = None
@@ -192,7 +197,8 @@ class Optimum:
         return not math.isnan(self.value)
 
     def __repr__(self) -> str:
-        return (f"Optimum(value={self.value:.6g}, status={self.certificate.status!r}, "
+        st = None if self.certificate is None else self.certificate.status
+        return (f"Optimum(value={self.value:.6g}, status={st!r}, "
                 f"bracket={self.bracket!r})")
 
 
@@ -290,10 +296,11 @@ def optimize(problem: Problem | Objective, options: SolveOptions, *, rtol: float
         return out[0]
 
     nec = objective.necessary
+    known = objective.certified
     if objective.sense == "minimize":
-        lower, upper, sense = nec, math.inf, "min"
+        lower, upper, sense = nec, (math.inf if math.isnan(known) else known), "min"
     else:
-        lower, upper, sense = -math.inf, nec, "max"
+        lower, upper, sense = (-math.inf if math.isnan(known) else known), nec, "max"
     res = bisect_certified(
         solve, lower=lower, upper=upper, sense=sense, rtol=rtol, atol=objective.atol,
         max_solves=max_solves, tighten=tighten, start=objective.start, factor=objective.factor,
@@ -301,8 +308,9 @@ def optimize(problem: Problem | Objective, options: SolveOptions, *, rtol: float
         upper_reason=objective.bound_reason if sense == "max" else "",
         infeasible_reason=proof)
     if res.found:
-        cert = checked.get(res.value, res.payload)
-        step_v = next(st.value for st in res.steps if st.certified == res.value)
+        step_v = next((st.value for st in res.steps if st.certified == res.value), None)
+        if step_v is None:  # the caller's certified value, never improved
+            return Optimum(res.value, None, None, res, None)
         pv, sol = solved[step_v]
-        return Optimum(res.value, cert, pv, res, sol)
+        return Optimum(res.value, checked.get(res.value, res.payload), pv, res, sol)
     return Optimum(math.nan, last[0], last[1], res, last[2])

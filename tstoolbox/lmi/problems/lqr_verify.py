@@ -20,6 +20,7 @@ it bounds the growth rate, nothing more.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -32,12 +33,12 @@ from ...regions import Disk
 from ...tsmodel import TSModel
 from ..blocks.combine import pdc_conditions
 from ..blocks.relaxations import get_relaxation
-from ..engine.bisect import bisect_certified
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.inputs import check_model
+from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
 from ..engine.results import bracket_status
-from .verify import verify_pdc
+from .verify import VerifyPDC, verify_pdc
 
 __all__ = ["LQRVerifyResult", "lqr_then_verify"]
 
@@ -390,22 +391,23 @@ def _min_radius(model: TSModel, K: np.ndarray, relax: Any, so: SolveOptions, cer
     if bracket_status(cert) == "infeasible" and radius > lo:
         lo = radius
 
-    def solve(rho: float) -> tuple[str, Certificate]:
-        c = verify_pdc(model, K, Disk(0.0, rho), relaxation=relax, options=so)
-        return bracket_status(c), c
-
-    def tighten(c: Certificate, rho: float) -> float | None:
-        t = _tighten(c, rho)
-        return t if t < rho else None
-
     n_solves = 0
     if hi - lo > radius_tol and max_solves > 0:
-        res = bisect_certified(solve, lower=lo, upper=hi, sense="min", rtol=0.0,
-                               atol=radius_tol, max_solves=max_solves, tighten=tighten)
+        # the engine's certified routine: every feasible X is tightened to the radius it
+        # certifies (`_radius_of`), re-checked on the rebuilt verify_pdc problem
+        objective = Objective(
+            "ρ", "minimize", lambda rho: VerifyPDC(model, K, Disk(0.0, rho), relax), bound=lo,
+            bound_reason="spectral radius of the frozen closed loops",
+            certifies=lambda values, _out: _radius_of(np.asarray(values["X"]), mats),
+            certified=hi if np.isfinite(hi) else math.nan, atol=radius_tol,
+            steps=(10 * margin, 1e-4, 1e-2))
+        opt = optimize(objective, so, rtol=0.0, max_solves=max_solves)
+        res = opt.bracket
+        assert res is not None
         n_solves = res.n_solves
         lo, hi = res.lower, min(hi, res.upper)
-        if res.payload is not None:
-            best = res.payload
+        if opt.certificate is not None:
+            best = opt.certificate
         if res.inaccurate_steps:
             note += (" Some bisection solves were 'inaccurate' and were treated as infeasible, "
                      "so min_radius_lower is not proved.")
