@@ -49,6 +49,7 @@ from .problems.fuzzy_lyapunov import (
     FuzzyLyapunovSynthesis,
     fuzzy_lyapunov_synthesis,
 )
+from .problems.guaranteed_cost import GuaranteedCostDesign, guaranteed_cost_synthesis
 from .problems.hinf import HinfResult, hinf_analysis, hinf_synthesis
 from .problems.lqr_verify import LQRVerifyResult, lqr_then_verify
 from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticSynthesis, nonquadratic_synthesis
