@@ -92,6 +92,7 @@ from ..engine.results import validity_note
 __all__ = ["GuaranteedCostDesign", "GuaranteedCostProblem", "guaranteed_cost_synthesis"]
 
 
+# --8<-- [start:problem]
 class GuaranteedCostProblem(Problem):
     """PDC gains with ``J ≤ x0ᵀ P x0 ≤ λ`` (Tanaka & Wang 2001, ch. 4): ``Σ w Υ_ij ≺ 0`` and
     ``[[λ I, Z0ᵀ], [Z0, X]] ⪰ 0`` at a fixed λ (module docstring)."""
@@ -116,7 +117,9 @@ class GuaranteedCostProblem(Problem):
 
     def data(self) -> StateData:
         return self._data
+# --8<-- [end:problem]
 
+# --8<-- [start:build]
     def build(self, prog: LMIProgram, d: StateData) -> None:
         n, m, r = d.n, d.m, d.r
         Cq, Rh, Z0 = d["Cq"], d["Rh"], d["Z0"]
@@ -143,7 +146,9 @@ class GuaranteedCostProblem(Problem):
                                  region_scale=c, slack_scale=("T", "T", -2))
         prog.add("cost bound", -bmat([[self.lam / c * np.eye(k), Z0.T], [Z0, X]]), "nonstrict",
                  "[[λ I, Z0ᵀ], [Z0, X]] ⪰ 0  (x0ᵀ P x0 ≤ λ)")
+# --8<-- [end:build]
 
+# --8<-- [start:objective]
     def objective(self) -> Objective:
         """Minimize λ; a feasible X certifies ``λ_max(Z0ᵀ X⁻¹ Z0)``; the frozen vertices'
         LQR cost is necessary."""
@@ -156,7 +161,9 @@ class GuaranteedCostProblem(Problem):
         return Objective("λ", "minimize", self.at, bound=lower, bound_reason=reason,
                          certifies=certifies, start=None if lower <= 0 else 1.5 * lower,
                          scale=max(lower, 1.0) if lower > 0 else 1.0)
+# --8<-- [end:objective]
 
+# --8<-- [start:readback]
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         X = values["X"]
         return {"K": np.stack([np.linalg.solve(X.T, values[f"M{j}"].T).T for j in range(d.r)])}
@@ -164,6 +171,7 @@ class GuaranteedCostProblem(Problem):
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
         K = np.asarray(outputs["K"])  # M_j rebuilt from the gains the user receives
         return {**values, **{f"M{j}": K[j] @ values["X"] for j in range(K.shape[0])}}
+# --8<-- [end:readback]
 
     def description(self) -> str:
         kind = "discrete" if self.model.is_discrete else "continuous"
@@ -346,10 +354,12 @@ def guaranteed_cost_synthesis(
     rt = as_positive_scalar(rtol, "rtol")
     if not isinstance(max_solves, int) or isinstance(max_solves, bool) or max_solves < 1:
         raise InvalidInputError(f"max_solves must be an int >= 1; received {max_solves!r}.")
+# --8<-- [start:solve]
     combos, cond = combos_for(relax, model.n_vertices, [model.B])
     problem = GuaranteedCostProblem(model, Cq, Rh, Z0, combos, cond, reg,
                                     lower=_lqr_lower(model, Q, R, Z0))
     opt = optimize(problem, opts, rtol=rt, max_solves=max_solves, t_start=t0)
+# --8<-- [end:solve]
     cert = opt.certificate
     assert cert is not None and opt.bracket is not None
     feasible = opt.found

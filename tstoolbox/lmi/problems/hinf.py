@@ -51,8 +51,9 @@ maps back to a solution of the original conditions (checked by the final check i
 coordinates).
 
 **Minimizing γ.** For fixed γ the conditions are a checked feasibility problem, monotone in γ
-(a larger γ only adds ``−(γ' − γ) I`` to the diagonal). γ is found by certified bisection
-([bisect_certified][tstoolbox.lmi.engine.bisect.bisect_certified]); after every feasible solve the exact
+(a larger γ only adds ``−(γ' − γ) I`` to the diagonal). γ is the problem's declared objective
+(``HinfProblem.objective``), found by the engine's certified routine
+([optimize][tstoolbox.lmi.engine.optimize.optimize]); after every feasible solve the exact
 γ its ``(X, M)`` certifies is computed by a Schur complement (``γ ≥ λ_max(F_bb − F_ba F_aa⁻¹
 F_ab) / W`` on the γ-blocks ``b``) and re-checked with the margin rule, so ``.gamma`` is
 always a checked certificate. The lower end of the bracket is the largest H∞ norm of the
