@@ -173,9 +173,10 @@ class Optimum:
     ----------
     value : float
         The certified value (``nan`` when none).
-    certificate : Certificate or None
+    certificate : Certificate
         Checked at ``value`` (its LMIs rebuilt there), or the last solve's when nothing was
-        certified; None when ``value`` is the objective's own ``certified`` value.
+        certified or when ``value`` is the objective's own ``certified`` value
+        (``by_step`` False).
     problem : Problem
         The theorem at the step that gave ``certificate``'s decision matrices (the certifying
         step, or the last one tried).
@@ -183,13 +184,17 @@ class Optimum:
         The search (None when one value was checked, ``value=`` given).
     solution : Solution
         The pipeline's answer at that step (its certificate at the step's own value).
+    by_step : bool
+        False when ``value`` is the objective's ``certified`` value, never improved by a step
+        (the caller holds its certificate).
     """
 
     value: float
-    certificate: Certificate | None
+    certificate: Certificate
     problem: Any
     bracket: BisectionResult | None
     solution: Any = None
+    by_step: bool = True
 
     @property
     def found(self) -> bool:
@@ -197,8 +202,7 @@ class Optimum:
         return not math.isnan(self.value)
 
     def __repr__(self) -> str:
-        st = None if self.certificate is None else self.certificate.status
-        return (f"Optimum(value={self.value:.6g}, status={st!r}, "
+        return (f"Optimum(value={self.value:.6g}, status={self.certificate.status!r}, "
                 f"bracket={self.bracket!r})")
 
 
@@ -310,7 +314,9 @@ def optimize(problem: Problem | Objective, options: SolveOptions, *, rtol: float
     if res.found:
         step_v = next((st.value for st in res.steps if st.certified == res.value), None)
         if step_v is None:  # the caller's certified value, never improved
-            return Optimum(res.value, None, None, res, None)
+            if not last:
+                solve(res.value)
+            return Optimum(res.value, last[0], last[1], res, last[2], by_step=False)
         pv, sol = solved[step_v]
         return Optimum(res.value, checked.get(res.value, res.payload), pv, res, sol)
     return Optimum(math.nan, last[0], last[1], res, last[2])

@@ -294,7 +294,7 @@ class Problem(ABC):
 
         Return an [Objective][tstoolbox.lmi.engine.optimize.Objective]: its name, "minimize"
         or "maximize", ``at(v)`` (this problem re-parameterised at ``v``), the necessary bound
-        with its reason and ``certifies(values)`` (the exact value the decision matrices
+        with its reason and ``certifies(values, outputs)`` (the exact value the decision matrices
         certify). [optimize][tstoolbox.lmi.engine.optimize.optimize] does the rest: the
         certified end carries a checked certificate, the other end a proof.
         """

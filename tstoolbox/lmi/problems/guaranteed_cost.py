@@ -361,7 +361,7 @@ def guaranteed_cost_synthesis(
     opt = optimize(problem, opts, rtol=rt, max_solves=max_solves, t_start=t0)
 # --8<-- [end:solve]
     cert = opt.certificate
-    assert cert is not None and opt.bracket is not None
+    assert opt.bracket is not None
     feasible = opt.found
     K = X = P = None
     if feasible:

@@ -406,7 +406,7 @@ def _min_radius(model: TSModel, K: np.ndarray, relax: Any, so: SolveOptions, cer
         assert res is not None
         n_solves = res.n_solves
         lo, hi = res.lower, min(hi, res.upper)
-        if opt.certificate is not None:
+        if opt.by_step and opt.found:
             best = opt.certificate
         if res.inaccurate_steps:
             note += (" Some bisection solves were 'inaccurate' and were treated as infeasible, "
