@@ -79,6 +79,8 @@ FRONT_ENDS: dict[str, Callable[[], Any]] = {
     "domain_synthesis": lambda: ts.domain_synthesis(_boxed(), input_bound=10.0, rtol=1e-2),
     "fuzzy_lyapunov_synthesis": _fuzzy,
     "nonquadratic_synthesis": lambda: ts.nonquadratic_synthesis(_disc()),
+    "guaranteed_cost_synthesis": lambda: ts.lmi.guaranteed_cost_synthesis(
+        _disc(), np.eye(2), np.eye(1), x0=[1.0, 0.5], rtol=1e-2),
     "lqr_then_verify": lambda: ts.lqr_then_verify(
         ts.TSModel.from_vertices(AD, BD, dt=0.1), np.eye(2), np.eye(1)),
     "feasibility_map": lambda: ts.feasibility_map(
