@@ -9,7 +9,7 @@ value a feasible answer's decision matrices certify (``certifies``). The engine 
 
 * every step is the whole pipeline ([solve_problem][tstoolbox.lmi.engine.pipeline.solve_problem])
   on ``objective.at(v)``; its verdict enters the bisection only as
-  [bracket_status][tstoolbox.lmi.engine.results.bracket_status] gives it ("infeasible" only with
+  `tstoolbox.lmi.engine.results.bracket_status` gives it ("infeasible" only with
   a passed Farkas check);
 * **the certified end** is the value of a checked certificate: after a feasible step the exact
   value its decision matrices certify is moved by a small relative step to the easy side, the
