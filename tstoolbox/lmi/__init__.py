@@ -50,6 +50,7 @@ from .problems.fuzzy_lyapunov import (
     FuzzyLyapunovProblem,
     fuzzy_lyapunov_synthesis,
 )
+from .problems.guaranteed_cost import GuaranteedCostDesign, guaranteed_cost_synthesis
 from .problems.hinf import HinfDesign, hinf_analysis, hinf_synthesis
 from .problems.lqr_verify import LQRVerifyDesign, lqr_then_verify
 from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticProblem, nonquadratic_synthesis
