@@ -98,7 +98,7 @@ def test_objective_is_checked() -> None:
     with pytest.raises(InvalidInputError, match="scale"):
         Objective("γ", "minimize", lambda v: None, scale=0.0)
     m = ts.TSModel.from_vertices([[[-1.0]]], [[1.0]])
-    from tstoolbox.lmi.problems.verify import VerifyPDC
+    from tstoolbox.lmi.problems.verify import VerifyPDCProblem
 
     with pytest.raises(InvalidInputError, match="declares no objective"):
-        optimize(VerifyPDC(m, np.zeros((1, 1, 1)), None), ts.SolveOptions(), rtol=1e-3)
+        optimize(VerifyPDCProblem(m, np.zeros((1, 1, 1)), None), ts.SolveOptions(), rtol=1e-3)

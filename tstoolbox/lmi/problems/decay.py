@@ -57,8 +57,8 @@ from ..engine.options import SolveOptions, merge_options
 from ..engine.problem import Problem
 from ..engine.program import LMIProgram
 from ..engine.results import infeasible_reason, validity_note
-from .pdc import PDCDesign, PDCSynthesis
-from .verify import VerifyPDC
+from .pdc import PDCDesign, PDCProblem
+from .verify import VerifyPDCProblem
 
 __all__ = [
     "DecayRateDesign", "certified_decay_rate", "certified_radius", "max_decay_rate",
@@ -253,8 +253,8 @@ def _search(model: TSModel, K: np.ndarray | None, kind: str, base: Region | None
 
     def at(v: float) -> Problem:
         if K is not None:
-            return VerifyPDC(model, K, region_at(v), relax)
-        return PDCSynthesis(model, region_at(v), relax, **synth)
+            return VerifyPDCProblem(model, K, region_at(v), relax)
+        return PDCProblem(model, region_at(v), relax, **synth)
 
     def about(v: float) -> float | None:
         # a synthesis designs for the region ∩ the stability region (`stabilizing_region`):

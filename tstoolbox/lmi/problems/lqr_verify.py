@@ -40,7 +40,7 @@ from ..engine.inputs import check_model
 from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
 from ..engine.results import bracket_status
-from .verify import VerifyPDC, verify_pdc
+from .verify import VerifyPDCProblem, verify_pdc
 
 __all__ = ["LQRVerifyDesign", "lqr_then_verify"]
 
@@ -399,7 +399,7 @@ def _min_radius(model: TSModel, K: np.ndarray, relax: Any, so: SolveOptions, cer
         # the engine's certified routine: every feasible X is tightened to the radius it
         # certifies (`_radius_of`), re-checked on the rebuilt verify_pdc problem
         objective = Objective(
-            "ρ", "minimize", lambda rho: VerifyPDC(model, K, Disk(0.0, rho), relax), bound=lo,
+            "ρ", "minimize", lambda rho: VerifyPDCProblem(model, K, Disk(0.0, rho), relax), bound=lo,
             bound_reason="spectral radius of the frozen closed loops",
             certifies=lambda values, _out: _radius_of(np.asarray(values["X"]), mats),
             certified=hi if np.isfinite(hi) else math.nan, atol=radius_tol,
