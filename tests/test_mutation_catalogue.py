@@ -53,13 +53,24 @@ def test_catalogue_is_well_formed():
     for cls in ("implied-approx", "cross-first-only", "weights-ignored", "recheck-any",
                 "recheck-skip", "bare-infeasible", "nonstrict-ignored", "farkas-constant-sign",
                 "psd-fold", "nonstrict-in-strict-terms", "disk-abs", "strip-or", "sign-flip",
-                "off-by-one", "comparison", "constant"):
+                "off-by-one", "comparison", "constant", "normalization"):
         assert cls in classes, cls
     files = {m.file for m in MUTANTS}
-    for f in ("tstoolbox/lmi/certificate.py", "tstoolbox/lmi/_combine.py",
-              "tstoolbox/lmi/relaxations.py", "tstoolbox/lmi/pipeline.py",
-              "tstoolbox/lmi/bisect.py", "tstoolbox/lmi/hinf.py", "tstoolbox/regions.py"):
+    for f in ("tstoolbox/lmi/engine/certificate.py", "tstoolbox/lmi/blocks/combine.py",
+              "tstoolbox/lmi/engine/results.py", "tstoolbox/lmi/blocks/bounds.py",
+              "tstoolbox/lmi/blocks/relaxations.py", "tstoolbox/lmi/engine/pipeline.py",
+              "tstoolbox/lmi/engine/bisect.py", "tstoolbox/lmi/problems/hinf.py",
+              "tstoolbox/lmi/problems/domain.py", "tstoolbox/validity.py",
+              "tstoolbox/regions.py"):
         assert f in files, f
+    # the bisection drivers are one labelled group (refreshed when they are rewritten)
+    for m in MUTANTS:
+        if m.file == "tstoolbox/lmi/engine/bisect.py" or "bisection" in m.id:
+            assert m.cls.startswith("bisection:"), (m.id, m.cls)
+    # no mutant of a deprecation shim: the code lives in engine/, blocks/, problems/
+    for f in files:
+        assert (ROOT / f).is_file(), f
+        assert "deprecat" not in (ROOT / f).read_text(encoding="utf-8")[:2000].lower(), f
     for m in MUTANTS:
         assert m.tests, f"{m.id}: no targeted tests"
         if m.equivalent:
