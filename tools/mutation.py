@@ -2,10 +2,15 @@
 """Mutation testing of the verdict-critical code (issue 30, item 7).
 
 A catalogue of hand-written single-point mutants (`MUTANTS`) over the modules that decide a
-verdict: the margin rule and the Farkas check (``tstoolbox/lmi/certificate.py``), the implied
-pairs and combination rules (``_combine.py``, ``relaxations.py``, ``conditions.py``,
-``verify.py``, ``hinf.py``), the re-checks (``pipeline.py``, ``_combine.recheck``), the
-bracket proofs (``bisect.py``, H∞'s bisection) and the regions (``tstoolbox/regions.py``).
+verdict: the margin rule and the Farkas check (``tstoolbox/lmi/engine/certificate.py``), the
+one exact implied-pair rule and the combinations (``blocks/combine.py``, ``blocks/relaxations.py``
+with Tanaka–Ikeda–Wang, ``blocks/conditions.py``, ``problems/hinf.py``), the default bounds as
+normalizations (``blocks/bounds.py``, ``problems/pdc.py``), the re-checks
+(``engine/pipeline.py``, ``engine/results.py``), the bracket proofs (``engine/bisect.py`` and
+the drivers of H∞, decay and domains: class ``bisection:*``, one group to refresh when the
+drivers are rewritten), the regions and the stability-region rule (``tstoolbox/regions.py``),
+``domain_of_attraction``'s rules (``problems/domain.py``) and the premise-bound check
+(``tstoolbox/validity.py``).
 
 Each mutant replaces one exact source snippet (it must occur exactly once in its file) and
 names the tests that should notice. For every mutant the script
