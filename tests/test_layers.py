@@ -37,6 +37,7 @@ COMPOSED = {
     "decay": {"pdc", "verify"},             # synthesis mode designs with pdc_synthesis, re-verifies
     "lqr_verify": {"verify"},               # the LQR gains are verified with verify_pdc
     "output_feedback": {"observer", "pdc", "verify"},   # separation principle
+    "robust_pdc": {"pdc"},                  # the PDC problem with scheduled gains (a subclass)
 }
 #: function-level imports allowed inside tstoolbox/lmi (heavy or optional external packages)
 LAZY = {"control", "cvxpy", "threadpoolctl"}

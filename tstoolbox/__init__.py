@@ -36,6 +36,7 @@ from .lmi import (
     ObserverDesign,
     OutputFeedbackDesign,
     PDCDesign,
+    RobustPDCDesign,
     SolveOptions,
     bisect_certified,
     domain_of_attraction,
@@ -51,6 +52,7 @@ from .lmi import (
     output_feedback_synthesis,
     pdc_synthesis,
     quadratic_stability,
+    robust_pdc_synthesis,
     verify_pdc,
 )
 from .plotting import plot_memberships, plot_trajectories
@@ -71,6 +73,7 @@ from .simulate import SimulationResult, simulate
 from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
 from .symbolic import Diagnosis, SymbolicTSModel, diagnose, from_sympy
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
+from .uncertain import with_parameters
 from .validity import ValidityRegion
 
 __all__ = _public_names(globals(), __name__, extra=("__version__",))

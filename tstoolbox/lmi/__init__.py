@@ -55,6 +55,7 @@ from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticSynthesis, no
 from .problems.observer import ObserverDesign, observer_synthesis
 from .problems.output_feedback import OutputFeedbackDesign, output_feedback_synthesis
 from .problems.pdc import PDCDesign, pdc_synthesis
+from .problems.robust_pdc import RobustPDCDesign, robust_pdc_synthesis
 from .problems.stability import quadratic_stability
 from .problems.verify import verify_pdc
 

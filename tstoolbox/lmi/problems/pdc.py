@@ -311,12 +311,11 @@ class PDCSynthesis(Problem):
         n, m, r = d.n, d.m, d.r
         notes: list[str] = []
         X = prog.symmetric("X", n, scale=("T", "T"))
-        Ms: list[Aff] = [prog.full(f"M{j}", m, n, scale=("S", "T")) for j in range(r)]
+        Ms: list[Aff] = [prog.full(f"M{j}", m, n, scale=("S", "T"))
+                         for j in range(self.n_gains(r))]
         sinv2 = 1.0 / d.input_scale**2  # S⁻²: bounds on M_j = S M̃_j (congruence by S⁻¹)
-        rs = d.region_scale
         prog.add("X > 0", -X, "strict", "X ≻ 0")
-        self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms,
-                                             region_scale=rs, slack_scale=("T", "T", -1))
+        self._dropped = self.closed_loop_lmis(prog, self.region, X, Ms, d)
         if self.x0 is not None:
             notes.append(_x0_lmi(prog, X, self.x0, d))
             if self.keep_in_validity:
@@ -325,8 +324,7 @@ class PDCSynthesis(Problem):
                              f"{self.model.validity!r} (h_kᵀ X h_k ≤ b_k²)")
             if not self.region.within_stability_region(d.is_discrete):
                 stab = default_region(d.is_discrete)
-                add_combination_lmis(prog, stab, X, self.combos, d.A, d.B, Ms=Ms,
-                                     region_scale=rs, slack_scale=("T", "T", -1))
+                self.closed_loop_lmis(prog, stab, X, Ms, d)
                 notes.append(f"stability LMIs on {stab!r} added for invariance")
         if self.input_bound is not None:
             mu = self.input_bound
@@ -376,6 +374,16 @@ class PDCSynthesis(Problem):
                          "‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
                          else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
         self._notes = notes
+
+    def n_gains(self, r: int) -> int:
+        """How many gain matrices ``M_j`` the design has (the vertex gains: ``r``)."""
+        return r
+
+    def closed_loop_lmis(self, prog: LMIProgram, region: Region, X: Aff, Ms: list[Aff],
+                         d: StateData) -> int:
+        """The relaxed closed-loop region LMIs ``Σ w_ij Υ_ij ≺ 0``; the duplicates dropped."""
+        return add_combination_lmis(prog, region, X, self.combos, d.A, d.B, Ms=Ms,
+                                    region_scale=d.region_scale, slack_scale=("T", "T", -1))
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         Xv = values["X"]
