@@ -22,6 +22,7 @@ from .errors import (
     TSToolboxError,
     UnstabilizableError,
 )
+from .integral import augment_integral
 from .lmi import (
     BisectionResult,
     Certificate,

@@ -222,7 +222,7 @@ def with_parameters(
                     f"nominal[{k!r}] = {v} is outside its box ({lo}, {hi}).")
             nom[k] = float(v)
     bits = vertex_bits(len(names))
-    corners = []
+    corners: list[TSModel] = []
     for row in bits:
         theta = {k: box[k][b] for k, b in zip(names, row, strict=True)}
         md = _call(factory, theta)
@@ -244,6 +244,7 @@ def with_parameters(
                      f"{nom[k]:g}); the func returns the nominal value")
         for k in names]
     A, B, C = (_stack(corners, a) for a in ("A", "B", "C"))
+    assert A is not None and B is not None
     return TSModel(A, B, C, m0.dt, premises=tuple(premises), state_names=m0.state_names,
                    input_names=m0.input_names, output_names=m0.output_names,
                    validity=m0.validity)
