@@ -17,6 +17,7 @@ Where things live:
 - `pendubot.trajectory` — the lemniscate of Appendix A ([`lemniscate`][pendubot.lemniscate]);
 - `pendubot.tracking` — 60 s lemniscate tracking on the nonlinear plant;
 - `pendubot.robust` — Monte Carlo over random robots (`monte_carlo`);
+- `pendubot.robust_design` — gains certified for a box of the input gains σ3, σ6 (prototype);
 - `pendubot.torque` — the torque-level plant (wheels, DC motors, PI speed loops, the motors'
   reaction torque; assumed data) and the designs' margins on it (`torque_margins`);
 - `pendubot.figures`, `pendubot.cli` — figures and the ``pendubot`` command.
@@ -55,6 +56,7 @@ from .paper import PAPER_K_MAGNITUDE, PAPER_S_MAGNITUDE, compare_gains
 from .parameters import Parameters
 from .plant import PLANT_STATE_NAMES, plant_rhs, rk4_hold
 from .robust import MonteCarloResult, monte_carlo
+from .robust_design import RobustDesign, robust_design
 from .simulate import Realism, Simulation, initial_state, simulate_plant, simulate_ts
 from .torque import TorqueMargins, TorquePlant, simulate_torque_plant, torque_margins
 from .tracking import TrackingResult, TrackingStats, track_lemniscate
@@ -81,6 +83,7 @@ __all__ = [
     "PaperDesign",
     "Parameters",
     "Realism",
+    "RobustDesign",
     "Simulation",
     "TorqueMargins",
     "TorquePlant",
@@ -102,6 +105,7 @@ __all__ = [
     "plant_rhs",
     "point_velocity",
     "rk4_hold",
+    "robust_design",
     "sigmas",
     "simulate_plant",
     "simulate_torque_plant",
