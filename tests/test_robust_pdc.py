@@ -242,3 +242,27 @@ def test_with_parameters_bad_inputs() -> None:
         ts.with_parameters(lambda z, b: plant(z, b), {"z": (0.5, 1.0), "b": (0.4, 1.5)})
     with pytest.raises(InvalidInputError, match="raised TypeError"):
         ts.with_parameters(plant, {"a": (0.5, 1.0), "c": (0.4, 1.5)})
+
+
+def test_time_units_do_not_change_the_verdict(family: TSModel) -> None:
+    # A, B → c A, c B with the decay rate c α is the same loop in other time units: the same
+    # verdict, and gains that certify the unscaled plants
+    for c in (1e-6, 1e6):
+        scaled = family.replace(A=family.A * c, B=family.B * c)
+        d = ts.robust_pdc_synthesis(scaled, schedule=["z"], decay_rate=0.1 * c)
+        assert d.status == "feasible", (c, d.certificate.message)
+        assert _worst_derivative(d.P, d.K_scheduled, 200, seed=6) < 0
+    fam = ts.with_parameters(plant, {"a": (0.5, 2.0), "b": (-1.0, 1.0)})
+    for c in (1e-6, 1e6):
+        scaled = fam.replace(A=fam.A * c, B=fam.B * c)
+        assert ts.robust_pdc_synthesis(scaled, schedule=["z"]).status == "infeasible"
+
+
+def test_state_units_do_not_change_the_verdict(family: TSModel) -> None:
+    # x̃ = T x: Ã = T A T⁻¹, B̃ = T B; the design's P̃, K̃ map back to P = Tᵀ P̃ T, K = K̃ T
+    T = np.diag([1e-5, 1e5])
+    Ti = np.linalg.inv(T)
+    scaled = TSModel(T @ family.A @ Ti, T @ family.B, premises=family.premises)
+    d = ts.robust_pdc_synthesis(scaled, schedule=["z"], decay_rate=0.1)
+    assert d.status == "feasible", d.certificate.message
+    assert _worst_derivative(T.T @ d.P @ T, d.K_scheduled @ T, 200, seed=8) < 0
