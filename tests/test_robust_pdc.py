@@ -48,9 +48,10 @@ def design(family: TSModel) -> ts.RobustPDCDesign:
     return d
 
 
-def _worst_derivative(P: np.ndarray, Ks: np.ndarray, n: int, seed: int) -> float:
-    """max over sampled (a, b, z) of λ_max(Aclᵀ P + P Acl) / (‖P‖ ‖Acl‖), the plant from the
-    factory and the controller's memberships those of the same z."""
+def _worst_derivative(P: np.ndarray, Ks: np.ndarray, n: int, seed: int,
+                      zb: tuple[float, float] = (ZLO, 1.0)) -> float:
+    """max over sampled (a, b, z) of λ_max(Aclᵀ P + P Acl) / (‖P‖ ‖Acl‖), the plant's matrices
+    at z ∈ zb (by default `plant`'s) and the controller's memberships those of the same z."""
     rng = np.random.default_rng(seed)
     worst = -np.inf
     for _ in range(n):
@@ -58,8 +59,9 @@ def _worst_derivative(P: np.ndarray, Ks: np.ndarray, n: int, seed: int) -> float
         b = rng.uniform(*BOX["b"])
         w1 = rng.random()  # membership of the upper bound of z
         g = np.array([1.0 - w1, w1])
-        m = plant(a, b)
-        Acl = np.tensordot(g, m.A, 1) + np.tensordot(g, m.B, 1) @ np.tensordot(g, Ks, 1)
+        z = zb[0] + w1 * (zb[1] - zb[0])
+        Acl = np.array([[0.0, 1.0], [a * z, -C_DAMP]]) + np.array([[0.0], [b]]) @ np.tensordot(
+            g, Ks, 1)
         L = Acl.T @ P + P @ Acl
         worst = max(worst, np.linalg.eigvalsh(L)[-1] / (np.linalg.norm(P, 2)
                                                         * np.linalg.norm(Acl, 2)))
@@ -266,3 +268,24 @@ def test_state_units_do_not_change_the_verdict(family: TSModel) -> None:
     d = ts.robust_pdc_synthesis(scaled, schedule=["z"], decay_rate=0.1)
     assert d.status == "feasible", d.certificate.message
     assert _worst_derivative(T.T @ d.P @ T, d.K_scheduled @ T, 200, seed=8) < 0
+
+
+def test_from_sympy_factory() -> None:
+    # the same plant from its equations: from_sympy's premise (bounds proven by interval
+    # arithmetic) and the parameters substituted; the same vertices as the hand-built family
+    sp = pytest.importorskip("sympy")
+    x1, x2, u, a, b = sp.symbols("x1 x2 u a b")
+    rhs = [x2, a * sp.sin(x1) - sp.Rational(1, 5) * x2 + b * u]
+
+    def factory(**th: float) -> TSModel:
+        sub = {a: th["a"], b: th["b"]}
+        return ts.from_sympy([e.subs(sub) for e in rhs], [x1, x2], [u],
+                             {x1: (-X1MAX, X1MAX), x2: (-4.0, 4.0)})
+
+    fam = ts.with_parameters(factory, BOX)
+    assert [p.name for p in fam.premises] == ["sinc_x1", "a", "b"]
+    lo, hi = fam.premises[0].bounds
+    assert lo <= ZLO <= lo + 1e-3 * (hi - lo) and hi >= 1.0
+    d = ts.robust_pdc_synthesis(fam, schedule=["sinc_x1"], decay_rate=0.1, max_gain=40.0)
+    assert d.status == "feasible"
+    assert _worst_derivative(d.P, d.K_scheduled, 200, seed=9, zb=(lo, hi)) < 0

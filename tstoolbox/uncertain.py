@@ -18,6 +18,11 @@ additional rules the controller does not use). A design certified on it with the
 premises unscheduled ([robust_pdc_synthesis][tstoolbox.robust_pdc_synthesis]) holds for every
 ``θ ∈ Θ``, also slowly or quickly time-varying.
 
+The factory may be [from_sympy][tstoolbox.from_sympy] on the equations with the parameter values
+substituted (``lambda **th: from_sympy([f.subs(th) for f in rhs], …)``): its premises' bounds are
+then proven by interval arithmetic over the state box, for every parameter value alike (the
+structure check below refuses a factory whose premises or bounds change with the parameters).
+
 Multi-affinity is a property of the user's ``factory``; [with_parameters][tstoolbox.with_parameters]
 checks it numerically (at the box's centre, at seeded random points and per parameter at the
 centre of each edge direction, relative to the size of the data) and refuses a factory that is not,
