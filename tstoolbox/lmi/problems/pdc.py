@@ -285,7 +285,7 @@ class PDCSynthesis(Problem):
         B = model.B
         # only identical B_i drop a pair; all identical: the r diagonal conditions ("diagonal")
         self.combos: list[Combination]
-        self.combos, self.conditions = combos_for(self.relaxation, r, [B])
+        self.combos, self.conditions = self.combinations(r, B)
         # Every condition is stated with data that transform by their role (StateData), so a
         # state scaling x = T x̃ turns each LMI into a congruent one (same verdict): X ⪰ S into
         # X̃ ⪰ T⁻¹ S T⁻¹, the validity faces h_kᵀ X h_k into (T h_k)ᵀ X̃ (T h_k), ‖M_j‖ ≤ m̄ into
@@ -374,6 +374,10 @@ class PDCSynthesis(Problem):
                          "‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
                          else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
         self._notes = notes
+
+    def combinations(self, r: int, B: np.ndarray) -> tuple[list[Combination], str]:
+        """The relaxation's combinations for the ``r`` vertices and the conditions' name."""
+        return combos_for(self.relaxation, r, [B])
 
     def n_gains(self, r: int) -> int:
         """How many gain matrices ``M_j`` the design has (the vertex gains: ``r``)."""

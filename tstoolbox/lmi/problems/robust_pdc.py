@@ -160,8 +160,13 @@ class RobustPDCSynthesis(PDCSynthesis):
 
     def __init__(self, model: TSModel, schedule: Sequence[str], region: Region | None = None,
                  relaxation: Any = "tanaka-wang", **kwargs: Any) -> None:
+        self._schedule_arg = schedule
         super().__init__(model, region, relaxation, **kwargs)
-        model = self.model
+
+    def combinations(self, r: int, B: np.ndarray) -> tuple[list[Combination], str]:
+        """One set of combinations per unscheduled vertex ``b`` (labelled ``u{b}``), of the
+        relaxation for the ``r_s`` scheduled vertices; ``self.combos`` is their union."""
+        model, schedule = self.model, self._schedule_arg
         self.sched_idx, self.unsched_idx = schedule_indices(model, schedule)
         names = [p.name for p in model.premises or ()]
         self.schedule = tuple(nm for nm in names if nm in schedule)
@@ -170,7 +175,6 @@ class RobustPDCSynthesis(PDCSynthesis):
         # vertex (a, b) of the model: index[b, a]
         self.index = np.zeros((self.r_u, self.r_s), dtype=np.intp)
         self.index[self.unsched_idx, self.sched_idx] = np.arange(model.n_vertices)
-        B = model.B
         per_b = [combos_for(self.relaxation, self.r_s, [B[self.index[b]]])
                  for b in range(self.r_u)]
         if any(c and c[0].owner is not None for c, _ in per_b):
@@ -183,7 +187,8 @@ class RobustPDCSynthesis(PDCSynthesis):
             [Combination(f"u{b} {c.label}", c.weights) for c in combos] for b, (combos, _) in
             enumerate(per_b)]
         conds = sorted({cond for _, cond in per_b})
-        self.conditions = conds[0] if len(conds) == 1 else "+".join(conds)
+        return ([c for cs in self.combos_b for c in cs],
+                conds[0] if len(conds) == 1 else "+".join(conds))
 
     def n_gains(self, r: int) -> int:
         return self.r_s
