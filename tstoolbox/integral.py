@@ -2,9 +2,9 @@
 
 For a TS model ``x' = Σ_i h_i (A_i x + B_i u)`` and tracked outputs ``y_t = C x`` (``C`` (q, n),
 or one ``C_i`` per vertex: ``y_t = Σ h_i C_i x``) append ``ξ = ∫ (r − y_t)``, the integral of the
-tracking error of a reference ``r`` (Tanaka & Wang, *Fuzzy Control Systems Design and Analysis*,
-Wiley 2001, servo design with an integrator; the classical integral augmentation of state
-feedback, e.g. Åström & Murray, *Feedback Systems*, §7.4):
+tracking error of a reference ``r`` (the classical integral augmentation of state feedback,
+e.g. Åström & Murray, *Feedback Systems*, 2008, §7.4 "Integral action", here with a TS model and
+PDC gains):
 
     continuous:  [x; ξ]' = Σ_i h_i ( [[A_i, 0], [−C_i, 0]] [x; ξ] + [[B_i], [0]] u ) + [0; I] r,
     discrete:    ξ[k+1] = ξ[k] + Δt (r − C x[k])   ([[A_i, 0], [−Δt C_i, I]], reference [0; Δt I]),

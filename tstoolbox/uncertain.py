@@ -12,9 +12,9 @@ interpolation between the box's ``2^q`` corners is exact:
 which are exactly the sector weights of a premise ``θ_k`` with bounds ``(lo_k, hi_k)``
 (`tstoolbox.premise`). So the family is one TS model with ``q`` more premises, the parameters,
 whose bounds are the box itself (nothing to prove: ``θ ∈ Θ`` is the assumption), and whose
-vertex ``(i, c)`` is ``(A_i(θ_c), B_i(θ_c))`` — the product memberships of Tanaka & Wang (2001,
-ch. 5, robust stabilization of TS models with parameter uncertainty: the uncertain part as
-additional rules the controller does not use). A design certified on it with the parameter
+vertex ``(i, c)`` is ``(A_i(θ_c), B_i(θ_c))`` — product memberships, the parameters as
+additional rules the controller does not use (the polytopic form of the robust fuzzy control of
+Tanaka & Wang, *Fuzzy Control Systems Design and Analysis*, Wiley 2001). A design certified on it with the parameter
 premises unscheduled ([robust_pdc_synthesis][tstoolbox.robust_pdc_synthesis]) holds for every
 ``θ ∈ Θ``, also slowly or quickly time-varying.
 

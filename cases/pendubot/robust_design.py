@@ -6,7 +6,7 @@ matrix ``B`` (rows ω1', ω2'), so the per-vertex ZOH input matrices ``H_i = ∫
 are *affine* in them and the discrete TS model over a box of (σ3, σ6) is exact — the
 [with_parameters][tstoolbox.with_parameters] model, whose multi-affinity check passes. The gains
 are scheduled on the heading rate ζ only and certified, by
-[robust_pdc_synthesis][tstoolbox.robust_pdc_synthesis] (Tanaka & Wang 2001, ch. 5), for every
+[robust_pdc_synthesis][tstoolbox.robust_pdc_synthesis] (Tanaka & Wang 2001), for every
 (σ3, σ6) in the box, with the certified design's disk radius, x0 ellipsoid and input bound.
 
 What is certified and what is not (measured, seed 0, 1000 robots ±15 %):

@@ -2,10 +2,10 @@
 
 Setting. A TS model ``x' = Σ_i h_i(z) (A_i x + B_i u)`` (or ``x⁺ = …``) whose premises split into
 *scheduled* ones ``z_s`` (available to the controller) and *unscheduled* ones ``z_u`` (uncertain
-physical parameters, premises of unmeasured states: Tanaka & Wang, *Fuzzy Control Systems Design
-and Analysis*, Wiley 2001, ch. 5 "robust stabilization", where the uncertain part of the model is
-left out of the controller's rules; the "unmeasurable premise variables" case of the TS
-literature, e.g. Yoneyama, Fuzzy Sets Syst. 2006, Ichalal et al. 2010). The memberships are
+physical parameters, premises of unmeasured states: the robust fuzzy control of Tanaka & Wang,
+*Fuzzy Control Systems Design and Analysis*, Wiley 2001, where the uncertainty is not part of the
+controller's rules; the "unmeasurable premise variables" case of the TS literature). The
+memberships are
 products over the premises (`tstoolbox.TSModel`), so with the scheduled premises' memberships
 ``g_a`` (``a`` over the ``r_s = 2^{p_s}`` scheduled vertices) and the unscheduled ones' ``q_b``
 (``b`` over ``r_u = 2^{p_u}`` vertices) every vertex is a pair ``i = (a, b)`` and
@@ -154,7 +154,7 @@ class RobustPDCDesign(PDCDesign):
 
 
 class RobustPDCSynthesis(PDCSynthesis):
-    """Robust PDC on the scheduled premises (module docstring; Tanaka & Wang 2001, ch. 5)."""
+    """Robust PDC on the scheduled premises (module docstring; Tanaka & Wang 2001)."""
 
     name = "robust_pdc_synthesis"
 
@@ -246,7 +246,8 @@ def robust_pdc_synthesis(
 
     Conditions (module docstring): ``X ≻ 0`` and, for every unscheduled vertex ``b``, the
     relaxation's LMIs of ``Σ_a Σ_c g_a g_c Υ^b_ac ≺ 0`` with
-    ``Υ^b_ac = L⊗X + M⊗(A_(a,b) X + B_(a,b) M_c) + Mᵀ⊗(·)ᵀ`` (Tanaka & Wang 2001, ch. 5).
+    ``Υ^b_ac = L⊗X + M⊗(A_(a,b) X + B_(a,b) M_c) + Mᵀ⊗(·)ᵀ`` (module docstring; robust fuzzy
+    control, Tanaka & Wang 2001).
     Feasible ⇒ ``V = xᵀ X⁻¹ x`` decreases (at the region's decay rate) along the loop
     ``u = Σ_c g_c(z_s) K_c x`` for every scheduled membership signal and every value of the
     unscheduled premises in their bounds, also time-varying.
