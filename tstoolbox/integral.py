@@ -17,9 +17,10 @@ the first ``n`` states) and validity region (unbounded in ``ξ``); a PDC design 
 What the certificate gives for a constant reference ``r`` (``z = [x; ξ]``, closed loop
 ``z' = A_cl(h) z + E r`` with ``A_cl(h) = Σ_ij h_i h_j (A_i^a + B_i^a K_j)``, ``E = [0; I]``):
 
-* Frozen memberships: every ``A_cl(h)`` has its eigenvalues in the design's region, hence is
-  invertible, so the equilibrium ``z* = −A_cl(h)⁻¹ E r`` exists and its last ``q`` rows read
-  ``0 = r − C(h) x*``: zero steady-state error (which also proves ``q ≤ m`` and no transmission
+* Frozen memberships: every ``A_cl(h)`` has its eigenvalues in the design's region (inside the
+  stability region), hence ``A_cl(h)`` (discrete: ``I − A_cl(h)``) is invertible, so the
+  equilibrium ``z* = −A_cl(h)⁻¹ E r`` (discrete: ``(I − A_cl(h))⁻¹ E r``) exists and its last
+  ``q`` rows read ``0 = r − C(h) x*``: zero steady-state error (which also proves ``q ≤ m`` and no transmission
   zero at ``s = 0`` of the frozen plants — a design cannot be feasible otherwise).
 * Moving memberships that converge (``h(t) → h∞``, e.g. premises of states that settle): with
   the common ``V = zᵀ X⁻¹ z`` the homogeneous loop is uniformly exponentially stable, so
