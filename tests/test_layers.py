@@ -40,6 +40,7 @@ COMPOSED = {
     "output_feedback": {"observer", "pdc", "verify", "observer_estimated"},  # separation
     "observer": {"observer_estimated"},     # premises="estimated" calls the other theorem
     "observer_estimated": {"pdc"},          # its output feedback designs K with pdc_synthesis
+    "robust_pdc": {"pdc"},                  # the PDC problem with scheduled gains (a subclass)
 }
 #: function-level imports allowed inside tstoolbox/lmi (heavy or optional external packages)
 LAZY = {"control", "cvxpy", "threadpoolctl"}
