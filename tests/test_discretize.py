@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 from scipy.signal import cont2discrete
 
 from tstoolbox import InvalidInputError, Premise, QuasiLPV, TSModel, discretize, sector_nonlinearity
-from tstoolbox.discretize import sampling_error
+from tstoolbox.model.discretize import sampling_error
 
 
 def random_model(seed=0, r=4, n=4, m=2):

@@ -11,6 +11,15 @@
 - no import cycle among the modules of ``tstoolbox/lmi``;
 - imports are module-level, except the heavy or optional external ones in ``LAZY``;
 - the old flat module paths are deprecation shims that re-export their public names.
+
+The top level of ``tstoolbox`` (issue 21 item 1), by the same reading:
+
+- ``model/`` imports nothing from ``lmi``, ``closed_loop`` or ``codegen`` (nor the package root);
+- ``lmi`` never imports ``closed_loop``; ``closed_loop`` uses the ``lmi`` package's public API only;
+- the theorems of ``lmi/problems`` take their models from ``model/``;
+- nothing in the repository imports an old flat path of issue 21 (``tstoolbox._aliases``);
+- no import cycle among the sub-packages and top-level modules, nor among the modules of
+  ``tstoolbox``.
 """
 
 from __future__ import annotations
@@ -29,8 +38,9 @@ FLOORS = ("engine", "blocks", "problems", "backends")
 #: what the LMI floors may import from the rest of the toolbox (the model level and utilities)
 MODEL_LEVEL = {
     "tstoolbox._validation", "tstoolbox._pickling", "tstoolbox._exports", "tstoolbox.errors",
-    "tstoolbox.saving", "tstoolbox.tsmodel", "tstoolbox.regions", "tstoolbox.validity",
-    "tstoolbox.premise", "tstoolbox.sector", "tstoolbox.quasilpv", "tstoolbox.discretize",
+    "tstoolbox.saving", "tstoolbox.model.tsmodel", "tstoolbox.model.regions",
+    "tstoolbox.model.validity", "tstoolbox.model.premise", "tstoolbox.model.sector",
+    "tstoolbox.model.quasilpv", "tstoolbox.model.discretize",
 }
 #: theorem → theorems whose public front end it calls (composition, not shared helpers)
 COMPOSED = {
@@ -55,7 +65,7 @@ SHIMS = {
 
 def _modules() -> dict[str, Path]:
     out = {}
-    for path in sorted(LMI.rglob("*.py")):
+    for path in sorted((ROOT / "tstoolbox").rglob("*.py")):
         parts = list(path.relative_to(ROOT).with_suffix("").parts)
         if parts[-1] == "__init__":
             parts.pop()
@@ -63,7 +73,9 @@ def _modules() -> dict[str, Path]:
     return out
 
 
-MODULES = _modules()
+MODULES = _modules()     # every module of tstoolbox
+LMI_MODULES = {m: p for m, p in MODULES.items()
+               if m == "tstoolbox.lmi" or m.startswith("tstoolbox.lmi.")}
 
 
 def _package(module: str) -> str:
@@ -115,13 +127,13 @@ def _floor(module: str) -> str | None:
 
 def test_every_module_of_lmi_is_on_a_floor() -> None:
     """Only the package, the documented ``analysis`` location and the shims stay flat."""
-    flat = {m.split(".")[2] for m in MODULES if m.count(".") == 2 and _floor(m) is None}
+    flat = {m.split(".")[2] for m in LMI_MODULES if m.count(".") == 2 and _floor(m) is None}
     assert flat <= set(SHIMS) | {"analysis"}, sorted(flat - set(SHIMS) - {"analysis"})
 
 
 def test_the_floors_import_only_downwards() -> None:
     bad = []
-    for module in MODULES:
+    for module in LMI_MODULES:
         floor = _floor(module)
         if floor is None:
             continue
@@ -153,7 +165,7 @@ def test_the_floors_import_only_downwards() -> None:
 
 def test_no_private_name_crosses_a_package() -> None:
     bad = []
-    for module in MODULES:
+    for module in LMI_MODULES:
         for target, names, line in _imports(module, top_only=False):
             if not target.startswith("tstoolbox"):
                 continue
@@ -167,18 +179,24 @@ def test_no_private_name_crosses_a_package() -> None:
 
 
 def test_no_import_cycle_in_lmi() -> None:
-    graph = {m: {t for t, _, _ in _imports(m, top_only=True) if t in MODULES and t != m}
-             for m in MODULES}
+    graph = {m: {t for t, _, _ in _imports(m, top_only=True) if t in LMI_MODULES and t != m}
+             for m in LMI_MODULES}
     # an import of a sub-module runs its package's __init__ first
     for m in list(graph):
-        graph[m] |= {p for t in set(graph[m]) for p in _parents(t) if p in MODULES and p != m
+        graph[m] |= {p for t in set(graph[m]) for p in _parents(t) if p in LMI_MODULES and p != m
                      and not m.startswith(p + ".")}
+    cycles = _cycles(graph)
+    assert not cycles, f"import cycles in tstoolbox/lmi: {cycles}"
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one node (Tarjan)."""
     index: dict[str, int] = {}
     low: dict[str, int] = {}
     stack: list[str] = []
     cycles: list[list[str]] = []
 
-    def visit(v: str) -> None:   # Tarjan's strongly connected components
+    def visit(v: str) -> None:
         index[v] = low[v] = len(index)
         stack.append(v)
         for w in graph[v]:
@@ -200,7 +218,7 @@ def test_no_import_cycle_in_lmi() -> None:
     for v in graph:
         if v not in index:
             visit(v)
-    assert not cycles, f"import cycles in tstoolbox/lmi: {cycles}"
+    return cycles
 
 
 def _parents(module: str) -> list[str]:
@@ -210,7 +228,7 @@ def _parents(module: str) -> list[str]:
 
 def test_imports_are_module_level() -> None:
     bad = []
-    for module in MODULES:
+    for module in LMI_MODULES:
         top = {line for _, _, line in _imports(module, top_only=True)}
         tree = ast.parse(MODULES[module].read_text(encoding="utf-8"))
         checking = {n.lineno for node in tree.body if isinstance(node, ast.If)
@@ -247,3 +265,105 @@ def test_every_old_path_still_exports_its_names(old: str) -> None:
 def _moved_in(new: str) -> set[str]:
     """Names a new module exports that its old path did not (helpers moved in from elsewhere)."""
     return {"ellipsoid_in_polytope_lmis", "lyapunov_variable"} if new == "blocks.conditions" else set()
+
+
+#: top-level sub-package → the sub-packages it must never import (at any level of the code)
+TOP_FORBIDDEN = {
+    "model": {"lmi", "closed_loop", "codegen"},
+    "lmi": {"closed_loop"},
+}
+
+
+def _unit(module: str) -> str:
+    """``tstoolbox.model.tsmodel`` → ``model``; ``tstoolbox.errors`` → ``errors``; the root → ``""``."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else ""
+
+
+def test_model_and_lmi_respect_the_top_level_floors() -> None:
+    bad = []
+    for module in MODULES:
+        forbidden = TOP_FORBIDDEN.get(_unit(module))
+        if forbidden is None:
+            continue
+        for target, _, line in _imports(module, top_only=False):
+            if target == "tstoolbox" or (target.startswith("tstoolbox.")
+                                         and _unit(target) in forbidden):
+                bad.append(f"{MODULES[module].relative_to(ROOT)}:{line} imports {target}")
+    assert not bad, "\n".join(bad)
+
+
+def test_closed_loop_uses_only_the_public_lmi_api() -> None:
+    bad = []
+    for module in MODULES:
+        if _unit(module) != "closed_loop":
+            continue
+        for target, names, line in _imports(module, top_only=False):
+            if _unit(target) != "lmi" or not target.startswith("tstoolbox."):
+                continue
+            public = set(importlib.import_module("tstoolbox.lmi").__all__)
+            if target != "tstoolbox.lmi" or not set(names) <= public:
+                bad.append(f"{MODULES[module].relative_to(ROOT)}:{line} imports {target} {names}")
+    assert not bad, "\n".join(bad)
+
+
+def test_the_theorems_take_their_models_from_model() -> None:
+    theorems = [m for m in MODULES if m.startswith("tstoolbox.lmi.problems.")]
+    assert theorems
+    for module in theorems:
+        targets = {t for t, _, _ in _imports(module, top_only=True)}
+        assert "tstoolbox.model.tsmodel" in targets, module
+
+
+def _python_files() -> list[Path]:
+    out: list[Path] = []
+    for top in ("tstoolbox", "cases", "tests", "benchmarks", "examples", "tools"):
+        out += sorted((ROOT / top).rglob("*.py"))
+    return [p for p in out if p.name != "test_aliases.py"]
+
+
+def test_nothing_imports_an_old_top_level_path() -> None:
+    import tstoolbox
+    from tstoolbox._aliases import ALIASES
+
+    bad = []
+    for path in _python_files():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        rel = path.relative_to(ROOT)
+        parts = list(rel.with_suffix("").parts)
+        package = parts[:-1]
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    up = package[:len(package) - node.level + 1]
+                    base = ".".join(up + ([node.module] if node.module else []))
+                # ``from tstoolbox import simulate`` is the function (in tstoolbox.__all__)
+                targets = [base] + [f"{base}.{a.name}" for a in node.names
+                                    if not (base == "tstoolbox" and a.name in tstoolbox.__all__)]
+            else:
+                continue
+            for target in targets:
+                if any(target == old or target.startswith(old + ".") for old in ALIASES):
+                    bad.append(f"{rel}:{node.lineno} imports {target}")
+    assert not bad, "old module paths (see tstoolbox/_aliases.py):\n" + "\n".join(bad)
+
+
+def test_no_import_cycle_at_the_top_level() -> None:
+    """Among the sub-packages and top-level modules (module-level imports; the root package,
+    which imports them all, left out), and among all the modules of ``tstoolbox``."""
+    units: dict[str, set[str]] = {}
+    modules: dict[str, set[str]] = {}
+    for module in MODULES:
+        targets = {t for t, _, _ in _imports(module, top_only=True)
+                   if t.startswith("tstoolbox.")}
+        modules[module] = {t for t in targets if t in MODULES and t != module}
+        if module != "tstoolbox":
+            units.setdefault(_unit(module), set()).update(
+                _unit(t) for t in targets if _unit(t) != _unit(module))
+    for unit in units:
+        units[unit] &= set(units)
+    assert not _cycles(units), f"import cycles among the top-level floors: {_cycles(units)}"
+    assert not _cycles(modules), f"import cycles among the modules: {_cycles(modules)}"

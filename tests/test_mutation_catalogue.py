@@ -58,7 +58,7 @@ def test_catalogue_is_well_formed():
     files = {m.file for m in MUTANTS}
     for f in ("tstoolbox/lmi/certificate.py", "tstoolbox/lmi/_combine.py",
               "tstoolbox/lmi/relaxations.py", "tstoolbox/lmi/pipeline.py",
-              "tstoolbox/lmi/bisect.py", "tstoolbox/lmi/hinf.py", "tstoolbox/regions.py"):
+              "tstoolbox/lmi/bisect.py", "tstoolbox/lmi/hinf.py", "tstoolbox/model/regions.py"):
         assert f in files, f
     for m in MUTANTS:
         assert m.tests, f"{m.id}: no targeted tests"

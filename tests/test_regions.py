@@ -138,7 +138,7 @@ def test_decay_rate_adds_no_redundant_region_lmis():
 # points of the plane, at edges and at scales 1e±13.)
 
 from tstoolbox import LMIRegion  # noqa: E402
-from tstoolbox.regions import decay_rate_of, stability_note, stabilizing_region  # noqa: E402
+from tstoolbox.model.regions import decay_rate_of, stability_note, stabilizing_region  # noqa: E402
 
 SCALES = (1e-13, 1.0, 1e13)
 

@@ -20,7 +20,7 @@ import scipy.linalg as sla
 
 import tstoolbox as ts
 from tstoolbox.errors import InvalidInputError
-from tstoolbox.regions import (
+from tstoolbox.model.regions import (
     ConicSector,
     Disk,
     HalfPlane,

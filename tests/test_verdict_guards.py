@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from tstoolbox.lmi._combine import add_relaxed, bracket_status, combos_for, recheck
 
 from tstoolbox import (
     ConicSector,
@@ -25,7 +26,6 @@ from tstoolbox import (
     quadratic_stability,
     verify_pdc,
 )
-from tstoolbox.lmi._combine import add_relaxed, bracket_status, combos_for, recheck
 from tstoolbox.lmi.backends.base import SolveResult
 from tstoolbox.lmi.bisect import bisect_certified
 from tstoolbox.lmi.certificate import (
@@ -41,7 +41,7 @@ from tstoolbox.lmi.options import DEFAULT_MARGIN
 from tstoolbox.lmi.program import Aff, LMIProgram
 from tstoolbox.lmi.relaxations import NoRelaxation, Polya, TanakaWang, Tuan
 from tstoolbox.lmi.verify import VerifyPDC, pdc_conditions
-from tstoolbox.regions import decay_region, stabilizing_region
+from tstoolbox.model.regions import decay_region, stabilizing_region
 
 RM = DEFAULT_MARGIN
 
@@ -855,8 +855,9 @@ def test_hinf_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
 def test_solved_program_maps_the_values_into_the_solve_coordinates():
     """The problem rebuilt in the coordinates of a scaled solve, at the mapped values, gives
     the certificate's own checks (the plain check of a re-check is the solve's)."""
-    from tstoolbox import SolveOptions
     from tstoolbox.lmi._combine import solved_program
+
+    from tstoolbox import SolveOptions
     from tstoolbox.lmi.pipeline import solve_problem
     from tstoolbox.lmi.stability import QuadraticStability
 

@@ -5,7 +5,7 @@ A catalogue of hand-written single-point mutants (`MUTANTS`) over the modules th
 verdict: the margin rule and the Farkas check (``tstoolbox/lmi/certificate.py``), the implied
 pairs and combination rules (``_combine.py``, ``relaxations.py``, ``conditions.py``,
 ``verify.py``, ``hinf.py``), the re-checks (``pipeline.py``, ``_combine.recheck``), the
-bracket proofs (``bisect.py``, H∞'s bisection) and the regions (``tstoolbox/regions.py``).
+bracket proofs (``bisect.py``, H∞'s bisection) and the regions (``tstoolbox/model/regions.py``).
 
 Each mutant replaces one exact source snippet (it must occur exactly once in its file) and
 names the tests that should notice. For every mutant the script
@@ -25,7 +25,7 @@ Usage::
 
     python tools/mutation.py                     # run every mutant (a few minutes)
     python tools/mutation.py --list              # the catalogue, without running
-    python tools/mutation.py --module regions    # only the mutants of tstoolbox/regions.py
+    python tools/mutation.py --module regions    # only the mutants of tstoolbox/model/regions.py
     python tools/mutation.py --id cert-farkas-constant-sign
     python tools/mutation.py --json out.json --markdown   # results + the docs table
 
@@ -91,7 +91,7 @@ PIPE = "tstoolbox/lmi/pipeline.py"
 COMB = "tstoolbox/lmi/_combine.py"
 HINF = "tstoolbox/lmi/hinf.py"
 BIS = "tstoolbox/lmi/bisect.py"
-REG = "tstoolbox/regions.py"
+REG = "tstoolbox/model/regions.py"
 REL = "tstoolbox/lmi/relaxations.py"
 COND = "tstoolbox/lmi/conditions.py"
 VER = "tstoolbox/lmi/verify.py"

@@ -2,19 +2,24 @@
 
 Start with [`Premise`][tstoolbox.Premise] and [`QuasiLPV`][tstoolbox.QuasiLPV] to describe a
 nonlinear model with bounded premises, [`sector_nonlinearity`][tstoolbox.sector_nonlinearity] to get
-its exact TS model, and [`discretize`][tstoolbox.discretize.discretize] for a sampled-data design.
+its exact TS model, and [`discretize`][tstoolbox.model.discretize.discretize] for a sampled-data design.
 Run ``python -m tstoolbox --help`` for where to go next.
 """
 
 # ruff: noqa: F401  (every import is a re-export: __all__ is built from them below)
 from __future__ import annotations
 
+import sys as _sys
+
+from . import _aliases
 from ._exports import public_names as _public_names
 from ._version import __version__
-from .blocks import Delay, Saturation, SensorNoise
+from .closed_loop.blocks import Delay, Saturation, SensorNoise
+from .closed_loop.controller import PDCController
+from .closed_loop.observer_controller import ObserverController
+from .closed_loop.plotting import plot_memberships, plot_trajectories
+from .closed_loop.simulate import SimulationResult, simulate
 from .codegen import export_c_header, render_c_header
-from .controller import PDCController
-from .discretize import SamplingError, discretize, sampling_error, zoh
 from .errors import (
     InvalidInputError,
     NotMultiAffineError,
@@ -54,11 +59,10 @@ from .lmi import (
     quadratic_stability,
     verify_pdc,
 )
-from .observer_controller import ObserverController
-from .plotting import plot_memberships, plot_trajectories
-from .premise import Premise
-from .quasilpv import QuasiLPV
-from .regions import (
+from .model.discretize import SamplingError, discretize, sampling_error, zoh
+from .model.premise import Premise
+from .model.quasilpv import QuasiLPV
+from .model.regions import (
     ConicSector,
     Disk,
     HalfPlane,
@@ -67,12 +71,13 @@ from .regions import (
     Region,
     VerticalStrip,
 )
+from .model.sector import sector_nonlinearity
+from .model.tsmodel import DiscretizationInfo, TSModel, vertex_bits
+from .model.validity import ValidityRegion
 from .saving import load, save
-from .sector import sector_nonlinearity
-from .simulate import SimulationResult, simulate
 from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
 from .symbolic import Diagnosis, SymbolicTSModel, diagnose, from_sympy
-from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
-from .validity import ValidityRegion
 
 __all__ = _public_names(globals(), __name__, extra=("__version__",))
+
+_aliases.install(_sys.modules[__name__])   # the old module paths of issue 21, for one release

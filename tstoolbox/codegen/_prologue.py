@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .._version import __version__
-from ..tsmodel import TSModel
+from ..model.tsmodel import TSModel
 from ._ctext import (
     MIN_FLOAT32_STEPS,
     comment_text,

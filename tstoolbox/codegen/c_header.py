@@ -11,8 +11,8 @@ import numpy as np
 from .._validation import as_finite_array, as_positive_scalar, output_path
 from ..errors import InvalidInputError
 from ..lmi.problems.nonquadratic import NonQuadraticDesign
-from ..premise import Premise
-from ..tsmodel import TSModel
+from ..model.premise import Premise
+from ..model.tsmodel import TSModel
 from ._ctext import (
     C_KEYWORDS,
     check_prefix,

@@ -36,8 +36,8 @@ import numpy as np
 
 from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
-from ..premise import Premise
-from ..tsmodel import vertex_bits
+from ..model.premise import Premise
+from ..model.tsmodel import vertex_bits
 
 __all__ = [
     "FLOAT32_UNIT_ROUNDOFF",

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..tsmodel import TSModel
+from ..model.tsmodel import TSModel
 from ._ctext import check_prefix, float_array, membership_functions
 from ._prologue import FLOAT32_MAX, header_prologue
 from .premises_c import premise_functions

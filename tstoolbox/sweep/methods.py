@@ -14,7 +14,7 @@ from ..errors import InvalidInputError
 from ..lmi import pdc_synthesis
 from ..lmi.blocks.relaxations import Relaxation, get_relaxation
 from ..lmi.engine.options import merge_options
-from ..tsmodel import TSModel
+from ..model.tsmodel import TSModel
 from .result import _readonly
 
 __all__: list[str] = []

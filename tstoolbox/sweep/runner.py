@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..tsmodel import TSModel
+from ..model.tsmodel import TSModel
 from .methods import _check_grid, _check_picklable, _resolve_methods, _split_axes
 from .progress import _Progress
 from .result import _STATUS_DTYPE, FeasibilityMap, PointError, _readonly

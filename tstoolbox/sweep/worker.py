@@ -8,7 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ..errors import InvalidInputError
-from ..tsmodel import TSModel
+from ..model.tsmodel import TSModel
 from .result import RESULT_STATUSES
 
 __all__: list[str] = []

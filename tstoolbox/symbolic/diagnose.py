@@ -23,10 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from ..discretize import discretize
 from ..errors import InvalidInputError
 from ..lmi import pdc_synthesis
-from ..tsmodel import TSModel, vertex_bits
+from ..model.discretize import discretize
+from ..model.tsmodel import TSModel, vertex_bits
 from .naming import expression_text
 
 __all__ = ["Diagnosis", "VertexCheck", "diagnose"]

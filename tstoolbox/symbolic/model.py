@@ -10,11 +10,11 @@ import numpy as np
 import sympy as sp
 
 from ..errors import InvalidInputError, TSToolboxError
-from ..premise import Premise
-from ..quasilpv import QuasiLPV
-from ..sector import sector_nonlinearity
-from ..tsmodel import TSModel
-from ..validity import ValidityRegion
+from ..model.premise import Premise
+from ..model.quasilpv import QuasiLPV
+from ..model.sector import sector_nonlinearity
+from ..model.tsmodel import TSModel
+from ..model.validity import ValidityRegion
 from .diagnose import diagnose
 from .factorize import (
     Factorization,

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
-from ...tsmodel import TSModel
+from ...model.tsmodel import TSModel
 from ..engine.problem import StateData
 from ..engine.program import Aff, bmat
 from ..engine.scaling import choose_unit_scaling

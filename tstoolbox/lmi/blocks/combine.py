@@ -24,7 +24,7 @@ import numpy as np
 
 from ..._validation import as_finite_array
 from ...errors import InvalidInputError
-from ...tsmodel import TSModel
+from ...model.tsmodel import TSModel
 from ..engine.program import Aff, LMIProgram, ScaleLaw
 from .relaxations import Combination, Relaxation, diagonal
 

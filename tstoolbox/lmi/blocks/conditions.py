@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from ...regions import Region
-from ...validity import ValidityRegion
+from ...model.regions import Region
+from ...model.validity import ValidityRegion
 from ..engine.program import Aff, KronAff, LMIProgram, kron
 from .relaxations import Combination, Relaxation
 

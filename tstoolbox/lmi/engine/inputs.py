@@ -13,7 +13,7 @@ import numpy as np
 
 from ..._validation import MAX_ABS, as_finite_array
 from ...errors import InvalidInputError
-from ...tsmodel import TSModel
+from ...model.tsmodel import TSModel
 
 __all__ = ["check_gains", "check_model", "x0_validity_guard"]
 

@@ -67,7 +67,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ...tsmodel import TSModel
+from ...model.tsmodel import TSModel
 from .program import LMIProgram
 
 __all__ = ["ROLES", "Problem", "StateData"]

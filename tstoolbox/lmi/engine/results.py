@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from ...regions import Disk, HalfPlane, Region
-from ...tsmodel import TSModel
+from ...model.regions import Disk, HalfPlane, Region
+from ...model.tsmodel import TSModel
 from .certificate import Certificate, check_program
 from .program import LMIProgram
 from .relaxation import Relaxation

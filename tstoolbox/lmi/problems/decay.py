@@ -39,8 +39,8 @@ import numpy as np
 
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
-from ...regions import Disk, HalfPlane, Region, as_region
-from ...tsmodel import TSModel
+from ...model.regions import Disk, HalfPlane, Region, as_region
+from ...model.tsmodel import TSModel
 from ..blocks.bounds import user_bounds
 from ..blocks.combine import pdc_conditions
 from ..blocks.conditions import add_combination_lmis

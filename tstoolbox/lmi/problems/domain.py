@@ -29,9 +29,9 @@ import numpy as np
 from ..._pickling import ResultPickling
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
-from ...regions import Region, as_region, default_region, stability_note, stabilizing_region
-from ...tsmodel import TSModel
-from ...validity import ValidityRegion, as_validity, check_premise_bounds
+from ...model.regions import Region, as_region, default_region, stability_note, stabilizing_region
+from ...model.tsmodel import TSModel
+from ...model.validity import ValidityRegion, as_validity, check_premise_bounds
 from ..blocks.bounds import canonical_inputs, default_bound_value, norm_bound
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
@@ -181,7 +181,7 @@ def _time_domain(cert: Certificate, model: TSModel | None) -> bool | None:
 def _check_decreasing(cert: Certificate, design: Any, model: TSModel | None) -> None:
     """Refuse unless the certificate makes V strictly decreasing along the plant's loop: its
     region inside the stability region of the model's time domain (decided by ``dt``, the
-    shared rule ``tstoolbox.regions.stability_note``)."""
+    shared rule ``tstoolbox.model.regions.stability_note``)."""
     if cert.problem in ("hinf_analysis", "hinf_synthesis"):
         return  # the bounded real lemma contains the Lyapunov inequality (w = 0)
     region = getattr(design, "region", None) or cert.region

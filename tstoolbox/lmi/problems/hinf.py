@@ -81,8 +81,8 @@ import numpy as np
 
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
-from ...regions import Region, as_region
-from ...tsmodel import TSModel
+from ...model.regions import Region, as_region
+from ...model.tsmodel import TSModel
 from ..blocks.bounds import default_bound, norm_bound
 from ..blocks.combine import add_relaxed, as_vertex_stack, combos_for
 from ..blocks.conditions import add_combination_lmis

@@ -28,8 +28,8 @@ import numpy as np
 
 from ..._validation import as_finite_array
 from ...errors import InvalidInputError, UnstabilizableError
-from ...regions import Disk
-from ...tsmodel import TSModel
+from ...model.regions import Disk
+from ...model.tsmodel import TSModel
 from ..blocks.combine import pdc_conditions
 from ..blocks.relaxations import get_relaxation
 from ..engine.bisect import bisect_certified
@@ -234,7 +234,7 @@ def lqr_then_verify(
     ----------
     model : TSModel
         A **discrete** model (``model.dt`` set); see
-        [`tstoolbox.discretize`][tstoolbox.discretize.discretize].
+        [`tstoolbox.discretize`][tstoolbox.model.discretize.discretize].
     Q : array (n, n)
         State weight, symmetric positive semidefinite.
     R : array (m, m)

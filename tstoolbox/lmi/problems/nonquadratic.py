@@ -53,8 +53,8 @@ import numpy as np
 
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
-from ...regions import Disk, Region, as_region, decay_region, stabilizing_region
-from ...tsmodel import TSModel
+from ...model.regions import Disk, Region, as_region, decay_region, stabilizing_region
+from ...model.tsmodel import TSModel
 from ..blocks.bounds import default_bound, norm_bound
 from ..blocks.membership_law import MembershipLaw
 from ..blocks.relaxations import Combination, get_relaxation

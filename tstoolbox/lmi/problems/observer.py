@@ -48,8 +48,8 @@ import scipy.linalg as sla
 
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
-from ...regions import Region, as_region, decay_rate_of, decay_region, stabilizing_region
-from ...tsmodel import TSModel
+from ...model.regions import Region, as_region, decay_rate_of, decay_region, stabilizing_region
+from ...model.tsmodel import TSModel
 from ..blocks.bounds import default_bound_value
 from ..blocks.combine import add_relaxed, as_vertex_stack, combos_for
 from ..blocks.conditions import region_lmi
@@ -156,7 +156,7 @@ class ObserverDesign(CertificateFields):
 def _region(model: TSModel, region: Any, decay_rate: Any) -> tuple[Region, str]:
     """The error's region: ``region`` (& the decay rate's), intersected with the stability
     region of the model's time domain (the same rules as pdc_synthesis:
-    ``tstoolbox.regions.decay_region``, ``tstoolbox.regions.stabilizing_region``):
+    ``tstoolbox.model.regions.decay_region``, ``tstoolbox.model.regions.stabilizing_region``):
     an observer whose error may grow is never what the design is for (issue 30)."""
     reg = as_region(region, model.is_discrete, closed_loop=True)
     if decay_rate is not None:

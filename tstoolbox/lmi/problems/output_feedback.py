@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 
 from ...errors import InvalidInputError
-from ...regions import Region, as_region, stabilizing_region
-from ...tsmodel import TSModel
+from ...model.regions import Region, as_region, stabilizing_region
+from ...model.tsmodel import TSModel
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options

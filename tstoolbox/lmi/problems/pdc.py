@@ -64,8 +64,8 @@ import numpy as np
 
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
-from ...regions import Region, as_region, decay_region, default_region, stabilizing_region
-from ...tsmodel import TSModel
+from ...model.regions import Region, as_region, decay_region, default_region, stabilizing_region
+from ...model.tsmodel import TSModel
 from ..blocks.bounds import default_bound, norm_bound, user_bounds
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from ...regions import Region, as_region, stability_note
-from ...tsmodel import TSModel
+from ...model.regions import Region, as_region, stability_note
+from ...model.tsmodel import TSModel
 from ..blocks.conditions import add_combination_lmis, lyapunov_variable
 from ..blocks.relaxations import diagonal
 from ..engine.certificate import Certificate
@@ -88,7 +88,7 @@ def quadratic_stability(
 
     Feasible ⇒ the eigenvalues of every frozen ``Σ h_i A_i`` lie in ``region``. Only when
     ``region`` is inside the stability region of the model's time domain (decided by
-    ``model.dt``; ``tstoolbox.regions.stability_note``) is ``V = xᵀ X⁻¹ x`` a
+    ``model.dt``; ``tstoolbox.model.regions.stability_note``) is ``V = xᵀ X⁻¹ x`` a
     common Lyapunov function, for every (also time-varying) membership; otherwise the
     certificate proves no stability, and its message says so (e.g. ``Disk(-0.3, 0.5)`` on a
     continuous model reaches ``Re s = 0.2``).

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from ...regions import Region, as_region, stability_note
-from ...tsmodel import TSModel
+from ...model.regions import Region, as_region, stability_note
+from ...model.tsmodel import TSModel
 from ..blocks.combine import pdc_conditions
 from ..blocks.conditions import add_combination_lmis, lyapunov_variable
 from ..blocks.relaxations import get_relaxation

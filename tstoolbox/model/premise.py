@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_array, as_positive_scalar
-from .errors import InvalidInputError
+from .._validation import as_finite_array, as_positive_scalar
+from ..errors import InvalidInputError
 
 __all__ = ["Premise", "sector_weights"]
 
@@ -188,7 +188,7 @@ class Premise:
 
 def sector_weights(z: np.ndarray, premises: Sequence[Premise], *, tol: float = 1e-9) -> np.ndarray:
     """Weights ``w[..., j, 0/1]`` of premise values ``z[..., j]``; raises out of bounds."""
-    from .errors import OutOfBoundsError
+    from ..errors import OutOfBoundsError
 
     lo = np.array([p.lo for p in premises])
     hi = np.array([p.hi for p in premises])

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import MAX_ABS, as_finite_array, as_positive_scalar, check_shape
-from .errors import InvalidInputError
+from .._validation import MAX_ABS, as_finite_array, as_positive_scalar, check_shape
+from ..errors import InvalidInputError
 from .premise import Premise, sector_weights
 
 __all__ = ["DiscretizationInfo", "TSModel", "vertex_bits"]
@@ -67,7 +67,7 @@ class DiscretizationInfo:
         B_i are all equal, because B_d = ∫ exp(A s) ds B).
     one_step_error : float or None
         Largest relative one-step error of the discrete model against the sampled plant, from
-        [`sampling_error`][tstoolbox.discretize.sampling_error] (states sampled in the validity
+        [`sampling_error`][tstoolbox.model.discretize.sampling_error] (states sampled in the validity
         region, ``u = 0``); ``None`` when it could not be estimated (``one_step_note`` says why).
     one_step_note : str
         How ``one_step_error`` was obtained, or why it is missing.
@@ -140,7 +140,7 @@ class TSModel:
         ``2**len(premises)``.
     state_names, input_names, output_names : sequence of str, optional
     discretization : DiscretizationInfo, optional
-        Set by [`tstoolbox.discretize`][tstoolbox.discretize.discretize].
+        Set by [`tstoolbox.discretize`][tstoolbox.model.discretize.discretize].
     validity : ValidityRegion or array (n, 2), optional
         The state region where the premises stay in their bounds (a box of ``(lo, hi)`` rows
         or a [ValidityRegion][tstoolbox.ValidityRegion]); certificates say they hold there.

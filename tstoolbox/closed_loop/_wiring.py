@@ -8,11 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_array
+from .._validation import as_finite_array
+from ..errors import InvalidInputError
+from ..model.tsmodel import TSModel
 from .blocks import Delay, Saturation, SensorNoise
-from .errors import InvalidInputError
 from .observer_controller import ObserverController
-from .tsmodel import TSModel
 
 __all__: list[str] = []
 

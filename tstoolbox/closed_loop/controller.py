@@ -8,9 +8,9 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_array
-from .errors import InvalidInputError
-from .tsmodel import TSModel
+from .._validation import as_finite_array
+from ..errors import InvalidInputError
+from ..model.tsmodel import TSModel
 
 __all__ = ["PDCController"]
 

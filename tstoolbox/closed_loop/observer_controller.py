@@ -20,10 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_array
+from .._validation import as_finite_array
+from ..errors import InvalidInputError
+from ..model.tsmodel import TSModel
 from .controller import _blend_apply, _gains, _membership_kernel
-from .errors import InvalidInputError
-from .tsmodel import TSModel
 
 __all__ = ["ObserverController"]
 

@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
+from ..model.tsmodel import TSModel, vertex_bits
 from .simulate import SimulationResult
-from .tsmodel import TSModel, vertex_bits
 
 __all__ = ["plot_memberships", "plot_trajectories"]
 

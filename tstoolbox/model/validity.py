@@ -16,7 +16,7 @@ LMI (linear in X) ``h_kᵀ X h_k ≤ b_k²`` (Boyd et al. 1994, §5.2.2).
 
 **Checked against the premises** (issue 30). A validity region larger than the set where the
 premises stay in their bounds would make every domain of attraction in it a false claim, so
-``tstoolbox.validity.check_premise_bounds`` runs whenever a model with
+``tstoolbox.model.validity.check_premise_bounds`` runs whenever a model with
 premises gets a validity region (``TSModel(..., validity=...)``, ``replace``): a region on which
 a premise leaves its bounds is refused, naming the premise, a point and the fix.
 """
@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_array
-from .errors import InvalidInputError
+from .._validation import as_finite_array
+from ..errors import InvalidInputError
 
 __all__ = ["ValidityRegion", "as_validity", "check_premise_bounds"]
 
@@ -309,7 +309,7 @@ def _proven(p: Any, v: ValidityRegion, bbox: np.ndarray) -> tuple[bool, str]:
                        "on the validity region (exact, by LP)")
     if not np.all(np.isfinite(bbox[idx])):
         return False, "it depends on a state the validity region leaves unbounded"
-    from .symbolic.interval import enclose
+    from ..symbolic.interval import enclose
 
     rb = enclose(expr, {states[k]: (float(bbox[k, 0]), float(bbox[k, 1])) for k in idx})
     if p.lo - tol <= rb.lo and rb.hi <= p.hi + tol:

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_array
-from .errors import InvalidInputError
+from .._validation import as_finite_array
+from ..errors import InvalidInputError
 from .premise import Premise
 
 __all__ = ["QuasiLPV"]

@@ -44,8 +44,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_scalar, as_positive_scalar
-from .errors import InvalidInputError
+from .._validation import as_finite_scalar, as_positive_scalar
+from ..errors import InvalidInputError
 
 __all__ = [
     "ConicSector", "Disk", "HalfPlane", "Intersection", "LMIRegion", "Region", "VerticalStrip",
@@ -504,7 +504,7 @@ def stabilizing_region(region: Region, discrete: bool) -> tuple[Region, str]:
     """For every design whose claim is convergence (PDC, observer, output feedback, domain,
     non-quadratic and fuzzy-Lyapunov synthesis): ``region`` intersected with the stability
     region of the model's time domain when it is not provably inside it
-    (``tstoolbox.regions.stability_note`` is the test).
+    (``tstoolbox.model.regions.stability_note`` is the test).
 
     Returns the region to design for and a note for the result ("" when nothing changed): a
     controller (observer) whose poles may leave the stability region is never what a synthesis
@@ -530,7 +530,7 @@ def stabilizing_region(region: Region, discrete: bool) -> tuple[Region, str]:
 def decay_rate_of(region: Region, dt: float | None) -> float:
     """The decay rate ``α`` a common quadratic Lyapunov certificate on ``region`` proves:
     ``V(t) ≤ e^{−2αt} V(0)``, so ``‖x(t)‖ ≤ √κ(P) e^{−αt} ‖x(0)‖`` (discrete: ``t = k dt``,
-    ``ρ^k`` with ``ρ = e^{−α dt}``). The inverse of ``tstoolbox.regions.decay_region``;
+    ``ρ^k`` with ``ρ = e^{−α dt}``). The inverse of ``tstoolbox.model.regions.decay_region``;
     the largest over the parts, 0 when none proves a rate (a sector, a region outside the
     stability region, an ``LMIRegion``).
 

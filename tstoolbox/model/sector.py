@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidInputError, NotMultiAffineError
+from ..errors import InvalidInputError, NotMultiAffineError
 from .quasilpv import QuasiLPV
 from .tsmodel import TSModel, vertex_bits
 

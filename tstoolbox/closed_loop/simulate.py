@@ -13,7 +13,7 @@ between samples; a continuous controller is evaluated wherever the integrator ne
 
 Around the plant, the loop a user runs: a disturbance ``w`` (``f(x, u, w)``, or a TS model's
 ``Bw``), a reference, a measurement ``y = C x`` with sensor noise, an input delay and
-saturation ([tstoolbox.blocks][]), states propagated alongside a TS plant, and observer-based
+saturation ([tstoolbox.closed_loop.blocks][]), states propagated alongside a TS plant, and observer-based
 output feedback ([ObserverController][tstoolbox.ObserverController]). The result measures
 ``‖z‖₂/‖w‖₂`` (``l2_gain``) and cost integrals (``cost``).
 
@@ -33,15 +33,15 @@ from typing import Any
 
 import numpy as np
 
+from .._pickling import ResultPickling
+from .._validation import as_finite_array, as_positive_scalar
+from ..errors import InvalidInputError, OutOfBoundsError
+from ..model.tsmodel import TSModel
+from ..model.validity import ValidityRegion, as_validity
+from ..saving import save as save_result
 from . import _wiring
-from ._pickling import ResultPickling
-from ._validation import as_finite_array, as_positive_scalar
 from .controller import PDCController, _blend_apply, _membership_kernel
-from .errors import InvalidInputError, OutOfBoundsError
 from .observer_controller import ObserverController
-from .saving import save as save_result
-from .tsmodel import TSModel
-from .validity import ValidityRegion, as_validity
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -655,7 +655,7 @@ def simulate(
         Gaussian sensor noise of that standard deviation on every sample of ``y`` (sampled
         loops), from ``numpy.random.default_rng(seed)``.
     delay : float or Delay, optional
-        Input delay in samples, whole or fractional ([tstoolbox.blocks.Delay][]; sampled loops;
+        Input delay in samples, whole or fractional ([tstoolbox.closed_loop.blocks.Delay][]; sampled loops;
         a fractional delay needs ``fraction · n_sub`` whole).
     saturation : float, (lo, hi) or Saturation, optional
         Actuator limits on the applied input (after the delay; ``saturated`` says which runs hit

@@ -3,7 +3,7 @@
 A discrete TS model ``x[k+1] = Σ h_i(z[k]) (A_d,i x[k] + B_d,i u[k])`` evaluates the memberships
 once per sample: the premises are **frozen** over the sample, while in the sampled plant they
 move with the state. So no vertex discretization is exact for the sampled plant, whatever
-``method``; [sampling_error][tstoolbox.discretize.sampling_error] measures how far off it is.
+``method``; [sampling_error][tstoolbox.model.discretize.sampling_error] measures how far off it is.
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 from scipy.linalg import expm
 
-from ._validation import as_finite_array, as_positive_scalar
-from .errors import InvalidInputError
+from .._validation import as_finite_array, as_positive_scalar
+from ..errors import InvalidInputError
 from .premise import sector_weights
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
 
@@ -49,7 +49,7 @@ def zoh(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray
 def _check_sample_time(model: TSModel, Ts: float, Ad: np.ndarray, Bd: np.ndarray) -> None:
     """Refuse a sample time whose discrete matrices are not finite or too large for the LMIs,
     naming ``Ts`` — not the matrices it produced."""
-    from ._validation import MAX_ABS
+    from .._validation import MAX_ABS
 
     if np.all(np.isfinite(Ad)) and np.all(np.isfinite(Bd)) and max(
             float(np.abs(Ad).max()), float(np.abs(Bd).max())) <= MAX_ABS:
@@ -117,7 +117,7 @@ def discretize(
       (memberships of random premise values when the model has premises; random convex weights
       otherwise) to ``rtol``;
     * ``one_step_error``: the largest relative one-step error against the sampled plant, from
-      [sampling_error][tstoolbox.discretize.sampling_error] at ``n_checks`` seeded states of the
+      [sampling_error][tstoolbox.model.discretize.sampling_error] at ``n_checks`` seeded states of the
       validity region with ``u = 0`` — estimated only when every premise has a ``func`` of the
       state and the model has a bounded validity region (``one_step_note`` says what was done).
       Call ``sampling_error`` yourself for other states or inputs. A certificate on the discrete
@@ -290,7 +290,7 @@ def sampling_error(
     state scale), and compared with the discrete TS model's prediction
     ``x̂⁺ = Σ h_i(z(x_k)) (A_d,i x_k + B_d,i u_k)`` — the premises frozen at ``z(x_k)``. With
     ``method="zoh"`` the difference is the error of freezing the premises over a sample (plus
-    the blend mismatch ``max_deviation`` of [discretize][tstoolbox.discretize.discretize]); with
+    the blend mismatch ``max_deviation`` of [discretize][tstoolbox.model.discretize.discretize]); with
     ``"euler"`` it also contains Euler's truncation error.
 
     Parameters

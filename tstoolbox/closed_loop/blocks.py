@@ -5,14 +5,14 @@ run and steps once per sample, in order; the same objects can drive a hand-writt
 order is: controller → Delay → Saturation → (actuator) → plant → measurement (+ SensorNoise) →
 controller.
 
-- [Delay][tstoolbox.blocks.Delay]: a transport delay of ``d = n + f`` samples (``n`` integer,
+- [Delay][tstoolbox.closed_loop.blocks.Delay]: a transport delay of ``d = n + f`` samples (``n`` integer,
   ``0 ≤ f < 1``) on the held command. The command computed at ``t_j`` acts from ``t_j + d·dt``,
   so on ``[t_k, t_k + f·dt)`` the plant receives ``u_{k−n−1}`` and on ``[t_k + f·dt, t_{k+1})``
   it receives ``u_{k−n}`` (a fractional delay switches the input inside the sample; commands
   before ``t = 0`` are ``initial``, zero by default).
-- [Saturation][tstoolbox.blocks.Saturation]: the applied input is ``min(max(u, lo), hi)``
+- [Saturation][tstoolbox.closed_loop.blocks.Saturation]: the applied input is ``min(max(u, lo), hi)``
   element-wise, a modelled actuator limit (the saturated runs are reported by the simulation).
-- [SensorNoise][tstoolbox.blocks.SensorNoise]: zero-mean Gaussian noise of standard deviation
+- [SensorNoise][tstoolbox.closed_loop.blocks.SensorNoise]: zero-mean Gaussian noise of standard deviation
   ``std`` added to every sample of the measurement, from a seeded generator (reproducible).
 """
 
@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_finite_array, as_positive_scalar
-from .errors import InvalidInputError
+from .._validation import as_finite_array, as_positive_scalar
+from ..errors import InvalidInputError
 
 __all__ = ["Delay", "Saturation", "SensorNoise"]
 

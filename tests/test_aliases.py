@@ -1,0 +1,136 @@
+"""The old flat module paths of issue 21 (``tstoolbox.tsmodel`` → ``tstoolbox.model.tsmodel``, …)
+keep working for one release through one import hook (``tstoolbox/_aliases.py``): each warns,
+names its new path and returns the very module object of the new path."""
+
+from __future__ import annotations
+
+import importlib
+import pickle
+import subprocess
+import sys
+import types
+import warnings
+from pathlib import Path
+
+import pytest
+
+import tstoolbox
+from tstoolbox._aliases import ALIASES
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: every top-level module issue 21 moved (the map must not lose one)
+MOVED = {
+    "premise": "model", "quasilpv": "model", "sector": "model", "tsmodel": "model",
+    "validity": "model", "discretize": "model", "regions": "model",
+    "controller": "closed_loop", "simulate": "closed_loop", "plotting": "closed_loop",
+    "observer_controller": "closed_loop", "blocks": "closed_loop", "_wiring": "closed_loop",
+}
+
+
+def test_the_map_is_the_issue_21_move() -> None:
+    assert ALIASES == {f"tstoolbox.{m}": f"tstoolbox.{p}.{m}" for m, p in MOVED.items()}
+    for new in ALIASES.values():
+        assert (ROOT / (new.replace(".", "/") + ".py")).is_file(), new
+    for old in ALIASES:    # no shim file at an old path (it would turn the renames into edits)
+        assert not (ROOT / (old.replace(".", "/") + ".py")).exists(), old
+
+
+@pytest.mark.parametrize("old", sorted(ALIASES))
+def test_an_old_path_warns_and_is_the_same_module(old: str) -> None:
+    new = importlib.import_module(ALIASES[old])
+    sys.modules.pop(old, None)
+    with pytest.warns(DeprecationWarning, match=ALIASES[old].replace(".", r"\.")) as caught:
+        module = importlib.import_module(old)
+    assert module is new
+    assert module.__name__ == ALIASES[old]
+    assert module.__spec__ is not None and module.__spec__.name == ALIASES[old]
+    assert all(w.filename != tstoolbox._aliases.__file__ for w in caught)   # points at the caller
+
+
+#: each moved module's ``__all__`` before the move (issue 21 changes no public name)
+PUBLIC_BEFORE = {
+    "premise": ["Premise", "sector_weights"],
+    "quasilpv": ["QuasiLPV"],
+    "sector": ["sector_nonlinearity"],
+    "tsmodel": ["DiscretizationInfo", "TSModel", "vertex_bits"],
+    "validity": ["ValidityRegion", "as_validity", "check_premise_bounds"],
+    "discretize": ["SamplingError", "discretize", "sampling_error", "zoh"],
+    "regions": ["ConicSector", "Disk", "HalfPlane", "Intersection", "LMIRegion", "Region",
+                "VerticalStrip", "as_region", "decay_rate_of", "decay_region", "default_region",
+                "stability_note", "stabilizing_region"],
+    "controller": ["PDCController"],
+    "simulate": ["SimulationResult", "simulate"],
+    "plotting": ["plot_memberships", "plot_trajectories"],
+    "observer_controller": ["ObserverController"],
+    "blocks": ["Delay", "Saturation", "SensorNoise"],
+    "_wiring": [],
+}
+
+
+@pytest.mark.parametrize("old", sorted(ALIASES))
+def test_an_old_path_keeps_its_public_names(old: str) -> None:
+    new = importlib.import_module(ALIASES[old])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        module = importlib.import_module(old)
+    assert sorted(new.__all__) == sorted(PUBLIC_BEFORE[old.rsplit(".", 1)[1]])
+    for name in new.__all__:
+        assert getattr(module, name) is getattr(new, name), f"{old}.{name}"
+
+
+def test_from_old_path_import_name() -> None:
+    sys.modules.pop("tstoolbox.tsmodel", None)
+    with pytest.warns(DeprecationWarning, match=r"tstoolbox\.model\.tsmodel"):
+        from tstoolbox.tsmodel import TSModel
+    assert TSModel is tstoolbox.TSModel
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        from tstoolbox.regions import Disk
+        from tstoolbox.simulate import SimulationResult
+    assert Disk is tstoolbox.Disk and SimulationResult is tstoolbox.SimulationResult
+
+
+def test_the_package_functions_keep_their_names() -> None:
+    """``tstoolbox.simulate`` and ``tstoolbox.discretize`` are functions; importing the old module
+    path of the same name must not rebind them to the module."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        for old in ("tstoolbox.simulate", "tstoolbox.discretize"):
+            sys.modules.pop(old, None)
+            importlib.import_module(old)
+    assert isinstance(tstoolbox.simulate, types.FunctionType)
+    assert isinstance(tstoolbox.discretize, types.FunctionType)
+    assert tstoolbox.simulate is sys.modules["tstoolbox.closed_loop.simulate"].simulate
+
+
+def test_old_attribute_of_the_package_warns() -> None:
+    vars(tstoolbox).pop("controller", None)     # bound by an earlier import of the old path
+    sys.modules.pop("tstoolbox.controller", None)
+    with pytest.warns(DeprecationWarning, match=r"tstoolbox\.closed_loop\.controller"):
+        module = tstoolbox.controller
+    assert module is tstoolbox.closed_loop.controller
+    with pytest.raises(AttributeError, match="no_such_module"):
+        _ = tstoolbox.no_such_module
+
+
+def test_unrelated_names_are_not_answered() -> None:
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("tstoolbox.no_such_module")
+    assert importlib.import_module("tstoolbox.lmi.blocks").__name__ == "tstoolbox.lmi.blocks"
+
+
+def test_objects_pickle_under_their_new_paths() -> None:
+    disk = tstoolbox.Disk(0.5, 0.25)
+    data = pickle.dumps(disk)
+    assert b"tstoolbox.model.regions" in data
+    assert pickle.loads(data) == disk
+
+
+def test_a_fresh_interpreter_imports_an_old_path_first() -> None:
+    """The hook is installed by ``import tstoolbox`` itself, which importing any old path runs."""
+    code = ("import warnings; warnings.simplefilter('error', DeprecationWarning)\n"
+            "try:\n    import tstoolbox.tsmodel\nexcept DeprecationWarning as e:\n    print(e)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=ROOT, timeout=60)
+    assert "tstoolbox.model.tsmodel" in out.stdout, out
