@@ -56,9 +56,9 @@ def test_catalogue_is_well_formed():
                 "off-by-one", "comparison", "constant"):
         assert cls in classes, cls
     files = {m.file for m in MUTANTS}
-    for f in ("tstoolbox/lmi/certificate.py", "tstoolbox/lmi/_combine.py",
-              "tstoolbox/lmi/relaxations.py", "tstoolbox/lmi/pipeline.py",
-              "tstoolbox/lmi/bisect.py", "tstoolbox/lmi/hinf.py", "tstoolbox/model/regions.py"):
+    for f in ("tstoolbox/lmi/engine/certificate.py", "tstoolbox/lmi/blocks/combine.py",
+              "tstoolbox/lmi/blocks/relaxations.py", "tstoolbox/lmi/engine/pipeline.py",
+              "tstoolbox/lmi/engine/bisect.py", "tstoolbox/lmi/problems/hinf.py", "tstoolbox/model/regions.py"):
         assert f in files, f
     for m in MUTANTS:
         assert m.tests, f"{m.id}: no targeted tests"

@@ -14,7 +14,6 @@ import math
 
 import numpy as np
 import pytest
-from tstoolbox.lmi._combine import add_relaxed, bracket_status, combos_for, recheck
 
 from tstoolbox import (
     ConicSector,
@@ -27,8 +26,10 @@ from tstoolbox import (
     verify_pdc,
 )
 from tstoolbox.lmi.backends.base import SolveResult
-from tstoolbox.lmi.bisect import bisect_certified
-from tstoolbox.lmi.certificate import (
+from tstoolbox.lmi.blocks.combine import add_relaxed, combos_for, pdc_conditions
+from tstoolbox.lmi.blocks.relaxations import NoRelaxation, Polya, TanakaWang, Tuan
+from tstoolbox.lmi.engine.bisect import bisect_certified
+from tstoolbox.lmi.engine.certificate import (
     DUAL_TOL,
     LMICheck,
     _backward_error,
@@ -37,10 +38,10 @@ from tstoolbox.lmi.certificate import (
     dual_check,
     verdict,
 )
-from tstoolbox.lmi.options import DEFAULT_MARGIN
-from tstoolbox.lmi.program import Aff, LMIProgram
-from tstoolbox.lmi.relaxations import NoRelaxation, Polya, TanakaWang, Tuan
-from tstoolbox.lmi.verify import VerifyPDC, pdc_conditions
+from tstoolbox.lmi.engine.options import DEFAULT_MARGIN
+from tstoolbox.lmi.engine.program import Aff, LMIProgram
+from tstoolbox.lmi.engine.results import bracket_status, recheck
+from tstoolbox.lmi.problems.verify import VerifyPDC
 from tstoolbox.model.regions import decay_region, stabilizing_region
 
 RM = DEFAULT_MARGIN
@@ -259,7 +260,7 @@ def _reference_bound(prog, zplus_blocks):
 
 
 def _svec(Zs, sizes):
-    from tstoolbox.lmi.certificate import svec_blocks
+    from tstoolbox.lmi.engine.certificate import svec_blocks
 
     return svec_blocks(Zs, sizes)
 
@@ -636,7 +637,7 @@ def _badly_scaled(seed: int, r: int = 2, n: int = 3) -> TSModel:
 
 
 def test_final_check_catches_a_wrong_back_transform(monkeypatch):
-    from tstoolbox.lmi.scaling import StateScaling
+    from tstoolbox.lmi.engine.scaling import StateScaling
 
     right = StateScaling.invert
 
@@ -798,7 +799,7 @@ def test_stabilizing_and_decay_regions_stay_in_the_stability_region():
 
 def test_liu_zhang_lmis_are_the_slack_conditions():
     """``Υ_ii − X_ii``, ``Υ_ij + Υ_ji − X_ij − X_ijᵀ`` and ``𝕏 = [X_ij]`` at random values."""
-    from tstoolbox.lmi.relaxations import LiuZhang
+    from tstoolbox.lmi.blocks.relaxations import LiuZhang
 
     rng = np.random.default_rng(2)
     r, s_ = 3, 2
@@ -831,7 +832,7 @@ def test_liu_zhang_lmis_are_the_slack_conditions():
 def test_hinf_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
     """Steps whose certificate says "infeasible" without a passed Farkas check must leave
     the lower end of the γ bracket unproved."""
-    import tstoolbox.lmi.hinf as hinf_mod
+    import tstoolbox.lmi.problems.hinf as hinf_mod
 
     real = hinf_mod.solve_problem
 
@@ -855,11 +856,10 @@ def test_hinf_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
 def test_solved_program_maps_the_values_into_the_solve_coordinates():
     """The problem rebuilt in the coordinates of a scaled solve, at the mapped values, gives
     the certificate's own checks (the plain check of a re-check is the solve's)."""
-    from tstoolbox.lmi._combine import solved_program
-
     from tstoolbox import SolveOptions
-    from tstoolbox.lmi.pipeline import solve_problem
-    from tstoolbox.lmi.stability import QuadraticStability
+    from tstoolbox.lmi.engine.pipeline import solve_problem
+    from tstoolbox.lmi.engine.results import solved_program
+    from tstoolbox.lmi.problems.stability import QuadraticStability
 
     m = _badly_scaled(3)
     prob = QuadraticStability(m, Disk(0.0, 1.0))
@@ -873,7 +873,7 @@ def test_solved_program_maps_the_values_into_the_solve_coordinates():
 
 
 def test_final_check_refuses_non_finite_values(monkeypatch):
-    from tstoolbox.lmi.scaling import StateScaling
+    from tstoolbox.lmi.engine.scaling import StateScaling
 
     right = StateScaling.invert
 
@@ -900,7 +900,7 @@ def test_strict_duals_alone_make_a_certificate():
 def test_decay_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
     """max_decay_rate with given gains: a bare "infeasible" (no passed Farkas check) may move
     the upper end of the bracket, never prove it."""
-    import tstoolbox.lmi.decay as decay_mod
+    import tstoolbox.lmi.problems.decay as decay_mod
     from tstoolbox import max_decay_rate
 
     real = decay_mod.verify_pdc

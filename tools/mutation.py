@@ -85,16 +85,17 @@ def _m(id: str, file: str, old: str, new: str, cls: str, *tests: str, note: str 
     return Mutant(id, file, old, new, cls, tuple(tests), note, equivalent)
 
 
-CERT = "tstoolbox/lmi/certificate.py"
-OPTS = "tstoolbox/lmi/options.py"
-PIPE = "tstoolbox/lmi/pipeline.py"
-COMB = "tstoolbox/lmi/_combine.py"
-HINF = "tstoolbox/lmi/hinf.py"
-BIS = "tstoolbox/lmi/bisect.py"
+CERT = "tstoolbox/lmi/engine/certificate.py"
+OPTS = "tstoolbox/lmi/engine/options.py"
+PIPE = "tstoolbox/lmi/engine/pipeline.py"
+COMB = "tstoolbox/lmi/blocks/combine.py"
+RES = "tstoolbox/lmi/engine/results.py"
+HINF = "tstoolbox/lmi/problems/hinf.py"
+BIS = "tstoolbox/lmi/engine/bisect.py"
 REG = "tstoolbox/model/regions.py"
-REL = "tstoolbox/lmi/relaxations.py"
-COND = "tstoolbox/lmi/conditions.py"
-VER = "tstoolbox/lmi/verify.py"
+REL = "tstoolbox/lmi/blocks/relaxations.py"
+COND = "tstoolbox/lmi/blocks/conditions.py"
+VER = "tstoolbox/lmi/problems/verify.py"
 
 _MARGIN = ("test_margin_rule_is_relative_and_signed",
            "test_nonstrict_lmi_must_hold_and_normalization_is_not_required",
@@ -246,15 +247,16 @@ MUTANTS: list[Mutant] = [
        "test_not_feasible_certificate_carries_no_lyapunov_matrix", *_FINAL),
     # ------------------------------------------------------------------ implied pairs
     _m("comb-implied-approx", COMB,
-       "    d = a[:, None] == a[None, :]",
-       "    d = np.isclose(a[:, None], a[None, :], rtol=1e-3, atol=0.0)", "implied-approx",
+       "    d = S[:, None] == S[None, :]",
+       "    d = np.isclose(S[:, None], S[None, :], rtol=1e-3, atol=0.0)", "implied-approx",
        *_PAIRS),
     _m("comb-first-cross-only", COMB,
-       "    for c in cross:\n        eq &= _equal(np.asarray(c))",
-       "    for c in cross[:1]:\n        eq &= _equal(np.asarray(c))", "cross-first-only",
+       "    for S in stacks:  # every stack",
+       "    for S in stacks[:1]:  # every stack", "cross-first-only",
        *_PAIRS),
     _m("comb-diagonal-if-any", COMB,
-       "    if bool(eq.all()):", "    if bool(eq.any()):", "logic", *_PAIRS),
+       "    return bool(implied_pairs(cross).all())",
+       "    return bool(implied_pairs(cross).any())", "logic", *_PAIRS),
     _m("comb-implied-index", COMB,
        "lambda i, j: bool(eq[i, j])", "lambda i, j: bool(eq[i, i])", "off-by-one", *_PAIRS),
     _m("comb-weights-ignored", COMB,
@@ -266,46 +268,47 @@ MUTANTS: list[Mutant] = [
     _m("comb-last-term-only", COMB,
        "            F = term if F is None else F + term", "            F = term", "logic",
        *_RELAX),
-    _m("comb-recheck-any", COMB,
+    _m("comb-recheck-any", RES,
        "    checks, m = check_program(ps, ys, margin)\n    if not all(c.satisfied for c in checks):",
        "    checks, m = check_program(ps, ys, margin)\n    if not any(c.satisfied for c in checks):",
        "recheck-any", "test_recheck_refuses_when_any_lmi_fails",
        "test_recheck_also_judges_the_original_coordinates"),
-    _m("comb-recheck-original-skipped", COMB,
+    _m("comb-recheck-original-skipped", RES,
        "    if not all(c.satisfied for c in ochecks):\n        return None",
        "    if False:\n        return None", "recheck-skip",
        "test_recheck_refuses_when_any_lmi_fails",
        "test_recheck_also_judges_the_original_coordinates"),
-    _m("comb-recheck-original-any", COMB,
+    _m("comb-recheck-original-any", RES,
        "    if not all(c.satisfied for c in ochecks):",
        "    if not any(c.satisfied for c in ochecks):", "recheck-any",
        "test_recheck_refuses_when_any_lmi_fails",
        "test_recheck_also_judges_the_original_coordinates"),
-    _m("comb-solved-values-unmapped", COMB,
+    _m("comb-solved-values-unmapped", RES,
        "    return prog, scaling.forward(values, prog)", "    return prog, dict(values)",
        "logic", "test_solved_program_maps_the_values_into_the_solve_coordinates"),
-    _m("comb-bracket-bare-infeasible", COMB,
+    _m("comb-bracket-bare-infeasible", RES,
        "(cert.dual is None or not cert.dual.passed)",
        "(cert.dual is not None and not cert.dual.passed)", "bare-infeasible",
        "test_bracket_status_needs_a_passed_farkas_check",
        "test_hinf_bisection_does_not_trust_a_bare_infeasible"),
-    _m("comb-bracket-unchecked-dual", COMB,
+    _m("comb-bracket-unchecked-dual", RES,
        "(cert.dual is None or not cert.dual.passed)", "(cert.dual is None)",
        "bare-infeasible", "test_bracket_status_needs_a_passed_farkas_check"),
     # ------------------------------------------------------------------ H∞
-    _m("hinf-implied-approx", HINF,
-       ".max(axis=(2, 3)) <= 1e-12 * scale", ".max(axis=(2, 3)) <= 1e-3 * scale",
+    _m("hinf-implied-approx", COMB,
+       "    zero = ~live\n",
+       "    zero = ~live | (np.abs(val) <= 1e-3 * max(1.0, float(np.abs(S).max() * np.abs(K).max())))\n",
        "implied-approx", "test_hinf_analysis_keeps_a_pair_that_differs_by_a_small_relative_amount"),
-    _m("hinf-all-equal-approx", HINF,
-       "    return bool(np.all(np.abs(S - S[0]) <= 1e-12 * scale))",
-       "    return bool(np.all(np.abs(S - S[0]) <= 1e-3 * scale))", "implied-approx",
+    _m("hinf-all-equal-approx", COMB,
+       "    if all_identical(stacks):",
+       "    if all(np.allclose(S, S[0], rtol=1e-3, atol=0.0) for S in stacks):", "implied-approx",
        "test_hinf_analysis_keeps_a_pair_that_differs_by_a_small_relative_amount"),
     _m("hinf-dzu-ignored-pairs", HINF,
-       "    imp = prod(B) & prod(Dzu)", "    imp = prod(B)", "cross-first-only",
+       "[d.model.B, d.Dzu], Kc)", "[d.model.B], Kc)", "cross-first-only",
        "test_hinf_analysis_pairs_follow_dzu_with_a_common_b",
        note="with B = 0 the diagonal shortcut (_all_equal) is not taken only if Dzu differs"),
     _m("hinf-dzu-ignored-diagonal", HINF,
-       "    if _all_equal(B) and _all_equal(Dzu):", "    if _all_equal(B):",
+       "model.n_vertices, [model.B, d.Dzu])", "model.n_vertices, [model.B])",
        "cross-first-only", "test_hinf_analysis_pairs_follow_dzu_with_a_common_b"),
     _m("hinf-lower-above-frozen", HINF,
        "    lower = float(frozen.max()) * (1 - 1e-5)", "    lower = float(frozen.max()) * (1 + 1e-5)",
@@ -314,7 +317,7 @@ MUTANTS: list[Mutant] = [
        "        return bracket_status(sol.certificate), sol.certificate",
        "        return sol.certificate.status, sol.certificate", "bare-infeasible",
        "test_hinf_bisection_does_not_trust_a_bare_infeasible"),
-    _m("decay-bisection-bare-status", "tstoolbox/lmi/decay.py",
+    _m("decay-bisection-bare-status", "tstoolbox/lmi/problems/decay.py",
        "            return bracket_status(cert), cert", "            return cert.status, cert",
        "bare-infeasible", "test_decay_bisection_does_not_trust_a_bare_infeasible"),
     # ------------------------------------------------------------------ bisection
@@ -329,7 +332,8 @@ MUTANTS: list[Mutant] = [
        "    value = (lo_v if s > 0 else hi_v) if certified else float(\"nan\")", "logic",
        *_BISECT),
     _m("bisect-max-mirror", BIS,
-       "        lo_v, hi_v = -uhi, -ulo", "        lo_v, hi_v = -ulo, -uhi", "sign-flip",
+       "    lo_v, hi_v = (ulo, uhi) if s > 0 else (-uhi, -ulo)",
+       "    lo_v, hi_v = (ulo, uhi) if s > 0 else (-ulo, -uhi)", "sign-flip",
        *_BISECT),
     _m("bisect-infinite-end-proved", BIS,
        "        other_proved=bool(proved and not math.isinf(ulo)),",
@@ -338,8 +342,8 @@ MUTANTS: list[Mutant] = [
        "    if a > 0 and b > 0 and b / a > 4.0:\n        return math.sqrt(a * b)",
        "    if a > 0 and b > 0 and b / a > 4.0:\n        return a * b", "logic", *_BISECT),
     _m("bisect-width-x1000", BIS,
-       "        return uhi - ulo <= atol + rtol * max(abs(ulo), abs(uhi))",
-       "        return uhi - ulo <= atol + 1e3 * rtol * max(abs(ulo), abs(uhi))", "constant",
+       "    return uhi - ulo <= atol + rtol * max(abs(ulo), abs(uhi))",
+       "    return uhi - ulo <= atol + 1e3 * rtol * max(abs(ulo), abs(uhi))", "constant",
        *_BISECT),
     # ------------------------------------------------------------------ regions
     _m("reg-disk-within-unit-no-abs", REG,
@@ -418,7 +422,8 @@ MUTANTS: list[Mutant] = [
        *_REGIONS),
     # ------------------------------------------------------------------ relaxations
     _m("relax-tw-implied-inverted", REL,
-       "            if not implied(i, j):", "            if implied(i, j):", "logic", *_RELAX),
+       "            if not implied(i, j):\n                out.append(\n",
+       "            if implied(i, j):\n                out.append(\n", "logic", *_RELAX),
     _m("relax-tuan-weight-looser", REL,
        "        w = 2.0 / (r - 1)", "        w = 4.0 / (r - 1)", "weights-ignored", *_RELAX),
     _m("relax-tuan-weight-off-by-one", REL,
@@ -462,13 +467,13 @@ MUTANTS: list[Mutant] = [
        "        if dedup and key in seen:", "        if dedup and key not in seen:", "logic",
        "test_region_lmis_of_verify_pdc_are_the_weighted_sums"),
     # ------------------------------------------------------------------ verify_pdc pairs
-    _m("verify-implied-approx", VER,
-       'np.all(np.einsum("ijnm,ijmk->ijnk", DB, DK) == 0.0, axis=(2, 3))',
-       'np.all(np.abs(np.einsum("ijnm,ijmk->ijnk", DB, DK)) <= 1e-3, axis=(2, 3))',
+    _m("verify-implied-approx", COMB,
+       "    zero = ~live\n",
+       "    zero = ~live | (np.abs(val) <= 1e-3)\n",
        "implied-approx",
        "test_verify_pdc_keeps_a_pair_that_differs_by_a_small_relative_amount"),
-    _m("verify-identical-b-approx", VER,
-       "    return bool(np.all(model.B == model.B[0]))",
+    _m("verify-identical-b-approx", COMB,
+       "    return all_identical([model.B])",
        "    return bool(np.allclose(model.B, model.B[0], rtol=1e-3, atol=0.0))",
        "implied-approx",
        "test_verify_pdc_keeps_a_pair_that_differs_by_a_small_relative_amount"),
