@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from tstoolbox._aliases import ALIASES
+
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 
@@ -188,7 +190,9 @@ def _documented_names() -> set[str]:
     for md in (DOCS / "api").glob("*.md"):
         for m in re.finditer(r"^:::\s+([\w.]+)", md.read_text(encoding="utf-8"), re.M):
             names.add(m.group(1).split(".")[-1])
-            if m.group(1).count(".") == 1:  # a whole module: its __all__ is documented
+            # a whole module (tstoolbox.model.regions, …): its __all__ is documented; an old
+            # path of issue 21 (tstoolbox.simulate) is the re-exported function, not the module
+            if m.group(1) not in ALIASES:
                 import importlib
 
                 try:
