@@ -127,6 +127,31 @@ def test_objects_pickle_under_their_new_paths() -> None:
     assert pickle.loads(data) == disk
 
 
+def test_a_file_saved_under_an_old_path_loads_silently(tmp_path: Path) -> None:
+    """Result files name their class by module; one written before the move names the old
+    path and must load, equal, without a DeprecationWarning (the user imported nothing old)."""
+    import json
+
+    import numpy as np
+
+    model = tstoolbox.TSModel.from_vertices([-np.eye(2), -2.0 * np.eye(2)], np.ones((2, 1)))
+    new_file, old_file = tmp_path / "new.npz", tmp_path / "old.npz"
+    tstoolbox.save(model, new_file)
+    with np.load(new_file) as f:
+        arrays = {k: f[k] for k in f.files}
+    text = str(arrays.pop("__header__"))
+    assert json.loads(text)["class"] == "tstoolbox.model.tsmodel:TSModel"
+    text = text.replace('"tstoolbox.model.', '"tstoolbox.')    # every class the file names
+    assert json.loads(text)["class"] == "tstoolbox.tsmodel:TSModel"
+    np.savez(old_file, __header__=np.array(text), **arrays)
+    sys.modules.pop("tstoolbox.tsmodel", None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        loaded = tstoolbox.load(old_file)
+    assert isinstance(loaded, tstoolbox.TSModel)
+    assert np.array_equal(loaded.A, model.A) and np.array_equal(loaded.B, model.B)
+
+
 def test_a_fresh_interpreter_imports_an_old_path_first() -> None:
     """The hook is installed by ``import tstoolbox`` itself, which importing any old path runs."""
     code = ("import warnings; warnings.simplefilter('error', DeprecationWarning)\n"

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from ._aliases import ALIASES
 from ._version import __version__
 from .errors import InvalidInputError
 
@@ -88,7 +89,9 @@ def _class(name: str, dataclass: bool = True) -> type:
     module, _, qualname = name.partition(":")
     if not module.startswith("tstoolbox.") or not qualname:
         raise InvalidInputError(f"load: the file names the class {name!r}, not a tstoolbox class.")
-    obj: Any = importlib.import_module(module)
+    # a file written before issue 21 names the old module path: the file is data, not an
+    # import, so it loads without the old path's DeprecationWarning
+    obj: Any = importlib.import_module(ALIASES.get(module, module))
     for part in qualname.split("."):
         obj = getattr(obj, part)
     if not (isinstance(obj, type) and (dataclasses.is_dataclass(obj) or not dataclass)):
