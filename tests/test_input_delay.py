@@ -12,8 +12,8 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 
 import tstoolbox as ts
-from tstoolbox.discretize import delay_split
 from tstoolbox.errors import InvalidInputError
+from tstoolbox.model.discretize import delay_split
 
 
 def _delayed_run(f, x0: np.ndarray, inputs: dict[int, np.ndarray], Ts: float, tau: float,

@@ -60,8 +60,8 @@ def test_catalogue_is_well_formed():
               "tstoolbox/lmi/engine/results.py", "tstoolbox/lmi/blocks/bounds.py",
               "tstoolbox/lmi/blocks/relaxations.py", "tstoolbox/lmi/engine/pipeline.py",
               "tstoolbox/lmi/engine/bisect.py", "tstoolbox/lmi/problems/hinf.py",
-              "tstoolbox/lmi/problems/domain.py", "tstoolbox/validity.py",
-              "tstoolbox/regions.py"):
+              "tstoolbox/lmi/problems/domain.py", "tstoolbox/model/validity.py",
+              "tstoolbox/model/regions.py"):
         assert f in files, f
     # the bisection drivers are one labelled group (refreshed when they are rewritten)
     for m in MUTANTS:

@@ -42,7 +42,7 @@ from tstoolbox.lmi.engine.options import DEFAULT_MARGIN
 from tstoolbox.lmi.engine.program import Aff, LMIProgram
 from tstoolbox.lmi.engine.results import bracket_status, recheck
 from tstoolbox.lmi.problems.verify import VerifyPDCProblem, pdc_conditions
-from tstoolbox.regions import decay_region, stabilizing_region
+from tstoolbox.model.regions import decay_region, stabilizing_region
 
 RM = DEFAULT_MARGIN
 

@@ -25,7 +25,7 @@ from tstoolbox import (
 from tstoolbox.errors import InvalidInputError
 from tstoolbox.lmi.blocks.bounds import default_bound
 from tstoolbox.lmi.blocks.combine import identical_B, implied_pairs
-from tstoolbox.regions import decay_rate_of
+from tstoolbox.model.regions import decay_rate_of
 
 A_OBS = [[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]]
 

@@ -8,9 +8,9 @@ with Tanaka–Ikeda–Wang, ``blocks/conditions.py``, ``problems/hinf.py``), the
 normalizations (``blocks/bounds.py``, ``problems/pdc.py``), the re-checks
 (``engine/pipeline.py``, ``engine/results.py``), the bracket proofs (``engine/bisect.py`` and
 the drivers of H∞, decay and domains: class ``bisection:*``, one group to refresh when the
-drivers are rewritten), the regions and the stability-region rule (``tstoolbox/regions.py``),
+drivers are rewritten), the regions and the stability-region rule (``tstoolbox/model/regions.py``),
 ``domain_of_attraction``'s rules (``problems/domain.py``) and the premise-bound check
-(``tstoolbox/validity.py``).
+(``tstoolbox/model/validity.py``).
 
 Each mutant replaces one exact source snippet (it must occur exactly once in its file) and
 names the tests that should notice. For every mutant the script
@@ -30,7 +30,7 @@ Usage::
 
     python tools/mutation.py                     # run every mutant (a few minutes)
     python tools/mutation.py --list              # the catalogue, without running
-    python tools/mutation.py --module regions    # only the mutants of tstoolbox/regions.py
+    python tools/mutation.py --module regions    # only the mutants of tstoolbox/model/regions.py
     python tools/mutation.py --id cert-farkas-constant-sign
     python tools/mutation.py --json out.json --markdown   # results + the docs table
 
@@ -103,8 +103,8 @@ HINF = "tstoolbox/lmi/problems/hinf.py"
 DECAY = "tstoolbox/lmi/problems/decay.py"
 DOM = "tstoolbox/lmi/problems/domain.py"
 PDC = "tstoolbox/lmi/problems/pdc.py"
-REG = "tstoolbox/regions.py"
-VAL = "tstoolbox/validity.py"
+REG = "tstoolbox/model/regions.py"
+VAL = "tstoolbox/model/validity.py"
 G2 = "tests/test_verdict_guards_2.py"
 
 _MARGIN = ("test_margin_rule_is_relative_and_signed",
@@ -638,7 +638,7 @@ MUTANTS: list[Mutant] = [
        "        if p.lo - tol <= vals[0] or vals[1] <= p.hi + tol:", "strip-or",
        "tests/test_soundness_regions.py",
        f"{G2}::test_premise_bounds_are_checked_exactly_and_to_a_relative_1e9"),
-    _m("val-model-unchecked", "tstoolbox/tsmodel.py",
+    _m("val-model-unchecked", "tstoolbox/model/tsmodel.py",
        "            check_premise_bounds(self.validity, premises)",
        "            pass", "recheck-skip",
        "tests/test_soundness_regions.py",

@@ -2,20 +2,25 @@
 
 Start with [`Premise`][tstoolbox.Premise] and [`QuasiLPV`][tstoolbox.QuasiLPV] to describe a
 nonlinear model with bounded premises, [`sector_nonlinearity`][tstoolbox.sector_nonlinearity] to get
-its exact TS model, and [`discretize`][tstoolbox.discretize.discretize] for a sampled-data design.
+its exact TS model, and [`discretize`][tstoolbox.model.discretize.discretize] for a sampled-data design.
 Run ``python -m tstoolbox --help`` for where to go next.
 """
 
 # ruff: noqa: F401  (every import is a re-export: __all__ is built from them below)
 from __future__ import annotations
 
+import sys as _sys
+
+from . import _aliases
 from ._exports import deprecated_names as _deprecated_names
 from ._exports import public_names as _public_names
 from ._version import __version__
-from .blocks import Delay, Saturation, SensorNoise
+from .closed_loop.blocks import Delay, Saturation, SensorNoise
+from .closed_loop.controller import PDCController
+from .closed_loop.observer_controller import ObserverController
+from .closed_loop.plotting import plot_memberships, plot_trajectories
+from .closed_loop.simulate import SimulationResult, simulate
 from .codegen import export_c_header, render_c_header
-from .controller import PDCController
-from .discretize import SamplingError, discretize, sampling_error, zoh
 from .errors import (
     FragileDesignWarning,
     InvalidInputError,
@@ -25,7 +30,6 @@ from .errors import (
     TSToolboxError,
     UnstabilizableError,
 )
-from .integral import augment_integral
 from .lmi import (
     BisectionResult,
     Certificate,
@@ -65,11 +69,11 @@ from .lmi import (
     robust_pdc_synthesis,
     verify_pdc,
 )
-from .observer_controller import ObserverController
-from .plotting import plot_memberships, plot_trajectories
-from .premise import Premise
-from .quasilpv import QuasiLPV
-from .regions import (
+from .model.discretize import SamplingError, discretize, sampling_error, zoh
+from .model.integral import augment_integral
+from .model.premise import Premise
+from .model.quasilpv import QuasiLPV
+from .model.regions import (
     ConicSector,
     Disk,
     HalfPlane,
@@ -78,14 +82,13 @@ from .regions import (
     Region,
     VerticalStrip,
 )
+from .model.sector import sector_nonlinearity
+from .model.tsmodel import DiscretizationInfo, TSModel, vertex_bits
+from .model.uncertain import with_parameters
+from .model.validity import ValidityRegion
 from .saving import load, save
-from .sector import sector_nonlinearity
-from .simulate import SimulationResult, simulate
 from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
 from .symbolic import Diagnosis, SymbolicTSModel, diagnose, from_sympy
-from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
-from .uncertain import with_parameters
-from .validity import ValidityRegion
 
 __all__ = _public_names(globals(), __name__, extra=("__version__",))
 #: old names kept for one release (issue 21: one spelling per concept)
@@ -94,3 +97,5 @@ __getattr__ = _deprecated_names(__name__, {
     "DecayRateResult": ("DecayRateDesign", DecayRateDesign),
     "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign),
 })
+
+_aliases.install(_sys.modules[__name__])   # the old module paths of issue 21, for one release

@@ -38,7 +38,7 @@ import sympy as sp
 from scipy.optimize import linprog
 
 from ...errors import InvalidInputError
-from ...tsmodel import TSModel
+from ...model.tsmodel import TSModel
 
 __all__ = ["PremiseDependence", "require_measured_premises", "unmeasured_premises",
            "validity_box"]

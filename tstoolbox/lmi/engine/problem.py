@@ -67,7 +67,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from ...tsmodel import TSModel
+from ...model.tsmodel import TSModel
 from .program import LMIProgram
 
 if TYPE_CHECKING:

@@ -74,8 +74,8 @@ import scipy.linalg
 
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
-from ...regions import Region, as_region
-from ...tsmodel import TSModel
+from ...model.regions import Region, as_region
+from ...model.tsmodel import TSModel
 from ..blocks.combine import add_relaxed, combos_for
 from ..blocks.conditions import add_combination_lmis
 from ..blocks.lemmas import bounded_real_lmi

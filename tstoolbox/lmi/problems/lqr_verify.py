@@ -30,8 +30,8 @@ import numpy as np
 from ..._exports import deprecated_names
 from ..._validation import as_finite_array
 from ...errors import InvalidInputError, UnstabilizableError
-from ...regions import Disk
-from ...tsmodel import TSModel
+from ...model.regions import Disk
+from ...model.tsmodel import TSModel
 from ..blocks.combine import pdc_conditions
 from ..blocks.relaxations import get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
@@ -238,7 +238,7 @@ def lqr_then_verify(
     ----------
     model : TSModel
         A **discrete** model (``model.dt`` set); see
-        [`tstoolbox.discretize`][tstoolbox.discretize.discretize].
+        [`tstoolbox.discretize`][tstoolbox.model.discretize.discretize].
     Q : array (n, n)
         State weight, symmetric positive semidefinite.
     R : array (m, m)

@@ -67,9 +67,9 @@ import sympy as sp
 
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
-from ...regions import HalfPlane, Region
+from ...model.regions import HalfPlane, Region
+from ...model.tsmodel import TSModel, vertex_bits
 from ...symbolic.interval import enclose
-from ...tsmodel import TSModel, vertex_bits
 from ..blocks.bounds import default_bound_value
 from ..blocks.combine import as_vertex_stack
 from ..blocks.premises import validity_box

@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 
 from ...errors import InvalidInputError
-from ...regions import Region, as_region, stabilizing_region
-from ...tsmodel import TSModel
+from ...model.regions import Region, as_region, stabilizing_region
+from ...model.tsmodel import TSModel
 from ..blocks.combine import as_vertex_stack
 from ..blocks.premises import require_measured_premises
 from ..engine.certificate import Certificate, CertificateFields

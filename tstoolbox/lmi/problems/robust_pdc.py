@@ -55,8 +55,8 @@ from typing import Any
 import numpy as np
 
 from ...errors import InvalidInputError
-from ...regions import Region
-from ...tsmodel import TSModel, vertex_bits
+from ...model.regions import Region
+from ...model.tsmodel import TSModel, vertex_bits
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis
 from ..blocks.relaxations import Combination

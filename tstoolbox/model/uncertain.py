@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 from .premise import Premise
 from .tsmodel import TSModel, vertex_bits
 
