@@ -28,8 +28,15 @@ MOVED = {
 }
 
 
+#: the proven enclosures moved from the symbolic front end down to the model floor
+MOVED_FROM_SYMBOLIC = ("functions", "interval")
+
+
 def test_the_map_is_the_issue_21_move() -> None:
-    assert ALIASES == {f"tstoolbox.{m}": f"tstoolbox.{p}.{m}" for m, p in MOVED.items()}
+    assert ALIASES == {
+        **{f"tstoolbox.{m}": f"tstoolbox.{p}.{m}" for m, p in MOVED.items()},
+        **{f"tstoolbox.symbolic.{m}": f"tstoolbox.model.{m}" for m in MOVED_FROM_SYMBOLIC},
+    }
     for new in ALIASES.values():
         assert (ROOT / (new.replace(".", "/") + ".py")).is_file(), new
     for old in ALIASES:    # no shim file at an old path (it would turn the renames into edits)
@@ -55,7 +62,8 @@ PUBLIC_BEFORE = {
     "sector": ["sector_nonlinearity"],
     "tsmodel": ["DiscretizationInfo", "TSModel", "vertex_bits"],
     "validity": ["ValidityRegion", "as_validity", "check_premise_bounds"],
-    "discretize": ["SamplingError", "discretize", "sampling_error", "zoh"],
+    # delay_split: new in issue 22 (discretize(..., input_delay=)), not a rename
+    "discretize": ["SamplingError", "delay_split", "discretize", "sampling_error", "zoh"],
     "regions": ["ConicSector", "Disk", "HalfPlane", "Intersection", "LMIRegion", "Region",
                 "VerticalStrip", "as_region", "decay_rate_of", "decay_region", "default_region",
                 "stability_note", "stabilizing_region"],
@@ -65,6 +73,8 @@ PUBLIC_BEFORE = {
     "observer_controller": ["ObserverController"],
     "blocks": ["Delay", "Saturation", "SensorNoise"],
     "_wiring": [],
+    "interval": ["RangeBound", "UnboundedTermError", "enclose", "interval_function"],
+    "functions": ["QUOTIENTS", "atanc", "exprel", "quotient_of", "tanhc"],
 }
 
 

@@ -41,7 +41,7 @@ MODEL_LEVEL = {
     "tstoolbox.saving", "tstoolbox.model.tsmodel", "tstoolbox.model.regions",
     "tstoolbox.model.validity", "tstoolbox.model.premise", "tstoolbox.model.sector",
     "tstoolbox.model.quasilpv", "tstoolbox.model.discretize",
-    "tstoolbox.symbolic.interval",   # proven enclosures (observer_estimated's Lipschitz bounds)
+    "tstoolbox.model.interval",   # proven enclosures (observer_estimated's Lipschitz bounds)
 }
 #: theorem → theorems whose public front end it calls (composition, not shared helpers)
 COMPOSED = {

@@ -1,4 +1,4 @@
-"""Proven ranges of sympy expressions (tstoolbox.symbolic.interval): sound, tight, refusals."""
+"""Proven ranges of sympy expressions (tstoolbox.model.interval): sound, tight, refusals."""
 
 from __future__ import annotations
 

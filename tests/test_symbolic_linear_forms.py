@@ -11,8 +11,8 @@ import sympy as sp
 
 import tstoolbox as ts
 from tstoolbox import InvalidInputError, from_sympy
-from tstoolbox.symbolic.functions import atanc, exprel, tanhc
-from tstoolbox.symbolic.interval import enclose
+from tstoolbox.model.functions import atanc, exprel, tanhc
+from tstoolbox.model.interval import enclose
 
 x1, x2, u, k = sp.symbols("x1 x2 u k")
 BOX = {x1: (-1.0, 1.0), x2: (-2.0, 2.0)}

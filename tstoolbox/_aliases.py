@@ -39,6 +39,9 @@ _CLOSED_LOOP = ("_wiring", "blocks", "controller", "observer_controller", "plott
 ALIASES: dict[str, str] = {
     **{f"tstoolbox.{m}": f"tstoolbox.model.{m}" for m in _MODEL},
     **{f"tstoolbox.{m}": f"tstoolbox.closed_loop.{m}" for m in _CLOSED_LOOP},
+    # the proven enclosures are model-level (premise bounds; the estimated-premise observer's
+    # Lipschitz constants), so the LMI layer needs no import of the symbolic front end
+    **{f"tstoolbox.symbolic.{m}": f"tstoolbox.model.{m}" for m in ("functions", "interval")},
 }
 
 

@@ -158,10 +158,12 @@ def robust_design(
     x0 = default_x0() if x0 is None else np.asarray(x0, dtype=float)
     s = sigmas(p)
     f6 = _range("sigma6_range", sigma6_range)
-    box = {"sigma6": tuple(sorted(s["sigma6"] * f for f in f6))}
+    lo6, hi6 = sorted(s["sigma6"] * f for f in f6)
+    box: dict[str, tuple[float, float]] = {"sigma6": (lo6, hi6)}
     if sigma3_range is not None:
         f3 = _range("sigma3_range", sigma3_range)
-        box["sigma3"] = tuple(sorted(s["sigma3"] * f for f in f3))
+        lo3, hi3 = sorted(s["sigma3"] * f for f in f3)
+        box["sigma3"] = (lo3, hi3)
     cont = tstoolbox.sector_nonlinearity(
         certified_lpv(p, lookahead=lookahead, heading_rate_max=heading_rate_max))
     make = _factory(cont, Ts)

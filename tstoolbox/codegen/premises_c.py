@@ -6,7 +6,7 @@ For a model whose premises carry their symbolic expression (the premises of
 * ``<prefix>_premises(const float *x, float *z)`` — ``z = z(x)``, the premise functions printed
   with sympy's C99 code printer in ``float`` (``sinf``, ``cosf``, ``F`` literals), common
   subexpressions computed once, integer powers as products, ``sinc``, ``tanhc``, ``atanc`` and
-  ``exprel`` (`tstoolbox.symbolic.functions`) as guarded helpers (no 0/0); with exogenous signals the signature is ``(const float *x, const float *e, float *z)``;
+  ``exprel`` (`tstoolbox.model.functions`) as guarded helpers (no 0/0); with exogenous signals the signature is ``(const float *x, const float *e, float *z)``;
 * ``<prefix>_control_state(const float *x, float *u)`` — premises, then the PDC law.
 
 No dynamic memory; ``<math.h>`` is included only when a premise needs a math function.
@@ -73,7 +73,7 @@ class _FloatPrinter(C99CodePrinter):
         return self._print(sp.Float(math.e, 17))
 
 
-# g(t)/t helpers (tstoolbox.symbolic.functions): comment, series near 0, direct form
+# g(t)/t helpers (tstoolbox.model.functions): comment, series near 0, direct form
 _QUOTIENT_C: dict[str, tuple[str, str, str]] = {
     "tanhc": ("tanhc(t) = tanh(t)/t", "1.0F - t*t/3.0F", "tanhf(t)/t"),
     "atanc": ("atanc(t) = atan(t)/t", "1.0F - t*t/3.0F", "atanf(t)/t"),

@@ -309,7 +309,7 @@ def _proven(p: Any, v: ValidityRegion, bbox: np.ndarray) -> tuple[bool, str]:
                        "on the validity region (exact, by LP)")
     if not np.all(np.isfinite(bbox[idx])):
         return False, "it depends on a state the validity region leaves unbounded"
-    from ..symbolic.interval import enclose
+    from .interval import enclose
 
     rb = enclose(expr, {states[k]: (float(bbox[k, 0]), float(bbox[k, 1])) for k in idx})
     if p.lo - tol <= rb.lo and rb.hi <= p.hi + tol:

@@ -1,7 +1,7 @@
 """Symbolic front end: sympy equations to an exact TS model with proven premise bounds.
 
 [from_sympy][tstoolbox.from_sympy] factorizes ``f(x, u) = A(x) x + B(x) u``, chooses the premises,
-proves their bounds over the state box ([enclose][tstoolbox.symbolic.interval.enclose]) and
+proves their bounds over the state box ([enclose][tstoolbox.model.interval.enclose]) and
 returns a [SymbolicTSModel][tstoolbox.symbolic.SymbolicTSModel];
 [diagnose][tstoolbox.symbolic.diagnose] says which vertices make a design impossible and which
 premise is to blame. See docs/modelling.md.
@@ -13,9 +13,9 @@ Examples
 
 from __future__ import annotations
 
+from ..model.interval import RangeBound, UnboundedTermError, enclose
 from .diagnose import Diagnosis, VertexCheck, diagnose
 from .factorize import Factorization, NotFactorizableError
-from .interval import RangeBound, UnboundedTermError, enclose
 from .model import SymbolicInfo, SymbolicPremise, SymbolicTSModel, from_sympy
 
 __all__ = [

@@ -29,7 +29,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import InvalidInputError
-from .functions import QUOTIENTS, exprel
+from ..model.functions import QUOTIENTS, exprel
 
 __all__ = [
     "Factorization",
@@ -112,7 +112,7 @@ def split_linear_forms(expr: sp.Expr, states: Sequence[sp.Symbol]) -> sp.Expr:
     """Write every ``g(v)`` of a linear form ``v`` of the states as ``φ(v) v`` and expand.
 
     ``sin(v) = sinc(v) v``, ``tanh(v) = tanhc(v) v``, ``atan(v) = atanc(v) v`` and
-    ``exp(v) = 1 + exprel(v) v`` (`tstoolbox.symbolic.functions`); expanding ``v`` then gives
+    ``exp(v) = 1 + exprel(v) v`` (`tstoolbox.model.functions`); expanding ``v`` then gives
     terms with a factor ``x_j`` each (the sector factorization of a nonlinearity of a linear
     combination of states). Identities, so the result equals ``expr``.
 

@@ -10,6 +10,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import InvalidInputError, TSToolboxError
+from ..model.interval import METHOD, RangeBound, UnboundedTermError, enclose
 from ..model.premise import Premise
 from ..model.quasilpv import QuasiLPV
 from ..model.sector import sector_nonlinearity
@@ -29,7 +30,6 @@ from .factorize import (
     sincify,
     split_inputs,
 )
-from .interval import METHOD, RangeBound, UnboundedTermError, enclose
 from .naming import expression_text, premise_identifier, unique_names
 
 __all__ = ["SymbolicInfo", "SymbolicPremise", "SymbolicTSModel", "from_sympy"]
@@ -96,7 +96,7 @@ class SymbolicPremise(Premise):
     ``premises={name: expr}``); ``expr`` is the expression it stands for.
 
     ``bounds`` are the proven enclosure ``range.lo, range.hi`` over the box (see
-    [enclose][tstoolbox.symbolic.interval.enclose]); ``range`` also holds the sampled range.
+    [enclose][tstoolbox.model.interval.enclose]); ``range`` also holds the sampled range.
     ``states``/``exogenous`` fix the order of ``x`` and ``e`` in ``func(x, e)`` and in the
     generated C function.
     """
@@ -383,7 +383,7 @@ def from_sympy(
     with a factor ``x_j`` or ``sin(c x_j)`` go into column ``j`` (``sin(c x) = c sinc(c x) x``, no
     0/0 at ``x = 0``); ``sin``, ``tanh``, ``atan`` and ``exp(·) − 1`` of a linear form ``v`` of
     the states are written ``φ(v) v`` and ``v`` is distributed over its states
-    (`tstoolbox.symbolic.functions`); ``B = ∂f/∂u``. The non-constant entries of ``A``, ``B`` (and ``C``) are the
+    (`tstoolbox.model.functions`); ``B = ∂f/∂u``. The non-constant entries of ``A``, ``B`` (and ``C``) are the
     premises, except entries that are (multi-)affine in premises already taken (repeated or
     affinely related entries share one premise; constants are not premises). When a term can go
     into several columns, every factorization is compared and the one with the fewest rules is

@@ -29,7 +29,7 @@ premise ``j`` only (likewise ``B``). With ``x̄_k = sup_𝔅 |x_k|`` and ``‖u�
 ``|z_j(x) − z_j(Π x̂)| ≤ Σ_k G_jk |x_k − Π(x̂)_k| ≤ Σ_k G_jk |e_k|`` with
 ``G_jk ≥ sup_𝔅 |∂z_j/∂x_k|`` (the projection on an interval that contains ``x_k`` does not
 increase the distance to it). ``G`` is *proven*: an interval enclosure
-(`tstoolbox.symbolic.interval.enclose`) of each component of the symbolic gradient, where each
+(`tstoolbox.model.interval.enclose`) of each component of the symbolic gradient, where each
 quotient function ``φ(v)`` of from_sympy (``sinc``, ``tanhc``, ``atanc``, ``exprel``) is
 replaced by a symbol over its proven range and its derivative by a symbol over a proven range
 (from ``φ(v) = ∫₀¹ g(sv) ds``: ``|sinc'| ≤ min(1/2, |v|/3)``, ``|tanhc'| ≤ min(2/(3√3), 2|v|/3)``,
@@ -67,9 +67,9 @@ import sympy as sp
 
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
+from ...model.interval import enclose
 from ...model.regions import HalfPlane, Region
 from ...model.tsmodel import TSModel, vertex_bits
-from ...symbolic.interval import enclose
 from ..blocks.bounds import default_bound_value
 from ..blocks.combine import as_vertex_stack
 from ..blocks.premises import validity_box

@@ -12,10 +12,10 @@ enclosed from their monotone pieces:
 * ``atan``, ``asin``, ``tanh``, ``sinh``, ``exprel`` (increasing), ``acos`` (decreasing),
   ``cosh`` and ``Abs`` (decreasing then increasing at 0), ``tanhc``, ``atanc`` (even, decreasing
   in ``|t|``): endpoint values, evaluated as point intervals (``tanhc``, ``atanc``, ``exprel``
-  near 0 from Taylor bounds with a proven remainder, see `tstoolbox.symbolic.functions`).
+  near 0 from Taylor bounds with a proven remainder, see `tstoolbox.model.functions`).
 
 Plain interval evaluation over-estimates the range when a variable occurs several times (the
-dependency effect: ``cos t / (1 - 0.1 cos² t)``). [enclose][tstoolbox.symbolic.interval.enclose]
+dependency effect: ``cos t / (1 - 0.1 cos² t)``). [enclose][tstoolbox.model.interval.enclose]
 therefore subdivides the box (branch and bound, bisecting the widest side of the box that holds
 the current lower, resp. upper, bound) until the outer bound is within ``rtol`` of the width
 from the best value actually attained at a sample point. The outer bounds are proven; the inner
@@ -284,8 +284,8 @@ def interval_function(expr: sp.Expr, variables: Sequence[sp.Symbol]) -> IvFun:
     """Compile ``expr`` into a function of ``iv.mpf`` intervals (ordered as ``variables``).
 
     The function raises an internal error naming the smallest subexpression whose enclosure is
-    unbounded or undefined on its inputs; [enclose][tstoolbox.symbolic.interval.enclose] turns it
-    into [UnboundedTermError][tstoolbox.symbolic.interval.UnboundedTermError].
+    unbounded or undefined on its inputs; [enclose][tstoolbox.model.interval.enclose] turns it
+    into [UnboundedTermError][tstoolbox.model.interval.UnboundedTermError].
 
     Examples
     --------

@@ -13,7 +13,7 @@ module adds, each continued by its limit 1 at ``v = 0``:
 
 sympy would fold ``(tanh(v)/v)·v`` back into ``tanh(v)``; these are opaque functions, so it
 cannot. They evaluate in numpy through ``lambdify`` (``_imp_``), have interval enclosures
-(`tstoolbox.symbolic.interval`) and C printers (`tstoolbox.codegen.premises_c`).
+(`tstoolbox.model.interval`) and C printers (`tstoolbox.codegen.premises_c`).
 
 Examples
 --------
