@@ -24,6 +24,8 @@ from .._exports import deprecated_names as _deprecated_names
 from .._exports import public_names as _public_names
 from .backends import Backend
 from .blocks.relaxations import (
+    Fang,
+    KimLee,
     LiuZhang,
     NoRelaxation,
     Polya,

@@ -66,7 +66,7 @@ from ..engine.program import Aff, LMIProgram, ScaleLaw, bmat
 from ..engine.relaxation import Combination, Implied, Relaxation, never_implied
 
 __all__ = [
-    "RELAXATIONS", "Combination", "LiuZhang", "NoRelaxation", "Polya", "Relaxation",
+    "RELAXATIONS", "Combination", "Fang", "KimLee", "LiuZhang", "NoRelaxation", "Polya", "Relaxation",
     "TanakaIkedaWang", "TanakaWang", "Tuan", "diagonal", "get_relaxation",
     "register_relaxation"
 ]
@@ -487,6 +487,214 @@ class LiuZhang(Relaxation):
         prog.add(f"{tag} LZ 𝕏", big, "strict", "𝕏 = [X_ij] ≺ 0 (X_ji = X_ijᵀ)")
 
 
+class KimLee(Relaxation):
+    """Kim–Lee slack-matrix relaxation: symmetric ``X_ij = X_ji`` collected in one block LMI.
+
+    Conditions (Kim & Lee, "New approaches to relaxed quadratic stability condition of fuzzy
+    control systems", IEEE Trans. Fuzzy Syst. 8(5):523-534, 2000, in the ``Υ_ij`` form of
+    this module): symmetric slack matrices ``X_ii`` and ``X_ij = X_ji`` (``i < j``), all of
+    the ``Υ`` blocks' size ``s``, with
+
+        Υ_ii ≺ X_ii,        Υ_ij + Υ_ji ⪯ 2 X_ij  (i < j),        𝕏 = [X_ij] ≺ 0   (r s × r s).
+
+    Why sufficient: for ``ζ ≠ 0`` and memberships ``h`` (``h_i ≥ 0``, ``Σ h_i = 1``),
+
+        ζᵀ(Σ_ij h_i h_j Υ_ij)ζ = Σ_i h_i² ζᵀΥ_iiζ + Σ_{i<j} h_i h_j ζᵀ(Υ_ij + Υ_ji)ζ
+                               < Σ_i h_i² ζᵀX_iiζ + 2 Σ_{i<j} h_i h_j ζᵀX_ijζ
+                               = (h ⊗ ζ)ᵀ 𝕏 (h ⊗ ζ) < 0,
+
+    the first inequality strict because ``Σ h_i² > 0``. Place in the hierarchy (each claim is
+    a substitution, so an inclusion of feasible sets at every plant):
+
+    * Kim–Lee ⊇ Tanaka–Wang: ``X_ii = Υ_ii / 2``, ``X_ij = 0`` solves it from a Tanaka–Wang
+      solution (``Υ_ii ≺ Υ_ii/2`` as ``Υ_ii ≺ 0``; ``𝕏`` is block-diagonal ``≺ 0``).
+    * Kim–Lee ⊆ Liu–Zhang: it *is* Liu–Zhang with the off-diagonal slack restricted to
+      symmetric blocks (``X_ij + X_ijᵀ = 2 X_ij``). Liu & Zhang (2003) drop that restriction.
+    * No inclusion with Tuan or Pólya is claimed (Liu–Zhang itself contains neither in
+      general, see [LiuZhang][tstoolbox.lmi.LiuZhang]).
+
+    All LMIs are strict (the paper's non-strict pair conditions with a strict ``𝕏 ≺ 0`` are
+    implied up to the margin). The slack blocks transform like the ``Υ`` blocks under the
+    state scaling (``X_ij = D X̃_ij Dᵀ`` for ``Υ = D Υ̃ Dᵀ``), so they are declared with the
+    builder's ``scale`` law exactly as Liu–Zhang's; every front end that accepts Liu–Zhang
+    (PDC and its regions, ``verify_pdc``, H∞, observers, domain, decay, fuzzy Lyapunov …)
+    accepts this one through the same [Relaxation.add_lmis][tstoolbox.lmi.Relaxation.add_lmis].
+    Pairs are never dropped as implied (the slack must still be bounded).
+
+    Examples
+    --------
+    >>> [c.label for c in KimLee().combinations(2)]
+    ['(0,0)', '(1,1)', '(0,1)+(1,0)']
+    """
+
+    name = "kim-lee"
+    reference = "Kim & Lee, IEEE Trans. Fuzzy Syst. 8(5):523-534, 2000"
+    description = ("Kim–Lee conditions Υ_ii ≺ X_ii, Υ_ij + Υ_ji ⪯ 2X_ij (i < j) and [X_ij] ≺ 0 "
+                   "with symmetric slack matrices X_ij = X_ji")
+    dedup = False
+    prefix = "KL"
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        out = [Combination(c.label, c.weights, owner=self) for c in diagonal(r)]
+        for i, j in itertools.combinations(range(r), 2):
+            out.append(Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)),
+                                   owner=self))
+        return out
+
+    def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
+                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
+        if not terms:
+            return
+        s = terms[0][1].shape[0]
+        r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
+        Xs: dict[tuple[int, int], Any] = {}
+        for i, j in itertools.combinations_with_replacement(range(r), 2):
+            Xs[i, j] = prog.symmetric(f"{self.prefix}[{tag}] X{i},{j}", s, scale=scale)
+            Xs[j, i] = Xs[i, j]
+        seen = set()
+        for combo, F in terms:
+            ij = sorted({(i, j) for i, j, _ in combo.weights})
+            i, j = ij[0]
+            if len(ij) == 1 and i == j:
+                prog.add(f"{tag} KL {combo.label}", F - Xs[i, i], "strict",
+                         f"Υ_{i},{i} − X_{i},{i} ≺ 0{formula}")
+            elif len(ij) == 2 and ij == [(i, j), (j, i)]:
+                prog.add(f"{tag} KL {combo.label}", F - 2.0 * Xs[i, j], "strict",
+                         f"Υ_{i},{j} + Υ_{j},{i} − 2X_{i},{j} ≺ 0{formula}")
+            else:  # pragma: no cover - combinations() never produces this
+                raise ValueError(f"KimLee cannot use combination {combo.label}")
+            seen.add((i, j))
+        if len(seen) != r * (r + 1) // 2:
+            raise ValueError("KimLee.add_lmis needs every (i, i) and (i, j), i < j, combination")
+        big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])
+        prog.add(f"{tag} KL 𝕏", big, "strict", "𝕏 = [X_ij] ≺ 0 (X_ij = X_ji symmetric)")
+
+
+def _triples(r: int) -> list[tuple[int, int, int]]:
+    """The multisets ``{i, j, k}`` of ``0 … r−1`` as sorted triples (``C(r+2, 3)`` of them)."""
+    return list(itertools.combinations_with_replacement(range(r), 3))
+
+
+def _orderings(alpha: tuple[int, int, int]) -> list[tuple[int, int, int]]:
+    """The distinct ordered triples ``(i, j, k)`` whose multiset is ``alpha``."""
+    return sorted(set(itertools.permutations(alpha)))
+
+
+class Fang(Relaxation):
+    """Fang et al.'s triple-sum relaxation: ``Σ h_i h_j h_k`` with slack ``X^(k)_ij`` per ``k``.
+
+    After Fang, Liu, Kau, Hong & Lee, "A new LMI-based approach to relaxed quadratic
+    stabilization of T–S fuzzy control systems", IEEE Trans. Fuzzy Syst. 14(3):386-397, 2006,
+    Theorem 5, in the ``Υ_ij`` form of this module (derived here, not transcribed).
+
+    **The sums.** Because ``Σ_k h_k = 1``,
+
+        Σ_ij h_i h_j Υ_ij = Σ_ijk h_i h_j h_k Υ_ij = Σ_α h^α Γ_α,   Γ_α = Σ_{(i,j,k) ∈ π(α)} Υ_ij,
+
+    where ``α`` runs over the multisets ``{i, j, k}`` (``C(r+2, 3)`` of them), ``π(α)`` over
+    their distinct orderings and ``h^α = h_i h_j h_k ≥ 0``.
+
+    **The slack.** For every ``k`` a block matrix ``𝕏_k = [X^(k)_ij]_{i,j}`` (``X^(k)_ji =
+    X^(k)_ijᵀ``, ``X^(k)_ii`` symmetric, blocks of the ``Υ`` size). The conditions are
+
+        Γ_α − Σ_{(i,j,k) ∈ π(α)} X^(k)_ij ≺ 0   (every multiset α),     𝕏_k ≺ 0   (every k).
+
+    (The sum of the slack over ``π(α)`` is symmetric: an ordering ``(i, j, k)`` with ``i ≠ j``
+    comes with ``(j, i, k)``.)
+
+    **Why sufficient.** For ``ζ ≠ 0``, with ``Σ_α h^α |π(α)| = (Σ h)³ = 1`` some ``h^α > 0``:
+
+        ζᵀ(Σ_ij h_i h_j Υ_ij)ζ = Σ_α h^α ζᵀΓ_αζ < Σ_α h^α Σ_{π(α)} ζᵀX^(k)_ijζ
+                               = Σ_k h_k (h ⊗ ζ)ᵀ 𝕏_k (h ⊗ ζ) ≤ 0.
+
+    **Place in the hierarchy** (substitutions, hence inclusions at every plant):
+
+    * Fang ⊇ Liu–Zhang: ``X^(k)_ij = X_ij`` for every ``k``; then ``𝕏_k = 𝕏 ≺ 0`` and each
+      multiset condition is a sum of Liu–Zhang conditions — ``{i,i,i}``: ``Υ_ii − X_ii``;
+      ``{i,i,j}``: ``(Υ_ii − X_ii) + (Υ_ij + Υ_ji − X_ij − X_ijᵀ)``; ``{i,j,l}`` distinct: the
+      three pair conditions. Hence also Fang ⊇ Kim–Lee ⊇ Tanaka–Wang.
+    * Fang ⊇ Pólya(1): ``Γ_α`` is exactly the Pólya coefficient of degree 1; take
+      ``X^(k)_ij = −ε δ_ij I`` (``𝕏_k = −εI ≺ 0``) with ``ε`` small.
+    * Fang vs Tuan: no inclusion is claimed (as for Liu–Zhang).
+
+    It declares ``r · r(r+1)/2`` slack blocks and ``C(r+2, 3)`` LMIs of the ``Υ`` size plus
+    ``r`` of size ``r s``. All strict. The slack transforms like the ``Υ`` blocks under the
+    state scaling and is declared with the builder's ``scale`` law (as Liu–Zhang's), so every
+    front end that takes Liu–Zhang takes this one. Nothing is dropped as implied.
+
+    Examples
+    --------
+    >>> c = Fang().combinations(2)
+    >>> [x.label for x in c]
+    ['{0,0,0}', '{0,0,1}', '{0,1,1}', '{1,1,1}']
+    >>> c[1].weights   # Γ_{0,0,1} = Υ_00 + Υ_01 + Υ_10
+    ((0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0))
+    """
+
+    name = "fang"
+    reference = ("Fang, Liu, Kau, Hong & Lee, IEEE Trans. Fuzzy Syst. 14(3):386-397, 2006, "
+                 "Theorem 5")
+    description = ("Fang et al. triple-sum conditions: Σ_{π(α)} (Υ_ij − X^(k)_ij) ≺ 0 for every "
+                   "multiset α = {i,j,k} and [X^(k)_ij]_ij ≺ 0 for every k")
+    dedup = False
+    prefix = "FANG"
+
+    def __init__(self) -> None:
+        #: combination label → multiset ``(i, j, k)`` (set by `combinations`)
+        self.alphas: dict[str, tuple[int, int, int]] = {}
+        #: number of rules the combinations were built for
+        self.resolved: int | None = None
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        owner = Fang()
+        owner.resolved = r
+        out = []
+        for alpha in _triples(r):
+            counts: dict[tuple[int, int], float] = {}
+            for i, j, _k in _orderings(alpha):
+                counts[i, j] = counts.get((i, j), 0.0) + 1.0
+            label = "{" + ",".join(str(v) for v in alpha) + "}"
+            owner.alphas[label] = alpha
+            out.append(Combination(label, tuple((i, j, w) for (i, j), w in sorted(counts.items())),
+                                   owner=owner))
+        return out
+
+    def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
+                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
+        if not terms:
+            return
+        owner = terms[0][0].owner
+        if not isinstance(owner, Fang) or owner.resolved is None:
+            raise ValueError("Fang.add_lmis needs the combinations of its combinations(r)")
+        r = owner.resolved
+        s = terms[0][1].shape[0]
+        X: dict[tuple[int, int, int], Any] = {}
+        for k in range(r):
+            for i, j in itertools.combinations_with_replacement(range(r), 2):
+                name = f"{self.prefix}[{tag}] X{i},{j}|{k}"
+                if i == j:
+                    X[i, i, k] = prog.symmetric(name, s, scale=scale)
+                else:
+                    X[i, j, k] = prog.full(name, s, s, scale=scale)
+                    X[j, i, k] = X[i, j, k].T
+        seen = set()
+        for combo, F in terms:
+            alpha = owner.alphas.get(combo.label)
+            if alpha is None:  # pragma: no cover - combinations() never produces this
+                raise ValueError(f"Fang cannot use combination {combo.label}")
+            G = F
+            for i, j, k in _orderings(alpha):
+                G = G - X[i, j, k]
+            prog.add(f"{tag} FANG {combo.label}", G, "strict",
+                     f"Γ_{combo.label} − Σ_π X^(k)_ij ≺ 0 (Γ = {combo.formula[:-4]}){formula}")
+            seen.add(alpha)
+        if len(seen) != len(_triples(r)):
+            raise ValueError("Fang.add_lmis needs the combination of every multiset {i,j,k}")
+        for k in range(r):
+            big = bmat([[X[i, j, k] for j in range(r)] for i in range(r)])
+            prog.add(f"{tag} FANG 𝕏{k}", big, "strict", f"𝕏_{k} = [X^({k})_ij] ≺ 0")
+
+
 #: The relaxations known by name (`register_relaxation` adds one).
 RELAXATIONS: dict[str, type[Relaxation]] = {
     "none": NoRelaxation,
@@ -495,6 +703,8 @@ RELAXATIONS: dict[str, type[Relaxation]] = {
     "tuan": Tuan,
     "polya": Polya,
     "liu-zhang": LiuZhang,
+    "kim-lee": KimLee,
+    "fang": Fang,
 }
 _NAMES = RELAXATIONS
 
