@@ -37,7 +37,7 @@ import numpy as np
 matplotlib.use("Agg")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import tstoolbox as ts  # noqa: E402
+import tstoolbox as ts
 
 __all__ = ["GRID", "METHODS", "PUBLISHED", "checked_pdc", "fang_example1", "main",
            "sampled_decrease"]
