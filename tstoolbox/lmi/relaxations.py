@@ -10,6 +10,8 @@ import warnings
 from .blocks.relaxations import (
     RELAXATIONS,
     Combination,
+    Fang,
+    KimLee,
     LiuZhang,
     NoRelaxation,
     Polya,
@@ -23,7 +25,7 @@ from .blocks.relaxations import (
 )
 
 __all__ = [
-    "RELAXATIONS", "Combination", "LiuZhang", "NoRelaxation", "Polya", "Relaxation",
+    "RELAXATIONS", "Combination", "Fang", "KimLee", "LiuZhang", "NoRelaxation", "Polya", "Relaxation",
     "TanakaIkedaWang", "TanakaWang", "Tuan", "diagonal", "get_relaxation",
     "register_relaxation"
 ]
