@@ -39,6 +39,13 @@ closed-loop matrix for fixed ``X``, the region LMI of the blended closed loop eq
   ``ζᵀ(ΣΣ h_i h_j Υ_ij)ζ = Σ_i h_i² ζᵀΥ_iiζ + Σ_{i<j} h_i h_j ζᵀ(Υ_ij + Υ_ji)ζ
   < (h ⊗ ζ)ᵀ 𝕏 (h ⊗ ζ) < 0``. Not a weighted combination of the Υ_ij: it declares its own
   variables and LMIs through [Relaxation.add_lmis][tstoolbox.lmi.Relaxation.add_lmis].
+* ``"kim-lee"`` — Liu–Zhang with symmetric slack ``X_ij = X_ji`` (Kim & Lee, IEEE TFS 8(5),
+  2000): ``Υ_ii ≺ X_ii``, ``Υ_ij + Υ_ji ⪯ 2X_ij``, ``[X_ij] ≺ 0``. Tanaka–Wang ⊆ Kim–Lee ⊆
+  Liu–Zhang (see [KimLee][tstoolbox.lmi.blocks.relaxations.KimLee]).
+* ``"fang"`` — the triple sum of Fang, Liu, Kau, Hong & Lee (IEEE TFS 14(3), 2006, Thm 5):
+  ``Σ_ij h_i h_j Υ_ij = Σ_ijk h_i h_j h_k Υ_ij`` with one slack block matrix ``[X^(k)_ij] ≺ 0``
+  per ``k``; Liu–Zhang ⊆ Fang and Pólya(1) ⊆ Fang (see
+  [Fang][tstoolbox.lmi.blocks.relaxations.Fang]).
 
 **Reductions (never solve what is implied).** ``Υ_ij + Υ_ji = Υ_ii + Υ_jj`` whenever
 ``(B_i − B_j)(K_i − K_j) = 0`` *exactly* — always when ``B_i = B_j`` — so such pairs are
