@@ -53,6 +53,8 @@ SAMPLES: dict[str, tuple[tuple, dict]] = {
                               []), {}),
     "fuzzy_lyapunov_synthesis": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B), 1.0),
                                  {}),
+    "guaranteed_cost_synthesis": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B),
+                                   np.eye(2), np.eye(1)), {}),
     "diagnose": ((tstoolbox.TSModel(A, B, premises=[tstoolbox.Premise("z", (0.0, 1.0))],
                                     dt=0.1),), {}),
 }

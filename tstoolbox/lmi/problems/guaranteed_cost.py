@@ -67,7 +67,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import scipy.linalg
@@ -82,6 +82,7 @@ from ..blocks.lemmas import bounded_real_lmi
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.bisect import BisectionResult
 from ..engine.certificate import Certificate, CertificateFields
+from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
@@ -222,7 +223,9 @@ class GuaranteedCostDesign(CertificateFields):
     where: str
     total_time: float
 
-    def summary(self) -> str:
+    _repr_fields: ClassVar[tuple[str, ...]] = ("status", "cost_bound", "conditions")
+
+    def _summary_lines(self) -> list[str]:
         """Verdict, λ with its bracket and where it holds."""
         lines = [f"guaranteed_cost_synthesis: {self.status.upper()}, J ≤ λ = "
                  f"{self.cost_bound:.6g} ({self.conditions} conditions"
@@ -230,11 +233,7 @@ class GuaranteedCostDesign(CertificateFields):
         if self.bracket is not None:
             lines.append(self.bracket.describe("λ"))
         lines += [self.where, self.certificate.summary()]
-        return "\n".join(lines)
-
-    def __repr__(self) -> str:
-        return (f"GuaranteedCostDesign(status={self.status!r}, cost_bound={self.cost_bound:.6g}, "
-                f"conditions={self.conditions!r})")
+        return lines
 
 
 def _weights(model: TSModel, Q: Any, R: Any, x0: Any) -> tuple[np.ndarray, ...]:
@@ -289,6 +288,7 @@ def _lqr_lower(model: TSModel, Q: np.ndarray, R: np.ndarray, Z0: np.ndarray) -> 
     return best * (1 - 1e-6), "the frozen vertices' optimal LQR cost (Riccati equations)"
 
 
+@front_end
 def guaranteed_cost_synthesis(
     model: TSModel,
     Q: Any,
