@@ -831,10 +831,11 @@ def test_liu_zhang_lmis_are_the_slack_conditions():
 
 def test_hinf_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
     """Steps whose certificate says "infeasible" without a passed Farkas check must leave
-    the lower end of the γ bracket unproved."""
-    import tstoolbox.lmi.problems.hinf as hinf_mod
+    the lower end of the γ bracket unproved (every step goes through the one solve of
+    ``tstoolbox.lmi.engine.optimize``; mutant ``optimize-bare-status``)."""
+    import tstoolbox.lmi.engine.optimize as opt_mod
 
-    real = hinf_mod.solve_problem
+    real = opt_mod.solve_problem
 
     def fake(problem, opts, t_start=None):
         sol = real(problem, opts, t_start=t_start)
@@ -843,7 +844,7 @@ def test_hinf_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
             sol = dataclasses.replace(sol, certificate=cert)
         return sol
 
-    monkeypatch.setattr(hinf_mod, "solve_problem", fake)
+    monkeypatch.setattr(opt_mod, "solve_problem", fake)
     m = TSModel.from_vertices([[[-1.0]]], [[[1.0]]])
     res = hinf_analysis(m, [[[0.0]]], Bw=[[1.0]], Cz=[[1.0]],
                         gamma_rtol=1e-2)
@@ -851,6 +852,8 @@ def test_hinf_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
     assert any(s.value < 1.2 for s in res.bracket.steps)
     assert res.gamma_lower > 1.0  # the lower end moved on the claims …
     assert not res.lower_proved and res.bracket.inaccurate_steps > 0  # … but is not proved
+    assert res.bracket.proved_bound <= 1.0 + 1e-9  # the proof stays at the frozen norm
+    assert not res.bracket.converged
 
 
 def test_solved_program_maps_the_values_into_the_solve_coordinates():
@@ -899,26 +902,29 @@ def test_strict_duals_alone_make_a_certificate():
 
 def test_decay_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
     """max_decay_rate with given gains: a bare "infeasible" (no passed Farkas check) may move
-    the upper end of the bracket, never prove it."""
-    import tstoolbox.lmi.problems.decay as decay_mod
+    the upper end of the bracket, never prove it (mutant ``optimize-bare-status``)."""
+    import tstoolbox.lmi.engine.optimize as opt_mod
     from tstoolbox import max_decay_rate
 
-    real = decay_mod.verify_pdc
+    real = opt_mod.solve_problem
 
-    def fake(model, K, region, **kw):
-        cert = real(model, K, region, **kw)
-        if region.alpha > 0.5:  # HalfPlane(α): a bare claim, here even false (α* = 1)
-            cert = dataclasses.replace(cert, status="infeasible", dual=None)
-        return cert
+    def fake(problem, opts, t_start=None):
+        sol = real(problem, opts, t_start=t_start)
+        if problem.region.alpha > 0.5:  # HalfPlane(α): a bare claim, here even false (α* = 1)
+            cert = dataclasses.replace(sol.certificate, status="infeasible", dual=None)
+            sol = dataclasses.replace(sol, certificate=cert)
+        return sol
 
     m = TSModel.from_vertices([[[-1.0]], [[-2.0]]], [[[1.0]], [[1.0]]])
     K = np.zeros((2, 1, 1))
     honest = max_decay_rate(m, K=K, rtol=1e-2)
     assert honest.other_proved and honest.decay_rate == pytest.approx(1.0, rel=2e-2)
-    monkeypatch.setattr(decay_mod, "verify_pdc", fake)
+    monkeypatch.setattr(opt_mod, "solve_problem", fake)
     # no tightening (it would jump to the exact rate of the first matrices): plain bisection
-    monkeypatch.setattr(decay_mod, "_recheck_region", lambda *a, **k: ((), False))
+    monkeypatch.setattr(opt_mod, "_tightened", lambda *a, **k: None)
     res = max_decay_rate(m, K=K, rtol=1e-2)
     assert any(s.status == "inaccurate" for s in res.bracket.steps)
     assert res.decay_rate <= 0.5 + 1e-9
     assert not res.other_proved
+    assert res.bracket.proved_bound >= 1.0 - 1e-9  # nothing below the frozen bound is proved
+    assert not res.bracket.converged

@@ -7,6 +7,7 @@ of the suite does not notice; the mutants are named in each docstring.
 from __future__ import annotations
 
 import dataclasses
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -33,15 +34,15 @@ A_OBS = [[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]]
 def test_domain_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
     """domain_synthesis maximises the scale s: a bare "infeasible" (no passed Farkas check)
     may move the upper end of the s bracket, never prove it (mutant
-    ``domain-bisection-bare-status``)."""
-    import tstoolbox.lmi.problems.domain as domain_mod
+    ``optimize-bare-status``)."""
+    import tstoolbox.lmi.engine.optimize as opt_mod
 
     m = TSModel.from_vertices(A_OBS, [[[0.0], [1.0]], [[0.0], [1.5]]],
                               validity=[(-1.0, 1.0), (-2.0, 2.0)])
     honest = domain_synthesis(m, rtol=1e-2, max_solves=12)
     assert honest.status == "feasible"
     cut = 0.5 * honest.scale
-    real = domain_mod.solve_problem
+    real = opt_mod.solve_problem
 
     def fake(problem, opts, t_start=None):
         sol = real(problem, opts, t_start=t_start)
@@ -50,12 +51,14 @@ def test_domain_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
             sol = dataclasses.replace(sol, certificate=cert)
         return sol
 
-    monkeypatch.setattr(domain_mod, "solve_problem", fake)
-    monkeypatch.setattr(domain_mod, "recheck", lambda *a, **k: None)  # no tightening jump
+    monkeypatch.setattr(opt_mod, "solve_problem", fake)
+    monkeypatch.setattr(opt_mod, "_tightened", lambda *a, **k: None)  # no tightening jump
     res = domain_synthesis(m, rtol=1e-2, max_solves=12)
     assert any(s.status == "inaccurate" for s in res.bracket.steps)
     assert res.scale <= cut * (1 + 1e-9)
     assert not res.bracket.other_proved
+    assert res.bracket.proved_bound >= honest.scale * (1 - 1e-9)  # nothing proved below it
+    assert not res.bracket.converged
 
 
 # ----------------------------------------------------------------------------- user bounds
@@ -68,7 +71,7 @@ def test_hinf_user_m_bound_is_checked_and_named():
     res = hinf_synthesis(m, Bw=[[1.0]], Cz=[[1.0]], gamma=10.0, m_bound=1e-6)
     c = res.certificate
     bounds = {x.name: x for x in c.lmis if x.name.startswith("M bound")}
-    assert set(bounds) == {"M bound M1", "M bound M2"}
+    assert set(bounds) == {"M bound M0", "M bound M1"}
     assert all(x.kind == "nonstrict" and x.satisfied for x in bounds.values())
     assert c.status == "feasible", c.summary()
     d = hinf_synthesis(m, Bw=[[1.0]], Cz=[[1.0]], gamma=10.0)
@@ -192,3 +195,96 @@ def test_domain_refuses_a_certificate_of_an_unknown_problem():
     other = dataclasses.replace(cert, problem="my_lmi_problem")
     with pytest.raises(InvalidInputError, match="not known to be a Lyapunov matrix"):
         domain_of_attraction(other, model=m)
+
+
+# ----------------------------------------------------------------------------- bisections
+def test_lqr_radius_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
+    """lqr_then_verify's min_radius runs through the one solve of
+    ``tstoolbox.lmi.engine.optimize``: a bare "infeasible" (no passed Farkas check) below the
+    certified radius may move the lower end, and the result then says it is not proved
+    (mutant ``optimize-bare-status``)."""
+    import tstoolbox.lmi.engine.optimize as opt_mod
+    from tstoolbox import lqr_then_verify
+
+    m = TSModel.from_vertices([[[1.0, 0.1], [0.0, 0.9]], [[1.1, 0.1], [0.0, 0.8]]],
+                              [[[0.0], [1.0]], [[0.0], [1.0]]], dt=0.1)
+    honest = lqr_then_verify(m, np.eye(2), np.eye(1), radius_tol=1e-4)
+    assert "not proved" not in honest.bracket_note
+    cut = honest.min_radius + 0.01  # below it the claim is false (ρ* ≈ 0.905) and bare
+    real = opt_mod.solve_problem
+    calls = []
+
+    def fake(problem, opts, t_start=None):
+        sol = real(problem, opts, t_start=t_start)
+        if problem.region.radius < cut:  # a bare claim (no duals)
+            calls.append(problem.region.radius)
+            cert = dataclasses.replace(sol.certificate, status="infeasible", dual=None)
+            sol = dataclasses.replace(sol, certificate=cert)
+        return sol
+
+    monkeypatch.setattr(opt_mod, "solve_problem", fake)
+    monkeypatch.setattr(opt_mod, "_tightened", lambda *a, **k: None)  # plain bisection
+    res = lqr_then_verify(m, np.eye(2), np.eye(1), radius_tol=1e-4)
+    assert calls
+    assert res.min_radius_lower > honest.min_radius  # moved on the claims …
+    assert "not proved" in res.bracket_note  # … and said so
+
+
+def _steps(fn, **kw):
+    from tstoolbox.lmi.engine.bisect import bisect_certified
+
+    return bisect_certified(fn, **kw)
+
+
+def test_inaccurate_step_never_moves_the_proved_end():
+    """Minimizing with feasibility for v ≥ 2 and "inaccurate" below: the working end moves
+    to ~2, the proved end stays at the necessary bound 0 (mutant
+    ``bisect-inaccurate-moves-proved-end``); mirrored when maximizing."""
+    r = _steps(lambda v: ("feasible" if v >= 2.0 else "inaccurate", None), lower=0.0,
+               upper=10.0, sense="min", rtol=1e-3)
+    assert r.value == pytest.approx(2.0, rel=2e-3) and r.lower > 1.9
+    assert r.proved_bound == 0.0 and not r.other_proved and not r.converged
+    r = _steps(lambda v: ("feasible" if v <= -2.0 else "inaccurate", None), lower=-10.0,
+               upper=0.0, sense="max", rtol=1e-3)
+    assert r.value == pytest.approx(-2.0, rel=2e-3)
+    assert r.proved_bound == 0.0 and not r.other_proved and not r.converged
+
+
+def test_converged_needs_the_proved_end():
+    """A bracket closed on an end moved only by "inaccurate" steps is not converged; the same
+    bracket with checked "infeasible" steps is (mutant ``bisect-converged-unproved``)."""
+    for bad, conv in (("inaccurate", False), ("infeasible", True)):
+        r = _steps(lambda v, b=bad: ("feasible" if v >= 2.0 else b, None), lower=0.0,
+                   upper=10.0, sense="min", rtol=1e-3)
+        assert r.upper - r.lower <= 1e-3 * r.upper
+        assert r.converged is conv and r.other_proved is conv
+        assert r.proved_bound == (r.lower if conv else 0.0)
+
+
+def test_changed_problem_step_proves_only_its_about_value():
+    """A step that solved the problem at ``about`` (harder than the value asked) proves its
+    end at ``about`` only (mutant ``bisect-about-ignored``: it would prove it at ``v``)."""
+    r = _steps(lambda v: ("feasible", None) if v >= 2.0 else ("infeasible", None, 0.5),
+               lower=0.0, upper=10.0, sense="min", rtol=1e-3)
+    assert r.proved_bound == 0.5 and r.changed_steps > 0
+    assert not r.other_proved and not r.converged
+    assert any(st.about == 0.5 for st in r.steps)
+    r = _steps(lambda v: ("feasible", None) if v <= 2.0 else ("infeasible", None, None),
+               lower=-math.inf, upper=10.0, sense="max", rtol=1e-3)
+    assert r.proved_bound == 10.0 and not r.converged  # None: no member, proves nothing
+
+
+def test_tightening_certifies_a_value_just_on_the_easy_side_of_the_exact_one():
+    """After a feasible step the certified value is the exact γ of its matrices moved by a
+    small relative step to the easy side, re-checked (mutants ``optimize-nudge-removed``:
+    the exact value sits on the boundary and never passes the margin rule;
+    ``optimize-nudge-hard-side``: beyond what the matrices certify). ẋ = −x + w, z = x:
+    ‖G‖∞ = 1."""
+    from tstoolbox import hinf_analysis
+
+    m = TSModel.from_vertices([[[-1.0]]], [[[1.0]]])
+    res = hinf_analysis(m, [[[0.0]]], Bw=[[1.0]], Cz=[[1.0]], gamma_rtol=1e-3)
+    first = next(st for st in res.bracket.steps if st.status == "feasible")
+    assert first.certified < first.value  # tightened at the first feasible step
+    assert res.gamma == pytest.approx(1.0, rel=2e-3) and res.gamma >= 1.0
+    assert res.bracket.converged

@@ -6,10 +6,10 @@ verdict: the margin rule and the Farkas check (``tstoolbox/lmi/engine/certificat
 one exact implied-pair rule and the combinations (``blocks/combine.py``, ``blocks/relaxations.py``
 with Tanaka–Ikeda–Wang, ``blocks/conditions.py``, ``problems/hinf.py``), the default bounds as
 normalizations (``blocks/bounds.py``, ``problems/pdc.py``), the re-checks
-(``engine/pipeline.py``, ``engine/results.py``), the bracket proofs (``engine/bisect.py`` and
-the drivers of H∞, decay and domains: class ``bisection:*``, one group to refresh when the
-drivers are rewritten), the regions and the stability-region rule (``tstoolbox/model/regions.py``),
-``domain_of_attraction``'s rules (``problems/domain.py``) and the premise-bound check
+(``engine/pipeline.py``, ``engine/results.py``), the bracket proofs (class ``bisection:*``:
+``engine/optimize.py``, the one certified routine every bisection — H∞ γ, decay rate, domain
+size, LQR-then-verify's radius — runs through, on ``engine/bisect.py``), the regions and
+the stability-region rule (``tstoolbox/model/regions.py``), ``domain_of_attraction``'s rules (``problems/domain.py``) and the premise-bound check
 (``tstoolbox/model/validity.py``).
 
 Each mutant replaces one exact source snippet (it must occur exactly once in its file) and
@@ -95,6 +95,7 @@ OPTS = "tstoolbox/lmi/engine/options.py"
 PIPE = "tstoolbox/lmi/engine/pipeline.py"
 RES = "tstoolbox/lmi/engine/results.py"
 BIS = "tstoolbox/lmi/engine/bisect.py"
+OPT = "tstoolbox/lmi/engine/optimize.py"
 COMB = "tstoolbox/lmi/blocks/combine.py"
 BND = "tstoolbox/lmi/blocks/bounds.py"
 REL = "tstoolbox/lmi/blocks/relaxations.py"
@@ -106,6 +107,7 @@ PDC = "tstoolbox/lmi/problems/pdc.py"
 REG = "tstoolbox/model/regions.py"
 VAL = "tstoolbox/model/validity.py"
 G2 = "tests/test_verdict_guards_2.py"
+OBJ = "tests/test_objectives.py"
 
 _MARGIN = ("test_margin_rule_is_relative_and_signed",
            "test_nonstrict_lmi_must_hold_and_normalization_is_not_required",
@@ -364,23 +366,44 @@ MUTANTS: list[Mutant] = [
     _m("hinf-lower-above-frozen", HINF,
        "    lower = float(frozen.max()) * (1 - 1e-5)", "    lower = float(frozen.max()) * (1 + 1e-5)",
        "bisection:sign-flip", "test_hinf_lower_bracket_end_is_below_the_true_norm"),
-    _m("hinf-bisection-bare-status", HINF,
-       "        return bracket_status(sol.certificate), sol.certificate",
-       "        return sol.certificate.status, sol.certificate", "bisection:bare-infeasible",
-       "test_hinf_bisection_does_not_trust_a_bare_infeasible"),
-    _m("decay-bisection-bare-status", DECAY,
-       "            return bracket_status(cert), cert", "            return cert.status, cert",
-       "bisection:bare-infeasible", "test_decay_bisection_does_not_trust_a_bare_infeasible"),
-    _m("domain-bisection-bare-status", DOM,
-       "        return bracket_status(sol.certificate), sol.certificate",
-       "        return sol.certificate.status, sol.certificate", "bisection:bare-infeasible",
-       f"{G2}::test_domain_bisection_does_not_trust_a_bare_infeasible"),
     # ------------------------------------------------------------------ bisection drivers
-    # (class "bisection:*": engine/bisect.py and the drivers of hinf/decay/domain; to be
-    # refreshed when the certified optimize routine replaces them)
+    # (class "bisection:*": every bisection — H∞ γ, decay rate α / radius ρ, domain size s,
+    # LQR-then-verify's radius — runs through engine/optimize.py on engine/bisect.py)
+    _m("optimize-bare-status", OPT,
+       "        return bracket_status(sol.certificate), sol.certificate, about",
+       "        return sol.certificate.status, sol.certificate, about", "bisection:bare-infeasible",
+       "test_hinf_bisection_does_not_trust_a_bare_infeasible",
+       "test_decay_bisection_does_not_trust_a_bare_infeasible",
+       f"{G2}::test_domain_bisection_does_not_trust_a_bare_infeasible",
+       f"{G2}::test_lqr_radius_bisection_does_not_trust_a_bare_infeasible"),
+    _m("optimize-about-ignored", OPT,
+       "        about = v if objective.about is None else objective.about(v)",
+       "        about = v", "bisection:logic",
+       f"{OBJ}::test_max_decay_rate_proves_nothing_that_k0_refutes",
+),
+    _m("optimize-nudge-removed", OPT,
+       "        c = exact + easy * eps * abs(exact) + easy * 1e-300",
+       "        c = exact", "bisection:constant",
+       f"{G2}::test_tightening_certifies_a_value_just_on_the_easy_side_of_the_exact_one"),
+    _m("optimize-nudge-hard-side", OPT,
+       "        c = exact + easy * eps * abs(exact) + easy * 1e-300",
+       "        c = exact - easy * eps * abs(exact) - easy * 1e-300", "bisection:sign-flip",
+       f"{G2}::test_tightening_certifies_a_value_just_on_the_easy_side_of_the_exact_one"),
     _m("bisect-inaccurate-proves", BIS,
-       "                else:\n                    proved = False",
-       "                else:\n                    pass", "bisection:bare-infeasible", *_BISECT),
+       "                proved = proved and ulo == uproved",
+       "                proved = proved", "bisection:bare-infeasible", *_BISECT),
+    _m("bisect-inaccurate-moves-proved-end", BIS,
+       "            if status == \"infeasible\" and about is not None:",
+       "            if about is not None:", "bisection:bare-infeasible", *_BISECT,
+       f"{G2}::test_inaccurate_step_never_moves_the_proved_end"),
+    _m("bisect-about-ignored", BIS,
+       "        about = out[2] if len(out) > 2 else v",
+       "        about = v", "bisection:logic", *_BISECT,
+       f"{G2}::test_changed_problem_step_proves_only_its_about_value"),
+    _m("bisect-converged-unproved", BIS,
+       "    converged = certified and _width_ok(uproved, uhi, rtol, atol)",
+       "    converged = certified and _width_ok(ulo, uhi, rtol, atol)", "bisection:logic",
+       *_BISECT, f"{G2}::test_converged_needs_the_proved_end"),
     _m("bisect-keeps-worse-certificate", BIS,
        "            if best < uhi or not certified:", "            if best > uhi or not certified:",
        "bisection:comparison", *_BISECT),
@@ -817,7 +840,7 @@ def _select(args: argparse.Namespace) -> list[Mutant]:
     if args.module:
         sel = [m for m in sel if args.module in (m.module, m.file, Path(m.file).stem)]
     if args.cls:
-        sel = [m for m in sel if m.cls == args.cls]
+        sel = [m for m in sel if args.cls in (m.cls, m.cls.split(":")[0])]
     if args.id:
         sel = [m for m in sel if m.id in args.id]
     return sel
@@ -828,7 +851,8 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--list", action="store_true", help="list the catalogue and exit")
     p.add_argument("--module", help="only mutants of this module (e.g. regions, certificate)")
-    p.add_argument("--class", dest="cls", help="only mutants of this class (e.g. psd-fold)")
+    p.add_argument("--class", dest="cls", help="only mutants of this class (e.g. psd-fold), or of "
+                   "a group (e.g. bisection: every bisection:* class)")
     p.add_argument("--id", action="append", help="only this mutant (repeatable)")
     p.add_argument("--timeout", type=float, default=300.0, help="seconds per mutant")
     p.add_argument("--json", dest="json_out", help="write the outcomes to this JSON file")
