@@ -59,14 +59,23 @@ def test_catalogue_is_well_formed():
     for f in ("tstoolbox/lmi/engine/certificate.py", "tstoolbox/lmi/blocks/combine.py",
               "tstoolbox/lmi/engine/results.py", "tstoolbox/lmi/blocks/bounds.py",
               "tstoolbox/lmi/blocks/relaxations.py", "tstoolbox/lmi/engine/pipeline.py",
-              "tstoolbox/lmi/engine/bisect.py", "tstoolbox/lmi/problems/hinf.py",
+              "tstoolbox/lmi/engine/bisect.py", "tstoolbox/lmi/engine/optimize.py",
+              "tstoolbox/lmi/problems/hinf.py",
               "tstoolbox/lmi/problems/domain.py", "tstoolbox/model/validity.py",
               "tstoolbox/model/regions.py"):
         assert f in files, f
-    # the bisection drivers are one labelled group (refreshed when they are rewritten)
+    # the bisection drivers are one labelled group (refreshed when they are rewritten): the
+    # one certified routine every bisection runs through and the bisection under it
     for m in MUTANTS:
-        if m.file == "tstoolbox/lmi/engine/bisect.py" or "bisection" in m.id:
+        if m.file in ("tstoolbox/lmi/engine/bisect.py", "tstoolbox/lmi/engine/optimize.py") \
+                or "bisection" in m.id:
             assert m.cls.startswith("bisection:"), (m.id, m.cls)
+    # the rules of issue 27 item 7 each have a mutant (a step's `about` ignored, an inaccurate
+    # step moving the proved end, `converged` on an unproved end, the tightening nudge)
+    for mid in ("optimize-bare-status", "optimize-about-ignored", "optimize-nudge-removed",
+                "bisect-about-ignored", "bisect-inaccurate-moves-proved-end",
+                "bisect-converged-unproved", "hinf-lower-above-frozen"):
+        assert mid in ids and not next(m for m in MUTANTS if m.id == mid).equivalent, mid
     # no mutant of a deprecation shim: the code lives in engine/, blocks/, problems/
     for f in files:
         assert (ROOT / f).is_file(), f

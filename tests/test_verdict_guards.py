@@ -852,7 +852,9 @@ def test_hinf_bisection_does_not_trust_a_bare_infeasible(monkeypatch):
     assert any(s.value < 1.2 for s in res.bracket.steps)
     assert res.gamma_lower > 1.0  # the lower end moved on the claims …
     assert not res.lower_proved and res.bracket.inaccurate_steps > 0  # … but is not proved
-    assert res.bracket.proved_bound <= 1.0 + 1e-9  # the proof stays at the frozen norm
+    # the proof stays at the frozen norm ‖1/(s + 1)‖∞ = 1: no less (the frozen norms bound γ
+    # from below, mutant ``hinf-frozen-bound-dropped``), no more (the claims prove nothing)
+    assert 1.0 - 1e-4 <= res.bracket.proved_bound <= 1.0 + 1e-9
     assert not res.bracket.converged
 
 

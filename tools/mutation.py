@@ -9,8 +9,8 @@ normalizations (``blocks/bounds.py``, ``problems/pdc.py``), the re-checks
 (``engine/pipeline.py``, ``engine/results.py``), the bracket proofs (class ``bisection:*``:
 ``engine/optimize.py``, the one certified routine every bisection — H∞ γ, decay rate, domain
 size, LQR-then-verify's radius — runs through, on ``engine/bisect.py``), the regions and
-the stability-region rule (``tstoolbox/model/regions.py``), ``domain_of_attraction``'s rules (``problems/domain.py``) and the premise-bound check
-(``tstoolbox/model/validity.py``).
+the stability-region rule (``tstoolbox/model/regions.py``), ``domain_of_attraction``'s rules
+(``problems/domain.py``) and the premise-bound check (``tstoolbox/model/validity.py``).
 
 Each mutant replaces one exact source snippet (it must occur exactly once in its file) and
 names the tests that should notice. For every mutant the script
@@ -366,6 +366,9 @@ MUTANTS: list[Mutant] = [
     _m("hinf-lower-above-frozen", HINF,
        "    lower = float(frozen.max()) * (1 - 1e-5)", "    lower = float(frozen.max()) * (1 + 1e-5)",
        "bisection:sign-flip", "test_hinf_lower_bracket_end_is_below_the_true_norm"),
+    _m("hinf-frozen-bound-dropped", HINF,
+       "    lower = float(frozen.max()) * (1 - 1e-5)", "    lower = 0.0 * float(frozen.max())",
+       "bisection:constant", "test_hinf_bisection_does_not_trust_a_bare_infeasible"),
     # ------------------------------------------------------------------ bisection drivers
     # (class "bisection:*": every bisection — H∞ γ, decay rate α / radius ρ, domain size s,
     # LQR-then-verify's radius — runs through engine/optimize.py on engine/bisect.py)
