@@ -332,9 +332,6 @@ def bisect_certified(
                                    None if exact else (None if about is None else float(about))))
         return status
 
-    def width_ok() -> bool:
-        return _width_ok(ulo, uhi, rtol, atol)
-
     # 1. expansion until a certificate exists: u_k = u_0 + d (factor^k − 1), d = |u_0|
     #    (geometric for u_0 > 0, crossing zero and then geometric for u_0 < 0: scale-covariant)
     if not certified:
@@ -355,14 +352,25 @@ def bisect_certified(
             top = uhi
             run(top - d * factor**k)
             k += 1
+    # 3. bisection (only between two finite ends)
+    while (certified and math.isfinite(ulo) and len(steps) < max_solves
+           and not _width_ok(ulo, uhi, rtol, atol)):
+        run(_mid(ulo, uhi))
+    return _finish(s, sense, ulo, uhi, uproved, proved, certified, payload, steps, n_inacc,
+                   n_changed, note, reason_other, rtol, atol, max_solves)
+
+
+def _finish(s: float, sense: str, ulo: float, uhi: float, uproved: float, proved: bool,
+            certified: bool, payload: Any, steps: list[BisectionStep], n_inacc: int,
+            n_changed: int, note: str, reason_other: str, rtol: float, atol: float,
+            max_solves: int) -> BisectionResult:
+    """`bisect_certified`'s result from its final bracket (in ``u = s·v``), with the notes on
+    an unbounded search, an end closed without proof, or a bracket left open."""
     if certified and math.isinf(ulo):
         note = (note + f" Every value tried up to {s * uhi:.6g} was certified: no end of the "
                 "bracket beyond it was found (the scalar may be unbounded).").strip()
-    # 3. bisection (only between two finite ends)
-    while certified and math.isfinite(ulo) and len(steps) < max_solves and not width_ok():
-        run(_mid(ulo, uhi))
     converged = certified and _width_ok(uproved, uhi, rtol, atol)
-    if certified and width_ok() and not converged:
+    if certified and _width_ok(ulo, uhi, rtol, atol) and not converged:
         pb = s * uproved
         note = (note + f" The bracket closed only on an unproved end ({n_inacc} inaccurate, "
                 f"{n_changed} changed-problem solve(s)); the proof reaches "
