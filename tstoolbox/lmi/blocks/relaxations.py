@@ -425,7 +425,65 @@ class Polya(Relaxation):
         return f"Polya(degree={self.degree})"
 
 
-class LiuZhang(Relaxation):
+class _SlackPairs(Relaxation):
+    """The slack-matrix pattern shared by Liu–Zhang and Kim–Lee (not a relaxation by itself).
+
+    Both use the combinations ``(i,i)`` and ``(i,j)+(j,i)`` (``i < j``) and add
+    ``Υ_ii − X_ii ≺ 0``, one condition per pair and ``𝕏 = [X_ij] ≺ 0``; a subclass says how
+    the slack is declared (`_declare_slack`), what the pair condition is
+    (`_add_pair`), its LMI tag (``_short``), its name in errors (``_who``) and the formula
+    of ``𝕏`` (``_big_formula``).
+    """
+
+    dedup = False
+    _short = ""
+    _who = ""
+    _big_formula = ""
+
+    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
+        out = [Combination(c.label, c.weights, owner=self) for c in diagonal(r)]
+        for i, j in itertools.combinations(range(r), 2):
+            out.append(Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)),
+                                   owner=self))
+        return out
+
+    def _declare_slack(self, prog: LMIProgram, tag: str, r: int, s: int,
+                       scale: ScaleLaw) -> dict[tuple[int, int], Any]:
+        """Declare the slack blocks; ``X[i, j]`` for every ``i, j < r`` (``X[j, i] = X[i, j]ᵀ``)."""
+        raise NotImplementedError  # pragma: no cover - every subclass defines it
+
+    def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
+                  i: int, j: int, formula: str) -> None:
+        """Add the pair condition on ``F = Υ_ij + Υ_ji`` (``i < j``)."""
+        raise NotImplementedError  # pragma: no cover - every subclass defines it
+
+    def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
+                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
+        if not terms:
+            return
+        s = terms[0][1].shape[0]
+        r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
+        Xs = self._declare_slack(prog, tag, r, s, scale)
+        seen = set()
+        for combo, F in terms:
+            ij = sorted({(i, j) for i, j, _ in combo.weights})
+            i, j = ij[0]
+            if len(ij) == 1 and i == j:
+                prog.add(f"{tag} {self._short} {combo.label}", F - Xs[i, i], "strict",
+                         f"Υ_{i},{i} − X_{i},{i} ≺ 0{formula}")
+            elif len(ij) == 2 and ij == [(i, j), (j, i)]:
+                self._add_pair(prog, f"{tag} {self._short} {combo.label}", F, Xs, i, j, formula)
+            else:  # pragma: no cover - combinations() never produces this
+                raise ValueError(f"{self._who} cannot use combination {combo.label}")
+            seen.add((i, j))
+        if len(seen) != r * (r + 1) // 2:
+            raise ValueError(f"{self._who}.add_lmis needs every (i, i) and (i, j), i < j, "
+                             "combination")
+        big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])
+        prog.add(f"{tag} {self._short} 𝕏", big, "strict", self._big_formula)
+
+
+class LiuZhang(_SlackPairs):
     """Liu–Zhang slack-matrix relaxation: ``Υ_ii ≺ X_ii``, ``Υ_ij + Υ_ji ⪯ X_ij + X_ijᵀ``, ``𝕏 ≺ 0``.
 
     For ``r`` vertices and blocks of size ``s`` it declares ``X_ii`` (symmetric) and ``X_ij``,
@@ -456,45 +514,27 @@ class LiuZhang(Relaxation):
     dedup = False
     prefix = "LZ"
 
-    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
-        out = [Combination(c.label, c.weights, owner=self) for c in diagonal(r)]
-        for i, j in itertools.combinations(range(r), 2):
-            out.append(Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)),
-                                   owner=self))
-        return out
+    _short = "LZ"
+    _who = "LiuZhang"
+    _big_formula = "𝕏 = [X_ij] ≺ 0 (X_ji = X_ijᵀ)"
 
-    def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
-                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
-        if not terms:
-            return
-        s = terms[0][1].shape[0]
-        r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
+    def _declare_slack(self, prog: LMIProgram, tag: str, r: int, s: int,
+                       scale: ScaleLaw) -> dict[tuple[int, int], Any]:
         Xs: dict[tuple[int, int], Any] = {}
         for i in range(r):
             Xs[i, i] = prog.symmetric(f"{self.prefix}[{tag}] X{i},{i}", s, scale=scale)
         for i, j in itertools.combinations(range(r), 2):
             Xs[i, j] = prog.full(f"{self.prefix}[{tag}] X{i},{j}", s, s, scale=scale)
             Xs[j, i] = Xs[i, j].T
-        seen = set()
-        for combo, F in terms:
-            ij = sorted({(i, j) for i, j, _ in combo.weights})
-            i, j = ij[0]
-            if len(ij) == 1 and i == j:
-                prog.add(f"{tag} LZ {combo.label}", F - Xs[i, i], "strict",
-                         f"Υ_{i},{i} − X_{i},{i} ≺ 0{formula}")
-            elif len(ij) == 2 and ij == [(i, j), (j, i)]:
-                prog.add(f"{tag} LZ {combo.label}", F - Xs[i, j] - Xs[j, i], "strict",
-                         f"Υ_{i},{j} + Υ_{j},{i} − X_{i},{j} − X_{i},{j}ᵀ ≺ 0{formula}")
-            else:  # pragma: no cover - combinations() never produces this
-                raise ValueError(f"LiuZhang cannot use combination {combo.label}")
-            seen.add((i, j))
-        if len(seen) != r * (r + 1) // 2:
-            raise ValueError("LiuZhang.add_lmis needs every (i, i) and (i, j), i < j, combination")
-        big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])
-        prog.add(f"{tag} LZ 𝕏", big, "strict", "𝕏 = [X_ij] ≺ 0 (X_ji = X_ijᵀ)")
+        return Xs
+
+    def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
+                  i: int, j: int, formula: str) -> None:
+        prog.add(name, F - Xs[i, j] - Xs[j, i], "strict",
+                 f"Υ_{i},{j} + Υ_{j},{i} − X_{i},{j} − X_{i},{j}ᵀ ≺ 0{formula}")
 
 
-class KimLee(Relaxation):
+class KimLee(_SlackPairs):
     """Kim–Lee slack-matrix relaxation: symmetric ``X_ij = X_ji`` collected in one block LMI.
 
     Conditions (Kim & Lee, "New approaches to relaxed quadratic stability condition of fuzzy
@@ -541,40 +581,22 @@ class KimLee(Relaxation):
     dedup = False
     prefix = "KL"
 
-    def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
-        out = [Combination(c.label, c.weights, owner=self) for c in diagonal(r)]
-        for i, j in itertools.combinations(range(r), 2):
-            out.append(Combination(f"({i},{j})+({j},{i})", ((i, j, 1.0), (j, i, 1.0)),
-                                   owner=self))
-        return out
+    _short = "KL"
+    _who = "KimLee"
+    _big_formula = "𝕏 = [X_ij] ≺ 0 (X_ij = X_ji symmetric)"
 
-    def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
-                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
-        if not terms:
-            return
-        s = terms[0][1].shape[0]
-        r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
+    def _declare_slack(self, prog: LMIProgram, tag: str, r: int, s: int,
+                       scale: ScaleLaw) -> dict[tuple[int, int], Any]:
         Xs: dict[tuple[int, int], Any] = {}
         for i, j in itertools.combinations_with_replacement(range(r), 2):
             Xs[i, j] = prog.symmetric(f"{self.prefix}[{tag}] X{i},{j}", s, scale=scale)
             Xs[j, i] = Xs[i, j]
-        seen = set()
-        for combo, F in terms:
-            ij = sorted({(i, j) for i, j, _ in combo.weights})
-            i, j = ij[0]
-            if len(ij) == 1 and i == j:
-                prog.add(f"{tag} KL {combo.label}", F - Xs[i, i], "strict",
-                         f"Υ_{i},{i} − X_{i},{i} ≺ 0{formula}")
-            elif len(ij) == 2 and ij == [(i, j), (j, i)]:
-                prog.add(f"{tag} KL {combo.label}", F - 2.0 * Xs[i, j], "strict",
-                         f"Υ_{i},{j} + Υ_{j},{i} − 2X_{i},{j} ≺ 0{formula}")
-            else:  # pragma: no cover - combinations() never produces this
-                raise ValueError(f"KimLee cannot use combination {combo.label}")
-            seen.add((i, j))
-        if len(seen) != r * (r + 1) // 2:
-            raise ValueError("KimLee.add_lmis needs every (i, i) and (i, j), i < j, combination")
-        big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])
-        prog.add(f"{tag} KL 𝕏", big, "strict", "𝕏 = [X_ij] ≺ 0 (X_ij = X_ji symmetric)")
+        return Xs
+
+    def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
+                  i: int, j: int, formula: str) -> None:
+        prog.add(name, F - 2.0 * Xs[i, j], "strict",
+                 f"Υ_{i},{j} + Υ_{j},{i} − 2X_{i},{j} ≺ 0{formula}")
 
 
 def _triples(r: int) -> list[tuple[int, int, int]]:
