@@ -59,6 +59,14 @@ class MembershipLaw:
         return np.swapaxes(np.linalg.solve(np.swapaxes(Dh, -1, -2), np.swapaxes(Nh, -1, -2)),
                            -1, -2)
 
+    def _gain_terms(self) -> list[tuple[str, np.ndarray, np.ndarray | None]]:
+        """The vertex gains ``K_k = N_k D_k⁻¹`` for the fragility hooks (none if infeasible)."""
+        N, D, _ = self._matrices()
+        if N is None or D is None:
+            return []
+        return [("K", np.stack([np.linalg.solve(Dk.T, Nk.T).T for Nk, Dk in zip(N, D,
+                                                                           strict=True)]), None)]
+
     def control(self, x: Any, h: Any) -> np.ndarray:
         """The law ``u = K(h) x`` (x (n,) with h (r,), or x (N, n) with h (N, r))."""
         K = self.gain(h)

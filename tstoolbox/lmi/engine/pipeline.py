@@ -114,6 +114,16 @@ class Solution:
         """``certificate.status``."""
         return self.certificate.status
 
+    def feasible_outputs(self, names: tuple[str, ...]) -> dict[str, np.ndarray | None]:
+        """The outputs ``names`` as read-only array copies; every one None unless feasible."""
+        out: dict[str, np.ndarray | None] = dict.fromkeys(names)
+        if self.status == "feasible":
+            for k in out:
+                v = np.array(self.outputs[k])
+                v.setflags(write=False)
+                out[k] = v
+        return out
+
     def __repr__(self) -> str:
         return (f"Solution(status={self.status!r}, problem={self.certificate.problem!r}, "
                 f"values={sorted(self.values)}, outputs={sorted(self.outputs)})")

@@ -226,12 +226,7 @@ class FuzzyLyapunovDesign(MembershipLaw, CertificateFields):
     def from_solution(cls, sol: Solution, problem: FuzzyLyapunovProblem) -> FuzzyLyapunovDesign:
         """The design from a pipeline [Solution][tstoolbox.lmi.engine.pipeline.Solution]."""
         cert = sol.certificate
-        out: dict[str, np.ndarray | None] = {"X": None, "M": None, "Y": None}
-        if cert.status == "feasible":
-            for k in out:
-                v = np.array(sol.outputs[k])
-                v.setflags(write=False)
-                out[k] = v
+        out = sol.feasible_outputs(("X", "M", "Y"))
         return cls(X=out["X"], M=out["M"], Y=out["Y"], hdot_bound=problem.phi,
                    assumption=problem.assumption(), status=cert.status, certificate=cert,
                    relaxation=problem.relaxation.name, decay_rate=problem.alpha)
@@ -265,12 +260,6 @@ class FuzzyLyapunovDesign(MembershipLaw, CertificateFields):
         return (f"status={self.status!r}, relaxation={self.relaxation!r}, "
                 f"hdot_bound={np.round(self.hdot_bound, 6).tolist()}, "
                 f"decay_rate={self.decay_rate:g}")
-
-    def _gain_terms(self) -> list[tuple[str, np.ndarray, np.ndarray | None]]:
-        if self.M is None or self.X is None:
-            return []
-        return [("K", np.stack([np.linalg.solve(X.T, M.T).T for M, X in zip(self.M, self.X,
-                                                                         strict=True)]), None)]
 
 
 @front_end

@@ -239,12 +239,7 @@ class NonQuadraticDesign(MembershipLaw, CertificateFields):
     def from_solution(cls, sol: Solution, problem: NonQuadraticProblem) -> NonQuadraticDesign:
         """The design from a pipeline [Solution][tstoolbox.lmi.engine.pipeline.Solution]."""
         cert = sol.certificate
-        out: dict[str, np.ndarray | None] = {"F": None, "G": None, "X": None}
-        if cert.status == "feasible":
-            for k in out:
-                v = np.array(sol.outputs[k])
-                v.setflags(write=False)
-                out[k] = v
+        out = sol.feasible_outputs(("F", "G", "X"))
         rates = [d.radius for d in problem.disks if d.center == 0.0]
         return cls(F=out["F"], G=out["G"], X=out["X"], status=cert.status, certificate=cert,
                    region=problem.region, relaxation=problem.relaxation.name,
@@ -289,12 +284,6 @@ class NonQuadraticDesign(MembershipLaw, CertificateFields):
     def _repr_body(self) -> str:
         return (f"status={self.status!r}, relaxation={self.relaxation!r}, "
                 f"region={self.region!r}, n_lmis={len(self.certificate.lmis)}")
-
-    def _gain_terms(self) -> list[tuple[str, np.ndarray, np.ndarray | None]]:
-        if self.F is None or self.G is None:
-            return []
-        return [("K", np.stack([np.linalg.solve(G.T, F.T).T for F, G in zip(self.F, self.G,
-                                                                         strict=True)]), None)]
 
 
 @front_end
