@@ -30,7 +30,7 @@ from .relaxations import Combination, Relaxation, diagonal
 
 __all__ = [
     "add_relaxed", "all_identical", "as_vertex_stack", "combos_for", "identical_B",
-    "implied_pairs", "pdc_conditions"
+    "implied_pairs", "measured_output_stack", "pdc_conditions"
 ]
 
 
@@ -65,6 +65,16 @@ def as_vertex_stack(value: Any, name: str, r: int, rows: int | None, cols: int |
             f"({r}, {dims[0]}, {dims[1]}) (one per vertex); received shape {np.shape(value)}."
         )
     return np.array(a, dtype=float)
+
+
+def measured_output_stack(model: TSModel, C: Any) -> np.ndarray:
+    """``C`` (or ``model.C`` when None) as the (r, p, n) stack of the measured output
+    ``y = C x`` of the observers; refused when neither is given."""
+    if C is None and model.C is None:
+        raise InvalidInputError("observer_synthesis needs C (the measured output y = C x)"
+                                ": pass C=... or build the model with C.")
+    return as_vertex_stack(model.C if C is None else C, "C", model.n_vertices, None,
+                           model.n_states)
 
 
 def _identical(S: np.ndarray) -> np.ndarray:

@@ -332,6 +332,20 @@ class Problem(ABC):
             return X, None
         return X, 0.5 * (P + P.T)
 
+    @staticmethod
+    def lyapunov_of_p(values: Mapping[str, np.ndarray]) -> tuple[Any, Any]:
+        """``(X, P)`` for a problem whose decision matrix is the Lyapunov matrix ``P`` itself
+        (the observers: ``V = eᵀ P e``), ``X = P⁻¹`` symmetrized; ``(None, P)`` if ``P`` is
+        singular, ``(None, None)`` without ``P``."""
+        P = values.get("P")
+        if P is None:
+            return None, None
+        try:
+            X = np.linalg.inv(P)
+        except np.linalg.LinAlgError:
+            return None, P
+        return 0.5 * (X + X.T), P
+
     def extra(self) -> dict[str, Any]:
         """Extra facts for ``Certificate.extra``."""
         return {}

@@ -51,7 +51,7 @@ from ...errors import InvalidInputError
 from ...model.regions import Region, as_region, decay_rate_of, decay_region, stabilizing_region
 from ...model.tsmodel import TSModel
 from ..blocks.bounds import default_bound_value
-from ..blocks.combine import add_relaxed, as_vertex_stack, combos_for
+from ..blocks.combine import add_relaxed, combos_for, measured_output_stack
 from ..blocks.conditions import region_lmi
 from ..blocks.premises import require_measured_premises
 from ..blocks.relaxations import get_relaxation
@@ -170,15 +170,6 @@ def _region(model: TSModel, region: Any, decay_rate: Any) -> tuple[Region, str]:
     return stabilizing_region(reg, model.is_discrete)
 
 
-def _stack_c(model: TSModel, C: Any) -> np.ndarray:
-    """``C`` (or ``model.C``) as the (r, p, n) stack, refused like ObserverProblem does."""
-    if C is None and model.C is None:
-        raise InvalidInputError("observer_synthesis needs C (the measured output y = C x)"
-                                ": pass C=... or build the model with C.")
-    return as_vertex_stack(model.C if C is None else C, "C", model.n_vertices, None,
-                           model.n_states)
-
-
 @front_end
 def observer_synthesis(
     model: TSModel,
@@ -272,7 +263,7 @@ def observer_synthesis(
         return estimated_observer_synthesis(model, C, region, decay_rate=decay_rate,
                                             n_bound=n_bound, options=opts)
     model = check_model(model)
-    require_measured_premises(model, _stack_c(model, C), premises, "observer_synthesis")
+    require_measured_premises(model, measured_output_stack(model, C), premises, "observer_synthesis")
     problem = ObserverProblem(model, C, region, relaxation, decay_rate=decay_rate,
                               max_gain=max_gain, n_bound=n_bound, p_bound=p_bound)
     sol = solve_problem(problem, opts, t_start=t0)
@@ -313,13 +304,8 @@ class ObserverProblem(Problem):
                  decay_rate: Any = None, max_gain: Any = None, n_bound: Any = None,
                  p_bound: Any = 1e4) -> None:
         self.model = model
-        n, r = model.n_states, model.n_vertices
-        if C is None:
-            if model.C is None:
-                raise InvalidInputError("observer_synthesis needs C (the measured output y = C x)"
-                                        ": pass C=... or build the model with C.")
-            C = model.C
-        self.Cs = as_vertex_stack(C, "C", r, None, n)
+        r = model.n_vertices
+        self.Cs = measured_output_stack(model, C)
         if self.Cs.shape[1] == 0:
             raise InvalidInputError("C must have at least one row (one measured output).")
         self.region, self.region_note = _region(model, region, decay_rate)
@@ -416,14 +402,7 @@ class ObserverProblem(Problem):
         return np.asarray(sla.solve_continuous_are(A0.T, C0.T, np.eye(n), np.eye(p)))
 
     def lyapunov(self, values: Any) -> tuple[Any, Any]:
-        P = values.get("P")
-        if P is None:
-            return None, None
-        try:
-            X = np.linalg.inv(P)
-        except np.linalg.LinAlgError:
-            return None, P
-        return 0.5 * (X + X.T), P
+        return self.lyapunov_of_p(values)
 
     def description(self) -> str:
         return (f"Common P ≻ 0 with the region LMI of the transposed error dynamics "

@@ -71,7 +71,7 @@ from ...model.interval import enclose
 from ...model.regions import HalfPlane, Region
 from ...model.tsmodel import TSModel, vertex_bits
 from ..blocks.bounds import default_bound_value
-from ..blocks.combine import as_vertex_stack
+from ..blocks.combine import measured_output_stack
 from ..blocks.premises import validity_box
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.design import front_end
@@ -307,12 +307,7 @@ class EstimatedObserverProblem(Problem):
                                     "models; received a discrete model.")
         self.model = model
         n, r = model.n_states, model.n_vertices
-        if C is None:
-            if model.C is None:
-                raise InvalidInputError("observer_synthesis needs C (the measured output y = C x)"
-                                        ": pass C=... or build the model with C.")
-            C = model.C
-        Cs = as_vertex_stack(C, "C", r, None, n)
+        Cs = measured_output_stack(model, C)
         if np.any(np.abs(Cs - Cs[0]) > 0):
             raise InvalidInputError("premises=\"estimated\" needs one output matrix C for every "
                                     "vertex (y = C x); received C that varies with the vertex.")
@@ -397,14 +392,7 @@ class EstimatedObserverProblem(Problem):
         return out
 
     def lyapunov(self, values: Any) -> tuple[Any, Any]:
-        P = values.get("P")
-        if P is None:
-            return None, None
-        try:
-            X = np.linalg.inv(P)
-        except np.linalg.LinAlgError:
-            return None, P
-        return 0.5 * (X + X.T), P
+        return self.lyapunov_of_p(values)
 
     def description(self) -> str:
         return ("Common P ≻ 0, ε > 0 with [[He(P A_i − N_i C) + 2αP + εW, P E], [Eᵀ P, −ε I]] ≺ 0 "
