@@ -146,6 +146,17 @@ def _augment(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, ell: int, frac: bo
     return Aa, Ba
 
 
+def _check_memberships(model: TSModel, n_checks: int, seed: int) -> np.ndarray:
+    """``n_checks`` random membership rows (n_checks, r) for the frozen-blend checks: from
+    premises drawn uniformly in their bounds, or Dirichlet weights without premises."""
+    rng = np.random.default_rng(seed)
+    if model.premises is not None:
+        lo = np.array([p.lo for p in model.premises])
+        hi = np.array([p.hi for p in model.premises])
+        return model.memberships(rng.uniform(lo, hi, size=(n_checks, len(lo))))
+    return rng.dirichlet(np.ones(model.n_vertices), size=n_checks)
+
+
 def _delayed(model: TSModel, Ts: float, tau: float, n_checks: int, rtol: float,
              seed: int) -> TSModel:
     """``discretize(model, Ts, input_delay=tau)`` (see there)."""
@@ -160,13 +171,7 @@ def _delayed(model: TSModel, Ts: float, tau: float, n_checks: int, rtol: float,
     n, m = model.n_states, model.n_inputs
     D = ell + (1 if frac else 0)
     # the frozen-blend check on (Φ, Γ0, Γ1)
-    rng = np.random.default_rng(seed)
-    if model.premises is not None:
-        lo = np.array([p.lo for p in model.premises])
-        hi = np.array([p.hi for p in model.premises])
-        h = model.memberships(rng.uniform(lo, hi, size=(n_checks, len(lo))))
-    else:
-        h = rng.dirichlet(np.ones(model.n_vertices), size=n_checks)
+    h = _check_memberships(model, n_checks, seed)
     Ab, Bb = model.blend_weights(h)
     true = _delay_matrices(Ab, Bb, Ts, tau_f)
     scale = max(1.0, float(np.abs(Aa).max()), float(np.abs(Ba).max()))
@@ -307,13 +312,7 @@ def discretize(
     if method == "euler":
         matches, dev, npts = True, 0.0, 0
     else:
-        rng = np.random.default_rng(seed)
-        if model.premises is not None:
-            lo = np.array([p.lo for p in model.premises])
-            hi = np.array([p.hi for p in model.premises])
-            h = model.memberships(rng.uniform(lo, hi, size=(n_checks, len(lo))))
-        else:
-            h = rng.dirichlet(np.ones(model.n_vertices), size=n_checks)
+        h = _check_memberships(model, n_checks, seed)
         Ab, Bb = model.blend_weights(h)
         Ad_true, Bd_true = zoh(Ab, Bb, Ts)
         Ad_ts = np.tensordot(h, Ad, axes=(1, 0))
