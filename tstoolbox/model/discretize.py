@@ -18,6 +18,7 @@ from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
 from .premise import sector_weights
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
+from .validity import _bounding_box
 
 __all__ = ["SamplingError", "delay_split", "discretize", "sampling_error", "zoh"]
 
@@ -383,28 +384,19 @@ class SamplingError:
 
 def _sample_validity(model: TSModel, n: int, rng: np.random.Generator) -> np.ndarray:
     """``n`` seeded states uniform in the model's (bounded) validity region."""
-    from scipy.optimize import linprog
-
     v = model.validity
     if v is None:
         raise InvalidInputError(
             "states must be given: the model has no validity region (TSModel(validity=...)) "
             "to sample states from.")
     nx = model.n_states
-    if v._box is not None and np.all(np.isfinite(v._box)):
-        lo, hi = v._box[:, 0], v._box[:, 1]
-    else:
-        lo, hi = np.empty(nx), np.empty(nx)
-        for i in range(nx):
-            for sgn, out in ((1.0, lo), (-1.0, hi)):
-                c = np.zeros(nx)
-                c[i] = sgn
-                res = linprog(c, A_ub=v.H, b_ub=v.b, bounds=[(None, None)] * nx, method="highs")
-                if res.status != 0:
-                    raise InvalidInputError(
-                        f"states must be given: the validity region {v!r} is unbounded along "
-                        f"state {i}, so no states can be sampled from it.")
-                out[i] = res.fun * sgn
+    bbox = _bounding_box(v)  # the box itself, else one LP per state and side
+    unbounded = np.flatnonzero(~np.isfinite(bbox).all(axis=1))
+    if unbounded.size:
+        raise InvalidInputError(
+            f"states must be given: the validity region {v!r} is unbounded along "
+            f"state {int(unbounded[0])}, so no states can be sampled from it.")
+    lo, hi = bbox[:, 0], bbox[:, 1]
     picked: list[np.ndarray] = []
     for _ in range(50):
         cand = rng.uniform(lo, hi, size=(4 * n, nx))
