@@ -18,6 +18,7 @@ from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
 from .premise import sector_weights
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
+from .validity import _bounding_box
 
 __all__ = ["SamplingError", "delay_split", "discretize", "sampling_error", "zoh"]
 
@@ -146,6 +147,17 @@ def _augment(Phi: np.ndarray, G0: np.ndarray, G1: np.ndarray, ell: int, frac: bo
     return Aa, Ba
 
 
+def _check_memberships(model: TSModel, n_checks: int, seed: int) -> np.ndarray:
+    """``n_checks`` random membership rows (n_checks, r) for the frozen-blend checks: from
+    premises drawn uniformly in their bounds, or Dirichlet weights without premises."""
+    rng = np.random.default_rng(seed)
+    if model.premises is not None:
+        lo = np.array([p.lo for p in model.premises])
+        hi = np.array([p.hi for p in model.premises])
+        return model.memberships(rng.uniform(lo, hi, size=(n_checks, len(lo))))
+    return rng.dirichlet(np.ones(model.n_vertices), size=n_checks)
+
+
 def _delayed(model: TSModel, Ts: float, tau: float, n_checks: int, rtol: float,
              seed: int) -> TSModel:
     """``discretize(model, Ts, input_delay=tau)`` (see there)."""
@@ -160,13 +172,7 @@ def _delayed(model: TSModel, Ts: float, tau: float, n_checks: int, rtol: float,
     n, m = model.n_states, model.n_inputs
     D = ell + (1 if frac else 0)
     # the frozen-blend check on (Φ, Γ0, Γ1)
-    rng = np.random.default_rng(seed)
-    if model.premises is not None:
-        lo = np.array([p.lo for p in model.premises])
-        hi = np.array([p.hi for p in model.premises])
-        h = model.memberships(rng.uniform(lo, hi, size=(n_checks, len(lo))))
-    else:
-        h = rng.dirichlet(np.ones(model.n_vertices), size=n_checks)
+    h = _check_memberships(model, n_checks, seed)
     Ab, Bb = model.blend_weights(h)
     true = _delay_matrices(Ab, Bb, Ts, tau_f)
     scale = max(1.0, float(np.abs(Aa).max()), float(np.abs(Ba).max()))
@@ -307,13 +313,7 @@ def discretize(
     if method == "euler":
         matches, dev, npts = True, 0.0, 0
     else:
-        rng = np.random.default_rng(seed)
-        if model.premises is not None:
-            lo = np.array([p.lo for p in model.premises])
-            hi = np.array([p.hi for p in model.premises])
-            h = model.memberships(rng.uniform(lo, hi, size=(n_checks, len(lo))))
-        else:
-            h = rng.dirichlet(np.ones(model.n_vertices), size=n_checks)
+        h = _check_memberships(model, n_checks, seed)
         Ab, Bb = model.blend_weights(h)
         Ad_true, Bd_true = zoh(Ab, Bb, Ts)
         Ad_ts = np.tensordot(h, Ad, axes=(1, 0))
@@ -384,28 +384,19 @@ class SamplingError:
 
 def _sample_validity(model: TSModel, n: int, rng: np.random.Generator) -> np.ndarray:
     """``n`` seeded states uniform in the model's (bounded) validity region."""
-    from scipy.optimize import linprog
-
     v = model.validity
     if v is None:
         raise InvalidInputError(
             "states must be given: the model has no validity region (TSModel(validity=...)) "
             "to sample states from.")
     nx = model.n_states
-    if v._box is not None and np.all(np.isfinite(v._box)):
-        lo, hi = v._box[:, 0], v._box[:, 1]
-    else:
-        lo, hi = np.empty(nx), np.empty(nx)
-        for i in range(nx):
-            for sgn, out in ((1.0, lo), (-1.0, hi)):
-                c = np.zeros(nx)
-                c[i] = sgn
-                res = linprog(c, A_ub=v.H, b_ub=v.b, bounds=[(None, None)] * nx, method="highs")
-                if res.status != 0:
-                    raise InvalidInputError(
-                        f"states must be given: the validity region {v!r} is unbounded along "
-                        f"state {i}, so no states can be sampled from it.")
-                out[i] = res.fun * sgn
+    bbox = _bounding_box(v)  # the box itself, else one LP per state and side
+    unbounded = np.flatnonzero(~np.isfinite(bbox).all(axis=1))
+    if unbounded.size:
+        raise InvalidInputError(
+            f"states must be given: the validity region {v!r} is unbounded along "
+            f"state {int(unbounded[0])}, so no states can be sampled from it.")
+    lo, hi = bbox[:, 0], bbox[:, 1]
     picked: list[np.ndarray] = []
     for _ in range(50):
         cand = rng.uniform(lo, hi, size=(4 * n, nx))
