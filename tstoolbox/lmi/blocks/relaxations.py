@@ -606,7 +606,7 @@ def _triples(r: int) -> list[tuple[int, int, int]]:
 
 def _orderings(alpha: tuple[int, int, int]) -> list[tuple[int, int, int]]:
     """The distinct ordered triples ``(i, j, k)`` whose multiset is ``alpha``."""
-    return sorted(set(itertools.permutations(alpha)))
+    return sorted({(a, b, c) for a, b, c in itertools.permutations(alpha)})
 
 
 class Fang(Relaxation):
