@@ -290,7 +290,6 @@ def bisect_certified(
     certified = not math.isinf(uhi)
     n_inacc = 0
     n_changed = 0
-    note = ""
 
     def run(u: float) -> str:
         nonlocal uhi, ulo, payload, proved, n_inacc, n_changed, reason_other, certified, uproved
@@ -342,8 +341,6 @@ def bisect_certified(
             if run(u0 + d * (factor**k - 1.0)) == "feasible":
                 break
             k += 1
-        if not certified:
-            note = "no feasible value found while expanding the search."
     # 2. lower end unknown: expand downwards from the certified end the same way
     if certified and math.isinf(ulo):
         d = max(abs(uhi), scale if uhi == 0 else 0.0)
@@ -357,15 +354,17 @@ def bisect_certified(
            and not _width_ok(ulo, uhi, rtol, atol)):
         run(_mid(ulo, uhi))
     return _finish(s, sense, ulo, uhi, uproved, proved, certified, payload, steps, n_inacc,
-                   n_changed, note, reason_other, rtol, atol, max_solves)
+                   n_changed, reason_other, rtol, atol, max_solves)
 
 
 def _finish(s: float, sense: str, ulo: float, uhi: float, uproved: float, proved: bool,
             certified: bool, payload: Any, steps: list[BisectionStep], n_inacc: int,
-            n_changed: int, note: str, reason_other: str, rtol: float, atol: float,
+            n_changed: int, reason_other: str, rtol: float, atol: float,
             max_solves: int) -> BisectionResult:
     """`bisect_certified`'s result from its final bracket (in ``u = s·v``), with the notes on
     an unbounded search, an end closed without proof, or a bracket left open."""
+    # not certified: only the expansion ran (a finite certified end stays certified)
+    note = "" if certified else "no feasible value found while expanding the search."
     if certified and math.isinf(ulo):
         note = (note + f" Every value tried up to {s * uhi:.6g} was certified: no end of the "
                 "bracket beyond it was found (the scalar may be unbounded).").strip()
