@@ -65,7 +65,7 @@ import numpy as np
 from ..._exports import deprecated_names
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
-from ...model.regions import Region, as_region, decay_region, default_region, stabilizing_region
+from ...model.regions import Region, as_region, decay_region, stabilizing_region
 from ...model.tsmodel import TSModel
 from ..blocks.bounds import default_bound, norm_bound, user_bounds
 from ..blocks.combine import combos_for
@@ -324,10 +324,8 @@ class PDCProblem(Problem):
                 ellipsoid_in_polytope_lmis(prog, X, self.model.validity, H=d["H"])
                 notes.append("invariant ellipsoid kept inside the validity region "
                              f"{self.model.validity!r} (h_kᵀ X h_k ≤ b_k²)")
-            if not self.region.within_stability_region(d.is_discrete):
-                stab = default_region(d.is_discrete)
-                self.closed_loop_lmis(prog, stab, X, Ms, d)
-                notes.append(f"stability LMIs on {stab!r} added for invariance")
+            # invariance needs V to decrease: self.region is inside the stability region
+            # (stabilizing_region in __init__), so its LMIs already say so
         if self.input_bound is not None:
             mu = self.input_bound
             for j, Mj in enumerate(Ms):
