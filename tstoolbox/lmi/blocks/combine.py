@@ -25,7 +25,7 @@ import numpy as np
 from ..._validation import as_finite_array
 from ...errors import InvalidInputError
 from ...model.tsmodel import TSModel
-from ..engine.program import Aff, LMIProgram, ScaleLaw
+from ..engine.program import Aff, LMIProgram, ScaleLaw, block_law
 from .relaxations import Combination, Relaxation, diagonal
 
 __all__ = [
@@ -194,13 +194,19 @@ def add_relaxed(
     constant blocks (e.g. ``−γ I``): summing with the weights gives ``(Σ w) · const``, which is
     what ``Σ_ij h_i h_j = 1`` gives in the blended inequality.
 
-    ``scale`` is the law of the ``Υ_ij`` blocks under the state scaling
-    (``Υ = left · Υ̃ · right``, ``tstoolbox.lmi.engine.program.ScaleLaw``); a relaxation with
-    slack variables of its own (Liu–Zhang) declares them with it, and is refused without it
-    (its slack would not map back from a scaled solve).
+    The law of the ``Υ_ij`` blocks under the scalings (``Υ = left · Υ̃ · right``,
+    ``tstoolbox.lmi.engine.program.ScaleLaw``) is the one their builder marked them with
+    (`tstoolbox.lmi.engine.program.with_law`: [bounded_real_lmi][tstoolbox.lmi.blocks.lemmas.bounded_real_lmi],
+    [region_block][tstoolbox.lmi.blocks.conditions.region_block]); ``scale`` overrides it.
+    A relaxation with slack variables of its own (Liu–Zhang) declares them with it, and is
+    refused without one (its slack would not map back from a scaled solve).
     """
     cache: dict[tuple[int, int], Aff] = {}
     owner = combos[0].owner if combos else None  # a relaxation with its own LMIs (Liu–Zhang)
+    if owner is not None and scale is None:
+        i, j, _ = combos[0].weights[0]
+        cache[(i, j)] = upsilon(i, j)
+        scale = block_law(cache[(i, j)])
     if owner is not None and scale is None:
         raise InvalidInputError(
             f"relaxation={owner.name!r} is not available in this front end (its slack "
@@ -212,6 +218,9 @@ def add_relaxed(
         for i, j, w in c.weights:
             if (i, j) not in cache:
                 cache[(i, j)] = upsilon(i, j)
+                if owner is not None and block_law(cache[(i, j)]) not in (None, scale):
+                    raise ValueError(f"{name}: the blocks Υ_ij have different laws "
+                                     f"({block_law(cache[(i, j)])!r}, {scale!r})")
             term = cache[(i, j)] * w
             F = term if F is None else F + term
         assert F is not None

@@ -17,10 +17,49 @@ import numpy as np
 
 from ...model.regions import Region
 from ...model.validity import ValidityRegion
-from ..engine.program import Aff, KronAff, LMIProgram, kron
+from ..engine.program import (
+    Aff,
+    KronAff,
+    LMIProgram,
+    ScaleLaw,
+    kron,
+    law_power,
+    variable_law,
+    with_law,
+)
 from .relaxations import Combination, Relaxation
 
-__all__ = ["add_combination_lmis", "ellipsoid_in_polytope_lmis", "lyapunov_variable", "region_lmi"]
+__all__ = [
+    "add_combination_lmis", "ellipsoid_in_polytope_lmis", "lyapunov_variable", "region_block",
+    "region_law", "region_lmi"
+]
+
+
+def region_law(X: Any) -> ScaleLaw:
+    """The law of a region-type LMI block in the Lyapunov-like variable ``X`` (derived).
+
+    Chilali–Gahinet ``L ⊗ X + M ⊗ (A X) + Mᵀ ⊗ (A X)ᵀ`` with ``X`` of law ``(T, T, p)``
+    (``X = c^p T X̃ T``): the data map as ``A = c⁻¹ T Ã T⁻¹`` and the region as ``L → c L``
+    (``M_j`` with the law of ``K_j X``: ``B M_j`` as ``A X``), so every entry of the block is
+    ``c^(p−1) (I_q ⊗ T) Υ̃ (I_q ⊗ T)`` — law ``(T, T, p − 1)``, the sides of ``X`` (``I_q ⊗``
+    applied by size). The same for the observer's form in ``P`` (``(T⁻¹, T⁻¹, p − 1)``).
+
+    Examples
+    --------
+    >>> prog = LMIProgram()
+    >>> region_law(prog.symmetric("X", 2, role="state")), region_law(
+    ...     prog.symmetric("Xc", 2, role="state", time=-1))
+    (('T', 'T', -1), ('T', 'T', -2))
+    """
+    left, right = variable_law(X)[:2]
+    p = law_power(variable_law(X)) - 1
+    return (left, right, p) if p else (left, right)
+
+
+def region_block(F: Aff, X: Any) -> Aff:
+    """``F``, a region-type LMI block in ``X``, marked with its law `region_law` (a
+    relaxation's slack over it is declared with that law)."""
+    return with_law(F, region_law(X))
 
 
 def region_lmi(L: np.ndarray, M: np.ndarray, X: Aff, AX: Aff, weight: float = 1.0) -> Aff:
@@ -41,7 +80,11 @@ def region_lmi(L: np.ndarray, M: np.ndarray, X: Aff, AX: Aff, weight: float = 1.
     array([[-0.5,  0.4],
            [ 0.4, -0.5]])
     """
-    return kron(weight * L, X) + kron(M, AX) + kron(M.T, AX.T)
+    F = kron(weight * L, X) + kron(M, AX) + kron(M.T, AX.T)
+    try:
+        return region_block(F, X)
+    except ValueError:  # X is not a plain decision variable: no law to derive
+        return F
 
 
 def _key(*arrays: np.ndarray) -> bytes:
@@ -110,7 +153,6 @@ def add_combination_lmis(
     Ms: list[Aff] | None = None,
     relaxation: Relaxation | None = None,
     region_scale: float = 1.0,
-    slack_scale: Any = ("T", "T"),
 ) -> int:
     """Add one strict LMI per (combination, region part); return how many duplicates were dropped.
 
@@ -123,10 +165,8 @@ def add_combination_lmis(
     variables, e.g. Liu–Zhang); duplicates are then kept unless ``relaxation.dedup``.
     ``region_scale`` (a time-scaled problem's ``d.region_scale``, ``c``) builds the LMIs of the
     region ``{c s : s ∈ region}`` (``L → c L``); the labels keep the region's own name.
-    ``slack_scale`` is the law of a relaxation's slack blocks (default ``("T", "T")``,
-    ``I_q ⊗ T``); in a time-scaled solve the region LMIs are ``c`` times themselves at the same
-    ``X``, ``M_j``, so the slack maps back as ``("T", "T", -1)`` (see
-    ``tstoolbox.lmi.engine.program.ScaleLaw``).
+    A relaxation's slack blocks take the law of these blocks, derived from the law of ``X``
+    (`region_law`: ``("T", "T", -1)`` for ``X = T X̃ T``; the theorem writes none).
     """
     if relaxation is None and combos and combos[0].owner is not None:
         relaxation = combos[0].owner  # a relaxation with its own variables (Liu–Zhang)
@@ -165,6 +205,7 @@ def add_combination_lmis(
     if not keep:
         return dropped
     xv, _ = _single_var(X)
+    slack = region_law(X)
     mvars = [_single_var(Mj) for Mj in Ms] if Ms is not None else []
     pairs = [(c, j) for c, k in enumerate(keep) for j in sorted(k[3])]
     for part, L, Mc in ((p, *p.characteristic_matrices()) for p in region.parts):
@@ -180,7 +221,7 @@ def add_combination_lmis(
         if relaxation is not None:
             relaxation.add_lmis(prog, built, tag=f"region {part!r}",
                                 formula=f"  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(·)ᵀ for {part!r}",
-                                scale=slack_scale)
+                                scale=slack)
             continue
         for combo, F in built:
             prog.add(
@@ -195,7 +236,7 @@ def add_combination_lmis(
 
 def lyapunov_variable(prog: LMIProgram, n: int) -> Aff:
     """The common ``X ≻ 0`` with the normalization ``X ⪯ I`` (homogeneous conditions)."""
-    X = prog.symmetric("X", n, scale=("T", "T"))
+    X = prog.symmetric("X", n, role="state")
     prog.add("X > 0", -X, "strict", "X ≻ 0")
     prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
     prog.initial["X"] = 0.5 * np.eye(n)

@@ -70,7 +70,7 @@ from typing import Any
 
 from ...errors import InvalidInputError
 from ..engine.program import Aff, LMIProgram, ScaleLaw, bmat
-from ..engine.relaxation import Combination, Implied, Relaxation, never_implied
+from ..engine.relaxation import Combination, Implied, Relaxation, never_implied, slack_law
 
 __all__ = [
     "RELAXATIONS", "Combination", "Fang", "KimLee", "LiuZhang", "NoRelaxation", "Polya", "Relaxation",
@@ -322,7 +322,7 @@ class TanakaIkedaWang(Relaxation):
         return out
 
     def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
-                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
+                 formula: str = "", scale: ScaleLaw | None = None) -> None:
         if not terms:
             return
         size = terms[0][1].shape[0]
@@ -332,7 +332,7 @@ class TanakaIkedaWang(Relaxation):
             raise ValueError("TanakaIkedaWang.add_lmis needs the combinations of its "
                              "combinations(r)")
         _, s = resolved
-        Y = prog.symmetric(f"{self.prefix}[{tag}] Y", size, scale=scale)
+        Y = prog.symmetric(f"{self.prefix}[{tag}] Y", size, scale=slack_law(terms, scale))
         prog.add(f"{tag} TIW Y > 0", -Y, "strict", "Y ≻ 0 (the slack Q of Tanaka, Ikeda & Wang)")
         for combo, F in terms:
             ij = sorted({(i, j) for i, j, _ in combo.weights})
@@ -458,12 +458,12 @@ class _SlackPairs(Relaxation):
         raise NotImplementedError  # pragma: no cover - every subclass defines it
 
     def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
-                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
+                 formula: str = "", scale: ScaleLaw | None = None) -> None:
         if not terms:
             return
         s = terms[0][1].shape[0]
         r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
-        Xs = self._declare_slack(prog, tag, r, s, scale)
+        Xs = self._declare_slack(prog, tag, r, s, slack_law(terms, scale))
         seen = set()
         for combo, F in terms:
             ij = sorted({(i, j) for i, j, _ in combo.weights})
@@ -689,7 +689,7 @@ class Fang(Relaxation):
         return out
 
     def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
-                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
+                 formula: str = "", scale: ScaleLaw | None = None) -> None:
         if not terms:
             return
         owner = terms[0][0].owner
@@ -698,6 +698,7 @@ class Fang(Relaxation):
         r = owner.resolved
         s = terms[0][1].shape[0]
         X: dict[tuple[int, int, int], Any] = {}
+        scale = slack_law(terms, scale)
         for k in range(r):
             for i, j in itertools.combinations_with_replacement(range(r), 2):
                 name = f"{self.prefix}[{tag}] X{i},{j}|{k}"

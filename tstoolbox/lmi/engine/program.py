@@ -36,8 +36,9 @@ import scipy.sparse as sp
 from .svec import tril
 
 __all__ = [
-    "Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable", "bmat", "kron",
-    "kron_coefficients", "law_power", "side_diagonal"
+    "VARIABLE_ROLES", "Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable",
+    "block_law", "bmat", "kron", "kron_coefficients", "law_power", "side_diagonal",
+    "variable_law", "with_law"
 ]
 
 
@@ -59,6 +60,41 @@ __all__ = [
 #: ``(None, None, 1)``. Powers of ``c`` (a power of ten) keep the inversion exact.
 ScaleLaw = tuple[Any, ...]
 _SCALE_SIDES = (None, "T", "Tinv", "S", "Sinv")
+
+#: The roles of decision variables (issue 21: units for theorem authors): a theorem declares
+#: what a matrix *is*, and its law follows. ``time`` (a keyword of
+#: [LMIProgram.symmetric][tstoolbox.lmi.engine.program.LMIProgram.symmetric] / ``full``) adds
+#: the power ``p`` of the time scale, ``value = c^p · …`` (e.g. ``X = T X̃ T / c``: ``time=-1``).
+#:
+#: | role | law | typical variable |
+#: | --- | --- | --- |
+#: | ``"state"`` | ``X = T X̃ T`` | a Lyapunov-like state matrix ``X`` (``V = xᵀX⁻¹x``), slack ``G_k`` |
+#: | ``"costate"`` | ``P = T⁻¹ P̃ T⁻¹`` | a Lyapunov matrix ``P`` of ``V = xᵀPx`` |
+#: | ``"input_state"`` | ``M = S M̃ T`` | ``M_j = K_j X`` (input × state) |
+#: | ``"costate_output"`` | ``N = T⁻¹ Ñ`` | ``N_i = P L_i`` (an observer gain times ``P``) |
+#: | ``"scalar"`` | ``τ = τ̃`` | a multiplier ``τ``, ``γ²`` |
+#:
+#: The slack matrices of relaxations and lemmas are not declared by the theorem: they take the
+#: law of the block that creates them ([block_law][tstoolbox.lmi.engine.program.block_law]).
+VARIABLE_ROLES: dict[str, tuple[Any, Any]] = {
+    "state": ("T", "T"),
+    "costate": ("Tinv", "Tinv"),
+    "input_state": ("S", "T"),
+    "costate_output": ("Tinv", None),
+    "scalar": (None, None),
+}
+
+
+def _role_law(role: str, time: int, name: str) -> ScaleLaw:
+    """The law of a variable declared with ``role`` and time power ``time``."""
+    if role not in VARIABLE_ROLES:
+        raise ValueError(f"variable {name!r}: unknown role {role!r}; use one of "
+                         f"{sorted(VARIABLE_ROLES)}.")
+    if isinstance(time, bool) or not isinstance(time, int):
+        raise ValueError(f"variable {name!r}: time must be an int (the power of the time scale "
+                         f"c); received {time!r}.")
+    left, right = VARIABLE_ROLES[role]
+    return (left, right, time) if time else (left, right)
 
 
 def _check_block(b: Any) -> bool:
@@ -98,6 +134,31 @@ def _check_law(scale: Any, name: str) -> ScaleLaw:
 def law_power(scale: ScaleLaw) -> int:
     """The overall power ``p`` of the time scale ``c`` in a law (0 for a pair)."""
     return int(scale[2]) if len(scale) == 3 else 0
+
+
+def variable_law(expr: Any) -> ScaleLaw:
+    """The declared law of ``expr``, a plain decision variable (as `LMIProgram.symmetric` /
+    ``full`` return it, possibly times a positive constant); ValueError for anything else."""
+    terms = expr.factors if isinstance(expr, KronAff) else getattr(expr, "terms", None)
+    if not isinstance(terms, dict) or len(terms) != 1 or np.any(expr.const):
+        raise ValueError("the law of an expression is defined only for a plain decision variable")
+    (v,) = terms
+    return v.scale
+
+
+def with_law(block: Aff, law: ScaleLaw) -> Aff:
+    """``block`` marked with its law: ``Υ = c^p · left · Υ̃ · right`` between the original and
+    the scaled coordinates (see `ScaleLaw`). The blocks of `tstoolbox.lmi.blocks` (region
+    LMIs, the bounded real lemma, the observer's region LMI) mark what they build, so that a
+    relaxation's slack matrices over them are declared with that law (`block_law`) and no
+    theorem writes it."""
+    block.law = _check_law(law, "block")
+    return block
+
+
+def block_law(block: Any) -> ScaleLaw | None:
+    """The law `with_law` marked ``block`` with, or None (an unmarked expression)."""
+    return getattr(block, "law", None)
 
 
 def side_diagonal(side: Any, t: np.ndarray | None, size: int,
@@ -201,7 +262,8 @@ class Variable:
 class Aff:
     """Affine matrix expression ``const + Σ_v coef_v · y_v`` (shape (p, q))."""
 
-    __slots__ = ("const", "terms")
+    # ``law``: set only on the LMI blocks that know it (`with_law`); read with `block_law`
+    __slots__ = ("const", "law", "terms")
     __array_priority__ = 100.0
 
     def __init__(self, const: np.ndarray, terms: dict[Variable, np.ndarray] | None = None):
@@ -465,18 +527,34 @@ class LMIProgram:
         self._sf.clear()
         return v
 
-    def symmetric(self, name: str, n: int, scale: ScaleLaw | None = None) -> Aff:
+    @staticmethod
+    def _law(name: str, scale: ScaleLaw | None, role: str | None, time: int) -> ScaleLaw | None:
+        if role is None:
+            if time:
+                raise ValueError(f"variable {name!r}: time={time!r} needs a role.")
+            return scale
+        if scale is not None:
+            raise ValueError(f"variable {name!r}: give a role or a scale law, not both.")
+        return _role_law(role, time, name)
+
+    def symmetric(self, name: str, n: int, scale: ScaleLaw | None = None, *,
+                  role: str | None = None, time: int = 0) -> Aff:
         """A new symmetric n×n decision matrix, as an affine expression.
 
-        ``scale``: how it maps back from state-scaled coordinates, e.g. ``("T", "T")`` for
-        ``X = T X̃ T`` (default ``None``: unchanged, e.g. a scalar γ²).
+        ``role`` (one of `VARIABLE_ROLES`, with the power ``time`` of the time scale) says
+        what the matrix is, and its law follows: ``role="state"`` is ``X = T X̃ T``. A theorem
+        declares its variables by role; ``scale`` (an explicit law, e.g. ``("T", "T")``) is
+        for the engine's own slack matrices, which take the law of their block. Neither:
+        unchanged (e.g. a scalar γ²).
         """
-        v = self._new(name, "sym", (n, n), n * (n + 1) // 2, scale)
+        v = self._new(name, "sym", (n, n), n * (n + 1) // 2, self._law(name, scale, role, time))
         return Aff(np.zeros((n, n)), {v: v.basis()})
 
-    def full(self, name: str, p: int, q: int, scale: ScaleLaw | None = None) -> Aff:
-        """A new p×q decision matrix, as an affine expression (``scale`` as in `symmetric`)."""
-        v = self._new(name, "full", (p, q), p * q, scale)
+    def full(self, name: str, p: int, q: int, scale: ScaleLaw | None = None, *,
+             role: str | None = None, time: int = 0) -> Aff:
+        """A new p×q decision matrix, as an affine expression (``role``/``time``/``scale`` as
+        in `symmetric`; ``role="input_state"`` is ``M = K X = S M̃ T``)."""
+        v = self._new(name, "full", (p, q), p * q, self._law(name, scale, role, time))
         return Aff(np.zeros((p, q)), {v: v.basis()})
 
     def variable(self, name: str) -> Variable:

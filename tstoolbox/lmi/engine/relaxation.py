@@ -7,14 +7,25 @@ Moved out of ``relaxations`` (issue 21) so that the engine imports no block.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from .program import Aff, LMIProgram, ScaleLaw
+from .program import Aff, LMIProgram, ScaleLaw, block_law
 
-__all__ = ["Combination", "Implied", "Relaxation", "never_implied"]
+__all__ = ["Combination", "Implied", "Relaxation", "never_implied", "slack_law"]
 
 Implied = Callable[[int, int], bool]
+
+
+def slack_law(terms: Sequence[tuple[Combination, Aff]], scale: ScaleLaw | None) -> ScaleLaw:
+    """The law of a relaxation's slack matrices over ``terms``: ``scale`` when given, else the
+    law the block builder marked the blocks with (`tstoolbox.lmi.engine.program.with_law`:
+    the region LMIs, the bounded real lemma), else ``("T", "T")`` (``I_q ⊗ T``, a region-type
+    block of a state matrix ``X = T X̃ T`` in unscaled time)."""
+    if scale is not None:
+        return scale
+    law = block_law(terms[0][1]) if terms else None
+    return ("T", "T") if law is None else law
 
 
 def never_implied(i: int, j: int) -> bool:
@@ -85,15 +96,17 @@ class Relaxation(ABC):
     dedup: bool = True
 
     def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
-                 formula: str = "", scale: ScaleLaw = ("T", "T")) -> None:
+                 formula: str = "", scale: ScaleLaw | None = None) -> None:
         """Add the LMIs for one family ``Σ_ij h_i h_j Υ_ij ≺ 0`` (one region part, one k …).
 
         A builder computes ``Σ w_ij Υ_ij`` for every combination and hands the list here;
         ``tag`` makes LMI and variable names unique within ``prog``. ``scale`` is the law by
-        which a matrix of the blocks' shape maps back from a state-scaled solve
-        (``Υ = left · Υ̃ · right``, ``tstoolbox.lmi.engine.program.ScaleLaw``): ``("T", "T")``
-        (blockwise ``I_q ⊗ T``) for the region LMIs of ``X``, ``("Tinv", "Tinv")`` for the
-        observer's ``P``-form, a block-diagonal law for the bounded real lemma. Default: one
+        which a matrix of the blocks' shape maps back from a scaled solve
+        (``Υ = left · Υ̃ · right``, ``tstoolbox.lmi.engine.program.ScaleLaw``); None (the
+        default): the law the blocks were marked with by the block that built them
+        (`slack_law`) — ``(I_q ⊗ T, I_q ⊗ T, p − 1)`` for the region LMIs of an ``X`` of law
+        ``(T, T, p)``, the same with ``T⁻¹`` for the observer's ``P``-form, a block-diagonal
+        law for the bounded real lemma. Default: one
         strict LMI ``Σ w_ij Υ_ij ≺ 0`` per combination (``scale`` unused). A relaxation with its
         own decision variables ([LiuZhang][tstoolbox.lmi.LiuZhang]) overrides this, declares
         them with ``scale`` and sets ``dedup = False``.

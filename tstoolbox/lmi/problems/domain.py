@@ -430,11 +430,11 @@ class DomainProblem(Problem):
         n, m, r = d.n, d.m, d.r
         v, s, mu, mb = self.validity, self.s, self.mu, self.m_bound
         R = d["R"]
-        X = prog.symmetric("X", n, scale=("T", "T"))
-        Ms = [prog.full(f"M{j}", m, n, scale=("S", "T")) for j in range(r)]
+        X = prog.symmetric("X", n, role="state")
+        Ms = [prog.full(f"M{j}", m, n, role="input_state") for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms,
-                             region_scale=d.region_scale, slack_scale=("T", "T", -1))
+                             region_scale=d.region_scale)
         ellipsoid_in_polytope_lmis(prog, X, v, H=d["H"])
         prog.add("X >= s R", s * R - X, "nonstrict", "X ⪰ s R")
         if not v.bounded:

@@ -47,6 +47,7 @@ from ...errors import InvalidInputError
 from ...model.regions import HalfPlane, Region, as_region, decay_region, stabilizing_region
 from ...model.tsmodel import TSModel
 from ..blocks.bounds import default_bound, norm_bound
+from ..blocks.conditions import region_block
 from ..blocks.membership_law import MembershipLaw
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
@@ -129,9 +130,9 @@ class FuzzyLyapunovProblem(Problem):
         A, B = d.A, d.B
         r, n, m = A.shape[0], A.shape[1], B.shape[2]
         rs = d.region_scale  # time units: α, φ_k → c α, c φ_k (rates)
-        X = [prog.symmetric(f"X{k}", n, scale=("T", "T")) for k in range(r)]
-        M = [prog.full(f"M{k}", m, n, scale=("S", "T")) for k in range(r)]
-        Y = prog.symmetric("Y", n, scale=("T", "T"))
+        X = [prog.symmetric(f"X{k}", n, role="state") for k in range(r)]
+        M = [prog.full(f"M{k}", m, n, role="input_state") for k in range(r)]
+        Y = prog.symmetric("Y", n, role="state")
         I = np.eye(n)
         Phi: Aff = Aff(np.zeros((n, n)))
         for k in range(r):
@@ -145,11 +146,11 @@ class FuzzyLyapunovProblem(Problem):
             S: Aff = Aff(np.zeros((n, n)))
             for i, j, w in combo.weights:
                 S = S + w * (A[i] @ X[j] + B[i] @ M[j] + self.alpha * rs * X[j])
-            terms.append((combo, S + S.T + combo.total * Phi))
+            terms.append((combo, region_block(S + S.T + combo.total * Phi, X[0])))
         self.relaxation.add_lmis(
             prog, terms, tag=f"HalfPlane({self.alpha:g})",
             formula="  with Υ_ij = A_iX_j + X_jA_iᵀ + B_iM_j + M_jᵀB_iᵀ + 2αX_j + Φ, "
-            "Φ = Σ φ_k (X_k + Y)", scale=("T", "T", -1))
+            "Φ = Σ φ_k (X_k + Y)")
         w = self.m_weight * d.input_scale  # on the original M_k = S M̃_k
         for k in range(r):
             prog.add(f"normalization X{k} <= I", X[k] - I, "normalization", f"X_{k} ⪯ I")

@@ -126,8 +126,8 @@ class GuaranteedCostProblem(Problem):
         Cq, Rh, Z0 = d["Cq"], d["Rh"], d["Z0"]
         nq, k = Cq.shape[0], Z0.shape[1]
         c = d.region_scale  # the time scale (module docstring, "Units")
-        X = prog.symmetric("X", n, scale=("T", "T", -1))  # X = T X̃ T / c
-        Ms = [prog.full(f"M{j}", m, n, scale=("S", "T", -1)) for j in range(r)]
+        X = prog.symmetric("X", n, role="state", time=-1)  # X = T X̃ T / c
+        Ms = [prog.full(f"M{j}", m, n, role="input_state", time=-1) for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         # z = [Cq x; Rh u]: the bounded real lemma at γ = 1 with no disturbance
         Cz = np.vstack([Cq, np.zeros((m, n))])
@@ -138,13 +138,11 @@ class GuaranteedCostProblem(Problem):
                                     Cz @ X + Dzu @ Ms[j], np.zeros((nq + m, 0)), X, 1.0,
                                     d.is_discrete)
 
-        side = ("T", "T", nq + m) if d.is_discrete else (("T", -1), nq + m)
         add_relaxed(prog, "cost", self.combos, ups,
-                    "Υ_ij = bounded real lemma of (A_i X + B_i M_j, z = [Q^½ x; R^½ u]) at γ = 1",
-                    scale=(side, side))
+                    "Υ_ij = bounded real lemma of (A_i X + B_i M_j, z = [Q^½ x; R^½ u]) at γ = 1")
         if self.region is not None:
             add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B, Ms=Ms,
-                                 region_scale=c, slack_scale=("T", "T", -2))
+                                 region_scale=c)
         prog.add("cost bound", -bmat([[self.lam / c * np.eye(k), Z0.T], [Z0, X]]), "nonstrict",
                  "[[λ I, Z0ᵀ], [Z0, X]] ⪰ 0  (x0ᵀ P x0 ≤ λ)")
 # --8<-- [end:build]

@@ -301,11 +301,11 @@ class HinfProblem(Problem):
         n, m, r = d.n, d.m, d.r
         A, B = d.A, d.B
         Bw, Cz, Dzu, Dzw = d["Bw"], d["Cz"], d["Dzu"], d["Dzw"]
-        X = prog.symmetric("X", n, scale=("T", "T"))
-        tau = prog.symmetric("tau", 1, scale=(None, None, 1))  # τ = c τ̃ (time units)
+        X = prog.symmetric("X", n, role="state")
+        tau = prog.symmetric("tau", 1, role="scalar", time=1)  # τ = c τ̃ (time units)
         K = d.get("K")
         Ms = None if K is not None else [
-            prog.full(f"M{j}", m, n, scale=("S", "T")) for j in range(r)]
+            prog.full(f"M{j}", m, n, role="input_state") for j in range(r)]
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         prog.add("tau > 0", -tau, "strict", "τ ≻ 0")
         discrete = d.is_discrete
@@ -321,22 +321,14 @@ class HinfProblem(Problem):
                 CX = Cz[i] @ X + Dzu[i] @ Ms[j]
             return bounded_real_lmi(GX, Bw[i], CX, Dzw[i], X, gamma, discrete, tau=tau)
 
-        # in scaled states Υ̃_ij = D⁻¹ Υ_ij D⁻¹ with D = diag(T, I_nw, I_nz) (continuous) or
-        # diag(T, I_nw, T, I_nz) (discrete): the law of a relaxation's slack blocks; time
-        # units (continuous) add Υ = c E⁻¹ Υ̃ E⁻¹, E = diag(c I_n, I, I) (class docstring)
-        nw, nz = Bw.shape[2], Cz.shape[1]
-        law: tuple[Any, ...]
-        if discrete:
-            side = ("T", nw, "T", nz)
-            law = (side, side)
-        else:
-            law = ((("T", -1), nw, nz), ("T", (nw, 1), (nz, 1)))
+        # a relaxation's slack blocks take the law of the bounded-real-lemma block, derived
+        # from the laws of X and τ (bounded_real_law; the class docstring has the units)
         add_relaxed(prog, "hinf", self.combos, ups,
                     "Υ_ij = τ·(bounded real lemma of (A_i + B_i K_j, Bw_i, Cz_i + Dzu_i K_j, "
-                    "Dzw_i) at X/τ)", scale=law)
+                    "Dzw_i) at X/τ)")
         if self.region is not None:
             add_combination_lmis(prog, self.region, X, self.combos, A, B, K=K, Ms=Ms,
-                                 region_scale=d.region_scale, slack_scale=("T", "T", -1))
+                                 region_scale=d.region_scale)
         prog.initial["tau"] = np.eye(1)
         if self.max_gain is None:
             # homogeneous in (X, M, τ): X ⪯ I without loss of generality

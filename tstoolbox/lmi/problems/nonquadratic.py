@@ -131,9 +131,9 @@ class NonQuadraticProblem(Problem):
         """Declare ``X_k``, ``G_k``, ``F_k`` and add every LMI for the data ``d``."""
         A, B = d.A, d.B
         r, n, m = A.shape[0], A.shape[1], B.shape[2]
-        X = [prog.symmetric(f"X{k}", n, scale=("T", "T")) for k in range(r)]
-        G = [prog.full(f"G{k}", n, n, scale=("T", "T")) for k in range(r)]
-        F = [prog.full(f"F{k}", m, n, scale=("S", "T")) for k in range(r)]
+        X = [prog.symmetric(f"X{k}", n, role="state") for k in range(r)]
+        G = [prog.full(f"G{k}", n, n, role="state") for k in range(r)]
+        F = [prog.full(f"F{k}", m, n, role="input_state") for k in range(r)]
         I = np.eye(n)
         for k in range(r):
             prog.add(f"X{k} > 0", -X[k], "strict", f"X_{k} ≻ 0")

@@ -341,9 +341,9 @@ class ObserverProblem(Problem):
         n, r = d.n, d.r
         A, Cs = d.A, d["Cs"]
         p = Cs.shape[1]
-        P = prog.symmetric("P", n, scale=("Tinv", "Tinv"))
+        P = prog.symmetric("P", n, role="costate")
         # N = P L is a rate: Ñ = c N in time units c (class docstring)
-        Ns = [prog.full(f"N{i}", n, p, scale=("Tinv", None, -1)) for i in range(r)]
+        Ns = [prog.full(f"N{i}", n, p, role="costate_output", time=-1) for i in range(r)]
         prog.add("P > 0", -P, "strict", "P ≻ 0")
         rs = d.region_scale
         for part in self.region.parts:
@@ -353,11 +353,10 @@ class ObserverProblem(Problem):
             def ups(i: int, j: int, Lr: np.ndarray = Lr, Mr: np.ndarray = Mr) -> Aff:
                 return observer_region_lmi(Lr, Mr, P, A[i], Cs[j], Ns[i])
 
-            # Υ̃_ij = (I_q ⊗ T) Υ_ij (I_q ⊗ T) in scaled states (P̃ = T P T, Ñ = T N): a
-            # relaxation's slack blocks map back with the law of P
+            # a relaxation's slack blocks take the law of the region block in P
+            # (observer_region_lmi: region_law(P), (T⁻¹, T⁻¹, −1))
             add_relaxed(prog, f"observer {part!r}", self.combos, ups,
-                        "Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ",
-                        scale=("Tinv", "Tinv", -1))
+                        "Υ_ij = L⊗P + M⊗(A_iᵀP − C_jᵀN_iᵀ) + Mᵀ⊗(·)ᵀ")
         nb = self.n_bound
         if self.max_gain is None:
             prog.add("normalization P <= I", P - np.eye(n), "normalization", "P ⪯ I")

@@ -359,8 +359,8 @@ class EstimatedObserverProblem(Problem):
         Cc, E, Gw = d["Cc"], d["E"], d["Gw"]
         p, q = Cc.shape[0], E.shape[1]
         W = Gw.T @ Gw
-        P = prog.symmetric("P", n, scale=("Tinv", "Tinv"))
-        Ns = [prog.full(f"N{i + 1}", n, p, scale=("Tinv", None)) for i in range(r)]
+        P = prog.symmetric("P", n, role="costate")
+        Ns = [prog.full(f"N{i + 1}", n, p, role="costate_output") for i in range(r)]
         eps = prog.symmetric("eps", 1)
         prog.add("P > 0", -P, "strict", "P ≻ 0")
         for i in range(r):

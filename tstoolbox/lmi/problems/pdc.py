@@ -312,8 +312,8 @@ class PDCProblem(Problem):
     def build(self, prog: LMIProgram, d: StateData) -> None:
         n, m, r = d.n, d.m, d.r
         notes: list[str] = []
-        X = prog.symmetric("X", n, scale=("T", "T"))
-        Ms: list[Aff] = [prog.full(f"M{j}", m, n, scale=("S", "T"))
+        X = prog.symmetric("X", n, role="state")
+        Ms: list[Aff] = [prog.full(f"M{j}", m, n, role="input_state")
                          for j in range(self.n_gains(r))]
         sinv2 = 1.0 / d.input_scale**2  # S⁻²: bounds on M_j = S M̃_j (congruence by S⁻¹)
         prog.add("X > 0", -X, "strict", "X ≻ 0")
@@ -387,7 +387,7 @@ class PDCProblem(Problem):
                          d: StateData) -> int:
         """The relaxed closed-loop region LMIs ``Σ w_ij Υ_ij ≺ 0``; the duplicates dropped."""
         return add_combination_lmis(prog, region, X, self.combos, d.A, d.B, Ms=Ms,
-                                    region_scale=d.region_scale, slack_scale=("T", "T", -1))
+                                    region_scale=d.region_scale)
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         Xv = values["X"]

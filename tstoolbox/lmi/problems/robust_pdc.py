@@ -201,7 +201,7 @@ class RobustPDCProblem(PDCProblem):
             idx = self.index[b]
             dropped += add_combination_lmis(
                 prog, region, X, self.combos_b[b], d.A[idx], d.B[idx], Ms=Ms,
-                region_scale=d.region_scale, slack_scale=("T", "T", -1))
+                region_scale=d.region_scale)
         return dropped
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:

@@ -70,8 +70,7 @@ class VerifyPDCProblem(Problem):
     def build(self, prog: LMIProgram, d: StateData) -> None:
         X = lyapunov_variable(prog, d.n)
         self._dropped = add_combination_lmis(prog, self.region, X, self.combos, d.A, d.B,
-                                             K=d["K"], region_scale=d.region_scale,
-                                             slack_scale=("T", "T", -1))
+                                             K=d["K"], region_scale=d.region_scale)
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         return {"K": np.array(self.K)}
