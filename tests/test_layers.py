@@ -6,7 +6,8 @@
 - ``problems/`` (one theorem per module) imports the engine, the blocks and the model level of
   the toolbox (``MODEL_LEVEL``) — never a back end (only through the engine) and never another
   theorem, except the compositions listed in ``COMPOSED`` (a front end that calls another one),
-  and then only names in that module's ``__all__``;
+  and then only names in that module's ``__all__``; the package ``problems/__init__.py`` is
+  the registration and imports the public names of every theorem;
 - nothing in ``tstoolbox/lmi`` imports a private name (``_x``) of another package;
 - no import cycle among the modules of ``tstoolbox/lmi``;
 - imports are module-level, except the heavy or optional external ones in ``LAZY``;
@@ -159,7 +160,8 @@ def test_the_floors_import_only_downwards() -> None:
                 bad.append(f"{where} (a theorem reaches the back ends through the engine)")
             elif floor == "problems" and tfloor == "problems" and target != module:
                 me, other = module.rsplit(".", 1)[1], target.rsplit(".", 1)[1]
-                if other not in COMPOSED.get(me, set()):
+                registry = module == "tstoolbox.lmi.problems"  # the registration lines
+                if not registry and other not in COMPOSED.get(me, set()):
                     bad.append(f"{where} (a theorem imports another theorem)")
                 public = set(importlib.import_module(target).__all__)
                 if not set(names) <= public:
@@ -267,8 +269,13 @@ def test_every_old_path_still_exports_its_names(old: str) -> None:
 
 
 def _moved_in(new: str) -> set[str]:
-    """Names a new module exports that its old path did not (helpers moved in from elsewhere)."""
-    return {"ellipsoid_in_polytope_lmis", "lyapunov_variable"} if new == "blocks.conditions" else set()
+    """Names a new module exports that its old path did not: helpers moved in from elsewhere,
+    and the units of theorem authors (issue 21 item 5), added after the move."""
+    return {
+        "blocks.conditions": {"ellipsoid_in_polytope_lmis", "lyapunov_variable", "region_block",
+                              "region_law"},
+        "engine.program": {"VARIABLE_ROLES", "block_law", "variable_law", "with_law"},
+    }.get(new, set())
 
 
 #: top-level sub-package → the sub-packages it must never import (at any level of the code)

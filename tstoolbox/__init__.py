@@ -6,7 +6,7 @@ its exact TS model, and [`discretize`][tstoolbox.model.discretize.discretize] fo
 Run ``python -m tstoolbox --help`` for where to go next.
 """
 
-# ruff: noqa: F401  (every import is a re-export: __all__ is built from them below)
+# ruff: noqa: F401, F403  (every import is a re-export: __all__ is built from them below)
 from __future__ import annotations
 
 import sys as _sys
@@ -30,45 +30,8 @@ from .errors import (
     TSToolboxError,
     UnstabilizableError,
 )
-from .lmi import (
-    BisectionResult,
-    Certificate,
-    DecayRateDesign,
-    DomainDesign,
-    DomainOfAttraction,
-    EstimatedObserverDesign,
-    EstimatedOutputFeedbackDesign,
-    FuzzyLyapunovDesign,
-    GuaranteedCostDesign,
-    HinfDesign,
-    LMICheck,
-    LQRVerifyDesign,
-    NonQuadraticDesign,
-    ObserverDesign,
-    OutputFeedbackDesign,
-    PDCDesign,
-    RobustPDCDesign,
-    SolveOptions,
-    bisect_certified,
-    domain_of_attraction,
-    domain_synthesis,
-    estimated_observer_synthesis,
-    estimated_output_feedback_synthesis,
-    fuzzy_lyapunov_synthesis,
-    guaranteed_cost_synthesis,
-    hinf_analysis,
-    hinf_synthesis,
-    lqr_then_verify,
-    max_decay_rate,
-    min_disk_radius,
-    nonquadratic_synthesis,
-    observer_synthesis,
-    output_feedback_synthesis,
-    pdc_synthesis,
-    quadratic_stability,
-    robust_pdc_synthesis,
-    verify_pdc,
-)
+from .lmi import BisectionResult, Certificate, LMICheck, SolveOptions, bisect_certified
+from .lmi.problems import *  # the registered theorems (tstoolbox/lmi/problems/__init__.py)
 from .model.discretize import SamplingError, discretize, sampling_error, zoh
 from .model.integral import augment_integral
 from .model.premise import Premise
@@ -93,9 +56,9 @@ from .symbolic import Diagnosis, SymbolicTSModel, diagnose, from_sympy
 __all__ = _public_names(globals(), __name__, extra=("__version__",))
 #: old names kept for one release (issue 21: one spelling per concept)
 __getattr__ = _deprecated_names(__name__, {
-    "HinfResult": ("HinfDesign", HinfDesign),
-    "DecayRateResult": ("DecayRateDesign", DecayRateDesign),
-    "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign),
+    "HinfResult": ("HinfDesign", HinfDesign),  # noqa: F405
+    "DecayRateResult": ("DecayRateDesign", DecayRateDesign),  # noqa: F405
+    "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign),  # noqa: F405
 })
 
 _aliases.install(_sys.modules[__name__])   # the old module paths of issue 21, for one release

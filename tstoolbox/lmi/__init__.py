@@ -17,7 +17,7 @@ Examples
 'feasible'
 """
 
-# ruff: noqa: F401  (every import is a re-export: __all__ is built from them below)
+# ruff: noqa: F401, F403  (every import is a re-export: __all__ is built from them below)
 from __future__ import annotations
 
 from .._exports import deprecated_names as _deprecated_names
@@ -40,41 +40,16 @@ from .engine.certificate import Certificate, DualCheck, LMICheck
 from .engine.options import SolveOptions
 from .engine.pipeline import Solution, solve_problem
 from .engine.problem import Problem, StateData
-from .problems.decay import DecayRateDesign, max_decay_rate, min_disk_radius
-from .problems.domain import (
-    DomainDesign,
-    DomainOfAttraction,
-    domain_of_attraction,
-    domain_synthesis,
-)
-from .problems.fuzzy_lyapunov import (
-    FuzzyLyapunovDesign,
-    FuzzyLyapunovProblem,
-    fuzzy_lyapunov_synthesis,
-)
-from .problems.guaranteed_cost import GuaranteedCostDesign, guaranteed_cost_synthesis
-from .problems.hinf import HinfDesign, hinf_analysis, hinf_synthesis
-from .problems.lqr_verify import LQRVerifyDesign, lqr_then_verify
-from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticProblem, nonquadratic_synthesis
-from .problems.observer import ObserverDesign, observer_synthesis
-from .problems.observer_estimated import (
-    EstimatedObserverDesign,
-    EstimatedOutputFeedbackDesign,
-    estimated_observer_synthesis,
-    estimated_output_feedback_synthesis,
-)
-from .problems.output_feedback import OutputFeedbackDesign, output_feedback_synthesis
-from .problems.pdc import PDCDesign, pdc_synthesis
-from .problems.robust_pdc import RobustPDCDesign, robust_pdc_synthesis
-from .problems.stability import quadratic_stability
-from .problems.verify import verify_pdc
+from .problems import *  # the registered theorems (tstoolbox/lmi/problems/__init__.py)
+from .problems.fuzzy_lyapunov import FuzzyLyapunovProblem
+from .problems.nonquadratic import NonQuadraticProblem
 
 __all__ = _public_names(globals(), __name__)
 #: old names kept for one release (issue 21: one spelling per concept)
 __getattr__ = _deprecated_names(__name__, {
     "NonQuadraticSynthesis": ("NonQuadraticProblem", NonQuadraticProblem),
     "FuzzyLyapunovSynthesis": ("FuzzyLyapunovProblem", FuzzyLyapunovProblem),
-    "HinfResult": ("HinfDesign", HinfDesign),
-    "DecayRateResult": ("DecayRateDesign", DecayRateDesign),
-    "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign),
+    "HinfResult": ("HinfDesign", HinfDesign),  # noqa: F405
+    "DecayRateResult": ("DecayRateDesign", DecayRateDesign),  # noqa: F405
+    "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign),  # noqa: F405
 })

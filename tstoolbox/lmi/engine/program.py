@@ -265,6 +265,7 @@ class Aff:
     # ``law``: set only on the LMI blocks that know it (`with_law`); read with `block_law`
     __slots__ = ("const", "law", "terms")
     __array_priority__ = 100.0
+    law: ScaleLaw
 
     def __init__(self, const: np.ndarray, terms: dict[Variable, np.ndarray] | None = None):
         self.const = np.asarray(const, dtype=float)

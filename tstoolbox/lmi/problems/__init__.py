@@ -1,4 +1,42 @@
 """The theorems, one per module, each on the engine and the blocks (tests/test_layers.py).
+
+This is the **registration**: one line per theorem, importing the names meant for the top
+level — its front ends and its ``Design`` — and nothing else has to list them:
+``tstoolbox.lmi`` and ``tstoolbox`` star-import this package, and their ``__all__`` are built
+from the imports (`tstoolbox._exports.public_names`). tests/test_exports.py checks that every
+front end and ``Design`` of a theorem module is registered, and simulates a registration.
+
+``__all__`` is built at run time; it is hidden from the type checker on purpose: a module with
+no ``__all__`` gives ``from … import *`` every public name it imports, which is how mypy sees
+the registered names in ``tstoolbox.lmi`` and ``tstoolbox`` (a computed ``__all__`` would
+give it none).
 """
 
-__all__: list[str] = []
+# ruff: noqa: F401  (every import is a registration: a re-export)
+from __future__ import annotations
+
+import typing as _typing  # `_typing.TYPE_CHECKING`: mypy knows it (an aliased name it would not)
+
+from ..._exports import public_names as _public_names
+from .decay import DecayRateDesign, max_decay_rate, min_disk_radius
+from .domain import DomainDesign, DomainOfAttraction, domain_of_attraction, domain_synthesis
+from .fuzzy_lyapunov import FuzzyLyapunovDesign, fuzzy_lyapunov_synthesis
+from .guaranteed_cost import GuaranteedCostDesign, guaranteed_cost_synthesis
+from .hinf import HinfDesign, hinf_analysis, hinf_synthesis
+from .lqr_verify import LQRVerifyDesign, lqr_then_verify
+from .nonquadratic import NonQuadraticDesign, nonquadratic_synthesis
+from .observer import ObserverDesign, observer_synthesis
+from .observer_estimated import (
+    EstimatedObserverDesign,
+    EstimatedOutputFeedbackDesign,
+    estimated_observer_synthesis,
+    estimated_output_feedback_synthesis,
+)
+from .output_feedback import OutputFeedbackDesign, output_feedback_synthesis
+from .pdc import PDCDesign, pdc_synthesis
+from .robust_pdc import RobustPDCDesign, robust_pdc_synthesis
+from .stability import quadratic_stability
+from .verify import verify_pdc
+
+if not _typing.TYPE_CHECKING:
+    __all__ = _public_names(globals(), __name__)
