@@ -74,3 +74,39 @@ def test_estimate_rejects_empty_box():
         Premise.estimate(
             "z", lambda x, e: np.where(x[..., 0] > 0.5, np.nan, 0.0), state_box=[(0.0, 1.0)]
         )
+
+
+def _sin_x0(x: np.ndarray, e: object) -> np.ndarray:
+    return np.sin(x[..., 0])
+
+
+def test_premise_check_memo_is_outside_the_region_and_not_pickled() -> None:
+    """check_premise_bounds remembers the premises it passed per region (issue 21 item 3) in a
+    cache outside the region: a region checked against a premise with a lambda still pickles,
+    and a pickled and loaded region is checked again (no memo travels with it)."""
+    import pickle
+
+    import tstoolbox as ts
+    from tstoolbox.model.validity import check_premise_bounds
+
+    v = ts.ValidityRegion.box([(-0.5, 0.5)])
+    check_premise_bounds(v, [ts.Premise("lam", (-0.5, 0.5), func=lambda x, e: np.sin(x[..., 0]))])
+    v2 = pickle.loads(pickle.dumps(v))          # the memo held an unpicklable premise
+    assert np.array_equal(v2.H, v.H) and np.array_equal(v2.b, v.b)
+
+    calls = []
+
+    def counted(x: np.ndarray, e: object) -> np.ndarray:
+        calls.append(1)
+        return _sin_x0(x, e)
+
+    p = ts.Premise("sin_x0", (-0.5, 0.5), func=counted)
+    check_premise_bounds(v, [p])
+    n = len(calls)
+    assert n > 0
+    check_premise_bounds(v, [p])                # memo: not evaluated again
+    assert len(calls) == n
+    w = pickle.loads(pickle.dumps(ts.ValidityRegion.box([(-0.5, 0.5)])))
+    check_premise_bounds(w, [p])                # a new (loaded) region: checked
+    assert len(calls) > n
+    assert not any(isinstance(val, list) for val in vars(v).values())

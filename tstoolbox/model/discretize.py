@@ -18,7 +18,6 @@ from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
 from .premise import sector_weights
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
-from .validity import _bounding_box
 
 __all__ = ["SamplingError", "delay_split", "discretize", "sampling_error", "zoh"]
 
@@ -390,7 +389,7 @@ def _sample_validity(model: TSModel, n: int, rng: np.random.Generator) -> np.nda
             "states must be given: the model has no validity region (TSModel(validity=...)) "
             "to sample states from.")
     nx = model.n_states
-    bbox = _bounding_box(v)  # the box itself, else one LP per state and side
+    bbox = v.bounding_box()  # the box itself, else one LP per state and side
     unbounded = np.flatnonzero(~np.isfinite(bbox).all(axis=1))
     if unbounded.size:
         raise InvalidInputError(

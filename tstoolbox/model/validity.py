@@ -23,6 +23,7 @@ a premise leaves its bounds is refused, naming the premise, a point and the fix.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 from typing import Any
 
@@ -124,6 +125,31 @@ class ValidityRegion:
         """State dimension n."""
         return int(self.H.shape[1])
 
+    def bounding_box(self) -> np.ndarray:
+        """``(n, 2)`` bounds ``(lo, hi)`` of the polytope per state (``±inf`` where it is
+        unbounded): the box itself for `box`, else one LP per state and side.
+
+        Examples
+        --------
+        >>> ValidityRegion(np.array([[1.0, 1.0], [-1.0, 0.0], [0.0, -1.0]]),
+        ...                np.array([1.0, 1.0, 1.0])).bounding_box().tolist()
+        [[-1.0, 2.0], [-1.0, 2.0]]
+        """
+        if self._box is not None:
+            return np.array(self._box, dtype=float)
+        from scipy.optimize import linprog
+
+        n = self.n_states
+        out = np.empty((n, 2))
+        for i in range(n):
+            for k, sgn in enumerate((1.0, -1.0)):
+                c = np.zeros(n)
+                c[i] = sgn
+                res = linprog(c, A_ub=self.H, b_ub=self.b, bounds=[(None, None)] * n,
+                              method="highs")
+                out[i, k] = sgn * res.fun if res.status == 0 else (-np.inf if k == 0 else np.inf)
+        return out
+
     @property
     def bounded(self) -> bool:
         """True when every direction is bounded (the polytope is compact)."""
@@ -204,23 +230,10 @@ def as_validity(value: Any, n: int) -> ValidityRegion | None:
 #: of bounds (the tolerance of ``TSModel.memberships``)
 _PREMISE_TOL = 1e-9
 _N_SAMPLES = 2048
-
-
-def _bounding_box(v: ValidityRegion) -> np.ndarray:
-    """``(n, 2)`` bounds of the polytope per state (``±inf`` where unbounded), by LP."""
-    if v._box is not None:
-        return np.asarray(v._box, dtype=float)
-    from scipy.optimize import linprog
-
-    n = v.n_states
-    out = np.empty((n, 2))
-    for i in range(n):
-        for k, sgn in enumerate((1.0, -1.0)):
-            c = np.zeros(n)
-            c[i] = sgn
-            res = linprog(c, A_ub=v.H, b_ub=v.b, bounds=[(None, None)] * n, method="highs")
-            out[i, k] = sgn * res.fun if res.status == 0 else (-np.inf if k == 0 else np.inf)
-    return out
+#: region → the premises `check_premise_bounds` has passed on it (by identity). Outside the
+#: region's state: a copy or a pickled and loaded region starts with none (it is checked
+#: again), and the memo neither pickles the premises' functions nor keeps a region alive.
+_PREMISES_CHECKED: weakref.WeakKeyDictionary[ValidityRegion, list[Any]] = weakref.WeakKeyDictionary()
 
 
 def _vertices(v: ValidityRegion, bbox: np.ndarray) -> np.ndarray:
@@ -251,7 +264,7 @@ def _sample_points(v: ValidityRegion, seed: int = 0) -> np.ndarray:
     (random directions from the origin, which is inside, scaled to the first face)."""
     rng = np.random.default_rng(seed)
     n = v.n_states
-    bbox = _bounding_box(v)
+    bbox = v.bounding_box()
     fin = np.abs(bbox[np.isfinite(bbox)])
     big = 10.0 * (float(fin.max()) if fin.size else v.scale())
     lo, hi = np.maximum(bbox[:, 0], -big), np.minimum(bbox[:, 1], big)
@@ -354,13 +367,13 @@ def check_premise_bounds(validity: ValidityRegion, premises: Sequence[Any],
     ...
     tstoolbox.errors.InvalidInputError: validity ValidityRegion(|x0| ≤ 1) leaves the bounds of premise 'sin_x1': ...
     """
-    cache = validity.__dict__.setdefault("_premises_checked", [])
+    cache = _PREMISES_CHECKED.setdefault(validity, [])
     todo = [p for p in premises
             if getattr(p, "func", None) is not None and not any(q is p for q in cache)]
     if not todo:
         return
     pts: np.ndarray | None = None
-    bbox = _bounding_box(validity)
+    bbox = validity.bounding_box()
     for p in todo:
         why = ""
         if getattr(p, "expr", None) is not None and getattr(p, "states", None):

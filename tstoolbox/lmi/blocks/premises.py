@@ -35,7 +35,6 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 import sympy as sp
-from scipy.optimize import linprog
 
 from ...errors import InvalidInputError
 from ...model.tsmodel import TSModel
@@ -85,8 +84,9 @@ def _direction_text(v: np.ndarray, names: Sequence[str]) -> str:
 
 
 def validity_box(model: TSModel) -> tuple[np.ndarray, np.ndarray] | None:
-    """The bounding box ``(lo, hi)`` of the model's validity region (LPs per axis), or None
-    when the model has none or it is unbounded.
+    """The bounding box ``(lo, hi)`` of the model's validity region
+    ([ValidityRegion.bounding_box][tstoolbox.ValidityRegion.bounding_box]), or None when the
+    model has none or it is unbounded.
 
     Examples
     --------
@@ -97,20 +97,12 @@ def validity_box(model: TSModel) -> tuple[np.ndarray, np.ndarray] | None:
     >>> [v.tolist() for v in validity_box(m)]
     [[-1.0, -3.0], [2.0, 3.0]]
     """
-    v = model.validity
-    if v is None:
+    if model.validity is None:
         return None
-    nx = model.n_states
-    lo, hi = np.empty(nx), np.empty(nx)
-    for i in range(nx):
-        for sgn, out in ((1.0, lo), (-1.0, hi)):
-            c = np.zeros(nx)
-            c[i] = sgn
-            res = linprog(c, A_ub=v.H, b_ub=v.b, bounds=[(None, None)] * nx, method="highs")
-            if res.status != 0:
-                return None
-            out[i] = res.fun * sgn
-    return lo, hi
+    bb = model.validity.bounding_box()  # the one LP rule (ValidityRegion.bounding_box)
+    if not np.all(np.isfinite(bb)):
+        return None
+    return bb[:, 0].copy(), bb[:, 1].copy()
 
 
 def _sample_states(model: TSModel, n: int, rng: np.random.Generator) -> tuple[np.ndarray, float,
