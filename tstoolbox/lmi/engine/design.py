@@ -349,7 +349,9 @@ def front_end(func: _T) -> _T:
     """Decorator of a front end that returns a [Design][tstoolbox.lmi.engine.design.Design]: sets
     its ``warnings`` (``fragility(result, model)``, ``model`` the call's ``model`` argument)
     and issues them once as a [FragileDesignWarning][tstoolbox.FragileDesignWarning] — only at the
-    outermost front end (a front end that calls another issues only its own)."""
+    outermost front end (a front end that calls another issues only its own). The wrapper's
+    ``front_end`` attribute is True: a theorem's front ends are the names it registers for the
+    top level (tstoolbox/lmi/problems/__init__.py)."""
     sig = inspect.signature(func)
 
     @functools.wraps(func)
@@ -374,4 +376,5 @@ def front_end(func: _T) -> _T:
                     f"  - {w}" for w in out.warnings)), stacklevel=2)
         return out
 
+    wrapper.front_end = True  # type: ignore[attr-defined]  # (tests/test_exports.py)
     return wrapper  # type: ignore[return-value]
