@@ -61,21 +61,6 @@ __all__ = [
 ScaleLaw = tuple[Any, ...]
 _SCALE_SIDES = (None, "T", "Tinv", "S", "Sinv")
 
-#: The roles of decision variables (issue 21: units for theorem authors): a theorem declares
-#: what a matrix *is*, and its law follows. ``time`` (a keyword of
-#: [LMIProgram.symmetric][tstoolbox.lmi.engine.program.LMIProgram.symmetric] / ``full``) adds
-#: the power ``p`` of the time scale, ``value = c^p · …`` (e.g. ``X = T X̃ T / c``: ``time=-1``).
-#:
-#: | role | law | typical variable |
-#: | --- | --- | --- |
-#: | ``"state"`` | ``X = T X̃ T`` | a Lyapunov-like state matrix ``X`` (``V = xᵀX⁻¹x``), slack ``G_k`` |
-#: | ``"costate"`` | ``P = T⁻¹ P̃ T⁻¹`` | a Lyapunov matrix ``P`` of ``V = xᵀPx`` |
-#: | ``"input_state"`` | ``M = S M̃ T`` | ``M_j = K_j X`` (input × state) |
-#: | ``"costate_output"`` | ``N = T⁻¹ Ñ`` | ``N_i = P L_i`` (an observer gain times ``P``) |
-#: | ``"scalar"`` | ``τ = τ̃`` | a multiplier ``τ``, ``γ²`` |
-#:
-#: The slack matrices of relaxations and lemmas are not declared by the theorem: they take the
-#: law of the block that creates them ([block_law][tstoolbox.lmi.engine.program.block_law]).
 VARIABLE_ROLES: dict[str, tuple[Any, Any]] = {
     "state": ("T", "T"),
     "costate": ("Tinv", "Tinv"),
@@ -83,6 +68,22 @@ VARIABLE_ROLES: dict[str, tuple[Any, Any]] = {
     "costate_output": ("Tinv", None),
     "scalar": (None, None),
 }
+"""The roles of decision variables (issue 21: units for theorem authors): a theorem declares
+what a matrix *is*, and its law follows. ``time`` (a keyword of
+[LMIProgram.symmetric][tstoolbox.lmi.engine.program.LMIProgram.symmetric] / ``full``) adds
+the power ``p`` of the time scale, ``value = c^p · …`` (e.g. ``X = T X̃ T / c``: ``time=-1``).
+
+| role | law | typical variable |
+| --- | --- | --- |
+| ``"state"`` | ``X = T X̃ T`` | a Lyapunov-like state matrix ``X`` (``V = xᵀX⁻¹x``), slack ``G_k`` |
+| ``"costate"`` | ``P = T⁻¹ P̃ T⁻¹`` | a Lyapunov matrix ``P`` of ``V = xᵀPx`` |
+| ``"input_state"`` | ``M = S M̃ T`` | ``M_j = K_j X`` (input × state) |
+| ``"costate_output"`` | ``N = T⁻¹ Ñ`` | ``N_i = P L_i`` (an observer gain times ``P``) |
+| ``"scalar"`` | ``τ = τ̃`` | a multiplier ``τ``, ``γ²`` |
+
+The slack matrices of relaxations and lemmas are not declared by the theorem: they take the
+law of the block that creates them ([block_law][tstoolbox.lmi.engine.program.block_law]).
+"""
 
 
 def _role_law(role: str, time: int, name: str) -> ScaleLaw:

@@ -6,16 +6,14 @@ level — its front ends and its ``Design`` — and nothing else has to list the
 from the imports (`tstoolbox._exports.public_names`). tests/test_exports.py checks that every
 front end and ``Design`` of a theorem module is registered, and simulates a registration.
 
-``__all__`` is built at run time; it is hidden from the type checker on purpose: a module with
-no ``__all__`` gives ``from … import *`` every public name it imports, which is how mypy sees
-the registered names in ``tstoolbox.lmi`` and ``tstoolbox`` (a computed ``__all__`` would
-give it none).
+``__all__`` is built at run time and assigned through ``globals()`` on purpose: static tools
+(mypy, the docs' griffe) then see a module with no ``__all__``, whose ``from … import *`` gives
+every public name it imports — which is how they see the registered names in ``tstoolbox.lmi``
+and ``tstoolbox``. A computed ``__all__ = …`` would give them none.
 """
 
 # ruff: noqa: F401  (every import is a registration: a re-export)
 from __future__ import annotations
-
-import typing as _typing  # `_typing.TYPE_CHECKING`: mypy knows it (an aliased name it would not)
 
 from ..._exports import public_names as _public_names
 from .decay import DecayRateDesign, max_decay_rate, min_disk_radius
@@ -38,5 +36,4 @@ from .robust_pdc import RobustPDCDesign, robust_pdc_synthesis
 from .stability import quadratic_stability
 from .verify import verify_pdc
 
-if not _typing.TYPE_CHECKING:
-    __all__ = _public_names(globals(), __name__)
+globals()["__all__"] = _public_names(globals(), __name__)  # (module docstring: not `__all__ =`)
