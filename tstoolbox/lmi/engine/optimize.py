@@ -45,7 +45,7 @@ Lyapunov inequality needs ``X ≻ I/2``, so the optimum is ``γ = 1/2``:
 ...     def data(self):
 ...         return self._d
 ...     def build(self, prog, d):
-...         X = prog.symmetric("X", d.n, scale=("T", "T"))
+...         X = prog.symmetric("X", d.n, role="state")
 ...         prog.add("lyapunov", d.A[0] @ X + X @ d.A[0].T + np.eye(d.n), "strict")
 ...         prog.add("X <= g I", X - self.g * np.eye(d.n), "nonstrict")
 ...     def objective(self):

@@ -6,8 +6,11 @@ A theorem module declares
   plus any extra arrays (``Bw``, ``Cz``, given gains ``K`` …), each with the *role* that says how
   it transforms under the reductions ``x = T x̃`` (states), ``u = S ũ`` (inputs) and, for
   continuous models, the time scaling ``A, B → c A, c B``;
-* its **variables and conditions** — ``build(prog, d)`` declares decision matrices with their
-  scaling law and adds the LMIs, written with the blocks of the theorem;
+* its **variables and conditions** — ``build(prog, d)`` declares decision matrices by their
+  *role* (``role="state"`` for ``X = T X̃ T``, ``"input_state"`` for ``M_j = K_j X``, …:
+  ``tstoolbox.lmi.engine.program.VARIABLE_ROLES``) and adds the LMIs, written with the blocks
+  of the theorem; the slack matrices of relaxations take the law of the blocks that create
+  them, so a theorem writes no scale law;
 * its **read-back** — ``read_back(values, d)`` turns the decision matrices (original
   coordinates) into what the user receives (gains, γ, …).
 
@@ -254,7 +257,7 @@ class Problem(ABC):
     ...     def data(self):
     ...         return self._data
     ...     def build(self, prog, d):
-    ...         X = prog.symmetric("X", d.n, scale=("T", "T"))
+    ...         X = prog.symmetric("X", d.n, role="state")
     ...         prog.add("X > 0", -X, "strict")
     ...         prog.add("X <= I", X - np.eye(d.n), "normalization")
     ...         for i in range(d.r):
@@ -287,7 +290,7 @@ class Problem(ABC):
 
     @abstractmethod
     def build(self, prog: LMIProgram, d: StateData) -> None:
-        """Declare the decision variables (with their scaling laws) and add the LMIs."""
+        """Declare the decision variables (by their roles) and add the LMIs."""
 
     def objective(self) -> Objective | None:
         """The one scalar this theorem optimizes, or None (a feasibility problem).

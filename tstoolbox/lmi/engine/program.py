@@ -70,7 +70,7 @@ VARIABLE_ROLES: dict[str, tuple[Any, Any]] = {
 }
 """The roles of decision variables (issue 21: units for theorem authors): a theorem declares
 what a matrix *is*, and its law follows. ``time`` (a keyword of
-[LMIProgram.symmetric][tstoolbox.lmi.engine.program.LMIProgram.symmetric] / ``full``) adds
+``LMIProgram.symmetric`` / ``full``) adds
 the power ``p`` of the time scale, ``value = c^p · …`` (e.g. ``X = T X̃ T / c``: ``time=-1``).
 
 | role | law | typical variable |
