@@ -56,6 +56,7 @@ from .problems.guaranteed_cost import GuaranteedCostDesign, guaranteed_cost_synt
 from .problems.hinf import HinfDesign, hinf_analysis, hinf_synthesis
 from .problems.lqr_verify import LQRVerifyDesign, lqr_then_verify
 from .problems.nonquadratic import NonQuadraticDesign, NonQuadraticProblem, nonquadratic_synthesis
+from .problems.norm_bounded import NormBounded, NormBoundedDesign, norm_bounded_pdc_synthesis
 from .problems.observer import ObserverDesign, observer_synthesis
 from .problems.observer_estimated import (
     EstimatedObserverDesign,
@@ -67,6 +68,7 @@ from .problems.output_feedback import OutputFeedbackDesign, output_feedback_synt
 from .problems.pdc import PDCDesign, pdc_synthesis
 from .problems.robust_pdc import RobustPDCDesign, robust_pdc_synthesis
 from .problems.stability import quadratic_stability
+from .problems.static_output import StaticOutputFeedbackDesign, static_output_feedback_synthesis
 from .problems.verify import verify_pdc
 
 __all__ = _public_names(globals(), __name__)
