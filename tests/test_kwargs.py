@@ -55,6 +55,9 @@ SAMPLES: dict[str, tuple[tuple, dict]] = {
                                  {}),
     "guaranteed_cost_synthesis": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B),
                                    np.eye(2), np.eye(1)), {}),
+    "static_output_feedback_synthesis": ((MODEL, [[1.0, 1.0]]), {}),
+    "norm_bounded_pdc_synthesis": ((MODEL, tstoolbox.NormBounded([[0.0], [0.1]],
+                                                                 [[0.5, 0.0]])), {}),
     "diagnose": ((tstoolbox.TSModel(A, B, premises=[tstoolbox.Premise("z", (0.0, 1.0))],
                                     dt=0.1),), {}),
 }

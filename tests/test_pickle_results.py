@@ -81,6 +81,10 @@ FRONT_ENDS: dict[str, Callable[[], Any]] = {
     "nonquadratic_synthesis": lambda: ts.nonquadratic_synthesis(_disc()),
     "guaranteed_cost_synthesis": lambda: ts.lmi.guaranteed_cost_synthesis(
         _disc(), np.eye(2), np.eye(1), x0=[1.0, 0.5], rtol=1e-2),
+    "static_output_feedback_synthesis": lambda: ts.static_output_feedback_synthesis(
+        _disc(), [[1.0, 1.0]], complement=[[1.0, 0.0]], premises="measured"),
+    "norm_bounded_pdc_synthesis": lambda: ts.norm_bounded_pdc_synthesis(
+        _cont(), ts.NormBounded([[0.0], [1.0]], [[0.3, 0.0]], [[0.2]])),
     "lqr_then_verify": lambda: ts.lqr_then_verify(
         ts.TSModel.from_vertices(AD, BD, dt=0.1), np.eye(2), np.eye(1)),
     "feasibility_map": lambda: ts.feasibility_map(
