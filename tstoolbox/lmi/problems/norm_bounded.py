@@ -64,9 +64,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..._validation import as_finite_array, as_positive_scalar
+from ..._validation import as_finite_array
 from ...errors import InvalidInputError
-from ...model.regions import Disk, HalfPlane, Region
+from ...model.regions import Disk, Region, decay_region
 from ...model.tsmodel import TSModel
 from ..blocks.bounds import default_bound, norm_bound
 from ..blocks.combine import add_relaxed, as_vertex_stack, combos_for
@@ -143,13 +143,10 @@ class NormBoundedPDCProblem(Problem):
         self.model, self.uncertainty = model, unc
         D, Ea, Eb = unc.stacks(model)
         self.relaxation = get_relaxation(relaxation)
+        # the toolbox's one decay-rate rule (refuses a negative or deadbeat demand)
+        self.region: Region = decay_region(0.0 if decay_rate is None else decay_rate, model.dt)
         self.alpha = 0.0 if decay_rate is None else float(decay_rate)
-        if model.is_discrete:
-            self.rho = float(np.exp(-self.alpha * float(model.dt)))
-            self.region: Region = Disk(0.0, self.rho)
-        else:
-            self.rho = 1.0
-            self.region = HalfPlane(self.alpha)
+        self.rho = float(self.region.radius) if isinstance(self.region, Disk) else 1.0
         # the pairs are implied when both B_i and Eb_i are equal (they multiply M_j)
         self.combos, self.conditions = combos_for(self.relaxation, model.n_vertices,
                                                   [model.B, Eb])
@@ -304,8 +301,6 @@ def norm_bounded_pdc_synthesis(
     if not isinstance(uncertainty, NormBounded):
         raise InvalidInputError(f"uncertainty must be a tstoolbox.NormBounded(D, Ea, Eb); "
                                 f"received {type(uncertainty).__name__}.")
-    if decay_rate is not None and decay_rate != 0:
-        decay_rate = as_positive_scalar(decay_rate, "decay_rate")
     problem = NormBoundedPDCProblem(model, uncertainty, relaxation, decay_rate)
     sol = solve_problem(problem, opts, t_start=t0)
     cert = sol.certificate
