@@ -178,3 +178,21 @@ def test_refusals() -> None:
         ts.norm_bounded_pdc_synthesis(m, _uncertainty(None), decay_rate=-1.0)
     with pytest.raises(InvalidInputError, match="liu-zhang"):
         ts.norm_bounded_pdc_synthesis(m, _uncertainty(None), relaxation="liu-zhang")
+
+
+def test_max_gain_bounds_the_gains_and_is_named_by_a_proof() -> None:
+    # x' = a x + (1 + 0.5 F) u, a ∈ {1, 2}: the vertex a = 2 needs 2 + 0.5 k < 0, i.e. |k| > 4
+    m = TSModel.from_vertices([[[1.0]], [[2.0]]], [[1.0]])
+    unc = NormBounded([[1.0]], [[0.0]], [[0.5]])
+    d = ts.norm_bounded_pdc_synthesis(m, unc, max_gain=4.5)
+    assert d.status == "feasible"
+    K = np.asarray(d.K)
+    assert np.all(np.linalg.norm(K, 2, axis=(1, 2)) <= 4.5 * (1 + 1e-9))
+    for i, a in enumerate((1.0, 2.0)):
+        for F in (-1.0, 0.0, 1.0):
+            assert a + (1 + 0.5 * F) * K[i, 0, 0] < 0
+    tight = ts.norm_bounded_pdc_synthesis(m, unc, max_gain=3.9)
+    assert tight.status == "infeasible" and tight.certificate.dual.passed
+    assert "max_gain" in " ".join(tight.certificate.extra["within"])
+    # the same plant without the bound is feasible: the proof rests on it
+    assert ts.norm_bounded_pdc_synthesis(m, unc).status == "feasible"

@@ -64,11 +64,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..._validation import as_finite_array
+from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...model.regions import Disk, Region, decay_region
 from ...model.tsmodel import TSModel
-from ..blocks.bounds import default_bound, norm_bound
+from ..blocks.bounds import default_bound, norm_bound, user_bounds
 from ..blocks.combine import add_relaxed, as_vertex_stack, combos_for
 from ..blocks.relaxations import get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
@@ -134,13 +134,20 @@ class NormBoundedPDCProblem(Problem):
     docstring; Tanaka, Ikeda & Wang 1996)."""
 
     name = "norm_bounded_pdc_synthesis"
-    homogeneous = True  # homogeneous in (X, M_j, ε): X ⪯ I and the M bounds normalize
+    #: homogeneous in (X, M_j, ε) unless max_gain: X ⪯ I and the M bounds normalize
+    homogeneous = True
     input_scalable = True
     time_scalable = True
 
     def __init__(self, model: TSModel, unc: NormBounded, relaxation: Any,
-                 decay_rate: float | None) -> None:
+                 decay_rate: float | None, max_gain: float | None = None,
+                 x_bound: float = 1e4) -> None:
         self.model, self.uncertainty = model, unc
+        self.max_gain = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
+        self.x_bound = as_positive_scalar(x_bound, "x_bound")
+        # with max_gain: X ⪰ I and ‖M_j‖ ≤ k̄ are part of the problem (named by a proof)
+        self.homogeneous = self.max_gain is None
+        self.user_bounds = user_bounds(model.n_vertices, self.max_gain, None)
         D, Ea, Eb = unc.stacks(model)
         self.relaxation = get_relaxation(relaxation)
         # the toolbox's one decay-rate rule (refuses a negative or deadbeat demand)
@@ -151,7 +158,8 @@ class NormBoundedPDCProblem(Problem):
         self.combos, self.conditions = combos_for(self.relaxation, model.n_vertices,
                                                   [model.B, Eb])
         self.m_bound, self.m_weight = default_bound(model, None, "m_bound")
-        self._data = StateData(model, D=(D, "Bw"), Ea=(Ea, "C"), Eb=(Eb, "Du"))
+        self._data = StateData(model, D=(D, "Bw"), Ea=(Ea, "C"), Eb=(Eb, "Du"),
+                               I_X=(np.eye(model.n_states), "X"))
 
     def data(self) -> StateData:
         return self._data
@@ -165,12 +173,7 @@ class NormBoundedPDCProblem(Problem):
         eps = prog.symmetric("eps", 1, scale=(None, None, 1))  # ε = c ε̃
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         prog.add("eps > 0", -eps, "strict", "ε > 0")
-        prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
-        prog.initial["X"] = 0.5 * np.eye(n)
-        for j, Mj in enumerate(Ms):
-            prog.add(f"M bound M{j}", -norm_bound(Mj, self.m_bound,
-                                                  self.m_weight * d.input_scale, np.eye(n)),
-                     "normalization", "‖M_j‖₂ ≤ m_bound")
+        self._normalize(prog, X, Ms, d)
         DDt = D @ D.T
         eI = kron(np.eye(k), eps)  # ε I_k
         eD = kron(DDt, eps)     # ε D Dᵀ
@@ -190,6 +193,27 @@ class NormBoundedPDCProblem(Problem):
                    "Υ_ij = [[A_i X + B_i M_j + (·)ᵀ + 2αX + εDDᵀ, N_ijᵀ], [N_ij, −εI]]")
         add_relaxed(prog, "robust", self.combos, ups,
                     f"{formula}, N_ij = Ea_i X + Eb_i M_j (Petersen's lemma, common ε)")
+
+    def _normalize(self, prog: LMIProgram, X: Any, Ms: list[Any], d: StateData) -> None:
+        """``X ⪯ I`` and ``‖M_j‖ ≤ m̄`` (normalizations of the homogeneous conditions), or with
+        ``max_gain``: ``X ⪰ I``, ``‖M_j‖₂ ≤ k̄`` (so ``‖K_j‖₂ ≤ k̄``) and ``X ⪯ x_bound I``.
+        The ``I`` of the bounds has role "X" (``T⁻²`` in scaled states: a congruence)."""
+        n = d.n
+        if self.max_gain is None:
+            prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
+            prog.initial["X"] = 0.5 * np.eye(n)
+            for j, Mj in enumerate(Ms):
+                prog.add(f"M bound M{j}", -norm_bound(Mj, self.m_bound,
+                                                      self.m_weight * d.input_scale, np.eye(n)),
+                         "normalization", "‖M_j‖₂ ≤ m_bound")
+            return
+        I_X, kb = d["I_X"], self.max_gain
+        prog.add("normalization X >= I", I_X - X, "nonstrict", "X ⪰ I")
+        prog.add("X bound", X - self.x_bound * I_X, "normalization", "X ⪯ x_bound I")
+        prog.initial["X"] = 2.0 * I_X
+        for j, Mj in enumerate(Ms):
+            prog.add(f"gain bound M{j}", -norm_bound(Mj, kb, d.input_scale, I_X), "nonstrict",
+                     "[[k̄ I, M_j], [M_jᵀ, k̄ I]] ⪰ 0")
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
         Xv = values["X"]
@@ -256,6 +280,8 @@ def norm_bounded_pdc_synthesis(
     *,
     relaxation: Any = "tanaka-wang",
     decay_rate: float | None = None,
+    max_gain: float | None = None,
+    x_bound: float = 1e4,
     options: SolveOptions | None = None,
     **solve_options: Any,
 ) -> NormBoundedDesign:
@@ -277,6 +303,13 @@ def norm_bounded_pdc_synthesis(
     relaxation : {"tanaka-wang", "tuan", "polya", "none"} or Relaxation
     decay_rate : float, optional
         ``α ≥ 0``.
+    max_gain : float, optional
+        ``‖K_j‖₂ ≤ k̄`` through ``X ⪰ I`` and ``‖M_j‖₂ ≤ k̄`` (as in
+        [pdc_synthesis][tstoolbox.pdc_synthesis]); part of the problem, named by an
+        "infeasible" whose proof uses it. Without it the conditions are homogeneous and the
+        gains may be large (the margin is maximized at ``X ⪯ I``).
+    x_bound : float
+        With ``max_gain``: the normalization ``X ⪯ x_bound I``.
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
@@ -301,7 +334,8 @@ def norm_bounded_pdc_synthesis(
     if not isinstance(uncertainty, NormBounded):
         raise InvalidInputError(f"uncertainty must be a tstoolbox.NormBounded(D, Ea, Eb); "
                                 f"received {type(uncertainty).__name__}.")
-    problem = NormBoundedPDCProblem(model, uncertainty, relaxation, decay_rate)
+    problem = NormBoundedPDCProblem(model, uncertainty, relaxation, decay_rate, max_gain,
+                                    x_bound)
     sol = solve_problem(problem, opts, t_start=t0)
     cert = sol.certificate
     K = sol.feasible_outputs(("K",))["K"]
