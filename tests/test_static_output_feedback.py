@@ -167,3 +167,41 @@ def test_model_C_is_the_default_output() -> None:
     model = _switching_model().replace(C=np.array([[[1.0, 0.0]]] * 2))
     d = ts.static_output_feedback_synthesis(model)
     assert d.status == "feasible" and d.C.tolist() == [[1.0, 0.0]]
+
+
+@pytest.mark.filterwarnings("ignore::tstoolbox.FragileDesignWarning")
+def test_two_outputs_two_inputs_at_a_decay_rate_near_its_limit() -> None:
+    # p = 2 (X₁₁ is 2 × 2), rows of C not orthonormal; α = 1.98 is near the largest certified
+    # rate (2: the state x3's own −2 is out of reach of y), so a wrong K X = F C X relation
+    # would leave the real loop short of the rate somewhere
+    A = [[[0.5, 1.0, 0.0], [0.0, -1.0, 1.0], [0.2, 0.0, -2.0]],
+         [[1.0, 1.0, 0.0], [0.3, -1.0, 1.0], [0.2, 0.5, -2.0]]]
+    B = [[[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]], [[1.2, 0.0], [0.0, 0.2], [0.0, 1.0]]]
+    m = TSModel.from_vertices(A, B)
+    C = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 1.0]])
+    alpha = 1.98
+    d = ts.static_output_feedback_synthesis(m, C, decay_rate=alpha)
+    assert d.status == "feasible" and d.F is not None and d.F.shape == (2, 2, 2)
+    assert ts.verify_pdc(m, d.F @ C, ts.HalfPlane(alpha)).status == "feasible"
+    for i in range(2):
+        assert np.linalg.eigvals(m.A[i] + m.B[i] @ d.F[i] @ C).real.max() < -alpha
+    P = np.asarray(d.P)
+    rng = np.random.default_rng(RNG_SEED)
+    for h in [*np.eye(2), *rng.dirichlet(np.ones(2), 200)]:
+        G = _closed(m, d.F, C, h)
+        Q = G.T @ P + P @ G + 2 * alpha * P
+        assert np.linalg.eigvalsh(0.5 * (Q + Q.T))[-1] < 0
+
+
+@pytest.mark.parametrize("dt", [None, 0.1])
+def test_pole_region_pins_the_output_gain(dt: float | None) -> None:
+    # one state measured through y = 2x: the poles a + b F_i · 2 must lie in a small disk, so
+    # any error in the scale of F (K = F C) shows
+    a = [[[1.0]], [[1.5]]] if dt is None else [[[1.1]], [[1.2]]]
+    m = TSModel.from_vertices(a, [[1.0]], dt=dt)
+    reg = ts.Disk(-3.0, 0.2) if dt is None else ts.Disk(0.3, 0.05)
+    d = ts.static_output_feedback_synthesis(m, [[2.0]], region=reg)
+    assert d.status == "feasible"
+    poles = np.ravel(d.closed_loop_poles)
+    assert np.all(np.abs(poles - reg.center) < reg.radius)
+    assert ts.verify_pdc(m, d.F @ np.array([[2.0]]), reg).status == "feasible"
