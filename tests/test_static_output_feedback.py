@@ -205,3 +205,21 @@ def test_pole_region_pins_the_output_gain(dt: float | None) -> None:
     poles = np.ravel(d.closed_loop_poles)
     assert np.all(np.abs(poles - reg.center) < reg.radius)
     assert ts.verify_pdc(m, d.F @ np.array([[2.0]]), reg).status == "feasible"
+
+
+def test_closed_loop_check_judges_the_loop_of_F_C_itself() -> None:
+    import dataclasses
+
+    from tstoolbox.lmi.problems.static_output import StaticOutputFeedbackProblem, closed_loop_check
+
+    model = _switching_model()
+    d = ts.static_output_feedback_synthesis(model, C1)
+    cert = d.certificate
+    assert cert.extra["closed_loop_margin"] > 0
+    problem = StaticOutputFeedbackProblem(model, C1, np.array([[0.0, 1.0]]), None,
+                                          "tanaka-wang", None)
+    assert closed_loop_check(problem, cert).status == "feasible"
+    # the same X with gains that destabilize: the loop of K, not the solve's M_j, is judged
+    wrong = dataclasses.replace(cert, K=-np.asarray(cert.K))
+    again = closed_loop_check(problem, wrong)
+    assert again.status == "inaccurate" and "K = F C" in again.message

@@ -45,8 +45,11 @@ Feasible ⇒ with ``K_j = F_j C``, ``V = xᵀ X⁻¹ x`` is a common quadratic L
 closed loop ``ΣΣ h_i h_j (A_i + B_i F_j C)`` for every membership signal in the premise bounds
 (at the region's decay rate; frozen loops have their poles in the region). **The certificate is
 of the closed loop**: the final check rebuilds the LMIs from the returned ``F``
-(``M_j = F_j X₁₁``, i.e. from ``K_j X = F_j C X``), so an error in the gain extraction cannot
-pass. ``u = Σ h_j F_j y`` needs ``h`` from the measurement: a premise that depends on unmeasured
+(``M_j = F_j X₁₁``), so an error in the gain extraction cannot pass; then
+[closed_loop_check][tstoolbox.lmi.problems.static_output.closed_loop_check] rebuilds the region
+LMIs of the loop ``ΣΣ h_i h_j (A_i + B_i K_j)`` with ``K = F C`` itself at the returned ``X`` (the
+LMIs [verify_pdc][tstoolbox.verify_pdc] checks, no structure used) and judges them by the margin
+rule: a certificate that passes the solve's checks but not this one is "inaccurate". ``u = Σ h_j F_j y`` needs ``h`` from the measurement: a premise that depends on unmeasured
 states is refused (`tstoolbox.lmi.blocks.premises`).
 
 **Units.** States ``x = T_s x̃`` (the pipeline's diagonal scaling): ``E₁, E₂`` are data with role
@@ -58,8 +61,10 @@ with the *same* ``X₁₁, X₂₂`` (identity law) and ``K̃_j X̃ = S⁻¹ K_j
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, ClassVar
 
 import numpy as np
@@ -70,10 +75,10 @@ from ...model.regions import Region, as_region, decay_region, stabilizing_region
 from ...model.tsmodel import TSModel
 from ..blocks.bounds import default_bound, norm_bound
 from ..blocks.combine import add_relaxed, combos_for
-from ..blocks.conditions import region_lmi
+from ..blocks.conditions import add_combination_lmis, region_lmi
 from ..blocks.premises import require_measured_premises
 from ..blocks.relaxations import get_relaxation
-from ..engine.certificate import Certificate, CertificateFields
+from ..engine.certificate import Certificate, CertificateFields, check_program
 from ..engine.design import front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
@@ -82,7 +87,7 @@ from ..engine.problem import Problem, StateData
 from ..engine.program import LMIProgram
 from ..engine.results import validity_note
 
-__all__ = ["StaticOutputFeedbackDesign", "StaticOutputFeedbackProblem",
+__all__ = ["StaticOutputFeedbackDesign", "StaticOutputFeedbackProblem", "closed_loop_check",
            "static_output_feedback_synthesis"]
 
 
@@ -232,6 +237,41 @@ class StaticOutputFeedbackProblem(Problem):
         return {"relaxation": self.relaxation.name}
 
 
+def closed_loop_check(problem: StaticOutputFeedbackProblem, cert: Certificate) -> Certificate:
+    """``cert`` re-checked as a certificate of the closed loop of ``K_j = F_j C`` itself.
+
+    The solve's final check rebuilds ``K_j X`` as ``F_j X₁₁ E₁ᵀ``, which equals ``F_j C X`` up to
+    the rounding of ``T⁻¹``; here the region LMIs of ``ΣΣ h_i h_j (A_i + B_i K_j)`` with the
+    returned ``K = F C`` and ``X`` (and a relaxation's slack matrices) are rebuilt in numpy —
+    the LMIs of [verify_pdc][tstoolbox.verify_pdc] at the certificate's values — and judged by the
+    same margin rule (Jacobi-equilibrated). A feasible certificate that fails becomes
+    "inaccurate"."""
+    if cert.status != "feasible" or cert.K is None or cert.X is None:
+        return cert
+    n = problem.model.n_states
+    prog = LMIProgram()
+    Xv = prog.symmetric("X", n)
+    prog.add("X > 0", -Xv, "strict", "X ≻ 0")
+    add_combination_lmis(prog, problem.region, Xv, problem.combos, problem.model.A,
+                         problem.model.B, K=np.asarray(cert.K))
+    values = {**cert.variables, "X": np.asarray(cert.X)}
+    missing = [v.name for v in prog.variables if v.name not in values]
+    if missing:  # cannot happen with the relaxations of the toolbox; never pass it unchecked
+        raise AssertionError(f"closed-loop check: no values for {missing}")
+    checks, margin = check_program(prog, prog.vector(values), cert.required_margin,
+                                   equilibrate=True)
+    bad = [c for c in checks if not c.satisfied]
+    extra = MappingProxyType({**cert.extra, "closed_loop_margin": margin})
+    if not bad:
+        return dataclasses.replace(cert, extra=extra, message=(
+            f"{cert.message} The closed loop of K = F C re-checked at X (the LMIs of verify_pdc):"
+            f" margin {margin:.3e}."))
+    return dataclasses.replace(cert, status="inaccurate", extra=extra, message=(
+        f"{cert.message} But the closed loop of K = F C rebuilt at X fails the margin rule "
+        f"({bad[0]!r}): the structured X's basis T = [C; R] may be too ill-conditioned for the "
+        "rounding of T⁻¹; choose a better-conditioned complement."))
+
+
 @dataclass(frozen=True, repr=False)
 class StaticOutputFeedbackDesign(CertificateFields):
     """Result of [static_output_feedback_synthesis][tstoolbox.static_output_feedback_synthesis].
@@ -354,8 +394,9 @@ def static_output_feedback_synthesis(
     problem = StaticOutputFeedbackProblem(model, Cm, _complement(Cm, complement), region,
                                           relaxation, decay_rate)
     sol = solve_problem(problem, opts, t_start=t0)
-    cert = sol.certificate
-    out = sol.feasible_outputs(("F", "K"))
+    cert = closed_loop_check(problem, sol.certificate)
+    out = sol.feasible_outputs(("F", "K")) if cert.status == "feasible" else {"F": None,
+                                                                             "K": None}
     F, K = out["F"], out["K"]
     poles = None if K is None else np.linalg.eigvals(model.A + model.B @ K)
     Cr = np.array(Cm)
