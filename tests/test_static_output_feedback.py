@@ -223,3 +223,22 @@ def test_closed_loop_check_judges_the_loop_of_F_C_itself() -> None:
     wrong = dataclasses.replace(cert, K=-np.asarray(cert.K))
     again = closed_loop_check(problem, wrong)
     assert again.status == "inaccurate" and "K = F C" in again.message
+
+
+@pytest.mark.parametrize("dt", [1e-3, 0.1, 10.0])
+@pytest.mark.parametrize("R", [None, [[0.5, 1.0]], [[-2.0, 1.0]]])
+def test_discrete_double_integrator_position_output_is_not_certified(dt: float,
+                                                                     R: object) -> None:
+    # x⁺ = [[1, dt], [0, 1]] x + [dt²/2; dt] u, u = f x1: the product of the poles is
+    # 1 + f dt²/2 (< 1 needs f < 0) and p(1) = f dt² (> 0 needs f > 0): never Schur
+    A = np.array([[1.0, dt], [0.0, 1.0]])
+    B = np.array([[dt**2 / 2], [dt]])
+    for f in np.linspace(-50, 50, 41) / dt**2:
+        assert np.abs(np.linalg.eigvals(A + f * B @ C1)).max() >= 1 - 1e-12
+    d = ts.static_output_feedback_synthesis(TSModel.from_vertices([A], [B], dt=dt), C1,
+                                            complement=R)
+    assert d.status != "feasible"
+    if dt >= 0.1:
+        assert d.status == "infeasible" and d.certificate.dual.passed, d.summary()
+    elif d.status == "infeasible":
+        assert d.certificate.dual.passed
