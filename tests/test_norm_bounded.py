@@ -51,6 +51,14 @@ def _contractions(q: int, k: int, rng: np.random.Generator, n: int) -> list[np.n
     return out
 
 
+def _flow(G: np.ndarray, t: float) -> np.ndarray:
+    """``exp(G t)`` by the eigendecomposition (scipy's expm when it is ill-conditioned)."""
+    w, V = np.linalg.eig(G)
+    if np.linalg.cond(V) > 1e6:
+        return scipy.linalg.expm(G * t)
+    return np.real(V @ np.diag(np.exp(w * t)) @ np.linalg.inv(V))
+
+
 def _loop(model: TSModel, unc: NormBounded, K: np.ndarray, h: np.ndarray,
           F: np.ndarray) -> np.ndarray:
     D, Ea, Eb = (np.asarray(a) for a in (unc.D, unc.Ea, unc.Eb))
@@ -95,7 +103,7 @@ def test_random_switching_simulation_with_time_varying_F_converges() -> None:
             h = rng.dirichlet(np.ones(2)) if rng.uniform() < 0.7 else np.eye(2)[rng.integers(2)]
             F = _contractions(2, 2, rng, 1)[rng.integers(5)]
             G = _loop(model, unc, K, h, F)
-            x = scipy.linalg.expm(h_step * G) @ x   # exact on the interval's frozen loop
+            x = _flow(G, h_step) @ x                # exact on the interval's frozen loop
             V.append(x @ P @ x)
         Va = np.array(V)
         # V' ≤ −2αV on every interval, whatever h(t) and F(t)
