@@ -66,6 +66,7 @@ VARIABLE_ROLES: dict[str, tuple[Any, Any]] = {
     "costate": ("Tinv", "Tinv"),
     "input_state": ("S", "T"),
     "costate_output": ("Tinv", None),
+    "input_output": ("S", None),
     "scalar": (None, None),
 }
 """The roles of decision variables (issue 21: units for theorem authors): a theorem declares
@@ -79,6 +80,7 @@ the power ``p`` of the time scale, ``value = c^p · …`` (e.g. ``X = T X̃ T / 
 | ``"costate"`` | ``P = T⁻¹ P̃ T⁻¹`` | a Lyapunov matrix ``P`` of ``V = xᵀPx`` |
 | ``"input_state"`` | ``M = S M̃ T`` | ``M_j = K_j X`` (input × state) |
 | ``"costate_output"`` | ``N = T⁻¹ Ñ`` | ``N_i = P L_i`` (an observer gain times ``P``) |
+| ``"input_output"`` | ``M = S M̃`` | ``M_j = F_j X₁₁`` (a static output gain times an output-space matrix) |
 | ``"scalar"`` | ``τ = τ̃`` | a multiplier ``τ``, ``γ²`` |
 
 The slack matrices of relaxations and lemmas are not declared by the theorem: they take the

@@ -23,6 +23,7 @@ from .guaranteed_cost import GuaranteedCostDesign, guaranteed_cost_synthesis
 from .hinf import HinfDesign, hinf_analysis, hinf_synthesis
 from .lqr_verify import LQRVerifyDesign, lqr_then_verify
 from .nonquadratic import NonQuadraticDesign, nonquadratic_synthesis
+from .norm_bounded import NormBounded, NormBoundedDesign, norm_bounded_pdc_synthesis
 from .observer import ObserverDesign, observer_synthesis
 from .observer_estimated import (
     EstimatedObserverDesign,
@@ -34,6 +35,7 @@ from .output_feedback import OutputFeedbackDesign, output_feedback_synthesis
 from .pdc import PDCDesign, pdc_synthesis
 from .robust_pdc import RobustPDCDesign, robust_pdc_synthesis
 from .stability import quadratic_stability
+from .static_output import StaticOutputFeedbackDesign, static_output_feedback_synthesis
 from .verify import verify_pdc
 
 globals()["__all__"] = _public_names(globals(), __name__)  # (module docstring: not `__all__ =`)
