@@ -51,6 +51,7 @@ COMPOSED = {
     "observer": {"observer_estimated"},     # premises="estimated" calls the other theorem
     "observer_estimated": {"pdc"},          # its output feedback designs K with pdc_synthesis
     "robust_pdc": {"pdc"},                  # the PDC problem with scheduled gains (a subclass)
+    "domain": {"saturation"},               # saturation=ū calls the saturating-actuator theorem
 }
 #: function-level imports allowed inside tstoolbox/lmi (heavy or optional external packages)
 LAZY = {"control", "cvxpy", "threadpoolctl"}

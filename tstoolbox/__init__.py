@@ -48,6 +48,7 @@ from .lmi import (
     OutputFeedbackDesign,
     PDCDesign,
     RobustPDCDesign,
+    SaturatingDomain,
     SolveOptions,
     bisect_certified,
     domain_of_attraction,

@@ -8,16 +8,17 @@ from typing import Any
 
 import numpy as np
 
-from ..._validation import as_positive_scalar
+from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...model.tsmodel import TSModel
+from ...model.validity import ValidityRegion
 from ..engine.problem import StateData
 from ..engine.program import Aff, bmat
 from ..engine.scaling import choose_unit_scaling
 
 __all__ = [
-    "BOUND_FACTOR", "canonical_inputs", "default_bound", "default_bound_value",
-    "norm_bound", "user_bounds"
+    "BOUND_FACTOR", "canonical_inputs", "default_bound", "default_bound_value", "domain_shape",
+    "norm_bound", "shape_units", "user_bounds"
 ]
 
 
@@ -146,3 +147,59 @@ def canonical_inputs(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     k = np.zeros(m)
     k[ok] = np.round(np.log10(b[ok] / a))
     return 10.0 ** -k
+
+
+def shape_units(model: TSModel, validity: ValidityRegion, R: np.ndarray) -> tuple[
+        float, np.ndarray, float]:
+    """``(x_z, s₀, m̄)``: the size of the validity region, the canonical input units and the
+    default bound on ``‖S₀⁻¹ M_j R^{-1/2}‖₂``, all computed in the shape coordinates
+    ``z = R^{-1/2} x`` — so that none depends on the units of the states, the inputs or time.
+
+    ``x_z = max_k b_k² / (h_kᵀ R h_k)`` (the largest face distance in units of the shape;
+    ``X ⪯ 10³ x_z R`` bounds ``X`` when the validity region is unbounded),
+    ``A_z = R^{-1/2} A_i R^{1/2}``,
+    ``B_z = R^{-1/2} B_i``, ``s₀`` the canonical input units of ``(A_z, B_z)``
+    (``tstoolbox.lmi.blocks.bounds.canonical_inputs``) and
+    ``m̄ = 10³ · max(1, ‖A_z‖ / ‖B_z S₀‖) · x_z``. A change of state units ``x → D x``
+    (``A → D A D⁻¹``, ``B → D B``, ``R → D R D``, ``H → H D⁻¹``) changes ``A_z``, ``B_z`` only by
+    an orthogonal congruence; ``B × 10^k`` changes ``s₀`` by ``10^−k``; time units change
+    ``A_z``, ``B_z`` by the same factor.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, ValidityRegion
+    >>> m = TSModel.from_vertices([[[0.0, 1.0], [1.0, 0.0]]], [[0.0], [1.0]])
+    >>> x_z, s0, mb = shape_units(m, ValidityRegion.box([(-1, 1), (-2, 2)]), np.diag([1.0, 4.0]))
+    >>> x_z, s0.tolist(), mb       # ‖A_z‖ = 2, ‖B_z‖ = 0.5: u in units of 10
+    (1.0, [10.0], 1000.0)
+    """
+    w, V = np.linalg.eigh(R)
+    Rh, Rih = (V * np.sqrt(w)) @ V.T, (V / np.sqrt(w)) @ V.T
+    Az = Rih @ np.asarray(model.A, dtype=float) @ Rh
+    Bz = Rih @ np.asarray(model.B, dtype=float)
+    H, b = validity.H, validity.b
+    x_z = float(np.max(b**2 / np.einsum("ki,ij,kj->k", H, R, H)))
+    s0 = canonical_inputs(Az, Bz)
+    return x_z, s0, default_bound_value(Az, Bz * s0, x_scale=x_z)
+
+
+def domain_shape(v: ValidityRegion, shape: Any, n: int) -> np.ndarray:
+    """The shape ``R`` of the domain syntheses (``X ⪰ s R``; domain_synthesis, with or without
+    saturation): the given one, checked, or by default
+    the squared half-widths of the validity box (its scale for a general polytope)."""
+    if shape is None:
+        if v._box is not None:
+            half = np.minimum(-v._box[:, 0], v._box[:, 1])
+            fin = np.isfinite(half)
+            d = np.where(fin, half, np.nan)
+            d = np.where(fin, d, np.nanmin(d) if fin.any() else 1.0)
+            R = np.diag(d**2)
+        else:
+            R = v.scale() ** 2 * np.eye(n)
+    else:
+        R = as_finite_array(shape, "shape", ndim=2)
+        if R.shape != (n, n) or not np.allclose(R, R.T) or np.linalg.eigvalsh(R)[0] <= 0:
+            raise InvalidInputError(f"shape must be an ({n}, {n}) symmetric positive definite "
+                                    "matrix.")
+    return R

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 
@@ -31,7 +31,7 @@ from ...errors import InvalidInputError
 from ...model.regions import Region, as_region, default_region, stability_note, stabilizing_region
 from ...model.tsmodel import TSModel
 from ...model.validity import ValidityRegion, as_validity, check_premise_bounds
-from ..blocks.bounds import canonical_inputs, default_bound_value, norm_bound
+from ..blocks.bounds import domain_shape, norm_bound, shape_units
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
 from ..blocks.relaxations import Combination, get_relaxation
@@ -43,6 +43,7 @@ from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
 from ..engine.problem import Problem, StateData
 from ..engine.program import LMIProgram, bmat
+from .saturation import SaturatingDomain, saturating_domain
 
 __all__ = [
     "DomainDesign", "DomainOfAttraction", "DomainProblem", "domain_of_attraction",
@@ -112,6 +113,8 @@ _PLANT_LOOPS = {
     "verify_pdc": "the PDC loop u = Σ h_j K_j x with the verified gains",
     "pdc_synthesis": "the PDC loop u = Σ h_j K_j x with the designed gains",
     "domain_synthesis": "the PDC loop u = Σ h_j K_j x with the designed gains",
+    "saturating_domain": ("the PDC loop u = Σ h_j K_j x without saturation (the ψ = 0 block of "
+                          "the saturated decrease LMI)"),
     "hinf_analysis": "the PDC loop u = Σ h_j K_j x with w = 0",
     "hinf_synthesis": "the PDC loop u = Σ h_j K_j x with w = 0",
 }
@@ -209,9 +212,53 @@ def _check_decreasing(cert: Certificate, design: Any, model: TSModel | None) -> 
             "intersects with it).")
 
 
+def _only_with_saturation(**given: Any) -> None:
+    """Refuse the saturating analysis' arguments without ``saturation`` (they would be
+    ignored)."""
+    bad = [k for k, g in given.items() if g is not None and g is not False]
+    if bad:
+        raise InvalidInputError(
+            f"domain_of_attraction: {', '.join(bad)} apply only with saturation=ū (the "
+            "saturating analysis solves for a new V); without it the design's own P is used.")
+
+
+def _saturated_analysis(design: Any, cert: Certificate, model: TSModel | None,
+                        v: ValidityRegion, saturation: Any, **kw: Any) -> SaturatingDomain:
+    """``domain_of_attraction(..., saturation=ū)``: the design's gains under saturation."""
+    if model is None:
+        raise InvalidInputError(
+            "domain_of_attraction with saturation needs model= (the vertices A_i, B_i the "
+            "saturated loop is analysed on).")
+    _time_domain(cert, model)  # the model must be the design's time domain
+    K = getattr(design, "K", None)
+    if K is None:
+        raise InvalidInputError(
+            f"design comes from {cert.problem} and has no gains K: with saturation, the loop "
+            "u = sat(Σ h_j K_j x) needs the PDC gains of a design (PDCDesign, DomainDesign, "
+            "HinfDesign, DecayRateDesign, LQRVerifyDesign, SaturatingDomain).")
+    return saturating_domain(model, saturation, K=K, box=v, **kw)
+
+
+
+@overload
+def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None = None,
+                         saturation: None = None, region: Region | None = None,
+                         shape: Any = None, relaxation: Any = "tanaka-wang",
+                         rtol: float = 1e-3, max_solves: int = 30,
+                         options: SolveOptions | None = None) -> DomainOfAttraction: ...
+@overload
+def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None = None,
+                         saturation: Any, region: Region | None = None, shape: Any = None,
+                         relaxation: Any = "tanaka-wang", rtol: float = 1e-3,
+                         max_solves: int = 30, options: SolveOptions | None = None
+                         ) -> SaturatingDomain: ...
 @front_end
-def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None = None
-                         ) -> DomainOfAttraction:
+def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None = None,
+                         saturation: Any = None, region: Region | None = None,
+                         shape: Any = None, relaxation: Any = "tanaka-wang",
+                         rtol: float = 1e-3, max_solves: int = 30,
+                         options: SolveOptions | None = None
+                         ) -> DomainOfAttraction | SaturatingDomain:
     """The largest certified level set ``{x : xᵀ P x ≤ c}`` inside the validity region.
 
     ``c = min_k b_k² / (h_kᵀ P⁻¹ h_k)`` (module docstring) for the Lyapunov matrix ``P`` of a
@@ -232,11 +279,22 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
         Where the model is valid (default: ``model.validity``). With ``model`` given, a box is
         checked against the model's premise bounds like ``TSModel(validity=...)``.
     model : TSModel, optional
-        The model the design was made for: supplies ``validity`` and its time domain.
+        The model the design was made for: supplies ``validity`` and its time domain
+        (required with ``saturation``).
+    saturation : float or array (m,), optional
+        Actuators that saturate, ``u = sat(Σ h_j K_j x)`` at ``|u_k| ≤ ū_k``: the design's gains
+        ``K`` are analysed with the generalized sector condition
+        (``tstoolbox.lmi.problems.saturation``; a new V, its ellipsoid maximized in ``shape``)
+        and a [SaturatingDomain][tstoolbox.lmi.problems.saturation.SaturatingDomain] is
+        returned. The design's own P is not used.
+    region, shape, relaxation, rtol, max_solves, options
+        With ``saturation`` only (see ``tstoolbox.lmi.saturating_domain``): the decay region
+        of V (``HalfPlane(α)`` / ``Disk(0, ρ)``, default the stability region), the shape
+        ``R`` of ``X ⪰ s R``, the relaxation and the optimization of ``s``.
 
     Returns
     -------
-    DomainOfAttraction
+    DomainOfAttraction or SaturatingDomain
 
     Examples
     --------
@@ -268,6 +326,13 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
         if model is not None and model.premises:
             check_premise_bounds(v, model.premises, "box")
     assert v is not None
+    if saturation is not None:
+        return _saturated_analysis(design, cert, model, v, saturation, region=region,
+                                   shape=shape, relaxation=relaxation, rtol=rtol,
+                                   max_solves=max_solves, options=options)
+    _only_with_saturation(region=region, shape=shape, options=options,
+                          relaxation=relaxation != "tanaka-wang", rtol=rtol != 1e-3,
+                          max_solves=max_solves != 30)
     _check_decreasing(cert, design, model)
     level = v.max_level(P)
     region = getattr(design, "region", None) or cert.region
@@ -331,41 +396,6 @@ class DomainDesign(CertificateFields):
                 "\"inaccurate\" solve moved it): a larger domain may be certifiable — bound the "
                 "gains with m_bound= (a bounded problem is one the solver settles) "
                 "or try another solver (solver=)."]
-
-
-def shape_units(model: TSModel, validity: ValidityRegion, R: np.ndarray) -> tuple[
-        float, np.ndarray, float]:
-    """``(x_z, s₀, m̄)``: the size of the validity region, the canonical input units and the
-    default bound on ``‖S₀⁻¹ M_j R^{-1/2}‖₂``, all computed in the shape coordinates
-    ``z = R^{-1/2} x`` — so that none depends on the units of the states, the inputs or time.
-
-    ``x_z = max_k b_k² / (h_kᵀ R h_k)`` (the largest face distance in units of the shape;
-    ``X ⪯ 10³ x_z R`` bounds ``X`` when the validity region is unbounded),
-    ``A_z = R^{-1/2} A_i R^{1/2}``,
-    ``B_z = R^{-1/2} B_i``, ``s₀`` the canonical input units of ``(A_z, B_z)``
-    (``tstoolbox.lmi.blocks.bounds.canonical_inputs``) and
-    ``m̄ = 10³ · max(1, ‖A_z‖ / ‖B_z S₀‖) · x_z``. A change of state units ``x → D x``
-    (``A → D A D⁻¹``, ``B → D B``, ``R → D R D``, ``H → H D⁻¹``) changes ``A_z``, ``B_z`` only by
-    an orthogonal congruence; ``B × 10^k`` changes ``s₀`` by ``10^−k``; time units change
-    ``A_z``, ``B_z`` by the same factor.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from tstoolbox import TSModel, ValidityRegion
-    >>> m = TSModel.from_vertices([[[0.0, 1.0], [1.0, 0.0]]], [[0.0], [1.0]])
-    >>> x_z, s0, mb = shape_units(m, ValidityRegion.box([(-1, 1), (-2, 2)]), np.diag([1.0, 4.0]))
-    >>> x_z, s0.tolist(), mb       # ‖A_z‖ = 2, ‖B_z‖ = 0.5: u in units of 10
-    (1.0, [10.0], 1000.0)
-    """
-    w, V = np.linalg.eigh(R)
-    Rh, Rih = (V * np.sqrt(w)) @ V.T, (V / np.sqrt(w)) @ V.T
-    Az = Rih @ np.asarray(model.A, dtype=float) @ Rh
-    Bz = Rih @ np.asarray(model.B, dtype=float)
-    H, b = validity.H, validity.b
-    x_z = float(np.max(b**2 / np.einsum("ki,ij,kj->k", H, R, H)))
-    s0 = canonical_inputs(Az, Bz)
-    return x_z, s0, default_bound_value(Az, Bz * s0, x_scale=x_z)
 
 
 class DomainProblem(Problem):
@@ -488,26 +518,20 @@ class DomainProblem(Problem):
                 f"{'' if mu is None else f', ‖u‖ ≤ {mu:g} on the ellipsoid'}")
 
 
-def _shape_matrix(v: ValidityRegion, shape: Any, n: int) -> np.ndarray:
-    """The shape ``R`` of `domain_synthesis` (``X ⪰ s R``): the given one, checked, or by default
-    the squared half-widths of the validity box (its scale for a general polytope)."""
-    if shape is None:
-        if v._box is not None:
-            half = np.minimum(-v._box[:, 0], v._box[:, 1])
-            fin = np.isfinite(half)
-            d = np.where(fin, half, np.nan)
-            d = np.where(fin, d, np.nanmin(d) if fin.any() else 1.0)
-            R = np.diag(d**2)
-        else:
-            R = v.scale() ** 2 * np.eye(n)
-    else:
-        R = as_finite_array(shape, "shape", ndim=2)
-        if R.shape != (n, n) or not np.allclose(R, R.T) or np.linalg.eigvalsh(R)[0] <= 0:
-            raise InvalidInputError(f"shape must be an ({n}, {n}) symmetric positive definite "
-                                    "matrix.")
-    return R
-
-
+@overload
+def domain_synthesis(
+    model: TSModel, box: Any = None, region: Region | None = None,
+    relaxation: Any = "tanaka-wang", *, shape: Any = None, input_bound: float | None = None,
+    saturation: None = None, m_bound: float | None = None, rtol: float = 1e-3,
+    max_solves: int = 30, options: SolveOptions | None = None, **solve_options: Any,
+) -> DomainDesign: ...
+@overload
+def domain_synthesis(
+    model: TSModel, box: Any = None, region: Region | None = None,
+    relaxation: Any = "tanaka-wang", *, shape: Any = None, input_bound: float | None = None,
+    saturation: Any, m_bound: float | None = None, rtol: float = 1e-3,
+    max_solves: int = 30, options: SolveOptions | None = None, **solve_options: Any,
+) -> SaturatingDomain: ...
 @front_end
 def domain_synthesis(
     model: TSModel,
@@ -517,12 +541,13 @@ def domain_synthesis(
     *,
     shape: Any = None,
     input_bound: float | None = None,
+    saturation: Any = None,
     m_bound: float | None = None,
     rtol: float = 1e-3,
     max_solves: int = 30,
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> DomainDesign:
+) -> DomainDesign | SaturatingDomain:
     """PDC gains that maximize the certified domain of attraction inside the validity region.
 
     Maximize ``s`` subject to ``X ⪰ s R``, ``h_kᵀ X h_k ≤ b_k²`` (the ellipsoid
@@ -543,7 +568,15 @@ def domain_synthesis(
         SPD ``R`` (default: for a box, ``diag(min(|lo_i|, hi_i)²)`` over the bounded states,
         else I scaled to the region).
     input_bound : float, optional
-        ``‖u(t)‖₂ ≤ μ`` for trajectories in the domain.
+        ``‖u(t)‖₂ ≤ μ`` for trajectories in the domain: the actuators never saturate there.
+    saturation : float or array (m,), optional
+        Actuators that *may* saturate, ``u = sat(Σ h_j K_j x)`` at ``|u_k| ≤ ū_k``: the
+        generalized sector condition (``tstoolbox.lmi.problems.saturation``,
+        Tarbouriech et al. 2011) and a
+        [SaturatingDomain][tstoolbox.lmi.problems.saturation.SaturatingDomain] result; ``region``
+        is then the decay of V (``HalfPlane(α)`` / ``Disk(0, ρ)``). Not with ``input_bound``.
+        (For a quadratic V the largest ellipsoid is the same as with ``|u_k| ≤ ū_k`` and no
+        saturation — module docstring of ``tstoolbox.lmi.problems.saturation``; the gains differ.)
     m_bound : float, optional
         ``‖M_j R^{-1/2}‖₂ ≤ m_bound``, part of the problem (checked; an "infeasible" step that
         uses it, and the bracket end it moves, names it). Default: a normalization, never in a
@@ -576,6 +609,15 @@ def domain_synthesis(
     t0 = time.perf_counter()
     opts = merge_options(domain_synthesis, options, solve_options)
     model = check_model(model)
+    if saturation is not None:
+        if input_bound is not None:
+            raise InvalidInputError(
+                "domain_synthesis: pass input_bound= (‖u‖ ≤ μ on the domain, no saturation) or "
+                f"saturation= (|u_k| ≤ ū_k, saturation allowed), not both; received "
+                f"input_bound={input_bound!r} and saturation={saturation!r}.")
+        return saturating_domain(model, saturation, box=box, region=region, shape=shape,
+                                 relaxation=relaxation, m_bound=m_bound, rtol=rtol,
+                                 max_solves=max_solves, options=opts)
     n, r = model.n_states, model.n_vertices
     if box is None:
         if model.validity is None:
@@ -588,7 +630,7 @@ def domain_synthesis(
     # V must decrease for the level set to be invariant: the shared rule of every design
     reg, region_note = stabilizing_region(as_region(region, model.is_discrete, closed_loop=True),
                                           model.is_discrete)
-    R = _shape_matrix(v, shape, n)
+    R = domain_shape(v, shape, n)
     mu = None if input_bound is None else as_positive_scalar(input_bound, "input_bound")
     relax = get_relaxation(relaxation)
     combos, cond = combos_for(relax, r, [model.B])
