@@ -77,6 +77,9 @@ FRONT_ENDS: dict[str, Callable[[], Any]] = {
     "domain_of_attraction": lambda: ts.domain_of_attraction(
         ts.pdc_synthesis(_boxed(), max_gain=20.0), model=_boxed()),
     "domain_synthesis": lambda: ts.domain_synthesis(_boxed(), input_bound=10.0, rtol=1e-2),
+    "saturating_domain": lambda: ts.lmi.saturating_domain(_boxed(), 3.0, rtol=1e-2),
+    "domain_of_attraction (saturation)": lambda: ts.domain_of_attraction(
+        ts.pdc_synthesis(_boxed(), max_gain=20.0), model=_boxed(), saturation=3.0, rtol=1e-2),
     "fuzzy_lyapunov_synthesis": _fuzzy,
     "nonquadratic_synthesis": lambda: ts.nonquadratic_synthesis(_disc()),
     "guaranteed_cost_synthesis": lambda: ts.lmi.guaranteed_cost_synthesis(
