@@ -143,7 +143,7 @@ def test_saturating_domain_is_larger_than_the_best_unsaturated_one_for_the_same_
     d = ts.domain_of_attraction(des, model=m, saturation=UBAR, rtol=1e-2)
     R = np.diag([1.2**2, 4.0**2])                     # the default shape of the box
     best = _best_unsaturated_scale(m, des.K, R)
-    assert d.scale > 5.0 * best                       # measured: 0.299 vs ≈ 0.03
+    assert d.scale > 5.0 * best                       # measured: 0.299 vs 0.0096
     # and against the design's own V cut to the linear region |K_j x| ≤ ū (volume)
     doa = ts.domain_of_attraction(des, model=m)
     X = np.linalg.inv(doa.P)
@@ -178,7 +178,7 @@ def test_units_do_not_change_the_domain() -> None:
 def test_refusals() -> None:
     m = _pendulum()
     des = ts.pdc_synthesis(m, ts.HalfPlane(1.0), max_gain=20.0)
-    with pytest.raises(InvalidInputError, match="input_bound.*saturation.*not both"):
+    with pytest.raises(InvalidInputError, match=r"input_bound.*saturation.*not both"):
         ts.domain_synthesis(m, input_bound=4.0, saturation=4.0)
     with pytest.raises(InvalidInputError, match="needs model="):
         ts.domain_of_attraction(des, saturation=4.0, box=BOX)

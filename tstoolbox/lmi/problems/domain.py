@@ -285,7 +285,7 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
         Actuators that saturate, ``u = sat(Σ h_j K_j x)`` at ``|u_k| ≤ ū_k``: the design's gains
         ``K`` are analysed with the generalized sector condition
         (``tstoolbox.lmi.problems.saturation``; a new V, its ellipsoid maximized in ``shape``)
-        and a [SaturatingDomain][tstoolbox.lmi.problems.saturation.SaturatingDomain] is
+        and a [SaturatingDomain][tstoolbox.SaturatingDomain] is
         returned. The design's own P is not used.
     region, shape, relaxation, rtol, max_solves, options
         With ``saturation`` only (see ``tstoolbox.lmi.saturating_domain``): the decay region
@@ -573,7 +573,7 @@ def domain_synthesis(
         Actuators that *may* saturate, ``u = sat(Σ h_j K_j x)`` at ``|u_k| ≤ ū_k``: the
         generalized sector condition (``tstoolbox.lmi.problems.saturation``,
         Tarbouriech et al. 2011) and a
-        [SaturatingDomain][tstoolbox.lmi.problems.saturation.SaturatingDomain] result; ``region``
+        [SaturatingDomain][tstoolbox.SaturatingDomain] result; ``region``
         is then the decay of V (``HalfPlane(α)`` / ``Disk(0, ρ)``). Not with ``input_bound``.
         (For a quadratic V the largest ellipsoid is the same as with ``|u_k| ≤ ū_k`` and no
         saturation — module docstring of ``tstoolbox.lmi.problems.saturation``; the gains differ.)

@@ -2,14 +2,15 @@
 
 The plant ``x' = Σ_i h_i (A_i x + B_i u)`` (discrete ``x⁺ = …``) is driven through actuators
 that saturate, ``u = sat(v)``, ``sat(v)_k = sign(v_k) min(|v_k|, ū_k)``, by the PDC law
-``v = K(h) x = Σ_j h_j K_j x``. The designs of [tstoolbox.lmi.problems.domain][] *forbid*
-saturation (``input_bound``: ``‖u‖ ≤ μ`` on the whole domain); here it is *allowed*, and the
-domain certified for the saturated loop is usually much larger (Tarbouriech, Garcia, Gomes da
-Silva & Queinnec 2011, *Stability and Stabilization of Linear Systems with Saturating
-Actuators*, Springer, Lemma 1.6 and §3.3–3.4 (continuous), §3.5 / ch. 4 (discrete); the TS /
-PDC form with one auxiliary matrix per vertex as in Cao & Lin 2003, *IEEE Trans. Fuzzy Syst.*
-11(1), "Robust stability analysis and fuzzy-scheduling control for nonlinear systems subject
-to actuator saturation").
+``v = K(h) x = Σ_j h_j K_j x``. The designs of ``tstoolbox.lmi.problems.domain`` *forbid*
+saturation (``input_bound``: ``‖u‖ ≤ μ`` on the whole domain); here it is *allowed*. For given
+gains the domain certified for the saturated loop is usually much larger; in synthesis it is
+not (see "Synthesis" below). References: Tarbouriech, Garcia, Gomes da Silva & Queinnec 2011,
+*Stability and Stabilization of Linear Systems with Saturating Actuators*, Springer (Lemma 1.6,
+the generalized sector condition, and its use for analysis and stabilization in continuous and
+discrete time); the TS / PDC form with one auxiliary matrix per vertex as in Cao & Lin 2003,
+*IEEE Trans. Fuzzy Syst.* 11(1), "Robust stability analysis and fuzzy-scheduling control for
+nonlinear systems subject to actuator saturation".
 
 **The sector condition** (Tarbouriech et al. 2011, Lemma 1.6). The dead zone
 ``ψ(v) = v − sat(v)`` satisfies, for any ``w`` with ``|v_k − w_k| ≤ ū_k`` for every ``k``, and
@@ -70,6 +71,17 @@ Since the decrease LMI is homogeneous in ``(x, ψ)`` and the sector condition ho
 ``level`` is the largest (≥ 1):
 ``min(min_k b_k² / h_kᵀ W h_k, min_{j,k} ū_k² / (g_jk W g_jkᵀ))``, ``g_jk = (K_j − G_j)_k``.
 
+**Synthesis** gives no larger ellipsoid than ``|u_k| ≤ ū_k`` without saturation: if
+``(W, K_j, G_j, T)`` satisfy the conditions, the decrease inequality at ``ψ = G(h) x`` (where
+the sector term vanishes) is the Lyapunov inequality of the loop with the linear gains
+``H_j = K_j − G_j``, ``x' = ΣΣ h_i h_j (A_i + B_i H_j) x``, and the sector-set LMIs say
+``|(H_j x)_k| ≤ ū_k`` on the ellipsoid: the same ellipsoid is certified with gains that never
+saturate on it (for linear plants: Hu & Lin 2001, *Control Systems with Actuator Saturation*,
+Birkhäuser). So the synthesis' gains are not unique (only ``K_j − G_j`` matters); they are
+kept to ``|(K_j x)_k| ≤ OVERDRIVE · ū_k`` on the ellipsoid, a normalization (``G_j = 0`` with
+the non-saturating gains shows it never cuts the domain but for the ``−2S`` block's margin).
+With several inputs the box ``|u_k| ≤ ū_k`` is larger than ``input_bound``'s ball ``‖u‖₂ ≤ μ``.
+
 **Units.** States ``x = T x̃``: ``W = T W̃ T``, ``M_j, Y_j = S_u M̃_j T`` (inputs
 ``u = S_u ũ``), the multiplier ``S = S_u S̃ S_u``: every block is a congruence (by
 ``diag(T⁻¹, S_u⁻¹)``, discrete ``diag(T⁻¹, S_u⁻¹, T⁻¹)``). The multiplier is stored as the
@@ -106,7 +118,14 @@ from ..engine.options import SolveOptions
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
 
-__all__ = ["SaturatingDomain", "SaturatingDomainProblem", "saturating_domain"]
+__all__ = ["OVERDRIVE", "SaturatingDomain", "SaturatingDomainProblem", "saturating_domain"]
+
+#: The synthesis' normalization ``|(K_j x)_k| ≤ OVERDRIVE · ū_k`` on the ellipsoid: the domain
+#: depends only on ``K_j − G_j`` (module docstring, "Synthesis"), so ``K_j`` is not unique and
+#: an unbounded solve returns gains hundreds of times the saturation level; the bound never
+#: cuts the domain (``G_j = 0``, ``K_j`` the non-saturating gains, is admissible) and, a
+#: normalization, never enters a Farkas proof.
+OVERDRIVE = 10.0
 
 
 def _diag_of(v: Aff, weights: np.ndarray) -> Aff:
@@ -198,6 +217,11 @@ class SaturatingDomainProblem(Problem):
                 row = (E[[k], :] @ D) * float(su[k] / self.ubar[k])
                 prog.add(f"sector region M{j} u{k}", -bmat([[W, row.T], [row, np.eye(1)]]),
                          "nonstrict", "[[X, (M_j − Y_j)_kᵀ], [(M_j − Y_j)_k, ū_k²]] ⪰ 0")
+            if self.K is None:  # the gains are not unique: K_j x ≤ OVERDRIVE ū on the ellipsoid
+                for k in range(m):
+                    row = (E[[k], :] @ Ms[j]) * float(su[k] / (OVERDRIVE * self.ubar[k]))
+                    prog.add(f"overdrive M{j} u{k}", -bmat([[W, row.T], [row, np.eye(1)]]),
+                             "normalization", "|(K_j x)_k| ≤ 10 ū_k on the ellipsoid")
         ellipsoid_in_polytope_lmis(prog, W, self.validity, H=d["H"])
         prog.add("X >= s R", self.s * R - W, "nonstrict", "X ⪰ s R")
         if not self.validity.bounded:
