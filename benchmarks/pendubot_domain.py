@@ -8,7 +8,8 @@ ellipsoid. ``R = z₃ z₃ᵀ + diag(1e-3 (×4), 1e-2 (×4))²`` points along th
 ``z₃`` (θ1 = θ2 = 0.15 rad): ``s ≥ 1`` means the Figure 3 state is certified (``V(z₃) ≤ 1``).
 
 Run: ``python benchmarks/pendubot_domain.py`` (about 30 s per radius; results in
-``docs/pendubot/beyond.md``, "The certificate").
+``docs/pendubot/beyond.md``, "The certificate"); ``--saturation 1000 --solver cvxopt`` lets the
+wheels saturate at 1000 rad/s² each (results in ``docs/catalog.md``, "Saturating actuators").
 """
 
 from __future__ import annotations
@@ -33,6 +34,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--radii", type=float, nargs="+", default=[0.996, 0.999, 0.9995, 0.9999])
     ap.add_argument("--input-bound", type=float, default=1000.0)
+    ap.add_argument("--saturation", type=float, default=None,
+                    help="allow the wheels to saturate at this |u_k| instead of --input-bound "
+                         "(the generalized sector condition, tstoolbox.lmi.problems.saturation)")
+    ap.add_argument("--solver", default=None, help="e.g. cvxopt (default: the solver chain)")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     p = pendubot.Parameters()
@@ -47,8 +52,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'radius':>8} {'time const':>10} {'status':>11} {'s':>8} {'V(z3)':>8} {'time':>6}")
     for radius in args.radii:
         t0 = time.perf_counter()
+        limit = ({"input_bound": args.input_bound} if args.saturation is None
+                 else {"saturation": args.saturation})
+        more = {} if args.solver is None else {"solver": args.solver}
         d = tstoolbox.domain_synthesis(model, box, tstoolbox.Disk(0.0, radius), shape=R,
-                                       input_bound=args.input_bound, rtol=1e-2)
+                                       rtol=1e-2, **limit, **more)
         v = float(z3 @ d.P @ z3) if d.P is not None else float("nan")
         print(f"{radius:8.4f} {-0.01 / np.log(radius):9.1f}s {d.status:>11} {d.scale:8.3g} "
               f"{v:8.3g} {time.perf_counter() - t0:5.0f}s", flush=True)

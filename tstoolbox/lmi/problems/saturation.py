@@ -50,7 +50,7 @@ and the congruence by ``diag(W, S, I)`` give ``Υ(h) = ΣΣ h_i h_j Υ_ij``,
 so ``V(x⁺) < ρ² V(x)``. In both time domains ``Υ_ij`` is affine in the pair's data
 ``(A_i, B_i, M_j, Y_j)`` (``ΣΣ h_i h_j = 1`` carries the rest), and the only product of an
 ``i``-datum with a ``j``-decision is ``B_i M_j``: the relaxations of the double sum
-([tstoolbox.lmi.blocks.relaxations][]) and the implied-pair rule (cross data ``B``; ``K``
+(``tstoolbox.lmi.blocks.relaxations``) and the implied-pair rule (cross data ``B``; ``K``
 given in an analysis) apply unchanged. Setting ``ψ = 0`` (a principal block) leaves the PDC
 Lyapunov condition: the certificate also holds for the unsaturated loop.
 
