@@ -103,6 +103,7 @@ COND = "tstoolbox/lmi/blocks/conditions.py"
 HINF = "tstoolbox/lmi/problems/hinf.py"
 DECAY = "tstoolbox/lmi/problems/decay.py"
 DOM = "tstoolbox/lmi/problems/domain.py"
+SAT = "tstoolbox/lmi/problems/saturation.py"
 PDC = "tstoolbox/lmi/problems/pdc.py"
 REG = "tstoolbox/model/regions.py"
 VAL = "tstoolbox/model/validity.py"
@@ -645,6 +646,24 @@ MUTANTS: list[Mutant] = [
        "        if model is not None and model.premises:\n            check_premise_bounds",
        "        if False:\n            check_premise_bounds", "recheck-skip",
        "tests/test_soundness_regions.py"),
+    # ------------------------------------------------------------------ saturating actuators
+    _m("sat-offdiagonal-sign", SAT,
+       "                off = Ys[j].T - d.B[i] @ Sm",
+       "                off = Ys[j].T + d.B[i] @ Sm", "sign-flip", "tests/test_saturation.py"),
+    _m("sat-sector-set-3x-wide", SAT,
+       "row = (E[[k], :] @ D) * float(su[k] / self.ubar[k])",
+       "row = (E[[k], :] @ D) * float(su[k] / self.ubar[k] / 3)", "constant",
+       "tests/test_saturation.py"),
+    _m("sat-discrete-radius-ignored", SAT,
+       "                return -bmat([[W * rho2, -Ys[j].T, F.T],",
+       "                return -bmat([[W, -Ys[j].T, F.T],", "logic",
+       "tests/test_saturation.py"),
+    _m("sat-both-limits-accepted", DOM,
+       "        if input_bound is not None:\n            raise InvalidInputError(\n"
+       "                \"domain_synthesis: pass input_bound=",
+       "        if False:\n            raise InvalidInputError(\n"
+       "                \"domain_synthesis: pass input_bound=", "logic",
+       "tests/test_saturation.py"),
     # ------------------------------------------------------------------ check_premise_bounds
     _m("val-out-of-bounds-and", VAL,
        "        out = np.isfinite(z) & ((z < p.lo - tol) | (z > p.hi + tol))",
