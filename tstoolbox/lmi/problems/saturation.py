@@ -387,9 +387,10 @@ def _level(X: np.ndarray, v: ValidityRegion, K: np.ndarray, G: np.ndarray,
            ubar: np.ndarray) -> tuple[float, str]:
     """The largest ``c`` with ``{xᵀX⁻¹x ≤ c}`` inside the faces and every ``S_j``, and which
     constraint binds (``max_{xᵀX⁻¹x ≤ c} g x = √(c g X gᵀ)``)."""
-    faces = v.b**2 / np.einsum("ki,ij,kj->k", v.H, X, v.H)
     D = K - G
-    sect = ubar[None, :]**2 / np.einsum("jki,il,jkl->jk", D, X, D)
+    with np.errstate(divide="ignore"):  # a zero row of K_j − G_j never saturates: +inf
+        faces = v.b**2 / np.einsum("ki,ij,kj->k", v.H, X, v.H)
+        sect = ubar[None, :]**2 / np.einsum("jki,il,jkl->jk", D, X, D)
     kf, (js, ks) = int(np.argmin(faces)), np.unravel_index(int(np.argmin(sect)), sect.shape)
     if faces[kf] <= sect[js, ks]:
         return float(faces[kf]), f"validity face {kf}"
