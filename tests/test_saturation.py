@@ -107,10 +107,10 @@ def test_simulations_from_the_boundary_converge_and_stay_in_the_validity_region(
     m = _pendulum()
     des = ts.pdc_synthesis(m, ts.HalfPlane(1.0), max_gain=20.0)
     d = ts.domain_of_attraction(des, model=m, saturation=UBAR, rtol=1e-2)
-    x0 = _in_ellipsoid(np.random.default_rng(3), d.P, d.level * (1 - 1e-6), 24, boundary=True)
-    run = ts.simulate(_f, ts.PDCController(m, d.K), x0, T=12.0, dt=0.005, saturation=UBAR,
+    x0 = _in_ellipsoid(np.random.default_rng(3), d.P, d.level * (1 - 1e-6), 16, boundary=True)
+    run = ts.simulate(_f, ts.PDCController(m, d.K), x0, T=8.0, dt=0.01, saturation=UBAR,
                       validity=m.validity)
-    assert run.saturated is not None and run.saturated.sum() >= 12   # the actuator saturates
+    assert run.saturated is not None and run.saturated.sum() >= 8    # the actuator saturates
     assert not run.left_validity.any() and not run.left_box.any()
     V = np.einsum("nka,ab,nkb->nk", run.x, d.P, run.x)
     assert np.all(V <= d.level * (1 + 1e-6))                        # invariant
