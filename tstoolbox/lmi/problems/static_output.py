@@ -181,7 +181,7 @@ class StaticOutputFeedbackProblem(Problem):
         X11 = prog.symmetric("X11", p)
         X22 = prog.symmetric("X22", n - p) if n > p else None
         X = self._x(X11, X22, V1, V2)
-        Ms = [prog.full(f"M{j}", m, p, role="input_output") for j in range(r)]
+        Ms = [prog.full(f"M{j}", m, p, role="input") for j in range(r)]
         KX = [Mj @ V1.T for Mj in Ms]  # K_j X = F_j C X = M_j E₁ᵀ
         prog.add("X > 0", -X, "strict", "X = E₁ X₁₁ E₁ᵀ + E₂ X₂₂ E₂ᵀ ≻ 0")
         # homogeneous conditions: X ⪯ I and ‖K_j X‖ ≤ m̄ are normalizations (never in a proof)
