@@ -12,6 +12,7 @@ use the same state.
 
 from __future__ import annotations
 
+import pickle
 from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
@@ -19,6 +20,13 @@ from typing import Any
 import numpy as np
 
 __all__ = ["ResultPickling"]
+
+
+def _optional_state(obj: Any) -> list[str]:
+    """Names of the dataclass fields of ``obj`` kept only when they can be written (metadata
+    ``optional_state``: ``Design.model``)."""
+    fields = getattr(type(obj), "__dataclass_fields__", {})
+    return [k for k, f in fields.items() if f.metadata.get("optional_state")]
 
 _MAX_DEPTH = 12
 
@@ -82,7 +90,15 @@ class ResultPickling:
     """
 
     def __getstate__(self) -> dict[str, Any]:
-        attrs = vars(self)
+        attrs = dict(vars(self))
+        for k in _optional_state(self):
+            # kept when it pickles (a model whose premise func is a lambda does not): the
+            # result stays picklable, and the steps that need the dropped part ask for it
+            if attrs.get(k) is not None:
+                try:
+                    pickle.dumps(attrs[k])
+                except Exception:
+                    attrs[k] = None
         paths: list[tuple[Any, ...]] = []
         seen: set[int] = {id(self)}
         for k, v in attrs.items():

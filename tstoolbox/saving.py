@@ -32,7 +32,8 @@ from ._aliases import ALIASES
 from ._version import __version__
 from .errors import InvalidInputError
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "decode_tree", "encode_tree", "load", "save"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "decode_tree", "encode_field", "encode_tree", "load",
+           "save"]
 
 FORMAT = "tstoolbox-result"
 FORMAT_VERSION = 1
@@ -86,7 +87,7 @@ def _encode(obj: Any, arrays: dict[str, np.ndarray] | None, where: str) -> Any:
                 "are written."
             )
         return {"__class__": f"{cls.__module__}:{cls.__qualname__}",
-                "fields": {f.name: _encode(getattr(obj, f.name), arrays, f"{where}.{f.name}")
+                "fields": {f.name: encode_field(obj, f, arrays, where)
                            for f in dataclasses.fields(obj)}}
     cls = type(obj)
     if (cls.__module__.startswith("tstoolbox.") and hasattr(obj, "__dict__")
@@ -97,6 +98,23 @@ def _encode(obj: Any, arrays: dict[str, np.ndarray] | None, where: str) -> Any:
         f"save: {where} is a {type(obj).__name__} ({obj!r:.60}), which has no file format (a "
         "function, e.g. a premise's func, cannot be saved: pickle the result instead)."
     )
+
+
+def encode_field(obj: Any, f: Any, arrays: dict[str, np.ndarray] | None, where: str) -> Any:
+    """A field's tree; a field marked ``optional_state`` (``Design.model``) that has no file
+    format (a premise ``func``) is written as None: the result still saves, and the steps that
+    need the model ask for ``model=`` after loading."""
+    value = getattr(obj, f.name)
+    if not f.metadata.get("optional_state") or value is None:
+        return _encode(value, arrays, f"{where}.{f.name}")
+    trial = None if arrays is None else dict(arrays)
+    try:
+        out = _encode(value, trial, f"{where}.{f.name}")
+    except InvalidInputError:
+        return None
+    if arrays is not None and trial is not None:
+        arrays.update(trial)
+    return out
 
 
 def _class(name: str, dataclass: bool = True) -> type:

@@ -96,8 +96,9 @@ def test_design_info_pdc_design(model) -> None:
     assert f["Bounds"] == "none"
     bounded = pdc_synthesis(model, Disk(0.0, 0.95), relaxation="tuan", max_gain=50.0)
     assert bounded.status == "feasible"
-    assert "gain bound (x2)" in _fields(render_c_header(model, bounded.K,
-                                                      design_info=bounded))["Bounds"]
+    # the user's bound as given (Design.call_options), not the certificate's row names
+    assert _fields(render_c_header(model, bounded.K,
+                                   design_info=bounded))["Bounds"] == "max_gain = 50"
     assert f["Solver"] == design.certificate.solver
     assert "not recorded" not in f["Design method"] + f["Region"] + f["Relaxation"]
 
@@ -106,7 +107,8 @@ def test_design_info_pdc_design_with_performance_bounds(model) -> None:
     design = pdc_synthesis(model, input_bound=80.0, x0=1.0)
     assert design.status == "feasible"
     f = _fields(render_c_header(model, design.K, design_info=design))
-    assert "x0 ball" in f["Bounds"] and "input bound (x2)" in f["Bounds"]
+    # the user's bounds as given, not the certificate's row names ("x0 ball", "input bound")
+    assert f["Bounds"] == "input_bound = 80; x0 = 1"
 
 
 def test_design_info_lqr_verify_result(model) -> None:

@@ -553,11 +553,39 @@ def _interval(T: Any, step: float, what: str) -> int:
 
 
 # --------------------------------------------------------------------------- simulate
+def _design_alone(plant: Any, controller: Any, x0: Any, T: Any) -> tuple[Any, Any, Any, Any]:
+    """``simulate(design, x0, T)`` → ``(design.model, PDCController(design.model, design), x0,
+    T)``; any other call as given."""
+    if isinstance(plant, TSModel) or callable(plant) or not hasattr(plant, "K"):
+        return plant, controller, x0, T
+    design = plant
+    if x0 is not None and T is None:  # simulate(design, x0, T); else simulate(design, x0, T=...)
+        T = x0
+    elif x0 is not None:
+        raise InvalidInputError(
+            "simulate(design, x0, T) takes the design alone (its model is the plant and its "
+            "gains the controller); received a fourth positional argument: pass "
+            "simulate(design, x0, T) or simulate(plant, controller, x0, T).")
+    model = getattr(design, "model", None)
+    if not isinstance(model, TSModel):
+        raise InvalidInputError(
+            f"the {type(design).__name__} does not know its model (loaded from a file that could "
+            "not store its premise functions, or built by hand): pass the plant and the "
+            "controller, simulate(model, PDCController(model, design), x0, T).")
+    if getattr(design, "L", None) is not None:
+        raise InvalidInputError(
+            f"the {type(design).__name__} is an observer-based loop, whose controller needs the "
+            "measured premises z = premise_fn(y): pass simulate(design.model, "
+            "ObserverController(design, design.model, premise_fn=...), x0, T, "
+            "measurement=design.observer.C).")
+    return model, PDCController(model, design), controller, T
+
+
 def simulate(
-    plant: Callable[[np.ndarray, np.ndarray], Any] | TSModel,
-    controller: PDCController | ObserverController | Law,
-    x0: Any,
-    T: float,
+    plant: Callable[[np.ndarray, np.ndarray], Any] | TSModel | Any,
+    controller: PDCController | ObserverController | Law | Any,
+    x0: Any = None,
+    T: float | None = None,
     *,
     dt: float | None = None,
     output_dt: float | None = None,
@@ -582,9 +610,13 @@ def simulate(
 ) -> SimulationResult:
     """Simulate the closed loop of ``plant`` and ``controller`` from one or many initial states.
 
+    ``simulate(design, x0, T, ...)`` takes a state-feedback design alone: the plant is the TS
+    model the design was made on (``design.model``) and the controller
+    ``PDCController(design.model, design)``.
+
     Parameters
     ----------
-    plant : callable or TSModel
+    plant : callable, TSModel or a design result
         ``f(x, u) -> x'`` for a nonlinear continuous-time plant, vectorized over the leading
         axis (``x`` of shape (N, n), ``u`` of shape (N, m), result (N, n)), or a discrete map
         ``f(x[k], u[k]) -> x[k+1]`` with ``discrete=True``; or a TSModel,
@@ -682,6 +714,11 @@ def simulate(
     >>> bool(np.abs(res.x[0, -1]).max() < 1e-3)          # the other one stopped at its exit
     True
     """
+    plant, controller, x0, T = _design_alone(plant, controller, x0, T)
+    if x0 is None or T is None:
+        raise InvalidInputError(
+            f"simulate needs {'x0 and T' if x0 is None else 'T'}: simulate(plant, controller, "
+            "x0, T) or, for a design that knows its model, simulate(design, x0, T).")
     return _simulate(
         plant, controller, x0, T, dt=dt, output_dt=output_dt, n_sub=n_sub, method=method,
         discrete=discrete, actuator=actuator, on_exit=on_exit, rtol=rtol, atol=atol,

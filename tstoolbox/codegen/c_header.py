@@ -378,10 +378,34 @@ def render_c_header(
     return "\n".join(out) + "\n"
 
 
+def _design_alone(model: Any, K: Any, path: Any, prefix: Any) -> tuple[Any, Any, Any, str]:
+    """``(design, path[, prefix])`` → ``(design.model, design, path, prefix)``; else as given."""
+    if isinstance(model, TSModel) or not hasattr(model, "K"):
+        if path is None:
+            raise InvalidInputError(
+                "path is missing: export_c_header(model, K, path) or "
+                "export_c_header(design, path).")
+        return model, K, path, prefix
+    design = model
+    if path is not None:  # export_c_header(design, path, prefix)
+        if not isinstance(path, str):
+            raise InvalidInputError(
+                f"prefix must be a str; received {type(path).__name__} (export_c_header(design, "
+                "path, prefix)).")
+        prefix = path
+    known = getattr(design, "model", None)
+    if not isinstance(known, TSModel):
+        raise InvalidInputError(
+            f"the {type(design).__name__} does not know its model (it was loaded from a file "
+            "that could not store the model's premise functions, or built by hand): pass it, "
+            "export_c_header(model, design, path).")
+    return known, design, K, prefix
+
+
 def export_c_header(
-    model: TSModel,
+    model: TSModel | Any,
     K: Any,
-    path: str | os.PathLike[str],
+    path: str | os.PathLike[str] | None = None,
     prefix: str = "pdc",
     *,
     design_info: Any = None,
@@ -409,10 +433,14 @@ def export_c_header(
     method, certificate status and margin and the radius. The output depends only on the
     inputs (no timestamps), so the same design writes the same bytes.
 
+    ``export_c_header(design, path)`` takes a design alone: the model is the one the design
+    was made on (``design.model``, recorded by every front end).
+
     Parameters
     ----------
-    model : TSModel
-        The TS model the gains were designed for (its premises give the sector bounds).
+    model : TSModel or a design result
+        The TS model the gains were designed for (its premises give the sector bounds); or a
+        design that knows its model (then the arguments are ``(design, path, prefix)``).
     K : array (r, m, n), a design result, or NonQuadraticDesign
         Vertex gains with ``u = Σ_i h_i(z) K_i x`` (a ``control.dlqr`` gain enters as ``-K``);
         a design result with a ``K`` attribute (e.g. a [PDCDesign][tstoolbox.PDCDesign]),
@@ -465,10 +493,11 @@ def export_c_header(
     >>> "#define PDC_NR 2" in text and "Design method:      pole placement" in text
     True
     """
+    model, K, path, prefix = _design_alone(model, K, path, prefix)
     text = render_c_header(model, K, prefix, design_info=design_info, drop_tol=drop_tol,
                            fast_rtol=fast_rtol)
     try:
-        target = Path(path)
+        target = Path(path)  # type: ignore[arg-type]
     except TypeError:
         raise InvalidInputError(
             f"path must be a str or os.PathLike; received {type(path).__name__}."

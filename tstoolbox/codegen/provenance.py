@@ -14,6 +14,8 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from ._ctext import comment_text, fmt_number
 
 __all__ = ["design_provenance"]
@@ -56,6 +58,17 @@ def _is_certificate(obj: Any) -> bool:
 
 def _text(value: Any) -> str:
     return comment_text(getattr(value, "name", value))
+
+
+def _value(value: Any) -> str:
+    """A number, or a vector / matrix of numbers, as header text."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return _text(str(value))
+    if arr.ndim == 0:
+        return fmt_number(float(arr), 6)
+    return _text(np.array2string(arr, precision=6, separator=", ").replace("\n", ""))
 
 
 def _finite(value: Any) -> bool:
@@ -156,22 +169,31 @@ def design_provenance(design_info: Any) -> list[tuple[str, str]]:
         relaxation = extra.get("relaxation")
 
     bounds: list[str] = []
+    # the options the design was called with (Design.call_options, recorded by every front end)
+    given = _get(info, "call_options")
     for key in _BOUND_KEYS:
         val = _get(info, key)
+        if val is None and isinstance(given, Mapping):
+            val = given.get(key)
         if val is None and isinstance(extra, Mapping):
             val = extra.get(key)
         if val is not None:
-            bounds.append(f"{key} = {fmt_number(val, 6)}")
+            bounds.append(f"{key} = {_value(val)}")
     explicit = _lookup(info, "bounds")
     if explicit is not None:
         bounds.insert(0, _text(explicit))
     cons = _constraints(cert)
-    if cons:
+    if cons and not isinstance(given, Mapping):
+        # a result that does not record its inputs: the certificate's constraint names are
+        # all that is known (with the inputs recorded, they are the solver's internal rows)
         bounds.append("constraints: " + cons)
 
     radius = _lookup(info, "radius")
     if radius is None and cert is not None:
         radius = _get(cert, "radius")
+    if radius is None and type(region).__name__ == "Disk":
+        # the certified pole region is a disk: its radius is the design's radius bound
+        radius = float(region.radius)
     min_radius = _lookup(info, "min_radius")
     if min_radius is None and cert is not None:
         min_radius = _get(cert, "min_radius")

@@ -18,6 +18,7 @@ checks, independently of each other:
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 from typing import Any
 
@@ -137,15 +138,38 @@ def _freeze(model: TSModel, j: int) -> TSModel:
     return TSModel(A, B, dt=model.dt, premises=tuple(prem) if prem else None)
 
 
-def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
+def _of_design(model: Any, region: Any, options: dict[str, Any]) -> tuple[TSModel, Any,
+                                                                          dict[str, Any]]:
+    """``diagnose(design)``: the design's model; for a PDC design also its region and the
+    options it was called with (``Design.call_options``), so the diagnosis is of that call."""
+    known = getattr(model, "model", None)
+    if not isinstance(known, TSModel):
+        raise InvalidInputError(
+            f"model must be a tstoolbox.TSModel or a design that knows its model; received "
+            f"{type(model).__name__}" + (" without a model (loaded from a file that could not "
+                                         "store its premise functions): pass the model, "
+                                         "diagnose(model, ...)." if hasattr(model, "model")
+                                         else "."))
+    if type(model).__name__ == "PDCDesign":
+        accepted = inspect.signature(pdc_synthesis).parameters
+        given = getattr(model, "call_options", None) or {}
+        options = {**{k: v for k, v in given.items() if k in accepted}, **options}
+        if region is None:
+            region = model.region
+    return known, region, options
+
+
+def diagnose(model: TSModel | Any, region: Any = None, *, alternatives: bool = True,
              **options: Any) -> Diagnosis:
     """Explain an infeasible (or fragile) PDC design of ``model``.
 
     Parameters
     ----------
-    model : TSModel
+    model : TSModel or a design result
         With premises (a model from [from_sympy][tstoolbox.from_sympy] also gets its
-        alternative factorizations tried).
+        alternative factorizations tried). A design alone (``diagnose(design)``) is diagnosed on
+        the model it was made on; a [PDCDesign][tstoolbox.PDCDesign] also brings its region
+        and the options it was called with.
     region : Region, optional
         As for `pdc_synthesis`.
     alternatives : bool
@@ -164,7 +188,7 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
     ('infeasible', False, ('z',))
     """
     if not isinstance(model, TSModel):
-        raise InvalidInputError(f"model must be a tstoolbox.TSModel; received {type(model).__name__}.")
+        model, region, options = _of_design(model, region, options)
     if not model.premises:
         raise InvalidInputError("model has no premises: diagnose needs the premise structure.")
     discrete = model.is_discrete

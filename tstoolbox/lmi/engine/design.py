@@ -35,12 +35,12 @@ import numpy as np
 
 from ..._pickling import ResultPickling
 from ...errors import FragileDesignWarning, InvalidInputError
-from ...saving import decode_tree, encode_tree
+from ...saving import decode_tree, encode_field
 from ...saving import save as save_result
 
 __all__ = [
-    "FRAGILE_CONDITION", "FRAGILE_GAIN", "FRAGILE_MARGIN", "Design", "fragility", "front_end",
-    "gain_scale", "quiet"
+    "FRAGILE_CONDITION", "FRAGILE_GAIN", "FRAGILE_MARGIN", "RECORDED_OPTIONS", "Design",
+    "fragility", "front_end", "gain_scale", "quiet"
 ]
 
 #: ``max_i ‖K_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` above this: the gains are large against the model's scale
@@ -79,6 +79,16 @@ class Design(ResultPickling):
     """
 
     warnings: tuple[str, ...] = field(default=(), kw_only=True)
+    #: the model the front end was called on (set by ``front_end``): the steps that follow
+    #: (``domain_of_attraction``, ``diagnose``, ``export_c_header``, ``simulate``) take the
+    #: design alone. Saved and pickled when it can be (a premise ``func`` that pickle or the
+    #: file format cannot write drops it: those steps then ask for ``model=``).
+    model: Any = field(default=None, kw_only=True, compare=False,
+                       metadata={"optional_state": True})
+    #: the performance options of the call, as given (``input_bound``, ``x0``, ``max_gain``,
+    #: ``decay_rate``, …; set by ``front_end``): what a header's "Bounds" line reports
+    call_options: Any = field(default=None, kw_only=True, compare=False,
+                              metadata={"optional_state": True})
 
     #: the fields shown by the default ``repr``
     _repr_fields: ClassVar[tuple[str, ...]] = ("status",)
@@ -122,7 +132,7 @@ class Design(ResultPickling):
         >>> ts.PDCDesign.from_dict(tree).summary() == d.summary()
         True
         """
-        return {f.name: encode_tree(getattr(self, f.name), None, f"{type(self).__name__}.{f.name}")
+        return {f.name: encode_field(self, f, None, type(self).__name__)
                 for f in dataclasses.fields(self)}
 
     @classmethod
@@ -188,10 +198,16 @@ class Design(ResultPickling):
         loop is."""
         return True
 
-    def checked(self, model: Any = None) -> Any:
+    def checked(self, model: Any = None, inputs: Any = None) -> Any:
         """This result with its ``warnings`` set by
-        [fragility][tstoolbox.lmi.engine.design.fragility]."""
-        return dataclasses.replace(self, warnings=fragility(self, model))
+        [fragility][tstoolbox.lmi.engine.design.fragility], and the ``model`` and ``call_options``
+        of the call recorded when it has none."""
+        out = dataclasses.replace(self, warnings=fragility(self, model))
+        if model is not None and getattr(out, "model", None) is None and hasattr(model, "A"):
+            object.__setattr__(out, "model", model)
+        if inputs is not None and getattr(out, "call_options", None) is None:
+            object.__setattr__(out, "call_options", inputs)
+        return out
 
 
 def _norms(M: np.ndarray) -> np.ndarray:
@@ -333,6 +349,27 @@ def _model_of(bound: inspect.BoundArguments) -> Any:
     return model
 
 
+#: call arguments recorded in ``Design.call_options`` (the user's performance options and bounds)
+RECORDED_OPTIONS = ("decay_rate", "input_bound", "output_bound", "max_gain", "x0", "m_bound",
+                   "x_bound", "hdot_bound", "gamma", "e_bound")
+
+
+def _plain(value: Any) -> bool:
+    if value is None or isinstance(value, bool | int | float | str | np.generic):
+        return True
+    if isinstance(value, np.ndarray):
+        return not value.dtype.hasobject
+    if isinstance(value, tuple | list):
+        return all(_plain(v) for v in value)
+    return False
+
+
+def _inputs_of(bound: inspect.BoundArguments) -> dict[str, Any]:
+    """The recorded performance options the call gave (not None), plain values only."""
+    return {k: bound.arguments[k] for k in RECORDED_OPTIONS
+            if bound.arguments.get(k) is not None and _plain(bound.arguments[k])}
+
+
 @contextlib.contextmanager
 def quiet() -> Iterator[None]:
     """Inside it, front ends set their results' ``warnings`` but issue no
@@ -364,10 +401,10 @@ def front_end(func: _T) -> _T:
         try:
             bound = sig.bind(*args, **kwargs)
         except TypeError:  # pragma: no cover - the call itself succeeded
-            model = None
+            model, inputs = None, None
         else:
-            model = _model_of(bound)
-        out = out.checked(model)
+            model, inputs = _model_of(bound), _inputs_of(bound)
+        out = out.checked(model, inputs)
         if out.warnings and _DEPTH.get() == 0:
             _warnings.warn(FragileDesignWarning(
                 f"{func.__name__}: the result is fragile:\n" + "\n".join(

@@ -461,6 +461,12 @@ def min_disk_radius(
         raise InvalidInputError(f"center must be a real number; received {center!r}.") from None
     if not math.isfinite(c):
         raise InvalidInputError(f"center must be finite; received {center!r}.")
+    if not model.is_discrete and c >= 0:
+        raise InvalidInputError(
+            f"center = {c:g} on a continuous model: every Disk(center, ρ) then reaches into "
+            "Re s ≥ 0 and certifies no stability. Pass center < 0 (a disk in the left "
+            "half-plane), use max_decay_rate(model, ...) for the decay rate, or discretize the "
+            "model (discretize(model, Ts)) for a spectral-radius bound.")
     return _search(model, Kc, "disk", base, relax, opts, synth, rtol, ms, c, t0,
                    "min_disk_radius")
 

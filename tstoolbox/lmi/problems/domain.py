@@ -144,11 +144,13 @@ def _design_parts(design: Any) -> tuple[np.ndarray, Certificate, str]:
         raise InvalidInputError(
             f"design is {getattr(design, 'status', cert.status)!r}: only a feasible certificate "
             "gives a Lyapunov function.")
-    if type(design).__name__ == "OutputFeedbackDesign":
+    if type(design).__name__ == "EstimatedOutputFeedbackDesign":
         raise InvalidInputError(
-            "design is an OutputFeedbackDesign: its certificate's P is the joint (x, e) Lyapunov "
-            "matrix of the observer-based loop (2n × 2n), and its controller's P is for u = K x, "
-            f"not for u = K x̂: neither gives a level set of the plant's states. {_WHAT_WORKS}")
+            "design is an EstimatedOutputFeedbackDesign: its joint loop is certified at a decay "
+            "rate with premises estimated from x̂, not as one quadratic Lyapunov function of a TS "
+            "loop that equals the plant in a state region, so no level set is certified. "
+            "Design with measured premises (output_feedback_synthesis(model, C)) for a joint "
+            f"domain of attraction in (x, e). {_WHAT_WORKS}")
     problem = cert.problem
     if problem in _NOT_PLANT:
         raise InvalidInputError(
@@ -209,9 +211,72 @@ def _check_decreasing(cert: Certificate, design: Any, model: TSModel | None) -> 
             "intersects with it).")
 
 
+def _joint_validity(v: ValidityRegion, e_bound: Any, n: int, names: Any) -> ValidityRegion:
+    """The region of ``(x, e)``: ``H x ≤ b`` (where the plant's TS model is exact) and, with
+    ``e_bound``, ``|e_i| ≤ e_bound_i``."""
+    H = np.hstack([v.H, np.zeros((v.H.shape[0], n))])
+    b = np.asarray(v.b, dtype=float)
+    if e_bound is not None:
+        eb = as_finite_array(e_bound, "e_bound")
+        eb = np.broadcast_to(eb, (n,)) if eb.ndim == 0 else eb
+        if eb.shape != (n,) or np.any(eb <= 0):
+            raise InvalidInputError(
+                f"e_bound must be a positive number or {n} positive numbers (a bound on each "
+                f"|e_i| = |x_i − x̂_i|); received {e_bound!r}.")
+        E = np.eye(n)
+        H = np.vstack([H, np.hstack([np.zeros((n, n)), E]), np.hstack([np.zeros((n, n)), -E])])
+        b = np.concatenate([b, eb, eb])
+    xs = tuple(names) if names else tuple(f"x{i + 1}" for i in range(n))
+    return ValidityRegion(H, b, names=xs + tuple(f"e_{s}" for s in xs))
+
+
+def _joint_domain(design: Any, box: Any, e_bound: Any, model: TSModel | None
+                  ) -> DomainOfAttraction:
+    """Domain of attraction of the observer-based loop in ``(x, e)``, ``e = x − x̂``.
+
+    The joint certificate of [output_feedback_synthesis][tstoolbox.output_feedback_synthesis]
+    is ``V(x, e) = [x; e]ᵀ P [x; e]`` decreasing along ``ΣΣ h_i h_j [[A_i + B_i K_j, −B_i K_j],
+    [0, A_i − L_i C_j]]`` for every membership, on a region inside the stability region. With
+    measured premises (the only ones ``output_feedback_synthesis`` certifies) plant and
+    observer use the same ``h(y)``, so this joint TS loop *is* the plant with its observer
+    wherever ``x`` is in the validity region ``H x ≤ b`` — whatever ``e`` is (the error
+    dynamics are linear in ``e``). The level set ``{[x; e]ᵀ P [x; e] ≤ c}`` inside
+    ``{H x ≤ b}`` (and ``|e| ≤ e_bound`` when given) is therefore invariant for the plant and
+    its observer, and attracted to ``(0, 0)`` (Khalil, *Nonlinear Systems*, §8.2, applied to
+    the joint state; Tanaka & Wang 2001, §4.3 for the joint loop)."""
+    cert = design.certificate
+    P = np.asarray(cert.P, dtype=float)
+    n = P.shape[0] // 2
+    if model is not None:
+        model = check_model(model)
+        if model.n_states != n:
+            raise InvalidInputError(
+                f"the design's joint P is {2 * n} × {2 * n} (x and e of {n} states), but model "
+                f"has n = {model.n_states} states: pass the model the design was made for.")
+    if box is None:
+        if model is None or model.validity is None:
+            raise InvalidInputError(
+                "domain_of_attraction needs the validity region of x: pass box=[(lo, hi), ...] "
+                "or a ValidityRegion, or a design made on (or model=) a TSModel with "
+                "validity=....")
+        v = model.validity
+    else:
+        v = as_validity(box, n)
+        assert v is not None
+        if model is not None and model.premises:
+            check_premise_bounds(v, model.premises, "box")
+    _check_decreasing(cert, design, model)
+    names = v.names or (model.state_names if model is not None else None)
+    joint = _joint_validity(v, e_bound, n, names)
+    return DomainOfAttraction(
+        P=P, level=joint.max_level(P), validity=joint, face=joint.active(P),
+        source=(f"output_feedback_synthesis, joint loop (x, e = x − x̂) on {cert.region!r}: "
+                "u = Σ h_j K_j x̂ with the observer, measured premises"))
+
+
 @front_end
-def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None = None
-                         ) -> DomainOfAttraction:
+def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None = None,
+                         e_bound: Any = None) -> DomainOfAttraction:
     """The largest certified level set ``{x : xᵀ P x ≤ c}`` inside the validity region.
 
     ``c = min_k b_k² / (h_kᵀ P⁻¹ h_k)`` (module docstring) for the Lyapunov matrix ``P`` of a
@@ -224,15 +289,22 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
 
     Parameters
     ----------
-    design : PDCDesign, HinfDesign, DecayRateDesign, LQRVerifyDesign, DomainDesign or Certificate
-        Refused: an ``ObserverDesign`` (its P is the error's), an ``OutputFeedbackDesign``,
-        non-quadratic and fuzzy-Lyapunov designs, and certificates on a region outside the
-        stability region.
+    design : PDCDesign, HinfDesign, DecayRateDesign, LQRVerifyDesign, DomainDesign, OutputFeedbackDesign or Certificate
+        An ``OutputFeedbackDesign`` gives the joint domain in ``(x, e)``, ``e = x − x̂``
+        (``contains`` takes ``[x, e]`` stacked; ``P`` is 2n × 2n), from its joint certificate.
+        Refused: an ``ObserverDesign`` (its P is the error's), an
+        ``EstimatedOutputFeedbackDesign``, non-quadratic and fuzzy-Lyapunov designs, and
+        certificates on a region outside the stability region.
     box : ValidityRegion or array (n, 2), optional
         Where the model is valid (default: ``model.validity``). With ``model`` given, a box is
         checked against the model's premise bounds like ``TSModel(validity=...)``.
     model : TSModel, optional
-        The model the design was made for: supplies ``validity`` and its time domain.
+        The model the design was made for: supplies ``validity`` and its time domain. Default:
+        the design's own ``model`` (every front end records the model it was called on).
+    e_bound : float or array (n,), optional
+        Only for an [OutputFeedbackDesign][tstoolbox.OutputFeedbackDesign]: a bound on
+        ``|e_i| = |x_i − x̂_i|`` added to the region of ``(x, e)`` (default: none — the joint
+        loop is exact wherever ``x`` is valid, whatever ``e``).
 
     Returns
     -------
@@ -244,10 +316,18 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
     >>> from tstoolbox import TSModel, pdc_synthesis, domain_of_attraction
     >>> A = [[[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0], [2.0, 0.0]]]
     >>> m = TSModel.from_vertices(A, [[0.0], [1.0]], validity=[(-1.0, 1.0), (-2.0, 2.0)])
-    >>> doa = domain_of_attraction(pdc_synthesis(m, max_gain=20.0), model=m)
+    >>> doa = domain_of_attraction(pdc_synthesis(m, max_gain=20.0))   # the design knows m
     >>> bool(doa.contains(np.zeros(2))), bool(np.all(doa.extent() <= [1.0, 2.0]))
     (True, True)
     """
+    if model is None:
+        model = getattr(design, "model", None)  # the model the design was made on
+    if type(design).__name__ == "OutputFeedbackDesign" and design.status == "feasible":
+        return _joint_domain(design, box, e_bound, model)
+    if e_bound is not None:
+        raise InvalidInputError(
+            "e_bound bounds the estimation error of an output-feedback design (a level set in "
+            f"(x, e)); design is a {type(design).__name__}: drop e_bound.")
     P, cert, problem = _design_parts(design)
     n = P.shape[0]
     if model is not None:
@@ -260,7 +340,8 @@ def domain_of_attraction(design: Any, box: Any = None, *, model: TSModel | None 
         if model is None or model.validity is None:
             raise InvalidInputError(
                 "domain_of_attraction needs the validity region: pass box=[(lo, hi), ...] or a "
-                "ValidityRegion, or model=... built with TSModel(..., validity=...).")
+                "ValidityRegion, or a design made on (or model=) a TSModel built with "
+                "TSModel(..., validity=...).")
         v = model.validity
     else:
         v = as_validity(box, n)
@@ -584,6 +665,9 @@ def domain_synthesis(
         v = model.validity
     else:
         v = as_validity(box, n)
+        assert v is not None
+        if model.premises:  # the domain is certified only where the TS model is the plant
+            check_premise_bounds(v, model.premises, "box")
     assert v is not None
     # V must decrease for the level set to be invariant: the shared rule of every design
     reg, region_note = stabilizing_region(as_region(region, model.is_discrete, closed_loop=True),

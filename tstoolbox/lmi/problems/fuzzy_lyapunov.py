@@ -92,6 +92,13 @@ class FuzzyLyapunovProblem(Problem):
         self.model = model
         self.relaxation = get_relaxation(relaxation)
         r = model.n_vertices
+        if hdot_bound is None:
+            raise InvalidInputError(
+                "hdot_bound is required: the fuzzy Lyapunov theorem (Tanaka, Hori & Wang 2003) "
+                "holds only while |dh_k/dt| ≤ φ_k along the trajectories; pass bounds on the "
+                "membership rates (hdot_bound=1.0 or one per vertex, 1/s), or use "
+                "pdc_synthesis(model) (no rate bound needed) or, on a discretized model, "
+                "nonquadratic_synthesis.")
         phi = as_finite_array(hdot_bound, "hdot_bound")
         if phi.ndim == 0:
             phi = np.full(r, float(phi))

@@ -83,7 +83,7 @@ from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.bisect import BisectionResult
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.design import front_end
-from ..engine.inputs import check_model
+from ..engine.inputs import check_model, x0_validity_guard
 from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
 from ..engine.problem import Problem, StateData
@@ -264,6 +264,8 @@ def _weights(model: TSModel, Q: Any, R: Any, x0: Any) -> tuple[np.ndarray, ...]:
         if z.shape != (n,) or not np.any(z):
             raise InvalidInputError(f"x0 must be a nonzero vector of {n} states; received "
                                     f"{np.asarray(x0).tolist()!r}.")
+        # J ≤ x0ᵀ P x0 is a bound for the plant only from a state where the TS model is it
+        x0_validity_guard(model, z, False)
         Z0 = z[:, None]
     return Q, R, Cq, Rh, Z0
 
