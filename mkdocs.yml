@@ -89,6 +89,7 @@ nav:
       - Designing a PDC controller: design.md
       - LQR then verify: lqr-then-verify.md
       - Verdicts and what they prove: verdicts.md
+      - Assumptions of each theorem: assumptions.md
       - Gain headers for embedded targets: embedded.md
       - The closed loop: closed-loop.md
       - Disturbances, observers, domains: catalog.md
