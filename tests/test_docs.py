@@ -36,6 +36,7 @@ GUIDE_PAGES = [
     "theory.md",
     "closed-loop.md",
     "catalog.md",
+    "assumptions.md",
 ]
 
 FENCE = re.compile(r"^(?P<indent>[ \t]*)```python[^\n]*\n(?P<body>.*?)^(?P=indent)```", re.M | re.S)

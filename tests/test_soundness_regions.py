@@ -173,8 +173,12 @@ def test_domain_refuses_an_observer_design() -> None:
     of = ts.output_feedback_synthesis(m2, [[1.0, 0.0]], controller={"decay_rate": 0.5},
                                       observer={"decay_rate": 2.0})
     assert of.status == "feasible"
-    with pytest.raises(InvalidInputError, match="OutputFeedbackDesign"):
-        ts.domain_of_attraction(of, model=m2)
+    # issue 27 item 4: an OutputFeedbackDesign gets the domain of its joint loop in (x, e)
+    # (its joint certificate's P, 4 × 4), never a level set of the controller's P alone (which
+    # is for u = K x, not u = K x̂)
+    joint = ts.domain_of_attraction(of, model=m2)
+    assert joint.P.shape == (4, 4) and "joint loop" in joint.source
+    np.testing.assert_array_equal(joint.P, of.certificate.P)
 
 
 def _premise_model(x1_bound_deg: float, validity_deg: float):

@@ -497,7 +497,7 @@ def export_c_header(
     text = render_c_header(model, K, prefix, design_info=design_info, drop_tol=drop_tol,
                            fast_rtol=fast_rtol)
     try:
-        target = Path(path)  # type: ignore[arg-type]
+        target = Path(path)
     except TypeError:
         raise InvalidInputError(
             f"path must be a str or os.PathLike; received {type(path).__name__}."

@@ -263,7 +263,7 @@ def _joint_domain(design: Any, box: Any, e_bound: Any, model: TSModel | None
     else:
         v = as_validity(box, n)
         assert v is not None
-        if model is not None and model.premises:
+        if model is not None and model.premises:  # the box of x, as for a state feedback
             check_premise_bounds(v, model.premises, "box")
     _check_decreasing(cert, design, model)
     names = v.names or (model.state_names if model is not None else None)
