@@ -449,3 +449,18 @@ def test_the_suggested_fix_runs(site: str, k: int, case: Fix, tmp_path: Path,
             f"the trigger of {site} raised elsewhere: {info.value}")
         assert case.advice in str(info.value), str(info.value)
         case.fix()  # the advice, applied literally, runs
+
+
+@pytest.mark.parametrize("dt", [0.2, 0.1, 0.013, 7.0, 1e-3])
+def test_the_suggested_decay_rate_limit_is_accepted(dt: float) -> None:
+    """``decay_region``'s advice "Use decay_rate <= L" with L as printed (4 digits): it was
+    rounded to nearest, so for dt = 0.2 the advice 138.2 > 27.631/0.2 = 138.155 was refused
+    again."""
+    from tstoolbox.model.regions import decay_region
+
+    with pytest.raises(TSToolboxError) as info:
+        decay_region(1e9, dt)
+    m = re.search(r"Use decay_rate <= ([0-9.e+-]+) ", str(info.value))
+    assert m, str(info.value)
+    region = decay_region(float(m.group(1)), dt)
+    assert 0 < region.radius < 1

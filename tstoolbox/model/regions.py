@@ -584,7 +584,7 @@ def decay_region(alpha: float, dt: float | None) -> Region:
     >>> decay_region(1e6, 0.1)
     Traceback (most recent call last):
     ...
-    tstoolbox.errors.InvalidInputError: decay_rate = 1e+06 with dt = 0.1 asks for every pole inside |z| < exp(-decay_rate * dt) = exp(-100000), which is below 1e-12 (the smallest pole radius that can be checked in double precision): that is a deadbeat demand. Use decay_rate <= 276.3 (27.63 / dt) or give the pole radius directly with region=Disk(0, rho).
+    tstoolbox.errors.InvalidInputError: decay_rate = 1e+06 with dt = 0.1 asks for every pole inside |z| < exp(-decay_rate * dt) = exp(-100000), which is below 1e-12 (the smallest pole radius that can be checked in double precision): that is a deadbeat demand. Use decay_rate <= 276.3 (below 27.63 / dt) or give the pole radius directly with region=Disk(0, rho).
     """
     alpha = as_positive_scalar(alpha, "decay_rate", allow_zero=True)
     if dt is None:
@@ -592,11 +592,14 @@ def decay_region(alpha: float, dt: float | None) -> Region:
     rho_min = 1e-12
     if alpha * dt > -math.log(rho_min):
         lim = -math.log(rho_min)
+        # the advised bound as printed (4 digits), rounded down: followed, it is accepted
+        step = 10.0 ** (math.floor(math.log10(lim / dt)) - 3)
+        advised = math.floor(lim / dt / step) * step
         raise InvalidInputError(
             f"decay_rate = {alpha:g} with dt = {dt:g} asks for every pole inside "
             f"|z| < exp(-decay_rate * dt) = exp(-{alpha * dt:g}), which is below {rho_min:g} (the "
             "smallest pole radius that can be checked in double precision): that is a deadbeat "
-            f"demand. Use decay_rate <= {lim / dt:.4g} ({lim:.4g} / dt) or give the pole radius "
+            f"demand. Use decay_rate <= {advised:.4g} (below {lim:.4g} / dt) or give the pole radius "
             "directly with region=Disk(0, rho)."
         )
     return Disk(0.0, math.exp(-alpha * dt))
