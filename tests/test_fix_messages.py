@@ -192,6 +192,11 @@ FIXES: dict[str, Fix] = {
         "pass premises=[Premise(...), ...] to TSModel.from_vertices()",
         lambda: ts.render_c_header(ts.TSModel.from_vertices(
             AD, BD, dt=0.1, premises=[ts.Premise("z", (-1.0, 1.0))]), _nq())),
+    "tstoolbox/closed_loop/observer_controller.py::ObserverController.__post_init__": Fix(
+        lambda: ts.ObserverController(_loaded(_of()), premise_fn=lambda y: y[..., :1]),
+        "ObserverController(design, model, ...)",
+        lambda: ts.ObserverController(_loaded(_of()), _premised(),
+                                      premise_fn=lambda y: y[..., :1])),
     "tstoolbox/lmi/blocks/combine.py::measured_output_stack": Fix(
         lambda: ts.observer_synthesis(_cont()),
         "pass C=...",
@@ -324,9 +329,8 @@ MORE: dict[str, list[Fix]] = {
                      [[0.1, 0.0]], 0.5))],
     "tstoolbox/closed_loop/simulate.py::_design_alone": [
         Fix(lambda: _sim(_of(), [[0.1, 0.0]], 0.5),
-            "ObserverController(design, design.model, premise_fn=...), x0, T)",
-            lambda: _sim(_of().model, ts.ObserverController(_of(), _of().model,
-                                                            premise_fn=lambda y: y[..., :1]),
+            "ObserverController(design, premise_fn=...), x0, T)",
+            lambda: _sim(_of().model, ts.ObserverController(_of(), premise_fn=lambda y: y[..., :1]),
                          [[0.1, 0.0]], 0.5)),
         Fix(lambda: _sim(_pdc(), [[0.1, 0.0]], 0.5, 1.0),
             "pass simulate(design, x0, T)",

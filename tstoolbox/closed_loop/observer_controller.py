@@ -39,8 +39,9 @@ class ObserverController:
     design : OutputFeedbackDesign
         A feasible [output_feedback_synthesis][tstoolbox.output_feedback_synthesis] result
         (its ``K``, ``L`` and ``observer.C``); any object with those attributes works.
-    model : TSModel
-        The model the design was made for (continuous or discrete).
+    model : TSModel, optional
+        The model the design was made for (continuous or discrete). Default: the design's own
+        ``model`` (every front end records it).
     premises : {"measured", "estimated"}
         Memberships from ``premise_fn(y)`` (measured premises; what the certificate covers) or
         from the model's premise functions on the estimate.
@@ -63,7 +64,7 @@ class ObserverController:
     """
 
     design: Any
-    model: TSModel
+    model: TSModel = None  # type: ignore[assignment]  # default: the design's own model
     premises: str = "measured"
     premise_fn: Callable[[np.ndarray], Any] | None = field(default=None, repr=False)
     xhat0: Any = None
@@ -73,6 +74,14 @@ class ObserverController:
 
     def __post_init__(self) -> None:
         model = self.model
+        if model is None:  # the model the design was made on (Design.model)
+            model = getattr(self.design, "model", None)
+            if not isinstance(model, TSModel):
+                raise InvalidInputError(
+                    f"model is missing and the {type(self.design).__name__} does not know its "
+                    "model (loaded from a file that could not store its premise functions): "
+                    "pass it, ObserverController(design, model, ...).")
+            object.__setattr__(self, "model", model)
         if not isinstance(model, TSModel):
             raise InvalidInputError(f"model must be a tstoolbox.TSModel; received {type(model).__name__}.")
         if self.premises not in _PREMISES:

@@ -576,8 +576,8 @@ def _design_alone(plant: Any, controller: Any, x0: Any, T: Any) -> tuple[Any, An
         raise InvalidInputError(
             f"the {type(design).__name__} is an observer-based loop, whose controller needs the "
             "measured premises z = premise_fn(y): pass simulate(design.model, "
-            "ObserverController(design, design.model, premise_fn=...), x0, T) (the "
-            "measurement is the observer's C).")
+            "ObserverController(design, premise_fn=...), x0, T) (the measurement is the "
+            "observer's C).")
     return model, PDCController(model, design), controller, T
 
 
