@@ -92,8 +92,11 @@ class DomainOfAttraction(Design):
         """Where the certificate holds, in words."""
         names = self.validity.names or tuple(f"x{i}" for i in range(self.P.shape[0]))
         ext = ", ".join(f"|{nm}| ≤ {e:.4g}" for nm, e in zip(names, self.extent(), strict=True))
-        return [f"domain of attraction: {{x : xᵀPx ≤ {self.level:.6g}}} inside {self.validity!r} "
-                f"(touches face {self.face}); reaches {ext}. Every trajectory of the plant "
+        joint = "joint loop" in self.source  # an output-feedback design: the state is (x, e)
+        s, who = ("s = (x, e) : sᵀPs", "of the plant with its observer (e = x − x̂)") if joint \
+            else ("x : xᵀPx", "of the plant")
+        return [f"domain of attraction: {{{s} ≤ {self.level:.6g}}} inside {self.validity!r} "
+                f"(touches face {self.face}); reaches {ext}. Every trajectory {who} "
                 f"starting in it stays in it and tends to 0 ({self.source})."]
 
     def _repr_body(self) -> str:
@@ -226,7 +229,7 @@ def _joint_validity(v: ValidityRegion, e_bound: Any, n: int, names: Any) -> Vali
         E = np.eye(n)
         H = np.vstack([H, np.hstack([np.zeros((n, n)), E]), np.hstack([np.zeros((n, n)), -E])])
         b = np.concatenate([b, eb, eb])
-    xs = tuple(names) if names else tuple(f"x{i + 1}" for i in range(n))
+    xs = tuple(names) if names else tuple(f"x{i}" for i in range(n))
     return ValidityRegion(H, b, names=xs + tuple(f"e_{s}" for s in xs))
 
 
