@@ -112,6 +112,7 @@ CASES: dict[str, Callable[[], Any]] = {
     "ds-validity": lambda: ts.domain_synthesis(_cont()),
     "ds-box-premises": lambda: ts.domain_synthesis(_premised(), box=[(-3.0, 3.0), (-2.0, 2.0)]),
     "fl-continuous": lambda: ts.fuzzy_lyapunov_synthesis(_disc(), hdot_bound=1.0),
+    "fl-region": lambda: ts.fuzzy_lyapunov_synthesis(_cont(), 1.0, ts.Disk(-2.0, 1.0)),
     "fl-rates": lambda: ts.fuzzy_lyapunov_synthesis(_cont(), None),
     "nq-discrete": lambda: ts.nonquadratic_synthesis(_cont()),
     "lqr-discrete": lambda: ts.lqr_then_verify(_cont(), np.eye(2), np.eye(1)),
@@ -122,6 +123,7 @@ CASES: dict[str, Callable[[], Any]] = {
                                                            x0=[5.0, 0.0]),
     "gc-weights": lambda: ts.guaranteed_cost_synthesis(_cont(), np.eye(2), -np.eye(1)),
     "discretize-continuous": lambda: ts.discretize(_disc(), 0.1),
+    "discretize-sample-time": lambda: ts.discretize(_cont(), 1000.0),
     "sim-premise-funcs": lambda: ts.simulate(
         ts.TSModel(np.asarray(A2), np.array([B1] * 2), premises=[ts.Premise("z", (-1.0, 1.0))]),
         lambda t, x: 0 * x[:, :1], [[0.1, 0.0]], 1.0),
