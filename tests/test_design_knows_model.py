@@ -135,3 +135,20 @@ def test_a_disk_design_header_writes_its_radius_and_the_users_bounds(tmp_path):
     assert "0.99" in line["Radius"]
     assert "input_bound = 5" in line["Bounds"] and "x0 = [0.1, 0.1]" in line["Bounds"]
     assert "constraints" not in line["Bounds"] and "bound (x" not in line["Bounds"]
+
+
+def test_a_guaranteed_cost_from_an_x0_whose_level_set_leaves_the_validity_region_is_flagged():
+    """J ≤ x0ᵀPx0 holds for the plant only if {xᵀPx ≤ x0ᵀPx0} stays in the validity region
+    (V decreases along the loop); the result says when it does not, and the advice (a smaller
+    x0: the level scales with ‖x0‖², P does not depend on it) removes the warning."""
+    m = _boxed()
+    x0 = np.array([0.9, 1.5])
+    with pytest.warns(ts.FragileDesignWarning, match="leaves the validity region"):
+        d = ts.guaranteed_cost_synthesis(m, np.eye(2), np.eye(1), x0=x0)
+    assert d.status == "feasible"
+    c, room = float(x0 @ d.P @ x0), m.validity.max_level(d.P)
+    assert c > room
+    small = x0 * 0.95 * np.sqrt(room / c)
+    d2 = ts.guaranteed_cost_synthesis(m, np.eye(2), np.eye(1), x0=small)
+    assert d2.status == "feasible" and m.validity.max_level(d2.P) >= small @ d2.P @ small
+    assert not any("leaves the validity region" in w for w in d2.warnings)

@@ -190,6 +190,12 @@ class Design(ResultPickling):
         """Warnings about bracket ends that are not proved (bisecting results)."""
         return []
 
+    def _unchecked(self) -> list[str]:
+        """Warnings about an assumption of the result's claim that holds for the TS model but is
+        not shown for the plant (e.g. a trajectory that may leave the validity region); the
+        result's ``model`` and ``call_options`` are set when it is called."""
+        return []
+
     def _margin_applies(self) -> bool:
         """Whether the certificate's margin measures robustness. False for a certificate
         tightened to the end of an objective's bracket (γ, a decay rate, a domain size): its
@@ -202,11 +208,12 @@ class Design(ResultPickling):
         """This result with its ``warnings`` set by
         [fragility][tstoolbox.lmi.engine.design.fragility], and the ``model`` and ``call_options``
         of the call recorded when it has none."""
-        out = dataclasses.replace(self, warnings=fragility(self, model))
+        out = dataclasses.replace(self)
         if model is not None and getattr(out, "model", None) is None and hasattr(model, "A"):
             object.__setattr__(out, "model", model)
         if inputs is not None and getattr(out, "call_options", None) is None:
             object.__setattr__(out, "call_options", inputs)
+        object.__setattr__(out, "warnings", fragility(out, model))
         return out
 
 
@@ -318,6 +325,8 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
                 "give the model a validity box (TSModel(validity=[(lo, hi), ...]) or "
                 "model.replace(validity=...)).")
     out.extend(design._unproved())
+    if status == "feasible":
+        out.extend(design._unchecked())
     return tuple(out)
 
 

@@ -225,6 +225,28 @@ class GuaranteedCostDesign(CertificateFields):
 
     _repr_fields: ClassVar[tuple[str, ...]] = ("status", "cost_bound", "conditions")
 
+    def _unchecked(self) -> list[str]:
+        """``J ≤ x0ᵀ P x0`` is a bound for the plant only while the trajectory stays where the
+        TS model is the plant: V decreases, so it stays in ``{xᵀPx ≤ x0ᵀPx0}``; warned when
+        that level set leaves the model's validity region (or no region is known)."""
+        model, given = self.model, self.call_options or {}
+        x0 = given.get("x0")
+        if model is None or x0 is None or self.P is None:
+            return []
+        v = getattr(model, "validity", None)
+        if v is None:
+            return []  # fragility() already says that the validity region is not known
+        z = np.asarray(x0, dtype=float).reshape(-1)
+        c = float(z @ self.P @ z)
+        room = v.max_level(self.P)
+        if c <= room:
+            return []
+        return [f"the level set xᵀPx ≤ x0ᵀPx0 = {c:.4g} through x0 leaves the validity region "
+                f"(the largest level inside it is {room:.4g}): nothing shows that the plant's "
+                "trajectory stays where the TS model holds, so J ≤ λ is proved for the TS model "
+                "only — start closer to 0 (a smaller x0) or build the model on a larger "
+                "validity region."]
+
     def _summary_lines(self) -> list[str]:
         """Verdict, λ with its bracket and where it holds."""
         lines = [f"guaranteed_cost_synthesis: {self.status.upper()}, J ≤ λ = "
