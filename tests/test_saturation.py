@@ -180,8 +180,12 @@ def test_refusals() -> None:
     des = ts.pdc_synthesis(m, ts.HalfPlane(1.0), max_gain=20.0)
     with pytest.raises(InvalidInputError, match=r"input_bound.*saturation.*not both"):
         ts.domain_synthesis(m, input_bound=4.0, saturation=4.0)
+    # a design knows its model (issue 27); one without it (e.g. loaded from a file whose premise
+    # functions could not be saved) is refused and told what to pass
+    import dataclasses
     with pytest.raises(InvalidInputError, match="needs model="):
-        ts.domain_of_attraction(des, saturation=4.0, box=BOX)
+        ts.domain_of_attraction(dataclasses.replace(des, model=None), saturation=4.0, box=BOX)
+    assert ts.domain_of_attraction(des, saturation=4.0, box=BOX).status == "feasible"
     with pytest.raises(InvalidInputError, match="saturation must be a positive"):
         ts.domain_synthesis(m, saturation=[4.0, 1.0])
     with pytest.raises(InvalidInputError, match="saturation must be a positive"):

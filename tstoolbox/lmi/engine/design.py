@@ -35,12 +35,12 @@ import numpy as np
 
 from ..._pickling import ResultPickling
 from ...errors import FragileDesignWarning, InvalidInputError
-from ...saving import decode_tree, encode_tree
+from ...saving import decode_tree, encode_field
 from ...saving import save as save_result
 
 __all__ = [
-    "FRAGILE_CONDITION", "FRAGILE_GAIN", "FRAGILE_MARGIN", "Design", "fragility", "front_end",
-    "gain_scale", "quiet"
+    "FRAGILE_CONDITION", "FRAGILE_GAIN", "FRAGILE_MARGIN", "RECORDED_OPTIONS", "Design",
+    "fragility", "front_end", "gain_scale", "quiet"
 ]
 
 #: ``max_i ‖K_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` above this: the gains are large against the model's scale
@@ -79,6 +79,16 @@ class Design(ResultPickling):
     """
 
     warnings: tuple[str, ...] = field(default=(), kw_only=True)
+    #: the model the front end was called on (set by ``front_end``): the steps that follow
+    #: (``domain_of_attraction``, ``diagnose``, ``export_c_header``, ``simulate``) take the
+    #: design alone. Saved and pickled when it can be (a premise ``func`` that pickle or the
+    #: file format cannot write drops it: those steps then ask for ``model=``).
+    model: Any = field(default=None, kw_only=True, compare=False,
+                       metadata={"optional_state": True})
+    #: the performance options of the call, as given (``input_bound``, ``x0``, ``max_gain``,
+    #: ``decay_rate``, …; set by ``front_end``): what a header's "Bounds" line reports
+    call_options: Any = field(default=None, kw_only=True, compare=False,
+                              metadata={"optional_state": True})
 
     #: the fields shown by the default ``repr``
     _repr_fields: ClassVar[tuple[str, ...]] = ("status",)
@@ -122,7 +132,7 @@ class Design(ResultPickling):
         >>> ts.PDCDesign.from_dict(tree).summary() == d.summary()
         True
         """
-        return {f.name: encode_tree(getattr(self, f.name), None, f"{type(self).__name__}.{f.name}")
+        return {f.name: encode_field(self, f, None, type(self).__name__)
                 for f in dataclasses.fields(self)}
 
     @classmethod
@@ -180,6 +190,12 @@ class Design(ResultPickling):
         """Warnings about bracket ends that are not proved (bisecting results)."""
         return []
 
+    def _unchecked(self) -> list[str]:
+        """Warnings about an assumption of the result's claim that holds for the TS model but is
+        not shown for the plant (e.g. a trajectory that may leave the validity region); the
+        result's ``model`` and ``call_options`` are set when it is called."""
+        return []
+
     def _margin_applies(self) -> bool:
         """Whether the certificate's margin measures robustness. False for a certificate
         tightened to the end of an objective's bracket (γ, a decay rate, a domain size): its
@@ -188,10 +204,17 @@ class Design(ResultPickling):
         loop is."""
         return True
 
-    def checked(self, model: Any = None) -> Any:
+    def checked(self, model: Any = None, inputs: Any = None) -> Any:
         """This result with its ``warnings`` set by
-        [fragility][tstoolbox.lmi.engine.design.fragility]."""
-        return dataclasses.replace(self, warnings=fragility(self, model))
+        [fragility][tstoolbox.lmi.engine.design.fragility], and the ``model`` and ``call_options``
+        of the call recorded when it has none."""
+        out = dataclasses.replace(self)
+        if model is not None and getattr(out, "model", None) is None and hasattr(model, "A"):
+            object.__setattr__(out, "model", model)
+        if inputs is not None and getattr(out, "call_options", None) is None:
+            object.__setattr__(out, "call_options", inputs)
+        object.__setattr__(out, "warnings", fragility(out, model))
+        return out
 
 
 def _norms(M: np.ndarray) -> np.ndarray:
@@ -302,6 +325,8 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
                 "give the model a validity box (TSModel(validity=[(lo, hi), ...]) or "
                 "model.replace(validity=...)).")
     out.extend(design._unproved())
+    if status == "feasible":
+        out.extend(design._unchecked())
     return tuple(out)
 
 
@@ -331,6 +356,27 @@ def _model_of(bound: inspect.BoundArguments) -> Any:
             if m is not None and hasattr(m, "A"):
                 return m
     return model
+
+
+#: call arguments recorded in ``Design.call_options`` (the user's performance options and bounds)
+RECORDED_OPTIONS = ("decay_rate", "input_bound", "output_bound", "max_gain", "x0", "m_bound",
+                   "x_bound", "hdot_bound", "gamma", "e_bound")
+
+
+def _plain(value: Any) -> bool:
+    if value is None or isinstance(value, bool | int | float | str | np.generic):
+        return True
+    if isinstance(value, np.ndarray):
+        return not value.dtype.hasobject
+    if isinstance(value, tuple | list):
+        return all(_plain(v) for v in value)
+    return False
+
+
+def _inputs_of(bound: inspect.BoundArguments) -> dict[str, Any]:
+    """The recorded performance options the call gave (not None), plain values only."""
+    return {k: bound.arguments[k] for k in RECORDED_OPTIONS
+            if bound.arguments.get(k) is not None and _plain(bound.arguments[k])}
 
 
 @contextlib.contextmanager
@@ -366,10 +412,10 @@ def front_end(func: _T) -> _T:
         try:
             bound = sig.bind(*args, **kwargs)
         except TypeError:  # pragma: no cover - the call itself succeeded
-            model = None
+            model, inputs = None, None
         else:
-            model = _model_of(bound)
-        out = out.checked(model)
+            model, inputs = _model_of(bound), _inputs_of(bound)
+        out = out.checked(model, inputs)
         if out.warnings and _DEPTH.get() == 0:
             _warnings.warn(FragileDesignWarning(
                 f"{func.__name__}: the result is fragile:\n" + "\n".join(
