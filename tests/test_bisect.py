@@ -82,3 +82,24 @@ def test_bad_arguments() -> None:
         bisect_certified(lambda v: ("feasible", None), lower=2, upper=1)
     with pytest.raises(ValueError, match="status"):
         bisect_certified(lambda v: ("ok", None), lower=0, upper=1)
+
+
+def test_a_certificate_beyond_inaccurate_steps_reopens_the_bracket() -> None:
+    """Maximizing s with no certified start: the expansion goes to easier (smaller) values
+    through "inaccurate" steps, and a feasible step's matrices certify (``tighten``) a value
+    *above* those steps (found with the default solver chain on the pendubot's saturating
+    domain: the reported bracket was [0.171, −1], upper end below the certified value, and the
+    search stopped as "closed"). The inaccurate steps on the easy side of the certificate are
+    then known to be feasible: the working end must go back to the last non-feasible value
+    above the certified one, and the bisection must go on between them."""
+    def solve(v: float):
+        if v in (0.5, -1.0):  # the solver's trouble, on both sides of the true optimum 0.3
+            return "inaccurate", None
+        return ("feasible", v) if v <= 0.3 else ("infeasible", v)
+
+    r = bisect_certified(solve, lower=-math.inf, upper=1.0, sense="max", rtol=1e-3,
+                         start=0.5, tighten=lambda pl, v: 0.171, max_solves=40)
+    assert r.found and r.lower <= r.upper, r
+    assert r.value >= 0.171
+    # the bisection went on above the certificate and found the optimum (0.3) to rtol
+    assert abs(r.value - 0.3) <= 1e-3 * 0.3 + 1e-12 and r.value <= 0.3, r

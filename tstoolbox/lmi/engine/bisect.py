@@ -195,8 +195,22 @@ def _width_ok(ulo: float, uhi: float, rtol: float, atol: float) -> bool:
     return uhi - ulo <= atol + rtol * max(abs(ulo), abs(uhi))
 
 
+def _reopened(s: float, uhi: float, uproved: float, steps: list[BisectionStep]) -> float:
+    """The working end (in ``u = s·v``) after a certificate at ``uhi`` landed beyond it.
+
+    The certificate lies on the easy side of non-feasible steps (inaccurate ones, met while
+    expanding towards the easy side): those are known feasible now, so the working end goes
+    back to the last non-feasible value on the hard side of the certificate (or the proved
+    end), and the bisection goes on between them.
+    """
+    return max([uproved] + [s * st.value for st in steps
+                            if st.status != "feasible" and s * st.value < uhi])
+
+
 def _start_point(start: float | None, s: float, ulo: float, scale: float) -> float:
-    """First point ``u_0`` (in ``u = s·v``) of `bisect_certified`'s expansion."""
+    """First point ``u_0`` (in ``u = s·v``) of `bisect_certified`'s expansion ``u_k = u_0 +
+    |u_0| (factor^k − 1)``: geometric for ``u_0 > 0``, crossing zero and then geometric for
+    ``u_0 < 0`` (scale-covariant)."""
     if start is not None:
         u0 = s * float(start)
     elif math.isfinite(ulo):
@@ -313,6 +327,9 @@ def bisect_certified(
             if best < uhi or not certified:
                 uhi, payload, certified = best, pl, True
             cert_u = best
+            if ulo >= uhi:  # a certificate beyond non-feasible steps: reopen the bracket
+                ulo = _reopened(s, uhi, uproved, steps)
+                proved = proved and uproved == ulo
         else:
             if status == "infeasible" and about is not None:
                 ua = s * float(about)  # the proof is about this value (and all beyond it)
@@ -320,8 +337,7 @@ def bisect_certified(
                     uproved, reason_other = ua, infeasible_reason
             if u > ulo:
                 ulo = u
-                # sticky: once an unproved step moved the working end, the result says so
-                # (``proved_bound`` keeps what later proofs re-established)
+                # sticky once an unproved step moved it (``proved_bound`` keeps the proofs)
                 proved = proved and ulo == uproved
             if status == "inaccurate":
                 n_inacc += 1
@@ -332,7 +348,6 @@ def bisect_certified(
         return status
 
     # 1. expansion until a certificate exists: u_k = u_0 + d (factor^k − 1), d = |u_0|
-    #    (geometric for u_0 > 0, crossing zero and then geometric for u_0 < 0: scale-covariant)
     if not certified:
         u0 = _start_point(start, s, ulo, scale)
         d = max(abs(u0), scale if u0 == 0 else 0.0)
