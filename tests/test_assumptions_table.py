@@ -134,6 +134,15 @@ CASES: dict[str, Callable[[], Any]] = {
         ts.output_feedback_synthesis(_premised(), [[1.0, 0.0]], controller={"decay_rate": 0.5},
                                      observer={"decay_rate": 1.0}), _premised()),
     "header-premises": lambda: ts.export_c_header(_cont(), np.zeros((2, 1, 2)), "unused.h"),
+    "sof-C-rank": lambda: ts.static_output_feedback_synthesis(_cont(), [[1.0, 0.0], [2.0, 0.0]]),
+    "sof-measured": lambda: ts.static_output_feedback_synthesis(
+        _premised(_x2, "x2", (-2.0, 2.0)), [[1.0, 0.0]]),
+    "nb-relaxation": lambda: ts.norm_bounded_pdc_synthesis(
+        ts.TSModel.from_vertices(A2, [[[0.0], [1.0]], [[0.0], [2.0]]]),
+        ts.NormBounded([[0.0], [1.0]], [[[1.0, 0.0]], [[1.0, 0.0]]]), relaxation="liu-zhang"),
+    "sat-exclusive": lambda: ts.domain_synthesis(_cont(), [(-1.0, 1.0), (-2.0, 2.0)],
+                                                 input_bound=4.0, saturation=4.0),
+    "sat-validity": lambda: ts.saturating_domain(_cont(), 4.0),
 }
 
 
