@@ -45,6 +45,7 @@ MODEL_LEVEL = {
 }
 #: theorem → theorems whose public front end it calls (composition, not shared helpers)
 COMPOSED = {
+    "pdc": {"sampled"},                     # sample_time= dispatches to sampled_pdc_synthesis
     "decay": {"pdc", "verify"},             # synthesis mode designs with pdc_synthesis, re-verifies
     "lqr_verify": {"verify"},               # the LQR gains are verified with verify_pdc
     "output_feedback": {"observer", "pdc", "verify", "observer_estimated"},  # separation

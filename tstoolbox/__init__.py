@@ -43,11 +43,13 @@ from .lmi import (
     HinfDesign,
     LMICheck,
     LQRVerifyDesign,
+    MaxSampleTime,
     NonQuadraticDesign,
     ObserverDesign,
     OutputFeedbackDesign,
     PDCDesign,
     RobustPDCDesign,
+    SampledDesign,
     SolveOptions,
     bisect_certified,
     domain_of_attraction,
@@ -60,6 +62,7 @@ from .lmi import (
     hinf_synthesis,
     lqr_then_verify,
     max_decay_rate,
+    max_sample_time,
     min_disk_radius,
     nonquadratic_synthesis,
     observer_synthesis,
@@ -67,7 +70,9 @@ from .lmi import (
     pdc_synthesis,
     quadratic_stability,
     robust_pdc_synthesis,
+    sampled_pdc_synthesis,
     verify_pdc,
+    verify_sampled,
 )
 from .model.discretize import SamplingError, discretize, sampling_error, zoh
 from .model.integral import augment_integral

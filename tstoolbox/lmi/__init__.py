@@ -66,6 +66,13 @@ from .problems.observer_estimated import (
 from .problems.output_feedback import OutputFeedbackDesign, output_feedback_synthesis
 from .problems.pdc import PDCDesign, pdc_synthesis
 from .problems.robust_pdc import RobustPDCDesign, robust_pdc_synthesis
+from .problems.sampled import (
+    MaxSampleTime,
+    SampledDesign,
+    max_sample_time,
+    sampled_pdc_synthesis,
+    verify_sampled,
+)
 from .problems.stability import quadratic_stability
 from .problems.verify import verify_pdc
 

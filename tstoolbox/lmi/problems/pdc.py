@@ -78,6 +78,7 @@ from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
+from .sampled import SampledDesign, sampled_pdc_synthesis
 
 __all__ = ["PDCDesign", "PDCProblem", "pdc_synthesis"]
 
@@ -417,6 +418,16 @@ class PDCProblem(Problem):
         return {"relaxation": self.relaxation.name, "n_duplicates": self._dropped}
 
 
+def _sampled_only(region: Any, relaxation: Any, *others: Any) -> None:
+    """Refuse the options ``sample_time=`` does not support (it has its own conditions)."""
+    if region is not None or relaxation != "tanaka-wang" or any(o is not None for o in others):
+        raise InvalidInputError(
+            "sample_time= designs with the sampled-loop conditions (all vertex pairs, "
+            "tstoolbox.lmi.problems.sampled): region, relaxation, decay_rate, x0, input_bound, "
+            "output_bound, max_gain and m_bound are not supported with it; received "
+            f"region={region!r}, relaxation={relaxation!r} and {others!r}.")
+
+
 @front_end
 def pdc_synthesis(
     model: TSModel,
@@ -430,9 +441,11 @@ def pdc_synthesis(
     max_gain: float | None = None,
     m_bound: float | None = None,
     x_bound: float = 1e4,
+    sample_time: float | None = None,
+    delay: float = 0.0,
     options: SolveOptions | None = None,
     **solve_options: Any,
-) -> PDCDesign:
+) -> PDCDesign | SampledDesign:
     """Design PDC gains ``K_i = M_i X⁻¹`` placing the closed loop in ``region``.
 
     Conditions (one LMI per relaxation combination and region part; see the module docstring):
@@ -473,6 +486,15 @@ def pdc_synthesis(
     x_bound : float
         With x0 (or ``max_gain``): ``X ⪯ x_bound · max(1, s_x) I``, ``s_x`` the size of the x0
         set (``φ²``, ``‖x0‖²``, ``λ_max(S)``); a normalization (default 1e4).
+    sample_time : float, optional
+        Design for the controller as it runs: sampled at ``sample_time`` seconds with a
+        zero-order hold (continuous model), the inter-sample variation of the memberships
+        bounded — [sampled_pdc_synthesis][tstoolbox.lmi.problems.sampled.sampled_pdc_synthesis],
+        which returns a [SampledDesign][tstoolbox.lmi.problems.sampled.SampledDesign] certified
+        at that sample time. Only with the default region, relaxation and no performance
+        options.
+    delay : float
+        With ``sample_time``: the computation delay τ ≥ 0 in seconds.
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields (``backend``, ``solver``,
@@ -492,6 +514,11 @@ def pdc_synthesis(
     >>> d.status, d.K.shape, bool(np.abs(d.closed_loop_poles).max() < 0.9)
     ('feasible', (2, 1, 2), True)
     """
+    if sample_time is not None:  # the sampled controller: its own theorem (issue 29 item 2)
+        _sampled_only(region, relaxation, decay_rate, x0, input_bound, output_bound, max_gain,
+                      m_bound)
+        return sampled_pdc_synthesis(model, sample_time, delay=delay, options=options,
+                                     **solve_options)
     t0 = time.perf_counter()
     opts = merge_options(pdc_synthesis, options, solve_options)
     problem = PDCProblem(model, region, relaxation, decay_rate=decay_rate, x0=x0,
