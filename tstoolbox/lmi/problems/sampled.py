@@ -96,6 +96,7 @@ from ..engine.pipeline import solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat, kron
 from ..engine.results import validity_note
+from ..engine.scaling import lyapunov_hint
 
 __all__ = ["IntersampleBound", "MaxSampleTime", "SampledDesign", "SampledProblem",
            "intersample_bound", "max_sample_time", "sampled_pdc_synthesis", "verify_sampled"]
@@ -324,6 +325,11 @@ class SampledProblem(Problem):
                 f"membership averaged over the sample, controller's at the sample), the "
                 f"inter-sample variation bounded by ε = {self.bound.eps:.4g} "
                 f"(exact discretization of each vertex; tstoolbox.lmi.problems.sampled)")
+
+    def scaling_hint(self, d: StateData) -> np.ndarray | None:
+        if self.synthesis:
+            return None
+        return lyapunov_hint(d.A[0] + d.B[0] @ d["K"][0], True)
 
     def extra(self) -> dict[str, Any]:
         return {"Ts": self.Ts, "delay": self.delay, "eps": self.bound.eps}
