@@ -38,8 +38,12 @@ FLOAT32_MAX = float(np.finfo(np.float32).max)
 """Largest finite float32: every exported coefficient must be representable."""
 
 
-def sample_time_line(model: TSModel) -> str:
-    """The header's "Sample time" entry: ``Ts`` and the discretization method, or continuous."""
+def sample_time_line(model: TSModel, sampled: tuple[float, float] | None = None) -> str:
+    """The header's "Sample time" entry: ``Ts`` and the discretization method, or continuous;
+    ``sampled = (Ts, delay)``: a continuous design certified as a sampled controller."""
+    if sampled is not None and model.dt is None:
+        return (f"Ts = {sampled[0]:.9g} s, zero-order hold, computation delay {sampled[1]:.9g} s "
+                "(the sampled loop certified: verify_sampled / sample_time=)")
     if model.dt is None:
         return "continuous-time design (no sample time)"
     method = (f" ({model.discretization.method} discretization)"
@@ -79,6 +83,7 @@ def header_prologue(
     design_info: Any,
     symbolic: PremiseFunctions | None,
     guard: str,
+    sampled: tuple[float, float] | None = None,
 ) -> list[str]:
     """C lines from the opening comment to the premise bound tables (inclusive).
 
@@ -101,6 +106,9 @@ def header_prologue(
         The generated premise functions (their comment and the ``math.h`` include).
     guard : str
         The include-guard macro.
+    sampled : (Ts, delay), optional
+        A continuous design certified as a sampled controller at ``Ts`` (``<P>_TS`` is
+        defined).
     """
     P = prefix.upper()
     premises = model.premises
@@ -121,7 +129,7 @@ def header_prologue(
     w(" *   h_i = prod_j w_j^(b_ij),")
     w(" *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).")
     w(" *")
-    w(f" * Sample time:        {sample_time_line(model)}")
+    w(f" * Sample time:        {sample_time_line(model, sampled)}")
     for key, val in design_provenance(design_info):
         label = (key[0].upper() + key[1:]) + ":"
         para(val, f" * {label:<19} ", " *" + " " * 21)
@@ -160,8 +168,9 @@ def header_prologue(
     w(f"#define {P}_NU {m}")
     w(f"#define {P}_NZ {p}")
     w(f"#define {P}_NR {r}")
-    if model.dt is not None:
-        w(f"#define {P}_TS {f32(model.dt)}  /* sample time [s] */")
+    ts_value = model.dt if model.dt is not None else (None if sampled is None else sampled[0])
+    if ts_value is not None:
+        w(f"#define {P}_TS {f32(ts_value)}  /* sample time [s] */")
     idx = _premise_index_macros(P, [q.name for q in premises])
     if idx:
         w("/* index of each premise in z[] */")

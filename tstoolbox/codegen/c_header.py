@@ -11,6 +11,7 @@ import numpy as np
 from .._validation import as_finite_array, as_positive_scalar, output_path
 from ..errors import InvalidInputError
 from ..lmi.problems.nonquadratic import NonQuadraticDesign
+from ..lmi.problems.sampled import SampledDesign
 from ..model.premise import Premise
 from ..model.tsmodel import TSModel
 from ._ctext import (
@@ -244,6 +245,40 @@ def _accuracy_text(prefix: str, e_fast: float, e_ref: float, tol: float, use_fas
                    "form.")
 
 
+def _sampled_gains(model: TSModel, K: Any, Ts: Any) -> tuple[Any, tuple[float, float] | None]:
+    """The gains to export at sample time ``Ts`` and ``(Ts, delay)`` for the header, or a clear
+    refusal: a continuous design must be certified as a sampled controller at that ``Ts``."""
+    if Ts is None:
+        return K, None
+    Ts = as_positive_scalar(Ts, "Ts")
+    if model.is_discrete:
+        assert model.dt is not None
+        if abs(Ts - model.dt) > 1e-12 * model.dt:
+            raise InvalidInputError(
+                f"Ts = {Ts:g} s differs from the discrete model's sample time dt = "
+                f"{model.dt:g} s, for which the gains were designed; export at Ts={model.dt:g} "
+                "or design for the new sample time.")
+        return K, None
+    if isinstance(K, SampledDesign) and K.certifies(Ts, K.delay):
+        assert K.K is not None
+        n = model.n_states
+        if K.K.shape[-1] != n and np.any(K.K[..., n:]):
+            raise InvalidInputError(
+                f"K: the design at Ts = {Ts:g} s with a computation delay of {K.delay:g} s acts "
+                "on the controller's past inputs too (gains of shape "
+                f"{K.K.shape}); the header implements u = sum_i h_i K_i x only.")
+        return K, (Ts, K.delay)
+    what = (f"a {type(K).__name__} certified at Ts = {K.Ts:g} s (delay {K.delay:g} s), "
+            f"status {K.status!r}" if isinstance(K, SampledDesign)
+            else "gains of a continuous-time design (their certificate is for the continuous loop)")
+    raise InvalidInputError(
+        f"export_c_header(..., Ts={Ts:g}): K is {what}, not a sampled controller certified at "
+        f"Ts = {Ts:g} s. Fix: certify the gains at that sample time, "
+        f"design = ts.verify_sampled(model, K, {Ts:g}) (pass the design as K if its status is "
+        f"'feasible'), or design for the sampled loop, ts.pdc_synthesis(model, "
+        f"sample_time={Ts:g}), and export that design.")
+
+
 def render_c_header(
     model: TSModel,
     K: Any,
@@ -252,6 +287,7 @@ def render_c_header(
     design_info: Any = None,
     drop_tol: float = FLOAT32_UNIT_ROUNDOFF / 2,
     fast_rtol: float = FAST_RTOL,
+    Ts: float | None = None,
 ) -> str:
     """Text of a self-contained C99 header implementing the PDC law ``u = Σ_i h_i(z) K_i x``.
 
@@ -273,6 +309,7 @@ def render_c_header(
         u[0] = -x[0]
                + t1 * (-5e-01f * x[0]);
     """
+    K, sampled = _sampled_gains(model, K, Ts)
     if isinstance(K, NonQuadraticDesign):  # u = F(h) G(h)⁻¹ x: tstoolbox/codegen/nonpdc.py
         return render_nonpdc_header(model, K, prefix, design_info=design_info)
     if not isinstance(K, np.ndarray) and hasattr(K, "K"):  # a design result: its gains
@@ -286,6 +323,8 @@ def render_c_header(
         if design_info is None:
             design_info = design
     prefix = check_prefix(prefix)
+    if sampled is not None:  # a delayed design's padded gains: the columns of x
+        K = np.asarray(K)[..., :model.n_states]
     K = _check_inputs(model, K)
     P = prefix.upper()
     r, m, n = K.shape
@@ -313,7 +352,7 @@ def render_c_header(
     guard = f"{P}_TSTOOLBOX_PDC_H"
     out = header_prologue(
         model, prefix, title="PDC controller", design_info=design_info, symbolic=symbolic,
-        guard=guard,
+        guard=guard, sampled=sampled,
         law=[f"u = sum_i h_i(z) K_i x      ({prefix}_control, same sign convention as the design)",
              f"x: {P}_NX = {n} states (or state errors x - x_ref), u: {P}_NU = {m} inputs,",
              f"z: {P}_NZ = {p} premise values, {P}_NR = {r} vertices."],
@@ -387,6 +426,7 @@ def export_c_header(
     design_info: Any = None,
     drop_tol: float = FLOAT32_UNIT_ROUNDOFF / 2,
     fast_rtol: float = FAST_RTOL,
+    Ts: float | None = None,
 ) -> Path:
     """Write a self-contained C99 header implementing the PDC law ``u = Σ_i h_i(z) K_i x``.
 
@@ -437,6 +477,13 @@ def export_c_header(
         ([fast_law_error_bound][tstoolbox.codegen.fast_law_error_bound], relative to the
         gains applied; default ``1e-4``). Above it (vertex gains of very different sizes)
         ``<prefix>_control`` is the vertex form. Both bounds are written in the header.
+    Ts : float, optional
+        The sample time the controller runs at. For a continuous model ``K`` must then be a
+        [SampledDesign][tstoolbox.lmi.problems.sampled.SampledDesign] certified at that ``Ts``
+        ([verify_sampled][tstoolbox.lmi.problems.sampled.verify_sampled], or
+        ``pdc_synthesis(model, sample_time=Ts)``); anything else is refused, the message naming
+        both. The header then defines ``<PREFIX>_TS``. For a discrete model ``Ts`` must be its
+        ``dt``.
 
     Returns
     -------
@@ -466,7 +513,7 @@ def export_c_header(
     True
     """
     text = render_c_header(model, K, prefix, design_info=design_info, drop_tol=drop_tol,
-                           fast_rtol=fast_rtol)
+                           fast_rtol=fast_rtol, Ts=Ts)
     try:
         target = Path(path)
     except TypeError:

@@ -1,0 +1,57 @@
+"""export_c_header(..., Ts=) refuses a design not certified at that sample time (issue 29
+item 2), naming the fix; the fix, applied, exports."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tstoolbox as ts
+
+
+def _model() -> ts.TSModel:
+    A = np.array([[[0.0, 1.0], [-1.0, 0.0]], [[0.0, 1.0], [1.0, 0.0]]])
+    z = ts.Premise("x1", (-1.0, 1.0), func=lambda x, e: x[..., 0])
+    return ts.TSModel(A, np.array([[[0.0], [1.0]]] * 2), premises=[z],
+                      validity=[(-1.0, 1.0), (-5.0, 5.0)])
+
+
+def test_continuous_design_refused_then_fixed_by_verify_sampled(tmp_path):
+    model = _model()
+    des = ts.pdc_synthesis(model, ts.HalfPlane(0.5), max_gain=20.0)
+    assert des.status == "feasible"
+    ts.export_c_header(model, des, tmp_path / "cont.h")  # no Ts: the continuous law, as before
+    with pytest.raises(ts.InvalidInputError, match=r"sample_time=0\.02.*") as err:
+        ts.export_c_header(model, des, tmp_path / "a.h", Ts=0.02)
+    assert "verify_sampled(model, K, 0.02)" in str(err.value)
+    with pytest.raises(ts.InvalidInputError, match="not a sampled controller certified"):
+        ts.export_c_header(model, des.K, tmp_path / "a.h", Ts=0.02)
+    fix = ts.verify_sampled(model, des, 0.02)       # the fix the message names
+    assert fix.status == "feasible"
+    text = ts.export_c_header(model, fix, tmp_path / "b.h", Ts=0.02).read_text()
+    assert "#define PDC_TS 2e-02f" in text and "Ts = 0.02 s, zero-order hold" in text
+    with pytest.raises(ts.InvalidInputError, match=r"certified at Ts = 0\.02"):
+        ts.export_c_header(model, fix, tmp_path / "c.h", Ts=0.04)   # another sample time
+
+
+def test_sample_time_design_exports_and_infeasible_is_refused(tmp_path):
+    model = _model()
+    des = ts.pdc_synthesis(model, sample_time=0.05)
+    assert des.status == "feasible"
+    text = ts.export_c_header(model, des, tmp_path / "s.h", Ts=0.05).read_text()
+    assert "#define PDC_TS 5e-02f" in text
+    assert "#define PDC_TS " not in ts.render_c_header(model, des)  # without Ts: as before
+    bad = ts.verify_sampled(model, des, 5.0)          # far too slow: not certified
+    assert bad.status != "feasible"
+    with pytest.raises(ts.InvalidInputError, match="sample_time=5"):
+        ts.export_c_header(model, bad, tmp_path / "t.h", Ts=5.0)
+    with pytest.raises(ts.InvalidInputError, match="Ts must be"):
+        ts.export_c_header(model, des, tmp_path / "t.h", Ts=-1.0)
+
+
+def test_discrete_model_ts_must_be_its_dt(tmp_path):
+    model = ts.discretize(_model(), 0.05)
+    des = ts.pdc_synthesis(model)
+    ts.export_c_header(model, des, tmp_path / "d.h", Ts=0.05)
+    with pytest.raises(ts.InvalidInputError, match=r"dt = 0\.05"):
+        ts.export_c_header(model, des, tmp_path / "d.h", Ts=0.1)
