@@ -55,6 +55,9 @@ SAMPLES: dict[str, tuple[tuple, dict]] = {
                                  {}),
     "guaranteed_cost_synthesis": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B),
                                    np.eye(2), np.eye(1)), {}),
+    "verify_sampled": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B), K, 0.1), {}),
+    "max_sample_time": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B), K), {}),
+    "sampled_pdc_synthesis": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B), 0.1), {}),
     "diagnose": ((tstoolbox.TSModel(A, B, premises=[tstoolbox.Premise("z", (0.0, 1.0))],
                                     dt=0.1),), {}),
 }
