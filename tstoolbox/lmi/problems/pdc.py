@@ -58,7 +58,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 
@@ -426,6 +426,26 @@ def _sampled_only(region: Any, relaxation: Any, *others: Any) -> None:
             "tstoolbox.lmi.problems.sampled): region, relaxation, decay_rate, x0, input_bound, "
             "output_bound, max_gain and m_bound are not supported with it; received "
             f"region={region!r}, relaxation={relaxation!r} and {others!r}.")
+
+
+@overload
+def pdc_synthesis(
+    model: TSModel, region: Region | None = ..., relaxation: Any = ..., *,
+    decay_rate: float | None = ..., x0: Any = ..., input_bound: float | None = ...,
+    output_bound: float | None = ..., max_gain: float | None = ...,
+    m_bound: float | None = ..., x_bound: float = ..., sample_time: None = ...,
+    delay: float = ..., options: SolveOptions | None = ..., **solve_options: Any,
+) -> PDCDesign: ...
+
+
+@overload
+def pdc_synthesis(
+    model: TSModel, region: Region | None = ..., relaxation: Any = ..., *,
+    decay_rate: float | None = ..., x0: Any = ..., input_bound: float | None = ...,
+    output_bound: float | None = ..., max_gain: float | None = ...,
+    m_bound: float | None = ..., x_bound: float = ..., sample_time: float,
+    delay: float = ..., options: SolveOptions | None = ..., **solve_options: Any,
+) -> SampledDesign: ...
 
 
 @front_end

@@ -99,6 +99,7 @@ from ..engine.results import validity_note
 from ..engine.scaling import lyapunov_hint
 
 __all__ = ["IntersampleBound", "MaxSampleTime", "SampledDesign", "SampledProblem",
+           "SampledSynthesisProblem",
            "intersample_bound", "max_sample_time", "sampled_pdc_synthesis", "verify_sampled"]
 
 #: relative inflation of ε for the rounding of its evaluation (norms by SVD, exp, sums)
@@ -248,8 +249,6 @@ class SampledProblem(Problem):
         n, m = model.n_states, model.n_inputs
         N = self.discrete.n_states
         self.synthesis = K is None
-        if self.synthesis:
-            self.name = "sampled_pdc_synthesis"
         self.K = None if K is None else _sampled_gains(model, K, N)
         self.conditions = "all pairs (i, j)"
         self.region = as_region(None, True, closed_loop=True)  # the unit disk of V(ξ_k)
@@ -333,6 +332,16 @@ class SampledProblem(Problem):
 
     def extra(self) -> dict[str, Any]:
         return {"Ts": self.Ts, "delay": self.delay, "eps": self.bound.eps}
+
+
+class SampledSynthesisProblem(SampledProblem):
+    """[SampledProblem][tstoolbox.lmi.problems.sampled.SampledProblem] with the gains free
+    (``M_j`` decision matrices, ``K_j = M_j X⁻¹``)."""
+
+    name = "sampled_pdc_synthesis"
+
+    def __init__(self, model: TSModel, Ts: float, delay: float = 0.0) -> None:
+        super().__init__(model, Ts, delay, None)
 
 
 def _where(model: TSModel, Ts: float, delay: float) -> str:
@@ -520,7 +529,7 @@ def sampled_pdc_synthesis(
     """
     t0 = time.perf_counter()
     opts = merge_options(sampled_pdc_synthesis, options, solve_options)
-    problem = SampledProblem(model, Ts, delay, None)
+    problem = SampledSynthesisProblem(model, Ts, delay)
     return _design(solve_problem(problem, opts, t_start=t0), problem)
 
 
