@@ -9,10 +9,13 @@ from typing import Any
 import numpy as np
 
 from .._validation import as_finite_array
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, OutOfBoundsError
 from ..model.tsmodel import TSModel
 
-__all__ = ["PDCController"]
+__all__ = ["OUTSIDE_POLICIES", "PDCController"]
+
+#: What a PDC controller does with premises outside its box (``PDCController(outside=...)``).
+OUTSIDE_POLICIES = ("raise", "clip", "hold")
 
 PremiseFunction = Callable[[np.ndarray], Any]
 
@@ -49,6 +52,33 @@ def _blend_apply(M: np.ndarray) -> Callable[[np.ndarray, np.ndarray], np.ndarray
         return np.matmul(h[:, None, :], Mv)[:, 0, :]
 
     return apply
+
+
+class _OutsideKernel:
+    """A simulation's ``outside`` policy on 2-D batches of premises: ``z -> z`` with "clip" or
+    "hold" applied per row, ``rows`` counting the evaluations it handled per run."""
+
+    def __init__(self, pdc: PDCController) -> None:
+        self.pdc = pdc
+        self.state: dict[str, Any] = {"count": 0, "last": None}
+        self.rows: np.ndarray | None = None
+
+    def __call__(self, z: np.ndarray) -> np.ndarray:
+        if self.pdc.outside == "raise" or z.shape[-1] == 0:
+            return z
+        if self.rows is None or self.rows.shape != z.shape[:1]:
+            self.rows = np.zeros(z.shape[0], dtype=np.int64)
+        zz, _ = self.pdc._apply_outside(z, self.state)
+        b = self.pdc.bounds
+        slack = self.pdc.tol * (b[:, 1] - b[:, 0])
+        out = np.any((z < b[:, 0] - slack) | (z > b[:, 1] + slack), axis=-1)
+        self.rows += out
+        return zz
+
+    def reset(self) -> None:
+        """Forget the held values and the counts (after a trial call)."""
+        self.state.update(count=0, last=None)
+        self.rows = None
 
 
 def _gains(K: Any, model: TSModel) -> np.ndarray:
@@ -110,6 +140,14 @@ class PDCController:
         Length of the measured vector (default ``n``, or ``max(state_index) + 1``).
     tol : float
         Out-of-bounds tolerance, relative to each premise's width (as in ``memberships``).
+    outside : {"raise", "clip", "hold"}
+        What a call whose premises lie outside the box does (issue 29 item 5): ``"raise"``
+        (default) raises [OutOfBoundsError][tstoolbox.OutOfBoundsError]; ``"clip"`` evaluates
+        the memberships at the premises clipped into the box; ``"hold"`` at the last premise
+        values that were inside (per row of a batch; raises when a row has none yet). Every
+        evaluation that applied the policy is counted (``outside_count``; in a simulation,
+        ``SimulationResult.controller_outside`` per run). Neither restores the design's
+        guarantee outside the box: they make the law's behaviour there explicit.
 
     Examples
     --------
@@ -131,6 +169,9 @@ class PDCController:
     state_index: Sequence[int] | None = None
     n_measured: int | None = None
     tol: float = 1e-9
+    outside: str = "raise"
+    _outside_state: dict[str, Any] = field(default_factory=dict, init=False, repr=False,
+                                           compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, TSModel):
@@ -185,6 +226,10 @@ class PDCController:
         object.__setattr__(self, "state_index", None if idx is None else tuple(idx.tolist()))
         object.__setattr__(self, "n_measured", int(n_meas))
         object.__setattr__(self, "tol", tol)
+        if self.outside not in OUTSIDE_POLICIES:
+            raise InvalidInputError(f"outside must be one of {list(OUTSIDE_POLICIES)}; received "
+                                    f"{self.outside!r}.")
+        object.__setattr__(self, "_outside_state", {"count": 0, "last": None})
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -335,10 +380,45 @@ class PDCController:
         if self.model.n_premises == 0:
             return np.ones((*lead, 1)), np.zeros((*lead, 0))
         zz = self._premises(y) if z is None else self._explicit_premises(z, lead)
+        if check and self.outside != "raise":
+            zz, n_out = self._apply_outside(zz, self._outside_state)
+            self._outside_state["count"] += n_out
         # Unchecked evaluation is the multi-affine formula itself, extended beyond the box
         # (weights may be negative there): used by simulate, which flags the exit instead.
         h = self.model.memberships(zz, tol=self.tol if check else np.inf)
         return h, zz
+
+    @property
+    def outside_count(self) -> int:
+        """How many evaluations (rows of a batch) the ``outside`` policy handled since the
+        controller was made (or `reset`)."""
+        return int(self._outside_state["count"])
+
+    def reset(self) -> None:
+        """Forget the held premise values and the ``outside_count``."""
+        self._outside_state.update(count=0, last=None)
+
+    def _apply_outside(self, z: np.ndarray, state: dict[str, Any]) -> tuple[np.ndarray, int]:
+        """``z`` with the ``outside`` policy applied ("clip" or "hold"; see the class) and the
+        number of rows it changed; ``state["last"]`` keeps the held values."""
+        b = self.bounds
+        lo, hi = b[:, 0], b[:, 1]
+        slack = self.tol * (hi - lo)
+        out = np.any((z < lo - slack) | (z > hi + slack), axis=-1)
+        n_out = int(np.count_nonzero(out))
+        if self.outside == "clip":
+            return (np.clip(z, lo, hi) if n_out else z), n_out
+        last = state["last"]
+        if n_out:
+            if last is None or np.shape(last) != z.shape:
+                raise OutOfBoundsError(
+                    f"outside='hold': premises {list(self.premise_names)} are outside their "
+                    f"bounds {self.bounds.tolist()} at a row with no earlier value inside the box "
+                    "to hold (the first call of a run must be inside).")
+            z = np.where(out[..., None], last, z)
+        held = np.array(z, dtype=float, copy=True)
+        state["last"] = held
+        return z, n_out
 
     def gain(self, y: Any, z: Any = None) -> np.ndarray:
         """Blended gain ``K(z) = Σ_j h_j(z) K_j``, shape ``(..., m, n)``.
@@ -392,20 +472,32 @@ class PDCController:
     ) -> tuple[Callable[[np.ndarray], np.ndarray], Callable[[np.ndarray], np.ndarray]]:
         """Unchecked fast paths for 2-D batches of measurements (simulations):
         ``y -> z`` and ``y -> u`` with the membership formula extended beyond the box."""
+        z_of, law, _ = self._policy_kernels()
+        return z_of, law
+
+    def _policy_kernels(
+        self,
+    ) -> tuple[Callable[[np.ndarray], np.ndarray], Callable[[np.ndarray], np.ndarray],
+               _OutsideKernel]:
+        """`_kernels` with the ``outside`` policy: ``y -> z`` (raw, for the box checks),
+        ``y -> u`` (the policy applied to ``z``: "clip"/"hold"; "raise" leaves the formula
+        extended beyond the box, the simulation's ``on_exit`` is in charge) and the policy
+        itself (``policy(z) -> z``, counting per row: ``policy.rows``)."""
         h_of = _membership_kernel(self.model)
         apply = _blend_apply(self.K)
         idx = None if self.state_index is None else list(self.state_index)
         p = self.model.n_premises
+        policy = _OutsideKernel(self)
 
         def z_of(y: np.ndarray) -> np.ndarray:
             return self._premises(y) if p else np.zeros((y.shape[0], 0))
 
         def law(y: np.ndarray) -> np.ndarray:
             x = y if idx is None else y[:, idx]
-            h = h_of(z_of(y)) if p else np.ones((y.shape[0], 1))
+            h = h_of(policy(z_of(y))) if p else np.ones((y.shape[0], 1))
             return apply(h, x)
 
-        return z_of, law
+        return z_of, law, policy
 
     def in_bounds(self, z: Any) -> np.ndarray:
         """Whether premise values ``z`` (shape ``(..., p)``) lie in the box (to ``tol``): ``(...)``.

@@ -128,6 +128,10 @@ class SimulationResult(ResultPickling):
         The state component that face bounds (a face of a box bounds one component; index into
         the validity region's states, the controller's model's); -1 where the run stayed or the
         face is not along one axis.
+    controller_outside : array (N,) of int or None
+        Per run, how many evaluations of a [PDCController][tstoolbox.PDCController] law had
+        its premises outside the box and applied its ``outside="clip"`` / ``"hold"`` policy
+        (None: no PDC controller, or ``outside="raise"``: then ``on_exit`` is in charge).
     """
 
     t: np.ndarray
@@ -159,6 +163,7 @@ class SimulationResult(ResultPickling):
     saturated: np.ndarray | None = None
     state_names: tuple[str, ...] | None = None
     input_names: tuple[str, ...] | None = None
+    controller_outside: np.ndarray | None = None
 
     def _integrand_ends(self, fn: Callable[[np.ndarray, np.ndarray, np.ndarray | None], np.ndarray]
                         ) -> tuple[np.ndarray, np.ndarray]:
@@ -713,9 +718,9 @@ def _simulate(plant: Any, controller: Any, x0: Any, T: Any, *, dt: Any, output_d
     meas = _wiring.as_measurement(measurement, n)
     p = n if meas is None else _probe_measurement(meas, X0)
     if observer is None:
-        pdc, law, pdc_premises = _controller_law(controller, p, X0.shape)
+        pdc, law, pdc_premises, policy = _controller_law(controller, p, X0.shape)
     else:
-        pdc, law, pdc_premises = None, None, None
+        pdc, law, pdc_premises, policy = None, None, None, None
         if observer.n_outputs != p:
             raise InvalidInputError(
                 f"the ObserverController's observer measures p = {observer.n_outputs} outputs; "
@@ -728,6 +733,8 @@ def _simulate(plant: Any, controller: Any, x0: Any, T: Any, *, dt: Any, output_d
     box = _tracked_box(pdc, pdc_premises, plant, meas, observer, n)
     S0 = wiring.initial(X0)
     u0 = _trial_call(plant, wiring, S0, actuator, clock)
+    if policy is not None:
+        policy.reset()  # the trial call is not an evaluation of the run
     if wiring.sat is not None:
         wiring.sat.check(u0.shape[1])
     if wiring.delay is not None:
@@ -754,7 +761,15 @@ def _simulate(plant: Any, controller: Any, x0: Any, T: Any, *, dt: Any, output_d
         **_validity_fields(loop),
         **_signal_fields(loop, wiring, clock),
         **_names(plant, pdc, observer, n, meas),
+        controller_outside=_outside_counts(policy, N),
     )
+
+
+def _outside_counts(policy: Any, N: int) -> np.ndarray | None:
+    """The per-run counts of a PDC controller's ``outside`` policy (None for "raise")."""
+    if policy is None or policy.pdc.outside == "raise":
+        return None
+    return np.zeros(N, dtype=np.int64) if policy.rows is None else policy.rows.copy()
 
 
 def _names(plant: Any, pdc: PDCController | None, observer: ObserverController | None, n: int,
@@ -972,7 +987,7 @@ def _initial_states(x0: Any, plant: Any, extra: Any = None) -> np.ndarray:
 
 def _controller_law(
     controller: Any, p: int, shape: tuple[int, ...]
-) -> tuple[PDCController | None, LawR, Callable[[np.ndarray], np.ndarray] | None]:
+) -> tuple[PDCController | None, LawR, Callable[[np.ndarray], np.ndarray] | None, Any]:
     """The PDC controller (or None), the law ``law(t, y, r) -> u`` on the measured vector ``y``
     (of ``p`` entries) and reference ``r`` (or None), and the PDC premise kernel."""
     if isinstance(controller, PDCController):
@@ -983,12 +998,13 @@ def _controller_law(
                 f"{p} (the plant state, x0 shape {shape}, or measurement=); give the "
                 "PDCController state_index/n_measured to pick its states out of the measurement."
             )
-        pdc_premises, pdc_law = pdc._kernels()
+        pdc_premises, pdc_law, policy = pdc._policy_kernels()
         h_kernel, apply = _membership_kernel(pdc.model), _blend_apply(pdc.K)
 
         def tracking(y: np.ndarray, r: np.ndarray) -> np.ndarray:
             # memberships from the measurement, gains on the tracking error
-            h = h_kernel(pdc_premises(y)) if pdc.model.n_premises else np.ones((y.shape[0], 1))
+            h = (h_kernel(policy(pdc_premises(y))) if pdc.model.n_premises
+                 else np.ones((y.shape[0], 1)))
             return apply(h, pdc._states(y - r))
 
         def law(t: float, y: np.ndarray, r: np.ndarray | None) -> np.ndarray:
@@ -996,14 +1012,14 @@ def _controller_law(
                 return _safe(pdc_law, y)
             return _safe(lambda yy: tracking(yy, np.broadcast_to(r, yy.shape)), y)
 
-        return pdc, law, pdc_premises
+        return pdc, law, pdc_premises, policy
     if callable(controller):
         user_law = controller
 
         def user(t: float, y: np.ndarray, r: np.ndarray | None) -> np.ndarray:
             return np.asarray(user_law(t, y if r is None else y - r), dtype=float)
 
-        return None, user, None
+        return None, user, None, None
     raise InvalidInputError(
         "controller must be a tstoolbox.PDCController, a tstoolbox.ObserverController or a "
         f"callable law(t, x) -> u; received {type(controller).__name__}."
