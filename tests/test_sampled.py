@@ -93,6 +93,23 @@ def test_intersample_bound_one_vertex_and_scaling():
         assert abs(e1 / e0 - 1) < 1e-6
 
 
+def test_verdict_and_bound_do_not_depend_on_units():
+    """States × (1e6, 1e-3), inputs × 1e±10, time × 1e±8 (A, B × c, Ts / c): the same ε
+    (1e-9 relative) and the same verdicts, feasible and infeasible."""
+    A = np.array([[[0.0, 1.0], [1.0, -0.3]], [[0.0, 1.0], [4.0, 0.2]]])
+    B = np.array([[[0.0], [1.0]], [[0.0], [0.7]]])
+    K = np.array([[[-10.2, -6.1]], [[-11.7, -6.3]]])
+    base = {Ts: ts.verify_sampled(ts.TSModel.from_vertices(A, B), K, Ts) for Ts in (0.03, 0.1)}
+    assert [v.status for v in base.values()] == ["feasible", "infeasible"]
+    for D, S, c in (([1e6, 1e-3], 1e10, 1.0), ([3.7, 0.02], 1e-10, 1e8), ([1.0, 1.0], 1.0, 1e-8)):
+        D = np.asarray(D)
+        m2 = ts.TSModel.from_vertices(c * A / D[None, :, None] * D[None, None, :],
+                                      c * B / D[None, :, None] * S)
+        for Ts, v in base.items():
+            w = ts.verify_sampled(m2, K / S * D[None, None, :], Ts / c)
+            assert w.status == v.status and abs(w.eps / v.eps - 1) < 1e-9, (D, S, c, Ts)
+
+
 def _exact_loop(A, B, K, Ts, tau):
     """The exact ZOH loop with delay τ < Ts: ξ = (x, u_{k−1})."""
     n, m = B.shape

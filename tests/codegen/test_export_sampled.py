@@ -21,16 +21,16 @@ def test_continuous_design_refused_then_fixed_by_verify_sampled(tmp_path):
     des = ts.pdc_synthesis(model, ts.HalfPlane(0.5), max_gain=20.0)
     assert des.status == "feasible"
     ts.export_c_header(model, des, tmp_path / "cont.h")  # no Ts: the continuous law, as before
-    with pytest.raises(ts.InvalidInputError, match=r"sample_time=0\.02.*") as err:
-        ts.export_c_header(model, des, tmp_path / "a.h", Ts=0.02)
-    assert "verify_sampled(model, K, 0.02)" in str(err.value)
+    with pytest.raises(ts.InvalidInputError, match=r"sample_time=0\.01.*") as err:
+        ts.export_c_header(model, des, tmp_path / "a.h", Ts=0.01)
+    assert "verify_sampled(model, K, 0.01)" in str(err.value)
     with pytest.raises(ts.InvalidInputError, match="not a sampled controller certified"):
-        ts.export_c_header(model, des.K, tmp_path / "a.h", Ts=0.02)
-    fix = ts.verify_sampled(model, des, 0.02)       # the fix the message names
+        ts.export_c_header(model, des.K, tmp_path / "a.h", Ts=0.01)
+    fix = ts.verify_sampled(model, des, 0.01)       # the fix the message names
     assert fix.status == "feasible"
-    text = ts.export_c_header(model, fix, tmp_path / "b.h", Ts=0.02).read_text()
-    assert "#define PDC_TS 2e-02f" in text and "Ts = 0.02 s, zero-order hold" in text
-    with pytest.raises(ts.InvalidInputError, match=r"certified at Ts = 0\.02"):
+    text = ts.export_c_header(model, fix, tmp_path / "b.h", Ts=0.01).read_text()
+    assert "#define PDC_TS 1e-02f" in text and "Ts = 0.01 s, zero-order hold" in text
+    with pytest.raises(ts.InvalidInputError, match=r"certified at Ts = 0\.01"):
         ts.export_c_header(model, fix, tmp_path / "c.h", Ts=0.04)   # another sample time
 
 

@@ -35,8 +35,9 @@ Write ``h̄ = (1/Ts) ∫ h(s) ds`` (in the simplex) and compare ``Ψ`` with the 
 So ``x_{k+1} = Σ_i h̄_i (Ā_i ξ_k + B̄_i u_k)|_x + w`` with ``‖w‖ ≤ ε ‖(x_k, u_old, u_new)‖``,
 ``ε = ε₁ + ε₂`` — zero when all vertices are equal (one vertex: the bound vanishes and the
 condition below is *exact*), second order in ``Ts`` otherwise. The bound is computed in
-balanced coordinates ``x = Dx x̃``, ``u = Du ũ`` (``scipy.linalg.matrix_balance`` of the
-vertex mean of ``|A_i|``; inputs scaled to the size of ``A``), where it reads
+balanced coordinates ``x = Dx x̃``, ``u = Du ũ`` (Osborne balancing of a pattern of the
+model, `_balancing`: equivariant under changes of state, input and time units, so the verdict
+does not depend on them), where it reads
 ``‖Dx⁻¹ w‖ ≤ ε ‖W (ξ_k, u_k)‖``, ``W = diag(Dx⁻¹, Du⁻¹, …)`` (``(u_old, u_new)`` are entries of
 ``(ξ_k, u_k)``); it is inflated by ``10⁻¹⁰`` relative for the rounding of its evaluation.
 
@@ -78,7 +79,6 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
-import scipy.linalg
 
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
@@ -131,25 +131,44 @@ class IntersampleBound:
     delta: float
 
 
-def _balancing(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``dx`` from ``matrix_balance`` of the vertex mean of ``|A_i|`` (powers of 2), ``du`` so
-    that each input column of ``Dx⁻¹ B_i Du`` has the size of ``Dx⁻¹ A_i Dx``."""
+def _osborne(M: np.ndarray, sweeps: int = 500) -> np.ndarray:
+    """``d`` with the row and column 2-norms of ``D⁻¹ M D`` equal (Osborne 1960; off the
+    diagonal, ``M ≥ 0``): unique up to a scalar for an irreducible ``M``, so a diagonal change
+    of units ``M → E⁻¹ M E`` gives ``d → E d`` (indices without a row or a column keep 1)."""
+    N = M.shape[0]
+    W = np.array(M, dtype=float) ** 2
+    np.fill_diagonal(W, 0.0)
+    t = np.zeros(N)  # log d
+    for _ in range(sweeps):
+        worst = 0.0
+        for i in range(N):
+            e = np.exp(2.0 * (t - t[i]))
+            r = float(W[i] @ e)          # row i of D⁻¹ M D, squared: Σ_j m_ij² d_j² / d_i²
+            c = float(W[:, i] @ (1.0 / e))  # column i: Σ_j m_ji² d_i² / d_j²
+            if r > 0 and c > 0:
+                step = 0.25 * math.log(r / c)
+                t[i] += step
+                worst = max(worst, abs(step))
+        if worst < 1e-12:
+            break
+    return np.exp(t - t.mean())
+
+
+def _balancing(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(dx, du)``: Osborne balancing of the pattern ``[[Σ|A_i|, Σ|B_i|], [ω² Σ|B_i|ᵀ⁺, 0]]``
+    (``Σ|B_i|ᵀ⁺`` the entrywise reciprocal, zero where B is: a gain times a time;
+    ``ω = max_i ρ(A_i)`` a rate, ``1/Ts`` when 0). Equivariant under changes of state, input
+    and time units, so ε — and the verdict — do not depend on them; the same for a given
+    gain and a synthesis, so a synthesized gain verifies with the same bound."""
     n, m = A.shape[-1], B.shape[-1]
-    Am = np.abs(A).mean(axis=0)
-    if np.any(Am):
-        _, (dx, _perm) = scipy.linalg.matrix_balance(Am, permute=False, separate=True)
-        dx = np.asarray(dx, dtype=float)
-    else:
-        dx = np.ones(n)
-    At = A * dx[None, None, :] / dx[None, :, None]
-    Bt = B / dx[None, :, None]
-    a = max(float(np.linalg.norm(At, 2, axis=(1, 2)).max()), 0.0)
-    du = np.ones(m)
-    for k in range(m):
-        col = float(np.linalg.norm(Bt[:, :, k], axis=1).max())
-        if col > 0 and a > 0:
-            du[k] = 2.0 ** round(math.log2(a / col))
-    return dx, du
+    Ab, Bb = np.abs(A).sum(axis=0), np.abs(B).sum(axis=0)
+    w = max(float(np.abs(np.linalg.eigvals(A[i])).max()) for i in range(A.shape[0]))
+    w = w if w > 0 and math.isfinite(w) else 1.0 / Ts
+    Kb = np.where(Bb.T > 0, 1.0 / np.where(Bb.T > 0, Bb.T, 1.0), 0.0) * w**2
+    M = np.block([[Ab, Bb], [Kb, np.zeros((m, m))]])
+    d = _osborne(M)
+    d = d / math.exp(float(np.log(d[:n]).mean()))  # states of geometric mean 1: F ~ I
+    return d[:n], d[n:]
 
 
 def intersample_bound(model: TSModel, Ts: float, delay: float = 0.0) -> IntersampleBound:
@@ -182,7 +201,16 @@ def intersample_bound(model: TSModel, Ts: float, delay: float = 0.0) -> Intersam
     True
     """
     A, B = np.asarray(model.A, float), np.asarray(model.B, float)
-    dx, du = _balancing(A, B)
+    dx, du = _balancing(A, B, Ts)
+    eps, e1, e2, c0, delta = _eps(A, B, dx, du, Ts, delay)
+    return IntersampleBound(eps=float(eps), eps_delay=float(e1), eps_series=float(e2),
+                            dx=dx, du=du, c0=c0, delta=delta)
+
+
+def _eps(A: np.ndarray, B: np.ndarray, dx: np.ndarray, du: np.ndarray, Ts: float,
+         delay: float) -> tuple[float, float, float, float]:
+    """``(ε, ε₁, ε₂, c₀, δ)`` of the module docstring in the units ``x = Dx x̃``, ``u = Du ũ``
+    (ε inflated by 1e-10 relative for rounding); ``inf`` when the exponential overflows."""
     At = A * dx[None, None, :] / dx[None, :, None]
     Bt = B / dx[None, :, None] * du[None, None, :]
     AB = np.concatenate([At, Bt], axis=2)
@@ -198,11 +226,11 @@ def intersample_bound(model: TSModel, Ts: float, delay: float = 0.0) -> Intersam
                 dB = max(dB, float(np.linalg.norm(Bt[i] - Bt[j], 2)))
     e1 = math.sqrt(2.0) * tau_f * (Ts - tau_f) / Ts * dB
     dT, cT = delta * Ts, c0 * Ts
-    e2 = 2.0 * (math.expm1(cT) * math.expm1(dT) + (math.expm1(dT) - dT))
-    e2 = max(e2, 0.0)
-    eps = (e1 + e2) * (1.0 + _ROUNDING)
-    return IntersampleBound(eps=float(eps), eps_delay=float(e1), eps_series=float(e2),
-                            dx=dx, du=du, c0=c0, delta=delta)
+    try:
+        e2 = max(2.0 * (math.expm1(cT) * math.expm1(dT) + (math.expm1(dT) - dT)), 0.0)
+    except OverflowError:
+        return math.inf, e1, math.inf, c0, delta
+    return (e1 + e2) * (1.0 + _ROUNDING), e1, e2, c0, delta
 
 
 def _check_continuous(model: Any) -> TSModel:
@@ -245,11 +273,11 @@ class SampledProblem(Problem):
         self.Ts = as_positive_scalar(Ts, "Ts")
         self.delay = as_positive_scalar(delay, "delay", allow_zero=True)
         self.discrete = discretize(model, self.Ts, input_delay=self.delay)
-        self.bound = intersample_bound(model, self.Ts, self.delay)
         n, m = model.n_states, model.n_inputs
         N = self.discrete.n_states
         self.synthesis = K is None
         self.K = None if K is None else _sampled_gains(model, K, N)
+        self.bound = intersample_bound(model, self.Ts, self.delay)
         self.conditions = "all pairs (i, j)"
         self.region = as_region(None, True, closed_loop=True)  # the unit disk of V(ξ_k)
         eps, b = self.bound.eps, self.bound
