@@ -108,6 +108,17 @@ def test_verdict_and_bound_do_not_depend_on_units():
         for Ts, v in base.items():
             w = ts.verify_sampled(m2, K / S * D[None, None, :], Ts / c)
             assert w.status == v.status and abs(w.eps / v.eps - 1) < 1e-9, (D, S, c, Ts)
+    # a reducible pattern (double integrator, one input on x2) in units 1e4, 1e-2
+    A2 = np.array([[[0.0, 1.0], [0.0, 0.0]]] * 2)
+    B2 = np.array([[[0.0], [1.0]], [[0.0], [0.8]]])
+    K2 = np.array([[[-2.0, -2.5]], [[-2.6, -2.4]]])
+    D = np.array([1e4, 1e-2])
+    for Ts in (0.05, 0.4):
+        v = ts.verify_sampled(ts.TSModel.from_vertices(A2, B2), K2, Ts)
+        w = ts.verify_sampled(ts.TSModel.from_vertices(A2 / D[None, :, None] * D[None, None, :],
+                                                       B2 / D[None, :, None]),
+                              K2 * D[None, None, :], Ts)
+        assert w.status == v.status and abs(w.eps / v.eps - 1) < 1e-9, Ts
 
 
 def _exact_loop(A, B, K, Ts, tau):

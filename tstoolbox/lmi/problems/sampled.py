@@ -134,21 +134,33 @@ class IntersampleBound:
 def _osborne(M: np.ndarray, sweeps: int = 500) -> np.ndarray:
     """``d`` with the row and column 2-norms of ``D⁻¹ M D`` equal (Osborne 1960; off the
     diagonal, ``M ≥ 0``): unique up to a scalar for an irreducible ``M``, so a diagonal change
-    of units ``M → E⁻¹ M E`` gives ``d → E d`` (indices without a row or a column keep 1)."""
+    of units ``M → E⁻¹ M E`` gives ``d → E d``. An index with only a row (or only a column)
+    gets the norm of the balanced ones (their geometric mean), which is equivariant too."""
     N = M.shape[0]
     W = np.array(M, dtype=float) ** 2
     np.fill_diagonal(W, 0.0)
     t = np.zeros(N)  # log d
     for _ in range(sweeps):
         worst = 0.0
+        e = np.exp(2.0 * t)
+        rows = W @ e / e           # squared row norms of D⁻¹ M D
+        cols = (W.T @ (1.0 / e)) * e
+        both = (rows > 0) & (cols > 0)
+        target = float(np.exp(0.5 * np.mean(np.log(rows[both])))) if np.any(both) else 1.0
         for i in range(N):
             e = np.exp(2.0 * (t - t[i]))
-            r = float(W[i] @ e)          # row i of D⁻¹ M D, squared: Σ_j m_ij² d_j² / d_i²
-            c = float(W[:, i] @ (1.0 / e))  # column i: Σ_j m_ji² d_i² / d_j²
+            r = float(W[i] @ e)          # Σ_j m_ij² d_j² / d_i²
+            c = float(W[:, i] @ (1.0 / e))  # Σ_j m_ji² d_i² / d_j²
             if r > 0 and c > 0:
                 step = 0.25 * math.log(r / c)
-                t[i] += step
-                worst = max(worst, abs(step))
+            elif r > 0:
+                step = 0.5 * math.log(r / target)
+            elif c > 0:
+                step = 0.5 * math.log(target / c)
+            else:
+                continue
+            t[i] += step
+            worst = max(worst, abs(step))
         if worst < 1e-12:
             break
     return np.exp(t - t.mean())
