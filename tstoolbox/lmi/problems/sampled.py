@@ -220,7 +220,7 @@ def intersample_bound(model: TSModel, Ts: float, delay: float = 0.0) -> Intersam
 
 
 def _eps(A: np.ndarray, B: np.ndarray, dx: np.ndarray, du: np.ndarray, Ts: float,
-         delay: float) -> tuple[float, float, float, float]:
+         delay: float) -> tuple[float, float, float, float, float]:
     """``(ε, ε₁, ε₂, c₀, δ)`` of the module docstring in the units ``x = Dx x̃``, ``u = Du ũ``
     (ε inflated by 1e-10 relative for rounding); ``inf`` when the exponential overflows."""
     At = A * dx[None, None, :] / dx[None, :, None]
