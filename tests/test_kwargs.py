@@ -58,6 +58,9 @@ SAMPLES: dict[str, tuple[tuple, dict]] = {
     "static_output_feedback_synthesis": ((MODEL, [[1.0, 1.0]]), {}),
     "norm_bounded_pdc_synthesis": ((MODEL, tstoolbox.NormBounded([[0.0], [0.1]],
                                                                  [[0.5, 0.0]])), {}),
+    "verify_sampled": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B), K, 0.1), {}),
+    "max_sample_time": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B), K), {}),
+    "sampled_pdc_synthesis": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B), 0.1), {}),
     "diagnose": ((tstoolbox.TSModel(A, B, premises=[tstoolbox.Premise("z", (0.0, 1.0))],
                                     dt=0.1),), {}),
 }

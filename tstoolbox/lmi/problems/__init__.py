@@ -34,6 +34,13 @@ from .observer_estimated import (
 from .output_feedback import OutputFeedbackDesign, output_feedback_synthesis
 from .pdc import PDCDesign, pdc_synthesis
 from .robust_pdc import RobustPDCDesign, robust_pdc_synthesis
+from .sampled import (
+    MaxSampleTime,
+    SampledDesign,
+    max_sample_time,
+    sampled_pdc_synthesis,
+    verify_sampled,
+)
 from .saturation import SaturatingDomain, saturating_domain
 from .stability import quadratic_stability
 from .static_output import StaticOutputFeedbackDesign, static_output_feedback_synthesis
