@@ -19,13 +19,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import sympy as sp
 from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
 
 from ._ctext import comment_text, wrap_comment
 
-__all__ = ["PremiseFunctions", "premise_functions"]
+__all__ = ["PremiseFunctions", "float32_threshold", "premise_functions"]
 
 
 class _FloatPrinter(C99CodePrinter):
@@ -66,11 +67,73 @@ class _FloatPrinter(C99CodePrinter):
         self.used_sinc = True
         return f"{self._sinc_name}({self._print(expr.args[0])})"
 
+    def _print_Piecewise(self, expr: Any) -> str:
+        """Nested ternaries in branch order; the last branch is the ``else`` (the conditions of
+        a premise from `tstoolbox.model.piecewise` are exclusive and exhaustive, as in the
+        model, where the first branch that holds is taken)."""
+        pairs = list(expr.args)
+
+        def value(e: Any) -> str:
+            return self._print(sp.Float(e, 17) if e.is_number else e)
+
+        out = f"({value(pairs[-1].expr)})"
+        for pair in reversed(pairs[:-1]):
+            out = f"(({self._print(pair.cond)}) ? ({value(pair.expr)}) : {out})"
+        return out
+
+    def _print_Relational(self, expr: Any) -> str:
+        """``s ⋈ c`` with the float32 state ``s``: ``c`` replaced by a float32 constant with
+        which the float32 test equals the model's float64 one for every float32 input
+        (`float32_threshold`); ``==``/``!=`` as two ordered tests (no float equality)."""
+        lhs, rhs, op = expr.lhs, expr.rhs, expr.rel_op
+        if not (lhs.is_Symbol and rhs.is_number):
+            return super()._print_Relational(expr)
+        s = self._print(lhs)
+        c, exact = float32_threshold(float(rhs), op)
+        lit = self._print(sp.Float(c, 9)) if c != 0 else "0.0F"
+        if op == "==":
+            return f"({s} >= {lit} && {s} <= {lit})" if exact else "0"
+        if op == "!=":
+            return f"({s} < {lit} || {s} > {lit})" if exact else "1"
+        return f"{s} {op} {lit}"
+
+    def _print_And(self, expr: Any) -> str:
+        return " && ".join(f"({self._print(a)})" for a in expr.args)
+
+    def _print_Or(self, expr: Any) -> str:
+        return " || ".join(f"({self._print(a)})" for a in expr.args)
+
+    def _print_Not(self, expr: Any) -> str:
+        return f"!({self._print(expr.args[0])})"
+
     def _print_Pi(self, expr: Any) -> str:
         return self._print(sp.Float(math.pi, 17))
 
     def _print_Exp1(self, expr: Any) -> str:
         return self._print(sp.Float(math.e, 17))
+
+
+def float32_threshold(c: float, op: str) -> tuple[float, bool]:
+    """The float32 constant ``c32`` with ``x ⋈ c32`` (float32) equal to ``x ⋈ c`` (float64) for
+    every float32 ``x``, and whether ``c`` is a float32.
+
+    When ``c`` is not a float32, no float32 lies between its float32 neighbours ``lo < c < hi``,
+    so ``x < c`` is ``x < hi``, ``x >= c`` is ``x >= hi``, ``x <= c`` is ``x <= lo`` and
+    ``x > c`` is ``x > lo`` (``==`` never holds, ``!=`` always).
+
+    Examples
+    --------
+    >>> float32_threshold(0.5, "<")
+    (0.5, True)
+    >>> c, exact = float32_threshold(0.1, "<"); exact, c > 0.1, c == float(np.float32(c))
+    (False, True, True)
+    """
+    c32 = np.float32(c)
+    if float(c32) == c:
+        return float(c32), True
+    lo = c32 if float(c32) < c else np.nextafter(c32, np.float32(-np.inf))
+    hi = c32 if float(c32) > c else np.nextafter(c32, np.float32(np.inf))
+    return (float(hi) if op in ("<", ">=") else float(lo)), False
 
 
 # g(t)/t helpers (tstoolbox.model.functions): comment, series near 0, direct form
@@ -148,7 +211,12 @@ def premise_functions(model: Any, prefix: str) -> PremiseFunctions | None:
     renamed = [e.xreplace({s: sp.Symbol(n) for s, n in local.items()}) for e in exprs]
     # common subexpressions once (temporaries c0, c1, ... not clashing with the inputs)
     gen = (sp.Symbol(f"c{k}_") for k in range(10**6))
-    repl, reduced = sp.cse(renamed, symbols=gen, optimizations="basic")
+    # (not across the branches of a piecewise premise: each branch is computed where it holds)
+    plain = [k for k, e in enumerate(renamed) if not e.has(sp.Piecewise)]
+    repl, red_plain = sp.cse([renamed[k] for k in plain], symbols=gen, optimizations="basic")
+    reduced = list(renamed)
+    for k, e in zip(plain, red_plain, strict=True):
+        reduced[k] = e
     body: list[str] = list(lines_in)
     for sym, sub in repl:
         body.append(f"    const float {sym} = {printer.doprint(sub)};")

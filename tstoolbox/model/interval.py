@@ -38,6 +38,7 @@ from mpmath import iv
 
 from ..errors import InvalidInputError
 from .functions import atanc, exprel, tanhc
+from .piecewise import has_piecewise, to_piecewise
 
 __all__ = ["RangeBound", "UnboundedTermError", "enclose", "interval_function"]
 
@@ -358,6 +359,9 @@ def interval_function(expr: sp.Expr, variables: Sequence[sp.Symbol]) -> IvFun:
                 return _guard(e, real_pow)
             fe = build(ex)
             return _guard(e, lambda xs: iv.exp(fe(xs) * _check_log(fb(xs))))
+        if isinstance(e, sp.Piecewise | sp.sign | sp.Heaviside | sp.Max | sp.Min) or (
+                isinstance(e, sp.Abs) and e.args[0].has(sp.Piecewise)):
+            return _guard(e, _piecewise_function(to_piecewise(e, keep_abs=True), build, index))
         if isinstance(e, sp.Function) and len(e.args) == 1:
             fn = _UNARY.get(e.func)
             if fn is None:
@@ -373,7 +377,141 @@ def interval_function(expr: sp.Expr, variables: Sequence[sp.Symbol]) -> IvFun:
             f"{', '.join(sorted(f.__name__ for f in _UNARY))}, powers and rational functions."
         )
 
-    return build(sp.sympify(expr))
+    expr = sp.sympify(expr)
+    if has_piecewise(expr):  # one Piecewise: each branch enclosed over the part of the box it leaves
+        expr = to_piecewise(expr, keep_abs=True)
+    return build(expr)
+
+
+CondFun = Callable[[Sequence[Any]], tuple[list[Any] | None, bool]]
+
+
+def _condition(c: Any, build: Callable[[sp.Expr], IvFun], index: Mapping[Any, int]) -> CondFun:
+    """Compile a branch condition into ``xs -> (xs restricted to it or None if empty, certain)``.
+
+    Sound over-approximation: the restricted box contains every point of ``xs`` where the
+    condition holds (``None``: no point does); ``certain``: it holds at every point. A relation
+    ``s ⋈ c`` of one variable and a number (the canonical form of `tstoolbox.model.piecewise`)
+    restricts ``s`` to the closed interval it leaves; any other relation is decided by the
+    enclosure of ``lhs - rhs`` (left as is when undecided).
+    """
+    if c is sp.true:
+        return lambda xs: (list(xs), True)
+    if c is sp.false:
+        return lambda xs: (None, False)
+    if isinstance(c, sp.And | sp.Or):
+        parts = [_condition(a, build, index) for a in c.args]
+        if isinstance(c, sp.And):
+            def conj(xs: Sequence[Any]) -> tuple[list[Any] | None, bool]:
+                cur: list[Any] | None = list(xs)
+                certain = True
+                for f in parts:
+                    assert cur is not None
+                    cur, ok = f(cur)
+                    if cur is None:
+                        return None, False
+                    certain = certain and ok
+                return cur, certain
+            return conj
+
+        def disj(xs: Sequence[Any]) -> tuple[list[Any] | None, bool]:
+            hull: list[Any] | None = None
+            for f in parts:
+                r, ok = f(xs)
+                if ok:
+                    return list(xs), True
+                if r is not None:
+                    hull = r if hull is None else [
+                        iv.mpf([min(_lo(a), _lo(b)), max(_hi(a), _hi(b))])
+                        for a, b in zip(hull, r, strict=True)]
+            return hull, False
+        return disj
+    if isinstance(c, sp.Not):
+        inner = _condition(c.args[0], build, index)
+
+        def neg(xs: Sequence[Any]) -> tuple[list[Any] | None, bool]:
+            r, ok = inner(xs)
+            if ok:
+                return None, False
+            return list(xs), r is None
+        return neg
+    if not isinstance(c, sp.core.relational.Relational):
+        raise InvalidInputError(f"condition {c} has no interval test here (relations of "
+                                "expressions, And, Or, Not are supported).")
+    op = c.rel_op
+    if c.lhs.is_Symbol and c.lhs in index and c.rhs.is_number:
+        k, cv = index[c.lhs], _const(c.rhs)
+        return _relation_on_symbol(k, op, cv)
+    fd = build(c.lhs - c.rhs)
+
+    def rel(xs: Sequence[Any]) -> tuple[list[Any] | None, bool]:
+        try:
+            d = fd(xs)
+        except _NodeError:
+            return list(xs), False
+        a, b = _lo(d), _hi(d)
+        holds = {"<": b < 0, "<=": b <= 0, ">": a > 0, ">=": a >= 0,
+                 "==": a == b == 0, "!=": b < 0 or a > 0}[op]
+        fails = {"<": a >= 0, "<=": a > 0, ">": b <= 0, ">=": b < 0,
+                 "==": b < 0 or a > 0, "!=": a == b == 0}[op]
+        return (None, False) if fails else (list(xs), holds)
+    return rel
+
+
+def _relation_on_symbol(k: int, op: str, cv: Any) -> CondFun:
+    """``x_k ⋈ c``: the closed interval of ``x_k`` it leaves (outward: ``c`` as an interval)."""
+    c_lo, c_hi = _lo(cv), _hi(cv)
+
+    def f(xs: Sequence[Any]) -> tuple[list[Any] | None, bool]:
+        a, b = _lo(xs[k]), _hi(xs[k])
+        if op in ("<", "<="):
+            if (a >= c_hi if op == "<" else a > c_hi):
+                return None, False
+            certain = b < c_lo if op == "<" else b <= c_lo
+            new = (a, min(b, c_hi))
+        elif op in (">", ">="):
+            if (b <= c_lo if op == ">" else b < c_lo):
+                return None, False
+            certain = a > c_hi if op == ">" else a >= c_hi
+            new = (max(a, c_lo), b)
+        elif op == "==":
+            if b < c_lo or a > c_hi:
+                return None, False
+            certain = a == b == c_lo == c_hi
+            new = (max(a, c_lo), min(b, c_hi))
+        else:  # !=
+            if a == b == c_lo == c_hi:
+                return None, False
+            return list(xs), b < c_lo or a > c_hi
+        out = list(xs)
+        out[k] = iv.mpf([new[0], new[1]])
+        return out, certain
+    return f
+
+
+def _piecewise_function(pw: Any, build: Callable[[sp.Expr], IvFun],
+                        index: Mapping[Any, int]) -> IvFun:
+    """Enclosure of a Piecewise: the hull, over the branches whose condition can hold on the
+    box, of the branch's enclosure over the part of the box its condition leaves (first-match
+    semantics: the branches after one that holds everywhere are not reached)."""
+    if not isinstance(pw, sp.Piecewise):
+        return build(pw)
+    branches = [(build(p.expr), _condition(p.cond, build, index)) for p in pw.args]
+
+    def f(xs: Sequence[Any]) -> Any:
+        out: Any = None
+        for fe, cond in branches:
+            r, certain = cond(xs)
+            if r is not None:
+                v = fe(r)
+                out = v if out is None else iv.mpf([min(_lo(out), _lo(v)),
+                                                    max(_hi(out), _hi(v))])
+            if certain:
+                break
+        if out is None:
+            raise ValueError("no branch of the piecewise function holds")
+        return out
+    return f
 
 
 def _guard(node: sp.Expr, f: IvFun) -> IvFun:

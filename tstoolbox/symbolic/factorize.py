@@ -30,6 +30,8 @@ import sympy as sp
 
 from ..errors import InvalidInputError
 from ..model.functions import QUOTIENTS, exprel
+from ..model.interval import UnboundedTermError, enclose
+from ..model.piecewise import has_piecewise, to_piecewise
 
 __all__ = [
     "Factorization",
@@ -220,13 +222,73 @@ def _divisions(t: sp.Expr, states: Sequence[sp.Symbol]) -> list[tuple[int, sp.Ex
     return out
 
 
+def _branch_quotient(num: sp.Expr, s: sp.Symbol) -> sp.Expr:
+    """``num / s`` without 0/0 where ``num`` allows it: ``s``-factors divided out, ``g(v)`` of a
+    linear form as ``φ(v) v``, the rest cancelled (``(x + 1 - 1)/x = 1``)."""
+    q = sp.Integer(0)
+    left = []
+    for t in sp.Add.make_args(split_linear_forms(sp.expand(num), [s])):
+        opts = _divisions(t, [s])
+        if opts:
+            q += opts[0][1]
+        else:
+            left.append(t)
+    if left:
+        q += sp.cancel(sp.together(sp.Add(*left) / s))
+    return sincify(q)
+
+
+def piecewise_term(row: int, t: sp.Expr, states: Sequence[sp.Symbol],
+                   box: Any) -> tuple[int, sp.Expr] | None:
+    """Column option ``(j, q)`` of a piecewise term ``t(x_j)`` of one state: ``t - t(0) = q x_j``.
+
+    ``q`` is the divided difference ``(t(x_j) − t(0)) / x_j`` branch by branch (`exclusive`
+    conditions, `tstoolbox.model.piecewise`); its removable point ``x_j = 0`` is removed by
+    `_branch_quotient` (the branch that holds at 0 must give a ``q`` without ``1/x_j`` there).
+    The constants ``t(0)`` of the terms of one equation cancel (the drift vanishes at 0). Each
+    branch's ``q`` is proven bounded over the part of the box its condition leaves
+    (`tstoolbox.model.interval.enclose`); an unbounded one (a jump at 0, ``sign(x)``: Coulomb
+    friction) is refused with `NotFactorizableError`. None when ``t`` is not such a term.
+    """
+    syms = t.free_symbols
+    if not has_piecewise(t) or len(syms) != 1 or not syms <= set(states):
+        return None
+    (s,) = syms
+    j = list(states).index(s)
+    pw = to_piecewise(t)
+    t0 = sp.sympify(pw.subs(s, 0))
+    pairs = pw.args if isinstance(pw, sp.Piecewise) else ((pw, sp.true),)
+    out = []
+    for pair in pairs:
+        q = _branch_quotient(pair.expr - t0, s)
+        lo, hi = box[s] if box is not None and s in box else (-math.inf, math.inf)
+        if math.isfinite(lo) and math.isfinite(hi):
+            probe = sp.Piecewise((q, pair.cond), (0, True))
+            try:
+                enclose(probe, {s: (lo, hi)}, rtol=0.5, max_boxes=64, n_samples=64)
+            except (UnboundedTermError, InvalidInputError):
+                raise NotFactorizableError(
+                    f"rhs[{row}]: the term {t} is {sp.sstr(pair.expr)} where "
+                    f"{sp.sstr(pair.cond)}, and its divided difference (t({s}) - t(0))/{s} = "
+                    f"{sp.sstr(q)} is unbounded there on the box ({s} in [{lo:g}, {hi:g}]): the "
+                    "term is not A(x) x with A bounded (a jump at 0, as sign(v) in Coulomb "
+                    "friction, cannot be). Smooth it (sign(v) -> tanh(v/eps), whose tanh(v/eps)/v "
+                    f"is bounded), or take the box away from the jump (e.g. {s} > 0)."
+                ) from None
+        out.append((q, pair.cond))
+    return j, sp.Piecewise(*out, evaluate=False) if len(out) > 1 else out[0][0]
+
+
 def drift_terms(
-    drifts: Sequence[sp.Expr], states: Sequence[sp.Symbol], point_check: Any
+    drifts: Sequence[sp.Expr], states: Sequence[sp.Symbol], point_check: Any,
+    box: Any = None,
 ) -> tuple[list[sp.Expr], list[TermChoice]]:
     """Denominators of the drifts and their numerator terms with the column options.
 
     ``point_check(expr)`` returns True when ``expr`` vanishes at ``x = 0`` (numerically, for
-    every sampled exogenous value).
+    every sampled exogenous value). A piecewise term of one state (``Abs(x + 1)``, a dead
+    zone, ...) goes into that state's column through its divided difference
+    (`piecewise_term`, bounded over ``box``).
     """
     dens: list[sp.Expr] = []
     choices: list[TermChoice] = []
@@ -258,8 +320,11 @@ def drift_terms(
             still = []
             for t in sp.Add.make_args(split_linear_forms(rest, states)):
                 opts = _divisions(t, states)
+                pw = None if opts else piecewise_term(i, t / den, states, box)
                 if opts:
                     choices.append(TermChoice(i, t, tuple(opts)))
+                elif pw is not None:  # q is already over the denominator: times den here
+                    choices.append(TermChoice(i, t, ((pw[0], pw[1] * den),)))
                 else:
                     still.append(t)
             if still:

@@ -11,6 +11,7 @@ import sympy as sp
 
 from ..errors import InvalidInputError, TSToolboxError
 from ..model.interval import METHOD, RangeBound, UnboundedTermError, enclose
+from ..model.piecewise import check_defined, has_piecewise, to_piecewise
 from ..model.premise import Premise
 from ..model.quasilpv import QuasiLPV
 from ..model.sector import sector_nonlinearity
@@ -266,6 +267,7 @@ def _exprs(value: Any, name: str) -> list[sp.Expr]:
             raise InvalidInputError(f"{name}[{k}] is not a scalar expression: {ex!r}.")
         if ex.has(sp.I) or ex.has(sp.nan) or ex.has(sp.zoo) or ex.has(sp.oo):
             raise InvalidInputError(f"{name}[{k}] = {ex} is not a finite real expression.")
+        check_defined(ex, f"{name}[{k}]")
         out.append(ex)
     return out
 
@@ -361,7 +363,36 @@ def _normalize(expr: sp.Expr, at: Mapping[Any, float] | None = None
         val = complex(sp.N(z.subs(at)))
         if val.real < 0:
             c, z = -c, sp.factor_terms(-z)
+    if has_piecewise(z):
+        z = _fold_entry(z)
     return c, z, d
+
+
+def _tidy_branch(e: sp.Expr) -> sp.Expr:
+    """A branch of a piecewise entry simplified; a rational function of one symbol in partial
+    fractions (``0.3/x - 1`` rather than ``(0.3 - x)/x``: one occurrence of ``x`` per term, so
+    its interval enclosure has less of the dependency effect)."""
+    if e.has(sp.Function) or not e.free_symbols:
+        return e
+    e = sp.cancel(sp.together(e))
+    if len(e.free_symbols) == 1 and e.is_rational_function():
+        (s,) = e.free_symbols
+        try:
+            return sp.apart(e, s)
+        except (sp.PolynomialError, NotImplementedError):
+            return e
+    return sp.factor_terms(e)
+
+
+def _fold_entry(e: sp.Expr) -> sp.Expr:
+    """A piecewise entry as one Piecewise (exclusive conditions), each branch simplified."""
+    pw = to_piecewise(e, keep_abs=True)
+    if not isinstance(pw, sp.Piecewise):
+        return pw
+    pairs = [(_tidy_branch(p.expr), p.cond) for p in pw.args]
+    if len({p[0] for p in pairs}) == 1:
+        return pairs[0][0]
+    return sp.Piecewise(*pairs, evaluate=False)
 
 
 def from_sympy(
@@ -575,7 +606,7 @@ class _Factorizer:
                 )
         self.n, self.m = n, m = len(states_t), len(inputs_t)
         rows = list(drifts) + (list(outs) if outs is not None else [])
-        self.dens, choices = drift_terms(rows, states_t, self.vanishes_at_zero)
+        self.dens, choices = drift_terms(rows, states_t, self.vanishes_at_zero, bx)
         self.choices = choices
         self.nrows = len(rows)
         # numeric values of every term quotient and of B: premise tests per choice without sympy
@@ -713,6 +744,8 @@ class _Factorizer:
             for j in range(n):
                 if M[i, j] != 0:
                     M[i, j] = sp.factor_terms(sp.together(M[i, j] / self.dens[i]))
+                    if has_piecewise(M[i, j]):  # one Piecewise per entry, branch by branch
+                        M[i, j] = _fold_entry(M[i, j])
         A = M[:n, :]
         C = M[n:, :] if self.outs is not None else None
         return A, C
