@@ -257,25 +257,26 @@ def piecewise_term(row: int, t: sp.Expr, states: Sequence[sp.Symbol],
     j = list(states).index(s)
     pw = to_piecewise(t)
     t0 = sp.sympify(pw.subs(s, 0))
-    pairs = pw.args if isinstance(pw, sp.Piecewise) else ((pw, sp.true),)
+    pairs: list[tuple[Any, Any]] = ([(p.expr, p.cond) for p in pw.args]
+                                     if isinstance(pw, sp.Piecewise) else [(pw, sp.true)])
     out = []
-    for pair in pairs:
-        q = _branch_quotient(pair.expr - t0, s)
+    for expr, cond in pairs:
+        q = _branch_quotient(expr - t0, s)
         lo, hi = box[s] if box is not None and s in box else (-math.inf, math.inf)
         if math.isfinite(lo) and math.isfinite(hi):
-            probe = sp.Piecewise((q, pair.cond), (0, True))
+            probe = sp.Piecewise((q, cond), (0, True))
             try:
                 enclose(probe, {s: (lo, hi)}, rtol=0.5, max_boxes=64, n_samples=64)
             except (UnboundedTermError, InvalidInputError):
                 raise NotFactorizableError(
-                    f"rhs[{row}]: the term {t} is {sp.sstr(pair.expr)} where "
-                    f"{sp.sstr(pair.cond)}, and its divided difference (t({s}) - t(0))/{s} = "
+                    f"rhs[{row}]: the term {t} is {sp.sstr(expr)} where "
+                    f"{sp.sstr(cond)}, and its divided difference (t({s}) - t(0))/{s} = "
                     f"{sp.sstr(q)} is unbounded there on the box ({s} in [{lo:g}, {hi:g}]): the "
                     "term is not A(x) x with A bounded (a jump at 0, as sign(v) in Coulomb "
                     "friction, cannot be). Smooth it (sign(v) -> tanh(v/eps), whose tanh(v/eps)/v "
                     f"is bounded), or take the box away from the jump (e.g. {s} > 0)."
                 ) from None
-        out.append((q, pair.cond))
+        out.append((q, cond))
     return j, sp.Piecewise(*out, evaluate=False) if len(out) > 1 else out[0][0]
 
 
