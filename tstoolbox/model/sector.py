@@ -85,6 +85,8 @@ def sector_nonlinearity(
     base = rng.uniform(lo, hi, size=(n_checks, p))
     ts_samples = rng.uniform(0.0, 1.0, size=n_checks)
     for k in which:
+        if verts[k].size == 0:  # B of a model without inputs
+            continue
         scale = max(1.0, float(np.abs(verts[k]).max()))
         for j in range(p):
             worst: tuple[float, Any, Any] = (0.0, None, None)
@@ -109,6 +111,8 @@ def sector_nonlinearity(
     pts = rng.uniform(lo, hi, size=(n_checks, p))
     h = ts.memberships(pts)
     for k in which:
+        if verts[k].size == 0:  # B of a model without inputs
+            continue
         scale = max(1.0, float(np.abs(verts[k]).max()))
         rec = np.tensordot(h, verts[k], axes=(1, 0))
         true = np.stack([model._call(k, z) for z in pts])

@@ -181,10 +181,13 @@ class TSModel:
             raise InvalidInputError(
                 f"A must have shape (r, n, n) with square vertex matrices; received shape {A.shape}."
             )
-        B = as_finite_array(self.B, "B", ndim=3, max_abs=MAX_ABS)
-        if B.shape[0] != r or B.shape[1] != n or B.shape[2] == 0:
+        # B = None (or m = 0): an autonomous model, for analysis and observers (issue 28)
+        B = np.zeros((r, n, 0)) if self.B is None else as_finite_array(
+            self.B, "B", ndim=3, max_abs=MAX_ABS)
+        if B.shape[0] != r or B.shape[1] != n:
             raise InvalidInputError(
-                f"B must have shape (r, n, m) = ({r}, {n}, m) to match A; received shape {B.shape}."
+                f"B must have shape (r, n, m) = ({r}, {n}, m) to match A (None for a model "
+                f"without inputs); received shape {B.shape}."
             )
         C = self.C
         if C is not None:
@@ -286,6 +289,8 @@ class TSModel:
         >>> TSModel.from_vertices([np.eye(2)] * 2, [[[0.0], [1e-13]], [[0.0], [-1e-13]]]).common_B
         False
         """
+        if self.B.size == 0:
+            return True
         scale = float(np.abs(self.B).max())
         return bool(np.all(np.abs(self.B - self.B[0]) <= 1e-12 * scale))
 
@@ -294,7 +299,8 @@ class TSModel:
         prem = "" if not self.premises else ", premises=" + str([p.name for p in self.premises])
         return (
             f"TSModel(r={self.n_vertices}, n={self.n_states}, m={self.n_inputs}, {kind}"
-            f"{prem}{', common B' if self.common_B else ''})"
+            f"{prem}{', common B' if self.common_B and self.n_inputs else ''}"
+            f"{', autonomous' if not self.n_inputs else ''})"
         )
 
     # ------------------------------------------------------------ constructors
@@ -302,7 +308,7 @@ class TSModel:
     def from_vertices(
         cls,
         A: Any,
-        B: Any,
+        B: Any = None,
         C: Any = None,
         dt: float | None = None,
         *,
@@ -314,7 +320,10 @@ class TSModel:
         """Build a model from vertex matrices you already have.
 
         ``A`` may be a sequence of (n, n) matrices, ``B`` a sequence of (n, m) matrices or one
-        (n, m) matrix shared by every vertex. No premises are needed for LMI design.
+        (n, m) matrix shared by every vertex, or None for a model without inputs (autonomous:
+        for [quadratic_stability][tstoolbox.quadratic_stability] and
+        [observer_synthesis][tstoolbox.observer_synthesis]; the synthesis front ends refuse it).
+        No premises are needed for LMI design.
 
         Examples
         --------
@@ -322,10 +331,14 @@ class TSModel:
         >>> m = TSModel.from_vertices([np.eye(2), 2 * np.eye(2)], np.ones((2, 1)), dt=0.1)
         >>> m
         TSModel(r=2, n=2, m=1, discrete, dt=0.1, common B)
+        >>> TSModel.from_vertices([-np.eye(2), -2 * np.eye(2)])
+        TSModel(r=2, n=2, m=0, continuous, autonomous)
         """
         A = as_finite_array(A, "A", ndim=(2, 3), max_abs=MAX_ABS)
         if A.ndim == 2:
             A = A[None]
+        if B is None:
+            B = np.zeros((A.shape[0], A.shape[1], 0))
         B = as_finite_array(B, "B", ndim=(1, 2, 3), max_abs=MAX_ABS)
         if B.ndim == 1:
             B = B[:, None]

@@ -544,11 +544,6 @@ def _equations(
     exo_t = _symbols(exogenous, "exogenous")
     if not states_t:
         raise InvalidInputError("states must contain at least one sympy Symbol.")
-    if not inputs_t:
-        raise InvalidInputError(
-            "inputs must contain at least one sympy Symbol (a model without inputs has nothing "
-            "to design: use quadratic_stability on a TSModel)."
-        )
     overlap = set(states_t) & set(inputs_t) | set(states_t) & set(exo_t) | set(inputs_t) & set(exo_t)
     if overlap:
         raise InvalidInputError(

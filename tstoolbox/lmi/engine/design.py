@@ -323,6 +323,24 @@ def _premises_follow_state(model: Any) -> bool:
     return True
 
 
+#: the front ends that take a model without inputs (declared @front_end(autonomous=True))
+AUTONOMOUS_FRONT_ENDS: list[str] = []
+
+
+def _refuse_autonomous(name: str, sig: inspect.Signature, args: Any, kwargs: Any) -> None:
+    """InvalidInputError when the call's ``model`` has no inputs (m = 0)."""
+    try:
+        model = sig.bind(*args, **kwargs).arguments.get("model")
+    except TypeError:
+        return  # the call itself reports the wrong arguments
+    if getattr(model, "n_inputs", None) == 0:
+        raise InvalidInputError(
+            f"{name}: the model has no inputs (m = 0: an autonomous model, from "
+            "from_sympy(rhs, states, [], box) or TSModel.from_vertices(A)); a synthesis needs "
+            "B. Give the model its inputs (the B matrices, or the input symbols), or use a front "
+            f"end that takes an autonomous model: {', '.join(sorted(AUTONOMOUS_FRONT_ENDS))}.")
+
+
 def _model_of(bound: inspect.BoundArguments) -> Any:
     model = bound.arguments.get("model")
     if model is None:
@@ -345,15 +363,27 @@ def quiet() -> Iterator[None]:
         _DEPTH.reset(token)
 
 
-def front_end(func: _T) -> _T:
+def front_end(func: _T | None = None, *, autonomous: bool = False) -> Any:
     """Decorator of a front end that returns a [Design][tstoolbox.lmi.engine.design.Design]: sets
     its ``warnings`` (``fragility(result, model)``, ``model`` the call's ``model`` argument)
     and issues them once as a [FragileDesignWarning][tstoolbox.FragileDesignWarning] — only at the
-    outermost front end (a front end that calls another issues only its own)."""
+    outermost front end (a front end that calls another issues only its own).
+
+    A model without inputs (``m = 0``: ``from_sympy(rhs, states, [], box)``,
+    ``TSModel.from_vertices(A)``) is refused, naming the front ends that take it, unless the
+    front end is declared ``@front_end(autonomous=True)`` (an analysis or an observer: it never
+    uses ``B``)."""
+    if func is None:
+        return functools.partial(front_end, autonomous=autonomous)
     sig = inspect.signature(func)
+    name = func.__name__
+    if autonomous:
+        AUTONOMOUS_FRONT_ENDS.append(name)
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        if not autonomous:
+            _refuse_autonomous(name, sig, args, kwargs)
         token = _DEPTH.set(_DEPTH.get() + 1)
         try:
             out = func(*args, **kwargs)

@@ -75,7 +75,7 @@ class QuadraticStabilityProblem(Problem):
         return lyapunov_hint(d.A[0], d.is_discrete)
 
 
-@front_end
+@front_end(autonomous=True)
 def quadratic_stability(
     model: TSModel,
     region: Region | None = None,
