@@ -25,7 +25,13 @@ from ..errors import InvalidInputError
 from ..model.tsmodel import TSModel
 from .controller import _blend_apply, _gains, _membership_kernel
 
-__all__ = ["ObserverController"]
+__all__ = ["ObserverController", "premise_box"]
+
+
+def premise_box(model: TSModel) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of the model's premises, (p,) each (empty without premises)."""
+    prem = model.premises or ()
+    return np.array([q.lo for q in prem]), np.array([q.hi for q in prem])
 
 _PREMISES = ("measured", "estimated")
 
@@ -134,10 +140,14 @@ class ObserverController:
                                 Callable[[np.ndarray, np.ndarray], np.ndarray],
                                 Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]]:
         """Unchecked batch kernels: ``h(y, x̂)``, ``u(h, x̂)`` and the observer's
-        ``x̂'`` (or ``x̂[k+1]``) ``(h, x̂, u, y)``; memberships extended beyond the box."""
+        ``x̂'`` (or ``x̂[k+1]``) ``(h, x̂, u, y)``. Premise values outside the box (an
+        estimate, or a measurement, that left it) are clipped to it — ``TSModel.memberships(z,
+        outside="clip")``; [simulate][tstoolbox.simulate] counts those steps
+        (``SimulationResult.observer_clipped``)."""
         model = self.model
         r = model.n_vertices
         h_kernel = _membership_kernel(model)
+        lo, hi = premise_box(model)
         fn = self.premise_fn
         A_, B_, L_, C_, K_ = (_blend_apply(M) for M in (model.A, model.B, self.L, self.C, self.K))
 
@@ -149,7 +159,7 @@ class ObserverController:
                 z = np.asarray(fn(y), dtype=float).reshape(y.shape[0], -1)
             else:
                 z = model.premise_values(xh)
-            return h_kernel(z)
+            return h_kernel(np.clip(z, lo, hi))
 
         def u_of(h: np.ndarray, xh: np.ndarray) -> np.ndarray:
             return K_(h, xh)
@@ -158,6 +168,17 @@ class ObserverController:
             return A_(h, xh) + B_(h, u) + L_(h, y - C_(h, xh))
 
         return h_of, u_of, obs
+
+    def premise_values(self, y: np.ndarray, xhat: np.ndarray) -> np.ndarray | None:
+        """The premise values the observer's memberships come from (before clipping), (N, p):
+        ``premise_fn(y)`` (measured) or the model's premises at ``xhat`` (estimated); None for a
+        single-vertex model."""
+        if self.model.n_vertices == 1:
+            return None
+        if self.premises == "measured":
+            assert self.premise_fn is not None
+            return np.asarray(self.premise_fn(y), dtype=float).reshape(y.shape[0], -1)
+        return self.model.premise_values(xhat)
 
     def __repr__(self) -> str:
         kind = "continuous" if self.dt is None else f"discrete dt={self.dt:g}"

@@ -41,7 +41,7 @@ from ..model.validity import ValidityRegion, as_validity
 from ..saving import save as save_result
 from . import _wiring
 from .controller import PDCController, _blend_apply, _membership_kernel
-from .observer_controller import ObserverController
+from .observer_controller import ObserverController, premise_box
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -128,6 +128,11 @@ class SimulationResult(ResultPickling):
         The state component that face bounds (a face of a box bounds one component; index into
         the validity region's states, the controller's model's); -1 where the run stayed or the
         face is not along one axis.
+    observer_clipped : array (N,) of int or None
+        With an [ObserverController][tstoolbox.ObserverController]: at how many record times
+        the premises its memberships come from (of the estimate, or of the measurement) were
+        outside their bounds (by more than 1e-9 of the width) and were clipped to them
+        (``TSModel.memberships(..., outside="clip")``); None without an observer.
     """
 
     t: np.ndarray
@@ -150,6 +155,7 @@ class SimulationResult(ResultPickling):
     validity_exit_time: np.ndarray | None = None
     validity_exit_face: np.ndarray | None = None
     validity_exit_state: np.ndarray | None = None
+    observer_clipped: np.ndarray | None = None
     w: np.ndarray | None = None
     w_held: bool = False
     y: np.ndarray | None = None
@@ -335,6 +341,12 @@ class SimulationResult(ResultPickling):
                              f"{self._face_text(int(i))}{inbox}")
             if lv > max_runs:
                 lines.append(f"  ... and {lv - max_runs} more")
+        if self.observer_clipped is not None:
+            nc = int((self.observer_clipped > 0).sum())
+            lines.append(f"observer memberships clipped to the premise box: {nc}/{N} runs")
+            for i in np.flatnonzero(self.observer_clipped)[:max_runs]:
+                lines.append(f"  run {i}: at {int(self.observer_clipped[i])} of "
+                             f"{len(self.t)} record times")
         lb = int(self.left_box.sum())
         lines.append(f"premise box: {lb}/{N} runs left it")
         for i in np.flatnonzero(self.left_box)[:max_runs]:
@@ -843,7 +855,32 @@ def _signal_fields(loop: _Loop, wiring: _wiring.Wiring, clock: _Clock) -> dict[s
         xh = np.stack([*wiring.xhats[:K], wiring.xhat_disc], axis=1)
         mask = np.isnan(loop.xs[:, :, :1])
         out["xhat"] = np.where(mask, np.nan, xh)
+    if wiring.observer is not None and "xhat" in out:
+        out["observer_clipped"] = _clipped_counts(wiring, loop.xs[:, :, : wiring.n], out["xhat"])
     return out
+
+
+def _clipped_counts(wiring: _wiring.Wiring, x: np.ndarray, xhat: np.ndarray) -> np.ndarray:
+    """Per run, the record times at which the observer's premises were outside their bounds
+    (and clipped): measured ones from the noiseless measurement of the recorded state."""
+    obs = wiring.observer
+    assert obs is not None
+    N, K1, n = x.shape
+    ok = np.all(np.isfinite(x), axis=2) & np.all(np.isfinite(xhat), axis=2)
+    counts = np.zeros(N, dtype=int)
+    if obs.model.n_vertices == 1 or not ok.any():
+        return counts
+    xs, xh = x[ok], xhat[ok]
+    y = xs if wiring.meas is None else wiring.meas(xs)
+    with np.errstate(all="ignore"):
+        z = obs.premise_values(y, xh)
+    assert z is not None
+    lo, hi = premise_box(obs.model)
+    tol = 1e-9 * (hi - lo)
+    out = np.any((z < lo - tol) | (z > hi + tol) | ~np.isfinite(z), axis=1)
+    flags = np.zeros((N, K1), dtype=bool)
+    flags[ok] = out
+    return flags.sum(axis=1)
 
 
 def _validity_fields(loop: _Loop) -> dict[str, Any]:

@@ -30,6 +30,10 @@ def vertex_bits(p: int) -> np.ndarray:
     return ((idx[:, None] >> np.arange(p)[::-1]) & 1).astype(np.intp)
 
 
+#: the policies of TSModel.memberships for premise values outside their bounds
+_OUTSIDE = ("raise", "clip")
+
+
 @dataclass(frozen=True)
 class DiscretizationInfo:
     """How a discrete TS model was obtained from a continuous one.
@@ -511,24 +515,43 @@ class TSModel:
             )
         return z
 
-    def memberships(self, z: Any, *, tol: float = 1e-9) -> np.ndarray:
+    def memberships(self, z: Any, *, tol: float = 1e-9, outside: str = "raise") -> np.ndarray:
         """Membership values ``h(z)``: shape (p,) → (r,), (N, p) → (N, r).
 
-        Non-negative and summing to one inside the bounds; values further than ``tol`` (relative
-        to each premise's width) outside the bounds raise
-        [`OutOfBoundsError`][tstoolbox.OutOfBoundsError].
+        Non-negative and summing to one inside the bounds. Outside them (further than ``tol``,
+        relative to each premise's width) the model is not exact, and the policy is explicit:
+
+        * ``outside="raise"`` (default): [`OutOfBoundsError`][tstoolbox.OutOfBoundsError],
+          naming the premise and its bounds;
+        * ``outside="clip"``: each premise value is clipped to its bounds first (the memberships
+          of the nearest point of the premise box; for an *estimate* that left the box, as the
+          observer loop of [simulate][tstoolbox.simulate] does and counts).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from tstoolbox import Premise
+        >>> m = TSModel.from_vertices([-np.eye(1), -2 * np.eye(1)], premises=[Premise("z", (0, 1))])
+        >>> m.memberships(1.5, outside="clip").tolist()
+        [0.0, 1.0]
         """
+        if outside not in _OUTSIDE:
+            raise InvalidInputError(
+                f"outside must be one of {list(_OUTSIDE)}; received {outside!r}.")
         z = self._premise_array(z)  # raises when the model has no premises
         premises = self.premises or ()
+        if outside == "clip":
+            z = np.clip(z, [q.lo for q in premises], [q.hi for q in premises])
         w = sector_weights(z, premises, tol=tol)  # (..., p, 2)
         bits = vertex_bits(len(premises))  # (r, p)
         p_idx = np.arange(bits.shape[1])
         # h[..., i] = prod_j w[..., j, bits[i, j]]
         return np.prod(w[..., p_idx, bits], axis=-1)
 
-    def blend(self, z: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Blended matrices ``A(z) = Σ h_i A_i``, ``B(z) = Σ h_i B_i`` (vectorized over N)."""
-        return self.blend_weights(self.memberships(z))
+    def blend(self, z: Any, *, outside: str = "raise") -> tuple[np.ndarray, np.ndarray]:
+        """Blended matrices ``A(z) = Σ h_i A_i``, ``B(z) = Σ h_i B_i`` (vectorized over N);
+        ``outside`` as in [memberships][tstoolbox.TSModel.memberships]."""
+        return self.blend_weights(self.memberships(z, outside=outside))
 
     def blend_weights(self, h: Any) -> tuple[np.ndarray, np.ndarray]:
         """Blend with given weights ``h`` of shape (r,) or (N, r)."""
