@@ -865,7 +865,7 @@ def _clipped_counts(wiring: _wiring.Wiring, x: np.ndarray, xhat: np.ndarray) -> 
     (and clipped): measured ones from the noiseless measurement of the recorded state."""
     obs = wiring.observer
     assert obs is not None
-    N, K1, n = x.shape
+    N, K1 = x.shape[:2]
     ok = np.all(np.isfinite(x), axis=2) & np.all(np.isfinite(xhat), axis=2)
     counts = np.zeros(N, dtype=int)
     if obs.model.n_vertices == 1 or not ok.any():
