@@ -10,17 +10,18 @@ Run ``python -m tstoolbox --help`` for where to go next.
 from __future__ import annotations
 
 import sys as _sys
+from typing import TYPE_CHECKING
 
 from . import _aliases
 from ._exports import deprecated_names as _deprecated_names
 from ._exports import public_names as _public_names
+from ._lazy import lazy_attributes as _lazy_attributes
 from ._version import __version__
 from .closed_loop.blocks import Delay, Saturation, SensorNoise
 from .closed_loop.controller import PDCController
 from .closed_loop.observer_controller import ObserverController
 from .closed_loop.plotting import plot_memberships, plot_trajectories
 from .closed_loop.simulate import SimulationResult, simulate
-from .codegen import export_c_header, render_c_header
 from .errors import (
     FragileDesignWarning,
     InvalidInputError,
@@ -88,14 +89,27 @@ from .model.uncertain import with_parameters
 from .model.validity import ValidityRegion
 from .saving import load, save
 from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
-from .symbolic import Diagnosis, SymbolicTSModel, diagnose, from_sympy
 
-__all__ = _public_names(globals(), __name__, extra=("__version__",))
-#: old names kept for one release (issue 21: one spelling per concept)
-__getattr__ = _deprecated_names(__name__, {
+#: names of the heavy sub-packages (sympy, the C generator), imported on first use (issue 28:
+#: ``import tstoolbox`` in under 0.3 s; tstoolbox._lazy)
+_LAZY = {
+    "export_c_header": ".codegen",
+    "render_c_header": ".codegen",
+    "Diagnosis": ".symbolic",
+    "SymbolicTSModel": ".symbolic",
+    "diagnose": ".symbolic",
+    "from_sympy": ".symbolic",
+}
+if TYPE_CHECKING:  # what a type checker sees of the lazy names
+    from .codegen import export_c_header, render_c_header
+    from .symbolic import Diagnosis, SymbolicTSModel, diagnose, from_sympy
+
+__all__ = sorted(_public_names(globals(), __name__, extra=("__version__",)) + list(_LAZY))
+#: old names kept for one release (issue 21: one spelling per concept), after the lazy names
+__getattr__ = _lazy_attributes(globals(), __name__, _LAZY, fallback=_deprecated_names(__name__, {
     "HinfResult": ("HinfDesign", HinfDesign),
     "DecayRateResult": ("DecayRateDesign", DecayRateDesign),
     "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign),
-})
+}))
 
 _aliases.install(_sys.modules[__name__])   # the old module paths of issue 21, for one release

@@ -25,10 +25,10 @@ from ..errors import InvalidInputError
 from ..model.tsmodel import TSModel
 from .controller import _blend_apply, _gains, _membership_kernel
 
-__all__ = ["ObserverController", "premise_box"]
+__all__ = ["ObserverController"]
 
 
-def premise_box(model: TSModel) -> tuple[np.ndarray, np.ndarray]:
+def _premise_box(model: TSModel) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper bounds of the model's premises, (p,) each (empty without premises)."""
     prem = model.premises or ()
     return np.array([q.lo for q in prem]), np.array([q.hi for q in prem])
@@ -147,7 +147,7 @@ class ObserverController:
         model = self.model
         r = model.n_vertices
         h_kernel = _membership_kernel(model)
-        lo, hi = premise_box(model)
+        lo, hi = _premise_box(model)
         fn = self.premise_fn
         A_, B_, L_, C_, K_ = (_blend_apply(M) for M in (model.A, model.B, self.L, self.C, self.K))
 

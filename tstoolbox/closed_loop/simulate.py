@@ -41,7 +41,7 @@ from ..model.validity import ValidityRegion, as_validity
 from ..saving import save as save_result
 from . import _wiring
 from .controller import PDCController, _blend_apply, _membership_kernel
-from .observer_controller import ObserverController, premise_box
+from .observer_controller import ObserverController, _premise_box
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -875,7 +875,7 @@ def _clipped_counts(wiring: _wiring.Wiring, x: np.ndarray, xhat: np.ndarray) -> 
     with np.errstate(all="ignore"):
         z = obs.premise_values(y, xh)
     assert z is not None
-    lo, hi = premise_box(obs.model)
+    lo, hi = _premise_box(obs.model)
     tol = 1e-9 * (hi - lo)
     out = np.any((z < lo - tol) | (z > hi + tol) | ~np.isfinite(z), axis=1)
     flags = np.zeros((N, K1), dtype=bool)

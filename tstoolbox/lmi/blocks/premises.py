@@ -30,15 +30,22 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg as sla
-import sympy as sp
-from scipy.optimize import linprog
 
+from ..._lazy import LazyModule
 from ...errors import InvalidInputError
 from ...model.tsmodel import TSModel
+
+if TYPE_CHECKING:
+    import scipy.optimize as optimize
+    import sympy as sp
+else:  # imported on first use (tstoolbox._lazy): only premises from sympy need sympy, and
+    # only a validity region that is not a box needs the linear programs of scipy.optimize
+    sp = LazyModule("sympy")
+    optimize = LazyModule("scipy.optimize")
 
 __all__ = ["PremiseDependence", "require_measured_premises", "unmeasured_premises",
            "validity_box"]
@@ -106,7 +113,7 @@ def validity_box(model: TSModel) -> tuple[np.ndarray, np.ndarray] | None:
         for sgn, out in ((1.0, lo), (-1.0, hi)):
             c = np.zeros(nx)
             c[i] = sgn
-            res = linprog(c, A_ub=v.H, b_ub=v.b, bounds=[(None, None)] * nx, method="highs")
+            res = optimize.linprog(c, A_ub=v.H, b_ub=v.b, bounds=[(None, None)] * nx, method="highs")
             if res.status != 0:
                 return None
             out[i] = res.fun * sgn

@@ -29,7 +29,7 @@ import warnings as _warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, TypeVar, overload
 
 import numpy as np
 
@@ -363,6 +363,14 @@ def quiet() -> Iterator[None]:
         _DEPTH.reset(token)
 
 
+@overload
+def front_end(func: _T) -> _T: ...
+
+
+@overload
+def front_end(*, autonomous: bool = False) -> Callable[[_T], _T]: ...
+
+
 def front_end(func: _T | None = None, *, autonomous: bool = False) -> Any:
     """Decorator of a front end that returns a [Design][tstoolbox.lmi.engine.design.Design]: sets
     its ``warnings`` (``fragility(result, model)``, ``model`` the call's ``model`` argument)
@@ -404,4 +412,4 @@ def front_end(func: _T | None = None, *, autonomous: bool = False) -> Any:
                     f"  - {w}" for w in out.warnings)), stacklevel=2)
         return out
 
-    return wrapper  # type: ignore[return-value]
+    return wrapper

@@ -60,14 +60,13 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import sympy as sp
 
+from ..._lazy import LazyModule
 from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
-from ...model.interval import enclose
 from ...model.regions import HalfPlane, Region
 from ...model.tsmodel import TSModel, vertex_bits
 from ..blocks.bounds import default_bound_value
@@ -81,6 +80,14 @@ from ..engine.pipeline import solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat, kron
 from .pdc import pdc_synthesis
+
+if TYPE_CHECKING:
+    import sympy as sp
+
+    from ...model import interval
+else:  # imported on first use (tstoolbox._lazy): only premises from sympy need them
+    sp = LazyModule("sympy")
+    interval = LazyModule("tstoolbox.model.interval")
 
 __all__ = ["EstimatedJointProblem", "EstimatedObserverDesign", "EstimatedObserverProblem",
            "EstimatedOutputFeedbackDesign", "estimated_observer_synthesis",
@@ -157,7 +164,7 @@ def premise_lipschitz(model: TSModel) -> tuple[np.ndarray, np.ndarray, np.ndarra
                 raise InvalidInputError(f"premise {q.name!r}: nested function {f}; no proven "
                                         "Lipschitz constant here.")
             s, w = sp.Dummy(f"s{k}"), sp.Dummy(f"w{k}")
-            rv, ra = enclose(f, ibox), enclose(arg, ibox)
+            rv, ra = interval.enclose(f, ibox), interval.enclose(arg, ibox)
             wb = _quotient_bounds(type(f).__name__, ra.lo, ra.hi)
             assert wb is not None
             subs[f] = s
@@ -176,7 +183,7 @@ def premise_lipschitz(model: TSModel) -> tuple[np.ndarray, np.ndarray, np.ndarra
             if not dz.free_symbols:
                 G[j, k] = abs(float(dz))
                 continue
-            rb = enclose(dz, {**ibox, **extra})
+            rb = interval.enclose(dz, {**ibox, **extra})
             G[j, k] = max(abs(rb.lo), abs(rb.hi))
     return G, lo, hi
 
