@@ -549,6 +549,12 @@ class RangeBound:
     n_boxes : int
         Interval evaluations used.
     method : str
+    exhausted : tuple of str
+        The sides (``"lower"``, ``"upper"``) whose refinement stopped because the budget
+        ``max_boxes`` ran out before the bound was within ``rtol`` of the sampled range: the
+        bound is proven but may be loose by ``gap`` (reports say so, naming the premise).
+    rtol, max_boxes : float, int
+        The tightness target and the budget per side the bounds were computed with.
     """
 
     lo: float
@@ -558,12 +564,32 @@ class RangeBound:
     gap: float
     n_boxes: int
     method: str
+    exhausted: tuple[str, ...] = ()
+    rtol: float = math.nan
+    max_boxes: int = 0
 
     def __repr__(self) -> str:
         return (
             f"RangeBound(proven=[{self.lo:.6g}, {self.hi:.6g}], sampled=[{self.sampled_lo:.6g}, "
-            f"{self.sampled_hi:.6g}], gap={self.gap:.1e}, n_boxes={self.n_boxes})"
+            f"{self.sampled_hi:.6g}], gap={self.gap:.1e}, n_boxes={self.n_boxes}"
+            + (f", budget exhausted: {'/'.join(self.exhausted)}" if self.exhausted else "") + ")"
         )
+
+    def why_loose(self) -> str | None:
+        """Why the proven bounds are further than ``rtol`` from the sampled range (None when
+        they are not): the budget ran out on a side, or the sampled range is what is loose."""
+        if not (self.gap > 2 * self.rtol):
+            return None
+        if self.exhausted:
+            return (f"the branch-and-bound budget ({self.max_boxes} interval evaluations per "
+                    f"side) ran out on the {' and '.join(self.exhausted)} side(s) before the "
+                    f"bound came within rtol = {self.rtol:g} (the dependency effect of interval "
+                    "arithmetic, slow to subdivide away in several variables); the bounds are "
+                    "proven, only loose by the gap. Tighten: a smaller box, or a larger "
+                    "max_boxes.")
+        return (f"the bound came within rtol = {self.rtol:g} of the best value sampled, but "
+                "the gap is measured to the random samples only (the refinement's own sample "
+                "points are not in them)")
 
 
 METHOD = ("interval arithmetic (mpmath.iv, outward rounding; sinc/atan/tanh/... from their "
@@ -624,6 +650,11 @@ def enclose(
     1.3333
     """
     expr = sp.sympify(expr)
+    parts = _separable_parts(expr)
+    if len(parts) > 1:
+        return _sum_of_parts(parts, box, rtol=rtol, max_boxes=max_boxes, n_samples=n_samples,
+                             seed=seed)
+    expr = _fewest_occurrences(expr)
     variables = sorted(expr.free_symbols, key=lambda s: s.name)
     missing = [s for s in variables if s not in box]
     if missing:
@@ -658,18 +689,23 @@ def enclose(
     s_lo, s_hi = float(samples.min()), float(samples.max())
     if not variables:
         c = f_iv([])
-        return RangeBound(_lo(c), _hi(c), s_lo, s_hi, 0.0, 1, METHOD)
+        return RangeBound(_lo(c), _hi(c), s_lo, s_hi, 0.0, 1, METHOD, (), rtol, max_boxes)
     width0 = hi - lo
     tol = rtol * max(s_hi - s_lo, 1e-300)
     n_boxes = 0
 
+    grads = _gradient(expr, variables) if len(variables) <= _CENTERED_MAX_VARS else None
+    exhausted: list[str] = []
+
     def evaluate(blo: np.ndarray, bhi: np.ndarray) -> Any:
         nonlocal n_boxes
         n_boxes += 1
+        X = [iv.mpf([float(a), float(b)]) for a, b in zip(blo, bhi, strict=True)]
         try:
-            return f_iv([iv.mpf([float(a), float(b)]) for a, b in zip(blo, bhi, strict=True)])
+            natural = f_iv(X)
         except _NodeError as exc:
             return exc
+        return natural if grads is None else _centered(f_iv, grads, X, natural, blo, bhi)
 
     def side(sign: float) -> float:
         """Refine the lower (sign=+1) or upper (sign=-1) bound; return it."""
@@ -699,6 +735,8 @@ def enclose(
             rel = (bhi - blo) / np.where(width0 > 0, width0, 1.0)
             k = int(np.argmax(rel))
             if evals >= max_boxes or rel[k] < 1e-12:
+                if evals >= max_boxes:
+                    exhausted.append("lower" if sign > 0 else "upper")
                 if isinstance(val, _NodeError) or not math.isfinite(key):
                     node = val.node if isinstance(val, _NodeError) else expr
                     reason = val.reason if isinstance(val, _NodeError) else "unbounded"
@@ -727,7 +765,114 @@ def enclose(
     s_lo, s_hi = min(max(s_lo, lo_b), hi_b), max(min(s_hi, hi_b), lo_b)  # float64 overshoot
     width = max(s_hi - s_lo, 1e-300)
     gap = ((s_lo - lo_b) + (hi_b - s_hi)) / width if s_hi > s_lo else 0.0
-    return RangeBound(lo_b, hi_b, s_lo, s_hi, float(gap), n_boxes, METHOD)
+    return RangeBound(lo_b, hi_b, s_lo, s_hi, float(gap), n_boxes, METHOD, tuple(exhausted),
+                      rtol, max_boxes)
+
+
+#: the mean-value form costs one gradient (d interval evaluations) per box: used up to this
+#: many variables, where it pays for itself
+_CENTERED_MAX_VARS = 4
+
+
+def _occurrences(e: sp.Expr) -> int:
+    return sum(1 for node in sp.preorder_traversal(e) if node.is_Symbol)
+
+
+def _fewest_occurrences(expr: sp.Expr) -> sp.Expr:
+    """``expr`` or its ``factor_terms`` form, whichever has fewer occurrences of the variables:
+    each occurrence is an independent copy for interval arithmetic (the dependency effect), so
+    ``(x2 - x1) tanh(3 (x1 - x2))`` is enclosed far more tightly than its expansion
+    ``-x1 tanh(..) + x2 tanh(..)`` (a maximum along the line x1 = x2 took the whole budget)."""
+    if has_piecewise(expr) or not expr.is_Add:
+        return expr
+    alt = sp.factor_terms(expr)
+    return alt if _occurrences(alt) < _occurrences(expr) else expr
+
+
+def _separable_parts(expr: sp.Expr) -> list[sp.Expr]:
+    """The terms of a sum grouped into parts with pairwise disjoint variables (constants with
+    the first part). The range of a sum of functions of disjoint variables is the sum of their
+    ranges, each attained independently: enclosing the parts separately removes the dependency
+    effect between them and turns one d-dimensional branch and bound into small ones."""
+    c, core = expr.as_coeff_Mul()
+    if core.is_Add and c != 1:  # -(a + b): the parts of the sum, each times the number
+        expr = sp.Add(*[c * t for t in core.args], evaluate=False)
+    if not expr.is_Add:
+        return [expr]
+    groups: list[tuple[set[Any], list[sp.Expr]]] = []
+    consts: list[sp.Expr] = []
+    for t in expr.args:
+        fs = set(t.free_symbols)
+        if not fs:
+            consts.append(t)
+            continue
+        hit = [g for g in groups if g[0] & fs]
+        merged: tuple[set[Any], list[sp.Expr]] = (set(fs), [t])
+        for g in hit:
+            merged[0].update(g[0])
+            merged[1].extend(g[1])
+            groups.remove(g)
+        groups.append(merged)
+    if len(groups) < 2:
+        return [expr]
+    parts = [sp.Add(*g[1]) for g in groups]
+    parts[0] = parts[0] + sp.Add(*consts)
+    return parts
+
+
+def _sum_of_parts(parts: Sequence[sp.Expr], box: Mapping[sp.Symbol, tuple[float, float]], *,
+                  rtol: float, max_boxes: int, n_samples: int, seed: int) -> RangeBound:
+    """``enclose`` of a separable sum: the parts' proven bounds added with outward rounding,
+    their sampled extremes added (each is attained, at independent variables)."""
+    rbs = [enclose(p, box, rtol=rtol, max_boxes=max_boxes, n_samples=n_samples, seed=seed + k)
+           for k, p in enumerate(parts)]
+    lo = hi = iv.mpf(0)
+    for r in rbs:
+        lo, hi = lo + iv.mpf(r.lo), hi + iv.mpf(r.hi)
+    lo_b, hi_b = _lo(lo), _hi(hi)
+    s_lo = min(max(sum(r.sampled_lo for r in rbs), lo_b), hi_b)
+    s_hi = max(min(sum(r.sampled_hi for r in rbs), hi_b), lo_b)
+    width = max(s_hi - s_lo, 1e-300)
+    gap = ((s_lo - lo_b) + (hi_b - s_hi)) / width if s_hi > s_lo else 0.0
+    exhausted = tuple(sorted({side for r in rbs for side in r.exhausted}))
+    return RangeBound(lo_b, hi_b, s_lo, s_hi, float(gap), sum(r.n_boxes for r in rbs),
+                      METHOD + "; separable sum enclosed part by part", exhausted, rtol,
+                      max_boxes)
+
+
+def _gradient(expr: sp.Expr, variables: Sequence[sp.Symbol]) -> list[IvFun] | None:
+    """Interval functions of ``∂expr/∂x_j``, or None when the mean-value form does not apply
+    (a piecewise or non-smooth term, a derivative sympy leaves unevaluated, or a function
+    without an enclosure)."""
+    if has_piecewise(expr) or expr.has(sp.Abs) or len(variables) < 2:
+        return None
+    try:
+        ds = [sp.diff(expr, v) for v in variables]
+        if any(d.has(sp.Derivative) or d.has(sp.Subs) for d in ds):
+            return None
+        return [interval_function(d, variables) for d in ds]
+    except (ValueError, TypeError, InvalidInputError):
+        return None
+
+
+def _centered(f_iv: IvFun, grads: Sequence[IvFun], X: Sequence[Any], natural: Any,
+              blo: np.ndarray, bhi: np.ndarray) -> Any:
+    """The natural enclosure intersected with the mean-value (centered) form
+    ``f(c) + Σ_j ∂f/∂x_j(X) (X_j − c_j)`` at the midpoint ``c`` (Moore, Kearfott & Cloud,
+    *Introduction to Interval Analysis*, SIAM 2009, §6.4: its overestimation is quadratic in the
+    width of the box, the natural one's linear — the cure of the dependency effect on the small
+    boxes of branch and bound). Both contain the range, so their intersection does."""
+    c = 0.5 * (blo + bhi)
+    try:
+        out = f_iv([iv.mpf(float(v)) for v in c])
+        for g, Xj, cj in zip(grads, X, c, strict=True):
+            out = out + g(X) * (Xj - iv.mpf(float(cj)))
+    except _NodeError:
+        return natural
+    if not _finite(out):
+        return natural
+    lo, hi = max(_lo(natural), _lo(out)), min(_hi(natural), _hi(out))
+    return natural if lo > hi else iv.mpf([lo, hi])
 
 
 def _fmt_point(variables: Sequence[sp.Symbol], pt: np.ndarray) -> str:

@@ -182,6 +182,12 @@ class SymbolicInfo:
                          f"[{r.lo:.6g}, {r.hi:.6g}] | "
                          f"[{r.sampled_lo:.6g}, {r.sampled_hi:.6g}] | {r.gap:.1e}")
         lines.append(f"Bounds: {self.bound_method}.")
+        for j, q in enumerate(self.premises):
+            why = q.range.why_loose() if q.range is not None else None
+            if why is not None:
+                assert q.range is not None
+                lines.append(f"  z{j} {q.name}: proven bounds {q.range.gap:.1e} wider than the "
+                             f"sampled range, beyond rtol: {why}")
         if len(self.alternatives) > 1:
             lines.append(f"{len(self.alternatives)} factorizations found (used: the first):")
             for alt in self.alternatives[:8]:
@@ -405,6 +411,7 @@ def from_sympy(
     exogenous: Sequence[sp.Symbol] | None = None,
     premises: Any = "auto",
     rtol: float = 1e-3,
+    max_boxes: int = 4000,
     n_checks: int = 2000,
     seed: int = 0,
 ) -> SymbolicTSModel:
@@ -449,7 +456,11 @@ def from_sympy(
         the expressions (`tstoolbox.symbolic.naming`: ``sinc_x1``, ``x1sq``, ``f_cos_x1``),
         stable for a given expression, with the expression kept in ``premise.expr``.
     rtol : float
-        Tightness target of the proven bounds (relative to the premise's range).
+        Tightness target of the proven bounds (relative to the premise's range). A premise
+        whose bounds stay further from the sampled range is named in ``model.report()`` with
+        the reason (the budget ran out, and on which side).
+    max_boxes : int
+        Budget of the branch and bound per premise and side (interval evaluations).
     n_checks : int
         Random points of the reconstruction check.
     seed : int
@@ -508,7 +519,8 @@ def from_sympy(
     bx_ro = _Box(bx)
     names = (fz.user_names if fz.user_names is not None
              else unique_names([premise_identifier(z) for z in z_exprs]))
-    prem_objs = _bounded_premises(z_exprs, names, bx, bx_ro, states_t, exo_t, rtol, rng_seed)
+    prem_objs = _bounded_premises(z_exprs, names, bx, bx_ro, states_t, exo_t, rtol, rng_seed,
+                                  int(max_boxes))
     # --- model: coefficients in the premise monomials, the TS model, the exactness check
     tensors = fz.tensors(choice, chosen, where, entries, len(z_exprs))
     A_z, B_z, C_z = _monomial_matrices(tensors, len(z_exprs), outs is not None)
@@ -826,8 +838,8 @@ class _Factorizer:
 
 def _bounded_premises(z_exprs: list[sp.Expr], names: list[str], bx: dict, bx_ro: _Box,
                       states_t: tuple[sp.Symbol, ...],
-                      exo_t: tuple[sp.Symbol, ...], rtol: float, rng_seed: int
-                      ) -> list[SymbolicPremise]:
+                      exo_t: tuple[sp.Symbol, ...], rtol: float, rng_seed: int,
+                      max_boxes: int = 4000) -> list[SymbolicPremise]:
     """The bounds stage: each premise with its proven enclosure over the box."""
     prem_objs: list[SymbolicPremise] = []
     for j, (z, name) in enumerate(zip(z_exprs, names, strict=True)):
@@ -838,7 +850,7 @@ def _bounded_premises(z_exprs: list[sp.Expr], names: list[str], bx: dict, bx_ro:
                 "unbounded: give finite bounds for it (the premise bounds come from the box)."
             )
         try:
-            rb = enclose(z, bx, rtol=rtol, seed=rng_seed + j)
+            rb = enclose(z, bx, rtol=rtol, max_boxes=max_boxes, seed=rng_seed + j)
         except UnboundedTermError as exc:
             raise UnboundedTermError(f"premise z{j} = {z}: {exc}") from None  # (by expression)
         if not rb.hi > rb.lo:
