@@ -253,6 +253,11 @@ _UNARY: dict[Any, Callable[[Any], Any]] = {
 _UNARY[sp.acos] = _monotone(lambda x: iv.pi / 2 - _asin_point(x), False)
 
 
+#: named in the refusal of a function without an enclosure
+_SUPPORTED = ", ".join(sorted([f.__name__ for f in _UNARY]
+                              + ["Piecewise", "Heaviside", "Max", "Min", "sign"]))
+
+
 def _const(value: sp.Expr) -> Any:
     if value is sp.pi:
         return iv.pi
@@ -367,14 +372,14 @@ def interval_function(expr: sp.Expr, variables: Sequence[sp.Symbol]) -> IvFun:
             if fn is None:
                 raise InvalidInputError(
                     f"function {e.func.__name__} in {e} has no interval enclosure here; supported: "
-                    f"{', '.join(sorted(f.__name__ for f in _UNARY))}, powers and rational "
+                    f"{_SUPPORTED}, powers and rational "
                     "functions. Give the premise bounds yourself with a tstoolbox.Premise."
                 )
             fa = build(e.args[0])
             return _guard(e, lambda xs: fn(fa(xs)))
         raise InvalidInputError(
             f"{e} ({type(e).__name__}) has no interval enclosure here; supported: "
-            f"{', '.join(sorted(f.__name__ for f in _UNARY))}, powers and rational functions."
+            f"{_SUPPORTED}, powers and rational functions."
         )
 
     expr = sp.sympify(expr)

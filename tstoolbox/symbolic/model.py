@@ -335,7 +335,17 @@ def _lambdify(exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol], pts: np.nd
     """Values of the expressions at the points, (len(exprs), N)."""
     f = sp.lambdify(list(symbols), list(exprs), modules="numpy")
     with np.errstate(all="ignore"):
-        vals = f(*pts.T)
+        try:
+            vals = f(*pts.T)
+        except (TypeError, NameError, AttributeError) as exc:
+            funcs = sorted({type(a).__name__ for e in exprs for a in sp.sympify(e).atoms(
+                sp.Function)})
+            raise InvalidInputError(
+                f"the equations cannot be evaluated with numpy ({type(exc).__name__}: {exc}); "
+                f"their functions: {', '.join(funcs) or 'none'}. Write the term with functions "
+                "numpy has (sin, exp, tanh, Abs, Piecewise, ...), or build the model by hand: a "
+                "tstoolbox.Premise(name, bounds, func=...) with bounds you prove, a QuasiLPV "
+                "and sector_nonlinearity (docs/modelling.md, the manual path).") from None
     return np.stack([np.broadcast_to(np.asarray(v, dtype=float), pts.shape[:1]) for v in vals])
 
 
