@@ -660,21 +660,7 @@ def enclose(
         return _sum_of_parts(parts, box, rtol=rtol, max_boxes=max_boxes, n_samples=n_samples,
                              seed=seed)
     expr = _fewest_occurrences(expr)
-    variables = sorted(expr.free_symbols, key=lambda s: s.name)
-    missing = [s for s in variables if s not in box]
-    if missing:
-        raise InvalidInputError(
-            f"{expr} depends on {', '.join(map(str, missing))}, which the box does not bound."
-        )
-    lo = np.array([float(box[s][0]) for s in variables])
-    hi = np.array([float(box[s][1]) for s in variables])
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        bad = [str(s) for s, a, b in zip(variables, lo, hi, strict=True)
-               if not (math.isfinite(a) and math.isfinite(b))]
-        raise UnboundedTermError(
-            f"{expr} depends on {', '.join(bad)}, which the box leaves unbounded: give finite "
-            "bounds for these symbols."
-        )
+    variables, lo, hi = _variables_and_box(expr, box)
     f_iv = interval_function(expr, variables)
     f_np = sp.lambdify(variables, expr, modules="numpy")  # sinc -> numpy.sinc(t/pi)
 
@@ -777,6 +763,27 @@ def enclose(
 #: the mean-value form costs one gradient (d interval evaluations) per box: used up to this
 #: many variables, where it pays for itself
 _CENTERED_MAX_VARS = 4
+
+
+def _variables_and_box(expr: sp.Expr, box: Mapping[sp.Symbol, tuple[float, float]]
+                       ) -> tuple[list[sp.Symbol], np.ndarray, np.ndarray]:
+    """The variables of ``expr`` (sorted by name) and their finite bounds; refused otherwise."""
+    variables = sorted(expr.free_symbols, key=lambda s: s.name)
+    missing = [s for s in variables if s not in box]
+    if missing:
+        raise InvalidInputError(
+            f"{expr} depends on {', '.join(map(str, missing))}, which the box does not bound."
+        )
+    lo = np.array([float(box[s][0]) for s in variables])
+    hi = np.array([float(box[s][1]) for s in variables])
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        bad = [str(s) for s, a, b in zip(variables, lo, hi, strict=True)
+               if not (math.isfinite(a) and math.isfinite(b))]
+        raise UnboundedTermError(
+            f"{expr} depends on {', '.join(bad)}, which the box leaves unbounded: give finite "
+            "bounds for these symbols."
+        )
+    return variables, lo, hi
 
 
 def _occurrences(e: sp.Expr) -> int:
