@@ -119,3 +119,35 @@ def test_float32_thresholds_agree_with_the_float64_test_for_every_float32_input(
                       (">=", np.greater_equal)):
             t, _ = float32_threshold(c, op)
             np.testing.assert_array_equal(f(xs, np.float32(t)), f(xs.astype(float), c))
+
+
+def test_the_estimated_premise_observer_refuses_a_piecewise_premise() -> None:
+    # sign(x2 - 0.1) x1: the derivative of each branch is 0, the jump makes the Lipschitz
+    # constant infinite: a bound from the branches' derivatives would be a false certificate
+    rhs, states, box, _ = MODELS["sign premise"]
+    model = ts.from_sympy(rhs, states, [u], box)
+    with pytest.raises(InvalidInputError, match=r"is piecewise: its Lipschitz constant.* not "
+                       r"proven here .* \(add them to C"):
+        ts.observer_synthesis(model, np.array([[1.0, 0.0]]), premises="estimated")
+    # the fix named: measure the state the premise depends on
+    assert ts.observer_synthesis(model, np.eye(2), premises="measured").status == "feasible"
+
+
+def test_piecewise_outputs_and_piecewise_premises_given_by_the_user() -> None:
+    box = {x1: (-2.0, 2.0), x2: (-3.0, 3.0)}
+    rhs = [x2, -x1 - x2 * sp.Abs(x2) + u]
+    # an output with a dead zone of the position: y = dz(x1), factorized like the drift
+    m = ts.from_sympy(rhs, [x1, x2], [u], box, outputs=[DEAD, x1 * sp.sign(x2)])
+    X = np.random.default_rng(1).uniform([-2, -3], [2, 3], (2000, 2))
+    X[:10, 0] = [0.3, -0.3, 0.3 + 1e-12, -0.3 - 1e-12, 0.0, 2.0, -2.0, 1.0, 0.29, -0.31]
+    X[10:15, 1] = 0.0
+    h = m.memberships(m.premise_values(X))
+    Cz = np.tensordot(h, m.C, axes=(1, 0))
+    y = np.einsum("nij,nj->ni", Cz, X)
+    f = sp.lambdify([x1, x2], [DEAD, x1 * sp.sign(x2)], "numpy")
+    ref = np.stack([np.broadcast_to(np.asarray(v, float), (len(X),)) for v in f(*X.T)], 1)
+    np.testing.assert_allclose(y, ref, atol=1e-12)
+    # the premise given by the user as a piecewise expression is honoured
+    mu = ts.from_sympy(rhs, [x1, x2], [u], box, premises={"absv": sp.Abs(x2)})
+    assert [q.name for q in mu.premises] == ["absv"] and mu.premises[0].bounds == (0.0, 3.0)
+    assert mu.symbolic.reconstruction_error <= 1e-9

@@ -905,7 +905,9 @@ def _exactness_error(ts: TSModel, prem_objs: list[SymbolicPremise], f: list[sp.E
     Az, Bz = ts.blend(z)
     ts_f = np.einsum("nij,nj->ni", Az, xs) + np.einsum("nik,nk->ni", Bz, U)
     scale = np.einsum("nij,nj->ni", np.abs(Az), np.abs(xs)) + np.einsum(
-        "nik,nk->ni", np.abs(Bz), np.abs(U)) + 1e-300
+        "nik,nk->ni", np.abs(Bz), np.abs(U)) + _ROUNDING_FLOOR * (
+        np.einsum("ij,nj->ni", np.abs(ts.A).max(axis=0), np.abs(xs))
+        + np.einsum("ik,nk->ni", np.abs(ts.B).max(axis=0), np.abs(U))) + 1e-300
     err = float(np.max(np.abs(ts_f - fvals) / scale))
     if not err <= 1e-9:
         spread = _widest_spread(prem_objs, z)
@@ -931,10 +933,15 @@ def _exactness_error(ts: TSModel, prem_objs: list[SymbolicPremise], f: list[sp.E
         assert ts.C is not None
         Cz = np.tensordot(ts.memberships(z), ts.C, axes=(1, 0))
         oerr = np.abs(np.einsum("nij,nj->ni", Cz, xs) - ovals) / (
-            np.einsum("nij,nj->ni", np.abs(Cz), np.abs(xs)) + 1e-300)
+            np.einsum("nij,nj->ni", np.abs(Cz), np.abs(xs)) + _ROUNDING_FLOOR * np.einsum(
+                "ij,nj->ni", np.abs(ts.C).max(axis=0), np.abs(xs)) + 1e-300)
         if not float(oerr.max()) <= 1e-9:
             raise TSToolboxError(f"outputs: reconstruction error {float(oerr.max()):.2e}; a bug.")
     return err
+
+#: the blend of the vertex matrices rounds to about 1e-16 max_i |M_i| |x|, whatever |M(z)|
+#: (0 in the dead band of a dead zone): the checks' scale has that floor (1e-9 * 1e-7)
+_ROUNDING_FLOOR = 1e-7
 
 _MAX_SPREAD_ORDERS = 6  # float64 blend of a premise: 1e-16 * 10**6 relative = 1e-10 < 1e-9
 

@@ -81,6 +81,9 @@ from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat, kron
 from .pdc import pdc_synthesis
 
+#: names of the piecewise functions (tstoolbox.model.piecewise), refused in a premise here
+_PIECEWISE_NAMES = ("Piecewise", "Abs", "sign", "Heaviside", "Max", "Min")
+
 if TYPE_CHECKING:
     import sympy as sp
 
@@ -145,6 +148,14 @@ def premise_lipschitz(model: TSModel) -> tuple[np.ndarray, np.ndarray, np.ndarra
             raise InvalidInputError(f"premise {q.name!r} depends on exogenous signals; the "
                                     "estimated-premise observer handles functions of the state.")
         expr = sp.sympify(expr)
+        if any(type(a).__name__ in _PIECEWISE_NAMES for a in sp.preorder_traversal(expr)):
+            # the derivative of a Piecewise is that of its branches: it says nothing about a
+            # jump between them (sign(x) would get the Lipschitz constant 0)
+            raise InvalidInputError(
+                f"premise {q.name!r} = {expr} is piecewise: its Lipschitz constant, which "
+                "premises=\"estimated\" needs, is not proven here (a jump between branches "
+                "makes it infinite). Measure the states it depends on (add them to C, "
+                "premises=\"measured\"), or smooth the term (tanh(v/eps) for sign(v)).")
         used = [k for k, s in enumerate(states) if s in expr.free_symbols]
         ibox: dict[Any, tuple[float, float]] = {}
         for k in used:
