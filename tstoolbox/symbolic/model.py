@@ -431,7 +431,13 @@ def from_sympy(
     with a factor ``x_j`` or ``sin(c x_j)`` go into column ``j`` (``sin(c x) = c sinc(c x) x``, no
     0/0 at ``x = 0``); ``sin``, ``tanh``, ``atan`` and ``exp(·) − 1`` of a linear form ``v`` of
     the states are written ``φ(v) v`` and ``v`` is distributed over its states
-    (`tstoolbox.model.functions`); ``B = ∂f/∂u``. The non-constant entries of ``A``, ``B`` (and ``C``) are the
+    (`tstoolbox.model.functions`); ``Piecewise``, ``Abs``, ``sign``, ``Heaviside``, ``Max`` and
+    ``Min`` are rewritten as one Piecewise of exclusive conditions
+    (`tstoolbox.model.piecewise`), and a piecewise term of one state without a factor ``x_j``
+    goes into that column through its divided difference ``(t(x_j) − t(0))/x_j``, branch by
+    branch, proven bounded where each branch holds (a jump at 0, ``sign(v)``, is refused:
+    smooth it with ``tanh(v/eps)``); ``B = ∂f/∂u``. Without inputs (``inputs=[]``) the model is
+    autonomous (``m = 0``), for analysis and observers. The non-constant entries of ``A``, ``B`` (and ``C``) are the
     premises, except entries that are (multi-)affine in premises already taken (repeated or
     affinely related entries share one premise; constants are not premises). When a term can go
     into several columns, every factorization is compared and the one with the fewest rules is
@@ -439,8 +445,10 @@ def from_sympy(
     in ``model.symbolic.alternatives`` with their rule counts (``print(model.report())``).
 
     Each premise's bounds are a proven enclosure of its range over the box — interval arithmetic
-    (``mpmath.iv``, outward rounding, monotone pieces of sinc/atan/tanh/...) refined by branch and
-    bound until within ``rtol`` of the width of a sampled estimate, which is reported next to it.
+    (``mpmath.iv``, outward rounding, monotone pieces of sinc/atan/tanh/..., a piecewise premise
+    branch by branch over the part of the box its condition leaves) refined by branch and
+    bound until within ``rtol`` of the width of a sampled estimate, which is reported next to it
+    (a premise left looser, the budget ``max_boxes`` exhausted, is named in ``report()``).
     The TS model (``sector_nonlinearity`` of the quasi-LPV model) is then checked against ``f`` at
     ``n_checks`` random points of the box.
 
