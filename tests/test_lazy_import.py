@@ -42,3 +42,13 @@ def test_the_lazy_names_import_on_first_use_and_are_the_real_objects() -> None:
         "                  'listed': {'from_sympy', 'export_c_header', 'diagnose'}\n"
         "                            <= set(tstoolbox.__all__)}))")
     assert got == {"before": False, "after": True, "same": True, "all": True, "listed": True}
+
+
+def test_the_heavy_sub_packages_are_attributes_as_before() -> None:
+    got = _fresh(
+        "import json, tstoolbox as ts, tstoolbox.model as m\n"
+        "ok = [ts.symbolic.NotFactorizableError.__name__, ts.codegen.export_c_header.__name__,\n"
+        "      m.interval.enclose.__name__, m.piecewise.to_piecewise.__name__,\n"
+        "      m.functions.tanhc.__name__]\n"
+        "print(json.dumps(ok))")
+    assert got == ["NotFactorizableError", "export_c_header", "enclose", "to_piecewise", "tanhc"]

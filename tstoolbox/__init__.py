@@ -110,6 +110,6 @@ __getattr__ = _lazy_attributes(globals(), __name__, _LAZY, fallback=_deprecated_
     "HinfResult": ("HinfDesign", HinfDesign),
     "DecayRateResult": ("DecayRateDesign", DecayRateDesign),
     "LQRVerifyResult": ("LQRVerifyDesign", LQRVerifyDesign),
-}))
+}), submodules=("symbolic", "codegen"))
 
 _aliases.install(_sys.modules[__name__])   # the old module paths of issue 21, for one release

@@ -20,7 +20,8 @@ def public_names(namespace: Mapping[str, object], package: str,
     Examples
     --------
     >>> import tstoolbox
-    >>> public_names(vars(tstoolbox), "tstoolbox", extra=("__version__",)) == tstoolbox.__all__
+    >>> names = public_names(vars(tstoolbox), "tstoolbox", extra=("__version__",))
+    >>> sorted(set(names) | set(tstoolbox._LAZY)) == tstoolbox.__all__  # + the lazy names
     True
     """
     return sorted(

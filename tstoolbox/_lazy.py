@@ -59,11 +59,14 @@ class LazyModule(ModuleType):
 
 def lazy_attributes(namespace: MutableMapping[str, Any], package: str,
                     attributes: Mapping[str, str],
-                    fallback: Callable[[str], Any] | None = None) -> Callable[[str], Any]:
+                    fallback: Callable[[str], Any] | None = None,
+                    submodules: tuple[str, ...] = ()) -> Callable[[str], Any]:
     """A module ``__getattr__`` (PEP 562) for ``package``: ``attributes`` maps a name to the
     sub-module (relative, e.g. ``".symbolic"``) that defines it; the first access imports it,
-    stores the object in ``namespace`` (no second lookup) and returns it. Other names go to
-    ``fallback`` (e.g. the deprecated names), else AttributeError.
+    stores the object in ``namespace`` (no second lookup) and returns it. ``submodules`` are
+    sub-modules served the same way (``tstoolbox.symbolic`` without ``import
+    tstoolbox.symbolic``, as when it was imported eagerly). Other names go to ``fallback`` (e.g.
+    the deprecated names), else AttributeError.
 
     Examples
     --------
@@ -74,6 +77,10 @@ def lazy_attributes(namespace: MutableMapping[str, Any], package: str,
     """
 
     def __getattr__(name: str) -> Any:
+        if name in submodules:
+            mod = importlib.import_module(f".{name}", package)
+            namespace[name] = mod
+            return mod
         where = attributes.get(name)
         if where is not None:
             obj = getattr(importlib.import_module(where, package), name)

@@ -6,6 +6,7 @@ validity region, discretization and LMI regions. It imports nothing from ``tstoo
 from __future__ import annotations
 
 from .._exports import public_names as _public_names
+from .._lazy import lazy_attributes as _lazy_attributes
 from .discretize import SamplingError, discretize, sampling_error, zoh
 from .integral import augment_integral
 from .premise import Premise
@@ -25,3 +26,6 @@ from .uncertain import with_parameters
 from .validity import ValidityRegion
 
 __all__ = _public_names(globals(), __name__)
+#: the sympy-based modules load on first use (issue 28; tstoolbox._lazy)
+__getattr__ = _lazy_attributes(globals(), __name__, {},
+                               submodules=("functions", "interval", "piecewise"))
