@@ -67,7 +67,8 @@ PUBLIC_BEFORE = {
     "regions": ["ConicSector", "Disk", "HalfPlane", "Intersection", "LMIRegion", "Region",
                 "VerticalStrip", "as_region", "decay_rate_of", "decay_region", "default_region",
                 "stability_note", "stabilizing_region"],
-    "controller": ["PDCController"],
+    # OUTSIDE_POLICIES: new in issue 29 (PDCController(outside=)), not a rename
+    "controller": ["OUTSIDE_POLICIES", "PDCController"],
     "simulate": ["SimulationResult", "simulate"],
     "plotting": ["plot_memberships", "plot_trajectories"],
     "observer_controller": ["ObserverController"],

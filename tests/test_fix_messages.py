@@ -314,6 +314,14 @@ FIXES: dict[str, Fix] = {
         lambda: ts.diagnose(_loaded(_pdc())),
         "diagnose(model, ...)",
         lambda: ts.diagnose(_premised())),
+    "tstoolbox/symbolic/model.py::_lambdify": Fix(
+        lambda: _sym_term("erf"),
+        "Write the term with functions numpy has (sin, exp, tanh",
+        lambda: _sym_term("tanh")),
+    "tstoolbox/lmi/problems/observer_estimated.py::premise_lipschitz": Fix(
+        lambda: ts.estimated_observer_synthesis(_sym_abs(), [[0.0, 1.0]]),
+        'Measure the states it depends on (add them to C, premises="measured")',
+        lambda: ts.observer_synthesis(_sym_abs(), [[1.0, 0.0]])),
     "tstoolbox/symbolic/model.py::_box": Fix(
         lambda: _sym_box_input(),
         "remove it",
@@ -411,6 +419,23 @@ def _sym_box_input() -> Any:
     x1, x2, u = sp.symbols("x1 x2 u")
     return ts.from_sympy([x2, sp.sin(x1) + u], [x1, x2], [u],
                          {x1: (-1.0, 1.0), x2: (-2.0, 2.0), u: (-1.0, 1.0)})
+
+
+def _sym_term(fn: str) -> Any:
+    import sympy as sp
+
+    x1, x2, u = sp.symbols("x1 x2 u")
+    return ts.from_sympy([x2, getattr(sp, fn)(x1) + u], [x1, x2], [u],
+                         {x1: (-1.0, 1.0), x2: (-2.0, 2.0)})
+
+
+def _sym_abs() -> Any:
+    """A piecewise premise, |x1| (x1' = x2, x2' = |x1| x1 + u)."""
+    import sympy as sp
+
+    x1, x2, u = sp.symbols("x1 x2 u")
+    return ts.from_sympy([x2, sp.Abs(x1) * x1 + u], [x1, x2], [u],
+                         {x1: (-1.0, 1.0), x2: (-2.0, 2.0)})
 
 
 def _sym_linear() -> Any:

@@ -38,6 +38,7 @@ from mpmath import iv
 
 from ..errors import InvalidInputError
 from .functions import atanc, exprel, tanhc
+from .piecewise import has_piecewise, to_piecewise
 
 __all__ = ["RangeBound", "UnboundedTermError", "enclose", "interval_function"]
 
@@ -252,6 +253,11 @@ _UNARY: dict[Any, Callable[[Any], Any]] = {
 _UNARY[sp.acos] = _monotone(lambda x: iv.pi / 2 - _asin_point(x), False)
 
 
+#: named in the refusal of a function without an enclosure
+_SUPPORTED = ", ".join(sorted([f.__name__ for f in _UNARY]
+                              + ["Piecewise", "Heaviside", "Max", "Min", "sign"]))
+
+
 def _const(value: sp.Expr) -> Any:
     if value is sp.pi:
         return iv.pi
@@ -358,22 +364,159 @@ def interval_function(expr: sp.Expr, variables: Sequence[sp.Symbol]) -> IvFun:
                 return _guard(e, real_pow)
             fe = build(ex)
             return _guard(e, lambda xs: iv.exp(fe(xs) * _check_log(fb(xs))))
+        if isinstance(e, sp.Piecewise | sp.sign | sp.Heaviside | sp.Max | sp.Min) or (
+                isinstance(e, sp.Abs) and e.args[0].has(sp.Piecewise)):
+            return _guard(e, _piecewise_function(to_piecewise(e, keep_abs=True), build, index))
         if isinstance(e, sp.Function) and len(e.args) == 1:
             fn = _UNARY.get(e.func)
             if fn is None:
                 raise InvalidInputError(
                     f"function {e.func.__name__} in {e} has no interval enclosure here; supported: "
-                    f"{', '.join(sorted(f.__name__ for f in _UNARY))}, powers and rational "
+                    f"{_SUPPORTED}, powers and rational "
                     "functions. Give the premise bounds yourself with a tstoolbox.Premise."
                 )
             fa = build(e.args[0])
             return _guard(e, lambda xs: fn(fa(xs)))
         raise InvalidInputError(
             f"{e} ({type(e).__name__}) has no interval enclosure here; supported: "
-            f"{', '.join(sorted(f.__name__ for f in _UNARY))}, powers and rational functions."
+            f"{_SUPPORTED}, powers and rational functions."
         )
 
-    return build(sp.sympify(expr))
+    expr = sp.sympify(expr)
+    if has_piecewise(expr):  # one Piecewise: each branch enclosed over the part of the box it leaves
+        expr = to_piecewise(expr, keep_abs=True)
+    return build(expr)
+
+
+CondFun = Callable[[Sequence[Any]], tuple[list[Any] | None, bool]]
+
+
+def _condition(c: Any, build: Callable[[sp.Expr], IvFun], index: Mapping[Any, int]) -> CondFun:
+    """Compile a branch condition into ``xs -> (xs restricted to it or None if empty, certain)``.
+
+    Sound over-approximation: the restricted box contains every point of ``xs`` where the
+    condition holds (``None``: no point does); ``certain``: it holds at every point. A relation
+    ``s ⋈ c`` of one variable and a number (the canonical form of `tstoolbox.model.piecewise`)
+    restricts ``s`` to the closed interval it leaves; any other relation is decided by the
+    enclosure of ``lhs - rhs`` (left as is when undecided).
+    """
+    if c is sp.true:
+        return lambda xs: (list(xs), True)
+    if c is sp.false:
+        return lambda xs: (None, False)
+    if isinstance(c, sp.And | sp.Or):
+        parts = [_condition(a, build, index) for a in c.args]
+        if isinstance(c, sp.And):
+            def conj(xs: Sequence[Any]) -> tuple[list[Any] | None, bool]:
+                cur: list[Any] | None = list(xs)
+                certain = True
+                for f in parts:
+                    assert cur is not None
+                    cur, ok = f(cur)
+                    if cur is None:
+                        return None, False
+                    certain = certain and ok
+                return cur, certain
+            return conj
+
+        def disj(xs: Sequence[Any]) -> tuple[list[Any] | None, bool]:
+            hull: list[Any] | None = None
+            for f in parts:
+                r, ok = f(xs)
+                if ok:
+                    return list(xs), True
+                if r is not None:
+                    hull = r if hull is None else [
+                        iv.mpf([min(_lo(a), _lo(b)), max(_hi(a), _hi(b))])
+                        for a, b in zip(hull, r, strict=True)]
+            return hull, False
+        return disj
+    if isinstance(c, sp.Not):
+        inner = _condition(c.args[0], build, index)
+
+        def neg(xs: Sequence[Any]) -> tuple[list[Any] | None, bool]:
+            r, ok = inner(xs)
+            if ok:
+                return None, False
+            return list(xs), r is None
+        return neg
+    if not isinstance(c, sp.core.relational.Relational):
+        raise InvalidInputError(f"condition {c} has no interval test here (relations of "
+                                "expressions, And, Or, Not are supported).")
+    op = c.rel_op
+    if c.lhs.is_Symbol and c.lhs in index and c.rhs.is_number:
+        k, cv = index[c.lhs], _const(c.rhs)
+        return _relation_on_symbol(k, op, cv)
+    fd = build(c.lhs - c.rhs)
+
+    def rel(xs: Sequence[Any]) -> tuple[list[Any] | None, bool]:
+        try:
+            d = fd(xs)
+        except _NodeError:
+            return list(xs), False
+        a, b = _lo(d), _hi(d)
+        holds = {"<": b < 0, "<=": b <= 0, ">": a > 0, ">=": a >= 0,
+                 "==": a == b == 0, "!=": b < 0 or a > 0}[op]
+        fails = {"<": a >= 0, "<=": a > 0, ">": b <= 0, ">=": b < 0,
+                 "==": b < 0 or a > 0, "!=": a == b == 0}[op]
+        return (None, False) if fails else (list(xs), holds)
+    return rel
+
+
+def _relation_on_symbol(k: int, op: str, cv: Any) -> CondFun:
+    """``x_k ⋈ c``: the closed interval of ``x_k`` it leaves (outward: ``c`` as an interval)."""
+    c_lo, c_hi = _lo(cv), _hi(cv)
+
+    def f(xs: Sequence[Any]) -> tuple[list[Any] | None, bool]:
+        a, b = _lo(xs[k]), _hi(xs[k])
+        if op in ("<", "<="):
+            if (a >= c_hi if op == "<" else a > c_hi):
+                return None, False
+            certain = b < c_lo if op == "<" else b <= c_lo
+            new = (a, min(b, c_hi))
+        elif op in (">", ">="):
+            if (b <= c_lo if op == ">" else b < c_lo):
+                return None, False
+            certain = a > c_hi if op == ">" else a >= c_hi
+            new = (max(a, c_lo), b)
+        elif op == "==":
+            if b < c_lo or a > c_hi:
+                return None, False
+            certain = a == b == c_lo == c_hi
+            new = (max(a, c_lo), min(b, c_hi))
+        else:  # !=
+            if a == b == c_lo == c_hi:
+                return None, False
+            return list(xs), b < c_lo or a > c_hi
+        out = list(xs)
+        out[k] = iv.mpf([new[0], new[1]])
+        return out, certain
+    return f
+
+
+def _piecewise_function(pw: Any, build: Callable[[sp.Expr], IvFun],
+                        index: Mapping[Any, int]) -> IvFun:
+    """Enclosure of a Piecewise: the hull, over the branches whose condition can hold on the
+    box, of the branch's enclosure over the part of the box its condition leaves (first-match
+    semantics: the branches after one that holds everywhere are not reached)."""
+    if not isinstance(pw, sp.Piecewise):
+        return build(pw)
+    branches = [(build(p.expr), _condition(p.cond, build, index)) for p in pw.args]
+
+    def f(xs: Sequence[Any]) -> Any:
+        out: Any = None
+        for fe, cond in branches:
+            r, certain = cond(xs)
+            if r is not None:
+                v = fe(r)
+                out = v if out is None else iv.mpf([min(_lo(out), _lo(v)),
+                                                    max(_hi(out), _hi(v))])
+            if certain:
+                break
+        if out is None:
+            raise ValueError("no branch of the piecewise function holds")
+        return out
+    return f
 
 
 def _guard(node: sp.Expr, f: IvFun) -> IvFun:
@@ -411,6 +554,12 @@ class RangeBound:
     n_boxes : int
         Interval evaluations used.
     method : str
+    exhausted : tuple of str
+        The sides (``"lower"``, ``"upper"``) whose refinement stopped because the budget
+        ``max_boxes`` ran out before the bound was within ``rtol`` of the sampled range: the
+        bound is proven but may be loose by ``gap`` (reports say so, naming the premise).
+    rtol, max_boxes : float, int
+        The tightness target and the budget per side the bounds were computed with.
     """
 
     lo: float
@@ -420,12 +569,32 @@ class RangeBound:
     gap: float
     n_boxes: int
     method: str
+    exhausted: tuple[str, ...] = ()
+    rtol: float = math.nan
+    max_boxes: int = 0
 
     def __repr__(self) -> str:
         return (
             f"RangeBound(proven=[{self.lo:.6g}, {self.hi:.6g}], sampled=[{self.sampled_lo:.6g}, "
-            f"{self.sampled_hi:.6g}], gap={self.gap:.1e}, n_boxes={self.n_boxes})"
+            f"{self.sampled_hi:.6g}], gap={self.gap:.1e}, n_boxes={self.n_boxes}"
+            + (f", budget exhausted: {'/'.join(self.exhausted)}" if self.exhausted else "") + ")"
         )
+
+    def why_loose(self) -> str | None:
+        """Why the proven bounds are further than ``rtol`` from the sampled range (None when
+        they are not): the budget ran out on a side, or the sampled range is what is loose."""
+        if not (self.gap > 2 * self.rtol):
+            return None
+        if self.exhausted:
+            return (f"the branch-and-bound budget ({self.max_boxes} interval evaluations per "
+                    f"side) ran out on the {' and '.join(self.exhausted)} side(s) before the "
+                    f"bound came within rtol = {self.rtol:g} (the dependency effect of interval "
+                    "arithmetic, slow to subdivide away in several variables); the bounds are "
+                    "proven, only loose by the gap. Tighten: a smaller box, or a larger "
+                    "max_boxes.")
+        return (f"the bound came within rtol = {self.rtol:g} of the best value sampled, but "
+                "the gap is measured to the random samples only (the refinement's own sample "
+                "points are not in them)")
 
 
 METHOD = ("interval arithmetic (mpmath.iv, outward rounding; sinc/atan/tanh/... from their "
@@ -486,21 +655,12 @@ def enclose(
     1.3333
     """
     expr = sp.sympify(expr)
-    variables = sorted(expr.free_symbols, key=lambda s: s.name)
-    missing = [s for s in variables if s not in box]
-    if missing:
-        raise InvalidInputError(
-            f"{expr} depends on {', '.join(map(str, missing))}, which the box does not bound."
-        )
-    lo = np.array([float(box[s][0]) for s in variables])
-    hi = np.array([float(box[s][1]) for s in variables])
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        bad = [str(s) for s, a, b in zip(variables, lo, hi, strict=True)
-               if not (math.isfinite(a) and math.isfinite(b))]
-        raise UnboundedTermError(
-            f"{expr} depends on {', '.join(bad)}, which the box leaves unbounded: give finite "
-            "bounds for these symbols."
-        )
+    parts = _separable_parts(expr)
+    if len(parts) > 1:
+        return _sum_of_parts(parts, box, rtol=rtol, max_boxes=max_boxes, n_samples=n_samples,
+                             seed=seed)
+    expr = _fewest_occurrences(expr)
+    variables, lo, hi = _variables_and_box(expr, box)
     f_iv = interval_function(expr, variables)
     f_np = sp.lambdify(variables, expr, modules="numpy")  # sinc -> numpy.sinc(t/pi)
 
@@ -520,18 +680,23 @@ def enclose(
     s_lo, s_hi = float(samples.min()), float(samples.max())
     if not variables:
         c = f_iv([])
-        return RangeBound(_lo(c), _hi(c), s_lo, s_hi, 0.0, 1, METHOD)
+        return RangeBound(_lo(c), _hi(c), s_lo, s_hi, 0.0, 1, METHOD, (), rtol, max_boxes)
     width0 = hi - lo
     tol = rtol * max(s_hi - s_lo, 1e-300)
     n_boxes = 0
 
+    grads = _gradient(expr, variables) if len(variables) <= _CENTERED_MAX_VARS else None
+    exhausted: list[str] = []
+
     def evaluate(blo: np.ndarray, bhi: np.ndarray) -> Any:
         nonlocal n_boxes
         n_boxes += 1
+        X = [iv.mpf([float(a), float(b)]) for a, b in zip(blo, bhi, strict=True)]
         try:
-            return f_iv([iv.mpf([float(a), float(b)]) for a, b in zip(blo, bhi, strict=True)])
+            natural = f_iv(X)
         except _NodeError as exc:
             return exc
+        return natural if grads is None else _centered(f_iv, grads, X, natural, blo, bhi)
 
     def side(sign: float) -> float:
         """Refine the lower (sign=+1) or upper (sign=-1) bound; return it."""
@@ -561,6 +726,8 @@ def enclose(
             rel = (bhi - blo) / np.where(width0 > 0, width0, 1.0)
             k = int(np.argmax(rel))
             if evals >= max_boxes or rel[k] < 1e-12:
+                if evals >= max_boxes:
+                    exhausted.append("lower" if sign > 0 else "upper")
                 if isinstance(val, _NodeError) or not math.isfinite(key):
                     node = val.node if isinstance(val, _NodeError) else expr
                     reason = val.reason if isinstance(val, _NodeError) else "unbounded"
@@ -589,7 +756,135 @@ def enclose(
     s_lo, s_hi = min(max(s_lo, lo_b), hi_b), max(min(s_hi, hi_b), lo_b)  # float64 overshoot
     width = max(s_hi - s_lo, 1e-300)
     gap = ((s_lo - lo_b) + (hi_b - s_hi)) / width if s_hi > s_lo else 0.0
-    return RangeBound(lo_b, hi_b, s_lo, s_hi, float(gap), n_boxes, METHOD)
+    return RangeBound(lo_b, hi_b, s_lo, s_hi, float(gap), n_boxes, METHOD, tuple(exhausted),
+                      rtol, max_boxes)
+
+
+#: the mean-value form costs one gradient (d interval evaluations) per box: used up to this
+#: many variables, where it pays for itself
+_CENTERED_MAX_VARS = 4
+
+
+def _variables_and_box(expr: sp.Expr, box: Mapping[sp.Symbol, tuple[float, float]]
+                       ) -> tuple[list[sp.Symbol], np.ndarray, np.ndarray]:
+    """The variables of ``expr`` (sorted by name) and their finite bounds; refused otherwise."""
+    variables = sorted(expr.free_symbols, key=lambda s: s.name)
+    missing = [s for s in variables if s not in box]
+    if missing:
+        raise InvalidInputError(
+            f"{expr} depends on {', '.join(map(str, missing))}, which the box does not bound."
+        )
+    lo = np.array([float(box[s][0]) for s in variables])
+    hi = np.array([float(box[s][1]) for s in variables])
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        bad = [str(s) for s, a, b in zip(variables, lo, hi, strict=True)
+               if not (math.isfinite(a) and math.isfinite(b))]
+        raise UnboundedTermError(
+            f"{expr} depends on {', '.join(bad)}, which the box leaves unbounded: give finite "
+            "bounds for these symbols."
+        )
+    return variables, lo, hi
+
+
+def _occurrences(e: sp.Expr) -> int:
+    return sum(1 for node in sp.preorder_traversal(e) if node.is_Symbol)
+
+
+def _fewest_occurrences(expr: sp.Expr) -> sp.Expr:
+    """``expr`` or its ``factor_terms`` form, whichever has fewer occurrences of the variables:
+    each occurrence is an independent copy for interval arithmetic (the dependency effect), so
+    ``(x2 - x1) tanh(3 (x1 - x2))`` is enclosed far more tightly than its expansion
+    ``-x1 tanh(..) + x2 tanh(..)`` (a maximum along the line x1 = x2 took the whole budget)."""
+    if has_piecewise(expr) or not expr.is_Add:
+        return expr
+    alt = sp.factor_terms(expr)
+    return alt if _occurrences(alt) < _occurrences(expr) else expr
+
+
+def _separable_parts(expr: sp.Expr) -> list[sp.Expr]:
+    """The terms of a sum grouped into parts with pairwise disjoint variables (constants with
+    the first part). The range of a sum of functions of disjoint variables is the sum of their
+    ranges, each attained independently: enclosing the parts separately removes the dependency
+    effect between them and turns one d-dimensional branch and bound into small ones."""
+    c, core = expr.as_coeff_Mul()
+    if core.is_Add and c != 1:  # -(a + b): the parts of the sum, each times the number
+        expr = sp.Add(*[c * t for t in core.args], evaluate=False)
+    if not expr.is_Add:
+        return [expr]
+    groups: list[tuple[set[Any], list[sp.Expr]]] = []
+    consts: list[sp.Expr] = []
+    for t in expr.args:
+        fs = set(t.free_symbols)
+        if not fs:
+            consts.append(t)
+            continue
+        hit = [g for g in groups if g[0] & fs]
+        merged: tuple[set[Any], list[sp.Expr]] = (set(fs), [t])
+        for g in hit:
+            merged[0].update(g[0])
+            merged[1].extend(g[1])
+            groups.remove(g)
+        groups.append(merged)
+    if len(groups) < 2:
+        return [expr]
+    parts = [sp.Add(*g[1]) for g in groups]
+    parts[0] = parts[0] + sp.Add(*consts)
+    return parts
+
+
+def _sum_of_parts(parts: Sequence[sp.Expr], box: Mapping[sp.Symbol, tuple[float, float]], *,
+                  rtol: float, max_boxes: int, n_samples: int, seed: int) -> RangeBound:
+    """``enclose`` of a separable sum: the parts' proven bounds added with outward rounding,
+    their sampled extremes added (each is attained, at independent variables)."""
+    rbs = [enclose(p, box, rtol=rtol, max_boxes=max_boxes, n_samples=n_samples, seed=seed + k)
+           for k, p in enumerate(parts)]
+    lo = hi = iv.mpf(0)
+    for r in rbs:
+        lo, hi = lo + iv.mpf(r.lo), hi + iv.mpf(r.hi)
+    lo_b, hi_b = _lo(lo), _hi(hi)
+    s_lo = min(max(sum(r.sampled_lo for r in rbs), lo_b), hi_b)
+    s_hi = max(min(sum(r.sampled_hi for r in rbs), hi_b), lo_b)
+    width = max(s_hi - s_lo, 1e-300)
+    gap = ((s_lo - lo_b) + (hi_b - s_hi)) / width if s_hi > s_lo else 0.0
+    exhausted = tuple(sorted({side for r in rbs for side in r.exhausted}))
+    return RangeBound(lo_b, hi_b, s_lo, s_hi, float(gap), sum(r.n_boxes for r in rbs),
+                      METHOD + "; separable sum enclosed part by part", exhausted, rtol,
+                      max_boxes)
+
+
+def _gradient(expr: sp.Expr, variables: Sequence[sp.Symbol]) -> list[IvFun] | None:
+    """Interval functions of ``∂expr/∂x_j``, or None when the mean-value form does not apply
+    (a piecewise or non-smooth term, a derivative sympy leaves unevaluated, or a function
+    without an enclosure)."""
+    if has_piecewise(expr) or expr.has(sp.Abs) or len(variables) < 2:
+        return None
+    try:
+        ds = [sp.diff(expr, v) for v in variables]
+        if any(d.has(sp.Derivative) or d.has(sp.Subs) for d in ds):
+            return None
+        return [interval_function(d, variables) for d in ds]
+    except (ValueError, TypeError, InvalidInputError):
+        return None
+
+
+def _centered(f_iv: IvFun, grads: Sequence[IvFun], X: Sequence[Any], natural: Any,
+              blo: np.ndarray, bhi: np.ndarray) -> Any:
+    """The natural enclosure intersected with the mean-value (centered) form
+    ``f(c) + Σ_j ∂f/∂x_j(X) (X_j − c_j)`` at the midpoint ``c`` (Moore, Kearfott & Cloud,
+    *Introduction to Interval Analysis*, SIAM 2009, §6.4: its overestimation is quadratic in the
+    width of the box, the natural one's linear — the cure of the dependency effect on the small
+    boxes of branch and bound). Both contain the range, so their intersection does."""
+    c = 0.5 * (blo + bhi)
+    try:
+        out = f_iv([iv.mpf(float(v)) for v in c])
+        for g, Xj, cj in zip(grads, X, c, strict=True):
+            out = out + g(X) * (Xj - iv.mpf(float(cj)))
+    except _NodeError:
+        return natural
+    if not _finite(out):
+        return natural
+    lo, hi = max(_lo(natural), _lo(out)), min(_hi(natural), _hi(out))
+    return natural if lo > hi else iv.mpf([lo, hi])
 
 
 def _fmt_point(variables: Sequence[sp.Symbol], pt: np.ndarray) -> str:

@@ -30,6 +30,10 @@ def vertex_bits(p: int) -> np.ndarray:
     return ((idx[:, None] >> np.arange(p)[::-1]) & 1).astype(np.intp)
 
 
+#: the policies of TSModel.memberships for premise values outside their bounds
+_OUTSIDE = ("raise", "clip")
+
+
 @dataclass(frozen=True)
 class DiscretizationInfo:
     """How a discrete TS model was obtained from a continuous one.
@@ -181,10 +185,13 @@ class TSModel:
             raise InvalidInputError(
                 f"A must have shape (r, n, n) with square vertex matrices; received shape {A.shape}."
             )
-        B = as_finite_array(self.B, "B", ndim=3, max_abs=MAX_ABS)
-        if B.shape[0] != r or B.shape[1] != n or B.shape[2] == 0:
+        # B = None (or m = 0): an autonomous model, for analysis and observers (issue 28)
+        B = np.zeros((r, n, 0)) if self.B is None else as_finite_array(
+            self.B, "B", ndim=3, max_abs=MAX_ABS)
+        if B.shape[0] != r or B.shape[1] != n:
             raise InvalidInputError(
-                f"B must have shape (r, n, m) = ({r}, {n}, m) to match A; received shape {B.shape}."
+                f"B must have shape (r, n, m) = ({r}, {n}, m) to match A (None for a model "
+                f"without inputs); received shape {B.shape}."
             )
         C = self.C
         if C is not None:
@@ -286,6 +293,8 @@ class TSModel:
         >>> TSModel.from_vertices([np.eye(2)] * 2, [[[0.0], [1e-13]], [[0.0], [-1e-13]]]).common_B
         False
         """
+        if self.B.size == 0:
+            return True
         scale = float(np.abs(self.B).max())
         return bool(np.all(np.abs(self.B - self.B[0]) <= 1e-12 * scale))
 
@@ -294,7 +303,8 @@ class TSModel:
         prem = "" if not self.premises else ", premises=" + str([p.name for p in self.premises])
         return (
             f"TSModel(r={self.n_vertices}, n={self.n_states}, m={self.n_inputs}, {kind}"
-            f"{prem}{', common B' if self.common_B else ''})"
+            f"{prem}{', common B' if self.common_B and self.n_inputs else ''}"
+            f"{', autonomous' if not self.n_inputs else ''})"
         )
 
     # ------------------------------------------------------------ constructors
@@ -302,7 +312,7 @@ class TSModel:
     def from_vertices(
         cls,
         A: Any,
-        B: Any,
+        B: Any = None,
         C: Any = None,
         dt: float | None = None,
         *,
@@ -314,7 +324,10 @@ class TSModel:
         """Build a model from vertex matrices you already have.
 
         ``A`` may be a sequence of (n, n) matrices, ``B`` a sequence of (n, m) matrices or one
-        (n, m) matrix shared by every vertex. No premises are needed for LMI design.
+        (n, m) matrix shared by every vertex, or None for a model without inputs (autonomous:
+        for [quadratic_stability][tstoolbox.quadratic_stability] and
+        [observer_synthesis][tstoolbox.observer_synthesis]; the synthesis front ends refuse it).
+        No premises are needed for LMI design.
 
         Examples
         --------
@@ -322,10 +335,14 @@ class TSModel:
         >>> m = TSModel.from_vertices([np.eye(2), 2 * np.eye(2)], np.ones((2, 1)), dt=0.1)
         >>> m
         TSModel(r=2, n=2, m=1, discrete, dt=0.1, common B)
+        >>> TSModel.from_vertices([-np.eye(2), -2 * np.eye(2)])
+        TSModel(r=2, n=2, m=0, continuous, autonomous)
         """
         A = as_finite_array(A, "A", ndim=(2, 3), max_abs=MAX_ABS)
         if A.ndim == 2:
             A = A[None]
+        if B is None:
+            B = np.zeros((A.shape[0], A.shape[1], 0))
         B = as_finite_array(B, "B", ndim=(1, 2, 3), max_abs=MAX_ABS)
         if B.ndim == 1:
             B = B[:, None]
@@ -498,24 +515,43 @@ class TSModel:
             )
         return z
 
-    def memberships(self, z: Any, *, tol: float = 1e-9) -> np.ndarray:
+    def memberships(self, z: Any, *, tol: float = 1e-9, outside: str = "raise") -> np.ndarray:
         """Membership values ``h(z)``: shape (p,) → (r,), (N, p) → (N, r).
 
-        Non-negative and summing to one inside the bounds; values further than ``tol`` (relative
-        to each premise's width) outside the bounds raise
-        [`OutOfBoundsError`][tstoolbox.OutOfBoundsError].
+        Non-negative and summing to one inside the bounds. Outside them (further than ``tol``,
+        relative to each premise's width) the model is not exact, and the policy is explicit:
+
+        * ``outside="raise"`` (default): [`OutOfBoundsError`][tstoolbox.OutOfBoundsError],
+          naming the premise and its bounds;
+        * ``outside="clip"``: each premise value is clipped to its bounds first (the memberships
+          of the nearest point of the premise box; for an *estimate* that left the box, as the
+          observer loop of [simulate][tstoolbox.simulate] does and counts).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from tstoolbox import Premise
+        >>> m = TSModel.from_vertices([-np.eye(1), -2 * np.eye(1)], premises=[Premise("z", (0, 1))])
+        >>> m.memberships(1.5, outside="clip").tolist()
+        [0.0, 1.0]
         """
+        if outside not in _OUTSIDE:
+            raise InvalidInputError(
+                f"outside must be one of {list(_OUTSIDE)}; received {outside!r}.")
         z = self._premise_array(z)  # raises when the model has no premises
         premises = self.premises or ()
+        if outside == "clip":
+            z = np.clip(z, [q.lo for q in premises], [q.hi for q in premises])
         w = sector_weights(z, premises, tol=tol)  # (..., p, 2)
         bits = vertex_bits(len(premises))  # (r, p)
         p_idx = np.arange(bits.shape[1])
         # h[..., i] = prod_j w[..., j, bits[i, j]]
         return np.prod(w[..., p_idx, bits], axis=-1)
 
-    def blend(self, z: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Blended matrices ``A(z) = Σ h_i A_i``, ``B(z) = Σ h_i B_i`` (vectorized over N)."""
-        return self.blend_weights(self.memberships(z))
+    def blend(self, z: Any, *, outside: str = "raise") -> tuple[np.ndarray, np.ndarray]:
+        """Blended matrices ``A(z) = Σ h_i A_i``, ``B(z) = Σ h_i B_i`` (vectorized over N);
+        ``outside`` as in [memberships][tstoolbox.TSModel.memberships]."""
+        return self.blend_weights(self.memberships(z, outside=outside))
 
     def blend_weights(self, h: Any) -> tuple[np.ndarray, np.ndarray]:
         """Blend with given weights ``h`` of shape (r,) or (N, r)."""

@@ -11,6 +11,7 @@ import sympy as sp
 
 from ..errors import InvalidInputError, TSToolboxError
 from ..model.interval import METHOD, RangeBound, UnboundedTermError, enclose
+from ..model.piecewise import check_defined, has_piecewise, to_piecewise
 from ..model.premise import Premise
 from ..model.quasilpv import QuasiLPV
 from ..model.sector import sector_nonlinearity
@@ -181,6 +182,12 @@ class SymbolicInfo:
                          f"[{r.lo:.6g}, {r.hi:.6g}] | "
                          f"[{r.sampled_lo:.6g}, {r.sampled_hi:.6g}] | {r.gap:.1e}")
         lines.append(f"Bounds: {self.bound_method}.")
+        for j, q in enumerate(self.premises):
+            why = q.range.why_loose() if q.range is not None else None
+            if why is not None:
+                assert q.range is not None
+                lines.append(f"  z{j} {q.name}: proven bounds {q.range.gap:.1e} wider than the "
+                             f"sampled range, beyond rtol: {why}")
         if len(self.alternatives) > 1:
             lines.append(f"{len(self.alternatives)} factorizations found (used: the first):")
             for alt in self.alternatives[:8]:
@@ -266,6 +273,7 @@ def _exprs(value: Any, name: str) -> list[sp.Expr]:
             raise InvalidInputError(f"{name}[{k}] is not a scalar expression: {ex!r}.")
         if ex.has(sp.I) or ex.has(sp.nan) or ex.has(sp.zoo) or ex.has(sp.oo):
             raise InvalidInputError(f"{name}[{k}] = {ex} is not a finite real expression.")
+        check_defined(ex, f"{name}[{k}]")
         out.append(ex)
     return out
 
@@ -327,7 +335,17 @@ def _lambdify(exprs: Sequence[sp.Expr], symbols: Sequence[sp.Symbol], pts: np.nd
     """Values of the expressions at the points, (len(exprs), N)."""
     f = sp.lambdify(list(symbols), list(exprs), modules="numpy")
     with np.errstate(all="ignore"):
-        vals = f(*pts.T)
+        try:
+            vals = f(*pts.T)
+        except (TypeError, NameError, AttributeError) as exc:
+            funcs = sorted({type(a).__name__ for e in exprs for a in sp.sympify(e).atoms(
+                sp.Function)})
+            raise InvalidInputError(
+                f"the equations cannot be evaluated with numpy ({type(exc).__name__}: {exc}); "
+                f"their functions: {', '.join(funcs) or 'none'}. Write the term with functions "
+                "numpy has (sin, exp, tanh, Abs, Piecewise, ...), or build the model by hand: a "
+                "tstoolbox.Premise(name, bounds, func=...) with bounds you prove, a QuasiLPV "
+                "and sector_nonlinearity (docs/modelling.md, the manual path).") from None
     return np.stack([np.broadcast_to(np.asarray(v, dtype=float), pts.shape[:1]) for v in vals])
 
 
@@ -361,7 +379,36 @@ def _normalize(expr: sp.Expr, at: Mapping[Any, float] | None = None
         val = complex(sp.N(z.subs(at)))
         if val.real < 0:
             c, z = -c, sp.factor_terms(-z)
+    if has_piecewise(z):
+        z = _fold_entry(z)
     return c, z, d
+
+
+def _tidy_branch(e: sp.Expr) -> sp.Expr:
+    """A branch of a piecewise entry simplified; a rational function of one symbol in partial
+    fractions (``0.3/x - 1`` rather than ``(0.3 - x)/x``: one occurrence of ``x`` per term, so
+    its interval enclosure has less of the dependency effect)."""
+    if e.has(sp.Function) or not e.free_symbols:
+        return e
+    e = sp.cancel(sp.together(e))
+    if len(e.free_symbols) == 1 and e.is_rational_function():
+        (s,) = e.free_symbols
+        try:
+            return sp.apart(e, s)
+        except (sp.PolynomialError, NotImplementedError):
+            return e
+    return sp.factor_terms(e)
+
+
+def _fold_entry(e: sp.Expr) -> sp.Expr:
+    """A piecewise entry as one Piecewise (exclusive conditions), each branch simplified."""
+    pw = to_piecewise(e, keep_abs=True)
+    if not isinstance(pw, sp.Piecewise):
+        return pw
+    pairs = [(_tidy_branch(p.expr), p.cond) for p in pw.args]
+    if len({p[0] for p in pairs}) == 1:
+        return pairs[0][0]
+    return sp.Piecewise(*pairs, evaluate=False)
 
 
 def from_sympy(
@@ -374,6 +421,7 @@ def from_sympy(
     exogenous: Sequence[sp.Symbol] | None = None,
     premises: Any = "auto",
     rtol: float = 1e-3,
+    max_boxes: int = 4000,
     n_checks: int = 2000,
     seed: int = 0,
 ) -> SymbolicTSModel:
@@ -383,7 +431,13 @@ def from_sympy(
     with a factor ``x_j`` or ``sin(c x_j)`` go into column ``j`` (``sin(c x) = c sinc(c x) x``, no
     0/0 at ``x = 0``); ``sin``, ``tanh``, ``atan`` and ``exp(·) − 1`` of a linear form ``v`` of
     the states are written ``φ(v) v`` and ``v`` is distributed over its states
-    (`tstoolbox.model.functions`); ``B = ∂f/∂u``. The non-constant entries of ``A``, ``B`` (and ``C``) are the
+    (`tstoolbox.model.functions`); ``Piecewise``, ``Abs``, ``sign``, ``Heaviside``, ``Max`` and
+    ``Min`` are rewritten as one Piecewise of exclusive conditions
+    (`tstoolbox.model.piecewise`), and a piecewise term of one state without a factor ``x_j``
+    goes into that column through its divided difference ``(t(x_j) − t(0))/x_j``, branch by
+    branch, proven bounded where each branch holds (a jump at 0, ``sign(v)``, is refused:
+    smooth it with ``tanh(v/eps)``); ``B = ∂f/∂u``. Without inputs (``inputs=[]``) the model is
+    autonomous (``m = 0``), for analysis and observers. The non-constant entries of ``A``, ``B`` (and ``C``) are the
     premises, except entries that are (multi-)affine in premises already taken (repeated or
     affinely related entries share one premise; constants are not premises). When a term can go
     into several columns, every factorization is compared and the one with the fewest rules is
@@ -391,8 +445,10 @@ def from_sympy(
     in ``model.symbolic.alternatives`` with their rule counts (``print(model.report())``).
 
     Each premise's bounds are a proven enclosure of its range over the box — interval arithmetic
-    (``mpmath.iv``, outward rounding, monotone pieces of sinc/atan/tanh/...) refined by branch and
-    bound until within ``rtol`` of the width of a sampled estimate, which is reported next to it.
+    (``mpmath.iv``, outward rounding, monotone pieces of sinc/atan/tanh/..., a piecewise premise
+    branch by branch over the part of the box its condition leaves) refined by branch and
+    bound until within ``rtol`` of the width of a sampled estimate, which is reported next to it
+    (a premise left looser, the budget ``max_boxes`` exhausted, is named in ``report()``).
     The TS model (``sector_nonlinearity`` of the quasi-LPV model) is then checked against ``f`` at
     ``n_checks`` random points of the box.
 
@@ -418,7 +474,11 @@ def from_sympy(
         the expressions (`tstoolbox.symbolic.naming`: ``sinc_x1``, ``x1sq``, ``f_cos_x1``),
         stable for a given expression, with the expression kept in ``premise.expr``.
     rtol : float
-        Tightness target of the proven bounds (relative to the premise's range).
+        Tightness target of the proven bounds (relative to the premise's range). A premise
+        whose bounds stay further from the sampled range is named in ``model.report()`` with
+        the reason (the budget ran out, and on which side).
+    max_boxes : int
+        Budget of the branch and bound per premise and side (interval evaluations).
     n_checks : int
         Random points of the reconstruction check.
     seed : int
@@ -477,7 +537,8 @@ def from_sympy(
     bx_ro = _Box(bx)
     names = (fz.user_names if fz.user_names is not None
              else unique_names([premise_identifier(z) for z in z_exprs]))
-    prem_objs = _bounded_premises(z_exprs, names, bx, bx_ro, states_t, exo_t, rtol, rng_seed)
+    prem_objs = _bounded_premises(z_exprs, names, bx, bx_ro, states_t, exo_t, rtol, rng_seed,
+                                  int(max_boxes))
     # --- model: coefficients in the premise monomials, the TS model, the exactness check
     tensors = fz.tensors(choice, chosen, where, entries, len(z_exprs))
     A_z, B_z, C_z = _monomial_matrices(tensors, len(z_exprs), outs is not None)
@@ -513,11 +574,6 @@ def _equations(
     exo_t = _symbols(exogenous, "exogenous")
     if not states_t:
         raise InvalidInputError("states must contain at least one sympy Symbol.")
-    if not inputs_t:
-        raise InvalidInputError(
-            "inputs must contain at least one sympy Symbol (a model without inputs has nothing "
-            "to design: use quadratic_stability on a TSModel)."
-        )
     overlap = set(states_t) & set(inputs_t) | set(states_t) & set(exo_t) | set(inputs_t) & set(exo_t)
     if overlap:
         raise InvalidInputError(
@@ -575,7 +631,7 @@ class _Factorizer:
                 )
         self.n, self.m = n, m = len(states_t), len(inputs_t)
         rows = list(drifts) + (list(outs) if outs is not None else [])
-        self.dens, choices = drift_terms(rows, states_t, self.vanishes_at_zero)
+        self.dens, choices = drift_terms(rows, states_t, self.vanishes_at_zero, bx)
         self.choices = choices
         self.nrows = len(rows)
         # numeric values of every term quotient and of B: premise tests per choice without sympy
@@ -713,6 +769,8 @@ class _Factorizer:
             for j in range(n):
                 if M[i, j] != 0:
                     M[i, j] = sp.factor_terms(sp.together(M[i, j] / self.dens[i]))
+                    if has_piecewise(M[i, j]):  # one Piecewise per entry, branch by branch
+                        M[i, j] = _fold_entry(M[i, j])
         A = M[:n, :]
         C = M[n:, :] if self.outs is not None else None
         return A, C
@@ -798,8 +856,8 @@ class _Factorizer:
 
 def _bounded_premises(z_exprs: list[sp.Expr], names: list[str], bx: dict, bx_ro: _Box,
                       states_t: tuple[sp.Symbol, ...],
-                      exo_t: tuple[sp.Symbol, ...], rtol: float, rng_seed: int
-                      ) -> list[SymbolicPremise]:
+                      exo_t: tuple[sp.Symbol, ...], rtol: float, rng_seed: int,
+                      max_boxes: int = 4000) -> list[SymbolicPremise]:
     """The bounds stage: each premise with its proven enclosure over the box."""
     prem_objs: list[SymbolicPremise] = []
     for j, (z, name) in enumerate(zip(z_exprs, names, strict=True)):
@@ -810,7 +868,7 @@ def _bounded_premises(z_exprs: list[sp.Expr], names: list[str], bx: dict, bx_ro:
                 "unbounded: give finite bounds for it (the premise bounds come from the box)."
             )
         try:
-            rb = enclose(z, bx, rtol=rtol, seed=rng_seed + j)
+            rb = enclose(z, bx, rtol=rtol, max_boxes=max_boxes, seed=rng_seed + j)
         except UnboundedTermError as exc:
             raise UnboundedTermError(f"premise z{j} = {z}: {exc}") from None  # (by expression)
         if not rb.hi > rb.lo:
@@ -855,7 +913,9 @@ def _exactness_error(ts: TSModel, prem_objs: list[SymbolicPremise], f: list[sp.E
     Az, Bz = ts.blend(z)
     ts_f = np.einsum("nij,nj->ni", Az, xs) + np.einsum("nik,nk->ni", Bz, U)
     scale = np.einsum("nij,nj->ni", np.abs(Az), np.abs(xs)) + np.einsum(
-        "nik,nk->ni", np.abs(Bz), np.abs(U)) + 1e-300
+        "nik,nk->ni", np.abs(Bz), np.abs(U)) + _ROUNDING_FLOOR * (
+        np.einsum("ij,nj->ni", np.abs(ts.A).max(axis=0), np.abs(xs))
+        + np.einsum("ik,nk->ni", np.abs(ts.B).max(axis=0), np.abs(U))) + 1e-300
     err = float(np.max(np.abs(ts_f - fvals) / scale))
     if not err <= 1e-9:
         spread = _widest_spread(prem_objs, z)
@@ -881,10 +941,15 @@ def _exactness_error(ts: TSModel, prem_objs: list[SymbolicPremise], f: list[sp.E
         assert ts.C is not None
         Cz = np.tensordot(ts.memberships(z), ts.C, axes=(1, 0))
         oerr = np.abs(np.einsum("nij,nj->ni", Cz, xs) - ovals) / (
-            np.einsum("nij,nj->ni", np.abs(Cz), np.abs(xs)) + 1e-300)
+            np.einsum("nij,nj->ni", np.abs(Cz), np.abs(xs)) + _ROUNDING_FLOOR * np.einsum(
+                "ij,nj->ni", np.abs(ts.C).max(axis=0), np.abs(xs)) + 1e-300)
         if not float(oerr.max()) <= 1e-9:
             raise TSToolboxError(f"outputs: reconstruction error {float(oerr.max()):.2e}; a bug.")
     return err
+
+#: the blend of the vertex matrices rounds to about 1e-16 max_i |M_i| |x|, whatever |M(z)|
+#: (0 in the dead band of a dead zone): the checks' scale has that floor (1e-9 * 1e-7)
+_ROUNDING_FLOOR = 1e-7
 
 _MAX_SPREAD_ORDERS = 6  # float64 blend of a premise: 1e-16 * 10**6 relative = 1e-10 < 1e-9
 

@@ -29,7 +29,7 @@ import warnings as _warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, TypeVar, overload
 
 import numpy as np
 
@@ -348,6 +348,24 @@ def _premises_follow_state(model: Any) -> bool:
     return True
 
 
+#: the front ends that take a model without inputs (declared @front_end(autonomous=True))
+AUTONOMOUS_FRONT_ENDS: list[str] = []
+
+
+def _refuse_autonomous(name: str, sig: inspect.Signature, args: Any, kwargs: Any) -> None:
+    """InvalidInputError when the call's ``model`` has no inputs (m = 0)."""
+    try:
+        model = sig.bind(*args, **kwargs).arguments.get("model")
+    except TypeError:
+        return  # the call itself reports the wrong arguments
+    if getattr(model, "n_inputs", None) == 0:
+        raise InvalidInputError(
+            f"{name}: the model has no inputs (m = 0: an autonomous model, from "
+            "from_sympy(rhs, states, [], box) or TSModel.from_vertices(A)); a synthesis needs "
+            "B. Give the model its inputs (the B matrices, or the input symbols), or use a front "
+            f"end that takes an autonomous model: {', '.join(sorted(AUTONOMOUS_FRONT_ENDS))}.")
+
+
 def _model_of(bound: inspect.BoundArguments) -> Any:
     model = bound.arguments.get("model")
     if model is None:
@@ -391,17 +409,37 @@ def quiet() -> Iterator[None]:
         _DEPTH.reset(token)
 
 
-def front_end(func: _T) -> _T:
+@overload
+def front_end(func: _T) -> _T: ...
+
+
+@overload
+def front_end(*, autonomous: bool = False) -> Callable[[_T], _T]: ...
+
+
+def front_end(func: _T | None = None, *, autonomous: bool = False) -> Any:
     """Decorator of a front end that returns a [Design][tstoolbox.lmi.engine.design.Design]: sets
     its ``warnings`` (``fragility(result, model)``, ``model`` the call's ``model`` argument)
     and issues them once as a [FragileDesignWarning][tstoolbox.FragileDesignWarning] — only at the
     outermost front end (a front end that calls another issues only its own). The wrapper's
     ``front_end`` attribute is True: a theorem's front ends are the names it registers for the
-    top level (tstoolbox/lmi/problems/__init__.py)."""
+    top level (tstoolbox/lmi/problems/__init__.py).
+
+    A model without inputs (``m = 0``: ``from_sympy(rhs, states, [], box)``,
+    ``TSModel.from_vertices(A)``) is refused, naming the front ends that take it, unless the
+    front end is declared ``@front_end(autonomous=True)`` (an analysis or an observer: it never
+    uses ``B``)."""
+    if func is None:
+        return functools.partial(front_end, autonomous=autonomous)
     sig = inspect.signature(func)
+    name = func.__name__
+    if autonomous:
+        AUTONOMOUS_FRONT_ENDS.append(name)
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        if not autonomous:
+            _refuse_autonomous(name, sig, args, kwargs)
         token = _DEPTH.set(_DEPTH.get() + 1)
         try:
             out = func(*args, **kwargs)
@@ -423,4 +461,4 @@ def front_end(func: _T) -> _T:
         return out
 
     wrapper.front_end = True  # type: ignore[attr-defined]  # (tests/test_exports.py)
-    return wrapper  # type: ignore[return-value]
+    return wrapper
