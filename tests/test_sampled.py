@@ -265,3 +265,17 @@ def test_bad_inputs_are_refused_by_name():
         ts.verify_sampled(m.replace(dt=0.1), [[[-1.0, -1.0]]], 0.1)
     with pytest.raises(ts.InvalidInputError, match="sample_time"):
         ts.pdc_synthesis(m, ts.HalfPlane(1.0), sample_time=0.1)
+
+
+def test_a_design_alone_is_verified_at_a_sample_time() -> None:
+    """verify_sampled(design, Ts) / max_sample_time(design): the design brings its model and
+    gains (issue 27: results know their model) — the same verdicts as the explicit form."""
+    m = ts.TSModel.from_vertices([[[0.0, 1.0], [0.0, 0.0]]], [[[0.0], [1.0]]])
+    d = ts.pdc_synthesis(m, ts.HalfPlane(0.5), max_gain=5.0)
+    for Ts in (0.05, 5.0):
+        assert ts.verify_sampled(d, Ts).status == ts.verify_sampled(m, d.K, Ts).status
+    a, b = ts.max_sample_time(d), ts.max_sample_time(m, d.K)
+    assert a.Ts == b.Ts and a.status == b.status == "feasible"
+    import dataclasses
+    with pytest.raises(ts.InvalidInputError, match="does not carry its model"):
+        ts.verify_sampled(dataclasses.replace(d, model=None), 0.05)

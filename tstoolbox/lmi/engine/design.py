@@ -368,6 +368,8 @@ def _refuse_autonomous(name: str, sig: inspect.Signature, args: Any, kwargs: Any
 
 def _model_of(bound: inspect.BoundArguments) -> Any:
     model = bound.arguments.get("model")
+    if model is not None and not hasattr(model, "A"):
+        model = getattr(model, "model", None)  # a design alone (``verify_sampled(design, Ts)``)
     if model is None:
         for v in bound.arguments.values():
             m = getattr(v, "model", None)

@@ -468,11 +468,30 @@ def _design(sol: Any, problem: SampledProblem) -> SampledDesign:
                          vertex_radius=rad, where=_where(problem.model, problem.Ts, problem.delay))
 
 
+def _design_alone(model: Any, K: Any, Ts: Any, name: str) -> tuple[Any, Any, Any]:
+    """``name(design, Ts)``: a design brings its model and gains (``Design.model``, ``.K``);
+    the second positional argument is then the sample time."""
+    if isinstance(model, TSModel) or not hasattr(model, "K"):
+        return model, K, Ts
+    own = getattr(model, "model", None)
+    if own is None:
+        raise InvalidInputError(
+            f"{name}: this design does not carry its model (it was loaded from a file that could "
+            f"not save the premise functions): pass {name}(model, design, ...).")
+    if Ts is None and not hasattr(K, "K") and np.ndim(K) == 0:
+        K, Ts = model, K  # name(design, Ts)
+    elif K is None:
+        K = model
+    else:
+        raise InvalidInputError(f"{name}(design, Ts): a design brings its gains; received K too.")
+    return own, K, Ts
+
+
 @front_end
 def verify_sampled(
-    model: TSModel,
-    K: Any,
-    Ts: float,
+    model: TSModel | Any,
+    K: Any = None,
+    Ts: float | None = None,
     *,
     delay: float = 0.0,
     options: SolveOptions | None = None,
@@ -491,8 +510,9 @@ def verify_sampled(
 
     Parameters
     ----------
-    model : TSModel
-        The continuous model the gains were designed for (the plant between the samples).
+    model : TSModel or design
+        The continuous model the gains were designed for (the plant between the samples); or
+        a design alone, ``verify_sampled(design, Ts)``: it brings its model and gains.
     K : array (r, m, n), (r, m, n + D m), or a design with a ``K`` attribute
         ``u_k = Σ_j h_j(x_k) K_j x_k``; a [PDCDesign][tstoolbox.PDCDesign] may be passed as is.
     Ts : float
@@ -518,6 +538,9 @@ def verify_sampled(
     """
     t0 = time.perf_counter()
     opts = merge_options(verify_sampled, options, solve_options)
+    model, K, Ts = _design_alone(model, K, Ts, "verify_sampled")
+    if Ts is None:
+        raise InvalidInputError("verify_sampled needs the sample time Ts (seconds).")
     if getattr(K, "K", K) is None:
         raise InvalidInputError("K is a design without gains (it was not feasible): nothing to "
                                 "verify.")
@@ -623,8 +646,8 @@ class MaxSampleTime(CertificateFields):
 
 @front_end
 def max_sample_time(
-    model: TSModel,
-    K: Any,
+    model: TSModel | Any,
+    K: Any = None,
     *,
     delay: float = 0.0,
     start: float | None = None,
@@ -643,8 +666,8 @@ def max_sample_time(
 
     Parameters
     ----------
-    model : TSModel
-        Continuous.
+    model : TSModel or design
+        Continuous; or a design alone, ``max_sample_time(design)`` (its model and gains).
     K : array or design
         As in ``verify_sampled``.
     delay : float
@@ -674,6 +697,7 @@ def max_sample_time(
     """
     t0 = time.perf_counter()
     opts = merge_options(max_sample_time, options, solve_options)
+    model, K, _ = _design_alone(model, K, 0.0, "max_sample_time")
     model = _check_continuous(model)
     if getattr(K, "K", K) is None:
         raise InvalidInputError("K is a design without gains (it was not feasible).")
