@@ -15,6 +15,7 @@ theme:
   features:
     - navigation.sections
     - navigation.top
+    - toc.integrate  # the page's contents in the left sidebar: room for a wide column (extra.css)
     - content.code.copy
     - search.highlight
   palette:
@@ -59,7 +60,8 @@ markdown_extensions:
   - toc:
       permalink: true
   - pymdownx.details
-  - pymdownx.highlight
+  - pymdownx.highlight:
+      pygments_lang_class: true  # a language-* class on each block (extra.css wraps printed output)
   - pymdownx.inlinehilite
   - pymdownx.superfences
   - pymdownx.arithmatex:
@@ -75,6 +77,9 @@ extra:
   # plugin does not add its CDN copy.
   polyfills:
     - javascripts/vendor/iframe-worker-1.0.4/shim.js
+
+extra_css:
+  - stylesheets/extra.css
 
 extra_javascript:
   - javascripts/mathjax.js

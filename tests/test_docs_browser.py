@@ -11,6 +11,8 @@ from ``mkdocs serve``. It asserts from the DOM, after MathJax has finished:
 - no Sphinx markup shows: no reST role (``:func:`` ...), no ``::`` literal marker, no doctest
   rendered as prose (nested block quotes) instead of code;
 - every image loaded (``naturalWidth > 0``); the search box finds pages;
+- at a 1280 px window the content column is at least 900 px wide and no code block scrolls
+  sideways (Python code has to fit; printed output and shell commands wrap, docs/stylesheets);
 - no console error, uncaught exception, failed request or HTTP error, and no request to any
   address other than the local server (the browser's proxy points at a closed loopback port and
   every host name resolves to nothing, so nothing could leave the machine anyway).
@@ -78,9 +80,22 @@ PROBE = r"""
                        .map((e) => e.textContent.slice(0, 80)),
     text: copy.textContent,
     images: imgs.map((img) => ({src: img.currentSrc || img.src, w: img.naturalWidth})),
+    // the layout at the tab's 1280 px viewport: the content column and every code block that
+    // scrolls sideways (its longest line, to say which)
+    content: (document.querySelector(".md-content__inner") || {getBoundingClientRect: () => ({})})
+               .getBoundingClientRect().width || null,
+    overflowing: Array.from(document.querySelectorAll(".md-content pre")).filter((p) => {
+        const c = p.querySelector("code") || p;
+        return c.scrollWidth > c.clientWidth + 1;
+      }).map((p) => p.textContent.split("\n").reduce((a, b) => (b.length > a.length ? b : a), "")),
   };
 })()
 """
+
+# The viewport of every tab: a common laptop window. At this width the content column must be
+# at least CONTENT_MIN px wide and no code block may scroll sideways (docs/stylesheets/extra.css).
+VIEWPORT = (1280, 800)
+CONTENT_MIN = 900
 
 
 _LAUNCH = (
@@ -204,6 +219,8 @@ class Tab:
         ]
         for domain in ("Page", "Runtime", "Log", "Network"):
             browser.call(f"{domain}.enable", self.session)
+        browser.call("Emulation.setDeviceMetricsOverride", self.session, width=VIEWPORT[0],
+                     height=VIEWPORT[1], deviceScaleFactor=1, mobile=False)
 
     def open(self, url: str) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         """Load ``url``; return the probe's report and the page's DevTools events."""
@@ -282,6 +299,12 @@ def _problems(
     for img in report["images"]:
         if img["w"] <= 0:
             out.append(f"image did not load: {img['src']}")
+    if report.get("content") is not None and report["content"] < CONTENT_MIN:
+        out.append(f"content column {report['content']:.0f} px wide at a {VIEWPORT[0]} px window "
+                   f"(< {CONTENT_MIN} px)")
+    for line in report.get("overflowing", []):
+        out.append(f"code block scrolls sideways at {VIEWPORT[0]} px ({len(line)} characters): "
+                   f"{line[:70]!r}")
     return [f"{url}: {p}" for p in out]
 
 
