@@ -343,6 +343,42 @@ class SimulationResult(ResultPickling):
             lines.append(f"diverged: runs {np.flatnonzero(self.diverged).tolist()[:max_runs]}")
         return "\n".join(lines)
 
+    def _repr_html_(self) -> str:
+        """Jupyter's rich display: the run's set-up and its exits in a table, then
+        ``summary()`` (all text escaped).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from tstoolbox import simulate
+        >>> res = simulate(lambda x, u: -x + u, lambda t, x: 0 * x, [[1.0]], T=1.0)
+        >>> "<th" in res._repr_html_() and "premise box" in res._repr_html_()
+        True
+        """
+        from .._display import html_card
+
+        N = self.n_runs
+        rows: list[tuple[str, object]] = [
+            ("plant", self.plant), ("runs", N), ("duration", f"T = {self.t[-1]:g} s"),
+            ("feedback", "continuous" if self.dt is None else f"sampled, dt = {self.dt:g} s"),
+            ("integration", f"{self.method}, {self.n_sub} steps per interval"),
+        ]
+        if self.state_names is not None:
+            rows.append(("states", ", ".join(self.state_names)))
+        if self.input_names is not None:
+            rows.append(("inputs", ", ".join(self.input_names)))
+        if self.validity is None:
+            rows.append(("validity region", "none known (only the premise box was checked)"))
+        elif self.left_validity is not None:
+            rows.append(("left the validity region", f"{int(self.left_validity.sum())}/{N}"))
+        rows.append(("left the premise box", f"{int(self.left_box.sum())}/{N}"))
+        rows.append(("diverged", f"{int(self.diverged.sum())}/{N}"))
+        if self.saturated is not None:
+            rows.append(("saturated", f"{int(self.saturated.sum())}/{N}"))
+        if self.hdot_max is not None:
+            rows.append(("max |dh/dt| in the box", f"{float(self.hdot_max.max()):.3g} 1/s"))
+        return html_card("SimulationResult", rows, text=self.summary())
+
     def __repr__(self) -> str:
         kind = "continuous feedback" if self.dt is None else f"sampled at dt={self.dt:g}"
         left = int(self.left_box.sum())

@@ -297,6 +297,36 @@ class TSModel:
             f"{prem}{', common B' if self.common_B else ''})"
         )
 
+    def _repr_html_(self) -> str:
+        """Jupyter's rich display: sizes, time base, signal names, premises and validity
+        region in a table (names escaped).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> m = TSModel.from_vertices([np.eye(2)] * 2, np.ones((2, 1)), state_names=["a<b", "c"])
+        >>> "a&lt;b" in m._repr_html_()
+        True
+        """
+        from .._display import html_card
+
+        def names(given: tuple[str, ...] | None, size: int) -> str:
+            return f"{size}" if given is None else f"{size}: {', '.join(given)}"
+
+        rows: list[tuple[str, object]] = [
+            ("vertices", self.n_vertices),
+            ("states", names(self.state_names, self.n_states)),
+            ("inputs", names(self.input_names, self.n_inputs)),
+            ("time", "continuous" if self.dt is None else f"discrete, dt = {self.dt:g}"),
+        ]
+        if self.C is not None:
+            rows.append(("outputs", names(self.output_names, self.C.shape[1])))
+        for p in self.premises or ():
+            rows.append((f"premise {p.name}", f"[{p.bounds[0]:.6g}, {p.bounds[1]:.6g}]"))
+        rows.append(("validity region", "none given" if self.validity is None else repr(self.validity)))
+        rows.append(("common B", self.common_B))
+        return html_card("TSModel", rows)
+
     # ------------------------------------------------------------ constructors
     @classmethod
     def from_vertices(

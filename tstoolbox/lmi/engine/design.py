@@ -105,6 +105,32 @@ class Design(ResultPickling):
         more = f", warnings={len(self.warnings)}" if self.warnings else ""
         return f"{type(self).__name__}({self._repr_body()}{more})"
 
+    def _repr_html_(self) -> str:
+        """Jupyter's rich display: the verdict, the headline fields of ``repr``, the warnings
+        and ``summary()`` (all text escaped).
+
+        Examples
+        --------
+        >>> import tstoolbox as ts
+        >>> d = ts.pdc_synthesis(ts.TSModel.from_vertices([[[1.0]], [[1.2]]], [[1.0]], dt=0.1))
+        >>> page = d._repr_html_()
+        >>> page.startswith('<div class="tstoolbox-repr"><p><strong>PDCDesign</strong> <em>feasible')
+        True
+        """
+        from ..._display import html_card
+
+        status = getattr(self, "status", None)
+        rows: list[tuple[str, object]] = [("result", repr(self))]
+        for k in self._repr_fields:
+            if k != "status":
+                rows.append((k, _fmt(getattr(self, k))))
+        return html_card(type(self).__name__, rows, subtitle=None if status is None else str(status),
+                         text=self._summary_text(), warnings=self.warnings)
+
+    def _summary_text(self) -> str:
+        """``summary()`` without the warnings (the rich display lists them itself)."""
+        return "\n".join(self._summary_lines())
+
     # ------------------------------------------------------------------ data
     def to_dict(self) -> dict[str, Any]:
         """The fields as a tree of plain values: JSON types, numpy arrays (as they are) and the
