@@ -159,6 +159,70 @@ class ObserverController:
 
         return h_of, u_of, obs
 
+    def to_iosys(self, name: str = "observer_pdc", *, check: bool = True) -> Any:
+        """The observer-based controller as a dynamic ``control.NonlinearIOSystem``.
+
+        States: the estimate ``x̂`` (named ``<state>_hat`` after the model's states, else
+        ``xhat[i]``); inputs: the measurement ``y`` (the model's ``output_names`` when they fit,
+        else ``y[i]``); outputs: ``u = Σ_j h_j K_j x̂`` (the model's input names, else ``u[i]``);
+        the model's time base. The dynamics are the observer's ``x̂' = Σ h_i (A_i x̂ + B_i u +
+        L_i (y − C_i x̂))`` with its own ``u`` (the update ``x̂[k+1]`` of a discrete one), the
+        memberships from the measured or estimated premises as in
+        [tstoolbox.simulate][tstoolbox.simulate] (with no delay or saturation: there the
+        observer sees the applied input). ``control.interconnect`` with
+        [TSModel.to_iosys][tstoolbox.TSModel.to_iosys] (outputs named like the inputs here)
+        closes the loop; its initial state is the plant's, then ``xhat0``. Out of the premise
+        box the system raises [OutOfBoundsError][tstoolbox.OutOfBoundsError] (``check=False``
+        extends the membership formula).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from tstoolbox import TSModel, output_feedback_synthesis
+        >>> m = TSModel.from_vertices([[[0.0, 1.0], [1.0, 0.0]]], [[0.0], [1.0]])
+        >>> of = output_feedback_synthesis(m, [[1.0, 0.0]], controller={"decay_rate": 1.0},
+        ...                                observer={"decay_rate": 2.0})
+        >>> sys = ObserverController(of, m).to_iosys()
+        >>> sys.nstates, sys.input_labels, sys.output_labels
+        (2, ['y[0]'], ['u[0]'])
+        """
+        import control
+
+        model, n, p, m = self.model, self.n_states, self.n_outputs, self.n_inputs
+        h_of, u_of, obs = self._kernels()
+        fn = self.premise_fn
+
+        def h_checked(y: np.ndarray, xh: np.ndarray) -> np.ndarray:
+            if not check or model.n_vertices == 1:
+                return h_of(y, xh)
+            if self.premises == "measured":
+                assert fn is not None
+                z = np.asarray(fn(y), dtype=float).reshape(y.shape[0], -1)
+            else:
+                z = model.premise_values(xh)
+            return model.memberships(z)  # raises OutOfBoundsError outside the box
+
+        def split(xh: Any, y: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            xh2 = np.asarray(xh, dtype=float).reshape(1, n)
+            y2 = np.asarray(y, dtype=float).reshape(1, p)
+            return xh2, y2, h_checked(y2, xh2)
+
+        def updfcn(t: float, xh: np.ndarray, y: np.ndarray, params: Any = None) -> np.ndarray:
+            xh2, y2, h = split(xh, y)
+            return obs(h, xh2, u_of(h, xh2), y2)[0]
+
+        def outfcn(t: float, xh: np.ndarray, y: np.ndarray, params: Any = None) -> np.ndarray:
+            xh2, _, h = split(xh, y)
+            return u_of(h, xh2)[0]
+
+        names = model.output_names
+        inputs = list(names) if names is not None and len(names) == p else [f"y[{i}]" for i in range(p)]
+        outputs = list(model.input_names) if model.input_names is not None else [f"u[{i}]" for i in range(m)]
+        states = ([f"{s}_hat" for s in model.state_names] if model.state_names is not None
+                  else [f"xhat[{i}]" for i in range(n)])
+        return control.nlsys(updfcn, outfcn, states=states, inputs=inputs, outputs=outputs,
+                             dt=0 if self.dt is None else self.dt, name=name)
+
     def __repr__(self) -> str:
         kind = "continuous" if self.dt is None else f"discrete dt={self.dt:g}"
         return (f"ObserverController(r={self.model.n_vertices}, n={self.n_states}, "

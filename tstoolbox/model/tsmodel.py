@@ -390,8 +390,8 @@ class TSModel:
         continuous time); without a ``C`` the outputs are the states (``C = I``). Signal names
         come from ``state_names``/``input_names``/``output_names`` when set; systems are named
         ``vertex_0``, ``vertex_1``, ... Memberships do not carry over: python-control sees the
-        vertices, not the blend (for the closed loop use [PDCController][tstoolbox.PDCController]
-        and its ``to_iosys``).
+        vertices, not the blend: the blended model is [to_iosys][tstoolbox.TSModel.to_iosys]
+        (and a controller's ``to_iosys`` closes the loop with it).
 
         Examples
         --------
@@ -423,6 +423,92 @@ class TSModel:
             )
             for i in range(self.n_vertices)
         ]
+
+    def to_iosys(self, name: str = "ts_model", *, Bw: Any = None,
+                 disturbance_names: Sequence[str] | None = None, check: bool = True) -> Any:
+        """The blended TS model as a ``control.NonlinearIOSystem`` (python-control).
+
+        ``x' = Σ_i h_i(z(x)) (A_i x + B_i u + Bw_i w)`` (the update ``x[k+1]`` of a discrete
+        model), output ``y = Σ_i h_i C_i x`` (the state without a ``C``), memberships from the
+        premises' ``func`` on the state — the plant [tstoolbox.simulate][tstoolbox.simulate]
+        integrates. Inputs are the model's inputs, then the disturbance ``w`` when ``Bw`` is
+        given (named ``disturbance_names``, default ``w[0]``, ``w[1]``, ...); states and outputs
+        carry the model's names. ``control.interconnect`` closes the loop with
+        [PDCController.to_iosys][tstoolbox.PDCController.to_iosys] or
+        [ObserverController.to_iosys][tstoolbox.ObserverController.to_iosys]; ``w`` stays an
+        input of the interconnection (``inplist``). Out of the premise box the system raises
+        [OutOfBoundsError][tstoolbox.OutOfBoundsError] (``check=False`` extends the membership
+        formula, as ``simulate(..., on_exit="continue")``). For the vertex systems one by one
+        use [to_control][tstoolbox.TSModel.to_control].
+
+        Parameters
+        ----------
+        name : str
+        Bw : array (n, q) or (r, n, q), optional
+            How a disturbance enters (the ``Bw`` of ``simulate``).
+        disturbance_names : sequence of str, optional
+        check : bool
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from tstoolbox import Premise, TSModel
+        >>> z = Premise("x", (-1.0, 1.0), func=lambda x, e: x[..., 0])
+        >>> m = TSModel(np.array([[[-1.0]], [[-2.0]]]), np.ones((2, 1, 1)), premises=[z],
+        ...             state_names=["x"], input_names=["u"])
+        >>> sys = m.to_iosys(Bw=[[1.0]])
+        >>> sys.input_labels, sys.output_labels
+        (['u', 'w[0]'], ['x'])
+        >>> sys.dynamics(0.0, [0.5], [0.0, 1.0]).tolist()    # h = (0.25, 0.75): -1.75 * 0.5 + 1
+        [0.125]
+        """
+        import control
+
+        n, m, r = self.n_states, self.n_inputs, self.n_vertices
+        if r > 1 and (self.premises is None or any(p.func is None for p in self.premises)):
+            missing = [p.name for p in self.premises or () if p.func is None] or "all (no premises)"
+            raise InvalidInputError("to_iosys needs every premise to have a func (the memberships "
+                                    f"come from the state); missing: {missing}.")
+        W = None
+        if Bw is not None:
+            W = as_finite_array(Bw, "Bw", ndim=(2, 3))
+            if W.ndim == 2:
+                W = np.broadcast_to(W, (r, *W.shape))
+            if W.shape[:2] != (r, n):
+                raise InvalidInputError(f"Bw must have shape (n, q) or (r, n, q) = ({r}, {n}, q); "
+                                        f"received {np.shape(Bw)}.")
+        q = 0 if W is None else W.shape[2]
+        if disturbance_names is not None and W is None:
+            raise InvalidInputError("disturbance_names given without Bw (no disturbance input).")
+        w_names = [f"w[{i}]" for i in range(q)] if disturbance_names is None else [str(s) for s in disturbance_names]
+        if len(w_names) != q:
+            raise InvalidInputError(f"disturbance_names must have q = {q} entries; received {len(w_names)}.")
+        tol = 1e-9 if check else np.inf
+
+        def h_of(x: np.ndarray) -> np.ndarray:
+            return np.ones(1) if r == 1 else self.memberships(self.premise_values(x), tol=tol)
+
+        def updfcn(t: float, x: np.ndarray, v: np.ndarray, params: Any = None) -> np.ndarray:
+            x = np.asarray(x, dtype=float)
+            h = h_of(x)
+            out = np.tensordot(h, self.A, axes=1) @ x + np.tensordot(h, self.B, axes=1) @ v[:m]
+            if W is not None:
+                out = out + np.tensordot(h, W, axes=1) @ v[m:]
+            return out
+
+        def outfcn(t: float, x: np.ndarray, v: np.ndarray, params: Any = None) -> np.ndarray:
+            x = np.asarray(x, dtype=float)
+            return x.copy() if self.C is None else np.tensordot(h_of(x), self.C, axes=1) @ x
+
+        states = list(self.state_names) if self.state_names is not None else n
+        inputs = (list(self.input_names) if self.input_names is not None
+                  else [f"u[{i}]" for i in range(m)]) + w_names
+        if self.C is None:
+            outputs: list[str] | int = list(self.state_names) if self.state_names is not None else n
+        else:
+            outputs = list(self.output_names) if self.output_names is not None else self.C.shape[1]
+        return control.nlsys(updfcn, outfcn, states=states, inputs=inputs, outputs=outputs,
+                             dt=0 if self.dt is None else self.dt, name=name)
 
     @classmethod
     def from_control(
