@@ -220,3 +220,31 @@ def test_observer_controller_with_estimated_premises_and_bad_requests():
         simulate(f, meas, [0.5, 0.0], T=1.0, reference=lambda t: 0.0)
     with pytest.raises(InvalidInputError, match="measures p = 1"):
         simulate(f, meas, [0.5, 0.0], T=1.0, measurement=np.eye(2))
+
+
+def test_estimated_premises_are_evaluated_where_the_design_says():
+    """An estimated-premise design's certificate assumes ẑ = z(Π(x̂)), the projection on the
+    premises' box (estimated_output_feedback_synthesis): the controller uses its premise_state."""
+    import dataclasses
+
+    model = pendulum_model()
+    C = np.array([[1.0, 0.0]])
+    of = ts.output_feedback_synthesis(model, C, controller={"decay_rate": 1.0, "max_gain": 1000.0},
+                                      observer={"decay_rate": 3.0, "max_gain": 1000.0})
+
+    @dataclasses.dataclass
+    class Projected:  # the gains of `of`, and a projection on |x1| <= 0.5
+        K: np.ndarray
+        L: np.ndarray
+        observer: object
+
+        def premise_state(self, xh):
+            return np.clip(xh, [-0.5, -3.0], [0.5, 3.0])
+
+    h_of, _, _ = ts.ObserverController(Projected(of.K, of.L, of.observer), model,
+                                       premises="estimated")._kernels()
+    plain, _, _ = ts.ObserverController(of, model, premises="estimated")._kernels()
+    xh = np.array([[0.9, 0.0], [0.3, 0.0]])
+    y = np.zeros((2, 1))
+    np.testing.assert_allclose(h_of(y, xh), plain(y, np.array([[0.5, 0.0], [0.3, 0.0]])), rtol=1e-15)
+    assert np.abs(h_of(y, xh) - plain(y, xh)).max() > 1e-2

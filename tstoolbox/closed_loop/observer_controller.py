@@ -43,7 +43,10 @@ class ObserverController:
         The model the design was made for (continuous or discrete).
     premises : {"measured", "estimated"}
         Memberships from ``premise_fn(y)`` (measured premises; what the certificate covers) or
-        from the model's premise functions on the estimate.
+        from the model's premise functions on the estimate — at ``design.premise_state(x̂)``
+        when the design has it (the projection on the premises' box of
+        [estimated_output_feedback_synthesis][tstoolbox.estimated_output_feedback_synthesis],
+        which its certificate assumes), else at ``x̂``.
     premise_fn : callable, optional
         ``premise_fn(y) -> z`` of shape (N, p) from measurements ``y`` of shape (N, q); needed
         with measured premises unless the model has a single vertex.
@@ -130,6 +133,15 @@ class ObserverController:
         """The model's sample time (None: continuous observer)."""
         return self.model.dt
 
+    def _projection(self) -> Callable[[np.ndarray], np.ndarray]:
+        """Where estimated premises are evaluated: the design's ``premise_state`` (the projection
+        ``Π(x̂)`` on the premises' box its certificate assumes, Ichalal et al. 2010) when it has
+        one, else ``x̂`` itself."""
+        ps = getattr(self.design, "premise_state", None)
+        if ps is None:
+            return lambda xh: xh
+        return lambda xh: np.asarray(ps(xh), dtype=float)
+
     def _kernels(self) -> tuple[Callable[[np.ndarray, np.ndarray], np.ndarray],
                                 Callable[[np.ndarray, np.ndarray], np.ndarray],
                                 Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]]:
@@ -140,6 +152,7 @@ class ObserverController:
         h_kernel = _membership_kernel(model)
         fn = self.premise_fn
         A_, B_, L_, C_, K_ = (_blend_apply(M) for M in (model.A, model.B, self.L, self.C, self.K))
+        project = self._projection()
 
         def h_of(y: np.ndarray, xh: np.ndarray) -> np.ndarray:
             if r == 1:
@@ -148,7 +161,7 @@ class ObserverController:
                 assert fn is not None
                 z = np.asarray(fn(y), dtype=float).reshape(y.shape[0], -1)
             else:
-                z = model.premise_values(xh)
+                z = model.premise_values(project(xh))
             return h_kernel(z)
 
         def u_of(h: np.ndarray, xh: np.ndarray) -> np.ndarray:
@@ -199,7 +212,7 @@ class ObserverController:
                 assert fn is not None
                 z = np.asarray(fn(y), dtype=float).reshape(y.shape[0], -1)
             else:
-                z = model.premise_values(xh)
+                z = model.premise_values(self._projection()(xh))
             return model.memberships(z)  # raises OutOfBoundsError outside the box
 
         def split(xh: Any, y: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
