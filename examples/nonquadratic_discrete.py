@@ -57,20 +57,16 @@ print(f"max over {len(hs)}² sampled (h, h⁺) of λmax(A_clᵀ P(h⁺)⁻¹ A_c
 assert worst < 0
 
 
-def run_nonlinear(x0: np.ndarray, steps: int = 120) -> tuple[np.ndarray, np.ndarray]:
-    """The nonlinear plant under the law, memberships from z = sin(x1)."""
-    x, xs, V = np.array(x0, float), [], []
-    for _ in range(steps):
-        h = model.memberships(model.premise_values(x))
-        V.append(float(design.lyapunov(x, h)))
-        xs.append(x)
-        Ah, Bh = model.blend_weights(h)
-        x = Ah @ x + Bh @ design.control(x, h)
-    return np.array(xs), np.array(V)
+def law(t: float, x: np.ndarray) -> np.ndarray:
+    """The non-PDC law u = F(h) G(h)⁻¹ x, memberships from z = sin(x1) (a batch of states)."""
+    return design.control(x, model.memberships(model.premise_values(x)))
 
 
-for x0 in ([1.0, -0.5], [-2.0, 3.0], [10.0, 10.0]):
-    xs, V = run_nonlinear(np.array(x0))
+starts = [[1.0, -0.5], [-2.0, 3.0], [10.0, 10.0]]
+runs = ts.simulate(model, law, starts, T=120.0)  # the nonlinear plant: the TS model is exact
+assert not runs.left_box.any() and not runs.left_validity.any()
+for x0, xs in zip(starts, runs.x, strict=True):
+    V = design.lyapunov(xs, model.memberships(model.premise_values(xs)))
     print(f"x0 = {x0}: ‖x_120‖ = {np.linalg.norm(xs[-1]):.2e}, V decreasing: {bool(np.all(np.diff(V) < 0))}")
     assert np.all(np.diff(V) < 0) and V[-1] < 1e-8 * V[0]
 
