@@ -248,3 +248,20 @@ def test_estimated_premises_are_evaluated_where_the_design_says():
     y = np.zeros((2, 1))
     np.testing.assert_allclose(h_of(y, xh), plain(y, np.array([[0.5, 0.0], [0.3, 0.0]])), rtol=1e-15)
     assert np.abs(h_of(y, xh) - plain(y, xh)).max() > 1e-2
+
+
+def test_premises_of_a_ts_plant_read_the_states_propagated_alongside():
+    """extra_states reach the plant's premises as e (the pendubot's heading): x[k+1] =
+    Σ h_i(cos ψ) a_i x + u, ψ[k+1] = ψ + 0.3, against a hand-written loop."""
+    z = ts.Premise("cos_psi", (-1.0, 1.0), func=lambda x, e: np.cos(np.asarray(e)[..., 0]))
+    m = TSModel(np.array([[[0.5]], [[0.9]]]), np.ones((2, 1, 1)), dt=0.1, premises=[z])
+    run = simulate(m, lambda t, s: -0.2 * s[:, :1], [[1.0, 0.0], [-2.0, 1.0]], T=2.0,
+                   extra_states=lambda s, u: s[:, 1:] + 0.3)
+    for x0, psi0, got in zip((1.0, -2.0), (0.0, 1.0), run.x, strict=True):
+        x, psi = x0, psi0
+        for k in range(20):
+            np.testing.assert_allclose(got[k], [x, psi], rtol=1e-14)
+            w1 = (np.cos(psi) + 1.0) / 2.0
+            x, psi = ((1 - w1) * 0.5 + w1 * 0.9) * x - 0.2 * x, psi + 0.3
+    assert not run.left_box.any() and run.premises.shape == (2, 21, 1)
+    np.testing.assert_allclose(run.premises[1, :, 0], np.cos(1.0 + 0.3 * np.arange(21)), rtol=1e-13)

@@ -4,7 +4,8 @@ Two plants:
 
 - [`simulate_ts`][pendubot.simulate_ts] — the discrete TS model itself,
   ``x[k+1] = Σ h_i(ρ[k]) (G_i x + H_i u)`` with every vertex's own ``H_i`` (after ZOH they differ),
-  θ3 propagated exactly from the wheel speeds;
+  θ3 propagated exactly from the wheel speeds (``tstoolbox.simulate(..., extra_states=)``: the
+  premises read it as their exogenous signal);
 - [`simulate_plant`][pendubot.simulate_plant] — the full nonlinear plant (`pendubot.plant`),
   integrated between samples by fixed-step RK4, with the controller running every ``Ts``.
 
@@ -32,9 +33,10 @@ import numpy as np
 
 from tstoolbox import TSModel, simulate
 from tstoolbox._validation import as_finite_array, as_positive_scalar
+from tstoolbox.closed_loop.blocks import Delay, Saturation, SensorNoise
 from tstoolbox.errors import InvalidInputError
 
-from .controller import PDC, heading_premises
+from .controller import PDC
 from .mass_matrix import _check_params
 from .parameters import Parameters
 from .plant import PLANT_STATE_NAMES, _constants, _rhs
@@ -204,39 +206,52 @@ def _loop_law(
     n_steps: int,
     Ts: float,
     noise: np.ndarray,
-    seed: int,
     realism: Realism | None,
 ) -> tuple[Callable[[float, np.ndarray], np.ndarray], np.ndarray]:
-    """The sampled law handed to `tstoolbox.simulate`: ``law(k, state)`` plus the input noise
-    and, with ``realism``, sensor noise, the computation delay and the actuator saturation.
-    Returns it with the log of the controller's commands (before noise), filled as it runs."""
+    """The sampled law handed to `tstoolbox.simulate`: ``law(k, measured state)`` plus the input
+    noise and, with ``realism``, the computation delay and the actuator saturation — the
+    toolbox's [Delay][tstoolbox.closed_loop.blocks.Delay] and
+    [Saturation][tstoolbox.closed_loop.blocks.Saturation] blocks, stepped here because the
+    input noise enters between them (the delayed command plus the noise is clipped) and the
+    speed clamp of the Figure 4 integrator, ``ω + Ts α`` within ±omega_max, depends on the wheel
+    speeds at the sample. The sensor noise is `simulate`'s own block (`_sensor_noise`).
+    Returns the law with the log of the controller's commands (before noise), filled as it runs."""
     u_log = np.empty((n_runs, n_steps, 2))
     R = realism
+    line = sat = None
     if R is not None:
-        meas_rng = np.random.default_rng([seed, 7])
-        sig = np.zeros(9)
-        sig[2], sig[3] = R.angle_noise
-        sig[6] = sig[7] = R.rate_noise
-        pending = [np.zeros((n_runs, 2))] * R.delay
+        line = Delay(R.delay)
+        line.reset(n_runs, 2)
+        sat = None if R.alpha_max is None else Saturation(R.alpha_max)
 
     def sampled(t: float, s: np.ndarray) -> np.ndarray:
         k = round(t / Ts)  # tstoolbox.simulate calls a sampled law once per sample, k < n_steps
-        if R is None:
-            u = np.asarray(law(k, s), dtype=float)
+        u = np.asarray(law(k, s), dtype=float)
+        if line is None:
             ua = u + noise[:, k]
         else:
-            u = np.asarray(law(k, s + sig * meas_rng.standard_normal(s.shape)), dtype=float)
-            pending.append(u)
-            ua = pending.pop(0) + noise[:, k]
-            if R.alpha_max is not None:
-                ua = np.clip(ua, -R.alpha_max, R.alpha_max)
+            assert R is not None
+            ua = line.push(u)[1] + noise[:, k]  # whole samples: one input over the sample
+            if sat is not None:
+                ua = sat(ua)
             if R.omega_max is not None:
-                w = s[:, 4:6]
+                w = s[:, 4:6]  # no sensor noise on the wheel speeds: the true speeds
                 ua = (np.clip(w + Ts * ua, -R.omega_max, R.omega_max) - w) / Ts
         u_log[:, k] = u
         return ua
 
     return sampled, u_log
+
+
+def _sensor_noise(realism: Realism | None, seed: int) -> SensorNoise | None:
+    """The realistic plant's measurement noise as the toolbox block: θ1, θ2 and the rates ω1,
+    ω2 of the plant layout, from its own seeded generator."""
+    if realism is None:
+        return None
+    sig = np.zeros(9)
+    sig[2], sig[3] = realism.angle_noise
+    sig[6] = sig[7] = realism.rate_noise
+    return SensorNoise(sig, seed=np.random.default_rng([seed, 7]))
 
 
 def simulate_ts(
@@ -251,9 +266,9 @@ def simulate_ts(
 ) -> Simulation:
     """Closed loop on the discrete TS model (vectorized over initial conditions).
 
-    Run by [tstoolbox.simulate][tstoolbox.simulate] with the TS model as a discrete map
+    Run by [tstoolbox.simulate][tstoolbox.simulate] with the TS model as the discrete plant
     (every vertex's own ``H_i``, memberships at ρ(θ3)) and θ3 propagated from the wheel
-    speeds.
+    speeds alongside it (``extra_states``).
 
     Parameters
     ----------
@@ -288,15 +303,14 @@ def simulate_ts(
     s0, n_steps, Ts, noise, noise_std = _prepare(x0, T, model.dt, noise_std, seed)
     k_r = p.r / p.w
 
-    def step(s: np.ndarray, u: np.ndarray) -> np.ndarray:
-        h = model.memberships(heading_premises(s), tol=np.inf)
-        x = np.einsum("nr,rij,nj->ni", h, model.A, s[:, :8]) + np.einsum("nr,rij,nj->ni", h, model.B, u)
-        th = s[:, 8] + k_r * (Ts * (s[:, 4] - s[:, 5]) + 0.5 * Ts**2 * (u[:, 0] - u[:, 1]))
-        return np.column_stack([x, th])
+    def heading(s: np.ndarray, u: np.ndarray) -> np.ndarray:
+        # θ3[k+1], exact for the wheel speeds' linear change within the sample; propagated by
+        # simulate alongside the model's eight states (and read by the premises as e)
+        return s[:, 8:] + k_r * (Ts * (s[:, 4:5] - s[:, 5:6]) + 0.5 * Ts**2 * (u[:, :1] - u[:, 1:]))
 
     law, u_log = _loop_law(lambda k, s: controller(s[:, :8], s[:, 8]), s0.shape[0], n_steps, Ts,
-                           noise, seed, None)
-    res = simulate(step, law, s0, n_steps * Ts, dt=Ts, discrete=True)
+                           noise, None)
+    res = simulate(model, law, s0, n_steps * Ts, dt=Ts, extra_states=heading, on_exit="continue")
     return Simulation(res.t, res.x, u_log, noise, "ts", "acceleration", noise_std)
 
 
@@ -354,7 +368,7 @@ def run_plant(
         def actuator(ua: np.ndarray, t: float, _s: np.ndarray) -> np.ndarray:
             return (Ts * ua / tau) * np.exp(-t / tau)
 
-    sampled, u_log = _loop_law(law, s0.shape[0], n_steps, Ts, noise, seed, realism)
+    sampled, u_log = _loop_law(law, s0.shape[0], n_steps, Ts, noise, realism)
     every = max(1, n_steps // 20)
     report = None
     if progress is not None:
@@ -362,7 +376,7 @@ def run_plant(
             if (k - 1) % every == 0 or k == n:
                 progress(k, n)
     res = simulate(f, sampled, s0, n_steps * Ts, dt=Ts, n_sub=int(n_sub), actuator=actuator,
-                   progress=report)
+                   progress=report, noise=_sensor_noise(realism, seed))
     return Simulation(res.t, res.x, u_log, noise, "nonlinear", scheme, noise_std)
 
 

@@ -474,22 +474,39 @@ def _safe(fn: Callable[[np.ndarray], np.ndarray], x: np.ndarray) -> np.ndarray:
     return np.where(ok.reshape(ok.shape + (1,) * (out.ndim - 1)), out, np.nan)
 
 
+def _plant_premises(model: TSModel) -> Callable[[np.ndarray], np.ndarray]:
+    """The premises of a TS plant from its state ``x`` (N, n [+ n_extra]): the states propagated
+    alongside (``extra_states``) are the premises' exogenous signal ``e`` (the pendubot's
+    heading), ``func(x[:, :n], x[:, n:])``."""
+    n = model.n_states
+
+    def z_of(x: np.ndarray) -> np.ndarray:
+        return model.premise_values(x[:, :n], x[:, n:] if x.shape[1] > n else None)
+
+    return z_of
+
+
+def _plant_memberships(model: TSModel) -> Callable[[np.ndarray], np.ndarray]:
+    """``h(z(x))`` of a TS plant (membership formula extended beyond the box), rows of ``x``."""
+    if model.premises is None:
+        return lambda x: np.ones((x.shape[0], 1))
+    h_kernel, z_of = _membership_kernel(model), _plant_premises(model)
+    return lambda x: h_kernel(z_of(x))
+
+
 def _ts_step(model: TSModel) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     """Vectorized ``Σ h_i(z(x)) (A_i x + B_i u)`` (the continuous right-hand side or the
     discrete update) with the membership formula extended beyond the box: the exit is flagged
-    by the tracker, not here."""
+    by the tracker, not here. ``x`` may hold the states propagated alongside after the model's
+    (they reach the premises as ``e``, `_plant_premises`)."""
     _require_premise_funcs(model, "plant")
-    h_kernel = _membership_kernel(model)
     A_apply, B_apply = _blend_apply(model.A), _blend_apply(model.B)
-
-    def h_of(x: np.ndarray) -> np.ndarray:
-        if model.premises is None:
-            return np.ones((x.shape[0], 1))
-        return h_kernel(model.premise_values(x))
+    h_of = _plant_memberships(model)
+    n = model.n_states
 
     def step(x: np.ndarray, u: np.ndarray) -> np.ndarray:
         h = _safe(h_of, x)
-        return A_apply(h, x) + B_apply(h, u)
+        return A_apply(h, x[:, :n]) + B_apply(h, u)
 
     return step
 
@@ -698,7 +715,10 @@ def simulate(
         them).
     extra_states : callable, optional
         ``g(x, u) -> (N, n_extra)``: states propagated alongside a TS plant (``x0`` holds the
-        model's ``n`` states, then these); the controller sees them all (``state_index``).
+        model's ``n`` states, then these): their derivatives, or their next values for a
+        discrete plant. The controller sees them all (``state_index``), and the plant's premises
+        get them as the exogenous signal, ``func(x[:, :n], x[:, n:])`` (the pendubot's heading
+        θ3).
 
     Returns
     -------
@@ -972,16 +992,12 @@ def _ts_rhs(model: TSModel, has_w: bool, Bw: Any, extra: Any) -> Callable[..., A
             raise InvalidInputError(f"Bw must have shape (n, q) or (r, n, q) = ({r}, {n}, q); "
                                     f"received {np.shape(Bw)}.")
         bw_apply = _blend_apply(np.ascontiguousarray(B))
-        h_kernel = _membership_kernel(model)
-
-        def h_of(x: np.ndarray) -> np.ndarray:
-            return np.ones((x.shape[0], 1)) if model.premises is None else h_kernel(model.premise_values(x))
+    h_of = _plant_memberships(model)
 
     def rhs(x: np.ndarray, u: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
-        xs = x if extra is None else x[:, :n]
-        d = step(xs, u)
+        d = step(x, u)
         if w is not None and bw_apply is not None:
-            d = d + bw_apply(_safe(h_of, xs), np.asarray(w, dtype=float))
+            d = d + bw_apply(_safe(h_of, x), np.asarray(w, dtype=float))
         if extra is None:
             return d
         return np.hstack([d, np.asarray(extra(x, u), dtype=float).reshape(x.shape[0], -1)])
@@ -1181,7 +1197,8 @@ def _tracked_box(
             prefix = "plant." if parts else ""
             names = tuple(prefix + q.name for q in pm.premises or ())
             bnds = np.array([[q.lo, q.hi] for q in pm.premises or ()])
-            parts.append((lambda x: _safe(pm.premise_values, x[:, :nts]), bnds, names))
+            z_plant, n_plant = _plant_premises(pm), max(n, nts)  # with the states alongside
+            parts.append((lambda x: _safe(z_plant, x[:, :n_plant]), bnds, names))
             if memb is None:
                 memb = _membership_kernel(pm)
     return _Box(parts, memb, tol)
