@@ -439,7 +439,7 @@ class TSModel:
         input of the interconnection (``inplist``). Out of the premise box the system raises
         [OutOfBoundsError][tstoolbox.OutOfBoundsError] (``check=False`` extends the membership
         formula, as ``simulate(..., on_exit="continue")``). For the vertex systems one by one
-        use [to_control][tstoolbox.TSModel.to_control].
+        use ``to_control``.
 
         Parameters
         ----------
