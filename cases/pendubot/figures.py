@@ -331,9 +331,10 @@ def fig_beyond_tracking(tracks: Mapping[tuple[str, float], TrackingResult], path
     for ax, n in zip(axes, ("$e_x$", "$e_y$"), strict=True):
         ax.set_ylabel(f"{n} [mm]")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     axes[1].set_xlabel("time [s] (robot starts on the trajectory with the reference's wheel speeds)")
-    fig.suptitle("Lemniscate tracking on the nonlinear plant (Figure 4 scheme)", fontsize=10)
+    fig.subplots_adjust(top=0.86)
+    _shared_legend(fig, axes[:1], y=0.875, ncol=2)  # the same runs in both panels: one legend
+    fig.suptitle("Lemniscate tracking on the nonlinear plant (Figure 4 scheme)", fontsize=10, y=0.97)
     return _save(fig, path)
 
 
@@ -385,7 +386,9 @@ def fig_beyond_realism(sims: Mapping[tuple[str, str], Any], path: PathLike) -> P
         for ax in axes[row]:
             ax.grid(alpha=0.3)
             ax.set_xlim(0, max(s.t[-1] for s in sims.values()))
-        axes[row, 1].legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
+    # the same designs in every panel: one legend above them
+    top = axes[0, 0].get_position().y1
+    _shared_legend(fig, list(axes.ravel()), y=top + 0.3 / (3.0 * len(cases)), ncol=2)
     return _save(fig, path)
