@@ -37,7 +37,8 @@ LMI = ROOT / "tstoolbox" / "lmi"
 FLOORS = ("engine", "blocks", "problems", "backends")
 #: what the LMI floors may import from the rest of the toolbox (the model level and utilities)
 MODEL_LEVEL = {
-    "tstoolbox._validation", "tstoolbox._pickling", "tstoolbox._exports", "tstoolbox.errors",
+    "tstoolbox._validation", "tstoolbox._pickling", "tstoolbox._exports", "tstoolbox._display",
+    "tstoolbox.errors",
     "tstoolbox.saving", "tstoolbox.model.tsmodel", "tstoolbox.model.regions",
     "tstoolbox.model.validity", "tstoolbox.model.premise", "tstoolbox.model.sector",
     "tstoolbox.model.quasilpv", "tstoolbox.model.discretize",

@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from .._display import html_card
 from .._pickling import ResultPickling
 from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError, OutOfBoundsError
@@ -355,8 +356,6 @@ class SimulationResult(ResultPickling):
         >>> "<th" in res._repr_html_() and "premise box" in res._repr_html_()
         True
         """
-        from .._display import html_card
-
         N = self.n_runs
         rows: list[tuple[str, object]] = [
             ("plant", self.plant), ("runs", N), ("duration", f"T = {self.t[-1]:g} s"),

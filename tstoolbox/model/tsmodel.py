@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from .._display import html_card
 from .._validation import MAX_ABS, as_finite_array, as_positive_scalar, check_shape
 from ..errors import InvalidInputError
 from .premise import Premise, sector_weights
@@ -308,8 +309,6 @@ class TSModel:
         >>> "a&lt;b" in m._repr_html_()
         True
         """
-        from .._display import html_card
-
         def names(given: tuple[str, ...] | None, size: int) -> str:
             return f"{size}" if given is None else f"{size}: {', '.join(given)}"
 

@@ -33,6 +33,7 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
+from ..._display import html_card
 from ..._pickling import ResultPickling
 from ...errors import FragileDesignWarning, InvalidInputError
 from ...saving import decode_tree, encode_tree
@@ -117,8 +118,6 @@ class Design(ResultPickling):
         >>> page.startswith('<div class="tstoolbox-repr"><p><strong>PDCDesign</strong> <em>feasible')
         True
         """
-        from ..._display import html_card
-
         status = getattr(self, "status", None)
         rows: list[tuple[str, object]] = [("result", repr(self))]
         for k in self._repr_fields:
