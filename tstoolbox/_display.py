@@ -17,6 +17,7 @@ __all__ = ["html_card"]
 
 _STYLE_TABLE = "border-collapse: collapse; text-align: left;"
 _STYLE_CELL = "padding: 1px 8px; text-align: left; vertical-align: top;"
+_STYLE_PRE = "white-space: pre-wrap; overflow-wrap: anywhere;"  # long summary lines wrap
 
 
 def _e(text: object) -> str:
@@ -70,6 +71,7 @@ def html_card(
         items = "".join(f"<li>{_e(w)}</li>" for w in warnings)
         out.append(f"<p><strong>Warnings</strong> (fragile result)</p><ul>{items}</ul>")
     if text:
-        out.append(f"<details open=\"open\"><summary>{_e(text_label)}</summary><pre>{_e(text)}</pre></details>")
+        out.append(f'<details open="open"><summary>{_e(text_label)}</summary>'
+                   f'<pre style="{_STYLE_PRE}">{_e(text)}</pre></details>')
     out.append("</div>")
     return "".join(out)
