@@ -68,6 +68,10 @@ def _value(value: Any) -> str:
         return _text(str(value))
     if arr.ndim == 0:
         return fmt_number(float(arr), 6)
+    if arr.size > 8:  # a shape matrix (an x0 ellipsoid): its size and range, not 64 numbers
+        return (f"{'x'.join(str(k) for k in arr.shape)} array, entries in "
+                f"[{fmt_number(float(arr.min()), 4)}, {fmt_number(float(arr.max()), 4)}] "
+                "(in the saved design)")
     return _text(np.array2string(arr, precision=6, separator=", ").replace("\n", ""))
 
 
