@@ -52,6 +52,7 @@ from .model.validity import ValidityRegion
 from .saving import load, save
 from .sweep import FeasibilityMap, feasibility_map, plot_feasibility_map
 from .symbolic import Diagnosis, SymbolicTSModel, diagnose, from_sympy
+from .symbolic.jacobian import JacobianTSModel, jacobian_model
 
 __all__ = _public_names(globals(), __name__, extra=("__version__",))
 #: old names kept for one release (issue 21: one spelling per concept)
