@@ -31,6 +31,7 @@ from .observer_estimated import (
     estimated_observer_synthesis,
     estimated_output_feedback_synthesis,
 )
+from .observer_verify import ObserverVerification, verify_observer
 from .output_feedback import OutputFeedbackDesign, output_feedback_synthesis
 from .pdc import PDCDesign, pdc_synthesis
 from .robust_pdc import RobustPDCDesign, robust_pdc_synthesis

@@ -54,7 +54,7 @@ from ..blocks.bounds import default_bound_value
 from ..blocks.combine import add_relaxed, combos_for, measured_output_stack
 from ..blocks.conditions import region_lmi
 from ..blocks.premises import require_measured_premises
-from ..blocks.relaxations import get_relaxation
+from ..blocks.relaxations import diagonal, get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.design import front_end
 from ..engine.inputs import check_model
@@ -66,7 +66,8 @@ from ..engine.results import validity_note
 from ..engine.scaling import choose_unit_scaling
 from .observer_estimated import EstimatedObserverDesign, estimated_observer_synthesis
 
-__all__ = ["ObserverDesign", "ObserverProblem", "observer_region_lmi", "observer_synthesis"]
+__all__ = ["ObserverDesign", "ObserverProblem", "mean_value_case", "observer_region_lmi",
+           "observer_synthesis"]
 
 
 def observer_region_lmi(L: np.ndarray, M: np.ndarray, P: Aff, A: np.ndarray, C: np.ndarray,
@@ -108,6 +109,13 @@ class ObserverDesign(CertificateFields):
     conditions : str
     C : array (r, p, n)
     where : str
+    common_gain : bool
+        True when one gain serves every vertex (``L[i]`` all equal; `gain`).
+    mean_value : bool
+        True for a common gain on a Jacobian model
+        ([jacobian_model][tstoolbox.jacobian_model]): the observer is
+        ``x̂' = f(x̂, u) + L (y − C x̂)`` and the certificate holds for *unmeasured* premises
+        (mean value theorem), while ``x`` and ``x̂`` stay in the model's box.
     """
 
     L: np.ndarray | None
@@ -119,6 +127,13 @@ class ObserverDesign(CertificateFields):
     conditions: str
     C: np.ndarray
     where: str
+    common_gain: bool = False
+    mean_value: bool = False
+
+    @property
+    def gain(self) -> np.ndarray | None:
+        """The common gain ``L`` (n, p) of a ``common_gain`` design (None otherwise)."""
+        return None if self.L is None or not self.common_gain else self.L[0]
 
     @property
     def condition_number(self) -> float:
@@ -144,16 +159,22 @@ class ObserverDesign(CertificateFields):
         """
         if self.status == "feasible":
             k = math.sqrt(self.condition_number)
+            valid = ("mean-value observer x̂' = f(x̂, u) + L (y − C x̂), one gain: valid for "
+                     "unmeasured premises while x and x̂ stay in the box" if self.mean_value
+                     else "one gain; premises must be measured" if self.common_gain
+                     else "premises must be measured")
             head = (f"observer_synthesis: FEASIBLE, ‖e(t)‖ ≤ {k:.3g} e^(−{self.decay_rate:g} t) "
                     f"‖e(0)‖ for every membership (region {self.region!r}, {self.conditions} "
-                    "conditions; premises must be measured)")
+                    f"conditions; {valid})")
         else:
             head = f"observer_synthesis: {self.status.upper()} (region {self.region!r})"
         return [head, self.where, self.certificate.summary()]
 
     def _repr_body(self) -> str:
         return (f"status={self.status!r}, region={self.region!r}, "
-                f"decay_rate={self.decay_rate:g}, conditions={self.conditions!r}")
+                f"decay_rate={self.decay_rate:g}, conditions={self.conditions!r}"
+                + (", mean_value=True" if self.mean_value else
+                   ", common_gain=True" if self.common_gain else ""))
 
     def _gain_terms(self) -> list[tuple[str, np.ndarray, np.ndarray | None]]:
         return [] if self.L is None else [("L", self.L, self.C)]
@@ -182,6 +203,7 @@ def observer_synthesis(
     n_bound: float | None = None,
     p_bound: float = 1e4,
     premises: str = "auto",
+    common_gain: bool = False,
     options: SolveOptions | None = None,
     **solve_options: Any,
 ) -> ObserverDesign | EstimatedObserverDesign:
@@ -235,6 +257,14 @@ def observer_synthesis(
         [estimated_observer_synthesis][tstoolbox.estimated_observer_synthesis] (Lipschitz
         approach, Ichalal et al. 2010, constants proven by interval arithmetic), for inputs
         ``u = 0`` or equal ``B_i`` (call it directly for ``input_bound``).
+    common_gain : bool
+        One gain ``L`` for every vertex (``N_i = N``; the conditions ``Υ(A_i − L C_i) ≺ 0``,
+        exact for ``Σ h_i (A_i − L C_i)``). On a Jacobian model
+        ([jacobian_model][tstoolbox.jacobian_model], ``model.is_jacobian_model``) this is the
+        mean-value observer ``x̂' = f(x̂, u) + L (y − C x̂)`` (Zemouche, Boutayeb & Bara 2008):
+        its error is ``e' = (Σ μ_i(t) A_i − L C) e`` for unknown ``μ(t)`` in the simplex, so no
+        premise has to be measured and ``premises`` is not used (the design's
+        ``mean_value`` is True). A Jacobian model without ``common_gain`` is refused.
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
@@ -255,6 +285,10 @@ def observer_synthesis(
     """
     t0 = time.perf_counter()
     opts = merge_options(observer_synthesis, options, solve_options)
+    common_gain = _flag(common_gain, "common_gain")
+    if premises == "estimated" and common_gain:
+        raise InvalidInputError("premises=\"estimated\" designs gains per vertex; "
+                                "common_gain=True is not available with it.")
     if premises == "estimated":
         if relaxation != "tanaka-wang" or max_gain is not None or p_bound != 1e4:
             raise InvalidInputError("premises=\"estimated\" takes C, region (None), decay_rate, "
@@ -263,9 +297,13 @@ def observer_synthesis(
         return estimated_observer_synthesis(model, C, region, decay_rate=decay_rate,
                                             n_bound=n_bound, options=opts)
     model = check_model(model)
-    require_measured_premises(model, measured_output_stack(model, C), premises, "observer_synthesis")
+    mean_value = mean_value_case(model, measured_output_stack(model, C), common_gain)
+    if not mean_value:
+        require_measured_premises(model, measured_output_stack(model, C), premises,
+                                  "observer_synthesis")
     problem = ObserverProblem(model, C, region, relaxation, decay_rate=decay_rate,
-                              max_gain=max_gain, n_bound=n_bound, p_bound=p_bound)
+                              max_gain=max_gain, n_bound=n_bound, p_bound=p_bound,
+                              common_gain=common_gain)
     sol = solve_problem(problem, opts, t_start=t0)
     cert = sol.certificate
     feasible = cert.status == "feasible"
@@ -278,7 +316,33 @@ def observer_synthesis(
                           region=problem.region,
                           decay_rate=decay_rate_of(problem.region, problem.model.dt),
                           conditions=problem.conditions, C=problem.Cs,
-                          where=validity_note(problem.model, problem.combos))
+                          where=validity_note(problem.model, problem.combos),
+                          common_gain=common_gain, mean_value=mean_value)
+
+
+def _flag(value: Any, name: str) -> bool:
+    if not isinstance(value, bool | np.bool_):
+        raise InvalidInputError(f"{name} must be True or False; received {value!r}.")
+    return bool(value)
+
+
+def mean_value_case(model: TSModel, Cs: np.ndarray, common_gain: bool) -> bool:
+    """Whether the design is the mean-value observer: a common gain on a Jacobian model
+    (``model.is_jacobian_model``) with one output matrix. A Jacobian model with gains per
+    vertex is refused (its premises are the plant's Jacobian entries, unmeasured in general:
+    the gains' memberships would not be known)."""
+    if getattr(model, "is_jacobian_model", False) is not True:
+        return False
+    if not common_gain:
+        raise InvalidInputError(
+            "model is a Jacobian model (jacobian_model): its vertices bound ∂f/∂x for the "
+            "mean-value observer x̂' = f(x̂, u) + L (y − C x̂), which has one gain; pass "
+            "common_gain=True.")
+    if not np.all(Cs == Cs[0]):
+        raise InvalidInputError(
+            "C must be one (p, n) matrix for a Jacobian model (y = C x, linear in the states); "
+            f"received C per vertex with differing entries, shape {Cs.shape}.")
+    return True
 
 
 class ObserverProblem(Problem):
@@ -302,15 +366,18 @@ class ObserverProblem(Problem):
 
     def __init__(self, model: TSModel, C: Any, region: Any, relaxation: Any, *,
                  decay_rate: Any = None, max_gain: Any = None, n_bound: Any = None,
-                 p_bound: Any = 1e4) -> None:
+                 p_bound: Any = 1e4, common_gain: bool = False) -> None:
         self.model = model
         r = model.n_vertices
+        self.common_gain = bool(common_gain)
         self.Cs = measured_output_stack(model, C)
         if self.Cs.shape[1] == 0:
             raise InvalidInputError("C must have at least one row (one measured output).")
         self.region, self.region_note = _region(model, region, decay_rate)
         self.relaxation = get_relaxation(relaxation)
         self.combos, self.conditions = combos_for(self.relaxation, r, [self.Cs])
+        if self.common_gain:  # Σ h_i h_j (A_i − L C_j) = Σ h_i (A_i − L C_i): exact
+            self.combos, self.conditions = diagonal(r), "diagonal (common gain)"
         # the default (`default_bound_value`, with Cᵀ on the gain side) in canonical time units
         # c₀ (N = P L is a rate, unit 1/c₀): A × 10^k, L × 10^k give the same bound on
         # N × 10^k; a normalization under P ⪯ I (homogeneous: never in a Farkas proof)
@@ -343,7 +410,8 @@ class ObserverProblem(Problem):
         p = Cs.shape[1]
         P = prog.symmetric("P", n, role="costate")
         # N = P L is a rate: Ñ = c N in time units c (class docstring)
-        Ns = [prog.full(f"N{i}", n, p, role="costate_output", time=-1) for i in range(r)]
+        Ns = ([prog.full("N", n, p, role="costate_output", time=-1)] * r if self.common_gain
+              else [prog.full(f"N{i}", n, p, role="costate_output", time=-1) for i in range(r)])
         prog.add("P > 0", -P, "strict", "P ≻ 0")
         rs = d.region_scale
         for part in self.region.parts:
@@ -367,7 +435,7 @@ class ObserverProblem(Problem):
             prog.initial["P"] = 2.0 * np.eye(n)
             nb = self.max_gain
         nb = nb * rs  # on the original N_i = Ñ_i / c
-        for i, Ni in enumerate(Ns):
+        for i, Ni in enumerate(Ns[:1] if self.common_gain else Ns):
             F = -bmat([[nb * np.eye(n), Ni], [Ni.T, nb * np.eye(p)]])
             prog.add(f"N bound N{i}", F,
                      "nonstrict" if (self.n_given or self.max_gain is not None)
@@ -376,12 +444,18 @@ class ObserverProblem(Problem):
                      else "‖N_i‖₂ ≤ ℓ̄ (with P ⪰ I: ‖L_i‖ ≤ ℓ̄)")
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
+        if self.common_gain:
+            Lc = np.linalg.solve(values["P"], values["N"])
+            return {"L": np.stack([Lc] * d.r)}
         return {"L": np.stack([np.linalg.solve(values["P"], values[f"N{i}"])
                                for i in range(d.r)])}
 
     def check_values(self, values: Any, outputs: Any) -> dict[str, np.ndarray]:
         Lg = outputs["L"]  # rebuild N_i = P L_i from what the user receives
         out = {**values, "P": values["P"]}  # (+ a relaxation's slack matrices, as received)
+        if self.common_gain:
+            out["N"] = values["P"] @ Lg[0]
+            return out
         out.update({f"N{i}": values["P"] @ Lg[i] for i in range(Lg.shape[0])})
         return out
 
@@ -404,6 +478,14 @@ class ObserverProblem(Problem):
         return self.lyapunov_of_p(values)
 
     def description(self) -> str:
+        if self.common_gain:
+            why = ("for every μ in the simplex, so for the mean-value matrix of any pair of "
+                   "points of the box of a Jacobian model (no premise measured)"
+                   if getattr(self.model, "is_jacobian_model", False) is True
+                   else "for every membership of the measured premises")
+            return (f"Common P ≻ 0 with the region LMI of (A_i − L C_i)ᵀ, one gain L, N = P L, "
+                    f"for region {self.region!r} ({len(self.combos)} vertex conditions per "
+                    f"region part); affine in (P, N), so it holds for Σ μ_i (A_i − L C_i) {why}")
         return (f"Common P ≻ 0 with the region LMI of the transposed error dynamics "
                 f"(A_i − L_i C_j)ᵀ, N_i = P L_i, for region {self.region!r} ({self.conditions} "
                 f"conditions, {len(self.combos)} combinations per region part); affine in "
