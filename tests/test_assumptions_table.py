@@ -80,8 +80,27 @@ def _estimated_of() -> Any:
                                         observer={"decay_rate": 0.5})
 
 
+def _fhn(outputs: Any = "v", current_in_jacobian: bool = False) -> Any:
+    """The FitzHugh–Nagumo neuron's Jacobian model (current I; v measured)."""
+    import sympy as sp
+
+    v, w, cur = sp.symbols("v w I")
+    f1 = v - v**3 / 3 - w + cur
+    if current_in_jacobian:
+        f1 = f1 * (1 + cur**2)
+    outs = [v] if outputs == "v" else outputs(v, w)
+    return ts.jacobian_model([f1, 0.08 * (v + 0.7 - 0.8 * w)], [v, w], [cur],
+                             {v: (-2.5, 2.5), w: (-1.5, 2.5)}, outputs=outs)
+
+
 #: id -> the violating call
 CASES: dict[str, Callable[[], Any]] = {
+    "mv-common-gain": lambda: ts.observer_synthesis(_fhn(), [[1.0, 0.0]]),
+    "mv-linear-output": lambda: _fhn(lambda v, w: [v**2]),
+    "mv-input-bounds": lambda: _fhn(current_in_jacobian=True),
+    "vo-gain-shape": lambda: ts.verify_observer(_fhn(), [[1.0, 0.0]], np.zeros((3, 1))),
+    "vo-measured": lambda: ts.verify_observer(_premised(_x2, "x2", (-2.0, 2.0)), [[1.0, 0.0]],
+                                              [[2.0], [3.0]]),
     "model-premise-bounds": lambda: _premised(bounds=(-0.5, 0.5)),
     "stab-region": lambda: ts.pdc_synthesis(_cont(), ts.Disk(0.0, 0.9)),
     "verify-gains": lambda: ts.verify_pdc(_cont(), np.zeros((3, 1, 2))),

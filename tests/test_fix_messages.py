@@ -322,6 +322,14 @@ FIXES: dict[str, Fix] = {
         lambda: _sym_linear(),
         "use TSModel.from_vertices([A], [B]) with A = [[0.0, 1.0], [-1.0, 0.0]]",
         lambda: ts.TSModel.from_vertices([[[0.0, 1.0], [-1.0, 0.0]]], [B1])),
+    "tstoolbox/lmi/problems/observer.py::mean_value_case": Fix(
+        lambda: ts.observer_synthesis(_jac(), [[1.0, 0.0]]),
+        "pass common_gain=True",
+        lambda: ts.observer_synthesis(_jac(), [[1.0, 0.0]], common_gain=True)),
+    "tstoolbox/symbolic/jacobian.py::jacobian_model": Fix(
+        lambda: _jac(linear=True),
+        "use TSModel.from_vertices([A], [B]) with that A",
+        lambda: ts.TSModel.from_vertices([[[0.0, 1.0], [-1.0, 0.0]]], [B1])),
     "tstoolbox/symbolic/model.py::_Factorizer.ranked": Fix(
         lambda: _sym_premises(["x2"]),
         "use premises='auto'",
@@ -411,6 +419,15 @@ def _sym_box_input() -> Any:
     x1, x2, u = sp.symbols("x1 x2 u")
     return ts.from_sympy([x2, sp.sin(x1) + u], [x1, x2], [u],
                          {x1: (-1.0, 1.0), x2: (-2.0, 2.0), u: (-1.0, 1.0)})
+
+
+def _jac(linear: bool = False) -> Any:
+    import sympy as sp
+
+    x1, x2 = sp.symbols("x1 x2")
+    f1 = -x1 if linear else -x1 - x1**3
+    return ts.jacobian_model([x2, f1], [x1, x2], [], {x1: (-1.0, 1.0), x2: (-2.0, 2.0)},
+                             outputs=[x1])
 
 
 def _sym_linear() -> Any:

@@ -44,6 +44,7 @@ SAMPLES: dict[str, tuple[tuple, dict]] = {
     "max_decay_rate": ((MODEL, K), {}),
     "min_disk_radius": ((MODEL, K), {}),
     "observer_synthesis": ((MODEL, C), {}),
+    "verify_observer": ((MODEL, C, [[4.0], [8.0]]), {}),
     "estimated_observer_synthesis": ((SYM, [[0.0, 1.0]]), {}),
     "estimated_output_feedback_synthesis": ((SYM, [[0.0, 1.0]]), {}),
     "output_feedback_synthesis": ((MODEL, C), {}),

@@ -188,7 +188,7 @@ def test_refusals_name_the_argument() -> None:
     with pytest.raises(InvalidInputError, match=r"L must have shape \(n, p\) = \(2, 1\)"):
         ts.verify_observer(m, C, np.zeros((3, 1)))
     rhs, states, inputs = _fhn_sym()
-    with pytest.raises(InvalidInputError, match="outputs.*linear in the states"):
+    with pytest.raises(InvalidInputError, match=r"outputs.*linear in the states"):
         ts.jacobian_model(rhs, states, inputs, BOX, outputs=[states[0] ** 2])
     u = inputs[0]
     with pytest.raises(InvalidInputError, match="give their bounds in box"):

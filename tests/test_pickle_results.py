@@ -42,6 +42,14 @@ def _plant(a: float) -> ts.TSModel:  # module level: the feasibility map keeps i
     return ts.TSModel.from_vertices([[[a]], [[a - 1.0]]], [[1.0]])
 
 
+def _jacobian() -> Any:
+    import sympy as sp
+
+    v, w, cur = sp.symbols("v w I")
+    return ts.jacobian_model([v - v**3 / 3 - w + cur, 0.08 * (v + 0.7 - 0.8 * w)], [v, w], [cur],
+                             {v: (-2.5, 2.5), w: (-1.5, 2.5)}, outputs=[v])
+
+
 def _x1(x: np.ndarray, e: Any = None) -> np.ndarray:
     return x[..., 0]
 
@@ -65,6 +73,7 @@ FRONT_ENDS: dict[str, Callable[[], Any]] = {
         _cont(), Bw=[[0.0], [1.0]], Cz=[[1.0, 0.0], [0.0, 0.0]], Dzu=[[0.0], [0.1]],
         gamma_rtol=1e-2),
     "observer_synthesis": lambda: ts.observer_synthesis(_cont(), [[1.0, 0.0]], decay_rate=1.0),
+    "verify_observer": lambda: ts.verify_observer(_cont(), [[1.0, 0.0]], [[4.0], [8.0]]),
     "output_feedback_synthesis": lambda: ts.output_feedback_synthesis(
         ts.TSModel.from_vertices(A2, [[[0.0], [1.0]], [[0.0], [0.8]]]), [[1.0, 0.0]],
         controller={"decay_rate": 0.5}, observer={"decay_rate": 2.0}),
@@ -96,6 +105,15 @@ FRONT_ENDS: dict[str, Callable[[], Any]] = {
     "simulate": _simulation,
 }
 
+#: results whose model (a JacobianTSModel: sympy expressions) pickles but has no file format:
+#: ``save`` drops it (Design.model), tests/test_saving.py checks that
+ON_SYMBOLIC_MODELS: dict[str, Callable[[], Any]] = {
+    "observer_synthesis (mean value)": lambda: ts.observer_synthesis(
+        _jacobian(), [[1.0, 0.0]], common_gain=True, decay_rate=0.05),
+    "verify_observer (mean value)": lambda: ts.verify_observer(
+        _jacobian(), [[1.0, 0.0]], [[3.0], [0.0]]),
+}
+
 
 def _assert_same(a: Any, b: Any, where: str, depth: int = 0) -> None:
     assert type(a) is type(b), f"{where}: {type(a).__name__} vs {type(b).__name__}"
@@ -125,9 +143,9 @@ def _assert_same(a: Any, b: Any, where: str, depth: int = 0) -> None:
         assert a == b, where
 
 
-@pytest.mark.parametrize("name", sorted(FRONT_ENDS))
+@pytest.mark.parametrize("name", sorted(FRONT_ENDS) + sorted(ON_SYMBOLIC_MODELS))
 def test_result_pickles_round_trip(name: str) -> None:
-    result = FRONT_ENDS[name]()
+    result = {**FRONT_ENDS, **ON_SYMBOLIC_MODELS}[name]()
     back = pickle.loads(pickle.dumps(result))
     assert repr(back) == repr(result)
     if hasattr(result, "summary"):

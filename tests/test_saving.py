@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_pickle_results import FRONT_ENDS, _assert_same
+from test_pickle_results import FRONT_ENDS, ON_SYMBOLIC_MODELS, _assert_same
 
 import tstoolbox as ts
 from tstoolbox.errors import InvalidInputError
@@ -34,6 +34,16 @@ def test_save_load_round_trip(name: str, tmp_path: Path) -> None:
         again = ts.load(result.save(tmp_path / f"{name}-method"))
         assert repr(again) == repr(result)
         _assert_same(result, again, name)
+
+
+@pytest.mark.parametrize("name", sorted(ON_SYMBOLIC_MODELS))
+def test_save_load_drops_a_symbolic_model_and_keeps_the_rest(name: str, tmp_path: Path) -> None:
+    result = ON_SYMBOLIC_MODELS[name]()
+    assert result.model is not None and result.model.is_jacobian_model
+    back = ts.load(ts.save(result, tmp_path / "r"))
+    assert back.model is None  # no file format for sympy expressions (Design.model)
+    assert repr(back) == repr(result) and back.summary() == result.summary()
+    _assert_same(dataclasses.replace(result, model=None), back, name)
 
 
 DESIGNS = sorted(n for n in FRONT_ENDS if n not in ("feasibility_map", "simulate"))

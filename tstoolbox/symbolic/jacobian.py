@@ -460,7 +460,11 @@ def _check(model: JacobianTSModel, info: JacobianInfo, bx: dict, exo: tuple[sp.S
     rng = np.random.default_rng(seed + 7)
     U = np.zeros((n_checks, len(info.inputs)))
     for k, u in enumerate(info.inputs):
-        U[:, k] = (rng.uniform(*bx[u], n_checks) if u in bx else rng.normal(size=n_checks))
+        if u in bx:
+            lo, hi = _finite_box(bx[u])
+            U[:, k] = rng.uniform(lo, hi, n_checks)
+        else:
+            U[:, k] = rng.normal(size=n_checks)
     E = np.stack([U[:, info.inputs.index(u)] for u in exo], axis=1) if exo else None
     z = np.stack([q.evaluate(X, E) for q in info.premises], axis=-1)
     blend = np.tensordot(model.memberships(z), model.A, axes=(1, 0))

@@ -66,8 +66,7 @@ from ..engine.results import validity_note
 from ..engine.scaling import choose_unit_scaling
 from .observer_estimated import EstimatedObserverDesign, estimated_observer_synthesis
 
-__all__ = ["ObserverDesign", "ObserverProblem", "mean_value_case", "observer_region_lmi",
-           "observer_synthesis"]
+__all__ = ["ObserverDesign", "ObserverProblem", "observer_region_lmi", "observer_synthesis"]
 
 
 def observer_region_lmi(L: np.ndarray, M: np.ndarray, P: Aff, A: np.ndarray, C: np.ndarray,

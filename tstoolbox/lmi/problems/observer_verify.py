@@ -142,8 +142,10 @@ class VerifyObserverProblem(Problem):
     time_scalable = True
 
     def __init__(self, model: TSModel, Cs: np.ndarray, Ls: np.ndarray, common: bool,
-                 mean_value: bool, region: Region, relaxation: Any) -> None:
+                 mean_value: bool, region: Region, relaxation: Any, region_note: str = ""
+                 ) -> None:
         self.model, self.Cs, self.Ls, self.region = model, Cs, Ls, region
+        self.region_note = region_note  # the region intersected with the stability region
         r = model.n_vertices
         if common:   # Σ h_i (A_i − L C_i): exact
             self.combos, self.conditions = diagonal(r), "diagonal (common gain)"
@@ -280,8 +282,7 @@ def verify_observer(
     if decay_rate is not None:
         reg = reg & decay_region(decay_rate, model.dt)
     reg, note = stabilizing_region(reg, model.is_discrete)
-    problem = VerifyObserverProblem(model, Cs, Ls, common, jac, reg, relaxation)
-    problem.region_note = note
+    problem = VerifyObserverProblem(model, Cs, Ls, common, jac, reg, relaxation, note)
     cert = solve_problem(problem, opts, t_start=t0).certificate
     Pv = cert.P if cert.status == "feasible" else None
     Lr = np.array(Ls)
