@@ -95,6 +95,8 @@ def _fhn(outputs: Any = "v", current_in_jacobian: bool = False) -> Any:
 
 #: id -> the violating call
 CASES: dict[str, Callable[[], Any]] = {
+    "of-plant-model": lambda: ts.output_feedback_synthesis(_fhn(), [[1.0, 0.0]],
+                                                           observer={"common_gain": True}),
     "mv-common-gain": lambda: ts.observer_synthesis(_fhn(), [[1.0, 0.0]]),
     "mv-linear-output": lambda: _fhn(lambda v, w: [v**2]),
     "mv-input-bounds": lambda: _fhn(current_in_jacobian=True),

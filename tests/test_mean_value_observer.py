@@ -222,3 +222,29 @@ def test_common_gain_on_a_measured_premise_model_matches_per_vertex_theory() -> 
     for Ai in d.model.A:
         assert np.linalg.eigvals(Ai - d.gain @ np.array([[1.0, 0.0]])).real.max() < -1.0
     assert ts.verify_observer(m, [[1.0, 0.0]], d.gain, decay_rate=1.0).status == "feasible"
+
+
+@pytest.mark.filterwarnings("ignore::tstoolbox.FragileDesignWarning")  # κ(P) in such units
+@pytest.mark.parametrize("c", [1e-6, 1.0, 1e6])
+@pytest.mark.parametrize("t", [1e-5, 1.0, 1e5])
+def test_verdicts_do_not_depend_on_time_and_state_units(c: float, t: float) -> None:
+    """Time units (A → cA, L → cL, α → cα) and state units (x = T x̃: A → T⁻¹AT, C → CT,
+    L → T⁻¹L) change no verdict of verify_observer or of the common-gain synthesis."""
+    m = _model()
+    alpha = 0.05
+    Lc = ts.observer_synthesis(m, C, common_gain=True, decay_rate=alpha, max_gain=50.0).gain
+    T = np.diag([t, 1.0 / t])
+    Ti = np.linalg.inv(T)
+    As = np.array([c * Ti @ Ai @ T for Ai in m.A])
+    ms = ts.TSModel.from_vertices(As, np.zeros((2, 1)))
+    Cs = C @ T
+    assert ts.verify_observer(ms, Cs, c * Ti @ Lc, decay_rate=c * alpha).status == "feasible"
+    assert ts.verify_observer(ms, Cs, np.zeros((2, 1))).status == "infeasible"
+    assert ts.observer_synthesis(ms, Cs, common_gain=True,
+                                 decay_rate=c * alpha).status == "feasible"
+    mi = _infeasible_model()
+    Ai = np.array([c * Ti @ A @ T for A in mi.A])
+    d = ts.observer_synthesis(ts.TSModel.from_vertices(Ai, np.zeros((2, 1))), Cs,
+                              common_gain=True)
+    assert d.status == "infeasible" and d.certificate.dual is not None
+    assert d.certificate.dual.passed

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.linalg as sla
 
 from ..._validation import as_finite_array
 from ...errors import InvalidInputError
@@ -187,9 +188,16 @@ class VerifyObserverProblem(Problem):
         return {"L": np.array(self.Ls)}
 
     def scaling_hint(self, d: StateData) -> np.ndarray | None:
-        """``X`` of ``G X + X Gᵀ = −I`` for the first error matrix: ``X⁻¹`` is a Lyapunov
-        matrix ``P`` of ``G`` (``Gᵀ P + P G = −P²``)."""
-        return lyapunov_hint(d["G"][0], d.is_discrete)
+        """``X = D X_b D`` with ``X_b`` of ``G_b X_b + X_b G_bᵀ = −I`` for the first error
+        matrix balanced, ``G_b = D⁻¹ G D`` (`scipy.linalg.matrix_balance`, no permutation):
+        ``X⁻¹`` is a Lyapunov matrix ``P`` of ``G`` (``Gᵀ P + P G = −P D⁻² P``). Balancing first
+        makes the hint follow a change of state units (``G → T⁻¹ G T`` gives the same ``G_b``
+        up to powers of 2); the Lyapunov equation of the unbalanced ``G`` in badly scaled units
+        (1e5) came back with negative diagonal entries, and no scaling."""
+        G = d["G"][0]
+        Gb, (sc, _) = sla.matrix_balance(G, permute=False, separate=True)
+        Xb = lyapunov_hint(Gb, d.is_discrete)
+        return np.asarray(sc[:, None] * Xb * sc[None, :])
 
     def lyapunov(self, values: Any) -> tuple[Any, Any]:
         return self.lyapunov_of_p(values)

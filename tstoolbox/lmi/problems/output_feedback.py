@@ -109,6 +109,18 @@ class OutputFeedbackDesign(CertificateFields):
         return out
 
 
+def _not_a_jacobian_model(model: Any) -> None:
+    """The controller and the separation argument need the TS model *of the plant*; the
+    vertices of a Jacobian model ([jacobian_model][tstoolbox.jacobian_model]) bound ``∂f/∂x``
+    and ``Σ h_i(z(x)) A_i x`` is not ``f(x, u)``."""
+    if getattr(model, "is_jacobian_model", False) is True:
+        raise InvalidInputError(
+            "output_feedback_synthesis: model is a Jacobian model (jacobian_model), whose "
+            "vertices bound ∂f/∂x for a mean-value observer; they are not a TS model of the "
+            "plant x' = f(x, u), which the controller and the separation argument need. "
+            "Design the controller on the plant's TS model (from_sympy).")
+
+
 @front_end
 def output_feedback_synthesis(
     model: TSModel,
@@ -175,6 +187,7 @@ def output_feedback_synthesis(
         if step is not None and not isinstance(step, dict):
             raise InvalidInputError(f"{name} must be a dict of options; received "
                                     f"{type(step).__name__}.")
+    _not_a_jacobian_model(model)
     if premises == "estimated" and "premises" not in (observer or {}):
         if joint_region is not None:
             raise InvalidInputError("joint_region: premises=\"estimated\" certifies the joint "
