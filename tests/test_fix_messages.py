@@ -326,6 +326,12 @@ FIXES: dict[str, Fix] = {
         lambda: ts.observer_synthesis(_jac(), [[1.0, 0.0]]),
         "pass common_gain=True",
         lambda: ts.observer_synthesis(_jac(), [[1.0, 0.0]], common_gain=True)),
+    "tstoolbox/lmi/problems/output_feedback.py::_not_a_jacobian_model": Fix(
+        lambda: ts.output_feedback_synthesis(_jac(), [[1.0, 0.0]]),
+        "Build the plant's TS model with from_sympy(rhs, states, inputs, box)",
+        lambda: ts.output_feedback_synthesis(_duffing(), [[1.0, 0.0]],
+                                             controller={"decay_rate": 0.2},
+                                             observer={"decay_rate": 0.5})),
     "tstoolbox/symbolic/jacobian.py::jacobian_model": Fix(
         lambda: _jac(linear=True),
         "use TSModel.from_vertices([A], [B]) with that A",
@@ -428,6 +434,15 @@ def _jac(linear: bool = False) -> Any:
     f1 = -x1 if linear else -x1 - x1**3
     return ts.jacobian_model([x2, f1], [x1, x2], [], {x1: (-1.0, 1.0), x2: (-2.0, 2.0)},
                              outputs=[x1])
+
+
+def _duffing() -> Any:
+    """The plant of `_jac` with an input, from_sympy: its premise x1² is measured by y = x1."""
+    import sympy as sp
+
+    x1, x2, u = sp.symbols("x1 x2 u")
+    return ts.from_sympy([x2, -x1 - x1**3 + u], [x1, x2], [u],
+                         {x1: (-1.0, 1.0), x2: (-2.0, 2.0)})
 
 
 def _sym_linear() -> Any:

@@ -118,7 +118,7 @@ def _not_a_jacobian_model(model: Any) -> None:
             "output_feedback_synthesis: model is a Jacobian model (jacobian_model), whose "
             "vertices bound ∂f/∂x for a mean-value observer; they are not a TS model of the "
             "plant x' = f(x, u), which the controller and the separation argument need. "
-            "Design the controller on the plant's TS model (from_sympy).")
+            "Build the plant's TS model with from_sympy(rhs, states, inputs, box) for it.")
 
 
 @front_end
