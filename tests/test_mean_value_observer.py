@@ -248,3 +248,26 @@ def test_verdicts_do_not_depend_on_time_and_state_units(c: float, t: float) -> N
                               common_gain=True)
     assert d.status == "infeasible" and d.certificate.dual is not None
     assert d.certificate.dual.passed
+
+
+def test_discrete_common_gain_and_per_vertex_verification_agree_with_spectral_checks() -> None:
+    AD = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
+    m = ts.TSModel.from_vertices(AD, np.zeros((2, 1)), dt=0.1)
+    Cd = np.array([[1.0, 0.0]])
+    d = ts.observer_synthesis(m, Cd, common_gain=True, region=ts.Disk(0.0, 0.9))
+    assert d.status == "feasible" and d.common_gain
+    for Ai in AD:  # vertex eigenvalues inside the disk, and the returned P decreases
+        G = Ai - d.gain @ Cd
+        assert np.abs(np.linalg.eigvals(G)).max() < 0.9
+        assert np.linalg.eigvalsh(G.T @ d.P @ G - 0.81 * d.P).max() < 0
+    v = ts.verify_observer(m, Cd, d.gain, ts.Disk(0.0, 0.9))
+    assert v.status == "feasible"
+    # per-vertex gains of the (measured-premise) synthesis verify with the same relaxation
+    pv = ts.observer_synthesis(m, Cd, decay_rate=1.0)
+    assert ts.verify_observer(m, Cd, pv.L, decay_rate=1.0).status == "feasible"
+    # and a gain that puts vertex 0 outside the unit disk is refuted
+    bad = np.array([[0.0], [5.0]])
+    assert np.abs(np.linalg.eigvals(AD[0] - bad @ Cd)).max() > 1.0
+    r = ts.verify_observer(m, Cd, bad)
+    assert r.status == "infeasible" and r.certificate.dual is not None
+    assert r.certificate.dual.passed
