@@ -271,3 +271,43 @@ def test_discrete_common_gain_and_per_vertex_verification_agree_with_spectral_ch
     r = ts.verify_observer(m, Cd, bad)
     assert r.status == "infeasible" and r.certificate.dual is not None
     assert r.certificate.dual.passed
+
+
+def _hr(x: np.ndarray, cur: float = 3.0) -> np.ndarray:
+    """Hindmarsh–Rose (a=1, b=3, c=1, d=5, r=0.005, s=4, x_R=−1.6), by hand."""
+    X, Y, Z = x[..., 0], x[..., 1], x[..., 2]
+    return np.stack([Y - X**3 + 3 * X**2 - Z + cur, 1 - 5 * X**2 - Y,
+                     0.005 * (4 * (X + 1.6) - Z)], axis=-1)
+
+
+def test_hindmarsh_rose_common_gain_holds_at_sampled_mean_value_matrices() -> None:
+    """Three states, two premises (−3x² + 6x and x); the mean-value matrices are formed from
+    central differences of the hand-written f (no sympy) and Gauss–Legendre quadrature."""
+    x, y, z, cur = sp.symbols("x y z I")
+    box = {x: (-2.0, 2.5), y: (-30.0, 2.0), z: (-1.0, 5.0)}
+    m = ts.jacobian_model([y - x**3 + 3 * x**2 - z + cur, 1 - 5 * x**2 - y,
+                           sp.Rational(5, 1000) * (4 * (x + sp.Rational(8, 5)) - z)],
+                          [x, y, z], [cur], box, outputs=[x])
+    assert m.n_vertices == 4
+    alpha = 0.004
+    d = ts.observer_synthesis(m, common_gain=True, decay_rate=alpha, max_gain=1000.0)
+    assert d.status == "feasible" and d.mean_value
+    Lc, Cx = d.gain, np.array([[1.0, 0.0, 0.0]])
+    rng = np.random.default_rng(5)
+    lo, hi = np.array([b[0] for b in box.values()]), np.array([b[1] for b in box.values()])
+    X, Xh = rng.uniform(lo, hi, (300, 3)), rng.uniform(lo, hi, (300, 3))
+    s, wq = np.polynomial.legendre.leggauss(8)
+    h = 1e-5
+    Mv = np.zeros((300, 3, 3))
+    for si, wi in zip(0.5 * (s + 1), 0.5 * wq, strict=True):
+        pt = Xh + si * (X - Xh)
+        for k in range(3):
+            dx = np.zeros(3)
+            dx[k] = h
+            Mv[:, :, k] += wi * (_hr(pt + dx) - _hr(pt - dx)) / (2 * h)
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", Mv, X - Xh), _hr(X) - _hr(Xh),
+                               rtol=1e-6, atol=1e-6)
+    Q = np.einsum("ij,njk->nik", d.P, Mv - Lc @ Cx)
+    Q = Q + np.swapaxes(Q, 1, 2) + 2 * alpha * d.P
+    assert np.linalg.eigvalsh(Q).max() < 0
+    assert ts.verify_observer(m, Cx, Lc, decay_rate=alpha).status == "feasible"
