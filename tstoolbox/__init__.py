@@ -62,10 +62,13 @@ _LAZY = {
     "SymbolicTSModel": ".symbolic",
     "diagnose": ".symbolic",
     "from_sympy": ".symbolic",
+    "JacobianTSModel": ".symbolic.jacobian",
+    "jacobian_model": ".symbolic.jacobian",
 }
 if TYPE_CHECKING:  # what a type checker sees of the lazy names
     from .codegen import export_c_header, render_c_header
     from .symbolic import Diagnosis, SymbolicTSModel, diagnose, from_sympy
+    from .symbolic.jacobian import JacobianTSModel, jacobian_model
 
 __all__ = sorted(_public_names(globals(), __name__, extra=("__version__",)) + list(_LAZY))
 #: old names kept for one release (issue 21: one spelling per concept), after the lazy names
