@@ -134,10 +134,10 @@ class CaseStudy:
         from .tracking import track_many
 
         keys = [(k, noise) for k in self._designs() for noise in (0.0, self.noise_std)]
-        _log(f"  beyond: lemniscate, {self.track_T:g} s, both designs, start on the trajectory, noise 0 and "
+        _log(f"  beyond: lemniscate, {self.track_T:g} s, both designs, from rest (4 s speed ramp), noise 0 and "
              f"{self.noise_std:g} rad/s² (4 runs integrated together) ...")
         res = track_many([(self._designs()[k], noise) for k, noise in keys], self.params, T=self.track_T,
-                         scheme="velocity", tau=self.tau, seed=self.seed, start="moving",
+                         scheme="velocity", tau=self.tau, seed=self.seed,
                          progress=_progress("tracking, both designs"))
         return dict(zip(keys, res, strict=True))
 
@@ -245,6 +245,7 @@ class CaseStudy:
         return track_lemniscate(
             self.pdc, self.params, T=self.track_T, scheme="velocity", tau=self.tau,
             noise_std=self.noise_std, seed=self.seed, progress=_progress("tracking"),
+            start="step", lean=False,  # the paper's Figures 5–7: at rest, reference at full speed
         )
 
     # ----------------------------------------------------------------- commands

@@ -7,12 +7,23 @@ How the PDC tracks (the paper's Figure 4 leaves this implicit; our choice):
   ``(x_ref, y_ref)`` is where the displaced point is when the axle centre runs on the path
   (the Appendix A path plus ``P (cos θ_path, sin θ_path)``, at most P = 1 mm from the paper's
   x_r, y_r) and the wheel-speed references are the corrected inverse kinematics of
-  [`pendubot.lemniscate`][pendubot.lemniscate]; the pitch references are zero (the path
-  accelerations are below 0.05 m/s², i.e. an equilibrium lean under 0.3°);
+  [`pendubot.lemniscate`][pendubot.lemniscate]; the pitch references are the **equilibrium
+  lean** of the reference acceleration (``lean=True``, default): the pitch rows of (11),
+  ``θ'' = A_p θ + b (α_R + α_L)`` with ``A_p = [[σ1, σ2], [σ4, σ5]]``, ``b = (σ3, σ6)``, are at
+  rest for ``θ_ref = −A_p⁻¹ b (α_R,ref + α_L,ref)``, and ``ω_ref = dθ_ref/dt`` (central
+  differences on the sample grid). The lean is small (under 0.5°) but without it the
+  feedback fights the feed-forward whenever the reference accelerates: from rest with the
+  4 s ramp the certified design's error was 5.5/4.9 mm RMS and 23 mm maximum without it,
+  0.3/0.3 mm and 1.5 mm with it. ``lean=False`` gives zero pitch references (the paper's
+  reproduction, which does not say);
 - ``u = Σ h_j(ρ(θ3)) K_j e`` (+ the reference wheel accelerations when ``feedforward=True``);
 - θ3 for the memberships comes from odometry, ``θ3 = θ3(0) + (r/w)(θ_R − θ_L)``, which for
   the slip-free plant is the integrated heading state;
-- the robot starts at rest on the path start with the path heading π/4 and upright.
+- the robot starts upright on the path start with the path heading π/4; by default
+  (``start="rest"``) at rest with a reference that accelerates along the path from rest
+  (the smootherstep time law of [pendubot.trajectory.time_law][pendubot.trajectory.time_law],
+  ``ramp`` = 4 s), ``start="moving"`` on the trajectory with its wheel speeds, ``start="step"``
+  at rest with the paper's reference already at 0.15 m/s (a start transient).
 """
 
 from __future__ import annotations
@@ -28,7 +39,7 @@ from tstoolbox._validation import as_positive_scalar
 from tstoolbox.errors import InvalidInputError
 
 from .controller import PDC
-from .mass_matrix import _check_params
+from .mass_matrix import _check_params, sigmas
 from .parameters import Parameters
 from .simulate import Realism, Simulation, initial_state, run_plant
 from .trajectory import Lemniscate, lemniscate
@@ -92,6 +103,8 @@ def track_lemniscate(
     seed: int = 0,
     feedforward: bool = False,
     start: str = "rest",
+    ramp: float = 4.0,
+    lean: bool = True,
     progress: Callable[[int, int], None] | None = None,
     realism: Realism | None = None,
 ) -> TrackingResult:
@@ -113,10 +126,19 @@ def track_lemniscate(
         Add the reference wheel accelerations to the PDC output (the paper does not). A
         reference-aware controller ([CertifiedController][pendubot.certified.CertifiedController]) always
         gets its exact feed-forward (the derivative of its wheel reference at the actual heading).
-    start : {"rest", "moving"}
-        ``"rest"``: the robot starts at rest at the start of the path (the reference moves at
-        0.15 m/s from t = 0: a start transient); ``"moving"``: it starts on the trajectory with
-        the reference's wheel speeds (upright), i.e. already moving with the reference.
+    start : {"rest", "moving", "step"}
+        ``"rest"``: the robot starts at rest at the start of the path and the reference
+        accelerates from rest along the path (speed ramp over ``ramp`` seconds, the time law of
+        [time_law][pendubot.trajectory.time_law]: reference velocity and acceleration start at
+        zero; after the ramp it runs ``ramp/2`` behind the paper's); ``"moving"``: it starts on
+        the trajectory with the reference's wheel speeds (upright), i.e. already moving with the
+        paper's reference; ``"step"``: at rest while the paper's reference moves at 0.15 m/s
+        from t = 0 (a start transient; the paper's Figures 5–7).
+    ramp : float
+        Duration of the speed ramp of ``start="rest"`` [s] (> 0).
+    lean : bool
+        Pitch references = the equilibrium lean of the reference acceleration (module
+        docstring); False: zero pitch references.
     realism : Realism, optional
         The realistic-plant option (saturation, sensor noise, computation delay).
 
@@ -130,7 +152,9 @@ def track_lemniscate(
     (6,)
     """
     return track_many([(controller, noise_std)], params, T=T, Ts=Ts, scheme=scheme, tau=tau, seed=seed,
-                      feedforward=feedforward, start=start, progress=progress, realism=realism)[0]
+                      feedforward=feedforward, start=start, ramp=ramp, lean=lean,
+                      progress=progress,
+                      realism=realism)[0]
 
 
 def track_many(
@@ -144,6 +168,8 @@ def track_many(
     seed: int = 0,
     feedforward: bool = False,
     start: str = "rest",
+    ramp: float = 4.0,
+    lean: bool = True,
     progress: Callable[[int, int], None] | None = None,
     realism: Realism | None = None,
 ) -> list[TrackingResult]:
@@ -166,18 +192,26 @@ def track_many(
     if not runs:
         raise InvalidInputError("runs must name at least one (controller, noise_std) pair.")
     stds = np.array([as_positive_scalar(sd, "noise_std", allow_zero=True) for _, sd in runs])
+    if start not in ("rest", "moving", "step"):
+        raise InvalidInputError(f"start must be 'rest', 'moving' or 'step'; received {start!r}.")
+    ramp = as_positive_scalar(ramp, "ramp")
     n = round(T / Ts)
     t = np.arange(n + 1) * Ts
-    ref = lemniscate(t, p)
+    ref = lemniscate(t, p, ramp=ramp if start == "rest" else 0.0)
     x_ref = ref.x + p.P * np.cos(ref.heading)
     y_ref = ref.y + p.P * np.sin(ref.heading)
     r_states = np.zeros((n + 1, 8))
     r_states[:, 0], r_states[:, 1] = x_ref, y_ref
     r_states[:, 4], r_states[:, 5] = ref.wheel_R, ref.wheel_L
     alpha_ref = np.stack([ref.alpha_R, ref.alpha_L], axis=-1)
+    if lean:
+        s = sigmas(p)
+        A_p = np.array([[s["sigma1"], s["sigma2"]], [s["sigma4"], s["sigma5"]]])
+        b = np.array([s["sigma3"], s["sigma6"]])
+        th_ref = -np.linalg.solve(A_p, np.outer(b, ref.alpha_R + ref.alpha_L)).T
+        r_states[:, 2:4] = th_ref
+        r_states[:, 6:8] = np.gradient(th_ref, t, axis=0) if n > 1 else 0.0
 
-    if start not in ("rest", "moving"):
-        raise InvalidInputError(f"start must be 'rest' or 'moving'; received {start!r}.")
     wheel_ref = r_states[:, 4:6]
     k_rw = p.r / p.w
     groups: dict[int, tuple[Any, list[int]]] = {}

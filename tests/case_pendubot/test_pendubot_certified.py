@@ -151,3 +151,24 @@ def test_a_marginal_problem_is_never_called_infeasible(certified: pendubot.Certi
                                           x0=certified.x0, input_bound=certified.input_bound,
                                           x_bound=xb, scaling=None)
             assert raw.status != "infeasible", (xb, raw.certificate.message)
+
+
+def test_tracking_from_rest_meets_the_targets(certified: pendubot.CertifiedDesign) -> None:
+    """Issue 24 item 3: the default start is from rest with the 4 s speed ramp and the
+    equilibrium-lean pitch references; 12 s (ramp, then through the first turn) with input noise
+    σ = 10 rad/s² stays within the from-rest targets (≤ 4 mm RMS, ≤ 10 mm max; measured
+    over 60 s: 1.0/0.8 mm RMS, 3.4 mm max)."""
+    tr = pendubot.track_lemniscate(certified.controller, T=12.0, noise_std=10.0)
+    st = tr.stats
+    assert tr.start == "rest" and tr.sim.states[0, 0, 4:6].tolist() == [0.0, 0.0]
+    assert st.rms_ex < 0.004 and st.rms_ey < 0.004
+    assert max(st.max_ex, st.max_ey) < 0.010
+    # the pitch reference is the equilibrium of the pitch rows (11) under the reference acceleration
+    s = pendubot.sigmas()
+    A_p = np.array([[s["sigma1"], s["sigma2"]], [s["sigma4"], s["sigma5"]]])
+    b = np.array([s["sigma3"], s["sigma6"]])
+    lean = -np.linalg.solve(A_p, np.outer(b, tr.ref.alpha_R + tr.ref.alpha_L)).T
+    assert 0 < np.abs(lean).max() < np.deg2rad(1.0)
+    # without the lean reference the feedback fights the feed-forward during the ramp
+    off = pendubot.track_lemniscate(certified.controller, T=12.0, noise_std=10.0, lean=False)
+    assert max(off.stats.max_ex, off.stats.max_ey) > 2 * max(st.max_ex, st.max_ey)

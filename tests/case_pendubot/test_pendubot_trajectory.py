@@ -79,3 +79,32 @@ def test_lemniscate_rejects_bad_input() -> None:
         lemniscate(T, amplitude_x=0.0)
     with pytest.raises(tstoolbox.TSToolboxError, match="t must contain only finite"):
         lemniscate([0.0, np.nan])
+
+
+def test_start_from_rest_time_law_and_its_derivatives() -> None:
+    """The ramped reference (issue 24 item 3): at rest with zero acceleration at t = 0, the
+    chain-rule velocities/accelerations are the finite differences of the positions/speeds, and
+    after the ramp it is the paper's reference ramp/2 seconds late."""
+    from pendubot.trajectory import time_law
+
+    ramp = 4.0
+    fine = np.linspace(0.0, 12.0, 120_001)  # dt = 1e-4 s
+    dt = fine[1] - fine[0]
+    s, sd, sdd = time_law(fine, ramp)
+    np.testing.assert_allclose(np.gradient(s, dt, edge_order=2), sd, atol=1e-7)
+    np.testing.assert_allclose(np.gradient(sd, dt, edge_order=2)[1:-1], sdd[1:-1], atol=1e-6)
+    assert sd[0] == sdd[0] == 0.0 and sd[-1] == 1.0 and s[-1] == pytest.approx(12.0 - ramp / 2)
+    assert np.all(np.diff(sd) >= 0) and sdd.max() == pytest.approx(1.875 / ramp)
+    ref = lemniscate(fine, ramp=ramp)
+    for val, der in ((ref.x, ref.vx), (ref.y, ref.vy), (ref.vx, ref.ax), (ref.vy, ref.ay),
+                     (ref.heading, ref.omega), (ref.wheel_R, ref.alpha_R), (ref.wheel_L, ref.alpha_L)):
+        fd = np.gradient(val, dt, edge_order=2)
+        np.testing.assert_allclose(fd[1:-1], der[1:-1], atol=1e-6 * max(1.0, np.abs(der).max()))
+    for name in ("v", "vx", "vy", "ax", "ay", "omega", "wheel_R", "wheel_L", "alpha_R", "alpha_L"):
+        assert getattr(ref, name)[0] == 0.0, name
+    late = lemniscate(fine[fine >= ramp] - ramp / 2)
+    np.testing.assert_allclose(ref.x[fine >= ramp], late.x, atol=1e-12)
+    np.testing.assert_allclose(ref.wheel_R[fine >= ramp], late.wheel_R, atol=1e-12)
+    np.testing.assert_allclose(lemniscate(fine, ramp=0.0).x, lemniscate(fine).x)
+    with pytest.raises(tstoolbox.TSToolboxError, match="ramp"):
+        time_law(fine, -1.0)
