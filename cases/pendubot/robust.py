@@ -192,14 +192,13 @@ def monte_carlo(
         # A run that has fallen (|angle| > 60°) gets no more input: its controller would only
         # spin the wheels up to overflow; it counts as failed anyway.
         fallen[:] |= ~np.all(np.isfinite(s), axis=1) | (np.abs(s[:, 2:4]).max(axis=1) > np.pi / 3)
-        u = np.zeros((n, 2))
         ok = ~fallen
-        if ok.any():
-            sub = law(th0[ok, 2]) if hasattr(controller, "for_regulation") else law
-            u[ok] = sub(s[ok, :8], s[ok, 8])
-        return u
+        # every run is evaluated (the fallen ones at a zero state) so that a law with memory
+        # (`pendubot.delay_design`) keeps one row per run
+        s_ok = np.where(ok[:, None], s, 0.0)
+        return np.where(ok[:, None], law(s_ok[:, :8], s_ok[:, 8]), 0.0)
 
-    law = controller.for_regulation if hasattr(controller, "for_regulation") else controller
+    law = controller.for_regulation(th0[:, 2]) if hasattr(controller, "for_regulation") else controller
     sim = run_plant(guarded, x0, T=T, Ts=Ts, params=p, scheme=scheme,
                     tau=tau, constants=plant_constants(robots), noise=noise, noise_std=noise_std)
     st = sim.states

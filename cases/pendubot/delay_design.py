@@ -1,0 +1,217 @@
+"""A design for the torque-level robot: one sample of computation delay and both pitch models.
+
+Issue 24 item 2. The certified design (`pendubot.certified`) is made on the paper's pitch rows
+(11) and without delay; on the torque-level plant (`pendubot.torque`: the motors' reaction
+torque on the body, the PI speed loops) with one sample of delay it rings at 0.6 Hz and does
+not settle within 5 s. This design is certified, with
+[robust_pdc_synthesis][tstoolbox.robust_pdc_synthesis] (Tanaka & Wang 2001), on a TS model
+that contains both
+
+* the computation delay: every vertex is the ZOH model with an input delay of one sample,
+  ``tstoolbox.discretize(..., input_delay=Ts)`` (Åström & Wittenmark §2.3), state
+  ``ξ_k = (z_k, u_{k−1})`` (10 states: the design coordinates of `pendubot.certified` and the
+  command computed one sample earlier, which is the one in force during the sample), and
+* both pitch models: the paper's σ1…σ6 and those with the reaction torque
+  (`pendubot.torque.reaction_sigmas`: input gain ×1.54, inertia ×1.37) as the two vertices of an
+  unscheduled premise ``reaction`` ∈ [0, 1]. The certificate holds for every (also
+  time-varying) convex combination of the two *discrete* models, in particular for each of them.
+
+The gains are scheduled on the heading rate ζ only; the law is
+``u_k = Σ_j h_j(ζ_k) (K_j^z z_k + K_j^u u_{k−1})``: the controller remembers its last feedback
+command (`DelayedController`; one law object per run, called once per sample in order).
+
+Not covered by the certificate (as for `certified_design`): the pitch nonlinearity, holding the
+premise over a sample, the PI speed loop and motor limits of the torque-level plant (checked by
+simulation: `pendubot.torque`), and the parameter spread (`pendubot.monte_carlo`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+import tstoolbox
+from tstoolbox import Disk, Premise, TSModel
+from tstoolbox._validation import as_positive_scalar
+from tstoolbox.errors import InvalidInputError
+
+from .certified import CertifiedController, certified_lpv, default_x0
+from .mass_matrix import _check_params, sigmas
+from .parameters import Parameters
+from .torque import reaction_sigmas
+
+__all__ = ["DelayDesign", "DelayedController", "delay_design"]
+
+
+@dataclass(frozen=True, eq=False)
+class DelayedController:
+    """``u_k = Σ_j h_j(ζ_k) (K_j^z z_k + K_j^u u_{k−1})``: the certified law with its own memory.
+
+    ``base`` is a [CertifiedController][pendubot.certified.CertifiedController] with the
+    ``K^z`` part (coordinates, memberships, validity region); ``Ku`` (2, 2, 2) the gains on the
+    previous feedback command. [for_regulation][pendubot.delay_design.DelayedController.for_regulation]
+    returns a fresh law with zero memory: call it once per sample, in order, with all runs.
+    """
+
+    base: CertifiedController
+    Ku: np.ndarray = field(repr=False)
+
+    @property
+    def heading_rate_max(self) -> float:
+        """Ω, the premise bound [rad/s]."""
+        return self.base.heading_rate_max
+
+    def for_regulation(self, theta3_ref: Any) -> Callable[[Any, Any], np.ndarray]:
+        """A stateful two-argument law ``(x, theta3) -> u`` regulating to (0, 0, theta3_ref).
+
+        Examples
+        --------
+        >>> d = delay_design()
+        >>> law = d.controller.for_regulation(0.0)
+        >>> law(np.zeros((3, 8)), np.zeros(3)).shape
+        (3, 2)
+        """
+        tr = np.asarray(theta3_ref, dtype=float)
+        prev: list[np.ndarray] = []
+
+        def law(x: Any, theta3: Any) -> np.ndarray:
+            x = np.asarray(x, dtype=float)
+            u = self.base(x, theta3, tr)
+            zeta = np.clip(self.base.heading_rate(x), -self.heading_rate_max, self.heading_rate_max)
+            if prev:
+                G = np.tensordot(self.base.memberships(zeta), self.Ku, axes=(-1, 0))
+                u = u + np.einsum("...ij,...j->...i", G, prev[0])
+            prev[:] = [u.copy()]
+            return u
+
+        return law
+
+
+@dataclass(frozen=True, eq=False)
+class DelayDesign:
+    """Result of [delay_design][pendubot.delay_design.delay_design].
+
+    Attributes
+    ----------
+    K : array (2, 2, 10)
+        Gains on the heading-rate vertices, on ``ξ = (z, u_{k−1})``.
+    controller : DelayedController
+    family : TSModel
+        The certificate's model: 4 vertices (ζ = ∓Ω) × (paper's, reaction pitch rows), each the
+        ZOH model with one sample of input delay; premises ``heading_rate``, ``reaction``.
+    P, X : arrays (10, 10)
+        ``V = ξᵀ P ξ``, ``X = P⁻¹``.
+    radius, input_bound, delay : float
+        Disk radius, ``‖u‖₂`` bound [rad/s²] on the x0 ellipsoid, input delay [s].
+    x0 : array (10, 10)
+    design : RobustPDCDesign
+    """
+
+    K: np.ndarray
+    controller: DelayedController = field(repr=False)
+    family: TSModel = field(repr=False)
+    P: np.ndarray = field(repr=False)
+    X: np.ndarray = field(repr=False)
+    radius: float
+    input_bound: float
+    delay: float
+    x0: np.ndarray = field(repr=False)
+    design: Any = field(repr=False)
+
+    @property
+    def status(self) -> str:
+        """The certificate's status."""
+        return str(self.design.status)
+
+
+def _continuous(p: Parameters, sig: dict[str, float], lookahead: float, Om: float) -> TSModel:
+    """The sector TS model of `certified_lpv` with the pitch rows' σ's replaced by ``sig``."""
+    m = tstoolbox.sector_nonlinearity(certified_lpv(p, lookahead=lookahead, heading_rate_max=Om))
+    A, B = np.array(m.A), np.array(m.B)
+    A[:, 6, 2], A[:, 6, 3] = sig["sigma1"], sig["sigma2"]
+    A[:, 7, 2], A[:, 7, 3] = sig["sigma4"], sig["sigma5"]
+    B[:, 6, :], B[:, 7, :] = sig["sigma3"], sig["sigma6"]
+    return m.replace(A=A, B=B)
+
+
+def delay_design(
+    params: Parameters | None = None,
+    *,
+    Ts: float = 0.01,
+    lookahead: float = 0.05,
+    heading_rate_max: float = 1.0,
+    radius: float = 0.9948,
+    input_bound: float = 1750.0,
+) -> DelayDesign:
+    """Gains certified with one sample of input delay for both pitch models (module docstring).
+
+    Parameters
+    ----------
+    params : Parameters, optional
+    Ts : float
+        Sample time [s].
+    lookahead, heading_rate_max : float
+        As in [certified_design][pendubot.certified.certified_design].
+    radius : float
+        Disk radius (0.9948: every mode's time constant ≤ 1.9 s at 10 ms).
+    input_bound : float
+        ``‖u‖₂`` bound [rad/s²] for ξ0 in the ellipsoid ``diag(default_x0(), I)`` (the
+        Figure 3 state with a previous command of norm ≤ 1 rad/s²).
+
+    Returns
+    -------
+    DelayDesign
+        Raises `tstoolbox.SolverError` when not certified.
+
+    Examples
+    --------
+    >>> d = delay_design()
+    >>> d.status, d.K.shape, d.family.n_vertices
+    ('feasible', (2, 2, 10), 4)
+    """
+    p = _check_params(params)
+    Ts = as_positive_scalar(Ts, "Ts")
+    radius = as_positive_scalar(radius, "radius")
+    if not radius < 1.0:
+        raise InvalidInputError(f"radius must be in (0, 1); received {radius}.")
+    mu = as_positive_scalar(input_bound, "input_bound")
+    d = as_positive_scalar(lookahead, "lookahead")
+    Om = as_positive_scalar(heading_rate_max, "heading_rate_max")
+    models = [tstoolbox.discretize(_continuous(p, sg, d, Om), Ts, input_delay=Ts)
+              for sg in (sigmas(p), reaction_sigmas(p))]
+    m0 = models[0]
+    # vertex (i, c) = 2 i + c: heading-rate vertex i, pitch model c (the with_parameters order)
+    A = np.stack([md.A[i] for i in range(2) for md in models])
+    B = np.stack([md.B[i] for i in range(2) for md in models])
+    assert m0.premises is not None
+    premises = (*m0.premises, Premise(
+        "reaction", (0.0, 1.0), func=lambda x, e: np.zeros(np.shape(x)[:-1]),
+        note="uncertain: 0 = the paper's pitch rows, 1 = with the motors' reaction torque"))
+    family = TSModel(A, B, None, Ts, premises=premises, state_names=m0.state_names,
+                     input_names=m0.input_names)
+    n = family.n_states
+    x0 = np.zeros((n, n))
+    x0[:8, :8] = default_x0()
+    x0[8:, 8:] = np.eye(n - 8)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="input_bound/output_bound hold on the invariant")
+        res = tstoolbox.robust_pdc_synthesis(family, schedule=["heading_rate"],
+                                             region=Disk(0.0, radius), x0=x0, input_bound=mu)
+    if res.status != "feasible" or res.K_scheduled is None:
+        raise tstoolbox.SolverError(
+            f"delay_design: robust_pdc_synthesis returned {res.status!r} at radius {radius}, "
+            f"input bound {mu}: {res.certificate.message}")
+    K = np.asarray(res.K_scheduled, dtype=float)
+    X = np.asarray(res.certificate.X, dtype=float)
+    P = np.linalg.inv(X)
+    P = 0.5 * (P + P.T)
+    nominal = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts)
+    base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=p,
+                               lookahead=float(d))
+    ctrl = DelayedController(base=base, Ku=np.ascontiguousarray(K[..., 8:]))
+    return DelayDesign(K=K, controller=ctrl, family=family, P=P, X=X, radius=float(radius),
+                       input_bound=float(mu), delay=float(Ts), x0=x0, design=res)

@@ -1,0 +1,81 @@
+"""The torque-level design (issue 24 item 2): certificate re-checked independently, and the
+torque-level plant with the reaction torque and one / two samples of delay."""
+
+from __future__ import annotations
+
+import numpy as np
+import pendubot
+import pytest
+from pendubot.delay_design import delay_design
+from pendubot.torque import SENSOR_NOISE, TorquePlant, reaction_sigmas, simulate_torque_plant
+
+import tstoolbox
+
+
+@pytest.fixture(scope="module")
+def dd() -> object:
+    return delay_design()
+
+
+def _delayed_model(sig: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """The ZOH + one-sample-delay model built here without `delay_design`: ξ = (z, u_{k-1}),
+    ξ+ = [[Φ, Γ], [0, 0]] ξ + [0; I] u (Åström & Wittenmark §2.3, integer delay)."""
+    from scipy.linalg import expm
+
+    cont = tstoolbox.sector_nonlinearity(pendubot.certified.certified_lpv())
+    A, B = np.array(cont.A), np.array(cont.B)
+    A[:, 6, 2], A[:, 6, 3], A[:, 7, 2], A[:, 7, 3] = sig["sigma1"], sig["sigma2"], sig["sigma4"], sig["sigma5"]
+    B[:, 6, :], B[:, 7, :] = sig["sigma3"], sig["sigma6"]
+    Ad, Bd = [], []
+    for Ai, Bi in zip(A, B, strict=True):
+        M = expm(np.block([[Ai, Bi], [np.zeros((2, 10))]]) * 0.01)
+        Ad.append(np.block([[M[:8, :8], M[:8, 8:]], [np.zeros((2, 10))]]))
+        Bd.append(np.vstack([np.zeros((8, 2)), np.eye(2)]))
+    return np.array(Ad), np.array(Bd)
+
+
+def test_certificate_holds_under_random_switching_of_both_premises(dd: object) -> None:
+    """V = ξᵀPξ contracts by the radius² at every sample for random heading-rate memberships
+    and a random mix of the two pitch models (independently rebuilt ZOH + delay matrices), and
+    the family's vertices are those matrices."""
+    Ap, Bp = _delayed_model(pendubot.sigmas())
+    Ar, Br = _delayed_model(reaction_sigmas())
+    np.testing.assert_allclose(dd.family.A[[0, 2]], Ap, atol=1e-9)
+    np.testing.assert_allclose(dd.family.A[[1, 3]], Ar, atol=1e-9)
+    np.testing.assert_allclose(dd.family.B[[1, 3]], Br, atol=1e-12)
+    rng = np.random.default_rng(0)
+    P, K, r = dd.P, dd.K, dd.radius
+    worst = 0.0
+    xi = rng.standard_normal((200, 10))
+    for _ in range(100):
+        h = rng.uniform(size=(200, 1))
+        lam = rng.uniform(size=(200, 1, 1))
+        hh = np.concatenate([h, 1 - h], axis=1)
+        Kb = np.einsum("nj,jmk->nmk", hh, K)
+        A = lam * np.einsum("nj,jab->nab", hh, Ap) + (1 - lam) * np.einsum("nj,jab->nab", hh, Ar)
+        Bm = lam * np.einsum("nj,jab->nab", hh, Bp) + (1 - lam) * np.einsum("nj,jab->nab", hh, Br)
+        nxt = np.einsum("nab,nb->na", A + Bm @ Kb, xi)
+        v0 = np.einsum("na,ab,nb->n", xi, P, xi)
+        v1 = np.einsum("na,ab,nb->n", nxt, P, nxt)
+        worst = max(worst, float((v1 / v0).max()))
+        xi = nxt / np.sqrt(v1)[:, None]
+    assert worst <= r**2 * (1 + 1e-9)
+
+
+def test_torque_plant_settles_with_one_sample_and_survives_two(dd: object) -> None:
+    """Figure 3 on the torque-level plant with the reaction torque: settled (|θ1|, |θ2| < 1°,
+    position < 10 mm) from 5 s on with one sample of delay and with two (measured: settled at
+    4.69 s and 4.53 s); with sensor noise ×1 within 10 mm at 5 s and within 1° over 4–5 s
+    (measured 9.3 mm, 0.68°; the noise makes the tilt jitter up to about 1° later). (The
+    certified design does not settle: still ~10° in the 5th second, beyond.md.)"""
+    x0 = pendubot.initial_state()
+    delays = np.array([1.0, 1.0, 2.0, 2.0])
+    noisy = np.array([False, True, False, True])
+    sim = simulate_torque_plant(dd.controller, np.repeat(x0[None], 4, axis=0), T=6.0,
+                                plant=TorquePlant(reaction=True), delay=delays,
+                                sensor_noise=noisy[:, None] * SENSOR_NOISE, seed=0)
+    for st, with_noise in zip(sim.states, noisy, strict=True):
+        after = slice(400, 501) if with_noise else slice(500, None)
+        assert np.rad2deg(np.abs(st[after, 2:4]).max()) < 1.0
+        pos = np.hypot(st[:, 0], st[:, 1])
+        assert (pos[500] if with_noise else pos[500:].max()) < 0.010
