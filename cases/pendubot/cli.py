@@ -94,6 +94,7 @@ class CaseStudy:
         self.steps: list[str] = []
         self.rows: list[tuple[str, str, str]] = []
         self.side: list[tuple[str, ...]] = []  # a label, then one cell per design
+        self.robot: list[tuple[str, ...]] = []  # the same for the four designs (issue 24)
         self.files: list[Path] = []
 
     # ------------------------------------------------------------------ results
@@ -121,6 +122,24 @@ class CaseStudy:
         return {"paper's design": self.pdc, "certified design": self.certified.controller}
 
     @cached_property
+    def robust(self):
+        from .robust_design import robust_design
+
+        _log("  design: robust PDC (σ6 in [0.15, 1.2] x nominal, robust_pdc_synthesis) ...")
+        return robust_design(self.params)
+
+    @cached_property
+    def delay(self):
+        from .delay_design import delay_design
+
+        _log("  design: torque-level PDC (1-sample delay, paper's and reaction pitch rows) ...")
+        return delay_design(self.params)
+
+    def _robot_designs(self) -> dict[str, Any]:
+        return {**self._designs(), "robust design (σ6 box)": self.robust.controller,
+                "delay design (1-sample delay, reaction)": self.delay.controller}
+
+    @cached_property
     def beyond_figure3(self) -> dict[str, Any]:
         from .simulate import initial_state, simulate_plant
 
@@ -133,12 +152,12 @@ class CaseStudy:
     def beyond_tracking(self) -> dict[tuple[str, float], Any]:
         from .tracking import track_many
 
-        keys = [(k, noise) for k in self._designs() for noise in (0.0, self.noise_std)]
-        _log(f"  beyond: lemniscate, {self.track_T:g} s, both designs, from rest (4 s speed ramp), noise 0 and "
-             f"{self.noise_std:g} rad/s² (4 runs integrated together) ...")
-        res = track_many([(self._designs()[k], noise) for k, noise in keys], self.params, T=self.track_T,
+        keys = [(k, noise) for k in self._robot_designs() for noise in (0.0, self.noise_std)]
+        _log(f"  beyond: lemniscate, {self.track_T:g} s, four designs, from rest (4 s speed ramp), noise 0 and "
+             f"{self.noise_std:g} rad/s² (8 runs integrated together) ...")
+        res = track_many([(self._robot_designs()[k], noise) for k, noise in keys], self.params, T=self.track_T,
                          scheme="velocity", tau=self.tau, seed=self.seed,
-                         progress=_progress("tracking, both designs"))
+                         progress=_progress("tracking, four designs"))
         return dict(zip(keys, res, strict=True))
 
     @cached_property
@@ -146,7 +165,7 @@ class CaseStudy:
         from .robust import monte_carlo
 
         out = {}
-        for k, c in self._designs().items():
+        for k, c in self._robot_designs().items():
             _log(f"  beyond: Monte Carlo, {k}, {self.n_mc} random robots (±15 %), tilts, noise ...")
             out[k] = monte_carlo(c, n=self.n_mc, spread=0.15, seed=self.seed, noise_std=self.noise_std,
                                  tau=self.tau, label=k, T=self.beyond_T)
@@ -187,6 +206,46 @@ class CaseStudy:
                                                  plant=TorquePlant(reaction=r), delay=1.0,
                                                  sensor_noise=SENSOR_NOISE, seed=self.seed)
                 for name, r in cases.items() for k, c in self._designs().items()}
+
+    @cached_property
+    def robot_figure3(self) -> dict[str, Any]:
+        from .simulate import initial_state, simulate_plant
+
+        kw: dict[str, Any] = {"T": self.beyond_T, "noise_std": self.noise_std, "seed": self.seed,
+                              "scheme": "velocity", "tau": self.tau}
+        new = {k: c for k, c in self._robot_designs().items() if k not in self._designs()}
+        return {**self.beyond_figure3,
+                **{k: simulate_plant(c, initial_state(), params=self.params, **kw) for k, c in new.items()}}
+
+    @cached_property
+    def robot_torque(self) -> tuple[Any, list[tuple[str, float]]]:
+        """Figure 3 on the torque-level plant with the reaction torque, 1 and 2 samples of delay,
+        no sensor noise, every design: one simulation (its runs grouped by design)."""
+        from .simulate import initial_state
+        from .torque import TorquePlant, run_torque_plant
+
+        T = 2.0 if self.quick else 7.0
+        _log(f"  beyond: torque-level plant with the reaction torque, {T:g} s, 1 and 2 samples of delay, "
+             "four designs ...")
+        x0 = initial_state()
+        keys = [(k, dl) for k in self._robot_designs() for dl in (1.0, 2.0)]
+        laws = {}
+        for k, c in self._robot_designs().items():
+            rows = [i for i, (kk, _) in enumerate(keys) if kk == k]
+            law = c.for_regulation(np.full(len(rows), x0[8])) if hasattr(c, "for_regulation") else c
+            laws[k] = (law, rows)
+
+        def law(step: int, s: np.ndarray) -> np.ndarray:
+            u = np.zeros((s.shape[0], 2))
+            for f, rows in laws.values():
+                sub = np.where(np.isfinite(s[rows]), s[rows], 0.0)
+                u[rows] = f(sub[:, :8], sub[:, 8])
+            return u
+
+        sim = run_torque_plant(law, np.repeat(x0[None], len(keys), axis=0), T=T, params=self.params,
+                               plant=TorquePlant(reaction=True), delay=np.array([d for _, d in keys]),
+                               seed=self.seed)
+        return sim, keys
 
     @cached_property
     def figure3(self) -> dict[str, Any]:
@@ -400,6 +459,7 @@ class CaseStudy:
         rows.append(("instructions per control step (Cortex-M3, QEMU)",
                      str(cost.get("paper", "not measured")), str(cost.get("certified", "not measured"))))
         self.side = rows
+        self.robot = self._robot_rows()
         self.files.append(_write_json(self.out / "beyond.json", {
             "certified": {"status": c.status, "radius": c.radius, "time_constant_s": c.time_constant,
                           "lookahead_m": c.lookahead, "heading_rate_max": c.heading_rate_max,
@@ -408,6 +468,7 @@ class CaseStudy:
                           "domain_of_attraction": {"level": c.domain.level, "binding": c.domain.binding,
                                                    "semi_axes": c.domain.semi_axes}},
             "table": [{"quantity": a, "paper_design": b, "certified_design": e} for a, b, e in rows],
+            "robot_table": [dict(zip(["quantity", *self._robot_designs()], r, strict=True)) for r in self.robot],
             "tracking": {f"{k}, noise {n:g}": v.stats.as_dict() for (k, n), v in tr.items()},
             "torque_plant": {f"{k}, reaction {r}": {
                 "nominal_success": m.nominal_success, "nominal_position_m": m.nominal_position,
@@ -416,6 +477,40 @@ class CaseStudy:
             "montecarlo": {k: {"n": v.n, "success_rate": v.success_rate,
                                "percentiles_50_90_99": v.percentiles()} for k, v in mc.items()},
         }))
+
+    def _robot_rows(self) -> list[tuple[str, ...]]:
+        """The four designs side by side (issue 24): Figure 3, lemniscate from rest, Monte
+        Carlo, torque-level plant with the reaction torque and 1 / 2 samples of delay."""
+        names = list(self._robot_designs())
+        f3, tr, mc = self.robot_figure3, self.beyond_tracking, self.beyond_montecarlo
+        tsim, tkeys = self.robot_torque
+        n5 = round(self.beyond_T / 0.01)
+
+        def torque_cell(k: str, dl: float) -> str:
+            st = tsim.states[tkeys.index((k, dl))]
+            ang = np.rad2deg(np.abs(st[:, 2:4]).max(axis=1))
+            if not np.all(np.isfinite(ang)) or ang.max() > 30:
+                return "falls"
+            pos = 1e3 * np.hypot(st[:, 0], st[:, 1])
+            bad = np.nonzero((ang >= 1.0) | (pos >= 10.0))[0]
+            settle = ("not settled" if bad.size and bad[-1] == len(ang) - 1
+                      else f"settled at {tsim.t[bad[-1] + 1] if bad.size else 0.0:.2f} s")
+            return f"{pos[min(n5, len(pos) - 1)]:.1f} mm at {self.beyond_T:g} s, {settle}"
+
+        rows: list[tuple[str, ...]] = [
+            (f"Fig. 3, position at {self.beyond_T:g} s [mm]",
+             *(f"{1e3 * float(np.hypot(*f3[k].states[0, -1, :2])):.1f}" for k in names))]
+        for noise in (0.0, self.noise_std):
+            rows.append((f"lemniscate from rest, RMS e_x, e_y / max [mm] (noise {noise:g})",
+                         *(f"{1e3 * tr[(k, noise)].stats.rms_ex:.1f}, {1e3 * tr[(k, noise)].stats.rms_ey:.1f} / "
+                           f"{1e3 * max(tr[(k, noise)].stats.max_ex, tr[(k, noise)].stats.max_ey):.1f}"
+                           for k in names)))
+        rows.append((f"Monte Carlo success ({self.n_mc} robots, ±15 %)",
+                     *(f"{100 * mc[k].success_rate:.1f} %" for k in names)))
+        for dl in (1.0, 2.0):
+            rows.append((f"torque plant, reaction torque, Fig. 3, {dl:g}-sample delay (settled: <1°, <10 mm)",
+                         *(torque_cell(k, dl) for k in names)))
+        return rows
 
     def cmd_figures(self) -> None:
         from . import figures as F
@@ -466,6 +561,13 @@ class CaseStudy:
                       f"{'quantity':<{v0}}  {'paper design (LQR-then-verify)':<{v1}}  certified design",
                       "-" * (v0 + v1 + 40)]
             lines += [f"{a:<{v0}}  {b:<{v1}}  {c}" for a, b, c in self.side]
+        if self.robot:
+            heads = ("quantity", *self._robot_designs())
+            w = [max(len(r[i]) for r in [heads, *self.robot]) for i in range(len(heads))]
+            lines += ["", "The designs for the robot side by side (nonlinear plant, Figure 4 scheme, "
+                      "unless stated)", "  ".join(h.ljust(wi) for h, wi in zip(heads, w, strict=True)),
+                      "-" * (sum(w) + 2 * len(w))]
+            lines += ["  ".join(c.ljust(wi) for c, wi in zip(r, w, strict=True)) for r in self.robot]
         lines.append(f"{len(self.files)} files in {self.out}/ ; {elapsed:.1f} s")
         return "\n".join(lines)
 

@@ -90,6 +90,32 @@ class DelayedController:
 
         return law
 
+    def for_tracking(self) -> Any:
+        """A fresh stateful tracking law for [track_many][pendubot.tracking.track_many]: called
+        like a [CertifiedController][pendubot.certified.CertifiedController] (``(x, theta3,
+        theta3_ref, wheel_ref)``, with its ``feedforward``), once per sample in order."""
+        return _Tracker(self)
+
+
+class _Tracker:
+    """The tracking law of a `DelayedController` with its memory (one per run)."""
+
+    def __init__(self, ctrl: DelayedController) -> None:
+        self.ctrl = ctrl
+        self.prev: np.ndarray | None = None
+        self.feedforward = ctrl.base.feedforward
+
+    def __call__(self, x: Any, theta3: Any, theta3_ref: Any = None, wheel_ref: Any = None
+                 ) -> np.ndarray:
+        base = self.ctrl.base
+        u = base(x, theta3, theta3_ref, wheel_ref)
+        if self.prev is not None:
+            zeta = np.clip(base.heading_rate(x, wheel_ref), -base.heading_rate_max, base.heading_rate_max)
+            G = np.tensordot(base.memberships(zeta), self.ctrl.Ku, axes=(-1, 0))
+            u = u + np.einsum("...ij,...j->...i", G, self.prev)
+        self.prev = np.array(u, copy=True)
+        return u
+
 
 @dataclass(frozen=True, eq=False)
 class DelayDesign:

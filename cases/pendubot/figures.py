@@ -281,7 +281,7 @@ def fig_beyond_figure3(sims: Mapping[str, Simulation], path: PathLike) -> Path:
 
 
 def fig_beyond_tracking(tracks: Mapping[tuple[str, float], TrackingResult], path: PathLike) -> Path:
-    """Lemniscate tracking errors of both designs (start on the trajectory)."""
+    """Lemniscate tracking errors of the first two designs (from rest, 4 s speed ramp)."""
     fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True)
     styles = ["-", "--", "-.", ":"]
     for ((label, noise), tr), ls in zip(tracks.items(), styles, strict=False):
@@ -292,7 +292,7 @@ def fig_beyond_tracking(tracks: Mapping[tuple[str, float], TrackingResult], path
         ax.set_ylabel(f"{n} [mm]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    axes[1].set_xlabel("time [s] (robot starts on the trajectory with the reference's wheel speeds)")
+    axes[1].set_xlabel("time [s] (robot starts at rest; the reference accelerates over 4 s)")
     fig.suptitle("Lemniscate tracking on the nonlinear plant (Figure 4 scheme)", fontsize=10)
     return _save(fig, path)
 
@@ -300,7 +300,7 @@ def fig_beyond_tracking(tracks: Mapping[tuple[str, float], TrackingResult], path
 def fig_beyond_montecarlo(results: Mapping[str, Any], path: PathLike) -> Path:
     """Monte Carlo over random robots: final position error and peak θ1, per design."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for (label, mc), color in zip(results.items(), ["C0", "C1"], strict=False):
+    for (label, mc), color in zip(results.items(), ["C0", "C1", "C2", "C3"], strict=False):
         ok = mc.success
         e = 1e3 * mc.final_position_error[ok]
         bins = np.logspace(-1, 3, 41)

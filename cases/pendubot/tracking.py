@@ -216,7 +216,8 @@ def track_many(
     k_rw = p.r / p.w
     groups: dict[int, tuple[Any, list[int]]] = {}
     for i, (c, _) in enumerate(runs):
-        groups.setdefault(id(c), (c, []))[1].append(i)
+        # a law with memory (`pendubot.delay_design`) gets a fresh tracker per simulation
+        groups.setdefault(id(c), (c.for_tracking() if hasattr(c, "for_tracking") else c, []))[1].append(i)
     N = len(runs)
 
     def one(controller: Any, k: int, s: np.ndarray) -> np.ndarray:
@@ -259,6 +260,6 @@ def track_many(
             rms_theta1=float(np.sqrt(np.mean(th1**2))),
             rms_theta2=float(np.sqrt(np.mean(th2**2))),
         )
-        aware = hasattr(c, "feedforward")
+        aware = hasattr(c, "feedforward") or hasattr(c, "for_tracking")
         out.append(TrackingResult(sim, ref, x_ref, y_ref, ex, ey, stats, bool(feedforward or aware), start))
     return out
