@@ -18,6 +18,8 @@ Where things live:
 - `pendubot.tracking` — 60 s lemniscate tracking on the nonlinear plant;
 - `pendubot.robust` — Monte Carlo over random robots (`monte_carlo`);
 - `pendubot.robust_design` — gains certified for a box of the input gains σ3, σ6 (prototype);
+- `pendubot.delay_design` — gains certified with one sample of computation delay for the
+  paper's and the reaction-torque pitch rows (the torque-level robot);
 - `pendubot.torque` — the torque-level plant (wheels, DC motors, PI speed loops, the motors'
   reaction torque; assumed data) and the designs' margins on it (`torque_margins`);
 - `pendubot.figures`, `pendubot.cli` — figures and the ``pendubot`` command.
@@ -39,6 +41,7 @@ from .certified import (
     certified_lpv,
 )
 from .controller import PDC
+from .delay_design import DelayDesign, DelayedController, delay_design
 from .design import (
     PAPER_DELTA_R,
     PAPER_Q,
@@ -78,6 +81,8 @@ __all__ = [
     "BodyFrameDesign",
     "CertifiedController",
     "CertifiedDesign",
+    "DelayDesign",
+    "DelayedController",
     "Lemniscate",
     "MonteCarloResult",
     "PaperDesign",
@@ -93,6 +98,7 @@ __all__ = [
     "certified_design",
     "certified_lpv",
     "compare_gains",
+    "delay_design",
     "discrete_ts_model",
     "initial_state",
     "kinematic_matrix",

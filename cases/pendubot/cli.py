@@ -232,8 +232,8 @@ class CaseStudy:
         laws = {}
         for k, c in self._robot_designs().items():
             rows = [i for i, (kk, _) in enumerate(keys) if kk == k]
-            law = c.for_regulation(np.full(len(rows), x0[8])) if hasattr(c, "for_regulation") else c
-            laws[k] = (law, rows)
+            laws[k] = (c.for_regulation(np.full(len(rows), x0[8])) if hasattr(c, "for_regulation") else c,
+                       rows)
 
         def law(step: int, s: np.ndarray) -> np.ndarray:
             u = np.zeros((s.shape[0], 2))
