@@ -20,6 +20,9 @@ The gains are scheduled on the heading rate ζ only; the law is
 ``u_k = Σ_j h_j(ζ_k) (K_j^z z_k + K_j^u u_{k−1})``: the controller remembers its last feedback
 command (`DelayedController`; one law object per run, called once per sample in order).
 
+The certificate is fragile (measured): relative margin 1.1e-7 and κ(X) ≈ 5e8, which
+`robust_pdc_synthesis` reports in a FragileDesignWarning.
+
 Not covered by the certificate (as for `certified_design`): the pitch nonlinearity, holding the
 premise over a sample, the PI speed loop and motor limits of the torque-level plant (checked by
 simulation: `pendubot.torque`), and the parameter spread (`pendubot.monte_carlo`).
