@@ -20,6 +20,8 @@ __all__ = ["plot_memberships", "plot_trajectories"]
 
 def _vertex_label(model: TSModel, i: int) -> str:
     prem = model.premises or ()
+    if not all(q.is_sector for q in prem):
+        return f"$h_{{{i}}}$ ({model.rule_names[i]})"
     bits = vertex_bits(len(prem))[i]
     corner = ", ".join(f"{q.name}={'hi' if b else 'lo'}" for q, b in zip(prem, bits, strict=True))
     return f"$h_{{{i}}}$ ({corner})"
@@ -90,6 +92,7 @@ def plot_memberships(model: TSModel, *, n_points: int = 201, fig: Any = None) ->
         ax.legend()
         ax.set_title("Memberships over the premise box")
     elif p == 2:
+        model.require_sector("plot_memberships with two premises (a 2 × 2 grid of panels)")
         z0 = np.linspace(prem[0].lo, prem[0].hi, n_points)
         z1 = np.linspace(prem[1].lo, prem[1].hi, n_points)
         Z0, Z1 = np.meshgrid(z0, z1, indexing="xy")

@@ -54,6 +54,7 @@ def _check_inputs(model: Any, K: Any) -> np.ndarray:
             "model has no premises, so the memberships h_i(z) cannot be generated; build it with "
             "sector_nonlinearity() or pass premises=[Premise(...), ...] to TSModel.from_vertices()."
         )
+    model.require_sector("C code generation")
     if K is None:
         raise InvalidInputError(
             "K is None: the design returned no gains (an infeasible or inaccurate design has "

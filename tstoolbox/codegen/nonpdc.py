@@ -41,6 +41,7 @@ def _check(model: Any, design: Any) -> tuple[np.ndarray, np.ndarray]:
             "model has no premises, so the memberships h_i(z) cannot be generated; build it with "
             "sector_nonlinearity() or pass premises=[Premise(...), ...] to TSModel.from_vertices()."
         )
+    model.require_sector("C code generation")
     if design.F is None or design.G is None:
         raise InvalidInputError(
             f"the design is {design.status!r}: there is no law to export (see "

@@ -563,8 +563,11 @@ def _integrate_plant(model: TSModel, Ts: float, x0: np.ndarray, u: np.ndarray, g
     def memberships(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         z = model.premise_values(x)
         out = np.any((z < lo - 1e-9 * width) | (z > hi + 1e-9 * width), axis=-1)
-        w = sector_weights(np.clip(z, lo, hi), premises)
-        return np.prod(w[..., pidx, bits], axis=-1), out
+        zc = np.clip(z, lo, hi)
+        if all(q.is_sector for q in premises):
+            w = sector_weights(zc, premises)
+            return np.prod(w[..., pidx, bits], axis=-1), out
+        return model.memberships(zc), out
 
     h0, out0 = memberships(x0)
     if given and np.any(out0):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -35,6 +36,15 @@ class Premise:
         the samples are right.
     note : str
         Free text describing where the bounds came from.
+    levels : tuple of str
+        The names of the premise's membership levels, lowest first. A sector premise has the
+        two levels ``("low", "high")`` (the weights ``w0`` of ``lo`` and ``w1`` of ``hi``);
+        a partition ([partition][tstoolbox.Premise.partition]) names its own.
+    cores : tuple of (float, float), optional
+        A piecewise-linear (Ruspini) partition of ``[lo, hi]``: level ``k`` is 1 on its core
+        ``[l_k, r_k]`` and falls linearly to 0 at the neighbouring cores (triangular when
+        ``l_k = r_k``, trapezoidal otherwise), so the memberships sum to one. ``None``: the
+        sector weights (the two cores ``[lo, lo]`` and ``[hi, hi]``).
 
     Examples
     --------
@@ -50,6 +60,8 @@ class Premise:
     func: Callable[..., Any] | None = field(default=None, repr=False, compare=False)
     estimated: bool = False
     note: str = ""
+    levels: tuple[str, ...] = ("low", "high")
+    cores: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -84,6 +96,156 @@ class Premise:
                 f"received {type(self.func).__name__}."
             )
         object.__setattr__(self, "bounds", (lo, hi))
+        self._check_levels(lo, hi)
+
+    def _check_levels(self, lo: float, hi: float) -> None:
+        """Validate ``levels`` and ``cores`` (a Ruspini partition of ``[lo, hi]``)."""
+        try:
+            levels = tuple(self.levels)
+        except TypeError:
+            raise InvalidInputError(
+                f"Premise {self.name!r}: levels must be a sequence of level names; received "
+                f"{self.levels!r}.") from None
+        if len(levels) < 2 or not all(isinstance(v, str) and v for v in levels):
+            raise InvalidInputError(
+                f"Premise {self.name!r}: levels must be at least two non-empty strings; "
+                f"received {levels!r}.")
+        if len(set(levels)) != len(levels):
+            raise InvalidInputError(
+                f"Premise {self.name!r}: level names must be unique; received {levels!r}.")
+        object.__setattr__(self, "levels", levels)
+        if self.cores is None:
+            if len(levels) != 2:
+                raise InvalidInputError(
+                    f"Premise {self.name!r}: {len(levels)} levels {levels!r} need their "
+                    "memberships: give cores=... or use Premise.partition(...); a sector "
+                    "premise has exactly two levels.")
+            return
+        try:
+            cores = tuple((float(a), float(b)) for a, b in self.cores)
+        except (TypeError, ValueError):
+            raise InvalidInputError(
+                f"Premise {self.name!r}: cores must be a sequence of (l, r) pairs; received "
+                f"{self.cores!r}.") from None
+        if len(cores) != len(levels):
+            raise InvalidInputError(
+                f"Premise {self.name!r}: {len(levels)} levels {levels!r} but {len(cores)} cores "
+                "were given; give one core (l, r) per level.")
+        ends = [v for c in cores for v in c]
+        if not all(np.isfinite(ends)):
+            raise InvalidInputError(f"Premise {self.name!r}: cores must be finite; received {cores}.")
+        ok = all(a <= b for a, b in cores) and all(
+            cores[k][1] < cores[k + 1][0] for k in range(len(cores) - 1))
+        if not ok:
+            raise InvalidInputError(
+                f"Premise {self.name!r}: cores must be ordered l_0 <= r_0 < l_1 <= r_1 < ...; "
+                f"received {cores}.")
+        if cores[0][0] != lo or cores[-1][1] != hi:
+            raise InvalidInputError(
+                f"Premise {self.name!r}: the cores must span the bounds (l_0 = lo = {lo:g}, "
+                f"r_last = hi = {hi:g}); received cores {cores}.")
+        object.__setattr__(self, "cores", cores)
+
+    @classmethod
+    def partition(
+        cls,
+        name: str,
+        points: Sequence[Any],
+        levels: Sequence[str],
+        *,
+        func: Callable[..., Any] | None = None,
+        estimated: bool = False,
+        note: str = "",
+    ) -> Premise:
+        """A premise with a triangular or trapezoidal partition (the textbooks' grid rule bases).
+
+        Parameters
+        ----------
+        name : str
+        points : sequence
+            One entry per level, lowest first: a number ``c_k`` (a triangular membership peaking
+            at ``c_k``) or a pair ``(l_k, r_k)`` (a trapezoid equal to 1 on ``[l_k, r_k]``).
+            Between two cores a membership falls linearly from 1 to 0 while its neighbour rises,
+            so the memberships are non-negative and sum to one (a Ruspini partition). The bounds
+            are ``(l_0, r_last)``.
+        levels : sequence of str
+            The level names (used as rule keys by [TSModel.from_rules][tstoolbox.TSModel.from_rules]).
+        func, estimated, note
+            As for ``Premise``.
+
+        Examples
+        --------
+        >>> z = Premise.partition("v", [-1.0, 0.0, 1.0], ["neg", "zero", "pos"])
+        >>> z.bounds, z.weights(0.25).tolist()
+        ((-1.0, 1.0), [0.0, 0.75, 0.25])
+        """
+        cores = []
+        for k, pt in enumerate(points):
+            if np.ndim(pt) == 0:
+                cores.append((pt, pt))
+            elif np.shape(pt) == (2,):
+                cores.append(tuple(pt))
+            else:
+                raise InvalidInputError(
+                    f"Premise {name!r}: points[{k}] must be a number (triangle peak) or a pair "
+                    f"(l, r) (trapezoid core); received {pt!r}.")
+        if len(cores) < 2:
+            raise InvalidInputError(
+                f"Premise {name!r}: a partition needs at least two levels; received {points!r}.")
+        try:
+            lo, hi = float(cores[0][0]), float(cores[-1][1])
+        except (TypeError, ValueError):
+            raise InvalidInputError(
+                f"Premise {name!r}: points must be numbers; received {points!r}.") from None
+        return cls(name, (lo, hi), func=func, estimated=estimated, note=note,
+                   levels=tuple(levels), cores=tuple(cores))
+
+    @property
+    def n_levels(self) -> int:
+        """Number of membership levels (2 for a sector premise)."""
+        return len(self.levels)
+
+    @property
+    def is_sector(self) -> bool:
+        """True for the sector weights (two levels at the bounds, ``cores`` None)."""
+        return self.cores is None
+
+    def supports(self) -> list[tuple[float, float]]:
+        """The open intervals ``(a_k, b_k)`` (clipped to the bounds) where level ``k`` is > 0.
+
+        A level's membership is positive exactly on ``(r_{k−1}, l_{k+1})`` (the bound itself
+        on the outer side of the first and last level, included there): neighbouring
+        levels overlap, others never do.
+        """
+        cores = self.cores if self.cores is not None else ((self.lo, self.lo), (self.hi, self.hi))
+        K = len(cores)
+        return [(cores[k - 1][1] if k > 0 else self.lo, cores[k + 1][0] if k < K - 1 else self.hi)
+                for k in range(K)]
+
+    def co_firing(self) -> np.ndarray:
+        """(K, K) bool: levels ``a, b`` that are both positive at some ``z`` in the bounds.
+
+        Proof for the partitions: level ``k`` is positive exactly on its support interval
+        ([supports][tstoolbox.Premise.supports]); two levels co-fire iff their supports meet in
+        an open interval, i.e. iff they are neighbours (``|a − b| ≤ 1``). Sector weights:
+        ``w0 w1 > 0`` on ``(lo, hi)``.
+        """
+        sup = self.supports()
+        K = len(sup)
+        out = np.eye(K, dtype=bool)
+        for a in range(K):
+            for b in range(a + 1, K):
+                meet = max(sup[a][0], sup[b][0]) < min(sup[a][1], sup[b][1])
+                out[a, b] = out[b, a] = meet
+        return out
+
+    def max_active(self) -> int:
+        """The largest number of levels positive at one ``z`` (2 for any partition: at most
+        two neighbours overlap at a point)."""
+        sup = self.supports()
+        pts = sorted({v for s in sup for v in s})
+        mids = [0.5 * (a + b) for a, b in itertools.pairwise(pts)] or pts
+        return max(sum(1 for a, b in sup if a < z < b or (a == b == z)) for z in mids)
 
     @property
     def lo(self) -> float:
@@ -96,12 +258,20 @@ class Premise:
         return self.bounds[1]
 
     def weights(self, z: Any, *, tol: float = 1e-9) -> np.ndarray:
-        """Sector weights ``[w0, w1]`` of ``z`` (shape ``(..., 2)``); rejects ``z`` out of bounds.
+        """Membership weights of ``z`` (shape ``(..., n_levels)``); rejects ``z`` out of bounds.
 
-        ``tol`` is relative to the interval width; values within it are used as they are
-        (weights may then be negative by at most ``tol``), never clipped.
+        Sector premise: ``[w0, w1]``. ``tol`` is relative to the interval width; values within
+        it are used as they are (sector weights may then be negative by at most ``tol``, a
+        partition's memberships stay at their value at the bound), never clipped.
         """
-        return sector_weights(np.asarray(z, dtype=float)[..., None], [self], tol=tol)[..., 0, :]
+        z = np.asarray(z, dtype=float)
+        w = sector_weights(z[..., None], [self], tol=tol)[..., 0, :]
+        if self.cores is None:
+            return w
+        knots = np.array(sorted({v for c in self.cores for v in c}))
+        cols = [np.interp(z, knots, ((knots >= a) & (knots <= b)).astype(float))
+                for a, b in self.cores]
+        return np.stack(cols, axis=-1)
 
     def evaluate(self, x: Any, e: Any = None) -> np.ndarray:
         """Compute ``z_j = func(x, e)``; raises if no ``func`` was given."""

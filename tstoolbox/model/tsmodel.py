@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -203,10 +203,16 @@ class TSModel:
                     raise InvalidInputError(
                         f"premises[{j}] must be a tstoolbox.Premise; received {type(p).__name__}."
                     )
-            if 2 ** len(premises) != r:
+            counts = [q.n_levels for q in premises]
+            if int(np.prod(counts)) != r:
+                if all(c == 2 for c in counts):
+                    raise InvalidInputError(
+                        f"{len(premises)} premises give 2**{len(premises)} = "
+                        f"{2 ** len(premises)} vertices, but A has r = {r} vertex matrices."
+                    )
                 raise InvalidInputError(
-                    f"{len(premises)} premises give 2**{len(premises)} = {2 ** len(premises)} "
-                    f"vertices, but A has r = {r} vertex matrices."
+                    f"premises with {counts} levels give {int(np.prod(counts))} rules, but A "
+                    f"has r = {r} vertex matrices."
                 )
             names = [p.name for p in premises]
             if len(set(names)) != len(names):
@@ -296,6 +302,215 @@ class TSModel:
             f"TSModel(r={self.n_vertices}, n={self.n_states}, m={self.n_inputs}, {kind}"
             f"{prem}{', common B' if self.common_B else ''})"
         )
+
+    # ------------------------------------------------------------------ rules
+    @property
+    def rule_levels(self) -> np.ndarray:
+        """(r, p) int table: row ``i`` gives, for each premise, the level index of rule ``i``.
+
+        Rules are ordered like mixed-radix numbers with premise 1 most significant (for sector
+        premises this is [vertex_bits][tstoolbox.vertex_bits]).
+
+        Examples
+        --------
+        >>> from tstoolbox import Premise
+        >>> a = Premise.partition("a", [0.0, 1.0, 2.0], ["s", "m", "l"])
+        >>> m = TSModel.from_vertices([[[0.0]]] * 6, [[1.0]], premises=[a, Premise("b", (0, 1))])
+        >>> m.rule_levels.tolist()
+        [[0, 0], [0, 1], [1, 0], [1, 1], [2, 0], [2, 1]]
+        """
+        if not self.premises:
+            return np.zeros((self.n_vertices, 0), dtype=np.intp)
+        counts = [q.n_levels for q in self.premises]
+        return np.array(list(np.ndindex(*counts)), dtype=np.intp).reshape(-1, len(counts))
+
+    @property
+    def rule_names(self) -> tuple[str, ...]:
+        """The rules by name: the level names of each premise joined by ``"/"``
+        (``"low/high"``: premise 1 low, premise 2 high); ``"rule i"`` without premises.
+
+        Examples
+        --------
+        >>> from tstoolbox import Premise
+        >>> m = TSModel.from_vertices([[[0.0]]] * 2, [[1.0]], premises=[Premise("z", (-1, 1))])
+        >>> m.rule_names
+        ('low', 'high')
+        """
+        if not self.premises:
+            return tuple(f"rule {i}" for i in range(self.n_vertices))
+        return tuple("/".join(q.levels[k] for q, k in zip(self.premises, row, strict=True))
+                     for row in self.rule_levels)
+
+    @property
+    def co_firing(self) -> np.ndarray:
+        """(r, r) bool: the rules that can be active together (``h_i h_j > 0`` somewhere).
+
+        Computed from the memberships over the premise box (the product of the premises'
+        bounds, which contains every premise value of the validity region): rules ``i`` and
+        ``j`` can fire together iff, for every premise, their levels are both positive at one
+        value (each premise's [co_firing][tstoolbox.Premise.co_firing], proved from the supports
+        of the sector and piecewise-linear memberships). The box is a superset of the premise
+        values the plant reaches, so this is a superset of the true structure: sound for the
+        relaxations, which impose the pair conditions only where this is True. Without
+        premises every pair can fire together (any memberships).
+        """
+        r = self.n_vertices
+        if not self.premises:
+            return np.ones((r, r), dtype=bool)
+        table = self.rule_levels
+        out = np.ones((r, r), dtype=bool)
+        for j, q in enumerate(self.premises):
+            c = q.co_firing()
+            out &= c[table[:, j][:, None], table[:, j][None, :]]
+        return out
+
+    @property
+    def max_active(self) -> int:
+        """The largest number of rules active at one premise point (Tanaka–Wang's ``s``):
+        ``Π_j`` (levels of premise ``j`` active together); ``r`` without premises."""
+        if not self.premises:
+            return self.n_vertices
+        return int(np.prod([q.max_active() for q in self.premises]))
+
+    def summary(self) -> str:
+        """Human-readable description: sizes, time base, premises and their levels, the rules
+        by name ([rule_names][tstoolbox.TSModel.rule_names]) and which can fire together.
+
+        Examples
+        --------
+        >>> from tstoolbox import Premise
+        >>> v = Premise.partition("v", [0.0, 1.0, 2.0], ["slow", "mid", "fast"])
+        >>> print(TSModel.from_vertices([[[-1.0]]] * 3, [[1.0]], premises=[v]).summary())
+        TSModel: r = 3 rules, n = 1 states, m = 1 inputs, continuous time
+        premise v ∈ [0, 2]: levels slow, mid, fast (piecewise-linear partition, cores ...)
+        rules: 0 slow, 1 mid, 2 fast
+        co-firing: 2 of the 3 pairs of rules can fire together (at most s = 2 rules at once)
+        validity region: none given
+        """
+        kind = "continuous time" if self.dt is None else f"discrete time, dt = {self.dt:g}"
+        lines = [f"TSModel: r = {self.n_vertices} rules, n = {self.n_states} states, "
+                 f"m = {self.n_inputs} inputs, {kind}"]
+        for q in self.premises or ():
+            how = ("sector weights of its bounds" if q.is_sector else
+                   f"piecewise-linear partition, cores {list(q.cores or ())}")
+            lines.append(f"premise {q.name} ∈ [{q.lo:g}, {q.hi:g}]: levels "
+                         f"{', '.join(q.levels)} ({how})")
+        lines.append("rules: " + ", ".join(f"{i} {n}" for i, n in enumerate(self.rule_names)))
+        r = self.n_vertices
+        if r > 1:
+            n_pairs = int(np.triu(self.co_firing, 1).sum())
+            lines.append(f"co-firing: {n_pairs} of the {r * (r - 1) // 2} pairs of rules can "
+                         f"fire together (at most s = {self.max_active} rules at once)")
+        lines.append(f"validity region: {'none given' if self.validity is None else repr(self.validity)}")
+        return "\n".join(lines)
+
+    # ------------------------------------------------------------ constructors
+    @classmethod
+    def from_rules(
+        cls,
+        rules: Mapping[Any, Any],
+        premises: Sequence[Premise],
+        dt: float | None = None,
+        *,
+        C: Any = None,
+        state_names: Sequence[str] | None = None,
+        input_names: Sequence[str] | None = None,
+        validity: Any = None,
+    ) -> TSModel:
+        """Build a model from rules named by their premise levels.
+
+        Parameters
+        ----------
+        rules : mapping
+            One entry per rule: key a tuple of level names, one per premise in the order of
+            ``premises`` (a bare string for a single premise), value ``(A_i, B_i)``. A sector
+            premise has the levels ``"low"`` (its lower bound) and ``"high"``; a
+            [partition][tstoolbox.Premise.partition] names its own.
+        premises : sequence of Premise
+        dt, C, state_names, input_names, validity
+            As for [from_vertices][tstoolbox.TSModel.from_vertices].
+
+        Raises
+        ------
+        InvalidInputError
+            A key of the wrong length, an unknown level name (the message names it and the
+            premise's levels), or a missing rule (the message names every missing key).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from tstoolbox import Premise
+        >>> z = Premise("z", (-1.0, 1.0))
+        >>> m = TSModel.from_rules({"low": ([[-1.0]], [[1.0]]), "high": ([[2.0]], [[1.0]])},
+        ...                        premises=[z])
+        >>> m.A[:, 0, 0].tolist(), m.rule_names
+        ([-1.0, 2.0], ('low', 'high'))
+        """
+        if not isinstance(rules, Mapping):
+            raise InvalidInputError(
+                f"rules must be a mapping {{(level, ...): (A, B)}}; received {type(rules).__name__}.")
+        try:
+            premises = tuple(premises)
+        except TypeError:
+            raise InvalidInputError(
+                f"premises must be a sequence of Premise; received {premises!r}.") from None
+        if not premises or not all(isinstance(q, Premise) for q in premises):
+            raise InvalidInputError(
+                f"premises must be a non-empty sequence of tstoolbox.Premise; received {premises!r}.")
+        p = len(premises)
+        counts = [q.n_levels for q in premises]
+        index: dict[tuple[int, ...], Any] = {}
+        for key, value in rules.items():
+            k = (key,) if isinstance(key, str) else tuple(key) if isinstance(key, tuple) else None
+            if k is None or len(k) != p:
+                raise InvalidInputError(
+                    f"rule key {key!r} must name one level per premise "
+                    f"{[q.name for q in premises]} (a tuple of {p} level names).")
+            idx = []
+            for q, lab in zip(premises, k, strict=True):
+                if lab not in q.levels:
+                    raise InvalidInputError(
+                        f"rule {key!r}: {lab!r} is no level of premise {q.name!r}, whose levels "
+                        f"are {list(q.levels)}.")
+                idx.append(q.levels.index(lab))
+            t = tuple(idx)
+            if t in index:
+                raise InvalidInputError(f"rule {key!r} is given twice.")
+            index[t] = value
+        want = list(np.ndindex(*counts))
+        missing = [tuple(q.levels[i] for q, i in zip(premises, t, strict=True))
+                   for t in want if t not in index]
+        if missing:
+            raise InvalidInputError(
+                f"{len(missing)} of the {len(want)} rules are missing: {missing}; give one rule per "
+                f"combination of the levels {[list(q.levels) for q in premises]}.")
+        As, Bs = [], []
+        for t in want:
+            v = index[t]
+            if not (isinstance(v, (tuple, list)) and len(v) == 2):
+                name = tuple(q.levels[i] for q, i in zip(premises, t, strict=True))
+                raise InvalidInputError(
+                    f"rule {name!r} must map to a pair (A, B); received {type(v).__name__}.")
+            As.append(as_finite_array(v[0], "A", ndim=2, max_abs=MAX_ABS))
+            b = as_finite_array(v[1], "B", ndim=(1, 2), max_abs=MAX_ABS)
+            Bs.append(b[:, None] if b.ndim == 1 else b)
+        shapes = {(a.shape, b.shape) for a, b in zip(As, Bs, strict=True)}
+        if len(shapes) != 1:
+            raise InvalidInputError(
+                f"every rule must have A and B of the same shapes; received {sorted(shapes)}.")
+        return cls(np.stack(As), np.stack(Bs), C, dt, premises=premises,
+                   state_names=None if state_names is None else tuple(state_names),
+                   input_names=None if input_names is None else tuple(input_names),
+                   validity=validity)
+
+    def require_sector(self, what: str) -> None:
+        """Refuse models whose premises are not sector premises (``what`` needs the sector
+        weights, e.g. generated C code)."""
+        bad = [q.name for q in self.premises or () if not q.is_sector]
+        if bad:
+            raise InvalidInputError(
+                f"{what} supports sector premises (two levels, the weights of their bounds) "
+                f"only; the premises {bad} are partitions with their own memberships.")
 
     # ------------------------------------------------------------ constructors
     @classmethod
@@ -507,11 +722,18 @@ class TSModel:
         """
         z = self._premise_array(z)  # raises when the model has no premises
         premises = self.premises or ()
-        w = sector_weights(z, premises, tol=tol)  # (..., p, 2)
-        bits = vertex_bits(len(premises))  # (r, p)
-        p_idx = np.arange(bits.shape[1])
-        # h[..., i] = prod_j w[..., j, bits[i, j]]
-        return np.prod(w[..., p_idx, bits], axis=-1)
+        if all(q.is_sector for q in premises):
+            w = sector_weights(z, premises, tol=tol)  # (..., p, 2)
+            bits = vertex_bits(len(premises))  # (r, p)
+            p_idx = np.arange(bits.shape[1])
+            # h[..., i] = prod_j w[..., j, bits[i, j]]
+            return np.prod(w[..., p_idx, bits], axis=-1)
+        ws = [q.weights(z[..., j], tol=tol) for j, q in enumerate(premises)]
+        table = self.rule_levels
+        h = np.ones((*z.shape[:-1], self.n_vertices))
+        for j, wj in enumerate(ws):
+            h = h * wj[..., table[:, j]]
+        return h
 
     def blend(self, z: Any) -> tuple[np.ndarray, np.ndarray]:
         """Blended matrices ``A(z) = Σ h_i A_i``, ``B(z) = Σ h_i B_i`` (vectorized over N)."""

@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Sequence
 from fractions import Fraction
 from typing import Any
@@ -26,11 +27,19 @@ from ..._validation import as_finite_array
 from ...errors import InvalidInputError
 from ...model.tsmodel import TSModel
 from ..engine.program import Aff, LMIProgram, ScaleLaw, block_law
-from .relaxations import Combination, Relaxation, diagonal
+from .relaxations import Combination, Relaxation, TanakaIkedaWang, diagonal
 
 __all__ = [
-    "add_relaxed", "all_identical", "as_vertex_stack", "combos_for", "identical_B",
-    "implied_pairs", "measured_output_stack", "pdc_conditions"
+    "add_relaxed",
+    "all_identical",
+    "as_vertex_stack",
+    "combos_for",
+    "fed",
+    "identical_B",
+    "implied_pairs",
+    "measured_output_stack",
+    "model_cofiring",
+    "pdc_conditions"
 ]
 
 
@@ -162,8 +171,28 @@ def all_identical(cross: Sequence[np.ndarray]) -> bool:
     return bool(implied_pairs(cross).all())
 
 
+def model_cofiring(model: TSModel) -> np.ndarray | None:
+    """``model.co_firing`` when some pair of rules never fires together, else None."""
+    c = model.co_firing
+    return None if bool(c.all()) else c
+
+
+def fed(relax: Relaxation, cofire: np.ndarray | None, s: int | None = None) -> Relaxation:
+    """``relax`` given the model's firing structure: a
+    [TanakaIkedaWang][tstoolbox.lmi.blocks.relaxations.TanakaIkedaWang] without a structure of
+    its own gets the co-firing pairs and ``s`` (the largest number of rules active at once)."""
+    if cofire is None or not isinstance(relax, TanakaIkedaWang) or relax.fire_together is not None:
+        return relax
+    i, j = np.nonzero(np.triu(cofire, 1))
+    out = TanakaIkedaWang(fire_together=[(int(a), int(b)) for a, b in zip(i, j, strict=True)],
+                          s=relax.s if relax.s is not None else s)
+    out.source = "model"
+    return out
+
+
 def combos_for(relax: Relaxation, r: int, cross: Sequence[np.ndarray],
-               K: np.ndarray | None = None) -> tuple[list[Combination], str]:
+               K: np.ndarray | None = None, *, model: TSModel | None = None,
+               ) -> tuple[list[Combination], str]:
     """Combinations of ``relax`` for ``r`` vertices and the conditions' name.
 
     ``cross`` are the vertex stacks that multiply the *second* index's matrix in ``Υ_ij``
@@ -171,12 +200,27 @@ def combos_for(relax: Relaxation, r: int, cross: Sequence[np.ndarray],
     synthesis). The pairs of [implied_pairs][tstoolbox.lmi.blocks.combine.implied_pairs] are
     offered to ``relax`` as implied. When the stacks are identical at every vertex the double
     sum is a single sum and only the r diagonal conditions remain ("diagonal").
+
+    With ``model`` (whose ``r`` rules the ``Υ_ij`` are indexed by), only the pairs that can fire
+    together (``model.co_firing``) are imposed: every combination involving a pair that never
+    fires together is dropped, for the relaxations that allow it (``drops_non_cofiring``, see
+    `tstoolbox.lmi.blocks.relaxations`), and Tanaka–Ikeda–Wang gets the pairs and
+    ``s = model.max_active``.
     """
     stacks = [np.asarray(c, dtype=float) for c in cross]
     if all_identical(stacks):
         return diagonal(r), "diagonal"
     eq = implied_pairs(stacks, K)
+    cofire = None if model is None or model.n_vertices != r else model_cofiring(model)
+    if cofire is not None:
+        relax = fed(relax, cofire, model.max_active if model is not None else None)
+        if relax.drops_non_cofiring:
+            relax = copy.copy(relax)
+            i, j = np.nonzero(np.triu(~cofire, 1))
+            relax.absent = frozenset((int(a), int(b)) for a, b in zip(i, j, strict=True))
     combos = relax.combinations(r, lambda i, j: bool(eq[i, j]))
+    if cofire is not None and relax.drops_non_cofiring:
+        combos = [c for c in combos if all(cofire[i, j] for i, j, _ in c.weights)]
     return combos, relax.name
 
 
@@ -261,7 +305,7 @@ def pdc_conditions(
     tolerance here once dropped the pairs of ``B = ±1e-13``, ``K = ±2e13``: issues 9 and 30).
     """
     r = model.n_vertices
-    combos, cond = combos_for(relax, r, [model.B], K)
+    combos, cond = combos_for(relax, r, [model.B], K, model=model)
     if cond == "diagonal":
         why = (
             "all B_i are equal, so the closed loop is Σ_i h_i (A_i + B K_i) and the r diagonal "

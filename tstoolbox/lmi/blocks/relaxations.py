@@ -54,6 +54,18 @@ one rule of every front end is ``tstoolbox.lmi.blocks.combine.implied_pairs``). 
 the conditions are the r diagonal ones (the closed loop is then ``Σ h_i (A_i + B K_i)``).
 Identical LMIs are removed once built.
 
+**Co-firing (issue 29).** When the model's memberships prove that rules ``i`` and ``j`` are
+never active together (``h_i h_j ≡ 0`` over the premise box, ``TSModel.co_firing``; e.g. the
+non-neighbouring levels of a triangular partition), every combination whose weights involve
+``(i, j)`` is dropped by the front ends (``tstoolbox.lmi.blocks.combine.combos_for``), for
+the relaxations whose proof survives it (``drops_non_cofiring``): "none", "tanaka-wang" and
+"tuan" (the dropped terms of the double sum are zero; Tuan's Cauchy–Schwarz step bounds the
+remaining cross terms by the same ``Σ_{i≠j} b_i b_j``), "polya" and "fang" (a dropped
+coefficient multiplies a monomial ``h^α`` containing ``h_i h_j``, identically zero),
+"liu-zhang" and "kim-lee" (the slack ``X_ij`` of a dropped pair multiplies ``h_i h_j = 0`` in
+``(h ⊗ ζ)ᵀ 𝕏 (h ⊗ ζ)``, so it need not bound ``Υ_ij + Υ_ji``), and "tanaka-ikeda-wang",
+which is given the model's pairs and ``s`` (the largest number of rules active at once).
+
 Examples
 --------
 >>> [c.label for c in get_relaxation("tanaka-wang").combinations(2)]
@@ -92,6 +104,7 @@ _diag = diagonal
 class NoRelaxation(Relaxation):
     """``Υ_ij ≺ 0`` for every ``i, j`` (the unrelaxed PDC conditions)."""
 
+    drops_non_cofiring = True
     name = "none"
     reference = "Wang, Tanaka & Griffin, IEEE Trans. Fuzzy Syst. 4(1):14-23, 1996"
     description = "all r² terms Υ_ij ≺ 0 are required (unrelaxed)"
@@ -114,6 +127,7 @@ class TanakaWang(Relaxation):
     ``"tanaka-wang"`` is kept (it is the default everywhere and in every certificate).
     """
 
+    drops_non_cofiring = True
     name = "tanaka-wang"
     reference = ("Wang, Tanaka & Griffin, IEEE Trans. Fuzzy Syst. 4(1):14-23, 1996; Tanaka & "
                  "Wang, Fuzzy Control Systems Design and Analysis, Wiley 2001, ch. 2 (the Q = 0, "
@@ -212,6 +226,7 @@ class TanakaIkedaWang(Relaxation):
     ('tanaka-ikeda-wang(s=2)', ['(0,0)', '(1,1)', '(2,2)', '(0,1)+(1,0)', '(1,2)+(2,1)'])
     """
 
+    drops_non_cofiring = True
     name = "tanaka-ikeda-wang"
     reference = ("Tanaka, Ikeda & Wang, IEEE Trans. Fuzzy Syst. 6(2):250-265, 1998; Tanaka & "
                  "Wang 2001, ch. 2 (relaxed stability conditions)")
@@ -219,6 +234,9 @@ class TanakaIkedaWang(Relaxation):
     prefix = "TIW"
 
     def __init__(self, fire_together: Any = None, s: int | None = None) -> None:
+        #: where the firing structure came from: "given" (by the user) or "model" (the
+        #: model's memberships, ``TSModel.co_firing``; set by the front ends)
+        self.source = "given"
         if fire_together is None:
             self.fire_together: frozenset[tuple[int, int]] | None = None
         else:
@@ -291,8 +309,10 @@ class TanakaIkedaWang(Relaxation):
             return None
         return (f"The {self.name} conditions assume that at most s = {s} memberships are "
                 f"nonzero at any time and that only the pairs {pairs} are nonzero together "
-                "(given to TanakaIkedaWang; not checked against the model): the certificate "
-                "says nothing about memberships outside that structure.")
+                + ("(computed from the model's memberships over the premise box, "
+                   "TSModel.co_firing)." if self.source == "model" else
+                   "(given to TanakaIkedaWang; not checked against the model): the certificate "
+                   "says nothing about memberships outside that structure."))
 
     def s_for(self, r: int) -> int:
         """The ``s`` used for ``r`` rules."""
@@ -313,6 +333,7 @@ class TanakaIkedaWang(Relaxation):
         # the combinations carry (r, s): a builder may drop duplicate combinations, so the
         # number of rules cannot be read back from the terms handed to add_lmis
         owner = TanakaIkedaWang(self.fire_together, self.s)
+        owner.source = self.source
         owner.resolved = (r, s)
         out = [Combination(c.label, c.weights, owner=owner) for c in diagonal(r)]
         for i, j in pairs:
@@ -358,6 +379,7 @@ class TanakaIkedaWang(Relaxation):
 class Tuan(Relaxation):
     """``Υ_ii ≺ 0`` and ``(2/(r−1)) Υ_ii + Υ_ij + Υ_ji ≺ 0`` for ``i ≠ j``."""
 
+    drops_non_cofiring = True
     name = "tuan"
     reference = (
         "Tuan, Apkarian, Narikiyo & Yamamoto, IEEE Trans. Fuzzy Syst. 9(2):324-332, 2001, Thm 2.2"
@@ -384,6 +406,7 @@ class Tuan(Relaxation):
 class Polya(Relaxation):
     """Pólya relaxation of degree ``degree`` (0 = Tanaka–Wang)."""
 
+    drops_non_cofiring = True
     name = "polya"
     reference = "Sala & Ariño, Fuzzy Sets and Systems 158(24):2671-2686, 2007"
 
@@ -435,6 +458,7 @@ class _SlackPairs(Relaxation):
     of ``𝕏`` (``_big_formula``).
     """
 
+    drops_non_cofiring = True
     dedup = False
     _short = ""
     _who = ""
@@ -476,9 +500,10 @@ class _SlackPairs(Relaxation):
             else:  # pragma: no cover - combinations() never produces this
                 raise ValueError(f"{self._who} cannot use combination {combo.label}")
             seen.add((i, j))
-        if len(seen) != r * (r + 1) // 2:
+        want = {(i, j) for i in range(r) for j in range(i, r)} - set(self.absent)
+        if not want <= seen:
             raise ValueError(f"{self._who}.add_lmis needs every (i, i) and (i, j), i < j, "
-                             "combination")
+                             "combination (but the pairs that never fire together)")
         big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])
         prog.add(f"{tag} {self._short} 𝕏", big, "strict", self._big_formula)
 
@@ -660,6 +685,7 @@ class Fang(Relaxation):
     ((0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0))
     """
 
+    drops_non_cofiring = True
     name = "fang"
     reference = ("Fang, Liu, Kau, Hong & Lee, IEEE Trans. Fuzzy Syst. 14(3):386-397, 2006, "
                  "Theorem 5")
@@ -676,6 +702,7 @@ class Fang(Relaxation):
 
     def combinations(self, r: int, implied: Implied = _never) -> list[Combination]:
         owner = Fang()
+        owner.absent = self.absent
         owner.resolved = r
         out = []
         for alpha in _triples(r):
@@ -718,8 +745,12 @@ class Fang(Relaxation):
             prog.add(f"{tag} FANG {combo.label}", G, "strict",
                      f"Γ_{combo.label} − Σ_π X^(k)_ij ≺ 0 (Γ = {combo.formula[:-4]}){formula}")
             seen.add(alpha)
-        if len(seen) != len(_triples(r)):
-            raise ValueError("Fang.add_lmis needs the combination of every multiset {i,j,k}")
+        absent = set(owner.absent)
+        want = {a for a in _triples(r)
+                if not any((x, y) in absent for x, y in itertools.combinations(a, 2))}
+        if not want <= seen:
+            raise ValueError("Fang.add_lmis needs the combination of every multiset {i,j,k} "
+                             "(but those with two rules that never fire together)")
         for k in range(r):
             big = bmat([[X[i, j, k] for j in range(r)] for i in range(r)])
             prog.add(f"{tag} FANG 𝕏{k}", big, "strict", f"𝕏_{k} = [X^({k})_ij] ≺ 0")

@@ -81,6 +81,15 @@ class Relaxation(ABC):
     reference: str = ""
     description: str = ""
     drops_implied_pairs: bool = False
+    #: may a front end drop every combination that involves a pair ``(i, j)`` of rules that
+    #: never fire together (``h_i h_j ≡ 0``, ``TSModel.co_firing``)? True only where the
+    #: relaxation's proof survives it (each built-in one says why); False for a user
+    #: relaxation unless it says so.
+    drops_non_cofiring: bool = False
+    #: the pairs ``(i, j)``, ``i < j``, a front end dropped because they never fire together
+    #: (set on a copy of the relaxation by ``tstoolbox.lmi.blocks.combine.combos_for``): a
+    #: relaxation with LMIs of its own checks that every other pair is there
+    absent: frozenset[tuple[int, int]] = frozenset()
 
     @abstractmethod
     def combinations(self, r: int, implied: Implied = never_implied) -> list[Combination]:

@@ -17,7 +17,12 @@ from .program import LMIProgram
 from .relaxation import Relaxation
 
 __all__ = [
-    "bracket_status", "infeasible_reason", "recheck", "region_note", "solved_program",
+    "bracket_status",
+    "infeasible_reason",
+    "recheck",
+    "region_note",
+    "rules_note",
+    "solved_program",
     "validity_note"
 ]
 
@@ -77,7 +82,43 @@ def validity_note(model: TSModel, relaxation: Any = None) -> str:
         owner = relaxation[0].owner if relaxation and relaxation[0].owner is not None else None
     extra = owner.assumption(model.n_vertices) if isinstance(owner, Relaxation) else None
     base = _validity_note(model)
+    rules = rules_note(model, relaxation if isinstance(relaxation, (list, tuple)) else None)
+    if rules:
+        base = f"{base} {rules}"
     return base if extra is None else f"{base} {extra}"
+
+
+def rules_note(model: TSModel, combos: Any = None) -> str:
+    """The model's rules by name and, when some pairs never fire together, its co-firing
+    structure and whether the conditions (``combos``, when given) imposed only those pairs
+    ("" for a model without premises).
+
+    Examples
+    --------
+    >>> from tstoolbox import Premise, TSModel
+    >>> m = TSModel.from_vertices([[[0.0]]] * 2, [[1.0]], premises=[Premise("z", (-1, 1))])
+    >>> rules_note(m)
+    'Rules (premise z): 0 low, 1 high.'
+    """
+    if not model.premises:
+        return ""
+    names = ", ".join(f"{i} {n}" for i, n in enumerate(model.rule_names))
+    who = "/".join(q.name for q in model.premises)
+    text = f"Rules (premise{'s' if len(model.premises) > 1 else ''} {who}): {names}."
+    cof = model.co_firing
+    if bool(cof.all()):
+        return text
+    r = model.n_vertices
+    n_pairs = int(np.triu(cof, 1).sum())
+    text += (f" {n_pairs} of the {r * (r - 1) // 2} pairs of rules can fire together (at "
+             f"most s = {model.max_active} rules at once; from the memberships over the "
+             "premise box, TSModel.co_firing)")
+    if combos is not None:
+        used = {(min(i, j), max(i, j)) for c in combos for i, j, _ in c.weights if i != j}
+        extra = sum(1 for i, j in used if not cof[i, j])
+        text += (": the conditions impose only those" if extra == 0 else
+                 f": the conditions also impose {extra} pairs that never fire together")
+    return text + "."
 
 
 def _validity_note(model: TSModel) -> str:

@@ -591,7 +591,7 @@ def domain_synthesis(
     R = _shape_matrix(v, shape, n)
     mu = None if input_bound is None else as_positive_scalar(input_bound, "input_bound")
     relax = get_relaxation(relaxation)
-    combos, cond = combos_for(relax, r, [model.B])
+    combos, cond = combos_for(relax, r, [model.B], model=model)
     x_z, s0, mb0 = shape_units(model, v, R)
     if m_bound is None:
         mb, m_weight = mb0, 1.0 / s0

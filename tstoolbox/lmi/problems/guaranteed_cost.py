@@ -353,7 +353,7 @@ def guaranteed_cost_synthesis(
     if not isinstance(max_solves, int) or isinstance(max_solves, bool) or max_solves < 1:
         raise InvalidInputError(f"max_solves must be an int >= 1; received {max_solves!r}.")
 # --8<-- [start:solve]
-    combos, cond = combos_for(relax, model.n_vertices, [model.B])
+    combos, cond = combos_for(relax, model.n_vertices, [model.B], model=model)
     problem = GuaranteedCostProblem(model, Cq, Rh, Z0, combos, cond, reg,
                                     lower=_lqr_lower(model, Q, R, Z0))
     opt = optimize(problem, opts, rtol=rt, max_solves=max_solves, t_start=t0)

@@ -653,7 +653,7 @@ def hinf_analysis(
     # the one exact rule (issue 30): a pair is implied iff (B_i − B_j)(K_i − K_j) = 0 and
     # (Dzu_i − Dzu_j)(K_i − K_j) = 0 exactly
     combos, cond = combos_for(get_relaxation(relaxation), d.model.n_vertices,
-                              [d.model.B, d.Dzu], Kc)
+                              [d.model.B, d.Dzu], Kc, model=d.model)
     problem = HinfAnalysisProblem(d, Kc, combos, cond, reg, None, 1.0)
     frozen = frozen_hinf_norms(d.model, Kc, Bw=d.Bw, Cz=d.Cz, Dzu=d.Dzu, Dzw=d.Dzw)
     lower = float(frozen.max()) * (1 - 1e-5)  # control.norm is accurate to 1e-6 relative
@@ -739,7 +739,8 @@ def hinf_synthesis(
                                        relaxation, gamma, gamma_rtol, max_solves, options,
                                        solve_options)
     model = d.model
-    combos, cond = combos_for(get_relaxation(relaxation), model.n_vertices, [model.B, d.Dzu])
+    combos, cond = combos_for(get_relaxation(relaxation), model.n_vertices, [model.B, d.Dzu],
+                              model=model)
     # the default bound in the model's canonical input units S₀ (`default_bound`, as
     # pdc_synthesis): ‖S₀⁻¹ M_j‖₂ ≤ 1e3 · max(1, ‖A‖/‖B S₀‖) under X ⪯ I
     mb, mw = default_bound(model, m_bound, "m_bound")

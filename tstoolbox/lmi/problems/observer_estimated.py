@@ -184,6 +184,7 @@ def premise_lipschitz(model: TSModel) -> tuple[np.ndarray, np.ndarray, np.ndarra
 def _mismatch(model: TSModel, xbar: np.ndarray, ubar: float) -> tuple[np.ndarray, np.ndarray]:
     """``n̄_j`` (p,) and the rows where ``A(z), B(z)`` vary (module docstring)."""
     premises = model.premises or ()
+    model.require_sector("observer design with estimated premises")
     p = len(premises)
     bits = vertex_bits(p)
     nbar = np.zeros(p)

@@ -377,7 +377,7 @@ class PDCProblem(Problem):
 
     def combinations(self, r: int, B: np.ndarray) -> tuple[list[Combination], str]:
         """The relaxation's combinations for the ``r`` vertices and the conditions' name."""
-        return combos_for(self.relaxation, r, [B])
+        return combos_for(self.relaxation, r, [B], model=self.model)
 
     def n_gains(self, r: int) -> int:
         """How many gain matrices ``M_j`` the design has (the vertex gains: ``r``)."""

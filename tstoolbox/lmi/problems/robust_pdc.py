@@ -168,6 +168,7 @@ class RobustPDCProblem(PDCProblem):
         """One set of combinations per unscheduled vertex ``b`` (labelled ``u{b}``), of the
         relaxation for the ``r_s`` scheduled vertices; ``self.combos`` is their union."""
         model, schedule = self.model, self._schedule_arg
+        model.require_sector("robust_pdc_synthesis (scheduling on some premises)")
         self.sched_idx, self.unsched_idx = schedule_indices(model, schedule)
         names = [p.name for p in model.premises or ()]
         self.schedule = tuple(nm for nm in names if nm in schedule)
