@@ -60,7 +60,7 @@ def test_the_tables_are_found():
 
 @pytest.mark.parametrize(("want", "kind", "code"), REGION_ROWS)
 def test_every_region_row_runs(want, kind, code):
-    region = eval(code, {**vars(ts), **VALUES})  # noqa: S307 - the docs' own code
+    region = eval(code, {**vars(ts), **VALUES})
     assert region.within_stability_region(kind == "discrete"), (want, kind, code)
     design = ts.pdc_synthesis(_models()[kind], region=region)
     assert design.status == "feasible", (want, kind, code, design.summary())
@@ -70,7 +70,7 @@ def test_every_region_row_runs(want, kind, code):
 def test_every_relaxation_row_runs(row):
     code = _code(row[0])
     assert code is not None
-    relaxation = eval(code, {"tstoolbox": ts, **VALUES})  # noqa: S307
+    relaxation = eval(code, {"tstoolbox": ts, **VALUES})
     for model in _models().values():
         design = ts.pdc_synthesis(model, relaxation=relaxation)
         assert design.status == "feasible", (row, design.summary())

@@ -55,7 +55,7 @@ from .program import KronAff, LMIProgram, kron_coefficients
 
 __all__ = [
     "DEFAULT_MARGIN", "Certificate", "CertificateFields", "DualCheck", "LMICheck",
-    "Verdict", "check_program", "dual_check", "solver_advice", "verdict"
+    "Verdict", "check_program", "dual_check", "solver_advice", "solver_words", "verdict"
 ]
 
 
@@ -517,6 +517,51 @@ def _backward_error(Ay, absAy, b, zplus, trace, strict, strict_rows, min_eig, r0
     return DualCheck(bool(bound <= tol), bound, residual, value, min_eig, r0, tol, label, used)
 
 
+def solver_words(status: str, raw: str) -> str:
+    """What the solver did, in words that never contradict the verdict ``status``.
+
+    The solver's own status (``raw``, kept in ``Certificate.solver_status``) is not a verdict:
+    a solver that stopped at its iteration limit may still have left a checked Farkas
+    certificate, and one that says "optimal" may have left a point that fails the margin rule.
+
+    Examples
+    --------
+    >>> solver_words("infeasible", "inaccurate: iteration limit (100)")
+    'proved infeasible by a checked Farkas bound; the solver stopped at its iteration limit'
+    >>> solver_words("inaccurate", "optimal: dual bound -77.3 <= 0: no positive margin")
+    'no verdict from the checks; the solver reported no solution, but its duals are no checked Farkas certificate'
+    >>> solver_words("feasible", "Solved")
+    'the solver reported a solution, and it passes every check'
+    """
+    low = str(raw).lower()
+    if "iteration" in low or "maxiter" in low or "max_iter" in low:
+        did = "stopped at its iteration limit"
+    elif "time" in low and "limit" in low:
+        did = "stopped at its time limit"
+    elif "infeas" in low or "no positive margin" in low or "no interior" in low:
+        did = "reported no solution"
+    elif any(k in low for k in ("inaccurate", "almost", "insufficient", "unknown", "stall",
+                                "numerical", "failed", "error")):
+        did = "stopped short of its accuracy"
+    elif low.startswith(("optimal", "solved")):
+        did = "reported a solution"
+    else:
+        did = "stopped"
+    if status == "feasible":
+        return (f"the solver {did}, and it passes every check" if did == "reported a solution"
+                else f"the solver {did}, but its point passes every check")
+    if status == "infeasible":
+        tail = ", which fails the margin rule" if did == "reported a solution" else ""
+        return f"proved infeasible by a checked Farkas bound; the solver {did}{tail}"
+    if did == "reported a solution":
+        return (f"no verdict from the checks; the solver {did}, but its point fails the checks "
+                "and its duals are no checked Farkas certificate")
+    if did == "reported no solution":
+        return (f"no verdict from the checks; the solver {did}, but its duals are no checked "
+                "Farkas certificate")
+    return f"no verdict from the checks; the solver {did}"
+
+
 @dataclass(frozen=True, repr=False)
 class Certificate(Design):
     """A verdict with the numbers that support it (see the module docstring for the rules).
@@ -599,24 +644,52 @@ class Certificate(Design):
         """All LMIs that fail the margin rule."""
         return tuple(c for c in self.lmis if not c.satisfied)
 
+    @property
+    def certified_margin(self) -> float:
+        """The one margin the verdict rests on (the first line of ``summary()``).
+
+        "feasible": the relative margin of the final check in the original coordinates (every
+        LMI rebuilt from what you receive), or ``margin`` when there was no final check;
+        "infeasible": ``dual.margin_bound``, the checked Farkas bound (no decision matrices
+        satisfy the conditions with a larger relative margin); "inaccurate": ``nan``.
+        """
+        if self.status == "feasible":
+            orig = self.original_margin
+            return float(orig) if self.original_lmis and np.isfinite(orig) else float(self.margin)
+        if self.status == "infeasible" and self.dual is not None:
+            return float(self.dual.margin_bound)
+        return float("nan")
+
+    def _margin_phrase(self) -> str:
+        """The verdict's one margin, saying what it is relative to."""
+        if self.status == "feasible":
+            where = ("every LMI rebuilt from the returned values in the original coordinates"
+                     if self.original_lmis else "every LMI rebuilt from the returned values")
+            return (f"certified margin {self.certified_margin:.3e} (relative to each LMI's size; "
+                    f"{where})")
+        if self.status == "infeasible" and self.dual is not None:
+            return (f"no decision matrices satisfy the conditions with a relative margin above "
+                    f"{self.dual.margin_bound:.1e} (checked Farkas bound)")
+        return "no verdict: neither a checked solution nor a checked Farkas bound"
+
     def _summary_lines(self) -> list[str]:
-        """A few human-readable lines."""
+        """A few human-readable lines: the verdict with its one margin first (every number is
+        explained in docs/verdicts.md, "Reading a summary")."""
         w = self.worst()
         within = self.extra.get("within")
         head = self.status.upper() + (f" within {'; '.join(within)}" if within else "")
         lines = [
-            f"{self.problem}: {head} ({self.conditions} conditions, "
-            f"{len(self.lmis)} LMIs, region {self.region!r})",
+            f"{self.problem}: {head}, {self._margin_phrase()} — {self.conditions} conditions, "
+            f"{len(self.lmis)} LMIs, region {self.region!r}",
             self.description,
-            f"achieved margin {self.margin:.3e} (required {self.required_margin:.1e}, relative); "
-            f"solver {self.solver} [{self.solver_status}] {self.solver_time * 1e3:.1f} ms, "
-            f"total {self.total_time * 1e3:.1f} ms",
+            f"solver {self.solver}: {solver_words(self.status, self.solver_status)}; "
+            f"{self.solver_time * 1e3:.1f} ms, total {self.total_time * 1e3:.1f} ms",
         ]
-        if self.original_lmis:
-            lines.append(
-                f"final check in the original coordinates (from the returned X, K): margin "
-                f"{self.original_margin:.3e}"
-            )
+        point = (f"the solver's point: margin {self.margin:.3e} in the solved problem"
+                 f" (required {self.required_margin:.1e})")
+        if self.original_lmis and self.status != "feasible" and np.isfinite(self.original_margin):
+            point += f", {self.original_margin:.3e} in the original coordinates"
+        lines.append(point)
         if w is not None:
             lines.append(f"worst LMI: {w!r}")
         if self.extra.get("where"):

@@ -284,7 +284,8 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
         if margins and min(margins) < FRAGILE_MARGIN and design._margin_applies():
             out.append(
                 f"the certificate holds by a hair: relative margin {min(margins):.3g} < "
-                f"{FRAGILE_MARGIN:.0e} (a perturbation of the model of that relative size may "
+                f"{FRAGILE_MARGIN:.0e} (the smaller of the certified margin and that of the "
+                "solver's point; a perturbation of the model of that relative size may "
                 "void it) — bound the gains with max_gain= or ask for a region with room "
                 "(e.g. region=HalfPlane(alpha)).")
         for name, M in design._lyapunov_terms():

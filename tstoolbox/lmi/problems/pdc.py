@@ -139,7 +139,7 @@ class PDCDesign(CertificateFields):
         >>> A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
         >>> B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
         >>> print(pdc_synthesis(TSModel.from_vertices(A, B, dt=0.1)).summary())  # doctest: +ELLIPSIS
-        pdc_synthesis: FEASIBLE (tanaka-wang conditions, ... LMIs, region Disk(center=0, radius=1))
+        pdc_synthesis: FEASIBLE, certified margin ... — tanaka-wang conditions, ... LMIs, region Disk(center=0, radius=1)
         ...
         """
         lines = [self.certificate.summary()]
