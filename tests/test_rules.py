@@ -189,3 +189,28 @@ def test_codegen_refuses_partition_premises(tmp_path):
 
     with pytest.raises(InvalidInputError, match="C code generation supports sector premises"):
         export_c_header(m, _peer_gains(), tmp_path / "k.h")
+
+
+def test_a_grid_design_runs_in_the_simulation_fast_path():
+    """The simulation's unchecked membership kernel evaluates a partition's memberships (not
+    the two-level sector formula): the PDC loop of a grid rule base converges on its plant."""
+    a = ts.Premise.partition("a", [-1.0, 0.0, 1.0], A_LEVELS, func=lambda x, e: x[..., 0])
+    b = ts.Premise.partition("b", [-1.5, -0.5, (0.0, 0.5), 1.5], B_LEVELS,
+                             func=lambda x, e: x[..., 1])
+    m = ts.TSModel.from_rules(_grid(B_of_a=(1.0, 0.7, 1.3)), premises=[a, b],
+                              validity=[(-1, 1), (-1.5, 1.5)])
+    d = ts.pdc_synthesis(m, max_gain=20.0)  # bounded gains: a non-stiff loop, a fast test
+    assert d.status == "feasible"
+    pdc = ts.PDCController(m, d.K)
+
+    def plant(x, u):
+        x = np.asarray(x, dtype=float)
+        u = np.broadcast_to(np.atleast_1d(np.asarray(u, dtype=float)), (*x.shape[:-1], 1))
+        h = m.memberships(m.premise_values(x))
+        return (np.einsum("...r,rij,...j->...i", h, m.A, x)
+                + np.einsum("...r,rij,...j->...i", h, m.B, u))
+
+    run = ts.simulate(plant, pdc, np.array([0.5, 0.4]), T=4.0, output_dt=0.05)
+    x = run.x[0]  # (K + 1, n): the one run
+    assert np.all(np.isfinite(x)) and not run.left_box[0]
+    assert np.linalg.norm(x[-1]) < 0.05 * np.linalg.norm(x[0])

@@ -17,12 +17,13 @@ from .engine.certificate import (
     check_program,
     dual_check,
     solver_advice,
+    solver_words,
     verdict,
 )
 
 __all__ = [
     "DEFAULT_MARGIN", "Certificate", "CertificateFields", "DualCheck", "LMICheck",
-    "Verdict", "check_program", "dual_check", "solver_advice", "verdict"
+    "Verdict", "check_program", "dual_check", "solver_advice", "solver_words", "verdict"
 ]
 
 warnings.warn("tstoolbox.lmi.certificate is deprecated: import from "

@@ -265,13 +265,24 @@ class Premise:
         partition's memberships stay at their value at the bound), never clipped.
         """
         z = np.asarray(z, dtype=float)
-        w = sector_weights(z[..., None], [self], tol=tol)[..., 0, :]
         if self.cores is None:
-            return w
-        knots = np.array(sorted({v for c in self.cores for v in c}))
-        cols = [np.interp(z, knots, ((knots >= a) & (knots <= b)).astype(float))
-                for a, b in self.cores]
-        return np.stack(cols, axis=-1)
+            return sector_weights(z[..., None], [self], tol=tol)[..., 0, :]
+        width = self.hi - self.lo
+        if not (np.all(z >= self.lo - tol * width) and np.all(z <= self.hi + tol * width)):
+            sector_weights(z[..., None], [self], tol=tol)  # raises, naming the value
+        knots, values = self._knots()
+        return np.stack([np.interp(z, knots, v) for v in values], axis=-1)
+
+    def _knots(self) -> tuple[np.ndarray, np.ndarray]:
+        """The partition's knots and each level's values there (cached)."""
+        cached = self.__dict__.get("_knot_table")
+        if cached is None:
+            knots = np.array(sorted({v for c in self.cores or () for v in c}))
+            values = np.array([((knots >= a) & (knots <= b)).astype(float)
+                               for a, b in self.cores or ()])
+            cached = (knots, values)
+            object.__setattr__(self, "_knot_table", cached)
+        return cached
 
     def evaluate(self, x: Any, e: Any = None) -> np.ndarray:
         """Compute ``z_j = func(x, e)``; raises if no ``func`` was given."""

@@ -319,10 +319,17 @@ class TSModel:
         >>> m.rule_levels.tolist()
         [[0, 0], [0, 1], [1, 0], [1, 1], [2, 0], [2, 1]]
         """
+        cached = self.__dict__.get("_rule_levels")
+        if cached is not None:
+            return cached
         if not self.premises:
-            return np.zeros((self.n_vertices, 0), dtype=np.intp)
-        counts = [q.n_levels for q in self.premises]
-        return np.array(list(np.ndindex(*counts)), dtype=np.intp).reshape(-1, len(counts))
+            table = np.zeros((self.n_vertices, 0), dtype=np.intp)
+        else:
+            counts = [q.n_levels for q in self.premises]
+            table = np.array(list(np.ndindex(*counts)), dtype=np.intp).reshape(-1, len(counts))
+        table.setflags(write=False)
+        object.__setattr__(self, "_rule_levels", table)
+        return table
 
     @property
     def rule_names(self) -> tuple[str, ...]:

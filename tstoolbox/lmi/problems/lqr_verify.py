@@ -117,7 +117,8 @@ class LQRVerifyDesign(CertificateFields):
         r = self.K.shape[0]
         lines = [
             f"LQR at {r} vertices; verify_pdc on Disk(0, {self.radius:g}): "
-            f"{self.status.upper()} ({self.certificate.conditions} conditions).",
+            f"{self.status.upper()}, {self.certificate._margin_phrase()} "
+            f"({self.certificate.conditions} conditions).",
         ]
         if np.isfinite(self.min_radius):
             lines.append(
