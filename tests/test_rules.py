@@ -214,3 +214,11 @@ def test_a_grid_design_runs_in_the_simulation_fast_path():
     x = run.x[0]  # (K + 1, n): the one run
     assert np.all(np.isfinite(x)) and not run.left_box[0]
     assert np.linalg.norm(x[-1]) < 0.05 * np.linalg.norm(x[0])
+
+
+def test_integral_augmentation_keeps_the_partitions():
+    a, b = _premises()
+    m = ts.TSModel.from_rules(_grid(), premises=[a, b])
+    aug = ts.augment_integral(m, [[1.0, 0.0]])
+    assert aug.n_vertices == 12 and aug.rule_names == m.rule_names
+    np.testing.assert_array_equal(aug.co_firing, m.co_firing)

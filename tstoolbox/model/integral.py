@@ -112,7 +112,7 @@ def augment_integral(model: TSModel, C_track: Any) -> TSModel:
         [model.C, np.zeros((r, model.C.shape[1], q))], axis=2)
     premises = None if model.premises is None else tuple(
         Premise(p.name, p.bounds, func=_reads_first(p.func, n), estimated=p.estimated,
-                note=p.note) for p in model.premises)
+                note=p.note, levels=p.levels, cores=p.cores) for p in model.premises)
     xi_names = [f"∫e{k}" for k in range(q)]
     names = None if model.state_names is None else (*model.state_names, *xi_names)
     validity = None
