@@ -314,6 +314,10 @@ FIXES: dict[str, Fix] = {
         lambda: ts.diagnose(_loaded(_pdc())),
         "diagnose(model, ...)",
         lambda: ts.diagnose(_premised())),
+    "tstoolbox/model/premise.py::Premise._check_levels": Fix(
+        lambda: ts.Premise("v", (0.0, 2.0), levels=("slow", "mid", "fast")),
+        "use Premise.partition(",
+        lambda: ts.Premise.partition("v", [0.0, 1.0, 2.0], ["slow", "mid", "fast"])),
     "tstoolbox/symbolic/model.py::_lambdify": Fix(
         lambda: _sym_term("erf"),
         "Write the term with functions numpy has (sin, exp, tanh",

@@ -140,7 +140,7 @@ class PDCDesign(CertificateFields):
         >>> A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
         >>> B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
         >>> print(pdc_synthesis(TSModel.from_vertices(A, B, dt=0.1)).summary())  # doctest: +ELLIPSIS
-        pdc_synthesis: FEASIBLE (tanaka-wang conditions, ... LMIs, region Disk(center=0, radius=1))
+        pdc_synthesis: FEASIBLE, certified margin ... — tanaka-wang conditions, ... LMIs, region Disk(center=0, radius=1)
         ...
         """
         lines = [self.certificate.summary()]
@@ -378,7 +378,7 @@ class PDCProblem(Problem):
 
     def combinations(self, r: int, B: np.ndarray) -> tuple[list[Combination], str]:
         """The relaxation's combinations for the ``r`` vertices and the conditions' name."""
-        return combos_for(self.relaxation, r, [B])
+        return combos_for(self.relaxation, r, [B], model=self.model)
 
     def n_gains(self, r: int) -> int:
         """How many gain matrices ``M_j`` the design has (the vertex gains: ``r``)."""
