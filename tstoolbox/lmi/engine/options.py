@@ -76,7 +76,7 @@ class SolveOptions:
     >>> SolveOptions(margin=-1)
     Traceback (most recent call last):
     ...
-    tstoolbox.errors.InvalidInputError: margin must be a finite number > 0; received -1.
+    tstoolbox.errors.InvalidInputError: margin must be a relative margin, a finite number with 0 < margin < 1 (default 1e-07); received -1.
     """
 
     backend: Any = "auto"
@@ -89,8 +89,12 @@ class SolveOptions:
     def __post_init__(self) -> None:
         m = self.margin
         if isinstance(m, bool) or not isinstance(m, int | float | np.floating | np.integer) or not (
-                math.isfinite(float(m)) and float(m) > 0):
-            raise InvalidInputError(f"margin must be a finite number > 0; received {m!r}.")
+                math.isfinite(float(m)) and 0 < float(m) < 1):
+            # λ_max(F) ≤ −μ s with s ≥ ‖F‖₂ ≥ |λ| forces every eigenvalue to −s at μ = 1 and is
+            # impossible above: a relative margin is below 1 (docs/verdicts.md, the margin rule)
+            raise InvalidInputError(
+                f"margin must be a relative margin, a finite number with 0 < margin < 1 "
+                f"(default {DEFAULT_MARGIN:g}); received {m!r}.")
         object.__setattr__(self, "margin", float(m))
         if not isinstance(self.verbose, bool | np.bool_):
             raise InvalidInputError(
