@@ -7,7 +7,11 @@ checks, independently of each other:
 
 1. every vertex ``(A_i, B_i)`` for stabilizability (PBH test: ``[A_i - λ I, B_i]`` at each
    eigenvalue outside the stability region, smallest singular value relative to
-   ``‖[A_i, B_i]‖``), and for feasibility of the design conditions on that vertex alone;
+   ``‖[A_i, B_i]‖``, with every input column brought to the size of ``A`` first so that the
+   verdict does not depend on the input units), and for feasibility of the design conditions on
+   that vertex alone;
+   along every edge of the premise box, for an input gain that crosses zero (changes sign) or
+   loses rank inside the range: an unstabilizable point there blames that premise;
 2. the joint design;
 3. for each premise, the joint design with that premise frozen at the centre of its bounds (the
    model is affine in each premise, so the frozen model's vertices are the mid-points of the
@@ -106,17 +110,72 @@ def _unstable(lam: np.ndarray, discrete: bool) -> np.ndarray:
     return lam.real >= -1e-12 * max(1.0, float(np.abs(lam).max(initial=0.0)))
 
 
-def _pbh(A: np.ndarray, B: np.ndarray, discrete: bool) -> tuple[complex, ...]:
+def _units(model: TSModel) -> tuple[np.ndarray, float]:
+    """The model's own input and time scales: ``c_k = max_i ‖B_i[:, k]‖`` and ``a = max_i ‖A_i‖``.
+
+    The PBH test runs on ``[A − μI, a·B diag(1/c)]``: every input column at the size of the
+    drift, so the verdict does not change with the input units (``B → B D``) or the time unit
+    (``A, B → s A, s B``) — B scaled by 1e-9 is as controllable as B.
+    """
+    cols = np.linalg.norm(model.B, axis=1).max(axis=0)  # (m,)
+    cols = np.where(cols > 0, cols, 1.0)
+    a = max((float(np.linalg.norm(Ai, 2)) for Ai in model.A), default=0.0)
+    return cols, (a if a > 0 else 1.0)
+
+
+def _pbh(A: np.ndarray, B: np.ndarray, discrete: bool,
+         units: tuple[np.ndarray, float]) -> tuple[complex, ...]:
+    """Eigenvalues of ``A`` outside the stability region that ``B`` cannot move (PBH test,
+    Hautus 1969), in the model's own input and time units (`_units`)."""
     n = A.shape[0]
+    cols, a = units
+    Bn = B * (a / cols)
     lam = np.linalg.eigvals(A)
-    scale = max(float(np.linalg.norm(np.hstack([A, B]), 2)), 1e-300)
+    scale = max(float(np.linalg.norm(np.hstack([A, Bn]), 2)), 1e-300)
     bad = []
     for mu in lam[_unstable(lam, discrete)]:
-        M = np.hstack([A - mu * np.eye(n), B.astype(complex)])
+        M = np.hstack([A - mu * np.eye(n), Bn.astype(complex)])
         s = np.linalg.svd(M, compute_uv=False)
         if s[-1] <= PBH_RTOL * scale:
             bad.append(complex(mu))
     return tuple(bad)
+
+
+def _edge_crossings(model: TSModel, units: tuple[np.ndarray, float],
+                    ) -> list[tuple[int, int, int, float, tuple[complex, ...]]]:
+    """Points inside a premise's range where the blended model is not stabilizable.
+
+    Along every edge of the premise box (vertices ``a``, ``b`` that differ in premise ``j``
+    only) the model is affine: ``(A, B)(t) = (1 − t)(A_a, B_a) + t (A_b, B_b)``. An input gain
+    that changes sign across the range vanishes (or loses rank) inside it; the PBH test runs at
+    the zero of each input column's norm (closed form) and on a grid of 33 points. Returns
+    ``(j, a, b, t, modes)`` for each edge with an unstabilizable point (the first one found).
+    """
+    p = model.n_premises
+    discrete = model.is_discrete
+    out = []
+    for j in range(p):
+        bit = 1 << (p - 1 - j)
+        for a in range(model.n_vertices):
+            if a & bit:
+                continue
+            b = a | bit
+            Ba, Bb = model.B[a], model.B[b]
+            d = Bb - Ba
+            ts_ = list(np.linspace(0.0, 1.0, 33)[1:-1])
+            for k in range(Ba.shape[1]):
+                dd = float(d[:, k] @ d[:, k])
+                if dd > 0:
+                    t = -float(Ba[:, k] @ d[:, k]) / dd
+                    if 0.0 < t < 1.0:
+                        ts_.insert(0, t)
+            for t in ts_:
+                A_t = (1 - t) * model.A[a] + t * model.A[b]
+                modes = _pbh(A_t, (1 - t) * Ba + t * Bb, discrete, units)
+                if modes:
+                    out.append((j, a, b, float(t), modes))
+                    break
+    return out
 
 
 def _status(model: TSModel, region: Any, options: dict[str, Any]) -> str:
@@ -135,6 +194,34 @@ def _freeze(model: TSModel, j: int) -> TSModel:
     B = 0.5 * (model.B[lo_idx] + model.B[hi_idx])
     prem = [model.premises[k] for k in keep] if model.premises else None
     return TSModel(A, B, dt=model.dt, premises=tuple(prem) if prem else None)
+
+
+def _crossing_lines(model: TSModel, crossings: list[tuple[int, int, int, float,
+                                                          tuple[complex, ...]]],
+                    label: dict[str, str]) -> list[str]:
+    """One line per premise whose range holds an unstabilizable point (`_edge_crossings`)."""
+    assert model.premises is not None
+    lines: list[str] = []
+    seen: set[int] = set()
+    for j, a, b, t, modes in crossings:
+        if j in seen:
+            continue
+        seen.add(j)
+        q = model.premises[j]
+        z = q.lo + t * (q.hi - q.lo)
+        Ba, Bb = model.B[a], model.B[b]
+        flips = [k for k in range(Ba.shape[1]) if float(Ba[:, k] @ Bb[:, k]) < 0]
+        what = (f"the input gain crosses zero (B[:, {flips[0]}] has no common sign: it "
+                f"points one way at vertex {a} and the other way at vertex {b})" if flips else
+                "the input matrix loses rank")
+        modes_txt = ", ".join(f"{complex(mu):.4g}" for mu in modes)
+        lines.append(
+            f"premise {label.get(q.name, q.name)}: {what} inside its range, at {q.name} ≈ "
+            f"{z:.4g} in [{q.lo:.4g}, {q.hi:.4g}]; there the blended model has the "
+            f"uncontrollable mode(s) {modes_txt}, so no controller (PDC or other) stabilizes "
+            "it. Shrink the premise's range so that the input gain keeps one sign, or change "
+            "the actuation.")
+    return lines
 
 
 def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
@@ -171,9 +258,10 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
     p = model.n_premises
     bits = vertex_bits(p)
     status = _status(model, region, options)
+    units = _units(model)
     checks = []
     for i in range(model.n_vertices):
-        unc = _pbh(model.A[i], model.B[i], discrete)
+        unc = _pbh(model.A[i], model.B[i], discrete, units)
         single = TSModel.from_vertices([model.A[i]], [model.B[i]], dt=model.dt)
         alone = "skipped (unstabilizable)" if unc else _status(single, region, options)
         corner = tuple(
@@ -191,12 +279,18 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
             other = c.vertex ^ (1 << (p - 1 - j))
             A = 0.5 * (model.A[c.vertex] + model.A[other])
             B = 0.5 * (model.B[c.vertex] + model.B[other])
-            fixed = not _pbh(A, B, discrete) and (
+            fixed = not _pbh(A, B, discrete, units) and (
                 c.stabilizable is False
                 or _status(TSModel.from_vertices([A], [B], dt=model.dt), region, options)
                 == "feasible")
             if fixed and q.name not in culprits:
                 culprits.append(q.name)
+    # an input gain that changes sign (or loses rank) inside a premise's range: no controller
+    # at that point, whatever the vertices say
+    crossings = _edge_crossings(model, units) if status != "feasible" else []
+    for j, *_ in crossings:
+        if model.premises[j].name not in culprits:
+            culprits.append(model.premises[j].name)
     frozen: list[tuple[str, str]] = []
     if status != "feasible" and p >= 1:
         for j, q in enumerate(model.premises):
@@ -242,7 +336,9 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
         where = ", ".join(f"{n} at its {side} bound {v:.4g}" for n, side, v in c.corner)
         lines.append(f"vertex {c.vertex} alone is {c.alone} — its corner: {where}.")
     if not bad_v and not inf_v:
-        lines.append("every vertex is stabilizable and feasible on its own.")
+        lines.append("every vertex is stabilizable and feasible on its own" + (
+            ", but the model between them is not:" if crossings else "."))
+    lines.extend(_crossing_lines(model, crossings, label))
     for name, st in frozen:
         lines.append(f"with premise {label.get(name, name)} frozen at the centre of its bounds: "
                      f"{st}.")
