@@ -56,3 +56,51 @@ def test_diagnose_blames_an_input_gain_that_crosses_zero() -> None:
     B_pos = np.array([[[0.0], [1.0]], [[0.0], [3.0]]])
     d = diagnose(_diag_model(_A_SADDLE, B_pos, (-1.0, 1.0)))
     assert "crosses zero" not in d.message
+
+
+def _scaled_max_gain_case(seed: int) -> tuple[ts.TSModel, float]:
+    """A random model in random state, input and time units (fuzz draw), with a max_gain."""
+    rng = np.random.default_rng(seed)
+    n, p, m = int(rng.integers(2, 5)), int(rng.integers(1, 3)), int(rng.integers(1, 3))
+    A, B = rng.normal(size=(2**p, n, n)), rng.normal(size=(2**p, n, m))
+    if rng.random() < 0.5:
+        B[1] = -B[0]
+    f = 10 ** rng.uniform(-3, 3, size=n)
+    su, st = 10 ** rng.uniform(-4, 4, size=m), 10 ** rng.uniform(-3, 3)
+    A = st * (A * f[None, None, :] / f[None, :, None])
+    B = st * (B / f[None, :, None] * su)
+    model = ts.TSModel(A, B, premises=[ts.Premise(f"z{j}", (-1.0, 1.0)) for j in range(p)])
+    return model, float(10 ** rng.uniform(-2, 6))
+
+
+def _checked_verdict(design: ts.PDCDesign) -> None:
+    assert design.status in ("feasible", "infeasible"), design.certificate.message
+    if design.status == "infeasible":
+        assert design.certificate.dual is not None and design.certificate.dual.passed
+
+
+@pytest.mark.parametrize("seed", [50, 52, 67, 73])
+def test_max_gain_on_badly_scaled_models_keeps_a_checked_verdict(seed: int) -> None:
+    # before: I ⪯ X ⪯ x_bound I in the user's states cut every X of κ(X) > x_bound, the dual
+    # leaned on that normalization and no Farkas proof was left ("inaccurate")
+    model, max_gain = _scaled_max_gain_case(seed)
+    assert ts.pdc_synthesis(model).status == "infeasible"
+    _checked_verdict(ts.pdc_synthesis(model, max_gain=max_gain))
+
+
+def test_a_diagonal_state_rescaling_with_max_gain_keeps_a_checked_verdict() -> None:
+    rng = np.random.default_rng(24)
+    n, p, m = int(rng.integers(2, 5)), int(rng.integers(1, 3)), int(rng.integers(1, 3))
+    assert (n, p, m) == (3, 1, 2)
+    A, B = rng.normal(size=(2, 3, 3)), rng.normal(size=(2, 3, 2))
+    model = ts.TSModel(A, B, premises=[ts.Premise("z", (-1.0, 1.0))])
+    d0 = ts.pdc_synthesis(model, max_gain=44.19)
+    assert d0.status == "feasible"
+    for logf in ([-2.7, 2.24, -2.37], [-1.8, -2.3, 2.1], [2.2, -1.5, -1.3]):
+        f = 10.0 ** np.array(logf)
+        scaled = ts.TSModel(A * f[None, None, :] / f[None, :, None], B / f[None, :, None],
+                            premises=model.premises)
+        # the mapped gains K T stabilize (a check independent of this design) ...
+        assert ts.verify_pdc(scaled, d0.K * f[None, None, :]).status == "feasible"
+        # ... but break the gain bound in these units: a checked verdict either way
+        _checked_verdict(ts.pdc_synthesis(scaled, max_gain=44.19))

@@ -347,7 +347,14 @@ class PDCProblem(Problem):
             prog.add("normalization X >= I", I_X - X, "nonstrict", "X ⪰ I")
             # (a normalization: above the x0 set, whose size the gain bound does not fix)
             xg = self.x_bound * max(1.0, _x0_scale(self.x0))
-            prog.add("X bound", X - xg * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
+            # stated in the solved coordinates, above the largest entry of X ⪰ I there (T⁻²):
+            # X̃ ⪯ x̄ λ_max(T⁻²) I, i.e. X ⪯ x̄ λ_max(T⁻²) T² — the same as X ⪯ x̄ I unscaled. A
+            # band I ⪯ X ⪯ x̄ I in the user's coordinates cuts every X of condition number
+            # above x̄, which badly scaled states need (κ(X) ~ κ(T)²): the solver's dual then
+            # leans on this normalization, which no Farkas proof may use ("inaccurate")
+            top = xg * float(np.max(np.diag(I_X)))
+            prog.add("X bound", X - top * np.eye(n), "normalization",
+                     "X ⪯ x_bound max(1, s_x) I in the solved states")
             for j, Mj in enumerate(Ms):
                 F = -norm_bound(Mj, kb, d.input_scale, I_X)
                 prog.add(f"gain bound M{j}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
