@@ -104,3 +104,14 @@ def test_a_diagonal_state_rescaling_with_max_gain_keeps_a_checked_verdict() -> N
         assert ts.verify_pdc(scaled, d0.K * f[None, None, :]).status == "feasible"
         # ... but break the gain bound in these units: a checked verdict either way
         _checked_verdict(ts.pdc_synthesis(scaled, max_gain=44.19))
+
+
+@pytest.mark.parametrize("rhs", ["linear", "sin"])
+def test_from_sympy_with_an_empty_premise_list_is_refused_by_name(rhs: str) -> None:
+    import sympy as sp
+
+    x1, x2, u = sp.symbols("x1 x2 u")
+    f = [x2, x2 + u] if rhs == "linear" else [x2, sp.sin(x1) + u]
+    # before: a raw ValueError('need at least one array to stack') from numpy
+    with pytest.raises(InvalidInputError, match=r"premises is empty.*premises='auto'"):
+        ts.from_sympy(f, [x1, x2], [u], {x1: (-1, 1), x2: (-1, 1)}, premises=[])

@@ -618,6 +618,13 @@ class _Factorizer:
             self.user_names = names
             premises = list(premises.values())
         user_premises = [sincify(e) for e in _exprs(premises, "premises")]
+        if not user_premises:
+            raise InvalidInputError(
+                "premises is empty: a TS model from sympy needs at least one premise; pass "
+                "premises='auto' (chosen from the equations) or a non-empty list of expressions, "
+                "e.g. premises=[sp.sin(x1)/x1] (a linear model needs none: "
+                "TSModel.from_vertices([A], [B]))."
+            )
         for k, e in enumerate(user_premises):
             extra = sorted(map(str, e.free_symbols - set(self.vars_t)))
             if extra:
