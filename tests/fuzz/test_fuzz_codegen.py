@@ -156,3 +156,86 @@ def test_generated_c_equals_python(tmp_path_factory: Any, case: ScaledModel, see
         assert np.all(err <= bound * scale + 1e-37), (
             f"{prefix}_{form}: error {np.max(err / np.maximum(scale, 1e-300)):.3g} relative "
             f"above the header's stated bound {bound:.3g}")
+
+
+SYM_HARNESS = r"""
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+static unsigned long bits(float f) { uint32_t w; memcpy(&w, &f, sizeof w); return (unsigned long)w; }
+int main(void)
+{
+    int k, i;
+    float z[@P@_NZ], u[@P@_NU], v[@P@_NU];
+    for (k = 0; k < N_VECTORS; ++k) {
+        @p@_premises(test_x[k], z);
+        @p@_control_state(test_x[k], u);
+        @p@_control(test_x[k], z, v);
+        for (i = 0; i < @P@_NZ; ++i) printf(" %08lx", bits(z[i]));
+        for (i = 0; i < @P@_NU; ++i) printf(" %08lx", bits(u[i]));
+        for (i = 0; i < @P@_NU; ++i) printf(" %08lx", bits(v[i]));
+        printf("\n");
+    }
+    return 0;
+}
+"""
+
+
+def _terms() -> Any:
+    import sympy as sp
+
+    x1, x2 = sp.symbols("x1 x2")
+    a = st.sampled_from([0.5, 1.0, 2.0, 3.0])
+    return st.one_of(
+        a.map(lambda c: -sp.sin(c * x1)), a.map(lambda c: sp.cos(c * x2) * x1),
+        a.map(lambda c: sp.tanh(c * x1)), a.map(lambda c: sp.atan(c * x2)),
+        a.map(lambda c: sp.exp(c * x1) * x2), st.just(x1**2 * x2), st.just(x1 * x2),
+        st.just(sp.sin(x2 + x1 / 2)), st.just(-x2), st.just(sp.exp(x1) - 1))
+
+
+@pytest.mark.skipif(GCC is None, reason="no host C compiler: gcc not found on PATH")
+@FUZZ(max_examples=5)
+@given(st.lists(_terms(), min_size=1, max_size=2), st.floats(0.3, 2.0), st.floats(0.3, 2.0),
+       st.integers(0, 2**32 - 1))
+def test_generated_premise_functions_equal_python(tmp_path_factory: Any, terms: Any, b1: float,
+                                                  b2: float, seed: int) -> None:
+    """from_sympy models: the C premise functions against Python, and the state-feedback chain
+    ``control_state(x)`` against ``control(x, premises(x))`` bit for bit."""
+    import sympy as sp
+
+    x1, x2, u = sp.symbols("x1 x2 u")
+    model = toolbox_call(ts.from_sympy, [x2, sum(terms) + (1 + x1**2 / 4) * u], [x1, x2], [u],
+                         {x1: (-b1, b1), x2: (-b2, b2)}, n_checks=200)
+    if isinstance(model, ts.TSToolboxError):
+        return
+    design = toolbox_call(ts.pdc_synthesis, model)
+    if isinstance(design, ts.TSToolboxError) or design.K is None:
+        return
+    header = toolbox_call(ts.render_c_header, model, design, "sy")
+    if isinstance(header, ts.TSToolboxError):
+        return
+    rng = np.random.default_rng(seed)
+    x32 = rng.uniform([-b1, -b2], [b1, b2], size=(40, 2)).astype(np.float32)
+    work = tmp_path_factory.mktemp("sym")
+    (work / "law.h").write_text(header, encoding="ascii")
+    (work / "vectors.h").write_text(_vectors(x32, np.zeros((40, 1), np.float32)),
+                                    encoding="ascii")
+    (work / "main.c").write_text(SYM_HARNESS.replace("@P@", "SY").replace("@p@", "sy"),
+                                 encoding="ascii")
+    exe = work / "main"
+    cmd = [GCC, *FLAGS, "-include", str(work / "law.h"), "-include", str(work / "vectors.h"),
+           str(work / "main.c"), "-o", str(exe), "-lm"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, f"gcc failed:\n{done.stderr[:3000]}"
+    out = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and not out.stderr, f"run failed:\n{out.stderr[:3000]}"
+    words = np.array([[int(v, 16) for v in ln.split()] for ln in out.stdout.strip().splitlines()],
+                     dtype=np.uint32)
+    p, m = model.n_premises, model.n_inputs
+    f = words.view(np.float32)
+    z_c, u_state, u_law = f[:, :p].astype(float), f[:, p:p + m], f[:, p + m:]
+    z = model.premise_values(x32.astype(float))
+    width = np.array([q.hi - q.lo for q in model.premises])
+    err = np.abs(z_c - z) / (np.abs(z) + width)
+    assert err.max() <= 1e-5, f"premise functions: {err.max():.3g} ({model.premises})"
+    np.testing.assert_array_equal(u_state.view(np.uint32), u_law.view(np.uint32))

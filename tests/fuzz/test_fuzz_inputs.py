@@ -131,3 +131,76 @@ def test_from_sympy_refuses_what_it_cannot_model(e1: Any, e2: Any, box: Any,
                        n_checks=50)
     if isinstance(res, ts.SymbolicTSModel):  # accepted: the model's own self-check held
         assert res.n_states == 2
+
+
+@FUZZ(max_examples=40)
+@given(st.sampled_from(["hinf_synthesis", "hinf_analysis", "observer_synthesis",
+                        "guaranteed_cost_synthesis", "fuzzy_lyapunov_synthesis",
+                        "nonquadratic_synthesis", "robust_pdc_synthesis", "lqr_then_verify",
+                        "min_disk_radius", "domain_synthesis", "augment_integral"]),
+       _arrays((2, 1)), st.sampled_from([*SCALARS, 1.0]), st.booleans())
+def test_other_front_ends_refuse_bad_data(front: str, arr: Any, scalar: Any,
+                                          discrete: bool) -> None:
+    model = _model(dt=0.1 if discrete else None)
+    K = np.array([[[-1.0, -1.0]], [[-1.0, -1.0]]])
+    calls = {
+        "hinf_synthesis": lambda: ts.hinf_synthesis(model, Bw=arr, Cz=np.eye(2), gamma=scalar,
+                                                    max_solves=2),
+        "hinf_analysis": lambda: ts.hinf_analysis(model, K, Bw=np.ones((2, 1)), Cz=arr.T
+                                                  if isinstance(arr, np.ndarray) else arr,
+                                                  gamma_rtol=scalar, max_solves=2),
+        "observer_synthesis": lambda: ts.observer_synthesis(model, arr.T if isinstance(
+            arr, np.ndarray) else arr, decay_rate=scalar),
+        "guaranteed_cost_synthesis": lambda: ts.guaranteed_cost_synthesis(
+            model, arr, scalar, max_solves=2),
+        "fuzzy_lyapunov_synthesis": lambda: ts.fuzzy_lyapunov_synthesis(model, arr),
+        "nonquadratic_synthesis": lambda: ts.nonquadratic_synthesis(model, g_bound=scalar),
+        "robust_pdc_synthesis": lambda: ts.robust_pdc_synthesis(model, arr),
+        "lqr_then_verify": lambda: ts.lqr_then_verify(model, arr, scalar, max_solves=2),
+        "min_disk_radius": lambda: ts.min_disk_radius(model, K, center=scalar, max_solves=2),
+        "domain_synthesis": lambda: ts.domain_synthesis(model, arr, max_solves=2),
+        "augment_integral": lambda: ts.augment_integral(model, arr),
+    }
+    toolbox_call(calls[front])
+
+
+@FUZZ(max_examples=30)
+@given(_arrays((2,)), st.sampled_from([*SCALARS, 0.5]), st.sampled_from(
+    ["rk4", "euler", "x", None, 3]), st.sampled_from([None, 0.01, *NUMBERS[:6], "a"]))
+def test_simulate_and_controllers_refuse_bad_data(x0: Any, T: Any, method: Any, dt: Any) -> None:
+    model = _model()
+    K = np.array([[[-1.0, -1.0]], [[-1.0, -1.5]]])
+    ctl = toolbox_call(ts.PDCController, model, K, lambda x: x[..., :1])
+    if isinstance(ctl, ts.PDCController):
+        toolbox_call(ts.simulate, model, ctl, x0, T, dt=dt, method=method)
+    toolbox_call(ts.PDCController, model, x0)
+    toolbox_call(ts.PDCController, model, K, T)
+
+
+def _lpv_fns(kind: str) -> tuple[Any, Any]:
+    good_A = lambda z: np.array([[0.0, 1.0], [-1.0 - z[0], -1.0]])  # noqa: E731
+    good_B = lambda z: np.array([[0.0], [1.0]])  # noqa: E731
+    bad = {
+        "good": (good_A, good_B),
+        "shape": (lambda z: np.ones(3), good_B),
+        "nan": (lambda z: np.full((2, 2), np.nan), good_B),
+        "raises": (lambda z: 1 / 0, good_B),
+        "string": (lambda z: "A", good_B),
+        "B shape": (good_A, lambda z: np.ones((3, 1))),
+        "not affine": (lambda z: np.array([[0.0, 1.0], [np.sin(5 * z[0]), -1.0]]), good_B),
+        "none": (lambda z: None, good_B),
+    }
+    return bad[kind]
+
+
+@FUZZ(max_examples=30)
+@given(st.sampled_from(["good", "shape", "nan", "raises", "string", "B shape", "not affine",
+                        "none"]), st.sampled_from(BOUNDS[:8]))
+def test_sector_nonlinearity_refuses_bad_quasi_lpv(kind: str, bounds: Any) -> None:
+    A, B = _lpv_fns(kind)
+    prem = toolbox_call(ts.Premise, "z", bounds)
+    if not isinstance(prem, ts.Premise):
+        return
+    lpv = toolbox_call(ts.QuasiLPV, A, B, [prem])
+    if isinstance(lpv, ts.QuasiLPV):
+        toolbox_call(ts.sector_nonlinearity, lpv, n_checks=8)
