@@ -115,3 +115,31 @@ def test_from_sympy_with_an_empty_premise_list_is_refused_by_name(rhs: str) -> N
     # before: a raw ValueError('need at least one array to stack') from numpy
     with pytest.raises(InvalidInputError, match=r"premises is empty.*premises='auto'"):
         ts.from_sympy(f, [x1, x2], [u], {x1: (-1, 1), x2: (-1, 1)}, premises=[])
+
+
+def test_a_second_opinion_gets_the_retry_in_its_own_answers_scaling() -> None:
+    # a feasible discrete design, states rescaled by 10^(3.4, 3.4, -3.1): in the data's scaling
+    # every solver is "inaccurate"; the built-in IPM's answer gives no scaling to retry in, and
+    # the second opinion (cvxopt) was a single attempt — now it gets the retry in the scaling of
+    # its own answer, where it is feasible
+    rng = np.random.default_rng(129)
+    n, p, m = int(rng.integers(2, 5)), int(rng.integers(1, 3)), int(rng.integers(1, 3))
+    A, B = rng.normal(size=(2**p, n, n)), rng.normal(size=(2**p, n, m))
+    assert (n, p, m) == (3, 1, 1) and rng.random() < 0.3  # discrete
+    A = A / (1.2 * max(abs(np.linalg.eigvals(a)).max() for a in A))
+    f = 10.0 ** np.array([3.40999645, 3.36369643, -3.09074504])
+    model = ts.TSModel(A * f[None, None, :] / f[None, :, None], B / f[None, :, None], dt=0.1,
+                       premises=[ts.Premise("z0", (-1.0, 1.0))])
+    d = ts.pdc_synthesis(model)
+    assert d.status == "feasible", d.certificate.message
+    # independent: the blended closed loop decreases V = xᵀ X⁻¹ x at the vertex pairs
+    Xi = np.linalg.inv(d.X)
+    for i in range(2):
+        for j in range(2):
+            G = 0.5 * (_a_cl(model, d.K, i, j) + _a_cl(model, d.K, j, i))
+            D = np.diag(1 / np.sqrt(np.diag(Xi)))
+            assert np.linalg.eigvalsh(D @ (G.T @ Xi @ G - Xi) @ D).max() < 0
+
+
+def _a_cl(model: ts.TSModel, K: np.ndarray, i: int, j: int) -> np.ndarray:
+    return model.A[i] + model.B[i] @ K[j]

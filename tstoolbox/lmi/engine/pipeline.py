@@ -455,6 +455,11 @@ def _second_opinion(run: _Run, sol: Solution, scaling: StateScaling | None, t0: 
             continue
         try:
             other = run.attempt(scaling, o2)
+            if isinstance(o.scaling, str) and o.scaling == "auto":
+                # the other solver's answer gets the same retry in its own scaling (a badly
+                # scaled model: in the data's scaling no solver passed, in the scaling of the
+                # second solver's first answer it did — the first solver's answer gave none)
+                other, _ = _retry_in_own_scaling(run, run.problem, other, scaling, t0, o2)
         except TSToolboxError:
             return sol
         c2 = other.certificate
@@ -502,6 +507,16 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
     first = run.attempt(scaling)
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
         return first, scaling
+    return _retry_in_own_scaling(run, problem, first, scaling, t0)
+
+
+def _retry_in_own_scaling(run: _Run, problem: Problem, first: Solution,
+                          scaling: StateScaling | None, t0: float,
+                          options: SolveOptions | None = None,
+                          ) -> tuple[Solution, StateScaling | None]:
+    """Step 7: a marginal or "inaccurate" answer solved once more in the scaling of its own
+    Lyapunov matrix (same input/time units), with ``options`` (None: the run's)."""
+    o = run.options
     c = first.certificate
     if c.status == "feasible" and c.margin >= COMFORTABLE * o.margin:
         return first, scaling
@@ -513,9 +528,9 @@ def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
                  run.d0.n)
     if sc2 is None:
         return first, scaling
-    if base is not None:
-        sc2 = base.with_state(sc2)
-    second = run.attempt(sc2)
+    if scaling is not None:
+        sc2 = scaling.with_state(sc2)
+    second = run.attempt(sc2, options)
     c2 = second.certificate
     keep, other = _ranked(first, second)
     return _merge_times(
