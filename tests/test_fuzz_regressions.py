@@ -143,3 +143,26 @@ def test_a_second_opinion_gets_the_retry_in_its_own_answers_scaling() -> None:
 
 def _a_cl(model: ts.TSModel, K: np.ndarray, i: int, j: int) -> np.ndarray:
     return model.A[i] + model.B[i] @ K[j]
+
+
+@pytest.mark.parametrize("schedule", [None, 1j, object(), 3])
+def test_robust_pdc_schedule_that_is_not_a_sequence_is_refused_by_name(schedule: object) -> None:
+    A = np.array([[[0.0, 1.0], [-1.0, -1.0]], [[0.0, 1.0], [-2.0, -0.5]]])
+    model = ts.TSModel(A, np.array([[[0.0], [1.0]]] * 2), premises=[ts.Premise("z", (-1, 1))])
+    # before: TypeError("'NoneType' object is not iterable")
+    with pytest.raises(InvalidInputError, match="schedule must be a sequence of premise names"):
+        ts.robust_pdc_synthesis(model, schedule)
+
+
+@pytest.mark.parametrize("center", [1e308, -1e200, 1e20])
+def test_min_disk_radius_refuses_a_centre_beyond_the_models_resolution(center: float) -> None:
+    A = np.array([[[0.9, 0.1], [0.0, 0.8]], [[0.9, 0.0], [0.1, 0.7]]])
+    model = ts.TSModel(A, np.array([[[0.0], [0.1]]] * 2), dt=0.1,
+                       premises=[ts.Premise("z", (-1, 1))])
+    K = np.array([[[-1.0, -1.0]], [[-1.0, -1.0]]])
+    # before: a raw numpy LinAlgError ('SVD did not converge') at 1e308, a meaningless
+    # "feasible" radius of |center| below
+    with pytest.raises(InvalidInputError, match=r"center must lie within 1e\+12 times the "
+                       r"model's scale.*received"):
+        ts.min_disk_radius(model, K, center=center, max_solves=2)
+    assert ts.min_disk_radius(model, K, center=0.5, max_solves=4).status == "feasible"

@@ -461,8 +461,34 @@ def min_disk_radius(
         raise InvalidInputError(f"center must be a real number; received {center!r}.") from None
     if not math.isfinite(c):
         raise InvalidInputError(f"center must be finite; received {center!r}.")
+    _check_center_scale(model, Kc, c)
     return _search(model, Kc, "disk", base, relax, opts, synth, rtol, ms, c, t0,
                    "min_disk_radius")
+
+#: A disk centre farther than this many times the model's scale from 0 is refused.
+CENTER_RANGE = 1e12
+
+
+def _check_center_scale(model: TSModel, K: Any, c: float) -> None:
+    """Refuse a centre the disk cannot resolve the eigenvalues from: ``|c|`` above
+    `CENTER_RANGE` times the model's scale (``max(1, ‖A_i‖, ‖A_i + B_i K_j‖)``, spectral norms;
+    the stability circle's radius 1 for a discrete model). There every radius about ``c`` equals
+    ``|c|`` to within the rounding of ``A − cI`` (``u |c|``), so the certified radius says
+    nothing about the closed loop — and beyond ~1e154 ``(A − cI)ᵀ(A − cI)`` overflows."""
+    A = np.asarray(model.A, float)
+    scale = max(1.0, float(np.linalg.norm(A, 2, axis=(1, 2)).max()))
+    if K is not None:
+        G = A[:, None] + np.einsum("inm,jmk->ijnk", model.B, np.asarray(K, float))
+        if np.all(np.isfinite(G)):
+            scale = max(scale, float(np.linalg.norm(G.reshape(-1, *G.shape[2:]), 2,
+                                                    axis=(1, 2)).max()))
+    if abs(c) > CENTER_RANGE * scale:
+        raise InvalidInputError(
+            f"center must lie within {CENTER_RANGE:g} times the model's scale "
+            f"(max(1, ‖A_i‖, ‖A_i + B_i K_j‖) = {scale:.3g}) of 0, i.e. |center| <= "
+            f"{CENTER_RANGE * scale:.3g}; received {c!r}. Farther, every disk radius about the "
+            "centre equals |center| to double precision and says nothing about the eigenvalues.")
+
 
 #: old names kept for one release (issue 21: one spelling per concept)
 __getattr__ = deprecated_names(__name__, {"DecayRateResult": ("DecayRateDesign", DecayRateDesign)})

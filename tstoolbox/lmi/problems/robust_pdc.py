@@ -48,7 +48,7 @@ input and gain bounds are imposed on the ``r_s`` scheduled ``M_c``.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -89,7 +89,8 @@ def schedule_indices(model: TSModel, schedule: Sequence[str]) -> tuple[np.ndarra
         raise InvalidInputError(
             "schedule needs a model with premises (the names to schedule on); this TSModel has "
             "none: build it with premises=[Premise(...), ...].")
-    if isinstance(schedule, str) or not all(isinstance(s, str) for s in schedule):
+    if (isinstance(schedule, str) or not isinstance(schedule, Iterable)
+            or not all(isinstance(s, str) for s in schedule)):
         raise InvalidInputError(
             f"schedule must be a sequence of premise names (str); received {schedule!r}.")
     names = [p.name for p in model.premises]
