@@ -166,3 +166,15 @@ def test_min_disk_radius_refuses_a_centre_beyond_the_models_resolution(center: f
                        r"model's scale.*received"):
         ts.min_disk_radius(model, K, center=center, max_solves=2)
     assert ts.min_disk_radius(model, K, center=0.5, max_solves=4).status == "feasible"
+
+
+def test_a_bound_beyond_double_precision_products_is_refused_by_name() -> None:
+    A = np.array([[[0.9, 0.1], [0.0, 0.8]], [[0.9, 0.0], [0.1, 0.7]]])
+    model = ts.TSModel(A, np.array([[[0.0], [0.1]]] * 2), dt=0.1,
+                       premises=[ts.Premise("z", (-1, 1))])
+    # before: raw numpy LinAlgError ('Eigenvalues did not converge') from the IPM / the check
+    with pytest.raises(InvalidInputError, match=r"gamma must be at most 1e\+100.*received 1e\+308"):
+        ts.hinf_synthesis(model, Bw=np.ones((2, 1)), Cz=np.eye(2), gamma=1e308, max_solves=2)
+    with pytest.raises(InvalidInputError, match=r"g_bound must be at most 1e\+100"):
+        ts.nonquadratic_synthesis(model, g_bound=1e308)
+    assert ts.nonquadratic_synthesis(model, g_bound=1e6).status == "feasible"

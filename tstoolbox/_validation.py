@@ -158,9 +158,15 @@ def as_finite_scalar(value: Any, name: str) -> float:
 
 
 def as_positive_scalar(value: Any, name: str, *, allow_zero: bool = False) -> float:
-    """Return ``value`` as a finite float > 0 (or >= 0), else raise naming ``name``."""
+    """Return ``value`` as a finite float > 0 (or >= 0) of at most `MAX_ABS`, else raise
+    naming ``name`` (a bound or γ of 1e308 overflowed in the LMI data: squares, norms)."""
     x = _as_float(value, name)
     if not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
         want = ">= 0" if allow_zero else "> 0"
         raise InvalidInputError(f"{name} must be a finite number {want}; received {value!r}.")
+    if x > MAX_ABS:
+        raise InvalidInputError(
+            f"{name} must be at most {MAX_ABS:.0e} (products of such numbers overflow double "
+            f"precision in the LMI data); received {value!r}. Rescale the units of the states, "
+            "inputs or time, or give a smaller bound.")
     return x
