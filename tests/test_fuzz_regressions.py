@@ -178,3 +178,21 @@ def test_a_bound_beyond_double_precision_products_is_refused_by_name() -> None:
     with pytest.raises(InvalidInputError, match=r"g_bound must be at most 1e\+100"):
         ts.nonquadratic_synthesis(model, g_bound=1e308)
     assert ts.nonquadratic_synthesis(model, g_bound=1e6).status == "feasible"
+
+
+@pytest.mark.parametrize("seed", [0, 36, 47, 56])
+def test_a_given_m_bound_is_imposed_on_the_users_m_in_any_state_scaling(seed: int) -> None:
+    # before: with m_bound given (a checked, non-strict LMI) the bound was stated in the solved
+    # states (‖S M̃_j‖ ≤ m̄ instead of ‖S M̃_j T‖ ≤ m̄): the final check in the original states
+    # failed it by up to κ(T) and the verdict was "inaccurate" (27 of 60 such draws)
+    rng = np.random.default_rng(seed)
+    A, B = rng.normal(size=(2, 2, 2)), rng.normal(size=(2, 2, 2))
+    su, tx = 10 ** rng.uniform(-3, 3, size=2), 10 ** rng.uniform(-3, 3, size=2)
+    model = ts.TSModel(A * tx[None, None, :] / tx[None, :, None],
+                       B / tx[None, :, None] * su[None, None, :],
+                       premises=[ts.Premise("z", (-1.0, 1.0))])
+    m_bound = float(10 ** rng.uniform(-1, 5))
+    d = ts.pdc_synthesis(model, m_bound=m_bound)
+    assert d.status == "feasible", d.certificate.message
+    M = np.einsum("imn,nk->imk", d.K, d.X)  # the user's M_j = K_j X
+    assert max(float(np.linalg.norm(Mj, 2)) for Mj in M) <= m_bound * (1 + 1e-9)

@@ -364,7 +364,11 @@ class PDCProblem(Problem):
             if self.homogeneous:  # X ⪯ I without loss of generality
                 prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
                 prog.initial["X"] = 0.5 * np.eye(n)
-                I_M = np.eye(n)
+                # the default bound is a normalization, stated in the solved states; a given
+                # m_bound is part of the problem, ‖M_j‖₂ ≤ m̄ on the user's M_j = K_j X: with
+                # I of role "X" (T⁻² when scaled). Stated in the solved states it bounded
+                # S M̃_j instead of S M̃_j T, and the final check failed it by up to κ(T)
+                I_M = I_X if self.m_given else np.eye(n)
             else:
                 xs = self.x_scale  # x_bound · max(1, s_x): in the units of X ~ |x0|²
                 prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
