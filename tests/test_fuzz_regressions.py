@@ -196,3 +196,19 @@ def test_a_given_m_bound_is_imposed_on_the_users_m_in_any_state_scaling(seed: in
     assert d.status == "feasible", d.certificate.message
     M = np.einsum("imn,nk->imk", d.K, d.X)  # the user's M_j = K_j X
     assert max(float(np.linalg.norm(Mj, 2)) for Mj in M) <= m_bound * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("seed", [1, 17])
+def test_hinf_given_m_bound_is_imposed_on_the_users_m_in_any_state_scaling(seed: int) -> None:
+    # the same defect as pdc_synthesis: ‖M_j‖ ≤ m_bound stated in the solved states
+    rng = np.random.default_rng(seed)
+    A, B = rng.normal(size=(2, 2, 2)), rng.normal(size=(2, 2, 1))
+    tx = 10 ** rng.uniform(-2, 2, size=2)
+    model = ts.TSModel(A * tx[None, None, :] / tx[None, :, None], B / tx[None, :, None],
+                       premises=[ts.Premise("z", (-1.0, 1.0))])
+    m_bound = float(10 ** rng.uniform(0, 4))
+    d = ts.hinf_synthesis(model, Bw=np.ones((2, 1)) / tx[:, None], Cz=np.eye(2) * tx[None, :],
+                          gamma=10.0, m_bound=m_bound)
+    assert d.status == "feasible", d.certificate.message
+    M = np.einsum("imn,nk->imk", d.K, d.X)
+    assert max(float(np.linalg.norm(Mj, 2)) for Mj in M) <= m_bound * (1 + 1e-9)

@@ -275,6 +275,9 @@ class HinfProblem(Problem):
             "Bw": (d.Bw, "Bw"), "Cz": (d.Cz, "C"), "Dzu": (d.Dzu, "Du"), "Dzw": (d.Dzw, None)}
         if K is not None:
             arrays["K"] = (K, "K")
+        # I in the user's states (T⁻² when scaled): the bounds that are part of the problem
+        # (X ⪰ I of max_gain, a given m_bound) are stated on the user's X and M_j = K_j X
+        arrays["I_X"] = (np.eye(d.model.n_states), "X")
         self._data = StateData(d.model, **arrays)
         # the necessary end of γ's bracket and the first γ tried (set by the front end)
         self.gamma_bound: tuple[float, str, float | None] = (0.0, "γ > 0", None)
@@ -343,21 +346,32 @@ class HinfProblem(Problem):
             prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
             prog.initial["X"] = 0.5 * np.eye(n)
         else:
-            # X ⪰ I (still WLOG, by homogeneity) and ‖M_j‖ ≤ k̄ give ‖K_j‖ ≤ ‖M_j‖‖X⁻¹‖ ≤ k̄
-            prog.add("normalization X >= I", np.eye(n) - X, "nonstrict", "X ⪰ I")
-            prog.add("X bound", X - self.x_bound * np.eye(n), "normalization", "X ⪯ x_bound I")
-            prog.initial["X"] = 2.0 * np.eye(n)
+            # X ⪰ I (still WLOG, by homogeneity) and ‖M_j‖ ≤ k̄ give ‖K_j‖ ≤ ‖M_j‖‖X⁻¹‖ ≤ k̄,
+            # on the user's X (I_X = T⁻² when scaled); the X bound, a normalization, in the
+            # solved states above it (as in pdc_synthesis: a band I ⪯ X ⪯ x_bound I in the
+            # user's states cuts every X of κ(X) > x_bound)
+            I_X = d["I_X"]
+            prog.add("normalization X >= I", I_X - X, "nonstrict", "X ⪰ I")
+            prog.add("X bound", X - self.x_bound * float(np.max(np.diag(I_X))) * np.eye(n),
+                     "normalization", "X ⪯ x_bound I in the solved states")
+            prog.initial["X"] = 2.0 * I_X
         if Ms is not None:
             assert self.m_bound is not None
             # on the original M_j = S M̃_j (the default m_bound in canonical input units S₀:
-            # ‖S₀⁻¹ M_j‖ ≤ m̄); the state side in the solved coordinates, as X ⪯ I
+            # ‖S₀⁻¹ M_j‖ ≤ m̄); the state side of the default (a normalization) in the solved
+            # coordinates, as X ⪯ I; a given m_bound or max_gain on the user's M_j = K_j X
+            # (R = I_X: stated in the solved states the final check failed it by up to κ(T))
+            R = np.eye(n)
             if self.max_gain is None:
                 mb, w = self.m_bound, self.m_weight * d.input_scale
                 kind = "nonstrict" if self.m_given else "normalization"
+                if self.m_given:
+                    R = d["I_X"]
             else:
                 mb, w, kind = self.max_gain, d.input_scale, "nonstrict"
+                R = d["I_X"]
             for j, Mj in enumerate(Ms):
-                F = -norm_bound(Mj, mb, w, np.eye(n))
+                F = -norm_bound(Mj, mb, w, R)
                 prog.add(f"M bound M{j}", F, kind, "‖M_j‖₂ ≤ m_bound")
 
     def read_back(self, values: Any, d: StateData) -> dict[str, Any]:
