@@ -135,9 +135,10 @@ def _rate_region(model: ts.TSModel, alpha: float) -> Any:
 @FUZZ(max_examples=5)
 @given(scaled_models(max_states=3, max_premises=1, decades=3.0))
 def test_max_decay_rate_brackets_hold(case: ScaledModel) -> None:
-    """The certified rate passes the independent check with its X and K; a *proved* upper end
-    of the synthesis bracket is not beaten by the open loop (K = 0) — the false proof of
-    issue 27 (steps at α < 0 designed for HalfPlane(0))."""
+    """The certified rate passes the independent check with its X and K; the *proved* end of
+    the synthesis bracket (continuous: the upper α; discrete: a disk about 0, the lower ρ) is
+    not beaten by the open loop (K = 0) — the false proof of issue 27 (steps at α < 0 designed
+    for HalfPlane(0))."""
     model = case.scaled
     res = toolbox_call(ts.max_decay_rate, model, rtol=1e-2, max_solves=14)
     if isinstance(res, ts.TSToolboxError):
@@ -146,13 +147,15 @@ def test_max_decay_rate_brackets_hold(case: ScaledModel) -> None:
         worst = independent_region_check(model, res.X, res.K, _rate_region(model, res.decay_rate))
         assert worst < 0, f"certified α = {res.decay_rate:.4g} fails the independent check"
         assert res.lower <= res.upper
-    if not res.other_proved or not np.isfinite(res.upper):
+    if not res.other_proved:
         return
-    open_loop = toolbox_call(ts.max_decay_rate, model, np.zeros((model.n_vertices,
-                                                                model.n_inputs,
-                                                                model.n_states)),
-                             rtol=1e-2, max_solves=14)
+    zero = np.zeros((model.n_vertices, model.n_inputs, model.n_states))
+    open_loop = toolbox_call(ts.max_decay_rate, model, zero, rtol=1e-2, max_solves=14)
     if isinstance(open_loop, ts.TSToolboxError) or open_loop.status != "feasible":
         return
-    assert open_loop.decay_rate <= res.upper + 1e-9 * max(1.0, abs(res.upper)), (
-        f"proved upper end {res.upper:.6g} beaten by K = 0: α = {open_loop.decay_rate:.6g}")
+    if model.is_discrete:  # proved: no design reaches a radius below res.lower
+        assert open_loop.radius >= res.lower * (1 - 1e-9), (
+            f"proved lower radius {res.lower:.6g} beaten by K = 0: ρ = {open_loop.radius:.6g}")
+    else:  # proved: no design reaches a rate above res.upper
+        assert open_loop.decay_rate <= res.upper + 1e-9 * max(1.0, abs(res.upper)), (
+            f"proved upper end {res.upper:.6g} beaten by K = 0: α = {open_loop.decay_rate:.6g}")
