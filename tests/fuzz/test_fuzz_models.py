@@ -107,6 +107,11 @@ def test_pdc_synthesis_options_on_random_models(data: Any) -> None:
     if status == "feasible" and "m_bound" in opts:
         M = np.einsum("imn,nk->imk", res.K, res.X)
         assert max(float(np.linalg.norm(Mi, 2)) for Mi in M) <= opts["m_bound"] * (1 + 1e-6)
+    if status == "feasible" and ("m_bound" in opts or "max_gain" in opts):
+        # a bound only adds constraints: the problem without it cannot be proved infeasible
+        free = toolbox_call(ts.pdc_synthesis, model)
+        assert _check_verdict(model, free, region) != "infeasible", (
+            f"feasible with {opts}, proved infeasible without")
 
 
 @FUZZ(max_examples=12)
