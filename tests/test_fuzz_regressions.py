@@ -212,3 +212,37 @@ def test_hinf_given_m_bound_is_imposed_on_the_users_m_in_any_state_scaling(seed:
     assert d.status == "feasible", d.certificate.message
     M = np.einsum("imn,nk->imk", d.K, d.X)
     assert max(float(np.linalg.norm(Mj, 2)) for Mj in M) <= m_bound * (1 + 1e-9)
+
+
+@pytest.mark.parametrize(("bounds", "what"), [((-3e38, 3e38), "width 6e\\+38"),
+                                              ((1e-40, 1e-39), "width 9")])
+def test_a_header_refuses_a_sector_whose_width_leaves_float32(bounds: tuple[float, float],
+                                                              what: str) -> None:
+    # before: (-3e38, 3e38) gave C memberships of inf (hi - z overflows float), (1e-40, 1e-39)
+    # a table entry 'inff' (1 / width beyond float) that does not compile
+    A = np.array([[[-1.0, 0.5], [0.0, -2.0]], [[-1.0, 0.0], [0.3, -2.0]]])
+    model = ts.TSModel(A, np.array([[[0.0], [1.0]]] * 2), premises=[ts.Premise("z", bounds)])
+    K = np.array([[[-1.0, -1.0]], [[-2.0, -1.0]]])
+    with pytest.raises(InvalidInputError, match=rf"premise 'z': its sector .* has {what}.*"
+                       r"rescale the premise"):
+        ts.render_c_header(model, K)
+    ok = ts.TSModel(A, model.B, premises=[ts.Premise("z", (-1e38, 1e38))])
+    assert "pdc_control" in ts.render_c_header(ok, K)
+
+
+@pytest.mark.parametrize("decade", [30, -30])
+def test_the_fast_law_is_not_used_where_its_monomials_leave_float32(decade: int) -> None:
+    from tstoolbox.codegen import fast_law_error_bound, monomial_gains
+
+    # two premises of magnitude 10^±30: t_S = (z1 - c1)(z2 - c2) ~ 10^±60 is inf / 0 in
+    # float; before, the header used the monomial form (stated bound 5.5e-6, error 83 %)
+    s = 10.0**decade
+    K = np.array([[[-1.0]], [[-2.0]], [[-1.5]], [[-3.0]]])
+    assert fast_law_error_bound(monomial_gains(K, [(0.0, s), (-s, s)])) == np.inf
+    assert fast_law_error_bound(monomial_gains(K, [(0.0, 1.0), (-1.0, 1.0)])) < 1e-5
+    A = -np.ones((4, 1, 1))
+    model = ts.TSModel(A, np.ones((4, 1, 1)), premises=[ts.Premise("z1", (0.0, s)),
+                                                          ts.Premise("z2", (-s, s))])
+    text = " ".join(ln.strip().lstrip("*").strip() for ln in ts.render_c_header(model, K)
+                    .splitlines())
+    assert "so pdc_control is the vertex form" in text

@@ -119,11 +119,17 @@ def _points(model: ts.TSModel, case: ScaledModel, rng: np.random.Generator,
 @pytest.mark.skipif(GCC is None, reason="no host C compiler: gcc not found on PATH")
 @FUZZ(max_examples=10)
 @given(scaled_models(max_states=4, max_inputs=2, max_premises=3, decades=3.0),
-       st.integers(0, 2**32 - 1), st.sampled_from(["pdc", "law", "ctl_x"]))
+       st.integers(0, 2**32 - 1), st.sampled_from(["pdc", "law", "ctl_x"]),
+       st.sampled_from([0, 0, 0, 10, -10, 30, -30, 37, -37]))
 def test_generated_c_equals_python(tmp_path_factory: Any, case: ScaledModel, seed: int,
-                                   prefix: str) -> None:
+                                   prefix: str, premise_decade: int) -> None:
     model = case.scaled
     design = toolbox_call(ts.pdc_synthesis, model)
+    # premise values in other units (the design depends on the vertices only): sectors near
+    # the ends of the float32 range
+    z_scale = 10.0**premise_decade
+    model = ts.TSModel(model.A, model.B, dt=model.dt, premises=[
+        ts.Premise(q.name, (q.lo * z_scale, q.hi * z_scale)) for q in model.premises])
     if isinstance(design, ts.TSToolboxError) or design.K is None:
         return
     header = toolbox_call(ts.render_c_header, model, design, prefix)

@@ -182,6 +182,20 @@ def float32_sectors(lo: Any, hi: Any, names: Any = None) -> tuple[np.ndarray, np
         hi32 = hi.astype(np.float32)
     lo32 = np.where(lo32.astype(float) > lo, np.nextafter(lo32, np.float32(-np.inf)), lo32)
     hi32 = np.where(hi32.astype(float) < hi, np.nextafter(hi32, np.float32(np.inf)), hi32)
+    # the C code forms hi - z and z - lo (up to the width) and stores 1 / (hi - lo) (the fast
+    # law 1 / half-width) in float: both must stay finite — (-3e38, 3e38) gave memberships of
+    # inf, (1e-40, 1e-39) a table entry "inff" that does not compile
+    f32max = float(np.finfo(np.float32).max)
+    width = hi32.astype(float) - lo32.astype(float)
+    off = np.flatnonzero((width > 0.99 * f32max) | (width < 4.0 / f32max))
+    if off.size:
+        j = int(off[0])
+        name = names[j] if names is not None else f"z[{j}]"
+        raise InvalidInputError(
+            f"premise {name!r}: its sector [{lo[j]:.6g}, {hi[j]:.6g}] has width {width[j]:.6g}; "
+            f"the C code computes hi - z and 1 / (hi - lo) in float, so the width must lie in "
+            f"[{4.0 / f32max:.3g}, {0.99 * f32max:.3g}]; rescale the premise (e.g. "
+            "z' = (z - c) / width), then redesign.")
     steps = float32_steps(lo32, hi32)
     narrow = np.flatnonzero(steps < MIN_FLOAT32_STEPS)
     if narrow.size:

@@ -368,7 +368,8 @@ def fast_law_error_bound(law: MonomialGains) -> float:
     The numerator is convex and the denominator affine in each ``t_j`` separately, so the
     ratio is quasi-convex in each coordinate and its maximum over the premise box is at a
     vertex, where ``h`` is a unit vector: ``E`` is computed exactly over the ``2**p`` vertices
-    (``inf`` when a row of some vertex gain is 0 while the law's coefficients are not). At a
+    (``inf`` when a row of some vertex gain is 0 while the law's coefficients are not, or when
+    the monomials or folded coefficients leave the float range, `_fast_law_in_float_range`). At a
     vertex the fast law sums coefficients of the size of the *largest* vertex gain to produce
     this vertex's gain: ``E`` grows with their ratio (gains 10⁷ apart: ``E`` > 1).
 
@@ -396,7 +397,45 @@ def fast_law_error_bound(law: MonomialGains) -> float:
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.where(num == 0, 0.0, num / den)
     N = 2 * p + n + 2**p + 1
+    if not _fast_law_in_float_range(law):
+        return float("inf")
     return float(_gamma(N) * np.max(ratio, initial=0.0))
+
+
+#: The monomials ``ρ_S = Π_{j∈S} ρ_j`` and folded coefficients ``C_S / ρ_S`` of the fast law
+#: must lie in ``[FLT_MIN · 2⁴⁰, FLT_MAX · 2⁻⁴⁰]`` (about [1.3e-26, 3.1e26]) for the rounding
+#: analysis to hold: no overflow, and an underflow of ``t_S`` costs below 2^(p−40) relative.
+_FAST_RANGE: tuple[float, float] = (float(np.finfo(np.float32).tiny) * 2.0**40,
+                                   float(np.finfo(np.float32).max) * 2.0**-40)
+
+
+def _fast_law_in_float_range(law: MonomialGains) -> bool:
+    """Whether the fast law's float32 quantities stay in `_FAST_RANGE`.
+
+    The C code forms ``t_S = Π_{j∈S} (z_j − c_j)`` unnormalized (``|t_S| ≤ ρ_S``) and stores
+    ``C_S / ρ_S``: with premises of magnitude 10³⁰ and two of them, ``ρ_S ~ 10⁶⁰`` overflows
+    float32 (and 10⁻³⁰ underflows), so `fast_law_error_bound` is ``inf`` there and the header
+    uses the vertex form.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> K = np.array([[[1.0]], [[2.0]], [[3.0]], [[5.0]]])
+    >>> _fast_law_in_float_range(monomial_gains(K, [(0.0, 1.0), (0.0, 1.0)]))
+    True
+    >>> _fast_law_in_float_range(monomial_gains(K, [(0.0, 1e30), (0.0, 1e30)]))
+    False
+    """
+    lo, hi = _FAST_RANGE
+    sub = np.asarray(law.subsets)
+    rho = np.prod(np.where(sub == 1, np.asarray(law.half_width)[None, :], 1.0), axis=1)
+    C = np.abs(np.asarray(law.coefficients))
+    used = np.any(C.reshape(C.shape[0], -1) != 0, axis=1)
+    if np.any(used & ((rho < lo) | (rho > hi))):
+        return False
+    folded = C / rho[:, None, None]
+    nz = folded[folded != 0]
+    return bool(nz.size == 0 or (nz.min() >= lo and nz.max() <= hi))
 
 
 def reference_law_error_bound(p: int, n: int) -> float:
