@@ -142,6 +142,7 @@ def _pbh(A: np.ndarray, B: np.ndarray, discrete: bool,
 
 
 def _edge_crossings(model: TSModel, units: tuple[np.ndarray, float],
+                    skip: frozenset[int] = frozenset(),
                     ) -> list[tuple[int, int, int, float, tuple[complex, ...]]]:
     """Points inside a premise's range where the blended model is not stabilizable.
 
@@ -149,7 +150,9 @@ def _edge_crossings(model: TSModel, units: tuple[np.ndarray, float],
     only) the model is affine: ``(A, B)(t) = (1 − t)(A_a, B_a) + t (A_b, B_b)``. An input gain
     that changes sign across the range vanishes (or loses rank) inside it; the PBH test runs at
     the zero of each input column's norm (closed form) and on a grid of 33 points. Returns
-    ``(j, a, b, t, modes)`` for each edge with an unstabilizable point (the first one found).
+    ``(j, a, b, t, modes)`` for each edge with an unstabilizable point (the first one found)
+    between two stabilizable vertices (an edge from a vertex in ``skip``, already reported as
+    unstabilizable, says nothing new).
     """
     p = model.n_premises
     discrete = model.is_discrete
@@ -160,6 +163,8 @@ def _edge_crossings(model: TSModel, units: tuple[np.ndarray, float],
             if a & bit:
                 continue
             b = a | bit
+            if a in skip or b in skip:
+                continue
             Ba, Bb = model.B[a], model.B[b]
             d = Bb - Ba
             ts_ = list(np.linspace(0.0, 1.0, 33)[1:-1])
@@ -287,7 +292,8 @@ def diagnose(model: TSModel, region: Any = None, *, alternatives: bool = True,
                 culprits.append(q.name)
     # an input gain that changes sign (or loses rank) inside a premise's range: no controller
     # at that point, whatever the vertices say
-    crossings = _edge_crossings(model, units) if status != "feasible" else []
+    unstab = frozenset(c.vertex for c in checks if not c.stabilizable)
+    crossings = _edge_crossings(model, units, unstab) if status != "feasible" else []
     for j, *_ in crossings:
         if model.premises[j].name not in culprits:
             culprits.append(model.premises[j].name)
