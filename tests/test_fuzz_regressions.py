@@ -246,3 +246,13 @@ def test_the_fast_law_is_not_used_where_its_monomials_leave_float32(decade: int)
     text = " ".join(ln.strip().lstrip("*").strip() for ln in ts.render_c_header(model, K)
                     .splitlines())
     assert "so pdc_control is the vertex form" in text
+
+
+def test_an_input_delay_of_more_than_1000_samples_is_refused_by_name() -> None:
+    A = np.array([[[0.0, 1.0], [-1.0, -1.0]], [[0.0, 1.0], [-2.0, -0.5]]])
+    model = ts.TSModel(A, np.array([[[0.0], [1.0]]] * 2), premises=[ts.Premise("z", (-1, 1))])
+    # before: a raw ValueError('Maximum allowed dimension exceeded') building 1e40 states
+    with pytest.raises(InvalidInputError, match=r"input_delay = 1e\+39 is 1e\+40 samples of "
+                       r"Ts = 0.1.*at most 1000 delay samples"):
+        ts.discretize(model, 0.1, input_delay=1e39)
+    assert ts.discretize(model, 0.1, input_delay=0.25).n_states == 2 + 3

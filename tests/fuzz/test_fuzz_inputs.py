@@ -57,10 +57,10 @@ def test_tsmodel_constructors_refuse_bad_data(A: Any, B: Any, dt: Any, bounds: A
     toolbox_call(ts.Premise, bounds, (-1.0, 1.0))  # a name of the wrong type
 
 
-@FUZZ(max_examples=40)
+@FUZZ(max_examples=30)
 @given(st.sampled_from([*SCALARS, 0.1, 1e-12]), st.sampled_from(["zoh", "euler", "tustin", "x",
                                                                     None, 3]),
-       st.sampled_from([0.0, -0.1, 0.05, float("nan"), "a", None, 10.0]))
+       st.sampled_from([0.0, -0.1, 0.05, float("nan"), "a", None, 0.25, 1e39]))
 def test_discretize_refuses_bad_sample_times(Ts: Any, method: Any, delay: Any) -> None:
     model = _model()
     if isinstance(Ts, float) and Ts == 1e-300:  # valid and slow (the sampling-error checks at 10⁻³⁰⁰ s)

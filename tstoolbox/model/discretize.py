@@ -8,6 +8,7 @@ move with the state. So no vertex discretization is exact for the sampled plant,
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -90,6 +91,10 @@ def _vertex_matrices(model: TSModel, Ts: float, method: str) -> tuple[np.ndarray
             Ad, Bd = zoh(model.A, model.B, Ts)
     _check_sample_time(model, Ts, Ad, Bd)
     return Ad, Bd
+
+
+#: Largest input delay of `discretize`, in samples (each adds m states to the model).
+_MAX_DELAY_SAMPLES: int = 1000
 
 
 def delay_split(Ts: float, input_delay: float) -> tuple[int, float]:
@@ -308,6 +313,13 @@ def discretize(
         if method != "zoh":
             raise InvalidInputError(f"input_delay needs method='zoh' (the ZOH split is exact); "
                                     f"received method={method!r}.")
+        samples = math.ceil(tau / Ts) if math.isfinite(tau / Ts) else math.inf
+        if samples > _MAX_DELAY_SAMPLES:
+            raise InvalidInputError(
+                f"input_delay = {tau:g} is {tau / Ts:.3g} samples of Ts = {Ts:g}: the delayed "
+                f"model would have n + m·{samples:.3g} states; at most {_MAX_DELAY_SAMPLES} delay "
+                "samples are supported (check the units of input_delay and Ts, or use a larger "
+                "Ts).")
         return _delayed(model, Ts, tau, n_checks, rtol, seed)
     Ad, Bd = _vertex_matrices(model, Ts, method)
     if method == "euler":
