@@ -91,7 +91,8 @@ def _fast_law(law: MonomialGains) -> tuple[list[str], int, int]:
     sub = law.subsets
     # Fold 1/ρ_S into the coefficients: t_S C_S = (Π (z_j - c_j)) (C_S / Π ρ_j).
     scale = np.prod(np.where(sub == 1, law.half_width[None, :], 1.0), axis=1)
-    coef = (law.coefficients / scale[:, None, None]).astype(np.float32)
+    with np.errstate(over="ignore"):  # out of float range: the law is not used (its bound is inf)
+        coef = (law.coefficients / scale[:, None, None]).astype(np.float32)
     nz = coef != 0
 
     def members_of(s: int) -> list[int]:

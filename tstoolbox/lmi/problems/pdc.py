@@ -35,10 +35,12 @@ of the bound ``x̄`` of ``X``: ``x̄ = 1`` under ``X ⪯ I``; with an x0 set of 
 *normalization* LMIs: reported, not required by "feasible", and never part of a Farkas proof,
 so an "infeasible" holds for the conditions without them — homogeneous or not (issue 30). The
 problem is solved in states of size ``√s_x`` (``state_size``: ``X̃ ~ 1``). A ``m_bound`` you
-give is part of the problem (a checked non-strict LMI; an "infeasible" that uses it is
-"infeasible within ‖M_j‖₂ ≤ …"). With ``max_gain`` the normalization is
-``I ⪯ X ⪯ x_bound · max(1, s_x) I`` instead, and ``X ⪰ I``, ``‖M_i‖₂ ≤ k̄`` are part of the
-problem (named the same way).
+give is part of the problem (a checked non-strict LMI on the user's ``M_j = K_j X``, whatever the state scaling of
+the solve; an "infeasible" that uses it is "infeasible within ‖M_j‖₂ ≤ …"). With ``max_gain``
+``X ⪰ I`` and ``‖M_i‖₂ ≤ k̄`` are part of the problem (named the same way) and the
+normalization is ``X̃ ⪯ x_bound · max(1, s_x) · λ_max(T⁻²) I`` in the solved states
+``x = T x̃`` (``X ⪯ x_bound · max(1, s_x) I`` unscaled): a band ``I ⪯ X ⪯ x̄ I`` in the user's
+states would cut every ``X`` of condition number above ``x̄``, which badly scaled states need.
 
 Units. The problem declares input units (``u = S ũ``: ``M_j = S M̃_j T``, every bound imposed
 on the original ``M_j``) and time units (continuous: ``A, B → c A, c B``, regions ``L → c L``,
@@ -483,7 +485,8 @@ def pdc_synthesis(
         the bound ``x̄`` of ``X`` (module docstring).
     x_bound : float
         With x0 (or ``max_gain``): ``X ⪯ x_bound · max(1, s_x) I``, ``s_x`` the size of the x0
-        set (``φ²``, ``‖x0‖²``, ``λ_max(S)``); a normalization (default 1e4).
+        set (``φ²``, ``‖x0‖²``, ``λ_max(S)``); a normalization (default 1e4). With ``max_gain``
+        it is stated in the solved (scaled) states, above ``X ⪰ I`` there (module docstring).
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields (``backend``, ``solver``,
