@@ -318,6 +318,10 @@ FIXES: dict[str, Fix] = {
         lambda: ts.Premise("v", (0.0, 2.0), levels=("slow", "mid", "fast")),
         "use Premise.partition(",
         lambda: ts.Premise.partition("v", [0.0, 1.0, 2.0], ["slow", "mid", "fast"])),
+    "tstoolbox/symbolic/model.py::_Factorizer._user_premises": Fix(
+        lambda: _sym_premises([]),
+        "pass premises='auto'",
+        lambda: _sym_premises("auto")),
     "tstoolbox/symbolic/model.py::_lambdify": Fix(
         lambda: _sym_term("erf"),
         "Write the term with functions numpy has (sin, exp, tanh",

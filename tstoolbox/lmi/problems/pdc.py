@@ -35,10 +35,12 @@ of the bound ``x̄`` of ``X``: ``x̄ = 1`` under ``X ⪯ I``; with an x0 set of 
 *normalization* LMIs: reported, not required by "feasible", and never part of a Farkas proof,
 so an "infeasible" holds for the conditions without them — homogeneous or not (issue 30). The
 problem is solved in states of size ``√s_x`` (``state_size``: ``X̃ ~ 1``). A ``m_bound`` you
-give is part of the problem (a checked non-strict LMI; an "infeasible" that uses it is
-"infeasible within ‖M_j‖₂ ≤ …"). With ``max_gain`` the normalization is
-``I ⪯ X ⪯ x_bound · max(1, s_x) I`` instead, and ``X ⪰ I``, ``‖M_i‖₂ ≤ k̄`` are part of the
-problem (named the same way).
+give is part of the problem (a checked non-strict LMI on the user's ``M_j = K_j X``, whatever the state scaling of
+the solve; an "infeasible" that uses it is "infeasible within ‖M_j‖₂ ≤ …"). With ``max_gain``
+``X ⪰ I`` and ``‖M_i‖₂ ≤ k̄`` are part of the problem (named the same way) and the
+normalization is ``X̃ ⪯ x_bound · max(1, s_x) · λ_max(T⁻²) I`` in the solved states
+``x = T x̃`` (``X ⪯ x_bound · max(1, s_x) I`` unscaled): a band ``I ⪯ X ⪯ x̄ I`` in the user's
+states would cut every ``X`` of condition number above ``x̄``, which badly scaled states need.
 
 Units. The problem declares input units (``u = S ũ``: ``M_j = S M̃_j T``, every bound imposed
 on the original ``M_j``) and time units (continuous: ``A, B → c A, c B``, regions ``L → c L``,
@@ -348,7 +350,14 @@ class PDCProblem(Problem):
             prog.add("normalization X >= I", I_X - X, "nonstrict", "X ⪰ I")
             # (a normalization: above the x0 set, whose size the gain bound does not fix)
             xg = self.x_bound * max(1.0, _x0_scale(self.x0))
-            prog.add("X bound", X - xg * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
+            # stated in the solved coordinates, above the largest entry of X ⪰ I there (T⁻²):
+            # X̃ ⪯ x̄ λ_max(T⁻²) I, i.e. X ⪯ x̄ λ_max(T⁻²) T² — the same as X ⪯ x̄ I unscaled. A
+            # band I ⪯ X ⪯ x̄ I in the user's coordinates cuts every X of condition number
+            # above x̄, which badly scaled states need (κ(X) ~ κ(T)²): the solver's dual then
+            # leans on this normalization, which no Farkas proof may use ("inaccurate")
+            top = xg * float(np.max(np.diag(I_X)))
+            prog.add("X bound", X - top * np.eye(n), "normalization",
+                     "X ⪯ x_bound max(1, s_x) I in the solved states")
             for j, Mj in enumerate(Ms):
                 F = -norm_bound(Mj, kb, d.input_scale, I_X)
                 prog.add(f"gain bound M{j}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
@@ -358,7 +367,11 @@ class PDCProblem(Problem):
             if self.homogeneous:  # X ⪯ I without loss of generality
                 prog.add("normalization X <= I", X - np.eye(n), "normalization", "X ⪯ I")
                 prog.initial["X"] = 0.5 * np.eye(n)
-                I_M = np.eye(n)
+                # the default bound is a normalization, stated in the solved states; a given
+                # m_bound is part of the problem, ‖M_j‖₂ ≤ m̄ on the user's M_j = K_j X: with
+                # I of role "X" (T⁻² when scaled). Stated in the solved states it bounded
+                # S M̃_j instead of S M̃_j T, and the final check failed it by up to κ(T)
+                I_M = I_X if self.m_given else np.eye(n)
             else:
                 xs = self.x_scale  # x_bound · max(1, s_x): in the units of X ~ |x0|²
                 prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
@@ -505,7 +518,8 @@ def pdc_synthesis(
         the bound ``x̄`` of ``X`` (module docstring).
     x_bound : float
         With x0 (or ``max_gain``): ``X ⪯ x_bound · max(1, s_x) I``, ``s_x`` the size of the x0
-        set (``φ²``, ``‖x0‖²``, ``λ_max(S)``); a normalization (default 1e4).
+        set (``φ²``, ``‖x0‖²``, ``λ_max(S)``); a normalization (default 1e4). With ``max_gain``
+        it is stated in the solved (scaled) states, above ``X ⪰ I`` there (module docstring).
     sample_time : float, optional
         Design for the controller as it runs: sampled at ``sample_time`` seconds with a
         zero-order hold (continuous model), the inter-sample variation of the memberships
