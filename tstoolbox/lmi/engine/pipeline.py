@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import sys
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -134,13 +135,56 @@ def blas_single_thread() -> Any:
 
     The LMI problems here are many *small* dense blocks; multithreaded OpenBLAS on such
     matrices spends its time synchronizing — measured 10× slower on 2 cores (136-LMI synthesis:
-    12 s with 2 threads, 1.1 s with 1). Without threadpoolctl this is a no-op.
+    12 s with 2 threads, 1.1 s with 1; issue 25: a 2-state ``solve_continuous_are`` 15 ms of CPU
+    with 2 threads, 0.5 ms with 1). Without threadpoolctl this is a no-op.
+
+    The library scan (``/proc/self/maps``, ~1–6 ms a call) is done once and redone only when
+    modules were imported since (a new native library comes with an import), see
+    `_blas_controller`. Nested uses are free: inside an active limit the context does nothing.
     """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - optional dependency
+    global _DEPTH
+    if _DEPTH:
         return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
+    ctl = _blas_controller()
+    if ctl is None:  # pragma: no cover - optional dependency
+        return contextlib.nullcontext()
+    return _Limited(ctl)
+
+
+_DEPTH = 0
+_CONTROLLER: list[Any] = [None, -1]  # (ThreadpoolController or None, len(sys.modules) then)
+
+
+def _blas_controller() -> Any:
+    """The cached ``threadpoolctl.ThreadpoolController`` (None without threadpoolctl)."""
+    n_mod = len(sys.modules)
+    if _CONTROLLER[1] != n_mod:
+        try:
+            from threadpoolctl import ThreadpoolController
+        except ImportError:  # pragma: no cover - optional dependency
+            return None
+        _CONTROLLER[0] = ThreadpoolController()
+        _CONTROLLER[1] = len(sys.modules)
+    return _CONTROLLER[0]
+
+
+class _Limited:
+    """``ctl.limit(limits=1, user_api="blas")`` as a context that marks its depth."""
+
+    def __init__(self, ctl: Any) -> None:
+        self._ctl = ctl
+        self._lim: Any = None
+
+    def __enter__(self) -> _Limited:
+        global _DEPTH
+        self._lim = self._ctl.limit(limits=1, user_api="blas")
+        _DEPTH += 1
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        global _DEPTH
+        _DEPTH -= 1
+        self._lim.restore_original_limits()
 
 
 def _hint(problem: Problem, d: StateData) -> np.ndarray | None:
@@ -425,8 +469,9 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
     t0 = time.perf_counter() if t_start is None else t_start
     o = options if options is not None else SolveOptions()
     run = _Run(problem, o, t0)
-    sol, scaling = _solve_scaled(run, problem, o, t0)
-    return _second_opinion(run, sol, scaling, t0)
+    with blas_single_thread():  # the hint and the checks too (small dense LAPACK calls)
+        sol, scaling = _solve_scaled(run, problem, o, t0)
+        return _second_opinion(run, sol, scaling, t0)
 
 
 def _ranked(first: Solution, second: Solution) -> tuple[Solution, Solution]:
