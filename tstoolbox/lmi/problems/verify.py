@@ -14,11 +14,13 @@ because ``Gᵀ P G − P`` is *not* affine in ``G``.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from ..._exports import deprecated_names
+from ...errors import InvalidInputError
 from ...model.regions import Region, as_region, stability_note
 from ...model.tsmodel import TSModel
 from ..blocks.combine import pdc_conditions
@@ -28,18 +30,12 @@ from ..engine.certificate import Certificate
 from ..engine.design import front_end
 from ..engine.inputs import check_gains, check_model
 from ..engine.options import SolveOptions, merge_options
-from ..engine.pipeline import solve_problem
+from ..engine.pipeline import blas_single_thread, solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import LMIProgram
 from ..engine.scaling import lyapunov_hint
 
-__all__ = ["VerifyPDCProblem", "verify_pdc"]
-
-
-
-
-
-
+__all__ = ["VerifyPDCProblem", "verify_many", "verify_pdc"]
 
 
 class VerifyPDCProblem(Problem):
@@ -149,6 +145,86 @@ def verify_pdc(
     opts = merge_options(verify_pdc, options, solve_options)
     problem = VerifyPDCProblem(model, K, region, relaxation)
     return solve_problem(problem, opts, t_start=t0).certificate
+
+def verify_many(
+    models: Sequence[TSModel],
+    K: Any,
+    region: Region | None = None,
+    *,
+    relaxation: Any = "tanaka-wang",
+    options: SolveOptions | None = None,
+    **solve_options: Any,
+) -> list[Certificate]:
+    """Verify one design ``K`` against many plants of the same structure (issue 25).
+
+    Sampled plants of one uncertain system (a robustness check of one design): every model is
+    judged exactly as [verify_pdc][tstoolbox.verify_pdc] judges it — its own scaling, solve,
+    margin rule, Farkas check of an "infeasible" and final check in the original coordinates —
+    so each certificate is the one ``verify_pdc(models[i], K, region, ...)`` returns, in the
+    order of ``models``. What the calls share is done once: the options, the gains' check
+    against the common shapes, the region and relaxation, and the BLAS thread limit.
+
+    Parameters
+    ----------
+    models : sequence of TSModel
+        Non-empty; all with the states, inputs, rules and time domain of ``models[0]``.
+    K : array (r, m, n)
+        Vertex gains, ``u = Σ_j h_j K_j x``.
+    region : Region, optional
+        Default: the stability region of the models' time domain.
+    relaxation : str or Relaxation
+        As in `verify_pdc`.
+    options : SolveOptions, optional
+    **solve_options
+        Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
+
+    Returns
+    -------
+    list of Certificate
+        One per model, in order.
+
+    Raises
+    ------
+    InvalidInputError
+        ``models`` empty or not a sequence of TSModel, or a model of another structure
+        (named by its index, expected and received shapes).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel, verify_many
+    >>> B = np.array([[[0.0], [1.0]], [[0.0], [1.2]]])
+    >>> K = np.array([[[-3.0, -0.8]], [[-2.5, -0.6]]])
+    >>> plants = [TSModel.from_vertices(np.array([[[1.1, 0.1], [0.0, 0.9]],
+    ...                                           [[1.0, 0.2], [0.1, 0.8 + e]]]), B, dt=0.05)
+    ...           for e in (0.0, 0.01, 0.02)]
+    >>> [c.status for c in verify_many(plants, K)]
+    ['feasible', 'feasible', 'feasible']
+    """
+    t0 = time.perf_counter()
+    opts = merge_options(verify_many, options, solve_options)
+    if isinstance(models, TSModel) or not isinstance(models, Sequence) or not len(models):
+        raise InvalidInputError(
+            f"models must be a non-empty sequence of TSModel; received {models!r:.80}.")
+    first = check_model(models[0], "models[0]")
+    Kc = check_gains(first, K)
+    shape = (first.n_states, first.n_inputs, first.n_vertices, first.dt)
+    reg = as_region(region, first.is_discrete, closed_loop=True)
+    rel = get_relaxation(relaxation)
+    out: list[Certificate] = []
+    with blas_single_thread():
+        for i, model in enumerate(models):
+            m = check_model(model, f"models[{i}]")
+            got = (m.n_states, m.n_inputs, m.n_vertices, m.dt)
+            if got != shape:
+                raise InvalidInputError(
+                    f"models[{i}] must have the structure of models[0] (states, inputs, vertices, dt) = "
+                    f"{shape}; received {got}.")
+            t_i = t0 if i == 0 else time.perf_counter()
+            problem = VerifyPDCProblem(m, Kc, reg, rel)
+            out.append(solve_problem(problem, opts, t_start=t_i).certificate)
+    return out
+
 
 #: old names kept for one release (issue 21: one spelling per concept)
 __getattr__ = deprecated_names(__name__, {"VerifyPDC": ("VerifyPDCProblem", VerifyPDCProblem)})
