@@ -36,6 +36,7 @@ SYM = tstoolbox.from_sympy([sp.Symbol("x2"), -sp.sin(sp.Symbol("x1")) + sp.Symbo
 SAMPLES: dict[str, tuple[tuple, dict]] = {
     "pdc_synthesis": ((MODEL,), {}),
     "verify_pdc": ((MODEL, K), {}),
+    "verify_many": (([MODEL], K), {}),
     "quadratic_stability": ((MODEL,), {}),
     "lqr_then_verify": ((MODEL, np.eye(2), np.eye(1)), {}),
     "feasibility_map": ((_plant, {"a": [1.0]}, ["tanaka-wang"]), {}),

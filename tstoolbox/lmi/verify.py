@@ -10,9 +10,10 @@ import warnings
 from .._exports import deprecated_names
 from .blocks.combine import identical_B, pdc_conditions
 from .engine.inputs import check_gains
-from .problems.verify import VerifyPDCProblem, verify_pdc
+from .problems.verify import VerifyPDCProblem, verify_many, verify_pdc
 
-__all__ = ["VerifyPDCProblem", "check_gains", "identical_B", "pdc_conditions", "verify_pdc"]
+__all__ = ["VerifyPDCProblem", "check_gains", "identical_B", "pdc_conditions", "verify_many",
+           "verify_pdc"]
 
 warnings.warn("tstoolbox.lmi.verify is deprecated: import from "
               "tstoolbox.lmi.blocks.combine, tstoolbox.lmi.engine.inputs, tstoolbox.lmi.problems.verify (moved in issue 21)",

@@ -66,6 +66,7 @@ from scipy.linalg.lapack import dtrtri as _trtri
 
 from ...errors import SolverError
 from ..engine.program import LMIProgram
+from ..engine.svec import tril
 
 __all__ = ["IPMResult", "available_memory", "estimate_memory", "ipm_solve"]
 
@@ -136,6 +137,18 @@ class IPMResult:
         return float(self.y[-1])
 
 
+_EYES: dict[int, np.ndarray] = {}
+
+
+def _eye(s: int) -> np.ndarray:
+    """``np.eye(s)``, made once per size (read-only)."""
+    e = _EYES.get(s)
+    if e is None:
+        e = _EYES[s] = np.eye(s)
+        e.setflags(write=False)
+    return e
+
+
 def _sym(M: np.ndarray) -> np.ndarray:
     return 0.5 * (M + np.swapaxes(M, -1, -2))
 
@@ -176,7 +189,7 @@ class _Group:
         out = self.adj_vars(y)
         sc = self.wt * y[t_idx] + (self.wu * y[t_idx + 1] if use_tau else 0.0)
         if np.any(sc):
-            out = out + sc[:, None, None] * np.eye(self.s)
+            out = out + sc[:, None, None] * _eye(self.s)
         return out
 
     def op(self, X: np.ndarray, out: np.ndarray, t_idx: int, use_tau: bool) -> None:
@@ -254,7 +267,7 @@ class _Slot:
         self.size = J.shape[1]
         self.pcols, self.qcols = pcols, qcols  # column ranges in the stacked F = [Û, V̂]
         if sym:  # column a of J: vec(E_ij + E_ji) (i ≠ j) or vec(E_ii)
-            i, j = np.tril_indices(self.p)
+            i, j, _ = tril(self.p)
             self.ia, self.ib = i * self.p + j, np.where(i != j, j * self.p + i, -1)
 
     def reduce_rows(self, A: np.ndarray, axis: int) -> np.ndarray:
@@ -829,7 +842,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                          for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
             sigma = min(1.0, (mu_aff / mu) ** 3)
             # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
-            rhs = [sigma * mu * np.eye(X.shape[1]) - a @ c for X, a, c in
+            rhs = [sigma * mu * _eye(X.shape[1]) - a @ c for X, a, c in
                    zip(Xs, dX, dZ, strict=True)]
             dy, dX, dZ = solve(rhs)
             ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION)

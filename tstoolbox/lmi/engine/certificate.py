@@ -52,6 +52,7 @@ from ..backends.base import SolveResult
 from .design import Design
 from .options import DEFAULT_MARGIN
 from .program import KronAff, LMIProgram, kron_coefficients
+from .svec import einsum, tril
 
 __all__ = [
     "DEFAULT_MARGIN", "Certificate", "CertificateFields", "DualCheck", "LMICheck",
@@ -217,7 +218,7 @@ def _unpack(vec: np.ndarray, offsets: np.ndarray, sizes: np.ndarray):
     out = []
     for s in np.unique(sizes):
         idx = np.flatnonzero(sizes == s)
-        i, j = np.tril_indices(s)
+        i, j, _ = tril(s)
         unscale = np.where(i == j, 1.0, 1.0 / np.sqrt(2.0))
         rows = offsets[idx][:, None] + np.arange(i.size)[None, :]
         F = np.zeros((idx.size, s, s))
@@ -233,7 +234,7 @@ def svec_blocks(mats: Any, sizes: list[int]) -> np.ndarray:
     for Z, s in zip(mats, sizes, strict=True):
         Z = np.asarray(Z, dtype=float).reshape(s, s)
         Z = 0.5 * (Z + Z.T)
-        i, j = np.tril_indices(s)
+        i, j, _ = tril(s)
         parts.append(Z[i, j] * np.where(i == j, 1.0, np.sqrt(2.0)))
     return np.concatenate(parts) if parts else np.zeros(0)
 
@@ -334,7 +335,7 @@ def _psd_variables(prog: LMIProgram) -> list[tuple[np.ndarray, np.ndarray]]:
             continue
         seen.add(v.offset)
         n = v.shape[0]
-        i, j = np.tril_indices(n)
+        i, j, _ = tril(n)
         pos = v.offset + np.arange(v.size)
         dpos = np.empty(n, dtype=int)
         dpos[i[i == j]] = pos[i == j]
@@ -469,7 +470,7 @@ def _psd_from(parts, z: np.ndarray, offsets: np.ndarray, floor: float = 0.0):
         else:
             live = np.ones((idx.size, s), dtype=bool)
         trace[idx] = np.trace(Zp, axis1=1, axis2=2)
-        i, j = np.tril_indices(s)
+        i, j, _ = tril(s)
         rows = offsets[idx][:, None] + np.arange(i.size)[None, :]
         zplus[rows] = Zp[:, i, j] * np.where(i == j, 1.0, np.sqrt(2.0))
         live_rows[rows] = live[:, i] & live[:, j]
@@ -694,7 +695,7 @@ def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -
     K, T, s, p = U.shape
     q = sel.shape[2]
     if var.kind == "sym":
-        i, j = np.tril_indices(p)
+        i, j, _ = tril(p)
         Ya = np.zeros((K, p, p))
         Ya[:, i, j] = ya
         Ya[:, j, i] = ya
@@ -782,7 +783,7 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray):
                 if v not in vals:
                     vals[v] = v.value(y)
             Y = np.stack([vals[v] for v in vs])
-            H = np.einsum("ktai,kij,ktbj->kab", U, Y, V, optimize=True)
+            H = einsum("ktai,kij,ktbj->kab", U, Y, V)
             F += H + np.swapaxes(H, 1, 2)
             v0 = vs[0]
             yv = np.stack([ya[v.offset : v.offset + v.size] for v in vs])

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .svec import tril
+from .svec import einsum, tril
 
 __all__ = [
     "VARIABLE_ROLES", "Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable",
@@ -242,7 +242,7 @@ class Variable:
         if self.kind == "full":
             return np.eye(p * q).reshape(p, q, p * q)
         n = p
-        i, j = np.tril_indices(n)
+        i, j, _ = tril(n)
         E = np.zeros((n, n, self.size))
         k = np.arange(self.size)
         E[i, j, k] = 1.0
@@ -256,7 +256,7 @@ class Variable:
         if self.kind == "full":
             return v.reshape(p, q).copy()
         out = np.zeros((p, p))
-        i, j = np.tril_indices(p)
+        i, j, _ = tril(p)
         out[i, j] = v
         out[j, i] = v
         return out
@@ -355,7 +355,7 @@ def kron_coefficients(U: np.ndarray, V: np.ndarray, var: Variable) -> np.ndarray
     if var.kind == "full":
         H = G.reshape(*lead, s, s, p * q)
     else:
-        i, j = np.tril_indices(p)
+        i, j, _ = tril(p)
         H = G[..., i, j]
         off = i != j
         H[..., off] += G[..., j[off], i[off]]
@@ -402,7 +402,7 @@ class KronAff(Aff):
     def value(self, y: np.ndarray) -> np.ndarray:
         out = self.const.copy()
         for v, (U, V) in self.factors.items():
-            H = np.einsum("tai,ij,tbj->ab", U, v.value(y), V, optimize=True)
+            H = einsum("tai,ij,tbj->ab", U, v.value(y), V)
             out += H + H.T
         return out
 
@@ -614,7 +614,7 @@ class LMIProgram:
             if v.name in self.initial:
                 M = np.asarray(self.initial[v.name], dtype=float)
                 if v.kind == "sym":
-                    i, j = np.tril_indices(v.shape[0])
+                    i, j, _ = tril(v.shape[0])
                     y[v.offset : v.offset + v.size] = M[i, j]
                 else:
                     y[v.offset : v.offset + v.size] = M.ravel()
@@ -630,7 +630,7 @@ class LMIProgram:
         for v in self.variables:
             M = np.asarray(values[v.name], dtype=float).reshape(v.shape)
             if v.kind == "sym":
-                i, j = np.tril_indices(v.shape[0])
+                i, j, _ = tril(v.shape[0])
                 y[v.offset : v.offset + v.size] = (0.5 * (M + M.T))[i, j]
             else:
                 y[v.offset : v.offset + v.size] = M.ravel()

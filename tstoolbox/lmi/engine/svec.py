@@ -22,7 +22,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["svec", "svec_len", "tril", "unsvec", "unsvec_blocks"]
+__all__ = ["svec", "svec_len", "tril", "unsvec", "unsvec_blocks"]  # (einsum: engine-internal)
 
 SQRT2 = float(np.sqrt(2.0))
 
@@ -35,6 +35,22 @@ def tril(s: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     for a in (i, j, scale):
         a.setflags(write=False)
     return i, j, scale
+
+
+_PATHS: dict[tuple, list] = {}
+
+
+def einsum(spec: str, *ops: np.ndarray) -> np.ndarray:
+    """``np.einsum(spec, *ops, optimize=True)`` with the contraction order found once per
+    ``(spec, shapes)`` (issue 25: ``einsum_path`` cost more than the products of a small
+    problem). The same order, hence the same numbers, as ``optimize=True``."""
+    key = (spec, *(o.shape for o in ops))
+    path = _PATHS.get(key)
+    if path is None:
+        if len(_PATHS) > 4096:
+            _PATHS.clear()
+        path = _PATHS[key] = np.einsum_path(spec, *ops, optimize=True)[0]
+    return np.einsum(spec, *ops, optimize=path)
 
 
 def svec_len(s: int) -> int:
