@@ -153,6 +153,8 @@ def equilibrate(sf: StandardForm) -> Equilibrated:
     # only blocks outside the range the solvers' own equilibration handles are rescaled, so
     # ordinary problems reach the solver exactly as built
     sig = np.where((sig >= 1e-3) & (sig <= 1e3), 1.0, sig)
+    if np.all(sig == 1.0):  # nothing rescaled: the same numbers without a sparse product
+        return Equilibrated(sf.A, sf.b.copy(), sig, sf.A_full, sf.b_full.copy())
     rs = np.repeat(1.0 / sig, rows_per)
     A = (sp.diags(rs) @ sf.A).tocsc()
     b = sf.b * rs

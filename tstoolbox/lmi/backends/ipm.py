@@ -170,6 +170,8 @@ class _Group:
         self.K, self.s = C.shape[0], C.shape[1]
         self.wt = wt
         self.wu = wu
+        self._any_wt = bool(np.any(wt))
+        self._any_wu = bool(np.any(wu))
 
     def nbytes(self) -> int:  # pragma: no cover - abstract
         """Bytes of work arrays one Schur-complement build of this group needs."""
@@ -187,6 +189,8 @@ class _Group:
     def adj(self, y: np.ndarray, t_idx: int, use_tau: bool) -> np.ndarray:
         """``Σ_p y_p A_kp + (wt t + wu τ) I`` for each block: (K, s, s)."""
         out = self.adj_vars(y)
+        if not (self._any_wt or (use_tau and self._any_wu)):  # sc ≡ 0: nothing to add
+            return out
         sc = self.wt * y[t_idx] + (self.wu * y[t_idx + 1] if use_tau else 0.0)
         if np.any(sc):
             out = out + sc[:, None, None] * _eye(self.s)

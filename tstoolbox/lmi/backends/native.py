@@ -77,8 +77,7 @@ class NativeBackend(Backend):
         eq = equilibrate(sf)  # every LMI block scaled to entries of size 1 (same constraints)
         N = sf.n
         # t <= t_cap as a nonnegative-cone row: t_cap - t >= 0
-        cap_row = sp.csc_matrix(([1.0], ([0], [sf.t_index])), shape=(1, N))
-        A = sp.vstack([cap_row, eq.A], format="csc")
+        A = _with_cap_row(eq.A, sf.t_index)
         b = np.concatenate([[sf.t_cap], eq.b])
         q = np.zeros(N)
         q[sf.t_index] = -1.0
@@ -141,3 +140,19 @@ class NativeBackend(Backend):
             duals = eq.unscale_duals(tuple(np.array(z, dtype=float) for z in zs))
         return SolveResult(status, y, "native/cvxopt", solve, build, raw, duals,
                            int(sol.get("iterations", -1) or -1))
+
+
+def _with_cap_row(A: sp.csc_matrix, t_index: int) -> sp.csc_matrix:
+    """``[e_tᵀ; A]`` in CSC: the row of ``t ≤ t_cap`` on top of ``A`` — what
+    ``sp.vstack([cap_row, A], format="csc")`` gives (canonical CSC), built directly (issue 25:
+    the generic stacking cost more than the rest of a small problem's set-up)."""
+    A = A.tocsc()
+    if not A.has_canonical_format:
+        A = A.copy()
+        A.sum_duplicates()
+    ptr = A.indptr.astype(np.int64)
+    at = int(ptr[t_index])
+    indices = np.insert(A.indices.astype(np.int64) + 1, at, 0)
+    data = np.insert(A.data, at, 1.0)
+    indptr = ptr + (np.arange(ptr.size) > t_index)
+    return sp.csc_matrix((data, indices, indptr), shape=(A.shape[0] + 1, A.shape[1]))
