@@ -25,6 +25,7 @@ verdict comparison of the grid are printed.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import subprocess
@@ -64,9 +65,10 @@ def _relaxation(ts: Any, name: str) -> Any:
 def measure(calls: int, n_plants: int) -> dict[str, Any]:
     """Every measurement of the module docstring on the tree ``tstoolbox`` imports from."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import tstoolbox as ts
-    from relaxations import GRID, fang_example1
+    import tstoolbox as ts  # first: relaxations.py would put this tree's root on sys.path
 
+    rx = importlib.import_module("relaxations")
+    GRID, fang_example1 = rx.GRID, rx.fang_example1
     warnings.simplefilter("ignore")
     out: dict[str, Any] = {"tstoolbox": ts.__file__}
     m = fang_example1(5.0, 3.0)
@@ -138,7 +140,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         b = base[k]["cpu_s"] if base else float("nan")
         same = "" if not base else (
             "verdicts identical" if new[k]["verdicts"] == base[k]["verdicts"] else
-            f"{sum(x != y for x, y in zip(new[k]['verdicts'], base[k]['verdicts']))} "
+            f"{sum(x != y for x, y in zip(new[k]['verdicts'], base[k]['verdicts'], strict=True))} "
             "verdicts differ")
         total_new += new[k]["cpu_s"]
         total_base += b

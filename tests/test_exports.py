@@ -142,7 +142,7 @@ def test_registering_a_theorem_is_one_line(tmp_path: Path) -> None:
                                   "tstoolbox.lmi.toy_synthesis", "tstoolbox.toy_synthesis"]
     init = pkg / "lmi" / "problems" / "__init__.py"
     text = init.read_text(encoding="utf-8")
-    anchor = "from .verify import verify_pdc\n"
+    anchor = "from .verify import verify_many, verify_pdc\n"
     assert anchor in text
     init.write_text(text.replace(anchor, anchor + "from .toy import ToyDesign, toy_synthesis\n"),
                     encoding="utf-8")

@@ -85,3 +85,22 @@ def test_blas_limit_is_cached_and_reentrant() -> None:
         with pipeline.blas_single_thread():  # nested: nothing to restore early
             pass
         assert all(c.num_threads == 1 for c in blas)
+
+
+def test_the_whole_solve_runs_with_one_blas_thread(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The scaling hint (a Riccati/Lyapunov solve) too: with two BLAS threads it cost 15 ms of
+    CPU on a 2-state model instead of 0.5 ms (issue 25)."""
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    seen: list[int] = []
+    hint = pipeline._hint
+
+    def spy(problem, d):
+        ctl = threadpoolctl.ThreadpoolController()
+        seen.extend(c.num_threads for c in ctl.lib_controllers if c.user_api == "blas")
+        return hint(problem, d)
+
+    monkeypatch.setattr(pipeline, "_hint", spy)
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        cert = ts.verify_pdc(ts.TSModel.from_vertices(A0, B0), np.zeros((3, 1, 2)))
+    assert cert.status in ("feasible", "infeasible", "inaccurate")
+    assert seen and set(seen) == {1}

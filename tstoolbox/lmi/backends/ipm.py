@@ -678,21 +678,9 @@ def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float) -
         if cand.size == 0:
             continue
         hi = STEP_GROW * lo
-        for _ in range(MAX_STEP_TESTS):  # bracket: every candidate's λ_k < hi
-            bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / hi))]
-            if bad.size == 0:
-                break
-            lo, cand, hi = hi, bad, hi * STEP_GROW
-        else:
-            hi = math.inf
-        while (cand.size > STEP_EXACT_BLOCKS and math.isfinite(hi)
-               and hi > lo * (1.0 + STEP_REL_TOL)):
-            mid = math.sqrt(lo * hi)
-            bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / mid))]
-            if bad.size:
-                lo, cand = mid, bad
-            else:
-                hi = mid
+        if cand.size > STEP_EXACT_BLOCKS:  # else their λ_k at once (issue 25: the tests
+            # cost more than the eigenvalues of a few small blocks; the largest λ is the same)
+            hi, lo, cand = _bracket(S, dS, cand, lo, hi)
         if cand.size <= STEP_EXACT_BLOCKS or hi == math.inf:
             Li = Lis[i][cand] if Lis is not None else _tri_inv(Ls[i][cand])
             ev = np.linalg.eigvalsh(-_sym(Li @ dS[cand] @ np.swapaxes(Li, 1, 2)))[:, -1]
@@ -700,6 +688,30 @@ def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float) -
         else:  # ties: the bracket's upper end
             lam = max(lam, hi)
     return 1.0 if lam <= 0 else min(1.0, frac / lam)
+
+
+def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
+             hi: float) -> tuple[float, float, np.ndarray]:
+    """`_step_length`'s tests on the candidate blocks ``cand`` (``λ_k ≥ lo``): doubling until
+    every ``λ_k < hi`` (``hi = inf`` after `MAX_STEP_TESTS`), then bisection on the blocks
+    still failing until at most `STEP_EXACT_BLOCKS` remain or the bracket is within
+    `STEP_REL_TOL`. Returns ``(hi, lo, cand)``."""
+    for _ in range(MAX_STEP_TESTS):  # bracket: every candidate's λ_k < hi
+        bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / hi))]
+        if bad.size == 0:
+            break
+        lo, cand, hi = hi, bad, hi * STEP_GROW
+    else:
+        hi = math.inf
+    while (cand.size > STEP_EXACT_BLOCKS and math.isfinite(hi)
+           and hi > lo * (1.0 + STEP_REL_TOL)):
+        mid = math.sqrt(lo * hi)
+        bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / mid))]
+        if bad.size:
+            lo, cand = mid, bad
+        else:
+            hi = mid
+    return hi, lo, cand
 
 
 def _chol_all(Ss: list[np.ndarray]) -> list[np.ndarray] | None:

@@ -37,7 +37,6 @@ from .robust_pdc import RobustPDCDesign, robust_pdc_synthesis
 from .saturation import SaturatingDomain, saturating_domain
 from .stability import quadratic_stability
 from .static_output import StaticOutputFeedbackDesign, static_output_feedback_synthesis
-from .verify import verify_pdc
-from .verify import verify_many  # noqa: I001  (a second line: the anchor above stays)
+from .verify import verify_many, verify_pdc
 
 globals()["__all__"] = _public_names(globals(), __name__)  # (module docstring: not `__all__ =`)
