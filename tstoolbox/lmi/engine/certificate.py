@@ -52,7 +52,7 @@ from ..backends.base import SolveResult
 from .design import Design
 from .options import DEFAULT_MARGIN
 from .program import KronAff, LMIProgram, kron_coefficients
-from .svec import einsum, tril
+from .svec import tril
 
 __all__ = [
     "DEFAULT_MARGIN", "Certificate", "CertificateFields", "DualCheck", "LMICheck",
@@ -682,6 +682,27 @@ def _unit_selectors(V: np.ndarray) -> np.ndarray | None:
     return sel
 
 
+_SELECTORS: dict[tuple, np.ndarray | None] = {}
+#: Larger selector arrays are not remembered (their bytes would be the key).
+SELECTOR_CACHE_BYTES = 1 << 16
+
+
+def _unit_selectors_cached(V: np.ndarray) -> np.ndarray | None:
+    """`_unit_selectors` remembered by the bytes of ``V`` (selectors are structure: the same
+    for every call of one problem shape; issue 25)."""
+    if V.nbytes > SELECTOR_CACHE_BYTES:
+        return _unit_selectors(V)
+    key = (V.shape, V.tobytes())
+    if key not in _SELECTORS:
+        if len(_SELECTORS) > 1024:
+            _SELECTORS.clear()
+        sel = _unit_selectors(V)
+        if sel is not None:
+            sel.setflags(write=False)
+        _SELECTORS[key] = sel
+    return _SELECTORS[key]
+
+
 def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -> np.ndarray:
     """``Σ_k |A_k| |y_k|`` of one factored variable with unit-column ``V`` — exactly, without
     the dense coefficients ``A_k = H_k + H_kᵀ`` (``H_k = Σ_t U_t E_k V_tᵀ``).
@@ -783,11 +804,14 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray):
                 if v not in vals:
                     vals[v] = v.value(y)
             Y = np.stack([vals[v] for v in vs])
-            H = einsum("ktai,kij,ktbj->kab", U, Y, V)
+            # H = Σ_t U_t Y V_tᵀ as one product over (t, j): (K, s, T q) @ (K, T q, s)
+            Kn, Tn, sn, qn = V.shape
+            W = np.swapaxes(U @ Y[:, None], 1, 2).reshape(Kn, sn, Tn * qn)
+            H = W @ np.swapaxes(V, 1, 2).reshape(Kn, sn, Tn * qn).transpose(0, 2, 1)
             F += H + np.swapaxes(H, 1, 2)
             v0 = vs[0]
             yv = np.stack([ya[v.offset : v.offset + v.size] for v in vs])
-            sel = _unit_selectors(V)
+            sel = _unit_selectors_cached(V)
             if sel is not None:
                 Fa += _unit_term_sizes(U, sel, v0, yv)
                 continue
