@@ -48,3 +48,27 @@ def test_cached_einsum_is_numpys_optimized_einsum() -> None:
     n = len(svec._PATHS)
     assert np.array_equal(svec.einsum(spec, U, Y, V), want)
     assert len(svec._PATHS) == n  # the contraction order is found once per shapes
+
+
+def test_small_problems_have_one_dense_group_per_block_size(monkeypatch) -> None:
+    """Liu–Zhang on a 3-rule, 2-state model: dense LMIs of size 2 with 3, 8 and 11 variables
+    form one group (padded with zero coefficients), and the answer is the unmerged one up to
+    rounding (amplified near the boundary: this design holds by a relative margin of ~3e-7,
+    and its gains move by ~1e-5 relative under rounding-level changes of the iterates)."""
+    import tstoolbox as ts
+    from tstoolbox.lmi.backends import ipm
+
+    A = [[[1.59, -7.29], [0.01, 0.0]], [[0.02, -4.64], [0.35, 0.21]], [[-5.0, -4.33], [0.0, 0.05]]]
+    B = [[[1.0], [0.0]], [[8.0], [0.0]], [[3.0], [-1.0]]]
+    model = ts.TSModel.from_vertices(A, B)
+    built: list = []
+    build = ipm._build
+    monkeypatch.setattr(ipm, "_build", lambda prog, st: built.append(build(prog, st)) or built[-1])
+    merged = ts.pdc_synthesis(model, relaxation="liu-zhang", solver="ipm")
+    sizes = [g.s for g in built[0][0] if isinstance(g, ipm._Dense)]
+    assert len(sizes) == len(set(sizes))
+    monkeypatch.setattr(ipm, "MERGE_MAX_VARS", 0)
+    plain = ts.pdc_synthesis(model, relaxation="liu-zhang", solver="ipm")
+    assert merged.status == plain.status == "feasible"
+    assert np.allclose(merged.K, plain.K, rtol=1e-3)
+    assert np.isclose(merged.certificate.margin, plain.certificate.margin, rtol=1e-2)

@@ -89,6 +89,7 @@ PROBE_TOL = 1e-10  # relative mismatch allowed between the Kronecker factors and
 KRON_MIN_VARS = 3  # variables of an LMI below which the dense path is as cheap
 SHARED_PAIR_FRACTION = 4  # a variable pair shared by >= K / this LMIs: one product over them
 MEMORY_FRACTION = 0.8  # default max_memory: this fraction of the available memory
+MERGE_MAX_VARS = 64  # up to this many variables, dense LMIs of one size form one group
 STEP_EXACT_BLOCKS = 8  # step length: blocks whose λ is computed exactly once the tests pruned
 STEP_REL_TOL = 1e-3  # … or once the bracket of the largest λ is this tight (ties)
 STEP_GROW = 4.0  # bracket growth factor of the step-length tests
@@ -597,6 +598,8 @@ def _build(prog: LMIProgram, structure: str):
             g = _kron_group(items, N)
         groups.append(g)
         n_struct += len(items)
+    if N <= MERGE_MAX_VARS:
+        dense_b = _merged(dense_b)
     for items in dense_b.values():
         groups.append(_Dense(
             np.stack([it[1] for it in items]),
@@ -606,6 +609,30 @@ def _build(prog: LMIProgram, structure: str):
             np.array([it[0] for it in items]),
             np.array([it[4] for it in items]), np.array([it[5] for it in items]), N))
     return groups, N, n_struct
+
+
+def _merged(dense_b: dict[tuple, list]) -> dict[tuple, list]:
+    """Dense items of one block size in one group (issue 25): each item's coefficients padded
+    with zeros to the group's largest number of variables, the padded slots pointing at the
+    item's own last variable (a zero coefficient adds nothing to ``A(y)``, ``A*(X)`` or the
+    Schur complement). A small problem then pays the per-group cost of an iteration once per
+    block size instead of once per (size, number of variables)."""
+    out: dict[tuple, list] = {}
+    for (s, k), items in dense_b.items():
+        out.setdefault((s, k > 0), []).extend(items)
+    for key, items in out.items():
+        kmax = max(len(it[3]) for it in items)
+        if not key[1] or all(len(it[3]) == kmax for it in items):
+            continue
+        padded = []
+        for k, C, coef, idx, wt, wu in items:
+            pad = kmax - idx.size
+            if pad:
+                coef = np.concatenate([coef, np.zeros((*coef.shape[:2], pad))], axis=2)
+                idx = np.concatenate([idx, np.full(pad, idx[-1], dtype=idx.dtype)])
+            padded.append((k, C, coef, idx, wt, wu))
+        out[key] = padded
+    return out
 
 
 def _cap(value: float, which: int, N: int) -> _Dense:
