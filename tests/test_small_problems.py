@@ -72,3 +72,21 @@ def test_small_problems_have_one_dense_group_per_block_size(monkeypatch) -> None
     assert merged.status == plain.status == "feasible"
     assert np.allclose(merged.K, plain.K, rtol=1e-3)
     assert np.isclose(merged.certificate.margin, plain.certificate.margin, rtol=1e-2)
+
+
+def test_standard_form_csc_is_scipys() -> None:
+    from tstoolbox.lmi.engine.program import _csc
+
+    rng = np.random.default_rng(2)
+    for seed in range(80):
+        m, n = (int(v) for v in rng.integers(1, 12, 2))
+        k = int(rng.integers(0, m * n + 1))
+        flat = rng.choice(m * n, size=k, replace=False)
+        r, c, v = flat % m, flat // m, rng.standard_normal(k)
+        parts = np.array_split(np.arange(k), 3)
+        got = _csc([v[p] for p in parts], [r[p] for p in parts], [c[p] for p in parts], (m, n))
+        want = sp.csc_matrix((v, (r, c)), shape=(m, n))
+        for a in ("indptr", "indices", "data"):
+            assert np.array_equal(getattr(got, a), getattr(want, a)), (seed, a)
+    dup = _csc([np.array([1.0, 2.0])], [np.array([0, 0])], [np.array([1, 1])], (2, 2))
+    assert dup.toarray()[0, 1] == 3.0  # duplicates summed, as scipy does

@@ -687,15 +687,28 @@ class LMIProgram:
                 f0 += s * s
             sizes.append(s)
             r0 += ntri
-        A = sp.csc_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(r0, N)
-        )
+        A = _csc(vals, rows, cols, (r0, N))
         sf = StandardForm(A, np.concatenate(bs), sizes, N, t_idx, self.t_cap)
         if full:
-            sf.A_full = sp.csc_matrix(
-                (np.concatenate(fvals), (np.concatenate(frows), np.concatenate(fcols))),
-                shape=(f0, N),
-            )
+            sf.A_full = _csc(fvals, frows, fcols, (f0, N))
             sf.b_full = np.concatenate(fbs)
         self._sf[full] = sf
         return sf
+
+
+def _csc(vals: list, rows: list, cols: list, shape: tuple[int, int]) -> sp.csc_matrix:
+    """The canonical CSC matrix of the triplets (what ``sp.csc_matrix((v, (r, c)))`` gives:
+    sorted row indices, duplicates summed), built with one sort (issue 25: scipy's COO path
+    cost more than the rest of a small problem's standard form)."""
+    v = np.concatenate(vals) if vals else np.zeros(0)
+    r = np.concatenate(rows).astype(np.int64) if rows else np.zeros(0, np.int64)
+    c = np.concatenate(cols).astype(np.int64) if cols else np.zeros(0, np.int64)
+    key = c * max(shape[0], 1) + r
+    if key.size and np.unique(key).size != key.size:  # duplicates: scipy sums them
+        return sp.csc_matrix((v, (r, c)), shape=shape)
+    order = np.argsort(key, kind="stable")
+    indptr = np.zeros(shape[1] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(c, minlength=shape[1]), out=indptr[1:])
+    idx_dtype = np.int32 if max(shape) < 2**31 - 1 and v.size < 2**31 - 1 else np.int64
+    return sp.csc_matrix((v[order], r[order].astype(idx_dtype), indptr.astype(idx_dtype)),
+                         shape=shape)
