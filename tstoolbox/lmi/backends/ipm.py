@@ -66,6 +66,7 @@ from scipy.linalg.lapack import dtrtri as _trtri
 
 from ...errors import SolverError
 from ..engine.program import LMIProgram
+from ..engine.svec import tril
 
 __all__ = ["IPMResult", "available_memory", "estimate_memory", "ipm_solve"]
 
@@ -88,6 +89,7 @@ PROBE_TOL = 1e-10  # relative mismatch allowed between the Kronecker factors and
 KRON_MIN_VARS = 3  # variables of an LMI below which the dense path is as cheap
 SHARED_PAIR_FRACTION = 4  # a variable pair shared by >= K / this LMIs: one product over them
 MEMORY_FRACTION = 0.8  # default max_memory: this fraction of the available memory
+MERGE_MAX_VARS = 64  # up to this many variables, dense LMIs of one size form one group
 STEP_EXACT_BLOCKS = 8  # step length: blocks whose λ is computed exactly once the tests pruned
 STEP_REL_TOL = 1e-3  # … or once the bracket of the largest λ is this tight (ties)
 STEP_GROW = 4.0  # bracket growth factor of the step-length tests
@@ -136,6 +138,18 @@ class IPMResult:
         return float(self.y[-1])
 
 
+_EYES: dict[int, np.ndarray] = {}
+
+
+def _eye(s: int) -> np.ndarray:
+    """``np.eye(s)``, made once per size (read-only)."""
+    e = _EYES.get(s)
+    if e is None:
+        e = _EYES[s] = np.eye(s)
+        e.setflags(write=False)
+    return e
+
+
 def _sym(M: np.ndarray) -> np.ndarray:
     return 0.5 * (M + np.swapaxes(M, -1, -2))
 
@@ -157,6 +171,8 @@ class _Group:
         self.K, self.s = C.shape[0], C.shape[1]
         self.wt = wt
         self.wu = wu
+        self._any_wt = bool(np.any(wt))
+        self._any_wu = bool(np.any(wu))
 
     def nbytes(self) -> int:  # pragma: no cover - abstract
         """Bytes of work arrays one Schur-complement build of this group needs."""
@@ -174,9 +190,11 @@ class _Group:
     def adj(self, y: np.ndarray, t_idx: int, use_tau: bool) -> np.ndarray:
         """``Σ_p y_p A_kp + (wt t + wu τ) I`` for each block: (K, s, s)."""
         out = self.adj_vars(y)
+        if not (self._any_wt or (use_tau and self._any_wu)):  # sc ≡ 0: nothing to add
+            return out
         sc = self.wt * y[t_idx] + (self.wu * y[t_idx + 1] if use_tau else 0.0)
         if np.any(sc):
-            out = out + sc[:, None, None] * np.eye(self.s)
+            out = out + sc[:, None, None] * _eye(self.s)
         return out
 
     def op(self, X: np.ndarray, out: np.ndarray, t_idx: int, use_tau: bool) -> None:
@@ -254,7 +272,7 @@ class _Slot:
         self.size = J.shape[1]
         self.pcols, self.qcols = pcols, qcols  # column ranges in the stacked F = [Û, V̂]
         if sym:  # column a of J: vec(E_ij + E_ji) (i ≠ j) or vec(E_ii)
-            i, j = np.tril_indices(self.p)
+            i, j, _ = tril(self.p)
             self.ia, self.ib = i * self.p + j, np.where(i != j, j * self.p + i, -1)
 
     def reduce_rows(self, A: np.ndarray, axis: int) -> np.ndarray:
@@ -580,6 +598,8 @@ def _build(prog: LMIProgram, structure: str):
             g = _kron_group(items, N)
         groups.append(g)
         n_struct += len(items)
+    if N <= MERGE_MAX_VARS:
+        dense_b = _merged(dense_b)
     for items in dense_b.values():
         groups.append(_Dense(
             np.stack([it[1] for it in items]),
@@ -589,6 +609,30 @@ def _build(prog: LMIProgram, structure: str):
             np.array([it[0] for it in items]),
             np.array([it[4] for it in items]), np.array([it[5] for it in items]), N))
     return groups, N, n_struct
+
+
+def _merged(dense_b: dict[tuple, list]) -> dict[tuple, list]:
+    """Dense items of one block size in one group (issue 25): each item's coefficients padded
+    with zeros to the group's largest number of variables, the padded slots pointing at the
+    item's own last variable (a zero coefficient adds nothing to ``A(y)``, ``A*(X)`` or the
+    Schur complement). A small problem then pays the per-group cost of an iteration once per
+    block size instead of once per (size, number of variables)."""
+    out: dict[tuple, list] = {}
+    for (s, k), items in dense_b.items():
+        out.setdefault((s, k > 0), []).extend(items)
+    for key, items in out.items():
+        kmax = max(len(it[3]) for it in items)
+        if not key[1] or all(len(it[3]) == kmax for it in items):
+            continue
+        padded = []
+        for k, C, coef, idx, wt, wu in items:
+            pad = kmax - idx.size
+            if pad:
+                coef = np.concatenate([coef, np.zeros((*coef.shape[:2], pad))], axis=2)
+                idx = np.concatenate([idx, np.full(pad, idx[-1], dtype=idx.dtype)])
+            padded.append((k, C, coef, idx, wt, wu))
+        out[key] = padded
+    return out
 
 
 def _cap(value: float, which: int, N: int) -> _Dense:
@@ -661,21 +705,9 @@ def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float) -
         if cand.size == 0:
             continue
         hi = STEP_GROW * lo
-        for _ in range(MAX_STEP_TESTS):  # bracket: every candidate's λ_k < hi
-            bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / hi))]
-            if bad.size == 0:
-                break
-            lo, cand, hi = hi, bad, hi * STEP_GROW
-        else:
-            hi = math.inf
-        while (cand.size > STEP_EXACT_BLOCKS and math.isfinite(hi)
-               and hi > lo * (1.0 + STEP_REL_TOL)):
-            mid = math.sqrt(lo * hi)
-            bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / mid))]
-            if bad.size:
-                lo, cand = mid, bad
-            else:
-                hi = mid
+        if cand.size > STEP_EXACT_BLOCKS:  # else their λ_k at once (issue 25: the tests
+            # cost more than the eigenvalues of a few small blocks; the largest λ is the same)
+            hi, lo, cand = _bracket(S, dS, cand, lo, hi)
         if cand.size <= STEP_EXACT_BLOCKS or hi == math.inf:
             Li = Lis[i][cand] if Lis is not None else _tri_inv(Ls[i][cand])
             ev = np.linalg.eigvalsh(-_sym(Li @ dS[cand] @ np.swapaxes(Li, 1, 2)))[:, -1]
@@ -683,6 +715,30 @@ def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float) -
         else:  # ties: the bracket's upper end
             lam = max(lam, hi)
     return 1.0 if lam <= 0 else min(1.0, frac / lam)
+
+
+def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
+             hi: float) -> tuple[float, float, np.ndarray]:
+    """`_step_length`'s tests on the candidate blocks ``cand`` (``λ_k ≥ lo``): doubling until
+    every ``λ_k < hi`` (``hi = inf`` after `MAX_STEP_TESTS`), then bisection on the blocks
+    still failing until at most `STEP_EXACT_BLOCKS` remain or the bracket is within
+    `STEP_REL_TOL`. Returns ``(hi, lo, cand)``."""
+    for _ in range(MAX_STEP_TESTS):  # bracket: every candidate's λ_k < hi
+        bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / hi))]
+        if bad.size == 0:
+            break
+        lo, cand, hi = hi, bad, hi * STEP_GROW
+    else:
+        hi = math.inf
+    while (cand.size > STEP_EXACT_BLOCKS and math.isfinite(hi)
+           and hi > lo * (1.0 + STEP_REL_TOL)):
+        mid = math.sqrt(lo * hi)
+        bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / mid))]
+        if bad.size:
+            lo, cand = mid, bad
+        else:
+            hi = mid
+    return hi, lo, cand
 
 
 def _chol_all(Ss: list[np.ndarray]) -> list[np.ndarray] | None:
@@ -829,7 +885,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                          for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
             sigma = min(1.0, (mu_aff / mu) ** 3)
             # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
-            rhs = [sigma * mu * np.eye(X.shape[1]) - a @ c for X, a, c in
+            rhs = [sigma * mu * _eye(X.shape[1]) - a @ c for X, a, c in
                    zip(Xs, dX, dZ, strict=True)]
             dy, dX, dZ = solve(rhs)
             ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION)

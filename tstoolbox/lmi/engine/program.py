@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from .svec import tril
+from .svec import einsum, tril
 
 __all__ = [
     "VARIABLE_ROLES", "Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable",
@@ -242,7 +242,7 @@ class Variable:
         if self.kind == "full":
             return np.eye(p * q).reshape(p, q, p * q)
         n = p
-        i, j = np.tril_indices(n)
+        i, j, _ = tril(n)
         E = np.zeros((n, n, self.size))
         k = np.arange(self.size)
         E[i, j, k] = 1.0
@@ -256,7 +256,7 @@ class Variable:
         if self.kind == "full":
             return v.reshape(p, q).copy()
         out = np.zeros((p, p))
-        i, j = np.tril_indices(p)
+        i, j, _ = tril(p)
         out[i, j] = v
         out[j, i] = v
         return out
@@ -355,7 +355,7 @@ def kron_coefficients(U: np.ndarray, V: np.ndarray, var: Variable) -> np.ndarray
     if var.kind == "full":
         H = G.reshape(*lead, s, s, p * q)
     else:
-        i, j = np.tril_indices(p)
+        i, j, _ = tril(p)
         H = G[..., i, j]
         off = i != j
         H[..., off] += G[..., j[off], i[off]]
@@ -402,7 +402,7 @@ class KronAff(Aff):
     def value(self, y: np.ndarray) -> np.ndarray:
         out = self.const.copy()
         for v, (U, V) in self.factors.items():
-            H = np.einsum("tai,ij,tbj->ab", U, v.value(y), V, optimize=True)
+            H = einsum("tai,ij,tbj->ab", U, v.value(y), V)
             out += H + H.T
         return out
 
@@ -614,7 +614,7 @@ class LMIProgram:
             if v.name in self.initial:
                 M = np.asarray(self.initial[v.name], dtype=float)
                 if v.kind == "sym":
-                    i, j = np.tril_indices(v.shape[0])
+                    i, j, _ = tril(v.shape[0])
                     y[v.offset : v.offset + v.size] = M[i, j]
                 else:
                     y[v.offset : v.offset + v.size] = M.ravel()
@@ -630,7 +630,7 @@ class LMIProgram:
         for v in self.variables:
             M = np.asarray(values[v.name], dtype=float).reshape(v.shape)
             if v.kind == "sym":
-                i, j = np.tril_indices(v.shape[0])
+                i, j, _ = tril(v.shape[0])
                 y[v.offset : v.offset + v.size] = (0.5 * (M + M.T))[i, j]
             else:
                 y[v.offset : v.offset + v.size] = M.ravel()
@@ -687,15 +687,28 @@ class LMIProgram:
                 f0 += s * s
             sizes.append(s)
             r0 += ntri
-        A = sp.csc_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(r0, N)
-        )
+        A = _csc(vals, rows, cols, (r0, N))
         sf = StandardForm(A, np.concatenate(bs), sizes, N, t_idx, self.t_cap)
         if full:
-            sf.A_full = sp.csc_matrix(
-                (np.concatenate(fvals), (np.concatenate(frows), np.concatenate(fcols))),
-                shape=(f0, N),
-            )
+            sf.A_full = _csc(fvals, frows, fcols, (f0, N))
             sf.b_full = np.concatenate(fbs)
         self._sf[full] = sf
         return sf
+
+
+def _csc(vals: list, rows: list, cols: list, shape: tuple[int, int]) -> sp.csc_matrix:
+    """The canonical CSC matrix of the triplets (what ``sp.csc_matrix((v, (r, c)))`` gives:
+    sorted row indices, duplicates summed), built with one sort (issue 25: scipy's COO path
+    cost more than the rest of a small problem's standard form)."""
+    v = np.concatenate(vals) if vals else np.zeros(0)
+    r = np.concatenate(rows).astype(np.int64) if rows else np.zeros(0, np.int64)
+    c = np.concatenate(cols).astype(np.int64) if cols else np.zeros(0, np.int64)
+    key = c * max(shape[0], 1) + r
+    if key.size and np.unique(key).size != key.size:  # duplicates: scipy sums them
+        return sp.csc_matrix((v, (r, c)), shape=shape)
+    order = np.argsort(key, kind="stable")
+    indptr = np.zeros(shape[1] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(c, minlength=shape[1]), out=indptr[1:])
+    idx_dtype = np.int32 if max(shape) < 2**31 - 1 and v.size < 2**31 - 1 else np.int64
+    return sp.csc_matrix((v[order], r[order].astype(idx_dtype), indptr.astype(idx_dtype)),
+                         shape=shape)
