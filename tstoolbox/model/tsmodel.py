@@ -1,4 +1,4 @@
-"""The Takagi–Sugeno vertex model  x' = Σ_i h_i(z) (A_i x + B_i u)."""
+"""The Takagi–Sugeno vertex model  x' = Σ_i h_i(z) (A_i x + B_i u) (+ a constant offset)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from .._validation import MAX_ABS, as_finite_array, as_positive_scalar, check_sh
 from ..errors import InvalidInputError
 from .premise import Premise, sector_weights
 
-__all__ = ["DiscretizationInfo", "TSModel", "vertex_bits"]
+__all__ = ["DiscretizationInfo", "OperatingPoint", "TSModel", "vertex_bits"]
 
 
 def vertex_bits(p: int) -> np.ndarray:
@@ -29,6 +29,35 @@ def vertex_bits(p: int) -> np.ndarray:
     """
     idx = np.arange(2**p)
     return ((idx[:, None] >> np.arange(p)[::-1]) & 1).astype(np.intp)
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """The operating point ``(x*, u*)`` a model in deviation variables is written around.
+
+    The model's states and inputs are the deviations ``x − x*``, ``u − u*`` (its premises and
+    matrices are functions of them); the controller of a design on it
+    ([PDCController][tstoolbox.PDCController], the exported C header) and
+    [simulate][tstoolbox.simulate] work in the original units: ``u = u* + K(h)(x − x*)``.
+    ``y`` is ``y(x*)`` (the model's outputs are ``y − y*``), None without outputs.
+    """
+
+    x: np.ndarray
+    u: np.ndarray
+    y: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("x", "u", "y"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            a = np.array(as_finite_array(v, f"operating_point.{name}", ndim=1), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    def __repr__(self) -> str:
+        y = "" if self.y is None else f", y={self.y.tolist()}"
+        return f"OperatingPoint(x={self.x.tolist()}, u={self.u.tolist()}{y})"
 
 
 #: the policies of TSModel.memberships for premise values outside their bounds
@@ -127,7 +156,7 @@ def _readonly(a: np.ndarray | None) -> np.ndarray | None:
 class TSModel:
     """A Takagi–Sugeno model with ``r`` vertices.
 
-    Continuous time (``dt is None``): ``x' = Σ_i h_i(z) (A_i x + B_i u)``;
+    Continuous time (``dt is None``): ``x' = Σ_i h_i(z) (A_i x + B_i u) [+ a]``;
     discrete time: ``x[k+1] = Σ_i h_i(z[k]) (A_i x[k] + B_i u[k])``; output ``y = Σ_i h_i C_i x``.
 
     Vertex ordering: with ``p`` premises, ``r = 2**p`` and vertex ``i`` (0-based) corresponds to
@@ -153,6 +182,18 @@ class TSModel:
     validity : ValidityRegion or array (n, 2), optional
         The state region where the premises stay in their bounds (a box of ``(lo, hi)`` rows
         or a [ValidityRegion][tstoolbox.ValidityRegion]); certificates say they hold there.
+    offset : array (n,), optional
+        A constant term ``a`` of a continuous model: ``x' = Σ h_i (A_i x + B_i u) + a`` (an
+        affine TS model, from the constant part of the equations: ``from_sympy``). The origin
+        is then not an equilibrium, and the front ends that need one refuse the model
+        (``from_sympy(..., operating_point=...)`` writes it around an equilibrium instead);
+        observers take it (it cancels in the error dynamics). One common vector, not one per
+        vertex: the constant part of ``f`` does not depend on the state, so it is the same
+        at every vertex. None or all zeros: no offset.
+    operating_point : OperatingPoint, optional
+        The point ``(x*, u*)`` the model is written around in deviation variables
+        (``from_sympy(..., operating_point=...)``); controllers and simulations then work in
+        the original units.
 
     Examples
     --------
@@ -178,6 +219,8 @@ class TSModel:
     output_names: tuple[str, ...] | None = None
     discretization: DiscretizationInfo | None = field(default=None)
     validity: Any = None
+    offset: np.ndarray | None = None
+    operating_point: OperatingPoint | None = None
 
     def __post_init__(self) -> None:
         A = as_finite_array(self.A, "A", ndim=3, max_abs=MAX_ABS)
@@ -219,6 +262,7 @@ class TSModel:
             names = [p.name for p in premises]
             if len(set(names)) != len(names):
                 raise InvalidInputError(f"premise names must be unique; received {names}.")
+        self._check_offset(n, B.shape[2], dt)
         object.__setattr__(self, "A", _readonly(A))
         object.__setattr__(self, "B", _readonly(B))
         object.__setattr__(self, "C", _readonly(C))
@@ -254,6 +298,37 @@ class TSModel:
 
             object.__setattr__(self, "validity", ValidityRegion(
                 v.H, v.b, names=self.state_names, _box=v._box))
+
+    def _check_offset(self, n: int, m: int, dt: float | None) -> None:
+        """``offset`` as a read-only (n,) array (None when absent or all zeros) and
+        ``operating_point`` checked against the sizes."""
+        a = self.offset
+        if a is not None:
+            a = as_finite_array(a, "offset", ndim=1, max_abs=MAX_ABS)
+            check_shape(a, (n,), "offset")
+            if dt is not None and np.any(a != 0):
+                raise InvalidInputError(
+                    "offset: a discrete model with a constant term is not supported (its ZOH "
+                    "discretization has one offset per vertex); write the continuous model "
+                    "around an equilibrium (from_sympy(..., operating_point=...)) first.")
+            a = _readonly(a) if np.any(a != 0) else None
+        object.__setattr__(self, "offset", a)
+        op = self.operating_point
+        if op is not None:
+            if not isinstance(op, OperatingPoint):
+                raise InvalidInputError(
+                    "operating_point must be a tstoolbox.model.tsmodel.OperatingPoint; received "
+                    f"{type(op).__name__}.")
+            if op.x.shape != (n,) or op.u.shape != (m,):
+                raise InvalidInputError(
+                    f"operating_point: x must have n = {n} entries and u m = {m}; received "
+                    f"{op.x.shape[0]} and {op.u.shape[0]}.")
+
+    @property
+    def has_offset(self) -> bool:
+        """True when the model has a non-zero constant term (``offset``): ``x = 0`` is then not
+        an equilibrium."""
+        return self.offset is not None
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -305,7 +380,9 @@ class TSModel:
         return (
             f"TSModel(r={self.n_vertices}, n={self.n_states}, m={self.n_inputs}, {kind}"
             f"{prem}{', common B' if self.common_B and self.n_inputs else ''}"
-            f"{', autonomous' if not self.n_inputs else ''})"
+            f"{', autonomous' if not self.n_inputs else ''}"
+            f"{', offset' if self.has_offset else ''}"
+            f"{', operating point' if self.operating_point is not None else ''})"
         )
 
     def _repr_html_(self) -> str:
@@ -334,6 +411,10 @@ class TSModel:
             rows.append((f"premise {p.name}", f"[{p.bounds[0]:.6g}, {p.bounds[1]:.6g}]"))
         rows.append(("validity region", "none given" if self.validity is None else repr(self.validity)))
         rows.append(("common B", self.common_B))
+        if self.offset is not None:
+            rows.append(("offset a", np.array2string(self.offset, precision=6)))
+        if self.operating_point is not None:
+            rows.append(("operating point", repr(self.operating_point)))
         return html_card("TSModel", rows)
 
     # ------------------------------------------------------------ constructors
@@ -349,6 +430,7 @@ class TSModel:
         state_names: Sequence[str] | None = None,
         input_names: Sequence[str] | None = None,
         validity: Any = None,
+        offset: Any = None,
     ) -> TSModel:
         """Build a model from vertex matrices you already have.
 
@@ -356,7 +438,8 @@ class TSModel:
         (n, m) matrix shared by every vertex, or None for a model without inputs (autonomous:
         for [quadratic_stability][tstoolbox.quadratic_stability] and
         [observer_synthesis][tstoolbox.observer_synthesis]; the synthesis front ends refuse it).
-        No premises are needed for LMI design.
+        No premises are needed for LMI design. ``offset``: a constant term ``a`` (n,),
+        ``x' = Σ h_i (A_i x + B_i u) + a`` (see [TSModel][tstoolbox.TSModel]).
 
         Examples
         --------
@@ -390,6 +473,7 @@ class TSModel:
             state_names=None if state_names is None else tuple(state_names),
             input_names=None if input_names is None else tuple(input_names),
             validity=validity,
+            offset=offset,
         )
 
     def replace(self, **changes: Any) -> TSModel:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,6 +19,7 @@ from ..model.sector import sector_nonlinearity
 from ..model.tsmodel import TSModel
 from ..model.validity import ValidityRegion
 from .diagnose import diagnose
+from .equilibrium import shift_to
 from .factorize import (
     Factorization,
     NotFactorizableError,
@@ -153,6 +155,8 @@ class SymbolicInfo:
     n_checks: int
     bound_method: str = METHOD
     premises_given: bool = False
+    offset: tuple[float, ...] = ()
+    operating_point: Any = None
 
     def __repr__(self) -> str:
         return (f"SymbolicInfo(premises={[p.name for p in self.premises]}, "
@@ -162,9 +166,17 @@ class SymbolicInfo:
     def rebuild(self, premises: Any = "auto") -> SymbolicTSModel:
         """The continuous model of the same equations, box and signals with other ``premises``
         (``"auto"`` or expressions; see [from_sympy][tstoolbox.from_sympy])."""
-        return from_sympy(self.rhs, self.states, self.inputs, dict(self.box),
-                          outputs=self.outputs, exogenous=self.exogenous or None,
-                          premises=premises)
+        op = self.operating_point
+        if op is None:
+            return from_sympy(self.rhs, self.states, self.inputs, dict(self.box),
+                              outputs=self.outputs, exogenous=self.exogenous or None,
+                              premises=premises)
+        # rhs, box, outputs are already in deviation variables: rebuild them as they are
+        model = from_sympy(self.rhs, self.states, self.inputs, dict(self.box),
+                           outputs=self.outputs, exogenous=self.exogenous or None,
+                           premises=premises)
+        return model.replace(operating_point=op,  # type: ignore[return-value]
+                             symbolic=dataclasses.replace(model.symbolic, operating_point=op))
 
     def report(self) -> str:
         """A readable account: premises with proven and sampled bounds, alternatives, exactness."""
@@ -199,6 +211,13 @@ class SymbolicInfo:
                              f"{flag}   [{where}]")
             if len(self.alternatives) > 8:
                 lines.append(f"   ... and {len(self.alternatives) - 8} more")
+        if any(self.offset):
+            lines.append("Offset (constant part of the right-hand side, x = 0, u = 0): a = "
+                         f"[{', '.join(f'{v:.6g}' for v in self.offset)}]: x' = A(x) x + B(x) u + a.")
+        if self.operating_point is not None:
+            op = self.operating_point
+            lines.append(f"Operating point: x* = {op.x.tolist()}, u* = {op.u.tolist()}; the "
+                         "states, inputs and box are the deviations x - x*, u - u*.")
         lines.append(f"Exact: max relative reconstruction error {self.reconstruction_error:.1e} "
                      f"at {self.n_checks} random points of the box.")
         return "\n".join(lines)
@@ -420,6 +439,7 @@ def from_sympy(
     outputs: Sequence[Any] | None = None,
     exogenous: Sequence[sp.Symbol] | None = None,
     premises: Any = "auto",
+    operating_point: Mapping[Any, float] | None = None,
     rtol: float = 1e-3,
     max_boxes: int = 4000,
     n_checks: int = 2000,
@@ -473,6 +493,11 @@ def from_sympy(
         identifiers) name the premises; otherwise the names are short identifiers built from
         the expressions (`tstoolbox.symbolic.naming`: ``sinc_x1``, ``x1sq``, ``f_cos_x1``),
         stable for a given expression, with the expression kept in ``premise.expr``.
+    operating_point : mapping symbol -> value, optional
+        An equilibrium (every state and input; `find_equilibrium` finds one): the model is
+        built in the deviations ``x − x*``, ``u − u*`` (box in the original units) and records
+        it; controllers, C header and `simulate` work in the original units, ``u = u* + K(h)(x
+        − x*)``. Without it, a constant part ``a = f(0, 0)`` is kept as ``model.offset``.
     rtol : float
         Tightness target of the proven bounds (relative to the premise's range). A premise
         whose bounds stay further from the sampled range is named in ``model.report()`` with
@@ -493,10 +518,9 @@ def from_sympy(
     Raises
     ------
     InvalidInputError
-        Naming the term: not affine in ``u``; not vanishing at ``x = 0``; not factorizable;
-        unbounded on the box (``1/x1`` with 0 in the box); symbols that are neither states,
-        inputs nor exogenous; states or exogenous symbols missing from the box; a premise that
-        depends on a state the box leaves unbounded.
+        Naming the term: not affine in ``u``; a value at ``x = 0`` that is not constant; not
+        factorizable; unbounded on the box (``1/x1`` with 0 in it); unknown symbols; symbols
+        missing from the box; an ``operating_point`` that is not an equilibrium.
 
     Examples
     --------
@@ -514,6 +538,9 @@ def from_sympy(
     """
     states_t, inputs_t, exo_t, f, outs = _equations(rhs, states, inputs, exogenous, outputs)
     bx = _box(box, (*states_t, *exo_t), inputs_t)
+    op = None
+    if operating_point is not None:  # deviation variables (tstoolbox.symbolic.equilibrium)
+        f, outs, bx, op = shift_to(operating_point, f, outs, bx, states_t, inputs_t, exo_t)
     rng_seed = int(seed)
     # --- factorize: split off B(x), the candidate factorizations, their premise tests
     fz = _Factorizer(f, outs, states_t, inputs_t, exo_t, bx, rng_seed, premises)
@@ -529,11 +556,7 @@ def from_sympy(
     else:
         z_exprs = [_normalize(entries[k], fz.centre)[1] for k in chosen]
     if not z_exprs:
-        raise InvalidInputError(
-            "the model is linear on the box (no entry of A(x), B(x) varies): it needs no premises; "
-            "use TSModel.from_vertices([A], [B]) with "
-            f"A = {np.array(A_sym.tolist(), dtype=float).tolist()}."
-        )
+        _refuse_linear(A_sym, fz.offset)
     bx_ro = _Box(bx)
     names = (fz.user_names if fz.user_names is not None
              else unique_names([premise_identifier(z) for z in z_exprs]))
@@ -546,23 +569,30 @@ def from_sympy(
                    input_names=[str(a) for a in inputs_t])
     ts = sector_nonlinearity(lpv, seed=rng_seed)
     err = _exactness_error(ts, prem_objs, f, outs, fz.vars_t, inputs_t, exo_t, bx, n_checks,
-                           rng_seed)
+                           rng_seed, fz.offset)
     used = fz.describe(best)
     info = SymbolicInfo(
         rhs=tuple(f), outputs=tuple(outs) if outs is not None else None, states=states_t,
         inputs=inputs_t, exogenous=exo_t, box=bx_ro, A=A_sym, B=fz.B, C=C_sym,
-        premises=tuple(prem_objs), factorization=used,
-        alternatives=tuple(alternatives) if alternatives else (used,),
-        reconstruction_error=err, n_checks=int(n_checks),
-        premises_given=fz.user_premises is not None,
-    )
-    return SymbolicTSModel(
-        ts.A, ts.B, ts.C, premises=ts.premises, state_names=ts.state_names,
-        input_names=ts.input_names, symbolic=info, validity=_validity(bx, states_t, exo_t),
-    )
+        premises=tuple(prem_objs), factorization=used, alternatives=tuple(alternatives) or (used,),
+        reconstruction_error=err, n_checks=int(n_checks), premises_given=fz.user_premises is not
+        None, offset=tuple(fz.offset.tolist()), operating_point=op)
+    return SymbolicTSModel(ts.A, ts.B, ts.C, premises=ts.premises, state_names=ts.state_names,
+                           input_names=ts.input_names, symbolic=info, offset=fz.offset,
+                           validity=_validity(bx, states_t, exo_t), operating_point=op)
 
 
 # ----------------------------------------------------------------------------- the stages
+def _refuse_linear(A_sym: sp.Matrix, offset: np.ndarray) -> None:
+    """The refusal of a model that needs no premise (linear, or affine, on the box)."""
+    extra = (f" and offset={offset.tolist()}" if np.any(offset) else "")
+    raise InvalidInputError(
+        "the model is linear on the box (no entry of A(x), B(x) varies): it needs no premises; "
+        f"use TSModel.from_vertices([A], [B]{extra}) with "
+        f"A = {np.array(A_sym.tolist(), dtype=float).tolist()}."
+    )
+
+
 def _equations(
     rhs: Any, states: Any, inputs: Any, exogenous: Any, outputs: Any
 ) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...], tuple[sp.Symbol, ...], list[sp.Expr],
@@ -622,13 +652,10 @@ class _Factorizer:
         self.pts = pts = _sampler(bx, vars_t, _N_SAMPLES, rng_seed)
         self.zero_pts = pts.copy()
         self.zero_pts[:, : len(states_t)] = 0.0
+        self.offset = np.zeros(len(states_t))
         for i, g in enumerate(drifts):
             if not self.vanishes_at_zero(g):
-                raise NotFactorizableError(
-                    f"rhs[{i}] = {g} (with u = 0) does not vanish at x = 0, so the origin is not "
-                    "an equilibrium and the model cannot be written x' = A(x) x + B(x) u. Shift "
-                    "the state to an equilibrium (x = x_eq + dx, u = u_eq + du) first."
-                )
+                drifts[i] = self._split_constant(i, g)
         self.n, self.m = n, m = len(states_t), len(inputs_t)
         rows = list(drifts) + (list(outs) if outs is not None else [])
         self.dens, choices = drift_terms(rows, states_t, self.vanishes_at_zero, bx)
@@ -643,6 +670,23 @@ class _Factorizer:
         self.cost = [sp.count_ops(c.term) for c in choices]
         self.user_names: list[str] | None = None
         self.user_premises, self.user_vals = self._user_premises(premises)
+
+    def _split_constant(self, i: int, g: sp.Expr) -> sp.Expr:
+        """``g − g(0)``, the constant ``g(0)`` (at ``x = 0``, ``u = 0``) kept in
+        ``self.offset[i]``: ``f = A(x) x + B(x) u + a`` exactly, with one ``a`` for every
+        vertex since ``g(0)`` does not depend on the state. Refused when ``g(0)`` depends on
+        an exogenous signal (it would be a premise-dependent input, not a constant)."""
+        g0 = sp.sympify(g.subs({s: 0 for s in self.states_t}, simultaneous=True))
+        if g0.free_symbols or not g0.is_finite:
+            raise NotFactorizableError(
+                f"rhs[{i}] = {g} (with u = 0) does not vanish at x = 0, and its value there "
+                f"({g0}) is not a constant: the term {g0} is not A(x) x + B(x) u + offset. "
+                "Write the model around an operating point (from_sympy(..., operating_point="
+                "{x: x_eq, u: u_eq}), ts.find_equilibrium finds one), or make the "
+                "exogenous term an input."
+            )
+        self.offset[i] = float(g0)
+        return g - g0  # (drift_terms expands the numerator: the constants cancel there)
 
     def vanishes_at_zero(self, expr: sp.Expr) -> bool:
         """True when expr is 0 at x = 0 (or undefined there: 1/x1 is refused later, by name)."""
@@ -901,8 +945,9 @@ def _monomial_matrices(tensors: dict[str, np.ndarray], p: int, with_c: bool) -> 
 def _exactness_error(ts: TSModel, prem_objs: list[SymbolicPremise], f: list[sp.Expr],
                      outs: list[sp.Expr] | None, vars_t: tuple[sp.Symbol, ...],
                      inputs_t: tuple[sp.Symbol, ...], exo_t: tuple[sp.Symbol, ...], bx: dict,
-                     n_checks: int, rng_seed: int) -> float:
-    """Independent exactness check: TS model vs the right-hand side at random points."""
+                     n_checks: int, rng_seed: int, offset: np.ndarray | None = None) -> float:
+    """Independent exactness check: TS model (and its constant ``offset``) vs the right-hand
+    side at random points."""
     n, m = ts.n_states, len(inputs_t)
     rng = np.random.default_rng(rng_seed + 7)
     X = _sampler({s: _finite_box(bx[s]) for s in vars_t}, vars_t, n_checks, rng_seed + 11)
@@ -911,9 +956,10 @@ def _exactness_error(ts: TSModel, prem_objs: list[SymbolicPremise], f: list[sp.E
     xs, es = X[:, :n], X[:, n:]
     z = np.stack([q.evaluate(xs, es if exo_t else None) for q in prem_objs], axis=-1)
     Az, Bz = ts.blend(z)
-    ts_f = np.einsum("nij,nj->ni", Az, xs) + np.einsum("nik,nk->ni", Bz, U)
+    a = np.zeros(n) if offset is None else np.asarray(offset, dtype=float)
+    ts_f = np.einsum("nij,nj->ni", Az, xs) + np.einsum("nik,nk->ni", Bz, U) + a
     scale = np.einsum("nij,nj->ni", np.abs(Az), np.abs(xs)) + np.einsum(
-        "nik,nk->ni", np.abs(Bz), np.abs(U)) + _ROUNDING_FLOOR * (
+        "nik,nk->ni", np.abs(Bz), np.abs(U)) + np.abs(a) + _ROUNDING_FLOOR * (
         np.einsum("ij,nj->ni", np.abs(ts.A).max(axis=0), np.abs(xs))
         + np.einsum("ik,nk->ni", np.abs(ts.B).max(axis=0), np.abs(U))) + 1e-300
     err = float(np.max(np.abs(ts_f - fvals) / scale))
