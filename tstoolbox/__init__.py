@@ -64,10 +64,12 @@ _LAZY = {
     "from_sympy": ".symbolic",
     "JacobianTSModel": ".symbolic.jacobian",
     "jacobian_model": ".symbolic.jacobian",
+    "find_equilibrium": ".symbolic.equilibrium",
 }
 if TYPE_CHECKING:  # what a type checker sees of the lazy names
     from .codegen import export_c_header, render_c_header
     from .symbolic import Diagnosis, SymbolicTSModel, diagnose, from_sympy
+    from .symbolic.equilibrium import find_equilibrium
     from .symbolic.jacobian import JacobianTSModel, jacobian_model
 
 __all__ = sorted(_public_names(globals(), __name__, extra=("__version__",)) + list(_LAZY))

@@ -41,6 +41,16 @@ def _membership_kernel(model: TSModel) -> Callable[[np.ndarray], np.ndarray]:
     return h_of
 
 
+def _operating_point(model: TSModel) -> tuple[np.ndarray, np.ndarray]:
+    """``(x*, u*)`` of a model in deviation variables (``from_sympy(..., operating_point=)``),
+    zeros for a model around the origin: controllers and simulations work in the original
+    units, the model's premises and matrices in ``x − x*``, ``u − u*``."""
+    op = model.operating_point
+    if op is None:
+        return np.zeros(model.n_states), np.zeros(model.n_inputs)
+    return op.x, op.u
+
+
 def _blend_apply(M: np.ndarray) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     """Unchecked ``(h (N, r), v (N, k)) -> Σ_i h_i M_i v`` for a stack ``M`` of (r, q, k)
     matrices, as one matrix product (internal fast path)."""
@@ -288,7 +298,10 @@ class PDCController:
         return y
 
     def _states(self, y: np.ndarray) -> np.ndarray:
-        return y if self.state_index is None else y[..., list(self.state_index)]
+        """The model's states (deviations ``x − x*`` with an operating point) in ``y``."""
+        x = y if self.state_index is None else y[..., list(self.state_index)]
+        xo = _operating_point(self.model)[0]
+        return x - xo if self.model.operating_point is not None else x
 
     def premise_values(self, y: Any) -> np.ndarray:
         """Premises ``z`` of measured vectors ``y``: shape ``(..., p)``.
@@ -465,7 +478,7 @@ class PDCController:
     def _law(self, y: np.ndarray, h: np.ndarray) -> np.ndarray:
         x = self._states(y)
         Kx = np.einsum("rij,...j->...ri", self.K, x)
-        return np.einsum("...r,...ri->...i", h, Kx)
+        return _operating_point(self.model)[1] + np.einsum("...r,...ri->...i", h, Kx)
 
     def _kernels(
         self,
@@ -492,10 +505,12 @@ class PDCController:
         def z_of(y: np.ndarray) -> np.ndarray:
             return self._premises(y) if p else np.zeros((y.shape[0], 0))
 
+        xo, uo = _operating_point(self.model)
+
         def law(y: np.ndarray) -> np.ndarray:
-            x = y if idx is None else y[:, idx]
+            x = (y if idx is None else y[:, idx]) - xo
             h = h_of(policy(z_of(y))) if p else np.ones((y.shape[0], 1))
-            return apply(h, x)
+            return uo + apply(h, x)
 
         return z_of, law, policy
 

@@ -186,8 +186,12 @@ class ObserverController:
         def u_of(h: np.ndarray, xh: np.ndarray) -> np.ndarray:
             return K_(h, xh)
 
+        a = np.zeros(model.n_states) if model.offset is None else model.offset
+
         def obs(h: np.ndarray, xh: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
-            return A_(h, xh) + B_(h, u) + L_(h, y - C_(h, xh))
+            # the model's constant term (offset) is known: the observer copies it, so it
+            # cancels in the error dynamics e' = (A - L C) e
+            return A_(h, xh) + B_(h, u) + a + L_(h, y - C_(h, xh))
 
         return h_of, u_of, obs
 

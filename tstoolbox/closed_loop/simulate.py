@@ -41,7 +41,7 @@ from ..model.tsmodel import TSModel
 from ..model.validity import ValidityRegion, as_validity
 from ..saving import save as save_result
 from . import _wiring
-from .controller import PDCController, _blend_apply, _membership_kernel
+from .controller import PDCController, _blend_apply, _membership_kernel, _operating_point
 from .observer_controller import ObserverController, _premise_box
 
 __all__ = ["SimulationResult", "simulate"]
@@ -495,9 +495,10 @@ def _plant_premises(model: TSModel) -> Callable[[np.ndarray], np.ndarray]:
     alongside (``extra_states``) are the premises' exogenous signal ``e`` (the pendubot's
     heading), ``func(x[:, :n], x[:, n:])``."""
     n = model.n_states
+    xo = _operating_point(model)[0]
 
     def z_of(x: np.ndarray) -> np.ndarray:
-        return model.premise_values(x[:, :n], x[:, n:] if x.shape[1] > n else None)
+        return model.premise_values(x[:, :n] - xo, x[:, n:] if x.shape[1] > n else None)
 
     return z_of
 
@@ -519,10 +520,14 @@ def _ts_step(model: TSModel) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
     A_apply, B_apply = _blend_apply(model.A), _blend_apply(model.B)
     h_of = _plant_memberships(model)
     n = model.n_states
+    xo, uo = _operating_point(model)
+    a = np.zeros(n) if model.offset is None else model.offset
 
     def step(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        # in the original units: the model's states and inputs are x - x*, u - u* (issue 28)
         h = _safe(h_of, x)
-        return A_apply(h, x[:, :n]) + B_apply(h, u)
+        d = A_apply(h, x[:, :n] - xo) + B_apply(h, u - uo) + a
+        return d + xo if model.is_discrete else d
 
     return step
 
@@ -1021,8 +1026,8 @@ def _tracked_validity(
                 f"validity must describe the plant's n = {n} states; it has {validity.n_states}.")
         return _ValidityCheck(validity, lambda x: x)
     if isinstance(plant, TSModel) and plant.validity is not None:
-        nts = plant.n_states
-        return _ValidityCheck(plant.validity, lambda x: x[:, :nts])
+        nts, xo = plant.n_states, _operating_point(plant)[0]
+        return _ValidityCheck(plant.validity, lambda x: x[:, :nts] - xo)
     if pdc is not None and pdc.model.validity is not None:
         if meas is None:
             return _ValidityCheck(pdc.model.validity, pdc._states)
@@ -1130,7 +1135,8 @@ def _controller_law(
             # memberships from the measurement, gains on the tracking error
             h = (h_kernel(policy(pdc_premises(y))) if pdc.model.n_premises
                  else np.ones((y.shape[0], 1)))
-            return apply(h, pdc._states(y - r))
+            xo, uo = _operating_point(pdc.model)  # gains on x - r: _states took x* off
+            return uo + apply(h, pdc._states(y - r) + (xo if pdc.model.operating_point else 0.0))
 
         def law(t: float, y: np.ndarray, r: np.ndarray | None) -> np.ndarray:
             if r is None:

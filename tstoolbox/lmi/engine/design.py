@@ -391,6 +391,31 @@ def _refuse_autonomous(name: str, sig: inspect.Signature, args: Any, kwargs: Any
             f"end that takes an autonomous model: {', '.join(sorted(AUTONOMOUS_FRONT_ENDS))}.")
 
 
+#: the front ends that take a model with a constant term (declared @front_end(offset=True))
+OFFSET_FRONT_ENDS: list[str] = []
+
+
+def _refuse_offset(name: str, sig: inspect.Signature, args: Any, kwargs: Any) -> None:
+    """InvalidInputError when the call's model has a constant term (``model.offset``): its
+    origin is not an equilibrium, and a theorem that certifies convergence to 0 (stability,
+    a synthesis, a bound around 0) would certify the wrong system."""
+    try:
+        bound = sig.bind(*args, **kwargs)
+    except TypeError:
+        return  # the call itself reports the wrong arguments
+    model = _model_of(bound)
+    if getattr(model, "offset", None) is not None:
+        a = ", ".join(f"{v:.4g}" for v in model.offset)
+        raise InvalidInputError(
+            f"{name}: the model has a constant term (model.offset = [{a}]: x' = Σ h_i (A_i x + "
+            "B_i u) + a), so x = 0 is not an equilibrium and this theorem, which needs one at "
+            "the origin, does not apply. Build the model around an equilibrium: "
+            "from_sympy(rhs, states, inputs, box, operating_point=ts.find_equilibrium(rhs, "
+            "states, inputs, box)) (the controller then works in the original units, u = u* + "
+            f"K(x - x*)). The front ends that take a constant term: "
+            f"{', '.join(sorted(OFFSET_FRONT_ENDS))}.")
+
+
 def _model_of(bound: inspect.BoundArguments) -> Any:
     model = bound.arguments.get("model")
     if model is not None and not hasattr(model, "A"):
@@ -441,10 +466,10 @@ def front_end(func: _T) -> _T: ...
 
 
 @overload
-def front_end(*, autonomous: bool = False) -> Callable[[_T], _T]: ...
+def front_end(*, autonomous: bool = False, offset: bool = False) -> Callable[[_T], _T]: ...
 
 
-def front_end(func: _T | None = None, *, autonomous: bool = False) -> Any:
+def front_end(func: _T | None = None, *, autonomous: bool = False, offset: bool = False) -> Any:
     """Decorator of a front end that returns a [Design][tstoolbox.lmi.engine.design.Design]: sets
     its ``warnings`` (``fragility(result, model)``, ``model`` the call's ``model`` argument)
     and issues them once as a [FragileDesignWarning][tstoolbox.FragileDesignWarning] — only at the
@@ -455,18 +480,27 @@ def front_end(func: _T | None = None, *, autonomous: bool = False) -> Any:
     A model without inputs (``m = 0``: ``from_sympy(rhs, states, [], box)``,
     ``TSModel.from_vertices(A)``) is refused, naming the front ends that take it, unless the
     front end is declared ``@front_end(autonomous=True)`` (an analysis or an observer: it never
-    uses ``B``)."""
+    uses ``B``).
+
+    A model with a constant term (``model.offset``, ``x' = Σ h_i (A_i x + B_i u) + a``) is
+    refused with the fix (``from_sympy(..., operating_point=...)``) unless the front end is
+    declared ``@front_end(offset=True)``: an observer, whose error dynamics the known offset
+    leaves out (``e = x − x̂``: ``a − a = 0``)."""
     if func is None:
-        return functools.partial(front_end, autonomous=autonomous)
+        return functools.partial(front_end, autonomous=autonomous, offset=offset)
     sig = inspect.signature(func)
     name = func.__name__
     if autonomous:
         AUTONOMOUS_FRONT_ENDS.append(name)
+    if offset:
+        OFFSET_FRONT_ENDS.append(name)
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         if not autonomous:
             _refuse_autonomous(name, sig, args, kwargs)
+        if not offset:
+            _refuse_offset(name, sig, args, kwargs)
         token = _DEPTH.set(_DEPTH.get() + 1)
         try:
             out = func(*args, **kwargs)

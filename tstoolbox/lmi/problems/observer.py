@@ -190,7 +190,7 @@ def _region(model: TSModel, region: Any, decay_rate: Any) -> tuple[Region, str]:
     return stabilizing_region(reg, model.is_discrete)
 
 
-@front_end(autonomous=True)
+@front_end(autonomous=True, offset=True)
 def observer_synthesis(
     model: TSModel,
     C: Any = None,

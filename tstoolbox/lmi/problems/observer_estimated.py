@@ -418,7 +418,7 @@ class EstimatedObserverProblem(Problem):
                 "constants of the premises; Ichalal, Marx, Ragot & Maquin 2010), N_i = P L_i")
 
 
-@front_end
+@front_end(offset=True)
 def estimated_observer_synthesis(
     model: TSModel,
     C: Any = None,

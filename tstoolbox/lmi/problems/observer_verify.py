@@ -209,7 +209,7 @@ class VerifyObserverProblem(Problem):
                 "error matrices")
 
 
-@front_end
+@front_end(offset=True)
 def verify_observer(
     model: TSModel,
     C: Any,
