@@ -413,8 +413,44 @@ def render_c_header(
     if symbolic is not None:
         out.extend(symbolic.code)
         w("")
+    out.extend(_operating_point_code(model, prefix, P, f"{prefix}_control_state" in "\n".join(out)))
     w(f"#endif /* {guard} */")
     return "\n".join(out) + "\n"
+
+
+def _operating_point_code(model: TSModel, prefix: str, P: str, state_law: bool) -> list[str]:
+    """With an operating point (``from_sympy(..., operating_point=)``): ``x*``, ``u*`` and the
+    law in the original units, ``u = u* + sum_i h_i(z) K_i (x - x*)``; nothing otherwise."""
+    op = model.operating_point
+    if op is None:
+        return []
+    n, m = model.n_states, model.n_inputs
+    return [
+        "/* Operating point (x*, u*): the model, its premises and the gains are in the deviations",
+        f" * dx = x - x*, du = u - u*. {prefix}_deviation gives dx (the premise functions take",
+        f" * it); {prefix}_control_op applies u = u* + sum_i h_i(z) K_i (x - x*). */",
+        f"static const float {prefix}_x_op[{P}_NX] = " + float_array(op.x, "    ") + ";",
+        f"static const float {prefix}_u_op[{P}_NU] = " + float_array(op.u, "    ") + ";",
+        "",
+        f"static inline void {prefix}_deviation(const float *x, float *dx)",
+        "{",
+        "    int j;",
+        f"    for (j = 0; j < {P}_NX; ++j) dx[j] = x[j] - {prefix}_x_op[j];",
+        "}",
+        "",
+        f"/* x: {P}_NX states in the original units, u: {P}_NU floats"
+        + ("" if state_law else f", z: the premises of dx") + ". */",
+        f"static inline void {prefix}_control_op(const float *x, "
+        + ("" if state_law else "const float *z, ") + "float *u)",
+        "{",
+        f"    float dx[{P}_NX];",
+        "    int k;",
+        f"    {prefix}_deviation(x, dx);",
+        f"    {prefix}_control_state(dx, u);" if state_law else f"    {prefix}_control(dx, z, u);",
+        f"    for (k = 0; k < {P}_NU; ++k) u[k] += {prefix}_u_op[k];",
+        "}",
+        "",
+    ] if n and m else []
 
 
 def _design_alone(model: Any, K: Any, path: Any, prefix: Any) -> tuple[Any, Any, Any, str]:
