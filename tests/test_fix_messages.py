@@ -122,6 +122,27 @@ def _f3(x: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.stack([x[:, 1], x[:, 0] + u[:, 0], -x[:, 2]], axis=1)
 
 
+def _offset_model(at_equilibrium: bool = False, operating_point: Any = None) -> Any:
+    """A pendulum with a constant torque: from_sympy keeps it as model.offset, or builds the
+    model around an equilibrium (x1 = 0.5) with operating_point=."""
+    import sympy as sp
+
+    x1, x2, u = sp.symbols("x1 x2 u")
+    rhs = [x2, -9.81 * sp.sin(x1) - 0.1 * x2 + u + 1.0]
+    box = {x1: (-1.0, 2.0), x2: (-2.0, 2.0)}
+    if at_equilibrium:
+        operating_point = ts.find_equilibrium(rhs, [x1, x2], [u], box, fixed={x1: 0.5})
+    return ts.from_sympy(rhs, [x1, x2], [u], box, operating_point=operating_point), rhs
+
+
+def _equilibrium_of(shift: float, v_box: tuple[float, float]) -> Any:
+    """The equilibrium v = shift of v' = shift - v, searched in the box v_box."""
+    import sympy as sp
+
+    v = sp.Symbol("v")
+    return ts.find_equilibrium([shift - v], [v], [], {v: v_box})
+
+
 @dataclasses.dataclass
 class Fix:
     trigger: Callable[[], Any]
@@ -326,7 +347,7 @@ FIXES: dict[str, Fix] = {
         lambda: _sym_box_input(),
         "remove it",
         lambda: _sym()),
-    "tstoolbox/symbolic/model.py::from_sympy": Fix(
+    "tstoolbox/symbolic/model.py::_refuse_linear": Fix(
         lambda: _sym_linear(),
         "use TSModel.from_vertices([A], [B]) with A = [[0.0, 1.0], [-1.0, 0.0]]",
         lambda: ts.TSModel.from_vertices([[[0.0, 1.0], [-1.0, 0.0]]], [B1])),
@@ -344,6 +365,18 @@ FIXES: dict[str, Fix] = {
         lambda: _jac(linear=True),
         "use TSModel.from_vertices([A], [B]) with that A",
         lambda: ts.TSModel.from_vertices([[[0.0, 1.0], [-1.0, 0.0]]], [B1])),
+    "tstoolbox/lmi/engine/design.py::_refuse_offset": Fix(
+        lambda: ts.pdc_synthesis(_offset_model()[0], decay_rate=0.5),
+        "operating_point=ts.find_equilibrium(rhs, states, inputs, box)",
+        lambda: ts.pdc_synthesis(_offset_model(at_equilibrium=True)[0], decay_rate=0.5)),
+    "tstoolbox/symbolic/equilibrium.py::shift_to": Fix(
+        lambda: _offset_model(operating_point={"x1": 0.5, "x2": 0.0, "u": 3.0}),
+        "Find one with ts.find_equilibrium(rhs, states, inputs, box)",
+        lambda: _offset_model(at_equilibrium=True)),
+    "tstoolbox/symbolic/equilibrium.py::find_equilibrium": Fix(
+        lambda: _equilibrium_of(0.5, (-1.0, 0.0)),
+        "Widen the box",
+        lambda: _equilibrium_of(0.5, (-1.0, 1.0))),
     "tstoolbox/symbolic/model.py::_Factorizer.ranked": Fix(
         lambda: _sym_premises(["x2"]),
         "use premises='auto'",

@@ -209,7 +209,7 @@ class VerifyObserverProblem(Problem):
                 "error matrices")
 
 
-@front_end(offset=True)
+@front_end(autonomous=True, offset=True)
 def verify_observer(
     model: TSModel,
     C: Any,
