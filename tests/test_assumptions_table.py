@@ -93,6 +93,15 @@ def _fhn(outputs: Any = "v", current_in_jacobian: bool = False) -> Any:
                              {v: (-2.5, 2.5), w: (-1.5, 2.5)}, outputs=outs)
 
 
+def _offset_model() -> ts.TSModel:
+    """A pendulum with a constant torque: x = 0 is not an equilibrium (model.offset)."""
+    import sympy as sp
+
+    x1, x2, u = sp.symbols("x1 x2 u")
+    return ts.from_sympy([x2, -9.81 * sp.sin(x1) - 0.1 * x2 + u + 1.0], [x1, x2], [u],
+                         {x1: (-1.0, 2.0), x2: (-2.0, 2.0)})
+
+
 #: id -> the violating call
 CASES: dict[str, Callable[[], Any]] = {
     "of-plant-model": lambda: ts.output_feedback_synthesis(_fhn(), [[1.0, 0.0]],
@@ -103,6 +112,7 @@ CASES: dict[str, Callable[[], Any]] = {
     "vo-gain-shape": lambda: ts.verify_observer(_fhn(), [[1.0, 0.0]], np.zeros((3, 1))),
     "vo-measured": lambda: ts.verify_observer(_premised(_x2, "x2", (-2.0, 2.0)), [[1.0, 0.0]],
                                               [[2.0], [3.0]]),
+    "offset-equilibrium": lambda: ts.pdc_synthesis(_offset_model(), decay_rate=0.5),
     "model-premise-bounds": lambda: _premised(bounds=(-0.5, 0.5)),
     "stab-region": lambda: ts.pdc_synthesis(_cont(), ts.Disk(0.0, 0.9)),
     "verify-gains": lambda: ts.verify_pdc(_cont(), np.zeros((3, 1, 2))),
