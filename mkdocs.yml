@@ -98,6 +98,7 @@ nav:
       - Gain headers for embedded targets: embedded.md
       - The closed loop: closed-loop.md
       - Disturbances, observers, domains: catalog.md
+      - "Worked examples: models as they come": examples.md
       - Saving and loading results: saving.md
       - Adding a case study: cases.md
       - Adding a theorem: adding-a-theorem.md

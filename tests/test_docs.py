@@ -37,6 +37,7 @@ GUIDE_PAGES = [
     "closed-loop.md",
     "catalog.md",
     "assumptions.md",
+    "examples.md",
 ]
 
 FENCE = re.compile(r"^(?P<indent>[ \t]*)```python[^\n]*\n(?P<body>.*?)^(?P=indent)```", re.M | re.S)

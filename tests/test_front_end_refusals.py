@@ -23,9 +23,9 @@ DOC = (Path(__file__).resolve().parents[1] / "docs" / "modelling.md").read_text(
 @pytest.mark.parametrize("bad, error, match, fixed", [
     ([x2, -sp.sin(x1) + u**2], NotFactorizableError, r"not affine in the inputs",
      [x2, -sp.sin(x1) + v]),
-    ([x2, 1 - sp.cos(x1) * x2 - x1 + u], NotFactorizableError, r"does not vanish at x = 0",
-     # the equilibrium x1 = 1, x2 = 0: x1 = 1 + d (the shifted state, named x1 again)
-     [x2, -sp.cos(1 + x1) * x2 - x1 + u]),
+    # a value at x = 0 that is not a constant (a constant is the model's offset, below)
+    ([x2, x2**2 * u - x1 + sp.Symbol("e") + u], NotFactorizableError, r"is not a constant",
+     [x2, x2**2 * u - x1 + v + u]),  # the exogenous term made an input
     ([x2, sp.cos(x1) - 1 + u], NotFactorizableError, r"no factor x_j",
      [x2, -2 * sp.sin(x1 / 2) ** 2 + u]),
     ([x2, -x1 - 2 * sp.sign(x2) + u], NotFactorizableError, r"divided difference .* unbounded",
@@ -33,15 +33,17 @@ DOC = (Path(__file__).resolve().parents[1] / "docs" / "modelling.md").read_text(
     ([x2, -sp.Piecewise((x1, x1 > 0), (2 * x1, x1 < -1)) + u], InvalidInputError,
      r"not defined everywhere", [x2, -sp.Piecewise((x1, x1 > 0), (2 * x1, True)) + u]),
     ([x2 / x1, -x1 + u], UnboundedTermError, r"1/x1 is not finite", None),
-], ids=["u**2", "no equilibrium", "no factor", "sign jump", "piecewise undefined", "1/x1"])
+], ids=["u**2", "constant of an exogenous signal", "no factor", "sign jump", "piecewise undefined", "1/x1"])
 def test_each_refusal_has_its_class_and_its_fix_runs(bad, error, match, fixed) -> None:
+    e = sp.Symbol("e")
+    exo = [e] if any(t.has(e) for t in bad) else None
     with pytest.raises(error, match=match) as exc:
-        ts.from_sympy(bad, [x1, x2], [u], BOX)
+        ts.from_sympy(bad, [x1, x2], [u], {**BOX, e: (-1.0, 1.0)} if exo else BOX, exogenous=exo)
     assert type(exc.value).__name__ in DOC  # the table names the class
     if fixed is None:  # shrink the box so that it excludes x1 = 0
         model = ts.from_sympy(bad, [x1, x2], [u], {x1: (0.5, 1.0), x2: (-1.0, 1.0)})
     else:
-        inputs = [v] if fixed[1].has(v) else [u]
+        inputs = [u, v] if fixed[1].has(u) and fixed[1].has(v) else [v] if fixed[1].has(v) else [u]
         model = ts.from_sympy(fixed, [x1, x2], inputs, BOX)
     assert model.symbolic.reconstruction_error <= 1e-9
 
@@ -80,3 +82,17 @@ def test_the_docs_table_lists_every_refusal_class() -> None:
     assert all(ln.count("|") >= 4 and ln.rstrip().endswith("|") for ln in rows)
     for name in ("NotFactorizableError", "UnboundedTermError"):
         assert re.search(rf"`{name}`", section)
+
+
+def test_a_constant_term_is_the_offset_and_the_refusal_of_a_synthesis_has_its_fix() -> None:
+    rhs = [x2, 1 - sp.cos(x1) * x2 - x1 + u]   # the origin is not an equilibrium
+    model = ts.from_sympy(rhs, [x1, x2], [u], BOX)
+    np.testing.assert_array_equal(model.offset, [0.0, 1.0])
+    with pytest.raises(InvalidInputError, match="constant term") as exc:
+        ts.pdc_synthesis(model, decay_rate=0.5)
+    assert "operating_point=" in str(exc.value) and "constant term" in DOC
+    op = ts.find_equilibrium(rhs, [x1, x2], [u], BOX, fixed={u: 0.0})   # x1 = 1, x2 = 0
+    assert abs(op[x1] - 1.0) <= 1e-12 and abs(op[x2]) <= 1e-12
+    shifted = ts.from_sympy(rhs, [x1, x2], [u], {x1: (0.0, 2.0), x2: (-1.0, 1.0)},
+                            operating_point=op)
+    assert shifted.offset is None and ts.pdc_synthesis(shifted, decay_rate=0.5).status == "feasible"

@@ -114,8 +114,13 @@ def test_refusals_name_the_term() -> None:
         from_sympy([x2, -sp.Symbol("k") * x1 + u], [x1, x2], [u], box)
     with pytest.raises(InvalidInputError, match="leaves unbounded"):
         from_sympy([x2, -x1 * x2**2 + u], [x1, x2], [u], {x1: (-1, 1), x2: (-np.inf, np.inf)})
-    with pytest.raises(InvalidInputError, match="does not vanish at x = 0"):
+    # a constant term is the model's offset (issue 28); one that depends on an exogenous
+    # signal is not a constant, and is refused
+    with pytest.raises(InvalidInputError, match=r"offset=\[0.0, 1.0\]"):
         from_sympy([x2, 1 - x1 + u], [x1, x2], [u], box)
+    e = sp.Symbol("e")
+    with pytest.raises(InvalidInputError, match="does not vanish at x = 0.*not a constant"):
+        from_sympy([x2, e - x1 + x1**2 + u], [x1, x2], [u], {**box, e: (-1, 1)}, exogenous=[e])
     with pytest.raises(InvalidInputError, match=r"cos\(x1\).*no factor"):
         from_sympy([x2, sp.cos(x1) - 1 + u], [x1, x2], [u], box)
     with pytest.raises(InvalidInputError, match="bounds the input"):

@@ -135,6 +135,28 @@ def shift_to(operating_point: Any, f: list[sp.Expr], outs: list[sp.Expr] | None,
     return f_dev, outs_dev, bx_dev, op
 
 
+def _polish(z: np.ndarray, fun: Any, jac: Any, n_eq: int, lo: np.ndarray,
+            hi: np.ndarray) -> np.ndarray:
+    """A few Gauss–Newton steps (least-norm, ``lstsq``) from the bounded solver's point: the
+    trust region converges slowly at a bound (an equilibrium on the box's face); a step that
+    leaves the box or does not reduce the residual is not taken."""
+    with np.errstate(all="ignore"):
+        r = np.asarray(fun(z), dtype=float).ravel()
+        for _ in range(8):
+            J = np.asarray(jac(z), dtype=float).reshape(n_eq, -1)
+            if not (np.all(np.isfinite(J)) and np.all(np.isfinite(r))):
+                break
+            step = np.linalg.lstsq(J, -r, rcond=None)[0]
+            z2 = z + step
+            if np.any(z2 < lo) or np.any(z2 > hi):
+                break
+            r2 = np.asarray(fun(z2), dtype=float).ravel()
+            if not np.linalg.norm(r2) < np.linalg.norm(r):
+                break
+            z, r = z2, r2
+    return z
+
+
 def find_equilibrium(
     rhs: Sequence[Any],
     states: Sequence[sp.Symbol],
@@ -217,7 +239,8 @@ def find_equilibrium(
             sol = least_squares(lambda z: np.asarray(fun(z), dtype=float).ravel(), z0,
                                 jac=lambda z: np.asarray(jac(z), dtype=float).reshape(len(f), -1),
                                 bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15, method="trf")
-        pt = {**held, **{s: float(v) for s, v in zip(free, sol.x, strict=True)}}
+        zs = _polish(sol.x, fun, jac, len(f), lo, hi)
+        pt = {**held, **{s: float(v) for s, v in zip(free, zs, strict=True)}}
         val, size = residuals(f, pt, widths)
         rel = float(np.max(np.abs(val) / np.maximum(size, 1e-300)))
         if rel <= EQUILIBRIUM_RTOL:

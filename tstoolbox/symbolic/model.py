@@ -585,7 +585,7 @@ def from_sympy(
 # ----------------------------------------------------------------------------- the stages
 def _refuse_linear(A_sym: sp.Matrix, offset: np.ndarray) -> None:
     """The refusal of a model that needs no premise (linear, or affine, on the box)."""
-    extra = (f" and offset={offset.tolist()}" if np.any(offset) else "")
+    extra = (f", offset={offset.tolist()}" if np.any(offset) else "")
     raise InvalidInputError(
         "the model is linear on the box (no entry of A(x), B(x) varies): it needs no premises; "
         f"use TSModel.from_vertices([A], [B]{extra}) with "
