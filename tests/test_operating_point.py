@@ -70,7 +70,7 @@ def test_the_header_applies_the_operating_point() -> None:
 
 
 def test_an_operating_point_that_is_not_an_equilibrium_is_refused() -> None:
-    with pytest.raises(InvalidInputError, match="not an equilibrium.*find_equilibrium"):
+    with pytest.raises(InvalidInputError, match=r"not an equilibrium.*find_equilibrium"):
         ts.from_sympy(RHS, [x1, x2], [u], BOX, operating_point={x1: 0.5, x2: 0.0, u: 3.0})
     with pytest.raises(InvalidInputError, match="does not give u"):
         ts.from_sympy(RHS, [x1, x2], [u], BOX, operating_point={x1: 0.5, x2: 0.0})
@@ -102,3 +102,48 @@ def test_observers_take_the_offset() -> None:
     d = ts.observer_synthesis(m, [[1.0, 0.0]], decay_rate=0.05, max_gain=50.0)
     assert d.status == "feasible"
     assert ts.verify_observer(m, [[1.0, 0.0]], d.L, decay_rate=0.05).status == "feasible"
+
+
+def _chua_biased() -> tuple[list, list, dict]:
+    """Chua's circuit as in its paper (Abs), with a constant bias current 0.3 on the first
+    equation: piecewise and constant terms together."""
+    x, y, z, v = sp.symbols("x y z v")
+    alpha, beta, m0, m1 = 15.6, 28.0, -8.0 / 7.0, -5.0 / 7.0
+    f = m1 * x + (m0 - m1) / 2 * (sp.Abs(x + 1) - sp.Abs(x - 1))
+    rhs = [alpha * (y - x - f) + v + 0.3, x - y + z, -beta * y]
+    return rhs, [x, y, z, v], {x: (-3.0, 3.0), y: (-1.0, 1.0), z: (-5.0, 5.0)}
+
+
+def _chua_np(s: np.ndarray) -> np.ndarray:
+    alpha, beta, m0, m1 = 15.6, 28.0, -8.0 / 7.0, -5.0 / 7.0
+    X, Y, Z = s[:, 0], s[:, 1], s[:, 2]
+    fx = m1 * X + (m0 - m1) / 2 * (np.abs(X + 1) - np.abs(X - 1))
+    return np.stack([alpha * (Y - X - fx) + 0.3, X - Y + Z, -beta * Y], axis=1)
+
+
+def test_piecewise_and_constant_terms_go_through_from_sympy_and_jacobian_model() -> None:
+    rhs, (x, y, z, v), box = _chua_biased()
+    m = ts.from_sympy(rhs, [x, y, z], [v], box)
+    np.testing.assert_allclose(m.offset, [0.3, 0.0, 0.0], rtol=1e-15)
+    assert m.symbolic.reconstruction_error <= 1e-9
+    for q in m.premises:
+        assert q.range.gap <= 1e-3  # proven bounds within rtol of the sampled range
+    jm = ts.jacobian_model(rhs, [x, y, z], [v], box, outputs=[x])
+    assert jm.n_premises == 1 and jm.jacobian.reconstruction_error <= 1e-9
+    (q,) = jm.premises
+    assert q.range.gap <= 1e-3
+    # the polytope holds the Jacobian of the circuit itself (central differences, off the
+    # kinks x = ±1): 2 slopes, m0 inside |x| < 1 and m1 outside
+    rng = np.random.default_rng(5)
+    X = rng.uniform([-3.0, -1.0, -5.0], [3.0, 1.0, 5.0], (300, 3))
+    X = X[np.abs(np.abs(X[:, 0]) - 1.0) > 1e-3]
+    h = 1e-6
+    Jfd = np.stack([(_chua_np(X + h * e) - _chua_np(X - h * e)) / (2 * h) for e in np.eye(3)],
+                   axis=-1)
+    blend = np.tensordot(jm.memberships(jm.premise_values(X)), jm.A, axes=(1, 0))
+    np.testing.assert_allclose(blend, Jfd, rtol=0, atol=1e-6)
+    # a common gain for the mean-value observer from x, checked at every vertex independently
+    d = ts.observer_synthesis(jm, common_gain=True, decay_rate=0.5)
+    assert d.status == "feasible"
+    for Ai in jm.A:
+        assert np.linalg.eigvals(Ai - d.gain @ jm.C[0]).real.max() < 0

@@ -119,7 +119,7 @@ def test_refusals_name_the_term() -> None:
     with pytest.raises(InvalidInputError, match=r"offset=\[0.0, 1.0\]"):
         from_sympy([x2, 1 - x1 + u], [x1, x2], [u], box)
     e = sp.Symbol("e")
-    with pytest.raises(InvalidInputError, match="does not vanish at x = 0.*not a constant"):
+    with pytest.raises(InvalidInputError, match=r"does not vanish at x = 0.*not a constant"):
         from_sympy([x2, e - x1 + x1**2 + u], [x1, x2], [u], {**box, e: (-1, 1)}, exogenous=[e])
     with pytest.raises(InvalidInputError, match=r"cos\(x1\).*no factor"):
         from_sympy([x2, sp.cos(x1) - 1 + u], [x1, x2], [u], box)

@@ -118,9 +118,10 @@ def test_every_fix_suggested_by_from_sympy_runs() -> None:
         from_sympy([x2, -sp.sin(x1) + u**2], [x1, x2], [u], box)
     vv = sp.Symbol("v")
     from_sympy([x2, -sp.sin(x1) + vv], [x1, x2], [vv], box)
-    # no equilibrium at 0: "shift the state to an equilibrium (x = x_eq + dx, ...)"
-    with pytest.raises(InvalidInputError, match=r"Shift the state to an equilibrium"):
-        from_sympy([x2, sp.cos(x1) - x2 + u], [x1, x2], [u], box)
+    # no equilibrium at 0: the constant is the model's offset (issue 28; cos(x1) - 1 written
+    # -2 sin(x1/2)**2), and a synthesis on it is refused (tests/test_operating_point.py)
+    off = from_sympy([x2, sp.cos(x1) - x2 + u], [x1, x2], [u], box)
+    assert off.offset.tolist() == [0.0, 1.0] and off.symbolic.reconstruction_error <= 1e-9
     d1 = sp.Symbol("d1")  # equilibrium x1 = pi/2, u = 0: cos(pi/2 + d1) = -sin(d1)
     from_sympy([x2, sp.cos(sp.pi / 2 + d1) - x2 + u], [d1, x2], [u],
                {d1: (-1.0, 1.0), x2: (-1.0, 1.0)})

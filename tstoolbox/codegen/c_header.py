@@ -439,7 +439,7 @@ def _operating_point_code(model: TSModel, prefix: str, P: str, state_law: bool) 
         "}",
         "",
         f"/* x: {P}_NX states in the original units, u: {P}_NU floats"
-        + ("" if state_law else f", z: the premises of dx") + ". */",
+        + ("" if state_law else ", z: the premises of dx") + ". */",
         f"static inline void {prefix}_control_op(const float *x, "
         + ("" if state_law else "const float *z, ") + "float *u)",
         "{",

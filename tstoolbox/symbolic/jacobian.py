@@ -37,8 +37,10 @@ import sympy as sp
 
 from ..errors import InvalidInputError, TSToolboxError
 from ..model.tsmodel import TSModel, vertex_bits
+from ..model.piecewise import has_piecewise, to_piecewise
 from .model import (
     SymbolicPremise,
+    _fold_entry,
     _bounded_premises,
     _Box,
     _exprs,
@@ -282,6 +284,24 @@ def _affine_in(z: sp.Expr, zj: sp.Expr, symbols: Sequence[sp.Symbol],
     return None
 
 
+def _jacobian(f: list[sp.Expr], states: tuple[sp.Symbol, ...]) -> sp.Matrix:
+    """``∂f/∂x``; a piecewise term (``Abs``, ``Max``, ``Piecewise``, ...) differentiated
+    branch by branch (`tstoolbox.model.piecewise.to_piecewise`: exclusive conditions), each
+    entry one Piecewise (``_fold_entry``). The derivative on a branch boundary is the branch's
+    own (one-sided): for a piecewise-smooth Lipschitz ``f`` the mean value integral
+    ``∫₀¹ ∂f/∂x(x̂ + s e) ds`` only sees ``∂f/∂x`` almost everywhere on the segment — or,
+    where the segment runs along a boundary, multiplies it by a zero component of ``e`` — so
+    the polytope of the branch derivatives still contains it (Clarke's generalized Jacobian).
+    A jump of ``f`` itself (``sign``) has no bounded Jacobian and is refused by the bounds."""
+    rows = [to_piecewise(e) if has_piecewise(e) else e for e in f]
+    J = sp.Matrix(rows).jacobian(list(states))
+    for k in range(J.shape[0]):
+        for col in range(J.shape[1]):
+            if has_piecewise(J[k, col]):
+                J[k, col] = _fold_entry(to_piecewise(J[k, col]))
+    return J
+
+
 def _premise_split(J: sp.Matrix, symbols: tuple[sp.Symbol, ...], bx: dict, seed: int
                    ) -> tuple[np.ndarray, list[sp.Expr], list[list[tuple[int, int, Any]]]]:
     """``J = D + Σ_j z_j M_j``: the constant part, the premises and, per premise, its entries
@@ -401,7 +421,7 @@ def jacobian_model(
                 "nor an input: substitute numeric parameter values first.")
     bx = _input_box(box, states_t, inputs_t)
     C = _output_matrix(outputs, states_t, inputs_t)
-    J = sp.Matrix(f).jacobian(list(states_t))
+    J = _jacobian(f, states_t)
     exo = tuple(u for u in inputs_t if any(J[i].has(u) for i in range(len(J))))
     unb = [u for u in exo if u not in bx]
     if unb:

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
 import dataclasses
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -175,6 +175,7 @@ class SymbolicInfo:
         model = from_sympy(self.rhs, self.states, self.inputs, dict(self.box),
                            outputs=self.outputs, exogenous=self.exogenous or None,
                            premises=premises)
+        assert model.symbolic is not None
         return model.replace(operating_point=op,  # type: ignore[return-value]
                              symbolic=dataclasses.replace(model.symbolic, operating_point=op))
 
@@ -676,6 +677,11 @@ class _Factorizer:
         ``self.offset[i]``: ``f = A(x) x + B(x) u + a`` exactly, with one ``a`` for every
         vertex since ``g(0)`` does not depend on the state. Refused when ``g(0)`` depends on
         an exogenous signal (it would be a premise-dependent input, not a constant)."""
+        const = sp.Add(*[t for t in sp.Add.make_args(g) if not t.free_symbols])
+        rest = g - const
+        if self.vanishes_at_zero(rest):  # the rest is 0 at x = 0 up to rounding (Abs(1) - 1)
+            self.offset[i] = float(const)
+            return rest
         g0 = sp.sympify(g.subs({s: 0 for s in self.states_t}, simultaneous=True))
         if g0.free_symbols or not g0.is_finite:
             raise NotFactorizableError(
@@ -686,6 +692,8 @@ class _Factorizer:
                 "exogenous term an input."
             )
         self.offset[i] = float(g0)
+        if g.has(sp.cos):  # cos(v) - 1 has no factor; -2 sin(v/2)**2 has (sinc(v/2) v/2)
+            g = g.replace(sp.cos, lambda a: 1 - 2 * sp.sin(a / 2) ** 2)
         return g - g0  # (drift_terms expands the numerator: the constants cancel there)
 
     def vanishes_at_zero(self, expr: sp.Expr) -> bool:
