@@ -36,15 +36,15 @@ import numpy as np
 import sympy as sp
 
 from ..errors import InvalidInputError, TSToolboxError
-from ..model.tsmodel import TSModel, vertex_bits
 from ..model.piecewise import has_piecewise, to_piecewise
+from ..model.tsmodel import TSModel, vertex_bits
 from .model import (
     SymbolicPremise,
-    _fold_entry,
     _bounded_premises,
     _Box,
     _exprs,
     _finite_box,
+    _fold_entry,
     _normalize,
     _sampler,
     _symbols,
