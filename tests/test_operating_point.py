@@ -147,3 +147,14 @@ def test_piecewise_and_constant_terms_go_through_from_sympy_and_jacobian_model()
     assert d.status == "feasible"
     for Ai in jm.A:
         assert np.linalg.eigvals(Ai - d.gain @ jm.C[0]).real.max() < 0
+
+
+def test_python_control_exports_carry_the_offset_or_refuse() -> None:
+    pytest.importorskip("control")
+    m = ts.from_sympy(RHS, [x1, x2], [u], BOX)
+    sys = m.to_iosys(check=False)
+    xs, us = np.array([0.1, 0.2]), np.array([0.5])
+    np.testing.assert_allclose(sys.updfcn(0.0, xs, us, {}), _plant(xs[None], us[None])[0],
+                               rtol=0, atol=1e-12)
+    with pytest.raises(InvalidInputError, match="constant term"):
+        m.to_control()

@@ -503,6 +503,10 @@ class TSModel:
         """
         import control
 
+        if self.offset is not None:
+            raise InvalidInputError(
+                "to_control: the model has a constant term (offset), which a linear "
+                "StateSpace per vertex cannot carry; TSModel.to_iosys includes it.")
         n, m = self.n_states, self.n_inputs
         if self.C is None:
             C = np.broadcast_to(np.eye(n), (self.n_vertices, n, n))
@@ -588,10 +592,14 @@ class TSModel:
         def h_of(x: np.ndarray) -> np.ndarray:
             return np.ones(1) if r == 1 else self.memberships(self.premise_values(x), tol=tol)
 
+        a = self.offset
+
         def updfcn(t: float, x: np.ndarray, v: np.ndarray, params: Any = None) -> np.ndarray:
             x = np.asarray(x, dtype=float)
             h = h_of(x)
             out = np.tensordot(h, self.A, axes=1) @ x + np.tensordot(h, self.B, axes=1) @ v[:m]
+            if a is not None:  # the constant term of an affine model (offset)
+                out = out + a
             if W is not None:
                 out = out + np.tensordot(h, W, axes=1) @ v[m:]
             return out

@@ -130,8 +130,12 @@ class SymbolicInfo:
     alternatives : tuple of Factorization
         Every distinct factorization found, fewest rules first (the one used among them).
     reconstruction_error : float
-        Largest ``|f_TS - f| / (|A(x)||x| + |B(x)||u|)`` over ``n_checks`` random points of the
-        box (and random inputs).
+        Largest ``|f_TS - f| / (|A(x)||x| + |B(x)||u| + |a|)`` over ``n_checks`` random points
+        of the box (and random inputs); ``f_TS = A(x) x + B(x) u + a`` with the offset ``a``.
+    offset : tuple of float
+        The constant part ``a = f(0, 0)`` kept as ``model.offset`` (zeros: none).
+    operating_point : OperatingPoint or None
+        The equilibrium the equations were shifted to (``operating_point=``).
     n_checks : int
     bound_method : str
     premises_given : bool
