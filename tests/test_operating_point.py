@@ -47,13 +47,13 @@ def test_an_offset_model_is_refused_by_a_synthesis_with_the_fix_and_the_fix_work
     assert eq[x1] == 0.5 and abs(eq[u] - (9.81 * np.sin(0.5) - 1.0)) <= 1e-12
     mo = ts.from_sympy(RHS, [x1, x2], [u], BOX, operating_point=eq)
     assert mo.offset is None and mo.operating_point is not None
-    d = ts.pdc_synthesis(mo, decay_rate=0.5)
+    d = ts.pdc_synthesis(mo, decay_rate=0.5, max_gain=20.0)
     assert d.status == "feasible"
     c = ts.PDCController(mo, d)
     np.testing.assert_allclose(c([0.5, 0.0]), [eq[u]], rtol=1e-12)  # u* at x*
-    res = ts.simulate(_plant, c, [[0.2, 0.3], [1.0, -1.0]], 12.0)
+    res = ts.simulate(_plant, c, [[0.2, 0.3], [1.0, -1.0]], 12.0, output_dt=0.05)
     np.testing.assert_allclose(res.x[:, -1], [[0.5, 0.0]] * 2, atol=1e-3)  # settles at x*
-    alone = ts.simulate(d, [[0.2, 0.3]], 12.0)  # the TS plant, also in the original units
+    alone = ts.simulate(d, [[0.2, 0.3]], 12.0, output_dt=0.05)  # TS plant, original units
     np.testing.assert_allclose(alone.x[:, -1], [[0.5, 0.0]], atol=1e-3)
 
 
