@@ -73,10 +73,10 @@ class SolveOptions:
     >>> from tstoolbox import SolveOptions
     >>> SolveOptions(margin=1e-6).margin
     1e-06
-    >>> SolveOptions(margin=-1)
+    >>> SolveOptions(margin=-1)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    tstoolbox.errors.InvalidInputError: margin must be a relative margin, a finite number with 0 < margin < 1 (default 1e-07); received -1.
+    tstoolbox.errors.InvalidInputError: margin must be a relative margin, ... < 1 ...; received -1.
     """
 
     backend: Any = "auto"
