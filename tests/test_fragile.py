@@ -197,3 +197,25 @@ def test_warnings_survive_saving(tmp_path: Path) -> None:
     assert d.warnings
     back = ts.load(d.save(tmp_path / "d"))
     assert back.warnings == d.warnings and back.summary() == d.summary()
+
+
+def test_an_optimized_cost_bound_is_not_called_fragile_for_its_tight_margin() -> None:
+    """guaranteed_cost_synthesis (like H∞'s γ, a decay rate, a domain size) tightens λ until
+    the certificate just holds: its relative margin is tiny by construction and says how close
+    λ is to this X's limit, not how robust the loop is — so no "holds by a hair" warning
+    (the docs' example ran into it). The same certificate without the bracket is judged."""
+    import dataclasses
+    import warnings
+
+    zlo = float(np.sinc(1.2 / np.pi))
+    z = ts.Premise("z", (zlo, 1.0), func=lambda x, e: np.sinc(x[..., 0] / np.pi))
+    A = [[[0.0, 1.0], [zv, -0.2]] for zv in (zlo, 1.0)]
+    model = ts.TSModel.from_vertices(A, [[0.0], [1.0]], premises=[z],
+                                     validity=[(-1.2, 1.2), (-4.0, 4.0)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ts.FragileDesignWarning)
+        gc = ts.guaranteed_cost_synthesis(model, np.diag([1.0, 0.1]), [[0.5]], x0=[0.5, 0.0])
+    assert gc.status == "feasible" and gc.bracket is not None and not gc.warnings
+    assert gc.certificate.margin < 1e-5  # tight by construction
+    plain = dataclasses.replace(gc, bracket=None).checked(model)
+    assert any("holds by a hair" in w for w in plain.warnings)

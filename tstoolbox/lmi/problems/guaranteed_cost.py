@@ -245,6 +245,11 @@ class GuaranteedCostDesign(CertificateFields):
                 "only — start closer to 0 (a smaller x0) or build the model on a larger "
                 "validity region."]
 
+    def _margin_applies(self) -> bool:
+        # the optimized value is tightened until it just holds: the margin says how close it
+        # is to this X's limit, not how robust the loop is (Design._margin_applies)
+        return self.bracket is None
+
     def _summary_lines(self) -> list[str]:
         """Verdict, λ with its bracket and where it holds."""
         lines = [f"guaranteed_cost_synthesis: {self.status.upper()}, J ≤ λ = "

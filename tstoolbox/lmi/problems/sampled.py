@@ -632,6 +632,11 @@ class MaxSampleTime(CertificateFields):
 
     _repr_fields: ClassVar[tuple[str, ...]] = ("status", "Ts", "delay")
 
+    def _margin_applies(self) -> bool:
+        # the optimized value is tightened until it just holds: the margin says how close it
+        # is to this X's limit, not how robust the loop is (Design._margin_applies)
+        return self.bracket is None
+
     def _summary_lines(self) -> list[str]:
         up = ("proved by checked Farkas certificates" if self.upper_proved
               else "NOT proved (an inaccurate step moved it)")

@@ -367,6 +367,11 @@ class SaturatingDomain(CertificateFields):
             raise InvalidInputError(f"no certified domain (status {self.status!r}).")
         return np.sqrt(self.level * np.diag(self.X))
 
+    def _margin_applies(self) -> bool:
+        # the optimized value is tightened until it just holds: the margin says how close it
+        # is to this X's limit, not how robust the loop is (Design._margin_applies)
+        return self.bracket is None
+
     def _summary_lines(self) -> list[str]:
         head = (f"saturating_domain ({self.mode}): {self.status.upper()}, X ⪰ {self.scale:.6g}·R, "
                 f"|u_k| ≤ ū = {np.array2string(self.saturation, precision=4)} allowed to "
