@@ -12,13 +12,14 @@ from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...model.tsmodel import TSModel
 from ...model.validity import ValidityRegion
+from ..engine.optimize import Objective
 from ..engine.problem import StateData
 from ..engine.program import Aff, bmat
 from ..engine.scaling import choose_unit_scaling
 
 __all__ = [
     "BOUND_FACTOR", "canonical_inputs", "default_bound", "default_bound_value", "domain_shape",
-    "norm_bound", "shape_units", "user_bounds"
+    "norm_bound", "shape_objective", "shape_units", "user_bounds"
 ]
 
 
@@ -203,3 +204,20 @@ def domain_shape(v: ValidityRegion, shape: Any, n: int) -> np.ndarray:
             raise InvalidInputError(f"shape must be an ({n}, {n}) symmetric positive definite "
                                     "matrix.")
     return R
+
+
+def shape_objective(validity: ValidityRegion, R: np.ndarray, at: Any) -> Objective:
+    """The size ``s`` of an ellipsoid ``{xᵀX⁻¹x ≤ 1}`` with ``X ⪰ s R`` inside ``validity``,
+    maximized (the domain theorems' objective): a feasible X certifies
+    ``λ_min(R^{-1/2} X R^{-1/2})`` exactly; ``X ⪰ sR`` must fit the faces,
+    ``s ≤ min_k b_k² / h_kᵀ R h_k`` (necessary). ``at(s)`` rebuilds the problem at ``s``."""
+    s_max = float(np.min(validity.b**2 / np.einsum("ki,ij,kj->k", validity.H, R, validity.H)))
+    w, V = np.linalg.eigh(R)
+    Rih = (V / np.sqrt(w)) @ V.T
+
+    def certifies(values: Any, _out: Any) -> float:
+        return float(np.linalg.eigvalsh(Rih @ values["X"] @ Rih)[0])
+
+    return Objective("s", "maximize", at, bound=s_max,
+                     bound_reason="X ⪰ sR must fit the faces", certifies=certifies,
+                     start=0.5 * s_max, factor=2.0, steps=(1e-7, 1e-5, 1e-3))

@@ -31,7 +31,7 @@ from ...errors import InvalidInputError
 from ...model.regions import Region, as_region, default_region, stability_note, stabilizing_region
 from ...model.tsmodel import TSModel
 from ...model.validity import ValidityRegion, as_validity, check_premise_bounds
-from ..blocks.bounds import domain_shape, norm_bound, shape_units
+from ..blocks.bounds import domain_shape, norm_bound, shape_objective, shape_units
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
 from ..blocks.relaxations import Combination, get_relaxation
@@ -583,17 +583,7 @@ class DomainProblem(Problem):
     def objective(self) -> Objective:
         """Maximize ``s`` (``X ⪰ s R``): a feasible X certifies ``λ_min(R^{-1/2} X R^{-1/2})``
         exactly; ``X ⪰ sR`` must fit the faces, ``s ≤ min_k b_k² / h_kᵀ R h_k`` (necessary)."""
-        v, R = self.validity, self.R
-        s_max = float(np.min(v.b**2 / np.einsum("ki,ij,kj->k", v.H, R, v.H)))
-        w, V = np.linalg.eigh(R)
-        Rih = (V / np.sqrt(w)) @ V.T
-
-        def certifies(values: Any, _out: Any) -> float:
-            return float(np.linalg.eigvalsh(Rih @ values["X"] @ Rih)[0])
-
-        return Objective("s", "maximize", self.at, bound=s_max,
-                         bound_reason="X ⪰ sR must fit the faces", certifies=certifies,
-                         start=0.5 * s_max, factor=2.0, steps=(1e-7, 1e-5, 1e-3))
+        return shape_objective(self.validity, self.R, self.at)
 
     def description(self) -> str:
         mu = self.mu
