@@ -56,6 +56,8 @@ solved coordinates, without loss of generality).
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import time
 from dataclasses import dataclass
 from typing import Any, overload
@@ -74,6 +76,7 @@ from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.design import front_end
 from ..engine.inputs import check_model, x0_validity_guard
+from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, solve_problem
 from ..engine.problem import Problem, StateData
@@ -105,6 +108,23 @@ class PDCDesign(CertificateFields):
         Eigenvalues of ``A_i + B_i K_i``.
     gain_norms : array (r,) or None
         ``‖K_i‖₂``.
+    objective : str
+        ``"gain"`` (the default of [pdc_synthesis][tstoolbox.pdc_synthesis]: the gain bound
+        minimized in a second certified phase) or ``"margin"`` (the first phase alone).
+    gain_bound : float
+        With ``objective="gain"``: the certified ``k̄`` (``X ⪰ I``, ``‖M_i‖₂ ≤ k̄``, so
+        ``‖K_i‖₂ ≤ k̄``); ``nan`` when the phase-one design is returned.
+    phase_one_margin : float
+        The relative margin the first (margin) phase achieved; the second phase required
+        ``margin_share`` of it.
+    gain_note : str
+        What the second phase did (or why the phase-one design is returned); empty with
+        ``objective="margin"``.
+    model_scale : float
+        ``max_i ‖A_i‖₂ / ‖B_i‖₂``, the size of gain the model itself suggests.
+    lqr_gain_norms : array (r,) or None
+        ``‖K_lqr,i‖₂`` of the vertex LQR gains with ``Q = I``, ``R = I`` (a reference for the
+        size of implementable gains; None where a Riccati equation has no stabilizing solution).
     variables, solver, solver_time, total_time, margin
         Read-only, from the certificate (decision matrices by name, solver name, the solver's
         own and the end-to-end time in seconds, achieved relative margin).
@@ -119,6 +139,12 @@ class PDCDesign(CertificateFields):
     relaxation: str
     closed_loop_poles: np.ndarray | None
     gain_norms: np.ndarray | None
+    objective: str = "margin"
+    gain_bound: float = float("nan")
+    phase_one_margin: float = float("nan")
+    gain_note: str = ""
+    model_scale: float = float("nan")
+    lqr_gain_norms: np.ndarray | None = None
 
     @property
     def total_time(self) -> float:
@@ -145,7 +171,12 @@ class PDCDesign(CertificateFields):
         """
         lines = [self.certificate.summary()]
         if self.K is not None and self.gain_norms is not None:
-            lines.append(f"gain norms ‖K_i‖: max {self.gain_norms.max():.4g}")
+            scale = f"model scale max ‖A_i‖/‖B_i‖ {self.model_scale:.4g}"
+            if self.lqr_gain_norms is not None:
+                scale += f", vertex LQR (Q = I, R = I) max ‖K‖ {self.lqr_gain_norms.max():.4g}"
+            lines.append(f"gain norms ‖K_i‖: max {self.gain_norms.max():.4g} ({scale})")
+        if self.gain_note:
+            lines.append(self.gain_note)
         return lines
 
     def _repr_body(self) -> str:
@@ -159,16 +190,55 @@ class PDCDesign(CertificateFields):
     @classmethod
     def from_solution(cls, sol: Solution, problem: PDCProblem) -> PDCDesign:
         """The design from a pipeline [Solution][tstoolbox.lmi.engine.pipeline.Solution]."""
-        cert = sol.certificate
+        return cls.from_certificate(sol.certificate, problem)
+
+    @classmethod
+    def from_certificate(cls, cert: Certificate, problem: PDCProblem) -> PDCDesign:
+        """The design from a checked [Certificate][tstoolbox.Certificate] of ``problem``."""
         K = cert.K if cert.status == "feasible" else None
         poles = norms = None
         if K is not None:
             A, B = problem.model.A, problem.model.B
             poles = np.linalg.eigvals(A + B @ K)
             norms = np.linalg.norm(K, 2, axis=(1, 2))
+        A, B = problem.model.A, problem.model.B
         return cls(K=K, status=cert.status, certificate=cert, X=cert.X, P=cert.P,
                    region=problem.region, relaxation=problem.relaxation.name,
-                   closed_loop_poles=poles, gain_norms=norms)
+                   closed_loop_poles=poles, gain_norms=norms,
+                   model_scale=_model_scale(A, B), lqr_gain_norms=_lqr_norms(problem.model))
+
+
+def _model_scale(A: np.ndarray, B: np.ndarray) -> float:
+    """``max_i ‖A_i‖₂ / ‖B_i‖₂`` over the vertices with ``B_i ≠ 0`` (``nan`` when none)."""
+    a = np.linalg.norm(A, 2, axis=(1, 2))
+    b = np.linalg.norm(B, 2, axis=(1, 2))
+    ok = b > 0
+    return float(np.max(a[ok] / b[ok])) if np.any(ok) else float("nan")
+
+
+def _lqr_norms(model: TSModel) -> np.ndarray | None:
+    """``‖K_lqr,i‖₂`` of the vertex LQR gains, ``Q = I``, ``R = I`` (continuous or discrete
+    Riccati equation); None when a vertex has no stabilizing solution (a reference only)."""
+    from scipy import linalg
+
+    n, m = model.n_states, model.n_inputs
+    if m == 0:
+        return None
+    out = []
+    try:
+        for A, B in zip(model.A, model.B, strict=True):
+            if model.is_discrete:
+                P = linalg.solve_discrete_are(A, B, np.eye(n), np.eye(m))
+                K = np.linalg.solve(np.eye(m) + B.T @ P @ B, B.T @ P @ A)
+            else:
+                P = linalg.solve_continuous_are(A, B, np.eye(n), np.eye(m))
+                K = B.T @ P
+            if not np.all(np.isfinite(K)):
+                return None
+            out.append(float(np.linalg.norm(K, 2)))
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    return np.asarray(out)
 
 
 def _x0_lmi(prog: LMIProgram, X: Any, x0: Any, d: StateData) -> str:
@@ -418,6 +488,71 @@ class PDCProblem(Problem):
         return {"relaxation": self.relaxation.name, "n_duplicates": self._dropped}
 
 
+#: the objectives of `pdc_synthesis`: the margin phase alone, or then the gain bound minimized
+OBJECTIVES = ("gain", "margin")
+#: default share of phase one's margin that the gain phase keeps
+MARGIN_SHARE = 0.5
+
+
+def _certified_gain_bound(values: Any, outputs: Any) -> float:
+    """The ``k̄`` that decision matrices certify: ``max_j ‖M_j‖₂`` with ``M_j = K_j X``
+    (the gain-bound LMIs ``[[k̄ I, M_j], [M_jᵀ, k̄ I]] ⪰ 0`` hold exactly at that ``k̄``;
+    ``X ⪰ I`` does not depend on it, the engine re-checks every LMI)."""
+    X, K = np.asarray(values["X"]), np.asarray(outputs["K"])
+    return float(max(np.linalg.norm(Kj @ X, 2) for Kj in K))
+
+
+def _gain_start(design: PDCDesign) -> float:
+    """Where the gain search starts: the ``k̄`` of phase one's ``(X, M_j)`` scaled to
+    ``λ_min(X) = 1`` (a certificate of the homogeneous conditions at that ``k̄``; with x0 or
+    bounds only a first guess, the search expands from it)."""
+    assert design.X is not None and design.K is not None
+    X = np.asarray(design.X) / float(np.linalg.eigvalsh(design.X)[0])
+    return 1.01 * float(max(np.linalg.norm(Kj @ X, 2) for Kj in design.K))
+
+
+def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
+                t0: float) -> PDCDesign:
+    """Phase two of ``objective="gain"``: the smallest certified gain bound ``k̄`` of the same
+    conditions with ``max_gain=k̄`` and the relative margin ``≥ share ×`` phase one's, by the
+    engine's certified search ([optimize][tstoolbox.lmi.engine.optimize.optimize]). Returns
+    phase one's design, with a note, when the search certifies nothing or gains no smaller."""
+    m1 = float(first.certificate.certified_margin)
+    base = dataclasses.replace(first, objective="gain", phase_one_margin=m1)
+    need = max(float(opts.margin), share * m1)
+    kept = f"certified margin ≥ {share:g} × phase one's {m1:.3g}"
+    if not (math.isfinite(m1) and m1 > 0):
+        return dataclasses.replace(base, gain_note=(
+            "gain phase skipped: phase one reports no positive margin to share; the "
+            "phase-one (margin) design is returned"))
+    obj = Objective("k̄", "minimize", at, bound=0.0, bound_reason="k̄ ≥ ‖M_j‖₂ ≥ 0",
+                    certifies=_certified_gain_bound, start=0.5 * _gain_start(first),
+                    scale=_gain_start(first), factor=4.0)
+    opt = optimize(obj, dataclasses.replace(opts, margin=need), rtol=GAIN_RTOL,
+                   max_solves=GAIN_SOLVES, t_start=t0)
+    if not opt.found or opt.certificate.status != "feasible":
+        return dataclasses.replace(base, gain_note=(
+            f"gain phase certified no gain bound with {kept} (last verdict "
+            f"{opt.certificate.status}); the phase-one (margin) design is returned"))
+    second = PDCDesign.from_certificate(opt.certificate, at(opt.value))
+    assert second.gain_norms is not None and first.gain_norms is not None
+    if second.gain_norms.max() >= first.gain_norms.max():
+        return dataclasses.replace(base, gain_note=(
+            f"gain phase: its bound k̄ = {opt.value:.4g} gives no smaller gains than phase "
+            f"one's (max ‖K_i‖ {first.gain_norms.max():.4g}); the phase-one (margin) design "
+            "is returned"))
+    return dataclasses.replace(
+        second, objective="gain", gain_bound=float(opt.value), phase_one_margin=m1,
+        gain_note=(f"gain phase: ‖K_i‖ ≤ k̄ = {opt.value:.4g} certified with {kept} "
+                   f"(phase one's max ‖K_i‖ {first.gain_norms.max():.4g}; objective=\"margin\" "
+                   "returns phase one)"))
+
+
+#: relative width and solve budget of the gain phase (a usable bound, not the last digit)
+GAIN_RTOL = 0.1
+GAIN_SOLVES = 10
+
+
 def _sampled_only(region: Any, relaxation: Any, *others: Any) -> None:
     """Refuse the options ``sample_time=`` does not support (it has its own conditions)."""
     if region is not None or relaxation != "tanaka-wang" or any(o is not None for o in others):
@@ -433,7 +568,8 @@ def pdc_synthesis(
     model: TSModel, region: Region | None = ..., relaxation: Any = ..., *,
     decay_rate: float | None = ..., x0: Any = ..., input_bound: float | None = ...,
     output_bound: float | None = ..., max_gain: float | None = ...,
-    m_bound: float | None = ..., x_bound: float = ..., sample_time: None = ...,
+    m_bound: float | None = ..., x_bound: float = ...,
+    objective: str = ..., margin_share: float = ..., sample_time: None = ...,
     delay: float = ..., options: SolveOptions | None = ..., **solve_options: Any,
 ) -> PDCDesign: ...
 
@@ -443,7 +579,8 @@ def pdc_synthesis(
     model: TSModel, region: Region | None = ..., relaxation: Any = ..., *,
     decay_rate: float | None = ..., x0: Any = ..., input_bound: float | None = ...,
     output_bound: float | None = ..., max_gain: float | None = ...,
-    m_bound: float | None = ..., x_bound: float = ..., sample_time: float,
+    m_bound: float | None = ..., x_bound: float = ...,
+    objective: str = ..., margin_share: float = ..., sample_time: float,
     delay: float = ..., options: SolveOptions | None = ..., **solve_options: Any,
 ) -> SampledDesign: ...
 
@@ -461,6 +598,8 @@ def pdc_synthesis(
     max_gain: float | None = None,
     m_bound: float | None = None,
     x_bound: float = 1e4,
+    objective: str = "gain",
+    margin_share: float = MARGIN_SHARE,
     sample_time: float | None = None,
     delay: float = 0.0,
     options: SolveOptions | None = None,
@@ -506,6 +645,18 @@ def pdc_synthesis(
     x_bound : float
         With x0 (or ``max_gain``): ``X ⪯ x_bound · max(1, s_x) I``, ``s_x`` the size of the x0
         set (``φ²``, ``‖x0‖²``, ``λ_max(S)``); a normalization (default 1e4).
+    objective : {"gain", "margin"}
+        ``"gain"`` (default): after the first phase (the conditions solved for the largest
+        relative margin, as ``"margin"`` alone does), a second certified phase finds the
+        smallest gain bound ``k̄`` — the conditions with ``max_gain=k̄`` (``X ⪰ I``,
+        ``‖M_i‖₂ ≤ k̄``, so ``‖K_i‖₂ ≤ k̄``) whose relative margin is at least
+        ``margin_share`` times phase one's — by the engine's certified search
+        ([optimize][tstoolbox.lmi.engine.optimize.optimize]; ``max_gain`` given: below it).
+        Its design is returned when it certifies smaller gains; otherwise phase one's, with
+        a note (``gain_note``): never a worse verdict. ``"margin"``: the first phase alone
+        (the behaviour before issue 29; gains can be far larger than the model's scale).
+    margin_share : float
+        In ``(0, 1]``: the share of phase one's margin the gain phase keeps (default ½).
     sample_time : float, optional
         Design for the controller as it runs: sampled at ``sample_time`` seconds with a
         zero-order hold (continuous model), the inter-sample variation of the memberships
@@ -534,6 +685,12 @@ def pdc_synthesis(
     >>> d.status, d.K.shape, bool(np.abs(d.closed_loop_poles).max() < 0.9)
     ('feasible', (2, 1, 2), True)
     """
+    if objective not in OBJECTIVES:
+        raise InvalidInputError(f"objective must be one of {OBJECTIVES}; received "
+                                f"{objective!r}.")
+    share = as_positive_scalar(margin_share, "margin_share")
+    if share > 1.0:
+        raise InvalidInputError(f"margin_share must be in (0, 1]; received {margin_share!r}.")
     if sample_time is not None:  # the sampled controller: its own theorem (issue 29 item 2)
         _sampled_only(region, relaxation, decay_rate, x0, input_bound, output_bound, max_gain,
                       m_bound)
@@ -541,10 +698,16 @@ def pdc_synthesis(
                                      **solve_options)
     t0 = time.perf_counter()
     opts = merge_options(pdc_synthesis, options, solve_options)
-    problem = PDCProblem(model, region, relaxation, decay_rate=decay_rate, x0=x0,
-                           input_bound=input_bound, output_bound=output_bound,
-                           max_gain=max_gain, m_bound=m_bound, x_bound=x_bound)
-    return PDCDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
+    def at(kb: float | None) -> PDCProblem:
+        return PDCProblem(model, region, relaxation, decay_rate=decay_rate, x0=x0,
+                          input_bound=input_bound, output_bound=output_bound,
+                          max_gain=kb, m_bound=m_bound, x_bound=x_bound)
+
+    problem = at(max_gain)
+    first = PDCDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
+    if objective == "margin" or first.status != "feasible":
+        return first
+    return _gain_phase(first, at, opts, share, t0)
 
 #: old names kept for one release (issue 21: one spelling per concept)
 __getattr__ = deprecated_names(__name__, {"PDCSynthesis": ("PDCProblem", PDCProblem)})
