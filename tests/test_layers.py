@@ -56,6 +56,7 @@ COMPOSED = {
     "observer_estimated": {"pdc"},          # its output feedback designs K with pdc_synthesis
     "robust_pdc": {"pdc"},                  # the PDC problem with scheduled gains (a subclass)
     "domain": {"saturation"},               # saturation=ū calls the saturating-actuator theorem
+    "tradeoff": {"pdc", "decay"},           # one pdc_synthesis / max_decay_rate per gain bound
 }
 #: function-level imports allowed inside tstoolbox/lmi (heavy or optional external packages)
 LAZY = {"control", "cvxpy", "threadpoolctl"}

@@ -45,6 +45,7 @@ from .sampled import (
 from .saturation import SaturatingDomain, saturating_domain
 from .stability import quadratic_stability
 from .static_output import StaticOutputFeedbackDesign, static_output_feedback_synthesis
+from .tradeoff import Tradeoff, tradeoff
 from .verify import verify_pdc
 
 globals()["__all__"] = _public_names(globals(), __name__)  # (module docstring: not `__all__ =`)

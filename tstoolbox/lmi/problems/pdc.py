@@ -517,10 +517,13 @@ def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
     conditions with ``max_gain=k̄`` and the relative margin ``≥ share ×`` phase one's, by the
     engine's certified search ([optimize][tstoolbox.lmi.engine.optimize.optimize]). Returns
     phase one's design, with a note, when the search certifies nothing or gains no smaller."""
-    m1 = float(first.certificate.certified_margin)
+    # the margin rule judges both the solved problem and the final check in the original
+    # coordinates (SolveOptions.margin): phase one's margin is the smaller of the two
+    c1 = first.certificate
+    m1 = float(min(c1.margin, c1.certified_margin))
     base = dataclasses.replace(first, objective="gain", phase_one_margin=m1)
     need = max(float(opts.margin), share * m1)
-    kept = f"certified margin ≥ {share:g} × phase one's {m1:.3g}"
+    kept = f"relative margin ≥ {share:g} × phase one's {m1:.2e}"
     if not (math.isfinite(m1) and m1 > 0):
         return dataclasses.replace(base, gain_note=(
             "gain phase skipped: phase one reports no positive margin to share; the "
