@@ -82,12 +82,12 @@ def examples() -> list[Example]:
     return [
         Example("sinc pendulum, HalfPlane(0.5) & Disk(0, 5)", "docs/index.md", sinc,
                 {"region": ts.HalfPlane(0.5) & ts.Disk(0.0, 5.0)}, _sinc_plant,
-                np.array([[0.8, 0.0], [-0.5, 0.5]]), 0.01, 20.0),
+                np.array([[0.8, 0.0], [-0.5, 0.5]]), 0.01, 12.0),
         Example("pendulum, decay_rate=1", "docs/catalog.md", pend, {"decay_rate": 1.0}, pend,
-                np.array([[0.5, 0.0], [-0.5, 1.0], [1.0, -2.0]]), 0.02, 20.0),
+                np.array([[0.5, 0.0], [-0.5, 1.0], [1.0, -2.0]]), 0.02, 10.0),
         Example("discrete sinc pendulum (dt 0.05), decay_rate=1", "docs/closed-loop.md",
                 _closed_loop_model(), {"decay_rate": 1.0}, _sinc_plant,
-                np.array([[0.5, 0.0], [0.3, 0.5]]), 0.05, 20.0),
+                np.array([[0.5, 0.0], [0.3, 0.5]]), 0.05, 10.0),
     ]
 
 
@@ -106,12 +106,16 @@ class Row:
     old_converged: bool  # the old default's design in the same runs
 
 
+#: RK4 steps of the plant per sample (the input held over each)
+N_SUB = 2
+
+
 def _held_run(ex: Example, design: Any) -> tuple[bool, float]:
     ctrl = ts.PDCController(ex.model, design)
     if ex.model.is_discrete:  # a discrete controller is sampled at its model's dt
-        run = ts.simulate(ex.plant, ctrl, ex.x0, T=ex.T)
+        run = ts.simulate(ex.plant, ctrl, ex.x0, T=ex.T, n_sub=N_SUB)
     else:
-        run = ts.simulate(ex.plant, ctrl, ex.x0, T=ex.T, dt=ex.Ts)
+        run = ts.simulate(ex.plant, ctrl, ex.x0, T=ex.T, dt=ex.Ts, n_sub=N_SUB)
     left = bool(np.any(run.left_box)) or bool(np.any(getattr(run, "left_validity", False)))
     final = float(np.abs(run.x[:, -1]).max() / np.abs(ex.x0).max())
     return (not left) and final < 1e-3, final

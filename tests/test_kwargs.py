@@ -35,6 +35,7 @@ SYM = tstoolbox.from_sympy([sp.Symbol("x2"), -sp.sin(sp.Symbol("x1")) + sp.Symbo
 #: name -> (positional, keyword) sample arguments of a valid call
 SAMPLES: dict[str, tuple[tuple, dict]] = {
     "pdc_synthesis": ((MODEL,), {}),
+    "tradeoff": ((MODEL,), {"values": [50.0]}),
     "verify_pdc": ((MODEL, K), {}),
     "quadratic_stability": ((MODEL,), {}),
     "lqr_then_verify": ((MODEL, np.eye(2), np.eye(1)), {}),

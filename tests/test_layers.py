@@ -59,7 +59,7 @@ COMPOSED = {
     "tradeoff": {"pdc", "decay"},           # one pdc_synthesis / max_decay_rate per gain bound
 }
 #: function-level imports allowed inside tstoolbox/lmi (heavy or optional external packages)
-LAZY = {"control", "cvxpy", "threadpoolctl"}
+LAZY = {"control", "cvxpy", "threadpoolctl", "matplotlib"}  # (matplotlib: Tradeoff.plot)
 #: old flat module → its new home (the deprecation shims)
 SHIMS = {
     "bisect": "engine.bisect", "certificate": "engine.certificate", "options": "engine.options",

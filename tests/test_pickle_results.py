@@ -105,6 +105,7 @@ FRONT_ENDS: dict[str, Callable[[], Any]] = {
     "simulate": _simulation,
     "verify_sampled": lambda: ts.verify_sampled(_cont(), np.array([[[-2.0, -3.0]]] * 2), 0.1),
     "sampled_pdc_synthesis": lambda: ts.sampled_pdc_synthesis(_cont(), 0.05, delay=0.02),
+    "tradeoff": lambda: ts.tradeoff(_disc(), ts.Disk(0, 0.95), values=[5.0, 50.0]),
     "max_sample_time": lambda: ts.max_sample_time(
         ts.TSModel.from_vertices([[[0.0, 1.0], [0.0, 0.0]]], [[0.0], [1.0]]),
         [[[-1.0, -1.5]]], rtol=0.05),

@@ -102,7 +102,7 @@ def test_discrete_observer_is_updated_once_per_sample():
     C = np.array([[1.0, 0.0]])
     of = ts.output_feedback_synthesis(m, C, controller={"decay_rate": 1.0}, observer={"decay_rate": 2.0})
     ctl = ts.ObserverController(of, m)
-    run = simulate(m, ctl, [1.0, 0.0], T=3.0, measurement=C)
+    run = simulate(m, ctl, [1.0, 0.0], T=5.0, measurement=C)
     K, L = np.asarray(of.K)[0], np.asarray(of.L)[0]
     x, xh = np.array([1.0, 0.0]), np.zeros(2)
     for k in range(30):

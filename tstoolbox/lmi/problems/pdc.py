@@ -63,6 +63,7 @@ from dataclasses import dataclass
 from typing import Any, overload
 
 import numpy as np
+from scipy import linalg
 
 from ..._exports import deprecated_names
 from ..._validation import as_finite_array, as_positive_scalar
@@ -219,8 +220,6 @@ def _model_scale(A: np.ndarray, B: np.ndarray) -> float:
 def _lqr_norms(model: TSModel) -> np.ndarray | None:
     """``‖K_lqr,i‖₂`` of the vertex LQR gains, ``Q = I``, ``R = I`` (continuous or discrete
     Riccati equation); None when a vertex has no stabilizing solution (a reference only)."""
-    from scipy import linalg
-
     n, m = model.n_states, model.n_inputs
     if m == 0:
         return None
