@@ -87,8 +87,10 @@ def nominal() -> ts.PDCDesign:
 def test_constant_reference_zero_error_nonlinear_plant(nominal: ts.PDCDesign) -> None:
     # the nominal plant with two references, and a plant with other parameters (a, b) =
     # (1.6, 0.7): the integrator removes the steady-state error of the model mismatch too
+    # (600 s: the default design's smaller gains settle the mismatched plant, which no
+    # certificate covers, slower: error 1.8e-2 at 100 s, 1.5e-5 at 400 s)
     ref = np.array([0.5, -0.8, 0.5])
-    s = _track(nominal.K, [1.0, 1.0, 1.6], [1.0, 1.0, 0.7], ref, T=100.0)
+    s = _track(nominal.K, [1.0, 1.0, 1.6], [1.0, 1.0, 0.7], ref, T=600.0)
     np.testing.assert_allclose(s[:, 0], ref, rtol=1e-6)
     np.testing.assert_allclose(s[:, 1], 0.0, atol=1e-5)
     # the equilibrium is the plant's: a sin(x1) + b u = 0 at x1 = r

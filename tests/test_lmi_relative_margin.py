@@ -23,7 +23,8 @@ def test_relaxations_feasible_where_no_relaxation_is(solver):
     none = pdc_synthesis(m, relaxation="none", solver=solver, scaling=None)
     assert none.status == "feasible"
     for rel in ("tanaka-wang", "tuan"):
-        d = pdc_synthesis(m, relaxation=rel, solver=solver, scaling=None)
+        # the margin phase (the gain phase requires a share of its margin instead)
+        d = pdc_synthesis(m, relaxation=rel, solver=solver, scaling=None, objective="margin")
         c = d.certificate
         assert c.required_margin == DEFAULT_MARGIN
         assert d.status == "feasible", c.summary()

@@ -105,7 +105,9 @@ def test_analysis_of_given_gains_discrete_with_a_radius() -> None:
 
 def test_simulations_from_the_boundary_converge_and_stay_in_the_validity_region() -> None:
     m = _pendulum()
-    des = ts.pdc_synthesis(m, ts.HalfPlane(1.0), max_gain=20.0)
+    # the margin design's larger gains, which the actuator clips (what this test is about;
+    # the default's gain phase saturates less: 5 of 16 runs)
+    des = ts.pdc_synthesis(m, ts.HalfPlane(1.0), max_gain=20.0, objective="margin")
     d = ts.domain_of_attraction(des, model=m, saturation=UBAR, rtol=1e-2)
     x0 = _in_ellipsoid(np.random.default_rng(3), d.P, d.level * (1 - 1e-6), 16, boundary=True)
     run = ts.simulate(_f, ts.PDCController(m, d.K), x0, T=8.0, dt=0.01, saturation=UBAR,
@@ -139,7 +141,9 @@ def _best_unsaturated_scale(model: ts.TSModel, K: np.ndarray, R: np.ndarray) -> 
 
 def test_saturating_domain_is_larger_than_the_best_unsaturated_one_for_the_same_gains() -> None:
     m = _pendulum()
-    des = ts.pdc_synthesis(m, ts.HalfPlane(1.0), max_gain=20.0)
+    # the margin design's larger gains, which the actuator clips (what this test is about;
+    # the default's gain phase saturates less: 5 of 16 runs)
+    des = ts.pdc_synthesis(m, ts.HalfPlane(1.0), max_gain=20.0, objective="margin")
     d = ts.domain_of_attraction(des, model=m, saturation=UBAR, rtol=1e-2)
     R = np.diag([1.2**2, 4.0**2])                     # the default shape of the box
     best = _best_unsaturated_scale(m, des.K, R)

@@ -43,7 +43,7 @@ def test_x0_ball_design_is_not_refused_by_the_default_bound() -> None:
     """On main: "infeasible", DualCheck passed — only the default m_bound excluded
     K = −10, X = 10⁴ (feasible with m_bound=1e6)."""
     assert _scalar_point_ok(REPRO, np.array([-10.0, -10.0]), 1e4)  # and X ⪰ 100² holds
-    d = pdc_synthesis(REPRO, x0=100)
+    d = pdc_synthesis(REPRO, x0=100, objective="margin")  # the default bounds: phase one's
     assert d.status == "feasible", d.certificate.summary()
     X = float(d.X[0, 0])
     assert X >= 100.0**2 * (1 - 1e-9)

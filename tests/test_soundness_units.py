@@ -151,7 +151,10 @@ def test_inputs_in_different_units() -> None:
     np.testing.assert_allclose(sc.inputs, 1.0 / u)
     d = pdc_synthesis(model, HalfPlane(0.2))
     assert ref.status == d.status == "feasible", d.certificate.summary()
-    assert "inputs scaled" in d.certificate.description
+    # the solve's input scaling is stated by the phase-one certificate (the default's gain
+    # phase returns the certificate re-checked at its tightened k̄, described by that step)
+    first = pdc_synthesis(model, HalfPlane(0.2), objective="margin")
+    assert "inputs scaled" in first.certificate.description
     assert loop_ok(model, d.K, d.P, 0.2)
     np.testing.assert_allclose(d.K, ref.K / u[None, :, None], rtol=1e-8)
     c = verify_pdc(model, d.K, HalfPlane(0.2))

@@ -332,14 +332,16 @@ def test_liu_zhang_pdc_design_and_verification_in_time_units() -> None:
     margin t of the solve agrees to 1e-6 (measured 1.4e-8); the gains do not — measured 2.6 %:
     with the slack matrices the margin-maximizing set is flat in K — so the loops are checked
     on their own."""
+    # the margin design (objective="margin"): its solve's optimal t is what is compared
     ref = ts.pdc_synthesis(ts.TSModel.from_vertices(A_C, B_C), ts.HalfPlane(0.5),
-                           relaxation="liu-zhang")
+                           relaxation="liu-zhang", objective="margin")
     assert ref.status == "feasible", ref.summary()
     rng = np.random.default_rng(5)
     H = np.vstack([np.eye(2), rng.dirichlet(np.ones(2), size=30)])
     for f in FACTORS:
         model = ts.TSModel.from_vertices(A_C * f, B_C * f)
-        d = ts.pdc_synthesis(model, ts.HalfPlane(0.5 * f), relaxation="liu-zhang")
+        d = ts.pdc_synthesis(model, ts.HalfPlane(0.5 * f), relaxation="liu-zhang",
+                             objective="margin")
         assert d.status == "feasible" and "time scaled" in d.certificate.description, f
         assert _close(d.certificate.t, ref.certificate.t), (f, d.certificate.t)
         G = model.A[:, None] + np.einsum("inm,jmk->ijnk", model.B, d.K)

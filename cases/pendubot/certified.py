@@ -493,7 +493,10 @@ def certified_design(
         # `domain.figure3_ratio` > 1 — and the docs say that the input bound is a bound for the
         # TS closed loop, checked on the plant by simulation.
         warnings.filterwarnings("ignore", message="input_bound/output_bound hold on the invariant ellipsoid")
-        res = tstoolbox.pdc_synthesis(model, Disk(0.0, radius), x0=x0, input_bound=mu)
+        # objective="margin": the case's certified design (and the firmware headers generated
+        # from it, firmware/) is the margin design; the gain phase would change the gains
+        res = tstoolbox.pdc_synthesis(model, Disk(0.0, radius), x0=x0, input_bound=mu,
+                                      objective="margin")
     if res.K is None or res.status != "feasible":
         raise tstoolbox.SolverError(
             f"certified_design: pdc_synthesis returned {res.status!r} for radius {radius}, "

@@ -139,7 +139,8 @@ def test_a_marginal_problem_is_never_called_infeasible(certified: pendubot.Certi
         warnings.filterwarnings("ignore", message="input_bound/output_bound hold")
         for xb in (3e3, 1e5):
             d = tstoolbox.pdc_synthesis(certified.model, tstoolbox.Disk(0.0, certified.radius),
-                                        x0=certified.x0, input_bound=certified.input_bound, x_bound=xb)
+                                        x0=certified.x0, input_bound=certified.input_bound, x_bound=xb,
+                                        objective="margin")  # the case's margin design
             assert d.status == "feasible", (xb, d.certificate.message)
             X = np.asarray(d.certificate.X)
             assert np.linalg.eigvalsh(X).max() <= xb * (1 + 1e-9)
@@ -149,7 +150,7 @@ def test_a_marginal_problem_is_never_called_infeasible(certified: pendubot.Certi
             assert gains.max() < certified.radius, gains
             raw = tstoolbox.pdc_synthesis(certified.model, tstoolbox.Disk(0.0, certified.radius),
                                           x0=certified.x0, input_bound=certified.input_bound,
-                                          x_bound=xb, scaling=None)
+                                          x_bound=xb, scaling=None, objective="margin")
             assert raw.status != "infeasible", (xb, raw.certificate.message)
 
 

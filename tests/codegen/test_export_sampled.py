@@ -18,7 +18,9 @@ def _model() -> ts.TSModel:
 
 def test_continuous_design_refused_then_fixed_by_verify_sampled(tmp_path):
     model = _model()
-    des = ts.pdc_synthesis(model, ts.HalfPlane(0.5), max_gain=20.0)
+    # the margin design: certified at 0.01 s by verify_sampled (max_sample_time 0.014 s); the
+    # default's gain phase, keeping half the margin, gives one verify_sampled certifies at no Ts
+    des = ts.pdc_synthesis(model, ts.HalfPlane(0.5), max_gain=20.0, objective="margin")
     assert des.status == "feasible"
     ts.export_c_header(model, des, tmp_path / "cont.h")  # no Ts: the continuous law, as before
     with pytest.raises(ts.InvalidInputError, match=r"sample_time=0\.01.*") as err:

@@ -19,6 +19,11 @@ from .result import _readonly
 
 __all__: list[str] = []
 
+#: a map records verdicts, which pdc_synthesis's gain phase never changes (it returns phase
+#: one's design when it certifies nothing): named methods run the margin phase alone unless
+#: ``objective=`` is given
+VERDICT_ONLY = {"objective": "margin"}
+
 # ----------------------------------------------------------------------------- validation
 def _check_grid(grid: Any) -> tuple[tuple[str, ...], tuple[np.ndarray, ...]]:
     if not isinstance(grid, Mapping):
@@ -110,11 +115,11 @@ def _resolve_methods(
         if isinstance(m, str):
             assert synth is not None
             _check_relaxation(m, k)
-            fn = functools.partial(synth, relaxation=m, **options)
+            fn = functools.partial(synth, relaxation=m, **{**VERDICT_ONLY, **options})
             default_label = m
         elif isinstance(m, Relaxation):
             assert synth is not None
-            fn = functools.partial(synth, relaxation=m, **options)
+            fn = functools.partial(synth, relaxation=m, **{**VERDICT_ONLY, **options})
             default_label = str(getattr(m, "label", getattr(m, "name", repr(m))))
         elif callable(m):
             fn = m

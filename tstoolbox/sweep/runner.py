@@ -127,7 +127,8 @@ def feasibility_map(
         and design parameters (``decay_rate``, ``max_gain``, ``input_bound`` …) may be mixed.
     methods : str, callable, sequence of those, or mapping {label: method}
         A string is a relaxation name, run as
-        ``pdc_synthesis(model, relaxation=name, **options)``; a callable is run as
+        ``pdc_synthesis(model, relaxation=name, objective="margin", **options)`` (a verdict,
+        which the default gain phase never changes; ``objective=`` in ``options`` overrides); a callable is run as
         ``method(model)`` and must return a result with ``.status`` in
         {"feasible", "infeasible", "inaccurate"} (and optionally ``.solver_time``), such as
         ``functools.partial(pdc_synthesis, relaxation="polya", ...)`` or

@@ -122,7 +122,8 @@ def _pbh(A: np.ndarray, B: np.ndarray, discrete: bool) -> tuple[complex, ...]:
 
 def _status(model: TSModel, region: Any, options: dict[str, Any]) -> str:
     with quiet():  # probes: their fragility is not the user's design's
-        return str(pdc_synthesis(model, region, **options).status)
+        # a verdict only, which the gain phase never changes: the margin phase alone
+        return str(pdc_synthesis(model, region, **{"objective": "margin", **options}).status)
 
 
 def _freeze(model: TSModel, j: int) -> TSModel:

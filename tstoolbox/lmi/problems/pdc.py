@@ -82,6 +82,7 @@ from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
+from ..engine.scaling import choose_unit_scaling
 from .sampled import SampledDesign, sampled_pdc_synthesis
 
 __all__ = ["PDCDesign", "PDCProblem", "pdc_synthesis"]
@@ -304,7 +305,8 @@ class PDCProblem(Problem):
                  relaxation: Any = "tanaka-wang", *, decay_rate: float | None = None,
                  x0: Any = None, input_bound: float | None = None,
                  output_bound: float | None = None, max_gain: float | None = None,
-                 m_bound: float | None = None, x_bound: float = 1e4) -> None:
+                 m_bound: float | None = None, x_bound: float = 1e4,
+                 gain_weight: Any = None) -> None:
         self.model = model = check_model(model)
         self.relaxation = get_relaxation(relaxation)
         region = as_region(region, model.is_discrete, closed_loop=True)
@@ -332,6 +334,10 @@ class PDCProblem(Problem):
         # refused, and the invariant ellipsoid {xᵀX⁻¹x ≤ 1} is kept inside that region
         self.keep_in_validity = x0_validity_guard(model, self.x0, self.bounds)
         self.max_gain = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
+        # the gain bound on ‖diag(w) K_i‖ (w = 1: max_gain as given; the gain phase states it
+        # in the model's canonical input units, w = S₀⁻¹, so that input units do not change it)
+        self.gain_weight = (np.ones(model.n_inputs) if gain_weight is None
+                            else np.asarray(gain_weight, dtype=float))
         self.x_bound = as_positive_scalar(x_bound, "x_bound")
         # the default bound (`default_bound`) is stated in the model's canonical input units
         # u = S₀ ũ (powers of ten, `choose_unit_scaling`; S₀ = I for data of ordinary size):
@@ -419,7 +425,7 @@ class PDCProblem(Problem):
             xg = self.x_bound * max(1.0, _x0_scale(self.x0))
             prog.add("X bound", X - xg * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
             for j, Mj in enumerate(Ms):
-                F = -norm_bound(Mj, kb, d.input_scale, I_X)
+                F = -norm_bound(Mj, kb, self.gain_weight * d.input_scale, I_X)
                 prog.add(f"gain bound M{j}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
             prog.initial["X"] = 2.0 * I_X
             notes.append(f"‖K_i‖ ≤ {kb:g} via X ⪰ I, ‖M_i‖ ≤ k̄")
@@ -493,25 +499,31 @@ OBJECTIVES = ("gain", "margin")
 MARGIN_SHARE = 0.5
 
 
-def _certified_gain_bound(values: Any, outputs: Any) -> float:
-    """The ``k̄`` that decision matrices certify: ``max_j ‖M_j‖₂`` with ``M_j = K_j X``
-    (the gain-bound LMIs ``[[k̄ I, M_j], [M_jᵀ, k̄ I]] ⪰ 0`` hold exactly at that ``k̄``;
-    ``X ⪰ I`` does not depend on it, the engine re-checks every LMI)."""
-    X, K = np.asarray(values["X"]), np.asarray(outputs["K"])
-    return float(max(np.linalg.norm(Kj @ X, 2) for Kj in K))
+def _weighted_norms(K: np.ndarray, w: np.ndarray, X: np.ndarray | None = None) -> np.ndarray:
+    """``‖diag(w) K_j X‖₂`` (``X = I`` when None) for every j."""
+    KX = np.asarray(K) if X is None else np.asarray(K) @ np.asarray(X)
+    return np.linalg.norm(w[None, :, None] * KX, 2, axis=(1, 2))
 
 
-def _gain_start(design: PDCDesign) -> float:
+def _gain_weight(model: TSModel) -> np.ndarray:
+    """``w = S₀⁻¹``: the model's canonical input units (`choose_unit_scaling`, ``S₀ = I`` for
+    data of ordinary size), in which the gain phase states its bound."""
+    unit = choose_unit_scaling(StateData(model), inputs=True, time=False)
+    s0 = np.ones(model.n_inputs) if unit is None or unit.inputs is None else unit.inputs
+    return 1.0 / np.asarray(s0, dtype=float)
+
+
+def _gain_start(design: PDCDesign, w: np.ndarray) -> float:
     """Where the gain search starts: the ``k̄`` of phase one's ``(X, M_j)`` scaled to
     ``λ_min(X) = 1`` (a certificate of the homogeneous conditions at that ``k̄``; with x0 or
     bounds only a first guess, the search expands from it)."""
     assert design.X is not None and design.K is not None
     X = np.asarray(design.X) / float(np.linalg.eigvalsh(design.X)[0])
-    return 1.01 * float(max(np.linalg.norm(Kj @ X, 2) for Kj in design.K))
+    return 1.01 * float(_weighted_norms(design.K, w, X).max())
 
 
 def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
-                t0: float) -> PDCDesign:
+                t0: float, w: np.ndarray) -> PDCDesign:
     """Phase two of ``objective="gain"``: the smallest certified gain bound ``k̄`` of the same
     conditions with ``max_gain=k̄`` and the relative margin ``≥ share ×`` phase one's, by the
     engine's certified search ([optimize][tstoolbox.lmi.engine.optimize.optimize]). Returns
@@ -527,9 +539,14 @@ def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
         return dataclasses.replace(base, gain_note=(
             "gain phase skipped: phase one reports no positive margin to share; the "
             "phase-one (margin) design is returned"))
+    def certifies(values: Any, outputs: Any) -> float:
+        # the k̄ the decision matrices certify: max_j ‖diag(w) M_j‖₂, M_j = K_j X (the
+        # gain-bound LMIs hold exactly there; X ⪰ I does not depend on k̄; all re-checked)
+        return float(_weighted_norms(outputs["K"], w, values["X"]).max())
+
+    k0 = _gain_start(first, w)
     obj = Objective("k̄", "minimize", at, bound=0.0, bound_reason="k̄ ≥ ‖M_j‖₂ ≥ 0",
-                    certifies=_certified_gain_bound, start=0.5 * _gain_start(first),
-                    scale=_gain_start(first), factor=4.0)
+                    certifies=certifies, start=0.5 * k0, scale=k0, factor=4.0)
     opt = optimize(obj, dataclasses.replace(opts, margin=need), rtol=GAIN_RTOL,
                    max_solves=GAIN_SOLVES, t_start=t0)
     if not opt.found or opt.certificate.status != "feasible":
@@ -537,15 +554,18 @@ def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
             f"gain phase certified no gain bound with {kept} (last verdict "
             f"{opt.certificate.status}); the phase-one (margin) design is returned"))
     second = PDCDesign.from_certificate(opt.certificate, at(opt.value))
-    assert second.gain_norms is not None and first.gain_norms is not None
-    if second.gain_norms.max() >= first.gain_norms.max():
+    assert second.K is not None and first.K is not None and first.gain_norms is not None
+    # compared in the units of the bound (canonical input units; the user's for ordinary data)
+    if _weighted_norms(second.K, w).max() >= _weighted_norms(first.K, w).max():
         return dataclasses.replace(base, gain_note=(
             f"gain phase: its bound k̄ = {opt.value:.4g} gives no smaller gains than phase "
             f"one's (max ‖K_i‖ {first.gain_norms.max():.4g}); the phase-one (margin) design "
             "is returned"))
+    what = ("‖K_i‖" if np.all(w == 1.0) else
+            f"‖S₀⁻¹ K_i‖ (canonical input units S₀ = diag({', '.join(f'{v:g}' for v in 1 / w)}))")
     return dataclasses.replace(
         second, objective="gain", gain_bound=float(opt.value), phase_one_margin=m1,
-        gain_note=(f"gain phase: ‖K_i‖ ≤ k̄ = {opt.value:.4g} certified with {kept} "
+        gain_note=(f"gain phase: {what} ≤ k̄ = {opt.value:.4g} certified with {kept} "
                    f"(phase one's max ‖K_i‖ {first.gain_norms.max():.4g}; objective=\"margin\" "
                    "returns phase one)"))
 
@@ -700,16 +720,24 @@ def pdc_synthesis(
                                      **solve_options)
     t0 = time.perf_counter()
     opts = merge_options(pdc_synthesis, options, solve_options)
-    def at(kb: float | None) -> PDCProblem:
-        return PDCProblem(model, region, relaxation, decay_rate=decay_rate, x0=x0,
-                          input_bound=input_bound, output_bound=output_bound,
-                          max_gain=kb, m_bound=m_bound, x_bound=x_bound)
-
-    problem = at(max_gain)
+    problem = PDCProblem(model, region, relaxation, decay_rate=decay_rate, x0=x0,
+                         input_bound=input_bound, output_bound=output_bound,
+                         max_gain=max_gain, m_bound=m_bound, x_bound=x_bound)
     first = PDCDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
     if objective == "margin" or first.status != "feasible":
         return first
-    return _gain_phase(first, at, opts, share, t0)
+    # the bound in canonical input units (the same design in every input unit); a given
+    # max_gain keeps the user's units and is never exceeded (the search stays below it)
+    w = _gain_weight(problem.model) if max_gain is None else np.ones(problem.model.n_inputs)
+    cap = math.inf if max_gain is None else float(max_gain)
+
+    def at(kb: float) -> PDCProblem:
+        return PDCProblem(model, region, relaxation, decay_rate=decay_rate, x0=x0,
+                          input_bound=input_bound, output_bound=output_bound,
+                          max_gain=min(kb, cap), m_bound=m_bound, x_bound=x_bound,
+                          gain_weight=w)
+
+    return _gain_phase(first, at, opts, share, t0, w)
 
 #: old names kept for one release (issue 21: one spelling per concept)
 __getattr__ = deprecated_names(__name__, {"PDCSynthesis": ("PDCProblem", PDCProblem)})
