@@ -190,7 +190,9 @@ def test_bounded_synthesis_is_scaled_by_congruence(x0_kind):
     prob = PDCProblem(model, Disk(0, 0.99), **kw)
     assert prob.scalable
     s = np.array([20.0, 1.0, 0.05])  # forced: the solve runs in x̃ = diag(s)⁻¹ x
-    d = pdc_synthesis(model, Disk(0, 0.99), scaling=s, **kw)
+    # the margin design: its certificate is the scaled solve's (the gain phase returns the
+    # one re-checked at its tightened k̄, described by that step)
+    d = pdc_synthesis(model, Disk(0, 0.99), scaling=s, objective="margin", **kw)
     assert d.status == "feasible", d.certificate.summary()
     assert "solved in scaled states" in d.certificate.description
     assert d.certificate.original_margin >= d.certificate.required_margin
