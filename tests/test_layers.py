@@ -56,9 +56,10 @@ COMPOSED = {
     "observer_estimated": {"pdc"},          # its output feedback designs K with pdc_synthesis
     "robust_pdc": {"pdc"},                  # the PDC problem with scheduled gains (a subclass)
     "domain": {"saturation"},               # saturation=ū calls the saturating-actuator theorem
+    "tradeoff": {"pdc", "decay"},           # one pdc_synthesis / max_decay_rate per gain bound
 }
 #: function-level imports allowed inside tstoolbox/lmi (heavy or optional external packages)
-LAZY = {"control", "cvxpy", "threadpoolctl"}
+LAZY = {"control", "cvxpy", "threadpoolctl", "matplotlib"}  # (matplotlib: Tradeoff.plot)
 #: old flat module → its new home (the deprecation shims)
 SHIMS = {
     "bisect": "engine.bisect", "certificate": "engine.certificate", "options": "engine.options",
