@@ -60,7 +60,8 @@ PUBLIC_BEFORE = {
     "premise": ["Premise", "sector_weights"],
     "quasilpv": ["QuasiLPV"],
     "sector": ["sector_nonlinearity"],
-    "tsmodel": ["DiscretizationInfo", "TSModel", "vertex_bits"],
+    # OperatingPoint: new in issue 28 (from_sympy(operating_point=)), not a rename
+    "tsmodel": ["DiscretizationInfo", "OperatingPoint", "TSModel", "vertex_bits"],
     "validity": ["ValidityRegion", "as_validity", "check_premise_bounds"],
     # delay_split: new in issue 22 (discretize(..., input_delay=)), not a rename
     "discretize": ["SamplingError", "delay_split", "discretize", "sampling_error", "zoh"],

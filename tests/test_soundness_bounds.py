@@ -156,7 +156,9 @@ def test_a_bound_truncated_solve_is_widened_never_infeasible(monkeypatch) -> Non
     A2[0, 1] = 12.0
     B = np.array([[0.0], [0.0], [1.0]])
     m = TSModel.from_vertices([A1, A2], [B, 1.5 * B])
-    d = pdc_synthesis(m, x0=1.0, x_bound=1.01)
+    # the margin design (objective="margin"): the widened re-solve is the pipeline's; the
+    # default gain phase re-solves with max_gain, where X ⪰ I and ‖M‖ ≤ k̄ set the scale
+    d = pdc_synthesis(m, x0=1.0, x_bound=1.01, objective="margin")
     assert d.status == "feasible" and "widened 1000-fold" in d.certificate.message
     X = np.asarray(d.X)
     assert np.linalg.eigvalsh(X)[0] >= 1.0 - 1e-9 and np.linalg.cond(X) > 25.0
@@ -164,7 +166,7 @@ def test_a_bound_truncated_solve_is_widened_never_infeasible(monkeypatch) -> Non
     L = G @ X + X @ np.swapaxes(G, -1, -2)
     assert np.all(np.linalg.eigvalsh(L + np.swapaxes(L, 0, 1))[..., -1] < 0)
     monkeypatch.setattr(pipeline, "WIDEN", 1.0)
-    narrow = pdc_synthesis(m, x0=1.0, x_bound=1.01)
+    narrow = pdc_synthesis(m, x0=1.0, x_bound=1.01, objective="margin")
     assert narrow.status == "inaccurate", narrow.certificate.summary()
 
 
