@@ -30,7 +30,6 @@ simulation: `pendubot.torque`), and the parameter spread (`pendubot.monte_carlo`
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -38,13 +37,14 @@ from typing import Any
 import numpy as np
 
 import tstoolbox
-from tstoolbox import Disk, Premise, TSModel
+from tstoolbox import Premise, TSModel
 from tstoolbox._validation import as_positive_scalar
 from tstoolbox.errors import InvalidInputError
 
 from .certified import CertifiedController, certified_lpv, default_x0
 from .mass_matrix import _check_params, sigmas
 from .parameters import Parameters
+from .robust_design import scheduled_on_heading_rate
 from .torque import reaction_sigmas
 
 __all__ = ["DelayDesign", "DelayedController", "delay_design"]
@@ -226,18 +226,7 @@ def delay_design(
     x0 = np.zeros((n, n))
     x0[:8, :8] = default_x0()
     x0[8:, 8:] = np.eye(n - 8)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="input_bound/output_bound hold on the invariant")
-        res = tstoolbox.robust_pdc_synthesis(family, schedule=["heading_rate"],
-                                             region=Disk(0.0, radius), x0=x0, input_bound=mu)
-    if res.status != "feasible" or res.K_scheduled is None:
-        raise tstoolbox.SolverError(
-            f"delay_design: robust_pdc_synthesis returned {res.status!r} at radius {radius}, "
-            f"input bound {mu}: {res.certificate.message}")
-    K = np.asarray(res.K_scheduled, dtype=float)
-    X = np.asarray(res.certificate.X, dtype=float)
-    P = np.linalg.inv(X)
-    P = 0.5 * (P + P.T)
+    res, K, X, P = scheduled_on_heading_rate(family, radius, x0, mu, "delay_design")
     nominal = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts)
     base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=p,
                                lookahead=float(d))

@@ -169,6 +169,20 @@ def robust_design(
     make = _factory(cont, Ts)
     fixed = {k: s[k] for k in ("sigma3", "sigma6") if k not in box}
     family = tstoolbox.with_parameters(lambda **th: make(**{**fixed, **th}), box)
+    res, K, X, P = scheduled_on_heading_rate(family, radius, x0, mu,
+                                             f"robust_design (box {box})")
+    nominal = make(s["sigma3"], s["sigma6"])
+    ctrl = CertifiedController(K=K, model=nominal, params=p, lookahead=float(lookahead))
+    return RobustDesign(K=K, controller=ctrl, model=nominal, family=family, box=box, P=P, X=X,
+                        radius=float(radius), input_bound=float(mu), x0=x0, design=res)
+
+
+def scheduled_on_heading_rate(family: Any, radius: float, x0: np.ndarray, mu: float, who: str
+                              ) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
+    """``robust_pdc_synthesis`` of a pendubot family scheduled on the heading rate only, in the
+    disk of ``radius`` with the input bound ``mu`` from the ``x0`` ellipsoid: the result, the
+    scheduled gains ``K``, ``X`` and ``P = X⁻¹`` (symmetrized); SolverError naming ``who``
+    unless feasible. (The robust and the delay designs.)"""
     with warnings.catch_warnings():
         # as in certified_design: the input bound holds on the TS loop's invariant ellipsoid
         warnings.filterwarnings("ignore", message="input_bound/output_bound hold on the invariant")
@@ -176,13 +190,9 @@ def robust_design(
                                              region=Disk(0.0, radius), x0=x0, input_bound=mu)
     if res.status != "feasible" or res.K_scheduled is None:
         raise tstoolbox.SolverError(
-            f"robust_design: robust_pdc_synthesis returned {res.status!r} for the box "
-            f"{box} at radius {radius}: {res.certificate.message}")
+            f"{who}: robust_pdc_synthesis returned {res.status!r} at radius {radius}, input "
+            f"bound {mu}: {res.certificate.message}")
     K = np.asarray(res.K_scheduled, dtype=float)
     X = np.asarray(res.certificate.X, dtype=float)
     P = np.linalg.inv(X)
-    P = 0.5 * (P + P.T)
-    nominal = make(s["sigma3"], s["sigma6"])
-    ctrl = CertifiedController(K=K, model=nominal, params=p, lookahead=float(lookahead))
-    return RobustDesign(K=K, controller=ctrl, model=nominal, family=family, box=box, P=P, X=X,
-                        radius=float(radius), input_bound=float(mu), x0=x0, design=res)
+    return res, K, X, 0.5 * (P + P.T)
