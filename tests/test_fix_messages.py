@@ -264,7 +264,7 @@ FIXES: dict[str, Fix] = {
         lambda: ts.domain_synthesis(_cont()),
         "pass box=...",
         lambda: ts.domain_synthesis(_cont(), box=[(-1.0, 1.0), (-2.0, 2.0)], rtol=1e-2)),
-    "tstoolbox/lmi/problems/saturation.py::saturating_domain": Fix(
+    "tstoolbox/lmi/blocks/bounds.py::domain_region": Fix(
         lambda: ts.saturating_domain(_cont(), 4.0),
         "pass box=...",
         lambda: ts.saturating_domain(_cont(), 4.0, box=[(-1.0, 1.0), (-2.0, 2.0)], rtol=1e-2)),

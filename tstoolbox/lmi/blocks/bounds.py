@@ -11,14 +11,15 @@ import numpy as np
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...model.tsmodel import TSModel
-from ...model.validity import ValidityRegion
+from ...model.validity import ValidityRegion, as_validity, check_premise_bounds
 from ..engine.optimize import Objective
 from ..engine.problem import StateData
 from ..engine.program import Aff, bmat
 from ..engine.scaling import choose_unit_scaling
 
 __all__ = [
-    "BOUND_FACTOR", "canonical_inputs", "default_bound", "default_bound_value", "domain_shape",
+    "BOUND_FACTOR", "canonical_inputs", "default_bound", "default_bound_value", "domain_region",
+    "domain_shape",
     "norm_bound", "shape_objective", "shape_units", "user_bounds"
 ]
 
@@ -183,6 +184,22 @@ def shape_units(model: TSModel, validity: ValidityRegion, R: np.ndarray) -> tupl
     x_z = float(np.max(b**2 / np.einsum("ki,ij,kj->k", H, R, H)))
     s0 = canonical_inputs(Az, Bz)
     return x_z, s0, default_bound_value(Az, Bz * s0, x_scale=x_z)
+
+
+def domain_region(model: TSModel, box: Any, who: str) -> ValidityRegion:
+    """Where a domain theorem keeps its ellipsoid: ``box`` (checked inside the premises'
+    bounds: the domain is certified only where the TS model is the plant) or, without it, the
+    model's validity region; refused naming ``who`` when neither is known."""
+    if box is None:
+        if model.validity is None:
+            raise InvalidInputError(f"{who} needs the validity region: pass box=... or build "
+                                    "the model with validity=...")
+        return model.validity
+    v = as_validity(box, model.n_states)
+    assert v is not None  # as_validity returns None only for box=None
+    if model.premises:
+        check_premise_bounds(v, model.premises, "box")
+    return v
 
 
 def domain_shape(v: ValidityRegion, shape: Any, n: int) -> np.ndarray:

@@ -31,7 +31,13 @@ from ...errors import InvalidInputError
 from ...model.regions import Region, as_region, default_region, stability_note, stabilizing_region
 from ...model.tsmodel import TSModel
 from ...model.validity import ValidityRegion, as_validity, check_premise_bounds
-from ..blocks.bounds import domain_shape, norm_bound, shape_objective, shape_units
+from ..blocks.bounds import (
+    domain_region,
+    domain_shape,
+    norm_bound,
+    shape_objective,
+    shape_units,
+)
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
 from ..blocks.relaxations import Combination, get_relaxation
@@ -694,16 +700,7 @@ def domain_synthesis(
                                  relaxation=relaxation, m_bound=m_bound, rtol=rtol,
                                  max_solves=max_solves, options=opts)
     n, r = model.n_states, model.n_vertices
-    if box is None:
-        if model.validity is None:
-            raise InvalidInputError("domain_synthesis needs the validity region: pass box=... or "
-                                    "build the model with validity=...")
-        v = model.validity
-    else:
-        v = as_validity(box, n)
-        assert v is not None
-        if model.premises:  # the domain is certified only where the TS model is the plant
-            check_premise_bounds(v, model.premises, "box")
+    v = domain_region(model, box, "domain_synthesis")
     assert v is not None
     # V must decrease for the level set to be invariant: the shared rule of every design
     reg, region_note = stabilizing_region(as_region(region, model.is_discrete, closed_loop=True),

@@ -104,8 +104,14 @@ from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...model.regions import Disk, HalfPlane, Region
 from ...model.tsmodel import TSModel
-from ...model.validity import ValidityRegion, as_validity, check_premise_bounds
-from ..blocks.bounds import domain_shape, norm_bound, shape_objective, shape_units
+from ...model.validity import ValidityRegion
+from ..blocks.bounds import (
+    domain_region,
+    domain_shape,
+    norm_bound,
+    shape_objective,
+    shape_units,
+)
 from ..blocks.combine import add_relaxed, combos_for
 from ..blocks.conditions import ellipsoid_in_polytope_lmis
 from ..blocks.relaxations import Combination, get_relaxation
@@ -487,16 +493,7 @@ def saturating_domain(
     n, m, r = model.n_states, model.n_inputs, model.n_vertices
     ubar = _saturation(saturation, m)
     Kg = None if K is None else check_gains(model, K)
-    if box is None:
-        if model.validity is None:
-            raise InvalidInputError("saturating_domain needs the validity region: pass box=... "
-                                    "or build the model with validity=...")
-        v = model.validity
-    else:
-        v = as_validity(box, n)
-        assert v is not None
-        if model.premises:
-            check_premise_bounds(v, model.premises, "box")
+    v = domain_region(model, box, "saturating_domain")
     reg, rate = _rate(region, model.is_discrete)
     R = domain_shape(v, shape, n)
     combos, cond = combos_for(get_relaxation(relaxation), r, [model.B], Kg)
