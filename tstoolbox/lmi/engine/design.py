@@ -41,7 +41,7 @@ from ...saving import save as save_result
 
 __all__ = [
     "FRAGILE_CONDITION", "FRAGILE_GAIN", "FRAGILE_MARGIN", "RECORDED_OPTIONS", "Design",
-    "fragility", "front_end", "gain_scale", "quiet"
+    "condition_number", "fragility", "front_end", "gain_scale", "quiet"
 ]
 
 #: ``max_i ‖K_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` above this: the gains are large against the model's scale
@@ -268,6 +268,21 @@ def gain_scale(gains: np.ndarray, A: np.ndarray, other: np.ndarray) -> float:
             ratio = np.where(a > 0, g * o / np.where(a > 0, a, 1.0), np.inf * (g * o > 0))
         return float(np.nanmax(ratio))
     return float(g.max() * o.max() / a.max())
+
+
+def condition_number(P: np.ndarray | None) -> float:
+    """``κ(P) = λ_max / λ_min`` of a result's Lyapunov matrix (an observer's transient factor
+    is ``√κ(P)``); nan when the result has none.
+
+    Examples
+    --------
+    >>> condition_number(np.diag([1.0, 4.0])), condition_number(None)
+    (4.0, nan)
+    """
+    if P is None:
+        return float("nan")
+    ev = np.linalg.eigvalsh(P)
+    return float(ev[-1] / ev[0])
 
 
 def _condition(M: np.ndarray) -> float:

@@ -73,7 +73,7 @@ from ..blocks.bounds import default_bound_value
 from ..blocks.combine import measured_output_stack
 from ..blocks.premises import validity_box
 from ..engine.certificate import Certificate, CertificateFields
-from ..engine.design import front_end
+from ..engine.design import condition_number, front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
@@ -279,10 +279,7 @@ class EstimatedObserverDesign(CertificateFields):
     @property
     def condition_number(self) -> float:
         """``κ(P)``: the transient factor is ``√κ(P)``."""
-        if self.P is None:
-            return float("nan")
-        ev = np.linalg.eigvalsh(self.P)
-        return float(ev[-1] / ev[0])
+        return condition_number(self.P)
 
     def summary(self) -> str:
         """Verdict and the hypotheses it holds under.

@@ -37,7 +37,7 @@ from ..blocks.conditions import region_lmi
 from ..blocks.premises import require_measured_premises
 from ..blocks.relaxations import diagonal, get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
-from ..engine.design import front_end
+from ..engine.design import condition_number, front_end
 from ..engine.inputs import check_model
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import solve_problem
@@ -107,10 +107,7 @@ class ObserverVerification(CertificateFields):
     @property
     def condition_number(self) -> float:
         """``κ(P)``: the transient factor is ``√κ(P)``."""
-        if self.P is None:
-            return float("nan")
-        ev = np.linalg.eigvalsh(self.P)
-        return float(ev[-1] / ev[0])
+        return condition_number(self.P)
 
     def _summary_lines(self) -> list[str]:
         if self.status == "feasible":
