@@ -81,7 +81,7 @@ from ..engine.design import front_end
 from ..engine.inputs import check_model, x0_validity_guard
 from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
-from ..engine.pipeline import Solution, solve_problem
+from ..engine.pipeline import Solution, blas_single_thread, solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat
 from ..engine.scaling import choose_unit_scaling
@@ -128,7 +128,8 @@ class PDCDesign(CertificateFields):
         ``max_i ‖A_i‖₂ / ‖B_i‖₂``, the size of gain the model itself suggests.
     lqr_gain_norms : array (r,) or None
         ``‖K_lqr,i‖₂`` of the vertex LQR gains with ``Q = I``, ``R = I`` (a reference for the
-        size of implementable gains; None where a Riccati equation has no stabilizing solution).
+        size of implementable gains; None where a Riccati equation has no stabilizing solution,
+        and for a design without gains).
     variables, solver, solver_time, total_time, margin
         Read-only, from the certificate (decision matrices by name, solver name, the solver's
         own and the end-to-end time in seconds, achieved relative margin).
@@ -206,10 +207,12 @@ class PDCDesign(CertificateFields):
             poles = np.linalg.eigvals(A + B @ K)
             norms = np.linalg.norm(K, 2, axis=(1, 2))
         A, B = problem.model.A, problem.model.B
+        # the vertex LQR gains are a reference beside a design's own gains: only for a design
+        # that has gains (r Riccati equations on every infeasible point of a map were waste)
         return cls(K=K, status=cert.status, certificate=cert, X=cert.X, P=cert.P,
                    region=problem.region, relaxation=problem.relaxation.name,
-                   closed_loop_poles=poles, gain_norms=norms,
-                   model_scale=_model_scale(A, B), lqr_gain_norms=_lqr_norms(problem.model))
+                   closed_loop_poles=poles, gain_norms=norms, model_scale=_model_scale(A, B),
+                   lqr_gain_norms=None if K is None else _lqr_norms(problem.model))
 
 
 def _model_scale(A: np.ndarray, B: np.ndarray) -> float:
@@ -222,22 +225,24 @@ def _model_scale(A: np.ndarray, B: np.ndarray) -> float:
 
 def _lqr_norms(model: TSModel) -> np.ndarray | None:
     """``‖K_lqr,i‖₂`` of the vertex LQR gains, ``Q = I``, ``R = I`` (continuous or discrete
-    Riccati equation); None when a vertex has no stabilizing solution (a reference only)."""
+    Riccati equation); None when a vertex has no stabilizing solution (a reference only).
+    Small dense solves: with one BLAS thread, like the LMI solves (``blas_single_thread``)."""
     n, m = model.n_states, model.n_inputs
     if m == 0:
         return None
     out = []
     try:
-        for A, B in zip(model.A, model.B, strict=True):
-            if model.is_discrete:
-                P = linalg.solve_discrete_are(A, B, np.eye(n), np.eye(m))
-                K = np.linalg.solve(np.eye(m) + B.T @ P @ B, B.T @ P @ A)
-            else:
-                P = linalg.solve_continuous_are(A, B, np.eye(n), np.eye(m))
-                K = B.T @ P
-            if not np.all(np.isfinite(K)):
-                return None
-            out.append(float(np.linalg.norm(K, 2)))
+        with blas_single_thread():
+            for A, B in zip(model.A, model.B, strict=True):
+                if model.is_discrete:
+                    P = linalg.solve_discrete_are(A, B, np.eye(n), np.eye(m))
+                    K = np.linalg.solve(np.eye(m) + B.T @ P @ B, B.T @ P @ A)
+                else:
+                    P = linalg.solve_continuous_are(A, B, np.eye(n), np.eye(m))
+                    K = B.T @ P
+                if not np.all(np.isfinite(K)):
+                    return None
+                out.append(float(np.linalg.norm(K, 2)))
     except (np.linalg.LinAlgError, ValueError):
         return None
     return np.asarray(out)
