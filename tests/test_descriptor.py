@@ -176,6 +176,30 @@ def test_verdict_does_not_depend_on_state_units(model, design):
         assert ts.verify_descriptor_pdc(bare, K2, decay_rate=ALPHA / 2).status == "feasible"
 
 
+def test_verdict_does_not_depend_on_last_digit_rounding(model, design):
+    # the state-scaled verification of test_verdict_does_not_depend_on_state_units, its data
+    # perturbed by 2e-16 relative (rounding): the first solve was posed in the units of the
+    # engine's Riccati hint (for synthesis) and came back "inaccurate", and the re-solve in the
+    # answer's own units was a coin flip (feasible 2.5e-4 / inaccurate 1e-8 … 1e-14); with the
+    # closed loop's Lyapunov hint every perturbation gives the same verdict
+    t = np.array([1e3, 1.0, 1e-3, 10.0])
+    Ti = 1 / t
+    for seed in range(4):
+        g = np.random.default_rng(seed)
+
+        def e(a, g=g):
+            return a * (1 + 2e-16 * g.standard_normal(a.shape))
+
+        bare = ts.TSDescriptorModel(e(Ti[:, None] * model.E * t), e(Ti[:, None] * model.A * t),
+                                    e(Ti[:, None] * model.B), premises=model.premises,
+                                    e_premises=model.e_premises)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the validity region is not known
+            cert = ts.verify_descriptor_pdc(bare, design.K * t, decay_rate=ALPHA / 2).certificate
+        assert cert.status == "feasible", (seed, cert.status, cert.margin)
+        assert cert.margin > 1e-5, (seed, cert.margin)
+
+
 def test_singular_hull_is_refused_naming_e():
     c = ts.Premise("c", (-1.0, 1.0))
     E = [np.diag([1.0, -1.0]), np.eye(2)]  # E(v) = diag(1, 2v − 1): singular at v = 1/2

@@ -97,6 +97,7 @@ from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat, with_law
+from ..engine.scaling import lyapunov_hint
 
 __all__ = ["DescriptorPDCDesign", "DescriptorPDCProblem", "VerifyDescriptorPDCProblem",
            "descriptor_pdc_synthesis", "verify_descriptor_pdc"]
@@ -230,6 +231,14 @@ class DescriptorPDCProblem(Problem):
 
     def extra(self) -> dict[str, Any]:
         return {"relaxation": self.relaxation.name, "rules": self.model.n_rules}
+
+    def scaling_hint(self, d: StateData) -> np.ndarray | None:
+        """With given gains, the Lyapunov matrix of the first vertex's closed loop
+        ``x' = Ē⁻¹ (A_0 + B_0 K_0) x`` (as `verify_pdc`); without, the engine's Riccati hint."""
+        if self.K is None:
+            return None
+        G = np.linalg.solve(d["E"].mean(axis=0), d.A[0] + d.B[0] @ d["K"][0])
+        return lyapunov_hint(G, discrete=False)
 
 
 class VerifyDescriptorPDCProblem(DescriptorPDCProblem):
