@@ -9,7 +9,8 @@
   and then only names in that module's ``__all__``; the package ``problems/__init__.py`` is
   the registration and imports the public names of every theorem;
 - nothing in ``tstoolbox/lmi`` imports a private name (``_x``) of another package;
-- no import cycle among the modules of ``tstoolbox/lmi``;
+- no import cycle among the modules of ``tstoolbox/lmi``, not even with the ``TYPE_CHECKING``
+  imports;
 - imports are module-level, except the heavy or optional external ones in ``LAZY``;
 - the old flat module paths are deprecation shims that re-export their public names.
 
@@ -202,6 +203,20 @@ def test_no_import_cycle_in_lmi() -> None:
     assert not cycles, f"import cycles in tstoolbox/lmi: {cycles}"
 
 
+def test_no_import_cycle_in_lmi_even_for_the_type_checker() -> None:
+    """The import graph of ``tstoolbox/lmi`` with the ``if TYPE_CHECKING:`` imports (and any
+    other non-top-level one) included is acyclic too — the engine's in particular: an
+    annotation takes its name from a lower module (``Objective`` lives in
+    ``engine/problem.py``, which ``Problem.objective()`` returns; ``optimize`` re-exports it)."""
+    graph = {m: {t for t, _, _ in _imports(m, top_only=False) if t in LMI_MODULES and t != m}
+             for m in LMI_MODULES}
+    for m in list(graph):
+        graph[m] |= {p for t in set(graph[m]) for p in _parents(t) if p in LMI_MODULES and p != m
+                     and not m.startswith(p + ".")}
+    cycles = _cycles(graph)
+    assert not cycles, f"import cycles in tstoolbox/lmi (TYPE_CHECKING included): {cycles}"
+
+
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     """The strongly connected components of more than one node (Tarjan)."""
     index: dict[str, int] = {}
@@ -282,6 +297,7 @@ def _moved_in(new: str) -> set[str]:
         "blocks.conditions": {"ellipsoid_in_polytope_lmis", "lyapunov_variable", "region_block",
                               "region_law"},
         "engine.program": {"VARIABLE_ROLES", "block_law", "variable_law", "with_law"},
+        "engine.problem": {"Objective"},  # from engine.optimize (no TYPE_CHECKING circle)
     }.get(new, set())
 
 

@@ -61,8 +61,7 @@ import numpy as np
 import tstoolbox
 from tstoolbox import Disk, Premise, QuasiLPV, TSModel, ValidityRegion
 from tstoolbox._validation import as_positive_scalar
-from tstoolbox.errors import InvalidInputError
-from tstoolbox.lmi.engine.threads import blas_single_thread
+from tstoolbox.errors import FragileDesignWarning, InvalidInputError
 
 from .mass_matrix import _check_params, sigmas
 from .model import INPUT_NAMES
@@ -189,52 +188,27 @@ def validity_slab(
 
 
 def solve_on_the_slab(front_end: Any, model: TSModel, who: str, **kwargs: Any) -> Any:
-    """``front_end(model, **kwargs)`` for an input bound from an ``x0`` whose invariant
-    ellipsoid leaves the validity slab, with the result judged on ``model`` and its slab.
+    """``front_end(model, invariant_ellipsoid="unconstrained", **kwargs)``, its fragility issued
+    as one FragileDesignWarning naming ``who``.
 
     ``pdc_synthesis`` and ``robust_pdc_synthesis`` keep the invariant ellipsoid of an input
-    bound, ``{zᵀX⁻¹z ≤ 1}`` ⊇ x0, inside the model's validity region when the model has one.
-    With the Figure 3 state in x0 that is infeasible for the pendubot (a checked Farkas
-    certificate: margin bound 7e-10 for `certified_design`'s LMIs; `beyond.md`), so the front
-    end is run on ``model`` without its validity region — the input bound is then one of the
-    TS closed loop from x0, as documented — and the result records ``model`` *with* it: the
-    decay certificate holds for every membership, hence on the slab, and where it holds for
-    the plant is the slab (``domain_of_attraction(result)``, `CertifiedDomain`: the largest
-    level set inside it, on which the input bound holds too, for it lies inside the invariant
-    ellipsoid when its level is ≤ 1). The certificate's sentence on where it holds is
-    rewritten for ``model`` (and says that the input bound's ellipsoid was not kept inside);
-    the result's fragility is judged on ``model`` (so no "validity region is not known") and
-    issued as one FragileDesignWarning naming ``who``. With one BLAS thread
-    (``blas_single_thread``), the fragility check included.
+    bound, ``{zᵀX⁻¹z ≤ 1}`` ⊇ x0, inside the model's validity region by default. With the
+    Figure 3 state in x0 that is infeasible for the pendubot (a checked Farkas certificate:
+    margin bound 7e-10 for `certified_design`'s LMIs; `beyond.md`), so the front end is asked
+    not to (its option ``invariant_ellipsoid="unconstrained"``) and the engine states the weaker
+    guarantee in the certificate's "where it holds" sentence: the decay certificate holds for
+    every membership, hence on the slab; the input bound holds for the TS closed loop from x0,
+    and for the plant on the level sets of V (at most 1) inside the slab
+    (``domain_of_attraction(result)``, `CertifiedDomain`). The result is judged on ``model``
+    with its slab (no "validity region is not known"); its warnings are issued once, naming
+    ``who`` rather than the front end.
     """
-    with blas_single_thread():  # the fragility check below too: small dense matrices
-        return _solve_on_the_slab(front_end, model, who, **kwargs)
-
-
-def _solve_on_the_slab(front_end: Any, model: TSModel, who: str, **kwargs: Any) -> Any:
-    import dataclasses
-    from types import MappingProxyType
-
-    from tstoolbox.errors import FragileDesignWarning
-    from tstoolbox.lmi.engine.design import quiet
-    from tstoolbox.lmi.engine.results import _validity_note
-
-    bare = model.replace(validity=None)
-    with quiet():
-        res = front_end(bare, **kwargs)
-    # the certificate's "where it holds" sentence, written for `bare`, now for `model`
-    cert = res.certificate
-    where = str(cert.extra.get("where", ""))
-    stated = (f"{_validity_note(model)} The invariant ellipsoid of the x0 input bound was not "
-              "kept inside it (pendubot.certified.solve_on_the_slab): the bound holds for the TS "
-              "closed loop from x0, and for the plant on the level sets of V inside the region.")
-    old = _validity_note(bare)
-    where = where.replace(old, stated) if old in where else f"{where} {stated}".strip()
-    cert = dataclasses.replace(cert, extra=MappingProxyType({**cert.extra, "where": where}))
-    res = dataclasses.replace(res, model=model, certificate=cert).checked(model, res.call_options)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FragileDesignWarning)  # issued below, naming `who`
+        res = front_end(model, invariant_ellipsoid="unconstrained", **kwargs)
     if res.warnings:
         warnings.warn(FragileDesignWarning(f"{who}: the result is fragile:\n" + "\n".join(
-            f"  - {w}" for w in res.warnings)), stacklevel=4)
+            f"  - {w}" for w in res.warnings)), stacklevel=3)
     return res
 
 
@@ -574,18 +548,14 @@ def certified_design(
     slab = validity_slab(p, heading_rate_max=heading_rate_max)
     model = tstoolbox.discretize(tstoolbox.sector_nonlinearity(lpv).replace(validity=slab), Ts,
                                  method="zoh")
-    with warnings.catch_warnings():
-        # without its validity region (solve_on_the_slab) pdc_synthesis warns that nothing
-        # keeps the invariant ellipsoid of the input bound inside |ζ| ≤ Ω. That is so here
-        # (keeping it inside is infeasible with the Figure 3 state in x0): the result states it
-        # instead — `domain.figure3_ratio` > 1 — and the docs say that the input bound is a
-        # bound for the TS closed loop, checked on the plant by simulation.
-        warnings.filterwarnings("ignore", message="input_bound/output_bound hold on the invariant ellipsoid")
-        # objective="margin": the case's certified design (and the firmware headers generated
-        # from it, firmware/) is the margin design; the gain phase would change the gains
-        res = solve_on_the_slab(tstoolbox.pdc_synthesis, model, "certified_design",
-                                region=Disk(0.0, radius), x0=x0, input_bound=mu,
-                                objective="margin")
+    # objective="margin": the case's certified design (and the firmware headers generated
+    # from it, firmware/) is the margin design; the gain phase would change the gains. The
+    # input bound's invariant ellipsoid is not kept inside |ζ| ≤ Ω (infeasible with the
+    # Figure 3 state in x0, solve_on_the_slab): the result states the weaker guarantee, and
+    # `domain.figure3_ratio` > 1 says the Figure 3 state's level set leaves the slab
+    res = solve_on_the_slab(tstoolbox.pdc_synthesis, model, "certified_design",
+                            region=Disk(0.0, radius), x0=x0, input_bound=mu,
+                            objective="margin")
     if res.K is None or res.status != "feasible":
         raise tstoolbox.SolverError(
             f"certified_design: pdc_synthesis returned {res.status!r} for radius {radius}, "

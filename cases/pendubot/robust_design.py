@@ -40,7 +40,6 @@ failures.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -281,14 +280,12 @@ def scheduled_on_heading_rate(family: Any, radius: float, x0: np.ndarray, mu: fl
     disk of ``radius`` with the input bound ``mu`` from the ``x0`` ellipsoid: the result, the
     scheduled gains ``K``, ``X`` and ``P = X⁻¹`` (symmetrized); SolverError naming ``who``
     unless feasible. The family's validity region is recorded on the result and the x0
-    ellipsoid's invariant ellipsoid is not kept inside it (`solve_on_the_slab`). (The robust
-    and the delay designs.)"""
-    with warnings.catch_warnings():
-        # as in certified_design: the input bound holds on the TS loop's invariant ellipsoid
-        warnings.filterwarnings("ignore", message="input_bound/output_bound hold on the invariant")
-        res = solve_on_the_slab(tstoolbox.robust_pdc_synthesis, family, who,
-                                schedule=["heading_rate"], region=Disk(0.0, radius), x0=x0,
-                                input_bound=mu, **solve_options)
+    ellipsoid's invariant ellipsoid is not kept inside it (`solve_on_the_slab`:
+    ``invariant_ellipsoid="unconstrained"``, the weaker guarantee stated by the result). (The
+    robust and the delay designs.)"""
+    res = solve_on_the_slab(tstoolbox.robust_pdc_synthesis, family, who,
+                            schedule=["heading_rate"], region=Disk(0.0, radius), x0=x0,
+                            input_bound=mu, **solve_options)
     if res.status != "feasible" or res.K_scheduled is None:
         raise tstoolbox.SolverError(
             f"{who}: robust_pdc_synthesis returned {res.status!r} at radius {radius}, input "

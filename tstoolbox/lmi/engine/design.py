@@ -447,7 +447,7 @@ def _model_of(bound: inspect.BoundArguments) -> Any:
 
 #: call arguments recorded in ``Design.call_options`` (the user's performance options and bounds)
 RECORDED_OPTIONS = ("decay_rate", "input_bound", "output_bound", "max_gain", "x0", "m_bound",
-                   "x_bound", "hdot_bound", "gamma", "e_bound")
+                   "x_bound", "hdot_bound", "gamma", "e_bound", "invariant_ellipsoid")
 
 
 def _plain(value: Any) -> bool:

@@ -63,106 +63,23 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
-
-import numpy as np
+from typing import Any
 
 from ...errors import InvalidInputError, TSToolboxError
 from .bisect import BisectionResult, bisect_certified
 from .certificate import Certificate, LMICheck
 from .options import SolveOptions
 from .pipeline import solve_problem
+from .problem import Objective, Problem
 from .program import LMIProgram
 from .results import bracket_status, infeasible_reason, recheck, solved_program
 
-if TYPE_CHECKING:
-    from .problem import Problem
-
+# Objective is defined in .problem (the lowest module that needs it: Problem.objective()
+# returns one), so that no import circle runs through the engine; it is re-exported here
 __all__ = ["Objective", "Optimum", "optimize"]
-
-SENSES = ("minimize", "maximize")
-
-
-@dataclass(frozen=True)
-class Objective:
-    """The one scalar a theorem optimizes, as declared by ``Problem.objective()``.
-
-    Parameters
-    ----------
-    name : str
-        The scalar's symbol in messages ("γ", "λ", "s", "α").
-    sense : {"minimize", "maximize"}
-    at : callable
-        ``at(v) -> Problem``: the same theorem re-parameterised at the value ``v``.
-    bound : float
-        The necessary end of the bracket (below which — above when maximizing — no certificate
-        exists): a stated necessary condition; ``-inf`` (``+inf`` when maximizing) for none.
-    bound_reason : str
-        Why ``bound`` holds (reported with the bracket).
-    certifies : callable, optional
-        ``certifies(values, outputs) -> float``: the exact value the decision matrices
-        ``values`` (original coordinates; ``outputs`` what the problem reads back from them,
-        e.g. the gains) certify — a Schur complement, a generalized eigenvalue; the engine
-        re-checks it. None: a feasible step certifies its own value only.
-    certified : float
-        A value at which the caller already holds a certificate (the certified end starts
-        there; ``nan`` for none). When no step improves on it, the result's certificate is
-        None: the caller's own.
-    start : float, optional
-        First value tried when nothing is certified yet (default: from ``bound`` and ``scale``).
-    scale : float
-        The scalar's natural size (the first step of the search from 0 or from an infinite end).
-    factor : float
-        Expansion factor of the search for a first certificate.
-    atol : float
-        Absolute tolerance of the bracket (with the caller's ``rtol``).
-    steps : tuple of float
-        Relative steps from the exact certified value to the easy side, tried in order
-        (the first whose rebuilt problem passes the margin rule is the certified value).
-    about : callable, optional
-        ``about(v) -> float | None`` when ``at(v)`` must change the problem (e.g. a region
-        intersected with the stability region): the value the solved problem is about, or
-        None (no member of the family). Its "infeasible" proves its end there, or nothing.
-    proof_reason : str, optional
-        Why an end moved by "infeasible" steps holds (default: checked Farkas certificates,
-        naming the bounds the user gave, `tstoolbox.lmi.engine.results.infeasible_reason`).
-    """
-
-    name: str
-    sense: str
-    at: Callable[[float], Problem]
-    bound: float = math.nan
-    bound_reason: str = ""
-    certifies: Callable[[Mapping[str, np.ndarray], Mapping[str, Any]], float] | None = None
-    certified: float = math.nan
-    start: float | None = None
-    scale: float = 1.0
-    factor: float = 4.0
-    atol: float = 0.0
-    steps: tuple[float, ...] = (1e-6, 1e-4, 1e-2)
-    about: Callable[[float], float | None] | None = None
-    proof_reason: str | None = None
-
-    def __post_init__(self) -> None:
-        if self.sense not in SENSES:
-            raise InvalidInputError(f"Objective.sense must be one of {SENSES}; received "
-                                    f"{self.sense!r}.")
-        if not callable(self.at):
-            raise InvalidInputError(f"Objective.at must be callable (v -> Problem); received "
-                                    f"{type(self.at).__name__}.")
-        if not (self.scale > 0 and math.isfinite(self.scale)):
-            raise InvalidInputError(f"Objective.scale must be a finite number > 0; received "
-                                    f"{self.scale!r}.")
-
-    @property
-    def necessary(self) -> float:
-        """``bound``, or the trivial one (``∓inf``) when none is stated."""
-        if math.isnan(self.bound):
-            return -math.inf if self.sense == "minimize" else math.inf
-        return float(self.bound)
 
 
 @dataclass(frozen=True, repr=False)

@@ -335,6 +335,9 @@ class _Run:
 def _where(model: Any, problem: Any, status: str) -> str:
     """Where the certificate holds; for a feasible one also what its region does not say."""
     where = validity_note(model, getattr(problem, "combos", None))
+    extra = problem.where_note() if isinstance(problem, Problem) else ""
+    if extra:
+        where = f"{where} {extra}"
     note = region_note(getattr(problem, "region", None), model.is_discrete) if (
         status == "feasible") else ""
     return f"{note} {where}" if note else where

@@ -24,6 +24,20 @@ Performance options (Tanaka & Wang 2001, §3.5; invariance of ``E = {x : xᵀ X�
 * ``max_gain=k̄``: ``‖K_i‖₂ ≤ k̄`` through ``X ⪰ I`` and ``[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0``
   (``‖K_i‖ ≤ ‖M_i‖ ‖X⁻¹‖ ≤ k̄``); conservative but keeps gains implementable.
 
+Invariant ellipsoid (issue 24). With ``x0`` on a model with a validity region (a polytope
+``{x : h_kᵀ x ≤ b_k}``) the ellipsoid ``E = {xᵀX⁻¹x ≤ 1}`` is kept inside it by default
+(``invariant_ellipsoid="inside-validity"``: ``h_kᵀ X h_k ≤ b_k²``,
+[ellipsoid_in_polytope_lmis][tstoolbox.lmi.blocks.conditions.ellipsoid_in_polytope_lmis]), so a
+trajectory from x0 never leaves where the TS model is the plant and the bounds hold for the
+plant. ``invariant_ellipsoid="unconstrained"`` drops those LMIs (the x0 set itself must still
+lie in the region) when keeping ``E`` inside is too much to ask (the pendubot's Figure 3 state:
+a checked Farkas certificate). The guarantee is then weaker, and the certificate's "where"
+sentence (``summary()``) says so: ``V`` decreases for every membership signal (the region
+LMIs do not use the validity region), so the bounds hold for the TS closed loop from x0; for
+the plant they hold from every state of a level set ``{xᵀX⁻¹x ≤ c}`` with ``c ≤ 1`` that lies
+inside the validity region — the plant is the TS model there, ``V`` decreases, so the state
+stays in that level set, which is inside ``E`` where ``‖K_i x‖ ≤ μ`` (and ``‖C_i x‖ ≤ λ``).
+
 Well-posedness. Without performance bounds the conditions are homogeneous in ``(X, M)``, so
 ``X ⪯ I`` is imposed without loss of generality; ``‖M_j‖₂ ≤ m̄`` (one LMI per j) keeps the
 decision variables bounded. The default ``m̄ = 1e3 · max(1, ‖A‖/‖B‖) · x̄``
@@ -88,6 +102,10 @@ from ..engine.scaling import choose_unit_scaling
 from .sampled import SampledDesign, sampled_pdc_synthesis
 
 __all__ = ["PDCDesign", "PDCProblem", "pdc_synthesis"]
+
+#: the values of ``invariant_ellipsoid=``: the invariant ellipsoid of x0 kept inside the model's
+#: validity region (the default), or not constrained by it (a weaker guarantee, module docstring)
+INVARIANT_ELLIPSOID = ("inside-validity", "unconstrained")
 
 
 @dataclass(frozen=True, repr=False)
@@ -317,6 +335,20 @@ def _check_x0(x0: Any, n: int) -> Any:
     )
 
 
+def _check_invariant_ellipsoid(value: Any, x0: Any) -> str:
+    """``value`` if it is one of `INVARIANT_ELLIPSOID` (``"unconstrained"`` only with an x0),
+    else a clear error."""
+    if not (isinstance(value, str) and value in INVARIANT_ELLIPSOID):
+        raise InvalidInputError(
+            f"invariant_ellipsoid must be one of {INVARIANT_ELLIPSOID}; received {value!r}.")
+    if value == "unconstrained" and x0 is None:
+        raise InvalidInputError(
+            "invariant_ellipsoid='unconstrained' concerns the invariant ellipsoid of the initial "
+            "states x0 (and of input_bound/output_bound); received x0=None: give x0, or leave "
+            "invariant_ellipsoid at its default 'inside-validity'.")
+    return value
+
+
 def _x0_scale(x0: Any) -> float:
     if x0 is None:
         return 1.0
@@ -339,7 +371,7 @@ class PDCProblem(Problem):
                  x0: Any = None, input_bound: float | None = None,
                  output_bound: float | None = None, max_gain: float | None = None,
                  m_bound: float | None = None, x_bound: float = 1e4,
-                 gain_weight: Any = None) -> None:
+                 gain_weight: Any = None, invariant_ellipsoid: str = "inside-validity") -> None:
         self.model = model = check_model(model)
         self.relaxation = get_relaxation(relaxation)
         region = as_region(region, model.is_discrete, closed_loop=True)
@@ -364,8 +396,12 @@ class PDCProblem(Problem):
         if self.output_bound is not None and model.C is None:
             raise InvalidInputError("output_bound needs an output matrix: build the model with C.")
         # where the guarantee holds (issue 11): an x0 set outside the model's validity region is
-        # refused, and the invariant ellipsoid {xᵀX⁻¹x ≤ 1} is kept inside that region
-        self.keep_in_validity = x0_validity_guard(model, self.x0, self.bounds)
+        # refused, and the invariant ellipsoid {xᵀX⁻¹x ≤ 1} is kept inside that region unless
+        # invariant_ellipsoid="unconstrained" (then where_note states the weaker guarantee)
+        self.invariant_ellipsoid = _check_invariant_ellipsoid(invariant_ellipsoid, self.x0)
+        guarded = x0_validity_guard(model, self.x0, self.bounds)
+        self.keep_in_validity = guarded and invariant_ellipsoid == "inside-validity"
+        self.ellipsoid_free = guarded and not self.keep_in_validity
         self.max_gain = None if max_gain is None else as_positive_scalar(max_gain, "max_gain")
         # the gain bound on ‖diag(w) K_i‖ (w = 1: max_gain as given; the gain phase states it
         # in the model's canonical input units, w = S₀⁻¹, so that input units do not change it)
@@ -540,6 +576,28 @@ class PDCProblem(Problem):
     def extra(self) -> dict[str, Any]:
         return {"relaxation": self.relaxation.name, "n_duplicates": self._dropped}
 
+    def where_note(self) -> str:
+        """With ``invariant_ellipsoid="unconstrained"`` on a model with a validity region: what
+        the certificate then guarantees for the plant (module docstring, "Invariant ellipsoid")."""
+        if not self.ellipsoid_free:
+            return ""
+        bounds = " and ".join(b for b, v in (("input bound", self.input_bound),
+                                              ("output bound", self.output_bound))
+                              if v is not None)
+        if bounds:
+            verb = "hold" if " and " in bounds else "holds"
+            what = (f"the {bounds} {verb} for the TS closed loop from x0, and for the plant "
+                    "from the states of each level set {xᵀX⁻¹x ≤ c}, c ≤ 1, that lies inside "
+                    "the validity region (it stays there and inside the ellipsoid)")
+        else:
+            what = ("trajectories from x0 are certified for the TS closed loop, and for the "
+                    "plant from the states of each level set {xᵀX⁻¹x ≤ c} that lies inside "
+                    "the validity region")
+        return (
+            "The invariant ellipsoid {xᵀX⁻¹x ≤ 1} of x0 was not kept inside the validity region "
+            "(invariant_ellipsoid=\"unconstrained\"): the decay of V = xᵀX⁻¹x is certified for "
+            f"every membership signal; {what}.")
+
 
 #: the objectives of `pdc_synthesis`: the margin phase alone, or then the gain bound minimized
 OBJECTIVES = ("gain", "margin")
@@ -631,7 +689,8 @@ def _sampled_only(region: Any, relaxation: Any, *others: Any) -> None:
         raise InvalidInputError(
             "sample_time= designs with the sampled-loop conditions (all vertex pairs, "
             "tstoolbox.lmi.problems.sampled): region, relaxation, decay_rate, x0, input_bound, "
-            "output_bound, max_gain and m_bound are not supported with it; received "
+            "output_bound, max_gain, m_bound and invariant_ellipsoid are not supported with it; "
+            "received "
             f"region={region!r}, relaxation={relaxation!r} and {others!r}.")
 
 
@@ -641,8 +700,9 @@ def pdc_synthesis(
     decay_rate: float | None = ..., x0: Any = ..., input_bound: float | None = ...,
     output_bound: float | None = ..., max_gain: float | None = ...,
     m_bound: float | None = ..., x_bound: float = ...,
-    objective: str = ..., margin_share: float = ..., sample_time: None = ...,
-    delay: float = ..., options: SolveOptions | None = ..., **solve_options: Any,
+    objective: str = ..., margin_share: float = ..., invariant_ellipsoid: str = ...,
+    sample_time: None = ..., delay: float = ..., options: SolveOptions | None = ...,
+    **solve_options: Any,
 ) -> PDCDesign: ...
 
 
@@ -652,8 +712,9 @@ def pdc_synthesis(
     decay_rate: float | None = ..., x0: Any = ..., input_bound: float | None = ...,
     output_bound: float | None = ..., max_gain: float | None = ...,
     m_bound: float | None = ..., x_bound: float = ...,
-    objective: str = ..., margin_share: float = ..., sample_time: float,
-    delay: float = ..., options: SolveOptions | None = ..., **solve_options: Any,
+    objective: str = ..., margin_share: float = ..., invariant_ellipsoid: str = ...,
+    sample_time: float, delay: float = ..., options: SolveOptions | None = ...,
+    **solve_options: Any,
 ) -> SampledDesign: ...
 
 
@@ -672,6 +733,7 @@ def pdc_synthesis(
     x_bound: float = 1e4,
     objective: str = "gain",
     margin_share: float = MARGIN_SHARE,
+    invariant_ellipsoid: str = "inside-validity",
     sample_time: float | None = None,
     delay: float = 0.0,
     options: SolveOptions | None = None,
@@ -730,6 +792,13 @@ def pdc_synthesis(
         (the behaviour before issue 29; gains can be far larger than the model's scale).
     margin_share : float
         In ``(0, 1]``: the share of phase one's margin the gain phase keeps (default ½).
+    invariant_ellipsoid : {"inside-validity", "unconstrained"}
+        With ``x0`` on a model with a validity region: ``"inside-validity"`` (default) keeps
+        the invariant ellipsoid ``{xᵀX⁻¹x ≤ 1}`` inside the region, so the input/output bounds
+        hold for the plant from x0. ``"unconstrained"`` does not (for an x0 whose ellipsoid
+        cannot fit): the bounds then hold for the TS closed loop from x0, and for the plant
+        from the level sets ``{xᵀX⁻¹x ≤ c}``, ``c ≤ 1``, inside the region — the certificate's
+        "where" sentence says so (module docstring, "Invariant ellipsoid"). Needs ``x0``.
     sample_time : float, optional
         Design for the controller as it runs: sampled at ``sample_time`` seconds with a
         zero-order hold (continuous model), the inter-sample variation of the memberships
@@ -757,6 +826,20 @@ def pdc_synthesis(
     >>> d = pdc_synthesis(TSModel.from_vertices(A, B, dt=0.1), Disk(0, 0.9))
     >>> d.status, d.K.shape, bool(np.abs(d.closed_loop_poles).max() < 0.9)
     ('feasible', (2, 1, 2), True)
+
+    An input bound from an x0 whose invariant ellipsoid cannot stay inside the thin validity
+    slab ``|x2| ≤ 0.3`` (at the disk's rate x1 must fall faster than ``x1⁺ = x1 + 0.1 x2``
+    allows there): infeasible by default, certified with the weaker guarantee stated:
+
+    >>> from tstoolbox import ValidityRegion
+    >>> slab = TSModel.from_vertices(A, B, dt=0.1,
+    ...                              validity=ValidityRegion([[0.0, 1.0], [0.0, -1.0]], [0.3, 0.3]))
+    >>> opts = dict(x0=[1.0, 0.0], input_bound=10.0, objective="margin")
+    >>> pdc_synthesis(slab, Disk(0, 0.9), **opts).status
+    'infeasible'
+    >>> e = pdc_synthesis(slab, Disk(0, 0.9), invariant_ellipsoid="unconstrained", **opts)
+    >>> e.status, "was not kept inside the validity region" in e.summary()
+    ('feasible', True)
     """
     if objective not in OBJECTIVES:
         raise InvalidInputError(f"objective must be one of {OBJECTIVES}; received "
@@ -766,14 +849,16 @@ def pdc_synthesis(
         raise InvalidInputError(f"margin_share must be in (0, 1]; received {margin_share!r}.")
     if sample_time is not None:  # the sampled controller: its own theorem (issue 29 item 2)
         _sampled_only(region, relaxation, decay_rate, x0, input_bound, output_bound, max_gain,
-                      m_bound)
+                      m_bound, None if invariant_ellipsoid == "inside-validity" else
+                      invariant_ellipsoid)
         return sampled_pdc_synthesis(model, sample_time, delay=delay, options=options,
                                      **solve_options)
     t0 = time.perf_counter()
     opts = merge_options(pdc_synthesis, options, solve_options)
     problem = PDCProblem(model, region, relaxation, decay_rate=decay_rate, x0=x0,
                          input_bound=input_bound, output_bound=output_bound,
-                         max_gain=max_gain, m_bound=m_bound, x_bound=x_bound)
+                         max_gain=max_gain, m_bound=m_bound, x_bound=x_bound,
+                         invariant_ellipsoid=invariant_ellipsoid)
     first = PDCDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
     if objective == "margin" or first.status != "feasible":
         return first
@@ -791,7 +876,7 @@ def pdc_synthesis(
         return PDCProblem(model, region, relaxation, decay_rate=decay_rate, x0=x0,
                           input_bound=input_bound, output_bound=output_bound,
                           max_gain=min(kb, cap), m_bound=m_bound, x_bound=x_bound,
-                          gain_weight=w)
+                          gain_weight=w, invariant_ellipsoid=invariant_ellipsoid)
 
     return _gain_phase(first, at, opts, share, t0, w)
 

@@ -282,6 +282,7 @@ def robust_pdc_synthesis(
     max_gain: float | None = None,
     m_bound: float | None = None,
     x_bound: float = 1e4,
+    invariant_ellipsoid: str = "inside-validity",
     options: SolveOptions | None = None,
     **solve_options: Any,
 ) -> RobustPDCDesign:
@@ -302,7 +303,7 @@ def robust_pdc_synthesis(
         premises are the natural unscheduled ones).
     schedule : sequence of str
         Names of the premises the controller measures; ``[]``: one gain for the whole polytope.
-    region, relaxation, decay_rate, x0, input_bound, output_bound, max_gain, m_bound, x_bound
+    region, relaxation, decay_rate, x0, input_bound, output_bound, max_gain, m_bound, x_bound, invariant_ellipsoid
         As in [pdc_synthesis][tstoolbox.pdc_synthesis] (bounds on the scheduled ``M_c``).
         ``relaxation`` is "tanaka-wang", "tuan", "polya" or "none" (not one with slack variables
         of its own), or a membership-shape one (``"sala-arino"``, ``RegionWise(cells=k)``, on
@@ -332,5 +333,6 @@ def robust_pdc_synthesis(
     opts = merge_options(robust_pdc_synthesis, options, solve_options)
     problem = RobustPDCProblem(model, schedule, region, relaxation, decay_rate=decay_rate,
                                  x0=x0, input_bound=input_bound, output_bound=output_bound,
-                                 max_gain=max_gain, m_bound=m_bound, x_bound=x_bound)
+                                 max_gain=max_gain, m_bound=m_bound, x_bound=x_bound,
+                                 invariant_ellipsoid=invariant_ellipsoid)
     return RobustPDCDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
