@@ -135,8 +135,9 @@ def test_a_marginal_problem_is_never_called_infeasible(certified: pendubot.Certi
     retry in the answer's own scaling). Both answers are re-checked here."""
     import warnings
 
-    # the problem certified_design solves: its model without the validity slab, which would keep
-    # the input bound's invariant ellipsoid inside |ζ| ≤ Ω (infeasible: solve_on_the_slab)
+    # the problem certified_design solves: its model with the slab and
+    # invariant_ellipsoid="unconstrained" has the LMIs of the model without it (keeping the
+    # input bound's invariant ellipsoid inside |ζ| ≤ Ω is infeasible: solve_on_the_slab)
     model = certified.model.replace(validity=None)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="input_bound/output_bound hold")

@@ -39,6 +39,10 @@ def states_its_validity_region(res: object) -> None:
     assert not any("validity region is not known" in w for w in res.warnings), res.warnings
     text = res.summary()
     assert "the model's validity region" in text and "no validity region" not in text, text
+    # the input bound's invariant ellipsoid is not kept inside the slab (infeasible with the
+    # Figure 3 state): the front end's option, whose weaker guarantee the engine states
+    assert res.call_options["invariant_ellipsoid"] == "unconstrained"
+    assert 'was not kept inside the validity region (invariant_ellipsoid="unconstrained")' in text
 
 
 def test_the_certified_design_states_its_validity_region() -> None:
@@ -51,6 +55,23 @@ def test_the_certified_design_states_its_validity_region() -> None:
     frag = [str(w.message) for w in caught if issubclass(w.category, tstoolbox.FragileDesignWarning)]
     assert len(frag) == 1 and frag[0].startswith("certified_design: the result is fragile")
     assert d.design.warnings and "by a hair" in d.design.warnings[0]
+
+
+def test_the_certified_design_is_the_problem_without_the_slab_constraint(
+        certified: pendubot.CertifiedDesign) -> None:
+    """``invariant_ellipsoid="unconstrained"`` solves the LMIs of the model without its slab
+    (the path before the option: the gains and X are bit for bit the same)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="input_bound/output_bound hold")  # no slab
+        warnings.simplefilter("ignore", tstoolbox.FragileDesignWarning)
+        old = tstoolbox.pdc_synthesis(certified.model.replace(validity=None),
+                                      tstoolbox.Disk(0.0, certified.radius), x0=certified.x0,
+                                      input_bound=certified.input_bound, objective="margin")
+    np.testing.assert_array_equal(old.K, certified.K)
+    np.testing.assert_array_equal(old.X, certified.X)
+    # judged on the model with its slab: the same fragility, less the unknown region
+    assert certified.design.warnings == tuple(
+        w for w in old.warnings if "validity region is not known" not in w)
 
 
 def test_domain_of_attraction_of_the_certified_design_is_in_the_slab(
