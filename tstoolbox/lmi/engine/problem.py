@@ -360,7 +360,7 @@ class Problem(ABC):
     def where_note(self) -> str:
         """What this problem's options change in where the certificate holds, in words ("" by
         default); the pipeline appends it to the certificate's ``extra["where"]`` sentence
-        (after [validity_note][tstoolbox.lmi.engine.results.validity_note]), so
+        (after `tstoolbox.lmi.engine.results.validity_note`), so
         ``summary()`` states it too."""
         return ""
 

@@ -793,12 +793,10 @@ def pdc_synthesis(
     margin_share : float
         In ``(0, 1]``: the share of phase one's margin the gain phase keeps (default ½).
     invariant_ellipsoid : {"inside-validity", "unconstrained"}
-        With ``x0`` on a model with a validity region: ``"inside-validity"`` (default) keeps
-        the invariant ellipsoid ``{xᵀX⁻¹x ≤ 1}`` inside the region, so the input/output bounds
-        hold for the plant from x0. ``"unconstrained"`` does not (for an x0 whose ellipsoid
-        cannot fit): the bounds then hold for the TS closed loop from x0, and for the plant
-        from the level sets ``{xᵀX⁻¹x ≤ c}``, ``c ≤ 1``, inside the region — the certificate's
-        "where" sentence says so (module docstring, "Invariant ellipsoid"). Needs ``x0``.
+        With ``x0`` and a validity region: ``"inside-validity"`` (default) keeps the ellipsoid
+        ``{xᵀX⁻¹x ≤ 1}`` inside the region; ``"unconstrained"`` does not, and the certificate
+        states the weaker guarantee (module docstring, "Invariant ellipsoid";
+        docs/catalog.md, "Input bounds beyond the validity region").
     sample_time : float, optional
         Design for the controller as it runs: sampled at ``sample_time`` seconds with a
         zero-order hold (continuous model), the inter-sample variation of the memberships
@@ -826,20 +824,6 @@ def pdc_synthesis(
     >>> d = pdc_synthesis(TSModel.from_vertices(A, B, dt=0.1), Disk(0, 0.9))
     >>> d.status, d.K.shape, bool(np.abs(d.closed_loop_poles).max() < 0.9)
     ('feasible', (2, 1, 2), True)
-
-    An input bound from an x0 whose invariant ellipsoid cannot stay inside the thin validity
-    slab ``|x2| ≤ 0.3`` (at the disk's rate x1 must fall faster than ``x1⁺ = x1 + 0.1 x2``
-    allows there): infeasible by default, certified with the weaker guarantee stated:
-
-    >>> from tstoolbox import ValidityRegion
-    >>> slab = TSModel.from_vertices(A, B, dt=0.1,
-    ...                              validity=ValidityRegion([[0.0, 1.0], [0.0, -1.0]], [0.3, 0.3]))
-    >>> opts = dict(x0=[1.0, 0.0], input_bound=10.0, objective="margin")
-    >>> pdc_synthesis(slab, Disk(0, 0.9), **opts).status
-    'infeasible'
-    >>> e = pdc_synthesis(slab, Disk(0, 0.9), invariant_ellipsoid="unconstrained", **opts)
-    >>> e.status, "was not kept inside the validity region" in e.summary()
-    ('feasible', True)
     """
     if objective not in OBJECTIVES:
         raise InvalidInputError(f"objective must be one of {OBJECTIVES}; received "
