@@ -603,6 +603,29 @@ MUTANTS: list[Mutant] = [
        "else 1.0)",
        "            x_scale=1.0)", "constant",
        "tests/test_soundness_bounds.py"),
+    # ------------------------------------------------------------------ invariant ellipsoid
+    # (invariant_ellipsoid=: by default the x0 ellipsoid stays inside the validity region; a
+    # certificate without that constraint must state the weaker guarantee)
+    _m("pdc-ellipsoid-option-inverted", PDC,
+       '        self.keep_in_validity = guarded and invariant_ellipsoid == "inside-validity"',
+       '        self.keep_in_validity = guarded and invariant_ellipsoid != "inside-validity"',
+       "comparison",
+       "tests/test_invariant_ellipsoid.py::"
+       "test_by_default_the_ellipsoid_stays_inside_and_here_cannot"),
+    _m("pdc-ellipsoid-option-ignored", PDC,
+       '        self.keep_in_validity = guarded and invariant_ellipsoid == "inside-validity"',
+       "        self.keep_in_validity = guarded", "logic",
+       "tests/test_invariant_ellipsoid.py::"
+       "test_unconstrained_certifies_and_the_engine_states_the_weaker_guarantee"),
+    _m("pipeline-where-note-dropped", PIPE,
+       '    extra = problem.where_note() if isinstance(problem, Problem) else ""',
+       '    extra = ""', "logic",
+       "tests/test_invariant_ellipsoid.py::"
+       "test_unconstrained_certifies_and_the_engine_states_the_weaker_guarantee"),
+    _m("pdc-gain-phase-drops-ellipsoid-option", PDC,
+       "                          gain_weight=w, invariant_ellipsoid=invariant_ellipsoid)",
+       "                          gain_weight=w)", "logic",
+       "tests/test_invariant_ellipsoid.py::test_the_gain_phase_keeps_the_option"),
     # ------------------------------------------------------------------ stability-region rule
     _m("reg-stabilizing-not-intersected", REG,
        "    out = region & stab\n", "    out = region\n", "recheck-skip", *_REGIONS,
