@@ -49,7 +49,7 @@ def x0_validity_guard(model: TSModel, x0: Any, bounds: bool) -> bool:
     closed loop, which says something about the plant only inside the validity region. Returns
     True when the model has a validity region (the caller then adds
     [ellipsoid_in_polytope_lmis][tstoolbox.lmi.blocks.conditions.ellipsoid_in_polytope_lmis], keeping the
-    ellipsoid inside it).
+    ellipsoid inside it, unless asked not to: ``invariant_ellipsoid="unconstrained"``).
 
     Raises
     ------

@@ -303,11 +303,15 @@ def robust_pdc_synthesis(
         premises are the natural unscheduled ones).
     schedule : sequence of str
         Names of the premises the controller measures; ``[]``: one gain for the whole polytope.
-    region, relaxation, decay_rate, x0, input_bound, output_bound, max_gain, m_bound, x_bound, invariant_ellipsoid
+    region, relaxation, decay_rate, x0, input_bound, output_bound, max_gain, m_bound, x_bound
         As in [pdc_synthesis][tstoolbox.pdc_synthesis] (bounds on the scheduled ``M_c``).
         ``relaxation`` is "tanaka-wang", "tuan", "polya" or "none" (not one with slack variables
         of its own), or a membership-shape one (``"sala-arino"``, ``RegionWise(cells=k)``, on
         the scheduled premises' memberships; module docstring).
+    invariant_ellipsoid : {"inside-validity", "unconstrained"}
+        As in [pdc_synthesis][tstoolbox.pdc_synthesis]: whether the invariant ellipsoid of x0
+        is kept inside the validity region (default) or not (the certificate then states the
+        weaker guarantee).
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields.
