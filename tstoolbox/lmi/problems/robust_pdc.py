@@ -282,6 +282,7 @@ def robust_pdc_synthesis(
     max_gain: float | None = None,
     m_bound: float | None = None,
     x_bound: float = 1e4,
+    invariant_ellipsoid: str = "inside-validity",
     options: SolveOptions | None = None,
     **solve_options: Any,
 ) -> RobustPDCDesign:
@@ -307,6 +308,10 @@ def robust_pdc_synthesis(
         ``relaxation`` is "tanaka-wang", "tuan", "polya" or "none" (not one with slack variables
         of its own), or a membership-shape one (``"sala-arino"``, ``RegionWise(cells=k)``, on
         the scheduled premises' memberships; module docstring).
+    invariant_ellipsoid : {"inside-validity", "unconstrained"}
+        As in [pdc_synthesis][tstoolbox.pdc_synthesis]: whether the invariant ellipsoid of x0
+        is kept inside the validity region (default) or not (the certificate then states the
+        weaker guarantee).
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields.
@@ -332,5 +337,6 @@ def robust_pdc_synthesis(
     opts = merge_options(robust_pdc_synthesis, options, solve_options)
     problem = RobustPDCProblem(model, schedule, region, relaxation, decay_rate=decay_rate,
                                  x0=x0, input_bound=input_bound, output_bound=output_bound,
-                                 max_gain=max_gain, m_bound=m_bound, x_bound=x_bound)
+                                 max_gain=max_gain, m_bound=m_bound, x_bound=x_bound,
+                                 invariant_ellipsoid=invariant_ellipsoid)
     return RobustPDCDesign.from_solution(solve_problem(problem, opts, t_start=t0), problem)
