@@ -12,6 +12,8 @@ Where things live:
 - `pendubot.design` — the paper's LQR-then-verify design ([`paper_design`][pendubot.paper_design]);
 - `pendubot.certified` — beyond the paper: a certified PDC in body-frame look-ahead
   coordinates with the heading rate as premise ([`certified_design`][pendubot.certified_design]);
+- `pendubot.domain` — a certified domain of attraction with saturating wheels that contains
+  the Figure 3 state ([`figure3_domain`][pendubot.figure3_domain]);
 - `pendubot.paper` — the numbers printed in the paper, for comparison;
 - `pendubot.simulate` — closed-loop simulations (TS model, nonlinear plant, Figure 4 scheme);
 - `pendubot.trajectory` — the lemniscate of Appendix A ([`lemniscate`][pendubot.lemniscate]);
@@ -53,6 +55,7 @@ from .design import (
     body_frame_design,
     paper_design,
 )
+from .domain import Figure3Domain, figure3_domain
 from .kinematics import kinematic_matrix, kinematic_sigmas, point_velocity, wheel_speeds_for
 from .mass_matrix import mass_matrix, sigmas, upright_mass_matrix
 from .model import INPUT_NAMES, STATE_NAMES, discrete_ts_model, linear_model, ts_model
@@ -85,6 +88,7 @@ __all__ = [
     "CertifiedDesign",
     "DelayDesign",
     "DelayedController",
+    "Figure3Domain",
     "Lemniscate",
     "MonteCarloResult",
     "PaperDesign",
@@ -104,6 +108,7 @@ __all__ = [
     "compare_gains",
     "delay_design",
     "discrete_ts_model",
+    "figure3_domain",
     "initial_state",
     "kinematic_matrix",
     "kinematic_sigmas",

@@ -75,6 +75,7 @@ __all__ = [
     "CertifiedController",
     "CertifiedDesign",
     "CertifiedDomain",
+    "body_frame_model",
     "certified_design",
     "certified_lpv",
     "default_x0",
@@ -186,6 +187,31 @@ def validity_slab(
     H[1] = -H[0]
     names = (*DESIGN_STATE_NAMES, *(f"x{i + 1}" for i in range(8, int(n_states))))
     return ValidityRegion(H, [Om, Om], names=names)
+
+
+def body_frame_model(
+    params: Parameters | None = None, *, Ts: float = 0.01, lookahead: float = 0.05,
+    heading_rate_max: float = 1.0,
+) -> TSModel:
+    """The discrete TS model of the body-frame look-ahead coordinates, with its validity slab.
+
+    [certified_lpv][pendubot.certified.certified_lpv] by the sector nonlinearity (2 vertices,
+    ζ = ±Ω), the slab [validity_slab][pendubot.certified.validity_slab] as its validity region,
+    then ZOH at ``Ts`` per vertex: the model of
+    [certified_design][pendubot.certified.certified_design] and of
+    [figure3_domain][pendubot.domain.figure3_domain].
+
+    Examples
+    --------
+    >>> m = body_frame_model()
+    >>> m.n_vertices, m.dt, m.validity.b.tolist()
+    (2, 0.01, [1.0, 1.0])
+    """
+    p = _check_params(params)
+    lpv = certified_lpv(p, lookahead=lookahead, heading_rate_max=heading_rate_max)
+    slab = validity_slab(p, heading_rate_max=heading_rate_max)
+    return tstoolbox.discretize(tstoolbox.sector_nonlinearity(lpv).replace(validity=slab),
+                                as_positive_scalar(Ts, "Ts"), method="zoh")
 
 
 def solve_on_the_slab(front_end: Any, model: TSModel, who: str, **kwargs: Any) -> Any:
@@ -570,10 +596,7 @@ def certified_design(
     mu = ACTUATOR_LIMITS.alpha_max if input_bound is None else as_positive_scalar(input_bound, "input_bound")
     if x0 is None:
         x0 = default_x0()
-    lpv = certified_lpv(p, lookahead=lookahead, heading_rate_max=heading_rate_max)
-    slab = validity_slab(p, heading_rate_max=heading_rate_max)
-    model = tstoolbox.discretize(tstoolbox.sector_nonlinearity(lpv).replace(validity=slab), Ts,
-                                 method="zoh")
+    model = body_frame_model(p, Ts=Ts, lookahead=lookahead, heading_rate_max=heading_rate_max)
     with warnings.catch_warnings():
         # without its validity region (solve_on_the_slab) pdc_synthesis warns that nothing
         # keeps the invariant ellipsoid of the input bound inside |ζ| ≤ Ω. That is so here

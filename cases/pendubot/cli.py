@@ -118,6 +118,19 @@ class CaseStudy:
         _log("  design: certified PDC (body-frame look-ahead model, heading-rate premise, LMI) ...")
         return certified_design(self.params)
 
+    @cached_property
+    def domain(self):
+        from .domain import figure3_domain
+
+        _log("  design: certified domain with saturating wheels (domain_synthesis, look-ahead 0.2 m) ...")
+        return figure3_domain(self.params)
+
+    @cached_property
+    def domain_run(self):
+        from .domain import simulate_figure3
+
+        return simulate_figure3(self.domain, T=10.0)
+
     def _designs(self) -> dict[str, Any]:
         return {"paper's design": self.pdc, "certified design": self.certified.controller}
 
@@ -389,8 +402,20 @@ class CaseStudy:
         ]
 
     def cmd_beyond(self) -> None:
-        d, c = self.design, self.certified
+        d, c, dom = self.design, self.certified, self.domain
         print(c.summary())
+        print(dom.summary())
+        run = self.domain_run.states[0]
+        n5 = round(5.0 / dom.Ts)
+        dom_run = (f"{1e3 * float(np.hypot(*run[n5, :2])):.1f} mm at 5 s, "
+                   f"{1e3 * float(np.hypot(*run[-1, :2])):.1f} mm at 10 s, peak |θ1|, |θ2| "
+                   f"{np.rad2deg(np.abs(run[:, 2]).max()):.1f}°, {np.rad2deg(np.abs(run[:, 3]).max()):.1f}°, "
+                   f"peak |α| {np.abs(self.domain_run.u).max():.0f} rad/s²")
+        print(f"Its gains on the nonlinear plant from Figure 3 (acceleration scheme, saturating wheels, "
+              f"no noise): {dom_run}.")
+        self.rows.append((f"certified domain (saturating wheels, radius {dom.radius:g}) contains Fig. 3 state",
+                          f"{'yes' if dom.contains_figure3 else 'NO'}: V/level = {dom.figure3_ratio:.3f} "
+                          f"(look-ahead {dom.lookahead:g} m)", "not given"))
         f3 = self.beyond_figure3
         tr = self.beyond_tracking
         mc = self.beyond_montecarlo
@@ -470,6 +495,12 @@ class CaseStudy:
                           "numpy_recheck": c.lmi_check.__dict__,
                           "domain_of_attraction": {"level": c.domain.level, "binding": c.domain.binding,
                                                    "semi_axes": c.domain.semi_axes}},
+            "figure3_domain": {"status": dom.status, "radius": dom.radius, "lookahead_m": dom.lookahead,
+                               "heading_rate_max": dom.heading_rate_max, "angle_limit": dom.angle_limit,
+                               "saturation": dom.saturation, "level": dom.level,
+                               "binding": dom.result.binding, "figure3_ratio": dom.figure3_ratio,
+                               "contains_figure3": dom.contains_figure3, "scale": dom.result.scale,
+                               "K": dom.K, "P": dom.P, "nonlinear_plant_figure3": dom_run},
             "table": [{"quantity": a, "paper_design": b, "certified_design": e} for a, b, e in rows],
             "robot_table": [dict(zip(["quantity", *self._robot_designs()], r, strict=True)) for r in self.robot],
             "tracking": {f"{k}, noise {n:g}": v.stats.as_dict() for (k, n), v in tr.items()},
