@@ -9,7 +9,9 @@ ellipsoid. ``R = z₃ z₃ᵀ + diag(1e-3 (×4), 1e-2 (×4))²`` points along th
 
 Run: ``python benchmarks/pendubot_domain.py`` (about 30 s per radius; results in
 ``docs/pendubot/beyond.md``, "The certificate"); ``--saturation 1000 --solver cvxopt`` lets the
-wheels saturate at 1000 rad/s² each (results in ``docs/catalog.md``, "Saturating actuators").
+wheels saturate at 1000 rad/s² each (results in ``docs/catalog.md``, "Saturating actuators");
+``--lookahead 0.2 --angle-limit 0.5`` is the model and region of ``pendubot.figure3_domain``
+(``docs/pendubot/beyond.md``, "Can a certified domain contain the Figure 3 state?").
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "cases")]
 
 import pendubot  # noqa: E402
+from pendubot.certified import body_frame_model  # noqa: E402
+from pendubot.domain import FIGURE3_STATE, _domain_region, domain_shape  # noqa: E402
 
 import tstoolbox  # noqa: E402
 
@@ -38,17 +42,20 @@ def main(argv: list[str] | None = None) -> int:
                     help="allow the wheels to saturate at this |u_k| instead of --input-bound "
                          "(the generalized sector condition, tstoolbox.lmi.problems.saturation)")
     ap.add_argument("--solver", default=None, help="e.g. cvxopt (default: the solver chain)")
+    ap.add_argument("--lookahead", type=float, default=0.05,
+                    help="look-ahead distance d [m] of the body-frame model (default 0.05, the "
+                         "certified design's)")
+    ap.add_argument("--heading-rate-max", type=float, default=1.0,
+                    help="Ω [rad/s]: premise bound and validity slab (default 1)")
+    ap.add_argument("--angle-limit", type=float, default=None,
+                    help="also keep the domain inside |θ1|, |θ2| <= this [rad]")
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
     p = pendubot.Parameters()
-    model = pendubot.certified_design(p).model
-    k = p.r / p.w
-    H = np.zeros((2, 8))
-    H[0, 4], H[0, 5] = k, -k
-    H[1] = -H[0]
-    box = tstoolbox.ValidityRegion(H, [1.0, 1.0])
-    z3 = np.array([0, 0, 0.15, 0.15, 0, 0, 0, 0.0])
-    R = np.outer(z3, z3) + np.diag([1e-3] * 4 + [1e-2] * 4) ** 2
+    model = body_frame_model(p, lookahead=args.lookahead, heading_rate_max=args.heading_rate_max)
+    box = _domain_region(model, args.angle_limit)
+    z3 = FIGURE3_STATE
+    R = domain_shape()
     print(f"{'radius':>8} {'time const':>10} {'status':>11} {'s':>8} {'V(z3)':>8} {'time':>6}")
     for radius in args.radii:
         t0 = time.perf_counter()

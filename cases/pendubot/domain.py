@@ -215,8 +215,9 @@ def figure3_domain(
         saturation, "saturation")
     d = as_positive_scalar(lookahead, "lookahead")
     Om = as_positive_scalar(heading_rate_max, "heading_rate_max")
+    a = None if angle_limit is None else as_positive_scalar(angle_limit, "angle_limit")
     model = body_frame_model(p, Ts=Ts, lookahead=d, heading_rate_max=Om)
-    box = _domain_region(model, angle_limit)
+    box = _domain_region(model, a)
     with blas_single_thread():  # small dense LMIs
         res = tstoolbox.domain_synthesis(model, box, Disk(0.0, radius), shape=domain_shape(),
                                          saturation=ubar, rtol=0.1, max_solves=max_solves,
@@ -229,7 +230,7 @@ def figure3_domain(
     return Figure3Domain(result=res, model=model, controller=ctrl, figure3_ratio=ratio,
                          lookahead=d, heading_rate_max=Om, radius=float(radius),
                          saturation=float(ubar), Ts=float(model.dt), params=p,
-                         angle_limit=None if box is model.validity else float(angle_limit))
+                         angle_limit=a)
 
 
 def _domain_region(model: TSModel, angle_limit: float | None) -> ValidityRegion:
@@ -238,7 +239,7 @@ def _domain_region(model: TSModel, angle_limit: float | None) -> ValidityRegion:
     assert v is not None  # body_frame_model sets the slab
     if angle_limit is None:
         return v
-    a = as_positive_scalar(angle_limit, "angle_limit")
+    a = float(angle_limit)
     E = np.eye(model.n_states)[[2, 2, 3, 3]] * np.array([1.0, -1.0, 1.0, -1.0])[:, None]
     return ValidityRegion(np.vstack([v.H, E]), np.concatenate([v.b, [a] * 4]), names=v.names)
 
