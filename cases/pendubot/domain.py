@@ -216,6 +216,7 @@ def figure3_domain(
     d = as_positive_scalar(lookahead, "lookahead")
     Om = as_positive_scalar(heading_rate_max, "heading_rate_max")
     a = None if angle_limit is None else as_positive_scalar(angle_limit, "angle_limit")
+    Ts = as_positive_scalar(Ts, "Ts")
     model = body_frame_model(p, Ts=Ts, lookahead=d, heading_rate_max=Om)
     box = _domain_region(model, a)
     with blas_single_thread():  # small dense LMIs
@@ -229,7 +230,7 @@ def figure3_domain(
     ctrl = CertifiedController(K=K, model=model, params=p, lookahead=d)
     return Figure3Domain(result=res, model=model, controller=ctrl, figure3_ratio=ratio,
                          lookahead=d, heading_rate_max=Om, radius=float(radius),
-                         saturation=float(ubar), Ts=float(model.dt), params=p,
+                         saturation=float(ubar), Ts=Ts, params=p,
                          angle_limit=a)
 
 
@@ -255,5 +256,6 @@ def simulate_figure3(domain: Figure3Domain, *, T: float = 10.0) -> Simulation:
     """
     re = Realism(alpha_max=domain.saturation, omega_max=None, angle_noise=(0.0, 0.0),
                  rate_noise=0.0, delay=0)
-    return simulate_plant(domain.controller, initial_state(), T=T, Ts=domain.Ts,
+    law: Any = domain.controller  # a reference-aware law (simulate_plant: for_regulation)
+    return simulate_plant(law, initial_state(), T=T, Ts=domain.Ts,
                           params=domain.params, scheme="acceleration", realism=re)
