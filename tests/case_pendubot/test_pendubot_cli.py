@@ -39,6 +39,10 @@ def test_all_quick(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
         assert row in text, row
     beyond = json.loads((out / "beyond.json").read_text())
     assert beyond["certified"]["status"] == "feasible" and beyond["certified"]["radius"] < 1
+    # the certified domain with saturating wheels contains the Figure 3 state (issue 24 item 4)
+    dom = beyond["figure3_domain"]
+    assert dom["status"] == "feasible" and dom["radius"] <= 0.998 and dom["contains_figure3"]
+    assert "Figure 3 state inside the certified domain" in text
     # the four designs side by side (issue 24 item 5)
     assert "The designs for the robot side by side" in text
     robot = {r["quantity"]: r for r in beyond["robot_table"]}
