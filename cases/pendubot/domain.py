@@ -7,7 +7,8 @@ The body-frame look-ahead TS model of [certified_design][pendubot.certified_desi
 |ζ| ≤ Ω, [validity_slab][pendubot.certified.validity_slab]) with the wheels allowed to
 saturate at ``|u_k| ≤ ū`` (1000 rad/s², the assumed actuator limit): the saturated PDC loop
 ``u = sat(Σ_j h_j(ζ) K_j z)`` and ``V = zᵀPz`` with ``V(z⁺) < ρ² V(z)`` on the level set
-``{zᵀPz ≤ level}``, which lies inside the slab and inside the sets where the generalized
+``{zᵀPz ≤ level}``, which lies inside the slab (and, by default, inside |θ1|, |θ2| ≤ 0.5 rad)
+and inside the sets where the generalized
 sector condition holds (Tarbouriech, Garcia, Gomes da Silva & Queinnec 2011, Lemma 1.6; the
 TS form of Cao & Lin 2003): [tstoolbox.domain_synthesis][tstoolbox.domain_synthesis] with
 ``saturation=ū``, maximizing ``X ⪰ s R`` with ``R`` along the Figure 3 state ``z₃``
@@ -18,15 +19,16 @@ Systems*, §8.2).
 
 Why a longer look-ahead
 -----------------------
-In the body frame the lateral error moves with ``e_l' = (r d / w)(ε_R − ε_L) − ζ e_f
-= ζ (d − e_f)`` (module docstring of `pendubot.certified`): the look-ahead distance ``d`` is
+In the body frame the lateral error moves with ``e_l' = (r d / w)(ε_R − ε_L) − ζ e_f``, in
+regulation ``= ζ (d − e_f)`` (module docstring of `pendubot.certified`): the look-ahead distance ``d`` is
 the lever of the heading rate on the lateral error, against which the forward error ``e_f``
 of the Figure 3 run (the robot drives forward to catch the tilt) acts through the rotation
 term. The TS model treats ζ as a free parameter in [−Ω, Ω], so a common quadratic V must
 cover ``ζ e_f`` for every ζ of the slab: with d = 5 cm the forward reach the Figure 3 state
 needs is comparable to d and the certified domain does not reach z₃ at ρ = 0.998
-(V(z₃) = 1.32, measured; ``docs/pendubot/beyond.md``). With d = 20 cm, V(z₃) ≈ 0.25 at
-ρ = 0.998 (and ≈ 0.43 at 0.996). The Figure 3 state is the same in every d's coordinates
+(V(z₃)/level = 1.32, measured; ``docs/pendubot/beyond.md``). With d = 20 cm it is 0.23 at
+ρ = 0.998 and 0.43 at 0.996 on the slab alone, 0.51 and 0.91 with |θ1|, |θ2| ≤ 0.5 rad
+(0.62 at 0.998 in the five solves `figure3_domain` spends). The Figure 3 state is the same in every d's coordinates
 (no position or heading error: ``e = 0``), so the certificate is about the same initial
 state; the point it regulates is d ahead of the axle.
 
@@ -144,12 +146,18 @@ class Figure3Domain:
                         zip(DESIGN_STATE_NAMES, self.result.extent(), strict=True)) \
             if self.status == "feasible" else "none"
         inside = "inside" if self.contains_figure3 else "NOT inside"
+        binding = str(self.result.binding)
+        if binding.startswith("validity face "):  # name the face: the slab's two, then ±θ1, ±θ2
+            k = int(binding.rsplit(" ", 1)[1])
+            names = ["the slab |ζ| <= Ω"] * 2 + ["|θ1| <= angle limit"] * 2 + \
+                ["|θ2| <= angle limit"] * 2
+            binding = f"{binding}: {names[k]}" if k < len(names) else binding
         return "\n".join([
             f"Certified domain (domain_synthesis, saturation {self.saturation:g} rad/s² allowed, "
             f"look-ahead {self.lookahead:g} m, |ζ| <= {self.heading_rate_max:g} rad/s"
             f"{'' if self.angle_limit is None else f', |θ1|, |θ2| <= {self.angle_limit:g} rad'}, "
             f"Disk(0, {self.radius:g}) = time constant {self.time_constant:.2f} s): "
-            f"{self.status}, z'Pz <= {self.level:.4g} ({self.result.binding}).",
+            f"{self.status}, z'Pz <= {self.level:.4g} (binding: {binding}).",
             f"Figure 3 state {inside} the certified domain: V(z3)/level = {self.figure3_ratio:.3f}; "
             f"reach: {ext}.",
         ])
