@@ -113,6 +113,34 @@ def test_V_decreases_at_the_rate_with_saturation_for_every_membership(
         assert ratio.max() < rho2, ratio.max()
 
 
+def test_V_decreases_at_the_rate_on_the_sampled_nonlinear_error_dynamics(
+        dom: pendubot.Figure3Domain) -> None:
+    """Over one sample of the body-frame error dynamics themselves, ζ = (r/w)(ε_R − ε_L)
+    varying with the state (RK4, 20 steps; the TS model holds it), u = sat(Σ h_j K_j z_k)
+    held: V still contracts by ρ² at the sampled states (a check, not the certificate)."""
+    lpv = certified_lpv(dom.params, lookahead=dom.lookahead, heading_rate_max=dom.heading_rate_max)
+    A0, B = lpv.evaluate(np.array([0.0]))
+    A1 = lpv.evaluate(np.array([1.0]))[0] - A0  # the LPV model is affine in ζ
+    k = dom.params.r / dom.params.w
+    Z = _level_set_samples(dom, 2000, seed=2)
+    u = np.clip(np.einsum("nj,jab,nb->na", _memberships(dom, Z), dom.K, Z),
+                -dom.saturation, dom.saturation)
+
+    def f(z: np.ndarray) -> np.ndarray:
+        zeta = k * (z[:, 4] - z[:, 5])
+        return z @ A0.T + zeta[:, None] * (z @ A1.T) + u @ B.T
+
+    z, n = Z.copy(), 20
+    hs = dom.Ts / n
+    for _ in range(n):
+        k1 = f(z)
+        k2 = f(z + hs / 2 * k1)
+        k3 = f(z + hs / 2 * k2)
+        k4 = f(z + hs * k3)
+        z = z + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    assert (_V(dom.P, z) / _V(dom.P, Z)).max() < dom.radius**2
+
+
 def test_the_saturated_ts_loop_from_figure3_decays_at_the_rate_inside_the_region(
         dom: pendubot.Figure3Domain, vertices: tuple[np.ndarray, np.ndarray]) -> None:
     k = dom.params.r / dom.params.w
