@@ -95,3 +95,18 @@ def test_tampered_values_fail_the_check():
     # a feasible problem's duals are no Farkas certificate
     d = dual_check(prog, res.duals)
     assert d is None or not d.passed
+
+
+def test_a_named_solver_asks_no_back_end_after_the_first_that_offers_it(monkeypatch):
+    """``solver="ipm"`` with ``backend="auto"``: native offers it, so cvxpy's installed-solver
+    list (about 3 ms per look-up, twice per call: most of a small verify_pdc) is not read
+    (issue 25)."""
+    from tstoolbox.lmi.backends import cvxpy_backend
+
+    def no_lookup():
+        raise AssertionError("cvxpy's solver list was read for a solver native offers")
+
+    monkeypatch.setattr(cvxpy_backend, "sdp_solvers", no_lookup)
+    be, solver = resolve("auto", "ipm")
+    assert (be.name, solver) == ("native", "ipm")
+    assert resolve("auto", "cvxopt")[0].name == "native"

@@ -88,12 +88,14 @@ def resolve(backend: str | Backend = "auto", solver: str = "auto", *,
             tiny = 0 < max_block <= TINY_MAX_BLOCK and 0 < n_rows <= TINY_MAX_ROWS
             name, solver = AUTO_TINY if tiny else AUTO_DEFAULT
             return BACKENDS[name], solver
-        offering = [b for b in BACKENDS.values() if solver in b.solvers]
-        if not offering:
+        # the first back end offering it, asking no further one: a back end's list may be
+        # costly to read (cvxpy's installed solvers: ~3 ms per call, issue 25)
+        first = next((b for b in BACKENDS.values() if solver in b.solvers), None)
+        if first is None:
             raise InvalidInputError(
                 f"solver must be 'auto' or one of {solver_names()}; received {solver!r}."
             )
-        be = offering[0]
+        be = first
     else:
         be = BACKENDS[backend]
     if solver == "auto":
