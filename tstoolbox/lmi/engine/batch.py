@@ -24,23 +24,31 @@ iteration limits), and every answer is certified by the same code.
 from __future__ import annotations
 
 import contextvars
+import dataclasses
 import threading
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from ...errors import TSToolboxError
 from ..backends import resolve
 from ..backends.ipm_batch import ipm_solve_batch, structure_key
 from ..backends.native import NativeBackend, ipm_solve_result
-from .pipeline import BATCH, _Run
+from .options import SolveOptions
+from .pipeline import BATCH, Solution, _ranked, _Run, finish, first_scaling, solve_problem
+from .problem import Problem
 from .program import LMIProgram
 from .scaling import StateScaling
 from .threads import blas_single_thread
 
-__all__ = ["BATCH_SETTINGS", "MAX_BATCH", "STACK_MAX_VARS", "run_batched"]
+__all__ = ["BATCH_SETTINGS", "MAX_BATCH", "MAX_STACK", "STACK_MAX_VARS", "run_batched",
+           "solve_stacked"]
 
 #: Calls run (and solves stacked) together at most; more are run in rounds of this size.
 MAX_BATCH = 256
+#: `solve_stacked`: problems prepared and solved as one stack at most (the rest in further
+#: stacks; no threads, so larger than `MAX_BATCH`).
+MAX_STACK = 1024
 #: Programs with more variables than this are solved alone: the stack takes the IPM's dense
 #: path, as cheap as its Kronecker path only for small programs (``ipm.MERGE_MAX_VARS``).
 STACK_MAX_VARS = 64
@@ -71,7 +79,7 @@ def _prepare(run: _Run, scaling: StateScaling | None) -> tuple[Any, LMIProgram] 
     return (key, tuple(sorted(settings.items()))), prog
 
 
-def _solve_stacks(entries: list[tuple[Any, _Run, LMIProgram, threading.Event]],
+def _solve_stacks(entries: Sequence[tuple[Any, _Run, LMIProgram, threading.Event | None]],
                   scalings: dict[int, StateScaling | None]) -> dict[int, float]:
     """Solve every group of ≥ 2 same-key entries as one stack; set each run's ``presolved``.
     Returns each stacked run's share of its stack's time (by ``id(run)``)."""
@@ -199,3 +207,98 @@ def _round(calls: list[Callable[[], Any]]) -> list[tuple[bool, Any, float]]:
         ok, value, t = results[i]
         results[i] = (ok, value, t + share)
     return results
+
+
+def solve_stacked(problems: Sequence[Problem], options: SolveOptions, *,
+                  max_stack: int = MAX_STACK) -> list[Solution]:
+    """`solve_problem` for each of ``problems``, their first solves stacked — without threads.
+
+    For a caller that holds the problems themselves (one `solve_problem` each, e.g.
+    `tstoolbox.verify_many`): each problem's first attempt is scaled and built as
+    `solve_problem` would (`first_scaling`), the programs the built-in IPM would solve and that
+    share a structure are solved as one stack (`ipm_solve_batch`, as in `run_batched`), and
+    each problem then goes on alone (`finish`): its own certificate — margin rule, Farkas check
+    of an "infeasible", final check in the original coordinates —, re-solves, the retry in
+    its answer's scaling. A program the stack does not take (module docstring) is solved alone.
+
+    The stack is the built-in IPM: with ``options.solver == "auto"`` the problems are solved
+    with ``solver="ipm"`` (the automatic choice would give the tiniest ones to Clarabel, which
+    has no stack), and an answer still "inaccurate" is then solved once more by
+    ``solve_problem(problem, options)`` — the automatic path with its second opinion — and
+    the better-ranked verdict is kept (feasible > infeasible > inaccurate, ties to the stack's;
+    both are judged by the same rules). With ``solver="ipm"`` each solution is the one of
+    ``solve_problem(problem, options)`` up to the stack's rounding (its dense Schur path
+    against the single IPM's Kronecker path: the same rules and iteration counts, iterates
+    equal to rounding). Any other solver or back end: ``solve_problem`` one at a time.
+
+    Parameters
+    ----------
+    problems : sequence of Problem
+    options : SolveOptions
+        One set for all problems.
+    max_stack : int
+        Problems prepared and stacked together at most.
+
+    Returns
+    -------
+    list of Solution
+        One per problem, in order; each certificate's times are its own (its share of the
+        stack included, waiting excluded).
+    """
+    auto = options.solver == "auto"
+    be = None
+    if options.solver in ("auto", "ipm"):
+        try:
+            be, _ = resolve(options.backend, "ipm")
+        except TSToolboxError:  # a back end without the IPM: no stack
+            be = None
+    if not isinstance(be, NativeBackend):
+        return [solve_problem(p, options) for p in problems]
+    o = options.replace(solver="ipm") if auto else options
+    out: list[Solution] = []
+    with blas_single_thread():
+        for start in range(0, len(problems), max_stack):
+            out.extend(_stacked(list(problems[start: start + max_stack]), o))
+        if auto:
+            out = [sol if sol.status != "inaccurate" else _second_path(p, sol, options)
+                   for p, sol in zip(problems, out, strict=True)]
+    return out
+
+
+def _stacked(problems: list[Problem], o: SolveOptions) -> list[Solution]:
+    """One stack of `solve_stacked`: prepare every run, solve the stacks, finish each run."""
+    runs: list[tuple[_Run, StateScaling | None, float]] = []
+    entries: list[tuple[Any, _Run, LMIProgram, threading.Event | None]] = []
+    scalings: dict[int, StateScaling | None] = {}
+    for problem in problems:
+        t0 = time.perf_counter()
+        run = _Run(problem, o, t0)
+        scaling = first_scaling(run)
+        ready = _prepare(run, scaling)
+        if ready is not None:
+            scalings[id(run)] = scaling
+            entries.append((ready[0], run, ready[1], None))
+        runs.append((run, scaling, time.perf_counter() - t0))
+    shares = _solve_stacks(entries, scalings)
+    out = []
+    for run, scaling, own in runs:
+        run.t_start = time.perf_counter() - own - shares.get(id(run), 0.0)
+        out.append(finish(run, scaling))
+    return out
+
+
+def _second_path(problem: Problem, sol: Solution, options: SolveOptions) -> Solution:
+    """An "inaccurate" stacked answer against ``solve_problem(problem, options)`` (automatic
+    solver, second opinion): the better-ranked solution, ties to the stack's."""
+    other = solve_problem(problem, options)
+    if _ranked(sol, other)[0] is sol:
+        return sol
+    c1, c2 = sol.certificate, other.certificate
+    note = (f"(Solved in a stack of same-structure problems by {c1.solver}: {c1.status} with "
+            f"margin {c1.margin:.2e}; solved again alone with solver='auto': {c2.status} with "
+            f"margin {c2.margin:.2e}, kept; solver times summed.)")
+    cert = dataclasses.replace(c2, solver_time=c1.solver_time + c2.solver_time,
+                               build_time=c1.build_time + c2.build_time,
+                               total_time=c1.total_time + c2.total_time,
+                               message=f"{c2.message} {note}")
+    return dataclasses.replace(other, certificate=cert)

@@ -433,12 +433,19 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
         join = getattr(BATCH, "join", None)
         if join is None:
             sol, scaling = _solve_scaled(run, problem, o, t0)
-        else:  # the first solve of a call run by `batch.run_batched`: solved in a stack
-            BATCH.join = None
-            scaling = first_scaling(run)
-            join(run, scaling)
-            sol, scaling = _after_first_scaling(run, problem, run.options, scaling, t0)
-        return _second_opinion(run, sol, scaling, t0)
+            return _second_opinion(run, sol, scaling, t0)
+        # the first solve of a call run by `batch.run_batched`: solved in a stack
+        BATCH.join = None
+        scaling = first_scaling(run)
+        join(run, scaling)
+        return finish(run, scaling)
+
+
+def finish(run: _Run, scaling: StateScaling | None) -> Solution:
+    """Steps 3–8 of a run whose first attempt is in ``scaling`` (`first_scaling`); its solve
+    may have been prepared outside (``run.presolved``, a stack: `tstoolbox.lmi.engine.batch`)."""
+    sol, scaling = _after_first_scaling(run, run.problem, run.options, scaling, run.t_start)
+    return _second_opinion(run, sol, scaling, run.t_start)
 
 
 #: Per thread: ``join(run, scaling)`` for the next `solve_problem` of a call that

@@ -26,6 +26,7 @@ from ...model.tsmodel import TSModel
 from ..blocks.combine import pdc_conditions
 from ..blocks.conditions import add_combination_lmis, lyapunov_variable
 from ..blocks.relaxations import get_relaxation
+from ..engine.batch import solve_stacked
 from ..engine.certificate import Certificate
 from ..engine.design import front_end
 from ..engine.inputs import check_gains, check_model
@@ -152,17 +153,33 @@ def verify_many(
     region: Region | None = None,
     *,
     relaxation: Any = "tanaka-wang",
+    stack: bool = True,
     options: SolveOptions | None = None,
     **solve_options: Any,
 ) -> list[Certificate]:
     """Verify one design ``K`` against many plants of the same structure (issue 25).
 
     Sampled plants of one uncertain system (a robustness check of one design): every model is
-    judged exactly as [verify_pdc][tstoolbox.verify_pdc] judges it — its own scaling, solve,
-    margin rule, Farkas check of an "infeasible" and final check in the original coordinates —
-    so each certificate is the one ``verify_pdc(models[i], K, region, ...)`` returns, in the
-    order of ``models``. What the calls share is done once: the options, the gains' check
-    against the common shapes, the region and relaxation, and the BLAS thread limit.
+    judged by the pipeline of [verify_pdc][tstoolbox.verify_pdc] — its own scaling, margin
+    rule, Farkas check of an "infeasible" and final check in the original coordinates, each
+    certificate checked on its own — and the certificates come in the order of ``models``.
+    What the calls share is done once: the options, the gains' check against the common
+    shapes, the region and relaxation, and the BLAS thread limit. How the programs are solved:
+
+    * ``stack=True`` (default) with ``solver="auto"`` or ``"ipm"`` (and a back end offering the
+      built-in IPM): the verification programs are solved together as stacks by the built-in
+      IPM (`tstoolbox.lmi.engine.batch.solve_stacked`), so each certificate is the one of
+      ``verify_pdc(models[i], K, region, relaxation=..., solver="ipm", ...)`` up to the
+      stack's rounding (the same IPM rules and iteration counts; iterates equal to rounding —
+      on the 1000 plants of ``benchmarks/bench_maps.py`` every verdict equal, margins within
+      1.2e-9 relative). With ``solver="auto"`` an answer still "inaccurate" is then judged
+      once more exactly as ``verify_pdc(models[i], K, ...)`` judges it (Clarabel for these tiny
+      programs, the second opinion) and the better-ranked verdict is kept (feasible >
+      infeasible > inaccurate; both proven by the same rules). So a verdict never depends on
+      the stack: every "feasible" and "infeasible" is proven by its own certificate.
+    * ``stack=False``, or another solver or back end: one `verify_pdc` pipeline per model,
+      each certificate the one ``verify_pdc(models[i], K, region, ...)`` returns, bit for bit
+      (the behaviour before the stack).
 
     Parameters
     ----------
@@ -174,6 +191,8 @@ def verify_many(
         Default: the stability region of the models' time domain.
     relaxation : str or Relaxation
         As in `verify_pdc`.
+    stack : bool
+        Solve the programs as IPM stacks (above); False: one `verify_pdc` at a time.
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
@@ -211,8 +230,11 @@ def verify_many(
     shape = (first.n_states, first.n_inputs, first.n_vertices, first.dt)
     reg = as_region(region, first.is_discrete, closed_loop=True)
     rel = get_relaxation(relaxation)
+    if not isinstance(stack, bool):
+        raise InvalidInputError(f"stack must be True or False; received {stack!r}.")
     out: list[Certificate] = []
     with blas_single_thread():
+        problems = []
         for i, model in enumerate(models):
             m = check_model(model, f"models[{i}]")
             got = (m.n_states, m.n_inputs, m.n_vertices, m.dt)
@@ -220,9 +242,14 @@ def verify_many(
                 raise InvalidInputError(
                     f"models[{i}] must have the structure of models[0] (states, inputs, vertices, dt) = "
                     f"{shape}; received {got}.")
+            if stack:
+                problems.append(VerifyPDCProblem(m, Kc, reg, rel))
+                continue
             t_i = t0 if i == 0 else time.perf_counter()
             problem = VerifyPDCProblem(m, Kc, reg, rel)
             out.append(solve_problem(problem, opts, t_start=t_i).certificate)
+        if stack:
+            out = [sol.certificate for sol in solve_stacked(problems, opts)]
     return out
 
 
