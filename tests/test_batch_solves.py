@@ -266,3 +266,76 @@ def test_phase_one_and_its_verdicts_per_problem_in_a_stack() -> None:
             assert (s.status, s.reason, s.iterations, s.phase1_iterations) == (
                 r.status, r.reason, r.iterations, r.phase1_iterations)
             assert np.linalg.norm(s.y - r.y) <= 1e-6 * max(np.linalg.norm(r.y), 1.0)
+
+
+#: Fang points where Liu–Zhang's largest decay rate is certified (a = 2, 4 at b = 0) and where
+#: no PDC design exists (b = 3): feasible and infeasible bisections side by side
+DECAY_GRID = {"a": [2.0, 4.0], "b": [0.0, 3.0]}
+
+
+def _decay(model: ts.TSModel):
+    return ts.max_decay_rate(model, relaxation="liu-zhang", rtol=0.1)
+
+
+def _steps(design) -> list[tuple[float, str, float]]:
+    return [(st.value, st.status, st.certified) for st in design.bracket.steps]
+
+
+@pytest.fixture(scope="module")
+def decay_one_at_a_time() -> list:
+    return [_decay(fang(a, b)) for a in DECAY_GRID["a"] for b in DECAY_GRID["b"]]
+
+
+def test_bisections_advance_in_lockstep_with_the_brackets_of_one_call_at_a_time(
+        monkeypatch: pytest.MonkeyPatch, decay_one_at_a_time) -> None:
+    """``lockstep=True``: every bisection step of every point is one stack (points leave as
+    their brackets close) and each bracket is the one of the call alone: the same steps and
+    verdicts, values equal up to the stack's rounding."""
+    sizes: list[int] = []
+    real = batch_mod.ipm_solve_batch
+
+    def spy(progs, **kw):
+        sizes.append(len(progs))
+        return real(progs, **kw)
+
+    monkeypatch.setattr(batch_mod, "ipm_solve_batch", spy)
+    calls = [functools.partial(_decay, fang(a, b)) for a in DECAY_GRID["a"]
+             for b in DECAY_GRID["b"]]
+    out = batch_mod.run_batched(calls, lockstep=True)
+    n_steps = [len(d.bracket.steps) for d in decay_one_at_a_time]
+    assert min(n_steps) >= 10
+    # the k-th steps of all points still bisecting are one stack (a lone step is solved alone)
+    live = [sum(n > k for n in n_steps) for k in range(max(n_steps))]
+    assert sizes == [c for c in live if c >= 2]
+    for (ok, d, _), o in zip(out, decay_one_at_a_time, strict=True):
+        assert ok
+        assert (d.status, d.other_proved, d.bracket.converged) == (
+            o.status, o.other_proved, o.bracket.converged)
+        a, b = _steps(d), _steps(o)
+        assert [s[1] for s in a] == [s[1] for s in b]
+        np.testing.assert_allclose([s[0] for s in a], [s[0] for s in b], rtol=1e-9)
+        np.testing.assert_allclose([s[2] for s in a], [s[2] for s in b], rtol=1e-9)
+        np.testing.assert_allclose([d.lower, d.upper], [o.lower, o.upper], rtol=1e-9)
+        if d.status == "feasible":
+            assert d.certificate.status == "feasible"
+            np.testing.assert_allclose(d.decay_rate, o.decay_rate, rtol=1e-9)
+    assert {d.status for _, d, _ in out} == {"feasible", "infeasible"}
+    with pytest.raises(InvalidInputError, match="lockstep must be True or False"):
+        batch_mod.run_batched(calls[:1], lockstep=1)
+
+
+def test_feasibility_map_bisects_in_lockstep(monkeypatch: pytest.MonkeyPatch,
+                                             decay_one_at_a_time) -> None:
+    """A map whose method bisects stacks every step of its points (issue 25 item 2)."""
+    sizes: list[int] = []
+    real = batch_mod.ipm_solve_batch
+
+    def spy(progs, **kw):
+        sizes.append(len(progs))
+        return real(progs, **kw)
+
+    monkeypatch.setattr(batch_mod, "ipm_solve_batch", spy)
+    fm = ts.feasibility_map(fang, DECAY_GRID, {"decay": _decay}, executor="serial",
+                            progress=False)
+    assert sizes[0] == 4 and len(sizes) > 10
+    assert fm.status[0].ravel().tolist() == [d.status for d in decay_one_at_a_time]

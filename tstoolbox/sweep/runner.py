@@ -156,7 +156,10 @@ def feasibility_map(
         ``True`` (default): the points of a task are evaluated together, each method's calls
         with their solves stacked (`tstoolbox.lmi.engine.batch.run_batched`: the built-in
         IPM solves the same-structure programs of a task as one stack, each answer certified
-        on its own; the same verdicts as one call at a time), and a task holds at least
+        on its own; the same verdicts as one call at a time) — every solve of a call, so a
+        method that bisects (``max_decay_rate``, an H∞ γ, the default gain phase) advances
+        the bisections of all the task's points in lockstep, one stack per step, each bracket
+        the one of a call alone up to the stack's rounding —, and a task holds at least
         the grid shared out in `BATCH_TASKS_PER_WORKER` tasks per worker (``chunksize`` is then a
         minimum). Every model of a task is made first, then each method runs on all of them,
         so with ``on_error="raise"`` the first exception in that order is raised.

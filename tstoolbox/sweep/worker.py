@@ -130,7 +130,9 @@ def _evaluate_batched(
     to_model: tuple[bool, ...] | None = None,
 ) -> list[tuple[int, list[str], list[float], list[float], float, list[tuple[str | None, str]]]]:
     """`_evaluate_chunk` with each method's calls over the chunk's points run together, their
-    solves stacked (`tstoolbox.lmi.engine.batch`); the total time of each call is its own
+    solves stacked (`tstoolbox.lmi.engine.batch`) — every solve, in lockstep: a method that
+    bisects (γ, a decay rate, a gain phase) advances all points' bisections together, each
+    step one stack, a point leaving when its bracket closes; the total time of each call is its own
     (its code, and its share of the stack it was solved in). Every model is made first, then each method runs on all of
     them (with ``record_errors`` False the first exception in that order is raised)."""
     if to_model is None:
@@ -153,7 +155,7 @@ def _evaluate_batched(
     for m, (label, fn) in enumerate(zip(labels, fns, strict=True)):
         calls = [functools.partial(fn, model, **kw) for _, _, model, kw in todo]
         if len(calls) > 1:
-            done = run_batched(calls)
+            done = run_batched(calls, lockstep=True)  # bisections too, step by step
             answers = [(ok, res) for ok, res, _ in done]
             times = [t for _, _, t in done]
         else:

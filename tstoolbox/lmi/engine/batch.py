@@ -1,4 +1,4 @@
-"""Many calls, their solves stacked (issue 25): `run_batched`.
+"""Many calls, their solves stacked (issue 25): `run_batched`, `solve_stacked`.
 
 A feasibility map calls one front end hundreds of times on models of one shape; each call
 builds, solves and certifies one small program, and the built-in IPM's Python overhead per
@@ -15,10 +15,23 @@ Nothing else changes: a call whose solver is not the built-in IPM (a named solve
 on Clarabel, ``verbose=True``, solver settings the stack does not take), a program of more
 than `STACK_MAX_VARS` variables (its Kronecker structure matters more than stacking), a
 stack that would not fit in memory, a program of a
-structure no other call shares, a later solve of the same call (a gain phase), or a stack
-that fails as a whole are solved alone, as without `run_batched`. The verdicts are those of one
-call at a time: the stack runs the IPM's own rules per problem (step lengths, stopping,
-iteration limits), and every answer is certified by the same code.
+structure no other call shares, a later solve of the same call (a gain phase) unless
+``lockstep=True``, or a stack that fails as a whole are solved alone, as without
+`run_batched`. The verdicts are those of one call at a time: the stack runs the IPM's own rules
+per problem (step lengths, stopping, iteration limits), and every answer is certified by the
+same code.
+
+**Lockstep** (``run_batched(calls, lockstep=True)``, what `feasibility_map` uses): every
+`solve_problem` of a call joins a stack, not only its first. Calls that bisect — `optimize`
+over γ, a decay rate, a disk radius, the gain phase — then advance together without any change
+to the bisection code: each call runs to its k-th solve, the k-th solves are stacked, each call
+takes its answer through its own certificate, tightening and bracket rule (`bisect_certified`)
+to its next solve; a call whose bracket has closed returns and leaves the stack, so later steps
+stack fewer programs. The brackets are those of one call at a time up to the stack's rounding
+(the same rules; on the tests' Fang points the steps' values were equal bit for bit).
+
+`solve_stacked(problems, options)` is the same without threads, for a caller that holds the
+problems themselves (one `solve_problem` each: `tstoolbox.verify_many`).
 """
 
 from __future__ import annotations
@@ -30,7 +43,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ...errors import TSToolboxError
+from ...errors import InvalidInputError, TSToolboxError
 from ..backends import resolve
 from ..backends.ipm_batch import ipm_solve_batch, structure_key
 from ..backends.native import NativeBackend, ipm_solve_result
@@ -105,9 +118,10 @@ def _solve_stacks(entries: Sequence[tuple[Any, _Run, LMIProgram, threading.Event
     return shares
 
 
-def run_batched(calls: Sequence[Callable[[], Any]], *,
-                max_batch: int = MAX_BATCH) -> list[tuple[bool, Any, float]]:
-    """Run ``calls`` with their first solves stacked (module docstring).
+def run_batched(calls: Sequence[Callable[[], Any]], *, max_batch: int = MAX_BATCH,
+                lockstep: bool = False) -> list[tuple[bool, Any, float]]:
+    """Run ``calls`` with their first solves — with ``lockstep``, every solve — stacked
+    (module docstring).
 
     Parameters
     ----------
@@ -115,13 +129,20 @@ def run_batched(calls: Sequence[Callable[[], Any]], *,
         Each ``call()`` runs one front end (or anything that calls `solve_problem`).
     max_batch : int
         Calls run together at most (the rest in further rounds).
+    lockstep : bool
+        False: only each call's first `solve_problem` joins a stack. True: every one does, so
+        calls that solve again and again — a bisection over γ or a decay rate (`optimize`),
+        a gain phase — advance in lockstep: all calls run to their k-th solve, those solves
+        are stacked, each call goes on with its own answer to its next solve, and a call
+        whose bisection has closed its bracket leaves (returns). Each step is judged by the
+        unchanged code, one call at a time (its certificate, tightening, bracket rule).
 
     Returns
     -------
     list of (bool, object, float)
         Per call, in order: ``(True, its return value, seconds)`` or ``(False, the exception
         it raised, seconds)``; the seconds are the call's own (its code, and its share of
-        the stack it was solved in).
+        the stacks it was solved in).
 
     Examples
     --------
@@ -134,79 +155,94 @@ def run_batched(calls: Sequence[Callable[[], Any]], *,
     >>> [ok and d.status for ok, d, _ in run_batched([design(a) for a in (0.5, 1.0, 2.0)])]
     ['feasible', 'feasible', 'feasible']
     """
+    if not isinstance(lockstep, bool):
+        raise InvalidInputError(f"lockstep must be True or False; received {lockstep!r}.")
     out: list[tuple[bool, Any, float]] = []
     with blas_single_thread():  # held here: the calls' own limits are then no-ops
         for start in range(0, len(calls), max_batch):
-            out.extend(_round(list(calls[start: start + max_batch])))
+            out.extend(_round(list(calls[start: start + max_batch]), lockstep))
     return out
 
 
-def _round(calls: list[Callable[[], Any]]) -> list[tuple[bool, Any, float]]:
+def _round(calls: list[Callable[[], Any]], lockstep: bool) -> list[tuple[bool, Any, float]]:
     """One round: the calls one after another up to their first solve (threads, but never
     two running at once: no contention for the interpreter) — a call whose solve is not for a
-    stack to its end at once —, the stacks, then each stacked call to its end in turn."""
+    stack goes on at once —, the stacks, then each stacked call in turn to its end or (with
+    ``lockstep``) to its next solve, and again the stacks, until every call has returned."""
     results: list[tuple[bool, Any, float]] = [(False, None, 0.0)] * len(calls)
     spent = [0.0] * len(calls)  # each call's own seconds (waiting excluded)
+    shared = [0.0] * len(calls)  # each call's shares of the stacks
     run_of: dict[int, int] = {}  # id(run) → call
-    entries: list[tuple[Any, _Run, LMIProgram, threading.Event]] = []
+    entries: list[tuple[Any, _Run, LMIProgram, threading.Event | None]] = []
     scalings: dict[int, StateScaling | None] = {}
-    threads: list[threading.Thread] = []
-    waiting: list[tuple[threading.Thread, threading.Event]] = []
+    arrived = [threading.Event() for _ in calls]  # at a solve for a stack, or returned
+    waiting: list[tuple[int, threading.Event]] = []  # (call, its go) at a stack, in order
+    stopped = [False]  # the round is being wound up: every further solve alone
 
     contexts = [contextvars.copy_context() for _ in calls]  # each call in the caller's context
 
-    def body(i: int, arrived: threading.Event) -> None:
+    def body(i: int) -> None:
         t_on = [time.perf_counter()]
 
         def join(run: _Run, scaling: StateScaling | None) -> None:
             run_of[id(run)] = i
+            if stopped[0]:
+                return
             try:
                 ready = _prepare(run, scaling)
             except Exception:
                 ready = None
             if ready is None:
-                return  # not for a stack: the call goes on to its end at once (in cache)
+                return  # not for a stack: the call goes on at once (in cache)
             key, prog = ready
             go = threading.Event()
             scalings[id(run)] = scaling
             entries.append((key, run, prog, go))
-            waiting.append((threading.current_thread(), go))
+            waiting.append((i, go))
             spent[i] += time.perf_counter() - t_on[0]
-            arrived.set()
+            arrived[i].set()
             go.wait()
             t_on[0] = time.perf_counter()
 
         BATCH.join = join
+        BATCH.lockstep = lockstep
         try:
             value: tuple[bool, Any] = (True, contexts[i].run(calls[i]))
         except BaseException as exc:
             value = (False, exc)
         finally:
             BATCH.join = None
+            BATCH.lockstep = False
         spent[i] += time.perf_counter() - t_on[0]
         results[i] = (*value, spent[i])
-        arrived.set()
+        arrived[i].set()
 
-    for i in range(len(calls)):
-        arrived = threading.Event()
-        th = threading.Thread(target=body, args=(i, arrived), daemon=True)
-        threads.append(th)
+    threads = [threading.Thread(target=body, args=(i,), daemon=True) for i in range(len(calls))]
+    for i, th in enumerate(threads):
         th.start()
-        arrived.wait()  # at its first solve, or finished
-    shares: dict[int, float] = {}
+        arrived[i].wait()  # at its first solve, or returned
+    pending: list[tuple[int, threading.Event]] = []  # this step's calls not yet released
     try:
-        shares = _solve_stacks(entries, scalings)
+        while waiting:
+            step = list(entries)
+            pending[:] = waiting
+            entries.clear()
+            waiting.clear()
+            shares = _solve_stacks(step, scalings)
+            for rid, share in shares.items():
+                shared[run_of[rid]] += share
+            while pending:  # each in turn to its end, or to its next solve (lockstep)
+                i, go = pending.pop(0)
+                arrived[i].clear()
+                go.set()
+                arrived[i].wait()
     finally:
-        for th, go in waiting:  # each to its end, one at a time
+        stopped[0] = True
+        for _, go in pending + waiting:  # only after an error: each call on alone
             go.set()
+        for th in threads:
             th.join()
-    for th in threads:
-        th.join()
-    for rid, share in shares.items():
-        i = run_of[rid]
-        ok, value, t = results[i]
-        results[i] = (ok, value, t + share)
-    return results
+    return [(ok, value, t + shared[i]) for i, (ok, value, t) in enumerate(results)]
 
 
 def solve_stacked(problems: Sequence[Problem], options: SolveOptions, *,

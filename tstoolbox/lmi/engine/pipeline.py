@@ -434,11 +434,15 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
         if join is None:
             sol, scaling = _solve_scaled(run, problem, o, t0)
             return _second_opinion(run, sol, scaling, t0)
-        # the first solve of a call run by `batch.run_batched`: solved in a stack
+        # a solve of a call run by `batch.run_batched`: its first attempt solved in a stack
         BATCH.join = None
-        scaling = first_scaling(run)
-        join(run, scaling)
-        return finish(run, scaling)
+        try:
+            scaling = first_scaling(run)
+            join(run, scaling)
+            return finish(run, scaling)
+        finally:
+            if getattr(BATCH, "lockstep", False):
+                BATCH.join = join  # the call's next solve joins the next stack
 
 
 def finish(run: _Run, scaling: StateScaling | None) -> Solution:
@@ -449,7 +453,8 @@ def finish(run: _Run, scaling: StateScaling | None) -> Solution:
 
 
 #: Per thread: ``join(run, scaling)`` for the next `solve_problem` of a call that
-#: `tstoolbox.lmi.engine.batch.run_batched` runs (unset elsewhere: every solve alone).
+#: `tstoolbox.lmi.engine.batch.run_batched` runs (unset elsewhere: every solve alone), and
+#: ``lockstep``: whether every later solve of the call joins too (else only the first).
 BATCH = threading.local()
 
 
