@@ -1,7 +1,7 @@
 """Many small problems (issue 25): warm calls, the Fang grid, one design against many plants.
 
     python benchmarks/bench_maps.py [--base DIR] [--calls 100] [--plants 1000] [--workers 2]
-                                    [--json FILE]
+                                    [--bisect-points 35] [--json FILE]
 
 Every measurement is **CPU time** (``time.process_time``; the 2-core machine is shared, so the
 wall clock says little; it is printed beside), BLAS limited to one thread by the toolbox itself:
@@ -22,8 +22,17 @@ wall clock says little; it is printed beside), BLAS limited to one thread by the
   with the serial grid;
 * **verify_many**: one Tanaka–Wang design (decay rate 0.5, ``objective="margin"``) of a seeded 2-state, 3-rule model
   checked against ``--plants`` plants sampled around it (relative perturbations of A_i, B_i
-  with a spread from 0 to 80 %: feasible and infeasible answers), and the same plants with
-  ``verify_pdc`` one at a time: verdicts and margins must be identical.
+  with a spread from 0 to 80 %: feasible and infeasible answers): the default (its programs
+  solved as IPM stacks where the tree has them), ``stack=False`` (one `verify_pdc` pipeline
+  a plant), and ``verify_pdc`` one at a time with the default solver (verdicts must be
+  identical; with ``stack=False`` the margins too) and with ``solver="ipm"`` (what the
+  stacked certificates equal up to rounding: the largest relative margin difference);
+* **bisection maps**: ``feasibility_map`` over ``--bisect-points`` points of the Fang grid
+  (every third value of a and b) with a method that bisects — ``max_decay_rate`` of a
+  Liu–Zhang PDC design (``rtol=1e-3``) — and with the default two-phase Liu–Zhang
+  ``pdc_synthesis`` (``objective="gain"``: the gain phase is a bisection), each serially
+  (``executor="serial"``: CPU of this process) with ``batch=True`` (every step stacked, in
+  lockstep, where the tree has it) and ``batch=False``; the verdicts must agree.
 
 With ``--base DIR`` (a checkout of the baseline, e.g. ``git archive 6b3ced0 | tar -x -C DIR``)
 the same measurements run on that tree too, in child processes alternating with the current
@@ -115,7 +124,8 @@ def _map(ts: Any, rx: Any, workers: int) -> dict[str, Any]:
                                               for k, label in enumerate(fmap.methods)}}
 
 
-def measure(calls: int, n_plants: int, workers: int = 2) -> dict[str, Any]:
+def measure(calls: int, n_plants: int, workers: int = 2,
+            bisect_points: int = 35) -> dict[str, Any]:
     """Every measurement of the module docstring on the tree ``tstoolbox`` imports from."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     import tstoolbox as ts  # first: relaxations.py would put this tree's root on sys.path
@@ -145,29 +155,84 @@ def measure(calls: int, n_plants: int, workers: int = 2) -> dict[str, Any]:
                                 "wall_s": time.perf_counter() - w, "verdicts": verdicts}
     if workers > 0:
         out["map"] = _map(ts, rx, workers)
-    K = ts.pdc_synthesis(ts.TSModel.from_vertices(A0, B0), decay_rate=0.5, **vo).K
-    ms = plants(ts, n_plants)
-    one = getattr(ts, "verify_many", None)
-    t = time.process_time()
-    many = one(ms, K) if one is not None else [ts.verify_pdc(x, K) for x in ms]
-    t_many = time.process_time() - t
-    t = time.process_time()
-    single = [ts.verify_pdc(x, K) for x in ms]
-    t_single = time.process_time() - t
-    same = all(a.status == b.status and a.margin == b.margin for a, b in zip(many, single,
-                                                                            strict=True))
-    out["verify_many"] = {"cpu_s": t_many, "one_at_a_time_cpu_s": t_single,
-                          "identical": bool(same), "batched": one is not None,
-                          "statuses": {s: sum(c.status == s for c in many)
-                                       for s in ("feasible", "infeasible", "inaccurate")}}
+    out["verify_many"] = _verify_many(ts, n_plants, vo)
+    if bisect_points > 0:
+        out["bisect"] = _bisection_maps(ts, rx, bisect_points)
     return out
 
 
-def _child(tree: Path, calls: int, n_plants: int, workers: int) -> dict[str, Any]:
+def _verify_many(ts: Any, n_plants: int, vo: dict[str, str]) -> dict[str, Any]:
+    """The verify_many measurements of the module docstring."""
+    import inspect
+
+    K = ts.pdc_synthesis(ts.TSModel.from_vertices(A0, B0), decay_rate=0.5, **vo).K
+    ms = plants(ts, n_plants)
+    one = getattr(ts, "verify_many", None)
+    stacks = one is not None and "stack" in inspect.signature(one).parameters
+    t, w = time.process_time(), time.perf_counter()
+    many = one(ms, K) if one is not None else [ts.verify_pdc(x, K) for x in ms]
+    t_many, w_many = time.process_time() - t, time.perf_counter() - w
+    t = time.process_time()
+    unstacked = one(ms, K, stack=False) if stacks else many
+    t_unstacked = time.process_time() - t
+    t = time.process_time()
+    single = [ts.verify_pdc(x, K) for x in ms]
+    t_single = time.process_time() - t
+    ipm = [ts.verify_pdc(x, K, solver="ipm") for x in ms]
+    same = all(a.status == b.status for a, b in zip(many, single, strict=True))
+    bits = all(a.status == b.status and a.margin == b.margin
+               for a, b in zip(unstacked, single, strict=True))
+    rel = max(abs(a.margin - b.margin) / max(abs(b.margin), 1e-300)
+              for a, b in zip(many, ipm, strict=True))
+    return {"cpu_s": t_many, "wall_s": w_many, "unstacked_cpu_s": t_unstacked,
+            "one_at_a_time_cpu_s": t_single, "identical": bool(same),
+            "unstacked_bit_for_bit": bool(bits), "stacked": bool(stacks),
+            "same_verdicts_as_ipm": all(a.status == b.status
+                                        for a, b in zip(many, ipm, strict=True)),
+            "max_rel_margin_vs_ipm": float(rel), "batched": one is not None,
+            "statuses": {s: sum(c.status == s for c in many)
+                         for s in ("feasible", "infeasible", "inaccurate")}}
+
+
+def _bisection_maps(ts: Any, rx: Any, n_points: int) -> dict[str, Any]:
+    """The bisection maps of the module docstring (serial: CPU of this process)."""
+    import inspect
+
+    grid = {"a": rx.GRID["a"][::3], "b": rx.GRID["b"][::3]}
+    while len(grid["a"]) * len(grid["b"]) > n_points and len(grid["b"]) > 1:
+        grid["b"] = grid["b"][:-1]
+
+    def decay(m: Any) -> Any:
+        return ts.max_decay_rate(m, relaxation="liu-zhang")
+
+    def gain(m: Any) -> Any:
+        return ts.pdc_synthesis(m, relaxation="liu-zhang")
+
+    has_batch = "batch" in inspect.signature(ts.feasibility_map).parameters
+    out: dict[str, Any] = {"points": len(grid["a"]) * len(grid["b"])}
+    for label, fn in (("decay rate", decay), ("gain phase", gain)):
+        row: dict[str, Any] = {}
+        for b in ((True, False) if has_batch else (False,)):
+            kw = {"batch": b} if has_batch else {}
+            t, w = time.process_time(), time.perf_counter()
+            fm = ts.feasibility_map(rx.fang_example1, grid, {label: fn}, executor="serial",
+                                    progress=False, **kw)
+            row["batched" if b else "one_at_a_time"] = {
+                "cpu_s": time.process_time() - t, "wall_s": time.perf_counter() - w,
+                "verdicts": fm.status.ravel().tolist()}
+        if "batched" not in row:
+            row["batched"] = row["one_at_a_time"]
+        row["same"] = row["batched"]["verdicts"] == row["one_at_a_time"]["verdicts"]
+        out[label] = row
+    return out
+
+
+def _child(tree: Path, calls: int, n_plants: int, workers: int,
+           bisect_points: int) -> dict[str, Any]:
     env = dict(os.environ, PYTHONPATH=f"{tree}{os.pathsep}{tree / 'cases'}")
     code = (f"import sys, json; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
             f"import bench_maps; print(json.dumps(bench_maps.measure({calls}, {n_plants}, "
-            f"{workers})))")
+            f"{workers}, {bisect_points})))")
     res = subprocess.run([sys.executable, "-c", code], env=env, cwd=tree, capture_output=True,
                          text=True, check=True)
     return json.loads(res.stdout.strip().splitlines()[-1])
@@ -181,11 +246,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--plants", type=int, default=1000)
     ap.add_argument("--workers", type=int, default=2,
                     help="pool size of the feasibility_map run (0: skip it)")
+    ap.add_argument("--bisect-points", type=int, default=35,
+                    help="points of the bisection maps (0: skip them)")
     ap.add_argument("--json", type=Path, default=None)
     a = ap.parse_args(argv)
-    runs: dict[str, Any] = {"new": _child(ROOT, a.calls, a.plants, a.workers)}
+    runs: dict[str, Any] = {"new": _child(ROOT, a.calls, a.plants, a.workers, a.bisect_points)}
     if a.base is not None:
-        runs["base"] = _child(a.base.resolve(), a.calls, a.plants, a.workers)
+        runs["base"] = _child(a.base.resolve(), a.calls, a.plants, a.workers, a.bisect_points)
     new, base = runs["new"], runs.get("base")
     print(f"{'measurement (CPU)':28s} {'new':>12s} {'base':>12s} {'ratio':>7s}")
     for what in ("warm", "default"):
@@ -224,8 +291,26 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     v = new["verify_many"]
     b = base["verify_many"]["cpu_s"] if base else float("nan")
     print(f"{'verify_many [s]':28s} {v['cpu_s']:12.2f} {b:12.2f} {v['cpu_s'] / b:7.2f}   "
-          f"({a.plants} plants, {v['statuses']}; verify_pdc one at a time "
-          f"{v['one_at_a_time_cpu_s']:.2f} s, identical: {v['identical']})")
+          f"({a.plants} plants, {v['statuses']}; wall {v.get('wall_s', float('nan')):.2f} s; "
+          f"stacked: {v.get('stacked')}, verdicts as verify_pdc: {v['identical']}, as "
+          f"verify_pdc(solver='ipm'): {v.get('same_verdicts_as_ipm')}, margins within "
+          f"{v.get('max_rel_margin_vs_ipm', float('nan')):.1e} relative of it)")
+    if "unstacked_cpu_s" in v:
+        print(f"{'verify_many(stack=False) [s]':28s} {v['unstacked_cpu_s']:12.2f} {b:12.2f} "
+              f"{v['unstacked_cpu_s'] / b:7.2f}   (verify_pdc one at a time "
+              f"{v['one_at_a_time_cpu_s']:.2f} s; bit for bit: {v['unstacked_bit_for_bit']})")
+    for label in ("decay rate", "gain phase"):
+        if "bisect" not in new:
+            break
+        r = new["bisect"][label]
+        rb = base["bisect"][label]["batched"] if base and "bisect" in base else None
+        for kind in ("batched", "one_at_a_time"):
+            bb = rb["cpu_s"] if rb and kind == "batched" else (
+                base["bisect"][label]["one_at_a_time"]["cpu_s"] if base and "bisect" in base
+                else float("nan"))
+            print(f"{f'{label} map, {kind[:7]} [s]':28s} {r[kind]['cpu_s']:12.2f} {bb:12.2f} "
+                  f"{r[kind]['cpu_s'] / bb:7.2f}   ({new['bisect']['points']} points, serial; "
+                  f"wall {r[kind]['wall_s']:.2f} s; verdicts equal: {r['same']})")
     if a.json is not None:
         a.json.write_text(json.dumps(runs, indent=1), encoding="utf-8")
     return runs
