@@ -339,3 +339,37 @@ def test_feasibility_map_bisects_in_lockstep(monkeypatch: pytest.MonkeyPatch,
                             progress=False)
     assert sizes[0] == 4 and len(sizes) > 10
     assert fm.status[0].ravel().tolist() == [d.status for d in decay_one_at_a_time]
+
+
+def test_lockstep_rounds_with_a_call_that_fails_half_way(monkeypatch: pytest.MonkeyPatch,
+                                                         one_at_a_time) -> None:
+    """Each call's k-th solve in the k-th stack; a call that raises after its second solve
+    leaves with its exception and the others go on; results in order."""
+    sizes: list[int] = []
+    real = batch_mod.ipm_solve_batch
+
+    def spy(progs, **kw):
+        sizes.append(len(progs))
+        return real(progs, **kw)
+
+    monkeypatch.setattr(batch_mod, "ipm_solve_batch", spy)
+
+    def three(k: int, fail: bool):
+        def call():
+            out = []
+            for j in range(3):
+                if fail and j == 2:
+                    raise ValueError(f"call {k} fails")
+                out.append(ts.pdc_synthesis(fang(*POINTS[k]), relaxation="liu-zhang",
+                                            objective="margin"))
+            return out
+        return call
+
+    res = batch_mod.run_batched([three(0, False), three(1, True), three(2, False)],
+                                lockstep=True)
+    assert sizes == [3, 3, 2]
+    assert [ok for ok, _, _ in res] == [True, False, True]
+    assert isinstance(res[1][1], ValueError) and "call 1 fails" in str(res[1][1])
+    for k in (0, 2):
+        assert [d.status for d in res[k][1]] == [one_at_a_time[k].status] * 3
+        assert all(_iterations(d) == _iterations(one_at_a_time[k]) for d in res[k][1])
