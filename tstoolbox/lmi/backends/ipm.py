@@ -299,6 +299,23 @@ class _Dense(_Group):
         return 8 * self.K * (5 * self.k * self.s * self.s + 2 * self.k * self.k)
 
 
+def _add_blocks(M: np.ndarray, r0: np.ndarray, c0: np.ndarray, B: np.ndarray) -> None:
+    """``M[r0_g : r0_g + h, c0_g : c0_g + w] += B_g`` for every g (``M`` the flat N × N Schur
+    matrix, ``B`` (G, h, w); the blocks must not overlap). One fancy-indexed update of a
+    strided view whose entry ``[r, c]`` is the h × w block at ``(r, c)``: contiguous rows
+    are copied, not N² flat indices gathered and scattered (issue 25; the same additions in
+    the same order as the flat-index update it replaces, so the matrix is bit-identical)."""
+    if B.shape[0] == 0:
+        return
+    N = math.isqrt(M.size)
+    h, w = B.shape[1], B.shape[2]
+    M2 = M.reshape(N, N)
+    st = M2.strides
+    view = np.lib.stride_tricks.as_strided(M2, shape=(N - h + 1, N - w + 1, h, w),
+                                           strides=(st[0], st[1], st[0], st[1]))
+    view[r0, c0] += B
+
+
 class _Slot:
     """One variable position of a structured group: factors, basis and global offsets."""
 
@@ -306,7 +323,9 @@ class _Slot:
         "J",
         "T",
         "U",
+        "U2",
         "V",
+        "common",
         "ia",
         "ib",
         "off",
@@ -324,6 +343,10 @@ class _Slot:
         self.T, self.p, self.q = U.shape[1], U.shape[3], V.shape[3]
         self.size = J.shape[1]
         self.pcols, self.qcols = pcols, qcols  # column ranges in the stacked F = [Û, V̂]
+        # one variable in every LMI of the group (the Lyapunov X of the region LMIs): its
+        # products with the factors are one GEMM over the stacked rows of all U_t (issue 25)
+        self.common = bool(off.size) and bool(np.all(off == off[0]))
+        self.U2 = np.ascontiguousarray(U).reshape(-1, self.p) if self.common else None
         if sym:  # column a of J: vec(E_ij + E_ji) (i ≠ j) or vec(E_ii)
             i, j, _ = tril(self.p)
             self.ia, self.ib = i * self.p + j, np.where(i != j, j * self.p + i, -1)
@@ -382,7 +405,6 @@ class _Kron(_Group):
         self.Uft = np.ascontiguousarray(self.Ft[:, :ptot, :])
         self.Ut = [np.ascontiguousarray(np.swapaxes(sl.U, 2, 3)) for sl in self.slots]
         self.idx = [sl.off[:, None] + np.arange(sl.size)[None, :] for sl in self.slots]
-        self._flat: dict = {}
         # slot pairs (a <= b): the LMIs grouped by the pair of global variables they couple
         self.pairs = []
         for a in range(len(self.slots)):
@@ -408,20 +430,25 @@ class _Kron(_Group):
         K = self.K
         parts = []
         for sl, ix in zip(self.slots, self.idx, strict=True):
-            yv = y[ix]
+            yv = y[ix[:1]] if sl.common else y[ix]
             if sl.sym:
-                Y = np.zeros((K, sl.p * sl.p))
+                Y = np.zeros((yv.shape[0], sl.p * sl.p))
                 Y[:, sl.ia] = yv
                 Y[:, sl.ib[sl.ib >= 0]] = yv[:, sl.ib >= 0]
             else:
                 Y = yv
-            UY = sl.U @ Y.reshape(K, 1, sl.p, sl.q)  # (K, T, s, q)
-            parts.append(UY.transpose(0, 2, 1, 3).reshape(K, self.s, -1))
+            if sl.common:  # the same Y in every LMI: one (K T s × p) @ (p × q) product
+                UY = (sl.U2 @ Y[0].reshape(sl.p, sl.q)).reshape(K, sl.T, self.s, sl.q)
+            else:
+                UY = sl.U @ Y.reshape(K, 1, sl.p, sl.q)  # (K, T, s, q)
+            parts.append(UY)
         if self.rows is not None:  # H[:, :, rows] += Σ_t U_t Y (V_t: a run of columns)
             H = np.zeros((K, self.s, self.s))
-            for part, rows in zip(parts, self.rows, strict=True):
-                H[:, :, rows] += part
+            for UY, rows, sl in zip(parts, self.rows, self.slots, strict=True):
+                for t in range(sl.T):  # column block t of the run: U_t Y
+                    H[:, :, rows.start + t * sl.q: rows.start + (t + 1) * sl.q] += UY[:, t]
         else:
+            parts = [UY.transpose(0, 2, 1, 3).reshape(K, self.s, -1) for UY in parts]
             H = np.concatenate(parts, axis=2) @ self.Vt if len(parts) > 1 else parts[0] @ self.Vt
         return H + np.swapaxes(H, 1, 2)
 
@@ -432,6 +459,11 @@ class _Kron(_Group):
             XVa = (X[:, :, self.rows[a]] if XV is None  # X V_t: a run of columns of X
                    else XV[:, :, sl.qcols.start - q0: sl.qcols.stop - q0])
             XVs = XVa.reshape(self.K, self.s, sl.T, sl.q).transpose(0, 2, 1, 3)
+            if sl.common:  # Σ_k Σ_t U_tᵀ X_k V_t: one GEMM over the stacked rows
+                G = sl.U2.T @ np.ascontiguousarray(XVs).reshape(-1, sl.q)
+                g = 2.0 * sl.reduce_rows(G.reshape(1, -1), 1)
+                out[ix[0]] += g[0]
+                continue
             G = (Ut @ XVs).sum(axis=1)  # Σ_t U_tᵀ X V_t: (K, p, q)
             g = 2.0 * sl.reduce_rows(G.reshape(self.K, -1), 1)
             out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
@@ -515,10 +547,10 @@ class _Kron(_Group):
                 B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
                 if order is not None:
                     B = np.add.reduceat(B[order], starts, axis=0)
-            flat, flat_t = self._targets(a, b, rep, math.isqrt(M.size))
-            M[flat] += B.ravel()  # distinct variable pairs: no repeated targets
-            if flat_t is not None:
-                M[flat_t] += B.ravel()
+            r0, c0 = s1.off[rep], s2.off[rep]
+            _add_blocks(M, r0, c0, B)  # distinct variable pairs: no repeated targets
+            if a != b:
+                _add_blocks(M, c0, r0, np.swapaxes(B, 1, 2))
 
     def _gram(self, W: np.ndarray) -> np.ndarray:
         if self.sel is None:
@@ -531,18 +563,6 @@ class _Kron(_Group):
         G[:, :p, p:] = np.swapaxes(G[:, p:, :p], 1, 2)
         G[:, p:, p:] = W[:, sel][:, :, sel]
         return G
-
-    def _targets(self, a: int, b: int, rep: np.ndarray, N: int):
-        """Flat indices in the Schur matrix of the (a, b) blocks (and of their transposes)."""
-        key = (a, b)
-        if key not in self._flat:
-            s1, s2 = self.slots[a], self.slots[b]
-            r = s1.off[rep][:, None] + np.arange(s1.size)[None, :]
-            c = s2.off[rep][:, None] + np.arange(s2.size)[None, :]
-            flat = (r[:, :, None] * N + c[:, None, :]).ravel()
-            flat_t = (c[:, None, :] * N + r[:, :, None]).ravel() if a != b else None
-            self._flat[key] = (flat, flat_t)
-        return self._flat[key]
 
     def nbytes(self) -> int:
         K, s = self.K, self.s
