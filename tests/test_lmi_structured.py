@@ -101,6 +101,42 @@ def test_kron_coefficients_and_unit_term_sizes_match_the_basis(T: int) -> None:
         assert _unit_selectors(V) is None
 
 
+@pytest.mark.parametrize("T", [1, 2, 3])
+def test_unit_term_sizes_with_the_same_selectors_in_every_lmi(T: int) -> None:
+    """The shortcut for selectors shared by every LMI of a stack (the region LMIs' e_β ⊗ I:
+    index arrays and scatter built once per structure) gives the basis' numbers, bit for bit
+    the per-LMI path's, and is the path taken."""
+    from tstoolbox.lmi.engine import certificate as cert
+
+    prog = LMIProgram()
+    prog.symmetric("X", 4)
+    prog.full("M", 2, 4)
+    rng = np.random.default_rng(10 + T)
+    for v in prog.variables:
+        p, q = v.shape
+        Kb, s = 6, 4 * (T + 1)
+        U = rng.standard_normal((Kb, T, s, p))
+        V = np.zeros((Kb, T, s, q))
+        perm = rng.permutation(s)[: T * q].reshape(T, q)
+        for t in range(T):
+            V[:, t, perm[t], np.arange(q)] = 1.0
+        ref = np.einsum("ktai,ijz,ktbj->kabz", U, v.basis(), V)
+        ref = ref + np.swapaxes(ref, 1, 2)
+        ya = np.abs(rng.standard_normal((Kb, v.size)))
+        want = np.einsum("kabz,kz->kab", np.abs(ref), ya)
+        sel = _unit_selectors(V)
+        assert sel is not None and np.all(sel == sel[:1])
+        cert._SCATTERS.clear()
+        got = _unit_term_sizes(U, sel, v, ya)
+        assert np.allclose(got, want, rtol=1e-13, atol=1e-13 * want.max())
+        assert bool(cert._SCATTERS) == (v.kind == "sym" or T > 1)  # the shortcut was taken
+        # one more LMI with other selectors: the per-LMI path, the same bits for the others
+        other = np.roll(sel[:1], 1, axis=2)
+        mixed = _unit_term_sizes(np.concatenate([U, U[:1]]), np.concatenate([sel, other]), v,
+                                 np.concatenate([ya, ya[:1]]))
+        np.testing.assert_array_equal(mixed[:Kb], got)
+
+
 def _densified(prog: LMIProgram) -> LMIProgram:
     """The same program with every LMI an ordinary dense `Aff` (no factors)."""
     out = LMIProgram(t_cap=prog.t_cap)

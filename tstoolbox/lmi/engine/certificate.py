@@ -46,6 +46,7 @@ from typing import Any
 
 import numpy as np
 from scipy.linalg import lapack, solve_triangular
+from scipy.sparse import csr_matrix as sp_csr
 from scipy.sparse import diags as sp_diags
 
 from ..backends.base import SolveResult
@@ -776,34 +777,18 @@ def _unit_selectors_cached(V: np.ndarray) -> np.ndarray | None:
     return _SELECTORS[key]
 
 
-def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -> np.ndarray:
-    """``Σ_k |A_k| |y_k|`` of one factored variable with unit-column ``V`` — exactly, without
-    the dense coefficients ``A_k = H_k + H_kᵀ`` (``H_k = Σ_t U_t E_k V_tᵀ``).
-
-    Column ``sel[t, j]`` of ``H_k`` is ``U_t E_k[:, j]``, a column of ``U_t`` or zero, so
-    ``Σ_k |y_k| |H_k| = P`` with column ``sel[t, b]`` of ``P`` equal to ``|U_t| |Y|[:, b]``
-    (``|Y|`` the matrix of ``|y_k|``). ``|H_k + H_kᵀ| = |H_k| + |H_k|ᵀ`` except on the rows and
-    columns ``C_k`` that ``H_k`` occupies, where ``|y_k| (|H_k| + |H_k|ᵀ − |H_k + H_kᵀ|)`` is
-    subtracted again (a few ``2T × 2T`` blocks per basis matrix).
-    """
-    K, T, s, p = U.shape
-    q = sel.shape[2]
-    if var.kind == "sym":
-        i, j, _ = tril(p)
-        Ya = np.zeros((K, p, p))
-        Ya[:, i, j] = ya
-        Ya[:, j, i] = ya
-    else:
-        Ya = ya.reshape(K, p, q)
-    Q = np.abs(U) @ Ya[:, None]  # (K, T, s, q)
-    Pt = np.zeros((K, s, s))  # Pᵀ: row sel[t, b] is column b of |U_t| |Y|
-    kk = np.arange(K)[:, None]
-    Pt[kk, sel.reshape(K, -1)] = np.swapaxes(Q, 2, 3).reshape(K, T * q, s)
-    out = Pt + np.swapaxes(Pt, 1, 2)
-    # basis matrices by their column sources: column sel[t, jc] of H_k is U_t[:, iu]
+def _term_families(kind: str, p: int, q: int, T: int) -> list[tuple]:
+    """`_unit_term_sizes`' basis matrices grouped by their column sources: ``(e, jc, iu, t)``
+    — column ``sel[t, jc]`` of ``H_k`` is ``U_t[:, iu]`` for basis matrix ``e`` (structure
+    only: remembered per shape)."""
+    key = (kind, p, q, T)
+    fams = _FAMILIES.get(key)
+    if fams is not None:
+        return fams
     t_ = np.arange(T)
     fams = []
-    if var.kind == "sym":
+    if kind == "sym":
+        i, j, _ = tril(p)
         d = np.flatnonzero(i == j)
         o = np.flatnonzero(i != j)
         fams.append((d, np.repeat(i[d, None], T, 1), np.repeat(i[d, None], T, 1),
@@ -817,19 +802,85 @@ def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -
         e = np.arange(p * q)
         fams.append((e, np.repeat((e % q)[:, None], T, 1), np.repeat((e // q)[:, None], T, 1),
                      np.tile(t_, (e.size, 1))))
+    for f in fams:
+        for a in f:
+            a.setflags(write=False)
+    _FAMILIES[key] = fams
+    return fams
+
+
+_FAMILIES: dict[tuple, list[tuple]] = {}
+_SCATTERS: dict[tuple, Any] = {}
+
+
+def _scatter(c: np.ndarray, s: int) -> Any:
+    """The 0/1 matrix (s² × E m²) that adds entry ``(e, a, b)`` of a correction into entry
+    ``(c[e, a], c[e, b])`` of an s × s block (CSR, sorted: each sum in the order of ``(e, a,
+    b)``, as ``np.bincount`` adds them). Remembered per ``(s, c)`` (structure only)."""
+    key = (s, c.shape, c.tobytes())
+    S = _SCATTERS.get(key)
+    if S is None:
+        if len(_SCATTERS) > 256:
+            _SCATTERS.clear()
+        pos = (c[:, :, None] * s + c[:, None, :]).ravel()
+        S = sp_csr((np.ones(pos.size), (pos, np.arange(pos.size))), shape=(s * s, pos.size))
+        S.sort_indices()
+        _SCATTERS[key] = S
+    return S
+
+
+def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -> np.ndarray:
+    """``Σ_k |A_k| |y_k|`` of one factored variable with unit-column ``V`` — exactly, without
+    the dense coefficients ``A_k = H_k + H_kᵀ`` (``H_k = Σ_t U_t E_k V_tᵀ``).
+
+    Column ``sel[t, j]`` of ``H_k`` is ``U_t E_k[:, j]``, a column of ``U_t`` or zero, so
+    ``Σ_k |y_k| |H_k| = P`` with column ``sel[t, b]`` of ``P`` equal to ``|U_t| |Y|[:, b]``
+    (``|Y|`` the matrix of ``|y_k|``). ``|H_k + H_kᵀ| = |H_k| + |H_k|ᵀ`` except on the rows and
+    columns ``C_k`` that ``H_k`` occupies, where ``|y_k| (|H_k| + |H_k|ᵀ − |H_k + H_kᵀ|)`` is
+    subtracted again (a few ``2T × 2T`` blocks per basis matrix).
+    When every LMI of the stack has the same selectors (the region LMIs' ``e_β ⊗ I``), the
+    positions of those blocks are the same in every LMI: the index arrays and the scatter are
+    built once per structure (issue 25), with the same sums in the same order.
+    """
+    K, T, s, p = U.shape
+    q = sel.shape[2]
+    if var.kind == "sym":
+        i, j, _ = tril(p)
+        Ya = np.zeros((K, p, p))
+        Ya[:, i, j] = ya
+        Ya[:, j, i] = ya
+    else:
+        Ya = ya.reshape(K, p, q)
+    Q = np.abs(U) @ Ya[:, None]  # (K, T, s, q)
+    Pt = np.zeros((K, s, s))  # Pᵀ: row sel[t, b] is column b of |U_t| |Y|
+    common = K == 1 or bool(np.all(sel == sel[:1]))
+    if common:
+        Pt[:, sel[0].ravel()] = np.swapaxes(Q, 2, 3).reshape(K, T * q, s)
+    else:
+        kk = np.arange(K)[:, None]
+        Pt[kk, sel.reshape(K, -1)] = np.swapaxes(Q, 2, 3).reshape(K, T * q, s)
+    out = Pt + np.swapaxes(Pt, 1, 2)
+    # basis matrices by their column sources: column sel[t, jc] of H_k is U_t[:, iu]
     corr = np.zeros(K * s * s)
-    for eidx, jc, iu, tt in fams:
+    for eidx, jc, iu, tt in _term_families(var.kind, p, q, T):
         if eidx.size == 0 or T * (2 if jc.shape[1] > T else 1) < 2:
             continue  # one column per basis matrix: |h + h| = |h| + |h|, nothing to correct
-        c = sel[:, tt, jc]  # (K, E, m): the rows/columns H_k occupies
-        Hs = U[np.arange(K)[:, None, None, None], tt[None, :, None, :],
-               c[:, :, :, None], iu[None, :, None, :]]  # H_k[c_a, c_b] (K, E, m, m)
+        if common:
+            c0 = sel[0][tt, jc]  # (E, m): the rows/columns H_k occupies, in every LMI
+            Hs = U[:, tt[:, None, :], c0[:, :, None], iu[:, None, :]]  # (K, E, m, m)
+        else:
+            c = sel[:, tt, jc]  # (K, E, m): the rows/columns H_k occupies
+            Hs = U[np.arange(K)[:, None, None, None], tt[None, :, None, :],
+                   c[:, :, :, None], iu[None, :, None, :]]  # H_k[c_a, c_b] (K, E, m, m)
         Ht = np.swapaxes(Hs, 2, 3)
         D = np.abs(Hs) + np.abs(Ht) - np.abs(Hs + Ht)
+        w = ya[:, eidx, None, None] * D
+        if common:
+            corr += (_scatter(c0, s) @ w.reshape(K, -1).T).T.ravel()
+            continue
         flat = (np.arange(K)[:, None, None, None] * (s * s) + c[:, :, :, None] * s
                 + c[:, :, None, :])
-        corr += np.bincount(flat.ravel(), weights=(ya[:, eidx, None, None] * D).ravel(),
-                            minlength=K * s * s)
+        corr += np.bincount(flat.ravel(), weights=w.ravel(), minlength=K * s * s)
     return out - corr.reshape(K, s, s)
 
 
