@@ -876,7 +876,7 @@ def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -
         D = np.abs(Hs) + np.abs(Ht) - np.abs(Hs + Ht)
         w = ya[:, eidx, None, None] * D
         if common:
-            corr += (_scatter(c0, s) @ w.reshape(K, -1).T).T.ravel()
+            corr.reshape(K, s * s)[...] += (_scatter(c0, s) @ w.reshape(K, -1).T).T
             continue
         flat = (np.arange(K)[:, None, None, None] * (s * s) + c[:, :, :, None] * s
                 + c[:, :, None, :])
@@ -915,26 +915,30 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray):
             for v, c in e.terms.items():
                 Fa[r] += np.abs(c) @ ya[v.offset : v.offset + v.size]
         yield np.asarray(ids), F, Fa
-    vals: dict[Any, np.ndarray] = {}  # matrix value of each variable, computed once
+    vals: dict[int, np.ndarray] = {}  # matrix value of each variable (by id), computed once
     for (s, _), ids in fact.items():
         exprs: list[Any] = [prog.lmis[k].expr for k in ids]
-        F = np.stack([e.const for e in exprs])
+        # np.array of the lists, not np.stack: the same arrays, without np.stack's per-item
+        # expand_dims (10× slower for 500 small blocks; issue 25); the factors' items by
+        # position, without hashing each variable again
+        F = np.array([e.const for e in exprs])
         Fa = np.abs(F)
-        for a in range(len(exprs[0].factors)):
-            vs = [list(e.factors)[a] for e in exprs]
-            U = np.stack([e.factors[v][0] for e, v in zip(exprs, vs, strict=True)])
-            V = np.stack([e.factors[v][1] for e, v in zip(exprs, vs, strict=True)])
+        items = [list(e.factors.items()) for e in exprs]
+        for a in range(len(items[0])):
+            vs = [it[a][0] for it in items]
+            U = np.array([it[a][1][0] for it in items])
+            V = np.array([it[a][1][1] for it in items])
             for v in vs:
-                if v not in vals:
-                    vals[v] = v.value(y)
-            Y = np.stack([vals[v] for v in vs])
+                if id(v) not in vals:
+                    vals[id(v)] = v.value(y)
+            Y = np.array([vals[id(v)] for v in vs])
             # H = Σ_t U_t Y V_tᵀ as one product over (t, j): (K, s, T q) @ (K, T q, s)
             Kn, Tn, sn, qn = V.shape
             W = np.swapaxes(U @ Y[:, None], 1, 2).reshape(Kn, sn, Tn * qn)
             H = W @ np.swapaxes(V, 1, 2).reshape(Kn, sn, Tn * qn).transpose(0, 2, 1)
             F += H + np.swapaxes(H, 1, 2)
             v0 = vs[0]
-            yv = np.stack([ya[v.offset : v.offset + v.size] for v in vs])
+            yv = np.array([ya[v.offset : v.offset + v.size] for v in vs])
             sel = _unit_selectors_cached(V)
             if sel is not None:
                 Fa += _unit_term_sizes(U, sel, v0, yv)
