@@ -170,14 +170,18 @@ def _sym(M: np.ndarray) -> np.ndarray:
     return out
 
 
-def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None) -> list:
+def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None,
+            rz: list | None = None) -> list:
     """The dual step of each block from the slack step: ``dX = sym(R Z⁻¹ − X dZ Z⁻¹) − X``
     (``R = 0`` for the predictor, the corrector's right-hand sides ``R`` otherwise); for one
-    problem (K, s, s) or a stack of them (B, K, s, s)."""
+    problem (K, s, s) or a stack of them (B, K, s, s). ``rz``: the products ``R Z⁻¹`` if the
+    caller has them (the same numbers; one product per block less)."""
     if rhs_blocks is None:
         return [-_sym(X @ dz @ Zi) - X for Zi, X, dz in zip(Zinv, Xs, dZ, strict=True)]
-    return [_sym(Rb @ Zi - X @ dz @ Zi) - X for Rb, Zi, X, dz in
-            zip(rhs_blocks, Zinv, Xs, dZ, strict=True)]
+    if rz is None:
+        rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
+    return [_sym(RZ - X @ dz @ Zi) - X for RZ, Zi, X, dz in
+            zip(rz, Zinv, Xs, dZ, strict=True)]
 
 
 def _chol(S: np.ndarray) -> np.ndarray:
@@ -1031,11 +1035,12 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
 
             def solve(rhs_blocks, cf=cf, d=d, Zinv=Zinv, Xs=Xs):
                 # M dy = b − A(rhs_k Z_k⁻¹)   (dual feasible: R_d = 0); rhs None: zero
+                rz = None
                 if rhs_blocks is None:
                     h = b.copy()
                 else:
-                    rz = [_sym(Rb @ Zi) for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
-                    h = b - Aop(rz)
+                    rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
+                    h = b - Aop([_sym(RZ) for RZ in rz])
                 if not use_tau:
                     h[t_idx + 1] = 0.0
                 x, info = _potrs(cf, h / d, lower=0)
@@ -1043,7 +1048,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                     raise ValueError(f"potrs: illegal argument {-info}")
                 dy = x / d
                 dZ = [-g.adj(dy, t_idx, use_tau) for g in groups]
-                return dy, _step_x(Xs, Zinv, dZ, rhs_blocks), dZ
+                return dy, _step_x(Xs, Zinv, dZ, rhs_blocks, rz), dZ
 
             # predictor (σ = 0): X Z + dX Z + X dZ = 0
             dy, dX, dZ = solve(None)
