@@ -409,6 +409,7 @@ class _Kron(_Group):
         self.Uft = np.ascontiguousarray(self.Ft[:, :ptot, :])
         self.Ut = [np.ascontiguousarray(np.swapaxes(sl.U, 2, 3)) for sl in self.slots]
         self.idx = [sl.off[:, None] + np.arange(sl.size)[None, :] for sl in self.slots]
+        self.runs = self._adj_runs() if self.rows is not None else []
         # slot pairs (a <= b): the LMIs grouped by the pair of global variables they couple
         self.pairs = []
         for a in range(len(self.slots)):
@@ -430,30 +431,67 @@ class _Kron(_Group):
                     starts = np.flatnonzero(np.r_[True, np.diff(inv[order]) != 0])
                     self.pairs.append((a, b, False, None, order, starts, order[starts]))
 
+    def _adj_runs(self) -> list[tuple]:
+        """`adj_vars`' plan for V̂ in runs of columns: the slots whose ``V_t`` select the same
+        run of columns (with the same ``T`` and ``q``; and all or none of them common to the
+        group), with their ``Û`` columns side by side — then that run of ``H`` is one product
+        ``[Û_a Û_b …] · blockdiag_t([Y_a; Y_b; …])`` (one GEMM over all LMIs when common)."""
+        assert self.rows is not None
+        K, s = self.K, self.s
+        plan: dict[tuple, list[int]] = {}
+        for a, (sl, rows) in enumerate(zip(self.slots, self.rows, strict=True)):
+            plan.setdefault((rows.start, rows.stop, sl.T, sl.q, sl.common), []).append(a)
+        runs = []
+        for (r0, r1, T, q, common), members in plan.items():
+            Ucat = np.ascontiguousarray(np.concatenate(
+                [self.Uf[:, :, self.slots[a].pcols] for a in members], axis=2))
+            offs, o = [], 0
+            for a in members:
+                offs.append(o)
+                o += T * self.slots[a].p
+            runs.append((slice(r0, r1), common, members, offs, T, q,
+                         Ucat.reshape(K * s, o) if common else Ucat))
+        return runs
+
+    def _Y(self, a: int, y: np.ndarray) -> np.ndarray:
+        """The matrix value of slot ``a``'s variable in each LMI (K, p, q); (1, p, q) if common."""
+        sl, ix = self.slots[a], self.idx[a]
+        yv = y[ix[:1]] if sl.common else y[ix]
+        if not sl.sym:
+            return yv.reshape(-1, sl.p, sl.q)
+        Y = np.zeros((yv.shape[0], sl.p * sl.p))
+        Y[:, sl.ia] = yv
+        Y[:, sl.ib[sl.ib >= 0]] = yv[:, sl.ib >= 0]
+        return Y.reshape(-1, sl.p, sl.p)
+
     def adj_vars(self, y):
         K = self.K
-        parts = []
-        for sl, ix in zip(self.slots, self.idx, strict=True):
-            yv = y[ix[:1]] if sl.common else y[ix]
-            if sl.sym:
-                Y = np.zeros((yv.shape[0], sl.p * sl.p))
-                Y[:, sl.ia] = yv
-                Y[:, sl.ib[sl.ib >= 0]] = yv[:, sl.ib >= 0]
-            else:
-                Y = yv
+        if self.runs:  # H[:, :, run] = Σ_slots Σ_t U_t Y (V_t: column block t of the run)
+            H = None
+            for run, common, members, offs, T, q, Ucat in self.runs:
+                BD = np.zeros((1 if common else K, Ucat.shape[-1], T * q))
+                for a, o in zip(members, offs, strict=True):
+                    Y, p = self._Y(a, y), self.slots[a].p
+                    for t in range(T):
+                        BD[:, o + t * p: o + (t + 1) * p, t * q: (t + 1) * q] = Y
+                part = ((Ucat @ BD[0]).reshape(K, self.s, T * q) if common else Ucat @ BD)
+                if H is None and run.start == 0 and run.stop == self.s:
+                    H = part  # a fresh array: the first run covering every column is H
+                else:
+                    if H is None:
+                        H = np.zeros((K, self.s, self.s))
+                    H[:, :, run] += part
+            assert H is not None
+            return H + np.swapaxes(H, 1, 2)
+        parts = []  # general V̂: H = [U_t Y]_(slot, t) V̂ᵀ
+        for a, sl in enumerate(self.slots):
+            Y = self._Y(a, y)
             if sl.common:  # the same Y in every LMI: one (K T s × p) @ (p × q) product
-                UY = (sl.U2 @ Y[0].reshape(sl.p, sl.q)).reshape(K, sl.T, self.s, sl.q)
+                UY = (sl.U2 @ Y[0]).reshape(K, sl.T, self.s, sl.q)
             else:
-                UY = sl.U @ Y.reshape(K, 1, sl.p, sl.q)  # (K, T, s, q)
-            parts.append(UY)
-        if self.rows is not None:  # H[:, :, rows] += Σ_t U_t Y (V_t: a run of columns)
-            H = np.zeros((K, self.s, self.s))
-            for UY, rows, sl in zip(parts, self.rows, self.slots, strict=True):
-                for t in range(sl.T):  # column block t of the run: U_t Y
-                    H[:, :, rows.start + t * sl.q: rows.start + (t + 1) * sl.q] += UY[:, t]
-        else:
-            parts = [UY.transpose(0, 2, 1, 3).reshape(K, self.s, -1) for UY in parts]
-            H = np.concatenate(parts, axis=2) @ self.Vt if len(parts) > 1 else parts[0] @ self.Vt
+                UY = sl.U @ Y[:, None]  # (K, T, s, q)
+            parts.append(UY.transpose(0, 2, 1, 3).reshape(K, self.s, -1))
+        H = np.concatenate(parts, axis=2) @ self.Vt if len(parts) > 1 else parts[0] @ self.Vt
         return H + np.swapaxes(H, 1, 2)
 
     def op_vars(self, X, out):
