@@ -495,11 +495,29 @@ class _Kron(_Group):
         return H + np.swapaxes(H, 1, 2)
 
     def op_vars(self, X, out):
+        K = self.K
+        if self.runs:  # Σ_t U_tᵀ X V_t = diagonal blocks t of [Û_a Û_b …]ᵀ X[:, :, run]
+            for run, common, members, offs, T, q, Ucat in self.runs:
+                if common:  # summed over the LMIs inside one GEMM
+                    G = Ucat.T @ X.reshape(K * self.s, self.s)[:, run]  # (Σ T p, T q)
+                else:
+                    G = np.swapaxes(Ucat, 1, 2) @ X[:, :, run]  # (K, Σ T p, T q)
+                for a, o in zip(members, offs, strict=True):
+                    sl, ix = self.slots[a], self.idx[a]
+                    p = sl.p
+                    Ga = G[..., o: o + p, 0: q]
+                    for t in range(1, T):
+                        Ga = Ga + G[..., o + t * p: o + (t + 1) * p, t * q: (t + 1) * q]
+                    g = 2.0 * sl.reduce_rows(Ga.reshape(-1, p * q), 1)
+                    if common:
+                        out[ix[0]] += g[0]
+                    else:
+                        out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
+            return
         q0 = self.slots[0].qcols.start
-        XV = None if self.rows is not None else X @ self.F[:, :, q0:]  # (K, s, Σ T q)
-        for a, (sl, Ut, ix) in enumerate(zip(self.slots, self.Ut, self.idx, strict=True)):
-            XVa = (X[:, :, self.rows[a]] if XV is None  # X V_t: a run of columns of X
-                   else XV[:, :, sl.qcols.start - q0: sl.qcols.stop - q0])
+        XV = X @ self.F[:, :, q0:]  # (K, s, Σ T q): general V̂
+        for sl, Ut, ix in zip(self.slots, self.Ut, self.idx, strict=True):
+            XVa = XV[:, :, sl.qcols.start - q0: sl.qcols.stop - q0]
             XVs = XVa.reshape(self.K, self.s, sl.T, sl.q).transpose(0, 2, 1, 3)
             if sl.common:  # Σ_k Σ_t U_tᵀ X_k V_t: one GEMM over the stacked rows
                 G = sl.U2.T @ np.ascontiguousarray(XVs).reshape(-1, sl.q)
