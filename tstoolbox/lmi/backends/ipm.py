@@ -634,7 +634,7 @@ class _Kron(_Group):
             per_pair = max(per_pair, 3 * T * (s1.q * s2.p + s2.q * s1.p + s1.q * s2.q
                                               + s1.p * s2.p)
                            + (0 if shared else 4 * s1.p * s1.q * s2.p * s2.q))
-        return 8 * K * (4 * s * P + 4 * P * P + per_pair)
+        return 8 * K * (5 * s * P + 4 * P * P + per_pair)  # 5: with `runs`' copies of Û
 
 
 # ------------------------------------------------------------------------------- set-up
