@@ -209,6 +209,59 @@ def test_structured_operator_and_adjoint_match_the_dense_ones(kind: str) -> None
     np.testing.assert_allclose(adj_s, adj_d, rtol=0, atol=1e-12 * np.abs(adj_d).max())
 
 
+def test_column_runs_that_cover_part_of_the_block_match_the_dense_path() -> None:
+    """`_Kron.runs` (A(y), A*(X) one product per run of V̂'s columns): runs that leave
+    columns of the block uncovered (H starts from zeros), two slots sharing a run, a common
+    variable — operator, adjoint and Schur complement against the dense path."""
+    rng = np.random.default_rng(21)
+    prog = LMIProgram()
+    prog.symmetric("X", 4)
+    for i in range(3):
+        prog.full(f"M{i}", 2, 4)
+    vX = prog.variable("X")
+    vM = [prog.variable(f"M{i}") for i in range(3)]
+    s = 12
+
+    def V_of(T: int, first: int) -> np.ndarray:
+        V = np.zeros((T, s, 4))
+        for t in range(T):
+            V[t, (first + t) * 4 + np.arange(4), np.arange(4)] = 1.0
+        return V
+
+    for i in range(3):
+        for j in range(i + 1, 3):
+            factors = {vX: (rng.standard_normal((2, s, 4)), V_of(2, 0)),  # columns 0..7
+                       vM[i]: (rng.standard_normal((1, s, 2)), V_of(1, 1)),  # 4..7, shared
+                       vM[j]: (rng.standard_normal((1, s, 2)), V_of(1, 1))}
+            C = rng.standard_normal((s, s))
+            prog.add(f"L{i}{j}", KronAff(-(C @ C.T) - s * np.eye(s), factors), "strict")
+    groups, N, _ = ipm_mod._build(prog, "auto")
+    kron = [g for g in groups if isinstance(g, ipm_mod._Kron)]
+    assert len(kron) == 1 and kron[0].runs and all(
+        not (run.start == 0 and run.stop == s) for run, *_ in kron[0].runs)
+    assert any(len(members) == 2 for _, _, members, *_ in kron[0].runs)
+    assert any(common for _, common, *_ in kron[0].runs)
+    X = list(_sym(rng, len(prog.lmis), s))
+    y = rng.standard_normal(N)
+    out = {}
+    for structure in ("auto", "dense"):
+        gs, _, _ = ipm_mod._build(prog, structure)
+        op = np.zeros(N)
+        adj = [np.zeros((s, s))] * len(prog.lmis)
+        for g in gs:
+            g.op_vars(np.stack([X[i] for i in g.ids]), op)
+            for i, A in zip(g.ids, g.adj_vars(y), strict=True):
+                adj[i] = A
+        out[structure] = (op, np.stack(adj))
+    (op_s, adj_s), (op_d, adj_d) = out["auto"], out["dense"]
+    np.testing.assert_allclose(op_s, op_d, rtol=0, atol=1e-12 * np.abs(op_d).max())
+    np.testing.assert_allclose(adj_s, adj_d, rtol=0, atol=1e-12 * np.abs(adj_d).max())
+    W = list(_spd(rng, len(prog.lmis), s, cond=1e2))
+    Z = list(_spd(rng, len(prog.lmis), s, cond=1e2))
+    Ms, Md = _schur(prog, "auto", W, Z), _schur(prog, "dense", W, Z)
+    np.testing.assert_allclose(Ms, Md, rtol=0, atol=1e-12 * np.abs(Md).max())
+
+
 def _rss() -> int:
     with open("/proc/self/status", encoding="ascii") as fh:
         return next(int(ln.split()[1]) * 1024 for ln in fh if ln.startswith("VmRSS:"))
