@@ -41,6 +41,9 @@ against the largest ``λ`` found so far; eigenvalues are computed only for the f
 (`_step_length`). Triangular inverses come from LAPACK ``trtri``, the step tests' Cholesky
 factors are the next iterate's, and the Gram blocks of the region LMIs are views of
 ``W Û``, ``Ûᵀ W Û`` and ``W`` (their ``V̂`` are runs of unit columns), never assembled.
+``A(y)`` and ``A*(X)`` take one product per run of columns (``[Û_a Û_b …]`` against the
+block-diagonal ``Y``), one GEMM over all LMIs for a variable they all share (the Lyapunov
+``X``); the Schur blocks are added through a strided block view of the Schur matrix.
 
 **Stopping** (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
 optimality tolerance instead): as soon as the margin ``t`` of a feasible ``y`` exceeds
