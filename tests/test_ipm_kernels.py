@@ -194,11 +194,17 @@ def test_structured_operator_and_adjoint_match_the_dense_ones(kind: str) -> None
     rng = np.random.default_rng(6)
     X = list(_sym(rng, len(prog.lmis), 8))
     y = rng.standard_normal(prog.n_vars + 2)
+    _assert_operator_and_adjoint_match(prog, X, y)
+
+
+def _assert_operator_and_adjoint_match(prog: LMIProgram, X: list, y: np.ndarray) -> None:
+    """``A*(X)`` and ``A(y)`` of the structured groups equal the dense groups'."""
+    s = X[0].shape[0]
     out = {}
     for structure in ("auto", "dense"):
         groups, N, _ = ipm_mod._build(prog, structure)
         op = np.zeros(N)
-        adj = [np.zeros((8, 8))] * len(prog.lmis)
+        adj = [np.zeros((s, s))] * len(prog.lmis)
         for g in groups:
             g.op_vars(np.stack([X[i] for i in g.ids]), op)
             for i, A in zip(g.ids, g.adj_vars(y), strict=True):
@@ -241,21 +247,8 @@ def test_column_runs_that_cover_part_of_the_block_match_the_dense_path() -> None
         not (run.start == 0 and run.stop == s) for run, *_ in kron[0].runs)
     assert any(len(members) == 2 for _, _, members, *_ in kron[0].runs)
     assert any(common for _, common, *_ in kron[0].runs)
-    X = list(_sym(rng, len(prog.lmis), s))
-    y = rng.standard_normal(N)
-    out = {}
-    for structure in ("auto", "dense"):
-        gs, _, _ = ipm_mod._build(prog, structure)
-        op = np.zeros(N)
-        adj = [np.zeros((s, s))] * len(prog.lmis)
-        for g in gs:
-            g.op_vars(np.stack([X[i] for i in g.ids]), op)
-            for i, A in zip(g.ids, g.adj_vars(y), strict=True):
-                adj[i] = A
-        out[structure] = (op, np.stack(adj))
-    (op_s, adj_s), (op_d, adj_d) = out["auto"], out["dense"]
-    np.testing.assert_allclose(op_s, op_d, rtol=0, atol=1e-12 * np.abs(op_d).max())
-    np.testing.assert_allclose(adj_s, adj_d, rtol=0, atol=1e-12 * np.abs(adj_d).max())
+    _assert_operator_and_adjoint_match(prog, list(_sym(rng, len(prog.lmis), s)),
+                                       rng.standard_normal(N))
     W = list(_spd(rng, len(prog.lmis), s, cond=1e2))
     Z = list(_spd(rng, len(prog.lmis), s, cond=1e2))
     Ms, Md = _schur(prog, "auto", W, Z), _schur(prog, "dense", W, Z)
