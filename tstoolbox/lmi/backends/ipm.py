@@ -41,6 +41,9 @@ against the largest ``λ`` found so far; eigenvalues are computed only for the f
 (`_step_length`). Triangular inverses come from LAPACK ``trtri``, the step tests' Cholesky
 factors are the next iterate's, and the Gram blocks of the region LMIs are views of
 ``W Û``, ``Ûᵀ W Û`` and ``W`` (their ``V̂`` are runs of unit columns), never assembled.
+``A(y)`` and ``A*(X)`` take one product per run of columns (``[Û_a Û_b …]`` against the
+block-diagonal ``Y``), one GEMM over all LMIs for a variable they all share (the Lyapunov
+``X``); the Schur blocks are added through a strided block view of the Schur matrix.
 
 **Stopping** (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
 optimality tolerance instead): as soon as the margin ``t`` of a feasible ``y`` exceeds
@@ -170,14 +173,18 @@ def _sym(M: np.ndarray) -> np.ndarray:
     return out
 
 
-def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None) -> list:
+def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None,
+            rz: list | None = None) -> list:
     """The dual step of each block from the slack step: ``dX = sym(R Z⁻¹ − X dZ Z⁻¹) − X``
     (``R = 0`` for the predictor, the corrector's right-hand sides ``R`` otherwise); for one
-    problem (K, s, s) or a stack of them (B, K, s, s)."""
+    problem (K, s, s) or a stack of them (B, K, s, s). ``rz``: the products ``R Z⁻¹`` if the
+    caller has them (the same numbers; one product per block less)."""
     if rhs_blocks is None:
         return [-_sym(X @ dz @ Zi) - X for Zi, X, dz in zip(Zinv, Xs, dZ, strict=True)]
-    return [_sym(Rb @ Zi - X @ dz @ Zi) - X for Rb, Zi, X, dz in
-            zip(rhs_blocks, Zinv, Xs, dZ, strict=True)]
+    if rz is None:
+        rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
+    return [_sym(RZ - X @ dz @ Zi) - X for RZ, Zi, X, dz in
+            zip(rz, Zinv, Xs, dZ, strict=True)]
 
 
 def _chol(S: np.ndarray) -> np.ndarray:
@@ -299,6 +306,23 @@ class _Dense(_Group):
         return 8 * self.K * (5 * self.k * self.s * self.s + 2 * self.k * self.k)
 
 
+def _add_blocks(M: np.ndarray, r0: np.ndarray, c0: np.ndarray, B: np.ndarray) -> None:
+    """``M[r0_g : r0_g + h, c0_g : c0_g + w] += B_g`` for every g (``M`` the flat N × N Schur
+    matrix, ``B`` (G, h, w); the blocks must not overlap). One fancy-indexed update of a
+    strided view whose entry ``[r, c]`` is the h × w block at ``(r, c)``: contiguous rows
+    are copied, not N² flat indices gathered and scattered (issue 25; the same additions in
+    the same order as the flat-index update it replaces, so the matrix is bit-identical)."""
+    if B.shape[0] == 0:
+        return
+    N = math.isqrt(M.size)
+    h, w = B.shape[1], B.shape[2]
+    M2 = M.reshape(N, N)
+    st = M2.strides
+    view = np.lib.stride_tricks.as_strided(M2, shape=(N - h + 1, N - w + 1, h, w),
+                                           strides=(st[0], st[1], st[0], st[1]))
+    view[r0, c0] += B
+
+
 class _Slot:
     """One variable position of a structured group: factors, basis and global offsets."""
 
@@ -306,7 +330,9 @@ class _Slot:
         "J",
         "T",
         "U",
+        "U2",
         "V",
+        "common",
         "ia",
         "ib",
         "off",
@@ -324,6 +350,10 @@ class _Slot:
         self.T, self.p, self.q = U.shape[1], U.shape[3], V.shape[3]
         self.size = J.shape[1]
         self.pcols, self.qcols = pcols, qcols  # column ranges in the stacked F = [Û, V̂]
+        # one variable in every LMI of the group (the Lyapunov X of the region LMIs): its
+        # products with the factors are one GEMM over the stacked rows of all U_t (issue 25)
+        self.common = bool(off.size) and bool(np.all(off == off[0]))
+        self.U2 = np.ascontiguousarray(U).reshape(-1, self.p) if self.common else None
         if sym:  # column a of J: vec(E_ij + E_ji) (i ≠ j) or vec(E_ii)
             i, j, _ = tril(self.p)
             self.ia, self.ib = i * self.p + j, np.where(i != j, j * self.p + i, -1)
@@ -382,7 +412,7 @@ class _Kron(_Group):
         self.Uft = np.ascontiguousarray(self.Ft[:, :ptot, :])
         self.Ut = [np.ascontiguousarray(np.swapaxes(sl.U, 2, 3)) for sl in self.slots]
         self.idx = [sl.off[:, None] + np.arange(sl.size)[None, :] for sl in self.slots]
-        self._flat: dict = {}
+        self.runs = self._adj_runs() if self.rows is not None else []
         # slot pairs (a <= b): the LMIs grouped by the pair of global variables they couple
         self.pairs = []
         for a in range(len(self.slots)):
@@ -404,34 +434,99 @@ class _Kron(_Group):
                     starts = np.flatnonzero(np.r_[True, np.diff(inv[order]) != 0])
                     self.pairs.append((a, b, False, None, order, starts, order[starts]))
 
+    def _adj_runs(self) -> list[tuple]:
+        """`adj_vars`' plan for V̂ in runs of columns: the slots whose ``V_t`` select the same
+        run of columns (with the same ``T`` and ``q``; and all or none of them common to the
+        group), with their ``Û`` columns side by side — then that run of ``H`` is one product
+        ``[Û_a Û_b …] · blockdiag_t([Y_a; Y_b; …])`` (one GEMM over all LMIs when common)."""
+        assert self.rows is not None
+        K, s = self.K, self.s
+        plan: dict[tuple, list[int]] = {}
+        for a, (sl, rows) in enumerate(zip(self.slots, self.rows, strict=True)):
+            plan.setdefault((rows.start, rows.stop, sl.T, sl.q, sl.common), []).append(a)
+        runs = []
+        for (r0, r1, T, q, common), members in plan.items():
+            Ucat = np.ascontiguousarray(np.concatenate(
+                [self.Uf[:, :, self.slots[a].pcols] for a in members], axis=2))
+            offs, o = [], 0
+            for a in members:
+                offs.append(o)
+                o += T * self.slots[a].p
+            runs.append((slice(r0, r1), common, members, offs, T, q,
+                         Ucat.reshape(K * s, o) if common else Ucat))
+        return runs
+
+    def _Y(self, a: int, y: np.ndarray) -> np.ndarray:
+        """The matrix value of slot ``a``'s variable in each LMI (K, p, q); (1, p, q) if common."""
+        sl, ix = self.slots[a], self.idx[a]
+        yv = y[ix[:1]] if sl.common else y[ix]
+        if not sl.sym:
+            return yv.reshape(-1, sl.p, sl.q)
+        Y = np.zeros((yv.shape[0], sl.p * sl.p))
+        Y[:, sl.ia] = yv
+        Y[:, sl.ib[sl.ib >= 0]] = yv[:, sl.ib >= 0]
+        return Y.reshape(-1, sl.p, sl.p)
+
     def adj_vars(self, y):
         K = self.K
-        parts = []
-        for sl, ix in zip(self.slots, self.idx, strict=True):
-            yv = y[ix]
-            if sl.sym:
-                Y = np.zeros((K, sl.p * sl.p))
-                Y[:, sl.ia] = yv
-                Y[:, sl.ib[sl.ib >= 0]] = yv[:, sl.ib >= 0]
+        if self.runs:  # H[:, :, run] = Σ_slots Σ_t U_t Y (V_t: column block t of the run)
+            H = None
+            for run, common, members, offs, T, q, Ucat in self.runs:
+                BD = np.zeros((1 if common else K, Ucat.shape[-1], T * q))
+                for a, o in zip(members, offs, strict=True):
+                    Y, p = self._Y(a, y), self.slots[a].p
+                    for t in range(T):
+                        BD[:, o + t * p: o + (t + 1) * p, t * q: (t + 1) * q] = Y
+                part = ((Ucat @ BD[0]).reshape(K, self.s, T * q) if common else Ucat @ BD)
+                if H is None and run.start == 0 and run.stop == self.s:
+                    H = part  # a fresh array: the first run covering every column is H
+                else:
+                    if H is None:
+                        H = np.zeros((K, self.s, self.s))
+                    H[:, :, run] += part
+            assert H is not None
+            return H + np.swapaxes(H, 1, 2)
+        parts = []  # general V̂: H = [U_t Y]_(slot, t) V̂ᵀ
+        for a, sl in enumerate(self.slots):
+            Y = self._Y(a, y)
+            if sl.common:  # the same Y in every LMI: one (K T s × p) @ (p × q) product
+                UY = (sl.U2 @ Y[0]).reshape(K, sl.T, self.s, sl.q)
             else:
-                Y = yv
-            UY = sl.U @ Y.reshape(K, 1, sl.p, sl.q)  # (K, T, s, q)
+                UY = sl.U @ Y[:, None]  # (K, T, s, q)
             parts.append(UY.transpose(0, 2, 1, 3).reshape(K, self.s, -1))
-        if self.rows is not None:  # H[:, :, rows] += Σ_t U_t Y (V_t: a run of columns)
-            H = np.zeros((K, self.s, self.s))
-            for part, rows in zip(parts, self.rows, strict=True):
-                H[:, :, rows] += part
-        else:
-            H = np.concatenate(parts, axis=2) @ self.Vt if len(parts) > 1 else parts[0] @ self.Vt
+        H = np.concatenate(parts, axis=2) @ self.Vt if len(parts) > 1 else parts[0] @ self.Vt
         return H + np.swapaxes(H, 1, 2)
 
     def op_vars(self, X, out):
+        K = self.K
+        if self.runs:  # Σ_t U_tᵀ X V_t = diagonal blocks t of [Û_a Û_b …]ᵀ X[:, :, run]
+            for run, common, members, offs, T, q, Ucat in self.runs:
+                if common:  # summed over the LMIs inside one GEMM
+                    G = Ucat.T @ X.reshape(K * self.s, self.s)[:, run]  # (Σ T p, T q)
+                else:
+                    G = np.swapaxes(Ucat, 1, 2) @ X[:, :, run]  # (K, Σ T p, T q)
+                for a, o in zip(members, offs, strict=True):
+                    sl, ix = self.slots[a], self.idx[a]
+                    p = sl.p
+                    Ga = G[..., o: o + p, 0: q]
+                    for t in range(1, T):
+                        Ga = Ga + G[..., o + t * p: o + (t + 1) * p, t * q: (t + 1) * q]
+                    g = 2.0 * sl.reduce_rows(Ga.reshape(-1, p * q), 1)
+                    if common:
+                        out[ix[0]] += g[0]
+                    else:
+                        out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
+            return
         q0 = self.slots[0].qcols.start
-        XV = None if self.rows is not None else X @ self.F[:, :, q0:]  # (K, s, Σ T q)
-        for a, (sl, Ut, ix) in enumerate(zip(self.slots, self.Ut, self.idx, strict=True)):
-            XVa = (X[:, :, self.rows[a]] if XV is None  # X V_t: a run of columns of X
-                   else XV[:, :, sl.qcols.start - q0: sl.qcols.stop - q0])
+        XV = X @ self.F[:, :, q0:]  # (K, s, Σ T q): general V̂
+        for sl, Ut, ix in zip(self.slots, self.Ut, self.idx, strict=True):
+            XVa = XV[:, :, sl.qcols.start - q0: sl.qcols.stop - q0]
             XVs = XVa.reshape(self.K, self.s, sl.T, sl.q).transpose(0, 2, 1, 3)
+            if sl.common:  # Σ_k Σ_t U_tᵀ X_k V_t: one GEMM over the stacked rows
+                G = sl.U2.T @ np.ascontiguousarray(XVs).reshape(-1, sl.q)
+                g = 2.0 * sl.reduce_rows(G.reshape(1, -1), 1)
+                out[ix[0]] += g[0]
+                continue
             G = (Ut @ XVs).sum(axis=1)  # Σ_t U_tᵀ X V_t: (K, p, q)
             g = 2.0 * sl.reduce_rows(G.reshape(self.K, -1), 1)
             out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
@@ -515,10 +610,10 @@ class _Kron(_Group):
                 B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
                 if order is not None:
                     B = np.add.reduceat(B[order], starts, axis=0)
-            flat, flat_t = self._targets(a, b, rep, math.isqrt(M.size))
-            M[flat] += B.ravel()  # distinct variable pairs: no repeated targets
-            if flat_t is not None:
-                M[flat_t] += B.ravel()
+            r0, c0 = s1.off[rep], s2.off[rep]
+            _add_blocks(M, r0, c0, B)  # distinct variable pairs: no repeated targets
+            if a != b:
+                _add_blocks(M, c0, r0, np.swapaxes(B, 1, 2))
 
     def _gram(self, W: np.ndarray) -> np.ndarray:
         if self.sel is None:
@@ -532,18 +627,6 @@ class _Kron(_Group):
         G[:, p:, p:] = W[:, sel][:, :, sel]
         return G
 
-    def _targets(self, a: int, b: int, rep: np.ndarray, N: int):
-        """Flat indices in the Schur matrix of the (a, b) blocks (and of their transposes)."""
-        key = (a, b)
-        if key not in self._flat:
-            s1, s2 = self.slots[a], self.slots[b]
-            r = s1.off[rep][:, None] + np.arange(s1.size)[None, :]
-            c = s2.off[rep][:, None] + np.arange(s2.size)[None, :]
-            flat = (r[:, :, None] * N + c[:, None, :]).ravel()
-            flat_t = (c[:, None, :] * N + r[:, :, None]).ravel() if a != b else None
-            self._flat[key] = (flat, flat_t)
-        return self._flat[key]
-
     def nbytes(self) -> int:
         K, s = self.K, self.s
         P = self.F.shape[2]
@@ -554,7 +637,7 @@ class _Kron(_Group):
             per_pair = max(per_pair, 3 * T * (s1.q * s2.p + s2.q * s1.p + s1.q * s2.q
                                               + s1.p * s2.p)
                            + (0 if shared else 4 * s1.p * s1.q * s2.p * s2.q))
-        return 8 * K * (4 * s * P + 4 * P * P + per_pair)
+        return 8 * K * (5 * s * P + 4 * P * P + per_pair)  # 5: with `runs`' copies of Û
 
 
 # ------------------------------------------------------------------------------- set-up
@@ -588,11 +671,12 @@ def _kron_group(items, N) -> _Kron:
     for a in range(len(items[0][2])):
         v0 = items[0][2][a]
         J = v0.basis().reshape(v0.shape[0] * v0.shape[1], v0.size)
-        U = np.stack([it[3][a][0] for it in items])
-        V = np.stack([it[3][a][1] for it in items])
+        # np.array of the list, not np.stack (the same array, ~10× faster for 500 blocks)
+        U = np.array([it[3][a][0] for it in items], dtype=float)
+        V = np.array([it[3][a][1] for it in items], dtype=float)
         off = np.array([it[2][a].offset for it in items], dtype=np.intp)
         slots.append((U, V, J, off, off.astype(np.int64), v0.kind == "sym"))
-    return _Kron(np.stack([it[1] for it in items]), slots, np.array([it[0] for it in items]),
+    return _Kron(np.array([it[1] for it in items], dtype=float), slots, np.array([it[0] for it in items]),
                  np.array([it[4] for it in items]), np.array([it[5] for it in items]), N)
 
 
@@ -656,9 +740,10 @@ def _build(prog: LMIProgram, structure: str):
         dense_b = _merged(dense_b)
     for items in dense_b.values():
         groups.append(_Dense(
-            np.stack([it[1] for it in items]),
-            np.ascontiguousarray(np.stack([it[2] for it in items]).transpose(0, 3, 1, 2)),
-            np.stack([it[3] for it in items]).reshape(len(items), len(items[0][3])).astype(
+            np.array([it[1] for it in items], dtype=float),
+            np.ascontiguousarray(np.array([it[2] for it in items], dtype=float).transpose(
+                0, 3, 1, 2)),
+            np.array([it[3] for it in items]).reshape(len(items), len(items[0][3])).astype(
                 np.intp),
             np.array([it[0] for it in items]),
             np.array([it[4] for it in items]), np.array([it[5] for it in items]), N))
@@ -1009,11 +1094,12 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
 
             def solve(rhs_blocks, cf=cf, d=d, Zinv=Zinv, Xs=Xs):
                 # M dy = b − A(rhs_k Z_k⁻¹)   (dual feasible: R_d = 0); rhs None: zero
+                rz = None
                 if rhs_blocks is None:
                     h = b.copy()
                 else:
-                    rz = [_sym(Rb @ Zi) for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
-                    h = b - Aop(rz)
+                    rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
+                    h = b - Aop([_sym(RZ) for RZ in rz])
                 if not use_tau:
                     h[t_idx + 1] = 0.0
                 x, info = _potrs(cf, h / d, lower=0)
@@ -1021,7 +1107,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                     raise ValueError(f"potrs: illegal argument {-info}")
                 dy = x / d
                 dZ = [-g.adj(dy, t_idx, use_tau) for g in groups]
-                return dy, _step_x(Xs, Zinv, dZ, rhs_blocks), dZ
+                return dy, _step_x(Xs, Zinv, dZ, rhs_blocks, rz), dZ
 
             # predictor (σ = 0): X Z + dX Z + X dZ = 0
             dy, dX, dZ = solve(None)
