@@ -18,9 +18,18 @@ from ..engine.program import Aff, bmat
 from ..engine.scaling import choose_unit_scaling
 
 __all__ = [
-    "BOUND_FACTOR", "canonical_inputs", "default_bound", "default_bound_value", "domain_region",
+    "BOUND_FACTOR",
+    "canonical_inputs",
+    "default_bound",
+    "default_bound_value",
+    "domain_region",
     "domain_shape",
-    "norm_bound", "shape_objective", "shape_units", "user_bounds"
+    "input_bound_lmi",
+    "norm_bound",
+    "shape_objective",
+    "shape_units",
+    "solved_default_bound",
+    "user_bounds"
 ]
 
 
@@ -62,6 +71,34 @@ def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
     if dg.size and np.all(dg > 0) and np.all(np.isfinite(dg)):
         mu *= float(np.exp(0.5 * np.mean(np.log(dg))))
     return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
+
+
+def input_bound_lmi(X: Aff, M: Aff, mu: float, s: np.ndarray) -> Aff:
+    """``‖u‖₂ ≤ μ`` on ``{xᵀX⁻¹x ≤ 1}`` for ``u = K x``, ``M = K X`` (Tanaka & Wang 2001, §3.5:
+    ``K X Kᵀ ⪯ μ² I``), as ``[[X̃, (G M̃)ᵀ], [G M̃, I]] ⪰ 0`` with ``G = diag(s)/μ`` — the
+    balanced form, congruent (by ``diag(I, G)``) to ``[[X̃, M̃ᵀ], [M̃, μ² S⁻²]] ⪰ 0``, i.e. to
+    ``[[X, Mᵀ], [M, μ² I]] ⪰ 0`` in the original coordinates (``M = S M̃ Tᵀ``, ``X = T X̃ T``).
+
+    Why balanced: at a solution that uses the bound, ``G M̃ = M T⁻¹ / μ ~ √X̃`` — the input in
+    units of its bound — so every block is of the size of ``X̃`` whatever ``μ`` and the input
+    scale ``S`` are. The plain form put ``μ² S⁻²`` next to ``X̃`` (``10⁻⁶`` against ``10⁻²``
+    with a state in units 10³: the solver's absolute tolerance then decided the verdict, issue
+    "units"). ``X``, ``M`` are given in the solved coordinates, ``s`` the input scale of the
+    solve (``d.input_scale``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.engine.program import LMIProgram
+    >>> prog = LMIProgram(); X = prog.symmetric("X", 1); M = prog.full("M", 1, 1)
+    >>> F = input_bound_lmi(X, M, 2.0, np.array([10.0]))
+    >>> F.value(prog.vector({"X": np.array([[1.0]]), "M": np.array([[0.1]])}))
+    array([[1. , 0.5],
+           [0.5, 1. ]])
+    """
+    g = np.asarray(s, dtype=float) / float(mu)
+    GM = np.diag(g) @ M
+    return bmat([[X, GM.T], [GM, np.eye(g.size)]])
 
 
 #: The default bound on a gain-side decision matrix is this many times its natural size.
@@ -122,6 +159,28 @@ def default_bound(model: TSModel, bound: Any, name: str,
     unit = choose_unit_scaling(StateData(model), inputs=True, time=False)
     s0 = np.ones(model.n_inputs) if unit is None or unit.inputs is None else unit.inputs
     return default_bound_value(model.A, model.B * s0, x_scale=x_scale), 1.0 / s0
+
+
+def solved_default_bound(d: StateData, x_scale: float) -> tuple[float, np.ndarray]:
+    """`default_bound` computed on the data of a solve: ``(b̄, w)`` bounding ``‖diag(w) M̃‖₂``
+    of the solve's own ``M̃`` (``d.B`` already carries its input scale), with ``x_scale`` the
+    bound of its ``X̃``. A normalization stated this way is the same for every unit of each
+    state when the solve's coordinates are chosen equivariantly (the pipeline's
+    ``scaling="auto"``); stated on the user's ``M`` it bounded ``‖M T⁻¹‖`` by a number
+    computed from ``‖A‖`` in the user's units (issue "units": scale 10¹² for a state in units
+    10⁻¹⁰, and the solution lay outside it). On the original data it is `default_bound`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel
+    >>> m = TSModel.from_vertices([[[2.0]]], [[[0.5]]])
+    >>> solved_default_bound(StateData(m), 10.0)[0] == default_bound(m, None, "m", 10.0)[0]
+    True
+    """
+    unit = choose_unit_scaling(d, inputs=True, time=False)
+    s0 = np.ones(d.m) if unit is None or unit.inputs is None else unit.inputs
+    return default_bound_value(d.A, d.B * s0, x_scale=x_scale), 1.0 / s0
 
 
 def canonical_inputs(A: np.ndarray, B: np.ndarray) -> np.ndarray:

@@ -320,6 +320,14 @@ class Problem(ABC):
         """A plain sentence: what is checked and why it suffices."""
         return self.__doc__.strip().splitlines()[0] if self.__doc__ else self.name
 
+    def state_size_in(self, d: StateData) -> float:
+        """The size of the states the conditions speak of, in the coordinates of ``d`` (e.g.
+        ``|x0|`` for an x0 point): the pipeline solves in states of that size (``X̃ ~ 1``).
+        Default: the attribute ``state_size`` (1 when absent), the same in every coordinates;
+        a problem whose size depends on the units of each state overrides this, so that the
+        scaling the pipeline chooses is equivariant."""
+        return float(getattr(self, "state_size", 1.0) or 1.0)
+
     def scaling_hint(self, d: StateData) -> np.ndarray | None:
         """A Lyapunov-like n×n SPD matrix whose diagonal suggests the state scaling, or None."""
         return None

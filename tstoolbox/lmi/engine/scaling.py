@@ -41,6 +41,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -54,8 +55,8 @@ from .problem import StateData
 from .program import LMIProgram, law_power, side_diagonal
 
 __all__ = [
-    "DECADES", "StateScaling", "choose_scaling", "choose_unit_scaling", "lyapunov_hint",
-    "riccati_hint", "scaling_from_values"
+    "DECADES", "StateScaling", "balanced_states", "choose_scaling", "choose_unit_scaling",
+    "lyapunov_hint", "osborne", "riccati_hint", "scaling_from_values"
 ]
 
 #: A scaling is applied only when the states' scales differ by more than this factor.
@@ -148,15 +149,92 @@ def _decades(x: np.ndarray) -> np.ndarray:
     return np.where(np.abs(k) >= DECADES, k, 0)
 
 
-def _balancing(A: np.ndarray) -> np.ndarray:
-    """The diagonal ``D`` (powers of 2) balancing ``Σ_i |A_i|`` (LAPACK gebal, no
-    permutation); ones when balancing fails. Scaling ``A`` by a scalar gives the same ``D``."""
-    try:
-        _, (sc, _) = sla.matrix_balance(np.abs(A).sum(axis=0), permute=False, separate=True)
-    except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - defensive
-        return np.ones(A.shape[-1])
-    sc = np.asarray(sc, dtype=float)
-    return sc if np.all(np.isfinite(sc)) and np.all(sc > 0) else np.ones(A.shape[-1])
+def osborne(M: np.ndarray, sweeps: int = 500) -> np.ndarray:
+    """``d`` with the row and column 2-norms of ``D⁻¹ M D`` equal (Osborne 1960; off the
+    diagonal, ``M ≥ 0``): unique up to a scalar for an irreducible ``M``, so a diagonal change
+    of units ``M → E⁻¹ M E`` gives ``d → E d``. An index with only a row (or only a column)
+    gets the norm of the balanced ones (their geometric mean), which is equivariant too.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> d = osborne(np.array([[1.0, 100.0], [1.0, 1.0]]))
+    >>> round(float(d[1] / d[0]), 6)          # 100 d₂/d₁ = d₁/d₂
+    0.1
+    """
+    N = M.shape[0]
+    W = np.array(M, dtype=float) ** 2
+    np.fill_diagonal(W, 0.0)
+    t = np.zeros(N)  # log d
+    for _ in range(sweeps):
+        worst = 0.0
+        e = np.exp(2.0 * t)
+        rows = W @ e / e           # squared row norms of D⁻¹ M D
+        cols = (W.T @ (1.0 / e)) * e
+        both = (rows > 0) & (cols > 0)
+        target = float(np.exp(0.5 * np.mean(np.log(rows[both])))) if np.any(both) else 1.0
+        for i in range(N):
+            e = np.exp(2.0 * (t - t[i]))
+            r = float(W[i] @ e)          # Σ_j m_ij² d_j² / d_i²
+            c = float(W[:, i] @ (1.0 / e))  # Σ_j m_ji² d_i² / d_j²
+            if r > 0 and c > 0:
+                step = 0.25 * math.log(r / c)
+            elif r > 0:
+                step = 0.5 * math.log(r / target)
+            elif c > 0:
+                step = 0.5 * math.log(target / c)
+            else:
+                continue
+            t[i] += step
+            worst = max(worst, abs(step))
+        if worst < 1e-12:
+            break
+    return np.exp(t - t.mean())
+
+
+def balanced_states(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Units of the states ``x = diag(d) x̃`` (geometric mean 1) in which the model is
+    balanced: the state part of the Osborne balancing (`osborne`) of the pattern
+    ``[[Σ|A_i|, Σ|B_i|], [ω² Σ|B_i|ᵀ⁺, 0]]`` (``Σ|B_i|ᵀ⁺`` the entrywise reciprocal, zero where
+    B is — a gain; ``ω = max_i ρ(A_i)``, 1 when 0), the pattern of
+    ``tstoolbox.lmi.problems.sampled``. The input rows make a chain of integrators driven
+    by its last state irreducible.
+
+    *Equivariant*: a change of state units ``x → E x`` (``A_i → E A_i E⁻¹``, ``B_i → E B_i``)
+    gives ``d → E d / gm(E)``, input units (``B_i → B_i F⁻¹``) and time units (``A, B → c A,
+    c B``) leave ``d`` unchanged — to the convergence of the iteration, not only to a power of
+    two (LAPACK ``gebal`` stops at a factor 2 and, from LAPACK 3.5, counts the diagonal, so
+    that a state in units 10³ was balanced only as far as the diagonal of A allowed: issue
+    "units", an input scale 10⁴ chosen from it). Ones when the balancing is not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.array([[[1.0, 0.1], [0.2, 1.0]]]); B = np.array([[[0.0], [0.1]]])
+    >>> E = np.array([1.0, 1e3])                       # x₂ in units 10⁻³
+    >>> d, d2 = balanced_states(A, B), balanced_states(A * E[:, None] / E, B * E[:, None])
+    >>> np.allclose(d2 / d, E / np.sqrt(E.prod()))
+    True
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n = A.shape[-1]
+    if not (A.size and np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
+        return np.ones(n)
+    Ab = np.abs(A).sum(axis=0)
+    if B.size:
+        Bb = np.abs(B).sum(axis=0)
+        w = max(float(np.abs(np.linalg.eigvals(A[i])).max()) for i in range(A.shape[0]))
+        w = w if w > 0 and math.isfinite(w) else 1.0
+        Kb = np.where(Bb.T > 0, 1.0 / np.where(Bb.T > 0, Bb.T, 1.0), 0.0) * w**2
+        m = Bb.shape[1]
+        M = np.block([[Ab, Bb], [Kb, np.zeros((m, m))]])
+    else:
+        M = Ab
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        d = osborne(M)[:n]
+        d = d / math.exp(float(np.log(d).mean()))
+    return d if np.all(np.isfinite(d)) and np.all(d > 0) else np.ones(n)
 
 
 def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScaling | None:
@@ -166,8 +244,10 @@ def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScali
     ``s_l = 10^(−k_l)``, ``k_l = round(log10(max_i ‖B_i e_l‖₂ / max_i ‖A_i‖₂))`` (``inputs``);
     each only when ``|k| ≥ DECADES``. Powers of ten, so that data rescaled by a power of ten
     map to the numbers of the unscaled problem. The norms are those of the diagonally
-    balanced data ``D⁻¹ A_i D``, ``D⁻¹ B_i`` (``D`` balances ``Σ_i |A_i|``, powers of 2), so
-    that they do not depend on the units of the states (``D = I`` for balanced data).
+    balanced data ``D⁻¹ A_i D``, ``D⁻¹ B_i`` (``D`` from `balanced_states`, geometric mean 1),
+    so that they do not depend on the units of each state (the uniform unit of the states
+    does set ``‖D⁻¹ B_i‖``: the pipeline calls this on data already in the size of the states
+    the problem speaks of, see ``tstoolbox.lmi.engine.pipeline``).
 
     Examples
     --------
@@ -183,11 +263,11 @@ def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScali
     A = np.asarray(d.A, dtype=float)
     if not (A.size and np.all(np.isfinite(A))):
         return None
-    # the norms of the diagonally balanced data (D⁻¹ A_i D, D⁻¹ B_i; LAPACK gebal on Σ|A_i|,
-    # powers of 2), so that the choice does not depend on the units of the states: with
+    # the norms of the diagonally balanced data (D⁻¹ A_i D, D⁻¹ B_i; `balanced_states`,
+    # equivariant), so that the choice does not depend on the units of the states: with
     # states in units 10⁴ and 10⁻³, ‖A‖ ≈ 10⁷ comes from one entry, and units chosen from it
     # left the scaled problem at 10⁻⁶ (time) or spoilt the state-scaling hint (inputs)
-    bal = _balancing(A)
+    bal = balanced_states(A, np.asarray(d.B, dtype=float))
     Ab = A / bal[None, :, None] * bal[None, None, :]
     a = float(np.linalg.norm(Ab, 2, axis=(1, 2)).max())
     if not (a > 0 and np.isfinite(a)):

@@ -86,7 +86,13 @@ from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...model.regions import Region, as_region, decay_region, stabilizing_region
 from ...model.tsmodel import TSModel
-from ..blocks.bounds import default_bound, norm_bound, user_bounds
+from ..blocks.bounds import (
+    default_bound,
+    input_bound_lmi,
+    norm_bound,
+    solved_default_bound,
+    user_bounds,
+)
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
 from ..blocks.relaxations import Combination, get_relaxation
@@ -349,6 +355,17 @@ def _check_invariant_ellipsoid(value: Any, x0: Any) -> str:
     return value
 
 
+def _x0_size(d: StateData) -> float:
+    """The size ``s_x`` of the x0 set in the coordinates of ``d`` (``λ_max(T⁻¹ S T⁻¹)`` for a
+    ball or an ellipsoid, ``|T⁻¹ x0|²`` for a point; 1 without x0): `_x0_scale` measured in
+    the solved states."""
+    if "x0 set" in d:
+        return float(np.linalg.eigvalsh(d["x0 set"])[-1])
+    if "x0 point" in d:
+        return float(np.sum(np.asarray(d["x0 point"]) ** 2))
+    return 1.0
+
+
 def _x0_scale(x0: Any) -> float:
     if x0 is None:
         return 1.0
@@ -454,13 +471,19 @@ class PDCProblem(Problem):
     def data(self) -> StateData:
         return self._data
 
+    def state_size_in(self, d: StateData) -> float:
+        """``√s_x`` of the x0 set in ``d``'s coordinates (`_x0_size`; with ``max_gain``, whose
+        ``X ⪰ I`` is stated in the user's states, ``state_size``)."""
+        if self.x0 is None or self.max_gain is not None:
+            return self.state_size
+        return float(np.sqrt(_x0_size(d)))
+
     def build(self, prog: LMIProgram, d: StateData) -> None:
         n, m, r = d.n, d.m, d.r
         notes: list[str] = []
         X = prog.symmetric("X", n, role="state")
         Ms: list[Aff] = [prog.full(f"M{j}", m, n, role="input_state")
                          for j in range(self.n_gains(r))]
-        sinv2 = 1.0 / d.input_scale**2  # S⁻²: bounds on M_j = S M̃_j (congruence by S⁻¹)
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         self._dropped = self.closed_loop_lmis(prog, self.region, X, Ms, d)
         if self.x0 is not None:
@@ -474,8 +497,8 @@ class PDCProblem(Problem):
         if self.input_bound is not None:
             mu = self.input_bound
             for j, Mj in enumerate(Ms):
-                F = -bmat([[X, Mj.T], [Mj, mu**2 * np.diag(sinv2)]])
-                prog.add(f"input bound M{j}", F, "nonstrict", "[[X, M_iᵀ], [M_i, μ² I]] ⪰ 0")
+                prog.add(f"input bound M{j}", -input_bound_lmi(X, Mj, mu, d.input_scale),
+                         "nonstrict", "[[X, (M_i/μ)ᵀ], [M_i/μ, I]] ⪰ 0")
             notes.append(f"‖u‖ ≤ {mu:g}")
         if self.output_bound is not None:
             lam = self.output_bound
@@ -519,20 +542,31 @@ class PDCProblem(Problem):
                 # S M̃_j instead of S M̃_j T, and the final check failed it by up to κ(T)
                 I_M = I_X if self.m_given else np.eye(n)
             else:
-                xs = self.x_scale  # x_bound · max(1, s_x): in the units of X ~ |x0|²
-                prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
-                prog.initial["X"] = 2.0 * _x0_scale(self.x0) * I_X
+                # x_bound · max(1, s_x) with the size s_x of the x0 set measured in the solved
+                # states (d's coordinates): in the units of X̃ ~ |T⁻¹ x0|², so that the
+                # normalization is the same for every unit of each state (issue "units": stated
+                # as X ⪯ x̄ I in the user's states, a state in units 10⁻⁶ needed X₂₂ ~ 10¹² ≫ x̄);
+                # unscaled (scaling=None) it is X ⪯ x_bound · max(1, s_x) I
+                sx = _x0_size(d)
+                xs = self.x_bound * max(1.0, sx)
+                prog.add("X bound", X - xs * np.eye(n), "normalization",
+                         "X̃ ⪯ x_bound max(1, s_x) I in the solved states")
+                prog.initial["X"] = 2.0 * sx * np.eye(n)
                 I_M = I_X
             # one small LMI per vertex (a stacked one would couple all r·m·n gain variables
             # in one block: k² s² ≈ 31 GFlop per IPM iteration at n = 12, r = 32); the
             # default is a normalization (no part of the theorem, never in a Farkas proof)
-            mb = self.m_bound
+            mb, mw = self.m_bound, self.m_weight * d.input_scale
+            what = ("‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
+                    else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
+            if not (self.homogeneous or self.m_given):
+                # the default bound of an x0 problem likewise on the solve's own M̃ (X̃ ⪯ x̄ I
+                # above): from the solved data, the same for every unit of each state
+                mb, mw = solved_default_bound(d, xs)
+                I_M, what = np.eye(n), "‖S̃₀⁻¹ M̃_j‖₂ ≤ m̄ in the solved states and inputs"
             kind = "nonstrict" if self.m_given else "normalization"
             for j, Mj in enumerate(Ms):
-                F = -norm_bound(Mj, mb, self.m_weight * d.input_scale, I_M)
-                prog.add(f"M bound M{j}", F, kind,
-                         "‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
-                         else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
+                prog.add(f"M bound M{j}", -norm_bound(Mj, mb, mw, I_M), kind, what)
         self._notes = notes
 
     def combinations(self, r: int, B: np.ndarray) -> tuple[list[Combination], str]:

@@ -96,7 +96,7 @@ from ..engine.pipeline import solve_problem
 from ..engine.problem import Problem, StateData
 from ..engine.program import Aff, LMIProgram, bmat, kron
 from ..engine.results import validity_note
-from ..engine.scaling import lyapunov_hint
+from ..engine.scaling import lyapunov_hint, osborne
 
 __all__ = ["IntersampleBound", "MaxSampleTime", "SampledDesign", "SampledProblem",
            "SampledSynthesisProblem",
@@ -131,41 +131,6 @@ class IntersampleBound:
     delta: float
 
 
-def _osborne(M: np.ndarray, sweeps: int = 500) -> np.ndarray:
-    """``d`` with the row and column 2-norms of ``D⁻¹ M D`` equal (Osborne 1960; off the
-    diagonal, ``M ≥ 0``): unique up to a scalar for an irreducible ``M``, so a diagonal change
-    of units ``M → E⁻¹ M E`` gives ``d → E d``. An index with only a row (or only a column)
-    gets the norm of the balanced ones (their geometric mean), which is equivariant too."""
-    N = M.shape[0]
-    W = np.array(M, dtype=float) ** 2
-    np.fill_diagonal(W, 0.0)
-    t = np.zeros(N)  # log d
-    for _ in range(sweeps):
-        worst = 0.0
-        e = np.exp(2.0 * t)
-        rows = W @ e / e           # squared row norms of D⁻¹ M D
-        cols = (W.T @ (1.0 / e)) * e
-        both = (rows > 0) & (cols > 0)
-        target = float(np.exp(0.5 * np.mean(np.log(rows[both])))) if np.any(both) else 1.0
-        for i in range(N):
-            e = np.exp(2.0 * (t - t[i]))
-            r = float(W[i] @ e)          # Σ_j m_ij² d_j² / d_i²
-            c = float(W[:, i] @ (1.0 / e))  # Σ_j m_ji² d_i² / d_j²
-            if r > 0 and c > 0:
-                step = 0.25 * math.log(r / c)
-            elif r > 0:
-                step = 0.5 * math.log(r / target)
-            elif c > 0:
-                step = 0.5 * math.log(target / c)
-            else:
-                continue
-            t[i] += step
-            worst = max(worst, abs(step))
-        if worst < 1e-12:
-            break
-    return np.exp(t - t.mean())
-
-
 def _balancing(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
     """``(dx, du)``: Osborne balancing of the pattern ``[[Σ|A_i|, Σ|B_i|], [ω² Σ|B_i|ᵀ⁺, 0]]``
     (``Σ|B_i|ᵀ⁺`` the entrywise reciprocal, zero where B is: a gain times a time;
@@ -178,7 +143,7 @@ def _balancing(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.
     w = w if w > 0 and math.isfinite(w) else 1.0 / Ts
     Kb = np.where(Bb.T > 0, 1.0 / np.where(Bb.T > 0, Bb.T, 1.0), 0.0) * w**2
     M = np.block([[Ab, Bb], [Kb, np.zeros((m, m))]])
-    d = _osborne(M)
+    d = osborne(M)
     d = d / math.exp(float(np.log(d[:n]).mean()))  # states of geometric mean 1: F ~ I
     return d[:n], d[n:]
 
