@@ -73,18 +73,23 @@ def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
     return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
 
 
-def input_bound_lmi(X: Aff, M: Aff, mu: float, s: np.ndarray) -> Aff:
+def input_bound_lmi(X: Aff, M: Aff, mu: float, s: np.ndarray, *,
+                    balanced: bool = True) -> Aff:
     """``‖u‖₂ ≤ μ`` on ``{xᵀX⁻¹x ≤ 1}`` for ``u = K x``, ``M = K X`` (Tanaka & Wang 2001, §3.5:
     ``K X Kᵀ ⪯ μ² I``), as ``[[X̃, (G M̃)ᵀ], [G M̃, I]] ⪰ 0`` with ``G = diag(s)/μ`` — the
     balanced form, congruent (by ``diag(I, G)``) to ``[[X̃, M̃ᵀ], [M̃, μ² S⁻²]] ⪰ 0``, i.e. to
     ``[[X, Mᵀ], [M, μ² I]] ⪰ 0`` in the original coordinates (``M = S M̃ Tᵀ``, ``X = T X̃ T``).
+    ``balanced=False``: the plain form ``[[X̃, M̃ᵀ], [M̃, μ² S⁻²]]``.
 
     Why balanced: at a solution that uses the bound, ``G M̃ = M T⁻¹ / μ ~ √X̃`` — the input in
     units of its bound — so every block is of the size of ``X̃`` whatever ``μ`` and the input
     scale ``S`` are. The plain form put ``μ² S⁻²`` next to ``X̃`` (``10⁻⁶`` against ``10⁻²``
     with a state in units 10³: the solver's absolute tolerance then decided the verdict, issue
-    "units"). ``X``, ``M`` are given in the solved coordinates, ``s`` the input scale of the
-    solve (``d.input_scale``).
+    "units"). Both forms have the same solutions (a congruence), but not the same solver
+    path: `tstoolbox.lmi.problems.pdc` states the balanced one in the pipeline's equivariant
+    coordinates and keeps the plain one in the first attempt, whose designs (the pendubot
+    case's firmware) it reproduces. ``X``, ``M`` are given in the solved coordinates, ``s``
+    the input scale of the solve (``d.input_scale``).
 
     Examples
     --------
@@ -96,7 +101,10 @@ def input_bound_lmi(X: Aff, M: Aff, mu: float, s: np.ndarray) -> Aff:
     array([[1. , 0.5],
            [0.5, 1. ]])
     """
-    g = np.asarray(s, dtype=float) / float(mu)
+    s = np.asarray(s, dtype=float)
+    if not balanced:
+        return bmat([[X, M.T], [M, float(mu) ** 2 * np.diag(1.0 / s**2)]])
+    g = s / float(mu)
     GM = np.diag(g) @ M
     return bmat([[X, GM.T], [GM, np.eye(g.size)]])
 

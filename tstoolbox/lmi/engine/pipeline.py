@@ -65,7 +65,6 @@ from .problem import Problem, StateData
 from .program import Aff, KronAff, LMIProgram
 from .results import region_note, validity_note
 from .scaling import (
-    MIN_SPREAD,
     StateScaling,
     balanced_states,
     choose_scaling,
@@ -494,30 +493,60 @@ def _second_opinion(run: _Run, sol: Solution, scaling: StateScaling | None, t0: 
     return sol
 
 
-def _state_size(problem: Problem, d0: StateData, t: np.ndarray | None) -> float:
-    """The size of the states the problem speaks of, in the states ``x = diag(t) x̃``
-    (``problem.state_size_in``; 1 when the problem names none or it is not finite)."""
-    d = d0 if t is None else d0.scaled(np.asarray(t, dtype=float))
-    size = float(problem.state_size_in(d) or 1.0)
+def _sized(state: StateScaling | None, problem: Problem, n: int) -> StateScaling | None:
+    """``state`` times the size of the states the problem speaks of (``problem.state_size``,
+    e.g. ``|x0|`` for an x0 set: ``X ~ |x0|²``), so that the solve sees ``X̃ ~ 1`` whatever the
+    units of x0 (issue 30: an x0 ball of radius 10⁶ put ``X ⪰ 10¹² I`` next to LMIs of unit
+    size, and the solver failed). The scaling is a congruence of every LMI like any other
+    state scaling (``x = T x̃``, here ``T = |x0| · diag(t)``); None/1: unchanged."""
+    size = float(getattr(problem, "state_size", 1.0) or 1.0)
+    if size == 1.0 or not (np.isfinite(size) and size > 0):
+        return state
+    t = np.ones(n) if state is None or state.state is None else np.asarray(state.state)
+    base = StateScaling(None) if state is None else state
+    return dataclasses.replace(base, state=t * size)
+
+
+def _state_size(problem: Problem, d0: StateData, t: np.ndarray) -> float:
+    """The size of the states the problem speaks of in the states ``x = diag(t) x̃``
+    (``problem.state_size_in``; 1 when it is not finite and positive)."""
+    size = float(problem.state_size_in(d0.scaled(np.asarray(t, dtype=float))) or 1.0)
     return size if np.isfinite(size) and size > 0 else 1.0
 
 
-def _sized(state: StateScaling | None, problem: Problem, d0: StateData) -> StateScaling | None:
-    """``state`` times the size of the states the problem speaks of, measured in the states
-    ``state`` defines (``problem.state_size_in``, e.g. ``|T⁻¹ x0|`` for an x0 point: ``X̃ ~ 1``),
-    so that the solve sees ``X̃ ~ 1`` whatever the units of x0 (issue 30: an x0 ball of
-    radius 10⁶ put ``X ⪰ 10¹² I`` next to LMIs of unit size, and the solver failed) — and,
-    measured in those states rather than the user's, the same ``T`` up to the change of
-    units when the units of one state change (issue "units"). The scaling is a congruence
-    of every LMI like any other state scaling (``x = T x̃``, here ``T = size · diag(t)``);
-    size 1: unchanged."""
-    t = None if state is None or state.state is None else np.asarray(state.state)
-    size = _state_size(problem, d0, t)
-    if size == 1.0:
-        return state
-    t = np.ones(d0.n) if t is None else t
-    base = StateScaling(None) if state is None else state
-    return dataclasses.replace(base, state=t * size)
+def equivariant_scaling(problem: Problem, d0: StateData) -> StateScaling:
+    """Coordinates chosen *equivariantly*: a change of the units of any state, of the inputs
+    or of time gives the same solved problem, to rounding (issue "units").
+
+    1. the balanced states of the model (`balanced_states`: Osborne, equivariant — unlike
+       LAPACK ``gebal``, which stops at a factor 2 and counts the diagonal) in the size of
+       the states the problem speaks of, measured there (``problem.state_size_in``);
+    2. input and time units (`choose_unit_scaling`, every power of ten: no `DECADES`
+       threshold) chosen on the data in those states — in
+       the user's states ``B`` carries the units of x (a state in units 10⁻³: an input scale
+       10⁴, which left the input bound's ``μ² S⁻²`` at 10⁻⁶ next to ``X̃ ~ 10⁻²``);
+    3. the state scaling of the hint (`choose_scaling`; the ``Q = I``, ``R = I`` of the
+       Riccati hint are units-free in these data) composed with the balancing, and sized
+       again in its own states.
+
+    The result is marked ``equivariant``: a problem states its normalizations in it
+    (``StateData.solved_frame``). A congruence like every state scaling, so any verdict in it
+    is a verdict on the problem.
+    """
+    bal = balanced_states(d0.A, d0.B)
+    t0 = bal * _state_size(problem, d0, bal)
+    dt = d0.scaled(t0)
+    # no threshold (least=0): units off by a power of ten give exactly the shifted units
+    base = choose_unit_scaling(dt, inputs=problem.input_scalable, time=problem.time_scalable,
+                               least=0)
+    d1 = dt if base is None else base.apply(dt)
+    hint = _hint(problem, d1)
+    own = None if hint is None else choose_scaling("auto", d1, hint)
+    t = bal * (1.0 if own is None or own.state is None else own.state)
+    t = t / float(np.exp(np.mean(np.log(t))))
+    t = t * _state_size(problem, d0, t)
+    return StateScaling(t, None if base is None else base.inputs,
+                        1.0 if base is None else base.time, equivariant=True)
 
 
 def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
@@ -531,50 +560,21 @@ def first_scaling(run: _Run) -> StateScaling | None:
     """Step 1: the scaling of a run's first attempt (sets ``run.options.scaling`` to None for a
     problem that is not scalable)."""
     problem, o = run.problem, run.options
-    if o.scaling is None or o.scaling is False:
-        return None  # solved as built
-    if not problem.scalable or not isinstance(o.scaling, str):
-        # input and time units only (canonical powers of ten from the data norms), with the
-        # state scaling the user gave (an array) or none
+    # input and time units first (canonical powers of ten from the data norms), then the
+    # state scaling chosen on those data; scaling=None/False solves the problem as built
+    base = None
+    if o.scaling is not None and o.scaling is not False:
         base = choose_unit_scaling(run.d0, inputs=problem.input_scalable,
                                    time=problem.time_scalable)
-        if not problem.scalable:
-            run.options = o.replace(scaling=None)
-            return base
-        d1 = run.d0 if base is None else base.apply(run.d0)
-        state = choose_scaling(o.scaling, d1, None)
-        return state if base is None else base.with_state(state)
-    return _auto_scaling(run)
-
-
-def _auto_scaling(run: _Run) -> StateScaling | None:
-    """``scaling="auto"``: coordinates chosen *equivariantly* — a change of the units of any
-    state, of the inputs or of time gives the same solved problem (issue "units").
-
-    1. the balanced states of the model (`balanced_states`, Osborne, equivariant) in the size
-       of the states the problem speaks of (``problem.state_size_in`` measured there);
-    2. input and time units (`choose_unit_scaling`) chosen on the data in those states — in
-       the user's states, ``B`` carried the units of x (states in units 10⁻³: an input scale
-       10⁴ that left the input bound's ``μ² S⁻²`` at 10⁻⁶ next to ``X̃ ~ 10⁻²``);
-    3. the state scaling of the hint (`choose_scaling`) computed on those data (``Q = I``,
-       ``R = I`` of the Riccati hint are then units-free), composed with the balancing and
-       applied when its spread reaches `MIN_SPREAD`, then sized again in its own states.
-    """
-    problem, d0 = run.problem, run.d0
-    bal = balanced_states(d0.A, d0.B)
-    t0 = bal * _state_size(problem, d0, bal)
-    dt = d0.scaled(t0)
-    base = choose_unit_scaling(dt, inputs=problem.input_scalable, time=problem.time_scalable)
-    d1 = dt if base is None else base.apply(dt)
-    hint = _hint(problem, d1)
-    own = choose_scaling("auto", d1, hint) if hint is not None else None
-    t = bal * (1.0 if own is None or own.state is None else own.state)
-    t = t / float(np.exp(np.mean(np.log(t))))
-    state = StateScaling(t) if float(t.max() / t.min()) >= MIN_SPREAD else None
-    state = _sized(state, problem, d0)
-    if base is None:
-        return state
-    return base.with_state(state) if state is not None else base
+    if not problem.scalable and o.scaling is not None and o.scaling is not False:
+        o = o.replace(scaling=None)
+        run.options = o
+    d1 = run.d0 if base is None else base.apply(run.d0)
+    hint = _hint(problem, d1) if isinstance(o.scaling, str) else None
+    state = choose_scaling(o.scaling, d1, hint)
+    if isinstance(o.scaling, str):
+        state = _sized(state, problem, run.d0.n)
+    return state if base is None else base.with_state(state)
 
 
 def _after_first_scaling(run: _Run, problem: Problem, o: SolveOptions,
@@ -583,7 +583,30 @@ def _after_first_scaling(run: _Run, problem: Problem, o: SolveOptions,
     first = run.attempt(scaling)
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
         return first, scaling
-    return _retry_in_own_scaling(run, problem, first, scaling, t0)
+    sol, scaling = _retry_in_own_scaling(run, problem, first, scaling, t0)
+    return _retry_equivariant(run, problem, sol, scaling, t0)
+
+
+def _retry_equivariant(run: _Run, problem: Problem, sol: Solution,
+                       scaling: StateScaling | None,
+                       t0: float) -> tuple[Solution, StateScaling | None]:
+    """Step 7b: an answer still "inaccurate" is solved once more in the equivariant
+    coordinates (`equivariant_scaling`), where the solved problem — normalizations included —
+    is the same for every unit of each state, of the inputs and of time; the better-ranked
+    answer is kept (issue "units": the first attempt's coordinates and the user-frame
+    normalizations depend on the units, and with one state in units 10⁻⁶ an x0 design came
+    back "inaccurate" where in SI units it was feasible)."""
+    if sol.certificate.status != "inaccurate" or not problem.scalable:
+        return sol, scaling
+    eq = equivariant_scaling(problem, run.d0)
+    second = run.attempt(eq)
+    c, c2 = sol.certificate, second.certificate
+    keep, other = _ranked(sol, second)
+    return _merge_times(
+        keep, other, t0,
+        f"(Re-solved once in the equivariant coordinates (balanced states; the same problem "
+        f"in every unit) after an 'inaccurate' answer with margin {c.margin:.2e}: now "
+        f"{c2.status} with margin {c2.margin:.2e}.)"), (eq if keep is second else scaling)
 
 
 def _retry_in_own_scaling(run: _Run, problem: Problem, first: Solution,
@@ -600,7 +623,8 @@ def _retry_in_own_scaling(run: _Run, problem: Problem, first: Solution,
         return first, scaling  # its Farkas bound holds in every scaling: nothing to retry
     if not first.values:
         return first, scaling
-    sc2 = _sized(scaling_from_values(first.values, run.original_program()), problem, run.d0)
+    sc2 = _sized(scaling_from_values(first.values, run.original_program()), problem,
+                 run.d0.n)
     if sc2 is None:
         return first, scaling
     if scaling is not None:

@@ -138,7 +138,8 @@ class StateData:
     data are scaled.
     """
 
-    __slots__ = ("A", "B", "C", "_arrays", "_input_diag", "_roles", "_state_diag", "_time_factor", "model")
+    __slots__ = ("A", "B", "C", "_arrays", "_frame", "_input_diag", "_roles", "_state_diag",
+                 "_time_factor", "model")
 
     def __init__(self, model: TSModel, **arrays: tuple[Any, str | None]) -> None:
         self.model = model
@@ -148,6 +149,7 @@ class StateData:
         self._state_diag: np.ndarray | None = None
         self._input_diag: np.ndarray | None = None
         self._time_factor: float = 1.0
+        self._frame = False
         self._arrays: dict[str, np.ndarray | None] = {}
         self._roles: dict[str, str | None] = {}
         for name, (arr, role) in arrays.items():
@@ -193,6 +195,21 @@ class StateData:
         return self._time_factor
 
     @property
+    def solved_frame(self) -> bool:
+        """True when these are the pipeline's *equivariant* coordinates (its units retry,
+        `tstoolbox.lmi.engine.pipeline`): the same numbers in every unit of each state, of the
+        inputs and of time. A problem states its normalizations (default bounds, no part of
+        the theorem) in these coordinates then, so that they are the same for every unit;
+        elsewhere in the user's coordinates, as documented."""
+        return self._frame
+
+    def in_solved_frame(self) -> StateData:
+        """A copy marked `solved_frame`."""
+        out = self.scaled(None)
+        out._frame = True
+        return out
+
+    @property
     def input_scale(self) -> np.ndarray:
         """The input scaling ``s`` (ones when there is none)."""
         return np.ones(self.m) if self._input_diag is None else self._input_diag
@@ -205,6 +222,7 @@ class StateData:
         out = StateData.__new__(StateData)
         out.model = self.model
         out._roles = dict(self._roles)
+        out._frame = self._frame
         if t is None and s is None and c == 1.0:
             out.A, out.B, out.C, out._state_diag = self.A, self.B, self.C, self._state_diag
             out._input_diag, out._time_factor = self._input_diag, self._time_factor

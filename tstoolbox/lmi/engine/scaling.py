@@ -77,16 +77,22 @@ class StateScaling:
     state: np.ndarray | None
     inputs: np.ndarray | None = None
     time: float = 1.0
+    #: True for the *equivariant* coordinates of the pipeline's units retry
+    #: (``tstoolbox.lmi.engine.pipeline``): the same solved problem in every unit of each
+    #: state, of the inputs and of time; a problem then states its normalizations in them
+    #: (``StateData.solved_frame``)
+    equivariant: bool = False
 
     def apply(self, d: StateData) -> StateData:
         """The data in scaled coordinates."""
-        return d.scaled(self.state, self.inputs, self.time)
+        out = d.scaled(self.state, self.inputs, self.time)
+        return out.in_solved_frame() if self.equivariant else out
 
     def with_state(self, other: StateScaling | None) -> StateScaling | None:
         """This input/time scaling with the state scaling of ``other`` (None: this one)."""
         if other is None:
             return self
-        return StateScaling(other.state, self.inputs, self.time)
+        return StateScaling(other.state, self.inputs, self.time, self.equivariant)
 
     def invert(self, values: Mapping[str, np.ndarray], prog: LMIProgram) -> dict[str, np.ndarray]:
         """Decision matrices of the scaled problem → original coordinates, by declared law."""
@@ -137,16 +143,20 @@ class StateScaling:
                 f"{self.inputs.max():.3g}] (B → B S, M_j = S M̃_j)")
         if self.time != 1.0:
             parts.append(f"time scaled by c = {self.time:.3g} (A, B → c A, c B, regions s → c s)")
+        if self.equivariant:
+            parts.append("in the equivariant coordinates of the units retry (balanced states, "
+                         "normalizations stated there)")
         return "; ".join(parts)
 
 
-def _decades(x: np.ndarray) -> np.ndarray:
-    """``round(log10 x)`` where ``x > 0`` and finite, 0 elsewhere; 0 also below `DECADES`."""
+def _decades(x: np.ndarray, least: int = DECADES) -> np.ndarray:
+    """``round(log10 x)`` where ``x > 0`` and finite, 0 elsewhere; 0 also below ``least``
+    decades (`DECADES`)."""
     x = np.asarray(x, dtype=float)
     ok = (x > 0) & np.isfinite(x)
     k = np.zeros(x.shape, dtype=int)
     k[ok] = np.round(np.log10(x[ok])).astype(int)
-    return np.where(np.abs(k) >= DECADES, k, 0)
+    return np.where(np.abs(k) >= least, k, 0)
 
 
 def osborne(M: np.ndarray, sweeps: int = 500) -> np.ndarray:
@@ -190,6 +200,17 @@ def osborne(M: np.ndarray, sweeps: int = 500) -> np.ndarray:
         if worst < 1e-12:
             break
     return np.exp(t - t.mean())
+
+
+def _balancing(A: np.ndarray) -> np.ndarray:
+    """The diagonal ``D`` (powers of 2) balancing ``Σ_i |A_i|`` (LAPACK gebal, no
+    permutation); ones when balancing fails. Scaling ``A`` by a scalar gives the same ``D``."""
+    try:
+        _, (sc, _) = sla.matrix_balance(np.abs(A).sum(axis=0), permute=False, separate=True)
+    except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - defensive
+        return np.ones(A.shape[-1])
+    sc = np.asarray(sc, dtype=float)
+    return sc if np.all(np.isfinite(sc)) and np.all(sc > 0) else np.ones(A.shape[-1])
 
 
 def balanced_states(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -237,17 +258,20 @@ def balanced_states(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return d if np.all(np.isfinite(d)) and np.all(d > 0) else np.ones(n)
 
 
-def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScaling | None:
+def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool,
+                        least: int = DECADES) -> StateScaling | None:
     """The input and time scaling (no state part) bringing ``d`` to unit size, or None.
 
     ``c = 10^(−k)``, ``k = round(log10 max_i ‖A_i‖₂)`` (continuous models, ``time``) and
     ``s_l = 10^(−k_l)``, ``k_l = round(log10(max_i ‖B_i e_l‖₂ / max_i ‖A_i‖₂))`` (``inputs``);
-    each only when ``|k| ≥ DECADES``. Powers of ten, so that data rescaled by a power of ten
+    each only when ``|k| ≥ least`` (`DECADES`; ``least=0``: always, so that data rescaled by
+    a power of ten get exactly the rescaled units). Powers of ten, so that data rescaled by a power of ten
     map to the numbers of the unscaled problem. The norms are those of the diagonally
-    balanced data ``D⁻¹ A_i D``, ``D⁻¹ B_i`` (``D`` from `balanced_states`, geometric mean 1),
-    so that they do not depend on the units of each state (the uniform unit of the states
-    does set ``‖D⁻¹ B_i‖``: the pipeline calls this on data already in the size of the states
-    the problem speaks of, see ``tstoolbox.lmi.engine.pipeline``).
+    balanced data ``D⁻¹ A_i D``, ``D⁻¹ B_i`` (``D`` balances ``Σ_i |A_i|``, LAPACK ``gebal``,
+    powers of 2), so that they depend little on the units of the states (``D = I`` for
+    balanced data; ``gebal`` stops at a factor 2 and, from LAPACK 3.5, counts the diagonal,
+    so this is not exactly equivariant — the pipeline's equivariant retry calls it on data
+    already balanced by `balanced_states`, where ``D = I``).
 
     Examples
     --------
@@ -263,23 +287,23 @@ def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScali
     A = np.asarray(d.A, dtype=float)
     if not (A.size and np.all(np.isfinite(A))):
         return None
-    # the norms of the diagonally balanced data (D⁻¹ A_i D, D⁻¹ B_i; `balanced_states`,
-    # equivariant), so that the choice does not depend on the units of the states: with
+    # the norms of the diagonally balanced data (D⁻¹ A_i D, D⁻¹ B_i; LAPACK gebal on Σ|A_i|,
+    # powers of 2), so that the choice does not depend on the units of the states: with
     # states in units 10⁴ and 10⁻³, ‖A‖ ≈ 10⁷ comes from one entry, and units chosen from it
     # left the scaled problem at 10⁻⁶ (time) or spoilt the state-scaling hint (inputs)
-    bal = balanced_states(A, np.asarray(d.B, dtype=float))
+    bal = _balancing(A)
     Ab = A / bal[None, :, None] * bal[None, None, :]
     a = float(np.linalg.norm(Ab, 2, axis=(1, 2)).max())
     if not (a > 0 and np.isfinite(a)):
         return None
     c = 1.0
     if time and not d.is_discrete:
-        c = float(10.0 ** -int(_decades(np.array(a))))
+        c = float(10.0 ** -int(_decades(np.array(a), least)))
     s = None
     if inputs and d.m > 0:
         Bb = np.asarray(d.B, dtype=float) / bal[None, :, None]
         b = np.linalg.norm(Bb, axis=1).max(axis=0)  # (m,)
-        k = _decades(b / a)
+        k = _decades(b / a, least)
         if np.any(k):
             s = 10.0 ** (-k.astype(float))
     if c == 1.0 and s is None:

@@ -473,7 +473,7 @@ class PDCProblem(Problem):
 
     def state_size_in(self, d: StateData) -> float:
         """``√s_x`` of the x0 set in ``d``'s coordinates (`_x0_size`; with ``max_gain``, whose
-        ``X ⪰ I`` is stated in the user's states, ``state_size``)."""
+        ``X ⪰ I`` is stated in the user's states, and without x0: ``state_size``)."""
         if self.x0 is None or self.max_gain is not None:
             return self.state_size
         return float(np.sqrt(_x0_size(d)))
@@ -497,8 +497,9 @@ class PDCProblem(Problem):
         if self.input_bound is not None:
             mu = self.input_bound
             for j, Mj in enumerate(Ms):
-                prog.add(f"input bound M{j}", -input_bound_lmi(X, Mj, mu, d.input_scale),
-                         "nonstrict", "[[X, (M_i/μ)ᵀ], [M_i/μ, I]] ⪰ 0")
+                prog.add(f"input bound M{j}", -input_bound_lmi(X, Mj, mu, d.input_scale,
+                                                               balanced=d.solved_frame),
+                         "nonstrict", "[[X, M_iᵀ], [M_i, μ² I]] ⪰ 0")
             notes.append(f"‖u‖ ≤ {mu:g}")
         if self.output_bound is not None:
             lam = self.output_bound
@@ -541,33 +542,51 @@ class PDCProblem(Problem):
                 # I of role "X" (T⁻² when scaled). Stated in the solved states it bounded
                 # S M̃_j instead of S M̃_j T, and the final check failed it by up to κ(T)
                 I_M = I_X if self.m_given else np.eye(n)
+            elif d.solved_frame:  # the pipeline's equivariant coordinates (units retry)
+                self._solved_frame_bounds(prog, X, Ms, d)
+                self._notes = notes
+                return
             else:
-                # x_bound · max(1, s_x) with the size s_x of the x0 set measured in the solved
-                # states (d's coordinates): in the units of X̃ ~ |T⁻¹ x0|², so that the
-                # normalization is the same for every unit of each state (issue "units": stated
-                # as X ⪯ x̄ I in the user's states, a state in units 10⁻⁶ needed X₂₂ ~ 10¹² ≫ x̄);
-                # unscaled (scaling=None) it is X ⪯ x_bound · max(1, s_x) I
-                sx = _x0_size(d)
-                xs = self.x_bound * max(1.0, sx)
-                prog.add("X bound", X - xs * np.eye(n), "normalization",
-                         "X̃ ⪯ x_bound max(1, s_x) I in the solved states")
-                prog.initial["X"] = 2.0 * sx * np.eye(n)
+                xs = self.x_scale  # x_bound · max(1, s_x): in the units of X ~ |x0|²
+                prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
+                prog.initial["X"] = 2.0 * _x0_scale(self.x0) * I_X
                 I_M = I_X
             # one small LMI per vertex (a stacked one would couple all r·m·n gain variables
             # in one block: k² s² ≈ 31 GFlop per IPM iteration at n = 12, r = 32); the
             # default is a normalization (no part of the theorem, never in a Farkas proof)
-            mb, mw = self.m_bound, self.m_weight * d.input_scale
-            what = ("‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
-                    else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
-            if not (self.homogeneous or self.m_given):
-                # the default bound of an x0 problem likewise on the solve's own M̃ (X̃ ⪯ x̄ I
-                # above): from the solved data, the same for every unit of each state
-                mb, mw = solved_default_bound(d, xs)
-                I_M, what = np.eye(n), "‖S̃₀⁻¹ M̃_j‖₂ ≤ m̄ in the solved states and inputs"
+            mb = self.m_bound
             kind = "nonstrict" if self.m_given else "normalization"
             for j, Mj in enumerate(Ms):
-                prog.add(f"M bound M{j}", -norm_bound(Mj, mb, mw, I_M), kind, what)
+                F = -norm_bound(Mj, mb, self.m_weight * d.input_scale, I_M)
+                prog.add(f"M bound M{j}", F, kind,
+                         "‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
+                         else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
         self._notes = notes
+
+    def _solved_frame_bounds(self, prog: LMIProgram, X: Aff, Ms: list[Aff],
+                             d: StateData) -> None:
+        """The default normalizations of an x0 problem in the pipeline's equivariant
+        coordinates (``d.solved_frame``): ``X̃ ⪯ x_bound · max(1, s̃_x) I`` with the size
+        ``s̃_x`` of the x0 set measured there, and the default M bound computed from the
+        solved data on the solve's own ``M̃`` (`solved_default_bound`) — the same LMIs in
+        every unit of each state (issue "units": stated as ``X ⪯ x̄ I`` in the user's states,
+        a state in units 10⁻⁶ needed ``X₂₂ ~ 10¹² ≫ x̄``). A given ``m_bound`` stays on the
+        user's ``M_j`` (part of the problem). Normalizations only: never required by
+        "feasible", never part of a Farkas proof."""
+        n = d.n
+        sx = _x0_size(d)
+        xs = self.x_bound * max(1.0, sx)
+        prog.add("X bound", X - xs * np.eye(n), "normalization",
+                 "X̃ ⪯ x_bound max(1, s̃_x) I in the equivariant solved states")
+        prog.initial["X"] = 2.0 * sx * np.eye(n)
+        if self.m_given:
+            mb, mw, R = self.m_bound, self.m_weight * d.input_scale, d["I_X"]
+            kind, what = "nonstrict", "‖M_j‖₂ ≤ m_bound"
+        else:
+            (mb, mw), R = solved_default_bound(d, xs), np.eye(n)
+            kind, what = "normalization", "‖S̃₀⁻¹ M̃_j‖₂ ≤ m̄ in the equivariant solved states"
+        for j, Mj in enumerate(Ms):
+            prog.add(f"M bound M{j}", -norm_bound(Mj, mb, mw, R), kind, what)
 
     def combinations(self, r: int, B: np.ndarray) -> tuple[list[Combination], str]:
         """The relaxation's combinations for the ``r`` vertices and the conditions' name."""
