@@ -30,9 +30,19 @@ A2 = np.array([[[1.192244, -1.266096], [-0.493515, -0.892566]],
 B2 = np.array([[[0.0], [-0.040985]], [[0.0], [0.555524]]])
 
 
-def test_an_inaccurate_automatic_answer_gets_a_second_opinion() -> None:
+def test_an_inaccurate_automatic_answer_gets_a_second_opinion(monkeypatch) -> None:
+    import tstoolbox.lmi.engine.pipeline as pipeline
+
     model = TSModel.from_vertices(
         A2, B2, premises=[Premise("x1", (-1.0, 1.0), func=lambda x, e: x[..., 0])])
+    # Clarabel's answers in the first coordinates are "inaccurate"; in the equivariant ones of
+    # the units retry it gives a checked Farkas certificate itself (issue "units")
+    retried = pdc_synthesis(model, relaxation="tanaka-wang", solver="clarabel")
+    assert retried.status == "infeasible" and "equivariant" in retried.certificate.message
+    assert retried.certificate.dual is not None and retried.certificate.dual.passed
+    # without that retry: the second opinion
+    monkeypatch.setattr(pipeline, "_retry_equivariant",
+                        lambda run, problem, sol, scaling, t0: (sol, scaling))
     alone = pdc_synthesis(model, relaxation="tanaka-wang", solver="clarabel")
     assert alone.status == "inaccurate" and "Second opinion" not in alone.certificate.message
     assert alone.certificate.dual is not None and not alone.certificate.dual.passed

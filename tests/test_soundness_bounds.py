@@ -166,6 +166,12 @@ def test_a_bound_truncated_solve_is_widened_never_infeasible(monkeypatch) -> Non
     L = G @ X + X @ np.swapaxes(G, -1, -2)
     assert np.all(np.linalg.eigvalsh(L + np.swapaxes(L, 0, 1))[..., -1] < 0)
     monkeypatch.setattr(pipeline, "WIDEN", 1.0)
+    # without widening, the units retry rescues it: its equivariant coordinates state the
+    # normalization there (X̃ ⪯ x̄ I in balanced states, which this X fits)
+    retried = pdc_synthesis(m, x0=1.0, x_bound=1.01, objective="margin")
+    assert retried.status == "feasible" and "equivariant" in retried.certificate.message
+    monkeypatch.setattr(pipeline, "_retry_equivariant",
+                        lambda run, problem, sol, scaling, t0: (sol, scaling))
     narrow = pdc_synthesis(m, x0=1.0, x_bound=1.01, objective="margin")
     assert narrow.status == "inaccurate", narrow.certificate.summary()
 

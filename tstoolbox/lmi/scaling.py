@@ -10,16 +10,18 @@ import warnings
 from .engine.scaling import (
     DECADES,
     StateScaling,
+    balanced_states,
     choose_scaling,
     choose_unit_scaling,
     lyapunov_hint,
+    osborne,
     riccati_hint,
     scaling_from_values,
 )
 
 __all__ = [
-    "DECADES", "StateScaling", "choose_scaling", "choose_unit_scaling", "lyapunov_hint",
-    "riccati_hint", "scaling_from_values"
+    "DECADES", "StateScaling", "balanced_states", "choose_scaling", "choose_unit_scaling",
+    "lyapunov_hint", "osborne", "riccati_hint", "scaling_from_values"
 ]
 
 warnings.warn("tstoolbox.lmi.scaling is deprecated: import from "

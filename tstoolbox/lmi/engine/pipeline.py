@@ -27,7 +27,12 @@
    another solver (`SECOND_OPINION`: CVXOPT, whose dual matrices were the most accurate
    Farkas certificates in our measurements; the built-in IPM when CVXOPT gave the first
    answer), and the better-ranked verdict is kept (feasible > infeasible > inaccurate; both
-   are judged by the same rules, so either verdict is proven). A solver you name is used alone.
+   are judged by the same rules, so either verdict is proven). A solver you name is used alone;
+9. with ``scaling="auto"``, an answer still "inaccurate" is solved **once more in equivariant
+   coordinates** (`equivariant_scaling`: balanced states in the size of x0, input and time
+   units chosen there; the problem states its normalizations in them, ``StateData.
+   solved_frame``), the same solved problem in every unit of each state, of the inputs and of
+   time (issue "units"); the better-ranked verdict is kept.
 
 No front end handles scaling, certificates or timing itself. Under
 [run_batched][tstoolbox.lmi.engine.batch.run_batched] the solve of step 3 of a call's first
@@ -442,7 +447,8 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
             scaling = first_scaling(run)
             join(run, scaling)
             sol, scaling = _after_first_scaling(run, problem, run.options, scaling, t0)
-        return _second_opinion(run, sol, scaling, t0)
+        sol = _second_opinion(run, sol, scaling, t0)
+        return _retry_equivariant(run, problem, sol, scaling, t0)[0]
 
 
 #: Per thread: ``join(run, scaling)`` for the next `solve_problem` of a call that
@@ -583,20 +589,22 @@ def _after_first_scaling(run: _Run, problem: Problem, o: SolveOptions,
     first = run.attempt(scaling)
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
         return first, scaling
-    sol, scaling = _retry_in_own_scaling(run, problem, first, scaling, t0)
-    return _retry_equivariant(run, problem, sol, scaling, t0)
+    return _retry_in_own_scaling(run, problem, first, scaling, t0)
 
 
 def _retry_equivariant(run: _Run, problem: Problem, sol: Solution,
                        scaling: StateScaling | None,
                        t0: float) -> tuple[Solution, StateScaling | None]:
-    """Step 7b: an answer still "inaccurate" is solved once more in the equivariant
-    coordinates (`equivariant_scaling`), where the solved problem — normalizations included —
-    is the same for every unit of each state, of the inputs and of time; the better-ranked
-    answer is kept (issue "units": the first attempt's coordinates and the user-frame
-    normalizations depend on the units, and with one state in units 10⁻⁶ an x0 design came
-    back "inaccurate" where in SI units it was feasible)."""
-    if sol.certificate.status != "inaccurate" or not problem.scalable:
+    """Step 9: with ``scaling="auto"``, an answer still "inaccurate" (after the second
+    opinion) is solved once more in the equivariant coordinates (`equivariant_scaling`),
+    where the solved problem — normalizations included — is the same for every unit of each
+    state, of the inputs and of time; the better-ranked answer is kept (issue "units": the
+    first attempts' coordinates and the user-frame normalizations depend on the units, and
+    with one state in units 10⁻⁶ an x0 design came back "inaccurate" where in SI units it was
+    feasible). Last, so that every answer the earlier steps settle stays as it was."""
+    o = run.options
+    if (sol.certificate.status != "inaccurate" or not problem.scalable
+            or not (isinstance(o.scaling, str) and o.scaling == "auto")):
         return sol, scaling
     eq = equivariant_scaling(problem, run.d0)
     second = run.attempt(eq)
