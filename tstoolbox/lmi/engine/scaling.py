@@ -21,6 +21,12 @@ only to problems that declare the laws (``Problem.input_scalable``, ``Problem.ti
 a decision matrix whose value changes with the time unit declares powers of ``c`` in its law
 (``τ = c τ̃``: ``(None, None, 1)``, see ``tstoolbox.lmi.engine.program.ScaleLaw``).
 
+Equivariant coordinates (issue "units"): `balanced_states` (Osborne balancing, `osborne`)
+gives state units in which the model is balanced and which follow any change of the units
+of a state exactly — unlike LAPACK ``gebal`` (used above for the first attempt's input and
+time units), which stops at a factor 2 and counts the diagonal. The pipeline's last retry of
+an "inaccurate" answer solves in them (``StateScaling(equivariant=True)``).
+
 The data transform by their role ([StateData][tstoolbox.lmi.engine.problem.StateData]); each decision
 matrix maps back by the law it was declared with (``value = left · scaled · right``, see
 [ScaleLaw][tstoolbox.lmi.engine.program.ScaleLaw]), so no front end handles the transform itself.

@@ -56,6 +56,18 @@ normalization is ``X̃ ⪯ x_bound · max(1, s_x) · λ_max(T⁻²) I`` in the s
 ``x = T x̃`` (``X ⪯ x_bound · max(1, s_x) I`` unscaled): a band ``I ⪯ X ⪯ x̄ I`` in the user's
 states would cut every ``X`` of condition number above ``x̄``, which badly scaled states need.
 
+Equivariant coordinates (issue "units"). The normalizations above are stated in the user's
+states, so with one state in units 10⁻⁶ (``X₂₂`` needs ~10¹²) they cut every solution. When
+an answer is still "inaccurate", the pipeline solves once more in coordinates that are the
+same for every unit (``tstoolbox.lmi.engine.pipeline.equivariant_scaling``; the data say so:
+``d.solved_frame``); there the default bounds of an x0 problem are stated in the solved states
+(``X̃ ⪯ x_bound · max(1, s̃_x) I`` with the size ``s̃_x`` of the x0 set measured there, the M
+bound from the solved data, `tstoolbox.lmi.blocks.bounds.solved_default_bound`) and the input
+bound in its balanced form ``[[X̃, (S M̃/μ)ᵀ], [S M̃/μ, I]] ⪰ 0``
+(`tstoolbox.lmi.blocks.bounds.input_bound_lmi`, congruent to the plain one). A given
+``m_bound`` stays on the user's ``M_j``. The first attempts keep the forms above, so designs
+they settle (the pendubot case's firmware) are unchanged.
+
 Units. The problem declares input units (``u = S ũ``: ``M_j = S M̃_j T``, every bound imposed
 on the original ``M_j``) and time units (continuous: ``A, B → c A, c B``, regions ``L → c L``,
 the same ``X``, ``M_j``; a slack-matrix relaxation's slack is ``c`` times as large in the solve,
