@@ -606,8 +606,11 @@ def _retry_equivariant(run: _Run, problem: Problem, sol: Solution,
     if (sol.certificate.status != "inaccurate" or not problem.scalable
             or not (isinstance(o.scaling, str) and o.scaling == "auto")):
         return sol, scaling
-    eq = equivariant_scaling(problem, run.d0)
-    second = run.attempt(eq)
+    try:  # a retry: whatever goes wrong in it leaves the answer as it was
+        eq = equivariant_scaling(problem, run.d0)
+        second = run.attempt(eq)
+    except (TSToolboxError, np.linalg.LinAlgError, ValueError, ArithmeticError):
+        return sol, scaling
     c, c2 = sol.certificate, second.certificate
     keep, other = _ranked(sol, second)
     return _merge_times(
