@@ -27,7 +27,12 @@
    another solver (`SECOND_OPINION`: CVXOPT, whose dual matrices were the most accurate
    Farkas certificates in our measurements; the built-in IPM when CVXOPT gave the first
    answer), and the better-ranked verdict is kept (feasible > infeasible > inaccurate; both
-   are judged by the same rules, so either verdict is proven). A solver you name is used alone.
+   are judged by the same rules, so either verdict is proven). A solver you name is used alone;
+9. with ``scaling="auto"``, an answer still "inaccurate" is solved **once more in equivariant
+   coordinates** (`equivariant_scaling`: balanced states in the size of x0, input and time
+   units chosen there; the problem states its normalizations in them, ``StateData.
+   solved_frame``), the same solved problem in every unit of each state, of the inputs and of
+   time (issue "units"); the better-ranked verdict is kept.
 
 No front end handles scaling, certificates or timing itself. Under
 [run_batched][tstoolbox.lmi.engine.batch.run_batched] the solve of step 3 of a call's first
@@ -66,6 +71,7 @@ from .program import Aff, KronAff, LMIProgram
 from .results import region_note, validity_note
 from .scaling import (
     StateScaling,
+    balanced_states,
     choose_scaling,
     choose_unit_scaling,
     lyapunov_hint,
@@ -436,7 +442,8 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
         join = getattr(BATCH, "join", None)
         if join is None:
             sol, scaling = _solve_scaled(run, problem, o, t0)
-            return _second_opinion(run, sol, scaling, t0)
+            sol = _second_opinion(run, sol, scaling, t0)
+            return _retry_equivariant(run, problem, sol, scaling, t0)[0]
         # a solve of a call run by `batch.run_batched`: its first attempt solved in a stack
         BATCH.join = None
         try:
@@ -449,10 +456,11 @@ def solve_problem(problem: Problem, options: SolveOptions | None = None, *,
 
 
 def finish(run: _Run, scaling: StateScaling | None) -> Solution:
-    """Steps 3–8 of a run whose first attempt is in ``scaling`` (`first_scaling`); its solve
+    """Steps 3–9 of a run whose first attempt is in ``scaling`` (`first_scaling`); its solve
     may have been prepared outside (``run.presolved``, a stack: `tstoolbox.lmi.engine.batch`)."""
     sol, scaling = _after_first_scaling(run, run.problem, run.options, scaling, run.t_start)
-    return _second_opinion(run, sol, scaling, run.t_start)
+    sol = _second_opinion(run, sol, scaling, run.t_start)
+    return _retry_equivariant(run, run.problem, sol, scaling, run.t_start)[0]
 
 
 #: Per thread: ``join(run, scaling)`` for the next `solve_problem` of a call that
@@ -518,6 +526,48 @@ def _sized(state: StateScaling | None, problem: Problem, n: int) -> StateScaling
     return dataclasses.replace(base, state=t * size)
 
 
+def _state_size(problem: Problem, d0: StateData, t: np.ndarray) -> float:
+    """The size of the states the problem speaks of in the states ``x = diag(t) x̃``
+    (``problem.state_size_in``; 1 when it is not finite and positive)."""
+    size = float(problem.state_size_in(d0.scaled(np.asarray(t, dtype=float))) or 1.0)
+    return size if np.isfinite(size) and size > 0 else 1.0
+
+
+def equivariant_scaling(problem: Problem, d0: StateData) -> StateScaling:
+    """Coordinates chosen *equivariantly*: a change of the units of any state, of the inputs
+    or of time gives the same solved problem, to rounding (issue "units").
+
+    1. the balanced states of the model (`balanced_states`: Osborne, equivariant — unlike
+       LAPACK ``gebal``, which stops at a factor 2 and counts the diagonal) in the size of
+       the states the problem speaks of, measured there (``problem.state_size_in``);
+    2. input and time units (`choose_unit_scaling`, every power of ten: no `DECADES`
+       threshold) chosen on the data in those states — in
+       the user's states ``B`` carries the units of x (a state in units 10⁻³: an input scale
+       10⁴, which left the input bound's ``μ² S⁻²`` at 10⁻⁶ next to ``X̃ ~ 10⁻²``);
+    3. the state scaling of the hint (`choose_scaling`; the ``Q = I``, ``R = I`` of the
+       Riccati hint are units-free in these data) composed with the balancing, and sized
+       again in its own states.
+
+    The result is marked ``equivariant``: a problem states its normalizations in it
+    (``StateData.solved_frame``). A congruence like every state scaling, so any verdict in it
+    is a verdict on the problem.
+    """
+    bal = balanced_states(d0.A, d0.B)
+    t0 = bal * _state_size(problem, d0, bal)
+    dt = d0.scaled(t0)
+    # no threshold (least=0): units off by a power of ten give exactly the shifted units
+    base = choose_unit_scaling(dt, inputs=problem.input_scalable, time=problem.time_scalable,
+                               least=0)
+    d1 = dt if base is None else base.apply(dt)
+    hint = _hint(problem, d1)
+    own = None if hint is None else choose_scaling("auto", d1, hint)
+    t = bal * (1.0 if own is None or own.state is None else own.state)
+    t = t / float(np.exp(np.mean(np.log(t))))
+    t = t * _state_size(problem, d0, t)
+    return StateScaling(t, None if base is None else base.inputs,
+                        1.0 if base is None else base.time, equivariant=True)
+
+
 def _solve_scaled(run: _Run, problem: Problem, o: SolveOptions,
                   t0: float) -> tuple[Solution, StateScaling | None]:
     """Steps 1–7: the scaled solve and, when marginal, the retry in the answer's scaling."""
@@ -553,6 +603,34 @@ def _after_first_scaling(run: _Run, problem: Problem, o: SolveOptions,
     if not (isinstance(o.scaling, str) and o.scaling == "auto"):
         return first, scaling
     return _retry_in_own_scaling(run, problem, first, scaling, t0)
+
+
+def _retry_equivariant(run: _Run, problem: Problem, sol: Solution,
+                       scaling: StateScaling | None,
+                       t0: float) -> tuple[Solution, StateScaling | None]:
+    """Step 9: with ``scaling="auto"``, an answer still "inaccurate" (after the second
+    opinion) is solved once more in the equivariant coordinates (`equivariant_scaling`),
+    where the solved problem — normalizations included — is the same for every unit of each
+    state, of the inputs and of time; the better-ranked answer is kept (issue "units": the
+    first attempts' coordinates and the user-frame normalizations depend on the units, and
+    with one state in units 10⁻⁶ an x0 design came back "inaccurate" where in SI units it was
+    feasible). Last, so that every answer the earlier steps settle stays as it was."""
+    o = run.options
+    if (sol.certificate.status != "inaccurate" or not problem.scalable
+            or not (isinstance(o.scaling, str) and o.scaling == "auto")):
+        return sol, scaling
+    try:  # a retry: whatever goes wrong in it leaves the answer as it was
+        eq = equivariant_scaling(problem, run.d0)
+        second = run.attempt(eq)
+    except (TSToolboxError, np.linalg.LinAlgError, ValueError, ArithmeticError):
+        return sol, scaling
+    c, c2 = sol.certificate, second.certificate
+    keep, other = _ranked(sol, second)
+    return _merge_times(
+        keep, other, t0,
+        f"(Re-solved once in the equivariant coordinates (balanced states; the same problem "
+        f"in every unit) after an 'inaccurate' answer with margin {c.margin:.2e}: now "
+        f"{c2.status} with margin {c2.margin:.2e}.)"), (eq if keep is second else scaling)
 
 
 def _retry_in_own_scaling(run: _Run, problem: Problem, first: Solution,

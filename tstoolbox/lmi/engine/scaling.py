@@ -21,6 +21,12 @@ only to problems that declare the laws (``Problem.input_scalable``, ``Problem.ti
 a decision matrix whose value changes with the time unit declares powers of ``c`` in its law
 (``τ = c τ̃``: ``(None, None, 1)``, see ``tstoolbox.lmi.engine.program.ScaleLaw``).
 
+Equivariant coordinates (issue "units"): `balanced_states` (Osborne balancing, `osborne`)
+gives state units in which the model is balanced and which follow any change of the units
+of a state exactly — unlike LAPACK ``gebal`` (used above for the first attempt's input and
+time units), which stops at a factor 2 and counts the diagonal. The pipeline's last retry of
+an "inaccurate" answer solves in them (``StateScaling(equivariant=True)``).
+
 The data transform by their role ([StateData][tstoolbox.lmi.engine.problem.StateData]); each decision
 matrix maps back by the law it was declared with (``value = left · scaled · right``, see
 [ScaleLaw][tstoolbox.lmi.engine.program.ScaleLaw]), so no front end handles the transform itself.
@@ -41,6 +47,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -54,8 +61,8 @@ from .problem import StateData
 from .program import LMIProgram, law_power, side_diagonal
 
 __all__ = [
-    "DECADES", "StateScaling", "choose_scaling", "choose_unit_scaling", "lyapunov_hint",
-    "riccati_hint", "scaling_from_values"
+    "DECADES", "StateScaling", "balanced_states", "choose_scaling", "choose_unit_scaling",
+    "lyapunov_hint", "osborne", "riccati_hint", "scaling_from_values"
 ]
 
 #: A scaling is applied only when the states' scales differ by more than this factor.
@@ -76,16 +83,22 @@ class StateScaling:
     state: np.ndarray | None
     inputs: np.ndarray | None = None
     time: float = 1.0
+    #: True for the *equivariant* coordinates of the pipeline's units retry
+    #: (``tstoolbox.lmi.engine.pipeline``): the same solved problem in every unit of each
+    #: state, of the inputs and of time; a problem then states its normalizations in them
+    #: (``StateData.solved_frame``)
+    equivariant: bool = False
 
     def apply(self, d: StateData) -> StateData:
         """The data in scaled coordinates."""
-        return d.scaled(self.state, self.inputs, self.time)
+        out = d.scaled(self.state, self.inputs, self.time)
+        return out.in_solved_frame() if self.equivariant else out
 
     def with_state(self, other: StateScaling | None) -> StateScaling | None:
         """This input/time scaling with the state scaling of ``other`` (None: this one)."""
         if other is None:
             return self
-        return StateScaling(other.state, self.inputs, self.time)
+        return StateScaling(other.state, self.inputs, self.time, self.equivariant)
 
     def invert(self, values: Mapping[str, np.ndarray], prog: LMIProgram) -> dict[str, np.ndarray]:
         """Decision matrices of the scaled problem → original coordinates, by declared law."""
@@ -136,16 +149,63 @@ class StateScaling:
                 f"{self.inputs.max():.3g}] (B → B S, M_j = S M̃_j)")
         if self.time != 1.0:
             parts.append(f"time scaled by c = {self.time:.3g} (A, B → c A, c B, regions s → c s)")
+        if self.equivariant:
+            parts.append("in the equivariant coordinates of the units retry (balanced states, "
+                         "normalizations stated there)")
         return "; ".join(parts)
 
 
-def _decades(x: np.ndarray) -> np.ndarray:
-    """``round(log10 x)`` where ``x > 0`` and finite, 0 elsewhere; 0 also below `DECADES`."""
+def _decades(x: np.ndarray, least: int = DECADES) -> np.ndarray:
+    """``round(log10 x)`` where ``x > 0`` and finite, 0 elsewhere; 0 also below ``least``
+    decades (`DECADES`)."""
     x = np.asarray(x, dtype=float)
     ok = (x > 0) & np.isfinite(x)
     k = np.zeros(x.shape, dtype=int)
     k[ok] = np.round(np.log10(x[ok])).astype(int)
-    return np.where(np.abs(k) >= DECADES, k, 0)
+    return np.where(np.abs(k) >= least, k, 0)
+
+
+def osborne(M: np.ndarray, sweeps: int = 500) -> np.ndarray:
+    """``d`` with the row and column 2-norms of ``D⁻¹ M D`` equal (Osborne 1960; off the
+    diagonal, ``M ≥ 0``): unique up to a scalar for an irreducible ``M``, so a diagonal change
+    of units ``M → E⁻¹ M E`` gives ``d → E d``. An index with only a row (or only a column)
+    gets the norm of the balanced ones (their geometric mean), which is equivariant too.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> d = osborne(np.array([[1.0, 100.0], [1.0, 1.0]]))
+    >>> round(float(d[1] / d[0]), 6)          # 100 d₂/d₁ = d₁/d₂
+    0.1
+    """
+    N = M.shape[0]
+    W = np.array(M, dtype=float) ** 2
+    np.fill_diagonal(W, 0.0)
+    t = np.zeros(N)  # log d
+    for _ in range(sweeps):
+        worst = 0.0
+        e = np.exp(2.0 * t)
+        rows = W @ e / e           # squared row norms of D⁻¹ M D
+        cols = (W.T @ (1.0 / e)) * e
+        both = (rows > 0) & (cols > 0)
+        target = float(np.exp(0.5 * np.mean(np.log(rows[both])))) if np.any(both) else 1.0
+        for i in range(N):
+            e = np.exp(2.0 * (t - t[i]))
+            r = float(W[i] @ e)          # Σ_j m_ij² d_j² / d_i²
+            c = float(W[:, i] @ (1.0 / e))  # Σ_j m_ji² d_i² / d_j²
+            if r > 0 and c > 0:
+                step = 0.25 * math.log(r / c)
+            elif r > 0:
+                step = 0.5 * math.log(r / target)
+            elif c > 0:
+                step = 0.5 * math.log(target / c)
+            else:
+                continue
+            t[i] += step
+            worst = max(worst, abs(step))
+        if worst < 1e-12:
+            break
+    return np.exp(t - t.mean())
 
 
 def _balancing(A: np.ndarray) -> np.ndarray:
@@ -159,15 +219,65 @@ def _balancing(A: np.ndarray) -> np.ndarray:
     return sc if np.all(np.isfinite(sc)) and np.all(sc > 0) else np.ones(A.shape[-1])
 
 
-def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScaling | None:
+def balanced_states(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Units of the states ``x = diag(d) x̃`` (geometric mean 1) in which the model is
+    balanced: the state part of the Osborne balancing (`osborne`) of the pattern
+    ``[[Σ|A_i|, Σ|B_i|], [ω² Σ|B_i|ᵀ⁺, 0]]`` (``Σ|B_i|ᵀ⁺`` the entrywise reciprocal, zero where
+    B is — a gain; ``ω = max_i ρ(A_i)``, 1 when 0), the pattern of
+    ``tstoolbox.lmi.problems.sampled``. The input rows make a chain of integrators driven
+    by its last state irreducible.
+
+    *Equivariant*: a change of state units ``x → E x`` (``A_i → E A_i E⁻¹``, ``B_i → E B_i``)
+    gives ``d → E d / gm(E)``, input units (``B_i → B_i F⁻¹``) and time units (``A, B → c A,
+    c B``) leave ``d`` unchanged — to the convergence of the iteration, not only to a power of
+    two (LAPACK ``gebal`` stops at a factor 2 and, from LAPACK 3.5, counts the diagonal, so
+    that a state in units 10³ was balanced only as far as the diagonal of A allowed: issue
+    "units", an input scale 10⁴ chosen from it). Ones when the balancing is not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.array([[[1.0, 0.1], [0.2, 1.0]]]); B = np.array([[[0.0], [0.1]]])
+    >>> E = np.array([1.0, 1e3])                       # x₂ in units 10⁻³
+    >>> d, d2 = balanced_states(A, B), balanced_states(A * E[:, None] / E, B * E[:, None])
+    >>> np.allclose(d2 / d, E / np.sqrt(E.prod()))
+    True
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    n = A.shape[-1]
+    if not (A.size and np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
+        return np.ones(n)
+    Ab = np.abs(A).sum(axis=0)
+    if B.size:
+        Bb = np.abs(B).sum(axis=0)
+        w = max(float(np.abs(np.linalg.eigvals(A[i])).max()) for i in range(A.shape[0]))
+        w = w if w > 0 and math.isfinite(w) else 1.0
+        Kb = np.where(Bb.T > 0, 1.0 / np.where(Bb.T > 0, Bb.T, 1.0), 0.0) * w**2
+        m = Bb.shape[1]
+        M = np.block([[Ab, Bb], [Kb, np.zeros((m, m))]])
+    else:
+        M = Ab
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        d = osborne(M)[:n]
+        d = d / math.exp(float(np.log(d).mean()))
+    return d if np.all(np.isfinite(d)) and np.all(d > 0) else np.ones(n)
+
+
+def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool,
+                        least: int = DECADES) -> StateScaling | None:
     """The input and time scaling (no state part) bringing ``d`` to unit size, or None.
 
     ``c = 10^(−k)``, ``k = round(log10 max_i ‖A_i‖₂)`` (continuous models, ``time``) and
     ``s_l = 10^(−k_l)``, ``k_l = round(log10(max_i ‖B_i e_l‖₂ / max_i ‖A_i‖₂))`` (``inputs``);
-    each only when ``|k| ≥ DECADES``. Powers of ten, so that data rescaled by a power of ten
+    each only when ``|k| ≥ least`` (`DECADES`; ``least=0``: always, so that data rescaled by
+    a power of ten get exactly the rescaled units). Powers of ten, so that data rescaled by a power of ten
     map to the numbers of the unscaled problem. The norms are those of the diagonally
-    balanced data ``D⁻¹ A_i D``, ``D⁻¹ B_i`` (``D`` balances ``Σ_i |A_i|``, powers of 2), so
-    that they do not depend on the units of the states (``D = I`` for balanced data).
+    balanced data ``D⁻¹ A_i D``, ``D⁻¹ B_i`` (``D`` balances ``Σ_i |A_i|``, LAPACK ``gebal``,
+    powers of 2), so that they depend little on the units of the states (``D = I`` for
+    balanced data; ``gebal`` stops at a factor 2 and, from LAPACK 3.5, counts the diagonal,
+    so this is not exactly equivariant — the pipeline's equivariant retry calls it on data
+    already balanced by `balanced_states`, where ``D = I``).
 
     Examples
     --------
@@ -194,12 +304,12 @@ def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool) -> StateScali
         return None
     c = 1.0
     if time and not d.is_discrete:
-        c = float(10.0 ** -int(_decades(np.array(a))))
+        c = float(10.0 ** -int(_decades(np.array(a), least)))
     s = None
     if inputs and d.m > 0:
         Bb = np.asarray(d.B, dtype=float) / bal[None, :, None]
         b = np.linalg.norm(Bb, axis=1).max(axis=0)  # (m,)
-        k = _decades(b / a)
+        k = _decades(b / a, least)
         if np.any(k):
             s = 10.0 ** (-k.astype(float))
     if c == 1.0 and s is None:

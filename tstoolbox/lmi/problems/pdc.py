@@ -56,6 +56,18 @@ normalization is ``X̃ ⪯ x_bound · max(1, s_x) · λ_max(T⁻²) I`` in the s
 ``x = T x̃`` (``X ⪯ x_bound · max(1, s_x) I`` unscaled): a band ``I ⪯ X ⪯ x̄ I`` in the user's
 states would cut every ``X`` of condition number above ``x̄``, which badly scaled states need.
 
+Equivariant coordinates (issue "units"). The normalizations above are stated in the user's
+states, so with one state in units 10⁻⁶ (``X₂₂`` needs ~10¹²) they cut every solution. When
+an answer is still "inaccurate", the pipeline solves once more in coordinates that are the
+same for every unit (``tstoolbox.lmi.engine.pipeline.equivariant_scaling``; the data say so:
+``d.solved_frame``); there the default bounds of an x0 problem are stated in the solved states
+(``X̃ ⪯ x_bound · max(1, s̃_x) I`` with the size ``s̃_x`` of the x0 set measured there, the M
+bound from the solved data, `tstoolbox.lmi.blocks.bounds.solved_default_bound`) and the input
+bound in its balanced form ``[[X̃, (S M̃/μ)ᵀ], [S M̃/μ, I]] ⪰ 0``
+(`tstoolbox.lmi.blocks.bounds.input_bound_lmi`, congruent to the plain one). A given
+``m_bound`` stays on the user's ``M_j``. The first attempts keep the forms above, so designs
+they settle (the pendubot case's firmware) are unchanged.
+
 Units. The problem declares input units (``u = S ũ``: ``M_j = S M̃_j T``, every bound imposed
 on the original ``M_j``) and time units (continuous: ``A, B → c A, c B``, regions ``L → c L``,
 the same ``X``, ``M_j``; a slack-matrix relaxation's slack is ``c`` times as large in the solve,
@@ -86,7 +98,13 @@ from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...model.regions import Region, as_region, decay_region, stabilizing_region
 from ...model.tsmodel import TSModel
-from ..blocks.bounds import default_bound, norm_bound, user_bounds
+from ..blocks.bounds import (
+    default_bound,
+    input_bound_lmi,
+    norm_bound,
+    solved_default_bound,
+    user_bounds,
+)
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
 from ..blocks.relaxations import Combination, get_relaxation
@@ -349,6 +367,17 @@ def _check_invariant_ellipsoid(value: Any, x0: Any) -> str:
     return value
 
 
+def _x0_size(d: StateData) -> float:
+    """The size ``s_x`` of the x0 set in the coordinates of ``d`` (``λ_max(T⁻¹ S T⁻¹)`` for a
+    ball or an ellipsoid, ``|T⁻¹ x0|²`` for a point; 1 without x0): `_x0_scale` measured in
+    the solved states."""
+    if "x0 set" in d:
+        return float(np.linalg.eigvalsh(d["x0 set"])[-1])
+    if "x0 point" in d:
+        return float(np.sum(np.asarray(d["x0 point"]) ** 2))
+    return 1.0
+
+
 def _x0_scale(x0: Any) -> float:
     if x0 is None:
         return 1.0
@@ -454,13 +483,19 @@ class PDCProblem(Problem):
     def data(self) -> StateData:
         return self._data
 
+    def state_size_in(self, d: StateData) -> float:
+        """``√s_x`` of the x0 set in ``d``'s coordinates (`_x0_size`; with ``max_gain``, whose
+        ``X ⪰ I`` is stated in the user's states, and without x0: ``state_size``)."""
+        if self.x0 is None or self.max_gain is not None:
+            return self.state_size
+        return float(np.sqrt(_x0_size(d)))
+
     def build(self, prog: LMIProgram, d: StateData) -> None:
         n, m, r = d.n, d.m, d.r
         notes: list[str] = []
         X = prog.symmetric("X", n, role="state")
         Ms: list[Aff] = [prog.full(f"M{j}", m, n, role="input_state")
                          for j in range(self.n_gains(r))]
-        sinv2 = 1.0 / d.input_scale**2  # S⁻²: bounds on M_j = S M̃_j (congruence by S⁻¹)
         prog.add("X > 0", -X, "strict", "X ≻ 0")
         self._dropped = self.closed_loop_lmis(prog, self.region, X, Ms, d)
         if self.x0 is not None:
@@ -474,8 +509,9 @@ class PDCProblem(Problem):
         if self.input_bound is not None:
             mu = self.input_bound
             for j, Mj in enumerate(Ms):
-                F = -bmat([[X, Mj.T], [Mj, mu**2 * np.diag(sinv2)]])
-                prog.add(f"input bound M{j}", F, "nonstrict", "[[X, M_iᵀ], [M_i, μ² I]] ⪰ 0")
+                prog.add(f"input bound M{j}", -input_bound_lmi(X, Mj, mu, d.input_scale,
+                                                               balanced=d.solved_frame),
+                         "nonstrict", "[[X, M_iᵀ], [M_i, μ² I]] ⪰ 0")
             notes.append(f"‖u‖ ≤ {mu:g}")
         if self.output_bound is not None:
             lam = self.output_bound
@@ -518,6 +554,10 @@ class PDCProblem(Problem):
                 # I of role "X" (T⁻² when scaled). Stated in the solved states it bounded
                 # S M̃_j instead of S M̃_j T, and the final check failed it by up to κ(T)
                 I_M = I_X if self.m_given else np.eye(n)
+            elif d.solved_frame:  # the pipeline's equivariant coordinates (units retry)
+                self._solved_frame_bounds(prog, X, Ms, d)
+                self._notes = notes
+                return
             else:
                 xs = self.x_scale  # x_bound · max(1, s_x): in the units of X ~ |x0|²
                 prog.add("X bound", X - xs * I_X, "normalization", "X ⪯ x_bound max(1, s_x) I")
@@ -534,6 +574,31 @@ class PDCProblem(Problem):
                          "‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
                          else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
         self._notes = notes
+
+    def _solved_frame_bounds(self, prog: LMIProgram, X: Aff, Ms: list[Aff],
+                             d: StateData) -> None:
+        """The default normalizations of an x0 problem in the pipeline's equivariant
+        coordinates (``d.solved_frame``): ``X̃ ⪯ x_bound · max(1, s̃_x) I`` with the size
+        ``s̃_x`` of the x0 set measured there, and the default M bound computed from the
+        solved data on the solve's own ``M̃`` (`solved_default_bound`) — the same LMIs in
+        every unit of each state (issue "units": stated as ``X ⪯ x̄ I`` in the user's states,
+        a state in units 10⁻⁶ needed ``X₂₂ ~ 10¹² ≫ x̄``). A given ``m_bound`` stays on the
+        user's ``M_j`` (part of the problem). Normalizations only: never required by
+        "feasible", never part of a Farkas proof."""
+        n = d.n
+        sx = _x0_size(d)
+        xs = self.x_bound * max(1.0, sx)
+        prog.add("X bound", X - xs * np.eye(n), "normalization",
+                 "X̃ ⪯ x_bound max(1, s̃_x) I in the equivariant solved states")
+        prog.initial["X"] = 2.0 * sx * np.eye(n)
+        if self.m_given:
+            mb, mw, R = self.m_bound, self.m_weight * d.input_scale, d["I_X"]
+            kind, what = "nonstrict", "‖M_j‖₂ ≤ m_bound"
+        else:
+            (mb, mw), R = solved_default_bound(d, xs), np.eye(n)
+            kind, what = "normalization", "‖S̃₀⁻¹ M̃_j‖₂ ≤ m̄ in the equivariant solved states"
+        for j, Mj in enumerate(Ms):
+            prog.add(f"M bound M{j}", -norm_bound(Mj, mb, mw, R), kind, what)
 
     def combinations(self, r: int, B: np.ndarray) -> tuple[list[Combination], str]:
         """The relaxation's combinations for the ``r`` vertices and the conditions' name."""
