@@ -120,8 +120,16 @@ def test_an_inaccurate_stacked_answer_gets_the_automatic_path(
     it alone and the better verdict kept; with solver="ipm" named it stays the stack's."""
     ms = _plants(4, seed=7)
     monkeypatch.setattr(batch, "ipm_solve_batch", _broken_stack)
-    auto = ts.verify_many(ms, gains)
     one = [ts.verify_pdc(m, gains) for m in ms]
+    # the pipeline's own last step (the equivariant retry, step 9) already rescues the stack's
+    # "inaccurate" answers: the verdicts are verify_pdc's …
+    retried = ts.verify_many(ms, gains)
+    assert [c.status for c in retried] == [c.status for c in one]
+    assert all("equivariant" in c.message for c in retried)
+    # … and without that step, verify_many's own fallback: verify_pdc's certificates
+    monkeypatch.setattr(pipeline, "_retry_equivariant",
+                        lambda run, problem, sol, scaling, t0: (sol, scaling))
+    auto = ts.verify_many(ms, gains)
     assert [c.status for c in auto] == [c.status for c in one]
     assert {c.status for c in auto} != {"inaccurate"}
     for a, b in zip(auto, one, strict=True):
