@@ -236,6 +236,45 @@ def delay_design(
                        input_bound=float(mu), delay=float(Ts), x0=x0, design=res)
 
 
+def delay_family(p: Parameters, robots: Any, spread: float, pitch: str, Ts: float,
+                 lookahead: float, Om: float) -> tuple[TSModel, np.ndarray, TSModel,
+                                                       list[Parameters]]:
+    """The family of `box_delay_design` (checked arguments): the delayed ZOH models of the
+    ``robots`` (default `BOX_ROBOTS`) with the pitch models ``pitch`` as unscheduled vertices
+    (premises ``heading_rate``, ``robot_bit0``…, padded to a power of two with the first
+    model), the ξ0 ellipsoid ``diag(default_x0(), I)``, the nominal undelayed model (the
+    controller's memberships) and the robots."""
+    from .robust import VARIED_PARAMETERS
+    from .robust_design import BOX_ROBOTS, _factor_row
+
+    d, sp = lookahead, spread
+    rows = BOX_ROBOTS if robots is None else robots
+    fleet = [p.replace(**{k: getattr(p, k) * f for k, f in
+                          zip(VARIED_PARAMETERS, _factor_row(r, sp, len(VARIED_PARAMETERS)),
+                              strict=True)}) for r in rows]
+    with blas_single_thread():  # 12×12 expm's
+        models = [m for q in fleet for m in _robot_delay_models(q, p, pitch, Ts, d, Om)]
+        nominal = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts)
+        delayed = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts, input_delay=Ts)
+    q_bits = max(1, int(np.ceil(np.log2(len(models)))))
+    padded = models + [models[0]] * (2**q_bits - len(models))
+    # vertex (i, c) = i 2^q + c: heading-rate vertex i, model c (the with_parameters order)
+    A = np.stack([md.A[i] for i in range(2) for md in padded])
+    B = np.stack([md.B[i] for i in range(2) for md in padded])
+    assert delayed.premises is not None
+    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=lambda x, e: np.zeros(np.shape(x)[:-1]),
+                         note="uncertain: which robot and pitch model (a bit of the index)")
+                 for b in range(q_bits))
+    family = TSModel(A, B, None, Ts, premises=(*delayed.premises, *bits),
+                     state_names=delayed.state_names, input_names=delayed.input_names,
+                     validity=delayed.validity)
+    n = family.n_states
+    x0 = np.zeros((n, n))
+    x0[:8, :8] = default_x0()
+    x0[8:, 8:] = np.eye(n - 8)
+    return family, x0, nominal, fleet
+
+
 #: The pitch models of `box_delay_design`: the paper's σ's, those with the motors' reaction
 #: torque (`pendubot.torque.reaction_sigmas`), or both as an unscheduled pair per robot.
 PITCH_MODELS = ("paper", "reaction", "both")
@@ -289,9 +328,6 @@ def box_delay_design(
     >>> d.status, d.K.shape, d.family.n_vertices
     ('feasible', (2, 2, 10), 8)
     """
-    from .robust import VARIED_PARAMETERS
-    from .robust_design import BOX_ROBOTS, _factor_row
-
     p = _check_params(params)
     sp = as_positive_scalar(spread, "spread")
     if not sp < 1:
@@ -305,30 +341,7 @@ def box_delay_design(
     mu = as_positive_scalar(input_bound, "input_bound")
     d = as_positive_scalar(lookahead, "lookahead")
     Om = as_positive_scalar(heading_rate_max, "heading_rate_max")
-    rows = BOX_ROBOTS if robots is None else robots
-    fleet = [p.replace(**{k: getattr(p, k) * f for k, f in
-                          zip(VARIED_PARAMETERS, _factor_row(r, sp, len(VARIED_PARAMETERS)),
-                              strict=True)}) for r in rows]
-    with blas_single_thread():  # 12×12 expm's
-        models = [m for q in fleet for m in _robot_delay_models(q, p, pitch, Ts, d, Om)]
-        nominal = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts)
-        delayed = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts, input_delay=Ts)
-    q_bits = max(1, int(np.ceil(np.log2(len(models)))))
-    padded = models + [models[0]] * (2**q_bits - len(models))
-    # vertex (i, c) = i 2^q + c: heading-rate vertex i, model c (the with_parameters order)
-    A = np.stack([md.A[i] for i in range(2) for md in padded])
-    B = np.stack([md.B[i] for i in range(2) for md in padded])
-    assert delayed.premises is not None
-    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=lambda x, e: np.zeros(np.shape(x)[:-1]),
-                         note="uncertain: which robot and pitch model (a bit of the index)")
-                 for b in range(q_bits))
-    family = TSModel(A, B, None, Ts, premises=(*delayed.premises, *bits),
-                     state_names=delayed.state_names, input_names=delayed.input_names,
-                     validity=delayed.validity)
-    n = family.n_states
-    x0 = np.zeros((n, n))
-    x0[:8, :8] = default_x0()
-    x0[8:, 8:] = np.eye(n - 8)
+    family, x0, nominal, fleet = delay_family(p, robots, sp, pitch, Ts, d, Om)
     res, K, X, P = scheduled_on_heading_rate(
         family, radius, x0, mu, f"box_delay_design ({len(fleet)} robots, pitch {pitch!r})")
     base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=p,

@@ -41,6 +41,7 @@ from .observer_verify import ObserverVerification, verify_observer
 from .output_feedback import OutputFeedbackDesign, output_feedback_synthesis
 from .pdc import PDCDesign, pdc_synthesis
 from .robust_pdc import RobustPDCDesign, robust_pdc_synthesis
+from .robust_pdlf import RobustPDLFDesign, robust_pdlf_synthesis
 from .sampled import (
     MaxSampleTime,
     SampledDesign,
