@@ -158,6 +158,9 @@ CASES: dict[str, Callable[[], Any]] = {
     "fl-region": lambda: ts.fuzzy_lyapunov_synthesis(_cont(), 1.0, ts.Disk(-2.0, 1.0)),
     "fl-rates": lambda: ts.fuzzy_lyapunov_synthesis(_cont(), None),
     "nq-discrete": lambda: ts.nonquadratic_synthesis(_cont()),
+    "pdlf-discrete": lambda: ts.robust_pdlf_synthesis(_premised(), []),
+    "pdlf-schedule": lambda: ts.robust_pdlf_synthesis(_disc_premised(), ["x1"]),
+    "pdlf-premises": lambda: ts.robust_pdlf_synthesis(ts.discretize(_cont(), 0.1), []),
     "lqr-discrete": lambda: ts.lqr_then_verify(_cont(), np.eye(2), np.eye(1)),
     "lqr-stabilizable": lambda: ts.lqr_then_verify(
         ts.TSModel.from_vertices([[[1.5]], [[1.2]]], [[[0.0]], [[1.0]]], dt=0.1), np.eye(1),

@@ -303,6 +303,17 @@ FIXES: dict[str, Fix] = {
         lambda: ts.nonquadratic_synthesis(_cont()),
         "use discretize(model, Ts)",
         lambda: ts.nonquadratic_synthesis(ts.discretize(_cont(), 0.1))),
+    "tstoolbox/lmi/problems/robust_pdlf.py::RobustPDLFProblem.__init__": Fix(
+        lambda: ts.robust_pdlf_synthesis(ts.TSModel.from_vertices(
+            A2, B1, premises=[ts.Premise("x1", (-1.0, 1.0))]), []),
+        "use discretize(model, Ts)",
+        lambda: ts.robust_pdlf_synthesis(ts.discretize(ts.TSModel.from_vertices(
+            A2, B1, premises=[ts.Premise("x1", (-1.0, 1.0))]), 0.1), [])),
+    "tstoolbox/lmi/problems/robust_pdlf.py::_vertex_split": Fix(
+        lambda: ts.robust_pdlf_synthesis(ts.TSModel(AD, BD, dt=0.1), []),
+        "build it with premises=[Premise(...), ...]",
+        lambda: ts.robust_pdlf_synthesis(ts.TSModel(AD, BD, dt=0.1, premises=[
+            ts.Premise("z", (-1.0, 1.0))]), [])),
     "tstoolbox/lmi/problems/robust_pdc.py::_scheduled_model": Fix(
         lambda: ts.robust_pdc_synthesis(ts.TSModel.from_vertices(
             A2, [[[0.0], [1.0]], [[0.0], [2.0]]], premises=[ts.Premise("x1", (-1.0, 1.0))]), [],

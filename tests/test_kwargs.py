@@ -58,6 +58,8 @@ SAMPLES: dict[str, tuple[tuple, dict]] = {
     "nonquadratic_synthesis": ((MODEL,), {}),
     "robust_pdc_synthesis": ((MODEL.replace(premises=(tstoolbox.Premise("z", (-1, 1)),)),
                               []), {}),
+    "robust_pdlf_synthesis": ((MODEL.replace(premises=(tstoolbox.Premise("z", (-1, 1)),)),
+                               []), {}),
     "fuzzy_lyapunov_synthesis": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B), 1.0),
                                  {}),
     "guaranteed_cost_synthesis": ((tstoolbox.TSModel.from_vertices(A - 2 * np.eye(2), B),

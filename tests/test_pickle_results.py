@@ -98,6 +98,7 @@ FRONT_ENDS: dict[str, Callable[[], Any]] = {
         ts.pdc_synthesis(_boxed(), max_gain=20.0), model=_boxed(), saturation=3.0, rtol=1e-2),
     "fuzzy_lyapunov_synthesis": _fuzzy,
     "nonquadratic_synthesis": lambda: ts.nonquadratic_synthesis(_disc()),
+    "robust_pdlf_synthesis": lambda: ts.robust_pdlf_synthesis(_disc(), [], ts.Disk(0, 0.99)),
     "guaranteed_cost_synthesis": lambda: ts.lmi.guaranteed_cost_synthesis(
         _disc(), np.eye(2), np.eye(1), x0=[1.0, 0.5], rtol=1e-2),
     "static_output_feedback_synthesis": lambda: ts.static_output_feedback_synthesis(

@@ -48,7 +48,8 @@ from .parameters import Parameters
 from .robust_design import scheduled_on_heading_rate
 from .torque import reaction_sigmas
 
-__all__ = ["DelayDesign", "DelayedController", "box_delay_design", "delay_design"]
+__all__ = ["DelayDesign", "DelayedController", "box_delay_design", "box_pdlf_design", "delay_design",
+           "delay_family"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,11 +135,12 @@ class DelayDesign:
         The certificate's model: 4 vertices (ζ = ∓Ω) × (paper's, reaction pitch rows), each the
         ZOH model with one sample of input delay; premises ``heading_rate``, ``reaction``.
     P, X : arrays (10, 10)
-        ``V = ξᵀ P ξ``, ``X = P⁻¹``.
+        ``V = ξᵀ P ξ``, ``X = P⁻¹``; for `box_pdlf_design` (n_models, 10, 10): one per
+        unscheduled vertex (``V_q = ξᵀ X(q)⁻¹ ξ``, ``X(q) = Σ q_b X_b``), ``P = X_b⁻¹``.
     radius, input_bound, delay : float
         Disk radius, ``‖u‖₂`` bound [rad/s²] on the x0 ellipsoid, input delay [s].
     x0 : array (10, 10)
-    design : RobustPDCDesign
+    design : RobustPDCDesign or RobustPDLFDesign
     """
 
     K: np.ndarray
@@ -349,3 +351,71 @@ def box_delay_design(
     ctrl = DelayedController(base=base, Ku=np.ascontiguousarray(K[..., 8:]))
     return DelayDesign(K=K, controller=ctrl, family=family, P=P, X=X, radius=float(radius),
                        input_bound=float(mu), delay=float(Ts), x0=x0, design=res)
+
+
+def box_pdlf_design(
+    params: Parameters | None = None,
+    *,
+    robots: Any = None,
+    spread: float = 0.15,
+    pitch: str = "both",
+    Ts: float = 0.01,
+    lookahead: float = 0.05,
+    heading_rate_max: float = 1.0,
+    radius: float = 0.998,
+    input_bound: float = 1750.0,
+    solver: str = "auto",
+) -> DelayDesign:
+    """`box_delay_design` with a robot-dependent Lyapunov function (issue 24 item 1).
+
+    The same delayed family (`delay_family`: robots × pitch models as unscheduled vertices),
+    certified with [robust_pdlf_synthesis][tstoolbox.robust_pdlf_synthesis] (de Oliveira,
+    Bernussou & Geromel 1999): one gain set ``K_c = L_c G⁻¹`` on the heading-rate vertices and
+    one ``X_b`` per delayed model, so ``V_q = ξᵀ X(q)⁻¹ ξ`` may differ between robots (the
+    robot is constant in time). It contains `box_delay_design`'s common quadratic certificate
+    (``X_b = G = X``). Measured (beyond.md, `benchmarks/pendubot_box_delay.py --pdlf`): see
+    the table there.
+
+    Returns
+    -------
+    DelayDesign
+        ``X``, ``P`` are (n_models, 10, 10) stacks; ``design`` the RobustPDLFDesign. Raises
+        `tstoolbox.SolverError` when not certified.
+
+    Examples
+    --------
+    >>> d = box_pdlf_design(robots=["0000000000", "----------"])  # two robots, both pitch rows
+    >>> d.status, d.K.shape, d.X.shape
+    ('feasible', (2, 2, 10), (4, 10, 10))
+    """
+    p = _check_params(params)
+    sp = as_positive_scalar(spread, "spread")
+    if not sp < 1:
+        raise InvalidInputError(f"spread must be in (0, 1); received {spread}.")
+    if pitch not in PITCH_MODELS:
+        raise InvalidInputError(f"pitch must be one of {PITCH_MODELS}; received {pitch!r}.")
+    Ts = as_positive_scalar(Ts, "Ts")
+    radius = as_positive_scalar(radius, "radius")
+    if not radius < 1.0:
+        raise InvalidInputError(f"radius must be in (0, 1); received {radius}.")
+    mu = as_positive_scalar(input_bound, "input_bound")
+    d = as_positive_scalar(lookahead, "lookahead")
+    Om = as_positive_scalar(heading_rate_max, "heading_rate_max")
+    family, x0, nominal, fleet = delay_family(p, robots, sp, pitch, Ts, d, Om)
+    who = f"box_pdlf_design ({len(fleet)} robots, pitch {pitch!r})"
+    res = tstoolbox.robust_pdlf_synthesis(family, ["heading_rate"], tstoolbox.Disk(0.0, radius),
+                                          x0=x0, input_bound=mu, solver=solver)
+    if res.status != "feasible" or res.K_scheduled is None or res.X is None:
+        raise tstoolbox.SolverError(
+            f"{who}: robust_pdlf_synthesis returned {res.status!r} at radius {radius}, input "
+            f"bound {mu}: {res.certificate.message}")
+    K = np.asarray(res.K_scheduled, dtype=float)
+    n_models = len(fleet) * (2 if pitch == "both" else 1)
+    X = np.asarray(res.X, dtype=float)[:n_models]
+    P = np.linalg.inv(X)
+    base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=p,
+                               lookahead=float(d))
+    ctrl = DelayedController(base=base, Ku=np.ascontiguousarray(K[..., 8:]))
+    return DelayDesign(K=K, controller=ctrl, family=family, P=0.5 * (P + P.transpose(0, 2, 1)),
+                       X=X, radius=float(radius), input_bound=float(mu), delay=float(Ts), x0=x0,
+                       design=res)

@@ -162,7 +162,7 @@ class RobustPDLFProblem(Problem):
     def __init__(self, model: TSModel, schedule: Sequence[str], region: Region | None = None,
                  relaxation: Any = "tanaka-wang", *, varying: bool = False, x0: Any = None,
                  input_bound: float | None = None, x_bound: float = 1e4,
-                 g_bound: float = 1e3) -> None:
+                 g_bound: float = 2.0) -> None:
         model = check_model(model)
         if not model.is_discrete:
             raise InvalidInputError(
@@ -432,7 +432,7 @@ def robust_pdlf_synthesis(
     x0: Any = None,
     input_bound: float | None = None,
     x_bound: float = 1e4,
-    g_bound: float = 1e3,
+    g_bound: float = 2.0,
     options: SolveOptions | None = None,
     **solve_options: Any,
 ) -> RobustPDLFDesign:
