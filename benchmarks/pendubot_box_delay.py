@@ -7,6 +7,10 @@ on, as in ``pendubot all``), and Figure 3 on the nonlinear plant (Figure 4 veloc
 input noise 10 rad/s², seed 0: position at 5 s). Prints a markdown table (docs/pendubot/beyond.md).
 
 Run: ``python benchmarks/pendubot_box_delay.py`` (about 3 min on the shared machine).
+``--pdlf``: the same family with a robot-dependent Lyapunov function
+(`pendubot.delay_design.box_pdlf_design`, `tstoolbox.robust_pdlf_synthesis`) at the points
+`PDLF_POINTS` (both pitch models), plus the Monte Carlo success (1000 robots, ±15 %, seed 0, the
+nonlinear plant without delay, as in ``pendubot all``).
 """
 
 from __future__ import annotations
@@ -21,7 +25,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(ROOT), str(ROOT / "cases")]
 
-from pendubot.delay_design import box_delay_design  # noqa: E402
+from pendubot.delay_design import box_delay_design, box_pdlf_design  # noqa: E402
+from pendubot.robust import monte_carlo  # noqa: E402
 from pendubot.robust_design import BOX_ROBOTS  # noqa: E402
 from pendubot.simulate import initial_state, simulate_plant  # noqa: E402
 from pendubot.torque import TorquePlant, run_torque_plant  # noqa: E402
@@ -34,6 +39,12 @@ POINTS = (
     (27, "paper", 0.998), (27, "paper", 0.996), (27, "paper", 0.9955), (27, "paper", 0.995),
     (2, "both", 0.998), (2, "both", 0.997), (2, "both", 0.996), (2, "both", 0.995),
     (1, "both", 0.9948),
+)
+
+#: (number of robots of BOX_ROBOTS, radius) for ``--pdlf`` (both pitch models)
+PDLF_POINTS = (
+    (2, 0.998), (2, 0.995), (3, 0.995), (3, 0.996), (3, 0.998), (4, 0.995), (4, 0.996),
+    (4, 0.997), (4, 0.998), (8, 0.998),
 )
 
 
@@ -60,7 +71,36 @@ def torque_cells(ctrl: object, T: float = 7.0) -> list[str]:
     return out
 
 
+def pdlf_main() -> int:
+    warnings.simplefilter("ignore")
+    print("| robots | radius | certificate (margin) | CPU [s] | torque plant, 1 / 2-sample delay "
+          "| Fig. 3 position at 5 s [mm] | Monte Carlo |")
+    print("|---|---|---|---|---|---|---|")
+    for n, radius in PDLF_POINTS:
+        t0 = time.process_time()
+        try:
+            d = box_pdlf_design(robots=BOX_ROBOTS[:n], radius=radius)
+        except tstoolbox.SolverError as e:
+            msg = str(e)
+            why = msg[msg.find("returned"):][:40]
+            print(f"| {n} | {radius:g} | none: {why} | {time.process_time() - t0:.1f} | — | — | — |",
+                  flush=True)
+            continue
+        cpu = time.process_time() - t0
+        tq = torque_cells(d.controller)
+        s = simulate_plant(d.controller, initial_state(), T=5.0, noise_std=10.0, seed=0,
+                           scheme="velocity", tau=0.002)
+        pos = 1e3 * float(np.hypot(*s.states[0, -1, :2]))
+        mc = monte_carlo(d.controller, n=1000, spread=0.15, seed=0, noise_std=10.0, tau=0.002, T=5.0)
+        print(f"| {n} | {radius:g} | feasible ({d.design.certificate.margin:.2g}) | {cpu:.1f} | "
+              f"{tq[0]} / {tq[1]} | {'falls' if not np.isfinite(pos) else f'{pos:.0f}'} | "
+              f"{100 * float(np.mean(mc.success)):.1f} % |", flush=True)
+    return 0
+
+
 def main() -> int:
+    if "--pdlf" in sys.argv[1:]:
+        return pdlf_main()
     warnings.simplefilter("ignore")
     print("| robots | pitch | radius | certificate (margin) | CPU [s] | torque plant, 1 / 2-sample delay "
           "| Fig. 3 position at 5 s [mm] |")

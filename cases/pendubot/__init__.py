@@ -42,7 +42,13 @@ from .certified import (
     certified_lpv,
 )
 from .controller import PDC
-from .delay_design import DelayDesign, DelayedController, box_delay_design, delay_design
+from .delay_design import (
+    DelayDesign,
+    DelayedController,
+    box_delay_design,
+    box_pdlf_design,
+    delay_design,
+)
 from .design import (
     PAPER_DELTA_R,
     PAPER_Q,
@@ -99,6 +105,7 @@ __all__ = [
     "body_frame_design",
     "box_delay_design",
     "box_design",
+    "box_pdlf_design",
     "certified_design",
     "certified_lpv",
     "compare_gains",

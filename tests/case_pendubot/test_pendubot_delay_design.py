@@ -128,3 +128,68 @@ def test_box_delay_design_holds_on_each_delayed_robot_built_independently() -> N
     assert worst < d.radius, worst
     with pytest.raises(tstoolbox.InvalidInputError, match="pitch"):
         box_delay_design(robots=robots, pitch="motor")
+
+
+def _robot_delayed_models(row: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The box robot ``row``'s ZOH + one-sample-delay vertex models (paper's and reaction pitch
+    rows, in that order), built here with scipy expm as in the test above."""
+    from pendubot.robust import VARIED_PARAMETERS
+    from scipy.linalg import expm
+
+    p = pendubot.Parameters()
+    f = [1.15 if c == "+" else 0.85 if c == "-" else 1.0 for c in row]
+    q = p.replace(**{k: getattr(p, k) * x for k, x in zip(VARIED_PARAMETERS, f, strict=True)})
+    rho = (q.r / q.w) / (p.r / p.w)
+    cont = tstoolbox.sector_nonlinearity(pendubot.certified.certified_lpv(q, heading_rate_max=rho))
+    out = []
+    for sig in (pendubot.sigmas(q), reaction_sigmas(q)):
+        A, B = np.array(cont.A), np.array(cont.B)
+        A[:, 6, 2], A[:, 6, 3], A[:, 7, 2], A[:, 7, 3] = (sig["sigma1"], sig["sigma2"],
+                                                          sig["sigma4"], sig["sigma5"])
+        B[:, 6, :], B[:, 7, :] = sig["sigma3"], sig["sigma6"]
+        Ad, Bd = [], []
+        for Ai, Bi in zip(A, B, strict=True):
+            M = expm(np.block([[Ai, Bi], [np.zeros((2, 10))]]) * 0.01)
+            Ad.append(np.block([[M[:8, :8], M[:8, 8:]], [np.zeros((2, 10))]]))
+            Bd.append(np.vstack([np.zeros((8, 2)), np.eye(2)]))
+        out.append((np.array(Ad), np.array(Bd)))
+    return out
+
+
+def test_box_pdlf_design_holds_per_robot_and_settles_the_torque_plant() -> None:
+    """`box_pdlf_design` on two box robots at radius 0.995: on each robot's and pitch model's
+    delayed model (built here), V_b = ξᵀ X_b⁻¹ ξ with that model's own X_b contracts by ≤ 0.995²
+    at every sample under random heading-rate memberships (the robot-dependent Lyapunov
+    function); the torque plant with the reaction torque settles within 5 s with one sample of
+    delay and stays up with two (measured: settled at 3.95 s and 3.84 s)."""
+    from pendubot.delay_design import box_pdlf_design
+
+    robots = ("0000000000", "----------")
+    d = box_pdlf_design(robots=robots, radius=0.995)
+    assert d.status == "feasible" and d.X.shape == (4, 10, 10)
+    models = [m for row in robots for m in _robot_delayed_models(row)]
+    for b, (Ap, Bp) in enumerate(models):
+        np.testing.assert_allclose(d.family.A[[b, 4 + b]], Ap, atol=1e-9)
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for (Ap, Bp), P in zip(models, d.P, strict=True):
+        xi = rng.standard_normal((100, 10))
+        for _ in range(60):
+            h = rng.uniform(size=(100, 1))
+            hh = np.concatenate([h, 1 - h], axis=1)
+            Kb = np.einsum("nj,jmk->nmk", hh, d.K)
+            A = np.einsum("nj,jab->nab", hh, Ap) + np.einsum("nj,jab->nab", hh, Bp) @ Kb
+            nxt = np.einsum("nab,nb->na", A, xi)
+            v0 = np.einsum("na,ab,nb->n", xi, P, xi)
+            v1 = np.einsum("na,ab,nb->n", nxt, P, nxt)
+            worst = max(worst, float((v1 / v0).max()))
+            xi = nxt / np.sqrt(v1)[:, None]
+    assert worst <= 0.995**2 * (1 + 1e-9), worst
+    x0 = pendubot.initial_state()
+    sim = simulate_torque_plant(d.controller, np.repeat(x0[None], 2, axis=0), T=6.0,
+                                plant=TorquePlant(reaction=True), delay=np.array([1.0, 2.0]),
+                                seed=0)
+    for st in sim.states:
+        assert np.all(np.isfinite(st))
+        assert np.rad2deg(np.abs(st[500:, 2:4]).max()) < 1.0
+        assert np.hypot(st[500:, 0], st[500:, 1]).max() < 0.010
