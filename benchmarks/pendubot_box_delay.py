@@ -41,10 +41,13 @@ POINTS = (
     (1, "both", 0.9948),
 )
 
-#: (number of robots of BOX_ROBOTS, radius) for ``--pdlf`` (both pitch models)
+#: (number of robots of BOX_ROBOTS, radius, heading_rate_max Ω) for ``--pdlf`` (both pitch
+#: models)
 PDLF_POINTS = (
-    (2, 0.998), (2, 0.995), (3, 0.995), (3, 0.996), (3, 0.998), (4, 0.995), (4, 0.996),
-    (4, 0.997), (4, 0.998), (8, 0.998),
+    (2, 0.998, 1.0), (2, 0.995, 1.0), (3, 0.995, 1.0), (3, 0.996, 1.0), (3, 0.998, 1.0),
+    (4, 0.995, 1.0), (4, 0.996, 1.0), (4, 0.997, 1.0), (4, 0.998, 1.0), (8, 0.998, 1.0),
+    (2, 0.994, 1.5), (2, 0.995, 1.5), (2, 0.996, 1.5), (3, 0.995, 1.5), (2, 0.995, 2.0),
+    (3, 0.995, 2.0),
 )
 
 
@@ -71,30 +74,58 @@ def torque_cells(ctrl: object, T: float = 7.0) -> list[str]:
     return out
 
 
+class PlantDelay:
+    """``controller`` seen through ``k`` samples of computation delay in the plant: the command
+    computed at sample j is applied at j + k (zero before), for `pendubot.robust.monte_carlo`
+    (its law is called once per sample, in order)."""
+
+    def __init__(self, controller: object, k: int = 1) -> None:
+        self.controller, self.k = controller, k
+        self.heading_rate_max = controller.heading_rate_max  # type: ignore[attr-defined]
+
+    def for_regulation(self, theta3_ref: object) -> object:
+        inner = self.controller.for_regulation(theta3_ref)  # type: ignore[attr-defined]
+        queue: list[np.ndarray] = []
+
+        def law(x: np.ndarray, theta3: np.ndarray) -> np.ndarray:
+            queue.append(np.asarray(inner(x, theta3)))
+            return queue.pop(0) if len(queue) > self.k else np.zeros_like(queue[-1])
+
+        return law
+
+
+def mc_cells(ctrl: object) -> str:
+    """Monte Carlo success (1000 robots, ±15 %, seed 0) without and with one sample of delay."""
+    out = []
+    for c in (ctrl, PlantDelay(ctrl)):
+        mc = monte_carlo(c, n=1000, spread=0.15, seed=0, noise_std=10.0, tau=0.002, T=5.0)
+        out.append(f"{100 * float(np.mean(mc.success)):.1f} %")
+    return " / ".join(out)
+
+
 def pdlf_main() -> int:
     warnings.simplefilter("ignore")
-    print("| robots | radius | certificate (margin) | CPU [s] | torque plant, 1 / 2-sample delay "
-          "| Fig. 3 position at 5 s [mm] | Monte Carlo |")
-    print("|---|---|---|---|---|---|---|")
-    for n, radius in PDLF_POINTS:
+    print("| robots | radius | Ω [rad/s] | certificate (margin) | CPU [s] | torque plant, 1 / 2-sample "
+          "delay | Fig. 3 position at 5 s [mm] | Monte Carlo, no delay / 1-sample delay |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n, radius, om in PDLF_POINTS:
         t0 = time.process_time()
         try:
-            d = box_pdlf_design(robots=BOX_ROBOTS[:n], radius=radius)
+            d = box_pdlf_design(robots=BOX_ROBOTS[:n], radius=radius, heading_rate_max=om)
         except tstoolbox.SolverError as e:
             msg = str(e)
             why = msg[msg.find("returned"):][:40]
-            print(f"| {n} | {radius:g} | none: {why} | {time.process_time() - t0:.1f} | — | — | — |",
-                  flush=True)
+            print(f"| {n} | {radius:g} | {om:g} | none: {why} | {time.process_time() - t0:.1f} | — | — "
+                  "| — |", flush=True)
             continue
         cpu = time.process_time() - t0
         tq = torque_cells(d.controller)
         s = simulate_plant(d.controller, initial_state(), T=5.0, noise_std=10.0, seed=0,
                            scheme="velocity", tau=0.002)
         pos = 1e3 * float(np.hypot(*s.states[0, -1, :2]))
-        mc = monte_carlo(d.controller, n=1000, spread=0.15, seed=0, noise_std=10.0, tau=0.002, T=5.0)
-        print(f"| {n} | {radius:g} | feasible ({d.design.certificate.margin:.2g}) | {cpu:.1f} | "
+        print(f"| {n} | {radius:g} | {om:g} | feasible ({d.design.certificate.margin:.2g}) | {cpu:.1f} | "
               f"{tq[0]} / {tq[1]} | {'falls' if not np.isfinite(pos) else f'{pos:.0f}'} | "
-              f"{100 * float(np.mean(mc.success)):.1f} % |", flush=True)
+              f"{mc_cells(d.controller)} |", flush=True)
     return 0
 
 

@@ -25,7 +25,8 @@ def _hard(T: np.ndarray | None = None, s: float = 1.0) -> ts.TSModel:
     T = np.eye(2) if T is None else T
     Ti = np.linalg.inv(T)
     return ts.TSModel(Ti @ A_HARD @ T, Ti @ B_HARD * s, dt=1.0,
-                      premises=[ts.Premise("p", (0.0, 1.0))])
+                      premises=[ts.Premise("p", (0.0, 1.0))],
+                      validity=[(-1.0, 1.0), (-T[1, 1], T[1, 1])])  # linear: any box
 
 
 def _random_family(seed: int) -> ts.TSModel:
@@ -34,7 +35,8 @@ def _random_family(seed: int) -> ts.TSModel:
     A = 0.45 * rng.normal(size=(4, 3, 3))
     B = rng.normal(size=(4, 3, 1))
     return ts.TSModel(A, B, dt=0.1, premises=[ts.Premise("z", (-1.0, 1.0)),
-                                              ts.Premise("p", (0.0, 1.0))])
+                                              ts.Premise("p", (0.0, 1.0))],
+                      validity=[(-1.0, 1.0)] * 3)  # (z, p: parameters, not states)
 
 
 @pytest.fixture(scope="module")
