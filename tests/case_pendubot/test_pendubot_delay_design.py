@@ -170,6 +170,7 @@ def test_box_pdlf_design_holds_per_robot_and_settles_the_torque_plant() -> None:
     models = [m for row in robots for m in _robot_delayed_models(row)]
     for b, (Ap, Bp) in enumerate(models):
         np.testing.assert_allclose(d.family.A[[b, 4 + b]], Ap, atol=1e-9)
+        np.testing.assert_allclose(d.family.B[[b, 4 + b]], Bp, atol=1e-12)
     rng = np.random.default_rng(0)
     worst = 0.0
     for (Ap, Bp), P in zip(models, d.P, strict=True):
