@@ -142,6 +142,7 @@ def test_input_bound_holds_on_the_invariant_level_sets(hard) -> None:
     S = 0.1 * np.eye(2)
     d = ts.robust_pdlf_synthesis(_hard(), [], ts.Disk(0, RHO), x0=S, input_bound=50.0)
     assert d.status == "feasible"
+    assert "‖u‖ ≤ input_bound" in d.where and "not kept inside the validity region" in d.where
     rng = np.random.default_rng(3)
     K = d.K_scheduled[0]
     for _ in range(200):  # x0 on the ellipsoid's boundary, q constant: ‖u_k‖ ≤ μ on the run

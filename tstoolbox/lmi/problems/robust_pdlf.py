@@ -382,6 +382,11 @@ class RobustPDLFDesign(CertificateFields):
         rates = [dk.radius for dk in problem.disks if dk.center == 0.0]
         rate = "" if problem.varying else (
             " The unscheduled premises are assumed constant in time (varying=True drops this).")
+        if problem.x0 is not None:
+            rate += (" x0 lies in every level set {V_q ≤ 1}, which is invariant for the TS loop"
+                     + (" and on which ‖u‖ ≤ input_bound" if problem.input_bound is not None
+                        else "") + "; these level sets are not kept inside the validity "
+                     "region, so for the plant this holds while the trajectory stays there.")
         return cls(K=out["K"], K_scheduled=out["K_scheduled"], G=out["G"], X=out["X"],
                    status=cert.status, certificate=cert, region=problem.region,
                    relaxation=problem.relaxation.name, schedule=problem.schedule,
