@@ -41,13 +41,17 @@ POINTS = (
     (1, "both", 0.9948),
 )
 
-#: (number of robots of BOX_ROBOTS, radius, heading_rate_max Ω) for ``--pdlf`` (both pitch
-#: models)
+#: The first two robots of BOX_ROBOTS and the σ6-minimum corner's direction at half the
+#: spread (``----++++--`` at ±7.5 %: the corner itself has no certificate with them)
+SIGMA6_SET = ("0000000000", "----------", (0.925,) * 4 + (1.075,) * 4 + (0.925,) * 2)
+
+#: (number of robots of BOX_ROBOTS or the robots, radius, heading_rate_max Ω) for ``--pdlf``
+#: (both pitch models)
 PDLF_POINTS = (
     (2, 0.998, 1.0), (2, 0.995, 1.0), (3, 0.995, 1.0), (3, 0.996, 1.0), (3, 0.998, 1.0),
     (4, 0.995, 1.0), (4, 0.996, 1.0), (4, 0.997, 1.0), (4, 0.998, 1.0), (8, 0.998, 1.0),
     (2, 0.994, 1.5), (2, 0.995, 1.5), (2, 0.996, 1.5), (3, 0.995, 1.5), (2, 0.995, 2.0),
-    (3, 0.995, 2.0),
+    (3, 0.995, 2.0), (SIGMA6_SET, 0.995, 1.5),
 )
 
 
@@ -108,10 +112,12 @@ def pdlf_main() -> int:
     print("| robots | radius | Ω [rad/s] | certificate (margin) | CPU [s] | torque plant, 1 / 2-sample "
           "delay | Fig. 3 position at 5 s [mm] | Monte Carlo, no delay / 1-sample delay |")
     print("|---|---|---|---|---|---|---|---|")
-    for n, radius, om in PDLF_POINTS:
+    for robots, radius, om in PDLF_POINTS:
         t0 = time.process_time()
+        n = f"{len(robots)} (σ6)" if isinstance(robots, tuple) else str(robots)
+        rows = robots if isinstance(robots, tuple) else BOX_ROBOTS[:robots]
         try:
-            d = box_pdlf_design(robots=BOX_ROBOTS[:n], radius=radius, heading_rate_max=om)
+            d = box_pdlf_design(robots=rows, radius=radius, heading_rate_max=om)
         except tstoolbox.SolverError as e:
             msg = str(e)
             why = msg[msg.find("returned"):][:40]
