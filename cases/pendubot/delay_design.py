@@ -48,7 +48,8 @@ from .parameters import Parameters
 from .robust_design import scheduled_on_heading_rate
 from .torque import reaction_sigmas
 
-__all__ = ["DelayDesign", "DelayedController", "box_delay_design", "delay_design"]
+__all__ = ["DelayDesign", "DelayedController", "box_delay_design", "box_pdlf_design", "delay_design",
+           "delay_family"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,11 +135,12 @@ class DelayDesign:
         The certificate's model: 4 vertices (ζ = ∓Ω) × (paper's, reaction pitch rows), each the
         ZOH model with one sample of input delay; premises ``heading_rate``, ``reaction``.
     P, X : arrays (10, 10)
-        ``V = ξᵀ P ξ``, ``X = P⁻¹``.
+        ``V = ξᵀ P ξ``, ``X = P⁻¹``; for `box_pdlf_design` (n_models, 10, 10): one per
+        unscheduled vertex (``V_q = ξᵀ X(q)⁻¹ ξ``, ``X(q) = Σ q_b X_b``), ``P = X_b⁻¹``.
     radius, input_bound, delay : float
         Disk radius, ``‖u‖₂`` bound [rad/s²] on the x0 ellipsoid, input delay [s].
     x0 : array (10, 10)
-    design : RobustPDCDesign
+    design : RobustPDCDesign or RobustPDLFDesign
     """
 
     K: np.ndarray
@@ -236,6 +238,45 @@ def delay_design(
                        input_bound=float(mu), delay=float(Ts), x0=x0, design=res)
 
 
+def delay_family(p: Parameters, robots: Any, spread: float, pitch: str, Ts: float,
+                 lookahead: float, Om: float) -> tuple[TSModel, np.ndarray, TSModel,
+                                                       list[Parameters]]:
+    """The family of `box_delay_design` (checked arguments): the delayed ZOH models of the
+    ``robots`` (default `BOX_ROBOTS`) with the pitch models ``pitch`` as unscheduled vertices
+    (premises ``heading_rate``, ``robot_bit0``…, padded to a power of two with the first
+    model), the ξ0 ellipsoid ``diag(default_x0(), I)``, the nominal undelayed model (the
+    controller's memberships) and the robots."""
+    from .robust import VARIED_PARAMETERS
+    from .robust_design import BOX_ROBOTS, _factor_row
+
+    d, sp = lookahead, spread
+    rows = BOX_ROBOTS if robots is None else robots
+    fleet = [p.replace(**{k: getattr(p, k) * f for k, f in
+                          zip(VARIED_PARAMETERS, _factor_row(r, sp, len(VARIED_PARAMETERS)),
+                              strict=True)}) for r in rows]
+    with blas_single_thread():  # 12×12 expm's
+        models = [m for q in fleet for m in _robot_delay_models(q, p, pitch, Ts, d, Om)]
+        nominal = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts)
+        delayed = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts, input_delay=Ts)
+    q_bits = max(1, int(np.ceil(np.log2(len(models)))))
+    padded = models + [models[0]] * (2**q_bits - len(models))
+    # vertex (i, c) = i 2^q + c: heading-rate vertex i, model c (the with_parameters order)
+    A = np.stack([md.A[i] for i in range(2) for md in padded])
+    B = np.stack([md.B[i] for i in range(2) for md in padded])
+    assert delayed.premises is not None
+    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=lambda x, e: np.zeros(np.shape(x)[:-1]),
+                         note="uncertain: which robot and pitch model (a bit of the index)")
+                 for b in range(q_bits))
+    family = TSModel(A, B, None, Ts, premises=(*delayed.premises, *bits),
+                     state_names=delayed.state_names, input_names=delayed.input_names,
+                     validity=delayed.validity)
+    n = family.n_states
+    x0 = np.zeros((n, n))
+    x0[:8, :8] = default_x0()
+    x0[8:, 8:] = np.eye(n - 8)
+    return family, x0, nominal, fleet
+
+
 #: The pitch models of `box_delay_design`: the paper's σ's, those with the motors' reaction
 #: torque (`pendubot.torque.reaction_sigmas`), or both as an unscheduled pair per robot.
 PITCH_MODELS = ("paper", "reaction", "both")
@@ -289,9 +330,6 @@ def box_delay_design(
     >>> d.status, d.K.shape, d.family.n_vertices
     ('feasible', (2, 2, 10), 8)
     """
-    from .robust import VARIED_PARAMETERS
-    from .robust_design import BOX_ROBOTS, _factor_row
-
     p = _check_params(params)
     sp = as_positive_scalar(spread, "spread")
     if not sp < 1:
@@ -305,30 +343,7 @@ def box_delay_design(
     mu = as_positive_scalar(input_bound, "input_bound")
     d = as_positive_scalar(lookahead, "lookahead")
     Om = as_positive_scalar(heading_rate_max, "heading_rate_max")
-    rows = BOX_ROBOTS if robots is None else robots
-    fleet = [p.replace(**{k: getattr(p, k) * f for k, f in
-                          zip(VARIED_PARAMETERS, _factor_row(r, sp, len(VARIED_PARAMETERS)),
-                              strict=True)}) for r in rows]
-    with blas_single_thread():  # 12×12 expm's
-        models = [m for q in fleet for m in _robot_delay_models(q, p, pitch, Ts, d, Om)]
-        nominal = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts)
-        delayed = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts, input_delay=Ts)
-    q_bits = max(1, int(np.ceil(np.log2(len(models)))))
-    padded = models + [models[0]] * (2**q_bits - len(models))
-    # vertex (i, c) = i 2^q + c: heading-rate vertex i, model c (the with_parameters order)
-    A = np.stack([md.A[i] for i in range(2) for md in padded])
-    B = np.stack([md.B[i] for i in range(2) for md in padded])
-    assert delayed.premises is not None
-    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=lambda x, e: np.zeros(np.shape(x)[:-1]),
-                         note="uncertain: which robot and pitch model (a bit of the index)")
-                 for b in range(q_bits))
-    family = TSModel(A, B, None, Ts, premises=(*delayed.premises, *bits),
-                     state_names=delayed.state_names, input_names=delayed.input_names,
-                     validity=delayed.validity)
-    n = family.n_states
-    x0 = np.zeros((n, n))
-    x0[:8, :8] = default_x0()
-    x0[8:, 8:] = np.eye(n - 8)
+    family, x0, nominal, fleet = delay_family(p, robots, sp, pitch, Ts, d, Om)
     res, K, X, P = scheduled_on_heading_rate(
         family, radius, x0, mu, f"box_delay_design ({len(fleet)} robots, pitch {pitch!r})")
     base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=p,
@@ -336,3 +351,71 @@ def box_delay_design(
     ctrl = DelayedController(base=base, Ku=np.ascontiguousarray(K[..., 8:]))
     return DelayDesign(K=K, controller=ctrl, family=family, P=P, X=X, radius=float(radius),
                        input_bound=float(mu), delay=float(Ts), x0=x0, design=res)
+
+
+def box_pdlf_design(
+    params: Parameters | None = None,
+    *,
+    robots: Any = None,
+    spread: float = 0.15,
+    pitch: str = "both",
+    Ts: float = 0.01,
+    lookahead: float = 0.05,
+    heading_rate_max: float = 1.0,
+    radius: float = 0.998,
+    input_bound: float = 1750.0,
+    solver: str = "auto",
+) -> DelayDesign:
+    """`box_delay_design` with a robot-dependent Lyapunov function (issue 24 item 1).
+
+    The same delayed family (`delay_family`: robots × pitch models as unscheduled vertices),
+    certified with [robust_pdlf_synthesis][tstoolbox.robust_pdlf_synthesis] (de Oliveira,
+    Bernussou & Geromel 1999): one gain set ``K_c = L_c G⁻¹`` on the heading-rate vertices and
+    one ``X_b`` per delayed model, so ``V_q = ξᵀ X(q)⁻¹ ξ`` may differ between robots (the
+    robot is constant in time). It contains `box_delay_design`'s common quadratic certificate
+    (``X_b = G = X``). Measured (beyond.md, `benchmarks/pendubot_box_delay.py --pdlf`): see
+    the table there.
+
+    Returns
+    -------
+    DelayDesign
+        ``X``, ``P`` are (n_models, 10, 10) stacks; ``design`` the RobustPDLFDesign. Raises
+        `tstoolbox.SolverError` when not certified.
+
+    Examples
+    --------
+    >>> d = box_pdlf_design(robots=["0000000000", "----------"])  # two robots, both pitch rows
+    >>> d.status, d.K.shape, d.X.shape
+    ('feasible', (2, 2, 10), (4, 10, 10))
+    """
+    p = _check_params(params)
+    sp = as_positive_scalar(spread, "spread")
+    if not sp < 1:
+        raise InvalidInputError(f"spread must be in (0, 1); received {spread}.")
+    if pitch not in PITCH_MODELS:
+        raise InvalidInputError(f"pitch must be one of {PITCH_MODELS}; received {pitch!r}.")
+    Ts = as_positive_scalar(Ts, "Ts")
+    radius = as_positive_scalar(radius, "radius")
+    if not radius < 1.0:
+        raise InvalidInputError(f"radius must be in (0, 1); received {radius}.")
+    mu = as_positive_scalar(input_bound, "input_bound")
+    d = as_positive_scalar(lookahead, "lookahead")
+    Om = as_positive_scalar(heading_rate_max, "heading_rate_max")
+    family, x0, nominal, fleet = delay_family(p, robots, sp, pitch, Ts, d, Om)
+    who = f"box_pdlf_design ({len(fleet)} robots, pitch {pitch!r})"
+    res = tstoolbox.robust_pdlf_synthesis(family, ["heading_rate"], tstoolbox.Disk(0.0, radius),
+                                          x0=x0, input_bound=mu, solver=solver)
+    if res.status != "feasible" or res.K_scheduled is None or res.X is None:
+        raise tstoolbox.SolverError(
+            f"{who}: robust_pdlf_synthesis returned {res.status!r} at radius {radius}, input "
+            f"bound {mu}: {res.certificate.message}")
+    K = np.asarray(res.K_scheduled, dtype=float)
+    n_models = len(fleet) * (2 if pitch == "both" else 1)
+    X = np.asarray(res.X, dtype=float)[:n_models]
+    P = np.linalg.inv(X)
+    base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=p,
+                               lookahead=float(d))
+    ctrl = DelayedController(base=base, Ku=np.ascontiguousarray(K[..., 8:]))
+    return DelayDesign(K=K, controller=ctrl, family=family, P=0.5 * (P + P.transpose(0, 2, 1)),
+                       X=X, radius=float(radius), input_bound=float(mu), delay=float(Ts), x0=x0,
+                       design=res)
