@@ -322,7 +322,7 @@ FIXES: dict[str, Fix] = {
         lambda: ts.robust_pdc_synthesis(ts.TSModel.from_vertices(
             A2, [[[0.0], [1.0]], [[0.0], [2.0]]], premises=[ts.Premise("x1", (-1.0, 1.0))]), [],
             relaxation='tanaka-wang')),
-    "tstoolbox/lmi/problems/robust_pdc.py::schedule_indices": Fix(
+    "tstoolbox/lmi/blocks/schedule.py::schedule_indices": Fix(
         lambda: ts.robust_pdc_synthesis(_cont(), ["x1"]),
         "build it with premises=[Premise(...), ...]",
         lambda: ts.robust_pdc_synthesis(ts.TSModel.from_vertices(

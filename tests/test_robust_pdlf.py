@@ -159,8 +159,11 @@ def test_refusals_name_the_argument() -> None:
     cont = ts.TSModel(A_HARD, B_HARD, premises=[ts.Premise("p", (0.0, 1.0))])
     with pytest.raises(InvalidInputError, match="discrete-time"):
         ts.robust_pdlf_synthesis(cont, [])
-    with pytest.raises(InvalidInputError, match="schedule must name"):
+    with pytest.raises(InvalidInputError, match=r"schedule names premises \['nope'\] that the "
+                                                r"model does not have; its premises are \['p'\]"):
         ts.robust_pdlf_synthesis(_hard(), ["nope"])
+    with pytest.raises(InvalidInputError, match="schedule lists a premise twice"):
+        ts.robust_pdlf_synthesis(_hard(), ["p", "p"])
     with pytest.raises(InvalidInputError, match="no unscheduled premise"):
         ts.robust_pdlf_synthesis(_hard(), ["p"])
     with pytest.raises(InvalidInputError, match="input_bound needs x0"):

@@ -57,7 +57,7 @@ input and gain bounds are imposed on the ``r_s`` scheduled ``M_c``.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -65,10 +65,11 @@ import numpy as np
 
 from ...errors import InvalidInputError
 from ...model.regions import Region
-from ...model.tsmodel import TSModel, vertex_bits
+from ...model.tsmodel import TSModel
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis
 from ..blocks.relaxations import Combination
+from ..blocks.schedule import schedule_indices
 from ..engine.design import front_end
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, solve_problem
@@ -77,48 +78,6 @@ from ..engine.program import Aff, LMIProgram
 from .pdc import PDCDesign, PDCProblem
 
 __all__ = ["RobustPDCDesign", "RobustPDCProblem", "robust_pdc_synthesis", "schedule_indices"]
-
-
-def schedule_indices(model: TSModel, schedule: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
-    """Scheduled and unscheduled vertex index of each vertex: two (r,) integer arrays.
-
-    Vertex ``i`` is the pair ``(a, b)``: ``a`` the binary number of its bits on the scheduled
-    premises, ``b`` on the others (both in the model's premise order, first = most significant).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from tstoolbox import Premise, TSModel
-    >>> ps = [Premise(n, (-1.0, 1.0)) for n in ("z1", "z2")]
-    >>> m = TSModel(np.zeros((4, 1, 1)), np.ones((4, 1, 1)), premises=ps)
-    >>> [a.tolist() for a in schedule_indices(m, ["z2"])]
-    [[0, 1, 0, 1], [0, 0, 1, 1]]
-    """
-    if model.premises is None:
-        raise InvalidInputError(
-            "schedule needs a model with premises (the names to schedule on); this TSModel has "
-            "none: build it with premises=[Premise(...), ...].")
-    if (isinstance(schedule, str) or not isinstance(schedule, Iterable)
-            or not all(isinstance(s, str) for s in schedule)):
-        raise InvalidInputError(
-            f"schedule must be a sequence of premise names (str); received {schedule!r}.")
-    names = [p.name for p in model.premises]
-    unknown = [s for s in schedule if s not in names]
-    if unknown:
-        raise InvalidInputError(
-            f"schedule names premises {unknown} that the model does not have; its premises are "
-            f"{names}.")
-    if len(set(schedule)) != len(schedule):
-        raise InvalidInputError(f"schedule lists a premise twice: {list(schedule)}.")
-    bits = vertex_bits(len(names))
-    sched = [k for k, nm in enumerate(names) if nm in schedule]
-    rest = [k for k in range(len(names)) if k not in sched]
-
-    def number(cols: list[int]) -> np.ndarray:
-        w = 2 ** np.arange(len(cols))[::-1]
-        return (bits[:, cols] @ w).astype(np.intp) if cols else np.zeros(len(bits), np.intp)
-
-    return number(sched), number(rest)
 
 
 def _scheduled_model(model: TSModel, schedule: Sequence[str]) -> TSModel:

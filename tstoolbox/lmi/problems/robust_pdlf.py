@@ -66,7 +66,7 @@ LMI is congruent to itself in scaled units (discrete models have no time unit).
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -75,11 +75,12 @@ import numpy as np
 from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...model.regions import Disk, Region, as_region, stabilizing_region
-from ...model.tsmodel import TSModel, vertex_bits
+from ...model.tsmodel import TSModel
 from ..blocks.bounds import default_bound, norm_bound
 from ..blocks.combine import add_relaxed, combos_for
 from ..blocks.conditions import region_block
 from ..blocks.relaxations import Combination, get_relaxation
+from ..blocks.schedule import schedule_indices
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.design import front_end
 from ..engine.inputs import check_model, x0_validity_guard
@@ -94,37 +95,24 @@ __all__ = ["RobustPDLFDesign", "RobustPDLFProblem", "robust_pdlf_synthesis"]
 
 def _vertex_split(model: TSModel, schedule: Any) -> tuple[np.ndarray, np.ndarray,
                                                            tuple[str, ...], tuple[str, ...]]:
-    """Scheduled index ``a`` and unscheduled index ``b`` of every vertex (binary numbers of its
-    bits on those premises, model order, first = most significant) and the two name tuples."""
+    """Scheduled index ``a`` and unscheduled index ``b`` of every vertex
+    ([schedule_indices][tstoolbox.lmi.blocks.schedule.schedule_indices]) and the two name
+    tuples; refused when no premise is left unscheduled."""
     if model.premises is None:
         raise InvalidInputError(
             "robust_pdlf_synthesis: schedule needs a model with premises (the unscheduled ones "
             "are the uncertain parameters); this TSModel has none: build it with "
             "premises=[Premise(...), ...] or with tstoolbox.with_parameters.")
-    if (isinstance(schedule, str) or not isinstance(schedule, Iterable)):
-        raise InvalidInputError(
-            f"schedule must be a sequence of premise names (str); received {schedule!r}.")
-    schedule = list(schedule)
+    a, b = schedule_indices(model, schedule)
     names = [p.name for p in model.premises]
-    bad = [s for s in schedule if not isinstance(s, str) or s not in names]
-    if bad or len(set(schedule)) != len(schedule):
-        raise InvalidInputError(
-            f"schedule must name distinct premises of the model {names}; received {schedule!r}.")
-    bits = vertex_bits(len(names))
-    sched = [k for k, nm in enumerate(names) if nm in schedule]
-    rest = [k for k in range(len(names)) if k not in sched]
+    sched = tuple(nm for nm in names if nm in schedule)
+    rest = tuple(nm for nm in names if nm not in schedule)
     if not rest:
         raise InvalidInputError(
             "robust_pdlf_synthesis: schedule names every premise, so there is no unscheduled "
             "premise for the Lyapunov function to depend on; use nonquadratic_synthesis or "
             "pdc_synthesis.")
-
-    def number(cols: list[int]) -> np.ndarray:
-        w = 2 ** np.arange(len(cols))[::-1]
-        return (bits[:, cols] @ w).astype(np.intp) if cols else np.zeros(len(bits), np.intp)
-
-    return (number(sched), number(rest), tuple(names[k] for k in sched),
-            tuple(names[k] for k in rest))
+    return a, b, sched, rest
 
 
 def _disks(region: Region) -> tuple[Disk, ...]:
