@@ -52,6 +52,10 @@ from .design import Design
 __all__ = ["BisectionResult", "BisectionStep", "bisect_certified"]
 
 STATUSES = ("feasible", "infeasible", "inaccurate")
+#: where the step after an optimum's certificate goes (`bisect_certified`'s ``close_after``):
+#: this share of the bracket's tolerance beyond the certified value, so that a proof there
+#: closes the bracket (below 1: the width test holds with rounding to spare)
+CLOSE = 0.95
 
 
 @dataclass(frozen=True)
@@ -237,6 +241,7 @@ def bisect_certified(
     lower_reason: str = "",
     upper_reason: str = "",
     infeasible_reason: str = "checked Farkas certificates (infeasible solves)",
+    close_after: Callable[[float], bool] | None = None,
 ) -> BisectionResult:
     """Bisect a monotone, certified feasibility question over one scalar.
 
@@ -280,6 +285,12 @@ def bisect_certified(
         ``max_gain``) names them here. ``solve`` must return "infeasible" only for a checked
         certificate (`tstoolbox.lmi.engine.results.bracket_status`): a solver's bare claim moves the
         end as "inaccurate", unproved.
+    close_after : callable, optional
+        ``close_after(w) -> bool`` after a feasible step certified ``w``: True when ``w`` is
+        (near) the optimum — e.g. the answer of a solve that optimized the scalar — so that
+        the next step is the one that closes the bracket just beyond it (at
+        ``CLOSE`` × the tolerance from ``w``) instead of the midpoint. A proof there
+        converges the search in that one step; any other verdict moves the ends as usual.
 
     Returns
     -------
@@ -364,10 +375,16 @@ def bisect_certified(
             top = uhi
             run(top - d * factor**k)
             k += 1
-    # 3. bisection (only between two finite ends)
+    # 3. bisection (only between two finite ends); after an optimum's certificate, first the
+    # step that closes the bracket below it
     while (certified and math.isfinite(ulo) and len(steps) < max_solves
            and not _width_ok(ulo, uhi, rtol, atol)):
-        run(_mid(ulo, uhi))
+        u = _mid(ulo, uhi)
+        if close_after is not None and steps and steps[-1].status == "feasible" and \
+                close_after(steps[-1].certified):
+            uc = uhi - CLOSE * (atol + rtol * abs(uhi))
+            u = uc if ulo < uc < uhi else u
+        run(u)
     return _finish(s, sense, ulo, uhi, uproved, proved, certified, payload, steps, n_inacc,
                    n_changed, reason_other, rtol, atol, max_solves)
 

@@ -68,13 +68,16 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
+import numpy as np
+
 from ...errors import InvalidInputError, TSToolboxError
+from ..backends import resolve
 from .bisect import BisectionResult, bisect_certified
 from .certificate import Certificate, LMICheck
 from .options import SolveOptions
 from .pipeline import solve_problem
 from .problem import Objective, Problem
-from .program import LMIProgram
+from .program import LMI, Aff, KronAff, LMIProgram
 from .results import bracket_status, infeasible_reason, recheck, solved_program
 
 # Objective is defined in .problem (the lowest module that needs it: Problem.objective()
@@ -153,6 +156,73 @@ def _tightened(problem_at: Callable[[float], Any], objective: Objective, cert: C
             return c, dataclasses.replace(c2, extra=MappingProxyType(extra),
                                           required_margin=margin)
     return None
+
+
+#: the fixed relative margin of the minimizing solve (`_minimized`), in multiples of the
+#: required one: above it, so that the answer keeps the required margin where its terms grew
+#: (the margin rule's ``scale`` is measured at the answer, the fixed margin at the step's)
+FIXED_MARGIN = 1.5
+
+
+def _shifted(lmi: LMI, delta: float) -> LMI:
+    """``lmi`` as the non-strict ``F + δ I ⪯ 0`` (a fixed absolute margin ``δ``)."""
+    e = lmi.expr
+    shift = delta * np.eye(e.shape[0])
+    expr: Aff = (KronAff(e.const + shift, e.factors) if isinstance(e, KronAff)
+                 else Aff(e.const + shift, dict(e.terms)))
+    return dataclasses.replace(lmi, expr=expr, kind="nonstrict", t_weight=1.0)
+
+
+def _minimized(objective: Objective, pv: Any, cert: Certificate, scaling: Any, v: float,
+               need: float, options: SolveOptions) -> dict[str, np.ndarray] | None:
+    """Decision matrices that optimize the objective's scalar at a fixed margin: the hint of a
+    feasible step (None when there is none).
+
+    ``pv`` (the problem at ``v``) is built in the coordinates of the step's solve
+    (``scaling``); every strict LMI ``F_k ≺ 0`` becomes ``F_k + FIXED_MARGIN · need · s_k I ⪯ 0``
+    with ``s_k`` its term size at the step's answer (``cert.lmis``: the margin rule's
+    ``scale`` there), ``objective.as_variable`` makes the scalar a decision variable whose
+    improvement is the margin ``t``, and the built-in IPM runs to optimality
+    (`TO_OPTIMUM`: its default early stop would end at the first comfortable ``t``). A
+    bisection whose feasible answers hold the scalar near the value asked (the solver uses
+    the room it is given) halves its way down; this answer is near the optimum at once.
+    Nothing here is a verdict: the values (original coordinates, the added variables
+    dropped) are checked by `_tightened` with the margin rule at the value they certify.
+    """
+    if objective.as_variable is None or options.solver not in ("auto", "ipm") or \
+            options.solver_settings is not None:
+        return None
+    scales = {c.name: c.scale for c in cert.lmis if c.kind == "strict"}
+    d = pv.data() if scaling is None else scaling.apply(pv.data())
+    prog = LMIProgram(t_cap=1.0)
+    pv.build(prog, d)
+    if any(lmi.kind == "strict" and lmi.name not in scales for lmi in prog.lmis):
+        return None  # not the program the step solved
+    prog.lmis = [_shifted(lmi, FIXED_MARGIN * need * scales[lmi.name])
+                 if lmi.kind == "strict" else lmi for lmi in prog.lmis]
+    added = set(objective.as_variable(prog, v))
+    try:
+        be, solver = resolve(options.backend, "ipm")
+        res = be.solve(prog, solver, verbose=options.verbose, settings=dict(TO_OPTIMUM))
+    except (TSToolboxError, np.linalg.LinAlgError, ValueError, ArithmeticError):
+        return None
+    if res.y is None or not np.all(np.isfinite(res.y)):
+        return None
+    values = {k: val for k, val in prog.values(res.y).items() if k not in added}
+    return values if scaling is None else scaling.invert(values, prog)
+
+
+def _with_values(cert: Certificate, pv: Any, values: dict[str, np.ndarray]) -> Certificate:
+    """``cert`` (a feasible step's) carrying other decision matrices of the same problem, and
+    what they give (``X``, ``P``, ``K``): the template `_tightened` re-checks."""
+    outputs = pv.read_back(values, pv.data())
+    X, P = pv.lyapunov(values)
+    K = outputs.get("K")
+    K = None if K is None else np.array(K, dtype=float)
+    for arr in (X, P, K, *values.values()):
+        if isinstance(arr, np.ndarray):
+            arr.setflags(write=False)
+    return dataclasses.replace(cert, variables=MappingProxyType(dict(values)), X=X, P=P, K=K)
 
 
 def _rejudged(cert: Certificate, margin: float) -> Certificate | None:
@@ -295,8 +365,29 @@ def optimize(problem: Problem | Objective, options: SolveOptions, *, rtol: float
         ok = status == "feasible"
         return Optimum(float(value) if ok else math.nan, cert, last[1], None, last[2])
 
+    hinted: list[float] = []  # the value the minimizing solve certified (at most one try)
+    tried: list[bool] = []
+
     def tighten(cert: Certificate, v: float) -> float | None:
-        out = _tightened(at, objective, cert, v, solved[v][1].scaling, need)
+        pv, sol = solved[v]
+        out = _tightened(at, objective, cert, v, sol.scaling, need)
+        if objective.as_variable is not None and not tried:
+            tried.append(True)
+            t1 = time.perf_counter()
+            values = _minimized(objective, pv, cert, sol.scaling, v, need, options)
+            spent = time.perf_counter() - t1
+            if values is not None:
+                better = _tightened(at, objective, _with_values(cert, pv, values), v,
+                                    sol.scaling, need)
+                easy = 1.0 if objective.sense == "minimize" else -1.0
+                if better is not None and (out is None or easy * (better[0] - out[0]) < 0):
+                    c = better[1]
+                    out = better[0], dataclasses.replace(c, solver_time=c.solver_time + spent,
+                        message=c.message + f" (Decision matrices of one more solve at the "
+                        f"step's {objective.name} = {v:.6g}: the conditions at "
+                        f"{FIXED_MARGIN:g} × the required relative margin with "
+                        f"{objective.name} {objective.sense}d, re-checked.)")
+                    hinted.append(out[0])
         if out is None:
             return None
         checked[out[0]] = out[1]
@@ -313,7 +404,7 @@ def optimize(problem: Problem | Objective, options: SolveOptions, *, rtol: float
         max_solves=max_solves, tighten=tighten, start=objective.start, factor=objective.factor,
         scale=objective.scale, lower_reason=objective.bound_reason if sense == "min" else "",
         upper_reason=objective.bound_reason if sense == "max" else "",
-        infeasible_reason=proof)
+        infeasible_reason=proof, close_after=lambda w: w in hinted)
     if res.found:
         step_v = next((st.value for st in res.steps if st.certified == res.value), None)
         if step_v is None:  # the caller's certified value, never improved

@@ -412,6 +412,14 @@ class Objective:
     proof_reason : str, optional
         Why an end moved by "infeasible" steps holds (default: checked Farkas certificates,
         naming the bounds the user gave, `tstoolbox.lmi.engine.results.infeasible_reason`).
+    as_variable : callable, optional
+        ``as_variable(prog, v)``: turns the program of ``at(v)`` (built, nothing solved) into
+        one whose margin ``t`` optimizes the scalar — the LMIs that hold ``v`` rewritten in a
+        new scalar decision variable ``σ``, plus one strict 1×1 LMI ``±(σ − v) ⪯ −|v| t``
+        (weight ``|v|``) — and returns the names of the variables it added. With it, the
+        first feasible step's answer is improved by one solve of the conditions at a fixed
+        margin with the scalar optimized (`tstoolbox.lmi.engine.optimize`); its decision
+        matrices are a candidate only, certified (or not) by the same tightening rule.
     """
 
     name: str
@@ -428,6 +436,7 @@ class Objective:
     steps: tuple[float, ...] = (1e-6, 1e-4, 1e-2)
     about: Callable[[float], float | None] | None = None
     proof_reason: str | None = None
+    as_variable: Callable[[Any, float], tuple[str, ...]] | None = None
 
     def __post_init__(self) -> None:
         if self.sense not in SENSES:

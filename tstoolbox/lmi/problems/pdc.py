@@ -628,6 +628,28 @@ def _gain_start(design: PDCDesign, w: np.ndarray) -> float:
     return 1.01 * float(_weighted_norms(design.K, w, X).max())
 
 
+def _gain_variable(prog: LMIProgram, kb: float) -> tuple[str, ...]:
+    """The gain-phase program at ``k̄ = kb`` with the bound a decision variable ``σ``
+    (`Objective.as_variable`): each ``[[k̄ D₁, M̃_j], [M̃_jᵀ, k̄ D₂]] ⪰ 0`` (`norm_bound`: its
+    constant is ``k̄`` times ``diag(D₁, D₂) ≻ 0``) becomes the same with ``σ`` for ``k̄``, and
+    ``σ − k̄ + k̄ t ≤ 0`` makes the margin ``t`` the share by which ``σ`` is below ``k̄``."""
+    sigma = prog.symmetric("gain bound σ", 1)
+    var = prog.variable("gain bound σ")
+    out = []
+    for lmi in prog.lmis:
+        if lmi.name.startswith("gain bound M"):
+            e = lmi.expr  # −norm_bound(M_j, kb, …): −kb D − [[0, M̃_j], [M̃_jᵀ, 0]]
+            per_unit = e.const / kb
+            terms = {**e.terms, var: per_unit[:, :, None]}
+            lmi = dataclasses.replace(lmi, expr=Aff(np.zeros_like(e.const), terms),
+                                      factors=None)
+        out.append(lmi)
+    prog.lmis = out
+    prog.add("gain bound σ <= k̄ (1 - t)", sigma - kb * np.eye(1), "strict")
+    prog.lmis[-1] = dataclasses.replace(prog.lmis[-1], t_weight=kb)
+    return ("gain bound σ",)
+
+
 def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
                 t0: float, w: np.ndarray) -> PDCDesign:
     """Phase two of ``objective="gain"``: the smallest certified gain bound ``k̄`` of the same
@@ -652,7 +674,8 @@ def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
 
     k0 = _gain_start(first, w)
     obj = Objective("k̄", "minimize", at, bound=0.0, bound_reason="k̄ ≥ ‖M_j‖₂ ≥ 0",
-                    certifies=certifies, start=0.5 * k0, scale=k0, factor=4.0)
+                    certifies=certifies, start=0.5 * k0, scale=k0, factor=4.0,
+                    as_variable=_gain_variable)
     # solved at the run's margin, judged at the share (optimize's margin=): a value whose
     # conditions hold short of it fails in one solve, not in the pipeline's recovery chain
     opt = optimize(obj, opts, rtol=GAIN_RTOL, max_solves=GAIN_SOLVES, t_start=t0,
