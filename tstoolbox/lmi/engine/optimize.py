@@ -73,7 +73,7 @@ import numpy as np
 from ...errors import InvalidInputError, TSToolboxError
 from ..backends import resolve
 from .bisect import BisectionResult, bisect_certified
-from .certificate import Certificate, LMICheck
+from .certificate import Certificate, LMICheck, check_program
 from .options import SolveOptions
 from .pipeline import solve_problem
 from .problem import Objective, Problem
@@ -162,6 +162,9 @@ def _tightened(problem_at: Callable[[float], Any], objective: Objective, cert: C
 #: required one: above it, so that the answer keeps the required margin where its terms grew
 #: (the margin rule's ``scale`` is measured at the answer, the fixed margin at the step's)
 FIXED_MARGIN = 1.5
+#: the share of the largest proved step towards the minimizing answer (`_toward_margin`):
+#: below 1, for the rounding of the checks
+TOWARD_SHARE = 0.98
 
 
 def _shifted(lmi: LMI, delta: float) -> LMI:
@@ -180,36 +183,76 @@ def _minimized(objective: Objective, pv: Any, cert: Certificate, scaling: Any, v
 
     ``pv`` (the problem at ``v``) is built in the coordinates of the step's solve
     (``scaling``); every strict LMI ``F_k ≺ 0`` becomes ``F_k + FIXED_MARGIN · need · s_k I ⪯ 0``
-    with ``s_k`` its term size at the step's answer (``cert.lmis``: the margin rule's
-    ``scale`` there), ``objective.as_variable`` makes the scalar a decision variable whose
+    with ``s_k`` its term size (the margin rule's ``scale``) at the step's answer
+    (``cert.lmis``), ``objective.as_variable`` makes the scalar a decision variable whose
     improvement is the margin ``t``, and the built-in IPM runs to optimality
-    (`TO_OPTIMUM`: its default early stop would end at the first comfortable ``t``). A
-    bisection whose feasible answers hold the scalar near the value asked (the solver uses
-    the room it is given) halves its way down; this answer is near the optimum at once.
-    Nothing here is a verdict: the values (original coordinates, the added variables
-    dropped) are checked by `_tightened` with the margin rule at the value they certify.
+    (`TO_OPTIMUM`: its default early stop would end at the first comfortable ``t``). The
+    answer's own term sizes can be larger (smaller gains, a larger ``X``): when its relative
+    margins fall short of ``need``, the candidate is the point towards the step's answer
+    that provably keeps them (`_toward_margin`). A bisection whose feasible answers hold the scalar near the value
+    asked (the solver uses the room it is given) halves its way down; this answer is near the
+    optimum at once. Nothing here is a verdict: the values (original coordinates, the added
+    variables dropped) are checked by `_tightened` with the margin rule at the value they
+    certify.
     """
     if objective.as_variable is None or options.solver not in ("auto", "ipm") or \
             options.solver_settings is not None:
         return None
     scales = {c.name: c.scale for c in cert.lmis if c.kind == "strict"}
     d = pv.data() if scaling is None else scaling.apply(pv.data())
+    plain = LMIProgram(t_cap=1.0)
+    pv.build(plain, d)
+    if any(lmi.kind == "strict" and lmi.name not in scales for lmi in plain.lmis):
+        return None  # not the program the step solved
+    try:
+        be, solver = resolve(options.backend, "ipm")
+    except TSToolboxError:
+        return None
     prog = LMIProgram(t_cap=1.0)
     pv.build(prog, d)
-    if any(lmi.kind == "strict" and lmi.name not in scales for lmi in prog.lmis):
-        return None  # not the program the step solved
     prog.lmis = [_shifted(lmi, FIXED_MARGIN * need * scales[lmi.name])
                  if lmi.kind == "strict" else lmi for lmi in prog.lmis]
     added = set(objective.as_variable(prog, v))
     try:
-        be, solver = resolve(options.backend, "ipm")
         res = be.solve(prog, solver, verbose=options.verbose, settings=dict(TO_OPTIMUM))
     except (TSToolboxError, np.linalg.LinAlgError, ValueError, ArithmeticError):
         return None
     if res.y is None or not np.all(np.isfinite(res.y)):
         return None
     values = {k: val for k, val in prog.values(res.y).items() if k not in added}
-    return values if scaling is None else scaling.invert(values, prog)
+    step = dict(cert.variables)
+    step = step if scaling is None else scaling.forward(step, plain)
+    values = _toward_margin(plain, values, step, need)
+    return values if scaling is None else scaling.invert(values, plain)
+
+
+def _toward_margin(prog: LMIProgram, hint: dict[str, np.ndarray],
+                   step: dict[str, np.ndarray], need: float) -> dict[str, np.ndarray]:
+    """``hint`` when its strict LMIs have the relative margin ``need`` in ``prog``, else the
+    point ``z = θ hint + (1 − θ) step`` towards the step's answer (which has it) with the
+    largest θ that the bound below keeps at ``need``.
+
+    For an LMI affine in the decision matrices, ``λ_max(F(z)) ≤ θ λ_max(F(h)) + (1 − θ)
+    λ_max(F(s))`` (λ_max is convex), and its term size ``scale(z) ≤ θ scale(h) + (1 − θ)
+    scale(s)`` (entrywise ``|θa + (1 − θ)b| ≤ θ|a| + (1 − θ)|b|``, and λ_max is monotone on
+    non-negative symmetric matrices, Perron–Frobenius). So with the slacks ``r = −λ_max −
+    need · scale`` (``r_h < 0 ≤ r_s``) every ``θ ≤ r_s / (r_s − r_h)`` keeps the margin rule;
+    the norm bounds are convex too, so ``z`` certifies at most ``θ k_h + (1 − θ) k_s``. The
+    result is a candidate only (re-checked by `_tightened`).
+    """
+    ch, _ = check_program(prog, prog.vector(hint), need)
+    cs, _ = check_program(prog, prog.vector(step), need)
+    theta = 1.0
+    for a, b in zip(ch, cs, strict=True):
+        if a.kind != "strict":
+            continue
+        ra, rb = -a.max_eig - need * a.scale, -b.max_eig - need * b.scale
+        if ra < 0:
+            theta = min(theta, max(rb, 0.0) / (rb - ra))
+    if theta >= 1.0:
+        return hint
+    theta *= TOWARD_SHARE
+    return {k: theta * hint[k] + (1.0 - theta) * step[k] for k in hint}
 
 
 def _with_values(cert: Certificate, pv: Any, values: dict[str, np.ndarray]) -> Certificate:
