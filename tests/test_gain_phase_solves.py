@@ -1,0 +1,113 @@
+"""The default gain phase's solves (task "gain" of the fourth session).
+
+The gain phase bisects ``k̄`` from phase one's gains down to the smallest certified one. Its
+feasible answers held ``max‖M_j‖`` near the ``k̄`` asked (the max-margin solve uses the room it
+is given), so on the Fang et al. (2006) Example 1 model the bisection halved ``k̄`` from 2801
+to 152 before its bracket closed: 9 steps, 10 solves with phase one. Now the first feasible
+step's answer is improved by one solve with ``k̄`` a decision variable at a fixed margin
+(`optimize._minimized`), re-checked by the tightening rule, and the next step closes the
+bracket below it (`bisect_certified(close_after=)`).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tstoolbox as ts
+from tstoolbox.lmi.backends.native import NativeBackend
+from tstoolbox.lmi.engine import optimize as opt_mod
+from tstoolbox.lmi.engine.bisect import bisect_certified
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("relaxations_gs",
+                                               ROOT / "benchmarks" / "relaxations.py")
+assert _spec is not None and _spec.loader is not None
+rx = importlib.util.module_from_spec(_spec)
+sys.modules.setdefault("relaxations_gs", rx)
+_spec.loader.exec_module(rx)
+
+
+def _counted(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    n = [0]
+    orig = NativeBackend.solve
+
+    def solve(self, *a, **k):  # type: ignore[no-untyped-def]
+        n[0] += 1
+        return orig(self, *a, **k)
+
+    monkeypatch.setattr(NativeBackend, "solve", solve)
+    return n
+
+
+@pytest.fixture(scope="module")
+def fang() -> ts.TSModel:
+    return rx.fang_example1(5.0, 3.0)
+
+
+@pytest.mark.filterwarnings("ignore::tstoolbox.FragileDesignWarning")
+def test_fang_default_call_takes_few_solves(fang, monkeypatch):
+    n = _counted(monkeypatch)
+    d = ts.pdc_synthesis(fang, relaxation="liu-zhang")
+    # phase one, the first step, its minimizing solve and the closing (Farkas) step; the
+    # bisection took 9 steps (10 solves) before
+    assert d.objective == "gain" and d.status == "feasible"
+    assert n[0] <= 5, n[0]
+    # what it certifies: every gain within the bound, with the share of phase one's margin
+    assert d.gain_norms is not None and float(d.gain_norms.max()) <= d.gain_bound
+    c = d.certificate
+    assert c.required_margin >= 0.5 * d.phase_one_margin * (1 - 1e-12)
+    assert all(x.satisfied for x in c.lmis + c.original_lmis)
+
+
+@pytest.mark.filterwarnings("ignore::tstoolbox.FragileDesignWarning")
+def test_a_wrong_minimizing_answer_certifies_nothing(fang, monkeypatch):
+    """The minimizing solve's matrices are a candidate only: gains far too small (the closed
+    loop unstable) are refused by the re-check, and the search goes on as before."""
+    orig = opt_mod._minimized
+
+    def wrong(*a, **k):  # type: ignore[no-untyped-def]
+        vals = orig(*a, **k)
+        return None if vals is None else {
+            name: (1e-3 * v if name.startswith("M") else v) for name, v in vals.items()}
+
+    monkeypatch.setattr(opt_mod, "_minimized", wrong)
+    d = ts.pdc_synthesis(fang, relaxation="liu-zhang")
+    assert d.status == "feasible" and "one more solve" not in d.certificate.message
+    assert d.gain_norms is not None and float(d.gain_norms.max()) <= d.gain_bound
+    c = d.certificate
+    assert all(x.satisfied for x in c.lmis + c.original_lmis)
+    # the hint's gains would certify k̄ ≈ 0.1; the bracket's proof says no k̄ < ~90 exists
+    assert d.gain_bound > 50.0
+
+
+def test_close_after_an_optimum_converges_in_one_more_step():
+    calls: list[float] = []
+
+    def solve(v: float) -> tuple[str, float]:
+        calls.append(v)
+        return ("feasible" if v >= 2.0 else "infeasible", v)
+
+    def tighten(payload: float, v: float) -> float:
+        return 2.05  # an optimizing solve's answer, near the optimum 2
+
+    r = bisect_certified(solve, lower=0.0, upper=math.inf, sense="min", rtol=0.1,
+                         tighten=tighten, start=100.0, close_after=lambda w: w == 2.05)
+    assert r.converged and r.value == 2.05 and r.n_solves == 2
+    assert calls[1] == pytest.approx(2.05 * (1 - 0.95 * 0.1))
+    # without it: the arithmetic bisection from [0, 2.05]
+    r2 = bisect_certified(solve, lower=0.0, upper=math.inf, sense="min", rtol=0.1,
+                          tighten=tighten, start=100.0)
+    assert r2.converged and r2.n_solves > 2
+    # mirrored for a maximized scalar
+    r3 = bisect_certified(lambda v: ("feasible" if v <= 2.0 else "infeasible", v),
+                          lower=-math.inf, upper=10.0, sense="max", rtol=0.1,
+                          tighten=lambda p, v: 1.95, start=0.01,
+                          close_after=lambda w: w == 1.95)
+    assert r3.converged and r3.n_solves == 2 and r3.value == 1.95
+    assert np.isfinite(r3.proved_bound)
