@@ -175,6 +175,20 @@ def _mid(a: float, b: float) -> float:
     return 0.5 * (a + b)
 
 
+def _next(ulo: float, uhi: float, steps: list[BisectionStep],
+          close_after: Callable[[float], bool] | None, rtol: float, atol: float) -> float:
+    """The next value (in ``u = s·v``) of the bisection: the midpoint — or, after a feasible
+    step whose certified value ``close_after`` calls (near) the optimum (e.g. the answer of
+    a solve that optimized the scalar), the value `CLOSE` × the tolerance beyond it, where a
+    proof converges the search in that one step (any other verdict moves the ends as usual)."""
+    if close_after is not None and steps and steps[-1].status == "feasible" and \
+            close_after(steps[-1].certified):
+        uc = uhi - CLOSE * (atol + rtol * abs(uhi))
+        if ulo < uc < uhi:
+            return uc
+    return _mid(ulo, uhi)
+
+
 def _check_arguments(sense: str, factor: float, max_solves: int, rtol: float, atol: float,
                      lower: float, upper: float) -> tuple[float, float]:
     """The checks of `bisect_certified`'s arguments; the bracket as floats."""
@@ -265,9 +279,8 @@ def bisect_certified(
         Stop when ``upper − lower ≤ atol + rtol · max(|lower|, |upper|)``.
     max_solves : int
     tighten : callable, optional
-        ``tighten(payload, v) -> w`` after a feasible step: a better value that the same
-        decision matrices certify (``w ≤ v`` when minimizing), already checked by the caller
-        with the margin rule; ``None`` to keep ``v``.
+        ``tighten(payload, v) -> w`` after a feasible step: a better value (``w ≤ v`` when
+        minimizing) certified by checked decision matrices; ``None`` to keep ``v``.
     start : float, optional
         First value tried when the certified end is infinite (default: from the other end).
     factor : float
@@ -280,17 +293,11 @@ def bisect_certified(
     lower_reason, upper_reason : str
         Why the initial ends hold (reported).
     infeasible_reason : str
-        Why an end moved by "infeasible" steps holds (reported): by default checked Farkas
-        certificates; a front end whose proofs use bounds the user gave (``m_bound``,
-        ``max_gain``) names them here. ``solve`` must return "infeasible" only for a checked
-        certificate (`tstoolbox.lmi.engine.results.bracket_status`): a solver's bare claim moves the
-        end as "inaccurate", unproved.
+        Why an end moved by "infeasible" steps holds (reported): checked Farkas certificates, or
+        the bounds the user gave (``m_bound``, ``max_gain``) that the proofs use. "infeasible"
+        only for a checked certificate (`tstoolbox.lmi.engine.results.bracket_status`).
     close_after : callable, optional
-        ``close_after(w) -> bool`` after a feasible step certified ``w``: True when ``w`` is
-        (near) the optimum — e.g. the answer of a solve that optimized the scalar — so that
-        the next step is the one that closes the bracket just beyond it (at
-        ``CLOSE`` × the tolerance from ``w``) instead of the midpoint. A proof there
-        converges the search in that one step; any other verdict moves the ends as usual.
+        ``close_after(w)`` True: ``w``, certified, is (near) the optimum; closed next (`_next`).
 
     Returns
     -------
@@ -375,16 +382,10 @@ def bisect_certified(
             top = uhi
             run(top - d * factor**k)
             k += 1
-    # 3. bisection (only between two finite ends); after an optimum's certificate, first the
-    # step that closes the bracket below it
+    # 3. bisection (only between two finite ends)
     while (certified and math.isfinite(ulo) and len(steps) < max_solves
            and not _width_ok(ulo, uhi, rtol, atol)):
-        u = _mid(ulo, uhi)
-        if close_after is not None and steps and steps[-1].status == "feasible" and \
-                close_after(steps[-1].certified):
-            uc = uhi - CLOSE * (atol + rtol * abs(uhi))
-            u = uc if ulo < uc < uhi else u
-        run(u)
+        run(_next(ulo, uhi, steps, close_after, rtol, atol))
     return _finish(s, sense, ulo, uhi, uproved, proved, certified, payload, steps, n_inacc,
                    n_changed, reason_other, rtol, atol, max_solves)
 
