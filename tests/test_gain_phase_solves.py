@@ -111,3 +111,25 @@ def test_close_after_an_optimum_converges_in_one_more_step():
                           close_after=lambda w: w == 1.95)
     assert r3.converged and r3.n_solves == 2 and r3.value == 1.95
     assert np.isfinite(r3.proved_bound)
+
+
+def test_a_hint_short_of_the_margin_moves_towards_the_step():
+    """`_toward_margin`: a minimizing answer short of the relative margin is replaced by the
+    point towards the step's answer that the convexity bound keeps at the margin. Here
+    ``x − 1 ≺ 0`` has relative margin ``(1 − x)/(1 + x)``: 0.2 needs ``x ≤ 2/3``; the hint
+    ``x = 0.9`` (margin 0.05) and the step ``x = 0`` give ``θ ≤ 0.8/1.08``."""
+    from tstoolbox.lmi.engine.certificate import check_program
+    from tstoolbox.lmi.engine.program import LMIProgram
+
+    prog = LMIProgram()
+    x = prog.symmetric("x", 1)
+    prog.add("x < 1", x - np.eye(1), "strict")
+    need = 0.2
+    z = opt_mod._toward_margin(prog, {"x": np.array([[0.9]])}, {"x": np.array([[0.0]])}, need)
+    checks, margin = check_program(prog, prog.vector(z), need)
+    assert all(c.satisfied for c in checks) and margin >= need
+    theta = opt_mod.TOWARD_SHARE * 0.8 / 1.08
+    assert float(z["x"][0, 0]) == pytest.approx(theta * 0.9)
+    # a hint with the margin is kept as it is
+    h = {"x": np.array([[0.5]])}
+    assert opt_mod._toward_margin(prog, h, {"x": np.array([[0.0]])}, need) is h

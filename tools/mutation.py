@@ -399,6 +399,17 @@ MUTANTS: list[Mutant] = [
        "tests/test_gain_phase_cost.py::"
        "test_default_gain_design_holds_with_the_share_of_phase_one_margin",
        "tests/test_gain_phase_cost.py::test_optimize_margin_is_a_stricter_rule_for_every_step"),
+    _m("optimize-hint-short-margin-kept", OPT,
+       "        if ra < 0:\n            theta = min(theta, max(rb, 0.0) / (rb - ra))",
+       "        if ra < 0:\n            theta = 1.0", "bisection:logic",
+       "tests/test_gain_phase_solves.py::test_a_hint_short_of_the_margin_moves_towards_the_step",
+       note="a minimizing answer short of the margin kept whole: refused by the re-check "
+       "(no false certificate), the gain phase then certifies far less"),
+    _m("bisect-close-step-dropped", BIS,
+       "        if ulo < uc < uhi:\n            return uc",
+       "        if ulo < uc < uhi:\n            pass", "bisection:logic",
+       "tests/test_gain_phase_solves.py::test_close_after_an_optimum_converges_in_one_more_step",
+       "tests/test_gain_phase_solves.py::test_fang_default_call_takes_few_solves"),
     _m("bisect-inaccurate-proves", BIS,
        "                proved = proved and ulo == uproved",
        "                proved = proved", "bisection:bare-infeasible", *_BISECT),
