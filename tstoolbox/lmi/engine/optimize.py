@@ -23,6 +23,16 @@ value a feasible answer's decision matrices certify (``certifies``). The engine 
   ([bisect_certified][tstoolbox.lmi.engine.bisect.bisect_certified], issue 27 item 7);
 * ``converged`` only when the certified value is within the tolerance of the proved end.
 
+**One minimizing solve** (an objective with ``as_variable``, e.g. the gain phase's ``k̄``): a
+max-margin answer uses the room it is given, so a feasible step certifies little below the
+value asked and a bisection from a far start halves its way down (9 steps on the Fang
+et al. 2006 Example 1 model). At the first feasible step the conditions are solved once more
+with the scalar a decision variable, the strict LMIs at a fixed margin (`_minimized`); that
+answer — moved towards the step's own where it falls short of the margin (`_toward_margin`)
+— is only a candidate for the same tightening rule, and the bisection's next step is the one
+that closes the bracket below what it certifies (`bisect_certified`'s ``close_after``). A
+Farkas certificate there converges the search in that step; the proofs are unchanged.
+
 Monotonicity is the theorem's promise: a certificate at ``v`` must also be one at every easier
 value (for γ or λ: a larger value only adds a negative multiple of a fixed matrix to the
 conditions; for s or α: the reverse).

@@ -809,8 +809,10 @@ def pdc_synthesis(
         smallest gain bound ``k̄`` — the conditions with ``max_gain=k̄`` (``X ⪰ I``,
         ``‖M_i‖₂ ≤ k̄``, so ``‖K_i‖₂ ≤ k̄``) whose relative margin is at least
         ``margin_share`` times phase one's — by the engine's certified search
-        ([optimize][tstoolbox.lmi.engine.optimize.optimize]; ``max_gain`` given: below it).
-        Its design is returned when it certifies smaller gains; otherwise phase one's, with
+        ([optimize][tstoolbox.lmi.engine.optimize.optimize]; ``max_gain`` given: below it;
+        its first feasible step is improved by one solve that minimizes ``k̄`` at a fixed
+        margin, re-checked like every step: 4 solves in all on the Fang et al. 2006 Example 1
+        model, where the bisection alone took 10). Its design is returned when it certifies smaller gains; otherwise phase one's, with
         a note (``gain_note``): never a worse verdict. ``"margin"``: the first phase alone
         (the behaviour before issue 29; gains can be far larger than the model's scale).
     margin_share : float
