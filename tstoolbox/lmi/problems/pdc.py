@@ -651,7 +651,7 @@ def _gain_variable(prog: LMIProgram, kb: float) -> tuple[str, ...]:
 
 
 def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
-                t0: float, w: np.ndarray) -> PDCDesign:
+                t0: float, w: np.ndarray, cap: float = math.inf) -> PDCDesign:
     """Phase two of ``objective="gain"``: the smallest certified gain bound ``k̄`` of the same
     conditions with ``max_gain=k̄`` and the relative margin ``≥ share ×`` phase one's, by the
     engine's certified search ([optimize][tstoolbox.lmi.engine.optimize.optimize]). Returns
@@ -675,7 +675,7 @@ def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
     k0 = _gain_start(first, w)
     obj = Objective("k̄", "minimize", at, bound=0.0, bound_reason="k̄ ≥ ‖M_j‖₂ ≥ 0",
                     certifies=certifies, start=0.5 * k0, scale=k0, factor=4.0,
-                    as_variable=_gain_variable)
+                    as_variable=lambda prog, kb: _gain_variable(prog, min(kb, cap)))
     # solved at the run's margin, judged at the share (optimize's margin=): a value whose
     # conditions hold short of it fails in one solve, not in the pipeline's recovery chain
     opt = optimize(obj, opts, rtol=GAIN_RTOL, max_solves=GAIN_SOLVES, t_start=t0,
@@ -887,7 +887,7 @@ def pdc_synthesis(
                           max_gain=min(kb, cap), m_bound=m_bound, x_bound=x_bound,
                           gain_weight=w, invariant_ellipsoid=invariant_ellipsoid)
 
-    return _gain_phase(first, at, opts, share, t0, w)
+    return _gain_phase(first, at, opts, share, t0, w, cap)
 
 #: old names kept for one release (issue 21: one spelling per concept)
 __getattr__ = deprecated_names(__name__, {"PDCSynthesis": ("PDCProblem", PDCProblem)})
