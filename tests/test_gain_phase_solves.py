@@ -133,3 +133,24 @@ def test_a_hint_short_of_the_margin_moves_towards_the_step():
     # a hint with the margin is kept as it is
     h = {"x": np.array([[0.5]])}
     assert opt_mod._toward_margin(prog, h, {"x": np.array([[0.0]])}, need) is h
+
+
+@pytest.mark.filterwarnings("ignore::tstoolbox.FragileDesignWarning")
+def test_with_x0_the_gain_phase_keeps_its_bisection(fang, monkeypatch):
+    """With x0 the X that the x0 set sizes makes ``k̄`` a loose proxy of the gains: its
+    minimum (k̄ 2.7e5 here) gave gains no smaller than phase one's, where the bisection's
+    certificate (k̄ 1.0e6) has smaller ones. No minimizing solve there."""
+    called: list[int] = []
+    orig = opt_mod._minimized
+
+    def spy(*a, **k):  # type: ignore[no-untyped-def]
+        called.append(1)
+        return orig(*a, **k)
+
+    monkeypatch.setattr(opt_mod, "_minimized", spy)
+    x0 = np.array([0.1, 0.1])
+    first = ts.pdc_synthesis(fang, relaxation="liu-zhang", x0=x0, objective="margin")
+    d = ts.pdc_synthesis(fang, relaxation="liu-zhang", x0=x0)
+    assert called == [] and d.objective == "gain" and math.isfinite(d.gain_bound)
+    assert d.gain_norms is not None and first.gain_norms is not None
+    assert d.gain_norms.max() < first.gain_norms.max()

@@ -651,7 +651,8 @@ def _gain_variable(prog: LMIProgram, kb: float) -> tuple[str, ...]:
 
 
 def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
-                t0: float, w: np.ndarray, cap: float = math.inf) -> PDCDesign:
+                t0: float, w: np.ndarray, cap: float = math.inf,
+                minimize: bool = False) -> PDCDesign:
     """Phase two of ``objective="gain"``: the smallest certified gain bound ``k̄`` of the same
     conditions with ``max_gain=k̄`` and the relative margin ``≥ share ×`` phase one's, by the
     engine's certified search ([optimize][tstoolbox.lmi.engine.optimize.optimize]). Returns
@@ -675,7 +676,8 @@ def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
     k0 = _gain_start(first, w)
     obj = Objective("k̄", "minimize", at, bound=0.0, bound_reason="k̄ ≥ ‖M_j‖₂ ≥ 0",
                     certifies=certifies, start=0.5 * k0, scale=k0, factor=4.0,
-                    as_variable=lambda prog, kb: _gain_variable(prog, min(kb, cap)))
+                    as_variable=(lambda prog, kb: _gain_variable(prog, min(kb, cap)))
+                    if minimize else None)
     # solved at the run's margin, judged at the share (optimize's margin=): a value whose
     # conditions hold short of it fails in one solve, not in the pipeline's recovery chain
     opt = optimize(obj, opts, rtol=GAIN_RTOL, max_solves=GAIN_SOLVES, t_start=t0,
@@ -810,8 +812,8 @@ def pdc_synthesis(
         ``‖M_i‖₂ ≤ k̄``, so ``‖K_i‖₂ ≤ k̄``) whose relative margin is at least
         ``margin_share`` times phase one's — by the engine's certified search
         ([optimize][tstoolbox.lmi.engine.optimize.optimize]; ``max_gain`` given: below it;
-        its first feasible step is improved by one solve that minimizes ``k̄`` at a fixed
-        margin, re-checked like every step: 4 solves in all on the Fang et al. 2006 Example 1
+        without x0, its first feasible step is improved by one solve that minimizes ``k̄``
+        at a fixed margin, re-checked like every step: 4 solves in all on the Fang et al. 2006 Example 1
         model, where the bisection alone took 10). Its design is returned when it certifies smaller gains; otherwise phase one's, with
         a note (``gain_note``): never a worse verdict. ``"margin"``: the first phase alone
         (the behaviour before issue 29; gains can be far larger than the model's scale).
@@ -887,7 +889,10 @@ def pdc_synthesis(
                           max_gain=min(kb, cap), m_bound=m_bound, x_bound=x_bound,
                           gain_weight=w, invariant_ellipsoid=invariant_ellipsoid)
 
-    return _gain_phase(first, at, opts, share, t0, w, cap)
+    # the minimizing solve only without x0 (conditions homogeneous in (X, M_j)): with x0 the
+    # X the x0 set sizes makes k̄ a loose proxy of the gains, and its minimum gave larger ones
+    # (the Fang model, x0 = (0.1, 0.1): k̄ 2.7e5 with max ‖K_i‖ 6.5 against 1.0e6 with 5.6)
+    return _gain_phase(first, at, opts, share, t0, w, cap, minimize=problem.x0 is None)
 
 #: old names kept for one release (issue 21: one spelling per concept)
 __getattr__ = deprecated_names(__name__, {"PDCSynthesis": ("PDCProblem", PDCProblem)})
