@@ -52,6 +52,10 @@ from .design import Design
 __all__ = ["BisectionResult", "BisectionStep", "bisect_certified"]
 
 STATUSES = ("feasible", "infeasible", "inaccurate")
+#: where the step after an optimum's certificate goes (`bisect_certified`'s ``close_after``):
+#: this share of the bracket's tolerance beyond the certified value, so that a proof there
+#: closes the bracket (below 1: the width test holds with rounding to spare)
+CLOSE = 0.95
 
 
 @dataclass(frozen=True)
@@ -171,6 +175,20 @@ def _mid(a: float, b: float) -> float:
     return 0.5 * (a + b)
 
 
+def _next(ulo: float, uhi: float, steps: list[BisectionStep],
+          close_after: Callable[[float], bool] | None, rtol: float, atol: float) -> float:
+    """The next value (in ``u = s·v``) of the bisection: the midpoint — or, after a feasible
+    step whose certified value ``close_after`` calls (near) the optimum (e.g. the answer of
+    a solve that optimized the scalar), the value `CLOSE` × the tolerance beyond it, where a
+    proof converges the search in that one step (any other verdict moves the ends as usual)."""
+    if close_after is not None and steps and steps[-1].status == "feasible" and \
+            close_after(steps[-1].certified):
+        uc = uhi - CLOSE * (atol + rtol * abs(uhi))
+        if ulo < uc < uhi:
+            return uc
+    return _mid(ulo, uhi)
+
+
 def _check_arguments(sense: str, factor: float, max_solves: int, rtol: float, atol: float,
                      lower: float, upper: float) -> tuple[float, float]:
     """The checks of `bisect_certified`'s arguments; the bracket as floats."""
@@ -237,6 +255,7 @@ def bisect_certified(
     lower_reason: str = "",
     upper_reason: str = "",
     infeasible_reason: str = "checked Farkas certificates (infeasible solves)",
+    close_after: Callable[[float], bool] | None = None,
 ) -> BisectionResult:
     """Bisect a monotone, certified feasibility question over one scalar.
 
@@ -260,9 +279,8 @@ def bisect_certified(
         Stop when ``upper − lower ≤ atol + rtol · max(|lower|, |upper|)``.
     max_solves : int
     tighten : callable, optional
-        ``tighten(payload, v) -> w`` after a feasible step: a better value that the same
-        decision matrices certify (``w ≤ v`` when minimizing), already checked by the caller
-        with the margin rule; ``None`` to keep ``v``.
+        ``tighten(payload, v) -> w`` after a feasible step: a better value (``w ≤ v`` when
+        minimizing) certified by checked decision matrices; ``None`` to keep ``v``.
     start : float, optional
         First value tried when the certified end is infinite (default: from the other end).
     factor : float
@@ -275,11 +293,11 @@ def bisect_certified(
     lower_reason, upper_reason : str
         Why the initial ends hold (reported).
     infeasible_reason : str
-        Why an end moved by "infeasible" steps holds (reported): by default checked Farkas
-        certificates; a front end whose proofs use bounds the user gave (``m_bound``,
-        ``max_gain``) names them here. ``solve`` must return "infeasible" only for a checked
-        certificate (`tstoolbox.lmi.engine.results.bracket_status`): a solver's bare claim moves the
-        end as "inaccurate", unproved.
+        Why an end moved by "infeasible" steps holds (reported): checked Farkas certificates, or
+        the bounds the user gave (``m_bound``, ``max_gain``) that the proofs use. "infeasible"
+        only for a checked certificate (`tstoolbox.lmi.engine.results.bracket_status`).
+    close_after : callable, optional
+        ``close_after(w)`` True: ``w``, certified, is (near) the optimum; closed next (`_next`).
 
     Returns
     -------
@@ -367,7 +385,7 @@ def bisect_certified(
     # 3. bisection (only between two finite ends)
     while (certified and math.isfinite(ulo) and len(steps) < max_solves
            and not _width_ok(ulo, uhi, rtol, atol)):
-        run(_mid(ulo, uhi))
+        run(_next(ulo, uhi, steps, close_after, rtol, atol))
     return _finish(s, sense, ulo, uhi, uproved, proved, certified, payload, steps, n_inacc,
                    n_changed, reason_other, rtol, atol, max_solves)
 

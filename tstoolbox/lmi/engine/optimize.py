@@ -23,6 +23,16 @@ value a feasible answer's decision matrices certify (``certifies``). The engine 
   ([bisect_certified][tstoolbox.lmi.engine.bisect.bisect_certified], issue 27 item 7);
 * ``converged`` only when the certified value is within the tolerance of the proved end.
 
+**One minimizing solve** (an objective with ``as_variable``, e.g. the gain phase's ``k̄``): a
+max-margin answer uses the room it is given, so a feasible step certifies little below the
+value asked and a bisection from a far start halves its way down (9 steps on the Fang
+et al. 2006 Example 1 model). At the first feasible step the conditions are solved once more
+with the scalar a decision variable, the strict LMIs at a fixed margin (`_minimized`); that
+answer — moved towards the step's own where it falls short of the margin (`_toward_margin`)
+— is only a candidate for the same tightening rule, and the bisection's next step is the one
+that closes the bracket below what it certifies (`bisect_certified`'s ``close_after``). A
+Farkas certificate there converges the search in that step; the proofs are unchanged.
+
 Monotonicity is the theorem's promise: a certificate at ``v`` must also be one at every easier
 value (for γ or λ: a larger value only adds a negative multiple of a fixed matrix to the
 conditions; for s or α: the reverse).
@@ -68,13 +78,16 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
+import numpy as np
+
 from ...errors import InvalidInputError, TSToolboxError
+from ..backends import resolve
 from .bisect import BisectionResult, bisect_certified
-from .certificate import Certificate, LMICheck
+from .certificate import Certificate, LMICheck, check_program
 from .options import SolveOptions
 from .pipeline import solve_problem
 from .problem import Objective, Problem
-from .program import LMIProgram
+from .program import LMI, Aff, KronAff, LMIProgram
 from .results import bracket_status, infeasible_reason, recheck, solved_program
 
 # Objective is defined in .problem (the lowest module that needs it: Problem.objective()
@@ -153,6 +166,116 @@ def _tightened(problem_at: Callable[[float], Any], objective: Objective, cert: C
             return c, dataclasses.replace(c2, extra=MappingProxyType(extra),
                                           required_margin=margin)
     return None
+
+
+#: the fixed relative margin of the minimizing solve (`_minimized`), in multiples of the
+#: required one: above it, so that the answer keeps the required margin where its terms grew
+#: (the margin rule's ``scale`` is measured at the answer, the fixed margin at the step's)
+FIXED_MARGIN = 1.5
+#: the share of the largest proved step towards the minimizing answer (`_toward_margin`):
+#: below 1, for the rounding of the checks
+TOWARD_SHARE = 0.98
+
+
+def _shifted(lmi: LMI, delta: float) -> LMI:
+    """``lmi`` as the non-strict ``F + δ I ⪯ 0`` (a fixed absolute margin ``δ``)."""
+    e = lmi.expr
+    shift = delta * np.eye(e.shape[0])
+    expr: Aff = (KronAff(e.const + shift, e.factors) if isinstance(e, KronAff)
+                 else Aff(e.const + shift, dict(e.terms)))
+    return dataclasses.replace(lmi, expr=expr, kind="nonstrict", t_weight=1.0)
+
+
+def _minimized(objective: Objective, pv: Any, cert: Certificate, scaling: Any, v: float,
+               need: float, options: SolveOptions) -> dict[str, np.ndarray] | None:
+    """Decision matrices that optimize the objective's scalar at a fixed margin: the hint of a
+    feasible step (None when there is none).
+
+    ``pv`` (the problem at ``v``) is built in the coordinates of the step's solve
+    (``scaling``); every strict LMI ``F_k ≺ 0`` becomes ``F_k + FIXED_MARGIN · need · s_k I ⪯ 0``
+    with ``s_k`` its term size (the margin rule's ``scale``) at the step's answer
+    (``cert.lmis``), ``objective.as_variable`` makes the scalar a decision variable whose
+    improvement is the margin ``t``, and the built-in IPM runs to optimality
+    (`TO_OPTIMUM`: its default early stop would end at the first comfortable ``t``). The
+    answer's own term sizes can be larger (smaller gains, a larger ``X``): when its relative
+    margins fall short of ``need``, the candidate is the point towards the step's answer
+    that provably keeps them (`_toward_margin`). A bisection whose feasible answers hold the scalar near the value
+    asked (the solver uses the room it is given) halves its way down; this answer is near the
+    optimum at once. Nothing here is a verdict: the values (original coordinates, the added
+    variables dropped) are checked by `_tightened` with the margin rule at the value they
+    certify.
+    """
+    if objective.as_variable is None or options.solver not in ("auto", "ipm") or \
+            options.solver_settings is not None:
+        return None
+    scales = {c.name: c.scale for c in cert.lmis if c.kind == "strict"}
+    d = pv.data() if scaling is None else scaling.apply(pv.data())
+    plain = LMIProgram(t_cap=1.0)
+    pv.build(plain, d)
+    if any(lmi.kind == "strict" and lmi.name not in scales for lmi in plain.lmis):
+        return None  # not the program the step solved
+    try:
+        be, solver = resolve(options.backend, "ipm")
+    except TSToolboxError:
+        return None
+    prog = LMIProgram(t_cap=1.0)
+    pv.build(prog, d)
+    prog.lmis = [_shifted(lmi, FIXED_MARGIN * need * scales[lmi.name])
+                 if lmi.kind == "strict" else lmi for lmi in prog.lmis]
+    added = set(objective.as_variable(prog, v))
+    try:
+        res = be.solve(prog, solver, verbose=options.verbose, settings=dict(TO_OPTIMUM))
+    except (TSToolboxError, np.linalg.LinAlgError, ValueError, ArithmeticError):
+        return None
+    if res.y is None or not np.all(np.isfinite(res.y)):
+        return None
+    values = {k: val for k, val in prog.values(res.y).items() if k not in added}
+    step = dict(cert.variables)
+    step = step if scaling is None else scaling.forward(step, plain)
+    values = _toward_margin(plain, values, step, need)
+    return values if scaling is None else scaling.invert(values, plain)
+
+
+def _toward_margin(prog: LMIProgram, hint: dict[str, np.ndarray],
+                   step: dict[str, np.ndarray], need: float) -> dict[str, np.ndarray]:
+    """``hint`` when its strict LMIs have the relative margin ``need`` in ``prog``, else the
+    point ``z = θ hint + (1 − θ) step`` towards the step's answer (which has it) with the
+    largest θ that the bound below keeps at ``need``.
+
+    For an LMI affine in the decision matrices, ``λ_max(F(z)) ≤ θ λ_max(F(h)) + (1 − θ)
+    λ_max(F(s))`` (λ_max is convex), and its term size ``scale(z) ≤ θ scale(h) + (1 − θ)
+    scale(s)`` (entrywise ``|θa + (1 − θ)b| ≤ θ|a| + (1 − θ)|b|``, and λ_max is monotone on
+    non-negative symmetric matrices, Perron–Frobenius). So with the slacks ``r = −λ_max −
+    need · scale`` (``r_h < 0 ≤ r_s``) every ``θ ≤ r_s / (r_s − r_h)`` keeps the margin rule;
+    the norm bounds are convex too, so ``z`` certifies at most ``θ k_h + (1 − θ) k_s``. The
+    result is a candidate only (re-checked by `_tightened`).
+    """
+    ch, _ = check_program(prog, prog.vector(hint), need)
+    cs, _ = check_program(prog, prog.vector(step), need)
+    theta = 1.0
+    for a, b in zip(ch, cs, strict=True):
+        if a.kind != "strict":
+            continue
+        ra, rb = -a.max_eig - need * a.scale, -b.max_eig - need * b.scale
+        if ra < 0:
+            theta = min(theta, max(rb, 0.0) / (rb - ra))
+    if theta >= 1.0:
+        return hint
+    theta *= TOWARD_SHARE
+    return {k: theta * hint[k] + (1.0 - theta) * step[k] for k in hint}
+
+
+def _with_values(cert: Certificate, pv: Any, values: dict[str, np.ndarray]) -> Certificate:
+    """``cert`` (a feasible step's) carrying other decision matrices of the same problem, and
+    what they give (``X``, ``P``, ``K``): the template `_tightened` re-checks."""
+    outputs = pv.read_back(values, pv.data())
+    X, P = pv.lyapunov(values)
+    K = outputs.get("K")
+    K = None if K is None else np.array(K, dtype=float)
+    for arr in (X, P, K, *values.values()):
+        if isinstance(arr, np.ndarray):
+            arr.setflags(write=False)
+    return dataclasses.replace(cert, variables=MappingProxyType(dict(values)), X=X, P=P, K=K)
 
 
 def _rejudged(cert: Certificate, margin: float) -> Certificate | None:
@@ -295,8 +418,29 @@ def optimize(problem: Problem | Objective, options: SolveOptions, *, rtol: float
         ok = status == "feasible"
         return Optimum(float(value) if ok else math.nan, cert, last[1], None, last[2])
 
+    hinted: list[float] = []  # the value the minimizing solve certified (at most one try)
+    tried: list[bool] = []
+
     def tighten(cert: Certificate, v: float) -> float | None:
-        out = _tightened(at, objective, cert, v, solved[v][1].scaling, need)
+        pv, sol = solved[v]
+        out = _tightened(at, objective, cert, v, sol.scaling, need)
+        if objective.as_variable is not None and not tried:
+            tried.append(True)
+            t1 = time.perf_counter()
+            values = _minimized(objective, pv, cert, sol.scaling, v, need, options)
+            spent = time.perf_counter() - t1
+            if values is not None:
+                better = _tightened(at, objective, _with_values(cert, pv, values), v,
+                                    sol.scaling, need)
+                easy = 1.0 if objective.sense == "minimize" else -1.0
+                if better is not None and (out is None or easy * (better[0] - out[0]) < 0):
+                    c = better[1]
+                    out = better[0], dataclasses.replace(c, solver_time=c.solver_time + spent,
+                        message=c.message + f" (Decision matrices of one more solve at the "
+                        f"step's {objective.name} = {v:.6g}: the conditions at "
+                        f"{FIXED_MARGIN:g} × the required relative margin with "
+                        f"{objective.name} {objective.sense}d, re-checked.)")
+                    hinted.append(out[0])
         if out is None:
             return None
         checked[out[0]] = out[1]
@@ -313,7 +457,7 @@ def optimize(problem: Problem | Objective, options: SolveOptions, *, rtol: float
         max_solves=max_solves, tighten=tighten, start=objective.start, factor=objective.factor,
         scale=objective.scale, lower_reason=objective.bound_reason if sense == "min" else "",
         upper_reason=objective.bound_reason if sense == "max" else "",
-        infeasible_reason=proof)
+        infeasible_reason=proof, close_after=lambda w: w in hinted)
     if res.found:
         step_v = next((st.value for st in res.steps if st.certified == res.value), None)
         if step_v is None:  # the caller's certified value, never improved

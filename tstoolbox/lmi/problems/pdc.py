@@ -693,8 +693,31 @@ def _gain_start(design: PDCDesign, w: np.ndarray) -> float:
     return 1.01 * float(_weighted_norms(design.K, w, X).max())
 
 
+def _gain_variable(prog: LMIProgram, kb: float) -> tuple[str, ...]:
+    """The gain-phase program at ``k̄ = kb`` with the bound a decision variable ``σ``
+    (`Objective.as_variable`): each ``[[k̄ D₁, M̃_j], [M̃_jᵀ, k̄ D₂]] ⪰ 0`` (`norm_bound`: its
+    constant is ``k̄`` times ``diag(D₁, D₂) ≻ 0``) becomes the same with ``σ`` for ``k̄``, and
+    ``σ − k̄ + k̄ t ≤ 0`` makes the margin ``t`` the share by which ``σ`` is below ``k̄``."""
+    sigma = prog.symmetric("gain bound σ", 1)
+    var = prog.variable("gain bound σ")
+    out = []
+    for lmi in prog.lmis:
+        if lmi.name.startswith("gain bound M"):
+            e = lmi.expr  # −norm_bound(M_j, kb, …): −kb D − [[0, M̃_j], [M̃_jᵀ, 0]]
+            per_unit = e.const / kb
+            terms = {**e.terms, var: per_unit[:, :, None]}
+            lmi = dataclasses.replace(lmi, expr=Aff(np.zeros_like(e.const), terms),
+                                      factors=None)
+        out.append(lmi)
+    prog.lmis = out
+    prog.add("gain bound σ <= k̄ (1 - t)", sigma - kb * np.eye(1), "strict")
+    prog.lmis[-1] = dataclasses.replace(prog.lmis[-1], t_weight=kb)
+    return ("gain bound σ",)
+
+
 def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
-                t0: float, w: np.ndarray) -> PDCDesign:
+                t0: float, w: np.ndarray, cap: float = math.inf,
+                minimize: bool = False) -> PDCDesign:
     """Phase two of ``objective="gain"``: the smallest certified gain bound ``k̄`` of the same
     conditions with ``max_gain=k̄`` and the relative margin ``≥ share ×`` phase one's, by the
     engine's certified search ([optimize][tstoolbox.lmi.engine.optimize.optimize]). Returns
@@ -717,7 +740,9 @@ def _gain_phase(first: PDCDesign, at: Any, opts: SolveOptions, share: float,
 
     k0 = _gain_start(first, w)
     obj = Objective("k̄", "minimize", at, bound=0.0, bound_reason="k̄ ≥ ‖M_j‖₂ ≥ 0",
-                    certifies=certifies, start=0.5 * k0, scale=k0, factor=4.0)
+                    certifies=certifies, start=0.5 * k0, scale=k0, factor=4.0,
+                    as_variable=(lambda prog, kb: _gain_variable(prog, min(kb, cap)))
+                    if minimize else None)
     # solved at the run's margin, judged at the share (optimize's margin=): a value whose
     # conditions hold short of it fails in one solve, not in the pipeline's recovery chain
     opt = optimize(obj, opts, rtol=GAIN_RTOL, max_solves=GAIN_SOLVES, t_start=t0,
@@ -851,8 +876,10 @@ def pdc_synthesis(
         smallest gain bound ``k̄`` — the conditions with ``max_gain=k̄`` (``X ⪰ I``,
         ``‖M_i‖₂ ≤ k̄``, so ``‖K_i‖₂ ≤ k̄``) whose relative margin is at least
         ``margin_share`` times phase one's — by the engine's certified search
-        ([optimize][tstoolbox.lmi.engine.optimize.optimize]; ``max_gain`` given: below it).
-        Its design is returned when it certifies smaller gains; otherwise phase one's, with
+        ([optimize][tstoolbox.lmi.engine.optimize.optimize]; ``max_gain`` given: below it;
+        without x0, its first feasible step is improved by one solve that minimizes ``k̄``
+        at a fixed margin, re-checked like every step: 4 solves in all on the Fang et al. 2006 Example 1
+        model, where the bisection alone took 10). Its design is returned when it certifies smaller gains; otherwise phase one's, with
         a note (``gain_note``): never a worse verdict. ``"margin"``: the first phase alone
         (the behaviour before issue 29; gains can be far larger than the model's scale).
     margin_share : float
@@ -927,7 +954,10 @@ def pdc_synthesis(
                           max_gain=min(kb, cap), m_bound=m_bound, x_bound=x_bound,
                           gain_weight=w, invariant_ellipsoid=invariant_ellipsoid)
 
-    return _gain_phase(first, at, opts, share, t0, w)
+    # the minimizing solve only without x0 (conditions homogeneous in (X, M_j)): with x0 the
+    # X the x0 set sizes makes k̄ a loose proxy of the gains, and its minimum gave larger ones
+    # (the Fang model, x0 = (0.1, 0.1): k̄ 2.7e5 with max ‖K_i‖ 6.5 against 1.0e6 with 5.6)
+    return _gain_phase(first, at, opts, share, t0, w, cap, minimize=problem.x0 is None)
 
 #: old names kept for one release (issue 21: one spelling per concept)
 __getattr__ = deprecated_names(__name__, {"PDCSynthesis": ("PDCProblem", PDCProblem)})
