@@ -44,7 +44,7 @@
  * are the smallest coefficients of a gain entry while their sum stays <= 2.98e-08 * min_i |K_i|
  * (entrywise), which changes K(z) by less than rounding the vertex gains to float does.
  * Products with the same coefficient, and common leading partial sums, are shared between
- * inputs. Cost per call: 24 float multiplies and 30 float adds. cert_control_reference is the
+ * inputs. Cost per call: 22 float multiplies and 30 float adds. cert_control_reference is the
  * plain vertex form (memberships, then the blend), for checks.
  * C99, float only, no dynamic memory, no mutable global state.
  */
@@ -67,14 +67,14 @@ static const float cert_z_inv_width[CERT_NZ] = {5e-01f};
 
 /* Vertex gains K_i, cert_K[i][k][j] = K_i[k, j]. */
 static const float cert_K[CERT_NR][CERT_NU][CERT_NX] =
-    {{{-4.6415842e+02f, -4.3786953e+03f, 1.7650437e+03f, -4.2476e+03f,
-       -4.5823185e+01f, 2.5310728e+01f, -5.1552513e+01f, -6.571665e+02f},
-      {-3.415903e+02f, 4.433014e+03f, 1.7915736e+03f, -4.2736133e+03f,
-       2.563208e+01f, -4.610978e+01f, -5.0409718e+01f, -6.6098444e+02f}},
-     {{-3.415903e+02f, -4.433014e+03f, 1.7915736e+03f, -4.2736133e+03f,
-       -4.610978e+01f, 2.563208e+01f, -5.0409718e+01f, -6.6098444e+02f},
-      {-4.6415842e+02f, 4.3786953e+03f, 1.7650437e+03f, -4.2476e+03f,
-       2.5310728e+01f, -4.5823185e+01f, -5.155251e+01f, -6.571665e+02f}}};
+    {{{-4.6414594e+02f, -4.3748467e+03f, 1.7650372e+03f, -4.24761e+03f,
+       -4.5793835e+01f, 2.5281252e+01f, -5.155362e+01f, -6.571682e+02f},
+      {-3.4158075e+02f, 4.4289263e+03f, 1.7915903e+03f, -4.2736147e+03f,
+       2.5600832e+01f, -4.607836e+01f, -5.040824e+01f, -6.609845e+02f}},
+     {{-3.4158075e+02f, -4.4289263e+03f, 1.7915903e+03f, -4.2736147e+03f,
+       -4.607836e+01f, 2.5600832e+01f, -5.040824e+01f, -6.609845e+02f},
+      {-4.6414594e+02f, 4.3748467e+03f, 1.7650372e+03f, -4.24761e+03f,
+       2.5281252e+01f, -4.5793835e+01f, -5.155362e+01f, -6.571682e+02f}}};
 
 /* 1 when every premise value lies in its sector bounds (the TS model, hence the design's
  * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */
@@ -133,20 +133,22 @@ static inline void cert_control_reference(const float *x, const float *z, float 
 static inline void cert_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* heading_rate */
-    const float p0 = 4.0287436e+02f * x[0];
-    const float p1 = 4.4058545e+03f * x[1];
-    const float p2 = 1.7783086e+03f * x[2];
-    const float p3 = 4.2606064e+03f * x[3];
-    const float p4 = 6.5907544e+02f * x[7];
-    const float p5 = 6.1284058e+01f * x[0];
-    const float p6 = 2.7159424e+01f * x[1];
-    const float p7 = 1.3264954e+01f * x[2];
-    const float p8 = 1.3006592e+01f * x[3];
-    const float p9 = 1.9089661e+00f * x[7];
-    u[0] = -p0 - p1 + p2 - p3 - p4 - 4.5966484e+01f * x[4] + 2.5471405e+01f * x[5] - 5.0981117e+01f * x[6]
-           + t1 * (p5 - p6 + p7 - p8 - p9 - 1.432972e-01f * x[4] + 1.60676e-01f * x[5] + 5.713978e-01f * x[6]);
-    u[1] = -p0 + p1 + p2 - p3 - p4 + 2.5471405e+01f * x[4] - 4.5966484e+01f * x[5] - 5.0981113e+01f * x[6]
-           + t1 * (-p5 - p6 - p7 + p8 + p9 - 1.60676e-01f * x[4] + 1.432972e-01f * x[5] - 5.713959e-01f * x[6]);
+    const float p0 = 4.0286334e+02f * x[0];
+    const float p1 = 4.4018867e+03f * x[1];
+    const float p2 = 1.7783137e+03f * x[2];
+    const float p3 = 4.2606123e+03f * x[3];
+    const float p4 = 5.098093e+01f * x[6];
+    const float p5 = 6.5907635e+02f * x[7];
+    const float p6 = 6.1282593e+01f * x[0];
+    const float p7 = 2.7039795e+01f * x[1];
+    const float p8 = 1.327655e+01f * x[2];
+    const float p9 = 1.3002441e+01f * x[3];
+    const float p10 = 5.7268906e-01f * x[6];
+    const float p11 = 1.9081421e+00f * x[7];
+    u[0] = -p0 - p1 + p2 - p3 - p4 - p5 - 4.5936096e+01f * x[4] + 2.5441042e+01f * x[5]
+           + t1 * (p6 - p7 + p8 - p9 + p10 - p11 - 1.4226341e-01f * x[4] + 1.5979004e-01f * x[5]);
+    u[1] = -p0 + p1 + p2 - p3 - p4 - p5 + 2.5441042e+01f * x[4] - 4.5936096e+01f * x[5]
+           + t1 * (-p6 - p7 - p8 + p9 - p10 + p11 - 1.5979004e-01f * x[4] + 1.4226341e-01f * x[5]);
 }
 
 #endif /* CERT_TSTOOLBOX_PDC_H */

@@ -15,8 +15,8 @@
  *                     (pendubot.robust_design.box_design), gains scheduled on the measured
  *                     heading rate, Disk(0, 0.998), ||u|| <= 1000 rad/s^2 from the x0 ellipsoid
  * Certificate status: feasible
- * Certificate margin: 4.78e-05 (relative; required 1.0e-07); final check in the original
- *                     coordinates 4.51e-05
+ * Certificate margin: 4.77e-05 (relative; required 1.0e-07); final check in the original
+ *                     coordinates 4.5e-05
  * Region:             Disk(center=0, radius=0.998)
  * Relaxation:         tanaka-wang
  * Bounds:             input_bound = 1000; x0 = 8x8 array, entries in [0, 0.04] (in the saved
@@ -68,14 +68,14 @@ static const float cert_z_inv_width[CERT_NZ] = {5e-01f};
 
 /* Vertex gains K_i, cert_K[i][k][j] = K_i[k, j]. */
 static const float cert_K[CERT_NR][CERT_NU][CERT_NX] =
-    {{{-1.5464787e+02f, -7.807219e+02f, 2.6060444e+03f, -4.2243936e+03f,
-       -1.8566362e+01f, 7.124949e+00f, 4.055668e+01f, -6.4852545e+02f},
-      {-7.296008e+01f, 7.8799567e+02f, 2.287596e+03f, -3.7501047e+03f,
-       8.131305e+00f, -1.7776516e+01f, 3.2494064e+01f, -5.6633154e+02f}},
-     {{-7.296008e+01f, -7.8799567e+02f, 2.287596e+03f, -3.7501047e+03f,
-       -1.7776516e+01f, 8.131305e+00f, 3.2494064e+01f, -5.6633154e+02f},
-      {-1.5464787e+02f, 7.807219e+02f, 2.6060444e+03f, -4.2243936e+03f,
-       7.124949e+00f, -1.8566362e+01f, 4.055668e+01f, -6.4852545e+02f}}};
+    {{{-1.5464804e+02f, -7.79463e+02f, 2.606132e+03f, -4.224849e+03f,
+       -1.8550293e+01f, 7.107281e+00f, 4.0541805e+01f, -6.485665e+02f},
+      {-7.300264e+01f, 7.867318e+02f, 2.2880708e+03f, -3.751262e+03f,
+       8.112083e+00f, -1.7761824e+01f, 3.248647e+01f, -5.665202e+02f}},
+     {{-7.300264e+01f, -7.867318e+02f, 2.2880708e+03f, -3.751262e+03f,
+       -1.7761824e+01f, 8.112083e+00f, 3.248647e+01f, -5.665202e+02f},
+      {-1.5464804e+02f, 7.79463e+02f, 2.606132e+03f, -4.224849e+03f,
+       7.107281e+00f, -1.8550293e+01f, 4.0541805e+01f, -6.485665e+02f}}};
 
 /* 1 when every premise value lies in its sector bounds (the TS model, hence the design's
  * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */
@@ -134,22 +134,22 @@ static inline void cert_control_reference(const float *x, const float *z, float 
 static inline void cert_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* heading_rate */
-    const float p0 = 1.1380398e+02f * x[0];
-    const float p1 = 7.8435876e+02f * x[1];
-    const float p2 = 2.4468203e+03f * x[2];
-    const float p3 = 3.987249e+03f * x[3];
-    const float p4 = 3.652537e+01f * x[6];
-    const float p5 = 6.0742847e+02f * x[7];
-    const float p6 = 4.0843895e+01f * x[0];
-    const float p7 = 3.6368713e+00f * x[1];
-    const float p8 = 1.5922424e+02f * x[2];
-    const float p9 = 2.3714441e+02f * x[3];
-    const float p10 = 4.031307e+00f * x[6];
-    const float p11 = 4.1096954e+01f * x[7];
-    u[0] = -p0 - p1 + p2 - p3 + p4 - p5 - 1.817144e+01f * x[4] + 7.628127e+00f * x[5]
-           + t1 * (p6 - p7 - p8 + p9 - p10 + p11 + 3.949232e-01f * x[4] + 5.031779e-01f * x[5]);
-    u[1] = -p0 + p1 + p2 - p3 + p4 - p5 + 7.628127e+00f * x[4] - 1.817144e+01f * x[5]
-           + t1 * (-p6 - p7 + p8 - p9 + p10 - p11 - 5.031779e-01f * x[4] - 3.949232e-01f * x[5]);
+    const float p0 = 1.1382534e+02f * x[0];
+    const float p1 = 7.830974e+02f * x[1];
+    const float p2 = 2.4471016e+03f * x[2];
+    const float p3 = 3.9880557e+03f * x[3];
+    const float p4 = 3.6514137e+01f * x[6];
+    const float p5 = 6.0754333e+02f * x[7];
+    const float p6 = 4.08227e+01f * x[0];
+    const float p7 = 3.6343994e+00f * x[1];
+    const float p8 = 1.5903064e+02f * x[2];
+    const float p9 = 2.3679358e+02f * x[3];
+    const float p10 = 4.027668e+00f * x[6];
+    const float p11 = 4.1023163e+01f * x[7];
+    u[0] = -p0 - p1 + p2 - p3 + p4 - p5 - 1.815606e+01f * x[4] + 7.609682e+00f * x[5]
+           + t1 * (p6 - p7 - p8 + p9 - p10 + p11 + 3.9423466e-01f * x[4] + 5.024011e-01f * x[5]);
+    u[1] = -p0 + p1 + p2 - p3 + p4 - p5 + 7.609682e+00f * x[4] - 1.815606e+01f * x[5]
+           + t1 * (-p6 - p7 + p8 - p9 + p10 - p11 - 5.024011e-01f * x[4] - 3.9423466e-01f * x[5]);
 }
 
 #endif /* CERT_TSTOOLBOX_PDC_H */
