@@ -294,6 +294,27 @@ def _robot_delay_models(q: Parameters, p: Parameters, pitch: str, Ts: float, d: 
             for sg in sig]
 
 
+def _checked_family(params: Parameters | None, robots: Any, spread: float, pitch: str,
+                    Ts: float, lookahead: float, heading_rate_max: float, radius: float,
+                    input_bound: float) -> tuple[Parameters, float, float, float, tuple]:
+    """The arguments of `box_delay_design` / `box_pdlf_design` checked, and their
+    `delay_family`: ``(params, radius, input_bound, lookahead, family)``."""
+    p = _check_params(params)
+    sp = as_positive_scalar(spread, "spread")
+    if not sp < 1:
+        raise InvalidInputError(f"spread must be in (0, 1); received {spread}.")
+    if pitch not in PITCH_MODELS:
+        raise InvalidInputError(f"pitch must be one of {PITCH_MODELS}; received {pitch!r}.")
+    Ts = as_positive_scalar(Ts, "Ts")
+    radius = as_positive_scalar(radius, "radius")
+    if not radius < 1.0:
+        raise InvalidInputError(f"radius must be in (0, 1); received {radius}.")
+    mu = as_positive_scalar(input_bound, "input_bound")
+    d = as_positive_scalar(lookahead, "lookahead")
+    Om = as_positive_scalar(heading_rate_max, "heading_rate_max")
+    return p, radius, mu, d, delay_family(p, robots, sp, pitch, Ts, d, Om)
+
+
 def box_delay_design(
     params: Parameters | None = None,
     *,
@@ -330,20 +351,8 @@ def box_delay_design(
     >>> d.status, d.K.shape, d.family.n_vertices
     ('feasible', (2, 2, 10), 8)
     """
-    p = _check_params(params)
-    sp = as_positive_scalar(spread, "spread")
-    if not sp < 1:
-        raise InvalidInputError(f"spread must be in (0, 1); received {spread}.")
-    if pitch not in PITCH_MODELS:
-        raise InvalidInputError(f"pitch must be one of {PITCH_MODELS}; received {pitch!r}.")
-    Ts = as_positive_scalar(Ts, "Ts")
-    radius = as_positive_scalar(radius, "radius")
-    if not radius < 1.0:
-        raise InvalidInputError(f"radius must be in (0, 1); received {radius}.")
-    mu = as_positive_scalar(input_bound, "input_bound")
-    d = as_positive_scalar(lookahead, "lookahead")
-    Om = as_positive_scalar(heading_rate_max, "heading_rate_max")
-    family, x0, nominal, fleet = delay_family(p, robots, sp, pitch, Ts, d, Om)
+    p, radius, mu, d, (family, x0, nominal, fleet) = _checked_family(
+        params, robots, spread, pitch, Ts, lookahead, heading_rate_max, radius, input_bound)
     res, K, X, P = scheduled_on_heading_rate(
         family, radius, x0, mu, f"box_delay_design ({len(fleet)} robots, pitch {pitch!r})")
     base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=p,
@@ -388,20 +397,8 @@ def box_pdlf_design(
     >>> d.status, d.K.shape, d.X.shape
     ('feasible', (2, 2, 10), (4, 10, 10))
     """
-    p = _check_params(params)
-    sp = as_positive_scalar(spread, "spread")
-    if not sp < 1:
-        raise InvalidInputError(f"spread must be in (0, 1); received {spread}.")
-    if pitch not in PITCH_MODELS:
-        raise InvalidInputError(f"pitch must be one of {PITCH_MODELS}; received {pitch!r}.")
-    Ts = as_positive_scalar(Ts, "Ts")
-    radius = as_positive_scalar(radius, "radius")
-    if not radius < 1.0:
-        raise InvalidInputError(f"radius must be in (0, 1); received {radius}.")
-    mu = as_positive_scalar(input_bound, "input_bound")
-    d = as_positive_scalar(lookahead, "lookahead")
-    Om = as_positive_scalar(heading_rate_max, "heading_rate_max")
-    family, x0, nominal, fleet = delay_family(p, robots, sp, pitch, Ts, d, Om)
+    p, radius, mu, d, (family, x0, nominal, fleet) = _checked_family(
+        params, robots, spread, pitch, Ts, lookahead, heading_rate_max, radius, input_bound)
     who = f"box_pdlf_design ({len(fleet)} robots, pitch {pitch!r})"
     res = tstoolbox.robust_pdlf_synthesis(family, ["heading_rate"], tstoolbox.Disk(0.0, radius),
                                           x0=x0, input_bound=mu, solver=solver)
