@@ -138,6 +138,34 @@ def test_the_verdicts_do_not_depend_on_state_and_input_units(scale: float) -> No
     assert ts.robust_pdlf_synthesis(m, [], ts.Disk(0, 0.5)).status == "infeasible"
 
 
+def _units_family(k: float) -> ts.TSModel:
+    """The docstring family (scheduled z × uncertain input gain b) with its second state in
+    units 10^−k (x₂' = 10^k x₂)."""
+    D = np.diag([1.0, 10.0**k])
+    A = np.array([[[1.0, 0.1], [a, 1.0]] for a in (-0.1, -0.1, 0.3, 0.3)])
+    B = np.array([[[0.0], [b]] for b in (0.05, 0.15, 0.05, 0.15)])
+    return ts.TSModel(D @ A @ np.linalg.inv(D), D @ B, dt=0.1,
+                      premises=[ts.Premise("z", (-1.0, 1.0)), ts.Premise("b", (0.05, 0.15))])
+
+
+@pytest.mark.parametrize("k", [6.0, 10.0])
+def test_the_default_bounds_of_an_x0_problem_do_not_depend_on_state_units(k: float) -> None:
+    # x0 = e₁ has size 1 in every units of x₂, while X₂₂ ~ 10^(2k): the default bounds
+    # X_b ⪯ x_bound·max(1, s_x)·I, ‖G‖, ‖L_c‖ stated in the user's states cut off every
+    # solution (and the 10³-fold widened re-solve does not reach 10^(2k)); stated in the
+    # equivariant solved states, as pdc_synthesis's are (blocks/bounds.solved_x_bound), they
+    # are the same for every unit (issue 24: a delayed pendubot robot, λ_max(X) ~ 10⁶)
+    d = ts.robust_pdlf_synthesis(_units_family(k), ["z"], ts.Disk(0, 0.99),
+                                 x0=np.array([1.0, 0.0]), input_bound=50.0)
+    assert d.status == "feasible", d.certificate.message
+    ref = ts.robust_pdlf_synthesis(_units_family(-k), ["z"], ts.Disk(0, 0.99),
+                                   x0=np.array([1.0, 0.0]), input_bound=50.0)
+    assert ref.status == "feasible"
+    # the same gains in the user's units: K' = K D⁻¹
+    D, Dr = np.diag([1.0, 10.0**k]), np.diag([1.0, 10.0**-k])
+    np.testing.assert_allclose(d.K_scheduled @ D, ref.K_scheduled @ Dr, rtol=1e-4)
+
+
 def test_input_bound_holds_on_the_invariant_level_sets(hard) -> None:
     S = 0.1 * np.eye(2)
     d = ts.robust_pdlf_synthesis(_hard(), [], ts.Disk(0, RHO), x0=S, input_bound=50.0)

@@ -29,7 +29,9 @@ __all__ = [
     "shape_objective",
     "shape_units",
     "solved_default_bound",
-    "user_bounds"
+    "solved_x_bound",
+    "user_bounds",
+    "x0_size"
 ]
 
 
@@ -189,6 +191,47 @@ def solved_default_bound(d: StateData, x_scale: float) -> tuple[float, np.ndarra
     unit = choose_unit_scaling(d, inputs=True, time=False)
     s0 = np.ones(d.m) if unit is None or unit.inputs is None else unit.inputs
     return default_bound_value(d.A, d.B * s0, x_scale=x_scale), 1.0 / s0
+
+
+def x0_size(d: StateData) -> float:
+    """The size ``s_x`` of the x0 set in the coordinates of ``d``: ``λ_max(T⁻¹ S T⁻¹)`` for
+    a ball or an ellipsoid (data ``"x0 set"``, role ``"X"``), ``|T⁻¹ x0|²`` for a point
+    (data ``"x0 point"``, role ``"B"``), 1 without x0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel
+    >>> m = TSModel.from_vertices([np.eye(2)], [np.ones((2, 1))])
+    >>> d = StateData(m, **{"x0 set": (np.diag([4.0, 1.0]), "X")})
+    >>> x0_size(d), x0_size(d.scaled(np.array([2.0, 1.0])))
+    (4.0, 1.0)
+    """
+    if "x0 set" in d:
+        return float(np.linalg.eigvalsh(d["x0 set"])[-1])
+    if "x0 point" in d:
+        return float(np.sum(np.asarray(d["x0 point"]) ** 2))
+    return 1.0
+
+
+def solved_x_bound(d: StateData, x_bound: float) -> float:
+    """The default normalization ``X̃ ⪯ x̄ I`` of an x0 problem in the pipeline's equivariant
+    solved states (``d.solved_frame``): ``x̄ = x_bound · max(1, s̃_x)`` with the size
+    ``s̃_x`` of the x0 set measured there (`x0_size`) — the rule of
+    [pdc_synthesis][tstoolbox.pdc_synthesis] (issue "units"), shared by every theorem that
+    bounds a Lyapunov-type matrix of an x0 problem. Stated as ``X ⪯ x̄ I`` in the user's
+    states instead, a badly scaled state needs ``X`` far above ``x̄`` (``X ~ T²``). The
+    gain-side bound of the same solve is `solved_default_bound` with this ``x̄``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox import TSModel
+    >>> m = TSModel.from_vertices([np.eye(2)], [np.ones((2, 1))])
+    >>> solved_x_bound(StateData(m, **{"x0 set": (np.diag([4.0, 1.0]), "X")}), 1e4)
+    40000.0
+    """
+    return float(x_bound) * max(1.0, x0_size(d))
 
 
 def canonical_inputs(A: np.ndarray, B: np.ndarray) -> np.ndarray:

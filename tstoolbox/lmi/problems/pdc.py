@@ -103,7 +103,9 @@ from ..blocks.bounds import (
     input_bound_lmi,
     norm_bound,
     solved_default_bound,
+    solved_x_bound,
     user_bounds,
+    x0_size,
 )
 from ..blocks.combine import combos_for
 from ..blocks.conditions import add_combination_lmis, ellipsoid_in_polytope_lmis
@@ -367,17 +369,6 @@ def _check_invariant_ellipsoid(value: Any, x0: Any) -> str:
     return value
 
 
-def _x0_size(d: StateData) -> float:
-    """The size ``s_x`` of the x0 set in the coordinates of ``d`` (``λ_max(T⁻¹ S T⁻¹)`` for a
-    ball or an ellipsoid, ``|T⁻¹ x0|²`` for a point; 1 without x0): `_x0_scale` measured in
-    the solved states."""
-    if "x0 set" in d:
-        return float(np.linalg.eigvalsh(d["x0 set"])[-1])
-    if "x0 point" in d:
-        return float(np.sum(np.asarray(d["x0 point"]) ** 2))
-    return 1.0
-
-
 def _x0_scale(x0: Any) -> float:
     if x0 is None:
         return 1.0
@@ -484,11 +475,11 @@ class PDCProblem(Problem):
         return self._data
 
     def state_size_in(self, d: StateData) -> float:
-        """``√s_x`` of the x0 set in ``d``'s coordinates (`_x0_size`; with ``max_gain``, whose
+        """``√s_x`` of the x0 set in ``d``'s coordinates (`x0_size`; with ``max_gain``, whose
         ``X ⪰ I`` is stated in the user's states, and without x0: ``state_size``)."""
         if self.x0 is None or self.max_gain is not None:
             return self.state_size
-        return float(np.sqrt(_x0_size(d)))
+        return float(np.sqrt(x0_size(d)))
 
     def build(self, prog: LMIProgram, d: StateData) -> None:
         n, m, r = d.n, d.m, d.r
@@ -586,8 +577,8 @@ class PDCProblem(Problem):
         user's ``M_j`` (part of the problem). Normalizations only: never required by
         "feasible", never part of a Farkas proof."""
         n = d.n
-        sx = _x0_size(d)
-        xs = self.x_bound * max(1.0, sx)
+        sx = x0_size(d)
+        xs = solved_x_bound(d, self.x_bound)
         prog.add("X bound", X - xs * np.eye(n), "normalization",
                  "X̃ ⪯ x_bound max(1, s̃_x) I in the equivariant solved states")
         prog.initial["X"] = 2.0 * sx * np.eye(n)

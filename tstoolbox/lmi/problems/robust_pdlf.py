@@ -76,7 +76,13 @@ from ..._validation import as_finite_array, as_positive_scalar
 from ...errors import InvalidInputError
 from ...model.regions import Disk, Region, as_region, stabilizing_region
 from ...model.tsmodel import TSModel
-from ..blocks.bounds import default_bound, norm_bound
+from ..blocks.bounds import (
+    default_bound,
+    norm_bound,
+    solved_default_bound,
+    solved_x_bound,
+    x0_size,
+)
 from ..blocks.combine import add_relaxed, combos_for
 from ..blocks.conditions import region_block
 from ..blocks.relaxations import Combination, get_relaxation
@@ -206,8 +212,8 @@ class RobustPDLFProblem(Problem):
         self.homogeneous = self.x0 is None
         s_x = (1.0 if self.x0 is None else float(self.x0 @ self.x0) if self.x0.ndim == 1
                else float(np.linalg.eigvalsh(self.x0)[-1]))
-        self.x_scale = as_positive_scalar(x_bound, "x_bound") * max(1.0, s_x) \
-            if not self.homogeneous else 1.0
+        self.x_bound = as_positive_scalar(x_bound, "x_bound")
+        self.x_scale = self.x_bound * max(1.0, s_x) if not self.homogeneous else 1.0
         self.g_bound = as_positive_scalar(g_bound, "g_bound")
         self.l_bound, self.l_weight = default_bound(model, None, "l_bound", x_scale=self.x_scale)
         self.state_size = float(np.sqrt(s_x))  # the pipeline solves in states of this size
@@ -218,6 +224,11 @@ class RobustPDLFProblem(Problem):
 
     def data(self) -> StateData:
         return self._data
+
+    def state_size_in(self, d: StateData) -> float:
+        """``√s_x`` of the x0 set in ``d``'s coordinates (`x0_size`; 1 without x0), so that the
+        pipeline's equivariant coordinates do not depend on the units of the states."""
+        return 1.0 if self.x0 is None else float(np.sqrt(x0_size(d)))
 
     def build(self, prog: LMIProgram, d: StateData) -> None:
         """Declare ``G``, ``L_c``, ``X_b`` and add every LMI for the data ``d``."""
@@ -252,6 +263,9 @@ class RobustPDLFProblem(Problem):
                 prog.initial[f"X{b}"] = 0.5 * I
             prog.initial["G"] = 0.5 * I
             I_G, top = I, 1.0
+        elif d.solved_frame:  # the pipeline's equivariant coordinates: pdc's rule
+            self._solved_frame_bounds(prog, d, G, Ls, X)
+            return
         else:
             for b in self.unique:
                 prog.add(f"X{b} bound", X[b] - self.x_scale * I_X, "normalization",
@@ -259,12 +273,40 @@ class RobustPDLFProblem(Problem):
                 prog.initial[f"X{b}"] = 2.0 * self.state_size**2 * I_X
             prog.initial["G"] = 2.0 * self.state_size**2 * I_X
             I_G, top = I_X, self.x_scale
-        gb = self.g_bound * top
+        self._gain_bounds(prog, d, G, Ls, self.g_bound * top, I_G, self.l_bound,
+                          self.l_weight * d.input_scale, "")
+
+    @staticmethod
+    def _gain_bounds(prog: LMIProgram, d: StateData, G: Aff, Ls: list[Aff], gb: float,
+                     I_G: np.ndarray, lb: float, lw: np.ndarray, where: str) -> None:
+        """``‖G‖₂ ≤ gb`` and ``‖diag(lw) L_c‖₂ ≤ lb`` (normalizations) with ``I_G`` the
+        identity they are stated with."""
         prog.add("G bound", -bmat([[gb * I_G, G], [G.T, gb * I_G]]), "normalization",
-                 "‖G‖₂ ≤ g_bound x̄")
+                 "‖G‖₂ ≤ g_bound x̄" + where)
         for c, L in enumerate(Ls):
-            prog.add(f"L bound L{c}", -norm_bound(L, self.l_bound, self.l_weight * d.input_scale,
-                                                  I_G), "normalization", "‖L_c‖₂ ≤ l̄")
+            prog.add(f"L bound L{c}", -norm_bound(L, lb, lw, I_G), "normalization",
+                     "‖L_c‖₂ ≤ l̄" + where)
+
+    def _solved_frame_bounds(self, prog: LMIProgram, d: StateData, G: Aff, Ls: list[Aff],
+                             X: dict[int, Aff]) -> None:
+        """The normalizations of an x0 problem in the pipeline's equivariant coordinates
+        (``d.solved_frame``), by pdc_synthesis's rule: ``X̃_b ⪯ x̄ I`` with
+        ``x̄ = x_bound · max(1, s̃_x)`` measured there (`solved_x_bound`), ``‖G̃‖₂ ≤ g_bound x̄``
+        and the L bound from the solved data (`solved_default_bound`) — the same LMIs in every
+        unit of each state. Stated in the user's states (``X_b ⪯ x̄ I``) they cut off the
+        solutions of badly scaled states (issue 24: a delayed pendubot robot needs
+        ``λ_max(X) ~ 10⁶`` against ``x̄ = 10⁴``), in every coordinates the pipeline tries."""
+        n = d.n
+        I = np.eye(n)
+        xs = solved_x_bound(d, self.x_bound)
+        for b in self.unique:
+            prog.add(f"X{b} bound", X[b] - xs * I, "normalization",
+                     f"X̃_{b} ⪯ x_bound max(1, s̃_x) I in the equivariant solved states")
+            prog.initial[f"X{b}"] = 2.0 * x0_size(d) * I
+        prog.initial["G"] = 2.0 * x0_size(d) * I
+        lb, lw = solved_default_bound(d, xs)
+        self._gain_bounds(prog, d, G, Ls, self.g_bound * xs, I, lb, lw,
+                          " in the equivariant solved states")
 
     def _bounds(self, prog: LMIProgram, d: StateData, G: Aff, Ls: list[Aff],
                 X: dict[int, Aff]) -> None:
