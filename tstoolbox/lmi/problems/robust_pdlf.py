@@ -61,6 +61,21 @@ Units. ``x = T x̃``, ``u = S ũ``: ``X_b = T X̃_b T``, ``G = T G̃ T`` (role "
 ``L_c = S L̃_c T`` (role "input_state"); ``Υ = diag(T, T) Υ̃ diag(T, T)``, the input bound
 ``diag(T, S) [[·, L̃ᵀ], [L̃, μ² S⁻²]] diag(T, S)``, ``X_b ⪰ S`` as ``X̃_b ⪰ T⁻¹ S T⁻¹``: every
 LMI is congruent to itself in scaled units (discrete models have no time unit).
+
+Normalizations (no part of the theorem, never in a Farkas proof). Without x0: ``X_b ⪯ I``
+(without loss of generality), ``‖G‖₂ ≤ g_bound``, ``‖L_c‖₂ ≤ l̄``. With x0, in the first
+attempts: ``X_b ⪯ x̄ I``, ``‖G‖₂ ≤ g_bound x̄`` (``x̄ = x_bound · max(1, s_x)``, ``s_x`` the
+size of the x0 set) and the L bound of `tstoolbox.lmi.blocks.bounds.default_bound`, stated in
+the user's states (role ``"X"``: congruent under a state scaling). In the pipeline's
+equivariant coordinates (its units retry, ``d.solved_frame``) they are stated in the solved
+states by the rule of [pdc_synthesis][tstoolbox.pdc_synthesis]: ``X̃_b ⪯ x̃ I`` with
+``x̃ = x_bound · max(1, s̃_x)`` measured there (`tstoolbox.lmi.blocks.bounds.solved_x_bound`),
+``‖G̃‖₂ ≤ g_bound x̃`` and the L bound from the solved data
+(`tstoolbox.lmi.blocks.bounds.solved_default_bound`) — the same LMIs in every unit of each
+state. Stated in the user's states only, they cut off the solutions of badly scaled states in
+every attempt (issue 24: a delayed pendubot robot needs ``λ_max(X_b) ~ 2·10⁶`` against
+``x̄ = 10⁴``; the 10³-fold widened re-solve moves the absolute-margin optimum to ``X_b ~ 10⁷``,
+where the relative margin is smaller).
 """
 
 from __future__ import annotations
@@ -502,7 +517,8 @@ def robust_pdlf_synthesis(
         ``‖u‖₂ ≤ μ`` on those level sets (needs ``x0``).
     x_bound, g_bound : float
         The normalizations ``X_b ⪯ x_bound max(1, |x0|²) I`` and ``‖G‖ ≤ g_bound x̄`` (not
-        part of the theorem; never in a Farkas proof).
+        part of the theorem; never in a Farkas proof; in the pipeline's equivariant retry
+        stated in its solved states, as pdc_synthesis's: module docstring).
     options : SolveOptions, optional
     **solve_options
         Shorthands for [SolveOptions][tstoolbox.SolveOptions] fields; anything else is refused.
