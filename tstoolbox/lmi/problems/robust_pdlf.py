@@ -74,8 +74,8 @@ states by the rule of [pdc_synthesis][tstoolbox.pdc_synthesis]: ``X̃_b ⪯ x̃ 
 (`tstoolbox.lmi.blocks.bounds.solved_default_bound`) — the same LMIs in every unit of each
 state. Stated in the user's states only, they cut off the solutions of badly scaled states in
 every attempt (issue 24: a delayed pendubot robot needs ``λ_max(X_b) ~ 2·10⁶`` against
-``x̄ = 10⁴``; the 10³-fold widened re-solve moves the absolute-margin optimum to ``X_b ~ 10⁷``,
-where the relative margin is smaller).
+``x̄ = 10⁴``, and the 10³-fold widened re-solve, at ``x̄ = 10⁷``, was "inaccurate" too: a
+wider box is not a bound in the right coordinates).
 """
 
 from __future__ import annotations
