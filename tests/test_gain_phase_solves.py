@@ -14,6 +14,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -154,3 +155,19 @@ def test_with_x0_the_gain_phase_keeps_its_bisection(fang, monkeypatch):
     assert called == [] and d.objective == "gain" and math.isfinite(d.gain_bound)
     assert d.gain_norms is not None and first.gain_norms is not None
     assert d.gain_norms.max() < first.gain_norms.max()
+
+
+def test_a_tightened_certificate_says_where_it_was_solved():
+    # a state in units ×1e4 (and its input with it): the engine solves in scaled states, and
+    # every certificate says so — the tightened one of a bisection too (it dropped the note)
+    A = np.array([[[1.0, 0.1], [0.2, 1.0]], [[1.0, 0.1], [-0.1, 1.0]]])
+    B = np.array([[[0.0], [0.1]], [[0.0], [0.15]]])
+    t = np.array([1.0, 1e4])
+    m = ts.TSModel.from_vertices(A * t[None, None, :] / t[None, :, None], B / t[None, :, None],
+                                 dt=0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # no validity region: a warning
+        for res in (ts.pdc_synthesis(m, ts.Disk(0.0, 0.9)), ts.max_decay_rate(m, synthesis={})):
+            desc = res.certificate.description
+            assert res.status == "feasible" and "tightened" in desc, desc
+            assert "solved in scaled states" in desc, desc

@@ -157,10 +157,12 @@ def _tightened(problem_at: Callable[[float], Any], objective: Objective, cert: C
         d = pc.data()
         pc.build(prog, d)
         cv = pc.check_values(values, pc.read_back(values, d))
-        c2 = recheck(cert, prog, cv, margin,
-                     pc.description() + f" ({objective.name} tightened from {v:.6g}: the exact "
-                     f"{objective.name} these decision matrices certify, re-checked with the "
-                     "margin rule)", solved=solved_program(pc, scaling, cv))
+        what = (pc.description() + f" ({objective.name} tightened from {v:.6g}: the exact "
+                f"{objective.name} these decision matrices certify, re-checked with the "
+                "margin rule)")
+        if scaling is not None:  # as the pipeline's certificates say where they were solved
+            what = f"{what}; {scaling.describe()}"
+        c2 = recheck(cert, prog, cv, margin, what, solved=solved_program(pc, scaling, cv))
         if c2 is not None:
             extra = {**dict(c2.extra or {}), **pc.extra()}
             return c, dataclasses.replace(c2, extra=MappingProxyType(extra),
