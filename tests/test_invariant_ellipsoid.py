@@ -174,3 +174,20 @@ def test_without_a_validity_region_the_option_changes_nothing() -> None:
     assert a.status == b.status == "feasible"
     np.testing.assert_array_equal(a.K, b.K)
     assert NOTE not in b.summary()
+
+
+def test_the_c_header_states_the_weaker_guarantee(tmp_path: Path) -> None:
+    model = _slab(premised=True)  # the premise is the slab's coordinate: a header can be made
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        free = ts.pdc_synthesis(model, ts.Disk(0.0, 0.9), invariant_ellipsoid="unconstrained",
+                                **OPTS)
+        # the default keeps the ellipsoid inside the slab: feasible there with a smaller x0
+        inside = ts.pdc_synthesis(model, ts.Disk(0.0, 0.9), x0=0.05 * X0, input_bound=MU,
+                                  objective="margin")
+    assert free.status == "feasible" and inside.status == "feasible"
+    text = ts.export_c_header(free, tmp_path / "free.h", "free").read_text()
+    flat = " ".join(" ".join(ln.strip(" */") for ln in text.splitlines()).split())
+    assert "invariant_ellipsoid = 'unconstrained' (the bounds hold for the TS closed loop" in flat
+    text = ts.export_c_header(inside, tmp_path / "in.h", "inside").read_text()
+    assert "invariant_ellipsoid" not in text

@@ -175,6 +175,8 @@ def design_provenance(design_info: Any) -> list[tuple[str, str]]:
     bounds: list[str] = []
     # the options the design was called with (Design.call_options, recorded by every front end)
     given = _get(info, "call_options")
+    if given is None:  # a wrapper of a design (e.g. a case's result holding it as .design)
+        given = _get(_get(info, "design"), "call_options")
     for key in _BOUND_KEYS:
         val = _get(info, key)
         if val is None and isinstance(given, Mapping):
@@ -183,6 +185,11 @@ def design_provenance(design_info: Any) -> list[tuple[str, str]]:
             val = extra.get(key)
         if val is not None:
             bounds.append(f"{key} = {_value(val)}")
+    if isinstance(given, Mapping) and given.get("invariant_ellipsoid") == "unconstrained":
+        # the weaker guarantee of the bounds (pdc_synthesis(invariant_ellipsoid=...)): say so
+        bounds.append("invariant_ellipsoid = 'unconstrained' (the bounds hold for the TS closed "
+                      "loop from x0, and for the plant from the level sets of V inside the "
+                      "validity region)")
     explicit = _lookup(info, "bounds")
     if explicit is not None:
         bounds.insert(0, _text(explicit))

@@ -19,7 +19,9 @@
  * Region:             Disk(center=0, radius=0.996)
  * Relaxation:         tanaka-wang
  * Bounds:             input_bound = 1000; x0 = 8x8 array, entries in [0, 0.04] (in the saved
- *                     design); constraints: x0 ellipsoid, input bound (x2)
+ *                     design); invariant_ellipsoid = 'unconstrained' (the bounds hold for the
+ *                     TS closed loop from x0, and for the plant from the level sets of V inside
+ *                     the validity region)
  * Radius:             0.996
  * Solver:             native/ipm
  *
