@@ -147,12 +147,25 @@ def certified_lpv(
 
     premise = Premise(
         "heading_rate", (-Om, Om),
-        func=lambda x, e: k * (np.asarray(x)[..., 4] - np.asarray(x)[..., 5])
-        + (0.0 if e is None else np.asarray(e)[..., 0]),
+        func=_HeadingRate(k),
         note="ζ = θ3' = (r/w)(ω_R − ω_L): from the design state (ε) plus e[..., 0] = the "
         "heading rate of the wheel reference ω* (0 in regulation)",
     )
     return QuasiLPV(A, B, [premise], state_names=DESIGN_STATE_NAMES, input_names=INPUT_NAMES)
+
+
+class _HeadingRate:
+    """Picklable premise ``ζ = (r/w)(ε_R' − ε_L') + e[..., 0]`` of `certified_lpv` (``k = r/w``)."""
+
+    def __init__(self, k: float) -> None:
+        self.k = float(k)
+
+    def __call__(self, x: Any, e: Any = None) -> Any:
+        x = np.asarray(x)
+        return self.k * (x[..., 4] - x[..., 5]) + (0.0 if e is None else np.asarray(e)[..., 0])
+
+    def __repr__(self) -> str:
+        return f"heading rate (r/w = {self.k:g})"
 
 
 def validity_slab(

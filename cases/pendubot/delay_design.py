@@ -45,7 +45,7 @@ from tstoolbox.lmi.engine.threads import blas_single_thread
 from .certified import CertifiedController, certified_lpv, default_x0, validity_slab
 from .mass_matrix import _check_params, sigmas
 from .parameters import Parameters
-from .robust_design import scheduled_on_heading_rate
+from .robust_design import _unmeasured, scheduled_on_heading_rate
 from .torque import reaction_sigmas
 
 __all__ = ["DelayDesign", "DelayedController", "box_delay_design", "box_pdlf_design", "delay_design",
@@ -221,7 +221,7 @@ def delay_design(
     B = np.stack([md.B[i] for i in range(2) for md in models])
     assert m0.premises is not None
     premises = (*m0.premises, Premise(
-        "reaction", (0.0, 1.0), func=lambda x, e: np.zeros(np.shape(x)[:-1]),
+        "reaction", (0.0, 1.0), func=_unmeasured,
         note="uncertain: 0 = the paper's pitch rows, 1 = with the motors' reaction torque"))
     family = TSModel(A, B, None, Ts, premises=premises, state_names=m0.state_names,
                      input_names=m0.input_names, validity=m0.validity)
@@ -264,7 +264,7 @@ def delay_family(p: Parameters, robots: Any, spread: float, pitch: str, Ts: floa
     A = np.stack([md.A[i] for i in range(2) for md in padded])
     B = np.stack([md.B[i] for i in range(2) for md in padded])
     assert delayed.premises is not None
-    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=lambda x, e: np.zeros(np.shape(x)[:-1]),
+    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=_unmeasured,
                          note="uncertain: which robot and pitch model (a bit of the index)")
                  for b in range(q_bits))
     family = TSModel(A, B, None, Ts, premises=(*delayed.premises, *bits),

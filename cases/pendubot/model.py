@@ -9,6 +9,8 @@ Only the x, y rows depend on ρ (through σ7…σ10); the pitch rows are (11).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 import tstoolbox
@@ -22,6 +24,16 @@ __all__ = ["INPUT_NAMES", "STATE_NAMES", "discrete_ts_model", "linear_model", "t
 
 STATE_NAMES = ("x", "y", "theta1", "theta2", "omega_R", "omega_L", "omega1", "omega2")
 INPUT_NAMES = ("alpha_R", "alpha_L")
+
+
+def _cos_heading(x: Any, e: Any = None) -> Any:
+    """Premise ``cos θ3``: θ3 is the exogenous signal ``e[..., 0]`` (picklable)."""
+    return np.cos(np.asarray(e)[..., 0])
+
+
+def _sin_heading(x: Any, e: Any = None) -> Any:
+    """Premise ``sin θ3``: θ3 is the exogenous signal ``e[..., 0]`` (picklable)."""
+    return np.sin(np.asarray(e)[..., 0])
 
 
 def linear_model(params: Parameters | None = None) -> QuasiLPV:
@@ -59,11 +71,11 @@ def linear_model(params: Parameters | None = None) -> QuasiLPV:
 
     premises = [
         Premise(
-            "cos_theta3", (-1.0, 1.0), func=lambda x, e: np.cos(np.asarray(e)[..., 0]),
+            "cos_theta3", (-1.0, 1.0), func=_cos_heading,
             note="cos of the heading θ3; θ3 is the exogenous signal e[..., 0]",
         ),
         Premise(
-            "sin_theta3", (-1.0, 1.0), func=lambda x, e: np.sin(np.asarray(e)[..., 0]),
+            "sin_theta3", (-1.0, 1.0), func=_sin_heading,
             note="sin of the heading θ3; θ3 is the exogenous signal e[..., 0]",
         ),
     ]

@@ -296,6 +296,12 @@ def scheduled_on_heading_rate(family: Any, radius: float, x0: np.ndarray, mu: fl
     return res, K, X, 0.5 * (P + P.T)
 
 
+def _unmeasured(x: Any, e: Any = None) -> Any:
+    """The func of an unscheduled premise (which robot, which pitch model): never measured,
+    the controller does not use it; zeros of the states' batch shape (picklable)."""
+    return np.zeros(np.shape(x)[:-1])
+
+
 #: The robots of the box design (`box_design`), as sign patterns of the ten parameter factors
 #: (`pendubot.robust.VARIED_PARAMETERS`; ``+`` = 1 + spread, ``-`` = 1 − spread, ``0`` =
 #: nominal): the nominal robot, the corners with the smallest and largest σ1…σ6, r and r/w,
@@ -471,7 +477,7 @@ def box_design(
     A = np.stack([md.A[i] for i in range(2) for md in padded])
     B = np.stack([md.B[i] for i in range(2) for md in padded])
     assert nominal.premises is not None
-    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=lambda x, e: np.zeros(np.shape(x)[:-1]),
+    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=_unmeasured,
                          note="uncertain: which robot of the set (a bit of its index)")
                  for b in range(q_bits))
     family = TSModel(A, B, None, nominal.dt, premises=(*nominal.premises, *bits),

@@ -17,7 +17,7 @@ from scipy.linalg import expm
 
 from .._validation import as_finite_array, as_positive_scalar
 from ..errors import InvalidInputError
-from .premise import sector_weights
+from .premise import _FirstStates, sector_weights
 from .tsmodel import DiscretizationInfo, TSModel, vertex_bits
 
 __all__ = ["SamplingError", "delay_split", "discretize", "sampling_error", "zoh"]
@@ -215,17 +215,6 @@ def _delayed(model: TSModel, Ts: float, tau: float, n_checks: int, rtol: float,
     return TSModel(Aa, Ba, C, dt=Ts, premises=premises, state_names=snames,
                    input_names=model.input_names, output_names=model.output_names,
                    discretization=info, validity=validity)
-
-
-class _FirstStates:
-    """Picklable ``func(ξ, e) = func(ξ[..., :n], e)``: a premise of the plant's state ``x`` read
-    from the augmented state ``ξ = (x, past inputs)``."""
-
-    def __init__(self, func: Any, n: int) -> None:
-        self.func, self.n = func, int(n)
-
-    def __call__(self, x: Any, e: Any = None) -> Any:
-        return self.func(np.asarray(x, dtype=float)[..., :self.n], e)
 
 
 def discretize(

@@ -37,28 +37,17 @@ inside the region).
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from .._validation import as_finite_array
 from ..errors import InvalidInputError
-from .premise import Premise
+from .premise import Premise, _FirstStates
 from .tsmodel import TSModel
 from .validity import ValidityRegion
 
 __all__ = ["augment_integral"]
-
-
-def _reads_first(func: Callable[..., Any] | None, n: int) -> Callable[..., Any] | None:
-    if func is None:
-        return None
-
-    def wrapped(x: Any, e: Any = None) -> Any:
-        return func(np.asarray(x)[..., :n], e)
-
-    return wrapped
 
 
 def augment_integral(model: TSModel, C_track: Any) -> TSModel:
@@ -116,7 +105,8 @@ def augment_integral(model: TSModel, C_track: Any) -> TSModel:
     Cm = None if model.C is None else np.concatenate(
         [model.C, np.zeros((r, model.C.shape[1], q))], axis=2)
     premises = None if model.premises is None else tuple(
-        Premise(p.name, p.bounds, func=_reads_first(p.func, n), estimated=p.estimated,
+        Premise(p.name, p.bounds, func=None if p.func is None else _FirstStates(p.func, n),
+                estimated=p.estimated,
                 note=p.note, levels=p.levels, cores=p.cores) for p in model.premises)
     xi_names = [f"∫e{k}" for k in range(q)]
     names = None if model.state_names is None else (*model.state_names, *xi_names)

@@ -367,6 +367,35 @@ class Premise:
         )
 
 
+class _FirstStates:
+    """Picklable ``func(ξ, e) = func(ξ[..., :n], e)``: a premise of the plant's state ``x`` read
+    from an augmented state ``ξ = (x, …)`` (past inputs: `discretize(input_delay=)`; integral
+    states: `augment_integral`)."""
+
+    def __init__(self, func: Any, n: int) -> None:
+        self.func, self.n = func, int(n)
+
+    def __call__(self, x: Any, e: Any = None) -> Any:
+        return self.func(np.asarray(x, dtype=float)[..., :self.n], e)
+
+    def __repr__(self) -> str:
+        return f"first {self.n} states of {getattr(self.func, '__name__', repr(self.func))}"
+
+
+class _Constant:
+    """Picklable ``func(x, e) = value`` for every state: the nominal value of an unscheduled
+    (uncertain) parameter (`with_parameters`)."""
+
+    def __init__(self, value: float) -> None:
+        self.value = float(value)
+
+    def __call__(self, x: Any, e: Any = None) -> Any:
+        return np.full(np.shape(x)[:-1], self.value)
+
+    def __repr__(self) -> str:
+        return f"constant {self.value:g}"
+
+
 def sector_weights(z: np.ndarray, premises: Sequence[Premise], *, tol: float = 1e-9) -> np.ndarray:
     """Weights ``w[..., j, 0/1]`` of premise values ``z[..., j]``; raises out of bounds."""
     from ..errors import OutOfBoundsError

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidInputError
-from .premise import Premise
+from .premise import Premise, _Constant
 from .tsmodel import TSModel, vertex_bits
 
 __all__ = ["with_parameters"]
@@ -65,13 +65,6 @@ def _box(parameters: Any) -> dict[str, tuple[float, float]]:
                 f"parameters[{name!r}] must be finite with lo < hi; received ({lo}, {hi}).")
         out[name] = (lo, hi)
     return out
-
-
-def _constant(value: float) -> Callable[[Any, Any], Any]:
-    def func(x: Any, e: Any = None) -> Any:
-        return np.full(np.shape(x)[:-1], value)
-
-    return func
 
 
 def _call(factory: Callable[..., TSModel], theta: dict[str, float]) -> TSModel:
@@ -250,7 +243,7 @@ def with_parameters(
             "the parameter premises can be appended.")
     _check_multiaffine(factory, box, corners, int(n_check), int(seed), float(tol))
     premises = list(m0.premises or ()) + [
-        Premise(k, box[k], func=_constant(nom[k]),
+        Premise(k, box[k], func=_Constant(nom[k]),
                 note=f"uncertain parameter in [{box[k][0]:g}, {box[k][1]:g}] (nominal "
                      f"{nom[k]:g}); the func returns the nominal value")
         for k in names]
