@@ -99,6 +99,11 @@ def _distinct_b() -> ts.TSModel:
     return ts.TSModel.from_vertices(A2, [[[0.0], [1.0]], [[0.0], [0.8]]])
 
 
+def _disc() -> ts.TSModel:
+    return ts.TSModel.from_vertices(AD, BD, dt=0.1, premises=[ts.Premise("z", (-1.0, 1.0), func=_x1)],
+                                    validity=[(-1.0, 1.0), (-2.0, 2.0)])
+
+
 def _premised(validity: Any = ((-1.0, 1.0), (-2.0, 2.0))) -> ts.TSModel:
     return ts.TSModel.from_vertices(A2, B1, premises=[ts.Premise("x1", (-1.0, 1.0), func=_x1)],
                                     validity=validity)
@@ -159,6 +164,11 @@ def _equilibrium_of(shift: float, v_box: tuple[float, float]) -> Any:
 
     v = sp.Symbol("v")
     return ts.find_equilibrium([shift - v], [v], [], {v: v_box})
+
+
+#: an x0 ellipsoid, asymmetric beyond rounding (relative 1e-6) at the scale 1e-8 where np.allclose's
+#: absolute tolerance passed it
+_X0_ROUNDED = 1e-8 * np.array([[1.0, 1e-6], [0.0, 1.0]])
 
 
 @dataclasses.dataclass
@@ -236,6 +246,10 @@ FIXES: dict[str, Fix] = {
         "ObserverController(design, model, ...)",
         lambda: ts.ObserverController(_loaded(_of()), _premised(),
                                       premise_fn=lambda y: y[..., :1])),
+    "tstoolbox/lmi/blocks/bounds.py::check_x0": Fix(
+        lambda: ts.pdc_synthesis(_disc(), x0=_X0_ROUNDED, input_bound=5.0),
+        "give x0=0.5 * (x0 + x0.T)",
+        lambda: ts.pdc_synthesis(_disc(), x0=0.5 * (_X0_ROUNDED + _X0_ROUNDED.T), input_bound=5.0)),
     "tstoolbox/lmi/blocks/combine.py::measured_output_stack": Fix(
         lambda: ts.observer_synthesis(_cont()),
         "pass C=...",
@@ -436,6 +450,10 @@ FIXES: dict[str, Fix] = {
 
 #: the other messages of functions that raise more than one fix-suggesting message
 MORE: dict[str, list[Fix]] = {
+    "tstoolbox/lmi/blocks/bounds.py::check_x0": [Fix(
+        lambda: ts.robust_pdlf_synthesis(_disc(), [], x0=[0.0, 0.0]),
+        "give x0=None",
+        lambda: ts.robust_pdlf_synthesis(_disc(), [], x0=None))],
     "tstoolbox/closed_loop/simulate.py::_require_premise_funcs": [Fix(
         lambda: _sim(_cont(), lambda t, x: -3 * x[:, :1] - 3 * x[:, 1:], [[0.1, 0.0]], 0.5),
         "build it with sector_nonlinearity()",

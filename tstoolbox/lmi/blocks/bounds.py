@@ -20,6 +20,7 @@ from ..engine.scaling import choose_unit_scaling
 __all__ = [
     "BOUND_FACTOR",
     "canonical_inputs",
+    "check_x0",
     "default_bound",
     "default_bound_value",
     "domain_region",
@@ -33,6 +34,53 @@ __all__ = [
     "user_bounds",
     "x0_size"
 ]
+
+
+#: Largest relative asymmetry ``max|S − Sᵀ| / max|S|`` of an x0 matrix that is read as
+#: rounding (and symmetrized); more is refused. Relative, so it judges S and 1e±10·S alike.
+X0_SYMMETRY_RTOL = 1e-9
+
+
+def check_x0(x0: Any, n: int) -> Any:
+    """The initial-state data ``x0`` of a synthesis, checked: ``None``, a ball radius (float
+    > 0, returned as a float), a nonzero point ``(n,)`` or an ellipsoid matrix ``(n, n)``
+    (symmetric to rounding — relative asymmetry ≤ `X0_SYMMETRY_RTOL`, returned symmetrized —
+    and positive definite). One rule for every front end that takes ``x0``.
+
+    Examples
+    --------
+    >>> check_x0(0.5, 2), check_x0([1.0, 0.0], 2).tolist(), check_x0(1e-12 * np.eye(2), 2)[0, 0]
+    (0.5, [1.0, 0.0], np.float64(1e-12))
+    """
+    if x0 is None:
+        return None
+    if np.isscalar(x0):
+        return as_positive_scalar(x0, "x0")
+    arr = as_finite_array(x0, "x0")
+    if arr.shape == (n,):
+        if not np.any(arr):
+            raise InvalidInputError(
+                f"x0 as a point must be nonzero (the origin lies in every ellipsoid: it bounds "
+                f"nothing); received the zero vector of {n} states — give x0=None.")
+        return arr
+    if arr.shape == (n, n):
+        size = float(np.max(np.abs(arr)))
+        asym = float(np.max(np.abs(arr - arr.T)))
+        if asym > X0_SYMMETRY_RTOL * size:
+            raise InvalidInputError(
+                f"x0 as an ({n}, {n}) matrix must be symmetric; received max|x0 − x0ᵀ| = {asym:.3g}"
+                f" against max|x0| = {size:.3g} (relative {asym / size:.3g} > "
+                f"{X0_SYMMETRY_RTOL:g}) — if that is rounding, give x0=0.5 * (x0 + x0.T).")
+        sym = 0.5 * (arr + arr.T)
+        lam = np.linalg.eigvalsh(sym)
+        if not lam[0] > 0:
+            raise InvalidInputError(
+                f"x0 as an ({n}, {n}) matrix must be positive definite (an ellipsoid of initial "
+                f"states); received smallest eigenvalue {lam[0]:.3g}.")
+        return sym
+    raise InvalidInputError(
+        f"x0 must be a float (ball radius), a nonzero ({n},) vector or an ({n}, {n}) symmetric "
+        f"positive definite matrix; received shape {arr.shape}.")
 
 
 def user_bounds(r: int, max_gain: Any, m_bound: Any) -> dict[str, str]:

@@ -94,11 +94,12 @@ import numpy as np
 from scipy import linalg
 
 from ..._exports import deprecated_names
-from ..._validation import as_finite_array, as_positive_scalar
+from ..._validation import as_positive_scalar
 from ...errors import InvalidInputError
 from ...model.regions import Region, as_region, decay_region, stabilizing_region
 from ...model.tsmodel import TSModel
 from ..blocks.bounds import (
+    check_x0,
     default_bound,
     input_bound_lmi,
     norm_bound,
@@ -339,22 +340,6 @@ def _x0_data(x0: Any, n: int) -> dict[str, tuple[Any, str | None]]:
     return {"x0 set": (x0, "X")}
 
 
-def _check_x0(x0: Any, n: int) -> Any:
-    if x0 is None or np.isscalar(x0):
-        return None if x0 is None else as_positive_scalar(x0, "x0")
-    x0 = as_finite_array(x0, "x0")
-    if x0.shape == (n,):
-        return x0
-    if x0.shape == (n, n):
-        if not np.allclose(x0, x0.T) or np.linalg.eigvalsh(x0)[0] <= 0:
-            raise InvalidInputError("x0 as an (n, n) matrix must be symmetric positive definite.")
-        return x0
-    raise InvalidInputError(
-        f"x0 must be a float (ball radius), an ({n},) vector or an ({n}, {n}) SPD matrix; "
-        f"received shape {x0.shape}."
-    )
-
-
 def _check_invariant_ellipsoid(value: Any, x0: Any) -> str:
     """``value`` if it is one of `INVARIANT_ELLIPSOID` (``"unconstrained"`` only with an x0),
     else a clear error."""
@@ -402,7 +387,7 @@ class PDCProblem(Problem):
         region, self.region_note = stabilizing_region(region, model.is_discrete)
         self.region = region
         n, r = model.n_states, model.n_vertices
-        self.x0 = _check_x0(x0, n)
+        self.x0 = check_x0(x0, n)
         self.input_bound = None if input_bound is None else as_positive_scalar(
             input_bound, "input_bound")
         self.output_bound = None if output_bound is None else as_positive_scalar(

@@ -92,6 +92,7 @@ from ...errors import InvalidInputError
 from ...model.regions import Disk, Region, as_region, stabilizing_region
 from ...model.tsmodel import TSModel
 from ..blocks.bounds import (
+    check_x0,
     default_bound,
     norm_bound,
     solved_default_bound,
@@ -142,23 +143,6 @@ def _disks(region: Region) -> tuple[Disk, ...]:
             "region must be a Disk or an intersection of Disks for robust_pdlf_synthesis (the "
             f"extended LMIs are derived for disks); received {region!r}.")
     return tuple(p for p in region.parts if isinstance(p, Disk))
-
-
-def _check_x0(x0: Any, n: int) -> np.ndarray | None:
-    """None, a point (n,) or an SPD ellipsoid matrix (n, n) (a float φ: the ball, φ² I)."""
-    if x0 is None:
-        return None
-    if np.isscalar(x0):
-        return as_positive_scalar(x0, "x0") ** 2 * np.eye(n)
-    arr = as_finite_array(x0, "x0")
-    if arr.shape == (n,) and np.any(arr):
-        return arr
-    if arr.shape == (n, n) and np.allclose(arr, arr.T, rtol=1e-12, atol=0) and \
-            np.linalg.eigvalsh(0.5 * (arr + arr.T))[0] > 0:
-        return 0.5 * (arr + arr.T)
-    raise InvalidInputError(
-        f"x0 must be a float (ball radius), a nonzero ({n},) vector or an ({n}, {n}) symmetric "
-        f"positive definite matrix; received shape {arr.shape}.")
 
 
 class RobustPDLFProblem(Problem):
@@ -216,7 +200,8 @@ class RobustPDLFProblem(Problem):
             names.add(cond)
         self.conditions = "+".join(sorted(names))
         n = model.n_states
-        self.x0 = _check_x0(x0, n)
+        x0 = check_x0(x0, n)
+        self.x0 = x0 ** 2 * np.eye(n) if isinstance(x0, float) else x0  # the ball: φ² I
         self.input_bound = None if input_bound is None else as_positive_scalar(
             input_bound, "input_bound")
         if self.input_bound is not None and self.x0 is None:
