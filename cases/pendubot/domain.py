@@ -180,9 +180,9 @@ def figure3_domain(
     [body_frame_model][pendubot.certified.body_frame_model] (look-ahead ``lookahead``,
     premise bound and validity slab ``heading_rate_max``) with ``Disk(0, radius)``,
     ``saturation`` and the shape [domain_shape][pendubot.domain.domain_shape] (module
-    docstring). Solved with CVXOPT (the toolbox's own IPM answers "inaccurate" on these
-    LMIs); ``max_solves`` bounds the certified optimization of ``s`` — every feasible step
-    is a certificate, so fewer solves give a smaller but still certified domain.
+    docstring), with the toolbox's default solver; ``max_solves`` bounds the certified
+    optimization of ``s`` — every feasible step is a certificate, so fewer solves give a
+    smaller but still certified domain.
 
     Parameters
     ----------
@@ -229,8 +229,7 @@ def figure3_domain(
     box = _domain_region(model, a)
     with blas_single_thread():  # small dense LMIs
         res = tstoolbox.domain_synthesis(model, box, Disk(0.0, radius), shape=domain_shape(),
-                                         saturation=ubar, rtol=0.1, max_solves=max_solves,
-                                         solver="cvxopt")
+                                         saturation=ubar, rtol=0.1, max_solves=max_solves)
     z3 = FIGURE3_STATE
     ratio = (float(z3 @ res.P @ z3) / float(res.level) if res.status == "feasible"
              else float("inf"))

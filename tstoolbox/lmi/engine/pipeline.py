@@ -404,7 +404,11 @@ def _relative_weights(cert: Certificate) -> np.ndarray | None:
     if any(c.kind != "strict" or not c.max_eig < 0 for c in bad):
         return None
     sc = np.array([c.scale for c in cert.lmis])
-    return np.clip(sc / sc.max(), MIN_WEIGHT, 1.0)
+    strict = np.array([c.kind == "strict" for c in cert.lmis])
+    # relative to the largest *strict* LMI: only strict LMIs carry the margin, and a
+    # normalization far larger than them (a default bound) must not push every strict weight
+    # to the floor, where t <= t_cap caps the relative margin below the rule's
+    return np.clip(sc / sc[strict].max(), MIN_WEIGHT, 1.0)
 
 
 def _merge_times(keep: Solution, other: Solution, t_start: float, note: str) -> Solution:
