@@ -15,8 +15,8 @@
  *                     (pendubot.robust_design.box_design), gains scheduled on the measured
  *                     heading rate, Disk(0, 0.998), ||u|| <= 1000 rad/s^2 from the x0 ellipsoid
  * Certificate status: feasible
- * Certificate margin: 4.77e-05 (relative; required 1.0e-07); final check in the original
- *                     coordinates 4.5e-05
+ * Certificate margin: 5.57e-05 (relative; required 1.0e-07); final check in the original
+ *                     coordinates 5.44e-05
  * Region:             Disk(center=0, radius=0.998)
  * Relaxation:         tanaka-wang
  * Bounds:             input_bound = 1000; x0 = 8x8 array, entries in [0, 0.04] (in the saved
@@ -70,14 +70,14 @@ static const float cert_z_inv_width[CERT_NZ] = {5e-01f};
 
 /* Vertex gains K_i, cert_K[i][k][j] = K_i[k, j]. */
 static const float cert_K[CERT_NR][CERT_NU][CERT_NX] =
-    {{{-1.5464804e+02f, -7.79463e+02f, 2.606132e+03f, -4.224849e+03f,
-       -1.8550293e+01f, 7.107281e+00f, 4.0541805e+01f, -6.485665e+02f},
-      {-7.300264e+01f, 7.867318e+02f, 2.2880708e+03f, -3.751262e+03f,
-       8.112083e+00f, -1.7761824e+01f, 3.248647e+01f, -5.665202e+02f}},
-     {{-7.300264e+01f, -7.867318e+02f, 2.2880708e+03f, -3.751262e+03f,
-       -1.7761824e+01f, 8.112083e+00f, 3.248647e+01f, -5.665202e+02f},
-      {-1.5464804e+02f, 7.79463e+02f, 2.606132e+03f, -4.224849e+03f,
-       7.107281e+00f, -1.8550293e+01f, 4.0541805e+01f, -6.485665e+02f}}};
+    {{{-1.5106378e+02f, -8.988528e+02f, 2.574078e+03f, -4.1137065e+03f,
+       -2.0053333e+01f, 9.023777e+00f, 4.2731342e+01f, -6.352842e+02f},
+      {-6.9389824e+01f, 9.043926e+02f, 2.2475635e+03f, -3.660843e+03f,
+       9.957721e+00f, -1.9286907e+01f, 3.2696846e+01f, -5.514981e+02f}},
+     {{-6.9389824e+01f, -9.043926e+02f, 2.2475635e+03f, -3.660843e+03f,
+       -1.9286907e+01f, 9.957721e+00f, 3.2696846e+01f, -5.514981e+02f},
+      {-1.5106378e+02f, 8.988528e+02f, 2.574078e+03f, -4.1137065e+03f,
+       9.023777e+00f, -2.0053333e+01f, 4.2731342e+01f, -6.352842e+02f}}};
 
 /* 1 when every premise value lies in its sector bounds (the TS model, hence the design's
  * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */
@@ -136,22 +136,22 @@ static inline void cert_control_reference(const float *x, const float *z, float 
 static inline void cert_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* heading_rate */
-    const float p0 = 1.1382534e+02f * x[0];
-    const float p1 = 7.830974e+02f * x[1];
-    const float p2 = 2.4471016e+03f * x[2];
-    const float p3 = 3.9880557e+03f * x[3];
-    const float p4 = 3.6514137e+01f * x[6];
-    const float p5 = 6.0754333e+02f * x[7];
-    const float p6 = 4.08227e+01f * x[0];
-    const float p7 = 3.6343994e+00f * x[1];
-    const float p8 = 1.5903064e+02f * x[2];
-    const float p9 = 2.3679358e+02f * x[3];
-    const float p10 = 4.027668e+00f * x[6];
-    const float p11 = 4.1023163e+01f * x[7];
-    u[0] = -p0 - p1 + p2 - p3 + p4 - p5 - 1.815606e+01f * x[4] + 7.609682e+00f * x[5]
-           + t1 * (p6 - p7 - p8 + p9 - p10 + p11 + 3.9423466e-01f * x[4] + 5.024011e-01f * x[5]);
-    u[1] = -p0 + p1 + p2 - p3 + p4 - p5 + 7.609682e+00f * x[4] - 1.815606e+01f * x[5]
-           + t1 * (-p6 - p7 + p8 - p9 + p10 - p11 - 5.024011e-01f * x[4] - 3.9423466e-01f * x[5]);
+    const float p0 = 1.1022681e+02f * x[0];
+    const float p1 = 9.016227e+02f * x[1];
+    const float p2 = 2.4108208e+03f * x[2];
+    const float p3 = 3.887275e+03f * x[3];
+    const float p4 = 3.7714096e+01f * x[6];
+    const float p5 = 5.933911e+02f * x[7];
+    const float p6 = 4.083698e+01f * x[0];
+    const float p7 = 2.7698975e+00f * x[1];
+    const float p8 = 1.632572e+02f * x[2];
+    const float p9 = 2.2643176e+02f * x[3];
+    const float p10 = 5.017248e+00f * x[6];
+    const float p11 = 4.1893036e+01f * x[7];
+    u[0] = -p0 - p1 + p2 - p3 + p4 - p5 - 1.967012e+01f * x[4] + 9.490749e+00f * x[5]
+           + t1 * (p6 - p7 - p8 + p9 - p10 + p11 + 3.8321304e-01f * x[4] + 4.6697187e-01f * x[5]);
+    u[1] = -p0 + p1 + p2 - p3 + p4 - p5 + 9.490749e+00f * x[4] - 1.967012e+01f * x[5]
+           + t1 * (-p6 - p7 + p8 - p9 + p10 - p11 - 4.6697187e-01f * x[4] - 3.8321304e-01f * x[5]);
 }
 
 #endif /* CERT_TSTOOLBOX_PDC_H */
