@@ -60,8 +60,10 @@ Farkas certificate for infeasibility.
 
 from __future__ import annotations
 
+import copy
 import ctypes
 import ctypes.util
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -1257,6 +1259,9 @@ def ipm_solve(
     if time_limit is not None and not (float(time_limit) > 0):
         raise SolverError(f"ipm setting time_limit must be a positive number of seconds; "
                           f"received {time_limit!r}.")
+    prog, unit = _margin_unit(prog)
+    if target is not None:
+        target = float(target) * unit
     groups, N, n_struct = _build(prog, structure)
     st = _start(prog, groups, N, y0, target)
     mem = estimate_memory(groups, N)
@@ -1278,8 +1283,38 @@ def ipm_solve(
     kw = dict(gap_tol=gap_tol, feas_tol=feas_tol, infeasible_tol=infeasible_tol,
               early_stop=True, deadline=deadline, verbose=verbose)
     with _kept_heap(mem):
-        return _phases(prog, groups, N, st, max_iter, early_stop, kw, t_start, build_time,
-                       n_struct, mem)
+        out = _phases(prog, groups, N, st, max_iter, early_stop, kw, t_start, build_time,
+                      n_struct, mem)
+    if unit == 1.0:
+        return out
+    y = out.y.copy()
+    y[-1] /= unit
+    return dataclasses.replace(
+        out, y=y, duals=tuple(None if X is None else X / unit for X in out.duals),
+        reason=f"{out.reason} (t in units of the heaviest strict LMI's weight {unit:.3g})")
+
+
+def _margin_unit(prog: LMIProgram) -> tuple[LMIProgram, float]:
+    """The program with ``t`` in units of its heaviest strict LMI's margin when every strict
+    weight ``w_k`` is below 1, and that unit ``c = max_k w_k`` (else ``prog`` itself, 1).
+
+    The start shift, the target and the marginal rule are stated for the absolute margin of a
+    weight-1 LMI; with every weight at, say, 10⁻⁶ the start ``t`` lies 10⁶ times further below
+    its cap than the slacks' size and the steps stall (a relative-margin re-solve of the
+    pendubot's saturating domain diverged to ``t = −3·10⁷`` in 100 iterations; CVXOPT solved
+    it in 21). ``w' = w/c``, ``t' = c t``, ``t'_cap = c t_cap`` is the same problem (a change
+    of variable): the answer maps back as ``t = t'/c`` and the dual matrices as ``X = X'/c``
+    (the dual of ``t`` reads ``Σ_k w_k tr X_k + x_cap = 1``). A weight above 1 (the gain phase's
+    ``k̄``, ``tstoolbox.lmi.problems.pdc``) keeps the unit of its weight-1 LMIs."""
+    c = max((lmi.t_weight for lmi in prog.lmis if lmi.kind == "strict"), default=1.0)
+    if c >= 1.0:
+        return prog, 1.0
+    q = copy.copy(prog)
+    q.lmis = [dataclasses.replace(lmi, t_weight=lmi.t_weight / c) if lmi.kind == "strict"
+              else lmi for lmi in prog.lmis]
+    q.t_cap = prog.t_cap * c
+    q._sf = {}
+    return q, c
 
 
 def _phases(prog, groups, N, st, max_iter, early_stop, kw, t_start, build_time, n_struct, mem):
