@@ -84,7 +84,8 @@ __all__ = ["Solution", "blas_single_thread", "solve_problem"]
 
 #: An answer is "comfortable" (no re-solve in its own scaling) at this multiple of the margin.
 COMFORTABLE = 100.0
-#: The re-solve for relative margin floors the per-LMI weights here (relative to the largest).
+#: The re-solve for relative margin floors the per-LMI weights here (relative to the largest
+#: strict LMI: the weights are each strict LMI's scale over the largest strict scale).
 MIN_WEIGHT = 1e-6
 _RANK = {"feasible": 2, "infeasible": 1, "inaccurate": 0}
 #: Solvers asked for a second opinion on an "inaccurate" answer (``solver="auto"`` only), in
