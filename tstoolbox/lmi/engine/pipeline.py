@@ -84,7 +84,8 @@ __all__ = ["Solution", "blas_single_thread", "solve_problem"]
 
 #: An answer is "comfortable" (no re-solve in its own scaling) at this multiple of the margin.
 COMFORTABLE = 100.0
-#: The re-solve for relative margin floors the per-LMI weights here (relative to the largest).
+#: The re-solve for relative margin floors the per-LMI weights here (relative to the largest
+#: strict LMI: the weights are each strict LMI's scale over the largest strict scale).
 MIN_WEIGHT = 1e-6
 _RANK = {"feasible": 2, "infeasible": 1, "inaccurate": 0}
 #: Solvers asked for a second opinion on an "inaccurate" answer (``solver="auto"`` only), in
@@ -404,7 +405,11 @@ def _relative_weights(cert: Certificate) -> np.ndarray | None:
     if any(c.kind != "strict" or not c.max_eig < 0 for c in bad):
         return None
     sc = np.array([c.scale for c in cert.lmis])
-    return np.clip(sc / sc.max(), MIN_WEIGHT, 1.0)
+    strict = np.array([c.kind == "strict" for c in cert.lmis])
+    # relative to the largest *strict* LMI: only strict LMIs carry the margin, and a
+    # normalization far larger than them (a default bound) must not push every strict weight
+    # to the floor, where t <= t_cap caps the relative margin below the rule's
+    return np.clip(sc / sc[strict].max(), MIN_WEIGHT, 1.0)
 
 
 def _merge_times(keep: Solution, other: Solution, t_start: float, note: str) -> Solution:
