@@ -8,7 +8,7 @@ ellipsoid. ``R = z₃ z₃ᵀ + diag(1e-3 (×4), 1e-2 (×4))²`` points along th
 ``z₃`` (θ1 = θ2 = 0.15 rad): ``s ≥ 1`` means the Figure 3 state is certified (``V(z₃) ≤ 1``).
 
 Run: ``python benchmarks/pendubot_domain.py`` (about 30 s per radius; results in
-``docs/pendubot/beyond.md``, "The certificate"); ``--saturation 1000 --solver cvxopt`` lets the
+``docs/pendubot/beyond.md``, "The certificate"); ``--saturation 1000`` lets the
 wheels saturate at 1000 rad/s² each (results in ``docs/catalog.md``, "Saturating actuators");
 ``--lookahead 0.2 --angle-limit 0.5`` is the model and region of ``pendubot.figure3_domain``
 (``docs/pendubot/beyond.md``, "Can a certified domain contain the Figure 3 state?").
