@@ -46,8 +46,13 @@ def sample_time_line(model: TSModel, sampled: tuple[float, float] | None = None)
                 "(the sampled loop certified: verify_sampled / sample_time=)")
     if model.dt is None:
         return "continuous-time design (no sample time)"
-    method = (f" ({model.discretization.method} discretization)"
-              if model.discretization is not None else "")
+    info = model.discretization
+    method = f" ({info.method} discretization)" if info is not None else ""
+    tau = 0.0 if info is None else float(info.input_delay)
+    if tau > 0:  # discretize(..., input_delay=tau): x holds the past commands (see States)
+        method = (f" ({info.method} discretization with an input delay of {tau:.9g} s: the command "
+                  "computed from sample k acts after the delay, and x ends with the past commands "
+                  "u[k-D]..u[k-1], which the caller keeps and passes)")
     return f"Ts = {model.dt:.9g} s{method}"
 
 
@@ -136,7 +141,12 @@ def header_prologue(
     else:
         out.extend(f" *   {line}" for line in convention)
     w(" *")
-    w(f" * Sample time:        {sample_time_line(model, sampled)}")
+    ts_line = sample_time_line(model, sampled)
+    delayed = model.discretization is not None and model.discretization.input_delay > 0
+    if not delayed:
+        w(f" * Sample time:        {ts_line}")
+    else:  # a delayed model's entry is long: wrapped like the provenance
+        para(ts_line, " * Sample time:        ", " *" + " " * 21)
     for key, val in design_provenance(design_info):
         label = (key[0].upper() + key[1:]) + ":"
         para(val, f" * {label:<19} ", " *" + " " * 21)
