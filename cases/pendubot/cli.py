@@ -145,6 +145,17 @@ class CaseStudy:
         return box_design(self.params, robots=robots)
 
     @cached_property
+    def robust_delay(self):
+        from .export import _robust_delay_design
+        from .robust_design import BOX_ROBOTS
+
+        # --quick: the first 8 robots, as for the robust design
+        robots = BOX_ROBOTS[:8] if self.quick else BOX_ROBOTS
+        _log(f"  design: robust PDC with one sample of delay over {len(robots)} robots of the ±15 % box "
+             "(look-ahead 0.2 m, a few seconds) ...")
+        return _robust_delay_design(self.params, robots=robots)
+
+    @cached_property
     def delay(self):
         from .delay_design import delay_design
 
@@ -585,6 +596,11 @@ class CaseStudy:
             path = export.write_robust_header(self.out, design=self.robust)
             self.files.append(Path(path))
             self.rows.append(("C header (firmware), robust design", str(path), "—"))
+        if self.which in ("robust-delay", "all"):
+            paths = export.write_delay_header(self.out, design=self.robust_delay)
+            self.files += paths
+            self.rows.append(("C headers (firmware), robust design with 1-sample delay",
+                              ", ".join(str(q) for q in paths), "—"))
 
     def summary(self, elapsed: float) -> str:
         w0 = max([len(r[0]) for r in self.rows] + [8])
@@ -627,10 +643,12 @@ def _add(p: argparse.ArgumentParser, *names: str) -> None:
                                "help": "Monte Carlo runs (default: 1000)"}),
         "duration": (("--duration",), {"type": float, "default": 60.0, "metavar": "SECONDS",
                                        "help": "lemniscate tracking time [s] (default: 60, one figure-eight)"}),
-        "which": (("--design",), {"choices": ("paper", "certified", "robust", "both", "all"), "default": "all",
-                                  "dest": "which",
+        "which": (("--design",), {"choices": ("paper", "certified", "robust", "robust-delay", "both", "all"),
+                                  "default": "all", "dest": "which",
                                   "help": "which design's header to write: both = paper and certified, "
-                                          "all = those and the robust design's (default: all)"}),
+                                          "robust = the box design's, robust-delay = the box robots' design "
+                                          "with one sample of computation delay (gains and geometry), all = "
+                                          "every one (default: all)"}),
     }
     for n in names:
         flags, kw = spec[n]

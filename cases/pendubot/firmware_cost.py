@@ -17,12 +17,13 @@ COST_FILE = Path(__file__).resolve().parent / "firmware" / "cost.json"
 
 
 def recorded_cost() -> dict[str, int]:
-    """``{"paper": n, "certified": n, "robust": n}`` instructions per step ({} if not recorded).
+    """``{"paper": n, "certified": n, "robust": n, "robust_delay": n}`` instructions per step
+    ({} if not recorded).
 
     Examples
     --------
     >>> sorted(recorded_cost())
-    ['certified', 'paper', 'robust']
+    ['certified', 'paper', 'robust', 'robust_delay']
     """
     if not COST_FILE.exists():
         return {}

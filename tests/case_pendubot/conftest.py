@@ -36,3 +36,19 @@ def box() -> object:
     from pendubot.robust_design import box_design
 
     return box_design()
+
+
+@pytest.fixture(scope="session")
+def robust_delay() -> object:
+    """The robust design with one sample of computation delay (the 27 box robots, d = 0.2 m:
+    `pendubot.export.ROBUST_DELAY_OPTIONS`), whose header is committed: about 6 s CPU, once
+    per session."""
+    import warnings
+
+    from pendubot import export
+
+    from tstoolbox.errors import FragileDesignWarning
+
+    with warnings.catch_warnings():  # its kappa(X) ~ 1e9 (delay_design.py says so)
+        warnings.simplefilter("ignore", category=FragileDesignWarning)
+        return export._robust_delay_design()

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from pendubot.cli import main
 
@@ -53,7 +55,8 @@ def test_all_quick(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
                 "torque plant, reaction torque, Fig. 3, 2-sample delay (settled: <1°, <10 mm)"):
         assert row in robot, row
     assert {p.name for p in out.glob("*.h")} == {"pdc_pendubot.h", "cert_pendubot.h", "cert_pendubot_geometry.h",
-                                                "robust_pendubot.h"}
+                                                "robust_pendubot.h", "robust_delay_pendubot.h",
+                                                "robust_delay_pendubot_geometry.h"}
     assert all((out / "img" / p).stat().st_size > 10_000 for p in pngs)
     assert "| K1 | alpha_R |" in (out / "comparison.md").read_text()
 
@@ -101,3 +104,27 @@ def test_unknown_subcommand_is_an_error() -> None:
     with pytest.raises(SystemExit) as exc:
         main(["fly"])
     assert exc.value.code == 2
+
+
+def test_export_header_robust_delay_writes_the_delayed_pair(tmp_path: Path, robust_delay: object) -> None:
+    # `pendubot export-header --design robust-delay`: the robust design with one sample of delay
+    # (its gains on xi = (z, u[k-1]) and its own geometry), nothing else; the design is the
+    # session's (the CLI solves the same box_delay_design call)
+    from pendubot import export
+    from pendubot.cli import CaseStudy, _parser
+
+    assert _parser().parse_args(["export-header", "--design", "robust-delay"]).which == "robust-delay"
+    cs = CaseStudy(tmp_path / "cli")
+    cs.__dict__["robust_delay"] = robust_delay  # the cached property, already solved
+    cs.which = "robust-delay"
+    cs.cmd_export_header()
+    assert sorted(p.name for p in cs.files) == [export.ROBUST_DELAY_HEADER_NAME, export.ROBUST_DELAY_GEOMETRY_NAME]
+    gains, geo = (p.read_text() for p in cs.files)
+    assert geo == (export.FIRMWARE_DIR / export.ROBUST_DELAY_GEOMETRY_NAME).read_text()  # d = 0.2 m
+    table = gains[gains.index("cert_K[CERT_NR][CERT_NU][CERT_NX] ="):]
+    table = table[table.index("{"):table.index(";")]
+    printed = np.array([float(v.rstrip("f")) for v in re.findall(r"-?\d[\d.]*e[-+]\d+f", table)])
+    K = np.asarray(robust_delay.K)  # type: ignore[attr-defined]
+    assert K.shape == (2, 2, 10) and np.array_equal(printed.astype(np.float32), K.astype(np.float32).ravel())
+    assert "delay 0.01 s: the command computed from sample k is applied" in " ".join(
+        ln.lstrip(" *") for ln in gains.splitlines())

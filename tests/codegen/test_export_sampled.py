@@ -57,3 +57,21 @@ def test_discrete_model_ts_must_be_its_dt(tmp_path):
     ts.export_c_header(model, des, tmp_path / "d.h", Ts=0.05)
     with pytest.raises(ts.InvalidInputError, match=r"dt = 0\.05"):
         ts.export_c_header(model, des, tmp_path / "d.h", Ts=0.1)
+
+
+def test_header_of_a_delayed_model_says_the_delay_and_the_past_commands(tmp_path):
+    # discretize(..., input_delay=): x = (x_k, u_{k-1}); the header must say that the last
+    # states are past commands the caller keeps, not only "zoh discretization"
+    model = _model()
+    plain = ts.discretize(model, 0.1)
+    delayed = ts.discretize(model, 0.1, input_delay=0.1)
+    K = np.array([[[-1.0, -2.0, -0.1]], [[-1.5, -2.0, -0.2]]])
+    text = ts.export_c_header(delayed, K, tmp_path / "d.h").read_text()
+    head = " ".join(line.lstrip(" *") for line in text[:text.index("*/")].splitlines())
+    assert "zoh discretization with an input delay of 0.1 s" in head
+    assert "x ends with the past commands u[k-D]..u[k-1], which the caller keeps" in " ".join(head.split())
+    assert "x[2] u1[k-1]" in head, head
+    assert all(len(line) <= 96 for line in text.splitlines())
+    # an undelayed model's line is as before
+    text0 = ts.export_c_header(plain, K[..., :2], tmp_path / "p.h").read_text()
+    assert " * Sample time:        Ts = 0.1 s (zoh discretization)\n" in text0
