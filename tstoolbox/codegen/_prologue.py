@@ -49,7 +49,7 @@ def sample_time_line(model: TSModel, sampled: tuple[float, float] | None = None)
     info = model.discretization
     method = f" ({info.method} discretization)" if info is not None else ""
     tau = 0.0 if info is None else float(info.input_delay)
-    if tau > 0:  # discretize(..., input_delay=tau): x holds the past commands (see States)
+    if info is not None and tau > 0:  # discretize(..., input_delay=tau): x holds past commands
         method = (f" ({info.method} discretization with an input delay of {tau:.9g} s: the command "
                   "computed from sample k acts after the delay, and x ends with the past commands "
                   "u[k-D]..u[k-1], which the caller keeps and passes)")
