@@ -149,8 +149,8 @@ class CaseStudy:
         from .export import _robust_delay_design
         from .robust_design import BOX_ROBOTS
 
-        # --quick: the first 8 robots, as for the robust design
-        robots = BOX_ROBOTS[:8] if self.quick else BOX_ROBOTS
+        # --quick: a smoke run of the same code on the first 2 robots (1 s instead of 6 s CPU)
+        robots = BOX_ROBOTS[:2] if self.quick else BOX_ROBOTS
         _log(f"  design: robust PDC with one sample of delay over {len(robots)} robots of the ±15 % box "
              "(look-ahead 0.2 m, a few seconds) ...")
         return _robust_delay_design(self.params, robots=robots)

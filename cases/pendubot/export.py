@@ -6,6 +6,10 @@
 committed copy lives in ``cases/pendubot/firmware/`` next to ``control_step.c``, the example 10 ms
 step (θ3 from odometry, the Figure 4 integration of the acceleration command into wheel-speed
 references); a test regenerates it and fails when the committed file is stale.
+
+`write_certified_header`, `write_robust_header` and `write_delay_header` (a design with one
+sample of computation delay: gains on ``ξ = (z, u[k−1])`` and its own geometry header) write the
+headers of ``firmware/certified_step.c`` (docs/pendubot/beyond.md, Firmware).
 """
 
 from __future__ import annotations
@@ -333,12 +337,14 @@ def write_delay_header(out_dir: str | os.PathLike[str], *, design: Any = None,
     Examples
     --------
     >>> import tempfile
-    >>> from pendubot.delay_design import delay_design
+    >>> from pendubot.delay_design import box_delay_design
+    >>> from pendubot.robust_design import BOX_ROBOTS
+    >>> two = box_delay_design(robots=BOX_ROBOTS[:2], **ROBUST_DELAY_OPTIONS)  # 2 of the 27 robots
     >>> with tempfile.TemporaryDirectory() as d:
-    ...     paths = write_delay_header(d, design=delay_design(), stem="delay_pendubot")
+    ...     paths = write_delay_header(d, design=two, stem="two_robots")
     ...     text, geo = paths[0].read_text(), paths[1].read_text()
-    >>> [p.name for p in paths], "#define CERT_NX 10" in text, "CERT_LOOKAHEAD 0.05f" in geo
-    (['delay_pendubot.h', 'delay_pendubot_geometry.h'], True, True)
+    >>> [p.name for p in paths], "#define CERT_NX 10" in text, "CERT_LOOKAHEAD 0.2f" in geo
+    (['two_robots.h', 'two_robots_geometry.h'], True, True)
     """
     if design is None:
         design = _robust_delay_design()
@@ -352,7 +358,8 @@ def write_delay_header(out_dir: str | os.PathLike[str], *, design: Any = None,
         raise tstoolbox.InvalidInputError(
             f"stem must be a file name stem of letters, digits and '_'; received {stem!r}.")
     base = getattr(getattr(design, "controller", None), "base", None)
-    K = np.asarray(getattr(design, "K", None)) if getattr(design, "K", None) is not None else None
+    given = getattr(design, "K", None)
+    K = None if given is None else np.asarray(given, dtype=float)
     if base is None or K is None or K.shape != (2, 2, 10) or getattr(design, "delay", None) is None:
         raise tstoolbox.InvalidInputError(
             "design must be a DelayDesign (pendubot.delay_design: delay_design, box_delay_design, "

@@ -194,3 +194,36 @@ def test_box_pdlf_design_holds_per_robot_and_settles_the_torque_plant() -> None:
         assert np.all(np.isfinite(st))
         assert np.rad2deg(np.abs(st[500:, 2:4]).max()) < 1.0
         assert np.hypot(st[500:, 0], st[500:, 1]).max() < 0.010
+
+
+def test_the_delay_design_exports_and_its_compiled_step_is_its_law(dd: object, tmp_path) -> None:
+    # write_delay_header takes any DelayDesign: delay_design() (4 vertices: both pitch models,
+    # look-ahead 5 cm) gives a header and a geometry with its own d, and certified_step.c built
+    # with them is its DelayedController (memory over sequences; tests/case_pendubot/
+    # test_pendubot_firmware.py derives the float32 bounds)
+    import sys
+    from pathlib import Path
+
+    from pendubot import export
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "codegen"))
+    import cbuild
+    from test_pendubot_firmware import HERE, _delay_check, _delay_expected, _delay_vectors, _parse
+
+    paths = export.write_delay_header(tmp_path, design=dd, stem="delay_pendubot")
+    assert [p.name for p in paths] == ["delay_pendubot.h", "delay_pendubot_geometry.h"]
+    assert "#define CERT_LOOKAHEAD 0.05f" in paths[1].read_text()
+    head = " ".join(" ".join(ln.lstrip(" *").split()) for ln in paths[0].read_text().splitlines())
+    assert "on 2 exact ZOH models with one sample of input delay (unscheduled premises: reaction)" in head
+    if cbuild.missing_tools("gcc"):
+        pytest.skip("no host C compiler: gcc not found on PATH")
+    fw = export.FIRMWARE_DIR
+    for name in ("certified_step.c", "certified_step.h"):
+        (tmp_path / name).write_text((fw / name).read_text())
+    data = _delay_vectors(tmp_path / "vectors.h")
+    exe = tmp_path / "host"
+    cbuild._run(["gcc", *cbuild.HOST_CFLAGS, '-DCERT_GAINS_HEADER="delay_pendubot.h"',
+                 '-DCERT_GEOMETRY_HEADER="delay_pendubot_geometry.h"', "-I", tmp_path, "-include",
+                 tmp_path / "vectors.h", HERE / "c" / "cert_driver.c", tmp_path / "certified_step.c",
+                 "-lm", "-o", exe])
+    _delay_check(_parse(cbuild._run([exe]), len(data["x"])), _delay_expected(dd, data))
