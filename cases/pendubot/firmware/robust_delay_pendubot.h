@@ -21,8 +21,8 @@
  *                     applied from sample k + 1, and x[8], x[9] are the previous feedback
  *                     command (firmware/certified_step.c keeps it)
  * Certificate status: feasible
- * Certificate margin: 2.8e-05 (relative; required 1.0e-07); final check in the original
- *                     coordinates 2.68e-05
+ * Certificate margin: 2.72e-05 (relative; required 1.0e-07); final check in the original
+ *                     coordinates 2.61e-05
  * Region:             Disk(center=0, radius=0.998)
  * Relaxation:         tanaka-wang
  * Bounds:             input_bound = 1000; x0 = 10x10 array, entries in [0, 1] (in the saved
@@ -44,7 +44,7 @@
  *
  * Accuracy (float rounding, worst case over the premise box, relative to sum_i h_i(z) max_j
  * |K_i[k][j]| * sum_j |x_j|): vertex form cert_control_reference <= 9.5e-07; monomial form <=
- * 9.2e-07 (it sums coefficients of the size of the largest vertex gain to obtain each vertex's
+ * 9.3e-07 (it sums coefficients of the size of the largest vertex gain to obtain each vertex's
  * gain). The monomial form is used (its bound is within 0.0001). cert_control evaluates the
  * exact rewrite sum_S t_S C_S x of the law, with t_j = (z_j - c_j) / rho_j (c_j: the float
  * nearest to the midpoint of sector j, rho_j = max(|hi_j - c_j|, |c_j - lo_j|), so |t_j| <= 1
@@ -53,7 +53,7 @@
  * are the smallest coefficients of a gain entry while their sum stays <= 2.98e-08 * min_i |K_i|
  * (entrywise), which changes K(z) by less than rounding the vertex gains to float does.
  * Products with the same coefficient, and common leading partial sums, are shared between
- * inputs. Cost per call: 41 float multiplies and 38 float adds. cert_control_reference is the
+ * inputs. Cost per call: 37 float multiplies and 38 float adds. cert_control_reference is the
  * plain vertex form (memberships, then the blend), for checks.
  * C99, float only, no dynamic memory, no mutable global state.
  */
@@ -76,18 +76,18 @@ static const float cert_z_inv_width[CERT_NZ] = {5e-01f};
 
 /* Vertex gains K_i, cert_K[i][k][j] = K_i[k, j]. */
 static const float cert_K[CERT_NR][CERT_NU][CERT_NX] =
-    {{{-4.601953e+01f, -7.232662e+01f, 2.8379749e+03f, -3.3499272e+03f,
-       -3.9315646e+00f, -2.4105264e-01f, 1.0125179e+02f, -4.9766193e+02f,
-       -4.4526696e-01f, -4.1182753e-01f},
-      {-3.701123e+01f, 7.491411e+01f, 2.8671028e+03f, -3.4499219e+03f,
-       -3.7049082e-01f, -4.1287317e+00f, 9.643721e+01f, -5.1070978e+02f,
-       -4.145397e-01f, -4.486953e-01f}},
-     {{-3.701124e+01f, -7.491416e+01f, 2.8671052e+03f, -3.4499236e+03f,
-       -4.1287327e+00f, -3.704902e-01f, 9.643733e+01f, -5.1071008e+02f,
-       -4.48696e-01f, -4.1454035e-01f},
-      {-4.601954e+01f, 7.2326584e+01f, 2.8379749e+03f, -3.349928e+03f,
-       -2.4105385e-01f, -3.9315653e+00f, 1.01251724e+02f, -4.9766193e+02f,
-       -4.118278e-01f, -4.4526726e-01f}}};
+    {{{-4.519011e+01f, -7.105451e+01f, 2.807022e+03f, -3.3081094e+03f,
+       -3.8649228e+00f, -2.370563e-01f, 1.00147606e+02f, -4.9118762e+02f,
+       -4.3701866e-01f, -4.0431237e-01f},
+      {-3.6620567e+01f, 7.356464e+01f, 2.848298e+03f, -3.4247886e+03f,
+       -3.8226226e-01f, -4.075741e+00f, 9.599628e+01f, -5.0686307e+02f,
+       -4.1045654e-01f, -4.438881e-01f}},
+     {{-3.6620567e+01f, -7.356464e+01f, 2.848298e+03f, -3.4247886e+03f,
+       -4.075741e+00f, -3.8226235e-01f, 9.599628e+01f, -5.0686307e+02f,
+       -4.4388816e-01f, -4.104566e-01f},
+      {-4.5190113e+01f, 7.105451e+01f, 2.8070222e+03f, -3.3081096e+03f,
+       -2.3705636e-01f, -3.8649228e+00f, 1.00147606e+02f, -4.9118765e+02f,
+       -4.0431237e-01f, -4.3701866e-01f}}};
 
 /* 1 when every premise value lies in its sector bounds (the TS model, hence the design's
  * guarantee, holds only there), 0 otherwise; NaN counts as out of bounds. */
@@ -146,11 +146,15 @@ static inline void cert_control_reference(const float *x, const float *z, float 
 static inline void cert_control(const float *x, const float *z, float *u)
 {
     const float t1 = z[0];  /* heading_rate */
-    const float p0 = 4.1515385e+01f * x[0];
-    u[0] = -p0 - 7.362039e+01f * x[1] + 2.85254e+03f * x[2] - 3.3999253e+03f * x[3] - 4.0301485e+00f * x[4] - 3.057714e-01f * x[5] + 9.884456e+01f * x[6] - 5.04186e+02f * x[7] - 4.469815e-01f * x[8] - 4.1318393e-01f * x[9]
-           + t1 * (4.5041466e+00f * x[0] - 1.2937698e+00f * x[1] + 1.4565186e+01f * x[2] - 4.999817e+01f * x[3] - 9.8584056e-02f * x[4] - 6.4718775e-02f * x[5] - 2.4072304e+00f * x[6] - 6.5240784e+00f * x[7] - 1.7145127e-03f * x[8] - 1.356408e-03f * x[9]);
-    u[1] = -p0 + 7.3620346e+01f * x[1] + 2.8525388e+03f * x[2] - 3.3999248e+03f * x[3] - 3.0577233e-01f * x[4] - 4.0301485e+00f * x[5] + 9.884447e+01f * x[6] - 5.0418585e+02f * x[7] - 4.1318375e-01f * x[8] - 4.4698128e-01f * x[9]
-           + t1 * (-4.504154e+00f * x[0] - 1.2937622e+00f * x[1] - 1.4563965e+01f * x[2] + 4.999695e+01f * x[3] + 6.4718485e-02f * x[4] + 9.858322e-02f * x[5] + 2.407257e+00f * x[6] + 6.523926e+00f * x[7] + 1.3559461e-03f * x[8] + 1.714021e-03f * x[9]);
+    const float p0 = 7.230957e+01f * x[1];
+    const float p1 = 2.8276602e+03f * x[2];
+    const float p2 = 9.8071945e+01f * x[6];
+    const float p3 = 1.2550621e+00f * x[1];
+    const float p4 = 2.0756645e+00f * x[6];
+    u[0] = -p0 + p1 + p2 - 4.090534e+01f * x[0] - 3.366449e+03f * x[3] - 3.9703317e+00f * x[4] - 3.0965933e-01f * x[5] - 4.9902533e+02f * x[7] - 4.404534e-01f * x[8] - 4.0738449e-01f * x[9]
+           + t1 * (-p3 - p4 + 4.284771e+00f * x[0] + 2.0638062e+01f * x[2] - 5.83396e+01f * x[3] - 1.05409026e-01f * x[4] - 7.2603025e-02f * x[5] - 7.837723e+00f * x[7] - 3.4347475e-03f * x[8] - 3.0721128e-03f * x[9]);
+    u[1] = p0 + p1 + p2 - 4.0905342e+01f * x[0] - 3.3664492e+03f * x[3] - 3.096593e-01f * x[4] - 3.9703317e+00f * x[5] - 4.9902536e+02f * x[7] - 4.0738446e-01f * x[8] - 4.4045338e-01f * x[9]
+           + t1 * (-p3 + p4 - 4.284773e+00f * x[0] - 2.063794e+01f * x[2] + 5.8339478e+01f * x[3] + 7.260295e-02f * x[4] + 1.05409026e-01f * x[5] + 7.8377075e+00f * x[7] + 3.072083e-03f * x[8] + 3.4347177e-03f * x[9]);
 }
 
 #endif /* CERT_TSTOOLBOX_PDC_H */
