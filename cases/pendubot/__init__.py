@@ -19,8 +19,10 @@ Where things live:
 - `pendubot.trajectory` — the lemniscate of Appendix A ([`lemniscate`][pendubot.lemniscate]);
 - `pendubot.tracking` — 60 s lemniscate tracking on the nonlinear plant;
 - `pendubot.robust` — Monte Carlo over random robots (`monte_carlo`);
-- `pendubot.robust_design` — gains certified for robots of the ±15 % box (`box_design`, the
-  robust design of `pendubot all`) and for a box of the input gains σ3, σ6 (`robust_design`);
+- `pendubot.robust_design` — gains certified for the robots of the ±15 % box with one sample
+  of computation delay ([`robust_design`][pendubot.robust_design.robust_design], the robust
+  design of `pendubot all`), for the same robots without delay (`box_design`) and for a box of
+  the input gains σ3, σ6 (`sigma_box_design`);
 - `pendubot.delay_design` — gains certified with one sample of computation delay for the
   paper's and the reaction-torque pitch rows (the torque-level robot);
 - `pendubot.torque` — the torque-level plant (wheels, DC motors, PI speed loops, the motors'
@@ -69,7 +71,14 @@ from .paper import PAPER_K_MAGNITUDE, PAPER_S_MAGNITUDE, compare_gains
 from .parameters import Parameters
 from .plant import PLANT_STATE_NAMES, plant_rhs, rk4_hold
 from .robust import MonteCarloResult, monte_carlo
-from .robust_design import BoxDesign, RobustDesign, box_design, robust_design
+from .robust_design import (
+    BoxDesign,
+    RobustDelayDesign,
+    SigmaBoxDesign,
+    box_design,
+    robust_design,
+    sigma_box_design,
+)
 from .simulate import Realism, Simulation, initial_state, simulate_plant, simulate_ts
 from .torque import TorqueMargins, TorquePlant, simulate_torque_plant, torque_margins
 from .tracking import TrackingResult, TrackingStats, track_lemniscate
@@ -100,7 +109,8 @@ __all__ = [
     "PaperDesign",
     "Parameters",
     "Realism",
-    "RobustDesign",
+    "RobustDelayDesign",
+    "SigmaBoxDesign",
     "Simulation",
     "TorqueMargins",
     "TorquePlant",
@@ -128,6 +138,7 @@ __all__ = [
     "point_velocity",
     "rk4_hold",
     "robust_design",
+    "sigma_box_design",
     "sigmas",
     "simulate_plant",
     "simulate_torque_plant",

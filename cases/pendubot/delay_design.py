@@ -160,6 +160,16 @@ class DelayDesign:
         return str(self.design.status)
 
 
+def delayed_controller(K: np.ndarray, nominal: TSModel, params: Parameters, lookahead: float
+                       ) -> DelayedController:
+    """The `DelayedController` of gains ``K`` (2, 2, 10) on ``ξ = (z, u_{k−1})``: ``K[..., :8]``
+    on the coordinates (memberships and validity of the undelayed ``nominal`` model),
+    ``K[..., 8:]`` on the previous command."""
+    base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=params,
+                               lookahead=float(lookahead))
+    return DelayedController(base=base, Ku=np.ascontiguousarray(K[..., 8:]))
+
+
 def _continuous(p: Parameters, sig: dict[str, float], lookahead: float, Om: float) -> TSModel:
     """The sector TS model of `certified_lpv` with the pitch rows' σ's replaced by ``sig``."""
     m = tstoolbox.sector_nonlinearity(certified_lpv(p, lookahead=lookahead, heading_rate_max=Om))
@@ -231,9 +241,7 @@ def delay_design(
     x0[8:, 8:] = np.eye(n - 8)
     res, K, X, P = scheduled_on_heading_rate(family, radius, x0, mu, "delay_design")
     nominal = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts)
-    base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=p,
-                               lookahead=float(d))
-    ctrl = DelayedController(base=base, Ku=np.ascontiguousarray(K[..., 8:]))
+    ctrl = delayed_controller(K, nominal, p, d)
     return DelayDesign(K=K, controller=ctrl, family=family, P=P, X=X, radius=float(radius),
                        input_bound=float(mu), delay=float(Ts), x0=x0, design=res)
 
@@ -355,9 +363,7 @@ def box_delay_design(
         params, robots, spread, pitch, Ts, lookahead, heading_rate_max, radius, input_bound)
     res, K, X, P = scheduled_on_heading_rate(
         family, radius, x0, mu, f"box_delay_design ({len(fleet)} robots, pitch {pitch!r})")
-    base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=p,
-                               lookahead=float(d))
-    ctrl = DelayedController(base=base, Ku=np.ascontiguousarray(K[..., 8:]))
+    ctrl = delayed_controller(K, nominal, p, d)
     return DelayDesign(K=K, controller=ctrl, family=family, P=P, X=X, radius=float(radius),
                        input_bound=float(mu), delay=float(Ts), x0=x0, design=res)
 
@@ -410,9 +416,7 @@ def box_pdlf_design(
     n_models = len(fleet) * (2 if pitch == "both" else 1)
     X = np.asarray(res.X, dtype=float)[:n_models]
     P = np.linalg.inv(X)
-    base = CertifiedController(K=np.ascontiguousarray(K[..., :8]), model=nominal, params=p,
-                               lookahead=float(d))
-    ctrl = DelayedController(base=base, Ku=np.ascontiguousarray(K[..., 8:]))
+    ctrl = delayed_controller(K, nominal, p, d)
     return DelayDesign(K=K, controller=ctrl, family=family, P=0.5 * (P + P.transpose(0, 2, 1)),
                        X=X, radius=float(radius), input_bound=float(mu), delay=float(Ts), x0=x0,
                        design=res)

@@ -58,6 +58,8 @@ class MonteCarloResult:
         The three parts of ``success``.
     T, spread, tilt, noise_std : float
     label : str
+    delay : int
+        Computation delay in the plant [samples].
     """
 
     success: np.ndarray = field(repr=False)
@@ -77,6 +79,7 @@ class MonteCarloResult:
     tilt: float = 0.0
     noise_std: float = 0.0
     label: str = ""
+    delay: int = 0
 
     @property
     def n(self) -> int:
@@ -101,7 +104,7 @@ class MonteCarloResult:
         pe = self.percentiles((50, 99))["final_position_error"]
         return (
             f"MonteCarloResult({self.label + ': ' if self.label else ''}n={self.n}, "
-            f"spread=±{100 * self.spread:g} %, success {100 * self.success_rate:.1f} % "
+            f"spread=±{100 * self.spread:g} %{f', {self.delay}-sample delay' if self.delay else ''}, success {100 * self.success_rate:.1f} % "
             f"(upright {100 * self.upright.mean():.1f} %, in validity region "
             f"{100 * self.in_validity.mean():.1f} %, settled {100 * self.settled.mean():.1f} %), "
             f"final position error median {1e3 * pe[0]:.1f} mm, 99 % {1e3 * pe[1]:.1f} mm)"
@@ -133,6 +136,7 @@ def monte_carlo(
     upright_deg: float = 20.0,
     settled_deg: float = 1.0,
     label: str = "",
+    delay: int = 0,
 ) -> MonteCarloResult:
     """Run ``n`` randomized closed loops on the nonlinear plant at once.
 
@@ -162,6 +166,10 @@ def monte_carlo(
         Thresholds of the success rule (module docstring).
     label : str
         Name shown in the repr and figures.
+    delay : int
+        Computation delay in the plant [samples] (as in
+        [simulate_plant][pendubot.simulate.simulate_plant]): for a design that assumes it, e.g.
+        [robust_design][pendubot.robust_design.robust_design] (one sample).
 
     Examples
     --------
@@ -178,6 +186,8 @@ def monte_carlo(
     if spread >= 1:
         raise InvalidInputError(f"spread must be in [0, 1); received {spread}.")
     tilt = as_positive_scalar(tilt, "tilt", allow_zero=True)
+    if not isinstance(delay, int | np.integer) or isinstance(delay, bool) or delay < 0:
+        raise InvalidInputError(f"delay must be an integer number of samples >= 0; received {delay!r}.")
     rng = np.random.default_rng(seed)
     factors, robots = _draw(p, int(n), spread, rng)
     th0 = np.stack([rng.uniform(-tilt, tilt, n), rng.uniform(-tilt, tilt, n),
@@ -200,7 +210,8 @@ def monte_carlo(
 
     law = controller.for_regulation(th0[:, 2]) if hasattr(controller, "for_regulation") else controller
     sim = run_plant(guarded, x0, T=T, Ts=Ts, params=p, scheme=scheme,
-                    tau=tau, constants=plant_constants(robots), noise=noise, noise_std=noise_std)
+                    tau=tau, constants=plant_constants(robots), noise=noise, noise_std=noise_std,
+                    delay=delay)
     st = sim.states
     finite = np.all(np.isfinite(st), axis=(1, 2))
     st = np.where(np.isfinite(st), st, np.inf)
@@ -219,5 +230,5 @@ def monte_carlo(
         final_angle=final_angle, peak_heading_rate=rate,
         peak_input=np.where(finite, np.abs(sim.u).max(axis=(1, 2)), np.inf),
         upright=upright, in_validity=in_valid, settled=settled, T=float(T), spread=float(spread),
-        tilt=float(tilt), noise_std=float(noise_std), label=label,
+        tilt=float(tilt), noise_std=float(noise_std), label=label, delay=int(delay),
     )

@@ -41,7 +41,7 @@ failures.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -62,22 +62,27 @@ from .certified import (
 from .mass_matrix import _check_params, sigmas
 from .parameters import Parameters
 
+if TYPE_CHECKING:
+    from .delay_design import DelayedController
+
 __all__ = [
     "BOX_ROBOTS",
     "BoxDesign",
-    "RobustDesign",
+    "RobustDelayDesign",
+    "SigmaBoxDesign",
     "attained_sigma_ranges",
     "box_design",
     "robot_condition",
     "robot_model",
     "robot_pair_family",
     "robust_design",
+    "sigma_box_design",
 ]
 
 
 @dataclass(frozen=True, eq=False)
-class RobustDesign:
-    """Result of [robust_design][pendubot.robust_design.robust_design].
+class SigmaBoxDesign:
+    """Result of [sigma_box_design][pendubot.robust_design.sigma_box_design].
 
     Attributes
     ----------
@@ -209,7 +214,7 @@ def _range(name: str, value: Any) -> tuple[float, float]:
     return lo, hi
 
 
-def robust_design(
+def sigma_box_design(
     params: Parameters | None = None,
     *,
     sigma6_range: tuple[float, float] = (0.15, 1.2),
@@ -220,8 +225,9 @@ def robust_design(
     radius: float = 0.998,
     input_bound: float | None = None,
     x0: Any = None,
-) -> RobustDesign:
-    """Gains certified for σ6 (and σ3) in a box of factors of their nominal values.
+) -> SigmaBoxDesign:
+    """Gains certified for σ6 (and σ3) in a box of factors of their nominal values (the earlier
+    prototype, formerly named ``robust_design``).
 
     Parameters
     ----------
@@ -234,12 +240,12 @@ def robust_design(
 
     Returns
     -------
-    RobustDesign
+    SigmaBoxDesign
         Raises `tstoolbox.SolverError` when the box is not certified.
 
     Examples
     --------
-    >>> d = robust_design()
+    >>> d = sigma_box_design()
     >>> d.status, d.K.shape, [round(v / sigmas()["sigma6"], 2) for v in d.box["sigma6"]]
     ('feasible', (2, 2, 8), [0.15, 1.2])
     """
@@ -266,10 +272,10 @@ def robust_design(
     fixed = {k: s[k] for k in ("sigma3", "sigma6") if k not in box}
     family = tstoolbox.with_parameters(lambda **th: make(**{**fixed, **th}), box)
     res, K, X, P = scheduled_on_heading_rate(family, radius, x0, mu,
-                                             f"robust_design (box {box})")
+                                             f"sigma_box_design (box {box})")
     nominal = make(s["sigma3"], s["sigma6"])
     ctrl = CertifiedController(K=K, model=nominal, params=p, lookahead=float(lookahead))
-    return RobustDesign(K=K, controller=ctrl, model=nominal, family=family, box=box, P=P, X=X,
+    return SigmaBoxDesign(K=K, controller=ctrl, model=nominal, family=family, box=box, P=P, X=X,
                         radius=float(radius), input_bound=float(mu), x0=x0, design=res)
 
 
@@ -506,11 +512,14 @@ def robot_condition(design: Any, robot: Parameters, nominal: Parameters | None =
     design's: below ``design.radius`` the design's ``V`` contracts by ``radius²`` per sample
     on that robot for every heading-rate membership. The ZOH is computed here with
     ``scipy.linalg.expm`` (not `tstoolbox.discretize`), from the robot's continuous
-    `certified_lpv` at ζ = ±ρΩ (`robot_model`).
+    `certified_lpv` at ζ = ±ρΩ (`robot_model`). For a design with a ``delay`` of one sample
+    (`robust_design`) the robot's model is the delayed one (the paper's pitch rows) on
+    ``ξ = (z, u_{k−1})``,
+    ``ξ⁺ = [[Φ, Γ], [0, 0]] ξ + [0; I] u`` (Åström & Wittenmark §2.3).
 
     Examples
     --------
-    >>> d = robust_design()
+    >>> d = sigma_box_design()
     >>> robot_condition(d, Parameters()) < d.radius
     True
     """
@@ -526,7 +535,13 @@ def _robot_condition(design: Any, robot: Parameters, nominal: Parameters | None)
     Ts = float(design.model.dt)
     Om = float(design.model.premises[0].hi)
     rho = (q.r / q.w) / (p.r / p.w)
-    lpv = certified_lpv(q, lookahead=float(design.controller.lookahead), heading_rate_max=rho * Om)
+    delayed = getattr(design, "delay", 0.0) > 0
+    if delayed and not np.isclose(design.delay, Ts, rtol=1e-9, atol=0):
+        raise InvalidInputError(f"robot_condition: a delay of one sample is modelled; the design "
+                                f"has delay {design.delay} s at Ts = {Ts} s.")
+    ctrl = design.controller  # a DelayedController keeps the coordinates in its base
+    lpv = certified_lpv(q, lookahead=float(getattr(ctrl, "base", ctrl).lookahead),
+                        heading_rate_max=rho * Om)
     n, m = 8, 2
     L = np.linalg.cholesky(np.asarray(design.X, dtype=float))
     K = np.asarray(design.K, dtype=float)
@@ -534,11 +549,159 @@ def _robot_condition(design: Any, robot: Parameters, nominal: Parameters | None)
     for zeta in (-rho * Om, rho * Om):
         Ac, Bc = lpv.evaluate(np.array([zeta]))
         E = expm(np.block([[Ac, Bc], [np.zeros((m, n + m))]]) * Ts)
-        G.append(E[:n, :n])
-        H.append(E[:n, n:])
+        if delayed:
+            G.append(np.block([[E[:n, :n], E[:n, n:]], [np.zeros((m, n + m))]]))
+            H.append(np.vstack([np.zeros((n, m)), np.eye(m)]))
+        else:
+            G.append(E[:n, :n])
+            H.append(E[:n, n:])
     worst = 0.0
     for i in range(2):
         for j in range(i, 2):
             Gij = 0.5 * (G[i] + H[i] @ K[j] + G[j] + H[j] @ K[i])
             worst = max(worst, float(np.linalg.norm(np.linalg.solve(L, Gij @ L), 2)))
     return worst
+
+
+@dataclass(frozen=True, eq=False)
+class RobustDelayDesign:
+    """Result of [robust_design][pendubot.robust_design.robust_design]: the certificate fields
+    of [certified_design][pendubot.certified.certified_design] plus the parameter box.
+
+    Attributes
+    ----------
+    K : array (2, 2, 10)
+        Gains on the heading-rate vertices (ζ = −Ω, +Ω, as the controller measures it, nominal
+        r/w) on ``ξ = (z, u_{k−1})``: ``K[..., :8]`` on the look-ahead coordinates, ``K[..., 8:]``
+        on the command computed one sample earlier.
+    controller : DelayedController
+        The law ``u_k = Σ_j h_j(ζ_k) (K_j^z z_k + K_j^u u_{k−1})`` (it remembers its last command).
+    model : TSModel
+        The nominal discrete TS model without delay (the controller's memberships, validity slab).
+    family : TSModel
+        The certificate's model: 2 heading-rate vertices × each robot's exact ZOH model with one
+        sample of input delay (padded to a power of two by repeating the first robot).
+    robots : tuple of Parameters
+        The robots whose convex hull of delayed models is certified.
+    factors : array (n_robots, 10)
+        Their parameter factors (`pendubot.robust.VARIED_PARAMETERS`).
+    spread, radius, input_bound, delay, lookahead, heading_rate_max : float
+        Box half-width (relative), disk radius, ``‖u‖₂`` bound [rad/s²] on the x0 ellipsoid,
+        input delay [s], look-ahead d [m], premise bound Ω [rad/s].
+    P, X, x0 : arrays (10, 10)
+        ``V = ξᵀPξ``, ``X = P⁻¹``, the initial-state ellipsoid ``diag(default_x0(), I)``.
+    design : RobustPDCDesign
+    """
+
+    K: np.ndarray
+    controller: DelayedController = field(repr=False)
+    model: TSModel = field(repr=False)
+    family: TSModel = field(repr=False)
+    robots: tuple[Parameters, ...] = field(repr=False)
+    factors: np.ndarray = field(repr=False)
+    spread: float
+    radius: float
+    input_bound: float
+    delay: float
+    lookahead: float
+    heading_rate_max: float
+    P: np.ndarray = field(repr=False)
+    X: np.ndarray = field(repr=False)
+    x0: np.ndarray = field(repr=False)
+    design: Any = field(repr=False)
+
+    @property
+    def status(self) -> str:
+        """The certificate's status."""
+        return str(self.design.status)
+
+    @property
+    def certificate(self) -> Any:
+        """The toolbox certificate (for the C header's comment)."""
+        return self.design.certificate
+
+    @property
+    def method(self) -> str:
+        """One line for the C header."""
+        return (f"robust PDC by LMI (tstoolbox.robust_pdc_synthesis, Tanaka-Wang) on the exact "
+                f"ZOH models with {self.delay / self.model.dt:g} sample of input delay of "
+                f"{len(self.robots)} robots of the +-{100 * self.spread:g} % box "
+                f"(pendubot.robust_design.robust_design; paper's pitch rows, look-ahead "
+                f"{self.lookahead:g} m), gains on xi = (z, u[k-1]) scheduled on the measured heading "
+                f"rate, Disk(0, {self.radius:g}), ||u|| <= {self.input_bound:g} rad/s^2 from the "
+                "x0 ellipsoid")
+
+
+def robust_design(
+    params: Parameters | None = None,
+    *,
+    robots: Any = None,
+    spread: float = 0.15,
+    Ts: float = 0.01,
+    lookahead: float = 0.2,
+    heading_rate_max: float = 1.0,
+    radius: float = 0.998,
+    input_bound: float | None = None,
+    solver: str = "auto",
+) -> RobustDelayDesign:
+    """Gains certified for the robots of the ±``spread`` box with one sample of computation
+    delay (issue 24 item 1; the module docstring).
+
+    [box_design][pendubot.robust_design.box_design]'s robots (`BOX_ROBOTS`, or ``robots``:
+    sign strings or factor rows), each as its exact ZOH model with an input delay of one
+    sample (``tstoolbox.discretize(..., input_delay=Ts)``, Åström & Wittenmark §2.3; state
+    ``ξ = (z, u_{k−1})``) in the nominal controller's heading-rate memberships
+    (`robot_model`), the paper's pitch rows (11), one unscheduled vertex per robot
+    (`pendubot.delay_design.delay_family`); certified with
+    [robust_pdc_synthesis][tstoolbox.robust_pdc_synthesis] (Tanaka & Wang 2001) on
+    ``Disk(0, radius)`` with ``‖u‖₂ ≤ input_bound`` from the ellipsoid ``diag(default_x0(), I)``.
+    The law is a [DelayedController][pendubot.delay_design.DelayedController]: simulate it with
+    its delay (``simulate_plant(..., delay=1)``, ``monte_carlo(..., delay=1)``).
+
+    Parameters
+    ----------
+    params : Parameters, optional
+        The nominal robot (Table 2).
+    robots : sequence, optional
+        The robots (default `BOX_ROBOTS`, 27).
+    spread : float
+        Half-width of the box (0.15: ±15 %).
+    Ts : float
+        Sample time and input delay [s].
+    lookahead : float
+        Look-ahead d [m] of the coordinates (0.2: at 5 cm a lateral error needs a heading change
+        that leaves the slab |ζ| ≤ Ω; see docs/pendubot/beyond.md).
+    heading_rate_max, radius : float
+        Ω [rad/s] and the disk radius, as in [certified_design][pendubot.certified.certified_design].
+    input_bound : float, optional
+        ``‖u‖₂`` bound [rad/s²] (default: the wheels' ``ACTUATOR_LIMITS.alpha_max``, 1000).
+    solver : str
+        As in [robust_pdc_synthesis][tstoolbox.robust_pdc_synthesis].
+
+    Returns
+    -------
+    RobustDelayDesign
+        Raises `tstoolbox.SolverError` when not certified.
+
+    Examples
+    --------
+    >>> d = robust_design(robots=BOX_ROBOTS[:2])   # two robots (the default 27: a few seconds)
+    >>> d.status, d.K.shape, d.family.n_vertices, d.delay
+    ('feasible', (2, 2, 10), 4, 0.01)
+    """
+    from .delay_design import _checked_family, delayed_controller
+    from .robust import VARIED_PARAMETERS
+
+    mu = ACTUATOR_LIMITS.alpha_max if input_bound is None else input_bound
+    p, radius, mu, d, (family, x0, nominal, fleet) = _checked_family(
+        params, robots, spread, "paper", Ts, lookahead, heading_rate_max, radius, mu)
+    rows = BOX_ROBOTS if robots is None else robots
+    factors = np.array([_factor_row(r, float(spread), len(VARIED_PARAMETERS)) for r in rows])
+    res, K, X, P = scheduled_on_heading_rate(
+        family, radius, x0, mu, f"robust_design ({len(fleet)} delayed robots, ±{spread:g})",
+        solver=solver)
+    return RobustDelayDesign(
+        K=K, controller=delayed_controller(K, nominal, p, d), model=nominal, family=family,
+        robots=tuple(fleet), factors=factors, spread=float(spread), radius=float(radius),
+        input_bound=float(mu), delay=float(family.dt), lookahead=float(d),
+        heading_rate_max=float(heading_rate_max), P=P, X=X, x0=x0, design=res)

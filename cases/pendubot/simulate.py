@@ -207,6 +207,7 @@ def _loop_law(
     Ts: float,
     noise: np.ndarray,
     realism: Realism | None,
+    delay: Any = 0,
 ) -> tuple[Callable[[float, np.ndarray], np.ndarray], np.ndarray]:
     """The sampled law handed to `tstoolbox.simulate`: ``law(k, measured state)`` plus the input
     noise and, with ``realism``, the computation delay and the actuator saturation — the
@@ -215,23 +216,34 @@ def _loop_law(
     input noise enters between them (the delayed command plus the noise is clipped) and the
     speed clamp of the Figure 4 integrator, ``ω + Ts α`` within ±omega_max, depends on the wheel
     speeds at the sample. The sensor noise is `simulate`'s own block (`_sensor_noise`).
+    ``delay`` (samples, one integer or one per run; `_checked_delay`) is the computation delay
+    without the rest of ``realism`` (whose own ``Realism.delay`` it must then leave at 0): the
+    same Delay block, one per distinct delay over the runs that have it.
     Returns the law with the log of the controller's commands (before noise), filled as it runs."""
     u_log = np.empty((n_runs, n_steps, 2))
     R = realism
-    line = sat = None
+    sat = None
+    delays = _checked_delay(delay, n_runs, realism)
+    lines: list[tuple[np.ndarray, Delay]] = []
+    if R is not None or delays.any():
+        for d in np.unique(delays):
+            rows = np.nonzero(delays == d)[0]
+            lines.append((rows, Delay(int(d))))
+            lines[-1][1].reset(rows.size, 2)
     if R is not None:
-        line = Delay(R.delay)
-        line.reset(n_runs, 2)
         sat = None if R.alpha_max is None else Saturation(R.alpha_max)
 
     def sampled(t: float, s: np.ndarray) -> np.ndarray:
         k = round(t / Ts)  # tstoolbox.simulate calls a sampled law once per sample, k < n_steps
         u = np.asarray(law(k, s), dtype=float)
-        if line is None:
+        if not lines:
             ua = u + noise[:, k]
         else:
-            assert R is not None
-            ua = line.push(u)[1] + noise[:, k]  # whole samples: one input over the sample
+            ua = np.empty_like(u)
+            for rows, line in lines:  # whole samples: one input over the sample
+                ua[rows] = line.push(u[rows])[1]
+            ua += noise[:, k]
+        if R is not None:
             if sat is not None:
                 ua = sat(ua)
             if R.omega_max is not None:
@@ -241,6 +253,22 @@ def _loop_law(
         return ua
 
     return sampled, u_log
+
+
+def _checked_delay(delay: Any, n_runs: int, realism: Realism | None) -> np.ndarray:
+    """``delay`` as one integer number of samples ≥ 0 per run, shape (n_runs,); with ``realism``
+    the delay is ``Realism.delay`` and ``delay`` must be 0."""
+    arr = np.asarray(delay)
+    if arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer) or np.any(arr < 0) or arr.ndim > 1 \
+            or (arr.ndim == 1 and arr.shape != (n_runs,)):
+        raise InvalidInputError(f"delay must be an integer number of samples >= 0, or one per run "
+                                f"(shape ({n_runs},)); received {delay!r}.")
+    if realism is not None:
+        if np.any(arr != 0):
+            raise InvalidInputError(f"delay: with realism the computation delay is Realism.delay "
+                                    f"({realism.delay}); give it there, received delay={delay!r}.")
+        arr = np.asarray(realism.delay)
+    return np.broadcast_to(arr, (n_runs,)).astype(int)
 
 
 def _sensor_noise(realism: Realism | None, seed: int) -> SensorNoise | None:
@@ -330,6 +358,7 @@ def run_plant(
     constants: tuple[Any, ...] | None = None,
     noise: np.ndarray | None = None,
     realism: Realism | None = None,
+    delay: Any = 0,
 ) -> Simulation:
     """Sampled-data loop on the nonlinear plant with a general control law ``law(k, state)``.
 
@@ -337,7 +366,8 @@ def run_plant(
     returns (N, 2) wheel-acceleration commands. ``constants`` (per-run plant constants, see
     `pendubot.plant.plant_constants`) overrides ``params`` for the plant; ``noise`` (N, K, 2)
     replaces the drawn input noise; ``realism`` adds saturation, sensor noise and delay
-    ([Realism][pendubot.simulate.Realism]). The loop is run by
+    ([Realism][pendubot.simulate.Realism]); ``delay`` the computation delay alone (samples, one
+    integer or one per run; the same Delay block as ``Realism.delay``). The loop is run by
     [tstoolbox.simulate][tstoolbox.simulate] (fixed-step RK4, zero-order hold; the Figure 4
     inner speed loop as its ``actuator``); a run whose state becomes non-finite is NaN from
     there on. See [`simulate_plant`][pendubot.simulate_plant] for the rest.
@@ -368,7 +398,7 @@ def run_plant(
         def actuator(ua: np.ndarray, t: float, _s: np.ndarray) -> np.ndarray:
             return (Ts * ua / tau) * np.exp(-t / tau)
 
-    sampled, u_log = _loop_law(law, s0.shape[0], n_steps, Ts, noise, realism)
+    sampled, u_log = _loop_law(law, s0.shape[0], n_steps, Ts, noise, realism, delay)
     every = max(1, n_steps // 20)
     report = None
     if progress is not None:
@@ -394,6 +424,7 @@ def simulate_plant(
     n_sub: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     realism: Realism | None = None,
+    delay: Any = 0,
 ) -> Simulation:
     """PDC regulation on the full nonlinear plant (vectorized over initial conditions).
 
@@ -422,6 +453,12 @@ def simulate_plant(
         Called now and then with the number of samples done.
     realism : Realism, optional
         The realistic-plant option (saturation, sensor noise, computation delay).
+    delay : int or array of int (N,)
+        Computation delay alone, in samples (default 0): the command computed from the sample
+        at k is applied from k + delay (zero before), by the same
+        [Delay][tstoolbox.closed_loop.blocks.Delay] block as ``Realism.delay`` (with
+        ``realism``, give the delay there). A design that assumes the delay in its model
+        ([robust_design][pendubot.robust_design.robust_design]: one sample) is simulated with it.
 
     Examples
     --------
@@ -440,5 +477,5 @@ def simulate_plant(
     return run_plant(
         lambda k, s: law(s[:, :8], s[:, 8]),
         x0, T=T, Ts=Ts, noise_std=noise_std, seed=seed, params=params, scheme=scheme,
-        tau=tau, n_sub=n_sub, progress=progress, realism=realism,
+        tau=tau, n_sub=n_sub, progress=progress, realism=realism, delay=delay,
     )

@@ -172,12 +172,15 @@ def track_many(
     lean: bool = True,
     progress: Callable[[int, int], None] | None = None,
     realism: Realism | None = None,
+    delay: Any = 0,
 ) -> list[TrackingResult]:
     """Several [track_lemniscate][pendubot.tracking.track_lemniscate] runs integrated together.
 
     ``runs`` is a list of ``(controller, noise_std)``; run i gets row i of one seeded normal
     stream times its ``noise_std`` (so run 0 sees exactly the noise of a single run with the
-    same seed). One simulation for all runs: the cost is about that of one run.
+    same seed). One simulation for all runs: the cost is about that of one run. ``delay``: the
+    computation delay in the plant [samples], one integer or one per run (as in
+    [simulate_plant][pendubot.simulate.simulate_plant]).
 
     Examples
     --------
@@ -241,7 +244,7 @@ def track_many(
     noise = stds[:, None, None] * np.random.default_rng(seed).standard_normal((N, n, 2))
     sim_all = run_plant(
         law, x0, T=T, Ts=Ts, seed=seed, params=p, scheme=scheme, tau=tau, noise=noise,
-        progress=progress, realism=realism,
+        progress=progress, realism=realism, delay=delay,
     )
     out = []
     for i, (c, _) in enumerate(runs):
