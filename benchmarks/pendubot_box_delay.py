@@ -78,31 +78,11 @@ def torque_cells(ctrl: object, T: float = 7.0) -> list[str]:
     return out
 
 
-class PlantDelay:
-    """``controller`` seen through ``k`` samples of computation delay in the plant: the command
-    computed at sample j is applied at j + k (zero before), for `pendubot.robust.monte_carlo`
-    (its law is called once per sample, in order)."""
-
-    def __init__(self, controller: object, k: int = 1) -> None:
-        self.controller, self.k = controller, k
-        self.heading_rate_max = controller.heading_rate_max  # type: ignore[attr-defined]
-
-    def for_regulation(self, theta3_ref: object) -> object:
-        inner = self.controller.for_regulation(theta3_ref)  # type: ignore[attr-defined]
-        queue: list[np.ndarray] = []
-
-        def law(x: np.ndarray, theta3: np.ndarray) -> np.ndarray:
-            queue.append(np.asarray(inner(x, theta3)))
-            return queue.pop(0) if len(queue) > self.k else np.zeros_like(queue[-1])
-
-        return law
-
-
 def mc_cells(ctrl: object) -> str:
     """Monte Carlo success (1000 robots, ±15 %, seed 0) without and with one sample of delay."""
     out = []
-    for c in (ctrl, PlantDelay(ctrl)):
-        mc = monte_carlo(c, n=1000, spread=0.15, seed=0, noise_std=10.0, tau=0.002, T=5.0)
+    for delay in (0, 1):  # the plant's computation delay (pendubot.simulate's Delay block)
+        mc = monte_carlo(ctrl, n=1000, spread=0.15, seed=0, noise_std=10.0, tau=0.002, T=5.0, delay=delay)
         out.append(f"{100 * float(np.mean(mc.success)):.1f} %")
     return " / ".join(out)
 

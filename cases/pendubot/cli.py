@@ -94,7 +94,8 @@ class CaseStudy:
         self.steps: list[str] = []
         self.rows: list[tuple[str, str, str]] = []
         self.side: list[tuple[str, ...]] = []  # a label, then one cell per design
-        self.robot: list[tuple[str, ...]] = []  # the same for the four designs (issue 24)
+        self.robot: list[tuple[str, ...]] = []  # the same for the five designs (issue 24)
+        self.robust_delay_cpu = float("nan")  # CPU time of robust_design()'s solve [s]
         self.files: list[Path] = []
 
     # ------------------------------------------------------------------ results
@@ -136,13 +137,28 @@ class CaseStudy:
 
     @cached_property
     def robust(self):
+        """The box design (no delay in its model): the robust firmware header's design."""
         from .robust_design import BOX_ROBOTS, box_design
 
         # --quick: a smoke run of the same code on the first 8 robots (a smaller certificate)
         robots = BOX_ROBOTS[:8] if self.quick else BOX_ROBOTS
-        _log(f"  design: robust PDC over {len(robots)} robots of the ±15 % box "
+        _log(f"  design: box PDC over {len(robots)} robots of the ±15 % box, no delay "
              "(robust_pdc_synthesis, a few seconds) ...")
         return box_design(self.params, robots=robots)
+
+    @cached_property
+    def robust_delay(self):
+        """`robust_design()`: the box robots with one sample of delay; ``robust_delay_cpu``: its
+        solve's CPU time [s]."""
+        from .robust_design import BOX_ROBOTS, robust_design
+
+        robots = BOX_ROBOTS[:4] if self.quick else BOX_ROBOTS  # --quick: a smoke run on 4 robots
+        _log(f"  design: robust PDC over {len(robots)} robots of the ±15 % box with one sample of delay, "
+             "look-ahead 0.2 m (robust_pdc_synthesis, a few seconds) ...")
+        t0 = time.process_time()
+        d = robust_design(self.params, robots=robots)
+        self.robust_delay_cpu = time.process_time() - t0
+        return d
 
     @cached_property
     def delay(self):
@@ -151,9 +167,17 @@ class CaseStudy:
         _log("  design: torque-level PDC (1-sample delay, paper's and reaction pitch rows) ...")
         return delay_design(self.params)
 
+    ROBUST = "robust design (±15 % robots, 1-sample delay)"
+
     def _robot_designs(self) -> dict[str, Any]:
-        return {**self._designs(), "robust design (±15 % box robots)": self.robust.controller,
+        return {**self._designs(), "box design (±15 % robots, no delay)": self.robust.controller,
+                self.ROBUST: self.robust_delay.controller,
                 "delay design (1-sample delay, reaction)": self.delay.controller}
+
+    def _plant_delay(self, label: str) -> int:
+        """The computation delay [samples] a design is simulated with on the nonlinear plant: the
+        one its model assumes (the robust design: one sample; the others: none)."""
+        return 1 if label == self.ROBUST else 0
 
     @cached_property
     def beyond_figure3(self) -> dict[str, Any]:
@@ -169,11 +193,12 @@ class CaseStudy:
         from .tracking import track_many
 
         keys = [(k, noise) for k in self._robot_designs() for noise in (0.0, self.noise_std)]
-        _log(f"  beyond: lemniscate, {self.track_T:g} s, four designs, from rest (4 s speed ramp), noise 0 and "
-             f"{self.noise_std:g} rad/s² (8 runs integrated together) ...")
+        _log(f"  beyond: lemniscate, {self.track_T:g} s, five designs, from rest (4 s speed ramp), noise 0 and "
+             f"{self.noise_std:g} rad/s² (10 runs integrated together) ...")
         res = track_many([(self._robot_designs()[k], noise) for k, noise in keys], self.params, T=self.track_T,
                          scheme="velocity", tau=self.tau, seed=self.seed,
-                         progress=_progress("tracking, four designs"))
+                         delay=np.array([self._plant_delay(k) for k, _ in keys]),
+                         progress=_progress("tracking, five designs"))
         return dict(zip(keys, res, strict=True))
 
     @cached_property
@@ -182,10 +207,22 @@ class CaseStudy:
 
         out = {}
         for k, c in self._robot_designs().items():
-            _log(f"  beyond: Monte Carlo, {k}, {self.n_mc} random robots (±15 %), tilts, noise ...")
+            dl = self._plant_delay(k)
+            _log(f"  beyond: Monte Carlo, {k}, {self.n_mc} random robots (±15 %), tilts, noise"
+                 f"{f', {dl}-sample delay in the plant' if dl else ''} ...")
             out[k] = monte_carlo(c, n=self.n_mc, spread=0.15, seed=self.seed, noise_std=self.noise_std,
-                                 tau=self.tau, label=k, T=self.beyond_T)
+                                 tau=self.tau, label=k, T=self.beyond_T, delay=dl)
         return out
+
+    @cached_property
+    def robust_without_delay(self) -> Any:
+        """The robust design's Monte Carlo on the plant *without* the delay it was designed for."""
+        from .robust import monte_carlo
+
+        _log(f"  beyond: Monte Carlo, {self.ROBUST}, without the plant delay it assumes ...")
+        return monte_carlo(self.robust_delay.controller, n=self.n_mc, spread=0.15, seed=self.seed,
+                           noise_std=self.noise_std, tau=self.tau, label=f"{self.ROBUST}, no delay",
+                           T=self.beyond_T)
 
     @cached_property
     def beyond_realism(self) -> dict[tuple[str, str], Any]:
@@ -231,7 +268,8 @@ class CaseStudy:
                               "scheme": "velocity", "tau": self.tau}
         new = {k: c for k, c in self._robot_designs().items() if k not in self._designs()}
         return {**self.beyond_figure3,
-                **{k: simulate_plant(c, initial_state(), params=self.params, **kw) for k, c in new.items()}}
+                **{k: simulate_plant(c, initial_state(), params=self.params, delay=self._plant_delay(k), **kw)
+                   for k, c in new.items()}}
 
     @cached_property
     def robot_torque(self) -> tuple[Any, list[tuple[str, float]]]:
@@ -242,7 +280,7 @@ class CaseStudy:
 
         T = 2.0 if self.quick else 7.0
         _log(f"  beyond: torque-level plant with the reaction torque, {T:g} s, 1 and 2 samples of delay, "
-             "four designs ...")
+             "five designs ...")
         x0 = initial_state()
         keys = [(k, dl) for k in self._robot_designs() for dl in (1.0, 2.0)]
         laws = {}
@@ -513,7 +551,7 @@ class CaseStudy:
         }))
 
     def _robot_rows(self) -> list[tuple[str, ...]]:
-        """The four designs side by side (issue 24): Figure 3, lemniscate from rest, Monte
+        """The five designs side by side (issue 24): Figure 3, lemniscate from rest, Monte
         Carlo, torque-level plant with the reaction torque and 1 / 2 samples of delay."""
         names = list(self._robot_designs())
         f3, tr, mc = self.robot_figure3, self.beyond_tracking, self.beyond_montecarlo
@@ -539,11 +577,30 @@ class CaseStudy:
                          *(f"{1e3 * tr[(k, noise)].stats.rms_ex:.1f}, {1e3 * tr[(k, noise)].stats.rms_ey:.1f} / "
                            f"{1e3 * max(tr[(k, noise)].stats.max_ex, tr[(k, noise)].stats.max_ey):.1f}"
                            for k in names)))
+        bare = self.robust_without_delay
         rows.append((f"Monte Carlo success ({self.n_mc} robots, ±15 %)",
-                     *(f"{100 * mc[k].success_rate:.1f} %" for k in names)))
+                     *(f"{100 * mc[k].success_rate:.1f} %" + (
+                         f" (without the delay: {100 * bare.success_rate:.1f} %)" if k == self.ROBUST else "")
+                       for k in names)))
+        rows.append(("Monte Carlo final position, median / 99 % [mm]",
+                     *(f"{1e3 * mc[k].percentiles((50, 99))['final_position_error'][0]:.1f} / "
+                       f"{1e3 * mc[k].percentiles((50, 99))['final_position_error'][1]:.1f}" for k in names)))
         for dl in (1.0, 2.0):
             rows.append((f"torque plant, reaction torque, Fig. 3, {dl:g}-sample delay (settled: <1°, <10 mm)",
                          *(torque_cell(k, dl) for k in names)))
+        from .firmware_cost import recorded_cost
+
+        cost = recorded_cost()
+        header = {"paper's design": "paper", "certified design": "certified",
+                  "box design (±15 % robots, no delay)": "robust"}
+        rows.append(("instructions per control step (Cortex-M3, QEMU)",
+                     *(str(cost[header[k]]) if header.get(k) in cost else "—" for k in names)))
+        rows.append(("certificate: radius, margin, solve CPU",
+                     "LQR-then-verify (growth bound)",
+                     *(f"{d.radius:g}, {d.certificate.margin:.2g}" for d in (self.certified, self.robust)),
+                     f"{self.robust_delay.radius:g}, {self.robust_delay.certificate.margin:.2g}, "
+                     f"{self.robust_delay_cpu:.1f} s",
+                     f"{self.delay.radius:g}, {self.delay.design.certificate.margin:.2g}"))
         return rows
 
     def cmd_figures(self) -> None:
@@ -603,7 +660,8 @@ class CaseStudy:
             heads = ("quantity", *self._robot_designs())
             w = [max(len(r[i]) for r in [heads, *self.robot]) for i in range(len(heads))]
             lines += ["", "The designs for the robot side by side (nonlinear plant, Figure 4 scheme, "
-                      "unless stated)", "  ".join(h.ljust(wi) for h, wi in zip(heads, w, strict=True)),
+                      "unless stated; the robust design on the plant with the one sample of computation "
+                      "delay it is designed for)", "  ".join(h.ljust(wi) for h, wi in zip(heads, w, strict=True)),
                       "-" * (sum(w) + 2 * len(w))]
             lines += ["  ".join(c.ljust(wi) for c, wi in zip(r, w, strict=True)) for r in self.robot]
         lines.append(f"{len(self.files)} files in {self.out}/ ; {elapsed:.1f} s")

@@ -341,7 +341,7 @@ def fig_beyond_tracking(tracks: Mapping[tuple[str, float], TrackingResult], path
 def fig_beyond_montecarlo(results: Mapping[str, Any], path: PathLike) -> Path:
     """Monte Carlo over random robots: final position error and peak θ1, per design."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for (label, mc), color in zip(results.items(), ["C0", "C1", "C2", "C3"], strict=False):
+    for (label, mc), color in zip(results.items(), ["C0", "C1", "C2", "C3", "C4"], strict=False):
         ok = mc.success
         e = 1e3 * mc.final_position_error[ok]
         bins = np.logspace(-1, 3, 41)

@@ -1,13 +1,36 @@
 """Robust certified designs: one set of gains for the robots of the ±15 % parameter box.
 
 Issue 24 item 1. The certified design (`pendubot.certified`) falls on robots whose pendulum
-input gain σ6 is well below nominal. Two designs here, both with
+input gain σ6 is well below nominal. Three designs here, all with
 [robust_pdc_synthesis][tstoolbox.robust_pdc_synthesis] (Tanaka & Wang 2001), gains scheduled
-on the heading rate ζ only, the certified design's x0 ellipsoid and input bound:
+on the heading rate ζ only, an x0 ellipsoid around the Figure 3 state and an input bound:
 
-`box_design` — the robust design of `pendubot all`: certified on the exact ZOH models of 27
-robots of the ±15 % box of the ten physical parameters (`BOX_ROBOTS`), i.e. on their convex
-hull of models, at radius 0.998. **Why not interval premises:** the issue asked for the σ's as
+`robust_design` — **the robust design** of `pendubot all`: the robots of `box_design` (27 of
+the ±15 % box, `BOX_ROBOTS`) *with the computation delay*: each robot's exact ZOH model with an
+input delay of one sample (``discretize(..., input_delay=Ts)``, state ``ξ = (z, u_{k−1})``:
+the command computed at sample k is applied from k + 1, the real robot's firmware timing), the
+paper's pitch rows (11), look-ahead d = 0.2 m, radius 0.998, ``‖u‖ ≤ 1000 rad/s²`` on the
+ellipsoid ``diag(default_x0(), I)``. The law is a `pendubot.delay_design.DelayedController`
+and is meant for the plant *with* that delay (``simulate_plant(..., delay=1)``,
+``monte_carlo(..., delay=1)``; without the delay it falls). What is proven and what is
+checked:
+
+* proven: ``V = ξᵀPξ`` contracts by 0.998² per sample, for every heading-rate membership, on
+  every model in the convex hull of the 27 robots' delayed models (relative margin 2.8e-5; the
+  toolbox warns that κ(X) ≈ 9e8: ξ mixes metres and radians with commands of 1000 rad/s²);
+* checked (tests, numpy: each robot's delayed model rebuilt with ``scipy.linalg.expm``): all
+  2¹⁰ corners of the box (worst 0.997755) and 200 random robots (seed 11, worst 0.997664)
+  satisfy the same Tanaka–Wang conditions — sampled robots, not a proof for every robot;
+* not covered: the pitch nonlinearity, the premise held over a sample, the motors' reaction
+  torque (with the reaction pitch rows the 27 delayed robots have no common certificate at
+  0.998: `pendubot.delay_design.box_delay_design`, docs/pendubot/beyond.md).
+
+Why d = 0.2 m: at d = 5 cm the same family has a certificate too, but a lateral error then
+needs a large heading change, and 14 % of the Monte Carlo robots leave the validity slab
+|ζ| ≤ Ω (heading rates up to 4 rad/s).
+
+`box_design` — the same 27 robots without delay: certified on their exact ZOH models, i.e. on
+their convex hull of models, at radius 0.998. **Why not interval premises:** the issue asked for the σ's as
 unscheduled premises with bounds proven over the box. Every such enclosure contains the σ3,
 σ6 values that corner robots attain (σ3 ∈ [0.723, 1.359], σ6 ∈ [0.156, 2.57] × nominal,
 `attained_sigma_ranges`) with the other σ's nominal, and that sub-box alone has no certificate
@@ -30,7 +53,7 @@ too. What is proven and what is checked:
   every robot of the box;
 * not covered: the pitch nonlinearity, the ZOH with the premise held over a sample, delay.
 
-`robust_design` — the earlier prototype: σ3 and σ6 enter the model (11) only in the input
+`sigma_box_design` (formerly ``robust_design``) — the earlier prototype: σ3 and σ6 enter the model (11) only in the input
 matrix ``B`` (rows ω1', ω2'), so the per-vertex ZOH input matrices ``H_i = ∫₀^Ts e^{A_i s} ds B``
 are *affine* in them and the discrete TS model over a box of (σ3, σ6) is exact (the
 [with_parameters][tstoolbox.with_parameters] model). Its default box σ6 ∈ [0.15, 1.2] × nominal

@@ -43,15 +43,21 @@ def test_all_quick(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     dom = beyond["figure3_domain"]
     assert dom["status"] == "feasible" and dom["radius"] <= 0.998 and dom["contains_figure3"]
     assert "Figure 3 state inside the certified domain" in text
-    # the four designs side by side (issue 24 item 5)
+    # the five designs side by side (issue 24 item 5); the robust design runs with its delay
     assert "The designs for the robot side by side" in text
+    assert "the robust design on the plant with the one sample of computation delay" in text
     robot = {r["quantity"]: r for r in beyond["robot_table"]}
     assert set(next(iter(robot.values()))) == {"quantity", "paper's design", "certified design",
-                                               "robust design (±15 % box robots)",
+                                               "box design (±15 % robots, no delay)",
+                                               "robust design (±15 % robots, 1-sample delay)",
                                                "delay design (1-sample delay, reaction)"}
     for row in ("lemniscate from rest, RMS e_x, e_y / max [mm] (noise 10)", "Monte Carlo success (60 robots, ±15 %)",
-                "torque plant, reaction torque, Fig. 3, 2-sample delay (settled: <1°, <10 mm)"):
+                "torque plant, reaction torque, Fig. 3, 2-sample delay (settled: <1°, <10 mm)",
+                "instructions per control step (Cortex-M3, QEMU)", "certificate: radius, margin, solve CPU"):
         assert row in robot, row
+    rob = "robust design (±15 % robots, 1-sample delay)"
+    assert "without the delay" in robot["Monte Carlo success (60 robots, ±15 %)"][rob]
+    assert robot["certificate: radius, margin, solve CPU"][rob].startswith("0.998, ")
     assert {p.name for p in out.glob("*.h")} == {"pdc_pendubot.h", "cert_pendubot.h", "cert_pendubot_geometry.h",
                                                 "robust_pendubot.h"}
     assert all((out / "img" / p).stat().st_size > 10_000 for p in pngs)

@@ -36,36 +36,39 @@ def _robot(factors: np.ndarray) -> pendubot.Parameters:
     return p.replace(**{k: getattr(p, k) * f for k, f in zip(VARIED_PARAMETERS, factors, strict=True)})
 
 
-def _delayed_vertices(q: pendubot.Parameters, d: object) -> tuple[np.ndarray, np.ndarray]:
-    """Robot ``q``'s two vertex models (ζ_c = ∓Ω as the nominal controller measures it, i.e.
+def _delayed_vertices(robots: list[pendubot.Parameters], d: object) -> tuple[np.ndarray, np.ndarray]:
+    """Each robot's two vertex models (ζ_c = ∓Ω as the nominal controller measures it, i.e.
     ζ = ∓ρΩ with ρ = (r/w)_q / (r/w)_nominal) with one sample of input delay, built here:
     ZOH ``[Φ Γ; 0 0] = expm([[A, B], [0, 0]] Ts)`` of the robot's continuous model and the
     state ``ξ = (z, u_{k−1})``: ``ξ⁺ = [[Φ, Γ], [0, 0]] ξ + [0; I] u`` (Åström & Wittenmark
-    §2.3, a delay of one whole sample)."""
+    §2.3, a delay of one whole sample). Shapes (n_robots, 2, 10, 10), (n_robots, 2, 10, 2)."""
     from scipy.linalg import expm
 
     p = pendubot.Parameters()
-    rho = (q.r / q.w) / (p.r / p.w)
     Om, Ts = d.heading_rate_max, d.model.dt
-    lpv = certified_lpv(q, lookahead=d.lookahead, heading_rate_max=rho * Om)
-    A, B = [], []
-    for zeta in (-rho * Om, rho * Om):
-        Ac, Bc = lpv.evaluate(np.array([zeta]))
-        E = expm(np.block([[Ac, Bc], [np.zeros((2, 10))]]) * Ts)
-        A.append(np.block([[E[:8, :8], E[:8, 8:]], [np.zeros((2, 10))]]))
-        B.append(np.vstack([np.zeros((8, 2)), np.eye(2)]))
-    return np.array(A), np.array(B)
+    M = np.zeros((len(robots), 2, 10, 10))
+    for c, q in enumerate(robots):
+        rho = (q.r / q.w) / (p.r / p.w)
+        lpv = certified_lpv(q, lookahead=d.lookahead, heading_rate_max=rho * Om)
+        for i, zeta in enumerate((-rho * Om, rho * Om)):
+            M[c, i, :8, :8], M[c, i, :8, 8:] = lpv.evaluate(np.array([zeta]))
+    E = expm(M * Ts)  # one batched call
+    A = np.zeros_like(M)
+    A[..., :8, :] = E[..., :8, :]
+    B = np.zeros((*M.shape[:2], 10, 2))
+    B[..., 8:, :] = np.eye(2)
+    return A, B
 
 
-def _tanaka_wang(d: object, L: np.ndarray, A: np.ndarray, B: np.ndarray) -> float:
-    """``max ‖L⁻¹ G L‖₂`` over ``G_ii`` and ``(G_ij + G_ji)/2``, ``G_ij = A_i + B_i K_j``,
-    ``X = L Lᵀ``: below the radius, ``V = ξᵀX⁻¹ξ`` contracts by radius² per sample on this
+def _tanaka_wang(K: np.ndarray, L: np.ndarray, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Per robot ``max ‖L⁻¹ G L‖₂`` over ``G_ii`` and ``(G_ij + G_ji)/2``, ``G_ij = A_i + B_i K_j``,
+    ``X = L Lᵀ``: below the radius, ``V = ξᵀX⁻¹ξ`` contracts by radius² per sample on that
     model for every heading-rate membership (``Gᵀ X⁻¹ G ≺ r² X⁻¹ ⇔ ‖L⁻¹ G L‖ < r``)."""
-    worst = 0.0
+    worst = np.zeros(A.shape[0])
     for i in range(2):
         for j in range(i, 2):
-            G = 0.5 * (A[i] + B[i] @ d.K[j] + A[j] + B[j] @ d.K[i])
-            worst = max(worst, float(np.linalg.norm(np.linalg.solve(L, G @ L), 2)))
+            G = 0.5 * (A[:, i] + B[:, i] @ K[j] + A[:, j] + B[:, j] @ K[i])
+            worst = np.maximum(worst, np.linalg.norm(np.linalg.solve(L, G @ L), 2, axis=(-2, -1)))
     return worst
 
 
@@ -73,39 +76,41 @@ def test_family_vertices_are_the_delayed_robots_built_here(rd: object) -> None:
     n = len(rd.robots)
     half = rd.family.n_vertices // 2
     assert rd.factors.shape == (n, 10) and half >= n
-    for c, f in enumerate(rd.factors):
-        A, B = _delayed_vertices(_robot(f), rd)
-        np.testing.assert_allclose(rd.family.A[[c, half + c]], A, rtol=0, atol=1e-9)
-        np.testing.assert_allclose(rd.family.B[[c, half + c]], B, rtol=0, atol=1e-12)
+    A, B = _delayed_vertices([_robot(f) for f in rd.factors], rd)
+    for c in range(n):
+        np.testing.assert_allclose(rd.family.A[[c, half + c]], A[c], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(rd.family.B[[c, half + c]], B[c], rtol=0, atol=1e-12)
     # the padding repeats the first robot (no extra robot slipped in)
     np.testing.assert_array_equal(rd.family.A[n:half], np.repeat(rd.family.A[:1], half - n, axis=0))
 
 
 def test_tanaka_wang_at_every_corner_and_random_robots(rd: object) -> None:
     """All 2¹⁰ corners of the ±15 % box and 200 random robots (seed 11): the conditions with the
-    returned X and K hold on each robot's delayed model (measured: worst 0.997961 at the
-    corners, 0.997839 at the random robots, radius 0.998). Sampled robots, not a proof for
+    returned X and K hold on each robot's delayed model (measured: all 1024 corners pass, worst
+    0.997755; random robots worst 0.997664; radius 0.998). Sampled robots, not a proof for
     every robot of the box."""
     L = np.linalg.cholesky(rd.X)
     signs = (np.arange(1024)[:, None] >> np.arange(10)) & 1
     corners = np.where(signs == 1, 1 + rd.spread, 1 - rd.spread)
     inner = np.random.default_rng(11).uniform(1 - rd.spread, 1 + rd.spread, (200, 10))
-    worst_c = max(_tanaka_wang(rd, L, *_delayed_vertices(_robot(f), rd)) for f in corners)
-    worst_r = max(_tanaka_wang(rd, L, *_delayed_vertices(_robot(f), rd)) for f in inner)
-    assert worst_c < rd.radius and worst_r < rd.radius, (worst_c, worst_r)
+    worst_c = _tanaka_wang(rd.K, L, *_delayed_vertices([_robot(f) for f in corners], rd))
+    worst_r = _tanaka_wang(rd.K, L, *_delayed_vertices([_robot(f) for f in inner], rd))
+    assert worst_c.max() < rd.radius and worst_r.max() < rd.radius, (worst_c.max(), worst_r.max())
     # the package's check agrees with this one on a robot of the set
     assert RD.robot_condition(rd, rd.robots[5]) == pytest.approx(
-        _tanaka_wang(rd, L, *_delayed_vertices(rd.robots[5], rd)), rel=1e-9)
+        _tanaka_wang(rd.K, L, *_delayed_vertices([rd.robots[5]], rd))[0], rel=1e-9)
 
 
 def test_the_check_has_teeth(rd: object) -> None:
-    # the box design's gains (no delay in its model) with the delay ignored by the controller:
-    # the same check fails on the nominal delayed robot for the undelayed certified design
-    cert = pendubot.certified_design(radius=0.998, lookahead=0.2)
-    K = np.concatenate([cert.K, np.zeros((2, 2, 2))], axis=-1)
-    fake = type("D", (), {"K": K})()
-    A, B = _delayed_vertices(pendubot.Parameters(), rd)
-    assert _tanaka_wang(fake, np.linalg.cholesky(rd.X), A, B) > 1.0
+    # the same check fails without the gains on the previous command (the delay ignored) on the
+    # nominal robot (measured 1.99), and on corners of a ±20 % box (920 of the 1024, up to 1.08)
+    L = np.linalg.cholesky(rd.X)
+    K0 = rd.K.copy()
+    K0[..., 8:] = 0.0
+    assert _tanaka_wang(K0, L, *_delayed_vertices([pendubot.Parameters()], rd))[0] > 1.0
+    signs = (np.arange(64)[:, None] >> np.arange(10)) & 1
+    wide = _tanaka_wang(rd.K, L, *_delayed_vertices([_robot(f) for f in np.where(signs, 1.2, 0.8)], rd))
+    assert (wide > rd.radius).sum() > 32, wide
 
 
 def test_v_contracts_under_switching_on_a_few_robots(rd: object) -> None:
@@ -115,8 +120,8 @@ def test_v_contracts_under_switching_on_a_few_robots(rd: object) -> None:
     rng = np.random.default_rng(4)
     rows = [rd.factors[0], rd.factors[1], rd.factors[4], np.where(rng.random(10) < 0.5, 0.85, 1.15)]
     worst = 0.0
-    for f in rows:
-        A, B = _delayed_vertices(_robot(f), rd)
+    As, Bs = _delayed_vertices([_robot(f) for f in rows], rd)
+    for A, B in zip(As, Bs, strict=True):
         xi = rng.standard_normal((100, 10))
         for _ in range(100):
             h = rng.uniform(size=(100, 1))
@@ -191,17 +196,17 @@ def test_plant_delay_applies_the_command_k_samples_later() -> None:
         np.testing.assert_allclose(st[1:, 4], 0.01 * np.cumsum(applied), rtol=1e-9)
 
 
-def test_plant_delay_is_realisms_delay_block() -> None:
+def test_plant_delay_is_realisms_delay_block(certified: pendubot.CertifiedDesign) -> None:
     """The same Delay block as Realism.delay: equal to the realistic plant with every other part
     switched off, bit for bit; and both at once is refused."""
-    c = pendubot.certified_design().controller
+    c = certified.controller
     kw = {"T": 0.3, "noise_std": 10.0, "scheme": "velocity"}
     off = Realism(alpha_max=None, omega_max=None, angle_noise=(0.0, 0.0), rate_noise=0.0, delay=1)
     a = simulate_plant(c, initial_state(), delay=1, **kw)
     b = simulate_plant(c, initial_state(), realism=off, **kw)
     np.testing.assert_array_equal(a.states, b.states)
     assert not np.array_equal(a.states, simulate_plant(c, initial_state(), **kw).states)
-    with pytest.raises(tstoolbox.InvalidInputError, match="Realism.delay"):
+    with pytest.raises(tstoolbox.InvalidInputError, match=r"Realism\.delay"):
         simulate_plant(c, initial_state(), realism=off, delay=1, **kw)
     with pytest.raises(tstoolbox.InvalidInputError, match="delay"):
         simulate_plant(c, initial_state(), delay=0.5, **kw)

@@ -1,4 +1,4 @@
-"""The robust design over a box of σ6 (issue 24 item 1, prototype): its certificate checked at
+"""The σ6-box design (`sigma_box_design`, issue 24 item 1, prototype): its certificate checked at
 sampled σ6 and memberships on models discretized independently, and a Monte Carlo."""
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import tstoolbox
 
 
 @pytest.fixture(scope="module")
-def robust() -> pendubot.RobustDesign:
-    d = pendubot.robust_design()
+def robust() -> pendubot.SigmaBoxDesign:
+    d = pendubot.sigma_box_design()
     assert d.status == "feasible"
     return d
 
@@ -40,7 +40,7 @@ def _worst(P: np.ndarray, K: np.ndarray, radius: float, factors: np.ndarray) -> 
     return worst
 
 
-def test_certificate_at_sampled_sigma6(robust: pendubot.RobustDesign) -> None:
+def test_certificate_at_sampled_sigma6(robust: pendubot.SigmaBoxDesign) -> None:
     lo, hi = (v / pendubot.sigmas()["sigma6"] for v in robust.box["sigma6"])
     factors = np.concatenate([[lo, hi], np.random.default_rng(1).uniform(lo, hi, 6)])
     assert _worst(robust.P, robust.K, robust.radius, factors) < 0
@@ -53,7 +53,7 @@ def test_the_nominal_certificate_does_not_cover_the_box(
     assert _worst(certified.P, certified.K, certified.radius, np.array([0.15])) > 0
 
 
-def test_monte_carlo(robust: pendubot.RobustDesign, certified: pendubot.CertifiedDesign) -> None:
+def test_monte_carlo(robust: pendubot.SigmaBoxDesign, certified: pendubot.CertifiedDesign) -> None:
     # 100 robots (±15 % on all ten parameters, beyond the certified box), seed 5: the nominal
     # certified design loses some (measured 98/100), the robust one none
     rob = monte_carlo(robust.controller, n=100, seed=5)
@@ -64,12 +64,12 @@ def test_monte_carlo(robust: pendubot.RobustDesign, certified: pendubot.Certifie
 
 def test_bad_ranges() -> None:
     with pytest.raises(tstoolbox.InvalidInputError, match="sigma6_range"):
-        pendubot.robust_design(sigma6_range=(1.2, 0.5))
+        pendubot.sigma_box_design(sigma6_range=(1.2, 0.5))
     with pytest.raises(tstoolbox.SolverError, match="infeasible"):
-        pendubot.robust_design(sigma6_range=(0.3, 2.0))
+        pendubot.sigma_box_design(sigma6_range=(0.3, 2.0))
 
 
-def test_states_its_validity_region(robust: pendubot.RobustDesign) -> None:
+def test_states_its_validity_region(robust: pendubot.SigmaBoxDesign) -> None:
     # the family records the slab |ζ| ≤ Ω (tests/case_pendubot/test_pendubot_validity.py)
     res = robust.design
     np.testing.assert_array_equal(res.model.validity.H, validity_slab().H)
