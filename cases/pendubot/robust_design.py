@@ -646,8 +646,9 @@ class RobustDelayDesign:
     @property
     def method(self) -> str:
         """One line for the C header."""
+        samples = self.delay / float(self.family.dt or self.delay)
         return (f"robust PDC by LMI (tstoolbox.robust_pdc_synthesis, Tanaka-Wang) on the exact "
-                f"ZOH models with {self.delay / self.model.dt:g} sample of input delay of "
+                f"ZOH models with {samples:g} sample of input delay of "
                 f"{len(self.robots)} robots of the +-{100 * self.spread:g} % box "
                 f"(pendubot.robust_design.robust_design; paper's pitch rows, look-ahead "
                 f"{self.lookahead:g} m), gains on xi = (z, u[k-1]) scheduled on the measured heading "

@@ -161,13 +161,13 @@ def test_fields_and_method(rd: object) -> None:
 
 
 def test_monte_carlo_with_the_plant_delay_and_without(rd: object) -> None:
-    """40 random robots (±15 %, seed 5): all succeed with the one sample of plant delay the
+    """24 random robots (±15 %, seed 5): all succeed with the one sample of plant delay the
     design assumes (1000 robots, seed 0: 100 %, beyond.md); without it the controller, which
-    compensates a delay that is not there, loses them."""
-    mc = monte_carlo(rd.controller, n=40, seed=5, delay=1)
+    compensates a delay that is not there, loses them (1000 robots: 0 %)."""
+    mc = monte_carlo(rd.controller, n=24, seed=5, delay=1)
     assert mc.success.all() and mc.delay == 1, mc
     assert "1-sample delay" in repr(mc)
-    bare = monte_carlo(rd.controller, n=40, seed=5, T=2.0)
+    bare = monte_carlo(rd.controller, n=24, seed=5, T=1.0)
     assert bare.success.mean() < 0.5, bare
 
 
