@@ -21,6 +21,12 @@ and two actuation schemes for the nonlinear plant:
 
 Input noise: seeded Gaussian noise of standard deviation ``noise_std`` [rad/s²] is added to
 each wheel-acceleration command (drawn once, so the TS and plant runs see the same sequence).
+
+Computation delay: ``delay=k`` (samples; one per run allowed) applies the command computed
+from the sample at j from j + k on, through the toolbox's
+[Delay][tstoolbox.closed_loop.blocks.Delay] block — the same one ``Realism(delay=k)`` uses with
+the rest of the realistic plant. A design whose model has the delay
+([robust_design][pendubot.robust_design.robust_design]) is simulated with it.
 """
 
 from __future__ import annotations
