@@ -248,12 +248,12 @@ def write_robust_header(out_dir: str | os.PathLike[str], *, design: Any = None) 
 
 
 def _robust_delay_design(params: Any = None, *, robots: Any = None) -> Any:
-    """``box_delay_design(params, robots=robots or BOX_ROBOTS, **ROBUST_DELAY_OPTIONS)``."""
-    from .delay_design import box_delay_design
-    from .robust_design import BOX_ROBOTS
+    """`pendubot.robust_design(params, robots=robots)`: the 27 box robots (default), the paper's
+    pitch rows, one sample of input delay, look-ahead 0.2 m — ``box_delay_design(robots=BOX_ROBOTS,
+    **ROBUST_DELAY_OPTIONS)``'s family and certificate."""
+    from .robust_design import robust_design
 
-    return box_delay_design(params, robots=BOX_ROBOTS if robots is None else robots,
-                            **ROBUST_DELAY_OPTIONS)
+    return robust_design(params, robots=robots)
 
 
 class _DelayInfo:
