@@ -8,7 +8,6 @@ the design on the nonlinear plant with (and without) the delay it was designed f
 from __future__ import annotations
 
 import importlib
-import warnings
 
 import numpy as np
 import pendubot
