@@ -592,7 +592,8 @@ class CaseStudy:
 
         cost = recorded_cost()
         header = {"paper's design": "paper", "certified design": "certified",
-                  "box design (±15 % robots, no delay)": "robust"}
+                  "box design (±15 % robots, no delay)": "robust",
+                  self.ROBUST: "robust_delay"}
         rows.append(("instructions per control step (Cortex-M3, QEMU)",
                      *(str(cost[header[k]]) if header.get(k) in cost else "—" for k in names)))
         rows.append(("certificate: radius, margin, solve CPU",
@@ -641,7 +642,7 @@ class CaseStudy:
         if self.which in ("robust", "all"):
             path = export.write_robust_header(self.out, design=self.robust)
             self.files.append(Path(path))
-            self.rows.append(("C header (firmware), robust design", str(path), "—"))
+            self.rows.append(("C header (firmware), box design (no delay)", str(path), "—"))
         if self.which in ("robust-delay", "all"):
             paths = export.write_delay_header(self.out, design=self.robust_delay)
             self.files += paths
