@@ -162,6 +162,10 @@ def _kron_program(kind: str) -> LMIProgram:
 
 
 def _schur(prog: LMIProgram, structure: str, W: list, Z: list) -> np.ndarray:
+    """The Schur matrix as the solver factors it: the upper triangle the groups add
+    (`_schur_factor` reads only that; the structured groups do not write the mirror image
+    below it), mirrored. The dense groups write both triangles: the callers compare the
+    structured matrix with the dense one as written, both triangles."""
     groups, N, n_struct = ipm_mod._build(prog, structure)
     assert (n_struct == len(prog.lmis)) == (structure == "auto")
     M = np.zeros(N * N)
@@ -170,7 +174,8 @@ def _schur(prog: LMIProgram, structure: str, W: list, Z: list) -> np.ndarray:
         Lz = np.linalg.cholesky(np.stack([Z[i] for i in g.ids]))
         Lzi = ipm_mod._tri_inv(Lz)
         g.schur_vars(Wg, np.swapaxes(Lzi, 1, 2) @ Lzi, Lzi, np.linalg.cholesky(Wg), M)
-    return M.reshape(N, N)
+    M = M.reshape(N, N)
+    return M if structure == "dense" else np.triu(M) + np.triu(M, 1).T
 
 
 @pytest.mark.parametrize("kind", ["region", "permuted", "general"])
