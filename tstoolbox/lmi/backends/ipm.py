@@ -179,12 +179,38 @@ def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None,
     (``R = 0`` for the predictor, the corrector's right-hand sides ``R`` otherwise); for one
     problem (K, s, s) or a stack of them (B, K, s, s). ``rz``: the products ``R Z⁻¹`` if the
     caller has them (the same numbers; one product per block less)."""
-    if rhs_blocks is None:
-        return [-_sym(X @ dz @ Zi) - X for Zi, X, dz in zip(Zinv, Xs, dZ, strict=True)]
+    if rhs_blocks is None:  # −sym(P) − X, P = X dZ Z⁻¹ (in place: the same numbers)
+        return [_half_sym_minus(X @ dz @ Zi, -0.5, X) for Zi, X, dz in
+                zip(Zinv, Xs, dZ, strict=True)]
     if rz is None:
         rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
-    return [_sym(RZ - X @ dz @ Zi) - X for RZ, Zi, X, dz in
+    return [_half_sym_minus(np.subtract(RZ, X @ dz @ Zi), 0.5, X) for RZ, Zi, X, dz in
             zip(rz, Zinv, Xs, dZ, strict=True)]
+
+
+def _half_sym_minus(P: np.ndarray, c: float, X: np.ndarray) -> np.ndarray:
+    """``c (P + Pᵀ) − X`` with ``c = ±½`` (``−sym(P) − X`` or ``sym(P) − X``, the same
+    numbers: ``−(½ s) = (−½) s`` exactly), one temporary; ``P`` is overwritten."""
+    out = P + P.swapaxes(-1, -2)
+    out *= c
+    out -= X
+    return out
+
+
+def _sigma_mu_minus(P: np.ndarray, smu: float) -> np.ndarray:
+    """``smu I − P`` of each block, in place in ``P`` (the same numbers: ``0 − p = −p``,
+    ``smu − p = −p + smu``)."""
+    np.negative(P, out=P)
+    d = np.arange(P.shape[-1])
+    P[..., d, d] += smu
+    return P
+
+
+def _axpy(a: float, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``y + a x``, one temporary (the same numbers)."""
+    out = x * a
+    out += y
+    return out
 
 
 def _chol(S: np.ndarray) -> np.ndarray:
@@ -252,8 +278,9 @@ class _Group:
         if not (self._any_wt or (use_tau and self._any_wu)):  # sc ≡ 0: nothing to add
             return out
         sc = self.wt * y[t_idx] + (self.wu * y[t_idx + 1] if use_tau else 0.0)
-        if sc.any():
-            out = out + sc[:, None, None] * _eye(self.s)
+        if sc.any():  # on the diagonal, in place (`adj_vars` returns a fresh array)
+            d = np.arange(self.s)
+            out[:, d, d] += sc[:, None]
         return out
 
     def op(self, X: np.ndarray, out: np.ndarray, t_idx: int, use_tau: bool) -> None:
@@ -989,7 +1016,7 @@ def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float,
     for i in order:  # small groups first: their λ prunes the large ones
         S, dS = Ss[i], dSs[i]
         lo = max(frac, lam)
-        cand = (~_pd_mask(S + dS * (1.0 / lo))).nonzero()[0]  # λ_k ≥ lo
+        cand = (~_pd_mask(_shifted(S, dS, lo))).nonzero()[0]  # λ_k ≥ lo
         if cand.size == 0:
             continue
         hi = STEP_GROW * lo
@@ -1005,6 +1032,13 @@ def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float,
     return 1.0 if lam <= 0 else min(1.0, frac / lam)
 
 
+def _shifted(S: np.ndarray, dS: np.ndarray, c: float) -> np.ndarray:
+    """``S + dS · (1/c)``, one temporary (the same numbers)."""
+    out = dS * (1.0 / c)
+    out += S
+    return out
+
+
 def _step_order(Ss: list) -> list[int]:
     """`_step_length`'s order of the groups: by ``K s³``, small groups first."""
     return sorted(range(len(Ss)), key=lambda i: Ss[i].shape[0] * Ss[i].shape[1] ** 3)
@@ -1017,7 +1051,7 @@ def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
     still failing until at most `STEP_EXACT_BLOCKS` remain or the bracket is within
     `STEP_REL_TOL`. Returns ``(hi, lo, cand)``."""
     for _ in range(MAX_STEP_TESTS):  # bracket: every candidate's λ_k < hi
-        bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / hi))]
+        bad = cand[~_pd_mask(_shifted(S[cand], dS[cand], hi))]
         if bad.size == 0:
             break
         lo, cand, hi = hi, bad, hi * STEP_GROW
@@ -1026,7 +1060,7 @@ def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
     while (cand.size > STEP_EXACT_BLOCKS and math.isfinite(hi)
            and hi > lo * (1.0 + STEP_REL_TOL)):
         mid = math.sqrt(lo * hi)
-        bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / mid))]
+        bad = cand[~_pd_mask(_shifted(S[cand], dS[cand], mid))]
         if bad.size:
             lo, cand = mid, bad
         else:
@@ -1044,6 +1078,17 @@ def _schur_factor(M: np.ndarray) -> np.ndarray:
     if info != 0:
         raise LinAlgError(f"Schur complement: potrf info {info}")
     return cf
+
+
+def _equilibrate_upper(M: np.ndarray, d: np.ndarray, rows: int = 64) -> None:
+    """``M_ij / d_i / d_j`` on and above the diagonal (what `_schur_factor` reads), in place,
+    in slabs of ``rows`` rows: the same two divisions per entry as for the whole matrix, at
+    about half its memory traffic; below the diagonal only the slabs' diagonal blocks."""
+    N = M.shape[0]
+    for i0 in range(0, N, rows):
+        slab = M[i0: i0 + rows, i0:]
+        slab /= d[i0: i0 + rows, None]
+        slab /= d[None, i0:]
 
 
 def _chol_all(Ss: list[np.ndarray]) -> list[np.ndarray] | None:
@@ -1163,8 +1208,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
             M, Zinv, Lzis = _schur(groups, Xs, Lzs, Rxs, N, t_idx, use_tau, Mbuf)
             d = np.sqrt(np.maximum(np.diagonal(M), 1e-300))
             try:
-                M /= d[:, None]  # equilibrated in place (no N × N temporaries)
-                M /= d[None, :]
+                _equilibrate_upper(M, d)  # in place (no N × N temporaries)
                 M[np.diag_indices(N)] += SCHUR_REGULARIZATION
                 cf = _schur_factor(M)
             except (LinAlgError, ValueError):
@@ -1197,14 +1241,13 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                          for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
             sigma = min(1.0, (mu_aff / mu) ** 3)
             # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
-            rhs = [sigma * mu * _eye(X.shape[1]) - a @ c for X, a, c in
-                   zip(Xs, dX, dZ, strict=True)]
+            rhs = [_sigma_mu_minus(a @ c, sigma * mu) for a, c in zip(dX, dZ, strict=True)]
             dy, dX, dZ = solve(rhs)
             ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
             ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
             Rxn = None
             for _ in range(MAX_BACKTRACK):  # rounding can defeat the fraction-to-boundary rule
-                Xn = [X + ap * a for X, a in zip(Xs, dX, strict=True)]
+                Xn = [_axpy(ap, a, X) for X, a in zip(Xs, dX, strict=True)]
                 Rxn = _chol_all(Xn)
                 if Rxn is not None:
                     break
