@@ -603,14 +603,14 @@ class _Kron(_Group):
         last: dict[tuple, int] = {}
         self.opkeys: list[list[tuple]] = []
         for pi, (a, b, *_) in enumerate(self.pairs):
-            diag = a == b
+            ha = 1 if a == b else 2
             keys = []
             for h in range(2):
-                if h == 0 or not diag:
+                if h < ha:
                     keys.append(self._opkey("q", a, "p", b, h, "x"))
                     keys.append(self._opkey("q", b, "p", a, 1 - h, "y"))
-                keys.append(self._opkey("q", a, "q", b, h, "xd" if diag else "x"))
-                keys.append(self._opkey("p", b, "p", a, 1 - h, "yd" if diag else "y"))
+                keys.append(self._opkey("q", a, "q", b, h, "x"))
+                keys.append(self._opkey("p", b, "p", a, 1 - h, "y"))
             self.opkeys.append(keys)
             for k in keys:
                 last[k] = pi
@@ -620,29 +620,19 @@ class _Kron(_Group):
     def _operands(self, pi: int, PW: tuple, PR: tuple, cache: dict) -> tuple:
         """The four product operands of slot pair ``pi`` (`schur_vars`), each written once in
         the (K, c, ·) layout of its product; the LMIs in the order of the pair's slices when
-        the pair is shared by several LMIs (``perm``).
-
-        With ``X[t,u] ⊗ Y[u,t]`` the term of the factor pair ``(t, u)``:
-        A/B: ``Σ_tu X[t,u]_{jk} Y[u,t]_{li}``, ``(X, Y) = (V_tᵀWU_u, V_uᵀRU_t), (V_tᵀRU_u,
-        V_uᵀWU_t)``; C/D: ``Σ_tu X[t,u]_{jl} Y[u,t]_{ki}``, ``(V_tᵀWV_u, U_uᵀRU_t), (V_tᵀRV_u,
-        U_uᵀWU_t)``. For ``a == b`` (a diagonal block, symmetric) the second A/B pair is the
-        transpose of the first's sum, and in C/D the ``(u, t)`` term is the transpose of the
-        ``(t, u)`` term (``W``, ``R`` symmetric): only ``t ≤ u`` is formed, the ``t = u``
-        terms halved (exact), and `schur_vars` adds the transpose of the sum.
-        """
+        the pair is shared by several LMIs (``perm``)."""
         a, b, shared, _, order, _, _ = self.pairs[pi]
         K = self.K
         s1, s2 = self.slots[a], self.slots[b]
         T1, T2, p1, q1, p2, q2 = s1.T, s2.T, s1.p, s1.q, s2.p, s2.q
-        diag = a == b
-        ha = 1 if diag else 2
-        tu = ([(t, u) for t in range(T1) for u in range(t, T1)] if diag else None)
-        nc = len(tu) if tu is not None else T1 * T2
+        ha = 1 if a == b else 2
+        # A/B: Σ_tu X[t,u]_{jk} Y[u,t]_{li},  (X, Y) = (V_tᵀWU_u, V_uᵀRU_t), (V_tᵀRU_u, V_uᵀWU_t)
+        # — for a == b the second pair gives the transpose of the first's sum (t ↔ u)
+        # C/D: Σ_tu X[t,u]_{jl} Y[u,t]_{ki},  (V_tᵀWV_u, U_uᵀRU_t), (V_tᵀRV_u, U_uᵀWU_t)
         xa = np.empty((K, ha, T1, T2, q1, p2))
         ya = np.empty((K, ha, T1, T2, q2, p1))
-        cshape = (nc,) if diag else (T1, T2)
-        xc = np.empty((K, 2, *cshape, q1, q2))
-        yc = np.empty((K, 2, *cshape, p2, p1))
+        xc = np.empty((K, 2, T1, T2, q1, q2))
+        yc = np.empty((K, 2, T1, T2, p2, p1))
         perm = order if shared else None  # shared pairs: LMIs in the order of their slices
         keys = iter(self.opkeys[pi])
         P = (PW, PR)
@@ -651,19 +641,8 @@ class _Kron(_Group):
             key = next(keys)
             src = cache.get(key)
             if src is None:
-                src = self._blk(P[h], kr, c1, kc, c2)  # (K, T_1, d_1, T_2, d_2)
-                if tr in ("xd", "yd"):  # folded diagonal block: the (t, u), t ≤ u, terms
-                    for i, (t, u) in enumerate(tu):  # (Y: its (u, t) block)
-                        blk = src[:, t, :, u, :] if tr == "xd" else src[:, u, :, t, :]
-                        if perm is None:
-                            dst[:, i] = blk
-                        else:
-                            np.take(blk, perm, axis=0, out=dst[:, i], mode="clip")
-                        if tr == "xd" and t == u:
-                            dst[:, i] *= 0.5
-                    return
-                src = (src.transpose(0, 1, 3, 2, 4) if tr == "x" else
-                       src.transpose(0, 3, 1, 2, 4))
+                src = self._blk(P[h], kr, c1, kc, c2)
+                src = src.transpose(0, 1, 3, 2, 4) if tr == "x" else src.transpose(0, 3, 1, 2, 4)
             if perm is None:
                 dst[...] = src
                 if key in self.op_reused and key not in cache:
@@ -675,12 +654,12 @@ class _Kron(_Group):
             if h < ha:
                 put(xa[:, h], "q", a, "p", b, h, "x")
                 put(ya[:, h], "q", b, "p", a, 1 - h, "y")
-            put(xc[:, h], "q", a, "q", b, h, "xd" if diag else "x")
-            put(yc[:, h], "p", b, "p", a, 1 - h, "yd" if diag else "y")
+            put(xc[:, h], "q", a, "q", b, h, "x")
+            put(yc[:, h], "p", b, "p", a, 1 - h, "y")
         for key in self.opkeys[pi]:
             if self.op_last[key] == pi:
                 cache.pop(key, None)
-        ca, cc = ha * T1 * T2, 2 * nc
+        ca, cc = ha * T1 * T2, 2 * T1 * T2
         return (xa.reshape(K, ca, q1 * p2), ya.reshape(K, ca, q2 * p1),
                 xc.reshape(K, cc, q1 * q2), yc.reshape(K, cc, p2 * p1))
 
@@ -688,33 +667,37 @@ class _Kron(_Group):
         """Add this group's Schur blocks to ``M`` (flat N × N): the blocks on and above the
         diagonal only — a slot pair ``a < b`` couples variables with ``offset_a < offset_b``
         (slots are sorted by offset), and the factorization (`_schur_factor`) reads the upper
-        triangle; the mirror image below it is not written. The operands: `_operands`."""
+        triangle; the mirror image below it is not written."""
         K = self.K
         PW, PR = self._pieces(W), self._pieces(R)
         cache: dict = {}
         for pi, (a, b, shared, groups, order, starts, rep) in enumerate(self.pairs):
             s1, s2 = self.slots[a], self.slots[b]
             p1, q1, p2, q2 = s1.p, s1.q, s2.p, s2.q
+            diag = a == b
             xa, ya, xc, yc = self._operands(pi, PW, PR, cache)
-            G = len(groups) if shared else K
-            mt = np.empty((G, p1, q1, p2, q2))  # written in place: no copy at the reshape
             if shared:  # one product over all LMIs coupling the same two variables
-                for m, g in zip(mt, groups, strict=True):
+                mts = np.empty((len(groups), p1, q1, p2, q2))
+                for mt, g in zip(mts, groups, strict=True):
                     o1 = xa[g].reshape(-1, q1 * p2).T @ ya[g].reshape(-1, q2 * p1)
+                    if diag:
+                        o1 = o1 + o1.T
                     o2 = xc[g].reshape(-1, q1 * q2).T @ yc[g].reshape(-1, p2 * p1)
                     np.add(o1.reshape(q1, p2, q2, p1).transpose(3, 0, 1, 2),
-                           o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1), out=m)
+                           o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1), out=mt)
+                B = s2.reduce_rows(s1.reduce_rows(
+                    mts.reshape(len(groups), p1 * q1, p2 * q2), 1), 2)
             else:  # LMI by LMI, then summed per variable pair
                 o1 = np.swapaxes(xa, 1, 2) @ ya  # (K, q1 p2, q2 p1)
+                if diag:
+                    o1 = o1 + np.swapaxes(o1, 1, 2)
                 o2 = np.swapaxes(xc, 1, 2) @ yc  # (K, q1 q2, p2 p1)
+                mt = np.empty((K, p1, q1, p2, q2))  # written in place: no copy at the reshape
                 np.add(o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3),
                        o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2), out=mt)
-            B = mt.reshape(G, p1 * q1, p2 * q2)
-            if a == b:  # the other half of a diagonal block: the transpose (`_operands`)
-                B = B + np.swapaxes(B, 1, 2)
-            B = s2.reduce_rows(s1.reduce_rows(B, 1), 2)
-            if not shared and order is not None:
-                B = np.add.reduceat(B[order], starts, axis=0)
+                B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
+                if order is not None:
+                    B = np.add.reduceat(B[order], starts, axis=0)
             # distinct variable pairs: no repeated targets; upper triangle only (docstring)
             _add_blocks(M, s1.off[rep], s2.off[rep], B)
 
