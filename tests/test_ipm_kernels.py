@@ -162,9 +162,9 @@ def _kron_program(kind: str) -> LMIProgram:
 
 
 def _schur(prog: LMIProgram, structure: str, W: list, Z: list) -> np.ndarray:
-    """The Schur matrix as the solver factors it: the upper triangle the groups add
+    """The Schur matrix as the solver factors it: the lower triangle the groups add
     (`_schur_factor` reads only that; the structured groups do not write the mirror image
-    below it), mirrored. The dense groups write both triangles: the callers compare the
+    above it), mirrored. The dense groups write both triangles: the callers compare the
     structured matrix with the dense one as written, both triangles."""
     groups, N, n_struct = ipm_mod._build(prog, structure)
     assert (n_struct == len(prog.lmis)) == (structure == "auto")
@@ -175,7 +175,7 @@ def _schur(prog: LMIProgram, structure: str, W: list, Z: list) -> np.ndarray:
         Lzi = ipm_mod._tri_inv(Lz)
         g.schur_vars(Wg, np.swapaxes(Lzi, 1, 2) @ Lzi, Lzi, np.linalg.cholesky(Wg), M)
     M = M.reshape(N, N)
-    return M if structure == "dense" else np.triu(M) + np.triu(M, 1).T
+    return M if structure == "dense" else np.tril(M) + np.tril(M, -1).T
 
 
 @pytest.mark.parametrize("kind", ["region", "permuted", "general"])
@@ -191,6 +191,38 @@ def test_structured_schur_complement_matches_the_dense_one(kind: str) -> None:
     Ms, Md = _schur(prog, "auto", W, Z), _schur(prog, "dense", W, Z)
     assert np.abs(Md).max() > 0
     np.testing.assert_allclose(Ms, Md, rtol=0, atol=1e-12 * np.abs(Md).max())
+
+
+def test_the_schur_solve_reads_only_the_lower_triangle() -> None:
+    """The structured groups write each Schur block once, on or below the diagonal
+    (`_Kron.schur_vars`); that is sound only because the factorization and the solve read
+    nothing above it: NaN there changes no digit of the equilibrated, factored solve."""
+    prog = _kron_program("region")
+    rng = np.random.default_rng(8)
+    n = len(prog.lmis)
+    groups, N, _ = ipm_mod._build(prog, "auto")
+    Xs = [np.stack(list(_spd(rng, g.K, g.s, cond=1e2))) for g in groups]
+    Zs = [np.stack(list(_spd(rng, g.K, g.s, cond=1e2))) for g in groups]
+    Lzs = [np.linalg.cholesky(Z) for Z in Zs]
+    Rxs = [np.linalg.cholesky(X) for X in Xs]
+    M = ipm_mod._schur(groups, Xs, Lzs, Rxs, N, N - 2, False)[0]
+    assert n > 0 and np.abs(np.triu(M, 1)).max() > 0  # the dense rows t, τ write above too
+    rhs = rng.standard_normal(N)
+    out = []
+    for above in ("as written", "nan"):
+        A = M.copy()
+        if above == "nan":
+            A[np.triu_indices(N, 1)] = np.nan
+        d = np.sqrt(np.diagonal(A).copy())
+        ipm_mod._equilibrate_lower(A, d, rows=3)  # slabs that do not divide N
+        cf = ipm_mod._schur_factor(A)
+        x, info = ipm_mod._potrs(cf, rhs / d, lower=0)
+        assert info == 0
+        out.append(x / d)
+    assert np.all(np.isfinite(out[1]))
+    np.testing.assert_array_equal(out[0], out[1])
+    full = np.tril(M) + np.tril(M, -1).T  # and it is the solve of the symmetric matrix
+    np.testing.assert_allclose(full @ out[0], rhs, rtol=0, atol=1e-9 * np.abs(rhs).max())
 
 
 @pytest.mark.parametrize("kind", ["region", "permuted", "general"])

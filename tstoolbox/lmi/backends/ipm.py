@@ -664,10 +664,10 @@ class _Kron(_Group):
                 xc.reshape(K, cc, q1 * q2), yc.reshape(K, cc, p2 * p1))
 
     def schur_vars(self, W, R, Lzi, Rx, M):
-        """Add this group's Schur blocks to ``M`` (flat N × N): the blocks on and above the
+        """Add this group's Schur blocks to ``M`` (flat N × N): the blocks on and below the
         diagonal only — a slot pair ``a < b`` couples variables with ``offset_a < offset_b``
-        (slots are sorted by offset), and the factorization (`_schur_factor`) reads the upper
-        triangle; the mirror image below it is not written."""
+        (slots are sorted by offset), and the factorization (`_schur_factor`) reads the lower
+        triangle; the mirror image above it is not written."""
         K = self.K
         PW, PR = self._pieces(W), self._pieces(R)
         cache: dict = {}
@@ -698,8 +698,9 @@ class _Kron(_Group):
                 B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
                 if order is not None:
                     B = np.add.reduceat(B[order], starts, axis=0)
-            # distinct variable pairs: no repeated targets; upper triangle only (docstring)
-            _add_blocks(M, s1.off[rep], s2.off[rep], B)
+            # distinct variable pairs: no repeated targets; lower triangle only (docstring)
+            r0, c0 = s1.off[rep], s2.off[rep]
+            _add_blocks(M, c0, r0, B if a == b else np.swapaxes(B, 1, 2))
 
     def _gram(self, W: np.ndarray) -> np.ndarray:
         if self.sel is None:
@@ -1052,26 +1053,27 @@ def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
 
 
 def _schur_factor(M: np.ndarray) -> np.ndarray:
-    """The Cholesky factor of the (symmetric) Schur matrix ``M`` from its upper triangle (the
-    only part `_schur` fills completely), in place: LAPACK ``potrf`` of the lower triangle of
-    ``Mᵀ`` (Fortran-ordered: no N × N copy), what ``scipy.linalg.cho_factor`` calls, without
-    its wrapper (issue 25); ``LinAlgError`` if not positive definite. Solve with
-    ``potrs(cf, ·, lower=1)``."""
-    cf, info = _potrf(M.T, lower=1, overwrite_a=1, clean=0)
+    """The upper Cholesky factor of the (symmetric) Schur matrix ``M``, in place: LAPACK
+    ``potrf`` of ``Mᵀ`` (Fortran-ordered: no N × N copy), what ``scipy.linalg.cho_factor``
+    calls, without its wrapper (issue 25); ``LinAlgError`` if not positive definite. It reads
+    the upper triangle of ``Mᵀ``, i.e. the lower triangle of ``M`` — the only part `_schur`
+    fills completely."""
+    cf, info = _potrf(M.T, lower=0, overwrite_a=1, clean=0)
     if info != 0:
         raise LinAlgError(f"Schur complement: potrf info {info}")
     return cf
 
 
-def _equilibrate_upper(M: np.ndarray, d: np.ndarray, rows: int = 64) -> None:
-    """``M_ij / d_i / d_j`` on and above the diagonal (what `_schur_factor` reads), in place,
+def _equilibrate_lower(M: np.ndarray, d: np.ndarray, rows: int = 64) -> None:
+    """``M_ij / d_i / d_j`` on and below the diagonal (what `_schur_factor` reads), in place,
     in slabs of ``rows`` rows: the same two divisions per entry as for the whole matrix, at
-    about half its memory traffic; below the diagonal only the slabs' diagonal blocks."""
+    about half its memory traffic; above the diagonal only the slabs' diagonal blocks."""
     N = M.shape[0]
     for i0 in range(0, N, rows):
-        slab = M[i0: i0 + rows, i0:]
-        slab /= d[i0: i0 + rows, None]
-        slab /= d[None, i0:]
+        i1 = min(i0 + rows, N)
+        slab = M[i0: i1, : i1]
+        slab /= d[i0: i1, None]
+        slab /= d[None, : i1]
 
 
 def _chol_all(Ss: list[np.ndarray]) -> list[np.ndarray] | None:
@@ -1191,7 +1193,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
             M, Zinv, Lzis = _schur(groups, Xs, Lzs, Rxs, N, t_idx, use_tau, Mbuf)
             d = np.sqrt(np.maximum(np.diagonal(M), 1e-300))
             try:
-                _equilibrate_upper(M, d)  # in place (no N × N temporaries)
+                _equilibrate_lower(M, d)  # in place (no N × N temporaries)
                 M[np.diag_indices(N)] += SCHUR_REGULARIZATION
                 cf = _schur_factor(M)
             except (LinAlgError, ValueError):
@@ -1209,7 +1211,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                     h = b - Aop([_sym(RZ) for RZ in rz])
                 if not use_tau:
                     h[t_idx + 1] = 0.0
-                x, info = _potrs(cf, h / d, lower=1)
+                x, info = _potrs(cf, h / d, lower=0)
                 if info != 0:
                     raise ValueError(f"potrs: illegal argument {-info}")
                 dy = x / d
