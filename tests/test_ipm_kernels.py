@@ -214,7 +214,8 @@ def test_the_schur_solve_reads_only_the_lower_triangle() -> None:
         if above == "nan":
             A[np.triu_indices(N, 1)] = np.nan
         d = np.sqrt(np.diagonal(A).copy())
-        ipm_mod._equilibrate_lower(A, d, rows=3)  # slabs that do not divide N
+        A /= d[:, None]
+        A /= d[None, :]
         cf = ipm_mod._schur_factor(A)
         x, info = ipm_mod._potrs(cf, rhs / d, lower=0)
         assert info == 0

@@ -667,7 +667,8 @@ class _Kron(_Group):
         """Add this group's Schur blocks to ``M`` (flat N × N): the blocks on and below the
         diagonal only — a slot pair ``a < b`` couples variables with ``offset_a < offset_b``
         (slots are sorted by offset), and the factorization (`_schur_factor`) reads the lower
-        triangle; the mirror image above it is not written."""
+        triangle; the mirror image above it is not written. The block of ``(b, a)`` is written
+        into a transposed buffer as it is summed, so that it is added as contiguous rows."""
         K = self.K
         PW, PR = self._pieces(W), self._pieces(R)
         cache: dict = {}
@@ -676,31 +677,33 @@ class _Kron(_Group):
             p1, q1, p2, q2 = s1.p, s1.q, s2.p, s2.q
             diag = a == b
             xa, ya, xc, yc = self._operands(pi, PW, PR, cache)
+            G = len(groups) if shared else K
+            # B (G, p1 q1, p2 q2) as summed; stored as Bᵀ (G, p2 q2, p1 q1) when a != b
+            buf = np.empty((G, p1, q1, p2, q2) if diag else (G, p2, q2, p1, q1))
+            mt = buf if diag else buf.transpose(0, 3, 4, 1, 2)  # (G, p1, q1, p2, q2) view
             if shared:  # one product over all LMIs coupling the same two variables
-                mts = np.empty((len(groups), p1, q1, p2, q2))
-                for mt, g in zip(mts, groups, strict=True):
+                for m, g in zip(mt, groups, strict=True):
                     o1 = xa[g].reshape(-1, q1 * p2).T @ ya[g].reshape(-1, q2 * p1)
                     if diag:
                         o1 = o1 + o1.T
                     o2 = xc[g].reshape(-1, q1 * q2).T @ yc[g].reshape(-1, p2 * p1)
                     np.add(o1.reshape(q1, p2, q2, p1).transpose(3, 0, 1, 2),
-                           o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1), out=mt)
-                B = s2.reduce_rows(s1.reduce_rows(
-                    mts.reshape(len(groups), p1 * q1, p2 * q2), 1), 2)
+                           o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1), out=m)
             else:  # LMI by LMI, then summed per variable pair
                 o1 = np.swapaxes(xa, 1, 2) @ ya  # (K, q1 p2, q2 p1)
                 if diag:
                     o1 = o1 + np.swapaxes(o1, 1, 2)
                 o2 = np.swapaxes(xc, 1, 2) @ yc  # (K, q1 q2, p2 p1)
-                mt = np.empty((K, p1, q1, p2, q2))  # written in place: no copy at the reshape
                 np.add(o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3),
                        o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2), out=mt)
-                B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
-                if order is not None:
-                    B = np.add.reduceat(B[order], starts, axis=0)
+            if diag:  # the reductions of B's rows (slot a), then its columns (slot b)
+                B = s2.reduce_rows(s1.reduce_rows(buf.reshape(G, p1 * q1, p2 * q2), 1), 2)
+            else:  # … of Bᵀ's columns, then its rows: the same sums in the same order
+                B = s2.reduce_rows(s1.reduce_rows(buf.reshape(G, p2 * q2, p1 * q1), 2), 1)
+            if not shared and order is not None:
+                B = np.add.reduceat(B[order], starts, axis=0)
             # distinct variable pairs: no repeated targets; lower triangle only (docstring)
-            r0, c0 = s1.off[rep], s2.off[rep]
-            _add_blocks(M, c0, r0, B if a == b else np.swapaxes(B, 1, 2))
+            _add_blocks(M, s2.off[rep], s1.off[rep], B)
 
     def _gram(self, W: np.ndarray) -> np.ndarray:
         if self.sel is None:
@@ -1064,18 +1067,6 @@ def _schur_factor(M: np.ndarray) -> np.ndarray:
     return cf
 
 
-def _equilibrate_lower(M: np.ndarray, d: np.ndarray, rows: int = 64) -> None:
-    """``M_ij / d_i / d_j`` on and below the diagonal (what `_schur_factor` reads), in place,
-    in slabs of ``rows`` rows: the same two divisions per entry as for the whole matrix, at
-    about half its memory traffic; above the diagonal only the slabs' diagonal blocks."""
-    N = M.shape[0]
-    for i0 in range(0, N, rows):
-        i1 = min(i0 + rows, N)
-        slab = M[i0: i1, : i1]
-        slab /= d[i0: i1, None]
-        slab /= d[None, : i1]
-
-
 def _chol_all(Ss: list[np.ndarray]) -> list[np.ndarray] | None:
     """Cholesky factors of every block, or None if one is not positive definite."""
     try:
@@ -1193,7 +1184,8 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
             M, Zinv, Lzis = _schur(groups, Xs, Lzs, Rxs, N, t_idx, use_tau, Mbuf)
             d = np.sqrt(np.maximum(np.diagonal(M), 1e-300))
             try:
-                _equilibrate_lower(M, d)  # in place (no N × N temporaries)
+                M /= d[:, None]  # equilibrated in place (no N × N temporaries)
+                M /= d[None, :]
                 M[np.diag_indices(N)] += SCHUR_REGULARIZATION
                 cf = _schur_factor(M)
             except (LinAlgError, ValueError):
