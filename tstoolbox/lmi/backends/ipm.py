@@ -257,6 +257,7 @@ class _Group:
         self.wt = wt
         self.wu = wu
         self._any_wt = bool(np.any(wt))
+        self._wt_one = bool(np.all(wt == 1.0))  # weights 1: ``wt · W`` is ``W`` exactly
         self._any_wu = bool(np.any(wu))
 
     def nbytes(self) -> int:  # pragma: no cover - abstract
@@ -952,13 +953,15 @@ def _tri_inv(L: np.ndarray) -> np.ndarray:
 
     A quarter of the cost of ``np.linalg.inv`` (an LU solve against the identity) at s = 24.
     """
-    out = np.empty_like(L)
-    for k in range(L.shape[0]):
-        # L[k]ᵀ is Fortran-ordered: trtri of the upper triangle, no copy in
-        inv, info = _trtri(L[k].T, lower=0)
+    out = np.array(L, dtype=float, order="C")  # one copy; each block inverted in place
+    for k in range(out.shape[0]):
+        # out[k]ᵀ is Fortran-ordered: trtri of its upper triangle in place (the other
+        # triangle, zero in a Cholesky factor, is not touched)
+        inv, info = _trtri(out[k].T, lower=0, overwrite_c=1)
         if info != 0:
             raise np.linalg.LinAlgError("singular triangular factor")
-        out[k] = inv.T
+        if not np.shares_memory(inv, out[k]):  # pragma: no cover - a copying LAPACK wrapper
+            out[k] = inv.T
     return out
 
 
@@ -1099,7 +1102,7 @@ def _schur(groups, Xs, Lzs, Rxs, N, t_idx, use_tau, out=None):
         g.schur_vars(X, Zi, Lzi, Rx, M)
         WR = _sym(X @ Zi)
         if g._any_wt:
-            g.op(g.wt[:, None, None] * WR, row_t, t_idx, use_tau)
+            g.op(WR if g._wt_one else g.wt[:, None, None] * WR, row_t, t_idx, use_tau)
         if use_tau and g._any_wu:
             g.op(g.wu[:, None, None] * WR, row_u, t_idx, use_tau)
     M = M.reshape(N, N)
