@@ -64,6 +64,7 @@ import ctypes
 import ctypes.util
 import math
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -201,9 +202,17 @@ def _sigma_mu_minus(P: np.ndarray, smu: float) -> np.ndarray:
     """``smu I − P`` of each block, in place in ``P`` (the same numbers: ``0 − p = −p``,
     ``smu − p = −p + smu``)."""
     np.negative(P, out=P)
-    d = np.arange(P.shape[-1])
-    P[..., d, d] += smu
+    _diag(P)[...] += smu
     return P
+
+
+def _diag(S: np.ndarray) -> np.ndarray:
+    """The diagonals of a stack of square blocks as a writable (…, s) view (a strided view
+    of a contiguous stack; otherwise through a diagonal view of the last two axes)."""
+    s = S.shape[-1]
+    if S.flags.c_contiguous:
+        return S.reshape(*S.shape[:-2], s * s)[..., :: s + 1]
+    return np.einsum("...ii->...i", S)
 
 
 def _axpy(a: float, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -280,8 +289,7 @@ class _Group:
             return out
         sc = self.wt * y[t_idx] + (self.wu * y[t_idx + 1] if use_tau else 0.0)
         if sc.any():  # on the diagonal, in place (`adj_vars` returns a fresh array)
-            d = np.arange(self.s)
-            out[:, d, d] += sc[:, None]
+            _diag(out)[...] += sc[:, None]
         return out
 
     def op(self, X: np.ndarray, out: np.ndarray, t_idx: int, use_tau: bool) -> None:
@@ -615,8 +623,13 @@ class _Kron(_Group):
             self.opkeys.append(keys)
             for k in keys:
                 last[k] = pi
-        self.op_last = last
-        self.op_reused = {k for k in last if sum(k in ks for ks in self.opkeys) > 1}
+        # keys as small integers (the hot path hashes ints, not nested tuples)
+        ids = {k: i for i, k in enumerate(last)}
+        uses = Counter(ids[k] for ks in self.opkeys for k in ks)
+        self.opkeys = [[ids[k] for k in ks] for ks in self.opkeys]
+        self.op_last = {ids[k]: pi for k, pi in last.items()}
+        self.op_reused = {i for i, c in uses.items() if c > 1}
+        self.op_size = {ids[k]: k[2][3] * k[2][4] * k[4][3] * k[4][4] for k in last}
 
     def _operands(self, pi: int, PW: tuple, PR: tuple, cache: dict) -> tuple:
         """The four product operands of slot pair ``pi`` (`schur_vars`), each written once in
@@ -729,7 +742,7 @@ class _Kron(_Group):
                                               + s1.p * s2.p)
                            + (0 if shared else 4 * s1.p * s1.q * s2.p * s2.q))
         # operands kept for a later pair (`_plan_operands`): at most all of them at once
-        kept = sum(k[2][3] * k[2][4] * k[4][3] * k[4][4] for k in self.op_reused)
+        kept = sum(self.op_size[k] for k in self.op_reused)
         return 8 * K * (5 * s * P + 4 * P * P + per_pair + kept)  # 5: with `runs`' copies of Û
 
 
@@ -960,8 +973,18 @@ def _tri_inv(L: np.ndarray) -> np.ndarray:
         inv, info = _trtri(out[k].T, lower=0, overwrite_c=1)
         if info != 0:
             raise np.linalg.LinAlgError("singular triangular factor")
-        if not np.shares_memory(inv, out[k]):  # pragma: no cover - a copying LAPACK wrapper
-            out[k] = inv.T
+        if k == 0 and not np.shares_memory(inv, out[0]):  # pragma: no cover - a wrapper
+            return _tri_inv_copying(L)  # that copies: the old way, block by block
+    return out
+
+
+def _tri_inv_copying(L: np.ndarray) -> np.ndarray:  # pragma: no cover - see _tri_inv
+    out = np.empty_like(L)
+    for k in range(L.shape[0]):
+        inv, info = _trtri(L[k].T, lower=0)
+        if info != 0:
+            raise np.linalg.LinAlgError("singular triangular factor")
+        out[k] = inv.T
     return out
 
 
