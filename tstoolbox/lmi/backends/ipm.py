@@ -64,7 +64,6 @@ import ctypes
 import ctypes.util
 import math
 import time
-from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -469,7 +468,6 @@ class _Kron(_Group):
                     order = np.argsort(inv, kind="stable")
                     starts = np.flatnonzero(np.r_[True, np.diff(inv[order]) != 0])
                     self.pairs.append((a, b, False, None, order, starts, order[starts]))
-        self._plan_operands()
 
     def _adj_runs(self) -> list[tuple]:
         """`adj_vars`' plan for V̂ in runs of columns: the slots whose ``V_t`` select the same
@@ -591,133 +589,70 @@ class _Kron(_Group):
             X = P[1][:, sa.pcols, sb.pcols]
         return X.reshape(self.K, sa.T, da, sb.T, db)
 
-    def _opkey(self, kr: str, a: int, kc: str, b: int, h: int, tr: str) -> tuple:
-        """What an operand of `schur_vars` is made of: piece ``h`` (0: ``W``, 1: ``R``), the
-        Gram block `_blk` of ``kr``/``kc`` columns of slots ``a``/``b`` (by the columns or
-        rows it reads, so equal keys mean equal numbers) and its layout ``tr``."""
-        def part(k, c):
-            sl = self.slots[c]
-            if self.rows is not None and k == "q":
-                return ("r", self.rows[c].start, self.rows[c].stop, sl.T, sl.q)
-            cols = sl.pcols if k == "p" else sl.qcols
-            return ("c", cols.start, cols.stop, sl.T, sl.p if k == "p" else sl.q)
-        return (h, kr, part(kr, a), kc, part(kc, b), tr)
-
-    def _plan_operands(self) -> None:
-        """Which Gram operands of `schur_vars` occur in more than one slot pair (e.g. the
-        ``V̂ᵀ W V̂`` and ``V̂ᵀ R Û`` blocks of ``M_i`` and ``M_j``, whose ``V̂`` select the same
-        rows): the first pair that writes one in the LMIs' own order keeps it, later pairs
-        copy it (a contiguous gather when they order the LMIs by variable) instead of
-        gathering it again from the strided Gram views; each is dropped after its last use."""
-        last: dict[tuple, int] = {}
-        self.opkeys: list[list[tuple]] = []
-        for pi, (a, b, *_) in enumerate(self.pairs):
-            ha = 1 if a == b else 2
-            keys = []
-            for h in range(2):
-                if h < ha:
-                    keys.append(self._opkey("q", a, "p", b, h, "x"))
-                    keys.append(self._opkey("q", b, "p", a, 1 - h, "y"))
-                keys.append(self._opkey("q", a, "q", b, h, "x"))
-                keys.append(self._opkey("p", b, "p", a, 1 - h, "y"))
-            self.opkeys.append(keys)
-            for k in keys:
-                last[k] = pi
-        # keys as small integers (the hot path hashes ints, not nested tuples)
-        ids = {k: i for i, k in enumerate(last)}
-        uses = Counter(ids[k] for ks in self.opkeys for k in ks)
-        self.opkeys = [[ids[k] for k in ks] for ks in self.opkeys]
-        self.op_last = {ids[k]: pi for k, pi in last.items()}
-        self.op_reused = {i for i, c in uses.items() if c > 1}
-        self.op_size = {ids[k]: k[2][3] * k[2][4] * k[4][3] * k[4][4] for k in last}
-
-    def _operands(self, pi: int, PW: tuple, PR: tuple, cache: dict) -> tuple:
-        """The four product operands of slot pair ``pi`` (`schur_vars`), each written once in
-        the (K, c, ·) layout of its product; the LMIs in the order of the pair's slices when
-        the pair is shared by several LMIs (``perm``)."""
-        a, b, shared, _, order, _, _ = self.pairs[pi]
-        K = self.K
-        s1, s2 = self.slots[a], self.slots[b]
-        T1, T2, p1, q1, p2, q2 = s1.T, s2.T, s1.p, s1.q, s2.p, s2.q
-        ha = 1 if a == b else 2
-        # A/B: Σ_tu X[t,u]_{jk} Y[u,t]_{li},  (X, Y) = (V_tᵀWU_u, V_uᵀRU_t), (V_tᵀRU_u, V_uᵀWU_t)
-        # — for a == b the second pair gives the transpose of the first's sum (t ↔ u)
-        # C/D: Σ_tu X[t,u]_{jl} Y[u,t]_{ki},  (V_tᵀWV_u, U_uᵀRU_t), (V_tᵀRV_u, U_uᵀWU_t)
-        xa = np.empty((K, ha, T1, T2, q1, p2))
-        ya = np.empty((K, ha, T1, T2, q2, p1))
-        xc = np.empty((K, 2, T1, T2, q1, q2))
-        yc = np.empty((K, 2, T1, T2, p2, p1))
-        perm = order if shared else None  # shared pairs: LMIs in the order of their slices
-        keys = iter(self.opkeys[pi])
-        P = (PW, PR)
-
-        def put(dst, kr, c1, kc, c2, h, tr):
-            key = next(keys)
-            src = cache.get(key)
-            if src is None:
-                src = self._blk(P[h], kr, c1, kc, c2)
-                src = src.transpose(0, 1, 3, 2, 4) if tr == "x" else src.transpose(0, 3, 1, 2, 4)
-            if perm is None:
-                dst[...] = src
-                if key in self.op_reused and key not in cache:
-                    cache[key] = dst  # in the LMIs' own order: later pairs copy it
-            else:
-                np.take(src, perm, axis=0, out=dst, mode="clip")
-
-        for h in range(2):
-            if h < ha:
-                put(xa[:, h], "q", a, "p", b, h, "x")
-                put(ya[:, h], "q", b, "p", a, 1 - h, "y")
-            put(xc[:, h], "q", a, "q", b, h, "x")
-            put(yc[:, h], "p", b, "p", a, 1 - h, "y")
-        for key in self.opkeys[pi]:
-            if self.op_last[key] == pi:
-                cache.pop(key, None)
-        ca, cc = ha * T1 * T2, 2 * T1 * T2
-        return (xa.reshape(K, ca, q1 * p2), ya.reshape(K, ca, q2 * p1),
-                xc.reshape(K, cc, q1 * q2), yc.reshape(K, cc, p2 * p1))
-
     def schur_vars(self, W, R, Lzi, Rx, M):
-        """Add this group's Schur blocks to ``M`` (flat N × N): the blocks on and below the
-        diagonal only — a slot pair ``a < b`` couples variables with ``offset_a < offset_b``
-        (slots are sorted by offset), and the factorization (`_schur_factor`) reads the lower
-        triangle; the mirror image above it is not written. The block of ``(b, a)`` is written
-        into a transposed buffer as it is summed, so that it is added as contiguous rows."""
+        """Add this group's Schur blocks to ``M`` (flat N × N) on and below the diagonal only:
+        a slot pair ``a < b`` couples variables with ``offset_a < offset_b`` (slots are sorted
+        by offset), its block goes below the diagonal as ``Bᵀ`` at ``(offset_b, offset_a)``,
+        and the mirror image above it is not written — the factorization (`_schur_factor`)
+        reads only the lower triangle (the same numbers there as when both were written)."""
         K = self.K
         PW, PR = self._pieces(W), self._pieces(R)
-        cache: dict = {}
-        for pi, (a, b, shared, groups, order, starts, rep) in enumerate(self.pairs):
+        for a, b, shared, groups, order, starts, rep in self.pairs:
             s1, s2 = self.slots[a], self.slots[b]
-            p1, q1, p2, q2 = s1.p, s1.q, s2.p, s2.q
+            T1, T2, p1, q1, p2, q2 = s1.T, s2.T, s1.p, s1.q, s2.p, s2.q
             diag = a == b
-            xa, ya, xc, yc = self._operands(pi, PW, PR, cache)
-            G = len(groups) if shared else K
-            # B (G, p1 q1, p2 q2) as summed; stored as Bᵀ (G, p2 q2, p1 q1) when a != b
-            buf = np.empty((G, p1, q1, p2, q2) if diag else (G, p2, q2, p1, q1))
-            mt = buf if diag else buf.transpose(0, 3, 4, 1, 2)  # (G, p1, q1, p2, q2) view
+            # A/B: Σ_tu X[t,u]_{jk} Y[u,t]_{li},  (X, Y) = (V_tᵀWU_u, V_uᵀRU_t), (V_tᵀRU_u, V_uᵀWU_t)
+            # — for a == b the second pair gives the transpose of the first's sum (t ↔ u)
+            # C/D: Σ_tu X[t,u]_{jl} Y[u,t]_{ki},  (V_tᵀWV_u, U_uᵀRU_t), (V_tᵀRV_u, U_uᵀWU_t)
+            # each built once, in the (K, c, ·) layout of the products below (c: half, t, u)
+            ha = 1 if diag else 2
+            xa = np.empty((K, ha, T1, T2, q1, p2))
+            ya = np.empty((K, ha, T1, T2, q2, p1))
+            xc = np.empty((K, 2, T1, T2, q1, q2))
+            yc = np.empty((K, 2, T1, T2, p2, p1))
+            perm = order if shared else None  # shared pairs: LMIs in the order of their slices
+
+            def put(dst, src, perm=perm):
+                if perm is None:
+                    dst[...] = src
+                else:
+                    np.take(src, perm, axis=0, out=dst, mode="clip")
+
+            for h, (P1, P2) in enumerate(((PW, PR), (PR, PW))):
+                if h < ha:
+                    put(xa[:, h], self._blk(P1, "q", a, "p", b).transpose(0, 1, 3, 2, 4))
+                    put(ya[:, h], self._blk(P2, "q", b, "p", a).transpose(0, 3, 1, 2, 4))
+                put(xc[:, h], self._blk(P1, "q", a, "q", b).transpose(0, 1, 3, 2, 4))
+                put(yc[:, h], self._blk(P2, "p", b, "p", a).transpose(0, 3, 1, 2, 4))
+            ca, cc = ha * T1 * T2, 2 * T1 * T2
+            xa = xa.reshape(K, ca, q1 * p2)
+            ya = ya.reshape(K, ca, q2 * p1)
+            xc = xc.reshape(K, cc, q1 * q2)
+            yc = yc.reshape(K, cc, p2 * p1)
             if shared:  # one product over all LMIs coupling the same two variables
-                for m, g in zip(mt, groups, strict=True):
+                mts = np.empty((len(groups), p1, q1, p2, q2))
+                for mt, g in zip(mts, groups, strict=True):
                     o1 = xa[g].reshape(-1, q1 * p2).T @ ya[g].reshape(-1, q2 * p1)
                     if diag:
                         o1 = o1 + o1.T
                     o2 = xc[g].reshape(-1, q1 * q2).T @ yc[g].reshape(-1, p2 * p1)
                     np.add(o1.reshape(q1, p2, q2, p1).transpose(3, 0, 1, 2),
-                           o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1), out=m)
+                           o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1), out=mt)
+                B = s2.reduce_rows(s1.reduce_rows(
+                    mts.reshape(len(groups), p1 * q1, p2 * q2), 1), 2)
             else:  # LMI by LMI, then summed per variable pair
                 o1 = np.swapaxes(xa, 1, 2) @ ya  # (K, q1 p2, q2 p1)
                 if diag:
                     o1 = o1 + np.swapaxes(o1, 1, 2)
                 o2 = np.swapaxes(xc, 1, 2) @ yc  # (K, q1 q2, p2 p1)
-                np.add(o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3),
-                       o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2), out=mt)
-            if diag:  # the reductions of B's rows (slot a), then its columns (slot b)
-                B = s2.reduce_rows(s1.reduce_rows(buf.reshape(G, p1 * q1, p2 * q2), 1), 2)
-            else:  # … of Bᵀ's columns, then its rows: the same sums in the same order
-                B = s2.reduce_rows(s1.reduce_rows(buf.reshape(G, p2 * q2, p1 * q1), 2), 1)
-            if not shared and order is not None:
-                B = np.add.reduceat(B[order], starts, axis=0)
-            # distinct variable pairs: no repeated targets; lower triangle only (docstring)
-            _add_blocks(M, s2.off[rep], s1.off[rep], B)
+                mt = (o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3)
+                      + o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2))
+                B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
+                if order is not None:
+                    B = np.add.reduceat(B[order], starts, axis=0)
+            r0, c0 = s1.off[rep], s2.off[rep]
+            # distinct variable pairs: no repeated targets; on and below the diagonal only
+            _add_blocks(M, c0, r0, B if diag else np.swapaxes(B, 1, 2))
 
     def _gram(self, W: np.ndarray) -> np.ndarray:
         if self.sel is None:
@@ -741,9 +676,7 @@ class _Kron(_Group):
             per_pair = max(per_pair, 3 * T * (s1.q * s2.p + s2.q * s1.p + s1.q * s2.q
                                               + s1.p * s2.p)
                            + (0 if shared else 4 * s1.p * s1.q * s2.p * s2.q))
-        # operands kept for a later pair (`_plan_operands`): at most all of them at once
-        kept = sum(self.op_size[k] for k in self.op_reused)
-        return 8 * K * (5 * s * P + 4 * P * P + per_pair + kept)  # 5: with `runs`' copies of Û
+        return 8 * K * (5 * s * P + 4 * P * P + per_pair)  # 5: with `runs`' copies of Û
 
 
 # ------------------------------------------------------------------------------- set-up
