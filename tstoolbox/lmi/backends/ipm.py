@@ -214,6 +214,13 @@ def _diag(S: np.ndarray) -> np.ndarray:
     return np.einsum("...ii->...i", S)
 
 
+def _slack(g: _Group, y: np.ndarray, t_idx: int, use_tau: bool) -> np.ndarray:
+    """``C − A(y) − (wt t + wu τ) I`` of group ``g``, in the array `adj` returns (the same
+    numbers as ``g.C - g.adj(y)``, one temporary less)."""
+    A = g.adj(y, t_idx, use_tau)
+    return np.subtract(g.C, A, out=A)
+
+
 def _axpy(a: float, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """``y + a x``, one temporary (the same numbers)."""
     out = x * a
@@ -1081,7 +1088,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
     b = np.zeros(N)
     b[obj] = 1.0
     nu = float(sum(g.s * g.K for g in groups))
-    Zs = [g.C - g.adj(y, t_idx, use_tau) for g in groups]
+    Zs = [_slack(g, y, t_idx, use_tau) for g in groups]
     xi = 1.0 / nu
     Xs = [np.broadcast_to(xi * np.eye(g.s), g.C.shape).copy() for g in groups]
     order = _step_order(Zs)  # the step tests' order of the groups (X and Z: same shapes)
@@ -1166,14 +1173,14 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 if info != 0:
                     raise ValueError(f"potrs: illegal argument {-info}")
                 dy = x / d
-                dZ = [-g.adj(dy, t_idx, use_tau) for g in groups]
+                dZ = [np.negative(A, out=A) for A in (g.adj(dy, t_idx, use_tau) for g in groups)]
                 return dy, _step_x(Xs, Zinv, dZ, rhs_blocks, rz), dZ
 
             # predictor (σ = 0): X Z + dX Z + X dZ = 0
             dy, dX, dZ = solve(None)
             ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
             ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
-            mu_aff = sum(float(np.einsum("kij,kij->", X + ap * a, Z + ad * c))
+            mu_aff = sum(float(np.einsum("kij,kij->", _axpy(ap, a, X), _axpy(ad, c, Z)))
                          for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
             sigma = min(1.0, (mu_aff / mu) ** 3)
             # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
@@ -1190,7 +1197,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 ap *= BACKTRACK
             for _ in range(MAX_BACKTRACK):
                 yn = y + ad * dy
-                Zn = [g.C - g.adj(yn, t_idx, use_tau) for g in groups]  # exact slack of yn
+                Zn = [_slack(g, yn, t_idx, use_tau) for g in groups]  # exact slack of yn
                 Lzn = _chol_all(Zn)
                 if Lzn is not None:
                     break
