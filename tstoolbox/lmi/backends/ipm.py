@@ -43,7 +43,8 @@ factors are the next iterate's, and the Gram blocks of the region LMIs are views
 ``W Û``, ``Ûᵀ W Û`` and ``W`` (their ``V̂`` are runs of unit columns), never assembled.
 ``A(y)`` and ``A*(X)`` take one product per run of columns (``[Û_a Û_b …]`` against the
 block-diagonal ``Y``), one GEMM over all LMIs for a variable they all share (the Lyapunov
-``X``); the Schur blocks are added through a strided block view of the Schur matrix.
+``X``); the Schur blocks are added through a strided block view of the Schur matrix,
+on and below its diagonal only (the triangle the factorization reads).
 
 **Stopping** (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
 optimality tolerance instead): as soon as the margin ``t`` of a feasible ``y`` exceeds
@@ -190,7 +191,7 @@ def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None,
 
 def _half_sym_minus(P: np.ndarray, c: float, X: np.ndarray) -> np.ndarray:
     """``c (P + Pᵀ) − X`` with ``c = ±½`` (``−sym(P) − X`` or ``sym(P) − X``, the same
-    numbers: ``−(½ s) = (−½) s`` exactly), one temporary; ``P`` is overwritten."""
+    numbers: ``−(½ s) = (−½) s`` exactly), in one new array instead of three."""
     out = P + P.swapaxes(-1, -2)
     out *= c
     out -= X
