@@ -653,8 +653,9 @@ class _Kron(_Group):
                 if diag:
                     o1 = o1 + np.swapaxes(o1, 1, 2)
                 o2 = np.swapaxes(xc, 1, 2) @ yc  # (K, q1 q2, p2 p1)
-                mt = (o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3)
-                      + o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2))
+                mt = np.empty((K, p1, q1, p2, q2))  # in place: no copy at the reshape below
+                np.add(o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3),
+                       o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2), out=mt)
                 B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
                 if order is not None:
                     B = np.add.reduceat(B[order], starts, axis=0)
