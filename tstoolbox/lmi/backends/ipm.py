@@ -376,8 +376,10 @@ class _Slot:
         "U2",
         "V",
         "common",
+        "diag_pos",
         "ia",
         "ib",
+        "ib_c",
         "off",
         "p",
         "pcols",
@@ -400,14 +402,22 @@ class _Slot:
         if sym:  # column a of J: vec(E_ij + E_ji) (i ≠ j) or vec(E_ii)
             i, j, _ = tril(self.p)
             self.ia, self.ib = i * self.p + j, np.where(i != j, j * self.p + i, -1)
+            self.ib_c = np.where(self.ib >= 0, self.ib, 0)  # (i, i): any index, zeroed
+            self.diag_pos = np.flatnonzero(self.ib < 0)
 
     def reduce_rows(self, A: np.ndarray, axis: int) -> np.ndarray:
         """``Jᵀ A`` along ``axis`` (sums the (i, j) and (j, i) entries; identity if full)."""
         if not self.sym:
             return A
-        A = np.moveaxis(A, axis, -1)
-        out = A[..., self.ia] + np.where(self.ib >= 0, A[..., self.ib], 0.0)
-        return np.moveaxis(out, -1, axis)
+        # rows (i, j) plus rows (j, i), the latter 0 for i = j: the numbers of
+        # A[ia] + where(ib >= 0, A[ib], 0), gathered along ``axis`` (whole rows, no moveaxis)
+        out = np.take(A, self.ia, axis=axis)
+        other = np.take(A, self.ib_c, axis=axis)
+        at: list = [slice(None)] * A.ndim
+        at[axis] = self.diag_pos
+        other[tuple(at)] = 0.0
+        out += other
+        return out
 
 
 class _Kron(_Group):
