@@ -43,7 +43,8 @@ factors are the next iterate's, and the Gram blocks of the region LMIs are views
 ``W Û``, ``Ûᵀ W Û`` and ``W`` (their ``V̂`` are runs of unit columns), never assembled.
 ``A(y)`` and ``A*(X)`` take one product per run of columns (``[Û_a Û_b …]`` against the
 block-diagonal ``Y``), one GEMM over all LMIs for a variable they all share (the Lyapunov
-``X``); the Schur blocks are added through a strided block view of the Schur matrix.
+``X``); the Schur blocks are added through a strided block view of the Schur matrix,
+on and below its diagonal only (the triangle the factorization reads).
 
 **Stopping** (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
 optimality tolerance instead): as soon as the margin ``t`` of a feasible ``y`` exceeds
@@ -181,12 +182,53 @@ def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None,
     (``R = 0`` for the predictor, the corrector's right-hand sides ``R`` otherwise); for one
     problem (K, s, s) or a stack of them (B, K, s, s). ``rz``: the products ``R Z⁻¹`` if the
     caller has them (the same numbers; one product per block less)."""
-    if rhs_blocks is None:
-        return [-_sym(X @ dz @ Zi) - X for Zi, X, dz in zip(Zinv, Xs, dZ, strict=True)]
+    if rhs_blocks is None:  # −sym(P) − X, P = X dZ Z⁻¹ (in place: the same numbers)
+        return [_half_sym_minus(X @ dz @ Zi, -0.5, X) for Zi, X, dz in
+                zip(Zinv, Xs, dZ, strict=True)]
     if rz is None:
         rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
-    return [_sym(RZ - X @ dz @ Zi) - X for RZ, Zi, X, dz in
+    return [_half_sym_minus(np.subtract(RZ, X @ dz @ Zi), 0.5, X) for RZ, Zi, X, dz in
             zip(rz, Zinv, Xs, dZ, strict=True)]
+
+
+def _half_sym_minus(P: np.ndarray, c: float, X: np.ndarray) -> np.ndarray:
+    """``c (P + Pᵀ) − X`` with ``c = ±½`` (``−sym(P) − X`` or ``sym(P) − X``, the same
+    numbers: ``−(½ s) = (−½) s`` exactly), in one new array instead of three."""
+    out = P + P.swapaxes(-1, -2)
+    out *= c
+    out -= X
+    return out
+
+
+def _sigma_mu_minus(P: np.ndarray, smu: float) -> np.ndarray:
+    """``smu I − P`` of each block, in place in ``P`` (the same numbers: ``0 − p = −p``,
+    ``smu − p = −p + smu``)."""
+    np.negative(P, out=P)
+    _diag(P)[...] += smu
+    return P
+
+
+def _diag(S: np.ndarray) -> np.ndarray:
+    """The diagonals of a stack of square blocks as a writable (…, s) view (a strided view
+    of a contiguous stack; otherwise through a diagonal view of the last two axes)."""
+    s = S.shape[-1]
+    if S.flags.c_contiguous:
+        return S.reshape(*S.shape[:-2], s * s)[..., :: s + 1]
+    return np.einsum("...ii->...i", S)
+
+
+def _slack(g: _Group, y: np.ndarray, t_idx: int, use_tau: bool) -> np.ndarray:
+    """``C − A(y) − (wt t + wu τ) I`` of group ``g``, in the array `adj` returns (the same
+    numbers as ``g.C - g.adj(y)``, one temporary less)."""
+    A = g.adj(y, t_idx, use_tau)
+    return np.subtract(g.C, A, out=A)
+
+
+def _axpy(a: float, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``y + a x``, one temporary (the same numbers)."""
+    out = x * a
+    out += y
+    return out
 
 
 def _chol(S: np.ndarray) -> np.ndarray:
@@ -233,6 +275,7 @@ class _Group:
         self.wt = wt
         self.wu = wu
         self._any_wt = bool(np.any(wt))
+        self._wt_one = bool(np.all(wt == 1.0))  # weights 1: ``wt · W`` is ``W`` exactly
         self._any_wu = bool(np.any(wu))
 
     def nbytes(self) -> int:  # pragma: no cover - abstract
@@ -254,8 +297,8 @@ class _Group:
         if not (self._any_wt or (use_tau and self._any_wu)):  # sc ≡ 0: nothing to add
             return out
         sc = self.wt * y[t_idx] + (self.wu * y[t_idx + 1] if use_tau else 0.0)
-        if sc.any():
-            out = out + sc[:, None, None] * _eye(self.s)
+        if sc.any():  # on the diagonal, in place (`adj_vars` returns a fresh array)
+            _diag(out)[...] += sc[:, None]
         return out
 
     def op(self, X: np.ndarray, out: np.ndarray, t_idx: int, use_tau: bool) -> None:
@@ -335,8 +378,10 @@ class _Slot:
         "U2",
         "V",
         "common",
+        "diag_pos",
         "ia",
         "ib",
+        "ib_c",
         "off",
         "p",
         "pcols",
@@ -359,14 +404,22 @@ class _Slot:
         if sym:  # column a of J: vec(E_ij + E_ji) (i ≠ j) or vec(E_ii)
             i, j, _ = tril(self.p)
             self.ia, self.ib = i * self.p + j, np.where(i != j, j * self.p + i, -1)
+            self.ib_c = np.where(self.ib >= 0, self.ib, 0)  # (i, i): any index, zeroed
+            self.diag_pos = np.flatnonzero(self.ib < 0)
 
     def reduce_rows(self, A: np.ndarray, axis: int) -> np.ndarray:
         """``Jᵀ A`` along ``axis`` (sums the (i, j) and (j, i) entries; identity if full)."""
         if not self.sym:
             return A
-        A = np.moveaxis(A, axis, -1)
-        out = A[..., self.ia] + np.where(self.ib >= 0, A[..., self.ib], 0.0)
-        return np.moveaxis(out, -1, axis)
+        # rows (i, j) plus rows (j, i), the latter 0 for i = j: the numbers of
+        # A[ia] + where(ib >= 0, A[ib], 0), gathered along ``axis`` (whole rows, no moveaxis)
+        out = np.take(A, self.ia, axis=axis)
+        other = np.take(A, self.ib_c, axis=axis)
+        at: list = [slice(None)] * A.ndim
+        at[axis] = self.diag_pos
+        other[tuple(at)] = 0.0
+        out += other
+        return out
 
 
 class _Kron(_Group):
@@ -557,6 +610,11 @@ class _Kron(_Group):
         return X.reshape(self.K, sa.T, da, sb.T, db)
 
     def schur_vars(self, W, R, Lzi, Rx, M):
+        """Add this group's Schur blocks to ``M`` (flat N × N) on and below the diagonal only:
+        a slot pair ``a < b`` couples variables with ``offset_a < offset_b`` (slots are sorted
+        by offset), its block goes below the diagonal as ``Bᵀ`` at ``(offset_b, offset_a)``,
+        and the mirror image above it is not written — the factorization (`_schur_factor`)
+        reads only the lower triangle (the same numbers there as when both were written)."""
         K = self.K
         PW, PR = self._pieces(W), self._pieces(R)
         for a, b, shared, groups, order, starts, rep in self.pairs:
@@ -607,15 +665,15 @@ class _Kron(_Group):
                 if diag:
                     o1 = o1 + np.swapaxes(o1, 1, 2)
                 o2 = np.swapaxes(xc, 1, 2) @ yc  # (K, q1 q2, p2 p1)
-                mt = (o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3)
-                      + o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2))
+                mt = np.empty((K, p1, q1, p2, q2))  # in place: no copy at the reshape below
+                np.add(o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3),
+                       o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2), out=mt)
                 B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
                 if order is not None:
                     B = np.add.reduceat(B[order], starts, axis=0)
             r0, c0 = s1.off[rep], s2.off[rep]
-            _add_blocks(M, r0, c0, B)  # distinct variable pairs: no repeated targets
-            if a != b:
-                _add_blocks(M, c0, r0, np.swapaxes(B, 1, 2))
+            # distinct variable pairs: no repeated targets; on and below the diagonal only
+            _add_blocks(M, c0, r0, B if diag else np.swapaxes(B, 1, 2))
 
     def _gram(self, W: np.ndarray) -> np.ndarray:
         if self.sel is None:
@@ -862,9 +920,21 @@ def _tri_inv(L: np.ndarray) -> np.ndarray:
 
     A quarter of the cost of ``np.linalg.inv`` (an LU solve against the identity) at s = 24.
     """
+    out = np.array(L, dtype=float, order="C")  # one copy; each block inverted in place
+    for k in range(out.shape[0]):
+        # out[k]ᵀ is Fortran-ordered: trtri of its upper triangle in place (the other
+        # triangle, zero in a Cholesky factor, is not touched)
+        inv, info = _trtri(out[k].T, lower=0, overwrite_c=1)
+        if info != 0:
+            raise np.linalg.LinAlgError("singular triangular factor")
+        if k == 0 and not np.shares_memory(inv, out[0]):  # pragma: no cover - a wrapper
+            return _tri_inv_copying(L)  # that copies: the old way, block by block
+    return out
+
+
+def _tri_inv_copying(L: np.ndarray) -> np.ndarray:  # pragma: no cover - see _tri_inv
     out = np.empty_like(L)
     for k in range(L.shape[0]):
-        # L[k]ᵀ is Fortran-ordered: trtri of the upper triangle, no copy in
         inv, info = _trtri(L[k].T, lower=0)
         if info != 0:
             raise np.linalg.LinAlgError("singular triangular factor")
@@ -913,7 +983,7 @@ def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float,
     for i in order:  # small groups first: their λ prunes the large ones
         S, dS = Ss[i], dSs[i]
         lo = max(frac, lam)
-        cand = (~_pd_mask(S + dS * (1.0 / lo))).nonzero()[0]  # λ_k ≥ lo
+        cand = (~_pd_mask(_shifted(S, dS, lo))).nonzero()[0]  # λ_k ≥ lo
         if cand.size == 0:
             continue
         hi = STEP_GROW * lo
@@ -929,6 +999,13 @@ def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float,
     return 1.0 if lam <= 0 else min(1.0, frac / lam)
 
 
+def _shifted(S: np.ndarray, dS: np.ndarray, c: float) -> np.ndarray:
+    """``S + dS · (1/c)``, one temporary (the same numbers)."""
+    out = dS * (1.0 / c)
+    out += S
+    return out
+
+
 def _step_order(Ss: list) -> list[int]:
     """`_step_length`'s order of the groups: by ``K s³``, small groups first."""
     return sorted(range(len(Ss)), key=lambda i: Ss[i].shape[0] * Ss[i].shape[1] ** 3)
@@ -941,7 +1018,7 @@ def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
     still failing until at most `STEP_EXACT_BLOCKS` remain or the bracket is within
     `STEP_REL_TOL`. Returns ``(hi, lo, cand)``."""
     for _ in range(MAX_STEP_TESTS):  # bracket: every candidate's λ_k < hi
-        bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / hi))]
+        bad = cand[~_pd_mask(_shifted(S[cand], dS[cand], hi))]
         if bad.size == 0:
             break
         lo, cand, hi = hi, bad, hi * STEP_GROW
@@ -950,7 +1027,7 @@ def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
     while (cand.size > STEP_EXACT_BLOCKS and math.isfinite(hi)
            and hi > lo * (1.0 + STEP_REL_TOL)):
         mid = math.sqrt(lo * hi)
-        bad = cand[~_pd_mask(S[cand] + dS[cand] * (1.0 / mid))]
+        bad = cand[~_pd_mask(_shifted(S[cand], dS[cand], mid))]
         if bad.size:
             lo, cand = mid, bad
         else:
@@ -961,7 +1038,9 @@ def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
 def _schur_factor(M: np.ndarray) -> np.ndarray:
     """The upper Cholesky factor of the (symmetric) Schur matrix ``M``, in place: LAPACK
     ``potrf`` of ``Mᵀ`` (Fortran-ordered: no N × N copy), what ``scipy.linalg.cho_factor``
-    calls, without its wrapper (issue 25); ``LinAlgError`` if not positive definite."""
+    calls, without its wrapper (issue 25); ``LinAlgError`` if not positive definite. It reads
+    the upper triangle of ``Mᵀ``, i.e. the lower triangle of ``M`` — the only part `_schur`
+    fills completely."""
     cf, info = _potrf(M.T, lower=0, overwrite_a=1, clean=0)
     if info != 0:
         raise LinAlgError(f"Schur complement: potrf info {info}")
@@ -1000,7 +1079,7 @@ def _schur(groups, Xs, Lzs, Rxs, N, t_idx, use_tau, out=None):
         g.schur_vars(X, Zi, Lzi, Rx, M)
         WR = _sym(X @ Zi)
         if g._any_wt:
-            g.op(g.wt[:, None, None] * WR, row_t, t_idx, use_tau)
+            g.op(WR if g._wt_one else g.wt[:, None, None] * WR, row_t, t_idx, use_tau)
         if use_tau and g._any_wu:
             g.op(g.wu[:, None, None] * WR, row_u, t_idx, use_tau)
     M = M.reshape(N, N)
@@ -1023,7 +1102,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
     b = np.zeros(N)
     b[obj] = 1.0
     nu = float(sum(g.s * g.K for g in groups))
-    Zs = [g.C - g.adj(y, t_idx, use_tau) for g in groups]
+    Zs = [_slack(g, y, t_idx, use_tau) for g in groups]
     xi = 1.0 / nu
     Xs = [np.broadcast_to(xi * np.eye(g.s), g.C.shape).copy() for g in groups]
     order = _step_order(Zs)  # the step tests' order of the groups (X and Z: same shapes)
@@ -1108,32 +1187,31 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 if info != 0:
                     raise ValueError(f"potrs: illegal argument {-info}")
                 dy = x / d
-                dZ = [-g.adj(dy, t_idx, use_tau) for g in groups]
+                dZ = [np.negative(A, out=A) for A in (g.adj(dy, t_idx, use_tau) for g in groups)]
                 return dy, _step_x(Xs, Zinv, dZ, rhs_blocks, rz), dZ
 
             # predictor (σ = 0): X Z + dX Z + X dZ = 0
             dy, dX, dZ = solve(None)
             ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
             ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
-            mu_aff = sum(float(np.einsum("kij,kij->", X + ap * a, Z + ad * c))
+            mu_aff = sum(float(np.einsum("kij,kij->", _axpy(ap, a, X), _axpy(ad, c, Z)))
                          for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
             sigma = min(1.0, (mu_aff / mu) ** 3)
             # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
-            rhs = [sigma * mu * _eye(X.shape[1]) - a @ c for X, a, c in
-                   zip(Xs, dX, dZ, strict=True)]
+            rhs = [_sigma_mu_minus(a @ c, sigma * mu) for a, c in zip(dX, dZ, strict=True)]
             dy, dX, dZ = solve(rhs)
             ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
             ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
             Rxn = None
             for _ in range(MAX_BACKTRACK):  # rounding can defeat the fraction-to-boundary rule
-                Xn = [X + ap * a for X, a in zip(Xs, dX, strict=True)]
+                Xn = [_axpy(ap, a, X) for X, a in zip(Xs, dX, strict=True)]
                 Rxn = _chol_all(Xn)
                 if Rxn is not None:
                     break
                 ap *= BACKTRACK
             for _ in range(MAX_BACKTRACK):
                 yn = y + ad * dy
-                Zn = [g.C - g.adj(yn, t_idx, use_tau) for g in groups]  # exact slack of yn
+                Zn = [_slack(g, yn, t_idx, use_tau) for g in groups]  # exact slack of yn
                 Lzn = _chol_all(Zn)
                 if Lzn is not None:
                     break
