@@ -66,6 +66,16 @@ ROBUST_DELAY_OPTIONS: dict[str, Any] = {"pitch": "paper", "radius": 0.998, "look
 FIRMWARE_DIR = Path(__file__).resolve().parent / "firmware"
 
 
+def _out_dir(out_dir: Any) -> Path:
+    """``out_dir`` as a Path, or a clear error naming it."""
+    try:
+        return Path(out_dir)
+    except TypeError:
+        raise tstoolbox.InvalidInputError(
+            f"out_dir must be a str or os.PathLike; received {type(out_dir).__name__}."
+        ) from None
+
+
 def _paper_design() -> Any:
     import pendubot
 
@@ -109,12 +119,7 @@ def write_header(out_dir: str | os.PathLike[str], *, design: Any = None) -> Path
     """
     if design is None:
         design = _paper_design()
-    try:
-        out = Path(out_dir)
-    except TypeError:
-        raise tstoolbox.InvalidInputError(
-            f"out_dir must be a str or os.PathLike; received {type(out_dir).__name__}."
-        ) from None
+    out = _out_dir(out_dir)
     info = design if getattr(design, "method", None) is not None else _DesignInfo(design)
     return tstoolbox.export_c_header(
         design.model, design.K, out / HEADER_NAME, PREFIX, design_info=info
@@ -180,12 +185,7 @@ def write_certified_header(out_dir: str | os.PathLike[str], *, design: Any = Non
         import pendubot
 
         design = pendubot.certified_design()
-    try:
-        out = Path(out_dir)
-    except TypeError:
-        raise tstoolbox.InvalidInputError(
-            f"out_dir must be a str or os.PathLike; received {type(out_dir).__name__}."
-        ) from None
+    out = _out_dir(out_dir)
     header = tstoolbox.export_c_header(
         design.model, design.K, out / CERT_HEADER_NAME, CERT_PREFIX, design_info=design
     )
@@ -237,12 +237,7 @@ def write_robust_header(out_dir: str | os.PathLike[str], *, design: Any = None) 
         from .robust_design import box_design
 
         design = box_design()
-    try:
-        out = Path(out_dir)
-    except TypeError:
-        raise tstoolbox.InvalidInputError(
-            f"out_dir must be a str or os.PathLike; received {type(out_dir).__name__}."
-        ) from None
+    out = _out_dir(out_dir)
     return tstoolbox.export_c_header(design.model, design.K, out / ROBUST_HEADER_NAME,
                                      CERT_PREFIX, design_info=design)
 
@@ -348,12 +343,7 @@ def write_delay_header(out_dir: str | os.PathLike[str], *, design: Any = None,
     """
     if design is None:
         design = _robust_delay_design()
-    try:
-        out = Path(out_dir)
-    except TypeError:
-        raise tstoolbox.InvalidInputError(
-            f"out_dir must be a str or os.PathLike; received {type(out_dir).__name__}."
-        ) from None
+    out = _out_dir(out_dir)
     if not isinstance(stem, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", stem):
         raise tstoolbox.InvalidInputError(
             f"stem must be a file name stem of letters, digits and '_'; received {stem!r}.")

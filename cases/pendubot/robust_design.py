@@ -350,8 +350,25 @@ BOX_ROBOTS = (
 )
 
 
+class _Certified:
+    """``status`` and ``certificate`` of a case result that wraps a toolbox design as
+    ``.design``."""
+
+    design: Any
+
+    @property
+    def status(self) -> str:
+        """The certificate's status."""
+        return str(self.design.status)
+
+    @property
+    def certificate(self) -> Any:
+        """The toolbox certificate (for the C header's comment)."""
+        return self.design.certificate
+
+
 @dataclass(frozen=True, eq=False)
-class BoxDesign:
+class BoxDesign(_Certified):
     """Result of [box_design][pendubot.robust_design.box_design].
 
     Attributes
@@ -386,16 +403,6 @@ class BoxDesign:
     X: np.ndarray = field(repr=False)
     x0: np.ndarray = field(repr=False)
     design: Any = field(repr=False)
-
-    @property
-    def status(self) -> str:
-        """The certificate's status."""
-        return str(self.design.status)
-
-    @property
-    def certificate(self) -> Any:
-        """The toolbox certificate (for the C header's comment)."""
-        return self.design.certificate
 
     @property
     def method(self) -> str:
@@ -593,7 +600,7 @@ def _robot_condition(design: Any, robot: Parameters, nominal: Parameters | None)
 
 
 @dataclass(frozen=True, eq=False)
-class RobustDelayDesign:
+class RobustDelayDesign(_Certified):
     """Result of [robust_design][pendubot.robust_design.robust_design]: the certificate fields
     of [certified_design][pendubot.certified.certified_design] plus the parameter box.
 
@@ -638,16 +645,6 @@ class RobustDelayDesign:
     X: np.ndarray = field(repr=False)
     x0: np.ndarray = field(repr=False)
     design: Any = field(repr=False)
-
-    @property
-    def status(self) -> str:
-        """The certificate's status."""
-        return str(self.design.status)
-
-    @property
-    def certificate(self) -> Any:
-        """The toolbox certificate (for the C header's comment)."""
-        return self.design.certificate
 
     @property
     def method(self) -> str:

@@ -34,3 +34,12 @@ def test_paper_design_pickles(design: pendubot.PaperDesign) -> None:
     x, e = np.zeros((3, 9)), np.array([[0.0], [0.5], [-1.0]])
     for p, q in zip(design.model.premises, back.model.premises, strict=True):
         assert np.array_equal(p.func(x, e), q.func(x, e))
+
+
+def test_robust_design_pickles(robust_delay: object) -> None:
+    back = pickle.loads(pickle.dumps(robust_delay))
+    assert repr(back) == repr(robust_delay) and back.status == "feasible"  # type: ignore[attr-defined]
+    assert np.array_equal(back.K, robust_delay.K)  # type: ignore[attr-defined]
+    for p, q in zip(robust_delay.family.premises, back.family.premises, strict=True):  # type: ignore[attr-defined]
+        x = np.random.default_rng(1).uniform(-0.5, 0.5, (4, 10))
+        assert np.array_equal(p.func(x, None), q.func(x, None))
