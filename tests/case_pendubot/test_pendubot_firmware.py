@@ -114,38 +114,52 @@ def fw_build(tmp_path_factory: pytest.TempPathFactory, certified: pendubot.Certi
 
 
 def test_certified_step_host(fw_build) -> None:
-    if cbuild.missing_tools("gcc"):
-        pytest.skip("no host C compiler: gcc not found on PATH")
     work, data, exp = fw_build
-    exe = work / "host"
-    cbuild._run(["gcc", *cbuild.HOST_CFLAGS, "-I", work, "-include", work / "vectors.h",
-                 HERE / "c" / "cert_driver.c", work / "certified_step.c", "-lm", "-o", exe])
-    _check(_parse(cbuild._run([exe]), len(data["x"])), exp)
+    _check(_host_out(work, [], len(data["x"])), exp)
 
 
 def _arm_missing() -> list[str]:
     return cbuild.missing_tools("arm-none-eabi-gcc", "qemu-system-arm")
 
 
-def test_certified_step_cortex_m3_and_cost(fw_build) -> None:
+def _host_out(work: Path, defs: list[str], n: int) -> np.ndarray:
+    """certified_step.c with ``defs`` and the test vectors, run on the host: its outputs."""
+    if cbuild.missing_tools("gcc"):
+        pytest.skip("no host C compiler: gcc not found on PATH")
+    exe = work / "host"
+    cbuild._run(["gcc", *cbuild.HOST_CFLAGS, *defs, "-I", work, "-include", work / "vectors.h",
+                 HERE / "c" / "cert_driver.c", work / "certified_step.c", "-lm", "-o", exe])
+    return _parse(cbuild._run([exe]), n)
+
+
+def _m3_out_and_cost(work: Path, defs: list[str], n: int, key: str) -> np.ndarray:
+    """The same on the Cortex-M3 under QEMU: its outputs; and its instructions per step
+    (16 calls, minus the empty loop) checked against ``cost.json[key]`` (within 10 %)."""
     if _arm_missing():
         pytest.skip(f"missing {_arm_missing()} (see the README's apt-get line)")
-    work, data, exp = fw_build
-    elf = work / "m3.elf"
     src = [HERE / "c" / "cert_driver.c", work / "certified_step.c"]
-    cbuild._run(["arm-none-eabi-gcc", *cbuild.ARM_CFLAGS, "-I", work, "-include", work / "vectors.h",
-                 *src, *cbuild.ARM_LDFLAGS, "-lm", "-o", elf])
-    _check(_parse(cbuild.run_qemu(elf), len(data["x"])), exp)
+    inc = ["-I", work, "-include", work / "vectors.h"]
+    elf = work / "m3.elf"
+    cbuild._run(["arm-none-eabi-gcc", *cbuild.ARM_CFLAGS, *defs, *inc, *src, *cbuild.ARM_LDFLAGS,
+                 "-lm", "-o", elf])
+    out = _parse(cbuild.run_qemu(elf), n)
     counts = {}
     for variant in ("EMPTY", "STEP"):
         e = work / f"bench_{variant}.elf"
-        cbuild._run(["arm-none-eabi-gcc", *cbuild.ARM_CFLAGS, "-I", work, "-include", work / "vectors.h",
-                     "-DN_CALLS=16", f"-DBENCH_{variant}", *src, *cbuild.ARM_LDFLAGS, "-lm", "-o", e])
+        cbuild._run(["arm-none-eabi-gcc", *cbuild.ARM_CFLAGS, *defs, *inc, "-DN_CALLS=16",
+                     f"-DBENCH_{variant}", *src, *cbuild.ARM_LDFLAGS, "-lm", "-o", e])
         counts[variant] = cbuild.count_instructions(e, work / f"trace_{variant}.log")
     per_step = (counts["STEP"] - counts["EMPTY"]) / 16
     recorded = json.loads(COST_FILE.read_text())["instructions_per_step"]
-    assert abs(per_step - recorded["certified"]) <= 0.1 * recorded["certified"], (
-        f"measured {per_step:.0f} instructions per step; {COST_FILE} records {recorded['certified']}")
+    assert abs(per_step - recorded[key]) <= 0.1 * recorded[key], (
+        f"measured {per_step:.0f} instructions per step; {COST_FILE} records {recorded[key]}")
+    return out
+
+
+def test_certified_step_cortex_m3_and_cost(fw_build) -> None:
+    work, data, exp = fw_build
+    _check(_m3_out_and_cost(work, [], len(data["x"]), "certified"), exp)
+    recorded = json.loads(COST_FILE.read_text())["instructions_per_step"]
     # the paper's step, measured by the C-export tests' own benchmark of control_step.c
     from test_control_step import _step_vectors
 
@@ -175,37 +189,15 @@ def robust_build(tmp_path_factory: pytest.TempPathFactory, box: object):
 
 
 def test_robust_step_host(robust_build) -> None:
-    if cbuild.missing_tools("gcc"):
-        pytest.skip("no host C compiler: gcc not found on PATH")
     work, data, exp = robust_build
-    exe = work / "host"
-    cbuild._run(["gcc", *cbuild.HOST_CFLAGS, ROBUST_DEF, "-I", work, "-include", work / "vectors.h",
-                 HERE / "c" / "cert_driver.c", work / "certified_step.c", "-lm", "-o", exe])
-    _check(_parse(cbuild._run([exe]), len(data["x"])), exp)
+    _check(_host_out(work, [ROBUST_DEF], len(data["x"])), exp)
 
 
 def test_robust_step_cortex_m3_and_cost(robust_build) -> None:
     # the same step with the box design's gains: compared with its Python controller under
     # QEMU, and its instruction count against cost.json ("robust")
-    if _arm_missing():
-        pytest.skip(f"missing {_arm_missing()} (see the README's apt-get line)")
     work, data, exp = robust_build
-    src = [HERE / "c" / "cert_driver.c", work / "certified_step.c"]
-    elf = work / "m3.elf"
-    cbuild._run(["arm-none-eabi-gcc", *cbuild.ARM_CFLAGS, ROBUST_DEF, "-I", work, "-include",
-                 work / "vectors.h", *src, *cbuild.ARM_LDFLAGS, "-lm", "-o", elf])
-    _check(_parse(cbuild.run_qemu(elf), len(data["x"])), exp)
-    counts = {}
-    for variant in ("EMPTY", "STEP"):
-        e = work / f"bench_{variant}.elf"
-        cbuild._run(["arm-none-eabi-gcc", *cbuild.ARM_CFLAGS, ROBUST_DEF, "-I", work, "-include",
-                     work / "vectors.h", "-DN_CALLS=16", f"-DBENCH_{variant}", *src,
-                     *cbuild.ARM_LDFLAGS, "-lm", "-o", e])
-        counts[variant] = cbuild.count_instructions(e, work / f"trace_{variant}.log")
-    per_step = (counts["STEP"] - counts["EMPTY"]) / 16
-    recorded = json.loads(COST_FILE.read_text())["instructions_per_step"]
-    assert abs(per_step - recorded["robust"]) <= 0.1 * recorded["robust"], (
-        f"measured {per_step:.0f} instructions per step; {COST_FILE} records {recorded['robust']}")
+    _check(_m3_out_and_cost(work, [ROBUST_DEF], len(data["x"]), "robust"), exp)
 
 
 # --------------------------------------------------------------------------------------------
@@ -360,37 +352,15 @@ def delay_build(tmp_path_factory: pytest.TempPathFactory, robust_delay: object):
 
 
 def test_robust_delay_step_host(delay_build) -> None:
-    if cbuild.missing_tools("gcc"):
-        pytest.skip("no host C compiler: gcc not found on PATH")
     work, data, exp = delay_build
-    exe = work / "host"
-    cbuild._run(["gcc", *cbuild.HOST_CFLAGS, *DELAY_DEFS, "-I", work, "-include", work / "vectors.h",
-                 HERE / "c" / "cert_driver.c", work / "certified_step.c", "-lm", "-o", exe])
-    _delay_check(_parse(cbuild._run([exe]), len(data["x"])), exp)
+    _delay_check(_host_out(work, DELAY_DEFS, len(data["x"])), exp)
 
 
 def test_robust_delay_step_cortex_m3_and_cost(delay_build) -> None:
     # the delayed step on the Cortex-M3 (QEMU) against the Python DelayedController, and its
     # instruction count against cost.json ("robust_delay")
-    if _arm_missing():
-        pytest.skip(f"missing {_arm_missing()} (see the README's apt-get line)")
     work, data, exp = delay_build
-    src = [HERE / "c" / "cert_driver.c", work / "certified_step.c"]
-    inc = ["-I", work, "-include", work / "vectors.h"]
-    elf = work / "m3.elf"
-    cbuild._run(["arm-none-eabi-gcc", *cbuild.ARM_CFLAGS, *DELAY_DEFS, *inc, *src, *cbuild.ARM_LDFLAGS,
-                 "-lm", "-o", elf])
-    _delay_check(_parse(cbuild.run_qemu(elf), len(data["x"])), exp)
-    counts = {}
-    for variant in ("EMPTY", "STEP"):
-        e = work / f"bench_{variant}.elf"
-        cbuild._run(["arm-none-eabi-gcc", *cbuild.ARM_CFLAGS, *DELAY_DEFS, *inc, "-DN_CALLS=16",
-                     f"-DBENCH_{variant}", *src, *cbuild.ARM_LDFLAGS, "-lm", "-o", e])
-        counts[variant] = cbuild.count_instructions(e, work / f"trace_{variant}.log")
-    per_step = (counts["STEP"] - counts["EMPTY"]) / 16
-    recorded = json.loads(COST_FILE.read_text())["instructions_per_step"]
-    assert abs(per_step - recorded["robust_delay"]) <= 0.1 * recorded["robust_delay"], (
-        f"measured {per_step:.0f} instructions per step; {COST_FILE} records {recorded['robust_delay']}")
+    _delay_check(_m3_out_and_cost(work, DELAY_DEFS, len(data["x"]), "robust_delay"), exp)
 
 
 def test_delayed_gains_need_their_own_geometry(tmp_path: Path) -> None:
