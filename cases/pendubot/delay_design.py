@@ -45,7 +45,7 @@ from tstoolbox.lmi.engine.threads import blas_single_thread
 from .certified import CertifiedController, certified_lpv, default_x0, validity_slab
 from .mass_matrix import _check_params, sigmas
 from .parameters import Parameters
-from .robust_design import _unmeasured, scheduled_on_heading_rate
+from .robust_design import _fleet, _unmeasured, _vertex_family, scheduled_on_heading_rate
 from .torque import reaction_sigmas
 
 __all__ = ["DelayDesign", "DelayedController", "box_delay_design", "box_pdlf_design", "delay_design",
@@ -254,30 +254,14 @@ def delay_family(p: Parameters, robots: Any, spread: float, pitch: str, Ts: floa
     (premises ``heading_rate``, ``robot_bit0``…, padded to a power of two with the first
     model), the ξ0 ellipsoid ``diag(default_x0(), I)``, the nominal undelayed model (the
     controller's memberships) and the robots."""
-    from .robust import VARIED_PARAMETERS
-    from .robust_design import BOX_ROBOTS, _factor_row
-
-    d, sp = lookahead, spread
-    rows = BOX_ROBOTS if robots is None else robots
-    fleet = [p.replace(**{k: getattr(p, k) * f for k, f in
-                          zip(VARIED_PARAMETERS, _factor_row(r, sp, len(VARIED_PARAMETERS)),
-                              strict=True)}) for r in rows]
+    d = lookahead
+    fleet = list(_fleet(p, robots, spread)[1])
     with blas_single_thread():  # 12×12 expm's
         models = [m for q in fleet for m in _robot_delay_models(q, p, pitch, Ts, d, Om)]
         nominal = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts)
         delayed = tstoolbox.discretize(_continuous(p, sigmas(p), d, Om), Ts, input_delay=Ts)
-    q_bits = max(1, int(np.ceil(np.log2(len(models)))))
-    padded = models + [models[0]] * (2**q_bits - len(models))
-    # vertex (i, c) = i 2^q + c: heading-rate vertex i, model c (the with_parameters order)
-    A = np.stack([md.A[i] for i in range(2) for md in padded])
-    B = np.stack([md.B[i] for i in range(2) for md in padded])
-    assert delayed.premises is not None
-    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=_unmeasured,
-                         note="uncertain: which robot and pitch model (a bit of the index)")
-                 for b in range(q_bits))
-    family = TSModel(A, B, None, Ts, premises=(*delayed.premises, *bits),
-                     state_names=delayed.state_names, input_names=delayed.input_names,
-                     validity=delayed.validity)
+    family = _vertex_family(models, delayed, models[0],
+                            "uncertain: which robot and pitch model (a bit of the index)")
     n = family.n_states
     x0 = np.zeros((n, n))
     x0[:8, :8] = default_x0()

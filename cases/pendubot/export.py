@@ -32,7 +32,6 @@ __all__ = [
     "PREFIX",
     "ROBUST_DELAY_GEOMETRY_NAME",
     "ROBUST_DELAY_HEADER_NAME",
-    "ROBUST_DELAY_OPTIONS",
     "ROBUST_HEADER_NAME",
     "write_certified_header",
     "write_delay_header",
@@ -57,11 +56,6 @@ ROBUST_HEADER_NAME = "robust_pendubot.h"
 #: -DCERT_GEOMETRY_HEADER=...``; `write_delay_header`).
 ROBUST_DELAY_HEADER_NAME = "robust_delay_pendubot.h"
 ROBUST_DELAY_GEOMETRY_NAME = "robust_delay_pendubot_geometry.h"
-#: The robust delayed design of the committed header:
-#: ``box_delay_design(robots=BOX_ROBOTS, **ROBUST_DELAY_OPTIONS)`` (issue 24 item 1: the 27 box
-#: robots, the paper's pitch rows, one sample of input delay, look-ahead 0.2 m).
-ROBUST_DELAY_OPTIONS: dict[str, Any] = {"pitch": "paper", "radius": 0.998, "lookahead": 0.2,
-                                        "input_bound": 1000.0}
 #: Where the committed header and the example control step live.
 FIRMWARE_DIR = Path(__file__).resolve().parent / "firmware"
 
@@ -242,15 +236,6 @@ def write_robust_header(out_dir: str | os.PathLike[str], *, design: Any = None) 
                                      CERT_PREFIX, design_info=design)
 
 
-def _robust_delay_design(params: Any = None, *, robots: Any = None) -> Any:
-    """`pendubot.robust_design(params, robots=robots)`: the 27 box robots (default), the paper's
-    pitch rows, one sample of input delay, look-ahead 0.2 m — ``box_delay_design(robots=BOX_ROBOTS,
-    **ROBUST_DELAY_OPTIONS)``'s family and certificate."""
-    from .robust_design import robust_design
-
-    return robust_design(params, robots=robots)
-
-
 class _DelayInfo:
     """A delayed design's fields for the header comment (`design_provenance` reads them): the
     method spelled out with the look-ahead, the premise bound and the delay, and the result's
@@ -314,12 +299,13 @@ def write_delay_header(out_dir: str | os.PathLike[str], *, design: Any = None,
     ----------
     out_dir : str or path-like
         Directory to write into (created if missing).
-    design : DelayDesign, optional
-        A result of [delay_design][pendubot.delay_design.delay_design],
+    design : RobustDelayDesign or DelayDesign, optional
+        A result of [robust_design][pendubot.robust_design.robust_design],
+        [delay_design][pendubot.delay_design.delay_design],
         [box_delay_design][pendubot.delay_design.box_delay_design] or
         [box_pdlf_design][pendubot.delay_design.box_pdlf_design] (gains on ξ, one sample of
-        delay). Default: the robust delayed design,
-        ``box_delay_design(robots=BOX_ROBOTS, **ROBUST_DELAY_OPTIONS)`` (a few seconds).
+        delay). Default: ``robust_design()``, the design of the committed header (a few
+        seconds).
     stem : str
         File name stem (default ``"robust_delay_pendubot"``, the committed pair
         `ROBUST_DELAY_HEADER_NAME`, `ROBUST_DELAY_GEOMETRY_NAME`).
@@ -332,9 +318,8 @@ def write_delay_header(out_dir: str | os.PathLike[str], *, design: Any = None,
     Examples
     --------
     >>> import tempfile
-    >>> from pendubot.delay_design import box_delay_design
-    >>> from pendubot.robust_design import BOX_ROBOTS
-    >>> two = box_delay_design(robots=BOX_ROBOTS[:2], **ROBUST_DELAY_OPTIONS)  # 2 of the 27 robots
+    >>> from pendubot.robust_design import BOX_ROBOTS, robust_design
+    >>> two = robust_design(robots=BOX_ROBOTS[:2])  # 2 of its 27 robots
     >>> with tempfile.TemporaryDirectory() as d:
     ...     paths = write_delay_header(d, design=two, stem="two_robots")
     ...     text, geo = paths[0].read_text(), paths[1].read_text()
@@ -342,7 +327,9 @@ def write_delay_header(out_dir: str | os.PathLike[str], *, design: Any = None,
     (['two_robots.h', 'two_robots_geometry.h'], True, True)
     """
     if design is None:
-        design = _robust_delay_design()
+        from .robust_design import robust_design
+
+        design = robust_design()
     out = _out_dir(out_dir)
     if not isinstance(stem, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", stem):
         raise tstoolbox.InvalidInputError(

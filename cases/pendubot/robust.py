@@ -114,11 +114,14 @@ class MonteCarloResult:
 def _draw(p: Parameters, n: int, spread: float, rng: np.random.Generator
           ) -> tuple[np.ndarray, list[Parameters]]:
     factors = rng.uniform(1 - spread, 1 + spread, size=(n, len(VARIED_PARAMETERS)))
-    robots = [
-        p.replace(**{k: getattr(p, k) * f for k, f in zip(VARIED_PARAMETERS, row, strict=True)})
-        for row in factors
-    ]
-    return factors, robots
+    return factors, _robots_of(p, factors)
+
+
+def _robots_of(p: Parameters, factors: Any) -> list[Parameters]:
+    """The robots ``p`` with each of `VARIED_PARAMETERS` scaled by a row of ``factors``
+    (n, 10)."""
+    return [p.replace(**{k: getattr(p, k) * f for k, f in zip(VARIED_PARAMETERS, row, strict=True)})
+            for row in factors]
 
 
 def monte_carlo(

@@ -486,7 +486,6 @@ def box_design(
     >>> d.status, d.family.n_vertices, robot_condition(d, d.robots[1]) < d.radius
     ('feasible', 4, True)
     """
-    from .robust import VARIED_PARAMETERS
 
     p = _check_params(params)
     sp = as_positive_scalar(spread, "spread")
@@ -498,27 +497,13 @@ def box_design(
     mu = ACTUATOR_LIMITS.alpha_max if input_bound is None else as_positive_scalar(
         input_bound, "input_bound")
     x0 = default_x0() if x0 is None else np.asarray(x0, dtype=float)
-    rows = BOX_ROBOTS if robots is None else robots
-    factors = np.array([_factor_row(r, sp, len(VARIED_PARAMETERS)) for r in rows])
-    fleet = tuple(p.replace(**{k: getattr(p, k) * f
-                               for k, f in zip(VARIED_PARAMETERS, row, strict=True)})
-                  for row in factors)
+    factors, fleet = _fleet(p, robots, sp)
     with blas_single_thread():  # 10×10 expm's: two OpenBLAS threads made them 10× slower
         nominal = robot_model(p, p, Ts=Ts, lookahead=lookahead, heading_rate_max=heading_rate_max)
         models = [robot_model(q, p, Ts=Ts, lookahead=lookahead, heading_rate_max=heading_rate_max,
                               template=nominal) for q in fleet]
-    q_bits = max(1, int(np.ceil(np.log2(len(models)))))
-    padded = models + [nominal] * (2**q_bits - len(models))
-    # vertex (i, c) = i 2^q + c: heading-rate vertex i, robot c (the with_parameters order)
-    A = np.stack([md.A[i] for i in range(2) for md in padded])
-    B = np.stack([md.B[i] for i in range(2) for md in padded])
-    assert nominal.premises is not None
-    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=_unmeasured,
-                         note="uncertain: which robot of the set (a bit of its index)")
-                 for b in range(q_bits))
-    family = TSModel(A, B, None, nominal.dt, premises=(*nominal.premises, *bits),
-                     state_names=nominal.state_names, input_names=nominal.input_names,
-                     validity=nominal.validity)
+    family = _vertex_family(models, nominal, nominal,
+                            "uncertain: which robot of the set (a bit of its index)")
     res, K, X, P = scheduled_on_heading_rate(family, radius, x0, mu,
                                              f"box_design ({len(models)} robots, ±{sp:g})",
                                              solver=solver)
@@ -526,6 +511,35 @@ def box_design(
     return BoxDesign(K=K, controller=ctrl, model=nominal, family=family, robots=fleet,
                      factors=factors, spread=float(sp), radius=float(radius), input_bound=float(mu),
                      P=P, X=X, x0=x0, design=res)
+
+
+def _fleet(p: Parameters, robots: Any, spread: float) -> tuple[np.ndarray, tuple[Parameters, ...]]:
+    """The factor rows (n, 10) of ``robots`` (sign strings or factor rows; default
+    `BOX_ROBOTS`) for the ±``spread`` box, and those robots of ``p``."""
+    from .robust import VARIED_PARAMETERS, _robots_of
+
+    rows = BOX_ROBOTS if robots is None else robots
+    factors = np.array([_factor_row(r, spread, len(VARIED_PARAMETERS)) for r in rows])
+    return factors, tuple(_robots_of(p, factors))
+
+
+def _vertex_family(models: list[TSModel], template: TSModel, pad: TSModel, note: str) -> TSModel:
+    """One TS model whose unscheduled vertices are ``models`` (each with the two heading-rate
+    vertices of ``template``'s premise): vertex ``(i, c) = i 2^q + c`` is heading-rate vertex i
+    of model c (the `tstoolbox.with_parameters` order), the models padded to ``2^q`` with
+    ``pad``, one unscheduled premise ``robot_bit<b>`` per bit of the index (its ``note``);
+    ``template``'s premises, names, validity and sample time."""
+    q_bits = max(1, int(np.ceil(np.log2(len(models)))))
+    padded = models + [pad] * (2**q_bits - len(models))
+    A = np.stack([md.A[i] for i in range(2) for md in padded])
+    B = np.stack([md.B[i] for i in range(2) for md in padded])
+    assert template.premises is not None
+    bits = tuple(Premise(f"robot_bit{b}", (0.0, 1.0), func=_unmeasured,
+                         note=note)
+                 for b in range(q_bits))
+    return TSModel(A, B, None, template.dt, premises=(*template.premises, *bits),
+                   state_names=template.state_names, input_names=template.input_names,
+                   validity=template.validity)
 
 
 def _factor_row(row: Any, spread: float, n: int) -> np.ndarray:
@@ -717,13 +731,11 @@ def robust_design(
     ('feasible', (2, 2, 10), 4, 0.01)
     """
     from .delay_design import _checked_family, delayed_controller
-    from .robust import VARIED_PARAMETERS
 
     mu = ACTUATOR_LIMITS.alpha_max if input_bound is None else input_bound
     p, radius, mu, d, (family, x0, nominal, fleet) = _checked_family(
         params, robots, spread, "paper", Ts, lookahead, heading_rate_max, radius, mu)
-    rows = BOX_ROBOTS if robots is None else robots
-    factors = np.array([_factor_row(r, float(spread), len(VARIED_PARAMETERS)) for r in rows])
+    factors = _fleet(p, robots, float(spread))[0]
     res, K, X, P = scheduled_on_heading_rate(
         family, radius, x0, mu, f"robust_design ({len(fleet)} delayed robots, ±{spread:g})",
         solver=solver)

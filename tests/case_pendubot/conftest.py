@@ -40,15 +40,14 @@ def box() -> object:
 
 @pytest.fixture(scope="session")
 def robust_delay() -> object:
-    """The robust design with one sample of computation delay (the 27 box robots, d = 0.2 m:
-    `pendubot.export.ROBUST_DELAY_OPTIONS`), whose header is committed: about 6 s CPU, once
-    per session."""
+    """`pendubot.robust_design()`: the 27 box robots with one sample of computation delay,
+    d = 0.2 m, whose header is committed: about 6 s CPU, once per session."""
     import warnings
 
-    from pendubot import export
+    from pendubot.robust_design import robust_design
 
     from tstoolbox.errors import FragileDesignWarning
 
-    with warnings.catch_warnings():  # its kappa(X) ~ 1e9 (delay_design.py says so)
+    with warnings.catch_warnings():  # its kappa(X) ~ 1e9 (robust_design.py says so)
         warnings.simplefilter("ignore", category=FragileDesignWarning)
-        return export._robust_delay_design()
+        return robust_design()
