@@ -47,9 +47,8 @@ def test_a_stale_certified_header_is_caught(certified: pendubot.CertifiedDesign,
         assert_header_current(FW / export.CERT_GEOMETRY_NAME, changed, regen, tmp_path)
 
 
-def _vectors(path: Path, seed: int = 5) -> dict[str, np.ndarray]:
-    rng = np.random.default_rng(seed)
-    N = 200
+def _draws(rng: np.random.Generator, N: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """N seeded samples of the step's inputs (float32): state x, heading θ3, reference."""
     x = (rng.normal(size=(N, 8)) * [0.05, 0.05, 0.1, 0.1, 4, 4, 0.5, 0.5]).astype(np.float32)
     theta = rng.uniform(-3, 3, N).astype(np.float32)
     ref = np.zeros((N, 8), dtype=np.float32)
@@ -58,19 +57,14 @@ def _vectors(path: Path, seed: int = 5) -> dict[str, np.ndarray]:
     ref[:, 3] = rng.normal(size=N) * 0.3
     ref[:, 4:6] = rng.normal(size=(N, 2)) * 4
     ref[:, 6:8] = rng.normal(size=(N, 2))
+    return x, theta, ref
+
+
+def _vectors(path: Path, seed: int = 5) -> dict[str, np.ndarray]:
+    x, theta, ref = _draws(np.random.default_rng(seed), 200)
     ref[:50, [0, 1, 3, 4, 5, 6, 7]] = 0.0  # regulation rows
     x[:10, 4] = x[:10, 5] + 10.0  # outside the validity region: clamped and flagged
-
-    def lit(v: np.float32) -> str:
-        return np.format_float_scientific(v, unique=True, trim="-", exp_digits=2) + "f"
-
-    def arr2(name: str, a: np.ndarray) -> str:
-        rows = ",\n".join("    {" + ", ".join(lit(v) for v in row) + "}" for row in a)
-        return f"static const float {name}[{a.shape[0]}][{a.shape[1]}] = {{\n{rows}\n}};\n"
-
-    path.write_text(f"#define N_STEPS {N}\n" + arr2("step_x", x) + arr2("step_ref", ref)
-                    + f"static const float step_theta[{N}] = {{" + ", ".join(lit(v) for v in theta)
-                    + "};\n", encoding="ascii")
+    _vectors_text(path, x, theta, ref, "")
     return {"x": x, "theta": theta, "ref": ref}
 
 
@@ -220,14 +214,7 @@ def _delay_vectors(path: Path, seed: int = 11) -> dict[str, np.ndarray]:
     the regulation sequences keep one reference heading, the others a moving reference."""
     rng = np.random.default_rng(seed)
     N = N_SEQ * SEQ_LEN
-    x = (rng.normal(size=(N, 8)) * [0.05, 0.05, 0.1, 0.1, 4, 4, 0.5, 0.5]).astype(np.float32)
-    theta = rng.uniform(-3, 3, N).astype(np.float32)
-    ref = np.zeros((N, 8), dtype=np.float32)
-    ref[:, 0:2] = rng.normal(size=(N, 2)) * 0.05
-    ref[:, 2] = theta + rng.normal(size=N) * 0.2
-    ref[:, 3] = rng.normal(size=N) * 0.3
-    ref[:, 4:6] = rng.normal(size=(N, 2)) * 4
-    ref[:, 6:8] = rng.normal(size=(N, 2))
+    x, theta, ref = _draws(rng, N)
     reg = slice(0, N_REG * SEQ_LEN)
     ref[reg] = 0.0
     ref[reg, 2] = np.repeat(rng.uniform(-3, 3, N_REG), SEQ_LEN)  # park at theta3_ref
