@@ -17,13 +17,16 @@ def dd() -> object:
     return delay_design()
 
 
-def _delayed_model(sig: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+def _delayed_model(sig: dict[str, float], cont: object = None) -> tuple[np.ndarray, np.ndarray]:
     """The ZOH + one-sample-delay model built here without `delay_design`: ξ = (z, u_{k-1}),
-    ξ+ = [[Φ, Γ], [0, 0]] ξ + [0; I] u (Åström & Wittenmark §2.3, integer delay)."""
+    ξ+ = [[Φ, Γ], [0, 0]] ξ + [0; I] u (Åström & Wittenmark §2.3, integer delay), of the
+    continuous TS model ``cont`` (default: the nominal `certified_lpv`'s) with the pitch rows
+    ``sig``."""
     from scipy.linalg import expm
 
-    cont = tstoolbox.sector_nonlinearity(pendubot.certified.certified_lpv())
-    A, B = np.array(cont.A), np.array(cont.B)
+    if cont is None:
+        cont = tstoolbox.sector_nonlinearity(pendubot.certified.certified_lpv())
+    A, B = np.array(cont.A), np.array(cont.B)  # type: ignore[attr-defined]
     A[:, 6, 2], A[:, 6, 3], A[:, 7, 2], A[:, 7, 3] = sig["sigma1"], sig["sigma2"], sig["sigma4"], sig["sigma5"]
     B[:, 6, :], B[:, 7, :] = sig["sigma3"], sig["sigma6"]
     Ad, Bd = [], []
@@ -134,26 +137,13 @@ def _robot_delayed_models(row: str) -> list[tuple[np.ndarray, np.ndarray]]:
     """The box robot ``row``'s ZOH + one-sample-delay vertex models (paper's and reaction pitch
     rows, in that order), built here with scipy expm as in the test above."""
     from pendubot.robust import VARIED_PARAMETERS
-    from scipy.linalg import expm
 
     p = pendubot.Parameters()
     f = [1.15 if c == "+" else 0.85 if c == "-" else 1.0 for c in row]
     q = p.replace(**{k: getattr(p, k) * x for k, x in zip(VARIED_PARAMETERS, f, strict=True)})
     rho = (q.r / q.w) / (p.r / p.w)
     cont = tstoolbox.sector_nonlinearity(pendubot.certified.certified_lpv(q, heading_rate_max=rho))
-    out = []
-    for sig in (pendubot.sigmas(q), reaction_sigmas(q)):
-        A, B = np.array(cont.A), np.array(cont.B)
-        A[:, 6, 2], A[:, 6, 3], A[:, 7, 2], A[:, 7, 3] = (sig["sigma1"], sig["sigma2"],
-                                                          sig["sigma4"], sig["sigma5"])
-        B[:, 6, :], B[:, 7, :] = sig["sigma3"], sig["sigma6"]
-        Ad, Bd = [], []
-        for Ai, Bi in zip(A, B, strict=True):
-            M = expm(np.block([[Ai, Bi], [np.zeros((2, 10))]]) * 0.01)
-            Ad.append(np.block([[M[:8, :8], M[:8, 8:]], [np.zeros((2, 10))]]))
-            Bd.append(np.vstack([np.zeros((8, 2)), np.eye(2)]))
-        out.append((np.array(Ad), np.array(Bd)))
-    return out
+    return [_delayed_model(sig, cont) for sig in (pendubot.sigmas(q), reaction_sigmas(q))]
 
 
 def test_box_pdlf_design_holds_per_robot_and_settles_the_torque_plant() -> None:
