@@ -55,6 +55,20 @@ def _iterations(design) -> str:
     return m.group(1)
 
 
+@pytest.fixture
+def sizes(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """The size of every IPM stack solved during the test (a spy on ``ipm_solve_batch``)."""
+    out: list[int] = []
+    real = batch_mod.ipm_solve_batch
+
+    def spy(progs, **kw):
+        out.append(len(progs))
+        return real(progs, **kw)
+
+    monkeypatch.setattr(batch_mod, "ipm_solve_batch", spy)
+    return out
+
+
 @pytest.fixture(scope="module")
 def one_at_a_time() -> list:
     return [ts.pdc_synthesis(fang(a, b), relaxation="liu-zhang", objective="margin")
@@ -150,16 +164,8 @@ def test_programs_of_another_structure_are_refused_by_the_stack() -> None:
 
 
 def test_feasibility_map_batched_equals_one_call_at_a_time(
-        monkeypatch: pytest.MonkeyPatch, one_at_a_time) -> None:
+        one_at_a_time, sizes: list[int]) -> None:
     """``batch=True`` (the default) stacks the solves of a map and gives its verdicts."""
-    sizes: list[int] = []
-    real = batch_mod.ipm_solve_batch
-
-    def spy(progs, **kw):
-        sizes.append(len(progs))
-        return real(progs, **kw)
-
-    monkeypatch.setattr(batch_mod, "ipm_solve_batch", spy)
     grid = {"a": [POINTS[0][0], POINTS[1][0]], "b": [POINTS[0][1], POINTS[1][1]]}
     kw = dict(executor="serial", progress=False)
     on = ts.feasibility_map(fang, grid, "liu-zhang", **kw)
@@ -287,18 +293,10 @@ def decay_one_at_a_time() -> list:
 
 
 def test_bisections_advance_in_lockstep_with_the_brackets_of_one_call_at_a_time(
-        monkeypatch: pytest.MonkeyPatch, decay_one_at_a_time) -> None:
+        decay_one_at_a_time, sizes: list[int]) -> None:
     """``lockstep=True``: every bisection step of every point is one stack (points leave as
     their brackets close) and each bracket is the one of the call alone: the same steps and
     verdicts, values equal up to the stack's rounding."""
-    sizes: list[int] = []
-    real = batch_mod.ipm_solve_batch
-
-    def spy(progs, **kw):
-        sizes.append(len(progs))
-        return real(progs, **kw)
-
-    monkeypatch.setattr(batch_mod, "ipm_solve_batch", spy)
     calls = [functools.partial(_decay, fang(a, b)) for a in DECAY_GRID["a"]
              for b in DECAY_GRID["b"]]
     out = batch_mod.run_batched(calls, lockstep=True)
@@ -324,35 +322,17 @@ def test_bisections_advance_in_lockstep_with_the_brackets_of_one_call_at_a_time(
         batch_mod.run_batched(calls[:1], lockstep=1)
 
 
-def test_feasibility_map_bisects_in_lockstep(monkeypatch: pytest.MonkeyPatch,
-                                             decay_one_at_a_time) -> None:
+def test_feasibility_map_bisects_in_lockstep(decay_one_at_a_time, sizes: list[int]) -> None:
     """A map whose method bisects stacks every step of its points (issue 25 item 2)."""
-    sizes: list[int] = []
-    real = batch_mod.ipm_solve_batch
-
-    def spy(progs, **kw):
-        sizes.append(len(progs))
-        return real(progs, **kw)
-
-    monkeypatch.setattr(batch_mod, "ipm_solve_batch", spy)
     fm = ts.feasibility_map(fang, DECAY_GRID, {"decay": _decay}, executor="serial",
                             progress=False)
     assert sizes[0] == 4 and len(sizes) > 10
     assert fm.status[0].ravel().tolist() == [d.status for d in decay_one_at_a_time]
 
 
-def test_lockstep_rounds_with_a_call_that_fails_half_way(monkeypatch: pytest.MonkeyPatch,
-                                                         one_at_a_time) -> None:
+def test_lockstep_rounds_with_a_call_that_fails_half_way(one_at_a_time, sizes: list[int]) -> None:
     """Each call's k-th solve in the k-th stack; a call that raises after its second solve
     leaves with its exception and the others go on; results in order."""
-    sizes: list[int] = []
-    real = batch_mod.ipm_solve_batch
-
-    def spy(progs, **kw):
-        sizes.append(len(progs))
-        return real(progs, **kw)
-
-    monkeypatch.setattr(batch_mod, "ipm_solve_batch", spy)
 
     def three(k: int, fail: bool):
         def call():
