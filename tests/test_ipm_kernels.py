@@ -9,6 +9,9 @@ formed from the Kronecker factors (every Gram-block layout) to the dense path, e
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -293,29 +296,44 @@ def test_column_runs_that_cover_part_of_the_block_match_the_dense_path() -> None
     np.testing.assert_allclose(Ms, Md, rtol=0, atol=1e-12 * np.abs(Md).max())
 
 
-def _rss() -> int:
+#: run in a fresh interpreter: what glibc gives back depends on where the freed arrays lie in
+#: the heap, and in the test process that depends on every test that ran before (the test
+#: failed after some orders of the suite: arrays freed below live objects cannot be trimmed)
+_KEPT_HEAP_CHILD = r"""
+import numpy as np
+from tstoolbox.lmi.backends import ipm as ipm_mod
+
+
+def _rss():
     with open("/proc/self/status", encoding="ascii") as fh:
         return next(int(ln.split()[1]) * 1024 for ln in fh if ln.startswith("VmRSS:"))
 
 
-def _churn() -> tuple[int, int]:
-    """RSS with 12 arrays of 8 MiB (below the 32 MiB mmap threshold) alive, and after."""
+def _churn():
+    # RSS with 12 arrays of 8 MiB (below the 32 MiB mmap threshold) alive, and after
     arrs = [np.ones(2**20) for _ in range(12)]
     alive = _rss()
     del arrs
     return alive, _rss()
 
 
+# a large solve's iterations free and re-allocate the same work arrays: inside, the memory
+# stays with the process (no zero-filled page faults next iteration) ...
+with ipm_mod._kept_heap(2**30):
+    alive, freed = _churn()
+    assert alive - freed < 0.1 * 96 * 2**20, ("inside", alive - freed)
+# ... and after, glibc's own trim rule (2 x the mmap threshold) is back: of the 96 MiB freed,
+# all but at most 64 MiB returns to the kernel
+alive, freed = _churn()
+assert alive - freed >= 24 * 2**20, ("after", alive - freed)
+print("ok")
+"""
+
+
 @pytest.mark.skipif(ipm_mod._glibc() is None, reason="glibc's mallopt only")
 def test_kept_heap_keeps_freed_memory_during_a_solve_and_gives_it_back_after() -> None:
-    # a large solve's iterations free and re-allocate the same work arrays: inside, the
-    # memory stays with the process (no zero-filled page faults next iteration) …
-    with ipm_mod._kept_heap(2**30):
-        alive, freed = _churn()
-        assert alive - freed < 0.1 * 96 * 2**20
-    # … and after, glibc's own trim rule (2 × the mmap threshold) is back: of the 96 MiB
-    # freed, all but at most 64 MiB returns to the kernel
-    alive, freed = _churn()
-    assert alive - freed >= 24 * 2**20
+    out = subprocess.run([sys.executable, "-c", _KEPT_HEAP_CHILD], capture_output=True,
+                         text=True, timeout=120, check=False)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stdout + out.stderr
     # below HEAP_MIN_BYTES the context does nothing
     assert ipm_mod._kept_heap(ipm_mod.HEAP_MIN_BYTES - 1).lib is None
