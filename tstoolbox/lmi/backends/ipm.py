@@ -72,9 +72,12 @@ from typing import Any
 
 import numpy as np
 from scipy.linalg import LinAlgError
+from scipy.linalg.blas import dsymv as _dsymv
+from scipy.linalg.blas import strsv as _strsv
 from scipy.linalg.lapack import dpotrf as _potrf
 from scipy.linalg.lapack import dpotrs as _potrs
 from scipy.linalg.lapack import dtrtri as _trtri
+from scipy.linalg.lapack import spotrf as _spotrf
 
 from ...errors import SolverError
 from ..engine.program import LMIProgram
@@ -114,6 +117,16 @@ STEP_GROW = 4.0  # bracket growth factor of the step-length tests
 MAX_STEP_TESTS = 60  # doubling tests before falling back to eigenvalues
 HEAP_MIN_BYTES = 32 * 2**20  # solves estimated above this keep their freed memory (`_kept_heap`)
 HEAP_MMAP_THRESHOLD = 32 * 2**20  # glibc's largest dynamic mmap threshold (64-bit)
+# mixed-precision Schur solves (`_SchurSystem`): from this Schur size on, the Cholesky factor is
+# LAPACK ``spotrf`` of a float32 copy and each solve is refined in float64 — measured (CPU, one
+# BLAS thread): ``dpotrf`` 15.9 ms against ``spotrf`` + conversion 7.3 ms at N = 1,232, 465
+# against 243 ms at N = 4,232, while a refinement step (``dsymv`` + ``spotrs``) costs ≈ 0.9 ms at
+# N = 1,232; below the threshold the refinement eats the gain, and the solve is the plain
+# float64 one (bit-identical to it)
+MIXED_MIN_N = 1000
+REFINE_MAX_STEPS = 5  # corrections before falling back to ``dpotrf`` (2 suffice on the
+# benchmark models; beyond ≈ 6 the refinement costs more than the float32 factor saves)
+NORM_POWER_STEPS = 3  # power steps of the ‖M‖ lower bound in the refinement's stopping rule
 
 
 @dataclass(frozen=True)
@@ -853,10 +866,12 @@ def available_memory() -> int | None:
 
 
 def estimate_memory(groups: list[_Group], N: int) -> int:
-    """Bytes the iterations need: per-block matrices, Schur work arrays, the Schur matrix."""
+    """Bytes the iterations need: per-block matrices, Schur work arrays, the Schur matrix (and
+    its float32 copy from `MIXED_MIN_N` on)."""
     blocks = sum(16 * 8 * g.K * g.s * g.s for g in groups)  # X, Z, Z⁻¹, factors, steps …
     work = max((g.nbytes() for g in groups), default=0)
-    return int(blocks + work + 4 * 8 * N * N)
+    mixed = 4 * N * N if N >= MIXED_MIN_N else 0  # the float32 copy of `_SchurSystem`
+    return int(blocks + work + 4 * 8 * N * N + mixed)
 
 
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # mallopt parameters (glibc malloc.h)
@@ -1047,6 +1062,101 @@ def _schur_factor(M: np.ndarray) -> np.ndarray:
     return cf
 
 
+def _pow2_scale(v: np.ndarray) -> float:
+    """A power of two near ``1 / max|v|`` (1 for a zero or non-finite ``v``): scaling by it is
+    exact, and brings ``v`` into float32's range whatever its units."""
+    m = float(np.abs(v).max()) if v.size else 0.0
+    if not (0.0 < m < math.inf):
+        return 1.0
+    return math.ldexp(1.0, -math.frexp(m)[1])
+
+
+class _SchurSystem:
+    """One iteration's equilibrated Schur system ``M x = h``: its factorization and solves.
+
+    Below `MIXED_MIN_N` (no float32 buffer): ``dpotrf`` of ``M`` in place (`_schur_factor`)
+    and ``dpotrs`` — the float64 solve, unchanged. From `MIXED_MIN_N` on, *mixed-precision
+    iterative refinement* as in LAPACK's ``dsposv`` (Langou et al. 2006, "Exploiting the
+    performance of 32 bit floating point arithmetic in obtaining 64 bit accuracy"; Higham,
+    *Accuracy and Stability of Numerical Algorithms*, §12.1): ``spotrf`` of a float32 copy of
+    ``M`` (half the time of ``dpotrf``), ``M`` kept intact in float64, and
+    ``x ← x + M₃₂⁻¹ (h − M x)`` with the residual formed in float64 (``dsymv`` on the lower
+    triangle, the only one `_schur` fills), until ``dsposv``'s backward-error rule holds:
+    ``‖h − M x‖∞ ≤ √N · eps₆₄ · ‖M‖ · ‖x‖∞`` — the solution is then as backward stable as
+    the float64 Cholesky solve. ``‖M‖`` is a lower bound of ``‖M‖∞`` (the Rayleigh quotient
+    of a few power steps, ``≤ λ_max = ‖M‖₂ ≤ ‖M‖∞``): the rule is at least as strict as
+    ``dsposv``'s. ``spotrf`` failing (``M`` not definite in float32), `REFINE_MAX_STEPS`
+    without meeting the rule, or a NaN fall back to ``dpotrf`` on the intact float64 matrix.
+    Right-hand sides and residuals are scaled by powers of two (exact) before they are rounded
+    to float32, so that no units under- or overflow there.
+    """
+
+    def __init__(self, M: np.ndarray, buf32: np.ndarray | None) -> None:
+        self.M = M
+        self.c32: np.ndarray | None = None
+        self.cf: np.ndarray | None = None
+        self.norm = math.nan
+        if buf32 is not None:
+            np.copyto(buf32, M.T)  # Fortran order: its upper triangle is M's lower one
+            c, info = _spotrf(buf32, lower=0, overwrite_a=1, clean=0)
+            if info == 0 and math.isfinite(float(c[-1, -1])):  # see _pd_mask on NaN
+                self.c32 = c
+        if self.c32 is None:
+            self.cf = _schur_factor(M)
+
+    def _solve32(self, v: np.ndarray) -> np.ndarray:
+        """``M₃₂⁻¹ v`` in float64: two ``strsv`` with the factor ``U`` (``M₃₂ = UᵀU``; what
+        ``spotrs`` does, 7× faster for one right-hand side at N = 1,232), ``v`` scaled by a
+        power of two around it."""
+        sc = _pow2_scale(v)
+        z = _strsv(self.c32, (v * sc).astype(np.float32), trans=1, lower=0, overwrite_x=1)
+        z = _strsv(self.c32, z, trans=0, lower=0, overwrite_x=1)
+        return z.astype(float) * (1.0 / sc)
+
+    def _norm_bound(self) -> float:
+        """A lower bound of ``‖M‖∞``: the Rayleigh quotient after `NORM_POWER_STEPS` power
+        steps from the ones vector (``≤ λ_max(M) = ‖M‖₂ ≤ ‖M‖∞`` for symmetric ``M ⪰ 0``)."""
+        MT = self.M.T
+        v = np.ones(MT.shape[0])
+        lam = 0.0
+        for _ in range(NORM_POWER_STEPS):
+            w = _dsymv(1.0, MT, v, lower=0)
+            lam = float(v @ w) / float(v @ v)
+            v = w * _pow2_scale(w)
+        return lam
+
+    def _refined(self, h: np.ndarray) -> np.ndarray | None:
+        """The refined solution, or None (the rule not met: fall back to float64)."""
+        if math.isnan(self.norm):
+            self.norm = self._norm_bound()
+        MT = self.M.T  # Fortran order: dsymv with lower=0 reads M's lower triangle
+        cte = math.sqrt(MT.shape[0]) * _EPS * self.norm
+        x = self._solve32(h)
+        for k in range(REFINE_MAX_STEPS + 1):
+            r = _dsymv(-1.0, MT, x, beta=1.0, y=h, lower=0)  # h − M x (h is copied)
+            if float(np.abs(r).max()) <= cte * float(np.abs(x).max()):  # False for NaN
+                return x
+            if k < REFINE_MAX_STEPS:
+                x += self._solve32(r)
+        return None
+
+    def solve(self, h: np.ndarray) -> np.ndarray:
+        """``x`` with ``M x = h``."""
+        if self.c32 is not None:
+            x = self._refined(h)
+            if x is not None:
+                return x
+            self.c32 = None
+            self.cf = _schur_factor(self.M)  # the float64 matrix, intact
+        x, info = _potrs(self.cf, h, lower=0)
+        if info != 0:
+            raise ValueError(f"potrs: illegal argument {-info}")
+        return x
+
+
+_EPS = float(np.finfo(float).eps)
+
+
 def _chol_all(Ss: list[np.ndarray]) -> list[np.ndarray] | None:
     """Cholesky factors of every block, or None if one is not positive definite."""
     try:
@@ -1115,6 +1225,8 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
 
     weighted = any(np.any((g.wt > 0) & (g.wt != 1.0)) for g in groups if g.ids[0] >= 0)
     Mbuf = np.empty(N * N)  # the Schur matrix of every iteration (factored in place)
+    # its float32 copy for the mixed-precision factorization (`_SchurSystem`), large N only
+    M32 = np.empty((N, N), dtype=np.float32, order="F") if N >= MIXED_MIN_N else None
     Rxs = Lzs = None  # Cholesky factors of Xs and Zs (None: not computed yet)
     status, reason = "inaccurate", f"iteration limit ({max_iter})"
     it = 0
@@ -1167,7 +1279,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 M /= d[:, None]  # equilibrated in place (no N × N temporaries)
                 M /= d[None, :]
                 M[np.diag_indices(N)] += SCHUR_REGULARIZATION
-                cf = _schur_factor(M)
+                cf = _SchurSystem(M, M32)
             except (LinAlgError, ValueError):
                 status, reason = "inaccurate", "Schur complement not positive definite"
                 break
@@ -1183,10 +1295,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                     h = b - Aop([_sym(RZ) for RZ in rz])
                 if not use_tau:
                     h[t_idx + 1] = 0.0
-                x, info = _potrs(cf, h / d, lower=0)
-                if info != 0:
-                    raise ValueError(f"potrs: illegal argument {-info}")
-                dy = x / d
+                dy = cf.solve(h / d) / d
                 dZ = [np.negative(A, out=A) for A in (g.adj(dy, t_idx, use_tau) for g in groups)]
                 return dy, _step_x(Xs, Zinv, dZ, rhs_blocks, rz), dZ
 
