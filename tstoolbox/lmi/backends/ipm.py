@@ -117,6 +117,7 @@ STEP_GROW = 4.0  # bracket growth factor of the step-length tests
 MAX_STEP_TESTS = 60  # doubling tests before falling back to eigenvalues
 HEAP_MIN_BYTES = 32 * 2**20  # solves estimated above this keep their freed memory (`_kept_heap`)
 HEAP_MMAP_THRESHOLD = 32 * 2**20  # glibc's largest dynamic mmap threshold (64-bit)
+RUNS_MIN_SIZE = 4096  # `_as_runs`: below this many floats the views cost more than they save
 # mixed-precision Schur solves (`_SchurSystem`): from this Schur size on, the Cholesky factor is
 # LAPACK ``spotrf`` of a float32 copy and each solve is refined in float64 — measured (CPU, one
 # BLAS thread): ``dpotrf`` 15.9 ms against ``spotrf`` + conversion 7.3 ms at N = 1,232, 465
@@ -364,6 +365,23 @@ class _Dense(_Group):
         return 8 * self.K * (5 * self.k * self.s * self.s + 2 * self.k * self.k)
 
 
+def _as_runs(dst: np.ndarray, src: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``dst`` and ``src`` (the same shape, float64) with their last axis as one element of a
+    void dtype of that many bytes, when it is contiguous in both: a copy between them then
+    moves whole runs of floats (numpy's strided loop per element, not per run of 3–12 floats:
+    about half the time of `_Kron.schur_vars`' operand copies); the same bytes."""
+    n = src.shape[-1]
+    if n < 2 or src.size < RUNS_MIN_SIZE or src.strides[-1] != 8 or dst.strides[-1] != 8:
+        return dst, src
+    v = _RUN_DTYPES.get(n)
+    if v is None:
+        v = _RUN_DTYPES[n] = np.dtype((np.void, 8 * n))
+    return dst.view(v)[..., 0], src.view(v)[..., 0]
+
+
+_RUN_DTYPES: dict[int, np.dtype] = {}
+
+
 def _add_blocks(M: np.ndarray, r0: np.ndarray, c0: np.ndarray, B: np.ndarray) -> None:
     """``M[r0_g : r0_g + h, c0_g : c0_g + w] += B_g`` for every g (``M`` the flat N × N Schur
     matrix, ``B`` (G, h, w); the blocks must not overlap). One fancy-indexed update of a
@@ -483,6 +501,7 @@ class _Kron(_Group):
         self.runs = self._adj_runs() if self.rows is not None else []
         # slot pairs (a <= b): the LMIs grouped by the pair of global variables they couple
         self.pairs = []
+        self.inv_perm: dict[int, np.ndarray] = {}  # pair index → the inverse of its perm
         for a in range(len(self.slots)):
             for b in range(a, len(self.slots)):
                 key = self.slots[a].var * (N + 1) + self.slots[b].var
@@ -494,6 +513,10 @@ class _Kron(_Group):
                     bounds = [slice(int(b0), int(b1)) for b0, b1 in
                               zip(starts, [*starts[1:], K], strict=True)]
                     perm = None if np.array_equal(order, np.arange(K)) else order
+                    if perm is not None:  # `schur_vars` scatters by the inverse permutation
+                        inv = np.empty_like(perm)
+                        inv[perm] = np.arange(K)
+                        self.inv_perm[len(self.pairs)] = inv
                     self.pairs.append((a, b, True, bounds, perm, None, order[starts]))
                 elif uniq.size == K:  # every LMI its own pair: no sums needed
                     self.pairs.append((a, b, False, None, None, None, np.arange(K)))
@@ -630,7 +653,7 @@ class _Kron(_Group):
         reads only the lower triangle (the same numbers there as when both were written)."""
         K = self.K
         PW, PR = self._pieces(W), self._pieces(R)
-        for a, b, shared, groups, order, starts, rep in self.pairs:
+        for ip, (a, b, shared, groups, order, starts, rep) in enumerate(self.pairs):
             s1, s2 = self.slots[a], self.slots[b]
             T1, T2, p1, q1, p2, q2 = s1.T, s2.T, s1.p, s1.q, s2.p, s2.q
             diag = a == b
@@ -643,13 +666,17 @@ class _Kron(_Group):
             ya = np.empty((K, ha, T1, T2, q2, p1))
             xc = np.empty((K, 2, T1, T2, q1, q2))
             yc = np.empty((K, 2, T1, T2, p2, p1))
-            perm = order if shared else None  # shared pairs: LMIs in the order of their slices
+            # shared pairs: LMIs in the order of their slices (`dst[i] = src[perm[i]]`), written
+            # as `dst[inv[k]] = src[k]`: one pass over the strided source (np.take would copy it
+            # to a contiguous temporary first: 10× slower at K = 496); the same values
+            inv = self.inv_perm.get(ip) if shared and order is not None else None
 
-            def put(dst, src, perm=perm):
-                if perm is None:
+            def put(dst, src, inv=inv):
+                dst, src = _as_runs(dst, src)
+                if inv is None:
                     dst[...] = src
                 else:
-                    np.take(src, perm, axis=0, out=dst, mode="clip")
+                    dst[inv] = src
 
             for h, (P1, P2) in enumerate(((PW, PR), (PR, PW))):
                 if h < ha:
@@ -662,31 +689,43 @@ class _Kron(_Group):
             ya = ya.reshape(K, ca, q2 * p1)
             xc = xc.reshape(K, cc, q1 * q2)
             yc = yc.reshape(K, cc, p2 * p1)
+            # the block goes below the diagonal as Bᵀ (a < b): its summands are written in that
+            # layout (contiguous for `_add_blocks`; the same sums, reduced in the same order)
+            ax = (1, 2) if diag else (2, 1)  # the axes s1's and s2's rows are on
             if shared:  # one product over all LMIs coupling the same two variables
-                mts = np.empty((len(groups), p1, q1, p2, q2))
+                mts = np.empty((len(groups), p1, q1, p2, q2) if diag
+                               else (len(groups), p2, q2, p1, q1))
                 for mt, g in zip(mts, groups, strict=True):
                     o1 = xa[g].reshape(-1, q1 * p2).T @ ya[g].reshape(-1, q2 * p1)
                     if diag:
                         o1 = o1 + o1.T
                     o2 = xc[g].reshape(-1, q1 * q2).T @ yc[g].reshape(-1, p2 * p1)
-                    np.add(o1.reshape(q1, p2, q2, p1).transpose(3, 0, 1, 2),
-                           o2.reshape(q1, q2, p2, p1).transpose(3, 0, 2, 1), out=mt)
-                B = s2.reduce_rows(s1.reduce_rows(
-                    mts.reshape(len(groups), p1 * q1, p2 * q2), 1), 2)
+                    o1, o2 = o1.reshape(q1, p2, q2, p1), o2.reshape(q1, q2, p2, p1)
+                    if diag:
+                        np.add(o1.transpose(3, 0, 1, 2), o2.transpose(3, 0, 2, 1), out=mt)
+                    else:
+                        np.add(o1.transpose(1, 2, 3, 0), o2.transpose(2, 1, 3, 0), out=mt)
+                B = mts.reshape(len(groups), mts.shape[1] * mts.shape[2], -1)
+                B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
             else:  # LMI by LMI, then summed per variable pair
                 o1 = np.swapaxes(xa, 1, 2) @ ya  # (K, q1 p2, q2 p1)
                 if diag:
                     o1 = o1 + np.swapaxes(o1, 1, 2)
                 o2 = np.swapaxes(xc, 1, 2) @ yc  # (K, q1 q2, p2 p1)
-                mt = np.empty((K, p1, q1, p2, q2))  # in place: no copy at the reshape below
-                np.add(o1.reshape(K, q1, p2, q2, p1).transpose(0, 4, 1, 2, 3),
-                       o2.reshape(K, q1, q2, p2, p1).transpose(0, 4, 1, 3, 2), out=mt)
-                B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p1 * q1, p2 * q2), 1), 2)
+                o1, o2 = o1.reshape(K, q1, p2, q2, p1), o2.reshape(K, q1, q2, p2, p1)
+                if diag:  # in place: no copy at the reshape below
+                    mt = np.empty((K, p1, q1, p2, q2))
+                    np.add(o1.transpose(0, 4, 1, 2, 3), o2.transpose(0, 4, 1, 3, 2), out=mt)
+                else:
+                    mt = np.empty((K, p2, q2, p1, q1))
+                    np.add(o1.transpose(0, 2, 3, 4, 1), o2.transpose(0, 3, 2, 4, 1), out=mt)
+                B = mt.reshape(K, mt.shape[1] * mt.shape[2], -1)
+                B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
                 if order is not None:
                     B = np.add.reduceat(B[order], starts, axis=0)
             r0, c0 = s1.off[rep], s2.off[rep]
             # distinct variable pairs: no repeated targets; on and below the diagonal only
-            _add_blocks(M, c0, r0, B if diag else np.swapaxes(B, 1, 2))
+            _add_blocks(M, c0, r0, B)
 
     def _gram(self, W: np.ndarray) -> np.ndarray:
         if self.sel is None:
