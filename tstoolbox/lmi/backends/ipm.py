@@ -382,6 +382,35 @@ def _as_runs(dst: np.ndarray, src: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 _RUN_DTYPES: dict[int, np.dtype] = {}
 
 
+def _upper(q: int) -> tuple[np.ndarray, np.ndarray]:
+    """The index pairs ``(j, l)``, ``j <= l``, of a q × q matrix, row by row (made once)."""
+    jl = _UPPER.get(q)
+    if jl is None:
+        jl = _UPPER[q] = np.triu_indices(q)
+    return jl
+
+
+_UPPER: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _half_cd(h: np.ndarray, q: int, p: int) -> np.ndarray:
+    """A diagonal slot pair's C/D product ``o2 (q q, p p)`` from its rows ``(j, l)``, ``j <= l``
+    (``h``, in `_upper` order): ``o2[(l, j), (i, k)] = o2[(j, l), (k, i)]``.
+
+    Why it holds: ``o2[(j,l),(k,i)] = Σ_c X_c[j,l] Y_c[k,i]`` over ``c = (half, t, u)`` with
+    ``X = V_tᵀ P V_u`` and ``Y = U_uᵀ P' U_t`` of the same slot and symmetric ``P, P'`` (W, R),
+    so ``X_(t,u)ᵀ = X_(u,t)`` and ``Y_(t,u)ᵀ = Y_(u,t)``: the sum over (t, u) is unchanged by
+    transposing both — the symmetry ``tr(H_p W H_qᵀ R) = tr(H_q W H_pᵀ R)`` of the Schur
+    complement's C/D terms. Half the rows of the product (the X–X block's larger GEMM) are
+    then not computed; the result differs from the full product at the rounding level only."""
+    jj, ll = _upper(q)
+    o2 = np.empty((q, q, p, p))
+    hb = h.reshape(-1, p, p)
+    o2[ll, jj] = hb.transpose(0, 2, 1)
+    o2[jj, ll] = hb  # j == l: this one (the same in exact arithmetic)
+    return o2.reshape(q * q, p * p)
+
+
 def _add_blocks(M: np.ndarray, r0: np.ndarray, c0: np.ndarray, B: np.ndarray) -> None:
     """``M[r0_g : r0_g + h, c0_g : c0_g + w] += B_g`` for every g (``M`` the flat N × N Schur
     matrix, ``B`` (G, h, w); the blocks must not overlap). One fancy-indexed update of a
@@ -664,7 +693,11 @@ class _Kron(_Group):
             ha = 1 if diag else 2
             xa = np.empty((K, ha, T1, T2, q1, p2))
             ya = np.empty((K, ha, T1, T2, q2, p1))
-            xc = np.empty((K, 2, T1, T2, q1, q2))
+            # a diagonal pair's C/D products are symmetric (`_half_cd`): from MIXED_MIN_N on (a
+            # rounding-level change, as there) only the rows j <= l are formed
+            half = diag and shared and q1 > 1 and M.size >= MIXED_MIN_N**2
+            xc = np.empty((K, 2, T1, T2, q1 * (q1 + 1) // 2) if half
+                          else (K, 2, T1, T2, q1, q2))
             yc = np.empty((K, 2, T1, T2, p2, p1))
             # shared pairs: LMIs in the order of their slices (`dst[i] = src[perm[i]]`), written
             # as `dst[inv[k]] = src[k]`: one pass over the strided source (np.take would copy it
@@ -682,12 +715,20 @@ class _Kron(_Group):
                 if h < ha:
                     put(xa[:, h], self._blk(P1, "q", a, "p", b).transpose(0, 1, 3, 2, 4))
                     put(ya[:, h], self._blk(P2, "q", b, "p", a).transpose(0, 3, 1, 2, 4))
-                put(xc[:, h], self._blk(P1, "q", a, "q", b).transpose(0, 1, 3, 2, 4))
+                src = self._blk(P1, "q", a, "q", b).transpose(0, 1, 3, 2, 4)
+                if half:  # the columns (j, l), j <= l, gathered from the source in one pass
+                    jl = _upper(q1)
+                    if inv is None:
+                        xc[:, h] = src[..., jl[0], jl[1]]
+                    else:
+                        xc[inv, h] = src[..., jl[0], jl[1]]
+                else:
+                    put(xc[:, h], src)
                 put(yc[:, h], self._blk(P2, "p", b, "p", a).transpose(0, 3, 1, 2, 4))
             ca, cc = ha * T1 * T2, 2 * T1 * T2
             xa = xa.reshape(K, ca, q1 * p2)
             ya = ya.reshape(K, ca, q2 * p1)
-            xc = xc.reshape(K, cc, q1 * q2)
+            xc = xc.reshape(K, cc, xc.shape[-1] if half else q1 * q2)
             yc = yc.reshape(K, cc, p2 * p1)
             # the block goes below the diagonal as Bᵀ (a < b): its summands are written in that
             # layout (contiguous for `_add_blocks`; the same sums, reduced in the same order)
@@ -699,7 +740,8 @@ class _Kron(_Group):
                     o1 = xa[g].reshape(-1, q1 * p2).T @ ya[g].reshape(-1, q2 * p1)
                     if diag:
                         o1 = o1 + o1.T
-                    o2 = xc[g].reshape(-1, q1 * q2).T @ yc[g].reshape(-1, p2 * p1)
+                    o2 = xc[g].reshape(-1, xc.shape[-1]).T @ yc[g].reshape(-1, p2 * p1)
+                    o2 = _half_cd(o2, q1, p1) if half else o2
                     o1, o2 = o1.reshape(q1, p2, q2, p1), o2.reshape(q1, q2, p2, p1)
                     if diag:
                         np.add(o1.transpose(3, 0, 1, 2), o2.transpose(3, 0, 2, 1), out=mt)
