@@ -121,22 +121,24 @@ def test_gufunc_cholesky_and_eigvalsh_are_numpys() -> None:
     assert np.geterr() == before
 
 
-def _kron_program(kind: str) -> LMIProgram:
-    """Factored LMIs over X (4×4 symmetric) and M_0..M_3 (2×4), pairs (i, j), i ≤ j.
+def _kron_program(kind: str, m: int = 4) -> LMIProgram:
+    """Factored LMIs over X (4×4 symmetric) and M_0..M_{m-1} (2×4), pairs (i, j), i ≤ j.
 
     ``kind``: "region" (block selectors e_β ⊗ I in contiguous runs, as the region LMIs),
     "permuted" (distinct unit columns, the same for every LMI, rows not in one run) or
     "general" (dense random V).
     Every LMI has X (T = 2) and M_i (T = 1); the off-diagonal ones also M_j: variable pairs
-    shared by many LMIs (X–X), by some (X–M_i) and by one LMI each (M_i–M_j).
+    shared by many LMIs (X–X), by some (X–M_i) and by one LMI each (M_i–M_j). With m = 9 the
+    X–M_i and X–M_j pairs of the off-diagonal group are shared too (one product per M), those
+    of M_j with its LMIs in another order than the group's (`_Kron.inv_perm`).
     """
     rng = np.random.default_rng({"region": 0, "permuted": 1, "general": 2}[kind])
     prog = LMIProgram()
     prog.symmetric("X", 4)
-    Ms = [prog.full(f"M{i}", 2, 4) for i in range(4)]
+    Ms = [prog.full(f"M{i}", 2, 4) for i in range(m)]
     del Ms
     vX = prog.variable("X")
-    vM = [prog.variable(f"M{i}") for i in range(4)]
+    vM = [prog.variable(f"M{i}") for i in range(m)]
     s = 8
 
     def V_of(T: int, q: int, first: int) -> np.ndarray:
@@ -153,8 +155,8 @@ def _kron_program(kind: str) -> LMIProgram:
             V = rng.standard_normal((T, s, q))
         return V
 
-    for i in range(4):
-        for j in range(i, 4):
+    for i in range(m):
+        for j in range(i, m):
             factors = {vX: (rng.standard_normal((2, s, 4)), V_of(2, 4, 0)),
                        vM[i]: (rng.standard_normal((1, s, 2)), V_of(1, 4, 1))}
             if j > i:
@@ -182,12 +184,19 @@ def _schur(prog: LMIProgram, structure: str, W: list, Z: list) -> np.ndarray:
 
 
 @pytest.mark.parametrize("kind", ["region", "permuted", "general"])
-def test_structured_schur_complement_matches_the_dense_one(kind: str) -> None:
-    prog = _kron_program(kind)
+@pytest.mark.parametrize(("m", "half"), [(4, False), (9, False), (9, True)])
+def test_structured_schur_complement_matches_the_dense_one(kind: str, m: int, half: bool,
+                                                           monkeypatch) -> None:
+    """``half``: the Schur size is above `MIXED_MIN_N`, and a diagonal slot pair's C/D
+    product is formed on half its rows (`_half_cd`)."""
+    monkeypatch.setattr(ipm_mod, "MIXED_MIN_N", 1 if half else 10**9)
+    prog = _kron_program(kind, m)
     groups, _, _ = ipm_mod._build(prog, "auto")
     kron = [g for g in groups if isinstance(g, ipm_mod._Kron)]
     assert kron and all((g.rows is not None) == (kind == "region") for g in kron)
     assert all((g.sel is not None) == (kind != "general") for g in kron)
+    # m = 9: shared pairs whose LMIs are permuted into their slices (scattered by inv_perm)
+    assert any(g.inv_perm for g in kron) == (m == 9)
     rng = np.random.default_rng(5)
     W = list(_spd(rng, len(prog.lmis), 8, cond=1e2))
     Z = list(_spd(rng, len(prog.lmis), 8, cond=1e2))
@@ -337,3 +346,93 @@ def test_kept_heap_keeps_freed_memory_during_a_solve_and_gives_it_back_after() -
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stdout + out.stderr
     # below HEAP_MIN_BYTES the context does nothing
     assert ipm_mod._kept_heap(ipm_mod.HEAP_MIN_BYTES - 1).lib is None
+
+
+# --------------------------------------------------------------------------------------------
+# Mixed-precision Schur solves (`_SchurSystem`: spotrf of a float32 copy, refinement in float64)
+
+
+def _equilibrated(seed: int, N: int, cond: float) -> np.ndarray:
+    """An SPD matrix with unit diagonal (as `_pdip` equilibrates the Schur matrix), about
+    ``cond`` conditioned; its upper triangle is garbage, as `_schur` leaves it."""
+    rng = np.random.default_rng(seed)
+    Q = np.linalg.qr(rng.standard_normal((N, N)))[0]
+    S = (Q * np.logspace(-np.log10(cond), 0.0, N)) @ Q.T
+    d = np.sqrt(np.diag(S))
+    S = S / d[:, None] / d[None, :]
+    return np.tril(S) + np.triu(rng.standard_normal((N, N)), 1)
+
+
+def _mixed(M: np.ndarray) -> ipm_mod._SchurSystem:
+    N = M.shape[0]
+    return ipm_mod._SchurSystem(M, np.empty((N, N), dtype=np.float32, order="F"))
+
+
+def test_mixed_precision_solve_meets_lapack_dsposv_rule_in_any_units() -> None:
+    N = 300
+    M = _equilibrated(0, N, 1e5)
+    full = np.tril(M) + np.tril(M, -1).T
+    h = np.random.default_rng(1).standard_normal(N)
+    sysm = _mixed(M.copy())
+    assert sysm.c32 is not None and sysm.cf is None  # the float32 factor, not dpotrf
+    x = sysm.solve(h)
+    assert sysm.c32 is not None  # refined, no fallback
+    norm = np.abs(full).sum(axis=1).max()
+    assert np.abs(h - full @ x).max() <= np.sqrt(N) * np.finfo(float).eps * norm * np.abs(x).max()
+    ref = np.linalg.solve(full, h)
+    assert np.abs(x - ref).max() <= 1e-9 * np.abs(ref).max()  # κ eps: the float64 accuracy
+    # right-hand sides far outside float32's range (2^±140 ≈ 1e±42): scaled by powers of two
+    # around each float32 solve, so the same digits, exactly scaled, and no fallback
+    for k in (-140, 140):
+        xk = sysm.solve(np.ldexp(h, k))
+        assert sysm.c32 is not None
+        np.testing.assert_array_equal(xk, np.ldexp(x, k))
+
+
+def test_mixed_precision_falls_back_to_the_float64_solve() -> None:
+    N = 200
+    h = np.random.default_rng(2).standard_normal(N)
+    # definite in float64, not (or too ill-conditioned to refine) in float32: spotrf fails or
+    # the refinement cannot meet the rule; the answer is then dpotrf's on the intact matrix
+    M = _equilibrated(3, N, 1e11)
+    ref = ipm_mod._SchurSystem(M.copy(), None).solve(h)
+    sysm = _mixed(M.copy())
+    np.testing.assert_array_equal(sysm.solve(h), ref)
+    assert sysm.c32 is None and sysm.cf is not None
+    # a well-conditioned matrix but no refinement allowed: the rule is not met either
+    M = _equilibrated(4, N, 1e3)
+    ref = ipm_mod._SchurSystem(M.copy(), None).solve(h)
+    sysm = _mixed(M.copy())
+    assert sysm.c32 is not None
+    old, ipm_mod.REFINE_MAX_STEPS = ipm_mod.REFINE_MAX_STEPS, 0
+    try:
+        np.testing.assert_array_equal(sysm.solve(h), ref)
+    finally:
+        ipm_mod.REFINE_MAX_STEPS = old
+    assert sysm.c32 is None
+
+
+def test_mixed_precision_solve_same_iterations_and_answer(monkeypatch) -> None:
+    """The IPM with the mixed-precision solves on a small structured program (threshold
+    lowered): the same statuses and iterations, ``y`` equal to rounding; its memory estimate
+    counts the float32 copy (N² × 4 bytes)."""
+    prog = _kron_program("region", 9)
+    ref = ipm_mod.ipm_solve(prog, early_stop=False)  # to the optimum: ill-conditioned Schur
+    groups, N, _ = ipm_mod._build(prog, "auto")
+    before = ipm_mod.estimate_memory(groups, N)
+    monkeypatch.setattr(ipm_mod, "MIXED_MIN_N", 1)
+    calls = []
+    real = ipm_mod._SchurSystem._refined
+
+    def spy(self, h):
+        x = real(self, h)
+        calls.append(x is not None)
+        return x
+
+    monkeypatch.setattr(ipm_mod._SchurSystem, "_refined", spy)
+    got = ipm_mod.ipm_solve(prog, early_stop=False)
+    assert calls and all(calls)  # every solve refined, none fell back
+    assert (got.status, got.reason, got.iterations) == (ref.status, ref.reason, ref.iterations)
+    assert ref.status == "optimal" and ref.iterations > 8
+    np.testing.assert_allclose(got.y, ref.y, rtol=0, atol=1e-9 * np.abs(ref.y).max())
+    assert ipm_mod.estimate_memory(groups, N) == before + 4 * N * N
