@@ -352,41 +352,56 @@ def test_kept_heap_keeps_freed_memory_during_a_solve_and_gives_it_back_after() -
 # Mixed-precision Schur solves (`_SchurSystem`: spotrf of a float32 copy, refinement in float64)
 
 
-def _equilibrated(seed: int, N: int, cond: float) -> np.ndarray:
-    """An SPD matrix with unit diagonal (as `_pdip` equilibrates the Schur matrix), about
-    ``cond`` conditioned; its upper triangle is garbage, as `_schur` leaves it."""
+def _raw_schur(seed: int, N: int, cond: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(M, d, S)``: ``M = D S D`` with ``S`` SPD of unit diagonal, about ``cond``
+    conditioned, and ``D = diag(d)`` spread over 1e∓3 (a Schur matrix before `_pdip`
+    equilibrates it); its upper triangle is garbage, as `_schur` leaves it."""
     rng = np.random.default_rng(seed)
     Q = np.linalg.qr(rng.standard_normal((N, N)))[0]
     S = (Q * np.logspace(-np.log10(cond), 0.0, N)) @ Q.T
-    d = np.sqrt(np.diag(S))
-    S = S / d[:, None] / d[None, :]
-    return np.tril(S) + np.triu(rng.standard_normal((N, N)), 1)
+    e = np.sqrt(np.diag(S))
+    S = S / e[:, None] / e[None, :]
+    d = 10.0 ** rng.uniform(-3, 3, N)
+    M = np.tril(S * d[:, None] * d[None, :]) + np.triu(rng.standard_normal((N, N)), 1)
+    return M, d, S
 
 
-def _mixed(M: np.ndarray) -> ipm_mod._SchurSystem:
+def _mixed(M: np.ndarray, d: np.ndarray) -> ipm_mod._SchurSystem:
     N = M.shape[0]
-    return ipm_mod._SchurSystem(M, np.empty((N, N), dtype=np.float32, order="F"))
+    return ipm_mod._SchurSystem(M, d, np.empty((N, N), dtype=np.float32, order="F"))
 
 
 def test_mixed_precision_solve_meets_lapack_dsposv_rule_in_any_units() -> None:
     N = 300
-    M = _equilibrated(0, N, 1e5)
-    full = np.tril(M) + np.tril(M, -1).T
-    h = np.random.default_rng(1).standard_normal(N)
-    sysm = _mixed(M.copy())
+    M, d, S = _raw_schur(0, N, 1e5)
+    h = np.random.default_rng(1).standard_normal(N) * d
+    sysm = _mixed(M.copy(), d)
     assert sysm.c32 is not None and sysm.cf is None  # the float32 factor, not dpotrf
-    x = sysm.solve(h)
+    dy = sysm.solve(h)
     assert sysm.c32 is not None  # refined, no fallback
-    norm = np.abs(full).sum(axis=1).max()
-    assert np.abs(h - full @ x).max() <= np.sqrt(N) * np.finfo(float).eps * norm * np.abs(x).max()
-    ref = np.linalg.solve(full, h)
-    assert np.abs(x - ref).max() <= 1e-9 * np.abs(ref).max()  # κ eps: the float64 accuracy
-    # right-hand sides far outside float32's range (2^±140 ≈ 1e±42): scaled by powers of two
-    # around each float32 solve, so the same digits, exactly scaled, and no fallback
+    Sr = S + ipm_mod.SCHUR_REGULARIZATION * np.eye(N)  # the equilibrated system M̂ x = D⁻¹ h
+    x = dy * d
+    norm = np.abs(Sr).sum(axis=1).max()
+    assert np.abs(h / d - Sr @ x).max() <= np.sqrt(N) * np.finfo(float).eps * norm * np.abs(x).max()
+    ref = ipm_mod._SchurSystem(M.copy(), d, None).solve(h)  # the float64 path
+    assert np.abs(dy - ref).max() <= 1e-9 * np.abs(ref).max()  # κ eps: the float64 accuracy
+    # units: right-hand sides beyond float32's range (2^±140 ≈ 1e±42) and the matrix scaled
+    # by 2^±120: every scaling is by powers of two, so the same digits, exactly scaled, and
+    # no fallback
     for k in (-140, 140):
-        xk = sysm.solve(np.ldexp(h, k))
+        dyk = sysm.solve(np.ldexp(h, k))
         assert sysm.c32 is not None
-        np.testing.assert_array_equal(xk, np.ldexp(x, k))
+        np.testing.assert_array_equal(dyk, np.ldexp(dy, k))
+    for k in (-60, 60):
+        sk = _mixed(np.ldexp(M, 2 * k), np.ldexp(d, k))
+        np.testing.assert_array_equal(sk.solve(h), np.ldexp(dy, -2 * k))
+        assert sk.c32 is not None
+    # scales beyond F32_SCALE_MAX: the float64 path, the same numbers as without the buffer
+    big = np.ldexp(d, 110)  # ≈ 1e33 · d
+    sb = _mixed(np.ldexp(M, 220), big)
+    np.testing.assert_array_equal(sb.solve(h), ipm_mod._SchurSystem(np.ldexp(M, 220), big,
+                                                                    None).solve(h))
+    assert sb.c32 is None
 
 
 def test_mixed_precision_falls_back_to_the_float64_solve() -> None:
@@ -394,15 +409,15 @@ def test_mixed_precision_falls_back_to_the_float64_solve() -> None:
     h = np.random.default_rng(2).standard_normal(N)
     # definite in float64, not (or too ill-conditioned to refine) in float32: spotrf fails or
     # the refinement cannot meet the rule; the answer is then dpotrf's on the intact matrix
-    M = _equilibrated(3, N, 1e11)
-    ref = ipm_mod._SchurSystem(M.copy(), None).solve(h)
-    sysm = _mixed(M.copy())
+    M, d, _ = _raw_schur(3, N, 1e11)
+    ref = ipm_mod._SchurSystem(M.copy(), d, None).solve(h)
+    sysm = _mixed(M.copy(), d)
     np.testing.assert_array_equal(sysm.solve(h), ref)
     assert sysm.c32 is None and sysm.cf is not None
     # a well-conditioned matrix but no refinement allowed: the rule is not met either
-    M = _equilibrated(4, N, 1e3)
-    ref = ipm_mod._SchurSystem(M.copy(), None).solve(h)
-    sysm = _mixed(M.copy())
+    M, d, _ = _raw_schur(4, N, 1e3)
+    ref = ipm_mod._SchurSystem(M.copy(), d, None).solve(h)
+    sysm = _mixed(M.copy(), d)
     assert sysm.c32 is not None
     old, ipm_mod.REFINE_MAX_STEPS = ipm_mod.REFINE_MAX_STEPS, 0
     try:
@@ -424,8 +439,8 @@ def test_mixed_precision_solve_same_iterations_and_answer(monkeypatch) -> None:
     calls = []
     real = ipm_mod._SchurSystem._refined
 
-    def spy(self, h):
-        x = real(self, h)
+    def spy(self, *args):
+        x = real(self, *args)
         calls.append(x is not None)
         return x
 

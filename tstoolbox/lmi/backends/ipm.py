@@ -44,7 +44,11 @@ factors are the next iterate's, and the Gram blocks of the region LMIs are views
 ``A(y)`` and ``A*(X)`` take one product per run of columns (``[Û_a Û_b …]`` against the
 block-diagonal ``Y``), one GEMM over all LMIs for a variable they all share (the Lyapunov
 ``X``); the Schur blocks are added through a strided block view of the Schur matrix,
-on and below its diagonal only (the triangle the factorization reads).
+on and below its diagonal only (the triangle the factorization reads). From a Schur size of
+`MIXED_MIN_N` on, the Schur system is factored in float32 and each solve refined in float64
+to LAPACK ``dsposv``'s backward-error rule, with a float64 fallback (`_SchurSystem`), and a
+diagonal slot pair's symmetric C/D product is formed on half its rows (`_half_cd`): both
+change the iterates at the rounding level only, and nothing below that size.
 
 **Stopping** (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
 optimality tolerance instead): as soon as the margin ``t`` of a feasible ``y`` exceeds
@@ -128,6 +132,8 @@ MIXED_MIN_N = 1000
 REFINE_MAX_STEPS = 5  # corrections before falling back to ``dpotrf`` (2 suffice on the
 # benchmark models; beyond ≈ 6 the refinement costs more than the float32 factor saves)
 NORM_POWER_STEPS = 3  # power steps of the ‖M‖ lower bound in the refinement's stopping rule
+F32_SCALE_MAX = 1e30  # mixed precision only if every Schur diagonal scale is within 1e∓30
+# (its float32 copy is equilibrated while converting: no intermediate may leave float32's range)
 
 
 @dataclass(frozen=True)
@@ -1153,40 +1159,71 @@ def _pow2_scale(v: np.ndarray) -> float:
 
 
 class _SchurSystem:
-    """One iteration's equilibrated Schur system ``M x = h``: its factorization and solves.
+    """One iteration's Schur system ``M dy = h``, equilibrated (``D = diag(M)^½``,
+    ``M̂ = D⁻¹ M D⁻¹ + reg I`` with ``reg`` = `SCHUR_REGULARIZATION`; ``M̂ x = D⁻¹ h``,
+    ``dy = D⁻¹ x``): its factorization and solves.
 
-    Below `MIXED_MIN_N` (no float32 buffer): ``dpotrf`` of ``M`` in place (`_schur_factor`)
-    and ``dpotrs`` — the float64 solve, unchanged. From `MIXED_MIN_N` on, *mixed-precision
-    iterative refinement* as in LAPACK's ``dsposv`` (Langou et al. 2006, "Exploiting the
-    performance of 32 bit floating point arithmetic in obtaining 64 bit accuracy"; Higham,
-    *Accuracy and Stability of Numerical Algorithms*, §12.1): ``spotrf`` of a float32 copy of
-    ``M`` (half the time of ``dpotrf``), ``M`` kept intact in float64, and
-    ``x ← x + M₃₂⁻¹ (h − M x)`` with the residual formed in float64 (``dsymv`` on the lower
-    triangle, the only one `_schur` fills), until ``dsposv``'s backward-error rule holds:
-    ``‖h − M x‖∞ ≤ √N · eps₆₄ · ‖M‖ · ‖x‖∞`` — the solution is then as backward stable as
-    the float64 Cholesky solve. ``‖M‖`` is a lower bound of ``‖M‖∞`` (the Rayleigh quotient
-    of a few power steps, ``≤ λ_max = ‖M‖₂ ≤ ‖M‖∞``): the rule is at least as strict as
-    ``dsposv``'s. ``spotrf`` failing (``M`` not definite in float32), `REFINE_MAX_STEPS`
-    without meeting the rule, or a NaN fall back to ``dpotrf`` on the intact float64 matrix.
+    Below `MIXED_MIN_N` (no float32 buffer): ``M`` equilibrated in place, ``dpotrf`` of it
+    (`_schur_factor`) and ``dpotrs`` — the float64 solve, unchanged. From `MIXED_MIN_N` on,
+    *mixed-precision iterative refinement* as in LAPACK's ``dsposv`` (Langou et al. 2006,
+    "Exploiting the performance of 32 bit floating point arithmetic in obtaining 64 bit
+    accuracy"; Higham, *Accuracy and Stability of Numerical Algorithms*, §12.1): ``spotrf`` of
+    a float32 copy of ``M̂`` (half the time of ``dpotrf``; the equilibration done while
+    converting), ``M`` kept intact in float64, and ``x ← x + M̂₃₂⁻¹ (D⁻¹h − M̂ x)`` with the
+    residual formed in float64 (``dsymv`` on the lower triangle, the only one `_schur` fills:
+    ``D⁻¹ (h − M D⁻¹ x) − reg x``), until ``dsposv``'s backward-error rule holds:
+    ``‖D⁻¹h − M̂ x‖∞ ≤ √N · eps₆₄ · ‖M̂‖ · ‖x‖∞`` — the solution is then as backward stable as
+    the float64 Cholesky solve. ``‖M̂‖`` is a lower bound of ``‖M̂‖∞`` (the Rayleigh quotient
+    of a few power steps, ``≤ λ_max = ‖M̂‖₂ ≤ ‖M̂‖∞``): the rule is at least as strict as
+    ``dsposv``'s. ``spotrf`` failing (``M̂`` not definite in float32), `REFINE_MAX_STEPS`
+    without meeting the rule, or a NaN fall back to the float64 path on the intact matrix.
     Right-hand sides and residuals are scaled by powers of two (exact) before they are rounded
-    to float32, so that no units under- or overflow there.
+    to float32, so that no units under- or overflow there; a ``D`` outside
+    ``[1/F32_SCALE_MAX, F32_SCALE_MAX]`` takes the float64 path.
     """
 
-    def __init__(self, M: np.ndarray, buf32: np.ndarray | None) -> None:
-        self.M = M
+    def __init__(self, M: np.ndarray, d: np.ndarray, buf32: np.ndarray | None) -> None:
+        self.M, self.d = M, d
+        self.dinv = 1.0 / d
         self.c32: np.ndarray | None = None
         self.cf: np.ndarray | None = None
         self.norm = math.nan
-        if buf32 is not None:
-            np.copyto(buf32, M.T)  # Fortran order: its upper triangle is M's lower one
+        if buf32 is not None and 1.0 / F32_SCALE_MAX <= float(d.min()) and float(
+                d.max()) <= F32_SCALE_MAX:
+            with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+                # buf32[i, j] = M[j, i] / d_i / d_j (Fortran order: its upper triangle is M̂'s
+                # lower one); |M_ji| / d_i ≤ d_j for M ⪰ 0, in range by the check above
+                np.multiply(M.T, self.dinv[:, None], out=buf32, casting="same_kind")
+                buf32 *= self.dinv.astype(np.float32)[None, :]
             c, info = _spotrf(buf32, lower=0, overwrite_a=1, clean=0)
             if info == 0 and math.isfinite(float(c[-1, -1])):  # see _pd_mask on NaN
                 self.c32 = c
         if self.c32 is None:
-            self.cf = _schur_factor(M)
+            self._factor64()
+
+    def _factor64(self) -> None:
+        """The float64 path: ``M`` equilibrated in place (no N × N temporaries), ``dpotrf``."""
+        M, d = self.M, self.d
+        M /= d[:, None]
+        M /= d[None, :]
+        M[np.diag_indices(M.shape[0])] += SCHUR_REGULARIZATION
+        self.cf = _schur_factor(M)
+
+    def _apply(self, v: np.ndarray, h: np.ndarray | None) -> np.ndarray:
+        """``M̂ v`` (``h`` None) or the residual ``D⁻¹ h − M̂ v``, in float64."""
+        MT = self.M.T  # Fortran order: dsymv with lower=0 reads M's lower triangle
+        if h is None:
+            out = _dsymv(1.0, MT, v * self.dinv, lower=0)
+            out *= self.dinv
+            out += SCHUR_REGULARIZATION * v
+            return out
+        out = _dsymv(-1.0, MT, v * self.dinv, beta=1.0, y=h, lower=0)  # h is copied
+        out *= self.dinv
+        out -= SCHUR_REGULARIZATION * v
+        return out
 
     def _solve32(self, v: np.ndarray) -> np.ndarray:
-        """``M₃₂⁻¹ v`` in float64: two ``strsv`` with the factor ``U`` (``M₃₂ = UᵀU``; what
+        """``M̂₃₂⁻¹ v`` in float64: two ``strsv`` with the factor ``U`` (``M̂₃₂ = UᵀU``; what
         ``spotrs`` does, 7× faster for one right-hand side at N = 1,232), ``v`` scaled by a
         power of two around it."""
         sc = _pow2_scale(v)
@@ -1195,26 +1232,24 @@ class _SchurSystem:
         return z.astype(float) * (1.0 / sc)
 
     def _norm_bound(self) -> float:
-        """A lower bound of ``‖M‖∞``: the Rayleigh quotient after `NORM_POWER_STEPS` power
-        steps from the ones vector (``≤ λ_max(M) = ‖M‖₂ ≤ ‖M‖∞`` for symmetric ``M ⪰ 0``)."""
-        MT = self.M.T
-        v = np.ones(MT.shape[0])
+        """A lower bound of ``‖M̂‖∞``: the Rayleigh quotient after `NORM_POWER_STEPS` power
+        steps from the ones vector (``≤ λ_max(M̂) = ‖M̂‖₂ ≤ ‖M̂‖∞`` for symmetric ``M̂ ⪰ 0``)."""
+        v = np.ones(self.M.shape[0])
         lam = 0.0
         for _ in range(NORM_POWER_STEPS):
-            w = _dsymv(1.0, MT, v, lower=0)
+            w = self._apply(v, None)
             lam = float(v @ w) / float(v @ v)
             v = w * _pow2_scale(w)
         return lam
 
-    def _refined(self, h: np.ndarray) -> np.ndarray | None:
-        """The refined solution, or None (the rule not met: fall back to float64)."""
+    def _refined(self, h: np.ndarray, he: np.ndarray) -> np.ndarray | None:
+        """The refined ``x`` (``he = D⁻¹ h``), or None (the rule not met: float64 instead)."""
         if math.isnan(self.norm):
             self.norm = self._norm_bound()
-        MT = self.M.T  # Fortran order: dsymv with lower=0 reads M's lower triangle
-        cte = math.sqrt(MT.shape[0]) * _EPS * self.norm
-        x = self._solve32(h)
+        cte = math.sqrt(self.M.shape[0]) * _EPS * self.norm
+        x = self._solve32(he)
         for k in range(REFINE_MAX_STEPS + 1):
-            r = _dsymv(-1.0, MT, x, beta=1.0, y=h, lower=0)  # h − M x (h is copied)
+            r = self._apply(x, h)
             if float(np.abs(r).max()) <= cte * float(np.abs(x).max()):  # False for NaN
                 return x
             if k < REFINE_MAX_STEPS:
@@ -1222,17 +1257,18 @@ class _SchurSystem:
         return None
 
     def solve(self, h: np.ndarray) -> np.ndarray:
-        """``x`` with ``M x = h``."""
+        """``dy`` with ``M dy = h`` (through the equilibrated system)."""
+        he = h / self.d
         if self.c32 is not None:
-            x = self._refined(h)
+            x = self._refined(h, he)
             if x is not None:
-                return x
+                return x / self.d
             self.c32 = None
-            self.cf = _schur_factor(self.M)  # the float64 matrix, intact
-        x, info = _potrs(self.cf, h, lower=0)
+            self._factor64()  # the float64 matrix, intact
+        x, info = _potrs(self.cf, he, lower=0)
         if info != 0:
             raise ValueError(f"potrs: illegal argument {-info}")
-        return x
+        return x / self.d
 
 
 _EPS = float(np.finfo(float).eps)
@@ -1356,17 +1392,14 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 Lzs = [_chol(Z) for Z in Zs]
             M, Zinv, Lzis = _schur(groups, Xs, Lzs, Rxs, N, t_idx, use_tau, Mbuf)
             d = np.sqrt(np.maximum(np.diagonal(M), 1e-300))
-            try:
-                M /= d[:, None]  # equilibrated in place (no N × N temporaries)
-                M /= d[None, :]
-                M[np.diag_indices(N)] += SCHUR_REGULARIZATION
-                cf = _SchurSystem(M, M32)
+            try:  # equilibrated (D⁻¹ M D⁻¹ + reg I) and factored: see _SchurSystem
+                cf = _SchurSystem(M, d, M32)
             except (LinAlgError, ValueError):
                 status, reason = "inaccurate", "Schur complement not positive definite"
                 break
             del M
 
-            def solve(rhs_blocks, cf=cf, d=d, Zinv=Zinv, Xs=Xs):
+            def solve(rhs_blocks, cf=cf, Zinv=Zinv, Xs=Xs):
                 # M dy = b − A(rhs_k Z_k⁻¹)   (dual feasible: R_d = 0); rhs None: zero
                 rz = None
                 if rhs_blocks is None:
@@ -1376,7 +1409,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                     h = b - Aop([_sym(RZ) for RZ in rz])
                 if not use_tau:
                     h[t_idx + 1] = 0.0
-                dy = cf.solve(h / d) / d
+                dy = cf.solve(h)
                 dZ = [np.negative(A, out=A) for A in (g.adj(dy, t_idx, use_tau) for g in groups)]
                 return dy, _step_x(Xs, Zinv, dZ, rhs_blocks, rz), dZ
 
