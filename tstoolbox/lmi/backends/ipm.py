@@ -131,7 +131,9 @@ RUNS_MIN_SIZE = 4096  # `_as_runs`: below this many floats the views cost more t
 MIXED_MIN_N = 1000
 REFINE_MAX_STEPS = 5  # corrections before falling back to ``dpotrf`` (2 suffice on the
 # benchmark models; beyond ≈ 6 the refinement costs more than the float32 factor saves)
-NORM_POWER_STEPS = 3  # power steps of the ‖M‖ lower bound in the refinement's stopping rule
+NORM_POWER_STEPS = 2  # power steps of the ‖M‖ lower bound in the refinement's stopping rule
+# (on the benchmark models 1 or 2 give the same refinement steps as 3: the bound only needs to
+# be within ~10× of ‖M̂‖∞; each step is one dsymv, 0.3 ms at N = 1,232)
 F32_SCALE_MAX = 1e30  # mixed precision only if every Schur diagonal scale is within 1e∓30
 # (its float32 copy is equilibrated while converting: no intermediate may leave float32's range)
 
