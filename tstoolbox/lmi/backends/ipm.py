@@ -123,11 +123,12 @@ HEAP_MIN_BYTES = 32 * 2**20  # solves estimated above this keep their freed memo
 HEAP_MMAP_THRESHOLD = 32 * 2**20  # glibc's largest dynamic mmap threshold (64-bit)
 RUNS_MIN_SIZE = 4096  # `_as_runs`: below this many floats the views cost more than they save
 # mixed-precision Schur solves (`_SchurSystem`): from this Schur size on, the Cholesky factor is
-# LAPACK ``spotrf`` of a float32 copy and each solve is refined in float64 — measured (CPU, one
-# BLAS thread): ``dpotrf`` 15.9 ms against ``spotrf`` + conversion 7.3 ms at N = 1,232, 465
-# against 243 ms at N = 4,232, while a refinement step (``dsymv`` + ``spotrs``) costs ≈ 0.9 ms at
-# N = 1,232; below the threshold the refinement eats the gain, and the solve is the plain
-# float64 one (bit-identical to it)
+# LAPACK ``spotrf`` of a float32 copy and each solve is refined in float64. Measured (CPU, one
+# BLAS thread; factorization + the two solves of an iteration, equilibrated SPD matrices,
+# κ ≈ 3e5): float64 0.31 / 1.15 / 2.87 / 7.8 / 13.7 ms against mixed 0.36 / 1.04 / 2.29 / 5.7 /
+# 10.4 ms at N = 300 / 500 / 700 / 1,000 / 1,232 (682 against 394 ms at N = 4,232). Below
+# 1,000 the gain is under 2 ms an iteration, and those problems (all of the test suite's, the
+# pendubot designs: N ≤ 100) keep the plain float64 solve, bit-identical to it
 MIXED_MIN_N = 1000
 REFINE_MAX_STEPS = 5  # corrections before falling back to ``dpotrf`` (2 suffice on the
 # benchmark models; beyond ≈ 6 the refinement costs more than the float32 factor saves)
@@ -377,7 +378,8 @@ def _as_runs(dst: np.ndarray, src: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``dst`` and ``src`` (the same shape, float64) with their last axis as one element of a
     void dtype of that many bytes, when it is contiguous in both: a copy between them then
     moves whole runs of floats (numpy's strided loop per element, not per run of 3–12 floats:
-    about half the time of `_Kron.schur_vars`' operand copies); the same bytes."""
+    half the time of a cached copy, ≈ 5 % of `_Kron.schur_vars` at n = 12, r = 32); the same
+    bytes."""
     n = src.shape[-1]
     if n < 2 or src.size < RUNS_MIN_SIZE or src.strides[-1] != 8 or dst.strides[-1] != 8:
         return dst, src
