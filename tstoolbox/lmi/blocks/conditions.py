@@ -136,8 +136,9 @@ def _kron_factors(L, Mc, Ws, Aws, xv, pairs, mvars, Bs) -> list[dict]:
     if pairs and cols:
         Bst = np.stack(Bs)  # (P, n, m)
         UM = np.einsum("ab,pij->pbaij", Mc[:, cols], Bst).reshape(len(Bs), len(cols), q * n, -1)
+        Vc = V[cols]  # one array for every pair: the certificate sees the shared selectors
         for pidx, (c, j) in enumerate(pairs):
-            out[c][mvars[j][0]] = (UM[pidx], V[cols])
+            out[c][mvars[j][0]] = (UM[pidx], Vc)
     return out
 
 

@@ -853,7 +853,7 @@ def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -
         Ya = ya.reshape(K, p, q)
     Q = np.abs(U) @ Ya[:, None]  # (K, T, s, q)
     Pt = np.zeros((K, s, s))  # Pᵀ: row sel[t, b] is column b of |U_t| |Y|
-    common = K == 1 or bool(np.all(sel == sel[:1]))
+    common = K == 1 or sel.shape[0] == 1 or bool(np.all(sel == sel[:1]))
     if common:
         Pt[:, sel[0].ravel()] = np.swapaxes(Q, 2, 3).reshape(K, T * q, s)
     else:
@@ -884,6 +884,41 @@ def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -
     return out - corr.reshape(K, s, s)
 
 
+def _stacked_selectors(Vs: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray | None]:
+    """The ``V`` factors of one group of LMIs and their unit selectors (`_unit_selectors`).
+
+    When every LMI holds the *same* array (the region LMIs' ``e_β ⊗ I``, one object for all
+    combinations), ``V`` is that array with a leading axis of 1 and ``sel (1, T, q)`` is
+    found on it once: nothing is stacked (issue 25). Otherwise ``V (K, T, s, q)`` stacked.
+    """
+    V0 = Vs[0]
+    if all(Vk is V0 for Vk in Vs):
+        V = V0[None]
+        return V, _unit_selectors_cached(V)
+    V = np.array(Vs)
+    return V, _unit_selectors_cached(V)
+
+
+def _times_selectors(W: np.ndarray, V: np.ndarray, sel: np.ndarray | None,
+                     finite: bool) -> np.ndarray:
+    """``H + Hᵀ`` with ``H = Σ_t (U_t Y) V_tᵀ``, ``W (K, s, T q)`` the products ``U_t Y`` side
+    by side and ``V (K or 1, T, s, q)``.
+
+    With the same unit selectors in every LMI (``sel (1, T, q)``, distinct unit columns) and
+    finite values, column ``sel[t, j]`` of ``H`` *is* column ``(t, j)`` of ``W`` and the others
+    are zero: ``H`` is assembled by placement — the same numbers as the product, whose one
+    nonzero term per entry is exact — instead of one (s × T q)(T q × s) product per LMI.
+    """
+    K, s, _ = W.shape
+    if sel is not None and sel.shape[0] == 1 and finite:
+        H = np.zeros((K, s, s))
+        H[:, :, sel[0].ravel()] = W
+    else:
+        Vb = np.swapaxes(V, 1, 2).reshape(V.shape[0], s, -1).transpose(0, 2, 1)
+        H = W @ Vb  # (K, s, T q) @ (K or 1, T q, s)
+    return H + np.swapaxes(H, 1, 2)
+
+
 def _rebuilt(prog: LMIProgram, y: np.ndarray):
     """``(ids, F, |F|-terms)`` batches: every LMI's matrix ``F(y)`` and term-size matrix
     ``|F_0| + Σ_p |F_p| |y_p|`` (the margin rule's ``scale``), rebuilt in numpy from the
@@ -895,6 +930,7 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray):
     LMIs one by one from their coefficient arrays.
     """
     ya = np.abs(y)
+    finite = bool(np.all(np.isfinite(y)))
     fact: dict[tuple, list[int]] = {}
     plain: dict[int, list[int]] = {}
     for k, lmi in enumerate(prog.lmis):
@@ -927,22 +963,20 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray):
         for a in range(len(items[0])):
             vs = [it[a][0] for it in items]
             U = np.array([it[a][1][0] for it in items])
-            V = np.array([it[a][1][1] for it in items])
+            V, sel = _stacked_selectors([it[a][1][1] for it in items])
             for v in vs:
                 if id(v) not in vals:
                     vals[id(v)] = v.value(y)
             Y = np.array([vals[id(v)] for v in vs])
-            # H = Σ_t U_t Y V_tᵀ as one product over (t, j): (K, s, T q) @ (K, T q, s)
-            Kn, Tn, sn, qn = V.shape
+            Kn, Tn, sn, qn = U.shape[0], U.shape[1], U.shape[2], V.shape[-1]
             W = np.swapaxes(U @ Y[:, None], 1, 2).reshape(Kn, sn, Tn * qn)
-            H = W @ np.swapaxes(V, 1, 2).reshape(Kn, sn, Tn * qn).transpose(0, 2, 1)
-            F += H + np.swapaxes(H, 1, 2)
+            F += _times_selectors(W, V, sel, finite)
             v0 = vs[0]
             yv = np.array([ya[v.offset : v.offset + v.size] for v in vs])
-            sel = _unit_selectors_cached(V)
             if sel is not None:
                 Fa += _unit_term_sizes(U, sel, v0, yv)
                 continue
+            V = np.broadcast_to(V, U.shape[:2] + V.shape[-2:])
             step = max(1, CHUNK_ENTRIES // max(s * s * v0.shape[0] * v0.shape[1], 1))
             for c0 in range(0, len(ids), step):
                 coef = np.abs(kron_coefficients(U[c0 : c0 + step], V[c0 : c0 + step], v0))
