@@ -142,6 +142,59 @@ def _kron_factors(L, Mc, Ws, Aws, xv, pairs, mvars, Bs) -> list[dict]:
     return out
 
 
+def _weighted_closed_loops(combos: list[Combination], A: np.ndarray, B: np.ndarray,
+                           K: np.ndarray | None) -> list[tuple]:
+    """``(combo, W, A_w, {})`` with ``A_w = Σ w (A_i + B_i K_j)`` (``Σ w A_i`` without ``K``)."""
+    built_all = []
+    for combo in combos:
+        W = combo.total
+        Aw = np.zeros_like(A[0])
+        for i, j, w in combo.weights:
+            Aw = Aw + w * (A[i] if K is None else A[i] + B[i] @ K[j])
+        built_all.append((combo, W, Aw, {}))
+    return built_all
+
+
+def _weighted_sums(combos: list[Combination], A: np.ndarray, B: np.ndarray) -> list[tuple]:
+    """``(combo, W, A_w, {j: B_j})`` with ``A_w = Σ w A_i`` and ``B_j = Σ_{(i, j, w)} w B_i``.
+
+    The sums of all combinations at once, term position by term position (a padded term
+    ``0 · A_0`` adds a zero: the same sums, in the same order, as one combination at a time;
+    issue 25: 528 combinations are 2,000 small numpy operations otherwise); the ``B_j`` of a
+    combination in the order of ``j``.
+    """
+    width = max((len(c.weights) for c in combos), default=0)
+    js: list[list[int]] = []
+    totals = []
+    rows: list[list[tuple[int, float, int]]] = []  # (i, w, row of (combo, j) in the B_j stack)
+    n_slots = 0
+    for combo in combos:
+        totals.append(combo.total)
+        order = sorted({j for _, j, _ in combo.weights})
+        js.append(order)
+        rows.append([(i, w, n_slots + order.index(j)) for i, j, w in combo.weights])
+        n_slots += len(order)
+    for row in rows:  # padding: 0 · A_0 into a spare row of the B_j stack
+        row.extend([(0, 0.0, n_slots)] * (width - len(row)))
+    ii = np.array([[t[0] for t in row] for row in rows], dtype=int).reshape(-1, width)
+    ww = np.array([[t[1] for t in row] for row in rows], dtype=float).reshape(-1, width)
+    slot = np.array([[t[2] for t in row] for row in rows], dtype=int).reshape(-1, width)
+    C = len(combos)
+    Aw = np.zeros((C,) + A.shape[1:])
+    Bs = np.zeros((n_slots + 1,) + B.shape[1:])
+    for t in range(width):
+        Aw = Aw + ww[:, t, None, None] * A[ii[:, t]]
+        sl = slot[:, t]
+        Bs[sl] = Bs[sl] + ww[:, t, None, None] * B[ii[:, t]]
+    Bs[n_slots] = 0.0
+    out = []
+    pos = 0
+    for c, combo in enumerate(combos):
+        out.append((combo, totals[c], Aw[c], {j: Bs[pos + k] for k, j in enumerate(js[c])}))
+        pos += len(js[c])
+    return out
+
+
 def add_combination_lmis(
     prog: LMIProgram,
     region: Region,
@@ -178,18 +231,8 @@ def add_combination_lmis(
     seen: set[bytes] = set()
     dropped = 0
     keep: list[tuple[Combination, float, np.ndarray, dict[int, np.ndarray]]] = []
-    built_all = []
-    for combo in combos:
-        W = combo.total
-        Aw = np.zeros_like(A[0])
-        Bj: dict[int, np.ndarray] = {}
-        for i, j, w in combo.weights:
-            if Ms is None:
-                Aw = Aw + w * (A[i] if K is None else A[i] + B[i] @ K[j])
-            else:
-                Aw = Aw + w * A[i]
-                Bj[j] = Bj.get(j, 0.0) + w * B[i]
-        built_all.append((combo, W, Aw, Bj))
+    built_all = (_weighted_sums(combos, A, B) if Ms is not None
+                 else _weighted_closed_loops(combos, A, B, K))
     # the duplicate keys of `_key`, rounded in batches: (W, A_w, then (j, B_j) by j)
     kw = _key_parts(np.array([[c[1]] for c in built_all])) if built_all else []
     ka = _key_parts(np.stack([c[2] for c in built_all])) if built_all else []
@@ -227,12 +270,13 @@ def add_combination_lmis(
                                 formula=f"  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(·)ᵀ for {part!r}",
                                 scale=slack)
             continue
+        name = repr(part)
         for combo, F in built:
             prog.add(
-                f"region {part!r} {combo.label}",
+                f"region {name} {combo.label}",
                 F,
                 "strict",
-                f"{combo.formula}  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(G_ij X)ᵀ for {part!r}",
+                f"{combo.formula}  with Υ_ij = L⊗X + M⊗(G_ij X) + Mᵀ⊗(G_ij X)ᵀ for {name}",
                 symmetric=True,
             )
     return dropped
