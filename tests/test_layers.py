@@ -294,6 +294,7 @@ def _moved_in(new: str) -> set[str]:
     """Names a new module exports that its old path did not: helpers moved in from elsewhere,
     and the units of theorem authors (issue 21 item 5), added after the move."""
     return {
+        "engine.certificate": {"CheckPlan"},  # issue 25: the checks of one certification
         "blocks.conditions": {"ellipsoid_in_polytope_lmis", "lyapunov_variable", "region_block",
                               "region_law"},
         "engine.program": {"VARIABLE_ROLES", "block_law", "variable_law", "with_law"},

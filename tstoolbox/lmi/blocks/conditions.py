@@ -180,8 +180,8 @@ def _weighted_sums(combos: list[Combination], A: np.ndarray, B: np.ndarray) -> l
     ww = np.array([[t[1] for t in row] for row in rows], dtype=float).reshape(-1, width)
     slot = np.array([[t[2] for t in row] for row in rows], dtype=int).reshape(-1, width)
     C = len(combos)
-    Aw = np.zeros((C,) + A.shape[1:])
-    Bs = np.zeros((n_slots + 1,) + B.shape[1:])
+    Aw = np.zeros((C, *A.shape[1:]))
+    Bs = np.zeros((n_slots + 1, *B.shape[1:]))
     for t in range(width):
         Aw = Aw + ww[:, t, None, None] * A[ii[:, t]]
         sl = slot[:, t]

@@ -56,7 +56,7 @@ from .program import KronAff, LMIProgram, kron_coefficients
 from .svec import tril
 
 __all__ = [
-    "DEFAULT_MARGIN", "Certificate", "CertificateFields", "DualCheck", "LMICheck",
+    "DEFAULT_MARGIN", "Certificate", "CertificateFields", "CheckPlan", "DualCheck", "LMICheck",
     "Verdict", "check_program", "dual_check", "solver_advice", "solver_words", "verdict"
 ]
 
@@ -919,7 +919,116 @@ def _times_selectors(W: np.ndarray, V: np.ndarray, sel: np.ndarray | None,
     return H + np.swapaxes(H, 1, 2)
 
 
-def _rebuilt(prog: LMIProgram, y: np.ndarray):
+@dataclass(eq=False)
+class _Slot:
+    """One factor position of a group of factored LMIs: its stacked factors (the program's
+    data, not the point's) and, for a variable common to the whole group (``X``), the last
+    parts it gave (``memo``: the exact bytes of its entries of ``y`` → ``H + Hᵀ``, terms)."""
+
+    vs: list[Any]
+    var: Any
+    U: np.ndarray
+    V: np.ndarray
+    sel: np.ndarray | None
+    offs: np.ndarray
+    memo: tuple[bytes, np.ndarray, np.ndarray] | None = None
+
+
+class CheckPlan:
+    """What `check_program` may reuse between checks of one program (issue 25).
+
+    The pipeline makes one per certification: the check of the solved program and the final
+    check in the original coordinates — for an unscaled solve the same program, at a point
+    that differs only in ``M_j = K_j X``. Kept: the grouping of the LMIs, their stacked
+    factors (the program's data), and the parts of ``F`` and of the term sizes that come from
+    a variable common to a whole group of LMIs (``X``), keyed by the exact bytes of that
+    variable's entries of ``y`` (and whether ``y`` is finite): equal bytes, the same numbers.
+
+    The plan holds for one program only, and only while every LMI's expression, every factor
+    array and every factor's variable is the *same object* as when it was made — checked at
+    each use; otherwise it is made again. Nothing computed for other data is ever reused.
+    """
+
+    def __init__(self) -> None:
+        self._prog: LMIProgram | None = None
+        self._sig: list[tuple[Any, tuple | None]] = []
+        self.plain: dict[int, list[int]] = {}
+        self.groups: list[tuple[np.ndarray, int, list[_Slot]]] = []
+
+    @staticmethod
+    def _signature(prog: LMIProgram) -> list[tuple[Any, tuple | None]]:
+        return [(lmi.expr, tuple((v, U, V) for v, (U, V) in lmi.expr.factors.items())
+                 if isinstance(lmi.expr, KronAff) else None) for lmi in prog.lmis]
+
+    def _holds(self, prog: LMIProgram) -> bool:
+        if self._prog is not prog or len(self._sig) != len(prog.lmis):
+            return False
+        for lmi, (e, fac) in zip(prog.lmis, self._sig, strict=True):
+            if lmi.expr is not e:
+                return False
+            if fac is not None and (len(fac) != len(e.factors) or not all(
+                    v is v0 and U is U0 and V is V0
+                    for (v, (U, V)), (v0, U0, V0) in zip(e.factors.items(), fac, strict=True))):
+                return False
+        return True
+
+    def prepare(self, prog: LMIProgram) -> None:
+        """Make the plan for ``prog`` unless the one held is for it (see the class)."""
+        if self._holds(prog):
+            return
+        self._prog, self._sig = prog, self._signature(prog)
+        fact: dict[tuple, list[int]] = {}
+        self.plain = {}
+        for k, (_, fac) in enumerate(self._sig):
+            if fac:
+                key = (prog.lmis[k].size,
+                       tuple((v.kind, v.shape, U.shape, V.shape) for v, U, V in fac))
+                fact.setdefault(key, []).append(k)
+            else:
+                self.plain.setdefault(prog.lmis[k].size, []).append(k)
+        self.groups = []
+        for (s, _), ids in fact.items():
+            # np.array of the lists, not np.stack: the same arrays, without np.stack's
+            # per-item expand_dims (10× slower for 500 small blocks; issue 25)
+            facs = [self._sig[k][1] for k in ids]
+            slots = []
+            for a in range(len(facs[0])):
+                vs = [f[a][0] for f in facs]
+                V, sel = _stacked_selectors([f[a][2] for f in facs])
+                var = vs[0] if all(v is vs[0] for v in vs) else None
+                slots.append(_Slot(vs, var, np.array([f[a][1] for f in facs]), V, sel,
+                                   np.array([v.offset for v in vs], dtype=np.intp)))
+            self.groups.append((np.asarray(ids), s, slots))
+
+
+def _slot_parts(sl: _Slot, y: np.ndarray, ya: np.ndarray, finite: bool,
+                vals: dict[int, np.ndarray]) -> tuple[np.ndarray, np.ndarray | None]:
+    """``H + Hᵀ`` and the term sizes (None: not unit selectors, see `_rebuilt`) of one slot."""
+    key = None
+    if sl.var is not None and sl.sel is not None:
+        key = bytes([finite]) + y[sl.var.offset : sl.var.offset + sl.var.size].tobytes()
+        if sl.memo is not None and sl.memo[0] == key:
+            return sl.memo[1], sl.memo[2]
+    for v in sl.vs:
+        if id(v) not in vals:
+            vals[id(v)] = v.value(y)
+    Y = np.array([vals[id(v)] for v in sl.vs])
+    U = sl.U
+    Kn, Tn, sn, qn = U.shape[0], U.shape[1], U.shape[2], sl.V.shape[-1]
+    W = np.swapaxes(U @ Y[:, None], 1, 2).reshape(Kn, sn, Tn * qn)
+    HH = _times_selectors(W, sl.V, sl.sel, finite)
+    if sl.sel is None:
+        return HH, None
+    yv = ya[sl.offs[:, None] + np.arange(sl.vs[0].size)]
+    TS = _unit_term_sizes(U, sl.sel, sl.vs[0], yv)
+    if key is not None:
+        HH.setflags(write=False)
+        TS.setflags(write=False)
+        sl.memo = (key, HH, TS)
+    return HH, TS
+
+
+def _rebuilt(prog: LMIProgram, y: np.ndarray, plan: CheckPlan | None = None):
     """``(ids, F, |F|-terms)`` batches: every LMI's matrix ``F(y)`` and term-size matrix
     ``|F_0| + Σ_p |F_p| |y_p|`` (the margin rule's ``scale``), rebuilt in numpy from the
     program's own expressions.
@@ -927,21 +1036,14 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray):
     Factored LMIs (`KronAff`) of one shape are evaluated together from their factors: ``F``
     without any dense coefficient array, the term sizes from dense coefficients built a chunk
     of LMIs at a time (the same numbers as from the full arrays, in bounded memory). Other
-    LMIs one by one from their coefficient arrays.
+    LMIs one by one from their coefficient arrays. ``plan`` (`CheckPlan`): what an earlier
+    check of the same program may lend.
     """
+    plan = CheckPlan() if plan is None else plan
+    plan.prepare(prog)
     ya = np.abs(y)
     finite = bool(np.all(np.isfinite(y)))
-    fact: dict[tuple, list[int]] = {}
-    plain: dict[int, list[int]] = {}
-    for k, lmi in enumerate(prog.lmis):
-        e = lmi.expr
-        if isinstance(e, KronAff) and e.factors:
-            key = (lmi.size, tuple((v.kind, v.shape, U.shape, V.shape)
-                                   for v, (U, V) in e.factors.items()))
-            fact.setdefault(key, []).append(k)
-        else:
-            plain.setdefault(lmi.size, []).append(k)
-    for s, ids in plain.items():
+    for s, ids in plan.plain.items():
         F = np.empty((len(ids), s, s))
         Fa = np.empty((len(ids), s, s))
         for r, k in enumerate(ids):
@@ -952,41 +1054,29 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray):
                 Fa[r] += np.abs(c) @ ya[v.offset : v.offset + v.size]
         yield np.asarray(ids), F, Fa
     vals: dict[int, np.ndarray] = {}  # matrix value of each variable (by id), computed once
-    for (s, _), ids in fact.items():
-        exprs: list[Any] = [prog.lmis[k].expr for k in ids]
-        # np.array of the lists, not np.stack: the same arrays, without np.stack's per-item
-        # expand_dims (10× slower for 500 small blocks; issue 25); the factors' items by
-        # position, without hashing each variable again
-        F = np.array([e.const for e in exprs])
+    for ids, s, slots in plan.groups:
+        F = np.array([prog.lmis[k].expr.const for k in ids])
         Fa = np.abs(F)
-        items = [list(e.factors.items()) for e in exprs]
-        for a in range(len(items[0])):
-            vs = [it[a][0] for it in items]
-            U = np.array([it[a][1][0] for it in items])
-            V, sel = _stacked_selectors([it[a][1][1] for it in items])
-            for v in vs:
-                if id(v) not in vals:
-                    vals[id(v)] = v.value(y)
-            Y = np.array([vals[id(v)] for v in vs])
-            Kn, Tn, sn, qn = U.shape[0], U.shape[1], U.shape[2], V.shape[-1]
-            W = np.swapaxes(U @ Y[:, None], 1, 2).reshape(Kn, sn, Tn * qn)
-            F += _times_selectors(W, V, sel, finite)
-            v0 = vs[0]
-            yv = np.array([ya[v.offset : v.offset + v.size] for v in vs])
-            if sel is not None:
-                Fa += _unit_term_sizes(U, sel, v0, yv)
+        for sl in slots:
+            HH, TS = _slot_parts(sl, y, ya, finite, vals)
+            F += HH
+            if TS is not None:
+                Fa += TS
                 continue
-            V = np.broadcast_to(V, U.shape[:2] + V.shape[-2:])
+            v0 = sl.vs[0]
+            yv = ya[sl.offs[:, None] + np.arange(v0.size)]
+            V = np.broadcast_to(sl.V, sl.U.shape[:2] + sl.V.shape[-2:])
             step = max(1, CHUNK_ENTRIES // max(s * s * v0.shape[0] * v0.shape[1], 1))
             for c0 in range(0, len(ids), step):
-                coef = np.abs(kron_coefficients(U[c0 : c0 + step], V[c0 : c0 + step], v0))
+                coef = np.abs(kron_coefficients(sl.U[c0 : c0 + step], V[c0 : c0 + step], v0))
                 Fa[c0 : c0 + step] += (coef.reshape(-1, s * s, v0.size)
                                        @ yv[c0 : c0 + step, :, None]).reshape(-1, s, s)
-        yield np.asarray(ids), F, Fa
+        yield ids, F, Fa
 
 
 def check_program(
-    prog: LMIProgram, y: np.ndarray, required_margin: float, equilibrate: bool = False
+    prog: LMIProgram, y: np.ndarray, required_margin: float, equilibrate: bool = False,
+    plan: CheckPlan | None = None,
 ) -> tuple[tuple[LMICheck, ...], float]:
     """Rebuild every LMI of ``prog`` at ``y``; return the checks and the achieved margin.
 
@@ -997,6 +1087,10 @@ def check_program(
     the same way, so the margin rule stays sound (it still bounds the rounding of forming F);
     it only stops badly scaled states (entries of X spanning many decades) from hiding the
     margin. This is how a check in the original coordinates of a state-scaled solve is made.
+
+    ``plan`` (a `CheckPlan`, shared by the checks of one certification) lets a second check of
+    the same program reuse its grouping, stacked factors and the parts of an unchanged common
+    variable: the same numbers, without computing them again.
     """
     y0 = np.array(y, dtype=float, copy=True)
     y0[prog.n_vars:] = 0.0  # the margin variable t is not part of F
@@ -1004,7 +1098,7 @@ def check_program(
     max_eig = np.empty(n_lmi)
     scale = np.empty(n_lmi)
     by_size: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
-    for ids, F, Fa in _rebuilt(prog, y0):
+    for ids, F, Fa in _rebuilt(prog, y0, plan):
         by_size.setdefault(F.shape[1], []).append((ids, F, Fa))
     for parts in by_size.values():  # one batched eigvalsh per LMI size
         idx = np.concatenate([p[0] for p in parts])
@@ -1071,13 +1165,14 @@ class Verdict:
     message: str
 
 
-def verdict(prog: LMIProgram, result: SolveResult, required_margin: float) -> Verdict:
+def verdict(prog: LMIProgram, result: SolveResult, required_margin: float,
+            plan: CheckPlan | None = None) -> Verdict:
     """Judge a back end's raw result: ``"feasible"``, ``"infeasible"`` or ``"inaccurate"``.
 
     "feasible" needs every LMI rebuilt at the returned values to pass the margin rule;
     "infeasible" a checked Farkas certificate (`dual_check`; the duals of normalization LMIs
     are no part of it). A solver's own infeasibility claim without usable duals is never
-    taken: "inaccurate".
+    taken: "inaccurate". ``plan``: see `check_program`.
     """
     dchk = None
     if result.y is None:
@@ -1097,7 +1192,7 @@ def verdict(prog: LMIProgram, result: SolveResult, required_margin: float) -> Ve
                 + f". {solver_advice(result.solver)}"
             )
         return Verdict(status, checks, margin, dchk, msg)
-    checks, margin = check_program(prog, result.y, required_margin)
+    checks, margin = check_program(prog, result.y, required_margin, plan=plan)
     if all(c.satisfied for c in checks):
         return Verdict("feasible", checks, margin, None,
                        "Every LMI rebuilt from the returned values satisfies the margin rule.")

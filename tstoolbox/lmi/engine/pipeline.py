@@ -64,7 +64,14 @@ import numpy as np
 
 from ...errors import TSToolboxError
 from ..backends import resolve
-from .certificate import Certificate, LMICheck, check_program, solver_advice, verdict
+from .certificate import (
+    Certificate,
+    CheckPlan,
+    LMICheck,
+    check_program,
+    solver_advice,
+    verdict,
+)
 from .options import SolveOptions
 from .problem import Problem, StateData
 from .program import Aff, KronAff, LMIProgram
@@ -246,7 +253,8 @@ class _Run:
     # ------------------------------------------------------------------ the certificate
     def certify(self, prog: LMIProgram, res: Any, scaling: StateScaling | None) -> Solution:
         o, problem = self.options, self.problem
-        v = verdict(prog, res, o.margin)
+        plan = CheckPlan()  # the two checks below: one program when the solve is unscaled
+        v = verdict(prog, res, o.margin, plan)
         status, msg = v.status, v.message
         values: dict[str, np.ndarray] = {} if res.y is None else prog.values(res.y)
         if values and scaling is not None:
@@ -271,7 +279,7 @@ class _Run:
                 ok_y = False
             if ok_y:
                 original_checks, original_margin = check_program(
-                    oprog, y0, o.margin, equilibrate=True)
+                    oprog, y0, o.margin, equilibrate=True, plan=plan)
             if status == "feasible" and not (ok_y and all(c.satisfied for c in original_checks)):
                 status = "inaccurate"
                 bad = [c for c in original_checks if not c.satisfied]
