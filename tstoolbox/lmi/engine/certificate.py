@@ -861,7 +861,8 @@ def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -
         Pt[kk, sel.reshape(K, -1)] = np.swapaxes(Q, 2, 3).reshape(K, T * q, s)
     out = Pt + np.swapaxes(Pt, 1, 2)
     # basis matrices by their column sources: column sel[t, jc] of H_k is U_t[:, iu]
-    corr = np.zeros(K * s * s)
+    corr: np.ndarray | None = None  # made when a correction is not all zeros
+    finite = bool(np.all(np.isfinite(ya)))
     for eidx, jc, iu, tt in _term_families(var.kind, p, q, T):
         if eidx.size == 0 or T * (2 if jc.shape[1] > T else 1) < 2:
             continue  # one column per basis matrix: |h + h| = |h| + |h|, nothing to correct
@@ -874,14 +875,18 @@ def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -
                    c[:, :, :, None], iu[None, :, None, :]]  # H_k[c_a, c_b] (K, E, m, m)
         Ht = np.swapaxes(Hs, 2, 3)
         D = np.abs(Hs) + np.abs(Ht) - np.abs(Hs + Ht)
+        if finite and not D.any():
+            continue  # entries of one sign: |h| + |hᵀ| = |h + hᵀ|, the correction is +0
         w = ya[:, eidx, None, None] * D
+        if corr is None:
+            corr = np.zeros(K * s * s)
         if common:
             corr.reshape(K, s * s)[...] += (_scatter(c0, s) @ w.reshape(K, -1).T).T
             continue
         flat = (np.arange(K)[:, None, None, None] * (s * s) + c[:, :, :, None] * s
                 + c[:, :, None, :])
         corr += np.bincount(flat.ravel(), weights=w.ravel(), minlength=K * s * s)
-    return out - corr.reshape(K, s, s)
+    return out if corr is None else out - corr.reshape(K, s, s)
 
 
 def _stacked_selectors(Vs: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray | None]:
@@ -1097,13 +1102,9 @@ def check_program(
     n_lmi = len(prog.lmis)
     max_eig = np.empty(n_lmi)
     scale = np.empty(n_lmi)
-    by_size: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
-    for ids, F, Fa in _rebuilt(prog, y0, plan):
-        by_size.setdefault(F.shape[1], []).append((ids, F, Fa))
-    for parts in by_size.values():  # one batched eigvalsh per LMI size
-        idx = np.concatenate([p[0] for p in parts])
-        F = np.concatenate([p[1] for p in parts])
-        Fa = np.concatenate([p[2] for p in parts])
+    # one batched eigvalsh per batch of `_rebuilt` (each matrix's eigenvalues are its own:
+    # batches need not be joined by size first)
+    for idx, F, Fa in _rebuilt(prog, y0, plan):
         if equilibrate:
             dg = np.sqrt(np.diagonal(Fa, axis1=1, axis2=2))
             dg = np.where(dg > 0, dg, 1.0)
