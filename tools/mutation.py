@@ -323,8 +323,10 @@ MUTANTS: list[Mutant] = [
        "            F = term if F is None else F + term", "            F = term", "logic",
        *_RELAX),
     _m("comb-recheck-any", RES,
-       "    checks, m = check_program(ps, ys, margin)\n    if not all(c.satisfied for c in checks):",
-       "    checks, m = check_program(ps, ys, margin)\n    if not any(c.satisfied for c in checks):",
+       "    checks, m = check_program(ps, ys, margin, plan=plan)\n"
+       "    if not all(c.satisfied for c in checks):",
+       "    checks, m = check_program(ps, ys, margin, plan=plan)\n"
+       "    if not any(c.satisfied for c in checks):",
        "recheck-any", "test_recheck_refuses_when_any_lmi_fails",
        "test_recheck_also_judges_the_original_coordinates"),
     _m("comb-recheck-original-skipped", RES,

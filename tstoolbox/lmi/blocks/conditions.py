@@ -145,7 +145,7 @@ def _kron_factors(L, Mc, Ws, Aws, xv, pairs, mvars, Bs) -> list[dict]:
 def _weighted_closed_loops(combos: list[Combination], A: np.ndarray, B: np.ndarray,
                            K: np.ndarray | None) -> list[tuple]:
     """``(combo, W, A_w, {})`` with ``A_w = Σ w (A_i + B_i K_j)`` (``Σ w A_i`` without ``K``)."""
-    built_all = []
+    built_all: list[tuple] = []
     for combo in combos:
         W = combo.total
         Aw = np.zeros_like(A[0])
@@ -231,7 +231,7 @@ def add_combination_lmis(
     seen: set[bytes] = set()
     dropped = 0
     keep: list[tuple[Combination, float, np.ndarray, dict[int, np.ndarray]]] = []
-    built_all = (_weighted_sums(combos, A, B) if Ms is not None
+    built_all: list[tuple] = (_weighted_sums(combos, A, B) if Ms is not None
                  else _weighted_closed_loops(combos, A, B, K))
     # the duplicate keys of `_key`, rounded in batches: (W, A_w, then (j, B_j) by j)
     kw = _key_parts(np.array([[c[1]] for c in built_all])) if built_all else []

@@ -962,8 +962,12 @@ class CheckPlan:
 
     @staticmethod
     def _signature(prog: LMIProgram) -> list[tuple[Any, tuple | None]]:
-        return [(lmi.expr, tuple((v, U, V) for v, (U, V) in lmi.expr.factors.items())
-                 if isinstance(lmi.expr, KronAff) else None) for lmi in prog.lmis]
+        out: list[tuple[Any, tuple | None]] = []
+        for lmi in prog.lmis:
+            e = lmi.expr
+            out.append((e, tuple((v, U, V) for v, (U, V) in e.factors.items())
+                        if isinstance(e, KronAff) else None))
+        return out
 
     def _holds(self, prog: LMIProgram) -> bool:
         if self._prog is not prog or len(self._sig) != len(prog.lmis):
@@ -971,9 +975,12 @@ class CheckPlan:
         for lmi, (e, fac) in zip(prog.lmis, self._sig, strict=True):
             if lmi.expr is not e:
                 return False
-            if fac is not None and (len(fac) != len(e.factors) or not all(
+            if fac is None or not isinstance(e, KronAff):  # (fac: e is a KronAff)
+                continue
+            held = e.factors  # as when the plan was made?
+            if len(fac) != len(held) or not all(
                     v is v0 and U is U0 and V is V0
-                    for (v, (U, V)), (v0, U0, V0) in zip(e.factors.items(), fac, strict=True))):
+                    for (v, (U, V)), (v0, U0, V0) in zip(held.items(), fac, strict=True)):
                 return False
         return True
 
@@ -995,7 +1002,7 @@ class CheckPlan:
         for (s, _), ids in fact.items():
             # np.array of the lists, not np.stack: the same arrays, without np.stack's
             # per-item expand_dims (10× slower for 500 small blocks; issue 25)
-            facs = [self._sig[k][1] for k in ids]
+            facs: list[tuple] = [self._sig[k][1] or () for k in ids]
             slots = []
             for a in range(len(facs[0])):
                 vs = [f[a][0] for f in facs]
@@ -1059,8 +1066,8 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray, plan: CheckPlan | None = None):
                 Fa[r] += np.abs(c) @ ya[v.offset : v.offset + v.size]
         yield np.asarray(ids), F, Fa
     vals: dict[int, np.ndarray] = {}  # matrix value of each variable (by id), computed once
-    for ids, s, slots in plan.groups:
-        F = np.array([prog.lmis[k].expr.const for k in ids])
+    for gids, s, slots in plan.groups:
+        F = np.array([prog.lmis[k].expr.const for k in gids])
         Fa = np.abs(F)
         for sl in slots:
             HH, TS = _slot_parts(sl, y, ya, finite, vals)
@@ -1072,11 +1079,11 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray, plan: CheckPlan | None = None):
             yv = ya[sl.offs[:, None] + np.arange(v0.size)]
             V = np.broadcast_to(sl.V, sl.U.shape[:2] + sl.V.shape[-2:])
             step = max(1, CHUNK_ENTRIES // max(s * s * v0.shape[0] * v0.shape[1], 1))
-            for c0 in range(0, len(ids), step):
+            for c0 in range(0, len(gids), step):
                 coef = np.abs(kron_coefficients(sl.U[c0 : c0 + step], V[c0 : c0 + step], v0))
                 Fa[c0 : c0 + step] += (coef.reshape(-1, s * s, v0.size)
                                        @ yv[c0 : c0 + step, :, None]).reshape(-1, s, s)
-        yield ids, F, Fa
+        yield gids, F, Fa
 
 
 def check_program(

@@ -83,7 +83,7 @@ import numpy as np
 from ...errors import InvalidInputError, TSToolboxError
 from ..backends import resolve
 from .bisect import BisectionResult, bisect_certified
-from .certificate import Certificate, LMICheck, check_program
+from .certificate import Certificate, CheckPlan, LMICheck, check_program
 from .options import SolveOptions
 from .pipeline import solve_problem
 from .problem import Objective, Problem
@@ -252,8 +252,9 @@ def _toward_margin(prog: LMIProgram, hint: dict[str, np.ndarray],
     the norm bounds are convex too, so ``z`` certifies at most ``θ k_h + (1 − θ) k_s``. The
     result is a candidate only (re-checked by `_tightened`).
     """
-    ch, _ = check_program(prog, prog.vector(hint), need)
-    cs, _ = check_program(prog, prog.vector(step), need)
+    plan = CheckPlan()
+    ch, _ = check_program(prog, prog.vector(hint), need, plan=plan)
+    cs, _ = check_program(prog, prog.vector(step), need, plan=plan)
     theta = 1.0
     for a, b in zip(ch, cs, strict=True):
         if a.kind != "strict":

@@ -12,7 +12,7 @@ import numpy as np
 
 from ...model.regions import Disk, HalfPlane, Region
 from ...model.tsmodel import TSModel
-from .certificate import Certificate, check_program
+from .certificate import Certificate, CheckPlan, check_program
 from .program import LMIProgram
 from .relaxation import Relaxation
 
@@ -47,12 +47,13 @@ def recheck(cert: Certificate, prog: LMIProgram, values: dict[str, np.ndarray],
         ps, ys = (prog, y) if solved is None else (solved[0], solved[0].vector(solved[1]))
     except (KeyError, ValueError):
         return None
-    checks, m = check_program(ps, ys, margin)
+    plan = CheckPlan()  # the two checks: one program unless ``solved`` is given
+    checks, m = check_program(ps, ys, margin, plan=plan)
     if not all(c.satisfied for c in checks):
         return None
     if not original:
         return dataclasses.replace(cert, lmis=checks, margin=m, description=description)
-    ochecks, om = check_program(prog, y, margin, equilibrate=True)
+    ochecks, om = check_program(prog, y, margin, equilibrate=True, plan=plan)
     if not all(c.satisfied for c in ochecks):
         return None
     return dataclasses.replace(cert, lmis=checks, margin=m, original_lmis=ochecks,

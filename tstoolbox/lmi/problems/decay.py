@@ -49,7 +49,13 @@ from ..blocks.combine import pdc_conditions
 from ..blocks.conditions import add_combination_lmis
 from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.bisect import BisectionResult
-from ..engine.certificate import Certificate, CertificateFields, LMICheck, check_program
+from ..engine.certificate import (
+    Certificate,
+    CertificateFields,
+    CheckPlan,
+    LMICheck,
+    check_program,
+)
 from ..engine.design import front_end
 from ..engine.inputs import check_gains, check_model
 from ..engine.optimize import Objective, optimize
@@ -211,8 +217,9 @@ def _recheck_region(model: TSModel, K: np.ndarray, X: np.ndarray, region: Region
     combos, _ = _combo_matrices(model, K, relax)
     add_combination_lmis(prog, region, Xv, combos, model.A, model.B, K=K)
     y = prog.vector({"X": X})
-    c1, _ = check_program(prog, y, margin)
-    c2, _ = check_program(prog, y, margin, equilibrate=True)
+    plan = CheckPlan()
+    c1, _ = check_program(prog, y, margin, plan=plan)
+    c2, _ = check_program(prog, y, margin, equilibrate=True, plan=plan)
     ok = all(c.satisfied for c in c1) and all(c.satisfied for c in c2)
     return c1, ok
 
