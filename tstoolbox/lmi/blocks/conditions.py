@@ -176,10 +176,10 @@ def _weighted_sums(combos: list[Combination], A: np.ndarray, B: np.ndarray) -> l
         n_slots += len(order)
     for row in rows:  # padding: 0 · A_0 into a spare row of the B_j stack
         row.extend([(0, 0.0, n_slots)] * (width - len(row)))
-    ii = np.array([[t[0] for t in row] for row in rows], dtype=int).reshape(-1, width)
-    ww = np.array([[t[1] for t in row] for row in rows], dtype=float).reshape(-1, width)
-    slot = np.array([[t[2] for t in row] for row in rows], dtype=int).reshape(-1, width)
     C = len(combos)
+    ii = np.array([[t[0] for t in row] for row in rows], dtype=int).reshape(C, width)
+    ww = np.array([[t[1] for t in row] for row in rows], dtype=float).reshape(C, width)
+    slot = np.array([[t[2] for t in row] for row in rows], dtype=int).reshape(C, width)
     Aw = np.zeros((C, *A.shape[1:]))
     Bs = np.zeros((n_slots + 1, *B.shape[1:]))
     for t in range(width):

@@ -977,7 +977,7 @@ class CheckPlan:
                 return False
             if fac is None or not isinstance(e, KronAff):  # (fac: e is a KronAff)
                 continue
-            held = e.factors  # as when the plan was made?
+            held = e.factors  # the same variables and arrays as when the plan was made
             if len(fac) != len(held) or not all(
                     v is v0 and U is U0 and V is V0
                     for (v, (U, V)), (v0, U0, V0) in zip(held.items(), fac, strict=True)):
