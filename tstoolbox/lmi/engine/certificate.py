@@ -1116,8 +1116,11 @@ def check_program(
             dg = np.sqrt(np.diagonal(Fa, axis1=1, axis2=2))
             dg = np.where(dg > 0, dg, 1.0)
             Dinv = 1.0 / dg
-            F = F * Dinv[:, :, None] * Dinv[:, None, :]
-            Fa = Fa * Dinv[:, :, None] * Dinv[:, None, :]
+            # in place (the batches are this call's own arrays): (F_ab / d_a) / d_b as before
+            F *= Dinv[:, :, None]
+            F *= Dinv[:, None, :]
+            Fa *= Dinv[:, :, None]
+            Fa *= Dinv[:, None, :]
         max_eig[idx] = np.linalg.eigvalsh(F)[:, -1]
         scale[idx] = np.linalg.eigvalsh(Fa)[:, -1]
     checks = []
