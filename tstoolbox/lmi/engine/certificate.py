@@ -56,7 +56,7 @@ from .program import KronAff, LMIProgram, kron_coefficients
 from .svec import tril
 
 __all__ = [
-    "DEFAULT_MARGIN", "Certificate", "CertificateFields", "DualCheck", "LMICheck",
+    "DEFAULT_MARGIN", "Certificate", "CertificateFields", "CheckPlan", "DualCheck", "LMICheck",
     "Verdict", "check_program", "dual_check", "solver_advice", "solver_words", "verdict"
 ]
 
@@ -853,7 +853,7 @@ def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -
         Ya = ya.reshape(K, p, q)
     Q = np.abs(U) @ Ya[:, None]  # (K, T, s, q)
     Pt = np.zeros((K, s, s))  # Pᵀ: row sel[t, b] is column b of |U_t| |Y|
-    common = K == 1 or bool(np.all(sel == sel[:1]))
+    common = K == 1 or sel.shape[0] == 1 or bool(np.all(sel == sel[:1]))
     if common:
         Pt[:, sel[0].ravel()] = np.swapaxes(Q, 2, 3).reshape(K, T * q, s)
     else:
@@ -861,7 +861,8 @@ def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -
         Pt[kk, sel.reshape(K, -1)] = np.swapaxes(Q, 2, 3).reshape(K, T * q, s)
     out = Pt + np.swapaxes(Pt, 1, 2)
     # basis matrices by their column sources: column sel[t, jc] of H_k is U_t[:, iu]
-    corr = np.zeros(K * s * s)
+    corr: np.ndarray | None = None  # made when a correction is not all zeros
+    finite = bool(np.all(np.isfinite(ya)))
     for eidx, jc, iu, tt in _term_families(var.kind, p, q, T):
         if eidx.size == 0 or T * (2 if jc.shape[1] > T else 1) < 2:
             continue  # one column per basis matrix: |h + h| = |h| + |h|, nothing to correct
@@ -874,17 +875,172 @@ def _unit_term_sizes(U: np.ndarray, sel: np.ndarray, var: Any, ya: np.ndarray) -
                    c[:, :, :, None], iu[None, :, None, :]]  # H_k[c_a, c_b] (K, E, m, m)
         Ht = np.swapaxes(Hs, 2, 3)
         D = np.abs(Hs) + np.abs(Ht) - np.abs(Hs + Ht)
+        if finite and not D.any():
+            continue  # entries of one sign: |h| + |hᵀ| = |h + hᵀ|, the correction is +0
         w = ya[:, eidx, None, None] * D
+        if corr is None:
+            corr = np.zeros(K * s * s)
         if common:
             corr.reshape(K, s * s)[...] += (_scatter(c0, s) @ w.reshape(K, -1).T).T
             continue
         flat = (np.arange(K)[:, None, None, None] * (s * s) + c[:, :, :, None] * s
                 + c[:, :, None, :])
         corr += np.bincount(flat.ravel(), weights=w.ravel(), minlength=K * s * s)
-    return out - corr.reshape(K, s, s)
+    return out if corr is None else out - corr.reshape(K, s, s)
 
 
-def _rebuilt(prog: LMIProgram, y: np.ndarray):
+def _stacked_selectors(Vs: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray | None]:
+    """The ``V`` factors of one group of LMIs and their unit selectors (`_unit_selectors`).
+
+    When every LMI holds the *same* array (the region LMIs' ``e_β ⊗ I``, one object for all
+    combinations), ``V`` is that array with a leading axis of 1 and ``sel (1, T, q)`` is
+    found on it once: nothing is stacked (issue 25). Otherwise ``V (K, T, s, q)`` stacked.
+    """
+    V0 = Vs[0]
+    if all(Vk is V0 for Vk in Vs):
+        V = V0[None]
+        return V, _unit_selectors_cached(V)
+    V = np.array(Vs)
+    return V, _unit_selectors_cached(V)
+
+
+def _times_selectors(W: np.ndarray, V: np.ndarray, sel: np.ndarray | None,
+                     finite: bool) -> np.ndarray:
+    """``H + Hᵀ`` with ``H = Σ_t (U_t Y) V_tᵀ``, ``W (K, s, T q)`` the products ``U_t Y`` side
+    by side and ``V (K or 1, T, s, q)``.
+
+    With the same unit selectors in every LMI (``sel (1, T, q)``, distinct unit columns) and
+    finite values, column ``sel[t, j]`` of ``H`` *is* column ``(t, j)`` of ``W`` and the others
+    are zero: ``H`` is assembled by placement — the same numbers as the product, whose one
+    nonzero term per entry is exact — instead of one (s × T q)(T q × s) product per LMI.
+    """
+    K, s, _ = W.shape
+    if sel is not None and sel.shape[0] == 1 and finite:
+        H = np.zeros((K, s, s))
+        H[:, :, sel[0].ravel()] = W
+    else:
+        Vb = np.swapaxes(V, 1, 2).reshape(V.shape[0], s, -1).transpose(0, 2, 1)
+        H = W @ Vb  # (K, s, T q) @ (K or 1, T q, s)
+    return H + np.swapaxes(H, 1, 2)
+
+
+@dataclass(eq=False)
+class _Slot:
+    """One factor position of a group of factored LMIs: its stacked factors (the program's
+    data, not the point's) and, for a variable common to the whole group (``X``), the last
+    parts it gave (``memo``: the exact bytes of its entries of ``y`` → ``H + Hᵀ``, terms)."""
+
+    vs: list[Any]
+    var: Any
+    U: np.ndarray
+    V: np.ndarray
+    sel: np.ndarray | None
+    offs: np.ndarray
+    memo: tuple[bytes, np.ndarray, np.ndarray] | None = None
+
+
+class CheckPlan:
+    """What `check_program` may reuse between checks of one program (issue 25).
+
+    The pipeline makes one per certification: the check of the solved program and the final
+    check in the original coordinates — for an unscaled solve the same program, at a point
+    that differs only in ``M_j = K_j X``. Kept: the grouping of the LMIs, their stacked
+    factors (the program's data), and the parts of ``F`` and of the term sizes that come from
+    a variable common to a whole group of LMIs (``X``), keyed by the exact bytes of that
+    variable's entries of ``y`` (and whether ``y`` is finite): equal bytes, the same numbers.
+
+    The plan holds for one program only, and only while every LMI's expression, every factor
+    array and every factor's variable is the *same object* as when it was made — checked at
+    each use; otherwise it is made again. Nothing computed for other data is ever reused.
+    """
+
+    def __init__(self) -> None:
+        self._prog: LMIProgram | None = None
+        self._sig: list[tuple[Any, tuple | None]] = []
+        self.plain: dict[int, list[int]] = {}
+        self.groups: list[tuple[np.ndarray, int, list[_Slot]]] = []
+
+    @staticmethod
+    def _signature(prog: LMIProgram) -> list[tuple[Any, tuple | None]]:
+        out: list[tuple[Any, tuple | None]] = []
+        for lmi in prog.lmis:
+            e = lmi.expr
+            out.append((e, tuple((v, U, V) for v, (U, V) in e.factors.items())
+                        if isinstance(e, KronAff) else None))
+        return out
+
+    def _holds(self, prog: LMIProgram) -> bool:
+        if self._prog is not prog or len(self._sig) != len(prog.lmis):
+            return False
+        for lmi, (e, fac) in zip(prog.lmis, self._sig, strict=True):
+            if lmi.expr is not e:
+                return False
+            if fac is None or not isinstance(e, KronAff):  # (fac: e is a KronAff)
+                continue
+            held = e.factors  # the same variables and arrays as when the plan was made
+            if len(fac) != len(held) or not all(
+                    v is v0 and U is U0 and V is V0
+                    for (v, (U, V)), (v0, U0, V0) in zip(held.items(), fac, strict=True)):
+                return False
+        return True
+
+    def prepare(self, prog: LMIProgram) -> None:
+        """Make the plan for ``prog`` unless the one held is for it (see the class)."""
+        if self._holds(prog):
+            return
+        self._prog, self._sig = prog, self._signature(prog)
+        fact: dict[tuple, list[int]] = {}
+        self.plain = {}
+        for k, (_, fac) in enumerate(self._sig):
+            if fac:
+                key = (prog.lmis[k].size,
+                       tuple((v.kind, v.shape, U.shape, V.shape) for v, U, V in fac))
+                fact.setdefault(key, []).append(k)
+            else:
+                self.plain.setdefault(prog.lmis[k].size, []).append(k)
+        self.groups = []
+        for (s, _), ids in fact.items():
+            # np.array of the lists, not np.stack: the same arrays, without np.stack's
+            # per-item expand_dims (10× slower for 500 small blocks; issue 25)
+            facs: list[tuple] = [self._sig[k][1] or () for k in ids]
+            slots = []
+            for a in range(len(facs[0])):
+                vs = [f[a][0] for f in facs]
+                V, sel = _stacked_selectors([f[a][2] for f in facs])
+                var = vs[0] if all(v is vs[0] for v in vs) else None
+                slots.append(_Slot(vs, var, np.array([f[a][1] for f in facs]), V, sel,
+                                   np.array([v.offset for v in vs], dtype=np.intp)))
+            self.groups.append((np.asarray(ids), s, slots))
+
+
+def _slot_parts(sl: _Slot, y: np.ndarray, ya: np.ndarray, finite: bool,
+                vals: dict[int, np.ndarray]) -> tuple[np.ndarray, np.ndarray | None]:
+    """``H + Hᵀ`` and the term sizes (None: not unit selectors, see `_rebuilt`) of one slot."""
+    key = None
+    if sl.var is not None and sl.sel is not None:
+        key = bytes([finite]) + y[sl.var.offset : sl.var.offset + sl.var.size].tobytes()
+        if sl.memo is not None and sl.memo[0] == key:
+            return sl.memo[1], sl.memo[2]
+    for v in sl.vs:
+        if id(v) not in vals:
+            vals[id(v)] = v.value(y)
+    Y = np.array([vals[id(v)] for v in sl.vs])
+    U = sl.U
+    Kn, Tn, sn, qn = U.shape[0], U.shape[1], U.shape[2], sl.V.shape[-1]
+    W = np.swapaxes(U @ Y[:, None], 1, 2).reshape(Kn, sn, Tn * qn)
+    HH = _times_selectors(W, sl.V, sl.sel, finite)
+    if sl.sel is None:
+        return HH, None
+    yv = ya[sl.offs[:, None] + np.arange(sl.vs[0].size)]
+    TS = _unit_term_sizes(U, sl.sel, sl.vs[0], yv)
+    if key is not None:
+        HH.setflags(write=False)
+        TS.setflags(write=False)
+        sl.memo = (key, HH, TS)
+    return HH, TS
+
+
+def _rebuilt(prog: LMIProgram, y: np.ndarray, plan: CheckPlan | None = None):
     """``(ids, F, |F|-terms)`` batches: every LMI's matrix ``F(y)`` and term-size matrix
     ``|F_0| + Σ_p |F_p| |y_p|`` (the margin rule's ``scale``), rebuilt in numpy from the
     program's own expressions.
@@ -892,20 +1048,14 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray):
     Factored LMIs (`KronAff`) of one shape are evaluated together from their factors: ``F``
     without any dense coefficient array, the term sizes from dense coefficients built a chunk
     of LMIs at a time (the same numbers as from the full arrays, in bounded memory). Other
-    LMIs one by one from their coefficient arrays.
+    LMIs one by one from their coefficient arrays. ``plan`` (`CheckPlan`): what an earlier
+    check of the same program may lend.
     """
+    plan = CheckPlan() if plan is None else plan
+    plan.prepare(prog)
     ya = np.abs(y)
-    fact: dict[tuple, list[int]] = {}
-    plain: dict[int, list[int]] = {}
-    for k, lmi in enumerate(prog.lmis):
-        e = lmi.expr
-        if isinstance(e, KronAff) and e.factors:
-            key = (lmi.size, tuple((v.kind, v.shape, U.shape, V.shape)
-                                   for v, (U, V) in e.factors.items()))
-            fact.setdefault(key, []).append(k)
-        else:
-            plain.setdefault(lmi.size, []).append(k)
-    for s, ids in plain.items():
+    finite = bool(np.all(np.isfinite(y)))
+    for s, ids in plan.plain.items():
         F = np.empty((len(ids), s, s))
         Fa = np.empty((len(ids), s, s))
         for r, k in enumerate(ids):
@@ -916,43 +1066,29 @@ def _rebuilt(prog: LMIProgram, y: np.ndarray):
                 Fa[r] += np.abs(c) @ ya[v.offset : v.offset + v.size]
         yield np.asarray(ids), F, Fa
     vals: dict[int, np.ndarray] = {}  # matrix value of each variable (by id), computed once
-    for (s, _), ids in fact.items():
-        exprs: list[Any] = [prog.lmis[k].expr for k in ids]
-        # np.array of the lists, not np.stack: the same arrays, without np.stack's per-item
-        # expand_dims (10× slower for 500 small blocks; issue 25); the factors' items by
-        # position, without hashing each variable again
-        F = np.array([e.const for e in exprs])
+    for gids, s, slots in plan.groups:
+        F = np.array([prog.lmis[k].expr.const for k in gids])
         Fa = np.abs(F)
-        items = [list(e.factors.items()) for e in exprs]
-        for a in range(len(items[0])):
-            vs = [it[a][0] for it in items]
-            U = np.array([it[a][1][0] for it in items])
-            V = np.array([it[a][1][1] for it in items])
-            for v in vs:
-                if id(v) not in vals:
-                    vals[id(v)] = v.value(y)
-            Y = np.array([vals[id(v)] for v in vs])
-            # H = Σ_t U_t Y V_tᵀ as one product over (t, j): (K, s, T q) @ (K, T q, s)
-            Kn, Tn, sn, qn = V.shape
-            W = np.swapaxes(U @ Y[:, None], 1, 2).reshape(Kn, sn, Tn * qn)
-            H = W @ np.swapaxes(V, 1, 2).reshape(Kn, sn, Tn * qn).transpose(0, 2, 1)
-            F += H + np.swapaxes(H, 1, 2)
-            v0 = vs[0]
-            yv = np.array([ya[v.offset : v.offset + v.size] for v in vs])
-            sel = _unit_selectors_cached(V)
-            if sel is not None:
-                Fa += _unit_term_sizes(U, sel, v0, yv)
+        for sl in slots:
+            HH, TS = _slot_parts(sl, y, ya, finite, vals)
+            F += HH
+            if TS is not None:
+                Fa += TS
                 continue
+            v0 = sl.vs[0]
+            yv = ya[sl.offs[:, None] + np.arange(v0.size)]
+            V = np.broadcast_to(sl.V, sl.U.shape[:2] + sl.V.shape[-2:])
             step = max(1, CHUNK_ENTRIES // max(s * s * v0.shape[0] * v0.shape[1], 1))
-            for c0 in range(0, len(ids), step):
-                coef = np.abs(kron_coefficients(U[c0 : c0 + step], V[c0 : c0 + step], v0))
+            for c0 in range(0, len(gids), step):
+                coef = np.abs(kron_coefficients(sl.U[c0 : c0 + step], V[c0 : c0 + step], v0))
                 Fa[c0 : c0 + step] += (coef.reshape(-1, s * s, v0.size)
                                        @ yv[c0 : c0 + step, :, None]).reshape(-1, s, s)
-        yield np.asarray(ids), F, Fa
+        yield gids, F, Fa
 
 
 def check_program(
-    prog: LMIProgram, y: np.ndarray, required_margin: float, equilibrate: bool = False
+    prog: LMIProgram, y: np.ndarray, required_margin: float, equilibrate: bool = False,
+    plan: CheckPlan | None = None,
 ) -> tuple[tuple[LMICheck, ...], float]:
     """Rebuild every LMI of ``prog`` at ``y``; return the checks and the achieved margin.
 
@@ -963,25 +1099,28 @@ def check_program(
     the same way, so the margin rule stays sound (it still bounds the rounding of forming F);
     it only stops badly scaled states (entries of X spanning many decades) from hiding the
     margin. This is how a check in the original coordinates of a state-scaled solve is made.
+
+    ``plan`` (a `CheckPlan`, shared by the checks of one certification) lets a second check of
+    the same program reuse its grouping, stacked factors and the parts of an unchanged common
+    variable: the same numbers, without computing them again.
     """
     y0 = np.array(y, dtype=float, copy=True)
     y0[prog.n_vars:] = 0.0  # the margin variable t is not part of F
     n_lmi = len(prog.lmis)
     max_eig = np.empty(n_lmi)
     scale = np.empty(n_lmi)
-    by_size: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
-    for ids, F, Fa in _rebuilt(prog, y0):
-        by_size.setdefault(F.shape[1], []).append((ids, F, Fa))
-    for parts in by_size.values():  # one batched eigvalsh per LMI size
-        idx = np.concatenate([p[0] for p in parts])
-        F = np.concatenate([p[1] for p in parts])
-        Fa = np.concatenate([p[2] for p in parts])
+    # one batched eigvalsh per batch of `_rebuilt` (each matrix's eigenvalues are its own:
+    # batches need not be joined by size first)
+    for idx, F, Fa in _rebuilt(prog, y0, plan):
         if equilibrate:
             dg = np.sqrt(np.diagonal(Fa, axis1=1, axis2=2))
             dg = np.where(dg > 0, dg, 1.0)
             Dinv = 1.0 / dg
-            F = F * Dinv[:, :, None] * Dinv[:, None, :]
-            Fa = Fa * Dinv[:, :, None] * Dinv[:, None, :]
+            # in place (the batches are this call's own arrays): (F_ab / d_a) / d_b as before
+            F *= Dinv[:, :, None]
+            F *= Dinv[:, None, :]
+            Fa *= Dinv[:, :, None]
+            Fa *= Dinv[:, None, :]
         max_eig[idx] = np.linalg.eigvalsh(F)[:, -1]
         scale[idx] = np.linalg.eigvalsh(Fa)[:, -1]
     checks = []
@@ -1037,13 +1176,14 @@ class Verdict:
     message: str
 
 
-def verdict(prog: LMIProgram, result: SolveResult, required_margin: float) -> Verdict:
+def verdict(prog: LMIProgram, result: SolveResult, required_margin: float,
+            plan: CheckPlan | None = None) -> Verdict:
     """Judge a back end's raw result: ``"feasible"``, ``"infeasible"`` or ``"inaccurate"``.
 
     "feasible" needs every LMI rebuilt at the returned values to pass the margin rule;
     "infeasible" a checked Farkas certificate (`dual_check`; the duals of normalization LMIs
     are no part of it). A solver's own infeasibility claim without usable duals is never
-    taken: "inaccurate".
+    taken: "inaccurate". ``plan``: see `check_program`.
     """
     dchk = None
     if result.y is None:
@@ -1063,7 +1203,7 @@ def verdict(prog: LMIProgram, result: SolveResult, required_margin: float) -> Ve
                 + f". {solver_advice(result.solver)}"
             )
         return Verdict(status, checks, margin, dchk, msg)
-    checks, margin = check_program(prog, result.y, required_margin)
+    checks, margin = check_program(prog, result.y, required_margin, plan=plan)
     if all(c.satisfied for c in checks):
         return Verdict("feasible", checks, margin, None,
                        "Every LMI rebuilt from the returned values satisfies the margin rule.")
