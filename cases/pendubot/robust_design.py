@@ -350,11 +350,25 @@ BOX_ROBOTS = (
 )
 
 
+@dataclass(frozen=True, eq=False)
 class _Certified:
-    """``status`` and ``certificate`` of a case result that wraps a toolbox design as
-    ``.design``."""
+    """The fields shared by the results certified for a family of robots (`BoxDesign`,
+    `RobustDelayDesign`; documented there), and their ``status`` and ``certificate`` from the
+    wrapped toolbox design ``.design``."""
 
-    design: Any
+    K: np.ndarray
+    controller: Any = field(repr=False)
+    model: TSModel = field(repr=False)
+    family: TSModel = field(repr=False)
+    robots: tuple[Parameters, ...] = field(repr=False)
+    factors: np.ndarray = field(repr=False)
+    spread: float
+    radius: float
+    input_bound: float
+    P: np.ndarray = field(repr=False)
+    X: np.ndarray = field(repr=False)
+    x0: np.ndarray = field(repr=False)
+    design: Any = field(repr=False)
 
     @property
     def status(self) -> str:
@@ -390,19 +404,7 @@ class BoxDesign(_Certified):
     design : RobustPDCDesign
     """
 
-    K: np.ndarray
-    controller: CertifiedController = field(repr=False)
-    model: TSModel = field(repr=False)
-    family: TSModel = field(repr=False)
-    robots: tuple[Parameters, ...] = field(repr=False)
-    factors: np.ndarray = field(repr=False)
-    spread: float
-    radius: float
-    input_bound: float
-    P: np.ndarray = field(repr=False)
-    X: np.ndarray = field(repr=False)
-    x0: np.ndarray = field(repr=False)
-    design: Any = field(repr=False)
+    controller: CertifiedController = field(repr=False)  # (the base's field, typed; same place)
 
     @property
     def method(self) -> str:
@@ -643,22 +645,10 @@ class RobustDelayDesign(_Certified):
     design : RobustPDCDesign
     """
 
-    K: np.ndarray
-    controller: DelayedController = field(repr=False)
-    model: TSModel = field(repr=False)
-    family: TSModel = field(repr=False)
-    robots: tuple[Parameters, ...] = field(repr=False)
-    factors: np.ndarray = field(repr=False)
-    spread: float
-    radius: float
-    input_bound: float
+    controller: DelayedController = field(repr=False)  # (the base's field, typed; same place)
     delay: float
     lookahead: float
     heading_rate_max: float
-    P: np.ndarray = field(repr=False)
-    X: np.ndarray = field(repr=False)
-    x0: np.ndarray = field(repr=False)
-    design: Any = field(repr=False)
 
     @property
     def method(self) -> str:
