@@ -404,8 +404,9 @@ _UPPER: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
 def _half_cd(h: np.ndarray, q: int, p: int) -> np.ndarray:
-    """A diagonal slot pair's C/D product ``o2 (q q, p p)`` from its rows ``(j, l)``, ``j <= l``
-    (``h``, in `_upper` order): ``o2[(l, j), (i, k)] = o2[(j, l), (k, i)]``.
+    """A diagonal slot pair's C/D products ``o2 (G, q q, p p)`` from their rows ``(j, l)``,
+    ``j <= l`` (``h (G, q (q + 1) / 2, p p)``, in `_upper` order):
+    ``o2[(l, j), (i, k)] = o2[(j, l), (k, i)]``.
 
     Why it holds: ``o2[(j,l),(k,i)] = Σ_c X_c[j,l] Y_c[k,i]`` over ``c = (half, t, u)`` with
     ``X = V_tᵀ P V_u`` and ``Y = U_uᵀ P' U_t`` of the same slot and symmetric ``P, P'`` (W, R),
@@ -414,11 +415,12 @@ def _half_cd(h: np.ndarray, q: int, p: int) -> np.ndarray:
     complement's C/D terms. Half the rows of the product (the X–X block's larger GEMM) are
     then not computed; the result differs from the full product at the rounding level only."""
     jj, ll = _upper(q)
-    o2 = np.empty((q, q, p, p))
-    hb = h.reshape(-1, p, p)
-    o2[ll, jj] = hb.transpose(0, 2, 1)
-    o2[jj, ll] = hb  # j == l: this one (the same in exact arithmetic)
-    return o2.reshape(q * q, p * p)
+    G = h.shape[0]
+    o2 = np.empty((G, q, q, p, p))
+    hb = h.reshape(G, -1, p, p)
+    o2[:, ll, jj] = hb.transpose(0, 1, 3, 2)
+    o2[:, jj, ll] = hb  # j == l: this one (the same in exact arithmetic)
+    return o2.reshape(G, q * q, p * p)
 
 
 def _add_blocks(M: np.ndarray, r0: np.ndarray, c0: np.ndarray, B: np.ndarray) -> None:
@@ -763,20 +765,26 @@ class _Kron(_Group):
             # layout (contiguous for `_add_blocks`; the same sums, reduced in the same order)
             ax = (1, 2) if diag else (2, 1)  # the axes s1's and s2's rows are on
             if shared:  # one product over all LMIs coupling the same two variables
-                mts = np.empty((len(groups), p1, q1, p2, q2) if diag
-                               else (len(groups), p2, q2, p1, q1))
-                for mt, g in zip(mts, groups, strict=True):
-                    o1 = xa[g].reshape(-1, q1 * p2).T @ ya[g].reshape(-1, q2 * p1)
-                    if diag:
-                        o1 = o1 + o1.T
-                    o2 = xc[g].reshape(-1, xc.shape[-1]).T @ yc[g].reshape(-1, p2 * p1)
-                    o2 = _half_cd(o2, q1, p1) if half else o2
-                    o1, o2 = o1.reshape(q1, p2, q2, p1), o2.reshape(q1, q2, p2, p1)
-                    if diag:
-                        np.add(o1.transpose(3, 0, 1, 2), o2.transpose(3, 0, 2, 1), out=mt)
-                    else:
-                        np.add(o1.transpose(1, 2, 3, 0), o2.transpose(2, 1, 3, 0), out=mt)
-                B = mts.reshape(len(groups), mts.shape[1] * mts.shape[2], -1)
+                # … into stacks, then the symmetrizations and transpositions once over all
+                # groups (not per group: 124 groups at n = 12, r = 32); the same numbers
+                G = len(groups)
+                o1 = np.empty((G, q1 * p2, q2 * p1))
+                o2 = np.empty((G, xc.shape[-1], p2 * p1))
+                for k, g in enumerate(groups):
+                    np.matmul(xa[g].reshape(-1, q1 * p2).T, ya[g].reshape(-1, q2 * p1), out=o1[k])
+                    np.matmul(xc[g].reshape(-1, xc.shape[-1]).T, yc[g].reshape(-1, p2 * p1),
+                              out=o2[k])
+                if diag:
+                    o1 = o1 + np.swapaxes(o1, 1, 2)
+                o2 = _half_cd(o2, q1, p1) if half else o2
+                o1, o2 = o1.reshape(G, q1, p2, q2, p1), o2.reshape(G, q1, q2, p2, p1)
+                if diag:
+                    mts = np.empty((G, p1, q1, p2, q2))
+                    np.add(o1.transpose(0, 4, 1, 2, 3), o2.transpose(0, 4, 1, 3, 2), out=mts)
+                else:
+                    mts = np.empty((G, p2, q2, p1, q1))
+                    np.add(o1.transpose(0, 2, 3, 4, 1), o2.transpose(0, 3, 2, 4, 1), out=mts)
+                B = mts.reshape(G, mts.shape[1] * mts.shape[2], -1)
                 B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
             else:  # LMI by LMI, then summed per variable pair
                 o1 = np.swapaxes(xa, 1, 2) @ ya  # (K, q1 p2, q2 p1)
