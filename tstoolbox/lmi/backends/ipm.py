@@ -403,7 +403,7 @@ def _upper(q: int) -> tuple[np.ndarray, np.ndarray]:
 _UPPER: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def _half_cd(h: np.ndarray, q: int, p: int) -> np.ndarray:
+def _half_cd(h: np.ndarray, q: int, p: int, out: np.ndarray | None = None) -> np.ndarray:
     """A diagonal slot pair's C/D products ``o2 (G, q q, p p)`` from their rows ``(j, l)``,
     ``j <= l`` (``h (G, q (q + 1) / 2, p p)``, in `_upper` order):
     ``o2[(l, j), (i, k)] = o2[(j, l), (k, i)]``.
@@ -416,7 +416,7 @@ def _half_cd(h: np.ndarray, q: int, p: int) -> np.ndarray:
     then not computed; the result differs from the full product at the rounding level only."""
     jj, ll = _upper(q)
     G = h.shape[0]
-    o2 = np.empty((G, q, q, p, p))
+    o2 = (np.empty((G, q, q, p, p)) if out is None else out).reshape(G, q, q, p, p)
     hb = h.reshape(G, -1, p, p)
     o2[:, ll, jj] = hb.transpose(0, 1, 3, 2)
     o2[:, jj, ll] = hb  # j == l: this one (the same in exact arithmetic)
@@ -544,6 +544,7 @@ class _Kron(_Group):
         self.pairs = []
         self.inv_perm: dict[int, np.ndarray] = {}  # pair index → the inverse of its perm
         self._half_ix: dict[tuple[int, int], np.ndarray] = {}  # `_half_gather`'s indices
+        self._scratch_bufs: dict[str, np.ndarray] = {}  # `_scratch`
         for a in range(len(self.slots)):
             for b in range(a, len(self.slots)):
                 key = self.slots[a].var * (N + 1) + self.slots[b].var
@@ -664,12 +665,27 @@ class _Kron(_Group):
             g = 2.0 * sl.reduce_rows(G.reshape(self.K, -1), 1)
             out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
 
-    def _pieces(self, W: np.ndarray) -> tuple:
-        """What the Gram blocks of ``W`` are views of: ``(W Û, Ûᵀ W Û, W)``, or ``(G,)``."""
+    def _scratch(self, name: str, shape: tuple) -> np.ndarray:
+        """A work array of ``schur_vars`` (uninitialized), from a buffer kept by the group for
+        the solve (the groups are made per solve) and shared by its slot pairs in turn: the
+        same memory every iteration, not a fresh allocation — whose first touch page-faults
+        when glibc has returned it (`_kept_heap` prevents that only for large solves; at n = 8,
+        r = 16 the fresh arrays made `_schur` ≈ 20 % slower). Only one array per ``name`` is
+        live at a time."""
+        size = math.prod(shape)
+        buf = self._scratch_bufs.get(name)
+        if buf is None or buf.size < size:
+            buf = self._scratch_bufs[name] = np.empty(size)
+        return buf[:size].reshape(shape)
+
+    def _pieces(self, W: np.ndarray, tag: str = "") -> tuple:
+        """What the Gram blocks of ``W`` are views of: ``(W Û, Ûᵀ W Û, W)``, or ``(G,)``
+        (``tag``: which `_scratch` buffers hold them)."""
         if self.rows is None:
             return (self._gram(W),)
-        WU = W @ self.Uf  # (K, s, P)
-        return WU, self.Uft @ WU, W
+        K, P = self.K, self.ptot
+        WU = np.matmul(W, self.Uf, out=self._scratch("wu" + tag, (K, self.s, P)))
+        return WU, np.matmul(self.Uft, WU, out=self._scratch("uwu" + tag, (K, P, P))), W
 
     def _blk(self, P: tuple, kr: str, a: int, kc: str, b: int) -> np.ndarray:
         """Gram block ``F_rᵀ W F_c`` (rows: slot ``a``'s Û (``kr`` "p") or V̂ ("q") columns;
@@ -713,7 +729,8 @@ class _Kron(_Group):
         and the mirror image above it is not written — the factorization (`_schur_factor`)
         reads only the lower triangle (the same numbers there as when both were written)."""
         K = self.K
-        PW, PR = self._pieces(W), self._pieces(R)
+        PW, PR = self._pieces(W, "W"), self._pieces(R, "R")
+        scratch = self._scratch
         for ip, (a, b, shared, groups, order, starts, rep) in enumerate(self.pairs):
             s1, s2 = self.slots[a], self.slots[b]
             T1, T2, p1, q1, p2, q2 = s1.T, s2.T, s1.p, s1.q, s2.p, s2.q
@@ -723,14 +740,14 @@ class _Kron(_Group):
             # C/D: Σ_tu X[t,u]_{jl} Y[u,t]_{ki},  (V_tᵀWV_u, U_uᵀRU_t), (V_tᵀRV_u, U_uᵀWU_t)
             # each built once, in the (K, c, ·) layout of the products below (c: half, t, u)
             ha = 1 if diag else 2
-            xa = np.empty((K, ha, T1, T2, q1, p2))
-            ya = np.empty((K, ha, T1, T2, q2, p1))
+            xa = scratch("xa", (K, ha, T1, T2, q1, p2))
+            ya = scratch("ya", (K, ha, T1, T2, q2, p1))
             # a diagonal pair's C/D products are symmetric (`_half_cd`): from MIXED_MIN_N on (a
             # rounding-level change, as there) only the rows j <= l are formed
             half = diag and shared and q1 > 1 and M.size >= MIXED_MIN_N**2
-            xc = np.empty((K, 2, T1, T2, q1 * (q1 + 1) // 2) if half
-                          else (K, 2, T1, T2, q1, q2))
-            yc = np.empty((K, 2, T1, T2, p2, p1))
+            xc = scratch("xc", (K, 2, T1, T2, q1 * (q1 + 1) // 2) if half
+                         else (K, 2, T1, T2, q1, q2))
+            yc = scratch("yc", (K, 2, T1, T2, p2, p1))
             # shared pairs: LMIs in the order of their slices (`dst[i] = src[perm[i]]`), written
             # as `dst[inv[k]] = src[k]`: one pass over the strided source (np.take would copy it
             # to a contiguous temporary first: 10× slower at K = 496); the same values
@@ -768,35 +785,37 @@ class _Kron(_Group):
                 # … into stacks, then the symmetrizations and transpositions once over all
                 # groups (not per group: 124 groups at n = 12, r = 32); the same numbers
                 G = len(groups)
-                o1 = np.empty((G, q1 * p2, q2 * p1))
-                o2 = np.empty((G, xc.shape[-1], p2 * p1))
+                o1 = scratch("o1", (G, q1 * p2, q2 * p1))
+                o2 = scratch("o2", (G, xc.shape[-1], p2 * p1))
                 for k, g in enumerate(groups):
                     np.matmul(xa[g].reshape(-1, q1 * p2).T, ya[g].reshape(-1, q2 * p1), out=o1[k])
                     np.matmul(xc[g].reshape(-1, xc.shape[-1]).T, yc[g].reshape(-1, p2 * p1),
                               out=o2[k])
                 if diag:
-                    o1 = o1 + np.swapaxes(o1, 1, 2)
-                o2 = _half_cd(o2, q1, p1) if half else o2
+                    o1 = np.add(o1, np.swapaxes(o1, 1, 2), out=scratch("o1s", o1.shape))
+                if half:
+                    o2 = _half_cd(o2, q1, p1, scratch("o2s", (G, q1 * q1, p2 * p1)))
                 o1, o2 = o1.reshape(G, q1, p2, q2, p1), o2.reshape(G, q1, q2, p2, p1)
                 if diag:
-                    mts = np.empty((G, p1, q1, p2, q2))
+                    mts = scratch("mt", (G, p1, q1, p2, q2))
                     np.add(o1.transpose(0, 4, 1, 2, 3), o2.transpose(0, 4, 1, 3, 2), out=mts)
                 else:
-                    mts = np.empty((G, p2, q2, p1, q1))
+                    mts = scratch("mt", (G, p2, q2, p1, q1))
                     np.add(o1.transpose(0, 2, 3, 4, 1), o2.transpose(0, 3, 2, 4, 1), out=mts)
                 B = mts.reshape(G, mts.shape[1] * mts.shape[2], -1)
                 B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
             else:  # LMI by LMI, then summed per variable pair
-                o1 = np.swapaxes(xa, 1, 2) @ ya  # (K, q1 p2, q2 p1)
+                o1 = np.matmul(np.swapaxes(xa, 1, 2), ya,
+                               out=scratch("o1", (K, q1 * p2, q2 * p1)))
                 if diag:
-                    o1 = o1 + np.swapaxes(o1, 1, 2)
-                o2 = np.swapaxes(xc, 1, 2) @ yc  # (K, q1 q2, p2 p1)
+                    o1 = np.add(o1, np.swapaxes(o1, 1, 2), out=scratch("o1s", o1.shape))
+                o2 = np.matmul(np.swapaxes(xc, 1, 2), yc, out=scratch("o2", (K, q1 * q2, p2 * p1)))
                 o1, o2 = o1.reshape(K, q1, p2, q2, p1), o2.reshape(K, q1, q2, p2, p1)
                 if diag:  # in place: no copy at the reshape below
-                    mt = np.empty((K, p1, q1, p2, q2))
+                    mt = scratch("mt", (K, p1, q1, p2, q2))
                     np.add(o1.transpose(0, 4, 1, 2, 3), o2.transpose(0, 4, 1, 3, 2), out=mt)
                 else:
-                    mt = np.empty((K, p2, q2, p1, q1))
+                    mt = scratch("mt", (K, p2, q2, p1, q1))
                     np.add(o1.transpose(0, 2, 3, 4, 1), o2.transpose(0, 3, 2, 4, 1), out=mt)
                 B = mt.reshape(K, mt.shape[1] * mt.shape[2], -1)
                 B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
@@ -822,13 +841,16 @@ class _Kron(_Group):
         K, s = self.K, self.s
         P = self.F.shape[2]
         per_pair = 0
-        for a, b, shared, *_ in self.pairs:
+        for a, b, shared, groups, *_ in self.pairs:
             s1, s2 = self.slots[a], self.slots[b]
             T = 2 * s1.T * s2.T
-            per_pair = max(per_pair, 3 * T * (s1.q * s2.p + s2.q * s1.p + s1.q * s2.q
-                                              + s1.p * s2.p)
-                           + (0 if shared else 4 * s1.p * s1.q * s2.p * s2.q))
-        return 8 * K * (5 * s * P + 4 * P * P + per_pair)  # 5: with `runs`' copies of Û
+            # operands; products, symmetrized products and their sum (`_scratch`): per LMI,
+            # or per variable pair of a shared slot pair
+            pq = s1.p * s1.q * s2.p * s2.q
+            per_pair = max(per_pair, K * 3 * T * (s1.q * s2.p + s2.q * s1.p + s1.q * s2.q
+                                                  + s1.p * s2.p)
+                           + (5 * len(groups) if shared else 4 * K) * pq)
+        return 8 * (K * (5 * s * P + 4 * P * P) + per_pair)  # 5: with `runs`' copies of Û
 
 
 # ------------------------------------------------------------------------------- set-up
@@ -987,7 +1009,10 @@ def estimate_memory(groups: list[_Group], N: int) -> int:
     """Bytes the iterations need: per-block matrices, Schur work arrays, the Schur matrix (and
     its float32 copy from `MIXED_MIN_N` on)."""
     blocks = sum(16 * 8 * g.K * g.s * g.s for g in groups)  # X, Z, Z⁻¹, factors, steps …
-    work = max((g.nbytes() for g in groups), default=0)
+    # the structured groups keep their Schur work arrays for the solve (`_Kron._scratch`);
+    # the dense groups' are freed after each
+    work = sum(g.nbytes() for g in groups if isinstance(g, _Kron)) + max(
+        (g.nbytes() for g in groups if not isinstance(g, _Kron)), default=0)
     mixed = 4 * N * N if N >= MIXED_MIN_N else 0  # the float32 copy of `_SchurSystem`
     return int(blocks + work + 4 * 8 * N * N + mixed)
 
