@@ -740,13 +740,17 @@ class _Kron(_Group):
             # C/D: Σ_tu X[t,u]_{jl} Y[u,t]_{ki},  (V_tᵀWV_u, U_uᵀRU_t), (V_tᵀRV_u, U_uᵀWU_t)
             # each built once, in the (K, c, ·) layout of the products below (c: half, t, u)
             ha = 1 if diag else 2
-            xa = scratch("xa", (K, ha, T1, T2, q1, p2))
+            # a pair of one LMI each (a < b): X's factors of A/B and C/D as (k, j) and (l, j)
+            # blocks, so that both products come out with j (the columns of the block's rows)
+            # last and their sum below moves whole runs of q1 (`_kron_sum`)
+            runs = not shared and not diag
+            xa = scratch("xa", (K, ha, T1, T2, p2, q1) if runs else (K, ha, T1, T2, q1, p2))
             ya = scratch("ya", (K, ha, T1, T2, q2, p1))
             # a diagonal pair's C/D products are symmetric (`_half_cd`): from MIXED_MIN_N on (a
             # rounding-level change, as there) only the rows j <= l are formed
             half = diag and shared and q1 > 1 and M.size >= MIXED_MIN_N**2
             xc = scratch("xc", (K, 2, T1, T2, q1 * (q1 + 1) // 2) if half
-                         else (K, 2, T1, T2, q1, q2))
+                         else (K, 2, T1, T2, q2, q1) if runs else (K, 2, T1, T2, q1, q2))
             yc = scratch("yc", (K, 2, T1, T2, p2, p1))
             # shared pairs: LMIs in the order of their slices (`dst[i] = src[perm[i]]`), written
             # as `dst[inv[k]] = src[k]`: one pass over the strided source (np.take would copy it
@@ -762,7 +766,8 @@ class _Kron(_Group):
 
             for h, (P1, P2) in enumerate(((PW, PR), (PR, PW))):
                 if h < ha:
-                    put(xa[:, h], self._blk(P1, "q", a, "p", b).transpose(0, 1, 3, 2, 4))
+                    put(xa[:, h], self._blk(P1, "q", a, "p", b).transpose(
+                        (0, 1, 3, 4, 2) if runs else (0, 1, 3, 2, 4)))
                     put(ya[:, h], self._blk(P2, "q", b, "p", a).transpose(0, 3, 1, 2, 4))
                 if half:  # the columns (j, l), j <= l, gathered from the source in one pass
                     src = self._half_gather(P1, a, b)
@@ -771,7 +776,8 @@ class _Kron(_Group):
                     else:
                         xc[inv, h] = src
                 else:
-                    put(xc[:, h], self._blk(P1, "q", a, "q", b).transpose(0, 1, 3, 2, 4))
+                    put(xc[:, h], self._blk(P1, "q", a, "q", b).transpose(
+                        (0, 1, 3, 4, 2) if runs else (0, 1, 3, 2, 4)))
                 put(yc[:, h], self._blk(P2, "p", b, "p", a).transpose(0, 3, 1, 2, 4))
             ca, cc = ha * T1 * T2, 2 * T1 * T2
             xa = xa.reshape(K, ca, q1 * p2)
@@ -804,6 +810,11 @@ class _Kron(_Group):
                     np.add(o1.transpose(0, 2, 3, 4, 1), o2.transpose(0, 3, 2, 4, 1), out=mts)
                 B = mts.reshape(G, mts.shape[1] * mts.shape[2], -1)
                 B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
+            elif runs:  # LMI by LMI: the products in the layouts that `_kron_sum` adds
+                mt = self._kron_sum(xa, ya, xc, yc, (p1, q1, p2, q2))
+                B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p2 * q2, p1 * q1), 2), 1)
+                if order is not None:
+                    B = np.add.reduceat(B[order], starts, axis=0)
             else:  # LMI by LMI, then summed per variable pair
                 o1 = np.matmul(np.swapaxes(xa, 1, 2), ya,
                                out=scratch("o1", (K, q1 * p2, q2 * p1)))
@@ -824,6 +835,24 @@ class _Kron(_Group):
             r0, c0 = s1.off[rep], s2.off[rep]
             # distinct variable pairs: no repeated targets; on and below the diagonal only
             _add_blocks(M, c0, r0, B)
+
+    def _kron_sum(self, xa, ya, xc, yc, dims) -> np.ndarray:
+        """A non-diagonal slot pair's per-LMI block ``mt (K, p2, q2, p1, q1)`` — rows
+        ``(k, l)`` of slot b's variable, columns ``(i, j)`` of slot a's — from the operands
+        ``xa (K, c, p2 q1)``, ``ya (K, c, q2 p1)``, ``xc (K, c, q2 q1)``, ``yc (K, c, p2 p1)``:
+        ``mt[k,l,i,j] = Σ_c xa[c,k,j] ya[c,l,i] + xc[c,l,j] yc[c,k,i]``. The products are
+        ``yaᵀ xa (l, i, k, j)`` and ``ycᵀ xc (k, i, l, j)`` (the same multiplications and
+        sums as ``xaᵀ ya``, ``xcᵀ yc`` with j first): both end in j, so the transposed sum
+        reads runs of q1 numbers, not single ones 108 apart (n = 12: 1.2 → ? ms). The same
+        numbers and sums."""
+        p1, q1, p2, q2 = dims
+        K = self.K
+        o1 = np.matmul(np.swapaxes(ya, 1, 2), xa, out=self._scratch("o1", (K, q2 * p1, p2 * q1)))
+        o2 = np.matmul(np.swapaxes(yc, 1, 2), xc, out=self._scratch("o2", (K, p2 * p1, q2 * q1)))
+        o1, o2 = o1.reshape(K, q2, p1, p2, q1), o2.reshape(K, p2, p1, q2, q1)
+        mt = self._scratch("mt", (K, p2, q2, p1, q1))
+        np.add(o1.transpose(0, 3, 1, 2, 4), o2.transpose(0, 1, 3, 2, 4), out=mt)
+        return mt
 
     def _gram(self, W: np.ndarray) -> np.ndarray:
         if self.sel is None:
