@@ -121,7 +121,11 @@ STEP_GROW = 4.0  # bracket growth factor of the step-length tests
 MAX_STEP_TESTS = 60  # doubling tests before falling back to eigenvalues
 HEAP_MIN_BYTES = 32 * 2**20  # solves estimated above this keep their freed memory (`_kept_heap`)
 HEAP_MMAP_THRESHOLD = 32 * 2**20  # glibc's largest dynamic mmap threshold (64-bit)
-RUNS_MIN_SIZE = 4096  # `_as_runs`: below this many floats the views cost more than they save
+SCRATCH_MIN_BYTES = 2**20  # `_Kron._scratch`: groups whose Schur work arrays are smaller come
+# from malloc's free lists without page faults, and a kept buffer's look-ups cost more than
+# they save (n = 2, r = 4: +4 %; n = 4, r = 8, 1.1 MB: ±0)
+RUNS_MIN_SIZE = 4096  # `_as_runs`, `_Kron._kron_sum`: below this many floats the views or
+# the transposed layouts cost more than they save
 # mixed-precision Schur solves (`_SchurSystem`): from this Schur size on, the Cholesky factor is
 # LAPACK ``spotrf`` of a float32 copy and each solve is refined in float64. Measured (CPU, one
 # BLAS thread; factorization + the two solves of an iteration, equilibrated SPD matrices,
@@ -392,6 +396,11 @@ def _as_runs(dst: np.ndarray, src: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 _RUN_DTYPES: dict[int, np.dtype] = {}
 
 
+def _fresh(name: str, shape: tuple) -> np.ndarray:
+    """`_Kron._scratch` for a group that keeps no work arrays: a new one."""
+    return np.empty(shape)
+
+
 def _upper(q: int) -> tuple[np.ndarray, np.ndarray]:
     """The index pairs ``(j, l)``, ``j <= l``, of a q × q matrix, row by row (made once)."""
     jl = _UPPER.get(q)
@@ -567,6 +576,7 @@ class _Kron(_Group):
                     order = np.argsort(inv, kind="stable")
                     starts = np.flatnonzero(np.r_[True, np.diff(inv[order]) != 0])
                     self.pairs.append((a, b, False, None, order, starts, order[starts]))
+        self.keeps_scratch = SCRATCH_MIN_BYTES <= self.nbytes() < HEAP_MIN_BYTES  # `_scratch`
 
     def _adj_runs(self) -> list[tuple]:
         """`adj_vars`' plan for V̂ in runs of columns: the slots whose ``V_t`` select the same
@@ -666,12 +676,14 @@ class _Kron(_Group):
             out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
 
     def _scratch(self, name: str, shape: tuple) -> np.ndarray:
-        """A work array of ``schur_vars`` (uninitialized), from a buffer kept by the group for
-        the solve (the groups are made per solve) and shared by its slot pairs in turn: the
-        same memory every iteration, not a fresh allocation — whose first touch page-faults
-        when glibc has returned it (`_kept_heap` prevents that only for large solves; at n = 8,
-        r = 16 the fresh arrays made `_schur` ≈ 20 % slower). Only one array per ``name`` is
-        live at a time."""
+        """A work array of ``schur_vars`` (uninitialized). A group whose work arrays are
+        smaller than `HEAP_MIN_BYTES` (and not tiny: `SCRATCH_MIN_BYTES`) keeps them for the solve (the groups are made per
+        solve), shared by its slot pairs in turn: the same memory every iteration, not a fresh
+        allocation whose first touch page-faults once glibc has returned it — which
+        `_kept_heap` prevents only for solves estimated above `HEAP_MIN_BYTES` (at n = 8,
+        r = 16 the fresh arrays made `_schur` ≈ 15 % slower). Above it the fresh arrays are
+        the faster ones (freed blocks reused while in cache: ≈ 2 % of the n = 12, r = 32
+        solve), and the memory is not held. Only one array per ``name`` is live at a time."""
         size = math.prod(shape)
         buf = self._scratch_bufs.get(name)
         if buf is None or buf.size < size:
@@ -683,6 +695,9 @@ class _Kron(_Group):
         (``tag``: which `_scratch` buffers hold them)."""
         if self.rows is None:
             return (self._gram(W),)
+        if not self.keeps_scratch:
+            WU = W @ self.Uf  # (K, s, P)
+            return WU, self.Uft @ WU, W
         K, P = self.K, self.ptot
         WU = np.matmul(W, self.Uf, out=self._scratch("wu" + tag, (K, self.s, P)))
         return WU, np.matmul(self.Uft, WU, out=self._scratch("uwu" + tag, (K, P, P))), W
@@ -730,7 +745,7 @@ class _Kron(_Group):
         reads only the lower triangle (the same numbers there as when both were written)."""
         K = self.K
         PW, PR = self._pieces(W, "W"), self._pieces(R, "R")
-        scratch = self._scratch
+        scratch = self._scratch if self.keeps_scratch else _fresh
         for ip, (a, b, shared, groups, order, starts, rep) in enumerate(self.pairs):
             s1, s2 = self.slots[a], self.slots[b]
             T1, T2, p1, q1, p2, q2 = s1.T, s2.T, s1.p, s1.q, s2.p, s2.q
@@ -742,8 +757,9 @@ class _Kron(_Group):
             ha = 1 if diag else 2
             # a pair of one LMI each (a < b): X's factors of A/B and C/D as (k, j) and (l, j)
             # blocks, so that both products come out with j (the columns of the block's rows)
-            # last and their sum below moves whole runs of q1 (`_kron_sum`)
-            runs = not shared and not diag
+            # last and their sum below moves whole runs of q1 (`_kron_sum`; for small blocks
+            # the plain sum is as fast: `RUNS_MIN_SIZE`)
+            runs = not shared and not diag and K * p1 * q1 * p2 * q2 >= RUNS_MIN_SIZE
             xa = scratch("xa", (K, ha, T1, T2, p2, q1) if runs else (K, ha, T1, T2, q1, p2))
             ya = scratch("ya", (K, ha, T1, T2, q2, p1))
             # a diagonal pair's C/D products are symmetric (`_half_cd`): from MIXED_MIN_N on (a
@@ -811,7 +827,7 @@ class _Kron(_Group):
                 B = mts.reshape(G, mts.shape[1] * mts.shape[2], -1)
                 B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
             elif runs:  # LMI by LMI: the products in the layouts that `_kron_sum` adds
-                mt = self._kron_sum(xa, ya, xc, yc, (p1, q1, p2, q2))
+                mt = self._kron_sum(xa, ya, xc, yc, (p1, q1, p2, q2), scratch)
                 B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p2 * q2, p1 * q1), 2), 1)
                 if order is not None:
                     B = np.add.reduceat(B[order], starts, axis=0)
@@ -836,7 +852,7 @@ class _Kron(_Group):
             # distinct variable pairs: no repeated targets; on and below the diagonal only
             _add_blocks(M, c0, r0, B)
 
-    def _kron_sum(self, xa, ya, xc, yc, dims) -> np.ndarray:
+    def _kron_sum(self, xa, ya, xc, yc, dims, scratch) -> np.ndarray:
         """A non-diagonal slot pair's per-LMI block ``mt (K, p2, q2, p1, q1)`` — rows
         ``(k, l)`` of slot b's variable, columns ``(i, j)`` of slot a's — from the operands
         ``xa (K, c, p2 q1)``, ``ya (K, c, q2 p1)``, ``xc (K, c, q2 q1)``, ``yc (K, c, p2 p1)``:
@@ -847,10 +863,10 @@ class _Kron(_Group):
         numbers and sums."""
         p1, q1, p2, q2 = dims
         K = self.K
-        o1 = np.matmul(np.swapaxes(ya, 1, 2), xa, out=self._scratch("o1", (K, q2 * p1, p2 * q1)))
-        o2 = np.matmul(np.swapaxes(yc, 1, 2), xc, out=self._scratch("o2", (K, p2 * p1, q2 * q1)))
+        o1 = np.matmul(np.swapaxes(ya, 1, 2), xa, out=scratch("o1", (K, q2 * p1, p2 * q1)))
+        o2 = np.matmul(np.swapaxes(yc, 1, 2), xc, out=scratch("o2", (K, p2 * p1, q2 * q1)))
         o1, o2 = o1.reshape(K, q2, p1, p2, q1), o2.reshape(K, p2, p1, q2, q1)
-        mt = self._scratch("mt", (K, p2, q2, p1, q1))
+        mt = scratch("mt", (K, p2, q2, p1, q1))
         np.add(o1.transpose(0, 3, 1, 2, 4), o2.transpose(0, 1, 3, 2, 4), out=mt)
         return mt
 
@@ -1038,10 +1054,11 @@ def estimate_memory(groups: list[_Group], N: int) -> int:
     """Bytes the iterations need: per-block matrices, Schur work arrays, the Schur matrix (and
     its float32 copy from `MIXED_MIN_N` on)."""
     blocks = sum(16 * 8 * g.K * g.s * g.s for g in groups)  # X, Z, Z⁻¹, factors, steps …
-    # the structured groups keep their Schur work arrays for the solve (`_Kron._scratch`);
-    # the dense groups' are freed after each
-    work = sum(g.nbytes() for g in groups if isinstance(g, _Kron)) + max(
-        (g.nbytes() for g in groups if not isinstance(g, _Kron)), default=0)
+    # the small structured groups keep their Schur work arrays for the solve
+    # (`_Kron._scratch`); the others' are freed after each build
+    kept = [isinstance(g, _Kron) and g.keeps_scratch for g in groups]
+    work = sum(g.nbytes() for g, k in zip(groups, kept, strict=True) if k) + max(
+        (g.nbytes() for g, k in zip(groups, kept, strict=True) if not k), default=0)
     mixed = 4 * N * N if N >= MIXED_MIN_N else 0  # the float32 copy of `_SchurSystem`
     return int(blocks + work + 4 * 8 * N * N + mixed)
 
