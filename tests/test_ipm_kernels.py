@@ -205,6 +205,48 @@ def test_structured_schur_complement_matches_the_dense_one(kind: str, m: int, ha
     np.testing.assert_allclose(Ms, Md, rtol=0, atol=1e-12 * np.abs(Md).max())
 
 
+def _schur_on(groups: list, N: int, prog: LMIProgram, W: list, Z: list) -> np.ndarray:
+    """`_schur`'s lower triangle from the given groups (made once: their kept work arrays
+    carry over between calls), mirrored."""
+    M = np.zeros(N * N)
+    for g in groups:
+        Wg = np.stack([W[i] for i in g.ids])
+        Lzi = ipm_mod._tri_inv(np.linalg.cholesky(np.stack([Z[i] for i in g.ids])))
+        g.schur_vars(Wg, np.swapaxes(Lzi, 1, 2) @ Lzi, Lzi, np.linalg.cholesky(Wg), M)
+    M = np.tril(M.reshape(N, N))
+    return M + np.tril(M, -1).T
+
+
+@pytest.mark.parametrize("kind", ["region", "general"])
+def test_kept_work_arrays_and_run_layouts_leave_the_schur_complement_unchanged(
+        kind: str, monkeypatch) -> None:
+    """Every structured group keeps its work arrays for the solve (`_Kron._scratch`), every
+    pair of one LMI each takes the run layout (`_Kron._kron_sum`) and the diagonal pairs
+    the half C/D products (`_Kron._half_gather`): the Schur complement of a second iterate,
+    built in the first one's buffers, is the dense one, and bit for bit the one fresh groups
+    build — no number of the first iterate is left in it — and the buffers are reused."""
+    monkeypatch.setattr(ipm_mod, "SCRATCH_MIN_BYTES", 0)
+    monkeypatch.setattr(ipm_mod, "RUNS_MIN_SIZE", 1)
+    monkeypatch.setattr(ipm_mod, "MIXED_MIN_N", 1)
+    prog = _kron_program(kind, 9)
+    groups, N, _ = ipm_mod._build(prog, "auto")
+    kron = [g for g in groups if isinstance(g, ipm_mod._Kron)]
+    assert kron and all(g.keeps_scratch for g in kron)
+    assert any(not shared and a != b for g in kron for a, b, shared, *_ in g.pairs)
+    rng = np.random.default_rng(11)
+    n = len(prog.lmis)
+    W1, Z1, W2, Z2 = (list(_spd(rng, n, 8, cond=1e2)) for _ in range(4))
+    _schur_on(groups, N, prog, W1, Z1)
+    bufs = {id(g): {k: v.ctypes.data for k, v in g._scratch_bufs.items()} for g in kron}
+    assert all(bufs.values())
+    got = _schur_on(groups, N, prog, W2, Z2)
+    assert bufs == {id(g): {k: v.ctypes.data for k, v in g._scratch_bufs.items()} for g in kron}
+    fresh = _schur_on(ipm_mod._build(prog, "auto")[0], N, prog, W2, Z2)
+    np.testing.assert_array_equal(got, fresh)
+    dense = _schur(prog, "dense", W2, Z2)
+    np.testing.assert_allclose(got, dense, rtol=0, atol=1e-12 * np.abs(dense).max())
+
+
 def test_the_schur_solve_reads_only_the_lower_triangle() -> None:
     """The structured groups write each Schur block once, on or below the diagonal
     (`_Kron.schur_vars`); that is sound only because the factorization and the solve read
