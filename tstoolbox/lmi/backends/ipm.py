@@ -121,9 +121,9 @@ STEP_GROW = 4.0  # bracket growth factor of the step-length tests
 MAX_STEP_TESTS = 60  # doubling tests before falling back to eigenvalues
 HEAP_MIN_BYTES = 32 * 2**20  # solves estimated above this keep their freed memory (`_kept_heap`)
 HEAP_MMAP_THRESHOLD = 32 * 2**20  # glibc's largest dynamic mmap threshold (64-bit)
-SCRATCH_MIN_BYTES = 2**20  # `_Kron._scratch`: groups whose Schur work arrays are smaller come
-# from malloc's free lists without page faults, and a kept buffer's look-ups cost more than
-# they save (n = 2, r = 4: +4 %; n = 4, r = 8, 1.1 MB: ±0)
+SCRATCH_MIN_BYTES = 2**20  # `_Kron._scratch`: groups whose Schur work arrays are smaller get
+# them from malloc's free lists without page faults, and a kept buffer's look-ups cost more
+# than they save (n = 2, r = 4, 0.07 MB: `_schur` +3 %; n = 4, r = 8, 1.1 MB: ±0)
 RUNS_MIN_SIZE = 4096  # `_as_runs`, `_Kron._kron_sum`: below this many floats the views or
 # the transposed layouts cost more than they save
 # mixed-precision Schur solves (`_SchurSystem`): from this Schur size on, the Cholesky factor is
@@ -676,14 +676,15 @@ class _Kron(_Group):
             out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
 
     def _scratch(self, name: str, shape: tuple) -> np.ndarray:
-        """A work array of ``schur_vars`` (uninitialized). A group whose work arrays are
-        smaller than `HEAP_MIN_BYTES` (and not tiny: `SCRATCH_MIN_BYTES`) keeps them for the solve (the groups are made per
-        solve), shared by its slot pairs in turn: the same memory every iteration, not a fresh
-        allocation whose first touch page-faults once glibc has returned it — which
-        `_kept_heap` prevents only for solves estimated above `HEAP_MIN_BYTES` (at n = 8,
-        r = 16 the fresh arrays made `_schur` ≈ 15 % slower). Above it the fresh arrays are
-        the faster ones (freed blocks reused while in cache: ≈ 2 % of the n = 12, r = 32
-        solve), and the memory is not held. Only one array per ``name`` is live at a time."""
+        """A work array of ``schur_vars`` (uninitialized), for a group that keeps them
+        (`keeps_scratch`: work arrays between `SCRATCH_MIN_BYTES` and `HEAP_MIN_BYTES`): a
+        buffer kept for the solve (the groups are made per solve) and shared by the slot
+        pairs in turn — the same memory every iteration, not a fresh allocation whose first
+        touch page-faults once glibc has returned it, which `_kept_heap` prevents only for
+        solves estimated above `HEAP_MIN_BYTES` (at n = 8, r = 16 the fresh arrays made
+        `_schur` ≈ 14 % slower: 19.5 against 16.7 ms a solve). Above it fresh arrays are the
+        faster ones (freed blocks reused while in cache; kept ones cost ≈ 2 % of the n = 12,
+        r = 32 solve) and the memory is not held. One array per ``name`` is live at a time."""
         size = math.prod(shape)
         buf = self._scratch_bufs.get(name)
         if buf is None or buf.size < size:
@@ -733,7 +734,7 @@ class _Kron(_Group):
             jl = _upper(self.slots[a].q)
             view = self._blk((ids, ids, ids), "q", a, "q", b).transpose(0, 1, 3, 2, 4)
             ix = self._half_ix[(a, b)] = view[..., jl[0], jl[1]][0]
-        if not src.flags.c_contiguous:  # pragma: no cover - the pieces are fresh arrays
+        if not src.flags.c_contiguous:  # pragma: no cover - the pieces are contiguous
             src = np.ascontiguousarray(src)
         return np.take(src.reshape(self.K, -1), ix.ravel(), axis=1).reshape(self.K, *ix.shape)
 
@@ -859,8 +860,8 @@ class _Kron(_Group):
         ``mt[k,l,i,j] = Σ_c xa[c,k,j] ya[c,l,i] + xc[c,l,j] yc[c,k,i]``. The products are
         ``yaᵀ xa (l, i, k, j)`` and ``ycᵀ xc (k, i, l, j)`` (the same multiplications and
         sums as ``xaᵀ ya``, ``xcᵀ yc`` with j first): both end in j, so the transposed sum
-        reads runs of q1 numbers, not single ones 108 apart (n = 12: 1.2 → ? ms). The same
-        numbers and sums."""
+        reads runs of q1 numbers, not single ones 108 apart (at n = 12, r = 32 the two products
+        and the sum of the M_i–M_j pair: 1.95 → 1.48 ms). The same numbers and sums."""
         p1, q1, p2, q2 = dims
         K = self.K
         o1 = np.matmul(np.swapaxes(ya, 1, 2), xa, out=scratch("o1", (K, q2 * p1, p2 * q1)))
