@@ -121,7 +121,11 @@ STEP_GROW = 4.0  # bracket growth factor of the step-length tests
 MAX_STEP_TESTS = 60  # doubling tests before falling back to eigenvalues
 HEAP_MIN_BYTES = 32 * 2**20  # solves estimated above this keep their freed memory (`_kept_heap`)
 HEAP_MMAP_THRESHOLD = 32 * 2**20  # glibc's largest dynamic mmap threshold (64-bit)
-RUNS_MIN_SIZE = 4096  # `_as_runs`: below this many floats the views cost more than they save
+SCRATCH_MIN_BYTES = 2**20  # `_Kron._scratch`: groups whose Schur work arrays are smaller get
+# them from malloc's free lists without page faults, and a kept buffer's look-ups cost more
+# than they save (n = 2, r = 4, 0.07 MB: `_schur` +3 %; n = 4, r = 8, 1.1 MB: ±0)
+RUNS_MIN_SIZE = 4096  # `_as_runs`, `_Kron._kron_sum`: below this many floats the views or
+# the transposed layouts cost more than they save
 # mixed-precision Schur solves (`_SchurSystem`): from this Schur size on, the Cholesky factor is
 # LAPACK ``spotrf`` of a float32 copy and each solve is refined in float64. Measured (CPU, one
 # BLAS thread; factorization + the two solves of an iteration, equilibrated SPD matrices,
@@ -392,6 +396,11 @@ def _as_runs(dst: np.ndarray, src: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 _RUN_DTYPES: dict[int, np.dtype] = {}
 
 
+def _fresh(name: str, shape: tuple) -> np.ndarray:
+    """`_Kron._scratch` for a group that keeps no work arrays: a new one."""
+    return np.empty(shape)
+
+
 def _upper(q: int) -> tuple[np.ndarray, np.ndarray]:
     """The index pairs ``(j, l)``, ``j <= l``, of a q × q matrix, row by row (made once)."""
     jl = _UPPER.get(q)
@@ -403,9 +412,10 @@ def _upper(q: int) -> tuple[np.ndarray, np.ndarray]:
 _UPPER: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
-def _half_cd(h: np.ndarray, q: int, p: int) -> np.ndarray:
-    """A diagonal slot pair's C/D product ``o2 (q q, p p)`` from its rows ``(j, l)``, ``j <= l``
-    (``h``, in `_upper` order): ``o2[(l, j), (i, k)] = o2[(j, l), (k, i)]``.
+def _half_cd(h: np.ndarray, q: int, p: int, out: np.ndarray | None = None) -> np.ndarray:
+    """A diagonal slot pair's C/D products ``o2 (G, q q, p p)`` from their rows ``(j, l)``,
+    ``j <= l`` (``h (G, q (q + 1) / 2, p p)``, in `_upper` order):
+    ``o2[(l, j), (i, k)] = o2[(j, l), (k, i)]``.
 
     Why it holds: ``o2[(j,l),(k,i)] = Σ_c X_c[j,l] Y_c[k,i]`` over ``c = (half, t, u)`` with
     ``X = V_tᵀ P V_u`` and ``Y = U_uᵀ P' U_t`` of the same slot and symmetric ``P, P'`` (W, R),
@@ -414,11 +424,12 @@ def _half_cd(h: np.ndarray, q: int, p: int) -> np.ndarray:
     complement's C/D terms. Half the rows of the product (the X–X block's larger GEMM) are
     then not computed; the result differs from the full product at the rounding level only."""
     jj, ll = _upper(q)
-    o2 = np.empty((q, q, p, p))
-    hb = h.reshape(-1, p, p)
-    o2[ll, jj] = hb.transpose(0, 2, 1)
-    o2[jj, ll] = hb  # j == l: this one (the same in exact arithmetic)
-    return o2.reshape(q * q, p * p)
+    G = h.shape[0]
+    o2 = (np.empty((G, q, q, p, p)) if out is None else out).reshape(G, q, q, p, p)
+    hb = h.reshape(G, -1, p, p)
+    o2[:, ll, jj] = hb.transpose(0, 1, 3, 2)
+    o2[:, jj, ll] = hb  # j == l: this one (the same in exact arithmetic)
+    return o2.reshape(G, q * q, p * p)
 
 
 def _add_blocks(M: np.ndarray, r0: np.ndarray, c0: np.ndarray, B: np.ndarray) -> None:
@@ -541,6 +552,8 @@ class _Kron(_Group):
         # slot pairs (a <= b): the LMIs grouped by the pair of global variables they couple
         self.pairs = []
         self.inv_perm: dict[int, np.ndarray] = {}  # pair index → the inverse of its perm
+        self._half_ix: dict[tuple[int, int], np.ndarray] = {}  # `_half_gather`'s indices
+        self._scratch_bufs: dict[str, np.ndarray] = {}  # `_scratch`
         for a in range(len(self.slots)):
             for b in range(a, len(self.slots)):
                 key = self.slots[a].var * (N + 1) + self.slots[b].var
@@ -563,6 +576,7 @@ class _Kron(_Group):
                     order = np.argsort(inv, kind="stable")
                     starts = np.flatnonzero(np.r_[True, np.diff(inv[order]) != 0])
                     self.pairs.append((a, b, False, None, order, starts, order[starts]))
+        self.keeps_scratch = SCRATCH_MIN_BYTES <= self.nbytes() < HEAP_MIN_BYTES  # `_scratch`
 
     def _adj_runs(self) -> list[tuple]:
         """`adj_vars`' plan for V̂ in runs of columns: the slots whose ``V_t`` select the same
@@ -661,12 +675,33 @@ class _Kron(_Group):
             g = 2.0 * sl.reduce_rows(G.reshape(self.K, -1), 1)
             out += np.bincount(ix.ravel(), weights=g.ravel(), minlength=out.size)
 
-    def _pieces(self, W: np.ndarray) -> tuple:
-        """What the Gram blocks of ``W`` are views of: ``(W Û, Ûᵀ W Û, W)``, or ``(G,)``."""
+    def _scratch(self, name: str, shape: tuple) -> np.ndarray:
+        """A work array of ``schur_vars`` (uninitialized), for a group that keeps them
+        (`keeps_scratch`: work arrays between `SCRATCH_MIN_BYTES` and `HEAP_MIN_BYTES`): a
+        buffer kept for the solve (the groups are made per solve) and shared by the slot
+        pairs in turn — the same memory every iteration, not a fresh allocation whose first
+        touch page-faults once glibc has returned it, which `_kept_heap` prevents only for
+        solves estimated above `HEAP_MIN_BYTES` (at n = 8, r = 16 the fresh arrays made
+        `_schur` ≈ 14 % slower: 19.5 against 16.7 ms a solve). Above it fresh arrays are the
+        faster ones (freed blocks reused while in cache; kept ones cost ≈ 2 % of the n = 12,
+        r = 32 solve) and the memory is not held. One array per ``name`` is live at a time."""
+        size = math.prod(shape)
+        buf = self._scratch_bufs.get(name)
+        if buf is None or buf.size < size:
+            buf = self._scratch_bufs[name] = np.empty(size)
+        return buf[:size].reshape(shape)
+
+    def _pieces(self, W: np.ndarray, tag: str = "") -> tuple:
+        """What the Gram blocks of ``W`` are views of: ``(W Û, Ûᵀ W Û, W)``, or ``(G,)``
+        (``tag``: which `_scratch` buffers hold them)."""
         if self.rows is None:
             return (self._gram(W),)
-        WU = W @ self.Uf  # (K, s, P)
-        return WU, self.Uft @ WU, W
+        if not self.keeps_scratch:
+            WU = W @ self.Uf  # (K, s, P)
+            return WU, self.Uft @ WU, W
+        K, P = self.K, self.ptot
+        WU = np.matmul(W, self.Uf, out=self._scratch("wu" + tag, (K, self.s, P)))
+        return WU, np.matmul(self.Uft, WU, out=self._scratch("uwu" + tag, (K, P, P))), W
 
     def _blk(self, P: tuple, kr: str, a: int, kc: str, b: int) -> np.ndarray:
         """Gram block ``F_rᵀ W F_c`` (rows: slot ``a``'s Û (``kr`` "p") or V̂ ("q") columns;
@@ -682,7 +717,26 @@ class _Kron(_Group):
             X = P[2][:, self.rows[a], self.rows[b]]
         else:  # kr == kc == "p" (Ûᵀ W V̂ is never needed)
             X = P[1][:, sa.pcols, sb.pcols]
-        return X.reshape(self.K, sa.T, da, sb.T, db)
+        return X.reshape(X.shape[0], sa.T, da, sb.T, db)
+
+    def _half_gather(self, P: tuple, a: int, b: int) -> np.ndarray:
+        """The rows ``(j, l)``, ``j <= l``, of a diagonal slot pair's C/D operand: the block
+        ``_blk(P, "q", a, "q", b)`` as ``(K, T_a, T_b, q_a (q_a + 1) / 2)``. One `np.take`
+        along each LMI's row of the piece (``W`` or the Gram matrix), with flat indices made
+        once per slot pair by applying the same views to an index array; the fancy-indexed
+        gather of the strided view it replaces took 6× longer (0.53 against 0.085 ms per
+        call at n = 12, r = 32). The same numbers."""
+        k = 0 if self.rows is None else 2
+        src = P[k]
+        ix = self._half_ix.get((a, b))
+        if ix is None:
+            ids = np.arange(src[0].size).reshape(1, *src.shape[1:])
+            jl = _upper(self.slots[a].q)
+            view = self._blk((ids, ids, ids), "q", a, "q", b).transpose(0, 1, 3, 2, 4)
+            ix = self._half_ix[(a, b)] = view[..., jl[0], jl[1]][0]
+        if not src.flags.c_contiguous:  # pragma: no cover - the pieces are contiguous
+            src = np.ascontiguousarray(src)
+        return np.take(src.reshape(self.K, -1), ix.ravel(), axis=1).reshape(self.K, *ix.shape)
 
     def schur_vars(self, W, R, Lzi, Rx, M):
         """Add this group's Schur blocks to ``M`` (flat N × N) on and below the diagonal only:
@@ -691,7 +745,8 @@ class _Kron(_Group):
         and the mirror image above it is not written — the factorization (`_schur_factor`)
         reads only the lower triangle (the same numbers there as when both were written)."""
         K = self.K
-        PW, PR = self._pieces(W), self._pieces(R)
+        PW, PR = self._pieces(W, "W"), self._pieces(R, "R")
+        scratch = self._scratch if self.keeps_scratch else _fresh
         for ip, (a, b, shared, groups, order, starts, rep) in enumerate(self.pairs):
             s1, s2 = self.slots[a], self.slots[b]
             T1, T2, p1, q1, p2, q2 = s1.T, s2.T, s1.p, s1.q, s2.p, s2.q
@@ -701,14 +756,19 @@ class _Kron(_Group):
             # C/D: Σ_tu X[t,u]_{jl} Y[u,t]_{ki},  (V_tᵀWV_u, U_uᵀRU_t), (V_tᵀRV_u, U_uᵀWU_t)
             # each built once, in the (K, c, ·) layout of the products below (c: half, t, u)
             ha = 1 if diag else 2
-            xa = np.empty((K, ha, T1, T2, q1, p2))
-            ya = np.empty((K, ha, T1, T2, q2, p1))
+            # a pair of one LMI each (a < b): X's factors of A/B and C/D as (k, j) and (l, j)
+            # blocks, so that both products come out with j (the columns of the block's rows)
+            # last and their sum below moves whole runs of q1 (`_kron_sum`; for small blocks
+            # the plain sum is as fast: `RUNS_MIN_SIZE`)
+            runs = not shared and not diag and K * p1 * q1 * p2 * q2 >= RUNS_MIN_SIZE
+            xa = scratch("xa", (K, ha, T1, T2, p2, q1) if runs else (K, ha, T1, T2, q1, p2))
+            ya = scratch("ya", (K, ha, T1, T2, q2, p1))
             # a diagonal pair's C/D products are symmetric (`_half_cd`): from MIXED_MIN_N on (a
             # rounding-level change, as there) only the rows j <= l are formed
             half = diag and shared and q1 > 1 and M.size >= MIXED_MIN_N**2
-            xc = np.empty((K, 2, T1, T2, q1 * (q1 + 1) // 2) if half
-                          else (K, 2, T1, T2, q1, q2))
-            yc = np.empty((K, 2, T1, T2, p2, p1))
+            xc = scratch("xc", (K, 2, T1, T2, q1 * (q1 + 1) // 2) if half
+                         else (K, 2, T1, T2, q2, q1) if runs else (K, 2, T1, T2, q1, q2))
+            yc = scratch("yc", (K, 2, T1, T2, p2, p1))
             # shared pairs: LMIs in the order of their slices (`dst[i] = src[perm[i]]`), written
             # as `dst[inv[k]] = src[k]`: one pass over the strided source (np.take would copy it
             # to a contiguous temporary first: 10× slower at K = 496); the same values
@@ -723,17 +783,18 @@ class _Kron(_Group):
 
             for h, (P1, P2) in enumerate(((PW, PR), (PR, PW))):
                 if h < ha:
-                    put(xa[:, h], self._blk(P1, "q", a, "p", b).transpose(0, 1, 3, 2, 4))
+                    put(xa[:, h], self._blk(P1, "q", a, "p", b).transpose(
+                        (0, 1, 3, 4, 2) if runs else (0, 1, 3, 2, 4)))
                     put(ya[:, h], self._blk(P2, "q", b, "p", a).transpose(0, 3, 1, 2, 4))
-                src = self._blk(P1, "q", a, "q", b).transpose(0, 1, 3, 2, 4)
                 if half:  # the columns (j, l), j <= l, gathered from the source in one pass
-                    jl = _upper(q1)
+                    src = self._half_gather(P1, a, b)
                     if inv is None:
-                        xc[:, h] = src[..., jl[0], jl[1]]
+                        xc[:, h] = src
                     else:
-                        xc[inv, h] = src[..., jl[0], jl[1]]
+                        xc[inv, h] = src
                 else:
-                    put(xc[:, h], src)
+                    put(xc[:, h], self._blk(P1, "q", a, "q", b).transpose(
+                        (0, 1, 3, 4, 2) if runs else (0, 1, 3, 2, 4)))
                 put(yc[:, h], self._blk(P2, "p", b, "p", a).transpose(0, 3, 1, 2, 4))
             ca, cc = ha * T1 * T2, 2 * T1 * T2
             xa = xa.reshape(K, ca, q1 * p2)
@@ -744,32 +805,45 @@ class _Kron(_Group):
             # layout (contiguous for `_add_blocks`; the same sums, reduced in the same order)
             ax = (1, 2) if diag else (2, 1)  # the axes s1's and s2's rows are on
             if shared:  # one product over all LMIs coupling the same two variables
-                mts = np.empty((len(groups), p1, q1, p2, q2) if diag
-                               else (len(groups), p2, q2, p1, q1))
-                for mt, g in zip(mts, groups, strict=True):
-                    o1 = xa[g].reshape(-1, q1 * p2).T @ ya[g].reshape(-1, q2 * p1)
-                    if diag:
-                        o1 = o1 + o1.T
-                    o2 = xc[g].reshape(-1, xc.shape[-1]).T @ yc[g].reshape(-1, p2 * p1)
-                    o2 = _half_cd(o2, q1, p1) if half else o2
-                    o1, o2 = o1.reshape(q1, p2, q2, p1), o2.reshape(q1, q2, p2, p1)
-                    if diag:
-                        np.add(o1.transpose(3, 0, 1, 2), o2.transpose(3, 0, 2, 1), out=mt)
-                    else:
-                        np.add(o1.transpose(1, 2, 3, 0), o2.transpose(2, 1, 3, 0), out=mt)
-                B = mts.reshape(len(groups), mts.shape[1] * mts.shape[2], -1)
-                B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
-            else:  # LMI by LMI, then summed per variable pair
-                o1 = np.swapaxes(xa, 1, 2) @ ya  # (K, q1 p2, q2 p1)
+                # … into stacks, then the symmetrizations and transpositions once over all
+                # groups (not per group: 124 groups at n = 12, r = 32); the same numbers
+                G = len(groups)
+                o1 = scratch("o1", (G, q1 * p2, q2 * p1))
+                o2 = scratch("o2", (G, xc.shape[-1], p2 * p1))
+                for k, g in enumerate(groups):
+                    np.matmul(xa[g].reshape(-1, q1 * p2).T, ya[g].reshape(-1, q2 * p1), out=o1[k])
+                    np.matmul(xc[g].reshape(-1, xc.shape[-1]).T, yc[g].reshape(-1, p2 * p1),
+                              out=o2[k])
                 if diag:
-                    o1 = o1 + np.swapaxes(o1, 1, 2)
-                o2 = np.swapaxes(xc, 1, 2) @ yc  # (K, q1 q2, p2 p1)
+                    o1 = np.add(o1, np.swapaxes(o1, 1, 2), out=scratch("o1s", o1.shape))
+                if half:
+                    o2 = _half_cd(o2, q1, p1, scratch("o2s", (G, q1 * q1, p2 * p1)))
+                o1, o2 = o1.reshape(G, q1, p2, q2, p1), o2.reshape(G, q1, q2, p2, p1)
+                if diag:
+                    mts = scratch("mt", (G, p1, q1, p2, q2))
+                    np.add(o1.transpose(0, 4, 1, 2, 3), o2.transpose(0, 4, 1, 3, 2), out=mts)
+                else:
+                    mts = scratch("mt", (G, p2, q2, p1, q1))
+                    np.add(o1.transpose(0, 2, 3, 4, 1), o2.transpose(0, 3, 2, 4, 1), out=mts)
+                B = mts.reshape(G, mts.shape[1] * mts.shape[2], -1)
+                B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
+            elif runs:  # LMI by LMI: the products in the layouts that `_kron_sum` adds
+                mt = self._kron_sum(xa, ya, xc, yc, (p1, q1, p2, q2), scratch)
+                B = s2.reduce_rows(s1.reduce_rows(mt.reshape(K, p2 * q2, p1 * q1), 2), 1)
+                if order is not None:
+                    B = np.add.reduceat(B[order], starts, axis=0)
+            else:  # LMI by LMI, then summed per variable pair
+                o1 = np.matmul(np.swapaxes(xa, 1, 2), ya,
+                               out=scratch("o1", (K, q1 * p2, q2 * p1)))
+                if diag:
+                    o1 = np.add(o1, np.swapaxes(o1, 1, 2), out=scratch("o1s", o1.shape))
+                o2 = np.matmul(np.swapaxes(xc, 1, 2), yc, out=scratch("o2", (K, q1 * q2, p2 * p1)))
                 o1, o2 = o1.reshape(K, q1, p2, q2, p1), o2.reshape(K, q1, q2, p2, p1)
                 if diag:  # in place: no copy at the reshape below
-                    mt = np.empty((K, p1, q1, p2, q2))
+                    mt = scratch("mt", (K, p1, q1, p2, q2))
                     np.add(o1.transpose(0, 4, 1, 2, 3), o2.transpose(0, 4, 1, 3, 2), out=mt)
                 else:
-                    mt = np.empty((K, p2, q2, p1, q1))
+                    mt = scratch("mt", (K, p2, q2, p1, q1))
                     np.add(o1.transpose(0, 2, 3, 4, 1), o2.transpose(0, 3, 2, 4, 1), out=mt)
                 B = mt.reshape(K, mt.shape[1] * mt.shape[2], -1)
                 B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
@@ -778,6 +852,24 @@ class _Kron(_Group):
             r0, c0 = s1.off[rep], s2.off[rep]
             # distinct variable pairs: no repeated targets; on and below the diagonal only
             _add_blocks(M, c0, r0, B)
+
+    def _kron_sum(self, xa, ya, xc, yc, dims, scratch) -> np.ndarray:
+        """A non-diagonal slot pair's per-LMI block ``mt (K, p2, q2, p1, q1)`` — rows
+        ``(k, l)`` of slot b's variable, columns ``(i, j)`` of slot a's — from the operands
+        ``xa (K, c, p2 q1)``, ``ya (K, c, q2 p1)``, ``xc (K, c, q2 q1)``, ``yc (K, c, p2 p1)``:
+        ``mt[k,l,i,j] = Σ_c xa[c,k,j] ya[c,l,i] + xc[c,l,j] yc[c,k,i]``. The products are
+        ``yaᵀ xa (l, i, k, j)`` and ``ycᵀ xc (k, i, l, j)`` (the same multiplications and
+        sums as ``xaᵀ ya``, ``xcᵀ yc`` with j first): both end in j, so the transposed sum
+        reads runs of q1 numbers, not single ones 108 apart (at n = 12, r = 32 the two products
+        and the sum of the M_i–M_j pair: 1.95 → 1.48 ms). The same numbers and sums."""
+        p1, q1, p2, q2 = dims
+        K = self.K
+        o1 = np.matmul(np.swapaxes(ya, 1, 2), xa, out=scratch("o1", (K, q2 * p1, p2 * q1)))
+        o2 = np.matmul(np.swapaxes(yc, 1, 2), xc, out=scratch("o2", (K, p2 * p1, q2 * q1)))
+        o1, o2 = o1.reshape(K, q2, p1, p2, q1), o2.reshape(K, p2, p1, q2, q1)
+        mt = scratch("mt", (K, p2, q2, p1, q1))
+        np.add(o1.transpose(0, 3, 1, 2, 4), o2.transpose(0, 1, 3, 2, 4), out=mt)
+        return mt
 
     def _gram(self, W: np.ndarray) -> np.ndarray:
         if self.sel is None:
@@ -795,13 +887,16 @@ class _Kron(_Group):
         K, s = self.K, self.s
         P = self.F.shape[2]
         per_pair = 0
-        for a, b, shared, *_ in self.pairs:
+        for a, b, shared, groups, *_ in self.pairs:
             s1, s2 = self.slots[a], self.slots[b]
             T = 2 * s1.T * s2.T
-            per_pair = max(per_pair, 3 * T * (s1.q * s2.p + s2.q * s1.p + s1.q * s2.q
-                                              + s1.p * s2.p)
-                           + (0 if shared else 4 * s1.p * s1.q * s2.p * s2.q))
-        return 8 * K * (5 * s * P + 4 * P * P + per_pair)  # 5: with `runs`' copies of Û
+            # operands; products, symmetrized products and their sum (`_scratch`): per LMI,
+            # or per variable pair of a shared slot pair
+            pq = s1.p * s1.q * s2.p * s2.q
+            per_pair = max(per_pair, K * 3 * T * (s1.q * s2.p + s2.q * s1.p + s1.q * s2.q
+                                                  + s1.p * s2.p)
+                           + (5 * len(groups) if shared else 4 * K) * pq)
+        return 8 * (K * (5 * s * P + 4 * P * P) + per_pair)  # 5: with `runs`' copies of Û
 
 
 # ------------------------------------------------------------------------------- set-up
@@ -960,7 +1055,11 @@ def estimate_memory(groups: list[_Group], N: int) -> int:
     """Bytes the iterations need: per-block matrices, Schur work arrays, the Schur matrix (and
     its float32 copy from `MIXED_MIN_N` on)."""
     blocks = sum(16 * 8 * g.K * g.s * g.s for g in groups)  # X, Z, Z⁻¹, factors, steps …
-    work = max((g.nbytes() for g in groups), default=0)
+    # the small structured groups keep their Schur work arrays for the solve
+    # (`_Kron._scratch`); the others' are freed after each build
+    kept = [isinstance(g, _Kron) and g.keeps_scratch for g in groups]
+    work = sum(g.nbytes() for g, k in zip(groups, kept, strict=True) if k) + max(
+        (g.nbytes() for g, k in zip(groups, kept, strict=True) if not k), default=0)
     mixed = 4 * N * N if N >= MIXED_MIN_N else 0  # the float32 copy of `_SchurSystem`
     return int(blocks + work + 4 * 8 * N * N + mixed)
 
