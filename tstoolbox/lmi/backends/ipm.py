@@ -119,6 +119,13 @@ STEP_EXACT_BLOCKS = 8  # step length: blocks whose λ is computed exactly once t
 STEP_REL_TOL = 1e-3  # … or once the bracket of the largest λ is this tight (ties)
 STEP_GROW = 4.0  # bracket growth factor of the step-length tests
 MAX_STEP_TESTS = 60  # doubling tests before falling back to eigenvalues
+# `_min_eig` (the start's smallest eigenvalues): a block is ruled out by a Cholesky test
+# shifted this × s² ε × its size above the smallest value found (generous against the
+# rounding bounds of the test and of eigvalsh: see `_min_eig`; ~1e-10 relative at s = 24);
+# rounds of testing before the remaining blocks' eigenvalues are computed
+SCREEN_ERR = 1024.0
+SCREEN_ROUNDS = 3
+SCREEN_MIN_BLOCKS = 16  # stacks of at most this many blocks: every eigenvalue (as cheap)
 HEAP_MIN_BYTES = 32 * 2**20  # solves estimated above this keep their freed memory (`_kept_heap`)
 HEAP_MMAP_THRESHOLD = 32 * 2**20  # glibc's largest dynamic mmap threshold (64-bit)
 RUNS_MIN_SIZE = 4096  # `_as_runs`: below this many floats the views cost more than they save
@@ -1473,33 +1480,98 @@ def _start(prog: LMIProgram, groups: list, N: int, y0: np.ndarray | None,
            target: float | None) -> _Start:
     """The start point: the margin variable ``t`` below every strict LMI's smallest eigenvalue
     (shifted by ``START_SHIFT_*``), the scales ``sbar`` (median LMI size) and ``smin``, and whether
-    the non-strict LMIs need phase 1 (not interior at ``y0``)."""
+    the non-strict LMIs need phase 1 (not interior at ``y0``). The smallest eigenvalues of a
+    large group are `_min_eig`'s: the numbers of ``eigvalsh``, without those of every block."""
     t_idx = N - 2
     cap = prog.t_cap
     y = np.zeros(N)
     if y0 is not None:
         y[: prog.n_vars] = np.asarray(y0, dtype=float)[: prog.n_vars]
-    S0 = [g.C - g.adj(y, t_idx, False) for g in groups]
-    lam = [_eigvalsh(S)[:, 0] for S in S0]
+    S0 = [_slack(g, y, t_idx, False) for g in groups]  # the numbers of g.C − g.adj(y, …)
     scales = [np.abs(S).sum(axis=2).max(axis=1) for S in S0]
     strict = [g.wt > 0 for g in groups]
     sc_all = np.concatenate(scales) if scales else np.ones(1)
     sbar = max(float(np.median(sc_all)) if sc_all.size else 1.0, 1e-12)
-    lam_parts = [lm[m] / g.wt[m] for lm, m, g in zip(lam, strict, groups, strict=True)]
-    lam_s = np.concatenate(lam_parts) if lam_parts else np.zeros(0)
-    lam_n = np.concatenate([lm[~m] for lm, m in zip(lam, strict, strict=True)] or [np.zeros(0)])
     sc_n = np.concatenate([sc[~m] for sc, m in zip(scales, strict, strict=True)] or [np.zeros(0)])
     sbar_n = max(float(np.median(sc_n)) if sc_n.size else sbar, 1e-12)
-    lmin = float(lam_s.min()) if lam_s.size else 0.0
+    # λ_min of each block of the small groups (all at once); the large ones screened
+    lam_s, lam_n, big_s, big_n = [], [], [], []
+    for S, sc, m, g in zip(S0, scales, strict, groups, strict=True):
+        if S.shape[0] <= SCREEN_MIN_BLOCKS or not np.isfinite(sc).all():
+            lam = _eigvalsh(S)[:, 0]
+            lam_s.append(lam[m] / g.wt[m])
+            lam_n.append(lam[~m])
+            continue
+        if m.any():
+            big_s.append((S if m.all() else S[m], sc[m], g.wt[m]))
+        if not m.all():
+            big_n.append((S[~m] if m.any() else S, sc[~m], np.ones(int((~m).sum()))))
+    lam_s_small = np.concatenate(lam_s or [np.zeros(0)])
+    lmin = _min_eig(big_s, float(lam_s_small.min()) if lam_s_small.size else math.inf)
+    lam_n_small = np.concatenate(lam_n or [np.zeros(0)])
+    lmin_n = _min_eig(big_n, float(lam_n_small.min()) if lam_n_small.size else math.inf)
+    lmin = 0.0 if lmin == math.inf else lmin  # no strict (non-strict) block at all
+    lmin_n = 0.0 if lmin_n == math.inf else lmin_n
+    # phase 1 if a non-strict block has λ_min <= INTERIOR_REL × its scale: a large group's
+    # blocks need their eigenvalues only if its smallest one is not above all such bounds
+    sc_small = np.concatenate([sc[~m] for S, sc, m in zip(S0, scales, strict, strict=True)
+                               if S.shape[0] <= SCREEN_MIN_BLOCKS or not np.isfinite(sc).all()]
+                              or [np.zeros(0)])
+    need_phase1 = bool(np.any(lam_n_small <= INTERIOR_REL * sc_small))
+    for S, sc, _ in big_n:
+        if not need_phase1 and not _min_eig([(S, sc, np.ones(sc.size))], math.inf) > float(
+                (INTERIOR_REL * sc).max()):
+            need_phase1 = bool(np.any(_eigvalsh(S)[:, 0] <= INTERIOR_REL * sc))
     sc_s = np.concatenate([sc[m] for sc, m in zip(scales, strict, strict=True)] or [np.zeros(0)])
     smin = max(min(float(sc_s.min()) if sc_s.size else sbar, sbar), 1e-300)
     t_init = lmin - max(0.5 * abs(lmin), START_SHIFT_REL * sbar, START_SHIFT_ABS)
     y[t_idx] = min(t_init, cap - 1.0)
-    need_phase1 = bool(lam_n.size and np.any(lam_n <= INTERIOR_REL * sc_n))
     tgt = TARGET_REL * sbar if target is None else target
-    lmin_n = float(lam_n.min()) if lam_n.size else 0.0
     return _Start(y, sbar, sbar_n, smin, max(float(sc_n.min()) if sc_n.size else 0.0, 1e-300),
                   lmin_n, need_phase1, min(tgt, 0.5 * cap))
+
+
+def _min_eig(stacks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], m: float) -> float:
+    """``min(m, min_k λ_min(S_k) / w_k)`` over the blocks of the stacks ``(S, ‖S_k‖∞, w)`` (each
+    with more than `SCREEN_MIN_BLOCKS` blocks, all finite): the number ``eigvalsh(S)[:, 0] / w``
+    gives, bit for bit, with eigenvalues only for the blocks a Cholesky test cannot rule out
+    (issue 25: at n = 12, r = 32 the eigenvalues of all 562 blocks were 8 of `_start`'s 11 ms).
+
+    Why it is the same number: ``m`` is always ``inf`` or one of the values ``λ̂_j / w_j``
+    (``λ̂``: ``eigvalsh``'s, per block, independent of the rest of the stack). A block ``k``
+    whose ``S_k − c I`` passes the Cholesky test (`_pd_mask`) for ``c = w_k m + δ_k`` has
+    ``λ̂_k / w_k ≥ m``: the computed factor is exact for ``S_k − c I + E`` with
+    ``‖E‖₂ ≤ (s + 1) s ε ‖S_k − c I‖₂`` (Higham, *Accuracy and Stability of Numerical
+    Algorithms*, Thm 10.3, with ``‖ |L| |L|ᵀ ‖₂ ≤ s ‖L‖₂²``), the shift rounds by
+    ``ε (|S_ii| + c)``, and ``eigvalsh`` (Householder tridiagonalization, backward stable) is
+    within ``O(s² ε) ‖S_k‖₂`` of ``λ_min`` (Weyl); ``δ_k = SCREEN_ERR s² ε (‖S_k‖∞ + |c|)``
+    exceeds all three, and ``‖S_k‖₂ ≤ ‖S_k‖∞``. So no block left out lies below the final
+    ``m``, which is the smallest of the rest's exact values."""
+    screen = []
+    for S, sc, w in stacks:
+        # which blocks are likely lowest: Rayleigh quotients with the eigenvector of the
+        # smallest eigenvalue of one block (the blocks of a group are alike); the best one's
+        # eigenvalue is a first value of m
+        v = np.linalg.eigh(S[int(np.argmin(_diag(S).min(axis=1) / w))])[1][:, 0]
+        ray = (S @ v) @ v / w
+        k = int(np.argmin(ray))
+        m = min(m, float(_eigvalsh(S[k: k + 1])[0, 0] / w[k]))
+        screen.append((S, sc, w, ray))
+    for S, sc, w, ray in screen:
+        todo = np.arange(S.shape[0])
+        err = SCREEN_ERR * S.shape[1] ** 2 * _EPS
+        for rnd in range(SCREEN_ROUNDS):
+            c = w[todo] * m
+            T = S[todo]
+            _diag(T)[...] -= (c + err * (sc[todo] + np.abs(c)))[:, None]
+            todo = todo[~_pd_mask(T)]  # the blocks that may lie below m
+            if todo.size <= STEP_EXACT_BLOCKS or rnd == SCREEN_ROUNDS - 1:
+                break
+            few = todo[np.argsort(ray[todo])[:STEP_EXACT_BLOCKS]]  # many left: a lower m
+            m = min(m, float((_eigvalsh(S[few])[:, 0] / w[few]).min()))
+        if todo.size:
+            m = min(m, float((_eigvalsh(S[todo])[:, 0] / w[todo]).min()))
+    return m
 
 
 def ipm_solve(
