@@ -69,6 +69,7 @@ import copy
 import ctypes
 import ctypes.util
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -84,7 +85,7 @@ from scipy.linalg.lapack import dtrtri as _trtri
 from scipy.linalg.lapack import spotrf as _spotrf
 
 from ...errors import SolverError
-from ..engine.program import LMIProgram
+from ..engine.program import KronAff, LMIProgram
 from ..engine.svec import tril
 
 # the gufuncs behind np.linalg.cholesky / eigvalsh, without the wrapper (None: another numpy
@@ -514,16 +515,19 @@ class _Kron(_Group):
             pc += T * p
             qc += T * q
             self.slots.append(sl)
-        # stacked factors F = [Û, V̂] (K, s, Σ T p + Σ T q); columns ordered (slot, t, i)
-        self.F = np.ascontiguousarray(np.concatenate(
-            [sl.U.transpose(0, 2, 1, 3).reshape(K, s, -1) for sl in self.slots]
-            + [sl.V.transpose(0, 2, 1, 3).reshape(K, s, -1) for sl in self.slots], axis=2))
-        self.Ft = np.ascontiguousarray(np.swapaxes(self.F, 1, 2))
-        self.Vt = np.ascontiguousarray(self.Ft[:, ptot:, :])  # V̂ᵀ (K, Σ T q, s)
+        # stacked factors F = [Û, V̂] (K, s, Σ T p + Σ T q); columns ordered (slot, t, i). Only
+        # Û (and Ûᵀ) are made here: F, Fᵀ, V̂ᵀ and the Uᵀ serve the general V̂ only, and are
+        # made when first used (issue 25: 30 MB of copies at n = 12, r = 32; the same arrays)
+        self.Uf = np.concatenate([sl.U.transpose(0, 2, 1, 3).reshape(K, s, -1)
+                                  for sl in self.slots], axis=2)
+        self.Uft = np.ascontiguousarray(np.swapaxes(self.Uf, 1, 2))
         self.ptot = ptot
+        self.ncols = qc  # columns of F
         # V̂ made of unit columns, the same for every LMI (block selectors e_β ⊗ I, as in the
-        # region LMIs): then V̂ᵀ W Û and V̂ᵀ W V̂ are row/column selections, not products
-        Vh = self.F[:, :, ptot:]
+        # region LMIs): then V̂ᵀ W Û and V̂ᵀ W V̂ are row/column selections, not products. A V
+        # shared by every LMI (a broadcast view, `_kron_group`) is checked once
+        v_shared = all(sl.V.strides[0] == 0 for sl in self.slots)
+        Vh = self._vhat(1 if v_shared else K)
         sel = np.argmax(np.abs(Vh[0]), axis=0)
         unit = np.zeros_like(Vh[0])
         unit[sel, np.arange(sel.size)] = 1.0
@@ -540,9 +544,6 @@ class _Kron(_Group):
                 rows.append(slice(int(r[0]), int(r[0]) + r.size))
             else:
                 self.rows = rows
-        self.Uf = np.ascontiguousarray(self.F[:, :, :ptot])
-        self.Uft = np.ascontiguousarray(self.Ft[:, :ptot, :])
-        self.Ut = [np.ascontiguousarray(np.swapaxes(sl.U, 2, 3)) for sl in self.slots]
         self.idx = [sl.off[:, None] + np.arange(sl.size)[None, :] for sl in self.slots]
         self.runs = self._adj_runs() if self.rows is not None else []
         # slot pairs (a <= b): the LMIs grouped by the pair of global variables they couple
@@ -570,6 +571,31 @@ class _Kron(_Group):
                     order = np.argsort(inv, kind="stable")
                     starts = np.flatnonzero(np.r_[True, np.diff(inv[order]) != 0])
                     self.pairs.append((a, b, False, None, order, starts, order[starts]))
+
+    def _vhat(self, K: int) -> np.ndarray:
+        """V̂ of the first ``K`` LMIs: (K, s, Σ T q)."""
+        return np.concatenate([sl.V[:K].transpose(0, 2, 1, 3).reshape(K, self.s, -1)
+                               for sl in self.slots], axis=2)
+
+    @functools.cached_property
+    def F(self) -> np.ndarray:
+        """``[Û, V̂]`` (K, s, Σ T p + Σ T q), made when first used."""
+        return np.concatenate([self.Uf, self._vhat(self.K)], axis=2)
+
+    @functools.cached_property
+    def Ft(self) -> np.ndarray:
+        """``Fᵀ`` (K, Σ T p + Σ T q, s), contiguous."""
+        return np.ascontiguousarray(np.swapaxes(self.F, 1, 2))
+
+    @functools.cached_property
+    def Vt(self) -> np.ndarray:
+        """``V̂ᵀ`` (K, Σ T q, s), contiguous."""
+        return np.ascontiguousarray(self.Ft[:, self.ptot:, :])
+
+    @functools.cached_property
+    def Ut(self) -> list[np.ndarray]:
+        """Each slot's ``U_tᵀ`` (K, T, p, s), contiguous."""
+        return [np.ascontiguousarray(np.swapaxes(sl.U, 2, 3)) for sl in self.slots]
 
     def _adj_runs(self) -> list[tuple]:
         """`adj_vars`' plan for V̂ in runs of columns: the slots whose ``V_t`` select the same
@@ -790,7 +816,7 @@ class _Kron(_Group):
         if self.sel is None:
             return self.Ft @ (W @ self.F)
         WU = W @ self.Uf  # (K, s, P)
-        G = np.empty((self.K, self.F.shape[2], self.F.shape[2]))
+        G = np.empty((self.K, self.ncols, self.ncols))
         p, sel = self.ptot, self.sel
         G[:, :p, :p] = self.Uft @ WU
         G[:, p:, :p] = WU[:, sel, :]
@@ -800,7 +826,7 @@ class _Kron(_Group):
 
     def nbytes(self) -> int:
         K, s = self.K, self.s
-        P = self.F.shape[2]
+        P = self.ncols
         per_pair = 0
         for a, b, shared, *_ in self.pairs:
             s1, s2 = self.slots[a], self.slots[b]
@@ -813,20 +839,31 @@ class _Kron(_Group):
 
 # ------------------------------------------------------------------------------- set-up
 def _factor_slots(lmi, vs):
-    """Validated factors for ``lmi`` over its sorted variables ``vs``, or None (dense path)."""
+    """Validated factors for ``lmi`` over its sorted variables ``vs`` and their signature
+    ``((kind, shape, T) per variable)`` (`_build`'s group key), or None (dense path)."""
     f = lmi.factors
-    if not f or set(f) != set(vs) or len(vs) < 1:
+    if not f or len(f) != len(vs) or len(vs) < 1:
         return None
-    out = []
-    for v in vs:
-        U, V = (np.asarray(a, dtype=float) for a in f[v])
-        p, q = v.shape
-        s = lmi.size
-        if U.ndim != 3 or V.ndim != 3 or U.shape != (U.shape[0], s, p) or V.shape != (
-                U.shape[0], s, q) or U.shape[0] < 1:
+    # the keys of f are those of vs (neither repeats one): set(f) == set(vs). Without hashing
+    # when f lists them in the order of vs (as the condition builders do), else one lookup each
+    if all(a is b for a, b in zip(f, vs, strict=True)):
+        pairs = list(f.values())
+    else:
+        pairs = [f.get(v) for v in vs]
+        if any(UV is None for UV in pairs):
+            return None
+    s = lmi.size
+    out, sig = [], []
+    for v, UV in zip(vs, pairs, strict=True):
+        U, V = np.asarray(UV[0], dtype=float), np.asarray(UV[1], dtype=float)
+        shape = v.shape
+        T = U.shape[0]
+        if U.ndim != 3 or V.ndim != 3 or U.shape != (T, s, shape[0]) or V.shape != (
+                T, s, shape[1]) or T < 1:
             return None
         out.append((U, V))
-    return out
+        sig.append((v.kind, shape, T))
+    return out, tuple(sig)
 
 
 def _dense_item(k, lmi, vs, wt, wu):
@@ -839,22 +876,29 @@ def _dense_item(k, lmi, vs, wt, wu):
 
 def _kron_group(items, N) -> _Kron:
     slots = []
+    K = len(items)
     for a in range(len(items[0][2])):
         v0 = items[0][2][a]
         J = v0.basis().reshape(v0.shape[0] * v0.shape[1], v0.size)
         # np.array of the list, not np.stack (the same array, ~10× faster for 500 blocks)
         U = np.array([it[3][a][0] for it in items], dtype=float)
-        V = np.array([it[3][a][1] for it in items], dtype=float)
+        V0 = items[0][3][a][1]
+        if all(it[3][a][1] is V0 for it in items):  # one V for all (the region LMIs'
+            V = np.broadcast_to(V0, (K, *V0.shape))  # selectors): a view, not K copies
+        else:
+            V = np.array([it[3][a][1] for it in items], dtype=float)
         off = np.array([it[2][a].offset for it in items], dtype=np.intp)
         slots.append((U, V, J, off, off.astype(np.int64), v0.kind == "sym"))
-    return _Kron(np.array([it[1] for it in items], dtype=float), slots, np.array([it[0] for it in items]),
+    C = np.array([it[1] for it in items], dtype=float)  # the constants: C = −F(0), negated
+    np.negative(C, out=C)  # once for the stack (exact, as LMI by LMI)
+    return _Kron(C, slots, np.array([it[0] for it in items]),
                  np.array([it[4] for it in items]), np.array([it[5] for it in items]), N)
 
 
 def _probe(g: _Kron, prog: LMIProgram, y: np.ndarray) -> np.ndarray:
     """Per LMI of the group: do the factors reproduce the dense coefficients at a random y?"""
     ok = np.ones(g.K, dtype=bool)
-    todo = [kk for kk, lid in enumerate(g.ids) if not prog.lmis[lid].structured]
+    todo = [kk for kk, lid in enumerate(g.ids) if not _own_factors(prog.lmis[lid])]
     if not todo:  # factored expressions (KronAff) whose factors are their definition
         return ok
     fact = g.adj_vars(y)
@@ -870,23 +914,39 @@ def _probe(g: _Kron, prog: LMIProgram, y: np.ndarray) -> np.ndarray:
     return ok
 
 
+def _offset(v) -> int:
+    return v.offset
+
+
+def _own_factors(lmi) -> bool:
+    """`LMI.structured`: its factors are the factored expression's own. Without hashing its
+    variables when ``factors`` holds the expression's keys and arrays themselves, in order
+    (as `LMIProgram.add` copies them; a sufficient condition), else the property."""
+    f, e = lmi.factors, lmi.expr
+    ef = getattr(e, "factors", None)
+    if (isinstance(e, KronAff) and f is not None and ef is not None and len(f) == len(ef)
+            and all(a is b and fa[0] is ea[0] and fa[1] is ea[1]
+                    for (a, fa), (b, ea) in zip(f.items(), ef.items(), strict=True))):
+        return True
+    return bool(lmi.structured)
+
+
 def _build(prog: LMIProgram, structure: str):
     """Group the LMIs by shape: Kronecker groups where factors exist and check out, else dense."""
     N = prog.n_vars + 2  # y, t, τ
     dense_b: dict[tuple, list] = {}
     kron_b: dict[tuple, list] = {}
     for k, lmi in enumerate(prog.lmis):
-        vs = sorted(lmi.expr.variables(), key=lambda v: v.offset)
+        vs = sorted(lmi.expr.variables(), key=_offset)
         strict = lmi.kind == "strict"
         wt = lmi.t_weight if strict else 0.0
         wu = 0.0 if strict else 1.0
-        facs = None
+        found = None
         if structure == "auto" and sum(v.size for v in vs) >= KRON_MIN_VARS:
-            facs = _factor_slots(lmi, vs)
-        if facs is not None:
-            key = (lmi.size, tuple((v.kind, v.shape, f[0].shape[0]) for v, f in zip(vs, facs,
-                                                                                 strict=True)))
-            kron_b.setdefault(key, []).append((k, -lmi.expr.const, vs, facs, wt, wu))
+            found = _factor_slots(lmi, vs)
+        if found is not None:
+            facs, sig = found
+            kron_b.setdefault((lmi.size, sig), []).append((k, lmi.expr.const, vs, facs, wt, wu))
         else:
             key, item = _dense_item(k, lmi, vs, wt, wu)
             dense_b.setdefault(key, []).append(item)
