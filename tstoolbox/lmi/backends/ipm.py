@@ -1189,20 +1189,26 @@ def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
     """`_step_length`'s tests on the candidate blocks ``cand`` (``λ_k ≥ lo``): doubling until
     every ``λ_k < hi`` (``hi = inf`` after `MAX_STEP_TESTS`), then bisection on the blocks
     still failing until at most `STEP_EXACT_BLOCKS` remain or the bracket is within
-    `STEP_REL_TOL`. Returns ``(hi, lo, cand)``."""
+    `STEP_REL_TOL`. Returns ``(hi, lo, cand)``. The candidates' blocks are gathered once, and
+    again (from those) only when the set shrinks: the same tests on the same numbers."""
+    Sc, dSc = S[cand], dS[cand]
     for _ in range(MAX_STEP_TESTS):  # bracket: every candidate's λ_k < hi
-        bad = cand[~_pd_mask(_shifted(S[cand], dS[cand], hi))]
-        if bad.size == 0:
+        fail = ~_pd_mask(_shifted(Sc, dSc, hi))
+        if not fail.any():
             break
-        lo, cand, hi = hi, bad, hi * STEP_GROW
+        if not fail.all():
+            Sc, dSc, cand = Sc[fail], dSc[fail], cand[fail]
+        lo, hi = hi, hi * STEP_GROW
     else:
         hi = math.inf
     while (cand.size > STEP_EXACT_BLOCKS and math.isfinite(hi)
            and hi > lo * (1.0 + STEP_REL_TOL)):
         mid = math.sqrt(lo * hi)
-        bad = cand[~_pd_mask(_shifted(S[cand], dS[cand], mid))]
-        if bad.size:
-            lo, cand = mid, bad
+        fail = ~_pd_mask(_shifted(Sc, dSc, mid))
+        if fail.any():
+            if not fail.all():
+                Sc, dSc, cand = Sc[fail], dSc[fail], cand[fail]
+            lo = mid
         else:
             hi = mid
     return hi, lo, cand
