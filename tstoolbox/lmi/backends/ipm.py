@@ -210,10 +210,11 @@ def _sym(M: np.ndarray) -> np.ndarray:
 def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None,
             rz: list | None = None) -> list:
     """The dual step of each block from the slack step: ``dX = sym(R Z⁻¹ − X dZ Z⁻¹) − X``
-    (``R = 0`` for the predictor, the corrector's right-hand sides ``R`` otherwise); for one
-    problem (K, s, s) or a stack of them (B, K, s, s). ``rz``: the products ``R Z⁻¹`` if the
-    caller has them (the same numbers; one product per block less)."""
-    if rhs_blocks is None:  # −sym(P) − X, P = X dZ Z⁻¹ (in place: the same numbers)
+    (``R = 0`` for the predictor — ``rhs_blocks`` and ``rz`` None —, the corrector's
+    right-hand sides ``R`` otherwise); for one problem (K, s, s) or a stack of them
+    (B, K, s, s). ``rz``: the products ``R Z⁻¹`` if the caller has them (then ``rhs_blocks``
+    is not read; the same numbers; one product per block less)."""
+    if rhs_blocks is None and rz is None:  # −sym(P) − X, P = X dZ Z⁻¹ (in place: the same numbers)
         return [_half_sym_minus(X @ dz @ Zi, -0.5, X) for Zi, X, dz in
                 zip(Zinv, Xs, dZ, strict=True)]
     if rz is None:
@@ -1399,6 +1400,61 @@ def _schur(groups, Xs, Lzs, Rxs, N, t_idx, use_tau, out=None):
     return M, Zinv, Lzis
 
 
+def _newton_step(groups, Xs, Zs, Rxs, Lzs, Lzis, Zinv, cf, b, Aop, mu, nu, t_idx, use_tau, order,
+                 mixed):
+    """`_pdip`'s Mehrotra predictor-corrector step from the iterate ``(X, Z)`` with the factored
+    Schur system ``cf``: ``(dy, dX, dZ, ap, ad, σ)``, the step lengths of the corrector.
+
+    ``mixed`` (from `MIXED_MIN_N` Schur rows on, where the iterates may change at the rounding
+    level, as in `_SchurSystem`): the predictor's ``Q = dZ Z⁻¹`` serves both its ``dX``
+    (``X Q``) and the corrector's ``R Z⁻¹ = σμ Z⁻¹ − dX Q`` (one batched product less:
+    ``(σμ I − dX dZ) Z⁻¹`` otherwise), and ``μ_aff = ⟨X + ap dX, Z + ad dZ⟩ / ν`` is expanded
+    into three inner products (no two temporaries of every block)."""
+
+    def solve(rz):
+        # M dy = b − A(sym(R Z⁻¹))   (dual feasible: R_d = 0); rz None: R = 0
+        h = b.copy() if rz is None else b - Aop([_sym(RZ) for RZ in rz])
+        if not use_tau:
+            h[t_idx + 1] = 0.0
+        dy = cf.solve(h)
+        return dy, [np.negative(A, out=A) for A in (g.adj(dy, t_idx, use_tau) for g in groups)]
+
+    # predictor (σ = 0): X Z + dX Z + X dZ = 0
+    dy, dZ = solve(None)
+    Q = None
+    if mixed:  # −sym(X Q) − X, Q = dZ Z⁻¹
+        Q = [dz @ Zi for dz, Zi in zip(dZ, Zinv, strict=True)]
+        dX = [_half_sym_minus(X @ q, -0.5, X) for X, q in zip(Xs, Q, strict=True)]
+    else:
+        dX = _step_x(Xs, Zinv, dZ, None)
+    ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
+    ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
+    if mixed:
+        mu_aff = (mu * nu + sum(ap * _dot(a, Z) + ad * _dot(X, c) + ap * ad * _dot(a, c)
+                                for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True))) / nu
+        mu_aff = max(mu_aff, 0.0)  # ⟨X_aff, Z_aff⟩ ≥ 0: no cancellation below it
+    else:
+        mu_aff = sum(float(np.einsum("kij,kij->", _axpy(ap, a, X), _axpy(ad, c, Z)))
+                     for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
+    sigma = min(1.0, (mu_aff / mu) ** 3)
+    # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
+    smu = sigma * mu
+    if Q is not None:
+        rz = [_axpy(smu, Zi, np.negative(a @ q)) for a, q, Zi in zip(dX, Q, Zinv, strict=True)]
+    else:
+        rz = [_sigma_mu_minus(a @ c, smu) @ Zi for a, c, Zi in zip(dX, dZ, Zinv, strict=True)]
+    dy, dZ = solve(rz)
+    dX = _step_x(Xs, Zinv, dZ, None, rz)
+    ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
+    ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
+    return dy, dX, dZ, ap, ad, sigma
+
+
+def _dot(A: np.ndarray, B: np.ndarray) -> float:
+    """``Σ A ⊙ B`` of two contiguous stacks (BLAS ``ddot`` on the flat arrays)."""
+    return float(np.vdot(A, B))
+
+
 def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, infeasible_tol,
           max_iter, early_stop, deadline, verbose, label):
     """Path following from the strictly feasible ``y``; returns (status, reason, y, Xs, it)."""
@@ -1476,32 +1532,9 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 break
             del M
 
-            def solve(rhs_blocks, cf=cf, Zinv=Zinv, Xs=Xs):
-                # M dy = b − A(rhs_k Z_k⁻¹)   (dual feasible: R_d = 0); rhs None: zero
-                rz = None
-                if rhs_blocks is None:
-                    h = b.copy()
-                else:
-                    rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
-                    h = b - Aop([_sym(RZ) for RZ in rz])
-                if not use_tau:
-                    h[t_idx + 1] = 0.0
-                dy = cf.solve(h)
-                dZ = [np.negative(A, out=A) for A in (g.adj(dy, t_idx, use_tau) for g in groups)]
-                return dy, _step_x(Xs, Zinv, dZ, rhs_blocks, rz), dZ
-
-            # predictor (σ = 0): X Z + dX Z + X dZ = 0
-            dy, dX, dZ = solve(None)
-            ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
-            ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
-            mu_aff = sum(float(np.einsum("kij,kij->", _axpy(ap, a, X), _axpy(ad, c, Z)))
-                         for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
-            sigma = min(1.0, (mu_aff / mu) ** 3)
-            # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
-            rhs = [_sigma_mu_minus(a @ c, sigma * mu) for a, c in zip(dX, dZ, strict=True)]
-            dy, dX, dZ = solve(rhs)
-            ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
-            ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
+            dy, dX, _, ap, ad, sigma = _newton_step(
+                groups, Xs, Zs, Rxs, Lzs, Lzis, Zinv, cf, b, Aop, mu, nu, t_idx, use_tau, order,
+                N >= MIXED_MIN_N)
             Rxn = None
             for _ in range(MAX_BACKTRACK):  # rounding can defeat the fraction-to-boundary rule
                 Xn = [_axpy(ap, a, X) for X, a in zip(Xs, dX, strict=True)]
