@@ -1646,6 +1646,8 @@ def _min_eig(stacks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], m: float) 
     within ``O(s² ε) ‖S_k‖₂`` of ``λ_min`` (Weyl); ``δ_k = SCREEN_ERR s² ε (‖S_k‖∞ + |c|)``
     exceeds all three, and ``‖S_k‖₂ ≤ ‖S_k‖∞``. So no block left out lies below the final
     ``m``, which is the smallest of the rest's exact values."""
+    if m == -math.inf:
+        return m
     screen = []
     for S, sc, w in stacks:
         # which blocks are likely lowest: Rayleigh quotients with the eigenvector of the
@@ -1655,9 +1657,9 @@ def _min_eig(stacks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], m: float) 
         ray = (S @ v) @ v / w
         k = int(np.argmin(ray))
         m = min(m, float(_eigvalsh(S[k: k + 1])[0, 0] / w[k]))
-        screen.append((S, sc, w, ray))
-    for S, sc, w, ray in screen:
-        todo = np.arange(S.shape[0])
+        screen.append((S, sc, w, ray, k))
+    for S, sc, w, ray, k in screen:
+        todo = np.delete(np.arange(S.shape[0]), k)  # the blocks not known to lie above m
         err = SCREEN_ERR * S.shape[1] ** 2 * _EPS
         for rnd in range(SCREEN_ROUNDS):
             c = w[todo] * m
@@ -1666,8 +1668,10 @@ def _min_eig(stacks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], m: float) 
             todo = todo[~_pd_mask(T)]  # the blocks that may lie below m
             if todo.size <= STEP_EXACT_BLOCKS or rnd == SCREEN_ROUNDS - 1:
                 break
-            few = todo[np.argsort(ray[todo])[:STEP_EXACT_BLOCKS]]  # many left: a lower m
-            m = min(m, float((_eigvalsh(S[few])[:, 0] / w[few]).min()))
+            # many left: the eigenvalues of a few of them (the lowest quotients) lower m
+            few = np.argsort(ray[todo])[:STEP_EXACT_BLOCKS]
+            m = min(m, float((_eigvalsh(S[todo[few]])[:, 0] / w[todo[few]]).min()))
+            todo = np.delete(todo, few)
         if todo.size:
             m = min(m, float((_eigvalsh(S[todo])[:, 0] / w[todo]).min()))
     return m
