@@ -219,8 +219,13 @@ def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None,
                 zip(Zinv, Xs, dZ, strict=True)]
     if rz is None:
         rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
-    return [_half_sym_minus(np.subtract(RZ, X @ dz @ Zi), 0.5, X) for RZ, Zi, X, dz in
+    return [_half_sym_minus(_rsub(RZ, X @ dz @ Zi), 0.5, X) for RZ, Zi, X, dz in
             zip(rz, Zinv, Xs, dZ, strict=True)]
+
+
+def _rsub(A: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """``A − P`` in ``P`` (a fresh product; the same numbers as ``np.subtract(A, P)``)."""
+    return np.subtract(A, P, out=P)
 
 
 def _half_sym_minus(P: np.ndarray, c: float, X: np.ndarray) -> np.ndarray:
@@ -1440,7 +1445,7 @@ def _newton_step(groups, Xs, Zs, Rxs, Lzs, Lzis, Zinv, cf, b, Aop, mu, nu, t_idx
     # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
     smu = sigma * mu
     if Q is not None:
-        rz = [_axpy(smu, Zi, np.negative(a @ q)) for a, q, Zi in zip(dX, Q, Zinv, strict=True)]
+        rz = [_rsub(Zi * smu, a @ q) for a, q, Zi in zip(dX, Q, Zinv, strict=True)]
     else:
         rz = [_sigma_mu_minus(a @ c, smu) @ Zi for a, c, Zi in zip(dX, dZ, Zinv, strict=True)]
     dy, dZ = solve(rz)
