@@ -50,6 +50,12 @@ to LAPACK ``dsposv``'s backward-error rule, with a float64 fallback (`_SchurSyst
 diagonal slot pair's symmetric C/D product is formed on half its rows (`_half_cd`): both
 change the iterates at the rounding level only, and nothing below that size.
 
+**Start and step.** The start's smallest eigenvalues of a large group are found by shifted
+Cholesky tests that rule out most blocks, with eigenvalues for the rest (`_min_eig`: the
+numbers ``eigvalsh`` of every block gives, proved by rounding bounds). From `MIXED_MIN_N` on,
+the predictor's ``dZ Z⁻¹`` also gives the corrector's right-hand side (`_newton_step`; a
+rounding-level change, as the mixed-precision solves).
+
 **Stopping** (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
 optimality tolerance instead): as soon as the margin ``t`` of a feasible ``y`` exceeds
 ``target`` (default ``TARGET_REL ×`` the median LMI scale) or a fraction of the dual bound
@@ -214,10 +220,10 @@ def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None,
     right-hand sides ``R`` otherwise); for one problem (K, s, s) or a stack of them
     (B, K, s, s). ``rz``: the products ``R Z⁻¹`` if the caller has them (then ``rhs_blocks``
     is not read; the same numbers; one product per block less)."""
-    if rhs_blocks is None and rz is None:  # −sym(P) − X, P = X dZ Z⁻¹ (in place: the same numbers)
-        return [_half_sym_minus(X @ dz @ Zi, -0.5, X) for Zi, X, dz in
-                zip(Zinv, Xs, dZ, strict=True)]
     if rz is None:
+        if rhs_blocks is None:  # −sym(P) − X, P = X dZ Z⁻¹ (in place: the same numbers)
+            return [_half_sym_minus(X @ dz @ Zi, -0.5, X) for Zi, X, dz in
+                    zip(Zinv, Xs, dZ, strict=True)]
         rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
     return [_half_sym_minus(_rsub(RZ, X @ dz @ Zi), 0.5, X) for RZ, Zi, X, dz in
             zip(rz, Zinv, Xs, dZ, strict=True)]
