@@ -1628,10 +1628,10 @@ def _start(prog: LMIProgram, groups: list, N: int, y0: np.ndarray | None,
                                if S.shape[0] <= SCREEN_MIN_BLOCKS or not np.isfinite(sc).all()]
                               or [np.zeros(0)])
     need_phase1 = bool(np.any(lam_n_small <= INTERIOR_REL * sc_small))
-    for S, sc, _ in big_n:
-        if not need_phase1 and not _min_eig([(S, sc, np.ones(sc.size))], math.inf) > float(
-                (INTERIOR_REL * sc).max()):
-            need_phase1 = bool(np.any(_eigvalsh(S)[:, 0] <= INTERIOR_REL * sc))
+    if big_n and not need_phase1 and not lmin_n > max(
+            float((INTERIOR_REL * sc).max()) for _, sc, _ in big_n):
+        need_phase1 = any(bool(np.any(_eigvalsh(S)[:, 0] <= INTERIOR_REL * sc))
+                          for S, sc, _ in big_n)
     sc_s = np.concatenate([sc[m] for sc, m in zip(scales, strict, strict=True)] or [np.zeros(0)])
     smin = max(min(float(sc_s.min()) if sc_s.size else sbar, sbar), 1e-300)
     t_init = lmin - max(0.5 * abs(lmin), START_SHIFT_REL * sbar, START_SHIFT_ABS)
