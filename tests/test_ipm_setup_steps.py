@@ -187,8 +187,16 @@ def test_build_keeps_a_shared_selector_once_and_makes_f_when_used() -> None:
         gb.op(X, ob, N - 2, False)
         np.testing.assert_array_equal(oa, ob)
         assert ga.nbytes() == gb.nbytes()
+    Xs, Zs = [], []
+    for g in built[True]:  # a Schur complement and a start with these groups: F is not made
+        A, B = rng.standard_normal((2, *g.C.shape))
+        Xs.append(A @ np.swapaxes(A, 1, 2) + np.eye(g.s))
+        Zs.append(B @ np.swapaxes(B, 1, 2) + np.eye(g.s))
+    ipm_mod._schur(built[True], Xs, [np.linalg.cholesky(Z) for Z in Zs],
+                   [np.linalg.cholesky(X) for X in Xs], N, N - 2, False)
+    ipm_mod._start(progs[True], built[True], N, None, None)
+    assert not any(a in g.__dict__ for g in kron[True] for a in ("F", "Ft", "Vt", "Ut"))
     ra, rb = (ipm_mod.ipm_solve(progs[sh], early_stop=False) for sh in (True, False))
-    assert not any("F" in g.__dict__ for g in kron[True])  # the solve above built its own
     np.testing.assert_array_equal(ra.y, rb.y)
     assert ra.iterations == rb.iterations
     for ga in kron[True]:  # made on first use: the explicit [Û, V̂]
