@@ -50,6 +50,12 @@ to LAPACK ``dsposv``'s backward-error rule, with a float64 fallback (`_SchurSyst
 diagonal slot pair's symmetric C/D product is formed on half its rows (`_half_cd`): both
 change the iterates at the rounding level only, and nothing below that size.
 
+**Start and step.** The start's smallest eigenvalues of a large group are found by shifted
+Cholesky tests that rule out most blocks, with eigenvalues for the rest (`_min_eig`: the
+numbers ``eigvalsh`` of every block gives, proved by rounding bounds). From `MIXED_MIN_N` on,
+the predictor's ``dZ Z⁻¹`` also gives the corrector's right-hand side (`_newton_step`; a
+rounding-level change, as the mixed-precision solves).
+
 **Stopping** (a *feasibility* solver, like LMI Lab's ``feasp``; ``early_stop=False`` runs to the
 optimality tolerance instead): as soon as the margin ``t`` of a feasible ``y`` exceeds
 ``target`` (default ``TARGET_REL ×`` the median LMI scale) or a fraction of the dual bound
@@ -69,6 +75,7 @@ import copy
 import ctypes
 import ctypes.util
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -84,7 +91,7 @@ from scipy.linalg.lapack import dtrtri as _trtri
 from scipy.linalg.lapack import spotrf as _spotrf
 
 from ...errors import SolverError
-from ..engine.program import LMIProgram
+from ..engine.program import KronAff, LMIProgram
 from ..engine.svec import tril
 
 # the gufuncs behind np.linalg.cholesky / eigvalsh, without the wrapper (None: another numpy
@@ -119,6 +126,13 @@ STEP_EXACT_BLOCKS = 8  # step length: blocks whose λ is computed exactly once t
 STEP_REL_TOL = 1e-3  # … or once the bracket of the largest λ is this tight (ties)
 STEP_GROW = 4.0  # bracket growth factor of the step-length tests
 MAX_STEP_TESTS = 60  # doubling tests before falling back to eigenvalues
+# `_min_eig` (the start's smallest eigenvalues): a block is ruled out by a Cholesky test
+# shifted this × s² ε × its size above the smallest value found (generous against the
+# rounding bounds of the test and of eigvalsh: see `_min_eig`; ~1e-10 relative at s = 24);
+# rounds of testing before the remaining blocks' eigenvalues are computed
+SCREEN_ERR = 1024.0
+SCREEN_ROUNDS = 3
+SCREEN_MIN_BLOCKS = 16  # stacks of at most this many blocks: every eigenvalue (as cheap)
 HEAP_MIN_BYTES = 32 * 2**20  # solves estimated above this keep their freed memory (`_kept_heap`)
 HEAP_MMAP_THRESHOLD = 32 * 2**20  # glibc's largest dynamic mmap threshold (64-bit)
 SCRATCH_MIN_BYTES = 2**20  # `_Kron._scratch`: groups whose Schur work arrays are smaller get
@@ -206,16 +220,22 @@ def _sym(M: np.ndarray) -> np.ndarray:
 def _step_x(Xs: list, Zinv: list, dZ: list, rhs_blocks: list | None,
             rz: list | None = None) -> list:
     """The dual step of each block from the slack step: ``dX = sym(R Z⁻¹ − X dZ Z⁻¹) − X``
-    (``R = 0`` for the predictor, the corrector's right-hand sides ``R`` otherwise); for one
-    problem (K, s, s) or a stack of them (B, K, s, s). ``rz``: the products ``R Z⁻¹`` if the
-    caller has them (the same numbers; one product per block less)."""
-    if rhs_blocks is None:  # −sym(P) − X, P = X dZ Z⁻¹ (in place: the same numbers)
-        return [_half_sym_minus(X @ dz @ Zi, -0.5, X) for Zi, X, dz in
-                zip(Zinv, Xs, dZ, strict=True)]
+    (``R = 0`` for the predictor — ``rhs_blocks`` and ``rz`` None —, the corrector's
+    right-hand sides ``R`` otherwise); for one problem (K, s, s) or a stack of them
+    (B, K, s, s). ``rz``: the products ``R Z⁻¹`` if the caller has them (then ``rhs_blocks``
+    is not read; the same numbers; one product per block less)."""
     if rz is None:
+        if rhs_blocks is None:  # −sym(P) − X, P = X dZ Z⁻¹ (in place: the same numbers)
+            return [_half_sym_minus(X @ dz @ Zi, -0.5, X) for Zi, X, dz in
+                    zip(Zinv, Xs, dZ, strict=True)]
         rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
-    return [_half_sym_minus(np.subtract(RZ, X @ dz @ Zi), 0.5, X) for RZ, Zi, X, dz in
+    return [_half_sym_minus(_rsub(RZ, X @ dz @ Zi), 0.5, X) for RZ, Zi, X, dz in
             zip(rz, Zinv, Xs, dZ, strict=True)]
+
+
+def _rsub(A: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """``A − P`` in ``P`` (a fresh product; the same numbers as ``np.subtract(A, P)``)."""
+    return np.subtract(A, P, out=P)
 
 
 def _half_sym_minus(P: np.ndarray, c: float, X: np.ndarray) -> np.ndarray:
@@ -518,16 +538,19 @@ class _Kron(_Group):
             pc += T * p
             qc += T * q
             self.slots.append(sl)
-        # stacked factors F = [Û, V̂] (K, s, Σ T p + Σ T q); columns ordered (slot, t, i)
-        self.F = np.ascontiguousarray(np.concatenate(
-            [sl.U.transpose(0, 2, 1, 3).reshape(K, s, -1) for sl in self.slots]
-            + [sl.V.transpose(0, 2, 1, 3).reshape(K, s, -1) for sl in self.slots], axis=2))
-        self.Ft = np.ascontiguousarray(np.swapaxes(self.F, 1, 2))
-        self.Vt = np.ascontiguousarray(self.Ft[:, ptot:, :])  # V̂ᵀ (K, Σ T q, s)
+        # stacked factors F = [Û, V̂] (K, s, Σ T p + Σ T q); columns ordered (slot, t, i). Only
+        # Û (and Ûᵀ) are made here: F, Fᵀ, V̂ᵀ and the Uᵀ serve the general V̂ only, and are
+        # made when first used (issue 25: 30 MB of copies at n = 12, r = 32; the same arrays)
+        self.Uf = np.concatenate([sl.U.transpose(0, 2, 1, 3).reshape(K, s, -1)
+                                  for sl in self.slots], axis=2)
+        self.Uft = np.ascontiguousarray(np.swapaxes(self.Uf, 1, 2))
         self.ptot = ptot
+        self.ncols = qc  # columns of F
         # V̂ made of unit columns, the same for every LMI (block selectors e_β ⊗ I, as in the
-        # region LMIs): then V̂ᵀ W Û and V̂ᵀ W V̂ are row/column selections, not products
-        Vh = self.F[:, :, ptot:]
+        # region LMIs): then V̂ᵀ W Û and V̂ᵀ W V̂ are row/column selections, not products. A V
+        # shared by every LMI (a broadcast view, `_kron_group`) is checked once
+        v_shared = all(sl.V.strides[0] == 0 for sl in self.slots)
+        Vh = self._vhat(1 if v_shared else K)
         sel = np.argmax(np.abs(Vh[0]), axis=0)
         unit = np.zeros_like(Vh[0])
         unit[sel, np.arange(sel.size)] = 1.0
@@ -544,9 +567,6 @@ class _Kron(_Group):
                 rows.append(slice(int(r[0]), int(r[0]) + r.size))
             else:
                 self.rows = rows
-        self.Uf = np.ascontiguousarray(self.F[:, :, :ptot])
-        self.Uft = np.ascontiguousarray(self.Ft[:, :ptot, :])
-        self.Ut = [np.ascontiguousarray(np.swapaxes(sl.U, 2, 3)) for sl in self.slots]
         self.idx = [sl.off[:, None] + np.arange(sl.size)[None, :] for sl in self.slots]
         self.runs = self._adj_runs() if self.rows is not None else []
         # slot pairs (a <= b): the LMIs grouped by the pair of global variables they couple
@@ -577,6 +597,31 @@ class _Kron(_Group):
                     starts = np.flatnonzero(np.r_[True, np.diff(inv[order]) != 0])
                     self.pairs.append((a, b, False, None, order, starts, order[starts]))
         self.keeps_scratch = SCRATCH_MIN_BYTES <= self.nbytes() < HEAP_MIN_BYTES  # `_scratch`
+
+    def _vhat(self, K: int) -> np.ndarray:
+        """V̂ of the first ``K`` LMIs: (K, s, Σ T q)."""
+        return np.concatenate([sl.V[:K].transpose(0, 2, 1, 3).reshape(K, self.s, -1)
+                               for sl in self.slots], axis=2)
+
+    @functools.cached_property
+    def F(self) -> np.ndarray:
+        """``[Û, V̂]`` (K, s, Σ T p + Σ T q), made when first used."""
+        return np.concatenate([self.Uf, self._vhat(self.K)], axis=2)
+
+    @functools.cached_property
+    def Ft(self) -> np.ndarray:
+        """``Fᵀ`` (K, Σ T p + Σ T q, s), contiguous."""
+        return np.ascontiguousarray(np.swapaxes(self.F, 1, 2))
+
+    @functools.cached_property
+    def Vt(self) -> np.ndarray:
+        """``V̂ᵀ`` (K, Σ T q, s), contiguous."""
+        return np.ascontiguousarray(self.Ft[:, self.ptot:, :])
+
+    @functools.cached_property
+    def Ut(self) -> list[np.ndarray]:
+        """Each slot's ``U_tᵀ`` (K, T, p, s), contiguous."""
+        return [np.ascontiguousarray(np.swapaxes(sl.U, 2, 3)) for sl in self.slots]
 
     def _adj_runs(self) -> list[tuple]:
         """`adj_vars`' plan for V̂ in runs of columns: the slots whose ``V_t`` select the same
@@ -875,7 +920,7 @@ class _Kron(_Group):
         if self.sel is None:
             return self.Ft @ (W @ self.F)
         WU = W @ self.Uf  # (K, s, P)
-        G = np.empty((self.K, self.F.shape[2], self.F.shape[2]))
+        G = np.empty((self.K, self.ncols, self.ncols))
         p, sel = self.ptot, self.sel
         G[:, :p, :p] = self.Uft @ WU
         G[:, p:, :p] = WU[:, sel, :]
@@ -885,7 +930,7 @@ class _Kron(_Group):
 
     def nbytes(self) -> int:
         K, s = self.K, self.s
-        P = self.F.shape[2]
+        P = self.ncols
         per_pair = 0
         for a, b, shared, groups, *_ in self.pairs:
             s1, s2 = self.slots[a], self.slots[b]
@@ -901,20 +946,31 @@ class _Kron(_Group):
 
 # ------------------------------------------------------------------------------- set-up
 def _factor_slots(lmi, vs):
-    """Validated factors for ``lmi`` over its sorted variables ``vs``, or None (dense path)."""
+    """Validated factors for ``lmi`` over its sorted variables ``vs`` and their signature
+    ``((kind, shape, T) per variable)`` (`_build`'s group key), or None (dense path)."""
     f = lmi.factors
-    if not f or set(f) != set(vs) or len(vs) < 1:
+    if not f or len(f) != len(vs) or len(vs) < 1:
         return None
-    out = []
-    for v in vs:
-        U, V = (np.asarray(a, dtype=float) for a in f[v])
-        p, q = v.shape
-        s = lmi.size
-        if U.ndim != 3 or V.ndim != 3 or U.shape != (U.shape[0], s, p) or V.shape != (
-                U.shape[0], s, q) or U.shape[0] < 1:
+    # the keys of f are those of vs (neither repeats one): set(f) == set(vs). Without hashing
+    # when f lists them in the order of vs (as the condition builders do), else one lookup each
+    if all(a is b for a, b in zip(f, vs, strict=True)):
+        pairs = list(f.values())
+    else:
+        pairs = [f.get(v) for v in vs]
+        if any(UV is None for UV in pairs):
+            return None
+    s = lmi.size
+    out, sig = [], []
+    for v, UV in zip(vs, pairs, strict=True):
+        U, V = np.asarray(UV[0], dtype=float), np.asarray(UV[1], dtype=float)
+        shape = v.shape
+        T = U.shape[0]
+        if U.ndim != 3 or V.ndim != 3 or U.shape != (T, s, shape[0]) or V.shape != (
+                T, s, shape[1]) or T < 1:
             return None
         out.append((U, V))
-    return out
+        sig.append((v.kind, shape, T))
+    return out, tuple(sig)
 
 
 def _dense_item(k, lmi, vs, wt, wu):
@@ -927,22 +983,29 @@ def _dense_item(k, lmi, vs, wt, wu):
 
 def _kron_group(items, N) -> _Kron:
     slots = []
+    K = len(items)
     for a in range(len(items[0][2])):
         v0 = items[0][2][a]
         J = v0.basis().reshape(v0.shape[0] * v0.shape[1], v0.size)
         # np.array of the list, not np.stack (the same array, ~10× faster for 500 blocks)
         U = np.array([it[3][a][0] for it in items], dtype=float)
-        V = np.array([it[3][a][1] for it in items], dtype=float)
+        V0 = items[0][3][a][1]
+        if all(it[3][a][1] is V0 for it in items):  # one V for all (the region LMIs'
+            V = np.broadcast_to(V0, (K, *V0.shape))  # selectors): a view, not K copies
+        else:
+            V = np.array([it[3][a][1] for it in items], dtype=float)
         off = np.array([it[2][a].offset for it in items], dtype=np.intp)
         slots.append((U, V, J, off, off.astype(np.int64), v0.kind == "sym"))
-    return _Kron(np.array([it[1] for it in items], dtype=float), slots, np.array([it[0] for it in items]),
+    C = np.array([it[1] for it in items], dtype=float)  # the constants: C = −F(0), negated
+    np.negative(C, out=C)  # once for the stack (exact, as LMI by LMI)
+    return _Kron(C, slots, np.array([it[0] for it in items]),
                  np.array([it[4] for it in items]), np.array([it[5] for it in items]), N)
 
 
 def _probe(g: _Kron, prog: LMIProgram, y: np.ndarray) -> np.ndarray:
     """Per LMI of the group: do the factors reproduce the dense coefficients at a random y?"""
     ok = np.ones(g.K, dtype=bool)
-    todo = [kk for kk, lid in enumerate(g.ids) if not prog.lmis[lid].structured]
+    todo = [kk for kk, lid in enumerate(g.ids) if not _own_factors(prog.lmis[lid])]
     if not todo:  # factored expressions (KronAff) whose factors are their definition
         return ok
     fact = g.adj_vars(y)
@@ -958,23 +1021,39 @@ def _probe(g: _Kron, prog: LMIProgram, y: np.ndarray) -> np.ndarray:
     return ok
 
 
+def _offset(v) -> int:
+    return v.offset
+
+
+def _own_factors(lmi) -> bool:
+    """`LMI.structured`: its factors are the factored expression's own. Without hashing its
+    variables when ``factors`` holds the expression's keys and arrays themselves, in order
+    (as `LMIProgram.add` copies them; a sufficient condition), else the property."""
+    f, e = lmi.factors, lmi.expr
+    ef = getattr(e, "factors", None)
+    if (isinstance(e, KronAff) and f is not None and ef is not None and len(f) == len(ef)
+            and all(a is b and fa[0] is ea[0] and fa[1] is ea[1]
+                    for (a, fa), (b, ea) in zip(f.items(), ef.items(), strict=True))):
+        return True
+    return bool(lmi.structured)
+
+
 def _build(prog: LMIProgram, structure: str):
     """Group the LMIs by shape: Kronecker groups where factors exist and check out, else dense."""
     N = prog.n_vars + 2  # y, t, τ
     dense_b: dict[tuple, list] = {}
     kron_b: dict[tuple, list] = {}
     for k, lmi in enumerate(prog.lmis):
-        vs = sorted(lmi.expr.variables(), key=lambda v: v.offset)
+        vs = sorted(lmi.expr.variables(), key=_offset)
         strict = lmi.kind == "strict"
         wt = lmi.t_weight if strict else 0.0
         wu = 0.0 if strict else 1.0
-        facs = None
+        found = None
         if structure == "auto" and sum(v.size for v in vs) >= KRON_MIN_VARS:
-            facs = _factor_slots(lmi, vs)
-        if facs is not None:
-            key = (lmi.size, tuple((v.kind, v.shape, f[0].shape[0]) for v, f in zip(vs, facs,
-                                                                                 strict=True)))
-            kron_b.setdefault(key, []).append((k, -lmi.expr.const, vs, facs, wt, wu))
+            found = _factor_slots(lmi, vs)
+        if found is not None:
+            facs, sig = found
+            kron_b.setdefault((lmi.size, sig), []).append((k, lmi.expr.const, vs, facs, wt, wu))
         else:
             key, item = _dense_item(k, lmi, vs, wt, wu)
             dense_b.setdefault(key, []).append(item)
@@ -1221,20 +1300,26 @@ def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
     """`_step_length`'s tests on the candidate blocks ``cand`` (``λ_k ≥ lo``): doubling until
     every ``λ_k < hi`` (``hi = inf`` after `MAX_STEP_TESTS`), then bisection on the blocks
     still failing until at most `STEP_EXACT_BLOCKS` remain or the bracket is within
-    `STEP_REL_TOL`. Returns ``(hi, lo, cand)``."""
+    `STEP_REL_TOL`. Returns ``(hi, lo, cand)``. The candidates' blocks are gathered once, and
+    again (from those) only when the set shrinks: the same tests on the same numbers."""
+    Sc, dSc = S[cand], dS[cand]
     for _ in range(MAX_STEP_TESTS):  # bracket: every candidate's λ_k < hi
-        bad = cand[~_pd_mask(_shifted(S[cand], dS[cand], hi))]
-        if bad.size == 0:
+        fail = ~_pd_mask(_shifted(Sc, dSc, hi))
+        if not fail.any():
             break
-        lo, cand, hi = hi, bad, hi * STEP_GROW
+        if not fail.all():
+            Sc, dSc, cand = Sc[fail], dSc[fail], cand[fail]
+        lo, hi = hi, hi * STEP_GROW
     else:
         hi = math.inf
     while (cand.size > STEP_EXACT_BLOCKS and math.isfinite(hi)
            and hi > lo * (1.0 + STEP_REL_TOL)):
         mid = math.sqrt(lo * hi)
-        bad = cand[~_pd_mask(_shifted(S[cand], dS[cand], mid))]
-        if bad.size:
-            lo, cand = mid, bad
+        fail = ~_pd_mask(_shifted(Sc, dSc, mid))
+        if fail.any():
+            if not fail.all():
+                Sc, dSc, cand = Sc[fail], dSc[fail], cand[fail]
+            lo = mid
         else:
             hi = mid
     return hi, lo, cand
@@ -1425,6 +1510,61 @@ def _schur(groups, Xs, Lzs, Rxs, N, t_idx, use_tau, out=None):
     return M, Zinv, Lzis
 
 
+def _newton_step(groups, Xs, Zs, Rxs, Lzs, Lzis, Zinv, cf, b, Aop, mu, nu, t_idx, use_tau, order,
+                 mixed):
+    """`_pdip`'s Mehrotra predictor-corrector step from the iterate ``(X, Z)`` with the factored
+    Schur system ``cf``: ``(dy, dX, dZ, ap, ad, σ)``, the step lengths of the corrector.
+
+    ``mixed`` (from `MIXED_MIN_N` Schur rows on, where the iterates may change at the rounding
+    level, as in `_SchurSystem`): the predictor's ``Q = dZ Z⁻¹`` serves both its ``dX``
+    (``X Q``) and the corrector's ``R Z⁻¹ = σμ Z⁻¹ − dX Q`` (one batched product less:
+    ``(σμ I − dX dZ) Z⁻¹`` otherwise), and ``μ_aff = ⟨X + ap dX, Z + ad dZ⟩ / ν`` is expanded
+    into three inner products (no two temporaries of every block)."""
+
+    def solve(rz):
+        # M dy = b − A(sym(R Z⁻¹))   (dual feasible: R_d = 0); rz None: R = 0
+        h = b.copy() if rz is None else b - Aop([_sym(RZ) for RZ in rz])
+        if not use_tau:
+            h[t_idx + 1] = 0.0
+        dy = cf.solve(h)
+        return dy, [np.negative(A, out=A) for A in (g.adj(dy, t_idx, use_tau) for g in groups)]
+
+    # predictor (σ = 0): X Z + dX Z + X dZ = 0
+    dy, dZ = solve(None)
+    Q = None
+    if mixed:  # −sym(X Q) − X, Q = dZ Z⁻¹
+        Q = [dz @ Zi for dz, Zi in zip(dZ, Zinv, strict=True)]
+        dX = [_half_sym_minus(X @ q, -0.5, X) for X, q in zip(Xs, Q, strict=True)]
+    else:
+        dX = _step_x(Xs, Zinv, dZ, None)
+    ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
+    ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
+    if mixed:
+        mu_aff = (mu * nu + sum(ap * _dot(a, Z) + ad * _dot(X, c) + ap * ad * _dot(a, c)
+                                for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True))) / nu
+        mu_aff = max(mu_aff, 0.0)  # ⟨X_aff, Z_aff⟩ ≥ 0: no cancellation below it
+    else:
+        mu_aff = sum(float(np.einsum("kij,kij->", _axpy(ap, a, X), _axpy(ad, c, Z)))
+                     for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
+    sigma = min(1.0, (mu_aff / mu) ** 3)
+    # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
+    smu = sigma * mu
+    if Q is not None:
+        rz = [_rsub(Zi * smu, a @ q) for a, q, Zi in zip(dX, Q, Zinv, strict=True)]
+    else:
+        rz = [_sigma_mu_minus(a @ c, smu) @ Zi for a, c, Zi in zip(dX, dZ, Zinv, strict=True)]
+    dy, dZ = solve(rz)
+    dX = _step_x(Xs, Zinv, dZ, None, rz)
+    ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
+    ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
+    return dy, dX, dZ, ap, ad, sigma
+
+
+def _dot(A: np.ndarray, B: np.ndarray) -> float:
+    """``Σ A ⊙ B`` of two contiguous stacks (BLAS ``ddot`` on the flat arrays)."""
+    return float(np.vdot(A, B))
+
+
 def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, infeasible_tol,
           max_iter, early_stop, deadline, verbose, label):
     """Path following from the strictly feasible ``y``; returns (status, reason, y, Xs, it)."""
@@ -1502,32 +1642,9 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 break
             del M
 
-            def solve(rhs_blocks, cf=cf, Zinv=Zinv, Xs=Xs):
-                # M dy = b − A(rhs_k Z_k⁻¹)   (dual feasible: R_d = 0); rhs None: zero
-                rz = None
-                if rhs_blocks is None:
-                    h = b.copy()
-                else:
-                    rz = [Rb @ Zi for Rb, Zi in zip(rhs_blocks, Zinv, strict=True)]
-                    h = b - Aop([_sym(RZ) for RZ in rz])
-                if not use_tau:
-                    h[t_idx + 1] = 0.0
-                dy = cf.solve(h)
-                dZ = [np.negative(A, out=A) for A in (g.adj(dy, t_idx, use_tau) for g in groups)]
-                return dy, _step_x(Xs, Zinv, dZ, rhs_blocks, rz), dZ
-
-            # predictor (σ = 0): X Z + dX Z + X dZ = 0
-            dy, dX, dZ = solve(None)
-            ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
-            ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
-            mu_aff = sum(float(np.einsum("kij,kij->", _axpy(ap, a, X), _axpy(ad, c, Z)))
-                         for X, a, Z, c in zip(Xs, dX, Zs, dZ, strict=True)) / nu
-            sigma = min(1.0, (mu_aff / mu) ** 3)
-            # corrector: X Z + dX Z + X dZ = σ μ I − dX_aff dZ_aff
-            rhs = [_sigma_mu_minus(a @ c, sigma * mu) for a, c in zip(dX, dZ, strict=True)]
-            dy, dX, dZ = solve(rhs)
-            ap = _step_length(Rxs, None, Xs, dX, STEP_FRACTION, order)
-            ad = _step_length(Lzs, Lzis, Zs, dZ, STEP_FRACTION, order)
+            dy, dX, _, ap, ad, sigma = _newton_step(
+                groups, Xs, Zs, Rxs, Lzs, Lzis, Zinv, cf, b, Aop, mu, nu, t_idx, use_tau, order,
+                N >= MIXED_MIN_N)
             Rxn = None
             for _ in range(MAX_BACKTRACK):  # rounding can defeat the fraction-to-boundary rule
                 Xn = [_axpy(ap, a, X) for X, a in zip(Xs, dX, strict=True)]
@@ -1572,33 +1689,102 @@ def _start(prog: LMIProgram, groups: list, N: int, y0: np.ndarray | None,
            target: float | None) -> _Start:
     """The start point: the margin variable ``t`` below every strict LMI's smallest eigenvalue
     (shifted by ``START_SHIFT_*``), the scales ``sbar`` (median LMI size) and ``smin``, and whether
-    the non-strict LMIs need phase 1 (not interior at ``y0``)."""
+    the non-strict LMIs need phase 1 (not interior at ``y0``). The smallest eigenvalues of a
+    large group are `_min_eig`'s: the numbers of ``eigvalsh``, without those of every block."""
     t_idx = N - 2
     cap = prog.t_cap
     y = np.zeros(N)
     if y0 is not None:
         y[: prog.n_vars] = np.asarray(y0, dtype=float)[: prog.n_vars]
-    S0 = [g.C - g.adj(y, t_idx, False) for g in groups]
-    lam = [_eigvalsh(S)[:, 0] for S in S0]
+    S0 = [_slack(g, y, t_idx, False) for g in groups]  # the numbers of g.C − g.adj(y, …)
     scales = [np.abs(S).sum(axis=2).max(axis=1) for S in S0]
     strict = [g.wt > 0 for g in groups]
     sc_all = np.concatenate(scales) if scales else np.ones(1)
     sbar = max(float(np.median(sc_all)) if sc_all.size else 1.0, 1e-12)
-    lam_parts = [lm[m] / g.wt[m] for lm, m, g in zip(lam, strict, groups, strict=True)]
-    lam_s = np.concatenate(lam_parts) if lam_parts else np.zeros(0)
-    lam_n = np.concatenate([lm[~m] for lm, m in zip(lam, strict, strict=True)] or [np.zeros(0)])
     sc_n = np.concatenate([sc[~m] for sc, m in zip(scales, strict, strict=True)] or [np.zeros(0)])
     sbar_n = max(float(np.median(sc_n)) if sc_n.size else sbar, 1e-12)
-    lmin = float(lam_s.min()) if lam_s.size else 0.0
+    # λ_min of each block of the small groups (all at once); the large ones screened
+    lam_s, lam_n, big_s, big_n = [], [], [], []
+    for S, sc, m, g in zip(S0, scales, strict, groups, strict=True):
+        if S.shape[0] <= SCREEN_MIN_BLOCKS or not np.isfinite(sc).all():
+            lam = _eigvalsh(S)[:, 0]
+            lam_s.append(lam[m] / g.wt[m])
+            lam_n.append(lam[~m])
+            continue
+        if m.any():
+            big_s.append((S if m.all() else S[m], sc[m], g.wt[m]))
+        if not m.all():
+            big_n.append((S[~m] if m.any() else S, sc[~m], np.ones(int((~m).sum()))))
+    lam_s_small = np.concatenate(lam_s or [np.zeros(0)])
+    lmin = _min_eig(big_s, float(lam_s_small.min()) if lam_s_small.size else math.inf)
+    lam_n_small = np.concatenate(lam_n or [np.zeros(0)])
+    lmin_n = _min_eig(big_n, float(lam_n_small.min()) if lam_n_small.size else math.inf)
+    lmin = 0.0 if lmin == math.inf else lmin  # no strict (non-strict) block at all
+    lmin_n = 0.0 if lmin_n == math.inf else lmin_n
+    # phase 1 if a non-strict block has λ_min <= INTERIOR_REL × its scale: a large group's
+    # blocks need their eigenvalues only if its smallest one is not above all such bounds
+    sc_small = np.concatenate([sc[~m] for S, sc, m in zip(S0, scales, strict, strict=True)
+                               if S.shape[0] <= SCREEN_MIN_BLOCKS or not np.isfinite(sc).all()]
+                              or [np.zeros(0)])
+    need_phase1 = bool(np.any(lam_n_small <= INTERIOR_REL * sc_small))
+    if big_n and not need_phase1 and not lmin_n > max(
+            float((INTERIOR_REL * sc).max()) for _, sc, _ in big_n):
+        need_phase1 = any(bool(np.any(_eigvalsh(S)[:, 0] <= INTERIOR_REL * sc))
+                          for S, sc, _ in big_n)
     sc_s = np.concatenate([sc[m] for sc, m in zip(scales, strict, strict=True)] or [np.zeros(0)])
     smin = max(min(float(sc_s.min()) if sc_s.size else sbar, sbar), 1e-300)
     t_init = lmin - max(0.5 * abs(lmin), START_SHIFT_REL * sbar, START_SHIFT_ABS)
     y[t_idx] = min(t_init, cap - 1.0)
-    need_phase1 = bool(lam_n.size and np.any(lam_n <= INTERIOR_REL * sc_n))
     tgt = TARGET_REL * sbar if target is None else target
-    lmin_n = float(lam_n.min()) if lam_n.size else 0.0
     return _Start(y, sbar, sbar_n, smin, max(float(sc_n.min()) if sc_n.size else 0.0, 1e-300),
                   lmin_n, need_phase1, min(tgt, 0.5 * cap))
+
+
+def _min_eig(stacks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], m: float) -> float:
+    """``min(m, min_k λ_min(S_k) / w_k)`` over the blocks of the stacks ``(S, ‖S_k‖∞, w)`` (each
+    with more than `SCREEN_MIN_BLOCKS` blocks, all finite): the number ``eigvalsh(S)[:, 0] / w``
+    gives, bit for bit, with eigenvalues only for the blocks a Cholesky test cannot rule out
+    (issue 25: at n = 12, r = 32 the eigenvalues of all 562 blocks were 8 of `_start`'s 11 ms).
+
+    Why it is the same number: ``m`` is always ``inf`` or one of the values ``λ̂_j / w_j``
+    (``λ̂``: ``eigvalsh``'s, per block, independent of the rest of the stack). A block ``k``
+    whose ``S_k − c I`` passes the Cholesky test (`_pd_mask`) for ``c = w_k m + δ_k`` has
+    ``λ̂_k / w_k ≥ m``: the computed factor is exact for ``S_k − c I + E`` with
+    ``‖E‖₂ ≤ (s + 1) s ε ‖S_k − c I‖₂`` (Higham, *Accuracy and Stability of Numerical
+    Algorithms*, Thm 10.3, with ``‖ |L| |L|ᵀ ‖₂ ≤ s ‖L‖₂²``), the shift rounds by
+    ``ε (|S_ii| + c)``, and ``eigvalsh`` (Householder tridiagonalization, backward stable) is
+    within ``O(s² ε) ‖S_k‖₂`` of ``λ_min`` (Weyl); ``δ_k = SCREEN_ERR s² ε (‖S_k‖∞ + |c|)``
+    exceeds all three, and ``‖S_k‖₂ ≤ ‖S_k‖∞``. So no block left out lies below the final
+    ``m``, which is the smallest of the rest's exact values."""
+    if m == -math.inf:
+        return m
+    screen = []
+    for S, sc, w in stacks:
+        # which blocks are likely lowest: Rayleigh quotients with the eigenvector of the
+        # smallest eigenvalue of one block (the blocks of a group are alike); the best one's
+        # eigenvalue is a first value of m
+        v = np.linalg.eigh(S[int(np.argmin(_diag(S).min(axis=1) / w))])[1][:, 0]
+        ray = (S @ v) @ v / w
+        k = int(np.argmin(ray))
+        m = min(m, float(_eigvalsh(S[k: k + 1])[0, 0] / w[k]))
+        screen.append((S, sc, w, ray, k))
+    for S, sc, w, ray, k in screen:
+        todo = np.delete(np.arange(S.shape[0]), k)  # the blocks not known to lie above m
+        err = SCREEN_ERR * S.shape[1] ** 2 * _EPS
+        for rnd in range(SCREEN_ROUNDS):
+            c = w[todo] * m
+            T = S[todo]
+            _diag(T)[...] -= (c + err * (sc[todo] + np.abs(c)))[:, None]
+            todo = todo[~_pd_mask(T)]  # the blocks that may lie below m
+            if todo.size <= STEP_EXACT_BLOCKS or rnd == SCREEN_ROUNDS - 1:
+                break
+            # many left: the eigenvalues of a few of them (the lowest quotients) lower m
+            few = np.argsort(ray[todo])[:STEP_EXACT_BLOCKS]
+            m = min(m, float((_eigvalsh(S[todo[few]])[:, 0] / w[todo[few]]).min()))
+            todo = np.delete(todo, few)
+        if todo.size:
+            m = min(m, float((_eigvalsh(S[todo])[:, 0] / w[todo]).min()))
+    return m
 
 
 def ipm_solve(
