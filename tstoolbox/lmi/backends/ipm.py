@@ -432,6 +432,25 @@ def _upper(q: int) -> tuple[np.ndarray, np.ndarray]:
 _UPPER: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
 
+def _pair_sum(o1: np.ndarray, o2: np.ndarray, dims: tuple[int, int, int, int], diag: bool,
+              scratch: Any) -> np.ndarray:
+    """A slot pair's A/B products ``o1`` (L, q1·p2, q2·p1) and C/D products ``o2``
+    (L, q1·q2, p2·p1), one per LMI or per group of LMIs, summed into the pair's Schur block
+    layout ``(L, p·q, p·q)`` — ``(p1 q1, p2 q2)`` for a diagonal pair, the transposed
+    ``(p2 q2, p1 q1)`` below the diagonal otherwise (the layout `_add_blocks` writes), into the
+    work array ``scratch("mt", ·)`` (no copy at the reshape)."""
+    p1, q1, p2, q2 = dims
+    L = o1.shape[0]
+    o1, o2 = o1.reshape(L, q1, p2, q2, p1), o2.reshape(L, q1, q2, p2, p1)
+    if diag:
+        mt = scratch("mt", (L, p1, q1, p2, q2))
+        np.add(o1.transpose(0, 4, 1, 2, 3), o2.transpose(0, 4, 1, 3, 2), out=mt)
+    else:
+        mt = scratch("mt", (L, p2, q2, p1, q1))
+        np.add(o1.transpose(0, 2, 3, 4, 1), o2.transpose(0, 3, 2, 4, 1), out=mt)
+    return mt.reshape(L, mt.shape[1] * mt.shape[2], -1)
+
+
 def _half_cd(h: np.ndarray, q: int, p: int, out: np.ndarray | None = None) -> np.ndarray:
     """A diagonal slot pair's C/D products ``o2 (G, q q, p p)`` from their rows ``(j, l)``,
     ``j <= l`` (``h (G, q (q + 1) / 2, p p)``, in `_upper` order):
@@ -863,14 +882,7 @@ class _Kron(_Group):
                     o1 = np.add(o1, np.swapaxes(o1, 1, 2), out=scratch("o1s", o1.shape))
                 if half:
                     o2 = _half_cd(o2, q1, p1, scratch("o2s", (G, q1 * q1, p2 * p1)))
-                o1, o2 = o1.reshape(G, q1, p2, q2, p1), o2.reshape(G, q1, q2, p2, p1)
-                if diag:
-                    mts = scratch("mt", (G, p1, q1, p2, q2))
-                    np.add(o1.transpose(0, 4, 1, 2, 3), o2.transpose(0, 4, 1, 3, 2), out=mts)
-                else:
-                    mts = scratch("mt", (G, p2, q2, p1, q1))
-                    np.add(o1.transpose(0, 2, 3, 4, 1), o2.transpose(0, 3, 2, 4, 1), out=mts)
-                B = mts.reshape(G, mts.shape[1] * mts.shape[2], -1)
+                B = _pair_sum(o1, o2, (p1, q1, p2, q2), diag, scratch)
                 B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
             elif runs:  # LMI by LMI: the products in the layouts that `_kron_sum` adds
                 mt = self._kron_sum(xa, ya, xc, yc, (p1, q1, p2, q2), scratch)
@@ -883,14 +895,7 @@ class _Kron(_Group):
                 if diag:
                     o1 = np.add(o1, np.swapaxes(o1, 1, 2), out=scratch("o1s", o1.shape))
                 o2 = np.matmul(np.swapaxes(xc, 1, 2), yc, out=scratch("o2", (K, q1 * q2, p2 * p1)))
-                o1, o2 = o1.reshape(K, q1, p2, q2, p1), o2.reshape(K, q1, q2, p2, p1)
-                if diag:  # in place: no copy at the reshape below
-                    mt = scratch("mt", (K, p1, q1, p2, q2))
-                    np.add(o1.transpose(0, 4, 1, 2, 3), o2.transpose(0, 4, 1, 3, 2), out=mt)
-                else:
-                    mt = scratch("mt", (K, p2, q2, p1, q1))
-                    np.add(o1.transpose(0, 2, 3, 4, 1), o2.transpose(0, 3, 2, 4, 1), out=mt)
-                B = mt.reshape(K, mt.shape[1] * mt.shape[2], -1)
+                B = _pair_sum(o1, o2, (p1, q1, p2, q2), diag, scratch)
                 B = s2.reduce_rows(s1.reduce_rows(B, ax[0]), ax[1])
                 if order is not None:
                     B = np.add.reduceat(B[order], starts, axis=0)
