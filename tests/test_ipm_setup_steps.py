@@ -206,10 +206,17 @@ def test_build_keeps_a_shared_selector_once_and_makes_f_when_used() -> None:
         np.testing.assert_array_equal(ga.Vt, np.swapaxes(V, 1, 2))
 
 
-def test_own_factors_is_lmi_structured() -> None:
+def _structured_by_variable(lmi) -> bool:
+    """`LMI.structured` by its definition, variable by variable (no identity shortcut)."""
+    e, f = lmi.expr, lmi.factors
+    return (isinstance(e, KronAff) and f is not None and set(f) == set(e.factors)
+            and all(f[v][0] is U and f[v][1] is V for v, (U, V) in e.factors.items()))
+
+
+def test_lmi_structured_shortcut_is_its_definition() -> None:
     prog = _region_program(3, True)
     lmi = prog.lmis[0]
-    assert ipm_mod._own_factors(lmi) and lmi.structured
+    assert _structured_by_variable(lmi) and lmi.structured
     f = lmi.factors
     variants = {
         "reordered": dict(reversed(list(f.items()))),
@@ -218,9 +225,8 @@ def test_own_factors_is_lmi_structured() -> None:
     }
     for name, g in variants.items():
         other = type(lmi)(lmi.name, lmi.expr, lmi.kind, factors=g)
-        assert ipm_mod._own_factors(other) == other.structured, name
-    assert ipm_mod._own_factors(type(lmi)(lmi.name, lmi.expr, lmi.kind, factors=variants[
-        "reordered"]))
+        assert other.structured == _structured_by_variable(other), name
+    assert type(lmi)(lmi.name, lmi.expr, lmi.kind, factors=variants["reordered"]).structured
 
 
 def test_newton_step_mixed_path_equals_the_exact_one_to_rounding() -> None:

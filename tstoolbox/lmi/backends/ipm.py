@@ -91,7 +91,7 @@ from scipy.linalg.lapack import dtrtri as _trtri
 from scipy.linalg.lapack import spotrf as _spotrf
 
 from ...errors import SolverError
-from ..engine.program import KronAff, LMIProgram
+from ..engine.program import LMIProgram
 from ..engine.svec import tril
 
 # the gufuncs behind np.linalg.cholesky / eigvalsh, without the wrapper (None: another numpy
@@ -755,17 +755,14 @@ class _Kron(_Group):
             buf = self._scratch_bufs[name] = np.empty(size)
         return buf[:size].reshape(shape)
 
-    def _pieces(self, W: np.ndarray, tag: str = "") -> tuple:
+    def _pieces(self, W: np.ndarray, tag: str, scratch: Any) -> tuple:
         """What the Gram blocks of ``W`` are views of: ``(W Û, Ûᵀ W Û, W)``, or ``(G,)``
-        (``tag``: which `_scratch` buffers hold them)."""
+        (``scratch``: `_scratch` or `_fresh`; ``tag``: which buffers hold them)."""
         if self.rows is None:
             return (self._gram(W),)
-        if not self.keeps_scratch:
-            WU = W @ self.Uf  # (K, s, P)
-            return WU, self.Uft @ WU, W
         K, P = self.K, self.ptot
-        WU = np.matmul(W, self.Uf, out=self._scratch("wu" + tag, (K, self.s, P)))
-        return WU, np.matmul(self.Uft, WU, out=self._scratch("uwu" + tag, (K, P, P))), W
+        WU = np.matmul(W, self.Uf, out=scratch("wu" + tag, (K, self.s, P)))  # (K, s, P)
+        return WU, np.matmul(self.Uft, WU, out=scratch("uwu" + tag, (K, P, P))), W
 
     def _blk(self, P: tuple, kr: str, a: int, kc: str, b: int) -> np.ndarray:
         """Gram block ``F_rᵀ W F_c`` (rows: slot ``a``'s Û (``kr`` "p") or V̂ ("q") columns;
@@ -809,8 +806,8 @@ class _Kron(_Group):
         and the mirror image above it is not written — the factorization (`_schur_factor`)
         reads only the lower triangle (the same numbers there as when both were written)."""
         K = self.K
-        PW, PR = self._pieces(W, "W"), self._pieces(R, "R")
         scratch = self._scratch if self.keeps_scratch else _fresh
+        PW, PR = self._pieces(W, "W", scratch), self._pieces(R, "R", scratch)
         for ip, (a, b, shared, groups, order, starts, rep) in enumerate(self.pairs):
             s1, s2 = self.slots[a], self.slots[b]
             T1, T2, p1, q1, p2, q2 = s1.T, s2.T, s1.p, s1.q, s2.p, s2.q
@@ -851,11 +848,7 @@ class _Kron(_Group):
                         (0, 1, 3, 4, 2) if runs else (0, 1, 3, 2, 4)))
                     put(ya[:, h], self._blk(P2, "q", b, "p", a).transpose(0, 3, 1, 2, 4))
                 if half:  # the columns (j, l), j <= l, gathered from the source in one pass
-                    src = self._half_gather(P1, a, b)
-                    if inv is None:
-                        xc[:, h] = src
-                    else:
-                        xc[inv, h] = src
+                    put(xc[:, h], self._half_gather(P1, a, b))
                 else:
                     put(xc[:, h], self._blk(P1, "q", a, "q", b).transpose(
                         (0, 1, 3, 4, 2) if runs else (0, 1, 3, 2, 4)))
@@ -1010,7 +1003,7 @@ def _kron_group(items, N) -> _Kron:
 def _probe(g: _Kron, prog: LMIProgram, y: np.ndarray) -> np.ndarray:
     """Per LMI of the group: do the factors reproduce the dense coefficients at a random y?"""
     ok = np.ones(g.K, dtype=bool)
-    todo = [kk for kk, lid in enumerate(g.ids) if not _own_factors(prog.lmis[lid])]
+    todo = [kk for kk, lid in enumerate(g.ids) if not prog.lmis[lid].structured]
     if not todo:  # factored expressions (KronAff) whose factors are their definition
         return ok
     fact = g.adj_vars(y)
@@ -1028,19 +1021,6 @@ def _probe(g: _Kron, prog: LMIProgram, y: np.ndarray) -> np.ndarray:
 
 def _offset(v) -> int:
     return v.offset
-
-
-def _own_factors(lmi) -> bool:
-    """`LMI.structured`: its factors are the factored expression's own. Without hashing its
-    variables when ``factors`` holds the expression's keys and arrays themselves, in order
-    (as `LMIProgram.add` copies them; a sufficient condition), else the property."""
-    f, e = lmi.factors, lmi.expr
-    ef = getattr(e, "factors", None)
-    if (isinstance(e, KronAff) and f is not None and ef is not None and len(f) == len(ef)
-            and all(a is b and fa[0] is ea[0] and fa[1] is ea[1]
-                    for (a, fa), (b, ea) in zip(f.items(), ef.items(), strict=True))):
-        return True
-    return bool(lmi.structured)
 
 
 def _build(prog: LMIProgram, structure: str):
@@ -1709,12 +1689,13 @@ def _start(prog: LMIProgram, groups: list, N: int, y0: np.ndarray | None,
     sc_n = np.concatenate([sc[~m] for sc, m in zip(scales, strict, strict=True)] or [np.zeros(0)])
     sbar_n = max(float(np.median(sc_n)) if sc_n.size else sbar, 1e-12)
     # λ_min of each block of the small groups (all at once); the large ones screened
-    lam_s, lam_n, big_s, big_n = [], [], [], []
+    lam_s, lam_n, sc_ns, big_s, big_n = [], [], [], [], []
     for S, sc, m, g in zip(S0, scales, strict, groups, strict=True):
         if S.shape[0] <= SCREEN_MIN_BLOCKS or not np.isfinite(sc).all():
             lam = _eigvalsh(S)[:, 0]
             lam_s.append(lam[m] / g.wt[m])
             lam_n.append(lam[~m])
+            sc_ns.append(sc[~m])
             continue
         if m.any():
             big_s.append((S if m.all() else S[m], sc[m], g.wt[m]))
@@ -1728,9 +1709,7 @@ def _start(prog: LMIProgram, groups: list, N: int, y0: np.ndarray | None,
     lmin_n = 0.0 if lmin_n == math.inf else lmin_n
     # phase 1 if a non-strict block has λ_min <= INTERIOR_REL × its scale: a large group's
     # blocks need their eigenvalues only if its smallest one is not above all such bounds
-    sc_small = np.concatenate([sc[~m] for S, sc, m in zip(S0, scales, strict, strict=True)
-                               if S.shape[0] <= SCREEN_MIN_BLOCKS or not np.isfinite(sc).all()]
-                              or [np.zeros(0)])
+    sc_small = np.concatenate(sc_ns or [np.zeros(0)])
     need_phase1 = bool(np.any(lam_n_small <= INTERIOR_REL * sc_small))
     if big_n and not need_phase1 and not lmin_n > max(
             float((INTERIOR_REL * sc).max()) for _, sc, _ in big_n):

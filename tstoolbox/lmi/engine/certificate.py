@@ -897,10 +897,7 @@ def _stacked_selectors(Vs: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray | N
     found on it once: nothing is stacked (issue 25). Otherwise ``V (K, T, s, q)`` stacked.
     """
     V0 = Vs[0]
-    if all(Vk is V0 for Vk in Vs):
-        V = V0[None]
-        return V, _unit_selectors_cached(V)
-    V = np.array(Vs)
+    V = V0[None] if all(Vk is V0 for Vk in Vs) else np.array(Vs)
     return V, _unit_selectors_cached(V)
 
 

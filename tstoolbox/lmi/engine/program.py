@@ -483,12 +483,20 @@ class LMI:
 
     @property
     def structured(self) -> bool:
-        """True when the expression itself is factored (`KronAff`) and ``factors`` are its own."""
-        e = self.expr
-        return (isinstance(e, KronAff) and self.factors is not None
-                and set(self.factors) == set(e.factors)
-                and all(self.factors[v][0] is U and self.factors[v][1] is V
-                        for v, (U, V) in e.factors.items()))
+        """True when the expression itself is factored (`KronAff`) and ``factors`` are its own.
+
+        Without hashing the variables when ``factors`` holds the expression's own keys and
+        arrays in its order (as `LMIProgram.add` copies them; the built-in IPM asks this of
+        every LMI of a solve), else by variable."""
+        e, f = self.expr, self.factors
+        if not isinstance(e, KronAff) or f is None:
+            return False
+        ef = e.factors
+        if len(f) == len(ef) and all(a is b and fa[0] is ea[0] and fa[1] is ea[1]
+                                     for (a, fa), (b, ea) in zip(f.items(), ef.items(), strict=True)):
+            return True
+        return (set(f) == set(ef)
+                and all(f[v][0] is U and f[v][1] is V for v, (U, V) in ef.items()))
 
 
 @dataclass
