@@ -138,15 +138,15 @@ def check_simulation() -> None:
 
 
 # --8<-- [start:beyond]
-# Outside the certified set: the ball rolling at 1.5, 2 and 3 m/s. The validity box is the
+# Outside the certified set: the ball rolling at 1.5, 2 and 4 m/s. The validity box is the
 # *premise* box (|r θ'| <= 1, |θ| <= 0.6), not a state box: run 0 reaches r = 1.2 m (off a real
 # beam, which the model does not know about) with its premises inside. With on_exit="continue"
 # the runs that leave go on under the membership formula extended beyond the box.
-x_far = np.array([[0.4, 1.5, 0.0, 0.0], [0.5, 2.0, 0.0, 0.0], [1.0, 3.0, 0.0, 0.0]])
-far = ts.simulate(plant, pdc, x_far, T=8.0, on_exit="continue")
+x_far = np.array([[0.4, 1.5, 0.0, 0.0], [0.5, 2.0, 0.0, 0.0], [1.0, 4.0, 0.0, 0.0]])
+far = ts.simulate(plant, pdc, x_far, T=10.0, on_exit="continue")
 print(far)
 for i in range(len(x_far)):
-    fate = "diverged" if far.diverged[i] else f"|x(8 s)| = {np.abs(far.x[i, -1]).max():.1e}"
+    fate = "diverged" if far.diverged[i] else f"|x(10 s)| = {np.abs(far.x[i, -1]).max():.1e}"
     where = f"left the premise box at t = {far.exit_time[i]:.3f} s" if far.left_box[i] else "stayed in the box"
     print(f"  run {i}: {where}; {fate}")
 # --8<-- [end:beyond]

@@ -60,7 +60,11 @@ rounding-level change, as the mixed-precision solves).
 optimality tolerance instead): as soon as the margin ``t`` of a feasible ``y`` exceeds
 ``target`` (default ``TARGET_REL ×`` the median LMI scale) or a fraction of the dual bound
 ``⟨C, X⟩ ≥ t*``, or a nearly primal-feasible ``X`` has ``⟨C, X⟩ < 0`` (``t* < 0``), or the
-duality gap is below ``gap_tol ×`` scale. Also stops at ``time_limit`` seconds (status
+duality gap is below ``gap_tol ×`` scale. The margin judged is the point's own: an iterate's
+``t`` lies below what its other variables achieve (by about ``μ / λ_max(X_k)`` on the central
+path), so where raising ``t`` to the smallest margin that stops keeps every exact slack
+positive definite (one Cholesky test, `_lifted`), the solve stops there, with that ``t`` — often
+a Newton step earlier; the path is unchanged. Also stops at ``time_limit`` seconds (status
 "inaccurate"). Before the solve the memory it needs is estimated and compared with
 ``max_memory`` (default: the available memory): a problem that will not fit raises
 `SolverError` before anything large is allocated; a large solve keeps the memory it frees
@@ -113,6 +117,7 @@ START_SHIFT_ABS = 1e-3
 PHASE1_TARGET_REL = 1e-3  # phase 1 stops once τ >= this × the non-strict scale
 PHASE1_CAP_REL = 1.0  # τ <= this × the non-strict scale (keeps phase 1 bounded)
 INTERIOR_REL = 1e-14  # the start is interior for the non-strict LMIs if λ_min > this × scale
+RAISED = "the point's own margin: t raised from"  # `_lifted`'s stops say so in their reason
 STEP_FRACTION = 0.95  # fraction of the step to the boundary
 BACKTRACK = 0.7  # step shrink factor when rounding defeats the fraction-to-boundary rule
 MAX_BACKTRACK = 30
@@ -1587,23 +1592,19 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
         if verbose:
             print(f"  ipm {label} {it:3d}: obj={t:+.6e} pobj={pobj:+.6e} mu={mu:.2e} "
                   f"pinf={pinf:.2e}")
-        # marginal: a small margin against the median LMI scale — or, in a relative-margin
-        # re-solve (non-uniform weights: the first answer fell short of the relative margin),
-        # against the largest strict LMI (its slack's size), so that it runs close to t*
-        marginal = t < MARGINAL_REL * sbar
-        if weighted and not marginal:
-            zmax = max((float((np.abs(Z[g.wt > 0]).sum(axis=2).max(axis=1)
-                               / g.wt[g.wt > 0]).max())
-                        for g, Z in zip(groups, Zs, strict=True)
-                        if g.ids[0] >= 0 and np.any(g.wt)), default=sbar)
-            marginal = t < MARGINAL_REL * zmax
-        frac = NEAR_FRACTION_MARGINAL if marginal else NEAR_FRACTION
-        if early_stop and t >= target and not marginal:
-            status, reason = "optimal", f"margin {t:.3g} above the target {target:.3g}"
-            break
-        if early_stop and t > 0 and pinf <= NEAR_PINF and t >= frac * pobj:
-            status, reason = "optimal", f"margin {t:.3g} within {frac:g} of the dual bound"
-            break
+        if early_stop:
+            zmax = _zmax(groups, Zs, sbar) if weighted else 0.0
+            why = _early_stop(t, target, pobj, pinf, sbar, zmax)
+            if why is None and obj == t_idx and not use_tau:  # the point's own margin
+                lifted = _lifted(groups, y, Zs, t, _lift_goal(t, target, pobj, pinf, sbar, zmax),
+                                 t_idx)
+                if lifted is not None:
+                    y, Zs = lifted
+                    why = _early_stop(float(y[obj]), target, pobj, pinf, sbar, zmax)
+                    why = None if why is None else f"{why} ({RAISED} {t:.3g})"
+            if why is not None:
+                status, reason = "optimal", why
+                break
         if pinf <= feas_tol and pobj <= infeasible_tol * smin:  # smallest LMI scale: strictest
             status, reason = "optimal", f"dual bound {pobj:.3g} <= 0: no positive margin"
             break
@@ -1654,6 +1655,64 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
             status, reason = "inaccurate", "numerical breakdown (last feasible iterate kept)"
             break
     return status, reason, y, Xs, it, pobj
+
+
+def _zmax(groups: list, Zs: list, sbar: float) -> float:
+    """The largest strict slack's size ``max_k ‖Z_k‖∞ / w_k`` (`_early_stop`'s scale of a
+    relative-margin re-solve)."""
+    return max((float((np.abs(Z[g.wt > 0]).sum(axis=2).max(axis=1) / g.wt[g.wt > 0]).max())
+                for g, Z in zip(groups, Zs, strict=True)
+                if g.ids[0] >= 0 and np.any(g.wt)), default=sbar)
+
+
+def _early_stop(t: float, target: float, pobj: float, pinf: float, sbar: float,
+                zmax: float) -> str | None:
+    """`_pdip`'s early stops at the margin ``t``: the reason, or None.
+
+    *Marginal* is a small margin against the median LMI scale ``sbar`` — or, in a
+    relative-margin re-solve (non-uniform weights: the first answer fell short of the relative
+    margin), against the largest strict LMI ``zmax`` (0 otherwise), so that it runs close to
+    ``t*``: a marginal margin stops only near the dual bound."""
+    marginal = t < MARGINAL_REL * sbar or t < MARGINAL_REL * zmax
+    frac = NEAR_FRACTION_MARGINAL if marginal else NEAR_FRACTION
+    if t >= target and not marginal:
+        return f"margin {t:.3g} above the target {target:.3g}"
+    if t > 0 and pinf <= NEAR_PINF and t >= frac * pobj:
+        return f"margin {t:.3g} within {frac:g} of the dual bound"
+    return None
+
+
+def _lift_goal(t: float, target: float, pobj: float, pinf: float, sbar: float,
+               zmax: float) -> float | None:
+    """The smallest margin above ``t`` at which `_early_stop` stops (None: none would)."""
+    goals = [target]
+    if pinf <= NEAR_PINF and pobj > 0:
+        goals += [NEAR_FRACTION * pobj, NEAR_FRACTION_MARGINAL * pobj]
+    ok = [c for c in goals if c > t and _early_stop(c, target, pobj, pinf, sbar, zmax)]
+    return min(ok, default=None)
+
+
+def _lifted(groups: list, y: np.ndarray, Zs: list, t: float, goal: float | None,
+            t_idx: int) -> tuple[np.ndarray, list] | None:
+    """``y`` with its margin raised to ``goal`` and its exact slacks, if that point is strictly
+    feasible (else None).
+
+    The iterate's ``t`` lies below the margin its other variables achieve,
+    ``t + min_k λ_min(Z_k) / w_k`` (the certificate's number): on the central path by about
+    ``μ / λ_max(X_k)``. Raising ``t`` is a feasible point of the same problem whose margin
+    may already stop the solve one Newton step earlier; the path itself is not changed (the
+    raised point is only returned). Most iterations are ruled out by the diagonals
+    (``λ_min ≤ min_i Z_ii``); the rest take one Cholesky test of the raised slacks."""
+    if goal is None:
+        return None
+    d = goal - t
+    for g, Z in zip(groups, Zs, strict=True):
+        if g._any_wt and np.any(_diag(Z)[g.wt > 0].min(axis=1) <= d * g.wt[g.wt > 0]):
+            return None
+    yl = y.copy()
+    yl[t_idx] = goal
+    Zl = [_slack(g, yl, t_idx, False) for g in groups]
+    return None if _chol_all(Zl) is None else (yl, Zl)
 
 
 @dataclass

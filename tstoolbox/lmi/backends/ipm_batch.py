@@ -44,14 +44,11 @@ from ...errors import SolverError
 from ..engine.program import LMIProgram
 from .ipm import (
     BACKTRACK,
-    MARGINAL_REL,
     MAX_BACKTRACK,
     MEMORY_FRACTION,
-    NEAR_FRACTION,
-    NEAR_FRACTION_MARGINAL,
-    NEAR_PINF,
     PHASE1_CAP_REL,
     PHASE1_TARGET_REL,
+    RAISED,
     SCHUR_REGULARIZATION,
     START_SHIFT_ABS,
     START_SHIFT_REL,
@@ -60,6 +57,8 @@ from .ipm import (
     _build,
     _cap,
     _Dense,
+    _early_stop,
+    _lift_goal,
     _start,
     _step_x,
     _sym,
@@ -230,7 +229,7 @@ class _Phase:
 
 
 def _stop_tests(t: np.ndarray, pinf: np.ndarray, gap: np.ndarray, pobj: np.ndarray,
-                marginal: np.ndarray, frac: np.ndarray, target: np.ndarray, sbar: np.ndarray,
+                target: np.ndarray, sbar: np.ndarray,
                 smin: np.ndarray, x_bad: np.ndarray, *, early_stop: bool, feas_tol: float,
                 infeasible_tol: float, gap_tol: float,
                 deadline: float | None) -> tuple[np.ndarray, list[str], list[str]]:
@@ -241,12 +240,9 @@ def _stop_tests(t: np.ndarray, pinf: np.ndarray, gap: np.ndarray, pobj: np.ndarr
     done = np.zeros(n, dtype=bool)
     status, reason = [""] * n, [""] * n
     for r in range(n):
-        if early_stop and t[r] >= target[r] and not marginal[r]:
-            status[r], reason[r] = "optimal", (
-                f"margin {t[r]:.3g} above the target {target[r]:.3g}")
-        elif early_stop and t[r] > 0 and pinf[r] <= NEAR_PINF and t[r] >= frac[r] * pobj[r]:
-            status[r], reason[r] = "optimal", (
-                f"margin {t[r]:.3g} within {frac[r]:g} of the dual bound")
+        why = _early_stop(t[r], target[r], pobj[r], pinf[r], sbar[r], 0.0) if early_stop else None
+        if why is not None:
+            status[r], reason[r] = "optimal", why
         elif pinf[r] <= feas_tol and pobj[r] <= infeasible_tol * smin[r]:
             status[r], reason[r] = "optimal", f"dual bound {pobj[r]:.3g} <= 0: no positive margin"
         elif pinf[r] <= feas_tol and gap[r] <= gap_tol * sbar[r]:
@@ -259,6 +255,40 @@ def _stop_tests(t: np.ndarray, pinf: np.ndarray, gap: np.ndarray, pobj: np.ndarr
             continue
         done[r] = True
     return done, status, reason
+
+
+def _lift(groups: list[_Stack], y: np.ndarray, Zs: list[np.ndarray], Lzs: list[np.ndarray],
+          target: np.ndarray, pobj: np.ndarray, pinf: np.ndarray, sbar: np.ndarray,
+          t_idx: int) -> np.ndarray:
+    """``ipm._lifted`` per problem, in place: each problem's margin raised to the smallest one
+    at which it stops early, where that point is strictly feasible (its exact slacks and
+    their factors replace the iterate's); returns which problems were raised."""
+    t = y[:, t_idx].copy()
+    goal = np.full(t.size, np.nan)
+    for r in range(t.size):
+        if _early_stop(t[r], target[r], pobj[r], pinf[r], sbar[r], 0.0) is None:
+            c = _lift_goal(t[r], target[r], pobj[r], pinf[r], sbar[r], 0.0)
+            goal[r] = np.nan if c is None else c
+    ok = np.isfinite(goal)
+    for g, Z in zip(groups, Zs, strict=True):  # λ_min ≤ min_i Z_ii: most are ruled out here
+        m = g.wt > 0
+        if g.any_wt and ok.any():
+            dmin = np.diagonal(Z[:, m], axis1=2, axis2=3).min(axis=2)  # (B, K_strict)
+            ok &= np.all(dmin > (goal - t)[:, None] * g.wt[m][None, :], axis=1)
+    rows = np.flatnonzero(ok)
+    raised = np.zeros(t.size, dtype=bool)
+    if rows.size == 0:
+        return raised
+    yl = y[rows].copy()
+    yl[:, t_idx] = goal[rows]
+    Zl = [gr.C - gr.adj(yl, t_idx, False) for gr in (g.take(rows) for g in groups)]
+    Ll, okl = _chol(Zl)
+    done = rows[okl]
+    y[done] = yl[okl]
+    for Z, L, Zk, Lk in zip(Zs, Lzs, Zl, Ll, strict=True):
+        Z[done], L[done] = Zk[okl], Lk[okl]
+    raised[done] = True
+    return raised
 
 
 def _schur_batch(groups: list[_Stack], Xs: list[np.ndarray], Lzs: list[np.ndarray],
@@ -382,12 +412,17 @@ def _pdip_batch(groups: list[_Stack], N: int, y: np.ndarray, ph: _Phase, *, gap_
         pobj = _inner([g.C for g in groups], Xs)
         t = y[:, obj]
         pinf = np.linalg.norm(rp, axis=1)
-        marginal = t < MARGINAL_REL * sbar
-        frac = np.where(marginal, NEAR_FRACTION_MARGINAL, NEAR_FRACTION)
+        raised = np.zeros(t.size, dtype=bool)
+        if early_stop and obj == t_idx and not use_tau:  # the points' own margins
+            t0 = t.copy()
+            raised = _lift(groups, y, Zs, Lzs, target, pobj, pinf, sbar, t_idx)
+            t = y[:, obj]
         done, status, reason = _stop_tests(
-            t, pinf, mu * nu, pobj, marginal, frac, target, sbar, smin, x_bad,
+            t, pinf, mu * nu, pobj, target, sbar, smin, x_bad,
             early_stop=early_stop, feas_tol=feas_tol, infeasible_tol=infeasible_tol,
             gap_tol=gap_tol, deadline=deadline)
+        for r in np.flatnonzero(raised & done):
+            reason[r] = f"{reason[r]} ({RAISED} {t0[r]:.3g})"
         for st in ("optimal", "inaccurate"):
             rows = np.flatnonzero(done & (np.array(status) == st))
             if rows.size:
