@@ -81,3 +81,28 @@ def test_solver_words_agree_with_the_verdict(status, raw, bad):
     assert ("passes every check" in words) == (status == "feasible")
     assert ("proved infeasible" in words) == (status == "infeasible")
     assert ("no verdict" in words) == (status == "inaccurate")
+
+
+@pytest.mark.parametrize(("raw", "did"), [
+    ("optimal: margin 0.0253 above the target 0.00356 (6 iterations, 0 in phase 1; "
+     "36 of 46 LMIs structured)", "reported a solution"),
+    ("inaccurate: iteration limit (100) (100 iterations, 0 in phase 1)",
+     "stopped at its iteration limit"),
+    ("MaxIterations", "stopped at its iteration limit"),
+    ("solved_inaccurate: max_iters reached", "stopped at its iteration limit"),
+])
+def test_solver_words_tell_an_iteration_count_from_an_iteration_limit(raw, did):
+    """The built-in IPM's report always counts its iterations; that is no iteration limit
+    (every IPM design summary said "stopped at its iteration limit" before)."""
+    assert did in solver_words("feasible", raw)
+
+
+def test_an_ipm_design_summary_says_the_solver_reported_a_solution() -> None:
+    design = ts.pdc_synthesis(ts.TSModel.from_vertices(
+        [[[0.9, 0.2], [0.0, 0.8]], [[1.1, 0.3], [0.1, 0.7]]], [[[0.0], [1.0]], [[0.0], [1.2]]]),
+        solver="ipm")
+    assert "iterations" in design.certificate.solver_status
+    text = design.summary()
+    assert "the solver reported a solution, and it passes every check" in text
+    assert "iteration limit" not in text
+

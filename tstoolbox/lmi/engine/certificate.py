@@ -534,9 +534,13 @@ def solver_words(status: str, raw: str) -> str:
     'no verdict from the checks; the solver reported no solution, but its duals are no checked Farkas certificate'
     >>> solver_words("feasible", "Solved")
     'the solver reported a solution, and it passes every check'
+    >>> solver_words("feasible", "optimal: margin 0.0253 above the target 0.00356 (6 iterations)")
+    'the solver reported a solution, and it passes every check'
     """
     low = str(raw).lower()
-    if "iteration" in low or "maxiter" in low or "max_iter" in low:
+    # "iteration limit" (the built-in IPM), "MaxIterations" (Clarabel), "max_iters" (SCS) — not
+    # the IPM's count "(6 iterations, …)" that every one of its reports carries
+    if "iteration limit" in low or "maxiter" in low or "max_iter" in low:
         did = "stopped at its iteration limit"
     elif "time" in low and "limit" in low:
         did = "stopped at its time limit"
