@@ -202,6 +202,41 @@ def test_the_small_riccati_solver_agrees_with_scipy() -> None:
         _care_small(A, B)
 
 
+def _scipy_dlqr(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    from scipy import linalg
+
+    n, m = B.shape
+    P = linalg.solve_discrete_are(A, B, np.eye(n), np.eye(m))
+    return np.linalg.solve(np.eye(m) + B.T @ P @ B, B.T @ P @ A)
+
+
+def test_the_batched_discrete_riccati_solver_agrees_with_scipy() -> None:
+    """The discrete vertex LQR reference comes from the doubling algorithm over all vertices at
+    once (``_dlqr_small``): scipy's gains, stable and unstable vertices alike; a vertex with
+    no stabilizing solution is left to scipy, whose error makes the reference None as before."""
+    from tstoolbox.lmi.problems.pdc import _dlqr_small, _lqr_norms
+
+    rng = np.random.default_rng(4)
+    for n, m, scale in ((2, 1, 0.5), (3, 2, 1.0), (5, 1, 1.5), (8, 2, 0.4)):
+        A, B = rng.standard_normal((6, n, n)) * scale, rng.standard_normal((6, n, m))
+        K, ok = _dlqr_small(A, B)
+        assert ok.all()
+        assert np.abs(np.linalg.eigvals(A[0])).max() > 1 or scale < 1  # unstable ones too
+        for Ki, a, b in zip(K, A, B, strict=True):
+            K0 = _scipy_dlqr(a, b)
+            assert np.abs(Ki - K0).max() <= 1e-8 * np.abs(K0).max()
+    # a vertex whose unstable mode (2) is not reachable: no stabilizing solution
+    A = np.array([[[0.9, 0.1], [0.0, 0.5]], [[2.0, 0.0], [0.0, 0.5]]])
+    B = np.array([[[0.0], [1.0]], [[0.0], [1.0]]])
+    K, ok = _dlqr_small(A, B)
+    assert ok.tolist() == [True, False]
+    np.testing.assert_allclose(K[0], _scipy_dlqr(A[0], B[0]), rtol=1e-9, atol=1e-12)
+    assert _lqr_norms(ts.TSModel.from_vertices(A, B, dt=0.1)) is None
+    good = ts.TSModel.from_vertices(A[:1].repeat(2, axis=0) * [[[1.0]], [[1.1]]], B, dt=0.1)
+    np.testing.assert_allclose(_lqr_norms(good), [np.linalg.norm(_scipy_dlqr(a, b), 2) for a, b
+                                                  in zip(good.A, good.B, strict=True)], rtol=1e-9)
+
+
 def test_large_programs_and_stacks_beyond_memory_are_solved_alone(
         monkeypatch: pytest.MonkeyPatch, one_at_a_time) -> None:
     """Above `STACK_MAX_VARS` variables a program keeps the IPM's Kronecker path (no stack);
