@@ -1706,8 +1706,8 @@ def _lifted(groups: list, y: np.ndarray, Zs: list, t: float, goal: float | None,
     if goal is None:
         return None
     d = goal - t
-    for g, Z in zip(groups, Zs, strict=True):
-        if g._any_wt and np.any(_diag(Z)[g.wt > 0].min(axis=1) <= d * g.wt[g.wt > 0]):
+    for g, Z in zip(groups, Zs, strict=True):  # (a non-strict block, w = 0: Z_ii > 0 = d·w)
+        if g._any_wt and np.any(_diag(Z).min(axis=1) <= d * g.wt):
             return None
     yl = y.copy()
     yl[t_idx] = goal

@@ -271,10 +271,9 @@ def _lift(groups: list[_Stack], y: np.ndarray, Zs: list[np.ndarray], Lzs: list[n
             goal[r] = np.nan if c is None else c
     ok = np.isfinite(goal)
     for g, Z in zip(groups, Zs, strict=True):  # λ_min ≤ min_i Z_ii: most are ruled out here
-        m = g.wt > 0
-        if g.any_wt and ok.any():
-            dmin = np.diagonal(Z[:, m], axis1=2, axis2=3).min(axis=2)  # (B, K_strict)
-            ok &= np.all(dmin > (goal - t)[:, None] * g.wt[m][None, :], axis=1)
+        if g.any_wt and ok.any():  # (a non-strict block, w = 0: Z_ii > 0 = d·w)
+            dmin = np.diagonal(Z, axis1=2, axis2=3).min(axis=2)  # (B, K)
+            ok &= np.all(dmin > (goal - t)[:, None] * g.wt[None, :], axis=1)
     rows = np.flatnonzero(ok)
     raised = np.zeros(t.size, dtype=bool)
     if rows.size == 0:
