@@ -5,6 +5,7 @@ names the option that addresses it (docs/verdicts.md, "Fragile results")."""
 from __future__ import annotations
 
 import dataclasses
+import re
 import sys
 import warnings
 from pathlib import Path
@@ -112,8 +113,10 @@ def test_each_rule_on_a_feasible_design() -> None:
     K = d.K * 2 * FRAGILE_GAIN * 2.0
     w = fragility(_replace(d, K=K), model)
     assert len(w) == 1 and "max_gain=" in w[0]
-    # condition number of X (and so of P)
-    X = np.diag([1.0, 0.5 / FRAGILE_CONDITION])
+    # condition number of X (and so of P), balanced to a unit diagonal: a needle that no
+    # choice of state units removes (κ = 2·FRAGILE_CONDITION)
+    R = np.array([[1.0, -1.0], [1.0, 1.0]]) / np.sqrt(2.0)
+    X = R @ np.diag([1.0, 0.5 / FRAGILE_CONDITION]) @ R.T
     w = fragility(_replace(d, X=X), model)
     assert len(w) == 1 and "κ(X)" in w[0] and "x_bound=" in w[0]
     # the certificate's margin
@@ -219,3 +222,33 @@ def test_an_optimized_cost_bound_is_not_called_fragile_for_its_tight_margin() ->
     assert gc.certificate.margin < 1e-5  # tight by construction
     plain = dataclasses.replace(gc, bracket=None).checked(model)
     assert any("holds by a hair" in w for w in plain.warnings)
+
+
+def _units_free(warns: tuple[str, ...]) -> list[str]:
+    """The warnings without the largest gain in the user's units (which they state too)."""
+    return [re.sub(r"\(largest ‖K_i‖₂ = [^)]*\)", "", w) for w in warns]
+
+
+def test_fragility_is_judged_in_any_state_units() -> None:
+    """A diagonal change of the state units (x' = S x: X' = S X S, K' = K S⁻¹, A' = S A S⁻¹,
+    B' = S B) changes no warning and none of its numbers: the gains and κ(X) are judged in the
+    states that give X a unit diagonal. Before, κ(X) and ‖K‖‖B‖/‖A‖ were taken in the user's
+    units: X = diag(1, 10⁻⁹) of a well-posed design in mixed units warned, and scaling one
+    state by 10⁵ made a warning appear or vanish."""
+    model = _model(validity=[(-1.0, 1.0), (-2.0, 2.0)])
+    d = ts.pdc_synthesis(model)
+    assert d.status == "feasible" and d.warnings == ()
+    R = np.array([[1.0, -1.0], [1.0, 1.0]]) / np.sqrt(2.0)
+    cases = [(d.X, d.K), (R @ np.diag([1.0, 1e-9]) @ R.T, d.K), (d.X, d.K * 3e4)]
+    for X, K in cases:
+        base = fragility(_replace(d, X=X, K=K), model)
+        for s in ([1e-5, 1.0], [1.0, 1e5], [3e4, 2e-3]):
+            S = np.diag(s)
+            Si = np.diag(1.0 / np.asarray(s))
+            m2 = model.replace(A=S @ model.A @ Si, B=S @ model.B,
+                               validity=[(-s[0], s[0]), (-2.0 * s[1], 2.0 * s[1])])
+            w = fragility(_replace(d, X=S @ X @ S, K=K @ Si), m2)
+            assert _units_free(w) == _units_free(base), (s, base, w)
+    assert fragility(_replace(d, X=np.diag([1.0, 1e-9])), model) == ()  # units, not a needle
+    assert [len(fragility(_replace(d, X=X, K=K), model)) for X, K in cases] == [0, 1, 1]
+

@@ -20,8 +20,9 @@ The gains are scheduled on the heading rate ζ only; the law is
 ``u_k = Σ_j h_j(ζ_k) (K_j^z z_k + K_j^u u_{k−1})``: the controller remembers its last feedback
 command (`DelayedController`; one law object per run, called once per sample in order).
 
-The certificate is fragile (measured): relative margin 1.1e-7 and κ(X) ≈ 5e8, which
-`robust_pdc_synthesis` reports in a FragileDesignWarning.
+The certificate is fragile (measured): relative margin 1.1e-7, which `robust_pdc_synthesis`
+reports in a FragileDesignWarning (κ(X) ≈ 5e8 in ξ's units is ≈ 5e5 balanced to a unit
+diagonal: below the warning's 1e8).
 
 Not covered by the certificate (as for `certified_design`): the pitch nonlinearity, holding the
 premise over a sample, the PI speed loop and motor limits of the torque-level plant (checked by

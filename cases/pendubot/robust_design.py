@@ -16,8 +16,9 @@ and is meant for the plant *with* that delay (``simulate_plant(..., delay=1)``,
 checked:
 
 * proven: ``V = ξᵀPξ`` contracts by 0.998² per sample, for every heading-rate membership, on
-  every model in the convex hull of the 27 robots' delayed models (relative margin 2.8e-5; the
-  toolbox warns that κ(X) ≈ 9e8: ξ mixes metres and radians with commands of 1000 rad/s²);
+  every model in the convex hull of the 27 robots' delayed models (relative margin 2.8e-5;
+  κ(X) ≈ 9e8 in ξ's units, which mix metres and radians with commands of 1000 rad/s², but
+  ≈ 900 balanced to a unit diagonal, so the toolbox does not call it a needle);
 * checked (tests, numpy: each robot's delayed model rebuilt with ``scipy.linalg.expm``): all
   2¹⁰ corners of the box (worst 0.997755) and 200 random robots (seed 11, worst 0.997664)
   satisfy the same Tanaka–Wang conditions — sampled robots, not a proof for every robot;

@@ -25,8 +25,8 @@ RD = importlib.import_module("pendubot.robust_design")
 @pytest.fixture(scope="module")
 def rd(robust_delay: object) -> object:
     """The design as `pendubot all` makes it: 27 robots, about 6 s CPU, once per session (the
-    conftest's ``robust_delay``, shared with the firmware tests). (The toolbox warns that
-    κ(X) ≈ 9e8; the checks below are what this module holds it by.)"""
+    conftest's ``robust_delay``, shared with the firmware tests). (κ(X) ≈ 9e8 in ξ's units,
+    ≈ 900 balanced; the checks below are what this module holds it by.)"""
     d = robust_delay
     assert d.status == "feasible" and d.radius <= 0.998 and len(d.robots) == 27  # type: ignore[attr-defined]
     return d

@@ -42,11 +42,13 @@ from .threads import blas_single_thread
 
 __all__ = [
     "FRAGILE_CONDITION", "FRAGILE_GAIN", "FRAGILE_MARGIN", "RECORDED_OPTIONS", "Design",
-    "condition_number", "fragility", "front_end", "gain_scale", "quiet"
+    "condition_number", "fragility", "front_end", "gain_scale", "quiet", "state_balance"
 ]
 
 #: ``max_i ‖K_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` above this: the gains are large against the model's scale
 FRAGILE_GAIN = 1e4
+#: how `fragility` names the state units it judges gains in (`state_balance`)
+BALANCED = "state units giving the Lyapunov matrix a unit diagonal: in any state units"
 #: a relative certificate margin below this: the certificate holds by a hair
 FRAGILE_MARGIN = 1e-5
 #: ``κ(X)`` (= ``κ(P)``) above this: the Lyapunov matrix is nearly singular
@@ -287,15 +289,61 @@ def condition_number(P: np.ndarray | None) -> float:
 
 
 def _condition(M: np.ndarray) -> float:
+    """The largest ``κ`` of the matrix (or vertex matrices) ``M``, each balanced to a unit
+    diagonal first (``D⁻¹ M D⁻¹``, ``D = diag(√M_kk)``): the number the state units do not
+    change (``M → S M S`` for diagonal ``S``), within a factor n of the best diagonal scaling
+    (van der Sluis 1969). A matrix with a non-positive diagonal entry is not definite: ∞."""
     M = np.asarray(M, dtype=float)
     mats = M if M.ndim == 3 else M[None]
     worst = 1.0
     for S in mats:
-        ev = np.linalg.eigvalsh(0.5 * (S + S.T))
+        dg = np.diagonal(S)
+        if not np.all(dg > 0):
+            return float("inf")
+        d = 1.0 / np.sqrt(dg)
+        ev = np.linalg.eigvalsh(0.5 * (S + S.T) * d[:, None] * d[None, :])
         if ev[0] <= 0:
             return float("inf")
         worst = max(worst, float(ev[-1] / ev[0]))
     return worst
+
+
+def state_balance(design: Design) -> np.ndarray | None:
+    """The state units ``t`` (``x = diag(t) x̃``) in which a result's Lyapunov matrix has a unit
+    diagonal — ``t = √diag X`` for an ``X`` (the vertex mean of the diagonals for vertex
+    matrices), ``t = 1/√diag P`` for a ``P`` — or None (no such matrix, or not definite). A
+    diagonal change of the state units scales ``t`` by the same factors, so what `fragility`
+    judges in ``x̃`` does not depend on them.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> class R(Design):
+    ...     X = np.diag([4.0, 1e-6])
+    >>> state_balance(R()).tolist()
+    [2.0, 0.001]
+    """
+    for name, M in design._lyapunov_terms():
+        M = np.asarray(M, dtype=float)
+        dg = np.diagonal(M, axis1=-2, axis2=-1)
+        dg = dg.mean(axis=0) if dg.ndim == 2 else dg
+        if not (np.all(np.isfinite(dg)) and np.all(dg > 0)):
+            return None
+        return np.sqrt(dg) if name.startswith("X") else 1.0 / np.sqrt(dg)
+    return None
+
+
+def _balanced_gain_scale(G: np.ndarray, A: np.ndarray, other: np.ndarray, feedback: bool,
+                         t: np.ndarray | None) -> float:
+    """`gain_scale` in the balanced states ``x̃ = diag(t)⁻¹ x``: ``K T``, ``T⁻¹ B`` (state
+    feedback) or ``T⁻¹ L``, ``C T`` (observer) against ``T⁻¹ A T``; in the model's own units
+    when ``t`` is None or does not fit."""
+    if t is None or A.shape[-1] != t.size:
+        return gain_scale(G, A, other)
+    A_t = A / t[:, None] * t[None, :]
+    if feedback:
+        return gain_scale(G * t, A_t, other / t[:, None])
+    return gain_scale(G / t[:, None], A_t, other * t)
 
 
 def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
@@ -305,10 +353,12 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
     For a *feasible* result:
 
     - gains large against the model's own scale: ``max_i ‖K_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` (observer
-      gains: ``‖L_i‖₂ ‖C_i‖₂ / ‖A_i‖₂``) above ``FRAGILE_GAIN`` = 10⁴ → ``max_gain=``;
+      gains: ``‖L_i‖₂ ‖C_i‖₂ / ‖A_i‖₂``) above ``FRAGILE_GAIN`` = 10⁴ → ``max_gain=``, in the
+      states `state_balance` gives (so in any state units);
     - a relative certificate margin (the solve's or the final check's, the smaller) below
       ``FRAGILE_MARGIN`` = 10⁻⁵ → ``max_gain=`` or a region with room (e.g. ``HalfPlane(α)``);
-    - ``κ(X)`` (= ``κ(P)``) above ``FRAGILE_CONDITION`` = 10⁸ → ``x_bound=`` or a region;
+    - ``κ(X)`` (= ``κ(P)``) of the matrix balanced to a unit diagonal above
+      ``FRAGILE_CONDITION`` = 10⁸ → ``x_bound=`` or a region;
     - premises but no validity region on ``model`` (where the certificate holds in the state
       space is not known) → a validity box (``TSModel(validity=...)``).
 
@@ -329,17 +379,19 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
     out: list[str] = []
     status = getattr(design, "status", None)
     if status == "feasible":
+        t = state_balance(design)
+        units = "" if t is None else f" in the balanced states ({BALANCED})"
         if model is not None:
             for name, G, C in design._gain_terms():
                 other = np.asarray(model.B if C is None else C)
                 if other.ndim != 3:
                     continue
-                s = gain_scale(G, model.A, other)
+                s = _balanced_gain_scale(np.asarray(G), np.asarray(model.A), other, C is None, t)
                 if s > FRAGILE_GAIN:
                     prod = f"‖{name}_i‖·‖{'B' if C is None else 'C'}_i‖"
                     out.append(
                         f"gains large against the model's own scale: max {prod}/‖A_i‖ = "
-                        f"{s:.3g} > {FRAGILE_GAIN:.0e} (largest ‖{name}_i‖₂ = "
+                        f"{s:.3g}{units} > {FRAGILE_GAIN:.0e} (largest ‖{name}_i‖₂ = "
                         f"{_norms(G).max():.3g}); such a controller amplifies noise and model "
                         "error by as much — bound the gains with max_gain=.")
         cert = getattr(design, "certificate", design)
@@ -356,7 +408,8 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
             kappa = _condition(M)
             if kappa > FRAGILE_CONDITION:
                 out.append(
-                    f"the Lyapunov matrix is nearly singular: κ({name}) = {kappa:.3g} > "
+                    f"the Lyapunov matrix is nearly singular: κ({name}) = {kappa:.3g} "
+                    f"(balanced to a unit diagonal: in any state units) > "
                     f"{FRAGILE_CONDITION:.0e} (its level sets are needles: the guarantee is "
                     "empty in some directions) — bound X with x_bound= or ask for a region.")
         if model is not None and getattr(model, "premises", None) and \

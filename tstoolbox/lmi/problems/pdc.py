@@ -272,9 +272,11 @@ def _lqr_norms(model: TSModel) -> np.ndarray | None:
     out = []
     try:
         with blas_single_thread():
-            Kd, ok = _dlqr_small(model.A, model.B) if model.is_discrete else (None, None)
+            r = len(model.A)
+            Kd, ok = (_dlqr_small(model.A, model.B) if model.is_discrete
+                      else (np.zeros((r, m, n)), np.full(r, False)))
             for i, (A, B) in enumerate(zip(model.A, model.B, strict=True)):
-                if ok is not None and ok[i]:
+                if ok[i]:
                     K = Kd[i]
                 elif model.is_discrete:
                     P = linalg.solve_discrete_are(A, B, np.eye(n), np.eye(m))
