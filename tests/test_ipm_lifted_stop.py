@@ -124,3 +124,29 @@ def test_the_stack_raises_and_stops_each_problem_as_its_own_solve() -> None:
         if ipm_mod.RAISED in s.reason:
             own, other = _own_margin(p, s.y)
             assert own >= s.y[-1] > 0 and other >= 0
+
+
+def test_the_goal_is_the_smallest_margin_that_stops() -> None:
+    """`_lift_goal` against a scan of `_early_stop` above ``t``: the goal stops, nothing
+    between ``t`` and it does (the marginal threshold included: crossing it changes the
+    dual-bound fraction from 0.98 to 0.5)."""
+    rng = np.random.default_rng(7)
+    hits = 0
+    for _ in range(300):
+        sbar = float(10.0 ** rng.uniform(-2, 2))
+        target = ipm_mod.TARGET_REL * sbar * float(rng.choice([0.05, 1.0, 3.0]))
+        pobj = float(sbar * 10.0 ** rng.uniform(-6, -2))
+        pinf = float(rng.choice([1e-9, 1e-3]))
+        t = float(pobj * rng.uniform(-1.0, 1.0))
+        if ipm_mod._early_stop(t, target, pobj, pinf, sbar, 0.0):
+            continue  # the solve stops at t itself: no goal is asked for
+        goal = ipm_mod._lift_goal(t, target, pobj, pinf, sbar, 0.0)
+        grid = t + (np.linspace(0.0, 1.0, 4001)[1:] ** 2) * (4 * max(target, pobj) - t)
+        stops = [c for c in grid if ipm_mod._early_stop(c, target, pobj, pinf, sbar, 0.0)]
+        if goal is None:
+            assert not stops
+            continue
+        hits += 1
+        assert goal > t and ipm_mod._early_stop(goal, target, pobj, pinf, sbar, 0.0)
+        assert not stops or stops[0] >= goal * (1 - 1e-12)
+    assert hits > 100

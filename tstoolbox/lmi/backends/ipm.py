@@ -1684,10 +1684,16 @@ def _early_stop(t: float, target: float, pobj: float, pinf: float, sbar: float,
 
 def _lift_goal(t: float, target: float, pobj: float, pinf: float, sbar: float,
                zmax: float) -> float | None:
-    """The smallest margin above ``t`` at which `_early_stop` stops (None: none would)."""
-    goals = [target]
+    """The smallest margin above ``t`` at which `_early_stop` stops (None: none would), for a
+    ``t`` at which it does not.
+
+    `_early_stop` stops at every ``c ≥ max(target, m)`` (``m`` the marginal threshold) and,
+    with a dual bound to trust, at every ``c ≥ max(NEAR_FRACTION · pobj, m)`` and every
+    ``c ∈ [NEAR_FRACTION_MARGINAL · pobj, m)``: the smallest stop is one of these ends."""
+    m = MARGINAL_REL * max(sbar, zmax)
+    goals = [max(target, m)]
     if pinf <= NEAR_PINF and pobj > 0:
-        goals += [NEAR_FRACTION * pobj, NEAR_FRACTION_MARGINAL * pobj]
+        goals += [max(NEAR_FRACTION * pobj, m), NEAR_FRACTION_MARGINAL * pobj]
     ok = [c for c in goals if c > t and _early_stop(c, target, pobj, pinf, sbar, zmax)]
     return min(ok, default=None)
 
