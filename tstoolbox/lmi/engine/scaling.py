@@ -59,6 +59,7 @@ from ..._validation import as_finite_array
 from ...errors import InvalidInputError
 from .problem import StateData
 from .program import LMIProgram, law_power, side_diagonal
+from .riccati import care_small
 
 __all__ = [
     "DECADES", "StateScaling", "balanced_states", "choose_scaling", "choose_unit_scaling",
@@ -330,12 +331,15 @@ def lyapunov_hint(G: np.ndarray, discrete: bool) -> np.ndarray:
 
 
 def riccati_hint(A: np.ndarray, B: np.ndarray, discrete: bool) -> np.ndarray:
-    """``S⁻¹`` for the LQR Riccati solution ``S`` of ``(A, B)`` with ``Q = I, R = I`` (scipy)."""
+    """``S⁻¹`` for the LQR Riccati solution ``S`` of ``(A, B)`` with ``Q = I, R = I``: scipy's
+    ``solve_discrete_are``, or `care_small` (the Hamiltonian's stable subspace, scipy where it
+    does not check; a tenth of scipy's time on a small model — a warm call of a 2-state
+    synthesis spent 0.45 ms of its 4.6 ms here)."""
     n, m = B.shape
     if discrete:
         S = sla.solve_discrete_are(A, B, np.eye(n), np.eye(m))
     else:
-        S = sla.solve_continuous_are(A, B, np.eye(n), np.eye(m))
+        S = care_small(A, B)
     return np.asarray(np.linalg.inv(S))
 
 
