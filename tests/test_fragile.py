@@ -91,6 +91,27 @@ def test_cart_pendulum_hinf_with_max_gain_is_not(cart_pendulum: ts.TSModel) -> N
     assert "Warnings" not in h.summary() and "warnings=" not in repr(h)
 
 
+def test_gain_scale_is_the_same_in_any_units_of_each_input() -> None:
+    """Two inputs in units 10¹⁰ and 10⁻¹⁰ (B → B S, K → S⁻¹ K): ‖B_i K_i‖ does not move;
+    the former ‖K_i‖‖B_i‖ moved by 10²⁰ (a false warning on tests/test_soundness_units.py's
+    model). One input: the two agree (‖b kᵀ‖ = ‖b‖‖k‖). Observers: ‖L_i C_i‖ likewise."""
+    rng = np.random.default_rng(1)
+    A, B, K = rng.normal(size=(2, 3, 3)), rng.normal(size=(2, 3, 2)), rng.normal(size=(2, 2, 3))
+    S = np.diag([1e10, 1e-10])
+    s = gain_scale(K, A, B)
+    assert gain_scale(np.linalg.inv(S) @ K, A, B @ S) == pytest.approx(s, rel=1e-9)
+    old = np.max(np.linalg.norm(np.linalg.inv(S) @ K, 2, axis=(1, 2))
+                 * np.linalg.norm(B @ S, 2, axis=(1, 2)) / np.linalg.norm(A, 2, axis=(1, 2)))
+    assert old > 1e15 * s
+    b, k = B[:, :, :1], K[:, :1, :]
+    np.testing.assert_allclose(gain_scale(k, A, b), np.max(
+        np.linalg.norm(k, 2, axis=(1, 2)) * np.linalg.norm(b, 2, axis=(1, 2))
+        / np.linalg.norm(A, 2, axis=(1, 2))), rtol=1e-12)
+    C, L = rng.normal(size=(2, 2, 3)), rng.normal(size=(2, 3, 2))
+    so = gain_scale(L, A, C, observer=True)
+    assert gain_scale(L @ S, A, np.linalg.inv(S) @ C, observer=True) == pytest.approx(so, rel=1e-9)
+
+
 def test_gain_scale_is_dimensionless() -> None:
     """‖K‖‖B‖/‖A‖ does not change with the units of the input or of time."""
     rng = np.random.default_rng(0)
@@ -190,7 +211,7 @@ def test_observer_gains_against_c() -> None:
     assert d.status == "feasible" and d.warnings == ()
     model = _model(validity=[(-1.0, 1.0), (-2.0, 2.0)])
     w = fragility(_replace(d, L=d.L * 10 * FRAGILE_GAIN), model)
-    assert len(w) == 1 and "‖L_i‖·‖C_i‖" in w[0]
+    assert len(w) == 1 and "‖L_i C_i‖" in w[0]
 
 
 def test_warnings_survive_saving(tmp_path: Path) -> None:

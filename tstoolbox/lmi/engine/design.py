@@ -45,7 +45,7 @@ __all__ = [
     "condition_number", "fragility", "front_end", "gain_scale", "quiet", "state_balance"
 ]
 
-#: ``max_i ‖K_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` above this: the gains are large against the model's scale
+#: ``max_i ‖B_i K_i‖₂ / ‖A_i‖₂`` above this: the gains are large against the model's scale
 FRAGILE_GAIN = 1e4
 #: how `fragility` names the state units it judges gains in (`state_balance`)
 BALANCED = "state units giving the Lyapunov matrix a unit diagonal: in any state units"
@@ -249,13 +249,17 @@ def _norms(M: np.ndarray) -> np.ndarray:
     return np.linalg.norm(M, 2, axis=(-2, -1))
 
 
-def gain_scale(gains: np.ndarray, A: np.ndarray, other: np.ndarray) -> float:
-    """``max_i ‖G_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` (``other = B``, state feedback ``B_i K_i``) or with
-    ``‖C_i‖₂`` (``other = C``, observer ``L_i C_i``): how far the feedback moves the loop
-    against the model's own scale (dimensionless; the same in every time unit and input unit).
+def gain_scale(gains: np.ndarray, A: np.ndarray, other: np.ndarray, *,
+               observer: bool = False) -> float:
+    """``max_i ‖B_i K_i‖₂ / ‖A_i‖₂`` (``other = B``, state feedback) or ``‖L_i C_i‖₂ / ‖A_i‖₂``
+    (``other = C``, ``observer=True``): how far the feedback moves the loop against the
+    model's own scale — dimensionless, the same in every time unit and in any units of the
+    inputs (outputs): ``B S · S⁻¹ K = B K``. (Until the eighth session of issue 25 it was
+    ``‖K_i‖ ‖B_i‖``, the same for one input, but 10²⁰ apart for two inputs in units 10¹⁰ and
+    10⁻¹⁰ of each other.)
 
     ``nan`` when every ``A_i`` is zero (no own scale). Vertices are paired when the counts
-    agree, else the largest norms are used.
+    agree, else the largest norms are used (``max ‖K‖ · max ‖B‖``, a bound).
 
     Examples
     --------
@@ -263,14 +267,16 @@ def gain_scale(gains: np.ndarray, A: np.ndarray, other: np.ndarray) -> float:
     >>> gain_scale(np.array([[[10.0]]]), np.array([[[-2.0]]]), np.array([[[0.5]]]))
     2.5
     """
-    g, a, o = _norms(np.asarray(gains)), _norms(np.asarray(A)), _norms(np.asarray(other))
+    G, A, O = np.asarray(gains), np.asarray(A), np.asarray(other)
+    a = _norms(A)
     if not np.any(a > 0):
         return float("nan")
-    if g.shape == a.shape == o.shape:
+    if G.shape[0] == A.shape[0] == O.shape[0]:
+        go = _norms(G @ O if observer else O @ G)
         with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.where(a > 0, g * o / np.where(a > 0, a, 1.0), np.inf * (g * o > 0))
+            ratio = np.where(a > 0, go / np.where(a > 0, a, 1.0), np.inf * (go > 0))
         return float(np.nanmax(ratio))
-    return float(g.max() * o.max() / a.max())
+    return float(_norms(G).max() * _norms(O).max() / a.max())
 
 
 def condition_number(P: np.ndarray | None) -> float:
@@ -339,11 +345,11 @@ def _balanced_gain_scale(G: np.ndarray, A: np.ndarray, other: np.ndarray, feedba
     feedback) or ``T⁻¹ L``, ``C T`` (observer) against ``T⁻¹ A T``; in the model's own units
     when ``t`` is None or does not fit."""
     if t is None or A.shape[-1] != t.size:
-        return gain_scale(G, A, other)
+        return gain_scale(G, A, other, observer=not feedback)
     A_t = A / t[:, None] * t[None, :]
     if feedback:
         return gain_scale(G * t, A_t, other / t[:, None])
-    return gain_scale(G / t[:, None], A_t, other * t)
+    return gain_scale(G / t[:, None], A_t, other * t, observer=True)
 
 
 def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
@@ -352,9 +358,9 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
 
     For a *feasible* result:
 
-    - gains large against the model's own scale: ``max_i ‖K_i‖₂ ‖B_i‖₂ / ‖A_i‖₂`` (observer
-      gains: ``‖L_i‖₂ ‖C_i‖₂ / ‖A_i‖₂``) above ``FRAGILE_GAIN`` = 10⁴ → ``max_gain=``, in the
-      states `state_balance` gives (so in any state units);
+    - gains large against the model's own scale: ``max_i ‖B_i K_i‖₂ / ‖A_i‖₂`` (observer
+      gains: ``‖L_i C_i‖₂ / ‖A_i‖₂``) above ``FRAGILE_GAIN`` = 10⁴ → ``max_gain=``, in the
+      states `state_balance` gives (so in any state and input units);
     - a relative certificate margin (the solve's or the final check's, the smaller) below
       ``FRAGILE_MARGIN`` = 10⁻⁵ → ``max_gain=`` or a region with room (e.g. ``HalfPlane(α)``);
     - ``κ(X)`` (= ``κ(P)``) of the matrix balanced to a unit diagonal above
@@ -388,7 +394,7 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
                     continue
                 s = _balanced_gain_scale(np.asarray(G), np.asarray(model.A), other, C is None, t)
                 if s > FRAGILE_GAIN:
-                    prod = f"‖{name}_i‖·‖{'B' if C is None else 'C'}_i‖"
+                    prod = f"‖B_i {name}_i‖" if C is None else f"‖{name}_i C_i‖"
                     out.append(
                         f"gains large against the model's own scale: max {prod}/‖A_i‖ = "
                         f"{s:.3g}{units} > {FRAGILE_GAIN:.0e} (largest ‖{name}_i‖₂ = "
