@@ -339,17 +339,17 @@ def state_balance(design: Design) -> np.ndarray | None:
     return None
 
 
-def _balanced_gain_scale(G: np.ndarray, A: np.ndarray, other: np.ndarray, feedback: bool,
+def _balanced_gain_scale(G: np.ndarray, A: np.ndarray, other: np.ndarray, observer: bool,
                          t: np.ndarray | None) -> float:
     """`gain_scale` in the balanced states ``x̃ = diag(t)⁻¹ x``: ``K T``, ``T⁻¹ B`` (state
-    feedback) or ``T⁻¹ L``, ``C T`` (observer) against ``T⁻¹ A T``; in the model's own units
-    when ``t`` is None or does not fit."""
+    feedback) or ``T⁻¹ L``, ``C T`` (``observer``) against ``T⁻¹ A T``; in the model's own
+    units when ``t`` is None or does not fit."""
     if t is None or A.shape[-1] != t.size:
-        return gain_scale(G, A, other, observer=not feedback)
+        return gain_scale(G, A, other, observer=observer)
     A_t = A / t[:, None] * t[None, :]
-    if feedback:
-        return gain_scale(G * t, A_t, other / t[:, None])
-    return gain_scale(G / t[:, None], A_t, other * t, observer=True)
+    if observer:
+        return gain_scale(G / t[:, None], A_t, other * t, observer=True)
+    return gain_scale(G * t, A_t, other / t[:, None])
 
 
 def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
@@ -392,7 +392,8 @@ def fragility(design: Design, model: Any = None) -> tuple[str, ...]:
                 other = np.asarray(model.B if C is None else C)
                 if other.ndim != 3:
                     continue
-                s = _balanced_gain_scale(np.asarray(G), np.asarray(model.A), other, C is None, t)
+                s = _balanced_gain_scale(np.asarray(G), np.asarray(model.A), other,
+                                         C is not None, t)
                 if s > FRAGILE_GAIN:
                     prod = f"‖B_i {name}_i‖" if C is None else f"‖{name}_i C_i‖"
                     out.append(

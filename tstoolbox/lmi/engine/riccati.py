@@ -37,8 +37,8 @@ def dlqr_small(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     ``H_{k+1} = H_k + A_kᵀ H_k W⁻¹ A_k → P`` (quadratically, as ``ρ(A − BK)^{2^k}``). A vertex
     is ``ok`` only when its ``P`` is finite, its equation's residual is at rounding level
     against the equation's terms and ``A − BK`` is Schur stable (the stabilizing solution);
-    the 16 (32) Riccati equations of the n = 8 (12) benchmark models take 2 ms instead of
-    8 (24) ms (issue 25)."""
+    the 16 (32) Riccati equations of the n = 8 (12) benchmark models take 1.0 (3) ms instead
+    of scipy's 7.6 (24) ms (issue 25)."""
     r, n, _ = A.shape
     m = B.shape[2]
     eye = np.eye(n)
