@@ -1711,14 +1711,23 @@ def _lifted(groups: list, y: np.ndarray, Zs: list, t: float, goal: float | None,
     (``λ_min ≤ min_i Z_ii``); the rest take one Cholesky test of the raised slacks."""
     if goal is None:
         return None
-    d = goal - t
-    for g, Z in zip(groups, Zs, strict=True):  # (a non-strict block, w = 0: Z_ii > 0 = d·w)
-        if g._any_wt and np.any(_diag(Z).min(axis=1) <= d * g.wt):
+    d = np.asarray(goal - t)
+    for g, Z in zip(groups, Zs, strict=True):
+        if g._any_wt and not _diag_clear(Z, d, g.wt):
             return None
     yl = y.copy()
     yl[t_idx] = goal
     Zl = [_slack(g, yl, t_idx, False) for g in groups]
     return None if _chol_all(Zl) is None else (yl, Zl)
+
+
+def _diag_clear(Z: np.ndarray, d: np.ndarray, wt: np.ndarray) -> np.ndarray:
+    """Whether the slacks ``Z`` (K, s, s) — or a stack of them (B, K, s, s), with ``d`` (B,) —
+    may stay positive definite with the margin raised by ``d``: every diagonal entry above
+    ``d · w_k`` (necessary, ``λ_min ≤ min_i Z_ii``; a non-strict block, ``w = 0``, needs
+    ``Z_ii > 0``). `_lifted`'s and the batched IPM's gate before the Cholesky test."""
+    dmin = _diag(Z).min(axis=-1)  # (…, K)
+    return np.all(dmin > d[..., None] * wt, axis=-1)
 
 
 @dataclass

@@ -57,6 +57,7 @@ from .ipm import (
     _build,
     _cap,
     _Dense,
+    _diag_clear,
     _early_stop,
     _lift_goal,
     _start,
@@ -270,10 +271,9 @@ def _lift(groups: list[_Stack], y: np.ndarray, Zs: list[np.ndarray], Lzs: list[n
             c = _lift_goal(t[r], target[r], pobj[r], pinf[r], sbar[r], 0.0)
             goal[r] = np.nan if c is None else c
     ok = np.isfinite(goal)
-    for g, Z in zip(groups, Zs, strict=True):  # λ_min ≤ min_i Z_ii: most are ruled out here
-        if g.any_wt and ok.any():  # (a non-strict block, w = 0: Z_ii > 0 = d·w)
-            dmin = np.diagonal(Z, axis1=2, axis2=3).min(axis=2)  # (B, K)
-            ok &= np.all(dmin > (goal - t)[:, None] * g.wt[None, :], axis=1)
+    for g, Z in zip(groups, Zs, strict=True):  # most are ruled out by the diagonals
+        if g.any_wt and ok.any():
+            ok &= _diag_clear(Z, goal - t, g.wt)
     rows = np.flatnonzero(ok)
     raised = np.zeros(t.size, dtype=bool)
     if rows.size == 0:
