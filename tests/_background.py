@@ -13,6 +13,8 @@ ran it itself, so the test and its assertions are unchanged; only *when* the com
 - A command that the test asks for and that was never queued (a test run alone with ``-p
   no:...`` or a changed command) simply runs in the test.
 - Nothing is cached between runs: every run of the suite runs every command once.
+- Under ``pytest -n`` (pytest-xdist, the README's command) the workers already share the
+  cores: nothing is queued, and each test runs its command itself.
 """
 
 from __future__ import annotations

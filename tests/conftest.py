@@ -1,6 +1,6 @@
 """Session-wide test machinery: the subprocess checks queued for the second core
 (tests/_background.py; ``TSTOOLBOX_TEST_BACKGROUND=0`` turns the queue off, and each test then
-runs its command itself) and the MkDocs build shared by tests/test_docs.py and
+runs its command itself, as it does in the workers of ``pytest -n``) and the MkDocs build shared by tests/test_docs.py and
 tests/test_docs_browser.py."""
 
 from __future__ import annotations
@@ -56,6 +56,8 @@ def background_jobs(item: pytest.Item) -> list[tuple[Any, Any]]:
 def pytest_collection_finish(session: pytest.Session) -> None:
     if os.environ.get("TSTOOLBOX_TEST_BACKGROUND", "1") == "0":  # every test runs its own
         return
+    if os.environ.get("PYTEST_XDIST_WORKER"):  # pytest -n: the workers share the cores, and
+        return  # each collects every test, so a queue per worker would run each command twice
     for item in session.items:
         for key, run in background_jobs(item):
             _background.queue_command(key, run)
