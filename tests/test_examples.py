@@ -92,6 +92,9 @@ def test_cli_demo_is_verified() -> None:
     proc = _run_module("demo")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "demo: verified" in proc.stdout and "FEASIBLE" in proc.stdout
+    # the showcase is not flagged fragile: its model says where it holds (|x0| <= 1)
+    assert "Warning" not in proc.stderr, proc.stderr
+    assert "validity region ValidityRegion(|x0| ≤ 1, x1 free)" in proc.stdout
 
 
 def test_cli_info() -> None:

@@ -68,13 +68,14 @@ def _demo() -> int:
     if missing:
         print(f"demo needs the LMI design functions {missing}, which this build does not have.")
         return 1
-    print("Plant: x1' = x2, x2' = sin(x1) + u on |x1| <= 1 rad")
-    print("Premise z = sin(x1)/x1 in [sin(1), 1]  ->  x2' = z x1 + u (exact)")
+    print("Plant: x0' = x1, x1' = sin(x0) + u on |x0| <= 1 rad (states numbered from 0)")
+    print("Premise z = sin(x0)/x0 in [sin(1), 1]  ->  x1' = z x0 + u (exact where |x0| <= 1)")
     z = ts.Premise(
-        "sin_x1_over_x1", bounds=(np.sin(1.0), 1.0), func=lambda x, e: np.sinc(x[..., 0] / np.pi)
+        "sin_x0_over_x0", bounds=(np.sin(1.0), 1.0), func=lambda x, e: np.sinc(x[..., 0] / np.pi)
     )
     lpv = ts.QuasiLPV(A=lambda z: [[0.0, 1.0], [z[0], 0.0]], B=[[0.0], [1.0]], premises=[z])
-    model = ts.sector_nonlinearity(lpv)
+    # where the premise stays in its bounds: |x0| <= 1, x1 free (the certificate says so)
+    model = ts.sector_nonlinearity(lpv).replace(validity=[(-1.0, 1.0), (-np.inf, np.inf)])
     print(model)
     alpha = 0.5
     design = ts.pdc_synthesis(model, region=ts.HalfPlane(alpha))

@@ -91,6 +91,8 @@ class ValidityRegion:
         --------
         >>> ValidityRegion.box([(-1, 1), (-np.inf, 2.0)]).H.shape
         (3, 2)
+        >>> ValidityRegion.box([(-1, 1), (-np.inf, 2.0), (-np.inf, np.inf)])
+        ValidityRegion(|x0| ≤ 1, x1 ≤ 2, x2 free)
         """
         try:
             bd = np.asarray(bounds, dtype=float)
@@ -205,12 +207,14 @@ class ValidityRegion:
     def __repr__(self) -> str:
         if self._box is not None:
             names = self.names or tuple(f"x{i}" for i in range(self.n_states))
-            parts = []
+            parts = []  # a side at ±inf bounds nothing: it is left out (a free state: "x1 free")
             for nm, (lo, hi) in zip(names, self._box, strict=True):
-                if np.isfinite(lo) and np.isfinite(hi) and lo == -hi:
-                    parts.append(f"|{nm}| ≤ {hi:g}")
+                if np.isfinite(lo) and np.isfinite(hi):
+                    parts.append(f"|{nm}| ≤ {hi:g}" if lo == -hi else f"{lo:g} ≤ {nm} ≤ {hi:g}")
+                elif np.isfinite(lo) or np.isfinite(hi):
+                    parts.append(f"{nm} ≥ {lo:g}" if np.isfinite(lo) else f"{nm} ≤ {hi:g}")
                 else:
-                    parts.append(f"{lo:g} ≤ {nm} ≤ {hi:g}")
+                    parts.append(f"{nm} free")
             return "ValidityRegion(" + ", ".join(parts) + ")"
         return f"ValidityRegion({self.H.shape[0]} half-spaces H x ≤ b in R^{self.n_states})"
 
