@@ -34,7 +34,7 @@ Where to start (pages under docs/, or browse them with `mkdocs serve`):
   Examples:         python examples/cart_pendulum_model.py   (each examples/*.py checks itself)
   Try it now:       tstoolbox demo   (or: python -m tstoolbox demo)
 
-Conventions: vertex i = i in binary (premise 1 = most significant bit, 0 = lower bound);
+Conventions: vertex i = i in binary (the first premise = most significant bit, 0 = lower bound);
 PDC law u = sum_j h_j(z) K_j x (a K from control.dlqr enters as -K); model.dt None = continuous.
 """
 
