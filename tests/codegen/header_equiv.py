@@ -331,7 +331,7 @@ def output_tolerance(
 
 
 def _memberships(z: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """h_i(z) as the header's comment defines them (premise 1 the most significant bit)."""
+    """h_i(z) as the header's comment defines them (z[0] the most significant bit)."""
     p = z.shape[1]
     w0 = (hi - z) / (hi - lo)
     bits = (np.arange(2**p)[:, None] >> (p - 1 - np.arange(p))[None, :]) & 1

@@ -150,9 +150,14 @@ def test_design_info_future_result_by_duck_typing(model) -> None:
 
 def test_design_info_mapping_and_nothing(model) -> None:
     K = np.zeros((2, 1, 2))
-    f = _fields(render_c_header(model, K))
+    text = render_c_header(model, K)
+    f = _fields(text)
     assert set(f.values()) == {"not recorded"}
-    f = _fields(render_c_header(model, K, design_info=types.MappingProxyType(
-        {"method": "pole placement", "region": "Re s < -1", "relaxation": "none"})))
+    hint = "gains given alone: export_c_header(design, path) records the design above"
+    assert hint in text  # how to record it; not where something was given
+    text = render_c_header(model, K, design_info=types.MappingProxyType(
+        {"method": "pole placement", "region": "Re s < -1", "relaxation": "none"}))
+    assert hint not in text
+    f = _fields(text)
     assert (f["Design method"], f["Region"], f["Relaxation"]) == ("pole placement", "Re s < -1",
                                                                   "none")

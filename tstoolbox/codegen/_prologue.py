@@ -137,7 +137,7 @@ def header_prologue(
     if convention is None:
         w(" *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = (z_j - lo_j) / (hi_j - lo_j),")
         w(" *   h_i = prod_j w_j^(b_ij),")
-        w(" *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).")
+        w(" *   b_ij = bit NZ-1-j of i: z[0] is the most significant bit (0 = lower bound).")
     else:
         out.extend(f" *   {line}" for line in convention)
     w(" *")
@@ -147,9 +147,12 @@ def header_prologue(
         w(f" * Sample time:        {ts_line}")
     else:  # a delayed model's entry is long: wrapped like the provenance
         para(ts_line, " * Sample time:        ", " *" + " " * 21)
-    for key, val in design_provenance(design_info):
+    prov = design_provenance(design_info)
+    for key, val in prov:
         label = (key[0].upper() + key[1:]) + ":"
         para(val, f" * {label:<19} ", " *" + " " * 21)
+    if design_info is None and all(val == "not recorded" for _, val in prov):
+        w(" * (gains given alone: export_c_header(design, path) records the design above)")
     w(" *")
     lo = np.array([q.lo for q in premises])
     hi = np.array([q.hi for q in premises])

@@ -7,7 +7,7 @@
  *   z: PDC_NZ = 2 premise values, PDC_NR = 4 vertices.
  *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = (z_j - lo_j) / (hi_j - lo_j),
  *   h_i = prod_j w_j^(b_ij),
- *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).
+ *   b_ij = bit NZ-1-j of i: z[0] is the most significant bit (0 = lower bound).
  *
  * Sample time:        Ts = 0.01 s (zoh discretization)
  * Design method:      discrete LQR at each vertex with Q = diag(50, 50, 70, 150, 40, 40, 150,

@@ -7,7 +7,7 @@
  *   z: CERT_NZ = 1 premise values, CERT_NR = 2 vertices.
  *   w_j^0 = (hi_j - z_j) / (hi_j - lo_j),  w_j^1 = (z_j - lo_j) / (hi_j - lo_j),
  *   h_i = prod_j w_j^(b_ij),
- *   b_ij = bit j of i with premise 1 the most significant bit (0 = lower bound).
+ *   b_ij = bit NZ-1-j of i: z[0] is the most significant bit (0 = lower bound).
  *
  * Sample time:        Ts = 0.01 s (zoh discretization with an input delay of 0.01 s: the
  *                     command computed from sample k acts after the delay, and x ends with the
