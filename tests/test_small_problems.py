@@ -4,8 +4,10 @@ replaces, bit for bit."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 
+import tstoolbox as ts
 from tstoolbox.lmi.backends.base import equilibrate
 from tstoolbox.lmi.backends.native import _with_cap_row
 from tstoolbox.lmi.engine import svec
@@ -90,3 +92,93 @@ def test_standard_form_csc_is_scipys() -> None:
             assert np.array_equal(getattr(got, a), getattr(want, a)), (seed, a)
     dup = _csc([np.array([1.0, 2.0])], [np.array([0, 0])], [np.array([1, 1])], (2, 2))
     assert dup.toarray()[0, 1] == 3.0  # duplicates summed, as scipy does
+
+
+def _fang_tanaka_wang_duals():
+    """The Fang et al. 2006 Example 1 model's Tanaka–Wang point (infeasible): the program and
+    the solver's duals that `dual_check` judges."""
+    from tstoolbox.lmi.engine import certificate as C
+
+    A = np.array([[[1.59, -7.29], [0.01, 0.0]], [[0.02, -4.64], [0.35, 0.21]],
+                  [[-5.0, -4.33], [0.0, 0.05]]])
+    B = np.array([[[1.0], [0.0]], [[8.0], [0.0]], [[3.0], [-1.0]]])
+    seen = []
+    real = C.dual_check
+
+    def spy(prog, duals, *a, **k):
+        seen.append((prog, duals))
+        return real(prog, duals, *a, **k)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(C, "dual_check", spy)
+        d = ts.pdc_synthesis(ts.TSModel.from_vertices(A, B), relaxation="tanaka-wang",
+                             objective="margin")
+    assert d.status == "infeasible" and seen
+    return seen[0]
+
+
+def test_small_farkas_checks_are_dense_and_agree_with_sparse(monkeypatch) -> None:
+    """`dual_check` of a small program works on the dense constraint matrix (issue 25: scipy's
+    per-call overhead was two thirds of it); the verdict and the bound are those of the sparse
+    path, to rounding (the same products, summed in another order)."""
+    from tstoolbox.lmi.engine import certificate as C
+
+    prog, duals = _fang_tanaka_wang_duals()
+    kinds = []
+    real = C._nullspace_projector
+
+    def spy(Ay, rows=None):
+        kinds.append(isinstance(Ay, np.ndarray))
+        return real(Ay, rows)
+
+    monkeypatch.setattr(C, "_nullspace_projector", spy)
+    dense = C.dual_check(prog, duals)
+    assert kinds and all(kinds)
+    kinds.clear()
+    monkeypatch.setattr(C, "DENSE_ENTRIES", 0)
+    sparse = C.dual_check(prog, duals)
+    assert kinds and not any(kinds)
+    assert dense.passed and sparse.passed and dense.support == sparse.support
+    assert dense.margin_bound <= 1e-12 and sparse.margin_bound <= 1e-12
+    assert np.isclose(dense.min_eig, sparse.min_eig, rtol=1e-9, atol=1e-15)
+    # duals that are no certificate are refused by both paths alike
+    bad = [-np.asarray(z) for z in duals]
+    assert not C.dual_check(prog, bad).passed
+    monkeypatch.setattr(C, "DENSE_ENTRIES", 1 << 16)
+    assert not C.dual_check(prog, bad).passed
+
+
+def test_model_memos_follow_the_data() -> None:
+    """The memos of the unit choice, the Riccati hint and the vertex LQR reference (issue 25)
+    are keyed by the exact data: other data give their own numbers (never the remembered
+    ones), and no caller can change what is remembered through the arrays it receives."""
+    from tstoolbox.lmi.engine import scaling as S
+    from tstoolbox.lmi.engine.problem import StateData
+    from tstoolbox.lmi.problems import pdc
+
+    A = np.array([[[0.0, 1.0], [2.0, -1.0]], [[0.0, 1.0], [-1.0, -2.0]]])
+    B = np.array([[[0.0], [1.0]], [[0.0], [2.0]]])
+    m1 = ts.TSModel.from_vertices(A, B)
+    m2 = ts.TSModel.from_vertices(A, B * 1e6)  # inputs in other units
+    m3 = ts.TSModel.from_vertices(A * 1e4, B)  # time in other units
+    u1 = S.choose_unit_scaling(StateData(m1), inputs=True, time=True)
+    u2 = S.choose_unit_scaling(StateData(m2), inputs=True, time=True)
+    u3 = S.choose_unit_scaling(StateData(m3), inputs=True, time=True)
+    assert u1 is None and u2 is not None and u3 is not None
+    assert u2.inputs.tolist() == [1e-6] and u3.time == 1e-4
+    assert S.choose_unit_scaling(StateData(m2), inputs=False, time=True) is None  # the flags
+    u2.inputs[:] = 5.0
+    assert S.choose_unit_scaling(StateData(m2), inputs=True, time=True).inputs.tolist() == [1e-6]
+
+    h1 = S.riccati_hint(A[0], B[0], False)
+    h2 = S.riccati_hint(A[1], B[1], False)
+    hd = S.riccati_hint(0.5 * A[0], B[0], True)
+    assert not np.array_equal(h1, h2) and not np.array_equal(h1, hd)
+    h1[:] = 0.0
+    assert np.all(np.linalg.eigvalsh(S.riccati_hint(A[0], B[0], False)) > 0)
+
+    k1, k2 = pdc._lqr_norms(m1), pdc._lqr_norms(m2)
+    assert np.allclose(k1, pdc._lqr_norms_of(m1), rtol=0, atol=0)
+    assert np.allclose(k2, pdc._lqr_norms_of(m2), rtol=0, atol=0) and not np.allclose(k1, k2)
+    k1[:] = -1.0
+    assert np.all(pdc._lqr_norms(m1) > 0)

@@ -248,6 +248,10 @@ _FLOORS = (0.0, 1e-12, 1e-9, 1e-6)
 _RANK_TOL = 1e-14
 #: The certificates tried, in order: the duals of which LMI kinds are kept.
 _SUPPORTS = (("strict+nonstrict", ("strict", "nonstrict")), ("strict", ("strict",)))
+#: `dual_check` works on the dense constraint matrix when it has at most this many entries
+#: (rows × variables; the same products, without scipy.sparse's per-call overhead: issue 25,
+#: two thirds of the Farkas check of the Fang model's Tanaka–Wang point), sparse above.
+DENSE_ENTRIES = 1 << 16
 
 
 def dual_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
@@ -278,6 +282,8 @@ def dual_check(prog: LMIProgram, duals: Any, tol: float = DUAL_TOL,
     if z0.size != sf.A.shape[0] or not np.all(np.isfinite(z0)) or not np.any(z0):
         return None
     Ay = sf.A[:, : sf.t_index].tocsc()
+    if Ay.shape[0] * Ay.shape[1] <= DENSE_ENTRIES:
+        Ay = Ay.toarray()  # a small program: dense numpy, not scipy.sparse's per-call overhead
     absAy = abs(Ay)
     r0 = float(np.linalg.norm(Ay.T @ z0)) / max(float(np.linalg.norm(absAy.T @ np.abs(z0))),
                                                 1e-300)
@@ -409,18 +415,23 @@ def _nullspace_projector(Ay: Any, rows: np.ndarray | None = None) -> Any:
     A = Ay if rows is None else Ay[np.flatnonzero(rows), :]
     if not A.shape[1]:
         return lambda z: z
-    cn = np.sqrt(np.asarray(A.multiply(A).sum(axis=0)).ravel())
+    dense = isinstance(A, np.ndarray)  # (`DENSE_ENTRIES`: a small program's A is dense)
+    cn = np.sqrt((A * A).sum(axis=0) if dense else np.asarray(A.multiply(A).sum(axis=0)).ravel())
     keep = cn > 0
     if not keep.any():
         return lambda z: z
-    As = (A[:, keep] @ sp_diags(1.0 / cn[keep])).tocsc()
-    G = (As.T @ As).toarray()
+    if dense:
+        As = A[:, keep] * (1.0 / cn[keep])
+        G = As.T @ As
+    else:
+        As = (A[:, keep] @ sp_diags(1.0 / cn[keep])).tocsc()
+        G = (As.T @ As).toarray()
     L, piv, rank, info = lapack.dpstrf(G, lower=1, tol=_RANK_TOL * G.shape[0])
     if info < 0:
         raise np.linalg.LinAlgError(f"pstrf failed (info {info})")
     order = piv[:rank] - 1
     Lr = np.tril(L[:rank, :rank])
-    Ar = As[:, order].tocsc()
+    Ar = As[:, order] if dense else As[:, order].tocsc()
     idx = None if rows is None else np.flatnonzero(rows)
 
     def project(z: np.ndarray) -> np.ndarray:

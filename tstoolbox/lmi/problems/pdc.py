@@ -264,10 +264,33 @@ def _model_scale(A: np.ndarray, B: np.ndarray) -> float:
     return float(np.max(a[ok] / b[ok])) if np.any(ok) else float("nan")
 
 
+#: `_lqr_norms` by the exact data it reads (discrete or not, the bytes and shapes of A and B):
+#: equal keys, the same numbers (issue 25: r Riccati solves, a twentieth of a warm call on the
+#: Fang model, for every design of the same model). Cleared when it holds `_LQR_MEMO_MAX`.
+_LQR_MEMO: dict[tuple, np.ndarray | None] = {}
+_LQR_MEMO_MAX = 64
+_MISS = object()
+
+
 def _lqr_norms(model: TSModel) -> np.ndarray | None:
     """``‖K_lqr,i‖₂`` of the vertex LQR gains, ``Q = I``, ``R = I`` (continuous or discrete
     Riccati equation); None when a vertex has no stabilizing solution (a reference only).
-    Small dense solves: with one BLAS thread, like the LMI solves (``blas_single_thread``)."""
+    Small dense solves: with one BLAS thread, like the LMI solves (``blas_single_thread``).
+    Remembered per exact data (`_LQR_MEMO`); every call returns its own array."""
+    A = np.ascontiguousarray(model.A, dtype=float)
+    B = np.ascontiguousarray(model.B, dtype=float)
+    key = (bool(model.is_discrete), A.shape, B.shape, A.tobytes(), B.tobytes())
+    out: Any = _LQR_MEMO.get(key, _MISS)
+    if out is _MISS:
+        out = _lqr_norms_of(model)
+        if len(_LQR_MEMO) >= _LQR_MEMO_MAX:
+            _LQR_MEMO.clear()
+        _LQR_MEMO[key] = out
+    return None if out is None else np.array(out)
+
+
+def _lqr_norms_of(model: TSModel) -> np.ndarray | None:
+    """`_lqr_norms` computed (no memo)."""
     n, m = model.n_states, model.n_inputs
     if m == 0:
         return None
