@@ -114,11 +114,13 @@ def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
     array([[0.2, 0.1],
            [0.1, 0.2]])
     """
-    mu = float(np.exp(np.mean(np.log(s)))) if s.size else 1.0
+    # (unit s or diag R: their factor is exp(0) = 1 exactly, without the numpy calls)
+    mu = float(np.exp(np.mean(np.log(s)))) if s.size and not np.all(s == 1.0) else 1.0
     # balance the state side as well: with R = T⁻² (x = T x̃, T of any magnitude — an x0 set
     # of size 10⁶ is solved in states of that size) the plain form spans the decades of T²
     dg = np.diag(np.asarray(R, dtype=float))
-    if dg.size and np.all(dg > 0) and np.all(np.isfinite(dg)):
+    if (dg.size and not np.all(dg == 1.0) and np.all(dg > 0)
+            and np.all(np.isfinite(dg))):
         mu *= float(np.exp(0.5 * np.mean(np.log(dg))))
     return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
 

@@ -454,12 +454,12 @@ def _premises_follow_state(model: Any) -> bool:
 AUTONOMOUS_FRONT_ENDS: list[str] = []
 
 
-def _refuse_autonomous(name: str, sig: inspect.Signature, args: Any, kwargs: Any) -> None:
-    """InvalidInputError when the call's ``model`` has no inputs (m = 0)."""
-    try:
-        model = sig.bind(*args, **kwargs).arguments.get("model")
-    except TypeError:
-        return  # the call itself reports the wrong arguments
+def _refuse_autonomous(name: str, bound: inspect.BoundArguments | None) -> None:
+    """InvalidInputError when the call's ``model`` has no inputs (m = 0); ``bound``: the call's
+    arguments (None: they do not bind, and the call itself reports that)."""
+    if bound is None:
+        return
+    model = bound.arguments.get("model")
     if getattr(model, "n_inputs", None) == 0:
         raise InvalidInputError(
             f"{name}: the model has no inputs (m = 0: an autonomous model, from "
@@ -472,14 +472,13 @@ def _refuse_autonomous(name: str, sig: inspect.Signature, args: Any, kwargs: Any
 OFFSET_FRONT_ENDS: list[str] = []
 
 
-def _refuse_offset(name: str, sig: inspect.Signature, args: Any, kwargs: Any) -> None:
+def _refuse_offset(name: str, bound: inspect.BoundArguments | None) -> None:
     """InvalidInputError when the call's model has a constant term (``model.offset``): its
     origin is not an equilibrium, and a theorem that certifies convergence to 0 (stability,
-    a synthesis, a bound around 0) would certify the wrong system."""
-    try:
-        bound = sig.bind(*args, **kwargs)
-    except TypeError:
-        return  # the call itself reports the wrong arguments
+    a synthesis, a bound around 0) would certify the wrong system. ``bound`` as in
+    `_refuse_autonomous`."""
+    if bound is None:
+        return
     model = _model_of(bound)
     if getattr(model, "offset", None) is not None:
         a = ", ".join(f"{v:.4g}" for v in model.offset)
@@ -574,10 +573,14 @@ def front_end(func: _T | None = None, *, autonomous: bool = False, offset: bool 
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:  # bound once for the refusals and the checks after the call (issue 25)
+            bound: inspect.BoundArguments | None = sig.bind(*args, **kwargs)
+        except TypeError:
+            bound = None  # the call itself reports the wrong arguments
         if not autonomous:
-            _refuse_autonomous(name, sig, args, kwargs)
+            _refuse_autonomous(name, bound)
         if not offset:
-            _refuse_offset(name, sig, args, kwargs)
+            _refuse_offset(name, bound)
         token = _DEPTH.set(_DEPTH.get() + 1)
         # one BLAS thread for the whole call (issue 25): the solves, and the dense numpy
         # around them (design construction, fragility checks, a gain phase's glue)
@@ -588,9 +591,7 @@ def front_end(func: _T | None = None, *, autonomous: bool = False, offset: bool 
                 _DEPTH.reset(token)
             if not isinstance(out, Design):
                 return out
-            try:
-                bound = sig.bind(*args, **kwargs)
-            except TypeError:  # pragma: no cover - the call itself succeeded
+            if bound is None:  # pragma: no cover - the call itself succeeded
                 model, inputs = None, None
             else:
                 model, inputs = _model_of(bound), _inputs_of(bound)

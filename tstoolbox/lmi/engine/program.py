@@ -236,6 +236,12 @@ class Variable:
     size: int
     scale: ScaleLaw = (None, None)
 
+    def __hash__(self) -> int:
+        # equal variables (``==`` compares every field) have equal names and offsets: the hash
+        # of those two, not of all six (issue 25: every coefficient dict of a build and of a
+        # check hashes its variables; the shape and law tuples made most of the cost)
+        return hash((self.name, self.offset))
+
     def basis(self) -> np.ndarray:
         """Basis matrices, shape (p, q, size): value = basis @ y[offset:offset+size]."""
         p, q = self.shape
@@ -437,17 +443,21 @@ def bmat(blocks: Sequence[Sequence[Any]]) -> Aff:
     nr, nc = len(blocks), len(blocks[0])
     rows: list[int | None] = [None] * nr
     cols: list[int | None] = [None] * nc
-    lifted = [[None if (b is None or (np.isscalar(b) and b == 0)) else Aff.lift(b) for b in row]
+    lifted = [[b if isinstance(b, Aff) else
+               None if (b is None or (np.isscalar(b) and b == 0)) else Aff.lift(b) for b in row]
               for row in blocks]
     for i in range(nr):
         for j in range(nc):
             b = lifted[i][j]
             if b is not None:
-                rows[i], cols[j] = b.shape[0], b.shape[1]
+                rows[i], cols[j] = b.const.shape
     if any(r is None for r in rows) or any(c is None for c in cols):
         raise ValueError("every block row and column needs at least one sized block")
-    ro = np.concatenate([[0], np.cumsum([int(r) for r in rows if r is not None])])
-    co = np.concatenate([[0], np.cumsum([int(c) for c in cols if c is not None])])
+    ro, co = [0], [0]  # the block offsets (Python ints: no numpy calls for a few numbers)
+    for nrow in rows:
+        ro.append(ro[-1] + int(nrow or 0))
+    for ncol in cols:
+        co.append(co[-1] + int(ncol or 0))
     const = np.zeros((ro[-1], co[-1]))
     terms: dict[Variable, np.ndarray] = {}
     for i in range(nr):
@@ -457,9 +467,10 @@ def bmat(blocks: Sequence[Sequence[Any]]) -> Aff:
                 continue
             const[ro[i] : ro[i + 1], co[j] : co[j + 1]] = b.const
             for v, c in b.terms.items():
-                if v not in terms:
-                    terms[v] = np.zeros((ro[-1], co[-1], v.size))
-                terms[v][ro[i] : ro[i + 1], co[j] : co[j + 1]] += c
+                t = terms.get(v)
+                if t is None:
+                    t = terms[v] = np.zeros((ro[-1], co[-1], v.size))
+                t[ro[i] : ro[i + 1], co[j] : co[j + 1]] += c
     return Aff(const, terms)
 
 
