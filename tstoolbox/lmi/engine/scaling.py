@@ -57,6 +57,7 @@ import scipy.linalg as sla
 
 from ..._validation import as_finite_array
 from ...errors import InvalidInputError
+from .memo import DataMemo
 from .problem import StateData
 from .program import LMIProgram, law_power, side_diagonal
 from .riccati import care_small
@@ -265,30 +266,11 @@ def balanced_states(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return d if np.all(np.isfinite(d)) and np.all(d > 0) else np.ones(n)
 
 
-#: `choose_unit_scaling` and `riccati_hint` by the exact data they read (shapes and bytes of
-#: the arrays, the flags): equal keys, the same numbers (issue 25: a warm call of a small
-#: synthesis chose the units of the same model twice, 0.1 ms each, and solved the same
-#: Riccati hint). Each is cleared when it holds `MEMO_MAX` entries; every call gets its own
-#: arrays.
-_UNIT_MEMO: dict[tuple, Any] = {}
-_HINT_MEMO: dict[tuple, Any] = {}
-MEMO_MAX = 64
-_MISS = object()
-
-
-def _remember(memo: dict[tuple, Any], key: tuple, value: Any) -> None:
-    if len(memo) >= MEMO_MAX:
-        memo.clear()
-    memo[key] = value
-
-
-def _array_key(*arrays: Any) -> tuple:
-    """The exact data of ``arrays`` (float64, C order): shapes and bytes."""
-    out: list[Any] = []
-    for a in arrays:
-        a = np.ascontiguousarray(a, dtype=float)
-        out += [a.shape, a.tobytes()]
-    return tuple(out)
+#: `choose_unit_scaling` and `riccati_hint` by the exact data they read (issue 25: a warm call
+#: of a small synthesis chose the units of the same model twice, 0.1 ms each, and solved the
+#: same Riccati hint); every call gets its own arrays.
+_UNIT_MEMO = DataMemo()
+_HINT_MEMO = DataMemo()
 
 
 def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool,
@@ -317,12 +299,9 @@ def choose_unit_scaling(d: StateData, *, inputs: bool, time: bool,
     >>> float(sc.time), sc.inputs.tolist()
     (10000000000.0, [10000000000.0])
     """
-    key = (_array_key(d.A, d.B), bool(d.is_discrete), int(d.m), bool(inputs), bool(time),
-           int(least))
-    hit: Any = _UNIT_MEMO.get(key, _MISS)
-    if hit is _MISS:
-        hit = _unit_scaling(d, inputs=inputs, time=time, least=least)
-        _remember(_UNIT_MEMO, key, hit)
+    key = DataMemo.key(np.asarray(d.A, dtype=float), np.asarray(d.B, dtype=float),
+                       bool(d.is_discrete), int(d.m), bool(inputs), bool(time), int(least))
+    hit = _UNIT_MEMO.get(key, lambda: _unit_scaling(d, inputs=inputs, time=time, least=least))
     if hit is None:
         return None
     return StateScaling(None, None if hit.inputs is None else np.array(hit.inputs), hit.time)
@@ -375,17 +354,18 @@ def riccati_hint(A: np.ndarray, B: np.ndarray, discrete: bool) -> np.ndarray:
     ``solve_discrete_are``, or `care_small` (the Hamiltonian's stable subspace, scipy where it
     does not check; a tenth of scipy's time on a small model — a warm call of a 2-state
     synthesis spent 0.45 ms of its 4.6 ms here)."""
-    key = (_array_key(A, B), bool(discrete))
-    hit: Any = _HINT_MEMO.get(key, _MISS)
-    if hit is _MISS:  # (an error is raised again on every call: nothing is remembered)
-        n, m = B.shape
-        if discrete:
-            S = sla.solve_discrete_are(A, B, np.eye(n), np.eye(m))
-        else:
-            S = care_small(A, B)
-        hit = np.asarray(np.linalg.inv(S))
-        _remember(_HINT_MEMO, key, hit)
-    return np.array(hit)
+    key = DataMemo.key(np.asarray(A, dtype=float), np.asarray(B, dtype=float), bool(discrete))
+    return np.array(_HINT_MEMO.get(key, lambda: _riccati_hint(A, B, discrete)))
+
+
+def _riccati_hint(A: np.ndarray, B: np.ndarray, discrete: bool) -> np.ndarray:
+    """`riccati_hint` computed (no memo)."""
+    n, m = B.shape
+    if discrete:
+        S = sla.solve_discrete_are(A, B, np.eye(n), np.eye(m))
+    else:
+        S = care_small(A, B)
+    return np.asarray(np.linalg.inv(S))
 
 
 def _from_diag(dg: np.ndarray, spread: float) -> StateScaling | None:

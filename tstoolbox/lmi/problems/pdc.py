@@ -114,6 +114,7 @@ from ..blocks.relaxations import Combination, get_relaxation
 from ..engine.certificate import Certificate, CertificateFields
 from ..engine.design import front_end
 from ..engine.inputs import check_model, x0_validity_guard
+from ..engine.memo import DataMemo
 from ..engine.optimize import Objective, optimize
 from ..engine.options import SolveOptions, merge_options
 from ..engine.pipeline import Solution, blas_single_thread, solve_problem
@@ -264,12 +265,9 @@ def _model_scale(A: np.ndarray, B: np.ndarray) -> float:
     return float(np.max(a[ok] / b[ok])) if np.any(ok) else float("nan")
 
 
-#: `_lqr_norms` by the exact data it reads (discrete or not, the bytes and shapes of A and B):
-#: equal keys, the same numbers (issue 25: r Riccati solves, a twentieth of a warm call on the
-#: Fang model, for every design of the same model). Cleared when it holds `_LQR_MEMO_MAX`.
-_LQR_MEMO: dict[tuple, np.ndarray | None] = {}
-_LQR_MEMO_MAX = 64
-_MISS = object()
+#: `_lqr_norms` by the exact data it reads (issue 25: r Riccati solves, a twentieth of a warm
+#: call on the Fang model, for every design of the same model)
+_LQR_MEMO = DataMemo()
 
 
 def _lqr_norms(model: TSModel) -> np.ndarray | None:
@@ -277,15 +275,9 @@ def _lqr_norms(model: TSModel) -> np.ndarray | None:
     Riccati equation); None when a vertex has no stabilizing solution (a reference only).
     Small dense solves: with one BLAS thread, like the LMI solves (``blas_single_thread``).
     Remembered per exact data (`_LQR_MEMO`); every call returns its own array."""
-    A = np.ascontiguousarray(model.A, dtype=float)
-    B = np.ascontiguousarray(model.B, dtype=float)
-    key = (bool(model.is_discrete), A.shape, B.shape, A.tobytes(), B.tobytes())
-    out: Any = _LQR_MEMO.get(key, _MISS)
-    if out is _MISS:
-        out = _lqr_norms_of(model)
-        if len(_LQR_MEMO) >= _LQR_MEMO_MAX:
-            _LQR_MEMO.clear()
-        _LQR_MEMO[key] = out
+    key = DataMemo.key(np.asarray(model.A, dtype=float), np.asarray(model.B, dtype=float),
+                       bool(model.is_discrete))
+    out = _LQR_MEMO.get(key, lambda: _lqr_norms_of(model))
     return None if out is None else np.array(out)
 
 
