@@ -1,7 +1,7 @@
 """Session-wide test machinery: the subprocess checks queued for the second core
 (tests/_background.py; ``TSTOOLBOX_TEST_BACKGROUND=0`` turns the queue off, and each test then
-runs its command itself, as it does in the workers of ``pytest -n``) and the MkDocs build shared by tests/test_docs.py and
-tests/test_docs_browser.py."""
+runs its command itself, as it does in the workers of ``pytest -n``) and the MkDocs build
+shared by tests/test_docs.py and tests/test_docs_browser.py."""
 
 from __future__ import annotations
 
