@@ -147,11 +147,10 @@ def header_prologue(
         w(f" * Sample time:        {ts_line}")
     else:  # a delayed model's entry is long: wrapped like the provenance
         para(ts_line, " * Sample time:        ", " *" + " " * 21)
-    prov = design_provenance(design_info)
-    for key, val in prov:
+    for key, val in design_provenance(design_info):
         label = (key[0].upper() + key[1:]) + ":"
         para(val, f" * {label:<19} ", " *" + " " * 21)
-    if design_info is None and all(val == "not recorded" for _, val in prov):
+    if design_info is None:  # (then every field above is "not recorded")
         w(" * (gains given alone: export_c_header(design, path) records the design above)")
     w(" *")
     lo = np.array([q.lo for q in premises])

@@ -69,10 +69,3 @@ class DataMemo:
                 self._store.clear()
             self._store[key] = hit
         return hit
-
-    def clear(self) -> None:
-        """Forget everything."""
-        self._store.clear()
-
-    def __len__(self) -> int:
-        return len(self._store)
