@@ -121,6 +121,33 @@ def test_gufunc_cholesky_and_eigvalsh_are_numpys() -> None:
     assert np.geterr() == before
 
 
+def test_floating_point_rule_made_once_is_np_errstates() -> None:
+    """`_FPState` (the kernels' rule, built once): inside it numpy follows the rule as under
+    ``np.errstate`` with the same keywords, nested uses each restore their own caller's
+    state, and an exception raised inside leaves the caller's state as it was."""
+    rule = dict(invalid="raise", over="ignore", divide="ignore", under="ignore")
+    st = ipm_mod._FPState(**rule)
+    before = np.geterr()
+    with np.errstate(**rule):
+        want = np.geterr()
+    tok = st.enter()
+    try:
+        assert np.geterr() == want
+        with pytest.raises(FloatingPointError):
+            np.sqrt(np.array([-1.0]))
+        inner = ipm_mod._FP_IGNORE.enter()
+        assert np.geterr()["invalid"] == "ignore"
+        assert np.isnan(np.sqrt(np.array([-1.0])))[0]
+        ipm_mod._FP_IGNORE.leave(inner)
+        assert np.geterr() == want
+    finally:
+        st.leave(tok)
+    assert np.geterr() == before
+    with pytest.raises(np.linalg.LinAlgError):  # raised inside `_chol`'s rule
+        ipm_mod._chol(-np.eye(3)[None])
+    assert np.geterr() == before
+
+
 def _kron_program(kind: str, m: int = 4) -> LMIProgram:
     """Factored LMIs over X (4×4 symmetric) and M_0..M_{m-1} (2×4), pairs (i, j), i ≤ j.
 

@@ -104,6 +104,43 @@ _UL: Any = getattr(np.linalg, "_umath_linalg", None)
 _CHOL_LO: Any = getattr(_UL, "cholesky_lo", None)
 _EIGVALSH_LO: Any = getattr(_UL, "eigvalsh_lo", None)
 
+
+class _FPState:
+    """A floating-point rule (``np.errstate``'s keywords) made once and set by `enter` /
+    `leave` as often as needed: the context variable numpy's ufuncs read, set to a state
+    built once, where ``with np.errstate(...)`` builds it at every entry (≈ 1.1 µs against
+    0.2 µs; a small problem's solve enters such a rule ≈ 280 times: the Cholesky and
+    eigenvalue kernels below). Another numpy layout (no ``_ufunc_config._extobj_contextvar``):
+    ``np.errstate`` itself. ``enter`` returns the token that ``leave`` needs (nested and
+    concurrent uses each keep their own)."""
+
+    _CFG: Any = getattr(getattr(np, "_core", None), "_ufunc_config", None)
+    _VAR: Any = getattr(_CFG, "_extobj_contextvar", None)
+    _MAKE: Any = getattr(_CFG, "_make_extobj", None)
+
+    def __init__(self, **rule: str) -> None:  # np.errstate's keywords and values
+        self.rule = rule
+        self.state = None if self._VAR is None or self._MAKE is None else self._MAKE(**rule)
+
+    def enter(self) -> Any:
+        if self.state is not None:
+            return self._VAR.set(self.state)
+        ctx = np.errstate(**self.rule)  # type: ignore[arg-type]  # pragma: no cover
+        ctx.__enter__()  # pragma: no cover
+        return ctx  # pragma: no cover
+
+    def leave(self, token: Any) -> None:
+        if self.state is not None:
+            self._VAR.reset(token)
+        else:  # pragma: no cover - another numpy layout
+            token.__exit__(None, None, None)
+
+
+#: ``invalid`` raises (a failed Cholesky or eigenvalue block), the rest is ignored
+_FP_RAISE_INVALID = _FPState(invalid="raise", over="ignore", divide="ignore", under="ignore")
+#: everything ignored (the Cholesky test, whose failed blocks come back as NaN)
+_FP_IGNORE = _FPState(invalid="ignore", over="ignore", divide="ignore", under="ignore")
+
 __all__ = ["IPMResult", "available_memory", "estimate_memory", "ipm_solve"]
 
 # ---- named constants (relative ones multiply the median LMI scale ``sbar``)
@@ -290,11 +327,13 @@ def _chol(S: np.ndarray) -> np.ndarray:
     makes ~100 of these calls per solve)."""
     if _CHOL_LO is None:  # pragma: no cover - another numpy layout
         return np.linalg.cholesky(S)
+    tok = _FP_RAISE_INVALID.enter()
     try:
-        with np.errstate(invalid="raise", over="ignore", divide="ignore", under="ignore"):
-            return _CHOL_LO(S, signature="d->d")
+        return _CHOL_LO(S, signature="d->d")
     except FloatingPointError:
         raise np.linalg.LinAlgError("Matrix is not positive definite") from None
+    finally:
+        _FP_RAISE_INVALID.leave(tok)
 
 
 def _eigvalsh(S: np.ndarray) -> np.ndarray:
@@ -302,11 +341,13 @@ def _eigvalsh(S: np.ndarray) -> np.ndarray:
     the same floating-point rule (``invalid`` raises ``LinAlgError``), without the wrapper."""
     if _EIGVALSH_LO is None:  # pragma: no cover - another numpy layout
         return np.linalg.eigvalsh(S)
+    tok = _FP_RAISE_INVALID.enter()
     try:
-        with np.errstate(invalid="raise", over="ignore", divide="ignore", under="ignore"):
-            return _EIGVALSH_LO(S, signature="d->d")
+        return _EIGVALSH_LO(S, signature="d->d")
     except FloatingPointError:
         raise np.linalg.LinAlgError("Eigenvalues did not converge") from None
+    finally:
+        _FP_RAISE_INVALID.leave(tok)
 
 
 # ------------------------------------------------------------------------------- groups
@@ -1226,8 +1267,11 @@ def _pd_mask(S: np.ndarray) -> np.ndarray:
     Several blocks: one call of the Cholesky gufunc over the stack (a failed block comes back
     filled with NaN); one block: ``potrf`` itself, cheaper than the gufunc's set-up."""
     if S.shape[0] > 1 and _CHOL_LO is not None:
-        with np.errstate(invalid="ignore", over="ignore", divide="ignore", under="ignore"):
+        tok = _FP_IGNORE.enter()
+        try:
             L = _CHOL_LO(S, signature="d->d")
+        finally:
+            _FP_IGNORE.leave(tok)
         return ~np.isnan(L[:, -1, -1])
     ok = np.empty(S.shape[0], dtype=bool)
     for k in range(S.shape[0]):
