@@ -1135,18 +1135,16 @@ def check_program(
             Fa *= Dinv[:, None, :]
         max_eig[idx] = np.linalg.eigvalsh(F)[:, -1]
         scale[idx] = np.linalg.eigvalsh(Fa)[:, -1]
-    checks = []
-    rel = []
-    for k, lmi in enumerate(prog.lmis):
-        sc = float(max(scale[k], np.finfo(float).tiny))
-        checks.append(
-            LMICheck(lmi.name, lmi.kind, lmi.size, float(max_eig[k]), sc, required_margin * sc,
-                     lmi.formula)
-        )
-        if lmi.kind == "strict":
-            rel.append(-max_eig[k] / sc)
-    margin = float(min(rel)) if rel else float("inf")
-    return tuple(checks), margin
+    scale = np.maximum(scale, _TINY)  # (each entry: the larger of the two, as before)
+    checks = tuple(
+        LMICheck(lmi.name, lmi.kind, lmi.size, me, sc, required_margin * sc, lmi.formula)
+        for lmi, me, sc in zip(prog.lmis, max_eig.tolist(), scale.tolist(), strict=True))
+    strict = np.array([lmi.kind == "strict" for lmi in prog.lmis], dtype=bool)
+    margin = float((-max_eig[strict] / scale[strict]).min()) if strict.any() else float("inf")
+    return checks, margin
+
+
+_TINY = float(np.finfo(float).tiny)
 
 
 _ADVICE = {
