@@ -85,6 +85,15 @@ def test_export_diagnose_and_simulate_take_the_design_alone(tmp_path):
     np.testing.assert_array_equal(run.x, ref.x)
     run_kw = ts.simulate(d, [[0.3, 0.0]], T=5.0, output_dt=0.05)
     np.testing.assert_array_equal(run_kw.x, ref.x)
+    # every argument by keyword (was: TypeError, "missing 1 required positional argument")
+    run_kws = ts.simulate(d, x0=[[0.3, 0.0]], T=5.0, output_dt=0.05)
+    np.testing.assert_array_equal(run_kws.x, ref.x)
+    np.testing.assert_array_equal(ts.simulate(plant=d, x0=[[0.3, 0.0]], T=5.0,
+                                              output_dt=0.05).x, ref.x)
+    with pytest.raises(InvalidInputError, match="simulate needs T"):
+        ts.simulate(d, x0=[[0.3, 0.0]])
+    with pytest.raises(InvalidInputError, match=r"needs a controller for the plant TSModel"):
+        ts.simulate(m, x0=[[0.3, 0.0]], T=5.0)
     with pytest.raises(InvalidInputError, match="simulate needs T"):
         ts.simulate(m, ts.PDCController(m, d), [[0.3, 0.0]])
 

@@ -633,9 +633,16 @@ def _design_alone(plant: Any, controller: Any, x0: Any, T: Any) -> tuple[Any, An
     """``simulate(design, x0, T)`` → ``(design.model, PDCController(design.model, design), x0,
     T)``; any other call as given."""
     if isinstance(plant, TSModel) or callable(plant) or not hasattr(plant, "K"):
+        if controller is None:
+            raise InvalidInputError(
+                f"simulate needs a controller for the plant {type(plant).__name__}: "
+                "simulate(plant, controller, x0, T); only a design result (which knows its "
+                "model) may come alone, simulate(design, x0, T).")
         return plant, controller, x0, T
     design = plant
-    if x0 is not None and T is None:  # simulate(design, x0, T); else simulate(design, x0, T=...)
+    if controller is None:  # simulate(design, x0=..., T=...): the keywords as given
+        pass
+    elif x0 is not None and T is None:  # simulate(design, x0, T); else (design, x0, T=...)
         T = x0
     elif x0 is not None:
         raise InvalidInputError(
@@ -646,7 +653,7 @@ def _design_alone(plant: Any, controller: Any, x0: Any, T: Any) -> tuple[Any, An
     law = getattr(design, "law_model", None)  # a descriptor design: the TS model of its law
     if isinstance(model, TSDescriptorModel) and isinstance(law, TSModel):
         # E(v) x' = A(h) x + B(h) u under u = Σ_j Σ_k h_j v_k K_jk x, the PDC law of law_model
-        return model, PDCController(law, design), controller, T
+        return model, PDCController(law, design), x0 if controller is None else controller, T
     if not isinstance(model, TSModel):
         if hasattr(type(design), "law_model"):
             raise InvalidInputError(
@@ -664,12 +671,12 @@ def _design_alone(plant: Any, controller: Any, x0: Any, T: Any) -> tuple[Any, An
             "measured premises z = premise_fn(y): pass simulate(design.model, "
             "ObserverController(design, premise_fn=...), x0, T) (the measurement is the "
             "observer's C).")
-    return model, PDCController(model, design), controller, T
+    return model, PDCController(model, design), x0 if controller is None else controller, T
 
 
 def simulate(
     plant: Callable[[np.ndarray, np.ndarray], Any] | TSModel | Any,
-    controller: PDCController | ObserverController | Law | Any,
+    controller: PDCController | ObserverController | Law | Any = None,
     x0: Any = None,
     T: float | None = None,
     *,
@@ -696,7 +703,8 @@ def simulate(
 ) -> SimulationResult:
     """Simulate the closed loop of ``plant`` and ``controller`` from one or many initial states.
 
-    ``simulate(design, x0, T, ...)`` takes a state-feedback design alone: the plant is the TS
+    ``simulate(design, x0, T, ...)`` (or ``simulate(design, x0=..., T=...)``) takes a
+    state-feedback design alone: the plant is the TS
     model the design was made on (``design.model``) and the controller
     ``PDCController(design.model, design)``; a descriptor design, its TSDescriptorModel under
     ``PDCController(design.law_model, design)``.
@@ -711,7 +719,7 @@ def simulate(
         from the state by each premise's ``func``; or a
         [TSDescriptorModel][tstoolbox.TSDescriptorModel]: ``x' = E(v)⁻¹ (A(h) x + B(h) u
         [+ Bw(h) w])``, one batched linear solve per evaluation.
-    controller : PDCController, ObserverController or callable
+    controller : PDCController, ObserverController or callable (omitted for a design alone)
         A [PDCController][tstoolbox.PDCController] measures the plant state (all of it, or the
         entries its ``state_index`` names), or ``measurement``; a discrete one is sampled at its
         model's ``dt``. An [ObserverController][tstoolbox.ObserverController] measures
