@@ -703,9 +703,8 @@ def simulate(
 ) -> SimulationResult:
     """Simulate the closed loop of ``plant`` and ``controller`` from one or many initial states.
 
-    ``simulate(design, x0, T, ...)`` (or ``simulate(design, x0=..., T=...)``) takes a
-    state-feedback design alone: the plant is the TS
-    model the design was made on (``design.model``) and the controller
+    ``simulate(design, x0, T, ...)`` (or ``x0=``, ``T=``) takes a state-feedback design alone:
+    the plant is the TS model the design was made on (``design.model``) and the controller
     ``PDCController(design.model, design)``; a descriptor design, its TSDescriptorModel under
     ``PDCController(design.law_model, design)``.
 
