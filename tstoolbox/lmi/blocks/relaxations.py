@@ -85,7 +85,7 @@ import numpy as np
 
 from ...errors import InvalidInputError
 from ...model.memberships import membership_bounds
-from ..engine.program import Aff, LMIProgram, ScaleLaw, bmat
+from ..engine.program import Aff, LMIProgram, ScaleLaw, bmat, dense_terms
 from ..engine.relaxation import Combination, Implied, Relaxation, never_implied, slack_law
 
 __all__ = [
@@ -506,7 +506,10 @@ class _SlackPairs(Relaxation):
         r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
         Xs = self._declare_slack(prog, tag, r, s, slack_law(terms, scale))
         seen = set()
-        for combo, F in terms:
+        # every block is combined with its slack (dense): the factored ones built in batches
+        dense = dense_terms([F for _, F in terms])
+        for (combo, F0), tk in zip(terms, dense, strict=True):
+            F = Aff(F0.const, tk)
             ij = sorted({(i, j) for i, j, _ in combo.weights})
             i, j = ij[0]
             if len(ij) == 1 and i == j:

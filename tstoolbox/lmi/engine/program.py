@@ -37,7 +37,8 @@ from .svec import einsum, tril
 
 __all__ = [
     "VARIABLE_ROLES", "Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable",
-    "block_law", "bmat", "kron", "kron_coefficients", "law_power", "side_diagonal",
+    "block_law", "bmat", "dense_terms", "kron", "kron_coefficients", "law_power",
+    "side_diagonal",
     "variable_law", "with_law"
 ]
 
@@ -346,8 +347,9 @@ class Aff:
 def kron_coefficients(U: np.ndarray, V: np.ndarray, var: Variable) -> np.ndarray:
     """Dense coefficients ``H(E_k) + H(E_k)ᵀ``, ``H(E) = Σ_t U_t E V_tᵀ``, of a factored term.
 
-    ``U`` (..., T, s, p), ``V`` (..., T, s, q), ``var`` the p×q variable whose basis matrices
-    ``E_k`` are meant; returns (..., s, s, var.size) (leading dimensions batch several LMIs).
+    ``U`` (..., T, s, p), ``V`` (..., T, s, q) or (T, s, q) (one ``V`` for every LMI of the
+    batch), ``var`` the p×q variable whose basis matrices ``E_k`` are meant; returns
+    (..., s, s, var.size) (leading dimensions batch several LMIs).
     The products ``Σ_t U_t[:, i] V_t[:, j]ᵀ`` of the unit basis are formed once (one batched
     matrix product) and combined by index for a symmetric variable — not multiplied by the
     (sparse) basis.
@@ -355,7 +357,7 @@ def kron_coefficients(U: np.ndarray, V: np.ndarray, var: Variable) -> np.ndarray
     *lead, T, s, p = U.shape
     q = V.shape[-1]
     Ut = U.swapaxes(-1, -2).reshape(*lead, T, p * s)  # rows t, columns (i, a)
-    Vt = V.swapaxes(-1, -2).reshape(*lead, T, q * s)
+    Vt = V.swapaxes(-1, -2).reshape(*V.shape[:-3], T, q * s)  # (a V without U's lead: shared)
     G = (Ut.swapaxes(-1, -2) @ Vt).reshape(*lead, p, s, q, s)  # G[i, a, j, b]
     L = len(lead)  # (..., a, b, i, j): H(e_i e_jᵀ)[a, b] (a view, as np.moveaxis gives)
     G = G.transpose(*range(L), L + 1, L + 3, L, L + 2)
@@ -367,6 +369,48 @@ def kron_coefficients(U: np.ndarray, V: np.ndarray, var: Variable) -> np.ndarray
         off = i != j
         H[..., off] += G[..., j[off], i[off]]
     return H + H.swapaxes(-3, -2)
+
+
+def dense_terms(exprs: Sequence[Aff]) -> list[dict[Variable, np.ndarray]]:
+    """``[e.terms for e in exprs]``, the factored expressions' dense coefficients built in batches.
+
+    The factors of several `KronAff` that share one ``V`` array (the region LMIs of
+    `tstoolbox.lmi.blocks.conditions.add_combination_lmis`: one ``V`` for every combination)
+    and have the same shapes go through one batched `kron_coefficients` call — the same
+    arrays, entry for entry, as one call per expression (issue 25: a relaxation that combines
+    every region LMI with its slack matrices built them one small call at a time).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> prog = LMIProgram(); X = prog.symmetric("X", 1); v = prog.variable("X")
+    >>> V = np.array([[[0.0], [1.0]]])
+    >>> Fs = [KronAff(np.zeros((2, 2)), {v: (np.array([[[a], [0.0]]]), V)}) for a in (1.0, 2.0)]
+    >>> [bool(np.array_equal(d[v], F.terms[v])) for d, F in zip(dense_terms(Fs), Fs)]
+    [True, True]
+    """
+    out: list[dict[Variable, np.ndarray]] = [{} for _ in exprs]
+    groups: dict[tuple, list[tuple[int, Variable, np.ndarray]]] = {}
+    shared: dict[tuple, np.ndarray] = {}
+    for k, e in enumerate(exprs):
+        if not isinstance(e, KronAff):
+            out[k] = e.terms
+            continue
+        for v, (U, V) in e.factors.items():
+            key = (id(V), v.kind, v.shape, U.shape)
+            shared[key] = V
+            groups.setdefault(key, []).append((k, v, U))
+            out[k][v] = U  # a placeholder: keeps the expression's order of variables
+    for key, items in groups.items():
+        V = shared[key]
+        if len(items) == 1:
+            k, v, U = items[0]
+            out[k][v] = kron_coefficients(U, V, v)
+            continue
+        H = kron_coefficients(np.stack([U for _, _, U in items]), V, items[0][1])
+        for g, (k, v, _) in enumerate(items):
+            out[k][v] = H[g]
+    return out
 
 
 class KronAff(Aff):
