@@ -297,7 +297,8 @@ def _moved_in(new: str) -> set[str]:
         "engine.certificate": {"CheckPlan"},  # issue 25: the checks of one certification
         "blocks.conditions": {"ellipsoid_in_polytope_lmis", "lyapunov_variable", "region_block",
                               "region_law"},
-        "engine.program": {"VARIABLE_ROLES", "block_law", "variable_law", "with_law"},
+        "engine.program": {"VARIABLE_ROLES", "block_law", "variable_law", "with_law",
+                           "dense_terms"},  # issue 25: batched dense coefficients
         "engine.problem": {"Objective"},  # from engine.optimize (no TYPE_CHECKING circle)
     }.get(new, set())
 

@@ -27,6 +27,7 @@ __all__ = [
     "domain_shape",
     "input_bound_lmi",
     "norm_bound",
+    "norm_bounds",
     "shape_objective",
     "shape_units",
     "solved_default_bound",
@@ -114,6 +115,21 @@ def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
     array([[0.2, 0.1],
            [0.1, 0.2]])
     """
+    return norm_bounds([M], bound, s, R)[0]
+
+
+def norm_bounds(Ms: list[Aff], bound: float, s: np.ndarray, R: np.ndarray) -> list[Aff]:
+    """``[norm_bound(M, bound, s, R) for M in Ms]``, the balancing factor and the constant
+    blocks computed once (the same arrays; a front end bounds every vertex's ``M_j`` alike).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.engine.program import LMIProgram
+    >>> prog = LMIProgram(); Ms = [prog.full(f"M{j}", 1, 1) for j in range(2)]
+    >>> [F.shape for F in norm_bounds(Ms, 2.0, np.array([10.0]), np.eye(1))]
+    [(2, 2), (2, 2)]
+    """
     # (unit s or diag R: their factor is exp(0) = 1 exactly, without the numpy calls)
     mu = float(np.exp(np.mean(np.log(s)))) if s.size and not np.all(s == 1.0) else 1.0
     # balance the state side as well: with R = T⁻² (x = T x̃, T of any magnitude — an x0 set
@@ -122,7 +138,8 @@ def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
     if (dg.size and not np.all(dg == 1.0) and np.all(dg > 0)
             and np.all(np.isfinite(dg))):
         mu *= float(np.exp(0.5 * np.mean(np.log(dg))))
-    return bmat([[np.diag(mu * bound / s**2), M], [M.T, (bound / mu) * R]])
+    top, bottom = np.diag(mu * bound / s**2), (bound / mu) * R
+    return [bmat([[top, M], [M.T, bottom]]) for M in Ms]
 
 
 def input_bound_lmi(X: Aff, M: Aff, mu: float, s: np.ndarray, *,

@@ -487,15 +487,22 @@ def bmat(blocks: Sequence[Sequence[Any]]) -> Aff:
     nr, nc = len(blocks), len(blocks[0])
     rows: list[int | None] = [None] * nr
     cols: list[int | None] = [None] * nc
-    lifted = [[b if isinstance(b, Aff) else
-               None if (b is None or (np.isscalar(b) and b == 0)) else Aff.lift(b) for b in row]
-              for row in blocks]
+    # (i, j, constant, terms or None) of every sized block, row by row; a constant is taken as
+    # `Aff.lift` takes it, without wrapping it in an Aff (issue 25: a few numpy calls per block)
+    cells: list[tuple[int, int, np.ndarray, dict | None]] = []
     for i in range(nr):
+        row = blocks[i]
         for j in range(nc):
-            b = lifted[i][j]
-            if b is not None:
-                rows[i], cols[j] = b.const.shape
-    if any(r is None for r in rows) or any(c is None for c in cols):
+            b = row[j]
+            if isinstance(b, Aff):
+                c, bt = b.const, b.terms
+            elif b is None or (np.isscalar(b) and b == 0):
+                continue
+            else:
+                c, bt = np.atleast_2d(np.asarray(b, dtype=float)), None
+            rows[i], cols[j] = c.shape
+            cells.append((i, j, c, bt))
+    if None in rows or None in cols:
         raise ValueError("every block row and column needs at least one sized block")
     ro, co = [0], [0]  # the block offsets (Python ints: no numpy calls for a few numbers)
     for nrow in rows:
@@ -504,17 +511,15 @@ def bmat(blocks: Sequence[Sequence[Any]]) -> Aff:
         co.append(co[-1] + int(ncol or 0))
     const = np.zeros((ro[-1], co[-1]))
     terms: dict[Variable, np.ndarray] = {}
-    for i in range(nr):
-        for j in range(nc):
-            b = lifted[i][j]
-            if b is None:
-                continue
-            const[ro[i] : ro[i + 1], co[j] : co[j + 1]] = b.const
-            for v, c in b.terms.items():
+    for i, j, c, bt in cells:
+        r0, r1, c0, c1 = ro[i], ro[i + 1], co[j], co[j + 1]
+        const[r0:r1, c0:c1] = c
+        if bt:
+            for v, cv in bt.items():
                 t = terms.get(v)
                 if t is None:
                     t = terms[v] = np.zeros((ro[-1], co[-1], v.size))
-                t[ro[i] : ro[i + 1], co[j] : co[j + 1]] += c
+                t[r0:r1, c0:c1] += cv
     return Aff(const, terms)
 
 
