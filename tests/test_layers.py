@@ -298,7 +298,7 @@ def _moved_in(new: str) -> set[str]:
         "blocks.conditions": {"ellipsoid_in_polytope_lmis", "lyapunov_variable", "region_block",
                               "region_law"},
         "engine.program": {"VARIABLE_ROLES", "block_law", "variable_law", "with_law",
-                           "dense_terms"},  # issue 25: batched dense coefficients
+                           "symmetrized"},  # issue 25: batched dense coefficients
         "engine.problem": {"Objective"},  # from engine.optimize (no TYPE_CHECKING circle)
     }.get(new, set())
 

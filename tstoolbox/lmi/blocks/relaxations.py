@@ -85,7 +85,7 @@ import numpy as np
 
 from ...errors import InvalidInputError
 from ...model.memberships import membership_bounds
-from ..engine.program import Aff, LMIProgram, ScaleLaw, bmat, dense_terms
+from ..engine.program import Aff, LMIProgram, ScaleLaw, bmat, symmetrized
 from ..engine.relaxation import Combination, Implied, Relaxation, never_implied, slack_law
 
 __all__ = [
@@ -495,7 +495,8 @@ class _SlackPairs(Relaxation):
 
     def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
                   i: int, j: int, formula: str) -> None:
-        """Add the pair condition on ``F = Υ_ij + Υ_ji`` (``i < j``)."""
+        """Add the pair condition on ``F = Υ_ij + Υ_ji`` (``i < j``), ``F`` symmetrized
+        already (added with ``symmetric=True``: the slack terms are exactly symmetric)."""
         raise NotImplementedError  # pragma: no cover - every subclass defines it
 
     def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
@@ -506,15 +507,15 @@ class _SlackPairs(Relaxation):
         r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
         Xs = self._declare_slack(prog, tag, r, s, slack_law(terms, scale))
         seen = set()
-        # every block is combined with its slack (dense): the factored ones built in batches
-        dense = dense_terms([F for _, F in terms])
-        for (combo, F0), tk in zip(terms, dense, strict=True):
-            F = Aff(F0.const, tk)
+        # every block is combined with its slack (dense): symmetrized here, the factored ones
+        # in batches, and the LMIs added as symmetric — the same arrays as symmetrizing each
+        # LMI: a slack term (entries 0, −1, −2, symmetric) is its own symmetrization exactly
+        for (combo, _), F in zip(terms, symmetrized([F for _, F in terms]), strict=True):
             ij = sorted({(i, j) for i, j, _ in combo.weights})
             i, j = ij[0]
             if len(ij) == 1 and i == j:
                 prog.add(f"{tag} {self._short} {combo.label}", F - Xs[i, i], "strict",
-                         f"Υ_{i},{i} − X_{i},{i} ≺ 0{formula}")
+                         f"Υ_{i},{i} − X_{i},{i} ≺ 0{formula}", symmetric=True)
             elif len(ij) == 2 and ij == [(i, j), (j, i)]:
                 self._add_pair(prog, f"{tag} {self._short} {combo.label}", F, Xs, i, j, formula)
             else:  # pragma: no cover - combinations() never produces this
@@ -524,8 +525,8 @@ class _SlackPairs(Relaxation):
         if not want <= seen:
             raise ValueError(f"{self._who}.add_lmis needs every (i, i) and (i, j), i < j, "
                              "combination (but the pairs that never fire together)")
-        big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])
-        prog.add(f"{tag} {self._short} 𝕏", big, "strict", self._big_formula)
+        big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])  # symmetric: entries 0, 1
+        prog.add(f"{tag} {self._short} 𝕏", big, "strict", self._big_formula, symmetric=True)
 
 
 class LiuZhang(_SlackPairs):
@@ -576,7 +577,7 @@ class LiuZhang(_SlackPairs):
     def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
                   i: int, j: int, formula: str) -> None:
         prog.add(name, F - Xs[i, j] - Xs[j, i], "strict",
-                 f"Υ_{i},{j} + Υ_{j},{i} − X_{i},{j} − X_{i},{j}ᵀ ≺ 0{formula}")
+                 f"Υ_{i},{j} + Υ_{j},{i} − X_{i},{j} − X_{i},{j}ᵀ ≺ 0{formula}", symmetric=True)
 
 
 class KimLee(_SlackPairs):
@@ -641,7 +642,7 @@ class KimLee(_SlackPairs):
     def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
                   i: int, j: int, formula: str) -> None:
         prog.add(name, F - 2.0 * Xs[i, j], "strict",
-                 f"Υ_{i},{j} + Υ_{j},{i} − 2X_{i},{j} ≺ 0{formula}")
+                 f"Υ_{i},{j} + Υ_{j},{i} − 2X_{i},{j} ≺ 0{formula}", symmetric=True)
 
 
 def _triples(r: int) -> list[tuple[int, int, int]]:

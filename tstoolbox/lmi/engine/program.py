@@ -37,8 +37,8 @@ from .svec import einsum, tril
 
 __all__ = [
     "VARIABLE_ROLES", "Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable",
-    "block_law", "bmat", "dense_terms", "kron", "kron_coefficients", "law_power",
-    "side_diagonal",
+    "block_law", "bmat", "kron", "kron_coefficients", "law_power", "side_diagonal",
+    "symmetrized",
     "variable_law", "with_law"
 ]
 
@@ -371,14 +371,28 @@ def kron_coefficients(U: np.ndarray, V: np.ndarray, var: Variable) -> np.ndarray
     return H + H.swapaxes(-3, -2)
 
 
-def dense_terms(exprs: Sequence[Aff]) -> list[dict[Variable, np.ndarray]]:
-    """``[e.terms for e in exprs]``, the factored expressions' dense coefficients built in batches.
+def _slices_like(H: np.ndarray) -> np.ndarray:
+    """An empty array of ``H``'s shape whose slices ``[g]`` are laid out compactly in the order
+    of ``H[g]``'s axes by stride — as the array of one expression symmetrized alone is (the
+    same memory layout, not only the same entries, for whatever reads it afterwards)."""
+    st = H.strides[1:]
+    perm = sorted(range(H.ndim - 1), key=lambda ax: -st[ax])  # the slowest axis first
+    buf = np.empty((H.shape[0], *(H.shape[1 + ax] for ax in perm)))
+    return buf.transpose(0, *(1 + perm.index(ax) for ax in range(H.ndim - 1)))
 
-    The factors of several `KronAff` that share one ``V`` array (the region LMIs of
+
+def symmetrized(exprs: Sequence[Aff]) -> list[Aff]:
+    """``½ (F + Fᵀ)`` of each expression, dense: what `LMIProgram.add` stores for ``F``.
+
+    For a relaxation that combines every block with its own slack matrices (Liu–Zhang,
+    Kim–Lee: ``F − X_ij − X_ijᵀ``, then added with ``symmetric=True``). The dense
+    coefficients of several `KronAff` that share one ``V`` array (the region LMIs of
     `tstoolbox.lmi.blocks.conditions.add_combination_lmis`: one ``V`` for every combination)
-    and have the same shapes go through one batched `kron_coefficients` call — the same
-    arrays, entry for entry, as one call per expression (issue 25: a relaxation that combines
-    every region LMI with its slack matrices built them one small call at a time).
+    and have the same shapes are built and symmetrized in one batch — the same arrays, entry
+    for entry, as one expression at a time (issue 25: a relaxation combining every region LMI
+    with its slack built them one small call at a time). Expressions with the same constant
+    array get one symmetrized constant (each is read, never written: an Aff operation makes
+    a new constant).
 
     Examples
     --------
@@ -386,15 +400,21 @@ def dense_terms(exprs: Sequence[Aff]) -> list[dict[Variable, np.ndarray]]:
     >>> prog = LMIProgram(); X = prog.symmetric("X", 1); v = prog.variable("X")
     >>> V = np.array([[[0.0], [1.0]]])
     >>> Fs = [KronAff(np.zeros((2, 2)), {v: (np.array([[[a], [0.0]]]), V)}) for a in (1.0, 2.0)]
-    >>> [bool(np.array_equal(d[v], F.terms[v])) for d, F in zip(dense_terms(Fs), Fs)]
+    >>> [bool(np.array_equal(G.terms[v], F.terms[v])) for G, F in zip(symmetrized(Fs), Fs)]
     [True, True]
+    >>> symmetrized([prog.full("M", 1, 2) @ np.ones((2, 1))])[0].terms[prog.variable("M")][0, 0]
+    array([1., 1.])
     """
     out: list[dict[Variable, np.ndarray]] = [{} for _ in exprs]
     groups: dict[tuple, list[tuple[int, Variable, np.ndarray]]] = {}
     shared: dict[tuple, np.ndarray] = {}
+    consts: dict[int, np.ndarray] = {}
     for k, e in enumerate(exprs):
+        c = e.const
+        if id(c) not in consts:
+            consts[id(c)] = 0.5 * (c + c.T)
         if not isinstance(e, KronAff):
-            out[k] = e.terms
+            out[k] = {v: 0.5 * (t + t.transpose(1, 0, 2)) for v, t in e.terms.items()}
             continue
         for v, (U, V) in e.factors.items():
             key = (id(V), v.kind, v.shape, U.shape)
@@ -403,14 +423,17 @@ def dense_terms(exprs: Sequence[Aff]) -> list[dict[Variable, np.ndarray]]:
             out[k][v] = U  # a placeholder: keeps the expression's order of variables
     for key, items in groups.items():
         V = shared[key]
+        U = items[0][2] if len(items) == 1 else np.stack([U for _, _, U in items])
+        H = kron_coefficients(U, V, items[0][1])
         if len(items) == 1:
-            k, v, U = items[0]
-            out[k][v] = kron_coefficients(U, V, v)
+            out[items[0][0]][items[0][1]] = 0.5 * (H + H.swapaxes(-3, -2))
             continue
-        H = kron_coefficients(np.stack([U for _, _, U in items]), V, items[0][1])
+        S = _slices_like(H)
+        np.add(H, H.swapaxes(-3, -2), out=S)
+        np.multiply(S, 0.5, out=S)  # (½ · x and x · ½: the same IEEE product)
         for g, (k, v, _) in enumerate(items):
-            out[k][v] = H[g]
-    return out
+            out[k][v] = S[g]
+    return [Aff(consts[id(e.const)], t) for e, t in zip(exprs, out, strict=True)]
 
 
 class KronAff(Aff):
