@@ -226,3 +226,51 @@ def test_batched_duplicate_keys_equal_the_reference_key() -> None:
     prog2 = LMIProgram()
     X2 = prog2.symmetric("X", 3)
     assert add_combination_lmis(prog2, ts.Disk(0, 0.9), X2, diagonal(3), A, B, K=K) == 2
+
+
+def _same_array(a: np.ndarray, b: np.ndarray) -> bool:
+    """Bit for bit (signed zeros included), the same shape, dtype and memory layout."""
+    return (a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+            and a.strides == b.strides)
+
+
+@pytest.mark.parametrize("region", REGIONS, ids=repr)
+def test_symmetrized_in_batches_equals_one_expression_at_a_time(region) -> None:
+    """`symmetrized` (issue 25) gives, for every expression, the arrays `LMIProgram.add`
+    stores when it symmetrizes that expression alone — the factored region LMIs batched."""
+    from tstoolbox.lmi.engine.program import symmetrized
+
+    prog, *_ = _program(region, "synthesis", n=3, m=2, r=3, seed=5)
+    exprs = [lmi.expr for lmi in prog.lmis]
+    assert all(isinstance(e, KronAff) for e in exprs)
+    M = prog.full("N", 2, 3)
+    exprs.append(np.arange(9.0).reshape(3, 3) + M.T @ np.ones((2, 3)))  # a plain Aff too
+    for e, got in zip(exprs, symmetrized(exprs), strict=True):
+        alone = LMIProgram()
+        alone.add("F", e if not isinstance(e, KronAff) else Aff(e.const, e.terms), "strict")
+        want = alone.lmis[0].expr
+        assert _same_array(got.const, want.const)
+        assert list(got.terms) == list(want.terms)
+        for v, c in want.terms.items():
+            assert _same_array(got.terms[v], c), v.name
+
+
+def test_shared_basis_is_read_only_and_the_basis_formula() -> None:
+    """The declared variables share one read-only basis per shape (issue 25);
+    `Variable.basis` gives a writable copy of the same array."""
+    from tstoolbox.lmi.engine.program import shared_basis
+
+    prog = LMIProgram()
+    X, Y = prog.symmetric("X", 3), prog.symmetric("Y", 3)
+    M = prog.full("M", 2, 3)
+    vx, vy, vm = prog.variables
+    assert X.terms[vx] is Y.terms[vy] is shared_basis("sym", 3, 3)
+    assert not X.terms[vx].flags.writeable and not M.terms[vm].flags.writeable
+    with pytest.raises(ValueError):
+        X.terms[vx][0, 0, 0] = 2.0
+    y = np.random.default_rng(0).standard_normal(prog.n_vars)
+    for v, E in ((vx, X.terms[vx]), (vm, M.terms[vm])):
+        fresh = v.basis()
+        assert fresh.flags.writeable and _same_array(fresh, E)
+        assert np.array_equal(E @ y[v.offset:v.offset + v.size], v.value(y))
+    assert shared_basis("full", 2, 3) is not shared_basis("full", 3, 2)

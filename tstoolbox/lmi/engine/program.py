@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -245,16 +246,7 @@ class Variable:
 
     def basis(self) -> np.ndarray:
         """Basis matrices, shape (p, q, size): value = basis @ y[offset:offset+size]."""
-        p, q = self.shape
-        if self.kind == "full":
-            return np.eye(p * q).reshape(p, q, p * q)
-        n = p
-        i, j, _ = tril(n)
-        E = np.zeros((n, n, self.size))
-        k = np.arange(self.size)
-        E[i, j, k] = 1.0
-        E[j, i, k] = 1.0
-        return E
+        return shared_basis(self.kind, *self.shape).copy()
 
     def value(self, y: np.ndarray) -> np.ndarray:
         """The matrix value of this variable for the stacked vector ``y``."""
@@ -267,6 +259,37 @@ class Variable:
         out[i, j] = v
         out[j, i] = v
         return out
+
+
+@lru_cache(maxsize=256)
+def shared_basis(kind: str, p: int, q: int) -> np.ndarray:
+    """The basis matrices of a ``kind`` ("sym": p = q, or "full") p×q variable, read-only.
+
+    One array per shape, shared by the expressions `LMIProgram.symmetric` / ``full`` return
+    (issue 25: every build declared its variables' bases anew); keyed by the exact ints, and
+    read-only, so a term that shares it cannot be changed in place. `Variable.basis` gives a
+    writable copy.
+
+    Examples
+    --------
+    >>> shared_basis("sym", 2, 2)[:, :, 1]
+    array([[0., 1.],
+           [1., 0.]])
+    >>> shared_basis("full", 1, 2).shape, shared_basis("full", 1, 2).flags.writeable
+    ((1, 2, 2), False)
+    """
+    if kind == "full":
+        E = np.eye(p * q).reshape(p, q, p * q)
+    else:
+        n = p
+        size = n * (n + 1) // 2
+        i, j, _ = tril(n)
+        E = np.zeros((n, n, size))
+        k = np.arange(size)
+        E[i, j, k] = 1.0
+        E[j, i, k] = 1.0
+    E.setflags(write=False)
+    return E
 
 
 class Aff:
@@ -644,14 +667,14 @@ class LMIProgram:
         unchanged (e.g. a scalar γ²).
         """
         v = self._new(name, "sym", (n, n), n * (n + 1) // 2, self._law(name, scale, role, time))
-        return Aff(np.zeros((n, n)), {v: v.basis()})
+        return Aff(np.zeros((n, n)), {v: shared_basis("sym", n, n)})
 
     def full(self, name: str, p: int, q: int, scale: ScaleLaw | None = None, *,
              role: str | None = None, time: int = 0) -> Aff:
         """A new p×q decision matrix, as an affine expression (``role``/``time``/``scale`` as
         in `symmetric`; ``role="input_state"`` is ``M = K X = S M̃ T``)."""
         v = self._new(name, "full", (p, q), p * q, self._law(name, scale, role, time))
-        return Aff(np.zeros((p, q)), {v: v.basis()})
+        return Aff(np.zeros((p, q)), {v: shared_basis("full", p, q)})
 
     def variable(self, name: str) -> Variable:
         """The declared variable called ``name``."""
