@@ -51,8 +51,9 @@ def region_law(X: Any) -> ScaleLaw:
     ...     prog.symmetric("Xc", 2, role="state", time=-1))
     (('T', 'T', -1), ('T', 'T', -2))
     """
-    left, right = variable_law(X)[:2]
-    p = law_power(variable_law(X)) - 1
+    law = variable_law(X)
+    left, right = law[:2]
+    p = law_power(law) - 1
     return (left, right, p) if p else (left, right)
 
 
@@ -112,7 +113,7 @@ def _key_parts(stack: np.ndarray) -> list[bytes]:
 
 
 def _single_var(expr: Aff):
-    if len(expr.terms) != 1 or np.any(expr.const):
+    if len(expr.terms) != 1 or expr.const.any():
         raise ValueError("expected a plain decision variable")
     (v, basis), = expr.terms.items()
     return v, basis
@@ -126,13 +127,15 @@ def _kron_factors(L, Mc, Ws, Aws, xv, pairs, mvars, Bs) -> list[dict]:
     """
     q, n = L.shape[0], Aws[0].shape[0]
     eye = np.eye(n)
-    V = np.einsum("ab,ij->baij", np.eye(q), eye).reshape(q, q * n, n)  # V_β = e_β ⊗ I
+    V = np.zeros((q, q * n, n))  # V_β = e_β ⊗ I (exact zeros and ones: no products needed)
+    for b in range(q):
+        V[b, b * n:(b + 1) * n] = eye
     Aw = np.stack(Aws)  # (C, n, n)
     # U[c, β] = ½ W_c L[:, β] ⊗ I + M[:, β] ⊗ A_w   (rows: block α, then i)
     UX = (np.einsum("c,ab,ij->cbaij", 0.5 * np.asarray(Ws), L, eye)
           + np.einsum("ab,cij->cbaij", Mc, Aw)).reshape(len(Aws), q, q * n, n)
     out: list[dict] = [{xv: (UX[c], V)} for c in range(len(Aws))]
-    cols = [b for b in range(q) if np.any(Mc[:, b])]
+    cols = [b for b, used in enumerate(Mc.any(axis=0).tolist()) if used]
     if pairs and cols:
         Bst = np.stack(Bs)  # (P, n, m)
         UM = np.einsum("ab,pij->pbaij", Mc[:, cols], Bst).reshape(len(Bs), len(cols), q * n, -1)
@@ -177,9 +180,11 @@ def _weighted_sums(combos: list[Combination], A: np.ndarray, B: np.ndarray) -> l
     for row in rows:  # padding: 0 · A_0 into a spare row of the B_j stack
         row.extend([(0, 0.0, n_slots)] * (width - len(row)))
     C = len(combos)
-    ii = np.array([[t[0] for t in row] for row in rows], dtype=int).reshape(C, width)
-    ww = np.array([[t[1] for t in row] for row in rows], dtype=float).reshape(C, width)
-    slot = np.array([[t[2] for t in row] for row in rows], dtype=int).reshape(C, width)
+    # one table (i, w, slot) per term, as floats (the small ints exactly)
+    tab = np.array(rows, dtype=float).reshape(C, width, 3)
+    ii = tab[:, :, 0].astype(int)
+    ww = tab[:, :, 1]
+    slot = tab[:, :, 2].astype(int)
     Aw = np.zeros((C, *A.shape[1:]))
     Bs = np.zeros((n_slots + 1, *B.shape[1:]))
     for t in range(width):
@@ -233,22 +238,25 @@ def add_combination_lmis(
     keep: list[tuple[Combination, float, np.ndarray, dict[int, np.ndarray]]] = []
     built_all: list[tuple] = (_weighted_sums(combos, A, B) if Ms is not None
                  else _weighted_closed_loops(combos, A, B, K))
-    # the duplicate keys of `_key`, rounded in batches: (W, A_w, then (j, B_j) by j)
-    kw = _key_parts(np.array([[c[1]] for c in built_all])) if built_all else []
-    ka = _key_parts(np.stack([c[2] for c in built_all])) if built_all else []
-    bl = [(j, c[3][j]) for c in built_all for j in sorted(c[3])]
-    kj = _key_parts(np.array([[float(j)] for j, _ in bl])) if bl else []
-    kb = _key_parts(np.stack([b for _, b in bl])) if bl else []
-    pos = 0
-    for c, item in enumerate(built_all):
-        nb = len(item[3])
-        key = kw[c] + ka[c] + b"".join(kj[pos + t] + kb[pos + t] for t in range(nb))
-        pos += nb
-        if dedup and key in seen:
-            dropped += 1
-            continue
-        seen.add(key)
-        keep.append(item)
+    if not dedup:  # every combination is kept: no duplicate keys to compute
+        keep = built_all
+    else:
+        # the duplicate keys of `_key`, rounded in batches: (W, A_w, then (j, B_j) by j)
+        kw = _key_parts(np.array([[c[1]] for c in built_all])) if built_all else []
+        ka = _key_parts(np.stack([c[2] for c in built_all])) if built_all else []
+        bl = [(j, c[3][j]) for c in built_all for j in sorted(c[3])]
+        kj = _key_parts(np.array([[float(j)] for j, _ in bl])) if bl else []
+        kb = _key_parts(np.stack([b for _, b in bl])) if bl else []
+        pos = 0
+        for c, item in enumerate(built_all):
+            nb = len(item[3])
+            key = kw[c] + ka[c] + b"".join(kj[pos + t] + kb[pos + t] for t in range(nb))
+            pos += nb
+            if key in seen:
+                dropped += 1
+                continue
+            seen.add(key)
+            keep.append(item)
     if not keep:
         return dropped
     xv, _ = _single_var(X)

@@ -145,7 +145,7 @@ def variable_law(expr: Any) -> ScaleLaw:
     """The declared law of ``expr``, a plain decision variable (as `LMIProgram.symmetric` /
     ``full`` return it, possibly times a positive constant); ValueError for anything else."""
     terms = expr.factors if isinstance(expr, KronAff) else getattr(expr, "terms", None)
-    if not isinstance(terms, dict) or len(terms) != 1 or np.any(expr.const):
+    if not isinstance(terms, dict) or len(terms) != 1 or np.asarray(expr.const).any():
         raise ValueError("the law of an expression is defined only for a plain decision variable")
     (v,) = terms
     return v.scale
@@ -692,7 +692,8 @@ class LMIProgram:
         (see `LMI.factors`); the built-in IPM uses them for its Schur complement.
         """
         expr = Aff.lift(expr)
-        if expr.shape[0] != expr.shape[1]:
+        p, q = expr.const.shape
+        if p != q:
             raise ValueError(f"LMI {name!r} is not square: {expr.shape}")
         if isinstance(expr, KronAff):  # symmetric by construction but for the constant
             if not symmetric:
