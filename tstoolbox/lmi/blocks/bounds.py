@@ -14,7 +14,7 @@ from ...model.tsmodel import TSModel
 from ...model.validity import ValidityRegion, as_validity, check_premise_bounds
 from ..engine.optimize import Objective
 from ..engine.problem import StateData
-from ..engine.program import Aff, bmat
+from ..engine.program import Aff, KronAff, bmat, symmetrized
 from ..engine.scaling import choose_unit_scaling
 
 __all__ = [
@@ -27,7 +27,7 @@ __all__ = [
     "domain_shape",
     "input_bound_lmi",
     "norm_bound",
-    "norm_bounds",
+    "norm_bound_lmis",
     "shape_objective",
     "shape_units",
     "solved_default_bound",
@@ -115,21 +115,12 @@ def norm_bound(M: Aff, bound: float, s: np.ndarray, R: np.ndarray) -> Aff:
     array([[0.2, 0.1],
            [0.1, 0.2]])
     """
-    return norm_bounds([M], bound, s, R)[0]
+    top, bottom = _norm_blocks(bound, s, R)
+    return bmat([[top, M], [M.T, bottom]])
 
 
-def norm_bounds(Ms: list[Aff], bound: float, s: np.ndarray, R: np.ndarray) -> list[Aff]:
-    """``[norm_bound(M, bound, s, R) for M in Ms]``, the balancing factor and the constant
-    blocks computed once (the same arrays; a front end bounds every vertex's ``M_j`` alike).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from tstoolbox.lmi.engine.program import LMIProgram
-    >>> prog = LMIProgram(); Ms = [prog.full(f"M{j}", 1, 1) for j in range(2)]
-    >>> [F.shape for F in norm_bounds(Ms, 2.0, np.array([10.0]), np.eye(1))]
-    [(2, 2), (2, 2)]
-    """
+def _norm_blocks(bound: float, s: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The constant diagonal blocks ``μ b G⁻²`` and ``(b/μ) R`` of `norm_bound`."""
     # (unit s or diag R: their factor is exp(0) = 1 exactly, without the numpy calls)
     mu = float(np.exp(np.mean(np.log(s)))) if s.size and not np.all(s == 1.0) else 1.0
     # balance the state side as well: with R = T⁻² (x = T x̃, T of any magnitude — an x0 set
@@ -138,8 +129,45 @@ def norm_bounds(Ms: list[Aff], bound: float, s: np.ndarray, R: np.ndarray) -> li
     if (dg.size and not np.all(dg == 1.0) and np.all(dg > 0)
             and np.all(np.isfinite(dg))):
         mu *= float(np.exp(0.5 * np.mean(np.log(dg))))
-    top, bottom = np.diag(mu * bound / s**2), (bound / mu) * R
-    return [bmat([[top, M], [M.T, bottom]]) for M in Ms]
+    return np.diag(mu * bound / s**2), (bound / mu) * R
+
+
+def norm_bound_lmis(Ms: list[Aff], bound: float, s: np.ndarray, R: np.ndarray) -> list[Aff]:
+    """``−norm_bound(M, bound, s, R)`` for each ``M``, symmetrized as `LMIProgram.add` stores
+    it: to be added with ``symmetric=True`` (the ``≺ 0`` form of ``norm_bound ⪰ 0``).
+
+    The balancing factor and constant blocks are computed once, and matrices ``M`` with the
+    same coefficient array and the same constant (exact bytes) — the vertices' ``M_j``, which
+    share their basis (`shared_basis`) — share the resulting arrays: the same operations on
+    the same numbers (issue 25: a front end bounds every ``M_j`` alike).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from tstoolbox.lmi.engine.program import LMIProgram
+    >>> prog = LMIProgram(); Ms = [prog.full(f"M{j}", 1, 1) for j in range(2)]
+    >>> F = norm_bound_lmis(Ms, 2.0, np.array([10.0]), np.eye(1))
+    >>> F[1].value(np.array([0.0, 0.1]))
+    array([[-0.2, -0.1],
+           [-0.1, -0.2]])
+    """
+    top, bottom = _norm_blocks(bound, s, R)
+    out: list[Aff] = []
+    done: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+    for M in Ms:
+        key = None
+        if len(M.terms) == 1 and not isinstance(M, KronAff):
+            ((v, c),) = M.terms.items()
+            key = (id(c), c.shape, M.const.shape, M.const.tobytes())
+            if key in done:
+                const, coef = done[key]
+                out.append(Aff(const, {v: coef}))
+                continue
+        G = symmetrized([-bmat([[top, M], [M.T, bottom]])])[0]
+        if key is not None:
+            done[key] = (G.const, G.terms[v])
+        out.append(G)
+    return out
 
 
 def input_bound_lmi(X: Aff, M: Aff, mu: float, s: np.ndarray, *,

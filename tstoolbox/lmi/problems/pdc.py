@@ -102,7 +102,7 @@ from ..blocks.bounds import (
     check_x0,
     default_bound,
     input_bound_lmi,
-    norm_bounds,
+    norm_bound_lmis,
     solved_default_bound,
     solved_x_bound,
     user_bounds,
@@ -508,12 +508,14 @@ class PDCProblem(Problem):
             top = xg * float(np.max(np.diag(I_X)))
             prog.add("X bound", X - top * np.eye(n), "normalization",
                      "X ⪯ x_bound max(1, s_x) I in the solved states")
-            for j, F in enumerate(norm_bounds(Ms, kb, self.gain_weight * d.input_scale, I_X)):
-                prog.add(f"gain bound M{j}", -F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0")
+            for j, F in enumerate(norm_bound_lmis(Ms, kb, self.gain_weight * d.input_scale,
+                                                  I_X)):
+                prog.add(f"gain bound M{j}", F, "nonstrict", "[[k̄ I, M_i], [M_iᵀ, k̄ I]] ⪰ 0",
+                         symmetric=True)
             if self.m_given:  # a given m_bound is part of the problem here too (on M = K X)
-                for j, F in enumerate(norm_bounds(Ms, self.m_bound,
-                                                  self.m_weight * d.input_scale, I_X)):
-                    prog.add(f"M bound M{j}", -F, "nonstrict", "‖M_j‖₂ ≤ m_bound")
+                for j, F in enumerate(norm_bound_lmis(Ms, self.m_bound,
+                                                      self.m_weight * d.input_scale, I_X)):
+                    prog.add(f"M bound M{j}", F, "nonstrict", "‖M_j‖₂ ≤ m_bound", symmetric=True)
             prog.initial["X"] = 2.0 * I_X
             notes.append(f"‖K_i‖ ≤ {kb:g} via X ⪰ I, ‖M_i‖ ≤ k̄")
         else:
@@ -540,9 +542,9 @@ class PDCProblem(Problem):
             kind = "nonstrict" if self.m_given else "normalization"
             what = ("‖M_j‖₂ ≤ m_bound" if not np.any(self.m_weight != 1.0)
                     else "‖S₀⁻¹ M_j‖₂ ≤ m_bound (canonical input units S₀)")
-            for j, F in enumerate(norm_bounds(Ms, self.m_bound, self.m_weight * d.input_scale,
-                                              I_M)):
-                prog.add(f"M bound M{j}", -F, kind, what)
+            for j, F in enumerate(norm_bound_lmis(Ms, self.m_bound,
+                                                  self.m_weight * d.input_scale, I_M)):
+                prog.add(f"M bound M{j}", F, kind, what, symmetric=True)
         self._notes = notes
 
     def _solved_frame_bounds(self, prog: LMIProgram, X: Aff, Ms: list[Aff],
@@ -567,8 +569,8 @@ class PDCProblem(Problem):
         else:
             (mb, mw), R = solved_default_bound(d, xs), np.eye(n)
             kind, what = "normalization", "‖S̃₀⁻¹ M̃_j‖₂ ≤ m̄ in the equivariant solved states"
-        for j, F in enumerate(norm_bounds(Ms, mb, mw, R)):
-            prog.add(f"M bound M{j}", -F, kind, what)
+        for j, F in enumerate(norm_bound_lmis(Ms, mb, mw, R)):
+            prog.add(f"M bound M{j}", F, kind, what, symmetric=True)
 
     def combinations(self, r: int, B: np.ndarray) -> tuple[list[Combination], str]:
         """The relaxation's combinations for the ``r`` vertices and the conditions' name."""
