@@ -124,7 +124,7 @@ def _check_law(scale: Any, name: str) -> ScaleLaw:
     if scale is None:
         return (None, None)
     ok = (isinstance(scale, tuple) and len(scale) in (2, 3)
-          and all(_check_side(s) for s in scale[:2])
+          and _check_side(scale[0]) and _check_side(scale[1])
           and (len(scale) == 2 or (isinstance(scale[2], int) and not isinstance(scale[2], bool))))
     if not ok:
         raise ValueError(
