@@ -572,7 +572,7 @@ MUTANTS: list[Mutant] = [
        "off-by-one",
        "test_region_lmis_of_verify_pdc_are_the_weighted_sums"),
     _m("cond-dedup-inverted", COND,
-       "        if dedup and key in seen:", "        if dedup and key not in seen:", "logic",
+       "            if key in seen:", "            if key not in seen:", "logic",
        "test_region_lmis_of_verify_pdc_are_the_weighted_sums"),
     # ------------------------------------------------------------------ normalizations (issue 30)
     _m("cert-normalization-in-farkas", CERT,
