@@ -226,4 +226,3 @@ def test_batched_duplicate_keys_equal_the_reference_key() -> None:
     prog2 = LMIProgram()
     X2 = prog2.symmetric("X", 3)
     assert add_combination_lmis(prog2, ts.Disk(0, 0.9), X2, diagonal(3), A, B, K=K) == 2
-
