@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -38,6 +39,7 @@ from .svec import einsum, tril
 __all__ = [
     "VARIABLE_ROLES", "Aff", "KronAff", "LMIProgram", "ScaleLaw", "StandardForm", "Variable",
     "block_law", "bmat", "kron", "kron_coefficients", "law_power", "side_diagonal",
+    "symmetrized",
     "variable_law", "with_law"
 ]
 
@@ -122,7 +124,7 @@ def _check_law(scale: Any, name: str) -> ScaleLaw:
     if scale is None:
         return (None, None)
     ok = (isinstance(scale, tuple) and len(scale) in (2, 3)
-          and all(_check_side(s) for s in scale[:2])
+          and _check_side(scale[0]) and _check_side(scale[1])
           and (len(scale) == 2 or (isinstance(scale[2], int) and not isinstance(scale[2], bool))))
     if not ok:
         raise ValueError(
@@ -143,7 +145,7 @@ def variable_law(expr: Any) -> ScaleLaw:
     """The declared law of ``expr``, a plain decision variable (as `LMIProgram.symmetric` /
     ``full`` return it, possibly times a positive constant); ValueError for anything else."""
     terms = expr.factors if isinstance(expr, KronAff) else getattr(expr, "terms", None)
-    if not isinstance(terms, dict) or len(terms) != 1 or np.any(expr.const):
+    if not isinstance(terms, dict) or len(terms) != 1 or np.asarray(expr.const).any():
         raise ValueError("the law of an expression is defined only for a plain decision variable")
     (v,) = terms
     return v.scale
@@ -244,16 +246,7 @@ class Variable:
 
     def basis(self) -> np.ndarray:
         """Basis matrices, shape (p, q, size): value = basis @ y[offset:offset+size]."""
-        p, q = self.shape
-        if self.kind == "full":
-            return np.eye(p * q).reshape(p, q, p * q)
-        n = p
-        i, j, _ = tril(n)
-        E = np.zeros((n, n, self.size))
-        k = np.arange(self.size)
-        E[i, j, k] = 1.0
-        E[j, i, k] = 1.0
-        return E
+        return shared_basis(self.kind, *self.shape).copy()
 
     def value(self, y: np.ndarray) -> np.ndarray:
         """The matrix value of this variable for the stacked vector ``y``."""
@@ -266,6 +259,37 @@ class Variable:
         out[i, j] = v
         out[j, i] = v
         return out
+
+
+@lru_cache(maxsize=256)
+def shared_basis(kind: str, p: int, q: int) -> np.ndarray:
+    """The basis matrices of a ``kind`` ("sym": p = q, or "full") p×q variable, read-only.
+
+    One array per shape, shared by the expressions `LMIProgram.symmetric` / ``full`` return
+    (issue 25: every build declared its variables' bases anew); keyed by the exact ints, and
+    read-only, so a term that shares it cannot be changed in place. `Variable.basis` gives a
+    writable copy.
+
+    Examples
+    --------
+    >>> shared_basis("sym", 2, 2)[:, :, 1]
+    array([[0., 1.],
+           [1., 0.]])
+    >>> shared_basis("full", 1, 2).shape, shared_basis("full", 1, 2).flags.writeable
+    ((1, 2, 2), False)
+    """
+    if kind == "full":
+        E = np.eye(p * q).reshape(p, q, p * q)
+    else:
+        n = p
+        size = n * (n + 1) // 2
+        i, j, _ = tril(n)
+        E = np.zeros((n, n, size))
+        k = np.arange(size)
+        E[i, j, k] = 1.0
+        E[j, i, k] = 1.0
+    E.setflags(write=False)
+    return E
 
 
 class Aff:
@@ -346,8 +370,9 @@ class Aff:
 def kron_coefficients(U: np.ndarray, V: np.ndarray, var: Variable) -> np.ndarray:
     """Dense coefficients ``H(E_k) + H(E_k)ᵀ``, ``H(E) = Σ_t U_t E V_tᵀ``, of a factored term.
 
-    ``U`` (..., T, s, p), ``V`` (..., T, s, q), ``var`` the p×q variable whose basis matrices
-    ``E_k`` are meant; returns (..., s, s, var.size) (leading dimensions batch several LMIs).
+    ``U`` (..., T, s, p), ``V`` (..., T, s, q) or (T, s, q) (one ``V`` for every LMI of the
+    batch), ``var`` the p×q variable whose basis matrices ``E_k`` are meant; returns
+    (..., s, s, var.size) (leading dimensions batch several LMIs).
     The products ``Σ_t U_t[:, i] V_t[:, j]ᵀ`` of the unit basis are formed once (one batched
     matrix product) and combined by index for a symmetric variable — not multiplied by the
     (sparse) basis.
@@ -355,7 +380,7 @@ def kron_coefficients(U: np.ndarray, V: np.ndarray, var: Variable) -> np.ndarray
     *lead, T, s, p = U.shape
     q = V.shape[-1]
     Ut = U.swapaxes(-1, -2).reshape(*lead, T, p * s)  # rows t, columns (i, a)
-    Vt = V.swapaxes(-1, -2).reshape(*lead, T, q * s)
+    Vt = V.swapaxes(-1, -2).reshape(*V.shape[:-3], T, q * s)  # (a V without U's lead: shared)
     G = (Ut.swapaxes(-1, -2) @ Vt).reshape(*lead, p, s, q, s)  # G[i, a, j, b]
     L = len(lead)  # (..., a, b, i, j): H(e_i e_jᵀ)[a, b] (a view, as np.moveaxis gives)
     G = G.transpose(*range(L), L + 1, L + 3, L, L + 2)
@@ -367,6 +392,71 @@ def kron_coefficients(U: np.ndarray, V: np.ndarray, var: Variable) -> np.ndarray
         off = i != j
         H[..., off] += G[..., j[off], i[off]]
     return H + H.swapaxes(-3, -2)
+
+
+def _slices_like(H: np.ndarray) -> np.ndarray:
+    """An empty array of ``H``'s shape whose slices ``[g]`` are laid out compactly in the order
+    of ``H[g]``'s axes by stride — as the array of one expression symmetrized alone is (the
+    same memory layout, not only the same entries, for whatever reads it afterwards)."""
+    st = H.strides[1:]
+    perm = sorted(range(H.ndim - 1), key=lambda ax: -st[ax])  # the slowest axis first
+    buf = np.empty((H.shape[0], *(H.shape[1 + ax] for ax in perm)))
+    return buf.transpose(0, *(1 + perm.index(ax) for ax in range(H.ndim - 1)))
+
+
+def symmetrized(exprs: Sequence[Aff]) -> list[Aff]:
+    """``½ (F + Fᵀ)`` of each expression, dense: what `LMIProgram.add` stores for ``F``.
+
+    For a relaxation that combines every block with its own slack matrices (Liu–Zhang,
+    Kim–Lee: ``F − X_ij − X_ijᵀ``, then added with ``symmetric=True``). The dense
+    coefficients of several `KronAff` that share one ``V`` array (the region LMIs of
+    `tstoolbox.lmi.blocks.conditions.add_combination_lmis`: one ``V`` for every combination)
+    and have the same shapes are built and symmetrized in one batch — the same arrays, entry
+    for entry, as one expression at a time (issue 25: a relaxation combining every region LMI
+    with its slack built them one small call at a time). Expressions with the same constant
+    array get one symmetrized constant (each is read, never written: an Aff operation makes
+    a new constant).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> prog = LMIProgram(); X = prog.symmetric("X", 1); v = prog.variable("X")
+    >>> V = np.array([[[0.0], [1.0]]])
+    >>> Fs = [KronAff(np.zeros((2, 2)), {v: (np.array([[[a], [0.0]]]), V)}) for a in (1.0, 2.0)]
+    >>> [bool(np.array_equal(G.terms[v], F.terms[v])) for G, F in zip(symmetrized(Fs), Fs)]
+    [True, True]
+    >>> symmetrized([prog.full("M", 1, 2) @ np.ones((2, 1))])[0].terms[prog.variable("M")][0, 0]
+    array([1., 1.])
+    """
+    out: list[dict[Variable, np.ndarray]] = [{} for _ in exprs]
+    groups: dict[tuple, list[tuple[int, Variable, np.ndarray]]] = {}
+    shared: dict[tuple, np.ndarray] = {}
+    consts: dict[int, np.ndarray] = {}
+    for k, e in enumerate(exprs):
+        c = e.const
+        if id(c) not in consts:
+            consts[id(c)] = 0.5 * (c + c.T)
+        if not isinstance(e, KronAff):
+            out[k] = {v: 0.5 * (t + t.transpose(1, 0, 2)) for v, t in e.terms.items()}
+            continue
+        for v, (U, V) in e.factors.items():
+            key = (id(V), v.kind, v.shape, U.shape)
+            shared[key] = V
+            groups.setdefault(key, []).append((k, v, U))
+            out[k][v] = U  # a placeholder: keeps the expression's order of variables
+    for key, items in groups.items():
+        V = shared[key]
+        U = items[0][2] if len(items) == 1 else np.stack([U for _, _, U in items])
+        H = kron_coefficients(U, V, items[0][1])
+        if len(items) == 1:
+            out[items[0][0]][items[0][1]] = 0.5 * (H + H.swapaxes(-3, -2))
+            continue
+        S = _slices_like(H)
+        np.add(H, H.swapaxes(-3, -2), out=S)
+        np.multiply(S, 0.5, out=S)  # (½ · x and x · ½: the same IEEE product)
+        for g, (k, v, _) in enumerate(items):
+            out[k][v] = S[g]
+    return [Aff(consts[id(e.const)], t) for e, t in zip(exprs, out, strict=True)]
 
 
 class KronAff(Aff):
@@ -443,15 +533,22 @@ def bmat(blocks: Sequence[Sequence[Any]]) -> Aff:
     nr, nc = len(blocks), len(blocks[0])
     rows: list[int | None] = [None] * nr
     cols: list[int | None] = [None] * nc
-    lifted = [[b if isinstance(b, Aff) else
-               None if (b is None or (np.isscalar(b) and b == 0)) else Aff.lift(b) for b in row]
-              for row in blocks]
+    # (i, j, constant, terms or None) of every sized block, row by row; a constant is taken as
+    # `Aff.lift` takes it, without wrapping it in an Aff (issue 25: a few numpy calls per block)
+    cells: list[tuple[int, int, np.ndarray, dict | None]] = []
     for i in range(nr):
+        row = blocks[i]
         for j in range(nc):
-            b = lifted[i][j]
-            if b is not None:
-                rows[i], cols[j] = b.const.shape
-    if any(r is None for r in rows) or any(c is None for c in cols):
+            b = row[j]
+            if isinstance(b, Aff):
+                c, bt = b.const, b.terms
+            elif b is None or (np.isscalar(b) and b == 0):
+                continue
+            else:
+                c, bt = np.atleast_2d(np.asarray(b, dtype=float)), None
+            rows[i], cols[j] = c.shape
+            cells.append((i, j, c, bt))
+    if None in rows or None in cols:
         raise ValueError("every block row and column needs at least one sized block")
     ro, co = [0], [0]  # the block offsets (Python ints: no numpy calls for a few numbers)
     for nrow in rows:
@@ -460,17 +557,15 @@ def bmat(blocks: Sequence[Sequence[Any]]) -> Aff:
         co.append(co[-1] + int(ncol or 0))
     const = np.zeros((ro[-1], co[-1]))
     terms: dict[Variable, np.ndarray] = {}
-    for i in range(nr):
-        for j in range(nc):
-            b = lifted[i][j]
-            if b is None:
-                continue
-            const[ro[i] : ro[i + 1], co[j] : co[j + 1]] = b.const
-            for v, c in b.terms.items():
+    for i, j, c, bt in cells:
+        r0, r1, c0, c1 = ro[i], ro[i + 1], co[j], co[j + 1]
+        const[r0:r1, c0:c1] = c
+        if bt:
+            for v, cv in bt.items():
                 t = terms.get(v)
                 if t is None:
                     t = terms[v] = np.zeros((ro[-1], co[-1], v.size))
-                t[ro[i] : ro[i + 1], co[j] : co[j + 1]] += c
+                t[r0:r1, c0:c1] += cv
     return Aff(const, terms)
 
 
@@ -572,14 +667,14 @@ class LMIProgram:
         unchanged (e.g. a scalar γ²).
         """
         v = self._new(name, "sym", (n, n), n * (n + 1) // 2, self._law(name, scale, role, time))
-        return Aff(np.zeros((n, n)), {v: v.basis()})
+        return Aff(np.zeros((n, n)), {v: shared_basis("sym", n, n)})
 
     def full(self, name: str, p: int, q: int, scale: ScaleLaw | None = None, *,
              role: str | None = None, time: int = 0) -> Aff:
         """A new p×q decision matrix, as an affine expression (``role``/``time``/``scale`` as
         in `symmetric`; ``role="input_state"`` is ``M = K X = S M̃ T``)."""
         v = self._new(name, "full", (p, q), p * q, self._law(name, scale, role, time))
-        return Aff(np.zeros((p, q)), {v: v.basis()})
+        return Aff(np.zeros((p, q)), {v: shared_basis("full", p, q)})
 
     def variable(self, name: str) -> Variable:
         """The declared variable called ``name``."""
@@ -597,7 +692,8 @@ class LMIProgram:
         (see `LMI.factors`); the built-in IPM uses them for its Schur complement.
         """
         expr = Aff.lift(expr)
-        if expr.shape[0] != expr.shape[1]:
+        p, q = expr.const.shape
+        if p != q:
             raise ValueError(f"LMI {name!r} is not square: {expr.shape}")
         if isinstance(expr, KronAff):  # symmetric by construction but for the constant
             if not symmetric:
