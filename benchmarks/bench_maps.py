@@ -35,9 +35,14 @@ wall clock says little; it is printed beside), BLAS limited to one thread by the
   lockstep, where the tree has it) and ``batch=False``; the verdicts must agree.
 
 With ``--base DIR`` (a checkout of the baseline, e.g. ``git archive 6b3ced0 | tar -x -C DIR``)
-the same measurements run on that tree too, in child processes alternating with the current
-tree (``verify_many`` is replaced there by the loop of ``verify_pdc``), and the ratios and the
-verdict comparison of the grid are printed.
+the same measurements run on that tree too, in a child process after the current tree's
+(``verify_many`` is replaced there by the loop of ``verify_pdc``), and the ratios and the
+verdict comparison of the grid are printed. The two children run one after the other, minutes
+apart: on a shared machine whose speed changes by up to 2× from one minute to the next, those
+ratios compare the machine's phases as much as the code. So ``--base`` also runs the **paired
+warm calls**: both trees imported in one child process, their warm Tanaka–Wang and Liu–Zhang
+calls alternated one by one (``--calls`` pairs, after warm-up pairs), and the median of the
+per-pair CPU ratios printed — the row that compares the code.
 """
 
 from __future__ import annotations
@@ -238,6 +243,55 @@ def _child(tree: Path, calls: int, n_plants: int, workers: int,
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
+_PAIRED = r"""
+import importlib, json, os, sys, time, warnings
+import numpy as np
+sys.meta_path = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
+warnings.simplefilter("ignore")
+trees, calls = json.loads(sys.argv[1]), int(sys.argv[2])
+sets = {}
+for name, tree in trees.items():  # each tree's modules, imported in turn and kept apart
+    for k in [k for k in sys.modules if k.split(".")[0] in ("tstoolbox", "relaxations")]:
+        del sys.modules[k]
+    sys.path[:0] = [tree, os.path.join(tree, "benchmarks")]
+    ts = importlib.import_module("tstoolbox")
+    rx = importlib.import_module("relaxations")
+    assert os.path.realpath(ts.__file__).startswith(os.path.realpath(tree)), ts.__file__
+    del sys.path[:2]
+    mods = {k: v for k, v in sys.modules.items() if k.split(".")[0] == "tstoolbox"}
+    sets[name] = (ts, rx.fang_example1(5.0, 3.0), mods)
+out = {}
+for rel in ("tanaka-wang", "liu-zhang"):
+    def call(name, rel=rel):
+        ts, m, mods = sets[name]
+        sys.modules.update(mods)
+        t = time.process_time()
+        ts.pdc_synthesis(m, relaxation=rel, objective="margin")
+        return time.process_time() - t
+    for _ in range(10):
+        for name in trees:
+            call(name)
+    res = {name: [] for name in trees}
+    for _ in range(calls):
+        for name in trees:
+            res[name].append(call(name))
+    r = np.array(res["new"]) / np.array(res["base"])
+    out[rel] = {"new_ms": 1e3 * float(np.median(res["new"])),
+                "base_ms": 1e3 * float(np.median(res["base"])),
+                "pair_ratio": float(np.median(r))}
+print(json.dumps(out))
+"""
+
+
+def _paired(base: Path, calls: int) -> dict[str, Any]:
+    """The paired warm calls of the module docstring: both trees in one child process."""
+    trees = json.dumps({"new": str(ROOT), "base": str(base)})
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    res = subprocess.run([sys.executable, "-c", _PAIRED, trees, str(calls)], env=env,
+                         capture_output=True, text=True, check=True, cwd=str(base))
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     """Run the benchmark (see the module docstring); returns the measurements."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -253,8 +307,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     runs: dict[str, Any] = {"new": _child(ROOT, a.calls, a.plants, a.workers, a.bisect_points)}
     if a.base is not None:
         runs["base"] = _child(a.base.resolve(), a.calls, a.plants, a.workers, a.bisect_points)
+    if a.base is not None:
+        runs["paired"] = _paired(a.base.resolve(), a.calls)
     new, base = runs["new"], runs.get("base")
     print(f"{'measurement (CPU)':28s} {'new':>12s} {'base':>12s} {'ratio':>7s}")
+    for rel, p in runs.get("paired", {}).items():
+        print(f"{'paired warm ' + rel + ' [ms]':28s} {p['new_ms']:12.2f} {p['base_ms']:12.2f} "
+              f"{p['pair_ratio']:7.3f}   (one process, calls alternated: median of "
+              f"{a.calls} per-pair CPU ratios — the row that compares the code)")
     for what in ("warm", "default"):
         for rel in ("tanaka-wang", "liu-zhang"):
             k = f"{what} {rel}"
