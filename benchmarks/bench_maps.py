@@ -42,7 +42,8 @@ apart: on a shared machine whose speed changes by up to 2× from one minute to t
 ratios compare the machine's phases as much as the code. So ``--base`` also runs the **paired
 warm calls**: both trees imported in one child process, their warm Tanaka–Wang and Liu–Zhang
 calls alternated one by one (``--calls`` pairs, after warm-up pairs), and the median of the
-per-pair CPU ratios printed — the row that compares the code.
+per-pair CPU ratios printed, and the four grids point by point alternated (the ratio of the
+CPU totals, and whether every verdict is the same) — the rows that compare the code.
 """
 
 from __future__ import annotations
@@ -259,11 +260,13 @@ for name, tree in trees.items():  # each tree's modules, imported in turn and ke
     assert os.path.realpath(ts.__file__).startswith(os.path.realpath(tree)), ts.__file__
     del sys.path[:2]
     mods = {k: v for k, v in sys.modules.items() if k.split(".")[0] == "tstoolbox"}
-    sets[name] = (ts, rx.fang_example1(5.0, 3.0), mods)
+    sets[name] = (ts, rx, mods)
 out = {}
 for rel in ("tanaka-wang", "liu-zhang"):
+    models = {name: sets[name][1].fang_example1(5.0, 3.0) for name in trees}
     def call(name, rel=rel):
-        ts, m, mods = sets[name]
+        ts, _, mods = sets[name]
+        m = models[name]
         sys.modules.update(mods)
         t = time.process_time()
         ts.pdc_synthesis(m, relaxation=rel, objective="margin")
@@ -279,6 +282,23 @@ for rel in ("tanaka-wang", "liu-zhang"):
     out[rel] = {"new_ms": 1e3 * float(np.median(res["new"])),
                 "base_ms": 1e3 * float(np.median(res["base"])),
                 "pair_ratio": float(np.median(r))}
+grid = sets["base"][1].GRID
+for label, rel in json.loads(sys.argv[3]).items():  # the grids, point by point alternated
+    tot, verdicts = {name: 0.0 for name in trees}, {name: [] for name in trees}
+    for a in grid["a"]:
+        for b in grid["b"]:
+            for name in trees:
+                ts, rx, mods = sets[name]
+                sys.modules.update(mods)
+                m = rx.fang_example1(float(a), float(b))
+                r = ts.lmi.Polya(2) if rel == "polya2" else rel
+                t = time.process_time()
+                d = ts.pdc_synthesis(m, relaxation=r, objective="margin")
+                tot[name] += time.process_time() - t
+                verdicts[name].append(d.status)
+    out["grid " + label] = {"new_s": tot["new"], "base_s": tot["base"],
+                            "ratio": tot["new"] / tot["base"],
+                            "same": verdicts["new"] == verdicts["base"]}
 print(json.dumps(out))
 """
 
@@ -287,7 +307,8 @@ def _paired(base: Path, calls: int) -> dict[str, Any]:
     """The paired warm calls of the module docstring: both trees in one child process."""
     trees = json.dumps({"new": str(ROOT), "base": str(base)})
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    res = subprocess.run([sys.executable, "-c", _PAIRED, trees, str(calls)], env=env,
+    res = subprocess.run([sys.executable, "-c", _PAIRED, trees, str(calls),
+                          json.dumps(GRID_METHODS)], env=env,
                          capture_output=True, text=True, check=True, cwd=str(base))
     return json.loads(res.stdout.strip().splitlines()[-1])
 
@@ -312,6 +333,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     new, base = runs["new"], runs.get("base")
     print(f"{'measurement (CPU)':28s} {'new':>12s} {'base':>12s} {'ratio':>7s}")
     for rel, p in runs.get("paired", {}).items():
+        if rel.startswith("grid "):
+            print(f"{'paired ' + rel + ' [s]':28s} {p['new_s']:12.2f} {p['base_s']:12.2f} "
+                  f"{p['ratio']:7.3f}   (one process, points alternated; verdicts identical: "
+                  f"{p['same']})")
+            continue
         print(f"{'paired warm ' + rel + ' [ms]':28s} {p['new_ms']:12.2f} {p['base_ms']:12.2f} "
               f"{p['pair_ratio']:7.3f}   (one process, calls alternated: median of "
               f"{a.calls} per-pair CPU ratios — the row that compares the code)")
