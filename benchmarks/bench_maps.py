@@ -42,8 +42,9 @@ apart: on a shared machine whose speed changes by up to 2× from one minute to t
 ratios compare the machine's phases as much as the code. So ``--base`` also runs the **paired
 warm calls**: both trees imported in one child process, their warm Tanaka–Wang and Liu–Zhang
 calls alternated one by one (``--calls`` pairs, after warm-up pairs), and the median of the
-per-pair CPU ratios printed, and the four grids point by point alternated (the ratio of the
-CPU totals, and whether every verdict is the same) — the rows that compare the code.
+per-pair CPU ratios printed; the four grids point by point alternated (the ratio of the
+CPU totals, and whether every verdict is the same); and five ``verify_many`` calls of each
+tree alternated — the rows that compare the code.
 """
 
 from __future__ import annotations
@@ -250,6 +251,7 @@ import numpy as np
 sys.meta_path = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
 warnings.simplefilter("ignore")
 trees, calls = json.loads(sys.argv[1]), int(sys.argv[2])
+bm = importlib.import_module("bench_maps")  # this tree's plants(ts, n) and _margin(ts)
 sets = {}
 for name, tree in trees.items():  # each tree's modules, imported in turn and kept apart
     for k in [k for k in sys.modules if k.split(".")[0] in ("tstoolbox", "relaxations")]:
@@ -269,7 +271,7 @@ for rel in ("tanaka-wang", "liu-zhang"):
         m = models[name]
         sys.modules.update(mods)
         t = time.process_time()
-        ts.pdc_synthesis(m, relaxation=rel, objective="margin")
+        ts.pdc_synthesis(m, relaxation=rel, **bm._margin(ts))
         return time.process_time() - t
     for _ in range(10):
         for name in trees:
@@ -293,22 +295,44 @@ for label, rel in json.loads(sys.argv[3]).items():  # the grids, point by point 
                 m = rx.fang_example1(float(a), float(b))
                 r = ts.lmi.Polya(2) if rel == "polya2" else rel
                 t = time.process_time()
-                d = ts.pdc_synthesis(m, relaxation=r, objective="margin")
+                d = ts.pdc_synthesis(m, relaxation=r, **bm._margin(ts))
                 tot[name] += time.process_time() - t
                 verdicts[name].append(d.status)
     out["grid " + label] = {"new_s": tot["new"], "base_s": tot["base"],
                             "ratio": tot["new"] / tot["base"],
                             "same": verdicts["new"] == verdicts["base"]}
+n_plants, reps = int(sys.argv[4]), 5
+if n_plants:
+    jobs = {}
+    for name in trees:
+        ts, _, mods = sets[name]
+        sys.modules.update(mods)
+        K = ts.pdc_synthesis(ts.TSModel.from_vertices(bm.A0, bm.B0), decay_rate=0.5,
+                             **bm._margin(ts)).K
+        jobs[name] = (ts, mods, bm.plants(ts, n_plants), K)
+    res = {name: [] for name in trees}
+    for _ in range(reps):  # verify_many of one design against the plants, alternated
+        for name in trees:
+            ts, mods, ms, K = jobs[name]
+            sys.modules.update(mods)
+            t = time.process_time()
+            ts.verify_many(ms, K)
+            res[name].append(time.process_time() - t)
+    r = np.array(res["new"]) / np.array(res["base"])
+    out["verify_many"] = {"new_s": float(np.median(res["new"])),
+                          "base_s": float(np.median(res["base"])),
+                          "pair_ratio": float(np.median(r)), "reps": reps}
 print(json.dumps(out))
 """
 
 
-def _paired(base: Path, calls: int) -> dict[str, Any]:
-    """The paired warm calls of the module docstring: both trees in one child process."""
+def _paired(base: Path, calls: int, n_plants: int) -> dict[str, Any]:
+    """The paired measurements of the module docstring: both trees in one child process."""
     trees = json.dumps({"new": str(ROOT), "base": str(base)})
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parent)  # bench_maps itself (plants)
     res = subprocess.run([sys.executable, "-c", _PAIRED, trees, str(calls),
-                          json.dumps(GRID_METHODS)], env=env,
+                          json.dumps(GRID_METHODS), str(n_plants)], env=env,
                          capture_output=True, text=True, check=True, cwd=str(base))
     return json.loads(res.stdout.strip().splitlines()[-1])
 
@@ -329,10 +353,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     if a.base is not None:
         runs["base"] = _child(a.base.resolve(), a.calls, a.plants, a.workers, a.bisect_points)
     if a.base is not None:
-        runs["paired"] = _paired(a.base.resolve(), a.calls)
+        runs["paired"] = _paired(a.base.resolve(), a.calls, a.plants)
     new, base = runs["new"], runs.get("base")
     print(f"{'measurement (CPU)':28s} {'new':>12s} {'base':>12s} {'ratio':>7s}")
     for rel, p in runs.get("paired", {}).items():
+        if rel == "verify_many":
+            print(f"{'paired verify_many [s]':28s} {p['new_s']:12.2f} {p['base_s']:12.2f} "
+                  f"{p['pair_ratio']:7.3f}   (one process, {p['reps']} calls of each "
+                  f"alternated: median of the per-pair CPU ratios)")
+            continue
         if rel.startswith("grid "):
             print(f"{'paired ' + rel + ' [s]':28s} {p['new_s']:12.2f} {p['base_s']:12.2f} "
                   f"{p['ratio']:7.3f}   (one process, points alternated; verdicts identical: "
