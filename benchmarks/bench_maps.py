@@ -62,7 +62,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["main", "measure", "plants"]
+__all__ = ["main", "measure", "paired", "plants"]
 
 ROOT = Path(__file__).resolve().parents[1]
 #: label → relaxation spelling (strings only: the child process builds them)
@@ -245,95 +245,96 @@ def _child(tree: Path, calls: int, n_plants: int, workers: int,
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-_PAIRED = r"""
-import importlib, json, os, sys, time, warnings
-import numpy as np
-sys.meta_path = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
-warnings.simplefilter("ignore")
-trees, calls = json.loads(sys.argv[1]), int(sys.argv[2])
-bm = importlib.import_module("bench_maps")  # this tree's plants(ts, n) and _margin(ts)
-sets = {}
-for name, tree in trees.items():  # each tree's modules, imported in turn and kept apart
-    for k in [k for k in sys.modules if k.split(".")[0] in ("tstoolbox", "relaxations")]:
-        del sys.modules[k]
-    sys.path[:0] = [tree, os.path.join(tree, "benchmarks")]
-    ts = importlib.import_module("tstoolbox")
-    rx = importlib.import_module("relaxations")
-    assert os.path.realpath(ts.__file__).startswith(os.path.realpath(tree)), ts.__file__
-    del sys.path[:2]
-    mods = {k: v for k, v in sys.modules.items() if k.split(".")[0] == "tstoolbox"}
-    sets[name] = (ts, rx, mods)
-out = {}
-for rel in ("tanaka-wang", "liu-zhang"):
-    models = {name: sets[name][1].fang_example1(5.0, 3.0) for name in trees}
-    def call(name, rel=rel):
-        ts, _, mods = sets[name]
-        m = models[name]
-        sys.modules.update(mods)
-        t = time.process_time()
-        ts.pdc_synthesis(m, relaxation=rel, **bm._margin(ts))
-        return time.process_time() - t
-    for _ in range(10):
-        for name in trees:
-            call(name)
-    res = {name: [] for name in trees}
-    for _ in range(calls):
-        for name in trees:
-            res[name].append(call(name))
-    r = np.array(res["new"]) / np.array(res["base"])
-    out[rel] = {"new_ms": 1e3 * float(np.median(res["new"])),
-                "base_ms": 1e3 * float(np.median(res["base"])),
-                "pair_ratio": float(np.median(r))}
-grid = sets["base"][1].GRID
-for label, rel in json.loads(sys.argv[3]).items():  # the grids, point by point alternated
-    tot, verdicts = {name: 0.0 for name in trees}, {name: [] for name in trees}
-    for a in grid["a"]:
-        for b in grid["b"]:
-            for name in trees:
-                ts, rx, mods = sets[name]
-                sys.modules.update(mods)
-                m = rx.fang_example1(float(a), float(b))
-                r = ts.lmi.Polya(2) if rel == "polya2" else rel
-                t = time.process_time()
-                d = ts.pdc_synthesis(m, relaxation=r, **bm._margin(ts))
-                tot[name] += time.process_time() - t
-                verdicts[name].append(d.status)
-    out["grid " + label] = {"new_s": tot["new"], "base_s": tot["base"],
-                            "ratio": tot["new"] / tot["base"],
-                            "same": verdicts["new"] == verdicts["base"]}
-n_plants, reps = int(sys.argv[4]), 5
-if n_plants:
-    jobs = {}
-    for name in trees:
-        ts, _, mods = sets[name]
-        sys.modules.update(mods)
-        K = ts.pdc_synthesis(ts.TSModel.from_vertices(bm.A0, bm.B0), decay_rate=0.5,
-                             **bm._margin(ts)).K
-        jobs[name] = (ts, mods, bm.plants(ts, n_plants), K)
-    res = {name: [] for name in trees}
-    for _ in range(reps):  # verify_many of one design against the plants, alternated
-        for name in trees:
-            ts, mods, ms, K = jobs[name]
+def _load_trees(trees: dict[str, str]) -> dict[str, tuple[Any, Any, dict[str, Any]]]:
+    """Each tree's ``tstoolbox`` and ``relaxations``, imported in turn into this process and
+    kept apart: ``name → (tstoolbox, relaxations, the tree's tstoolbox modules)`` (`paired`;
+    an editable install's finder is dropped, so that each tree imports its own files)."""
+    sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
+    sets = {}
+    for name, tree in trees.items():
+        for k in [k for k in sys.modules if k.split(".")[0] in ("tstoolbox", "relaxations")]:
+            del sys.modules[k]
+        sys.path[:0] = [tree, os.path.join(tree, "benchmarks")]
+        ts = importlib.import_module("tstoolbox")
+        rx = importlib.import_module("relaxations")
+        assert os.path.realpath(ts.__file__).startswith(os.path.realpath(tree)), ts.__file__
+        del sys.path[:2]
+        sets[name] = (ts, rx, {k: v for k, v in sys.modules.items()
+                               if k.split(".")[0] == "tstoolbox"})
+    return sets
+
+
+def _alternated(sets: dict[str, tuple[Any, Any, dict[str, Any]]], fn: Any,
+                reps: int) -> dict[str, list[float]]:
+    """CPU seconds of ``fn(name, tstoolbox, relaxations)`` per tree, the trees alternated
+    ``reps`` times (each call with its own tree's modules in ``sys.modules``)."""
+    res: dict[str, list[float]] = {name: [] for name in sets}
+    for _ in range(reps):
+        for name, (ts, rx, mods) in sets.items():
             sys.modules.update(mods)
             t = time.process_time()
-            ts.verify_many(ms, K)
+            fn(name, ts, rx)
             res[name].append(time.process_time() - t)
-    r = np.array(res["new"]) / np.array(res["base"])
-    out["verify_many"] = {"new_s": float(np.median(res["new"])),
-                          "base_s": float(np.median(res["base"])),
-                          "pair_ratio": float(np.median(r)), "reps": reps}
-print(json.dumps(out))
-"""
+    return res
+
+
+def paired(trees: dict[str, str], calls: int, n_plants: int) -> dict[str, Any]:
+    """The paired measurements of the module docstring, in this process: ``trees`` maps
+    "new" and "base" to their roots (run in a fresh process: `_paired`)."""
+    warnings.simplefilter("ignore")
+    sets = _load_trees(trees)
+    out: dict[str, Any] = {}
+    models = {name: rx.fang_example1(5.0, 3.0) for name, (_, rx, _) in sets.items()}
+    for rel in ("tanaka-wang", "liu-zhang"):
+        def warm(name: str, ts: Any, rx: Any, rel: str = rel) -> None:
+            ts.pdc_synthesis(models[name], relaxation=rel, **_margin(ts))
+
+        _alternated(sets, warm, 10)
+        res = _alternated(sets, warm, calls)
+        out[rel] = {"new_ms": 1e3 * float(np.median(res["new"])),
+                    "base_ms": 1e3 * float(np.median(res["base"])),
+                    "pair_ratio": float(np.median(np.array(res["new"]) / res["base"]))}
+    grid = sets["base"][1].GRID
+    for label, rel in GRID_METHODS.items():  # the grids, point by point alternated
+        tot = {name: 0.0 for name in sets}
+        verdicts: dict[str, list[str]] = {name: [] for name in sets}
+        for a in grid["a"]:
+            for b in grid["b"]:
+                def point(name: str, ts: Any, rx: Any, a: Any = a, b: Any = b,
+                          rel: str = rel, seen: dict[str, list[str]] = verdicts) -> None:
+                    m = rx.fang_example1(float(a), float(b))
+                    seen[name].append(ts.pdc_synthesis(
+                        m, relaxation=_relaxation(ts, rel), **_margin(ts)).status)
+
+                for name, t in _alternated(sets, point, 1).items():
+                    tot[name] += t[0]
+        out["grid " + label] = {"new_s": tot["new"], "base_s": tot["base"],
+                                "ratio": tot["new"] / tot["base"],
+                                "same": verdicts["new"] == verdicts["base"]}
+    if n_plants:
+        jobs = {}
+        for name, (ts, _, mods) in sets.items():
+            sys.modules.update(mods)
+            K = ts.pdc_synthesis(ts.TSModel.from_vertices(A0, B0), decay_rate=0.5,
+                                 **_margin(ts)).K
+            jobs[name] = (plants(ts, n_plants), K)
+        res = _alternated(sets, lambda name, ts, rx: ts.verify_many(*jobs[name]), 5)
+        out["verify_many"] = {"new_s": float(np.median(res["new"])),
+                              "base_s": float(np.median(res["base"])),
+                              "pair_ratio": float(np.median(np.array(res["new"]) / res["base"])),
+                              "reps": 5}
+    return out
 
 
 def _paired(base: Path, calls: int, n_plants: int) -> dict[str, Any]:
-    """The paired measurements of the module docstring: both trees in one child process."""
-    trees = json.dumps({"new": str(ROOT), "base": str(base)})
+    """`paired` in a fresh process (no tree imported yet): the new tree and ``base``."""
+    trees = {"new": str(ROOT), "base": str(base)}
+    code = (f"import sys, json; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+            f"import bench_maps; print(json.dumps(bench_maps.paired({trees!r}, {calls}, "
+            f"{n_plants})))")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    env["PYTHONPATH"] = str(Path(__file__).resolve().parent)  # bench_maps itself (plants)
-    res = subprocess.run([sys.executable, "-c", _PAIRED, trees, str(calls),
-                          json.dumps(GRID_METHODS), str(n_plants)], env=env,
-                         capture_output=True, text=True, check=True, cwd=str(base))
+    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True, cwd=str(base))
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
