@@ -640,20 +640,18 @@ def _design_alone(plant: Any, controller: Any, x0: Any, T: Any) -> tuple[Any, An
                 "model) may come alone, simulate(design, x0, T).")
         return plant, controller, x0, T
     design = plant
-    if controller is None:  # simulate(design, x0=..., T=...): the keywords as given
-        pass
-    elif x0 is not None and T is None:  # simulate(design, x0, T); else (design, x0, T=...)
-        T = x0
-    elif x0 is not None:
-        raise InvalidInputError(
-            "simulate(design, x0, T) takes the design alone (its model is the plant and its "
-            "gains the controller); received a fourth positional argument: pass "
-            "simulate(design, x0, T) or simulate(plant, controller, x0, T).")
+    if controller is not None:  # simulate(design, x0, T) or (design, x0, T=...): shift by one
+        if x0 is not None and T is not None:
+            raise InvalidInputError(
+                "simulate(design, x0, T) takes the design alone (its model is the plant and its "
+                "gains the controller); received a fourth positional argument: pass "
+                "simulate(design, x0, T) or simulate(plant, controller, x0, T).")
+        x0, T = controller, (x0 if T is None else T)
     model = getattr(design, "model", None)
     law = getattr(design, "law_model", None)  # a descriptor design: the TS model of its law
     if isinstance(model, TSDescriptorModel) and isinstance(law, TSModel):
         # E(v) x' = A(h) x + B(h) u under u = Σ_j Σ_k h_j v_k K_jk x, the PDC law of law_model
-        return model, PDCController(law, design), x0 if controller is None else controller, T
+        return model, PDCController(law, design), x0, T
     if not isinstance(model, TSModel):
         if hasattr(type(design), "law_model"):
             raise InvalidInputError(
@@ -671,7 +669,7 @@ def _design_alone(plant: Any, controller: Any, x0: Any, T: Any) -> tuple[Any, An
             "measured premises z = premise_fn(y): pass simulate(design.model, "
             "ObserverController(design, premise_fn=...), x0, T) (the measurement is the "
             "observer's C).")
-    return model, PDCController(model, design), x0 if controller is None else controller, T
+    return model, PDCController(model, design), x0, T
 
 
 def simulate(
