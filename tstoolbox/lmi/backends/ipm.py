@@ -313,6 +313,42 @@ def _slack(g: _Group, y: np.ndarray, t_idx: int, use_tau: bool) -> np.ndarray:
     return np.subtract(g.C, A, out=A)
 
 
+def _slack_hd(g: _Group, y: np.ndarray, t_idx: int,
+              use_tau: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    """`_slack`, and the diagonals ``(K, s)`` of ``A(y)`` before the scalar terms are added
+    (None for a group without the margin ``t``): what `_raised` needs to move ``t`` alone."""
+    A = g.adj_vars(y)
+    hd = _diag(A).copy() if g._any_wt else None
+    g.add_scalars(A, y, t_idx, use_tau)
+    return np.subtract(g.C, A, out=A), hd
+
+
+def _slacks_hd(groups: list, y: np.ndarray, t_idx: int,
+               use_tau: bool) -> tuple[list[np.ndarray], list[np.ndarray | None]]:
+    """`_slack_hd` of every group: the slacks and their diagonals before ``t``."""
+    Zs, Hds = [], []
+    for g in groups:
+        Z, hd = _slack_hd(g, y, t_idx, use_tau)
+        Zs.append(Z)
+        Hds.append(hd)
+    return Zs, Hds
+
+
+def _raised(g: _Group, Z: np.ndarray, hd: np.ndarray | None, y: np.ndarray,
+            t_idx: int) -> np.ndarray:
+    """``_slack(g, y, t_idx, False)`` from the slack ``Z`` (and ``hd``, `_slack_hd`) of a point
+    with the same variables and another ``t``, without ``A(y)``: off the diagonal ``C − A(y)``
+    does not depend on ``t`` (``Z``'s numbers), on it the same sums as `_slack`'s,
+    ``C_ii − (A(y)_ii + wt t)``. Bit for bit `_slack`'s numbers; ``Z`` itself for a group
+    without ``t``."""
+    if hd is None:
+        return Z
+    out = Z.copy()
+    sc = g.scalars(y, t_idx, False)
+    _diag(out)[...] = _diag(g.C) - (hd + sc[:, None] if sc.any() else hd)
+    return out
+
+
 def _axpy(a: float, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """``y + a x``, one temporary (the same numbers)."""
     out = x * a
@@ -386,13 +422,21 @@ class _Group:
 
     def adj(self, y: np.ndarray, t_idx: int, use_tau: bool) -> np.ndarray:
         """``Σ_p y_p A_kp + (wt t + wu τ) I`` for each block: (K, s, s)."""
-        out = self.adj_vars(y)
+        return self.add_scalars(self.adj_vars(y), y, t_idx, use_tau)
+
+    def add_scalars(self, out: np.ndarray, y: np.ndarray, t_idx: int,
+                    use_tau: bool) -> np.ndarray:
+        """``out + (wt t + wu τ) I``, in place (``out``: a fresh array of `adj_vars`)."""
         if not (self._any_wt or (use_tau and self._any_wu)):  # sc ≡ 0: nothing to add
             return out
-        sc = self.wt * y[t_idx] + (self.wu * y[t_idx + 1] if use_tau else 0.0)
-        if sc.any():  # on the diagonal, in place (`adj_vars` returns a fresh array)
+        sc = self.scalars(y, t_idx, use_tau)
+        if sc.any():  # on the diagonal, in place
             _diag(out)[...] += sc[:, None]
         return out
+
+    def scalars(self, y: np.ndarray, t_idx: int, use_tau: bool) -> np.ndarray:
+        """``wt t + wu τ`` of each block (K,)."""
+        return self.wt * y[t_idx] + (self.wu * y[t_idx + 1] if use_tau else 0.0)
 
     def op(self, X: np.ndarray, out: np.ndarray, t_idx: int, use_tau: bool) -> None:
         """``out_p += Σ_k ⟨A_kp, X_k⟩`` (scalars included)."""
@@ -1606,7 +1650,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
     b = np.zeros(N)
     b[obj] = 1.0
     nu = float(sum(g.s * g.K for g in groups))
-    Zs = [_slack(g, y, t_idx, use_tau) for g in groups]
+    Zs, Hds = _slacks_hd(groups, y, t_idx, use_tau)
     xi = 1.0 / nu
     Xs = [np.broadcast_to(xi * np.eye(g.s), g.C.shape).copy() for g in groups]
     order = _step_order(Zs)  # the step tests' order of the groups (X and Z: same shapes)
@@ -1640,8 +1684,8 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
             zmax = _zmax(groups, Zs, sbar) if weighted else 0.0
             why = _early_stop(t, target, pobj, pinf, sbar, zmax)
             if why is None and obj == t_idx and not use_tau:  # the point's own margin
-                lifted = _lifted(groups, y, Zs, t, _lift_goal(t, target, pobj, pinf, sbar, zmax),
-                                 t_idx)
+                lifted = _lifted(groups, y, Zs, Hds, t,
+                                 _lift_goal(t, target, pobj, pinf, sbar, zmax), t_idx)
                 if lifted is not None:
                     y, Zs = lifted
                     why = _early_stop(float(y[obj]), target, pobj, pinf, sbar, zmax)
@@ -1684,7 +1728,8 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 ap *= BACKTRACK
             for _ in range(MAX_BACKTRACK):
                 yn = y + ad * dy
-                Zn = [_slack(g, yn, t_idx, use_tau) for g in groups]  # exact slack of yn
+                # the exact slack of yn (and its diagonals before t, for `_lifted`)
+                Zn, Hdn = _slacks_hd(groups, yn, t_idx, use_tau)
                 Lzn = _chol_all(Zn)
                 if Lzn is not None:
                     break
@@ -1694,7 +1739,7 @@ def _pdip(groups, N, y, obj, use_tau, target, sbar, smin, *, gap_tol, feas_tol, 
                 break
             if verbose:
                 print(f"      steps: predictor sigma={sigma:.2e}  ap={ap:.3f} ad={ad:.3f}")
-            Xs, y, Zs, Rxs, Lzs = Xn, yn, Zn, Rxn, Lzn
+            Xs, y, Zs, Hds, Rxs, Lzs = Xn, yn, Zn, Hdn, Rxn, Lzn
         except (np.linalg.LinAlgError, LinAlgError, ValueError, FloatingPointError):
             status, reason = "inaccurate", "numerical breakdown (last feasible iterate kept)"
             break
@@ -1742,7 +1787,7 @@ def _lift_goal(t: float, target: float, pobj: float, pinf: float, sbar: float,
     return min(ok, default=None)
 
 
-def _lifted(groups: list, y: np.ndarray, Zs: list, t: float, goal: float | None,
+def _lifted(groups: list, y: np.ndarray, Zs: list, Hds: list, t: float, goal: float | None,
             t_idx: int) -> tuple[np.ndarray, list] | None:
     """``y`` with its margin raised to ``goal`` and its exact slacks, if that point is strictly
     feasible (else None).
@@ -1761,7 +1806,7 @@ def _lifted(groups: list, y: np.ndarray, Zs: list, t: float, goal: float | None,
             return None
     yl = y.copy()
     yl[t_idx] = goal
-    Zl = [_slack(g, yl, t_idx, False) for g in groups]
+    Zl = [_raised(g, Z, hd, yl, t_idx) for g, Z, hd in zip(groups, Zs, Hds, strict=True)]
     return None if _chol_all(Zl) is None else (yl, Zl)
 
 
