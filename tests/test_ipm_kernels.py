@@ -77,7 +77,7 @@ def test_step_length_with_ties_and_no_binding_block() -> None:
     assert ipm_mod._step_length(Ls, None, Ss, [-S for S in Ss], 0.95) == pytest.approx(0.95)
 
 
-def test_tri_inv_and_pd_mask() -> None:
+def test_tri_inv_and_not_pd() -> None:
     rng = np.random.default_rng(3)
     S = _spd(rng, 50, 17)
     L = np.linalg.cholesky(S)
@@ -86,13 +86,13 @@ def test_tri_inv_and_pd_mask() -> None:
                                                                                        None]
     expected = np.linalg.eigvalsh(T)[:, 0] > 0
     assert 0 < expected.sum() < 50
-    np.testing.assert_array_equal(ipm_mod._pd_mask(T.copy()), expected)
+    np.testing.assert_array_equal(ipm_mod._not_pd(T.copy()), ~expected)
     with pytest.raises(np.linalg.LinAlgError):
         ipm_mod._tri_inv(np.zeros((2, 3, 3)))
 
 
 def test_gufunc_cholesky_and_eigvalsh_are_numpys() -> None:
-    """Issue 25's wrapper-free `_chol`/`_eigvalsh`/`_pd_mask`: numpy's own results bit for bit,
+    """Issue 25's wrapper-free `_chol`/`_eigvalsh`/`_not_pd`: numpy's own results bit for bit,
     ``LinAlgError`` (what `_chol_all` and the solver catch) on a block that fails, no warning,
     and the caller's floating-point state untouched."""
     import warnings
@@ -114,10 +114,10 @@ def test_gufunc_cholesky_and_eigvalsh_are_numpys() -> None:
         assert ipm_mod._chol_all([S, bad]) is None
         for T, k in ((bad, 3), (nan0, 5), (nan_off, 4)):
             want = np.arange(7) != k
-            np.testing.assert_array_equal(ipm_mod._pd_mask(T.copy()), want)  # the stack
+            np.testing.assert_array_equal(ipm_mod._not_pd(T.copy()), ~want)  # the stack
             for j in (k, (k + 1) % 7):  # one block at a time (potrf itself)
-                assert ipm_mod._pd_mask(T[j : j + 1].copy())[0] == want[j]
-        np.testing.assert_array_equal(ipm_mod._pd_mask(S.copy()), np.ones(7, dtype=bool))
+                assert ipm_mod._not_pd(T[j : j + 1].copy())[0] == (not want[j])
+        np.testing.assert_array_equal(ipm_mod._not_pd(S.copy()), np.zeros(7, dtype=bool))
     assert np.geterr() == before
 
 
@@ -208,6 +208,38 @@ def _schur(prog: LMIProgram, structure: str, W: list, Z: list) -> np.ndarray:
         g.schur_vars(Wg, np.swapaxes(Lzi, 1, 2) @ Lzi, Lzi, np.linalg.cholesky(Wg), M)
     M = M.reshape(N, N)
     return M if structure == "dense" else np.tril(M) + np.tril(M, -1).T
+
+
+@pytest.mark.parametrize("structure", ["auto", "dense"])
+@pytest.mark.parametrize("keep", [True, False])
+def test_raised_margin_slack_is_the_rebuilt_slack_bit_for_bit(structure: str, keep: bool,
+                                                              monkeypatch) -> None:
+    """`_lifted`'s slacks at a raised ``t`` (`_raised`: the iterate's slack with its diagonal
+    redone from the kept diagonal of ``A(y)``, or rebuilt below `RAISE_MIN_SIZE`) are the
+    numbers `_slack` gives at that point, bit for bit — strict groups (with ``t``) and a
+    non-strict one (without: the same array back)."""
+    monkeypatch.setattr(ipm_mod, "RAISE_MIN_SIZE", 0 if keep else 10**9)
+    prog = _kron_program("region", 5)
+    prog.add("P ⪰ I", np.eye(3) - prog.symmetric("P", 3), "nonstrict")  # a group without t
+    groups, N, _ = ipm_mod._build(prog, structure)
+    t_idx = N - 2
+    rng = np.random.default_rng(7)
+    y = rng.standard_normal(N)
+    y2 = y.copy()
+    y2[t_idx] += 0.37
+    kept = 0
+    for g in groups:
+        Z, hd = ipm_mod._slack_hd(g, y, t_idx, False)
+        np.testing.assert_array_equal(Z, ipm_mod._slack(g, y, t_idx, False))
+        raised = ipm_mod._raised(g, Z, hd, y2, t_idx)
+        np.testing.assert_array_equal(raised, ipm_mod._slack(g, y2, t_idx, False))
+        if g._any_wt:
+            assert raised is not Z and not np.array_equal(raised, Z)
+            kept += hd is not None
+        else:
+            assert raised is Z and hd is None
+    assert kept == (sum(g._any_wt for g in groups) if keep else 0)
+    assert any(not g._any_wt for g in groups)
 
 
 @pytest.mark.parametrize("kind", ["region", "permuted", "general"])

@@ -190,6 +190,10 @@ RUNS_MIN_SIZE = 4096  # `_as_runs`, `_Kron._kron_sum`: below this many floats th
 # 1,000 the gain is under 2 ms an iteration, and those problems (all of the test suite's, the
 # pendubot designs: N ≤ 100) keep the plain float64 solve, bit-identical to it
 MIXED_MIN_N = 1000
+# `_slack_hd`: groups of at least this many numbers keep the diagonals of A(y), so that
+# `_lifted` raises t without rebuilding A(y) (n = 12, r = 32: 3.4 ms a try); below it the
+# rebuild costs about what keeping them every iteration does (the Fang model's programs)
+RAISE_MIN_SIZE = 4096
 REFINE_MAX_STEPS = 5  # corrections before falling back to ``dpotrf`` (2 suffice on the
 # benchmark models; beyond ≈ 6 the refinement costs more than the float32 factor saves)
 NORM_POWER_STEPS = 2  # power steps of the ‖M‖ lower bound in the refinement's stopping rule
@@ -316,9 +320,10 @@ def _slack(g: _Group, y: np.ndarray, t_idx: int, use_tau: bool) -> np.ndarray:
 def _slack_hd(g: _Group, y: np.ndarray, t_idx: int,
               use_tau: bool) -> tuple[np.ndarray, np.ndarray | None]:
     """`_slack`, and the diagonals ``(K, s)`` of ``A(y)`` before the scalar terms are added
-    (None for a group without the margin ``t``): what `_raised` needs to move ``t`` alone."""
+    (None for a group without the margin ``t``, or smaller than `RAISE_MIN_SIZE`): what
+    `_raised` needs to move ``t`` alone."""
     A = g.adj_vars(y)
-    hd = _diag(A).copy() if g._any_wt else None
+    hd = _diag(A).copy() if g._any_wt and A.size >= RAISE_MIN_SIZE else None
     g.add_scalars(A, y, t_idx, use_tau)
     return np.subtract(g.C, A, out=A), hd
 
@@ -340,9 +345,11 @@ def _raised(g: _Group, Z: np.ndarray, hd: np.ndarray | None, y: np.ndarray,
     with the same variables and another ``t``, without ``A(y)``: off the diagonal ``C − A(y)``
     does not depend on ``t`` (``Z``'s numbers), on it the same sums as `_slack`'s,
     ``C_ii − (A(y)_ii + wt t)``. Bit for bit `_slack`'s numbers; ``Z`` itself for a group
-    without ``t``."""
-    if hd is None:
+    without ``t``; `_slack` itself for a small group (no ``hd``)."""
+    if not g._any_wt:
         return Z
+    if hd is None:
+        return _slack(g, y, t_idx, False)
     out = Z.copy()
     sc = g.scalars(y, t_idx, False)
     _diag(out)[...] = _diag(g.C) - (hd + sc[:, None] if sc.any() else hd)
@@ -1301,13 +1308,14 @@ def _tri_inv_copying(L: np.ndarray) -> np.ndarray:  # pragma: no cover - see _tr
     return out
 
 
-def _pd_mask(S: np.ndarray) -> np.ndarray:
-    """Per block of the stack ``S`` (K, s, s; may be overwritten): is it positive definite?
+def _not_pd(S: np.ndarray) -> np.ndarray:
+    """Per block of the stack ``S`` (K, s, s; may be overwritten): is it *not* positive
+    definite? (The callers want the failing blocks: no negation of the mask at every test.)
 
-    Cholesky (LAPACK ``potrf``) succeeds and its factor is free of NaN — OpenBLAS's ``potrf``
-    reports success on a block with a NaN, which is no test of definiteness; a NaN anywhere
-    in the triangle it reads reaches the last pivot, so the factor's last diagonal entry
-    decides (a rule of issue 25: before, such a block passed).
+    Positive definite: Cholesky (LAPACK ``potrf``) succeeds and its factor is free of NaN —
+    OpenBLAS's ``potrf`` reports success on a block with a NaN, which is no test of
+    definiteness; a NaN anywhere in the triangle it reads reaches the last pivot, so the
+    factor's last diagonal entry decides (a rule of issue 25: before, such a block passed).
     Several blocks: one call of the Cholesky gufunc over the stack (a failed block comes back
     filled with NaN); one block: ``potrf`` itself, cheaper than the gufunc's set-up."""
     if S.shape[0] > 1 and _CHOL_LO is not None:
@@ -1316,12 +1324,12 @@ def _pd_mask(S: np.ndarray) -> np.ndarray:
             L = _CHOL_LO(S, signature="d->d")
         finally:
             _FP_IGNORE.leave(tok)
-        return ~np.isnan(L[:, -1, -1])
-    ok = np.empty(S.shape[0], dtype=bool)
+        return np.isnan(L[:, -1, -1])
+    bad = np.empty(S.shape[0], dtype=bool)
     for k in range(S.shape[0]):
         c, info = _potrf(S[k].T, lower=0, overwrite_a=1, clean=0)
-        ok[k] = info == 0 and not math.isnan(c[-1, -1])
-    return ok
+        bad[k] = info != 0 or math.isnan(c[-1, -1])
+    return bad
 
 
 def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float,
@@ -1345,7 +1353,7 @@ def _step_length(Ls: list, Lis: list | None, Ss: list, dSs: list, frac: float,
     for i in order:  # small groups first: their λ prunes the large ones
         S, dS = Ss[i], dSs[i]
         lo = max(frac, lam)
-        cand = (~_pd_mask(_shifted(S, dS, lo))).nonzero()[0]  # λ_k ≥ lo
+        cand = _not_pd(_shifted(S, dS, lo)).nonzero()[0]  # λ_k ≥ lo
         if cand.size == 0:
             continue
         hi = STEP_GROW * lo
@@ -1382,7 +1390,7 @@ def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
     again (from those) only when the set shrinks: the same tests on the same numbers."""
     Sc, dSc = S[cand], dS[cand]
     for _ in range(MAX_STEP_TESTS):  # bracket: every candidate's λ_k < hi
-        fail = ~_pd_mask(_shifted(Sc, dSc, hi))
+        fail = _not_pd(_shifted(Sc, dSc, hi))
         if not fail.any():
             break
         if not fail.all():
@@ -1393,7 +1401,7 @@ def _bracket(S: np.ndarray, dS: np.ndarray, cand: np.ndarray, lo: float,
     while (cand.size > STEP_EXACT_BLOCKS and math.isfinite(hi)
            and hi > lo * (1.0 + STEP_REL_TOL)):
         mid = math.sqrt(lo * hi)
-        fail = ~_pd_mask(_shifted(Sc, dSc, mid))
+        fail = _not_pd(_shifted(Sc, dSc, mid))
         if fail.any():
             if not fail.all():
                 Sc, dSc, cand = Sc[fail], dSc[fail], cand[fail]
@@ -1462,7 +1470,7 @@ class _SchurSystem:
                 np.multiply(M.T, self.dinv[:, None], out=buf32, casting="same_kind")
                 buf32 *= self.dinv.astype(np.float32)[None, :]
             c, info = _spotrf(buf32, lower=0, overwrite_a=1, clean=0)
-            if info == 0 and math.isfinite(float(c[-1, -1])):  # see _pd_mask on NaN
+            if info == 0 and math.isfinite(float(c[-1, -1])):  # see _not_pd on NaN
                 self.c32 = c
         if self.c32 is None:
             self._factor64()
@@ -1895,7 +1903,7 @@ def _min_eig(stacks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], m: float) 
 
     Why it is the same number: ``m`` is always ``inf`` or one of the values ``λ̂_j / w_j``
     (``λ̂``: ``eigvalsh``'s, per block, independent of the rest of the stack). A block ``k``
-    whose ``S_k − c I`` passes the Cholesky test (`_pd_mask`) for ``c = w_k m + δ_k`` has
+    whose ``S_k − c I`` passes the Cholesky test (`_not_pd`) for ``c = w_k m + δ_k`` has
     ``λ̂_k / w_k ≥ m``: the computed factor is exact for ``S_k − c I + E`` with
     ``‖E‖₂ ≤ (s + 1) s ε ‖S_k − c I‖₂`` (Higham, *Accuracy and Stability of Numerical
     Algorithms*, Thm 10.3, with ``‖ |L| |L|ᵀ ‖₂ ≤ s ‖L‖₂²``), the shift rounds by
@@ -1922,7 +1930,7 @@ def _min_eig(stacks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], m: float) 
             c = w[todo] * m
             T = S[todo]
             _diag(T)[...] -= (c + err * (sc[todo] + np.abs(c)))[:, None]
-            todo = todo[~_pd_mask(T)]  # the blocks that may lie below m
+            todo = todo[_not_pd(T)]  # the blocks that may lie below m
             if todo.size <= STEP_EXACT_BLOCKS or rnd == SCREEN_ROUNDS - 1:
                 break
             # many left: the eigenvalues of a few of them (the lowest quotients) lower m
