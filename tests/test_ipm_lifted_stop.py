@@ -94,23 +94,25 @@ def test_a_margin_above_the_points_own_is_refused() -> None:
         y = np.zeros(N)
         y[: r.y.size] = r.y
         t = float(y[t_idx])
-        Zs = [ipm_mod._slack(g, y, t_idx, False) for g in groups]
+        Zs, Hds = ipm_mod._slacks_hd(groups, y, t_idx, False)
         own = min(float((np.linalg.eigvalsh(Z[g.wt > 0])[:, 0] / g.wt[g.wt > 0]).min())
                   for g, Z in zip(groups, Zs, strict=True) if np.any(g.wt > 0))
         best = t + own  # the cap's block included: t may not pass t_cap either
         if own <= 1e-9 * abs(best):
             continue
-        up = ipm_mod._lifted(groups, y, Zs, t, best + 1e-6 * abs(best), t_idx)
+        up = ipm_mod._lifted(groups, y, Zs, Hds, t, best + 1e-6 * abs(best), t_idx)
         assert up is None
-        down = ipm_mod._lifted(groups, y, Zs, t, best - 1e-3 * own, t_idx)
+        down = ipm_mod._lifted(groups, y, Zs, Hds, t, best - 1e-3 * own, t_idx)
         assert down is not None
         yl, Zl = down
         assert yl[t_idx] == best - 1e-3 * own
         np.testing.assert_array_equal(yl[:t_idx], y[:t_idx])
         assert all(float(np.linalg.eigvalsh(Z)[:, 0].min()) > 0 for Z in Zl)
+        for g, Z in zip(groups, Zl, strict=True):  # the exact slacks of the raised point
+            np.testing.assert_array_equal(Z, ipm_mod._slack(g, yl, t_idx, False))
         checked += 1
     assert checked >= 5
-    assert ipm_mod._lifted(groups, y, Zs, t, None, t_idx) is None
+    assert ipm_mod._lifted(groups, y, Zs, Hds, t, None, t_idx) is None
 
 
 def test_the_stack_raises_and_stops_each_problem_as_its_own_solve() -> None:
