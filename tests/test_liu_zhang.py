@@ -97,3 +97,69 @@ def test_liu_zhang_in_the_catalog_front_ends():
     assert d.status == "feasible" and d.decay_rate > 0
     h = hinf_synthesis(model, Bw=np.eye(2), Cz=np.eye(2), relaxation="liu-zhang", gamma=200.0)
     assert h.status == "feasible" and h.conditions == "liu-zhang", h.summary()
+
+
+@pytest.mark.parametrize("relaxation", ["liu-zhang", "kim-lee"])
+@pytest.mark.parametrize("dt", [None, 0.1])
+def test_factored_slack_lmis_are_the_dense_ones(relaxation: str, dt, monkeypatch) -> None:
+    """Liu–Zhang and Kim–Lee kept in factored form (`KronAff`: blocks of at least
+    `FACTORED_MIN_BLOCK` rows, at least `FACTORED_MIN_RULES` rules) are the dense-built LMIs: the same names, kinds and formulas,
+    the same dense coefficients of every variable entry for entry, the same values at a random
+    point; and the built-in IPM takes them by their factors (its Kronecker path)."""
+    from tstoolbox.lmi.backends import ipm as ipm_mod
+    from tstoolbox.lmi.blocks import relaxations as rx
+    from tstoolbox.lmi.engine.program import KronAff
+    from tstoolbox.lmi.problems.pdc import PDCProblem
+
+    rng = np.random.default_rng(11)
+    n, r = 3, 4
+    A = rng.standard_normal((r, n, n))
+    B = rng.standard_normal((r, n, 1))
+    model = (TSModel.from_vertices(np.eye(n) + dt * A, dt * B, dt=dt) if dt
+             else TSModel.from_vertices(A, B))
+
+    def program(min_rows: int) -> LMIProgram:
+        monkeypatch.setattr(rx, "FACTORED_MIN_BLOCK", min_rows)
+        monkeypatch.setattr(rx, "FACTORED_MIN_RULES", 0)
+        prog = LMIProgram(t_cap=1.0)
+        problem = PDCProblem(model, None, relaxation)
+        problem.build(prog, problem.data())
+        return prog
+
+    dense, factored = program(10**9), program(0)
+    short = (rx.LiuZhang if relaxation == "liu-zhang" else rx.KimLee)._short
+    slack = [k for k, lmi in enumerate(factored.lmis) if f" {short} " in lmi.name]
+    assert len(slack) == r * (r + 1) // 2 + 1  # the (i, i), (i, j) conditions and 𝕏
+    assert all(isinstance(factored.lmis[k].expr, KronAff) and factored.lmis[k].structured
+               for k in slack)
+    assert not any(isinstance(dense.lmis[k].expr, KronAff) for k in slack)
+    assert [(L.name, L.kind, L.formula) for L in dense.lmis] == [
+        (L.name, L.kind, L.formula) for L in factored.lmis]
+    assert [v.name for v in dense.variables] == [v.name for v in factored.variables]
+    y = rng.standard_normal(dense.n_vars)
+    for Ld, Lf in zip(dense.lmis, factored.lmis, strict=True):
+        td, tf = Ld.expr.terms, Lf.expr.terms
+        assert {v.name for v in td} == {v.name for v in tf}
+        by_name = {v.name: c for v, c in tf.items()}
+        for v, c in td.items():
+            np.testing.assert_array_equal(by_name[v.name], c)
+        np.testing.assert_allclose(Lf.expr.value(y), Ld.expr.value(y), rtol=1e-13, atol=1e-13)
+    _, _, n_struct = ipm_mod._build(factored, "auto")
+    assert n_struct >= len(slack)
+
+
+def test_which_slack_programs_are_factored_by_default() -> None:
+    """The default rule: factored from blocks of 8 rows with 4 rules on (a discrete 4-state
+    model: Υ blocks of 8), dense below (the three-rule map model: blocks of 2)."""
+    from tstoolbox.lmi.engine.program import KronAff
+    from tstoolbox.lmi.problems.pdc import PDCProblem
+
+    rng = np.random.default_rng(5)
+    A, B = 0.3 * rng.standard_normal((4, 4, 4)), rng.standard_normal((4, 4, 1))
+    for model, want in ((TSModel.from_vertices(np.eye(4) + A, B, dt=0.1), True),
+                        (three_rule(3.5, 0.0), False)):
+        prog = LMIProgram(t_cap=1.0)
+        problem = PDCProblem(model, None, "liu-zhang")
+        problem.build(prog, problem.data())
+        big = [lmi for lmi in prog.lmis if lmi.name.endswith("LZ 𝕏")]
+        assert len(big) == 1 and isinstance(big[0].expr, KronAff) == want

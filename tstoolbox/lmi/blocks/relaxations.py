@@ -85,7 +85,7 @@ import numpy as np
 
 from ...errors import InvalidInputError
 from ...model.memberships import membership_bounds
-from ..engine.program import Aff, LMIProgram, ScaleLaw, bmat, symmetrized
+from ..engine.program import Aff, KronAff, LMIProgram, ScaleLaw, bmat, symmetrized
 from ..engine.relaxation import Combination, Implied, Relaxation, never_implied, slack_law
 
 __all__ = [
@@ -506,18 +506,36 @@ class _SlackPairs(Relaxation):
         s = terms[0][1].shape[0]
         r = 1 + max(max(i, j) for c, _ in terms for i, j, _ in c.weights)
         Xs = self._declare_slack(prog, tag, r, s, slack_law(terms, scale))
+        # factored (`KronAff`: the blocks' own factors, each slack one more term) for blocks of
+        # `FACTORED_MIN_BLOCK` rows and `FACTORED_MIN_RULES` rules and more; else dense
+        factored = (s >= FACTORED_MIN_BLOCK and r >= FACTORED_MIN_RULES
+                    and all(isinstance(F, KronAff) for _, F in terms))
+        var = {ij: _only_variable(X) for ij, X in Xs.items()} if factored else {}
+        eye = np.eye(s)[None]
         seen = set()
         # every block is combined with its slack (dense): symmetrized here, the factored ones
         # in batches, and the LMIs added as symmetric — the same arrays as symmetrizing each
         # LMI: a slack term (entries 0, −1, −2, symmetric) is its own symmetrization exactly
-        for (combo, _), F in zip(terms, symmetrized([F for _, F in terms]), strict=True):
+        blocks = [F for _, F in terms] if factored else symmetrized([F for _, F in terms])
+        for (combo, _), F in zip(terms, blocks, strict=True):
             ij = sorted({(i, j) for i, j, _ in combo.weights})
             i, j = ij[0]
+            name = f"{tag} {self._short} {combo.label}"
             if len(ij) == 1 and i == j:
-                prog.add(f"{tag} {self._short} {combo.label}", F - Xs[i, i], "strict",
-                         f"Υ_{i},{i} − X_{i},{i} ≺ 0{formula}", symmetric=True)
+                law = f"Υ_{i},{i} − X_{i},{i} ≺ 0{formula}"
+                if factored:  # − X_ii = H + Hᵀ with H = −½ X_ii
+                    assert isinstance(F, KronAff)
+                    prog.add(name, KronAff(F.const, {**F.factors, var[i, i]: (-0.5 * eye, eye)}),
+                             "strict", law, symmetric=True)
+                else:
+                    prog.add(name, F - Xs[i, i], "strict", law, symmetric=True)
             elif len(ij) == 2 and ij == [(i, j), (j, i)]:
-                self._add_pair(prog, f"{tag} {self._short} {combo.label}", F, Xs, i, j, formula)
+                if factored:  # − X_ij − X_ijᵀ (Kim–Lee: − 2 X_ij) = H + Hᵀ with H = −X_ij
+                    assert isinstance(F, KronAff)
+                    prog.add(name, KronAff(F.const, {**F.factors, var[i, j]: (-1.0 * eye, eye)}),
+                             "strict", self._pair_formula(i, j, formula), symmetric=True)
+                else:
+                    self._add_pair(prog, name, F, Xs, i, j, formula)
             else:  # pragma: no cover - combinations() never produces this
                 raise ValueError(f"{self._who} cannot use combination {combo.label}")
             seen.add((i, j))
@@ -525,8 +543,37 @@ class _SlackPairs(Relaxation):
         if not want <= seen:
             raise ValueError(f"{self._who}.add_lmis needs every (i, i) and (i, j), i < j, "
                              "combination (but the pairs that never fire together)")
+        if factored:  # 𝕏: X_ij at block (i, j) and X_ijᵀ (X_ij) at (j, i): H = (e_i ⊗ I) X_ij (e_j ⊗ I)ᵀ
+            E = np.eye(r * s).reshape(r * s, r, s).transpose(1, 0, 2)  # E[i] = e_i ⊗ I_s
+            f = {var[i, j]: ((0.5 if i == j else 1.0) * E[i][None], E[j][None])
+                 for i in range(r) for j in range(i, r)}
+            prog.add(f"{tag} {self._short} 𝕏", KronAff(np.zeros((r * s, r * s)), f), "strict",
+                     self._big_formula, symmetric=True)
+            return
         big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])  # symmetric: entries 0, 1
         prog.add(f"{tag} {self._short} 𝕏", big, "strict", self._big_formula, symmetric=True)
+
+    def _pair_formula(self, i: int, j: int, formula: str) -> str:
+        """The pair condition's formula (`_add_pair`'s)."""
+        raise NotImplementedError  # pragma: no cover - every subclass defines it
+
+
+def _only_variable(X: Aff) -> Any:
+    """The one variable of a declared slack block ``X`` (``prog.symmetric``/``prog.full``)."""
+    (v,) = X.variables()
+    return v
+
+
+#: `_SlackPairs` (Liu–Zhang, Kim–Lee) keeps its LMIs factored (`KronAff`) for Υ blocks of at
+#: least `FACTORED_MIN_BLOCK` rows (s) and at least `FACTORED_MIN_RULES` rules (r): its
+#: r (r + 1) / 2 slack variables of s² entries then enter the built-in IPM's Schur complement
+#: by their selectors, not as dense coefficient arrays (𝕏 alone carries (r s)² × r (r + 1) s² / 2
+#: numbers: 1.3e7 at s = 8, r = 8). With smaller blocks or fewer rules the dense path was the
+#: faster one (its cost grows like r⁶ s⁶; the factored path's per pair of slack variables is
+#: mostly fixed): end to end 0.15–0.95× from s = 8, r = 4 on, 1.4–1.9× at r = 2, slower at
+#: s = 4 (docs/performance.md, "Eleventh session").
+FACTORED_MIN_BLOCK = 8
+FACTORED_MIN_RULES = 4
 
 
 class LiuZhang(_SlackPairs):
@@ -576,8 +623,11 @@ class LiuZhang(_SlackPairs):
 
     def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
                   i: int, j: int, formula: str) -> None:
-        prog.add(name, F - Xs[i, j] - Xs[j, i], "strict",
-                 f"Υ_{i},{j} + Υ_{j},{i} − X_{i},{j} − X_{i},{j}ᵀ ≺ 0{formula}", symmetric=True)
+        prog.add(name, F - Xs[i, j] - Xs[j, i], "strict", self._pair_formula(i, j, formula),
+                 symmetric=True)
+
+    def _pair_formula(self, i: int, j: int, formula: str) -> str:
+        return f"Υ_{i},{j} + Υ_{j},{i} − X_{i},{j} − X_{i},{j}ᵀ ≺ 0{formula}"
 
 
 class KimLee(_SlackPairs):
@@ -641,8 +691,11 @@ class KimLee(_SlackPairs):
 
     def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
                   i: int, j: int, formula: str) -> None:
-        prog.add(name, F - 2.0 * Xs[i, j], "strict",
-                 f"Υ_{i},{j} + Υ_{j},{i} − 2X_{i},{j} ≺ 0{formula}", symmetric=True)
+        prog.add(name, F - 2.0 * Xs[i, j], "strict", self._pair_formula(i, j, formula),
+                 symmetric=True)
+
+    def _pair_formula(self, i: int, j: int, formula: str) -> str:
+        return f"Υ_{i},{j} + Υ_{j},{i} − 2X_{i},{j} ≺ 0{formula}"
 
 
 def _triples(r: int) -> list[tuple[int, int, int]]:
