@@ -1,4 +1,4 @@
-"""Liu–Zhang and Kim–Lee built dense against factored (`KronAff`), end to end.
+"""Liu–Zhang, Kim–Lee and Fang built dense against factored (`KronAff`), end to end.
 
 ``tstoolbox.lmi.blocks.relaxations`` keeps the slack relaxations' LMIs factored from Υ blocks
 of ``FACTORED_MIN_BLOCK`` rows and ``FACTORED_MIN_RULES`` rules on. This benchmark runs
@@ -45,7 +45,9 @@ def main(argv: list[str] | None = None) -> int:
             if args.quick and n * r >= 32:
                 continue
             model = random_model(n, r, dt)
-            for rel in ("liu-zhang", "kim-lee"):
+            for rel in ("liu-zhang", "kim-lee", "fang"):
+                if rel == "fang" and r > 4:  # r slack matrices 𝕏_k: minutes dense at r = 8
+                    continue
                 out: dict[str, list[tuple[float, str, float]]] = {"dense": [], "factored": []}
                 for _ in range(1 if n * r >= 32 else args.repeat):
                     for mode, rule in (("dense", (10**9, 10**9)), ("factored", (0, 0))):

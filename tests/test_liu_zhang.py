@@ -99,10 +99,10 @@ def test_liu_zhang_in_the_catalog_front_ends():
     assert h.status == "feasible" and h.conditions == "liu-zhang", h.summary()
 
 
-@pytest.mark.parametrize("relaxation", ["liu-zhang", "kim-lee"])
+@pytest.mark.parametrize("relaxation", ["liu-zhang", "kim-lee", "fang"])
 @pytest.mark.parametrize("dt", [None, 0.1])
 def test_factored_slack_lmis_are_the_dense_ones(relaxation: str, dt, monkeypatch) -> None:
-    """Liu–Zhang and Kim–Lee kept in factored form (`KronAff`: blocks of at least
+    """Liu–Zhang, Kim–Lee and Fang kept in factored form (`KronAff`: blocks of at least
     `FACTORED_MIN_BLOCK` rows, at least `FACTORED_MIN_RULES` rules) are the dense-built LMIs: the same names, kinds and formulas,
     the same dense coefficients of every variable entry for entry, the same values at a random
     point; and the built-in IPM takes them by their factors (its Kronecker path)."""
@@ -127,9 +127,11 @@ def test_factored_slack_lmis_are_the_dense_ones(relaxation: str, dt, monkeypatch
         return prog
 
     dense, factored = program(10**9), program(0)
-    short = (rx.LiuZhang if relaxation == "liu-zhang" else rx.KimLee)._short
-    slack = [k for k, lmi in enumerate(factored.lmis) if f" {short} " in lmi.name]
-    assert len(slack) == r * (r + 1) // 2 + 1  # the (i, i), (i, j) conditions and 𝕏
+    short, count = {"liu-zhang": (" LZ ", r * (r + 1) // 2 + 1),  # (i, i), (i, j) and 𝕏
+                    "kim-lee": (" KL ", r * (r + 1) // 2 + 1),
+                    "fang": (" FANG ", len(rx._triples(r)) + r)}[relaxation]  # and 𝕏_k
+    slack = [k for k, lmi in enumerate(factored.lmis) if short in lmi.name]
+    assert len(slack) == count
     assert all(isinstance(factored.lmis[k].expr, KronAff) and factored.lmis[k].structured
                for k in slack)
     assert not any(isinstance(dense.lmis[k].expr, KronAff) for k in slack)

@@ -508,8 +508,7 @@ class _SlackPairs(Relaxation):
         Xs = self._declare_slack(prog, tag, r, s, slack_law(terms, scale))
         # factored (`KronAff`: the blocks' own factors, each slack one more term) for blocks of
         # `FACTORED_MIN_BLOCK` rows and `FACTORED_MIN_RULES` rules and more; else dense
-        factored = (s >= FACTORED_MIN_BLOCK and r >= FACTORED_MIN_RULES
-                    and all(isinstance(F, KronAff) for _, F in terms))
+        factored = _factored(s, r, terms)
         var = {ij: _only_variable(X) for ij, X in Xs.items()} if factored else {}
         eye = np.eye(s)[None]
         seen = set()
@@ -543,11 +542,8 @@ class _SlackPairs(Relaxation):
         if not want <= seen:
             raise ValueError(f"{self._who}.add_lmis needs every (i, i) and (i, j), i < j, "
                              "combination (but the pairs that never fire together)")
-        if factored:  # 𝕏: X_ij at block (i, j) and X_ijᵀ (X_ij) at (j, i): H = (e_i ⊗ I) X_ij (e_j ⊗ I)ᵀ
-            E = np.eye(r * s).reshape(r * s, r, s).transpose(1, 0, 2)  # E[i] = e_i ⊗ I_s
-            f = {var[i, j]: ((0.5 if i == j else 1.0) * E[i][None], E[j][None])
-                 for i in range(r) for j in range(i, r)}
-            prog.add(f"{tag} {self._short} 𝕏", KronAff(np.zeros((r * s, r * s)), f), "strict",
+        if factored:
+            prog.add(f"{tag} {self._short} 𝕏", _block_matrix(var, r, s), "strict",
                      self._big_formula, symmetric=True)
             return
         big = bmat([[Xs[i, j] for j in range(r)] for i in range(r)])  # symmetric: entries 0, 1
@@ -564,7 +560,24 @@ def _only_variable(X: Aff) -> Any:
     return v
 
 
-#: `_SlackPairs` (Liu–Zhang, Kim–Lee) keeps its LMIs factored (`KronAff`) for Υ blocks of at
+def _block_matrix(var: dict, r: int, s: int) -> KronAff:
+    """``𝕏 = [X_ij]`` (``X_ji = X_ijᵀ``, or ``X_ij`` for a symmetric one) factored by selectors:
+    ``H = (e_i ⊗ I) X_ij (e_j ⊗ I)ᵀ`` for ``i < j``, half of it for ``i = j``; ``var[i, j]``
+    (``i ≤ j``) the variables."""
+    E = np.eye(r * s).reshape(r * s, r, s).transpose(1, 0, 2)  # E[i] = e_i ⊗ I_s
+    f = {var[i, j]: ((0.5 if i == j else 1.0) * E[i][None], E[j][None])
+         for i in range(r) for j in range(i, r)}
+    return KronAff(np.zeros((r * s, r * s)), f)
+
+
+def _factored(s: int, r: int, terms: list[tuple[Combination, Aff]]) -> bool:
+    """Whether a slack relaxation builds its LMIs factored (`FACTORED_MIN_BLOCK`,
+    `FACTORED_MIN_RULES`; the blocks themselves factored)."""
+    return (s >= FACTORED_MIN_BLOCK and r >= FACTORED_MIN_RULES
+            and all(isinstance(F, KronAff) for _, F in terms))
+
+
+#: `_SlackPairs` (Liu–Zhang, Kim–Lee) and `Fang` keep their LMIs factored (`KronAff`) for Υ blocks of at
 #: least `FACTORED_MIN_BLOCK` rows (s) and at least `FACTORED_MIN_RULES` rules (r): its
 #: r (r + 1) / 2 slack variables of s² entries then enter the built-in IPM's Schur complement
 #: by their selectors, not as dense coefficient arrays (𝕏 alone carries (r s)² × r (r + 1) s² / 2
@@ -808,14 +821,26 @@ class Fang(Relaxation):
                 else:
                     X[i, j, k] = prog.full(name, s, s, scale=scale)
                     X[j, i, k] = X[i, j, k].T
+        # factored as Liu–Zhang's (`_factored`): each slack appearance −X^(k)_ij one more term
+        factored = _factored(s, r, terms)
+        eye = np.eye(s)[None]
         seen = set()
         for combo, F in terms:
             alpha = owner.alphas.get(combo.label)
             if alpha is None:  # pragma: no cover - combinations() never produces this
                 raise ValueError(f"Fang cannot use combination {combo.label}")
-            G = F
-            for i, j, k in _orderings(alpha):
-                G = G - X[i, j, k]
+            if factored:  # −Σ_π X^(k)_ij, symmetrized: H = −½ X^(k)_ij per appearance
+                assert isinstance(F, KronAff)
+                count: dict[Any, int] = {}
+                for i, j, k in _orderings(alpha):
+                    v = _only_variable(X[min(i, j), max(i, j), k])
+                    count[v] = count.get(v, 0) + 1
+                G: Aff = KronAff(F.const, {**F.factors,
+                                           **{v: (-0.5 * c * eye, eye) for v, c in count.items()}})
+            else:
+                G = F
+                for i, j, k in _orderings(alpha):
+                    G = G - X[i, j, k]
             prog.add(f"{tag} FANG {combo.label}", G, "strict",
                      f"Γ_{combo.label} − Σ_π X^(k)_ij ≺ 0 (Γ = {combo.formula[:-4]}){formula}")
             seen.add(alpha)
@@ -826,7 +851,9 @@ class Fang(Relaxation):
             raise ValueError("Fang.add_lmis needs the combination of every multiset {i,j,k} "
                              "(but those with two rules that never fire together)")
         for k in range(r):
-            big = bmat([[X[i, j, k] for j in range(r)] for i in range(r)])
+            big = (_block_matrix({(i, j): _only_variable(X[i, j, k]) for i in range(r)
+                                  for j in range(i, r)}, r, s) if factored
+                   else bmat([[X[i, j, k] for j in range(r)] for i in range(r)]))
             prog.add(f"{tag} FANG 𝕏{k}", big, "strict", f"𝕏_{k} = [X^({k})_ij] ≺ 0")
 
 
