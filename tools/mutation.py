@@ -774,6 +774,21 @@ MUTANTS: list[Mutant] = [
        "        if s >= r and len(pairs) == r * (r - 1) // 2:\n            return None",
        "        if True:\n            return None", "logic",
        "tests/test_lmi_relaxations.py"),
+    # ------------------------------------------------------------ slack relaxations, factored
+    _m("slack-factored-diagonal-full", REL,
+       "var[i, i]: (-0.5 * eye, eye)", "var[i, i]: (-1.0 * eye, eye)", "constant",
+       "tests/test_liu_zhang.py::test_factored_slack_lmis_are_the_dense_ones"),
+    _m("slack-factored-block-diagonal-full", REL,
+       "((0.5 if i == j else 1.0) * E[i][None], E[j][None])",
+       "((1.0 if i == j else 1.0) * E[i][None], E[j][None])", "constant",
+       "tests/test_liu_zhang.py::test_factored_slack_lmis_are_the_dense_ones"),
+    _m("slack-factored-fang-count-ignored", REL,
+       "(-0.5 * c * eye, eye)", "(-0.5 * eye, eye)", "weights-ignored",
+       "tests/test_liu_zhang.py::test_factored_slack_lmis_are_the_dense_ones"),
+    _m("ipm-raised-margin-ignored", "tstoolbox/lmi/backends/ipm.py",
+       "(hd + sc[:, None] if sc.any() else hd)", "hd", "logic",
+       "tests/test_ipm_kernels.py::test_raised_margin_slack_is_the_rebuilt_slack_bit_for_bit",
+       "tests/test_ipm_lifted_stop.py::test_a_margin_above_the_points_own_is_refused"),
 ]
 
 
