@@ -471,7 +471,7 @@ class _SlackPairs(Relaxation):
     Both use the combinations ``(i,i)`` and ``(i,j)+(j,i)`` (``i < j``) and add
     ``Υ_ii − X_ii ≺ 0``, one condition per pair and ``𝕏 = [X_ij] ≺ 0``; a subclass says how
     the slack is declared (`_declare_slack`), what the pair condition is
-    (`_add_pair`), its LMI tag (``_short``), its name in errors (``_who``) and the formula
+    (`_pair_formula`), its LMI tag (``_short``), its name in errors (``_who``) and the formula
     of ``𝕏`` (``_big_formula``).
     """
 
@@ -493,12 +493,6 @@ class _SlackPairs(Relaxation):
         """Declare the slack blocks; ``X[i, j]`` for every ``i, j < r`` (``X[j, i] = X[i, j]ᵀ``)."""
         raise NotImplementedError  # pragma: no cover - every subclass defines it
 
-    def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
-                  i: int, j: int, formula: str) -> None:
-        """Add the pair condition on ``F = Υ_ij + Υ_ji`` (``i < j``), ``F`` symmetrized
-        already (added with ``symmetric=True``: the slack terms are exactly symmetric)."""
-        raise NotImplementedError  # pragma: no cover - every subclass defines it
-
     def add_lmis(self, prog: LMIProgram, terms: list[tuple[Combination, Aff]], *, tag: str,
                  formula: str = "", scale: ScaleLaw | None = None) -> None:
         if not terms:
@@ -512,9 +506,9 @@ class _SlackPairs(Relaxation):
         var = {ij: _only_variable(X) for ij, X in Xs.items()} if factored else {}
         eye = np.eye(s)[None]
         seen = set()
-        # every block is combined with its slack (dense): symmetrized here, the factored ones
-        # in batches, and the LMIs added as symmetric — the same arrays as symmetrizing each
-        # LMI: a slack term (entries 0, −1, −2, symmetric) is its own symmetrization exactly
+        # dense: every block combined with its slack, the blocks symmetrized here (the factored
+        # ones in batches) and the LMIs added as symmetric — the same arrays as symmetrizing
+        # each LMI: a slack term (entries 0, −1, −2, symmetric) is its own symmetrization
         blocks = [F for _, F in terms] if factored else symmetrized([F for _, F in terms])
         for (combo, _), F in zip(terms, blocks, strict=True):
             ij = sorted({(i, j) for i, j, _ in combo.weights})
@@ -529,12 +523,14 @@ class _SlackPairs(Relaxation):
                 else:
                     prog.add(name, F - Xs[i, i], "strict", law, symmetric=True)
             elif len(ij) == 2 and ij == [(i, j), (j, i)]:
-                if factored:  # − X_ij − X_ijᵀ (Kim–Lee: − 2 X_ij) = H + Hᵀ with H = −X_ij
+                # − X_ij − X_jiᵀ: Liu–Zhang's − X_ij − X_ijᵀ, Kim–Lee's − 2 X_ij (X_ji = X_ij)
+                law = self._pair_formula(i, j, formula)
+                if factored:  # = H + Hᵀ with H = −X_ij
                     assert isinstance(F, KronAff)
                     prog.add(name, KronAff(F.const, {**F.factors, var[i, j]: (-1.0 * eye, eye)}),
-                             "strict", self._pair_formula(i, j, formula), symmetric=True)
+                             "strict", law, symmetric=True)
                 else:
-                    self._add_pair(prog, name, F, Xs, i, j, formula)
+                    prog.add(name, F - Xs[i, j] - Xs[j, i], "strict", law, symmetric=True)
             else:  # pragma: no cover - combinations() never produces this
                 raise ValueError(f"{self._who} cannot use combination {combo.label}")
             seen.add((i, j))
@@ -550,7 +546,7 @@ class _SlackPairs(Relaxation):
         prog.add(f"{tag} {self._short} 𝕏", big, "strict", self._big_formula, symmetric=True)
 
     def _pair_formula(self, i: int, j: int, formula: str) -> str:
-        """The pair condition's formula (`_add_pair`'s)."""
+        """The pair condition's formula, ``Υ_ij + Υ_ji − … ≺ 0`` (``i < j``)."""
         raise NotImplementedError  # pragma: no cover - every subclass defines it
 
 
@@ -577,9 +573,9 @@ def _factored(s: int, r: int, terms: list[tuple[Combination, Aff]]) -> bool:
             and all(isinstance(F, KronAff) for _, F in terms))
 
 
-#: `_SlackPairs` (Liu–Zhang, Kim–Lee) and `Fang` keep their LMIs factored (`KronAff`) for Υ blocks of at
-#: least `FACTORED_MIN_BLOCK` rows (s) and at least `FACTORED_MIN_RULES` rules (r): its
-#: r (r + 1) / 2 slack variables of s² entries then enter the built-in IPM's Schur complement
+#: `_SlackPairs` (Liu–Zhang, Kim–Lee) and `Fang` keep their LMIs factored (`KronAff`) for Υ
+#: blocks of at least `FACTORED_MIN_BLOCK` rows (s) and at least `FACTORED_MIN_RULES` rules
+#: (r): their r (r + 1) / 2 slack variables (per 𝕏) of s² entries then enter the built-in IPM's Schur complement
 #: by their selectors, not as dense coefficient arrays (𝕏 alone carries (r s)² × r (r + 1) s² / 2
 #: numbers: 1.3e7 at s = 8, r = 8). With smaller blocks or fewer rules the dense path was the
 #: faster one (its cost grows like r⁶ s⁶; the factored path's per pair of slack variables is
@@ -633,11 +629,6 @@ class LiuZhang(_SlackPairs):
             Xs[i, j] = prog.full(f"{self.prefix}[{tag}] X{i},{j}", s, s, scale=scale)
             Xs[j, i] = Xs[i, j].T
         return Xs
-
-    def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
-                  i: int, j: int, formula: str) -> None:
-        prog.add(name, F - Xs[i, j] - Xs[j, i], "strict", self._pair_formula(i, j, formula),
-                 symmetric=True)
 
     def _pair_formula(self, i: int, j: int, formula: str) -> str:
         return f"Υ_{i},{j} + Υ_{j},{i} − X_{i},{j} − X_{i},{j}ᵀ ≺ 0{formula}"
@@ -701,11 +692,6 @@ class KimLee(_SlackPairs):
             Xs[i, j] = prog.symmetric(f"{self.prefix}[{tag}] X{i},{j}", s, scale=scale)
             Xs[j, i] = Xs[i, j]
         return Xs
-
-    def _add_pair(self, prog: LMIProgram, name: str, F: Aff, Xs: dict[tuple[int, int], Any],
-                  i: int, j: int, formula: str) -> None:
-        prog.add(name, F - 2.0 * Xs[i, j], "strict", self._pair_formula(i, j, formula),
-                 symmetric=True)
 
     def _pair_formula(self, i: int, j: int, formula: str) -> str:
         return f"Υ_{i},{j} + Υ_{j},{i} − 2X_{i},{j} ≺ 0{formula}"
